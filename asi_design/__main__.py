@@ -1,0 +1,5 @@
+import sys
+
+from asi_design.cli import main
+
+sys.exit(main())

@@ -1,0 +1,66 @@
+"""The ``asi-design`` command line.
+
+Each subcommand lives in its own module under ``asi_design.cli`` and exposes
+``register(subparsers)``, which adds its parser and sets ``func(args) -> int``. Errors derived
+from :class:`~asi_design.errors.AsiDesignError` become one line on stderr and their exit code;
+``--debug`` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import traceback
+
+from asi_design.errors import AsiDesignError
+
+__all__ = ["main", "build_parser", "COMMANDS"]
+
+# Module names under asi_design.cli, in the order `--help` lists them.
+COMMANDS: tuple[str, ...] = (
+    "validate",
+    "render",
+    "convert",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from asi_design import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="asi-design",
+        description="How a floor plan fares in an active-shooter incident, before it is built.",
+    )
+    parser.add_argument("--version", action="version", version=f"asi-design {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        importlib.import_module(f"asi_design.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        return int(args.func(args) or 0)
+    except AsiDesignError as exc:
+        if debug:
+            traceback.print_exc()
+        print(f"asi-design: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("asi-design: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,133 @@
+"""``Grid``: the rasterised simulation world, and ``NavFields``: occupant shortest paths on it.
+
+These two are the contract between geometry (``raster``, ``navigation``) and the simulator,
+which never sees shapely or files. Arrays are indexed ``[row, col]`` = ``[y, x]``; cell
+``(i, j)`` covers ``x0 + j*cell .. x0 + (j+1)*cell`` and ``y0 + i*cell .. y0 + (i+1)*cell``.
+Flat indices are ``i * nx + j``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "Grid",
+    "NavFields",
+    "WALL_NONE",
+    "WALL_INTERIOR",
+    "WALL_EXTERIOR",
+    "GOAL_EXIT",
+    "GOAL_ENTRANCE",
+    "GOAL_HIDING",
+]
+
+WALL_NONE = 0
+WALL_INTERIOR = 1
+WALL_EXTERIOR = 2
+
+GOAL_EXIT = 0
+GOAL_ENTRANCE = 1
+GOAL_HIDING = 2
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Grid:
+    """Cell layers of one plan at one cell size with one set of blocked exits.
+
+    Attributes:
+        blocks_shooter, blocks_occupants, blocks_sight: bool layers, the only physics.
+        wall_kind: uint8, ``WALL_NONE`` / ``WALL_INTERIOR`` / ``WALL_EXTERIOR``; what the sensor
+            reports and which collision penalty applies. Cells outside the building are exterior.
+        exit_id: int16, index into ``exit_names`` for cells of an open exit, else -1.
+        hiding_id: int16, index into ``hiding_names`` for hiding-place cells, else -1.
+        spawn: bool, cells of the shooter spawn square.
+        inside: bool, cells whose centre lies inside the building (inner floor).
+    """
+
+    cell: float
+    origin: tuple[float, float]
+    blocks_shooter: np.ndarray
+    blocks_occupants: np.ndarray
+    blocks_sight: np.ndarray
+    wall_kind: np.ndarray
+    exit_id: np.ndarray
+    hiding_id: np.ndarray
+    spawn: np.ndarray
+    inside: np.ndarray
+    exit_names: tuple[str, ...] = ()
+    exit_is_entrance: tuple[bool, ...] = ()
+    hiding_names: tuple[str, ...] = ()
+    hiding_capacity: tuple[int, ...] = ()  # -1 = unlimited
+    blocked_exits: tuple[str, ...] = ()
+    plan_name: str = ""
+    plan_fingerprint: str = ""
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.blocks_shooter.shape
+
+    @property
+    def ny(self) -> int:
+        return self.shape[0]
+
+    @property
+    def nx(self) -> int:
+        return self.shape[1]
+
+    @property
+    def walkable(self) -> np.ndarray:
+        """Cells occupants may stand on (open exits included: reaching one evacuates)."""
+        return ~self.blocks_occupants
+
+    def world_to_cell(self, xy: np.ndarray) -> np.ndarray:
+        """World points ``(..., 2)`` as ``x, y`` -> integer ``(..., 2)`` as ``row, col`` (unclipped)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        col = np.floor((xy[..., 0] - self.origin[0]) / self.cell).astype(np.int64)
+        row = np.floor((xy[..., 1] - self.origin[1]) / self.cell).astype(np.int64)
+        return np.stack([row, col], axis=-1)
+
+    def cell_to_world(self, rc: np.ndarray) -> np.ndarray:
+        """Integer ``(..., 2)`` as ``row, col`` -> world cell centres ``(..., 2)`` as ``x, y``."""
+        rc = np.asarray(rc, dtype=np.float64)
+        x = self.origin[0] + (rc[..., 1] + 0.5) * self.cell
+        y = self.origin[1] + (rc[..., 0] + 0.5) * self.cell
+        return np.stack([x, y], axis=-1)
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(xmin, xmax, ymin, ymax)`` for matplotlib's ``imshow(origin="lower")``."""
+        x0, y0 = self.origin
+        return (x0, x0 + self.nx * self.cell, y0, y0 + self.ny * self.cell)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class NavFields:
+    """Occupant shortest paths: one distance field per goal and next hops toward each.
+
+    Goals are every open exit (entrance included) and every hiding place, in that order.
+
+    Attributes:
+        dist: float32 ``(G, ny, nx)``, path length in metres from each cell to goal g; ``inf``
+            where unreachable.
+        next_hop: int32 ``(G, ny, nx)``, flat index of the neighbour one step closer to goal g;
+            the cell itself on the goal, -1 where unreachable.
+        nearest: int16 ``(ny, nx)``, the goal with the smallest distance, -1 if none is reachable.
+        unreachable_goals: names of goals no walkable cell can reach... from the spawn floor.
+        sealed_cells: count of walkable inside cells that reach no goal.
+    """
+
+    goal_names: tuple[str, ...]
+    goal_kind: np.ndarray  # int8 (G,), GOAL_EXIT / GOAL_ENTRANCE / GOAL_HIDING
+    dist: np.ndarray
+    next_hop: np.ndarray
+    nearest: np.ndarray
+    unreachable_goals: tuple[str, ...] = ()
+    sealed_cells: int = 0
+    sealed_regions: tuple[tuple[float, float], ...] = ()  # a world point inside each sealed region
+
+    @property
+    def nearest_dist(self) -> np.ndarray:
+        return self.dist.min(axis=0) if len(self.goal_names) else np.full(self.nearest.shape, np.inf, np.float32)

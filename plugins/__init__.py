@@ -1,0 +1,1 @@
+"""First-party design elements, registered through the ``asi_design`` entry point like anyone's."""
