@@ -119,6 +119,7 @@ class HidingPlace:
     id: str
     area: Polygon
     capacity: int | None = None
+    protected: bool = False  # sheltered occupants cannot be harmed (a room that locks)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -134,6 +135,7 @@ class Obstacle:
     blocks_occupants: bool = True
     blocks_sight: bool = True
     kind: str = "obstacle"
+    active_after: float = 0.0  # seconds into the incident when it starts blocking the shooter (a door that locks)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -60,6 +60,8 @@ class Grid:
     exit_is_entrance: tuple[bool, ...] = ()
     hiding_names: tuple[str, ...] = ()
     hiding_capacity: tuple[int, ...] = ()  # -1 = unlimited
+    hiding_protected: tuple[bool, ...] = ()  # sheltered occupants there cannot be harmed
+    lock_time: np.ndarray | None = None  # float32 (ny, nx): seconds from which the cell blocks the shooter; inf = never
     blocked_exits: tuple[str, ...] = ()
     plan_name: str = ""
     plan_fingerprint: str = ""

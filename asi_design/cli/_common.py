@@ -1,0 +1,37 @@
+"""Arguments and helpers shared by the subcommands that read a plan."""
+
+from __future__ import annotations
+
+import argparse
+
+from asi_design.floorplan import FloorPlan
+
+__all__ = ["add_plan_arguments", "load_from_args", "plan_options"]
+
+
+def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = None) -> None:
+    """``PATH`` plus the import options some formats take (IFC: storey, entrance, hiding spaces)."""
+    parser.add_argument("path", nargs=nargs, help="floor plan: .yaml, .usda/.usd/.usdc or .ifc")
+    g = parser.add_argument_group("import options (IFC)")
+    g.add_argument("--storey", help="storey to use (default: the ground floor)")
+    g.add_argument("--entrance", help="id, name or GlobalId of the door to use as main entrance")
+    g.add_argument("--hiding-space", action="append", default=[], metavar="NAME",
+                   help="IfcSpace name to use as a hiding place (repeatable)")
+    g.add_argument("--sidecar", help="YAML file with hiding places and overrides for an IFC model")
+
+
+def plan_options(args: argparse.Namespace) -> dict:
+    """The loader options the user set, leaving out those left at their defaults."""
+    opts = {
+        "storey": getattr(args, "storey", None),
+        "entrance": getattr(args, "entrance", None),
+        "hiding_spaces": tuple(getattr(args, "hiding_space", None) or ()) or None,
+        "sidecar": getattr(args, "sidecar", None),
+    }
+    return {k: v for k, v in opts.items() if v is not None}
+
+
+def load_from_args(args: argparse.Namespace, path: str | None = None) -> FloorPlan:
+    from asi_design.io import load_plan
+
+    return load_plan(path or args.path, **plan_options(args))
