@@ -83,8 +83,10 @@ def load_plan(path: str | os.PathLike, **options) -> FloorPlan:
         raise PlanFormatError("file not found", path=str(p))
     if p.is_dir():
         raise PlanFormatError("is a directory, not a plan file", path=str(p))
+    # Options a format does not take (``--storey`` on a YAML plan) are ignored, not fatal.
+    accepted = {k: v for k, v in options.items() if k in loader.options}
     try:
-        return loader.read(p, **options)
+        return loader.read(p, **accepted)
     except PlanError as exc:
         raise exc.located(path=str(p)) from exc
 
