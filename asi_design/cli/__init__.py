@@ -19,9 +19,18 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 
 # Module names under asi_design.cli, in the order `--help` lists them.
 COMMANDS: tuple[str, ...] = (
+    "evaluate",
+    "compare",
+    "batch",
+    "study",
+    "simulate",
     "validate",
     "render",
     "convert",
+    "generate",
+    "train",
+    "power",
+    "plugins",
 )
 
 
@@ -36,7 +45,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
-        importlib.import_module(f"asi_design.cli.{name}").register(sub)
+        module_name = f"asi_design.cli.{name}"
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name != module_name:  # a real missing dependency, not an absent command
+                raise
+            continue
+        module.register(sub)
     return parser
 
 
