@@ -252,9 +252,14 @@ class FloorPlan:
             return Polygon()
         return shapely.union_all(parts).intersection(self.outline)
 
-    def door_opening(self, d: Door) -> Polygon:
+    @cached_property
+    def _door_guide(self) -> BaseGeometry | None:
+        """All interior wall centre lines (or outlines) in one geometry; doors align to it."""
         lines = [w.path and LineString(w.path) or w.area.exterior for w in self.walls]
-        guide = shapely.union_all([ln for ln in lines if ln is not None]) if lines else Point(d.at)
+        return shapely.union_all([ln for ln in lines if ln is not None]) if lines else None
+
+    def door_opening(self, d: Door) -> Polygon:
+        guide = self._door_guide if self._door_guide is not None else Point(d.at)
         depth = 2.0 * max([self.interior_thickness] + [w.thickness or 0 for w in self.walls]) + 0.1
         return opening_rectangle(guide, d.at, d.width, depth)
 
@@ -296,7 +301,8 @@ class FloorPlan:
                 for e in self.exits
             ],
             "hiding_places": [
-                _strip({"id": h.id, "area": _ring(h.area.exterior), "capacity": h.capacity})
+                _strip({"id": h.id, "area": _ring(h.area.exterior), "capacity": h.capacity,
+                        "protected": True if h.protected else None})
                 for h in self.hiding_places
             ],
             "obstacles": [_obstacle_dict(o) for o in self.obstacles],
@@ -337,17 +343,31 @@ def opening_rectangle(guide: BaseGeometry, at: Point2, width: float, depth: floa
 
 def _local_direction(guide: BaseGeometry, p: Point) -> tuple[float, float]:
     """Unit direction of the segment of ``guide`` nearest ``p`` (x-axis if there is none)."""
-    best, best_d = (1.0, 0.0), math.inf
-    for line in _lines(guide):
-        coords = list(line.coords)
-        for a, b in zip(coords, coords[1:]):
-            seg = LineString([a, b])
-            dist = seg.distance(p)
-            length = seg.length
-            if length > 1e-9 and dist < best_d - 1e-9:
-                best_d = dist
-                best = ((b[0] - a[0]) / length, (b[1] - a[1]) / length)
-    return best
+    # Vectorised over every segment (a plan has hundreds of walls and doors); ties go to the first.
+    import numpy as np
+
+    if guide.is_empty:
+        return (1.0, 0.0)
+    parts = np.asarray([guide], dtype=object)
+    while (multi := shapely.get_type_id(parts) >= 4).any():  # Multi* and collections
+        parts = np.concatenate([parts[~multi], shapely.get_parts(parts[multi])])
+    parts = parts[~shapely.is_empty(parts)]
+    polys = shapely.get_type_id(parts) == 3
+    lines = np.concatenate([parts[~polys], shapely.get_rings(parts[polys])]) if polys.any() else parts
+    xy, ring = shapely.get_coordinates(lines, return_index=True)
+    same = ring[1:] == ring[:-1]
+    a, b = xy[:-1][same], xy[1:][same]
+    d = b - a
+    length = np.hypot(d[:, 0], d[:, 1])
+    ok = length > 1e-9
+    if not ok.any():
+        return (1.0, 0.0)
+    a, d, length = a[ok], d[ok], length[ok]
+    q = np.array([p.x, p.y])
+    t = np.clip(((q - a) * d).sum(axis=1) / length**2, 0.0, 1.0)
+    dist = np.hypot(*(a + t[:, None] * d - q).T)
+    k = int(np.flatnonzero(dist < dist.min() + 1e-9)[0])
+    return (float(d[k, 0] / length[k]), float(d[k, 1] / length[k]))
 
 
 def _lines(g: BaseGeometry) -> list[LineString]:
@@ -381,6 +401,8 @@ def _obstacle_dict(o: Obstacle) -> dict[str, Any]:
     d.update({"blocks_sight": o.blocks_sight, "blocks_shooter": o.blocks_shooter, "blocks_occupants": o.blocks_occupants})
     if o.kind != "obstacle":
         d["kind"] = o.kind
+    if o.active_after:
+        d["active_after"] = float(o.active_after)
     return d
 
 

@@ -1,0 +1,46 @@
+"""``asi-design convert A B``: rewrite a plan in another format (by suffix: .yaml, .usda, .usd, .usdc)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from asi_design.cli._common import add_plan_arguments, load_from_args
+from asi_design.errors import PlanError, PlanFormatError
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("convert", help="convert a floor plan between formats",
+                              description="Read a plan and write it in the format the output suffix names "
+                                          "(.yaml/.yml, .usda/.usd/.usdc). The output appears only when complete.")
+    add_plan_arguments(p)
+    p.add_argument("output", help="file to write; its suffix picks the format")
+    p.set_defaults(func=run)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    if b.exists():
+        try:
+            return os.path.samefile(a, b)
+        except OSError:
+            pass
+    return a.resolve() == b.resolve()
+
+
+def run(args: argparse.Namespace) -> int:
+    from asi_design.io import save_plan
+
+    src, dst = Path(args.path), Path(args.output)
+    if _same_file(src, dst):
+        raise PlanFormatError("output is the input file; refusing to overwrite it", path=str(dst))
+    plan = load_from_args(args)
+    try:
+        save_plan(plan, dst)
+    except PlanError as exc:
+        raise exc.located(path=str(dst)) from exc
+    print(f"wrote {dst} ({plan.name}: {len(plan.walls)} walls, {len(plan.exits)} exits, "
+          f"{len(plan.hiding_places)} hiding places)")
+    return 0

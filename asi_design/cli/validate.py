@@ -1,0 +1,78 @@
+"""``asi-design validate PATH``: summary and every issue of a plan; exit 2 if any is an error."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from asi_design.cli._common import add_plan_arguments, load_from_args
+from asi_design.errors import GeometryError, PlanError
+
+__all__ = ["register", "run", "format_report"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("validate", help="check a floor plan and summarise it",
+                              description="Read a floor plan, summarise it and list every error and warning. "
+                                          "Exit status 0 when there is no error, 2 otherwise.")
+    add_plan_arguments(p)
+    p.add_argument("--json", action="store_true", help='print one JSON object {"summary", "issues", "ok"}')
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from asi_design.validate import check_plan, deferred_validation, summary
+
+    try:
+        with deferred_validation():
+            plan = load_from_args(args)
+    except PlanError as exc:
+        if args.json:
+            issue = {"level": "error", "where": exc.where or "", "message": exc.message, "at": None}
+            _print_json({"summary": None, "issues": [issue], "ok": False})
+        raise
+    issues = check_plan(plan)
+    errors = [i for i in issues if i.level == "error"]
+    info = summary(plan)
+    if args.json:
+        _print_json({"summary": info, "issues": [i.to_dict() for i in issues], "ok": not errors})
+    else:
+        sys.stdout.write(format_report(info, issues))
+    if errors:
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise GeometryError(errors[0].message + more, path=plan.source or args.path, where=errors[0].where or None)
+    return 0
+
+
+def _print_json(obj: dict) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2) + "\n")
+
+
+def format_report(info: dict, issues: list) -> str:
+    """A plain-text report: key facts, then errors, then warnings."""
+    lines = [f"{info['name']}  ({info['source'] or 'no file'})"]
+    lines.append(f"  area            {info['area_m2']:.1f} m2, perimeter {info['perimeter_m']:.1f} m"
+                 + (f", {info['courtyards']} courtyard(s)" if info["courtyards"] else ""))
+    lines.append(f"  walls           {info['walls']} interior, {info['doors']} door(s)")
+    ex = ", ".join(f"{e['id']}{' (entrance)' if e['entrance'] else ''} {e['width_m']:g} m" for e in info["exits"])
+    lines.append(f"  exits           {len(info['exits'])}: {ex}")
+    if info["hiding_places"]:
+        hp = ", ".join(f"{h['id']} {h['area_m2']:.1f} m2 cap {h['capacity'] if h['capacity'] is not None else 'any'}"
+                       for h in info["hiding_places"])
+        lines.append(f"  hiding places   {len(info['hiding_places'])}: {hp}")
+    else:
+        lines.append("  hiding places   none")
+    lines.append(f"  obstacles       {info['obstacles']}")
+    if info["elements"]:
+        lines.append(f"  elements        {len(info['elements'])}: {', '.join(info['elements'])}")
+    lines.append(f"  occupants       {info['occupants']} (IBC limit {info['ibc_occupant_limit']})")
+    lines.append(f"  fingerprint     {info['fingerprint']}")
+    errors = [i for i in issues if i.level == "error"]
+    warnings = [i for i in issues if i.level == "warning"]
+    for title, group in (("errors", errors), ("warnings", warnings)):
+        if group:
+            lines.append(f"{len(group)} {title if len(group) > 1 else title[:-1]}:")
+            lines += [f"  {i.where + ': ' if i.where else ''}{i.message}" for i in group]
+    lines.append("OK" if not errors else f"INVALID: {len(errors)} error(s)")
+    return "\n".join(lines) + "\n"
