@@ -1,1 +1,21 @@
-"""First-party design elements, registered through the ``asi_design`` entry point like anyone's."""
+"""First-party design elements, registered through the ``asi_design`` entry point like anyone's.
+
+``pyproject.toml`` declares ``builtin_elements = "asi_design_plugins"``; this folder is that
+package. Each element lives in its own module; this module only declares the hooks.
+"""
+
+from __future__ import annotations
+
+from asi_design.hookspecs import hookimpl
+
+__all__ = ["asi_design_element_types"]
+
+
+@hookimpl
+def asi_design_element_types():
+    from .corridor_bend import CORRIDOR_BEND
+    from .glazed_partition import GLAZED_PARTITION
+    from .lockable_room import LOCKABLE_ROOM
+    from .wing_wall import WING_WALL
+
+    return [WING_WALL, LOCKABLE_ROOM, GLAZED_PARTITION, CORRIDOR_BEND]

@@ -69,6 +69,12 @@ def loader_for(path: str | os.PathLike) -> Loader:
         if loader.name not in LOADERS:
             register_loader(loader)
         return LOADERS.get(loader.name)
+    from asi_design.plugins import get_plugin_manager
+
+    get_plugin_manager()  # a format no built-in reads: plugin loaders register on first use
+    for _, loader in LOADERS.items():
+        if suffix in loader.suffixes:
+            return loader
     known = sorted(set(_BUILTIN_MODULES) | {s for _, ld in LOADERS.items() for s in ld.suffixes})
     raise PlanFormatError(
         f"unknown plan format {suffix or '(no suffix)'!r}{suggest(suffix, known)}", path=str(path)

@@ -1,0 +1,138 @@
+"""``asi-design plugins list|show``: what plugins are installed, what they provide, what broke."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from asi_design.errors import UnknownNameError
+from asi_design.registry import suggest
+
+__all__ = ["register", "run_list", "run_show", "rows"]
+
+_TYPES = ("element", "loader", "metric", "shooter")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("plugins", help="list installed plugins and what they provide",
+                              description="Design elements, layout loaders, metrics and shooter policies "
+                                          "provided through the 'asi_design' entry-point group.")
+    sub = p.add_subparsers(dest="plugins_command", metavar="ACTION")
+    ls = sub.add_parser("list", help="everything plugins provide, and plugins that failed to load")
+    ls.add_argument("--type", choices=_TYPES, help="only this kind of thing")
+    ls.add_argument("--json", action="store_true", help="print a JSON list of rows")
+    ls.set_defaults(func=run_list)
+    show = sub.add_parser("show", help="describe one element type, loader, metric or shooter policy")
+    show.add_argument("name", help="e.g. wing_wall")
+    show.add_argument("--type", choices=_TYPES, help="when two kinds of thing share the name")
+    show.add_argument("--json", action="store_true", help="print one JSON object")
+    show.set_defaults(func=run_show)
+    p.set_defaults(func=run_list, type=None, json=False)  # bare "plugins" lists
+
+
+def rows() -> list[dict[str, Any]]:
+    """One row per provided thing plus one per broken plugin, built-ins first."""
+    from asi_design.plugins import plugin_infos
+
+    out = []
+    for info in plugin_infos():
+        base = {"plugin": info.name, "dist": info.dist, "version": info.version}
+        if info.broken:
+            out.append({"name": info.name, "type": "-", **base, "status": "broken", "error": info.error})
+            continue
+        for kind, name in info.provides:
+            out.append({"name": name, "type": kind, **base, "status": "ok", "error": None})
+        if not info.provides:
+            out.append({"name": info.name, "type": "-", **base, "status": "ok (provides nothing)", "error": None})
+    return out
+
+
+def run_list(args: argparse.Namespace) -> int:
+    table = [r for r in rows() if not args.type or r["type"] in (args.type, "-")]
+    if args.json:
+        json.dump(table, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    head = ("NAME", "TYPE", "DISTRIBUTION", "VERSION", "STATUS")
+    cells = [(r["name"], r["type"], r["dist"], r["version"],
+              r["status"] + (f": {r['error']}" if r["error"] else "")) for r in table]
+    widths = [max(len(h), *(len(c[k]) for c in cells)) if cells else len(h) for k, h in enumerate(head)]
+    if not cells:
+        print(f"no {args.type or 'plugin'} provided by any plugin")
+        return 0
+    for line in [head] + cells:
+        print("  ".join(v.ljust(w) for v, w in zip(line[:-1], widths)) + "  " + line[-1])
+    broken = sum(r["status"] == "broken" for r in table)
+    if broken:
+        print(f"\n{broken} plugin{'s' if broken > 1 else ''} failed to load and {'were' if broken > 1 else 'was'} skipped.")
+    return 0
+
+
+def _describe(kind: str, name: str) -> dict[str, Any]:
+    from asi_design import io
+    from asi_design import plugins as pl
+
+    info = pl.provider_of(kind, name)
+    d: dict[str, Any] = {"name": name, "type": kind, "plugin": info.name if info else None,
+                         "dist": info.dist if info else "asi-design", "version": info.version if info else None}
+    if kind == "element":
+        et = pl.ELEMENT_TYPES.get(name)
+        d.update(description=et.description, doc=(et.doc or "").strip(),
+                 blocks_shooter=et.blocks_shooter, blocks_occupants=et.blocks_occupants, blocks_sight=et.blocks_sight,
+                 params=[{"name": p.name, "type": p.type, "default": None if p.required else p.default,
+                          "required": p.required, "range": p.range_text(), "unit": p.unit, "doc": p.doc}
+                         for p in et.params])
+    elif kind == "loader":
+        ld = io.LOADERS.get(name)
+        d.update(description=ld.description, suffixes=list(ld.suffixes), writes=ld.write is not None,
+                 options=list(ld.options))
+    elif kind == "metric":
+        m = pl.METRICS.get(name)
+        d.update(description=m.description, unit=m.unit)
+    else:
+        f = pl.SHOOTER_POLICIES.get(name)
+        d.update(description=((getattr(f, "__doc__", None) or "").strip().splitlines() or [""])[0])
+    return d
+
+
+def run_show(args: argparse.Namespace) -> int:
+    from asi_design import io
+    from asi_design import plugins as pl
+
+    pl.get_plugin_manager()
+    regs = {"element": pl.ELEMENT_TYPES, "loader": io.LOADERS, "metric": pl.METRICS, "shooter": pl.SHOOTER_POLICIES}
+    kinds = [k for k in (args.type,) if k] or list(_TYPES)
+    hits = [k for k in kinds if args.name in regs[k]]
+    if not hits:
+        known = sorted({n for k in kinds for n in regs[k]})
+        raise UnknownNameError(f"no plugin provides {args.type or 'anything'} named {args.name!r}{suggest(args.name, known)}")
+    d = _describe(hits[0], args.name)
+    if args.json:
+        json.dump(d, sys.stdout, indent=2, default=str)
+        sys.stdout.write("\n")
+        return 0
+    by = f"{d['plugin']} ({d['dist']} {d['version']})" if d["plugin"] else "asi-design (built in)"
+    print(f"{d['name']}  [{d['type']}, from {by}]")
+    print(f"  {d.get('description', '')}")
+    doc = d.get("doc", "").split("\n\n", 1)
+    if len(doc) > 1:
+        print("\n" + "\n".join("  " + ln if ln else "" for ln in doc[1].splitlines()) + "\n")
+    if d["type"] == "element":
+        yes = lambda b: "yes" if b else "no"  # noqa: E731
+        print(f"  blocks shooter: {yes(d['blocks_shooter'])}   blocks occupants: {yes(d['blocks_occupants'])}"
+              f"   blocks sight: {yes(d['blocks_sight'])}")
+        print("  parameters:")
+        for p in d["params"]:
+            default = "required" if p["required"] else f"default {json.dumps(p['default'])}"
+            unit = f" [{p['unit']}]" if p["unit"] else ""
+            rng = f", {p['range']}" if p["range"] else ""
+            print(f"    {p['name']:<13} {p['type'] + unit:<16} {default}{rng}")
+            if p["doc"]:
+                print(f"    {'':<13} {p['doc']}")
+    elif d["type"] == "loader":
+        print(f"  suffixes: {', '.join(d['suffixes'])}   writes: {'yes' if d['writes'] else 'no'}")
+    if len(hits) > 1:
+        print(f"  (also a {', '.join(hits[1:])} of that name: use --type)")
+    return 0

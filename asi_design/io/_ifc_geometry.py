@@ -1,0 +1,150 @@
+"""IFC geometry for the IFC reader: ifcopenshell shapes -> trimesh -> horizontal sections.
+
+Walls are triangulated *without* their openings subtracted: a cut at 1.2 m passes through most
+windows, and a wall with holes at every window would leave the exterior ring open. Doors and
+exits are added back later as openings (a point and a width), which is what :class:`FloorPlan`
+wants anyway.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import ifcopenshell
+import ifcopenshell.geom
+import numpy as np
+import shapely
+import trimesh
+from shapely.geometry import MultiPoint, MultiPolygon, Polygon
+
+__all__ = ["Shape", "shapes", "section", "footprint", "door_box", "polygons"]
+
+_MIN_AREA = 1e-4  # m2; section slivers below this are triangulation noise
+
+
+@dataclass(frozen=True)
+class Shape:
+    """One element's world-coordinate mesh in metres, with its vertical extent."""
+
+    mesh: trimesh.Trimesh
+    zmin: float
+    zmax: float
+
+    def crosses(self, z: float) -> bool:
+        return self.zmin < z < self.zmax
+
+
+def shapes(model: ifcopenshell.file, elements: list) -> dict[int, Shape]:
+    """Triangulate ``elements`` (world coordinates, metres); element id -> :class:`Shape`.
+
+    Elements without a body (an IfcCurtainWall made only of plates) are simply missing; the
+    caller asks for their parts instead.
+    """
+    if not elements:
+        return {}
+    settings = ifcopenshell.geom.settings()
+    settings.set("use-world-coords", True)
+    settings.set("disable-opening-subtractions", True)
+    threads = max(1, min(4, os.cpu_count() or 1))
+    it = ifcopenshell.geom.iterator(settings, model, threads, include=list(elements))
+    out: dict[int, Shape] = {}
+    if not it.initialize():
+        return out
+    while True:
+        shape = it.get()
+        verts = np.asarray(shape.geometry.verts, dtype=float).reshape(-1, 3)
+        faces = np.asarray(shape.geometry.faces, dtype=np.int64).reshape(-1, 3)
+        if len(verts) and len(faces):
+            mesh = trimesh.Trimesh(verts, faces, process=True)
+            out[shape.id] = Shape(mesh, float(verts[:, 2].min()), float(verts[:, 2].max()))
+        if not it.next():
+            break
+    return out
+
+
+def polygons(g) -> list[Polygon]:
+    """The non-empty polygons in any shapely geometry."""
+    if g is None or g.is_empty:
+        return []
+    if isinstance(g, Polygon):
+        return [g] if g.area > _MIN_AREA else []
+    return [p for part in getattr(g, "geoms", ()) for p in polygons(part)]
+
+
+def section(shape: Shape, z: float) -> Polygon | MultiPolygon | None:
+    """The horizontal cut of ``shape`` at height ``z``; its footprint if the mesh is not closed.
+
+    Returns ``None`` when the element does not reach ``z`` (a wall of the storey that belongs to
+    the floor above in all but name, as Revit exports sometimes do).
+    """
+    if not shape.crosses(z):
+        return None
+    segments = trimesh.intersections.mesh_plane(shape.mesh, plane_normal=[0.0, 0.0, 1.0], plane_origin=[0.0, 0.0, z])
+    geom = _even_odd(segments[:, :, :2]) if len(segments) else None
+    if geom is None or geom.area <= _MIN_AREA:
+        geom = footprint(shape)  # open or self-touching meshes: fall back to the plan projection
+    parts = polygons(geom)
+    if not parts:
+        return None
+    return parts[0] if len(parts) == 1 else MultiPolygon(parts)
+
+
+def _even_odd(segments: np.ndarray) -> Polygon | MultiPolygon | None:
+    """Assemble cut segments into regions: a face is solid when an odd number of loops enclose it.
+
+    Done with shapely rather than ``trimesh.path`` (whose nesting needs rtree, not installed).
+    """
+    noded = shapely.union_all(shapely.linestrings(segments))
+    faces = [f for f in geo_parts(shapely.polygonize(geo_parts(noded))) if f.area > _MIN_AREA]
+    if not faces:
+        return None
+    shells = [Polygon(f.exterior) for f in faces]
+    solid = []
+    for f in faces:
+        probe = f.representative_point()
+        if sum(1 for sh in shells if sh.contains(probe)) % 2 == 1:
+            solid.append(f)
+    return shapely.union_all(solid) if solid else None
+
+
+def geo_parts(g) -> list:
+    """The parts of a (multi-part or collection) geometry as a flat list."""
+    if g is None or g.is_empty:
+        return []
+    return list(g.geoms) if hasattr(g, "geoms") else [g]
+
+
+def footprint(shape: Shape) -> Polygon | MultiPolygon | None:
+    """The plan projection of a mesh: the union of its non-vertical triangles."""
+    tris = shape.mesh.triangles[:, :, :2]
+    ax, ay = tris[:, 1, 0] - tris[:, 0, 0], tris[:, 1, 1] - tris[:, 0, 1]
+    bx, by = tris[:, 2, 0] - tris[:, 0, 0], tris[:, 2, 1] - tris[:, 0, 1]
+    keep = np.abs(ax * by - ay * bx) > 1e-8
+    if not keep.any():
+        return None
+    polys = shapely.polygons(tris[keep])
+    return shapely.union_all(polys).buffer(0)
+
+
+def door_box(shape: Shape, z: float) -> tuple[tuple[float, float], float, float, tuple[float, float]]:
+    """Centre, long side, short side and long-side direction of a door's plan rectangle.
+
+    Uses the vertices below the head of the door (``z`` is the cut height), so a transom or a
+    canopy far above does not widen it.
+    """
+    v = shape.mesh.vertices
+    xy = v[v[:, 2] <= max(z, shape.zmin + 1e-6) + 1.0][:, :2]
+    if len(xy) < 3:
+        xy = v[:, :2]
+    rect = MultiPoint([tuple(p) for p in xy]).minimum_rotated_rectangle
+    if not isinstance(rect, Polygon):  # all points collinear: a door drawn as a single panel line
+        rect = rect.buffer(0.05, cap_style="flat")
+    c = list(rect.exterior.coords)
+    e1 = np.subtract(c[1], c[0])
+    e2 = np.subtract(c[2], c[1])
+    l1, l2 = float(np.hypot(*e1)), float(np.hypot(*e2))
+    long_v, long_l, short_l = (e1, l1, l2) if l1 >= l2 else (e2, l2, l1)
+    direction = tuple(float(x) for x in long_v / max(long_l, 1e-9))
+    centre = rect.centroid
+    return (float(centre.x), float(centre.y)), long_l, short_l, direction
