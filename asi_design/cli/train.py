@@ -1,0 +1,50 @@
+"""``asi-design train``: retrain the PPO shooter on generated layouts."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from asi_design.policy.train import TrainConfig
+
+    d = TrainConfig()
+    p = sub.add_parser("train", help="train the PPO shooter on generated layouts",
+                       description="Train a PPO shooter (stable-baselines3, the study's Table 1 settings) on "
+                                   "procedurally generated offices. Writes OUT/shooter.pt + shooter.json, "
+                                   "progress.csv, learning_curve.png and checkpoints.")
+    p.add_argument("--steps", type=int, default=d.steps, help=f"environment steps (default {d.steps:,})")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--layouts", type=int, default=d.layouts, help=f"generated training layouts (default {d.layouts})")
+    p.add_argument("--layout-seed", type=int, default=d.layout_seed, help="seed of the first training layout")
+    p.add_argument("--n-envs", type=int, default=d.n_envs)
+    p.add_argument("--preset", default=d.preset)
+    p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
+    p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from asi_design.errors import AsiDesignError
+    from asi_design.policy.train import TrainConfig, train
+
+    if args.steps > 1_000_000_000:
+        raise AsiDesignError(f"--steps {args.steps} is absurd (at most 1e9)")
+    batch = min(2048, args.n_envs * 64)
+    cfg = TrainConfig(steps=args.steps, seed=args.seed, layouts=args.layouts, layout_seed=args.layout_seed,
+                      n_envs=args.n_envs, batch_size=batch, preset=args.preset,
+                      checkpoint_every=args.checkpoint_every)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise AsiDesignError(f"{out}: exists and is not a folder")
+    command = "asi-design " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["train"] else "asi-design train"
+    path = train(cfg, out, resume=args.resume, progress=not args.quiet and sys.stderr.isatty(), command=command)
+    print(f"model: {path}\nlearning curve: {out / 'learning_curve.png'}")
+    return 0

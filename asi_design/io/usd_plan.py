@@ -1,0 +1,44 @@
+"""OpenUSD floor plans (``.usda``, ``.usd``, ``.usdc``): read any stage, write labelled ones.
+
+Conventions (DESIGN.md section 4):
+
+- Roles are ``UsdSemantics.LabelsAPI`` labels in the taxonomy ``asi`` (:data:`ROLES`). Labels
+  inherit down the hierarchy: tag ``/Plan/Walls/Exterior`` once and every mesh below it is an
+  exterior wall. The nearest tagged ancestor wins.
+- Ids and numbers are ``asi:`` attributes on the feature prim or an ancestor: ``asi:id``,
+  ``asi:width``, ``asi:at`` (a stage-space point, used while it lies on the prim's footprint, so
+  moving a box in an editor moves the exit), ``asi:meta`` (JSON), ``asi:capacity``,
+  ``asi:protected``, ``asi:blocks_shooter|occupants|sight``, ``asi:kind``, ``asi:active_after``.
+  Plan-level ones sit on the default prim: ``asi:name``, ``asi:occupants``,
+  ``asi:exterior_thickness``, ``asi:interior_thickness``, ``asi:floor_elevation``,
+  ``asi:elements`` (JSON list of ``{"kind": ..., params}``). Lengths are in stage units, like
+  every other length in the stage, and converted with ``metersPerUnit``. An ``asi:id`` on an
+  Xform makes all gprims below it one feature.
+- Geometry is any gprim with its world transform. Y-up stages are turned z-up by a +90 degree
+  rotation about x, ``(x, y, z)_yup -> (x, -z, y)_zup``, which keeps handedness (a plan seen from
+  above in a Y-up viewer looks the same after conversion). Walls are cut 1.2 m above the storey
+  floor; everything else is its footprint (projection onto the floor).
+- Foreign stages without ``asi`` labels are read through fallbacks, in this order: ``class``
+  taxonomy labels, ``ifc:class`` attributes, legacy ``semantic:*:params:semanticData``
+  attributes, prim names. ``FloorPlan.provenance`` says which rule tagged each prim.
+
+Reading lives in :mod:`._usd_read`, writing in :mod:`._usd_write`; both import pxr, so this
+module is only imported when a USD file is touched.
+"""
+
+from __future__ import annotations
+
+from asi_design.io import Loader
+from asi_design.io._usd_read import CUT_HEIGHT, ROLES, TAXONOMY, read_usd
+from asi_design.io._usd_write import WALL_HEIGHT, write_usd
+
+__all__ = ["LOADER", "read_usd", "write_usd", "ROLES", "TAXONOMY", "CUT_HEIGHT", "WALL_HEIGHT"]
+
+LOADER = Loader(
+    name="usd",
+    suffixes=(".usda", ".usd", ".usdc"),
+    read=read_usd,
+    write=write_usd,
+    description="OpenUSD stage; roles from UsdSemantics labels (taxonomy 'asi') or foreign fallbacks",
+    options=(),
+)

@@ -1,0 +1,362 @@
+"""Training the generalised PPO shooter with stable-baselines3 on procedurally generated offices.
+
+The study's Table 1 maps onto SB3 as DESIGN.md section 7 says: ``n_envs=320, n_steps=64``
+(time horizon 64, buffer 20,480), ``batch_size=2048``, ``n_epochs=3``, learning rate 3e-4
+linear to ~0, clip 0.2 linear to 0.1, entropy 0.01 linear (a callback: SB3 takes only a
+constant), gamma 0.99, lambda 0.95, two hidden layers of 128, observations normalised
+(``VecNormalize``, observations only). Each episode draws one of ``layouts`` generated plans
+(seeds ``layout_seed ..``), so the shooter learns offices, not one office; held-out layouts
+use seeds from :data:`HELD_OUT_SEED` on.
+
+Checkpoints are state dicts and JSON (no pickles), so ``--resume`` is as safe as loading.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from asi_design.errors import AsiDesignError, ModelError
+
+__all__ = ["TrainConfig", "train", "training_worlds", "HELD_OUT_SEED", "versions"]
+
+HELD_OUT_SEED = 1_000_000
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainConfig:
+    """Every knob of a training run; recorded in the model's metadata."""
+
+    steps: int = 5_000_000
+    n_envs: int = 320
+    n_steps: int = 64
+    batch_size: int = 2048
+    n_epochs: int = 3
+    learning_rate: float = 3e-4
+    learning_rate_final: float = 0.0
+    clip_range: float = 0.2
+    clip_range_final: float = 0.1
+    ent_coef: float = 0.01
+    ent_coef_final: float = 0.0
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    hidden: tuple[int, ...] = (128, 128)
+    layouts: int = 160
+    layout_seed: int = 0
+    occupants_range: tuple[int, int] = (30, 120)
+    preset: str = "default"
+    cell: float = 0.25
+    seed: int = 0
+    summary_every: int = 50_000
+    checkpoint_every: int = 500_000
+    keep_checkpoints: int = 100
+    torch_threads: int = 2
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "n_envs", "n_steps", "batch_size", "n_epochs", "layouts", "summary_every", "checkpoint_every"):
+            if int(getattr(self, name)) < 1:
+                raise AsiDesignError(f"train: {name} must be >= 1, got {getattr(self, name)}")
+        if (self.n_envs * self.n_steps) % self.batch_size:
+            raise AsiDesignError(f"train: n_envs * n_steps ({self.n_envs * self.n_steps}) must be a multiple of batch_size ({self.batch_size})")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["hidden"] = list(self.hidden)
+        d["occupants_range"] = list(self.occupants_range)
+        return d
+
+
+def versions() -> dict[str, str]:
+    import numba
+    import stable_baselines3
+    import torch
+
+    from asi_design import __version__
+
+    return {"asi_design": __version__, "python": platform.python_version(), "torch": torch.__version__,
+            "stable_baselines3": stable_baselines3.__version__, "numpy": np.__version__, "numba": numba.__version__}
+
+
+def training_worlds(n: int, *, seed: int = 0, cell: float = 0.25, progress: bool = False):
+    """Rasterised generated layouts ``seed .. seed + n - 1`` as ``(Grid, NavFields)`` pairs."""
+    from tqdm import tqdm
+
+    from asi_design.generate import generate_plan
+    from asi_design.world import build_world
+
+    out = []
+    for s in tqdm(range(seed, seed + n), desc="layouts", unit="plan", disable=not progress, file=sys.stderr, leave=False):
+        out.append(build_world(generate_plan(s), cell=cell))
+    return out
+
+
+def _linear(start: float, end: float):
+    # SB3 schedules take progress_remaining, 1 -> 0.
+    return lambda p: end + (start - end) * p
+
+
+def _make(cfg: TrainConfig, worlds):
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from asi_design.policy.vecenv import ShooterVecEnv
+    from asi_design.sim import SimConfig
+
+    torch.set_num_threads(cfg.torch_threads)
+    sim_cfg = SimConfig.preset(cfg.preset, occupants_range=tuple(cfg.occupants_range))
+    venv = ShooterVecEnv(worlds, n_envs=cfg.n_envs, seed=cfg.seed, config=sim_cfg)
+    venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=cfg.gamma)
+    model = PPO(
+        "MlpPolicy", venv,
+        n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
+        learning_rate=_linear(cfg.learning_rate, cfg.learning_rate_final),
+        clip_range=_linear(cfg.clip_range, cfg.clip_range_final),
+        ent_coef=cfg.ent_coef, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
+        policy_kwargs={"net_arch": {"pi": list(cfg.hidden), "vf": list(cfg.hidden)}},
+        seed=cfg.seed, device="cpu", verbose=0,
+    )
+    return model, venv, sim_cfg
+
+
+class _Callbacks:
+    """Entropy schedule, 50k-step summaries, checkpoints and the progress bar, in one SB3 callback."""
+
+    def __new__(cls, *args, **kwargs):
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        class Impl(BaseCallback):
+            def __init__(self, cfg: TrainConfig, out: Path, total: int, start: int, progress: bool, meta: dict):
+                super().__init__()
+                self.cfg, self.out, self.total, self.meta = cfg, out, total, meta
+                self.next_summary = (start // cfg.summary_every + 1) * cfg.summary_every
+                self.next_ckpt = (start // cfg.checkpoint_every + 1) * cfg.checkpoint_every
+                self.rewards: list[float] = []
+                self.harm: list[float] = []
+                self.t0 = time.time()
+                self.start = start
+                self.bar = None
+                if progress:
+                    from tqdm import tqdm
+
+                    self.bar = tqdm(total=total, initial=start, unit="step", unit_scale=True, file=sys.stderr,
+                                    desc="training", dynamic_ncols=True)
+
+            def _on_rollout_start(self) -> None:
+                c = self.cfg
+                self.model.ent_coef = c.ent_coef_final + (c.ent_coef - c.ent_coef_final) * self.model._current_progress_remaining
+
+            def _on_step(self) -> bool:
+                from asi_design.sim import kernel as K
+
+                infos = self.locals["infos"]
+                dones = self.locals["dones"]
+                if dones.any():
+                    sim = self.training_env.venv.sim
+                    for i in np.flatnonzero(dones):
+                        self.rewards.append(float(infos[i]["episode"]["r"]))
+                        n = int(sim._fin_i[i, K.EI_NOCC])
+                        self.harm.append(int(sim._fin_i[i, K.EI_HARMED]) / n if n else 0.0)
+                t = self.num_timesteps
+                if self.bar is not None:
+                    self.bar.n = min(t, self.total)
+                    self.bar.refresh() if t % (self.cfg.n_envs * 16) == 0 else None
+                if t >= self.next_summary:
+                    self._summary(t)
+                    self.next_summary += self.cfg.summary_every
+                if t >= self.next_ckpt:
+                    _save_checkpoint(self.model, self.out, t, self.cfg, self.meta)
+                    self.next_ckpt += self.cfg.checkpoint_every
+                return True
+
+            def _summary(self, t: int) -> None:
+                row = {
+                    "step": t,
+                    "episodes": len(self.rewards),
+                    "mean_reward": round(float(np.mean(self.rewards)), 4) if self.rewards else None,
+                    "harm_rate": round(float(np.mean(self.harm)), 4) if self.harm else None,
+                    "ent_coef": round(float(self.model.ent_coef), 6),
+                    "learning_rate": float(self.model.lr_schedule(self.model._current_progress_remaining)),
+                    "wall_s": round(time.time() - self.t0, 2),
+                    "steps_per_s": round((t - self.start) / max(1e-9, time.time() - self.t0), 1),
+                }
+                self.rewards, self.harm = [], []
+                path = self.out / "progress.csv"
+                new = not path.exists()
+                with path.open("a", newline="") as fh:
+                    w = csv.DictWriter(fh, fieldnames=list(row))
+                    if new:
+                        w.writeheader()
+                    w.writerow(row)
+                if self.bar is not None:
+                    self.bar.set_postfix(reward=row["mean_reward"], harm=row["harm_rate"], refresh=False)
+
+            def _on_training_end(self) -> None:
+                if self.bar is not None:
+                    self.bar.n = min(self.num_timesteps, self.total)
+                    self.bar.close()
+
+        return Impl(*args, **kwargs)
+
+
+def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str) -> dict[str, Any]:
+    return {
+        "kind": "ppo",
+        "obs_dim": int(sim_cfg.obs_dim),
+        "n_actions": 5,
+        "hidden": list(cfg.hidden),
+        "train_config": cfg.to_dict(),
+        "sim_config": sim_cfg.to_dict(),
+        "steps": int(steps),
+        "seed": cfg.seed,
+        "command": command,
+        "layouts": {"generator": "asi_design.generate", "seeds": [cfg.layout_seed, cfg.layout_seed + cfg.layouts - 1]},
+        "versions": versions(),
+    }
+
+
+def _save_checkpoint(model, out: Path, steps: int, cfg: TrainConfig, meta: dict) -> Path:
+    import torch
+
+    from asi_design.io import atomic_output
+
+    ck = out / "checkpoints"
+    ck.mkdir(parents=True, exist_ok=True)
+    venv = model.get_env()
+    state = {f"policy.{k}": v for k, v in model.policy.state_dict().items()}
+    for k, v in _flatten("optim", model.policy.optimizer.state_dict()).items():
+        state[k] = v
+    path = ck / f"step-{steps:09d}.pt"
+    with atomic_output(path) as tmp:
+        torch.save(state, tmp)
+    info = {**meta, "steps": int(steps), "obs_mean": venv.obs_rms.mean.tolist(), "obs_var": venv.obs_rms.var.tolist(),
+            "obs_count": float(venv.obs_rms.count), "optim": _optim_meta(model.policy.optimizer.state_dict())}
+    with atomic_output(path.with_suffix(".json")) as tmp:
+        tmp.write_text(json.dumps(info, indent=1, sort_keys=True))
+    old = sorted(ck.glob("step-*.pt"))[: -cfg.keep_checkpoints]
+    for p in old:
+        p.unlink(missing_ok=True)
+        p.with_suffix(".json").unlink(missing_ok=True)
+    return path
+
+
+def _flatten(prefix: str, optim_state: dict) -> dict:
+    out = {}
+    for pid, st in optim_state["state"].items():
+        for name, v in st.items():
+            out[f"{prefix}.{pid}.{name}"] = v if hasattr(v, "dtype") else __import__("torch").tensor(v)
+    return out
+
+
+def _optim_meta(optim_state: dict) -> dict:
+    return {"param_groups": [{k: v for k, v in g.items() if k != "params"} | {"params": list(g["params"])}
+                             for g in optim_state["param_groups"]]}
+
+
+def _load_checkpoint(model, path: Path) -> int:
+    import torch
+
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        info = json.loads(path.with_suffix(".json").read_text())
+    except Exception as exc:
+        raise ModelError(f"{path}: unreadable checkpoint ({exc.__class__.__name__}: {str(exc).splitlines()[0][:160]})") from None
+    model.policy.load_state_dict({k[len("policy."):]: v for k, v in state.items() if k.startswith("policy.")})
+    optim = {"state": {}, "param_groups": info["optim"]["param_groups"]}
+    for k, v in state.items():
+        if k.startswith("optim."):
+            _, pid, name = k.split(".", 2)
+            optim["state"].setdefault(int(pid), {})[name] = v
+    model.policy.optimizer.load_state_dict(optim)
+    venv = model.get_env()
+    venv.obs_rms.mean = np.asarray(info["obs_mean"], np.float64)
+    venv.obs_rms.var = np.asarray(info["obs_var"], np.float64)
+    venv.obs_rms.count = float(info["obs_count"])
+    model.num_timesteps = int(info["steps"])
+    return int(info["steps"])
+
+
+def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: bool = True,
+          command: str = "", worlds=None) -> Path:
+    """Train, write ``out/shooter.pt`` + ``shooter.json``, ``progress.csv`` and a learning-curve plot.
+
+    Returns the model path. With ``resume``, continues from the newest checkpoint in ``out``.
+    """
+    from asi_design.policy.model import save_model
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if worlds is None:
+        worlds = training_worlds(cfg.layouts, seed=cfg.layout_seed, cell=cfg.cell, progress=progress)
+    model, venv, sim_cfg = _make(cfg, worlds)
+    start = 0
+    if resume:
+        cks = sorted((out / "checkpoints").glob("step-*.pt"))
+        if cks:
+            start = _load_checkpoint(model, cks[-1])
+            # SB3 only updates this after the first rollout; the entropy schedule reads it before.
+            model._current_progress_remaining = 1.0 - start / cfg.steps
+    elif (out / "progress.csv").exists():
+        (out / "progress.csv").unlink()
+    remaining = max(0, cfg.steps - start)
+    meta = _policy_meta(cfg, sim_cfg, cfg.steps, command)
+    cb = _Callbacks(cfg, out, cfg.steps, start, progress, meta)
+    t0 = time.time()
+    if remaining:
+        # SB3 derives progress_remaining from num_timesteps / _total_timesteps, so a resumed run
+        # continues the schedules where they stopped.
+        model.learn(total_timesteps=remaining, callback=cb, reset_num_timesteps=not resume or start == 0,
+                    progress_bar=False)
+    wall = time.time() - t0
+    steps = int(model.num_timesteps)
+    from asi_design.policy.model import actor_state_from_sb3
+
+    meta = _policy_meta(cfg, sim_cfg, steps, command)
+    meta["train_wall_s"] = round(wall, 1)
+    meta["train_steps_per_s"] = round((steps - start) / wall, 1) if wall > 0 and steps > start else None
+    path = save_model(out / "shooter.pt", policy_state=actor_state_from_sb3(model.policy.state_dict(), list(cfg.hidden)),
+                      obs_mean=venv.obs_rms.mean, obs_var=venv.obs_rms.var, meta=meta,
+                      clip_obs=float(venv.clip_obs), epsilon=float(venv.epsilon))
+    _plot_curve(out)
+    return path
+
+
+def _plot_curve(out: Path) -> Path | None:
+    path = out / "progress.csv"
+    if not path.exists():
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(csv.DictReader(path.open()))
+    if not rows:
+        return None
+    step = [int(r["step"]) for r in rows]
+    rew = [float(r["mean_reward"]) if r["mean_reward"] not in ("", "None") else math.nan for r in rows]
+    harm = [100 * float(r["harm_rate"]) if r["harm_rate"] not in ("", "None") else math.nan for r in rows]
+    fig, ax = plt.subplots(figsize=(7, 3.6), dpi=120)
+    ax.plot(step, rew, color="tab:blue", lw=1.5)
+    ax.set_xlabel("training steps")
+    ax.set_ylabel("mean episode reward", color="tab:blue")
+    ax2 = ax.twinx()
+    ax2.plot(step, harm, color="tab:red", lw=1.2, alpha=0.8)
+    ax2.set_ylabel("harm rate (%)", color="tab:red")
+    ax.set_title("PPO shooter learning curve (generated layouts)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    target = out / "learning_curve.png"
+    fig.savefig(target)
+    plt.close(fig)
+    return target
