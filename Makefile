@@ -16,7 +16,7 @@ install: $(STAMP)
 
 evaluate: $(STAMP)
 	$(BIN)/asi-design validate layouts/office.usda
-	$(BIN)/asi-design render layouts/office.usda -o out/office.png
+	mkdir -p out && $(BIN)/asi-design render layouts/office.usda -o out/office.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -1,0 +1,52 @@
+"""``asi-design render PATH -o plan.png``: draw a floor plan as PNG, SVG or PDF."""
+
+from __future__ import annotations
+
+import argparse
+
+from asi_design.cli._common import add_plan_arguments, load_from_args
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "render", help="draw a floor plan (PNG, SVG or PDF)",
+        description="Draw walls, doors, exits, the main entrance, hiding places, obstacles and the shooter "
+                    "spawn, with scale bar, north arrow and legend. The image appears only when complete.")
+    add_plan_arguments(p)
+    p.add_argument("-o", "--output", required=True, metavar="IMAGE",
+                   help="image to write; the suffix picks the format (.png, .svg, .pdf)")
+    p.add_argument("--dpi", type=int, default=150, help="pixels per inch for PNG (default 150)")
+    p.add_argument("--title", help="title (default: the plan's name)")
+    g = p.add_argument_group("simulation grid")
+    g.add_argument("--grid", nargs="?", const="nearest", choices=("nearest", "distance", "layers"),
+                   help="overlay the rasterised world: catchment areas by nearest goal (default), "
+                        "distance to the nearest goal, or the raster layers")
+    g.add_argument("--cell", type=float, default=0.25, help="grid cell size in metres (default 0.25)")
+    g.add_argument("--blocked", action="append", default=[], metavar="IDS",
+                   help="exit ids to block, comma-separated or repeated")
+    p.set_defaults(func=run)
+
+
+def _overlays(args: argparse.Namespace, plan) -> list:
+    """Layers drawn on top of the plan, each ``f(ax, artists)``; options that add one go here."""
+    overlays = []
+    if getattr(args, "grid", None):
+        from asi_design.raster_view import grid_overlay
+        from asi_design.world import build_world
+
+        blocked = [b.strip() for arg in args.blocked for b in arg.split(",") if b.strip()]
+        grid, nav = build_world(plan, cell=args.cell, blocked_exits=blocked)
+        overlays.append(grid_overlay(grid, nav, field=args.grid))
+    return overlays
+
+
+def run(args: argparse.Namespace) -> int:
+    from asi_design.render import check_image_path, render_plan
+
+    out = check_image_path(args.output)  # before loading: a typo in -o should not cost a parse
+    plan = load_from_args(args)
+    render_plan(plan, out, title=args.title, dpi=args.dpi, overlays=_overlays(args, plan))
+    print(f"wrote {out}")
+    return 0
