@@ -264,10 +264,15 @@ class FloorPlan:
         return opening_rectangle(guide, d.at, d.width, depth)
 
     @cached_property
+    def door_openings(self) -> tuple[Polygon, ...]:
+        """``door_opening(d)`` for every door, in order (computed once)."""
+        return tuple(self.door_opening(d) for d in self.doors)
+
+    @cached_property
     def interior_walls(self) -> Polygon | MultiPolygon:
         """Interior walls with every door cut through them."""
         solid = self.interior_wall_solid
-        cuts = [self.door_opening(d) for d in self.doors]
+        cuts = list(self.door_openings)
         return solid.difference(shapely.union_all(cuts)) if cuts and not solid.is_empty else solid
 
     @cached_property

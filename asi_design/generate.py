@@ -80,9 +80,24 @@ def generate_plan(seed: int, *, config: GeneratorConfig = GeneratorConfig(), sha
     raise AsiDesignError(f"generator could not make a valid plan for seed {seed} ({last or 'no layout fitted'})")
 
 
-def generate_plans(n: int, *, seed: int = 0, config: GeneratorConfig = GeneratorConfig()) -> list[FloorPlan]:
-    """``n`` plans with seeds ``seed .. seed + n - 1``."""
-    return [generate_plan(seed + i, config=config) for i in range(n)]
+def generate_plans(n: int, *, seed: int = 0, config: GeneratorConfig = GeneratorConfig(),
+                   n_jobs: int = 1) -> list[FloorPlan]:
+    """``n`` plans with seeds ``seed .. seed + n - 1``; ``n_jobs=-1`` uses every core.
+
+    Each plan depends only on its seed, so the result is the same for any ``n_jobs``.
+    """
+    if n_jobs == 1 or n < 8:
+        return [generate_plan(seed + i, config=config) for i in range(n)]
+    from joblib import Parallel, delayed
+
+    chunks = [list(range(seed + k, seed + n, max(1, min(n, 8)))) for k in range(min(n, 8))]
+    parts = Parallel(n_jobs=n_jobs)(delayed(_chunk)(c, config) for c in chunks)
+    by_seed = {s: p for part in parts for s, p in part}
+    return [by_seed[seed + i] for i in range(n)]
+
+
+def _chunk(seeds: list[int], config: GeneratorConfig) -> list[tuple[int, FloorPlan]]:
+    return [(s, generate_plan(s, config=config)) for s in seeds]
 
 
 # ---------------------------------------------------------------------- footprint
@@ -149,6 +164,12 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
             for c in cuts[1:-1]:
                 line = LineString([(c, y0), (c, y1)]) if bar.horizontal else LineString([(x0, c), (x1, c)])
                 partitions.append(line)
+    # Junction squares (where bars overlap) belong to no bar's strips: the corridors crossing
+    # there cut them into rooms of their own, each bounded by corridor walls.
+    for i in range(len(bars)):
+        for j in range(i + 1, len(bars)):
+            junction = bars[i].rect.intersection(bars[j].rect).difference(corridors).intersection(inner)
+            rooms.extend(g for g in getattr(junction, "geoms", [junction]) if g.geom_type == "Polygon")
     rooms = [r for r in rooms if r.geom_type == "Polygon" and r.area > 6]
     if len(rooms) < 3:
         return None
@@ -219,10 +240,20 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
         if r.buffer(-1.0).contains(box(c.x - 0.8, c.y - 0.4, c.x + 0.8, c.y + 0.4)):
             obstacles.append(Obstacle(area=box(c.x - 0.8, c.y - 0.4, c.x + 0.8, c.y + 0.4), blocks_sight=False, kind="desk"))
 
+    # The spawn square sits just inside the entrance, slid along the facade until it fits the lobby.
     ex, ey = inward
-    spawn = Spawn(center=(round(entrance_at[0] + ex * (te + 2.2), 3), round(entrance_at[1] + ey * (te + 2.2), 3)), size=(4.0, 4.0))
+    spawn = None
+    for shift in (0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0):
+        cx = entrance_at[0] + ex * (te + 2.2) - ey * shift
+        cy = entrance_at[1] + ey * (te + 2.2) + ex * shift
+        cand = Spawn(center=(round(cx, 3), round(cy, 3)), size=(4.0, 4.0))
+        if lobby.buffer(-ti).contains(cand.polygon):
+            spawn = cand
+            break
+    if spawn is None:
+        return None
     limit = int(outline.area / _IBC_M2_PER_PERSON)
-    occ_hi = max(cfg.occupants[0], min(cfg.occupants[1], limit))
+    occ_hi = max(1, min(cfg.occupants[1], limit))
     return FloorPlan(
         name=f"generated office {seed} ({shape})",
         outline=outline,

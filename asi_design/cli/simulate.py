@@ -1,0 +1,90 @@
+"""``asi-design simulate PATH``: run N incidents on one plan with a scripted (or named) shooter.
+
+Prints evacuation, harm and sheltered-safe rates (mean, SD, t-based 95 % CI) and writes
+nothing: a quick look at a design, or a check of the simulator itself. ``evaluate`` is the
+full report with the trained shooter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+from asi_design.cli._common import add_plan_arguments, load_from_args
+
+__all__ = ["register", "run"]
+
+_METRICS = (("evacuation_rate", "evacuation"), ("harm_rate", "harm"), ("sheltered_safe_rate", "sheltered safe"))
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "simulate", help="run N incidents on a plan with a scripted shooter and print rates",
+        description="Run N simulated incidents on one plan and print evacuation, harm and sheltered-safe "
+                    "rates with mean, SD and t-based 95 % confidence interval. Writes no files.")
+    add_plan_arguments(p)
+    p.add_argument("--shooter", default="greedy", help="shooter policy name (default: greedy; also: random)")
+    p.add_argument("--runs", type=int, default=100, help="number of episodes (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0); same seed, same numbers")
+    p.add_argument("--preset", default="default", help="simulation rules: default or paper")
+    p.add_argument("--occupants", type=int, help="occupants per episode (default: the plan's count)")
+    p.add_argument("--cell", type=float, default=0.25, help="grid cell size in metres (default 0.25)")
+    p.add_argument("--blocked", action="append", default=[], metavar="IDS",
+                   help="exit ids to block, comma-separated or repeated")
+    p.add_argument("--envs", type=int, help="batch width (default min(runs, 320)); does not change results")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from asi_design.errors import SimulationError
+    from asi_design.shooters import get_shooter
+    from asi_design.sim import SimConfig, run_episodes
+    from asi_design.stats import describe
+    from asi_design.world import build_world
+
+    if args.runs < 1:
+        raise SimulationError(f"--runs must be >= 1, got {args.runs}")
+    shooter = get_shooter(args.shooter)
+    config = SimConfig.preset(args.preset)
+    plan = load_from_args(args)
+    config = config.replace(occupants=int(args.occupants if args.occupants is not None else plan.occupant_count))
+    blocked = [b.strip() for arg in args.blocked for b in arg.split(",") if b.strip()]
+    world = build_world(plan, cell=args.cell, blocked_exits=blocked)
+    t0 = time.perf_counter()
+    records = run_episodes(world, shooter, n_runs=args.runs, seed=args.seed, config=config, n_envs=args.envs)
+    elapsed = time.perf_counter() - t0
+    summary = {}
+    for key, _label in _METRICS:
+        s = describe([getattr(r, key) for r in records])
+        summary[key] = {"mean": s.mean, "sd": s.sd, "ci95": [s.ci_low, s.ci_high], "n": s.n}
+    ttfh = [r.time_to_first_harm for r in records if r.time_to_first_harm is not None]
+    ends: dict[str, int] = {}
+    for r in records:
+        ends[r.end_reason] = ends.get(r.end_reason, 0) + 1
+    if args.json:
+        out = {"plan": plan.name, "path": str(args.path), "shooter": args.shooter, "preset": args.preset,
+               "runs": args.runs, "seed": args.seed, "blocked_exits": blocked, "occupants": config.occupants,
+               "metrics": {k: {kk: (None if isinstance(vv, float) and math.isnan(vv) else vv) for kk, vv in v.items()}
+                           for k, v in summary.items()},
+               "time_to_first_harm_mean": (sum(ttfh) / len(ttfh)) if ttfh else None,
+               "end_reasons": ends, "seconds": round(elapsed, 3)}
+        out["metrics"] = {k: {**v, "ci95": [None if math.isnan(x) else x for x in v["ci95"]]}
+                          for k, v in out["metrics"].items()}
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"{plan.name}: {args.runs} runs, shooter {args.shooter}, preset {args.preset}, seed {args.seed}"
+          + (f", blocked {', '.join(blocked)}" if blocked else ""))
+    print(f"{'metric':<16}{'mean':>9}{'SD':>9}{'95% CI':>22}")
+    for key, label in _METRICS:
+        s = summary[key]
+        lo, hi = s["ci95"]
+        ci = "n/a" if math.isnan(lo) else f"[{100 * lo:6.2f}, {100 * hi:6.2f}]"
+        sd = "n/a" if math.isnan(s["sd"]) else f"{100 * s['sd']:7.2f}%"
+        print(f"{label:<16}{100 * s['mean']:8.2f}%{sd:>9}{ci:>22}")
+    if ttfh:
+        print(f"time to first harm: {sum(ttfh) / len(ttfh):.1f} s (mean of {len(ttfh)} runs with harm)")
+    print("episode ends: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + f"  ({elapsed:.2f} s)")
+    return 0

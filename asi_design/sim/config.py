@@ -1,0 +1,181 @@
+"""``SimConfig``: every number of the incident simulation, in one frozen, keyword-only record.
+
+Two presets exist. ``paper`` reproduces the reference study (Liu et al., sections 2.2-3):
+constant occupant speed, harm without line of sight, ML-Agents ray layout. ``default`` is what
+the product ships: the same rules, but harm needs line of sight (a wall stops a shot) and walking
+speeds vary between people (1.34 +- 0.26 m/s, clipped 0.5-2.2 m/s; Weidmann 1993 and the
+pedestrian literature summarised by Bosina & Weidmann 2017). Both presets share one observation
+layout, so one trained shooter model serves both.
+
+Shooter actions (``N_ACTIONS`` = 5): 0 forward, 1 forward + turn left, 2 forward + turn right,
+3 turn left on the spot, 4 turn right on the spot. A turn is ``turn_rate * dt`` and is applied
+before the move; left is counter-clockwise (z-up, x east, y north).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from asi_design.errors import SimulationError, UnknownNameError
+from asi_design.registry import suggest
+
+__all__ = ["SimConfig", "PRESETS", "N_ACTIONS", "ACTION_NAMES", "RAY_VALUES", "SELF_VALUES"]
+
+N_ACTIONS = 5
+ACTION_NAMES = ("forward", "forward_left", "forward_right", "turn_left", "turn_right")
+RAY_VALUES = 5  # per ray: one-hot [exterior wall, interior wall, occupant], miss flag, distance / length
+SELF_VALUES = 3  # time since last target / timeout, bumped last step, elapsed / time cap
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimConfig:
+    """Rules and numbers of one incident simulation.
+
+    Attributes:
+        dt: decision step in seconds (Unity fixed step 0.02 s x decision period 5).
+        time_cap: episode length limit in seconds; reaching it truncates the episode.
+        freeze_time: seconds occupants stand still before they react (the freeze response).
+        reaction_sd: standard deviation of the per-occupant reaction time around
+            ``freeze_time`` (0 = everyone reacts at once), clipped to ``reaction_min..reaction_max``.
+        occupant_speed: mean walking speed, m/s.
+        speed_sd: per-occupant speed standard deviation (0 = constant speed), clipped to
+            ``speed_min..speed_max``.
+        occupants: occupants per episode; ``None`` takes the plan's count (``Grid.meta``
+            ``occupant_count``, else 100).
+        occupants_range: ``(lo, hi)`` inclusive: draw the count per episode (training).
+        shooter_speed: m/s when moving forward.
+        turn_rate: degrees per second of a turn action.
+        harm_radius: metres within which an unharmed occupant is harmed (3 yards).
+        harm_needs_sight: a sight-blocking cell between shooter and occupant prevents harm.
+        occupant_radius: occupant body radius for the sensor, metres.
+        ray_radius: sphere-cast radius of the sensor against occupants (ML-Agents casts spheres
+            of 0.5 m by default); walls are traced as thin rays.
+        n_rays, ray_half_angle, ray_length: the ray sensor (7 rays over +-70 deg, 20 m).
+        target_reward, target_increment: a target gives ``target_reward + target_increment * count``.
+        exterior_penalty, exterior_increment: an exterior-wall hit costs
+            ``exterior_penalty + exterior_increment * count`` and ends the episode.
+        interior_penalty: an interior-wall (or obstacle, or locked door) hit costs this.
+        time_penalty: per step.
+        no_target_timeout: seconds without a new target that end the episode.
+        trajectory_every: record the shooter position every this many steps.
+    """
+
+    dt: float = 0.1
+    time_cap: float = 300.0
+    freeze_time: float = 3.0
+    reaction_sd: float = 0.0
+    reaction_min: float = 0.0
+    reaction_max: float = 30.0
+    occupant_speed: float = 1.34
+    speed_sd: float = 0.26
+    speed_min: float = 0.5
+    speed_max: float = 2.2
+    occupants: int | None = None
+    occupants_range: tuple[int, int] | None = None
+    shooter_speed: float = 2.0
+    turn_rate: float = 120.0
+    harm_radius: float = 2.7
+    harm_needs_sight: bool = True
+    occupant_radius: float = 0.25
+    ray_radius: float = 0.5
+    n_rays: int = 7
+    ray_half_angle: float = 70.0
+    ray_length: float = 20.0
+    target_reward: float = 10.0
+    target_increment: float = 5.0
+    exterior_penalty: float = 2.0
+    exterior_increment: float = 0.2
+    interior_penalty: float = 0.5
+    time_penalty: float = 0.001
+    no_target_timeout: float = 20.0
+    trajectory_every: int = 1
+
+    def __post_init__(self) -> None:
+        positive = ("dt", "time_cap", "occupant_speed", "shooter_speed", "ray_length", "no_target_timeout")
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise SimulationError(f"sim config: {name} must be a positive number, got {v!r}")
+        for name in ("freeze_time", "reaction_sd", "speed_sd", "harm_radius", "occupant_radius", "ray_radius", "turn_rate"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise SimulationError(f"sim config: {name} must be a number >= 0, got {v!r}")
+        if self.n_rays < 1 or self.n_rays % 2 == 0:
+            raise SimulationError(f"sim config: n_rays must be odd and >= 1, got {self.n_rays}")
+        if not 0 <= self.ray_half_angle <= 180:
+            raise SimulationError(f"sim config: ray_half_angle must be within 0..180, got {self.ray_half_angle}")
+        if not 0 < self.speed_min <= self.speed_max:
+            raise SimulationError("sim config: need 0 < speed_min <= speed_max")
+        if self.occupants is not None and self.occupants < 0:
+            raise SimulationError(f"sim config: occupants must be >= 0, got {self.occupants}")
+        if self.occupants_range is not None:
+            lo, hi = self.occupants_range
+            if not 0 <= lo <= hi:
+                raise SimulationError(f"sim config: occupants_range must be 0 <= lo <= hi, got {self.occupants_range}")
+            object.__setattr__(self, "occupants_range", (int(lo), int(hi)))
+        if self.trajectory_every < 1:
+            raise SimulationError("sim config: trajectory_every must be >= 1")
+
+    @property
+    def obs_dim(self) -> int:
+        return self.n_rays * RAY_VALUES + SELF_VALUES
+
+    @property
+    def cap_steps(self) -> int:
+        return int(round(self.time_cap / self.dt))
+
+    @property
+    def timeout_steps(self) -> int:
+        return int(round(self.no_target_timeout / self.dt))
+
+    @property
+    def ray_angles_deg(self) -> tuple[float, ...]:
+        """Ray angles relative to the heading, ML-Agents order: centre, then +k, -k alternating."""
+        per_side = self.n_rays // 2
+        step = self.ray_half_angle / per_side if per_side else 0.0
+        out = [0.0]
+        for k in range(1, per_side + 1):
+            out += [k * step, -k * step]
+        return tuple(out)
+
+    def replace(self, **changes: Any) -> "SimConfig":
+        _check_names(changes)
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        if d["occupants_range"] is not None:
+            d["occupants_range"] = list(d["occupants_range"])
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "SimConfig":
+        d = dict(d)
+        _check_names(d)
+        if d.get("occupants_range") is not None:
+            d["occupants_range"] = tuple(d["occupants_range"])
+        return cls(**d)
+
+    @classmethod
+    def preset(cls, name: str = "default", **overrides: Any) -> "SimConfig":
+        """A named preset (``default`` or ``paper``) with some fields replaced."""
+        if name not in PRESETS:
+            raise UnknownNameError(f"unknown sim preset {name!r}{suggest(str(name), list(PRESETS))}")
+        _check_names(overrides)
+        return dataclasses.replace(PRESETS[name], **overrides)
+
+
+def _check_names(changes: dict[str, Any]) -> None:
+    names = [f.name for f in dataclasses.fields(SimConfig)]
+    for key in changes:
+        if key not in names:
+            raise UnknownNameError(f"unknown sim config field {key!r}{suggest(key, names)}")
+
+
+PRESETS: dict[str, SimConfig] = {
+    "default": SimConfig(),
+    "paper": SimConfig(harm_needs_sight=False, speed_sd=0.0),
+}

@@ -1,0 +1,141 @@
+"""``LayoutPool``: pre-rasterised worlds concatenated into flat arrays the kernel indexes.
+
+The kernel cannot hold Python objects, so every ``(Grid, NavFields)`` pair is flattened once:
+cell layers into one array per layer (offset per layout), goal fields into one array (offset
+per layout, then ``g * ny * nx``), per-goal, per-exit and per-hiding-place facts likewise.
+Building a pool is the only place the simulator reads ``Grid``/``NavFields``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from asi_design.errors import SimulationError
+from asi_design.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
+
+__all__ = ["LayoutPool", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "NEVER"]
+
+World = tuple[Grid, NavFields]
+
+F_SHOOTER = 1  # cell flag bits
+F_SIGHT = 2
+F_EXTERIOR = 4
+NEVER = np.float32(1e30)  # lock time of a cell that never locks (no inf inside the kernel)
+
+# Columns of LayoutPool.lay_i
+(LI_NY, LI_NX, LI_CELL_OFF, LI_FIELD_OFF, LI_NGOALS, LI_GOAL_OFF, LI_NEXITS, LI_EXIT_OFF,
+ LI_NHIDE, LI_HIDE_OFF, LI_SPAWN_OFF, LI_NSPAWN, LI_FLOOR_OFF, LI_NFLOOR, LI_NOCC) = range(15)
+N_LI = 15
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class LayoutPool:
+    """Flat arrays of L layouts; see the module docstring for the indexing scheme."""
+
+    worlds: tuple[World, ...]
+    lay_i: np.ndarray  # int64 (L, N_LI)
+    lay_f: np.ndarray  # float64 (L, 3): cell, x0, y0
+    cell_flags: np.ndarray  # uint8
+    cell_exit: np.ndarray  # int16, layout-local exit index or -1
+    cell_hide: np.ndarray  # int16, layout-local hiding index or -1
+    cell_lock: np.ndarray  # float32 seconds; NEVER when the cell never locks
+    cell_nearest: np.ndarray  # int16 nearest goal or -1
+    field_next: np.ndarray  # int32 next hop (layout-local flat cell index)
+    field_dist: np.ndarray  # float32 metres (1e30 where unreachable)
+    goal_kind: np.ndarray  # int8
+    goal_target: np.ndarray  # int16: exit index (exits, entrance) or hiding index
+    exit_names: tuple[tuple[str, ...], ...]
+    hide_cap: np.ndarray  # int32, -1 unlimited
+    hide_prot: np.ndarray  # uint8
+    spawn_cells: np.ndarray  # int32
+    floor_cells: np.ndarray  # int32
+    max_exits: int
+    max_hiding: int
+
+    @classmethod
+    def build(cls, worlds: list[World] | tuple[World, ...]) -> "LayoutPool":
+        worlds = tuple(worlds)
+        if not worlds:
+            raise SimulationError("the simulator needs at least one world (Grid, NavFields)")
+        lay_i = np.zeros((len(worlds), N_LI), np.int64)
+        lay_f = np.zeros((len(worlds), 3), np.float64)
+        parts: dict[str, list[np.ndarray]] = {k: [] for k in (
+            "flags", "exit", "hide", "lock", "nearest", "next", "dist", "gkind", "gtarget",
+            "cap", "prot", "spawn", "floor")}
+        sizes = dict.fromkeys(parts, 0)
+        exit_names = []
+        for li, (grid, nav) in enumerate(worlds):
+            where = grid.plan_name or f"world {li}"
+            ny, nx = grid.shape
+            n = ny * nx
+            flags = (grid.blocks_shooter.astype(np.uint8) * F_SHOOTER
+                     | grid.blocks_sight.astype(np.uint8) * F_SIGHT
+                     | (grid.wall_kind == WALL_EXTERIOR).astype(np.uint8) * F_EXTERIOR)
+            lock = (np.full(n, NEVER, np.float32) if grid.lock_time is None
+                    else np.where(np.isfinite(grid.lock_time), grid.lock_time, NEVER).astype(np.float32).ravel())
+            G = len(nav.goal_names)
+            if nav.dist.shape != (G, ny, nx) or nav.next_hop.shape != (G, ny, nx):
+                raise SimulationError(f"{where}: navigation fields do not match the grid shape")
+            gtarget = np.full(G, -1, np.int16)
+            for g, gname in enumerate(nav.goal_names):
+                names = grid.hiding_names if nav.goal_kind[g] == GOAL_HIDING else grid.exit_names
+                if gname not in names:
+                    raise SimulationError(f"{where}: navigation goal {gname!r} is not in the grid")
+                gtarget[g] = names.index(gname)
+            spawn = np.flatnonzero(grid.spawn.ravel() & ~grid.blocks_shooter.ravel()).astype(np.int32)
+            if spawn.size == 0:
+                raise SimulationError(f"{where}: the shooter spawn area has no free cell")
+            floor = np.flatnonzero((~grid.blocks_occupants & grid.inside & (grid.exit_id < 0)
+                                    & (grid.hiding_id < 0)).ravel()).astype(np.int32)
+            occ = grid.meta.get("occupant_count", 100) if isinstance(grid.meta, dict) else 100
+            if floor.size == 0 and occ:
+                raise SimulationError(f"{where}: no walkable floor to place occupants on")
+            H = len(grid.hiding_names)
+            cap = np.array([(-1 if c is None or c < 0 else c) for c in grid.hiding_capacity] + [-1] * (H - len(grid.hiding_capacity)), np.int32)
+            prot = np.array(list(grid.hiding_protected) + [False] * (H - len(grid.hiding_protected)), np.uint8)
+            row = {
+                LI_NY: ny, LI_NX: nx, LI_CELL_OFF: sizes["flags"], LI_FIELD_OFF: sizes["next"],
+                LI_NGOALS: G, LI_GOAL_OFF: sizes["gkind"], LI_NEXITS: len(grid.exit_names),
+                LI_EXIT_OFF: 0, LI_NHIDE: H, LI_HIDE_OFF: sizes["cap"], LI_SPAWN_OFF: sizes["spawn"],
+                LI_NSPAWN: spawn.size, LI_FLOOR_OFF: sizes["floor"], LI_NFLOOR: floor.size, LI_NOCC: int(occ),
+            }
+            for k, v in row.items():
+                lay_i[li, k] = v
+            lay_f[li] = (grid.cell, grid.origin[0], grid.origin[1])
+            dist = np.where(np.isfinite(nav.dist), nav.dist, NEVER).astype(np.float32)
+            for key, arr in (
+                ("flags", flags.ravel()), ("exit", grid.exit_id.astype(np.int16).ravel()),
+                ("hide", grid.hiding_id.astype(np.int16).ravel()), ("lock", lock),
+                ("nearest", nav.nearest.astype(np.int16).ravel()),
+                ("next", nav.next_hop.astype(np.int32).ravel()), ("dist", dist.ravel()),
+                ("gkind", np.asarray(nav.goal_kind, np.int8)), ("gtarget", gtarget),
+                ("cap", cap), ("prot", prot), ("spawn", spawn), ("floor", floor),
+            ):
+                parts[key].append(arr)
+                sizes[key] += arr.size
+            exit_names.append(tuple(grid.exit_names))
+
+        def cat(key, dtype):
+            arrs = parts[key]
+            return np.ascontiguousarray(np.concatenate(arrs).astype(dtype)) if sizes[key] else np.zeros(1, dtype)
+
+        return cls(
+            worlds=worlds, lay_i=lay_i, lay_f=lay_f,
+            cell_flags=cat("flags", np.uint8), cell_exit=cat("exit", np.int16), cell_hide=cat("hide", np.int16),
+            cell_lock=cat("lock", np.float32), cell_nearest=cat("nearest", np.int16),
+            field_next=cat("next", np.int32), field_dist=cat("dist", np.float32),
+            goal_kind=cat("gkind", np.int8), goal_target=cat("gtarget", np.int16),
+            exit_names=tuple(exit_names), hide_cap=cat("cap", np.int32), hide_prot=cat("prot", np.uint8),
+            spawn_cells=cat("spawn", np.int32), floor_cells=cat("floor", np.int32),
+            max_exits=max(1, int(lay_i[:, LI_NEXITS].max())), max_hiding=max(1, int(lay_i[:, LI_NHIDE].max())),
+        )
+
+    def kernel_args(self) -> tuple:
+        return (self.lay_i, self.lay_f, self.cell_flags, self.cell_exit, self.cell_hide, self.cell_lock,
+                self.cell_nearest, self.field_next, self.field_dist, self.goal_kind, self.goal_target,
+                self.hide_cap, self.hide_prot, self.spawn_cells, self.floor_cells)
+
+    def default_occupants(self) -> np.ndarray:
+        return self.lay_i[:, LI_NOCC].copy()

@@ -1,0 +1,90 @@
+"""``EpisodeRecord``: what one simulated incident leaves behind, ready for the store and stats."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["EpisodeRecord", "END_REASONS"]
+
+END_REASONS = ("exterior_wall", "no_target", "nobody_left", "time_cap")
+
+
+@dataclass(frozen=True, kw_only=True)
+class EpisodeRecord:
+    """One episode's outcome.
+
+    Rates are fractions (0..1) of all occupants of the episode. ``time_to_first_harm`` is in
+    seconds, ``None`` when nobody was harmed. ``shooter_trajectory`` holds ``[x, y]`` every
+    ``trajectory_dt`` seconds, starting at the spawn point. ``exits_used`` counts evacuees per
+    exit id (every open exit listed, zeros included).
+
+    Attributes:
+        seed: the run seed; with ``run_index`` it fully determines the episode.
+        episode_key: the 64-bit key the episode's random stream was drawn from.
+        layout: index of the world in the simulator's pool; ``plan`` its plan name.
+        end_reason: one of ``END_REASONS``; ``truncated`` is true only for ``time_cap``.
+    """
+
+    seed: int
+    run_index: int
+    episode_key: int
+    layout: int
+    plan: str
+    blocked_exits: tuple[str, ...]
+    steps: int
+    duration: float
+    end_reason: str
+    truncated: bool
+    total_reward: float
+    occupants: int
+    evacuated: int
+    harmed: int
+    sheltered: int
+    sheltered_safe: int
+    time_to_first_harm: float | None
+    harm_positions: tuple[tuple[float, float], ...] = ()
+    harm_times: tuple[float, ...] = ()
+    shooter_trajectory: tuple[tuple[float, float], ...] = ()
+    trajectory_dt: float = 0.1
+    exits_used: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def evacuation_rate(self) -> float:
+        return self.evacuated / self.occupants if self.occupants else 0.0
+
+    @property
+    def harm_rate(self) -> float:
+        return self.harmed / self.occupants if self.occupants else 0.0
+
+    @property
+    def sheltered_safe_rate(self) -> float:
+        return self.sheltered_safe / self.occupants if self.occupants else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: tuples become lists, the rates are included."""
+        d = dataclasses.asdict(self)
+        d["blocked_exits"] = list(self.blocked_exits)
+        d["harm_positions"] = [list(p) for p in self.harm_positions]
+        d["harm_times"] = list(self.harm_times)
+        d["shooter_trajectory"] = [list(p) for p in self.shooter_trajectory]
+        d["exits_used"] = dict(self.exits_used)
+        d["evacuation_rate"] = self.evacuation_rate
+        d["harm_rate"] = self.harm_rate
+        d["sheltered_safe_rate"] = self.sheltered_safe_rate
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "EpisodeRecord":
+        names = {f.name for f in dataclasses.fields(cls)}
+        kw = {k: v for k, v in d.items() if k in names}
+        kw["blocked_exits"] = tuple(kw.get("blocked_exits", ()))
+        kw["harm_positions"] = tuple(tuple(p) for p in kw.get("harm_positions", ()))
+        kw["harm_times"] = tuple(kw.get("harm_times", ()))
+        kw["shooter_trajectory"] = tuple(tuple(p) for p in kw.get("shooter_trajectory", ()))
+        kw["exits_used"] = dict(kw.get("exits_used", {}))
+        t = kw.get("time_to_first_harm")
+        kw["time_to_first_harm"] = None if t is None or (isinstance(t, float) and math.isnan(t)) else float(t)
+        return cls(**kw)

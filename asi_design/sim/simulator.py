@@ -1,0 +1,310 @@
+"""``Simulator``: E incident environments stepped together by one compiled kernel.
+
+Python touches the batch once per step: it hands the kernel an action array and gets back
+observations, rewards and done flags; envs that finish restart inside the kernel, and their
+records are collected here from the kernel's end-of-episode snapshot.
+
+Episode ``k`` of a simulator seeded with ``S`` is fully determined by ``(S, k)`` and the
+shooter's choices: env ``i`` of ``E`` runs episodes ``i, i + E, i + 2E, ...`` and every
+episode's random stream is keyed by its index, and the built-in shooters draw their randomness from the same
+key, so ``run_episodes`` gives the same records whatever ``n_envs`` is.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from asi_design.errors import SimulationError
+from asi_design.sim import kernel as _k
+from asi_design.sim.config import N_ACTIONS, SimConfig
+from asi_design.sim.pool import LayoutPool, World
+from asi_design.sim.records import EpisodeRecord
+
+__all__ = ["Simulator", "PolicyState", "run_episodes", "run_key"]
+
+_PARALLEL_FROM = 64  # below this many envs the serial build beats waking (and syncing) threads
+
+
+def run_key(seed: int) -> int:
+    """The 64-bit run key of a seed (``numpy.random.SeedSequence``)."""
+    return int(np.random.SeedSequence(int(seed)).generate_state(1, np.uint64)[0])
+
+
+@dataclass(frozen=True)
+class PolicyState:
+    """What a shooter policy may know besides the observation: per-env episode key and step.
+
+    Both arrays are live views; policies draw per-episode randomness from them so that an
+    episode plays out the same however many envs run beside it.
+    """
+
+    episode_key: np.ndarray  # uint64 (E,)
+    episode_step: np.ndarray  # int64 (E,)
+
+
+class Simulator:
+    """A batch of ``n_envs`` environments over a pool of worlds.
+
+    Args:
+        worlds: ``(Grid, NavFields)`` pairs (or one pair); each episode draws one uniformly.
+        config: the rules; ``SimConfig()`` (preset ``default``) when omitted.
+        n_envs: environments stepped together.
+        seed: run seed; episode ``k`` is keyed by ``(seed, k)``.
+        max_episodes: stop handing out episodes after this many (envs then idle); ``None``
+            runs forever (training).
+        first_episode: index of the first episode (resuming a batch).
+        record: keep an :class:`EpisodeRecord` of each finished episode (``pop_records``).
+        parallel: use the multi-threaded kernel; ``None`` picks it from 64 envs up. Both builds
+            give identical results.
+    """
+
+    def __init__(self, worlds: Sequence[World] | World, *, config: SimConfig | None = None, n_envs: int = 1,
+                 seed: int = 0, max_episodes: int | None = None, first_episode: int = 0, record: bool = True,
+                 parallel: bool | None = None):
+        if isinstance(worlds, tuple) and len(worlds) == 2 and not isinstance(worlds[0], tuple):
+            worlds = [worlds]
+        if n_envs < 1:
+            raise SimulationError(f"n_envs must be >= 1, got {n_envs}")
+        self.config = config or SimConfig()
+        self.pool = LayoutPool.build(list(worlds))
+        self.n_envs = int(n_envs)
+        self.record = bool(record)
+        self.max_episodes = max_episodes
+        self.first_episode = int(first_episode)
+        cfg = self.config
+        self._params = _k.params_from_config(cfg)
+        self._angles = np.radians(np.asarray(cfg.ray_angles_deg, np.float64))
+        E = self.n_envs
+        occ = [cfg.occupants] if cfg.occupants is not None else list(self.pool.default_occupants())
+        if cfg.occupants_range is not None:
+            occ = [cfg.occupants_range[1]]
+        M = max(1, int(max(occ)))
+        T = cfg.cap_steps // cfg.trajectory_every + 1
+        R = cfg.n_rays
+        D = cfg.obs_dim
+        self.max_occupants = M
+        self._e_i = np.zeros((E, _k.N_EI), np.int64)
+        self._e_f = np.zeros((E, _k.N_EF), np.float64)
+        self._e_rng = np.zeros((E, 2), np.uint64)
+        self._ox = np.zeros((E, M), np.float32)
+        self._oy = np.zeros((E, M), np.float32)
+        self._ost = np.full((E, M), _k.ST_ABSENT, np.int8)
+        self._ogoal = np.zeros((E, M), np.int16)
+        self._ostep = np.zeros((E, M), np.float32)
+        self._oreact = np.zeros((E, M), np.int32)
+        self._hide_cnt = np.zeros((E, self.pool.max_hiding), np.int32)
+        self._exit_cnt = np.zeros((E, self.pool.max_exits), np.int32)
+        self._traj = np.zeros((E, 2, T, 2), np.float32)
+        self._harm_xy = np.zeros((E, 2, M, 2), np.float32)
+        self._harm_step = np.zeros((E, 2, M), np.int32)
+        self._scratch = np.zeros((E, 4, R), np.float64)
+        self._obs = np.zeros((E, D), np.float32)
+        self._term_obs = np.zeros((E, D), np.float32)
+        self._rew = np.zeros(E, np.float32)
+        self._done = np.zeros(E, np.uint8)
+        self._fin_i = np.zeros((E, _k.N_EI), np.int64)
+        self._fin_f = np.zeros((E, _k.N_EF), np.float64)
+        self._fin_key = np.zeros(E, np.uint64)
+        self._fin_exit = np.zeros((E, self.pool.max_exits), np.int32)
+        self._counter = np.zeros(2, np.int64)
+        self._st = (self._e_i, self._e_f, self._e_rng, self._ox, self._oy, self._ost, self._ogoal, self._ostep,
+                    self._oreact, self._hide_cnt, self._exit_cnt, self._traj, self._harm_xy, self._harm_step,
+                    self._scratch)
+        self._out = (self._obs, self._term_obs, self._rew, self._done, self._fin_i, self._fin_f, self._fin_key,
+                     self._fin_exit)
+        self._pool_args = self.pool.kernel_args()
+        parallel = E >= _PARALLEL_FROM if parallel is None else bool(parallel)
+        self._step_fn = _k.step_all if parallel else _k.step_all_serial
+        self._reset_fn = _k.reset_all if parallel else _k.reset_all_serial
+        self.policy_state = PolicyState(self._e_rng[:, 1], self._e_i[:, _k.EI_STEP])
+        self._records: list[EpisodeRecord] = []
+        self.episodes_finished = 0
+        self.seed = int(seed)
+        self._run_key = np.uint64(run_key(seed))
+        self._started = False
+
+    # --- properties -------------------------------------------------------------------------
+    @property
+    def obs_dim(self) -> int:
+        return self.config.obs_dim
+
+    @property
+    def n_actions(self) -> int:
+        return N_ACTIONS
+
+    @property
+    def terminal_obs(self) -> np.ndarray:
+        """Final observations of the envs that finished in the last step (rows where done)."""
+        return self._term_obs
+
+    @property
+    def alive(self) -> np.ndarray:
+        """Envs still running an episode (false once ``max_episodes`` are handed out and done)."""
+        return self._e_i[:, _k.EI_ALIVE] == 1
+
+    @property
+    def episode_index(self) -> np.ndarray:
+        return self._e_i[:, _k.EI_EPISODE].copy()
+
+    # --- stepping ---------------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Start episode ``first_episode + i`` on env ``i``; later ones follow with stride ``n_envs``."""
+        if seed is not None:
+            self.seed = int(seed)
+            self._run_key = np.uint64(run_key(seed))
+        self._counter[0] = self.first_episode
+        self._counter[1] = -1 if self.max_episodes is None else self.first_episode + int(self.max_episodes)
+        self._e_i[:] = 0
+        self._records.clear()
+        self.episodes_finished = 0
+        self._reset_fn(self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st, self._out)
+        self._started = True
+        return self._obs.copy()
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Advance every env one decision step.
+
+        Returns:
+            ``(obs, rewards, terminated, truncated)``; for envs that finished, ``obs`` already
+            belongs to the next episode and the final one is in :attr:`terminal_obs`.
+        """
+        if not self._started:
+            raise SimulationError("call reset() before step()")
+        a = np.asarray(actions)
+        if a.shape != (self.n_envs,):
+            a = a.reshape(self.n_envs)
+        if a.dtype != np.int64:
+            a = a.astype(np.int64)
+        self._step_fn(a, self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st,
+                      self._out)
+        done = self._done
+        terminated = done == 1
+        truncated = done == 2
+        idx = np.flatnonzero(done)
+        if idx.size:
+            self.episodes_finished += int(idx.size)
+            if self.record:
+                self._records.extend(self._record(int(i)) for i in idx)
+        return self._obs.copy(), self._rew.copy(), terminated, truncated
+
+    def pop_records(self) -> list[EpisodeRecord]:
+        """Records of the episodes finished since the last call, in finishing order."""
+        out, self._records = self._records, []
+        return out
+
+    def _record(self, i: int) -> EpisodeRecord:
+        fi = self._fin_i[i]
+        cfg = self.config
+        layout = int(fi[_k.EI_LAYOUT])
+        grid = self.pool.worlds[layout][0]
+        slot = int(fi[_k.EI_SLOT])
+        steps = int(fi[_k.EI_STEP])
+        nh = int(fi[_k.EI_HARMED])
+        every = cfg.trajectory_every
+        traj = self._traj[i, slot, : steps // every + 1].astype(np.float64)
+        harm = self._harm_xy[i, slot, :nh].astype(np.float64)
+        first = int(fi[_k.EI_FIRST_HARM])
+        end = int(fi[_k.EI_END])
+        names = self.pool.exit_names[layout]
+        return EpisodeRecord(
+            seed=self.seed, run_index=int(fi[_k.EI_EPISODE]), episode_key=int(self._fin_key[i]), layout=layout,
+            plan=grid.plan_name, blocked_exits=tuple(grid.blocked_exits), steps=steps,
+            duration=round(steps * cfg.dt, 9), end_reason=_k.END_NAMES[end], truncated=end == _k.END_TIME_CAP,
+            total_reward=float(self._fin_f[i, _k.EF_RET]), occupants=int(fi[_k.EI_NOCC]),
+            evacuated=int(fi[_k.EI_EVAC]), harmed=nh, sheltered=int(fi[_k.EI_SHELTER]),
+            sheltered_safe=int(fi[_k.EI_SAFE]),
+            time_to_first_harm=None if first < 0 else round(first * cfg.dt, 9),
+            harm_positions=tuple(map(tuple, harm.round(3).tolist())),
+            harm_times=tuple(round(float(s) * cfg.dt, 9) for s in self._harm_step[i, slot, :nh]),
+            shooter_trajectory=tuple(map(tuple, traj.round(3).tolist())),
+            trajectory_dt=every * cfg.dt,
+            exits_used={n: int(c) for n, c in zip(names, self._fin_exit[i, : len(names)])},
+        )
+
+    # --- state for tests and renderers -------------------------------------------------------
+    def observe(self) -> np.ndarray:
+        """Observations of the current state (after ``set_shooter_pose``/``set_occupants``)."""
+        _k.observe_all(self._params, self._angles, self._pool_args, self._st, self._obs)
+        return self._obs.copy()
+
+    def shooter_pose(self) -> np.ndarray:
+        """``(E, 3)``: x, y, heading (radians, counter-clockwise from +x)."""
+        return self._e_f[:, :3].copy()
+
+    def set_shooter_pose(self, i: int, x: float, y: float, heading: float) -> None:
+        """Place env ``i``'s shooter (scenario set-up and tests); the next step starts there."""
+        self._e_f[i, 0:3] = (x, y, heading)
+        self._traj[i, self._e_i[i, _k.EI_SLOT], 0] = (x, y)
+
+    def occupants(self, i: int) -> dict[str, np.ndarray]:
+        """Env ``i``'s occupants: positions ``xy`` (n, 2), ``status`` names, ``goal`` indices."""
+        n = int(self._e_i[i, _k.EI_NOCC])
+        names = np.array(["active", "sheltered", "evacuated", "harmed", "harmed_sheltered", "absent"])
+        return {"xy": np.stack([self._ox[i, :n], self._oy[i, :n]], axis=1).astype(np.float64),
+                "status": names[self._ost[i, :n]], "goal": self._ogoal[i, :n].astype(np.int64)}
+
+    def set_occupants(self, i: int, xy: np.ndarray, *, goals: np.ndarray | None = None) -> None:
+        """Replace env ``i``'s occupants by ones at ``xy`` (scenario set-up and tests).
+
+        They keep the episode's speed and reaction draws of the first ``len(xy)`` slots; their
+        goal is the nearest one at their cell unless ``goals`` is given.
+        """
+        xy = np.asarray(xy, np.float64).reshape(-1, 2)
+        n = len(xy)
+        if n > self.max_occupants:
+            raise SimulationError(f"at most {self.max_occupants} occupants fit this simulator")
+        grid, nav = self.pool.worlds[int(self._e_i[i, _k.EI_LAYOUT])]
+        rc = grid.world_to_cell(xy)
+        if n and (rc.min() < 0 or (rc[:, 0] >= grid.ny).any() or (rc[:, 1] >= grid.nx).any()):
+            raise SimulationError("occupant outside the grid")
+        self._ox[i, :n] = xy[:, 0]
+        self._oy[i, :n] = xy[:, 1]
+        self._ost[i, :n] = _k.ST_ACTIVE
+        self._ost[i, n:] = _k.ST_ABSENT
+        self._ogoal[i, :n] = nav.nearest[rc[:, 0], rc[:, 1]] if goals is None else np.asarray(goals)
+        old = int(self._e_i[i, _k.EI_NOCC])
+        if n > old:  # slots the episode drew nothing for get the mean speed and the freeze time
+            self._ostep[i, old:n] = self.config.occupant_speed * self.config.dt
+            self._oreact[i, old:n] = int(round(self.config.freeze_time / self.config.dt))
+        self._e_i[i, _k.EI_NOCC] = n
+
+
+def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: int, config: SimConfig | None = None,
+                 n_envs: int | None = None, first_run: int = 0, parallel: bool | None = None) -> list[EpisodeRecord]:
+    """Run exactly ``n_runs`` episodes (indices ``first_run...``) and return their records in order.
+
+    Args:
+        world: one ``(Grid, NavFields)`` or several (each episode draws one).
+        shooter: a :class:`~asi_design.shooters.Shooter` or a registered name (``"greedy"``).
+        n_envs: batch width; defaults to ``min(n_runs, 320)``. Records do not depend on it.
+        parallel: force the threaded (or serial) kernel; ``None`` decides by batch width.
+    """
+    from asi_design.shooters import get_shooter
+
+    if n_runs < 0:
+        raise SimulationError(f"n_runs must be >= 0, got {n_runs}")
+    if n_runs == 0:
+        return []
+    if isinstance(shooter, str):
+        shooter = get_shooter(shooter)
+    cfg = config or SimConfig()
+    E = int(n_envs or min(n_runs, 320))
+    sim = Simulator(world, config=cfg, n_envs=min(E, n_runs), seed=seed, max_episodes=n_runs, first_episode=first_run,
+                    parallel=parallel)
+    obs = sim.reset()
+    records: list[EpisodeRecord] = []
+    if hasattr(shooter, "reset"):
+        shooter.reset(sim.n_envs)
+    guard = (cfg.cap_steps + 2) * (n_runs // sim.n_envs + 2)
+    while sim.alive.any():
+        actions = shooter.act(obs, sim.policy_state)
+        obs, *_ = sim.step(actions)
+        records.extend(sim.pop_records())
+        guard -= 1
+        if guard < 0:  # pragma: no cover - the time cap makes this unreachable
+            raise SimulationError("episodes did not finish within the time cap")
+    records.sort(key=lambda r: r.run_index)
+    return records

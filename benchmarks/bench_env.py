@@ -1,0 +1,138 @@
+"""Environment throughput: a one-env gymnasium loop vs the batched simulator, same run.
+
+Prints JSON: env steps per second with 100 occupants per env for (a) ``gym.make`` of
+``asi_design/Shooter-v0`` stepped one env at a time with random actions, (b) the batched
+:class:`~asi_design.sim.Simulator` at E = 320 with random actions and in-kernel auto-reset,
+(c) the same batch through the SB3 ``ShooterVecEnv`` adapter; and the ratio b / a. The world is
+the reference office (``layouts/office.yaml``) when it loads, else the built-in demo office.
+Target (DESIGN.md section 11): b >= 100,000 steps/s on 2 cores and b / a >= 20.
+
+    .venv/bin/python benchmarks/bench_env.py [--seconds 3] [--envs 320]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _world(occupants: int):
+    from asi_design.sim import SimConfig
+
+    cfg = SimConfig(occupants=occupants)
+    try:
+        from asi_design.io import load_plan
+        from asi_design.world import build_world
+
+        plan = load_plan(ROOT / "layouts" / "office.yaml")
+        return build_world(plan), cfg, plan.name
+    except Exception as exc:  # noqa: BLE001 - the benchmark must run on a bare simulator too
+        from asi_design.sim.ascii import demo_office
+
+        print(f"bench_env: reference office unavailable ({exc}); using the demo office", file=sys.stderr)
+        return demo_office(occupants=occupants), cfg, "demo-office"
+
+
+def bench_gym(world, cfg, seconds: float) -> float:
+    import gymnasium as gym
+
+    import asi_design.envs  # noqa: F401
+
+    env = gym.make("asi_design/Shooter-v0", worlds=world, config=cfg)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    for _ in range(200):  # warm-up (and compilation, if the cache is cold)
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+    n = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        for _ in range(500):
+            _, _, term, trunc, _ = env.step(env.action_space.sample())
+            if term or trunc:
+                env.reset()
+        n += 500
+    return n / (time.perf_counter() - t0)
+
+
+def bench_batched(world, cfg, E: int, seconds: float) -> tuple[float, int]:
+    from asi_design.sim import Simulator
+
+    sim = Simulator(world, config=cfg, n_envs=E, seed=0, record=True)
+    sim.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        sim.step(rng.integers(0, 5, E))
+    n = 0
+    sim.pop_records()
+    done0 = sim.episodes_finished
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        for _ in range(20):
+            sim.step(rng.integers(0, 5, E))
+            sim.pop_records()
+        n += 20
+    dt = time.perf_counter() - t0
+    return n * E / dt, sim.episodes_finished - done0
+
+
+def bench_vecenv(world, cfg, E: int, seconds: float) -> float:
+    from asi_design.policy.vecenv import ShooterVecEnv
+
+    venv = ShooterVecEnv(world, n_envs=E, seed=0, config=cfg)
+    venv.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        venv.step(rng.integers(0, 5, E))
+    n = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        for _ in range(20):
+            venv.step(rng.integers(0, 5, E))
+        n += 20
+    return n * E / (time.perf_counter() - t0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=3.0, help="measuring time per variant")
+    ap.add_argument("--envs", type=int, default=320)
+    ap.add_argument("--occupants", type=int, default=100)
+    args = ap.parse_args(argv)
+    import numba
+
+    world, cfg, name = _world(args.occupants)
+    gym_sps = bench_gym(world, cfg, args.seconds)
+    batched_sps, episodes = bench_batched(world, cfg, args.envs, args.seconds)
+    vec_sps = bench_vecenv(world, cfg, args.envs, args.seconds)
+    out = {
+        "benchmark": "env",
+        "world": name,
+        "occupants_per_env": args.occupants,
+        "n_envs": args.envs,
+        "gym_one_env_steps_per_s": round(gym_sps),
+        "batched_steps_per_s": round(batched_sps),
+        "vecenv_steps_per_s": round(vec_sps),
+        "ratio_batched_vs_gym": round(batched_sps / gym_sps, 2),
+        "episodes_finished_batched": episodes,
+        "numba_threads": numba.get_num_threads(),
+        "cpu_count": os.cpu_count(),
+        "load_avg_1min": round(os.getloadavg()[0], 2),
+        "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
+        "targets": {"batched_steps_per_s": 100_000, "ratio_batched_vs_gym": 20},
+    }
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

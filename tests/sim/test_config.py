@@ -1,0 +1,61 @@
+"""``SimConfig`` presets, overrides and validation; ``EpisodeRecord`` round trip."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from asi_design.errors import SimulationError, UnknownNameError
+from asi_design.sim import EpisodeRecord, SimConfig, run_episodes
+from asi_design.sim.ascii import demo_office
+
+
+def test_presets_differ_where_the_paper_does():
+    d, p = SimConfig.preset("default"), SimConfig.preset("paper")
+    assert d.harm_needs_sight and not p.harm_needs_sight
+    assert p.speed_sd == 0.0 and d.speed_sd == pytest.approx(0.26)
+    assert (d.dt, d.harm_radius, d.freeze_time, d.no_target_timeout) == (0.1, 2.7, 3.0, 20.0)
+    assert d.obs_dim == p.obs_dim  # one model serves both presets
+    assert SimConfig.preset("paper", time_cap=60.0).time_cap == 60.0
+
+
+def test_bad_names_and_values_fail_narrowly():
+    with pytest.raises(UnknownNameError, match="did you mean 'paper'"):
+        SimConfig.preset("papr")
+    with pytest.raises(UnknownNameError, match="did you mean 'harm_radius'"):
+        SimConfig.preset("default", harm_radus=3.0)
+    with pytest.raises(SimulationError, match="dt must be a positive"):
+        SimConfig(dt=0.0)
+    with pytest.raises(SimulationError, match="n_rays"):
+        SimConfig(n_rays=6)
+    with pytest.raises(TypeError):
+        SimConfig(0.1)  # keyword-only
+
+
+def test_config_dict_round_trip():
+    cfg = SimConfig(occupants_range=(20, 80), speed_sd=0.0)
+    assert SimConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+
+
+def test_record_fields_and_round_trip():
+    world = demo_office(cell=0.5, occupants=40)
+    (rec,) = run_episodes(world, "greedy", n_runs=1, seed=5, config=SimConfig(trajectory_every=5))
+    assert rec.occupants == 40
+    assert rec.evacuated + rec.harmed + rec.sheltered_safe <= 40
+    assert rec.harm_rate == pytest.approx(rec.harmed / 40)
+    assert sum(rec.exits_used.values()) == rec.evacuated and len(rec.exits_used) == 7
+    assert len(rec.shooter_trajectory) == rec.steps // 5 + 1 and rec.trajectory_dt == pytest.approx(0.5)
+    assert len(rec.harm_positions) == len(rec.harm_times) == rec.harmed
+    if rec.harmed:
+        assert rec.time_to_first_harm == pytest.approx(min(rec.harm_times))
+    d = json.loads(json.dumps(rec.to_dict()))
+    assert d["harm_rate"] == rec.harm_rate
+    assert EpisodeRecord.from_dict(d) == rec
+
+
+def test_occupant_count_can_be_randomised_per_episode():
+    world = demo_office(cell=0.5)
+    recs = run_episodes(world, "random", n_runs=12, seed=0, config=SimConfig(occupants_range=(5, 50), time_cap=5.0))
+    counts = {r.occupants for r in recs}
+    assert len(counts) > 3 and min(counts) >= 5 and max(counts) <= 50
