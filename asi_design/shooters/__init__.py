@@ -69,3 +69,13 @@ register_shooter("random", RandomShooter)
 register_shooter("greedy", GreedyShooter)
 
 __all__ += ["RandomShooter", "GreedyShooter"]
+
+
+def _ppo(**options: Any) -> Shooter:
+    # torch and the model load only when someone asks for the PPO shooter.
+    from asi_design.policy.ppo import PPOShooter
+
+    return PPOShooter(**options)
+
+
+register_shooter("ppo", _ppo)

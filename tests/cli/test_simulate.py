@@ -1,0 +1,28 @@
+"""``asi-design simulate``: rates with SD and CI, JSON, reproducibility, one-line errors."""
+
+from __future__ import annotations
+
+import json
+
+
+def test_simulate_prints_rates_and_is_reproducible(run_cli, small_yaml, tmp_path):
+    res = run_cli("simulate", small_yaml, "--runs", "12", "--seed", "4", "--json")
+    assert res.code == 0, res.err
+    out = json.loads(res.out)
+    assert out["runs"] == 12 and out["occupants"] == 10
+    for key in ("evacuation_rate", "harm_rate", "sheltered_safe_rate"):
+        m = out["metrics"][key]
+        assert 0 <= m["mean"] <= 1 and m["n"] == 12
+        assert m["ci95"][0] <= m["mean"] <= m["ci95"][1]
+    again = json.loads(run_cli("simulate", small_yaml, "--runs", "12", "--seed", "4", "--json", "--envs", "5").out)
+    assert again["metrics"] == out["metrics"]
+    table = run_cli("simulate", small_yaml, "--runs", "5", "--shooter", "random", "--preset", "paper")
+    assert table.code == 0 and "evacuation" in table.out and "95% CI" in table.out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["small.yaml"]  # writes nothing
+
+
+def test_simulate_errors_are_one_line(run_cli, small_yaml):
+    res = run_cli("simulate", small_yaml, "--shooter", "greedyy", "--runs", "2")
+    assert res.code == 2 and len(res.err_lines) == 1 and "did you mean 'greedy'" in res.err
+    res = run_cli("simulate", small_yaml, "--blocked", "exit-9", "--runs", "2")
+    assert res.code != 0 and len(res.err_lines) == 1 and "exit-9" in res.err
