@@ -1,0 +1,46 @@
+"""``asi-design batch FILE.yaml``: many variants from one batch file, with the study's statistics."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from asi_design.cli._batch_options import add_run_arguments, execute, say
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "batch", help="simulate the variants a batch file lists and compare them",
+        description="Read a batch file (asi_batch: 1; a base plan, variants with blocked exits, added design "
+                    "elements, sim overrides, shooters and sweeps), simulate every variant and compare them as "
+                    "`compare` does. Default report folder: reports/<file>/. See docs/usage.md for the format.")
+    p.add_argument("file", metavar="FILE.yaml", help="the batch file")
+    add_run_arguments(p, sim=False)
+    p.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
+                   help="shooter for variants whose file names none (default: ppo)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from asi_design.batch import DEFAULT_BLOCK, batch_from_file
+    from asi_design.cli.compare import print_comparison
+    from asi_design.report import comparison_report, evaluate_report
+
+    batch = batch_from_file(args.file, shooter=args.shooter, runs=args.runs, seed=args.seed,
+                            block=args.block or DEFAULT_BLOCK)
+    out = Path(args.out or Path("reports") / Path(args.file).stem)
+    store, stats, seconds = execute(batch, out, args)
+    try:
+        if len(batch.variants) == 1:
+            from asi_design.cli.evaluate import print_summary
+
+            print_summary(batch, evaluate_report(batch, store, out))
+        else:
+            print_comparison(batch, store, comparison_report(batch, store, out))
+    finally:
+        store.close()
+    print(f"report: {out / 'report.html'}")
+    say(args, f"{stats.new_runs} new runs in {seconds:.1f} s")
+    return 0

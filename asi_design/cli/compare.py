@@ -1,0 +1,67 @@
+"""``asi-design compare A B ...``: designs side by side, with the study's statistics."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from asi_design.cli._batch_options import add_run_arguments, execute, say
+
+__all__ = ["register", "run", "print_comparison"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "compare", help="simulate several designs and test whether they differ",
+        description="Simulate each plan N times with the same settings and compare them: one-way ANOVA (F, p, "
+                    "partial eta squared, d = 2f), Tukey HSD, a table sorted by evacuation rate and figures of the "
+                    "means with 95 %% CI. Default report folder: reports/compare-<A>-<B>.../")
+    p.add_argument("paths", nargs="+", metavar="PLAN", help="two or more floor plans (.yaml, .usda, .ifc)")
+    add_run_arguments(p)
+    p.set_defaults(func=run)
+
+
+def _names(paths: list[str]) -> list[str]:
+    stems = [Path(p).stem for p in paths]
+    if len(set(stems)) == len(stems):
+        return stems
+    return [str(Path(p).with_suffix("")) for p in paths]
+
+
+def run(args: argparse.Namespace) -> int:
+    from asi_design.batch import DEFAULT_BLOCK, Batch, check_shooter, make_variant
+    from asi_design.errors import AsiDesignError
+    from asi_design.io import load_plan
+    from asi_design.report import comparison_report
+
+    if len(args.paths) < 2:
+        raise AsiDesignError("compare needs at least two plans (use evaluate for one)")
+    shooter_id = check_shooter(args.shooter)
+    names = _names(args.paths)
+    variants = tuple(make_variant(load_plan(p), name=n, preset=args.preset, shooter=args.shooter,
+                                  shooter_id=shooter_id, cell=args.cell) for p, n in zip(args.paths, names))
+    batch = Batch(kind="compare", name=" vs ".join(names), variants=variants, runs=args.runs or 100,
+                  seed=0 if args.seed is None else args.seed, block=args.block or DEFAULT_BLOCK)
+    out = Path(args.out or Path("reports") / ("compare-" + "-".join(Path(n).name for n in names))[:120])
+    store, stats, seconds = execute(batch, out, args)
+    try:
+        comparison = comparison_report(batch, store, out)
+        print_comparison(batch, store, comparison)
+    finally:
+        store.close()
+    print(f"report: {out / 'report.html'}")
+    say(args, f"{stats.new_runs} new runs in {seconds:.1f} s")
+    return 0
+
+
+def print_comparison(batch, store, comparison: dict) -> None:
+    """Terminal: the sorted table and the ANOVA lines."""
+    from asi_design.report import RATES, load_runs, summary_table, text_table
+
+    headers, rows = summary_table(load_runs(batch, store), sort=True)
+    print(f"{batch.name}: {batch.runs} runs per variant, seed {batch.seed}")
+    print(text_table(headers, rows))
+    for m in ("evacuation_rate", "harm_rate"):
+        c = comparison[m]
+        sig = sum(t["reject"] for t in c.get("tukey", []))
+        print(f"{RATES[m]}: {c['text']}; Tukey HSD: {sig} of {len(c.get('tukey', []))} pairs differ")

@@ -1,0 +1,74 @@
+"""``asi-design study exits PATH --blocked 0-2``: the reference paper's exits case study on any plan."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from asi_design.cli._batch_options import add_run_arguments, execute, say
+from asi_design.cli._common import add_plan_arguments, load_from_args
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "study", help="case studies (exits: block every combination of exits)",
+        description="Reproduce the reference study's case study on a plan.")
+    sub = p.add_subparsers(dest="study", metavar="STUDY", required=True)
+    e = sub.add_parser(
+        "exits", help="every configuration with 0, 1, 2, ... exits blocked",
+        description="Simulate every configuration with the given numbers of exits blocked (never the main "
+                    "entrance: 1 + 6 + 15 = 22 for 0-2 of six exits), then analyse them as the study did: ANOVA "
+                    "by number of available exits, ANOVA by configuration within each number, per-exit "
+                    "importance, Table-2-like tables and Figures 4-6. Default folder: reports/<plan>-exits/.")
+    add_plan_arguments(e)
+    e.add_argument("--blocked", default="0-2", metavar="COUNTS",
+                   help="how many exits to block: a range or list, e.g. 0-2 or 0,2 (default 0-2)")
+    add_run_arguments(e)
+    e.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from asi_design.batch import DEFAULT_BLOCK, check_shooter
+    from asi_design.elements import apply_elements
+    from asi_design.study import exit_study, parse_counts, study_report
+
+    plan = apply_elements(load_from_args(args))
+    counts = parse_counts(args.blocked, len(plan.exit_ids))
+    shooter_id = check_shooter(args.shooter)
+    batch = exit_study(plan, counts=counts, runs=args.runs or 100, seed=0 if args.seed is None else args.seed,
+                       preset=args.preset, shooter=args.shooter, shooter_id=shooter_id, cell=args.cell,
+                       block=args.block or DEFAULT_BLOCK)
+    out = Path(args.out or Path("reports") / f"{Path(args.path).stem}-exits")
+    say(args, f"{len(batch.variants)} exit configurations x {batch.runs} runs")
+    store, stats, seconds = execute(batch, out, args)
+    try:
+        res = study_report(batch, store, out)
+    finally:
+        store.close()
+    print_study(batch, res)
+    print(f"report: {out / 'report.html'}")
+    say(args, f"{stats.new_runs} new runs in {seconds:.1f} s")
+    return 0
+
+
+def print_study(batch, res: dict) -> None:
+    from asi_design.report import RATES, fmt_pm, text_table
+
+    print(f"{batch.name}: {len(batch.variants)} configurations x {batch.runs} runs, seed {batch.seed}")
+    bc = res["by_count"]
+    print(text_table(["scenario", "runs", "evacuation %", "harm %"],
+                     [[g["label"], str(g["evacuation_rate"]["n"]), fmt_pm(g["evacuation_rate"]), fmt_pm(g["harm_rate"])]
+                      for g in bc["groups"]]))
+    if bc["anova"]:
+        for m in ("evacuation_rate", "harm_rate"):
+            print(f"  by number of exits, {RATES[m]}: {bc['anova'][m]['text']}")
+    for k, lev in res["by_configuration"].items():
+        if lev["anova"]:
+            for m in ("evacuation_rate", "harm_rate"):
+                print(f"  {lev['label']}{' (with full access)' if lev['includes_full_access'] else ''}, "
+                      f"{RATES[m]}: {lev['anova'][m]['text']}")
+    if res["exit_importance"]:
+        print("exit importance (evacuation drop when blocked alone, points): "
+              + ", ".join(f"{r['exit']} {r['evacuation_drop'][0]:+.1f}" for r in res["exit_importance"]))

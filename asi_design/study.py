@@ -1,0 +1,277 @@
+"""The exits case study of the reference paper, for any plan: block 0, 1, 2, ... exits and compare.
+
+Liu et al. (sections 3-4) simulate their office with the entrance and all six exits open, with
+each exit blocked in turn (6 configurations) and with every pair blocked (15), 100 runs each,
+and analyse the runs on two levels with one-way ANOVAs:
+
+1. **by number of exits**: full access vs five vs four available exits, runs pooled within each
+   count (their F(2, 2197) for harm and evacuation, Figure 5);
+2. **by configuration within a count**: the full-access case with the six one-exit closures
+   (F(6, 693), Figure 6), and the fifteen two-exit closures among themselves (F(14, 1485),
+   Table 2). We follow that grouping: the one-blocked level includes full access, deeper
+   levels compare only their own configurations.
+
+Per-exit importance is the drop in evacuation (and rise in harm) when that exit alone is
+blocked, against full access, with a Welch 95 % CI; it names the exits that matter most, the
+paper's "exits 1, 2 and 5" finding. The main entrance is never blocked.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import stats as _sps
+
+from asi_design import stats as st
+from asi_design.batch import DEFAULT_BLOCK, Batch, make_variant
+from asi_design.errors import AsiDesignError
+from asi_design.floorplan import FloorPlan
+from asi_design.report import RATES, VariantRuns, compare, fmt_pm, load_runs, write_results
+
+__all__ = [
+    "StudyError",
+    "parse_counts",
+    "exit_configurations",
+    "config_name",
+    "config_label",
+    "exit_study",
+    "analyse",
+    "study_report",
+    "mean_difference",
+]
+
+_METRICS = ("evacuation_rate", "harm_rate")
+
+
+class StudyError(AsiDesignError):
+    """A study cannot be set up as asked (a count of blocked exits the plan does not allow)."""
+
+    exit_code = 2
+
+
+def parse_counts(text: str, n_exits: int) -> list[int]:
+    """``"0-2"`` -> ``[0, 1, 2]``; ``"1,3"`` -> ``[1, 3]``; each within ``0..n_exits``."""
+    out: set[int] = set()
+    try:
+        for part in str(text).split(","):
+            part = part.strip()
+            if "-" in part:
+                lo, hi = (int(x) for x in part.split("-", 1))
+                out.update(range(lo, hi + 1))
+            elif part:
+                out.add(int(part))
+    except ValueError:
+        raise StudyError(f"--blocked: expected counts like 0-2 or 0,1,2, got {text!r}") from None
+    if not out:
+        raise StudyError(f"--blocked: expected counts like 0-2 or 0,1,2, got {text!r}")
+    bad = sorted(k for k in out if not 0 <= k <= n_exits)
+    if bad:
+        raise StudyError(f"--blocked: the plan has {n_exits} exits besides the main entrance; "
+                         f"cannot block {', '.join(map(str, bad))}")
+    return sorted(out)
+
+
+def exit_configurations(plan: FloorPlan, counts: Sequence[int]) -> list[tuple[str, ...]]:
+    """Every set of blocked exits with a size in ``counts``, by size, then in the plan's exit order."""
+    ids = list(plan.exit_ids)
+    return [combo for k in sorted(set(counts)) for combo in itertools.combinations(ids, k)]
+
+
+def config_name(blocked: Sequence[str]) -> str:
+    """The variant name: ``full access``, ``no exit-1``, ``no exit-1, exit-2``."""
+    return "full access" if not blocked else "no " + ", ".join(blocked)
+
+
+def config_label(blocked: Sequence[str]) -> str:
+    """The study's wording: ``exit-1 and exit-2 not available``."""
+    if not blocked:
+        return "full access"
+    names = list(blocked)
+    joined = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+    return f"{joined} not available"
+
+
+def _count_label(k: int, n_exits: int) -> str:
+    return "full access" if k == 0 else f"{n_exits - k} available exits"
+
+
+def exit_study(plan: FloorPlan, *, counts: Sequence[int], runs: int = 100, seed: int = 0, preset: str = "default",
+               sim: Mapping[str, Any] | None = None, shooter: str = "ppo", shooter_id: str | None = None,
+               cell: float = 0.25, block: int = DEFAULT_BLOCK) -> Batch:
+    """The study's batch: one variant per exit configuration (22 for 0-2 of 6 exits)."""
+    configs = exit_configurations(plan, counts)
+    variants = tuple(make_variant(plan, name=config_name(b), blocked=b, preset=preset, sim=sim, shooter=shooter,
+                                  shooter_id=shooter_id, cell=cell) for b in configs)
+    return Batch(kind="study-exits", name=f"{plan.name}: exits study", variants=variants, runs=runs, seed=seed,
+                 block=block, meta={"counts": list(sorted(set(counts))), "exits": list(plan.exit_ids)})
+
+
+def mean_difference(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95) -> tuple[float, float, float]:
+    """mean(a) - mean(b) with a Welch t interval: ``(estimate, low, high)``."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    diff = float(a.mean() - b.mean())
+    if a.size < 2 or b.size < 2:
+        return diff, math.nan, math.nan
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    se = math.sqrt(va + vb)
+    if se == 0:
+        return diff, diff, diff
+    df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
+    half = float(_sps.t.ppf(0.5 + confidence / 2, df)) * se
+    return diff, diff - half, diff + half
+
+
+def _level(groups: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any] | None:
+    """ANOVA per metric of one analysis level, or None with fewer than two groups."""
+    if len(next(iter(groups.values()))) < 2:
+        return None
+    return {m: compare(g, tukey=False) for m, g in groups.items()}
+
+
+def analyse(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
+    """Both ANOVA levels, the configuration tables and per-exit importance, as plain data."""
+    exits = list(batch.meta["exits"])
+    n_exits = len(exits)
+    by_k: dict[int, list[VariantRuns]] = {}
+    for vr in runs:
+        by_k.setdefault(len(vr.variant.blocked_exits), []).append(vr)
+    out: dict[str, Any] = {"exits": exits, "counts": sorted(by_k)}
+    # level 1: number of exits available, runs pooled
+    pooled = {m: {_count_label(k, n_exits): np.concatenate([vr.pct(m) for vr in vrs]) for k, vrs in sorted(by_k.items())}
+              for m in _METRICS}
+    out["by_count"] = {
+        "groups": [{"label": _count_label(k, n_exits), "blocked": k, "configurations": len(vrs),
+                    **{m: _sum(pooled[m][_count_label(k, n_exits)]) for m in _METRICS}}
+                   for k, vrs in sorted(by_k.items())],
+        "anova": _level(pooled),
+    }
+    # level 2: configurations within each count (the one-blocked level includes full access)
+    levels = {}
+    for k, vrs in sorted(by_k.items()):
+        if k == 0:
+            continue
+        members = (by_k.get(0, []) + vrs) if k == 1 else vrs
+        groups = {m: {vr.name: vr.pct(m) for vr in members} for m in _METRICS}
+        table = sorted(members, key=lambda vr: -vr.pct("evacuation_rate").mean())
+        levels[str(k)] = {
+            "label": _count_label(k, n_exits), "includes_full_access": k == 1 and 0 in by_k,
+            "anova": _level(groups),
+            "table": [{"configuration": config_label(vr.variant.blocked_exits), "variant": vr.name,
+                       "blocked": list(vr.variant.blocked_exits), **{m: _sum(vr.pct(m)) for m in _METRICS}}
+                      for vr in table],
+        }
+    out["by_configuration"] = levels
+    # per-exit importance against full access
+    full = by_k.get(0, [None])[0]
+    singles = {vr.variant.blocked_exits[0]: vr for vr in by_k.get(1, [])}
+    imp = []
+    if full is not None and singles:
+        for e in exits:
+            if e not in singles:
+                continue
+            vr = singles[e]
+            drop = mean_difference(full.pct("evacuation_rate"), vr.pct("evacuation_rate"))
+            rise = mean_difference(vr.pct("harm_rate"), full.pct("harm_rate"))
+            row = {"exit": e, "evacuation_drop": list(drop), "harm_increase": list(rise)}
+            pairs = [p for p in by_k.get(2, []) if e in p.variant.blocked_exits]
+            if pairs:
+                row["mean_evacuation_with_pairs"] = float(np.mean([p.pct("evacuation_rate").mean() for p in pairs]))
+            imp.append(row)
+        imp.sort(key=lambda r: -r["evacuation_drop"][0])
+    out["exit_importance"] = imp
+    n_total = sum(vr.n for vr in runs)
+    if len(runs) >= 2 and n_total > len(runs):
+        out["sensitivity_f"] = st.sensitivity_f(len(runs), n_total)
+    return out
+
+
+def _sum(values: np.ndarray) -> dict[str, Any]:
+    s = st.describe(values)
+    return {"n": s.n, "mean": s.mean, "sd": s.sd, "ci95": [s.ci_low, s.ci_high]}
+
+
+def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
+    """results.json, runs.csv, report.md/html with the study's tables and Figures 4-6."""
+    from asi_design import figures as fg
+    from asi_design.report import Doc, setup_paragraph
+
+    runs = load_runs(batch, store, records=[batch.variants[0].name])
+    res = analyse(batch, runs)
+    write_results(out_dir, batch, store, runs, {"study": res})
+    plan = batch.variants[0].plan
+    doc = Doc(title=f"{plan.name}: exits study")
+    counts = res["counts"]
+    doc.p(f"{len(runs)} exit configurations (blocked exits: {', '.join(map(str, counts))}; the main entrance always "
+          f"open). " + setup_paragraph(batch))
+    if res.get("sensitivity_f"):
+        doc.p(f"With {len(runs)} configurations and N = {sum(vr.n for vr in runs)} runs, an ANOVA has 80 % "
+              f"power to detect Cohen's f = {res['sensitivity_f']:.3f} (alpha 0.05).")
+    first = runs[0]
+    doc.h("Shooter trajectories" + (" in the full-access scenario" if not first.variant.blocked_exits else ""))
+    doc.figure("trajectories", fg.trajectories(plan, first.records, blocked=first.variant.blocked_exits),
+               f"Shooter trajectories, {first.name} (N = {first.n}); the study's Figure 4.")
+    bc = res["by_count"]
+    doc.h("Effect of the number of exits")
+    _anova_table(doc, bc["anova"])
+    doc.table(["scenario", "configurations", "runs", "evacuation % (M ± SD)", "harm % (M ± SD)"],
+              [[g["label"], str(g["configurations"]), str(g["evacuation_rate"]["n"]), fmt_pm(g["evacuation_rate"]),
+                fmt_pm(g["harm_rate"])] for g in bc["groups"]])
+    if len(bc["groups"]) >= 2:
+        doc.figure("by_count", fg.means_ci([g["label"] for g in bc["groups"]],
+                                           {RATES[m]: [_as_summary(g[m]) for g in bc["groups"]] for m in _METRICS}),
+                   "Evacuation and harm rate by number of available exits (means, 95 % CI); the study's Figure 5.")
+    for k, lev in res["by_configuration"].items():
+        title = (f"Full access and {lev['label']}" if lev["includes_full_access"] else f"{lev['label'].capitalize()}")
+        doc.h(f"{title}: which configuration matters")
+        _anova_table(doc, lev["anova"])
+        doc.table(["exit configuration", "evacuation rate (%)", "harm rate (%)"],
+                  [[r["configuration"], fmt_pm(r["evacuation_rate"]), fmt_pm(r["harm_rate"])] for r in lev["table"]])
+        labels = [r["configuration"] for r in lev["table"]]
+        doc.figure(f"configurations_{k}", fg.means_ci(labels, {RATES[m]: [_as_summary(r[m]) for r in lev["table"]]
+                                                                for m in _METRICS}),
+                   f"{title}, sorted by evacuation rate (means, 95 % CI)"
+                   + ("; the study's Figure 6." if k == "1" else "; the study's Table 2." if k == "2" else "."))
+    if res["exit_importance"]:
+        imp = res["exit_importance"]
+        doc.h("Which exits matter most")
+        doc.p("Evacuation drop and harm increase when one exit alone is blocked, against full access "
+              "(percentage points, Welch 95 % CI), most important first.")
+        rows = []
+        for r in imp:
+            d, h = r["evacuation_drop"], r["harm_increase"]
+            rows.append([r["exit"], f"{d[0]:+.2f}", _ci(d), f"{h[0]:+.2f}", _ci(h),
+                         f"{r['mean_evacuation_with_pairs']:.2f}" if "mean_evacuation_with_pairs" in r else "–"])
+        doc.table(["exit", "evacuation drop", "95 % CI", "harm increase", "95 % CI",
+                   "mean evacuation % when blocked with one other"], rows)
+        doc.figure("exit_importance", fg.exit_importance([r["exit"] for r in imp], [r["evacuation_drop"] for r in imp],
+                                                         [r["harm_increase"] for r in imp]),
+                   "Per-exit importance: what blocking each exit alone costs.")
+    doc.h("Where people were harmed" + (" (full access)" if not first.variant.blocked_exits else ""))
+    doc.figure("harm_heatmap", fg.harm_heatmap(plan, first.records, blocked=first.variant.blocked_exits),
+               f"Harmed occupants per run per square metre, {first.name}.")
+    doc.write(out_dir)
+    return res
+
+
+def _as_summary(d: Mapping[str, Any]) -> st.Summary:
+    lo, hi = d["ci95"]
+    nan = math.nan
+    return st.Summary(n=d["n"], mean=d["mean"], sd=nan if d["sd"] is None else d["sd"],
+                      ci_low=nan if lo is None else lo, ci_high=nan if hi is None else hi, min=nan, max=nan)
+
+
+def _ci(t: Sequence[float]) -> str:
+    return "–" if t[1] is None or math.isnan(t[1]) else f"[{t[1]:+.2f}, {t[2]:+.2f}]"
+
+
+def _anova_table(doc, anova: Mapping[str, Any] | None) -> None:
+    if not anova:
+        doc.p("Only one group at this level: no ANOVA.")
+        return
+    doc.table(["metric", "one-way ANOVA", "significant (alpha 0.05)"],
+              [[RATES[m], anova[m]["text"], "yes" if anova[m]["p"] < 0.05 else "no"] for m in _METRICS])

@@ -1,0 +1,112 @@
+"""The reference study's exits case study end to end: 22 configurations x 100 runs, timed by stage.
+
+    .venv/bin/python benchmarks/bench_study.py [ppo|greedy|random|MODEL_DIR] [--runs 100] [--jobs N]
+                                               [--plan layouts/office.yaml] [--keep DIR]
+
+Prints one JSON object: wall time, the DESIGN.md 11 target (60 s on two cores) and the
+ratio, and the split into world building (rasterise + navigation fields of every
+configuration, in this process), simulation (every run, through the batch runner and the run
+store, as ``asi-design study exits`` does), statistics (both ANOVA levels, importance) and the
+report (figures, results.json, runs.csv, Markdown, HTML). The shooter defaults to ``ppo`` and
+falls back to ``greedy`` when the PPO model is not available (``shooter_fallback`` says so).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGET_S = 60.0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("shooter", nargs="?", default="ppo")
+    ap.add_argument("--runs", type=int, default=100)
+    ap.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    ap.add_argument("--plan", default=str(ROOT / "layouts" / "office.yaml"))
+    ap.add_argument("--preset", default="default")
+    ap.add_argument("--keep", help="write the report here instead of a temporary folder")
+    args = ap.parse_args(argv)
+
+    t0 = time.perf_counter()
+    from asi_design.batch import check_shooter, default_jobs, run_batch
+    from asi_design.elements import apply_elements
+    from asi_design.errors import ModelError
+    from asi_design.io import load_plan
+    from asi_design.report import load_runs
+    from asi_design.store import RunStore
+    from asi_design.study import analyse, exit_study, study_report
+    from asi_design.world import build_world
+    t_import = time.perf_counter() - t0
+
+    shooter, fallback = args.shooter, None
+    try:
+        shooter_id = check_shooter(shooter)
+    except ModelError as exc:
+        if shooter != "ppo":
+            raise
+        fallback, shooter = str(exc), "greedy"
+        shooter_id = check_shooter(shooter)
+
+    t = time.perf_counter()
+    plan = apply_elements(load_plan(args.plan))
+    batch = exit_study(plan, counts=[0, 1, 2], runs=args.runs, preset=args.preset, shooter=shooter,
+                       shooter_id=shooter_id)
+    for v in batch.variants:
+        build_world(v.plan, cell=v.cell, blocked_exits=v.blocked_exits)
+    t_world = time.perf_counter() - t
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(args.keep or tmp)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "runs.sqlite").unlink(missing_ok=True)
+        with RunStore(out / "runs.sqlite") as store:
+            store.open_batch(batch.config(), command="bench_study")
+            t = time.perf_counter()
+            run = run_batch(batch, store, jobs=args.jobs, progress=False)
+            t_sim = time.perf_counter() - t
+            t = time.perf_counter()
+            runs = load_runs(batch, store, records=[batch.variants[0].name])
+            res = analyse(batch, runs)
+            t_stats = time.perf_counter() - t
+            t = time.perf_counter()
+            study_report(batch, store, out)
+            t_report = time.perf_counter() - t - t_stats  # study_report repeats the statistics
+    wall = t_world + t_sim + t_stats + t_report
+    total_runs = len(batch.variants) * batch.runs
+    full = res["by_count"]["groups"][0]
+    print(json.dumps({
+        "benchmark": "exits study (DESIGN.md 11)",
+        "plan": Path(args.plan).name,
+        "shooter": shooter,
+        "shooter_fallback": fallback,
+        "configurations": len(batch.variants),
+        "runs_per_configuration": batch.runs,
+        "total_runs": total_runs,
+        "jobs": args.jobs or default_jobs(),
+        "cores": os.cpu_count(),
+        "wall_s": round(wall, 2),
+        "target_s": TARGET_S,
+        "ratio_to_target": round(wall / TARGET_S, 3),
+        "runs_per_s": round(total_runs / max(t_sim, 1e-9), 1),
+        "stages_s": {"world_building": round(t_world, 2), "simulation": round(t_sim, 2),
+                     "statistics": round(t_stats, 2), "report": round(t_report, 2)},
+        "worker_world_s": round(run.world_seconds, 2),
+        "import_s": round(t_import, 2),
+        "full_access": {"evacuation_pct": round(full["evacuation_rate"]["mean"], 2),
+                        "harm_pct": round(full["harm_rate"]["mean"], 2)},
+        "python": platform.python_version(),
+    }, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
