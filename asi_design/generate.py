@@ -40,13 +40,14 @@ class GeneratorConfig:
     """Ranges the generator samples from; defaults span small branch offices to large floors."""
 
     shapes: tuple[str, ...] = SHAPES
-    bar_length: tuple[float, float] = (24.0, 64.0)
+    bar_length: tuple[float, float] = (24.0, 80.0)
     room_depth: tuple[float, float] = (4.5, 7.0)
     corridor_width: tuple[float, float] = (1.8, 3.0)
     room_width: tuple[float, float] = (3.5, 8.0)
     exits: tuple[int, int] = (2, 8)
     hiding_places: tuple[int, int] = (1, 4)
-    occupants: tuple[int, int] = (30, 150)
+    occupants: tuple[int, int] = (20, 200)
+    m2_per_occupant: tuple[float, float] = (14.0, 40.0)  # density; IBC's limit for offices is 13.94
     exterior_thickness: float = 0.3
     interior_thickness: float = 0.15
     max_tries: int = 20
@@ -254,6 +255,7 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
         return None
     limit = int(outline.area / _IBC_M2_PER_PERSON)
     occ_hi = max(1, min(cfg.occupants[1], limit))
+    density_count = int(outline.area / float(rng.uniform(*cfg.m2_per_occupant)))
     return FloorPlan(
         name=f"generated office {seed} ({shape})",
         outline=outline,
@@ -265,7 +267,7 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
         hiding_places=tuple(hides),
         obstacles=tuple(obstacles),
         shooter_spawn=spawn,
-        occupant_count=int(rng.integers(min(cfg.occupants[0], occ_hi), occ_hi + 1)),
+        occupant_count=int(np.clip(density_count, min(cfg.occupants[0], occ_hi), occ_hi)),
         provenance=(f"asi_design.generate seed={seed} shape={shape}",),
     )
 

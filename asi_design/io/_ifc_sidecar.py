@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from asi_design.errors import PlanFormatError
 from asi_design.registry import suggest
@@ -102,20 +101,17 @@ def _mapping(v: Any, path: Path, where: str, keys: tuple[str, ...]) -> dict:
 
 
 def read_sidecar(path: str | Path) -> Sidecar:
-    """Parse a sidecar file with ``yaml.safe_load``; every error names the file and key path."""
+    """Parse a sidecar file (guarded ``yaml.safe_load``); every error names the file and key path."""
+    from asi_design.errors import PlanError
+    from asi_design.io.yaml_plan import load_yaml_data
+
     p = Path(path)
+    if not p.exists():
+        raise _fail("sidecar file not found", p)
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise _fail("sidecar file not found", p) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise _fail(f"cannot read sidecar: {exc}", p) from exc
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" (line {mark.line + 1})" if mark is not None else ""
-        raise _fail(f"not valid YAML{at}: {getattr(exc, 'problem', None) or exc}", p) from exc
+        data = load_yaml_data(p)  # the guards plans get: size cap, alias bombs, no custom tags
+    except PlanError as exc:
+        raise _fail(exc.message, p) from exc
     if data is None:
         data = {}
     data = _mapping(data, p, "", _KEYS)

@@ -97,7 +97,7 @@ def read_batch_file(path: str | Path, *, shooter: str = "ppo") -> BatchFile:
     Raises:
         BatchFileError: unreadable YAML, a wrong type or missing key (naming the key path).
     """
-    from asi_design.io.yaml_plan import _load_yaml
+    from asi_design.io.yaml_plan import load_yaml_data
 
     p = Path(path)
     if not p.exists():
@@ -105,7 +105,7 @@ def read_batch_file(path: str | Path, *, shooter: str = "ppo") -> BatchFile:
     if p.is_dir():
         raise BatchFileError("is a directory, not a batch file", path=str(p))
     try:
-        data = _load_yaml(p)
+        data = load_yaml_data(p)
     except PlanFormatError as exc:
         raise BatchFileError(exc.message, path=str(p), where=exc.where) from None
     return _Reader(p).batch(data, default_shooter=shooter)

@@ -47,6 +47,7 @@ __all__ = [
     "LOADER",
     "MAX_BYTES",
     "UNITS",
+    "load_yaml_data",
     "parse_plan",
     "read_yaml",
     "write_yaml",
@@ -143,7 +144,11 @@ def _inspect(root: yaml.Node, *, aliased: bool) -> None:
     walk(root, "")
 
 
-def _load_yaml(path: Path) -> Any:
+def load_yaml_data(path: Path) -> Any:
+    """Parse a YAML file with the guards plans get (size cap, alias bombs, no custom tags).
+
+    Batch files and IFC sidecars are user input too, so they go through this as well.
+    """
     try:
         size = path.stat().st_size
     except OSError as exc:
@@ -528,7 +533,7 @@ def read_yaml(path: str | Path) -> FloorPlan:
     from asi_design.validate import require_valid
 
     p = Path(path)
-    plan = parse_plan(_load_yaml(p), path=str(p))
+    plan = parse_plan(load_yaml_data(p), path=str(p))
     require_valid(plan, str(p))
     return plan
 

@@ -51,7 +51,7 @@ class TrainConfig:
     gamma: float = 0.99
     gae_lambda: float = 0.95
     hidden: tuple[int, ...] = (128, 128)
-    layouts: int = 160
+    layouts: int = 200
     layout_seed: int = 0
     occupants_range: tuple[int, int] = (30, 120)
     preset: str = "default"

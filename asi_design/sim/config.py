@@ -61,6 +61,12 @@ class SimConfig:
         time_penalty: per step.
         no_target_timeout: seconds without a new target that end the episode.
         trajectory_every: record the shooter position every this many steps.
+        track_exposure: measure how much the shooter sees (records get ``exposure_s`` and
+            ``visible_area_m2``): every step, the unharmed occupants still in the building
+            within the sensor's cone (``ray_half_angle``, ``ray_length``) and in line of sight;
+            every ``isovist_every`` steps, the area of that cone up to the first sight-blocking
+            cell, from a fan of ``isovist_rays`` rays. Off by default (training does not need
+            it); it never changes an episode's course.
     """
 
     dt: float = 0.1
@@ -92,6 +98,9 @@ class SimConfig:
     time_penalty: float = 0.001
     no_target_timeout: float = 20.0
     trajectory_every: int = 1
+    track_exposure: bool = False
+    isovist_every: int = 10
+    isovist_rays: int = 71
 
     def __post_init__(self) -> None:
         positive = ("dt", "time_cap", "occupant_speed", "shooter_speed", "ray_length", "no_target_timeout")
@@ -118,6 +127,12 @@ class SimConfig:
             object.__setattr__(self, "occupants_range", (int(lo), int(hi)))
         if self.trajectory_every < 1:
             raise SimulationError("sim config: trajectory_every must be >= 1")
+        for name in ("isovist_every", "isovist_rays"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise SimulationError(f"sim config: {name} must be a whole number >= 1, got {v!r}")
+        if not isinstance(self.track_exposure, bool):
+            raise SimulationError(f"sim config: track_exposure must be true or false, got {self.track_exposure!r}")
 
     @property
     def obs_dim(self) -> int:

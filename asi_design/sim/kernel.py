@@ -10,6 +10,11 @@ allocation); the kernel never allocates per step. One call of :func:`step_all`:
 2. In the same iteration, an env that finished snapshots its end state and restarts from the
    layout pool with its next episode index (env ``i`` of ``E`` runs episodes ``i, i + E, ...``).
 
+With ``track_exposure`` on, each step first measures what the shooter sees
+(:func:`_sample_exposure`: visible occupants every step, the isovist area every
+``isovist_every`` steps) into spare float columns; it only reads state, so the episode's course
+is the same with the flag on or off.
+
 Each episode draws its randomness from its own splitmix64 stream keyed by (run key, episode
 index), so an episode's course does not depend on how many envs run beside it. fastmath is off
 on purpose: the serial and parallel builds must agree bit for bit for that to hold.
@@ -37,16 +42,17 @@ __all__ = ["step_all", "reset_all", "step_all_serial", "reset_all_serial", "para
 # --- parameter vector (float64) --------------------------------------------------------------
 (P_DT, P_CAP, P_FREEZE, P_REACT_SD, P_REACT_MIN, P_REACT_MAX, P_SPEED, P_SPEED_SD, P_SPEED_MIN,
  P_SPEED_MAX, P_OCC_FIXED, P_OCC_LO, P_OCC_HI, P_SH_STEP, P_TURN, P_HARM_R, P_SIGHT, P_SENSE_R,
- P_RAY_LEN, P_T_REW, P_T_INC, P_E_PEN, P_E_INC, P_I_PEN, P_TIME_PEN, P_TIMEOUT, P_TRAJ_EVERY) = range(27)
-N_P = 27
+ P_RAY_LEN, P_T_REW, P_T_INC, P_E_PEN, P_E_INC, P_I_PEN, P_TIME_PEN, P_TIMEOUT, P_TRAJ_EVERY,
+ P_EXPOSURE, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS) = range(31)
+N_P = 31
 
 # --- per-env integer state columns (int64) ---------------------------------------------------
 (EI_LAYOUT, EI_EPISODE, EI_STEP, EI_LAST_HARM, EI_HARMED, EI_EVAC, EI_SHELTER, EI_NOCC,
  EI_FIRST_HARM, EI_SLOT, EI_BUMP, EI_ALIVE, EI_END, EI_SAFE, EI_PAD) = range(15)
 N_EI = 15
 # --- per-env float state columns (float64) ---------------------------------------------------
-EF_X, EF_Y, EF_H, EF_RET = range(4)
-N_EF = 4
+EF_X, EF_Y, EF_H, EF_RET, EF_SEEN, EF_AREA, EF_NAREA = range(7)
+N_EF = 7  # EF_SEEN: visible occupants summed over steps; EF_AREA / EF_NAREA: isovist area samples
 
 # occupant status
 ST_ACTIVE, ST_SHELTERED, ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_ABSENT = range(6)
@@ -100,6 +106,10 @@ def params_from_config(cfg) -> np.ndarray:
     p[P_TIME_PEN] = cfg.time_penalty
     p[P_TIMEOUT] = cfg.timeout_steps
     p[P_TRAJ_EVERY] = cfg.trajectory_every
+    p[P_EXPOSURE] = 1.0 if cfg.track_exposure else 0.0
+    p[P_HALF_ANGLE] = math.radians(cfg.ray_half_angle)
+    p[P_ISO_EVERY] = cfg.isovist_every
+    p[P_ISO_RAYS] = cfg.isovist_rays
     return p
 
 
@@ -327,6 +337,9 @@ def _reset_env(i, k, run_key, P, pool, st):
     e_f[i, EF_Y] = y0 + (c // nx + _unif(e_rng, i)) * cell
     e_f[i, EF_H] = (_unif(e_rng, i) * 2.0 - 1.0) * math.pi
     e_f[i, EF_RET] = 0.0
+    e_f[i, EF_SEEN] = 0.0
+    e_f[i, EF_AREA] = 0.0
+    e_f[i, EF_NAREA] = 0.0
     dt = P[P_DT]
     for j in range(n):
         c = floor[lay_i[l, 12] + min(int(_unif(e_rng, i) * nfloor), nfloor - 1)]
@@ -363,6 +376,69 @@ def _reset_env(i, k, run_key, P, pool, st):
     e_i[i, EI_SAFE] = 0
     traj[i, slot, 0, 0] = e_f[i, EF_X]
     traj[i, slot, 0, 1] = e_f[i, EF_Y]
+
+
+# --- sight exposure (track_exposure) -------------------------------------------------------------
+@njit(cache=True)
+def _sample_exposure(i, P, pool, st):
+    """Add what env ``i``'s shooter sees now to its exposure columns; reads state, writes only those.
+
+    Every step: the unharmed occupants still in the building (active or sheltered) whose centre
+    lies within ``ray_length`` and ``ray_half_angle`` of the heading with no sight-blocking cell
+    in between (the harm rule's line of sight). Every ``isovist_every`` steps: the area of the
+    view cone up to the first sight-blocking cell, from a fan of ``isovist_rays`` rays each
+    standing for an equal wedge (``0.5 d^2 dtheta`` per ray).
+    """
+    lay_i, lay_f, flags, cexit, chide, clock, cnear, fnext, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
+    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch = st
+    l = e_i[i, EI_LAYOUT]
+    ny = lay_i[l, 0]
+    nx = lay_i[l, 1]
+    off = lay_i[l, 2]
+    cell = lay_f[l, 0]
+    x0 = lay_f[l, 1]
+    y0 = lay_f[l, 2]
+    x = e_f[i, EF_X]
+    y = e_f[i, EF_Y]
+    h = e_f[i, EF_H]
+    hc = math.cos(h)
+    hs = math.sin(h)
+    half = P[P_HALF_ANGLE]
+    cos_half = math.cos(half)
+    ray_len = P[P_RAY_LEN]
+    len2 = ray_len * ray_len
+    u = (x - x0) / cell
+    v = (y - y0) / cell
+    seen = 0
+    for j in range(e_i[i, EI_NOCC]):
+        s = ost[i, j]
+        if s != ST_ACTIVE and s != ST_SHELTERED:
+            continue
+        dx = ox[i, j] - x
+        dy = oy[i, j] - y
+        d2 = dx * dx + dy * dy
+        if d2 > len2:
+            continue
+        if dx * hc + dy * hs < math.sqrt(d2) * cos_half:
+            continue
+        uo = (ox[i, j] - x0) / cell
+        vo = (oy[i, j] - y0) / cell
+        _t, hit = _trace(flags, off, ny, nx, u, v, uo - u, vo - v, 1.0, int(math.floor(vo)), int(math.floor(uo)))
+        if hit == HIT_MISS:
+            seen += 1
+    e_f[i, EF_SEEN] += seen
+    if e_i[i, EI_STEP] % int(P[P_ISO_EVERY]) == 0:
+        n_rays = int(P[P_ISO_RAYS])
+        wedge = 2.0 * half / n_rays
+        max_t = ray_len / cell
+        area = 0.0
+        for k in range(n_rays):
+            a = h - half + (k + 0.5) * wedge
+            t, _hit = _trace(flags, off, ny, nx, u, v, math.cos(a), math.sin(a), max_t, -1, -1)
+            d = t * cell
+            area += 0.5 * d * d * wedge
+        e_f[i, EF_AREA] += area
+        e_f[i, EF_NAREA] += 1.0
 
 
 # --- one step of one env ------------------------------------------------------------------------
@@ -405,6 +481,8 @@ def _step_env(i, a, P, pool, st):
     slot = e_i[i, EI_SLOT]
     reward = -P[P_TIME_PEN]
     end = END_NONE
+    if P[P_EXPOSURE] > 0.0:
+        _sample_exposure(i, P, pool, st)
 
     # shooter: turn, then move unless the target cell (or a corner it cuts) blocks
     x = e_f[i, EF_X]

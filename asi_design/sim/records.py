@@ -21,6 +21,13 @@ class EpisodeRecord:
     ``trajectory_dt`` seconds, starting at the spawn point. ``exits_used`` counts evacuees per
     exit id (every open exit listed, zeros included).
 
+    ``exposure_s`` and ``visible_area_m2`` are set only when the simulation ran with
+    ``SimConfig.track_exposure`` (``None`` otherwise): the occupant-seconds during which
+    unharmed occupants still in the building were in the shooter's view cone and line of sight
+    (a left Riemann sum over the steps, ``dt`` per visible occupant per step), and the mean area
+    of floor the shooter could see (the isovist of its view cone, sampled every
+    ``isovist_every`` steps from the first).
+
     Attributes:
         seed: the run seed; with ``run_index`` it fully determines the episode.
         episode_key: the 64-bit key the episode's random stream was drawn from.
@@ -50,6 +57,8 @@ class EpisodeRecord:
     shooter_trajectory: tuple[tuple[float, float], ...] = ()
     trajectory_dt: float = 0.1
     exits_used: dict[str, int] = field(default_factory=dict)
+    exposure_s: float | None = None
+    visible_area_m2: float | None = None
 
     @property
     def evacuation_rate(self) -> float:
@@ -62,6 +71,13 @@ class EpisodeRecord:
     @property
     def sheltered_safe_rate(self) -> float:
         return self.sheltered_safe / self.occupants if self.occupants else 0.0
+
+    @property
+    def exposure_per_occupant_s(self) -> float | None:
+        """Seconds the average occupant of the episode spent in the shooter's sight."""
+        if self.exposure_s is None:
+            return None
+        return self.exposure_s / self.occupants if self.occupants else 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: tuples become lists, the rates are included."""

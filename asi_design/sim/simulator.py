@@ -222,7 +222,17 @@ class Simulator:
             shooter_trajectory=tuple(map(tuple, traj.round(3).tolist())),
             trajectory_dt=every * cfg.dt,
             exits_used={n: int(c) for n, c in zip(names, self._fin_exit[i, : len(names)])},
+            **self._exposure(i),
         )
+
+    def _exposure(self, i: int) -> dict[str, float]:
+        """``exposure_s`` and ``visible_area_m2`` of env ``i``'s finished episode, when tracked."""
+        if not self.config.track_exposure:
+            return {}
+        ff = self._fin_f[i]
+        n = ff[_k.EF_NAREA]
+        return {"exposure_s": round(float(ff[_k.EF_SEEN]) * self.config.dt, 9),
+                "visible_area_m2": round(float(ff[_k.EF_AREA] / n), 6) if n > 0 else None}
 
     # --- state for tests and renderers -------------------------------------------------------
     def observe(self) -> np.ndarray:
