@@ -128,9 +128,11 @@ def test_door_away_from_walls_is_a_warning(small_plan):
     plan = small_plan.replace(doors=(Door(at=(5, 5), width=1.0),))
     (issue,) = check_plan(plan, extra=False)
     assert issue.level == "warning" and issue.where == "doors[0].at" and "5 m from the nearest interior wall" in issue.message
-    # With the registered reachability checks, the now sealed east room is also reported.
+    # With the registered reachability checks, the now cut-off east room is also reported: its
+    # hiding place is unreachable (an error); its exit still serves the room's own floor, like
+    # the second unit of a duplex, so that is a warning.
     extra = [(i.level, i.where) for i in check_plan(plan)[1:]]
-    assert ("error", "exits[1]") in extra and ("error", "hiding_places[0]") in extra
+    assert ("warning", "exits[1]") in extra and ("error", "hiding_places[0]") in extra
 
 
 def test_require_valid_raises_the_first_error_and_counts_the_rest(small_plan):

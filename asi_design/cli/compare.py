@@ -15,7 +15,7 @@ def register(subparsers) -> None:
         "compare", help="simulate several designs and test whether they differ",
         description="Simulate each plan N times with the same settings and compare them: one-way ANOVA (F, p, "
                     "partial eta squared, d = 2f), Tukey HSD, a table sorted by evacuation rate and figures of the "
-                    "means with 95 %% CI. Default report folder: reports/compare-<A>-<B>.../")
+                    "means with 95 % CI. Default report folder: reports/compare-<A>-<B>.../")
     p.add_argument("paths", nargs="+", metavar="PLAN", help="two or more floor plans (.yaml, .usda, .ifc)")
     add_run_arguments(p)
     p.set_defaults(func=run)

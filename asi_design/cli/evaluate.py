@@ -16,7 +16,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "evaluate", help="simulate one design N times and write a report",
         description="Simulate the plan with the shooter N times and report evacuation, harm and sheltered-safe "
-                    "rates (mean, SD, 95 %% CI), time to first harm, exit usage, shooter trajectories and a harm "
+                    "rates (mean, SD, 95 % CI), time to first harm, exit usage, shooter trajectories and a harm "
                     "heat map. The report folder (default reports/<plan>/) holds results.json, runs.csv, "
                     "report.md, report.html and runs.sqlite; the same command again resumes an interrupted run.")
     add_plan_arguments(p)

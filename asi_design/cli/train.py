@@ -25,6 +25,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--layout-seed", type=int, default=d.layout_seed, help="seed of the first training layout")
     p.add_argument("--n-envs", type=int, default=d.n_envs)
     p.add_argument("--preset", default=d.preset)
+    p.add_argument("--layout", action="append", default=[], metavar="PATH",
+                   help="train on this plan instead of generated ones (repeatable): a site-specific "
+                        "shooter, as the study trained on its own building")
     p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
     p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -45,6 +48,13 @@ def _run(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise AsiDesignError(f"{out}: exists and is not a folder")
     command = "asi-design " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["train"] else "asi-design train"
-    path = train(cfg, out, resume=args.resume, progress=not args.quiet and sys.stderr.isatty(), command=command)
+    worlds = None
+    if args.layout:
+        from asi_design.io import load_plan
+        from asi_design.world import build_world
+
+        worlds = [build_world(load_plan(p)) for p in args.layout]
+    path = train(cfg, out, resume=args.resume, progress=not args.quiet and sys.stderr.isatty(), command=command,
+                 worlds=worlds)
     print(f"model: {path}\nlearning curve: {out / 'learning_curve.png'}")
     return 0

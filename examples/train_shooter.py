@@ -1,0 +1,42 @@
+"""Rebuild the shipped shooter model (``asi_design/models/shooter.pt`` + ``shooter.json``).
+
+Trains PPO for 5 M steps on 200 generated offices with the study's Table 1 settings (about
+2-4 minutes on two cores), then copies the model into the package. Run from the repository:
+
+    .venv/bin/python examples/train_shooter.py [--out /tmp/shooter] [--no-install]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from pathlib import Path
+
+from asi_design.policy.train import TrainConfig, train
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="/tmp/asi-shooter", help="training folder (checkpoints, curve)")
+    ap.add_argument("--steps", type=int, default=5_000_000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-install", action="store_true", help="do not copy the model into asi_design/models/")
+    args = ap.parse_args()
+    cfg = TrainConfig(steps=args.steps, seed=args.seed)
+    cmd = f"asi-design train --steps {args.steps} --seed {args.seed} --out {args.out}"
+    model = train(cfg, args.out, progress=True, command=cmd)
+    print(f"trained: {model}")
+    if not args.no_install:
+        dest = ROOT / "asi_design" / "models"
+        dest.mkdir(exist_ok=True)
+        for suffix in (".pt", ".json"):
+            shutil.copy(model.with_suffix(suffix), dest / f"shooter{suffix}")
+        shutil.copy(Path(args.out) / "progress.csv", ROOT / "docs" / "shooter_progress.csv")
+        shutil.copy(Path(args.out) / "learning_curve.png", ROOT / "docs" / "learning_curve.png")
+        print(f"installed into {dest}; learning curve in docs/learning_curve.png")
+
+
+if __name__ == "__main__":
+    main()
