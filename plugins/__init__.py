@@ -1,14 +1,15 @@
 """First-party design elements, registered through the ``asi_design`` entry point like anyone's.
 
 ``pyproject.toml`` declares ``builtin_elements = "asi_design_plugins"``; this folder is that
-package. Each element lives in its own module; this module only declares the hooks.
+package. Each element lives in its own module, the sight-exposure metrics in
+``sight_exposure``; this module only declares the hooks.
 """
 
 from __future__ import annotations
 
 from asi_design.hookspecs import hookimpl
 
-__all__ = ["asi_design_element_types"]
+__all__ = ["asi_design_element_types", "asi_design_metrics"]
 
 
 @hookimpl
@@ -19,3 +20,10 @@ def asi_design_element_types():
     from .wing_wall import WING_WALL
 
     return [WING_WALL, LOCKABLE_ROOM, GLAZED_PARTITION, CORRIDOR_BEND]
+
+
+@hookimpl
+def asi_design_metrics():
+    from .sight_exposure import SIGHT_METRICS
+
+    return list(SIGHT_METRICS)
