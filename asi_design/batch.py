@@ -55,7 +55,7 @@ _IN_PROCESS_TASKS = 2
 #: Per-run metrics stored in the run table (rates are fractions 0..1 of all occupants).
 METRICS = ("evacuation_rate", "harm_rate", "sheltered_safe_rate", "sheltered_rate", "time_to_first_harm",
            "occupants", "evacuated", "harmed", "sheltered", "sheltered_safe", "duration", "steps", "end_reason",
-           "total_reward", "exits_used")
+           "total_reward", "exits_used", "exposure_s", "exposure_per_occupant_s", "visible_area_m2")
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -195,6 +195,9 @@ def make_variant(plan: FloorPlan, *, name: str, blocked: Iterable[str] = (), ele
                  shooter_id: str | None = None, cell: float = 0.25) -> Variant:
     """A variant of ``plan``: ``elements`` appended and applied, ``blocked`` checked, sim resolved.
 
+    Sight exposure is tracked (``track_exposure``) unless ``sim`` sets it: reports show it, and
+    it never changes an episode's other numbers.
+
     Raises:
         PlanError: an unknown element kind or bad parameter (key path ``elements[i]`` of the plan),
             an unknown or entrance exit id.
@@ -211,6 +214,8 @@ def make_variant(plan: FloorPlan, *, name: str, blocked: Iterable[str] = (), ele
     blocked = check_blocked_exits(plan, blocked)
     overrides = dict(sim or {})
     config = SimConfig.preset(preset, **overrides)
+    if "track_exposure" not in overrides:  # reports show sight exposure unless the user turned it off
+        config = config.replace(track_exposure=True)
     return Variant(name=name, plan=plan, blocked_exits=blocked, preset=preset, sim=config, overrides=overrides,
                    shooter=shooter, shooter_id=shooter_id, cell=float(cell))
 
@@ -325,7 +330,8 @@ def episode_metrics(r: EpisodeRecord) -> dict[str, Any]:
         "time_to_first_harm": r.time_to_first_harm, "occupants": r.occupants, "evacuated": r.evacuated,
         "harmed": r.harmed, "sheltered": r.sheltered, "sheltered_safe": r.sheltered_safe, "duration": r.duration,
         "steps": r.steps, "end_reason": r.end_reason, "total_reward": r.total_reward,
-        "exits_used": dict(r.exits_used),
+        "exits_used": dict(r.exits_used), "exposure_s": r.exposure_s,
+        "exposure_per_occupant_s": r.exposure_per_occupant_s, "visible_area_m2": r.visible_area_m2,
     }
 
 

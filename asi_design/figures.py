@@ -248,7 +248,8 @@ def means_ci(labels: Sequence[str], panels: Mapping[str, Sequence[Summary]], *, 
 
     Args:
         labels: group names in display order.
-        panels: metric label -> one :class:`Summary` per group (values in percent).
+        panels: metric label -> one :class:`Summary` per group (values in percent, unless the
+            label ends with its own unit in parentheses: ``visible area (m2)``).
         horizontal: bars across (default when there are more than six groups, to keep labels legible).
     """
     n = len(labels)
@@ -268,6 +269,7 @@ def means_ci(labels: Sequence[str], panels: Mapping[str, Sequence[Summary]], *, 
             hi = np.array([s.ci_high - s.mean if not math.isnan(s.ci_high) else 0.0 for s in sums])
             color = COLORS["evacuation"] if "evac" in key.lower() else COLORS["harm"] if "harm" in key.lower() \
                 else COLORS["sheltered"]
+            unit = "" if key.endswith(")") else " (%)"
             pos = np.arange(n)
             span = float(np.max(means + hi) - np.min(means - lo)) if n else 1.0
             low = 0.0  # bars start at zero: a cut axis would exaggerate differences
@@ -276,7 +278,7 @@ def means_ci(labels: Sequence[str], panels: Mapping[str, Sequence[Summary]], *, 
                         error_kw={"linewidth": 0.8}, height=0.65)
                 ax.set_yticks(pos, labels if k == 0 else [""] * n)
                 ax.invert_yaxis()
-                ax.set_xlabel(f"{key} (%)")
+                ax.set_xlabel(f"{key}{unit}")
                 for p, m, h in zip(pos, means, hi):
                     ax.annotate(f"{m:.1f}", (m + h, p), xytext=(3, 0), textcoords="offset points", va="center",
                                 fontsize=7)
@@ -286,7 +288,7 @@ def means_ci(labels: Sequence[str], panels: Mapping[str, Sequence[Summary]], *, 
                        error_kw={"linewidth": 0.9}, width=0.6)
                 ax.set_xticks(pos, labels, rotation=0 if max(len(s) for s in labels) < 12 else 25,
                               ha="center" if max(len(s) for s in labels) < 12 else "right")
-                ax.set_ylabel(f"{key} (%)")
+                ax.set_ylabel(f"{key}{unit}")
                 for p, m, h in zip(pos, means, hi):
                     ax.annotate(f"{m:.1f}", (p, m + h), xytext=(0, 3), textcoords="offset points", ha="center",
                                 fontsize=7.5)

@@ -31,12 +31,14 @@ from asi_design.sim import EpisodeRecord
 
 __all__ = [
     "RATES",
+    "SIGHT",
     "RESULTS_FORMAT",
     "VariantRuns",
     "Doc",
     "load_runs",
     "summarise",
     "compare",
+    "compared_metrics",
     "write_results",
     "evaluate_report",
     "comparison_report",
@@ -50,6 +52,9 @@ RESULTS_FORMAT = 1
 _GRID_MAX = 12  # variants up to which a comparison draws one trajectory panel each
 #: Rate metrics reported, with their labels.
 RATES = {"evacuation_rate": "evacuation rate", "harm_rate": "harm rate", "sheltered_safe_rate": "sheltered-safe rate"}
+#: Sight metrics (``SimConfig.track_exposure``), with their labels; in their own units, not percent.
+SIGHT = {"exposure_s": "sight exposure (occupant-s)", "exposure_per_occupant_s": "sight exposure per occupant (s)",
+         "visible_area_m2": "visible area (m2)"}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -73,6 +78,14 @@ class VariantRuns:
         """A rate metric per run, in percent."""
         return np.array([m[metric] * 100.0 for m in self.metrics], float)
 
+    def values(self, metric: str) -> np.ndarray:
+        """A metric per run in its own unit (sight metrics: occupant-seconds, seconds, m2)."""
+        return np.array([m[metric] for m in self.metrics], float)
+
+    def has(self, metric: str) -> bool:
+        """Whether every run carries ``metric`` (sight metrics need ``track_exposure``)."""
+        return bool(self.metrics) and all(m.get(metric) is not None for m in self.metrics)
+
     def first_harm(self) -> np.ndarray:
         return np.array([m["time_to_first_harm"] for m in self.metrics if m.get("time_to_first_harm") is not None],
                         float)
@@ -95,6 +108,15 @@ def load_runs(batch: Batch, store, *, records: bool | Sequence[str] = True) -> l
 
 
 # ---------------------------------------------------------------------- numbers
+_LABELS = {**RATES, **SIGHT}
+
+
+def compared_metrics(runs: Sequence[VariantRuns]) -> tuple[str, ...]:
+    """The metrics a comparison tests: evacuation and harm rates, and sight exposure when every run has it."""
+    base = ("evacuation_rate", "harm_rate")
+    return base + (("exposure_s",) if runs and all(vr.has("exposure_s") for vr in runs) else ())
+
+
 def _summary(values) -> dict[str, Any]:
     s = st.describe(values)
     return {"n": s.n, "mean": s.mean, "sd": s.sd, "ci95": [s.ci_low, s.ci_high], "min": s.min, "max": s.max}
@@ -107,6 +129,9 @@ def summarise(vr: VariantRuns) -> dict[str, Any]:
     if not ms:
         return out
     out["metrics"] = {m: _summary(vr.pct(m)) for m in RATES}
+    sight = {k: _summary(vr.values(k)) for k in SIGHT if vr.has(k)}
+    if sight:
+        out["sight"] = sight
     fh = vr.first_harm()
     out["time_to_first_harm"] = {"runs_with_harm": int(fh.size), **(_summary(fh) if fh.size else {})}
     names = list(ms[0].get("exits_used", {}))
@@ -155,15 +180,19 @@ def summary_table(runs: Sequence[VariantRuns], *, sort: bool = False) -> tuple[l
         order.sort(key=lambda vr: -float(vr.pct("evacuation_rate").mean()) if vr.n else 0.0)
     headers = ["variant", "runs", "evacuation % (M ± SD)", "95 % CI", "harm % (M ± SD)", "95 % CI",
                "sheltered-safe % (M ± SD)"]
+    exposure = bool(order) and all(vr.has("exposure_s") for vr in order)
+    if exposure:
+        headers.append("sight exposure, occupant-s (M ± SD)")
     rows = []
     for vr in order:
         s = summarise(vr)
         if not vr.n:
-            rows.append([vr.name, "0", "–", "–", "–", "–", "–"])
+            rows.append([vr.name, "0"] + ["–"] * (len(headers) - 2))
             continue
         m = s["metrics"]
         rows.append([vr.name, str(s["runs"]), fmt_pm(m["evacuation_rate"]), _ci(m["evacuation_rate"]),
-                     fmt_pm(m["harm_rate"]), _ci(m["harm_rate"]), fmt_pm(m["sheltered_safe_rate"])])
+                     fmt_pm(m["harm_rate"]), _ci(m["harm_rate"]), fmt_pm(m["sheltered_safe_rate"])]
+                    + ([fmt_pm(s["sight"]["exposure_s"], 1)] if exposure else []))
     return headers, rows
 
 
@@ -326,12 +355,18 @@ def evaluate_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
     doc.p(setup_paragraph(batch))
     doc.h("Outcomes")
     m = s["metrics"]
-    rows = [[RATES[k], fmt_pm(m[k]), _ci(m[k]), f"{m[k]['min']:.1f}–{m[k]['max']:.1f}"] for k in RATES]
+    rows = [[f"{RATES[k]} (%)", fmt_pm(m[k]), _ci(m[k]), f"{m[k]['min']:.1f}–{m[k]['max']:.1f}"] for k in RATES]
     fh = s["time_to_first_harm"]
     if fh["runs_with_harm"]:
         rows.append([f"time to first harm, s ({fh['runs_with_harm']} runs with harm)", fmt_pm(fh, 1), _ci(fh),
                      f"{fh['min']:.1f}–{fh['max']:.1f}"])
-    doc.table(["metric (%)", "M ± SD", "95 % CI", "range"], rows)
+    for k, sm in s.get("sight", {}).items():
+        rows.append([SIGHT[k], fmt_pm(sm), _ci(sm), f"{sm['min']:.1f}–{sm['max']:.1f}"])
+    doc.table(["metric", "M ± SD", "95 % CI", "range"], rows)
+    if "sight" in s:
+        doc.p("Sight exposure: occupant-seconds in which unharmed occupants still in the building were in the "
+              "shooter's view cone and line of sight; visible area: the mean floor area the shooter could see. "
+              "Lower is safer.")
     ends = ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in s["end_reasons"].items())
     doc.p(f"Episodes ended by: {ends}.")
     doc.h("Where the shooter went")
@@ -358,7 +393,8 @@ def comparison_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
     from asi_design import figures as fg
 
     runs = load_runs(batch, store, records=len(batch.variants) <= _GRID_MAX)
-    groups = {m: {vr.name: vr.pct(m) for vr in runs} for m in ("evacuation_rate", "harm_rate")}
+    tested = compared_metrics(runs)
+    groups = {m: {vr.name: vr.pct(m) if m in RATES else vr.values(m) for vr in runs} for m in tested}
     comparison = {m: compare(g) for m, g in groups.items()}
     comparison["sensitivity_f"] = st.sensitivity_f(len(runs), sum(vr.n for vr in runs))
     write_results(out_dir, batch, store, runs, {"comparison": comparison})
@@ -368,19 +404,18 @@ def comparison_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
     doc.table(*summary_table(runs, sort=True))
     doc.h("Are the differences real? One-way ANOVA")
     doc.table(["metric", "ANOVA", "significant (alpha 0.05)"],
-              [[RATES[m], comparison[m]["text"], "yes" if comparison[m]["p"] < 0.05 else "no"]
-               for m in ("evacuation_rate", "harm_rate")])
+              [[_LABELS[m], comparison[m]["text"], "yes" if comparison[m]["p"] < 0.05 else "no"] for m in tested])
     doc.p(f"With {len(runs)} variants and N = {sum(vr.n for vr in runs)} runs the ANOVA has 80 % power "
           f"to detect effects of Cohen's f = {comparison['sensitivity_f']:.3f} or larger (alpha 0.05); "
           "d = 2 f as the reference study reports it.")
     order = sorted(runs, key=lambda vr: -vr.pct("evacuation_rate").mean())
     labels = [vr.name for vr in order]
-    panels = {RATES[m]: [st.describe(vr.pct(m)) for vr in order] for m in ("evacuation_rate", "harm_rate")}
+    panels = {_LABELS[m]: [st.describe(groups[m][vr.name]) for vr in order] for m in tested}
     doc.figure("means_ci", fg.means_ci(labels, panels), "Means with 95 % CI per variant.")
-    for m in ("evacuation_rate", "harm_rate"):
+    for m in tested:
         tk = comparison[m].get("tukey", [])
         sig = [t for t in tk if t["reject"]]
-        doc.h(f"Tukey HSD, {RATES[m]}", 3)
+        doc.h(f"Tukey HSD, {_LABELS[m]}", 3)
         if not tk:
             doc.p("Not computed (a variant has fewer than two runs).")
             continue

@@ -214,7 +214,9 @@ def _check_doors(plan: FloorPlan) -> list[Issue]:
             out.append(_warn(f"doors[{i}].at", f"door at {_pt(d.at)} but the plan has no interior walls", d.at))
             continue
         gap = guide.distance(Point(d.at))
-        if gap > max(plan.interior_thickness, 0.3):
+        # Measured from the opening, not its centre: walls read from USD/IFC arrive with the gap
+        # already cut, so the nearest wall piece is half a door width away from the centre.
+        if guide.distance(plan.door_opening(d)) > max(plan.interior_thickness, 0.3):
             out.append(_warn(f"doors[{i}].at", f"door at {_pt(d.at)} is {_m(gap)} from the nearest interior wall; "
                                                "it cuts nothing", d.at))
     return out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import json
+import math
 import re
 from pathlib import Path
 
@@ -79,6 +80,28 @@ def test_evaluate_results_match_the_stored_rows(evaluated):
     assert sum(v["end_reasons"].values()) == 12
     md = (out / "report.md").read_text()
     assert f"{ref.mean:.2f} ± {ref.sd:.2f}" in md
+    # sight exposure is tracked by default and summarised like the rates, in its own units
+    assert set(v["sight"]) == {"exposure_s", "exposure_per_occupant_s", "visible_area_m2"}
+    for key, sm in v["sight"].items():
+        vals = [r["metrics"][key] for r in rows]
+        ref = stats.describe(vals)
+        assert sm["n"] == 12 and all(math.isfinite(x) for x in (sm["mean"], sm["sd"], *sm["ci95"]))
+        assert sm["mean"] == pytest.approx(ref.mean) and sm["sd"] == pytest.approx(ref.sd)
+        assert sm["min"] <= sm["mean"] <= sm["max"]
+    assert v["sight"]["exposure_s"]["mean"] > 0 and v["sight"]["visible_area_m2"]["mean"] > 1.0
+    assert v["sight"]["exposure_per_occupant_s"]["mean"] == pytest.approx(
+        stats.describe([r["metrics"]["exposure_s"] / r["metrics"]["occupants"] for r in rows]).mean)
+    html = (out / "report.html").read_text()
+    e = v["sight"]["exposure_s"]
+    for text in (md, html):
+        assert f"| sight exposure (occupant-s) | {e['mean']:.2f} ± {e['sd']:.2f} |" in text or \
+            f"<td>sight exposure (occupant-s)</td><td>{e['mean']:.2f} ± {e['sd']:.2f}</td>" in text
+
+
+def test_exposure_tracking_follows_the_sim_overrides(small_plan):
+    assert make_variant(small_plan, name="a").sim.track_exposure is True
+    off = make_variant(small_plan, name="b", sim={"track_exposure": False})
+    assert off.sim.track_exposure is False and off.overrides == {"track_exposure": False}
 
 
 def test_comparison_report_statistics_and_order(tmp_path, small_plan):
@@ -102,6 +125,14 @@ def test_comparison_report_statistics_and_order(tmp_path, small_plan):
     assert order == sorted(groups, key=lambda n: -sum(groups[n]) / len(groups[n]))
     assert groups["closed"] != groups["open"]  # blocking the only exit changes the outcome
     assert len(_embedded_pngs((tmp_path / "report.html").read_text())) == 2
+    # sight exposure gets its ANOVA and Tukey like the rates, on the stored occupant-seconds
+    with RunStore(tmp_path / "runs.sqlite") as store:
+        expo = {v.name: store.metric(v.name, "exposure_s") for v in variants}
+    ref = stats.one_way_anova(expo)
+    c = res["comparison"]["exposure_s"]
+    assert c["F"] == pytest.approx(ref.F) and c["p"] == pytest.approx(ref.p) and len(c["tukey"]) == 3
+    assert "### Tukey HSD, sight exposure (occupant-s)" in md and c["text"] in md
+    assert all(set(v["sight"]) >= {"exposure_s", "visible_area_m2"} for v in res["variants"])
 
 
 def test_doc_escapes_html_and_keeps_markdown_tables():

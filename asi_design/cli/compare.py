@@ -55,13 +55,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def print_comparison(batch, store, comparison: dict) -> None:
-    """Terminal: the sorted table and the ANOVA lines."""
-    from asi_design.report import RATES, load_runs, summary_table, text_table
+    """Terminal: the sorted table and the ANOVA lines (sight exposure too when it was tracked)."""
+    from asi_design.report import RATES, SIGHT, load_runs, summary_table, text_table
 
-    headers, rows = summary_table(load_runs(batch, store), sort=True)
+    headers, rows = summary_table(load_runs(batch, store, records=False), sort=True)
     print(f"{batch.name}: {batch.runs} runs per variant, seed {batch.seed}")
     print(text_table(headers, rows))
-    for m in ("evacuation_rate", "harm_rate"):
-        c = comparison[m]
+    for m in ("evacuation_rate", "harm_rate", "exposure_s"):
+        c = comparison.get(m)
+        if c is None:
+            continue
         sig = sum(t["reject"] for t in c.get("tukey", []))
-        print(f"{RATES[m]}: {c['text']}; Tukey HSD: {sig} of {len(c.get('tukey', []))} pairs differ")
+        print(f"{RATES.get(m) or SIGHT[m]}: {c['text']}; Tukey HSD: {sig} of {len(c.get('tukey', []))} pairs differ")

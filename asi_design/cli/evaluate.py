@@ -50,8 +50,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def print_summary(batch, summary: dict) -> None:
-    """The terminal table: evacuation, harm, sheltered-safe (mean, SD, 95 % CI), time to first harm."""
-    from asi_design.report import RATES, text_table
+    """The terminal table: evacuation, harm, sheltered-safe (mean, SD, 95 % CI), time to first harm, sight."""
+    from asi_design.report import RATES, SIGHT, text_table
 
     v = batch.variants[0]
     print(f"{v.plan.name}: {summary['runs']} runs, shooter {v.shooter}, preset {v.preset}, seed {batch.seed}"
@@ -64,6 +64,8 @@ def print_summary(batch, summary: dict) -> None:
     if fh["runs_with_harm"]:
         rows.append([f"time to first harm (s, {fh['runs_with_harm']} runs)", f"{fh['mean']:.1f}", _num(fh["sd"], 1),
                      _ci(fh["ci95"], 1)])
+    for key, m in summary.get("sight", {}).items():
+        rows.append([SIGHT[key], f"{m['mean']:.1f}", _num(m["sd"], 1), _ci(m["ci95"], 1)])
     print(text_table(["metric", "mean", "SD", "95 % CI"], rows))
 
 

@@ -14,7 +14,8 @@ from asi_design.io import load_plan, save_plan
 from asi_design.store import RunStore
 from tests.test_element_simulation import WING_WALLS, corridor_plan
 
-ANOVA_LINE = re.compile(r"^(evacuation rate|harm rate): (F\(1, (\d+)\) = [^;]+); Tukey HSD: (\d) of 1 pairs differ$")
+ANOVA_LINE = re.compile(r"^(evacuation rate|harm rate|sight exposure \(occupant-s\)): (F\(1, (\d+)\) = [^;]+); "
+                        r"Tukey HSD: (\d) of 1 pairs differ$")
 
 
 @pytest.fixture
@@ -34,13 +35,16 @@ def test_compare_prints_anova_and_table_consistent_with_stats(run_cli, plan_pair
     try:
         pct = {name: {m: np.array([100.0 * r["metrics"][m] for r in store.runs(name, records=False)])
                       for m in ("evacuation_rate", "harm_rate")} for name in ("corridor", "walls")}
+        for name in pct:
+            pct[name]["exposure_s"] = np.array([r["metrics"]["exposure_s"] for r in store.runs(name, records=False)])
         assert all(len(pct[n]["harm_rate"]) == 10 for n in pct)
     finally:
         store.close()
     lines = res.out.splitlines()
     anova = {m.group(1): m for m in map(ANOVA_LINE.match, lines) if m}
-    assert set(anova) == {"evacuation rate", "harm rate"}, res.out
-    for label, metric in (("evacuation rate", "evacuation_rate"), ("harm rate", "harm_rate")):
+    assert set(anova) == {"evacuation rate", "harm rate", "sight exposure (occupant-s)"}, res.out
+    for label, metric in (("evacuation rate", "evacuation_rate"), ("harm rate", "harm_rate"),
+                          ("sight exposure (occupant-s)", "exposure_s")):
         a = st.one_way_anova({n: pct[n][metric] for n in ("corridor", "walls")})
         assert anova[label].group(2) == st.format_anova(a)  # F, p, eta_p2, d exactly as stats gives them
         assert int(anova[label].group(3)) == 18
@@ -56,3 +60,4 @@ def test_compare_prints_anova_and_table_consistent_with_stats(run_cli, plan_pair
     kinds = {v["name"]: [e["kind"] for e in v["elements"]] for v in data["config"]["variants"]}
     assert kinds == {"corridor": [], "walls": ["wing_wall"] * len(WING_WALLS)}
     assert data["comparison"]["harm_rate"]["text"] == anova["harm rate"].group(2)
+    assert data["comparison"]["exposure_s"]["text"] == anova["sight exposure (occupant-s)"].group(2)
