@@ -21,6 +21,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from asi_design.elements import apply_elements
 from asi_design.floorplan import FloorPlan
 from asi_design.render import OVERLAY_ZORDER, draw_plan, figure_size
 from asi_design.sim import EpisodeRecord
@@ -85,6 +86,7 @@ def trajectories(plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: 
 
     Dense bundles show where the shooter goes in most runs; a single faint line is one run.
     """
+    plan = apply_elements(plan)
     with rc_context(_RC):
         fig, ax = _plan_axes(plan)
         art = draw_plan(ax, plan)
@@ -123,6 +125,7 @@ def trajectory_grid(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequen
         fig = _figure(pw * cols, (pw * aspect + 0.45) * rows)
         for k, (label, plan, blocked, recs) in enumerate(panels):
             ax = fig.add_subplot(rows, cols, k + 1)
+            plan = apply_elements(plan)
             draw_plan(ax, plan, labels=False, decorations=False)
             segs = [np.asarray(r.shooter_trajectory, float) for r in recs if len(r.shooter_trajectory) > 1]
             alpha = float(np.clip(6.0 / max(len(recs), 1) ** 0.75, 0.06, 0.6))
@@ -138,6 +141,7 @@ def trajectory_grid(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequen
 def harm_heatmap(plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: Sequence[str] = (),
                  bin_m: float = 1.5, title: str | None = None) -> Figure:
     """Where occupants were harmed: harmed people per run per square metre, over the plan."""
+    plan = apply_elements(plan)
     with rc_context(_RC):
         fig, ax = _plan_axes(plan, width_extra=3.6)
         art = draw_plan(ax, plan)

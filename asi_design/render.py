@@ -48,7 +48,7 @@ IMAGE_SUFFIXES = (".png", ".svg", ".pdf")
 #: Draw overlays (grids, heat maps, trajectories) at this zorder: above floor and rooms, below walls.
 OVERLAY_ZORDER = 2.5
 
-_Z = {"floor": 0.0, "hiding": 1.0, "obstacle": 2.0, "spawn": 2.2, "interior": 3.0, "door": 3.1,
+_Z = {"floor": 0.0, "hiding": 1.0, "obstacle": 2.0, "spawn": 2.2, "interior": 3.0, "element": 3.05, "door": 3.1,
       "exterior": 4.0, "exit": 4.5, "label": 6.0}
 
 _SPAWN_FILL = (0.84, 0.1, 0.11, 0.08)
@@ -67,6 +67,23 @@ _C = {
     "spawn": "#d7191c",
     "shooter_only": "#e08214",
 }
+
+#: Obstacle kinds of plain furniture and columns (plan files, the generator), drawn by their flags.
+#: Every other kind (a design element's, or one a plan file names) is drawn with its own legend entry.
+_PLAIN_KINDS = ("obstacle", "desk")
+
+#: How design elements' obstacles are drawn, by the obstacle ``kind`` their plugin gives, with
+#: their legend label. Kinds not listed here are drawn by their blocking flags, labelled by kind.
+_ELEMENT_STYLE: dict[str, tuple[dict[str, Any], str]] = {
+    "wing_wall": ({"facecolor": "#c2410c", "edgecolor": "#c2410c", "linewidth": 0.9}, "wing wall"),
+    "corridor_bend": ({"facecolor": "#0f766e", "edgecolor": "#0f766e", "linewidth": 0.9}, "corridor bend"),
+    "glazed_partition": ({"facecolor": "#a6d8f5", "edgecolor": "#4aa3df", "linewidth": 1.4},
+                         "glazed partition (stops people, not sight)"),
+    "lock": ({"facecolor": "#fff1dc", "edgecolor": _C["shooter_only"], "hatch": "xxxx", "linewidth": 0.6},
+             "lockable door (locks against the shooter)"),
+    "bollard": ({"facecolor": "#303030", "edgecolor": "#303030", "linewidth": 0.5}, "bollard (see-through)"),
+}
+
 
 #: A callable that draws on top of a plan: ``overlay(ax, artists)``; may append legend handles.
 Overlay = Callable[[Axes, "PlanArtists"], None]
@@ -98,6 +115,10 @@ class PlanArtists:
 def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bool = True) -> PlanArtists:
     """Draw ``plan`` on ``ax`` in metres with equal aspect.
 
+    Design elements are drawn from the obstacles they produced (wing walls, glazed partitions,
+    lock bands, bollards, each in its own style and legend entry), so pass the plan after
+    :func:`asi_design.elements.apply_elements`; an unapplied plan shows only its own geometry.
+
     Args:
         ax: any matplotlib axes; its limits and aspect are set to frame the plan.
         plan: the plan to draw.
@@ -118,6 +139,9 @@ def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bo
         _add_geom(ax, h.area, facecolor=_C["hiding_fill"], edgecolor=_C["hiding"], hatch="///",
                   linewidth=0.8, zorder=_Z["hiding"])
     for o in plan.obstacles:
+        if o.kind not in _PLAIN_KINDS:
+            _add_geom(ax, o.area, zorder=_Z["element"], **_element_style(o)[0])
+            continue
         if not o.blocks_occupants:  # a locking door: only the shooter is stopped
             _add_geom(ax, o.area, facecolor="none", edgecolor=_C["shooter_only"], linestyle=(0, (2, 1)),
                       linewidth=1.0, zorder=_Z["obstacle"])
@@ -457,6 +481,20 @@ def _text_boxes(ax: Axes, texts: list[Text]) -> list[BaseGeometry]:
     return boxes
 
 
+def _element_style(o: Any) -> tuple[dict[str, Any], str]:
+    """Patch style and legend label of a design element's obstacle."""
+    if o.kind in _ELEMENT_STYLE:
+        style, label = _ELEMENT_STYLE[o.kind]
+        return dict(style), label
+    name = o.kind.replace("_", " ")
+    if not o.blocks_occupants:
+        return ({"facecolor": "none", "edgecolor": _C["shooter_only"], "linewidth": 1.0, "hatch": "...."},
+                f"{name} (blocks the shooter only)")
+    face = _C["obstacle_solid"] if o.blocks_sight else _C["obstacle_clear"]
+    return ({"facecolor": face, "edgecolor": "#1b6f8a", "linewidth": 0.8},
+            f"{name} ({'blocks sight' if o.blocks_sight else 'see-through'})")
+
+
 def _legend_handles(plan: FloorPlan) -> list[Any]:
     handles: list[Any] = [
         Patch(facecolor=_C["exterior"], edgecolor=_C["exterior"], label="exterior wall"),
@@ -468,16 +506,24 @@ def _legend_handles(plan: FloorPlan) -> list[Any]:
     if plan.hiding_places:
         handles.append(Patch(facecolor=_C["hiding_fill"], edgecolor=_C["hiding"], hatch="///",
                              label="hiding place (capacity)"))
-    stops_people = [o for o in plan.obstacles if o.blocks_occupants]
+    plain = [o for o in plan.obstacles if o.kind in _PLAIN_KINDS]
+    stops_people = [o for o in plain if o.blocks_occupants]
     if any(o.blocks_sight for o in stops_people):
         handles.append(Patch(facecolor=_C["obstacle_solid"], edgecolor="#444444", label="obstacle, blocks sight"))
     if any(not o.blocks_sight for o in stops_people):
         handles.append(Patch(facecolor=_C["obstacle_clear"], edgecolor="#444444", label="obstacle, see-through"))
-    if len(stops_people) < len(plan.obstacles):
+    if len(stops_people) < len(plain):
         handles.append(Patch(facecolor="none", edgecolor=_C["shooter_only"], linestyle=":",
                              label="blocks the shooter only"))
     if plan.shooter_spawn is not None:
         handles.append(Patch(facecolor=_SPAWN_FILL, edgecolor=_C["spawn"], linestyle="--",
                              label="shooter spawn (4 x 4 m)" if tuple(plan.shooter_spawn.size) == (4.0, 4.0)
                              else "shooter spawn"))
+    seen: dict[str, int] = {}  # elements per kind (posts for bollards: one row is many)
+    for o in plan.obstacles:
+        if o.kind not in _PLAIN_KINDS:
+            seen[o.kind] = seen.get(o.kind, 0) + (len(getattr(o.area, "geoms", [o.area])) if o.kind == "bollard" else 1)
+    for kind, count in seen.items():
+        style, label = _element_style(next(o for o in plan.obstacles if o.kind == kind))
+        handles.append(Patch(**style, label=label if kind == "lock" else f"{label} \u00d7 {count}"))
     return handles

@@ -182,7 +182,7 @@ def summary_table(runs: Sequence[VariantRuns], *, sort: bool = False) -> tuple[l
                "sheltered-safe % (M ± SD)"]
     exposure = bool(order) and all(vr.has("exposure_s") for vr in order)
     if exposure:
-        headers.append("sight exposure, occupant-s (M ± SD)")
+        headers.append("exposure, occupant-s (M ± SD)")
     rows = []
     for vr in order:
         s = summarise(vr)

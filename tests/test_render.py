@@ -151,3 +151,28 @@ def test_same_plan_same_bytes(office, tmp_path):
     a = render_plan(office, tmp_path / "a.svg").read_bytes()
     b = render_plan(office, tmp_path / "b.svg").read_bytes()
     assert a == b
+
+
+def test_cli_draws_design_elements_with_legend_entries(run_cli, tmp_path):
+    import matplotlib.image as mpimg
+
+    from asi_design.elements import apply_elements
+    from asi_design.floorplan import ElementSpec
+
+    wings = OFFICE_YAML.parents[1] / "examples" / "office_wing_walls.yaml"
+    res = run_cli("render", wings, "-o", tmp_path / "wings.png", "--dpi", "60")
+    assert res.code == 0, res.err
+    rgb = mpimg.imread(tmp_path / "wings.png")[..., :3]
+    orange = (abs(rgb - [0xc2 / 255, 0x41 / 255, 0x0c / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
+    assert orange > 40, orange
+    plan = apply_elements(load_plan(wings))
+    assert len(plan.obstacles) == len(load_plan(wings).obstacles) + 10
+    labels = [h.get_label() for h in _drawn(plan)[2].legend_handles]
+    assert "wing wall \u00d7 10" in labels and "obstacle, blocks sight" in labels
+    specs = (ElementSpec(kind="glazed_partition", params={"path": [[27, 30], [33, 30]]}),
+             ElementSpec(kind="lockable_room", params={"hiding_place": "hide-1", "delay": 10}))
+    mixed = apply_elements(load_plan(OFFICE_YAML).replace(elements=specs))
+    labels = [h.get_label() for h in _drawn(mixed)[2].legend_handles]
+    assert "glazed partition (stops people, not sight) \u00d7 1" in labels
+    assert "lockable door (locks against the shooter)" in labels
+    assert "blocks the shooter only" not in labels  # the lock band has its own entry

@@ -65,7 +65,8 @@ def print_summary(batch, summary: dict) -> None:
         rows.append([f"time to first harm (s, {fh['runs_with_harm']} runs)", f"{fh['mean']:.1f}", _num(fh["sd"], 1),
                      _ci(fh["ci95"], 1)])
     for key, m in summary.get("sight", {}).items():
-        rows.append([SIGHT[key], f"{m['mean']:.1f}", _num(m["sd"], 1), _ci(m["ci95"], 1)])
+        d = 2 if key == "exposure_per_occupant_s" else 1  # tenths of a second per person would read as 0
+        rows.append([SIGHT[key], f"{m['mean']:.{d}f}", _num(m["sd"], d), _ci(m["ci95"], d)])
     print(text_table(["metric", "mean", "SD", "95 % CI"], rows))
 
 

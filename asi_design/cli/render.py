@@ -12,8 +12,9 @@ __all__ = ["register", "run"]
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "render", help="draw a floor plan (PNG, SVG or PDF)",
-        description="Draw walls, doors, exits, the main entrance, hiding places, obstacles and the shooter "
-                    "spawn, with scale bar, north arrow and legend. The image appears only when complete.")
+        description="Draw walls, doors, exits, the main entrance, hiding places, obstacles, design elements "
+                    "(wing walls, glazed partitions, lockable doors, ...) and the shooter spawn, with scale bar, "
+                    "north arrow and legend. The image appears only when complete.")
     add_plan_arguments(p)
     p.add_argument("-o", "--output", required=True, metavar="IMAGE",
                    help="image to write; the suffix picks the format (.png, .svg, .pdf)")
@@ -46,7 +47,9 @@ def run(args: argparse.Namespace) -> int:
     from asi_design.render import check_image_path, render_plan
 
     out = check_image_path(args.output)  # before loading: a typo in -o should not cost a parse
-    plan = load_from_args(args)
+    from asi_design.elements import apply_elements
+
+    plan = apply_elements(load_from_args(args))  # draw the design elements the plan file lists
     render_plan(plan, out, title=args.title, dpi=args.dpi, overlays=_overlays(args, plan))
     print(f"wrote {out}")
     return 0
