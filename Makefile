@@ -14,12 +14,13 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# The main job: the reference office, 100 runs with the shipped PPO shooter; report in reports/office/.
 evaluate: $(STAMP)
 	$(BIN)/asi-design validate layouts/office.usda
-	mkdir -p out && $(BIN)/asi-design render layouts/office.usda -o out/office.png
+	$(BIN)/asi-design evaluate layouts/office.usda --out reports/office
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 clean:
-	rm -rf $(VENV) build *.egg-info out
+	rm -rf $(VENV) build *.egg-info reports
