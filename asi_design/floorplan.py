@@ -37,6 +37,8 @@ __all__ = [
     "EXIT",
     "MAIN_ENTRANCE",
     "opening_rectangle",
+    "local_direction",
+    "line_parts",
 ]
 
 EXIT = "exit"
@@ -333,7 +335,7 @@ def opening_rectangle(guide: BaseGeometry, at: Point2, width: float, depth: floa
     Openings are cut with this: width runs along the wall, depth across it.
     """
     p = Point(at)
-    direction = _local_direction(guide, p)
+    direction = local_direction(guide, p)
     ux, uy = direction
     vx, vy = -uy, ux
     hw, hd = width / 2.0, depth / 2.0
@@ -346,7 +348,7 @@ def opening_rectangle(guide: BaseGeometry, at: Point2, width: float, depth: floa
     ])
 
 
-def _local_direction(guide: BaseGeometry, p: Point) -> tuple[float, float]:
+def local_direction(guide: BaseGeometry, p: Point) -> tuple[float, float]:
     """Unit direction of the segment of ``guide`` nearest ``p`` (x-axis if there is none)."""
     # Vectorised over every segment (a plan has hundreds of walls and doors); ties go to the first.
     import numpy as np
@@ -375,7 +377,8 @@ def _local_direction(guide: BaseGeometry, p: Point) -> tuple[float, float]:
     return (float(d[k, 0] / length[k]), float(d[k, 1] / length[k]))
 
 
-def _lines(g: BaseGeometry) -> list[LineString]:
+def line_parts(g: BaseGeometry) -> list[LineString]:
+    """Every line and ring of ``g`` (polygons give their rings) as LineStrings."""
     if g.is_empty:
         return []
     if g.geom_type in ("LineString", "LinearRing"):
@@ -383,7 +386,7 @@ def _lines(g: BaseGeometry) -> list[LineString]:
     if g.geom_type == "Polygon":
         return [LineString(g.exterior.coords)] + [LineString(r.coords) for r in g.interiors]
     if hasattr(g, "geoms"):
-        return [ln for part in g.geoms for ln in _lines(part)]
+        return [ln for part in g.geoms for ln in line_parts(part)]
     return []
 
 

@@ -22,6 +22,7 @@ from shapely.geometry.base import BaseGeometry
 from asi_design.errors import PlanFormatError
 from asi_design.floorplan import (
     EXIT, MAIN_ENTRANCE, Door, ElementSpec, Exit, FloorPlan, HidingPlace, Obstacle, Spawn, Wall,
+    line_parts, local_direction,
 )
 from asi_design.io._usd_read import (
     CUT_HEIGHT, OPENING, RULE_ASI, WALL, Feature, StageReader,
@@ -102,25 +103,7 @@ def footprint(mesh: trimesh.Trimesh) -> BaseGeometry:
 
 
 def _direction(guide: BaseGeometry, p: Point) -> tuple[float, float]:
-    best, best_d = (1.0, 0.0), math.inf
-    for line in _lines(guide):
-        c = list(line.coords)
-        for a, b in zip(c, c[1:]):
-            seg = LineString([a, b])
-            d = seg.distance(p)
-            if seg.length > 1e-9 and d < best_d - 1e-9:
-                best_d, best = d, ((b[0] - a[0]) / seg.length, (b[1] - a[1]) / seg.length)
-    return best
-
-
-def _lines(g: BaseGeometry) -> list[LineString]:
-    if g.is_empty:
-        return []
-    if g.geom_type in ("LineString", "LinearRing"):
-        return [LineString(g.coords)]
-    if g.geom_type == "Polygon":
-        return [LineString(g.exterior.coords)] + [LineString(r.coords) for r in g.interiors]
-    return [ln for part in getattr(g, "geoms", []) for ln in _lines(part)]
+    return local_direction(guide, p)
 
 
 def _extent(g: BaseGeometry, u: tuple[float, float]) -> tuple[float, float]:
@@ -143,7 +126,7 @@ def _wall_direction(walls: BaseGeometry, c: Point, radius: float = 2.0) -> tuple
     """The direction most wall faces near ``c`` run in (the faces of a gap's ends are short)."""
     weight: dict[int, float] = {}
     exact: dict[int, tuple[float, float, float]] = {}  # bucket -> (length, ux, uy) of its longest segment
-    for line in _lines(walls.boundary.intersection(c.buffer(radius))):
+    for line in line_parts(walls.boundary.intersection(c.buffer(radius))):
         xy = np.asarray(line.coords)
         for (x0, y0), (x1, y1) in zip(xy, xy[1:]):
             n = math.hypot(x1 - x0, y1 - y0)

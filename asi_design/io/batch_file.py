@@ -44,6 +44,7 @@ from typing import Any
 
 from asi_design.errors import PlanFormatError
 from asi_design.registry import suggest
+from asi_design.io.yaml_plan import describe_kind
 
 __all__ = ["BATCH_FORMAT", "BatchFileError", "BatchFile", "VariantSpec", "read_batch_file", "MAX_VARIANTS"]
 
@@ -128,14 +129,14 @@ class _Reader:
 
     def integer(self, v: Any, where: str, *, lo: int, hi: int) -> int:
         if isinstance(v, bool) or not isinstance(v, int):
-            self.fail(where, f"expected a whole number, got {_kind(v)}")
+            self.fail(where, f"expected a whole number, got {describe_kind(v)}")
         if not lo <= v <= hi:
             self.fail(where, f"expected a whole number in {lo}..{hi}, got {v}")
         return int(v)
 
     def text(self, v: Any, where: str) -> str:
         if isinstance(v, bool) or not isinstance(v, (str, int, float)):
-            self.fail(where, f"expected a string, got {_kind(v)}")
+            self.fail(where, f"expected a string, got {describe_kind(v)}")
         s = str(v).strip()
         if not s:
             self.fail(where, "expected a string, got an empty string")
@@ -152,11 +153,11 @@ class _Reader:
             return [self.plain(x, f"{where}[{i}]") for i, x in enumerate(v)]
         if isinstance(v, Mapping):
             return {self.text(k, where): self.plain(x, f"{where}.{k}") for k, x in v.items()}
-        self.fail(where, f"expected plain data, got {_kind(v)}")
+        self.fail(where, f"expected plain data, got {describe_kind(v)}")
 
     def mapping(self, v: Any, where: str) -> Mapping:
         if not isinstance(v, Mapping):
-            self.fail(where, f"expected a mapping, got {_kind(v)}")
+            self.fail(where, f"expected a mapping, got {describe_kind(v)}")
         return v
 
     # -- the file -----------------------------------------------------------------------
@@ -174,7 +175,7 @@ class _Reader:
         seed = self.integer(top.get("seed", 0), "seed", lo=0, hi=2**63 - 1)
         cell = top.get("cell", 0.25)
         if isinstance(cell, bool) or not isinstance(cell, (int, float)) or not (0.05 <= cell <= 2.0):
-            self.fail("cell", f"expected a cell size in metres within 0.05..2, got {_kind(cell)}")
+            self.fail("cell", f"expected a cell size in metres within 0.05..2, got {describe_kind(cell)}")
         defaults = {
             "plan": top.get("base"),
             "preset": top.get("preset", "default"),
@@ -185,7 +186,7 @@ class _Reader:
         if raw is None:
             self.fail("variants", "missing required key (a list of variants, e.g. [{name: baseline}])")
         if not isinstance(raw, list) or not raw:
-            self.fail("variants", f"expected a non-empty list of variants, got {_kind(raw)}")
+            self.fail("variants", f"expected a non-empty list of variants, got {describe_kind(raw)}")
         variants: list[VariantSpec] = []
         seen: dict[str, str] = {}
         for i, v in enumerate(raw):
@@ -228,7 +229,7 @@ class _Reader:
                 self.fail(f"{where}.{key}", "expected a key path into the variant such as elements[0].length or "
                                             f"sim.occupant_speed (first part one of: {', '.join(_SWEEPABLE)})")
             if not isinstance(vals, list) or not vals:
-                self.fail(f"{where}.{key}", f"expected a non-empty list of values, got {_kind(vals)}")
+                self.fail(f"{where}.{key}", f"expected a non-empty list of values, got {describe_kind(vals)}")
             keys.append(key)
             values.append([self.plain(x, f"{where}.{key}[{i}]") for i, x in enumerate(vals)])
         labels = _labels(keys)
@@ -249,11 +250,11 @@ class _Reader:
         if isinstance(blocked, str):
             blocked = [b.strip() for b in blocked.split(",") if b.strip()]
         if not isinstance(blocked, list):
-            self.fail(f"{where}.blocked", f"expected a list of exit ids, got {_kind(blocked)}")
+            self.fail(f"{where}.blocked", f"expected a list of exit ids, got {describe_kind(blocked)}")
         blocked = tuple(self.text(b, f"{where}.blocked[{i}]") for i, b in enumerate(blocked))
         elements = d.get("elements") or []
         if not isinstance(elements, list):
-            self.fail(f"{where}.elements", f"expected a list of design elements, got {_kind(elements)}")
+            self.fail(f"{where}.elements", f"expected a list of design elements, got {describe_kind(elements)}")
         for i, e in enumerate(elements):
             if not isinstance(e, Mapping) or "kind" not in e:
                 self.fail(f"{where}.elements[{i}]", "expected a mapping with a kind, e.g. {kind: wing_wall, ...}")
@@ -320,18 +321,3 @@ def _fmt(v: Any) -> str:
         return "+".join(_fmt(x) for x in v) or "none"
     return str(v)
 
-
-def _kind(v: Any) -> str:
-    if v is None:
-        return "nothing (null)"
-    if isinstance(v, bool):
-        return f"a boolean ({str(v).lower()})"
-    if isinstance(v, (int, float)):
-        return f"a number ({v!r})"
-    if isinstance(v, str):
-        return f"a string ({v[:40]!r})"
-    if isinstance(v, list):
-        return f"a list of {len(v)}"
-    if isinstance(v, Mapping):
-        return "a mapping"
-    return f"a {type(v).__name__}"

@@ -47,6 +47,7 @@ __all__ = [
     "LOADER",
     "MAX_BYTES",
     "UNITS",
+    "describe_kind",
     "load_yaml_data",
     "parse_plan",
     "read_yaml",
@@ -214,19 +215,19 @@ class _Parser:
     # -- scalars
     def mapping(self, v: Any, where: str, what: str = "a mapping") -> Mapping:
         if not isinstance(v, Mapping):
-            self.fail(where, f"expected {what}, got {_kind(v)}")
+            self.fail(where, f"expected {what}, got {describe_kind(v)}")
         return v
 
     def seq(self, v: Any, where: str, what: str = "a list") -> list:
         if v is None:
             return []
         if not isinstance(v, list):
-            self.fail(where, f"expected {what}, got {_kind(v)}")
+            self.fail(where, f"expected {what}, got {describe_kind(v)}")
         return v
 
     def number(self, v: Any, where: str, what: str = "a number") -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(where, f"expected {what}, got {_kind(v)}")
+            self.fail(where, f"expected {what}, got {describe_kind(v)}")
         try:
             x = float(v)
         except OverflowError:
@@ -244,7 +245,7 @@ class _Parser:
 
     def point(self, v: Any, where: str) -> tuple[float, float]:
         if not isinstance(v, list) or len(v) != 2:
-            self.fail(where, f"expected a point [x, y], got {_kind(v)}")
+            self.fail(where, f"expected a point [x, y], got {describe_kind(v)}")
         return (self.length(v[0], f"{where}[0]", what="a coordinate"),
                 self.length(v[1], f"{where}[1]", what="a coordinate"))
 
@@ -267,7 +268,7 @@ class _Parser:
 
     def string(self, v: Any, where: str, what: str = "a string") -> str:
         if isinstance(v, bool) or not isinstance(v, (str, int)):
-            self.fail(where, f"expected {what}, got {_kind(v)}")
+            self.fail(where, f"expected {what}, got {describe_kind(v)}")
         s = str(v).strip()
         if not s:
             self.fail(where, f"expected {what}, got an empty string")
@@ -275,7 +276,7 @@ class _Parser:
 
     def flag(self, v: Any, where: str) -> bool:
         if not isinstance(v, bool):
-            self.fail(where, f"expected true or false, got {_kind(v)}")
+            self.fail(where, f"expected true or false, got {describe_kind(v)}")
         return v
 
     def required(self, d: Mapping, key: str, where: str, hint: str) -> Any:
@@ -302,10 +303,11 @@ class _Parser:
             return [self.plain(x, f"{where}[{i}]") for i, x in enumerate(v)]
         if isinstance(v, Mapping):
             return {self.string(k, where, "a string key"): self.plain(x, f"{where}.{k}") for k, x in v.items()}
-        self.fail(where, f"expected plain data (number, string, list, mapping), got {_kind(v)}")
+        self.fail(where, f"expected plain data (number, string, list, mapping), got {describe_kind(v)}")
 
 
-def _kind(v: Any) -> str:
+def describe_kind(v: Any) -> str:
+    """How an error message names what it found instead (``a list of 3``, ``a string ('x')``)."""
     if v is None:
         return "nothing (null)"
     if isinstance(v, bool):
@@ -334,7 +336,7 @@ def parse_plan(data: Any, *, path: str | Path | None = None) -> FloorPlan:
     if data is None:
         p.fail("", "empty file; expected a YAML mapping starting with 'asi_layout: 1'")
     if not isinstance(data, Mapping):
-        p.fail("", f"expected a mapping at the top level (asi_layout, footprint, exits, ...), got {_kind(data)}")
+        p.fail("", f"expected a mapping at the top level (asi_layout, footprint, exits, ...), got {describe_kind(data)}")
     _check_version(p, data)
     unit = data.get("units", "m")
     if unit is None:
@@ -386,7 +388,7 @@ def _check_version(p: _Parser, data: Mapping) -> None:
         p.fail("asi_layout", f"missing required key (the format version; expected asi_layout: {FORMAT_VERSION})")
     v = data["asi_layout"]
     if isinstance(v, bool) or not isinstance(v, int):
-        p.fail("asi_layout", f"expected format version {FORMAT_VERSION} (a whole number), got {_kind(v)}")
+        p.fail("asi_layout", f"expected format version {FORMAT_VERSION} (a whole number), got {describe_kind(v)}")
     if v > FORMAT_VERSION:
         p.fail("asi_layout", f"format version {v} is newer than this asi-design supports ({FORMAT_VERSION})")
     if v < FORMAT_VERSION:
@@ -457,7 +459,7 @@ def _hiding(p: _Parser, v: Any, where: str) -> HidingPlace:
     p.known(d, ("id", "area", "capacity", "protected"), where)
     cap = d.get("capacity")
     if cap is not None and (isinstance(cap, bool) or not isinstance(cap, int) or cap < 0):
-        p.fail(f"{where}.capacity", f"expected a whole number of people >= 0 (or null for unlimited), got {_kind(cap)}")
+        p.fail(f"{where}.capacity", f"expected a whole number of people >= 0 (or null for unlimited), got {describe_kind(cap)}")
     return HidingPlace(
         id=p.string(p.required(d, "id", where, "a unique id"), f"{where}.id"),
         area=p.polygon(p.required(d, "area", where, "the sheltered area [[x, y], ...]"), f"{where}.area"),
@@ -498,7 +500,7 @@ def _spawn(p: _Parser, v: Any) -> Spawn:
     s = d.get("size")
     if isinstance(s, list):
         if len(s) != 2:
-            p.fail("shooter_spawn.size", f"expected [width, height], got {_kind(s)}")
+            p.fail("shooter_spawn.size", f"expected [width, height], got {describe_kind(s)}")
         size = (p.length(s[0], "shooter_spawn.size[0]", positive=True),
                 p.length(s[1], "shooter_spawn.size[1]", positive=True))
     elif s is not None:
@@ -514,7 +516,7 @@ def _occupants(p: _Parser, v: Any) -> int:
     p.known(d, ("count",), "occupants")
     n = d.get("count", 100)
     if isinstance(n, bool) or not isinstance(n, int):
-        p.fail("occupants.count", f"expected a whole number of people, got {_kind(n)}")
+        p.fail("occupants.count", f"expected a whole number of people, got {describe_kind(n)}")
     if not 0 <= n <= MAX_OCCUPANTS:
         p.fail("occupants.count", f"expected between 0 and {MAX_OCCUPANTS:,} people, got {n:,}")
     return n

@@ -63,10 +63,10 @@ def test_unknown_shooter_and_missing_ppo_are_one_line(run_cli, small_yaml, tmp_p
 
     res = run_cli("evaluate", small_yaml, "--shooter", "gredy", "--out", tmp_path / "a")
     assert res.code == 2 and len(res.err_lines) == 1 and "did you mean 'greedy'" in res.err
-    import asi_design.policy  # noqa: F401  - registers ppo once it ships
-
-    if "ppo" in SHOOTERS:
-        pytest.skip("the PPO shooter is registered")
-    res = run_cli("evaluate", small_yaml, "--out", tmp_path / "b")
-    assert res.code == 4 and len(res.err_lines) == 1 and "--shooter greedy" in res.err
+    # The PPO shooter ships with the package, so a missing model can only be one the user names.
+    res = run_cli("evaluate", small_yaml, "--shooter", tmp_path / "no-such-model", "--out", tmp_path / "b")
+    assert res.code == 2 and len(res.err_lines) == 1 and "no-such-model" in res.err, res.err
+    (tmp_path / "empty-model").mkdir()
+    res = run_cli("evaluate", small_yaml, "--shooter", tmp_path / "empty-model", "--out", tmp_path / "b")
+    assert res.code == 4 and len(res.err_lines) == 1 and "model file not found" in res.err, res.err
     assert not (tmp_path / "b").exists()
