@@ -44,6 +44,11 @@ class Grid:
         hiding_id: int16, index into ``hiding_names`` for hiding-place cells, else -1.
         spawn: bool, cells of the shooter spawn square.
         inside: bool, cells whose centre lies inside the building (inner floor).
+        hiding_protect_time: per hiding place, the time from which its sheltered occupants are
+            safe: a locked room protects only once its door is locked. Empty means "from the
+            start" for every ``hiding_protected`` place (grids built by hand).
+        lock_time: a cell with a finite time is open until then and from then on blocks the
+            shooter and sight (a door that locks); ``blocks_shooter``/``blocks_sight`` stay unset.
     """
 
     cell: float
@@ -60,8 +65,9 @@ class Grid:
     exit_is_entrance: tuple[bool, ...] = ()
     hiding_names: tuple[str, ...] = ()
     hiding_capacity: tuple[int, ...] = ()  # -1 = unlimited
-    hiding_protected: tuple[bool, ...] = ()  # sheltered occupants there cannot be harmed
-    lock_time: np.ndarray | None = None  # float32 (ny, nx): seconds from which the cell blocks the shooter; inf = never
+    hiding_protected: tuple[bool, ...] = ()  # sheltered occupants there cannot be harmed (see below when)
+    hiding_protect_time: tuple[float, ...] = ()  # seconds from which they cannot; 0.0 = from the start, inf = never
+    lock_time: np.ndarray | None = None  # float32 (ny, nx): seconds from which the cell blocks shooter and sight; inf = never
     blocked_exits: tuple[str, ...] = ()
     plan_name: str = ""
     plan_fingerprint: str = ""

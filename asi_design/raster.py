@@ -229,8 +229,10 @@ def rasterize(plan: FloorPlan, *, cell: float = 0.25, blocked_exits: Iterable[st
 
     Returns:
         The :class:`Grid`. Obstacles that only start blocking the shooter later
-        (``active_after > 0``, a door that locks) do not set ``blocks_shooter``; their cells carry
-        the time in ``lock_time`` instead and the simulator combines the two.
+        (``active_after > 0``, a door that locks) set neither ``blocks_shooter`` nor
+        ``blocks_sight`` (the door is open until it locks); their cells carry the time in
+        ``lock_time`` instead and the simulator combines the two. A protected hiding place that
+        such a lock touches protects from the lock on (``hiding_protect_time``).
 
     Raises:
         UnknownNameError: a blocked id is not an exit of the plan (with "did you mean").
@@ -292,11 +294,11 @@ def rasterize(plan: FloorPlan, *, cell: float = 0.25, blocked_exits: Iterable[st
                 obs_shooter |= cells
         if o.blocks_occupants:
             obs_occ |= cells
-        if o.blocks_sight:
-            obs_sight |= cells
+        if o.blocks_sight and not (o.active_after > 0 and o.blocks_shooter):
+            obs_sight |= cells  # a door that locks blocks sight from lock_time, like the shooter
 
     wall_kind = np.full(shape, WALL_NONE, dtype=np.uint8)
-    wall_kind[(obs_shooter | obs_sight) & ~interior] = WALL_INTERIOR
+    wall_kind[(obs_shooter | obs_sight | np.isfinite(lock_time)) & ~interior] = WALL_INTERIOR
     wall_kind[interior] = WALL_INTERIOR
     wall_kind[ext] = WALL_EXTERIOR
     blocks_shooter = ext | interior | obs_shooter
@@ -331,9 +333,28 @@ def rasterize(plan: FloorPlan, *, cell: float = 0.25, blocked_exits: Iterable[st
         hiding_names=tuple(h.id for h in plan.hiding_places),
         hiding_capacity=tuple(-1 if h.capacity is None else int(h.capacity) for h in plan.hiding_places),
         hiding_protected=tuple(bool(h.protected) for h in plan.hiding_places),
+        hiding_protect_time=_protect_times(plan),
         lock_time=lock_time,
         blocked_exits=blocked,
         plan_name=plan.name,
         plan_fingerprint=plan.fingerprint(),
         meta={"occupant_count": int(plan.occupant_count)},
     )
+
+
+_LOCK_REACH = 0.5  # m around a hiding place within which a timed lock counts as its door
+
+
+def _protect_times(plan: FloorPlan) -> tuple[float, ...]:
+    """Per hiding place, the time its sheltered occupants become safe: inf if not protected, the
+    earliest lock on its outline if one locks it (a locked room is safe only once locked), else 0."""
+    locks = [o for o in plan.obstacles if o.active_after > 0 and o.blocks_shooter]
+    out = []
+    for h in plan.hiding_places:
+        if not h.protected:
+            out.append(math.inf)
+            continue
+        near = h.area.buffer(_LOCK_REACH)
+        times = [float(o.active_after) for o in locks if o.area.intersects(near)]
+        out.append(min(times) if times else 0.0)
+    return tuple(out)

@@ -271,7 +271,7 @@ def _check_raster(et: ElementType, base: FloorPlan, out: FloorPlan, added: Seque
         touched |= cells
         for layer, flag in zip(_LAYERS, et.flags):
             new, old = getattr(g1, layer)[cells], getattr(g0, layer)[cells]
-            if ob.active_after > 0 and layer == "blocks_shooter" and flag:
+            if ob.active_after > 0 and layer in ("blocks_shooter", "blocks_sight") and flag and ob.blocks_shooter:
                 lock = g1.lock_time[cells] if g1.lock_time is not None else np.full(cells.sum(), np.inf)
                 ok = (lock <= ob.active_after) | old
                 bad = (~ok).sum()

@@ -3,9 +3,10 @@
 Lockdown guidance (run, hide, fight) sends people who cannot get out into rooms that lock.
 This element turns a plan's hiding place into such a room: from ``delay`` seconds on, its
 openings block the shooter and sight (a closed, solid door), while occupants inside stay put
-and the hiding place is marked ``protected`` so people sheltering there cannot be harmed. Occupants
-are never blocked: the room is theirs to reach until it locks, and the simulator decides who
-made it in.
+and the hiding place is marked ``protected`` so people sheltering there cannot be harmed once
+the door is locked. Until then the door is open: the shooter may walk in, sees through it, and
+harms whoever sheltered there within reach. Occupants are never blocked: the room is theirs to
+reach until it locks, and the simulator decides who made it in.
 
 The lock covers every opening of the hiding place's outline: the doors of the plan within
 reach of it and, where the outline is not walled, the outline itself, so a hiding place drawn

@@ -9,6 +9,7 @@ sees the same episodes.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -121,6 +122,69 @@ def test_the_shooter_cannot_enter_a_locked_room():
     for r in _runs((LOCK,), "paper", n=20):
         k0 = int(math.ceil(DELAY / r.trajectory_dt))
         assert not any(ROOM.contains(Point(p)) for p in r.shooter_trajectory[k0:])
+
+
+IN_ROOM = np.array([[18.0, 9.0], [20.0, 9.0], [22.0, 9.0], [19.0, 10.5], [21.0, 10.5]])
+FAR_AWAY = (44.0, 2.0)  # a bystander who stays put out of reach, so the episode goes on
+
+
+def _visit_the_sheltered(plan: FloorPlan, *, visit_at: float) -> list[str]:
+    """Five occupants shelter in the safe room at the freeze time (3 s) while the shooter stands
+    still at the entrance; at ``visit_at`` it appears inside the room for 0.5 s (paper preset:
+    anyone within the harm radius is harmed). Returns the five statuses afterwards."""
+    cfg = SimConfig.preset("paper", turn_rate=0.0)
+    sim = Simulator(build_world(plan), config=cfg, n_envs=1, seed=0, max_episodes=1)
+    sim.reset()
+    room = sim.pool.worlds[0][1].goal_names.index("safe-room")
+    sim.set_occupants(0, np.vstack([IN_ROOM, FAR_AWAY]), goals=np.array([room] * len(IN_ROOM) + [-1]))
+    sim.set_shooter_pose(0, 1.5, 6.0, 0.0)
+    for _ in range(int(round(visit_at / cfg.dt))):
+        sim.step(np.array([3]))  # turn on the spot: with turn_rate 0 nothing moves
+    assert list(sim.occupants(0)["status"][:5]) == ["sheltered"] * 5
+    sim.set_shooter_pose(0, 20.0, 9.8, math.pi / 2)
+    for _ in range(5):
+        sim.step(np.array([3]))
+    assert sim.alive[0]  # the bystander keeps the episode running
+    return list(sim.occupants(0)["status"][:5])
+
+
+def test_a_lockable_room_protects_only_once_it_is_locked():
+    locked = corridor_plan((LOCK,))
+    assert _visit_the_sheltered(locked, visit_at=DELAY - 1.0) == ["harmed_sheltered"] * 5  # door still open
+    assert _visit_the_sheltered(locked, visit_at=DELAY + 0.5) == ["sheltered"] * 5
+    # a plain protected hiding place (no lock) protects from the start, as before
+    plain = corridor_plan()
+    plain = dataclasses.replace(plain, hiding_places=(dataclasses.replace(plain.hiding_places[0], protected=True),))
+    assert _visit_the_sheltered(plain, visit_at=DELAY - 1.0) == ["sheltered"] * 5
+    assert _visit_the_sheltered(corridor_plan(), visit_at=DELAY + 0.5) == ["harmed_sheltered"] * 5
+
+
+def _look_through_the_door(plan: FloorPlan, *, at: float) -> np.ndarray:
+    """The centre ray (hit one-hot, miss, distance / length) of a shooter standing in the
+    corridor looking north through the safe room's door at a bystander inside, at time ``at``."""
+    cfg = SimConfig.preset("default", turn_rate=0.0, track_exposure=True)
+    sim = Simulator(build_world(plan), config=cfg, n_envs=1, seed=0, max_episodes=1)
+    sim.reset()
+    sim.set_occupants(0, np.array([[20.0, 10.5], FAR_AWAY]), goals=np.array([-1, -1]))
+    sim.set_shooter_pose(0, 20.0, 6.0, math.pi / 2)
+    for _ in range(int(round(at / cfg.dt))):
+        sim.step(np.array([3]))
+    assert cfg.ray_angles_deg[0] == 0.0
+    return sim.observe()[0, :5]
+
+
+def test_the_shooter_sees_through_the_open_door_until_it_locks():
+    locked = corridor_plan((LOCK,))
+    early = _look_through_the_door(locked, at=DELAY - 1.0)
+    # the occupant 4.5 m north, less its radius and the ray's: (4.5 - 0.75) / 20
+    assert early[2] == 1.0 and early[4] == pytest.approx(3.75 / 20, abs=0.01)
+    late = _look_through_the_door(locked, at=DELAY + 0.5)
+    assert late[1] == 1.0 and late[4] < 1.5 / 20  # the locked door, an interior wall at the corridor's edge
+    assert (_look_through_the_door(corridor_plan(), at=DELAY + 0.5) == early).all()  # never locked: still open
+    # exposure over whole episodes: the lock cuts what the shooter sees only from the delay on
+    late_lock = ("lockable_room", {"hiding_place": "safe-room", "delay": 1000.0})
+    open_, never_locks = _runs((), n=10), _runs((late_lock,), n=10)
+    assert [r.exposure_s for r in open_] == [r.exposure_s for r in never_locks]
 
 
 # ---------------------------------------------------------------------- metrics hook

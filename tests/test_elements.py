@@ -83,9 +83,9 @@ def test_element_changes_exactly_its_declared_layers(kind):
     for layer, flag in zip(("blocks_shooter", "blocks_occupants", "blocks_sight"), et.flags):
         new, old = getattr(g1, layer), getattr(g0, layer)
         locked = any(ob.active_after > 0 for ob in added)
-        if flag and layer == "blocks_shooter" and locked:
+        if flag and layer in ("blocks_shooter", "blocks_sight") and locked:
             assert (g1.lock_time[under & ~old] == added[0].active_after).all()
-            assert (new == old).all()  # a door that locks later is open at t = 0
+            assert (new == old).all()  # a door that locks later is open at t = 0, to moves and sight
         elif flag:
             assert new[under].all(), layer
         else:
@@ -218,6 +218,8 @@ def test_lockable_room_locks_the_door_from_the_delay():
     door = tuple(g.world_to_cell(np.array([18.0, 7.0])))
     assert g.lock_time[door] == 15.0 and not g.blocks_shooter[door] and not g.blocks_occupants[door]
     assert g.hiding_protected == (True, False)
+    assert g.hiding_protect_time == (15.0, math.inf)  # safe only once locked; hide-2 never
+    assert not g.blocks_sight[door] and (g.blocks_sight == g0.blocks_sight).all()  # open until it locks
     # Only cells on the room's outline become lockable; nothing else about the shooter changes.
     locked = np.isfinite(g.lock_time)
     newly = locked & ~g0.blocks_shooter

@@ -35,7 +35,9 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
-from asi_design.sim.pool import F_EXTERIOR, F_SHOOTER, F_SIGHT
+from asi_design.sim.pool import F_EXTERIOR, F_LOCK, F_SHOOTER, F_SIGHT
+
+_F_SIGHT_OR_LOCK = F_SIGHT | F_LOCK
 
 __all__ = ["step_all", "reset_all", "step_all_serial", "reset_all_serial", "params_from_config", "episode_key", "END_NAMES", "observe_all"]
 
@@ -150,8 +152,12 @@ def _normal(e_rng, i):
 
 # --- grid traversal ----------------------------------------------------------------------------
 @njit(cache=True)
-def _trace(flags, off, ny, nx, u, v, du, dv, max_t, end_r, end_c):
+def _trace(flags, lock, off, ny, nx, u, v, du, dv, max_t, end_r, end_c, tsec):
     """Amanatides-Woo from grid point (u, v) along (du, dv) until a sight-blocking cell.
+
+    A cell blocks sight if its static flag says so or, for a cell with a lock (``F_LOCK``), once
+    its lock time is at most ``tsec``, as :func:`_shooter_blocked` does for moves: the door is
+    open until it locks. Only lock cells read ``lock``, so plans without locks pay one bit test.
 
     Returns ``(t, kind)``: the ray parameter where the blocking cell is entered and
     ``HIT_EXTERIOR`` / ``HIT_INTERIOR``, or ``(max_t, HIT_MISS)``. The start cell never blocks;
@@ -199,10 +205,11 @@ def _trace(flags, off, ny, nx, u, v, du, dv, max_t, end_r, end_c):
         if r < 0 or r >= ny or c < 0 or c >= nx:
             return t, HIT_EXTERIOR
         f = flags[off + r * nx + c]
-        if f & F_SIGHT:
-            if f & F_EXTERIOR:
-                return t, HIT_EXTERIOR
-            return t, HIT_INTERIOR
+        if f & _F_SIGHT_OR_LOCK:
+            if f & F_SIGHT or lock[off + r * nx + c] <= tsec:
+                if f & F_EXTERIOR:
+                    return t, HIT_EXTERIOR
+                return t, HIT_INTERIOR
 
 
 @njit(cache=True, inline="always")
@@ -246,11 +253,12 @@ def _write_obs(i, out, P, angles, pool, st):
     kind = scratch[i, 1]
     rc = scratch[i, 2]
     rs = scratch[i, 3]
+    tsec = e_i[i, EI_STEP] * P[P_DT]  # the time of the next move, which this observation informs
     for k in range(R):
         a = h + angles[k]
         rc[k] = math.cos(a)
         rs[k] = math.sin(a)
-        t, hit = _trace(flags, off, ny, nx, u, v, rc[k], rs[k], max_t, -1, -1)
+        t, hit = _trace(flags, clock, off, ny, nx, u, v, rc[k], rs[k], max_t, -1, -1, tsec)
         best[k] = t * cell
         kind[k] = hit
     sr = P[P_SENSE_R]
@@ -263,7 +271,7 @@ def _write_obs(i, out, P, angles, pool, st):
         if s != ST_ACTIVE:
             if s != ST_SHELTERED:
                 continue
-            if hprot[hoff + gtarget[goff + ogoal[i, j]]]:
+            if tsec >= hprot[hoff + gtarget[goff + ogoal[i, j]]]:
                 continue
         dx = ox[i, j] - x
         dy = oy[i, j] - y
@@ -409,6 +417,7 @@ def _sample_exposure(i, P, pool, st):
     len2 = ray_len * ray_len
     u = (x - x0) / cell
     v = (y - y0) / cell
+    tsec = e_i[i, EI_STEP] * P[P_DT]
     seen = 0
     for j in range(e_i[i, EI_NOCC]):
         s = ost[i, j]
@@ -423,7 +432,8 @@ def _sample_exposure(i, P, pool, st):
             continue
         uo = (ox[i, j] - x0) / cell
         vo = (oy[i, j] - y0) / cell
-        _t, hit = _trace(flags, off, ny, nx, u, v, uo - u, vo - v, 1.0, int(math.floor(vo)), int(math.floor(uo)))
+        _t, hit = _trace(flags, clock, off, ny, nx, u, v, uo - u, vo - v, 1.0, int(math.floor(vo)), int(math.floor(uo)),
+                         tsec)
         if hit == HIT_MISS:
             seen += 1
     e_f[i, EF_SEEN] += seen
@@ -434,7 +444,7 @@ def _sample_exposure(i, P, pool, st):
         area = 0.0
         for k in range(n_rays):
             a = h - half + (k + 0.5) * wedge
-            t, _hit = _trace(flags, off, ny, nx, u, v, math.cos(a), math.sin(a), max_t, -1, -1)
+            t, _hit = _trace(flags, clock, off, ny, nx, u, v, math.cos(a), math.sin(a), max_t, -1, -1, tsec)
             d = t * cell
             area += 0.5 * d * d * wedge
         e_f[i, EF_AREA] += area
@@ -587,16 +597,16 @@ def _step_env(i, a, P, pool, st):
             if s != ST_ACTIVE:
                 if s != ST_SHELTERED:
                     continue
-                if hprot[hoff + gtarget[goff + ogoal[i, j]]]:
-                    continue
+                if tsec >= hprot[hoff + gtarget[goff + ogoal[i, j]]]:
+                    continue  # sheltered where it is safe by now (a locked room only once locked)
             dx = ox[i, j] - x
             dy = oy[i, j] - y
             if dx * dx + dy * dy <= hr2:
                 if sight:
                     uo = (ox[i, j] - x0) / cell
                     vo = (oy[i, j] - y0) / cell
-                    _t, hit = _trace(flags, off, ny, nx, u, v, uo - u, vo - v, 1.0,
-                                     int(math.floor(vo)), int(math.floor(uo)))
+                    _t, hit = _trace(flags, clock, off, ny, nx, u, v, uo - u, vo - v, 1.0,
+                                     int(math.floor(vo)), int(math.floor(uo)), tsec)
                     if hit != HIT_MISS:
                         reachable += 1
                         continue

@@ -15,14 +15,15 @@ import numpy as np
 from asi_design.errors import SimulationError
 from asi_design.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
 
-__all__ = ["LayoutPool", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "NEVER"]
+__all__ = ["LayoutPool", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "F_LOCK", "NEVER"]
 
 World = tuple[Grid, NavFields]
 
 F_SHOOTER = 1  # cell flag bits
 F_SIGHT = 2
 F_EXTERIOR = 4
-NEVER = np.float32(1e30)  # lock time of a cell that never locks (no inf inside the kernel)
+F_LOCK = 8  # the cell has a lock time: it blocks sight once that passes (only such cells read cell_lock)
+NEVER = np.float32(1e30)  # lock / protect time that never comes (no inf inside the kernel)
 
 # Columns of LayoutPool.lay_i
 (LI_NY, LI_NX, LI_CELL_OFF, LI_FIELD_OFF, LI_NGOALS, LI_GOAL_OFF, LI_NEXITS, LI_EXIT_OFF,
@@ -48,7 +49,7 @@ class LayoutPool:
     goal_target: np.ndarray  # int16: exit index (exits, entrance) or hiding index
     exit_names: tuple[tuple[str, ...], ...]
     hide_cap: np.ndarray  # int32, -1 unlimited
-    hide_prot: np.ndarray  # uint8
+    hide_prot: np.ndarray  # float32 seconds from which sheltered occupants are safe; NEVER if not protected
     spawn_cells: np.ndarray  # int32
     floor_cells: np.ndarray  # int32
     max_exits: int
@@ -75,6 +76,7 @@ class LayoutPool:
                      | (grid.wall_kind == WALL_EXTERIOR).astype(np.uint8) * F_EXTERIOR)
             lock = (np.full(n, NEVER, np.float32) if grid.lock_time is None
                     else np.where(np.isfinite(grid.lock_time), grid.lock_time, NEVER).astype(np.float32).ravel())
+            flags = flags.ravel() | (lock < NEVER).astype(np.uint8) * F_LOCK
             G = len(nav.goal_names)
             if nav.dist.shape != (G, ny, nx) or nav.next_hop.shape != (G, ny, nx):
                 raise SimulationError(f"{where}: navigation fields do not match the grid shape")
@@ -94,7 +96,7 @@ class LayoutPool:
                 raise SimulationError(f"{where}: no walkable floor to place occupants on")
             H = len(grid.hiding_names)
             cap = np.array([(-1 if c is None or c < 0 else c) for c in grid.hiding_capacity] + [-1] * (H - len(grid.hiding_capacity)), np.int32)
-            prot = np.array(list(grid.hiding_protected) + [False] * (H - len(grid.hiding_protected)), np.uint8)
+            prot = _protect_from(grid, H)
             row = {
                 LI_NY: ny, LI_NX: nx, LI_CELL_OFF: sizes["flags"], LI_FIELD_OFF: sizes["next"],
                 LI_NGOALS: G, LI_GOAL_OFF: sizes["gkind"], LI_NEXITS: len(grid.exit_names),
@@ -106,7 +108,7 @@ class LayoutPool:
             lay_f[li] = (grid.cell, grid.origin[0], grid.origin[1])
             dist = np.where(np.isfinite(nav.dist), nav.dist, NEVER).astype(np.float32)
             for key, arr in (
-                ("flags", flags.ravel()), ("exit", grid.exit_id.astype(np.int16).ravel()),
+                ("flags", flags), ("exit", grid.exit_id.astype(np.int16).ravel()),
                 ("hide", grid.hiding_id.astype(np.int16).ravel()), ("lock", lock),
                 ("nearest", nav.nearest.astype(np.int16).ravel()),
                 ("next", nav.next_hop.astype(np.int32).ravel()), ("dist", dist.ravel()),
@@ -127,7 +129,7 @@ class LayoutPool:
             cell_lock=cat("lock", np.float32), cell_nearest=cat("nearest", np.int16),
             field_next=cat("next", np.int32), field_dist=cat("dist", np.float32),
             goal_kind=cat("gkind", np.int8), goal_target=cat("gtarget", np.int16),
-            exit_names=tuple(exit_names), hide_cap=cat("cap", np.int32), hide_prot=cat("prot", np.uint8),
+            exit_names=tuple(exit_names), hide_cap=cat("cap", np.int32), hide_prot=cat("prot", np.float32),
             spawn_cells=cat("spawn", np.int32), floor_cells=cat("floor", np.int32),
             max_exits=max(1, int(lay_i[:, LI_NEXITS].max())), max_hiding=max(1, int(lay_i[:, LI_NHIDE].max())),
         )
@@ -139,3 +141,17 @@ class LayoutPool:
 
     def default_occupants(self) -> np.ndarray:
         return self.lay_i[:, LI_NOCC].copy()
+
+
+def _protect_from(grid: Grid, H: int) -> np.ndarray:
+    """Per hiding place, the time from which its sheltered occupants cannot be harmed.
+
+    ``hiding_protect_time`` when the grid has it (a locked room: its lock time), else "from the
+    start" for every protected place; NEVER for the rest.
+    """
+    if len(grid.hiding_protect_time) == H:
+        t = np.asarray(grid.hiding_protect_time, np.float64)
+    else:
+        flag = list(grid.hiding_protected) + [False] * (H - len(grid.hiding_protected))
+        t = np.where(np.asarray(flag, bool), 0.0, np.inf)
+    return np.where(np.isfinite(t), np.minimum(t, float(NEVER)), NEVER).astype(np.float32)
