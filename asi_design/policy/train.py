@@ -157,16 +157,14 @@ class _Callbacks:
                 self.model.ent_coef = c.ent_coef_final + (c.ent_coef - c.ent_coef_final) * self.model._current_progress_remaining
 
             def _on_step(self) -> bool:
-                from asi_design.sim import kernel as K
-
                 infos = self.locals["infos"]
                 dones = self.locals["dones"]
                 if dones.any():
-                    sim = self.training_env.venv.sim
+                    counts = self.training_env.venv.sim.finished_counts
                     for i in np.flatnonzero(dones):
                         self.rewards.append(float(infos[i]["episode"]["r"]))
-                        n = int(sim._fin_i[i, K.EI_NOCC])
-                        self.harm.append(int(sim._fin_i[i, K.EI_HARMED]) / n if n else 0.0)
+                        n = int(counts["occupants"][i])
+                        self.harm.append(int(counts["harmed"][i]) / n if n else 0.0)
                 t = self.num_timesteps
                 if self.bar is not None:
                     self.bar.n = min(t, self.total)

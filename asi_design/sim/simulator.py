@@ -141,6 +141,16 @@ class Simulator:
         return self._term_obs
 
     @property
+    def finished_counts(self) -> dict[str, np.ndarray]:
+        """Outcome counts of the episodes that finished in the last step (rows where done).
+
+        Cheap (views, no record building), for learning curves during training.
+        """
+        fi = self._fin_i
+        return {"occupants": fi[:, _k.EI_NOCC], "harmed": fi[:, _k.EI_HARMED],
+                "evacuated": fi[:, _k.EI_EVAC], "sheltered": fi[:, _k.EI_SHELTER]}
+
+    @property
     def alive(self) -> np.ndarray:
         """Envs still running an episode (false once ``max_episodes`` are handed out and done)."""
         return self._e_i[:, _k.EI_ALIVE] == 1

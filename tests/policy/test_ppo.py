@@ -90,6 +90,7 @@ def test_model_with_pickle_payload_is_refused(trained, tmp_path, capsys):
     assert "pwned" not in capsys.readouterr().out
 
 
+@pytest.mark.filterwarnings("ignore:Detected pickle protocol")  # torch notes the raw pickle it refuses
 @pytest.mark.parametrize("damage", ["missing_json", "garbage_pt", "wrong_shape", "raw_pickle"])
 def test_damaged_models_give_one_line_errors(trained, tmp_path, damage):
     shutil.copy(trained / "shooter.pt", tmp_path / "shooter.pt")
