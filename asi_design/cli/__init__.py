@@ -34,10 +34,17 @@ COMMANDS: tuple[str, ...] = (
 )
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors in one line, like every other error (``--help`` shows the usage)."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's signature
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from asi_design import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="asi-design",
         description="How a floor plan fares in an active-shooter incident, before it is built.",
     )
@@ -61,7 +68,10 @@ def main(argv: list[str] | None = None) -> int:
     debug = "--debug" in argv
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help, --version and usage errors: argparse has printed them
+            return exc.code if isinstance(exc.code, int) else 0
         if not getattr(args, "func", None):
             parser.print_help()
             return 2

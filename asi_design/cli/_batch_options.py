@@ -11,6 +11,9 @@ from pathlib import Path
 __all__ = ["add_run_arguments", "execute", "parse_blocked", "say"]
 
 
+MAX_RUNS = 1_000_000  # per variant: beyond this a batch runs for days; split it instead
+
+
 def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: bool = True) -> None:
     """``--runs --seed --preset --shooter`` (when ``sim``) and the execution options."""
     g = p.add_argument_group("simulation")
@@ -23,7 +26,7 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
         g.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
                        help="shooter policy: a registered name (ppo, greedy, random) or a trained model folder "
                             "(default: ppo, the shipped model)")
-        g.add_argument("--cell", type=float, default=0.25, help="grid cell size in metres (default 0.25)")
+        g.add_argument("--cell", type=_cell, default=0.25, help="grid cell size in metres, 0.05-2 (default 0.25)")
     e = p.add_argument_group("execution")
     e.add_argument("--out", metavar="DIR", help="report folder (holds runs.sqlite; rerun to resume)")
     e.add_argument("--jobs", type=int, default=None, metavar="N", help="local worker processes (default: all cores)")
@@ -42,7 +45,19 @@ def _positive(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if n < 1:
         raise argparse.ArgumentTypeError(f"expected a number >= 1, got {n}")
+    if n > MAX_RUNS:
+        raise argparse.ArgumentTypeError(f"expected at most {MAX_RUNS:,}, got {n:,}")
     return n
+
+
+def _cell(text: str) -> float:
+    try:
+        c = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a cell size in metres, got {text!r}") from None
+    if not 0.05 <= c <= 2.0:  # finer grids of a real floor exhaust memory; coarser ones lose doors
+        raise argparse.ArgumentTypeError(f"expected a cell size within 0.05-2 m, got {text}")
+    return c
 
 
 def _seed(text: str) -> int:
