@@ -230,7 +230,7 @@ def test_power_cli_bad_input_is_one_line(capsys):
     assert main(["power", "--groups", "1", "--runs", "100"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "at least 2 groups" in err and "Traceback" not in err
-    with pytest.raises(SystemExit) as info:  # argparse rejects the value before any maths
-        main(["power", "--groups", "22", "--runs", "100", "--alpha", "1.5"])
-    assert info.value.code == 2
-    assert "between 0 and 1" in capsys.readouterr().err
+    # argparse rejects the value before any maths, also in one line
+    assert main(["power", "--groups", "22", "--runs", "100", "--alpha", "1.5"]) == 2
+    err = capsys.readouterr().err
+    assert "between 0 and 1" in err and err.count("\n") == 1
