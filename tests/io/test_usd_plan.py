@@ -7,7 +7,6 @@ tagged only by ``class`` labels, ``ifc:class`` attributes, legacy semantic data 
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
@@ -331,8 +330,6 @@ def test_asi_label_beats_a_misleading_prim_name(tmp_path):
 
 # ---------------------------------------------------------------------------- errors
 def _cli_error(path, capsys) -> tuple[int, str]:
-    if importlib.util.find_spec("asi_design.cli.validate") is None:
-        pytest.skip("asi-design validate not written yet")
     from asi_design.cli import main
 
     rc = main(["validate", str(path)])
@@ -382,11 +379,6 @@ def test_bad_attribute_type_names_the_attribute(tmp_path):
 
 
 # ---------------------------------------------------------------------------- with the YAML format
-needs_yaml = pytest.mark.skipif(importlib.util.find_spec("asi_design.io.yaml_plan") is None,
-                                reason="YAML format not written yet")
-
-
-@needs_yaml
 def test_yaml_to_usda_to_yaml(tmp_path):
     plan = box_plan()
     y1 = load_plan(save_plan(plan, tmp_path / "a.yaml"))
@@ -396,7 +388,6 @@ def test_yaml_to_usda_to_yaml(tmp_path):
     assert y2.to_dict()["exits"] == y1.to_dict()["exits"]
 
 
-@needs_yaml
 def test_hand_written_yaml_survives_usd_byte_for_byte(tmp_path):
     """Canonical rings, walls through their doors, default thicknesses left out: the same YAML."""
     from tests.conftest import SMALL_PLAN_YAML
@@ -409,7 +400,6 @@ def test_hand_written_yaml_survives_usd_byte_for_byte(tmp_path):
     assert save_plan(b, tmp_path / "b.yaml").read_text() == save_plan(a, tmp_path / "a.yaml").read_text()
 
 
-@needs_yaml
 def test_usda_to_yaml_to_usda(tmp_path):
     u1 = load_plan(_build(tmp_path / "a.usda", _asi, cm=True, y_up=True))
     y = load_plan(save_plan(u1, tmp_path / "b.yaml"))
