@@ -256,10 +256,8 @@ def _signature(plan: FloorPlan) -> tuple:
 
 def _check_raster(et: ElementType, base: FloorPlan, out: FloorPlan, added: Sequence[Any], where: str, cell: float) -> None:
     """Cells the element covers show its flags; cells well away from it do not change."""
-    try:
-        from asi_design.raster import GridFrame, cells_touched, rasterize
-    except ImportError:  # pragma: no cover - the rasteriser ships with the package
-        return
+    from asi_design.raster import GridFrame, cells_touched, rasterize
+
     g0, g1 = rasterize(base, cell=cell), rasterize(out, cell=cell)
     if g0.shape != g1.shape:
         raise ElementCheckError(f"{where}: the element changed the grid's extent")

@@ -182,7 +182,6 @@ def test_convert_to_an_unknown_format(run_cli, small_yaml):
 
 
 def test_convert_to_usd_and_back(run_cli, small_yaml, small_plan):
-    pytest.importorskip("asi_design.io.usd_plan", reason="the USD loader is not in this tree yet")
     usda = small_yaml.with_suffix(".usda")
     r = run_cli("convert", small_yaml, usda)
     assert r.code == 0, r.err
