@@ -265,6 +265,25 @@ def _write_obs(i, out, P, angles, pool, st):
     sr2 = sr * sr
     reach = ray_len + sr
     reach2 = reach * reach
+    # Cone cull: a circle of radius sr at distance d can touch a ray only if its bearing lies
+    # within (widest ray angle + asin(sr / d)) of the ray nearest the heading. The widened angle
+    # and radius keep the cull conservative far beyond rounding, so it never drops what the
+    # exact test below would hit; it only spares that test for occupants beside or behind.
+    k0 = 0
+    for k in range(1, R):
+        if abs(angles[k]) < abs(angles[k0]):
+            k0 = k
+    amax = 0.0
+    for k in range(R):
+        amax = max(amax, abs(angles[k] - angles[k0]))
+    amax += 1e-3
+    cone = R > 0 and amax < 0.5 * math.pi
+    hc = rc[k0] if R > 0 else 1.0
+    hs = rs[k0] if R > 0 else 0.0
+    ca2 = math.cos(amax) ** 2
+    srm = sr * (1.0 + 1e-6) + 1e-9
+    srm2 = srm * srm
+    sa_srm = math.sin(amax) * srm
     n = e_i[i, EI_NOCC]
     for j in range(n):
         s = ost[i, j]
@@ -278,19 +297,26 @@ def _write_obs(i, out, P, angles, pool, st):
         d2 = dx * dx + dy * dy
         if d2 > reach2:
             continue
+        if d2 <= sr2:  # the sensor sphere overlaps the occupant: every ray hits at distance 0
+            for k in range(R):
+                if 0.0 < best[k]:
+                    best[k] = 0.0
+                    kind[k] = HIT_OCCUPANT
+            continue
+        if cone and d2 > srm2:
+            lhs = dx * hc + dy * hs + sa_srm
+            if lhs < 0.0 or lhs * lhs < ca2 * (d2 - srm2):
+                continue
         for k in range(R):
             proj = dx * rc[k] + dy * rs[k]
-            if d2 <= sr2:
-                hd = 0.0
-            elif proj <= 0.0:
+            if proj <= 0.0:
                 continue
-            else:
-                perp2 = d2 - proj * proj
-                if perp2 > sr2:
-                    continue
-                hd = proj - math.sqrt(sr2 - perp2)
-                if hd < 0.0:
-                    hd = 0.0
+            perp2 = d2 - proj * proj
+            if perp2 > sr2:
+                continue
+            hd = proj - math.sqrt(sr2 - perp2)
+            if hd < 0.0:
+                hd = 0.0
             if hd < best[k]:
                 best[k] = hd
                 kind[k] = HIT_OCCUPANT
@@ -537,63 +563,65 @@ def _step_env(i, a, P, pool, st):
     n = e_i[i, EI_NOCC]
     reachable = 0
     if end == END_NONE:
-        # occupants: walk toward the centre of the next-hop cell of their goal, at constant speed
-        for j in range(n):
-            if ost[i, j] != ST_ACTIVE or step < oreact[i, j]:
-                continue
-            px = np.float64(ox[i, j])
-            py = np.float64(oy[i, j])
-            rem = np.float64(ostep[i, j])
-            for _hop in range(6):
-                c = int((py - y0) / cell) * nx + int((px - x0) / cell)
-                ex = cexit[off + c]
-                if ex >= 0:
-                    ost[i, j] = ST_EVACUATED
-                    exit_cnt[i, ex] += 1
-                    e_i[i, EI_EVAC] += 1
-                    break
-                g = ogoal[i, j]
-                if g < 0:
-                    break
-                if gkind[goff + g] == _GOAL_HIDING:
-                    hh = gtarget[goff + g]
-                    cap = hcap[hoff + hh]
-                    if cap >= 0 and hide_cnt[i, hh] >= cap:
-                        _retarget(i, j, c, n_cells, foff, goff, hoff, ngoals, gkind, gtarget, hcap, hide_cnt, fdist, ogoal)
-                        continue
-                    if chide[off + c] == hh:
-                        ost[i, j] = ST_SHELTERED
-                        hide_cnt[i, hh] += 1
-                        e_i[i, EI_SHELTER] += 1
-                        break
-                if rem <= 0.0:
-                    break
-                nh = fnext[foff + g * n_cells + c]
-                if nh < 0 or nh == c:
-                    break
-                tx = x0 + (nh % nx + 0.5) * cell
-                ty = y0 + (nh // nx + 0.5) * cell
-                ddx = tx - px
-                ddy = ty - py
-                d = math.sqrt(ddx * ddx + ddy * ddy)
-                if d <= rem:
-                    px = tx
-                    py = ty
-                    rem -= d
-                else:
-                    px += ddx * (rem / d)
-                    py += ddy * (rem / d)
-                    rem = 0.0
-            ox[i, j] = px
-            oy[i, j] = py
-
-        # harm: every reachable occupant within the radius (and in sight, if required)
+        # One pass over the occupants: move each (toward the centre of the next-hop cell of its
+        # goal, at constant speed), then harm it if in reach (and in sight, if required). Harm
+        # touches neither hiding counts nor other occupants, so doing it per occupant right after
+        # its move gives exactly what a move pass followed by a harm pass would.
         hr2 = P[P_HARM_R] * P[P_HARM_R]
         sight = P[P_SIGHT] > 0.0
         u = (x - x0) / cell
         v = (y - y0) / cell
         for j in range(n):
             s = ost[i, j]
+            if s == ST_ACTIVE and step >= oreact[i, j]:
+                px = np.float64(ox[i, j])
+                py = np.float64(oy[i, j])
+                rem = np.float64(ostep[i, j])
+                for _hop in range(6):
+                    c = int((py - y0) / cell) * nx + int((px - x0) / cell)
+                    ex = cexit[off + c]
+                    if ex >= 0:
+                        ost[i, j] = ST_EVACUATED
+                        exit_cnt[i, ex] += 1
+                        e_i[i, EI_EVAC] += 1
+                        break
+                    g = ogoal[i, j]
+                    if g < 0:
+                        break
+                    if gkind[goff + g] == _GOAL_HIDING:
+                        hh = gtarget[goff + g]
+                        cap = hcap[hoff + hh]
+                        if cap >= 0 and hide_cnt[i, hh] >= cap:
+                            _retarget(i, j, c, n_cells, foff, goff, hoff, ngoals, gkind, gtarget, hcap, hide_cnt, fdist,
+                                      ogoal)
+                            continue
+                        if chide[off + c] == hh:
+                            ost[i, j] = ST_SHELTERED
+                            hide_cnt[i, hh] += 1
+                            e_i[i, EI_SHELTER] += 1
+                            break
+                    if rem <= 0.0:
+                        break
+                    nh = fnext[foff + g * n_cells + c]
+                    if nh < 0 or nh == c:
+                        break
+                    nr = nh // nx  # nh >= 0 here: one division gives both row and column
+                    tx = x0 + (nh - nr * nx + 0.5) * cell
+                    ty = y0 + (nr + 0.5) * cell
+                    ddx = tx - px
+                    ddy = ty - py
+                    d = math.sqrt(ddx * ddx + ddy * ddy)
+                    if d <= rem:
+                        px = tx
+                        py = ty
+                        rem -= d
+                    else:
+                        px += ddx * (rem / d)
+                        py += ddy * (rem / d)
+                        rem = 0.0
+                ox[i, j] = px
+                oy[i, j] = py
+                s = ost[i, j]
             if s != ST_ACTIVE:
                 if s != ST_SHELTERED:
                     continue
