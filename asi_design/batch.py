@@ -335,23 +335,6 @@ def episode_metrics(r: EpisodeRecord) -> dict[str, Any]:
     }
 
 
-def _record_dict(r: EpisodeRecord) -> dict[str, Any]:
-    """``r.to_dict()`` without ``dataclasses.asdict``'s deep copies (a fifth of a block's time)."""
-    d = {name: getattr(r, name) for name in _RECORD_FIELDS}
-    d["blocked_exits"] = list(r.blocked_exits)
-    d["harm_positions"] = [list(p) for p in r.harm_positions]
-    d["harm_times"] = list(r.harm_times)
-    d["shooter_trajectory"] = [list(p) for p in r.shooter_trajectory]
-    d["exits_used"] = dict(r.exits_used)
-    d["evacuation_rate"] = r.evacuation_rate
-    d["harm_rate"] = r.harm_rate
-    d["sheltered_safe_rate"] = r.sheltered_safe_rate
-    return d
-
-
-_RECORD_FIELDS = tuple(f.name for f in dataclasses.fields(EpisodeRecord))
-
-
 def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
     """Worker side: simulate one task; returns ``(variant, rows, world_seconds, total_seconds)``."""
     from asi_design.sim import run_episodes
@@ -370,7 +353,7 @@ def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
         shooter = _SHOOTER_CACHE[v.shooter] = _make_shooter(v.shooter)
     records = run_episodes(world, shooter, n_runs=job.task.n_runs, seed=job.seed, config=v.sim,
                            first_run=job.task.first_run)
-    rows = [{"run_index": r.run_index, "seed": job.seed, "metrics": episode_metrics(r), "record": _record_dict(r)}
+    rows = [{"run_index": r.run_index, "seed": job.seed, "metrics": episode_metrics(r), "record": r.to_dict()}
             for r in records]
     return v.name, rows, t1 - t0, time.perf_counter() - t0
 

@@ -80,8 +80,12 @@ class EpisodeRecord:
         return self.exposure_s / self.occupants if self.occupants else 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: tuples become lists, the rates are included."""
-        d = dataclasses.asdict(self)
+        """JSON-ready: tuples become lists, the rates are included.
+
+        Built field by field rather than with ``dataclasses.asdict``, whose deep copies were a
+        fifth of a batch block's time; the container fields are copied below anyway.
+        """
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         d["blocked_exits"] = list(self.blocked_exits)
         d["harm_positions"] = [list(p) for p in self.harm_positions]
         d["harm_times"] = list(self.harm_times)
