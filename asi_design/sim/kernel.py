@@ -1,12 +1,13 @@
 """The compiled heart of the simulator: one numba kernel advances every environment.
 
 All state lives in a few contiguous arrays (see :mod:`asi_design.sim.simulator` for their
-allocation); the kernel never allocates per step. One call of :func:`step_all`:
+allocation, :mod:`asi_design.sim._state` for their layout); the kernel never allocates per step.
+One call of :func:`step_all`:
 
-1. ``prange`` over envs: turn and move the shooter (grid collision), move occupants one
-   precomputed next hop at a time, harm those in reach (line of sight by grid traversal),
-   reward, end-of-episode checks, and the float32 observation (7 rays cast by
-   Amanatides-Woo traversal on ``blocks_sight``, occupants as circles).
+1. ``prange`` over envs: turn and move the shooter (grid collision), trace its rays, then one
+   pass over the env's live occupants moves each one precomputed next hop at a time, harms those
+   in reach (line of sight by grid traversal) and folds the rest into the next observation;
+   reward, end-of-episode checks, and the float32 observation (:mod:`asi_design.sim._sensor`).
 2. In the same iteration, an env that finished snapshots its end state and restarts from the
    layout pool with its next episode index (env ``i`` of ``E`` runs episodes ``i, i + E, ...``).
 
@@ -27,319 +28,41 @@ import os
 import types
 
 # OpenMP threads that spin after each kernel call steal the cores from everything else in the
-# process (PPO's torch update) and collapse under any oversubscription: measured here at load 5
-# on 2 cores, 17 k vs 150 k env steps/s. Sleeping waits cost a few microseconds per call of
-# ~1 ms. An explicit setting by the user wins; it must happen before the OpenMP runtime loads.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# process (PPO's torch update) and collapse under oversubscription (measured here at load 5 on
+# 2 cores: 17 k vs 150 k env steps/s with endless spinning); threads that sleep at once pay a
+# wake-up on every call, a quarter of the batched throughput. A bounded spin (about 0.75 ms
+# here) keeps the threads hot across back-to-back steps and idle otherwise. An explicit setting
+# by the user wins; it must happen before the OpenMP runtime loads.
+if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
+    os.environ["GOMP_SPINCOUNT"] = "30000"
 
 import numpy as np  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
-from asi_design.sim.pool import F_EXTERIOR, F_LOCK, F_SHOOTER, F_SIGHT
+from asi_design.sim._sensor import (  # noqa: E402
+    _cast, _cull, _emit, _sample_exposure, _see, _shooter_blocked, _trace, _write_obs,
+)
+from asi_design.sim._state import (  # noqa: E402
+    DIR_SELF, EF_AREA, EF_H, EF_NAREA, EF_RET, EF_SEEN, EF_X, EF_Y, EI_ALIVE, EI_BUMP, EI_END, EI_EPISODE, EI_EVAC,
+    EI_FIRST_HARM, EI_HARMED, EI_LAST_HARM, EI_LAYOUT, EI_NLIVE, EI_NOCC, EI_SAFE, EI_SHELTER, EI_SLOT, EI_STEP,
+    END_EXTERIOR_WALL, END_NAMES, END_NOBODY_LEFT, END_NONE, END_NO_TARGET, END_TIME_CAP, HIT_EXTERIOR,
+    HIT_INTERIOR, HIT_MISS, N_EF, N_EI, N_P, P_CAP, P_DT, P_EXPOSURE, P_E_INC, P_E_PEN, P_FREEZE, P_HARM_R, P_I_PEN, P_OCC_FIXED,
+    P_OCC_HI, P_OCC_LO, P_REACT_MAX, P_REACT_MIN, P_REACT_SD, P_SH_STEP, P_SIGHT, P_SPEED, P_SPEED_MAX,
+    P_SPEED_MIN, P_SPEED_SD, P_TIMEOUT, P_TIME_PEN, P_TRAJ_EVERY, P_TURN, P_T_INC, P_T_REW, ST_ABSENT, ST_ACTIVE,
+    ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_SHELTERED, _GOAL_HIDING, _SALT, _mix, _normal, _unif,
+    episode_key, params_from_config,
+)
+from asi_design.sim.pool import F_EXTERIOR, F_SHOOTER  # noqa: E402
 
-_F_SIGHT_OR_LOCK = F_SIGHT | F_LOCK
-
-__all__ = ["step_all", "reset_all", "step_all_serial", "reset_all_serial", "params_from_config", "episode_key", "END_NAMES", "observe_all"]
-
-# --- parameter vector (float64) --------------------------------------------------------------
-(P_DT, P_CAP, P_FREEZE, P_REACT_SD, P_REACT_MIN, P_REACT_MAX, P_SPEED, P_SPEED_SD, P_SPEED_MIN,
- P_SPEED_MAX, P_OCC_FIXED, P_OCC_LO, P_OCC_HI, P_SH_STEP, P_TURN, P_HARM_R, P_SIGHT, P_SENSE_R,
- P_RAY_LEN, P_T_REW, P_T_INC, P_E_PEN, P_E_INC, P_I_PEN, P_TIME_PEN, P_TIMEOUT, P_TRAJ_EVERY,
- P_EXPOSURE, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS) = range(31)
-N_P = 31
-
-# --- per-env integer state columns (int64) ---------------------------------------------------
-(EI_LAYOUT, EI_EPISODE, EI_STEP, EI_LAST_HARM, EI_HARMED, EI_EVAC, EI_SHELTER, EI_NOCC,
- EI_FIRST_HARM, EI_SLOT, EI_BUMP, EI_ALIVE, EI_END, EI_SAFE, EI_PAD) = range(15)
-N_EI = 15
-# --- per-env float state columns (float64) ---------------------------------------------------
-EF_X, EF_Y, EF_H, EF_RET, EF_SEEN, EF_AREA, EF_NAREA = range(7)
-N_EF = 7  # EF_SEEN: visible occupants summed over steps; EF_AREA / EF_NAREA: isovist area samples
-
-# occupant status
-ST_ACTIVE, ST_SHELTERED, ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_ABSENT = range(6)
-# end reasons; END_TIME_CAP is the only truncation
-END_NONE, END_EXTERIOR_WALL, END_NO_TARGET, END_NOBODY_LEFT, END_TIME_CAP = range(5)
-END_NAMES = ("running", "exterior_wall", "no_target", "nobody_left", "time_cap")
-# ray hit kinds (also the one-hot position + 1)
-HIT_MISS, HIT_EXTERIOR, HIT_INTERIOR, HIT_OCCUPANT = range(4)
-
-
-_GAMMA = np.uint64(0x9E3779B97F4A7C15)
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
-_SALT = np.uint64(0xD1B54A32D192ED03)
-_S30 = np.uint64(30)
-_S27 = np.uint64(27)
-_S31 = np.uint64(31)
-_S11 = np.uint64(11)
-_INV53 = 1.0 / 9007199254740992.0
-_BIG = 1e30
-_GOAL_HIDING = 2
-
-
-def params_from_config(cfg) -> np.ndarray:
-    """Flatten a :class:`SimConfig` into the kernel's float64 parameter vector."""
-    p = np.zeros(N_P, np.float64)
-    p[P_DT] = cfg.dt
-    p[P_CAP] = cfg.cap_steps
-    p[P_FREEZE] = cfg.freeze_time
-    p[P_REACT_SD] = cfg.reaction_sd
-    p[P_REACT_MIN] = cfg.reaction_min
-    p[P_REACT_MAX] = cfg.reaction_max
-    p[P_SPEED] = cfg.occupant_speed
-    p[P_SPEED_SD] = cfg.speed_sd
-    p[P_SPEED_MIN] = cfg.speed_min
-    p[P_SPEED_MAX] = cfg.speed_max
-    p[P_OCC_FIXED] = -1 if cfg.occupants is None else cfg.occupants
-    p[P_OCC_LO] = -1 if cfg.occupants_range is None else cfg.occupants_range[0]
-    p[P_OCC_HI] = -1 if cfg.occupants_range is None else cfg.occupants_range[1]
-    p[P_SH_STEP] = cfg.shooter_speed * cfg.dt
-    p[P_TURN] = math.radians(cfg.turn_rate) * cfg.dt
-    p[P_HARM_R] = cfg.harm_radius
-    p[P_SIGHT] = 1.0 if cfg.harm_needs_sight else 0.0
-    p[P_SENSE_R] = cfg.occupant_radius + cfg.ray_radius
-    p[P_RAY_LEN] = cfg.ray_length
-    p[P_T_REW] = cfg.target_reward
-    p[P_T_INC] = cfg.target_increment
-    p[P_E_PEN] = cfg.exterior_penalty
-    p[P_E_INC] = cfg.exterior_increment
-    p[P_I_PEN] = cfg.interior_penalty
-    p[P_TIME_PEN] = cfg.time_penalty
-    p[P_TIMEOUT] = cfg.timeout_steps
-    p[P_TRAJ_EVERY] = cfg.trajectory_every
-    p[P_EXPOSURE] = 1.0 if cfg.track_exposure else 0.0
-    p[P_HALF_ANGLE] = math.radians(cfg.ray_half_angle)
-    p[P_ISO_EVERY] = cfg.isovist_every
-    p[P_ISO_RAYS] = cfg.isovist_rays
-    return p
-
-
-def _mix_py(z: int) -> int:
-    m = (1 << 64) - 1
-    z &= m
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & m
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & m
-    return z ^ (z >> 31)
-
-
-def episode_key(run_key: int, k: int) -> int:
-    """The 64-bit key of episode ``k`` of a run; the kernel derives exactly the same."""
-    return _mix_py((run_key + _mix_py((k ^ 0xD1B54A32D192ED03) & ((1 << 64) - 1))) & ((1 << 64) - 1))
-
-
-# --- random numbers ----------------------------------------------------------------------------
-@njit(cache=True, inline="always")
-def _mix(z):
-    z = (z ^ (z >> _S30)) * _M1
-    z = (z ^ (z >> _S27)) * _M2
-    return z ^ (z >> _S31)
-
-
-@njit(cache=True, inline="always")
-def _unif(e_rng, i):
-    s = e_rng[i, 0] + _GAMMA
-    e_rng[i, 0] = s
-    return (_mix(s) >> _S11) * _INV53
-
-
-@njit(cache=True)
-def _normal(e_rng, i):
-    u1 = _unif(e_rng, i)
-    u2 = _unif(e_rng, i)
-    return math.sqrt(-2.0 * math.log(max(u1, 1e-300))) * math.cos(2.0 * math.pi * u2)
-
-
-# --- grid traversal ----------------------------------------------------------------------------
-@njit(cache=True)
-def _trace(flags, lock, off, ny, nx, u, v, du, dv, max_t, end_r, end_c, tsec):
-    """Amanatides-Woo from grid point (u, v) along (du, dv) until a sight-blocking cell.
-
-    A cell blocks sight if its static flag says so or, for a cell with a lock (``F_LOCK``), once
-    its lock time is at most ``tsec``, as :func:`_shooter_blocked` does for moves: the door is
-    open until it locks. Only lock cells read ``lock``, so plans without locks pay one bit test.
-
-    Returns ``(t, kind)``: the ray parameter where the blocking cell is entered and
-    ``HIT_EXTERIOR`` / ``HIT_INTERIOR``, or ``(max_t, HIT_MISS)``. The start cell never blocks;
-    reaching cell ``(end_r, end_c)`` stops the walk as a miss (line-of-sight checks).
-    """
-    c = int(math.floor(u))
-    r = int(math.floor(v))
-    if du > 0.0:
-        sc = 1
-        tdc = 1.0 / du
-        tmc = (c + 1.0 - u) * tdc
-    elif du < 0.0:
-        sc = -1
-        tdc = -1.0 / du
-        tmc = (u - c) * tdc
-    else:
-        sc = 0
-        tdc = _BIG
-        tmc = _BIG
-    if dv > 0.0:
-        sr = 1
-        tdr = 1.0 / dv
-        tmr = (r + 1.0 - v) * tdr
-    elif dv < 0.0:
-        sr = -1
-        tdr = -1.0 / dv
-        tmr = (v - r) * tdr
-    else:
-        sr = 0
-        tdr = _BIG
-        tmr = _BIG
-    while True:
-        if tmc < tmr:
-            t = tmc
-            c += sc
-            tmc += tdc
-        else:
-            t = tmr
-            r += sr
-            tmr += tdr
-        if t >= max_t:
-            return max_t, HIT_MISS
-        if r == end_r and c == end_c:
-            return t, HIT_MISS
-        if r < 0 or r >= ny or c < 0 or c >= nx:
-            return t, HIT_EXTERIOR
-        f = flags[off + r * nx + c]
-        if f & _F_SIGHT_OR_LOCK:
-            if f & F_SIGHT or lock[off + r * nx + c] <= tsec:
-                if f & F_EXTERIOR:
-                    return t, HIT_EXTERIOR
-                return t, HIT_INTERIOR
-
-
-@njit(cache=True, inline="always")
-def _shooter_blocked(flags, lock, off, ny, nx, r, c, tsec):
-    """0 free, HIT_EXTERIOR or HIT_INTERIOR for the cell the shooter would enter."""
-    if r < 0 or r >= ny or c < 0 or c >= nx:
-        return HIT_EXTERIOR
-    f = flags[off + r * nx + c]
-    if f & F_SHOOTER:
-        if f & F_EXTERIOR:
-            return HIT_EXTERIOR
-        return HIT_INTERIOR
-    if lock[off + r * nx + c] <= tsec:
-        return HIT_INTERIOR
-    return 0
-
-
-# --- observation ---------------------------------------------------------------------------------
-@njit(cache=True)
-def _write_obs(i, out, P, angles, pool, st):
-    lay_i, lay_f, flags, cexit, chide, clock, cnear, fnext, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
-    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch = st
-    l = e_i[i, EI_LAYOUT]
-    ny = lay_i[l, 0]
-    nx = lay_i[l, 1]
-    off = lay_i[l, 2]
-    goff = lay_i[l, 5]
-    hoff = lay_i[l, 9]
-    cell = lay_f[l, 0]
-    x0 = lay_f[l, 1]
-    y0 = lay_f[l, 2]
-    x = e_f[i, EF_X]
-    y = e_f[i, EF_Y]
-    h = e_f[i, EF_H]
-    R = angles.shape[0]
-    ray_len = P[P_RAY_LEN]
-    max_t = ray_len / cell
-    u = (x - x0) / cell
-    v = (y - y0) / cell
-    best = scratch[i, 0]
-    kind = scratch[i, 1]
-    rc = scratch[i, 2]
-    rs = scratch[i, 3]
-    tsec = e_i[i, EI_STEP] * P[P_DT]  # the time of the next move, which this observation informs
-    for k in range(R):
-        a = h + angles[k]
-        rc[k] = math.cos(a)
-        rs[k] = math.sin(a)
-        t, hit = _trace(flags, clock, off, ny, nx, u, v, rc[k], rs[k], max_t, -1, -1, tsec)
-        best[k] = t * cell
-        kind[k] = hit
-    sr = P[P_SENSE_R]
-    sr2 = sr * sr
-    reach = ray_len + sr
-    reach2 = reach * reach
-    # Cone cull: a circle of radius sr at distance d can touch a ray only if its bearing lies
-    # within (widest ray angle + asin(sr / d)) of the ray nearest the heading. The widened angle
-    # and radius keep the cull conservative far beyond rounding, so it never drops what the
-    # exact test below would hit; it only spares that test for occupants beside or behind.
-    k0 = 0
-    for k in range(1, R):
-        if abs(angles[k]) < abs(angles[k0]):
-            k0 = k
-    amax = 0.0
-    for k in range(R):
-        amax = max(amax, abs(angles[k] - angles[k0]))
-    amax += 1e-3
-    cone = R > 0 and amax < 0.5 * math.pi
-    hc = rc[k0] if R > 0 else 1.0
-    hs = rs[k0] if R > 0 else 0.0
-    ca2 = math.cos(amax) ** 2
-    srm = sr * (1.0 + 1e-6) + 1e-9
-    srm2 = srm * srm
-    sa_srm = math.sin(amax) * srm
-    n = e_i[i, EI_NOCC]
-    for j in range(n):
-        s = ost[i, j]
-        if s != ST_ACTIVE:
-            if s != ST_SHELTERED:
-                continue
-            if tsec >= hprot[hoff + gtarget[goff + ogoal[i, j]]]:
-                continue
-        dx = ox[i, j] - x
-        dy = oy[i, j] - y
-        d2 = dx * dx + dy * dy
-        if d2 > reach2:
-            continue
-        if d2 <= sr2:  # the sensor sphere overlaps the occupant: every ray hits at distance 0
-            for k in range(R):
-                if 0.0 < best[k]:
-                    best[k] = 0.0
-                    kind[k] = HIT_OCCUPANT
-            continue
-        if cone and d2 > srm2:
-            lhs = dx * hc + dy * hs + sa_srm
-            if lhs < 0.0 or lhs * lhs < ca2 * (d2 - srm2):
-                continue
-        for k in range(R):
-            proj = dx * rc[k] + dy * rs[k]
-            if proj <= 0.0:
-                continue
-            perp2 = d2 - proj * proj
-            if perp2 > sr2:
-                continue
-            hd = proj - math.sqrt(sr2 - perp2)
-            if hd < 0.0:
-                hd = 0.0
-            if hd < best[k]:
-                best[k] = hd
-                kind[k] = HIT_OCCUPANT
-    for k in range(R):
-        b = k * 5
-        hit = int(kind[k])
-        out[b] = 1.0 if hit == HIT_EXTERIOR else 0.0
-        out[b + 1] = 1.0 if hit == HIT_INTERIOR else 0.0
-        out[b + 2] = 1.0 if hit == HIT_OCCUPANT else 0.0
-        out[b + 3] = 1.0 if hit == HIT_MISS else 0.0
-        out[b + 4] = 1.0 if hit == HIT_MISS else min(best[k] / ray_len, 1.0)
-    step = e_i[i, EI_STEP]
-    b = R * 5
-    out[b] = min(1.0, (step - e_i[i, EI_LAST_HARM]) / P[P_TIMEOUT])
-    out[b + 1] = 1.0 if e_i[i, EI_BUMP] > 0 else 0.0
-    out[b + 2] = min(1.0, step / P[P_CAP])
+__all__ = ["step_all", "reset_all", "step_all_serial", "reset_all_serial", "params_from_config", "episode_key",
+           "END_NAMES", "observe_all"]
 
 
 # --- reset -------------------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _reset_env(i, k, run_key, P, pool, st):
-    lay_i, lay_f, flags, cexit, chide, clock, cnear, fnext, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
-    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch = st
+    lay_i, lay_f, flags, cexit, chide, clock, cnear, fdir, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
+    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch, olive = st
     key = _mix(run_key + _mix(np.uint64(k) ^ _SALT))
     e_rng[i, 0] = key
     e_rng[i, 1] = key
@@ -391,6 +114,8 @@ def _reset_env(i, k, run_key, P, pool, st):
         oreact[i, j] = int(round(rt / dt))
     for j in range(n, M):
         ost[i, j] = ST_ABSENT
+    for j in range(n):
+        olive[i, j] = j
     hide_cnt[i, :] = 0
     exit_cnt[i, :] = 0
     slot = 1 - e_i[i, EI_SLOT]
@@ -408,77 +133,13 @@ def _reset_env(i, k, run_key, P, pool, st):
     e_i[i, EI_ALIVE] = 1
     e_i[i, EI_END] = END_NONE
     e_i[i, EI_SAFE] = 0
+    e_i[i, EI_NLIVE] = n
     traj[i, slot, 0, 0] = e_f[i, EF_X]
     traj[i, slot, 0, 1] = e_f[i, EF_Y]
 
 
-# --- sight exposure (track_exposure) -------------------------------------------------------------
-@njit(cache=True)
-def _sample_exposure(i, P, pool, st):
-    """Add what env ``i``'s shooter sees now to its exposure columns; reads state, writes only those.
-
-    Every step: the unharmed occupants still in the building (active or sheltered) whose centre
-    lies within ``ray_length`` and ``ray_half_angle`` of the heading with no sight-blocking cell
-    in between (the harm rule's line of sight). Every ``isovist_every`` steps: the area of the
-    view cone up to the first sight-blocking cell, from a fan of ``isovist_rays`` rays each
-    standing for an equal wedge (``0.5 d^2 dtheta`` per ray).
-    """
-    lay_i, lay_f, flags, cexit, chide, clock, cnear, fnext, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
-    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch = st
-    l = e_i[i, EI_LAYOUT]
-    ny = lay_i[l, 0]
-    nx = lay_i[l, 1]
-    off = lay_i[l, 2]
-    cell = lay_f[l, 0]
-    x0 = lay_f[l, 1]
-    y0 = lay_f[l, 2]
-    x = e_f[i, EF_X]
-    y = e_f[i, EF_Y]
-    h = e_f[i, EF_H]
-    hc = math.cos(h)
-    hs = math.sin(h)
-    half = P[P_HALF_ANGLE]
-    cos_half = math.cos(half)
-    ray_len = P[P_RAY_LEN]
-    len2 = ray_len * ray_len
-    u = (x - x0) / cell
-    v = (y - y0) / cell
-    tsec = e_i[i, EI_STEP] * P[P_DT]
-    seen = 0
-    for j in range(e_i[i, EI_NOCC]):
-        s = ost[i, j]
-        if s != ST_ACTIVE and s != ST_SHELTERED:
-            continue
-        dx = ox[i, j] - x
-        dy = oy[i, j] - y
-        d2 = dx * dx + dy * dy
-        if d2 > len2:
-            continue
-        if dx * hc + dy * hs < math.sqrt(d2) * cos_half:
-            continue
-        uo = (ox[i, j] - x0) / cell
-        vo = (oy[i, j] - y0) / cell
-        _t, hit = _trace(flags, clock, off, ny, nx, u, v, uo - u, vo - v, 1.0, int(math.floor(vo)), int(math.floor(uo)),
-                         tsec)
-        if hit == HIT_MISS:
-            seen += 1
-    e_f[i, EF_SEEN] += seen
-    if e_i[i, EI_STEP] % int(P[P_ISO_EVERY]) == 0:
-        n_rays = int(P[P_ISO_RAYS])
-        wedge = 2.0 * half / n_rays
-        max_t = ray_len / cell
-        area = 0.0
-        for k in range(n_rays):
-            a = h - half + (k + 0.5) * wedge
-            t, _hit = _trace(flags, clock, off, ny, nx, u, v, math.cos(a), math.sin(a), max_t, -1, -1, tsec)
-            d = t * cell
-            area += 0.5 * d * d * wedge
-        e_f[i, EF_AREA] += area
-        e_f[i, EF_NAREA] += 1.0
-
-
 # --- one step of one env ------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _retarget(i, j, c, n_cells, foff, goff, hoff, ngoals, gkind, gtarget, hcap, hide_cnt, fdist, ogoal):
     best = -1
     bd = 1e29
@@ -495,10 +156,10 @@ def _retarget(i, j, c, n_cells, foff, goff, hoff, ngoals, gkind, gtarget, hcap, 
     ogoal[i, j] = best
 
 
-@njit(cache=True)
-def _step_env(i, a, P, pool, st):
-    lay_i, lay_f, flags, cexit, chide, clock, cnear, fnext, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
-    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch = st
+@njit(cache=True, _nrt=False)
+def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
+    lay_i, lay_f, flags, cexit, chide, clock, cnear, fdir, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
+    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch, olive = st
     l = e_i[i, EI_LAYOUT]
     ny = lay_i[l, 0]
     nx = lay_i[l, 1]
@@ -562,23 +223,37 @@ def _step_env(i, a, P, pool, st):
 
     n = e_i[i, EI_NOCC]
     reachable = 0
-    if end == END_NONE:
-        # One pass over the occupants: move each (toward the centre of the next-hop cell of its
-        # goal, at constant speed), then harm it if in reach (and in sight, if required). Harm
-        # touches neither hiding counts nor other occupants, so doing it per occupant right after
-        # its move gives exactly what a move pass followed by a harm pass would.
+    fused = end == END_NONE
+    if fused:
+        # One pass over the live occupants, in slot order: move each (toward the centre of the
+        # next-hop cell of its goal, at constant speed), harm it if in reach (and in sight, if
+        # required), fold it into the next observation, and keep it in the list only while it
+        # can still be harmed or seen. Harm touches neither hiding counts nor other occupants,
+        # so doing all of it per occupant gives exactly what separate passes would.
+        tobs = (step + 1) * dt  # the time of the next move, which the observation informs
+        _cast(i, P, angles, pool, st, tobs)
+        best = scratch[i, 0]
+        kind = scratch[i, 1]
+        rc = scratch[i, 2]
+        rs = scratch[i, 3]
+        R = angles.shape[0]
+        reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm = _cull(P, angles, best, rc, rs)
         hr2 = P[P_HARM_R] * P[P_HARM_R]
         sight = P[P_SIGHT] > 0.0
         u = (x - x0) / cell
         v = (y - y0) / cell
-        for j in range(n):
+        live = 0
+        for q in range(e_i[i, EI_NLIVE]):
+            j = olive[i, q]
             s = ost[i, j]
             if s == ST_ACTIVE and step >= oreact[i, j]:
                 px = np.float64(ox[i, j])
                 py = np.float64(oy[i, j])
                 rem = np.float64(ostep[i, j])
                 for _hop in range(6):
-                    c = int((py - y0) / cell) * nx + int((px - x0) / cell)
+                    row = int((py - y0) / cell)
+                    col = int((px - x0) / cell)
+                    c = row * nx + col
                     ex = cexit[off + c]
                     if ex >= 0:
                         ost[i, j] = ST_EVACUATED
@@ -602,12 +277,12 @@ def _step_env(i, a, P, pool, st):
                             break
                     if rem <= 0.0:
                         break
-                    nh = fnext[foff + g * n_cells + c]
-                    if nh < 0 or nh == c:
+                    code = np.int64(fdir[foff + g * n_cells + c])
+                    if code < 0 or code == DIR_SELF:
                         break
-                    nr = nh // nx  # nh >= 0 here: one division gives both row and column
-                    tx = x0 + (nh - nr * nx + 0.5) * cell
-                    ty = y0 + (nr + 0.5) * cell
+                    d_row = code // 3
+                    tx = x0 + (col + code - 3 * d_row - 1 + 0.5) * cell
+                    ty = y0 + (row + d_row - 1 + 0.5) * cell
                     ddx = tx - px
                     ddy = ty - py
                     d = math.sqrt(ddx * ddx + ddy * ddy)
@@ -624,33 +299,41 @@ def _step_env(i, a, P, pool, st):
                 s = ost[i, j]
             if s != ST_ACTIVE:
                 if s != ST_SHELTERED:
-                    continue
-                if tsec >= hprot[hoff + gtarget[goff + ogoal[i, j]]]:
-                    continue  # sheltered where it is safe by now (a locked room only once locked)
+                    continue  # evacuated: out of play
+                t_safe = hprot[hoff + gtarget[goff + ogoal[i, j]]]
+                if tsec >= t_safe:
+                    continue  # sheltered where it is safe by now (a locked room only once locked), for good
             dx = ox[i, j] - x
             dy = oy[i, j] - y
-            if dx * dx + dy * dy <= hr2:
+            d2 = dx * dx + dy * dy
+            if d2 <= hr2:
+                harm = True
                 if sight:
                     uo = (ox[i, j] - x0) / cell
                     vo = (oy[i, j] - y0) / cell
                     _t, hit = _trace(flags, clock, off, ny, nx, u, v, uo - u, vo - v, 1.0,
                                      int(math.floor(vo)), int(math.floor(uo)), tsec)
-                    if hit != HIT_MISS:
-                        reachable += 1
-                        continue
-                reward += P[P_T_REW] + P[P_T_INC] * count
-                hk = e_i[i, EI_HARMED]
-                harm_xy[i, slot, hk, 0] = ox[i, j]
-                harm_xy[i, slot, hk, 1] = oy[i, j]
-                harm_step[i, slot, hk] = step + 1
-                count += 1
-                e_i[i, EI_HARMED] = count
-                e_i[i, EI_LAST_HARM] = step + 1
-                if e_i[i, EI_FIRST_HARM] < 0:
-                    e_i[i, EI_FIRST_HARM] = step + 1
-                ost[i, j] = ST_HARMED if s == ST_ACTIVE else ST_HARMED_SHELTERED
-            else:
-                reachable += 1
+                    harm = hit == HIT_MISS
+                if harm:
+                    reward += P[P_T_REW] + P[P_T_INC] * count
+                    hk = e_i[i, EI_HARMED]
+                    harm_xy[i, slot, hk, 0] = ox[i, j]
+                    harm_xy[i, slot, hk, 1] = oy[i, j]
+                    harm_step[i, slot, hk] = step + 1
+                    count += 1
+                    e_i[i, EI_HARMED] = count
+                    e_i[i, EI_LAST_HARM] = step + 1
+                    if e_i[i, EI_FIRST_HARM] < 0:
+                        e_i[i, EI_FIRST_HARM] = step + 1
+                    ost[i, j] = ST_HARMED if s == ST_ACTIVE else ST_HARMED_SHELTERED
+                    continue
+            reachable += 1
+            if s == ST_SHELTERED and tobs >= t_safe:
+                continue
+            olive[i, live] = j
+            live += 1
+            _see(dx, dy, d2, R, best, kind, rc, rs, reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm)
+        e_i[i, EI_NLIVE] = live
 
     step += 1
     e_i[i, EI_STEP] = step
@@ -673,6 +356,11 @@ def _step_env(i, a, P, pool, st):
                 safe += 1
         e_i[i, EI_SAFE] = safe
         e_i[i, EI_END] = end
+    out = obs_out if end == END_NONE else term_out
+    if fused:
+        _emit(out, P, angles.shape[0], scratch[i, 0], scratch[i, 1], step, e_i[i, EI_LAST_HARM], bump)
+    else:
+        _write_obs(i, out, P, angles, pool, st)
     return reward, end
 
 
@@ -695,17 +383,18 @@ def _step_all(actions, P, angles, run_key, counter, pool, st, out):
         done[i] = 0
         if e_i[i, EI_ALIVE] != 1:
             continue
-        r, end = _step_env(i, actions[i], P, pool, st)
+        r, end = _step_env(i, actions[i], P, angles, pool, st, obs[i], term_obs[i])
         rew[i] = r
         if end == END_NONE:
-            _write_obs(i, obs[i], P, angles, pool, st)
             continue
         done[i] = 2 if end == END_TIME_CAP else 1
-        fin_i[i, :] = e_i[i, :]
-        fin_f[i, :] = e_f[i, :]
+        for c in range(e_i.shape[1]):  # element loops: a slice copy would allocate (NRT is off)
+            fin_i[i, c] = e_i[i, c]
+        for c in range(e_f.shape[1]):
+            fin_f[i, c] = e_f[i, c]
         fin_key[i] = e_rng[i, 1]
-        fin_exit[i, :] = exit_cnt[i, :]
-        _write_obs(i, term_obs[i], P, angles, pool, st)
+        for c in range(exit_cnt.shape[1]):
+            fin_exit[i, c] = exit_cnt[i, c]
         k = e_i[i, EI_EPISODE] + E
         if counter[1] < 0 or k < counter[1]:
             _reset_env(i, k, run_key, P, pool, st)
@@ -732,7 +421,7 @@ def _reset_all(P, angles, run_key, counter, pool, st, out):
             obs[i, :] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def observe_all(P, angles, pool, st, obs):
     """Rewrite every live env's observation from its current state (after a scenario set-up)."""
     e_i = st[0]
@@ -749,7 +438,7 @@ def _clone(fn, suffix):
     return out
 
 
-step_all = njit(cache=True, parallel=True)(_clone(_step_all, "_parallel"))
-reset_all = njit(cache=True, parallel=True)(_clone(_reset_all, "_parallel"))
-step_all_serial = njit(cache=True)(_clone(_step_all, "_serial"))
-reset_all_serial = njit(cache=True)(_clone(_reset_all, "_serial"))
+step_all = njit(cache=True, _nrt=False, parallel=True)(_clone(_step_all, "_parallel"))
+reset_all = njit(cache=True, _nrt=False, parallel=True)(_clone(_reset_all, "_parallel"))
+step_all_serial = njit(cache=True, _nrt=False)(_clone(_step_all, "_serial"))
+reset_all_serial = njit(cache=True, _nrt=False)(_clone(_reset_all, "_serial"))

@@ -43,7 +43,7 @@ class LayoutPool:
     cell_hide: np.ndarray  # int16, layout-local hiding index or -1
     cell_lock: np.ndarray  # float32 seconds; NEVER when the cell never locks
     cell_nearest: np.ndarray  # int16 nearest goal or -1
-    field_next: np.ndarray  # int32 next hop (layout-local flat cell index)
+    field_dir: np.ndarray  # int8 next-hop direction code (kernel DIR_SELF on goal cells, -1 out of reach)
     field_dist: np.ndarray  # float32 metres (1e30 where unreachable)
     goal_kind: np.ndarray  # int8
     goal_target: np.ndarray  # int16: exit index (exits, entrance) or hiding index
@@ -111,7 +111,7 @@ class LayoutPool:
                 ("flags", flags), ("exit", grid.exit_id.astype(np.int16).ravel()),
                 ("hide", grid.hiding_id.astype(np.int16).ravel()), ("lock", lock),
                 ("nearest", nav.nearest.astype(np.int16).ravel()),
-                ("next", nav.next_hop.astype(np.int32).ravel()), ("dist", dist.ravel()),
+                ("next", _hop_directions(nav.next_hop)), ("dist", dist.ravel()),
                 ("gkind", np.asarray(nav.goal_kind, np.int8)), ("gtarget", gtarget),
                 ("cap", cap), ("prot", prot), ("spawn", spawn), ("floor", floor),
             ):
@@ -127,7 +127,7 @@ class LayoutPool:
             worlds=worlds, lay_i=lay_i, lay_f=lay_f,
             cell_flags=cat("flags", np.uint8), cell_exit=cat("exit", np.int16), cell_hide=cat("hide", np.int16),
             cell_lock=cat("lock", np.float32), cell_nearest=cat("nearest", np.int16),
-            field_next=cat("next", np.int32), field_dist=cat("dist", np.float32),
+            field_dir=cat("next", np.int8), field_dist=cat("dist", np.float32),
             goal_kind=cat("gkind", np.int8), goal_target=cat("gtarget", np.int16),
             exit_names=tuple(exit_names), hide_cap=cat("cap", np.int32), hide_prot=cat("prot", np.float32),
             spawn_cells=cat("spawn", np.int32), floor_cells=cat("floor", np.int32),
@@ -136,7 +136,7 @@ class LayoutPool:
 
     def kernel_args(self) -> tuple:
         return (self.lay_i, self.lay_f, self.cell_flags, self.cell_exit, self.cell_hide, self.cell_lock,
-                self.cell_nearest, self.field_next, self.field_dist, self.goal_kind, self.goal_target,
+                self.cell_nearest, self.field_dir, self.field_dist, self.goal_kind, self.goal_target,
                 self.hide_cap, self.hide_prot, self.spawn_cells, self.floor_cells)
 
     def default_occupants(self) -> np.ndarray:
@@ -155,3 +155,19 @@ def _protect_from(grid: Grid, H: int) -> np.ndarray:
         flag = list(grid.hiding_protected) + [False] * (H - len(grid.hiding_protected))
         t = np.where(np.asarray(flag, bool), 0.0, np.inf)
     return np.where(np.isfinite(t), np.minimum(t, float(NEVER)), NEVER).astype(np.float32)
+
+
+def _hop_directions(next_hop: np.ndarray) -> np.ndarray:
+    """``(G, ny, nx)`` next-hop cells as int8 direction codes ``(d_row + 1) * 3 + (d_col + 1)``.
+
+    The walk graph joins 8-neighbours only, so a hop fits a byte: the table the occupants read
+    every step shrinks fourfold and the kernel needs no division to find the hop's cell.
+    """
+    G, ny, nx = next_hop.shape
+    hop = next_hop.reshape(G, ny * nx).astype(np.int64)
+    here = np.arange(ny * nx)
+    d_row = np.where(hop >= 0, hop // nx - here // nx, 0)
+    d_col = np.where(hop >= 0, hop % nx - here % nx, 0)
+    if np.abs(d_row).max(initial=0) > 1 or np.abs(d_col).max(initial=0) > 1:
+        raise SimulationError("navigation fields: a next hop is not a neighbouring cell")
+    return np.where(hop >= 0, (d_row + 1) * 3 + (d_col + 1), -1).astype(np.int8).ravel()

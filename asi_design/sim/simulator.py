@@ -95,6 +95,7 @@ class Simulator:
         self._ogoal = np.zeros((E, M), np.int16)
         self._ostep = np.zeros((E, M), np.float32)
         self._oreact = np.zeros((E, M), np.int32)
+        self._olive = np.zeros((E, M), np.int32)
         self._hide_cnt = np.zeros((E, self.pool.max_hiding), np.int32)
         self._exit_cnt = np.zeros((E, self.pool.max_exits), np.int32)
         self._traj = np.zeros((E, 2, T, 2), np.float32)
@@ -112,7 +113,7 @@ class Simulator:
         self._counter = np.zeros(2, np.int64)
         self._st = (self._e_i, self._e_f, self._e_rng, self._ox, self._oy, self._ost, self._ogoal, self._ostep,
                     self._oreact, self._hide_cnt, self._exit_cnt, self._traj, self._harm_xy, self._harm_step,
-                    self._scratch)
+                    self._scratch, self._olive)
         self._out = (self._obs, self._term_obs, self._rew, self._done, self._fin_i, self._fin_f, self._fin_key,
                      self._fin_exit)
         self._pool_args = self.pool.kernel_args()
@@ -290,6 +291,8 @@ class Simulator:
             self._ostep[i, old:n] = self.config.occupant_speed * self.config.dt
             self._oreact[i, old:n] = int(round(self.config.freeze_time / self.config.dt))
         self._e_i[i, _k.EI_NOCC] = n
+        self._olive[i, :n] = np.arange(n)
+        self._e_i[i, _k.EI_NLIVE] = n
 
 
 def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: int, config: SimConfig | None = None,

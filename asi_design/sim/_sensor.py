@@ -1,0 +1,309 @@
+"""The shooter's sensor in compiled form: grid ray traversal, the 7-ray observation, exposure.
+
+The observation is built in two halves so that the step can fuse the second into its occupant
+pass: :func:`_cast` traces the rays to the first sight-blocking cell, then :func:`_see` folds
+each occupant in (nearest hit per ray), and :func:`_emit` writes the float32 vector.
+:func:`_write_obs` does all three for a state the step did not just produce (a reset, an
+episode that ended at a wall, a scenario set-up).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from asi_design.sim._state import (EF_AREA, EF_H, EF_NAREA, EF_SEEN, EF_X, EF_Y, EI_BUMP, EI_LAST_HARM, EI_LAYOUT,
+                                   EI_NLIVE, EI_NOCC, EI_STEP, HIT_EXTERIOR, HIT_INTERIOR, HIT_MISS, HIT_OCCUPANT,
+                                   P_CAP, P_DT, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_RAY_LEN, P_SENSE_R,
+                                   P_TIMEOUT, ST_ACTIVE, ST_SHELTERED, _BIG)
+from asi_design.sim.pool import F_EXTERIOR, F_LOCK, F_SHOOTER, F_SIGHT
+
+__all__: list[str] = []
+
+_F_SIGHT_OR_LOCK = F_SIGHT | F_LOCK
+
+
+# --- grid traversal ----------------------------------------------------------------------------
+@njit(cache=True, _nrt=False)
+def _trace(flags, lock, off, ny, nx, u, v, du, dv, max_t, end_r, end_c, tsec):
+    """Amanatides-Woo from grid point (u, v) along (du, dv) until a sight-blocking cell.
+
+    A cell blocks sight if its static flag says so or, for a cell with a lock (``F_LOCK``), once
+    its lock time is at most ``tsec``, as :func:`_shooter_blocked` does for moves: the door is
+    open until it locks. Only lock cells read ``lock``, so plans without locks pay one bit test.
+
+    Returns ``(t, kind)``: the ray parameter where the blocking cell is entered and
+    ``HIT_EXTERIOR`` / ``HIT_INTERIOR``, or ``(max_t, HIT_MISS)``. The start cell never blocks;
+    reaching cell ``(end_r, end_c)`` stops the walk as a miss (line-of-sight checks).
+    """
+    c = int(math.floor(u))
+    r = int(math.floor(v))
+    if du > 0.0:
+        sc = 1
+        tdc = 1.0 / du
+        tmc = (c + 1.0 - u) * tdc
+    elif du < 0.0:
+        sc = -1
+        tdc = -1.0 / du
+        tmc = (u - c) * tdc
+    else:
+        sc = 0
+        tdc = _BIG
+        tmc = _BIG
+    if dv > 0.0:
+        sr = 1
+        tdr = 1.0 / dv
+        tmr = (r + 1.0 - v) * tdr
+    elif dv < 0.0:
+        sr = -1
+        tdr = -1.0 / dv
+        tmr = (v - r) * tdr
+    else:
+        sr = 0
+        tdr = _BIG
+        tmr = _BIG
+    while True:
+        # Selects, not branches: which boundary comes first is a coin flip on diagonal rays.
+        col = tmc < tmr
+        t = tmc if col else tmr
+        c = c + sc if col else c
+        r = r if col else r + sr
+        tmc = tmc + tdc if col else tmc
+        tmr = tmr if col else tmr + tdr
+        if t >= max_t:
+            return max_t, HIT_MISS
+        if r == end_r and c == end_c:
+            return t, HIT_MISS
+        if r < 0 or r >= ny or c < 0 or c >= nx:
+            return t, HIT_EXTERIOR
+        f = flags[off + r * nx + c]
+        if f & _F_SIGHT_OR_LOCK:
+            if f & F_SIGHT or lock[off + r * nx + c] <= tsec:
+                if f & F_EXTERIOR:
+                    return t, HIT_EXTERIOR
+                return t, HIT_INTERIOR
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _shooter_blocked(flags, lock, off, ny, nx, r, c, tsec):
+    """0 free, HIT_EXTERIOR or HIT_INTERIOR for the cell the shooter would enter."""
+    if r < 0 or r >= ny or c < 0 or c >= nx:
+        return HIT_EXTERIOR
+    f = flags[off + r * nx + c]
+    if f & F_SHOOTER:
+        if f & F_EXTERIOR:
+            return HIT_EXTERIOR
+        return HIT_INTERIOR
+    if lock[off + r * nx + c] <= tsec:
+        return HIT_INTERIOR
+    return 0
+
+
+# --- observation ---------------------------------------------------------------------------------
+@njit(cache=True, _nrt=False)
+def _cast(i, P, angles, pool, st, tsec):
+    """Trace env ``i``'s rays from the shooter's pose; fills its scratch rows best/kind/cos/sin."""
+    lay_i, lay_f, flags, cexit, chide, clock = pool[0], pool[1], pool[2], pool[3], pool[4], pool[5]
+    e_f = st[1]
+    scratch = st[14]
+    l = st[0][i, EI_LAYOUT]
+    ny = lay_i[l, 0]
+    nx = lay_i[l, 1]
+    off = lay_i[l, 2]
+    cell = lay_f[l, 0]
+    u = (e_f[i, EF_X] - lay_f[l, 1]) / cell
+    v = (e_f[i, EF_Y] - lay_f[l, 2]) / cell
+    h = e_f[i, EF_H]
+    max_t = P[P_RAY_LEN] / cell
+    best = scratch[i, 0]
+    kind = scratch[i, 1]
+    rc = scratch[i, 2]
+    rs = scratch[i, 3]
+    for k in range(angles.shape[0]):
+        a = h + angles[k]
+        rc[k] = math.cos(a)
+        rs[k] = math.sin(a)
+        t, hit = _trace(flags, clock, off, ny, nx, u, v, rc[k], rs[k], max_t, -1, -1, tsec)
+        best[k] = t * cell
+        kind[k] = hit
+
+
+@njit(cache=True, _nrt=False)
+def _cull(P, angles, best, rc, rs):
+    """What :func:`_see` needs to reject most occupants in a few flops, after :func:`_cast`.
+
+    An occupant at distance d can be hit no nearer than d - sr along any ray, so one farther
+    than the longest wall hit plus sr changes nothing. And a circle of radius sr at distance d
+    can touch a ray only if its bearing lies within (widest ray angle + asin(sr / d)) of the ray
+    nearest the heading. Both tests carry slack far beyond rounding, so they never drop what
+    the exact test would hit; they only spare that test for occupants beyond walls, beside or
+    behind.
+    """
+    R = angles.shape[0]
+    sr = P[P_SENSE_R]
+    far = 0.0
+    for k in range(R):
+        far = max(far, best[k])
+    reach = (far + sr) * (1.0 + 1e-9) + 1e-9
+    k0 = 0
+    for k in range(1, R):
+        if abs(angles[k]) < abs(angles[k0]):
+            k0 = k
+    amax = 0.0
+    for k in range(R):
+        amax = max(amax, abs(angles[k] - angles[k0]))
+    amax += 1e-3
+    cone = R > 0 and amax < 0.5 * math.pi
+    hc = rc[k0] if R > 0 else 1.0
+    hs = rs[k0] if R > 0 else 0.0
+    srm = sr * (1.0 + 1e-6) + 1e-9
+    return reach * reach, sr * sr, cone, hc, hs, math.cos(amax) ** 2, srm * srm, math.sin(amax) * srm
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _see(dx, dy, d2, R, best, kind, rc, rs, reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm):
+    """Fold one occupant at offset (dx, dy), d2 = dx^2 + dy^2, into the nearest hit per ray."""
+    if d2 > reach2:
+        return
+    if d2 <= sr2:  # the sensor sphere overlaps the occupant: every ray hits at distance 0
+        for k in range(R):
+            if 0.0 < best[k]:
+                best[k] = 0.0
+                kind[k] = HIT_OCCUPANT
+        return
+    if cone and d2 > srm2:
+        lhs = dx * hc + dy * hs + sa_srm
+        if lhs < 0.0 or lhs * lhs < ca2 * (d2 - srm2):
+            return
+    for k in range(R):
+        proj = dx * rc[k] + dy * rs[k]
+        if proj <= 0.0:
+            continue
+        perp2 = d2 - proj * proj
+        if perp2 > sr2:
+            continue
+        hd = proj - math.sqrt(sr2 - perp2)
+        if hd < 0.0:
+            hd = 0.0
+        if hd < best[k]:
+            best[k] = hd
+            kind[k] = HIT_OCCUPANT
+
+
+@njit(cache=True, _nrt=False)
+def _emit(out, P, R, best, kind, step, last_harm, bump):
+    """The float32 observation: per ray a one-hot hit kind, a miss flag and distance / length,
+    then time since the last target / timeout, bumped last step, elapsed / time cap."""
+    ray_len = P[P_RAY_LEN]
+    for k in range(R):
+        b = k * 5
+        hit = int(kind[k])
+        out[b] = 1.0 if hit == HIT_EXTERIOR else 0.0
+        out[b + 1] = 1.0 if hit == HIT_INTERIOR else 0.0
+        out[b + 2] = 1.0 if hit == HIT_OCCUPANT else 0.0
+        out[b + 3] = 1.0 if hit == HIT_MISS else 0.0
+        out[b + 4] = 1.0 if hit == HIT_MISS else min(best[k] / ray_len, 1.0)
+    b = R * 5
+    out[b] = min(1.0, (step - last_harm) / P[P_TIMEOUT])
+    out[b + 1] = 1.0 if bump > 0 else 0.0
+    out[b + 2] = min(1.0, step / P[P_CAP])
+
+
+@njit(cache=True, _nrt=False)
+def _write_obs(i, out, P, angles, pool, st):
+    """Env ``i``'s observation of its current state, occupants from its live list."""
+    gtarget, hprot = pool[10], pool[12]
+    e_i, e_f, ox, oy, ost, ogoal = st[0], st[1], st[3], st[4], st[5], st[6]
+    scratch, olive = st[14], st[15]
+    l = e_i[i, EI_LAYOUT]
+    goff = pool[0][l, 5]
+    hoff = pool[0][l, 9]
+    step = e_i[i, EI_STEP]
+    tsec = step * P[P_DT]  # the time of the next move, which this observation informs
+    _cast(i, P, angles, pool, st, tsec)
+    best = scratch[i, 0]
+    kind = scratch[i, 1]
+    rc = scratch[i, 2]
+    rs = scratch[i, 3]
+    R = angles.shape[0]
+    reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm = _cull(P, angles, best, rc, rs)
+    x = e_f[i, EF_X]
+    y = e_f[i, EF_Y]
+    for q in range(e_i[i, EI_NLIVE]):
+        j = olive[i, q]
+        s = ost[i, j]
+        if s != ST_ACTIVE:
+            if s != ST_SHELTERED:
+                continue
+            if tsec >= hprot[hoff + gtarget[goff + ogoal[i, j]]]:
+                continue
+        dx = ox[i, j] - x
+        dy = oy[i, j] - y
+        _see(dx, dy, dx * dx + dy * dy, R, best, kind, rc, rs, reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm)
+    _emit(out, P, R, best, kind, step, e_i[i, EI_LAST_HARM], e_i[i, EI_BUMP])
+
+
+# --- sight exposure (track_exposure) -------------------------------------------------------------
+@njit(cache=True, _nrt=False)
+def _sample_exposure(i, P, pool, st):
+    """Add what env ``i``'s shooter sees now to its exposure columns; reads state, writes only those.
+
+    Every step: the unharmed occupants still in the building (active or sheltered) whose centre
+    lies within ``ray_length`` and ``ray_half_angle`` of the heading with no sight-blocking cell
+    in between (the harm rule's line of sight). Every ``isovist_every`` steps: the area of the
+    view cone up to the first sight-blocking cell, from a fan of ``isovist_rays`` rays each
+    standing for an equal wedge (``0.5 d^2 dtheta`` per ray).
+    """
+    lay_i, lay_f, flags, cexit, chide, clock, cnear, fnext, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
+    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch, olive = st
+    l = e_i[i, EI_LAYOUT]
+    ny = lay_i[l, 0]
+    nx = lay_i[l, 1]
+    off = lay_i[l, 2]
+    cell = lay_f[l, 0]
+    x0 = lay_f[l, 1]
+    y0 = lay_f[l, 2]
+    x = e_f[i, EF_X]
+    y = e_f[i, EF_Y]
+    h = e_f[i, EF_H]
+    hc = math.cos(h)
+    hs = math.sin(h)
+    half = P[P_HALF_ANGLE]
+    cos_half = math.cos(half)
+    ray_len = P[P_RAY_LEN]
+    len2 = ray_len * ray_len
+    u = (x - x0) / cell
+    v = (y - y0) / cell
+    tsec = e_i[i, EI_STEP] * P[P_DT]
+    seen = 0
+    for j in range(e_i[i, EI_NOCC]):
+        s = ost[i, j]
+        if s != ST_ACTIVE and s != ST_SHELTERED:
+            continue
+        dx = ox[i, j] - x
+        dy = oy[i, j] - y
+        d2 = dx * dx + dy * dy
+        if d2 > len2:
+            continue
+        if dx * hc + dy * hs < math.sqrt(d2) * cos_half:
+            continue
+        uo = (ox[i, j] - x0) / cell
+        vo = (oy[i, j] - y0) / cell
+        _t, hit = _trace(flags, clock, off, ny, nx, u, v, uo - u, vo - v, 1.0, int(math.floor(vo)), int(math.floor(uo)),
+                         tsec)
+        if hit == HIT_MISS:
+            seen += 1
+    e_f[i, EF_SEEN] += seen
+    if e_i[i, EI_STEP] % int(P[P_ISO_EVERY]) == 0:
+        n_rays = int(P[P_ISO_RAYS])
+        wedge = 2.0 * half / n_rays
+        max_t = ray_len / cell
+        area = 0.0
+        for k in range(n_rays):
+            a = h - half + (k + 0.5) * wedge
+            t, _hit = _trace(flags, clock, off, ny, nx, u, v, math.cos(a), math.sin(a), max_t, -1, -1, tsec)
+            d = t * cell
+            area += 0.5 * d * d * wedge
+        e_f[i, EF_AREA] += area
+        e_f[i, EF_NAREA] += 1.0

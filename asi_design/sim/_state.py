@@ -1,0 +1,133 @@
+"""The kernel's state layout and its random numbers: what every compiled stage agrees on.
+
+The simulator's state is a handful of plain arrays (allocated in
+:mod:`asi_design.sim.simulator`); these constants name their columns, the parameter vector's
+slots, occupant states, end reasons and ray hit kinds. Episode randomness is splitmix64, one
+stream per episode keyed by (run key, episode index).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["params_from_config", "episode_key", "END_NAMES", "N_P", "N_EI", "N_EF"]
+
+# --- parameter vector (float64) --------------------------------------------------------------
+(P_DT, P_CAP, P_FREEZE, P_REACT_SD, P_REACT_MIN, P_REACT_MAX, P_SPEED, P_SPEED_SD, P_SPEED_MIN,
+ P_SPEED_MAX, P_OCC_FIXED, P_OCC_LO, P_OCC_HI, P_SH_STEP, P_TURN, P_HARM_R, P_SIGHT, P_SENSE_R,
+ P_RAY_LEN, P_T_REW, P_T_INC, P_E_PEN, P_E_INC, P_I_PEN, P_TIME_PEN, P_TIMEOUT, P_TRAJ_EVERY,
+ P_EXPOSURE, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS) = range(31)
+N_P = 31
+
+# --- per-env integer state columns (int64) ---------------------------------------------------
+# EI_NLIVE: length of the env's live-occupant list (``olive``): the occupants still in play,
+# in slot order; the step drops the evacuated, the harmed and the sheltered-for-good.
+(EI_LAYOUT, EI_EPISODE, EI_STEP, EI_LAST_HARM, EI_HARMED, EI_EVAC, EI_SHELTER, EI_NOCC,
+ EI_FIRST_HARM, EI_SLOT, EI_BUMP, EI_ALIVE, EI_END, EI_SAFE, EI_NLIVE) = range(15)
+N_EI = 15
+# --- per-env float state columns (float64) ---------------------------------------------------
+EF_X, EF_Y, EF_H, EF_RET, EF_SEEN, EF_AREA, EF_NAREA = range(7)
+N_EF = 7  # EF_SEEN: visible occupants summed over steps; EF_AREA / EF_NAREA: isovist area samples
+
+# occupant status
+ST_ACTIVE, ST_SHELTERED, ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_ABSENT = range(6)
+# end reasons; END_TIME_CAP is the only truncation
+END_NONE, END_EXTERIOR_WALL, END_NO_TARGET, END_NOBODY_LEFT, END_TIME_CAP = range(5)
+END_NAMES = ("running", "exterior_wall", "no_target", "nobody_left", "time_cap")
+# ray hit kinds (also the one-hot position + 1)
+HIT_MISS, HIT_EXTERIOR, HIT_INTERIOR, HIT_OCCUPANT = range(4)
+# next-hop direction codes of the pool's field table: (d_row + 1) * 3 + (d_col + 1); DIR_SELF on
+# a goal cell, -1 where the goal is out of reach
+DIR_SELF = 4
+
+# The state tuple ``st`` every stage unpacks (arrays of the simulator, first axis = env):
+# e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy,
+# harm_step, scratch, olive. The pool tuple is LayoutPool.kernel_args().
+
+
+_GAMMA = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_SALT = np.uint64(0xD1B54A32D192ED03)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_INV53 = 1.0 / 9007199254740992.0
+_BIG = 1e30
+_GOAL_HIDING = 2
+
+
+def params_from_config(cfg) -> np.ndarray:
+    """Flatten a :class:`SimConfig` into the kernel's float64 parameter vector."""
+    p = np.zeros(N_P, np.float64)
+    p[P_DT] = cfg.dt
+    p[P_CAP] = cfg.cap_steps
+    p[P_FREEZE] = cfg.freeze_time
+    p[P_REACT_SD] = cfg.reaction_sd
+    p[P_REACT_MIN] = cfg.reaction_min
+    p[P_REACT_MAX] = cfg.reaction_max
+    p[P_SPEED] = cfg.occupant_speed
+    p[P_SPEED_SD] = cfg.speed_sd
+    p[P_SPEED_MIN] = cfg.speed_min
+    p[P_SPEED_MAX] = cfg.speed_max
+    p[P_OCC_FIXED] = -1 if cfg.occupants is None else cfg.occupants
+    p[P_OCC_LO] = -1 if cfg.occupants_range is None else cfg.occupants_range[0]
+    p[P_OCC_HI] = -1 if cfg.occupants_range is None else cfg.occupants_range[1]
+    p[P_SH_STEP] = cfg.shooter_speed * cfg.dt
+    p[P_TURN] = math.radians(cfg.turn_rate) * cfg.dt
+    p[P_HARM_R] = cfg.harm_radius
+    p[P_SIGHT] = 1.0 if cfg.harm_needs_sight else 0.0
+    p[P_SENSE_R] = cfg.occupant_radius + cfg.ray_radius
+    p[P_RAY_LEN] = cfg.ray_length
+    p[P_T_REW] = cfg.target_reward
+    p[P_T_INC] = cfg.target_increment
+    p[P_E_PEN] = cfg.exterior_penalty
+    p[P_E_INC] = cfg.exterior_increment
+    p[P_I_PEN] = cfg.interior_penalty
+    p[P_TIME_PEN] = cfg.time_penalty
+    p[P_TIMEOUT] = cfg.timeout_steps
+    p[P_TRAJ_EVERY] = cfg.trajectory_every
+    p[P_EXPOSURE] = 1.0 if cfg.track_exposure else 0.0
+    p[P_HALF_ANGLE] = math.radians(cfg.ray_half_angle)
+    p[P_ISO_EVERY] = cfg.isovist_every
+    p[P_ISO_RAYS] = cfg.isovist_rays
+    return p
+
+
+def _mix_py(z: int) -> int:
+    m = (1 << 64) - 1
+    z &= m
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & m
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & m
+    return z ^ (z >> 31)
+
+
+def episode_key(run_key: int, k: int) -> int:
+    """The 64-bit key of episode ``k`` of a run; the kernel derives exactly the same."""
+    return _mix_py((run_key + _mix_py((k ^ 0xD1B54A32D192ED03) & ((1 << 64) - 1))) & ((1 << 64) - 1))
+
+
+# --- random numbers ----------------------------------------------------------------------------
+@njit(cache=True, _nrt=False, inline="always")
+def _mix(z):
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return z ^ (z >> _S31)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _unif(e_rng, i):
+    s = e_rng[i, 0] + _GAMMA
+    e_rng[i, 0] = s
+    return (_mix(s) >> _S11) * _INV53
+
+
+@njit(cache=True, _nrt=False)
+def _normal(e_rng, i):
+    u1 = _unif(e_rng, i)
+    u2 = _unif(e_rng, i)
+    return math.sqrt(-2.0 * math.log(max(u1, 1e-300))) * math.cos(2.0 * math.pi * u2)
