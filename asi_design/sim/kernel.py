@@ -172,6 +172,7 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
     cell = lay_f[l, 0]
     x0 = lay_f[l, 1]
     y0 = lay_f[l, 2]
+    inv_cell = lay_f[l, 3]
     step = e_i[i, EI_STEP]
     dt = P[P_DT]
     tsec = step * dt
@@ -250,9 +251,18 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                 px = np.float64(ox[i, j])
                 py = np.float64(oy[i, j])
                 rem = np.float64(ostep[i, j])
+                row = 0
+                col = 0
+                at_centre = False
                 for _hop in range(6):
-                    row = int((py - y0) / cell)
-                    col = int((px - x0) / cell)
+                    if not at_centre:
+                        if inv_cell > 0.0:
+                            row = int((py - y0) * inv_cell)
+                            col = int((px - x0) * inv_cell)
+                        else:
+                            row = int((py - y0) / cell)
+                            col = int((px - x0) / cell)
+                    at_centre = False
                     c = row * nx + col
                     ex = cexit[off + c]
                     if ex >= 0:
@@ -281,8 +291,10 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                     if code < 0 or code == DIR_SELF:
                         break
                     d_row = code // 3
-                    tx = x0 + (col + code - 3 * d_row - 1 + 0.5) * cell
-                    ty = y0 + (row + d_row - 1 + 0.5) * cell
+                    n_col = col + code - 3 * d_row - 1
+                    n_row = row + d_row - 1
+                    tx = x0 + (n_col + 0.5) * cell
+                    ty = y0 + (n_row + 0.5) * cell
                     ddx = tx - px
                     ddy = ty - py
                     d = math.sqrt(ddx * ddx + ddy * ddy)
@@ -290,6 +302,11 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                         px = tx
                         py = ty
                         rem -= d
+                        # a cell centre lies half a cell from every edge: no division can put
+                        # it anywhere but (n_row, n_col), so the next hop skips the division
+                        row = n_row
+                        col = n_col
+                        at_centre = True
                     else:
                         px += ddx * (rem / d)
                         py += ddy * (rem / d)

@@ -37,7 +37,7 @@ class LayoutPool:
 
     worlds: tuple[World, ...]
     lay_i: np.ndarray  # int64 (L, N_LI)
-    lay_f: np.ndarray  # float64 (L, 3): cell, x0, y0
+    lay_f: np.ndarray  # float64 (L, 4): cell, x0, y0, 1 / cell where that is exact (cell a power of two) else 0
     cell_flags: np.ndarray  # uint8
     cell_exit: np.ndarray  # int16, layout-local exit index or -1
     cell_hide: np.ndarray  # int16, layout-local hiding index or -1
@@ -61,7 +61,7 @@ class LayoutPool:
         if not worlds:
             raise SimulationError("the simulator needs at least one world (Grid, NavFields)")
         lay_i = np.zeros((len(worlds), N_LI), np.int64)
-        lay_f = np.zeros((len(worlds), 3), np.float64)
+        lay_f = np.zeros((len(worlds), 4), np.float64)
         parts: dict[str, list[np.ndarray]] = {k: [] for k in (
             "flags", "exit", "hide", "lock", "nearest", "next", "dist", "gkind", "gtarget",
             "cap", "prot", "spawn", "floor")}
@@ -105,7 +105,7 @@ class LayoutPool:
             }
             for k, v in row.items():
                 lay_i[li, k] = v
-            lay_f[li] = (grid.cell, grid.origin[0], grid.origin[1])
+            lay_f[li] = (grid.cell, grid.origin[0], grid.origin[1], _exact_inverse(grid.cell))
             dist = np.where(np.isfinite(nav.dist), nav.dist, NEVER).astype(np.float32)
             for key, arr in (
                 ("flags", flags), ("exit", grid.exit_id.astype(np.int16).ravel()),
@@ -171,3 +171,13 @@ def _hop_directions(next_hop: np.ndarray) -> np.ndarray:
     if np.abs(d_row).max(initial=0) > 1 or np.abs(d_col).max(initial=0) > 1:
         raise SimulationError("navigation fields: a next hop is not a neighbouring cell")
     return np.where(hop >= 0, (d_row + 1) * 3 + (d_col + 1), -1).astype(np.int8).ravel()
+
+
+def _exact_inverse(cell: float) -> float:
+    """``1 / cell`` when multiplying by it gives exactly what dividing by ``cell`` does, else 0.
+
+    That holds for powers of two (the default 0.25 m among them): the kernel then locates
+    occupants with a multiply instead of a division on its hottest path, with identical results.
+    """
+    mantissa, _ = np.frexp(cell)
+    return float(1.0 / cell) if cell > 0 and mantissa == 0.5 else 0.0

@@ -215,8 +215,11 @@ class Simulator:
         steps = int(fi[_k.EI_STEP])
         nh = int(fi[_k.EI_HARMED])
         every = cfg.trajectory_every
-        traj = self._traj[i, slot, : steps // every + 1].astype(np.float64)
-        harm = self._harm_xy[i, slot, :nh].astype(np.float64)
+        # tuples built by zip from column lists: the records' hottest line, several times
+        # faster than mapping tuple over a list of pairs
+        traj = self._traj[i, slot, : steps // every + 1].astype(np.float64).round(3)
+        harm = self._harm_xy[i, slot, :nh].astype(np.float64).round(3)
+        dt = cfg.dt
         first = int(fi[_k.EI_FIRST_HARM])
         end = int(fi[_k.EI_END])
         names = self.pool.exit_names[layout]
@@ -228,11 +231,11 @@ class Simulator:
             evacuated=int(fi[_k.EI_EVAC]), harmed=nh, sheltered=int(fi[_k.EI_SHELTER]),
             sheltered_safe=int(fi[_k.EI_SAFE]),
             time_to_first_harm=None if first < 0 else round(first * cfg.dt, 9),
-            harm_positions=tuple(map(tuple, harm.round(3).tolist())),
-            harm_times=tuple(round(float(s) * cfg.dt, 9) for s in self._harm_step[i, slot, :nh]),
-            shooter_trajectory=tuple(map(tuple, traj.round(3).tolist())),
+            harm_positions=tuple(zip(harm[:, 0].tolist(), harm[:, 1].tolist())),
+            harm_times=tuple([round(s * dt, 9) for s in self._harm_step[i, slot, :nh].tolist()]),
+            shooter_trajectory=tuple(zip(traj[:, 0].tolist(), traj[:, 1].tolist())),
             trajectory_dt=every * cfg.dt,
-            exits_used={n: int(c) for n, c in zip(names, self._fin_exit[i, : len(names)])},
+            exits_used=dict(zip(names, self._fin_exit[i, : len(names)].tolist())),
             **self._exposure(i),
         )
 

@@ -93,3 +93,20 @@ def test_observation_dimensions_follow_the_config():
     assert SimConfig().obs_dim == 38
     assert SimConfig(n_rays=3).obs_dim == 18
     assert SimConfig().ray_angles_deg == pytest.approx((0, 70 / 3, -70 / 3, 140 / 3, -140 / 3, 70, -70))
+
+
+def test_self_values_time_since_target_bump_and_elapsed():
+    world = room(60, 10, inner={(5, 58): "1", (3, 10): "w"})  # an interior wall cell x 5.0..5.5, y 1.5..2.0
+    sim = make_sim(world, occupants=2, time_cap=50.0, no_target_timeout=20.0, **FROZEN)
+    sim.set_shooter_pose(0, 2.0, 2.25, 0.0)
+    sim.set_occupants(0, [(4.25, 2.25), (25.0, 4.0)])  # the first is 2.25 m ahead: harmed at once
+    run_steps(sim, STILL, 1)
+    obs, *_ = sim.step(np.array([STILL]))
+    # after 2 steps of 0.1 s: last target at step 1, so 1 step of the 200-step timeout; 2 of 500
+    assert obs[0, -3:] == pytest.approx([1 / 200, 0.0, 2 / 500])
+    sim.set_shooter_pose(0, 5.6, 1.75, math.pi)  # 0.1 m east of the wall cell, facing it: the move bumps
+    obs, rew, term, _ = sim.step(np.array([0]))
+    assert not term[0] and rew[0] == pytest.approx(-0.5 - 0.001)
+    assert obs[0, -3:] == pytest.approx([2 / 200, 1.0, 3 / 500])
+    obs, *_ = sim.step(np.array([STILL]))
+    assert obs[0, -2] == 0.0

@@ -1,0 +1,116 @@
+"""The kernel's shortcuts against the plain computation they stand in for.
+
+The step fuses the observation into its occupant pass, walks a live-occupant list instead of
+every slot, reads byte-sized next-hop directions and, on power-of-two cells, multiplies where
+it used to divide. Each shortcut is meant to change no number; these tests hold it to that.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from asi_design.sim import SimConfig, Simulator, run_episodes
+from asi_design.sim import kernel as K
+from asi_design.sim.ascii import demo_office
+from asi_design.sim.pool import LayoutPool, _exact_inverse, _hop_directions
+
+
+@pytest.fixture(scope="module")
+def office():
+    return demo_office(cell=0.5, occupants=60)
+
+
+def _random_run(sim: Simulator, steps: int, seed: int = 0):
+    """Step with random actions; yield after every step (for invariants)."""
+    rng = np.random.default_rng(seed)
+    sim.reset()
+    for _ in range(steps):
+        out = sim.step(rng.integers(0, 5, sim.n_envs))
+        yield out
+
+
+def test_fused_observation_equals_one_computed_from_the_state(office):
+    sim = Simulator(office, config=SimConfig(occupants=60), n_envs=16, seed=3)
+    compared = saw_occupant = 0
+    R = sim.config.n_rays
+    for obs, _r, term, trunc in _random_run(sim, 150):
+        fresh = sim.observe()  # the stand-alone path: rays and every live occupant from scratch
+        running = ~(term | trunc)
+        np.testing.assert_array_equal(obs[running], fresh[running])
+        compared += int(running.sum())
+        saw_occupant += int((obs[running, 2 : R * 5 : 5] > 0).sum())
+    assert compared > 1000 and saw_occupant > 100
+
+
+def test_live_list_holds_exactly_the_occupants_still_in_play(office):
+    cfg = SimConfig(occupants=60)
+    sim = Simulator(office, config=cfg, n_envs=8, seed=5)
+    dropped = seen_sheltered = 0
+    for _ in _random_run(sim, 200, seed=1):
+        for i in range(sim.n_envs):
+            n = int(sim._e_i[i, K.EI_NOCC])
+            live = sim._olive[i, : sim._e_i[i, K.EI_NLIVE]]
+            st = sim._ost[i, :n]
+            t_next = sim._e_i[i, K.EI_STEP] * cfg.dt
+            lay = sim.pool.lay_i[sim._e_i[i, K.EI_LAYOUT]]
+            sheltered = st == K.ST_SHELTERED
+            place = sim.pool.goal_target[lay[5] + sim._ogoal[i, :n][sheltered].astype(np.int64)]
+            safe_from = np.full(n, np.inf)
+            safe_from[sheltered] = sim.pool.hide_prot[lay[9] + place]
+            in_play = (st == K.ST_ACTIVE) | (sheltered & (t_next < safe_from))
+            seen_sheltered += int(sheltered.sum())
+            assert live.tolist() == np.flatnonzero(in_play).tolist()  # same set, slot order
+            dropped += n - live.size
+    assert dropped > 0  # evacuations and harm did happen
+    assert seen_sheltered > 0
+
+
+def test_multiplying_by_an_exact_inverse_changes_no_record(office):
+    cfg = SimConfig(time_cap=60.0)
+    ref = run_episodes(office, "greedy", n_runs=12, seed=2, config=cfg)
+    pool = LayoutPool.build([office])
+    assert pool.lay_f[0, 3] == 2.0  # 0.5 m cells: the multiply path
+    sim = Simulator(office, config=cfg, n_envs=12, seed=2, max_episodes=12)
+    sim.pool.lay_f[:, 3] = 0.0  # force the division path on the same world
+    from asi_design.shooters import get_shooter
+    shooter = get_shooter("greedy")
+    obs = sim.reset()
+    recs = []
+    while sim.alive.any():
+        obs, *_ = sim.step(shooter.act(obs, sim.policy_state))
+        recs += sim.pop_records()
+    recs.sort(key=lambda r: r.run_index)
+    assert [json.dumps(r.to_dict(), sort_keys=True) for r in recs] == \
+        [json.dumps(r.to_dict(), sort_keys=True) for r in ref]
+
+
+@pytest.mark.parametrize("cell, inverse", [(0.25, 4.0), (0.5, 2.0), (1.0, 1.0), (2.0, 0.5), (0.3, 0.0),
+                                           (0.1, 0.0), (0.05, 0.0)])
+def test_exact_inverse_only_for_powers_of_two(cell, inverse):
+    assert _exact_inverse(cell) == inverse
+
+
+def test_hop_directions_decode_to_the_next_hop_cells(office):
+    _grid, nav = office
+    hop = nav.next_hop
+    G, ny, nx = hop.shape
+    codes = _hop_directions(hop).reshape(G, ny * nx).astype(np.int64)
+    here = np.arange(ny * nx)
+    ok = hop.reshape(G, -1) >= 0
+    assert (codes[~ok] == -1).all()
+    d_row, d_col = codes // 3 - 1, codes % 3 - 1
+    decoded = (here // nx + d_row) * nx + here % nx + d_col
+    np.testing.assert_array_equal(decoded[ok], hop.reshape(G, -1)[ok])
+    assert (codes[ok & (hop.reshape(G, -1) == here)] == K.DIR_SELF).all()
+    assert ok.sum() > 1000
+
+
+def test_a_hop_that_is_not_a_neighbour_is_refused():
+    hop = np.full((1, 3, 3), -1, np.int64)
+    hop[0, 0, 0] = 8  # (0, 0) -> (2, 2): two cells away
+    from asi_design.errors import SimulationError
+    with pytest.raises(SimulationError, match="not a neighbouring cell"):
+        _hop_directions(hop)
