@@ -52,7 +52,7 @@ from asi_design.sim._state import (  # noqa: E402
     ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_SHELTERED, _GOAL_HIDING, _SALT, _mix, _normal, _unif,
     episode_key, params_from_config,
 )
-from asi_design.sim.pool import F_EXTERIOR, F_SHOOTER  # noqa: E402
+from asi_design.sim.pool import F_EXTERIOR, F_NEAR_EXIT, F_SHOOTER  # noqa: E402
 
 __all__ = ["step_all", "reset_all", "step_all_serial", "reset_all_serial", "params_from_config", "episode_key",
            "END_NAMES", "observe_all"]
@@ -311,6 +311,10 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                         px += ddx * (rem / d)
                         py += ddy * (rem / d)
                         rem = 0.0
+                        # The move ended within the 3 x 3 cells around c; with no exit among them
+                        # and no hiding place sought, the checks that follow would find nothing.
+                        if not flags[off + c] & F_NEAR_EXIT and gkind[goff + g] != _GOAL_HIDING:
+                            break
                 ox[i, j] = px
                 oy[i, j] = py
                 s = ost[i, j]

@@ -15,7 +15,7 @@ import numpy as np
 from asi_design.errors import SimulationError
 from asi_design.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
 
-__all__ = ["LayoutPool", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "F_LOCK", "NEVER"]
+__all__ = ["LayoutPool", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "F_LOCK", "F_NEAR_EXIT", "NEVER"]
 
 World = tuple[Grid, NavFields]
 
@@ -23,6 +23,7 @@ F_SHOOTER = 1  # cell flag bits
 F_SIGHT = 2
 F_EXTERIOR = 4
 F_LOCK = 8  # the cell has a lock time: it blocks sight once that passes (only such cells read cell_lock)
+F_NEAR_EXIT = 16  # an exit cell lies among the cell and its 8 neighbours (else a move within them can't evacuate)
 NEVER = np.float32(1e30)  # lock / protect time that never comes (no inf inside the kernel)
 
 # Columns of LayoutPool.lay_i
@@ -76,7 +77,8 @@ class LayoutPool:
                      | (grid.wall_kind == WALL_EXTERIOR).astype(np.uint8) * F_EXTERIOR)
             lock = (np.full(n, NEVER, np.float32) if grid.lock_time is None
                     else np.where(np.isfinite(grid.lock_time), grid.lock_time, NEVER).astype(np.float32).ravel())
-            flags = flags.ravel() | (lock < NEVER).astype(np.uint8) * F_LOCK
+            flags = (flags.ravel() | (lock < NEVER).astype(np.uint8) * F_LOCK
+                     | _dilate(grid.exit_id >= 0).astype(np.uint8).ravel() * F_NEAR_EXIT)
             G = len(nav.goal_names)
             if nav.dist.shape != (G, ny, nx) or nav.next_hop.shape != (G, ny, nx):
                 raise SimulationError(f"{where}: navigation fields do not match the grid shape")
@@ -181,3 +183,14 @@ def _exact_inverse(cell: float) -> float:
     """
     mantissa, _ = np.frexp(cell)
     return float(1.0 / cell) if cell > 0 and mantissa == 0.5 else 0.0
+
+
+def _dilate(mask: np.ndarray) -> np.ndarray:
+    """``mask`` grown by one cell in all 8 directions."""
+    pad = np.pad(mask, 1)
+    ny, nx = mask.shape
+    out = np.zeros_like(mask)
+    for dr in range(3):
+        for dc in range(3):
+            out |= pad[dr : dr + ny, dc : dc + nx]
+    return out

@@ -114,3 +114,17 @@ def test_a_hop_that_is_not_a_neighbour_is_refused():
     from asi_design.errors import SimulationError
     with pytest.raises(SimulationError, match="not a neighbouring cell"):
         _hop_directions(hop)
+
+
+def test_near_exit_flag_marks_exit_cells_and_their_eight_neighbours(office):
+    from asi_design.sim.pool import F_NEAR_EXIT
+    grid, _nav = office
+    pool = LayoutPool.build([office])
+    near = (pool.cell_flags[: grid.ny * grid.nx] & F_NEAR_EXIT).reshape(grid.ny, grid.nx) > 0
+    exits = np.argwhere(grid.exit_id >= 0)
+    assert len(exits) > 0
+    rows, cols = np.indices(grid.shape)
+    cheb = np.full(grid.shape, np.inf)
+    for r, c in exits:
+        cheb = np.minimum(cheb, np.maximum(abs(rows - r), abs(cols - c)))
+    np.testing.assert_array_equal(near, cheb <= 1)
