@@ -172,7 +172,7 @@ def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bo
         texts.update(_label_exits(ax, plan, unit))
         texts.update(_label_hiding(ax, plan))
         if plan.shooter_spawn is not None:
-            (cx, cy), (w, h) = plan.shooter_spawn.center, plan.shooter_spawn.size
+            (cx, cy), (_w, h) = plan.shooter_spawn.center, plan.shooter_spawn.size
             texts["spawn"] = ax.text(cx, cy - h / 2 + 0.3, "shooter\nspawn", ha="center", va="bottom",
                                      fontsize=5.5, color=_C["spawn"], zorder=_Z["label"], linespacing=0.9)
         extent = _fit_texts(ax, texts.values(), extent, pad=0.3 * unit)

@@ -1,11 +1,10 @@
 """YAML floor plans, format 1 (DESIGN.md section 3): the format people write by hand.
 
-Reading is defensive because plan files come from anyone: only plain YAML data is accepted
-(no ``!!python`` or other custom tags, a bounded number of aliases and a bounded expanded size,
-so a "billion laughs" file cannot exhaust memory), files are capped at :data:`MAX_BYTES`, and
-every number is checked to be finite and in range. Every problem is a
-:class:`~asi_design.errors.PlanFormatError` (syntax, types, ranges) or
-:class:`~asi_design.errors.GeometryError` (impossible geometry) naming the file and the key
+Reading is defensive because plan files come from anyone: the text goes through
+:func:`~asi_design.io._yaml_safe.load_yaml_data` (plain YAML data only, bounded aliases and
+size, files capped at :data:`MAX_BYTES`), then every value is checked for type, finiteness and
+range. Every problem is a :class:`~asi_design.errors.PlanFormatError` (syntax, types, ranges)
+or :class:`~asi_design.errors.GeometryError` (impossible geometry) naming the file and the key
 path (``exits[3].at``), so the CLI can print one line. The reader ends with
 :func:`asi_design.validate.require_valid`, so a plan it returns is usable.
 
@@ -40,6 +39,7 @@ from asi_design.floorplan import (
     Wall,
 )
 from asi_design.io import Loader, atomic_output
+from asi_design.io._yaml_safe import MAX_BYTES, describe_kind, load_yaml_data
 from asi_design.registry import suggest
 
 __all__ = [
@@ -55,9 +55,6 @@ __all__ = [
 ]
 
 FORMAT_VERSION = 1
-MAX_BYTES = 20 * 1024 * 1024
-MAX_ALIASES = 100          # hand-written plans use a few anchors at most
-MAX_NODES = 1_000_000      # expanded size (aliases counted every time they are used)
 MAX_EXTENT_M = 2000.0      # the largest building footprint we accept, per side
 MAX_OCCUPANTS = 100_000
 # How a length in each unit becomes metres; cm and mm divide, so that 15 cm is exactly 0.15 m.
@@ -67,137 +64,7 @@ _TOP_KEYS = (
     "asi_layout", "name", "units", "footprint", "wall_thickness", "walls", "doors", "exits",
     "hiding_places", "obstacles", "shooter_spawn", "occupants", "elements",
 )
-_SAFE_TAGS = {
-    f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null", "seq", "map", "merge", "timestamp")
-}
 _WARN = "warning: "  # provenance notes with this prefix become validate warnings
-
-
-# ---------------------------------------------------------------------- safe YAML
-class _PlanLoader(yaml.SafeLoader):
-    """A SafeLoader that also refuses alias bombs; tags and duplicates are checked after composing."""
-
-    def __init__(self, stream: str):
-        super().__init__(stream)
-        self.alias_count = 0
-
-    def compose_node(self, parent, index):  # noqa: D102 - PyYAML hook
-        if self.check_event(yaml.AliasEvent):
-            self.alias_count += 1
-            if self.alias_count > MAX_ALIASES:
-                mark = self.peek_event().start_mark
-                raise _Refused(f"more than {MAX_ALIASES} YAML aliases (line {mark.line + 1}); "
-                               "refusing a possible alias bomb", None)
-        return super().compose_node(parent, index)
-
-
-class _Refused(Exception):
-    def __init__(self, message: str, where: str | None):
-        super().__init__(message)
-        self.message, self.where = message, where
-
-
-def _short_tag(tag: str) -> str:
-    return "!!" + tag[len("tag:yaml.org,2002:"):] if tag.startswith("tag:yaml.org,2002:") else tag
-
-
-def _inspect(root: yaml.Node, *, aliased: bool) -> None:
-    """Refuse unsafe tags, duplicate keys, recursion and oversized expansions in the node graph.
-
-    Without aliases the size is bounded by :data:`MAX_BYTES`, so only aliased files are measured.
-    """
-    sizes: dict[int, int] = {}
-    active: set[int] = set()
-
-    def walk(node: yaml.Node, where: str) -> int:
-        key = id(node)
-        if key in sizes:
-            return sizes[key]
-        if key in active:
-            raise _Refused("recursive YAML structure (an alias refers to its own anchor)", where or None)
-        tag = node.tag
-        if tag not in _SAFE_TAGS:
-            short = _short_tag(tag)
-            why = "Python objects are never loaded" if "python/" in tag else "plans are plain YAML data"
-            raise _Refused(f"refusing YAML tag {short} at line {node.start_mark.line + 1}: {why}", where or None)
-        active.add(key)
-        total = 1
-        if isinstance(node, yaml.SequenceNode):
-            for i, child in enumerate(node.value):
-                total += walk(child, f"{where}[{i}]")
-        elif isinstance(node, yaml.MappingNode):
-            seen: dict[str, int] = {}
-            for k, v in node.value:
-                name = k.value if isinstance(k, yaml.ScalarNode) else "?"
-                inner = f"{where}.{name}" if where else name
-                if isinstance(k, yaml.ScalarNode) and k.tag != "tag:yaml.org,2002:merge":
-                    line = k.start_mark.line + 1
-                    if name in seen:
-                        raise _Refused(f"duplicate key {name!r} at line {line} (first at line {seen[name]})", inner)
-                    seen[name] = line
-                total += walk(k, where) + walk(v, inner)
-        active.discard(key)
-        sizes[key] = total
-        if aliased and total > MAX_NODES:
-            raise _Refused(f"YAML expands to more than {MAX_NODES:,} values; refusing a possible alias bomb", None)
-        return total
-
-    walk(root, "")
-
-
-def load_yaml_data(path: Path) -> Any:
-    """Parse a YAML file with the guards plans get (size cap, alias bombs, no custom tags).
-
-    Batch files and IFC sidecars are user input too, so they go through this as well.
-    """
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
-    if size > MAX_BYTES:
-        raise PlanFormatError(f"file is {size / 2**20:.1f} MB; plans larger than {MAX_BYTES // 2**20} MB are refused",
-                              path=str(path))
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
-    text = _decode(raw, path)
-    loader = _PlanLoader(text)
-    try:
-        node = loader.get_single_node()
-        if node is None:
-            return None
-        _inspect(node, aliased=loader.alias_count > 0)
-        return loader.construct_document(node)
-    except _Refused as exc:
-        raise PlanFormatError(exc.message, path=str(path), where=exc.where) from None
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = exc.problem or exc.context or "invalid YAML"
-        raise PlanFormatError(f"YAML syntax error{at}: {problem}", path=str(path)) from None
-    except yaml.YAMLError as exc:  # reader errors: control characters and the like
-        raise PlanFormatError(f"not a YAML text file: {str(exc).splitlines()[0]}", path=str(path)) from None
-    except RecursionError:
-        raise PlanFormatError("YAML is nested too deeply", path=str(path)) from None
-    except (ValueError, TypeError, OverflowError) as exc:  # a value PyYAML resolves but cannot build (2021-02-30)
-        raise PlanFormatError(f"invalid YAML value: {exc}", path=str(path)) from None
-    finally:
-        loader.dispose()
-
-
-def _decode(raw: bytes, path: Path) -> str:
-    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
-        encoding = "utf-16"
-    else:
-        if b"\x00" in raw:
-            raise PlanFormatError("binary file, not a YAML text file", path=str(path))
-        encoding = "utf-8-sig"
-    try:
-        return raw.decode(encoding)
-    except UnicodeDecodeError as exc:
-        raise PlanFormatError(f"not UTF-8 text (undecodable byte at offset {exc.start}); expected a YAML text file",
-                              path=str(path)) from None
 
 
 # ---------------------------------------------------------------------- typed access
@@ -304,23 +171,6 @@ class _Parser:
         if isinstance(v, Mapping):
             return {self.string(k, where, "a string key"): self.plain(x, f"{where}.{k}") for k, x in v.items()}
         self.fail(where, f"expected plain data (number, string, list, mapping), got {describe_kind(v)}")
-
-
-def describe_kind(v: Any) -> str:
-    """How an error message names what it found instead (``a list of 3``, ``a string ('x')``)."""
-    if v is None:
-        return "nothing (null)"
-    if isinstance(v, bool):
-        return f"a boolean ({str(v).lower()})"
-    if isinstance(v, (int, float)):
-        return f"a number ({v!r})"
-    if isinstance(v, str):
-        return f"a string ({v[:40]!r})"
-    if isinstance(v, list):
-        return f"a list of {len(v)}"
-    if isinstance(v, Mapping):
-        return "a mapping"
-    return f"a {type(v).__name__}"
 
 
 # ---------------------------------------------------------------------- the plan

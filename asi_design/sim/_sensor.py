@@ -104,7 +104,7 @@ def _shooter_blocked(flags, lock, off, ny, nx, r, c, tsec):
 @njit(cache=True, _nrt=False)
 def _cast(i, P, angles, pool, st, tsec):
     """Trace env ``i``'s rays from the shooter's pose; fills its scratch rows best/kind/cos/sin."""
-    lay_i, lay_f, flags, cexit, chide, clock = pool[0], pool[1], pool[2], pool[3], pool[4], pool[5]
+    lay_i, lay_f, flags, clock = pool[0], pool[1], pool[2], pool[5]
     e_f = st[1]
     scratch = st[14]
     l = st[0][i, EI_LAYOUT]

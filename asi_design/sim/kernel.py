@@ -52,10 +52,10 @@ from asi_design.sim._state import (  # noqa: E402
     ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_SHELTERED, _GOAL_HIDING, _SALT, _mix, _normal, _unif,
     episode_key, params_from_config,
 )
-from asi_design.sim.pool import F_EXTERIOR, F_NEAR_EXIT, F_SHOOTER  # noqa: E402
+from asi_design.sim.pool import F_NEAR_EXIT  # noqa: E402
 
 __all__ = ["step_all", "reset_all", "step_all_serial", "reset_all_serial", "params_from_config", "episode_key",
-           "END_NAMES", "observe_all"]
+           "END_NAMES", "N_EF", "N_EI", "N_P", "observe_all"]
 
 
 # --- reset -------------------------------------------------------------------------------------

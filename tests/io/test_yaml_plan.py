@@ -20,7 +20,7 @@ from asi_design.floorplan import (
     Wall,
 )
 from asi_design.io import load_plan, save_plan
-from asi_design.io import yaml_plan
+from asi_design.io import _yaml_safe
 from asi_design.io.yaml_plan import LOADER, parse_plan, read_yaml, write_yaml
 from tests.conftest import SMALL_PLAN_YAML, build_small_plan
 
@@ -225,10 +225,10 @@ def test_reader_runs_the_geometry_checks(tmp_path):
 
 # ---------------------------------------------------------------------- safety limits
 def test_alias_count_is_capped(tmp_path):
-    refs = ", ".join(["*w"] * (yaml_plan.MAX_ALIASES + 1))
+    refs = ", ".join(["*w"] * (_yaml_safe.MAX_ALIASES + 1))
     p = tmp_path / "aliases.yaml"
     p.write_text(SMALL_PLAN_YAML + f"x-width: &w 1.0\nx-list: [{refs}]\n")
-    with pytest.raises(PlanFormatError, match=f"more than {yaml_plan.MAX_ALIASES} YAML aliases"):
+    with pytest.raises(PlanFormatError, match=f"more than {_yaml_safe.MAX_ALIASES} YAML aliases"):
         read_yaml(p)
 
 
@@ -260,7 +260,7 @@ def test_recursive_alias_and_duplicate_keys_are_refused(tmp_path):
 
 
 def test_file_size_is_capped(tmp_path, monkeypatch):
-    monkeypatch.setattr(yaml_plan, "MAX_BYTES", 100)
+    monkeypatch.setattr(_yaml_safe, "MAX_BYTES", 100)
     p = tmp_path / "big.yaml"
     p.write_text(SMALL_PLAN_YAML)
     with pytest.raises(PlanFormatError, match="larger than 0 MB are refused"):

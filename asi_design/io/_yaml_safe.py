@@ -1,0 +1,171 @@
+"""Reading YAML that anyone may have written: plain data only, bounded in size and aliases.
+
+Plans, batch files and IFC sidecars all come through :func:`load_yaml_data`: no ``!!python``
+or other custom tags, a bounded number of aliases and a bounded expanded size (so a "billion
+laughs" file cannot exhaust memory), no duplicate keys, files capped at :data:`MAX_BYTES`.
+Every refusal is a :class:`~asi_design.errors.PlanFormatError` naming the file and, where
+there is one, the key path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from asi_design.errors import PlanFormatError
+
+__all__ = ["MAX_ALIASES", "MAX_BYTES", "MAX_NODES", "describe_kind", "load_yaml_data"]
+
+MAX_BYTES = 20 * 1024 * 1024
+MAX_ALIASES = 100          # hand-written plans use a few anchors at most
+MAX_NODES = 1_000_000      # expanded size (aliases counted every time they are used)
+_SAFE_TAGS = {
+    f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null", "seq", "map", "merge", "timestamp")
+}
+
+
+# ---------------------------------------------------------------------- safe YAML
+class _PlanLoader(yaml.SafeLoader):
+    """A SafeLoader that also refuses alias bombs; tags and duplicates are checked after composing."""
+
+    def __init__(self, stream: str):
+        super().__init__(stream)
+        self.alias_count = 0
+
+    def compose_node(self, parent, index):  # noqa: D102 - PyYAML hook
+        if self.check_event(yaml.AliasEvent):
+            self.alias_count += 1
+            if self.alias_count > MAX_ALIASES:
+                mark = self.peek_event().start_mark
+                raise _Refused(f"more than {MAX_ALIASES} YAML aliases (line {mark.line + 1}); "
+                               "refusing a possible alias bomb", None)
+        return super().compose_node(parent, index)
+
+
+class _Refused(Exception):
+    def __init__(self, message: str, where: str | None):
+        super().__init__(message)
+        self.message, self.where = message, where
+
+
+def _short_tag(tag: str) -> str:
+    return "!!" + tag[len("tag:yaml.org,2002:"):] if tag.startswith("tag:yaml.org,2002:") else tag
+
+
+def _inspect(root: yaml.Node, *, aliased: bool) -> None:
+    """Refuse unsafe tags, duplicate keys, recursion and oversized expansions in the node graph.
+
+    Without aliases the size is bounded by :data:`MAX_BYTES`, so only aliased files are measured.
+    """
+    sizes: dict[int, int] = {}
+    active: set[int] = set()
+
+    def walk(node: yaml.Node, where: str) -> int:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if key in active:
+            raise _Refused("recursive YAML structure (an alias refers to its own anchor)", where or None)
+        tag = node.tag
+        if tag not in _SAFE_TAGS:
+            short = _short_tag(tag)
+            why = "Python objects are never loaded" if "python/" in tag else "plans are plain YAML data"
+            raise _Refused(f"refusing YAML tag {short} at line {node.start_mark.line + 1}: {why}", where or None)
+        active.add(key)
+        total = 1
+        if isinstance(node, yaml.SequenceNode):
+            for i, child in enumerate(node.value):
+                total += walk(child, f"{where}[{i}]")
+        elif isinstance(node, yaml.MappingNode):
+            seen: dict[str, int] = {}
+            for k, v in node.value:
+                name = k.value if isinstance(k, yaml.ScalarNode) else "?"
+                inner = f"{where}.{name}" if where else name
+                if isinstance(k, yaml.ScalarNode) and k.tag != "tag:yaml.org,2002:merge":
+                    line = k.start_mark.line + 1
+                    if name in seen:
+                        raise _Refused(f"duplicate key {name!r} at line {line} (first at line {seen[name]})", inner)
+                    seen[name] = line
+                total += walk(k, where) + walk(v, inner)
+        active.discard(key)
+        sizes[key] = total
+        if aliased and total > MAX_NODES:
+            raise _Refused(f"YAML expands to more than {MAX_NODES:,} values; refusing a possible alias bomb", None)
+        return total
+
+    walk(root, "")
+
+
+def load_yaml_data(path: Path) -> Any:
+    """Parse a YAML file with the guards plans get (size cap, alias bombs, no custom tags).
+
+    Batch files and IFC sidecars are user input too, so they go through this as well.
+    """
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
+    if size > MAX_BYTES:
+        raise PlanFormatError(f"file is {size / 2**20:.1f} MB; plans larger than {MAX_BYTES // 2**20} MB are refused",
+                              path=str(path))
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
+    text = _decode(raw, path)
+    loader = _PlanLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _inspect(node, aliased=loader.alias_count > 0)
+        return loader.construct_document(node)
+    except _Refused as exc:
+        raise PlanFormatError(exc.message, path=str(path), where=exc.where) from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise PlanFormatError(f"YAML syntax error{at}: {problem}", path=str(path)) from None
+    except yaml.YAMLError as exc:  # reader errors: control characters and the like
+        raise PlanFormatError(f"not a YAML text file: {str(exc).splitlines()[0]}", path=str(path)) from None
+    except RecursionError:
+        raise PlanFormatError("YAML is nested too deeply", path=str(path)) from None
+    except (ValueError, TypeError, OverflowError) as exc:  # a value PyYAML resolves but cannot build (2021-02-30)
+        raise PlanFormatError(f"invalid YAML value: {exc}", path=str(path)) from None
+    finally:
+        loader.dispose()
+
+
+def _decode(raw: bytes, path: Path) -> str:
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        encoding = "utf-16"
+    else:
+        if b"\x00" in raw:
+            raise PlanFormatError("binary file, not a YAML text file", path=str(path))
+        encoding = "utf-8-sig"
+    try:
+        return raw.decode(encoding)
+    except UnicodeDecodeError as exc:
+        raise PlanFormatError(f"not UTF-8 text (undecodable byte at offset {exc.start}); expected a YAML text file",
+                              path=str(path)) from None
+
+
+def describe_kind(v: Any) -> str:
+    """How an error message names what it found instead (``a list of 3``, ``a string ('x')``)."""
+    if v is None:
+        return "nothing (null)"
+    if isinstance(v, bool):
+        return f"a boolean ({str(v).lower()})"
+    if isinstance(v, (int, float)):
+        return f"a number ({v!r})"
+    if isinstance(v, str):
+        return f"a string ({v[:40]!r})"
+    if isinstance(v, list):
+        return f"a list of {len(v)}"
+    if isinstance(v, Mapping):
+        return "a mapping"
+    return f"a {type(v).__name__}"
