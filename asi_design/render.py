@@ -117,7 +117,8 @@ def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bo
 
     Design elements are drawn from the obstacles they produced (wing walls, glazed partitions,
     lock bands, bollards, each in its own style and legend entry), so pass the plan after
-    :func:`asi_design.elements.apply_elements`; an unapplied plan shows only its own geometry.
+    :func:`asi_design.elements.apply_elements`; an unapplied plan shows only its own geometry
+    (:func:`render_plan` applies them itself).
 
     Args:
         ax: any matplotlib axes; its limits and aspect are set to frame the plan.
@@ -248,16 +249,20 @@ def render_plan(
 ) -> Path:
     """Draw ``plan`` with legend and title and write it as PNG, SVG or PDF (by suffix).
 
-    The file appears only when complete (written beside it, then renamed).
+    The file appears only when complete (written beside it, then renamed). The plan's design
+    elements are applied first (a no-op if they already were), so the drawing shows the
+    building the simulator sees.
 
     Args:
         title: first title line; default the plan's name. The second line gives area and counts.
         dpi: pixels per inch for PNG (the figure is :func:`figure_size` inches).
         overlays: callables ``f(ax, artists)`` drawn after the plan, before the legend.
     """
+    from asi_design.elements import apply_elements
     from asi_design.io import atomic_output
 
     p = check_image_path(out_path)
+    plan = apply_elements(plan)
     if not 10 <= int(dpi) <= 1200:
         raise RenderError(f"{p}: dpi must be between 10 and 1200, got {dpi}")
     fig = Figure(figsize=figure_size(plan), dpi=dpi)

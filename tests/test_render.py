@@ -176,3 +176,20 @@ def test_cli_draws_design_elements_with_legend_entries(run_cli, tmp_path):
     assert "glazed partition (stops people, not sight) \u00d7 1" in labels
     assert "lockable door (locks against the shooter)" in labels
     assert "blocks the shooter only" not in labels  # the lock band has its own entry
+
+
+def test_render_plan_applies_the_plans_design_elements(tmp_path):
+    import matplotlib.image as mpimg
+
+    from asi_design.elements import apply_elements
+
+    wings = load_plan(OFFICE_YAML.parents[1] / "examples" / "office_wing_walls.yaml")
+    assert wings.elements and apply_elements(wings) is not wings
+    raw = render_plan(wings, tmp_path / "raw.png", dpi=60)
+    applied = render_plan(apply_elements(wings), tmp_path / "applied.png", dpi=60)
+    bare = render_plan(wings.replace(elements=()), tmp_path / "bare.png", dpi=60)
+    assert raw.read_bytes() == applied.read_bytes()
+    rgb = mpimg.imread(raw)[..., :3]
+    orange = (abs(rgb - [0xc2 / 255, 0x41 / 255, 0x0c / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
+    assert orange > 40, orange
+    assert raw.read_bytes() != bare.read_bytes()
