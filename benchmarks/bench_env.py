@@ -3,7 +3,9 @@
 Prints JSON: env steps per second with 100 occupants per env for (a) ``gym.make`` of
 ``asi_design/Shooter-v0`` stepped one env at a time with random actions, (b) the batched
 :class:`~asi_design.sim.Simulator` at E = 320 with random actions and in-kernel auto-reset,
-(c) the same batch through the SB3 ``ShooterVecEnv`` adapter; and the ratio b / a. The world is
+(c) the same batch through the SB3 ``ShooterVecEnv`` adapter; and the ratio b / a. For
+reading the ratio it also times (d) a ``Simulator`` with E = 1 stepped directly (a without
+gymnasium's wrappers, ``Discrete.sample`` and the env class). The world is
 the reference office (``layouts/office.yaml``) when it loads, else the built-in demo office.
 Target (DESIGN.md section 11): b >= 100,000 steps/s on 2 cores and b / a >= 20.
 
@@ -64,6 +66,25 @@ def bench_gym(world, cfg, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
+def bench_one_sim(world, cfg, seconds: float) -> float:
+    from asi_design.sim import Simulator
+
+    sim = Simulator(world, config=cfg, n_envs=1, seed=0, record=True)
+    sim.reset()
+    rng = np.random.default_rng(0)
+    acts = [rng.integers(0, 5, 1) for _ in range(500)]
+    for a in acts[:200]:
+        sim.step(a)
+    n = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        for a in acts:
+            sim.step(a)
+            sim.pop_records()
+        n += len(acts)
+    return n / (time.perf_counter() - t0)
+
+
 def bench_batched(world, cfg, E: int, seconds: float) -> tuple[float, int]:
     from asi_design.sim import Simulator
 
@@ -112,6 +133,7 @@ def main(argv: list[str] | None = None) -> int:
 
     world, cfg, name = _world(args.occupants)
     gym_sps = bench_gym(world, cfg, args.seconds)
+    one_sim_sps = bench_one_sim(world, cfg, args.seconds)
     batched_sps, episodes = bench_batched(world, cfg, args.envs, args.seconds)
     vec_sps = bench_vecenv(world, cfg, args.envs, args.seconds)
     out = {
@@ -120,9 +142,12 @@ def main(argv: list[str] | None = None) -> int:
         "occupants_per_env": args.occupants,
         "n_envs": args.envs,
         "gym_one_env_steps_per_s": round(gym_sps),
+        "simulator_one_env_steps_per_s": round(one_sim_sps),
         "batched_steps_per_s": round(batched_sps),
         "vecenv_steps_per_s": round(vec_sps),
         "ratio_batched_vs_gym": round(batched_sps / gym_sps, 2),
+        "us_per_step": {"gym_one_env": round(1e6 / gym_sps, 2), "simulator_one_env": round(1e6 / one_sim_sps, 2),
+                        "batched_per_env_step": round(1e6 / batched_sps, 3)},
         "episodes_finished_batched": episodes,
         "numba_threads": numba.get_num_threads(),
         "cpu_count": os.cpu_count(),
