@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 _METRICS = ("evacuation_rate", "harm_rate")
+_TUKEY_ROWS = 21  # a level with more pairs lists only its clearest differences in the report
 
 
 class StudyError(AsiDesignError):
@@ -97,7 +98,8 @@ def config_label(blocked: Sequence[str]) -> str:
 
 
 def _count_label(k: int, n_exits: int) -> str:
-    return "full access" if k == 0 else f"{n_exits - k} available exits"
+    left = n_exits - k
+    return "full access" if k == 0 else f"{left} available exit{'' if left == 1 else 's'}"
 
 
 def exit_study(plan: FloorPlan, *, counts: Sequence[int], runs: int = 100, seed: int = 0, preset: str = "default",
@@ -127,10 +129,15 @@ def mean_difference(a: Sequence[float], b: Sequence[float], *, confidence: float
 
 
 def _level(groups: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any] | None:
-    """ANOVA per metric of one analysis level, or None with fewer than two groups."""
+    """ANOVA and Tukey HSD per metric of one analysis level, or None with fewer than two groups.
+
+    Tukey's studentized-range integrals cost about 1 s for the 105 pairs of the office's
+    two-blocked level, 3 s for the whole study: worth it, since "which configurations differ"
+    is the study's question.
+    """
     if len(next(iter(groups.values()))) < 2:
         return None
-    return {m: compare(g, tukey=False) for m, g in groups.items()}
+    return {m: compare(g) for m, g in groups.items()}
 
 
 def analyse(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
@@ -218,6 +225,7 @@ def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
     bc = res["by_count"]
     doc.h("Effect of the number of exits")
     _anova_table(doc, bc["anova"])
+    _tukey_tables(doc, bc["anova"])
     doc.table(["scenario", "configurations", "runs", "evacuation % (M ± SD)", "harm % (M ± SD)"],
               [[g["label"], str(g["configurations"]), str(g["evacuation_rate"]["n"]), fmt_pm(g["evacuation_rate"]),
                 fmt_pm(g["harm_rate"])] for g in bc["groups"]])
@@ -229,6 +237,7 @@ def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
         title = (f"Full access and {lev['label']}" if lev["includes_full_access"] else f"{lev['label'].capitalize()}")
         doc.h(f"{title}: which configuration matters")
         _anova_table(doc, lev["anova"])
+        _tukey_tables(doc, lev["anova"])
         doc.table(["exit configuration", "evacuation rate (%)", "harm rate (%)"],
                   [[r["configuration"], fmt_pm(r["evacuation_rate"]), fmt_pm(r["harm_rate"])] for r in lev["table"]])
         labels = [r["configuration"] for r in lev["table"]]
@@ -275,3 +284,22 @@ def _anova_table(doc, anova: Mapping[str, Any] | None) -> None:
         return
     doc.table(["metric", "one-way ANOVA", "significant (alpha 0.05)"],
               [[RATES[m], anova[m]["text"], "yes" if anova[m]["p"] < 0.05 else "no"] for m in _METRICS])
+
+
+def _tukey_tables(doc, anova: Mapping[str, Any] | None, *, show: int = _TUKEY_ROWS) -> None:
+    """Tukey HSD per metric: every pair when there are few, else the differing ones by p."""
+    if not anova:
+        return
+    for m in _METRICS:
+        tk = anova[m].get("tukey")
+        if not tk:
+            continue
+        sig = [t for t in tk if t["reject"]]
+        rows = tk if len(tk) <= show else sorted(sig, key=lambda t: (t["p_adj"], -abs(t["mean_diff"])))[:show]
+        note = (f"{len(sig)} of {len(tk)} pairs differ at alpha 0.05"
+                + ("." if len(tk) <= show else f"; the {len(rows)} clearest of them below, every pair in results.json."))
+        doc.p(f"Tukey HSD, {RATES[m].lower()}: {note}")
+        if rows:
+            doc.table(["a", "b", "mean(b) − mean(a)", "95 % CI", "p adj", "differ"],
+                      [[t["a"], t["b"], f"{t['mean_diff']:+.2f}", f"[{t['ci95'][0]:.2f}, {t['ci95'][1]:.2f}]",
+                        st.format_p(t["p_adj"]).replace("p ", ""), "yes" if t["reject"] else "no"] for t in rows])

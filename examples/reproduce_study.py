@@ -89,6 +89,7 @@ def tables(study: dict, shooter: str, runs: int, preset: str = "paper") -> str:
                 continue
             out.append(f"| {r['configuration']} | {_pm(r['evacuation_rate'])} ({rank[pair]}) | {_paper_pm(ev)} | "
                        f"{_pm(r['harm_rate'])} | {_paper_pm(hm)} |")
+    out += _post_hoc(study)
     if study["exit_importance"]:
         out += ["", "### Which exits matter (Figure 6)", "",
                 "Evacuation drop when one exit alone is blocked (percentage points vs full access, Welch 95 % CI); "
@@ -98,6 +99,46 @@ def tables(study: dict, shooter: str, runs: int, preset: str = "paper") -> str:
             d, h = r["evacuation_drop"], r["harm_increase"]
             out.append(f"| {r['exit']} | {d[0]:+.2f} | [{d[1]:+.2f}, {d[2]:+.2f}] | {h[0]:+.2f} |")
     return "\n".join(out) + "\n"
+
+
+def _tukey(anova: dict, metric: str) -> dict[tuple[str, str], dict]:
+    return {(t["a"], t["b"]): t for t in anova[metric].get("tukey", [])} if anova else {}
+
+
+def _p(t: dict | None) -> str:
+    return "–" if t is None else ("< 0.001" if t["p_adj"] < 0.001 else f"{t['p_adj']:.3f}")
+
+
+def _post_hoc(study: dict) -> list[str]:
+    """Tukey HSD rows for the study's findings: each exit alone vs full access; the worst pair."""
+    out: list[str] = []
+    lev1 = study["by_configuration"].get("1")
+    if lev1 and lev1["includes_full_access"] and lev1["anova"]:
+        ev, hm = _tukey(lev1["anova"], "evacuation_rate"), _tukey(lev1["anova"], "harm_rate")
+        out += ["", "### Post hoc: each exit blocked alone vs full access (Tukey HSD)", "",
+                "| blocked | evacuation change (points) | p adj | harm change (points) | p adj |",
+                "|---|---:|---:|---:|---:|"]
+        for r in sorted(lev1["table"], key=lambda r: r["variant"]):
+            if not r["blocked"]:
+                continue
+            te, th = ev.get(("full access", r["variant"])), hm.get(("full access", r["variant"]))
+            if te is None or th is None:
+                continue
+            out.append(f"| {', '.join(r['blocked'])} | {te['mean_diff']:+.2f} | {_p(te)} | {th['mean_diff']:+.2f} | "
+                       f"{_p(th)} |")
+    lev2 = study["by_configuration"].get("2")
+    if lev2 and lev2["anova"] and lev2["table"]:
+        worst = lev2["table"][-1]  # lowest mean evacuation
+        lines = []
+        for m, name in (("evacuation_rate", "evacuation"), ("harm_rate", "harm")):
+            tk = [t for t in lev2["anova"][m].get("tukey", []) if worst["variant"] in (t["a"], t["b"])]
+            if tk:
+                lines.append(f"{name}: {sum(t['reject'] for t in tk)} of {len(tk)} (largest p adj "
+                             f"{_p(max(tk, key=lambda t: t['p_adj']))})")
+        if lines:
+            out += ["", f"Worst pair ({worst['configuration']}) against each of the other two-exit configurations, "
+                        f"Tukey HSD at alpha 0.05, pairs that differ: " + "; ".join(lines) + "."]
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -90,6 +90,39 @@ def test_exit_study_levels_match_the_stored_runs(run_cli, tmp_path):
     drops = [r["evacuation_drop"][0] for r in data["exit_importance"]]
     assert drops == sorted(drops, reverse=True)
     assert len({float(evac[n].mean()) for n in names}) > 1
+    # post hoc: Tukey HSD on the pooled counts (3 pairs) and within each level, as stats computes it
+    tk = data["by_count"]["anova"]["evacuation_rate"]["tukey"]
+    ref_tk = stats.tukey_hsd(pooled)
+    labels = [g["label"] for g in data["by_count"]["groups"]]  # in blocked-count order, as pooled's keys
+    assert [(t["a"], t["b"]) for t in tk] == [(labels[int(r.a)], labels[int(r.b)]) for r in ref_tk] and len(tk) == 3
+    assert [t["p_adj"] for t in tk] == pytest.approx([r.p_adj for r in ref_tk])
+    assert all(0.0 <= t["p_adj"] <= 1.0 for t in tk)
+    assert len(lev1["anova"]["harm_rate"]["tukey"]) == 6 and len(lev2["anova"]["harm_rate"]["tukey"]) == 3
+    report = (out / "report.md").read_text()
+    assert report.count("Tukey HSD, ") == 6  # 2 metrics x 3 levels
     figs = {p.name for p in (out / "figures").glob("*.png")}
     assert {"trajectories.png", "by_count.png", "configurations_1.png", "configurations_2.png",
             "exit_importance.png", "harm_heatmap.png"} <= figs
+
+
+def test_reproduction_post_hoc_rows_come_from_the_studys_tukey_results(run_cli, tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("reproduce_study", Path(__file__).resolve().parents[1]
+                                                  / "examples" / "reproduce_study.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    plan = tmp_path / "three.yaml"
+    plan.write_text(THREE_EXITS)
+    out = tmp_path / "study"
+    assert run_cli("study", "exits", plan, "--blocked", "0-2", "--runs", 8, "--shooter", "greedy", "--out", out,
+                   "--quiet").code == 0
+    study = json.loads((out / "results.json").read_text())["study"]
+    lines = mod._post_hoc(study)
+    rows = [ln for ln in lines if ln.startswith("| exit-")]
+    assert [r.split(" | ")[0] for r in rows] == ["| exit-1", "| exit-2", "| exit-3"]
+    tk = {(t["a"], t["b"]): t for t in study["by_configuration"]["1"]["anova"]["evacuation_rate"]["tukey"]}
+    first = tk[("full access", "no exit-1")]
+    assert f"{first['mean_diff']:+.2f}" == rows[0].split(" | ")[1]
+    worst = study["by_configuration"]["2"]["table"][-1]["configuration"]
+    assert any(ln.startswith(f"Worst pair ({worst})") and "of 2" in ln for ln in lines)
