@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         "numba_threads": numba.get_num_threads(),
         "cpu_count": os.cpu_count(),
         "load_avg_1min": round(os.getloadavg()[0], 2),
-        "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
+        "omp_wait": {k: os.environ.get(k) for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "KMP_BLOCKTIME")},
         "targets": {"batched_steps_per_s": 100_000, "ratio_batched_vs_gym": 20},
     }
     print(json.dumps(out, indent=2))

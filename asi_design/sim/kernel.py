@@ -30,11 +30,13 @@ import types
 # OpenMP threads that spin after each kernel call steal the cores from everything else in the
 # process (PPO's torch update) and collapse under oversubscription (measured here at load 5 on
 # 2 cores: 17 k vs 150 k env steps/s with endless spinning); threads that sleep at once pay a
-# wake-up on every call, a quarter of the batched throughput. A bounded spin (about 0.75 ms
-# here) keeps the threads hot across back-to-back steps and idle otherwise. An explicit setting
-# by the user wins; it must happen before the OpenMP runtime loads.
-if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
+# wake-up on every call, about an eighth of the batched throughput. A bounded spin (about 0.75 ms
+# here) keeps the threads hot across back-to-back steps and idle otherwise: GOMP_SPINCOUNT for
+# GNU OpenMP (numba's and torch's on Linux), KMP_BLOCKTIME (ms) for Intel and LLVM OpenMP. An
+# explicit setting by the user wins; it must happen before the OpenMP runtime loads.
+if not {"OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "KMP_BLOCKTIME"} & set(os.environ):
     os.environ["GOMP_SPINCOUNT"] = "30000"
+    os.environ["KMP_BLOCKTIME"] = "1"
 
 import numpy as np  # noqa: E402
 from numba import njit, prange  # noqa: E402

@@ -128,3 +128,20 @@ def test_near_exit_flag_marks_exit_cells_and_their_eight_neighbours(office):
     for r, c in exits:
         cheb = np.minimum(cheb, np.maximum(abs(rows - r), abs(cols - c)))
     np.testing.assert_array_equal(near, cheb <= 1)
+
+
+@pytest.mark.parametrize("given, expect", [
+    ({}, {"GOMP_SPINCOUNT": "30000", "KMP_BLOCKTIME": "1", "OMP_WAIT_POLICY": None}),
+    ({"OMP_WAIT_POLICY": "PASSIVE"}, {"GOMP_SPINCOUNT": None, "KMP_BLOCKTIME": None, "OMP_WAIT_POLICY": "PASSIVE"}),
+    ({"KMP_BLOCKTIME": "0"}, {"GOMP_SPINCOUNT": None, "KMP_BLOCKTIME": "0", "OMP_WAIT_POLICY": None}),
+])
+def test_openmp_waiting_is_bounded_unless_the_user_chose(given, expect):
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "KMP_BLOCKTIME")}
+    code = ("import json, os, asi_design.sim.kernel; "
+            "print(json.dumps({k: os.environ.get(k) for k in ('GOMP_SPINCOUNT', 'KMP_BLOCKTIME', 'OMP_WAIT_POLICY')}))")
+    out = subprocess.run([sys.executable, "-c", code], env={**env, **given}, capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout) == expect
