@@ -160,6 +160,11 @@ def _retarget(i, j, c, n_cells, foff, goff, hoff, ngoals, gkind, gtarget, hcap, 
 
 @njit(cache=True, _nrt=False)
 def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
+    """Advance env ``i`` one decision with action ``a``; returns ``(reward, end reason)``.
+
+    The next observation goes to ``obs_out``, or to ``term_out`` when the episode ended (the
+    caller then restarts the env and observes afresh).
+    """
     lay_i, lay_f, flags, cexit, chide, clock, cnear, fdir, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
     e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch, olive = st
     l = e_i[i, EI_LAYOUT]
