@@ -46,6 +46,7 @@ __all__ = [
     "fmt_pm",
     "setup_paragraph",
     "text_table",
+    "tukey_table",
 ]
 
 RESULTS_FORMAT = 1
@@ -109,6 +110,13 @@ def load_runs(batch: Batch, store, *, records: bool | Sequence[str] = True) -> l
 
 # ---------------------------------------------------------------------- numbers
 _LABELS = {**RATES, **SIGHT}
+
+
+def tukey_table(doc: "Doc", pairs: Sequence[Mapping[str, Any]]) -> None:
+    """Tukey HSD pairs (as :func:`compare` lists them) as one report table."""
+    doc.table(["a", "b", "mean(b) − mean(a)", "95 % CI", "p adj", "differ"],
+              [[t["a"], t["b"], f"{t['mean_diff']:+.2f}", f"[{t['ci95'][0]:.2f}, {t['ci95'][1]:.2f}]",
+                st.format_p(t["p_adj"]).replace("p ", ""), "yes" if t["reject"] else "no"] for t in pairs])
 
 
 def compared_metrics(runs: Sequence[VariantRuns]) -> tuple[str, ...]:
@@ -420,9 +428,7 @@ def comparison_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
             doc.p("Not computed (a variant has fewer than two runs).")
             continue
         doc.p(f"{len(sig)} of {len(tk)} pairs differ at alpha 0.05.")
-        doc.table(["a", "b", "mean(b) − mean(a)", "95 % CI", "p adj", "differ"],
-                  [[t["a"], t["b"], f"{t['mean_diff']:+.2f}", f"[{t['ci95'][0]:.2f}, {t['ci95'][1]:.2f}]",
-                    st.format_p(t["p_adj"]).replace("p ", ""), "yes" if t["reject"] else "no"] for t in tk])
+        tukey_table(doc, tk)
     if len(runs) <= _GRID_MAX:
         doc.h("Shooter trajectories per variant")
         doc.figure("trajectories", fg.trajectory_grid(

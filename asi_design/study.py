@@ -31,7 +31,7 @@ from asi_design import stats as st
 from asi_design.batch import DEFAULT_BLOCK, Batch, make_variant
 from asi_design.errors import AsiDesignError
 from asi_design.floorplan import FloorPlan
-from asi_design.report import RATES, VariantRuns, compare, fmt_pm, load_runs, write_results
+from asi_design.report import RATES, VariantRuns, compare, fmt_pm, load_runs, tukey_table, write_results
 
 __all__ = [
     "StudyError",
@@ -300,6 +300,4 @@ def _tukey_tables(doc, anova: Mapping[str, Any] | None, *, show: int = _TUKEY_RO
                 + ("." if len(tk) <= show else f"; the {len(rows)} clearest of them below, every pair in results.json."))
         doc.p(f"Tukey HSD, {RATES[m].lower()}: {note}")
         if rows:
-            doc.table(["a", "b", "mean(b) − mean(a)", "95 % CI", "p adj", "differ"],
-                      [[t["a"], t["b"], f"{t['mean_diff']:+.2f}", f"[{t['ci95'][0]:.2f}, {t['ci95'][1]:.2f}]",
-                        st.format_p(t["p_adj"]).replace("p ", ""), "yes" if t["reject"] else "no"] for t in rows])
+            tukey_table(doc, rows)

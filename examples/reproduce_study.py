@@ -106,7 +106,9 @@ def _tukey(anova: dict, metric: str) -> dict[tuple[str, str], dict]:
 
 
 def _p(t: dict | None) -> str:
-    return "–" if t is None else ("< 0.001" if t["p_adj"] < 0.001 else f"{t['p_adj']:.3f}")
+    from asi_design.stats import format_p
+
+    return "–" if t is None else format_p(t["p_adj"]).removeprefix("p = ").removeprefix("p ")
 
 
 def _post_hoc(study: dict) -> list[str]:
