@@ -13,10 +13,12 @@ import math
 
 from numba import njit
 
-from asi_design.sim._state import (EF_AREA, EF_H, EF_NAREA, EF_SEEN, EF_X, EF_Y, EI_BUMP, EI_LAST_HARM, EI_LAYOUT,
-                                   EI_NLIVE, EI_NOCC, EI_STEP, HIT_EXTERIOR, HIT_INTERIOR, HIT_MISS, HIT_OCCUPANT,
-                                   P_CAP, P_DT, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_RAY_LEN, P_SENSE_R,
-                                   P_TIMEOUT, ST_ACTIVE, ST_SHELTERED, _BIG)
+from asi_design.sim._state import (
+    _BIG, EF_AREA, EF_H, EF_NAREA, EF_SEEN, EF_X, EF_Y, EI_BUMP, EI_LAST_HARM, EI_LAYOUT, EI_NLIVE, EI_NOCC, EI_STEP,
+    HIT_EXTERIOR, HIT_INTERIOR, HIT_MISS, HIT_OCCUPANT, P_CAP, P_CONE, P_CONE_CA2, P_CONE_K, P_CONE_SA_SRM,
+    P_CONE_SRM2, P_DT, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_RAY_LEN, P_SENSE_R, P_TIMEOUT, ST_ACTIVE,
+    ST_SHELTERED,
+)
 from asi_design.sim.pool import F_EXTERIOR, F_LOCK, F_SHOOTER, F_SIGHT
 
 __all__: list[str] = []
@@ -136,9 +138,9 @@ def _cull(P, angles, best, rc, rs):
     An occupant at distance d can be hit no nearer than d - sr along any ray, so one farther
     than the longest wall hit plus sr changes nothing. And a circle of radius sr at distance d
     can touch a ray only if its bearing lies within (widest ray angle + asin(sr / d)) of the ray
-    nearest the heading. Both tests carry slack far beyond rounding, so they never drop what
-    the exact test would hit; they only spare that test for occupants beyond walls, beside or
-    behind.
+    nearest the heading (constants of the fan, from ``params_from_config``). Both tests carry
+    slack far beyond rounding, so they never drop what the exact test would hit; they only spare
+    that test for occupants beyond walls, beside or behind.
     """
     R = angles.shape[0]
     sr = P[P_SENSE_R]
@@ -146,19 +148,9 @@ def _cull(P, angles, best, rc, rs):
     for k in range(R):
         far = max(far, best[k])
     reach = (far + sr) * (1.0 + 1e-9) + 1e-9
-    k0 = 0
-    for k in range(1, R):
-        if abs(angles[k]) < abs(angles[k0]):
-            k0 = k
-    amax = 0.0
-    for k in range(R):
-        amax = max(amax, abs(angles[k] - angles[k0]))
-    amax += 1e-3
-    cone = R > 0 and amax < 0.5 * math.pi
-    hc = rc[k0] if R > 0 else 1.0
-    hs = rs[k0] if R > 0 else 0.0
-    srm = sr * (1.0 + 1e-6) + 1e-9
-    return reach * reach, sr * sr, cone, hc, hs, math.cos(amax) ** 2, srm * srm, math.sin(amax) * srm
+    k0 = int(P[P_CONE_K])
+    return (reach * reach, sr * sr, P[P_CONE] > 0.0, rc[k0], rs[k0], P[P_CONE_CA2], P[P_CONE_SRM2],
+            P[P_CONE_SA_SRM])
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -255,8 +247,8 @@ def _sample_exposure(i, P, pool, st):
     view cone up to the first sight-blocking cell, from a fan of ``isovist_rays`` rays each
     standing for an equal wedge (``0.5 d^2 dtheta`` per ray).
     """
-    lay_i, lay_f, flags, cexit, chide, clock, cnear, fnext, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
-    e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch, olive = st
+    lay_i, lay_f, flags, clock = pool[0], pool[1], pool[2], pool[5]
+    e_i, e_f, ox, oy, ost = st[0], st[1], st[3], st[4], st[5]
     l = e_i[i, EI_LAYOUT]
     ny = lay_i[l, 0]
     nx = lay_i[l, 1]

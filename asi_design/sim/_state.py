@@ -19,8 +19,10 @@ __all__ = ["params_from_config", "episode_key", "END_NAMES", "N_P", "N_EI", "N_E
 (P_DT, P_CAP, P_FREEZE, P_REACT_SD, P_REACT_MIN, P_REACT_MAX, P_SPEED, P_SPEED_SD, P_SPEED_MIN,
  P_SPEED_MAX, P_OCC_FIXED, P_OCC_LO, P_OCC_HI, P_SH_STEP, P_TURN, P_HARM_R, P_SIGHT, P_SENSE_R,
  P_RAY_LEN, P_T_REW, P_T_INC, P_E_PEN, P_E_INC, P_I_PEN, P_TIME_PEN, P_TIMEOUT, P_TRAJ_EVERY,
- P_EXPOSURE, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS) = range(31)
-N_P = 31
+ P_EXPOSURE, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_CONE, P_CONE_K, P_CONE_CA2, P_CONE_SRM2,
+ P_CONE_SA_SRM) = range(36)
+N_P = 36
+# P_CONE..P_CONE_SA_SRM: the sensor's view-cone cull, fixed by the ray fan (see _sensor._cull)
 
 # --- per-env integer state columns (int64) ---------------------------------------------------
 # EI_NLIVE: length of the env's live-occupant list (``olive``): the occupants still in play,
@@ -95,7 +97,27 @@ def params_from_config(cfg) -> np.ndarray:
     p[P_HALF_ANGLE] = math.radians(cfg.ray_half_angle)
     p[P_ISO_EVERY] = cfg.isovist_every
     p[P_ISO_RAYS] = cfg.isovist_rays
+    _cone_constants(p, np.radians(np.asarray(cfg.ray_angles_deg, np.float64)))
     return p
+
+
+def _cone_constants(p: np.ndarray, angles: np.ndarray) -> None:
+    """The view-cone cull's constants: the ray nearest the heading, the fan's widest angle from it
+    (plus slack), and the bounds derived from them; fixed per config, so worked out once here."""
+    k0 = 0
+    for k in range(1, len(angles)):
+        if abs(angles[k]) < abs(angles[k0]):
+            k0 = k
+    amax = 0.0
+    for k in range(len(angles)):
+        amax = max(amax, abs(float(angles[k] - angles[k0])))
+    amax += 1e-3
+    srm = p[P_SENSE_R] * (1.0 + 1e-6) + 1e-9
+    p[P_CONE] = 1.0 if len(angles) > 0 and amax < 0.5 * math.pi else 0.0
+    p[P_CONE_K] = k0
+    p[P_CONE_CA2] = math.cos(amax) ** 2
+    p[P_CONE_SRM2] = srm * srm
+    p[P_CONE_SA_SRM] = math.sin(amax) * srm
 
 
 def _mix_py(z: int) -> int:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from asi_design.errors import SimulationError
 from asi_design.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
@@ -78,7 +79,7 @@ class LayoutPool:
             lock = (np.full(n, NEVER, np.float32) if grid.lock_time is None
                     else np.where(np.isfinite(grid.lock_time), grid.lock_time, NEVER).astype(np.float32).ravel())
             flags = (flags.ravel() | (lock < NEVER).astype(np.uint8) * F_LOCK
-                     | _dilate(grid.exit_id >= 0).astype(np.uint8).ravel() * F_NEAR_EXIT)
+                     | ndimage.binary_dilation(grid.exit_id >= 0, np.ones((3, 3), bool)).astype(np.uint8).ravel() * F_NEAR_EXIT)
             G = len(nav.goal_names)
             if nav.dist.shape != (G, ny, nx) or nav.next_hop.shape != (G, ny, nx):
                 raise SimulationError(f"{where}: navigation fields do not match the grid shape")
@@ -183,14 +184,3 @@ def _exact_inverse(cell: float) -> float:
     """
     mantissa, _ = np.frexp(cell)
     return float(1.0 / cell) if cell > 0 and mantissa == 0.5 else 0.0
-
-
-def _dilate(mask: np.ndarray) -> np.ndarray:
-    """``mask`` grown by one cell in all 8 directions."""
-    pad = np.pad(mask, 1)
-    ny, nx = mask.shape
-    out = np.zeros_like(mask)
-    for dr in range(3):
-        for dc in range(3):
-            out |= pad[dr : dr + ny, dc : dc + nx]
-    return out

@@ -68,22 +68,21 @@ def test_live_list_holds_exactly_the_occupants_still_in_play(office):
     assert seen_sheltered > 0
 
 
-def test_multiplying_by_an_exact_inverse_changes_no_record(office):
+def test_multiplying_by_an_exact_inverse_changes_no_record(office, monkeypatch):
     cfg = SimConfig(time_cap=60.0)
     ref = run_episodes(office, "greedy", n_runs=12, seed=2, config=cfg)
-    pool = LayoutPool.build([office])
-    assert pool.lay_f[0, 3] == 2.0  # 0.5 m cells: the multiply path
-    sim = Simulator(office, config=cfg, n_envs=12, seed=2, max_episodes=12)
-    sim.pool.lay_f[:, 3] = 0.0  # force the division path on the same world
-    from asi_design.shooters import get_shooter
-    shooter = get_shooter("greedy")
-    obs = sim.reset()
-    recs = []
-    while sim.alive.any():
-        obs, *_ = sim.step(shooter.act(obs, sim.policy_state))
-        recs += sim.pop_records()
-    recs.sort(key=lambda r: r.run_index)
-    assert [json.dumps(r.to_dict(), sort_keys=True) for r in recs] == \
+    assert LayoutPool.build([office]).lay_f[0, 3] == 2.0  # 0.5 m cells: the multiply path
+    build = LayoutPool.build.__func__
+
+    def division_path(cls, worlds):
+        pool = build(cls, worlds)
+        pool.lay_f[:, 3] = 0.0  # force the division path on the same world
+        return pool
+
+    monkeypatch.setattr(LayoutPool, "build", classmethod(division_path))
+    got = run_episodes(office, "greedy", n_runs=12, seed=2, config=cfg)
+    assert Simulator(office, config=cfg).pool.lay_f[0, 3] == 0.0
+    assert [json.dumps(r.to_dict(), sort_keys=True) for r in got] == \
         [json.dumps(r.to_dict(), sort_keys=True) for r in ref]
 
 
