@@ -21,13 +21,14 @@ from asi_design.analysis import stats as st
 from asi_design.analysis.differences import analyse_differences, headlines, pairing_note
 from asi_design.analysis.document import Doc
 from asi_design.analysis.issues_box import issues_box
-from asi_design.analysis.report import definitions, ended_by, setup_paragraph, write_results
+from asi_design.analysis.report import definitions, ended_by, replay_section, setup_paragraph, write_results
 from asi_design.analysis.summary import (
     RATES, VariantRuns, compared_metrics, load_runs, metric_kind, metric_label, metric_values,
     summarise, summary_of, summary_table, tukey_table,
 )
 from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
+from asi_design.drawing.replay import replay_scene
 from asi_design.runs.variant import Batch
 
 __all__ = ["comparison_report", "difference_rows"]
@@ -154,6 +155,9 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
         baseline=runs[0].name, title=f"Difference from {runs[0].name} ({'paired' if batch.paired else 'Welch'} 95 % CI)"),
         "Each variant's difference from the baseline with its 95 % CI; an interval clear of 0 is a real difference."
         + note)
+    if many:
+        replay_section(doc, replay_scene([(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records)
+                                          for vr in runs], runs=2, same_runs=batch.paired))
     _where(doc, runs, many)
     doc.h("How the incidents ended")
     summaries = {vr.name: summarise(vr) for vr in runs}

@@ -1,8 +1,10 @@
 """``Doc``: a report as blocks (headings, paragraphs, tables, figures), rendered twice.
 
 Markdown with figures as PNG files under ``figures/``, and one self-contained HTML file with the
-same PNGs embedded as base64, so it can be mailed or archived without its folder. The blocks
-hold no timestamps or timings, so the same numbers give the same bytes.
+same PNGs embedded as base64 and the replay (:mod:`asi_design.drawing.replay`) as inline SVG and
+script, so it can be mailed or archived without its folder. Its Content-Security-Policy lets the
+page load nothing from anywhere (images only as ``data:``), so a browser proves it needs nothing
+else. The blocks hold no timestamps or timings, so the same numbers give the same bytes.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import Any
 
 from asi_design.core.files import atomic_output
 from asi_design.drawing.figures import png_bytes
+from asi_design.drawing.replay import REPLAY_CSS, replay_html
 
 __all__ = ["Doc", "text_table"]
 
@@ -53,6 +56,10 @@ class Doc:
     def figure(self, name: str, fig, caption: str) -> None:
         self.blocks.append(("figure", name, png_bytes(fig), caption))
 
+    def replay(self, scene: dict, note: str) -> None:
+        """The animated replay of ``scene`` (:func:`~asi_design.drawing.replay.replay_scene`); Markdown gets ``note``."""
+        self.blocks.append(("replay", scene, note))
+
     def markdown(self) -> str:
         out = [f"# {self.title}", ""]
         for b in self.blocks:
@@ -69,11 +76,14 @@ class Doc:
                 out += [f"![{b[3]}](figures/{b[1]}.png)", "", f"*{b[3]}*", ""]
             elif b[0] == "box":
                 out += [f"> **{b[2]}**", ">"] + [f"> - {x}" for x in b[3]] + [""]
+            elif b[0] == "replay":
+                out += [b[2], ""]
         return "\n".join(out).rstrip() + "\n"
 
     def html(self) -> str:
-        parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(self.title)}"
-                 f"</title><style>{_CSS}</style></head><body><main>", f"<h1>{html.escape(self.title)}</h1>"]
+        parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><meta http-equiv='Content-Security-Policy' "
+                 f"content=\"{_CSP}\"><title>{html.escape(self.title)}"
+                 f"</title><style>{_CSS}{REPLAY_CSS}</style></head><body><main>", f"<h1>{html.escape(self.title)}</h1>"]
         for b in self.blocks:
             if b[0] == "h":
                 parts.append(f"<h{b[1]}>{html.escape(b[2])}</h{b[1]}>")
@@ -90,6 +100,8 @@ class Doc:
             elif b[0] == "box":
                 items = "".join(f"<li>{_inline(x)}</li>" for x in b[3])
                 parts.append(f"<aside class='box {b[1]}'><p><strong>{_inline(b[2])}</strong></p><ul>{items}</ul></aside>")
+            elif b[0] == "replay":
+                parts.append(replay_html(b[1]))
         parts.append("</main></body></html>\n")
         return "\n".join(parts)
 
@@ -110,6 +122,9 @@ class Doc:
             written.append(out_dir / name)
         return written
 
+
+_CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'"
+"""Nothing but what the page holds: inline style and script, images as data: URLs."""
 
 _CSS = ("body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;color:#222;background:#fafafa;margin:0}"
         "main{max-width:1100px;margin:0 auto;padding:1.5rem 2rem;background:#fff}"

@@ -25,11 +25,12 @@ from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
 from asi_design.drawing import figures as fg
+from asi_design.drawing.replay import replay_scene
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
 __all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph", "definitions", "outcome_rows",
-           "ended_by", "evaluate_report"]
+           "ended_by", "replay_section", "evaluate_report"]
 
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
 
@@ -128,6 +129,19 @@ def ended_by(s: Mapping[str, Any]) -> str:
     return ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in s["end_reasons"].items())
 
 
+def replay_section(doc: Doc, scene: dict) -> None:
+    """"Watch a run": the replay of a few runs (report.html only; report.md says where it is)."""
+    doc.h("Watch a run")
+    n = len(scene["runs"])
+    occupants = any(r["occupants"] for r in scene["runs"])
+    doc.p(f"{n} run{'s' if n != 1 else ''} played back: the typical run (harm count nearest the median), the one "
+          "with the most harmed and the first. Drag the slider or press Play; the line is the shooter's path so far, "
+          "each red dot someone harmed there at that time"
+          + ("; occupants are coloured by their state." if occupants else
+             ". Occupants' own paths are not recorded yet, so they are not drawn."))
+    doc.replay(scene, "*An animated replay of these runs (shooter, harms, exits, time slider) is in report.html.*")
+
+
 def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None) -> dict[str, Any]:
     """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use."""
     (vr,) = load_runs(batch, store)
@@ -146,6 +160,7 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     if any(x.description for x in extra):
         doc.p(" ".join(f"{x.title[0].upper() + x.title[1:]}: {x.description}." for x in extra if x.description))
     doc.p(f"Episodes ended by: {ended_by(s)}.")
+    replay_section(doc, replay_scene([(v.name, v.plan, v.blocked_exits, vr.records)]))
     doc.h("Where the shooter went")
     doc.figure("trajectories", fg.trajectories(v.plan, vr.records, blocked=v.blocked_exits),
                f"Shooter trajectories over {len(vr.records)} runs (each line one run).")

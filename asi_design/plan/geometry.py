@@ -1,7 +1,9 @@
-"""Geometry helpers of the plan: openings cut into walls, the direction of a wall at a point.
+"""Geometry helpers of the plan: openings cut into walls, the direction of a wall at a point, paths.
 
 Doors and exits are a point on a wall and a clear width; :func:`opening_rectangle` turns that into
 the rectangle the raster, the USD writer and the drawings cut, aligned with the wall it sits in.
+:func:`simplify_track` thins a path sampled in time (the shooter's, every 0.1 s) for the
+results layer and the replay, which both keep each kept vertex's time.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-__all__ = ["opening_rectangle", "local_direction", "line_parts"]
+__all__ = ["opening_rectangle", "local_direction", "line_parts", "simplify_track"]
 
 Point2 = tuple[float, float]
 
@@ -73,3 +75,44 @@ def line_parts(g: BaseGeometry) -> list[LineString]:
     if hasattr(g, "geoms"):
         return [ln for part in g.geoms for ln in line_parts(part)]
     return []
+
+
+def simplify_track(xy: np.ndarray, t: np.ndarray, *, tolerance: float = 0.05, speed: float = 1.5) -> np.ndarray:
+    """Indices of the samples of a timed path to keep: Ramer-Douglas-Peucker in ``(x, y, speed * t)``.
+
+    A shooter sampled every 0.1 s walks straight lines between turns and stands still at times;
+    its 3,000 samples of a 300 s incident thin to a few hundred. Time is a third coordinate
+    (scaled by ``speed``, m/s), so a stop is kept as two vertices and linear interpolation
+    between kept vertices is within ``tolerance`` metres of the sampled position at every
+    sampled time (as long as the path moves at most ``speed``), and within ``tolerance /
+    speed`` seconds of its time. The first and last sample are always kept.
+
+    Args:
+        xy: ``(n, 2)`` positions in metres; t: ``(n,)`` times in seconds.
+    """
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    n = len(xy)
+    if n <= 2:
+        return np.arange(n)
+    p = np.column_stack([xy, speed * np.asarray(t, float).reshape(n)])
+    keep = np.zeros(n, bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, n - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        seg = p[b] - p[a]
+        rel = p[a + 1:b] - p[a]
+        ll = float(seg @ seg)
+        if ll > 0:  # distance to the segment (the chord), clamped to its ends
+            s = np.clip(rel @ seg / ll, 0.0, 1.0)
+            d = np.linalg.norm(rel - s[:, None] * seg, axis=1)
+        else:
+            d = np.linalg.norm(rel, axis=1)
+        k = int(np.argmax(d))
+        if d[k] > tolerance:
+            m = a + 1 + k
+            keep[m] = True
+            stack += [(a, m), (m, b)]
+    return np.flatnonzero(keep)

@@ -1,0 +1,209 @@
+"""The replay: runs animated in report.html as SVG, from a JSON scene embedded in the page.
+
+A report shows a few runs play out: the plan (walls, exits, blocked exits, hiding places,
+obstacles, the shooter's spawn), the shooter walking with its path so far, each harm appearing
+where and when it happened, and, where a run recorded them, every occupant coloured by state.
+A time slider, play and pause, the speed and the run are the controls. The page stays
+self-contained: the scene is a ``<script type="application/json" id="asi-replay-data">``
+block and the player is plain JavaScript (``replay.js`` beside this module) drawing SVG, with
+nothing fetched.
+
+The scene's format (``docs/usage.md``, "The replay and its data") has a slot for occupants'
+frames, ``{"states": [names], "tracks": [{"id", "t", "x", "y", "state"}]}`` per run, filled by
+:func:`occupant_block` from arrays of positions and states per frame; a run without it (every
+run until the simulator records occupants' paths) shows the shooter and the harms only.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from typing import Any
+
+import numpy as np
+from shapely.geometry.base import BaseGeometry
+
+from asi_design.elements.apply import apply_elements
+from asi_design.plan.floorplan import FloorPlan
+from asi_design.plan.geometry import simplify_track
+from asi_design.sim.records import EpisodeRecord
+
+__all__ = ["REPLAY_FORMAT", "representative_runs", "plan_scene", "run_scene", "occupant_block", "replay_scene",
+           "replay_html", "REPLAY_CSS"]
+
+REPLAY_FORMAT = 1
+_DIGITS = 2  # centimetres: the grid is 25 cm, nobody needs more
+_TOLERANCE = 0.05  # m a thinned shooter path may stray from the sampled one (simplify_track)
+
+
+def _r(v: float) -> float:
+    return round(float(v), _DIGITS)
+
+
+def _polygons(g: BaseGeometry | None) -> list[list[list[list[float]]]]:
+    """Every polygon of ``g`` as rings of ``[x, y]`` (exterior first), rounded to centimetres."""
+    if g is None or g.is_empty:
+        return []
+    if g.geom_type == "Polygon":
+        rings = [g.exterior, *g.interiors]
+        return [[[[_r(x), _r(y)] for x, y in ring.coords[:-1]] for ring in rings]]
+    return [p for part in getattr(g, "geoms", []) for p in _polygons(part)]
+
+
+def plan_scene(plan: FloorPlan, blocked: Sequence[str] = ()) -> dict[str, Any]:
+    """The still part of a replay: floor, walls (doors and exits cut), exits, hiding places, obstacles, spawn."""
+    plan = apply_elements(plan)
+    walls = plan.exterior_walls.union(plan.interior_walls)
+    exits = []
+    for e in plan.exits:
+        box = plan.exit_opening(e).intersection(plan.exterior_wall_solid)
+        exits.append({"id": e.id, "role": e.role, "at": [_r(e.at[0]), _r(e.at[1])], "width": e.width,
+                      "blocked": e.id in blocked, "polygons": _polygons(box if not box.is_empty else plan.exit_opening(e))})
+    return {
+        "name": plan.name,
+        "floor": _polygons(plan.outline),
+        "walls": _polygons(walls),
+        "exits": exits,
+        "hiding": [{"id": h.id, "capacity": h.capacity, "polygons": _polygons(h.area)} for h in plan.hiding_places],
+        "obstacles": [{"kind": o.kind, "polygons": _polygons(o.area)} for o in plan.obstacles],
+        "spawn": _polygons(plan.shooter_spawn.polygon) if plan.shooter_spawn is not None else None,
+    }
+
+
+def representative_runs(records: Sequence[EpisodeRecord], n: int = 3) -> list[tuple[int, str]]:
+    """Up to ``n`` runs worth watching, as ``(position in records, why)``: typical, worst, first.
+
+    The typical run is the one whose harm count is nearest the median (the lowest run index
+    among ties), the worst the one with the most harmed, then the first run; each only once.
+    """
+    if not records or n < 1:
+        return []
+    harmed = np.array([r.harmed for r in records], float)
+    order = np.argsort([r.run_index for r in records], kind="stable")
+    median = float(np.median(harmed))
+    typical = int(min(order, key=lambda i: (abs(harmed[i] - median), records[i].run_index)))
+    worst = int(min(order, key=lambda i: (-harmed[i], records[i].run_index)))
+    picks: list[tuple[int, str]] = []
+    for i, why in ((typical, "typical"), (worst, "most harmed"), (int(order[0]), "first")):
+        if i not in [p for p, _ in picks]:
+            picks.append((i, why))
+    return picks[:n]
+
+
+def occupant_block(t: Sequence[float], x: np.ndarray, y: np.ndarray, state: np.ndarray,
+                   states: Sequence[str]) -> dict[str, Any]:
+    """The replay's occupant slot from frames: ``x``, ``y``, ``state`` shaped ``(frames, occupants)``.
+
+    ``state[k, j]`` indexes ``states`` (names such as ``walking``, ``frozen``, ``sheltered``,
+    ``evacuated``, ``harmed``; the page colours the known ones and draws evacuated occupants no
+    more). Each occupant becomes a track of parallel lists ``t, x, y, state``; an occupant's
+    frames before its first finite position are left out.
+    """
+    t = np.asarray(t, float)
+    x, y, state = np.asarray(x, float), np.asarray(y, float), np.asarray(state, int)
+    tracks = []
+    for j in range(x.shape[1] if x.ndim == 2 else 0):
+        ok = np.isfinite(x[:, j]) & np.isfinite(y[:, j])
+        tracks.append({"id": j, "t": [_r(v) for v in t[ok]], "x": [_r(v) for v in x[ok, j]],
+                       "y": [_r(v) for v in y[ok, j]], "state": [int(s) for s in state[ok, j]]})
+    return {"states": list(states), "tracks": tracks}
+
+
+def run_scene(record: EpisodeRecord, *, variant: str, label: str,
+              occupants: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """One run of the replay: the shooter's path thinned with its times, harms, evacuations, counts."""
+    path = np.asarray(record.shooter_trajectory, float).reshape(-1, 2)
+    times = np.arange(len(path)) * float(record.trajectory_dt)
+    keep = simplify_track(path, times, tolerance=_TOLERANCE) if len(path) else np.zeros(0, int)
+    harms = np.asarray(record.harm_positions, float).reshape(-1, 2)
+    ht = list(record.harm_times)[:len(harms)]
+    duration = max(float(record.duration), float(times[-1]) if len(times) else 0.0)
+    return {
+        "variant": variant,
+        "label": label,
+        "run_index": int(record.run_index),
+        "seed": int(record.episode_key),
+        "duration": round(duration, 1),
+        "end_reason": record.end_reason,
+        "occupants_total": int(record.occupants),
+        "counts": {"evacuated": record.evacuated, "harmed": record.harmed, "sheltered": record.sheltered,
+                   "in_building": record.in_building},
+        "shooter": {"t": [_r(times[k]) for k in keep], "x": [_r(path[k, 0]) for k in keep],
+                    "y": [_r(path[k, 1]) for k in keep]},
+        "harms": {"t": [_r(v) for v in ht], "x": [_r(p[0]) for p in harms[:len(ht)]],
+                  "y": [_r(p[1]) for p in harms[:len(ht)]]},
+        "evacuations": sorted(_r(v) for v in record.evacuation_times),
+        "exits_used": dict(record.exits_used),
+        "occupants": dict(occupants) if occupants is not None else None,
+    }
+
+
+def replay_scene(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequence[EpisodeRecord]]], *,
+                 runs: int = 3, same_runs: bool = False) -> dict[str, Any]:
+    """The JSON scene of a report's replay: the plan of every variant and a few runs of each.
+
+    Args:
+        panels: ``(variant name, plan, blocked exits, records)`` per variant.
+        runs: how many runs per variant (see :func:`representative_runs`).
+        same_runs: show every variant's runs at the first variant's run indices (a paired
+            comparison: run i is the same incident in every variant).
+    """
+    plans, out = {}, []
+    bounds = np.array([p.outline.bounds for _, p, _, _ in panels], float)
+    first = representative_runs(panels[0][3], runs) if panels else []
+    wanted = [(panels[0][3][i].run_index, why) for i, why in first]
+    for name, plan, blocked, records in panels:
+        plans[name] = plan_scene(plan, blocked)
+        if same_runs:
+            by_index = {r.run_index: k for k, r in enumerate(records)}
+            picks = [(by_index[i], why) for i, why in wanted if i in by_index]
+        else:
+            picks = representative_runs(records, runs)
+        for k, why in picks:
+            r = records[k]
+            label = (f"{name}: " if len(panels) > 1 else "") + f"run {r.run_index} ({why}: {r.harmed} harmed, " \
+                                                               f"{r.evacuated} evacuated)"
+            out.append(run_scene(r, variant=name, label=label))
+    b = [float(bounds[:, 0].min()), float(bounds[:, 1].min()), float(bounds[:, 2].max()), float(bounds[:, 3].max())] \
+        if len(bounds) else [0.0, 0.0, 1.0, 1.0]
+    return {"format": "asi-design-replay", "version": REPLAY_FORMAT, "units": "m",
+            "bounds": [_r(math.floor(b[0])), _r(math.floor(b[1])), _r(math.ceil(b[2])), _r(math.ceil(b[3]))],
+            "plans": plans, "runs": out}
+
+
+def _player() -> str:
+    return resources.files("asi_design.drawing").joinpath("replay.js").read_text(encoding="utf-8")
+
+
+def replay_html(scene: Mapping[str, Any]) -> str:
+    """The replay as an HTML fragment: controls, the SVG, the JSON scene and the player script."""
+    data = json.dumps(scene, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+    data = data.replace("</", "<\\/")  # the scene can never close its <script> element
+    return (
+        "<section id='asi-replay' class='replay' aria-label='replay of simulated runs'>"
+        "<div class='replay-controls'>"
+        "<label>run <select id='replay-run'></select></label>"
+        "<button id='replay-play' type='button' aria-pressed='false'>Play</button>"
+        "<input id='replay-slider' type='range' min='0' max='1' step='0.1' value='0' aria-label='time in seconds'>"
+        "<output id='replay-time'>0.0 s</output>"
+        "<label>speed <select id='replay-speed'><option value='1'>1\u00d7</option><option value='2'>2\u00d7</option>"
+        "<option value='5' selected>5\u00d7</option><option value='10'>10\u00d7</option>"
+        "<option value='30'>30\u00d7</option></select></label></div>"
+        "<svg id='replay-svg' xmlns='http://www.w3.org/2000/svg' role='img' aria-label='floor plan replay'></svg>"
+        "<p id='replay-status' class='replay-status'></p><p id='replay-legend' class='replay-legend'></p>"
+        "</section>"
+        f"<script type='application/json' id='asi-replay-data'>{data}</script>"
+        f"<script>{_player()}</script>"
+    )
+
+
+REPLAY_CSS = (".replay{border:1px solid #ddd;border-radius:4px;padding:.6rem;margin:1rem 0;background:#fcfcfc}"
+              ".replay-controls{display:flex;gap:.8rem;align-items:center;flex-wrap:wrap;font-size:.9rem}"
+              "#replay-slider{flex:1;min-width:12rem}#replay-svg{width:100%;height:auto;max-height:75vh;"
+              "background:#fff;display:block;margin-top:.5rem}"
+              ".replay-status{font-size:.85rem;margin:.3rem 0}.replay-legend{font-size:.8rem;color:#444}"
+              ".replay-legend span{margin-right:1rem;white-space:nowrap}.replay-legend i{display:inline-block;"
+              "width:.8rem;height:.8rem;margin-right:.3rem;vertical-align:middle;border-radius:50%}"
+              ".replay-legend .note{font-style:italic}")
