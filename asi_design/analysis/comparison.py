@@ -21,6 +21,7 @@ from asi_design.analysis import stats as st
 from asi_design.analysis.differences import analyse_differences, headlines, pairing_note
 from asi_design.analysis.document import Doc
 from asi_design.analysis.issues_box import issues_box
+from asi_design.analysis.layer import LayerWriter, variant_folders, write_layers
 from asi_design.analysis.report import definitions, ended_by, replay_section, setup_paragraph, write_results
 from asi_design.analysis.summary import (
     RATES, VariantRuns, compared_metrics, load_runs, metric_kind, metric_label, metric_values,
@@ -104,10 +105,15 @@ def _significant(entry: Mapping[str, Any], paired: bool) -> str:
     return "–" if p is None or math.isnan(p) else "yes" if p < 0.05 else "no"
 
 
-def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None) -> dict[str, Any]:
-    """The report of several variants; returns the comparison as stored in results.json."""
+def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
+                      layer: LayerWriter | None = None) -> dict[str, Any]:
+    """The report of several variants; returns the comparison as stored in results.json.
+
+    With ``layer``, each variant's ``variants/<folder>/results.usda`` is written too
+    (:func:`~asi_design.analysis.layer.variant_folders`), listed in results.json as its ``layer``.
+    """
     many = len(batch.variants) <= _GRID_MAX
-    runs = load_runs(batch, store, records=many)
+    runs = load_runs(batch, store, records=True if layer is not None else many)
     tested = compared_metrics(runs)
     analysis = analyse_differences(runs, tested, paired=batch.paired)
     comparison: dict[str, Any] = dict(analysis)
@@ -116,7 +122,9 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     extra = {"comparison": comparison, "headlines": headlines(analysis)}
     if precision is not None:
         extra["precision"] = precision.to_dict()
-    write_results(out_dir, batch, store, runs, extra)
+    folders = variant_folders([vr.name for vr in runs])
+    layers = {n: f"variants/{f}/results.usda" for n, f in folders.items()} if layer is not None else None
+    write_results(out_dir, batch, store, runs, extra, layers)
 
     doc = Doc(title=f"{batch.name}: comparison of {len(runs)} variants")
     issues_box(doc, batch)
@@ -172,6 +180,7 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
             [(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records) for vr in runs]),
             "Shooter trajectories, one panel per variant.")
     doc.write(out_dir)
+    write_layers(layer, out_dir, runs, {vr.name: summarise(vr) for vr in runs}, layers or {})
     return comparison
 
 

@@ -18,6 +18,7 @@ from typing import Any
 from asi_design.analysis.document import Doc
 from asi_design.analysis.intervals import BOUNDS_NOTE
 from asi_design.analysis.issues_box import issues_box, issues_json
+from asi_design.analysis.layer import LayerWriter, write_layers
 from asi_design.analysis.summary import (
     RATES, VariantRuns, extra_metrics, fmt_ci, fmt_pm, load_runs, outcome_lines, summarise, summary_of,
 )
@@ -35,8 +36,12 @@ __all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph"
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
 
 
-def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns], extra: Mapping[str, Any]) -> Path:
-    """results.json (seed, configuration, version, fingerprints, summaries, comparisons) and runs.csv."""
+def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns], extra: Mapping[str, Any],
+                  layers: Mapping[str, str] | None = None) -> Path:
+    """results.json (seed, configuration, version, fingerprints, summaries, comparisons) and runs.csv.
+
+    ``layers`` names each variant's results layer (relative to ``out_dir``), listed as its ``layer``.
+    """
     info = store.batch() or {}
     data = {
         "asi_design": {"version": __version__, "results_format": RESULTS_FORMAT},
@@ -48,7 +53,8 @@ def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns
         "variants": [{"name": vr.name, "seed": vr.seed, "plan": {"name": vr.variant.plan.name,
                       "fingerprint": vr.variant.plan.fingerprint(), "source": vr.variant.plan.source},
                       "blocked_exits": list(vr.variant.blocked_exits), "shooter": vr.variant.shooter,
-                      "preset": vr.variant.preset, **summarise(vr)} for vr in runs],
+                      "preset": vr.variant.preset, **({"layer": layers[vr.name]} if layers else {}),
+                      **summarise(vr)} for vr in runs],
         **issues_json(batch),
         **extra,
     }
@@ -142,12 +148,19 @@ def replay_section(doc: Doc, scene: dict) -> None:
     doc.replay(scene, "*An animated replay of these runs (shooter, harms, exits, time slider) is in report.html.*")
 
 
-def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None) -> dict[str, Any]:
-    """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use."""
+def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
+                    layer: LayerWriter | None = None) -> dict[str, Any]:
+    """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use.
+
+    With ``layer`` (:data:`~asi_design.analysis.layer.LayerWriter`, the command line passes the
+    USD one), ``results.usda`` is written too, after the report.
+    """
     (vr,) = load_runs(batch, store)
     v = vr.variant
     s = summarise(vr)
-    write_results(out_dir, batch, store, [vr], {"precision": precision.to_dict()} if precision is not None else {})
+    layers = {vr.name: "results.usda"} if layer is not None else None
+    write_results(out_dir, batch, store, [vr], {"precision": precision.to_dict()} if precision is not None else {},
+                  layers)
     doc = Doc(title=f"{v.plan.name}: active-shooter evaluation")
     issues_box(doc, batch)
     doc.p(setup_paragraph(batch))
@@ -182,4 +195,5 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     doc.figure("distributions", fg.rate_distributions(rates, {RATES[k]: summary_of(vr.pct(k), "rate") for k in RATES}),
                "Per-run rates; the line is the mean, the band its 95 % CI.")
     doc.write(out_dir)
+    write_layers(layer, out_dir, [vr], {vr.name: s}, layers or {})
     return s

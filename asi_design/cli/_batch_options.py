@@ -21,7 +21,7 @@ from asi_design.runs.execute import BatchRun, run_batch
 from asi_design.runs.store import RunStore
 from asi_design.runs.variant import Batch
 
-__all__ = ["add_run_arguments", "execute", "Execution", "finish", "parse_blocked", "run_settings", "say"]
+__all__ = ["add_run_arguments", "execute", "Execution", "finish", "parse_blocked", "run_settings", "say", "usd_layer"]
 
 
 @dataclass
@@ -198,6 +198,13 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
         raise
     total.seconds = time.perf_counter() - t0
     return Execution(store=store, batch=batch, stats=total, seconds=total.seconds, precision=precision)
+
+
+def usd_layer(path: Path, plan, data: dict) -> Path:
+    """The results layer writer the reports are handed (:data:`asi_design.analysis.layer.LayerWriter`)."""
+    from asi_design.io.usd_results import write_results_layer  # pxr loads only when a layer is written
+
+    return write_results_layer(path, plan, data)
 
 
 def finish(args: argparse.Namespace, out: Path, stats, seconds: float, result: dict[str, Any],

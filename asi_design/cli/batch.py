@@ -8,7 +8,7 @@ from pathlib import Path
 
 from asi_design.analysis.comparison import comparison_report
 from asi_design.analysis.report import evaluate_report
-from asi_design.cli._batch_options import add_run_arguments, execute, finish, run_settings
+from asi_design.cli._batch_options import add_run_arguments, execute, finish, run_settings, usd_layer
 from asi_design.cli._gate import tell_batch
 from asi_design.cli.compare import print_comparison
 from asi_design.cli.evaluate import print_summary
@@ -45,10 +45,10 @@ def run(args: argparse.Namespace) -> int:
     ex = execute(batch, out, args)
     try:
         if len(ex.batch.variants) == 1:
-            summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision)
+            summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer)
             return finish(args, out, ex.stats, ex.seconds, {"summary": summary},
                           lambda: print_summary(ex.batch, summary, precision=ex.precision))
-        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision)
+        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer)
         return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison},
                       lambda: print_comparison(ex.batch, ex.store, comparison, precision=ex.precision))
     finally:

@@ -9,7 +9,7 @@ from asi_design.analysis.comparison import comparison_report, difference_rows
 from asi_design.analysis.differences import headlines, pairing_note
 from asi_design.analysis.document import text_table
 from asi_design.analysis.summary import load_runs, metric_label, summary_table
-from asi_design.cli._batch_options import add_run_arguments, execute, finish, run_settings
+from asi_design.cli._batch_options import add_run_arguments, execute, finish, run_settings, usd_layer
 from asi_design.cli._gate import load_checked, with_issues
 from asi_design.core.errors import AsiDesignError
 from asi_design.runs.variant import Batch, make_variant
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out or Path("reports") / ("compare-" + "-".join(Path(n).name for n in names))[:120])
     ex = execute(batch, out, args)
     try:
-        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision)
+        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer)
         return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison},
                       lambda: print_comparison(ex.batch, ex.store, comparison, precision=ex.precision))
     finally:

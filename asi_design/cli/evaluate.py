@@ -9,7 +9,7 @@ from pathlib import Path
 from asi_design.analysis.document import text_table
 from asi_design.analysis.report import evaluate_report
 from asi_design.analysis.summary import RATES, metric_label
-from asi_design.cli._batch_options import add_run_arguments, execute, finish, parse_blocked, run_settings
+from asi_design.cli._batch_options import add_run_arguments, execute, finish, parse_blocked, run_settings, usd_layer
 from asi_design.cli._common import add_plan_arguments
 from asi_design.cli._gate import load_checked, with_issues
 from asi_design.runs.metrics import plugin_metrics
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out or Path("reports") / name)
     ex = execute(batch, out, args)
     try:
-        summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision)
+        summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer)
         return finish(args, out, ex.stats, ex.seconds, {"summary": summary},
                       lambda: print_summary(ex.batch, summary, precision=ex.precision))
     finally:

@@ -63,7 +63,9 @@ _WORDS = {  # class labels and legacy semantic data, normalised to lower_snake_c
     **dict.fromkeys(("obstacle", "furniture", "table", "desk", "chair", "sofa", "shelf", "cabinet",
                      "column", "pillar", "counter"), "obstacle"),
     **dict.fromkeys(("shooter_spawn", "spawn"), "shooter_spawn"),
-    **dict.fromkeys(("floor", "ground", "ceiling", "roof", "slab", "window", "stairs", "light", "lamp"), IGNORE),
+    # "results": what asi-design writes over a plan (results.usda), never part of it
+    **dict.fromkeys(("floor", "ground", "ceiling", "roof", "slab", "window", "stairs", "light", "lamp", "results"),
+                    IGNORE),
     **dict.fromkeys(("space", "room"), SPACE),
 }
 _IFC = {

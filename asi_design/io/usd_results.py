@@ -1,0 +1,299 @@
+"""``results.usda``: a run's results as a USD layer over the plan it simulated.
+
+An architect opens the layer in any USD viewer and sees the building with the incident's
+results drawn into it; the plan file itself is untouched. Layout (stage units and up axis of
+the plan's stage; every number is one of ``results.json``'s or of the stored runs')::
+
+    results.usda                 subLayers = [the input stage, or plan.usda beside it]
+                                 metersPerUnit, upAxis: the input's; customLayerData.asi_results
+      over <default prim>        asi:results:<rate> (mean %, and _ci95), asi:results:runs, seed, times
+        Results                  Xform (class label "results": readers skip it); undoes the default
+                                 prim's transform, so what is below is in stage coordinates
+          Paths/Run_<i>          BasisCurves, linear: run i's shooter path, thinned to 5 cm
+                                 (primvars:asi:time per vertex; asi:run_index, asi:seed, asi:harmed)
+          HarmPoints             Points: every harm of every run (primvars:asi:time, asi:run_index)
+          HarmHeatMap            Mesh: one quad per 1.5 m cell with harm, coloured by harmed per run
+                                 per m2 (primvars:asi:harm_density, uniform; displayColor)
+          Exits/<id>, HidingPlaces/<id>   only for an exit or hiding place no prim of the stage is
+                                 found for: the attributes the prim would carry
+      over <exit prim>           asi:results:evacuees_per_run, evacuees_total, blocked
+      over <hiding-place prim>   asi:results:sheltered_per_run, harmed_per_run
+
+The input stage is sublayered when the plan is a USD file and the simulated plan adds no
+design element to it; otherwise (YAML, IFC, a batch variant with elements added) the plan is
+written beside the layer as ``plan.usda`` (elements built into walls and obstacles) and that is
+sublayered. Exit and hiding-place prims of a foreign stage are found as the reader found them
+(by ``asi:id``, else the feature whose footprint holds the exit's point or the place's area).
+Sight exposure per cell is not in the layer: the simulator does not keep what it needs (every
+occupant's position and the shooter's heading at every step); the stage carries the runs' mean
+exposure.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdSemantics, Vt  # this module is imported only to write a results layer
+from shapely.geometry import Point
+
+from asi_design.core.errors import PlanFormatError
+from asi_design.core.files import atomic_output
+from asi_design.io._usd_assemble import footprint
+from asi_design.io._usd_read import _Y_UP, StageReader, collect, open_stage
+from asi_design.io._usd_write import write_usd
+from asi_design.plan.floorplan import FloorPlan
+
+__all__ = ["write_results_layer", "RESULTS_CLASS_LABEL", "LIFT"]
+
+RESULTS_CLASS_LABEL = "results"
+LIFT = {"heatmap": 0.06, "paths": 0.10, "harms": 0.15}  # metres above the floor (hiding slabs are 5 cm)
+_USD = (".usda", ".usd", ".usdc")
+_T = Sdf.ValueTypeNames
+_TIME = Usd.TimeCode.EarliestTime()
+_RAMP = np.array([(1.0, 1.0, 0.8), (1.0, 0.85, 0.46), (0.99, 0.55, 0.24), (0.89, 0.10, 0.11), (0.5, 0.0, 0.15)])
+
+
+class _Base:
+    """What the layer needs of the stage it goes over: units, axis, default prim, floor, prims."""
+
+    def __init__(self, path: Path, plan: FloorPlan):
+        self.path = path
+        self.reader = StageReader(open_stage(path), path)
+        stage = self.reader.stage
+        self.mpu, self.up = self.reader.mpu, self.reader.up
+        root = self.reader.root
+        self.root_path = str(root.GetPath()) if root is not None else None
+        self.root_xform = (UsdGeom.Xformable(root).ComputeLocalToWorldTransform(_TIME)
+                           if root is not None and root.IsA(UsdGeom.Xformable) else Gf.Matrix4d(1.0))
+        features, _ = collect(self.reader)
+        walls = [f for f in features if f.tag.role in ("exterior_wall", "interior_wall", "wall")]
+        floor = self.reader.number(root, "asi:floor_elevation", length=True, inherit=False) if root else None
+        if floor is None:
+            floor = min((float(m.bounds[0, 2]) for f in walls for m in f.meshes), default=0.0)
+        self.floor = floor
+        self.exit_prims = _match(plan.exits, [f for f in features if f.tag.role in ("exit", "main_entrance", "opening")],
+                                 self.reader, lambda e: Point(e.at), reach=lambda e: max(1.0, e.width))
+        self.hiding_prims = _match(plan.hiding_places, [f for f in features if f.tag.role in ("hiding_place", "space")],
+                                   self.reader, lambda h: h.area.representative_point(), reach=lambda h: 0.05)
+        self.stage = stage
+
+    def to_stage(self, xy: np.ndarray, lift: float) -> np.ndarray:
+        """Plan metres ``(n, 2)`` at ``floor + lift`` -> stage coordinates ``(n, 3)`` (units, up axis)."""
+        xy = np.asarray(xy, float).reshape(-1, 2)
+        p = np.column_stack([xy, np.full(len(xy), self.floor + lift)]) / self.mpu
+        return p @ _Y_UP[:3, :3] if self.up == "Y" else p  # row vectors: p @ R is R^T p, the inverse turn
+
+
+def _usable(prim: Usd.Prim) -> Usd.Prim:
+    while prim.IsInstanceProxy():  # opinions cannot go inside an instance: on the instance itself
+        prim = prim.GetParent()
+    return prim
+
+
+def _match(items, features, reader: StageReader, point, *, reach) -> dict[str, Usd.Prim]:
+    """Each item's prim: the feature carrying its ``asi:id``, else the nearest whose footprint holds its point."""
+    out: dict[str, Usd.Prim] = {}
+    by_id = {}
+    for f in features:
+        ident = f.prim.GetAttribute("asi:id").Get(_TIME) if f.prim.HasAttribute("asi:id") else None
+        if isinstance(ident, str):
+            by_id.setdefault(ident.strip(), f)
+    prints = {}
+    for item in items:
+        f = by_id.get(item.id)
+        if f is None:
+            p = point(item)
+            best = None
+            for g in features:
+                if id(g) not in prints:
+                    prints[id(g)] = shapely.union_all([footprint(m) for m in g.meshes])
+                d = prints[id(g)].distance(p)
+                if d <= reach(item) and (best is None or d < best[0]):
+                    best = (d, g)
+            f = best[1] if best else None
+        if f is not None:
+            out[item.id] = _usable(f.prim)
+    return out
+
+
+def _same_elements(base: Path, plan: FloorPlan) -> bool:
+    """Whether the stage at ``base`` lists exactly ``plan``'s design elements (``asi:elements``)."""
+    stage = open_stage(base)
+    root = stage.GetDefaultPrim()
+    text = root.GetAttribute("asi:elements").Get(_TIME) if root and root.HasAttribute("asi:elements") else None
+    try:
+        listed = json.loads(text) if isinstance(text, str) else []
+    except ValueError:
+        return False
+    mine = plan.to_dict().get("elements", []) if plan.elements else []
+    return json.dumps(listed, sort_keys=True) == json.dumps(mine, sort_keys=True)
+
+
+def _colours(values: np.ndarray, vmax: float) -> np.ndarray:
+    """The yellow-orange-red ramp of the report's heat map, 0..vmax."""
+    x = np.clip(values / vmax if vmax > 0 else values * 0, 0.0, 1.0) * (len(_RAMP) - 1)
+    i = np.minimum(np.floor(x).astype(int), len(_RAMP) - 2)
+    f = (x - i)[:, None]
+    return _RAMP[i] * (1 - f) + _RAMP[i + 1] * f
+
+
+def _attr(prim: Usd.Prim, name: str, kind, value) -> None:
+    prim.CreateAttribute(name, kind, custom=True).Set(value)
+
+
+def _ci(ci) -> Gf.Vec2d:
+    lo, hi = (float("nan") if v is None else float(v) for v in ci)
+    return Gf.Vec2d(lo, hi)
+
+
+def _exit_attrs(prim: Usd.Prim, e: Mapping[str, Any]) -> None:
+    _attr(prim, "asi:results:evacuees_per_run", _T.Double, float(e["evacuees_per_run"]))
+    _attr(prim, "asi:results:evacuees_total", _T.Int, int(e["evacuees_total"]))
+    _attr(prim, "asi:results:blocked", _T.Bool, bool(e["blocked"]))
+
+
+def _hiding_attrs(prim: Usd.Prim, h: Mapping[str, Any]) -> None:
+    _attr(prim, "asi:results:sheltered_per_run", _T.Double, float(h.get("sheltered", 0.0)))
+    _attr(prim, "asi:results:harmed_per_run", _T.Double, float(h.get("harmed", 0.0)))
+
+
+def _write(stage: Usd.Stage, base: _Base, plan: FloorPlan, data: Mapping[str, Any]) -> None:
+    root_path = base.root_path or "/Plan"
+    top = stage.OverridePrim(root_path)
+    if base.root_path is None:
+        stage.SetDefaultPrim(top)
+    else:
+        stage.GetRootLayer().defaultPrim = Sdf.Path(root_path).name
+    _attr(top, "asi:results:runs", _T.Int, int(data["runs"]))
+    _attr(top, "asi:results:seed", _T.String, str(data["seed"]))
+    _attr(top, "asi:results:variant", _T.String, str(data["variant"]))
+    for key, s in {**data["rates"], **data["metrics"]}.items():
+        if s["mean"] is not None:
+            _attr(top, f"asi:results:{key}", _T.Double, float(s["mean"]))
+            _attr(top, f"asi:results:{key}_ci95", _T.Double2, _ci(s["ci95"]))
+    for key, value in data["times"].items():
+        if value is not None:
+            _attr(top, f"asi:results:{key}", _T.Double, float(value))
+
+    res = UsdGeom.Xform.Define(stage, f"{root_path}/Results")
+    UsdSemantics.LabelsAPI.Apply(res.GetPrim(), "class").CreateLabelsAttr([RESULTS_CLASS_LABEL])
+    if base.root_xform != Gf.Matrix4d(1.0):
+        res.AddTransformOp().Set(base.root_xform.GetInverse())
+    unit = 1.0 / base.mpu
+
+    UsdGeom.Scope.Define(stage, f"{root_path}/Results/Paths")
+    for run in data["shooter_paths"]:
+        if len(run["xy"]) < 2:
+            continue
+        curve = UsdGeom.BasisCurves.Define(stage, f"{root_path}/Results/Paths/Run_{run['run_index']:04d}")
+        pts = base.to_stage(np.asarray(run["xy"]), LIFT["paths"])
+        curve.CreateTypeAttr(UsdGeom.Tokens.linear)
+        curve.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
+        curve.CreateCurveVertexCountsAttr(Vt.IntArray([len(pts)]))
+        curve.CreateWidthsAttr(Vt.FloatArray([0.12 * unit]))
+        curve.SetWidthsInterpolation(UsdGeom.Tokens.constant)
+        curve.CreateDisplayColorAttr([Gf.Vec3f(0.76, 0.09, 0.36)])
+        curve.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(curve.GetPointsAttr().Get()))
+        pv = UsdGeom.PrimvarsAPI(curve).CreatePrimvar("asi:time", _T.FloatArray, UsdGeom.Tokens.vertex)
+        pv.Set(Vt.FloatArray([float(t) for t in run["t"]]))
+        prim = curve.GetPrim()
+        _attr(prim, "asi:results:run_index", _T.Int, int(run["run_index"]))
+        _attr(prim, "asi:results:seed", _T.String, str(run["seed"]))
+        _attr(prim, "asi:results:harmed", _T.Int, int(run["harmed"]))
+        _attr(prim, "asi:results:duration_s", _T.Double, float(run["duration"]))
+
+    harms = data["harms"]
+    if harms["xy"]:
+        pts_prim = UsdGeom.Points.Define(stage, f"{root_path}/Results/HarmPoints")
+        pts = base.to_stage(np.asarray(harms["xy"]), LIFT["harms"])
+        pts_prim.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
+        pts_prim.CreateWidthsAttr(Vt.FloatArray([0.3 * unit]))
+        pts_prim.SetWidthsInterpolation(UsdGeom.Tokens.constant)
+        pts_prim.CreateDisplayColorAttr([Gf.Vec3f(0.91, 0.30, 0.24)])
+        pts_prim.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(pts_prim.GetPointsAttr().Get()))
+        pv = UsdGeom.PrimvarsAPI(pts_prim)
+        pv.CreatePrimvar("asi:time", _T.FloatArray, UsdGeom.Tokens.vertex).Set(Vt.FloatArray(harms["t"]))
+        pv.CreatePrimvar("asi:run_index", _T.IntArray, UsdGeom.Tokens.vertex).Set(Vt.IntArray(harms["run"]))
+
+    hm = data["heatmap"]
+    dens = np.asarray(hm["density"], float)
+    rows, cols = np.nonzero(dens > 0)
+    if len(rows):
+        b, (x0, y0) = float(hm["bin_m"]), hm["origin"]
+        corners = np.array([(0, 0), (1, 0), (1, 1), (0, 1)], float)
+        xy = np.concatenate([np.column_stack([x0 + (c + corners[:, 0]) * b, y0 + (r + corners[:, 1]) * b])
+                             for r, c in zip(rows, cols)])
+        mesh = UsdGeom.Mesh.Define(stage, f"{root_path}/Results/HarmHeatMap")
+        pts = base.to_stage(xy, LIFT["heatmap"])
+        mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
+        mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * len(rows)))
+        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.arange(4 * len(rows), dtype=np.int32)))
+        mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+        mesh.CreateDoubleSidedAttr(True)
+        mesh.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(mesh.GetPointsAttr().Get()))
+        values = dens[rows, cols]
+        colour = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
+        colour.Set(Vt.Vec3fArray.FromNumpy(_colours(values, float(values.max())).astype(np.float32)))
+        mesh.CreateDisplayOpacityAttr([0.85])
+        UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("asi:harm_density", _T.FloatArray, UsdGeom.Tokens.uniform).Set(
+            Vt.FloatArray([float(v) for v in values]))
+        _attr(mesh.GetPrim(), "asi:results:bin_m", _T.Double, b)
+        _attr(mesh.GetPrim(), "asi:results:unit", _T.String, str(hm["unit"]))
+
+    for eid, e in data["exits"].items():
+        prim = base.exit_prims.get(eid)
+        if prim is None:
+            prim = UsdGeom.Scope.Define(stage, f"{root_path}/Results/Exits/{Tf.MakeValidIdentifier(eid)}").GetPrim()
+            _attr(prim, "asi:id", _T.String, eid)
+        else:
+            prim = stage.OverridePrim(prim.GetPath())
+        _exit_attrs(prim, e)
+    for hid, h in data["hiding_places"].items():
+        prim = base.hiding_prims.get(hid)
+        if prim is None:
+            prim = UsdGeom.Scope.Define(stage, f"{root_path}/Results/HidingPlaces/{Tf.MakeValidIdentifier(hid)}").GetPrim()
+            _attr(prim, "asi:id", _T.String, hid)
+        else:
+            prim = stage.OverridePrim(prim.GetPath())
+        _hiding_attrs(prim, h)
+
+
+def write_results_layer(path: str | Path, plan: FloorPlan, data: Mapping[str, Any]) -> Path:
+    """Write ``data`` (:func:`asi_design.analysis.layer.layer_data`) as ``path``, a layer over ``plan``.
+
+    Returns ``path``. The layer appears only when complete (and ``plan.usda`` beside it, when
+    the plan is written out, before it).
+
+    Raises:
+        PlanFormatError: the plan's stage cannot be read or the layer cannot be written.
+    """
+    path = Path(path)
+    src = Path(plan.source) if plan.source else None
+    if src is not None and src.suffix.lower() in _USD and src.exists() and _same_elements(src, plan):
+        base_path = src.resolve()
+        sub = os.path.relpath(base_path, path.parent.resolve())
+    else:
+        base_path = path.parent / "plan.usda"
+        with atomic_output(base_path) as tmp:  # elements are geometry already: written as walls and obstacles
+            write_usd(plan.replace(elements=()), tmp)
+        sub = base_path.name
+    base = _Base(base_path, plan)
+    with atomic_output(path) as tmp:
+        stage = Usd.Stage.CreateNew(str(tmp))
+        layer = stage.GetRootLayer()
+        layer.subLayerPaths.append(Path(sub).as_posix())
+        UsdGeom.SetStageMetersPerUnit(stage, base.mpu)
+        UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y if base.up == "Y" else UsdGeom.Tokens.z)
+        layer.customLayerData = {"asi_results": {
+            "format": int(data["format"]), "variant": str(data["variant"]), "results_json": str(data["results_json"]),
+            "plan": Path(sub).as_posix(), "sight_exposure_per_cell": "not recorded by the simulator"}}
+        _write(stage, base, plan, data)
+        if not layer.Save():
+            raise PlanFormatError("cannot write the results layer", path=str(path))
+    return path
