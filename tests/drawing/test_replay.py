@@ -1,0 +1,198 @@
+"""The replay in report.html: its JSON scene, and the page itself in a real headless Chromium.
+
+The browser tests load the report ``evaluate`` wrote, check the console stays free of errors
+(the page's Content-Security-Policy turns any attempt to fetch something into one), and drive
+the controls as a person would: keys on the slider, the play button, the run menu.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+
+import numpy as np
+import pytest
+
+from asi_design.analysis.document import Doc
+from asi_design.drawing.replay import occupant_block, replay_scene, representative_runs, run_scene
+from asi_design.sim.records import EpisodeRecord
+from tests import browser as br
+
+
+def _record(i: int, harmed: int, *, path=None, dt=0.1) -> EpisodeRecord:
+    path = path if path is not None else [(2.0 + 0.1 * k, 5.0) for k in range(50)]
+    return EpisodeRecord(seed=0, run_index=i, episode_key=1000 + i, layout=0, plan="p", blocked_exits=(), steps=50,
+                         duration=5.0, end_reason="nobody_left", truncated=False, total_reward=0.0, occupants=10,
+                         evacuated=10 - harmed, harmed=harmed, sheltered=0, in_building=0, reached_hiding=0,
+                         time_to_first_harm=1.0 if harmed else None,
+                         harm_positions=tuple((3.0 + k, 5.0) for k in range(harmed)),
+                         harm_times=tuple(1.0 + k for k in range(harmed)),
+                         evacuation_times=tuple(0.5 * k for k in range(10 - harmed)), shooter_trajectory=tuple(path),
+                         trajectory_dt=dt)
+
+
+def test_representative_runs_are_typical_worst_first():
+    recs = [_record(i, h) for i, h in enumerate([2, 5, 3, 3, 0])]
+    assert representative_runs(recs) == [(2, "typical"), (1, "most harmed"), (0, "first")]
+    assert representative_runs(recs[:1]) == [(0, "typical")]  # one run is all three
+
+
+def test_run_scene_thins_the_path_and_keeps_times(small_plan):
+    straight = [(2.0 + 0.1 * k, 5.0) for k in range(30)] + [(5.0, 5.0)] * 20  # walk 3 s, stand 2 s
+    run = run_scene(_record(7, 2, path=straight), variant="v", label="x")
+    assert run["shooter"] == {"t": [0.0, 3.0, 4.9], "x": [2.0, 5.0, 5.0], "y": [5.0, 5.0, 5.0]}  # the corner, the stop
+    assert run["harms"] == {"t": [1.0, 2.0], "x": [3.0, 4.0], "y": [5.0, 5.0]}
+    assert run["counts"] == {"evacuated": 8, "harmed": 2, "sheltered": 0, "in_building": 0}
+    assert run["seed"] == 1007 and run["occupants"] is None
+    scene = replay_scene([("a", small_plan, ("exit-1",), [_record(0, 1), _record(1, 4)])])
+    assert scene["format"] == "asi-design-replay" and scene["bounds"] == [0, 0, 20, 10]
+    exits = {e["id"]: e for e in scene["plans"]["a"]["exits"]}
+    assert exits["exit-1"]["blocked"] and not exits["entrance"]["blocked"]
+    assert exits["entrance"]["role"] == "main_entrance"
+
+
+def test_occupant_block_is_one_track_per_occupant():
+    x = np.array([[1.0, np.nan], [2.0, 5.0]])
+    block = occupant_block([0.0, 0.5], x, x + 1, np.array([[0, 0], [1, 2]]), ["walking", "frozen", "harmed"])
+    assert block["states"] == ["walking", "frozen", "harmed"]
+    assert block["tracks"] == [{"id": 0, "t": [0.0, 0.5], "x": [1.0, 2.0], "y": [2.0, 3.0], "state": [0, 1]},
+                               {"id": 1, "t": [0.5], "x": [5.0], "y": [6.0], "state": [2]}]
+
+
+# ------------------------------------------------------------------------------------- in Chromium
+@pytest.fixture(scope="module")
+def chromium():
+    why = br.missing()
+    if why is not None:
+        if br.required():
+            pytest.fail(f"{br.REQUIRE_ENV} is set but {why}")
+        pytest.skip(why)
+    driver = br.chromium()
+    yield driver
+    br.close(driver)
+
+
+def _errors(driver) -> list[str]:
+    return [e["message"] for e in driver.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+
+
+def _state(driver) -> dict:
+    return driver.execute_script("""
+        const r = document.getElementById('asi-replay');
+        const dot = document.getElementById('replay-shooter-dot');
+        const shown = [...r.querySelectorAll('#replay-harms circle')].filter(c => c.style.display !== 'none');
+        const occ = [...r.querySelectorAll('#replay-occupants circle')];
+        return {cx: +dot.getAttribute('cx'), cy: +dot.getAttribute('cy'), harms: shown.length,
+                trail: document.querySelector('#replay-trail polyline').getAttribute('points').split(' ').length,
+                time: +document.getElementById('replay-slider').value, clock: document.getElementById('replay-time').textContent,
+                status: document.getElementById('replay-status').textContent,
+                occupants: occ.map(c => ({shown: c.style.display !== 'none', state: c.getAttribute('data-state'),
+                                          fill: c.getAttribute('fill'), cx: +c.getAttribute('cx')})),
+                legend: document.getElementById('replay-legend').textContent};""")
+
+
+def _scene(driver) -> dict:
+    return json.loads(driver.execute_script("return document.getElementById('asi-replay-data').textContent"))
+
+
+def test_report_replay_plays_in_chromium(chromium, run_cli, small_yaml, tmp_path):
+    out = tmp_path / "rep"
+    res = run_cli("evaluate", small_yaml, "--shooter", "greedy", "--runs", 6, "--seed", 2, "--out", out, "--quiet")
+    assert res.code == 0, res.err
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+    from selenium.webdriver.support.ui import Select
+
+    chromium.get((out / "report.html").as_uri())
+    assert chromium.find_element(By.ID, "asi-replay").get_attribute("data-ready") == "1"
+    scene = _scene(chromium)
+    run = scene["runs"][0]
+    assert len(scene["runs"]) >= 2 and len(run["harms"]["t"]) == run["counts"]["harmed"] > 0
+    slider = chromium.find_element(By.ID, "replay-slider")
+    chromium.execute_script("arguments[0].scrollIntoView()", slider)
+    start = _state(chromium)
+    assert start["time"] == 0 and start["harms"] == sum(t <= 0 for t in run["harms"]["t"])
+    assert (start["cx"], -start["cy"]) == pytest.approx((run["shooter"]["x"][0], run["shooter"]["y"][0]))
+
+    slider.send_keys(Keys.END)  # the keyboard, as a person moves a range input
+    end = _state(chromium)
+    assert end["time"] == pytest.approx(run["duration"], abs=0.05)
+    assert end["harms"] == run["counts"]["harmed"] and end["trail"] > start["trail"]
+    assert (end["cx"], -end["cy"]) == pytest.approx((run["shooter"]["x"][-1], run["shooter"]["y"][-1]))
+    assert f"harmed so far: {run['counts']['harmed']} of {run['counts']['harmed']}" in end["status"]
+
+    first_harm = min(run["harms"]["t"])
+    slider.send_keys(Keys.HOME)
+    for _ in range(int(round(first_harm / 0.1))):  # step to the first harm, 0.1 s a key
+        slider.send_keys(Keys.ARROW_RIGHT)
+    at = _state(chromium)
+    assert at["time"] == pytest.approx(first_harm, abs=0.051)
+    assert at["harms"] >= 1
+    assert at["harms"] == sum(t <= at["time"] + 1e-9 for t in run["harms"]["t"])
+
+    slider.send_keys(Keys.HOME)
+    play = chromium.find_element(By.ID, "replay-play")
+    play.click()
+    time.sleep(0.8)
+    play.click()
+    paused = _state(chromium)
+    assert play.text == "Play" and paused["time"] > 0.5  # 5x speed: about 4 s of incident in 0.8 s
+    time.sleep(0.3)
+    assert _state(chromium)["time"] == paused["time"]  # paused stays put
+
+    Select(chromium.find_element(By.ID, "replay-run")).select_by_index(1)
+    other = scene["runs"][1]
+    slider.send_keys(Keys.END)
+    switched = _state(chromium)
+    assert switched["harms"] == other["counts"]["harmed"]
+    assert switched["time"] == pytest.approx(other["duration"], abs=0.05)
+    assert "occupants' paths were not recorded" in switched["legend"]
+    assert _errors(chromium) == []
+
+
+def test_occupant_frames_are_drawn_by_state(chromium, small_plan, tmp_path):
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    t = np.arange(0, 10.01, 0.5)
+    x = np.column_stack([np.linspace(2, 8, len(t)), np.full(len(t), 14.0)])
+    y = np.column_stack([np.full(len(t), 5.0), np.full(len(t), 7.0)])
+    states = ["walking", "frozen", "harmed", "evacuated"]
+    st = np.column_stack([np.where(t < 8, 0, 3), np.where(t < 5, 1, 2)])
+    scene = replay_scene([("v", small_plan, (), [_record(0, 1)])])
+    scene["runs"][0]["occupants"] = occupant_block(t, x, y, st, states)
+    scene["runs"][0]["duration"] = 10.0
+    doc = Doc(title="occupants")
+    doc.replay(scene, "replay")
+    doc.write(tmp_path)
+    chromium.get((tmp_path / "report.html").as_uri())
+    slider = chromium.find_element(By.ID, "replay-slider")
+    s0 = _state(chromium)
+    assert [o["state"] for o in s0["occupants"]] == ["walking", "frozen"] and all(o["shown"] for o in s0["occupants"])
+    assert s0["occupants"][0]["cx"] == pytest.approx(2.0)
+    for _ in range(60):  # 6 s
+        slider.send_keys(Keys.ARROW_RIGHT)
+    s6 = _state(chromium)
+    assert s6["occupants"][0]["cx"] == pytest.approx(2 + 6 * 0.6, abs=1e-6)  # 6 m in 10 s, interpolated
+    assert s6["occupants"][1]["state"] == "harmed" and s6["occupants"][1]["fill"] != s0["occupants"][1]["fill"]
+    slider.send_keys(Keys.END)
+    s10 = _state(chromium)
+    assert not s10["occupants"][0]["shown"] and s10["occupants"][0]["state"] == "evacuated"
+    assert all(f"occupant: {s}" in s10["legend"] for s in states)
+    assert "not recorded" not in s10["legend"]
+    assert _errors(chromium) == []
+
+
+def test_the_page_fetches_nothing(chromium, small_plan, tmp_path):
+    """The report's policy forbids any fetch: an image from elsewhere is refused and logged as an error."""
+    doc = Doc(title="policy")
+    doc.replay(replay_scene([("v", small_plan, (), [_record(0, 1)])]), "replay")
+    doc.write(tmp_path)
+    page = (tmp_path / "report.html").read_text()
+    assert re.search(r"Content-Security-Policy' content=\"default-src 'none'", page)
+    (tmp_path / "probe.html").write_text(page.replace("</main>", "<img src='probe.png'></main>"))
+    (tmp_path / "probe.png").write_bytes(b"")
+    chromium.get((tmp_path / "probe.html").as_uri())
+    time.sleep(0.2)
+    assert any("Content Security Policy" in e for e in _errors(chromium))
