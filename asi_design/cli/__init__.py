@@ -41,6 +41,7 @@ COMMANDS: tuple[str, ...] = (
     "convert",
     "generate",
     "train",
+    "export_model",
     "power",
     "plugins",
 )

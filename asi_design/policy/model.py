@@ -13,6 +13,10 @@ A model is three files side by side, written together by :func:`save_model`:
 - ``NAME.pt``: a ``torch.save`` of the same tensors, for training, resuming and interop with
   stable-baselines3; :mod:`asi_design.policy.torch_model` reads it with
   ``torch.load(weights_only=True)``, so a file carrying a pickle payload is refused there too.
+- ``NAME.policy.npz`` (models trained from version 0.1 with issue 17 on): the whole SB3 policy,
+  actor and critic, by its state-dict names, plain float32 arrays; ``asi-design export-model``
+  (:mod:`asi_design.policy.export`) turns it into an SB3 zip that goes on training. A model
+  without it (the shipped one) exports with a freshly initialised critic.
 
 The shipped model lives in ``asi_design/models/``.
 """
@@ -43,6 +47,7 @@ __all__ = [
     "read_metadata",
     "actor_state_from_sb3",
     "shipped_model_path",
+    "policy_state_path",
     "MODEL_FORMAT",
 ]
 
@@ -154,11 +159,15 @@ def _numpy(value: Any) -> np.ndarray:
 
 
 def save_model(path: str | Path, *, policy_state: Mapping[str, Any], obs_mean: np.ndarray,
-               obs_var: np.ndarray, meta: dict[str, Any], clip_obs: float = 10.0, epsilon: float = 1e-8) -> Path:
+               obs_var: np.ndarray, meta: dict[str, Any], clip_obs: float = 10.0, epsilon: float = 1e-8,
+               full_policy: Mapping[str, Any] | None = None, obs_count: float | None = None) -> Path:
     """Write ``path`` (``.pt``) and its ``.npz`` and ``.json`` siblings; returns the ``.pt`` path.
 
     Args:
         policy_state: the actor's tensors (or arrays) by layer name, as :func:`actor_state_from_sb3` gives them.
+        full_policy: the whole SB3 policy state dict (actor and critic), written as
+            ``NAME.policy.npz`` (:func:`policy_state_path`) so the model exports completely.
+        obs_count: the observations the normaliser's statistics stand for (VecNormalize's count).
     """
     import torch  # the .pt is torch's own format; only training, where torch is loaded anyway, saves models
 
@@ -171,6 +180,12 @@ def save_model(path: str | Path, *, policy_state: Mapping[str, Any], obs_mean: n
         "clip_obs": float(clip_obs),
         "epsilon": float(epsilon),
     })
+    if obs_count is not None:
+        meta["obs_count"] = float(obs_count)
+    if full_policy is not None:
+        meta["sb3_policy"] = {"file": policy_state_path(pt).name, "algorithm": "PPO", "policy": "MlpPolicy",
+                              "tensors": sorted(full_policy)}
+        save_arrays(policy_state_path(pt), {k: _numpy(v) for k, v in full_policy.items()}, suffix=".policy.npz")
     arrays = {k: _numpy(v) for k, v in policy_state.items()}
     # The normaliser as the shooter reads it: float32 of the JSON's values, so the two files agree exactly.
     arrays.update({k: np.asarray(meta[k], np.float32) for k in _NORMALISER})
@@ -184,9 +199,9 @@ def save_model(path: str | Path, *, policy_state: Mapping[str, Any], obs_mean: n
     return pt
 
 
-def save_arrays(path: str | Path, arrays: Mapping[str, np.ndarray]) -> Path:
+def save_arrays(path: str | Path, arrays: Mapping[str, np.ndarray], *, suffix: str = ".npz") -> Path:
     """Write a model's ``.npz`` (plain float32 arrays, no pickles) atomically; returns its path."""
-    npz = Path(path).with_suffix(".npz")
+    npz = Path(path) if str(path).endswith(suffix) else Path(path).with_suffix(suffix)
     with atomic_output(npz) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, **{k: np.asarray(v, np.float32) for k, v in arrays.items()})
     return npz
@@ -195,6 +210,12 @@ def save_arrays(path: str | Path, arrays: Mapping[str, np.ndarray]) -> Path:
 def shipped_model_path() -> Path:
     """The model that ships with the package (``asi_design/models/shooter.pt``)."""
     return Path(str(resources.files("asi_design") / "models" / f"{_SHIPPED}.pt"))
+
+
+def policy_state_path(path: str | Path | None = None) -> Path:
+    """Where a model keeps its full SB3 policy: ``NAME.policy.npz`` beside ``NAME.npz``."""
+    npz, _, _ = model_paths(path)
+    return npz.with_name(npz.stem + ".policy.npz")
 
 
 def model_paths(path: str | Path | None = None) -> tuple[Path, Path, Path]:

@@ -236,7 +236,7 @@ def _load_checkpoint(model, path: Path) -> int:
 
 def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: bool = True,
           command: str = "", worlds=None) -> Path:
-    """Train, write ``out/shooter.pt`` + ``shooter.json``, ``progress.csv`` and a learning-curve plot.
+    """Train, write ``out/shooter.pt`` + ``.npz`` + ``.json`` + ``.policy.npz``, ``progress.csv`` and a learning curve.
 
     Returns the model path. With ``resume``, continues from the newest checkpoint in ``out``.
     """
@@ -269,9 +269,11 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     meta = _policy_meta(cfg, sim_cfg, steps, command)
     meta["train_wall_s"] = round(wall, 1)
     meta["train_steps_per_s"] = round((steps - start) / wall, 1) if wall > 0 and steps > start else None
-    path = save_model(out / "shooter.pt", policy_state=actor_state_from_sb3(model.policy.state_dict(), list(cfg.hidden)),
+    full = model.policy.state_dict()  # actor and critic: the model exports to SB3 completely (export-model)
+    path = save_model(out / "shooter.pt", policy_state=actor_state_from_sb3(full, list(cfg.hidden)),
                       obs_mean=venv.obs_rms.mean, obs_var=venv.obs_rms.var, meta=meta,
-                      clip_obs=float(venv.clip_obs), epsilon=float(venv.epsilon))
+                      clip_obs=float(venv.clip_obs), epsilon=float(venv.epsilon), full_policy=full,
+                      obs_count=float(venv.obs_rms.count))
     _plot_curve(out)
     return path
 

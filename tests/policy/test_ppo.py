@@ -260,3 +260,30 @@ def test_evaluating_with_the_ppo_shooter_never_imports_torch(small_yaml, tmp_pat
     assert out.stdout.strip().splitlines()[-1] == "rc 0 False False"
     runs = json.loads((tmp_path / "rep" / "results.json").read_text())["variants"][0]
     assert runs["shooter"] == "ppo" and runs["metrics"]["evacuation_rate"]["n"] == 4
+
+
+def test_training_keeps_the_whole_policy_and_exports_it_with_its_critic(trained, tmp_path):
+    from stable_baselines3 import PPO
+
+    from asi_design.policy.export import export_model, load_policy_state
+
+    full = load_policy_state(trained)
+    meta = json.loads((trained / "shooter.json").read_text())
+    assert meta["sb3_policy"]["file"] == "shooter.policy.npz" and sorted(full) == meta["sb3_policy"]["tensors"]
+    assert {"value_net.weight", "mlp_extractor.value_net.0.weight", "action_net.weight"} <= set(full)
+    actor = load_model(trained).arrays()
+    assert np.array_equal(full["action_net.weight"], actor["4.weight"])  # the actor file is the policy's actor
+    assert meta["obs_count"] > 20_000
+    done = export_model(trained, tmp_path, seed=9)
+    assert done.critic == "trained"
+    state = PPO.load(done.zip, device="cpu").policy.state_dict()
+    for k, v in full.items():
+        assert np.array_equal(state[k].numpy(), v), k
+    # a policy file of another model is refused, naming it
+    bad = dict(full, **{"action_net.bias": full["action_net.bias"] + 1})
+    np.savez(trained / "shooter.policy.npz", **bad)
+    try:
+        with pytest.raises(ModelError, match="differs from the model's actor"):
+            export_model(trained, tmp_path / "bad")
+    finally:
+        np.savez(trained / "shooter.policy.npz", **full)
