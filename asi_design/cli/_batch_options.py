@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
-from asi_design.cli._common import add_cell_argument, emit_json
+from asi_design.cli._common import add_cell_argument, add_jobs_argument, emit_json
 from asi_design.cli._gate import add_force_argument
 from asi_design.core.defaults import BLOCK, MAX_RUNS, PRECISION_MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import ConfigError
@@ -73,7 +73,7 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
         add_cell_argument(g)
     e = p.add_argument_group("execution")
     e.add_argument("--out", metavar="DIR", help="report folder (holds runs.sqlite; rerun to resume)")
-    e.add_argument("--jobs", type=int, default=None, metavar="N", help="local worker processes (default: all cores)")
+    add_jobs_argument(e, "local worker processes (default: all cores); changes no number")
     e.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the blocks on this Dask scheduler instead")
     e.add_argument("--block", type=_positive, default=None, metavar="N",
                    help=f"runs per task (default {BLOCK}); does not change any number")

@@ -5,14 +5,17 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 from asi_design.core.canonical import plain
 from asi_design.core.defaults import CELL, CELL_RANGE, cell_problem
+from asi_design.core.errors import ConfigError
 from asi_design.io.registry import load_plan
 from asi_design.plan.floorplan import FloorPlan
 
-__all__ = ["add_plan_arguments", "add_cell_argument", "cell_size", "emit_json", "load_from_args", "plan_options"]
+__all__ = ["add_plan_arguments", "add_cell_argument", "add_jobs_argument", "cell_size", "emit_json", "load_from_args",
+           "output_file", "plan_options"]
 
 
 def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = None) -> None:
@@ -63,6 +66,36 @@ def add_cell_argument(group) -> None:
     lo, hi = CELL_RANGE
     group.add_argument("--cell", type=cell_size, default=CELL, metavar="M",
                        help=f"grid cell size in metres, {lo:g}-{hi:g} (default {CELL:g})")
+
+
+def add_jobs_argument(group, what: str = "local worker processes (default: all cores)") -> None:
+    """``--jobs N``: how much runs at once; every command whose work runs in parallel takes it."""
+    group.add_argument("--jobs", type=_jobs, default=None, metavar="N", help=what)
+
+
+def _jobs(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {n}")
+    return n
+
+
+def output_file(out: str, stem: str, suffix: str | None, *, option: str) -> Path:
+    """``--out``: a file (its suffix picks the format), or a folder (made if missing) for ``stem + suffix``.
+
+    A path that is an existing folder, ends in a slash or has no suffix is a folder; a folder
+    needs ``suffix`` (from the command's format ``option``), else a :class:`ConfigError` says so.
+    """
+    p = Path(out)
+    if p.is_dir() or out.endswith(("/", "\\")) or not p.suffix:
+        if suffix is None:
+            raise ConfigError(f"--out {out} is a folder: name the format with {option}, or give a file name")
+        p.mkdir(parents=True, exist_ok=True)
+        return p / f"{stem}{suffix}"
+    return p
 
 
 def emit_json(args: argparse.Namespace, obj: Any) -> None:

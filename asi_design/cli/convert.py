@@ -6,8 +6,8 @@ import argparse
 import os
 from pathlib import Path
 
-from asi_design.cli._common import add_plan_arguments, emit_json, load_from_args
-from asi_design.core.errors import PlanError, PlanFormatError
+from asi_design.cli._common import add_plan_arguments, emit_json, load_from_args, output_file
+from asi_design.core.errors import ConfigError, PlanError, PlanFormatError
 from asi_design.io.registry import save_plan
 
 __all__ = ["register", "run"]
@@ -18,7 +18,9 @@ def register(subparsers) -> None:
                               description="Read a plan and write it in the format the output suffix names "
                                           "(.yaml/.yml, .usda/.usd/.usdc). The output appears only when complete.")
     add_plan_arguments(p)
-    p.add_argument("output", help="file to write; its suffix picks the format")
+    p.add_argument("output", nargs="?", help="file to write; its suffix picks the format (or --out)")
+    p.add_argument("--out", metavar="FILE|DIR", help="file to write, or a folder for <plan>.<--to>")
+    p.add_argument("--to", choices=("yaml", "usda", "usdc", "usd"), help="format when --out is a folder")
     p.set_defaults(func=run)
 
 
@@ -32,7 +34,12 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    src, dst = Path(args.path), Path(args.output)
+    if args.output and args.out:
+        raise ConfigError(f"two outputs: {args.output} and --out {args.out}; give one")
+    if not (args.output or args.out):
+        raise ConfigError("convert needs an output: asi-design convert PLAN OUT.usda (or --out)")
+    src = Path(args.path)
+    dst = output_file(args.output or args.out, src.stem, f".{args.to}" if args.to else None, option="--to")
     if _same_file(src, dst):
         raise PlanFormatError("output is the input file; refusing to overwrite it", path=str(dst))
     plan = load_from_args(args)

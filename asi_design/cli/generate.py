@@ -5,9 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from asi_design.cli._common import emit_json
+from joblib import Parallel, delayed
+
+from asi_design.cli._common import add_jobs_argument, emit_json
 from asi_design.core.errors import AsiDesignError
 from asi_design.io.registry import save_plan
+from asi_design.runs.execute import default_jobs
 from asi_design.world.generate import generate_plan
 
 __all__ = ["register"]
@@ -19,9 +22,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the first plan (default 0)")
     p.add_argument("--count", type=int, default=1, help="number of plans (seeds seed..seed+count-1)")
     p.add_argument("--shape", help="force a footprint shape: rect, L, T, U, courtyard")
-    p.add_argument("-o", "--out", required=True,
+    p.add_argument("--out", "-o", required=True, metavar="FILE|DIR",
                    help="output file (.yaml/.usda/...) or, with --count > 1, a folder")
+    add_jobs_argument(p, "worker processes (default: all cores from 20 plans on, else 1); the files are the same")
     p.set_defaults(func=_run)
+
+
+def _one(seed: int, shape: str | None, target: Path) -> dict:
+    plan = generate_plan(seed, shape=shape)
+    save_plan(plan, target)
+    return {"path": target, "name": plan.name, "area_m2": round(plan.area, 1), "exits": len(plan.exit_ids),
+            "hiding_places": len(plan.hiding_places), "occupants": plan.occupant_count}
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -33,15 +44,18 @@ def _run(args: argparse.Namespace) -> int:
     else:
         out.mkdir(parents=True, exist_ok=True)
         targets = [out / f"office-{args.seed + i:05d}.yaml" for i in range(args.count)]
+    jobs = min(args.jobs or (default_jobs() if len(targets) >= 20 else 1), len(targets))
+    work = [(args.seed + i, args.shape, t) for i, t in enumerate(targets)]
+    if jobs > 1:  # each plan is a pure function of its seed: any order, any process, the same files
+        done = Parallel(n_jobs=jobs, backend="loky", return_as="generator")(delayed(_one)(*w) for w in work)
+    else:
+        done = (_one(*w) for w in work)
     made = []
-    for i, target in enumerate(targets):
-        plan = generate_plan(args.seed + i, shape=args.shape)
-        save_plan(plan, target)
-        made.append({"path": target, "name": plan.name, "area_m2": round(plan.area, 1), "exits": len(plan.exit_ids),
-                     "hiding_places": len(plan.hiding_places), "occupants": plan.occupant_count})
+    for info in done:
+        made.append(info)
         if not (args.json or args.quiet):
-            print(f"{target}: {plan.name}, {plan.area:.0f} m2, {len(plan.exit_ids)} exits + entrance, "
-                  f"{len(plan.hiding_places)} hiding places, {plan.occupant_count} occupants")
+            print(f"{info['path']}: {info['name']}, {info['area_m2']:.0f} m2, {info['exits']} exits + entrance, "
+                  f"{info['hiding_places']} hiding places, {info['occupants']} occupants")
     if args.json:
         emit_json(args, {"ok": True, "plans": made})
     return 0

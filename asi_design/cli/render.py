@@ -1,10 +1,11 @@
-"""``asi-design render PATH -o plan.png``: draw a floor plan as PNG, SVG or PDF."""
+"""``asi-design render PATH --out plan.png``: draw a floor plan as PNG, SVG or PDF (``--out DIR`` names it after the plan)."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-from asi_design.cli._common import add_cell_argument, add_plan_arguments, emit_json, load_from_args
+from asi_design.cli._common import add_cell_argument, add_plan_arguments, emit_json, load_from_args, output_file
 from asi_design.drawing.grid_view import grid_overlay
 from asi_design.drawing.render import check_image_path, render_plan
 from asi_design.elements.apply import apply_elements
@@ -20,8 +21,11 @@ def register(subparsers) -> None:
                     "(wing walls, glazed partitions, lockable doors, ...) and the shooter spawn, with scale bar, "
                     "north arrow and legend. The image appears only when complete.")
     add_plan_arguments(p)
-    p.add_argument("-o", "--output", required=True, metavar="IMAGE",
-                   help="image to write; the suffix picks the format (.png, .svg, .pdf)")
+    p.add_argument("--out", "-o", "--output", dest="out", required=True, metavar="IMAGE|DIR",
+                   help="image to write, its suffix picks the format (.png, .svg, .pdf); or a folder, to write "
+                        "<plan>.<--format> there (-o and --output are the same)")
+    p.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                   help="image format when --out is a folder (default png)")
     p.add_argument("--dpi", type=int, default=150, help="pixels per inch for PNG (default 150)")
     p.add_argument("--title", help="title (default: the plan's name)")
     g = p.add_argument_group("simulation grid")
@@ -45,7 +49,8 @@ def _overlays(args: argparse.Namespace, plan) -> list:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = check_image_path(args.output)  # before loading: a typo in -o should not cost a parse
+    out = check_image_path(output_file(args.out, Path(args.path).stem, f".{args.format}", option="--format"))
+    # checked before loading: a typo in --out should not cost a parse
 
     plan = apply_elements(load_from_args(args))  # draw the design elements the plan file lists
     render_plan(plan, out, title=args.title, dpi=args.dpi, overlays=_overlays(args, plan))

@@ -12,8 +12,10 @@ import argparse
 import math
 import time
 
+import numba
+
 from asi_design.analysis.intervals import bounded_summary
-from asi_design.cli._common import add_cell_argument, add_plan_arguments, emit_json
+from asi_design.cli._common import add_cell_argument, add_jobs_argument, add_plan_arguments, emit_json
 from asi_design.cli._gate import add_force_argument, load_checked
 from asi_design.core.defaults import RUNS, SEED
 from asi_design.core.errors import SimulationError
@@ -43,6 +45,7 @@ def register(subparsers) -> None:
     p.add_argument("--blocked", action="append", default=[], metavar="IDS",
                    help="exit ids to block, comma-separated or repeated")
     p.add_argument("--envs", type=int, help="batch width (default min(runs, 320)); does not change results")
+    add_jobs_argument(p, "threads the simulator steps the episodes on (default: all cores); changes no number")
     add_force_argument(p)
     p.set_defaults(func=run)
 
@@ -57,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
     config = config.replace(occupants=int(args.occupants if args.occupants is not None else plan.occupant_count))
     blocked = [b.strip() for arg in args.blocked for b in arg.split(",") if b.strip()]
     world = build_world(plan, cell=args.cell, blocked_exits=blocked)
+    if args.jobs:
+        numba.set_num_threads(min(args.jobs, numba.config.NUMBA_NUM_THREADS))
     t0 = time.perf_counter()
     records = run_episodes(world, shooter, n_runs=args.runs, seed=args.seed, config=config, n_envs=args.envs)
     elapsed = time.perf_counter() - t0

@@ -7,7 +7,9 @@ import shlex
 import sys
 from pathlib import Path
 
-from asi_design.cli._common import emit_json
+import numba
+
+from asi_design.cli._common import add_jobs_argument, emit_json
 from asi_design.core.errors import AsiDesignError
 from asi_design.io.registry import load_plan
 from asi_design.policy.config import TrainConfig
@@ -23,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "procedurally generated offices. Writes OUT/shooter.pt + shooter.json, "
                                    "progress.csv, learning_curve.png and checkpoints.")
     p.add_argument("--steps", type=int, default=d.steps, help=f"environment steps (default {d.steps:,})")
-    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (model, progress, curve, checkpoints)")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--layouts", type=int, default=d.layouts, help=f"generated training layouts (default {d.layouts})")
     p.add_argument("--layout-seed", type=int, default=d.layout_seed, help="seed of the first training layout")
@@ -34,6 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "shooter, as the study trained on its own building")
     p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
     p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
+    add_jobs_argument(p, f"threads for the simulator and torch (default {d.torch_threads}); recorded in the model, "
+                         "as torch's sums may differ by thread count")
     p.set_defaults(func=_run)
 
 
@@ -45,7 +49,10 @@ def _run(args: argparse.Namespace) -> int:
     batch = min(2048, args.n_envs * 64)
     cfg = TrainConfig(steps=args.steps, seed=args.seed, layouts=args.layouts, layout_seed=args.layout_seed,
                       n_envs=args.n_envs, batch_size=batch, preset=args.preset,
-                      checkpoint_every=args.checkpoint_every)
+                      checkpoint_every=args.checkpoint_every,
+                      **({"torch_threads": args.jobs} if args.jobs else {}))
+    if args.jobs:  # the simulator's threads; torch's are the config's torch_threads
+        numba.set_num_threads(min(args.jobs, numba.config.NUMBA_NUM_THREADS))
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise AsiDesignError(f"{out}: exists and is not a folder")

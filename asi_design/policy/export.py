@@ -26,6 +26,7 @@ more :class:`Exporter` in :data:`EXPORTERS`; this version ships ``ppo`` only.
 from __future__ import annotations
 
 import json
+import warnings
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -165,7 +166,9 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
         raise ModelError(f"{out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
     env = DummyVecEnv([lambda: _Spaces(model.obs_dim)])
-    algo = exporter.build(model, env, seed)
+    with warnings.catch_warnings():  # SB3 warns that one env's rollout is smaller than the batch: none is collected here
+        warnings.simplefilter("ignore", UserWarning)
+        algo = exporter.build(model, env, seed)
     state = algo.policy.state_dict()
     keys = exporter.actor_keys(len(_hidden(model)))
     actor = model.arrays()

@@ -22,8 +22,23 @@ MINIMAL = {
     "evaluate": ["p.yaml"], "compare": ["a.yaml", "b.yaml"], "batch": ["b.yaml"], "study": ["exits", "p.yaml"],
     "simulate": ["p.yaml"], "validate": ["p.yaml"], "render": ["p.yaml", "-o", "x.png"],
     "convert": ["a.yaml", "b.yaml"], "generate": ["-o", "x.yaml"], "train": ["--out", "d"],
-    "power": ["-k", "2", "-n", "3"], "plugins": ["list"],
+    "power": ["-k", "2", "-n", "3"], "plugins": ["list"], "export_model": ["d"],
 }
+#: commands that write files (all take --out DIR) and those whose work runs in parallel (--jobs N)
+WRITES = ("evaluate", "compare", "batch", "study", "render", "convert", "generate", "train", "export_model")
+PARALLEL = ("evaluate", "compare", "batch", "study", "simulate", "generate", "train")
+
+
+def _name(module: str) -> str:
+    return module.replace("_", "-")  # export_model is `asi-design export-model`
+
+
+def _sub(parser, command: str):
+    action = next(a for a in parser._actions if a.dest == "command")  # noqa: SLF001
+    sub = action.choices[_name(command)]
+    if command == "study":
+        sub = next(a for a in sub._actions if a.dest == "study").choices["exits"]  # noqa: SLF001
+    return sub
 FLAGS = {flag.lstrip("-"): flag for flag in GLOBAL_FLAGS}
 
 
@@ -36,11 +51,44 @@ def test_every_command_has_a_minimal_invocation_here():
 def test_flags_parse_before_or_after_every_command(command, where):
     parser = build_parser()
     flags = list(GLOBAL_FLAGS)
-    argv = {"before": flags + [command, *MINIMAL[command]], "after": [command, *MINIMAL[command], *flags],
-            "none": [command, *MINIMAL[command]]}[where]
+    name = _name(command)
+    argv = {"before": flags + [name, *MINIMAL[command]], "after": [name, *MINIMAL[command], *flags],
+            "none": [name, *MINIMAL[command]]}[where]
     args = parser.parse_args(argv)
     for dest in FLAGS:
         assert getattr(args, dest) is (where != "none"), (command, where, dest)
+
+
+def test_one_vocabulary_out_and_jobs():
+    parser = build_parser()
+    for command in COMMANDS:
+        opts = _sub(parser, command)._option_string_actions  # noqa: SLF001
+        assert ("--out" in opts) == (command in WRITES or command == "study"), command
+        assert ("--jobs" in opts) == (command in PARALLEL), command
+        if "--out" in opts:
+            assert opts["--out"].metavar and "DIR" in opts["--out"].metavar, command
+    # the old spellings still work
+    assert parser.parse_args(["render", "p.yaml", "--output", "x.png"]).out == "x.png"
+    assert parser.parse_args(["render", "p.yaml", "-o", "x.png"]).out == "x.png"
+    assert parser.parse_args(["generate", "-o", "x.yaml"]).out == "x.yaml"
+    assert parser.parse_args(["convert", "a.yaml", "b.usda"]).output == "b.usda"
+
+
+def test_out_dir_names_the_file_after_the_plan(run_cli, small_yaml, tmp_path):
+    res = run_cli("render", small_yaml, "--out", tmp_path / "img", "--format", "svg", "--json")
+    assert res.code == 0 and json.loads(res.out)["output"] == str(tmp_path / "img" / "small.svg")
+    assert (tmp_path / "img" / "small.svg").read_text().lstrip().startswith("<?xml")
+    res = run_cli("convert", small_yaml, "--out", tmp_path / "conv", "--to", "usda", "--json")
+    assert res.code == 0 and json.loads(res.out)["output"] == str(tmp_path / "conv" / "small.usda")
+    res = run_cli("convert", small_yaml, "--out", tmp_path / "conv2")
+    assert res.code == 2 and res.err_lines == [f"asi-design: error: --out {tmp_path / 'conv2'} is a folder: name "
+                                               "the format with --to, or give a file name"]
+    res = run_cli("generate", "--count", 2, "--out", tmp_path / "gen", "--jobs", 2, "--json")
+    assert res.code == 0 and [p["path"] for p in json.loads(res.out)["plans"]] == [
+        str(tmp_path / "gen" / "office-00000.yaml"), str(tmp_path / "gen" / "office-00001.yaml")]
+    serial = run_cli("generate", "--count", 2, "--out", tmp_path / "gen1", "--jobs", 1, "--quiet")
+    assert serial.code == 0
+    assert (tmp_path / "gen" / "office-00001.yaml").read_text() == (tmp_path / "gen1" / "office-00001.yaml").read_text()
 
 
 def test_one_flag_before_and_another_after_both_hold():
