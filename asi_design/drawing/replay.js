@@ -77,7 +77,7 @@
 
   var run = null, marks = [], dots = [], playing = false, last = null;
 
-  function buildRun(index) {
+  function buildRun(index, t) {  // t: the time to show (kept within the run's length)
     run = data.runs[index];
     drawPlan(data.plans[run.variant]);
     [layers.harms, layers.occupants].forEach(function (g) { while (g.firstChild) { g.removeChild(g.firstChild); } });
@@ -98,7 +98,7 @@
     }
     drawLegend(occ);
     slider.max = run.duration.toFixed(1);
-    slider.value = Math.min(parseFloat(slider.value) || 0, run.duration);
+    slider.value = Math.min(t || 0, run.duration);
     update();
   }
 
@@ -204,7 +204,9 @@
     o.textContent = r.label;
     runSelect.appendChild(o);
   });
-  runSelect.addEventListener("change", function () { buildRun(parseInt(runSelect.value, 10)); });
+  runSelect.addEventListener("change", function () {
+    buildRun(parseInt(runSelect.value, 10), parseFloat(slider.value));
+  });
   slider.addEventListener("input", update);
   play.addEventListener("click", function () { setPlaying(!playing); });
 
@@ -218,7 +220,6 @@
     });
   }
   runSelect.value = String(start);
-  slider.value = t0;
-  buildRun(start);
+  buildRun(start, t0);
   root.setAttribute("data-ready", "1");
 }());

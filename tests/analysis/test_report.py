@@ -60,7 +60,10 @@ def test_evaluate_report_files_and_embedded_figures(evaluated):
     pngs = _embedded_pngs(html)
     assert len(pngs) == 4 and all(p.startswith(PNG) and len(p) > 5000 for p in pngs)
     assert set(pngs) == {(out / "figures" / f).read_bytes() for f in figs}  # the same images, embedded
-    assert "<script" not in html and "http" not in html  # nothing to fetch: self-contained
+    # nothing to fetch: self-contained (the replay's script and scene are inline; the policy forbids the rest)
+    assert not re.search(r"<script[^>]*\bsrc=|<link\b|url\(", html)
+    assert set(re.findall(r"https?://[^\s'\"<>]*", html)) == {"http://www.w3.org/2000/svg"}  # a namespace, not a fetch
+    assert "default-src 'none'" in html and html.count("id='asi-replay-data'") == 1
     md = (out / "report.md").read_text()
     for ref in re.findall(r"\]\((figures/[^)]+)\)", md):
         assert (out / ref).exists()

@@ -166,6 +166,8 @@ def test_occupant_frames_are_drawn_by_state(chromium, small_plan, tmp_path):
     doc = Doc(title="occupants")
     doc.replay(scene, "replay")
     doc.write(tmp_path)
+    chromium.get((tmp_path / "report.html").as_uri() + "#replay:run=0,t=6")  # a link to a moment
+    assert _state(chromium)["time"] == 6 and _state(chromium)["occupants"][1]["state"] == "harmed"
     chromium.get((tmp_path / "report.html").as_uri())
     slider = chromium.find_element(By.ID, "replay-slider")
     s0 = _state(chromium)
