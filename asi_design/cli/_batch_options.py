@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
-from asi_design.cli._common import add_cell_argument, add_jobs_argument, emit_json
+from asi_design.cli._common import add_cell_argument, add_jobs_argument, emit_json, positive_int
 from asi_design.cli._gate import add_force_argument
 from asi_design.core.defaults import BLOCK, MAX_RUNS, PRECISION_MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import ConfigError
@@ -83,12 +83,7 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
 
 
 def _positive(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {n}")
+    n = positive_int(text)
     if n > MAX_RUNS:
         raise argparse.ArgumentTypeError(f"expected at most {MAX_RUNS:,}, got {n:,}")
     return n

@@ -15,7 +15,7 @@ from asi_design.io.registry import load_plan
 from asi_design.plan.floorplan import FloorPlan
 
 __all__ = ["add_plan_arguments", "add_cell_argument", "add_jobs_argument", "cell_size", "emit_json", "load_from_args",
-           "output_file", "plan_options"]
+           "output_file", "plan_options", "positive_int"]
 
 
 def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = None) -> None:
@@ -70,10 +70,11 @@ def add_cell_argument(group) -> None:
 
 def add_jobs_argument(group, what: str = "local worker processes (default: all cores)") -> None:
     """``--jobs N``: how much runs at once; every command whose work runs in parallel takes it."""
-    group.add_argument("--jobs", type=_jobs, default=None, metavar="N", help=what)
+    group.add_argument("--jobs", type=positive_int, default=None, metavar="N", help=what)
 
 
-def _jobs(text: str) -> int:
+def positive_int(text: str) -> int:
+    """A whole number >= 1, as argparse wants it (``--jobs``, ``--runs``)."""
     try:
         n = int(text)
     except ValueError:

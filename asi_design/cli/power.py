@@ -11,19 +11,9 @@ from __future__ import annotations
 import argparse
 
 from asi_design.analysis.stats import anova_power, effect_from_eta, sensitivity_f
-from asi_design.cli._common import emit_json
+from asi_design.cli._common import emit_json, positive_int
 
 __all__ = ["register"]
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
 
 
 def _probability(text: str) -> float:
@@ -52,9 +42,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Sensitivity analysis of a one-way ANOVA over K design variants with N runs each "
                     "(noncentral F, as G*Power computes it). The study's 22 x 100 gives f = 0.099.",
     )
-    p.add_argument("--groups", "-k", type=_positive_int, required=True, metavar="K",
+    p.add_argument("--groups", "-k", type=positive_int, required=True, metavar="K",
                    help="number of variants compared")
-    p.add_argument("--runs", "-n", type=_positive_int, required=True, metavar="N",
+    p.add_argument("--runs", "-n", type=positive_int, required=True, metavar="N",
                    help="runs per variant (total N x K)")
     p.add_argument("--alpha", type=_probability, default=0.05, help="significance level (default 0.05)")
     p.add_argument("--power", type=_probability, default=0.8, help="required power (default 0.8)")

@@ -246,22 +246,15 @@ def _write(stage: Usd.Stage, base: _Base, plan: FloorPlan, data: Mapping[str, An
         _attr(mesh.GetPrim(), "asi:results:bin_m", _T.Double, b)
         _attr(mesh.GetPrim(), "asi:results:unit", _T.String, str(hm["unit"]))
 
-    for eid, e in data["exits"].items():
-        prim = base.exit_prims.get(eid)
-        if prim is None:
-            prim = UsdGeom.Scope.Define(stage, f"{root_path}/Results/Exits/{Tf.MakeValidIdentifier(eid)}").GetPrim()
-            _attr(prim, "asi:id", _T.String, eid)
-        else:
-            prim = stage.OverridePrim(prim.GetPath())
-        _exit_attrs(prim, e)
-    for hid, h in data["hiding_places"].items():
-        prim = base.hiding_prims.get(hid)
-        if prim is None:
-            prim = UsdGeom.Scope.Define(stage, f"{root_path}/Results/HidingPlaces/{Tf.MakeValidIdentifier(hid)}").GetPrim()
-            _attr(prim, "asi:id", _T.String, hid)
-        else:
-            prim = stage.OverridePrim(prim.GetPath())
-        _hiding_attrs(prim, h)
+    for group, found, write in (("Exits", base.exit_prims, _exit_attrs), ("HidingPlaces", base.hiding_prims, _hiding_attrs)):
+        for ident, values in data["exits" if group == "Exits" else "hiding_places"].items():
+            prim = found.get(ident)
+            if prim is None:  # no prim of the stage is this one: a prim of its own under Results
+                prim = UsdGeom.Scope.Define(stage, f"{root_path}/Results/{group}/{Tf.MakeValidIdentifier(ident)}").GetPrim()
+                _attr(prim, "asi:id", _T.String, ident)
+            else:
+                prim = stage.OverridePrim(prim.GetPath())
+            write(prim, values)
 
 
 def write_results_layer(path: str | Path, plan: FloorPlan, data: Mapping[str, Any]) -> Path:
