@@ -119,7 +119,7 @@ def test_door_swings_open_into_rooms(office):
         assert tips and all(t > 53 for t in tips), x
 
 
-@pytest.mark.parametrize("name", ["plan.jpg", "plan", "missing/plan.png"])
+@pytest.mark.parametrize("name", ["plan.jpg", "missing/plan.png"])
 def test_cli_bad_output_is_one_line_exit_2_and_no_file(run_cli, small_yaml, tmp_path, name):
     out = tmp_path / name
     res = run_cli("render", small_yaml, "-o", out)
@@ -128,6 +128,13 @@ def test_cli_bad_output_is_one_line_exit_2_and_no_file(run_cli, small_yaml, tmp_
     assert str(out) in res.err_lines[0] and "Traceback" not in res.err
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["small.yaml"]
+
+
+def test_cli_output_without_a_suffix_is_a_folder(run_cli, small_yaml, tmp_path):
+    """``--out DIR`` (a path without a suffix, as ``-o plan`` now is): the image is named after the plan."""
+    res = run_cli("render", small_yaml, "-o", tmp_path / "plan", "--dpi", "40")
+    assert res.code == 0, res.err
+    assert (tmp_path / "plan" / "small.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_cli_renders_pdf_and_png(run_cli, small_yaml, tmp_path):
