@@ -7,6 +7,8 @@ simulator and change both networks.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 
 import numpy as np
@@ -24,7 +26,12 @@ def exported(tmp_path_factory):
     from asi_design.cli import main
 
     out = tmp_path_factory.mktemp("export")
-    assert main(["export-model", str(out), "--quiet"]) == 0
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["export-model", str(out), "--json"]) == 0
+    told = json.loads(printed.getvalue())
+    assert told == {"ok": True, "zip": str(out / "shooter_ppo.zip"), "vecnormalize": str(out / "vecnormalize.pkl"),
+                    "info": str(out / "export.json"), "policy": "ppo", "critic": "fresh"}
     return out
 
 
