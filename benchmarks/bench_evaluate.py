@@ -10,11 +10,12 @@ numbers it computes are the command's own. Prints one JSON object:
 - ``wall_s``: the subprocess from start to exit, measured here;
 - ``stages_s``: ``startup`` (interpreter and site packages until the command's first line),
   ``imports`` (``asi_design.cli`` and every command's parser), ``plan_reading``
-  (``load_plan``), ``shooter`` (checking and loading the model, in the parent and the
+  (``load_checked``: reading and the design check), ``shooter`` (checking and loading the model, in the parent and the
   worker), ``world`` (raster and navigation fields), ``simulation`` (``run_episodes``: the
   kernel and the policy), ``metrics`` (per-run metrics, plugins included), ``store`` (the rest
-  of the batch: SQLite writes), ``report`` (results.json, runs.csv, Markdown, HTML) of which
-  ``figures`` (drawing the four figures and encoding their PNGs), ``exit`` (the interpreter
+  of the batch: SQLite writes), ``report`` (results.json, runs.csv, Markdown, HTML with the
+  replay, results.usda) of which ``figures`` (drawing the four figures and encoding their PNGs)
+  and ``results_layer`` (writing results.usda), ``exit`` (the interpreter
   shutting down after the command returned) and ``other`` (argument parsing, printing);
 - ``ratio_wall_to_simulation`` against ``target_ratio`` (2.0), and the same against the batch
   time the command prints (``N new runs in X s``: world, shooter, simulation, metrics, store);
@@ -138,7 +139,8 @@ def _child(args: argparse.Namespace) -> int:
     import asi_design.drawing.figures as figures
     import asi_design.runs.execute as runs_execute
 
-    evaluate.load_from_args = _timed("plan_reading", evaluate.load_from_args)
+    evaluate.load_checked = _timed("plan_reading", evaluate.load_checked)  # reading and the design check
+    evaluate.usd_layer = _timed("results_layer", evaluate.usd_layer)
     evaluate.check_shooter = _timed("shooter", evaluate.check_shooter)
     evaluate.execute = _timed("batch", evaluate.execute)
     evaluate.evaluate_report = _timed("report", evaluate.evaluate_report)

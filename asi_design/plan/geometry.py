@@ -8,6 +8,7 @@ results layer and the replay, which both keep each kept vertex's time.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
@@ -85,7 +86,8 @@ def simplify_track(xy: np.ndarray, t: np.ndarray, *, tolerance: float = 0.05, sp
     (scaled by ``speed``, m/s), so a stop is kept as two vertices and linear interpolation
     between kept vertices is within ``tolerance`` metres of the sampled position at every
     sampled time (as long as the path moves at most ``speed``), and within ``tolerance /
-    speed`` seconds of its time. The first and last sample are always kept.
+    speed`` seconds of its time. The first and last sample are always kept. Compiled: a report
+    thins a hundred paths of a jittery learned shooter in milliseconds.
 
     Args:
         xy: ``(n, 2)`` positions in metres; t: ``(n,)`` times in seconds.
@@ -94,25 +96,38 @@ def simplify_track(xy: np.ndarray, t: np.ndarray, *, tolerance: float = 0.05, sp
     n = len(xy)
     if n <= 2:
         return np.arange(n)
-    p = np.column_stack([xy, speed * np.asarray(t, float).reshape(n)])
-    keep = np.zeros(n, bool)
-    keep[0] = keep[-1] = True
-    stack = [(0, n - 1)]
-    while stack:
-        a, b = stack.pop()
+    p = np.ascontiguousarray(np.column_stack([xy, speed * np.asarray(t, float).reshape(n)]))
+    return np.flatnonzero(_rdp(p, float(tolerance)))
+
+
+@numba.njit(cache=True)
+def _rdp(p: np.ndarray, tolerance: float) -> np.ndarray:  # pragma: no cover - compiled
+    n = p.shape[0]
+    keep = np.zeros(n, np.bool_)
+    keep[0] = keep[n - 1] = True
+    stack = np.empty((n, 2), np.int64)
+    stack[0, 0], stack[0, 1] = 0, n - 1
+    top = 1
+    while top > 0:
+        top -= 1
+        a, b = stack[top, 0], stack[top, 1]
         if b - a < 2:
             continue
-        seg = p[b] - p[a]
-        rel = p[a + 1:b] - p[a]
-        ll = float(seg @ seg)
-        if ll > 0:  # distance to the segment (the chord), clamped to its ends
-            s = np.clip(rel @ seg / ll, 0.0, 1.0)
-            d = np.linalg.norm(rel - s[:, None] * seg, axis=1)
-        else:
-            d = np.linalg.norm(rel, axis=1)
-        k = int(np.argmax(d))
-        if d[k] > tolerance:
-            m = a + 1 + k
-            keep[m] = True
-            stack += [(a, m), (m, b)]
-    return np.flatnonzero(keep)
+        s0, s1, s2 = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
+        ll = s0 * s0 + s1 * s1 + s2 * s2
+        best, at = -1.0, -1
+        for i in range(a + 1, b):
+            r0, r1, r2 = p[i, 0] - p[a, 0], p[i, 1] - p[a, 1], p[i, 2] - p[a, 2]
+            f = 0.0
+            if ll > 0.0:  # the distance to the chord, clamped to its ends
+                f = min(1.0, max(0.0, (r0 * s0 + r1 * s1 + r2 * s2) / ll))
+            d0, d1, d2 = r0 - f * s0, r1 - f * s1, r2 - f * s2
+            d = d0 * d0 + d1 * d1 + d2 * d2
+            if d > best:
+                best, at = d, i
+        if best > tolerance * tolerance:
+            keep[at] = True
+            stack[top, 0], stack[top, 1] = a, at
+            stack[top + 1, 0], stack[top + 1, 1] = at, b
+            top += 2
+    return keep
