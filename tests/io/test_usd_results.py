@@ -172,6 +172,11 @@ def test_compare_writes_one_layer_per_variant(run_cli, small_yaml, tmp_path):
     for v in data["variants"]:
         _check_layer(out, out / v["layer"], v, _records(out, v["name"]),
                      {"exits": {"entrance": "/Plan/Exits/entrance"}, "hiding": {"hide-1": "/Plan/HidingPlaces/hide_1"}})
+    # the report's replay: both variants, the same incidents (paired: the same run indices)
+    page = (out / "report.html").read_text()
+    scene = json.loads(page.split("id='asi-replay-data'>")[1].split("</script>")[0])
+    by = {n: [r["run_index"] for r in scene["runs"] if r["variant"] == n] for n in ("small", "walled")}
+    assert by["small"] == by["walled"] and len(by["small"]) == 2 and set(scene["plans"]) == {"small", "walled"}
     # the variant with a design element: its plan.usda has the wing wall built in, read back as the variant simulated
     walled = load_plan(out / "variants/walled/plan.usda")
     assert not walled.elements and [o.kind for o in walled.obstacles] == ["wing_wall"]
