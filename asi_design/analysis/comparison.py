@@ -165,7 +165,8 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
         + note)
     if many:
         replay_section(doc, replay_scene([(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records)
-                                          for vr in runs], runs=2, same_runs=batch.paired))
+                                          for vr in runs], runs=2, same_runs=batch.paired),
+                       same_runs=batch.paired)
     _where(doc, runs, many)
     doc.h("How the incidents ended")
     summaries = {vr.name: summarise(vr) for vr in runs}

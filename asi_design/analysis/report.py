@@ -135,16 +135,27 @@ def ended_by(s: Mapping[str, Any]) -> str:
     return ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in s["end_reasons"].items())
 
 
-def replay_section(doc: Doc, scene: dict) -> None:
+def replay_section(doc: Doc, scene: dict, *, same_runs: bool = False) -> None:
     """"Watch a run": the replay of a few runs (report.html only; report.md says where it is)."""
     doc.h("Watch a run")
-    n = len(scene["runs"])
+    variants = list(scene["plans"])
+    whys = list(dict.fromkeys(r["label"].split("(")[-1].split(":")[0] for r in scene["runs"]))
+    picked = {"typical": "the typical run (harm count nearest the median)", "most harmed": "the run with the most "
+              "harmed", "first": "the first run"}
+    names = [picked.get(w, w) for w in whys]
+    listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+    if len(variants) == 1:
+        which = f"Played back: {listed}."
+    elif same_runs:
+        which = (f"Played back for each of the {len(variants)} variants: the runs picked on the baseline ({listed}), "
+                 "at the same run indices in every variant; a paired comparison gives every variant the same incidents, so the menu "
+                 "switches designs for one incident.")
+    else:
+        which = f"Played back for each of the {len(variants)} variants: {listed} of that variant."
     occupants = any(r["occupants"] for r in scene["runs"])
-    doc.p(f"{n} run{'s' if n != 1 else ''} played back: the typical run (harm count nearest the median), the one "
-          "with the most harmed and the first. Drag the slider or press Play; the line is the shooter's path so far, "
-          "each red dot someone harmed there at that time"
-          + ("; occupants are coloured by their state." if occupants else
-             ". Occupants' own paths are not recorded yet, so they are not drawn."))
+    doc.p(which + " Drag the slider or press Play; the line is the shooter's path so far, each red dot someone "
+          "harmed there at that time" + ("; occupants are coloured by their state." if occupants else
+                                         ". Occupants' own paths are not recorded yet, so they are not drawn."))
     doc.replay(scene, "*An animated replay of these runs (shooter, harms, exits, time slider) is in report.html.*")
 
 
