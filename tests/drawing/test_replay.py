@@ -92,6 +92,12 @@ def _state(driver) -> dict:
                 legend: document.getElementById('replay-legend').textContent};""")
 
 
+def _drag(driver, slider, t: float) -> None:
+    """The slider moved to ``t`` as a drag leaves it: the value set, then the input event the page listens to."""
+    driver.execute_script("arguments[0].value = arguments[1]; arguments[0].dispatchEvent(new Event('input'));",
+                          slider, t)
+
+
 def _scene(driver) -> dict:
     return json.loads(driver.execute_script("return document.getElementById('asi-replay-data').textContent"))
 
@@ -123,11 +129,11 @@ def test_report_replay_plays_in_chromium(chromium, run_cli, small_yaml, tmp_path
     assert f"harmed so far: {run['counts']['harmed']} of {run['counts']['harmed']}" in end["status"]
 
     first_harm = min(run["harms"]["t"])
-    slider.send_keys(Keys.HOME)
-    for _ in range(int(round(first_harm / 0.1))):  # step to the first harm, 0.1 s a key
+    _drag(chromium, slider, max(0.0, round(first_harm - 0.3, 1)))  # near the first harm, then key by key
+    for _ in range(3):  # 0.1 s a key
         slider.send_keys(Keys.ARROW_RIGHT)
     at = _state(chromium)
-    assert at["time"] == pytest.approx(first_harm, abs=0.051)
+    assert at["time"] == pytest.approx(max(0.0, round(first_harm - 0.3, 1)) + 0.3, abs=0.051)
     assert at["harms"] >= 1
     assert at["harms"] == sum(t <= at["time"] + 1e-9 for t in run["harms"]["t"])
 
@@ -173,8 +179,8 @@ def test_occupant_frames_are_drawn_by_state(chromium, small_plan, tmp_path):
     s0 = _state(chromium)
     assert [o["state"] for o in s0["occupants"]] == ["walking", "frozen"] and all(o["shown"] for o in s0["occupants"])
     assert s0["occupants"][0]["cx"] == pytest.approx(2.0)
-    for _ in range(60):  # 6 s
-        slider.send_keys(Keys.ARROW_RIGHT)
+    _drag(chromium, slider, 5.8)
+    slider.send_keys(Keys.ARROW_RIGHT, Keys.ARROW_RIGHT)  # 6 s
     s6 = _state(chromium)
     assert s6["occupants"][0]["cx"] == pytest.approx(2 + 6 * 0.6, abs=1e-6)  # 6 m in 10 s, interpolated
     assert s6["occupants"][1]["state"] == "harmed" and s6["occupants"][1]["fill"] != s0["occupants"][1]["fill"]
