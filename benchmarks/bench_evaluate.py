@@ -13,8 +13,9 @@ numbers it computes are the command's own. Prints one JSON object:
   ``design_check`` (the gate every simulating command runs before writing anything), ``shooter`` (checking and loading the model, in the parent and the
   worker), ``world`` (raster and navigation fields), ``simulation`` (``run_episodes``: the
   kernel and the policy), ``metrics`` (per-run metrics, plugins included), ``store`` (the rest
-  of the batch: SQLite writes), ``report`` (results.json, runs.csv, Markdown, HTML) of which
-  ``figures`` (drawing the four figures and encoding their PNGs), ``exit`` (the interpreter
+  of the batch: SQLite writes), ``report`` (results.json, runs.csv, Markdown, HTML with the
+  replay, results.usda) of which ``figures`` (drawing the four figures and encoding their PNGs)
+  and ``results_layer`` (writing results.usda), ``exit`` (the interpreter
   shutting down after the command returned) and ``other`` (argument parsing, printing);
 - ``ratio_wall_to_simulation`` against ``target_ratio`` (2.0), and the same against the batch
   time the command prints (``N new runs in X s``: world, shooter, simulation, metrics, store);
@@ -142,6 +143,7 @@ def _child(args: argparse.Namespace) -> int:
 
     gate.load_plan = _timed("plan_reading", gate.load_plan)
     gate.design_check = _timed("design_check", gate.design_check)
+    evaluate.usd_layer = _timed("results_layer", evaluate.usd_layer)
     evaluate.check_shooter = _timed("shooter", evaluate.check_shooter)
     evaluate.execute = _timed("batch", evaluate.execute)
     evaluate.evaluate_report = _timed("report", evaluate.evaluate_report)

@@ -21,13 +21,15 @@ from asi_design.analysis import stats as st
 from asi_design.analysis.differences import analyse_differences, headlines, pairing_note
 from asi_design.analysis.document import Doc
 from asi_design.analysis.issues_box import issues_box
-from asi_design.analysis.report import definitions, ended_by, setup_paragraph, write_results
+from asi_design.analysis.layer import LayerWriter, variant_folders, write_layers
+from asi_design.analysis.report import definitions, ended_by, replay_section, setup_paragraph, write_results
 from asi_design.analysis.summary import (
     RATES, VariantRuns, compared_metrics, load_runs, metric_kind, metric_label, metric_values,
     summarise, summary_of, summary_table, tukey_table,
 )
 from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
+from asi_design.drawing.replay import replay_scene
 from asi_design.runs.variant import Batch
 
 __all__ = ["comparison_report", "difference_rows"]
@@ -103,10 +105,15 @@ def _significant(entry: Mapping[str, Any], paired: bool) -> str:
     return "–" if p is None or math.isnan(p) else "yes" if p < 0.05 else "no"
 
 
-def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None) -> dict[str, Any]:
-    """The report of several variants; returns the comparison as stored in results.json."""
+def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
+                      layer: LayerWriter | None = None) -> dict[str, Any]:
+    """The report of several variants; returns the comparison as stored in results.json.
+
+    With ``layer``, each variant's ``variants/<folder>/results.usda`` is written too
+    (:func:`~asi_design.analysis.layer.variant_folders`), listed in results.json as its ``layer``.
+    """
     many = len(batch.variants) <= _GRID_MAX
-    runs = load_runs(batch, store, records=many)
+    runs = load_runs(batch, store, records=True if layer is not None else many)
     tested = compared_metrics(runs)
     analysis = analyse_differences(runs, tested, paired=batch.paired)
     comparison: dict[str, Any] = dict(analysis)
@@ -115,7 +122,9 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     extra = {"comparison": comparison, "headlines": headlines(analysis)}
     if precision is not None:
         extra["precision"] = precision.to_dict()
-    write_results(out_dir, batch, store, runs, extra)
+    folders = variant_folders([vr.name for vr in runs])
+    layers = {n: f"variants/{f}/results.usda" for n, f in folders.items()} if layer is not None else None
+    write_results(out_dir, batch, store, runs, extra, layers)
 
     doc = Doc(title=f"{batch.name}: comparison of {len(runs)} variants")
     issues_box(doc, batch)
@@ -154,6 +163,10 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
         baseline=runs[0].name, title=f"Difference from {runs[0].name} ({'paired' if batch.paired else 'Welch'} 95 % CI)"),
         "Each variant's difference from the baseline with its 95 % CI; an interval clear of 0 is a real difference."
         + note)
+    if many:
+        replay_section(doc, replay_scene([(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records)
+                                          for vr in runs], runs=2, same_runs=batch.paired),
+                       same_runs=batch.paired)
     _where(doc, runs, many)
     doc.h("How the incidents ended")
     summaries = {vr.name: summarise(vr) for vr in runs}
@@ -168,6 +181,7 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
             [(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records) for vr in runs]),
             "Shooter trajectories, one panel per variant.")
     doc.write(out_dir)
+    write_layers(layer, out_dir, runs, {vr.name: summarise(vr) for vr in runs}, layers or {})
     return comparison
 
 

@@ -18,6 +18,7 @@ from typing import Any
 from asi_design.analysis.document import Doc
 from asi_design.analysis.intervals import BOUNDS_NOTE
 from asi_design.analysis.issues_box import issues_box, issues_json
+from asi_design.analysis.layer import LayerWriter, write_layers
 from asi_design.analysis.summary import (
     RATES, VariantRuns, extra_metrics, fmt_ci, fmt_pm, load_runs, outcome_lines, summarise, summary_of,
 )
@@ -25,17 +26,22 @@ from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
 from asi_design.drawing import figures as fg
+from asi_design.drawing.replay import replay_scene
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
 __all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph", "definitions", "outcome_rows",
-           "ended_by", "evaluate_report"]
+           "ended_by", "replay_section", "evaluate_report"]
 
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
 
 
-def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns], extra: Mapping[str, Any]) -> Path:
-    """results.json (seed, configuration, version, fingerprints, summaries, comparisons) and runs.csv."""
+def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns], extra: Mapping[str, Any],
+                  layers: Mapping[str, str] | None = None) -> Path:
+    """results.json (seed, configuration, version, fingerprints, summaries, comparisons) and runs.csv.
+
+    ``layers`` names each variant's results layer (relative to ``out_dir``), listed as its ``layer``.
+    """
     info = store.batch() or {}
     data = {
         "asi_design": {"version": __version__, "results_format": RESULTS_FORMAT},
@@ -47,7 +53,8 @@ def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns
         "variants": [{"name": vr.name, "seed": vr.seed, "plan": {"name": vr.variant.plan.name,
                       "fingerprint": vr.variant.plan.fingerprint(), "source": vr.variant.plan.source},
                       "blocked_exits": list(vr.variant.blocked_exits), "shooter": vr.variant.shooter,
-                      "preset": vr.variant.preset, **summarise(vr)} for vr in runs],
+                      "preset": vr.variant.preset, **({"layer": layers[vr.name]} if layers else {}),
+                      **summarise(vr)} for vr in runs],
         **issues_json(batch),
         **extra,
     }
@@ -128,12 +135,43 @@ def ended_by(s: Mapping[str, Any]) -> str:
     return ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in s["end_reasons"].items())
 
 
-def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None) -> dict[str, Any]:
-    """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use."""
+def replay_section(doc: Doc, scene: dict, *, same_runs: bool = False) -> None:
+    """"Watch a run": the replay of a few runs (report.html only; report.md says where it is)."""
+    doc.h("Watch a run")
+    variants = list(scene["plans"])
+    whys = list(dict.fromkeys(r["label"].split("(")[-1].split(":")[0] for r in scene["runs"]))
+    picked = {"typical": "the typical run (harm count nearest the median)", "most harmed": "the run with the most "
+              "harmed", "first": "the first run"}
+    names = [picked.get(w, w) for w in whys]
+    listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+    if len(variants) == 1:
+        which = f"Played back: {listed}."
+    elif same_runs:
+        which = (f"Played back for each of the {len(variants)} variants: the runs picked on the baseline ({listed}), "
+                 "at the same run indices in every variant; a paired comparison gives every variant the same incidents, so the menu "
+                 "switches designs for one incident.")
+    else:
+        which = f"Played back for each of the {len(variants)} variants: {listed} of that variant."
+    occupants = any(r["occupants"] for r in scene["runs"])
+    doc.p(which + " Drag the slider or press Play; the line is the shooter's path so far, each red dot someone "
+          "harmed there at that time" + ("; occupants are coloured by their state." if occupants else
+                                         ". Occupants' own paths are not recorded yet, so they are not drawn."))
+    doc.replay(scene, "*An animated replay of these runs (shooter, harms, exits, time slider) is in report.html.*")
+
+
+def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
+                    layer: LayerWriter | None = None) -> dict[str, Any]:
+    """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use.
+
+    With ``layer`` (:data:`~asi_design.analysis.layer.LayerWriter`, the command line passes the
+    USD one), ``results.usda`` is written too, after the report.
+    """
     (vr,) = load_runs(batch, store)
     v = vr.variant
     s = summarise(vr)
-    write_results(out_dir, batch, store, [vr], {"precision": precision.to_dict()} if precision is not None else {})
+    layers = {vr.name: "results.usda"} if layer is not None else None
+    write_results(out_dir, batch, store, [vr], {"precision": precision.to_dict()} if precision is not None else {},
+                  layers)
     doc = Doc(title=f"{v.plan.name}: active-shooter evaluation")
     issues_box(doc, batch)
     doc.p(setup_paragraph(batch))
@@ -146,6 +184,7 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     if any(x.description for x in extra):
         doc.p(" ".join(f"{x.title[0].upper() + x.title[1:]}: {x.description}." for x in extra if x.description))
     doc.p(f"Episodes ended by: {ended_by(s)}.")
+    replay_section(doc, replay_scene([(v.name, v.plan, v.blocked_exits, vr.records)]))
     doc.h("Where the shooter went")
     doc.figure("trajectories", fg.trajectories(v.plan, vr.records, blocked=v.blocked_exits),
                f"Shooter trajectories over {len(vr.records)} runs (each line one run).")
@@ -167,4 +206,5 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     doc.figure("distributions", fg.rate_distributions(rates, {RATES[k]: summary_of(vr.pct(k), "rate") for k in RATES}),
                "Per-run rates; the line is the mean, the band its 95 % CI.")
     doc.write(out_dir)
+    write_layers(layer, out_dir, [vr], {vr.name: s}, layers or {})
     return s

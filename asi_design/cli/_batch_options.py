@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
-from asi_design.cli._common import add_cell_argument, emit_json
+from asi_design.cli._common import add_cell_argument, add_jobs_argument, emit_json, positive_int
 from asi_design.cli._gate import add_force_argument
 from asi_design.core.defaults import BLOCK, MAX_RUNS, PRECISION_MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import ConfigError
@@ -21,7 +21,7 @@ from asi_design.runs.execute import BatchRun, run_batch
 from asi_design.runs.store import RunStore
 from asi_design.runs.variant import Batch
 
-__all__ = ["add_run_arguments", "execute", "Execution", "finish", "parse_blocked", "run_settings", "say"]
+__all__ = ["add_run_arguments", "execute", "Execution", "finish", "parse_blocked", "run_settings", "say", "usd_layer"]
 
 
 @dataclass
@@ -73,7 +73,7 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
         add_cell_argument(g)
     e = p.add_argument_group("execution")
     e.add_argument("--out", metavar="DIR", help="report folder (holds runs.sqlite; rerun to resume)")
-    e.add_argument("--jobs", type=int, default=None, metavar="N", help="local worker processes (default: all cores)")
+    add_jobs_argument(e, "local worker processes (default: all cores); changes no number")
     e.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the blocks on this Dask scheduler instead")
     e.add_argument("--block", type=_positive, default=None, metavar="N",
                    help=f"runs per task (default {BLOCK}); does not change any number")
@@ -83,12 +83,7 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
 
 
 def _positive(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {n}")
+    n = positive_int(text)
     if n > MAX_RUNS:
         raise argparse.ArgumentTypeError(f"expected at most {MAX_RUNS:,}, got {n:,}")
     return n
@@ -198,6 +193,13 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
         raise
     total.seconds = time.perf_counter() - t0
     return Execution(store=store, batch=batch, stats=total, seconds=total.seconds, precision=precision)
+
+
+def usd_layer(path: Path, plan, data: dict) -> Path:
+    """The results layer writer the reports are handed (:data:`asi_design.analysis.layer.LayerWriter`)."""
+    from asi_design.io.usd_results import write_results_layer  # pxr loads only when a layer is written
+
+    return write_results_layer(path, plan, data)
 
 
 def finish(args: argparse.Namespace, out: Path, stats, seconds: float, result: dict[str, Any],
