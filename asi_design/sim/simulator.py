@@ -20,10 +20,10 @@ import numpy as np
 from asi_design.core.errors import SimulationError
 from asi_design.sim import kernel as _k
 from asi_design.sim.config import N_ACTIONS, SimConfig
-from asi_design.sim.pool import LayoutPool, World
+from asi_design.sim.pool import LI_GOAL_OFF, LI_HIDE_OFF, LayoutPool, World
 from asi_design.sim.records import EpisodeRecord
 
-__all__ = ["Simulator", "PolicyState", "run_episodes", "run_key"]
+__all__ = ["Simulator", "PolicyState", "WorldView", "run_episodes", "run_key"]
 
 _PARALLEL_FROM = 64  # below this many envs the serial build beats waking (and syncing) threads
 
@@ -33,16 +33,77 @@ def run_key(seed: int) -> int:
     return int(np.random.SeedSequence(int(seed)).generate_state(1, np.uint64)[0])
 
 
+@dataclass(frozen=True, kw_only=True, eq=False)
+class WorldView:
+    """Read-only live views of the whole state, for full-information shooters (the ``oracle``).
+
+    A policy that sees everything bounds what one that senses can do; it reads the state here,
+    never the kernel's private arrays, so the kernel's layout can change behind this one class.
+    Every array is a view the simulator updates in place (it cannot be written through), so a
+    policy keeps a reference and reads it at each ``act``. Rows are envs; occupant columns are
+    slots, valid below ``n_occupants``.
+
+    Attributes:
+        config: the rules (shooter speed, turn rate, dt).
+        pool: the layouts (``cell_flags`` with ``F_SHOOTER``, ``cell_lock``, ``lay_i``, ``lay_f``).
+        shooter: ``(E, 3)`` x, y, heading (radians).
+        layout: ``(E,)`` each env's layout index into ``pool``.
+        alive: ``(E,)`` 1 while the env runs an episode.
+        n_occupants: ``(E,)`` occupants of each env's episode.
+        occupant_x, occupant_y: ``(E, M)`` positions, metres (float32).
+    """
+
+    config: SimConfig
+    pool: LayoutPool
+    shooter: np.ndarray
+    layout: np.ndarray
+    alive: np.ndarray
+    n_occupants: np.ndarray
+    occupant_x: np.ndarray
+    occupant_y: np.ndarray
+    step: np.ndarray
+    status: np.ndarray  # int8 (E, M): the kernel's occupant states
+    goal: np.ndarray  # int16 (E, M): each occupant's goal (a sheltered one's hiding place)
+
+    def harmable(self) -> np.ndarray:
+        """``(E, M)`` bool: occupants the kernel's harm rule can still reach at the coming step.
+
+        Active ones (standing or walking), and sheltered ones whose hiding place does not yet
+        protect them (``hide_prot``: a locked room once its door has locked, an unprotected
+        place never), as ``kernel._step_env`` decides before it tests the harm radius.
+        """
+        st = self.status
+        out = st == _k.ST_ACTIVE
+        shel = st == _k.ST_SHELTERED
+        if shel.any():
+            p = self.pool
+            lay = self.layout
+            goal = np.where(shel, self.goal, 0).astype(np.int64)
+            target = p.goal_target[p.lay_i[lay, LI_GOAL_OFF][:, None] + goal].astype(np.int64)
+            safe_from = p.hide_prot[p.lay_i[lay, LI_HIDE_OFF][:, None] + target]
+            out |= shel & ((self.step * self.config.dt)[:, None] < safe_from)
+        return out
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
 @dataclass(frozen=True)
 class PolicyState:
     """What a shooter policy may know besides the observation: per-env episode key and step.
 
     Both arrays are live views; policies draw per-episode randomness from them so that an
-    episode plays out the same however many envs run beside it.
+    episode plays out the same however many envs run beside it. ``world`` is the full state
+    (:class:`WorldView`) for policies that are meant to see everything; learned and scripted
+    sensor-based shooters never read it.
     """
 
     episode_key: np.ndarray  # uint64 (E,)
     episode_step: np.ndarray  # int64 (E,)
+    world: WorldView | None = None
 
 
 class Simulator:
@@ -124,7 +185,12 @@ class Simulator:
         parallel = E >= _PARALLEL_FROM if parallel is None else bool(parallel)
         self._step_fn = _k.step_all if parallel else _k.step_all_serial
         self._reset_fn = _k.reset_all if parallel else _k.reset_all_serial
-        self.policy_state = PolicyState(self._e_rng[:, 1], self._e_i[:, _k.EI_STEP])
+        self.policy_state = PolicyState(self._e_rng[:, 1], self._e_i[:, _k.EI_STEP], WorldView(
+            config=cfg, pool=self.pool, shooter=_read_only(self._e_f[:, :3]),
+            layout=_read_only(self._e_i[:, _k.EI_LAYOUT]), alive=_read_only(self._e_i[:, _k.EI_ALIVE]),
+            n_occupants=_read_only(self._e_i[:, _k.EI_NOCC]), occupant_x=_read_only(self._ox),
+            occupant_y=_read_only(self._oy), step=_read_only(self._e_i[:, _k.EI_STEP]),
+            status=_read_only(self._ost), goal=_read_only(self._ogoal)))
         self._records: list[EpisodeRecord] = []
         self.episodes_finished = 0
         self.seed = int(seed)

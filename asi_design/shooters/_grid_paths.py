@@ -1,0 +1,247 @@
+"""Shortest walkable paths on the shooter's grid, compiled: what the ``oracle`` plans with.
+
+The shooter moves on the simulator's cell grid the way ``asi_design.sim.kernel`` moves it: it
+may enter a cell unless the cell blocks the shooter (``F_SHOOTER``) or has locked
+(``cell_lock`` at most the time), and a move that changes row and column also needs both cells
+beside the corner free (no corner cutting). :func:`nearest_target` is Dijkstra from the
+shooter's cell over that 8-connected grid (steps of 1 and sqrt 2 cells) that stops at the first
+target cell it settles, so its cost grows with the distance to the nearest occupant, not with
+the plan. Scratch arrays are shared between searches through a stamp (a cell's entries count
+only when its stamp is the current search's), so nothing is cleared between searches and one
+search never sees another's numbers. :func:`segment_clear` and :func:`move_blocked` answer "can
+the shooter walk straight there" and "would this action bump", with the kernel's own cell rule.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from asi_design.sim.pool import F_LOCK, F_SHOOTER
+
+__all__ = ["free", "move_masks", "nearest_target", "store_path", "segment_clear", "move_blocked"]
+
+_SQRT2 = math.sqrt(2.0)
+_DR = np.array([0, 0, 1, -1, 1, 1, -1, -1], np.int64)
+_DC = np.array([1, -1, 0, 0, 1, -1, 1, -1], np.int64)
+
+
+@njit(cache=True, inline="always")
+def free(flags, lock, off, ny, nx, r, c, t):
+    """The shooter may enter cell ``(r, c)`` at time ``t`` (the kernel's ``_shooter_blocked`` is 0;
+    only cells flagged ``F_LOCK`` have a lock time)."""
+    if r < 0 or r >= ny or c < 0 or c >= nx:
+        return False
+    k = off + r * nx + c
+    f = flags[k]
+    return not (f & F_SHOOTER) and (not (f & F_LOCK) or lock[k] > t)
+
+
+def move_masks(pool) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell of every layout of ``pool``, the moves the shooter may make: bit ``k`` for direction
+    ``(_DR[k], _DC[k])``, and the moves that touch a cell with a lock time (checked against the
+    clock during the search). Worked out once per pool, so a search reads one byte per cell."""
+    moves = np.zeros(pool.cell_flags.shape, np.uint8)
+    locked = np.zeros(pool.cell_flags.shape, np.uint8)
+    for l in range(pool.lay_i.shape[0]):
+        ny, nx, off = (int(v) for v in pool.lay_i[l, :3])
+        f = pool.cell_flags[off:off + ny * nx].reshape(ny, nx)
+        ok = np.pad((f & F_SHOOTER) == 0, 1)  # outside the grid blocks, as in the kernel
+        lk = np.pad((f & F_LOCK) != 0, 1)
+        m = np.zeros((ny, nx), np.uint8)
+        lm = np.zeros((ny, nx), np.uint8)
+        for k in range(8):
+            dr, dc = int(_DR[k]), int(_DC[k])
+            to = ok[1 + dr:1 + dr + ny, 1 + dc:1 + dc + nx]
+            tl = lk[1 + dr:1 + dr + ny, 1 + dc:1 + dc + nx]
+            if dr and dc:  # no corner cutting: both cells beside the corner free too
+                to = to & ok[1 + dr:1 + dr + ny, 1:1 + nx] & ok[1:1 + ny, 1 + dc:1 + dc + nx]
+                tl = tl | lk[1 + dr:1 + dr + ny, 1:1 + nx] | lk[1:1 + ny, 1 + dc:1 + dc + nx]
+            m |= to.astype(np.uint8) << k
+            lm |= (to & tl).astype(np.uint8) << k
+        moves[off:off + ny * nx] = m.ravel()
+        locked[off:off + ny * nx] = lm.ravel()
+    return moves, locked
+
+
+@njit(cache=True, inline="always")
+def _sift_up(heap, hkey, hpos, i, c, d):
+    while i > 0:
+        parent = (i - 1) >> 1
+        if hkey[parent] <= d:
+            break
+        p = heap[parent]
+        heap[i] = p
+        hkey[i] = hkey[parent]
+        hpos[p] = i
+        i = parent
+    heap[i] = c
+    hkey[i] = d
+    hpos[c] = i
+
+
+@njit(cache=True, inline="always")
+def _pop(heap, hkey, hpos, size):
+    """Remove and return the heap's smallest cell; ``size`` is the count before the pop."""
+    top = heap[0]
+    hpos[top] = -1
+    size -= 1
+    if size == 0:
+        return top
+    c = heap[size]
+    d = hkey[size]
+    i = 0
+    while True:
+        child = 2 * i + 1
+        if child >= size:
+            break
+        if child + 1 < size and hkey[child + 1] < hkey[child]:
+            child += 1
+        if hkey[child] >= d:
+            break
+        q = heap[child]
+        heap[i] = q
+        hkey[i] = hkey[child]
+        hpos[q] = i
+        i = child
+    heap[i] = c
+    hkey[i] = d
+    hpos[c] = i
+    return top
+
+
+@njit(cache=True)
+def nearest_target(src, sid, moves, locked, flags, lock, off, ny, nx, t0, sec_per_cell, tmark, stamp, dist, prev,
+                   heap, hkey, hpos):
+    """The target cell (``tmark == sid``) nearest to cell ``src`` by walking, or -1 if none is reachable.
+
+    ``moves`` and ``locked`` come from :func:`move_masks`. A cell with a lock time counts as
+    free at the time the shooter would get there (``t0`` plus the path length times
+    ``sec_per_cell``), so a door that locks before the shooter arrives is a wall. On return
+    ``prev`` (where ``stamp == sid``) leads from any settled cell back to ``src``.
+    """
+    stamp[src] = sid
+    dist[src] = 0.0
+    prev[src] = -1
+    heap[0] = src
+    hkey[0] = 0.0
+    hpos[src] = 0
+    size = 1
+    while size > 0:
+        c = _pop(heap, hkey, hpos, size)
+        size -= 1
+        if tmark[c] == sid:
+            return c
+        m = moves[off + c]
+        if m == 0:
+            continue
+        lk = locked[off + c]
+        d = dist[c]
+        for k in range(8):
+            bit = 1 << k
+            if not m & bit:
+                continue
+            dr = _DR[k]
+            dc = _DC[k]
+            nd = d + (_SQRT2 if k >= 4 else 1.0)
+            if lk & bit:
+                r = c // nx
+                col = c - r * nx
+                t = t0 + nd * sec_per_cell
+                if not (free(flags, lock, off, ny, nx, r + dr, col + dc, t) and (k < 4 or (
+                        free(flags, lock, off, ny, nx, r + dr, col, t) and free(flags, lock, off, ny, nx, r, col + dc, t)))):
+                    continue
+            n = c + dr * nx + dc
+            if stamp[n] != sid:
+                stamp[n] = sid
+                dist[n] = nd
+                prev[n] = c
+                _sift_up(heap, hkey, hpos, size, n, nd)
+                size += 1
+            elif hpos[n] >= 0 and nd < dist[n]:
+                dist[n] = nd
+                prev[n] = c
+                _sift_up(heap, hkey, hpos, hpos[n], n, nd)
+    return -1
+
+
+@njit(cache=True)
+def store_path(src, goal, prev, path):
+    """Write the cells from ``src`` to ``goal`` (by ``prev``) into ``path``; returns how many were kept.
+
+    A path longer than ``path`` keeps its first cells: the shooter replans long before it
+    walks off their end.
+    """
+    n = 1
+    c = goal
+    while c != src:
+        c = prev[c]
+        n += 1
+    keep = min(n, path.shape[0])
+    c = goal
+    for k in range(n - 1, -1, -1):
+        if k < keep:
+            path[k] = c
+        c = prev[c]
+    return keep
+
+
+@njit(cache=True)
+def segment_clear(xa, ya, xb, yb, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
+    """Whether a straight walk from ``(xa, ya)`` to ``(xb, yb)`` enters only free cells, without cutting
+    a corner, along the segment and its two copies shifted ``margin`` metres to either side."""
+    dx = xb - xa
+    dy = yb - ya
+    length = math.sqrt(dx * dx + dy * dy)
+    if length == 0.0:
+        return True
+    nxs = -dy / length * margin
+    nys = dx / length * margin
+    n = int(math.ceil(length / (0.2 * cell))) + 1
+    for side in range(3):
+        ox = 0.0 if side == 0 else (nxs if side == 1 else -nxs)
+        oy = 0.0 if side == 0 else (nys if side == 1 else -nys)
+        pc = int(math.floor((xa + ox - x0) / cell))
+        pr = int(math.floor((ya + oy - y0) / cell))
+        if side > 0 and not free(flags, lock, off, ny, nx, pr, pc, t):
+            return False
+        for i in range(1, n + 1):
+            f = i / n
+            c = int(math.floor((xa + ox + dx * f - x0) / cell))
+            r = int(math.floor((ya + oy + dy * f - y0) / cell))
+            if c == pc and r == pr:
+                continue
+            if not free(flags, lock, off, ny, nx, r, c, t):
+                return False
+            if c != pc and r != pr and not (free(flags, lock, off, ny, nx, pr, c, t)
+                                            and free(flags, lock, off, ny, nx, r, pc, t)):
+                return False
+            pc = c
+            pr = r
+    return True
+
+
+@njit(cache=True)
+def move_blocked(x, y, h, a, sh_step, turn, flags, lock, off, ny, nx, cell, x0, y0, t):
+    """Whether action ``a`` would bump (the kernel's turn-then-move rule); turns on the spot never do."""
+    if a == 3 or a == 4:
+        return False
+    if a == 1:
+        h += turn
+    elif a == 2:
+        h -= turn
+    xn = x + sh_step * math.cos(h)
+    yn = y + sh_step * math.sin(h)
+    c0 = int(math.floor((x - x0) / cell))
+    r0 = int(math.floor((y - y0) / cell))
+    c1 = int(math.floor((xn - x0) / cell))
+    r1 = int(math.floor((yn - y0) / cell))
+    if c1 == c0 and r1 == r0:
+        return False
+    if not free(flags, lock, off, ny, nx, r1, c1, t):
+        return True
+    if c1 != c0 and r1 != r0:
+        return not (free(flags, lock, off, ny, nx, r0, c1, t) and free(flags, lock, off, ny, nx, r1, c0, t))
+    return False
