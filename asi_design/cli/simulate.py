@@ -34,7 +34,7 @@ def register(subparsers) -> None:
                     "sheltered unharmed in a hiding place, still in the building) with mean, SD and 95 % confidence "
                     "interval (logit scale, within 0-100 %). Writes no files.")
     add_plan_arguments(p)
-    p.add_argument("--shooter", default="greedy", help="shooter policy name (default: greedy; also: random)")
+    p.add_argument("--shooter", default="greedy", help="shooter policy name (default: greedy; also: random, ppo, oracle: full information, the worst case)")
     p.add_argument("--runs", type=int, default=RUNS, help=f"number of episodes (default {RUNS})")
     p.add_argument("--seed", type=int, default=SEED, help=f"run seed (default {SEED}); same seed, same numbers")
     p.add_argument("--preset", default="default", help="simulation rules: default or paper")

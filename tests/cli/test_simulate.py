@@ -32,3 +32,15 @@ def test_simulate_errors_are_one_line(run_cli, small_yaml):
     assert res.code == 2 and len(res.err_lines) == 1 and "did you mean 'greedy'" in res.err
     res = run_cli("simulate", small_yaml, "--blocked", "exit-9", "--runs", "2")
     assert res.code != 0 and len(res.err_lines) == 1 and "exit-9" in res.err
+
+
+def test_simulate_with_the_oracle_harms_more_than_greedy(run_cli, small_yaml):
+    """The full-information shooter on the small plan: same runs (seed 4), more harm than greedy's."""
+    runs = {s: json.loads(run_cli("simulate", small_yaml, "--runs", "20", "--seed", "4", "--shooter", s, "--json").out)
+            for s in ("greedy", "oracle")}
+    assert runs["oracle"]["shooter"] == "oracle" and runs["oracle"]["runs"] == 20
+    harm = {s: [r["harmed"] for r in out["per_run"]] for s, out in runs.items()}
+    assert sum(harm["oracle"]) > sum(harm["greedy"])
+    assert sum(o >= g for o, g in zip(harm["oracle"], harm["greedy"])) >= 15  # run by run, mostly at least as bad
+    table = run_cli("simulate", small_yaml, "--runs", "5", "--shooter", "oracle", "--preset", "paper")
+    assert table.code == 0 and "harmed" in table.out

@@ -21,7 +21,7 @@ def _dicts(recs):
     return [json.dumps(r.to_dict(), sort_keys=True) for r in recs]
 
 
-@pytest.mark.parametrize("shooter", ["greedy", "random"])
+@pytest.mark.parametrize("shooter", ["greedy", "random", "oracle"])
 def test_records_do_not_depend_on_the_batch_width(office, shooter):
     cfg = SimConfig(time_cap=60.0)
     ref = _dicts(run_episodes(office, get_shooter(shooter), n_runs=10, seed=7, config=cfg, n_envs=1))
