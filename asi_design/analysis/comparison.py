@@ -20,6 +20,7 @@ import numpy as np
 from asi_design.analysis import stats as st
 from asi_design.analysis.differences import analyse_differences, headlines, pairing_note
 from asi_design.analysis.document import Doc
+from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.issues_box import issues_box
 from asi_design.analysis.report import definitions, ended_by, setup_paragraph, write_results
 from asi_design.analysis.summary import (
@@ -28,6 +29,7 @@ from asi_design.analysis.summary import (
 )
 from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 
 __all__ = ["comparison_report", "difference_rows"]
@@ -105,6 +107,8 @@ def _significant(entry: Mapping[str, Any], paired: bool) -> str:
 
 def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None) -> dict[str, Any]:
     """The report of several variants; returns the comparison as stored in results.json."""
+    full = batch
+    batch = main_variants(full)  # each design once, with its main shooter; the envelope has the others
     many = len(batch.variants) <= _GRID_MAX
     runs = load_runs(batch, store, records=many)
     tested = compared_metrics(runs)
@@ -115,7 +119,10 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     extra = {"comparison": comparison, "headlines": headlines(analysis)}
     if precision is not None:
         extra["precision"] = precision.to_dict()
-    write_results(out_dir, batch, store, runs, extra)
+    env = envelope(full, store)
+    if env is not None:
+        extra["envelope"] = env
+    write_results(out_dir, full, store, runs, extra)
 
     doc = Doc(title=f"{batch.name}: comparison of {len(runs)} variants")
     issues_box(doc, batch)
@@ -136,6 +143,7 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     notes = [n for n in (pairing_note(analysis, m) for m in tested) if n]
     for n in notes:
         doc.p(n)
+    envelope_section(doc, env)
     _omnibus(doc, analysis, tested, len(runs))
     if not batch.paired:
         doc.p(f"With {len(runs)} variants and N = {sum(vr.n for vr in runs)} runs the ANOVA has 80 % power "

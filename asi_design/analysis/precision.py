@@ -22,6 +22,7 @@ from typing import Any
 
 from asi_design.analysis.differences import half_widths
 from asi_design.analysis.summary import RATES, load_runs, metric_label
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 
 __all__ = ["PrecisionResult", "run_to_precision"]
@@ -80,7 +81,7 @@ def run_to_precision(batch: Batch, store, run: Callable[[Batch], Any]) -> tuple[
         current = dataclasses.replace(batch, runs=n)
         run(current)
         rounds += 1
-        hw = half_widths(load_runs(current, store, records=False), paired=batch.paired)
+        hw = half_widths(load_runs(main_variants(current), store, records=False), paired=batch.paired)
         if max(hw.values()) <= batch.precision or n >= batch.max_runs:
             break
         n = min(n + step, batch.max_runs)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from asi_design.analysis.document import Doc
+from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.intervals import BOUNDS_NOTE
 from asi_design.analysis.issues_box import issues_box, issues_json
 from asi_design.analysis.summary import (
@@ -25,6 +26,7 @@ from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
 from asi_design.drawing import figures as fg
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
@@ -129,14 +131,20 @@ def ended_by(s: Mapping[str, Any]) -> str:
 
 
 def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None) -> dict[str, Any]:
-    """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use."""
-    (vr,) = load_runs(batch, store)
+    """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use,
+    and with ``--shooters`` the design against each shooter (:mod:`asi_design.analysis.envelope`)."""
+    main = main_variants(batch)
+    (vr,) = load_runs(main, store)
     v = vr.variant
     s = summarise(vr)
-    write_results(out_dir, batch, store, [vr], {"precision": precision.to_dict()} if precision is not None else {})
+    env = envelope(batch, store)
+    extra: dict[str, Any] = {"precision": precision.to_dict()} if precision is not None else {}
+    if env is not None:
+        extra["envelope"] = env
+    write_results(out_dir, batch, store, [vr], extra)
     doc = Doc(title=f"{v.plan.name}: active-shooter evaluation")
     issues_box(doc, batch)
-    doc.p(setup_paragraph(batch))
+    doc.p(setup_paragraph(main))
     if precision is not None:
         doc.p(precision.sentence(comparison=False))
     doc.h("Outcomes")
@@ -146,6 +154,7 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     if any(x.description for x in extra):
         doc.p(" ".join(f"{x.title[0].upper() + x.title[1:]}: {x.description}." for x in extra if x.description))
     doc.p(f"Episodes ended by: {ended_by(s)}.")
+    envelope_section(doc, env)
     doc.h("Where the shooter went")
     doc.figure("trajectories", fg.trajectories(v.plan, vr.records, blocked=v.blocked_exits),
                f"Shooter trajectories over {len(vr.records)} runs (each line one run).")

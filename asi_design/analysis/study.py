@@ -18,12 +18,16 @@ from scipy import stats as _sps
 
 from asi_design.analysis import stats as st
 from asi_design.analysis.document import Doc
+from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.intervals import bounded_summary
 from asi_design.analysis.issues_box import issues_box
 from asi_design.analysis.report import definitions, setup_paragraph, write_results
 from asi_design.analysis.study_paired import paired_section, paired_study
-from asi_design.analysis.summary import RATES, VariantRuns, compare, fmt_pm, load_runs, tukey_table
+from asi_design.analysis.summary import (
+    RATES, VariantRuns, compare, fmt_pm, load_runs, summary_from_dict, tukey_table,
+)
 from asi_design.drawing import figures as fg
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.study import config_label, count_label
 from asi_design.runs.variant import Batch
 
@@ -123,10 +127,14 @@ def _sum(values: np.ndarray) -> dict[str, Any]:
 
 def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
     """results.json, runs.csv, report.md/html with the study's tables and Figures 4-6."""
+    full = batch
+    batch = main_variants(full)  # each configuration once, with its main shooter; the envelope has the others
     runs = load_runs(batch, store, records=[batch.variants[0].name])
     res = analyse(batch, runs)
     paired = paired_study(batch, runs) if batch.paired else None  # --paired: every configuration, the same incidents
-    write_results(out_dir, batch, store, runs, {"study": res} | ({"study_paired": paired} if paired else {}))
+    env = envelope(full, store)
+    write_results(out_dir, full, store, runs, {"study": res} | ({"study_paired": paired} if paired else {})
+                  | ({"envelope": env} if env is not None else {}))
     plan = batch.variants[0].plan
     doc = Doc(title=f"{plan.name}: exits study")
     issues_box(doc, batch)
@@ -150,7 +158,7 @@ def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
                 fmt_pm(g["harm_rate"])] for g in bc["groups"]])
     if len(bc["groups"]) >= 2:
         doc.figure("by_count", fg.means_ci([g["label"] for g in bc["groups"]],
-                                           {RATES[m]: [_as_summary(g[m]) for g in bc["groups"]] for m in _METRICS}),
+                                           {RATES[m]: [summary_from_dict(g[m]) for g in bc["groups"]] for m in _METRICS}),
                    "Evacuation and harm rate by number of available exits (means, 95 % CI); the study's Figure 5.")
     for k, lev in res["by_configuration"].items():
         title = (f"Full access and {lev['label']}" if lev["includes_full_access"] else f"{lev['label'].capitalize()}")
@@ -160,7 +168,7 @@ def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
         doc.table(["exit configuration", "evacuation rate (%)", "harm rate (%)"],
                   [[r["configuration"], fmt_pm(r["evacuation_rate"]), fmt_pm(r["harm_rate"])] for r in lev["table"]])
         labels = [r["configuration"] for r in lev["table"]]
-        doc.figure(f"configurations_{k}", fg.means_ci(labels, {RATES[m]: [_as_summary(r[m]) for r in lev["table"]]
+        doc.figure(f"configurations_{k}", fg.means_ci(labels, {RATES[m]: [summary_from_dict(r[m]) for r in lev["table"]]
                                                                 for m in _METRICS}),
                    f"{title}, sorted by evacuation rate (means, 95 % CI)"
                    + ("; the study's Figure 6." if k == "1" else "; the study's Table 2." if k == "2" else "."))
@@ -181,18 +189,12 @@ def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
                    "Per-exit importance: what blocking each exit alone costs.")
     if paired:
         paired_section(doc, paired)
+    envelope_section(doc, env)
     doc.h("Where people were harmed" + (" (full access)" if not first.variant.blocked_exits else ""))
     doc.figure("harm_heatmap", fg.harm_heatmap(plan, first.records, blocked=first.variant.blocked_exits),
                f"Harmed occupants per run per square metre, {first.name}.")
     doc.write(out_dir)
     return res
-
-
-def _as_summary(d: Mapping[str, Any]) -> st.Summary:
-    lo, hi = d["ci95"]
-    nan = math.nan
-    return st.Summary(n=d["n"], mean=d["mean"], sd=nan if d["sd"] is None else d["sd"],
-                      ci_low=nan if lo is None else lo, ci_high=nan if hi is None else hi, min=nan, max=nan)
 
 
 def _ci(t: Sequence[float]) -> str:

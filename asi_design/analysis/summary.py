@@ -38,6 +38,7 @@ __all__ = [
     "extra_metrics",
     "metric_label",
     "summarise",
+    "summary_from_dict",
     "compare",
     "compared_metrics",
     "summary_table",
@@ -173,6 +174,14 @@ def tukey_table(doc: "Doc", pairs: Sequence[Mapping[str, Any]]) -> None:
 def summary_of(values, kind: str | None = None) -> st.Summary:
     """Mean, SD and 95 % CI, the CI kept within the quantity's range (``kind``: see :func:`metric_kind`)."""
     return bounded_summary(values, kind=kind)
+
+
+def summary_from_dict(d: Mapping[str, Any]) -> st.Summary:
+    """A stored ``{n, mean, sd, ci95}`` (``None`` for a missing SD or CI) back as the summary figures draw."""
+    lo, hi = d["ci95"]
+    nan = math.nan
+    return st.Summary(n=d["n"], mean=d["mean"], sd=nan if d["sd"] is None else d["sd"],
+                      ci_low=nan if lo is None else lo, ci_high=nan if hi is None else hi, min=nan, max=nan)
 
 
 def _summary(values, kind: str | None = None) -> dict[str, Any]:

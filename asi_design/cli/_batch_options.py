@@ -12,16 +12,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from asi_design.analysis.document import text_table
+from asi_design.analysis.envelope import envelope_table
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
 from asi_design.cli._common import add_cell_argument, emit_json
 from asi_design.cli._gate import add_force_argument
 from asi_design.core.defaults import BLOCK, MAX_RUNS, PRECISION_MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import ConfigError
 from asi_design.runs.execute import BatchRun, run_batch
+from asi_design.runs.envelope import parse_shooters, with_shooters
 from asi_design.runs.store import RunStore
 from asi_design.runs.variant import Batch
 
-__all__ = ["add_run_arguments", "execute", "Execution", "finish", "parse_blocked", "run_settings", "say"]
+__all__ = ["add_run_arguments", "add_shooters_argument", "apply_shooters", "execute", "Execution", "finish",
+           "parse_blocked", "print_envelope", "run_settings", "say"]
 
 
 @dataclass
@@ -68,8 +72,9 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
     if sim:
         g.add_argument("--preset", default="default", help="simulation preset: default or paper (default: default)")
         g.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
-                       help="shooter policy: a registered name (ppo, greedy, random) or a trained model folder "
-                            "(default: ppo, the shipped model)")
+                       help="shooter policy: a registered name (ppo, greedy, random, oracle) or a trained model "
+                            "folder (default: ppo, the shipped model)")
+        add_shooters_argument(g)
         add_cell_argument(g)
     e = p.add_argument_group("execution")
     e.add_argument("--out", metavar="DIR", help="report folder (holds runs.sqlite; rerun to resume)")
@@ -80,6 +85,42 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
     e.add_argument("--restart", action="store_true",
                    help="discard the runs stored in the folder when they were made for another configuration")
     add_force_argument(e)
+
+
+def add_shooters_argument(group) -> None:
+    """``--shooters A,B,C``: the vulnerability envelope (every design against each shooter, the same runs)."""
+    group.add_argument("--shooters", type=_shooter_list, default=None, metavar="A,B,...",
+                       help="also run every design against each of these shooters on the same runs (common random "
+                            "numbers) and show them side by side, e.g. greedy,ppo,oracle: a naive, a learned and a "
+                            "fully informed attacker; the main sections stay with --shooter when it is listed, "
+                            "else with the first one listed")
+
+
+def _shooter_list(text: str) -> tuple[str, ...]:
+    try:
+        return parse_shooters(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--shooters ")) from None
+
+
+def apply_shooters(batch: Batch, args: argparse.Namespace) -> Batch:
+    """``batch`` with ``--shooters``'s envelope (:func:`~asi_design.runs.envelope.with_shooters`), if given.
+
+    Raises:
+        UnknownNameError, ModelError: a listed shooter that cannot be built (before anything is written).
+    """
+    shooters = getattr(args, "shooters", None)
+    return with_shooters(batch, shooters) if shooters else batch
+
+
+def print_envelope(env: dict[str, Any] | None) -> None:
+    """The envelope on the terminal: one row per design and shooter, then what it says."""
+    if env is None:
+        return
+    print("against each shooter (same runs):")
+    print(text_table(*envelope_table(env, ci=False)))
+    for line in env["text"]:
+        print(line.replace("`", ""))
 
 
 def _positive(text: str) -> int:

@@ -8,11 +8,15 @@ from pathlib import Path
 
 from asi_design.analysis.comparison import comparison_report
 from asi_design.analysis.report import evaluate_report
-from asi_design.cli._batch_options import add_run_arguments, execute, finish, run_settings
+from asi_design.analysis.envelope import envelope
+from asi_design.cli._batch_options import (
+    add_run_arguments, add_shooters_argument, apply_shooters, execute, finish, print_envelope, run_settings,
+)
 from asi_design.cli._gate import tell_batch
 from asi_design.cli.compare import print_comparison
 from asi_design.cli.evaluate import print_summary
 from asi_design.core.defaults import BLOCK
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import batch_from_file
 
 __all__ = ["register", "run"]
@@ -29,6 +33,7 @@ def register(subparsers) -> None:
     add_run_arguments(p, sim=False, pairing="independent", precision=True)
     p.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
                    help="shooter for variants whose file names none (default: ppo)")
+    add_shooters_argument(p)
     p.set_defaults(func=run)
 
 
@@ -40,16 +45,20 @@ def run(args: argparse.Namespace) -> int:
     if "precision" in settings:
         batch = dataclasses.replace(batch, runs=settings["runs"], precision=settings["precision"],
                                     max_runs=settings["max_runs"])
+    batch = apply_shooters(batch, args)
     tell_batch(args, batch)
     out = Path(args.out or Path("reports") / Path(args.file).stem)
     ex = execute(batch, out, args)
     try:
-        if len(ex.batch.variants) == 1:
+        env = envelope(ex.batch, ex.store)
+        tail = {"envelope": env} if env else {}
+        if len(main_variants(ex.batch).variants) == 1:
             summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision)
-            return finish(args, out, ex.stats, ex.seconds, {"summary": summary},
-                          lambda: print_summary(ex.batch, summary, precision=ex.precision))
+            return finish(args, out, ex.stats, ex.seconds, {"summary": summary} | tail,
+                          lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)))
         comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision)
-        return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison},
-                      lambda: print_comparison(ex.batch, ex.store, comparison, precision=ex.precision))
+        return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison} | tail,
+                      lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision),
+                               print_envelope(env)))
     finally:
         ex.store.close()

@@ -9,9 +9,11 @@ from asi_design.analysis.comparison import comparison_report, difference_rows
 from asi_design.analysis.differences import headlines, pairing_note
 from asi_design.analysis.document import text_table
 from asi_design.analysis.summary import load_runs, metric_label, summary_table
-from asi_design.cli._batch_options import add_run_arguments, execute, finish, run_settings
+from asi_design.analysis.envelope import envelope
+from asi_design.cli._batch_options import add_run_arguments, apply_shooters, execute, finish, print_envelope, run_settings
 from asi_design.cli._gate import load_checked, with_issues
 from asi_design.core.errors import AsiDesignError
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch, make_variant
 from asi_design.shooters.registry import check_shooter
 
@@ -50,19 +52,23 @@ def run(args: argparse.Namespace) -> int:
     variants = tuple(with_issues(make_variant(c.plan, name=n, preset=args.preset, shooter=args.shooter,
                                               shooter_id=shooter_id, cell=args.cell), c)
                      for c, n in zip(checks, names))
-    batch = Batch(kind="compare", name=" vs ".join(names), variants=variants, **run_settings(args))
+    batch = apply_shooters(Batch(kind="compare", name=" vs ".join(names), variants=variants, **run_settings(args)),
+                           args)
     out = Path(args.out or Path("reports") / ("compare-" + "-".join(Path(n).name for n in names))[:120])
     ex = execute(batch, out, args)
     try:
         comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision)
-        return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison},
-                      lambda: print_comparison(ex.batch, ex.store, comparison, precision=ex.precision))
+        env = envelope(ex.batch, ex.store)
+        return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison} | ({"envelope": env} if env else {}),
+                      lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision),
+                               print_envelope(env)))
     finally:
         ex.store.close()
 
 
 def print_comparison(batch, store, comparison: dict, *, precision=None) -> None:
     """Terminal: one sentence per variant, the sorted table, the differences from the baseline, the tests."""
+    batch = main_variants(batch)
     headers, rows = summary_table(load_runs(batch, store, records=False), sort=True)
     design = "paired" if batch.paired else "independent groups"
     print(f"{batch.name}: {batch.runs} runs per variant, seed {batch.seed}, {design}")

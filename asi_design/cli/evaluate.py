@@ -9,7 +9,10 @@ from pathlib import Path
 from asi_design.analysis.document import text_table
 from asi_design.analysis.report import evaluate_report
 from asi_design.analysis.summary import RATES, metric_label
-from asi_design.cli._batch_options import add_run_arguments, execute, finish, parse_blocked, run_settings
+from asi_design.analysis.envelope import envelope
+from asi_design.cli._batch_options import (
+    add_run_arguments, apply_shooters, execute, finish, parse_blocked, print_envelope, run_settings,
+)
 from asi_design.cli._common import add_plan_arguments
 from asi_design.cli._gate import load_checked, with_issues
 from asi_design.runs.metrics import plugin_metrics
@@ -43,13 +46,14 @@ def run(args: argparse.Namespace) -> int:
     name = Path(args.path).stem
     variant = with_issues(make_variant(plan, name=name, blocked=parse_blocked(args.blocked), preset=args.preset,
                                        shooter=args.shooter, shooter_id=shooter_id, cell=args.cell), check)
-    batch = Batch(kind="evaluate", name=plan.name, variants=(variant,), **run_settings(args))
+    batch = apply_shooters(Batch(kind="evaluate", name=plan.name, variants=(variant,), **run_settings(args)), args)
     out = Path(args.out or Path("reports") / name)
     ex = execute(batch, out, args)
     try:
         summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision)
-        return finish(args, out, ex.stats, ex.seconds, {"summary": summary},
-                      lambda: print_summary(ex.batch, summary, precision=ex.precision))
+        env = envelope(ex.batch, ex.store)
+        return finish(args, out, ex.stats, ex.seconds, {"summary": summary} | ({"envelope": env} if env else {}),
+                      lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)))
     finally:
         ex.store.close()
 

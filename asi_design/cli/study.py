@@ -9,9 +9,11 @@ from pathlib import Path
 from asi_design.analysis.document import text_table
 from asi_design.analysis.study import study_report
 from asi_design.analysis.summary import RATES, fmt_pm
-from asi_design.cli._batch_options import add_run_arguments, execute, finish, run_settings, say
+from asi_design.analysis.envelope import envelope
+from asi_design.cli._batch_options import add_run_arguments, apply_shooters, execute, finish, print_envelope, run_settings, say
 from asi_design.cli._common import add_plan_arguments
 from asi_design.cli._gate import load_checked, with_issues
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.study import exit_study, parse_counts
 from asi_design.shooters.registry import check_shooter
 
@@ -44,12 +46,17 @@ def run(args: argparse.Namespace) -> int:
     batch = exit_study(plan, counts=counts, preset=args.preset, shooter=args.shooter, shooter_id=shooter_id,
                        cell=args.cell, **run_settings(args))
     batch = dataclasses.replace(batch, variants=tuple(with_issues(v, check) for v in batch.variants))
+    n_configs = len(batch.variants)
+    batch = apply_shooters(batch, args)
     out = Path(args.out or Path("reports") / f"{Path(args.path).stem}-exits")
-    say(args, f"{len(batch.variants)} exit configurations x {batch.runs} runs")
+    say(args, f"{n_configs} exit configurations x {batch.runs} runs"
+              + (f" x {len(batch.shooters)} shooters" if batch.shooters else ""))
     ex = execute(batch, out, args)
     try:
         res = study_report(ex.batch, ex.store, out)
-        return finish(args, out, ex.stats, ex.seconds, {"study": res}, lambda: print_study(ex.batch, res))
+        env = envelope(ex.batch, ex.store)
+        return finish(args, out, ex.stats, ex.seconds, {"study": res} | ({"envelope": env} if env else {}),
+                      lambda: (print_study(main_variants(ex.batch), res), print_envelope(env)))
     finally:
         ex.store.close()
 

@@ -53,6 +53,10 @@ class Variant:
         shooter: a registered shooter name or a model folder; ``shooter_id`` fingerprints it.
         issues: what the design check found on the plan (warnings, and errors when the command
             ran with ``--force``), for the report; not part of :meth:`config` (the plan is).
+        design: for a variant that plays design ``design`` against another shooter (the
+            vulnerability envelope, :mod:`asi_design.runs.envelope`), that design's variant
+            name: it takes that variant's seed, so every shooter meets the same incidents even in
+            an independent batch. ``None``: the variant is a design of its own.
     """
 
     name: str
@@ -65,10 +69,16 @@ class Variant:
     shooter_id: str | None = None
     cell: float = CELL
     issues: tuple[Issue, ...] = ()
+    design: str | None = None
+
+    @property
+    def design_name(self) -> str:
+        """The design this variant plays: its own name, or the one it shares incidents with."""
+        return self.name if self.design is None else self.design
 
     def config(self) -> dict[str, Any]:
         """What identifies the variant's numbers (hashed by the store; no file paths)."""
-        return {
+        out = {
             "name": self.name,
             "plan": {"name": self.plan.name, "fingerprint": self.plan.fingerprint()},
             "blocked_exits": list(self.blocked_exits),
@@ -80,6 +90,9 @@ class Variant:
             "shooter_id": self.shooter_id,
             "cell": self.cell,
         }
+        if self.design is not None:  # only then: stores made before the envelope keep their hash
+            out["design"] = self.design
+        return out
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -94,6 +107,8 @@ class Batch:
             difference's) is at most this many percentage points, up to ``max_runs``; ``runs``
             is then the count reached so far and is left out of :meth:`config`.
         max_runs: the most runs per variant a precision batch may take.
+        shooters: the vulnerability envelope's shooters (``--shooters``), each design's variants
+            against each of them (:func:`asi_design.runs.envelope.with_shooters`); empty: none.
     """
 
     kind: str
@@ -106,6 +121,7 @@ class Batch:
     paired: bool = True
     precision: float | None = None
     max_runs: int | None = None
+    shooters: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         names = [v.name for v in self.variants]
@@ -131,14 +147,19 @@ class Batch:
         if self.precision is not None:  # the count is an outcome; what decides it is the target and the step
             out["runs"] = None
             out["precision"] = {"points": float(self.precision), "max_runs": int(self.max_runs), "step": self.block}
+        if self.shooters:  # only then, as for Variant.design
+            out["shooters"] = list(self.shooters)
         return out
 
     def variant(self, name: str) -> Variant:
         return next(v for v in self.variants if v.name == name)
 
     def variant_seed(self, name: str) -> int:
-        """The seed variant ``name`` is simulated with: the batch seed when paired, else one from its name."""
-        return self.seed if self.paired else variant_seed(self.seed, name)
+        """The seed variant ``name`` is simulated with: the batch seed when paired, else one from the
+        name of its design (:attr:`Variant.design_name`: its own, unless it plays another's)."""
+        if self.paired:
+            return self.seed
+        return variant_seed(self.seed, next((v.design_name for v in self.variants if v.name == name), name))
 
 
 def variant_seed(seed: int, name: str) -> int:
