@@ -1,23 +1,31 @@
-"""How well the shipped PPO shooter attacks buildings it never saw, against greedy and random.
+"""How well the shipped PPO shooter attacks buildings it never saw, against greedy and the oracle.
 
-Held-out layouts are generated with seeds from ``HELD_OUT_SEED`` on (training used seeds below
-it); the reference office was never trained on. Each shooter runs ``--runs`` episodes on every
-layout with the same seeds. Prints JSON (and writes it with ``--out``): harm, evacuation and
-sheltered rates with 95 % CIs, per set and per layout, plus a paired comparison of ppo vs
-greedy harm across held-out layouts. Target: ppo harm >= greedy harm on the held-out sets.
+Three sets of plans the model was never trained on: held-out generated layouts (seeds from
+``HELD_OUT_SEED`` on; training used seeds below it), the reference office, and a family of plans
+drawn by hand that the generator does not make (``tests/data/*.yaml``: a courtyard school, an
+L-shaped clinic, an open-plan library). Every shooter runs ``--runs`` episodes on every plan with
+the same seeds, so the shooters are paired run by run (common random numbers). Prints JSON
+(and writes it with ``--out``): harm, evacuation and sheltered rates with 95 % CIs, per set and
+per plan, PPO / greedy and PPO / oracle harm ratios per set (ratio of mean harm rates, delta-method
+95 % CI over the paired runs), and a paired comparison of ppo vs greedy harm across held-out
+layouts; a table of the same on stderr. The ``oracle`` (full information, shortest paths to the
+nearest occupant it can harm) bounds what any shooter could do: PPO / oracle is how much of the
+worst case the learned shooter finds.
 
 The shooters are judged in the episode the PPO shooter learned (the study's: an exterior-wall
 touch or 20 s without a new target ends it) with the study's occupant draws, so the figures of
 docs/shooter.md still compare; ``--incident`` uses the preset's own incident instead (armed
 response, common draws).
 
-    python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--preset default] [--incident] [--model DIR]
+    python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--preset default] [--incident]
+                                      [--shooters greedy,ppo,oracle] [--model DIR] [--out FILE]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -37,78 +45,121 @@ def _run(world, shooter, runs, seed, cfg):
     return run_episodes(world, shooter, n_runs=runs, seed=seed, config=cfg)
 
 
+def _rates(recs) -> dict:
+    return {"harm_rate": _summary([r.harm_rate for r in recs]),
+            "evacuation_rate": _summary([r.evacuation_rate for r in recs]),
+            "sheltered_rate": _summary([r.sheltered_rate for r in recs])}
+
+
+def _ratios(harm: dict[str, list[float]]) -> dict:
+    """PPO / greedy and PPO / oracle harm over paired runs (percent), with delta-method CIs."""
+    from asi_design.analysis.envelope import harm_ratio
+
+    out = {}
+    for other in ("greedy", "oracle"):
+        if "ppo" in harm and other in harm:
+            r = harm_ratio(np.asarray(harm["ppo"]) * 100, np.asarray(harm[other]) * 100)
+            out[f"ppo_over_{other}"] = None if r is None else {
+                "ratio": round(r["ratio"], 3), "ci95": [None if c is None else round(c, 3) for c in r["ci95"]]}
+    return out
+
+
+def _play(plans, shooters, args, episode, seed0) -> tuple[dict, list[dict]]:
+    """Every shooter on every plan with the same seeds; the pooled set and each plan's own figures."""
+    from asi_design.sim import SimConfig
+    from asi_design.world.build import build_world
+
+    pooled = {name: [] for name in shooters}
+    per_plan = []
+    for k, plan in enumerate(plans):
+        world = build_world(plan)
+        cfg = SimConfig.preset(args.preset, occupants=plan.occupant_count, **episode)
+        row = {"plan": plan.name, "seed": seed0 + k, "shooters": {}}
+        harm = {}
+        for name, sh in shooters.items():
+            t = time.perf_counter()
+            recs = _run(world, sh, args.runs, seed0 + k, cfg)
+            pooled[name] += recs
+            harm[name] = [r.harm_rate for r in recs]
+            row["shooters"][name] = {"harm_rate": round(100 * float(np.mean(harm[name])), 2),
+                                     "evacuation_rate": round(100 * float(np.mean([r.evacuation_rate for r in recs])), 2),
+                                     "seconds": round(time.perf_counter() - t, 2)}
+        row["ratios"] = _ratios(harm)
+        per_plan.append(row)
+    summary = {name: _rates(recs) for name, recs in pooled.items()}
+    summary["ratios"] = _ratios({name: [r.harm_rate for r in recs] for name, recs in pooled.items()})
+    return summary, per_plan
+
+
 def main() -> None:
     from scipy import stats as sps
 
     from asi_design.io.registry import load_plan
     from asi_design.policy.train import HELD_OUT_SEED
     from asi_design.shooters.ppo import PPOShooter
-    from asi_design.sim import SimConfig
-    from asi_design.world.build import build_world
+    from asi_design.shooters.registry import get_shooter
     from asi_design.world.generate import generate_plan
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--layouts", type=int, default=50)
-    ap.add_argument("--runs", type=int, default=100)
+    ap.add_argument("--layouts", type=int, default=50, help="held-out generated plans (default 50)")
+    ap.add_argument("--runs", type=int, default=100, help="runs per plan and shooter (default 100)")
     ap.add_argument("--preset", default="default")
     ap.add_argument("--incident", action="store_true",
                     help="the preset's incident rules (default: the study's training episode and draws)")
-    ap.add_argument("--model", default=None, help="model file or folder (default: the shipped model)")
+    ap.add_argument("--shooters", default="greedy,ppo,oracle", help="comma-separated (default greedy,ppo,oracle)")
+    ap.add_argument("--model", default=None, help="model file or folder for ppo (default: the shipped model)")
     ap.add_argument("--office", default="layouts/office.yaml")
+    ap.add_argument("--hand-drawn", default="tests/data", help="folder of the hand-drawn plans (*.yaml)")
     ap.add_argument("--out", default=None, help="also write the JSON here")
     args = ap.parse_args()
 
     from asi_design.sim.config import STUDY_EPISODE_RULES
 
     episode = {} if args.incident else {"common_draws": False, **STUDY_EPISODE_RULES}
-    shooters = {"ppo": PPOShooter(path=args.model), "greedy": "greedy", "random": "random"}
+    names = [s.strip() for s in args.shooters.split(",") if s.strip()]
+    shooters = {n: PPOShooter(path=args.model) if n == "ppo" else get_shooter(n) for n in names}
     t0 = time.perf_counter()
     held = [generate_plan(HELD_OUT_SEED + i) for i in range(args.layouts)]
+    drawn = [load_plan(p) for p in sorted(Path(args.hand_drawn).glob("*.yaml"))]
+    ppo = shooters.get("ppo")
     result: dict = {"benchmark": "policy", "preset": args.preset, "episode": "preset" if args.incident else "study",
-                    "runs_per_layout": args.runs,
-                    "model": shooters["ppo"].meta.get("command"), "model_steps": shooters["ppo"].meta.get("steps"),
-                    "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1], "sets": {}}
-    per_layout = {name: [] for name in shooters}
-    pooled = {name: {"harm": [], "evac": [], "safe": []} for name in shooters}
-    for k, plan in enumerate(held):
-        world = build_world(plan)
-        cfg = SimConfig.preset(args.preset, occupants=plan.occupant_count, **episode)
-        for name, sh in shooters.items():
-            recs = _run(world, sh, args.runs, 10_000 + k, cfg)
-            per_layout[name].append(float(np.mean([r.harm_rate for r in recs])))
-            pooled[name]["harm"] += [r.harm_rate for r in recs]
-            pooled[name]["evac"] += [r.evacuation_rate for r in recs]
-            pooled[name]["safe"] += [r.sheltered_rate for r in recs]
-    result["sets"]["held_out"] = {
-        name: {"harm_rate": _summary(v["harm"]), "evacuation_rate": _summary(v["evac"]),
-               "sheltered_rate": _summary(v["safe"]),
-               "layout_mean_harm": _summary(per_layout[name])} for name, v in pooled.items()}
-    diff = np.asarray(per_layout["ppo"]) - np.asarray(per_layout["greedy"])
-    t = sps.ttest_rel(per_layout["ppo"], per_layout["greedy"]) if len(diff) > 1 else None
-    result["held_out_ppo_minus_greedy_harm_pp"] = {
-        "mean": round(float(diff.mean() * 100), 2),
-        "layouts_ppo_ahead": int((diff > 0).sum()), "layouts": len(diff),
-        "paired_t_p": None if t is None else float(t.pvalue)}
-
-    office = load_plan(args.office)
-    world = build_world(office)
-    cfg = SimConfig.preset(args.preset, occupants=office.occupant_count, **episode)
-    result["sets"]["office"] = {}
-    for name, sh in shooters.items():
-        recs = _run(world, sh, max(args.runs, 100), 20_000, cfg)
-        result["sets"]["office"][name] = {
-            "harm_rate": _summary([r.harm_rate for r in recs]),
-            "evacuation_rate": _summary([r.evacuation_rate for r in recs]),
-            "sheltered_rate": _summary([r.sheltered_rate for r in recs])}
-    h = result["sets"]
-    result["target_met"] = {
-        "held_out": h["held_out"]["ppo"]["harm_rate"]["mean"] >= h["held_out"]["greedy"]["harm_rate"]["mean"],
-        "office": h["office"]["ppo"]["harm_rate"]["mean"] >= h["office"]["greedy"]["harm_rate"]["mean"]}
+                    "runs_per_plan": args.runs, "shooters": names,
+                    "model": ppo.meta.get("command") if ppo else None, "model_steps": ppo.meta.get("steps") if ppo else None,
+                    "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1],
+                    "hand_drawn": [p.name for p in drawn], "sets": {}, "plans": {}}
+    result["sets"]["held_out"], result["plans"]["held_out"] = _play(held, shooters, args, episode, 10_000)
+    result["sets"]["office"], result["plans"]["office"] = _play([load_plan(args.office)], shooters, args, episode,
+                                                                20_000)
+    result["sets"]["hand_drawn"], result["plans"]["hand_drawn"] = _play(drawn, shooters, args, episode, 30_000)
+    if "ppo" in shooters and "greedy" in shooters and args.layouts > 1:
+        a = [p["shooters"]["ppo"]["harm_rate"] for p in result["plans"]["held_out"]]
+        b = [p["shooters"]["greedy"]["harm_rate"] for p in result["plans"]["held_out"]]
+        diff = np.asarray(a) - np.asarray(b)
+        result["held_out_ppo_minus_greedy_harm_pp"] = {
+            "mean": round(float(diff.mean()), 2), "layouts_ppo_ahead": int((diff > 0).sum()), "layouts": len(diff),
+            "paired_t_p": float(sps.ttest_rel(a, b).pvalue)}
     result["wall_s"] = round(time.perf_counter() - t0, 1)
     text = json.dumps(result, indent=2)
     print(text)
+    _table(result)
     if args.out:
         Path(args.out).write_text(text + "\n")
+
+
+def _table(result: dict) -> None:
+    """Harm per set and shooter, and the ratios, on stderr."""
+    names = result["shooters"]
+    lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>16}" for n in names) + f"{'ppo/greedy':>22}{'ppo/oracle':>22}"]
+    for key, s in result["sets"].items():
+        cells = "".join(f"{s[n]['harm_rate']['mean']:>16.2f}" for n in names)
+        rat = "".join(
+            f"{'–':>22}" if s["ratios"].get(k) is None else
+            f"{s['ratios'][k]['ratio']:>8.2f} [{s['ratios'][k]['ci95'][0]:.2f}, {s['ratios'][k]['ci95'][1]:.2f}]".rjust(22)
+            for k in ("ppo_over_greedy", "ppo_over_oracle"))
+        lines.append(f"{key:<12}" + cells + rat)
+    for p in result["plans"]["hand_drawn"]:
+        lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>16.2f}" for n in names))
+    print("\n".join(lines), file=sys.stderr)
 
 
 if __name__ == "__main__":
