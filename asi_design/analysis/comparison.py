@@ -20,6 +20,7 @@ import numpy as np
 from asi_design.analysis import stats as st
 from asi_design.analysis.differences import analyse_differences, headlines, pairing_note
 from asi_design.analysis.document import Doc
+from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.issues_box import issues_box
 from asi_design.analysis.layer import LayerWriter, variant_folders, write_layers
 from asi_design.analysis.report import definitions, ended_by, replay_section, setup_paragraph, write_results
@@ -30,6 +31,7 @@ from asi_design.analysis.summary import (
 from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 
 __all__ = ["comparison_report", "difference_rows"]
@@ -111,7 +113,10 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
 
     With ``layer``, each variant's ``variants/<folder>/results.usda`` is written too
     (:func:`~asi_design.analysis.layer.variant_folders`), listed in results.json as its ``layer``.
+    With ``--shooters``, each design's runs against the other shooters go to the envelope.
     """
+    full = batch
+    batch = main_variants(full)  # each design once, with its main shooter; the envelope has the others
     many = len(batch.variants) <= _GRID_MAX
     runs = load_runs(batch, store, records=True if layer is not None else many)
     tested = compared_metrics(runs)
@@ -124,7 +129,10 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
         extra["precision"] = precision.to_dict()
     folders = variant_folders([vr.name for vr in runs])
     layers = {n: f"variants/{f}/results.usda" for n, f in folders.items()} if layer is not None else None
-    write_results(out_dir, batch, store, runs, extra, layers)
+    env = envelope(full, store)
+    if env is not None:
+        extra["envelope"] = env
+    write_results(out_dir, full, store, runs, extra, layers)
 
     doc = Doc(title=f"{batch.name}: comparison of {len(runs)} variants")
     issues_box(doc, batch)
@@ -145,6 +153,7 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     notes = [n for n in (pairing_note(analysis, m) for m in tested) if n]
     for n in notes:
         doc.p(n)
+    envelope_section(doc, env)
     _omnibus(doc, analysis, tested, len(runs))
     if not batch.paired:
         doc.p(f"With {len(runs)} variants and N = {sum(vr.n for vr in runs)} runs the ANOVA has 80 % power "

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from asi_design.analysis.document import Doc
+from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.intervals import BOUNDS_NOTE
 from asi_design.analysis.issues_box import issues_box, issues_json
 from asi_design.analysis.layer import LayerWriter, write_layers
@@ -27,6 +28,7 @@ from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
+from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
@@ -161,20 +163,25 @@ def replay_section(doc: Doc, scene: dict, *, same_runs: bool = False) -> None:
 
 def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
                     layer: LayerWriter | None = None) -> dict[str, Any]:
-    """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use.
+    """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use,
+    and with ``--shooters`` the design against each shooter (:mod:`asi_design.analysis.envelope`).
 
     With ``layer`` (:data:`~asi_design.analysis.layer.LayerWriter`, the command line passes the
     USD one), ``results.usda`` is written too, after the report.
     """
-    (vr,) = load_runs(batch, store)
+    main = main_variants(batch)
+    (vr,) = load_runs(main, store)
     v = vr.variant
     s = summarise(vr)
+    env = envelope(batch, store)
+    extra: dict[str, Any] = {"precision": precision.to_dict()} if precision is not None else {}
+    if env is not None:
+        extra["envelope"] = env
     layers = {vr.name: "results.usda"} if layer is not None else None
-    write_results(out_dir, batch, store, [vr], {"precision": precision.to_dict()} if precision is not None else {},
-                  layers)
+    write_results(out_dir, batch, store, [vr], extra, layers)
     doc = Doc(title=f"{v.plan.name}: active-shooter evaluation")
     issues_box(doc, batch)
-    doc.p(setup_paragraph(batch))
+    doc.p(setup_paragraph(main))
     if precision is not None:
         doc.p(precision.sentence(comparison=False))
     doc.h("Outcomes")
@@ -184,6 +191,7 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     if any(x.description for x in extra):
         doc.p(" ".join(f"{x.title[0].upper() + x.title[1:]}: {x.description}." for x in extra if x.description))
     doc.p(f"Episodes ended by: {ended_by(s)}.")
+    envelope_section(doc, env)
     replay_section(doc, replay_scene([(v.name, v.plan, v.blocked_exits, vr.records)]))
     doc.h("Where the shooter went")
     doc.figure("trajectories", fg.trajectories(v.plan, vr.records, blocked=v.blocked_exits),
