@@ -17,8 +17,11 @@ touch or 20 s without a new target ends it) with the study's occupant draws, so 
 docs/shooter.md still compare; ``--incident`` uses the preset's own incident instead (armed
 response, common draws).
 
-    python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--preset default] [--incident]
-                                      [--shooters greedy,ppo,oracle] [--model DIR] [--out FILE]
+The issue's targets for the shipped model (PPO >= 1.2x greedy's harm and >= 0.6x the oracle's,
+on each set) are checked per set under ``targets``.
+
+    python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--held-out-runs N] [--preset default]
+                                      [--incident] [--shooters greedy,ppo,oracle] [--model DIR] [--out FILE]
 """
 
 from __future__ import annotations
@@ -51,21 +54,40 @@ def _rates(recs) -> dict:
             "sheltered_rate": _summary([r.sheltered_rate for r in recs])}
 
 
+_SCRIPTED = ("greedy", "oracle", "random")
+TARGETS = {"ppo_over_greedy": 1.2, "ppo_over_oracle": 0.6}  # the shipped model's, on each set
+
+
+def _learned(names) -> list[str]:
+    """The learned shooters among ``names``: ``ppo`` and any other model (an adapted one, say)."""
+    return [n for n in names if n not in _SCRIPTED]
+
+
 def _ratios(harm: dict[str, list[float]]) -> dict:
-    """PPO / greedy and PPO / oracle harm over paired runs (percent), with delta-method CIs."""
+    """Each learned shooter's harm over greedy's and the oracle's on paired runs, with delta-method CIs.
+
+    Keys are ``<learned>_over_greedy`` and ``<learned>_over_oracle`` (``ppo_over_greedy``, and
+    ``ppo-adapted_over_oracle`` once a site-adapted model runs beside the shipped one).
+    """
     from asi_design.analysis.envelope import harm_ratio
 
     out = {}
-    for other in ("greedy", "oracle"):
-        if "ppo" in harm and other in harm:
-            r = harm_ratio(np.asarray(harm["ppo"]) * 100, np.asarray(harm[other]) * 100)
-            out[f"ppo_over_{other}"] = None if r is None else {
-                "ratio": round(r["ratio"], 3), "ci95": [None if c is None else round(c, 3) for c in r["ci95"]]}
+    for name in _learned(harm):
+        for other in ("greedy", "oracle"):
+            if other in harm:
+                r = harm_ratio(np.asarray(harm[name]) * 100, np.asarray(harm[other]) * 100)
+                out[f"{name}_over_{other}"] = None if r is None else {
+                    "ratio": round(r["ratio"], 3), "ci95": [None if c is None else round(c, 3) for c in r["ci95"]]}
     return out
 
 
-def _play(plans, shooters, args, episode, seed0) -> tuple[dict, list[dict]]:
-    """Every shooter on every plan with the same seeds; the pooled set and each plan's own figures."""
+def _play(plans, shooters, runs, args, episode, seed0) -> tuple[dict, list[dict]]:
+    """Every shooter on every plan with the same seeds; the pooled set and each plan's own figures.
+
+    ``shooters`` maps a name to a shooter that plays every plan. A shooter fitted to each plan (PPO
+    fine-tuned on the plan, ``--adapt``) would be built here per plan, under its own name
+    (``ppo-adapted``), before the loop over shooters: the ratios, JSON and table take any name.
+    """
     from asi_design.sim import SimConfig
     from asi_design.world.build import build_world
 
@@ -78,7 +100,7 @@ def _play(plans, shooters, args, episode, seed0) -> tuple[dict, list[dict]]:
         harm = {}
         for name, sh in shooters.items():
             t = time.perf_counter()
-            recs = _run(world, sh, args.runs, seed0 + k, cfg)
+            recs = _run(world, sh, runs, seed0 + k, cfg)
             pooled[name] += recs
             harm[name] = [r.harm_rate for r in recs]
             row["shooters"][name] = {"harm_rate": round(100 * float(np.mean(harm[name])), 2),
@@ -103,6 +125,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--layouts", type=int, default=50, help="held-out generated plans (default 50)")
     ap.add_argument("--runs", type=int, default=100, help="runs per plan and shooter (default 100)")
+    ap.add_argument("--held-out-runs", type=int, default=None,
+                    help="runs per held-out plan and shooter (default: --runs); the oracle's long episodes make "
+                         "the 50 held-out plans the slow part")
     ap.add_argument("--preset", default="default")
     ap.add_argument("--incident", action="store_true",
                     help="the preset's incident rules (default: the study's training episode and draws)")
@@ -118,19 +143,21 @@ def main() -> None:
     episode = {} if args.incident else {"common_draws": False, **STUDY_EPISODE_RULES}
     names = [s.strip() for s in args.shooters.split(",") if s.strip()]
     shooters = {n: PPOShooter(path=args.model) if n == "ppo" else get_shooter(n) for n in names}
+    held_runs = args.runs if args.held_out_runs is None else args.held_out_runs
     t0 = time.perf_counter()
     held = [generate_plan(HELD_OUT_SEED + i) for i in range(args.layouts)]
     drawn = [load_plan(p) for p in sorted(Path(args.hand_drawn).glob("*.yaml"))]
     ppo = shooters.get("ppo")
     result: dict = {"benchmark": "policy", "preset": args.preset, "episode": "preset" if args.incident else "study",
-                    "runs_per_plan": args.runs, "shooters": names,
+                    "runs_per_plan": args.runs, "runs_per_held_out_plan": held_runs, "shooters": names,
                     "model": ppo.meta.get("command") if ppo else None, "model_steps": ppo.meta.get("steps") if ppo else None,
                     "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1],
                     "hand_drawn": [p.name for p in drawn], "sets": {}, "plans": {}}
-    result["sets"]["held_out"], result["plans"]["held_out"] = _play(held, shooters, args, episode, 10_000)
-    result["sets"]["office"], result["plans"]["office"] = _play([load_plan(args.office)], shooters, args, episode,
-                                                                20_000)
-    result["sets"]["hand_drawn"], result["plans"]["hand_drawn"] = _play(drawn, shooters, args, episode, 30_000)
+    result["sets"]["held_out"], result["plans"]["held_out"] = _play(held, shooters, held_runs, args, episode, 10_000)
+    result["sets"]["office"], result["plans"]["office"] = _play([load_plan(args.office)], shooters, args.runs,
+                                                                args, episode, 20_000)
+    result["sets"]["hand_drawn"], result["plans"]["hand_drawn"] = _play(drawn, shooters, args.runs, args, episode,
+                                                                        30_000)
     if "ppo" in shooters and "greedy" in shooters and args.layouts > 1:
         a = [p["shooters"]["ppo"]["harm_rate"] for p in result["plans"]["held_out"]]
         b = [p["shooters"]["greedy"]["harm_rate"] for p in result["plans"]["held_out"]]
@@ -138,6 +165,10 @@ def main() -> None:
         result["held_out_ppo_minus_greedy_harm_pp"] = {
             "mean": round(float(diff.mean()), 2), "layouts_ppo_ahead": int((diff > 0).sum()), "layouts": len(diff),
             "paired_t_p": float(sps.ttest_rel(a, b).pvalue)}
+    result["targets"] = {
+        key: {k: {"target": goal, "ratio": s["ratios"][k]["ratio"], "met": s["ratios"][k]["ratio"] >= goal}
+              for k, goal in TARGETS.items() if s["ratios"].get(k)}
+        for key, s in result["sets"].items()}
     result["wall_s"] = round(time.perf_counter() - t0, 1)
     text = json.dumps(result, indent=2)
     print(text)
@@ -149,13 +180,15 @@ def main() -> None:
 def _table(result: dict) -> None:
     """Harm per set and shooter, and the ratios, on stderr."""
     names = result["shooters"]
-    lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>16}" for n in names) + f"{'ppo/greedy':>22}{'ppo/oracle':>22}"]
+    keys = [f"{n}_over_{o}" for n in _learned(names) for o in ("greedy", "oracle") if o in names]
+    lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>16}" for n in names)
+             + "".join(f"{k.replace('_over_', '/'):>22}" for k in keys)]
     for key, s in result["sets"].items():
         cells = "".join(f"{s[n]['harm_rate']['mean']:>16.2f}" for n in names)
         rat = "".join(
             f"{'–':>22}" if s["ratios"].get(k) is None else
             f"{s['ratios'][k]['ratio']:>8.2f} [{s['ratios'][k]['ci95'][0]:.2f}, {s['ratios'][k]['ci95'][1]:.2f}]".rjust(22)
-            for k in ("ppo_over_greedy", "ppo_over_oracle"))
+            for k in keys)
         lines.append(f"{key:<12}" + cells + rat)
     for p in result["plans"]["hand_drawn"]:
         lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>16.2f}" for n in names))
