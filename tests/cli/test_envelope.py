@@ -56,6 +56,13 @@ def test_evaluate_with_shooters_shows_them_side_by_side(run_cli, small_yaml, tmp
     assert by["oracle"]["harm_rate"]["mean"] > by["greedy"]["harm_rate"]["mean"]
     html = (out / "report.html").read_text()
     assert "vulnerability envelope" in html and "harm / oracle&#x27;s" in html
+    section = html[html.index("the vulnerability envelope</h2>"):]
+    section = section[:section.index("</table>")]
+    for shooter in ("greedy", "ppo", "oracle"):  # the side-by-side table: one row per shooter, the store's numbers
+        e, h = by[shooter]["evacuation_rate"], by[shooter]["harm_rate"]
+        assert (f"<tr><td>{shooter}</td><td>{e['mean']:.2f} ± {e['sd']:.2f}</td><td>[{e['ci95'][0]:.2f}, "
+                f"{e['ci95'][1]:.2f}]</td><td>{h['mean']:.2f} ± {h['sd']:.2f}</td>") in section
+    assert section.index("<td>greedy</td>") < section.index("<td>ppo</td>") < section.index("<td>oracle</td>")
     assert f"harms {ratio['ratio']:.2f} times as many people as the fully informed <code>oracle</code>" in html
     assert "against each shooter (same runs):" in res.out and "leaves" in res.out
     assert "<img" in html and (out / "figures" / "envelope.png").exists()
