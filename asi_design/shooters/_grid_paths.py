@@ -67,19 +67,22 @@ def move_masks(pool) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, inline="always")
+def _place(heap, hkey, hpos, i, c, d):
+    """Put cell ``c`` with key ``d`` at heap slot ``i``."""
+    heap[i] = c
+    hkey[i] = d
+    hpos[c] = i
+
+
+@njit(cache=True, inline="always")
 def _sift_up(heap, hkey, hpos, i, c, d):
     while i > 0:
         parent = (i - 1) >> 1
         if hkey[parent] <= d:
             break
-        p = heap[parent]
-        heap[i] = p
-        hkey[i] = hkey[parent]
-        hpos[p] = i
+        _place(heap, hkey, hpos, i, heap[parent], hkey[parent])
         i = parent
-    heap[i] = c
-    hkey[i] = d
-    hpos[c] = i
+    _place(heap, hkey, hpos, i, c, d)
 
 
 @njit(cache=True, inline="always")
@@ -101,14 +104,9 @@ def _pop(heap, hkey, hpos, size):
             child += 1
         if hkey[child] >= d:
             break
-        q = heap[child]
-        heap[i] = q
-        hkey[i] = hkey[child]
-        hpos[q] = i
+        _place(heap, hkey, hpos, i, heap[child], hkey[child])
         i = child
-    heap[i] = c
-    hkey[i] = d
-    hpos[c] = i
+    _place(heap, hkey, hpos, i, c, d)
     return top
 
 

@@ -56,6 +56,12 @@ def _wrap(a):
     return a
 
 
+@njit(cache=True, inline="always")
+def _grid(lay_i, lay_f, l):
+    """Layout ``l``'s grid: rows, columns, offset of its cells in the pool, cell size, origin x and y."""
+    return lay_i[l, LI_NY], lay_i[l, LI_NX], lay_i[l, LI_CELL_OFF], lay_f[l, 0], lay_f[l, 1], lay_f[l, 2]
+
+
 @njit(cache=True)
 def _plan(e, g, step, t, shooter, nocc, ox, oy, harm, lay_i, lay_f, flags, lock, l, sec_per_cell, plan, path, sid,
           moves, locked, tmark, tocc, stamp, dist, prev, heap, hkey, hpos):
@@ -64,12 +70,7 @@ def _plan(e, g, step, t, shooter, nocc, ox, oy, harm, lay_i, lay_f, flags, lock,
     Each harmable occupant marks its cell as a goal, or, on a cell the shooter cannot enter,
     the free cells around it (the harm radius reaches it from there).
     """
-    ny = lay_i[l, LI_NY]
-    nx = lay_i[l, LI_NX]
-    off = lay_i[l, LI_CELL_OFF]
-    cell = lay_f[l, 0]
-    x0 = lay_f[l, 1]
-    y0 = lay_f[l, 2]
+    ny, nx, off, cell, x0, y0 = _grid(lay_i, lay_f, l)
     sid[g] += 1
     s = sid[g]
     tm = tmark[g]
@@ -116,12 +117,7 @@ def _act_env(e, g, P, shooter, layout, nocc, ox, oy, harm, steps, lay_i, lay_f, 
     """One env's action: replan if due, pick the waypoint, steer to it without bumping."""
     sh_step, turn, dt, replan, look_m, margin_frac, arc = P[0], P[1], P[2], P[3], P[4], P[5], P[6]
     l = layout[e]
-    ny = lay_i[l, LI_NY]
-    nx = lay_i[l, LI_NX]
-    off = lay_i[l, LI_CELL_OFF]
-    cell = lay_f[l, 0]
-    x0 = lay_f[l, 1]
-    y0 = lay_f[l, 2]
+    ny, nx, off, cell, x0, y0 = _grid(lay_i, lay_f, l)
     step = steps[e]
     t = step * dt
     sec_per_cell = cell * dt / sh_step
