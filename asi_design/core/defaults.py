@@ -12,7 +12,7 @@ import math
 from asi_design.core.errors import ConfigError
 
 __all__ = ["CELL", "CELL_RANGE", "RUNS", "MAX_RUNS", "PRECISION_MAX_RUNS", "SEED", "BLOCK", "SPAWN_SIZE",
-           "cell_problem", "check_cell"]
+           "DOOR_FLOW", "cell_problem", "check_cell"]
 
 CELL = 0.25
 """Grid cell size in metres: a 0.15 m wall still blocks, a 0.8 m door still opens, and the
@@ -39,6 +39,15 @@ BLOCK = 50
 SPAWN_SIZE = 4.0
 """Side in metres of the shooter spawn square a plan gets when it names none: the reference
 study's 4 m x 4 m square just inside the main entrance."""
+
+DOOR_FLOW = 1.9
+"""Persons per second per metre of clear width that a door or exit passes at most: the specific
+flow of the bottleneck experiments (Seyfried, Passon, Steffen, Boltes, Rupprecht & Klingsch, *New
+insights into pedestrian flow through bottlenecks*, Transportation Science 2009; Kretz, Grünebohm
+& Schreckenberg, *Experimental study of pedestrian flow through a bottleneck*, J. Stat. Mech.
+2006), about 1.9 persons/s through a 1 m door. The simulator's ``SimConfig.door_flow`` and the
+building graph's door capacities read it; the SFPE handbook's design value (1.3 persons/s per
+metre of effective width) is the cautious alternative, see docs/occupants.md."""
 
 
 def cell_problem(cell: object) -> str | None:

@@ -14,28 +14,57 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["params_from_config", "episode_key", "END_NAMES", "N_P", "N_EI", "N_EF"]
+__all__ = ["params_from_config", "episode_key", "END_NAMES", "N_P", "N_EI", "N_EF", "N_OI", "N_OF"]
 
 # --- parameter vector (float64) --------------------------------------------------------------
 (P_DT, P_CAP, P_FREEZE, P_REACT_SD, P_REACT_MIN, P_REACT_MAX, P_SPEED, P_SPEED_SD, P_SPEED_MIN,
  P_SPEED_MAX, P_OCC_FIXED, P_OCC_LO, P_OCC_HI, P_SH_STEP, P_TURN, P_HARM_R, P_SIGHT, P_SENSE_R,
  P_RAY_LEN, P_T_REW, P_T_INC, P_E_PEN, P_E_INC, P_I_PEN, P_TIME_PEN, P_TIMEOUT, P_TRAJ_EVERY,
  P_EXPOSURE, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_CONE, P_CONE_K, P_CONE_CA2, P_CONE_SRM2,
- P_CONE_SA_SRM, P_RESPONSE, P_EXT_ENDS, P_TIMEOUT_ENDS, P_COMMON) = range(40)
-N_P = 40
+ P_CONE_SA_SRM, P_RESPONSE, P_EXT_ENDS, P_TIMEOUT_ENDS, P_COMMON,
+ # the occupant model (docs/occupants.md); every switch 0 = the study's occupants
+ P_SHOOTER, P_CROWD, P_FD_GAMMA, P_FD_INV_JAM, P_FD_MIN, P_FLOW, P_BOUNDARY, P_AWARE, P_SIGHT_R2,
+ P_SHOT_DB, P_WALL_DB, P_HEAR_DB, P_ALARM, P_PRE_THREAT, P_PRE_ALARM, P_PRE_SIGMA, P_CUE_EVERY,
+ P_RUNHIDE, P_DANGER_R2, P_LOCK_SHUT) = range(60)
+N_P = 60
 # P_CONE..P_CONE_SA_SRM: the sensor's view-cone cull, fixed by the ray fan (see _sensor._cull)
 # P_TIMEOUT: steps of the no-target timeout (or of the observation's scale when P_TIMEOUT_ENDS is 0);
 # P_RESPONSE: steps until armed response, -1 for never
+# P_FLOW: door_flow (persons/s/m), 0 = doors of unlimited capacity; P_ALARM: steps from the first shot
+# to the alarm, -1 for none; P_CUE_EVERY: steps between sight checks; P_SIGHT_R2, P_DANGER_R2: squared m
 
 # --- per-env integer state columns (int64) ---------------------------------------------------
 # EI_NLIVE: length of the env's live-occupant list (``olive``): the occupants still in play,
 # in slot order; the step drops the evacuated, the harmed and the sheltered-for-good.
+# EI_PHASE: which navigation phase's fields apply (doors closed so far); EI_EVENT: index of the
+# layout's next event (a door closing to occupants, a hiding place locking); EI_STALE: decisions
+# taken before this step are stale (an event happened); EI_SHOT: step + 1 of the last shot (the
+# sound cue of the next step); EI_ALARM: step at which the alarm sounds, -1 until scheduled.
 (EI_LAYOUT, EI_EPISODE, EI_STEP, EI_LAST_HARM, EI_HARMED, EI_EVAC, EI_SHELTER, EI_NOCC,
- EI_FIRST_HARM, EI_SLOT, EI_BUMP, EI_ALIVE, EI_END, EI_SAFE, EI_NLIVE) = range(15)
-N_EI = 15
+ EI_FIRST_HARM, EI_SLOT, EI_BUMP, EI_ALIVE, EI_END, EI_SAFE, EI_NLIVE, EI_PHASE, EI_EVENT, EI_STALE,
+ EI_SHOT, EI_ALARM) = range(20)
+N_EI = 20
 # --- per-env float state columns (float64) ---------------------------------------------------
-EF_X, EF_Y, EF_H, EF_RET, EF_SEEN, EF_AREA, EF_NAREA = range(7)
-N_EF = 7  # EF_SEEN: visible occupants summed over steps; EF_AREA / EF_NAREA: isovist area samples
+EF_X, EF_Y, EF_H, EF_RET, EF_SEEN, EF_AREA, EF_NAREA, EF_SHOT_X, EF_SHOT_Y = range(9)
+N_EF = 9  # EF_SEEN: visible occupants summed over steps; EF_AREA / EF_NAREA: isovist area samples;
+# EF_SHOT_X, EF_SHOT_Y: where the last shot was fired
+
+# --- per-occupant state beyond ox/oy/ost/ogoal/ostep/oreact -------------------------------------
+# oint (int32, E x M x N_OI) and oflt (float32, E x M x N_OF); oreact is the step at which the
+# occupant starts to move, REACT_NEVER while it has had no cue (awareness on).
+#   OI_BIN      density bin the occupant is counted in (-1: not counted: out of play or sheltered)
+#   OI_GATE     the door or exit the occupant holds a passage for (-1: none), see _crowd._gate_ok
+#   OI_CUE      its first cue: CUE_NONE, CUE_SIGHT, CUE_SOUND, CUE_ALARM
+#   OI_THREAT   the graph node where it last saw or heard the shooter (-1: never)
+#   OI_DECIDED  step of its last route decision (-1: none yet); stale before EI_STALE
+#   OF_PRE      its pre-movement multiplier exp(premove_sigma * z), drawn at the start
+#   OF_THX, OF_THY  where it last saw or heard the shooter
+OI_BIN, OI_GATE, OI_CUE, OI_THREAT, OI_DECIDED = range(5)
+N_OI = 5
+OF_PRE, OF_THX, OF_THY = range(3)
+N_OF = 3
+CUE_NONE, CUE_SIGHT, CUE_SOUND, CUE_ALARM = range(4)
+REACT_NEVER = 2_000_000_000  # oreact of an occupant that has not responded yet
 
 # occupant status
 ST_ACTIVE, ST_SHELTERED, ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_ABSENT = range(6)
@@ -50,7 +79,10 @@ DIR_SELF = 4
 
 # The state tuple ``st`` every stage unpacks (arrays of the simulator, first axis = env):
 # e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy,
-# harm_step, scratch, olive, evac_step, hide_harm. The pool tuple is LayoutPool.kernel_args().
+# harm_step, scratch, olive, evac_step, hide_harm, oint, oflt, bins, gates. ``bins`` (int16,
+# E x max bins) counts the occupants per density bin, ``gates`` (float64, E x max gates) holds
+# the time from which each door or exit admits its next person. The pool tuple is
+# LayoutPool.kernel_args().
 
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
@@ -108,6 +140,26 @@ def params_from_config(cfg) -> np.ndarray:
     p[P_ISO_EVERY] = cfg.isovist_every
     p[P_ISO_RAYS] = cfg.isovist_rays
     _cone_constants(p, np.radians(np.asarray(cfg.ray_angles_deg, np.float64)))
+    p[P_SHOOTER] = 1.0 if cfg.shooter_present else 0.0
+    p[P_CROWD] = 1.0 if cfg.density_speed else 0.0
+    p[P_FD_GAMMA] = cfg.fd_gamma
+    p[P_FD_INV_JAM] = 1.0 / cfg.jam_density
+    p[P_FD_MIN] = cfg.min_speed_factor
+    p[P_FLOW] = 0.0 if cfg.door_flow is None else cfg.door_flow
+    p[P_BOUNDARY] = cfg.door_boundary
+    p[P_AWARE] = 1.0 if cfg.awareness else 0.0
+    p[P_SIGHT_R2] = cfg.sight_cue_range ** 2
+    p[P_SHOT_DB] = cfg.shot_level_db
+    p[P_WALL_DB] = cfg.wall_loss_db
+    p[P_HEAR_DB] = cfg.hearing_threshold_db
+    p[P_ALARM] = -1 if cfg.alarm_delay is None else int(round(cfg.alarm_delay / cfg.dt))
+    p[P_PRE_THREAT] = cfg.premove_threat
+    p[P_PRE_ALARM] = cfg.premove_alarm
+    p[P_PRE_SIGMA] = cfg.premove_sigma
+    p[P_CUE_EVERY] = max(1, int(round(cfg.cue_every / cfg.dt)))
+    p[P_RUNHIDE] = 1.0 if cfg.run_hide else 0.0
+    p[P_DANGER_R2] = cfg.danger_radius ** 2
+    p[P_LOCK_SHUT] = 1.0 if cfg.lock_shuts_out else 0.0
     return p
 
 

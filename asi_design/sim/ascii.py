@@ -11,6 +11,9 @@ Legend::
     'w'  interior wall               'g'  glass: blocks movement, not sight
     'o'  obstacle (blocks all, not a wall)
     'L'  door that locks at ``lock_at`` seconds (blocks the shooter from then on)
+    'D'  door: floor that is a doorway (each 4-connected group one door, its width the group's
+         longer side); doors and exits pass at most ``SimConfig.door_flow`` persons/s per metre
+    'X'  door that closes to occupants (and the shooter) at ``close_at`` seconds
     '.'  floor                       'S'  floor inside the shooter spawn area
     'M'  main entrance cell          '1'..'9'  exit cells (id ``exit-N``)
     'a'..'f'  hiding-place cells (id ``hide-X``)
@@ -18,14 +21,18 @@ Legend::
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from asi_design.core.defaults import CELL
 from asi_design.core.errors import SimulationError
+from asi_design.world.building import with_building
 from asi_design.world.grid import (
-    GOAL_ENTRANCE, GOAL_EXIT, GOAL_HIDING, WALL_EXTERIOR, WALL_INTERIOR, WALL_NONE, Grid, NavFields,
+    GOAL_ENTRANCE, GOAL_EXIT, GOAL_HIDING, WALL_EXTERIOR, WALL_INTERIOR, WALL_NONE, Grid, NavFields, NavPhase,
 )
 
 __all__ = ["world_from_ascii", "nav_fields", "demo_office"]
@@ -36,7 +43,8 @@ _EXITS = "123456789"
 
 def world_from_ascii(text: str, *, cell: float = 1.0, origin: tuple[float, float] = (0.0, 0.0),
                      occupants: int = 100, capacities: dict[str, int] | None = None,
-                     protected: tuple[str, ...] = (), lock_at: float = 0.0, name: str = "ascii") -> tuple[Grid, NavFields]:
+                     protected: tuple[str, ...] = (), lock_at: float = 0.0, close_at: float = 0.0,
+                     name: str = "ascii") -> tuple[Grid, NavFields]:
     """Build ``(Grid, NavFields)`` from a character map (see the module docstring)."""
     lines = [ln for ln in text.strip("\n").split("\n")]
     width = max(len(ln) for ln in lines)
@@ -68,17 +76,45 @@ def world_from_ascii(text: str, *, cell: float = 1.0, origin: tuple[float, float
             hiding_names.append(f"hide-{h}")
     caps = capacities or {}
     lock = chars == "L"
-    lock_time = np.where(lock, np.float32(lock_at), np.float32(np.inf)).astype(np.float32) if lock.any() else None
+    close = chars == "X"
+    lock_time = np.where(lock, np.float32(lock_at), np.float32(np.inf)).astype(np.float32)
+    lock_time[close] = np.float32(close_at)
+    occ_lock = np.where(close, np.float32(close_at), np.float32(np.inf)).astype(np.float32) if close.any() else None
+    door_id, door_names, door_width = _doors(chars, cell)
     grid = Grid(
         cell=float(cell), origin=(float(origin[0]), float(origin[1])),
         blocks_shooter=blocks_occ.copy(), blocks_occupants=blocks_occ, blocks_sight=blocks_sight,
         wall_kind=wall_kind, exit_id=exit_id, hiding_id=hiding_id, spawn=chars == "S", inside=~outside,
         exit_names=tuple(exit_names), exit_is_entrance=tuple(is_ent), hiding_names=tuple(hiding_names),
         hiding_capacity=tuple(int(caps.get(n, -1)) for n in hiding_names),
-        hiding_protected=tuple(n in protected for n in hiding_names), lock_time=lock_time,
+        hiding_protected=tuple(n in protected for n in hiding_names),
+        lock_time=lock_time if (lock | close).any() else None, occupant_lock_time=occ_lock,
+        door_id=door_id, door_names=door_names, door_width=door_width,
+        exit_width=tuple(_width(exit_id == k, cell) for k in range(len(exit_names))),
         plan_name=name, meta={"occupant_count": int(occupants)},
     )
-    return grid, nav_fields(grid)
+    nav = nav_fields(grid)
+    phases = []
+    for t in grid.occupant_phase_times:
+        later = nav_fields(dataclasses.replace(grid, blocks_occupants=~grid.walkable_at(t)))
+        phases.append(NavPhase(start=t, dist=later.dist, next_hop=later.next_hop, nearest=later.nearest))
+    return grid, with_building(grid, dataclasses.replace(nav, phases=tuple(phases)))
+
+
+def _width(mask: np.ndarray, cell: float) -> float:
+    """The clear width of an opening drawn as cells: its bounding box's longer side."""
+    rows, cols = np.nonzero(mask)
+    if not len(rows):
+        return 0.0
+    return float(max(rows.max() - rows.min() + 1, cols.max() - cols.min() + 1) * cell)
+
+
+def _doors(chars: np.ndarray, cell: float) -> tuple[np.ndarray, tuple[str, ...], tuple[float, ...]]:
+    """Door cells ('D', and 'X' that closes) as ``door_id``, one door per 4-connected group."""
+    label, n = ndimage.label((chars == "D") | (chars == "X"))
+    door_id = (label - 1).astype(np.int16)
+    names = tuple(f"door-{k + 1}" for k in range(n))
+    return door_id, names, tuple(_width(label == k + 1, cell) for k in range(n))
 
 
 def nav_fields(grid: Grid) -> NavFields:

@@ -15,6 +15,14 @@ their occupants (common random numbers). Both presets share one observation layo
 trained shooter model serves both; training keeps the study's episode rules
 (:data:`STUDY_EPISODE_RULES`).
 
+Occupants (``default``; docs/occupants.md has the model and its sources): walking speed falls
+with the crowd ahead along Weidmann's fundamental diagram (``density_speed``), no door or exit
+passes more than its capacity (``door_flow``), people start to respond when they see the
+shooter, hear shots or hear the alarm, after a lognormal pre-movement time (``awareness``), and
+run for an exit whose route keeps clear of where they last saw or heard the shooter, else hide
+(``run_hide``). ``paper`` keeps the study's occupants (:data:`STUDY_OCCUPANTS`): a 3 s freeze for
+all, constant speed, the nearest goal by path length, no congestion.
+
 Shooter actions (``N_ACTIONS`` = 5): 0 forward, 1 forward + turn left, 2 forward + turn right,
 3 turn left on the spot, 4 turn right on the spot. A turn is ``turn_rate * dt`` and is applied
 before the move; left is counter-clockwise (z-up, x east, y north).
@@ -27,11 +35,12 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from asi_design.core.defaults import DOOR_FLOW
 from asi_design.core.errors import SimulationError, UnknownNameError
 from asi_design.core.registry import suggest
 
 __all__ = ["SimConfig", "PRESETS", "N_ACTIONS", "ACTION_NAMES", "RAY_VALUES", "SELF_VALUES", "STUDY_EPISODE_RULES",
-           "RESPONSE_TIME", "OBS_TIMEOUT_SCALE"]
+           "STUDY_OCCUPANTS", "RESPONSE_TIME", "OBS_TIMEOUT_SCALE"]
 
 N_ACTIONS = 5
 ACTION_NAMES = ("forward", "forward_left", "forward_right", "turn_left", "turn_right")
@@ -49,6 +58,13 @@ is off: the study's timeout, the scale the shipped shooter learned (the value is
 STUDY_EPISODE_RULES = {"exterior_wall_ends": True, "no_target_timeout": 20.0, "response_time": None}
 """The study's training episode (Liu et al., section 2.3): an exterior-wall touch ends it, so
 does 20 s without a new target, and nobody responds. The ``paper`` preset and training use it."""
+
+STUDY_OCCUPANTS = {"density_speed": False, "door_flow": None, "awareness": False, "run_hide": False,
+                   "lock_shuts_out": False}
+"""The study's occupant model (Liu et al., section 2.2): everyone freezes ``freeze_time`` and then
+walks at constant speed to the nearest exit, entrance or hiding place with room, through doors of
+unlimited capacity. The ``paper`` preset uses it; ``SimConfig.preset("default", **STUDY_OCCUPANTS)``
+is the product's incident with the study's occupants (``bench_env``, ``bench_study``)."""
 
 @dataclass(frozen=True, kw_only=True)
 class SimConfig:
@@ -99,6 +115,79 @@ class SimConfig:
             every ``isovist_every`` steps, the area of that cone up to the first sight-blocking
             cell, from a fan of ``isovist_rays`` rays. Off by default (training does not need
             it); it never changes an episode's course.
+        shooter_present: ``False``: nobody shoots (``--shooter none``): the shooter neither
+            moves, harms nor is seen or heard, and the alarm sounds at 0 s (a drill).
+
+    Congestion (docs/occupants.md):
+        density_speed: walking speed falls with the density of people just ahead along
+            Weidmann's fundamental diagram, ``v = v0 (1 - exp(-fd_gamma (1/rho - 1/jam_density)))``
+            (U. Weidmann, *Transporttechnik der Fussgänger*, Schriftenreihe des IVT 90, ETH
+            Zürich 1993), never below ``min_speed_factor`` of the free speed. ``rho`` (persons/m2)
+            counts the others in the 1.5 m x 1.5 m of floor (walkable part only) centred 0.5 m
+            ahead along the occupant's path. Default true; ``paper`` false.
+        fd_gamma: 1.913 1/m2, Weidmann's fitted shape parameter.
+        jam_density: 5.4 persons/m2, Weidmann's density at which walking stops.
+        min_speed_factor: 0.05: the fraction of free speed people keep in a jam (a shuffle);
+            Weidmann's curve reaches 0 at ``jam_density``, which on a grid without body
+            exclusion could stop a crowd for good. A modelling choice.
+        door_flow: persons/s per metre of clear width that a door or exit passes at most:
+            1.9, the bottleneck experiments (Seyfried et al. 2009, Kretz et al. 2006;
+            :data:`~asi_design.core.defaults.DOOR_FLOW`); the SFPE handbook's design value is
+            1.3 per metre of effective width (Nelson & Mowrer, *Emergency movement*, SFPE
+            Handbook of Fire Protection Engineering, 3rd ed. 2002), with
+            ``door_boundary`` 0.15. ``None`` (``paper``): unlimited.
+        door_boundary: metres taken off each side of an opening's clear width before
+            ``door_flow`` applies (SFPE's boundary layer: 0.15 m for doors); default 0.
+
+    Awareness (docs/occupants.md):
+        awareness: instead of one freeze for everyone, each occupant starts to respond at its
+            first cue: it sees the shooter, hears a shot, or hears the alarm; it starts to move
+            a pre-movement time later. ``freeze_time`` and ``reaction_*`` then do not apply.
+            Default true; ``paper`` false.
+        sight_cue_range: metres within which an occupant with line of sight notices the shooter
+            (30; a modelling choice: about the length of a long corridor view).
+        shot_level_db, wall_loss_db, hearing_threshold_db: a shot is heard where
+            ``shot_level_db - 20 log10(r / 1 m) - wall_loss_db x walls >= hearing_threshold_db``:
+            spherical spreading from the peak level of a handgun at 1 m (160 dB; 155-168 dB
+            measured by Kardous et al., *Noise exposure assessment and abatement strategies at an
+            indoor firing range*, Applied Occupational and Environmental Hygiene 2003), 30 dB per
+            wall crossed on the straight line (below the STC 35-50 of gypsum partitions measured
+            by Halliwell, Nightingale, Warnock & Birta, *Gypsum board walls: transmission loss
+            data*, NRC Canada IR-761 1998, because a muzzle blast is rich in low frequencies that
+            walls stop least), and 70 dB, an impulse well above an office's 45-55 dBA background.
+            So a shot is heard everywhere one wall away, within about 30 m two walls away and
+            hardly through three.
+        alarm_delay: seconds after the first shot when the building's alarm sounds for
+            everyone; ``None``: no alarm. Default 60 (an assumption about a monitored building:
+            no published value exists). Without a shooter the alarm sounds at 0 s.
+        premove_threat, premove_alarm, premove_sigma: the pre-movement time after the cue is
+            lognormal, ``median x exp(premove_sigma x z)`` with ``z`` standard normal, drawn once
+            per occupant: median ``premove_threat`` (3 s, the study's freeze) after seeing the
+            shooter or hearing a shot, ``premove_alarm`` (42 s) after the alarm;
+            ``premove_sigma`` 0.15. The alarm's distribution runs through the 1st and 99th
+            percentiles (30 and 60 s) of pre-movement in offices with good fire safety
+            management and an alarm (BSI PD 7974-6:2004, after Purser & Bensilum, *Quantification
+            of behaviour for engineering design standards and escape time calculations*, Safety
+            Science 2001); the lognormal form is the one evacuation drills fit (Forssberg,
+            Kjellström, Frantzich, Mossberg & Nilsson, *The variation of pre-movement time in
+            building evacuation*, Fire Technology 2019).
+        cue_every: seconds between an occupant's checks whether it sees the shooter (0.5).
+
+    Run or hide (docs/occupants.md):
+        run_hide: an occupant that knows where the shooter is (it saw or heard it) runs for the
+            nearest exit whose route on the building graph keeps clear of that place (a farther
+            exit if need be), else takes the nearest hiding place with room on such a route,
+            else stays where it is (hides in place) until it learns more; routes are re-checked
+            whenever it sees or hears the shooter somewhere new, a door closes or a hiding
+            place fills or locks (the run-hide-fight guidance: U.S. Department of Homeland
+            Security, *Active Shooter: How to Respond*, 2008). Without it (``paper``) everyone
+            walks to the nearest exit, entrance or hiding place with room. Default true.
+        danger_radius: metres: a route is not clear when it passes through the graph node
+            (room, corridor segment, door) where the shooter was perceived, or a node whose
+            representative point lies within this distance of that place (10; a modelling
+            choice, about one corridor segment).
+        lock_shuts_out: a hiding place that locks (``lockable_room``) admits nobody once locked;
+            those on their way choose again. Default true; ``paper`` false (anyone gets in).
     """
 
     dt: float = 0.1
@@ -136,19 +225,45 @@ class SimConfig:
     track_exposure: bool = False
     isovist_every: int = 10
     isovist_rays: int = 71
+    shooter_present: bool = True
+    density_speed: bool = True
+    fd_gamma: float = 1.913
+    jam_density: float = 5.4
+    min_speed_factor: float = 0.05
+    door_flow: float | None = DOOR_FLOW
+    door_boundary: float = 0.0
+    awareness: bool = True
+    sight_cue_range: float = 30.0
+    shot_level_db: float = 160.0
+    wall_loss_db: float = 30.0
+    hearing_threshold_db: float = 70.0
+    alarm_delay: float | None = 60.0
+    premove_threat: float = 3.0
+    premove_alarm: float = 42.0
+    premove_sigma: float = 0.15
+    cue_every: float = 0.5
+    run_hide: bool = True
+    danger_radius: float = 10.0
+    lock_shuts_out: bool = True
 
     def __post_init__(self) -> None:
+        optional = ("no_target_timeout", "response_time", "door_flow")
         positive = ("dt", "time_cap", "occupant_speed", "shooter_speed", "ray_length", "no_target_timeout",
-                    "response_time")
+                    "response_time", "fd_gamma", "jam_density", "door_flow", "premove_threat", "premove_alarm",
+                    "cue_every")
         for name in positive:
             v = getattr(self, name)
-            if v is None and name in ("no_target_timeout", "response_time"):
+            if v is None and name in optional:
                 continue  # off
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise SimulationError(f"sim config: {name} must be a positive number"
-                                      f"{' or null (off)' if name in ('no_target_timeout', 'response_time') else ''}"
+                                      f"{' or null (off)' if name in optional else ''}"
                                       f", got {v!r}")
-        for name in ("freeze_time", "reaction_sd", "speed_sd", "harm_radius", "occupant_radius", "ray_radius", "turn_rate"):
+        for name in ("freeze_time", "reaction_sd", "speed_sd", "harm_radius", "occupant_radius", "ray_radius", "turn_rate",
+                     "door_boundary", "sight_cue_range", "wall_loss_db", "premove_sigma", "danger_radius",
+                     "alarm_delay"):
+            if name == "alarm_delay" and self.alarm_delay is None:
+                continue
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise SimulationError(f"sim config: {name} must be a number >= 0, got {v!r}")
@@ -171,9 +286,30 @@ class SimConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise SimulationError(f"sim config: {name} must be a whole number >= 1, got {v!r}")
-        for name in ("track_exposure", "exterior_wall_ends", "common_draws"):
+        for name in ("shot_level_db", "hearing_threshold_db"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise SimulationError(f"sim config: {name} must be a number (dB), got {v!r}")
+        if not (isinstance(self.min_speed_factor, (int, float)) and 0 < self.min_speed_factor <= 1):
+            raise SimulationError(f"sim config: min_speed_factor must be within (0, 1], got {self.min_speed_factor!r}")
+        for name in ("track_exposure", "exterior_wall_ends", "common_draws", "shooter_present", "density_speed",
+                     "awareness", "run_hide", "lock_shuts_out"):
             if not isinstance(getattr(self, name), bool):
                 raise SimulationError(f"sim config: {name} must be true or false, got {getattr(self, name)!r}")
+
+    @property
+    def occupant_model(self) -> str:
+        """``study`` (the reference study's occupants), ``behavioural`` (every part of the product's
+        model on) or ``custom``; :meth:`occupant_parts` says which parts are on."""
+        on = self.occupant_parts()
+        if not any(on.values()):
+            return "study"
+        return "behavioural" if all(on.values()) else "custom"
+
+    def occupant_parts(self) -> dict[str, bool]:
+        """Which parts of the occupant model are on: congestion (speed and door capacity), awareness, run or hide."""
+        return {"density_speed": self.density_speed, "door_capacity": self.door_flow is not None,
+                "awareness": self.awareness, "run_hide": self.run_hide, "lock_shuts_out": self.lock_shuts_out}
 
     @property
     def obs_dim(self) -> int:
@@ -239,5 +375,6 @@ def _check_names(changes: dict[str, Any]) -> None:
 
 PRESETS: dict[str, SimConfig] = {
     "default": SimConfig(),
-    "paper": SimConfig(harm_needs_sight=False, speed_sd=0.0, common_draws=False, **STUDY_EPISODE_RULES),
+    "paper": SimConfig(harm_needs_sight=False, speed_sd=0.0, common_draws=False, **STUDY_EPISODE_RULES,
+                       **STUDY_OCCUPANTS),
 }

@@ -49,28 +49,35 @@ from asi_design.sim._sensor import (  # noqa: E402
     _cast, _cull, _emit, _sample_exposure, _see, _shooter_blocked, _trace, _write_obs,
 )
 from asi_design.sim._state import (  # noqa: E402
-    DIR_SELF, EF_AREA, EF_H, EF_NAREA, EF_RET, EF_SEEN, EF_X, EF_Y, EI_ALIVE, EI_BUMP, EI_END, EI_EPISODE, EI_EVAC,
-    EI_FIRST_HARM, EI_HARMED, EI_LAST_HARM, EI_LAYOUT, EI_NLIVE, EI_NOCC, EI_SAFE, EI_SHELTER, EI_SLOT, EI_STEP,
-    END_EXTERIOR_WALL, END_NAMES, END_NOBODY_LEFT, END_NONE, END_NO_TARGET, END_RESPONSE, END_TIME_CAP,
-    HIT_EXTERIOR, HIT_INTERIOR, HIT_MISS, N_EF, N_EI, N_P, P_CAP, P_COMMON, P_DT, P_EXPOSURE, P_EXT_ENDS, P_E_INC,
-    P_E_PEN, P_HARM_R, P_I_PEN, P_OCC_FIXED, P_OCC_HI, P_OCC_LO, P_RESPONSE, P_SH_STEP, P_SIGHT, P_TIMEOUT, P_TIMEOUT_ENDS,
-    P_TIME_PEN, P_TRAJ_EVERY, P_TURN, P_T_INC, P_T_REW, ST_ABSENT, ST_ACTIVE, ST_EVACUATED, ST_HARMED,
-    ST_HARMED_SHELTERED, ST_SHELTERED, _GOAL_HIDING, _SALT, _mix, _unif,
-    episode_key, params_from_config,
+    CUE_ALARM, CUE_NONE, DIR_SELF, EF_AREA, EF_H, EF_NAREA, EF_RET, EF_SEEN, EF_SHOT_X, EF_SHOT_Y, EF_X, EF_Y, EI_ALARM,
+    EI_ALIVE, EI_BUMP, EI_END, EI_EPISODE, EI_EVAC, EI_EVENT, EI_FIRST_HARM, EI_HARMED, EI_LAST_HARM, EI_LAYOUT,
+    EI_NLIVE, EI_NOCC, EI_PHASE, EI_SAFE, EI_SHELTER, EI_SHOT, EI_SLOT, EI_STALE, EI_STEP, END_EXTERIOR_WALL,
+    END_NAMES, END_NOBODY_LEFT, END_NONE, END_NO_TARGET, END_RESPONSE, END_TIME_CAP, HIT_EXTERIOR, HIT_INTERIOR,
+    HIT_MISS, N_EF, N_EI, N_OF, N_OI, N_P, OF_PRE, OF_THX, OF_THY, OI_BIN, OI_CUE, OI_DECIDED, OI_GATE, OI_THREAT,
+    P_ALARM, P_AWARE, P_CAP, P_COMMON, P_CROWD, P_CUE_EVERY, P_DT, P_EXPOSURE, P_EXT_ENDS, P_E_INC, P_E_PEN,
+    P_FLOW, P_HARM_R, P_I_PEN, P_LOCK_SHUT, P_OCC_FIXED, P_OCC_HI, P_OCC_LO, P_PRE_SIGMA, P_RESPONSE, P_RUNHIDE,
+    P_SHOOTER, P_SH_STEP, P_SIGHT, P_TIMEOUT, P_TIMEOUT_ENDS, P_TIME_PEN, P_TRAJ_EVERY, P_TURN, P_T_INC, P_T_REW,
+    REACT_NEVER, ST_ABSENT, ST_ACTIVE, ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_SHELTERED, _GOAL_HIDING,
+    _SALT, _mix, _unif, episode_key, params_from_config,
 )
+from asi_design.sim._behaviour import (  # noqa: E402
+    _advance_events, _choose, _nearest, _perceive, _premove_multiplier,
+)
+from asi_design.sim._crowd import _count_all, _gate_ok, _rebin, _speed_factor  # noqa: E402
 from asi_design.sim._draws import _reset_common, _reset_sequential  # noqa: E402
-from asi_design.sim.pool import F_NEAR_EXIT  # noqa: E402
+from asi_design.sim.pool import F_NEAR_EXIT, LI_NEVENTS, LI_NGATES  # noqa: E402
 
 __all__ = ["step_all", "reset_all", "step_all_serial", "reset_all_serial", "params_from_config", "episode_key",
-           "END_NAMES", "N_EF", "N_EI", "N_P", "observe_all"]
+           "END_NAMES", "N_EF", "N_EI", "N_OF", "N_OI", "N_P", "observe_all", "recount", "REACT_NEVER", "CUE_NONE",
+           "CUE_ALARM", "OI_CUE", "OI_THREAT", "OI_DECIDED", "OI_GATE", "OF_PRE"]
 
 
 # --- reset -------------------------------------------------------------------------------------
 @njit(cache=True, _nrt=False)
 def _reset_env(i, k, run_key, P, pool, st):
-    lay_i, lay_f, flags, cexit, chide, clock, cnear, fdir, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
+    lay_i = pool[0]
     (e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch, olive,
-     evac_step, hide_harm) = st
+     evac_step, hide_harm, oint, oflt, bins, gates) = st
     key = _mix(run_key + _mix(np.uint64(k) ^ _SALT))
     e_rng[i, 0] = key
     e_rng[i, 1] = key
@@ -103,6 +110,7 @@ def _reset_env(i, k, run_key, P, pool, st):
         ost[i, j] = ST_ABSENT
     for j in range(n):
         olive[i, j] = j
+    _reset_occupant_model(i, l, n, key, P, pool, st)
     hide_cnt[i, :] = 0
     hide_harm[i, :] = 0
     exit_cnt[i, :] = 0
@@ -126,22 +134,50 @@ def _reset_env(i, k, run_key, P, pool, st):
     traj[i, slot, 0, 1] = e_f[i, EF_Y]
 
 
-# --- one step of one env ------------------------------------------------------------------------
 @njit(cache=True, _nrt=False)
-def _retarget(i, j, c, n_cells, foff, goff, hoff, ngoals, gkind, gtarget, hcap, hide_cnt, fdist, ogoal):
-    best = -1
-    bd = 1e29
-    for g in range(ngoals):
-        if gkind[goff + g] == _GOAL_HIDING:
-            h = gtarget[goff + g]
-            cap = hcap[hoff + h]
-            if cap >= 0 and hide_cnt[i, h] >= cap:
-                continue
-        d = fdist[foff + g * n_cells + c]
-        if d < bd:
-            bd = d
-            best = g
-    ogoal[i, j] = best
+def _reset_occupant_model(i, l, n, key, P, pool, st):
+    """The occupant model's state at an episode's start: nobody aware, nothing decided, no door
+    passed, events and phases at their first, the occupants counted in their density bins."""
+    lay_i = pool[0]
+    e_i, e_f, oreact, oint, oflt, gates = st[0], st[1], st[8], st[18], st[19], st[21]
+    aware = P[P_AWARE] > 0.0
+    e_i[i, EI_PHASE] = 0
+    e_i[i, EI_EVENT] = 0
+    e_i[i, EI_STALE] = 0
+    e_i[i, EI_SHOT] = -1
+    e_i[i, EI_ALARM] = 0 if aware and P[P_SHOOTER] <= 0.0 else -1  # no shooter: the alarm is the cue, at once
+    e_f[i, EF_SHOT_X] = 0.0
+    e_f[i, EF_SHOT_Y] = 0.0
+    decided = -1 if P[P_RUNHIDE] > 0.0 else 0  # run or hide: decide when starting to move; else keep the start's goal
+    for j in range(n):
+        oint[i, j, OI_GATE] = -1
+        oint[i, j, OI_CUE] = CUE_NONE
+        oint[i, j, OI_THREAT] = -1
+        oint[i, j, OI_DECIDED] = decided
+        oflt[i, j, OF_THX] = 0.0
+        oflt[i, j, OF_THY] = 0.0
+        if aware:
+            oflt[i, j, OF_PRE] = _premove_multiplier(key, j, P[P_PRE_SIGMA])
+            oreact[i, j] = REACT_NEVER
+        else:
+            oflt[i, j, OF_PRE] = 1.0
+    for g in range(lay_i[l, LI_NGATES]):
+        gates[i, g] = 0.0
+    if P[P_CROWD] > 0.0:
+        _count_all(i, l, n, pool, st)
+    else:
+        for j in range(n):
+            oint[i, j, OI_BIN] = -1
+
+
+@njit(cache=True)
+def recount(i, P, pool, st):
+    """Re-count env ``i``'s density bins after a scenario set-up moved its occupants."""
+    if P[P_CROWD] > 0.0:
+        _count_all(i, st[0][i, EI_LAYOUT], st[0][i, EI_NOCC], pool, st)
+
+
+# --- one step of one env ------------------------------------------------------------------------
 
 
 @njit(cache=True, _nrt=False)
@@ -151,9 +187,10 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
     The next observation goes to ``obs_out``, or to ``term_out`` when the episode ended (the
     caller then restarts the env and observes afresh).
     """
-    lay_i, lay_f, flags, cexit, chide, clock, cnear, fdir, fdist, gkind, gtarget, hcap, hprot, spawn, floor = pool
+    (lay_i, lay_f, flags, cexit, chide, clock, cnear, fdir, fdist, gkind, gtarget, hcap, hprot, spawn, floor,
+     cgate, _gwidth, _binv, _cnode, _nodex, _nodey, _route, _ev_t, _ev_k, hide_shut) = pool
     (e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch, olive,
-     evac_step, hide_harm) = st
+     evac_step, hide_harm, oint, oflt, bins, gates) = st
     l = e_i[i, EI_LAYOUT]
     ny = lay_i[l, 0]
     nx = lay_i[l, 1]
@@ -180,6 +217,9 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
     x = e_f[i, EF_X]
     y = e_f[i, EF_Y]
     h = e_f[i, EF_H]
+    shooter = P[P_SHOOTER] > 0.0
+    if not shooter:
+        a = -1  # nobody in the building acts: the pose stays where the spawn put it
     if a == 1 or a == 3:
         h += P[P_TURN]
     elif a == 2 or a == 4:
@@ -234,14 +274,32 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
         rs = scratch[i, 3]
         R = angles.shape[0]
         reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm = _cull(P, angles, best, rc, rs)
-        hr2 = P[P_HARM_R] * P[P_HARM_R]
+        hr2 = P[P_HARM_R] * P[P_HARM_R] if shooter else -1.0
         sight = P[P_SIGHT] > 0.0
         u = (x - x0) / cell
         v = (y - y0) / cell
+        # the occupant model's facts for this step (each part off in the study's model)
+        crowd = P[P_CROWD] > 0.0
+        flow = P[P_FLOW] > 0.0
+        aware = P[P_AWARE] > 0.0
+        runhide = P[P_RUNHIDE] > 0.0
+        if lay_i[l, LI_NEVENTS] > e_i[i, EI_EVENT]:
+            _advance_events(i, l, tsec, step, P, pool, st)
+        fo = foff + e_i[i, EI_PHASE] * ngoals * n_cells  # this phase's fields
+        stale = e_i[i, EI_STALE]
+        shot_now = shooter and e_i[i, EI_SHOT] == step
+        sight_now = shooter and step % int(P[P_CUE_EVERY]) == 0
+        alarm_now = 0 <= e_i[i, EI_ALARM] <= step
+        cues = aware and (shot_now or sight_now or alarm_now)
+        sx = e_f[i, EF_SHOT_X]
+        sy = e_f[i, EF_SHOT_Y]
+        lock_shut = P[P_LOCK_SHUT] > 0.0
         live = 0
         for q in range(e_i[i, EI_NLIVE]):
             j = olive[i, q]
             s = ost[i, j]
+            if cues and s == ST_ACTIVE:
+                _perceive(i, j, x, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, runhide, P, pool, st)
             if s == ST_ACTIVE and step >= oreact[i, j]:
                 px = np.float64(ox[i, j])
                 py = np.float64(oy[i, j])
@@ -249,6 +307,16 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                 row = 0
                 col = 0
                 at_centre = False
+                slowed = not crowd
+                if oint[i, j, OI_DECIDED] < stale:  # starting to move, or something changed: choose a goal
+                    if inv_cell > 0.0:
+                        c = int((py - y0) * inv_cell) * nx + int((px - x0) * inv_cell)
+                    else:
+                        c = int((py - y0) / cell) * nx + int((px - x0) / cell)
+                    if runhide:
+                        _choose(i, j, c, fo, l, step, tsec, P, pool, st)
+                    else:
+                        _nearest(i, j, c, fo, l, step, tsec, P, pool, st)
                 for _hop in range(6):
                     if not at_centre:
                         if inv_cell > 0.0:
@@ -272,9 +340,12 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                     if gkind[goff + g] == _GOAL_HIDING:
                         hh = gtarget[goff + g]
                         cap = hcap[hoff + hh]
-                        if cap >= 0 and hide_cnt[i, hh] >= cap:
-                            _retarget(i, j, c, n_cells, foff, goff, hoff, ngoals, gkind, gtarget, hcap, hide_cnt, fdist,
-                                      ogoal)
+                        if cap >= 0 and hide_cnt[i, hh] >= cap or lock_shut and tsec >= hide_shut[hoff + hh]:
+                            # full (or locked): choose again
+                            if runhide:
+                                _choose(i, j, c, fo, l, step, tsec, P, pool, st)
+                            else:
+                                _nearest(i, j, c, fo, l, step, tsec, P, pool, st)
                             continue
                         if chide[off + c] == hh:
                             ost[i, j] = ST_SHELTERED
@@ -283,12 +354,21 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                             break
                     if rem <= 0.0:
                         break
-                    code = np.int64(fdir[foff + g * n_cells + c])
+                    code = np.int64(fdir[fo + g * n_cells + c])
+                    if code < 0 and fo != foff:  # in a doorway as it closed: step out the way it came
+                        code = np.int64(fdir[foff + g * n_cells + c])
                     if code < 0 or code == DIR_SELF:
                         break
+                    if not slowed:  # the crowd ahead sets this step's speed (Weidmann)
+                        rem *= _speed_factor(i, j, l, row, col, code, P, pool, st)
+                        slowed = True
                     d_row = code // 3
                     n_col = col + code - 3 * d_row - 1
                     n_row = row + d_row - 1
+                    if flow:  # entering a door or exit takes a passage of its capacity
+                        gn = cgate[off + n_row * nx + n_col]
+                        if gn >= 0 and gn != cgate[off + c] and not _gate_ok(i, j, gn, l, tsec, P, pool, st):
+                            break
                     tx = x0 + (n_col + 0.5) * cell
                     ty = y0 + (n_row + 0.5) * cell
                     ddx = tx - px
@@ -314,6 +394,8 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                 ox[i, j] = px
                 oy[i, j] = py
                 s = ost[i, j]
+                if crowd:
+                    _rebin(i, j, l, pool, st)
             if s != ST_ACTIVE:
                 if s != ST_SHELTERED:
                     continue  # evacuated: out of play
@@ -342,8 +424,15 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                     e_i[i, EI_LAST_HARM] = step + 1
                     if e_i[i, EI_FIRST_HARM] < 0:
                         e_i[i, EI_FIRST_HARM] = step + 1
+                        if P[P_ALARM] >= 0.0:
+                            e_i[i, EI_ALARM] = step + 1 + int(P[P_ALARM])
+                    e_i[i, EI_SHOT] = step + 1  # heard in the next step
+                    e_f[i, EF_SHOT_X] = x
+                    e_f[i, EF_SHOT_Y] = y
                     if s == ST_ACTIVE:
                         ost[i, j] = ST_HARMED
+                        if crowd:
+                            _rebin(i, j, l, pool, st)
                     else:
                         ost[i, j] = ST_HARMED_SHELTERED
                         hide_harm[i, gtarget[goff + ogoal[i, j]]] += 1

@@ -14,10 +14,11 @@ import numpy as np
 from scipy import ndimage
 
 from asi_design.core.errors import SimulationError
+from asi_design.world.building import with_building
 from asi_design.world.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
 
 __all__ = ["LayoutPool", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "F_LOCK", "F_NEAR_EXIT", "F_FLOOR", "F_SPAWN",
-           "NEVER"]
+           "NEVER", "BIN_M", "EV_PHASE", "EV_LOCK"]
 
 World = tuple[Grid, NavFields]
 
@@ -32,10 +33,18 @@ NEVER = np.float32(1e30)  # lock / protect time that never comes (no inf inside 
 
 # Columns of LayoutPool.lay_i
 # (LI_SP_R0 .. LI_SP_C1: the spawn area's bounding box in cells, inclusive; common draws sample in it)
+# The occupant model's tables: LI_NPHASE navigation phases (fields of phase p at
+# LI_FIELD_OFF + (p * G + g) * ny * nx); gates (exits, then doors) at LI_GATE_OFF; density bins
+# of LI_BIN_K x LI_BIN_K cells, LI_NBY x LI_NBX of them at LI_BIN_OFF; graph nodes at LI_NODE_OFF
+# and their routes at LI_ROUTE_OFF + (p * G + g) * N + a; events at LI_EVENT_OFF.
 (LI_NY, LI_NX, LI_CELL_OFF, LI_FIELD_OFF, LI_NGOALS, LI_GOAL_OFF, LI_NEXITS, LI_EXIT_OFF,
  LI_NHIDE, LI_HIDE_OFF, LI_SPAWN_OFF, LI_NSPAWN, LI_FLOOR_OFF, LI_NFLOOR, LI_NOCC,
- LI_SP_R0, LI_SP_C0, LI_SP_R1, LI_SP_C1) = range(19)
-N_LI = 19
+ LI_SP_R0, LI_SP_C0, LI_SP_R1, LI_SP_C1, LI_NPHASE, LI_NGATES, LI_GATE_OFF, LI_BIN_K, LI_NBX, LI_NBY,
+ LI_BIN_OFF, LI_NNODES, LI_NODE_OFF, LI_ROUTE_OFF, LI_NEVENTS, LI_EVENT_OFF) = range(31)
+N_LI = 31
+
+BIN_M = 0.5  # density bins are about this wide (m); the density window is 3 x 3 of them
+EV_PHASE, EV_LOCK = 0, 1  # event kinds: doors close to occupants (next phase), a hiding place locks
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -60,8 +69,20 @@ class LayoutPool:
     hide_prot: np.ndarray  # float32 seconds from which sheltered occupants are safe; NEVER if not protected
     spawn_cells: np.ndarray  # int32
     floor_cells: np.ndarray  # int32
+    cell_gate: np.ndarray  # int16, layout-local gate (exit k, then door d at n_exits + d) or -1
+    gate_width: np.ndarray  # float32 clear width (m) per gate
+    bin_inv_area: np.ndarray  # float32 per density bin: 1 / walkable m2 of the 3 x 3 bins around it
+    cell_node: np.ndarray  # int16 building-graph node per cell, -1 off the floor
+    node_x: np.ndarray  # float32 representative point per node
+    node_y: np.ndarray
+    node_route: np.ndarray  # int16 next node per (phase, goal, node); -1 at the goal, -2 out of reach
+    event_t: np.ndarray  # float32 event times per layout, ascending
+    event_kind: np.ndarray  # int8 EV_PHASE / EV_LOCK
+    hide_shut: np.ndarray  # float32 per hiding place: its lock time when a lock protects it, else NEVER
     max_exits: int
     max_hiding: int
+    max_gates: int
+    max_bins: int
 
     @classmethod
     def build(cls, worlds: list[World] | tuple[World, ...]) -> "LayoutPool":
@@ -72,7 +93,8 @@ class LayoutPool:
         lay_f = np.zeros((len(worlds), 4), np.float64)
         parts: dict[str, list[np.ndarray]] = {k: [] for k in (
             "flags", "exit", "hide", "lock", "nearest", "next", "dist", "gkind", "gtarget",
-            "cap", "prot", "spawn", "floor")}
+            "cap", "prot", "spawn", "floor", "gate", "gwidth", "binv", "node", "nx", "ny", "route",
+            "evt", "evk", "shut")}
         sizes = dict.fromkeys(parts, 0)
         exit_names = []
         hiding_names = []
@@ -90,6 +112,8 @@ class LayoutPool:
             G = len(nav.goal_names)
             if nav.dist.shape != (G, ny, nx) or nav.next_hop.shape != (G, ny, nx):
                 raise SimulationError(f"{where}: navigation fields do not match the grid shape")
+            if nav.node_id is None:  # fields solved by hand: label the building graph here
+                nav = with_building(grid, nav)
             gtarget = np.full(G, -1, np.int16)
             for g, gname in enumerate(nav.goal_names):
                 names = grid.hiding_names if nav.goal_kind[g] == GOAL_HIDING else grid.exit_names
@@ -114,24 +138,41 @@ class LayoutPool:
             H = len(grid.hiding_names)
             cap = np.array([(-1 if c is None or c < 0 else c) for c in grid.hiding_capacity] + [-1] * (H - len(grid.hiding_capacity)), np.int32)
             prot = _protect_from(grid, H)
+            gate, gwidth = _gates(grid)
+            bin_k, nby, nbx, binv = _bins(grid)
+            phases = [nav.phase(p) for p in range(nav.n_phases)]
+            N = len(nav.node_names) if nav.node_names else int(nav.node_id.max()) + 1
+            shut = np.where((prot > 0) & (prot < NEVER), prot, NEVER).astype(np.float32)
+            evt, evk = _events(nav, shut)
             row = {
                 LI_NY: ny, LI_NX: nx, LI_CELL_OFF: sizes["flags"], LI_FIELD_OFF: sizes["next"],
                 LI_NGOALS: G, LI_GOAL_OFF: sizes["gkind"], LI_NEXITS: len(grid.exit_names),
                 LI_EXIT_OFF: 0, LI_NHIDE: H, LI_HIDE_OFF: sizes["cap"], LI_SPAWN_OFF: sizes["spawn"],
                 LI_NSPAWN: spawn.size, LI_FLOOR_OFF: sizes["floor"], LI_NFLOOR: floor.size, LI_NOCC: int(occ),
                 LI_SP_R0: sp_rows.min(), LI_SP_C0: sp_cols.min(), LI_SP_R1: sp_rows.max(), LI_SP_C1: sp_cols.max(),
+                LI_NPHASE: len(phases), LI_NGATES: len(gwidth), LI_GATE_OFF: sizes["gwidth"], LI_BIN_K: bin_k,
+                LI_NBX: nbx, LI_NBY: nby, LI_BIN_OFF: sizes["binv"], LI_NNODES: N, LI_NODE_OFF: sizes["nx"],
+                LI_ROUTE_OFF: sizes["route"], LI_NEVENTS: len(evt), LI_EVENT_OFF: sizes["evt"],
             }
             for k, v in row.items():
                 lay_i[li, k] = v
             lay_f[li] = (grid.cell, grid.origin[0], grid.origin[1], _exact_inverse(grid.cell))
-            dist = np.where(np.isfinite(nav.dist), nav.dist, NEVER).astype(np.float32)
+            dist = np.concatenate([np.where(np.isfinite(ph.dist), ph.dist, NEVER).astype(np.float32).ravel()
+                                   for ph in phases])
+            hops = np.concatenate([_hop_directions(ph.next_hop) for ph in phases])
+            route = np.asarray(nav.node_next, np.int16)
+            if route.shape != (len(phases), G, N):
+                raise SimulationError(f"{where}: building-graph routes do not match the goals and nodes")
             for key, arr in (
                 ("flags", flags), ("exit", grid.exit_id.astype(np.int16).ravel()),
                 ("hide", grid.hiding_id.astype(np.int16).ravel()), ("lock", lock),
                 ("nearest", nav.nearest.astype(np.int16).ravel()),
-                ("next", _hop_directions(nav.next_hop)), ("dist", dist.ravel()),
+                ("next", hops), ("dist", dist),
                 ("gkind", np.asarray(nav.goal_kind, np.int8)), ("gtarget", gtarget),
                 ("cap", cap), ("prot", prot), ("spawn", spawn), ("floor", floor),
+                ("gate", gate), ("gwidth", gwidth), ("binv", binv), ("node", nav.node_id.astype(np.int16).ravel()),
+                ("nx", nav.node_xy[:, 0].astype(np.float32)), ("ny", nav.node_xy[:, 1].astype(np.float32)),
+                ("route", route.ravel()), ("evt", evt), ("evk", evk), ("shut", shut),
             ):
                 parts[key].append(arr)
                 sizes[key] += arr.size
@@ -150,16 +191,74 @@ class LayoutPool:
             goal_kind=cat("gkind", np.int8), goal_target=cat("gtarget", np.int16),
             exit_names=tuple(exit_names), hiding_names=tuple(hiding_names), hide_cap=cat("cap", np.int32), hide_prot=cat("prot", np.float32),
             spawn_cells=cat("spawn", np.int32), floor_cells=cat("floor", np.int32),
+            cell_gate=cat("gate", np.int16), gate_width=cat("gwidth", np.float32), bin_inv_area=cat("binv", np.float32),
+            cell_node=cat("node", np.int16), node_x=cat("nx", np.float32), node_y=cat("ny", np.float32),
+            node_route=cat("route", np.int16), event_t=cat("evt", np.float32), event_kind=cat("evk", np.int8),
+            hide_shut=cat("shut", np.float32),
             max_exits=max(1, int(lay_i[:, LI_NEXITS].max())), max_hiding=max(1, int(lay_i[:, LI_NHIDE].max())),
+            max_gates=max(1, int(lay_i[:, LI_NGATES].max())),
+            max_bins=max(1, int((lay_i[:, LI_NBX] * lay_i[:, LI_NBY]).max())),
         )
 
     def kernel_args(self) -> tuple:
+        """The arrays the kernel reads, in the order every compiled stage unpacks them."""
         return (self.lay_i, self.lay_f, self.cell_flags, self.cell_exit, self.cell_hide, self.cell_lock,
                 self.cell_nearest, self.field_dir, self.field_dist, self.goal_kind, self.goal_target,
-                self.hide_cap, self.hide_prot, self.spawn_cells, self.floor_cells)
+                self.hide_cap, self.hide_prot, self.spawn_cells, self.floor_cells,
+                self.cell_gate, self.gate_width, self.bin_inv_area, self.cell_node, self.node_x, self.node_y,
+                self.node_route, self.event_t, self.event_kind, self.hide_shut)
 
     def default_occupants(self) -> np.ndarray:
         return self.lay_i[:, LI_NOCC].copy()
+
+
+def _gates(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell, the opening it belongs to (exit ``k`` is gate ``k``, door ``d`` gate ``n_exits + d``),
+    and each gate's clear width; an opening without a known width gets its cells' extent."""
+    E = len(grid.exit_names)
+    gate = np.where(grid.exit_id >= 0, grid.exit_id, -1).astype(np.int16)
+    widths = [float(w) for w in grid.exit_width] if len(grid.exit_width) == E else [
+        _extent(grid.exit_id == k, grid.cell) for k in range(E)]
+    if grid.door_id is not None and grid.door_names:
+        door = grid.door_id
+        gate = np.where((door >= 0) & (gate < 0), E + door, gate).astype(np.int16)
+        D = len(grid.door_names)
+        widths += [float(w) for w in grid.door_width] if len(grid.door_width) == D else [
+            _extent(door == d, grid.cell) for d in range(D)]
+    return gate.ravel(), np.asarray(widths, np.float32)
+
+
+def _extent(mask: np.ndarray, cell: float) -> float:
+    rows, cols = np.nonzero(mask)
+    if not len(rows):
+        return cell
+    return float(max(rows.max() - rows.min() + 1, cols.max() - cols.min() + 1) * cell)
+
+
+def _bins(grid: Grid) -> tuple[int, int, int, np.ndarray]:
+    """Density bins of ``k x k`` cells (about :data:`BIN_M` wide): ``(k, rows, cols, 1 / window area)``.
+
+    The window of a bin is the 3 x 3 bins around it; its area counts walkable floor only (a
+    door's bins are mostly wall), and never less than one bin, so a crowd squeezed against a
+    wall reads as dense as it is.
+    """
+    k = max(1, int(round(BIN_M / grid.cell)))
+    ny, nx = grid.shape
+    nby, nbx = -(-ny // k), -(-nx // k)
+    walk = np.zeros((nby * k, nbx * k), np.float64)
+    walk[:ny, :nx] = grid.walkable
+    area = walk.reshape(nby, k, nbx, k).sum(axis=(1, 3)) * grid.cell ** 2
+    window = ndimage.uniform_filter(area, size=3, mode="constant") * 9.0
+    floor = (k * grid.cell) ** 2
+    return k, nby, nbx, (1.0 / np.maximum(window, floor)).astype(np.float32).ravel()
+
+
+def _events(nav: NavFields, shut: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The layout's events in time order: doors closing to occupants (a new phase), hiding places locking."""
+    ev = [(float(nav.phase(p).start), EV_PHASE) for p in range(1, nav.n_phases)]
+    ev += [(float(t), EV_LOCK) for t in np.unique(shut[shut < NEVER])]
+    ev.sort()
+    return np.asarray([t for t, _ in ev], np.float32), np.asarray([k for _, k in ev], np.int8)
 
 
 def _protect_from(grid: Grid, H: int) -> np.ndarray:

@@ -103,6 +103,10 @@ class Simulator:
         self._harm_step = np.zeros((E, 2, M), np.int32)
         self._evac_step = np.zeros((E, 2, M), np.int32)
         self._hide_harm = np.zeros((E, self.pool.max_hiding), np.int32)
+        self._oint = np.zeros((E, M, _k.N_OI), np.int32)  # the occupant model's per-occupant state (_state.py)
+        self._oflt = np.zeros((E, M, _k.N_OF), np.float32)
+        self._bins = np.zeros((E, self.pool.max_bins), np.int16)
+        self._gates = np.zeros((E, self.pool.max_gates), np.float64)
         self._scratch = np.zeros((E, 4, R), np.float64)
         self._obs = np.zeros((E, D), np.float32)
         self._term_obs = np.zeros((E, D), np.float32)
@@ -117,7 +121,8 @@ class Simulator:
         self._counter = np.zeros(2, np.int64)
         self._st = (self._e_i, self._e_f, self._e_rng, self._ox, self._oy, self._ost, self._ogoal, self._ostep,
                     self._oreact, self._hide_cnt, self._exit_cnt, self._traj, self._harm_xy, self._harm_step,
-                    self._scratch, self._olive, self._evac_step, self._hide_harm)
+                    self._scratch, self._olive, self._evac_step, self._hide_harm, self._oint, self._oflt, self._bins,
+                    self._gates)
         self._out = (self._obs, self._term_obs, self._rew, self._done, self._fin_i, self._fin_f, self._fin_key,
                      self._fin_exit, self._fin_hide, self._fin_hide_harm)
         self._pool_args = self.pool.kernel_args()
@@ -276,19 +281,27 @@ class Simulator:
 
     def occupants(self, i: int) -> dict[str, np.ndarray]:
         """Env ``i``'s occupants: positions ``xy`` (n, 2), ``status`` names, ``goal`` indices,
-        walking ``speed`` (m/s) and ``reaction`` time (s, when they start to move)."""
+        walking ``speed`` (m/s), ``reaction`` time (s, when they start to move; ``inf`` while no
+        cue has reached them), their first ``cue`` (``none``, ``sight``, ``sound``, ``alarm``)
+        and the graph ``threat`` node where they last saw or heard the shooter (-1: never)."""
         n = int(self._e_i[i, _k.EI_NOCC])
         names = np.array(["active", "sheltered", "evacuated", "harmed", "harmed_sheltered", "absent"])
+        cues = np.array(["none", "sight", "sound", "alarm"])
         dt = self.config.dt
+        react = self._oreact[i, :n].astype(np.float64)
         return {"xy": np.stack([self._ox[i, :n], self._oy[i, :n]], axis=1).astype(np.float64),
                 "status": names[self._ost[i, :n]], "goal": self._ogoal[i, :n].astype(np.int64),
-                "speed": self._ostep[i, :n].astype(np.float64) / dt, "reaction": self._oreact[i, :n] * dt}
+                "speed": self._ostep[i, :n].astype(np.float64) / dt,
+                "reaction": np.where(react >= _k.REACT_NEVER, np.inf, react * dt),
+                "cue": cues[self._oint[i, :n, _k.OI_CUE]], "threat": self._oint[i, :n, _k.OI_THREAT].astype(np.int64)}
 
     def set_occupants(self, i: int, xy: np.ndarray, *, goals: np.ndarray | None = None) -> None:
         """Replace env ``i``'s occupants by ones at ``xy`` (scenario set-up and tests).
 
-        They keep the episode's speed and reaction draws of the first ``len(xy)`` slots; their
-        goal is the nearest one at their cell unless ``goals`` is given.
+        They keep the episode's speed, reaction and pre-movement draws of the first ``len(xy)``
+        slots; their goal is the nearest one at their cell unless ``goals`` is given (a given goal
+        is kept until something makes them choose again; without it, under ``run_hide``, they
+        choose when they start to move).
         """
         xy = np.asarray(xy, np.float64).reshape(-1, 2)
         n = len(xy)
@@ -304,12 +317,29 @@ class Simulator:
         self._ost[i, n:] = _k.ST_ABSENT
         self._ogoal[i, :n] = nav.nearest[rc[:, 0], rc[:, 1]] if goals is None else np.asarray(goals)
         old = int(self._e_i[i, _k.EI_NOCC])
-        if n > old:  # slots the episode drew nothing for get the mean speed and the freeze time
-            self._ostep[i, old:n] = self.config.occupant_speed * self.config.dt
-            self._oreact[i, old:n] = int(round(self.config.freeze_time / self.config.dt))
+        cfg = self.config
+        if n > old:  # slots the episode drew nothing for get the mean speed and the freeze time (or no cue yet)
+            self._ostep[i, old:n] = cfg.occupant_speed * cfg.dt
+            self._oreact[i, old:n] = _k.REACT_NEVER if cfg.awareness else int(round(cfg.freeze_time / cfg.dt))
+            self._oflt[i, old:n] = (1.0, 0.0, 0.0)
+            self._oint[i, old:n] = (-1, -1, _k.CUE_NONE, -1, -1 if cfg.run_hide else 0)
+        self._oint[i, :n, _k.OI_DECIDED] = 0 if goals is not None or not cfg.run_hide else -1
+        self._oint[i, :n, _k.OI_GATE] = -1
         self._e_i[i, _k.EI_NOCC] = n
         self._olive[i, :n] = np.arange(n)
         self._e_i[i, _k.EI_NLIVE] = n
+        _k.recount(i, self._params, self._pool_args, self._st)
+
+    def alert(self, i: int, *, at: float | None = None) -> None:
+        """Make every occupant of env ``i`` who has had no cue respond as to the alarm, ``at``
+        seconds into the episode (default: now): a scenario set-up that skips the waiting."""
+        cfg = self.config
+        step = int(self._e_i[i, _k.EI_STEP]) if at is None else int(round(at / cfg.dt))
+        n = int(self._e_i[i, _k.EI_NOCC])
+        never = self._oreact[i, :n] >= _k.REACT_NEVER
+        pre = np.round(cfg.premove_alarm * self._oflt[i, :n, _k.OF_PRE] / cfg.dt).astype(np.int64)
+        self._oreact[i, :n] = np.where(never, step + pre, self._oreact[i, :n])
+        self._oint[i, :n, _k.OI_CUE] = np.where(never, _k.CUE_ALARM, self._oint[i, :n, _k.OI_CUE])
 
 
 def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: int, config: SimConfig | None = None,

@@ -19,6 +19,7 @@ from scipy.sparse.csgraph import dijkstra
 from asi_design.core.defaults import CELL
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
+from asi_design.world.building import with_building
 from asi_design.world.grid import Grid, NavFields
 from asi_design.world.navigation import cell_index, compute_fields, walk_csr
 from asi_design.world.raster import check_blocked_exits, rasterize
@@ -50,6 +51,9 @@ def _freeze(obj) -> None:
 def build_world(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[str] = ()) -> tuple[Grid, NavFields]:
     """Rasterise ``plan`` and solve its navigation fields, or return the cached pair.
 
+    The fields carry the building graph's cell labels and routes
+    (:func:`~asi_design.world.building.with_building`), which the simulator's occupants reason over.
+
     Raises the same errors as :func:`asi_design.world.raster.rasterize` (unknown or entrance exit ids).
     """
     plan = apply_elements(plan)  # design elements become geometry first; a no-op once applied
@@ -63,7 +67,7 @@ def build_world(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[
             return hit
         _stats["misses"] += 1
     grid = rasterize(plan, cell=cell, blocked_exits=blocked)
-    nav = compute_fields(grid)
+    nav = with_building(grid, compute_fields(grid))
     _freeze(grid)
     _freeze(nav)
     pair = (grid, nav)

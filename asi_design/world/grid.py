@@ -15,6 +15,7 @@ import numpy as np
 __all__ = [
     "Grid",
     "NavFields",
+    "NavPhase",
     "WALL_NONE",
     "WALL_INTERIOR",
     "WALL_EXTERIOR",
@@ -53,6 +54,15 @@ class Grid:
             be reached with every exit open (a shaft, a duct, a room without a door): nobody is
             placed there. Blocking exits does not change it, so occupants of a wing whose exits a
             variant blocks are still placed (and trapped). ``None`` for grids built by hand.
+        occupant_lock_time: a cell with a finite time is walkable until then and from then on
+            blocks occupants (a security door that closes at 20 s); ``blocks_occupants`` stays
+            unset there, and the navigation fields have one phase per such time
+            (:attr:`NavFields.phases`). ``None`` when nothing closes.
+        door_id: int16, index into ``door_names`` for the cells of each interior door's opening,
+            else -1 (``None`` for grids built by hand without doors). With ``exit_id`` these are
+            the openings whose capacity the congestion model enforces.
+        door_names, door_width: the plan's doors (their id, else ``door-K``, K counting from 1)
+            and clear widths in metres; ``exit_width``: the clear width of each open exit.
     """
 
     cell: float
@@ -73,6 +83,11 @@ class Grid:
     hiding_protect_time: tuple[float, ...] = ()  # seconds from which they cannot; 0.0 = from the start, inf = never
     lock_time: np.ndarray | None = None  # float32 (ny, nx): seconds from which the cell blocks shooter and sight; inf = never
     sealed: np.ndarray | None = None
+    occupant_lock_time: np.ndarray | None = None  # float32 (ny, nx): seconds from which the cell blocks occupants
+    door_id: np.ndarray | None = None
+    door_names: tuple[str, ...] = ()
+    door_width: tuple[float, ...] = ()
+    exit_width: tuple[float, ...] = ()
     blocked_exits: tuple[str, ...] = ()
     plan_name: str = ""
     plan_fingerprint: str = ""
@@ -92,8 +107,23 @@ class Grid:
 
     @property
     def walkable(self) -> np.ndarray:
-        """Cells occupants may stand on (open exits included: reaching one evacuates)."""
+        """Cells occupants may stand on at the start (open exits included: reaching one evacuates)."""
         return ~self.blocks_occupants
+
+    @property
+    def occupant_phase_times(self) -> tuple[float, ...]:
+        """The distinct times (s, ascending, > 0) at which cells close to occupants."""
+        t = self.occupant_lock_time
+        if t is None:
+            return ()
+        return tuple(float(v) for v in np.unique(t[np.isfinite(t)]) if v > 0)
+
+    def walkable_at(self, t: float) -> np.ndarray:
+        """Cells occupants may stand on ``t`` seconds into the incident (closed doors taken out)."""
+        walk = ~self.blocks_occupants
+        if self.occupant_lock_time is not None:
+            walk = walk & ~(self.occupant_lock_time <= t)
+        return walk
 
     def world_to_cell(self, xy: np.ndarray) -> np.ndarray:
         """World points ``(..., 2)`` as ``x, y`` -> integer ``(..., 2)`` as ``row, col`` (unclipped)."""
@@ -122,6 +152,16 @@ class NavFields:
 
     Goals are every open exit (entrance included) and every hiding place, in that order.
 
+    A grid whose doors close to occupants during the incident (``Grid.occupant_lock_time``) has
+    one set of fields per phase: ``dist``, ``next_hop`` and ``nearest`` hold the first (every
+    door open), :attr:`phases` the later ones, each from its start time on.
+
+    The building graph's cell labels ride along (:mod:`asi_design.world.building`): ``node_id``
+    names the graph node every walkable cell belongs to (goal ``g`` is node ``g``: exits, then
+    hiding places; then doors, then rooms and corridor segments), ``node_next`` the node an
+    occupant walking toward goal ``g`` enters next from node ``a`` (``[phase, g, a]``; -1 once at
+    the goal, -2 where the goal is out of reach), ``node_xy`` each node's representative point.
+
     Attributes:
         dist: float32 ``(G, ny, nx)``, path length in metres from each cell to goal g; ``inf``
             where unreachable.
@@ -140,7 +180,32 @@ class NavFields:
     unreachable_goals: tuple[str, ...] = ()
     sealed_cells: int = 0
     sealed_regions: tuple[tuple[float, float], ...] = ()  # a world point inside each sealed region
+    phases: tuple["NavPhase", ...] = ()
+    node_id: np.ndarray | None = None  # int32 (ny, nx), -1 off the walkable floor
+    node_next: np.ndarray | None = None  # int16 (P, G, N)
+    node_xy: np.ndarray | None = None  # float64 (N, 2)
+    node_names: tuple[str, ...] = ()
+
+    @property
+    def n_phases(self) -> int:
+        return 1 + len(self.phases)
+
+    def phase(self, k: int) -> "NavPhase":
+        """Phase ``k``'s fields (0: every door open)."""
+        if k == 0:
+            return NavPhase(start=0.0, dist=self.dist, next_hop=self.next_hop, nearest=self.nearest)
+        return self.phases[k - 1]
 
     @property
     def nearest_dist(self) -> np.ndarray:
         return self.dist.min(axis=0) if len(self.goal_names) else np.full(self.nearest.shape, np.inf, np.float32)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class NavPhase:
+    """The fields from ``start`` seconds on, after doors closed to occupants (same goals, same shapes)."""
+
+    start: float
+    dist: np.ndarray
+    next_hop: np.ndarray
+    nearest: np.ndarray

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from asi_design.world.grid import GOAL_ENTRANCE, GOAL_EXIT, GOAL_HIDING, Grid, NavFields
+from asi_design.world.grid import GOAL_ENTRANCE, GOAL_EXIT, GOAL_HIDING, Grid, NavFields, NavPhase
 
 __all__ = [
     "WalkGraph",
@@ -60,9 +60,12 @@ class WalkGraph:
         return len(self.node_cell)
 
 
-def walk_csr(grid: Grid) -> WalkGraph:
-    """Build the walk graph directly as a CSR matrix (vectorised; no Python loop over cells)."""
-    walk = grid.walkable
+def walk_csr(grid: Grid, walk: np.ndarray | None = None) -> WalkGraph:
+    """Build the walk graph directly as a CSR matrix (vectorised; no Python loop over cells).
+
+    ``walk`` replaces ``grid.walkable`` (the floor of a later phase, :meth:`Grid.walkable_at`).
+    """
+    walk = grid.walkable if walk is None else walk
     ny, nx_ = walk.shape
     node_cell = np.flatnonzero(walk.ravel())
     cell_node = np.full(ny * nx_, -1, dtype=np.int64)
@@ -98,9 +101,9 @@ def walk_graph(grid: Grid, wg: WalkGraph | None = None) -> nx.Graph:
     return g
 
 
-def goal_cells(grid: Grid) -> tuple[tuple[str, ...], np.ndarray, list[np.ndarray]]:
+def goal_cells(grid: Grid, walk: np.ndarray | None = None) -> tuple[tuple[str, ...], np.ndarray, list[np.ndarray]]:
     """Goal names, kinds and walkable flat cell indices: open exits first, then hiding places."""
-    walk = grid.walkable.ravel()
+    walk = (grid.walkable if walk is None else walk).ravel()
     names, kinds, cells = [], [], []
     eid = grid.exit_id.ravel()
     for k, name in enumerate(grid.exit_names):
@@ -118,14 +121,40 @@ def goal_cells(grid: Grid) -> tuple[tuple[str, ...], np.ndarray, list[np.ndarray
 def compute_fields(grid: Grid, wg: WalkGraph | None = None) -> NavFields:
     """Distance and next-hop fields toward every goal, and what reaches none.
 
+    A grid with doors that close to occupants gets one more set of fields per closing time
+    (``NavFields.phases``), each solved on the floor that is left from then on.
+
     A goal is unreachable when none of its cells lies in the walkable region of the shooter
     spawn (the largest region if the plan has no spawn). A sealed region is a connected walkable
     region containing no goal cell at all.
     """
     wg = wg or walk_csr(grid)
+    names, kinds, _cells = goal_cells(grid)
+    dist, hop, nearest = _solve(grid, wg, None)
+    phases = []
+    for t in grid.occupant_phase_times:  # doors that close to occupants: one more set of fields each
+        walk = grid.walkable_at(t)
+        d, h, near = _solve(grid, walk_csr(grid, walk), walk)
+        phases.append(NavPhase(start=t, dist=d, next_hop=h, nearest=near))
+    reach = reachability(grid, wg)
+    return NavFields(
+        goal_names=names,
+        goal_kind=kinds,
+        dist=dist,
+        next_hop=hop,
+        nearest=nearest,
+        unreachable_goals=reach.unreachable_goals,
+        sealed_cells=reach.sealed_cells,
+        sealed_regions=reach.sealed_regions,
+        phases=tuple(phases),
+    )
+
+
+def _solve(grid: Grid, wg: WalkGraph, walk: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance, next-hop and nearest-goal fields on one walk graph (one multi-source Dijkstra per goal)."""
     ny, nx_ = grid.shape
-    names, kinds, cells = goal_cells(grid)
-    G = len(names)
+    _names, _kinds, cells = goal_cells(grid, walk)
+    G = len(cells)
     dist = np.full((G, ny * nx_), np.inf, dtype=np.float32)
     hop = np.full((G, ny * nx_), -1, dtype=np.int32)
     for g, gc in enumerate(cells):
@@ -143,18 +172,7 @@ def compute_fields(grid: Grid, wg: WalkGraph | None = None) -> NavFields:
         nearest[~np.isfinite(dist.min(axis=0))] = -1
     else:
         nearest = np.full((ny, nx_), -1, dtype=np.int16)
-
-    reach = reachability(grid, wg)
-    return NavFields(
-        goal_names=names,
-        goal_kind=kinds,
-        dist=dist,
-        next_hop=hop,
-        nearest=nearest,
-        unreachable_goals=reach.unreachable_goals,
-        sealed_cells=reach.sealed_cells,
-        sealed_regions=reach.sealed_regions,
-    )
+    return dist, hop, nearest
 
 
 @dataclass(frozen=True)

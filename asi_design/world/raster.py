@@ -233,7 +233,9 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
         The :class:`Grid`. Obstacles that only start blocking the shooter later
         (``active_after > 0``, a door that locks) set neither ``blocks_shooter`` nor
         ``blocks_sight`` (the door is open until it locks); their cells carry the time in
-        ``lock_time`` instead and the simulator combines the two. A protected hiding place that
+        ``lock_time`` instead and the simulator combines the two. Those that block occupants
+        from ``active_after > 0`` on (a security door that closes) likewise leave
+        ``blocks_occupants`` unset and carry the time in ``occupant_lock_time``. A protected hiding place that
         such a lock touches protects from the lock on (``hiding_protect_time``).
 
     Raises:
@@ -264,13 +266,18 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
 
     # Doors: reopen the cells of the removed wall slab within the clear width.
     solid = plan.interior_wall_solid
+    door_id = np.full(shape, -1, dtype=np.int16)
     if plan.doors and not solid.is_empty:
         # All doors at once: the removed slabs are what the cuts took out of the solid walls.
         slabs = solid.difference(plan.interior_walls)
         if not slabs.is_empty:
-            carve = shapely.union_all([_carve_rect(o, c) for o in plan.door_openings]).intersection(site)
-            open_ = cells_touched(slabs, frame) & cells_inside(carve, frame)
-            interior &= ~(open_ & ~cells_inside(plan.interior_walls, frame))
+            carves = [_carve_rect(o, c) for o in plan.door_openings]
+            carve = shapely.union_all(carves).intersection(site)
+            open_ = cells_touched(slabs, frame) & cells_inside(carve, frame) & ~cells_inside(plan.interior_walls, frame)
+            interior &= ~open_
+            # which door each reopened cell belongs to (the congestion model's openings; first wins)
+            for k, rect in enumerate(carves):
+                door_id[open_ & (door_id < 0) & cells_inside(rect.intersection(site), frame)] = k
 
     # Exits: carve open ones out of the exterior band; blocked ones stay wall.
     exit_id = np.full(shape, -1, dtype=np.int16)
@@ -294,6 +301,7 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
     obs_occ = np.zeros(shape, bool)
     obs_sight = np.zeros(shape, bool)
     lock_time = np.full(shape, np.inf, dtype=np.float32)
+    occ_lock = np.full(shape, np.inf, dtype=np.float32)
     for o in plan.obstacles:
         if not (o.blocks_shooter or o.blocks_occupants or o.blocks_sight):
             continue
@@ -304,7 +312,10 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
             else:
                 obs_shooter |= cells
         if o.blocks_occupants:
-            obs_occ |= cells
+            if o.active_after > 0:  # a door that closes: walkable until then (navigation phases)
+                occ_lock[cells] = np.minimum(occ_lock[cells], np.float32(o.active_after))
+            else:
+                obs_occ |= cells
         if o.blocks_sight and not (o.active_after > 0 and o.blocks_shooter):
             obs_sight |= cells  # a door that locks blocks sight from lock_time, like the shooter
 
@@ -315,6 +326,8 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
     blocks_shooter = ext | interior | obs_shooter
     blocks_sight = ext | interior | obs_sight
     blocks_occupants = (ext & ~is_exit) | interior | obs_occ
+    occ_lock[blocks_occupants] = np.inf  # closing what is already closed changes nothing
+    door_id[blocks_occupants] = -1
 
     hiding_id = np.full(shape, -1, dtype=np.int16)
     free = ~blocks_occupants & ~is_exit
@@ -350,6 +363,11 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
         hiding_protect_time=_protect_times(plan),
         lock_time=lock_time,
         sealed=sealed,
+        occupant_lock_time=occ_lock if np.isfinite(occ_lock).any() else None,
+        door_id=door_id,
+        door_names=tuple(d.id or f"door-{k + 1}" for k, d in enumerate(plan.doors)),
+        door_width=tuple(float(d.width) for d in plan.doors),
+        exit_width=tuple(float(e.width) for e in open_exits),
         blocked_exits=blocked,
         plan_name=plan.name,
         plan_fingerprint=plan.fingerprint(),
