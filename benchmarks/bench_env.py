@@ -37,7 +37,7 @@ def _world(occupants: int):
         plan = load_plan(ROOT / "layouts" / "office.yaml")
         return build_world(plan), cfg, plan.name
     except Exception as exc:  # noqa: BLE001 - the benchmark must run on a bare simulator too
-        from asi_design.sim.ascii import demo_office
+        from asi_design.world.ascii import demo_office
 
         print(f"bench_env: reference office unavailable ({exc}); using the demo office", file=sys.stderr)
         return demo_office(occupants=occupants), cfg, "demo-office"

@@ -23,7 +23,7 @@ from asi_design.core.defaults import CELL
 from asi_design.io.registry import load_plan
 from asi_design.sim import ACTION_NAMES, N_ACTIONS, SimConfig, Simulator
 from asi_design.sim.config import STUDY_EPISODE_RULES
-from asi_design.sim.ascii import demo_office
+from asi_design.world.ascii import demo_office
 from asi_design.world.build import build_world
 
 __all__ = ["ShooterEnv", "ENV_ID", "observation_space", "action_space", "worlds_from"]

@@ -3,12 +3,14 @@
 Two rules, each switched by ``SimConfig`` (docs/occupants.md):
 
 - **Speed falls with the density ahead** (``density_speed``). Every occupant in play (walking,
-  waiting or not yet responding) is counted in a bin of about 0.5 m x 0.5 m (``pool.BIN_M``);
-  :func:`_speed_factor` reads the 3 x 3 bins centred one bin ahead along the occupant's next
-  hop, divides the others it finds there by that window's walkable area, and returns Weidmann's
+  waiting or not yet responding) stands in a bin of about 0.5 m x 0.5 m (``pool.BIN_M``);
+  ``win`` (the state's ``bins`` array) holds, per bin, how many stand in the 3 x 3 bins around
+  it. :func:`_speed_factor` reads that window centred one bin ahead along the occupant's next
+  hop, divides the others it holds by the window's walkable area, and returns Weidmann's
   ``1 - exp(-gamma (1/rho - 1/rho_jam))`` (at least ``min_speed_factor``). Looking ahead rather
   than around is what lets the front of a queue step out of it into the free floor beyond.
-  :func:`_rebin` keeps the counts as occupants move, leave or are harmed.
+  :func:`_rebin` keeps the windows as occupants move, leave or are harmed (nine counts change
+  when one crosses into another bin, about every third step of a walker).
 - **No door or exit passes more than its capacity** (``door_flow``). Every exit and door is a
   gate (``pool.cell_gate``) that admits one person per ``1 / (door_flow x (width - 2 x
   door_boundary))`` seconds: :func:`_gate_ok` hands out the passage before an occupant steps into
@@ -25,7 +27,7 @@ from numba import njit
 from asi_design.sim._state import (
     OI_BIN, OI_GATE, P_BOUNDARY, P_DT, P_FD_GAMMA, P_FD_INV_JAM, P_FD_MIN, P_FLOW, ST_ACTIVE,
 )
-from asi_design.sim.pool import LI_BIN_K, LI_BIN_OFF, LI_GATE_OFF, LI_NBX, LI_NBY
+from asi_design.sim.pool import LI_BIN_OFF, LI_GATE_OFF, LI_NBX, LI_NBY
 
 __all__: list[str] = []
 
@@ -33,47 +35,37 @@ _MIN_WIDTH = 0.2  # m: an opening narrower than this after the boundary layers s
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _bin_of(lay_i, l, row, col):
-    """The density bin of cell ``(row, col)`` of layout ``l``."""
-    k = lay_i[l, LI_BIN_K]
-    return (row // k) * lay_i[l, LI_NBX] + col // k
-
-
-@njit(cache=True, _nrt=False)
-def _speed_factor(i, j, l, row, col, code, P, pool, st):
-    """Weidmann's speed fraction for occupant ``j`` at cell ``(row, col)`` about to hop ``code``."""
-    lay_i, binv = pool[0], pool[17]
-    oint, bins = st[18], st[20]
-    k = lay_i[l, LI_BIN_K]
-    nbx = lay_i[l, LI_NBX]
-    nby = lay_i[l, LI_NBY]
-    d_row = code // 3 - 1
-    d_col = code - 3 * (code // 3) - 1
-    cr = min(max(row // k + d_row, 0), nby - 1)
-    cc = min(max(col // k + d_col, 0), nbx - 1)
-    count = 0
-    for rr in range(max(cr - 1, 0), min(cr + 2, nby)):
-        base = rr * nbx
-        for c2 in range(max(cc - 1, 0), min(cc + 2, nbx)):
-            count += bins[i, base + c2]
-    own = oint[i, j, OI_BIN]
-    if own >= 0 and abs(own // nbx - cr) <= 1 and abs(own - (own // nbx) * nbx - cc) <= 1:
-        count -= 1  # oneself
+def _speed_factor(i, j, l, c, code, P, pool, st):
+    """Weidmann's speed fraction for occupant ``j`` on cell ``c`` about to hop ``code``."""
+    lay_i, binv, cbin = pool[0], pool[17], pool[25]
+    oint, win = st[18], st[20]
+    b = cbin[lay_i[l, 2] + c] + (code // 3 - 1) * lay_i[l, LI_NBX] + code - 3 * (code // 3) - 1  # the bin ahead
+    count = win[i, b]
+    if oint[i, j, OI_BIN] >= 0:
+        count -= 1  # oneself: the bin ahead borders one's own, so its window holds one
     if count <= 0:
         return 1.0
-    rho = count * binv[lay_i[l, LI_BIN_OFF] + cr * nbx + cc]
-    inv = 1.0 / rho
+    inv = 1.0 / (count * binv[lay_i[l, LI_BIN_OFF] + b])
     if inv <= P[P_FD_INV_JAM]:
         return P[P_FD_MIN]
     f = 1.0 - math.exp(-P[P_FD_GAMMA] * (inv - P[P_FD_INV_JAM]))
     return max(f, P[P_FD_MIN])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
+def _window_add(win, i, b, nbx, d):
+    """Add ``d`` to the window counts of the 3 x 3 bins around bin ``b`` (each holds ``b`` in its window)."""
+    for r0 in (b - nbx - 1, b - 1, b + nbx - 1):
+        win[i, r0] += d
+        win[i, r0 + 1] += d
+        win[i, r0 + 2] += d
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def _rebin(i, j, l, pool, st):
     """Move occupant ``j``'s count to the bin it stands in now, or drop it once out of play."""
-    lay_i, lay_f = pool[0], pool[1]
-    ox, oy, ost, oint, bins = st[3], st[4], st[5], st[18], st[20]
+    lay_i, lay_f, cbin = pool[0], pool[1], pool[25]
+    ox, oy, ost, oint, win = st[3], st[4], st[5], st[18], st[20]
     old = oint[i, j, OI_BIN]
     new = -1
     if ost[i, j] == ST_ACTIVE:
@@ -86,16 +78,17 @@ def _rebin(i, j, l, pool, st):
         else:
             row = int(py / lay_f[l, 0])
             col = int(px / lay_f[l, 0])
-        new = _bin_of(lay_i, l, row, col)
+        new = cbin[lay_i[l, 2] + row * lay_i[l, 1] + col]
     if new != old:
+        nbx = lay_i[l, LI_NBX]
         if old >= 0:
-            bins[i, old] -= 1
+            _window_add(win, i, old, nbx, -1)
         if new >= 0:
-            bins[i, new] += 1
+            _window_add(win, i, new, nbx, 1)
         oint[i, j, OI_BIN] = new
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def _gate_ok(i, j, gate, l, tsec, P, pool, st):
     """May occupant ``j`` step into opening ``gate`` in the step starting at ``tsec``? Takes the passage if so."""
     lay_i, gwidth = pool[0], pool[16]
@@ -115,10 +108,10 @@ def _gate_ok(i, j, gate, l, tsec, P, pool, st):
 def _count_all(i, l, n, pool, st):
     """Zero env ``i``'s bins and count its ``n`` occupants (a reset, a scenario set-up)."""
     lay_i = pool[0]
-    oint, bins = st[18], st[20]
+    oint, win = st[18], st[20]
     nb = lay_i[l, LI_NBX] * lay_i[l, LI_NBY]
     for b in range(nb):
-        bins[i, b] = 0
+        win[i, b] = 0
     for j in range(oint.shape[1]):
         oint[i, j, OI_BIN] = -1
     for j in range(n):

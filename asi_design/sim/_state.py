@@ -80,8 +80,9 @@ DIR_SELF = 4
 # The state tuple ``st`` every stage unpacks (arrays of the simulator, first axis = env):
 # e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy,
 # harm_step, scratch, olive, evac_step, hide_harm, oint, oflt, bins, gates. ``bins`` (int16,
-# E x max bins) counts the occupants per density bin, ``gates`` (float64, E x max gates) holds
-# the time from which each door or exit admits its next person. The pool tuple is
+# E x max bins) counts, per density bin, the occupants in play standing in the 3 x 3 bins around
+# it (its window, see _crowd); ``gates`` (float64, E x max gates) holds the time from which each
+# door or exit admits its next person. The pool tuple is
 # LayoutPool.kernel_args().
 
 

@@ -56,7 +56,7 @@ from asi_design.sim._state import (  # noqa: E402
     HIT_MISS, N_EF, N_EI, N_OF, N_OI, N_P, OF_PRE, OF_THX, OF_THY, OI_BIN, OI_CUE, OI_DECIDED, OI_GATE, OI_THREAT,
     P_ALARM, P_AWARE, P_CAP, P_COMMON, P_CROWD, P_CUE_EVERY, P_DT, P_EXPOSURE, P_EXT_ENDS, P_E_INC, P_E_PEN,
     P_FLOW, P_HARM_R, P_I_PEN, P_LOCK_SHUT, P_OCC_FIXED, P_OCC_HI, P_OCC_LO, P_PRE_SIGMA, P_RESPONSE, P_RUNHIDE,
-    P_SHOOTER, P_SH_STEP, P_SIGHT, P_TIMEOUT, P_TIMEOUT_ENDS, P_TIME_PEN, P_TRAJ_EVERY, P_TURN, P_T_INC, P_T_REW,
+    P_SHOOTER, P_SH_STEP, P_SIGHT, P_SIGHT_R2, P_TIMEOUT, P_TIMEOUT_ENDS, P_TIME_PEN, P_TRAJ_EVERY, P_TURN, P_T_INC, P_T_REW,
     REACT_NEVER, ST_ABSENT, ST_ACTIVE, ST_EVACUATED, ST_HARMED, ST_HARMED_SHELTERED, ST_SHELTERED, _GOAL_HIDING,
     _SALT, _mix, _unif, episode_key, params_from_config,
 )
@@ -188,7 +188,7 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
     caller then restarts the env and observes afresh).
     """
     (lay_i, lay_f, flags, cexit, chide, clock, cnear, fdir, fdist, gkind, gtarget, hcap, hprot, spawn, floor,
-     cgate, _gwidth, _binv, _cnode, _nodex, _nodey, _route, _ev_t, _ev_k, hide_shut) = pool
+     cgate, _gwidth, _binv, _cnode, _nodex, _nodey, _route, _ev_t, _ev_k, hide_shut, _cbin) = pool
     (e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy, harm_step, scratch, olive,
      evac_step, hide_harm, oint, oflt, bins, gates) = st
     l = e_i[i, EI_LAYOUT]
@@ -299,7 +299,11 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
             j = olive[i, q]
             s = ost[i, j]
             if cues and s == ST_ACTIVE:
-                _perceive(i, j, x, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, runhide, P, pool, st)
+                waiting = oreact[i, j] > step
+                if (alarm_now and oreact[i, j] == REACT_NEVER or shot_now and (waiting or runhide)
+                        or sight_now and (waiting or runhide)
+                        and (ox[i, j] - x) ** 2 + (oy[i, j] - y) ** 2 <= P[P_SIGHT_R2]):
+                    _perceive(i, j, x, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, runhide, P, pool, st)
             if s == ST_ACTIVE and step >= oreact[i, j]:
                 px = np.float64(ox[i, j])
                 py = np.float64(oy[i, j])
@@ -359,9 +363,6 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                         code = np.int64(fdir[foff + g * n_cells + c])
                     if code < 0 or code == DIR_SELF:
                         break
-                    if not slowed:  # the crowd ahead sets this step's speed (Weidmann)
-                        rem *= _speed_factor(i, j, l, row, col, code, P, pool, st)
-                        slowed = True
                     d_row = code // 3
                     n_col = col + code - 3 * d_row - 1
                     n_row = row + d_row - 1
@@ -369,6 +370,9 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                         gn = cgate[off + n_row * nx + n_col]
                         if gn >= 0 and gn != cgate[off + c] and not _gate_ok(i, j, gn, l, tsec, P, pool, st):
                             break
+                    if not slowed:  # the crowd ahead sets this step's speed (Weidmann)
+                        rem *= _speed_factor(i, j, l, c, code, P, pool, st)
+                        slowed = True
                     tx = x0 + (n_col + 0.5) * cell
                     ty = y0 + (n_row + 0.5) * cell
                     ddx = tx - px
@@ -391,11 +395,13 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                         # and no hiding place sought, the checks that follow would find nothing.
                         if not flags[off + c] & F_NEAR_EXIT and gkind[goff + g] != _GOAL_HIDING:
                             break
+                s = ost[i, j]
+                if crowd and (px != ox[i, j] or py != oy[i, j] or s != ST_ACTIVE):
+                    ox[i, j] = px
+                    oy[i, j] = py
+                    _rebin(i, j, l, pool, st)
                 ox[i, j] = px
                 oy[i, j] = py
-                s = ost[i, j]
-                if crowd:
-                    _rebin(i, j, l, pool, st)
             if s != ST_ACTIVE:
                 if s != ST_SHELTERED:
                     continue  # evacuated: out of play

@@ -14,7 +14,6 @@ import numpy as np
 from scipy import ndimage
 
 from asi_design.core.errors import SimulationError
-from asi_design.world.building import with_building
 from asi_design.world.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
 
 __all__ = ["LayoutPool", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "F_LOCK", "F_NEAR_EXIT", "F_FLOOR", "F_SPAWN",
@@ -35,7 +34,7 @@ NEVER = np.float32(1e30)  # lock / protect time that never comes (no inf inside 
 # (LI_SP_R0 .. LI_SP_C1: the spawn area's bounding box in cells, inclusive; common draws sample in it)
 # The occupant model's tables: LI_NPHASE navigation phases (fields of phase p at
 # LI_FIELD_OFF + (p * G + g) * ny * nx); gates (exits, then doors) at LI_GATE_OFF; density bins
-# of LI_BIN_K x LI_BIN_K cells, LI_NBY x LI_NBX of them at LI_BIN_OFF; graph nodes at LI_NODE_OFF
+# of LI_BIN_K x LI_BIN_K cells, LI_NBY x LI_NBX of them (a ring of empty bins included) at LI_BIN_OFF; graph nodes at LI_NODE_OFF
 # and their routes at LI_ROUTE_OFF + (p * G + g) * N + a; events at LI_EVENT_OFF.
 (LI_NY, LI_NX, LI_CELL_OFF, LI_FIELD_OFF, LI_NGOALS, LI_GOAL_OFF, LI_NEXITS, LI_EXIT_OFF,
  LI_NHIDE, LI_HIDE_OFF, LI_SPAWN_OFF, LI_NSPAWN, LI_FLOOR_OFF, LI_NFLOOR, LI_NOCC,
@@ -79,6 +78,7 @@ class LayoutPool:
     event_t: np.ndarray  # float32 event times per layout, ascending
     event_kind: np.ndarray  # int8 EV_PHASE / EV_LOCK
     hide_shut: np.ndarray  # float32 per hiding place: its lock time when a lock protects it, else NEVER
+    cell_bin: np.ndarray  # int32 density bin (layout-local, ring included) of every cell
     max_exits: int
     max_hiding: int
     max_gates: int
@@ -94,7 +94,7 @@ class LayoutPool:
         parts: dict[str, list[np.ndarray]] = {k: [] for k in (
             "flags", "exit", "hide", "lock", "nearest", "next", "dist", "gkind", "gtarget",
             "cap", "prot", "spawn", "floor", "gate", "gwidth", "binv", "node", "nx", "ny", "route",
-            "evt", "evk", "shut")}
+            "evt", "evk", "shut", "cbin")}
         sizes = dict.fromkeys(parts, 0)
         exit_names = []
         hiding_names = []
@@ -112,8 +112,9 @@ class LayoutPool:
             G = len(nav.goal_names)
             if nav.dist.shape != (G, ny, nx) or nav.next_hop.shape != (G, ny, nx):
                 raise SimulationError(f"{where}: navigation fields do not match the grid shape")
-            if nav.node_id is None:  # fields solved by hand: label the building graph here
-                nav = with_building(grid, nav)
+            if nav.node_id is None or nav.node_next is None or nav.node_xy is None:
+                raise SimulationError(f"{where}: the navigation fields carry no building graph (make the world with "
+                                      "asi_design.world.build_world, or add it with world.building.with_building)")
             gtarget = np.full(G, -1, np.int16)
             for g, gname in enumerate(nav.goal_names):
                 names = grid.hiding_names if nav.goal_kind[g] == GOAL_HIDING else grid.exit_names
@@ -139,7 +140,7 @@ class LayoutPool:
             cap = np.array([(-1 if c is None or c < 0 else c) for c in grid.hiding_capacity] + [-1] * (H - len(grid.hiding_capacity)), np.int32)
             prot = _protect_from(grid, H)
             gate, gwidth = _gates(grid)
-            bin_k, nby, nbx, binv = _bins(grid)
+            bin_k, nby, nbx, binv, cbin = _bins(grid)
             phases = [nav.phase(p) for p in range(nav.n_phases)]
             N = len(nav.node_names) if nav.node_names else int(nav.node_id.max()) + 1
             shut = np.where((prot > 0) & (prot < NEVER), prot, NEVER).astype(np.float32)
@@ -170,7 +171,7 @@ class LayoutPool:
                 ("next", hops), ("dist", dist),
                 ("gkind", np.asarray(nav.goal_kind, np.int8)), ("gtarget", gtarget),
                 ("cap", cap), ("prot", prot), ("spawn", spawn), ("floor", floor),
-                ("gate", gate), ("gwidth", gwidth), ("binv", binv), ("node", nav.node_id.astype(np.int16).ravel()),
+                ("gate", gate), ("gwidth", gwidth), ("binv", binv), ("cbin", cbin), ("node", nav.node_id.astype(np.int16).ravel()),
                 ("nx", nav.node_xy[:, 0].astype(np.float32)), ("ny", nav.node_xy[:, 1].astype(np.float32)),
                 ("route", route.ravel()), ("evt", evt), ("evk", evk), ("shut", shut),
             ):
@@ -194,7 +195,7 @@ class LayoutPool:
             cell_gate=cat("gate", np.int16), gate_width=cat("gwidth", np.float32), bin_inv_area=cat("binv", np.float32),
             cell_node=cat("node", np.int16), node_x=cat("nx", np.float32), node_y=cat("ny", np.float32),
             node_route=cat("route", np.int16), event_t=cat("evt", np.float32), event_kind=cat("evk", np.int8),
-            hide_shut=cat("shut", np.float32),
+            hide_shut=cat("shut", np.float32), cell_bin=cat("cbin", np.int32),
             max_exits=max(1, int(lay_i[:, LI_NEXITS].max())), max_hiding=max(1, int(lay_i[:, LI_NHIDE].max())),
             max_gates=max(1, int(lay_i[:, LI_NGATES].max())),
             max_bins=max(1, int((lay_i[:, LI_NBX] * lay_i[:, LI_NBY]).max())),
@@ -206,7 +207,7 @@ class LayoutPool:
                 self.cell_nearest, self.field_dir, self.field_dist, self.goal_kind, self.goal_target,
                 self.hide_cap, self.hide_prot, self.spawn_cells, self.floor_cells,
                 self.cell_gate, self.gate_width, self.bin_inv_area, self.cell_node, self.node_x, self.node_y,
-                self.node_route, self.event_t, self.event_kind, self.hide_shut)
+                self.node_route, self.event_t, self.event_kind, self.hide_shut, self.cell_bin)
 
     def default_occupants(self) -> np.ndarray:
         return self.lay_i[:, LI_NOCC].copy()
@@ -235,22 +236,26 @@ def _extent(mask: np.ndarray, cell: float) -> float:
     return float(max(rows.max() - rows.min() + 1, cols.max() - cols.min() + 1) * cell)
 
 
-def _bins(grid: Grid) -> tuple[int, int, int, np.ndarray]:
-    """Density bins of ``k x k`` cells (about :data:`BIN_M` wide): ``(k, rows, cols, 1 / window area)``.
+def _bins(grid: Grid) -> tuple[int, int, int, np.ndarray, np.ndarray]:
+    """Density bins of ``k x k`` cells (about :data:`BIN_M` wide), with a ring of empty bins around.
 
-    The window of a bin is the 3 x 3 bins around it; its area counts walkable floor only (a
-    door's bins are mostly wall), and never less than one bin, so a crowd squeezed against a
-    wall reads as dense as it is.
+    Returns ``(k, rows, cols, 1 / window area, bin of every cell)``; rows and cols include the
+    ring, so a bin's 3 x 3 window and the bin ahead of anyone on the floor are always in range
+    (the kernel adds offsets, never divides or clips). A window's area counts walkable floor
+    only (a door's bins are mostly wall), and never less than one bin, so a crowd squeezed
+    against a wall reads as dense as it is.
     """
     k = max(1, int(round(BIN_M / grid.cell)))
     ny, nx = grid.shape
-    nby, nbx = -(-ny // k), -(-nx // k)
+    nby, nbx = -(-ny // k) + 2, -(-nx // k) + 2
     walk = np.zeros((nby * k, nbx * k), np.float64)
-    walk[:ny, :nx] = grid.walkable
+    walk[k:k + ny, k:k + nx] = grid.walkable
     area = walk.reshape(nby, k, nbx, k).sum(axis=(1, 3)) * grid.cell ** 2
     window = ndimage.uniform_filter(area, size=3, mode="constant") * 9.0
     floor = (k * grid.cell) ** 2
-    return k, nby, nbx, (1.0 / np.maximum(window, floor)).astype(np.float32).ravel()
+    rows, cols = np.divmod(np.arange(ny * nx), nx)
+    cell_bin = ((rows // k + 1) * nbx + cols // k + 1).astype(np.int32)
+    return k, nby, nbx, (1.0 / np.maximum(window, floor)).astype(np.float32).ravel(), cell_bin
 
 
 def _events(nav: NavFields, shut: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -242,6 +242,8 @@ def node_routes(grid: Grid, nav: NavFields, node_id: np.ndarray, n_nodes: int) -
     """
     G = len(nav.goal_names)
     out = np.full((nav.n_phases, G, n_nodes), -2, np.int16)
+    if not G or not n_nodes:
+        return out
     lab = node_id.ravel().astype(np.int64)
     here = np.arange(lab.size)
     for p in range(nav.n_phases):

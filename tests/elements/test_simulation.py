@@ -23,6 +23,7 @@ from asi_design.plugins.manager import BUILTIN_ENTRY_POINT
 from asi_design.runs.metrics import METRICS, RunContext, run_metrics
 from asi_design.shooters import get_shooter
 from asi_design.sim import SimConfig, Simulator, run_episodes
+from asi_design.sim.config import STUDY_OCCUPANTS
 from asi_design.world.build import build_world
 
 LENGTH = 48.0
@@ -53,8 +54,12 @@ def corridor_plan(elements=()) -> FloorPlan:
         elements=tuple(ElementSpec(kind=k, params=p) for k, p in elements))
 
 
-def _runs(elements, preset="default", n=40, seed=3):
-    cfg = SimConfig.preset(preset, track_exposure=True)
+def _runs(elements, preset="default", n=40, seed=3, occupants="study"):
+    # The elements' effects are measured on the study's occupants (everyone walks at 3 s, the
+    # nearest goal, hiding places included): the product's occupants hide only from a shooter
+    # they know of and mostly stay in their rooms, which leaves these contrasts to chance.
+    extra = STUDY_OCCUPANTS if occupants == "study" else {}
+    cfg = SimConfig.preset(preset, track_exposure=True, **extra)
     return run_episodes(build_world(corridor_plan(elements)), get_shooter("greedy"), n_runs=n, seed=seed, config=cfg)
 
 

@@ -10,7 +10,7 @@ from gymnasium.utils.env_checker import check_env
 import asi_design.policy.envs  # noqa: F401  (registers asi_design/Shooter-v0)
 from asi_design.policy.envs import ENV_ID, ShooterEnv
 from asi_design.sim import SimConfig
-from asi_design.sim.ascii import demo_office
+from asi_design.world.ascii import demo_office
 
 
 @pytest.fixture(scope="module")

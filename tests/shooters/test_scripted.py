@@ -9,7 +9,7 @@ from asi_design.core.errors import UnknownNameError
 from asi_design.core.streams import episode_uniforms
 from asi_design.shooters.registry import SHOOTERS, Shooter, get_shooter
 from asi_design.sim import PolicyState, SimConfig, run_episodes
-from asi_design.sim.ascii import demo_office
+from asi_design.world.ascii import demo_office
 
 
 def _obs(rays: dict[int, tuple[str, float]], n_rays: int = 7) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Hand-built worlds whose every distance is known: text maps through ``asi_design.sim.ascii``."""
+"""Hand-built worlds whose every distance is known: text maps through ``asi_design.world.ascii``."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from asi_design.sim import SimConfig, Simulator
-from asi_design.sim.ascii import world_from_ascii
+from asi_design.sim.config import STUDY_OCCUPANTS
+from asi_design.world.ascii import world_from_ascii
 
 CELL = 0.5
 STILL = 3  # turn left on the spot: the shooter stays where it was put
@@ -29,8 +30,12 @@ def room(width: int = 60, height: int = 10, *, inner: dict | None = None, west: 
     return world_from_ascii(text, cell=CELL, **kw)
 
 
-def make_sim(world, **overrides) -> Simulator:
+def make_sim(world, *, study_occupants: bool = True, **overrides) -> Simulator:
+    """One env on ``world``. The rules tests here check the study's occupants (a freeze, constant
+    speed, the nearest goal) unless ``study_occupants=False`` gives the product's occupant model."""
     preset = overrides.pop("preset", "default")
+    if study_occupants:
+        overrides = {**STUDY_OCCUPANTS, **overrides}
     cfg = SimConfig.preset(preset, **overrides)
     sim = Simulator(world, config=cfg, n_envs=1, seed=0)
     sim.reset()

@@ -10,7 +10,7 @@ import pytest
 from asi_design.core.errors import SimulationError, UnknownNameError
 from asi_design.shooters import get_shooter
 from asi_design.sim import EpisodeRecord, SimConfig, run_episodes
-from asi_design.sim.ascii import demo_office
+from asi_design.world.ascii import demo_office
 
 
 def test_presets_differ_where_the_paper_does():

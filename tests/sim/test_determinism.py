@@ -9,7 +9,7 @@ import pytest
 
 from asi_design.shooters import get_shooter
 from asi_design.sim import SimConfig, Simulator, run_episodes
-from asi_design.sim.ascii import demo_office
+from asi_design.world.ascii import demo_office
 
 
 @pytest.fixture(scope="module")

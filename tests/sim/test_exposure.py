@@ -16,7 +16,7 @@ import shapely
 from asi_design.core.errors import SimulationError
 from asi_design.shooters import get_shooter
 from asi_design.sim import SimConfig, Simulator, run_episodes
-from asi_design.sim.ascii import demo_office
+from asi_design.world.ascii import demo_office
 from tests.sim.conftest import STILL, room
 
 FROZEN = dict(harm_radius=0.0, freeze_time=1000.0, turn_rate=0.0, no_target_timeout=20.0, track_exposure=True)

@@ -15,7 +15,8 @@ import pytest
 from asi_design.shooters import get_shooter
 from asi_design.sim import SimConfig, Simulator, run_episodes
 from asi_design.sim import kernel as K
-from asi_design.sim.ascii import demo_office
+from asi_design.sim.config import STUDY_OCCUPANTS
+from asi_design.world.ascii import demo_office
 from asi_design.sim.pool import LayoutPool, _exact_inverse, _hop_directions
 
 
@@ -46,11 +47,19 @@ def test_fused_observation_equals_one_computed_from_the_state(office):
     assert compared > 1000 and saw_occupant > 100
 
 
-def test_live_list_holds_exactly_the_occupants_still_in_play(office):
-    cfg = SimConfig(occupants=60)
+@pytest.mark.parametrize("occupant_model", ["study", "behavioural"])
+def test_live_list_holds_exactly_the_occupants_still_in_play(office, occupant_model):
+    # the study's occupants walk into hiding places at once; the product's hide only from a shooter
+    # they know of, so a greedy shooter (which shoots) drives that run
+    cfg = SimConfig(occupants=60, **(STUDY_OCCUPANTS if occupant_model == "study" else {}))
     sim = Simulator(office, config=cfg, n_envs=8, seed=5)
     dropped = seen_sheltered = 0
-    for _ in _random_run(sim, 200, seed=1):
+    greedy = get_shooter("greedy")
+    rng = np.random.default_rng(1)
+    obs = sim.reset()
+    for _ in range(200 if occupant_model == "study" else 600):
+        obs, *_ = sim.step(rng.integers(0, 5, sim.n_envs) if occupant_model == "study"
+                           else greedy.act(obs, sim.policy_state))
         for i in range(sim.n_envs):
             n = int(sim._e_i[i, K.EI_NOCC])
             live = sim._olive[i, : sim._e_i[i, K.EI_NLIVE]]
