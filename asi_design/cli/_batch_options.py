@@ -68,8 +68,8 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
     if sim:
         g.add_argument("--preset", default="default", help="simulation preset: default or paper (default: default)")
         g.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
-                       help="shooter policy: a registered name (ppo, greedy, random) or a trained model folder "
-                            "(default: ppo, the shipped model)")
+                       help="shooter policy: a registered name (ppo, greedy, random; none: nobody shoots, an "
+                            "evacuation with the alarm at 0 s) or a trained model folder (default: ppo, the shipped model)")
         add_cell_argument(g)
     e = p.add_argument_group("execution")
     e.add_argument("--out", metavar="DIR", help="report folder (holds runs.sqlite; rerun to resume)")

@@ -34,7 +34,9 @@ def register(subparsers) -> None:
                     "sheltered unharmed in a hiding place, still in the building) with mean, SD and 95 % confidence "
                     "interval (logit scale, within 0-100 %). Writes no files.")
     add_plan_arguments(p)
-    p.add_argument("--shooter", default="greedy", help="shooter policy name (default: greedy; also: random)")
+    p.add_argument("--shooter", default="greedy",
+                   help="shooter policy name (default: greedy; also: random, ppo, and none: nobody shoots, an "
+                        "evacuation with the alarm at 0 s)")
     p.add_argument("--runs", type=int, default=RUNS, help=f"number of episodes (default {RUNS})")
     p.add_argument("--seed", type=int, default=SEED, help=f"run seed (default {SEED}); same seed, same numbers")
     p.add_argument("--preset", default="default", help="simulation rules: default or paper")
@@ -65,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
         s = bounded_summary([100.0 * getattr(r, key) for r in records], kind="rate")
         summary[key] = {"mean": s.mean / 100, "sd": s.sd / 100, "ci95": [s.ci_low / 100, s.ci_high / 100], "n": s.n}
     ttfh = [r.time_to_first_harm for r in records if r.time_to_first_harm is not None]
+    out_by = {f"evacuated_{int(100 * f)}_s": _mean([r.evacuated_by(f) for r in records]) for f in (0.5, 0.9, 1.0)}
     ends: dict[str, int] = {}
     for r in records:
         ends[r.end_reason] = ends.get(r.end_reason, 0) + 1
@@ -74,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
                "metrics": {k: {kk: (None if isinstance(vv, float) and math.isnan(vv) else vv) for kk, vv in v.items()}
                            for k, v in summary.items()},
                "time_to_first_harm_mean": (sum(ttfh) / len(ttfh)) if ttfh else None,
-               "end_reasons": ends, "seconds": round(elapsed, 3),
+               "end_reasons": ends, "seconds": round(elapsed, 3), "occupant_model": config.occupant_model,
+               "evacuation_times_mean": out_by,
                "per_run": [{"run_index": r.run_index, "key": r.episode_key, "evacuated": r.evacuated, "harmed": r.harmed,
                             "sheltered": r.sheltered, "in_building": r.in_building, "duration": r.duration,
                             "end_reason": r.end_reason} for r in records],
@@ -94,5 +98,14 @@ def run(args: argparse.Namespace) -> int:
         print(f"{label:<16}{100 * s['mean']:8.2f}%{sd:>9}{ci:>22}")
     if ttfh:
         print(f"time to first harm: {sum(ttfh) / len(ttfh):.1f} s (mean of {len(ttfh)} runs with harm)")
+    if out_by["evacuated_50_s"] is not None:
+        print("evacuees out (mean over runs with evacuees): 50 % by {:.1f} s, 90 % by {:.1f} s, all by {:.1f} s"
+              .format(*out_by.values()))
+    print(f"occupant model: {config.occupant_model}")
     print("episode ends: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + f"  ({elapsed:.2f} s)")
     return 0
+
+
+def _mean(values) -> float | None:
+    vals = [v for v in values if v is not None]
+    return round(sum(vals) / len(vals), 3) if vals else None

@@ -8,7 +8,7 @@ shooter, whose network runs in numpy (no torch).
 from asi_design.shooters.registry import (
     SHOOTERS, Shooter, check_shooter, get_shooter, register_shooter, shooter_from_spec,
 )
-from asi_design.shooters.scripted import GreedyShooter, RandomShooter
+from asi_design.shooters.scripted import GreedyShooter, NoShooter, RandomShooter
 
-__all__ = ["SHOOTERS", "GreedyShooter", "RandomShooter", "Shooter", "check_shooter", "get_shooter", "register_shooter",
+__all__ = ["SHOOTERS", "GreedyShooter", "NoShooter", "RandomShooter", "Shooter", "check_shooter", "get_shooter", "register_shooter",
            "shooter_from_spec"]

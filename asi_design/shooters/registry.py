@@ -5,7 +5,8 @@ A policy implements :class:`Shooter`: ``act(obs, state) -> int[E]`` with ``obs``
 (per-env episode key and step). Policies that need randomness draw it from
 :func:`asi_design.core.streams.episode_uniforms`, keyed by (episode, step), so an episode plays
 out the same however it is batched. ``SHOOTERS`` maps names to factories: the built-ins
-``random``, ``greedy`` and ``ppo`` (the shipped model), then what plugins provide through the
+``random``, ``greedy``, ``ppo`` (the shipped model) and ``none`` (nobody shoots: an evacuation
+drill), then what plugins provide through the
 ``asi_design_shooter_policies`` hook.
 """
 
@@ -21,7 +22,7 @@ from asi_design.core.canonical import config_hash
 from asi_design.core.errors import AsiDesignError
 from asi_design.plugins.registry import PluginRegistry
 from asi_design.shooters.ppo import PPOShooter
-from asi_design.shooters.scripted import GreedyShooter, RandomShooter
+from asi_design.shooters.scripted import GreedyShooter, NoShooter, RandomShooter
 
 __all__ = ["Shooter", "SHOOTERS", "register_shooter", "get_shooter", "shooter_from_spec", "check_shooter"]
 
@@ -59,6 +60,7 @@ def _ppo(**options: Any) -> Shooter:
 
 
 register_shooter("random", RandomShooter)
+register_shooter("none", NoShooter)
 register_shooter("greedy", GreedyShooter)
 register_shooter("ppo", _ppo)
 

@@ -13,9 +13,24 @@ import numpy as np
 from asi_design.core.streams import episode_uniforms
 from asi_design.sim.config import N_ACTIONS, RAY_VALUES, SELF_VALUES
 
-__all__ = ["RandomShooter", "GreedyShooter"]
+__all__ = ["RandomShooter", "GreedyShooter", "NoShooter"]
 
 FORWARD, FORWARD_LEFT, FORWARD_RIGHT, TURN_LEFT, TURN_RIGHT = range(5)
+
+
+class NoShooter:
+    """Nobody shoots: ``--shooter none``, an evacuation with no incident (a drill).
+
+    ``present = False`` tells :func:`asi_design.sim.run_episodes` to run with
+    ``SimConfig.shooter_present`` false: no shooter in the building, nobody harmed, no shots to
+    hear and nobody to see; with the awareness model the alarm sounds at 0 s and is everyone's
+    cue. The actions it returns are ignored.
+    """
+
+    present = False
+
+    def act(self, obs: np.ndarray, state: Any = None) -> np.ndarray:
+        return np.zeros(len(obs), np.int64)
 
 
 class RandomShooter:

@@ -147,16 +147,17 @@ class SimConfig:
         sight_cue_range: metres within which an occupant with line of sight notices the shooter
             (30; a modelling choice: about the length of a long corridor view).
         shot_level_db, wall_loss_db, hearing_threshold_db: a shot is heard where
-            ``shot_level_db - 20 log10(r / 1 m) - wall_loss_db x walls >= hearing_threshold_db``:
-            spherical spreading from the peak level of a handgun at 1 m (160 dB; 155-168 dB
-            measured by Kardous et al., *Noise exposure assessment and abatement strategies at an
-            indoor firing range*, Applied Occupational and Environmental Hygiene 2003), 30 dB per
-            wall crossed on the straight line (below the STC 35-50 of gypsum partitions measured
-            by Halliwell, Nightingale, Warnock & Birta, *Gypsum board walls: transmission loss
-            data*, NRC Canada IR-761 1998, because a muzzle blast is rich in low frequencies that
-            walls stop least), and 70 dB, an impulse well above an office's 45-55 dBA background.
-            So a shot is heard everywhere one wall away, within about 30 m two walls away and
-            hardly through three.
+            ``shot_level_db - 20 log10(r / 1 m) - wall_loss_db x walls >= hearing_threshold_db``,
+            ``r`` the distance and ``walls`` the walls crossed on the straight line: spherical
+            spreading (the inverse-square law) from the peak level of a handgun at 1 m (160 dB;
+            Kardous et al., *Noise exposure assessment and abatement strategies at an indoor
+            firing range*, Applied Occupational and Environmental Hygiene 2003, measured peaks
+            of about 155-168 dB), 30 dB per wall (below the sound transmission class of common
+            gypsum-board partitions in Halliwell, Nightingale, Warnock & Birta, *Gypsum board
+            walls: transmission loss data*, NRC Canada IR-761 1998, because a muzzle blast is
+            rich in the low frequencies walls stop least), and 60 dB, an impulse clearly above an
+            office's 45-55 dBA background. So a shot is heard everywhere one wall away, within
+            about 100 m two walls away and within about 3 m three walls away.
         alarm_delay: seconds after the first shot when the building's alarm sounds for
             everyone; ``None``: no alarm. Default 60 (an assumption about a monitored building:
             no published value exists). Without a shooter the alarm sounds at 0 s.
@@ -236,7 +237,7 @@ class SimConfig:
     sight_cue_range: float = 30.0
     shot_level_db: float = 160.0
     wall_loss_db: float = 30.0
-    hearing_threshold_db: float = 70.0
+    hearing_threshold_db: float = 60.0
     alarm_delay: float | None = 60.0
     premove_threat: float = 3.0
     premove_alarm: float = 42.0

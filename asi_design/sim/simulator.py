@@ -349,7 +349,9 @@ def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: 
     Args:
         world: one ``(Grid, NavFields)`` or several (each episode draws one).
         shooter: a :class:`~asi_design.shooters.Shooter` (``asi_design.shooters.get_shooter("greedy")``):
-            anything with ``act(obs, state)``; the simulator knows no policy by name.
+            anything with ``act(obs, state)``; the simulator knows no policy by name. One whose
+            ``present`` attribute is ``False`` (``get_shooter("none")``) runs the episodes with
+            ``SimConfig.shooter_present`` false: nobody shoots.
         n_envs: batch width; defaults to ``min(n_runs, 320)``. Records do not depend on it.
         parallel: force the threaded (or serial) kernel; ``None`` decides by batch width.
     """
@@ -361,6 +363,8 @@ def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: 
         raise SimulationError(f"run_episodes takes a shooter object, not the name {shooter!r}: "
                               f"use asi_design.shooters.get_shooter({shooter!r})")
     cfg = config or SimConfig()
+    if getattr(shooter, "present", True) is False and cfg.shooter_present:
+        cfg = cfg.replace(shooter_present=False)  # --shooter none: nobody in the building shoots
     E = int(n_envs or min(n_runs, 320))
     sim = Simulator(world, config=cfg, n_envs=min(E, n_runs), seed=seed, max_episodes=n_runs, first_episode=first_run,
                     parallel=parallel)
