@@ -366,12 +366,14 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
                     d_row = code // 3
                     n_col = col + code - 3 * d_row - 1
                     n_row = row + d_row - 1
+                    gn = -1
                     if flow:  # entering a door or exit takes a passage of its capacity
                         gn = cgate[off + n_row * nx + n_col]
                         if gn >= 0 and gn != cgate[off + c] and not _gate_ok(i, j, gn, l, tsec, P, pool, st):
                             break
-                    if not slowed:  # the crowd ahead sets this step's speed (Weidmann)
-                        rem *= _speed_factor(i, j, l, c, code, P, pool, st)
+                    if not slowed:  # the crowd ahead sets this step's speed (Weidmann) ...
+                        if gn < 0 or oint[i, j, OI_GATE] != gn:  # ... except through an opening it holds a passage of:
+                            rem *= _speed_factor(i, j, l, c, code, P, pool, st)  # the capacity sets that flow
                         slowed = True
                     tx = x0 + (n_col + 0.5) * cell
                     ty = y0 + (n_row + 0.5) * cell
