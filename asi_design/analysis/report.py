@@ -28,8 +28,8 @@ from asi_design.drawing import figures as fg
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
-__all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph", "definitions", "outcome_rows",
-           "ended_by", "evaluate_report"]
+__all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph", "occupant_sentence", "definitions",
+           "outcome_rows", "ended_by", "evaluate_report"]
 
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
 
@@ -47,7 +47,8 @@ def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns
         "variants": [{"name": vr.name, "seed": vr.seed, "plan": {"name": vr.variant.plan.name,
                       "fingerprint": vr.variant.plan.fingerprint(), "source": vr.variant.plan.source},
                       "blocked_exits": list(vr.variant.blocked_exits), "shooter": vr.variant.shooter,
-                      "preset": vr.variant.preset, **summarise(vr)} for vr in runs],
+                      "preset": vr.variant.preset, "occupant_model": vr.variant.sim.occupant_model,
+                      **summarise(vr)} for vr in runs],
         **issues_json(batch),
         **extra,
     }
@@ -93,11 +94,33 @@ def setup_paragraph(batch: Batch) -> str:
     else:
         pairing = ""
     return (f"{runs}, shooter `{v.shooter}`, preset `{v.preset}`"
-            f"{' (' + changed + ')' if changed else ''}, seed {batch.seed}. Occupants freeze "
-            f"{sim.freeze_time:g} s, then walk at {sim.occupant_speed:g} m/s (SD {sim.speed_sd:g}) to the nearest "
-            f"exit, entrance or hiding place; harm within {sim.harm_radius:g} m"
-            f"{' with line of sight' if sim.harm_needs_sight else ''}. {episode_rules(sim)} Rates are percent of "
-            "all occupants; ± is one standard deviation over runs." + pairing)
+            f"{' (' + changed + ')' if changed else ''}, seed {batch.seed}. {occupant_sentence(sim)} Harm within "
+            f"{sim.harm_radius:g} m{' with line of sight' if sim.harm_needs_sight else ''}. {episode_rules(sim)} "
+            "Rates are percent of all occupants; ± is one standard deviation over runs." + pairing)
+
+
+def occupant_sentence(sim) -> str:
+    """Which occupant model ran (``SimConfig.occupant_model``) and what it does, in words."""
+    walk = f"{sim.occupant_speed:g} m/s (SD {sim.speed_sd:g})"
+    if sim.occupant_model == "study":
+        return (f"Occupant model: study (the reference study's): everyone freezes {sim.freeze_time:g} s, then walks "
+                f"at {walk} to the nearest exit, entrance or hiding place, through doors of unlimited capacity.")
+    parts = []
+    if sim.density_speed:
+        parts.append("walking speed falls with the crowd ahead (Weidmann's fundamental diagram)")
+    if sim.door_flow is not None:
+        parts.append(f"no door or exit passes more than {sim.door_flow:g} persons/s per metre of clear width")
+    if sim.awareness:
+        alarm = "no alarm" if sim.alarm_delay is None else f"the alarm {sim.alarm_delay:g} s after the first shot"
+        parts.append(f"people respond to their first cue (the shooter in sight, a shot heard, {alarm}) after a "
+                     f"lognormal pre-movement time (median {sim.premove_threat:g} s after a threat, "
+                     f"{sim.premove_alarm:g} s after the alarm)")
+    else:
+        parts.append(f"everyone freezes {sim.freeze_time:g} s")
+    if sim.run_hide:
+        parts.append("they run for the nearest exit whose route keeps clear of where they saw or heard the shooter, "
+                     "else hide")
+    return (f"Occupant model: {sim.occupant_model} (docs/occupants.md): walking at {walk}; " + "; ".join(parts) + ".")
 
 
 def definitions(doc: Doc) -> None:
@@ -152,6 +175,10 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     doc.h("Where people were harmed")
     doc.figure("harm_heatmap", fg.harm_heatmap(v.plan, vr.records, blocked=v.blocked_exits),
                "Harmed occupants per run per square metre.")
+    doc.h("Evacuated over time")
+    doc.figure("evacuation_curve", fg.evacuation_curve(vr.records),
+               f"Percent of occupants out over time ({v.sim.occupant_model} occupant model); a straight stretch is a "
+               "queue at an exit's capacity.")
     doc.h("Which exits people used")
     per_exit = {e.id: summary_of([m["exits_used"].get(e.id, 0) for m in vr.metrics], "nonnegative") for e in v.plan.exits}
     doc.figure("exit_usage", fg.exit_usage(per_exit, runs=vr.n, blocked=v.blocked_exits),

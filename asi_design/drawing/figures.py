@@ -40,6 +40,7 @@ __all__ = [
     "rate_distributions",
     "means_ci",
     "exit_importance",
+    "evacuation_curve",
 ]
 
 class Interval(Protocol):
@@ -341,5 +342,34 @@ def exit_importance(exits: Sequence[str], evac_drop: Sequence[tuple[float, float
             ax.set_title(key, loc="left", fontsize=10)
         if title:
             fig.suptitle(title, x=0.01, ha="left", fontsize=10.5)
+        fig.tight_layout()
+    return fig
+
+
+def evacuation_curve(records: Sequence[EpisodeRecord], *, title: str | None = None, step: float = 0.5) -> Figure:
+    """Evacuated over time: per run, the percent of its occupants out by each time (the records'
+    ``evacuation_times``); the line is the mean over runs, the band the 10th-90th percentile.
+
+    What an egress analysis draws to show how exits and doors meter the flow (a straight stretch
+    is a queue at the door's capacity); it ends where the last run ended.
+    """
+    end = max([r.duration for r in records] + [step])
+    t = np.arange(0.0, end + step, step)
+    curves = np.array([np.searchsorted(np.asarray(r.evacuation_times, float), t, side="right")
+                       / max(r.occupants, 1) * 100.0 for r in records]) if records else np.zeros((1, t.size))
+    with rc_context(_RC):
+        fig = _figure(6.0, 3.2)
+        ax = fig.add_subplot(1, 1, 1)
+        lo, hi = np.percentile(curves, [10, 90], axis=0)
+        ax.fill_between(t, lo, hi, color=COLORS["evacuation"], alpha=0.2, linewidth=0, label="10th-90th percentile")
+        ax.plot(t, curves.mean(axis=0), color=COLORS["evacuation"], linewidth=1.6, label=f"mean of {len(records)} runs")
+        ax.set_xlim(0.0, float(t[-1]))
+        ax.set_ylim(0.0, 100.0)
+        ax.set_xlabel("time since the incident began, s")
+        ax.set_ylabel("% of occupants evacuated")
+        ax.grid(alpha=0.3, linewidth=0.5)
+        ax.legend(fontsize=8, loc="lower right", frameon=False)
+        if title:
+            ax.set_title(title, fontsize=9, loc="left")
         fig.tight_layout()
     return fig

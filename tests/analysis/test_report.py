@@ -8,6 +8,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats as sps
@@ -55,10 +56,11 @@ def test_evaluate_report_files_and_embedded_figures(evaluated):
     for name in ("results.json", "runs.csv", "report.md", "report.html"):
         assert (out / name).stat().st_size > 100, name
     figs = sorted(p.name for p in (out / "figures").glob("*.png"))
-    assert figs == ["distributions.png", "exit_usage.png", "harm_heatmap.png", "trajectories.png"]
+    assert figs == ["distributions.png", "evacuation_curve.png", "exit_usage.png", "harm_heatmap.png",
+                    "trajectories.png"]
     html = (out / "report.html").read_text()
     pngs = _embedded_pngs(html)
-    assert len(pngs) == 4 and all(p.startswith(PNG) and len(p) > 5000 for p in pngs)
+    assert len(pngs) == 5 and all(p.startswith(PNG) and len(p) > 5000 for p in pngs)
     assert set(pngs) == {(out / "figures" / f).read_bytes() for f in figs}  # the same images, embedded
     assert "<script" not in html and "http" not in html  # nothing to fetch: self-contained
     md = (out / "report.md").read_text()
@@ -119,6 +121,37 @@ def test_evaluate_results_match_the_stored_rows(evaluated):
     for text in (md, html):
         assert f"| sight exposure (occupant-s) | {e['mean']:.2f} ± {e['sd']:.2f} |" in text or \
             f"<td>sight exposure (occupant-s)</td><td>{e['mean']:.2f} ± {e['sd']:.2f}</td>" in text
+
+
+def test_evaluate_report_says_which_occupant_model_ran_and_draws_evacuated_over_time(evaluated, tmp_path):
+    from tests.conftest import build_small_plan
+
+    out, summary, rows = evaluated
+    md = (out / "report.md").read_text()
+    res = json.loads((out / "results.json").read_text())
+    assert "Occupant model: behavioural (docs/occupants.md)" in md and "Weidmann" in md
+    assert res["variants"][0]["occupant_model"] == "behavioural"
+    assert "## Evacuated over time" in md and "(figures/evacuation_curve.png)" in md
+    # the curve is drawn from the runs' evacuation times: its final mean is the mean evacuation rate
+    from asi_design.analysis.summary import load_runs
+    from asi_design.drawing.figures import evacuation_curve
+
+    store = RunStore(out / "runs.sqlite")
+    batch = Batch(kind="evaluate", name="Small box", variants=(make_variant(build_small_plan(), name="small",
+                                                                            shooter="greedy"),), runs=12, seed=5)
+    (vr,) = load_runs(batch, store)
+    store.close()
+    assert all(len(r.evacuation_times) == r.evacuated for r in vr.records)
+    line = evacuation_curve(vr.records).axes[0].lines[0]
+    assert line.get_ydata()[-1] == pytest.approx(summary["metrics"]["evacuation_rate"]["mean"])
+    assert np.all(np.diff(line.get_ydata()) >= 0) and line.get_ydata()[0] == 0.0
+    # the study's occupants say so
+    v = make_variant(build_small_plan(), name="small", shooter="greedy", preset="paper")
+    paper = Batch(kind="evaluate", name="Small box", variants=(v,), runs=3, seed=5)
+    store = _simulate(tmp_path, paper)
+    evaluate_report(paper, store, tmp_path)
+    store.close()
+    assert "Occupant model: study (the reference study's): everyone freezes 3 s" in (tmp_path / "report.md").read_text()
 
 
 def test_exposure_tracking_follows_the_sim_overrides(small_plan):
