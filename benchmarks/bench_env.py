@@ -9,6 +9,11 @@ gymnasium's wrappers, ``Discrete.sample`` and the env class). The world is
 the reference office (``layouts/office.yaml``) when it loads, else the built-in demo office.
 Target: b >= 100,000 steps/s on 2 cores and b / a >= 20.
 
+Issue 15: (b) runs the product's occupant model (``behavioural``: congestion, awareness, run or
+hide); ``batched_study_occupants_steps_per_s`` times the same batch with the study's occupants
+(``STUDY_OCCUPANTS``) in alternating rounds of this run, and ``ratio_occupant_model_vs_study``
+is the first over the second (target >= 0.5).
+
     .venv/bin/python benchmarks/bench_env.py [--seconds 3] [--envs 320]
 """
 
@@ -136,6 +141,14 @@ def main(argv: list[str] | None = None) -> int:
     one_sim_sps = bench_one_sim(world, cfg, args.seconds)
     batched_sps, episodes = bench_batched(world, cfg, args.envs, args.seconds)
     vec_sps = bench_vecenv(world, cfg, args.envs, args.seconds)
+    from asi_design.sim.config import STUDY_OCCUPANTS
+
+    study_cfg = cfg.replace(**STUDY_OCCUPANTS)
+    rounds = {"behavioural": [], "study": []}
+    for _ in range(3):  # alternating rounds: the shared machine's load hits both alike
+        rounds["study"].append(bench_batched(world, study_cfg, args.envs, args.seconds / 2)[0])
+        rounds["behavioural"].append(bench_batched(world, cfg, args.envs, args.seconds / 2)[0])
+    best = {k: max(v) for k, v in rounds.items()}
     out = {
         "benchmark": "env",
         "world": name,
@@ -146,6 +159,11 @@ def main(argv: list[str] | None = None) -> int:
         "batched_steps_per_s": round(batched_sps),
         "vecenv_steps_per_s": round(vec_sps),
         "ratio_batched_vs_gym": round(batched_sps / gym_sps, 2),
+        "occupant_model": cfg.occupant_model,
+        "batched_occupant_model_steps_per_s": round(best["behavioural"]),
+        "batched_study_occupants_steps_per_s": round(best["study"]),
+        "ratio_occupant_model_vs_study": round(best["behavioural"] / best["study"], 3),
+        "rounds_steps_per_s": {k: [round(x) for x in v] for k, v in rounds.items()},
         "us_per_step": {"gym_one_env": round(1e6 / gym_sps, 2), "simulator_one_env": round(1e6 / one_sim_sps, 2),
                         "batched_per_env_step": round(1e6 / batched_sps, 3)},
         "episodes_finished_batched": episodes,
@@ -153,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
         "cpu_count": os.cpu_count(),
         "load_avg_1min": round(os.getloadavg()[0], 2),
         "omp_wait": {k: os.environ.get(k) for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "KMP_BLOCKTIME")},
-        "targets": {"batched_steps_per_s": 100_000, "ratio_batched_vs_gym": 20},
+        "targets": {"batched_steps_per_s": 100_000, "ratio_batched_vs_gym": 20, "ratio_occupant_model_vs_study": 0.5},
     }
     print(json.dumps(out, indent=2))
     return 0

@@ -15,6 +15,11 @@ has always been timed here; ``wall_with_imports_s`` adds the imports a command p
 time, the wall time at most 1.25 x the simulation time (``targets``, each with ``met``).
 The shooter defaults to ``ppo`` and falls back to ``greedy`` when the PPO model is not
 available (``shooter_fallback`` says so).
+
+``--occupant-models`` (issue 15) runs the whole study twice in this process, first with the
+study's occupants (``SimConfig`` ``STUDY_OCCUPANTS``: the occupant model switched off) and then
+with the product's (``behavioural``), and adds ``occupant_models``: both wall times and their
+ratio against the 1.5x target. The main figures are then the behavioural run's.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = 60.0
 STATS_SHARE_TARGET = 0.10  # statistics / wall
 WALL_TO_SIM_TARGET = 1.25  # wall / simulation
+OCCUPANT_MODEL_TARGET = 1.5  # wall with the occupant model / wall with the study's occupants
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -42,7 +48,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plan", default=str(ROOT / "layouts" / "office.yaml"))
     ap.add_argument("--preset", default="default")
     ap.add_argument("--keep", help="write the report here instead of a temporary folder")
+    ap.add_argument("--occupant-models", action="store_true",
+                    help="run the study with the study's occupants and with the occupant model; compare wall times")
     args = ap.parse_args(argv)
+    if args.occupant_models:
+        from asi_design.sim.config import STUDY_OCCUPANTS
+
+        off = _study(args, dict(STUDY_OCCUPANTS))
+        on = _study(args, None)
+        on["occupant_models"] = {
+            "study_wall_s": off["wall_s"], "behavioural_wall_s": on["wall_s"],
+            "study_simulation_s": off["stages_s"]["simulation"], "behavioural_simulation_s": on["stages_s"]["simulation"],
+            "ratio": round(on["wall_s"] / off["wall_s"], 3), "target": OCCUPANT_MODEL_TARGET,
+            "met": on["wall_s"] / off["wall_s"] <= OCCUPANT_MODEL_TARGET,
+            "study_full_access": off["full_access"]}
+        print(json.dumps(on, indent=2))
+        return 0
+    print(json.dumps(_study(args, None), indent=2))
+    return 0
+
+
+def _study(args, sim) -> dict:
+    """One timed run of the exits study (``sim``: SimConfig overrides of every configuration)."""
 
     t0 = time.perf_counter()
     from asi_design.analysis.study import analyse, study_report
@@ -67,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         shooter_id = check_shooter(shooter)
 
     plan = apply_elements(load_plan(args.plan))
-    batch = exit_study(plan, counts=[0, 1, 2], runs=args.runs, preset=args.preset, shooter=shooter,
+    batch = exit_study(plan, counts=[0, 1, 2], runs=args.runs, preset=args.preset, sim=sim, shooter=shooter,
                        shooter_id=shooter_id)
     t_plan = time.perf_counter() - t_plan0
 
@@ -91,8 +118,9 @@ def main(argv: list[str] | None = None) -> int:
     wall_imports = wall + t_import
     total_runs = len(batch.variants) * batch.runs
     full = res["by_count"]["groups"][0]
-    print(json.dumps({
+    return {
         "benchmark": "exits study",
+        "occupant_model": batch.variants[0].sim.occupant_model,
         "plan": Path(args.plan).name,
         "shooter": shooter,
         "shooter_fallback": fallback,
@@ -119,8 +147,7 @@ def main(argv: list[str] | None = None) -> int:
                         "harm_pct": round(full["harm_rate"]["mean"], 2)},
         "load_average": [round(x, 2) for x in os.getloadavg()],
         "python": platform.python_version(),
-    }, indent=2))
-    return 0
+    }
 
 
 if __name__ == "__main__":
