@@ -20,6 +20,12 @@ Prints JSON and writes it to ``docs/egress_bench.json``; draws ``docs/occupants_
 
     .venv/bin/pip install -e '.[jupedsim]'
     .venv/bin/python benchmarks/bench_egress.py [--runs 20] [--occupants 100] [--seed 0]
+    .venv/bin/python benchmarks/bench_egress.py --replot docs/egress_bench.json   # the plot only
+
+The JSON keeps every run's exit times (``exit_times_s``), so the plot can be redrawn without
+running the engines. A JuPedSim run stops when nobody has got out for 30 s of simulated time
+(agents deadlocked at a corner or door: ``runs_all_out`` counts the runs that got everyone out,
+and a time is averaged over the runs that reached it, ``runs_reaching``).
 """
 
 from __future__ import annotations
@@ -210,7 +216,18 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=str(ROOT / "docs" / "egress_bench.json"))
     ap.add_argument("--plot", default=str(ROOT / "docs" / "occupants_egress.png"))
+    ap.add_argument("--replot", metavar="JSON", help="only redraw the plot from a JSON this benchmark wrote")
     args = ap.parse_args()
+    if args.replot:
+        result = json.loads(Path(args.replot).read_text())
+        grid_t = np.arange(0.0, TIME_CAP + GRID_DT, GRID_DT)
+        curves = {}
+        for name, case in result["cases"].items():
+            for eng, e in case["engines"].items():
+                cur = np.array([_curve(t, result["occupants"], grid_t) for t in e["exit_times_s"]])
+                curves[(name, eng)] = (cur.mean(axis=0), cur.std(axis=0))
+        _plot(curves, result, grid_t, args.plot)
+        return 0
     try:
         import jupedsim as jps  # optional extra: only this benchmark needs it
     except ImportError:
@@ -249,6 +266,7 @@ def main() -> int:
         for eng in engines:
             runs = [_times_from(t, args.occupants) for t in per[eng]]
             case["engines"][eng] = {"out_s": _stats(runs), "cost_per_run_s": costs[eng],
+                                    "exit_times_s": [[round(x, 2) for x in t] for t in per[eng]],
                                     "evacuated_mean": float(np.mean([len(t) for t in per[eng]])),
                                     "runs_all_out": int(sum(len(t) == args.occupants for t in per[eng]))}
             cur = np.array([_curve(t, args.occupants, grid_t) for t in per[eng]])
@@ -304,8 +322,8 @@ def _plot(curves, result, grid_t, path) -> None:
             m, s = curves[(name, eng)]
             ax.plot(grid_t, 100 * m, color=col, lw=1.6, label=eng)
             ax.fill_between(grid_t, 100 * (m - s), 100 * (m + s), color=col, alpha=0.15, lw=0)
-            full = np.flatnonzero(m >= 0.999)
-            tmax = max(tmax, grid_t[full[0]] if full.size else grid_t[-1])
+            rising = np.flatnonzero(np.diff(m) > 0)  # where the last run's last person got out
+            tmax = max(tmax, grid_t[rising[-1] + 1] if rising.size else 0.0)
         ax.set_xlim(0, min(grid_t[-1], tmax * 1.1 + 2))
         ax.set_title(result["cases"][name]["plan"], fontsize=9)
         ax.set_xlabel("time, s")

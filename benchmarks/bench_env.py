@@ -12,7 +12,9 @@ Target: b >= 100,000 steps/s on 2 cores and b / a >= 20.
 Issue 15: (b) runs the product's occupant model (``behavioural``: congestion, awareness, run or
 hide); ``batched_study_occupants_steps_per_s`` times the same batch with the study's occupants
 (``STUDY_OCCUPANTS``) in alternating rounds of this run, and ``ratio_occupant_model_vs_study``
-is the first over the second (target >= 0.5).
+is the first over the second (target >= 0.5). The model keeps people in play longer (they wait
+for a cue, queue at doors, walk slower in a crowd), so it also prints how many occupants were in
+play per env step and the ratio per occupant in play (the cost of the rules themselves).
 
     .venv/bin/python benchmarks/bench_env.py [--seconds 3] [--envs 320]
 """
@@ -90,8 +92,10 @@ def bench_one_sim(world, cfg, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def bench_batched(world, cfg, E: int, seconds: float) -> tuple[float, int]:
+def bench_batched(world, cfg, E: int, seconds: float, live: list | None = None) -> tuple[float, int]:
+    """Batched env steps/s; ``live`` (a list) gets the mean number of occupants in play per env step."""
     from asi_design.sim import Simulator
+    from asi_design.sim._state import EI_NLIVE
 
     sim = Simulator(world, config=cfg, n_envs=E, seed=0, record=True)
     sim.reset()
@@ -102,12 +106,16 @@ def bench_batched(world, cfg, E: int, seconds: float) -> tuple[float, int]:
     sim.pop_records()
     done0 = sim.episodes_finished
     t0 = time.perf_counter()
+    in_play = 0
     while time.perf_counter() - t0 < seconds:
         for _ in range(20):
             sim.step(rng.integers(0, 5, E))
             sim.pop_records()
         n += 20
+        in_play += int(sim._e_i[:, EI_NLIVE].sum())  # sampled every 20th step: outside the kernel's time
     dt = time.perf_counter() - t0
+    if live is not None:
+        live.append(in_play / (n / 20 * E))
     return n * E / dt, sim.episodes_finished - done0
 
 
@@ -145,10 +153,12 @@ def main(argv: list[str] | None = None) -> int:
 
     study_cfg = cfg.replace(**STUDY_OCCUPANTS)
     rounds = {"behavioural": [], "study": []}
+    live = {"behavioural": [], "study": []}
     for _ in range(3):  # alternating rounds: the shared machine's load hits both alike
-        rounds["study"].append(bench_batched(world, study_cfg, args.envs, args.seconds / 2)[0])
-        rounds["behavioural"].append(bench_batched(world, cfg, args.envs, args.seconds / 2)[0])
+        rounds["study"].append(bench_batched(world, study_cfg, args.envs, args.seconds / 2, live["study"])[0])
+        rounds["behavioural"].append(bench_batched(world, cfg, args.envs, args.seconds / 2, live["behavioural"])[0])
     best = {k: max(v) for k, v in rounds.items()}
+    in_play = {k: sum(v) / len(v) for k, v in live.items()}
     out = {
         "benchmark": "env",
         "world": name,
@@ -164,6 +174,9 @@ def main(argv: list[str] | None = None) -> int:
         "batched_study_occupants_steps_per_s": round(best["study"]),
         "ratio_occupant_model_vs_study": round(best["behavioural"] / best["study"], 3),
         "rounds_steps_per_s": {k: [round(x) for x in v] for k, v in rounds.items()},
+        "occupants_in_play_per_env_step": {k: round(v, 1) for k, v in in_play.items()},
+        "ratio_per_occupant_in_play": round(best["behavioural"] * in_play["behavioural"]
+                                            / (best["study"] * in_play["study"]), 3),
         "us_per_step": {"gym_one_env": round(1e6 / gym_sps, 2), "simulator_one_env": round(1e6 / one_sim_sps, 2),
                         "batched_per_env_step": round(1e6 / batched_sps, 3)},
         "episodes_finished_batched": episodes,
