@@ -65,6 +65,16 @@ def _premove_multiplier(key, j, sigma):
 
 
 # --- cues ---------------------------------------------------------------------------------------
+@njit(cache=True, _nrt=False, inline="always")
+def _axis(p, d, k):
+    """One axis of a grid traversal from ``p`` (in cell ``k``) along ``d``: step, parameter per cell, first crossing."""
+    if d > 0.0:
+        return 1, 1.0 / d, (k + 1.0 - p) / d
+    if d < 0.0:
+        return -1, -1.0 / d, (p - k) / -d
+    return 0, 1e30, 1e30
+
+
 @njit(cache=True, _nrt=False)
 def _walls_between(flags, lock, off, ny, nx, u, v, du, dv, tsec, limit):
     """Walls the straight line from grid point ``(u, v)`` to ``(u + du, v + dv)`` crosses.
@@ -76,18 +86,8 @@ def _walls_between(flags, lock, off, ny, nx, u, v, du, dv, tsec, limit):
     r = int(math.floor(v))
     end_c = int(math.floor(u + du))
     end_r = int(math.floor(v + dv))
-    if du > 0.0:
-        sc, tdc, tmc = 1, 1.0 / du, (c + 1.0 - u) / du
-    elif du < 0.0:
-        sc, tdc, tmc = -1, -1.0 / du, (u - c) / -du
-    else:
-        sc, tdc, tmc = 0, 1e30, 1e30
-    if dv > 0.0:
-        sr, tdr, tmr = 1, 1.0 / dv, (r + 1.0 - v) / dv
-    elif dv < 0.0:
-        sr, tdr, tmr = -1, -1.0 / dv, (v - r) / -dv
-    else:
-        sr, tdr, tmr = 0, 1e30, 1e30
+    sc, tdc, tmc = _axis(u, du, c)
+    sr, tdr, tmr = _axis(v, dv, r)
     walls = 0
     inside = False
     for _k in range(4 * (ny + nx) + 4):
