@@ -4,7 +4,9 @@ The acceptance case of issue 15: 100 people in one 30 m x 20 m room whose only w
 door. Free-flowing, they would all be out in about 40 s; through a door that passes 1.9
 persons/s, the last cannot be out before 100 / 1.9 = 53 s, and the bottleneck experiments and
 JuPedSim's models put it at 45-55 s; the SFPE design value (1.3 persons/s per metre of
-effective width, 0.7 m of a 1 m door) would give about 110 s.
+effective width, 0.7 m of a 1 m door) would give about 110 s. The default follows the
+bottleneck experiments (``DOOR_FLOW`` 1.9): the tool predicts what people do, and the SFPE
+figure is a design value with a safety margin (docs/occupants.md); it measures 109.9 s here.
 """
 
 from __future__ import annotations
