@@ -10,7 +10,7 @@ from asi_design.shooters.registry import (
     SHOOTERS, Shooter, check_shooter, get_shooter, register_shooter, shooter_from_spec,
 )
 from asi_design.shooters.oracle import OracleShooter
-from asi_design.shooters.scripted import GreedyShooter, RandomShooter
+from asi_design.shooters.scripted import GreedyShooter, NoShooter, RandomShooter
 
-__all__ = ["SHOOTERS", "GreedyShooter", "OracleShooter", "RandomShooter", "Shooter", "check_shooter", "get_shooter", "register_shooter",
-           "shooter_from_spec"]
+__all__ = ["SHOOTERS", "GreedyShooter", "NoShooter", "OracleShooter", "RandomShooter", "Shooter", "check_shooter",
+           "get_shooter", "register_shooter", "shooter_from_spec"]
