@@ -1,6 +1,6 @@
 """The ``oracle`` shooter: shortest walkable paths to the nearest harmable occupant, never through walls.
 
-Worlds are text maps (cell 0.5 m, :mod:`asi_design.sim.ascii`) with occupants placed by hand who
+Worlds are text maps (cell 0.5 m, :mod:`asi_design.world.ascii`) with occupants placed by hand who
 never move (a freeze longer than the incident), so the fastest possible harm is known: the
 shooter must walk to some cell within the harm radius of the occupant with a clear line of sight,
 at 2 m/s. The bound is computed here independently of the oracle (scipy's Dijkstra on the
@@ -26,7 +26,8 @@ from scipy.sparse.csgraph import dijkstra
 from asi_design.core.errors import SimulationError
 from asi_design.shooters import OracleShooter, get_shooter
 from asi_design.sim import PolicyState, SimConfig, Simulator, run_episodes
-from asi_design.sim.ascii import demo_office, world_from_ascii
+from asi_design.sim.config import STUDY_OCCUPANTS
+from asi_design.world.ascii import demo_office, world_from_ascii
 
 SPEED = 2.0
 RADIUS = 2.7
@@ -175,7 +176,10 @@ def test_never_walks_through_walls_nor_bumps(preset):
 
 def test_harms_more_than_greedy_and_depends_on_nothing_but_the_episode():
     world = demo_office(cell=0.5, occupants=60)
-    cfg = SimConfig(time_cap=120.0)
+    # The study's occupants (moving after 3 s, whoever is near): in this small office the behavioural
+    # ones see the shooter and are out before any pursuit matters (both shooters harm ~15 %); the
+    # CLI test (tests/cli/test_simulate.py) checks the oracle against greedy under the default rules.
+    cfg = SimConfig(time_cap=120.0, **STUDY_OCCUPANTS)
     oracle = run_episodes(world, get_shooter("oracle"), n_runs=12, seed=5, config=cfg, n_envs=12)
     greedy = run_episodes(world, get_shooter("greedy"), n_runs=12, seed=5, config=cfg, n_envs=12)
     diff = np.array([o.harm_rate - g.harm_rate for o, g in zip(oracle, greedy)])  # the same incidents, paired
