@@ -23,7 +23,9 @@ from asi_design.analysis.document import Doc
 from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.issues_box import issues_box
 from asi_design.analysis.layer import LayerWriter, variant_folders, write_layers
-from asi_design.analysis.report import definitions, ended_by, replay_section, setup_paragraph, write_results
+from asi_design.analysis.report import (
+    adapted_paragraph, definitions, ended_by, replay_section, setup_paragraph, write_results,
+)
 from asi_design.analysis.summary import (
     RATES, VariantRuns, compared_metrics, load_runs, metric_kind, metric_label, metric_values,
     summarise, summary_of, summary_table, tukey_table,
@@ -108,12 +110,13 @@ def _significant(entry: Mapping[str, Any], paired: bool) -> str:
 
 
 def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
-                      layer: LayerWriter | None = None) -> dict[str, Any]:
+                      layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The report of several variants; returns the comparison as stored in results.json.
 
     With ``layer``, each variant's ``variants/<folder>/results.usda`` is written too
     (:func:`~asi_design.analysis.layer.variant_folders`), listed in results.json as its ``layer``.
-    With ``--shooters``, each design's runs against the other shooters go to the envelope.
+    With ``--shooters``, each design's runs against the other shooters go to the envelope;
+    ``adapted`` (``--adapt``'s record) goes to results.json and under the set-up.
     """
     full = batch
     batch = main_variants(full)  # each design once, with its main shooter; the envelope has the others
@@ -132,6 +135,8 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     env = envelope(full, store)
     if env is not None:
         extra["envelope"] = env
+    if adapted:
+        extra["adapted_shooter"] = dict(adapted)
     write_results(out_dir, full, store, runs, extra, layers)
 
     doc = Doc(title=f"{batch.name}: comparison of {len(runs)} variants")
@@ -140,6 +145,8 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     for line in extra["headlines"]:
         doc.p(line)
     doc.p(setup_paragraph(batch))
+    if adapted:
+        doc.p(adapted_paragraph(adapted))
     if precision is not None:
         doc.p(precision.sentence(comparison=True))
     definitions(doc)

@@ -215,5 +215,7 @@ def _describe(spec: str, label: str, learned: bool) -> str:
         return f"`{label}`, a naive scripted shooter that chases whoever its rays see"
     if spec == "random":
         return f"`{label}`, a random walk"
+    if learned and label == "ppo-adapted":  # the folder --adapt writes (asi_design.policy.adapted.ADAPTED_NAME)
+        return f"`{label}`, the learned shooter fine-tuned on this site before the runs (`--adapt`)"
     return f"`{label}`, " + ("a learned shooter (a trained model acting on its ray sensor)" if learned
                              else "a plugin's shooter")

@@ -32,7 +32,7 @@ from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
-__all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph", "definitions", "outcome_rows",
+__all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph", "adapted_paragraph", "definitions", "outcome_rows",
            "ended_by", "replay_section", "evaluate_report"]
 
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
@@ -109,6 +109,22 @@ def setup_paragraph(batch: Batch) -> str:
             "all occupants; ± is one standard deviation over runs." + pairing)
 
 
+def adapted_paragraph(info: Mapping[str, Any] | None) -> str | None:
+    """What the report says of a shooter ``--adapt`` fine-tuned on this site (``None``: none was)."""
+    if not info:
+        return None
+    harm = (f"; harm rate in its training episodes {info['harm_rate_first']:.1f} % at the start, "
+            f"{info['harm_rate_last']:.1f} % at the end" if info.get("harm_rate_first") is not None else "")
+    sps = info.get("steps_per_s")
+    return (f"Shooter adapted to this site (`{info.get('name', 'ppo-adapted')}`, model in `{info.get('model')}`): "
+            f"the `{info.get('base')}` model (fingerprint {info.get('base_fingerprint')}) fine-tuned with PPO for "
+            f"{info.get('trained_steps', 0):,} steps ({info.get('steps', 0):,} asked) on {info.get('worlds')} "
+            f"world{'s' * (info.get('worlds') != 1)} of this batch under its rules, seed {info.get('seed')}, critic "
+            f"{info.get('critic')}, in {info.get('train_wall_s')} s"
+            + (f" ({sps:,.0f} steps/s)" if sps else "") + harm
+            + f". Weights SHA-256 {info.get('weights_sha256')}.")
+
+
 def definitions(doc: Doc) -> None:
     """The four outcome states, one line each, and how the CIs are made."""
     doc.p("Every occupant ends a run in exactly one state, so the four rates add up to 100 %: "
@@ -162,12 +178,13 @@ def replay_section(doc: Doc, scene: dict, *, same_runs: bool = False) -> None:
 
 
 def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
-                    layer: LayerWriter | None = None) -> dict[str, Any]:
+                    layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use,
     and with ``--shooters`` the design against each shooter (:mod:`asi_design.analysis.envelope`).
 
     With ``layer`` (:data:`~asi_design.analysis.layer.LayerWriter`, the command line passes the
-    USD one), ``results.usda`` is written too, after the report.
+    USD one), ``results.usda`` is written too, after the report. ``adapted`` (what ``--adapt``
+    trained, as the command line records it) goes to results.json and under the set-up.
     """
     main = main_variants(batch)
     (vr,) = load_runs(main, store)
@@ -177,11 +194,15 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     extra: dict[str, Any] = {"precision": precision.to_dict()} if precision is not None else {}
     if env is not None:
         extra["envelope"] = env
+    if adapted:
+        extra["adapted_shooter"] = dict(adapted)
     layers = {vr.name: "results.usda"} if layer is not None else None
     write_results(out_dir, batch, store, [vr], extra, layers)
     doc = Doc(title=f"{v.plan.name}: active-shooter evaluation")
     issues_box(doc, batch)
     doc.p(setup_paragraph(main))
+    if adapted:
+        doc.p(adapted_paragraph(adapted))
     if precision is not None:
         doc.p(precision.sentence(comparison=False))
     doc.h("Outcomes")

@@ -21,7 +21,7 @@ from asi_design.analysis.document import Doc
 from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.intervals import bounded_summary
 from asi_design.analysis.issues_box import issues_box
-from asi_design.analysis.report import definitions, setup_paragraph, write_results
+from asi_design.analysis.report import adapted_paragraph, definitions, setup_paragraph, write_results
 from asi_design.analysis.study_paired import paired_section, paired_study
 from asi_design.analysis.summary import (
     RATES, VariantRuns, compare, fmt_pm, load_runs, summary_from_dict, tukey_table,
@@ -125,8 +125,8 @@ def _sum(values: np.ndarray) -> dict[str, Any]:
     return {"n": s.n, "mean": s.mean, "sd": s.sd, "ci95": [s.ci_low, s.ci_high]}
 
 
-def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
-    """results.json, runs.csv, report.md/html with the study's tables and Figures 4-6."""
+def study_report(batch: Batch, store, out_dir: Path, *, adapted: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """results.json, runs.csv, report.md/html with the study's tables and Figures 4-6 (and ``--adapt``'s record)."""
     full = batch
     batch = main_variants(full)  # each configuration once, with its main shooter; the envelope has the others
     runs = load_runs(batch, store, records=[batch.variants[0].name])
@@ -134,13 +134,16 @@ def study_report(batch: Batch, store, out_dir: Path) -> dict[str, Any]:
     paired = paired_study(batch, runs) if batch.paired else None  # --paired: every configuration, the same incidents
     env = envelope(full, store)
     write_results(out_dir, full, store, runs, {"study": res} | ({"study_paired": paired} if paired else {})
-                  | ({"envelope": env} if env is not None else {}))
+                  | ({"envelope": env} if env is not None else {})
+                  | ({"adapted_shooter": dict(adapted)} if adapted else {}))
     plan = batch.variants[0].plan
     doc = Doc(title=f"{plan.name}: exits study")
     issues_box(doc, batch)
     counts = res["counts"]
     doc.p(f"{len(runs)} exit configurations (blocked exits: {', '.join(map(str, counts))}; the main entrance always "
           f"open). " + setup_paragraph(batch))
+    if adapted:
+        doc.p(adapted_paragraph(adapted))
     definitions(doc)
     if res.get("sensitivity_f"):
         doc.p(f"With {len(runs)} configurations and N = {sum(vr.n for vr in runs)} runs, an ANOVA has 80 % "

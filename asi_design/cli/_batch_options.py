@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import shlex
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -15,16 +13,17 @@ from typing import Any
 from asi_design.analysis.document import text_table
 from asi_design.analysis.envelope import envelope_table
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
-from asi_design.cli._common import add_cell_argument, add_jobs_argument, emit_json, positive_int
+from asi_design.cli._adapt import add_adapt_argument
+from asi_design.cli._common import add_cell_argument, add_jobs_argument, command_line, emit_json, positive_int, say
 from asi_design.cli._gate import add_force_argument
 from asi_design.core.defaults import BLOCK, MAX_RUNS, PRECISION_MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import ConfigError
 from asi_design.runs.execute import BatchRun, run_batch
-from asi_design.runs.envelope import parse_shooters, with_shooters
+from asi_design.runs.envelope import parse_shooters
 from asi_design.runs.store import RunStore
 from asi_design.runs.variant import Batch
 
-__all__ = ["add_run_arguments", "add_shooters_argument", "apply_shooters", "execute", "Execution", "finish",
+__all__ = ["add_run_arguments", "add_shooters_argument", "execute", "Execution", "finish",
            "parse_blocked", "print_envelope", "run_settings", "say", "usd_layer"]
 
 
@@ -75,6 +74,7 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
                        help="shooter policy: a registered name (ppo, greedy, random, oracle) or a trained model "
                             "folder (default: ppo, the shipped model)")
         add_shooters_argument(g)
+        add_adapt_argument(g)
         add_cell_argument(g)
     e = p.add_argument_group("execution")
     e.add_argument("--out", metavar="DIR", help="report folder (holds runs.sqlite; rerun to resume)")
@@ -101,16 +101,6 @@ def _shooter_list(text: str) -> tuple[str, ...]:
         return parse_shooters(text)
     except ConfigError as exc:
         raise argparse.ArgumentTypeError(str(exc).removeprefix("--shooters ")) from None
-
-
-def apply_shooters(batch: Batch, args: argparse.Namespace) -> Batch:
-    """``batch`` with ``--shooters``'s envelope (:func:`~asi_design.runs.envelope.with_shooters`), if given.
-
-    Raises:
-        UnknownNameError, ModelError: a listed shooter that cannot be built (before anything is written).
-    """
-    shooters = getattr(args, "shooters", None)
-    return with_shooters(batch, shooters) if shooters else batch
 
 
 def print_envelope(env: dict[str, Any] | None) -> None:
@@ -179,18 +169,6 @@ def parse_blocked(values) -> list[str]:
     return [b.strip() for arg in values or () for b in str(arg).split(",") if b.strip()]
 
 
-def say(args: argparse.Namespace, text: str) -> None:
-    if not getattr(args, "quiet", False):
-        print(text, file=sys.stderr)
-
-
-def _command(args: argparse.Namespace) -> str:
-    prog = Path(sys.argv[0]).name if sys.argv else ""
-    if prog in ("asi-design", "__main__.py"):
-        return shlex.join(["asi-design", *sys.argv[1:]])
-    return f"asi-design {getattr(args, 'command', '')}".strip()
-
-
 def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
     """Open (or resume) the folder's run store for ``batch`` and simulate what is missing.
 
@@ -203,7 +181,7 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
     out_dir.mkdir(parents=True, exist_ok=True)
     store = RunStore(out_dir / "runs.sqlite")
     try:
-        info = store.open_batch(batch.config(), command=_command(args), restart=getattr(args, "restart", False))
+        info = store.open_batch(batch.config(), command=command_line(args), restart=getattr(args, "restart", False))
         if info.resumed:
             store.check()
             have = sum(min(store.count(v.name), batch.runs) for v in batch.variants)

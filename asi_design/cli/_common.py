@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from pathlib import Path
 from typing import Any
@@ -15,7 +16,7 @@ from asi_design.io.registry import load_plan
 from asi_design.plan.floorplan import FloorPlan
 
 __all__ = ["add_plan_arguments", "add_cell_argument", "add_jobs_argument", "cell_size", "emit_json", "load_from_args",
-           "output_file", "plan_options", "positive_int"]
+           "output_file", "plan_options", "positive_int", "say", "command_line"]
 
 
 def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = None) -> None:
@@ -103,3 +104,17 @@ def emit_json(args: argparse.Namespace, obj: Any) -> None:
     """``--json``: ``obj`` as one JSON document on stdout (NaN as null); marks it printed for ``main``."""
     sys.stdout.write(json.dumps(plain(obj), indent=2, ensure_ascii=False) + "\n")
     args.json_printed = True
+
+
+def say(args: argparse.Namespace, text: str) -> None:
+    """A progress line on stderr, unless ``--quiet``."""
+    if not getattr(args, "quiet", False):
+        print(text, file=sys.stderr)
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The command as typed (``asi-design ...``), for the records a command leaves."""
+    prog = Path(sys.argv[0]).name if sys.argv else ""
+    if prog in ("asi-design", "__main__.py"):
+        return shlex.join(["asi-design", *sys.argv[1:]])
+    return f"asi-design {getattr(args, 'command', '')}".strip()

@@ -9,8 +9,9 @@ from pathlib import Path
 from asi_design.analysis.comparison import comparison_report
 from asi_design.analysis.report import evaluate_report
 from asi_design.analysis.envelope import envelope
+from asi_design.cli._adapt import add_adapt_argument, adapted_result, prepare
 from asi_design.cli._batch_options import (
-    add_run_arguments, add_shooters_argument, apply_shooters, execute, finish, print_envelope, run_settings, usd_layer,
+    add_run_arguments, add_shooters_argument, execute, finish, print_envelope, run_settings, usd_layer,
 )
 from asi_design.cli._gate import tell_batch
 from asi_design.cli.compare import print_comparison
@@ -34,6 +35,7 @@ def register(subparsers) -> None:
     p.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
                    help="shooter for variants whose file names none (default: ppo)")
     add_shooters_argument(p)
+    add_adapt_argument(p)
     p.set_defaults(func=run)
 
 
@@ -45,18 +47,20 @@ def run(args: argparse.Namespace) -> int:
     if "precision" in settings:
         batch = dataclasses.replace(batch, runs=settings["runs"], precision=settings["precision"],
                                     max_runs=settings["max_runs"])
-    batch = apply_shooters(batch, args)
-    tell_batch(args, batch)
     out = Path(args.out or Path("reports") / Path(args.file).stem)
+    batch, adapted = prepare(batch, out, args)
+    tell_batch(args, batch)
     ex = execute(batch, out, args)
     try:
         env = envelope(ex.batch, ex.store)
-        tail = {"envelope": env} if env else {}
+        tail = ({"envelope": env} if env else {}) | adapted_result(adapted)
         if len(main_variants(ex.batch).variants) == 1:
-            summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer)
+            summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
+                                      adapted=adapted)
             return finish(args, out, ex.stats, ex.seconds, {"summary": summary} | tail,
                           lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)))
-        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer)
+        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
+                                       adapted=adapted)
         return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison} | tail,
                       lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision),
                                print_envelope(env)))

@@ -10,8 +10,9 @@ from asi_design.analysis.differences import headlines, pairing_note
 from asi_design.analysis.document import text_table
 from asi_design.analysis.summary import load_runs, metric_label, summary_table
 from asi_design.analysis.envelope import envelope
+from asi_design.cli._adapt import adapted_result, prepare
 from asi_design.cli._batch_options import (
-    add_run_arguments, apply_shooters, execute, finish, print_envelope, run_settings, usd_layer,
+    add_run_arguments, execute, finish, print_envelope, run_settings, usd_layer,
 )
 from asi_design.cli._gate import load_checked, with_issues
 from asi_design.core.errors import AsiDesignError
@@ -54,14 +55,16 @@ def run(args: argparse.Namespace) -> int:
     variants = tuple(with_issues(make_variant(c.plan, name=n, preset=args.preset, shooter=args.shooter,
                                               shooter_id=shooter_id, cell=args.cell), c)
                      for c, n in zip(checks, names))
-    batch = apply_shooters(Batch(kind="compare", name=" vs ".join(names), variants=variants, **run_settings(args)),
-                           args)
     out = Path(args.out or Path("reports") / ("compare-" + "-".join(Path(n).name for n in names))[:120])
+    batch, adapted = prepare(Batch(kind="compare", name=" vs ".join(names), variants=variants, **run_settings(args)),
+                             out, args)
     ex = execute(batch, out, args)
     try:
-        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer)
+        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
+                                       adapted=adapted)
         env = envelope(ex.batch, ex.store)
-        return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison} | ({"envelope": env} if env else {}),
+        return finish(args, out, ex.stats, ex.seconds,
+                      {"comparison": comparison} | ({"envelope": env} if env else {}) | adapted_result(adapted),
                       lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision),
                                print_envelope(env)))
     finally:

@@ -10,8 +10,9 @@ from asi_design.analysis.document import text_table
 from asi_design.analysis.report import evaluate_report
 from asi_design.analysis.summary import RATES, metric_label
 from asi_design.analysis.envelope import envelope
+from asi_design.cli._adapt import adapted_result, prepare
 from asi_design.cli._batch_options import (
-    add_run_arguments, apply_shooters, execute, finish, parse_blocked, print_envelope, run_settings, usd_layer,
+    add_run_arguments, execute, finish, parse_blocked, print_envelope, run_settings, usd_layer,
 )
 from asi_design.cli._common import add_plan_arguments
 from asi_design.cli._gate import load_checked, with_issues
@@ -46,13 +47,15 @@ def run(args: argparse.Namespace) -> int:
     name = Path(args.path).stem
     variant = with_issues(make_variant(plan, name=name, blocked=parse_blocked(args.blocked), preset=args.preset,
                                        shooter=args.shooter, shooter_id=shooter_id, cell=args.cell), check)
-    batch = apply_shooters(Batch(kind="evaluate", name=plan.name, variants=(variant,), **run_settings(args)), args)
     out = Path(args.out or Path("reports") / name)
+    batch, adapted = prepare(Batch(kind="evaluate", name=plan.name, variants=(variant,), **run_settings(args)), out,
+                             args)
     ex = execute(batch, out, args)
     try:
-        summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer)
+        summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer, adapted=adapted)
         env = envelope(ex.batch, ex.store)
-        return finish(args, out, ex.stats, ex.seconds, {"summary": summary} | ({"envelope": env} if env else {}),
+        return finish(args, out, ex.stats, ex.seconds,
+                      {"summary": summary} | ({"envelope": env} if env else {}) | adapted_result(adapted),
                       lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)))
     finally:
         ex.store.close()

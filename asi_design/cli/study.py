@@ -10,7 +10,8 @@ from asi_design.analysis.document import text_table
 from asi_design.analysis.study import study_report
 from asi_design.analysis.summary import RATES, fmt_pm
 from asi_design.analysis.envelope import envelope
-from asi_design.cli._batch_options import add_run_arguments, apply_shooters, execute, finish, print_envelope, run_settings, say
+from asi_design.cli._adapt import adapted_result, prepare
+from asi_design.cli._batch_options import add_run_arguments, execute, finish, print_envelope, run_settings, say
 from asi_design.cli._common import add_plan_arguments
 from asi_design.cli._gate import load_checked, with_issues
 from asi_design.runs.envelope import main_variants
@@ -47,15 +48,16 @@ def run(args: argparse.Namespace) -> int:
                        cell=args.cell, **run_settings(args))
     batch = dataclasses.replace(batch, variants=tuple(with_issues(v, check) for v in batch.variants))
     n_configs = len(batch.variants)
-    batch = apply_shooters(batch, args)
     out = Path(args.out or Path("reports") / f"{Path(args.path).stem}-exits")
+    batch, adapted = prepare(batch, out, args)
     say(args, f"{n_configs} exit configurations x {batch.runs} runs"
               + (f" x {len(batch.shooters)} shooters" if batch.shooters else ""))
     ex = execute(batch, out, args)
     try:
-        res = study_report(ex.batch, ex.store, out)
+        res = study_report(ex.batch, ex.store, out, adapted=adapted)
         env = envelope(ex.batch, ex.store)
-        return finish(args, out, ex.stats, ex.seconds, {"study": res} | ({"envelope": env} if env else {}),
+        return finish(args, out, ex.stats, ex.seconds,
+                      {"study": res} | ({"envelope": env} if env else {}) | adapted_result(adapted),
                       lambda: (print_study(main_variants(ex.batch), res), print_envelope(env)))
     finally:
         ex.store.close()

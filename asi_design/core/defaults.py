@@ -12,7 +12,7 @@ import math
 from asi_design.core.errors import ConfigError
 
 __all__ = ["CELL", "CELL_RANGE", "RUNS", "MAX_RUNS", "PRECISION_MAX_RUNS", "SEED", "BLOCK", "SPAWN_SIZE",
-           "cell_problem", "check_cell"]
+           "ADAPT_STEPS_RANGE", "cell_problem", "check_cell"]
 
 CELL = 0.25
 """Grid cell size in metres: a 0.15 m wall still blocks, a 0.8 m door still opens, and the
@@ -39,6 +39,10 @@ BLOCK = 50
 SPAWN_SIZE = 4.0
 """Side in metres of the shooter spawn square a plan gets when it names none: the reference
 study's 4 m x 4 m square just inside the main entrance."""
+
+ADAPT_STEPS_RANGE = (64, 50_000_000)
+"""Training steps ``--adapt`` accepts: at least one 64-step rollout of one environment; at most
+ten times what the shipped model was trained on from scratch (beyond that, train a model)."""
 
 
 def cell_problem(cell: object) -> str | None:

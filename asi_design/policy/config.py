@@ -13,10 +13,10 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from asi_design.core.defaults import CELL
+from asi_design.core.defaults import ADAPT_STEPS_RANGE, CELL
 from asi_design.core.errors import AsiDesignError
 
-__all__ = ["TrainConfig"]
+__all__ = ["TrainConfig", "AdaptConfig"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,3 +60,58 @@ class TrainConfig:
         d["hidden"] = list(self.hidden)
         d["occupants_range"] = list(self.occupants_range)
         return d
+
+
+@dataclass(frozen=True, kw_only=True)
+class AdaptConfig:
+    """How ``--adapt STEPS`` fine-tunes a model on one site (:mod:`asi_design.policy.adapt`).
+
+    The shipped model ended its schedule with learning rate and entropy at 0, so fine-tuning
+    starts gently (a third of the from-scratch rate, linear to 0, clip 0.1, no entropy bonus)
+    to sharpen the policy on the site rather than relearn it. A model without a trained critic
+    (the shipped one kept its actor only) first trains the critic alone for
+    ``critic_warmup`` of the steps: advantages from a random critic would push the actor
+    anywhere. Rollouts shrink with the budget (``rollout_envs``), so a small budget still gets
+    several updates.
+    """
+
+    steps: int
+    seed: int = 0
+    n_envs: int = 64
+    n_steps: int = 64
+    minibatches: int = 4
+    n_epochs: int = 3
+    learning_rate: float = 1e-4
+    clip_range: float = 0.1
+    ent_coef: float = 0.0
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    critic_warmup: float = 0.25
+    min_updates: int = 8
+    torch_threads: int = 1  # one thread: the same floats on any machine, and the simulator keeps the cores
+
+    def __post_init__(self) -> None:
+        lo, hi = ADAPT_STEPS_RANGE
+        if not lo <= int(self.steps) <= hi:
+            raise AsiDesignError(f"--adapt: expected {lo:,} to {hi:,} training steps, got {self.steps:,}")
+        if not 0 <= self.critic_warmup < 1:
+            raise AsiDesignError(f"adapt: critic_warmup must be in [0, 1), got {self.critic_warmup}")
+
+    @property
+    def rollout_envs(self) -> int:
+        """Environments per rollout: ``n_envs``, fewer when the budget would give under ``min_updates`` updates."""
+        return max(1, min(self.n_envs, int(self.steps) // (self.n_steps * self.min_updates)))
+
+    @property
+    def batch_size(self) -> int:
+        return max(1, self.rollout_envs * self.n_steps // self.minibatches)
+
+    @property
+    def trained_steps(self) -> int:
+        """Steps actually taken: SB3 collects whole rollouts, so ``steps`` rounded up to one."""
+        roll = self.rollout_envs * self.n_steps
+        return -(-int(self.steps) // roll) * roll
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self) | {"rollout_envs": self.rollout_envs, "batch_size": self.batch_size,
+                                           "trained_steps": self.trained_steps}

@@ -47,7 +47,7 @@ from asi_design.core.version import __version__
 from asi_design.policy.model import ShooterModel, load_model, model_paths, policy_state_path
 from asi_design.sim import N_ACTIONS
 
-__all__ = ["Exporter", "EXPORTERS", "Export", "export_model", "load_policy_state"]
+__all__ = ["Exporter", "EXPORTERS", "Export", "export_model", "load_policy_state", "load_into", "vec_normalize"]
 
 _OBS_COUNT = 1e6  # observations the normaliser stands for, when the model does not say (it is well settled)
 
@@ -129,6 +129,38 @@ def load_policy_state(model_path: str | Path | None = None) -> dict[str, np.ndar
         raise ModelError(f"{path}: unreadable policy file ({exc.__class__.__name__}: {str(exc)[:160]})") from None
 
 
+def load_into(algo, model: ShooterModel, model_path: str | Path | None, *, policy: str = "ppo") -> dict | None:
+    """Put ``model`` (loaded from ``model_path``) into the SB3 algorithm ``algo``'s policy.
+
+    The actor always comes from the model's ``.npz``; the critic from its full policy
+    (``NAME.policy.npz``) when it kept one, else ``algo``'s own fresh initialisation stays.
+    Returns that full policy state, or ``None`` when the critic is fresh.
+
+    Raises:
+        ModelError: the full policy does not fit ``algo`` or does not hold the model's actor.
+    """
+    state = algo.policy.state_dict()
+    keys = EXPORTERS[policy].actor_keys(len(_hidden(model)))
+    actor = model.arrays()
+    full = load_policy_state(model_path)
+    if full is not None:
+        missing = sorted(set(state) - set(full))
+        if missing:
+            raise ModelError(f"{policy_state_path(model_path)}: not a {policy} policy of this shape "
+                             f"(missing {', '.join(missing[:3])})")
+        for ours, theirs in keys.items():
+            if not np.array_equal(np.asarray(full[theirs], np.float32), actor[ours]):
+                raise ModelError(f"{policy_state_path(model_path)}: its {theirs} differs from the model's actor: "
+                                 "the files belong to different models")
+        new = {k: torch.as_tensor(np.asarray(full[k])).to(v.dtype) for k, v in state.items()}
+    else:
+        new = dict(state)  # a fresh critic, from the seed
+    for ours, theirs in keys.items():
+        new[theirs] = torch.as_tensor(actor[ours]).to(state[theirs].dtype)
+    algo.policy.load_state_dict(new)
+    return full
+
+
 @dataclass(frozen=True, kw_only=True)
 class Export:
     """What :func:`export_model` wrote."""
@@ -140,7 +172,8 @@ class Export:
     policy: str
 
 
-def _vecnormalize(model: ShooterModel, env) -> VecNormalize:
+def vec_normalize(model: ShooterModel, env) -> VecNormalize:
+    """``env`` wrapped in a ``VecNormalize`` holding ``model``'s observation statistics."""
     vn = VecNormalize(env, norm_obs=True, norm_reward=False, clip_obs=float(model.clip_obs), epsilon=float(model.epsilon),
                       gamma=float((model.meta.get("train_config") or {}).get("gamma", 0.99)))
     vn.obs_rms.mean = np.asarray(model.meta["obs_mean"], np.float64)
@@ -169,31 +202,13 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
     with warnings.catch_warnings():  # SB3 warns that one env's rollout is smaller than the batch: none is collected here
         warnings.simplefilter("ignore", UserWarning)
         algo = exporter.build(model, env, seed)
-    state = algo.policy.state_dict()
-    keys = exporter.actor_keys(len(_hidden(model)))
-    actor = model.arrays()
-    full = load_policy_state(model_path)
-    if full is not None:
-        missing = sorted(set(state) - set(full))
-        if missing:
-            raise ModelError(f"{policy_state_path(model_path)}: not a {policy} policy of this shape "
-                             f"(missing {', '.join(missing[:3])})")
-        for ours, theirs in keys.items():
-            if not np.array_equal(np.asarray(full[theirs], np.float32), actor[ours]):
-                raise ModelError(f"{policy_state_path(model_path)}: its {theirs} differs from the model's actor: "
-                                 "the files belong to different models")
-        new = {k: torch.as_tensor(np.asarray(full[k])).to(v.dtype) for k, v in state.items()}
-    else:
-        new = dict(state)  # a fresh critic, from the seed
-    for ours, theirs in keys.items():
-        new[theirs] = torch.as_tensor(actor[ours]).to(state[theirs].dtype)
-    algo.policy.load_state_dict(new)
+    full = load_into(algo, model, model_path, policy=policy)
     zip_path = out / f"shooter_{policy}.zip"
     with atomic_output(zip_path) as tmp:
         algo.save(tmp)
     vn_path = out / "vecnormalize.pkl"
     with atomic_output(vn_path) as tmp:
-        _vecnormalize(model, env).save(str(tmp))
+        vec_normalize(model, env).save(str(tmp))
     critic = "trained" if full is not None else "fresh"
     npz, _, _ = model_paths(model_path)
     info = {

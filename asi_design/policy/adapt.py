@@ -1,0 +1,188 @@
+"""``--adapt STEPS``: fine-tune a shooter model with PPO on the site it is about to be evaluated on.
+
+The reference study trained its agent on its one building; the shipped model learned 200
+generated offices. Adapting closes that gap for one report: the model (the shipped one, or a
+``--shooter MODEL_DIR``) goes into a stable-baselines3 PPO exactly as ``export-model`` puts it
+(:func:`asi_design.policy.export.load_into`: the actor from the model, the critic from its full
+policy or freshly initialised), then trains for ``STEPS`` environment steps on the batch's own
+worlds (each variant's plan with its elements and blocked exits) under the runs' own rules
+(:class:`~asi_design.sim.SimConfig`), through the same :class:`ShooterVecEnv` as training.
+
+What keeps it reproducible: PPO, torch, numpy and the simulator are seeded from the batch seed
+(through a stream of its own, so the fine-tuning never plays the very incidents the runs will
+score), torch runs on a fixed number of threads, and the observation normaliser is frozen at the
+model's statistics (the actor keeps seeing inputs on the scale it learned). Same seed, steps,
+worlds and rules: the same weights, which ``adapt.json`` records by hash
+(:func:`asi_design.policy.adapted.weights_sha256`).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm import tqdm
+
+from asi_design.core.errors import ModelError
+from asi_design.core.files import atomic_output
+from asi_design.policy.adapted import ADAPT_INFO, settings_hash, weights_sha256
+from asi_design.policy.config import AdaptConfig
+from asi_design.policy.export import load_into, vec_normalize
+from asi_design.policy.model import actor_state_from_sb3, load_model, save_model
+from asi_design.policy.train import versions
+from asi_design.policy.vecenv import ShooterVecEnv
+from asi_design.sim import SimConfig
+
+__all__ = ["Adapted", "adapt_model", "adapt_seed"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Adapted:
+    """What :func:`adapt_model` wrote: the model folder and its ``adapt.json`` record."""
+
+    folder: Path
+    info: dict[str, Any]
+
+
+def adapt_seed(seed: int) -> int:
+    """The 32-bit seed of the fine-tuning, from the batch seed, on a stream apart from the runs'."""
+    return int(np.random.SeedSequence([int(seed), 0xADA97]).generate_state(1, np.uint32)[0])
+
+
+def _linear(start: float, end: float):
+    return lambda p: end + (start - end) * p  # SB3 schedules take progress_remaining, 1 -> 0
+
+
+class _Progress(BaseCallback):
+    """The bar (steps/s, harm rate of finished episodes), the critic's warm-up, harm at the start and end."""
+
+    def __init__(self, total: int, warmup: int, progress: bool):
+        super().__init__()
+        self.total, self.warmup = total, warmup
+        self.harm: list[float] = []
+        self.first: float | None = None
+        self.bar = tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, desc="adapting",
+                        dynamic_ncols=True, mininterval=1.0, disable=not progress)
+
+    def _actor(self):
+        p = self.model.policy
+        return [*p.mlp_extractor.policy_net.parameters(), *p.action_net.parameters()]
+
+    def _on_training_start(self) -> None:
+        if self.warmup:
+            for t in self._actor():
+                t.requires_grad_(False)
+
+    def _on_rollout_end(self) -> None:
+        # train() follows: the critic alone while within the warm-up, then actor and critic.
+        if self.warmup and self.num_timesteps > self.warmup:
+            for t in self._actor():
+                t.requires_grad_(True)
+            self.warmup = 0
+        if self.harm:
+            rate = float(np.mean(self.harm))
+            self.first = rate if self.first is None else self.first
+            self.last = rate
+            self.bar.set_postfix(harm=f"{100 * rate:.1f}%", refresh=False)
+            self.harm = []
+
+    def _on_step(self) -> bool:
+        dones = self.locals["dones"]
+        if dones.any():
+            counts = self.training_env.venv.sim.finished_counts
+            for i in np.flatnonzero(dones):
+                n = int(counts["occupants"][i])
+                self.harm.append(int(counts["harmed"][i]) / n if n else 0.0)
+        self.bar.n = min(self.num_timesteps, self.total)
+        self.bar.update(0)
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.close()
+
+
+def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cfg: AdaptConfig, out: str | Path,
+                *, settings: Mapping[str, Any], progress: bool = True, command: str = "") -> Adapted:
+    """Fine-tune the model at ``base`` (None: the shipped one) on ``worlds`` and write it to ``out``.
+
+    Args:
+        worlds: ``(Grid, NavFields)`` pairs, one per variant; each episode draws one.
+        config: the rules the runs use (recording options do not matter to training).
+        settings: what identifies this adaptation (see :mod:`asi_design.policy.adapted`),
+            written to ``adapt.json`` with its hash.
+
+    ``out`` is written whole or not at all: the model goes to ``out.partial`` and is moved over
+    ``out`` (an older adaptation there is replaced) only when complete.
+
+    Raises:
+        ModelError: the base model is missing or damaged.
+    """
+    out = Path(out)
+    torch.set_num_threads(cfg.torch_threads)
+    model = load_model(base)
+    if model.obs_dim != config.obs_dim:
+        raise ModelError(f"{base or 'shipped model'}: expects {model.obs_dim} observation values, these rules give "
+                         f"{config.obs_dim}")
+    hidden = [int(h) for h in model.meta["hidden"]]
+    seed = adapt_seed(cfg.seed)
+    rules = config.replace(track_exposure=False)  # sight exposure is reporting only: it changes no episode
+    venv = ShooterVecEnv(list(worlds), n_envs=cfg.rollout_envs, seed=seed, config=rules)
+    env = vec_normalize(model, venv)
+    env.training = False  # the normaliser stays the model's: see the module docstring
+    algo = PPO("MlpPolicy", env, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
+               learning_rate=_linear(cfg.learning_rate, 0.0), clip_range=cfg.clip_range, ent_coef=cfg.ent_coef,
+               gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
+               policy_kwargs={"net_arch": {"pi": hidden, "vf": hidden}, "activation_fn": torch.nn.Tanh},
+               seed=seed, device="cpu", verbose=0)
+    critic = "trained" if load_into(algo, model, base) is not None else "fresh"
+    warmup = int(cfg.critic_warmup * cfg.trained_steps) if critic == "fresh" else 0
+    cb = _Progress(cfg.trained_steps, warmup, progress)
+    t0 = time.perf_counter()
+    algo.learn(total_timesteps=cfg.steps, callback=cb, progress_bar=False)
+    wall = time.perf_counter() - t0
+    steps = int(algo.num_timesteps)
+
+    base_meta = model.meta
+    meta = {
+        "kind": "ppo", "obs_dim": model.obs_dim, "n_actions": model.n_actions, "hidden": hidden,
+        "train_config": base_meta.get("train_config"), "sim_config": rules.to_dict(), "steps": steps,
+        "seed": cfg.seed, "command": command, "versions": versions(),
+        "adapted": {"settings": dict(settings), "settings_hash": settings_hash(settings), "critic": critic,
+                    "adapt_config": cfg.to_dict(), "trained_steps": steps, "base_steps": base_meta.get("steps"),
+                    "base_command": base_meta.get("command")},
+    }
+    partial = out.with_name(out.name + ".partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    partial.mkdir(parents=True)
+    full = algo.policy.state_dict()
+    save_model(partial / "shooter.pt", policy_state=actor_state_from_sb3(full, hidden), obs_mean=model.obs_mean,
+               obs_var=model.obs_var, meta=meta, clip_obs=model.clip_obs, epsilon=model.epsilon, full_policy=full,
+               obs_count=base_meta.get("obs_count"))
+    info = {
+        "name": out.name, "settings": dict(settings), "settings_hash": settings_hash(settings),
+        "base": settings.get("base"), "steps": int(cfg.steps), "trained_steps": steps, "seed": cfg.seed,
+        "training_seed": seed, "critic": critic, "critic_warmup_steps": warmup,
+        "train_wall_s": round(wall, 1), "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
+        "harm_rate_first": None if cb.first is None else round(100 * cb.first, 2),
+        "harm_rate_last": None if cb.first is None else round(100 * cb.last, 2),
+        "weights_sha256": weights_sha256(partial),
+        "files": sorted(p.name for p in partial.iterdir()), "versions": versions(),
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }
+    with atomic_output(partial / ADAPT_INFO) as tmp:
+        tmp.write_text(json.dumps(info, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    if out.exists():
+        shutil.rmtree(out)
+    partial.rename(out)
+    return Adapted(folder=out, info=info)
