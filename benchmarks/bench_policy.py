@@ -18,7 +18,7 @@ docs/shooter.md still compare; ``--incident`` uses the preset's own incident ins
 response, common draws).
 
     python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--preset default] [--incident]
-                                      [--shooters greedy,ppo,oracle] [--model DIR] [--out FILE]
+                                      [--shooters greedy,ppo,oracle] [--model DIR] [--adapt STEPS] [--out FILE]
 """
 
 from __future__ import annotations
@@ -56,12 +56,26 @@ def _ratios(harm: dict[str, list[float]]) -> dict:
     from asi_design.analysis.envelope import harm_ratio
 
     out = {}
-    for other in ("greedy", "oracle"):
-        if "ppo" in harm and other in harm:
-            r = harm_ratio(np.asarray(harm["ppo"]) * 100, np.asarray(harm[other]) * 100)
-            out[f"ppo_over_{other}"] = None if r is None else {
+    for learned, other in (("ppo", "greedy"), ("ppo", "oracle"), ("ppo-adapted", "ppo"), ("ppo-adapted", "oracle")):
+        if learned in harm and other in harm:
+            r = harm_ratio(np.asarray(harm[learned]) * 100, np.asarray(harm[other]) * 100)
+            out[f"{learned.replace('-', '_')}_over_{other}"] = None if r is None else {
                 "ratio": round(r["ratio"], 3), "ci95": [None if c is None else round(c, 3) for c in r["ci95"]]}
     return out
+
+
+def _adapted(world, cfg, args, seed: int):
+    """``--adapt STEPS``: the model fine-tuned on this one plan (as ``asi-design evaluate --adapt`` does)."""
+    import tempfile
+
+    from asi_design.policy.adapt import adapt_model
+    from asi_design.policy.config import AdaptConfig
+    from asi_design.shooters.ppo import PPOShooter
+
+    with tempfile.TemporaryDirectory() as tmp:
+        done = adapt_model(args.model, [world], cfg, AdaptConfig(steps=args.adapt, seed=seed), Path(tmp) / "ppo-adapted",
+                           settings={"steps": args.adapt, "seed": seed}, progress=False)
+        return PPOShooter(path=done.folder), done.info
 
 
 def _play(plans, shooters, args, episode, seed0) -> tuple[dict, list[dict]]:
@@ -76,7 +90,12 @@ def _play(plans, shooters, args, episode, seed0) -> tuple[dict, list[dict]]:
         cfg = SimConfig.preset(args.preset, occupants=plan.occupant_count, **episode)
         row = {"plan": plan.name, "seed": seed0 + k, "shooters": {}}
         harm = {}
-        for name, sh in shooters.items():
+        plan_shooters = dict(shooters)
+        if args.adapt:
+            plan_shooters["ppo-adapted"], info = _adapted(world, cfg, args, seed0 + k)
+            row["adapt"] = {k: info[k] for k in ("trained_steps", "train_wall_s", "weights_sha256")}
+            pooled.setdefault("ppo-adapted", [])
+        for name, sh in plan_shooters.items():
             t = time.perf_counter()
             recs = _run(world, sh, args.runs, seed0 + k, cfg)
             pooled[name] += recs
@@ -110,6 +129,9 @@ def main() -> None:
     ap.add_argument("--model", default=None, help="model file or folder for ppo (default: the shipped model)")
     ap.add_argument("--office", default="layouts/office.yaml")
     ap.add_argument("--hand-drawn", default="tests/data", help="folder of the hand-drawn plans (*.yaml)")
+    ap.add_argument("--adapt", type=int, default=None, metavar="STEPS",
+                    help="also fine-tune the model on each plan for STEPS steps (asi-design --adapt) and play it as "
+                         "ppo-adapted (held-out plans x STEPS: keep both small)")
     ap.add_argument("--out", default=None, help="also write the JSON here")
     args = ap.parse_args()
 
@@ -123,7 +145,8 @@ def main() -> None:
     drawn = [load_plan(p) for p in sorted(Path(args.hand_drawn).glob("*.yaml"))]
     ppo = shooters.get("ppo")
     result: dict = {"benchmark": "policy", "preset": args.preset, "episode": "preset" if args.incident else "study",
-                    "runs_per_plan": args.runs, "shooters": names,
+                    "runs_per_plan": args.runs, "shooters": names + ["ppo-adapted"] * bool(args.adapt),
+                    "adapt_steps": args.adapt,
                     "model": ppo.meta.get("command") if ppo else None, "model_steps": ppo.meta.get("steps") if ppo else None,
                     "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1],
                     "hand_drawn": [p.name for p in drawn], "sets": {}, "plans": {}}

@@ -32,6 +32,7 @@ __all__ = ["add_adapt_argument", "adapt_steps", "prepare", "adapted_result"]
 _SUFFIX = {"": 1, "k": 1_000, "m": 1_000_000}
 _REPORTED = ("name", "model", "base", "base_fingerprint", "steps", "trained_steps", "seed", "training_seed", "critic",
              "critic_warmup_steps", "train_wall_s", "steps_per_s", "harm_rate_first", "harm_rate_last",
+             "reward_per_step_first", "reward_per_step_last",
              "weights_sha256", "worlds", "settings_hash", "created")
 
 
@@ -109,6 +110,8 @@ def _ensure(batch: Batch, base: str, folder: Path, steps: int, args: argparse.Na
     i = done.info
     harm = (f"; harm in training {i['harm_rate_first']:.1f} % -> {i['harm_rate_last']:.1f} %"
             if i["harm_rate_first"] is not None else "")
+    if i.get("reward_per_step_first") is not None:
+        harm += f"; reward per step {i['reward_per_step_first']:+.4f} -> {i['reward_per_step_last']:+.4f}"
     say(args, f"adapted in {i['train_wall_s']:.1f} s ({i['steps_per_s']:,.0f} steps/s){harm}; "
               f"weights {i['weights_sha256'][:12]}")
     return i

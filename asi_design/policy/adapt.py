@@ -65,13 +65,14 @@ def _linear(start: float, end: float):
 
 
 class _Progress(BaseCallback):
-    """The bar (steps/s, harm rate of finished episodes), the critic's warm-up, harm at the start and end."""
+    """The bar (steps/s, harm rate of finished episodes), the critic's warm-up, reward and harm at the start and end."""
 
     def __init__(self, total: int, warmup: int, progress: bool):
         super().__init__()
         self.total, self.warmup = total, warmup
         self.harm: list[float] = []
         self.first: float | None = None
+        self.reward: tuple[float, float] | None = None
         self.bar = tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, desc="adapting",
                         dynamic_ncols=True, mininterval=1.0, disable=not progress)
 
@@ -90,6 +91,8 @@ class _Progress(BaseCallback):
             for t in self._actor():
                 t.requires_grad_(True)
             self.warmup = 0
+        reward = float(self.model.rollout_buffer.rewards.mean())  # per step: every rollout has some, unlike episodes
+        self.reward = (reward, reward) if self.reward is None else (self.reward[0], reward)
         if self.harm:
             rate = float(np.mean(self.harm))
             self.first = rate if self.first is None else self.first
@@ -176,6 +179,8 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
         "train_wall_s": round(wall, 1), "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
         "harm_rate_first": None if cb.first is None else round(100 * cb.first, 2),
         "harm_rate_last": None if cb.first is None else round(100 * cb.last, 2),
+        "reward_per_step_first": None if cb.reward is None else round(cb.reward[0], 5),
+        "reward_per_step_last": None if cb.reward is None else round(cb.reward[1], 5),
         "weights_sha256": weights_sha256(partial),
         "files": sorted(p.name for p in partial.iterdir()), "versions": versions(),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
