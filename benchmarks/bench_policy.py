@@ -172,16 +172,16 @@ def main() -> None:
 def _table(result: dict) -> None:
     """Harm per set and shooter, and the ratios, on stderr."""
     names = result["shooters"]
-    lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>16}" for n in names) + f"{'ppo/greedy':>22}{'ppo/oracle':>22}"]
+    lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>20}" for n in names) + f"{'ppo/greedy':>22}{'ppo/oracle':>22}"]
     for key, s in result["sets"].items():
-        cells = "".join(f"{s[n]['harm_rate']['mean']:>16.2f}" for n in names)
+        cells = "".join(f"{s[n]['harm_rate']['mean']:>20.2f}" for n in names)
         rat = "".join(
             f"{'–':>22}" if s["ratios"].get(k) is None else
             f"{s['ratios'][k]['ratio']:>8.2f} [{s['ratios'][k]['ci95'][0]:.2f}, {s['ratios'][k]['ci95'][1]:.2f}]".rjust(22)
             for k in ("ppo_over_greedy", "ppo_over_oracle"))
         lines.append(f"{key:<12}" + cells + rat)
     for p in result["plans"]["hand_drawn"]:
-        lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>16.2f}" for n in names))
+        lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>20.2f}" for n in names))
     print("\n".join(lines), file=sys.stderr)
 
 
