@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import csv
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -66,6 +68,7 @@ def test_evaluate_adapts_saves_uses_names_and_reuses_the_model(run_cli, small_ya
     md = (out / "report.md").read_text()
     assert "Shooter adapted to this site" in md and info["weights_sha256"] in md
     assert f"{info['trained_steps']:,} steps (1,500 asked)" in md and "seed 3" in md
+    assert info["weights_sha256"] in (out / "report.html").read_text()
 
     # a rerun reuses it (no training, same record) and resumes the runs
     again = run_cli(*args, "--adapt", "1500")
@@ -91,6 +94,15 @@ def test_same_seed_and_steps_give_the_same_weights(run_cli, small_yaml, tmp_path
     assert hashes["a"] == hashes["b"] != hashes["c"]
     assert load_model(tmp_path / "a" / "ppo-adapted").meta["adapted"]["settings_hash"] == \
         load_model(tmp_path / "b" / "ppo-adapted").meta["adapted"]["settings_hash"]
+
+    # reusing it loads neither torch nor SB3 (a resumed report costs no training imports)
+    code = ("import sys\n"
+            "from asi_design.cli import main\n"
+            f"rc = main(['evaluate', {str(small_yaml)!r}, '--runs', '1', '--seed', '1', '--adapt', '700', '--quiet',"
+            f" '--out', {str(tmp_path / 'b')!r}])\n"
+            "print('rc', rc, 'torch' in sys.modules, 'stable_baselines3' in sys.modules)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.stdout.strip().splitlines()[-1] == "rc 0 False False", done.stderr
 
     # weights changed after training are not reused silently
     npz = tmp_path / "a" / "ppo-adapted" / "shooter.npz"
