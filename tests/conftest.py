@@ -109,3 +109,21 @@ def run_cli(capsys):
         return CliResult(code=code, out=out, err=err)
 
     return run
+
+
+def cli_imports(*args) -> tuple[int, bool, bool]:
+    """``asi-design ARGS`` in a fresh interpreter: ``(exit code, torch imported, stable_baselines3 imported)``.
+
+    In-process runs cannot tell: another test may have imported torch already.
+    """
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from asi_design.cli import main\n"
+            f"rc = main({[str(a) for a in args]!r})\n"
+            "print('rc', rc, 'torch' in sys.modules, 'stable_baselines3' in sys.modules)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    _, rc, torch, sb3 = done.stdout.strip().splitlines()[-1].split()
+    return int(rc), torch == "True", sb3 == "True"

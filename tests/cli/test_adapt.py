@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import csv
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -20,6 +18,7 @@ import pytest
 from asi_design.policy.adapted import read_adaptation, weights_sha256
 from asi_design.policy.model import load_model
 from asi_design.shooters.registry import check_shooter
+from tests.conftest import cli_imports
 
 
 def _rows(path) -> dict[str, list[dict]]:
@@ -96,13 +95,8 @@ def test_same_seed_and_steps_give_the_same_weights(run_cli, small_yaml, tmp_path
         load_model(tmp_path / "b" / "ppo-adapted").meta["adapted"]["settings_hash"]
 
     # reusing it loads neither torch nor SB3 (a resumed report costs no training imports)
-    code = ("import sys\n"
-            "from asi_design.cli import main\n"
-            f"rc = main(['evaluate', {str(small_yaml)!r}, '--runs', '1', '--seed', '1', '--adapt', '700', '--quiet',"
-            f" '--out', {str(tmp_path / 'b')!r}])\n"
-            "print('rc', rc, 'torch' in sys.modules, 'stable_baselines3' in sys.modules)\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert done.stdout.strip().splitlines()[-1] == "rc 0 False False", done.stderr
+    assert cli_imports("evaluate", small_yaml, "--runs", 1, "--seed", 1, "--adapt", 700, "--quiet",
+                       "--out", tmp_path / "b") == (0, False, False)
 
     # weights changed after training are not reused silently
     npz = tmp_path / "a" / "ppo-adapted" / "shooter.npz"

@@ -10,8 +10,6 @@ from __future__ import annotations
 import json
 import pickle
 import shutil
-import subprocess
-import sys
 import zipfile
 
 import numpy as np
@@ -26,6 +24,7 @@ from asi_design.shooters import get_shooter
 from asi_design.shooters.ppo import PPOShooter
 from asi_design.sim import SimConfig, run_episodes
 from asi_design.sim.config import STUDY_EPISODE_RULES
+from tests.conftest import cli_imports
 
 #: the episode the shooter was trained in (the study's: exterior wall and 20 s without a target end it)
 TRAINED = SimConfig.preset("default", **STUDY_EPISODE_RULES)
@@ -250,14 +249,8 @@ def test_damaged_npz_gives_one_line_errors(tmp_path, damage):
 
 
 def test_evaluating_with_the_ppo_shooter_never_imports_torch(small_yaml, tmp_path):
-    code = ("import sys\n"
-            "from asi_design.cli import main\n"
-            f"rc = main(['evaluate', {str(small_yaml)!r}, '--shooter', 'ppo', '--runs', '4', '--quiet',"
-            f" '--out', {str(tmp_path / 'rep')!r}])\n"
-            "print('rc', rc, 'torch' in sys.modules, 'stable_baselines3' in sys.modules)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip().splitlines()[-1] == "rc 0 False False"
+    assert cli_imports("evaluate", small_yaml, "--shooter", "ppo", "--runs", 4, "--quiet",
+                       "--out", tmp_path / "rep") == (0, False, False)
     runs = json.loads((tmp_path / "rep" / "results.json").read_text())["variants"][0]
     assert runs["shooter"] == "ppo" and runs["metrics"]["evacuation_rate"]["n"] == 4
 
