@@ -18,10 +18,12 @@ docs/shooter.md still compare; ``--incident`` uses the preset's own incident ins
 response, common draws).
 
 The issue's targets for the shipped model (PPO >= 1.2x greedy's harm and >= 0.6x the oracle's,
-on each set) are checked per set under ``targets``.
+on each set) are checked per set under ``targets``. ``--adapt STEPS`` adds ``ppo-adapted``: the
+model fine-tuned on each plan before its runs (as ``asi-design evaluate --adapt`` does).
 
     python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--held-out-runs N] [--preset default]
-                                      [--incident] [--shooters greedy,ppo,oracle] [--model DIR] [--out FILE]
+                                      [--incident] [--shooters greedy,ppo,oracle] [--model DIR]
+                                      [--adapt STEPS] [--out FILE]
 """
 
 from __future__ import annotations
@@ -73,20 +75,33 @@ def _ratios(harm: dict[str, list[float]]) -> dict:
 
     out = {}
     for name in _learned(harm):
-        for other in ("greedy", "oracle"):
-            if other in harm:
+        for other in ("greedy", "oracle", "ppo"):
+            if other in harm and other != name:
                 r = harm_ratio(np.asarray(harm[name]) * 100, np.asarray(harm[other]) * 100)
                 out[f"{name}_over_{other}"] = None if r is None else {
                     "ratio": round(r["ratio"], 3), "ci95": [None if c is None else round(c, 3) for c in r["ci95"]]}
     return out
 
 
+def _adapted(world, cfg, args, seed: int):
+    """``--adapt STEPS``: the model fine-tuned on this one plan (as ``asi-design evaluate --adapt`` does)."""
+    import tempfile
+
+    from asi_design.policy.adapt import adapt_model
+    from asi_design.policy.config import AdaptConfig
+    from asi_design.shooters.ppo import PPOShooter
+
+    with tempfile.TemporaryDirectory() as tmp:
+        done = adapt_model(args.model, [world], cfg, AdaptConfig(steps=args.adapt, seed=seed), Path(tmp) / "ppo-adapted",
+                           settings={"steps": args.adapt, "seed": seed}, progress=False)
+        return PPOShooter(path=done.folder), done.info
+
+
 def _play(plans, shooters, runs, args, episode, seed0) -> tuple[dict, list[dict]]:
     """Every shooter on every plan with the same seeds; the pooled set and each plan's own figures.
 
-    ``shooters`` maps a name to a shooter that plays every plan. A shooter fitted to each plan (PPO
-    fine-tuned on the plan, ``--adapt``) would be built here per plan, under its own name
-    (``ppo-adapted``), before the loop over shooters: the ratios, JSON and table take any name.
+    ``shooters`` maps a name to a shooter that plays every plan; with ``--adapt`` the model
+    fine-tuned on each plan joins them there as ``ppo-adapted``.
     """
     from asi_design.sim import SimConfig
     from asi_design.world.build import build_world
@@ -98,7 +113,12 @@ def _play(plans, shooters, runs, args, episode, seed0) -> tuple[dict, list[dict]
         cfg = SimConfig.preset(args.preset, occupants=plan.occupant_count, **episode)
         row = {"plan": plan.name, "seed": seed0 + k, "shooters": {}}
         harm = {}
-        for name, sh in shooters.items():
+        plan_shooters = dict(shooters)
+        if args.adapt:
+            plan_shooters["ppo-adapted"], info = _adapted(world, cfg, args, seed0 + k)
+            row["adapt"] = {k: info[k] for k in ("trained_steps", "train_wall_s", "weights_sha256")}
+            pooled.setdefault("ppo-adapted", [])
+        for name, sh in plan_shooters.items():
             t = time.perf_counter()
             recs = _run(world, sh, runs, seed0 + k, cfg)
             pooled[name] += recs
@@ -135,6 +155,9 @@ def main() -> None:
     ap.add_argument("--model", default=None, help="model file or folder for ppo (default: the shipped model)")
     ap.add_argument("--office", default="layouts/office.yaml")
     ap.add_argument("--hand-drawn", default="tests/data", help="folder of the hand-drawn plans (*.yaml)")
+    ap.add_argument("--adapt", type=int, default=None, metavar="STEPS",
+                    help="also fine-tune the model on each plan for STEPS steps (asi-design --adapt) and play it as "
+                         "ppo-adapted (held-out plans x STEPS: keep both small)")
     ap.add_argument("--out", default=None, help="also write the JSON here")
     args = ap.parse_args()
 
@@ -149,7 +172,8 @@ def main() -> None:
     drawn = [load_plan(p) for p in sorted(Path(args.hand_drawn).glob("*.yaml"))]
     ppo = shooters.get("ppo")
     result: dict = {"benchmark": "policy", "preset": args.preset, "episode": "preset" if args.incident else "study",
-                    "runs_per_plan": args.runs, "runs_per_held_out_plan": held_runs, "shooters": names,
+                    "runs_per_plan": args.runs, "runs_per_held_out_plan": held_runs,
+                    "shooters": names + ["ppo-adapted"] * bool(args.adapt), "adapt_steps": args.adapt,
                     "model": ppo.meta.get("command") if ppo else None, "model_steps": ppo.meta.get("steps") if ppo else None,
                     "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1],
                     "hand_drawn": [p.name for p in drawn], "sets": {}, "plans": {}}
@@ -181,17 +205,17 @@ def _table(result: dict) -> None:
     """Harm per set and shooter, and the ratios, on stderr."""
     names = result["shooters"]
     keys = [f"{n}_over_{o}" for n in _learned(names) for o in ("greedy", "oracle") if o in names]
-    lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>16}" for n in names)
+    lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>20}" for n in names)
              + "".join(f"{k.replace('_over_', '/'):>22}" for k in keys)]
     for key, s in result["sets"].items():
-        cells = "".join(f"{s[n]['harm_rate']['mean']:>16.2f}" for n in names)
+        cells = "".join(f"{s[n]['harm_rate']['mean']:>20.2f}" for n in names)
         rat = "".join(
             f"{'–':>22}" if s["ratios"].get(k) is None else
             f"{s['ratios'][k]['ratio']:>8.2f} [{s['ratios'][k]['ci95'][0]:.2f}, {s['ratios'][k]['ci95'][1]:.2f}]".rjust(22)
             for k in keys)
         lines.append(f"{key:<12}" + cells + rat)
     for p in result["plans"]["hand_drawn"]:
-        lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>16.2f}" for n in names))
+        lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>20.2f}" for n in names))
     print("\n".join(lines), file=sys.stderr)
 
 

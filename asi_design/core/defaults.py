@@ -12,7 +12,7 @@ import math
 from asi_design.core.errors import ConfigError
 
 __all__ = ["CELL", "CELL_RANGE", "RUNS", "MAX_RUNS", "PRECISION_MAX_RUNS", "SEED", "BLOCK", "SPAWN_SIZE",
-           "DOOR_FLOW", "cell_problem", "check_cell"]
+           "DOOR_FLOW", "ADAPT_STEPS_RANGE", "cell_problem", "check_cell"]
 
 CELL = 0.25
 """Grid cell size in metres: a 0.15 m wall still blocks, a 0.8 m door still opens, and the
@@ -48,6 +48,9 @@ insights into pedestrian flow through bottlenecks*, Transportation Science 2009;
 2006), about 1.9 persons/s through a 1 m door. The simulator's ``SimConfig.door_flow`` and the
 building graph's door capacities read it; the SFPE handbook's design value (1.3 persons/s per
 metre of effective width) is the cautious alternative, see docs/occupants.md."""
+ADAPT_STEPS_RANGE = (64, 50_000_000)
+"""Training steps ``--adapt`` accepts: at least one 64-step rollout of one environment; at most
+ten times what the shipped model was trained on from scratch (beyond that, train a model)."""
 
 
 def cell_problem(cell: object) -> str | None:
