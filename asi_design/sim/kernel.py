@@ -482,6 +482,28 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
     return reward, end
 
 
+@njit(cache=True, _nrt=False)
+def _record_occupants(i, first, P, st, occ_xy, occ_st):
+    """Env ``i``'s occupants' positions and states, when its step is a trajectory frame and its
+    episode one of those recorded: episode ``first + r`` goes to row ``r`` of ``occ_xy``
+    (float32 rows x frames x occupants x 2) and ``occ_st`` (int8, the ``ST_*`` codes), frame
+    ``step // trajectory_every``, as the shooter's path is kept. Reads state only."""
+    e_i = st[0]
+    row = e_i[i, EI_EPISODE] - first
+    if row < 0 or row >= occ_st.shape[0]:
+        return
+    step = e_i[i, EI_STEP]
+    every = int(P[P_TRAJ_EVERY])
+    f = step // every
+    if step % every != 0 or f >= occ_st.shape[1]:
+        return
+    ox, oy, ost = st[3], st[4], st[5]
+    for j in range(min(e_i[i, EI_NOCC], occ_st.shape[2])):
+        occ_xy[row, f, j, 0] = ox[i, j]
+        occ_xy[row, f, j, 1] = oy[i, j]
+        occ_st[row, f, j] = ost[i, j]
+
+
 # --- batch entry points ---------------------------------------------------------------------------
 def _step_all(actions, P, angles, run_key, counter, pool, st, out):
     """Advance every live env by one decision step; restart those that finish.
@@ -490,7 +512,7 @@ def _step_all(actions, P, angles, run_key, counter, pool, st, out):
     passes ``counter[1]`` (unless it is negative): a fixed schedule, so no env waits for another
     and one ``prange`` does everything.
     """
-    obs, term_obs, rew, done, fin_i, fin_f, fin_key, fin_exit, fin_hide, fin_hide_harm = out
+    obs, term_obs, rew, done, fin_i, fin_f, fin_key, fin_exit, fin_hide, fin_hide_harm, occ_xy, occ_st = out
     e_i = st[0]
     e_f = st[1]
     e_rng = st[2]
@@ -498,13 +520,18 @@ def _step_all(actions, P, angles, run_key, counter, pool, st, out):
     exit_cnt = st[10]
     hide_harm = st[17]
     E = e_i.shape[0]
+    recording = occ_st.shape[0] > 0  # occupants' trajectories: off (an empty array) unless asked for
     for i in prange(E):
         rew[i] = 0.0
         done[i] = 0
         if e_i[i, EI_ALIVE] != 1:
             continue
+        if recording and e_i[i, EI_STEP] == 0:  # the start, after any scenario set-up moved people
+            _record_occupants(i, counter[0], P, st, occ_xy, occ_st)
         r, end = _step_env(i, actions[i], P, angles, pool, st, obs[i], term_obs[i])
         rew[i] = r
+        if recording:
+            _record_occupants(i, counter[0], P, st, occ_xy, occ_st)
         if end == END_NONE:
             continue
         done[i] = 2 if end == END_TIME_CAP else 1

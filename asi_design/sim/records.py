@@ -7,7 +7,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["EpisodeRecord", "END_REASONS", "OUTCOMES"]
+import numpy as np
+
+__all__ = ["EpisodeRecord", "END_REASONS", "OUTCOMES", "OccupantTrajectory", "OCCUPANT_STATES"]
 
 END_REASONS = ("exterior_wall", "no_target", "nobody_left", "time_cap", "response")
 
@@ -19,6 +21,50 @@ OUTCOMES = {
 }
 """The four states every occupant ends a run in, exactly one each, with the line every report
 prints for them; per run their counts add up to the occupant count."""
+
+OCCUPANT_STATES = ("in_building", "sheltered", "evacuated", "harmed", "harmed_sheltered")
+"""An occupant's state in a recorded frame, by the kernel's code (``OccupantTrajectory.state``):
+0 in the building, waiting or walking; 1 in a hiding place; 2 out through an exit; 3 harmed;
+4 harmed in a hiding place. Codes 1-4 never return to 0."""
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class OccupantTrajectory:
+    """Every occupant's position and state, frame by frame, of one recorded episode.
+
+    Frame ``k`` is ``k * frame_dt`` seconds into the episode (the shooter's path's points:
+    ``trajectory_every`` steps apart, from the start to the last whole frame). Kept only for
+    the episodes a simulation was asked to record (``Simulator(trajectories=N)``).
+
+    Attributes:
+        run_index: the episode.
+        frame_dt: seconds between frames.
+        x, y: float32 ``(frames, occupants)``, plan metres.
+        state: int8 ``(frames, occupants)``, codes of :data:`OCCUPANT_STATES`.
+    """
+
+    run_index: int
+    frame_dt: float
+    x: np.ndarray
+    y: np.ndarray
+    state: np.ndarray
+
+    @property
+    def frames(self) -> int:
+        return int(self.state.shape[0])
+
+    @property
+    def occupants(self) -> int:
+        return int(self.state.shape[1]) if self.state.ndim == 2 else 0
+
+    def final_counts(self) -> dict[str, int]:
+        """Occupants per state in the last frame (harmed in a hiding place counted as harmed)."""
+        last = self.state[-1] if self.frames else np.zeros(0, np.int8)
+        names = ("in_building", "sheltered", "evacuated", "harmed", "harmed")
+        out = dict.fromkeys(OUTCOMES, 0)
+        for code, n in zip(*np.unique(last, return_counts=True)):
+            out[names[int(code)]] += int(n)
+        return out
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -41,6 +87,10 @@ class EpisodeRecord:
     (a left Riemann sum over the steps, ``dt`` per visible occupant per step), and the mean area
     of floor the shooter could see (the isovist of its view cone, sampled every
     ``isovist_every`` steps from the first).
+
+    ``occupant_trajectory`` is set only for the episodes the simulation recorded occupants of
+    (``trajectories``): every occupant's position and state per frame. It is not part of
+    :meth:`to_dict` (the run store keeps it as arrays of its own) nor of equality.
 
     Attributes:
         seed: the run seed; with ``run_index`` it fully determines the episode.
@@ -77,6 +127,7 @@ class EpisodeRecord:
     hiding_harmed: dict[str, int] = field(default_factory=dict)
     exposure_s: float | None = None
     visible_area_m2: float | None = None
+    occupant_trajectory: OccupantTrajectory | None = field(default=None, compare=False, repr=False)
 
     @property
     def evacuation_rate(self) -> float:
@@ -116,6 +167,7 @@ class EpisodeRecord:
         fifth of a batch block's time; the container fields are copied below anyway.
         """
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        del d["occupant_trajectory"]  # arrays, stored apart (RunStore.add_runs): not part of the record
         d["blocked_exits"] = list(self.blocked_exits)
         d["harm_positions"] = [list(p) for p in self.harm_positions]
         d["harm_times"] = list(self.harm_times)

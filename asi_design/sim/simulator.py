@@ -21,7 +21,7 @@ from asi_design.core.errors import SimulationError
 from asi_design.sim import kernel as _k
 from asi_design.sim.config import N_ACTIONS, SimConfig
 from asi_design.sim.pool import LayoutPool, World
-from asi_design.sim.records import EpisodeRecord
+from asi_design.sim.records import EpisodeRecord, OccupantTrajectory
 
 __all__ = ["Simulator", "PolicyState", "run_episodes", "run_key"]
 
@@ -59,11 +59,15 @@ class Simulator:
         record: keep an :class:`EpisodeRecord` of each finished episode (``pop_records``).
         parallel: use the multi-threaded kernel; ``None`` picks it from 64 envs up. Both builds
             give identical results.
+        trajectories: record every occupant's position and state every ``trajectory_every``
+            steps in the episodes with index below this (of those this simulator runs; needs
+            ``max_episodes``), into the records' ``occupant_trajectory``. Recording only reads the
+            state: every other number is the same with it on or off.
     """
 
     def __init__(self, worlds: Sequence[World] | World, *, config: SimConfig | None = None, n_envs: int = 1,
                  seed: int = 0, max_episodes: int | None = None, first_episode: int = 0, record: bool = True,
-                 parallel: bool | None = None):
+                 parallel: bool | None = None, trajectories: int = 0):
         if isinstance(worlds, tuple) and len(worlds) == 2 and not isinstance(worlds[0], tuple):
             worlds = [worlds]
         if n_envs < 1:
@@ -119,12 +123,18 @@ class Simulator:
         self._fin_hide = np.zeros((E, self.pool.max_hiding), np.int32)
         self._fin_hide_harm = np.zeros((E, self.pool.max_hiding), np.int32)
         self._counter = np.zeros(2, np.int64)
+        # occupants' frames: one row per recorded episode (first_episode + row), none when off
+        rows = 0
+        if trajectories > 0 and max_episodes is not None and record:
+            rows = max(0, min(int(trajectories), self.first_episode + int(max_episodes)) - self.first_episode)
+        self._occ_xy = np.zeros((rows, T if rows else 1, M if rows else 1, 2), np.float32)
+        self._occ_st = np.full((rows, T if rows else 1, M if rows else 1), _k.ST_ABSENT, np.int8)
         self._st = (self._e_i, self._e_f, self._e_rng, self._ox, self._oy, self._ost, self._ogoal, self._ostep,
                     self._oreact, self._hide_cnt, self._exit_cnt, self._traj, self._harm_xy, self._harm_step,
                     self._scratch, self._olive, self._evac_step, self._hide_harm, self._oint, self._oflt, self._bins,
                     self._gates)
         self._out = (self._obs, self._term_obs, self._rew, self._done, self._fin_i, self._fin_f, self._fin_key,
-                     self._fin_exit, self._fin_hide, self._fin_hide_harm)
+                     self._fin_exit, self._fin_hide, self._fin_hide_harm, self._occ_xy, self._occ_st)
         self._pool_args = self.pool.kernel_args()
         parallel = E >= _PARALLEL_FROM if parallel is None else bool(parallel)
         self._step_fn = _k.step_all if parallel else _k.step_all_serial
@@ -252,8 +262,20 @@ class Simulator:
             exits_used=dict(zip(names, self._fin_exit[i, : len(names)].tolist())),
             hiding_sheltered={h: a - b for h, a, b in zip(hiding, hide_in, hide_harm)},
             hiding_harmed=dict(zip(hiding, hide_harm)),
+            occupant_trajectory=self._occupant_trajectory(int(fi[_k.EI_EPISODE]), n, steps),
             **self._exposure(i),
         )
+
+    def _occupant_trajectory(self, k: int, n: int, steps: int) -> OccupantTrajectory | None:
+        """The recorded frames of episode ``k`` (``n`` occupants, ``steps`` long), or ``None``."""
+        row = k - self.first_episode
+        if not 0 <= row < self._occ_st.shape[0]:
+            return None
+        every = self.config.trajectory_every
+        frames = steps // every + 1
+        return OccupantTrajectory(run_index=k, frame_dt=round(every * self.config.dt, 9),
+                                  x=self._occ_xy[row, :frames, :n, 0].copy(), y=self._occ_xy[row, :frames, :n, 1].copy(),
+                                  state=self._occ_st[row, :frames, :n].copy())
 
     def _exposure(self, i: int) -> dict[str, float]:
         """``exposure_s`` and ``visible_area_m2`` of env ``i``'s finished episode, when tracked."""
@@ -343,7 +365,8 @@ class Simulator:
 
 
 def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: int, config: SimConfig | None = None,
-                 n_envs: int | None = None, first_run: int = 0, parallel: bool | None = None) -> list[EpisodeRecord]:
+                 n_envs: int | None = None, first_run: int = 0, parallel: bool | None = None,
+                 trajectories: int = 0) -> list[EpisodeRecord]:
     """Run exactly ``n_runs`` episodes (indices ``first_run...``) and return their records in order.
 
     Args:
@@ -354,6 +377,8 @@ def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: 
             ``SimConfig.shooter_present`` false: nobody shoots.
         n_envs: batch width; defaults to ``min(n_runs, 320)``. Records do not depend on it.
         parallel: force the threaded (or serial) kernel; ``None`` decides by batch width.
+        trajectories: record occupants' positions and states in the runs with index below this
+            (their records' ``occupant_trajectory``); changes no other number.
     """
     if n_runs < 0:
         raise SimulationError(f"n_runs must be >= 0, got {n_runs}")
@@ -367,7 +392,7 @@ def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: 
         cfg = cfg.replace(shooter_present=False)  # --shooter none: nobody in the building shoots
     E = int(n_envs or min(n_runs, 320))
     sim = Simulator(world, config=cfg, n_envs=min(E, n_runs), seed=seed, max_episodes=n_runs, first_episode=first_run,
-                    parallel=parallel)
+                    parallel=parallel, trajectories=trajectories)
     obs = sim.reset()
     records: list[EpisodeRecord] = []
     if hasattr(shooter, "reset"):
