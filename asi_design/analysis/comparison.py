@@ -27,6 +27,7 @@ from asi_design.analysis.summary import (
     RATES, VariantRuns, compared_metrics, load_runs, metric_kind, metric_label, metric_values,
     summarise, summary_of, summary_table, tukey_table,
 )
+from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
 from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
@@ -124,6 +125,13 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
         extra["precision"] = precision.to_dict()
     folders = variant_folders([vr.name for vr in runs])
     layers = {n: f"variants/{f}/results.usda" for n, f in folders.items()} if layer is not None else None
+    exported = {}
+    for k, vr in enumerate(runs):  # each variant's recorded occupants (--trajectories) as PedPy files
+        runs[k], folder = export_variant(Path(out_dir) / "variants" / folders[vr.name] / TRAJECTORY_FOLDER, vr, store)
+        if folder is not None:
+            exported[vr.name] = f"variants/{folders[vr.name]}/{TRAJECTORY_FOLDER}/trajectories.json"
+    if exported:
+        extra["trajectories"] = exported
     write_results(out_dir, batch, store, runs, extra, layers)
 
     doc = Doc(title=f"{batch.name}: comparison of {len(runs)} variants")

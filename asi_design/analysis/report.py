@@ -22,6 +22,7 @@ from asi_design.analysis.layer import LayerWriter, write_layers
 from asi_design.analysis.summary import (
     RATES, VariantRuns, extra_metrics, fmt_ci, fmt_pm, load_runs, outcome_lines, summarise, summary_of,
 )
+from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
 from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
@@ -153,9 +154,14 @@ def replay_section(doc: Doc, scene: dict, *, same_runs: bool = False) -> None:
     else:
         which = f"Played back for each of the {len(variants)} variants: {listed} of that variant."
     occupants = any(r["occupants"] for r in scene["runs"])
+    if occupants:
+        which = which.replace("Played back", "Played back, among the runs whose occupants were recorded "
+                                             "(`--trajectories`)", 1)
     doc.p(which + " Drag the slider or press Play; the line is the shooter's path so far, each red dot someone "
-          "harmed there at that time" + ("; occupants are coloured by their state." if occupants else
-                                         ". Occupants' own paths are not recorded yet, so they are not drawn."))
+          "harmed there at that time" + ("; each occupant is a dot coloured by its state (waiting, walking, in a "
+                                         "hiding place, harmed) until it leaves through an exit." if occupants else
+                                         ". Occupants' own paths were not recorded (`--trajectories N` records "
+                                         "those of the first N runs), so they are not drawn."))
     doc.replay(scene, "*An animated replay of these runs (shooter, harms, exits, time slider) is in report.html.*")
 
 
@@ -167,11 +173,14 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     USD one), ``results.usda`` is written too, after the report.
     """
     (vr,) = load_runs(batch, store)
+    vr, exported = export_variant(Path(out_dir) / TRAJECTORY_FOLDER, vr, store)
     v = vr.variant
     s = summarise(vr)
     layers = {vr.name: "results.usda"} if layer is not None else None
-    write_results(out_dir, batch, store, [vr], {"precision": precision.to_dict()} if precision is not None else {},
-                  layers)
+    more: dict[str, Any] = {"precision": precision.to_dict()} if precision is not None else {}
+    if exported is not None:
+        more["trajectories"] = {vr.name: f"{TRAJECTORY_FOLDER}/trajectories.json"}
+    write_results(out_dir, batch, store, [vr], more, layers)
     doc = Doc(title=f"{v.plan.name}: active-shooter evaluation")
     issues_box(doc, batch)
     doc.p(setup_paragraph(batch))

@@ -15,7 +15,7 @@ from typing import Any
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
 from asi_design.cli._common import add_cell_argument, add_jobs_argument, emit_json, positive_int
 from asi_design.cli._gate import add_force_argument
-from asi_design.core.defaults import BLOCK, MAX_RUNS, PRECISION_MAX_RUNS, RUNS, SEED
+from asi_design.core.defaults import BLOCK, MAX_RUNS, MAX_TRAJECTORIES, PRECISION_MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import ConfigError
 from asi_design.runs.execute import BatchRun, run_batch
 from asi_design.runs.store import RunStore
@@ -37,13 +37,14 @@ class Execution:
 
 
 def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: bool = True,
-                      pairing: str | None = None, precision: bool = False) -> None:
+                      pairing: str | None = None, precision: bool = False, trajectories: bool = False) -> None:
     """``--runs --seed --preset --shooter`` (when ``sim``), pairing and precision options, and execution.
 
     Args:
         pairing: ``"independent"`` adds ``--independent`` (compare, batch: paired by default),
             ``"paired"`` adds ``--paired`` (the exits study: independent by default).
         precision: add ``--precision`` and ``--max-runs``.
+        trajectories: add ``--trajectories N`` (evaluate, compare, batch).
     """
     g = p.add_argument_group("simulation")
     if runs:
@@ -65,6 +66,11 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
         g.add_argument("--paired", action="store_true",
                        help="run every configuration with the same seed (common random numbers) and analyse "
                             "differences run by run (default: independent groups, as the study's ANOVAs assume)")
+    if trajectories:
+        g.add_argument("--trajectories", type=_count, default=0, metavar="N",
+                       help="record every occupant's position and state every 0.5 s in the first N runs of each "
+                            "design: exported for PedPy (trajectories/ in the report folder) and drawn in the "
+                            "report's replay; changes no number (default 0: none)")
     if sim:
         g.add_argument("--preset", default="default", help="simulation preset: default or paper (default: default)")
         g.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
@@ -86,6 +92,16 @@ def _positive(text: str) -> int:
     n = positive_int(text)
     if n > MAX_RUNS:
         raise argparse.ArgumentTypeError(f"expected at most {MAX_RUNS:,}, got {n:,}")
+    return n
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 0 <= n <= MAX_TRAJECTORIES:
+        raise argparse.ArgumentTypeError(f"expected 0 to {MAX_TRAJECTORIES:,} runs, got {n:,}")
     return n
 
 
@@ -117,6 +133,8 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
     """
     out: dict[str, Any] = {"runs": args.runs or RUNS, "seed": SEED if args.seed is None else args.seed,
                            "block": args.block or BLOCK}
+    if getattr(args, "trajectories", 0):
+        out["trajectories"] = int(args.trajectories)
     if getattr(args, "independent", False):
         out["paired"] = False
     elif hasattr(args, "paired"):

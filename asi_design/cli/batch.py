@@ -26,7 +26,7 @@ def register(subparsers) -> None:
                     "the first as `compare` does (paired by default; --independent for independent groups). "
                     "Default report folder: reports/<file>/. See docs/usage.md for the format.")
     p.add_argument("file", metavar="FILE.yaml", help="the batch file")
-    add_run_arguments(p, sim=False, pairing="independent", precision=True)
+    add_run_arguments(p, sim=False, pairing="independent", precision=True, trajectories=True)
     p.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
                    help="shooter for variants whose file names none (default: ppo)")
     p.set_defaults(func=run)
@@ -40,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
     if "precision" in settings:
         batch = dataclasses.replace(batch, runs=settings["runs"], precision=settings["precision"],
                                     max_runs=settings["max_runs"])
+    batch = dataclasses.replace(batch, trajectories=settings.get("trajectories", 0))
     tell_batch(args, batch)
     out = Path(args.out or Path("reports") / Path(args.file).stem)
     ex = execute(batch, out, args)

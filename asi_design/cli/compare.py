@@ -30,7 +30,7 @@ def register(subparsers) -> None:
                     "with one sentence per plan and shows harm maps, their differences, exit usage and "
                     "hiding-place outcomes per plan. Default report folder: reports/compare-<A>-<B>.../")
     p.add_argument("paths", nargs="+", metavar="PLAN", help="two or more floor plans (.yaml, .usda, .ifc)")
-    add_run_arguments(p, pairing="independent", precision=True)
+    add_run_arguments(p, pairing="independent", precision=True, trajectories=True)
     p.set_defaults(func=run)
 
 

@@ -27,10 +27,11 @@ def register(subparsers) -> None:
                     "harmed, sheltered in a hiding place, still in the building: mean, SD, 95 % CI), time to first "
                     "harm, evacuation times, incident length, exit and hiding-place use, shooter trajectories and "
                     "a harm heat map. The report folder (default reports/<plan>/) holds results.json, runs.csv, "
-                    "report.md, report.html and runs.sqlite; the same command again resumes an interrupted run. "
+                    "report.md, report.html, results.usda and runs.sqlite (with --trajectories N, trajectories/ too: the first "
+                    "N runs' occupants for PedPy); the same command again resumes an interrupted run. "
                     "--precision P runs until every rate's 95 % CI is within ±P points.")
     add_plan_arguments(p)
-    add_run_arguments(p, precision=True)
+    add_run_arguments(p, precision=True, trajectories=True)
     p.add_argument("--blocked", action="append", default=[], metavar="IDS",
                    help="exit ids to block, comma-separated or repeated")
     p.set_defaults(func=run)

@@ -11,8 +11,8 @@ import math
 
 from asi_design.core.errors import ConfigError
 
-__all__ = ["CELL", "CELL_RANGE", "RUNS", "MAX_RUNS", "PRECISION_MAX_RUNS", "SEED", "BLOCK", "SPAWN_SIZE",
-           "DOOR_FLOW", "cell_problem", "check_cell"]
+__all__ = ["CELL", "CELL_RANGE", "RUNS", "MAX_RUNS", "PRECISION_MAX_RUNS", "MAX_TRAJECTORIES", "SEED", "BLOCK",
+           "SPAWN_SIZE", "DOOR_FLOW", "cell_problem", "check_cell"]
 
 CELL = 0.25
 """Grid cell size in metres: a 0.15 m wall still blocks, a 0.8 m door still opens, and the
@@ -29,6 +29,10 @@ MAX_RUNS = 1_000_000
 
 PRECISION_MAX_RUNS = 1_000
 """Most runs per variant ``--precision`` adds before it stops short of its target (``--max-runs``)."""
+
+MAX_TRAJECTORIES = 1_000
+"""Most runs per variant whose occupants ``--trajectories`` records: a 100-occupant, 300 s run
+is about 0.3 MB in the run store and a few MB of PedPy text; thousands are a sample nobody reads."""
 
 SEED = 0
 """Batch seed when none is given."""

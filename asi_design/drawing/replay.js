@@ -9,7 +9,7 @@
   var data = JSON.parse(node.textContent);
   var NS = "http://www.w3.org/2000/svg";
   var STATE_COLOURS = {
-    frozen: "#8e44ad", walking: "#2e86de", moving: "#2e86de", evacuating: "#2e86de", hiding: "#d4ac0d",
+    frozen: "#8e44ad", waiting: "#8e44ad", walking: "#2e86de", moving: "#2e86de", evacuating: "#2e86de", hiding: "#d4ac0d",
     sheltered: "#d4ac0d", evacuated: "#27ae60", harmed: "#c0392b", in_building: "#7f8c8d"
   };
   var PALETTE = ["#16a085", "#e67e22", "#34495e", "#9b59b6", "#1abc9c", "#f39c12"];

@@ -10,8 +10,11 @@ nothing fetched.
 
 The scene's format (``docs/usage.md``, "The replay and its data") has a slot for occupants'
 frames, ``{"states": [names], "tracks": [{"id", "t", "x", "y", "state"}]}`` per run, filled by
-:func:`occupant_block` from arrays of positions and states per frame; a run without it (every
-run until the simulator records occupants' paths) shows the shooter and the harms only.
+:func:`occupant_block` from arrays of positions and states per frame, or from a run's recorded
+:class:`~asi_design.sim.records.OccupantTrajectory` by :func:`trajectory_occupants` (each
+track thinned to the vertices that keep it within 5 cm, every change of state kept); a run
+without it (one recorded without ``--trajectories``) shows the shooter and the harms only.
+When some of a variant's runs carry occupants, the runs played back are picked among those.
 """
 
 from __future__ import annotations
@@ -28,14 +31,18 @@ from shapely.geometry.base import BaseGeometry
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.geometry import simplify_track
-from asi_design.sim.records import EpisodeRecord
+from asi_design.sim.records import EpisodeRecord, OccupantTrajectory
 
-__all__ = ["REPLAY_FORMAT", "representative_runs", "plan_scene", "run_scene", "occupant_block", "replay_scene",
-           "replay_html", "REPLAY_CSS"]
+__all__ = ["REPLAY_FORMAT", "REPLAY_STATES", "representative_runs", "plan_scene", "run_scene", "occupant_block",
+           "trajectory_occupants", "replay_scene", "replay_html", "REPLAY_CSS"]
 
 REPLAY_FORMAT = 1
 _DIGITS = 2  # centimetres: the grid is 25 cm, nobody needs more
 _TOLERANCE = 0.05  # m a thinned shooter path may stray from the sampled one (simplify_track)
+#: The states a recorded occupant is drawn in: the kernel's codes (OCCUPANT_STATES), with "in the
+#: building" split into waiting (not moved from the start yet) and walking.
+REPLAY_STATES = ("waiting", "walking", "sheltered", "harmed", "evacuated")
+_BY_CODE = np.array([1, 2, 4, 3, 3])  # OCCUPANT_STATES code -> REPLAY_STATES index (0 split below)
 
 
 def _r(v: float) -> float:
@@ -93,33 +100,69 @@ def representative_runs(records: Sequence[EpisodeRecord], n: int = 3) -> list[tu
 
 
 def occupant_block(t: Sequence[float], x: np.ndarray, y: np.ndarray, state: np.ndarray,
-                   states: Sequence[str]) -> dict[str, Any]:
+                   states: Sequence[str], keep: Sequence[np.ndarray] | None = None) -> dict[str, Any]:
     """The replay's occupant slot from frames: ``x``, ``y``, ``state`` shaped ``(frames, occupants)``.
 
     ``state[k, j]`` indexes ``states`` (names such as ``walking``, ``frozen``, ``sheltered``,
     ``evacuated``, ``harmed``; the page colours the known ones and draws evacuated occupants no
-    more). Each occupant becomes a track of parallel lists ``t, x, y, state``; an occupant's
-    frames before its first finite position are left out.
+    more). Each occupant becomes a track of parallel lists ``t, x, y, state``; frames where its
+    position is not finite are left out, and with ``keep`` (frame indices per occupant) so is
+    every frame not listed.
     """
     t = np.asarray(t, float)
     x, y, state = np.asarray(x, float), np.asarray(y, float), np.asarray(state, int)
     tracks = []
     for j in range(x.shape[1] if x.ndim == 2 else 0):
         ok = np.isfinite(x[:, j]) & np.isfinite(y[:, j])
+        if keep is not None:
+            listed = np.zeros(len(t), bool)
+            listed[np.asarray(keep[j], int)] = True
+            ok &= listed
         tracks.append({"id": j, "t": [_r(v) for v in t[ok]], "x": [_r(v) for v in x[ok, j]],
                        "y": [_r(v) for v in y[ok, j]], "state": [int(s) for s in state[ok, j]]})
     return {"states": list(states), "tracks": tracks}
 
 
+def trajectory_occupants(traj: OccupantTrajectory, *, tolerance: float = _TOLERANCE) -> dict[str, Any]:
+    """The replay's occupant slot of a recorded run, in :data:`REPLAY_STATES`.
+
+    An occupant in the building is ``waiting`` until its position first differs from its start,
+    ``walking`` from then on. Each track ends at the first frame of its final state (evacuated,
+    harmed, sheltered: the page holds it there) and is thinned as the shooter's path is
+    (:func:`~asi_design.plan.geometry.simplify_track`), keeping the frames where the state changes,
+    so the drawing matches the recorded frames within ``tolerance`` metres and states exactly.
+    """
+    x = np.asarray(traj.x, float)
+    y = np.asarray(traj.y, float)
+    code = np.asarray(traj.state, int)
+    frames, n = code.shape
+    if frames == 0:
+        return {"states": list(REPLAY_STATES), "tracks": []}
+    t = np.arange(frames) * float(traj.frame_dt)
+    moved = np.logical_or.accumulate((x != x[:1]) | (y != y[:1]), axis=0)
+    state = np.where(code == 0, np.where(moved, 1, 0), _BY_CODE[np.clip(code, 0, 4)])
+    keep = []
+    for j in range(n):
+        other = np.flatnonzero(state[:, j] != state[-1, j])
+        last = frames - 1 if state[-1, j] <= 1 else int(other[-1]) + 1 if len(other) else 0
+        k = simplify_track(np.column_stack([x[:last + 1, j], y[:last + 1, j]]), t[:last + 1], tolerance=tolerance)
+        change = np.flatnonzero(np.diff(state[:last + 1, j]) != 0)
+        keep.append(np.union1d(k, np.concatenate([change, change + 1])).astype(int))
+    return occupant_block(t, x, y, state, REPLAY_STATES, keep)
+
+
 def run_scene(record: EpisodeRecord, *, variant: str, label: str,
               occupants: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """One run of the replay: the shooter's path thinned with its times, harms, evacuations, counts."""
+    """One run of the replay: the shooter's path thinned with its times, harms, evacuations, counts, and
+    its occupants (``occupants``, else the record's ``occupant_trajectory`` when it has one)."""
     path = np.asarray(record.shooter_trajectory, float).reshape(-1, 2)
     times = np.arange(len(path)) * float(record.trajectory_dt)
     keep = simplify_track(path, times, tolerance=_TOLERANCE) if len(path) else np.zeros(0, int)
     harms = np.asarray(record.harm_positions, float).reshape(-1, 2)
     ht = list(record.harm_times)[:len(harms)]
     duration = max(float(record.duration), float(times[-1]) if len(times) else 0.0)
+    if occupants is None and record.occupant_trajectory is not None:
+        occupants = trajectory_occupants(record.occupant_trajectory)
     return {
         "variant": variant,
         "label": label,
@@ -149,20 +192,23 @@ def replay_scene(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequence[
         runs: how many runs per variant (see :func:`representative_runs`).
         same_runs: show every variant's runs at the first variant's run indices (a paired
             comparison: run i is the same incident in every variant).
+
+    Where some of a variant's records carry occupants' trajectories, the runs are picked among
+    those (typical, most harmed and first of the recorded runs).
     """
     plans, out = {}, []
     bounds = np.array([p.outline.bounds for _, p, _, _ in panels], float)
-    first = representative_runs(panels[0][3], runs) if panels else []
-    wanted = [(panels[0][3][i].run_index, why) for i, why in first]
+    first = _recorded(panels[0][3]) if panels else []
+    wanted = [(first[i].run_index, why) for i, why in representative_runs(first, runs)]
     for name, plan, blocked, records in panels:
         plans[name] = plan_scene(plan, blocked)
         if same_runs:
-            by_index = {r.run_index: k for k, r in enumerate(records)}
+            by_index = {r.run_index: r for r in records}
             picks = [(by_index[i], why) for i, why in wanted if i in by_index]
         else:
-            picks = representative_runs(records, runs)
-        for k, why in picks:
-            r = records[k]
+            pool = _recorded(records)
+            picks = [(pool[i], why) for i, why in representative_runs(pool, runs)]
+        for r, why in picks:
             label = (f"{name}: " if len(panels) > 1 else "") + f"run {r.run_index} ({why}: {r.harmed} harmed, " \
                                                                f"{r.evacuated} evacuated)"
             out.append(run_scene(r, variant=name, label=label))
@@ -171,6 +217,11 @@ def replay_scene(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequence[
     return {"format": "asi-design-replay", "version": REPLAY_FORMAT, "units": "m",
             "bounds": [_r(math.floor(b[0])), _r(math.floor(b[1])), _r(math.ceil(b[2])), _r(math.ceil(b[3]))],
             "plans": plans, "runs": out}
+
+
+def _recorded(records: Sequence[EpisodeRecord]) -> list[EpisodeRecord]:
+    """The records with occupants' trajectories, or all of them when none has one."""
+    return [r for r in records if r.occupant_trajectory is not None] or list(records)
 
 
 def _player() -> str:

@@ -5,7 +5,8 @@ world once (:func:`asi_design.world.build_world` caches it per process), simulat
 computes every run's metrics (the built-in columns and every plugin metric, see
 :mod:`asi_design.runs.metrics`) and returns plain rows, each with its run's own key (the 64-bit
 episode key its draws came from) as ``seed``; only the parent process writes them into
-the :class:`~asi_design.runs.store.RunStore`, one transaction per block, as blocks finish. So a
+the :class:`~asi_design.runs.store.RunStore`, one transaction per block, as blocks finish
+(with ``Batch.trajectories``, the first runs' occupants' trajectories go with their rows). So a
 killed batch leaves whole blocks behind, and the same command resumes with exactly the missing
 run indices. Numbers never depend on how the work was cut: jobs, scheduler, block size and
 interruptions change only the wall time.
@@ -62,7 +63,7 @@ def plan_tasks(batch: Batch, store) -> list[Task]:
     """Blocks of consecutive run indices still missing from ``store``, variant by variant."""
     tasks = []
     for v in batch.variants:
-        missing = store.missing_runs(v.name, batch.runs)
+        missing = store.missing_runs(v.name, batch.runs, trajectories=batch.trajectories)
         start = prev = None
         for i in missing + [None]:
             if start is not None and (i is None or i != prev + 1 or i - start >= batch.block):
@@ -87,6 +88,7 @@ class _Job:
     task: Task
     metrics: tuple[Metric, ...] = ()
     threads: int | None = None
+    trajectories: int = 0
 
 
 _SHOOTER_CACHE: dict[str, Any] = {}
@@ -104,11 +106,12 @@ def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
     if shooter is None:
         shooter = _SHOOTER_CACHE[v.shooter] = shooter_from_spec(v.shooter)
     records = run_episodes(world, shooter, n_runs=job.task.n_runs, seed=job.seed, config=v.sim,
-                           first_run=job.task.first_run)
+                           first_run=job.task.first_run, trajectories=job.trajectories)
     grid, nav = world
     rows = [{"run_index": r.run_index, "seed": r.episode_key, "record": r.to_dict(),
              "metrics": run_metrics(RunContext(plan=v.plan, grid=grid, nav=nav, config=v.sim, record=r, variant=v.name,
-                                               blocked_exits=v.blocked_exits), job.metrics)}
+                                               blocked_exits=v.blocked_exits), job.metrics),
+             **({"trajectory": r.occupant_trajectory} if r.occupant_trajectory is not None else {})}
             for r in records]
     return v.name, rows, t1 - t0, time.perf_counter() - t0
 
@@ -119,7 +122,7 @@ def _jobs(batch: Batch, tasks: list[Task], threads: int | None) -> list[_Job]:
     light = {v.name: _ship(v) for v in batch.variants}
     metrics = plugin_metrics()
     return [_Job(variant=light[t.variant], seed=batch.variant_seed(t.variant), task=t, metrics=metrics,
-                 threads=threads) for t in tasks]
+                 threads=threads, trajectories=batch.trajectories) for t in tasks]
 
 
 def _ship(v: Variant) -> Variant:

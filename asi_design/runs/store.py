@@ -15,6 +15,12 @@ as ours so a foreign database is refused rather than written into):
   ``(variant, run_index)``: one row per simulated episode; ``record`` is the full episode record;
   ``seed`` is the run's own key (an unsigned 64-bit number, kept in SQLite's signed INTEGER by
   its bits: values from 2^63 read back negative in raw SQL, and correctly through this class).
+- ``trajectory(variant, run_index, frame_dt, frames, occupants, xy, state)``, one row per run whose
+  occupants were recorded (``--trajectories``), written in the same transaction as its run:
+  ``xy`` is float32 ``(frames, occupants, 2)`` and ``state`` int8 ``(frames, occupants)``
+  (:data:`asi_design.sim.records.OCCUPANT_STATES`), little-endian, each zlib-compressed; a
+  100-occupant, 300 s run at 2 frames a second is about 0.3 MB. A store made before this table
+  gets it when next opened for writing; readers see no trajectories in one without it.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ import functools
 import json
 import os
 import sqlite3
+import zlib
 from collections.abc import Iterable, Mapping
 from datetime import datetime, timezone
 from pathlib import Path
@@ -37,6 +44,7 @@ from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.errors import StoreError
 from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
+from asi_design.sim.records import OccupantTrajectory
 
 __all__ = ["RunStore", "BatchInfo", "SCHEMA_VERSION", "APPLICATION_ID"]
 
@@ -72,6 +80,19 @@ CREATE TABLE run (
     created TEXT NOT NULL,
     PRIMARY KEY (variant, run_index)
 ) WITHOUT ROWID;
+"""
+_TRAJECTORY_TABLE = """
+CREATE TABLE IF NOT EXISTS trajectory (
+    variant TEXT NOT NULL,
+    run_index INTEGER NOT NULL,
+    frame_dt REAL NOT NULL,
+    frames INTEGER NOT NULL,
+    occupants INTEGER NOT NULL,
+    xy BLOB NOT NULL,
+    state BLOB NOT NULL,
+    PRIMARY KEY (variant, run_index),
+    FOREIGN KEY (variant, run_index) REFERENCES run(variant, run_index)
+) WITHOUT ROWID
 """
 
 
@@ -192,6 +213,10 @@ class RunStore:
         db.execute("PRAGMA journal_mode = WAL")
         db.execute("PRAGMA synchronous = NORMAL")
         db.execute("PRAGMA foreign_keys = ON")
+        try:  # additive: a store from before the occupants' trajectories gets their table
+            db.execute(_TRAJECTORY_TABLE)
+        except sqlite3.OperationalError:  # a read-only file: it simply has no trajectories
+            pass
 
     def _is_blank(self) -> bool:
         db = self._db
@@ -268,6 +293,8 @@ class RunStore:
                 return BatchInfo(config_hash=digest, command=existing.get("command", ""),
                                  version=existing.get("version", ""), created=existing.get("created", ""),
                                  resumed=True)
+            if self._has_trajectories(db):
+                db.execute("DELETE FROM trajectory")
             db.execute("DELETE FROM run")
             db.execute("DELETE FROM variant")
             db.execute("DELETE FROM batch")
@@ -320,10 +347,16 @@ class RunStore:
         """Run indices already stored for ``variant`` (empty for an unknown variant)."""
         return {r[0] for r in self._db.execute("SELECT run_index FROM run WHERE variant = ?", (variant,))}
 
-    def missing_runs(self, variant: str, n_runs: int) -> list[int]:
-        """Indices in ``range(n_runs)`` still to simulate, ascending: what a resumed batch runs."""
+    def missing_runs(self, variant: str, n_runs: int, *, trajectories: int = 0) -> list[int]:
+        """Indices in ``range(n_runs)`` still to simulate, ascending: what a resumed batch runs.
+
+        With ``trajectories``, runs below that index stored without their occupants'
+        trajectory are missing too: simulated again (the same run, so its row is unchanged),
+        they add the trajectory.
+        """
         done = self.done_runs(variant)
-        return [i for i in range(int(n_runs)) if i not in done]
+        have = self.trajectory_runs(variant) if trajectories > 0 else set()
+        return [i for i in range(int(n_runs)) if i not in done or (i < trajectories and i not in have)]
 
     def _encode_row(self, variant: str, row: Mapping[str, Any]) -> tuple[int, int, str, str]:
         if not isinstance(row, Mapping):
@@ -370,13 +403,29 @@ class RunStore:
         inserted = 0
         chunk: list[tuple] = []
         for r in rows:
-            chunk.append(self._encode_row(variant, r))
+            chunk.append((*self._encode_row(variant, r), self._encode_trajectory(variant, r)))
             if len(chunk) >= self.chunk_size:
                 inserted += self._write_chunk(variant, digest, __version__, chunk)
                 chunk = []
         if chunk:
             inserted += self._write_chunk(variant, digest, __version__, chunk)
         return inserted
+
+    def _encode_trajectory(self, variant: str, row: Mapping[str, Any]) -> tuple | None:
+        """A row's ``trajectory`` (an :class:`OccupantTrajectory`) as the table's values, or ``None``."""
+        t = row.get("trajectory")
+        if t is None:
+            return None
+        if not isinstance(t, OccupantTrajectory):
+            raise StoreError(f"{self.path}: variant {variant!r}: run {row.get('run_index')!r}: trajectory must be "
+                             f"an OccupantTrajectory, got {type(t).__name__}")
+        xy = np.stack([np.asarray(t.x, "<f4"), np.asarray(t.y, "<f4")], axis=-1)
+        state = np.asarray(t.state, np.int8)
+        if xy.shape[:2] != state.shape or state.ndim != 2:
+            raise StoreError(f"{self.path}: variant {variant!r}: run {row.get('run_index')!r}: trajectory arrays "
+                             f"disagree in shape ({xy.shape[:2]} and {state.shape})")
+        return (float(t.frame_dt), int(state.shape[0]), int(state.shape[1]),
+                zlib.compress(np.ascontiguousarray(xy).tobytes(), 6), zlib.compress(state.tobytes(), 6))
 
     def _write_chunk(self, variant: str, digest: str, version: str, chunk: list[tuple]) -> int:
         created = _now()
@@ -385,11 +434,11 @@ class RunStore:
             db.executemany(
                 "INSERT OR IGNORE INTO run (variant, run_index, seed, metrics, record, config_hash, version, created)"
                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                [(variant, idx, seed, m, rec, digest, version, created) for idx, seed, m, rec in chunk],
+                [(variant, idx, seed, m, rec, digest, version, created) for idx, seed, m, rec, _ in chunk],
             )
             inserted = db.total_changes - before
             if inserted < len(chunk):  # some were already there: they must be the same run
-                for idx, seed, m, rec in chunk:
+                for idx, seed, m, rec, _ in chunk:
                     stored = db.execute("SELECT seed, metrics, record FROM run WHERE variant = ? AND run_index = ?",
                                         (variant, idx)).fetchone()
                     if stored == (seed, m, rec):
@@ -400,7 +449,47 @@ class RunStore:
                     if differs:  # 1 and 1.0 are the same number, not a conflict
                         raise StoreError(f"{self.path}: variant {variant!r}: run {idx} is already stored with "
                                          f"different {' and '.join(differs)}; refusing to overwrite")
+            traj = [(variant, idx, *t) for idx, *_, t in chunk if t is not None]
+            if traj:  # with its run, in the same transaction; a run recorded again is the same run
+                db.executemany("INSERT OR IGNORE INTO trajectory (variant, run_index, frame_dt, frames, occupants, "
+                               "xy, state) VALUES (?, ?, ?, ?, ?, ?, ?)", traj)
         return inserted
+
+    @staticmethod
+    def _has_trajectories(db) -> bool:
+        return db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'trajectory'").fetchone() is not None
+
+    @_guard
+    def trajectory_runs(self, variant: str) -> set[int]:
+        """Run indices of ``variant`` whose occupants' trajectories are stored."""
+        if not self._has_trajectories(self._db):
+            return set()
+        return {r[0] for r in self._db.execute("SELECT run_index FROM trajectory WHERE variant = ?", (variant,))}
+
+    @_guard
+    def trajectories(self, variant: str, run_indices: Iterable[int] | None = None) -> dict[int, OccupantTrajectory]:
+        """The stored occupants' trajectories of ``variant`` (all, or those of ``run_indices``), by run index.
+
+        Raises:
+            StoreError: a blob does not decode to the shape its row states (a damaged file).
+        """
+        if not self._has_trajectories(self._db):
+            return {}
+        wanted = None if run_indices is None else {int(i) for i in run_indices}
+        out = {}
+        for idx, dt, frames, n, xy, state in self._db.execute(
+                "SELECT run_index, frame_dt, frames, occupants, xy, state FROM trajectory WHERE variant = ? "
+                "ORDER BY run_index", (variant,)):
+            if wanted is not None and idx not in wanted:
+                continue
+            try:
+                a = np.frombuffer(zlib.decompress(xy), "<f4").reshape(frames, n, 2)
+                s = np.frombuffer(zlib.decompress(state), np.int8).reshape(frames, n)
+            except (zlib.error, ValueError) as exc:
+                raise StoreError(f"{self.path}: variant {variant!r}: run {idx}: damaged trajectory ({exc})") from None
+            out[idx] = OccupantTrajectory(run_index=idx, frame_dt=float(dt), x=a[:, :, 0].astype(np.float32),
+                                          y=a[:, :, 1].astype(np.float32), state=s.copy())
+        return out
 
     @_guard
     def runs(self, variant: str, *, records: bool = True) -> list[dict[str, Any]]:

@@ -97,6 +97,10 @@ class Batch:
             difference's) is at most this many percentage points, up to ``max_runs``; ``runs``
             is then the count reached so far and is left out of :meth:`config`.
         max_runs: the most runs per variant a precision batch may take.
+        trajectories: record every occupant's position and state (every ``trajectory_every``
+            steps) in runs ``0 .. trajectories - 1`` of each variant, into the store's
+            trajectory table. Not part of :meth:`config`: it changes no number, and a store
+            resumed with a larger count simulates only the runs still lacking a trajectory.
     """
 
     kind: str
@@ -109,6 +113,7 @@ class Batch:
     paired: bool = True
     precision: float | None = None
     max_runs: int | None = None
+    trajectories: int = 0
 
     def __post_init__(self) -> None:
         names = [v.name for v in self.variants]
@@ -119,6 +124,8 @@ class Batch:
             raise AsiDesignError(f"duplicate variant names: {', '.join(sorted(dup))}")
         if self.runs < 1 or self.block < 1:
             raise AsiDesignError(f"runs and block must be >= 1 (got {self.runs}, {self.block})")
+        if isinstance(self.trajectories, bool) or not isinstance(self.trajectories, int) or self.trajectories < 0:
+            raise ConfigError(f"--trajectories must be a whole number >= 0, got {self.trajectories!r}")
         if self.precision is not None:
             if not (isinstance(self.precision, (int, float)) and 0 < self.precision < 100):
                 raise ConfigError(f"--precision must be a number of percentage points in (0, 100), "

@@ -33,7 +33,8 @@ class OccupantTrajectory:
     """Every occupant's position and state, frame by frame, of one recorded episode.
 
     Frame ``k`` is ``k * frame_dt`` seconds into the episode (the shooter's path's points:
-    ``trajectory_every`` steps apart, from the start to the last whole frame). Kept only for
+    ``trajectory_every`` steps apart, from the start to the last whole interval; what happens in an
+    incident's last part-interval is in the record only). Kept only for
     the episodes a simulation was asked to record (``Simulator(trajectories=N)``).
 
     Attributes:
@@ -57,12 +58,16 @@ class OccupantTrajectory:
     def occupants(self) -> int:
         return int(self.state.shape[1]) if self.state.ndim == 2 else 0
 
-    def final_counts(self) -> dict[str, int]:
-        """Occupants per state in the last frame (harmed in a hiding place counted as harmed)."""
-        last = self.state[-1] if self.frames else np.zeros(0, np.int8)
+    def counts(self, frame: int = -1) -> dict[str, int]:
+        """Occupants per outcome state in ``frame`` (default the last; harmed in a hiding place is harmed).
+
+        The last frame is the last whole interval: an incident that ends between two frames
+        ends with the record's outcomes, which may count a few more harmed or out.
+        """
+        at = self.state[frame] if self.frames else np.zeros(0, np.int8)
         names = ("in_building", "sheltered", "evacuated", "harmed", "harmed")
         out = dict.fromkeys(OUTCOMES, 0)
-        for code, n in zip(*np.unique(last, return_counts=True)):
+        for code, n in zip(*np.unique(at, return_counts=True)):
             out[names[int(code)]] += int(n)
         return out
 

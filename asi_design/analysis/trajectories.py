@@ -1,0 +1,135 @@
+"""Occupants' trajectories out of the run store: PedPy's text format, the walkable area, the replay's runs.
+
+With ``--trajectories N`` the first N runs of each variant keep every occupant's position and
+state at each trajectory frame (:class:`~asi_design.sim.records.OccupantTrajectory`, stored by
+:meth:`~asi_design.runs.store.RunStore.trajectories`). This module writes them where pedestrian
+researchers read trajectories: one whitespace-separated text file per run in the layout of the
+Pedestrian Dynamics Data Archive that PedPy's ``load_trajectory_from_txt`` reads (a ``#``
+header with ``framerate`` and the unit, then ``id frame x y z`` rows), the plan's walkable
+floor as WKT for ``pedpy.WalkableArea``, and a JSON index with the frame rate and what each
+file holds. A row is written only while the occupant is in the building and not in a hiding
+place (state 0: waiting or walking): PedPy analyses people inside the walkable area, and an
+evacuee's last position lies in the exit's opening. Each occupant's rows are consecutive frames
+(nobody comes back), ids are the occupant's slot in the run, 0-based.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from asi_design.analysis.summary import VariantRuns
+from asi_design.core.version import __version__
+from asi_design.sim.records import OCCUPANT_STATES, OccupantTrajectory
+
+__all__ = ["TRAJECTORY_FORMAT", "TRAJECTORY_FOLDER", "with_trajectories", "write_trajectories", "export_variant",
+           "pedpy_rows"]
+
+TRAJECTORY_FORMAT = 1
+TRAJECTORY_FOLDER = "trajectories"
+_IN_AREA = 0  # the state whose rows PedPy gets: in the building, waiting or walking
+
+
+def with_trajectories(vr: VariantRuns, store) -> tuple[VariantRuns, dict[int, OccupantTrajectory]]:
+    """``vr`` with the stored trajectories attached to its records (``occupant_trajectory``), and them by run."""
+    trajs = {k: t for k, t in store.trajectories(vr.name).items() if k in set(vr.run_indices)}
+    if not trajs or vr.records is None:
+        return vr, trajs
+    records = [dataclasses.replace(r, occupant_trajectory=trajs.get(r.run_index)) for r in vr.records]
+    return dataclasses.replace(vr, records=records), trajs
+
+
+def pedpy_rows(t: OccupantTrajectory) -> np.ndarray:
+    """``(rows, 4)`` of ``id, frame, x, y`` for every frame an occupant is in the area, sorted by frame then id."""
+    frame, occupant = np.nonzero(np.asarray(t.state) == _IN_AREA)
+    return np.column_stack([occupant, frame, np.asarray(t.x, float)[frame, occupant],
+                            np.asarray(t.y, float)[frame, occupant]])
+
+
+def _text(t: OccupantTrajectory, *, plan: str, variant: str, seed: int | None) -> str:
+    rows = pedpy_rows(t)
+    rate = 1.0 / t.frame_dt
+    title = " ".join(f"asi-design {__version__} occupant trajectories: plan {plan}, variant {variant}, run "
+                     f"{t.run_index}".split())  # one line whatever the names hold
+    head = [f"# {title}" + ("" if seed is None else f" (run key {seed})"),
+            f"# framerate: {rate:g}",
+            "# ID: occupant; FR: frame, FR / rate seconds from the start; Z: floor level",
+            "# rows only while the occupant is inside and not in a hiding place",
+            "# unit: metres (x/m y/m z/m)",
+            "# ID FR X Y Z"]
+    body = [f"{int(i)} {int(k)} {x:.3f} {y:.3f} 0.000" for i, k, x, y in rows]
+    return "\n".join(head + body) + "\n"
+
+
+def write_trajectories(folder: Path, vr: VariantRuns, trajectories: Mapping[int, OccupantTrajectory], *,
+                       seeds: Mapping[int, int] | None = None) -> Path | None:
+    """The PedPy export of one variant's recorded runs in ``folder`` (replaced whole); ``None`` without any.
+
+    Writes ``run_NNNN.txt`` per recorded run, ``walkable_area.wkt`` (the plan's walkable floor:
+    inside the exterior walls, off interior walls and blocking obstacles) and
+    ``trajectories.json`` (format, frame rate, unit, state codes, and per run its file, key,
+    occupants, frames, rows, distinct ids and the outcome states' counts in its last frame). The folder is built beside its place and
+    renamed into it, so it is there complete or not at all.
+    """
+    folder = Path(folder)
+    if not trajectories:
+        return None
+    plan = vr.variant.plan
+    walkable = plan.walkable
+    rates = {round(1.0 / t.frame_dt, 9) for t in trajectories.values()}
+    runs = []
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp's folder is private; the export is an ordinary folder
+    try:
+        for k in sorted(trajectories):
+            t = trajectories[k]
+            name = f"run_{k:04d}.txt"
+            seed = None if seeds is None else seeds.get(k)
+            (tmp / name).write_text(_text(t, plan=plan.name, variant=vr.name, seed=seed), encoding="utf-8")
+            rows = pedpy_rows(t)
+            runs.append({"run_index": k, "file": name, "seed": seed, "occupants": t.occupants, "frames": t.frames,
+                         "duration_s": round((t.frames - 1) * t.frame_dt, 6), "rows": int(len(rows)),
+                         "ids": int(len(np.unique(rows[:, 0]))) if len(rows) else 0,
+                         "last_frame_counts": t.counts()})
+        (tmp / "walkable_area.wkt").write_text(walkable.wkt + "\n", encoding="utf-8")
+        index = {
+            "format": "asi-design-trajectories", "version": TRAJECTORY_FORMAT, "asi_design": __version__,
+            "plan": plan.name, "variant": vr.name, "seed": vr.seed, "units": "m",
+            "frame_rate": rates.pop() if len(rates) == 1 else None,
+            "frame_dt_s": trajectories[min(trajectories)].frame_dt,
+            "columns": ["id", "frame", "x", "y", "z"],
+            "rows_for_state": OCCUPANT_STATES[_IN_AREA],
+            "states": list(OCCUPANT_STATES),
+            "walkable_area": "walkable_area.wkt", "walkable_area_type": walkable.geom_type,
+            "walkable_area_m2": round(float(walkable.area), 3),
+            "load": "pedpy.load_trajectory_from_txt(trajectory_file=Path('run_0000.txt')); "
+                    "pedpy.WalkableArea(Path('walkable_area.wkt').read_text())",
+            "runs": runs,
+        }
+        (tmp / "trajectories.json").write_text(json.dumps(index, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        if folder.exists():
+            shutil.rmtree(folder)
+        os.replace(tmp, folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return folder
+
+
+def export_variant(folder: Path, vr: VariantRuns, store) -> tuple[VariantRuns, Path | None]:
+    """Attach ``vr``'s stored trajectories to its records and write their export to ``folder`` (when there are any)."""
+    vr, trajs = with_trajectories(vr, store)
+    if not trajs:
+        return vr, None
+    seeds = {r["run_index"]: r["seed"] for r in store.runs(vr.name, records=False)}
+    return vr, write_trajectories(folder, vr, trajs, seeds=seeds)
