@@ -88,7 +88,8 @@ def _state(driver) -> dict:
                 time: +document.getElementById('replay-slider').value, clock: document.getElementById('replay-time').textContent,
                 status: document.getElementById('replay-status').textContent,
                 occupants: occ.map(c => ({shown: c.style.display !== 'none', state: c.getAttribute('data-state'),
-                                          fill: c.getAttribute('fill'), cx: +c.getAttribute('cx')})),
+                                          fill: c.getAttribute('fill'), cx: +c.getAttribute('cx'),
+                                          cy: +c.getAttribute('cy'), id: +c.getAttribute('data-id')})),
                 legend: document.getElementById('replay-legend').textContent};""")
 
 
@@ -189,6 +190,51 @@ def test_occupant_frames_are_drawn_by_state(chromium, small_plan, tmp_path):
     assert not s10["occupants"][0]["shown"] and s10["occupants"][0]["state"] == "evacuated"
     assert all(f"occupant: {s}" in s10["legend"] for s in states)
     assert "not recorded" not in s10["legend"]
+    assert _errors(chromium) == []
+
+
+def test_recorded_occupants_move_with_the_slider(chromium, run_cli, small_yaml, tmp_path):
+    """``--trajectories``: every occupant of a recorded run is a dot that sits where the store says, by state."""
+    from selenium.webdriver.common.by import By
+
+    from asi_design.runs.store import RunStore
+
+    out = tmp_path / "rep"
+    res = run_cli("evaluate", small_yaml, "--shooter", "greedy", "--runs", 4, "--seed", 2, "--trajectories", 4,
+                  "--out", out, "--quiet")
+    assert res.code == 0, res.err
+    with RunStore(out / "runs.sqlite", create=False) as store:
+        stored = store.trajectories("small")
+    chromium.get((out / "report.html").as_uri())
+    scene = _scene(chromium)
+    run = scene["runs"][0]
+    traj = stored[run["run_index"]]
+    assert run["occupants"]["states"] == ["waiting", "walking", "sheltered", "harmed", "evacuated"]
+    assert len(run["occupants"]["tracks"]) == run["occupants_total"] == traj.occupants
+    slider = chromium.find_element(By.ID, "replay-slider")
+    names = {0: None, 1: "sheltered", 2: "evacuated", 3: "harmed", 4: "harmed"}
+
+    def check(frame: int) -> dict:
+        _drag(chromium, slider, frame * traj.frame_dt)
+        now = _state(chromium)
+        assert len(now["occupants"]) == traj.occupants
+        for dot in now["occupants"]:
+            j, code = dot["id"], int(traj.state[frame, dot["id"]])
+            want = names[code] or ("walking" if (traj.x[:frame + 1, j] != traj.x[0, j]).any()
+                                   or (traj.y[:frame + 1, j] != traj.y[0, j]).any() else "waiting")
+            assert dot["state"] == want and dot["shown"] == (want != "evacuated")
+            if code == 0:  # where the store has it, within the 5 cm the track is thinned to (and 1 cm rounding)
+                assert (dot["cx"], -dot["cy"]) == pytest.approx((traj.x[frame, j], traj.y[frame, j]), abs=0.061)
+        return now
+
+    start = check(0)
+    assert all(o["state"] == "waiting" for o in start["occupants"])
+    mid = check(traj.frames // 2)
+    moved = sum(abs(a["cx"] - b["cx"]) + abs(a["cy"] - b["cy"]) > 0.3 for a, b in zip(start["occupants"], mid["occupants"]))
+    assert moved >= traj.occupants // 4  # the dots moved with the slider
+    end = check(traj.frames - 1)
+    assert sum(o["shown"] for o in end["occupants"]) == int((traj.state[-1] != 2).sum())
+    assert "occupant: walking" in end["legend"] and "not recorded" not in end["legend"]
     assert _errors(chromium) == []
 
 
