@@ -15,5 +15,7 @@ from asi_design.analysis.comparison import comparison_report
 from asi_design.analysis.report import evaluate_report, write_results
 from asi_design.analysis.study import study_report
 from asi_design.analysis.summary import load_runs, summarise
+from asi_design.analysis.trajectories import write_trajectories
 
-__all__ = ["comparison_report", "evaluate_report", "load_runs", "study_report", "summarise", "write_results"]
+__all__ = ["comparison_report", "evaluate_report", "load_runs", "study_report", "summarise", "write_results",
+           "write_trajectories"]

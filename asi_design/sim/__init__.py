@@ -5,10 +5,10 @@ Knows nothing of files, shapely or gymnasium: it consumes ``(Grid, NavFields)`` 
 
 from asi_design.sim.config import ACTION_NAMES, N_ACTIONS, PRESETS, SimConfig
 from asi_design.sim.pool import LayoutPool, World
-from asi_design.sim.records import END_REASONS, EpisodeRecord
+from asi_design.sim.records import END_REASONS, OCCUPANT_STATES, EpisodeRecord, OccupantTrajectory
 from asi_design.sim.simulator import PolicyState, Simulator, run_episodes, run_key
 
 __all__ = [
-    "ACTION_NAMES", "END_REASONS", "EpisodeRecord", "LayoutPool", "N_ACTIONS", "PRESETS", "PolicyState",
-    "SimConfig", "Simulator", "World", "run_episodes", "run_key",
+    "ACTION_NAMES", "END_REASONS", "EpisodeRecord", "LayoutPool", "N_ACTIONS", "OCCUPANT_STATES", "OccupantTrajectory",
+    "PRESETS", "PolicyState", "SimConfig", "Simulator", "World", "run_episodes", "run_key",
 ]
