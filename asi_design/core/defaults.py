@@ -32,7 +32,7 @@ PRECISION_MAX_RUNS = 1_000
 
 MAX_TRAJECTORIES = 1_000
 """Most runs per variant whose occupants ``--trajectories`` records: a 100-occupant, 300 s run
-is about 0.3 MB in the run store and a few MB of PedPy text; thousands are a sample nobody reads."""
+is about 22 KB in the run store but 0.5 MB of PedPy text and 0.5 MB of memory while it runs."""
 
 SEED = 0
 """Batch seed when none is given."""

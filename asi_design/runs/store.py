@@ -18,8 +18,9 @@ as ours so a foreign database is refused rather than written into):
 - ``trajectory(variant, run_index, frame_dt, frames, occupants, xy, state)``, one row per run whose
   occupants were recorded (``--trajectories``), written in the same transaction as its run:
   ``xy`` is float32 ``(frames, occupants, 2)`` and ``state`` int8 ``(frames, occupants)``
-  (:data:`asi_design.sim.records.OCCUPANT_STATES`), little-endian, each zlib-compressed; a
-  100-occupant, 300 s run at 2 frames a second is about 0.3 MB. A store made before this table
+  (:data:`asi_design.sim.records.OCCUPANT_STATES`), little-endian, each zlib-compressed: a
+  100-occupant, 300 s run of the reference office at 2 frames a second is 0.54 MB of arrays and
+  about 22 KB stored (most people stand still once out). A store made before this table
   gets it when next opened for writing; readers see no trajectories in one without it.
 """
 
