@@ -85,10 +85,13 @@ def bench_one_sim(world, cfg, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def bench_batched(world, cfg, E: int, seconds: float) -> tuple[float, int]:
+def bench_batched(world, cfg, E: int, seconds: float, trajectories: int = 0) -> tuple[float, int]:
+    """Env steps per second of ``E`` envs (and episodes finished); ``trajectories`` records the
+    occupants of that many episodes (``bench_trajectories.py``), which needs an episode count."""
     from asi_design.sim import Simulator
 
-    sim = Simulator(world, config=cfg, n_envs=E, seed=0, record=True)
+    sim = Simulator(world, config=cfg, n_envs=E, seed=0, record=True, max_episodes=10**9 if trajectories else None,
+                    trajectories=trajectories)
     sim.reset()
     rng = np.random.default_rng(0)
     for _ in range(20):

@@ -26,26 +26,15 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_env import bench_batched  # noqa: E402 - the same loop bench_env times
 
 EVERY = 5
 
 
 def _batched(world, cfg, E: int, seconds: float, trajectories: int) -> float:
-    from asi_design.sim import Simulator
-
-    sim = Simulator(world, config=cfg, n_envs=E, seed=0, max_episodes=10**9, trajectories=trajectories)
-    sim.reset()
-    rng = np.random.default_rng(0)
-    for _ in range(20):
-        sim.step(rng.integers(0, 5, E))
-    n = 0
-    t0 = time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        for _ in range(20):
-            sim.step(rng.integers(0, 5, E))
-            sim.pop_records()
-        n += 20
-    return n * E / (time.perf_counter() - t0)
+    return bench_batched(world, cfg, E, seconds, trajectories)[0]
 
 
 def main(argv: list[str] | None = None) -> int:

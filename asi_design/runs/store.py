@@ -18,7 +18,8 @@ as ours so a foreign database is refused rather than written into):
 - ``trajectory(variant, run_index, frame_dt, frames, occupants, xy, state)``, one row per run whose
   occupants were recorded (``--trajectories``), written in the same transaction as its run:
   ``xy`` is float32 ``(frames, occupants, 2)`` and ``state`` int8 ``(frames, occupants)``
-  (:data:`asi_design.sim.records.OCCUPANT_STATES`), little-endian, each zlib-compressed: a
+  (:data:`asi_design.sim.records.OCCUPANT_STATES`), little-endian, each zlib-compressed
+  (:mod:`asi_design.runs._trajectory_blobs`): a
   100-occupant, 300 s run of the reference office at 2 frames a second is 0.54 MB of arrays and
   about 22 KB stored (most people stand still once out). A store made before this table
   gets it when next opened for writing; readers see no trajectories in one without it.
@@ -33,7 +34,6 @@ import functools
 import json
 import os
 import sqlite3
-import zlib
 from collections.abc import Iterable, Mapping
 from datetime import datetime, timezone
 from pathlib import Path
@@ -45,6 +45,7 @@ from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.errors import StoreError
 from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
+from asi_design.runs._trajectory_blobs import decode_trajectory, encode_trajectory
 from asi_design.sim.records import OccupantTrajectory
 
 __all__ = ["RunStore", "BatchInfo", "SCHEMA_VERSION", "APPLICATION_ID"]
@@ -417,16 +418,13 @@ class RunStore:
         t = row.get("trajectory")
         if t is None:
             return None
+        where = f"{self.path}: variant {variant!r}: run {row.get('run_index')!r}"
         if not isinstance(t, OccupantTrajectory):
-            raise StoreError(f"{self.path}: variant {variant!r}: run {row.get('run_index')!r}: trajectory must be "
-                             f"an OccupantTrajectory, got {type(t).__name__}")
-        xy = np.stack([np.asarray(t.x, "<f4"), np.asarray(t.y, "<f4")], axis=-1)
-        state = np.asarray(t.state, np.int8)
-        if xy.shape[:2] != state.shape or state.ndim != 2:
-            raise StoreError(f"{self.path}: variant {variant!r}: run {row.get('run_index')!r}: trajectory arrays "
-                             f"disagree in shape ({xy.shape[:2]} and {state.shape})")
-        return (float(t.frame_dt), int(state.shape[0]), int(state.shape[1]),
-                zlib.compress(np.ascontiguousarray(xy).tobytes(), 6), zlib.compress(state.tobytes(), 6))
+            raise StoreError(f"{where}: trajectory must be an OccupantTrajectory, got {type(t).__name__}")
+        try:
+            return encode_trajectory(t)
+        except ValueError as exc:
+            raise StoreError(f"{where}: {exc}") from None
 
     def _write_chunk(self, variant: str, digest: str, version: str, chunk: list[tuple]) -> int:
         created = _now()
@@ -484,12 +482,9 @@ class RunStore:
             if wanted is not None and idx not in wanted:
                 continue
             try:
-                a = np.frombuffer(zlib.decompress(xy), "<f4").reshape(frames, n, 2)
-                s = np.frombuffer(zlib.decompress(state), np.int8).reshape(frames, n)
-            except (zlib.error, ValueError) as exc:
+                out[idx] = decode_trajectory(idx, dt, frames, n, xy, state)
+            except ValueError as exc:
                 raise StoreError(f"{self.path}: variant {variant!r}: run {idx}: damaged trajectory ({exc})") from None
-            out[idx] = OccupantTrajectory(run_index=idx, frame_dt=float(dt), x=a[:, :, 0].astype(np.float32),
-                                          y=a[:, :, 1].astype(np.float32), state=s.copy())
         return out
 
     @_guard

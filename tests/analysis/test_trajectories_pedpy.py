@@ -113,3 +113,24 @@ def test_a_stored_batch_adds_trajectories_when_asked_again(reports, run_cli):
     assert sorted(again) == [0, 1]
     assert all(np.array_equal(again[k].x, first[k].x) and np.array_equal(again[k].state, first[k].state) for k in again)
     assert (out / "trajectories" / "run_0001.txt").exists()
+
+
+def test_compare_exports_each_design_and_bad_counts_are_refused(tmp_path, run_cli):
+    from tests.conftest import SMALL_PLAN_YAML
+
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.write_text(SMALL_PLAN_YAML, encoding="utf-8")
+    b.write_text(SMALL_PLAN_YAML.replace("name: Small box", "name: Small box b"), encoding="utf-8")
+    out = tmp_path / "cmp"
+    res = run_cli("compare", a, b, "--shooter", "greedy", "--runs", 3, "--trajectories", 1, "--out", out, "--quiet")
+    assert res.code == 0, res.err
+    where = json.loads((out / "results.json").read_text())["trajectories"]
+    assert where == {"a": "variants/a/trajectories/trajectories.json", "b": "variants/b/trajectories/trajectories.json"}
+    for rel in where.values():
+        index = json.loads((out / rel).read_text())
+        assert [r["run_index"] for r in index["runs"]] == [0]
+        assert pedpy.load_trajectory_from_txt(trajectory_file=(out / rel).parent / "run_0000.txt").frame_rate == 2.0
+    for bad in ("-1", "1001", "x"):
+        res = run_cli("evaluate", a, "--trajectories", bad, "--out", tmp_path / "bad")
+        assert res.code == 2 and "--trajectories" in res.err and "Traceback" not in res.err
+    assert not (tmp_path / "bad").exists()
