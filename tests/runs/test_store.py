@@ -154,7 +154,7 @@ def test_schema_version_wal_and_newer_schema(tmp_path):
     assert db.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
     assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     assert {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")} == {
-        "batch", "variant", "run"}
+        "batch", "variant", "run", "trajectory"}  # trajectory: occupants of --trajectories runs, empty without
     db.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
     db.close()
     with pytest.raises(StoreError, match=r"runs\.db: run store schema 2 is newer"):
