@@ -5,9 +5,9 @@ actions) with recording off and with every env's episodes recorded (``trajectori
 them, frames every 5 steps), measured in alternating rounds so the machine's load hits both
 alike; (b) the wall time of ``run_episodes`` for 50 office runs with the shipped PPO shooter,
 off and with ``trajectories=5`` and ``=50``; (c) the recorded arrays' size and what the store
-keeps of one run (zlib-compressed blobs). Recording off is an empty array the kernel checks
-once per env step; ``bench_env.py`` before and after the change gives the off path against
-the old kernel.
+keeps of one run (zlib-compressed blobs). With recording off the simulator runs a build of
+the kernel that has it compiled out; ``bench_env.py`` before and after the change gives that
+path against the old kernel.
 
     .venv/bin/python benchmarks/bench_trajectories.py [--seconds 2] [--rounds 3]
 """

@@ -11,6 +11,10 @@ One call of :func:`step_all`:
 2. In the same iteration, an env that finished snapshots its end state and restarts from the
    layout pool with its next episode index (env ``i`` of ``E`` runs episodes ``i, i + E, ...``).
 
+In the builds ``step_all_recording`` and ``step_all_serial_recording`` (a Simulator asked for
+``trajectories``) each env also writes its occupants' positions and states into the recorded
+episode's row at every trajectory frame (:func:`_record_occupants`), before it restarts.
+
 With ``track_exposure`` on, each step first measures what the shooter sees
 (:func:`_sample_exposure`: visible occupants every step, the isovist area every
 ``isovist_every`` steps) into spare float columns; it only reads state, so the episode's course
@@ -520,17 +524,16 @@ def _step_all(actions, P, angles, run_key, counter, pool, st, out):
     exit_cnt = st[10]
     hide_harm = st[17]
     E = e_i.shape[0]
-    recording = occ_st.shape[0] > 0  # occupants' trajectories: off (an empty array) unless asked for
     for i in prange(E):
         rew[i] = 0.0
         done[i] = 0
         if e_i[i, EI_ALIVE] != 1:
             continue
-        if recording and e_i[i, EI_STEP] == 0:  # the start, after any scenario set-up moved people
+        if _RECORDING and e_i[i, EI_STEP] == 0:  # the start, after any scenario set-up moved people
             _record_occupants(i, counter[0], P, st, occ_xy, occ_st)
         r, end = _step_env(i, actions[i], P, angles, pool, st, obs[i], term_obs[i])
         rew[i] = r
-        if recording:
+        if _RECORDING:
             _record_occupants(i, counter[0], P, st, occ_xy, occ_st)
         if end == END_NONE:
             continue
@@ -580,15 +583,24 @@ def observe_all(P, angles, pool, st, obs):
             _write_obs(i, obs[i], P, angles, pool, st)
 
 
-def _clone(fn, suffix):
+def _clone(fn, suffix, **constants):
     """The same function under another qualname: numba's cache is keyed by qualname and line,
-    not by the ``parallel`` flag, so the serial and parallel builds need distinct names."""
-    out = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + suffix, fn.__defaults__, fn.__closure__)
+    not by the ``parallel`` flag, so the serial and parallel builds need distinct names.
+    ``constants`` replace globals for this build only (numba reads globals as compile-time
+    constants, so a branch on one is compiled in or out)."""
+    g = {**fn.__globals__, **constants} if constants else fn.__globals__
+    out = types.FunctionType(fn.__code__, g, fn.__name__ + suffix, fn.__defaults__, fn.__closure__)
     out.__qualname__ = fn.__qualname__ + suffix
     return out
 
 
+# Recording occupants' trajectories is a build of its own: the builds that every batch and all
+# training run compile the recording out, so it costs them nothing (the Simulator picks a
+# recording build only when it was asked for trajectories).
+_RECORDING = False
 step_all = njit(cache=True, _nrt=False, parallel=True)(_clone(_step_all, "_parallel"))
 reset_all = njit(cache=True, _nrt=False, parallel=True)(_clone(_reset_all, "_parallel"))
 step_all_serial = njit(cache=True, _nrt=False)(_clone(_step_all, "_serial"))
 reset_all_serial = njit(cache=True, _nrt=False)(_clone(_reset_all, "_serial"))
+step_all_recording = njit(cache=True, _nrt=False, parallel=True)(_clone(_step_all, "_parallel_rec", _RECORDING=True))
+step_all_serial_recording = njit(cache=True, _nrt=False)(_clone(_step_all, "_serial_rec", _RECORDING=True))

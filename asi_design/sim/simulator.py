@@ -137,7 +137,10 @@ class Simulator:
                      self._fin_exit, self._fin_hide, self._fin_hide_harm, self._occ_xy, self._occ_st)
         self._pool_args = self.pool.kernel_args()
         parallel = E >= _PARALLEL_FROM if parallel is None else bool(parallel)
-        self._step_fn = _k.step_all if parallel else _k.step_all_serial
+        if rows:  # the kernel's build that records occupants (the others compile it out)
+            self._step_fn = _k.step_all_recording if parallel else _k.step_all_serial_recording
+        else:
+            self._step_fn = _k.step_all if parallel else _k.step_all_serial
         self._reset_fn = _k.reset_all if parallel else _k.reset_all_serial
         self.policy_state = PolicyState(self._e_rng[:, 1], self._e_i[:, _k.EI_STEP])
         self._records: list[EpisodeRecord] = []

@@ -8,6 +8,7 @@ import pytest
 from asi_design.shooters import get_shooter
 from asi_design.sim import SimConfig, Simulator, run_episodes
 from asi_design.sim import _state as ks
+from asi_design.sim import kernel
 from asi_design.sim.records import OCCUPANT_STATES
 from asi_design.world.build import build_world
 from tests.conftest import build_small_plan
@@ -80,6 +81,9 @@ def test_frames_agree_with_the_record(world, cfg):
 def test_off_allocates_nothing(world, cfg):
     sim = Simulator(world, config=cfg, n_envs=3, seed=0, max_episodes=5)
     assert sim._occ_st.size == 0 and sim._occ_xy.size == 0
+    assert sim._step_fn is kernel.step_all_serial  # the build with the recording compiled out
+    assert Simulator(world, config=cfg, n_envs=3, max_episodes=5, trajectories=1)._step_fn is \
+        kernel.step_all_serial_recording
     endless = Simulator(world, config=cfg, n_envs=2, seed=0, trajectories=10)  # training: no episode count
     assert endless._occ_st.shape[0] == 0
     some = Simulator(world, config=cfg, n_envs=2, seed=0, max_episodes=6, first_episode=4, trajectories=5)
