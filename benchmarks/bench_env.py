@@ -92,12 +92,16 @@ def bench_one_sim(world, cfg, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def bench_batched(world, cfg, E: int, seconds: float, live: list | None = None) -> tuple[float, int]:
-    """Batched env steps/s; ``live`` (a list) gets the mean number of occupants in play per env step."""
+def bench_batched(world, cfg, E: int, seconds: float, live: list | None = None,
+                  trajectories: int = 0) -> tuple[float, int]:
+    """Env steps per second of ``E`` envs (and episodes finished); ``live`` (a list) gets the mean
+    number of occupants in play per env step; ``trajectories`` records the occupants of that many
+    episodes (``bench_trajectories.py``), which needs an episode count."""
     from asi_design.sim import Simulator
     from asi_design.sim._state import EI_NLIVE
 
-    sim = Simulator(world, config=cfg, n_envs=E, seed=0, record=True)
+    sim = Simulator(world, config=cfg, n_envs=E, seed=0, record=True, max_episodes=10**9 if trajectories else None,
+                    trajectories=trajectories)
     sim.reset()
     rng = np.random.default_rng(0)
     for _ in range(20):

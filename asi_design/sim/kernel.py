@@ -11,6 +11,10 @@ One call of :func:`step_all`:
 2. In the same iteration, an env that finished snapshots its end state and restarts from the
    layout pool with its next episode index (env ``i`` of ``E`` runs episodes ``i, i + E, ...``).
 
+In the builds ``step_all_recording`` and ``step_all_serial_recording`` (a Simulator asked for
+``trajectories``) each env also writes its occupants' positions and states into the recorded
+episode's row at every trajectory frame (:func:`_record_occupants`), before it restarts.
+
 With ``track_exposure`` on, each step first measures what the shooter sees
 (:func:`_sample_exposure`: visible occupants every step, the isovist area every
 ``isovist_every`` steps) into spare float columns; it only reads state, so the episode's course
@@ -484,6 +488,28 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
     return reward, end
 
 
+@njit(cache=True, _nrt=False)
+def _record_occupants(i, first, P, st, occ_xy, occ_st):
+    """Env ``i``'s occupants' positions and states, when its step is a trajectory frame and its
+    episode one of those recorded: episode ``first + r`` goes to row ``r`` of ``occ_xy``
+    (float32 rows x frames x occupants x 2) and ``occ_st`` (int8, the ``ST_*`` codes), frame
+    ``step // trajectory_every``, as the shooter's path is kept. Reads state only."""
+    e_i = st[0]
+    row = e_i[i, EI_EPISODE] - first
+    if row < 0 or row >= occ_st.shape[0]:
+        return
+    step = e_i[i, EI_STEP]
+    every = int(P[P_TRAJ_EVERY])
+    f = step // every
+    if step % every != 0 or f >= occ_st.shape[1]:
+        return
+    ox, oy, ost = st[3], st[4], st[5]
+    for j in range(min(e_i[i, EI_NOCC], occ_st.shape[2])):
+        occ_xy[row, f, j, 0] = ox[i, j]
+        occ_xy[row, f, j, 1] = oy[i, j]
+        occ_st[row, f, j] = ost[i, j]
+
+
 # --- batch entry points ---------------------------------------------------------------------------
 def _step_all(actions, P, angles, run_key, counter, pool, st, out):
     """Advance every live env by one decision step; restart those that finish.
@@ -492,7 +518,7 @@ def _step_all(actions, P, angles, run_key, counter, pool, st, out):
     passes ``counter[1]`` (unless it is negative): a fixed schedule, so no env waits for another
     and one ``prange`` does everything.
     """
-    obs, term_obs, rew, done, fin_i, fin_f, fin_key, fin_exit, fin_hide, fin_hide_harm = out
+    obs, term_obs, rew, done, fin_i, fin_f, fin_key, fin_exit, fin_hide, fin_hide_harm, occ_xy, occ_st = out
     e_i = st[0]
     e_f = st[1]
     e_rng = st[2]
@@ -505,8 +531,12 @@ def _step_all(actions, P, angles, run_key, counter, pool, st, out):
         done[i] = 0
         if e_i[i, EI_ALIVE] != 1:
             continue
+        if _RECORDING and e_i[i, EI_STEP] == 0:  # the start, after any scenario set-up moved people
+            _record_occupants(i, counter[0], P, st, occ_xy, occ_st)
         r, end = _step_env(i, actions[i], P, angles, pool, st, obs[i], term_obs[i])
         rew[i] = r
+        if _RECORDING:
+            _record_occupants(i, counter[0], P, st, occ_xy, occ_st)
         if end == END_NONE:
             continue
         done[i] = 2 if end == END_TIME_CAP else 1
@@ -555,15 +585,24 @@ def observe_all(P, angles, pool, st, obs):
             _write_obs(i, obs[i], P, angles, pool, st)
 
 
-def _clone(fn, suffix):
+def _clone(fn, suffix, **constants):
     """The same function under another qualname: numba's cache is keyed by qualname and line,
-    not by the ``parallel`` flag, so the serial and parallel builds need distinct names."""
-    out = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + suffix, fn.__defaults__, fn.__closure__)
+    not by the ``parallel`` flag, so the serial and parallel builds need distinct names.
+    ``constants`` replace globals for this build only (numba reads globals as compile-time
+    constants, so a branch on one is compiled in or out)."""
+    g = {**fn.__globals__, **constants} if constants else fn.__globals__
+    out = types.FunctionType(fn.__code__, g, fn.__name__ + suffix, fn.__defaults__, fn.__closure__)
     out.__qualname__ = fn.__qualname__ + suffix
     return out
 
 
+# Recording occupants' trajectories is a build of its own: the builds that every batch and all
+# training run compile the recording out, so it costs them nothing (the Simulator picks a
+# recording build only when it was asked for trajectories).
+_RECORDING = False
 step_all = njit(cache=True, _nrt=False, parallel=True)(_clone(_step_all, "_parallel"))
 reset_all = njit(cache=True, _nrt=False, parallel=True)(_clone(_reset_all, "_parallel"))
 step_all_serial = njit(cache=True, _nrt=False)(_clone(_step_all, "_serial"))
 reset_all_serial = njit(cache=True, _nrt=False)(_clone(_reset_all, "_serial"))
+step_all_recording = njit(cache=True, _nrt=False, parallel=True)(_clone(_step_all, "_parallel_rec", _RECORDING=True))
+step_all_serial_recording = njit(cache=True, _nrt=False)(_clone(_step_all, "_serial_rec", _RECORDING=True))
