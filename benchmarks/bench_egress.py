@@ -321,7 +321,7 @@ def _plot(curves, result, grid_t, path) -> None:
         for eng, col in colours.items():
             m, s = curves[(name, eng)]
             ax.plot(grid_t, 100 * m, color=col, lw=1.6, label=eng)
-            ax.fill_between(grid_t, 100 * (m - s), 100 * (m + s), color=col, alpha=0.15, lw=0)
+            ax.fill_between(grid_t, np.clip(100 * (m - s), 0, 100), np.clip(100 * (m + s), 0, 100), color=col, alpha=0.15, lw=0)
             rising = np.flatnonzero(np.diff(m) > 0)  # where the last run's last person got out
             tmax = max(tmax, grid_t[rising[-1] + 1] if rising.size else 0.0)
         ax.set_xlim(0, min(grid_t[-1], tmax * 1.1 + 2))
