@@ -40,7 +40,7 @@ from asi_design.core.defaults import DOOR_FLOW
 from asi_design.world.grid import GOAL_HIDING, Grid, NavFields
 from asi_design.world.navigation import walk_csr
 
-__all__ = ["BuildingNodes", "label_nodes", "label_rooms", "node_routes", "with_building", "building_graph",
+__all__ = ["BuildingNodes", "label_nodes", "label_rooms", "named_rooms", "node_routes", "with_building", "building_graph",
            "exit_catchment", "describe_node", "SEGMENT_M", "CORRIDOR_WIDTH_M", "NODE_KINDS"]
 
 SEGMENT_M = 10.0
@@ -87,6 +87,12 @@ def label_rooms(grid: Grid) -> tuple[np.ndarray, int]:
     rest = _rest(grid)
     label, n = ndimage.label(rest, structure=_FOUR)
     return (label - 1).astype(np.int32), int(n)
+
+
+def named_rooms(grid: Grid) -> tuple[np.ndarray, tuple[str, ...]]:
+    """:func:`label_rooms` with each room's name, as the graph's nodes name them (``room 3``, ``corridor 1``)."""
+    label, n = label_rooms(grid)
+    return label, _room_names(grid, label, n)
 
 
 def _rest(grid: Grid) -> np.ndarray:

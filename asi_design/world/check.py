@@ -13,7 +13,11 @@ each step only when the steps before it found no error (each needs them to mean 
 3. the plan checks again on the plan with elements applied, for what the elements added;
 4. what only the raster shows, with elements applied: the shooter spawn area has free cells,
    there is floor for occupants, exits and hiding places can be reached from where the shooter
-   starts, and where the sealed regions are.
+   starts, where the sealed regions are, and which rooms a door that closes during the incident
+   (an obstacle that blocks occupants from its ``active_after``) cuts off from then on.
+
+Those messages name the building graph's rooms (``room 3 (4 x 5 m)``, :mod:`asi_design.world.rooms`)
+and the plan's doors out of them, with what closes each.
 
 Real buildings have shafts and ducts without doors: a sealed region is a warning, and the
 simulator places no occupant in one (:attr:`~asi_design.world.grid.Grid.sealed`). An exit that
@@ -26,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from asi_design.core.defaults import CELL
 from asi_design.core.diagnostics import Issue
@@ -34,8 +39,9 @@ from asi_design.elements.apply import apply_elements, element_issues, elements_a
 from asi_design.plan.checks import check_plan
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.world.build import cached_grid
-from asi_design.world.navigation import reachability
+from asi_design.world.navigation import reachability, walk_csr
 from asi_design.world.raster import rasterize
+from asi_design.world.rooms import RoomIndex, room_index
 
 __all__ = ["DesignCheck", "check_design", "design_check", "reachability_issues", "NO_FLOOR", "NO_HIDING",
            "SPAWN_NO_FREE_CELL"]
@@ -43,6 +49,7 @@ __all__ = ["DesignCheck", "check_design", "design_check", "reachability_issues",
 SPAWN_NO_FREE_CELL = "the shooter spawn area has no free cell"
 NO_FLOOR = "no walkable floor to place occupants on"
 _FATAL = (SPAWN_NO_FREE_CELL, NO_FLOOR)
+_FOUR = ndimage.generate_binary_structure(2, 1)  # the walk graph's components (no corner cutting)
 NO_HIDING = ("no hiding places: the sheltered rate will be 0 (IFC and USD: choose rooms with "
              "--hiding-space or --hiding-usage, or in a sidecar)")
 
@@ -161,6 +168,7 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
         drawn = reachability(_grid(before, cell))
         was_reachable = {e.id for e in before.exits} - set(drawn.unreachable_goals)
     hides = {h.id: (i, h) for i, h in enumerate(plan.hiding_places)}
+    rooms_at = _Where(plan, grid)
     for name in reach.unreachable_goals:
         if name in exits:
             i, e = exits[name]
@@ -169,7 +177,7 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
                 issues.append(Issue(level="error", where=f"exits[{i}]", at=e.at,
                                     message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
                                             "floor where the shooter starts once the design elements are built "
-                                            "(an element seals it)"))
+                                            "(an element seals it)" + rooms_at.exit(name)))
                 continue
             if name in reach.separate_goals and not e.is_entrance:
                 issues.append(Issue(level="warning", where=f"exits[{i}]", at=e.at,
@@ -178,7 +186,8 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
                 continue
             issues.append(Issue(level="error", where=f"exits[{i}]", at=e.at,
                                 message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
-                                        "floor where the shooter starts (walled in, or its opening is blocked)"))
+                                        "floor where the shooter starts (walled in, or its opening is blocked)"
+                                        + rooms_at.exit(name)))
         elif name in hides:
             i, h = hides[name]
             p = h.area.representative_point()
@@ -187,14 +196,16 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
                                     message=f"hiding place {name!r} near ({p.x:.2f}, {p.y:.2f}) serves a part of the "
                                             "building with no way to where the shooter starts (a separate unit?)"))
                 continue
+            lies = rooms_at.hiding(name)
             issues.append(Issue(level="error", where=f"hiding_places[{i}]", at=(p.x, p.y),
                                 message=f"hiding place {name!r} near ({p.x:.2f}, {p.y:.2f}) cannot be reached from the "
-                                        "floor where the shooter starts (no door into it?)"))
+                                        "floor where the shooter starts" + (lies or " (no door into it?)")))
     for (x, y), n in zip(reach.sealed_regions, reach.sealed_sizes):
+        why = rooms_at.sealed(grid.walkable, (x, y)) or " (a shaft, or a room without a door?)"
         issues.append(Issue(level="warning", where="walls", at=(x, y),
                             message=f"sealed region of {n * grid.cell**2:.1f} m2 around ({x:.2f}, {y:.2f}) reaches no "
-                                    "exit, entrance or hiding place (a shaft, or a room without a door?); "
-                                    "no occupants are placed there"))
+                                    f"exit, entrance or hiding place{why}; no occupants are placed there"))
+    issues += _closing_doors(grid, rooms_at)
     floor = ~grid.blocks_occupants & grid.inside & (grid.exit_id < 0) & (grid.hiding_id < 0)
     if grid.sealed is not None:
         floor &= ~grid.sealed
@@ -205,3 +216,80 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
     if not plan.hiding_places:
         issues.append(Issue(level="warning", where="hiding_places", message=NO_HIDING))
     return issues
+
+
+def _closing_doors(grid, where: "_Where") -> list[Issue]:
+    """Rooms cut off from every exit, entrance and hiding place once a door closes to occupants
+    (``Grid.occupant_phase_times``): a warning at each time, naming the rooms and their doors."""
+    out: list[Issue] = []
+    before = grid.sealed if grid.sealed is not None else np.zeros(grid.shape, bool)
+    for t in grid.occupant_phase_times:
+        walk = grid.walkable_at(t)
+        later = reachability(grid, walk_csr(grid, walk))
+        for x, y in later.sealed_regions:
+            r, c = (int(v) for v in grid.world_to_cell(np.asarray((x, y))))
+            if before[r, c]:
+                continue  # sealed from the start: reported above
+            rooms = where.region_rooms(walk, (x, y))
+            if not rooms:
+                continue
+            ri = where.index
+            out.append(Issue(level="warning", where="obstacles", at=(x, y),
+                             message=f"{ri.region(rooms)} {ri.has(rooms)} no way to an exit, entrance or hiding place "
+                                     f"from {t:g} s ({ri.has(rooms)} {ri.ways_out(rooms)}); its occupants are trapped "
+                                     "from then on"))
+    return out
+
+
+class _Where:
+    """The rooms a finding lies in, in words (built on first use: most plans need none)."""
+
+    def __init__(self, plan: FloorPlan, grid) -> None:
+        self._plan, self._grid = plan, grid
+        self._index: RoomIndex | None = None
+        self._comp: dict[int, np.ndarray] = {}
+
+    @property
+    def index(self) -> RoomIndex:
+        if self._index is None:
+            self._index = room_index(self._plan, self._grid)
+        return self._index
+
+    def region_rooms(self, walk: np.ndarray, xy) -> list[int]:
+        """The rooms of the walkable component (of ``walk``) holding the point ``xy``."""
+        key = id(walk)
+        if key not in self._comp:
+            self._comp = {key: ndimage.label(walk, structure=_FOUR)[0]}
+        comp = self._comp[key]
+        r, c = (int(v) for v in self._grid.world_to_cell(np.asarray(xy, float)))
+        if not (0 <= r < comp.shape[0] and 0 <= c < comp.shape[1]) or comp[r, c] == 0:
+            return []
+        return self.index.rooms_of(comp == comp[r, c])
+
+    def sealed(self, walk: np.ndarray, xy) -> str:
+        """``: room 2 (2 x 2 m) has no door`` for the sealed region at ``xy``; ``""`` if it holds no room."""
+        rooms = self.region_rooms(walk, xy)
+        ri = self.index
+        return f": {ri.region(rooms)} {ri.has(rooms)} {ri.ways_out(rooms)}" if rooms else ""
+
+    def _goal(self, cells: np.ndarray, lies: str) -> str:
+        ri = self.index
+        own = ri.rooms_of(cells, touching=True)
+        if not own:
+            return ""
+        r, c = np.argwhere(cells)[0]
+        xy = self._grid.cell_to_world(np.asarray((r, c)))
+        rooms = self.region_rooms(self._grid.walkable, xy) or own[:1]
+        joined = "has" if len(rooms) == 1 else "and the rooms joined to it have"
+        return f": {ri.describe(own[0])}, {lies}, {joined} {ri.ways_out(rooms)}"
+
+    def exit(self, name: str) -> str:
+        """``: room 3 (3 x 6 m), into which it opens, has no door`` (``""`` when no room is next to it)."""
+        g = self._grid
+        k = g.exit_names.index(name) if name in g.exit_names else -1
+        return "" if k < 0 else self._goal(g.exit_id == k, "into which it opens")
+
+    def hiding(self, name: str) -> str:
+        g = self._grid
+        k = g.hiding_names.index(name) if name in g.hiding_names else -1
+        return "" if k < 0 else self._goal(g.hiding_id == k, "where it lies")

@@ -9,6 +9,7 @@ a plan the simulator can run and the report then opens with the errors.
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -77,6 +78,9 @@ def test_an_exit_sealed_by_an_element_is_an_error_and_refused(run_cli, tmp_path)
     assert res.code == 2 and doc["ok"] is False
     (err,) = [i for i in doc["issues"] if i["level"] == "error"]
     assert err["where"] == "exits[1]" and "'exit-1'" in err["message"] and "design elements" in err["message"]
+    # ... and names the pocket the partition makes, a room of the building graph with no door
+    assert re.search(r"\(an element seals it\): room \d+ \([\d.]+ x [\d.]+ m\), into which it opens, has no door$",
+                     err["message"]), err["message"]
     line = run_cli("validate", plan).err_lines
     assert len(line) == 1 and "exits[1]: exit 'exit-1' at (30, 10) cannot be reached" in line[0]
     for cmd, (r, folder) in _every_command(run_cli, tmp_path, plan).items():

@@ -11,6 +11,7 @@ import shapely
 
 from asi_design.plan.floorplan import MAIN_ENTRANCE, Door, Exit, FloorPlan, HidingPlace, Spawn, Wall
 from asi_design.world.build import build_world, clear_world_cache, walking_distance, world_cache_info
+from asi_design.world.building import named_rooms
 from asi_design.world.check import reachability_issues
 from asi_design.world.grid import GOAL_ENTRANCE, GOAL_EXIT, GOAL_HIDING
 from asi_design.world.navigation import compute_fields, goal_distances, walk_csr, walk_graph
@@ -149,6 +150,11 @@ def test_sealed_room_and_unreachable_hiding_place_are_reported():
     (sealed,) = [i for i in issues if "sealed region" in i.message]
     assert sealed.level == "warning" and sealed.at == (x, y) and "no occupants are placed there" in sealed.message
     assert f"{nav.sealed_cells * grid.cell**2:.1f} m2" in sealed.message
+    # both name the building graph's room they lie in, and say it has no door
+    label, names = named_rooms(grid)
+    closet, east = (names[label[tuple(grid.world_to_cell(np.asarray(p)))]] for p in ((1.0, 9.0), (25.0, 3.0)))
+    assert closet != east and f": {closet} (1.25 x 1.25 m) has no door;" in sealed.message
+    assert errors[0].message.endswith(f": {east} (9.25 x 9 m), where it lies, has no door")
     assert grid.sealed.sum() == nav.sealed_cells
 
 
@@ -222,3 +228,55 @@ def test_sealed_is_decided_with_every_exit_open():
     xs = np.concatenate([sim.occupants(i)["xy"][:, 0] for i in range(8)])
     assert (xs > 20.2).sum() > 0 and not any(shut_grid.sealed[tuple(shut_grid.world_to_cell(p))]
                                              for i in range(8) for p in sim.occupants(i)["xy"])
+
+
+SECURITY_DOOR = """\
+asi_layout: 1
+name: security door
+footprint: {{outline: [[0, 0], [30, 0], [30, 10], [0, 10]]}}
+walls:
+  - [[20, 0], [20, 10]]
+doors:
+  - {{id: office-door, at: [20, 5], width: 1.0}}
+exits:
+  - {{id: entrance, role: main_entrance, at: [0, 5], width: 2}}
+  - {{id: exit-1, at: [10, 0], width: 1}}
+hiding_places:
+  - {{id: hide-1, area: [[12, 6], [16, 6], [16, 9], [12, 9]]}}
+obstacles:
+  - {{kind: security_door, area: [[19.5, 4.2], [20.5, 4.2], [20.5, 5.8], [19.5, 5.8]], blocks_shooter: false,
+     blocks_sight: false{after}}}
+occupants: {{count: 20}}
+"""
+
+
+@pytest.mark.parametrize("after", [20, 0])
+def test_messages_name_the_room_and_its_door(tmp_path, run_cli, after):
+    # the east room's only door is a security door: closed from the start it seals the room, closing
+    # at 20 s it traps whoever is still inside from then on; either way the message names the room
+    # (as the building graph does, with its extent) and the door with what closes it
+    from asi_design.io.registry import load_plan
+
+    path = tmp_path / "security.yaml"
+    path.write_text(SECURITY_DOOR.format(after=f", active_after: {after}" if after else ""), encoding="utf-8")
+    plan = load_plan(path)
+    grid = rasterize(plan)
+    label, names = named_rooms(grid)
+    r, c = grid.world_to_cell(np.asarray((25.0, 5.0)))
+    east = names[label[r, c]]
+    assert east.startswith("room ") and names[label[tuple(grid.world_to_cell(np.asarray((5.0, 5.0))))]] != east
+    cols = np.nonzero((label == label[r, c]).any(axis=0))[0]
+    width = (cols.max() - cols.min() + 1) * grid.cell
+    assert 9.0 < width < 10.0  # x 20..30 less the walls
+    issues = [i for i in reachability_issues(plan) if east in i.message]
+    assert len(issues) == 1 and issues[0].level == "warning"
+    msg = issues[0].message
+    assert "\n" not in msg and f"{east} ({width:.3g} x " in msg
+    if after:
+        assert issues[0].where == "obstacles" and msg.startswith(f"{east} (")
+        assert "no way to an exit, entrance or hiding place from 20 s" in msg
+        assert "one door, 'office-door', closed by security_door from 20 s" in msg
+    else:
+        assert msg.startswith("sealed region of") and "one door, 'office-door', closed by security_door;" in msg
+    res = run_cli("validate", path)
+    assert res.code == 0 and east in res.out and "'office-door', closed by security_door" in res.out

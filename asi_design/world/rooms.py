@@ -1,0 +1,124 @@
+"""Rooms and doors by name, for the design check's connectivity messages.
+
+A finding such as "a sealed region around (1.0, 9.0)" leaves an architect to find the spot; "room
+2 (2 x 2 m) has no door" does not. This module names what a set of cells covers in the terms of
+the building graph (:mod:`asi_design.world.building`): its rooms (``room K``/``corridor K``, the
+regions the doors, exits and hiding places separate, with their extent and area) and the plan's
+doors that lead out of them, each with what closes it (an obstacle or design element that blocks
+occupants, from the start or from its ``active_after``). Everything here is read off the raster
+and the plan; nothing is guessed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from asi_design.plan.floorplan import FloorPlan
+from asi_design.world.building import named_rooms
+from asi_design.world.grid import Grid
+from asi_design.world.raster import GridFrame, cells_touched
+
+__all__ = ["RoomIndex", "room_index"]
+
+_EIGHT = np.ones((3, 3), bool)
+
+
+@dataclass(frozen=True, eq=False)
+class RoomIndex:
+    """The rooms of one raster and the plan's doors between them.
+
+    Attributes:
+        grid: the raster the rooms were cut from.
+        label: int32 ``(ny, nx)``: the room of every cell, -1 elsewhere.
+        names: each room's name (``room 3``, ``corridor 1``), indexed by ``label``.
+        door_names: the plan's doors (their id, else ``door-K``), in plan order.
+        door_rooms: per door, the rooms its opening touches.
+        door_closed: per door, what closes it to occupants, in words (``closed by glazed_partition``,
+            ``closed by security_door from 20 s``), or ``""`` when nothing does.
+    """
+
+    grid: Grid
+    label: np.ndarray
+    names: tuple[str, ...]
+    door_names: tuple[str, ...]
+    door_rooms: tuple[frozenset[int], ...]
+    door_closed: tuple[str, ...]
+
+    def describe(self, r: int) -> str:
+        """``room 3 (4 x 5 m)``: the name and the extent of the room's cells (x by y, in whole cells)."""
+        rows, cols = np.nonzero(self.label == r)
+        c = self.grid.cell
+        w = (cols.max() - cols.min() + 1) * c
+        h = (rows.max() - rows.min() + 1) * c
+        return f"{self.names[r]} ({_half(w)} x {_half(h)} m)"
+
+    def rooms_of(self, mask: np.ndarray, *, touching: bool = False) -> list[int]:
+        """The rooms with cells in ``mask`` (``touching``: in ``mask`` or next to it), largest first."""
+        m = ndimage.binary_dilation(mask, structure=_EIGHT) if touching else mask
+        lab = self.label[m & (self.label >= 0)]
+        if not lab.size:
+            return []
+        counts = np.bincount(lab)
+        return [int(r) for r in np.argsort(-counts, kind="stable") if counts[r]]
+
+    def ways_out(self, rooms: list[int]) -> str:
+        """What ``rooms`` (one region) have for doors out, to follow ``has``: ``no door``,
+        ``one door, 'door-3', closed by glazed_partition``, or each door and its state."""
+        inside = set(rooms)
+        doors = [k for k, rs in enumerate(self.door_rooms) if rs & inside and not rs <= inside]
+        if not doors:
+            return "no door"
+        said = [f"{self.door_names[k]!r}, " + (self.door_closed[k] or "open but leading to no exit") for k in doors]
+        if len(said) == 1:
+            return f"one door, {said[0]}"
+        return "doors " + "; ".join(said)
+
+    def has(self, rooms: list[int]) -> str:
+        return "has" if len(rooms) == 1 else "have"
+
+    def region(self, rooms: list[int], *, limit: int = 3) -> str:
+        """``room 2 (2 x 2 m)``, ``room 2 (2 x 2 m) and corridor 1 (2 x 9 m)``, or the first few and a count."""
+        said = [self.describe(r) for r in rooms[:limit]]
+        more = len(rooms) - limit
+        if more > 0:
+            said.append(f"{more} more room{'s' * (more > 1)}")
+        return said[0] if len(said) == 1 else ", ".join(said[:-1]) + " and " + said[-1]
+
+
+def room_index(plan: FloorPlan, grid: Grid) -> RoomIndex:
+    """Cut ``grid`` (the raster of ``plan``, elements applied) into rooms and find each door's rooms
+    and what closes it. Cheap: one labelling pass and one small raster test per door."""
+    label, names = named_rooms(grid)
+    frame = GridFrame(grid.origin, grid.cell, grid.shape)
+    door_names = grid.door_names or tuple(d.id or f"door-{k + 1}" for k, d in enumerate(plan.doors))
+    rooms, closed = [], []
+    blockers = [o for o in plan.obstacles if o.blocks_occupants]
+    for k, opening in enumerate(plan.door_openings):
+        rooms.append(_door_rooms(opening, label, frame))
+        hits = sorted(((o.active_after, o.kind) for o in blockers if o.area.intersects(opening)))
+        if not hits:
+            closed.append("")
+            continue
+        after, kind = hits[0]
+        closed.append(f"closed by {kind}" + (f" from {after:g} s" if after > 0 else ""))
+    return RoomIndex(grid=grid, label=label, names=names, door_names=door_names[:len(rooms)],
+                     door_rooms=tuple(rooms), door_closed=tuple(closed))
+
+
+def _door_rooms(opening, label: np.ndarray, frame: GridFrame) -> frozenset[int]:
+    """The rooms on the two sides of a door's opening: the rooms its cells touch, searched a little
+    further out (up to 2 m) while fewer than two are found (an obstacle across the door hides them)."""
+    found: frozenset[int] = frozenset()
+    for reach in (frame.cell, 2 * frame.cell, 0.5, 1.0, 2.0):
+        cells = cells_touched(opening.buffer(max(reach, frame.cell)), frame)
+        found = frozenset(int(r) for r in np.unique(label[cells]) if r >= 0)
+        if len(found) >= 2:
+            break
+    return found
+
+
+def _half(v: float) -> str:
+    return f"{v:.3g}"
