@@ -29,12 +29,14 @@ from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
+from asi_design.runs.catchment import Catchments, exit_catchments
 from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
 __all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph", "occupant_sentence",
-           "adapted_paragraph", "definitions", "outcome_rows", "ended_by", "replay_section", "evaluate_report"]
+           "adapted_paragraph", "definitions", "outcome_rows", "ended_by", "replay_section", "catchment_rows",
+           "evaluate_report"]
 
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
 
@@ -206,6 +208,30 @@ def replay_section(doc: Doc, scene: dict, *, same_runs: bool = False) -> None:
     doc.replay(scene, "*An animated replay of these runs (shooter, harms, exits, time slider) is in report.html.*")
 
 
+def catchment_rows(c: Catchments, exits_used: Mapping[str, Mapping[str, Any]]) -> list[list[str]]:
+    """Table rows: exit, the rooms that drain to it, their floor (m2 and share), its measured use per run."""
+    total_floor = sum(c.floor_m2.values()) or 1.0
+    total_use = sum(exits_used.get(e, {}).get("mean_per_run", 0.0) for e in c.exits) or 1.0
+    rows = []
+    for e in c.exits:
+        use = exits_used.get(e, {}).get("mean_per_run", 0.0)
+        rows.append([e, ", ".join(c.rooms[e]) or "none", f"{c.floor_m2[e]:.0f} ({100 * c.floor_m2[e] / total_floor:.0f} %)",
+                     f"{use:.2f} ({100 * use / total_use:.0f} %)"])
+    return rows
+
+
+def _catchment_section(doc: Doc, v, s: Mapping[str, Any]) -> None:
+    c = exit_catchments(v)
+    doc.h("Exit catchments")
+    doc.figure("exit_catchments", fg.exit_catchments(v.plan, c.image, c.extent, c.exits, blocked=v.blocked_exits),
+               "The building graph's rooms, corridor segments and doors, each coloured by the exit most of its floor "
+               "is nearest to by walking distance (docs/occupants.md, the building graph).")
+    doc.table(["exit", "rooms in its catchment", "their floor, m2 (share)", "evacuees per run (share)"],
+              catchment_rows(c, s["exits_used"]))
+    doc.p("A catchment is where occupants who walk straight out would go; the measured use differs where the "
+          "shooter's position turns people to another exit or a hiding place, and where queues form.")
+
+
 def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
                     layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use,
@@ -262,6 +288,7 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
                "Evacuees per run through each exit (mean and 95 % CI).")
     doc.table(["exit", "evacuees per run", "total"],
               [[n, f"{u['mean_per_run']:.2f}", str(u["total"])] for n, u in s["exits_used"].items()])
+    _catchment_section(doc, v, s)
     if s["hiding_places"]:
         doc.h("Hiding places")
         doc.table(["hiding place", "sheltered there, unharmed (per run)", "harmed there (per run)"],

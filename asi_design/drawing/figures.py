@@ -22,7 +22,9 @@ from matplotlib import rc_context
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
+from matplotlib.colors import ListedColormap
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from asi_design.drawing.plan_view import OVERLAY_ZORDER, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
@@ -41,6 +43,7 @@ __all__ = [
     "means_ci",
     "exit_importance",
     "evacuation_curve",
+    "exit_catchments",
 ]
 
 class Interval(Protocol):
@@ -373,3 +376,37 @@ def evacuation_curve(records: Sequence[EpisodeRecord], *, title: str | None = No
             ax.set_title(title, fontsize=9, loc="left")
         fig.tight_layout()
     return fig
+
+
+def exit_catchments(plan: FloorPlan, image: np.ndarray, extent: Sequence[float], exits: Sequence[str], *,
+                    blocked: Sequence[str] = (), title: str | None = None) -> Figure:
+    """Each exit's catchment: the plan's floor coloured by the exit its rooms drain to.
+
+    Args:
+        image: per cell, the index in ``exits`` of the exit its room, corridor segment or door
+            drains to, -1 elsewhere (:class:`asi_design.runs.catchment.Catchments`).
+        extent: ``(xmin, xmax, ymin, ymax)`` of ``image`` in metres.
+        exits: the open exits (and the entrance) in the order ``image`` numbers them.
+    """
+    plan = apply_elements(plan)
+    colours = [_CATCH[i % len(_CATCH)] for i in range(max(len(exits), 1))]
+    where = {e.id: e.at for e in plan.exits}
+    with rc_context(_RC):
+        fig, ax = _plan_axes(plan, width_extra=3.0)
+        art = draw_plan(ax, plan, labels=False)
+        ax.imshow(np.ma.masked_less(image, 0), origin="lower", extent=tuple(extent), cmap=ListedColormap(colours),
+                  vmin=-0.5, vmax=len(colours) - 0.5, alpha=0.55, zorder=OVERLAY_ZORDER, interpolation="nearest")
+        for i, name in enumerate(exits):
+            if name in where:
+                x, y = where[name]
+                ax.annotate(name, (x, y), fontsize=7.5, ha="center", va="center", zorder=8,
+                            bbox={"boxstyle": "round,pad=0.2", "fc": colours[i], "ec": "black", "lw": 0.6})
+        handles = [Patch(facecolor=colours[i], alpha=0.8, label=name) for i, name in enumerate(exits)]
+        handles += list(art.legend_handles) + _blocked_marks(ax, plan, blocked)
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
+        ax.set_title(title or "Exit catchments: the exit each room's occupants make for", loc="left", fontsize=11)
+    return fig
+
+
+_CATCH = ("#66c2a5", "#fc8d62", "#8da0cb", "#e78ac3", "#a6d854", "#ffd92f", "#e5c494", "#b3b3b3", "#1b9e77",
+          "#d95f02", "#7570b3", "#e7298a")

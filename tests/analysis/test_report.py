@@ -56,11 +56,11 @@ def test_evaluate_report_files_and_embedded_figures(evaluated):
     for name in ("results.json", "runs.csv", "report.md", "report.html"):
         assert (out / name).stat().st_size > 100, name
     figs = sorted(p.name for p in (out / "figures").glob("*.png"))
-    assert figs == ["distributions.png", "evacuation_curve.png", "exit_usage.png", "harm_heatmap.png",
-                    "trajectories.png"]
+    assert figs == ["distributions.png", "evacuation_curve.png", "exit_catchments.png", "exit_usage.png",
+                    "harm_heatmap.png", "trajectories.png"]
     html = (out / "report.html").read_text()
     pngs = _embedded_pngs(html)
-    assert len(pngs) == 5 and all(p.startswith(PNG) and len(p) > 5000 for p in pngs)
+    assert len(pngs) == 6 and all(p.startswith(PNG) and len(p) > 5000 for p in pngs)
     assert set(pngs) == {(out / "figures" / f).read_bytes() for f in figs}  # the same images, embedded
     # nothing to fetch: self-contained (the replay's script and scene are inline; the policy forbids the rest)
     assert not re.search(r"<script[^>]*\bsrc=|<link\b|url\(", html)
@@ -155,6 +155,46 @@ def test_evaluate_report_says_which_occupant_model_ran_and_draws_evacuated_over_
     evaluate_report(paper, store, tmp_path)
     store.close()
     assert "Occupant model: study (the reference study's): everyone freezes 3 s" in (tmp_path / "report.md").read_text()
+
+
+def test_evaluate_report_shows_each_exits_catchment(evaluated):
+    # the table's rooms per exit are the building graph's catchments, its use the stored runs'
+    from tests.conftest import build_small_plan
+    from asi_design.drawing.figures import exit_catchments as catchment_figure
+    from asi_design.runs.catchment import exit_catchments
+    from asi_design.world.build import build_world
+    from asi_design.world.building import exit_catchment, label_nodes
+
+    out, summary, _ = evaluated
+    md = (out / "report.md").read_text()
+    assert "## Exit catchments" in md and "(figures/exit_catchments.png)" in md
+    section = md.split("## Exit catchments")[1].split("\n## ")[0]
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if line.startswith("|") and len(cells) == 4 and cells[0] not in ("exit",) and not cells[0].startswith("-"):
+            rows[cells[0]] = cells
+    v = make_variant(build_small_plan(), name="small", shooter="greedy")
+    grid, nav = build_world(v.plan, cell=v.cell)
+    nodes = label_nodes(grid)
+    truth = exit_catchment(grid, nav, nodes)
+    kind = dict(zip(nodes.names, nodes.kinds))
+    assert set(rows) == {"entrance", "exit-1"}
+    for e, (_, rooms, floor, use) in rows.items():
+        want = {n for n, x in truth.items() if x == e and kind[n] in ("room", "corridor")}
+        assert want and set(rooms.split(", ")) == want, (e, rooms, want)
+        area = sum(float(nodes.area[nodes.names.index(n)]) for n in want)
+        assert floor.startswith(f"{area:.0f} (")
+        assert use.startswith(f"{summary['exits_used'][e]['mean_per_run']:.2f} (")
+    # the figure colours every node's cells by the exit it drains to, and labels each exit
+    c = exit_catchments(v)
+    for name, e in truth.items():
+        cells = nodes.node_id == nodes.names.index(name)
+        assert (c.image[cells] == c.exits.index(e)).all(), name
+    assert (c.image[nodes.node_id < 0] == -1).all() and len(set(c.image[c.image >= 0].tolist())) == 2
+    ax = catchment_figure(v.plan, c.image, c.extent, c.exits).axes[0]
+    assert {t.get_text() for t in ax.texts} >= {"entrance", "exit-1"}
+    assert np.array_equal(np.ma.filled(ax.images[0].get_array(), -1), c.image)
 
 
 def test_exposure_tracking_follows_the_sim_overrides(small_plan):
