@@ -236,8 +236,8 @@ def _closing_doors(grid, where: "_Where") -> list[Issue]:
             ri = where.index
             out.append(Issue(level="warning", where="obstacles", at=(x, y),
                              message=f"{ri.region(rooms)} {ri.has(rooms)} no way to an exit, entrance or hiding place "
-                                     f"from {t:g} s ({ri.has(rooms)} {ri.ways_out(rooms)}); its occupants are trapped "
-                                     "from then on"))
+                                     f"from {t:g} s ({ri.has(rooms)} {ri.ways_out(rooms)}); whoever is still inside then is "
+                                     "trapped"))
     return out
 
 
