@@ -19,8 +19,11 @@ evaluate: $(STAMP)
 	$(BIN)/asi-design validate layouts/office.usda
 	$(BIN)/asi-design evaluate layouts/office.usda --out reports/office
 
+# Two pytest workers (pytest-xdist): the suite is mostly single-threaded Python, so two cores
+# halve its wall time (each test file stays on one worker); TEST_WORKERS=0 runs it in one process.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile)
 
 clean:
 	rm -rf $(VENV) build *.egg-info reports
