@@ -71,7 +71,7 @@ def test_wing_walls_cut_the_shooters_sight_of_occupants():
     exp1 = np.array([r.exposure_s for r in with_walls])
     area0 = np.array([r.visible_area_m2 for r in without])
     area1 = np.array([r.visible_area_m2 for r in with_walls])
-    # measured: 23.0 -> 4.2 occupant-seconds, 15.7 -> 8.2 m2 visible; demand at least 40 % / 25 % less
+    # measured: 25.0 -> 5.2 occupant-seconds, 15.3 -> 8.4 m2 visible (behavioural occupants); demand at least 40 % / 25 % less
     assert exp1.mean() < 0.6 * exp0.mean(), (exp0.mean(), exp1.mean())
     assert area1.mean() < 0.75 * area0.mean(), (area0.mean(), area1.mean())
     # and the difference is clear, not noise: Welch's t on the exposure well past 3
