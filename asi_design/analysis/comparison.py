@@ -111,13 +111,15 @@ def _significant(entry: Mapping[str, Any], paired: bool) -> str:
 
 
 def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
-                      layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                      layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None,
+                      env: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The report of several variants; returns the comparison as stored in results.json.
 
     With ``layer``, each variant's ``variants/<folder>/results.usda`` is written too
     (:func:`~asi_design.analysis.layer.variant_folders`), listed in results.json as its ``layer``.
     With ``--shooters``, each design's runs against the other shooters go to the envelope;
-    ``adapted`` (``--adapt``'s record) goes to results.json and under the set-up.
+    ``adapted`` (``--adapt``'s record) goes to results.json and under the set-up; ``env`` is the
+    envelope when the caller has it already (worked out here otherwise).
     """
     full = batch
     batch = main_variants(full)  # each design once, with its main shooter; the envelope has the others
@@ -133,7 +135,7 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
         extra["precision"] = precision.to_dict()
     folders = variant_folders([vr.name for vr in runs])
     layers = {n: f"variants/{f}/results.usda" for n, f in folders.items()} if layer is not None else None
-    env = envelope(full, store)
+    env = envelope(full, store) if env is None else env
     if env is not None:
         extra["envelope"] = env
     if adapted:

@@ -233,20 +233,23 @@ def _catchment_section(doc: Doc, v, s: Mapping[str, Any]) -> None:
 
 
 def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
-                    layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                    layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None,
+                    env: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use,
     and with ``--shooters`` the design against each shooter (:mod:`asi_design.analysis.envelope`).
 
     With ``layer`` (:data:`~asi_design.analysis.layer.LayerWriter`, the command line passes the
     USD one), ``results.usda`` is written too, after the report. ``adapted`` (what ``--adapt``
-    trained, as the command line records it) goes to results.json and under the set-up.
+    trained, as the command line records it) goes to results.json and under the set-up. ``env``:
+    the batch's :func:`~asi_design.analysis.envelope.envelope` when the caller has it already
+    (the command line prints it too); worked out here otherwise.
     """
     main = main_variants(batch)
     (vr,) = load_runs(main, store)
     vr, exported = export_variant(Path(out_dir) / TRAJECTORY_FOLDER, vr, store)
     v = vr.variant
     s = summarise(vr)
-    env = envelope(batch, store)
+    env = envelope(batch, store) if env is None else env
     extra: dict[str, Any] = {"precision": precision.to_dict()} if precision is not None else {}
     if env is not None:
         extra["envelope"] = env

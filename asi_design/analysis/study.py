@@ -125,14 +125,19 @@ def _sum(values: np.ndarray) -> dict[str, Any]:
     return {"n": s.n, "mean": s.mean, "sd": s.sd, "ci95": [s.ci_low, s.ci_high]}
 
 
-def study_report(batch: Batch, store, out_dir: Path, *, adapted: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """results.json, runs.csv, report.md/html with the study's tables and Figures 4-6 (and ``--adapt``'s record)."""
+def study_report(batch: Batch, store, out_dir: Path, *, adapted: Mapping[str, Any] | None = None,
+                 env: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """results.json, runs.csv, report.md/html with the study's tables and Figures 4-6 (and ``--adapt``'s record).
+
+    ``env``: the envelope when the caller has it already (the command line prints it too); worked
+    out here otherwise.
+    """
     full = batch
     batch = main_variants(full)  # each configuration once, with its main shooter; the envelope has the others
     runs = load_runs(batch, store, records=[batch.variants[0].name])
     res = analyse(batch, runs)
     paired = paired_study(batch, runs) if batch.paired else None  # --paired: every configuration, the same incidents
-    env = envelope(full, store)
+    env = envelope(full, store) if env is None else env
     write_results(out_dir, full, store, runs, {"study": res} | ({"study_paired": paired} if paired else {})
                   | ({"envelope": env} if env is not None else {})
                   | ({"adapted_shooter": dict(adapted)} if adapted else {}))

@@ -57,11 +57,11 @@ def run(args: argparse.Namespace) -> int:
         tail = ({"envelope": env} if env else {}) | adapted_result(adapted)
         if len(main_variants(ex.batch).variants) == 1:
             summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
-                                      adapted=adapted)
+                                      adapted=adapted, env=env)
             return finish(args, out, ex.stats, ex.seconds, {"summary": summary} | tail,
                           lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)))
         comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
-                                       adapted=adapted)
+                                       adapted=adapted, env=env)
         return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison} | tail,
                       lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision),
                                print_envelope(env)))

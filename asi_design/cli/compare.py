@@ -60,9 +60,9 @@ def run(args: argparse.Namespace) -> int:
                              out, args)
     ex = execute(batch, out, args)
     try:
-        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
-                                       adapted=adapted)
         env = envelope(ex.batch, ex.store)
+        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
+                                       adapted=adapted, env=env)
         return finish(args, out, ex.stats, ex.seconds,
                       {"comparison": comparison} | ({"envelope": env} if env else {}) | adapted_result(adapted),
                       lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision),

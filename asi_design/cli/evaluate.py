@@ -53,8 +53,9 @@ def run(args: argparse.Namespace) -> int:
                              args)
     ex = execute(batch, out, args)
     try:
-        summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer, adapted=adapted)
         env = envelope(ex.batch, ex.store)
+        summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer, adapted=adapted,
+                                  env=env)
         return finish(args, out, ex.stats, ex.seconds,
                       {"summary": summary} | ({"envelope": env} if env else {}) | adapted_result(adapted),
                       lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)))

@@ -54,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
               + (f" x {len(batch.shooters)} shooters" if batch.shooters else ""))
     ex = execute(batch, out, args)
     try:
-        res = study_report(ex.batch, ex.store, out, adapted=adapted)
         env = envelope(ex.batch, ex.store)
+        res = study_report(ex.batch, ex.store, out, adapted=adapted, env=env)
         return finish(args, out, ex.stats, ex.seconds,
                       {"study": res} | ({"envelope": env} if env else {}) | adapted_result(adapted),
                       lambda: (print_study(main_variants(ex.batch), res), print_envelope(env)))
