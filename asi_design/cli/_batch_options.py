@@ -14,7 +14,9 @@ from asi_design.analysis.document import text_table
 from asi_design.analysis.envelope import envelope_table
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
 from asi_design.cli._adapt import add_adapt_argument
-from asi_design.cli._common import add_cell_argument, add_jobs_argument, command_line, emit_json, positive_int, say
+from asi_design.cli._common import (
+    add_cell_argument, add_jobs_argument, command_line, emit_json, positive_int, say, whole_number,
+)
 from asi_design.cli._gate import add_force_argument
 from asi_design.core.defaults import BLOCK, MAX_RUNS, MAX_TRAJECTORIES, PRECISION_MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import ConfigError
@@ -127,20 +129,14 @@ def _positive(text: str) -> int:
 
 
 def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    n = whole_number(text)
     if not 0 <= n <= MAX_TRAJECTORIES:
         raise argparse.ArgumentTypeError(f"expected 0 to {MAX_TRAJECTORIES:,} runs, got {n:,}")
     return n
 
 
 def _seed(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    n = whole_number(text)
     if not 0 <= n < 2**63:
         raise argparse.ArgumentTypeError(f"expected a seed in 0..2^63-1, got {n}")
     return n

@@ -16,7 +16,7 @@ from asi_design.io.registry import load_plan
 from asi_design.plan.floorplan import FloorPlan
 
 __all__ = ["add_plan_arguments", "add_cell_argument", "add_jobs_argument", "cell_size", "emit_json", "load_from_args",
-           "output_file", "plan_options", "positive_int", "say", "command_line"]
+           "output_file", "plan_options", "positive_int", "say", "command_line", "whole_number"]
 
 
 def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = None) -> None:
@@ -74,12 +74,17 @@ def add_jobs_argument(group, what: str = "local worker processes (default: all c
     group.add_argument("--jobs", type=positive_int, default=None, metavar="N", help=what)
 
 
-def positive_int(text: str) -> int:
-    """A whole number >= 1, as argparse wants it (``--jobs``, ``--runs``)."""
+def whole_number(text: str) -> int:
+    """``int(text)``, or argparse's one-line refusal; the option types below bound it."""
     try:
-        n = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+
+
+def positive_int(text: str) -> int:
+    """A whole number >= 1, as argparse wants it (``--jobs``, ``--runs``)."""
+    n = whole_number(text)
     if n < 1:
         raise argparse.ArgumentTypeError(f"expected a number >= 1, got {n}")
     return n
