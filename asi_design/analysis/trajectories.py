@@ -17,15 +17,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import shutil
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from asi_design.analysis.summary import VariantRuns
+from asi_design.core.files import atomic_folder
 from asi_design.core.version import __version__
 from asi_design.sim.records import OCCUPANT_STATES, OccupantTrajectory
 
@@ -85,12 +83,7 @@ def write_trajectories(folder: Path, vr: VariantRuns, trajectories: Mapping[int,
     walkable = plan.walkable
     rates = {round(1.0 / t.frame_dt, 9) for t in trajectories.values()}
     runs = []
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp's folder is private; the export is an ordinary folder
-    try:
+    with atomic_folder(folder) as tmp:
         for k in sorted(trajectories):
             t = trajectories[k]
             name = f"run_{k:04d}.txt"
@@ -117,12 +110,6 @@ def write_trajectories(folder: Path, vr: VariantRuns, trajectories: Mapping[int,
             "runs": runs,
         }
         (tmp / "trajectories.json").write_text(json.dumps(index, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-        if folder.exists():
-            shutil.rmtree(folder)
-        os.replace(tmp, folder)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return folder
 
 

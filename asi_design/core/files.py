@@ -1,4 +1,4 @@
-"""Atomic file output: a file appears complete or not at all.
+"""Atomic file output: a file (or a folder) appears complete or not at all.
 
 Every writer (plans, reports, figures, models, run tables) writes to a temporary file beside
 its target and renames it into place only on success, so an interrupted command never leaves
@@ -8,12 +8,15 @@ a half-written file where a finished one is expected.
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from asi_design.core.errors import PlanFormatError
 
-__all__ = ["atomic_output"]
+__all__ = ["atomic_output", "atomic_folder"]
 
 
 class atomic_output:
@@ -42,3 +45,26 @@ class atomic_output:
             os.replace(self.tmp, self.path)
         elif self.tmp.exists():
             self.tmp.unlink()
+
+
+@contextmanager
+def atomic_folder(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield an empty folder beside ``path`` to fill; on success it replaces ``path`` (and what was there).
+
+    On an error the temporary folder is removed and ``path`` is left as it was. The folder gets
+    ordinary permissions (``mkdtemp`` makes a private one).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)
+    try:
+        yield tmp
+        if path.exists():
+            shutil.rmtree(path)
+        os.replace(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

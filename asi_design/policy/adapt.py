@@ -19,7 +19,6 @@ worlds and rules: the same weights, which ``adapt.json`` records by hash
 from __future__ import annotations
 
 import json
-import shutil
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -35,7 +34,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from asi_design.core.errors import ModelError
-from asi_design.core.files import atomic_output
+from asi_design.core.files import atomic_folder
 from asi_design.policy.adapted import ADAPT_INFO, settings_hash, weights_sha256
 from asi_design.policy.config import AdaptConfig
 from asi_design.policy.export import load_into, vec_normalize
@@ -125,8 +124,8 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
         settings: what identifies this adaptation (see :mod:`asi_design.policy.adapted`),
             written to ``adapt.json`` with its hash.
 
-    ``out`` is written whole or not at all: the model goes to ``out.partial`` and is moved over
-    ``out`` (an older adaptation there is replaced) only when complete.
+    ``out`` is written whole or not at all: the model goes to a folder beside it that replaces
+    ``out`` (and an older adaptation there) only when complete.
 
     Raises:
         ModelError: the base model is missing or damaged.
@@ -165,29 +164,23 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
                     "adapt_config": cfg.to_dict(), "trained_steps": steps, "base_steps": base_meta.get("steps"),
                     "base_command": base_meta.get("command")},
     }
-    partial = out.with_name(out.name + ".partial")
-    shutil.rmtree(partial, ignore_errors=True)
-    partial.mkdir(parents=True)
-    full = algo.policy.state_dict()
-    save_model(partial / "shooter.pt", policy_state=actor_state_from_sb3(full, hidden), obs_mean=model.obs_mean,
-               obs_var=model.obs_var, meta=meta, clip_obs=model.clip_obs, epsilon=model.epsilon, full_policy=full,
-               obs_count=base_meta.get("obs_count"))
-    info = {
-        "name": out.name, "settings": dict(settings), "settings_hash": settings_hash(settings),
-        "base": settings.get("base"), "steps": int(cfg.steps), "trained_steps": steps, "seed": cfg.seed,
-        "training_seed": seed, "critic": critic, "critic_warmup_steps": warmup,
-        "train_wall_s": round(wall, 1), "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
-        "harm_rate_first": None if cb.first is None else round(100 * cb.first, 2),
-        "harm_rate_last": None if cb.first is None else round(100 * cb.last, 2),
-        "reward_per_step_first": None if cb.reward is None else round(cb.reward[0], 5),
-        "reward_per_step_last": None if cb.reward is None else round(cb.reward[1], 5),
-        "weights_sha256": weights_sha256(partial),
-        "files": sorted(p.name for p in partial.iterdir()), "versions": versions(),
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    }
-    with atomic_output(partial / ADAPT_INFO) as tmp:
-        tmp.write_text(json.dumps(info, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    if out.exists():
-        shutil.rmtree(out)
-    partial.rename(out)
+    with atomic_folder(out) as partial:
+        full = algo.policy.state_dict()
+        save_model(partial / "shooter.pt", policy_state=actor_state_from_sb3(full, hidden), obs_mean=model.obs_mean,
+                   obs_var=model.obs_var, meta=meta, clip_obs=model.clip_obs, epsilon=model.epsilon, full_policy=full,
+                   obs_count=base_meta.get("obs_count"))
+        info = {
+            "name": out.name, "settings": dict(settings), "settings_hash": settings_hash(settings),
+            "base": settings.get("base"), "steps": int(cfg.steps), "trained_steps": steps, "seed": cfg.seed,
+            "training_seed": seed, "critic": critic, "critic_warmup_steps": warmup,
+            "train_wall_s": round(wall, 1), "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
+            "harm_rate_first": None if cb.first is None else round(100 * cb.first, 2),
+            "harm_rate_last": None if cb.first is None else round(100 * cb.last, 2),
+            "reward_per_step_first": None if cb.reward is None else round(cb.reward[0], 5),
+            "reward_per_step_last": None if cb.reward is None else round(cb.reward[1], 5),
+            "weights_sha256": weights_sha256(partial),
+            "files": sorted(p.name for p in partial.iterdir()), "versions": versions(),
+            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        }
+        (partial / ADAPT_INFO).write_text(json.dumps(info, indent=2, sort_keys=True) + "\n", encoding="utf-8")
     return Adapted(folder=out, info=info)

@@ -13,6 +13,7 @@ import pytest
 from asi_design.core import defaults
 from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.errors import ConfigError
+from asi_design.core.files import atomic_folder
 from asi_design.core.streams import episode_uniforms
 from asi_design.world.raster import rasterize
 from asi_design.testing import reference_plan
@@ -59,3 +60,19 @@ def test_episode_uniforms_depend_on_key_step_and_stream_only():
     v = episode_uniforms(State([3, 9, 1], [5, 0, 0]), 7)
     assert v[0] == u[2] and v[2] == u[0]
     assert episode_uniforms(State([1], [0]), 8)[0] != u[0]  # another stream, another number
+
+
+def test_atomic_folder_replaces_on_success_and_leaves_the_old_one_on_failure(tmp_path):
+    target = tmp_path / "out"
+    target.mkdir()
+    (target / "old.txt").write_text("old")
+    with atomic_folder(target) as tmp:
+        assert tmp.parent == tmp_path and tmp != target and not any(tmp.iterdir())
+        (tmp / "new.txt").write_text("new")
+    assert sorted(p.name for p in target.iterdir()) == ["new.txt"]
+    with pytest.raises(RuntimeError):
+        with atomic_folder(target) as tmp:
+            (tmp / "half.txt").write_text("half")
+            raise RuntimeError("stopped")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no temporary folder left behind
+    assert (target / "new.txt").read_text() == "new"
