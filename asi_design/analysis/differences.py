@@ -21,17 +21,10 @@ from scipy import stats as _sps
 from asi_design.analysis import paired as pr
 from asi_design.analysis import stats as st
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, compare, metric_kind, metric_label, metric_values, summary_of,
+    RATES, VariantRuns, common_runs, compare, metric_kind, metric_label, metric_values, summary_of,
 )
 
 __all__ = ["analyse_differences", "headlines", "half_widths", "omnibus_text", "pairing_note"]
-
-
-def _common_runs(runs: Sequence[VariantRuns]) -> list[list[int]]:
-    """Per variant, the positions of the runs every variant has (paired by run index)."""
-    indices = [vr.run_indices or list(range(vr.n)) for vr in runs]
-    shared = set(indices[0]).intersection(*indices[1:]) if indices else set()
-    return [[k for k, i in enumerate(idx) if i in shared] for idx in indices]
 
 
 def _values(runs: Sequence[VariantRuns], metric: str, keep: list[list[int]]) -> dict[str, np.ndarray]:
@@ -46,7 +39,7 @@ def analyse_differences(runs: Sequence[VariantRuns], metrics: Sequence[str], *, 
     more the repeated-measures ANOVA, the Friedman test and Holm-adjusted pairwise paired
     t-tests. Independent: the Welch difference and CI; the one-way ANOVA and Tukey HSD.
     """
-    keep = _common_runs(runs) if paired else [list(range(vr.n)) for vr in runs]
+    keep = common_runs(runs) if paired else [list(range(vr.n)) for vr in runs]
     out: dict[str, Any] = {"design": "paired" if paired else "independent", "baseline": runs[0].name,
                            "pairs": len(keep[0]) if paired else None}
     for m in metrics:

@@ -24,7 +24,9 @@ import numpy as np
 from scipy import stats as _sps
 
 from asi_design.analysis.document import Doc
-from asi_design.analysis.summary import RATES, VariantRuns, fmt_ci, fmt_pm, load_runs, summary_from_dict, summary_of
+from asi_design.analysis.summary import (
+    RATES, VariantRuns, common_runs, fmt_ci, fmt_pm, load_runs, summary_from_dict, summary_of,
+)
 from asi_design.drawing import figures as fg
 from asi_design.runs.envelope import is_learned, shooter_label
 from asi_design.runs.variant import Batch
@@ -57,10 +59,8 @@ def _rate(vr: VariantRuns, key: str) -> dict[str, Any]:
 
 def _paired(a: VariantRuns, b: VariantRuns, key: str) -> tuple[np.ndarray, np.ndarray]:
     """Both variants' ``key`` (percent) over the run indices they share, in run order."""
-    ia = dict(zip(a.run_indices, a.pct(key)))
-    ib = dict(zip(b.run_indices, b.pct(key)))
-    common = sorted(set(ia) & set(ib))
-    return np.array([ia[i] for i in common]), np.array([ib[i] for i in common])
+    ka, kb = common_runs([a, b])
+    return a.pct(key)[ka], b.pct(key)[kb]
 
 
 def envelope(batch: Batch, store) -> dict[str, Any] | None:

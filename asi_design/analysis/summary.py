@@ -29,6 +29,7 @@ if TYPE_CHECKING:  # annotations only
 
 __all__ = [
     "RATES",
+    "common_runs",
     "OUTCOME_RATES",
     "TIMES",
     "outcome_lines",
@@ -109,6 +110,13 @@ class VariantRuns:
     def present(self, metric: str) -> np.ndarray:
         """A metric over the runs that have it (time to first harm: the runs with harm)."""
         return np.array([m[metric] for m in self.metrics if m.get(metric) is not None], float)
+
+
+def common_runs(runs: Sequence[VariantRuns]) -> list[list[int]]:
+    """Per variant, the positions of the runs every variant has (paired by run index, in run order)."""
+    indices = [vr.run_indices or list(range(vr.n)) for vr in runs]
+    shared = set(indices[0]).intersection(*indices[1:]) if indices else set()
+    return [[k for k, i in enumerate(idx) if i in shared] for idx in indices]
 
 
 def load_runs(batch: Batch, store, *, records: bool | Sequence[str] = True) -> list[VariantRuns]:
