@@ -132,7 +132,7 @@ def _child(args: argparse.Namespace) -> int:
     t = time.perf_counter()
     import asi_design.cli as cli  # the command's own imports: what a user waits for before anything runs
 
-    cli.build_parser()
+    cli.build_parser("evaluate")  # what `asi-design evaluate` builds: the one command's parser
     imports = time.perf_counter() - t
 
     import asi_design.analysis.document as document

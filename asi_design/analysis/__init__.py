@@ -11,11 +11,19 @@ the report files of evaluate, :mod:`~asi_design.analysis.comparison` those of co
 and :mod:`~asi_design.analysis.study` the exits study's analysis.
 """
 
-from asi_design.analysis.comparison import comparison_report
-from asi_design.analysis.report import evaluate_report, write_results
-from asi_design.analysis.study import study_report
-from asi_design.analysis.summary import load_runs, summarise
-from asi_design.analysis.trajectories import write_trajectories
+import importlib
 
 __all__ = ["comparison_report", "evaluate_report", "load_runs", "study_report", "summarise", "write_results",
            "write_trajectories"]
+
+# Each name's module loads on first use: the report of one design (``evaluate``) then never
+# imports the comparison's and the study's statistics (scipy.stats alone is half a second).
+_HOME = {"comparison_report": "comparison", "evaluate_report": "report", "write_results": "report",
+         "study_report": "study", "load_runs": "summary", "summarise": "summary",
+         "write_trajectories": "trajectories"}
+
+
+def __getattr__(name: str):
+    if name in _HOME:
+        return getattr(importlib.import_module(f"asi_design.analysis.{_HOME[name]}"), name)
+    raise AttributeError(f"module 'asi_design.analysis' has no attribute {name!r}")

@@ -16,7 +16,6 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from scipy import stats as _sps
 
 from asi_design.analysis import paired as pr
 from asi_design.analysis import stats as st
@@ -71,7 +70,9 @@ def analyse_differences(runs: Sequence[VariantRuns], metrics: Sequence[str], *, 
 def _welch_p(a: np.ndarray, b: np.ndarray) -> float:
     if a.var() == 0 and b.var() == 0:
         return 0.0 if a.mean() != b.mean() else math.nan
-    return float(_sps.ttest_ind(b, a, equal_var=False).pvalue)
+    from scipy.stats import ttest_ind  # half a second to import: only the --independent comparison needs it
+
+    return float(ttest_ind(b, a, equal_var=False).pvalue)
 
 
 def _paired_omnibus(groups: Mapping[str, np.ndarray]) -> dict[str, Any]:

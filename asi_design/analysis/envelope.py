@@ -21,8 +21,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from scipy import stats as _sps
 
+from asi_design.analysis._dist import t_ppf
 from asi_design.analysis.document import Doc
 from asi_design.analysis.summary import (
     RATES, VariantRuns, common_runs, fmt_ci, fmt_pm, load_runs, summary_from_dict, summary_of,
@@ -48,7 +48,7 @@ def harm_ratio(a: Sequence[float], b: Sequence[float]) -> dict[str, Any] | None:
         return {"ratio": r, "ci95": [None, None], "n": int(n)}
     cov = np.cov(a, b, ddof=1)
     var = max(0.0, float(cov[0, 0] - 2 * r * cov[0, 1] + r * r * cov[1, 1])) / (n * b.mean() ** 2)
-    half = float(_sps.t.ppf(0.975, n - 1)) * math.sqrt(var)
+    half = t_ppf(0.975, n - 1) * math.sqrt(var)
     return {"ratio": r, "ci95": [max(0.0, r - half), r + half], "n": int(n)}
 
 

@@ -22,8 +22,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from scipy import stats as _st
 
+from asi_design.analysis._dist import t_ppf
 from asi_design.analysis.stats import Summary, describe
 
 __all__ = ["bounded_summary", "BOUNDS_NOTE"]
@@ -43,7 +43,7 @@ def bounded_summary(values: Sequence[float], *, kind: str | None, confidence: fl
     s = describe(values, confidence=confidence)
     if kind is None or s.n < 2 or math.isnan(s.sd) or s.sd == 0.0:
         return s
-    t = float(_st.t.ppf(0.5 + confidence / 2, s.n - 1))
+    t = t_ppf(0.5 + confidence / 2, s.n - 1)
     se = s.sd / math.sqrt(s.n)
     if kind == "nonnegative":
         if s.mean <= 0.0:

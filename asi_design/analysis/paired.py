@@ -28,8 +28,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats as _st
 
+from asi_design.analysis._dist import chi2_sf, f_sf, t_ppf, t_sf
 from asi_design.analysis.stats import StatsError
 
 __all__ = [
@@ -122,7 +122,7 @@ def welch_interval(a: Sequence[float], b: Sequence[float], *, confidence: float 
     if se == 0.0:
         return diff, diff
     df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
-    half = float(_st.t.ppf(0.5 + confidence / 2, df)) * se
+    half = t_ppf(0.5 + confidence / 2, df) * se
     return diff - half, diff + half
 
 
@@ -137,6 +137,8 @@ def wilcoxon_p(d: np.ndarray) -> float:
     if nz.size == 0:
         return math.nan
     exact = nz.size <= 50 and np.unique(np.abs(nz)).size == nz.size
+    from scipy import stats as _st  # half a second to import: only comparisons of two variants need it
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # "sample size too small for normal approximation"
         if exact:
@@ -164,10 +166,10 @@ def paired_difference(a: Sequence[float], b: Sequence[float], *, confidence: flo
     else:
         sd = float(d.std(ddof=1))
         se = sd / math.sqrt(n)
-        half = float(_st.t.ppf(0.5 + confidence / 2, n - 1)) * se
+        half = t_ppf(0.5 + confidence / 2, n - 1) * se
         lo, hi = mean - half, mean + half
         t = mean / se
-        p = float(2.0 * _st.t.sf(abs(t), n - 1))
+        p = 2.0 * t_sf(abs(t), n - 1)
     w_lo, w_hi = welch_interval(a, b, confidence=confidence)
     return PairedDifference(n=n, mean=mean, sd=sd, ci_low=lo, ci_high=hi, t=float(t), df=n - 1, p=p,
                             p_wilcoxon=wilcoxon_p(d), welch_low=w_lo, welch_high=w_hi)
@@ -214,9 +216,9 @@ def rm_anova(groups: Mapping[str, Sequence[float]]) -> RepeatedAnova:
         return RepeatedAnova(F=F, df1=df1, df2=df2, p=p, eta_p2=1.0 if ss_c > 0 else math.nan,
                              epsilon=math.nan, p_gg=p)
     F = (ss_c / df1) / (ss_e / df2)
-    p = float(_st.f.sf(F, df1, df2))
+    p = f_sf(F, df1, df2)
     eps = _gg_epsilon(m)
-    p_gg = float(_st.f.sf(F, df1 * eps, df2 * eps)) if math.isfinite(eps) else p
+    p_gg = f_sf(F, df1 * eps, df2 * eps) if math.isfinite(eps) else p
     return RepeatedAnova(F=float(F), df1=df1, df2=df2, p=p, eta_p2=ss_c / (ss_c + ss_e), epsilon=eps, p_gg=p_gg)
 
 
@@ -241,7 +243,9 @@ def friedman(groups: Mapping[str, Sequence[float]]) -> tuple[float, int, float]:
     """
     m = _matrix(groups)
     n, k = m.shape
-    r = np.apply_along_axis(_st.rankdata, 1, m)
+    from scipy.stats import rankdata  # half a second to import: only the tests over variants need it
+
+    r = np.apply_along_axis(rankdata, 1, m)
     ties = 0.0
     for row in m:
         _, counts = np.unique(row, return_counts=True)
@@ -250,7 +254,7 @@ def friedman(groups: Mapping[str, Sequence[float]]) -> tuple[float, int, float]:
     if denom <= 0:
         return math.nan, k - 1, math.nan
     chi2 = (12.0 / (n * k * (k + 1)) * float((r.sum(axis=0) ** 2).sum()) - 3.0 * n * (k + 1)) / denom
-    return float(chi2), k - 1, float(_st.chi2.sf(chi2, k - 1))
+    return float(chi2), k - 1, chi2_sf(chi2, k - 1)
 
 
 def holm(p_values: Sequence[float]) -> list[float]:

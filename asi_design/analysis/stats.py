@@ -21,9 +21,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize, special
-from scipy import stats as _st
+from scipy import special
 
+from asi_design.analysis._dist import f_sf, t_ppf
 from asi_design.core.errors import AsiDesignError
 
 __all__ = [
@@ -150,7 +150,7 @@ def describe(values: Sequence[float], *, confidence: float = 0.95) -> Summary:
         mean, sd, lo, hi = float(arr[0]), 0.0, float(arr[0]), float(arr[0])
     else:
         sd = float(arr.std(ddof=1))
-        half = float(_st.t.ppf(0.5 + confidence / 2, n - 1)) * sd / math.sqrt(n)
+        half = t_ppf(0.5 + confidence / 2, n - 1) * sd / math.sqrt(n)
         lo, hi = mean - half, mean + half
     return Summary(n=n, mean=mean, sd=sd, ci_low=lo, ci_high=hi, min=float(arr.min()), max=float(arr.max()))
 
@@ -231,7 +231,7 @@ def one_way_anova(groups: Mapping[str, Sequence[float]]) -> AnovaResult:
         p = 0.0 if ss_b > 0 else math.nan
     else:
         F = (ss_b / df_b) / (ss_w / df_w)
-        p = float(_st.f.sf(F, df_b, df_w))
+        p = f_sf(F, df_b, df_w)
     total = ss_b + ss_w
     eta = ss_b / total if total > 0 else math.nan
     f, d = effect_from_eta(eta)
@@ -330,6 +330,8 @@ def _scale_rule(df: int) -> tuple[np.ndarray, np.ndarray]:
         lo *= 2
     while log_f(hi) > -46.0:
         hi *= 2
+    from scipy import optimize  # imported where it runs: only Tukey's test and power need a root
+
     u_lo = optimize.brentq(lambda u: log_f(u) + 46.0, lo, 0.0)
     u_hi = optimize.brentq(lambda u: log_f(u) + 46.0, 0.0, hi)
     sd = 1.0 / math.sqrt(2.0 * df)  # the u density is close to normal with this SD, the closer the larger df
@@ -353,6 +355,8 @@ def _studentized_range_cdf(q: np.ndarray, k: int, df: int) -> np.ndarray:
 
 def _studentized_range_ppf(p: float, k: int, df: int) -> float:
     """The ``p`` quantile of the studentized range (Brent's method on the CDF, to scipy's 1e-14)."""
+    from scipy import optimize
+
     hi = 1.0
     while _studentized_range_cdf(np.array([hi]), k, df)[0] < p:
         hi *= 2.0
@@ -380,6 +384,8 @@ def anova_power(f: float, k: int, n_total: int, alpha: float = 0.05) -> float:
     if not (f >= 0.0):
         raise StatsError(f"effect size f must be >= 0, got {f}")
     df1, df2 = k - 1, n_total - k
+    from scipy import stats as _st  # the noncentral F: only power analyses need scipy.stats
+
     crit = _st.f.isf(alpha, df1, df2)
     lam = f * f * n_total
     if lam == 0.0:
@@ -399,6 +405,8 @@ def sensitivity_f(k: int, n_total: int, alpha: float = 0.05, power: float = 0.8)
     _check_design(k, n_total, alpha)
     if not alpha < power < 1.0:
         raise StatsError(f"power must be in (alpha, 1) = ({alpha}, 1), got {power}")
+    from scipy import optimize
+
     g = lambda f: anova_power(f, k, n_total, alpha) - power  # noqa: E731
     hi = 1.0
     while g(hi) < 0:  # tiny designs need large f

@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats as _sps
 
 from asi_design.analysis import stats as st
+from asi_design.analysis._dist import t_ppf
 from asi_design.analysis.document import Doc
 from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.intervals import bounded_summary
@@ -48,7 +48,7 @@ def mean_difference(a: Sequence[float], b: Sequence[float], *, confidence: float
     if se == 0:
         return diff, diff, diff
     df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
-    half = float(_sps.t.ppf(0.5 + confidence / 2, df)) * se
+    half = t_ppf(0.5 + confidence / 2, df) * se
     return diff, diff - half, diff + half
 
 

@@ -83,7 +83,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line; with ``command`` (a name as typed: ``evaluate``, ``export-model``), that one only.
+
+    Each command's module imports what its work needs (the report's figures, the simulator,
+    training), so registering one command rather than thirteen spares the main job a few hundred
+    milliseconds of imports. ``--help``, a missing or misspelled command get the whole parser.
+    """
     parser = _Parser(
         prog="asi-design",
         description="How a floor plan fares in an active-shooter incident, before it is built.",
@@ -95,7 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"leave the plugin NAME (its entry-point name, see 'plugins list') out of this command; "
                              f"repeatable; {DISABLE_ENV}=a,b does the same")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
+    names = [_module_of(command)] if command is not None and _module_of(command) in COMMANDS else COMMANDS
+    for name in names:
         module_name = f"asi_design.cli.{name}"
         try:
             module = importlib.import_module(module_name)
@@ -106,6 +113,25 @@ def build_parser() -> argparse.ArgumentParser:
         module.register(sub)
     _add_global_flags(parser, top=True)
     return parser
+
+
+def _module_of(command: str) -> str:
+    return command.replace("-", "_")
+
+
+def _command_in(argv: list[str]) -> str | None:
+    """The command ``argv`` names: its first word that is neither an option nor an option's value."""
+    skip = False
+    for word in argv:
+        if skip:
+            skip = False
+        elif word == "--disable-plugin":
+            skip = True
+        elif word in ("--help", "-h", "--version"):
+            return None  # before any command: the top-level help or version
+        elif not word.startswith("-"):
+            return word
+    return None
 
 
 def _json_error(exc: AsiDesignError, args) -> None:
@@ -119,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     debug = "--debug" in argv
     args = None
     try:
-        parser = build_parser()
+        parser = build_parser(_command_in(argv))
         try:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help, --version and usage errors: argparse has printed them

@@ -66,12 +66,53 @@ def _figure(w: float, h: float) -> Figure:
     return fig
 
 
-def png_bytes(fig: Figure, *, dpi: int = 130) -> bytes:
-    """The figure as PNG (no timestamp metadata, so equal figures give equal bytes)."""
-    buf = io.BytesIO()
+def _margins(fig: Figure, *, left: float, bottom: float, top: float, right: float = 0.15,
+             between: float = 0.0) -> None:
+    """Place the subplots with fixed margins in inches (``between``: the gap between panels).
+
+    For figures of a fixed size this replaces ``tight_layout``, which measures every text with a
+    full layout pass (a fifth of a report's figure time); :func:`png_bytes` crops what is left.
+    """
+    w, h = fig.get_size_inches()
+    n = max(len(fig.axes), 1)
+    panel = (w - left - right - between * (n - 1)) / n
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
+                        wspace=between / panel if n > 1 else 0.2)
+
+
+def png_bytes(fig: Figure, *, dpi: int = 130, pad: float = 0.12) -> bytes:
+    """The figure as PNG, cropped to what is drawn plus ``pad`` inches (no metadata: equal figures, equal bytes).
+
+    The figure is opaque, so the PNG is RGB. The crop is matplotlib's ``bbox_inches="tight"`` done on the pixels: that option draws the
+    whole figure twice (once to measure every text), which was a third of the report's figure
+    time; here it is drawn once and the blank margin is cut from the image.
+    """
+    from PIL import Image  # matplotlib's own PNG writer
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    before = fig.dpi
     with rc_context(_RC):
-        fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, bbox_inches="tight", pad_inches=0.12)
+        fig.set_dpi(dpi)
+        try:
+            canvas.draw()
+            rgba = np.asarray(canvas.buffer_rgba())
+        finally:
+            fig.set_dpi(before)
+    rgba = _crop(rgba, round(pad * dpi))
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgba[..., :3])).save(buf, format="png")  # opaque: RGB is 10 % smaller
     return buf.getvalue()
+
+
+def _crop(rgba: np.ndarray, pad: int) -> np.ndarray:
+    """``rgba`` cut to the bounding box of the pixels unlike its corner (the figure's background), plus ``pad``."""
+    px = np.ascontiguousarray(rgba).view(np.uint32)[..., 0]  # one 32-bit word a pixel: 30x faster than per channel
+    ink = px != px[0, 0]
+    rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+    if rows.size == 0:
+        return rgba
+    h, w = ink.shape
+    return rgba[max(rows[0] - pad, 0):min(rows[-1] + 1 + pad, h), max(cols[0] - pad, 0):min(cols[-1] + 1 + pad, w)].copy()
 
 
 def _blocked_marks(ax, plan: FloorPlan, blocked: Sequence[str]) -> list:
@@ -214,7 +255,7 @@ def exit_usage(per_exit: Mapping[str, Interval], *, runs: int, blocked: Sequence
         ax.set_ylabel("evacuees per run")
         ax.margins(y=0.15)
         ax.set_title(title or f"Exit usage (mean over {runs} runs, 95 % CI)", loc="left", fontsize=10)
-        fig.tight_layout()
+        _margins(fig, left=0.6, bottom=0.55, top=0.35)
     return fig
 
 
@@ -248,7 +289,7 @@ def rate_distributions(values: Mapping[str, Sequence[float]], summaries: Mapping
             ax.set_ylabel("runs" if k == 0 else "")
         if title:
             fig.suptitle(title, x=0.01, ha="left", fontsize=10)
-        fig.tight_layout()
+        _margins(fig, left=0.6, bottom=0.5, top=0.55 + (0.3 if title else 0.0), between=0.55)
     return fig
 
 
@@ -374,7 +415,7 @@ def evacuation_curve(records: Sequence[EpisodeRecord], *, title: str | None = No
         ax.legend(fontsize=8, loc="lower right", frameon=False)
         if title:
             ax.set_title(title, fontsize=9, loc="left")
-        fig.tight_layout()
+        _margins(fig, left=0.6, bottom=0.5, top=0.35 if title else 0.15)
     return fig
 
 

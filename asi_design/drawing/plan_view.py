@@ -17,8 +17,9 @@ from typing import Any
 
 import shapely
 from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
 from matplotlib.lines import Line2D
-from matplotlib.patches import Arc, FancyArrow, Patch, PathPatch, Rectangle
+from matplotlib.patches import FancyArrow, Patch, PathPatch, Rectangle
 from matplotlib.path import Path as MplPath
 from matplotlib.text import Text
 from shapely.geometry import LineString, Point
@@ -257,6 +258,7 @@ def _draw_doors(ax: Axes, plan: FloorPlan) -> None:
     guide = shapely.union_all([LineString(w.path) if w.path is not None else w.area.exterior for w in plan.walls])
     walls = shapely.union_all([plan.interior_walls, plan.exterior_walls])
     shapely.prepare(walls)
+    swings, door_leaves = [], []
     for d in plan.doors:
         u, v = _axes_of(guide, d.at, d.width)
         side = 1.0 if _depth(walls, d.at, u, v, d.width) >= _depth(walls, d.at, u, (-v[0], -v[1]), d.width) else -1.0
@@ -268,13 +270,20 @@ def _draw_doors(ax: Axes, plan: FloorPlan) -> None:
         else:
             leaves = [((d.at[0] - u[0] * half, d.at[1] - u[1] * half), u, d.width)]
         for hinge, closed, r in leaves:
-            a_closed = math.degrees(math.atan2(closed[1], closed[0]))
-            a_open = math.degrees(math.atan2(leaf_dir[1], leaf_dir[0]))
-            t1, t2 = (a_closed, a_open) if (a_open - a_closed) % 360 <= 180 else (a_open, a_closed)
-            ax.add_patch(Arc(hinge, 2 * r, 2 * r, theta1=t1, theta2=t2, color=_C["door"], linewidth=0.5,
-                             zorder=_Z["door"]))
-            ax.add_line(Line2D([hinge[0], hinge[0] + leaf_dir[0] * r], [hinge[1], hinge[1] + leaf_dir[1] * r],
-                               color=_C["door"], linewidth=0.9, zorder=_Z["door"]))
+            a_closed = math.atan2(closed[1], closed[0])
+            a_open = math.atan2(leaf_dir[1], leaf_dir[0])
+            sweep = (a_open - a_closed + math.pi) % (2 * math.pi) - math.pi  # the quarter turn, either way
+            swings.append([(hinge[0] + r * math.cos(a_closed + sweep * k / _ARC_STEPS),
+                            hinge[1] + r * math.sin(a_closed + sweep * k / _ARC_STEPS)) for k in range(_ARC_STEPS + 1)])
+            door_leaves.append([hinge, (hinge[0] + leaf_dir[0] * r, hinge[1] + leaf_dir[1] * r)])
+    # Two collections, not a patch and a line per leaf: a plan has dozens of doors, and each
+    # artist costs the figure its own bookkeeping and draw call.
+    ax.add_collection(LineCollection(swings, colors=_C["door"], linewidths=0.5, zorder=_Z["door"]), autolim=False)
+    ax.add_collection(LineCollection(door_leaves, colors=_C["door"], linewidths=0.9, zorder=_Z["door"]),
+                      autolim=False)
+
+
+_ARC_STEPS = 12  # segments of a door's quarter-circle swing: smooth at report sizes
 
 
 def _depth(walls: BaseGeometry, at: tuple[float, float], u: tuple[float, float], v: tuple[float, float],

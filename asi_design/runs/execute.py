@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numba
-from joblib import Parallel, delayed
 from tqdm import tqdm
 
 from asi_design.core.errors import AsiDesignError
@@ -194,6 +193,8 @@ def _execute(batch: Batch, tasks: list[Task], *, jobs: int | None, scheduler: st
         for job in _jobs(batch, tasks, None):
             yield simulate_block(job)
         return
+    from joblib import Parallel, delayed  # its process pool (loky, psutil) costs 0.2 s to import: only when used
+
     threads = max(1, default_jobs() // n)
     par = Parallel(n_jobs=n, backend="loky", return_as="generator_unordered", batch_size=1, pre_dispatch="2*n_jobs")
     yield from par(delayed(simulate_block)(job) for job in _jobs(batch, tasks, threads))

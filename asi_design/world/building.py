@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import weakref
 from dataclasses import dataclass
 
 import networkx as nx
@@ -101,7 +102,25 @@ def _rest(grid: Grid) -> np.ndarray:
 
 
 def label_nodes(grid: Grid) -> BuildingNodes:
-    """Cut ``grid``'s walkable floor into the graph's nodes (see the module docstring)."""
+    """Cut ``grid``'s walkable floor into the graph's nodes (see the module docstring).
+
+    Remembered per grid while the grid lives: the design check and the report's exit catchments
+    both ask for the nodes of the one cached world (each labelling takes about 50 ms on the office).
+    Treat the arrays of the result as read-only.
+    """
+    hit = _NODES.get(id(grid))
+    if hit is not None and hit[0]() is grid:
+        return hit[1]
+    nodes = _label_nodes(grid)
+    _NODES[id(grid)] = (weakref.ref(grid), nodes)
+    weakref.finalize(grid, _NODES.pop, id(grid), None)
+    return nodes
+
+
+_NODES: dict[int, tuple[weakref.ref, BuildingNodes]] = {}
+
+
+def _label_nodes(grid: Grid) -> BuildingNodes:
     ny, nx_ = grid.shape
     walk = grid.walkable
     node = np.full((ny, nx_), -1, np.int32)

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from joblib import Parallel, delayed
 from shapely.geometry import LineString, Point, Polygon, box
 
 from asi_design.core.errors import AsiDesignError
@@ -81,6 +80,8 @@ def generate_plans(n: int, *, seed: int = 0, config: GeneratorConfig = Generator
         return [generate_plan(seed + i, config=config) for i in range(n)]
 
     chunks = [list(range(seed + k, seed + n, max(1, min(n, 8)))) for k in range(min(n, 8))]
+    from joblib import Parallel, delayed  # a process pool: 0.2 s of imports every command would pay
+
     parts = Parallel(n_jobs=n_jobs)(delayed(_chunk)(c, config) for c in chunks)
     by_seed = {s: p for part in parts for s, p in part}
     return [by_seed[seed + i] for i in range(n)]

@@ -6,10 +6,11 @@ import struct
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 from shapely.geometry import Point, Polygon
 
 from asi_design.drawing.plan_view import draw_plan, figure_size
@@ -110,12 +111,13 @@ def test_labels_off_and_overlays_compose(small_plan, tmp_path):
 def test_door_swings_open_into_rooms(office):
     """Doors off a corridor swing into the room, never across the corridor."""
     _, ax, _ = _drawn(office, labels=False, decorations=False)
-    leaves = [ln for ln in ax.lines if isinstance(ln, Line2D) and ln.get_linewidth() == pytest.approx(0.9)]
+    (leaf_lines,) = [c for c in ax.collections if isinstance(c, LineCollection)
+                     and list(c.get_linewidths()) == [pytest.approx(0.9)]]
+    leaves = [np.asarray(seg) for seg in leaf_lines.get_segments()]  # hinge, then tip
     assert len(leaves) >= len(office.doors)
     # The north-row office doors east of the lobby open north, away from the main corridor (y 51..53).
     for x in (36.5, 42.5, 50, 56.5):
-        tips = [ln.get_ydata()[1] for ln in leaves if abs(ln.get_xdata()[0] - (x - 0.45)) < 1e-6
-                and abs(ln.get_ydata()[0] - 53) < 1e-6]
+        tips = [leaf[1, 1] for leaf in leaves if abs(leaf[0, 0] - (x - 0.45)) < 1e-6 and abs(leaf[0, 1] - 53) < 1e-6]
         assert tips and all(t > 53 for t in tips), x
 
 
