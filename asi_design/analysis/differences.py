@@ -153,7 +153,8 @@ def pairing_note(analysis: Mapping[str, Any], metric: str) -> str | None:
     if all(r["ci_width_unpaired"] == 0 for r in rows):
         return None  # no spread at all (every run 0 %): nothing to compare
     parts = [f"{r['variant']}: {r['ci_width']:.2f} paired vs {r['ci_width_unpaired']:.2f} unpaired"
-             + (f" ({r['ci_width_unpaired'] / r['ci_width']:.1f} times as wide)" if r["ci_width"] > 0 else "")
+             + (f" (unpaired {r['ci_width_unpaired'] / r['ci_width']:.2f} times the paired width)" if r["ci_width"] > 0
+                else "")
              for r in rows]
     return (f"95 % CI width of the difference in {metric_label(metric)}, paired vs the same runs analysed as "
             f"independent groups (Welch): " + "; ".join(parts) + ".")
