@@ -12,17 +12,18 @@ layouts; a table of the same on stderr. The ``oracle`` (full information, shorte
 nearest occupant it can harm) bounds what any shooter could do: PPO / oracle is how much of the
 worst case the learned shooter finds.
 
-The shooters are judged in the episode the PPO shooter learned (the study's: an exterior-wall
-touch or 20 s without a new target ends it) with the study's occupant draws, so the figures of
-docs/shooter.md still compare; ``--incident`` uses the preset's own incident instead (armed
-response, common draws).
+The shooters are judged in the preset's own incident (armed response at 300 s, walls are walls,
+common draws), as ``asi-design evaluate`` runs it and as the shipped shooter learned it;
+``--study-episode`` uses the study's training episode instead (an exterior-wall touch or 20 s
+without a new target ends it, the study's occupant draws), the one models before the 40 M-step
+model of docs/shooter.md learned in. (``--incident``, the default now, is still accepted.)
 
 The issue's targets for the shipped model (PPO >= 1.2x greedy's harm and >= 0.6x the oracle's,
 on each set) are checked per set under ``targets``. ``--adapt STEPS`` adds ``ppo-adapted``: the
 model fine-tuned on each plan before its runs (as ``asi-design evaluate --adapt`` does).
 
     python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--held-out-runs N] [--preset default]
-                                      [--incident] [--shooters greedy,ppo,oracle] [--model DIR]
+                                      [--study-episode] [--shooters greedy,ppo,oracle] [--model DIR]
                                       [--adapt STEPS] [--out FILE]
 """
 
@@ -149,8 +150,9 @@ def main() -> None:
                     help="runs per held-out plan and shooter (default: --runs); the oracle's long episodes make "
                          "the 50 held-out plans the slow part")
     ap.add_argument("--preset", default="default")
-    ap.add_argument("--incident", action="store_true",
-                    help="the preset's incident rules (default: the study's training episode and draws)")
+    ap.add_argument("--study-episode", action="store_true",
+                    help="the study's training episode and draws (default: the preset's own incident)")
+    ap.add_argument("--incident", action="store_true", help=argparse.SUPPRESS)  # the default; kept for old commands
     ap.add_argument("--shooters", default="greedy,ppo,oracle", help="comma-separated (default greedy,ppo,oracle)")
     ap.add_argument("--model", default=None, help="model file or folder for ppo (default: the shipped model)")
     ap.add_argument("--office", default="layouts/office.yaml")
@@ -163,7 +165,7 @@ def main() -> None:
 
     from asi_design.sim.config import STUDY_EPISODE_RULES
 
-    episode = {} if args.incident else {"common_draws": False, **STUDY_EPISODE_RULES}
+    episode = {"common_draws": False, **STUDY_EPISODE_RULES} if args.study_episode else {}
     names = [s.strip() for s in args.shooters.split(",") if s.strip()]
     shooters = {n: PPOShooter(path=args.model) if n == "ppo" else get_shooter(n) for n in names}
     held_runs = args.runs if args.held_out_runs is None else args.held_out_runs
@@ -171,7 +173,7 @@ def main() -> None:
     held = [generate_plan(HELD_OUT_SEED + i) for i in range(args.layouts)]
     drawn = [load_plan(p) for p in sorted(Path(args.hand_drawn).glob("*.yaml"))]
     ppo = shooters.get("ppo")
-    result: dict = {"benchmark": "policy", "preset": args.preset, "episode": "preset" if args.incident else "study",
+    result: dict = {"benchmark": "policy", "preset": args.preset, "episode": "study" if args.study_episode else "preset",
                     "runs_per_plan": args.runs, "runs_per_held_out_plan": held_runs,
                     "shooters": names + ["ppo-adapted"] * bool(args.adapt), "adapt_steps": args.adapt,
                     "model": ppo.meta.get("command") if ppo else None, "model_steps": ppo.meta.get("steps") if ppo else None,

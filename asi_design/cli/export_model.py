@@ -15,9 +15,9 @@ def register(subparsers) -> None:
         "export-model", help="write the shooter as a stable-baselines3 model (PPO.load)",
         description="Write a shooter model (default: the shipped one) as a stable-baselines3 zip that PPO.load opens "
                     "and can continue training, with the observation normaliser as VecNormalize statistics "
-                    "(vecnormalize.pkl) and export.json saying what is in it. The shipped model kept its actor only, "
-                    "so its export has a freshly initialised critic; models trained from this version on keep both. "
-                    "See docs/shooter.md.")
+                    "(vecnormalize.pkl) and export.json saying what is in it. The shipped model keeps actor and critic; "
+                    "a model that kept its actor only (those shipped before) exports with a freshly initialised "
+                    "critic. See docs/shooter.md.")
     p.add_argument("dir", nargs="?", metavar="DIR", help="folder to write (or --out DIR)")
     p.add_argument("--out", metavar="DIR", help="folder to write (the same as DIR)")
     p.add_argument("--model", metavar="MODEL_DIR",

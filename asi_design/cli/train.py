@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import json
 import shlex
 import sys
+import time
 from pathlib import Path
 
 import numba
@@ -12,7 +14,7 @@ import numba
 from asi_design.cli._common import add_jobs_argument, emit_json
 from asi_design.core.errors import AsiDesignError
 from asi_design.io.registry import load_plan
-from asi_design.policy.config import TrainConfig
+from asi_design.policy.config import CURRICULA, TrainConfig
 from asi_design.world.build import build_world
 
 __all__ = ["register"]
@@ -31,6 +33,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--layout-seed", type=int, default=d.layout_seed, help="seed of the first training layout")
     p.add_argument("--n-envs", type=int, default=d.n_envs)
     p.add_argument("--preset", default=d.preset)
+    p.add_argument("--episode", choices=("incident", "study"), default=d.episode,
+                   help=f"'incident': the preset's own incident (armed response, walls are walls), as evaluate runs it; "
+                        f"'study': the study's training episode (an exterior-wall touch or 20 s without a new target "
+                        f"ends it) (default {d.episode})")
+    p.add_argument("--curriculum", choices=tuple(CURRICULA), default=d.curriculum,
+                   help=f"the training layouts: 'office' (the generator's range) or 'mixed' (adds large floors up to "
+                        f"5,000 m2, open-plan halls and sparse occupancy) (default {d.curriculum})")
+    p.add_argument("--frame-stack", type=int, default=d.frame_stack, metavar="K",
+                   help=f"the policy sees its last K observations (memory; default {d.frame_stack})")
     p.add_argument("--layout", action="append", default=[], metavar="PATH",
                    help="train on this plan instead of generated ones (repeatable): a site-specific "
                         "shooter, as the study trained on its own building")
@@ -48,7 +59,8 @@ def _run(args: argparse.Namespace) -> int:
         raise AsiDesignError(f"--steps {args.steps} is absurd (at most 1e9)")
     batch = min(2048, args.n_envs * 64)
     cfg = TrainConfig(steps=args.steps, seed=args.seed, layouts=args.layouts, layout_seed=args.layout_seed,
-                      n_envs=args.n_envs, batch_size=batch, preset=args.preset,
+                      n_envs=args.n_envs, batch_size=batch, preset=args.preset, episode=args.episode,
+                      frame_stack=args.frame_stack, curriculum=args.curriculum,
                       checkpoint_every=args.checkpoint_every,
                       **({"torch_threads": args.jobs} if args.jobs else {}))
     if args.jobs:  # the simulator's threads; torch's are the config's torch_threads
@@ -60,10 +72,18 @@ def _run(args: argparse.Namespace) -> int:
     worlds = None
     if args.layout:
         worlds = [build_world(load_plan(p)) for p in args.layout]
+    t0 = time.perf_counter()
     path = train(cfg, out, resume=args.resume, progress=not args.quiet and sys.stderr.isatty(), command=command,
                  worlds=worlds)
+    total = time.perf_counter() - t0
+    meta = json.loads(path.with_suffix(".json").read_text())
+    speed = meta.get("train_steps_per_s")
     if args.json:
-        emit_json(args, {"ok": True, "model": path, "learning_curve": out / "learning_curve.png"})
+        emit_json(args, {"ok": True, "model": path, "learning_curve": out / "learning_curve.png",
+                         "steps": meta.get("steps"), "steps_per_s": speed, "train_s": meta.get("train_wall_s"),
+                         "total_s": round(total, 1)})
     else:
-        print(f"model: {path}\nlearning curve: {out / 'learning_curve.png'}")
+        print(f"model: {path}\nlearning curve: {out / 'learning_curve.png'}\n"
+              f"{meta.get('steps'):,} steps in {meta.get('train_wall_s')} s of training"
+              + (f" ({speed:,.0f} steps/s)" if speed else "") + f", {total:.0f} s in all with the layouts")
     return 0

@@ -31,6 +31,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecFrameStack
 from tqdm import tqdm
 
 from asi_design.core.errors import ModelError
@@ -133,13 +134,16 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
     out = Path(out)
     torch.set_num_threads(cfg.torch_threads)
     model = load_model(base)
-    if model.obs_dim != config.obs_dim:
-        raise ModelError(f"{base or 'shipped model'}: expects {model.obs_dim} observation values, these rules give "
-                         f"{config.obs_dim}")
+    frames = max(1, int(model.meta.get("frame_stack", 1) or 1))  # a model with memory sees its last k frames
+    if model.obs_dim != config.obs_dim * frames:
+        raise ModelError(f"{base or 'shipped model'}: expects {model.obs_dim // frames} observation values, these "
+                         f"rules give {config.obs_dim}")
     hidden = [int(h) for h in model.meta["hidden"]]
     seed = adapt_seed(cfg.seed)
     rules = config.replace(track_exposure=False)  # sight exposure is reporting only: it changes no episode
     venv = ShooterVecEnv(list(worlds), n_envs=cfg.rollout_envs, seed=seed, config=rules)
+    if frames > 1:
+        venv = VecFrameStack(venv, n_stack=frames)
     env = vec_normalize(model, venv)
     env.training = False  # the normaliser stays the model's: see the module docstring
     algo = PPO("MlpPolicy", env, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
@@ -157,7 +161,7 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
 
     base_meta = model.meta
     meta = {
-        "kind": "ppo", "obs_dim": model.obs_dim, "n_actions": model.n_actions, "hidden": hidden,
+        "kind": "ppo", "obs_dim": model.obs_dim, "frame_stack": frames, "n_actions": model.n_actions, "hidden": hidden,
         "train_config": base_meta.get("train_config"), "sim_config": rules.to_dict(), "steps": steps,
         "seed": cfg.seed, "command": command, "versions": versions(),
         "adapted": {"settings": dict(settings), "settings_hash": settings_hash(settings), "critic": critic,

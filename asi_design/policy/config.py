@@ -15,8 +15,25 @@ from typing import Any
 
 from asi_design.core.defaults import ADAPT_STEPS_RANGE, CELL
 from asi_design.core.errors import AsiDesignError
+from asi_design.world.generate import GeneratorConfig
 
-__all__ = ["TrainConfig", "AdaptConfig"]
+__all__ = ["TrainConfig", "AdaptConfig", "CURRICULA"]
+
+# The layouts a shooter trains on: shares of generator settings, in order over the layout seeds.
+# "office" is the generator's own range (double-loaded corridors, 420-2,600 m2); "mixed" adds the
+# floors real buildings have that it rarely makes: large floors with long corridors and many
+# similar rooms (1,600-5,000 m2, up to 400 people), open-plan halls (rooms 10-22 m wide and
+# 8-14 m deep: libraries, open offices, classrooms) and sparse occupancy (40-90 m2 a person).
+CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig], ...]] = {
+    "office": ((1.0, GeneratorConfig()),),
+    "mixed": (
+        (0.5, GeneratorConfig()),
+        (0.2, GeneratorConfig(bar_length=(80.0, 160.0), room_depth=(6.0, 9.0), corridor_width=(2.0, 3.5),
+                              m2_per_occupant=(14.0, 60.0), occupants=(20, 400))),
+        (0.15, GeneratorConfig(room_width=(10.0, 22.0), room_depth=(8.0, 14.0), m2_per_occupant=(10.0, 40.0))),
+        (0.15, GeneratorConfig(m2_per_occupant=(40.0, 90.0))),
+    ),
+}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -40,7 +57,10 @@ class TrainConfig:
     layouts: int = 200
     layout_seed: int = 0
     occupants_range: tuple[int, int] = (30, 120)
-    preset: str = "default"  # the rules of harm and movement; the episode rules are always the study's
+    preset: str = "default"  # the rules of harm and movement
+    episode: str = "incident"  # "incident": the preset's own incident; "study": the study's episode rules on top
+    frame_stack: int = 1  # observations the policy sees: the last k frames, newest last
+    curriculum: str = "mixed"  # which layouts (CURRICULA)
     cell: float = CELL
     seed: int = 0
     summary_every: int = 50_000
@@ -52,6 +72,12 @@ class TrainConfig:
         for name in ("steps", "n_envs", "n_steps", "batch_size", "n_epochs", "layouts", "summary_every", "checkpoint_every"):
             if int(getattr(self, name)) < 1:
                 raise AsiDesignError(f"train: {name} must be >= 1, got {getattr(self, name)}")
+        if self.episode not in ("study", "incident"):
+            raise AsiDesignError(f"train: episode must be 'study' or 'incident', got {self.episode!r}")
+        if self.curriculum not in CURRICULA:
+            raise AsiDesignError(f"train: unknown curriculum {self.curriculum!r} (known: {', '.join(CURRICULA)})")
+        if int(self.frame_stack) < 1:
+            raise AsiDesignError(f"train: frame_stack must be >= 1, got {self.frame_stack}")
         if (self.n_envs * self.n_steps) % self.batch_size:
             raise AsiDesignError(f"train: n_envs * n_steps ({self.n_envs * self.n_steps}) must be a multiple of batch_size ({self.batch_size})")
 
@@ -69,7 +95,7 @@ class AdaptConfig:
     The shipped model ended its schedule with learning rate and entropy at 0, so fine-tuning
     starts gently (a third of the from-scratch rate, linear to 0, clip 0.1, no entropy bonus)
     to sharpen the policy on the site rather than relearn it. A model without a trained critic
-    (the shipped one kept its actor only) first trains the critic alone for
+    (the models shipped before the 40 M-step one kept their actor only) first trains the critic alone for
     ``critic_warmup`` of the steps: advantages from a random critic would push the actor
     anywhere. Rollouts shrink with the budget (``rollout_envs``), so a small budget still gets
     several updates.

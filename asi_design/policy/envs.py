@@ -45,7 +45,9 @@ def worlds_from(worlds=None, *, plan=None, cell: float = CELL, blocked_exits=(),
     ``plan`` is a path or a :class:`~asi_design.plan.floorplan.FloorPlan` (rasterised here, and its
     occupant count used unless the config sets one); with neither, the built-in demo office.
     Without a ``config`` the envs learn in the study's episode (the ``default`` preset with
-    :data:`~asi_design.sim.config.STUDY_EPISODE_RULES`), as training does.
+    :data:`~asi_design.sim.config.STUDY_EPISODE_RULES`): short episodes, as the study trained.
+    ``asi-design train`` now learns in the preset's own incident instead (``TrainConfig.episode``);
+    pass ``config=SimConfig.preset("default")`` for that here.
     """
     config = config or SimConfig.preset("default", **STUDY_EPISODE_RULES)
     if worlds is None and plan is not None:

@@ -28,14 +28,14 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 from tqdm import tqdm
 
 from asi_design.core.defaults import CELL
 from asi_design.core.errors import ModelError
 from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
-from asi_design.policy.config import TrainConfig
+from asi_design.policy.config import CURRICULA, TrainConfig
 from asi_design.policy.model import actor_state_from_sb3, save_model
 from asi_design.policy.vecenv import ShooterVecEnv
 from asi_design.sim import SimConfig
@@ -53,11 +53,19 @@ def versions() -> dict[str, str]:
             "stable_baselines3": stable_baselines3.__version__, "numpy": np.__version__, "numba": numba.__version__}
 
 
-def training_worlds(n: int, *, seed: int = 0, cell: float = CELL, progress: bool = False):
-    """Rasterised generated layouts ``seed .. seed + n - 1`` as ``(Grid, NavFields)`` pairs."""
+def training_worlds(n: int, *, seed: int = 0, cell: float = CELL, progress: bool = False,
+                    curriculum: str = "office"):
+    """Rasterised generated layouts ``seed .. seed + n - 1`` as ``(Grid, NavFields)`` pairs.
+
+    ``curriculum`` names a mix of generator settings (:data:`~asi_design.policy.config.CURRICULA`):
+    its shares take consecutive seeds, so layout ``seed + i`` is always the same plan.
+    """
+    mix = CURRICULA[curriculum]
+    bounds = np.cumsum([share for share, _ in mix]) / sum(share for share, _ in mix) * n
     out = []
-    for s in tqdm(range(seed, seed + n), desc="layouts", unit="plan", disable=not progress, file=sys.stderr, leave=False):
-        out.append(build_world(generate_plan(s), cell=cell))
+    for i in tqdm(range(n), desc="layouts", unit="plan", disable=not progress, file=sys.stderr, leave=False):
+        config = mix[min(int(np.searchsorted(bounds, i, side="right")), len(mix) - 1)][1]
+        out.append(build_world(generate_plan(seed + i, config=config), cell=cell))
     return out
 
 
@@ -68,7 +76,8 @@ def training_sim_config(cfg: TrainConfig) -> SimConfig:
     (an exterior-wall touch ends it, so do 20 s without a new target, nobody responds:
     :data:`~asi_design.sim.config.STUDY_EPISODE_RULES`), the episode the shipped model learned in.
     """
-    return SimConfig.preset(cfg.preset, occupants_range=tuple(cfg.occupants_range), **STUDY_EPISODE_RULES)
+    rules = STUDY_EPISODE_RULES if cfg.episode == "study" else {}
+    return SimConfig.preset(cfg.preset, occupants_range=tuple(cfg.occupants_range), **rules)
 
 
 def _linear(start: float, end: float):
@@ -80,6 +89,8 @@ def _make(cfg: TrainConfig, worlds):
     torch.set_num_threads(cfg.torch_threads)
     sim_cfg = training_sim_config(cfg)
     venv = ShooterVecEnv(worlds, n_envs=cfg.n_envs, seed=cfg.seed, config=sim_cfg)
+    if cfg.frame_stack > 1:
+        venv = VecFrameStack(venv, n_stack=cfg.frame_stack)
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=cfg.gamma)
     model = PPO(
         "MlpPolicy", venv,
@@ -166,7 +177,8 @@ class _Callbacks(BaseCallback):
 def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str) -> dict[str, Any]:
     return {
         "kind": "ppo",
-        "obs_dim": int(sim_cfg.obs_dim),
+        "obs_dim": int(sim_cfg.obs_dim) * cfg.frame_stack,
+        "frame_stack": int(cfg.frame_stack),
         "n_actions": 5,
         "hidden": list(cfg.hidden),
         "train_config": cfg.to_dict(),
@@ -243,7 +255,8 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if worlds is None:
-        worlds = training_worlds(cfg.layouts, seed=cfg.layout_seed, cell=cfg.cell, progress=progress)
+        worlds = training_worlds(cfg.layouts, seed=cfg.layout_seed, cell=cfg.cell, progress=progress,
+                                 curriculum=cfg.curriculum)
     model, venv, sim_cfg = _make(cfg, worlds)
     start = 0
     if resume:
@@ -285,18 +298,27 @@ def _plot_curve(out: Path) -> Path | None:
     rows = list(csv.DictReader(path.open()))
     if not rows:
         return None
-    step = [int(r["step"]) for r in rows]
-    rew = [float(r["mean_reward"]) if r["mean_reward"] not in ("", "None") else math.nan for r in rows]
-    harm = [100 * float(r["harm_rate"]) if r["harm_rate"] not in ("", "None") else math.nan for r in rows]
+    step = np.array([int(r["step"]) for r in rows])
+    eps = np.array([int(r["episodes"] or 0) for r in rows], float)
+    rew = np.array([float(r["mean_reward"]) if r["mean_reward"] not in ("", "None") else math.nan for r in rows])
+    harm = np.array([100 * float(r["harm_rate"]) if r["harm_rate"] not in ("", "None") else math.nan for r in rows])
     fig = Figure(figsize=(7, 3.6), dpi=120)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    ax.plot(step, rew, color="tab:blue", lw=1.5)
-    ax.set_xlabel("training steps")
-    ax.set_ylabel("mean episode reward", color="tab:blue")
     ax2 = ax.twinx()
-    ax2.plot(step, harm, color="tab:red", lw=1.2, alpha=0.8)
-    ax2.set_ylabel("harm rate (%)", color="tab:red")
+    # A summary row averages the episodes that ended in its 50,000 steps: a handful when episodes
+    # are whole incidents (3,000 steps), so the lines are also drawn as means over the episodes
+    # of the last 1 M steps, each row weighted by its episode count.
+    span = max(1, 1_000_000 // max(int(np.median(np.diff(step))) if len(step) > 1 else 1, 1))
+    for axis, y, colour, label in ((ax, rew, "tab:blue", "mean episode reward"), (ax2, harm, "tab:red", "harm rate (%)")):
+        axis.plot(step, y, color=colour, lw=0.6, alpha=0.3)
+        w = np.where(np.isnan(y), 0.0, eps)
+        num = np.convolve(np.nan_to_num(y) * w, np.ones(span), mode="full")[: len(y)]
+        den = np.convolve(w, np.ones(span), mode="full")[: len(y)]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            axis.plot(step, np.where(den > 0, num / den, np.nan), color=colour, lw=1.8)
+        axis.set_ylabel(label, color=colour)
+    ax.set_xlabel("training steps")
     ax.set_title("PPO shooter learning curve (generated layouts)")
     ax.grid(alpha=0.3)
     fig.tight_layout()

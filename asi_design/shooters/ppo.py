@@ -35,20 +35,40 @@ class PPOShooter:
                  deterministic: bool = False, obs_dim: int | None = None):
         self.model = model if model is not None else load_model(path)
         self.deterministic = bool(deterministic)
-        if obs_dim is not None and obs_dim != self.model.obs_dim:
-            raise ModelError(f"model expects {self.model.obs_dim} observation values, the simulator gives {obs_dim}")
+        # A model trained on stacked frames (TrainConfig.frame_stack) sees its last k observations,
+        # newest last, zeros before the episode's first (as SB3's VecFrameStack gives them).
+        self.frames = max(1, int(self.model.meta.get("frame_stack", 1) or 1))
+        self.frame_dim = self.model.obs_dim // self.frames
+        self._stack: np.ndarray | None = None
+        if obs_dim is not None and obs_dim != self.frame_dim:
+            raise ModelError(f"model expects {self.frame_dim} observation values, the simulator gives {obs_dim}")
 
     @property
     def meta(self) -> dict[str, Any]:
         return self.model.meta
 
     def act(self, obs: np.ndarray, state: Any = None) -> np.ndarray:
-        if obs.shape[1] != self.model.obs_dim:
-            raise ModelError(f"model expects {self.model.obs_dim} observation values, got {obs.shape[1]}")
-        p = self.model.action_probs(obs)
+        if obs.shape[1] != self.frame_dim:
+            raise ModelError(f"model expects {self.frame_dim} observation values, got {obs.shape[1]}")
+        p = self.model.action_probs(self._stacked(obs, state) if self.frames > 1 else obs)
         if self.deterministic:
             return p.argmax(axis=1).astype(np.int64)
         u = episode_uniforms(state, _STREAM, len(obs))
         cdf = np.cumsum(p, axis=1)
         cdf[:, -1] = 1.0
         return np.minimum((u[:, None] >= cdf).sum(axis=1), p.shape[1] - 1).astype(np.int64)
+
+    def _stacked(self, obs: np.ndarray, state: Any) -> np.ndarray:
+        """The last ``frames`` observations of each env, reset where an episode begins (its step 0)."""
+        n, d = obs.shape
+        if self._stack is None or self._stack.shape[0] != n:
+            self._stack = np.zeros((n, d * self.frames), np.float32)
+        stack = self._stack
+        stack[:, :-d] = stack[:, d:].copy()
+        stack[:, -d:] = obs
+        if state is not None:
+            new = np.asarray(state.episode_step) == 0
+            if new.any():
+                stack[new, :-d] = 0.0
+        return stack
+

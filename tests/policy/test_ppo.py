@@ -38,8 +38,9 @@ def worlds():
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory, worlds):
     out = tmp_path_factory.mktemp("ppo")
+    # The study's short episodes: 20,480 steps of 64 envs end many of them (a whole incident is 3,000 steps).
     cfg = TrainConfig(steps=20_480, n_envs=64, n_steps=64, batch_size=1024, layouts=4,
-                      summary_every=4096, checkpoint_every=8192, seed=3)
+                      summary_every=4096, checkpoint_every=8192, seed=3, episode="study")
     train(cfg, out, worlds=worlds, progress=False, command="pytest")
     return out
 
@@ -53,12 +54,18 @@ def test_tiny_training_beats_random_on_reward(trained, worlds):
     assert r_ppo > r_rnd + 1.0, (r_ppo, r_rnd)
 
 
-def test_training_keeps_the_studys_episode_whatever_the_preset():
+def test_training_learns_in_the_presets_incident_or_on_request_in_the_studys_episode():
     for preset in ("default", "paper"):
-        sim = training_sim_config(TrainConfig(preset=preset))
+        sim = training_sim_config(TrainConfig(preset=preset, episode="study"))
         assert (sim.exterior_wall_ends, sim.no_target_timeout, sim.response_time) == (True, 20.0, None)
         assert sim.harm_needs_sight == SimConfig.preset(preset).harm_needs_sight  # the preset's harm rule stays
         assert sim.occupants_range == TrainConfig().occupants_range
+    sim = training_sim_config(TrainConfig())  # the shipped model's: the default preset's own incident
+    own = SimConfig.preset("default")
+    assert (sim.exterior_wall_ends, sim.no_target_timeout, sim.response_time) == \
+        (own.exterior_wall_ends, own.no_target_timeout, own.response_time)
+    assert own.response_time == 300.0 and own.exterior_wall_ends is False
+    assert sim.occupants_range == TrainConfig().occupants_range
 
 
 def test_training_writes_curve_checkpoints_and_metadata(trained):
@@ -77,7 +84,7 @@ def test_training_writes_curve_checkpoints_and_metadata(trained):
 def test_resume_continues_from_checkpoint(trained, worlds, tmp_path):
     shutil.copytree(trained / "checkpoints", tmp_path / "checkpoints")
     cfg = TrainConfig(steps=24_576, n_envs=64, n_steps=64, batch_size=1024, layouts=4,
-                      summary_every=4096, checkpoint_every=8192, seed=3)
+                      summary_every=4096, checkpoint_every=8192, seed=3, episode="study")
     train(cfg, tmp_path, worlds=worlds, resume=True, progress=False)
     meta = json.loads((tmp_path / "shooter.json").read_text())
     # resumed at 16,384 (newest checkpoint), so only 8,192 more steps were run
