@@ -31,7 +31,7 @@ def exported(tmp_path_factory):
         assert main(["export-model", str(out), "--json"]) == 0
     told = json.loads(printed.getvalue())
     assert told == {"ok": True, "zip": str(out / "shooter_ppo.zip"), "vecnormalize": str(out / "vecnormalize.pkl"),
-                    "info": str(out / "export.json"), "policy": "ppo", "critic": "fresh"}
+                    "info": str(out / "export.json"), "policy": "ppo", "critic": "trained"}
     return out
 
 
@@ -75,7 +75,9 @@ def test_export_says_what_it_holds(exported, run_cli, tmp_path):
     info = json.loads((exported / "export.json").read_text())
     shipped = load_model()
     assert info["policy"] == "ppo" and info["load"] == "stable_baselines3.PPO"
-    assert info["critic"].startswith("fresh") and info["model"]["hidden"] == shipped.meta["hidden"]
+    # the shipped model keeps its critic (shooter.policy.npz), so the export is whole
+    assert info["critic"].startswith("trained") and info["model"]["hidden"] == shipped.meta["hidden"]
+    assert info["model"]["frame_stack"] == 1 and info["model"]["obs_dim"] == shipped.obs_dim
     assert info["normaliser"]["mean"] == pytest.approx(shipped.obs_mean.tolist())
     assert sorted(p.name for p in exported.iterdir()) == sorted(info["files"])
     res = run_cli("export-model", "--out", tmp_path / "x", "--policy", "recurent_ppo")
@@ -83,3 +85,20 @@ def test_export_says_what_it_holds(exported, run_cli, tmp_path):
     res = run_cli("export-model", "--model", tmp_path / "nothing-here", "--out", tmp_path / "y")
     assert res.code in (2, 4) and len(res.err_lines) == 1 and "nothing-here" in res.err
     assert not (tmp_path / "y").exists()
+
+
+def test_a_model_that_kept_its_actor_only_exports_with_a_fresh_critic(tmp_path):
+    """The models shipped before the 40 M-step one kept the actor only: their export says so."""
+    import shutil
+
+    from asi_design.cli import main
+    from asi_design.policy.model import shipped_model_path
+
+    src = shipped_model_path().parent
+    for name in ("shooter.npz", "shooter.pt", "shooter.json"):  # not shooter.policy.npz
+        shutil.copy(src / name, tmp_path / name)
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["export-model", str(tmp_path / "out"), "--model", str(tmp_path), "--json"]) == 0
+    assert json.loads(printed.getvalue())["critic"] == "fresh"
+    assert json.loads((tmp_path / "out" / "export.json").read_text())["critic"].startswith("fresh")
