@@ -14,7 +14,8 @@ numbers it computes are the command's own. Prints one JSON object:
   worker), ``world`` (raster and navigation fields), ``simulation`` (``run_episodes``: the
   kernel and the policy), ``metrics`` (per-run metrics, plugins included), ``store`` (the rest
   of the batch: SQLite writes), ``report`` (results.json, runs.csv, Markdown, HTML with the
-  replay, results.usda) of which ``figures`` (drawing the four figures and encoding their PNGs)
+  replay, results.usda) of which ``figures`` (building and drawing the figures; their PNGs are compressed on a
+  background thread meanwhile)
   and ``results_layer`` (writing results.usda), ``exit`` (the interpreter
   shutting down after the command returned) and ``other`` (argument parsing, printing);
 - ``ratio_wall_to_simulation`` against ``target_ratio`` (2.0), and the same against the batch
@@ -153,7 +154,7 @@ def _child(args: argparse.Namespace) -> int:
     runs_execute.run_metrics = _timed("metrics", runs_execute.run_metrics)
     for name in ("trajectories", "harm_heatmap", "exit_usage", "rate_distributions"):
         setattr(figures, name, _timed("figures", getattr(figures, name)))
-    document.png_bytes = _timed("figures", document.png_bytes)
+    document.figure_pixels = _timed("figures", document.figure_pixels)  # PNG compression runs beside it, on a thread
 
     argv = ["evaluate", args.plan, "--out", args.keep, "--quiet", "--shooter", args.shooter]
     argv += ["--runs", str(args.runs)] if args.runs else []

@@ -13,12 +13,13 @@ import base64
 import html
 import re
 from collections.abc import Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from asi_design.core.files import atomic_output
-from asi_design.drawing.figures import png_bytes
+from asi_design.drawing.figures import encode_png, figure_pixels
 from asi_design.drawing.replay import REPLAY_CSS, replay_html
 
 __all__ = ["Doc", "text_table"]
@@ -54,7 +55,14 @@ class Doc:
         self.blocks.append(("table", list(headers), [[str(c) for c in r] for r in rows]))
 
     def figure(self, name: str, fig, caption: str) -> None:
-        self.blocks.append(("figure", name, png_bytes(fig), caption))
+        """Draw ``fig`` now; its PNG is compressed on a background thread while the report goes on."""
+        self.blocks.append(("figure", name, _encoder().submit(encode_png, figure_pixels(fig)), caption))
+
+    def _settled(self) -> list[tuple]:
+        """The blocks with every figure's PNG bytes in place (waiting for those still being compressed)."""
+        self.blocks = [(b[0], b[1], b[2].result(), b[3]) if b[0] == "figure" and isinstance(b[2], Future) else b
+                       for b in self.blocks]
+        return self.blocks
 
     def replay(self, scene: dict, note: str) -> None:
         """The animated replay of ``scene`` (:func:`~asi_design.drawing.replay.replay_scene`); Markdown gets ``note``."""
@@ -62,7 +70,7 @@ class Doc:
 
     def markdown(self) -> str:
         out = [f"# {self.title}", ""]
-        for b in self.blocks:
+        for b in self._settled():
             if b[0] == "h":
                 out += ["#" * b[1] + " " + b[2], ""]
             elif b[0] == "p":
@@ -84,7 +92,7 @@ class Doc:
         parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><meta http-equiv='Content-Security-Policy' "
                  f"content=\"{_CSP}\"><title>{html.escape(self.title)}"
                  f"</title><style>{_CSS}{REPLAY_CSS}</style></head><body><main>", f"<h1>{html.escape(self.title)}</h1>"]
-        for b in self.blocks:
+        for b in self._settled():
             if b[0] == "h":
                 parts.append(f"<h{b[1]}>{html.escape(b[2])}</h{b[1]}>")
             elif b[0] == "p":
@@ -111,7 +119,7 @@ class Doc:
         figdir = out_dir / "figures"
         figdir.mkdir(parents=True, exist_ok=True)
         written = []
-        for b in self.blocks:
+        for b in self._settled():
             if b[0] == "figure":
                 with atomic_output(figdir / f"{b[1]}.png") as tmp:
                     tmp.write_bytes(b[2])
@@ -121,6 +129,16 @@ class Doc:
                 tmp.write_text(text, encoding="utf-8")
             written.append(out_dir / name)
         return written
+
+
+_POOL: list[ThreadPoolExecutor] = []
+
+
+def _encoder() -> ThreadPoolExecutor:
+    """One thread for PNG compression: PIL releases the GIL there, so it overlaps the next figure's drawing."""
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="asi-design-png"))
+    return _POOL[0]
 
 
 _CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'"

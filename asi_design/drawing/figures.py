@@ -35,6 +35,8 @@ __all__ = [
     "Interval",
     "COLORS",
     "png_bytes",
+    "figure_pixels",
+    "encode_png",
     "trajectories",
     "trajectory_grid",
     "harm_heatmap",
@@ -83,12 +85,19 @@ def _margins(fig: Figure, *, left: float, bottom: float, top: float, right: floa
 def png_bytes(fig: Figure, *, dpi: int = 130, pad: float = 0.12) -> bytes:
     """The figure as PNG, cropped to what is drawn plus ``pad`` inches (no metadata: equal figures, equal bytes).
 
-    The figure is opaque, so the PNG is RGB. The crop is matplotlib's ``bbox_inches="tight"`` done on the pixels: that option draws the
-    whole figure twice (once to measure every text), which was a third of the report's figure
-    time; here it is drawn once and the blank margin is cut from the image.
+    :func:`figure_pixels` then :func:`encode_png`; a report encodes in the background while it
+    draws the next figure (:class:`asi_design.analysis.document.Doc`).
     """
-    from PIL import Image  # matplotlib's own PNG writer
+    return encode_png(figure_pixels(fig, dpi=dpi, pad=pad))
 
+
+def figure_pixels(fig: Figure, *, dpi: int = 130, pad: float = 0.12) -> np.ndarray:
+    """The figure drawn once at ``dpi``, as RGB ``(h, w, 3)`` uint8, its blank margin cut to ``pad`` inches.
+
+    The crop is matplotlib's ``bbox_inches="tight"`` done on the pixels: that option draws the
+    whole figure twice (once to measure every text), which was a third of the report's figure
+    time. The figure is opaque, so RGB (10 % smaller PNGs than RGBA).
+    """
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
     before = fig.dpi
     with rc_context(_RC):
@@ -98,9 +107,15 @@ def png_bytes(fig: Figure, *, dpi: int = 130, pad: float = 0.12) -> bytes:
             rgba = np.asarray(canvas.buffer_rgba())
         finally:
             fig.set_dpi(before)
-    rgba = _crop(rgba, round(pad * dpi))
+    return np.ascontiguousarray(_crop(rgba, round(pad * dpi))[..., :3])
+
+
+def encode_png(rgb: np.ndarray) -> bytes:
+    """RGB pixels as PNG bytes (PIL, matplotlib's own writer; it lets go of the GIL while it compresses)."""
+    from PIL import Image
+
     buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(rgba[..., :3])).save(buf, format="png")  # opaque: RGB is 10 % smaller
+    Image.fromarray(rgb).save(buf, format="png")
     return buf.getvalue()
 
 
