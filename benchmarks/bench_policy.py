@@ -160,6 +160,9 @@ def main() -> None:
     ap.add_argument("--adapt", type=int, default=None, metavar="STEPS",
                     help="also fine-tune the model on each plan for STEPS steps (asi-design --adapt) and play it as "
                          "ppo-adapted (held-out plans x STEPS: keep both small)")
+    ap.add_argument("--sets", default="held_out,office,hand_drawn",
+                    help="which sets to play, comma-separated (default all three; --adapt on the 50 held-out plans "
+                         "is the slow part)")
     ap.add_argument("--out", default=None, help="also write the JSON here")
     args = ap.parse_args()
 
@@ -179,12 +182,20 @@ def main() -> None:
                     "model": ppo.meta.get("command") if ppo else None, "model_steps": ppo.meta.get("steps") if ppo else None,
                     "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1],
                     "hand_drawn": [p.name for p in drawn], "sets": {}, "plans": {}}
-    result["sets"]["held_out"], result["plans"]["held_out"] = _play(held, shooters, held_runs, args, episode, 10_000)
-    result["sets"]["office"], result["plans"]["office"] = _play([load_plan(args.office)], shooters, args.runs,
-                                                                args, episode, 20_000)
-    result["sets"]["hand_drawn"], result["plans"]["hand_drawn"] = _play(drawn, shooters, args.runs, args, episode,
-                                                                        30_000)
-    if "ppo" in shooters and "greedy" in shooters and args.layouts > 1:
+    wanted = {s.strip() for s in args.sets.split(",") if s.strip()}
+    unknown = wanted - {"held_out", "office", "hand_drawn"}
+    if unknown:
+        ap.error(f"unknown set(s) {', '.join(sorted(unknown))} (known: held_out, office, hand_drawn)")
+    result["sets_played"] = [k for k in ("held_out", "office", "hand_drawn") if k in wanted]
+    if "held_out" in wanted:
+        result["sets"]["held_out"], result["plans"]["held_out"] = _play(held, shooters, held_runs, args, episode, 10_000)
+    if "office" in wanted:
+        result["sets"]["office"], result["plans"]["office"] = _play([load_plan(args.office)], shooters, args.runs,
+                                                                    args, episode, 20_000)
+    if "hand_drawn" in wanted:
+        result["sets"]["hand_drawn"], result["plans"]["hand_drawn"] = _play(drawn, shooters, args.runs, args, episode,
+                                                                            30_000)
+    if "ppo" in shooters and "greedy" in shooters and args.layouts > 1 and "held_out" in wanted:
         a = [p["shooters"]["ppo"]["harm_rate"] for p in result["plans"]["held_out"]]
         b = [p["shooters"]["greedy"]["harm_rate"] for p in result["plans"]["held_out"]]
         diff = np.asarray(a) - np.asarray(b)
@@ -205,7 +216,7 @@ def main() -> None:
 
 def _table(result: dict) -> None:
     """Harm per set and shooter, and the ratios, on stderr."""
-    names = result["shooters"]
+    names = [n for n in result["shooters"] if any(n in s for s in result["sets"].values())]
     keys = [f"{n}_over_{o}" for n in _learned(names) for o in ("greedy", "oracle") if o in names]
     lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>20}" for n in names)
              + "".join(f"{k.replace('_over_', '/'):>22}" for k in keys)]
@@ -216,7 +227,7 @@ def _table(result: dict) -> None:
             f"{s['ratios'][k]['ratio']:>8.2f} [{s['ratios'][k]['ci95'][0]:.2f}, {s['ratios'][k]['ci95'][1]:.2f}]".rjust(22)
             for k in keys)
         lines.append(f"{key:<12}" + cells + rat)
-    for p in result["plans"]["hand_drawn"]:
+    for p in result["plans"].get("hand_drawn", []):
         lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>20.2f}" for n in names))
     print("\n".join(lines), file=sys.stderr)
 

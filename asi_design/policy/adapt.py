@@ -39,9 +39,10 @@ from asi_design.core.files import atomic_folder
 from asi_design.policy.adapted import ADAPT_INFO, settings_hash, weights_sha256
 from asi_design.policy.config import AdaptConfig
 from asi_design.policy.export import load_into, vec_normalize
+from asi_design.policy.memory import MemoryMap
 from asi_design.policy.model import actor_state_from_sb3, load_model, save_model
 from asi_design.policy.train import versions
-from asi_design.policy.vecenv import ShooterVecEnv
+from asi_design.policy.vecenv import MemoryVecEnv, ShooterVecEnv
 from asi_design.sim import SimConfig
 
 __all__ = ["Adapted", "adapt_model", "adapt_seed"]
@@ -135,13 +136,17 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
     torch.set_num_threads(cfg.torch_threads)
     model = load_model(base)
     frames = max(1, int(model.meta.get("frame_stack", 1) or 1))  # a model with memory sees its last k frames
-    if model.obs_dim != config.obs_dim * frames:
-        raise ModelError(f"{base or 'shipped model'}: expects {model.obs_dim // frames} observation values, these "
-                         f"rules give {config.obs_dim}")
+    memory = MemoryMap.from_dict(model.meta["memory_map"]) if model.meta.get("memory_map") else None
+    extra = memory.dim if memory else 0
+    if model.obs_dim != (config.obs_dim + extra) * frames:
+        raise ModelError(f"{base or 'shipped model'}: expects {model.obs_dim // frames - extra} observation values, "
+                         f"these rules give {config.obs_dim}")
     hidden = [int(h) for h in model.meta["hidden"]]
     seed = adapt_seed(cfg.seed)
     rules = config.replace(track_exposure=False)  # sight exposure is reporting only: it changes no episode
     venv = ShooterVecEnv(list(worlds), n_envs=cfg.rollout_envs, seed=seed, config=rules)
+    if memory is not None:
+        venv = MemoryVecEnv(venv, memory)
     if frames > 1:
         venv = VecFrameStack(venv, n_stack=frames)
     env = vec_normalize(model, venv)
@@ -162,6 +167,7 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
     base_meta = model.meta
     meta = {
         "kind": "ppo", "obs_dim": model.obs_dim, "frame_stack": frames, "n_actions": model.n_actions, "hidden": hidden,
+        "memory_map": memory.to_dict() if memory else None,
         "train_config": base_meta.get("train_config"), "sim_config": rules.to_dict(), "steps": steps,
         "seed": cfg.seed, "command": command, "versions": versions(),
         "adapted": {"settings": dict(settings), "settings_hash": settings_hash(settings), "critic": critic,

@@ -61,6 +61,7 @@ class TrainConfig:
     episode: str = "incident"  # "incident": the preset's own incident; "study": the study's episode rules on top
     frame_stack: int = 1  # observations the policy sees: the last k frames, newest last
     curriculum: str = "mixed"  # which layouts (CURRICULA)
+    memory_map: bool = False  # observations end with the shooter's visit memory (asi_design.policy.memory)
     cell: float = CELL
     seed: int = 0
     summary_every: int = 50_000
@@ -76,6 +77,8 @@ class TrainConfig:
             raise AsiDesignError(f"train: episode must be 'study' or 'incident', got {self.episode!r}")
         if self.curriculum not in CURRICULA:
             raise AsiDesignError(f"train: unknown curriculum {self.curriculum!r} (known: {', '.join(CURRICULA)})")
+        if self.memory_map and int(self.frame_stack) > 1:
+            raise AsiDesignError("train: a visit memory and a frame stack together are not supported; choose one")
         if int(self.frame_stack) < 1:
             raise AsiDesignError(f"train: frame_stack must be >= 1, got {self.frame_stack}")
         if (self.n_envs * self.n_steps) % self.batch_size:

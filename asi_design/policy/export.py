@@ -214,7 +214,7 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
     info = {
         "asi_design": __version__, "stable_baselines3": stable_baselines3.__version__, "policy": policy,
         "load": exporter.load, "source": str(npz.parent if model_path is not None else "shipped model"),
-        "model": {k: model.meta.get(k) for k in ("kind", "obs_dim", "frame_stack", "n_actions", "hidden", "steps", "seed",
+        "model": {k: model.meta.get(k) for k in ("kind", "obs_dim", "frame_stack", "memory_map", "n_actions", "hidden", "steps", "seed",
                                                  "command")},
         "critic": critic if full is not None else f"fresh (SB3's initialisation, seed {seed}): the model kept no critic",
         "normaliser": {"file": vn_path.name, "mean": [float(x) for x in model.obs_mean],

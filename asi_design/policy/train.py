@@ -37,7 +37,8 @@ from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
 from asi_design.policy.config import CURRICULA, TrainConfig
 from asi_design.policy.model import actor_state_from_sb3, save_model
-from asi_design.policy.vecenv import ShooterVecEnv
+from asi_design.policy.memory import MemoryMap
+from asi_design.policy.vecenv import MemoryVecEnv, ShooterVecEnv
 from asi_design.sim import SimConfig
 from asi_design.sim.config import STUDY_EPISODE_RULES
 from asi_design.world.build import build_world
@@ -89,6 +90,8 @@ def _make(cfg: TrainConfig, worlds):
     torch.set_num_threads(cfg.torch_threads)
     sim_cfg = training_sim_config(cfg)
     venv = ShooterVecEnv(worlds, n_envs=cfg.n_envs, seed=cfg.seed, config=sim_cfg)
+    if cfg.memory_map:
+        venv = MemoryVecEnv(venv, MemoryMap())
     if cfg.frame_stack > 1:
         venv = VecFrameStack(venv, n_stack=cfg.frame_stack)
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=cfg.gamma)
@@ -177,8 +180,9 @@ class _Callbacks(BaseCallback):
 def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str) -> dict[str, Any]:
     return {
         "kind": "ppo",
-        "obs_dim": int(sim_cfg.obs_dim) * cfg.frame_stack,
+        "obs_dim": (int(sim_cfg.obs_dim) + (MemoryMap().dim if cfg.memory_map else 0)) * cfg.frame_stack,
         "frame_stack": int(cfg.frame_stack),
+        "memory_map": MemoryMap().to_dict() if cfg.memory_map else None,
         "n_actions": 5,
         "hidden": list(cfg.hidden),
         "train_config": cfg.to_dict(),

@@ -16,13 +16,15 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
 from asi_design.core.defaults import CELL
 from asi_design.policy.envs import action_space, observation_space, worlds_from
+from asi_design.policy.memory import MemoryMap, VisitMemory
 from asi_design.sim import SimConfig, Simulator
 
-__all__ = ["ShooterVecEnv"]
+__all__ = ["ShooterVecEnv", "MemoryVecEnv"]
 
 
 class ShooterVecEnv(VecEnv):
@@ -96,3 +98,35 @@ class ShooterVecEnv(VecEnv):
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None] * self.num_envs
+
+
+class MemoryVecEnv(VecEnvWrapper):
+    """A :class:`ShooterVecEnv` whose observations end with the shooter's visit memory (:mod:`asi_design.policy.memory`).
+
+    ``infos[i]["terminal_observation"]`` gets the memory of the step before the episode ended
+    (its own grid is cleared for the next episode by then).
+    """
+
+    def __init__(self, venv: ShooterVecEnv, spec: MemoryMap = MemoryMap()):
+        low = np.concatenate([venv.observation_space.low, np.zeros(spec.dim, np.float32)])
+        high = np.concatenate([venv.observation_space.high, np.ones(spec.dim, np.float32)])
+        super().__init__(venv, observation_space=spaces.Box(low, high, dtype=np.float32))
+        self.spec = spec
+        self.memory = VisitMemory(spec, venv.num_envs)
+        self._last = np.zeros((venv.num_envs, spec.dim), np.float32)
+
+    def _with_memory(self, obs: np.ndarray) -> np.ndarray:
+        state = self.venv.sim.policy_state
+        self._last = self.memory.features(state.world, state.episode_step)
+        return np.concatenate([obs, self._last], axis=1)
+
+    def reset(self) -> np.ndarray:
+        return self._with_memory(self.venv.reset())
+
+    def step_wait(self):
+        before = self._last
+        obs, rew, done, infos = self.venv.step_wait()
+        for i in np.flatnonzero(done):
+            infos[i]["terminal_observation"] = np.concatenate([infos[i]["terminal_observation"], before[i]])
+        return self._with_memory(obs), rew, done, infos
+

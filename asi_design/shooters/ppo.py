@@ -15,6 +15,7 @@ import numpy as np
 
 from asi_design.core.errors import ModelError
 from asi_design.core.streams import episode_uniforms
+from asi_design.policy.memory import MemoryMap, VisitMemory
 from asi_design.policy.model import ShooterModel, load_model
 
 __all__ = ["PPOShooter"]
@@ -38,7 +39,11 @@ class PPOShooter:
         # A model trained on stacked frames (TrainConfig.frame_stack) sees its last k observations,
         # newest last, zeros before the episode's first (as SB3's VecFrameStack gives them).
         self.frames = max(1, int(self.model.meta.get("frame_stack", 1) or 1))
-        self.frame_dim = self.model.obs_dim // self.frames
+        # A model trained with a visit memory (TrainConfig.memory_map) gets it appended here, as in training.
+        spec = self.model.meta.get("memory_map")
+        self.memory_map = MemoryMap.from_dict(spec) if spec else None
+        self._memory: VisitMemory | None = None
+        self.frame_dim = self.model.obs_dim // self.frames - (self.memory_map.dim if self.memory_map else 0)
         self._stack: np.ndarray | None = None
         if obs_dim is not None and obs_dim != self.frame_dim:
             raise ModelError(f"model expects {self.frame_dim} observation values, the simulator gives {obs_dim}")
@@ -50,6 +55,8 @@ class PPOShooter:
     def act(self, obs: np.ndarray, state: Any = None) -> np.ndarray:
         if obs.shape[1] != self.frame_dim:
             raise ModelError(f"model expects {self.frame_dim} observation values, got {obs.shape[1]}")
+        if self.memory_map is not None:
+            obs = np.concatenate([obs, self._remembered(len(obs), state)], axis=1)
         p = self.model.action_probs(self._stacked(obs, state) if self.frames > 1 else obs)
         if self.deterministic:
             return p.argmax(axis=1).astype(np.int64)
@@ -57,6 +64,14 @@ class PPOShooter:
         cdf = np.cumsum(p, axis=1)
         cdf[:, -1] = 1.0
         return np.minimum((u[:, None] >= cdf).sum(axis=1), p.shape[1] - 1).astype(np.int64)
+
+    def _remembered(self, n: int, state: Any) -> np.ndarray:
+        """The visit memory's features for ``n`` envs (needs the simulator's state: its shooter positions)."""
+        if state is None or getattr(state, "world", None) is None:
+            raise ModelError("this model remembers where the shooter has been: it needs the simulator's state")
+        if self._memory is None or self._memory.n_envs != n:
+            self._memory = VisitMemory(self.memory_map, n)
+        return self._memory.features(state.world, state.episode_step)
 
     def _stacked(self, obs: np.ndarray, state: Any) -> np.ndarray:
         """The last ``frames`` observations of each env, reset where an episode begins (its step 0)."""

@@ -1,0 +1,80 @@
+"""The shooter's visit memory: an egocentric patch of how recently it stood in each 3 m cell."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from asi_design.policy.memory import MemoryMap, VisitMemory
+
+
+def _world(x, y, h, dt=0.1):
+    return SimpleNamespace(shooter=np.array([[x, y, h]], float), layout=np.array([0]),
+                           pool=SimpleNamespace(lay_f=np.array([[0.25, 0.0, 0.0, 4.0]])),
+                           config=SimpleNamespace(dt=dt))
+
+
+def test_the_patch_fades_behind_the_shooter_and_turns_with_its_heading():
+    spec = MemoryMap(size=3, cell=3.0, fade=60.0)
+    mem = VisitMemory(spec, 1)
+    f = mem.features(_world(4.5, 4.5, 0.0), np.array([0])).reshape(3, 3)
+    assert f[1, 1] == 1.0 and f.sum() == 1.0  # only where it stands
+    # 3 m ahead (+x, heading 0), 10 steps (1 s) later: the cell it left is now behind it (row 2)
+    f = mem.features(_world(7.5, 4.5, 0.0), np.array([10])).reshape(3, 3)
+    assert f[1, 1] == 1.0 and f[2, 1] == pytest.approx(1 - 1.0 / 60.0) and f.sum() == pytest.approx(2 - 1 / 60)
+    # facing +y now: the cell at -x is on its left (column 0)
+    f = mem.features(_world(7.5, 4.5, math.pi / 2), np.array([20])).reshape(3, 3)
+    assert f[1, 0] == pytest.approx(1 - 2.0 / 60.0) and f[2, 1] == 0.0
+    # forgotten after the fade, cleared when an episode begins
+    f = mem.features(_world(7.5, 4.5, 0.0), np.array([20 + 600])).reshape(3, 3)
+    assert f[2, 1] == 0.0 and f[1, 1] == 1.0
+    f = mem.features(_world(4.5, 4.5, 0.0), np.array([0])).reshape(3, 3)
+    assert f.sum() == 1.0
+
+
+def test_outside_the_layout_is_never_visited():
+    mem = VisitMemory(MemoryMap(size=5, cell=3.0, extent=4), 1)
+    f = mem.features(_world(1.0, 1.0, 0.0), np.array([0])).reshape(5, 5)
+    assert f[2, 2] == 1.0 and f.sum() == 1.0  # the patch reaches past the origin: zeros there, no wrap-around
+
+
+def test_the_training_wrapper_appends_the_same_features_the_simulator_state_gives():
+    from asi_design.policy.train import training_sim_config, training_worlds
+    from asi_design.policy.config import TrainConfig
+    from asi_design.policy.vecenv import MemoryVecEnv, ShooterVecEnv
+
+    venv = ShooterVecEnv(training_worlds(2), n_envs=4, seed=1, config=training_sim_config(TrainConfig()))
+    env = MemoryVecEnv(venv, MemoryMap())
+    obs = env.reset()
+    assert obs.shape == (4, venv.observation_space.shape[0] + 25)
+    twin = VisitMemory(MemoryMap(), 4)
+    rng = np.random.default_rng(0)
+    for t in range(40):
+        state = venv.sim.policy_state
+        assert np.array_equal(obs[:, -25:], twin.features(state.world, state.episode_step)), t
+        env.step_async(rng.integers(0, 5, 4))
+        obs = env.step_wait()[0]
+    assert obs[:, -25:].max() == 1.0 and (obs[:, -25:] > 0).sum() > 4  # it walked: more than its own cell
+
+
+def test_a_model_with_memory_plays_whole_incidents_in_the_simulator_the_same_in_any_batch():
+    from asi_design.policy.model import ShooterModel
+    from asi_design.policy.train import training_worlds
+    from asi_design.shooters.ppo import PPOShooter
+    from asi_design.sim import SimConfig, run_episodes
+
+    d = SimConfig().obs_dim + MemoryMap().dim
+    rng = np.random.default_rng(5)
+    layers = ((rng.normal(size=(16, d)).astype(np.float32), np.zeros(16, np.float32)),
+              (rng.normal(size=(5, 16)).astype(np.float32), np.zeros(5, np.float32)))
+    model = ShooterModel(layers=layers, obs_mean=np.zeros(d, np.float32), obs_var=np.ones(d, np.float32),
+                         clip_obs=10.0, epsilon=1e-8, meta={"memory_map": MemoryMap().to_dict()})
+    world = training_worlds(1)[0]
+    cfg = SimConfig.preset("default", response_time=30.0)
+    a = run_episodes(world, PPOShooter(model), n_runs=6, seed=2, config=cfg)
+    b = run_episodes(world, PPOShooter(model), n_runs=6, seed=2, config=cfg, n_envs=2)
+    assert [r.to_dict() for r in a] == [r.to_dict() for r in b]
+    assert PPOShooter(model).frame_dim == SimConfig().obs_dim
