@@ -10,6 +10,7 @@ else. The blocks hold no timestamps or timings, so the same numbers give the sam
 from __future__ import annotations
 
 import base64
+import functools
 import html
 import re
 from collections.abc import Sequence
@@ -131,14 +132,10 @@ class Doc:
         return written
 
 
-_POOL: list[ThreadPoolExecutor] = []
-
-
+@functools.cache
 def _encoder() -> ThreadPoolExecutor:
     """One thread for PNG compression: PIL releases the GIL there, so it overlaps the next figure's drawing."""
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="asi-design-png"))
-    return _POOL[0]
+    return ThreadPoolExecutor(max_workers=1, thread_name_prefix="asi-design-png")
 
 
 _CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'"

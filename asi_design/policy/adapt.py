@@ -31,7 +31,6 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecFrameStack
 from tqdm import tqdm
 
 from asi_design.core.errors import ModelError
@@ -39,10 +38,9 @@ from asi_design.core.files import atomic_folder
 from asi_design.policy.adapted import ADAPT_INFO, settings_hash, weights_sha256
 from asi_design.policy.config import AdaptConfig
 from asi_design.policy.export import load_into, vec_normalize
-from asi_design.policy.memory import MemoryMap
-from asi_design.policy.model import actor_state_from_sb3, load_model, save_model
+from asi_design.policy.model import actor_state_from_sb3, input_layout, load_model, save_model
 from asi_design.policy.train import versions
-from asi_design.policy.vecenv import MemoryVecEnv, ShooterVecEnv
+from asi_design.policy.vecenv import ShooterVecEnv, with_policy_inputs
 from asi_design.sim import SimConfig
 
 __all__ = ["Adapted", "adapt_model", "adapt_seed"]
@@ -135,20 +133,16 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
     out = Path(out)
     torch.set_num_threads(cfg.torch_threads)
     model = load_model(base)
-    frames = max(1, int(model.meta.get("frame_stack", 1) or 1))  # a model with memory sees its last k frames
-    memory = MemoryMap.from_dict(model.meta["memory_map"]) if model.meta.get("memory_map") else None
-    extra = memory.dim if memory else 0
-    if model.obs_dim != (config.obs_dim + extra) * frames:
-        raise ModelError(f"{base or 'shipped model'}: expects {model.obs_dim // frames - extra} observation values, "
+    layout = input_layout(model)  # a model with memory: stacked frames, a visit map
+    frames, memory = layout.frames, layout.memory
+    if layout.sensor_dim != config.obs_dim:
+        raise ModelError(f"{base or 'shipped model'}: expects {layout.sensor_dim} observation values, "
                          f"these rules give {config.obs_dim}")
     hidden = [int(h) for h in model.meta["hidden"]]
     seed = adapt_seed(cfg.seed)
     rules = config.replace(track_exposure=False)  # sight exposure is reporting only: it changes no episode
     venv = ShooterVecEnv(list(worlds), n_envs=cfg.rollout_envs, seed=seed, config=rules)
-    if memory is not None:
-        venv = MemoryVecEnv(venv, memory)
-    if frames > 1:
-        venv = VecFrameStack(venv, n_stack=frames)
+    venv = with_policy_inputs(venv, frames=frames, memory=memory)
     env = vec_normalize(model, venv)
     env.training = False  # the normaliser stays the model's: see the module docstring
     algo = PPO("MlpPolicy", env, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,

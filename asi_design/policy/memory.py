@@ -59,7 +59,7 @@ class VisitMemory:
     def __init__(self, spec: MemoryMap, n_envs: int):
         self.spec = spec
         self.n_envs = int(n_envs)
-        self.last = np.full((self.n_envs, spec.extent, spec.extent), -1, np.int64)
+        self.last = np.full((self.n_envs, spec.extent, spec.extent), -1, np.int32)  # steps: far below 2**31
         c = spec.size // 2
         ahead, right = np.meshgrid(np.arange(c, -c - 1, -1), np.arange(-c, c + 1), indexing="ij")
         self._ahead = ahead.ravel() * spec.cell  # row 0 is the farthest ahead

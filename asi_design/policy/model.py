@@ -36,9 +36,12 @@ import numpy as np
 
 from asi_design.core.errors import ModelError
 from asi_design.core.files import atomic_output
+from asi_design.policy.memory import MemoryMap
 
 __all__ = [
     "ShooterModel",
+    "InputLayout",
+    "input_layout",
     "load_model",
     "save_model",
     "save_arrays",
@@ -205,6 +208,23 @@ def save_arrays(path: str | Path, arrays: Mapping[str, np.ndarray], *, suffix: s
     with atomic_output(npz) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, **{k: np.asarray(v, np.float32) for k, v in arrays.items()})
     return npz
+
+
+@dataclass(frozen=True)
+class InputLayout:
+    """How a model's input is made from the simulator's observations (see :func:`input_layout`)."""
+
+    frames: int  # observations seen at once (TrainConfig.frame_stack; 1 for most models)
+    memory: MemoryMap | None  # the visit memory appended to each observation (TrainConfig.memory_map)
+    sensor_dim: int  # the simulator's observation values per step
+
+
+def input_layout(model) -> InputLayout:
+    """The input layout of ``model``: anything with ``obs_dim`` and ``meta``, as the PPO shooter accepts."""
+    frames = max(1, int(model.meta.get("frame_stack", 1) or 1))
+    spec = model.meta.get("memory_map")
+    memory = MemoryMap.from_dict(spec) if spec else None
+    return InputLayout(frames=frames, memory=memory, sensor_dim=model.obs_dim // frames - (memory.dim if memory else 0))
 
 
 def shipped_model_path() -> Path:

@@ -28,7 +28,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+from stable_baselines3.common.vec_env import VecNormalize
 from tqdm import tqdm
 
 from asi_design.core.defaults import CELL
@@ -38,7 +38,7 @@ from asi_design.core.version import __version__
 from asi_design.policy.config import CURRICULA, TrainConfig
 from asi_design.policy.model import actor_state_from_sb3, save_model
 from asi_design.policy.memory import MemoryMap
-from asi_design.policy.vecenv import MemoryVecEnv, ShooterVecEnv
+from asi_design.policy.vecenv import ShooterVecEnv, with_policy_inputs
 from asi_design.sim import SimConfig
 from asi_design.sim.config import STUDY_EPISODE_RULES
 from asi_design.world.build import build_world
@@ -90,10 +90,7 @@ def _make(cfg: TrainConfig, worlds):
     torch.set_num_threads(cfg.torch_threads)
     sim_cfg = training_sim_config(cfg)
     venv = ShooterVecEnv(worlds, n_envs=cfg.n_envs, seed=cfg.seed, config=sim_cfg)
-    if cfg.memory_map:
-        venv = MemoryVecEnv(venv, MemoryMap())
-    if cfg.frame_stack > 1:
-        venv = VecFrameStack(venv, n_stack=cfg.frame_stack)
+    venv = with_policy_inputs(venv, frames=cfg.frame_stack, memory=MemoryMap() if cfg.memory_map else None)
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=cfg.gamma)
     model = PPO(
         "MlpPolicy", venv,

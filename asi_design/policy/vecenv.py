@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecFrameStack
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
 from asi_design.core.defaults import CELL
@@ -24,7 +25,7 @@ from asi_design.policy.envs import action_space, observation_space, worlds_from
 from asi_design.policy.memory import MemoryMap, VisitMemory
 from asi_design.sim import SimConfig, Simulator
 
-__all__ = ["ShooterVecEnv", "MemoryVecEnv"]
+__all__ = ["ShooterVecEnv", "MemoryVecEnv", "with_policy_inputs"]
 
 
 class ShooterVecEnv(VecEnv):
@@ -129,4 +130,17 @@ class MemoryVecEnv(VecEnvWrapper):
         for i in np.flatnonzero(done):
             infos[i]["terminal_observation"] = np.concatenate([infos[i]["terminal_observation"], before[i]])
         return self._with_memory(obs), rew, done, infos
+
+
+def with_policy_inputs(venv: ShooterVecEnv, *, frames: int = 1, memory: MemoryMap | None = None) -> VecEnv:
+    """``venv`` wrapped to give what a policy with ``memory`` and ``frames`` reads, as training and ``--adapt`` do.
+
+    The visit memory is appended to each observation first, then the observations are stacked.
+    """
+    out: VecEnv = venv
+    if memory is not None:
+        out = MemoryVecEnv(out, memory)
+    if frames > 1:
+        out = VecFrameStack(out, n_stack=frames)
+    return out
 

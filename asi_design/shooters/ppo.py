@@ -15,8 +15,8 @@ import numpy as np
 
 from asi_design.core.errors import ModelError
 from asi_design.core.streams import episode_uniforms
-from asi_design.policy.memory import MemoryMap, VisitMemory
-from asi_design.policy.model import ShooterModel, load_model
+from asi_design.policy.memory import VisitMemory
+from asi_design.policy.model import ShooterModel, input_layout, load_model
 
 __all__ = ["PPOShooter"]
 
@@ -38,12 +38,12 @@ class PPOShooter:
         self.deterministic = bool(deterministic)
         # A model trained on stacked frames (TrainConfig.frame_stack) sees its last k observations,
         # newest last, zeros before the episode's first (as SB3's VecFrameStack gives them).
-        self.frames = max(1, int(self.model.meta.get("frame_stack", 1) or 1))
+        layout = input_layout(self.model)
+        self.frames = layout.frames
         # A model trained with a visit memory (TrainConfig.memory_map) gets it appended here, as in training.
-        spec = self.model.meta.get("memory_map")
-        self.memory_map = MemoryMap.from_dict(spec) if spec else None
+        self.memory_map = layout.memory
         self._memory: VisitMemory | None = None
-        self.frame_dim = self.model.obs_dim // self.frames - (self.memory_map.dim if self.memory_map else 0)
+        self.frame_dim = layout.sensor_dim
         self._stack: np.ndarray | None = None
         if obs_dim is not None and obs_dim != self.frame_dim:
             raise ModelError(f"model expects {self.frame_dim} observation values, the simulator gives {obs_dim}")

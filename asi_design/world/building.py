@@ -108,16 +108,13 @@ def label_nodes(grid: Grid) -> BuildingNodes:
     both ask for the nodes of the one cached world (each labelling takes about 50 ms on the office).
     Treat the arrays of the result as read-only.
     """
-    hit = _NODES.get(id(grid))
-    if hit is not None and hit[0]() is grid:
-        return hit[1]
-    nodes = _label_nodes(grid)
-    _NODES[id(grid)] = (weakref.ref(grid), nodes)
-    weakref.finalize(grid, _NODES.pop, id(grid), None)
+    nodes = _NODES.get(grid)
+    if nodes is None:
+        nodes = _NODES[grid] = _label_nodes(grid)
     return nodes
 
 
-_NODES: dict[int, tuple[weakref.ref, BuildingNodes]] = {}
+_NODES: weakref.WeakKeyDictionary[Grid, BuildingNodes] = weakref.WeakKeyDictionary()  # Grid hashes by identity
 
 
 def _label_nodes(grid: Grid) -> BuildingNodes:
