@@ -43,6 +43,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--memory-map", action="store_true", default=d.memory_map,
                    help="the policy also sees a 5 x 5 map of where it has been (3 m cells, turned with its heading, "
                         "fading over 60 s; asi_design.policy.memory)")
+    p.add_argument("--memory-sight", action="store_true", default=d.memory_sight,
+                   help="the policy also remembers where it last saw an occupant (ahead, right, distance, freshness "
+                        "over 30 s; asi_design.policy.memory)")
     p.add_argument("--frame-stack", type=int, default=d.frame_stack, metavar="K",
                    help=f"the policy sees its last K observations (memory; default {d.frame_stack})")
     p.add_argument("--layout", action="append", default=[], metavar="PATH",
@@ -64,6 +67,7 @@ def _run(args: argparse.Namespace) -> int:
     cfg = TrainConfig(steps=args.steps, seed=args.seed, layouts=args.layouts, layout_seed=args.layout_seed,
                       n_envs=args.n_envs, batch_size=batch, preset=args.preset, episode=args.episode,
                       frame_stack=args.frame_stack, curriculum=args.curriculum, memory_map=args.memory_map,
+                      memory_sight=args.memory_sight,
                       checkpoint_every=args.checkpoint_every,
                       **({"torch_threads": args.jobs} if args.jobs else {}))
     if args.jobs:  # the simulator's threads; torch's are the config's torch_threads

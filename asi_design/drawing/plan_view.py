@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import shapely
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
@@ -221,8 +222,16 @@ def _add_geom(ax: Axes, geom: BaseGeometry, **style: Any) -> PathPatch | None:
     path = _geom_path(geom)
     if path is None:
         return None
-    patch = PathPatch(path, **style)
-    ax.add_patch(patch)
+    return _place(ax, PathPatch(path, **style))
+
+
+def _place(ax: Axes, patch):
+    """Add ``patch`` to ``ax`` without growing its data limits.
+
+    ``add_patch`` measures every patch's Bezier extents for autoscaling (a tenth of a report's
+    figure time, for the 170 patches of three plan views); the plan view sets its limits itself.
+    """
+    ax.add_artist(patch)
     return patch
 
 
@@ -230,14 +239,15 @@ def _geom_path(geom: BaseGeometry) -> MplPath | None:
     polys = [g for g in getattr(geom, "geoms", [geom]) if g.geom_type == "Polygon" and not g.is_empty]
     if not polys:
         return None
-    verts: list[tuple[float, float]] = []
-    codes: list[int] = []
+    verts, codes = [], []
     for poly in polys:
         for ring in (poly.exterior, *poly.interiors):
-            coords = [(x, y) for x, y, *_ in ring.coords]
-            verts.extend(coords)
-            codes.extend([MplPath.MOVETO] + [MplPath.LINETO] * (len(coords) - 2) + [MplPath.CLOSEPOLY])
-    return MplPath(verts, codes)
+            coords = shapely.get_coordinates(ring)
+            c = np.full(len(coords), MplPath.LINETO, np.uint8)
+            c[0], c[-1] = MplPath.MOVETO, MplPath.CLOSEPOLY
+            verts.append(coords)
+            codes.append(c)
+    return MplPath(np.concatenate(verts), np.concatenate(codes))
 
 
 def _axes_of(guide: BaseGeometry, at: tuple[float, float], width: float) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -317,7 +327,7 @@ def _draw_exit_mark(ax: Axes, plan: FloorPlan, e: Exit, unit: float) -> None:
     hw = e.width / 2
     ax.add_line(Line2D([e.at[0] - u[0] * hw, e.at[0] + u[0] * hw], [e.at[1] - u[1] * hw, e.at[1] + u[1] * hw],
                        color=color, linewidth=3.0, solid_capstyle="butt", zorder=_Z["exit"]))
-    ax.add_patch(FancyArrow(e.at[0] + n[0] * 0.4 * unit, e.at[1] + n[1] * 0.4 * unit, n[0] * 1.2 * unit,
+    _place(ax, FancyArrow(e.at[0] + n[0] * 0.4 * unit, e.at[1] + n[1] * 0.4 * unit, n[0] * 1.2 * unit,
                             n[1] * 1.2 * unit, width=0.25 * unit, head_width=0.9 * unit, head_length=0.6 * unit,
                             length_includes_head=True, color=color, linewidth=0, zorder=_Z["exit"]))
 
@@ -386,7 +396,7 @@ def _draw_decorations(ax: Axes, plan: FloorPlan, extent: tuple[float, float, flo
     bx, by, _, _ = place(bar_w, bar_h, ("bl", "br", "tl", "tr")).bounds
     seg = length / 2
     for i in range(2):
-        ax.add_patch(Rectangle((bx + i * seg, by), seg, 0.35 * unit, facecolor="black" if i == 0 else "white",
+        _place(ax, Rectangle((bx + i * seg, by), seg, 0.35 * unit, facecolor="black" if i == 0 else "white",
                                edgecolor="black", linewidth=0.6, zorder=_Z["label"]))
     for frac, txt in ((0.0, "0"), (0.5, f"{seg:g}"), (1.0, f"{length:g} m")):
         ax.text(bx + frac * length, by + 0.55 * unit, txt, ha="center", va="bottom", fontsize=6.5,
@@ -394,7 +404,7 @@ def _draw_decorations(ax: Axes, plan: FloorPlan, extent: tuple[float, float, flo
 
     ax0, ay0, ax1, ay1 = place(arrow_w, arrow_h, ("tl", "tr", "br", "bl")).bounds
     cx, shaft = (ax0 + ax1) / 2, (ay1 - ay0) * 0.7
-    ax.add_patch(FancyArrow(cx, ay0, 0, shaft, width=0.25 * unit, head_width=arrow_w * 0.8,
+    _place(ax, FancyArrow(cx, ay0, 0, shaft, width=0.25 * unit, head_width=arrow_w * 0.8,
                             head_length=shaft * 0.4, length_includes_head=True, color="black",
                             zorder=_Z["label"]))
     ax.text(cx, ay0 + shaft + 0.2 * unit, "N", ha="center", va="bottom", fontsize=9, fontweight="bold",

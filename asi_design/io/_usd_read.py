@@ -103,11 +103,12 @@ class Tag:
 
 @dataclass(eq=False)
 class Feature:
-    """One plan feature: a tag, the prim that names it, and its meshes in plan coordinates."""
+    """One plan feature: a tag, the prim that names it, its gprims and their meshes in plan coordinates."""
 
     tag: Tag
     prim: Usd.Prim
     meshes: list[trimesh.Trimesh] = field(default_factory=list)
+    gprims: list[Usd.Prim] = field(default_factory=list)
 
     @property
     def where(self) -> str:
@@ -380,8 +381,13 @@ def tf_reason(exc: Exception, path: Path) -> str:
     return " ".join(text.split()) or "unknown error"
 
 
-def collect(reader: StageReader) -> tuple[list[Feature], list[str]]:
-    """Every tagged gprim, grouped into features, in stage order; plus notes on what was skipped."""
+def collect(reader: StageReader, *, geometry: bool = True) -> tuple[list[Feature], list[str]]:
+    """Every tagged gprim, grouped into features, in stage order; plus notes on what was skipped.
+
+    With ``geometry=False`` no mesh is built (``Feature.meshes`` stays empty, ``Feature.gprims``
+    lists the prims): for a caller that needs the features' prims, not their shapes (the results
+    layer), and then features whose gprims have no surface are kept too.
+    """
     features: dict[str, Feature] = {}
     notes: list[str] = []
     if not UsdGeom.StageHasAuthoredMetersPerUnit(reader.stage):
@@ -407,6 +413,9 @@ def collect(reader: StageReader) -> tuple[list[Feature], list[str]]:
             labelled.setdefault(str(tag.carrier.GetPath()), [tag.role, 0])[1] += 1
         root = _feature_root(reader, prim, tag)
         feature = features.setdefault(str(root.GetPath()), Feature(tag=tag, prim=root))
+        feature.gprims.append(prim)
+        if not geometry:
+            continue
         mesh = reader.mesh(prim)
         if mesh is None:
             notes.append(f"warning: {prim.GetPath()}: {tag.role} has no surface geometry, ignored")
@@ -416,7 +425,7 @@ def collect(reader: StageReader) -> tuple[list[Feature], list[str]]:
         notes.append(f"warning: {untagged} untagged gprim(s) ignored")
     notes[:0] = [f"{where}: {role} ({RULE_ASI}{f', {n} prims' if n > 1 else ''})"
                  for where, (role, n) in labelled.items()]
-    return [f for f in features.values() if f.meshes], notes
+    return [f for f in features.values() if f.meshes or not geometry], notes
 
 
 def _feature_root(reader: StageReader, prim: Usd.Prim, tag: Tag) -> Usd.Prim:

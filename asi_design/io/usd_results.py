@@ -71,11 +71,11 @@ class _Base:
         self.root_path = str(root.GetPath()) if root is not None else None
         self.root_xform = (UsdGeom.Xformable(root).ComputeLocalToWorldTransform(_TIME)
                            if root is not None and root.IsA(UsdGeom.Xformable) else Gf.Matrix4d(1.0))
-        features, _ = collect(self.reader)
+        features, _ = collect(self.reader, geometry=False)  # meshes only where a fallback below needs them
         walls = [f for f in features if f.tag.role in ("exterior_wall", "interior_wall", "wall")]
         floor = self.reader.number(root, "asi:floor_elevation", length=True, inherit=False) if root else None
         if floor is None:
-            floor = min((float(m.bounds[0, 2]) for f in walls for m in f.meshes), default=0.0)
+            floor = min((float(m.bounds[0, 2]) for f in walls for m in _meshes(self.reader, f)), default=0.0)
         self.floor = floor
         self.exit_prims = _match(plan.exits, [f for f in features if f.tag.role in ("exit", "main_entrance", "opening")],
                                  self.reader, lambda e: Point(e.at), reach=lambda e: max(1.0, e.width))
@@ -88,6 +88,13 @@ class _Base:
         xy = np.asarray(xy, float).reshape(-1, 2)
         p = np.column_stack([xy, np.full(len(xy), self.floor + lift)]) / self.mpu
         return p @ _Y_UP[:3, :3] if self.up == "Y" else p  # row vectors: p @ R is R^T p, the inverse turn
+
+
+def _meshes(reader: StageReader, f) -> list:
+    """The meshes of feature ``f`` (collected without geometry), built on first use."""
+    if not f.meshes:
+        f.meshes = [m for m in (reader.mesh(p) for p in f.gprims) if m is not None]
+    return f.meshes
 
 
 def _usable(prim: Usd.Prim) -> Usd.Prim:
@@ -112,7 +119,7 @@ def _match(items, features, reader: StageReader, point, *, reach) -> dict[str, U
             best = None
             for g in features:
                 if id(g) not in prints:
-                    prints[id(g)] = shapely.union_all([footprint(m) for m in g.meshes])
+                    prints[id(g)] = shapely.union_all([footprint(m) for m in _meshes(reader, g)])
                 d = prints[id(g)].distance(p)
                 if d <= reach(item) and (best is None or d < best[0]):
                     best = (d, g)

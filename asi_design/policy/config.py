@@ -15,6 +15,7 @@ from typing import Any
 
 from asi_design.core.defaults import ADAPT_STEPS_RANGE, CELL
 from asi_design.core.errors import AsiDesignError
+from asi_design.policy.memory import MemoryMap
 from asi_design.world.generate import GeneratorConfig
 
 __all__ = ["TrainConfig", "AdaptConfig", "CURRICULA"]
@@ -62,6 +63,7 @@ class TrainConfig:
     frame_stack: int = 1  # observations the policy sees: the last k frames, newest last
     curriculum: str = "mixed"  # which layouts (CURRICULA)
     memory_map: bool = False  # observations end with the shooter's visit memory (asi_design.policy.memory)
+    memory_sight: bool = False  # ... and with where it last saw an occupant (MemoryMap.sight)
     cell: float = CELL
     seed: int = 0
     summary_every: int = 50_000
@@ -77,12 +79,18 @@ class TrainConfig:
             raise AsiDesignError(f"train: episode must be 'study' or 'incident', got {self.episode!r}")
         if self.curriculum not in CURRICULA:
             raise AsiDesignError(f"train: unknown curriculum {self.curriculum!r} (known: {', '.join(CURRICULA)})")
-        if self.memory_map and int(self.frame_stack) > 1:
+        if (self.memory_map or self.memory_sight) and int(self.frame_stack) > 1:
             raise AsiDesignError("train: a visit memory and a frame stack together are not supported; choose one")
         if int(self.frame_stack) < 1:
             raise AsiDesignError(f"train: frame_stack must be >= 1, got {self.frame_stack}")
         if (self.n_envs * self.n_steps) % self.batch_size:
             raise AsiDesignError(f"train: n_envs * n_steps ({self.n_envs * self.n_steps}) must be a multiple of batch_size ({self.batch_size})")
+
+    def memory(self) -> MemoryMap | None:
+        """The memory the policy's observations end with, or None."""
+        if not (self.memory_map or self.memory_sight):
+            return None
+        return MemoryMap(visits=self.memory_map, sight=self.memory_sight)
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

@@ -37,7 +37,6 @@ from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
 from asi_design.policy.config import CURRICULA, TrainConfig
 from asi_design.policy.model import actor_state_from_sb3, save_model
-from asi_design.policy.memory import MemoryMap
 from asi_design.policy.vecenv import ShooterVecEnv, with_policy_inputs
 from asi_design.sim import SimConfig
 from asi_design.sim.config import STUDY_EPISODE_RULES
@@ -90,7 +89,7 @@ def _make(cfg: TrainConfig, worlds):
     torch.set_num_threads(cfg.torch_threads)
     sim_cfg = training_sim_config(cfg)
     venv = ShooterVecEnv(worlds, n_envs=cfg.n_envs, seed=cfg.seed, config=sim_cfg)
-    venv = with_policy_inputs(venv, frames=cfg.frame_stack, memory=MemoryMap() if cfg.memory_map else None)
+    venv = with_policy_inputs(venv, frames=cfg.frame_stack, memory=cfg.memory())
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=cfg.gamma)
     model = PPO(
         "MlpPolicy", venv,
@@ -175,11 +174,12 @@ class _Callbacks(BaseCallback):
 
 
 def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str) -> dict[str, Any]:
+    memory = cfg.memory()
     return {
         "kind": "ppo",
-        "obs_dim": (int(sim_cfg.obs_dim) + (MemoryMap().dim if cfg.memory_map else 0)) * cfg.frame_stack,
+        "obs_dim": (int(sim_cfg.obs_dim) + (memory.dim if memory else 0)) * cfg.frame_stack,
         "frame_stack": int(cfg.frame_stack),
-        "memory_map": MemoryMap().to_dict() if cfg.memory_map else None,
+        "memory_map": memory.to_dict() if memory else None,
         "n_actions": 5,
         "hidden": list(cfg.hidden),
         "train_config": cfg.to_dict(),

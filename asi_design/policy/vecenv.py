@@ -109,7 +109,7 @@ class MemoryVecEnv(VecEnvWrapper):
     """
 
     def __init__(self, venv: ShooterVecEnv, spec: MemoryMap = MemoryMap()):
-        low = np.concatenate([venv.observation_space.low, np.zeros(spec.dim, np.float32)])
+        low = np.concatenate([venv.observation_space.low, spec.low])
         high = np.concatenate([venv.observation_space.high, np.ones(spec.dim, np.float32)])
         super().__init__(venv, observation_space=spaces.Box(low, high, dtype=np.float32))
         self.spec = spec
@@ -118,7 +118,7 @@ class MemoryVecEnv(VecEnvWrapper):
 
     def _with_memory(self, obs: np.ndarray) -> np.ndarray:
         state = self.venv.sim.policy_state
-        self._last = self.memory.features(state.world, state.episode_step)
+        self._last = self.memory.features(state.world, state.episode_step, obs)
         return np.concatenate([obs, self._last], axis=1)
 
     def reset(self) -> np.ndarray:

@@ -56,7 +56,7 @@ class PPOShooter:
         if obs.shape[1] != self.frame_dim:
             raise ModelError(f"model expects {self.frame_dim} observation values, got {obs.shape[1]}")
         if self.memory_map is not None:
-            obs = np.concatenate([obs, self._remembered(len(obs), state)], axis=1)
+            obs = np.concatenate([obs, self._remembered(obs, state)], axis=1)
         p = self.model.action_probs(self._stacked(obs, state) if self.frames > 1 else obs)
         if self.deterministic:
             return p.argmax(axis=1).astype(np.int64)
@@ -65,13 +65,14 @@ class PPOShooter:
         cdf[:, -1] = 1.0
         return np.minimum((u[:, None] >= cdf).sum(axis=1), p.shape[1] - 1).astype(np.int64)
 
-    def _remembered(self, n: int, state: Any) -> np.ndarray:
-        """The visit memory's features for ``n`` envs (needs the simulator's state: its shooter positions)."""
+    def _remembered(self, obs: np.ndarray, state: Any) -> np.ndarray:
+        """The memory's features for the envs of ``obs`` (needs the simulator's state: its shooter positions)."""
+        n = len(obs)
         if state is None or getattr(state, "world", None) is None:
             raise ModelError("this model remembers where the shooter has been: it needs the simulator's state")
         if self._memory is None or self._memory.n_envs != n:
             self._memory = VisitMemory(self.memory_map, n)
-        return self._memory.features(state.world, state.episode_step)
+        return self._memory.features(state.world, state.episode_step, obs)
 
     def _stacked(self, obs: np.ndarray, state: Any) -> np.ndarray:
         """The last ``frames`` observations of each env, reset where an episode begins (its step 0)."""

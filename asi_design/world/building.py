@@ -31,8 +31,8 @@ import dataclasses
 import math
 import weakref
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 from scipy import ndimage
 from scipy.sparse.csgraph import dijkstra
@@ -40,6 +40,9 @@ from scipy.sparse.csgraph import dijkstra
 from asi_design.core.defaults import DOOR_FLOW
 from asi_design.world.grid import GOAL_HIDING, Grid, NavFields
 from asi_design.world.navigation import walk_csr
+
+if TYPE_CHECKING:  # networkx costs 0.15 s to import: only the graph builders need it
+    import networkx as nx
 
 __all__ = ["BuildingNodes", "label_nodes", "label_rooms", "named_rooms", "node_routes", "with_building", "building_graph",
            "exit_catchment", "describe_node", "SEGMENT_M", "CORRIDOR_WIDTH_M", "NODE_KINDS"]
@@ -313,6 +316,8 @@ def building_graph(grid: Grid, nav: NavFields | None = None, *, nodes: BuildingN
     floor walks to when every exit is open to it (:func:`exit_catchment`).
     """
     nodes = nodes or label_nodes(grid)
+    import networkx as nx
+
     g = nx.Graph(name=grid.plan_name)
     widths = dict(zip(grid.exit_names, grid.exit_width)) if grid.exit_width else {}
     if grid.door_width:

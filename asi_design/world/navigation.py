@@ -14,13 +14,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
 from asi_design.world.grid import GOAL_ENTRANCE, GOAL_EXIT, GOAL_HIDING, Grid, NavFields, NavPhase
+
+if TYPE_CHECKING:  # networkx costs 0.15 s to import: only the graph builders need it
+    import networkx as nx
 
 __all__ = [
     "WalkGraph",
@@ -95,6 +98,8 @@ def walk_graph(grid: Grid, wg: WalkGraph | None = None) -> nx.Graph:
     This is the API for inspection and ad-hoc queries; the fields do not go through it.
     """
     wg = wg or walk_csr(grid)
+    import networkx as nx
+
     g = nx.from_scipy_sparse_array(wg.matrix, edge_attribute="weight")
     rows, cols = np.divmod(wg.node_cell, grid.nx)
     nx.relabel_nodes(g, dict(zip(range(wg.n_nodes), zip(rows.tolist(), cols.tolist()))), copy=False)

@@ -78,3 +78,69 @@ def test_a_model_with_memory_plays_whole_incidents_in_the_simulator_the_same_in_
     b = run_episodes(world, PPOShooter(model), n_runs=6, seed=2, config=cfg, n_envs=2)
     assert [r.to_dict() for r in a] == [r.to_dict() for r in b]
     assert PPOShooter(model).frame_dim == SimConfig().obs_dim
+
+
+def _sight_world(x, y, h):
+    from asi_design.sim import SimConfig
+
+    w = _world(x, y, h)
+    w.config = SimConfig()
+    return w
+
+
+def _obs(hits: dict[int, float], *, since_harm: float = 0.5):
+    """A sensor observation with an occupant on rays ``k`` at ``d`` metres (the rest miss)."""
+    from asi_design.sim import SimConfig
+    from asi_design.sim.config import RAY_VALUES
+
+    cfg = SimConfig()
+    o = np.zeros((1, cfg.obs_dim), np.float32)
+    for k in range(cfg.n_rays):
+        b = k * RAY_VALUES
+        if k in hits:
+            o[0, b + 2], o[0, b + 4] = 1.0, hits[k] / cfg.ray_length
+        else:
+            o[0, b + 3], o[0, b + 4] = 1.0, 1.0
+    o[0, cfg.n_rays * RAY_VALUES] = since_harm
+    return o
+
+
+def test_the_sight_memory_keeps_the_nearest_occupant_seen_in_the_shooters_frame_and_forgets_it():
+    from asi_design.sim import SimConfig
+
+    spec = MemoryMap(visits=False, sight=True)
+    assert spec.dim == 5 and list(spec.low) == [-1, -1, 0, 0, 0]
+    mem = VisitMemory(spec, 1)
+    angles = SimConfig().ray_angles_deg
+    far = max(range(len(angles)), key=lambda k: angles[k])  # the leftmost ray
+    # seen straight ahead 8 m (and someone farther on the leftmost ray): the nearer is kept
+    f = mem.features(_sight_world(10.0, 10.0, 0.0), np.array([0]), _obs({0: 8.0, far: 15.0}))[0]
+    assert f == pytest.approx([0.4, 0.0, 0.4, 1.0, 1.0], abs=1e-6)
+    # 5 s later, nobody in sight, the shooter 4 m on and facing +y: the point is 4 m to its right
+    f = mem.features(_sight_world(14.0, 10.0, math.pi / 2), np.array([50]), _obs({}))[0]
+    assert f == pytest.approx([0.0, 0.2, 0.2, 1 - 5.0 / 30.0, 1.0], abs=1e-6)
+    # a harm with nobody in sight forgets it; a new episode starts with nothing remembered
+    f = mem.features(_sight_world(14.0, 10.0, math.pi / 2), np.array([51]), _obs({}, since_harm=0.0))[0]
+    assert list(f) == [0.0] * 5
+    mem.features(_sight_world(10.0, 10.0, 0.0), np.array([60]), _obs({0: 2.0}))
+    f = mem.features(_sight_world(10.0, 10.0, 0.0), np.array([0]), _obs({}))[0]
+    assert list(f) == [0.0] * 5
+
+
+def test_visits_and_sight_together_give_both_and_the_model_layout_reads_them():
+    from asi_design.policy.config import TrainConfig
+    from asi_design.policy.model import ShooterModel, input_layout
+    from asi_design.sim import SimConfig
+
+    spec = TrainConfig(memory_map=True, memory_sight=True).memory()
+    assert spec.visits and spec.sight and spec.dim == 25 + 5
+    assert TrainConfig().memory() is None
+    d = SimConfig().obs_dim + spec.dim
+    model = ShooterModel(layers=((np.zeros((5, d), np.float32), np.zeros(5, np.float32)),),
+                         obs_mean=np.zeros(d, np.float32), obs_var=np.ones(d, np.float32), clip_obs=10.0,
+                         epsilon=1e-8, meta={"memory_map": spec.to_dict()})
+    layout = input_layout(model)
+    assert layout.memory == spec and layout.sensor_dim == SimConfig().obs_dim
+    assert MemoryMap.from_dict({"size": 5, "cell": 3.0, "fade": 60.0}).dim == 25  # a model before the sight memory
+    f = VisitMemory(spec, 1).features(_sight_world(4.5, 4.5, 0.0), np.array([0]), _obs({0: 4.0}))
+    assert f.shape == (1, 30) and f[0, 12] == 1.0 and f[0, -1] == 1.0
