@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-import trimesh
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from asi_design.core.errors import PlanFormatError
+from asi_design.io._mesh import mesh_plane, to_trimesh, unique_rows
 from asi_design.io._spaces import Space, shared_labels
 from asi_design.io._usd_foreign import feature_id, space_of
 from asi_design.io._usd_read import CUT_HEIGHT, OPENING, RULE_ASI, SPACE, WALL, Feature, StageReader
@@ -35,6 +35,7 @@ __all__ = ["assemble", "section", "footprint"]
 _DECIMALS = 4
 _GRID = 1e-6  # snapping for unions, so touching pieces merge without slivers
 _MIN_COURTYARD = 0.05  # m2
+_PATH_MERGE_DIGITS = 5  # trimesh.constants.tol_path.merge (1e-5 m): how section ends are merged
 _WALL_ROLES = ("exterior_wall", "interior_wall", WALL)
 
 
@@ -69,7 +70,7 @@ def _r(v: float) -> float:
     return round(float(v), _DECIMALS) + 0.0
 
 
-def section(mesh: trimesh.Trimesh, z: float) -> BaseGeometry | None:
+def section(mesh, z: float) -> BaseGeometry | None:
     """The mesh cut at height ``z``: material inside closed section loops (even-odd), else None.
 
     A mesh that spans ``z`` but is not closed (a single quad, an open box) falls back to its
@@ -79,7 +80,7 @@ def section(mesh: trimesh.Trimesh, z: float) -> BaseGeometry | None:
     if not zmin < z < zmax:
         return None
     try:
-        segments = trimesh.intersections.mesh_plane(mesh, plane_normal=[0, 0, 1], plane_origin=[0, 0, z])
+        segments = mesh_plane(mesh, z)
         rings = _section_rings(segments)
         if rings is None:  # not simple closed loops: trimesh's path machinery sorts them out
             rings = _path_rings(mesh, z)
@@ -102,7 +103,7 @@ def _section_rings(segments: np.ndarray) -> list[Polygon] | None:
     if len(segments) == 0:
         return []
     points = segments.reshape(-1, 3)
-    unique, inverse = trimesh.grouping.unique_rows(points, digits=trimesh.constants.tol_path.merge_digits)
+    unique, inverse = unique_rows(points, digits=_PATH_MERGE_DIGITS)
     edges = inverse.reshape(-1, 2)
     xy = points[unique][:, :2]
     if np.any(edges[:, 0] == edges[:, 1]) or np.any(np.bincount(edges.ravel(), minlength=len(unique)) != 2):
@@ -134,9 +135,9 @@ def _section_rings(segments: np.ndarray) -> list[Polygon] | None:
     return rings
 
 
-def _path_rings(mesh: trimesh.Trimesh, z: float) -> list[Polygon]:
+def _path_rings(mesh, z: float) -> list[Polygon]:
     """The closed loops of trimesh's section path at ``z`` (for cuts that are not simple rings)."""
-    sec = mesh.section(plane_origin=[0, 0, z], plane_normal=[0, 0, 1])
+    sec = to_trimesh(mesh).section(plane_origin=[0, 0, z], plane_normal=[0, 0, 1])
     if sec is None:
         return []
     to_2d = np.eye(4)
@@ -145,7 +146,7 @@ def _path_rings(mesh: trimesh.Trimesh, z: float) -> list[Polygon]:
     return [p for p in planar.polygons_closed if p is not None]
 
 
-def footprint(mesh: trimesh.Trimesh) -> BaseGeometry:
+def footprint(mesh) -> BaseGeometry:
     """The mesh projected onto the floor: union of its triangles' shadows (a thin strip for a panel)."""
     tri = mesh.triangles[:, :, :2]
     cross = (tri[:, 1, 0] - tri[:, 0, 0]) * (tri[:, 2, 1] - tri[:, 0, 1]) - (

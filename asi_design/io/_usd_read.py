@@ -1,8 +1,8 @@
 """Reading a USD stage: which prim is what, and its geometry in metres, z-up.
 
 :func:`open_stage` opens the stage and :func:`collect` tags every gprim with a role (see
-:mod:`.usd_plan` for the rules and their order) and converts tagged gprims to trimesh meshes in
-plan coordinates; :mod:`._usd_assemble` turns those sections and footprints into a
+:mod:`.usd_plan` for the rules and their order) and converts tagged gprims to triangle meshes in
+plan coordinates (:mod:`._mesh`); :mod:`._usd_assemble` turns those sections and footprints into a
 :class:`FloorPlan`, and :func:`asi_design.io.usd_plan.read_usd` ties the two together.
 """
 
@@ -16,11 +16,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import trimesh
 from pxr import Sdf, Tf, Usd, UsdGeom
 
 from asi_design.core.errors import PlanFormatError
 from asi_design.core.registry import suggest
+from asi_design.io._mesh import TriMesh
 
 __all__ = ["StageReader", "Feature", "Tag", "collect", "open_stage", "ROLES", "TAXONOMY", "CUT_HEIGHT", "SPACE", "tf_reason"]
 
@@ -107,7 +107,7 @@ class Feature:
 
     tag: Tag
     prim: Usd.Prim
-    meshes: list[trimesh.Trimesh] = field(default_factory=list)
+    meshes: list = field(default_factory=list)  # TriMesh, or trimesh.Trimesh for implicit shapes
     gprims: list[Usd.Prim] = field(default_factory=list)
 
     @property
@@ -271,7 +271,7 @@ class StageReader:
         return (role, detail) if role else None
 
     # ----------------------------------------------------------------- geometry
-    def mesh(self, prim: Usd.Prim) -> trimesh.Trimesh | None:
+    def mesh(self, prim: Usd.Prim):
         """The gprim as a triangle mesh in plan coordinates (metres, z-up), or None if it has no area."""
         try:
             mesh = _local_mesh(prim, self)
@@ -310,6 +310,8 @@ def _from_words(words: list[str]) -> tuple[str, str] | None:
 
 def _axis_rotation(axis: str) -> np.ndarray:
     """Turns trimesh's z-aligned primitives onto a USD ``axis``."""
+    import trimesh
+
     if axis == "X":
         return trimesh.transformations.rotation_matrix(math.pi / 2, [0, 1, 0])
     if axis == "Y":
@@ -317,7 +319,9 @@ def _axis_rotation(axis: str) -> np.ndarray:
     return np.eye(4)
 
 
-def _local_mesh(prim: Usd.Prim, reader: StageReader) -> trimesh.Trimesh | None:
+def _local_mesh(prim: Usd.Prim, reader: StageReader):
+    """The gprim's own triangles: a :class:`TriMesh` for a Mesh, a ``trimesh`` shape for the implicit ones."""
+
     def get(attr):
         return attr.Get(_TIME)
 
@@ -336,7 +340,9 @@ def _local_mesh(prim: Usd.Prim, reader: StageReader) -> trimesh.Trimesh | None:
         k = np.arange(int(ntri.sum())) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
         first = starts[face]
         tris = np.stack([index[first], index[first + k], index[first + k + 1]], axis=1)
-        return trimesh.Trimesh(points, tris, process=True) if len(tris) else None
+        return TriMesh(points, tris) if len(tris) else None
+    import trimesh  # 0.25-0.45 s to import: only implicit shapes (cubes, spheres, ...) need it
+
     if prim.IsA(UsdGeom.Cube):
         s = float(get(UsdGeom.Cube(prim).GetSizeAttr()))
         return trimesh.creation.box(extents=[s, s, s])

@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-import trimesh
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdSemantics, Vt
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
@@ -83,6 +82,8 @@ class _Writer:
         parts = _polys(geom)
         if not parts:
             return None
+        import trimesh  # its import costs 0.25-0.45 s: only writing needs it (reading cuts meshes itself)
+
         tm = trimesh.util.concatenate([trimesh.creation.extrude_polygon(p, z1 - z0) for p in parts])
         tm.apply_translation([0.0, 0.0, z0])
         mesh = UsdGeom.Mesh.Define(self.stage, path)
