@@ -53,7 +53,7 @@ class TriMesh:
         if not len(self.vertices) or not len(self.faces):
             return
         referenced = self._referenced()
-        stacked = np.column_stack([self.vertices * (10 ** _MERGE_DIGITS)]).round().astype(np.int64)
+        stacked = (self.vertices * (10 ** _MERGE_DIGITS)).round().astype(np.int64)
         u, i = _unique_ordered_rows(stacked[referenced])
         inverse = np.zeros(len(self.vertices), dtype=np.int64)
         inverse[referenced] = i

@@ -80,7 +80,7 @@ class TrainConfig:
         if self.curriculum not in CURRICULA:
             raise AsiDesignError(f"train: unknown curriculum {self.curriculum!r} (known: {', '.join(CURRICULA)})")
         if (self.memory_map or self.memory_sight) and int(self.frame_stack) > 1:
-            raise AsiDesignError("train: a visit memory and a frame stack together are not supported; choose one")
+            raise AsiDesignError("train: a memory (visit map or sight) and a frame stack together are not supported; choose one")
         if int(self.frame_stack) < 1:
             raise AsiDesignError(f"train: frame_stack must be >= 1, got {self.frame_stack}")
         if (self.n_envs * self.n_steps) % self.batch_size:

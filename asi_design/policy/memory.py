@@ -31,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from asi_design.sim.config import RAY_VALUES
+
 __all__ = ["MemoryMap", "VisitMemory", "SIGHT_VALUES"]
 
 SIGHT_VALUES = 5  # ahead, right, distance, freshness, remembered
@@ -91,7 +93,6 @@ class VisitMemory:
         self.last = np.full((self.n_envs, extent, extent), -1, np.int32)  # steps: far below 2**31
         self.seen_xy = np.zeros((self.n_envs, 2))  # the last sighting's floor point
         self.seen_step = np.full(self.n_envs, -1, np.int64)  # its step, -1 when none is remembered
-        self._rays: tuple[np.ndarray, float, int] | None = None
         c = spec.size // 2
         ahead, right = np.meshgrid(np.arange(c, -c - 1, -1), np.arange(-c, c + 1), indexing="ij")
         self._ahead = ahead.ravel() * spec.cell  # row 0 is the farthest ahead
@@ -121,13 +122,9 @@ class VisitMemory:
 
     def _sight(self, world, step: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """The last-sighting values (module docstring), after folding this observation in."""
-        from asi_design.sim.config import RAY_VALUES
-
         spec = self.spec
         cfg = world.config
-        if self._rays is None:
-            self._rays = (np.radians(np.asarray(cfg.ray_angles_deg, float)), float(cfg.ray_length), int(cfg.n_rays))
-        angles, ray_len, n_rays = self._rays
+        angles, ray_len, n_rays = np.radians(np.asarray(cfg.ray_angles_deg, float)), float(cfg.ray_length), cfg.n_rays
         x, y, h = world.shooter[:, 0], world.shooter[:, 1], world.shooter[:, 2]
         rays = obs[:, :n_rays * RAY_VALUES].reshape(len(obs), n_rays, RAY_VALUES)
         hit = rays[:, :, 2] > 0.5
