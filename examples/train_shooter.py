@@ -1,44 +1,81 @@
-"""Rebuild the shipped shooter model (``asi_design/models/shooter.npz``, ``.pt`` and ``.json``).
+"""Rebuild the shipped shooter model (``asi_design/models/shooter.npz``, ``.pt``, ``.json``, ``.policy.npz``).
 
-Trains PPO for 40 M steps (the shipped model's count) with ``TrainConfig``'s defaults: the
-study's Table 1 settings, the ``default`` preset's own incident (armed response at 300 s, the
-behavioural occupants) and the ``mixed`` curriculum of 200 generated layouts (offices, large
-floors up to 5,000 m2, open-plan halls, sparse occupancy). About 14 minutes on two quiet cores
-(``asi-design train`` prints the steps/s and the total). Then copies the model, its full policy
-and the learning curve into the package and docs. Run from the repository:
+Two stages, as the shipped model was made (docs/shooter.md):
 
-    .venv/bin/python examples/train_shooter.py [--out /tmp/shooter] [--no-install]
+1. **40 M steps without memory** (``asi-design train --steps 40000000``): ``TrainConfig``'s
+   defaults, the study's Table 1 settings, the ``default`` preset's own incident (armed response
+   at 300 s, the behavioural occupants) and the ``mixed`` curriculum of 200 generated layouts
+   (offices, large floors up to 5,000 m2, open-plan halls, sparse occupancy);
+2. **10 M steps with memory, started from stage 1** (``asi-design train --init-from STAGE1
+   --memory-map --memory-sight --steps 10000000 --seed 1 --jobs 1``): the visit map and the last
+   sighting added with their weights at zero (``asi_design.policy.warm_start``), clip 0.1 and
+   entropy 0.001; one torch thread, as the shipped model was trained (torch's sums may differ
+   by thread count).
+
+Then copies the model, its full policy and the learning curve of both stages into the package
+and docs. ``--stage1 DIR`` skips stage 1 and starts from a model already trained. Run from the
+repository:
+
+    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--no-install]
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import shutil
 from pathlib import Path
 
-from asi_design.policy.train import TrainConfig, train
+from asi_design.policy.train import TrainConfig, plot_learning_curve, train
 
 ROOT = Path(__file__).resolve().parents[1]
+STAGE1_STEPS = 40_000_000
+STAGE2_STEPS = 10_000_000
+
+
+def _joined_progress(stage1: Path, stage2: Path, out: Path) -> int:
+    """Both stages' progress.csv as one, stage 2's steps after stage 1's last; returns where stage 2 begins."""
+    first = list(csv.DictReader((stage1 / "progress.csv").open()))
+    second = list(csv.DictReader((stage2 / "progress.csv").open()))
+    offset = int(first[-1]["step"]) if first else 0
+    for row in second:
+        row["step"] = str(int(row["step"]) + offset)
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "progress.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(first[0] if first else second[0]))
+        w.writeheader()
+        w.writerows(first + second)
+    return offset
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="/tmp/asi-shooter", help="training folder (checkpoints, curve)")
-    ap.add_argument("--steps", type=int, default=40_000_000)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="/tmp/asi-shooter", help="training folder (stage1/, stage2/, joined/)")
+    ap.add_argument("--stage1", default=None, metavar="DIR", help="a stage-1 model already trained (skips stage 1)")
     ap.add_argument("--no-install", action="store_true", help="do not copy the model into asi_design/models/")
     args = ap.parse_args()
-    cfg = TrainConfig(steps=args.steps, seed=args.seed, checkpoint_every=10_000_000)
-    cmd = f"asi-design train --steps {args.steps} --seed {args.seed} --out {args.out} --checkpoint-every 10000000"
-    model = train(cfg, args.out, progress=True, command=cmd)
+    out = Path(args.out)
+    stage1 = Path(args.stage1) if args.stage1 else out / "stage1"
+    if not args.stage1:
+        cmd = f"asi-design train --steps {STAGE1_STEPS} --out {stage1} --checkpoint-every 10000000"
+        train(TrainConfig(steps=STAGE1_STEPS, checkpoint_every=10_000_000), stage1, progress=True, command=cmd)
+    stage2 = out / "stage2"
+    cfg = TrainConfig.fine_tune(steps=STAGE2_STEPS, seed=1, init_from=str(stage1), memory_map=True, memory_sight=True,
+                                checkpoint_every=2_000_000, torch_threads=1)
+    cmd = (f"asi-design train --init-from {stage1} --memory-map --memory-sight --steps {STAGE2_STEPS} --seed 1 "
+           f"--out {stage2} --jobs 1 --checkpoint-every 2000000")
+    model = train(cfg, stage2, progress=True, command=cmd)
     print(f"trained: {model}")
+    joined = out / "joined"
+    offset = _joined_progress(stage1, stage2, joined)
+    plot_learning_curve(joined, marks={offset: "memory added"})
     if not args.no_install:
         dest = ROOT / "asi_design" / "models"
         dest.mkdir(exist_ok=True)
         for suffix in (".npz", ".pt", ".json", ".policy.npz"):  # .policy.npz: the critic too (export-model, --adapt)
             shutil.copy(model.with_name(model.stem + suffix), dest / f"shooter{suffix}")
-        shutil.copy(Path(args.out) / "progress.csv", ROOT / "docs" / "shooter_progress.csv")
-        shutil.copy(Path(args.out) / "learning_curve.png", ROOT / "docs" / "learning_curve.png")
+        shutil.copy(joined / "progress.csv", ROOT / "docs" / "shooter_progress.csv")
+        shutil.copy(joined / "learning_curve.png", ROOT / "docs" / "learning_curve.png")
         print(f"installed into {dest}; learning curve in docs/learning_curve.png")
 
 

@@ -48,6 +48,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "over 30 s; asi_design.policy.memory)")
     p.add_argument("--frame-stack", type=int, default=d.frame_stack, metavar="K",
                    help=f"the policy sees its last K observations (memory; default {d.frame_stack})")
+    p.add_argument("--init-from", metavar="MODEL", default=None,
+                   help="start from this trained model (a folder, or 'shipped') instead of from scratch: its actor, "
+                        "critic and normaliser carry over and the weights that read a memory it lacked start at zero, "
+                        "so step 0 plays as it does; clip 0.1 and entropy 0.001 unless given (asi_design.policy.warm_start)")
+    p.add_argument("--learning-rate", type=float, default=None, metavar="LR",
+                   help=f"starting learning rate, linear to 0 (default {d.learning_rate:g})")
+    p.add_argument("--ent-coef", type=float, default=None, metavar="C",
+                   help=f"starting entropy coefficient, linear to 0 (default {d.ent_coef:g}; 0.001 with --init-from)")
     p.add_argument("--layout", action="append", default=[], metavar="PATH",
                    help="train on this plan instead of generated ones (repeatable): a site-specific "
                         "shooter, as the study trained on its own building")
@@ -64,11 +72,13 @@ def _run(args: argparse.Namespace) -> int:
     if args.steps > 1_000_000_000:
         raise AsiDesignError(f"--steps {args.steps} is absurd (at most 1e9)")
     batch = min(2048, args.n_envs * 64)
-    cfg = TrainConfig(steps=args.steps, seed=args.seed, layouts=args.layouts, layout_seed=args.layout_seed,
+    schedules = {k: v for k, v in (("learning_rate", args.learning_rate), ("ent_coef", args.ent_coef)) if v is not None}
+    make = TrainConfig.fine_tune if args.init_from else TrainConfig
+    cfg = make(steps=args.steps, seed=args.seed, layouts=args.layouts, layout_seed=args.layout_seed,
                       n_envs=args.n_envs, batch_size=batch, preset=args.preset, episode=args.episode,
                       frame_stack=args.frame_stack, curriculum=args.curriculum, memory_map=args.memory_map,
-                      memory_sight=args.memory_sight,
-                      checkpoint_every=args.checkpoint_every,
+                      memory_sight=args.memory_sight, init_from=args.init_from,
+                      checkpoint_every=args.checkpoint_every, **schedules,
                       **({"torch_threads": args.jobs} if args.jobs else {}))
     if args.jobs:  # the simulator's threads; torch's are the config's torch_threads
         numba.set_num_threads(min(args.jobs, numba.config.NUMBA_NUM_THREADS))

@@ -4,7 +4,8 @@
 unpickled) and runs the actor in numpy, :mod:`~asi_design.policy.torch_model` the same actor as a
 torch module, :mod:`~asi_design.policy.envs` is one incident as a gymnasium environment,
 :mod:`~asi_design.policy.vecenv` the batched simulator as an SB3 ``VecEnv`` and
-:mod:`~asi_design.policy.train` the training loop, :mod:`~asi_design.policy.adapt` the fine-tuning on one site
+:mod:`~asi_design.policy.train` the training loop (:mod:`~asi_design.policy.warm_start`: from a trained model, with
+a memory added; :mod:`~asi_design.policy.memory`: that memory), :mod:`~asi_design.policy.adapt` the fine-tuning on one site
 (``--adapt``; :mod:`~asi_design.policy.adapted` reads its record without torch). Importing this package (or its ``model``
 module, all the PPO shooter needs) does not import torch or SB3; the other submodules do.
 """

@@ -64,6 +64,8 @@ class TrainConfig:
     curriculum: str = "mixed"  # which layouts (CURRICULA)
     memory_map: bool = False  # observations end with the shooter's visit memory (asi_design.policy.memory)
     memory_sight: bool = False  # ... and with where it last saw an occupant (MemoryMap.sight)
+    init_from: str | None = None  # start from this trained model ("shipped": the shipped one; asi_design.policy.warm_start)
+    init_warmup: int | None = None  # steps per env it plays first to scale the inputs it lacked (None: one incident)
     cell: float = CELL
     seed: int = 0
     summary_every: int = 50_000
@@ -85,6 +87,20 @@ class TrainConfig:
             raise AsiDesignError(f"train: frame_stack must be >= 1, got {self.frame_stack}")
         if (self.n_envs * self.n_steps) % self.batch_size:
             raise AsiDesignError(f"train: n_envs * n_steps ({self.n_envs * self.n_steps}) must be a multiple of batch_size ({self.batch_size})")
+
+    @classmethod
+    def fine_tune(cls, **options: Any) -> TrainConfig:
+        """A run that starts from a trained model (``init_from``): schedules for going on, not starting.
+
+        The model it starts from ended its own schedules at clip 0.1 and no entropy bonus;
+        starting the entropy bonus again at 0.01 would undo part of what it learned before a new
+        memory is of any use. So, unless ``options`` say otherwise: clip 0.1 throughout, entropy
+        0.001 linear to 0, and the from-scratch learning rate (3e-4 linear to 0), which the weights
+        reading a new memory need to grow from zero: at 1e-4 they stayed small and the model
+        gained half as much (docs/shooter.md, candidates G-J).
+        """
+        tuned = {"clip_range": 0.1, "clip_range_final": 0.1, "ent_coef": 0.001}
+        return cls(**(tuned | options))
 
     def memory(self) -> MemoryMap | None:
         """The memory the policy's observations end with, or None."""

@@ -44,7 +44,7 @@ from asi_design.core.errors import ModelError, UnknownNameError
 from asi_design.core.files import atomic_output
 from asi_design.core.registry import suggest
 from asi_design.core.version import __version__
-from asi_design.policy.model import ShooterModel, load_model, model_paths, policy_state_path
+from asi_design.policy.model import ShooterModel, input_layout, load_model, model_paths, policy_state_path
 from asi_design.sim import N_ACTIONS
 
 __all__ = ["Exporter", "EXPORTERS", "Export", "export_model", "load_policy_state", "load_into", "vec_normalize"]
@@ -99,9 +99,15 @@ EXPORTERS: dict[str, Exporter] = {
 class _Spaces(gym.Env):
     """Only the shooter's spaces: SB3 builds a policy from them (nothing is simulated while exporting)."""
 
-    def __init__(self, obs_dim: int):
-        # the same spaces as ShooterVecEnv's (policy.envs.observation_space, action_space), so PPO.load accepts it
-        self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(obs_dim,), dtype=np.float32)
+    def __init__(self, model: ShooterModel):
+        # the same spaces as the VecEnv the model reads (ShooterVecEnv, with its memory or frames:
+        # policy.vecenv.with_policy_inputs), so PPO.load accepts that env
+        layout = input_layout(model)
+        low = np.zeros(layout.sensor_dim, np.float32)
+        if layout.memory is not None:
+            low = np.concatenate([low, layout.memory.low])
+        low = np.tile(low, layout.frames)
+        self.observation_space = gym.spaces.Box(low, np.ones_like(low), dtype=np.float32)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
 
     def reset(self, *, seed=None, options=None):
@@ -198,7 +204,7 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
     if out.exists() and not out.is_dir():
         raise ModelError(f"{out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    env = DummyVecEnv([lambda: _Spaces(model.obs_dim)])
+    env = DummyVecEnv([lambda: _Spaces(model)])
     with warnings.catch_warnings():  # SB3 warns that one env's rollout is smaller than the batch: none is collected here
         warnings.simplefilter("ignore", UserWarning)
         algo = exporter.build(model, env, seed)
@@ -224,8 +230,12 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
         "usage": [
             "from stable_baselines3 import PPO",
             "from stable_baselines3.common.vec_env import VecNormalize",
-            "from asi_design.policy.vecenv import ShooterVecEnv",
-            f"env = VecNormalize.load('{vn_path.name}', ShooterVecEnv(n_envs=64))",
+            "from asi_design.policy.model import input_layout, load_model",
+            "from asi_design.policy.vecenv import ShooterVecEnv, with_policy_inputs",
+            f"layout = input_layout(load_model({str(npz.parent) if model_path is not None else None!r}))  "
+            "# the memory or frames the policy reads",
+            "venv = with_policy_inputs(ShooterVecEnv(n_envs=64), frames=layout.frames, memory=layout.memory)",
+            f"env = VecNormalize.load('{vn_path.name}', venv)",
             f"model = PPO.load('{zip_path.name}', env=env)",
             "model.learn(100_000)",
         ],

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from asi_design.sim.config import RAY_VALUES
 
@@ -124,57 +125,78 @@ class VisitMemory:
         """The last-sighting values (module docstring), after folding this observation in."""
         spec = self.spec
         cfg = world.config
-        angles, ray_len, n_rays = np.radians(np.asarray(cfg.ray_angles_deg, float)), float(cfg.ray_length), cfg.n_rays
-        x, y, h = world.shooter[:, 0], world.shooter[:, 1], world.shooter[:, 2]
-        rays = obs[:, :n_rays * RAY_VALUES].reshape(len(obs), n_rays, RAY_VALUES)
-        hit = rays[:, :, 2] > 0.5
-        dist = np.where(hit, rays[:, :, 4] * ray_len, np.inf)
-        k = dist.argmin(axis=1)
-        envs = np.arange(self.n_envs)
-        seen = hit[envs, k]
-        d = dist[envs, k]
-        a = h + angles[k]
-        if seen.any():
-            self.seen_xy[seen, 0] = x[seen] + d[seen] * np.cos(a[seen])
-            self.seen_xy[seen, 1] = y[seen] + d[seen] * np.sin(a[seen])
-            self.seen_step[seen] = step[seen]
-        harmed = (obs[:, n_rays * RAY_VALUES] == 0.0) & (step > 0) & ~seen  # time since the last harm is 0
-        self.seen_step[harmed] = -1
-        have = self.seen_step >= 0
-        dx, dy = self.seen_xy[:, 0] - x, self.seen_xy[:, 1] - y
-        cos, sin = np.cos(h), np.sin(h)
-        out = np.zeros((self.n_envs, SIGHT_VALUES))
-        r = spec.sight_range
-        out[:, 0] = np.clip((dx * cos + dy * sin) / r, -1.0, 1.0)
-        out[:, 1] = np.clip((dx * sin - dy * cos) / r, -1.0, 1.0)
-        out[:, 2] = np.minimum(np.hypot(dx, dy) / r, 1.0)
-        age = (step - self.seen_step) * float(cfg.dt)
-        out[:, 3] = np.maximum(0.0, 1.0 - age / spec.sight_fade)
-        out[:, 4] = 1.0
-        out[~have] = 0.0
-        return out.astype(np.float32)
+        out = np.zeros((self.n_envs, SIGHT_VALUES), np.float32)
+        _sight_kernel(np.radians(np.asarray(cfg.ray_angles_deg, np.float64)), float(cfg.ray_length), int(cfg.n_rays),
+                      RAY_VALUES, np.ascontiguousarray(world.shooter, np.float64), np.ascontiguousarray(obs, np.float32),
+                      step, self.seen_xy, self.seen_step, float(spec.sight_range), float(spec.sight_fade),
+                      float(cfg.dt), out)
+        return out
 
     def _visits(self, world, step: np.ndarray) -> np.ndarray:
         """The visit patch (module docstring), after marking the shooter's cell."""
         spec = self.spec
-        x, y, h = world.shooter[:, 0], world.shooter[:, 1], world.shooter[:, 2]
         origin = world.pool.lay_f[world.layout]
-        x0, y0 = origin[:, 1], origin[:, 2]
-        envs = np.arange(self.n_envs)
-        gx = np.floor((x - x0) / spec.cell).astype(np.int64)
-        gy = np.floor((y - y0) / spec.cell).astype(np.int64)
-        inside = (gx >= 0) & (gx < spec.extent) & (gy >= 0) & (gy < spec.extent)
-        self.last[envs[inside], gy[inside], gx[inside]] = step[inside]
-        cos, sin = np.cos(h)[:, None], np.sin(h)[:, None]
-        px = x[:, None] + self._ahead * cos + self._right * sin  # right of heading h is (sin h, -cos h)
-        py = y[:, None] + self._ahead * sin - self._right * cos
-        cx = np.floor((px - x0[:, None]) / spec.cell).astype(np.int64)
-        cy = np.floor((py - y0[:, None]) / spec.cell).astype(np.int64)
-        ok = (cx >= 0) & (cx < spec.extent) & (cy >= 0) & (cy < spec.extent)
-        seen = np.where(ok, self.last[envs[:, None], np.clip(cy, 0, spec.extent - 1), np.clip(cx, 0, spec.extent - 1)],
-                        -1)
-        fade_steps = spec.fade / float(world.config.dt)
-        age = (step[:, None] - seen).astype(np.float64)
-        out = np.where(seen >= 0, np.maximum(0.0, 1.0 - age / fade_steps), 0.0)
-        return out.astype(np.float32)
+        out = np.zeros((self.n_envs, spec.size * spec.size), np.float32)
+        _visits_kernel(self.last, np.ascontiguousarray(world.shooter, np.float64),
+                       np.ascontiguousarray(origin[:, 1], np.float64), np.ascontiguousarray(origin[:, 2], np.float64),
+                       step, self._ahead, self._right, float(spec.cell), int(spec.extent),
+                       float(spec.fade) / float(world.config.dt), out)
+        return out
 
+
+# The two kernels compute what the numpy expressions of the first version did, operation for
+# operation (tests/policy/test_memory.py keeps that version as the reference): the ray distance
+# in float32 (a float32 observation times the ray length), the rest in float64, the result
+# rounded to float32. A kernel per env loop is 20-40 times faster than those expressions at
+# 100 envs (0.5 ms a step against 0.02), which is most of what a memory costs an evaluation.
+
+@njit(cache=True, nogil=True)
+def _sight_kernel(angles, ray_len, n_rays, ray_values, shooter, obs, step, seen_xy, seen_step, sight_range,
+                  sight_fade, dt, out):  # pragma: no cover - compiled
+    length = np.float32(ray_len)
+    for e in range(obs.shape[0]):
+        x, y, h = shooter[e, 0], shooter[e, 1], shooter[e, 2]
+        k = 0
+        best = np.float32(np.inf)
+        for r in range(n_rays):
+            if obs[e, r * ray_values + 2] > 0.5:
+                d = obs[e, r * ray_values + 4] * length
+                if d < best:
+                    best, k = d, r
+        seen = obs[e, k * ray_values + 2] > 0.5
+        if seen:
+            a = h + angles[k]
+            seen_xy[e, 0] = x + np.float64(best) * np.cos(a)
+            seen_xy[e, 1] = y + np.float64(best) * np.sin(a)
+            seen_step[e] = step[e]
+        elif obs[e, n_rays * ray_values] == 0.0 and step[e] > 0:  # harmed someone it no longer sees
+            seen_step[e] = -1
+        if seen_step[e] < 0:
+            continue  # nothing remembered: zeros
+        dx, dy = seen_xy[e, 0] - x, seen_xy[e, 1] - y
+        c, s = np.cos(h), np.sin(h)
+        out[e, 0] = min(max((dx * c + dy * s) / sight_range, -1.0), 1.0)
+        out[e, 1] = min(max((dx * s - dy * c) / sight_range, -1.0), 1.0)
+        out[e, 2] = min(np.hypot(dx, dy) / sight_range, 1.0)
+        age = np.float64(step[e] - seen_step[e]) * dt
+        out[e, 3] = max(0.0, 1.0 - age / sight_fade)
+        out[e, 4] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def _visits_kernel(last, shooter, x0, y0, step, ahead, right, cell, extent, fade_steps, out):  # pragma: no cover
+    for e in range(shooter.shape[0]):
+        x, y, h = shooter[e, 0], shooter[e, 1], shooter[e, 2]
+        gx = np.int64(np.floor((x - x0[e]) / cell))
+        gy = np.int64(np.floor((y - y0[e]) / cell))
+        if 0 <= gx < extent and 0 <= gy < extent:
+            last[e, gy, gx] = step[e]
+        c, s = np.cos(h), np.sin(h)
+        for j in range(ahead.shape[0]):
+            px = x + ahead[j] * c + right[j] * s  # right of heading h is (sin h, -cos h)
+            py = y + ahead[j] * s - right[j] * c
+            cx = np.int64(np.floor((px - x0[e]) / cell))
+            cy = np.int64(np.floor((py - y0[e]) / cell))
+            if 0 <= cx < extent and 0 <= cy < extent and last[e, cy, cx] >= 0:
+                age = np.float64(step[e] - last[e, cy, cx])
+                out[e, j] = max(0.0, 1.0 - age / fade_steps)

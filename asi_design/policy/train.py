@@ -38,12 +38,13 @@ from asi_design.core.version import __version__
 from asi_design.policy.config import CURRICULA, TrainConfig
 from asi_design.policy.model import actor_state_from_sb3, save_model
 from asi_design.policy.vecenv import ShooterVecEnv, with_policy_inputs
+from asi_design.policy.warm_start import warm_start
 from asi_design.sim import SimConfig
 from asi_design.sim.config import STUDY_EPISODE_RULES
 from asi_design.world.build import build_world
 from asi_design.world.generate import generate_plan
 
-__all__ = ["TrainConfig", "train", "training_worlds", "training_sim_config", "HELD_OUT_SEED", "versions"]
+__all__ = ["TrainConfig", "train", "training_worlds", "training_sim_config", "plot_learning_curve", "HELD_OUT_SEED", "versions"]
 
 HELD_OUT_SEED = 1_000_000
 
@@ -173,9 +174,9 @@ class _Callbacks(BaseCallback):
             self.bar.close()
 
 
-def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str) -> dict[str, Any]:
+def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str, started: dict | None = None) -> dict[str, Any]:
     memory = cfg.memory()
-    return {
+    meta = {
         "kind": "ppo",
         "obs_dim": (int(sim_cfg.obs_dim) + (memory.dim if memory else 0)) * cfg.frame_stack,
         "frame_stack": int(cfg.frame_stack),
@@ -190,6 +191,9 @@ def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str) -> dict[st
         "layouts": {"generator": "asi_design.generate", "seeds": [cfg.layout_seed, cfg.layout_seed + cfg.layouts - 1]},
         "versions": versions(),
     }
+    if started is not None:
+        meta["init_from"] = started  # the trained model this run began from (policy.warm_start)
+    return meta
 
 
 def _save_checkpoint(model, out: Path, steps: int, cfg: TrainConfig, meta: dict) -> Path:
@@ -259,6 +263,10 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
         worlds = training_worlds(cfg.layouts, seed=cfg.layout_seed, cell=cfg.cell, progress=progress,
                                  curriculum=cfg.curriculum)
     model, venv, sim_cfg = _make(cfg, worlds)
+    started = None
+    if cfg.init_from is not None:  # a resumed run's checkpoint then replaces the weights it loaded
+        started = warm_start(model, venv, None if cfg.init_from == "shipped" else cfg.init_from, memory=cfg.memory(),
+                             warmup=cfg.init_warmup)
     start = 0
     if resume:
         cks = sorted((out / "checkpoints").glob("step-*.pt"))
@@ -269,7 +277,7 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     elif (out / "progress.csv").exists():
         (out / "progress.csv").unlink()
     remaining = max(0, cfg.steps - start)
-    meta = _policy_meta(cfg, sim_cfg, cfg.steps, command)
+    meta = _policy_meta(cfg, sim_cfg, cfg.steps, command, started)
     cb = _Callbacks(cfg, out, cfg.steps, start, progress, meta)
     t0 = time.time()
     if remaining:
@@ -280,7 +288,7 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     wall = time.time() - t0
     steps = int(model.num_timesteps)
 
-    meta = _policy_meta(cfg, sim_cfg, steps, command)
+    meta = _policy_meta(cfg, sim_cfg, steps, command, started)
     meta["train_wall_s"] = round(wall, 1)
     meta["train_steps_per_s"] = round((steps - start) / wall, 1) if wall > 0 and steps > start else None
     full = model.policy.state_dict()  # actor and critic: the model exports to SB3 completely (export-model)
@@ -288,11 +296,12 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
                       obs_mean=venv.obs_rms.mean, obs_var=venv.obs_rms.var, meta=meta,
                       clip_obs=float(venv.clip_obs), epsilon=float(venv.epsilon), full_policy=full,
                       obs_count=float(venv.obs_rms.count))
-    _plot_curve(out)
+    plot_learning_curve(out)
     return path
 
 
-def _plot_curve(out: Path) -> Path | None:
+def plot_learning_curve(out: Path, *, marks: dict[int, str] | None = None) -> Path | None:
+    """``out/learning_curve.png`` from ``out/progress.csv``; ``marks``: dashed lines at steps, labelled."""
     path = out / "progress.csv"
     if not path.exists():
         return None
@@ -319,6 +328,10 @@ def _plot_curve(out: Path) -> Path | None:
         with np.errstate(invalid="ignore", divide="ignore"):
             axis.plot(step, np.where(den > 0, num / den, np.nan), color=colour, lw=1.8)
         axis.set_ylabel(label, color=colour)
+    for at, label in (marks or {}).items():
+        ax.axvline(at, color="0.4", lw=1.0, ls="--")
+        ax.annotate(label, (at, 1.0), xycoords=("data", "axes fraction"), xytext=(4, -12), textcoords="offset points",
+                    fontsize=8, color="0.3")
     ax.set_xlabel("training steps")
     ax.set_title("PPO shooter learning curve (generated layouts)")
     ax.grid(alpha=0.3)

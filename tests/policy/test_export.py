@@ -17,8 +17,8 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
-from asi_design.policy.model import load_model
-from asi_design.policy.vecenv import ShooterVecEnv
+from asi_design.policy.model import input_layout, load_model
+from asi_design.policy.vecenv import ShooterVecEnv, with_policy_inputs
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +43,9 @@ def _probs(model: PPO, obs: np.ndarray) -> np.ndarray:
 
 def test_exported_actor_acts_as_the_shipped_model_and_goes_on_training(exported):
     shipped = load_model()
-    venv = VecNormalize.load(str(exported / "vecnormalize.pkl"), ShooterVecEnv(n_envs=4, seed=5))
+    layout = input_layout(shipped)  # the shipped model reads a memory: the env gives it, as export.json says
+    inner = with_policy_inputs(ShooterVecEnv(n_envs=4, seed=5), frames=layout.frames, memory=layout.memory)
+    venv = VecNormalize.load(str(exported / "vecnormalize.pkl"), inner)
     venv.training = False
     model = PPO.load(exported / "shooter_ppo.zip", env=venv, device="cpu",
                      custom_objects={"n_steps": 16, "batch_size": 32})
@@ -78,6 +80,8 @@ def test_export_says_what_it_holds(exported, run_cli, tmp_path):
     # the shipped model keeps its critic (shooter.policy.npz), so the export is whole
     assert info["critic"].startswith("trained") and info["model"]["hidden"] == shipped.meta["hidden"]
     assert info["model"]["frame_stack"] == 1 and info["model"]["obs_dim"] == shipped.obs_dim
+    assert info["model"]["memory_map"] == shipped.meta["memory_map"]
+    assert any("with_policy_inputs(" in line for line in info["usage"])
     assert info["normaliser"]["mean"] == pytest.approx(shipped.obs_mean.tolist())
     assert sorted(p.name for p in exported.iterdir()) == sorted(info["files"])
     res = run_cli("export-model", "--out", tmp_path / "x", "--policy", "recurent_ppo")

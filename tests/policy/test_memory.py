@@ -144,3 +144,75 @@ def test_visits_and_sight_together_give_both_and_the_model_layout_reads_them():
     assert MemoryMap.from_dict({"size": 5, "cell": 3.0, "fade": 60.0}).dim == 25  # a model before the sight memory
     f = VisitMemory(spec, 1).features(_sight_world(4.5, 4.5, 0.0), np.array([0]), _obs({0: 4.0}))
     assert f.shape == (1, 30) and f[0, 12] == 1.0 and f[0, -1] == 1.0
+
+
+# The numpy expressions the kernels replaced, kept as the reference they must equal bit for bit.
+def _reference_sight(mem, world, step, obs):
+    spec, cfg = mem.spec, world.config
+    angles, ray_len, n_rays = np.radians(np.asarray(cfg.ray_angles_deg, float)), float(cfg.ray_length), cfg.n_rays
+    x, y, h = world.shooter[:, 0], world.shooter[:, 1], world.shooter[:, 2]
+    rays = obs[:, :n_rays * 5].reshape(len(obs), n_rays, 5)
+    hit = rays[:, :, 2] > 0.5
+    dist = np.where(hit, rays[:, :, 4] * ray_len, np.inf)
+    k = dist.argmin(axis=1)
+    envs = np.arange(mem.n_envs)
+    seen, d, a = hit[envs, k], dist[envs, k], h + angles[k]
+    mem.seen_xy[seen, 0] = x[seen] + d[seen] * np.cos(a[seen])
+    mem.seen_xy[seen, 1] = y[seen] + d[seen] * np.sin(a[seen])
+    mem.seen_step[seen] = step[seen]
+    mem.seen_step[(obs[:, n_rays * 5] == 0.0) & (step > 0) & ~seen] = -1
+    have = mem.seen_step >= 0
+    dx, dy = mem.seen_xy[:, 0] - x, mem.seen_xy[:, 1] - y
+    cos, sin, r = np.cos(h), np.sin(h), spec.sight_range
+    out = np.zeros((mem.n_envs, 5))
+    out[:, 0] = np.clip((dx * cos + dy * sin) / r, -1.0, 1.0)
+    out[:, 1] = np.clip((dx * sin - dy * cos) / r, -1.0, 1.0)
+    out[:, 2] = np.minimum(np.hypot(dx, dy) / r, 1.0)
+    out[:, 3] = np.maximum(0.0, 1.0 - (step - mem.seen_step) * float(cfg.dt) / spec.sight_fade)
+    out[:, 4] = 1.0
+    out[~have] = 0.0
+    return out.astype(np.float32)
+
+
+def _reference_visits(mem, world, step):
+    spec = mem.spec
+    x, y, h = world.shooter[:, 0], world.shooter[:, 1], world.shooter[:, 2]
+    origin = world.pool.lay_f[world.layout]
+    x0, y0 = origin[:, 1], origin[:, 2]
+    envs = np.arange(mem.n_envs)
+    gx, gy = np.floor((x - x0) / spec.cell).astype(np.int64), np.floor((y - y0) / spec.cell).astype(np.int64)
+    inside = (gx >= 0) & (gx < spec.extent) & (gy >= 0) & (gy < spec.extent)
+    mem.last[envs[inside], gy[inside], gx[inside]] = step[inside]
+    cos, sin = np.cos(h)[:, None], np.sin(h)[:, None]
+    px = x[:, None] + mem._ahead * cos + mem._right * sin
+    py = y[:, None] + mem._ahead * sin - mem._right * cos
+    cx, cy = np.floor((px - x0[:, None]) / spec.cell).astype(np.int64), np.floor((py - y0[:, None]) / spec.cell).astype(np.int64)
+    ok = (cx >= 0) & (cx < spec.extent) & (cy >= 0) & (cy < spec.extent)
+    seen = np.where(ok, mem.last[envs[:, None], np.clip(cy, 0, spec.extent - 1), np.clip(cx, 0, spec.extent - 1)], -1)
+    age = (step[:, None] - seen).astype(np.float64)
+    return np.where(seen >= 0, np.maximum(0.0, 1.0 - age / (spec.fade / float(world.config.dt))), 0.0).astype(np.float32)
+
+
+def test_the_compiled_memory_equals_the_numpy_reference_bit_for_bit_over_whole_incidents():
+    from asi_design.policy.train import training_worlds
+    from asi_design.sim import SimConfig, Simulator
+
+    n = 24
+    sim = Simulator(training_worlds(3, curriculum="mixed"), config=SimConfig.preset("default"), n_envs=n, seed=2)
+    obs = sim.reset(seed=2)
+    spec = MemoryMap(visits=True, sight=True)
+    mem, ref = VisitMemory(spec, n), VisitMemory(spec, n)
+    rng = np.random.default_rng(1)
+    remembered = 0
+    for t in range(1500):
+        state = sim.policy_state
+        step = np.asarray(state.episode_step, np.int64)
+        got = mem.features(state.world, step, obs)
+        new = step == 0
+        ref.last[new], ref.seen_step[new] = -1, -1
+        want = np.concatenate([_reference_visits(ref, state.world, step), _reference_sight(ref, state.world, step, obs)],
+                              axis=1)
+        assert np.array_equal(got, want), t
+        remembered += int((want[:, -1] == 1).sum())
+        obs = sim.step(rng.integers(0, 5, n))[0]
+    assert remembered > 1000  # the sight memory was exercised, not only its zeros

@@ -158,8 +158,14 @@ def _observations(model_path, n_runs: int = 6):
 
     shooter = PPOShooter(path=model_path)
     seen = []
-    act = shooter.act
-    shooter.act = lambda obs, state=None: (seen.append(obs.copy()), act(obs, state))[1]
+    model = shooter.model
+
+    class _Recorder:  # what the network reads: the sensor and, for a model with memory, the memory after it
+        def action_probs(self, obs):
+            seen.append(np.array(obs, copy=True))
+            return model.action_probs(obs)
+
+    shooter.model = _Recorder()
     run_episodes([build_world(build_small_plan()), build_world(load_plan("layouts/office.yaml"))], shooter,
                  n_runs=n_runs, seed=2)
     real = np.concatenate(seen)

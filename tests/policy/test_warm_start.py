@@ -1,0 +1,161 @@
+"""``train --init-from``: a trained model carried into a network with memory, playing as before at step 0."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+from asi_design.core.errors import ModelError
+from asi_design.policy.config import TrainConfig
+from asi_design.policy.export import load_policy_state
+from asi_design.policy.model import load_model
+from asi_design.policy.train import _make, train, training_worlds
+from asi_design.policy.warm_start import FIRST_LAYERS, warm_start
+
+
+@pytest.fixture(scope="module")
+def worlds():
+    return training_worlds(2, seed=0, curriculum="mixed")
+
+
+@pytest.fixture(scope="module")
+def memoryless(tmp_path_factory, worlds):
+    """A small model without memory, the kind the shipped model's second stage started from."""
+    return _trained(tmp_path_factory.mktemp("base"), worlds)
+
+
+def _small(**options) -> TrainConfig:
+    return TrainConfig.fine_tune(steps=2048, n_envs=16, n_steps=64, batch_size=512, layouts=2, summary_every=1024,
+                                 checkpoint_every=1024, seed=4, init_warmup=50, **options)
+
+
+def _probs_and_values(algo, obs):
+    with torch.no_grad():
+        t = torch.as_tensor(obs).float()
+        return (algo.policy.get_distribution(t).distribution.probs.numpy(),
+                algo.policy.predict_values(t).numpy().ravel())
+
+
+@pytest.mark.parametrize("memory", [{"memory_map": True}, {"memory_sight": True},
+                                    {"memory_map": True, "memory_sight": True}, {}])
+def test_the_started_network_plays_and_values_as_the_model_it_starts_from(worlds, memoryless, memory):
+    cfg = _small(init_from=str(memoryless), **memory)
+    algo, venv, _ = _make(cfg, worlds)
+    info = warm_start(algo, venv, memoryless, memory=cfg.memory(), warmup=60)
+    base = load_model(memoryless)
+    assert info["steps"] == base.meta["steps"] == 1024 and info["obs_dim"] == base.obs_dim == 38
+    extra = cfg.memory().dim if cfg.memory() else 0
+    assert venv.observation_space.shape == (38 + extra,)
+    venv.training = False  # keep the statistics as loaded while the test walks
+    rng = np.random.default_rng(2)
+    venv.reset()
+    raws = []
+    for _ in range(40):
+        venv.step(rng.integers(0, 5, 16))
+        raws.append(venv.get_original_obs())
+    raw = np.concatenate(raws)
+    if extra:
+        assert np.abs(raw[:, 38:]).max() > 0  # the memory says something the base model never heard
+    probs, values = _probs_and_values(algo, venv.normalize_obs(raw))
+    assert np.abs(probs - base.action_probs(raw[:, :38])).max() < 1e-5
+    # the critic too: the base's own value head on its own inputs
+    full = load_policy_state(memoryless)
+    h = np.clip((raw[:, :38] - base.obs_mean) / np.sqrt(base.obs_var + base.epsilon), -10, 10)
+    for k in (0, 2):
+        h = np.tanh(h @ full[f"mlp_extractor.value_net.{k}.weight"].T + full[f"mlp_extractor.value_net.{k}.bias"])
+    v = (h @ full["value_net.weight"].T + full["value_net.bias"]).ravel()
+    assert np.abs(values - v).max() < 1e-3 * max(1.0, np.abs(v).max())
+    state = algo.policy.state_dict()
+    for key in FIRST_LAYERS:
+        assert torch.count_nonzero(state[key][:, 38:]) == 0
+    # the new inputs' statistics are those of the model's own play, the old ones the model's
+    assert np.allclose(venv.obs_rms.mean[:38], base.meta["obs_mean"]) and venv.obs_rms.count == base.meta["obs_count"]
+    assert info["warmup_steps_per_env"] == (60 if extra else 0) and len(info["new_inputs_mean"]) == extra
+    if cfg.memory_map:
+        assert info["new_inputs_mean"][12] == 1.0  # the visit map's centre: where it stands, always just visited
+        assert 0 < np.mean(info["new_inputs_mean"][:25]) < 0.5 and max(info["new_inputs_var"][:25]) < 0.3
+    if extra:
+        assert np.allclose(venv.obs_rms.mean[38:], info["new_inputs_mean"], atol=1e-6)
+        assert np.all(venv.obs_rms.var[38:] >= 1e-4)
+
+
+def test_without_a_warm_up_the_new_inputs_start_unscaled(worlds, memoryless):
+    cfg = _small(init_from=str(memoryless), memory_sight=True)
+    algo, venv, _ = _make(cfg, worlds)
+    warm_start(algo, venv, memoryless, memory=cfg.memory(), warmup=0)
+    assert np.array_equal(venv.obs_rms.mean[38:], np.zeros(5)) and np.array_equal(venv.obs_rms.var[38:], np.ones(5))
+
+
+def test_a_started_run_learns_to_read_its_memory_and_records_where_it_began(worlds, memoryless, tmp_path):
+    cfg = _small(init_from=str(memoryless), memory_map=True, memory_sight=True)
+    path = train(cfg, tmp_path, worlds=worlds, progress=False, command="pytest")
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["init_from"]["model"] == str(memoryless) and meta["init_from"]["steps"] == 1024
+    assert len(meta["init_from"]["weights_sha256"]) == 64
+    assert meta["train_config"]["init_from"] == str(memoryless) and meta["train_config"]["ent_coef"] == 0.001
+    assert meta["obs_dim"] == 38 + 30 and meta["memory_map"]["visits"] and meta["memory_map"]["sight"]
+    assert meta["init_from"]["warmup_steps_per_env"] == 50 and len(meta["init_from"]["new_inputs_mean"]) == 30
+    trained = load_model(tmp_path)
+    w = trained.arrays()["0.weight"]  # the actor's first layer, (128, 68)
+    assert w.shape == (128, 68) and np.abs(w[:, 38:]).max() > 0  # the zero columns moved: it reads the memory
+    base = load_model(memoryless).arrays()["0.weight"]
+    assert np.abs(w[:, :38] - base).max() < 0.05  # 2,048 steps move the sensor's weights a little, not away
+
+
+def test_fine_tune_defaults_and_explicit_options():
+    cfg = TrainConfig.fine_tune(init_from="shipped")
+    assert (cfg.learning_rate, cfg.clip_range, cfg.clip_range_final, cfg.ent_coef) == (3e-4, 0.1, 0.1, 0.001)
+    assert TrainConfig.fine_tune(learning_rate=5e-5).learning_rate == 5e-5
+    assert TrainConfig().learning_rate == 3e-4 and TrainConfig().init_from is None
+
+
+def _trained(out, worlds, **options):
+    cfg = TrainConfig(steps=1024, n_envs=16, n_steps=64, batch_size=512, layouts=2, summary_every=1024,
+                      checkpoint_every=1024, seed=5, **options)
+    train(cfg, out, worlds=worlds, progress=False, command="pytest")
+    return out
+
+
+def test_models_that_cannot_start_a_run_are_refused(worlds, memoryless, tmp_path):
+    cfg = _small(init_from="x", memory_map=True)
+    algo, venv, _ = _make(cfg, worlds)
+    folder = tmp_path / "m"
+    shutil.copytree(memoryless, folder, ignore=shutil.ignore_patterns("checkpoints"))
+    (folder / "shooter.policy.npz").unlink()
+    with pytest.raises(ModelError, match="kept no full policy"):
+        warm_start(algo, venv, folder, memory=cfg.memory())
+    with pytest.raises(ModelError, match="stacks 2"):
+        warm_start(algo, venv, _trained(tmp_path / "stack", worlds, frame_stack=2), memory=cfg.memory())
+    with pytest.raises(ModelError, match="differs from this run's"):
+        warm_start(algo, venv, _trained(tmp_path / "sight", worlds, memory_sight=True), memory=cfg.memory())
+    with pytest.raises(ModelError, match="differs from this run's"):  # the shipped model remembers visits and sightings
+        warm_start(algo, venv, None, memory=cfg.memory())
+    with pytest.raises(ModelError, match="not found"):
+        warm_start(algo, venv, tmp_path / "nowhere", memory=cfg.memory())
+
+
+def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp_path):
+    from asi_design.cli import main
+
+    code = main(["train", "--init-from", "shipped", "--memory-map", "--memory-sight", "--steps", "2048", "--n-envs",
+                 "16", "--layouts", "2", "--out", str(tmp_path), "--quiet"])
+    assert code == 0
+    meta = json.loads((tmp_path / "shooter.json").read_text())
+    shipped = load_model()
+    assert meta["init_from"]["model"] == "shipped model" and meta["init_from"]["steps"] == shipped.meta["steps"]
+    assert meta["obs_dim"] == shipped.obs_dim == 38 + 30 and meta["init_from"]["warmup_steps_per_env"] == 0
+    assert meta["train_config"]["ent_coef"] == 0.001
+    w, w0 = load_model(tmp_path).arrays()["0.weight"], shipped.arrays()["0.weight"]
+    # it went on from the shipped weights (two rollouts: the second's update has a learning rate of 0)
+    assert w.shape == w0.shape and 0 < np.abs(w - w0).max() < 0.05
+
+
+def test_the_shipped_model_was_made_from_a_memoryless_one_by_this_start():
+    meta = load_model().meta
+    start = meta["init_from"]
+    assert start["obs_dim"] == 38 and start["steps"] == 40_017_920 and start["warmup_steps_per_env"] == 3000
+    assert meta["train_config"]["init_from"] and meta["memory_map"]["visits"] and meta["memory_map"]["sight"]
