@@ -82,6 +82,10 @@ def _run(args: argparse.Namespace) -> int:
                       **({"torch_threads": args.jobs} if args.jobs else {}))
     if args.jobs:  # the simulator's threads; torch's are the config's torch_threads
         numba.set_num_threads(min(args.jobs, numba.config.NUMBA_NUM_THREADS))
+    if args.init_from:  # a missing or damaged model is one line now, not after minutes of building layouts
+        from asi_design.policy.model import load_model
+
+        load_model(None if args.init_from == "shipped" else args.init_from)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise AsiDesignError(f"{out}: exists and is not a folder")

@@ -97,7 +97,7 @@ class TrainConfig:
         memory is of any use. So, unless ``options`` say otherwise: clip 0.1 throughout, entropy
         0.001 linear to 0, and the from-scratch learning rate (3e-4 linear to 0), which the weights
         reading a new memory need to grow from zero: at 1e-4 they stayed small and the model
-        gained half as much (docs/shooter.md, candidates G-J).
+        gained half as much (docs/shooter.md, candidates G-I).
         """
         tuned = {"clip_range": 0.1, "clip_range_final": 0.1, "ent_coef": 0.001}
         return cls(**(tuned | options))

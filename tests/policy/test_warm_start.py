@@ -159,3 +159,9 @@ def test_the_shipped_model_was_made_from_a_memoryless_one_by_this_start():
     start = meta["init_from"]
     assert start["obs_dim"] == 38 and start["steps"] == 40_017_920 and start["warmup_steps_per_env"] == 3000
     assert meta["train_config"]["init_from"] and meta["memory_map"]["visits"] and meta["memory_map"]["sight"]
+
+
+def test_a_missing_model_to_start_from_is_one_line_before_any_layout_is_built(run_cli, tmp_path):
+    res = run_cli("train", "--init-from", tmp_path / "no-model", "--steps", "1024", "--out", tmp_path / "out")
+    assert res.code != 0 and len(res.err_lines) == 1 and "no-model" in res.err and "not found" in res.err
+    assert not (tmp_path / "out").exists()
