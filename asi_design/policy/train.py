@@ -263,19 +263,20 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
         worlds = training_worlds(cfg.layouts, seed=cfg.layout_seed, cell=cfg.cell, progress=progress,
                                  curriculum=cfg.curriculum)
     model, venv, sim_cfg = _make(cfg, worlds)
-    started = None
-    if cfg.init_from is not None:  # a resumed run's checkpoint then replaces the weights it loaded
-        started = warm_start(model, venv, None if cfg.init_from == "shipped" else cfg.init_from, memory=cfg.memory(),
-                             warmup=cfg.init_warmup)
     start = 0
-    if resume:
-        cks = sorted((out / "checkpoints").glob("step-*.pt"))
-        if cks:
-            start = _load_checkpoint(model, cks[-1])
-            # SB3 only updates this after the first rollout; the entropy schedule reads it before.
-            model._current_progress_remaining = 1.0 - start / cfg.steps
-    elif (out / "progress.csv").exists():
+    cks = sorted((out / "checkpoints").glob("step-*.pt")) if resume else []
+    if cks:
+        start = _load_checkpoint(model, cks[-1])
+        # SB3 only updates this after the first rollout; the entropy schedule reads it before.
+        model._current_progress_remaining = 1.0 - start / cfg.steps
+    elif not resume and (out / "progress.csv").exists():
         (out / "progress.csv").unlink()
+    started = None
+    if cfg.init_from is not None:
+        # A resumed run has its weights from the checkpoint, which also records how the run began.
+        started = (json.loads(cks[-1].with_suffix(".json").read_text()).get("init_from") if cks else
+                   warm_start(model, venv, None if cfg.init_from == "shipped" else cfg.init_from, memory=cfg.memory(),
+                              warmup=cfg.init_warmup))
     remaining = max(0, cfg.steps - start)
     meta = _policy_meta(cfg, sim_cfg, cfg.steps, command, started)
     cb = _Callbacks(cfg, out, cfg.steps, start, progress, meta)

@@ -27,7 +27,6 @@ refused: advantages from a fresh critic would push the copied actor anywhere.
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 from typing import Any
 
@@ -35,8 +34,9 @@ import numpy as np
 import torch
 
 from asi_design.core.errors import ModelError
+from asi_design.policy.adapted import weights_sha256
 from asi_design.policy.export import load_policy_state
-from asi_design.policy.model import input_layout, load_model, model_paths
+from asi_design.policy.model import input_layout, load_model
 
 __all__ = ["warm_start", "FIRST_LAYERS"]
 
@@ -55,7 +55,8 @@ def warm_start(algo, venv, base: str | Path | None, *, memory, warmup: int | Non
 
     Returns:
         What the model's metadata records of the start: the base's path, command, steps and the
-        sha256 of its weights file.
+        SHA-256 of its weights (:func:`~asi_design.policy.adapted.weights_sha256`: of the arrays,
+        so the same weights give the same hash whenever their file was written).
 
     Raises:
         ModelError: the base is missing or damaged, kept no full policy, or its inputs are not a
@@ -104,9 +105,8 @@ def warm_start(algo, venv, base: str | Path | None, *, memory, warmup: int | Non
             mean[old_dim:], var[old_dim:] = _measure(model, inner, steps, old_dim, seed)
     rms.mean, rms.var = mean, var
     rms.count = float(model.meta.get("obs_count") or 1e6)
-    npz = model_paths(base)[0]
     return {"model": name, "command": model.meta.get("command"), "steps": model.meta.get("steps"),
-            "obs_dim": old_dim, "weights_sha256": hashlib.sha256(npz.read_bytes()).hexdigest(),
+            "obs_dim": old_dim, "weights_sha256": weights_sha256(base),
             "warmup_steps_per_env": int(steps) if new_dim > old_dim else 0,
             "new_inputs_mean": [round(float(x), 6) for x in mean[old_dim:]],
             "new_inputs_var": [round(float(x), 6) for x in var[old_dim:]]}

@@ -165,3 +165,14 @@ def test_a_missing_model_to_start_from_is_one_line_before_any_layout_is_built(ru
     res = run_cli("train", "--init-from", tmp_path / "no-model", "--steps", "1024", "--out", tmp_path / "out")
     assert res.code != 0 and len(res.err_lines) == 1 and "no-model" in res.err and "not found" in res.err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_resumed_started_run_takes_its_weights_and_its_record_from_the_checkpoint(worlds, memoryless, tmp_path):
+    cfg = _small(init_from=str(memoryless), memory_map=True)
+    train(cfg, tmp_path, worlds=worlds, progress=False)
+    first = json.loads((tmp_path / "shooter.json").read_text())["init_from"]
+    longer = TrainConfig.fine_tune(**{**cfg.to_dict(), "hidden": tuple(cfg.hidden),
+                                      "occupants_range": tuple(cfg.occupants_range), "steps": 3072})
+    train(longer, tmp_path, worlds=worlds, progress=False, resume=True)
+    meta = json.loads((tmp_path / "shooter.json").read_text())
+    assert meta["steps"] == 3072 and meta["init_from"] == first
