@@ -31,6 +31,7 @@ from asi_design.analysis.summary import (
     summarise, summary_of, summary_table, tukey_table,
 )
 from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
+from asi_design.analysis.verdict_section import rankings_data, ranking_section, verdict_data, verdict_section
 from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
@@ -112,7 +113,7 @@ def _significant(entry: Mapping[str, Any], paired: bool) -> str:
 
 def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
                       layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None,
-                      env: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                      env: Mapping[str, Any] | None = None, decision: Any = None) -> dict[str, Any]:
     """The report of several variants; returns the comparison as stored in results.json.
 
     With ``layer``, each variant's ``variants/<folder>/results.usda`` is written too
@@ -130,9 +131,15 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     comparison: dict[str, Any] = dict(analysis)
     if not batch.paired:
         comparison["sensitivity_f"] = st.sensitivity_f(len(runs), sum(vr.n for vr in runs))
-    extra = {"comparison": comparison, "headlines": headlines(analysis)}
+    extra = {"comparison": comparison, "headlines": headlines(analysis), "verdicts": verdict_data(runs, batch, decision)}
+    comparison["verdicts"] = extra["verdicts"]
+    rankings = rankings_data(runs, batch)
+    if rankings:
+        comparison["ranking"] = extra["ranking"] = rankings
     if precision is not None:
         extra["precision"] = precision.to_dict()
+    if decision is not None:
+        extra["decide"] = comparison["decide"] = decision.to_dict()
     folders = variant_folders([vr.name for vr in runs])
     layers = {n: f"variants/{f}/results.usda" for n, f in folders.items()} if layer is not None else None
     env = envelope(full, store) if env is None else env
@@ -151,9 +158,9 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
 
     doc = Doc(title=f"{batch.name}: comparison of {len(runs)} variants")
     issues_box(doc, batch)
-    doc.h("What differs")
-    for line in extra["headlines"]:
-        doc.p(line)
+    verdict_section(doc, extra["verdicts"], decision=decision)
+    ranking_section(doc, rankings)
+    doc.h("Set-up")
     doc.p(setup_paragraph(batch))
     if adapted:
         doc.p(adapted_paragraph(adapted))
@@ -163,6 +170,8 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     doc.h("Variants, sorted by evacuation rate")
     doc.table(*summary_table(runs, sort=True))
     doc.h(f"Differences from the baseline ({runs[0].name})")
+    for line in extra["headlines"]:
+        doc.p(line)
     doc.table(*difference_rows(analysis, tested))
     paired_word = "paired t" if batch.paired else "Welch"
     doc.p(f"Differences are mean(variant) − mean({runs[0].name}) in percentage points (plugin metrics in their "

@@ -21,9 +21,11 @@ from asi_design.analysis.intervals import BOUNDS_NOTE
 from asi_design.analysis.issues_box import issues_box, issues_json
 from asi_design.analysis.layer import LayerWriter, write_layers
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, extra_metrics, fmt_ci, fmt_pm, load_runs, outcome_lines, summarise, summary_of,
+    RATES, VariantRuns, extra_metrics, fmt_ci, fmt_pm, load_runs, metric_bounds, outcome_lines, summarise,
+    summary_of,
 )
 from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
+from asi_design.analysis.verdicts import resolution
 from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.files import atomic_output
 from asi_design.core.version import __version__
@@ -251,6 +253,7 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     s = summarise(vr)
     env = envelope(batch, store) if env is None else env
     extra: dict[str, Any] = {"precision": precision.to_dict()} if precision is not None else {}
+    extra["resolution"] = s["resolution"] = resolution(vr)
     if env is not None:
         extra["envelope"] = env
     if adapted:
@@ -261,6 +264,7 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     write_results(out_dir, batch, store, [vr], extra, layers)
     doc = Doc(title=f"{v.plan.name}: active-shooter evaluation")
     issues_box(doc, batch)
+    doc.p(extra["resolution"]["sentence"])
     doc.p(setup_paragraph(main))
     if adapted:
         doc.p(adapted_paragraph(adapted))
@@ -286,7 +290,8 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
                f"Percent of occupants out over time ({v.sim.occupant_model} occupant model); a straight stretch is a "
                "queue at an exit's capacity.")
     doc.h("Which exits people used")
-    per_exit = {e.id: summary_of([m["exits_used"].get(e.id, 0) for m in vr.metrics], "nonnegative") for e in v.plan.exits}
+    used = metric_bounds("exits_used", vr)  # evacuees through one exit: 0 to the occupants
+    per_exit = {e.id: summary_of([m["exits_used"].get(e.id, 0) for m in vr.metrics], bounds=used) for e in v.plan.exits}
     doc.figure("exit_usage", fg.exit_usage(per_exit, runs=vr.n, blocked=v.blocked_exits),
                "Evacuees per run through each exit (mean and 95 % CI).")
     doc.table(["exit", "evacuees per run", "total"],

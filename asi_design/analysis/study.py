@@ -19,10 +19,11 @@ from asi_design.analysis import stats as st
 from asi_design.analysis._dist import t_ppf
 from asi_design.analysis.document import Doc
 from asi_design.analysis.envelope import envelope, envelope_section
-from asi_design.analysis.intervals import bounded_summary
+from asi_design.analysis.intervals import RATE_BOUNDS, bounded_summary, clip_interval, difference_bounds
 from asi_design.analysis.issues_box import issues_box
 from asi_design.analysis.report import adapted_paragraph, definitions, setup_paragraph, write_results
 from asi_design.analysis.study_paired import paired_section, paired_study
+from asi_design.analysis.verdict_section import rankings_data, ranking_section, verdict_data, verdict_section
 from asi_design.analysis.summary import (
     RATES, VariantRuns, compare, fmt_pm, load_runs, summary_from_dict, tukey_table,
 )
@@ -34,11 +35,17 @@ from asi_design.runs.variant import Batch
 __all__ = ["analyse", "study_report", "mean_difference"]
 
 _METRICS = ("evacuation_rate", "harm_rate")
+_POINTS = difference_bounds(RATE_BOUNDS, RATE_BOUNDS)  # a difference of two rates: -100..100 points
 _TUKEY_ROWS = 21  # a level with more pairs lists only its clearest differences in the report
 
 
-def mean_difference(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95) -> tuple[float, float, float]:
-    """mean(a) - mean(b) with a Welch t interval: ``(estimate, low, high)``."""
+def mean_difference(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95,
+                    bounds: tuple[float, float] | None = None) -> tuple[float, float, float]:
+    """mean(a) - mean(b) with a Welch t interval: ``(estimate, low, high)``.
+
+    ``bounds``: the range the difference can take (rates in percent: -100..100); the interval
+    is cut to it, which keeps its coverage (see :mod:`asi_design.analysis.intervals`).
+    """
     a, b = np.asarray(a, float), np.asarray(b, float)
     diff = float(a.mean() - b.mean())
     if a.size < 2 or b.size < 2:
@@ -46,10 +53,10 @@ def mean_difference(a: Sequence[float], b: Sequence[float], *, confidence: float
     va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
     se = math.sqrt(va + vb)
     if se == 0:
-        return diff, diff, diff
+        return (diff, *clip_interval(diff, diff, bounds, estimate=diff))
     df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
     half = t_ppf(0.5 + confidence / 2, df) * se
-    return diff, diff - half, diff + half
+    return (diff, *clip_interval(diff - half, diff + half, bounds, estimate=diff))
 
 
 def _level(groups: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any] | None:
@@ -60,7 +67,7 @@ def _level(groups: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any] | N
     """
     if len(next(iter(groups.values()))) < 2:
         return None
-    return {m: compare(g) for m, g in groups.items()}
+    return {m: compare(g, bounds=_POINTS) for m, g in groups.items()}
 
 
 def analyse(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
@@ -105,8 +112,8 @@ def analyse(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
             if e not in singles:
                 continue
             vr = singles[e]
-            drop = mean_difference(full.pct("evacuation_rate"), vr.pct("evacuation_rate"))
-            rise = mean_difference(vr.pct("harm_rate"), full.pct("harm_rate"))
+            drop = mean_difference(full.pct("evacuation_rate"), vr.pct("evacuation_rate"), bounds=_POINTS)
+            rise = mean_difference(vr.pct("harm_rate"), full.pct("harm_rate"), bounds=_POINTS)
             row = {"exit": e, "evacuation_drop": list(drop), "harm_increase": list(rise)}
             pairs = [p for p in by_k.get(2, []) if e in p.variant.blocked_exits]
             if pairs:
@@ -126,9 +133,11 @@ def _sum(values: np.ndarray) -> dict[str, Any]:
 
 
 def study_report(batch: Batch, store, out_dir: Path, *, adapted: Mapping[str, Any] | None = None,
-                 env: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                 env: Mapping[str, Any] | None = None, decision: Any = None) -> dict[str, Any]:
     """results.json, runs.csv, report.md/html with the study's tables and Figures 4-6 (and ``--adapt``'s record).
 
+    The report opens with each configuration's verdict against full access (``decision``: those
+    ``--decide`` reached; else at the run count) and which configurations can be told apart.
     ``env``: the envelope when the caller has it already (the command line prints it too); worked
     out here otherwise.
     """
@@ -136,6 +145,12 @@ def study_report(batch: Batch, store, out_dir: Path, *, adapted: Mapping[str, An
     batch = main_variants(full)  # each configuration once, with its main shooter; the envelope has the others
     runs = load_runs(batch, store, records=[batch.variants[0].name])
     res = analyse(batch, runs)
+    res["verdicts"] = verdict_data(runs, batch, decision, what="configurations")
+    rankings = rankings_data(runs, batch)
+    if rankings:
+        res["ranking"] = rankings
+    if decision is not None:
+        res["decide"] = decision.to_dict()
     paired = paired_study(batch, runs) if batch.paired else None  # --paired: every configuration, the same incidents
     env = envelope(full, store) if env is None else env
     write_results(out_dir, full, store, runs, {"study": res} | ({"study_paired": paired} if paired else {})
@@ -144,6 +159,9 @@ def study_report(batch: Batch, store, out_dir: Path, *, adapted: Mapping[str, An
     plan = batch.variants[0].plan
     doc = Doc(title=f"{plan.name}: exits study")
     issues_box(doc, batch)
+    verdict_section(doc, res["verdicts"], decision=decision)
+    ranking_section(doc, rankings, what="configurations")
+    doc.h("Set-up")
     counts = res["counts"]
     doc.p(f"{len(runs)} exit configurations (blocked exits: {', '.join(map(str, counts))}; the main entrance always "
           f"open). " + setup_paragraph(batch))

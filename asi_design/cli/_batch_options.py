@@ -12,13 +12,16 @@ from typing import Any
 
 from asi_design.analysis.document import text_table
 from asi_design.analysis.envelope import envelope_table
+from asi_design.analysis.decide import DecisionResult, run_to_decision
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
 from asi_design.cli._adapt import add_adapt_argument
 from asi_design.cli._common import (
     add_cell_argument, add_jobs_argument, command_line, emit_json, positive_int, say, whole_number,
 )
 from asi_design.cli._gate import add_force_argument
-from asi_design.core.defaults import BLOCK, MAX_RUNS, MAX_TRAJECTORIES, PRECISION_MAX_RUNS, RUNS, SEED
+from asi_design.core.defaults import (
+    BLOCK, EQUIVALENCE_MARGIN, MAX_RUNS, MAX_TRAJECTORIES, PRECISION_MAX_RUNS, RUNS, SEED,
+)
 from asi_design.core.errors import ConfigError
 from asi_design.runs.execute import BatchRun, run_batch
 from asi_design.runs.envelope import parse_shooters
@@ -32,23 +35,27 @@ __all__ = ["add_run_arguments", "add_shooters_argument", "execute", "Execution",
 @dataclass
 class Execution:
     """What :func:`execute` did: the open store, the batch as simulated (its run count reached, in
-    precision mode), run statistics, seconds, and the precision reached (or ``None``)."""
+    precision and decide mode), run statistics, seconds, the precision reached and the decision
+    reached (each ``None`` outside its mode)."""
 
     store: RunStore
     batch: Batch
     stats: BatchRun
     seconds: float
     precision: PrecisionResult | None = None
+    decision: DecisionResult | None = None
 
 
 def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: bool = True,
-                      pairing: str | None = None, precision: bool = False, trajectories: bool = False) -> None:
+                      pairing: str | None = None, precision: bool = False, decide: bool = False,
+                      trajectories: bool = False) -> None:
     """``--runs --seed --preset --shooter`` (when ``sim``), pairing and precision options, and execution.
 
     Args:
         pairing: ``"independent"`` adds ``--independent`` (compare, batch: paired by default),
             ``"paired"`` adds ``--paired`` (the exits study: independent by default).
         precision: add ``--precision`` and ``--max-runs``.
+        decide: add ``--decide``, ``--margin`` and ``--max-runs`` (compare, batch, study).
         trajectories: add ``--trajectories N`` (evaluate, compare, batch).
     """
     g = p.add_argument_group("simulation")
@@ -61,8 +68,17 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
                        help="instead of a fixed run count, add runs (--block at a time) until the 95 %% CI half-width "
                             "of every rate (of a comparison: of every difference from the baseline) is at most P "
                             "percentage points")
+    if decide:
+        g.add_argument("--decide", action="store_true",
+                       help="instead of a fixed run count, add runs (--block at a time) to the baseline and every "
+                            "design whose verdict is still open, until each design is safer, less safe or "
+                            "equivalent within --margin on harm and evacuation, or --max-runs is reached")
+        g.add_argument("--margin", type=_points, default=None, metavar="M",
+                       help=f"equivalence margin of the verdicts, percentage points (default {EQUIVALENCE_MARGIN:g})")
+    if precision or decide:
         g.add_argument("--max-runs", type=_positive, default=None, metavar="N",
-                       help=f"with --precision: the most runs per variant (default {PRECISION_MAX_RUNS})")
+                       help=f"with --precision{' or --decide' if decide else ''}: the most runs per variant "
+                            f"(default {PRECISION_MAX_RUNS})")
     if pairing == "independent":
         g.add_argument("--independent", action="store_true",
                        help="independent groups: each variant's seed from its name, one-way ANOVA and Tukey HSD "
@@ -167,14 +183,23 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
     elif hasattr(args, "paired"):
         out["paired"] = bool(args.paired)
     precision = getattr(args, "precision", None)
-    if precision is not None:
+    decide = getattr(args, "decide", False)
+    if getattr(args, "margin", None) is not None:
+        out["margin"] = float(args.margin)
+    if precision is not None and decide:
+        raise ConfigError("--decide and --precision each decide the run count: give one of them")
+    if precision is not None or decide:
+        flag = "--precision" if precision is not None else "--decide"
         if args.runs is not None:
-            raise ConfigError("--precision decides the run count: leave out --runs (cap it with --max-runs)")
-        out["precision"] = precision
+            raise ConfigError(f"{flag} decides the run count: leave out --runs (cap it with --max-runs)")
+        if precision is not None:
+            out["precision"] = precision
+        else:
+            out["decide"] = True
         out["max_runs"] = args.max_runs or PRECISION_MAX_RUNS
         out["runs"] = min(out["block"], out["max_runs"])
     elif getattr(args, "max_runs", None) is not None:
-        raise ConfigError("--max-runs goes with --precision")
+        raise ConfigError("--max-runs goes with --precision" + (" or --decide" if hasattr(args, "decide") else ""))
     return out
 
 
@@ -198,10 +223,14 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
         info = store.open_batch(batch.config(), command=command_line(args), restart=getattr(args, "restart", False))
         if info.resumed:
             store.check()
-            have = sum(min(store.count(v.name), batch.runs) for v in batch.variants)
-            total = batch.runs * len(batch.variants)
+            if batch.decide or batch.precision is not None:  # the count is an outcome: no total to give
+                have = sum(store.count(v.name) for v in batch.variants)
+                of = ""
+            else:
+                have = sum(min(store.count(v.name), batch.runs) for v in batch.variants)
+                of = f" of {batch.runs * len(batch.variants)}"
             if have:
-                say(args, f"resuming {out_dir / 'runs.sqlite'}: {have} of {total} runs already stored")
+                say(args, f"resuming {out_dir / 'runs.sqlite'}: {have}{of} runs already stored")
         progress = False if getattr(args, "quiet", False) else None
         total = BatchRun()
 
@@ -213,8 +242,14 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
             total.world_seconds += st.world_seconds
             return st
 
-        precision = None
-        if batch.precision is not None:
+        precision = decision = None
+        if batch.decide:
+            batch, decision = run_to_decision(batch, store, run)
+            left = len(decision.open)
+            say(args, f"decide: {decision.total_runs:,} runs in {decision.rounds} rounds; "
+                      + (f"{left} verdict{'s' if left != 1 else ''} left open at --max-runs {decision.max_runs}"
+                         if left else "every verdict settled"))
+        elif batch.precision is not None:
             batch, precision = run_to_precision(batch, store, run)
             say(args, f"precision ±{precision.target:g} points "
                       + ("reached" if precision.met else "not reached") + f" with {batch.runs} runs per variant "
@@ -225,7 +260,8 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
         store.close()
         raise
     total.seconds = time.perf_counter() - t0
-    return Execution(store=store, batch=batch, stats=total, seconds=total.seconds, precision=precision)
+    return Execution(store=store, batch=batch, stats=total, seconds=total.seconds, precision=precision,
+                     decision=decision)
 
 
 def usd_layer(path: Path, plan, data: dict) -> Path:

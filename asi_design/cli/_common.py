@@ -16,7 +16,7 @@ from asi_design.io.registry import load_plan
 from asi_design.plan.floorplan import FloorPlan
 
 __all__ = ["add_plan_arguments", "add_cell_argument", "add_jobs_argument", "cell_size", "emit_json", "load_from_args",
-           "output_file", "plan_options", "positive_int", "say", "command_line", "whole_number"]
+           "output_file", "plan_options", "positive_int", "say", "command_line", "unmarked", "whole_number"]
 
 
 def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = None) -> None:
@@ -109,6 +109,11 @@ def emit_json(args: argparse.Namespace, obj: Any) -> None:
     """``--json``: ``obj`` as one JSON document on stdout (NaN as null); marks it printed for ``main``."""
     sys.stdout.write(json.dumps(plain(obj), indent=2, ensure_ascii=False) + "\n")
     args.json_printed = True
+
+
+def unmarked(text: str) -> str:
+    """A report line for the terminal: without Markdown's bold and italics."""
+    return text.replace("**", "").replace("*", "")
 
 
 def say(args: argparse.Namespace, text: str) -> None:

@@ -31,7 +31,7 @@ def register(subparsers) -> None:
                     "the first as `compare` does (paired by default; --independent for independent groups). "
                     "Default report folder: reports/<file>/. See docs/usage.md for the format.")
     p.add_argument("file", metavar="FILE.yaml", help="the batch file")
-    add_run_arguments(p, sim=False, pairing="independent", precision=True, trajectories=True)
+    add_run_arguments(p, sim=False, pairing="independent", precision=True, decide=True, trajectories=True)
     p.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
                    help="shooter for variants whose file names none (default: ppo)")
     add_shooters_argument(p)
@@ -47,6 +47,10 @@ def run(args: argparse.Namespace) -> int:
     if "precision" in settings:
         batch = dataclasses.replace(batch, runs=settings["runs"], precision=settings["precision"],
                                     max_runs=settings["max_runs"])
+    if settings.get("decide"):
+        batch = dataclasses.replace(batch, runs=settings["runs"], decide=True, max_runs=settings["max_runs"])
+    if "margin" in settings:
+        batch = dataclasses.replace(batch, margin=settings["margin"])
     batch = dataclasses.replace(batch, trajectories=settings.get("trajectories", 0))
     out = Path(args.out or Path("reports") / Path(args.file).stem)
     batch, adapted = prepare(batch, out, args)
@@ -61,9 +65,10 @@ def run(args: argparse.Namespace) -> int:
             return finish(args, out, ex.stats, ex.seconds, {"summary": summary} | tail,
                           lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)))
         comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
-                                       adapted=adapted, env=env)
+                                       adapted=adapted, env=env, decision=ex.decision)
         return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison} | tail,
-                      lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision),
+                      lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision,
+                                                decision=ex.decision),
                                print_envelope(env)))
     finally:
         ex.store.close()

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from asi_design.analysis.comparison import comparison_report, difference_rows
+from asi_design.analysis.verdict_section import ranking_sentence
 from asi_design.analysis.differences import headlines, pairing_note
 from asi_design.analysis.document import text_table
 from asi_design.analysis.summary import load_runs, metric_label, summary_table
@@ -14,6 +15,7 @@ from asi_design.cli._adapt import adapted_result, prepare
 from asi_design.cli._batch_options import (
     add_run_arguments, execute, finish, print_envelope, run_settings, usd_layer,
 )
+from asi_design.cli._common import unmarked
 from asi_design.cli._gate import load_checked, with_issues
 from asi_design.core.errors import AsiDesignError
 from asi_design.runs.envelope import main_variants
@@ -32,10 +34,12 @@ def register(subparsers) -> None:
                     "the baseline is measured run by run (mean difference with 95 %% CI, paired t and Wilcoxon; "
                     "repeated-measures ANOVA, Friedman and Holm-adjusted pairs for three or more). --independent "
                     "gives each plan its own seed and the one-way ANOVA with Tukey HSD instead. The report opens "
-                    "with one sentence per plan and shows harm maps, their differences, exit usage and "
+                    "with one verdict per plan against the baseline on harm and evacuation (safer, less safe, "
+                    "equivalent within --margin, or not yet distinguishable, with the runs it would take); "
+                    "--decide runs until every verdict is settled. It shows harm maps, their differences, exit usage and "
                     "hiding-place outcomes per plan. Default report folder: reports/compare-<A>-<B>.../")
     p.add_argument("paths", nargs="+", metavar="PLAN", help="two or more floor plans (.yaml, .usda, .ifc)")
-    add_run_arguments(p, pairing="independent", precision=True, trajectories=True)
+    add_run_arguments(p, pairing="independent", precision=True, decide=True, trajectories=True)
     p.set_defaults(func=run)
 
 
@@ -62,21 +66,30 @@ def run(args: argparse.Namespace) -> int:
     try:
         env = envelope(ex.batch, ex.store)
         comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
-                                       adapted=adapted, env=env)
+                                       adapted=adapted, env=env, decision=ex.decision)
         return finish(args, out, ex.stats, ex.seconds,
                       {"comparison": comparison} | ({"envelope": env} if env else {}) | adapted_result(adapted),
-                      lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision),
+                      lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision,
+                                                decision=ex.decision),
                                print_envelope(env)))
     finally:
         ex.store.close()
 
 
-def print_comparison(batch, store, comparison: dict, *, precision=None) -> None:
-    """Terminal: one sentence per variant, the sorted table, the differences from the baseline, the tests."""
+def print_comparison(batch, store, comparison: dict, *, precision=None, decision=None) -> None:
+    """Terminal: the verdicts first, then the sorted table, the differences from the baseline, the tests."""
+    for line in comparison["verdicts"]["sentences"]:
+        print(unmarked(line))
     batch = main_variants(batch)
     headers, rows = summary_table(load_runs(batch, store, records=False), sort=True)
     design = "paired" if batch.paired else "independent groups"
-    print(f"{batch.name}: {batch.runs} runs per variant, seed {batch.seed}, {design}")
+    runs = "runs per variant as decided" if decision is not None else f"{batch.runs} runs per variant"
+    print(f"{batch.name}: {runs}, seed {batch.seed}, {design}")
+    if decision is not None:
+        print(unmarked(decision.sentence()))
+    print(unmarked(comparison["verdicts"]["rules_text"]))
+    for r in comparison.get("ranking", {}).values():
+        print(ranking_sentence(r))
     if precision is not None:
         print(precision.sentence(comparison=True).replace("**", ""))
     for line in headlines(comparison):

@@ -14,7 +14,7 @@ from asi_design.cli._adapt import adapted_result, prepare
 from asi_design.cli._batch_options import (
     add_run_arguments, execute, finish, parse_blocked, print_envelope, run_settings, usd_layer,
 )
-from asi_design.cli._common import add_plan_arguments
+from asi_design.cli._common import add_plan_arguments, unmarked
 from asi_design.cli._gate import load_checked, with_issues
 from asi_design.runs.metrics import plugin_metrics
 from asi_design.runs.variant import Batch, make_variant
@@ -68,6 +68,8 @@ def print_summary(batch, summary: dict, *, precision=None) -> None:
     v = batch.variants[0]
     print(f"{v.plan.name}: {summary['runs']} runs, shooter {v.shooter}, preset {v.preset}, seed {batch.seed}"
           + (f", blocked {', '.join(v.blocked_exits)}" if v.blocked_exits else ""))
+    if "resolution" in summary:
+        print(unmarked(summary["resolution"]["sentence"]).replace("`", ""))
     if precision is not None:
         print(precision.sentence(comparison=False).replace("**", ""))
     rows = []

@@ -11,7 +11,7 @@ import math
 
 from asi_design.core.errors import ConfigError
 
-__all__ = ["CELL", "CELL_RANGE", "RUNS", "MAX_RUNS", "PRECISION_MAX_RUNS", "MAX_TRAJECTORIES", "SEED", "BLOCK",
+__all__ = ["CELL", "CELL_RANGE", "RUNS", "MAX_RUNS", "PRECISION_MAX_RUNS", "EQUIVALENCE_MARGIN", "MAX_TRAJECTORIES", "SEED", "BLOCK",
            "SPAWN_SIZE", "DOOR_FLOW", "ADAPT_STEPS_RANGE", "cell_problem", "check_cell"]
 
 CELL = 0.25
@@ -28,7 +28,12 @@ MAX_RUNS = 1_000_000
 """Most runs per variant: beyond this a batch runs for days; split it instead."""
 
 PRECISION_MAX_RUNS = 1_000
-"""Most runs per variant ``--precision`` adds before it stops short of its target (``--max-runs``)."""
+"""Most runs per variant ``--precision`` and ``--decide`` add before they stop short (``--max-runs``)."""
+
+EQUIVALENCE_MARGIN = 2.0
+"""Percentage points of harm or evacuation within which two designs count as equivalent (``--margin``):
+a sixth of the reference office's harm rate, smaller than a design change worth building, and a
+difference a few hundred paired runs can rule in or out (see docs/usage.md, "Verdicts")."""
 
 MAX_TRAJECTORIES = 1_000
 """Most runs per variant whose occupants ``--trajectories`` records: a 100-occupant, 300 s run

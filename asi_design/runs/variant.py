@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from asi_design.core.defaults import BLOCK, CELL
+from asi_design.core.defaults import BLOCK, CELL, EQUIVALENCE_MARGIN
 from asi_design.core.diagnostics import Issue
 from asi_design.core.errors import AsiDesignError, ConfigError, ModelError, PlanError, SimulationError, UnknownNameError
 from asi_design.core.registry import suggest
@@ -109,7 +109,13 @@ class Batch:
             time until every rate's 95 % CI half-width (of a comparison: every paired
             difference's) is at most this many percentage points, up to ``max_runs``; ``runs``
             is then the count reached so far and is left out of :meth:`config`.
-        max_runs: the most runs per variant a precision batch may take.
+        max_runs: the most runs per variant a precision or decide batch may take.
+        decide: run until every design's verdicts against the baseline are settled (safer, less
+            safe, equivalent within ``margin``; :mod:`asi_design.analysis.decide`), adding
+            ``block`` runs a round to the baseline and the designs still open, up to
+            ``max_runs``; ``runs`` is then the count reached so far and is left out of :meth:`config`.
+        margin: the equivalence margin of the verdicts, percentage points. Part of :meth:`config`
+            only with ``decide``, where it decides the run counts; otherwise only the report reads it.
         shooters: the vulnerability envelope's shooters (``--shooters``), each design's variants
             against each of them (:func:`asi_design.runs.envelope.with_shooters`); empty: none.
         trajectories: record every occupant's position and state (every ``trajectory_every``
@@ -128,6 +134,8 @@ class Batch:
     paired: bool = True
     precision: float | None = None
     max_runs: int | None = None
+    decide: bool = False
+    margin: float = EQUIVALENCE_MARGIN
     shooters: tuple[str, ...] = ()
     trajectories: int = 0
 
@@ -148,6 +156,16 @@ class Batch:
                                      f"got {self.precision!r}")
             if self.max_runs is None or self.max_runs < 2:
                 raise ConfigError(f"--max-runs must be >= 2, got {self.max_runs!r}")
+        if not (isinstance(self.margin, (int, float)) and 0 < self.margin < 100):
+            raise ConfigError(f"--margin must be a number of percentage points in (0, 100), got {self.margin!r}")
+        if self.decide:
+            if self.precision is not None:
+                raise ConfigError("--decide and --precision each decide the run count: give one of them")
+            if self.max_runs is None or self.max_runs < 2:
+                raise ConfigError(f"--max-runs must be >= 2, got {self.max_runs!r}")
+            if self.shooters:
+                raise ConfigError("--decide runs each design against one shooter: leave out --shooters "
+                                  "(or run the envelope with a fixed --runs)")
 
     def config(self) -> dict[str, Any]:
         """The store's batch config: kind, runs (or the precision target), seed, pairing, every
@@ -157,6 +175,9 @@ class Batch:
         if self.precision is not None:  # the count is an outcome; what decides it is the target and the step
             out["runs"] = None
             out["precision"] = {"points": float(self.precision), "max_runs": int(self.max_runs), "step": self.block}
+        if self.decide:  # the counts are outcomes of the verdicts, the margin and the step
+            out["runs"] = None
+            out["decide"] = {"margin": float(self.margin), "max_runs": int(self.max_runs), "step": self.block}
         if self.shooters:  # only then, as for Variant.design
             out["shooters"] = list(self.shooters)
         return out
