@@ -27,7 +27,7 @@ from asi_design.analysis.report import (
     adapted_paragraph, definitions, ended_by, replay_section, setup_paragraph, write_results,
 )
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, compared_metrics, load_runs, metric_kind, metric_label, metric_values,
+    RATES, VariantRuns, compared_metrics, load_runs, metric_bounds, metric_label, metric_values,
     summarise, summary_of, summary_table, tukey_table,
 )
 from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
@@ -189,7 +189,8 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     drawn = [m for m in tested if any(np.any(metric_values(vr, m) != 0) for vr in runs)]
     skipped = [metric_label(m) for m in tested if m not in drawn]
     note = f" Not drawn, zero in every run: {', '.join(skipped)}." if skipped else ""
-    panels = {metric_label(m): [summary_of(metric_values(vr, m), metric_kind(m)) for vr in order] for m in drawn}
+    panels = {metric_label(m): [summary_of(metric_values(vr, m), bounds=metric_bounds(m, vr)) for vr in order]
+              for m in drawn}
     doc.figure("means_ci", fg.means_ci([vr.name for vr in order], panels), "Means with 95 % CI per variant." + note)
     doc.figure("differences", cf.paired_differences(
         [vr.name for vr in runs[1:]],
@@ -242,8 +243,8 @@ def _where(doc: Doc, runs: Sequence[VariantRuns], many: bool) -> None:
     doc.h("Which exits people used")
     exits = list(dict.fromkeys(e for vr in runs for e in summaries[vr.name]["exits_used"]))
     blocked = {vr.name: vr.variant.blocked_exits for vr in runs}
-    per_variant = {vr.name: {e: summary_of([m["exits_used"].get(e, 0) for m in vr.metrics], "nonnegative") for e in exits}
-                   for vr in runs}
+    per_variant = {vr.name: {e: summary_of([m["exits_used"].get(e, 0) for m in vr.metrics],
+                                           bounds=metric_bounds("exits_used", vr)) for e in exits} for vr in runs}
     doc.figure("exit_usage", cf.exit_usage_by_variant(exits, per_variant, blocked=blocked),
                "Evacuees per run through each exit and variant (mean, 95 % CI).")
     doc.table(["exit", *[vr.name for vr in runs]],

@@ -19,8 +19,9 @@ import numpy as np
 
 from asi_design.analysis import paired as pr
 from asi_design.analysis import stats as st
+from asi_design.analysis.intervals import difference_bounds
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, common_runs, compare, metric_kind, metric_label, metric_values, summary_of,
+    RATES, VariantRuns, common_runs, compare, metric_bounds, metric_kind, metric_label, metric_values, summary_of,
 )
 
 __all__ = ["analyse_differences", "headlines", "half_widths", "omnibus_text", "pairing_note"]
@@ -48,20 +49,21 @@ def analyse_differences(runs: Sequence[VariantRuns], metrics: Sequence[str], *, 
         for j, vr in enumerate(runs[1:], start=1):
             other = groups[vr.name]
             if paired:
-                d = pr.paired_difference(*_pair_with_base(runs, j, m))
+                d = pr.paired_difference(*_pair_with_base(runs, j, m), bounds=_range(m, runs[0], vr))
                 rows.append({"variant": vr.name, "n": d.n, "mean_diff": d.mean, "sd_diff": d.sd,
                              "ci95": [d.ci_low, d.ci_high], "p": d.p, "p_wilcoxon": d.p_wilcoxon,
                              "ci95_unpaired": [d.welch_low, d.welch_high], "ci_width": d.width,
                              "ci_width_unpaired": d.welch_width, "dz": d.mean / d.sd if d.sd > 0 else math.nan})
             else:
-                lo, hi = pr.welch_interval(base, other)
+                lo, hi = pr.welch_interval(base, other, bounds=_range(m, runs[0], vr))
                 rows.append({"variant": vr.name, "n": int(other.size), "mean_diff": float(other.mean() - base.mean()),
                              "ci95": [lo, hi], "p": _welch_p(base, other), "ci_width": hi - lo})
         entry: dict[str, Any] = {"vs_baseline": rows}
         if paired:
-            entry.update(_paired_omnibus(groups))
+            entry.update(_paired_omnibus(groups, bounds=_range(m, runs[0], runs[0])))
         else:
-            entry["anova"] = compare(groups, study_rounding=False, tukey=all(len(v) >= 2 for v in groups.values()))
+            entry["anova"] = compare(groups, study_rounding=False, tukey=all(len(v) >= 2 for v in groups.values()),
+                                     bounds=_range(m, runs[0], runs[0]))
         entry["text"] = omnibus_text(entry, paired=paired, k=len(runs))
         out[m] = entry
     return out
@@ -82,7 +84,13 @@ def _welch_p(a: np.ndarray, b: np.ndarray) -> float:
     return float(ttest_ind(b, a, equal_var=False).pvalue)
 
 
-def _paired_omnibus(groups: Mapping[str, np.ndarray]) -> dict[str, Any]:
+def _range(metric: str, a: VariantRuns, b: VariantRuns):
+    """The range of ``b``'s mean minus ``a``'s in ``metric`` (-100..100 points for a rate): CIs are cut to it."""
+    r = difference_bounds(metric_bounds(metric, a), metric_bounds(metric, b))
+    return None if r is None or not (math.isfinite(r.lo) or math.isfinite(r.hi)) else r
+
+
+def _paired_omnibus(groups: Mapping[str, np.ndarray], *, bounds=None) -> dict[str, Any]:
     names = list(groups)
     if len(names) == 2:
         d = pr.paired_difference(groups[names[0]], groups[names[1]])
@@ -93,7 +101,7 @@ def _paired_omnibus(groups: Mapping[str, np.ndarray]) -> dict[str, Any]:
     return {"test": {"name": "repeated-measures ANOVA", "F": a.F, "df": [a.df1, a.df2], "p": a.p, "eta_p2": a.eta_p2,
                      "cohens_f": f, "d": dval, "epsilon_gg": a.epsilon, "p_gg": a.p_gg},
             "friedman": {"chi2": chi2, "df": df, "p": p},
-            "pairwise": pr.pairwise_paired(groups)}
+            "pairwise": pr.pairwise_paired(groups, bounds=bounds)}
 
 
 def _num(x: float, digits: int = 3) -> str:

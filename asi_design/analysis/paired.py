@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from asi_design.analysis._dist import chi2_sf, f_sf, t_ppf, t_sf
+from asi_design.analysis.intervals import clip_interval
 from asi_design.analysis.stats import StatsError
 
 __all__ = [
@@ -51,11 +52,12 @@ class PairedDifference:
 
     Attributes:
         n: pairs; ``mean``, ``sd``: of the differences; ``ci_low``, ``ci_high``: the paired t
-            interval of the mean difference.
+            interval of the mean difference (cut to the ``bounds`` :func:`paired_difference` had).
         t, df, p: the paired t-test (two-sided); NaN when every difference is the same.
         p_wilcoxon: the Wilcoxon signed-rank test (two-sided); NaN when every difference is 0.
         welch_low, welch_high: the Welch interval of ``mean(b) - mean(a)`` treating the runs as
-            independent groups (what an unpaired design of the same size would report).
+            independent groups (what an unpaired design of the same size would report), cut
+            to the same bounds.
     """
 
     n: int
@@ -112,18 +114,30 @@ def _pairs(a: Sequence[float], b: Sequence[float]) -> tuple[np.ndarray, np.ndarr
     return a, b
 
 
-def welch_interval(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95) -> tuple[float, float]:
-    """The Welch t interval of ``mean(b) - mean(a)`` for independent groups."""
+def welch_interval(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95,
+                   bounds: tuple[float, float] | None = None) -> tuple[float, float]:
+    """The Welch t interval of ``mean(b) - mean(a)`` for independent groups.
+
+    Args:
+        bounds: ``(lo, hi)``, the range the difference can take (a difference of rates in
+            percent: -100..100; see :func:`~asi_design.analysis.intervals.difference_bounds`):
+            the interval is cut to it. A t interval of few, spread runs can reach past it, which
+            says something impossible; cutting a CI to the parameter space keeps its coverage,
+            as the true difference always lies inside. ``None``: the plain Welch interval.
+
+    Raises:
+        StatsError: with ``bounds``, a difference of means outside them (the bounds are wrong).
+    """
     a = np.asarray(a, float)
     b = np.asarray(b, float)
     diff = float(b.mean() - a.mean())
     va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
     se = math.sqrt(va + vb)
     if se == 0.0:
-        return diff, diff
+        return clip_interval(diff, diff, bounds, estimate=diff)
     df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
     half = t_ppf(0.5 + confidence / 2, df) * se
-    return diff - half, diff + half
+    return clip_interval(diff - half, diff + half, bounds, estimate=diff)
 
 
 def wilcoxon_p(d: np.ndarray) -> float:
@@ -149,11 +163,19 @@ def wilcoxon_p(d: np.ndarray) -> float:
             return float(_st.wilcoxon(nz, method="approx").pvalue)
 
 
-def paired_difference(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95) -> PairedDifference:
+def paired_difference(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95,
+                      bounds: tuple[float, float] | None = None) -> PairedDifference:
     """``b - a`` run by run: mean, paired t CI and test, Wilcoxon, and the unpaired Welch CI.
 
+    Args:
+        bounds: ``(lo, hi)``, the range the mean difference can take (rates in percent:
+            -100..100): both the paired and the Welch interval are cut to it (see
+            :func:`welch_interval` for why that keeps their coverage). The test statistics and
+            p values do not change. ``None``: the plain t intervals.
+
     Raises:
-        StatsError: unequal counts, fewer than 2 pairs, non-finite values.
+        StatsError: unequal counts, fewer than 2 pairs, non-finite values; with ``bounds``, a
+            mean difference outside them.
     """
     a, b = _pairs(a, b)
     d = b - a
@@ -170,7 +192,8 @@ def paired_difference(a: Sequence[float], b: Sequence[float], *, confidence: flo
         lo, hi = mean - half, mean + half
         t = mean / se
         p = 2.0 * t_sf(abs(t), n - 1)
-    w_lo, w_hi = welch_interval(a, b, confidence=confidence)
+    lo, hi = clip_interval(lo, hi, bounds, estimate=mean)
+    w_lo, w_hi = welch_interval(a, b, confidence=confidence, bounds=bounds)
     return PairedDifference(n=n, mean=mean, sd=sd, ci_low=lo, ci_high=hi, t=float(t), df=n - 1, p=p,
                             p_wilcoxon=wilcoxon_p(d), welch_low=w_lo, welch_high=w_hi)
 
@@ -273,18 +296,20 @@ def holm(p_values: Sequence[float]) -> list[float]:
     return out.tolist()
 
 
-def pairwise_paired(groups: Mapping[str, Sequence[float]], *, alpha: float = 0.05) -> list[dict]:
+def pairwise_paired(groups: Mapping[str, Sequence[float]], *, alpha: float = 0.05,
+                    bounds: tuple[float, float] | None = None) -> list[dict]:
     """Every pair (a before b, input order) by paired t-test, Holm-adjusted over the pairs.
 
-    Returns dicts with ``a``, ``b``, ``mean_diff`` (b - a), ``ci95`` (unadjusted paired t CI),
-    ``p``, ``p_holm`` and ``reject`` (``p_holm < alpha``).
+    Returns dicts with ``a``, ``b``, ``mean_diff`` (b - a), ``ci95`` (unadjusted paired t CI,
+    cut to ``bounds`` as :func:`paired_difference` does), ``p``, ``p_holm`` and ``reject``
+    (``p_holm < alpha``).
     """
     _matrix(groups)
     names = list(groups)
     rows = []
     for i in range(len(names)):
         for j in range(i + 1, len(names)):
-            d = paired_difference(groups[names[i]], groups[names[j]])
+            d = paired_difference(groups[names[i]], groups[names[j]], bounds=bounds)
             rows.append({"a": names[i], "b": names[j], "mean_diff": d.mean, "ci95": [d.ci_low, d.ci_high], "p": d.p})
     for row, adj in zip(rows, holm([r["p"] for r in rows])):
         row["p_holm"] = adj

@@ -22,6 +22,7 @@ import numpy as np
 
 from asi_design.analysis import paired as pr
 from asi_design.analysis.differences import analyse_differences
+from asi_design.analysis.intervals import RATE_BOUNDS, difference_bounds
 from asi_design.analysis.stats import format_p
 from asi_design.analysis.summary import RATES, VariantRuns
 from asi_design.runs.study import config_label, count_label
@@ -30,6 +31,7 @@ from asi_design.runs.variant import Batch
 __all__ = ["paired_study", "paired_section"]
 
 _METRICS = ("evacuation_rate", "harm_rate")
+_POINTS = difference_bounds(RATE_BOUNDS, RATE_BOUNDS)  # a difference of two rates: -100..100 points
 
 
 def paired_study(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
@@ -59,8 +61,8 @@ def paired_study(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
             if e not in singles:
                 continue
             vr = singles[e]
-            drop = pr.paired_difference(vr.pct("evacuation_rate"), full.pct("evacuation_rate"))
-            rise = pr.paired_difference(full.pct("harm_rate"), vr.pct("harm_rate"))
+            drop = pr.paired_difference(vr.pct("evacuation_rate"), full.pct("evacuation_rate"), bounds=_POINTS)
+            rise = pr.paired_difference(full.pct("harm_rate"), vr.pct("harm_rate"), bounds=_POINTS)
             out["exit_importance"].append({
                 "exit": e, "configuration": config_label((e,)),
                 "evacuation_drop": [drop.mean, drop.ci_low, drop.ci_high], "p": drop.p,

@@ -19,9 +19,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from asi_design.analysis import stats as st
-from asi_design.analysis.intervals import bounded_summary
+from asi_design.analysis.intervals import NONNEGATIVE, RATE_BOUNDS, Bounds, bounded_summary, clip_interval
 from asi_design.runs.metrics import BUILTIN_COLUMNS, METRICS, Metric
 from asi_design.runs.variant import Batch, Variant
+from asi_design.sim.config import SimConfig
 from asi_design.sim.records import OUTCOMES, EpisodeRecord
 
 if TYPE_CHECKING:  # annotations only
@@ -34,6 +35,9 @@ __all__ = [
     "TIMES",
     "outcome_lines",
     "metric_kind",
+    "COUNTS",
+    "incident_limit_s",
+    "metric_bounds",
     "VariantRuns",
     "load_runs",
     "extra_metrics",
@@ -57,6 +61,9 @@ OUTCOME_RATES = {"evacuation_rate": "evacuated", "harm_rate": "harmed", "shelter
 #: Per-run times summarised over the runs that have them (seconds).
 TIMES = {"time_to_first_harm": "time to first harm", "evacuated_50_s": "50 % of evacuees out",
          "evacuated_90_s": "90 % of evacuees out", "duration": "incident length"}
+#: Per-run counts of occupants (``exits_used``: the evacuees through one exit), each within 0 and
+#: the run's occupants.
+COUNTS = ("occupants", "evacuated", "harmed", "sheltered", "in_building", "reached_hiding", "exits_used")
 
 
 def outcome_lines() -> list[str]:
@@ -65,13 +72,42 @@ def outcome_lines() -> list[str]:
 
 
 def metric_kind(name: str) -> str | None:
-    """How a metric's CI is bounded: ``rate`` (0-100 %), ``nonnegative`` or ``None`` (see :mod:`.intervals`)."""
+    """How a metric's CI is bounded: ``rate`` (0-100 %), ``nonnegative`` or ``None`` (see :mod:`.intervals`).
+
+    Needs only the name, so a time gets the bound every time has (0); :func:`metric_bounds`
+    adds its upper bound, the variant's incident limit.
+    """
     if name in RATES:
         return "rate"
     if name in TIMES:
         return "nonnegative"
     m = dict(METRICS.items()).get(name)
     return "nonnegative" if m is not None and m.nonnegative else None
+
+
+def incident_limit_s(sim: SimConfig) -> float:
+    """The longest an incident can last under ``sim``, in seconds: the time cap or the armed
+    response, whichever comes first, on the step grid as the simulator counts it (so that no
+    stored ``duration`` exceeds it by round-off)."""
+    steps = sim.cap_steps if sim.response_steps is None else min(sim.cap_steps, sim.response_steps)
+    return round(max(1, steps) * sim.dt, 9)
+
+
+def metric_bounds(name: str, vr: "VariantRuns") -> Bounds | None:
+    """The range a metric's per-run values, and so its mean and CI, lie in for ``vr``'s runs.
+
+    Rates 0-100 (percent); the times of :data:`TIMES` 0 to :func:`incident_limit_s` of the
+    variant's configuration (nothing happens after an incident ends); the counts of
+    :data:`COUNTS` 0 to the most occupants a run had; a plugin metric that cannot be negative
+    0 and up; anything else ``None`` (no bound: the t interval).
+    """
+    if name in RATES:
+        return RATE_BOUNDS
+    if name in TIMES:
+        return Bounds(0.0, incident_limit_s(vr.variant.sim))
+    if name in COUNTS:
+        return Bounds(0.0, float(max((m["occupants"] for m in vr.metrics), default=0)))
+    return NONNEGATIVE if metric_kind(name) == "nonnegative" else None
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -179,9 +215,10 @@ def tukey_table(doc: "Doc", pairs: Sequence[Mapping[str, Any]]) -> None:
                 st.format_p(t["p_adj"]).replace("p ", ""), "yes" if t["reject"] else "no"] for t in pairs])
 
 
-def summary_of(values, kind: str | None = None) -> st.Summary:
-    """Mean, SD and 95 % CI, the CI kept within the quantity's range (``kind``: see :func:`metric_kind`)."""
-    return bounded_summary(values, kind=kind)
+def summary_of(values, kind: str | None = None, *, bounds: tuple[float, float] | None = None) -> st.Summary:
+    """Mean, SD and 95 % CI, the CI kept within the quantity's range: ``kind`` (see
+    :func:`metric_kind`) or ``bounds`` (see :func:`metric_bounds`)."""
+    return bounded_summary(values, kind=kind, bounds=bounds)
 
 
 def summary_from_dict(d: Mapping[str, Any]) -> st.Summary:
@@ -192,8 +229,8 @@ def summary_from_dict(d: Mapping[str, Any]) -> st.Summary:
                       ci_low=nan if lo is None else lo, ci_high=nan if hi is None else hi, min=nan, max=nan)
 
 
-def _summary(values, kind: str | None = None) -> dict[str, Any]:
-    s = summary_of(values, kind)
+def _summary(values, kind: str | None = None, *, bounds: tuple[float, float] | None = None) -> dict[str, Any]:
+    s = summary_of(values, kind, bounds=bounds)
     return {"n": s.n, "mean": s.mean, "sd": s.sd, "ci95": [s.ci_low, s.ci_high], "min": s.min, "max": s.max}
 
 
@@ -212,10 +249,11 @@ def summarise(vr: VariantRuns) -> dict[str, Any]:
     out["outcomes_per_run"] = {o: float(np.mean([m[o] for m in ms])) for o in OUTCOMES}
     out["occupants_per_run"] = float(np.mean([m["occupants"] for m in ms]))
     fh = vr.first_harm()
-    out["time_to_first_harm"] = {"runs_with_harm": int(fh.size), **(_summary(fh, "nonnegative") if fh.size else {})}
+    times = metric_bounds("duration", vr)  # every time lies within the incident: 0 to its limit
+    out["time_to_first_harm"] = {"runs_with_harm": int(fh.size), **(_summary(fh, bounds=times) if fh.size else {})}
     for key, name in (("evacuated_50_s", "evacuated_50_s"), ("evacuated_90_s", "evacuated_90_s")):
         t = vr.present(key)
-        out[name] = {"runs_with_evacuees": int(t.size), **(_summary(t, "nonnegative") if t.size else {})}
+        out[name] = {"runs_with_evacuees": int(t.size), **(_summary(t, bounds=times) if t.size else {})}
     names = list(ms[0].get("exits_used", {}))
     out["exits_used"] = {n: {"mean_per_run": float(np.mean([m["exits_used"].get(n, 0) for m in ms])),
                              "total": int(sum(m["exits_used"].get(n, 0) for m in ms))} for n in names}
@@ -223,19 +261,21 @@ def summarise(vr: VariantRuns) -> dict[str, Any]:
     out["hiding_places"] = {h: {k: float(np.mean([m["hiding_outcomes"][h][k] for m in ms]))
                                 for k in ("sheltered", "harmed")} for h in hiding}
     out["end_reasons"] = dict(sorted(Counter(m["end_reason"] for m in ms).items()))
-    out["duration_s"] = _summary([m["duration"] for m in ms], "nonnegative")
+    out["duration_s"] = _summary([m["duration"] for m in ms], bounds=times)
     return out
 
 
-def compare(groups: Mapping[str, Sequence[float]], *, tukey: bool = True, study_rounding: bool = True
-            ) -> dict[str, Any]:
+def compare(groups: Mapping[str, Sequence[float]], *, tukey: bool = True, study_rounding: bool = True,
+            bounds: tuple[float, float] | None = None) -> dict[str, Any]:
     """One-way ANOVA (F, p, partial eta squared, f, d = 2 f) and Tukey HSD, as plain data.
 
     ``study_rounding`` (the exits study, set beside the paper) prints the reference study's d,
     from eta squared rounded to 3 decimals, and stores that d as ``d_printed``; ``False``
     (compare and batch) prints d from the unrounded eta squared, the stored ``d``. Either way
     every printed figure is a stored one. ``tukey=False`` leaves Tukey HSD out (it takes
-    milliseconds, even for the 231 pairs of 22 groups).
+    milliseconds, even for the 231 pairs of 22 groups). ``bounds``: the range a difference of
+    two groups' means can take (rates in percent: -100..100); Tukey's intervals are cut to it,
+    which keeps their simultaneous coverage (:mod:`asi_design.analysis.intervals`).
     """
     a = st.one_way_anova(groups)
     out: dict[str, Any] = {
@@ -246,7 +286,8 @@ def compare(groups: Mapping[str, Sequence[float]], *, tukey: bool = True, study_
         out["d_printed"] = st.effect_from_eta(round(a.eta_p2, st.STUDY_ETA_DECIMALS))[1]
     if tukey and all(len(v) >= 2 for v in groups.values()):
         out["tukey"] = [{"a": t.a, "b": t.b, "mean_diff": t.mean_diff, "p_adj": t.p_adj,
-                         "ci95": [t.ci_low, t.ci_high], "reject": t.reject} for t in st.tukey_hsd(groups)]
+                         "ci95": list(clip_interval(t.ci_low, t.ci_high, bounds, estimate=t.mean_diff)),
+                         "reject": t.reject} for t in st.tukey_hsd(groups)]
     return out
 
 

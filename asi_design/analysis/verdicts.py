@@ -429,6 +429,6 @@ def resolution(vr: VariantRuns, *, rules: VerdictRules = VerdictRules()) -> dict
                          f"{rules.margin:g} points takes about {need:,} runs per design" if need else
                          f"{metric_label(m)} {x.mean():.1f} % (no spread over the runs)")
     out["sentence"] = (f"What {vr.n} runs can tell: " + "; ".join(parts) + ". To compare designs, `asi-design compare "
-                       f"--decide` runs until each verdict is settled.") if parts else (
+                       "--decide` runs until each verdict is settled.") if parts else (
         f"{vr.n} run{'s' if vr.n != 1 else ''}: too few to tell anything (at least 2 are needed).")
     return out
