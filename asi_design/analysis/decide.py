@@ -75,16 +75,25 @@ class DecisionResult:
                               for t in self.open]}
 
     def sentence(self) -> str:
-        counts = sorted(set(self.runs.values()))
-        span = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]} to {counts[-1]}"
+        values = list(self.runs.values())
+        usual = max(set(values), key=values.count)
+        others = [f"{k} {v}" for k, v in self.runs.items() if v != usual]
+        per = f"{usual} runs per design" + (f" except {'; '.join(others)}" if others else "")
         head = (f"Decide mode: runs were added {self.step} at a time, each design until its verdicts were settled, "
                 f"up to --max-runs {self.max_runs}; {self.rounds} round{'s' if self.rounds != 1 else ''}, "
-                f"{self.total_runs:,} runs in all ({span} per design: "
-                + ", ".join(f"{k} {v}" for k, v in self.runs.items()) + ").")
+                f"{self.total_runs:,} runs in all ({per}).")
         if not self.open:
             return head + " Every verdict is settled."
-        left = "; ".join(f"{t.variant}, {metric_label(t.metric)}: {_why(t, self.max_runs, self.verdicts.rules.margin)}" for t in self.open)
-        return head + f" **Left open** ({len(self.open)} of {len(self.verdicts.tests)}): {left}."
+        if len(self.open) <= 3:
+            left = "; ".join(f"{t.variant}, {metric_label(t.metric)}: {_why(t, self.max_runs, self.verdicts.rules.margin)}"
+                             for t in self.open)
+        else:  # one entry per design: the sentences above give each rate's numbers and the runs it would take
+            by: dict[str, list[str]] = {}
+            for t in self.open:
+                by.setdefault(t.variant, []).append(metric_label(t.metric).removesuffix(" rate"))
+            left = "; ".join(f"{k} ({' and '.join(v)})" for k, v in by.items()) + (
+                "; the verdicts above give the runs each would take")
+        return head + f" **Left open** ({len(self.open)} of {len(self.verdicts.tests)} verdicts): {left}."
 
 
 def _why(t: Test, max_runs: int, margin: float) -> str:

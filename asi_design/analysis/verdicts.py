@@ -382,7 +382,7 @@ def verdict_sentences(v: Verdicts) -> list[str]:
 
 def rules_sentence(v: Verdicts) -> str:
     """How the verdicts were reached, in one paragraph: the tests, the margin, the correction."""
-    test = "paired t-test on run-by-run differences" if v.paired else "Welch's t-test"
+    test = "paired t-test on run-by-run differences" if v.paired else "Welch t-test"
     spent = f" {v.alpha_spent}" if v.alpha_spent else ""
     return (f"Verdicts: *safer* or *less safe* where the {test} finds a difference after Holm's correction over "
             f"the {v.family} tests of this report ({len(v.variants)} design{'s' if len(v.variants) != 1 else ''} "
