@@ -98,11 +98,9 @@ class DecisionResult:
 
 def _why(t: Test, max_runs: int, margin: float) -> str:
     lo, hi = t.ci95
-    if t.runs_observed is not None and t.runs_observed > max_runs and t.estimate != 0:
-        return (f"the difference seen ({t.estimate:+.1f} points [{lo:+.1f}, {hi:+.1f}]) is smaller than "
-                f"{max_runs} runs can resolve (about {t.runs_observed:,} would)")
-    return (f"at --max-runs {max_runs} the CI [{lo:+.1f}, {hi:+.1f}] still spans both 0 and a difference past "
-            f"±{margin:g} points")
+    need = (f"; about {t.runs_to_settle:,} runs per design would settle it" if t.runs_to_settle is not None else "")
+    return (f"at --max-runs {max_runs} the CI [{lo:+.1f}, {hi:+.1f}] still reaches both inside and past "
+            f"±{margin:g} points{need}")
 
 
 def _alpha_note(max_runs: int, step: int, rounds: int, alpha: float) -> str:

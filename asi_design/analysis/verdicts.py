@@ -2,31 +2,37 @@
 
 A p-value answers "is there any difference at all?", which is not the architect's question, and
 a report that leads with one reads noise as a finding. Every comparison instead ends each design
-against the baseline, for the harm and the evacuation rate, in one of four verdicts:
+against the baseline, for the harm and the evacuation rate, in one of four verdicts, set by the
+equivalence margin ``M``, the smallest difference that matters:
 
-- **safer** / **less safe**: the difference is real (two-sided test of "no difference": the
-  paired t-test on run-by-run differences in a paired batch, Welch's test in an independent
-  one) after Holm's correction over the family of tests the report states, and at least the
-  margin is not ruled out (see the next point);
+- **safer** / **less safe**: the design differs from the baseline by more than the margin: the
+  minimum-effect test (Murphy & Myors 1999) rejects "the difference is within ±M" (the paired
+  t-test on run-by-run differences in a paired batch, Welch's test in an independent one, shifted
+  by M), after Holm's correction over the family of tests the report states;
 - **equivalent within ±M points**: both one-sided tests of the two one-sided tests procedure
   (TOST, Schuirmann 1987) reject "the difference is M points or more" in either direction,
-  Holm-corrected over the same family. A difference that is real but whose whole CI lies within
-  the margin is called equivalent: it is smaller than anything the margin says matters;
+  Holm-corrected over the same family;
 - **not yet distinguishable**: neither. The verdict then says how many runs per design would
-  resolve a difference of the observed size, and one of the margin's size, from the spread of the
-  per-run differences seen so far (normal approximation, the family's Bonferroni level, 80 %
-  power).
+  settle it at the difference seen, and how many would show the designs equivalent were they
+  alike (normal approximation, the family's Bonferroni level, 80 % power, the spread of the
+  per-run differences seen so far). A difference that is real (its CI clear of 0) but not yet
+  shown to exceed the margin is said to be so.
 
-"Safer" means a lower harm rate or a higher evacuation rate. The margin ``M`` defaults to
-:data:`MARGIN` percentage points: about a sixth of the reference office's harm rate and a
-fortieth of its evacuation rate, smaller than any design change worth building and larger than
-what a few hundred runs can resolve (``--margin`` sets it).
+The three claims concern disjoint ranges of the true difference (below -M, within ±M, above M),
+so for any true difference but exactly ±M the runs converge on one verdict, whichever test
+happens to pass first: two seeds, or a rerun with more runs, cannot settle the same design one
+way and then the other, except by the tests' error. A real difference smaller than the margin is
+*equivalent*: smaller than anything the margin says matters.
+
+"Safer" means a lower harm rate or a higher evacuation rate. ``M`` defaults to :data:`MARGIN`
+percentage points: about a sixth of the reference office's harm rate and a fortieth of its
+evacuation rate, smaller than any design change worth building and a difference a few hundred
+runs per design can resolve (``--margin`` sets it).
 
 Error rates: within one family, the chance of any false "safer" or "less safe" is at most
 ``alpha`` (Holm controls the family-wise error rate under any dependence), and so is the chance
-of any false "equivalent". For one design and rate the two claims cannot both be wrong in the
-same way: "no difference" and "a difference of at least M" cannot both be true. With
-``--decide`` the level is spent across the rounds (:mod:`asi_design.analysis.decide`).
+of any false "equivalent". With ``--decide`` the level is spent across the rounds
+(:mod:`asi_design.analysis.decide`).
 
 >>> rules = VerdictRules(margin=2.0)
 >>> rules.safer_sign("harm_rate"), rules.safer_sign("evacuation_rate")
@@ -123,11 +129,14 @@ class Test:
             the two variances' sum), what the runs-needed figures scale with.
         se, df: the estimate's standard error and degrees of freedom (t, or Welch's).
         ci95: the estimate's unadjusted 95 % CI, clipped to the possible range [-100, 100].
-        p_difference: two-sided p of "no difference"; ``p_equivalence``: the TOST p of "at least
-            M points apart"; ``*_holm``: Holm-adjusted over the family.
+        p_difference: two-sided p of the minimum-effect test ("the difference is within ±M");
+            ``p_equivalence``: the TOST p ("at least M points apart"); ``*_holm``: Holm-adjusted
+            over the family; ``p_zero``: the plain two-sided p of "no difference at all".
         verdict: one of :data:`VERDICTS`; ``level``: the family-wise level it was reached at.
-        runs_observed, runs_margin: runs per design that would resolve a difference of the
-            observed size / of the margin (``None``: no spread to scale, or no difference).
+        runs_to_settle: runs per design that would settle the verdict were the true difference
+            the one seen (``None``: no spread to scale, or a difference of exactly ±M);
+            ``runs_if_alike``: runs per design that would show the designs equivalent were they
+            alike (``None``: no spread).
         look: the round (``--decide``) in which the verdict was reached; 1 for a fixed count.
     """
 
@@ -143,10 +152,11 @@ class Test:
     p_equivalence: float
     p_difference_holm: float
     p_equivalence_holm: float
+    p_zero: float
     verdict: str
     level: float
-    runs_observed: int | None
-    runs_margin: int | None
+    runs_to_settle: int | None
+    runs_if_alike: int | None
     look: int = 1
 
     @property
@@ -164,8 +174,8 @@ class Test:
                 "sd_per_run": self.sd, "se": self.se, "df": self.df, "ci95": list(self.ci95),
                 "p_difference": _nan_none(self.p_difference), "p_equivalence": _nan_none(self.p_equivalence),
                 "p_difference_holm": _nan_none(self.p_difference_holm),
-                "p_equivalence_holm": _nan_none(self.p_equivalence_holm), "level": self.level,
-                "runs_to_resolve_observed": self.runs_observed, "runs_to_resolve_margin": self.runs_margin,
+                "p_equivalence_holm": _nan_none(self.p_equivalence_holm), "p_zero": _nan_none(self.p_zero),
+                "level": self.level, "runs_to_settle": self.runs_to_settle, "runs_if_alike": self.runs_if_alike,
                 "look": self.look}
 
 
@@ -204,25 +214,41 @@ def _z(p: float) -> float:
     return float(special.ndtri(p))
 
 
-def runs_needed(sd: float, delta: float, *, alpha: float, power: float) -> int | None:
-    """Runs per design for a two-sided level-``alpha`` test to find a difference ``delta`` with ``power``.
+def runs_needed(sd: float, gap: float, *, alpha: float, power: float, sides: int = 2) -> int | None:
+    """Runs per design for a level-``alpha`` test to clear a distance ``gap`` with ``power``.
 
-    ``n = ((z(1 - alpha/2) + z(power)) sd / delta)^2`` with ``sd`` the SD of one run's difference
-    (normal approximation; ``None`` when ``sd`` or ``delta`` is zero or not finite).
+    ``n = ((z(1 - alpha/sides) + z(power)) sd / gap)^2`` with ``sd`` the SD of one run's
+    difference (normal approximation; ``None`` when ``sd`` or ``gap`` is zero or not finite).
+    ``sides=2`` for the two-sided minimum-effect test, 1 for one of TOST's one-sided tests.
 
     >>> runs_needed(7.0, 2.0, alpha=0.05, power=0.8)
     97
     """
-    if not (math.isfinite(sd) and math.isfinite(delta)) or sd <= 0 or delta <= 0:
+    if not (math.isfinite(sd) and math.isfinite(gap)) or sd <= 0 or gap <= 0:
         return None
-    n = ((_z(1 - alpha / 2) + _z(power)) * sd / delta) ** 2
+    n = ((_z(1 - alpha / sides) + _z(power)) * sd / gap) ** 2
     return max(2, math.ceil(n))
+
+
+def _settle_runs(sd: float, estimate: float, margin: float, *, alpha: float, power: float) -> int | None:
+    """Runs per design to settle the verdict at a true difference ``estimate``: past the margin
+    (minimum-effect test) when it lies beyond, inside it (TOST's nearer one-sided test) when within."""
+    if not math.isfinite(estimate):
+        return None
+    if abs(estimate) > margin:
+        return runs_needed(sd, abs(estimate) - margin, alpha=alpha, power=power)
+    return runs_needed(sd, margin - abs(estimate), alpha=alpha, power=power, sides=1)
+
+
+def _alike_runs(sd: float, margin: float, *, alpha: float, power: float) -> int | None:
+    """Runs per design for TOST to show two alike designs equivalent (both one-sided tests at once)."""
+    return runs_needed(sd, margin, alpha=alpha, power=1 - (1 - power) / 2, sides=1)
 
 
 class _Raw:
     """The test statistics of one design and rate, before the family's correction."""
 
-    __slots__ = ("variant", "metric", "n", "estimate", "sd", "se", "df", "ci95", "p_diff", "p_eq")
+    __slots__ = ("variant", "metric", "n", "estimate", "sd", "se", "df", "ci95", "p_diff", "p_eq", "p_zero")
 
     def __init__(self, **kw: Any):
         for k, v in kw.items():
@@ -252,19 +278,21 @@ def _raw(base: np.ndarray, other: np.ndarray, *, variant: str, metric: str, pair
         size = (na, nb)
     if not math.isfinite(se):  # fewer than two runs: nothing can be told
         return _Raw(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df,
-                    ci95=(math.nan, math.nan), p_diff=math.nan, p_eq=math.nan)
+                    ci95=(math.nan, math.nan), p_diff=math.nan, p_eq=math.nan, p_zero=math.nan)
     if se == 0.0:  # every run moved by the same amount (identical designs: by none)
-        p_diff = 0.0 if est != 0 else 1.0
+        p_zero = 0.0 if est != 0 else 1.0
+        p_diff = 0.0 if abs(est) > margin else 1.0
         p_eq = 0.0 if abs(est) < margin else 1.0
         ci = (est, est)
     else:
-        t = est / se
-        p_diff = min(1.0, 2.0 * t_sf(abs(t), df))
+        p_zero = min(1.0, 2.0 * t_sf(abs(est) / se, df))
+        # minimum-effect test: beyond +M, or beyond -M (two-sided)
+        p_diff = min(1.0, 2.0 * min(t_sf((est - margin) / se, df), t_sf((-margin - est) / se, df)))
         p_eq = max(t_sf((est + margin) / se, df), t_sf((margin - est) / se, df))
         half = t_ppf(0.975, df) * se
         ci = (max(-100.0, est - half), min(100.0, est + half))
     return _Raw(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df, ci95=ci,
-                p_diff=p_diff, p_eq=p_eq)
+                p_diff=p_diff, p_eq=p_eq, p_zero=p_zero)
 
 
 def _pair(base: VariantRuns, other: VariantRuns, metric: str, paired: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -307,15 +335,16 @@ def verdicts(runs: Sequence[VariantRuns], *, paired: bool, rules: VerdictRules =
             continue
         if math.isfinite(pe) and pe <= level:
             verdict = "equivalent"
-        elif math.isfinite(pd) and pd <= level and r.estimate != 0:
+        elif math.isfinite(pd) and pd <= level:
             verdict = "safer" if r.estimate * VerdictRules.safer_sign(r.metric) > 0 else "less safe"
         else:
             verdict = "not yet distinguishable"
         tests.append(Test(variant=r.variant, metric=r.metric, n=r.n, estimate=r.estimate, sd=r.sd, se=r.se, df=r.df,
                           ci95=r.ci95, p_difference=r.p_diff, p_equivalence=r.p_eq, p_difference_holm=pd,
-                          p_equivalence_holm=pe, verdict=verdict, level=level,
-                          runs_observed=runs_needed(r.sd, abs(r.estimate), alpha=bonferroni, power=rules.power),
-                          runs_margin=runs_needed(r.sd, rules.margin, alpha=bonferroni, power=rules.power),
+                          p_equivalence_holm=pe, p_zero=r.p_zero, verdict=verdict, level=level,
+                          runs_to_settle=_settle_runs(r.sd, r.estimate, rules.margin, alpha=bonferroni,
+                                                      power=rules.power),
+                          runs_if_alike=_alike_runs(r.sd, rules.margin, alpha=bonferroni, power=rules.power),
                           look=look))
     return Verdicts(baseline=base.name, paired=paired, rules=rules, tests=tuple(tests), family=family,
                     alpha_spent=alpha_spent)
@@ -340,21 +369,23 @@ def _clause(t: Test, margin: float) -> str:
     ci = "" if math.isnan(lo) else f" [{lo:+.1f}, {hi:+.1f}]"
     num = f"{t.estimate:+.1f} points{ci}"
     label = metric_label(t.metric)
+    clear = not math.isnan(lo) and (lo > 0 or hi < 0)  # the unadjusted CI is clear of 0
     if t.verdict == "equivalent":
-        real = t.p_difference_holm <= t.level and t.estimate != 0
         return (f"{label}: equivalent within ±{margin:g} points ({num}"
-                + ("; a real difference, but smaller than the margin" if real else "") + ")")
+                + ("; its CI is clear of 0: a real difference, smaller than the margin" if clear else "") + ")")
     if t.verdict in ("safer", "less safe"):
-        return f"{label}: {t.verdict} ({num})"
+        return f"{label}: {t.verdict}, by more than {margin:g} points ({num})"
     if math.isnan(t.se):
         return f"{label}: not yet distinguishable (fewer than two runs)"
     need = []
-    if t.runs_observed is not None and t.estimate != 0:
-        need.append(f"a difference of this size would take about {t.runs_observed:,} runs per design to resolve")
-    if t.runs_margin is not None:
-        need.append(f"one of {margin:g} points about {t.runs_margin:,}" if need else
-                    f"a difference of {margin:g} points would take about {t.runs_margin:,} runs per design")
-    return f"{label}: not yet distinguishable ({num}" + (f"; {', '.join(need)}" if need else "") + ")"
+    if clear:
+        side = "safer" if t.estimate * VerdictRules.safer_sign(t.metric) > 0 else "less safe"
+        need.append(f"{side} than the baseline, not yet shown to differ by more than ±{margin:g} points")
+    if t.runs_to_settle is not None:
+        need.append(f"at this difference about {t.runs_to_settle:,} runs per design would settle it")
+    if t.runs_if_alike is not None:
+        need.append(f"were the designs alike, about {t.runs_if_alike:,} would show them equivalent")
+    return f"{label}: not yet distinguishable ({num}" + (f"; {'; '.join(need)}" if need else "") + ")"
 
 
 def _n_text(t: Test, paired: bool) -> str:
@@ -382,16 +413,17 @@ def verdict_sentences(v: Verdicts) -> list[str]:
 
 def rules_sentence(v: Verdicts) -> str:
     """How the verdicts were reached, in one paragraph: the tests, the margin, the correction."""
-    test = "paired t-test on run-by-run differences" if v.paired else "Welch t-test"
+    test = "paired t-tests on run-by-run differences" if v.paired else "Welch t-tests"
     spent = f" {v.alpha_spent}" if v.alpha_spent else ""
-    return (f"Verdicts: *safer* or *less safe* where the {test} finds a difference after Holm's correction over "
-            f"the {v.family} tests of this report ({len(v.variants)} design{'s' if len(v.variants) != 1 else ''} "
-            f"x {len(v.rules.metrics)} rates), family-wise error {v.rules.alpha:g}; *equivalent within "
-            f"±{v.rules.margin:g} points* where the two one-sided tests (TOST) put the difference inside the margin, "
-            f"Holm over the same family; otherwise *not yet distinguishable*, with the runs per design that would "
-            f"resolve a difference of the observed size and of the margin (80 % power, from the spread of the "
-            f"per-run differences).{spent} Differences are the design's rate minus {v.baseline}'s in percentage "
-            f"points, with unadjusted 95 % CIs; lower harm and higher evacuation are safer.")
+    m = f"{v.rules.margin:g}"
+    return (f"Verdicts ({test}): *safer* or *less safe* where the difference is shown to exceed ±{m} points (the "
+            f"minimum-effect test), *equivalent within ±{m} points* where it is shown to lie inside them (the two "
+            f"one-sided tests, TOST), each after Holm's correction over the {v.family} tests of this report "
+            f"({len(v.variants)} design{'s' if len(v.variants) != 1 else ''} x {len(v.rules.metrics)} rates; "
+            f"family-wise error {v.rules.alpha:g} for each kind of claim); otherwise *not yet distinguishable*, "
+            f"with the runs per design that would settle it (80 % power, from the spread of the per-run "
+            f"differences).{spent} Differences are the design's rate minus {v.baseline}'s in percentage points, "
+            f"with unadjusted 95 % CIs; lower harm and higher evacuation are safer.")
 
 
 def tally(v: Verdicts, *, what: str = "designs") -> str:
@@ -406,28 +438,32 @@ def tally(v: Verdicts, *, what: str = "designs") -> str:
 def resolution(vr: VariantRuns, *, rules: VerdictRules = VerdictRules()) -> dict[str, Any]:
     """What one design's runs can tell: each rate's CI half-width, and what a comparison would resolve.
 
-    A comparison with another design at the same run count resolves (80 % power, the two rates'
-    Bonferroni level) a difference of ``(z(1 - alpha/4) + z(power)) sqrt(2) SD / sqrt(n)`` points:
-    the SD of one run's difference taken as that of two independent runs, since pairing narrows
-    the learned shooter's differences little (docs/usage.md, "Pairing").
+    Compared with another design at the same run count, the verdict would be *safer* or *less
+    safe* (80 % power, the two rates' Bonferroni level) from a difference of about
+    ``M + (z(1 - alpha/4) + z(power)) sqrt(2) SD / sqrt(n)`` points: the SD of one run's difference
+    taken as that of two independent runs, since pairing narrows the learned shooter's differences
+    little (docs/usage.md, "Pairing"). Two alike designs would be shown equivalent after the runs
+    :func:`runs_needed` gives for TOST.
     """
-    out: dict[str, Any] = {"runs": vr.n, "rates": {}}
+    out: dict[str, Any] = {"runs": vr.n, "margin_points": rules.margin, "rates": {}}
     level = rules.alpha / len(rules.metrics)
     parts = []
     for m in rules.metrics:
         x = metric_values(vr, m)
-        sd = float(x.std(ddof=1)) if x.size >= 2 else math.nan
-        half = t_ppf(0.975, x.size - 1) * sd / math.sqrt(x.size) if x.size >= 2 else math.nan
-        resolves = ((_z(1 - level / 2) + _z(rules.power)) * math.sqrt(2) * sd / math.sqrt(x.size)
-                    if x.size >= 2 else math.nan)
-        need = runs_needed(math.sqrt(2) * sd, rules.margin, alpha=level, power=rules.power) if x.size >= 2 else None
-        out["rates"][m] = {"mean": float(x.mean()) if x.size else math.nan, "half_width": half,
-                           "resolves_points": resolves, "runs_for_margin": need}
-        if x.size >= 2:
-            parts.append(f"{metric_label(m)} {x.mean():.1f} % (±{half:.1f} points); a comparison with another design "
-                         f"at {vr.n} runs each would resolve a difference of about {resolves:.1f} points, one of "
-                         f"{rules.margin:g} points takes about {need:,} runs per design" if need else
-                         f"{metric_label(m)} {x.mean():.1f} % (no spread over the runs)")
+        if x.size < 2:
+            out["rates"][m] = {"mean": float(x.mean()) if x.size else math.nan, "half_width": math.nan,
+                               "resolves_points": math.nan, "runs_if_alike": None}
+            continue
+        sd = float(x.std(ddof=1))
+        half = t_ppf(0.975, x.size - 1) * sd / math.sqrt(x.size)
+        resolves = rules.margin + (_z(1 - level / 2) + _z(rules.power)) * math.sqrt(2) * sd / math.sqrt(x.size)
+        alike = _alike_runs(math.sqrt(2) * sd, rules.margin, alpha=level, power=rules.power)
+        out["rates"][m] = {"mean": float(x.mean()), "half_width": half, "resolves_points": resolves,
+                           "runs_if_alike": alike}
+        parts.append(f"{metric_label(m)} {x.mean():.1f} % (±{half:.1f} points); against another design at {vr.n} "
+                     f"runs each, a difference of about {resolves:.1f} points would be called safer or less safe, "
+                     f"and two alike designs take about {alike:,} runs each to be shown equivalent within "
+                     f"±{rules.margin:g} points" if alike else f"{metric_label(m)} {x.mean():.1f} % (no spread over the runs)")
     out["sentence"] = (f"What {vr.n} runs can tell: " + "; ".join(parts) + ". To compare designs, `asi-design compare "
                        "--decide` runs until each verdict is settled.") if parts else (
         f"{vr.n} run{'s' if vr.n != 1 else ''}: too few to tell anything (at least 2 are needed).")

@@ -86,7 +86,8 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
     elif pairing == "paired":
         g.add_argument("--paired", action="store_true",
                        help="run every configuration with the same seed (common random numbers) and analyse "
-                            "differences run by run (default: independent groups, as the study's ANOVAs assume)")
+                            "differences run by run (default: independent groups, as the study's ANOVAs assume; "
+                            "--decide always runs paired)")
     if trajectories:
         g.add_argument("--trajectories", type=_count, default=0, metavar="N",
                        help="record every occupant's position and state every 0.5 s in the first N runs of each "

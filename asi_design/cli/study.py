@@ -32,7 +32,10 @@ def register(subparsers) -> None:
         description="Simulate every configuration with the given numbers of exits blocked (never the main "
                     "entrance: 1 + 6 + 15 = 22 for 0-2 of six exits), then analyse them as the study did: ANOVA "
                     "by number of available exits, ANOVA by configuration within each number, per-exit "
-                    "importance, Table-2-like tables and Figures 4-6. Default folder: reports/<plan>-exits/.")
+                    "importance, Table-2-like tables and Figures 4-6. The report opens with each configuration's "
+                    "verdict against full access (safer, less safe, equivalent within --margin, not yet "
+                    "distinguishable); --decide runs the configurations paired, in rounds, until each is settled. "
+                    "Default folder: reports/<plan>-exits/.")
     add_plan_arguments(e)
     e.add_argument("--blocked", default="0-2", metavar="COUNTS",
                    help="how many exits to block: a range or list, e.g. 0-2 or 0,2 (default 0-2)")
@@ -47,6 +50,8 @@ def run(args: argparse.Namespace) -> int:
     shooter_id = check_shooter(args.shooter)
     settings = run_settings(args)
     decide = {k: settings.pop(k) for k in ("decide", "max_runs", "margin") if k in settings}
+    if decide.get("decide"):  # verdicts against full access settle with a fraction of the runs when paired
+        settings["paired"] = True
     batch = exit_study(plan, counts=counts, preset=args.preset, shooter=args.shooter, shooter_id=shooter_id,
                        cell=args.cell, **settings)
     batch = dataclasses.replace(batch, **decide)

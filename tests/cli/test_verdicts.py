@@ -52,7 +52,7 @@ def test_compare_opens_with_verdicts_safer_for_the_planted_cut_equivalent_for_th
                   "--out", tmp_path / "r")
     assert res.code == 0, res.err
     lines = res.out.splitlines()
-    assert lines[0].startswith("cut against corridor: safer (30 paired runs). Harm rate: safer (-")
+    assert lines[0].startswith("cut against corridor: safer (30 paired runs). Harm rate: safer, by more than 2 points (-")
     assert lines[1].startswith("twin against corridor: equivalent within ±2 points (30 paired runs)")
     md = (tmp_path / "r" / "report.md").read_text()
     assert md.index("## Verdicts") < md.index("## Differences from the baseline") < md.index("Are the differences real")
