@@ -62,8 +62,9 @@ def ranking_sentence(r: Mapping[str, Any], *, what: str = "variants") -> str:
     top = rows[0]
     label = metric_label(r["metric"])
     others = [t for t in tied if t != top["variant"]]
-    tie = (f"{len(others)} of the other {len(rows) - 1} {what} cannot be told apart from it"
-           + (f" ({'; '.join(others[:8])}{'; ...' if len(others) > 8 else ''})" if others else ""))
+    tie = (f"{len(others)} of the other {len(rows) - 1} {what} cannot be told apart from it "
+           f"({'; '.join(others[:8])}{'; ...' if len(others) > 8 else ''})" if others else
+           f"every other one of the {len(rows) - 1} differs from it")
     return (f"{label[0].upper()}{label[1:]}: {r['pairs_differ']} of {r['pairs']} pairs differ; the {len(rows)} {what} "
             f"form {r['groups']} overlapping group{'s' if r['groups'] != 1 else ''}. Safest by its mean: "
             f"{top['variant']} ({top['mean']:.1f} %, P(safest) {top['p_safest']:.2f}); {tie}.")

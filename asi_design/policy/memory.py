@@ -19,8 +19,9 @@ the ray sensor reported goes in: the shooter never learns of an occupant it did 
 
 Training (:class:`asi_design.policy.vecenv.MemoryVecEnv`) and evaluation
 (:class:`asi_design.shooters.ppo.PPOShooter` with a model whose metadata has ``memory_map``)
-call the same :meth:`VisitMemory.features` at the same moment (each observation, after the
-step it follows), so the policy sees in a design exactly what it learned on.
+compute the same features at the same moment (each observation, after the step it follows;
+:meth:`VisitMemory.features`, or :meth:`VisitMemory.features_into` writing them into the
+network's input), so the policy sees in a design exactly what it learned on.
 """
 
 from __future__ import annotations
@@ -98,6 +99,8 @@ class VisitMemory:
         ahead, right = np.meshgrid(np.arange(c, -c - 1, -1), np.arange(-c, c + 1), indexing="ij")
         self._ahead = ahead.ravel() * spec.cell  # row 0 is the farthest ahead
         self._right = right.ravel() * spec.cell  # column 0 is the farthest to the left
+        self._cfg: Any = None  # the config _cfg_args was read from
+        self._cfg_args: tuple = ()
 
     def features(self, world, step: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:
         """Float32 ``(n_envs, dim)`` for the state ``world`` (a ``WorldView``) at ``step`` (per env).
@@ -106,42 +109,67 @@ class VisitMemory:
         with ``step``, then reads the patch around it; with ``sight``, ``obs`` (the sensor's
         observation of this state) updates the last sighting first.
         """
-        spec = self.spec
-        step = np.asarray(step, np.int64)
-        new = step == 0
-        if new.any():
-            self.last[new] = -1
-            self.seen_step[new] = -1
-        parts = []
-        if spec.visits:
-            parts.append(self._visits(world, step))
-        if spec.sight:
-            if obs is None:
-                raise ValueError("the sight memory needs the sensor's observation")
-            parts.append(self._sight(world, step, np.asarray(obs)))
-        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
-
-    def _sight(self, world, step: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        """The last-sighting values (module docstring), after folding this observation in."""
-        spec = self.spec
-        cfg = world.config
-        out = np.zeros((self.n_envs, SIGHT_VALUES), np.float32)
-        _sight_kernel(np.radians(np.asarray(cfg.ray_angles_deg, np.float64)), float(cfg.ray_length), int(cfg.n_rays),
-                      RAY_VALUES, np.ascontiguousarray(world.shooter, np.float64), np.ascontiguousarray(obs, np.float32),
-                      step, self.seen_xy, self.seen_step, float(spec.sight_range), float(spec.sight_fade),
-                      float(cfg.dt), out)
+        out = np.zeros((self.n_envs, self.spec.dim), np.float32)
+        self.features_into(world, step, obs, out)
         return out
 
-    def _visits(self, world, step: np.ndarray) -> np.ndarray:
-        """The visit patch (module docstring), after marking the shooter's cell."""
+    def features_into(self, world, step: np.ndarray, obs: np.ndarray | None, out: np.ndarray) -> None:
+        """:meth:`features` written into ``out`` (float32 ``(n_envs, dim)``, a view into a wider array will do).
+
+        One compiled call for the whole batch: the PPO shooter writes the memory straight into the
+        columns of its network's input, next to the observation.
+        """
         spec = self.spec
-        origin = world.pool.lay_f[world.layout]
-        out = np.zeros((self.n_envs, spec.size * spec.size), np.float32)
-        _visits_kernel(self.last, np.ascontiguousarray(world.shooter, np.float64),
-                       np.ascontiguousarray(origin[:, 1], np.float64), np.ascontiguousarray(origin[:, 2], np.float64),
-                       step, self._ahead, self._right, float(spec.cell), int(spec.extent),
-                       float(spec.fade) / float(world.config.dt), out)
-        return out
+        if spec.sight and obs is None:
+            raise ValueError("the sight memory needs the sensor's observation")
+        _remember(self.last, self.seen_xy, self.seen_step, self._ahead, self._right, *self._config_args(world.config),
+                  np.asarray(world.shooter, np.float64), np.asarray(world.pool.lay_f, np.float64),
+                  np.asarray(world.layout, np.int64), np.asarray(step, np.int64),
+                  np.asarray(obs, np.float32) if spec.sight else _NO_OBS, out)
+
+    def _config_args(self, cfg) -> tuple:
+        """The kernel's arguments from the spec and ``cfg`` (the state's config), kept while ``cfg`` is the same."""
+        if self._cfg is not cfg:
+            spec = self.spec
+            if spec.sight:
+                angles = np.radians(np.asarray(cfg.ray_angles_deg, np.float64))
+                ray_len, n_rays = float(cfg.ray_length), int(cfg.n_rays)
+            else:  # a visits-only memory reads no sensor (and its state may have no ray geometry)
+                angles, ray_len, n_rays = _NO_ANGLES, 0.0, 0
+            self._cfg_args = (bool(spec.visits), bool(spec.sight), float(spec.cell), int(spec.extent),
+                               float(spec.fade) / float(cfg.dt), angles, ray_len, n_rays, RAY_VALUES,
+                               float(spec.sight_range), float(spec.sight_fade), float(cfg.dt))
+            self._cfg = cfg
+        return self._cfg_args
+
+
+_NO_ANGLES = np.zeros(0, np.float64)
+_NO_OBS = np.zeros((0, 0), np.float32)
+
+
+@njit(cache=True, nogil=True)
+def _remember(last, seen_xy, seen_step, ahead, right, visits, sight, cell, extent, fade_steps, angles, ray_len, n_rays,
+              ray_values, sight_range, sight_fade, dt, shooter, lay_f, layout, step, obs, out):  # pragma: no cover
+    """:meth:`VisitMemory.features_into` in one call: clear new episodes, then the visit patch, then the sighting."""
+    n = out.shape[0]
+    for e in range(n):
+        if step[e] == 0:
+            last[e, :, :] = -1
+            seen_step[e] = -1
+        for j in range(out.shape[1]):
+            out[e, j] = 0.0
+    col = 0
+    if visits:
+        x0 = np.empty(n)
+        y0 = np.empty(n)
+        for e in range(n):
+            x0[e] = lay_f[layout[e], 1]
+            y0[e] = lay_f[layout[e], 2]
+        col = ahead.shape[0]
+        _visits_kernel(last, shooter, x0, y0, step, ahead, right, cell, extent, fade_steps, out[:, :col])
+    if sight:
+        _sight_kernel(angles, ray_len, n_rays, ray_values, shooter, obs, step, seen_xy, seen_step, sight_range,
+                      sight_fade, dt, out[:, col:col + SIGHT_VALUES])
 
 
 # The two kernels compute what the numpy expressions of the first version did, operation for
@@ -185,18 +213,31 @@ def _sight_kernel(angles, ray_len, n_rays, ray_values, shooter, obs, step, seen_
 
 @njit(cache=True, nogil=True)
 def _visits_kernel(last, shooter, x0, y0, step, ahead, right, cell, extent, fade_steps, out):  # pragma: no cover
-    for e in range(shooter.shape[0]):
+    # In three passes over the envs (where the cells are, what the grids hold there, the
+    # features), so that the reads of the grids (extent x extent steps per env, out of the cache
+    # after a simulator step) run together in a tight loop instead of each env's arithmetic apart.
+    n, size = shooter.shape[0], ahead.shape[0]
+    at = np.empty((n, size), np.int64)  # each patch cell's index in its env's grid, -1 outside the layout
+    for e in range(n):
         x, y, h = shooter[e, 0], shooter[e, 1], shooter[e, 2]
         gx = np.int64(np.floor((x - x0[e]) / cell))
         gy = np.int64(np.floor((y - y0[e]) / cell))
         if 0 <= gx < extent and 0 <= gy < extent:
             last[e, gy, gx] = step[e]
         c, s = np.cos(h), np.sin(h)
-        for j in range(ahead.shape[0]):
+        for j in range(size):
             px = x + ahead[j] * c + right[j] * s  # right of heading h is (sin h, -cos h)
             py = y + ahead[j] * s - right[j] * c
             cx = np.int64(np.floor((px - x0[e]) / cell))
             cy = np.int64(np.floor((py - y0[e]) / cell))
-            if 0 <= cx < extent and 0 <= cy < extent and last[e, cy, cx] >= 0:
-                age = np.float64(step[e] - last[e, cy, cx])
+            at[e, j] = cy * extent + cx if 0 <= cx < extent and 0 <= cy < extent else -1
+    grids = last.reshape((n, last.shape[1] * last.shape[2]))
+    for e in range(n):
+        for j in range(size):
+            if at[e, j] >= 0:
+                at[e, j] = grids[e, at[e, j]]  # now the step it was last visited, -1 for never
+    for e in range(n):
+        for j in range(size):
+            if at[e, j] >= 0:
+                age = np.float64(step[e] - at[e, j])
                 out[e, j] = max(0.0, 1.0 - age / fade_steps)

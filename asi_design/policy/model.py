@@ -5,8 +5,8 @@ A model is three files side by side, written together by :func:`save_model`:
 - ``NAME.npz``: the actor's weights and biases (``0.weight``, ``0.bias``, ``2.weight``, ... in
   the layout of torch's ``nn.Linear``) and the observation normaliser (``obs_mean``,
   ``obs_var``), all float32, read with ``np.load(allow_pickle=False)``. This is what the PPO
-  shooter runs on: numpy evaluates the 2 x 128 network in microseconds, so evaluating a design
-  never loads torch (about 2-4 s of imports).
+  shooter runs on (compiled, :mod:`asi_design.policy.actor`, with :meth:`ShooterModel.action_probs`
+  in numpy as its reference), so evaluating a design never loads torch (about 2-4 s of imports).
 - ``NAME.json``: everything else: network shape, the normaliser as training wrote it,
   simulator configuration, and how the model was trained (command, seed, steps, package
   versions).

@@ -2,8 +2,12 @@
 
 Actions are sampled from the policy's distribution (the study ran its agent with
 ``deterministic: false``) using per-episode uniforms, so an evaluation run gives the same
-record however many episodes are batched beside it. The network runs in numpy on the model's
-``.npz`` (:mod:`asi_design.policy.model`): evaluating a design never imports torch.
+record however many episodes are batched beside it. The network runs on the model's ``.npz``
+(:mod:`asi_design.policy.model`), never through torch: as one compiled pass over all envs
+(:class:`asi_design.policy.actor.CompiledActor`, the default), or in numpy
+(:meth:`~asi_design.policy.model.ShooterModel.action_probs`, the reference that pass gives the
+actions of). A model that is not a :class:`ShooterModel` (a torch module, a test's stand-in)
+always takes the second way.
 """
 
 from __future__ import annotations
@@ -15,12 +19,14 @@ import numpy as np
 
 from asi_design.core.errors import ModelError
 from asi_design.core.streams import episode_uniforms
+from asi_design.policy.actor import CompiledActor, sample_actions, stream_salt
 from asi_design.policy.memory import VisitMemory
 from asi_design.policy.model import ShooterModel, input_layout, load_model
 
 __all__ = ["PPOShooter"]
 
 _STREAM = 0x9907  # keeps PPO's draws independent of other policies' streams
+_SALT = stream_salt(_STREAM)
 
 
 class PPOShooter:
@@ -30,12 +36,17 @@ class PPOShooter:
         model: a loaded model (anything with ``action_probs``, ``obs_dim`` and ``meta``), or
         path: a model file or folder to load.
         deterministic: take the most likely action instead of sampling.
+        compiled: run a :class:`ShooterModel` as one compiled pass (the same actions, several
+            times faster); False runs it in numpy, the reference.
     """
 
     def __init__(self, model: ShooterModel | None = None, *, path: str | Path | None = None,
-                 deterministic: bool = False, obs_dim: int | None = None):
+                 deterministic: bool = False, obs_dim: int | None = None, compiled: bool = True):
         self.model = model if model is not None else load_model(path)
         self.deterministic = bool(deterministic)
+        self.compiled = bool(compiled)
+        self._actor: CompiledActor | None = None
+        self._frame: np.ndarray | None = None  # the observation with the memory after it, one row per env
         # A model trained on stacked frames (TrainConfig.frame_stack) sees its last k observations,
         # newest last, zeros before the episode's first (as SB3's VecFrameStack gives them).
         layout = input_layout(self.model)
@@ -56,23 +67,35 @@ class PPOShooter:
         if obs.shape[1] != self.frame_dim:
             raise ModelError(f"model expects {self.frame_dim} observation values, got {obs.shape[1]}")
         if self.memory_map is not None:
-            obs = np.concatenate([obs, self._remembered(obs, state)], axis=1)
-        p = self.model.action_probs(self._stacked(obs, state) if self.frames > 1 else obs)
-        if self.deterministic:
-            return p.argmax(axis=1).astype(np.int64)
-        u = episode_uniforms(state, _STREAM, len(obs))
-        cdf = np.cumsum(p, axis=1)
-        cdf[:, -1] = 1.0
-        return np.minimum((u[:, None] >= cdf).sum(axis=1), p.shape[1] - 1).astype(np.int64)
+            obs = self._remembered(obs, state)
+        x = self._stacked(obs, state) if self.frames > 1 else obs
+        actor = self._compiled_actor()
+        if actor is not None:
+            keys, steps = _episodes(state, len(x))
+            return actor.act(x, keys, steps, _SALT, deterministic=self.deterministic)
+        p = self.model.action_probs(x)
+        return sample_actions(p, None if self.deterministic else episode_uniforms(state, _STREAM, len(x)))
+
+    def _compiled_actor(self) -> CompiledActor | None:
+        """The compiled pass for the current ``model`` (built on first use), or None where numpy runs it."""
+        if not (self.compiled and isinstance(self.model, ShooterModel)):
+            return None
+        if self._actor is None or self._actor.model is not self.model:
+            self._actor = CompiledActor(self.model)
+        return self._actor
 
     def _remembered(self, obs: np.ndarray, state: Any) -> np.ndarray:
-        """The memory's features for the envs of ``obs`` (needs the simulator's state: its shooter positions)."""
-        n = len(obs)
+        """``obs`` with the memory's features after it (needs the simulator's state: its shooter positions)."""
+        n, d = obs.shape
         if state is None or getattr(state, "world", None) is None:
             raise ModelError("this model remembers where the shooter has been: it needs the simulator's state")
         if self._memory is None or self._memory.n_envs != n:
             self._memory = VisitMemory(self.memory_map, n)
-        return self._memory.features(state.world, state.episode_step, obs)
+            self._frame = np.zeros((n, d + self.memory_map.dim), np.float32)
+        frame = self._frame
+        frame[:, :d] = obs
+        self._memory.features_into(state.world, state.episode_step, obs, frame[:, d:])
+        return frame
 
     def _stacked(self, obs: np.ndarray, state: Any) -> np.ndarray:
         """The last ``frames`` observations of each env, reset where an episode begins (its step 0)."""
@@ -88,3 +111,9 @@ class PPOShooter:
                 stack[new, :-d] = 0.0
         return stack
 
+
+def _episodes(state: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each env's episode key and step, as :func:`~asi_design.core.streams.episode_uniforms` reads them."""
+    if state is None:
+        return np.zeros(n, np.uint64), np.zeros(n, np.int64)
+    return np.asarray(state.episode_key, np.uint64), np.asarray(state.episode_step, np.int64)
