@@ -1,9 +1,9 @@
-"""Verdicts, their error rates, the sequential level spending, letters and P(safest).
+"""Verdicts and their error rates.
 
 The statistics are checked against scipy (paired and Welch t, the one-sided tests of TOST),
 the four verdicts on data with a known difference, the family-wise error on thousands of
-synthetic experiments with no difference (rates of whole occupants, as the simulator gives
-them), and the letters on Piepho's own kind of example.
+synthetic experiments with no difference or one exactly at the margin (rates of whole
+occupants, as the simulator gives them).
 """
 
 from __future__ import annotations
@@ -14,8 +14,6 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from asi_design.analysis.decide import spent
-from asi_design.analysis.ranking import letters_from_pairs, prob_best
 from asi_design.analysis.summary import VariantRuns
 from asi_design.analysis.verdicts import (
     VerdictRules, design_verdict, resolution, runs_needed, verdict_sentences, verdicts,
@@ -178,29 +176,6 @@ def test_verdicts_converge_on_one_answer_for_a_real_difference_inside_the_margin
     assert v.tests[0].verdict == "equivalent" and v.tests[0].p_zero < 1e-6
 
 
-def test_spending_adds_up_to_alpha_and_keeps_sequential_looks_honest():
-    looks = [spent(n, 500, 0.05) for n in range(50, 501, 50)]
-    assert looks[-1] == 0.05 and all(b > a for a, b in zip(looks, looks[1:]))
-    assert spent(50, 500, 0.05) == pytest.approx(0.05 * math.log(1 + (math.e - 1) * 0.1))
-    # ten looks at nominal 5 % each would err about 20 % of the time; the spent levels keep it within 5 %
-    rng = np.random.default_rng(9)
-    trials, naive, spending = 1500, 0, 0
-    for _ in range(trials):
-        d = rng.normal(0, 7, 500)
-        hit_naive = hit_spent = False
-        before = 0.0
-        for k, n in enumerate(range(50, 501, 50)):
-            x = d[:n]
-            p = 2 * sps.t.sf(abs(x.mean() / (x.std(ddof=1) / math.sqrt(n))), n - 1)
-            hit_naive |= p <= 0.05
-            hit_spent |= p <= looks[k] - before
-            before = looks[k]
-        naive += hit_naive
-        spending += hit_spent
-    assert naive / trials > 0.12
-    assert spending / trials <= 0.05 + 3 * math.sqrt(0.05 * 0.95 / trials)
-
-
 def test_runs_needed_formula_and_degenerate_spread():
     assert runs_needed(7.0, 2.0, alpha=0.05, power=0.8) == math.ceil(((1.959964 + 0.841621) * 3.5) ** 2)
     assert runs_needed(0.0, 2.0, alpha=0.05, power=0.8) is None
@@ -234,31 +209,6 @@ def test_resolution_of_one_design():
     assert r["rates"]["harm_rate"]["runs_if_alike"] == math.ceil((tost * math.sqrt(2) * sd / 2.0) ** 2)
     assert r["rates"]["harm_rate"]["half_width"] == pytest.approx(sps.t.ppf(0.975, 99) * sd / 10.0)
     assert r["sentence"].startswith("What 100 runs can tell: harm rate")
-
-
-def test_letters_follow_the_pairs_that_differ():
-    # a < b < c < d; a-c, a-d, b-d differ: the classic staircase a, ab, bc, c
-    assert letters_from_pairs(list("abcd"), [("a", "c"), ("a", "d"), ("b", "d")]) == {
-        "a": "a", "b": "ab", "c": "bc", "d": "c"}
-    assert letters_from_pairs(list("abc"), []) == {"a": "a", "b": "a", "c": "a"}
-    assert letters_from_pairs(list("abc"), [("a", "b"), ("a", "c"), ("b", "c")]) == {"a": "a", "b": "b", "c": "c"}
-    # a non-staircase: only b-c differ, a overlaps both
-    assert letters_from_pairs(list("abc"), [("b", "c")]) == {"a": "ab", "b": "a", "c": "b"}
-
-
-def test_prob_best_sums_to_one_and_finds_a_clear_winner():
-    rng = np.random.default_rng(1)
-    common = rng.normal(20, 5, 200)
-    vals = [common + rng.normal(0, 1, 200), common - 3 + rng.normal(0, 1, 200), common + rng.normal(0, 1, 200)]
-    p = prob_best(vals, paired=True, lower_is_better=True, seed=0)
-    assert sum(p) == pytest.approx(1.0) and p[1] > 0.99
-    # unpaired, the common spread hides the same 3 points less well but still favours it
-    q = prob_best(vals, paired=False, lower_is_better=True, seed=0)
-    assert sum(q) == pytest.approx(1.0) and 0.5 < q[1] < p[1] + 1e-9
-    # identical designs share the win
-    same = prob_best([common, common.copy()], paired=True, lower_is_better=False, seed=0)
-    assert same == pytest.approx([0.5, 0.5])
-    assert prob_best(vals, paired=True, lower_is_better=True, seed=0) == p  # same seed, same numbers
 
 
 def test_rules_are_checked():
