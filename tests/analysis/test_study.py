@@ -154,3 +154,32 @@ def test_a_paired_study_shares_the_incidents_and_tests_them_run_by_run(run_cli, 
     groups = [pct["full access"]] + [pct[f"no exit-{k}"] for k in (1, 2, 3)]
     assert level["evacuation_rate"]["friedman"]["p"] == pytest.approx(sps.friedmanchisquare(*groups).pvalue)
     assert "## Paired analysis (every configuration ran the same incidents)" in (out / "report.md").read_text()
+
+
+def test_decide_runs_the_study_paired_and_reports_configurations_stopped_at_different_counts(run_cli, tmp_path):
+    """--decide: every configuration against full access, paired, each until settled; the paired tables
+    pair each configuration's runs with full access's first ones."""
+    plan = tmp_path / "three.yaml"
+    plan.write_text(THREE_EXITS)
+    out = tmp_path / "study"
+    res = run_cli("--json", "study", "exits", plan, "--blocked", "0-2", "--decide", "--block", "10",
+                  "--max-runs", "40", "--shooter", "greedy", "--out", out, "--quiet")
+    assert res.code == 0, res.err
+    data = json.loads((out / "results.json").read_text())
+    assert data["design"] == "paired"  # --decide runs the configurations on the same incidents
+    study = data["study"]
+    runs = study["decide"]["runs_per_design"]
+    assert runs["full access"] == max(runs.values()) <= 40 and study["decide"]["rounds"] >= 1
+    assert len(set(runs.values())) > 1  # some configurations settled before others
+    with RunStore(out / "runs.sqlite", create=False) as store:
+        stored = {v["name"]: store.count(v["name"]) for v in store.variants()}
+    assert stored == runs  # no configuration ran past the round that settled it
+    designs = {d["variant"]: d for d in study["verdicts"]["designs"]}
+    assert set(designs) == set(runs) - {"full access"}
+    for name, d in designs.items():
+        for rate in d["rates"].values():
+            n = rate["n"]
+            assert n <= runs[name] and (rate["verdict"] != "not yet distinguishable" or n == runs[name])
+    assert {r["exit"] for r in data["study_paired"]["exit_importance"]} == {"exit-1", "exit-2", "exit-3"}
+    report = (out / "report.md").read_text()
+    assert report.index("## Verdicts") < report.index("Decide mode:") < report.index("## Set-up")
