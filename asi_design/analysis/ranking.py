@@ -99,33 +99,49 @@ def prob_best(values: Sequence[np.ndarray], *, paired: bool, lower_is_better: bo
     return (wins / wins.sum(axis=1, keepdims=True)).mean(axis=0).tolist()
 
 
+def _pairwise_shared(runs: Sequence[VariantRuns], metric: str, *, alpha: float) -> tuple[list[dict], list[tuple]]:
+    """Every pair by paired t-test over the runs both have (``--decide`` stops designs at different
+    counts), Holm-adjusted over the pairs."""
+    rows = []
+    for i in range(len(runs)):
+        for j in range(i + 1, len(runs)):
+            ka, kb = common_runs([runs[i], runs[j]])
+            a, b = metric_values(runs[i], metric)[ka], metric_values(runs[j], metric)[kb]
+            p = pr.paired_difference(a, b).p if len(ka) >= 2 else float("nan")
+            rows.append({"a": runs[i].name, "b": runs[j].name, "p": p})
+    for row, adj in zip(rows, pr.holm([r["p"] for r in rows])):
+        row["reject"] = bool(adj < alpha) if adj == adj else False
+    return rows, [(r["a"], r["b"]) for r in rows if r["reject"]]
+
+
 def ranking(runs: Sequence[VariantRuns], metric: str, *, paired: bool, seed: int = 0,
             alpha: float = 0.05) -> dict[str, Any]:
     """Designs from safest to least safe on ``metric``, with letters and P(safest), as plain data.
 
-    Paired batches use the runs every design has (run by run); the pairwise tests are paired t
-    with Holm's correction over all pairs. Independent groups use Tukey HSD.
+    Paired batches compare run by run (paired t with Holm's correction over all pairs; where
+    ``--decide`` stopped designs at different counts, each pair over the runs both have, and
+    P(safest) from each design's own runs). Independent groups use Tukey HSD.
     """
     lower = VerdictRules.safer_sign(metric) < 0
-    if paired:
-        keep = common_runs(runs)
-        vals = [metric_values(vr, metric)[k] for vr, k in zip(runs, keep)]
-    else:
-        vals = [metric_values(vr, metric) for vr in runs]
     names = [vr.name for vr in runs]
+    equal = len({tuple(vr.run_indices or range(vr.n)) for vr in runs}) == 1
+    vals = [metric_values(vr, metric) for vr in runs]  # equal paired runs come in run order, so row i pairs up
     means = [float(v.mean()) for v in vals]
     order = sorted(range(len(runs)), key=lambda j: means[j] if lower else -means[j])
     groups = dict(zip(names, vals))
-    if paired:
+    if paired and equal:
         pairs = pr.pairwise_paired(groups, alpha=alpha)
         differ = [(p["a"], p["b"]) for p in pairs if p["reject"]]
         test = "paired t-tests, Holm-adjusted over all pairs"
+    elif paired:
+        pairs, differ = _pairwise_shared(runs, metric, alpha=alpha)
+        test = "paired t-tests on the runs each pair shares, Holm-adjusted over all pairs"
     else:
         pairs = st.tukey_hsd(groups, alpha=alpha)
         differ = [(p.a, p.b) for p in pairs if p.reject]
         test = "Tukey HSD"
     letters = letters_from_pairs([names[j] for j in order], differ)
-    best = prob_best(vals, paired=paired, lower_is_better=lower, seed=seed)
+    best = prob_best(vals, paired=paired and equal, lower_is_better=lower, seed=seed)
     rows = [{"variant": names[j], "mean": means[j], "n": int(vals[j].size), "letters": letters[names[j]],
              "p_safest": best[j]} for j in order]
     top = rows[0]["letters"]

@@ -56,3 +56,17 @@ def test_ranking_orders_safest_first_and_letters_agree_with_the_pairwise_tests(p
             if a < b:
                 assert ((a, b) in differ) == (not set(letters[a]) & set(letters[b]))
     assert r["cannot_tell_from_safest"] == ["b"]
+
+
+def test_ranking_of_paired_designs_stopped_at_different_counts_uses_the_runs_each_pair_shares():
+    rng = np.random.default_rng(21)
+    base = rng.normal(20, 5, 200)
+    a = runs_of("a", np.clip(base + rng.normal(0, 1, 200), 0, 100), np.full(200, 70.0))
+    b = runs_of("b", np.clip(base[:50] - 4 + rng.normal(0, 1, 50), 0, 100), np.full(50, 70.0), indices=range(50))
+    c = runs_of("c", np.clip(base + 0.2 + rng.normal(0, 1, 200), 0, 100), np.full(200, 70.0))
+    r = ranking([a, b, c], "harm_rate", paired=True, seed=0)
+    assert "each pair shares" in r["test"]
+    assert [row["n"] for row in r["rows"]] == [50, 200, 200]  # b first, with its own 50 runs
+    ref = pr.paired_difference(a.pct("harm_rate")[:50], b.pct("harm_rate"))
+    assert ref.p < 1e-6 and set(r["rows"][0]["letters"]).isdisjoint(r["rows"][1]["letters"])
+    assert sum(row["p_safest"] for row in r["rows"]) == pytest.approx(1.0)
