@@ -18,6 +18,7 @@ swap places from seed to seed. For a batch or a study this module gives, per rat
 
 from __future__ import annotations
 
+import math
 import string
 from collections.abc import Iterable, Sequence
 from typing import Any
@@ -120,7 +121,7 @@ def ranking(runs: Sequence[VariantRuns], metric: str, *, paired: bool, seed: int
 
     Paired batches compare run by run (paired t with Holm's correction over all pairs; where
     ``--decide`` stopped designs at different counts, each pair over the runs both have, and
-    P(safest) from each design's own runs). Independent groups use Tukey HSD.
+    P(safest) over the runs all designs have, ``p_safest_runs``). Independent groups use Tukey HSD.
     """
     lower = VerdictRules.safer_sign(metric) < 0
     names = [vr.name for vr in runs]
@@ -141,11 +142,20 @@ def ranking(runs: Sequence[VariantRuns], metric: str, *, paired: bool, seed: int
         differ = [(p.a, p.b) for p in pairs if p.reject]
         test = "Tukey HSD"
     letters = letters_from_pairs([names[j] for j in order], differ)
-    best = prob_best(vals, paired=paired and equal, lower_is_better=lower, seed=seed)
+    if paired and not equal:  # resample the runs every design has, jointly, so the pairing stays
+        keep = common_runs(runs)
+        shared = [metric_values(vr, metric)[k] for vr, k in zip(runs, keep)]
+        best = prob_best(shared, paired=True, lower_is_better=lower, seed=seed) if len(keep[0]) >= 2 else \
+            [math.nan] * len(runs)
+        best_runs = len(keep[0])
+    else:
+        best = prob_best(vals, paired=paired, lower_is_better=lower, seed=seed)
+        best_runs = None
     rows = [{"variant": names[j], "mean": means[j], "n": int(vals[j].size), "letters": letters[names[j]],
              "p_safest": best[j]} for j in order]
     top = rows[0]["letters"]
     tied = [r["variant"] for r in rows if set(r["letters"]) & set(top)]
     return {"metric": metric, "test": test, "pairs": len(pairs), "pairs_differ": len(differ),
             "groups": len({ch for r in rows for ch in r["letters"]}), "rows": rows,
-            "cannot_tell_from_safest": tied, "bootstrap_draws": BOOTSTRAP_DRAWS}
+            "cannot_tell_from_safest": tied, "bootstrap_draws": BOOTSTRAP_DRAWS,
+            "p_safest_runs": best_runs}

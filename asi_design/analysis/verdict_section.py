@@ -52,7 +52,9 @@ def ranking_section(doc: Doc, rankings: Mapping[str, Mapping[str, Any]], *, what
     doc.p(f"Sorted by {metric_label(metrics[0])}, safest first. Designs that share a group letter cannot be told "
           f"apart by the pairwise tests at alpha 0.05 ({r0['test']}); P(safest) is the share of "
           f"{r0['bootstrap_draws']:,} bootstrap resamples of the runs in which the design had the best mean "
-          f"(lowest harm, highest evacuation).")
+          f"(lowest harm, highest evacuation)"
+          + (f", over the {r0['p_safest_runs']} runs every design has (--decide stopped some earlier)"
+             if r0.get("p_safest_runs") else "") + ".")
 
 
 def ranking_sentence(r: Mapping[str, Any], *, what: str = "variants") -> str:

@@ -70,3 +70,4 @@ def test_ranking_of_paired_designs_stopped_at_different_counts_uses_the_runs_eac
     ref = pr.paired_difference(a.pct("harm_rate")[:50], b.pct("harm_rate"))
     assert ref.p < 1e-6 and set(r["rows"][0]["letters"]).isdisjoint(r["rows"][1]["letters"])
     assert sum(row["p_safest"] for row in r["rows"]) == pytest.approx(1.0)
+    assert r["p_safest_runs"] == 50  # P(safest) over the runs all three have, resampled together
