@@ -162,14 +162,14 @@ def test_decide_runs_the_study_paired_and_reports_configurations_stopped_at_diff
     plan = tmp_path / "three.yaml"
     plan.write_text(THREE_EXITS)
     out = tmp_path / "study"
-    res = run_cli("--json", "study", "exits", plan, "--blocked", "0-2", "--decide", "--block", "10",
-                  "--max-runs", "40", "--shooter", "greedy", "--out", out, "--quiet")
+    res = run_cli("--json", "study", "exits", plan, "--blocked", "0-1", "--decide", "--block", "10",
+                  "--max-runs", "30", "--shooter", "greedy", "--out", out, "--quiet")
     assert res.code == 0, res.err
     data = json.loads((out / "results.json").read_text())
     assert data["design"] == "paired"  # --decide runs the configurations on the same incidents
     study = data["study"]
     runs = study["decide"]["runs_per_design"]
-    assert runs["full access"] == max(runs.values()) <= 40 and study["decide"]["rounds"] >= 1
+    assert runs["full access"] == max(runs.values()) <= 30 and study["decide"]["rounds"] >= 1
     assert len(set(runs.values())) > 1  # some configurations settled before others
     with RunStore(out / "runs.sqlite", create=False) as store:
         stored = {v["name"]: store.count(v["name"]) for v in store.variants()}

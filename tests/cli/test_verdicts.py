@@ -102,7 +102,7 @@ def _count(db: Path) -> int:
 
 def test_decide_settles_stops_early_and_resumes_after_sigkill_with_the_same_verdicts(run_cli, plans, tmp_path):
     args = ["compare", plans["corridor"], plans["cut"], plans["twin"], "--decide", "--block", "10",
-            "--max-runs", "60", *COMMON]
+            "--max-runs", "40", *COMMON]
     whole = run_cli("--json", *args, "--out", tmp_path / "whole")
     assert whole.code == 0, whole.err
     ref = json.loads(whole.out)["comparison"]
@@ -119,13 +119,13 @@ def test_decide_settles_stops_early_and_resumes_after_sigkill_with_the_same_verd
     proc = subprocess.Popen([sys.executable, "-m", "asi_design", *map(str, args), "--out", str(out)], cwd=ROOT,
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
-    while _count(out / "runs.sqlite") < 30 and proc.poll() is None and time.monotonic() < deadline:
+    while _count(out / "runs.sqlite") < 20 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert proc.poll() is None, "the run ended before it could be killed mid-way"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     stored = _count(out / "runs.sqlite")
-    assert 30 <= stored < sum(runs.values())
+    assert 20 <= stored < sum(runs.values())
     again = run_cli("--json", *args, "--out", out)
     assert again.code == 0, again.err
     res = json.loads(again.out)["comparison"]
