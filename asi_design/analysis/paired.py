@@ -26,6 +26,7 @@ import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,6 +38,8 @@ __all__ = [
     "PairedDifference",
     "RepeatedAnova",
     "paired_difference",
+    "WelchSE",
+    "welch_se",
     "welch_interval",
     "wilcoxon_p",
     "rm_anova",
@@ -114,6 +117,25 @@ def _pairs(a: Sequence[float], b: Sequence[float]) -> tuple[np.ndarray, np.ndarr
     return a, b
 
 
+class WelchSE(NamedTuple):
+    """The standard error of ``mean(b) - mean(a)`` for independent groups and Welch's degrees of freedom."""
+
+    se: float
+    df: float
+
+
+def welch_se(a: np.ndarray, b: np.ndarray) -> WelchSE:
+    """Welch's SE and Satterthwaite's df of ``mean(b) - mean(a)``; both groups need 2 values or more.
+
+    With no spread in either group the SE is 0 and the df the pooled ``n_a + n_b - 2``.
+    """
+    va, vb = float(a.var(ddof=1)) / a.size, float(b.var(ddof=1)) / b.size
+    se = math.sqrt(va + vb)
+    if se == 0.0:
+        return WelchSE(0.0, float(a.size + b.size - 2))
+    return WelchSE(se, (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1)))
+
+
 def welch_interval(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95,
                    bounds: tuple[float, float] | None = None) -> tuple[float, float]:
     """The Welch t interval of ``mean(b) - mean(a)`` for independent groups.
@@ -131,11 +153,9 @@ def welch_interval(a: Sequence[float], b: Sequence[float], *, confidence: float 
     a = np.asarray(a, float)
     b = np.asarray(b, float)
     diff = float(b.mean() - a.mean())
-    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
-    se = math.sqrt(va + vb)
+    se, df = welch_se(a, b)
     if se == 0.0:
         return clip_interval(diff, diff, bounds, estimate=diff)
-    df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
     half = t_ppf(0.5 + confidence / 2, df) * se
     return clip_interval(diff - half, diff + half, bounds, estimate=diff)
 

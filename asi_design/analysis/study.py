@@ -16,11 +16,11 @@ from typing import Any
 import numpy as np
 
 from asi_design.analysis import stats as st
-from asi_design.analysis._dist import t_ppf
 from asi_design.analysis.document import Doc
 from asi_design.analysis.envelope import envelope, envelope_section
-from asi_design.analysis.intervals import RATE_BOUNDS, bounded_summary, clip_interval, difference_bounds
+from asi_design.analysis.intervals import RATE_BOUNDS, bounded_summary, difference_bounds
 from asi_design.analysis.issues_box import issues_box
+from asi_design.analysis.paired import welch_interval
 from asi_design.analysis.report import adapted_paragraph, definitions, setup_paragraph, write_results
 from asi_design.analysis.study_paired import paired_section, paired_study
 from asi_design.analysis.verdict_section import rankings_data, ranking_section, verdict_data, verdict_section
@@ -50,13 +50,7 @@ def mean_difference(a: Sequence[float], b: Sequence[float], *, confidence: float
     diff = float(a.mean() - b.mean())
     if a.size < 2 or b.size < 2:
         return diff, math.nan, math.nan
-    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
-    se = math.sqrt(va + vb)
-    if se == 0:
-        return (diff, *clip_interval(diff, diff, bounds, estimate=diff))
-    df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
-    half = t_ppf(0.5 + confidence / 2, df) * se
-    return (diff, *clip_interval(diff - half, diff + half, bounds, estimate=diff))
+    return (diff, *welch_interval(b, a, confidence=confidence, bounds=bounds))  # mean(a) - mean(b)
 
 
 def _level(groups: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, Any] | None:

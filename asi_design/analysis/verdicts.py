@@ -50,7 +50,7 @@ import numpy as np
 from scipy import special
 
 from asi_design.analysis._dist import t_ppf, t_sf
-from asi_design.analysis.paired import holm
+from asi_design.analysis.paired import holm, welch_se
 from asi_design.analysis.summary import VariantRuns, metric_label, metric_values
 from asi_design.core.defaults import EQUIVALENCE_MARGIN
 
@@ -267,14 +267,11 @@ def _raw(base: np.ndarray, other: np.ndarray, *, variant: str, metric: str, pair
     else:
         na, nb = int(base.size), int(other.size)
         est = float(other.mean() - base.mean()) if na and nb else math.nan
-        va = float(base.var(ddof=1)) if na >= 2 else math.nan
-        vb = float(other.var(ddof=1)) if nb >= 2 else math.nan
-        sd = math.sqrt(va + vb)
-        se = math.sqrt(va / na + vb / nb) if na >= 2 and nb >= 2 else math.nan
-        if se > 0:
-            df = (va / na + vb / nb) ** 2 / ((va / na) ** 2 / (na - 1) + (vb / nb) ** 2 / (nb - 1))
+        if na >= 2 and nb >= 2:
+            sd = math.sqrt(float(base.var(ddof=1)) + float(other.var(ddof=1)))
+            se, df = welch_se(base, other)
         else:
-            df = float(na + nb - 2)
+            sd = se = df = math.nan
         size = (na, nb)
     if not math.isfinite(se):  # fewer than two runs: nothing can be told
         return _Raw(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df,

@@ -145,3 +145,20 @@ def test_nonnegative_intervals_are_log_intervals_above_zero():
     zeros = bounded_summary(np.zeros(5), kind="nonnegative")
     assert (zeros.ci_low, zeros.ci_high) == (0.0, 0.0)
     assert bounded_summary(np.array([3.0]), kind="rate").ci_low != bounded_summary(np.array([3.0]), kind="rate").ci_low
+
+
+def test_welch_se_and_df_match_scipy_and_serve_every_welch_interval():
+    """One Welch computation (paired.welch_se) behind welch_interval, the study's mean_difference and the verdicts."""
+    from asi_design.analysis.study import mean_difference
+
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(10, 2, 40), rng.normal(11, 5, 25)
+    se, df = pr.welch_se(a, b)
+    ref = sps.ttest_ind(b, a, equal_var=False)
+    assert (b.mean() - a.mean()) / se == pytest.approx(ref.statistic, rel=1e-12)
+    assert df == pytest.approx(ref.df, rel=1e-12)
+    lo, hi = pr.welch_interval(a, b)
+    assert (lo, hi) == pytest.approx(tuple(ref.confidence_interval()), rel=1e-12)
+    d, dlo, dhi = mean_difference(b, a)  # mean(b) - mean(a), the same interval
+    assert (dlo, dhi) == (lo, hi) and d == pytest.approx(b.mean() - a.mean())
+    assert pr.welch_se(np.ones(5), np.full(3, 2.0)) == (0.0, 6.0)
