@@ -21,7 +21,8 @@ from asi_design.analysis import paired as pr
 from asi_design.analysis import stats as st
 from asi_design.analysis.intervals import difference_bounds
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, common_runs, compare, metric_bounds, metric_kind, metric_label, metric_values, summary_of,
+    RATES, VariantRuns, common_runs, compare, metric_bounds, metric_kind, metric_label, metric_values, shared_values,
+    summary_of,
 )
 
 __all__ = ["analyse_differences", "headlines", "half_widths", "omnibus_text", "pairing_note"]
@@ -49,7 +50,7 @@ def analyse_differences(runs: Sequence[VariantRuns], metrics: Sequence[str], *, 
         for j, vr in enumerate(runs[1:], start=1):
             other = groups[vr.name]
             if paired:
-                d = pr.paired_difference(*_pair_with_base(runs, j, m), bounds=_range(m, runs[0], vr))
+                d = pr.paired_difference(*shared_values(runs[0], vr, m), bounds=_range(m, runs[0], vr))
                 rows.append({"variant": vr.name, "n": d.n, "mean_diff": d.mean, "sd_diff": d.sd,
                              "ci95": [d.ci_low, d.ci_high], "p": d.p, "p_wilcoxon": d.p_wilcoxon,
                              "ci95_unpaired": [d.welch_low, d.welch_high], "ci_width": d.width,
@@ -67,13 +68,6 @@ def analyse_differences(runs: Sequence[VariantRuns], metrics: Sequence[str], *, 
         entry["text"] = omnibus_text(entry, paired=paired, k=len(runs))
         out[m] = entry
     return out
-
-
-def _pair_with_base(runs: Sequence[VariantRuns], j: int, metric: str) -> tuple[np.ndarray, np.ndarray]:
-    """The baseline's and variant ``j``'s values over the runs both have: all of the omnibus's common
-    runs when every variant has the same runs, more when ``--decide`` gave the variants different counts."""
-    ka, kb = common_runs([runs[0], runs[j]])
-    return metric_values(runs[0], metric)[ka], metric_values(runs[j], metric)[kb]
 
 
 def _welch_p(a: np.ndarray, b: np.ndarray) -> float:

@@ -25,7 +25,7 @@ import numpy as np
 from asi_design.analysis._dist import t_ppf
 from asi_design.analysis.document import Doc
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, common_runs, fmt_ci, fmt_pm, load_runs, summary_from_dict, summary_of,
+    RATES, VariantRuns, fmt_ci, fmt_pm, load_runs, shared_values, summary_from_dict, summary_of,
 )
 from asi_design.drawing import figures as fg
 from asi_design.runs.envelope import is_learned, shooter_label
@@ -57,12 +57,6 @@ def _rate(vr: VariantRuns, key: str) -> dict[str, Any]:
     return {"n": s.n, "mean": s.mean, "sd": s.sd, "ci95": [s.ci_low, s.ci_high]}
 
 
-def _paired(a: VariantRuns, b: VariantRuns, key: str) -> tuple[np.ndarray, np.ndarray]:
-    """Both variants' ``key`` (percent) over the run indices they share, in run order."""
-    ka, kb = common_runs([a, b])
-    return a.pct(key)[ka], b.pct(key)[kb]
-
-
 def envelope(batch: Batch, store) -> dict[str, Any] | None:
     """The envelope as plain data (what results.json carries under ``envelope``); ``None`` without ``--shooters``."""
     if not batch.shooters:
@@ -86,7 +80,7 @@ def envelope(batch: Batch, store) -> dict[str, Any] | None:
                    "time_to_first_harm": {"runs_with_harm": int(fh.size),
                                           "mean": float(fh.mean()) if fh.size else None}}
             if reference is not None and s != reference:
-                row["harm_vs_reference"] = harm_ratio(*_paired(vr, per[reference], "harm_rate"))
+                row["harm_vs_reference"] = harm_ratio(*shared_values(vr, per[reference], "harm_rate"))
             rows.append(row)
         designs.append({"design": design, "main": main, "shooters": rows})
     out: dict[str, Any] = {"shooters": shooters, "labels": [shooter_label(s) for s in shooters],

@@ -27,7 +27,7 @@ import numpy as np
 
 from asi_design.analysis import paired as pr
 from asi_design.analysis import stats as st
-from asi_design.analysis.summary import VariantRuns, common_runs, metric_values
+from asi_design.analysis.summary import VariantRuns, common_runs, metric_values, shared_values
 from asi_design.analysis.verdicts import VerdictRules
 
 __all__ = ["letters_from_pairs", "prob_best", "ranking", "BOOTSTRAP_DRAWS"]
@@ -101,14 +101,13 @@ def prob_best(values: Sequence[np.ndarray], *, paired: bool, lower_is_better: bo
 
 
 def _pairwise_shared(runs: Sequence[VariantRuns], metric: str, *, alpha: float) -> tuple[list[dict], list[tuple]]:
-    """Every pair by paired t-test over the runs both have (``--decide`` stops designs at different
-    counts), Holm-adjusted over the pairs."""
+    """Every pair by paired t-test over the runs both have (all of them, or fewer where ``--decide``
+    stopped designs at different counts), Holm-adjusted over the pairs."""
     rows = []
     for i in range(len(runs)):
         for j in range(i + 1, len(runs)):
-            ka, kb = common_runs([runs[i], runs[j]])
-            a, b = metric_values(runs[i], metric)[ka], metric_values(runs[j], metric)[kb]
-            p = pr.paired_difference(a, b).p if len(ka) >= 2 else float("nan")
+            a, b = shared_values(runs[i], runs[j], metric)
+            p = pr.paired_difference(a, b).p if a.size >= 2 else float("nan")
             rows.append({"a": runs[i].name, "b": runs[j].name, "p": p})
     for row, adj in zip(rows, pr.holm([r["p"] for r in rows])):
         row["reject"] = bool(adj < alpha) if adj == adj else False
@@ -126,31 +125,25 @@ def ranking(runs: Sequence[VariantRuns], metric: str, *, paired: bool, seed: int
     lower = VerdictRules.safer_sign(metric) < 0
     names = [vr.name for vr in runs]
     equal = len({tuple(vr.run_indices or range(vr.n)) for vr in runs}) == 1
-    vals = [metric_values(vr, metric) for vr in runs]  # equal paired runs come in run order, so row i pairs up
+    vals = [metric_values(vr, metric) for vr in runs]
     means = [float(v.mean()) for v in vals]
     order = sorted(range(len(runs)), key=lambda j: means[j] if lower else -means[j])
-    groups = dict(zip(names, vals))
-    if paired and equal:
-        pairs = pr.pairwise_paired(groups, alpha=alpha)
-        differ = [(p["a"], p["b"]) for p in pairs if p["reject"]]
-        test = "paired t-tests, Holm-adjusted over all pairs"
-    elif paired:
+    if paired:
         pairs, differ = _pairwise_shared(runs, metric, alpha=alpha)
-        test = "paired t-tests on the runs each pair shares, Holm-adjusted over all pairs"
+        test = "paired t-tests" + ("" if equal else " on the runs each pair shares") + ", Holm-adjusted over all pairs"
     else:
-        pairs = st.tukey_hsd(groups, alpha=alpha)
+        pairs = st.tukey_hsd(dict(zip(names, vals)), alpha=alpha)
         differ = [(p.a, p.b) for p in pairs if p.reject]
         test = "Tukey HSD"
     letters = letters_from_pairs([names[j] for j in order], differ)
-    if paired and not equal:  # resample the runs every design has, jointly, so the pairing stays
+    if paired:  # resample the runs every design has, jointly, so the pairing stays
         keep = common_runs(runs)
-        shared = [metric_values(vr, metric)[k] for vr, k in zip(runs, keep)]
+        shared = [v[k] for v, k in zip(vals, keep)]
         best = prob_best(shared, paired=True, lower_is_better=lower, seed=seed) if len(keep[0]) >= 2 else \
             [math.nan] * len(runs)
-        best_runs = len(keep[0])
     else:
-        best = prob_best(vals, paired=paired, lower_is_better=lower, seed=seed)
-        best_runs = None
+        best = prob_best(vals, paired=False, lower_is_better=lower, seed=seed)
+    best_runs = None if equal or not paired else len(keep[0])
     rows = [{"variant": names[j], "mean": means[j], "n": int(vals[j].size), "letters": letters[names[j]],
              "p_safest": best[j]} for j in order]
     top = rows[0]["letters"]

@@ -24,7 +24,7 @@ from asi_design.analysis import paired as pr
 from asi_design.analysis.differences import analyse_differences
 from asi_design.analysis.intervals import RATE_BOUNDS, difference_bounds
 from asi_design.analysis.stats import format_p
-from asi_design.analysis.summary import RATES, VariantRuns, common_runs
+from asi_design.analysis.summary import RATES, VariantRuns, shared_values
 from asi_design.runs.study import config_label, count_label
 from asi_design.runs.variant import Batch
 
@@ -61,9 +61,9 @@ def paired_study(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
             if e not in singles:
                 continue
             vr = singles[e]
-            kv, kf = common_runs([vr, full])  # --decide stops a settled configuration before full access
-            drop = pr.paired_difference(vr.pct("evacuation_rate")[kv], full.pct("evacuation_rate")[kf], bounds=_POINTS)
-            rise = pr.paired_difference(full.pct("harm_rate")[kf], vr.pct("harm_rate")[kv], bounds=_POINTS)
+            # the runs both have: --decide stops a settled configuration before full access
+            drop = pr.paired_difference(*shared_values(vr, full, "evacuation_rate"), bounds=_POINTS)
+            rise = pr.paired_difference(*shared_values(full, vr, "harm_rate"), bounds=_POINTS)
             out["exit_importance"].append({
                 "exit": e, "configuration": config_label((e,)),
                 "evacuation_drop": [drop.mean, drop.ci_low, drop.ci_high], "p": drop.p,

@@ -31,6 +31,7 @@ if TYPE_CHECKING:  # annotations only
 __all__ = [
     "RATES",
     "common_runs",
+    "shared_values",
     "OUTCOME_RATES",
     "TIMES",
     "outcome_lines",
@@ -153,6 +154,13 @@ def common_runs(runs: Sequence[VariantRuns]) -> list[list[int]]:
     indices = [vr.run_indices or list(range(vr.n)) for vr in runs]
     shared = set(indices[0]).intersection(*indices[1:]) if indices else set()
     return [[k for k, i in enumerate(idx) if i in shared] for idx in indices]
+
+
+def shared_values(a: VariantRuns, b: VariantRuns, metric: str) -> tuple[np.ndarray, np.ndarray]:
+    """Both variants' ``metric`` (rates in percent) over the run indices they share, in run order:
+    the pairs of a paired comparison, also where ``--decide`` stopped one variant early."""
+    ka, kb = common_runs([a, b])
+    return metric_values(a, metric)[ka], metric_values(b, metric)[kb]
 
 
 def load_runs(batch: Batch, store, *, records: bool | Sequence[str] = True) -> list[VariantRuns]:

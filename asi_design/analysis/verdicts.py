@@ -41,6 +41,7 @@ of any false "equivalent". With ``--decide`` the level is spent across the round
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -50,8 +51,9 @@ import numpy as np
 from scipy import special
 
 from asi_design.analysis._dist import t_ppf, t_sf
+from asi_design.analysis.intervals import RATE_BOUNDS, clip_interval, difference_bounds
 from asi_design.analysis.paired import holm, welch_se
-from asi_design.analysis.summary import VariantRuns, metric_label, metric_values
+from asi_design.analysis.summary import VariantRuns, metric_label, metric_values, shared_values
 from asi_design.core.defaults import EQUIVALENCE_MARGIN
 
 __all__ = [
@@ -79,6 +81,7 @@ ALPHA = 0.05
 VERDICTS = ("safer", "less safe", "equivalent", "not yet distinguishable")
 """The four verdicts, in the order reports list them."""
 
+_DIFFERENCE = difference_bounds(RATE_BOUNDS, RATE_BOUNDS)  # a difference of two rates: -100..100 points
 _SAFER = {"harm_rate": -1, "evacuation_rate": 1, "sheltered_rate": 1, "in_building_rate": -1}
 
 
@@ -245,17 +248,8 @@ def _alike_runs(sd: float, margin: float, *, alpha: float, power: float) -> int 
     return runs_needed(sd, margin, alpha=alpha, power=1 - (1 - power) / 2, sides=1)
 
 
-class _Raw:
-    """The test statistics of one design and rate, before the family's correction."""
-
-    __slots__ = ("variant", "metric", "n", "estimate", "sd", "se", "df", "ci95", "p_diff", "p_eq", "p_zero")
-
-    def __init__(self, **kw: Any):
-        for k, v in kw.items():
-            setattr(self, k, v)
-
-
-def _raw(base: np.ndarray, other: np.ndarray, *, variant: str, metric: str, paired: bool, margin: float) -> _Raw:
+def _raw(base: np.ndarray, other: np.ndarray, *, variant: str, metric: str, paired: bool, margin: float) -> Test:
+    """The test statistics of one design and rate, before the family's correction (a Test still open)."""
     if paired:
         d = other - base
         n = int(d.size)
@@ -274,8 +268,8 @@ def _raw(base: np.ndarray, other: np.ndarray, *, variant: str, metric: str, pair
             sd = se = df = math.nan
         size = (na, nb)
     if not math.isfinite(se):  # fewer than two runs: nothing can be told
-        return _Raw(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df,
-                    ci95=(math.nan, math.nan), p_diff=math.nan, p_eq=math.nan, p_zero=math.nan)
+        return _open(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df,
+                     ci95=(math.nan, math.nan), p_difference=math.nan, p_equivalence=math.nan, p_zero=math.nan)
     if se == 0.0:  # every run moved by the same amount (identical designs: by none)
         p_zero = 0.0 if est != 0 else 1.0
         p_diff = 0.0 if abs(est) > margin else 1.0
@@ -287,20 +281,14 @@ def _raw(base: np.ndarray, other: np.ndarray, *, variant: str, metric: str, pair
         p_diff = min(1.0, 2.0 * min(t_sf((est - margin) / se, df), t_sf((-margin - est) / se, df)))
         p_eq = max(t_sf((est + margin) / se, df), t_sf((margin - est) / se, df))
         half = t_ppf(0.975, df) * se
-        ci = (max(-100.0, est - half), min(100.0, est + half))
-    return _Raw(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df, ci95=ci,
-                p_diff=p_diff, p_eq=p_eq, p_zero=p_zero)
+        ci = clip_interval(est - half, est + half, _DIFFERENCE)
+    return _open(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df, ci95=ci,
+                 p_difference=p_diff, p_equivalence=p_eq, p_zero=p_zero)
 
 
-def _pair(base: VariantRuns, other: VariantRuns, metric: str, paired: bool) -> tuple[np.ndarray, np.ndarray]:
-    a, b = metric_values(base, metric), metric_values(other, metric)
-    if not paired:
-        return a, b
-    ia = base.run_indices or list(range(base.n))
-    ib = other.run_indices or list(range(other.n))
-    shared = sorted(set(ia) & set(ib))
-    pa, pb = {i: k for k, i in enumerate(ia)}, {i: k for k, i in enumerate(ib)}
-    return a[[pa[i] for i in shared]], b[[pb[i] for i in shared]]
+def _open(**numbers: Any) -> Test:
+    return Test(**numbers, p_difference_holm=math.nan, p_equivalence_holm=math.nan,
+                verdict="not yet distinguishable", level=math.nan, runs_to_settle=None, runs_if_alike=None)
 
 
 def verdicts(runs: Sequence[VariantRuns], *, paired: bool, rules: VerdictRules = VerdictRules(),
@@ -318,11 +306,12 @@ def verdicts(runs: Sequence[VariantRuns], *, paired: bool, rules: VerdictRules =
     """
     level = rules.alpha if level is None else level
     base = runs[0]
-    raws = [_raw(*_pair(base, vr, m, paired), variant=vr.name, metric=m, paired=paired, margin=rules.margin)
+    raws = [_raw(*(shared_values(base, vr, m) if paired else (metric_values(base, m), metric_values(vr, m))),
+                 variant=vr.name, metric=m, paired=paired, margin=rules.margin)
             for vr in runs[1:] for m in rules.metrics]
     family = len(raws)
-    adj_diff = holm([r.p_diff for r in raws])
-    adj_eq = holm([r.p_eq for r in raws])
+    adj_diff = holm([r.p_difference for r in raws])
+    adj_eq = holm([r.p_equivalence for r in raws])
     bonferroni = rules.alpha / max(family, 1)
     tests = []
     for r, pd, pe in zip(raws, adj_diff, adj_eq):
@@ -336,13 +325,10 @@ def verdicts(runs: Sequence[VariantRuns], *, paired: bool, rules: VerdictRules =
             verdict = "safer" if r.estimate * VerdictRules.safer_sign(r.metric) > 0 else "less safe"
         else:
             verdict = "not yet distinguishable"
-        tests.append(Test(variant=r.variant, metric=r.metric, n=r.n, estimate=r.estimate, sd=r.sd, se=r.se, df=r.df,
-                          ci95=r.ci95, p_difference=r.p_diff, p_equivalence=r.p_eq, p_difference_holm=pd,
-                          p_equivalence_holm=pe, p_zero=r.p_zero, verdict=verdict, level=level,
-                          runs_to_settle=_settle_runs(r.sd, r.estimate, rules.margin, alpha=bonferroni,
-                                                      power=rules.power),
-                          runs_if_alike=_alike_runs(r.sd, rules.margin, alpha=bonferroni, power=rules.power),
-                          look=look))
+        tests.append(dataclasses.replace(
+            r, p_difference_holm=pd, p_equivalence_holm=pe, verdict=verdict, level=level, look=look,
+            runs_to_settle=_settle_runs(r.sd, r.estimate, rules.margin, alpha=bonferroni, power=rules.power),
+            runs_if_alike=_alike_runs(r.sd, rules.margin, alpha=bonferroni, power=rules.power)))
     return Verdicts(baseline=base.name, paired=paired, rules=rules, tests=tuple(tests), family=family,
                     alpha_spent=alpha_spent)
 

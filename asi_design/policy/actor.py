@@ -40,10 +40,11 @@ from numba import njit
 from numba.core import types
 from numba.extending import intrinsic, overload
 
+from asi_design.core.streams import SPLITMIX_GAMMA, SPLITMIX_M1, SPLITMIX_M2
 from asi_design.policy._lanes import load8, mul8, muladd8, splat8, store8, sum8
 from asi_design.policy.model import ShooterModel
 
-__all__ = ["CompiledActor", "sample_actions", "stream_salt", "SCREEN", "MARGIN"]
+__all__ = ["CompiledActor", "sample_actions", "SCREEN", "MARGIN"]
 
 #: How close (in probability) the float32 tier lets a uniform come to a cumulative probability,
 #: or the deterministic policy's two most likely actions to each other, before float64 decides.
@@ -57,11 +58,8 @@ _ROWS = 8  # envs per block: their activations stay in the L1 cache while a laye
 # layer's 5 logits), or with plain loops (anything else).
 _LOOPS, _TILES, _DOTS = 0, 1, 2
 
-# episode_uniforms' constants (core/streams.py), as the uint64 constants the compiled code needs
-_GAMMA = np.uint64(0x9E3779B97F4A7C15)
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
-_STREAM_MIX = 0x632BE59BD9B4E019
+# episode_uniforms' constants, as module globals the compiled code freezes in
+_GAMMA, _M1, _M2 = SPLITMIX_GAMMA, SPLITMIX_M1, SPLITMIX_M2
 
 # tanh(a) from exp(2a) = 2**k * e**r: k is 2a / ln 2 rounded with the 1.5 * 2**(p - 1) trick
 # (which vectorises, unlike a float-to-int conversion on AVX2), r = 2a - k ln 2 with ln 2 in two
@@ -80,11 +78,6 @@ _LN2_LO32 = np.float32(-2.12194440e-4)
 _TANH_ONE32 = np.float32(9.0)  # tanh(9) is 1 - 3e-8: 1.0 in float32
 _ONE32, _TWO32, _HALF32 = np.float32(1.0), np.float32(2.0), np.float32(0.5)
 _P1_32, _P2_32 = np.float32(1.0 / 10.0), np.float32(1.0 / 120.0)
-
-
-def stream_salt(stream: int) -> np.uint64:
-    """The key salt :func:`~asi_design.core.streams.episode_uniforms` mixes in for ``stream``."""
-    return np.uint64(stream * _STREAM_MIX % (1 << 64))
 
 
 def sample_actions(p: np.ndarray, u: np.ndarray | None) -> np.ndarray:
@@ -138,7 +131,7 @@ class CompiledActor:
 
         Args:
             keys, steps: each env's episode key (uint64) and step, as ``PolicyState`` has them.
-            salt: :func:`stream_salt` of the policy's stream.
+            salt: :func:`~asi_design.core.streams.stream_salt` of the policy's stream.
             deterministic: the most likely action instead of a draw.
         """
         x = np.asarray(x, np.float32)
@@ -206,7 +199,7 @@ def _to_bits(typingctx, x):
 
 def _tanh(v):  # pragma: no cover - only its compiled overloads run
     """tanh of a float32 or float64 in its own precision (the overload below picks by type)."""
-    raise NotImplementedError
+    raise NotImplementedError("compiled code only: the @overload below gives numba its implementations")
 
 
 def _tanh64(v):  # pragma: no cover - compiled
@@ -357,7 +350,7 @@ def _normalise(x, i0, m, mean, std, clip, out):  # pragma: no cover - compiled
 
 def _product(src, m, w, b, kind, d_in, d_out, dst):  # pragma: no cover - only its compiled overloads run
     """``dst[:m] = b + src[:m] @ W`` for the flat layer ``w``, multiplied the ``kind`` way (float64: always loops)."""
-    raise NotImplementedError
+    raise NotImplementedError("compiled code only: the @overload below gives numba its implementations")
 
 
 def _product32(src, m, w, b, kind, d_in, d_out, dst):  # pragma: no cover - compiled

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from asi_design.core.errors import ModelError
-from asi_design.core.streams import episode_uniforms
-from asi_design.policy.actor import CompiledActor, sample_actions, stream_salt
+from asi_design.core.streams import episode_keys, episode_uniforms, stream_salt
+from asi_design.policy.actor import CompiledActor, sample_actions
 from asi_design.policy.memory import VisitMemory
 from asi_design.policy.model import ShooterModel, input_layout, load_model
 
@@ -71,7 +71,7 @@ class PPOShooter:
         x = self._stacked(obs, state) if self.frames > 1 else obs
         actor = self._compiled_actor()
         if actor is not None:
-            keys, steps = _episodes(state, len(x))
+            keys, steps = episode_keys(state, len(x))
             return actor.act(x, keys, steps, _SALT, deterministic=self.deterministic)
         p = self.model.action_probs(x)
         return sample_actions(p, None if self.deterministic else episode_uniforms(state, _STREAM, len(x)))
@@ -111,9 +111,3 @@ class PPOShooter:
                 stack[new, :-d] = 0.0
         return stack
 
-
-def _episodes(state: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Each env's episode key and step, as :func:`~asi_design.core.streams.episode_uniforms` reads them."""
-    if state is None:
-        return np.zeros(n, np.uint64), np.zeros(n, np.int64)
-    return np.asarray(state.episode_key, np.uint64), np.asarray(state.episode_step, np.int64)

@@ -17,7 +17,8 @@ import pytest
 
 from asi_design.core.streams import episode_uniforms
 from asi_design.io.registry import load_plan
-from asi_design.policy.actor import MARGIN, SCREEN, CompiledActor, sample_actions, stream_salt
+from asi_design.core.streams import stream_salt
+from asi_design.policy.actor import MARGIN, SCREEN, CompiledActor, sample_actions
 from asi_design.policy.model import ShooterModel, _dense, load_model
 from asi_design.shooters.ppo import _STREAM, PPOShooter
 from asi_design.sim import SimConfig, Simulator
