@@ -24,6 +24,7 @@ import traceback
 import warnings
 
 from asi_design.core.errors import EXIT_CODES, AsiDesignError
+from asi_design.core.extras import missing_extra
 from asi_design.core.version import __version__
 from asi_design.plugins.manager import DISABLE_ENV, disable_plugins
 
@@ -140,6 +141,12 @@ def _json_error(exc: AsiDesignError, args) -> None:
         print(json.dumps({"ok": False, "error": str(exc), "exit_code": exc.exit_code}))
 
 
+def _what(args, argv: list[str]) -> str:
+    """``asi-design convert`` as the subject of a missing-extra sentence."""
+    command = getattr(args, "command", None) or _command_in(argv)
+    return f"asi-design {command}" if command else "asi-design"
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
@@ -159,12 +166,15 @@ def main(argv: list[str] | None = None) -> int:
             if not debug:  # numpy and library warnings are not the user's business; --debug shows them
                 warnings.simplefilter("ignore")
             return int(args.func(args) or 0)
-    except AsiDesignError as exc:
+    except (AsiDesignError, ModuleNotFoundError) as exc:
+        err = exc if isinstance(exc, AsiDesignError) else missing_extra(exc, _what(args, argv))
+        if err is None:  # not an optional extra: a broken install, shown as such
+            raise
         if debug:
             traceback.print_exc()
-        print(f"asi-design: error: {exc}", file=sys.stderr)
-        _json_error(exc, args)
-        return exc.exit_code
+        print(f"asi-design: error: {err}", file=sys.stderr)
+        _json_error(err, args)
+        return err.exit_code
     except KeyboardInterrupt:
         print("asi-design: interrupted", file=sys.stderr)
         return 130

@@ -116,5 +116,82 @@ def issue(code: str, where: str, message: str, *, at: tuple[float, float] | None
     return Issue(level=_lookup(code).level, where=where, message=message, at=at, code=code)
 
 
+# ---------------------------------------------------------------------- the built-in codes
+# One line per kind of finding, grouped by the stage that finds it. The table in docs/usage.md
+# ("Diagnostic codes") lists exactly these (tests/test_diagnostic_codes.py keeps the two alike).
+
+# F: input files (loaders' findings, kept in FloorPlan.provenance)
+define_code("F001", "error", "the file cannot be read as a plan (its loader refused it)", fatal=True)
+define_code("F100", "warning", "a loader's warning written as a 'warning: where: message' text note (no code)")
+define_code("F101", "warning", "an unknown key in the file, ignored")
+define_code("F110", "warning", "USD metersPerUnit or upAxis not set; USD's default is used")
+define_code("F111", "warning", "a tagged USD prim has no surface geometry, ignored")
+define_code("F112", "warning", "untagged USD gprims, ignored")
+define_code("F113", "warning", "a wall or feature does not reach the cut height, ignored")
+define_code("F114", "warning", "gaps in the exterior wall that no exit fills were closed")
+define_code("F115", "warning", "a piece of exterior wall lies outside the building, ignored")
+define_code("F116", "warning", "a hiding place has several parts; the largest is used")
+define_code("F117", "warning", "several shooter spawns; the first is used")
+define_code("F120", "warning", "no occupant count in the file; the IBC business load is used")
+define_code("F121", "warning", "no shooter spawn in a file that usually has one; the default square is used")
+define_code("F122", "warning", "no shooter spawn and no square fits inside the entrance; a 0.5 m square is used")
+define_code("F130", "warning", "an IFC door on the outline is marked IsExternal FALSE; kept as an interior door")
+define_code("F131", "warning", "an IFC door marked external lies inside the outline; kept as an interior door")
+define_code("F140", "warning", "a native library (the USD parser, ifcopenshell) printed a message about the file")
+
+# P: the plan's own geometry checks (plan/checks.py); every P error is fatal: nothing after it
+# means anything without valid geometry
+define_code("P101", "error", "the outline is not one polygon", fatal=True)
+define_code("P102", "error", "the outline encloses no area", fatal=True)
+define_code("P103", "error", "the outline crosses itself, or a courtyard is outside it or overlaps another", fatal=True)
+define_code("P104", "error", "the outline spans more than 2 km (wrong units?)", fatal=True)
+define_code("P105", "warning", "the outline spans less than 2 m (wrong units?)")
+define_code("P110", "error", "a wall thickness is not a positive number", fatal=True)
+define_code("P111", "warning", "a wall thickness outside the plausible range")
+define_code("P112", "error", "the exterior wall leaves no floor inside the outline", fatal=True)
+define_code("P120", "error", "no exit is the main entrance", fatal=True)
+define_code("P121", "error", "a second main entrance", fatal=True)
+define_code("P122", "error", "an exit does not lie on the exterior wall", fatal=True)
+define_code("P130", "error", "an exit or door width is not a positive number", fatal=True)
+define_code("P131", "warning", "an exit or door width outside the plausible range")
+define_code("P140", "warning", "a door in a plan without interior walls")
+define_code("P141", "warning", "a door away from every interior wall: it cuts nothing")
+define_code("P150", "error", "a duplicate id", fatal=True)
+define_code("P160", "error", "a hiding place is not a simple polygon with area", fatal=True)
+define_code("P161", "error", "a hiding place lies (partly) outside the building", fatal=True)
+define_code("P162", "warning", "a hiding place has capacity 0")
+define_code("P163", "warning", "a hiding place holds more than 4 people per m2")
+define_code("P170", "error", "the shooter spawn size is not positive", fatal=True)
+define_code("P171", "error", "the shooter spawn centre is outside the floor", fatal=True)
+define_code("P172", "warning", "part of the shooter spawn square lies outside the floor")
+define_code("P180", "error", "an interior wall is not a valid polygon", fatal=True)
+define_code("P181", "warning", "an interior wall lies entirely outside the building")
+define_code("P182", "error", "an obstacle is not a valid polygon", fatal=True)
+define_code("P183", "warning", "an obstacle lies entirely outside the building")
+define_code("P190", "error", "the occupant count is not a whole number >= 0", fatal=True)
+define_code("P191", "warning", "no occupants: nothing to simulate")
+define_code("P192", "warning", "more occupants than the IBC business occupant load")
+
+# D: design elements (elements/apply.py); the simulator cannot build a plan whose element fails
+define_code("D101", "error", "an unknown design element kind", fatal=True)
+define_code("D102", "error", "a design element parameter is missing or out of range", fatal=True)
+define_code("D103", "error", "a design element's geometry reaches outside the building", fatal=True)
+define_code("D104", "error", "a design element's code failed or broke the element contract", fatal=True)
+
+# W: the rasterised world, elements built (world/check.py)
+define_code("W101", "error", "the shooter spawn area has no free cell", fatal=True)
+define_code("W102", "error", "no walkable floor to place occupants on", fatal=True)
+define_code("W201", "error", "an exit or the main entrance cannot be reached from where the shooter starts")
+define_code("W202", "error", "an exit the plan as drawn reaches is cut off once the design elements are built")
+define_code("W203", "warning", "an exit serves a part of the building with no way to the shooter (a separate unit)")
+define_code("W211", "error", "a hiding place cannot be reached from where the shooter starts")
+define_code("W212", "warning", "a hiding place serves a part of the building with no way to the shooter (a separate unit)")
+define_code("W301", "warning", "a sealed region too small to occupy (a shaft, a duct, a wall void), or shut by a "
+                               "closed door; nobody is placed there")
+define_code("W302", "error", "a sealed region holds rooms people would occupy, with no door out")
+define_code("W311", "warning", "rooms cut off from every exit and hiding place once a door closes")
+define_code("W401", "warning", "no hiding places: the sheltered rate will be 0")
+
+# X: plugins' checkers; a plugin defines its own X codes with define_code, or gets these
 define_code("X100", "error", "an error from a plugin's checker that gave no code")
 define_code("X200", "warning", "a warning from a plugin's checker that gave no code")

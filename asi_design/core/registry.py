@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from typing import Generic, TypeVar
 
 from asi_design.core.errors import AsiDesignError, UnknownNameError
@@ -13,8 +13,9 @@ __all__ = ["Registry", "suggest"]
 T = TypeVar("T")
 
 
-def suggest(name: str, choices: list[str], *, n: int = 3, cutoff: float = 0.5) -> str:
+def suggest(name: str, choices: Iterable[str], *, n: int = 3, cutoff: float = 0.5) -> str:
     """Return ``" (did you mean 'x'?)"`` for the closest choices, or a list of what exists."""
+    choices = list(choices)
     close = difflib.get_close_matches(name, choices, n=n, cutoff=cutoff)
     if close:
         return " (did you mean " + " or ".join(repr(c) for c in close) + "?)"

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from asi_design.core.errors import AsiDesignError, PlanError, PlanFormatError
+from asi_design.core.extras import missing_extra
 from asi_design.core.files import atomic_output
 from asi_design.core.registry import suggest
 from asi_design.plan.floorplan import FloorPlan
@@ -74,7 +75,13 @@ def loader_for(path: str | os.PathLike) -> Loader:
     suffix = Path(path).suffix.lower()
     module = BUILTIN_SUFFIXES.get(suffix)
     if module is not None:
-        return importlib.import_module(module).LOADER
+        try:
+            return importlib.import_module(module).LOADER
+        except ModuleNotFoundError as exc:  # an optional extra (ifcopenshell for .ifc) is not installed
+            err = missing_extra(exc, f"reading {suffix} plans")
+            if err is None:
+                raise
+            raise err from None
     for _, loader in LOADERS.items():  # a format no built-in reads: plugin loaders are asked here
         if suffix in loader.suffixes:
             return loader

@@ -26,6 +26,7 @@ import numba
 from tqdm import tqdm
 
 from asi_design.core.errors import AsiDesignError
+from asi_design.core.extras import import_extra
 from asi_design.runs.metrics import Metric, RunContext, plugin_metrics, run_metrics
 from asi_design.runs.variant import Batch, Variant
 from asi_design.shooters.registry import shooter_from_spec
@@ -65,7 +66,7 @@ def plan_tasks(batch: Batch, store) -> list[Task]:
         missing = store.missing_runs(v.name, batch.runs, trajectories=batch.trajectories)
         start = prev = None
         for i in missing + [None]:
-            if start is not None and (i is None or i != prev + 1 or i - start >= batch.block):
+            if start is not None and prev is not None and (i is None or i != prev + 1 or i - start >= batch.block):
                 tasks.append(Task(v.name, start, prev - start + 1))
                 start = None
             if i is not None and start is None:
@@ -97,7 +98,8 @@ def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
     """Worker side: simulate one task; returns ``(variant, rows, world_seconds, total_seconds)``."""
     t0 = time.perf_counter()
     if job.threads:
-        numba.set_num_threads(max(1, min(job.threads, numba.config.NUMBA_NUM_THREADS)))
+        most = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set at numba's import
+        numba.set_num_threads(max(1, min(job.threads, most)))
     v = job.variant
     world = build_world(v.plan, cell=v.cell, blocked_exits=v.blocked_exits)
     t1 = time.perf_counter()
@@ -201,12 +203,8 @@ def _execute(batch: Batch, tasks: list[Task], *, jobs: int | None, scheduler: st
 
 
 def _execute_dask(jobs: list[_Job], address: str):
-    try:
-        from distributed import (  # dask loads only for a cluster run: about 1 s of imports
-            Client, as_completed,
-        )
-    except ImportError as exc:  # pragma: no cover - a declared dependency
-        raise AsiDesignError(f"--scheduler needs dask.distributed: {exc}") from None
+    distributed = import_extra("distributed", "--scheduler (running on a Dask cluster)")  # about 1 s of imports
+    Client, as_completed = distributed.Client, distributed.as_completed
     try:
         client = Client(address, timeout="20s", set_as_default=False)
     except (OSError, TimeoutError) as exc:

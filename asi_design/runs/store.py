@@ -248,7 +248,7 @@ class RunStore:
         """Close the connection (a checkpoint folds the WAL back into the main file)."""
         if self._db is not None:
             self._db.close()
-            self._db = None
+            self._db = None  # type: ignore[assignment]  # closed: every later use fails loudly
 
     def __enter__(self) -> "RunStore":
         return self
@@ -368,7 +368,7 @@ class RunStore:
             if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
                 raise StoreError(f"{self.path}: variant {variant!r}: run {idx!r}: {key} must be an integer, "
                                  f"got {value!r}")
-        idx, seed = int(idx), int(seed)
+        idx, seed = int(idx), int(seed)  # type: ignore[arg-type]  # both checked just above
         if idx < 0:
             raise StoreError(f"{self.path}: variant {variant!r}: run_index must be >= 0, got {idx}")
         if not _UINT64[0] <= seed <= _UINT64[1]:

@@ -172,12 +172,13 @@ class Batch:
         variant (not jobs or scheduler; block only where it decides the run count)."""
         out = {"asi_batch": 1, "kind": self.kind, "name": self.name, "runs": self.runs, "seed": self.seed,
                "paired": self.paired, "meta": dict(self.meta), "variants": [v.config() for v in self.variants]}
+        cap = int(self.max_runs or 0)  # set whenever precision or decide is (__post_init__ checks it)
         if self.precision is not None:  # the count is an outcome; what decides it is the target and the step
             out["runs"] = None
-            out["precision"] = {"points": float(self.precision), "max_runs": int(self.max_runs), "step": self.block}
+            out["precision"] = {"points": float(self.precision), "max_runs": cap, "step": self.block}
         if self.decide:  # the counts are outcomes of the verdicts, the margin and the step
             out["runs"] = None
-            out["decide"] = {"margin": float(self.margin), "max_runs": int(self.max_runs), "step": self.block}
+            out["decide"] = {"margin": float(self.margin), "max_runs": cap, "step": self.block}
         if self.shooters:  # only then, as for Variant.design
             out["shooters"] = list(self.shooters)
         return out
@@ -288,9 +289,9 @@ def batch_from_file(path: str | Path, *, shooter: str = "ppo", runs: int | None 
             raise fail(".blocked", exc) from None
         if spec.elements:  # what the variant's own elements do to the plan, checked as validate would
             checked = design_check(base.replace(elements=v.plan.elements), cell=bf.cell)
-            exc = checked.error(force=force)
-            if exc is not None:
-                raise fail("", exc)
+            refusal = checked.error(force=force)
+            if refusal is not None:
+                raise fail("", refusal)
         variants.append(dataclasses.replace(v, issues=checked.issues))
     return Batch(kind="batch", name=bf.name, variants=tuple(variants), runs=int(runs or bf.runs),
                  seed=int(bf.seed if seed is None else seed), block=block, meta={"file": bf.path.name}, paired=paired)
