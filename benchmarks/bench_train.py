@@ -52,13 +52,13 @@ def _zero_cost_env(n_envs: int, obs_dim: int, n_actions: int):
 
 def _ppo(venv, cfg):
     from stable_baselines3 import PPO
+    from stable_baselines3.common.utils import LinearSchedule
     from stable_baselines3.common.vec_env import VecNormalize
-
-    from asi_design.policy.train import _linear
 
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=cfg.gamma)
     return PPO("MlpPolicy", venv, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
-               learning_rate=_linear(cfg.learning_rate, 0.0), clip_range=_linear(cfg.clip_range, cfg.clip_range_final),
+               learning_rate=LinearSchedule(cfg.learning_rate, 0.0, 1.0),
+               clip_range=LinearSchedule(cfg.clip_range, cfg.clip_range_final, 1.0),
                ent_coef=cfg.ent_coef, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
                policy_kwargs={"net_arch": {"pi": list(cfg.hidden), "vf": list(cfg.hidden)}}, seed=0, device="cpu")
 

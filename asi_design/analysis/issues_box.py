@@ -5,7 +5,8 @@ first and keeps what it found on each :class:`~asi_design.runs.variant.Variant` 
 plan with errors is refused unless ``--force``; a forced report must not look like a normal one,
 so its errors come first, framed, and ``results.json`` carries them too. Warnings (a plan with no
 hiding places, sealed shafts, values a loader filled in) follow in a plain box, so the reader
-knows what the numbers rest on.
+knows what the numbers rest on. Each line starts with the issue's stable code (docs/usage.md,
+"Diagnostic codes"), as ``validate`` prints it.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ def _grouped(batch: Batch, level: str) -> list[tuple[str, list[str]]]:
     """(variant names, lines) per distinct list of issues: a study's 22 configurations share one."""
     groups: dict[tuple[str, ...], list[str]] = {}
     for v in batch.variants:
-        lines = tuple(f"`{i.where}`: {i.message}" if i.where else i.message for i in v.issues if i.level == level)
+        lines = tuple(f"{i.code} `{i.where}`: {i.message}" if i.where else f"{i.code} {i.message}"
+                      for i in v.issues if i.level == level)
         if lines:
             groups.setdefault(lines, []).append(v.name)
     return [(", ".join(names), list(lines)) for lines, names in groups.items()]

@@ -14,10 +14,11 @@ and its CI is much narrower than that of two independent groups of the same size
 - each variant against the baseline (the first): the mean paired difference with its t CI,
   beside the Welch CI the same runs would give analysed as independent groups.
 
-Numbers agree with scipy (``ttest_rel``, ``wilcoxon``, ``friedmanchisquare``) and statsmodels
-(``AnovaRM``, ``multipletests(method="holm")``); the tests check them against both. Degenerate
-data (every difference zero) give NaN statistics and p values rather than errors: "the designs
-gave identical runs" is a result a report should show.
+Numbers agree with scipy (``ttest_rel``, ``wilcoxon``) and statsmodels (``AnovaRM``,
+``multipletests(method="holm")``), and the Greenhouse-Geisser epsilon with a published worked
+example; the tests check them. Friedman's test of three variants or more is scipy's
+``friedmanchisquare`` itself. Degenerate data (every difference zero) give NaN statistics and
+p values rather than errors: "the designs gave identical runs" is a result a report should show.
 """
 
 from __future__ import annotations
@@ -281,23 +282,25 @@ def _gg_epsilon(m: np.ndarray) -> float:
 def friedman(groups: Mapping[str, Sequence[float]]) -> tuple[float, int, float]:
     """Friedman's rank test over runs and variants: ``(chi2, df, p)``; NaN when every run ties.
 
-    With two variants it is the sign test's chi-square form; scipy's ``friedmanchisquare``
-    needs three, so two are computed from the ranks directly (with scipy's tie correction).
+    Three variants or more: scipy's ``friedmanchisquare`` (with its tie correction). It refuses
+    two, where Friedman's statistic with that tie correction reduces to the sign test's
+    chi-square, ``(W - L)^2 / (W + L)`` over the runs that differ (W: ``b`` above ``a``,
+    L: below), so two variants are counted directly. Every run tied across the variants has no
+    ranks to compare: NaN, as scipy's 0/0 would be, without its warning.
     """
     m = _matrix(groups)
-    n, k = m.shape
-    from scipy.stats import rankdata  # half a second to import: only the tests over variants need it
-
-    r = np.apply_along_axis(rankdata, 1, m)
-    ties = 0.0
-    for row in m:
-        _, counts = np.unique(row, return_counts=True)
-        ties += float((counts**3 - counts).sum())
-    denom = 1.0 - ties / (n * k * (k * k - 1))
-    if denom <= 0:
+    k = m.shape[1]
+    if np.all(m == m[:, :1]):
         return math.nan, k - 1, math.nan
-    chi2 = (12.0 / (n * k * (k + 1)) * float((r.sum(axis=0) ** 2).sum()) - 3.0 * n * (k + 1)) / denom
-    return float(chi2), k - 1, chi2_sf(chi2, k - 1)
+    if k == 2:
+        d = m[:, 1] - m[:, 0]
+        wins, losses = int((d > 0).sum()), int((d < 0).sum())
+        chi2 = (wins - losses) ** 2 / (wins + losses)
+        return float(chi2), 1, chi2_sf(chi2, 1)
+    from scipy.stats import friedmanchisquare  # half a second to import: only the tests over variants need it
+
+    res = friedmanchisquare(*m.T)
+    return float(res.statistic), k - 1, float(res.pvalue)
 
 
 def holm(p_values: Sequence[float]) -> list[float]:

@@ -36,7 +36,7 @@ def _tell(args: argparse.Namespace, check: DesignCheck, name: str) -> None:
     errors, warnings = check.errors, check.warnings
     if errors:
         print(f"asi-design: warning: {name}: --force: simulating despite {len(errors)} design-check error"
-              f"{'s' if len(errors) > 1 else ''}, first: {errors[0].where + ': ' if errors[0].where else ''}"
+              f"{'s' if len(errors) > 1 else ''}, first: [{errors[0].code}] {errors[0].where + ': ' if errors[0].where else ''}"
               f"{errors[0].message}", file=sys.stderr)
     if warnings:
         print(f"{name}: design check: {len(warnings)} warning{'s' if len(warnings) > 1 else ''} "

@@ -3,7 +3,8 @@
 It runs the design check every simulating command runs before it simulates
 (:func:`~asi_design.world.check.design_check`: plan checks, design elements, spawn area,
 reachability after elements), at the grid cell size given by ``--cell`` like theirs, and it
-fails with the very line they refuse the plan with.
+fails with the very line they refuse the plan with. Each issue shows its stable code
+(``  [W302] walls: sealed region ...``; ``--json``: ``"code"``), listed in docs/usage.md.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import json
 import sys
 
 from asi_design.cli._common import add_cell_argument, add_plan_arguments, load_from_args
+from asi_design.core.diagnostics import issue
 from asi_design.core.errors import PlanError
 from asi_design.plan.checks import deferred_validation
 from asi_design.plan.summary import summary
@@ -38,8 +40,8 @@ def run(args: argparse.Namespace) -> int:
             plan = load_from_args(args)
     except PlanError as exc:
         if args.json:
-            issue = {"level": "error", "where": exc.where or "", "message": exc.message, "at": None}
-            _print_json(args, {"summary": None, "issues": [issue], "ok": False})
+            unreadable = issue("F001", exc.where or "", exc.message)
+            _print_json(args, {"summary": None, "issues": [unreadable.to_dict()], "ok": False})
         raise
     check = design_check(plan, cell=args.cell)
     info = summary(plan)
@@ -57,14 +59,15 @@ def _print_json(args: argparse.Namespace, obj: dict) -> None:
 
 
 def format_report(info: dict, issues: list, *, quiet: bool = False) -> str:
-    """A plain-text report: key facts (unless ``quiet``), then errors, then warnings, then the verdict."""
+    """A plain-text report: key facts (unless ``quiet``), then errors, then warnings (each
+    ``  [code] where: message``), then the verdict."""
     lines = [] if quiet else _facts(info)
     errors = [i for i in issues if i.level == "error"]
     warnings = [i for i in issues if i.level == "warning"]
     for title, group in (("errors", errors), ("warnings", warnings)):
         if group:
             lines.append(f"{len(group)} {title if len(group) > 1 else title[:-1]}:")
-            lines += [f"  {i.where + ': ' if i.where else ''}{i.message}" for i in group]
+            lines += [f"  [{i.code}] {i.where + ': ' if i.where else ''}{i.message}" for i in group]
     lines.append("OK" if not errors else f"INVALID: {len(errors)} error(s)")
     return "\n".join(lines) + "\n"
 

@@ -5,5 +5,7 @@ Errors (:mod:`~asi_design.core.errors`), name registries with "did you mean"
 atomic file output (:mod:`~asi_design.core.files`), canonical JSON and hashes
 (:mod:`~asi_design.core.canonical`), the per-episode random streams
 (:mod:`~asi_design.core.streams`), the defaults every layer shares
-(:mod:`~asi_design.core.defaults`) and the package version (:mod:`~asi_design.core.version`).
+(:mod:`~asi_design.core.defaults`), ranges kept as dataclass field metadata with one validator
+(:mod:`~asi_design.core.fields`), the optional extras and the error naming a missing one
+(:mod:`~asi_design.core.extras`) and the package version (:mod:`~asi_design.core.version`).
 """

@@ -6,17 +6,26 @@ stages that refuse a plan raise the first error among them. Every issue carries 
 reports and the gate decide by code, never by the wording of a message:
 
 * the code's :class:`Code` says its level and whether it is *fatal* (no simulation can run
-  with it, even under ``--force``);
-* loaders keep the issues they find in ``FloorPlan.provenance`` beside their plain notes, and
-  :func:`asi_design.plan.checks.check_plan` reports them like its own.
+  with it, even under ``--force``); :attr:`Issue.fatal` reads it;
+* the letter says which stage found it: ``F`` an input file, ``P`` the plan's geometry,
+  ``D`` a design element, ``W`` the rasterised world, ``X`` a plugin's checker;
+* loaders keep the issues they find in ``FloorPlan.provenance`` beside their plain notes
+  (strings), and :func:`asi_design.plan.checks.check_plan` reports them like its own;
+* every built-in code is defined once, in the table at the end of this module, so the
+  registry is complete as soon as anything imports it (the docs' table is checked against it).
 
->>> i = issue("F101", "exits[0].widht", "unknown key 'widht' ignored")
->>> i.level, i.code
-('warning', 'F101')
+A plugin's checker may still build ``Issue(level=..., where=..., message=...)`` without a code:
+it gets ``X100`` (error) or ``X200`` (warning). A plugin with codes of its own registers them
+with :func:`define_code` (``X`` and three digits) and builds its issues with :func:`issue`.
+
+>>> i = issue("F120", "occupants", "43 (IBC limit; not in the file)")
+>>> i.level, i.code, str(i)
+('warning', 'F120', 'warning: occupants: 43 (IBC limit; not in the file)')
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -32,7 +41,7 @@ class Code:
     """One kind of finding.
 
     Attributes:
-        code: the stable identifier (``P201``): a letter for the stage that finds it (``F`` an
+        code: the stable identifier (``W302``): a letter for the stage that finds it (``F`` an
             input file, ``P`` the plan's geometry, ``D`` a design element, ``W`` the rasterised
             world, ``X`` a plugin's checker) and three digits.
         level: ``error`` (the plan cannot be simulated as it is) or ``warning`` (it can, but look).
@@ -45,6 +54,16 @@ class Code:
     summary: str
     fatal: bool = False
 
+    def __post_init__(self) -> None:
+        if not _CODE_FORMAT.fullmatch(self.code):
+            raise ValueError(f"diagnostic code {self.code!r} is not a stage letter (F, P, D, W, X) and three digits")
+        if self.level not in ("error", "warning"):
+            raise ValueError(f"diagnostic code {self.code}: level must be 'error' or 'warning', got {self.level!r}")
+        if self.fatal and self.level != "error":
+            raise ValueError(f"diagnostic code {self.code}: only an error can be fatal")
+
+
+_CODE_FORMAT = re.compile(r"[FPDWX]\d{3}")
 
 CODES: dict[str, Code] = {}
 
@@ -55,7 +74,9 @@ PLUGIN_CODE = {"error": "X100", "warning": "X200"}
 def define_code(code: str, level: Level, summary: str, *, fatal: bool = False) -> Code:
     """Register a diagnostic code (built-ins below; plugins may add their own ``X`` codes).
 
-    Redefining a code with a different meaning is refused: a code is a promise to scripts.
+    Redefining a code with a different meaning is refused: a code is a promise to scripts
+    (defining the same code again with the same meaning is harmless, so a plugin module may be
+    imported twice).
     """
     new = Code(code=code, level=level, summary=summary, fatal=fatal)
     old = CODES.get(code)
@@ -96,18 +117,24 @@ class Issue:
             raise ValueError(f"Issue level must be 'error' or 'warning', got {self.level!r}")
         if not self.code:
             object.__setattr__(self, "code", PLUGIN_CODE[self.level])
+        # A code that is not registered, or an issue whose level contradicts its code, would make
+        # the gate and scripts disagree with the message; refuse it where it is built.
+        known = _lookup(self.code)
+        if known.level != self.level:
+            raise ValueError(f"Issue level {self.level!r} contradicts code {self.code} ({known.level}: {known.summary})")
 
     @property
     def fatal(self) -> bool:
         """An error no simulation can run with, even under ``--force`` (by its code)."""
-        known = CODES.get(self.code)
-        return self.level == "error" and known is not None and known.fatal
+        return CODES[self.code].fatal
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``level``, ``code``, ``where``, ``message``, ``at`` (``[x, y]`` or ``None``)."""
         return {"level": self.level, "code": self.code, "where": self.where, "message": self.message,
                 "at": None if self.at is None else [round(self.at[0], 3), round(self.at[1], 3)]}
 
     def __str__(self) -> str:
+        """``warning: where: message``: the form provenance notes had before issues carried codes."""
         return f"{self.level}: {self.where}: {self.message}" if self.where else f"{self.level}: {self.message}"
 
 
@@ -122,8 +149,6 @@ def issue(code: str, where: str, message: str, *, at: tuple[float, float] | None
 
 # F: input files (loaders' findings, kept in FloorPlan.provenance)
 define_code("F001", "error", "the file cannot be read as a plan (its loader refused it)", fatal=True)
-define_code("F100", "warning", "a loader's warning written as a 'warning: where: message' text note (no code)")
-define_code("F101", "warning", "an unknown key in the file, ignored")
 define_code("F110", "warning", "USD metersPerUnit or upAxis not set; USD's default is used")
 define_code("F111", "warning", "a tagged USD prim has no surface geometry, ignored")
 define_code("F112", "warning", "untagged USD gprims, ignored")
@@ -174,7 +199,7 @@ define_code("P192", "warning", "more occupants than the IBC business occupant lo
 
 # D: design elements (elements/apply.py); the simulator cannot build a plan whose element fails
 define_code("D101", "error", "an unknown design element kind", fatal=True)
-define_code("D102", "error", "a design element parameter is missing or out of range", fatal=True)
+define_code("D102", "error", "a design element parameter is missing or out of range, or does not fit the plan", fatal=True)
 define_code("D103", "error", "a design element's geometry reaches outside the building", fatal=True)
 define_code("D104", "error", "a design element's code failed or broke the element contract", fatal=True)
 

@@ -112,7 +112,7 @@ class ConfigError(AsiDesignError):
 EXIT_CODES: dict[int, str] = {
     0: "success (validate: no error; warnings allowed)",
     1: "any other asi-design error",
-    2: "a bad plan, option, name or batch file (validate: the plan has errors); usage errors",
+    2: "a bad plan, option, name or batch file (validate: the plan has errors); a missing optional extra; usage errors",
     PluginError.exit_code: "a plugin failed to load or broke its contract",
     ModelError.exit_code: "a shooter model is missing, corrupt or unsafe",
     SimulationError.exit_code: "the simulator cannot run what it was asked",

@@ -17,7 +17,7 @@ from typing import Any
 
 from shapely.geometry import MultiPolygon, Polygon
 
-from asi_design.core.diagnostics import Issue
+from asi_design.core.diagnostics import Issue, issue
 from asi_design.core.errors import AsiDesignError, GeometryError, PlanError, PluginError, UnknownNameError
 from asi_design.elements.registry import get_element_type
 from asi_design.elements.types import ElementResult, ElementType
@@ -45,7 +45,7 @@ def apply_elements(plan: FloorPlan) -> FloorPlan:
     mark = _APPLIED + _elements_digest(plan)
     if mark in plan.provenance:
         return plan
-    if any(p.startswith(_APPLIED) for p in plan.provenance):
+    if any(isinstance(p, str) and p.startswith(_APPLIED) for p in plan.provenance):
         raise AsiDesignError("the plan's elements changed after they were applied; apply them to the source plan")
     current = plan
     for i, spec in enumerate(plan.elements):
@@ -91,9 +91,11 @@ def element_issues(plan: FloorPlan) -> list[Issue]:
     """Every element problem of ``plan`` as :class:`~asi_design.core.diagnostics.Issue` errors, not just the first.
 
     Step 2 of the design check (:func:`asi_design.world.check.design_check`, what ``validate``
-    and every simulating command run): unknown kinds, bad parameters and elements whose code
-    fails are listed with their key paths. An element that fails is skipped and the rest are
-    still built on the plan so far. A plan whose elements were applied already has none to find.
+    and every simulating command run): unknown kinds (``D101``), bad parameters (``D102``),
+    geometry outside the building (``D103``) and elements whose code fails or breaks the
+    contract (``D104``) are listed with their key paths; all are fatal, since the simulator
+    cannot build the plan either. An element that fails is skipped and the rest are still built
+    on the plan so far. A plan whose elements were applied already has none to find.
     """
     if elements_applied(plan):
         return []
@@ -101,15 +103,18 @@ def element_issues(plan: FloorPlan) -> list[Issue]:
     current = plan
     for i, spec in enumerate(plan.elements):
         try:
-            try:
-                etype = get_element_type(spec.kind)
-            except UnknownNameError as exc:
-                raise PlanError(str(exc), where=f"elements[{i}].kind") from None
+            etype = get_element_type(spec.kind)
+        except UnknownNameError as exc:
+            issues.append(issue("D101", f"elements[{i}].kind", str(exc)))
+            continue
+        try:
             current = apply_element(current, etype, spec.params, index=i)
+        except GeometryError as exc:
+            issues.append(issue("D103", exc.where or f"elements[{i}]", exc.message))
         except PlanError as exc:
-            issues.append(Issue(level="error", where=exc.where or f"elements[{i}]", message=exc.message))
+            issues.append(issue("D102", exc.where or f"elements[{i}]", exc.message))
         except PluginError as exc:
-            issues.append(Issue(level="error", where=f"elements[{i}]", message=str(exc).removeprefix(f"elements[{i}]: ")))
+            issues.append(issue("D104", f"elements[{i}]", str(exc).removeprefix(f"elements[{i}]: ")))
     return issues
 
 

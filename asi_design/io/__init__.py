@@ -1,4 +1,4 @@
-"""Reading and writing floor plans: the only place that imports pxr, ifcopenshell or yaml.
+"""Reading and writing floor plans: the only place that imports pxr, ifcopenshell, yaml or msgspec.
 
 ``load_plan(path)`` picks a loader by file suffix (:mod:`asi_design.io.registry`),
 ``save_plan(plan, path)`` a writer. YAML (:mod:`~asi_design.io.yaml_plan`), OpenUSD

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from shapely.geometry import Point, Polygon
 
+from asi_design.core.diagnostics import issue
 from asi_design.core.errors import GeometryError, PlanError
 from asi_design.core.registry import suggest
 from asi_design.io import _ifc_geometry as geo
@@ -68,8 +69,8 @@ def exits_and_doors(found, exterior, outline, t, notes, rooms=(), adjacency=None
         room = _door_room(d, rooms, adjacency or {}, t + 0.3 if on_outline else 0.3)
         ident = d["ident"] = unique(door_name(el, room, shared), used)
         if on_outline and d["flag"] is False:
-            notes.append(f"warning: IfcDoor {el.GlobalId}: on the outline but Pset_DoorCommon.IsExternal is FALSE; "
-                         f"not an exit (kept as an interior door {ident!r})")
+            notes.append(issue("F130", f"IfcDoor {el.GlobalId}", "on the outline but Pset_DoorCommon.IsExternal is FALSE; "
+                               f"not an exit (kept as an interior door {ident!r})"))
             inner.append(Door(at=(round(p.x, 4), round(p.y, 4)), width=d["width"], id=ident))
             continue
         if on_outline or (said and dist <= max(1.0, 2 * t)):
@@ -85,8 +86,8 @@ def exits_and_doors(found, exterior, outline, t, notes, rooms=(), adjacency=None
                          + (", FireExit" if d.get("fire_exit") else "") + ")")
         else:
             if said:
-                notes.append(f"warning: IfcDoor {el.GlobalId}: marked external but {dist:.2f} m inside the outline; "
-                             "kept as an interior door")
+                notes.append(issue("F131", f"IfcDoor {el.GlobalId}", f"marked external but {dist:.2f} m inside the outline; "
+                                   "kept as an interior door"))
             inner.append(Door(at=(round(p.x, 4), round(p.y, 4)), width=d["width"], id=ident))
     return exits, inner
 

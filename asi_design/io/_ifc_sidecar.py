@@ -16,22 +16,29 @@ rarely mark their main entrance. A small YAML file beside the model supplies tho
 
 Coordinates are the model's world coordinates in metres (what ``asi-design render`` draws).
 A USD stage takes ``entrance``, ``occupants``, ``hiding_places`` and ``shooter_spawn``.
+
+The file is checked with the rules plans and batch files share (:mod:`asi_design.io.schema`: an
+unknown key is an error with a "did you mean"; names of things in the model, ``storey``,
+``entrance``, ``space`` and ids, may be whole numbers, ``space: 101``), through the same point,
+width and spawn types as a plan's (:mod:`._plan_model`), so a mistake reads the same in both.
 """
 
-from __future__ import annotations
+# No "from __future__ import annotations": msgspec reads the models' annotations at run time, and as
+# objects they cost nothing to resolve (as strings, about 10 ms on the first file read).
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 from asi_design.core.errors import PlanError, PlanFormatError
-from asi_design.core.registry import suggest
+from asi_design.io._plan_model import ClearWidth, ExitAt, ExitId, Ring, SpawnIn, corners
 from asi_design.io._yaml_safe import load_yaml_data
+from asi_design.io.schema import Flag, Id, Invalid, Model, Text, about, validate, within
 
-__all__ = ["Sidecar", "SidecarHiding", "SidecarExit", "read_sidecar"]
+__all__ = ["Sidecar", "SidecarExit", "SidecarHiding", "read_sidecar"]
 
-_KEYS = ("storey", "entrance", "occupants", "hiding_places", "exits", "shooter_spawn")
+Count = Annotated[int, within("a whole number >= 1", ge=1)]
+Name = Annotated[Id, about("a name (a string or a whole number)")]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -68,124 +75,84 @@ class Sidecar:
     spawn: tuple[tuple[float, float], tuple[float, float]] | None = None
 
 
-def _fail(msg: str, path: Path, where: str | None = None) -> PlanFormatError:
-    return PlanFormatError(msg, path=str(path), where=where)
+# ---------------------------------------------------------------------- the file's models
+class _HidingIn(Model, frozen=True, kw_only=True):
+    WHAT = "a hiding place {space: ...}, {usage: ...} or {id: ..., area: [[x, y], ...]}"
+    id: Id | None = None
+    space: Name | None = None
+    usage: Text | None = None
+    area: Ring | None = None
+    capacity: Count | None = None
+    protected: Flag | None = None
+
+    def check(self) -> None:
+        if sum(x is not None for x in (self.space, self.usage, self.area)) != 1:
+            raise Invalid("", "give exactly one of space (a room's name), usage (a word its use contains) or area "
+                              "(a ring of points)")
 
 
-def _point(v: Any, path: Path, where: str) -> tuple[float, float]:
-    if not (isinstance(v, (list, tuple)) and len(v) == 2 and all(_is_num(x) for x in v)):
-        raise _fail(f"expected a point [x, y] in metres, got {v!r}", path, where)
-    return (float(v[0]), float(v[1]))
+class _ExitIn(Model, frozen=True, kw_only=True):
+    WHAT = "an exit {id: ..., at: [x, y], width: w}"
+    id: ExitId
+    at: ExitAt
+    width: ClearWidth
 
 
-def _is_num(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
+class _OccupantsIn(Model, frozen=True, kw_only=True):
+    WHAT = "a mapping {count: n}"
+    count: Count | None = None
 
 
-def _count(v: Any, path: Path, where: str, *, minimum: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
-        raise _fail(f"expected a whole number >= {minimum}, got {v!r}", path, where)
-    return v
-
-
-def _text(v: Any, path: Path, where: str) -> str:
-    if not isinstance(v, (str, int)) or isinstance(v, bool) or not str(v).strip():
-        raise _fail(f"expected a name, got {v!r}", path, where)
-    return str(v).strip()
-
-
-def _mapping(v: Any, path: Path, where: str, keys: tuple[str, ...]) -> dict:
-    if not isinstance(v, dict):
-        raise _fail(f"expected a mapping, got {type(v).__name__}", path, where)
-    for k in v:
-        if k not in keys:
-            raise _fail(f"unknown key {k!r}{suggest(str(k), keys)}", path, f"{where}.{k}" if where else str(k))
-    return v
+class _SidecarIn(Model, frozen=True, kw_only=True):
+    WHAT = "a mapping (storey, entrance, occupants, hiding_places, exits, shooter_spawn)"
+    storey: Name | None = None
+    entrance: Annotated[Id | None, about("a door's id, Name, Tag or GlobalId (a string or a whole number)")] = None
+    occupants: Annotated[Count | _OccupantsIn | None, about("a whole number >= 1 or {count: n}")] = None
+    hiding_places: Annotated[tuple[_HidingIn, ...] | None, about("a list of hiding places")] = None
+    exits: Annotated[tuple[_ExitIn, ...] | None, about("a list of exits")] = None
+    shooter_spawn: SpawnIn | None = None
 
 
 def read_sidecar(path: str | Path) -> Sidecar:
-    """Parse a sidecar file (guarded ``yaml.safe_load``); every error names the file and key path."""
+    """Parse a sidecar file (the guarded loader plans get); every error names the file and key path.
+
+    The same rules as plans and batch files (:mod:`asi_design.io.schema`); lengths are metres.
+    """
     p = Path(path)
     if not p.exists():
-        raise _fail("sidecar file not found", p)
+        raise PlanFormatError("sidecar file not found", path=str(p))
     try:
         data = load_yaml_data(p)  # the guards plans get: size cap, alias bombs, no custom tags
     except PlanError as exc:
-        raise _fail(exc.message, p) from exc
-    if data is None:
-        data = {}
-    data = _mapping(data, p, "", _KEYS)
-
-    occupants = data.get("occupants")
-    if isinstance(occupants, dict):
-        occupants = _mapping(occupants, p, "occupants", ("count",)).get("count")
-        occ_where = "occupants.count"
-    else:
-        occ_where = "occupants"
-    if occupants is not None:
-        occupants = _count(occupants, p, occ_where, minimum=1)
-
-    hiding = []
-    raw = data.get("hiding_places") or []
-    if not isinstance(raw, list):
-        raise _fail("expected a list", p, "hiding_places")
-    for i, item in enumerate(raw):
-        where = f"hiding_places[{i}]"
-        item = _mapping(item, p, where, ("id", "space", "usage", "area", "capacity", "protected"))
-        if sum(k in item for k in ("space", "usage", "area")) != 1:
-            raise _fail("give exactly one of space (a room's name), usage (a word its use contains) or area "
-                        "(a ring of points)", p, where)
-        area = None
-        if "area" in item:
-            ring = item["area"]
-            if not isinstance(ring, list) or len(ring) < 3:
-                raise _fail("expected at least 3 points", p, f"{where}.area")
-            area = tuple(_point(v, p, f"{where}.area[{j}]") for j, v in enumerate(ring))
-        cap = item.get("capacity")
-        protected = item.get("protected", False)
-        if not isinstance(protected, bool):
-            raise _fail(f"expected true or false, got {protected!r}", p, f"{where}.protected")
-        hiding.append(SidecarHiding(
-            where=where,
-            id=None if item.get("id") is None else _text(item["id"], p, f"{where}.id"),
-            space=None if "space" not in item else _text(item["space"], p, f"{where}.space"),
-            usage=None if "usage" not in item else _text(item["usage"], p, f"{where}.usage"),
-            area=area,
-            capacity=None if cap is None else _count(cap, p, f"{where}.capacity", minimum=1),
-            protected=protected,
-        ))
-
-    exits = []
-    raw = data.get("exits") or []
-    if not isinstance(raw, list):
-        raise _fail("expected a list", p, "exits")
-    for i, item in enumerate(raw):
-        where = f"exits[{i}]"
-        item = _mapping(item, p, where, ("id", "at", "width"))
-        for k in ("id", "at", "width"):
-            if k not in item:
-                raise _fail(f"missing {k!r}", p, where)
-        if not _is_num(item["width"]) or item["width"] <= 0:
-            raise _fail(f"expected a positive width in metres, got {item['width']!r}", p, f"{where}.width")
-        exits.append(SidecarExit(where=where, id=_text(item["id"], p, f"{where}.id"),
-                                 at=_point(item["at"], p, f"{where}.at"), width=float(item["width"])))
-
+        raise PlanFormatError(exc.message, path=str(p), where=exc.where) from exc
+    car = validate({} if data is None else data, _SidecarIn, path=str(p))
+    occupants = car.occupants.count if isinstance(car.occupants, _OccupantsIn) else car.occupants
     spawn = None
-    if data.get("shooter_spawn") is not None:
-        sp = _mapping(data["shooter_spawn"], p, "shooter_spawn", ("center", "size"))
-        if "center" not in sp:
-            raise _fail("missing 'center'", p, "shooter_spawn")
-        size = _point(sp.get("size", [4.0, 4.0]), p, "shooter_spawn.size")
-        if min(size) <= 0:
-            raise _fail("size must be positive", p, "shooter_spawn.size")
-        spawn = (_point(sp["center"], p, "shooter_spawn.center"), size)
-
+    if car.shooter_spawn is not None:
+        size: Any = car.shooter_spawn.size
+        side = (4.0, 4.0) if size is None else (size[0], size[1]) if isinstance(size, tuple) else (size, size)
+        spawn = (_xy(car.shooter_spawn.center), side)
     return Sidecar(
         path=str(p),
-        storey=None if data.get("storey") is None else _text(data["storey"], p, "storey"),
-        entrance=None if data.get("entrance") is None else _text(data["entrance"], p, "entrance"),
+        storey=_str(car.storey),
+        entrance=_str(car.entrance),
         occupants=occupants,
-        hiding_places=tuple(hiding),
-        exits=tuple(exits),
+        hiding_places=tuple(
+            SidecarHiding(where=f"hiding_places[{i}]", id=_str(h.id), space=_str(h.space), usage=h.usage,
+                          area=None if h.area is None else tuple(corners([_xy(q) for q in h.area],
+                                                                         f"hiding_places[{i}].area", path=str(p))),
+                          capacity=h.capacity,
+                          protected=bool(h.protected))
+            for i, h in enumerate(car.hiding_places or ())),
+        exits=tuple(SidecarExit(where=f"exits[{i}]", id=str(e.id), at=_xy(e.at), width=e.width)
+                    for i, e in enumerate(car.exits or ())),
         spawn=spawn,
     )
+
+
+def _xy(p: tuple[float, ...]) -> tuple[float, float]:
+    return (p[0], p[1])
+
+
+def _str(v: str | int | None) -> str | None:
+    return None if v is None else str(v)

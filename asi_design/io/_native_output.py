@@ -5,7 +5,7 @@ the process's stderr from C++ ("Warning: in _HelperGetNumericValueFromString at 
 .../textFileFormatParser.cpp -- Integer literal ... out of range"), past Python and past the
 command line's one-line errors. Readers run the native part inside :func:`native_stderr`, which
 points file descriptor 2 at a temporary file for the while, and turn what was printed into
-provenance warnings, which ``validate`` lists like any other.
+provenance warnings (``F140``), which ``validate`` lists like any other.
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ import sys
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
+
+from asi_design.core.diagnostics import Issue, issue
 
 __all__ = ["native_stderr", "as_warnings"]
 
@@ -44,12 +46,13 @@ def native_stderr() -> Iterator[list[str]]:
             lines.extend(ln for ln in tmp.read().decode("utf-8", "replace").splitlines() if ln.strip())
 
 
-def as_warnings(lines: list[str], where: str, *, limit: int = 5) -> list[str]:
-    """Provenance warnings for caught native output: the message after the C++ location, at most ``limit``."""
+def as_warnings(lines: list[str], where: str, *, limit: int = 5) -> list[Issue]:
+    """Provenance warnings (``F140``) for caught native output: the message after the C++ location,
+    at most ``limit`` and a count of the rest."""
     out = []
     for line in lines:
         text = line.split(" -- ", 1)[1] if " -- " in line else line
-        out.append(f"warning: {where}: {' '.join(text.split())}")
+        out.append(issue("F140", where, " ".join(text.split())))
     if len(out) > limit:
-        out = out[:limit] + [f"warning: {where}: ... and {len(out) - limit} more messages"]
+        out = out[:limit] + [issue("F140", where, f"... and {len(out) - limit} more messages")]
     return out

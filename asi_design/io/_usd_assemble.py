@@ -19,6 +19,7 @@ import shapely
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from asi_design.core.diagnostics import Issue, issue
 from asi_design.core.errors import PlanFormatError
 from asi_design.io._mesh import mesh_plane, to_trimesh, unique_rows
 from asi_design.io._spaces import Space, shared_labels
@@ -93,46 +94,33 @@ def section(mesh, z: float) -> BaseGeometry | None:
 
 
 def _section_rings(segments: np.ndarray) -> list[Polygon] | None:
-    """The cut segments chained into closed rings, or None unless every ring is simple.
+    """The cut segments' closed loops as polygons (no holes), or None unless every loop is simple.
 
     The segments' ends are merged as trimesh merges them (5 decimals, the first occurrence
-    keeps its coordinates), so the rings are the loops trimesh's ``section`` finds, for a
-    tenth of its cost (the office's 80 walls: about 0.1 s less per read). Anything else
-    (an end shared by more than two segments, a loop that crosses itself) returns None.
+    keeps its coordinates), so the loops are the ones trimesh's ``section`` finds, for about an
+    eighth of its cost (the office's 80 walls: 0.03 s instead of 0.2 s per read).
+    ``shapely.polygonize`` finds them; each face it returns gives its outer ring, so a loop
+    inside another (the inside of a hollow wall) is a loop of its own, as :func:`section`'s
+    even-odd rule reads them. Anything else returns None: an end shared by more than two
+    segments, or linework that polygonize cannot close into valid rings (a loop that crosses
+    itself).
     """
     if len(segments) == 0:
         return []
     points = segments.reshape(-1, 3)
     unique, inverse = unique_rows(points, digits=_PATH_MERGE_DIGITS)
     edges = inverse.reshape(-1, 2)
-    xy = points[unique][:, :2]
     if np.any(edges[:, 0] == edges[:, 1]) or np.any(np.bincount(edges.ravel(), minlength=len(unique)) != 2):
         return None
-    neighbours: list[list[int]] = [[] for _ in range(len(unique))]
-    for a, b in edges.tolist():
-        neighbours[a].append(b)
-        neighbours[b].append(a)
-    seen = np.zeros(len(unique), bool)
-    rings = []
-    for start in range(len(unique)):
-        if seen[start]:
-            continue
-        ring, prev, v = [start], -1, start
-        seen[start] = True
-        while True:
-            a, b = neighbours[v]
-            prev, v = v, (b if a == prev else a)
-            if v == start:
-                break
-            seen[v] = True
-            ring.append(v)
-        if len(ring) < 3:
-            continue
-        poly = Polygon(xy[ring])
-        if not poly.is_valid:
-            return None
-        rings.append(poly)
-    return rings
+    pairs, count = np.unique(np.sort(edges, axis=1), axis=0, return_counts=True)
+    pairs = pairs[count == 1]  # a segment there and back again is a loop of two points, with no area
+    if len(pairs) == 0:
+        return []
+    faces, cuts, dangles, invalid = shapely.polygonize_full(shapely.linestrings(points[unique][:, :2][pairs]))
+    if not (cuts.is_empty and dangles.is_empty and invalid.is_empty):
+        return None
+    rings = [Polygon(face.exterior) for face in shapely.get_parts(faces)]
+    return rings if all(r.is_valid for r in rings) else None
 
 
 def _path_rings(mesh, z: float) -> list[Polygon]:
@@ -220,7 +208,7 @@ def _bridge(walls: BaseGeometry, fp: BaseGeometry) -> tuple[BaseGeometry, tuple[
 
 
 class _Builder:
-    def __init__(self, reader: StageReader, features: list[Feature], notes: list[str]):
+    def __init__(self, reader: StageReader, features: list[Feature], notes: list[str | Issue]):
         self.reader, self.features, self.notes = reader, features, list(notes)
         self.root = reader.root
         self.spaces: list[tuple[Feature, Space]] = []
@@ -250,7 +238,7 @@ class _Builder:
             if parts:
                 cut.append((f, shapely.union_all(parts, grid_size=_GRID)))
             else:
-                self.notes.append(f"warning: {f.where}: {f.tag.role} does not reach the cut at z = {self.cut:g} m, ignored")
+                self.notes.append(issue("F113", f.where, f"{f.tag.role} does not reach the cut at z = {self.cut:g} m, ignored"))
         if not cut:
             raise self.fail(f"no wall crosses the cut plane {CUT_HEIGHT} m above the floor (z = {self.cut:g} m)")
         outer = None
@@ -287,13 +275,13 @@ class _Builder:
         if r is None:
             raise self.fail("the exterior walls do not enclose any floor (no closed ring at the cut height)")
         if r:
-            self.notes.append(f"warning: exterior wall: closed gaps up to {2 * r:g} m that no exit fills")
+            self.notes.append(issue("F114", "exterior wall", f"closed gaps up to {2 * r:g} m that no exit fills"))
         main, *others = _polys(band)
         filled = Polygon(main.exterior)
         inner = [p for p in others if filled.contains(p.representative_point())]
         for p in others:
             if not filled.contains(p.representative_point()):
-                self.notes.append(f"warning: exterior wall near {_fmt(p.centroid)}: lies outside the building, ignored")
+                self.notes.append(issue("F115", f"exterior wall near {_fmt(p.centroid)}", "lies outside the building, ignored"))
         # the largest hole is floor, as is any hole holding a feature; the others are courtyards
         # (slivers under _MIN_COURTYARD m2 are numerical noise and are filled)
         floors = sorted((r for r in main.interiors if Polygon(r).area >= _MIN_COURTYARD), key=lambda r: -Polygon(r).area)
@@ -375,7 +363,7 @@ class _Builder:
         if n is not None:
             return n
         n = max(1, int(outline.area / IBC_M2_PER_OCCUPANT + 1e-9))
-        self.notes.append(f"warning: occupants: {n} (IBC limit; not in the file)")
+        self.notes.append(issue("F120", "occupants", f"{n} (IBC limit; not in the file)"))
         return n
 
     def _room_of(self, at: tuple[float, float], reach: float) -> str | None:
@@ -430,7 +418,7 @@ class _Builder:
     def _hiding(self, f: Feature, taken: set[str]) -> HidingPlace:
         parts = _polys(_clean(self.fp(f)))
         if len(parts) > 1:
-            self.notes.append(f"warning: {f.where}: hiding place has {len(parts)} parts; the largest is used")
+            self.notes.append(issue("F116", f.where, f"hiding place has {len(parts)} parts; the largest is used"))
         capacity = self.attr(f, "asi:capacity", integer=True)
         return HidingPlace(
             id=self._id(f, taken), area=max(parts, key=lambda p: p.area),
@@ -454,7 +442,7 @@ class _Builder:
         if not features:
             return None
         if len(features) > 1:
-            self.notes.append(f"warning: {features[0].where}: {len(features)} shooter spawns; this one is used")
+            self.notes.append(issue("F117", features[0].where, f"{len(features)} shooter spawns; this one is used"))
         x0, y0, x1, y1 = self.fp(features[0]).bounds
         return Spawn(center=(_r((x0 + x1) / 2), _r((y0 + y1) / 2)), size=(_r(x1 - x0), _r(y1 - y0)))
 
@@ -548,7 +536,7 @@ def _stem(path: str) -> str:
     return Path(path).stem
 
 
-def assemble(reader: StageReader, features: list[Feature], notes: list[str]) -> tuple[FloorPlan, list[Space]]:
+def assemble(reader: StageReader, features: list[Feature], notes: list[str | Issue]) -> tuple[FloorPlan, list[Space]]:
     """The floor plan the tagged features describe, and the rooms the stage has (to choose hiding places).
 
     Raises :class:`PlanFormatError` if the features describe no plan.

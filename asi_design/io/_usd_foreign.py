@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 from pxr import Usd
 
+from asi_design.core.diagnostics import Issue
 from asi_design.core.errors import PlanError
 from asi_design.core.registry import suggest
 from asi_design.io._ifc_sidecar import Sidecar
@@ -120,7 +121,7 @@ def apply_options(plan: FloorPlan, spaces: Sequence[Space], *, path: str, entran
     chosen = hiding_places(plan, spaces, names=tuple(hiding_spaces), usages=tuple(hiding_usage), sidecar=sidecar,
                            path=path, kind="space")
     if sidecar is not None and sidecar.occupants:
-        notes = [n for n in notes if not n.startswith("warning: occupants: ")] + [f"{sidecar.occupants} occupants (sidecar)"]
+        notes = [n for n in notes if not (isinstance(n, Issue) and n.code == "F120")] + [f"{sidecar.occupants} occupants (sidecar)"]
         plan = plan.replace(occupant_count=sidecar.occupants)
     if sidecar is not None and sidecar.spawn is not None:
         plan = plan.replace(shooter_spawn=Spawn(center=sidecar.spawn[0], size=sidecar.spawn[1]))

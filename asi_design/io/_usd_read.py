@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
+from asi_design.core.diagnostics import Issue, issue
 from asi_design.core.errors import PlanFormatError
 from asi_design.core.registry import suggest
 from asi_design.io._mesh import TriMesh
@@ -387,19 +388,20 @@ def tf_reason(exc: Exception, path: Path) -> str:
     return " ".join(text.split()) or "unknown error"
 
 
-def collect(reader: StageReader, *, geometry: bool = True) -> tuple[list[Feature], list[str]]:
-    """Every tagged gprim, grouped into features, in stage order; plus notes on what was skipped.
+def collect(reader: StageReader, *, geometry: bool = True) -> tuple[list[Feature], list[str | Issue]]:
+    """Every tagged gprim, grouped into features, in stage order; plus notes on how prims were
+    tagged and findings (``F11x`` issues) on what was skipped or defaulted.
 
     With ``geometry=False`` no mesh is built (``Feature.meshes`` stays empty, ``Feature.gprims``
     lists the prims): for a caller that needs the features' prims, not their shapes (the results
     layer), and then features whose gprims have no surface are kept too.
     """
     features: dict[str, Feature] = {}
-    notes: list[str] = []
+    notes: list[str | Issue] = []
     if not UsdGeom.StageHasAuthoredMetersPerUnit(reader.stage):
-        notes.append(f"warning: metersPerUnit: not set; USD's default {reader.mpu:g} m per unit is used")
+        notes.append(issue("F110", "metersPerUnit", f"not set; USD's default {reader.mpu:g} m per unit is used"))
     if not reader.stage.HasAuthoredMetadata("upAxis"):
-        notes.append(f"warning: upAxis: not set; USD's default {reader.up} is used")
+        notes.append(issue("F110", "upAxis", f"not set; USD's default {reader.up} is used"))
     labelled: dict[str, list] = {}  # asi-labelled carriers: one note each, not one per prim below
     untagged = 0
     predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
@@ -424,11 +426,11 @@ def collect(reader: StageReader, *, geometry: bool = True) -> tuple[list[Feature
             continue
         mesh = reader.mesh(prim)
         if mesh is None:
-            notes.append(f"warning: {prim.GetPath()}: {tag.role} has no surface geometry, ignored")
+            notes.append(issue("F111", str(prim.GetPath()), f"{tag.role} has no surface geometry, ignored"))
             continue
         feature.meshes.append(mesh)
     if untagged:
-        notes.append(f"warning: {untagged} untagged gprim(s) ignored")
+        notes.append(issue("F112", "", f"{untagged} untagged gprim(s) ignored"))
     notes[:0] = [f"{where}: {role} ({RULE_ASI}{f', {n} prims' if n > 1 else ''})"
                  for where, (role, n) in labelled.items()]
     return [f for f in features.values() if f.meshes or not geometry], notes

@@ -4,11 +4,21 @@ Plans, batch files and IFC sidecars all come through :func:`load_yaml_data`: no 
 or other custom tags, a bounded number of aliases and a bounded expanded size (so a "billion
 laughs" file cannot exhaust memory), no duplicate keys, files capped at :data:`MAX_BYTES`.
 Every refusal is a :class:`~asi_design.core.errors.PlanFormatError` naming the file and, where
-there is one, the key path.
+there is one, the key path. What the loaded data must look like is checked afterwards, by the
+models of :mod:`asi_design.io.schema`.
+
+Whole numbers are read in plain decimal only (``12``, ``-3``, ``0``). YAML 1.1 also reads
+``010`` as 8, ``0x1F`` as 31, ``1_000`` as 1000 and ``1:30`` as 90; here those stay text, so an
+id written ``010`` is the id ``"010"`` and a width written ``010`` is refused rather than read as
+8 metres.
+
+>>> _DECIMAL_INT.match("010") is None, _DECIMAL_INT.match("-12") is not None
+(True, True)
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -25,17 +35,27 @@ MAX_NODES = 1_000_000      # expanded size (aliases counted every time they are 
 _SAFE_TAGS = {
     f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null", "seq", "map", "merge", "timestamp")
 }
+_INT_TAG = "tag:yaml.org,2002:int"
+_DECIMAL_INT = re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$")
+
+
+def _decimal_resolvers() -> dict:
+    """SafeLoader's implicit resolvers with its YAML 1.1 int rule (octal, hex, 1_000, 1:30) made decimal only."""
+    return {first: [(tag, _DECIMAL_INT if tag == _INT_TAG else rx) for tag, rx in rules]
+            for first, rules in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 
 
 # ---------------------------------------------------------------------- safe YAML
 class _PlanLoader(yaml.SafeLoader):
     """A SafeLoader that also refuses alias bombs; tags and duplicates are checked after composing."""
 
+    yaml_implicit_resolvers = _decimal_resolvers()
+
     def __init__(self, stream: str):
         super().__init__(stream)
         self.alias_count = 0
 
-    def compose_node(self, parent, index):  # noqa: D102 - PyYAML hook
+    def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
             self.alias_count += 1
             if self.alias_count > MAX_ALIASES:

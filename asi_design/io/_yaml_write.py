@@ -6,13 +6,12 @@ written plan reads back equal (``asi_design.plan.diff.plan_differences`` finds n
 
 from __future__ import annotations
 
-import math
-import numbers
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from asi_design.core.canonical import NonFiniteError, plain
 from asi_design.core.errors import PlanError, PlanFormatError
 from asi_design.core.files import atomic_output
 from asi_design.plan.floorplan import FloorPlan
@@ -23,35 +22,17 @@ FORMAT_VERSION = 1
 
 
 def _plan_data(plan: FloorPlan) -> dict[str, Any]:
-    d = plan.to_dict()
-    # Keep what to_dict may not carry, so a written plan reads back equal.
-    for h, hd in zip(plan.hiding_places, d["hiding_places"]):
-        if h.protected:
-            hd["protected"] = True
-    for o, od in zip(plan.obstacles, d["obstacles"]):
-        if o.active_after:
-            od["active_after"] = o.active_after
-    if plan.shooter_spawn is None:
-        d.pop("shooter_spawn", None)
-    return _plain_out(d, "")
+    """``plan.to_dict()`` as YAML-ready data: numpy numbers made Python ones, tuples lists.
 
-
-def _plain_out(v: Any, where: str) -> Any:
-    """Numbers from numpy become Python numbers; a NaN would not read back, so it is refused."""
-    if isinstance(v, dict):
-        return {k: _plain_out(x, f"{where}.{k}" if where else str(k)) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_plain_out(x, f"{where}[{i}]") for i, x in enumerate(v)]
-    if isinstance(v, bool) or v is None or isinstance(v, str):
-        return v
-    if isinstance(v, numbers.Integral):
-        return int(v)
-    if isinstance(v, numbers.Real):
-        x = float(v)
-        if not math.isfinite(x):
-            raise PlanFormatError(f"cannot write the non-finite number {x!r}", where=where)
-        return x
-    return v
+    A NaN or infinity would not read back (the reader refuses them), so it is refused here, at
+    its key path, rather than written.
+    """
+    try:
+        return plain(plan.to_dict(), finite=True)
+    except NonFiniteError as exc:
+        raise PlanFormatError(f"cannot write the non-finite number {exc.value!r}", where=exc.where or None) from None
+    except TypeError as exc:  # element parameters a plugin put there that are not plain data
+        raise PlanFormatError(f"cannot write this plan as YAML: {exc}") from None
 
 
 class _Dumper(yaml.SafeDumper):
@@ -76,15 +57,11 @@ def _represent_dict(dumper: yaml.SafeDumper, data: dict) -> yaml.Node:
 
 _Dumper.add_representer(dict, _represent_dict)
 _Dumper.add_representer(list, _represent_list)
-_Dumper.add_representer(tuple, _represent_list)
 
 
 def write_yaml_file(plan: FloorPlan, path: Path) -> None:
     """Write ``plan`` to ``path`` as it is (the loader's writer; :func:`write_yaml` makes it atomic)."""
-    try:
-        text = yaml.dump(_plan_data(plan), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=110)
-    except yaml.YAMLError as exc:  # element parameters a plugin put there that are not plain data
-        raise PlanFormatError(f"cannot write this plan as YAML: {str(exc).splitlines()[0]}") from None
+    text = yaml.dump(_plan_data(plan), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=110)
     header = f"# {' '.join(plan.name.split())}: asi-design floor plan, format {FORMAT_VERSION}, lengths in metres\n"
     Path(path).write_text(header + text, encoding="utf-8")
 

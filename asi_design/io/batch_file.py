@@ -1,8 +1,10 @@
 """Batch files: many design variants of one study in one YAML file (``asi-design batch FILE``).
 
-A batch file is data only; it is read with the same guarded ``yaml.safe_load`` as plans (no
-tags, no alias bombs, size cap) and checked here for structure and types, so every mistake is
-one line naming the file and the key path (``variants[2].sweep``). What the values *mean*
+A batch file is data only; it is read with the same guarded loader as plans (no tags, no alias
+bombs, size cap) and checked against the models below with the rules every input file shares
+(:mod:`asi_design.io.schema`: an unknown key is an error with a "did you mean", a string takes
+no number, an exit id may be a whole number), so every mistake is one line naming the file and
+the key path (``variants[2].sweep``). What the values *mean*
 (whether an exit id exists, whether ``sim.occupant_sped`` is a simulator field, whether a
 design element kind is installed) is checked later by :mod:`asi_design.runs`, which knows
 the plans and the simulator; it raises the same :class:`BatchFileError` with the same paths.
@@ -31,29 +33,42 @@ Sweep keys are key paths into the variant (``elements[0].length``, ``sim.occupan
 ``NAME (key=value)`` after the last part of each key.
 """
 
-from __future__ import annotations
+# No "from __future__ import annotations": msgspec reads the models' annotations at run time, and as
+# objects they cost nothing to resolve (as strings, about 10 ms on the first file read).
 
 import copy
 import itertools
-import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, NoReturn
 
-from asi_design.core.defaults import CELL, CELL_RANGE, MAX_RUNS, RUNS, SEED, cell_problem
+from asi_design.core.defaults import CELL, CELL_RANGE, MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import PlanFormatError
-from asi_design.core.registry import suggest
+from asi_design.io._plan_model import ElementIn, element_parts
 from asi_design.io._yaml_safe import describe_kind, load_yaml_data
+from asi_design.io.schema import (
+    Id,
+    Invalid,
+    Model,
+    PlainMap,
+    Text,
+    about,
+    finite,
+    plain,
+    require_version,
+    validate,
+    within,
+)
 
-__all__ = ["BATCH_FORMAT", "BatchFileError", "BatchFile", "VariantSpec", "read_batch_file", "MAX_VARIANTS"]
+__all__ = [
+    "BATCH_FORMAT", "MAX_VARIANTS", "BatchFile", "BatchFileError", "BatchIn", "VariantIn", "VariantSpec", "read_batch_file",
+]
 
 BATCH_FORMAT = 1
 MAX_VARIANTS = 10_000  # a sweep that expands past this is a typo, not a study
 
-_TOP = ("asi_batch", "name", "base", "runs", "seed", "preset", "sim", "shooter", "cell", "variants")
-_VARIANT = ("name", "plan", "blocked", "elements", "preset", "sim", "shooter", "sweep")
 _SWEEPABLE = ("plan", "blocked", "elements", "preset", "sim", "shooter")
 _KEY_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_\-]*)((?:\[\d+\])*)")
 
@@ -92,11 +107,67 @@ class BatchFile:
     variants: tuple[VariantSpec, ...]
 
 
+# ---------------------------------------------------------------------- the file's models
+class VariantIn(Model, frozen=True, kw_only=True):
+    """One variant as written (a sweep expands it into several)."""
+
+    WHAT = "a variant {name: ..., blocked: [...], elements: [...], sim: {...}, sweep: {...}}"
+    name: Text | None = None
+    plan: Text | None = None
+    blocked: Annotated[tuple[Id, ...] | Id | None, about("a list of exit ids")] = None
+    elements: Annotated[tuple[ElementIn, ...] | None,
+                        about("a list of design elements [{kind: ..., <parameters>}, ...]")] = None
+    preset: Text | None = None
+    sim: PlainMap | None = None
+    shooter: Text | None = None
+    sweep: Annotated[dict[str, Any] | None, about("a mapping of key paths to lists of values")] = None
+
+    def check(self) -> None:
+        for i, e in enumerate(self.elements or ()):
+            element_parts(e, f"elements[{i}]")
+        plain(self.sim, "sim")
+        if self.sweep is None:
+            return
+        if not self.sweep:
+            raise Invalid("sweep", "expected at least one key path with a list of values")
+        for key, values in self.sweep.items():
+            parts = _parse_key(key)
+            if parts is None or parts[0][0] not in _SWEEPABLE:
+                raise Invalid(f"sweep.{key}", "expected a key path into the variant such as elements[0].length or "
+                                              f"sim.occupant_speed (first part one of: {', '.join(_SWEEPABLE)})")
+            if not isinstance(values, list) or not values:
+                raise Invalid(f"sweep.{key}", f"expected a non-empty list of values, got {describe_kind(values)}")
+            plain(values, f"sweep.{key}")
+
+
+class BatchIn(Model, frozen=True, kw_only=True):
+    """A whole batch file; ``asi_batch`` has been checked first."""
+
+    WHAT = "a batch (asi_batch: 1, base: PLAN, variants: [...])"
+    asi_batch: int
+    variants: Annotated[tuple[VariantIn | None, ...],
+                        about("a non-empty list of variants", hint="a list of variants, e.g. [{name: baseline}]",
+                              min_length=1)]
+    name: Text | None = None
+    base: Text | None = None
+    runs: Annotated[int, within(f"a whole number in 1..{MAX_RUNS}", ge=1, le=MAX_RUNS)] | None = None
+    seed: Annotated[int, within(f"a whole number in 0..{2**63 - 1}", ge=0, le=2**63 - 1)] | None = None
+    preset: Text | None = None
+    sim: PlainMap | None = None
+    shooter: Text | None = None
+    cell: Annotated[float, finite("a cell size in metres within {:g}..{:g}".format(*CELL_RANGE),
+                                  ge=CELL_RANGE[0], le=CELL_RANGE[1])] | None = None
+
+    def check(self) -> None:
+        plain(self.sim, "sim")
+
+
+# ---------------------------------------------------------------------- reading
 def read_batch_file(path: str | Path, *, shooter: str = "ppo") -> BatchFile:
     """Read and check a batch file; ``shooter`` is the default when the file names none.
 
     Raises:
-        BatchFileError: unreadable YAML, a wrong type or missing key (naming the key path).
+        BatchFileError: unreadable YAML, a wrong type, a missing or unknown key (naming the key path).
     """
     p = Path(path)
     if not p.exists():
@@ -115,155 +186,87 @@ class _Reader:
         self.path = path
         self.folder = path.parent
 
-    def fail(self, where: str, message: str):
+    def fail(self, where: str, message: str) -> NoReturn:
         raise BatchFileError(message, path=str(self.path), where=where or None)
 
-    # -- typed access -------------------------------------------------------------------
-    def known(self, d: Mapping, keys: tuple[str, ...], where: str) -> None:
-        for k in d:
-            if k not in keys:
-                full = f"{where}.{k}" if where else str(k)
-                self.fail(full, f"unknown key {str(k)!r}{suggest(str(k), list(keys))}")
-
-    def integer(self, v: Any, where: str, *, lo: int, hi: int) -> int:
-        if isinstance(v, bool) or not isinstance(v, int):
-            self.fail(where, f"expected a whole number, got {describe_kind(v)}")
-        if not lo <= v <= hi:
-            self.fail(where, f"expected a whole number in {lo}..{hi}, got {v}")
-        return int(v)
-
-    def text(self, v: Any, where: str) -> str:
-        if isinstance(v, bool) or not isinstance(v, (str, int, float)):
-            self.fail(where, f"expected a string, got {describe_kind(v)}")
-        s = str(v).strip()
-        if not s:
-            self.fail(where, "expected a string, got an empty string")
-        return s
-
-    def plain(self, v: Any, where: str) -> Any:
-        if v is None or isinstance(v, (bool, str, int)):
-            return v
-        if isinstance(v, float):
-            if not math.isfinite(v):
-                self.fail(where, f"numbers must be finite, got {v!r}")
-            return v
-        if isinstance(v, list):
-            return [self.plain(x, f"{where}[{i}]") for i, x in enumerate(v)]
-        if isinstance(v, Mapping):
-            return {self.text(k, where): self.plain(x, f"{where}.{k}") for k, x in v.items()}
-        self.fail(where, f"expected plain data, got {describe_kind(v)}")
-
-    def mapping(self, v: Any, where: str) -> Mapping:
-        if not isinstance(v, Mapping):
-            self.fail(where, f"expected a mapping, got {describe_kind(v)}")
-        return v
-
-    # -- the file -----------------------------------------------------------------------
     def batch(self, data: Any, *, default_shooter: str) -> BatchFile:
         if data is None:
             self.fail("", "empty file; expected a batch (asi_batch: 1, base: PLAN, variants: [...])")
-        top = self.mapping(data, "")
-        if "asi_batch" not in top:
-            self.fail("asi_batch", f"missing required key (the batch format version, {BATCH_FORMAT})")
-        if top["asi_batch"] != BATCH_FORMAT or isinstance(top["asi_batch"], bool):
-            self.fail("asi_batch", f"unsupported batch format {top['asi_batch']!r}; this asi-design reads {BATCH_FORMAT}")
-        self.known(top, _TOP, "")
-        name = self.text(top.get("name", self.path.stem), "name")
-        runs = self.integer(top.get("runs", RUNS), "runs", lo=1, hi=MAX_RUNS)
-        seed = self.integer(top.get("seed", SEED), "seed", lo=0, hi=2**63 - 1)
-        cell = top.get("cell", CELL)
-        if cell_problem(cell) is not None:
-            lo, hi = CELL_RANGE
-            self.fail("cell", f"expected a cell size in metres within {lo:g}..{hi:g}, got {describe_kind(cell)}")
-        defaults = {
-            "plan": top.get("base"),
-            "preset": top.get("preset", "default"),
-            "sim": self.plain(self.mapping(top.get("sim") or {}, "sim"), "sim"),
-            "shooter": top.get("shooter", default_shooter),
-        }
-        raw = top.get("variants")
-        if raw is None:
-            self.fail("variants", "missing required key (a list of variants, e.g. [{name: baseline}])")
-        if not isinstance(raw, list) or not raw:
-            self.fail("variants", f"expected a non-empty list of variants, got {describe_kind(raw)}")
+        if not isinstance(data, dict):
+            self.fail("", f"expected a mapping, got {describe_kind(data)}")
+        require_version(data, "asi_batch", BATCH_FORMAT, path=str(self.path), error=BatchFileError)
+        top = validate(data, BatchIn, path=str(self.path), error=BatchFileError)
+        self.top, self.default_shooter = top, default_shooter
         variants: list[VariantSpec] = []
         seen: dict[str, str] = {}
-        for i, v in enumerate(raw):
-            for spec in self.variant(v, f"variants[{i}]", defaults, index=i):
+        for i, v in enumerate(top.variants):
+            raw = data["variants"][i] or {}
+            for spec in self.variant(raw, v or VariantIn(), f"variants[{i}]", index=i):
                 if spec.name in seen:
                     self.fail(f"{spec.where}.name", f"duplicate variant name {spec.name!r} (first at {seen[spec.name]})")
                 seen[spec.name] = spec.where
                 variants.append(spec)
                 if len(variants) > MAX_VARIANTS:
                     self.fail(spec.where, f"more than {MAX_VARIANTS} variants after expanding sweeps")
-        return BatchFile(path=self.path, name=name, runs=runs, seed=seed, cell=float(cell), variants=tuple(variants))
+        return BatchFile(path=self.path, name=top.name or self.path.stem, runs=RUNS if top.runs is None else top.runs,
+                         seed=SEED if top.seed is None else top.seed, cell=CELL if top.cell is None else top.cell,
+                         variants=tuple(variants))
 
-    def variant(self, v: Any, where: str, defaults: Mapping[str, Any], *, index: int) -> list[VariantSpec]:
-        if v is None:
-            v = {}
-        d = dict(self.mapping(v, where))
-        self.known(d, _VARIANT, where)
-        name = self.text(d.pop("name", f"variant-{index + 1}"), f"{where}.name")
-        sweep = d.pop("sweep", None)
-        d = self.plain(d, where)
-        points: list[tuple[str, list[tuple[str, Any]]]] = [(name, [])]
-        if sweep is not None:
-            points = self.sweep_points(name, self.mapping(sweep, f"{where}.sweep"), f"{where}.sweep")
+    def variant(self, raw: dict[str, Any], v: VariantIn, where: str, *, index: int) -> list[VariantSpec]:
+        name = v.name or f"variant-{index + 1}"
+        if v.sweep is None:
+            return [self.finish(name, where, v)]
+        body = {k: x for k, x in raw.items() if k not in ("name", "sweep")}
         out = []
-        for vname, assignments in points:
-            data = copy.deepcopy(d)
-            for key, value in assignments:
+        for vname, assignments in _sweep_points(name, v.sweep):
+            data = copy.deepcopy(body)
+            for key, _, value in assignments:
                 _assign(data, key, value, lambda msg, k=key: self.fail(f"{where}.sweep.{k}", msg))
-            out.append(self.finish(vname, where, data, defaults))
+            try:
+                swept = validate(data, VariantIn, path=str(self.path), where=where, error=BatchFileError)
+            except BatchFileError as exc:
+                raise _at_sweep(exc, where, assignments) from None
+            out.append(self.finish(vname, where, swept))
         return out
 
-    def sweep_points(self, name: str, sweep: Mapping, where: str) -> list[tuple[str, list[tuple[str, Any]]]]:
-        if not sweep:
-            self.fail(where, "expected at least one key path with a list of values")
-        keys, values = [], []
-        for k, vals in sweep.items():
-            key = self.text(k, where)
-            parts = _parse_key(key)
-            if parts is None or parts[0][0] not in _SWEEPABLE:
-                self.fail(f"{where}.{key}", "expected a key path into the variant such as elements[0].length or "
-                                            f"sim.occupant_speed (first part one of: {', '.join(_SWEEPABLE)})")
-            if not isinstance(vals, list) or not vals:
-                self.fail(f"{where}.{key}", f"expected a non-empty list of values, got {describe_kind(vals)}")
-            keys.append(key)
-            values.append([self.plain(x, f"{where}.{key}[{i}]") for i, x in enumerate(vals)])
-        labels = _labels(keys)
-        points = []
-        for combo in itertools.product(*values):
-            tag = ", ".join(f"{lab}={_fmt(v)}" for lab, v in zip(labels, combo))
-            points.append((f"{name} ({tag})", list(zip(keys, combo))))
-        return points
-
-    def finish(self, name: str, where: str, d: Mapping[str, Any], defaults: Mapping[str, Any]) -> VariantSpec:
-        plan = d.get("plan", defaults["plan"])
+    def finish(self, name: str, where: str, v: VariantIn) -> VariantSpec:
+        top = self.top
+        plan = v.plan if v.plan is not None else top.base
         if plan is None:
             self.fail(f"{where}.plan", "no plan: give the file a base: PLAN or the variant a plan: PLAN")
-        plan_path = Path(self.text(plan, f"{where}.plan" if "plan" in d else "base"))
+        plan_path = Path(plan)
         if not plan_path.is_absolute():
             plan_path = self.folder / plan_path
-        blocked = d.get("blocked") or []
-        if isinstance(blocked, str):
-            blocked = [b.strip() for b in blocked.split(",") if b.strip()]
-        if not isinstance(blocked, list):
-            self.fail(f"{where}.blocked", f"expected a list of exit ids, got {describe_kind(blocked)}")
-        blocked = tuple(self.text(b, f"{where}.blocked[{i}]") for i, b in enumerate(blocked))
-        elements = d.get("elements") or []
-        if not isinstance(elements, list):
-            self.fail(f"{where}.elements", f"expected a list of design elements, got {describe_kind(elements)}")
-        for i, e in enumerate(elements):
-            if not isinstance(e, Mapping) or "kind" not in e:
-                self.fail(f"{where}.elements[{i}]", "expected a mapping with a kind, e.g. {kind: wing_wall, ...}")
-        sim = dict(defaults["sim"])
-        sim.update(self.mapping(d.get("sim") or {}, f"{where}.sim"))
+        blocked = v.blocked or ()
+        if not isinstance(blocked, tuple):  # one id, or several separated by commas
+            blocked = tuple(b.strip() for b in str(blocked).split(",") if b.strip())
         return VariantSpec(
-            name=name, where=where, plan=plan_path, blocked=blocked, elements=tuple(elements),
-            preset=self.text(d.get("preset", defaults["preset"]), f"{where}.preset"),
-            sim=sim, shooter=self.text(d.get("shooter", defaults["shooter"]), f"{where}.shooter"),
+            name=name, where=where, plan=plan_path, blocked=tuple(str(b) for b in blocked),
+            elements=tuple({"kind": kind, **params} for kind, params in
+                           (element_parts(e, f"elements[{i}]") for i, e in enumerate(v.elements or ()))),
+            preset=v.preset or top.preset or "default", sim={**(top.sim or {}), **(v.sim or {})},
+            shooter=v.shooter or top.shooter or self.default_shooter,
         )
+
+
+def _sweep_points(name: str, sweep: Mapping[str, list]) -> list[tuple[str, list[tuple[str, int, Any]]]]:
+    """Every combination of the sweep's values: ``(variant name, [(key, index of value, value), ...])``."""
+    keys = list(sweep)
+    labels = _labels(keys)
+    points = []
+    for combo in itertools.product(*(list(enumerate(sweep[k])) for k in keys)):
+        tag = ", ".join(f"{lab}={_fmt(v)}" for lab, (_, v) in zip(labels, combo))
+        points.append((f"{name} ({tag})", [(k, j, v) for k, (j, v) in zip(keys, combo)]))
+    return points
+
+
+def _at_sweep(exc: BatchFileError, where: str, assignments: list[tuple[str, int, Any]]) -> BatchFileError:
+    """An error in a swept value, moved to the value in the sweep (``sweep.preset[1]``) that caused it."""
+    rel = (exc.where or "")[len(where) + 1:] if (exc.where or "").startswith(f"{where}.") else ""
+    for key, j, _ in assignments:
+        if rel == key or rel.startswith((f"{key}.", f"{key}[")):
+            return BatchFileError(exc.message, path=exc.path, where=f"{where}.sweep.{key}[{j}]{rel[len(key):]}")
+    return exc
 
 
 def _parse_key(key: str) -> list[tuple[str, list[int]]] | None:
@@ -279,6 +282,7 @@ def _parse_key(key: str) -> list[tuple[str, list[int]]] | None:
 
 def _assign(data: dict, key: str, value: Any, fail) -> None:
     parts = _parse_key(key)
+    assert parts is not None  # VariantIn.check
     target: Any = data
     steps: list[str | int] = []
     for name, idx in parts:

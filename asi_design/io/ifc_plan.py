@@ -240,16 +240,20 @@ def _outline(path, st, ext_secs, door_info, exterior):
         "check IsExternal on its walls", path=str(path))
 
 
+_MAX_SAMPLES = 20_000
+
+
 def _band_thickness(band: Polygon) -> float:
     """How thick the exterior wall band is: the median distance from its outer ring to its inner rings.
 
-    Sampled every 10 cm along the outer ring. A party wall joining the band (a duplex) adds area
+    Sampled every 10 cm along the outer ring (at most 20,000 points: an absurd outline is refused
+    by the size check after this, and must not cost minutes first). A party wall joining the band (a duplex) adds area
     and inner rings but changes no such distance, where band area / mean perimeter counted it
     (0.285 m for 0.30 m walls); a corner's longer diagonal is outvoted by the straight runs.
     """
     ring = band.exterior
     holes = shapely.union_all([shapely.LinearRing(r.coords) for r in band.interiors])
-    n = max(16, int(ring.length / 0.1))
+    n = min(_MAX_SAMPLES, max(16, int(ring.length / 0.1)))
     pts = shapely.line_interpolate_point(ring, np.linspace(0.0, ring.length, n, endpoint=False))
     return float(np.median(shapely.distance(pts, holes)))
 

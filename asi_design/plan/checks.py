@@ -4,10 +4,14 @@ Every loader ends with :func:`require_valid`, so no stage after ``io`` sees a br
 ``asi-design validate`` runs :func:`check_plan` to list every issue at once. Checks that need
 more than geometry are added through :func:`register_checker`, the extension point; the checks
 that need the raster (reachability of exits, sealed rooms) and design elements are added on top
-by :func:`asi_design.world.check.check_design`, which is what ``asi-design validate`` runs.
+by :func:`asi_design.world.check.design_check`, which is what ``asi-design validate`` runs.
 
-Loaders report things they ignored (an unknown key, an untagged prim) as provenance notes that
-start with ``"warning: "`` followed by ``"<where>: <message>"``; they become warnings here.
+Every finding has a stable code (``P1xx`` here; the table is in :mod:`asi_design.core.diagnostics`
+and docs/usage.md), and every ``P`` error is fatal: nothing later means anything on broken
+geometry, so no ``--force`` runs past it. Loaders keep what they ignored or filled in (an
+untagged USD prim, an IFC door kept inside, a default spawn) as
+:class:`~asi_design.core.diagnostics.Issue` entries of ``FloorPlan.provenance`` (``F`` codes)
+beside its plain notes; :func:`check_plan` lists them with its own.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from dataclasses import dataclass
 import shapely
 from shapely.geometry import LineString, Point
 
-from asi_design.core.diagnostics import Issue
+from asi_design.core.diagnostics import Issue, issue
 from asi_design.core.errors import GeometryError
 from asi_design.plan.floorplan import FloorPlan
 
@@ -45,7 +49,6 @@ PLAUSIBLE_OPENING_M = (0.6, 10.0)
 PLAUSIBLE_EXTERIOR_M = (0.05, 1.5)
 PLAUSIBLE_INTERIOR_M = (0.03, 1.0)
 MAX_SHELTER_DENSITY = 4.0    # people per m2 in a hiding place before it is implausibly crowded
-WARNING_PREFIX = "warning: "
 
 
 Checker = Callable[[FloorPlan], Iterable[Issue]]
@@ -78,12 +81,9 @@ def unregister_checker(fn: Checker) -> None:
     _EXTRA_CHECKERS[:] = [r for r in _EXTRA_CHECKERS if r.fn is not fn]
 
 
-def _err(where: str, message: str, at=None) -> Issue:
-    return Issue(level="error", where=where, message=message, at=None if at is None else _xy(at))
-
-
-def _warn(where: str, message: str, at=None) -> Issue:
-    return Issue(level="warning", where=where, message=message, at=None if at is None else _xy(at))
+def _found(code: str, where: str, message: str, at=None) -> Issue:
+    """An issue of ``code`` (defined in :mod:`asi_design.core.diagnostics`), ``at`` any point-like."""
+    return issue(code, where, message, at=None if at is None else _xy(at))
 
 
 def _xy(p) -> tuple[float, float]:
@@ -105,9 +105,9 @@ def _check_outline(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
     o = plan.outline
     if o.is_empty or o.geom_type != "Polygon":
-        return [_err("footprint.outline", "the outline must be one polygon")]
+        return [_found("P101", "footprint.outline", "the outline must be one polygon")]
     if o.convex_hull.area <= 1e-6:
-        return [_err("footprint.outline", "outline encloses no area (all corners on one line)")]
+        return [_found("P102", "footprint.outline", "outline encloses no area (all corners on one line)")]
     reason = shapely.is_valid_reason(o)
     if reason != "Valid Geometry":
         at = _reason_point(reason)
@@ -117,17 +117,17 @@ def _check_outline(plan: FloorPlan) -> list[Issue]:
             msg = f"a courtyard (footprint.holes) is not inside the outline or overlaps another ({reason})"
         else:
             msg = f"outline is not a valid polygon ({reason})"
-        out.append(_err("footprint.outline", msg, at))
+        out.append(_found("P103", "footprint.outline", msg, at))
         return out
     if o.area <= 1e-6:
-        return [_err("footprint.outline", "outline encloses no area (all corners on one line)")]
+        return [_found("P102", "footprint.outline", "outline encloses no area (all corners on one line)")]
     x0, y0, x1, y1 = o.bounds
     extent = max(x1 - x0, y1 - y0)
     if extent > MAX_EXTENT_M:
-        out.append(_err("footprint.outline", f"outline spans {extent:,.0f} m; buildings larger than "
+        out.append(_found("P104", "footprint.outline", f"outline spans {extent:,.0f} m; buildings larger than "
                                              f"{MAX_EXTENT_M:,.0f} m are refused (wrong units?)"))
     elif extent < 2.0:
-        out.append(_warn("footprint.outline", f"outline spans only {_m(extent)} (wrong units?)"))
+        out.append(_found("P105", "footprint.outline", f"outline spans only {_m(extent)} (wrong units?)"))
     return out
 
 
@@ -146,14 +146,14 @@ def _check_thickness(plan: FloorPlan) -> list[Issue]:
     for name, t, (lo, hi) in (("exterior", plan.exterior_thickness, PLAUSIBLE_EXTERIOR_M),
                               ("interior", plan.interior_thickness, PLAUSIBLE_INTERIOR_M)):
         if not (math.isfinite(t) and t > 0):
-            out.append(_err(f"wall_thickness.{name}", f"expected a positive thickness, got {t!r}"))
+            out.append(_found("P110", f"wall_thickness.{name}", f"expected a positive thickness, got {t!r}"))
         elif not lo <= t <= hi:
-            out.append(_warn(f"wall_thickness.{name}", f"{name} walls {_m(t)} thick; expected {lo}-{hi} m"))
+            out.append(_found("P111", f"wall_thickness.{name}", f"{name} walls {_m(t)} thick; expected {lo}-{hi} m"))
     for i, w in enumerate(plan.walls):
         if w.thickness is not None and not (math.isfinite(w.thickness) and w.thickness > 0):
-            out.append(_err(f"walls[{i}].thickness", f"expected a positive thickness, got {w.thickness!r}"))
+            out.append(_found("P110", f"walls[{i}].thickness", f"expected a positive thickness, got {w.thickness!r}"))
     if not any(i.level == "error" for i in out) and plan.inner_floor.is_empty:
-        out.append(_err("wall_thickness.exterior",
+        out.append(_found("P112", "wall_thickness.exterior",
                         f"an exterior wall {_m(plan.exterior_thickness)} thick leaves no floor inside the outline"))
     return out
 
@@ -162,9 +162,9 @@ def _check_exits(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
     entrances = [i for i, e in enumerate(plan.exits) if e.is_entrance]
     if not entrances:
-        out.append(_err("exits", "no exit has role: main_entrance; expected exactly one main entrance"))
+        out.append(_found("P120", "exits", "no exit has role: main_entrance; expected exactly one main entrance"))
     for i in entrances[1:]:
-        out.append(_err(f"exits[{i}].role", f"exit {plan.exits[i].id!r} is a second main entrance; "
+        out.append(_found("P121", f"exits[{i}].role", f"exit {plan.exits[i].id!r} is a second main entrance; "
                                             f"expected exactly one (the first is {plan.exits[entrances[0]].id!r})"))
     boundary = plan.outline.boundary
     reach = plan.exterior_thickness + EXIT_TOLERANCE_M
@@ -172,7 +172,7 @@ def _check_exits(plan: FloorPlan) -> list[Issue]:
         out += _check_width(f"exits[{i}].width", f"exit {e.id!r}", e.width)
         d = boundary.distance(Point(e.at))
         if d > reach:
-            out.append(_err(f"exits[{i}].at", f"exit {e.id!r} at {_pt(e.at)} is {_m(d)} from the exterior wall; "
+            out.append(_found("P122", f"exits[{i}].at", f"exit {e.id!r} at {_pt(e.at)} is {_m(d)} from the exterior wall; "
                                               f"expected on the outline (within {_m(reach)})", e.at))
     return out
 
@@ -180,9 +180,9 @@ def _check_exits(plan: FloorPlan) -> list[Issue]:
 def _check_width(where: str, what: str, width: float) -> list[Issue]:
     lo, hi = PLAUSIBLE_OPENING_M
     if not (math.isfinite(width) and width > 0):
-        return [_err(where, f"{what} has width {width!r}; expected a positive width")]
+        return [_found("P130", where, f"{what} has width {width!r}; expected a positive width")]
     if not lo <= width <= hi:
-        return [_warn(where, f"{what} is {_m(width)} wide; expected {lo}-{hi} m")]
+        return [_found("P131", where, f"{what} is {_m(width)} wide; expected {lo}-{hi} m")]
     return []
 
 
@@ -193,13 +193,13 @@ def _check_doors(plan: FloorPlan) -> list[Issue]:
     for i, d in enumerate(plan.doors):
         out += _check_width(f"doors[{i}].width", "door" + (f" {d.id!r}" if d.id else ""), d.width)
         if guide is None:
-            out.append(_warn(f"doors[{i}].at", f"door at {_pt(d.at)} but the plan has no interior walls", d.at))
+            out.append(_found("P140", f"doors[{i}].at", f"door at {_pt(d.at)} but the plan has no interior walls", d.at))
             continue
         gap = guide.distance(Point(d.at))
         # Measured from the opening, not its centre: walls read from USD/IFC arrive with the gap
         # already cut, so the nearest wall piece is half a door width away from the centre.
         if guide.distance(plan.door_opening(d)) > max(plan.interior_thickness, 0.3):
-            out.append(_warn(f"doors[{i}].at", f"door at {_pt(d.at)} is {_m(gap)} from the nearest interior wall; "
+            out.append(_found("P141", f"doors[{i}].at", f"door at {_pt(d.at)} is {_m(gap)} from the nearest interior wall; "
                                                "it cuts nothing", d.at))
     return out
 
@@ -213,7 +213,7 @@ def _check_ids(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
     for where, ident in owners:
         if counts[ident] > 1 and ident in first:
-            out.append(_err(where, f"duplicate id {ident!r} (also used at {first[ident]}); ids must be unique"))
+            out.append(_found("P150", where, f"duplicate id {ident!r} (also used at {first[ident]}); ids must be unique"))
         first.setdefault(ident, where)
     return out
 
@@ -224,21 +224,21 @@ def _check_hiding(plan: FloorPlan) -> list[Issue]:
     for i, h in enumerate(plan.hiding_places):
         where = f"hiding_places[{i}]"
         if not h.area.is_valid or h.area.area <= 1e-9:
-            out.append(_err(f"{where}.area", f"hiding place {h.id!r} is not a simple polygon with area "
+            out.append(_found("P160", f"{where}.area", f"hiding place {h.id!r} is not a simple polygon with area "
                                              f"({shapely.is_valid_reason(h.area)})"))
             continue
         c = h.area.representative_point()
         if not inside.contains(h.area):
             outside = h.area.difference(plan.outline).area / h.area.area
-            out.append(_err(f"{where}.area", f"hiding place {h.id!r} lies {outside:.0%} outside the building; "
+            out.append(_found("P161", f"{where}.area", f"hiding place {h.id!r} lies {outside:.0%} outside the building; "
                                              "expected inside the outline", c))
             continue
         if h.capacity is not None:
             dense = h.capacity / h.area.area
             if h.capacity == 0:
-                out.append(_warn(f"{where}.capacity", f"hiding place {h.id!r} has capacity 0; nobody can shelter"))
+                out.append(_found("P162", f"{where}.capacity", f"hiding place {h.id!r} has capacity 0; nobody can shelter"))
             elif dense > MAX_SHELTER_DENSITY:
-                out.append(_warn(f"{where}.capacity",
+                out.append(_found("P163", f"{where}.capacity",
                                  f"hiding place {h.id!r} holds {h.capacity} people in {h.area.area:.1f} m2 "
                                  f"({dense:.1f}/m2); expected at most {MAX_SHELTER_DENSITY:g}/m2", c))
     return out
@@ -249,13 +249,13 @@ def _check_spawn(plan: FloorPlan) -> list[Issue]:
     if s is None:
         return []
     if not all(math.isfinite(v) and v > 0 for v in s.size):
-        return [_err("shooter_spawn.size", f"expected a positive size, got {list(s.size)}")]
+        return [_found("P170", "shooter_spawn.size", f"expected a positive size, got {list(s.size)}")]
     floor = plan.inner_floor
     if not floor.buffer(1e-6).contains(Point(s.center)):
-        return [_err("shooter_spawn.center", f"shooter spawn centre {_pt(s.center)} is outside the floor inside "
+        return [_found("P171", "shooter_spawn.center", f"shooter spawn centre {_pt(s.center)} is outside the floor inside "
                                              "the exterior wall", s.center)]
     if not floor.buffer(1e-6).contains(s.polygon):
-        return [_warn("shooter_spawn.size", "part of the shooter spawn square lies outside the floor", s.center)]
+        return [_found("P172", "shooter_spawn.size", "part of the shooter spawn square lies outside the floor", s.center)]
     return []
 
 
@@ -264,37 +264,37 @@ def _check_other_geometry(plan: FloorPlan) -> list[Issue]:
     for i, w in enumerate(plan.walls):
         g = w.geometry(plan.interior_thickness)
         if not g.is_valid:
-            out.append(_err(f"walls[{i}]", f"wall is not a valid polygon ({shapely.is_valid_reason(g)})"))
+            out.append(_found("P180", f"walls[{i}]", f"wall is not a valid polygon ({shapely.is_valid_reason(g)})"))
         elif not g.intersects(plan.outline):
-            out.append(_warn(f"walls[{i}]", "interior wall lies entirely outside the building"))
+            out.append(_found("P181", f"walls[{i}]", "interior wall lies entirely outside the building"))
     for i, o in enumerate(plan.obstacles):
         if not o.area.is_valid:
-            out.append(_err(f"obstacles[{i}].area", f"obstacle is not a valid polygon ({shapely.is_valid_reason(o.area)})"))
+            out.append(_found("P182", f"obstacles[{i}].area", f"obstacle is not a valid polygon ({shapely.is_valid_reason(o.area)})"))
         elif not o.area.intersects(plan.outline):
-            out.append(_warn(f"obstacles[{i}].area", f"{o.kind} lies entirely outside the building"))
+            out.append(_found("P183", f"obstacles[{i}].area", f"{o.kind} lies entirely outside the building"))
     return out
 
 
 def _check_occupants(plan: FloorPlan) -> list[Issue]:
     n = plan.occupant_count
     if not isinstance(n, int) or isinstance(n, bool) or n < 0:
-        return [_err("occupants.count", f"expected a whole number of people >= 0, got {n!r}")]
+        return [_found("P190", "occupants.count", f"expected a whole number of people >= 0, got {n!r}")]
     if n == 0:
-        return [_warn("occupants.count", "no occupants: nothing to simulate")]
+        return [_found("P191", "occupants.count", "no occupants: nothing to simulate")]
     limit = ibc_occupant_limit(plan)
     if n > limit:
-        return [_warn("occupants.count", f"{n} occupants exceed the IBC business occupant load of {limit} "
+        return [_found("P192", "occupants.count", f"{n} occupants exceed the IBC business occupant load of {limit} "
                                          f"({plan.area:.0f} m2 / {IBC_M2_PER_OCCUPANT} m2 per person)")]
     return []
 
 
-def _provenance_warnings(plan: FloorPlan) -> list[Issue]:
-    out = []
-    for note in plan.provenance:
-        if note.startswith(WARNING_PREFIX):
-            where, _, msg = note[len(WARNING_PREFIX):].partition(": ")
-            out.append(_warn(where, msg) if msg else _warn("", where))
-    return out
+def _provenance_issues(plan: FloorPlan) -> list[Issue]:
+    """The loaders' findings kept in ``plan.provenance``: its :class:`Issue` entries, in order.
+
+    A plain string there is a note on how the file was read, never a finding: what is one is
+    decided by type, not by parsing the words of a note.
+    """
+    return [note for note in plan.provenance if isinstance(note, Issue)]
 
 
 _GEOMETRY_CHECKS: tuple[Checker, ...] = (_check_exits, _check_doors, _check_ids,
@@ -307,10 +307,10 @@ def _builtin(plan: FloorPlan) -> list[Issue]:
         issues += _check_thickness(plan)
     if any(i.level == "error" for i in issues):
         # Nothing else is meaningful without a floor; ids and counts still are.
-        return issues + _check_ids(plan) + _check_occupants(plan) + _provenance_warnings(plan)
+        return issues + _check_ids(plan) + _check_occupants(plan) + _provenance_issues(plan)
     for check in _GEOMETRY_CHECKS:
         issues += check(plan)
-    return issues + _provenance_warnings(plan)
+    return issues + _provenance_issues(plan)
 
 
 def check_plan(plan: FloorPlan, *, extra: bool = True) -> list[Issue]:

@@ -24,6 +24,7 @@ import shapely
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from asi_design.core.diagnostics import Issue
 from asi_design.core.registry import suggest
 from asi_design.plan.geometry import opening_rectangle
 
@@ -177,8 +178,11 @@ class FloorPlan:
 
     Attributes:
         outline: outer face of the exterior wall; interior rings are courtyards.
-        provenance: human-readable notes on how a foreign file was interpreted
-            ("/World/Wall_3 tagged interior_wall by prim name").
+        provenance: how the file was read, in order: plain strings are notes on how it was
+            interpreted ("/World/Wall_3 tagged interior_wall by prim name"), :class:`Issue`
+            entries are the loader's findings (an untagged prim ignored, a default filled in),
+            which :func:`~asi_design.plan.checks.check_plan` lists; ``str()`` of either is a
+            line of text.
     """
 
     name: str
@@ -194,7 +198,7 @@ class FloorPlan:
     occupant_count: int = 100
     elements: tuple[ElementSpec, ...] = ()
     source: str | None = field(default=None, compare=False)
-    provenance: tuple[str, ...] = field(default=(), compare=False)
+    provenance: tuple[str | Issue, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         for name in ("walls", "doors", "exits", "hiding_places", "obstacles", "elements", "provenance"):

@@ -12,10 +12,11 @@ square, on whichever wall the entrance lies, found in this order:
 2. else (a jog or an obstacle cuts it crooked) the largest rectangle, sides from 4 m down to
    0.5 m in 0.25 m steps, against the wall just inside the entrance on the floor of that room,
    slid along the wall if need be;
-3. else a 0.5 x 0.5 m square at the walkable point nearest the door, with a warning.
+3. else a 0.5 x 0.5 m square at the walkable point nearest the door, with a warning (``F122``).
 
-Loaders call :func:`with_default_spawn` when their file has no spawn; the note it leaves in the
-plan's provenance says which square was used, so ``validate`` shows it.
+Loaders call :func:`with_default_spawn` when their file has no spawn; what it leaves in the
+plan's provenance says which square was used: a plain note, or an ``F121`` warning for files
+that usually carry a spawn (foreign USD), which ``validate`` lists.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from shapely.errors import GEOSException
 from shapely.geometry import Point, Polygon
 
 from asi_design.core.defaults import SPAWN_SIZE
+from asi_design.core.diagnostics import Issue, issue
 from asi_design.plan.floorplan import Exit, FloorPlan, Spawn
 from asi_design.plan.geometry import local_direction
 
@@ -37,6 +39,7 @@ _STEP = 0.25      # m: the fallback search's step in size and in sliding
 _GAP = 0.05       # m between the wall's inner face and the square, so the square is not in the wall
 _MIN_SIDE = 0.5   # m: a clipped rectangle narrower than this is no spawn area
 _FALLBACK = 0.5   # m: side of the last-resort square
+_WHERE = "shooter_spawn"  # the key path of every note here
 
 
 def _r(v: float) -> float:
@@ -82,10 +85,11 @@ def _rooms(plan: FloorPlan):
     return plan.inner_floor.difference(shapely.union_all(blocked))
 
 
-def default_spawn(plan: FloorPlan) -> tuple[Spawn, str] | None:
+def default_spawn(plan: FloorPlan) -> tuple[Spawn, str | Issue] | None:
     """The default spawn of ``plan`` and a note saying how it was placed; ``None`` without an entrance.
 
-    The note starts with ``"warning: "`` when only the last-resort square was found.
+    The note is a string (``"shooter_spawn: not in the file; 4 x 4 m just inside ..."``), or an
+    ``F122`` warning when only the last-resort square was found.
     """
     e = plan.entrance
     if e is None or plan.inner_floor.is_empty:
@@ -127,16 +131,16 @@ def default_spawn(plan: FloorPlan) -> tuple[Spawn, str] | None:
     target = door if walk.contains(door) else shapely.ops.nearest_points(walk, Point(e.at))[0]
     h = _FALLBACK / 2
     spawn = _as_spawn(shapely.box(target.x - h, target.y - h, target.x + h, target.y + h))
-    return spawn, (f"warning: shooter_spawn: not in the file and no square fits {where}; "
-                   f"{_FALLBACK:g} x {_FALLBACK:g} m at ({spawn.center[0]:g}, {spawn.center[1]:g})")
+    return spawn, issue("F122", _WHERE, f"not in the file and no square fits {where}; "
+                                      f"{_FALLBACK:g} x {_FALLBACK:g} m at ({spawn.center[0]:g}, {spawn.center[1]:g})")
 
 
 def with_default_spawn(plan: FloorPlan, *, warn: bool = False) -> FloorPlan:
     """``plan`` with the default spawn when it has none (and a provenance note); as is otherwise.
 
     Args:
-        warn: make the note a warning (``validate`` lists it): for files that usually carry a
-            spawn, such as USD from another tool.
+        warn: make the note an ``F121`` warning (``validate`` lists it): for files that usually
+            carry a spawn, such as USD from another tool.
 
     A plan whose geometry is too broken to place a square (it fails its checks anyway) is
     returned unchanged, so the checks report the real problem.
@@ -150,6 +154,6 @@ def with_default_spawn(plan: FloorPlan, *, warn: bool = False) -> FloorPlan:
     if found is None or not all(math.isfinite(v) for v in (*found[0].center, *found[0].size)):
         return plan
     spawn, note = found
-    if warn and not note.startswith("warning: "):
-        note = "warning: " + note
+    if warn and not isinstance(note, Issue):
+        note = issue("F121", _WHERE, note.removeprefix(f"{_WHERE}: "))
     return plan.replace(shooter_spawn=spawn, provenance=plan.provenance + (note,))

@@ -31,6 +31,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.utils import LinearSchedule
 from tqdm import tqdm
 
 from asi_design.core.errors import ModelError
@@ -57,10 +58,6 @@ class Adapted:
 def adapt_seed(seed: int) -> int:
     """The 32-bit seed of the fine-tuning, from the batch seed, on a stream apart from the runs'."""
     return int(np.random.SeedSequence([int(seed), 0xADA97]).generate_state(1, np.uint32)[0])
-
-
-def _linear(start: float, end: float):
-    return lambda p: end + (start - end) * p  # SB3 schedules take progress_remaining, 1 -> 0
 
 
 class _Progress(BaseCallback):
@@ -146,8 +143,8 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
     env = vec_normalize(model, venv)
     env.training = False  # the normaliser stays the model's: see the module docstring
     algo = PPO("MlpPolicy", env, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
-               learning_rate=_linear(cfg.learning_rate, 0.0), clip_range=cfg.clip_range, ent_coef=cfg.ent_coef,
-               gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
+               learning_rate=LinearSchedule(cfg.learning_rate, 0.0, 1.0),  # SB3's: to 0 over the steps
+               clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
                policy_kwargs={"net_arch": {"pi": hidden, "vf": hidden}, "activation_fn": torch.nn.Tanh},
                seed=seed, device="cpu", verbose=0)
     critic = "trained" if load_into(algo, model, base) is not None else "fresh"

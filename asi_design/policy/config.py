@@ -10,11 +10,12 @@ entropy 0.01 linear to 0, gamma 0.99, lambda 0.95, two hidden layers of 128.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
-from asi_design.core.defaults import ADAPT_STEPS_RANGE, CELL
-from asi_design.core.errors import AsiDesignError
+from asi_design.core.defaults import ADAPT_STEPS_RANGE, CELL, CELL_RANGE
+from asi_design.core.errors import ConfigError
+from asi_design.core.fields import check_fields, choice, flag, number, text, whole
 from asi_design.policy.memory import MemoryMap
 from asi_design.world.generate import GeneratorConfig
 
@@ -37,56 +38,76 @@ CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig], ...]] = {
 }
 
 
+def _presets() -> tuple[str, ...]:
+    from asi_design.sim.config import PRESETS
+
+    return tuple(PRESETS)
+
+
 @dataclass(frozen=True, kw_only=True)
 class TrainConfig:
-    """Every knob of a training run; recorded in the model's metadata."""
+    """Every knob of a training run; recorded in the model's metadata.
 
-    steps: int = 5_000_000
-    n_envs: int = 320
-    n_steps: int = 64
-    batch_size: int = 2048
-    n_epochs: int = 3
-    learning_rate: float = 3e-4
-    learning_rate_final: float = 0.0
-    clip_range: float = 0.2
-    clip_range_final: float = 0.1
-    ent_coef: float = 0.01
-    ent_coef_final: float = 0.0
-    gamma: float = 0.99
-    gae_lambda: float = 0.95
-    hidden: tuple[int, ...] = (128, 128)
-    layouts: int = 200
-    layout_seed: int = 0
-    occupants_range: tuple[int, int] = (30, 120)
-    preset: str = "default"  # the rules of harm and movement
-    episode: str = "incident"  # "incident": the preset's own incident; "study": the study's episode rules on top
-    frame_stack: int = 1  # observations the policy sees: the last k frames, newest last
-    curriculum: str = "mixed"  # which layouts (CURRICULA)
-    memory_map: bool = False  # observations end with the shooter's visit memory (asi_design.policy.memory)
-    memory_sight: bool = False  # ... and with where it last saw an occupant (MemoryMap.sight)
-    init_from: str | None = None  # start from this trained model ("shipped": the shipped one; asi_design.policy.warm_start)
-    init_warmup: int | None = None  # steps per env it plays first to scale the inputs it lacked (None: one incident)
-    cell: float = CELL
-    seed: int = 0
-    summary_every: int = 50_000
-    checkpoint_every: int = 500_000
-    keep_checkpoints: int = 100
-    torch_threads: int = 2
+    Each field's range is its metadata (:mod:`asi_design.core.fields`), checked on creation with
+    one line naming the field (:class:`~asi_design.core.errors.ConfigError`, exit code 2, ``train: ...``);
+    the rules that tie fields together (a batch divides a rollout, a memory or a frame stack)
+    follow. :func:`~asi_design.core.fields.specs` lists the ranges for help and documents.
+
+    >>> TrainConfig(gamma=1.5)
+    Traceback (most recent call last):
+    ...
+    asi_design.core.errors.ConfigError: train: gamma must be a number within [0, 1], got 1.5
+    """
+
+    steps: int = field(default=5_000_000, metadata=whole(ge=1, unit="steps", doc="environment steps in all"))
+    n_envs: int = field(default=320, metadata=whole(ge=1, doc="environments stepped together"))
+    n_steps: int = field(default=64, metadata=whole(ge=1, unit="steps", doc="steps per environment per rollout"))
+    batch_size: int = field(default=2048, metadata=whole(ge=1, doc="minibatch size; divides n_envs * n_steps"))
+    n_epochs: int = field(default=3, metadata=whole(ge=1, doc="passes over each rollout"))
+    learning_rate: float = field(default=3e-4, metadata=number(gt=0, doc="starting learning rate"))
+    learning_rate_final: float = field(default=0.0, metadata=number(ge=0, doc="learning rate at the end (linear)"))
+    clip_range: float = field(default=0.2, metadata=number(gt=0, doc="starting PPO clip range"))
+    clip_range_final: float = field(default=0.1, metadata=number(ge=0, doc="clip range at the end (linear)"))
+    ent_coef: float = field(default=0.01, metadata=number(ge=0, doc="starting entropy coefficient"))
+    ent_coef_final: float = field(default=0.0, metadata=number(ge=0, doc="entropy coefficient at the end (linear)"))
+    gamma: float = field(default=0.99, metadata=number(ge=0, le=1, doc="discount factor"))
+    gae_lambda: float = field(default=0.95, metadata=number(ge=0, le=1, doc="GAE lambda"))
+    hidden: tuple[int, ...] = field(default=(128, 128), metadata=whole(
+        ge=1, items="list", doc="units of each hidden layer"))
+    layouts: int = field(default=200, metadata=whole(ge=1, doc="generated training layouts"))
+    layout_seed: int = field(default=0, metadata=whole(ge=0, doc="seed of the first training layout"))
+    occupants_range: tuple[int, int] = field(default=(30, 120), metadata=whole(
+        ge=0, items="pair", unit="people", doc="occupants per episode, drawn"))
+    preset: str = field(default="default", metadata=choice(_presets, doc="the rules of harm and movement"))
+    episode: str = field(default="incident", metadata=choice(
+        ("incident", "study"), doc="'incident': the preset's own incident; 'study': the study's episode rules on top"))
+    frame_stack: int = field(default=1, metadata=whole(
+        ge=1, doc="observations the policy sees: the last k frames, newest last"))
+    curriculum: str = field(default="mixed", metadata=choice(lambda: tuple(CURRICULA), doc="which layouts (CURRICULA)"))
+    memory_map: bool = field(default=False, metadata=flag(
+        doc="observations end with the shooter's visit memory (asi_design.policy.memory)"))
+    memory_sight: bool = field(default=False, metadata=flag(
+        doc="... and with where it last saw an occupant (MemoryMap.sight)"))
+    init_from: str | None = field(default=None, metadata=text(
+        optional=True, null="from scratch",
+        doc="start from this trained model ('shipped': the shipped one; asi_design.policy.warm_start)"))
+    init_warmup: int | None = field(default=None, metadata=whole(
+        ge=0, optional=True, null="one incident", unit="steps",
+        doc="steps per env it plays first to scale the inputs it lacked"))
+    cell: float = field(default=CELL, metadata=number(
+        ge=CELL_RANGE[0], le=CELL_RANGE[1], unit="m", doc="grid cell of the training layouts"))
+    seed: int = field(default=0, metadata=whole(ge=0, doc="seed of the environments and the policy"))
+    summary_every: int = field(default=50_000, metadata=whole(ge=1, unit="steps", doc="progress line interval"))
+    checkpoint_every: int = field(default=500_000, metadata=whole(ge=1, unit="steps", doc="checkpoint interval"))
+    keep_checkpoints: int = field(default=100, metadata=whole(ge=1, doc="newest checkpoints kept"))
+    torch_threads: int = field(default=2, metadata=whole(ge=1, doc="torch's threads"))
 
     def __post_init__(self) -> None:
-        for name in ("steps", "n_envs", "n_steps", "batch_size", "n_epochs", "layouts", "summary_every", "checkpoint_every"):
-            if int(getattr(self, name)) < 1:
-                raise AsiDesignError(f"train: {name} must be >= 1, got {getattr(self, name)}")
-        if self.episode not in ("study", "incident"):
-            raise AsiDesignError(f"train: episode must be 'study' or 'incident', got {self.episode!r}")
-        if self.curriculum not in CURRICULA:
-            raise AsiDesignError(f"train: unknown curriculum {self.curriculum!r} (known: {', '.join(CURRICULA)})")
-        if (self.memory_map or self.memory_sight) and int(self.frame_stack) > 1:
-            raise AsiDesignError("train: a memory (visit map or sight) and a frame stack together are not supported; choose one")
-        if int(self.frame_stack) < 1:
-            raise AsiDesignError(f"train: frame_stack must be >= 1, got {self.frame_stack}")
+        check_fields(self, error=ConfigError, prefix="train")
+        if (self.memory_map or self.memory_sight) and self.frame_stack > 1:
+            raise ConfigError("train: a memory (visit map or sight) and a frame stack together are not supported; choose one")
         if (self.n_envs * self.n_steps) % self.batch_size:
-            raise AsiDesignError(f"train: n_envs * n_steps ({self.n_envs * self.n_steps}) must be a multiple of batch_size ({self.batch_size})")
+            raise ConfigError(f"train: n_envs * n_steps ({self.n_envs * self.n_steps}) must be a multiple of batch_size ({self.batch_size})")
 
     @classmethod
     def fine_tune(cls, **options: Any) -> TrainConfig:
@@ -146,9 +167,9 @@ class AdaptConfig:
     def __post_init__(self) -> None:
         lo, hi = ADAPT_STEPS_RANGE
         if not lo <= int(self.steps) <= hi:
-            raise AsiDesignError(f"--adapt: expected {lo:,} to {hi:,} training steps, got {self.steps:,}")
+            raise ConfigError(f"--adapt: expected {lo:,} to {hi:,} training steps, got {self.steps:,}")
         if not 0 <= self.critic_warmup < 1:
-            raise AsiDesignError(f"adapt: critic_warmup must be in [0, 1), got {self.critic_warmup}")
+            raise ConfigError(f"adapt: critic_warmup must be in [0, 1), got {self.critic_warmup}")
 
     @property
     def rollout_envs(self) -> int:

@@ -40,6 +40,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+from asi_design.core.canonical import plain
 from asi_design.core.errors import ModelError, UnknownNameError
 from asi_design.core.files import atomic_output
 from asi_design.core.registry import suggest
@@ -223,8 +224,8 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
         "model": {k: model.meta.get(k) for k in ("kind", "obs_dim", "frame_stack", "memory_map", "n_actions", "hidden", "steps", "seed",
                                                  "command")},
         "critic": critic if full is not None else f"fresh (SB3's initialisation, seed {seed}): the model kept no critic",
-        "normaliser": {"file": vn_path.name, "mean": [float(x) for x in model.obs_mean],
-                       "var": [float(x) for x in model.obs_var], "clip_obs": model.clip_obs,
+        "normaliser": {"file": vn_path.name, "mean": plain(model.obs_mean),
+                       "var": plain(model.obs_var), "clip_obs": model.clip_obs,
                        "epsilon": model.epsilon, "count": float(model.meta.get("obs_count") or _OBS_COUNT)},
         "files": [zip_path.name, vn_path.name, "export.json"],
         "usage": [

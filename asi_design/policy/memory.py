@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from asi_design.sim.config import RAY_VALUES
+from asi_design.sim.pool import LF_X0, LF_Y0
 
 __all__ = ["MemoryMap", "VisitMemory", "SIGHT_VALUES"]
 
@@ -163,8 +164,8 @@ def _remember(last, seen_xy, seen_step, ahead, right, visits, sight, cell, exten
         x0 = np.empty(n)
         y0 = np.empty(n)
         for e in range(n):
-            x0[e] = lay_f[layout[e], 1]
-            y0[e] = lay_f[layout[e], 2]
+            x0[e] = lay_f[layout[e], LF_X0]
+            y0[e] = lay_f[layout[e], LF_Y0]
         col = ahead.shape[0]
         _visits_kernel(last, shooter, x0, y0, step, ahead, right, cell, extent, fade_steps, out[:, :col])
     if sight:

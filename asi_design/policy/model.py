@@ -34,6 +34,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from asi_design.core.canonical import plain
 from asi_design.core.errors import ModelError
 from asi_design.core.files import atomic_output
 from asi_design.policy.memory import MemoryMap
@@ -178,8 +179,8 @@ def save_model(path: str | Path, *, policy_state: Mapping[str, Any], obs_mean: n
     meta = dict(meta)
     meta.update({
         "format": MODEL_FORMAT,
-        "obs_mean": [float(x) for x in np.asarray(obs_mean, np.float64)],
-        "obs_var": [float(x) for x in np.asarray(obs_var, np.float64)],
+        "obs_mean": plain(np.asarray(obs_mean, np.float64)),
+        "obs_var": plain(np.asarray(obs_var, np.float64)),
         "clip_obs": float(clip_obs),
         "epsilon": float(epsilon),
     })

@@ -28,9 +28,11 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecNormalize
 from tqdm import tqdm
 
+from asi_design.core.canonical import plain
 from asi_design.core.defaults import CELL
 from asi_design.core.errors import ModelError
 from asi_design.core.files import atomic_output
@@ -81,11 +83,6 @@ def training_sim_config(cfg: TrainConfig) -> SimConfig:
     return SimConfig.preset(cfg.preset, occupants_range=tuple(cfg.occupants_range), **rules)
 
 
-def _linear(start: float, end: float):
-    # SB3 schedules take progress_remaining, 1 -> 0.
-    return lambda p: end + (start - end) * p
-
-
 def _make(cfg: TrainConfig, worlds):
     torch.set_num_threads(cfg.torch_threads)
     sim_cfg = training_sim_config(cfg)
@@ -95,8 +92,9 @@ def _make(cfg: TrainConfig, worlds):
     model = PPO(
         "MlpPolicy", venv,
         n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
-        learning_rate=_linear(cfg.learning_rate, cfg.learning_rate_final),
-        clip_range=_linear(cfg.clip_range, cfg.clip_range_final),
+        # SB3's own schedule over progress_remaining (1 -> 0): the whole run, start to end.
+        learning_rate=LinearSchedule(cfg.learning_rate, cfg.learning_rate_final, 1.0),
+        clip_range=LinearSchedule(cfg.clip_range, cfg.clip_range_final, 1.0),
         ent_coef=cfg.ent_coef, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
         policy_kwargs={"net_arch": {"pi": list(cfg.hidden), "vf": list(cfg.hidden)}},
         seed=cfg.seed, device="cpu", verbose=0,
@@ -105,11 +103,21 @@ def _make(cfg: TrainConfig, worlds):
 
 
 class _Callbacks(BaseCallback):
-    """Entropy schedule, 50k-step summaries, checkpoints and the progress bar, in one SB3 callback."""
+    """Entropy schedule, 50k-step summaries, checkpoints and the progress bar, in one SB3 callback.
+
+    SB3 takes only a constant entropy coefficient, so the callback sets it before each rollout
+    from its own :class:`~stable_baselines3.common.utils.LinearSchedule`. The progress it reads
+    is SB3's own formula, ``1 - num_timesteps / total`` (``total`` the run's whole ``cfg.steps``,
+    which is what SB3 counts to, resumed or not), computed here from public attributes: SB3's
+    ``_current_progress_remaining`` is private, and a resumed run's would say 1.0 until its
+    first rollout ended.
+    """
 
     def __init__(self, cfg: TrainConfig, out: Path, total: int, start: int, progress: bool, meta: dict):
         super().__init__()
         self.cfg, self.out, self.total, self.meta = cfg, out, total, meta
+        self.ent_schedule = LinearSchedule(cfg.ent_coef, cfg.ent_coef_final, 1.0)
+        self.progress_remaining = 1.0 - start / total
         self.next_summary = (start // cfg.summary_every + 1) * cfg.summary_every
         self.next_ckpt = (start // cfg.checkpoint_every + 1) * cfg.checkpoint_every
         self.rewards: list[float] = []
@@ -122,8 +130,9 @@ class _Callbacks(BaseCallback):
                             desc="training", dynamic_ncols=True)
 
     def _on_rollout_start(self) -> None:
-        c = self.cfg
-        self.model.ent_coef = c.ent_coef_final + (c.ent_coef - c.ent_coef_final) * self.model._current_progress_remaining
+        # the progress SB3 set the learning rate and clip range from for the update just made
+        self.progress_remaining = 1.0 - self.model.num_timesteps / self.total
+        self.model.ent_coef = self.ent_schedule(self.progress_remaining)
 
     def _on_step(self) -> bool:
         infos = self.locals["infos"]
@@ -147,13 +156,21 @@ class _Callbacks(BaseCallback):
         return True
 
     def _summary(self, t: int) -> None:
+        """Append one row to ``progress.csv``, the columns in this order on every run.
+
+        Not SB3's CSV logger (``logger.configure(folder, ["csv"])``): it writes the columns in the
+        order a ``set`` of the keys iterates in, which changes from process to process with
+        Python's string hashing (``step`` would not stay first, where the tests and a diff of
+        ``docs/shooter_progress.csv`` look), and it opens the file with ``"w+"``, which would drop
+        the rows written before a ``--resume``.
+        """
         row = {
             "step": t,
             "episodes": len(self.rewards),
             "mean_reward": round(float(np.mean(self.rewards)), 4) if self.rewards else None,
             "harm_rate": round(float(np.mean(self.harm)), 4) if self.harm else None,
             "ent_coef": round(float(self.model.ent_coef), 6),
-            "learning_rate": float(self.model.lr_schedule(self.model._current_progress_remaining)),
+            "learning_rate": float(self.model.lr_schedule(self.progress_remaining)),
             "wall_s": round(time.time() - self.t0, 2),
             "steps_per_s": round((t - self.start) / max(1e-9, time.time() - self.t0), 1),
         }
@@ -206,10 +223,10 @@ def _save_checkpoint(model, out: Path, steps: int, cfg: TrainConfig, meta: dict)
     path = ck / f"step-{steps:09d}.pt"
     with atomic_output(path) as tmp:
         torch.save(state, tmp)
-    info = {**meta, "steps": int(steps), "obs_mean": venv.obs_rms.mean.tolist(), "obs_var": venv.obs_rms.var.tolist(),
+    info = {**meta, "steps": int(steps), "obs_mean": venv.obs_rms.mean, "obs_var": venv.obs_rms.var,
             "obs_count": float(venv.obs_rms.count), "optim": _optim_meta(model.policy.optimizer.state_dict())}
     with atomic_output(path.with_suffix(".json")) as tmp:
-        tmp.write_text(json.dumps(info, indent=1, sort_keys=True))
+        tmp.write_text(json.dumps(plain(info), indent=1, sort_keys=True))
     old = sorted(ck.glob("step-*.pt"))[: -cfg.keep_checkpoints]
     for p in old:
         p.unlink(missing_ok=True)
@@ -267,8 +284,6 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     cks = sorted((out / "checkpoints").glob("step-*.pt")) if resume else []
     if cks:
         start = _load_checkpoint(model, cks[-1])
-        # SB3 only updates this after the first rollout; the entropy schedule reads it before.
-        model._current_progress_remaining = 1.0 - start / cfg.steps
     elif not resume and (out / "progress.csv").exists():
         (out / "progress.csv").unlink()
     started = None

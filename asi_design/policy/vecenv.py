@@ -24,6 +24,7 @@ from asi_design.core.defaults import CELL
 from asi_design.policy.envs import action_space, observation_space, worlds_from
 from asi_design.policy.memory import MemoryMap, VisitMemory
 from asi_design.sim import SimConfig, Simulator
+from asi_design.sim.kernel import EF_RET, EI_EPISODE
 
 __all__ = ["ShooterVecEnv", "MemoryVecEnv", "with_policy_inputs"]
 
@@ -67,9 +68,9 @@ class ShooterVecEnv(VecEnv):
         idx = np.flatnonzero(done)
         if idx.size:
             term_obs = self.sim.terminal_obs
-            rets = self.sim._fin_f[:, 3]
+            rets = self.sim._fin_f[:, EF_RET]
             recs = {r.run_index: r for r in self.sim.pop_records()} if self.sim.record else {}
-            fin_ep = self.sim._fin_i[:, 1]
+            fin_ep = self.sim._fin_i[:, EI_EPISODE]
             now = round(time.time() - self._t0, 6)
             for i in idx:
                 info = infos[i]

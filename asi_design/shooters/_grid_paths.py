@@ -1,6 +1,6 @@
 """Shortest walkable paths on the shooter's grid, compiled: what the ``oracle`` plans with.
 
-The shooter moves on the simulator's cell grid the way ``asi_design.sim.kernel`` moves it: it
+The shooter moves on the simulator's cell grid the way ``asi_design.sim._step`` moves it: it
 may enter a cell unless the cell blocks the shooter (``F_SHOOTER``) or has locked
 (``cell_lock`` at most the time), and a move that changes row and column also needs both cells
 beside the corner free (no corner cutting). :func:`nearest_target` is Dijkstra from the
@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from asi_design.sim.pool import F_LOCK, F_SHOOTER
+from asi_design.sim.pool import F_LOCK, F_SHOOTER, LI_CELL_OFF, LI_NX, LI_NY
 
 __all__ = ["free", "move_masks", "nearest_target", "store_path", "segment_clear", "move_blocked"]
 
@@ -46,7 +46,7 @@ def move_masks(pool) -> tuple[np.ndarray, np.ndarray]:
     moves = np.zeros(pool.cell_flags.shape, np.uint8)
     locked = np.zeros(pool.cell_flags.shape, np.uint8)
     for l in range(pool.lay_i.shape[0]):
-        ny, nx, off = (int(v) for v in pool.lay_i[l, :3])
+        ny, nx, off = (int(pool.lay_i[l, c]) for c in (LI_NY, LI_NX, LI_CELL_OFF))
         f = pool.cell_flags[off:off + ny * nx].reshape(ny, nx)
         ok = np.pad((f & F_SHOOTER) == 0, 1)  # outside the grid blocks, as in the kernel
         lk = np.pad((f & F_LOCK) != 0, 1)

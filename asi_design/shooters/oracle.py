@@ -35,7 +35,7 @@ from numba import njit, prange
 
 from asi_design.core.errors import SimulationError
 from asi_design.shooters._grid_paths import free, move_blocked, move_masks, nearest_target, segment_clear, store_path
-from asi_design.sim.pool import LI_CELL_OFF, LI_NX, LI_NY
+from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NX, LI_NY
 
 __all__ = ["OracleShooter"]
 
@@ -59,7 +59,7 @@ def _wrap(a):
 @njit(cache=True, inline="always")
 def _grid(lay_i, lay_f, l):
     """Layout ``l``'s grid: rows, columns, offset of its cells in the pool, cell size, origin x and y."""
-    return lay_i[l, LI_NY], lay_i[l, LI_NX], lay_i[l, LI_CELL_OFF], lay_f[l, 0], lay_f[l, 1], lay_f[l, 2]
+    return lay_i[l, LI_NY], lay_i[l, LI_NX], lay_i[l, LI_CELL_OFF], lay_f[l, LF_CELL], lay_f[l, LF_X0], lay_f[l, LF_Y0]
 
 
 @njit(cache=True)

@@ -28,23 +28,21 @@ import math
 import numpy as np
 from numba import njit
 
+from asi_design.core.streams import SPLITMIX_GAMMA
 from asi_design.sim._sensor import _trace
 from asi_design.sim._state import (
-    _GOAL_HIDING, CUE_ALARM, CUE_NONE, CUE_SIGHT, CUE_SOUND, HIT_MISS, P_SIGHT_R2, REACT_NEVER, EI_EVENT, EI_LAYOUT, EI_PHASE, EI_STALE, OF_PRE, OF_THX, OF_THY, OI_CUE,
-    OI_DECIDED, OI_THREAT, P_DANGER_R2, P_DT, P_HEAR_DB, P_LOCK_SHUT, P_PRE_ALARM, P_PRE_THREAT,
-    P_SHOT_DB, P_WALL_DB, _mix,
+    _GOAL_HIDING, _INV53, _S11, CUE_ALARM, CUE_NONE, CUE_SIGHT, CUE_SOUND, EI_EVENT, EI_LAYOUT, EI_PHASE, EI_STALE,
+    HIT_MISS, OF_PRE, OF_THX, OF_THY, OI_CUE, OI_DECIDED, OI_THREAT, P_DANGER_R2, P_DT, P_HEAR_DB, P_LOCK_SHUT,
+    P_PRE_ALARM, P_PRE_THREAT, P_SHOT_DB, P_SIGHT_R2, P_WALL_DB, REACT_NEVER, _mix,
 )
 from asi_design.sim.pool import (
-    EV_PHASE, F_LOCK, F_SIGHT, LI_EVENT_OFF, LI_NEVENTS, LI_NNODES, LI_NODE_OFF, LI_ROUTE_OFF,
+    EV_PHASE, F_LOCK, F_SIGHT, LI_EVENT_OFF, LI_NEVENTS, LI_NNODES, LI_NODE_OFF, LI_ROUTE_OFF, _dims,
 )
 
 __all__: list[str] = []
 
 _F_SIGHT_OR_LOCK = F_SIGHT | F_LOCK
 _PRE_SALT = np.uint64(0x2545F4914F6CDD1D)
-_INV53 = 1.0 / 9007199254740992.0
-_S11 = np.uint64(11)
-_GAMMA = np.uint64(0x9E3779B97F4A7C15)
 
 
 # --- the pre-movement draw -----------------------------------------------------------------------
@@ -55,9 +53,9 @@ def _premove_multiplier(key, j, sigma):
     Its own stream (not the slot's): switching awareness on or off moves nobody's start point or
     speed, and two designs share every occupant's pre-movement time.
     """
-    s = _mix(key ^ _PRE_SALT) + np.uint64(j) * _GAMMA
-    s1 = s + _GAMMA
-    s2 = s1 + _GAMMA
+    s = _mix(key ^ _PRE_SALT) + np.uint64(j) * SPLITMIX_GAMMA
+    s1 = s + SPLITMIX_GAMMA
+    s2 = s1 + SPLITMIX_GAMMA
     u1 = max((_mix(s1) >> _S11) * _INV53, 1e-300)
     u2 = (_mix(s2) >> _S11) * _INV53
     z = math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
@@ -116,9 +114,8 @@ def _walls_between(flags, lock, off, ny, nx, u, v, du, dv, tsec, limit):
 @njit(cache=True, _nrt=False)
 def _heard(i, j, sx, sy, tsec, P, pool, st):
     """Does occupant ``j`` of env ``i`` hear a shot fired at ``(sx, sy)``? Level after distance and walls."""
-    lay_i, lay_f, flags, clock = pool[0], pool[1], pool[2], pool[5]
-    ox, oy = st[3], st[4]
-    l = st[0][i, EI_LAYOUT]
+    ox, oy = st.ox, st.oy
+    l = st.e_i[i, EI_LAYOUT]
     dx = ox[i, j] - sx
     dy = oy[i, j] - sy
     r = math.sqrt(dx * dx + dy * dy)
@@ -128,17 +125,19 @@ def _heard(i, j, sx, sy, tsec, P, pool, st):
     if P[P_WALL_DB] <= 0.0:
         return True
     limit = int(margin / P[P_WALL_DB])
-    cell = lay_f[l, 0]
-    u = (sx - lay_f[l, 1]) / cell
-    v = (sy - lay_f[l, 2]) / cell
-    walls = _walls_between(flags, clock, lay_i[l, 2], lay_i[l, 0], lay_i[l, 1], u, v, dx / cell, dy / cell, tsec, limit)
+    g = _dims(pool, l)
+    cell = g.cell
+    u = (sx - g.x0) / cell
+    v = (sy - g.y0) / cell
+    walls = _walls_between(pool.cell_flags, pool.cell_lock, g.cell_off, g.ny, g.nx, u, v, dx / cell, dy / cell, tsec,
+                           limit)
     return walls <= limit
 
 
 @njit(cache=True, _nrt=False)
 def _cue(i, j, kind, step, P, st):
     """A cue reaches occupant ``j``: it starts to move a pre-movement time from now, or sooner if it already would."""
-    oreact, oint, oflt = st[8], st[18], st[19]
+    oreact, oint, oflt = st.oreact, st.oint, st.oflt
     median = P[P_PRE_ALARM] if kind == CUE_ALARM else P[P_PRE_THREAT]
     when = step + int(round(median * oflt[i, j, OF_PRE] / P[P_DT]))
     if when < oreact[i, j]:
@@ -150,15 +149,14 @@ def _cue(i, j, kind, step, P, st):
 @njit(cache=True, _nrt=False)
 def _saw_threat(i, j, x, y, moving, pool, st):
     """Occupant ``j`` now places the shooter at ``(x, y)``; a new place makes a walker choose again."""
-    lay_i, lay_f, cnode = pool[0], pool[1], pool[18]
-    oint, oflt = st[18], st[19]
-    l = st[0][i, EI_LAYOUT]
-    cell = lay_f[l, 0]
-    col = int(math.floor((x - lay_f[l, 1]) / cell))
-    row = int(math.floor((y - lay_f[l, 2]) / cell))
+    oint, oflt = st.oint, st.oflt
+    g = _dims(pool, st.e_i[i, EI_LAYOUT])
+    cell = g.cell
+    col = int(math.floor((x - g.x0) / cell))
+    row = int(math.floor((y - g.y0) / cell))
     node = -1
-    if 0 <= row < lay_i[l, 0] and 0 <= col < lay_i[l, 1]:
-        node = cnode[lay_i[l, 2] + row * lay_i[l, 1] + col]
+    if 0 <= row < g.ny and 0 <= col < g.nx:
+        node = pool.cell_node[g.cell_off + row * g.nx + col]
     oflt[i, j, OF_THX] = x
     oflt[i, j, OF_THY] = y
     if node != oint[i, j, OI_THREAT] or node < 0:
@@ -170,8 +168,7 @@ def _saw_threat(i, j, x, y, moving, pool, st):
 @njit(cache=True, _nrt=False)
 def _perceive(i, j, x, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, runhide, P, pool, st):
     """The cues that reach occupant ``j`` this step: the alarm, last step's shot, the shooter in sight."""
-    lay_i, lay_f, flags, clock = pool[0], pool[1], pool[2], pool[5]
-    ox, oy, oreact = st[3], st[4], st[8]
+    ox, oy, oreact = st.ox, st.oy, st.oreact
     waiting = oreact[i, j] > step  # not walking yet: no cue so far, or its pre-movement still running
     moving = not waiting
     if alarm_now and oreact[i, j] == REACT_NEVER:
@@ -184,13 +181,13 @@ def _perceive(i, j, x, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, ru
         dx = ox[i, j] - x
         dy = oy[i, j] - y
         if dx * dx + dy * dy <= P[P_SIGHT_R2]:
-            l = st[0][i, EI_LAYOUT]
-            cell = lay_f[l, 0]
-            u = (x - lay_f[l, 1]) / cell
-            v = (y - lay_f[l, 2]) / cell
-            uo = (ox[i, j] - lay_f[l, 1]) / cell
-            vo = (oy[i, j] - lay_f[l, 2]) / cell
-            _t, hit = _trace(flags, clock, lay_i[l, 2], lay_i[l, 0], lay_i[l, 1], u, v, uo - u, vo - v, 1.0,
+            g = _dims(pool, st.e_i[i, EI_LAYOUT])
+            cell = g.cell
+            u = (x - g.x0) / cell
+            v = (y - g.y0) / cell
+            uo = (ox[i, j] - g.x0) / cell
+            vo = (oy[i, j] - g.y0) / cell
+            _t, hit = _trace(pool.cell_flags, pool.cell_lock, g.cell_off, g.ny, g.nx, u, v, uo - u, vo - v, 1.0,
                              int(math.floor(vo)), int(math.floor(uo)), tsec)
             if hit == HIT_MISS:
                 _cue(i, j, CUE_SIGHT, step, P, st)
@@ -226,27 +223,26 @@ def _route_passes(route, nx_, ny_, base, noff, N, g, a, threat, tx, ty, r2):
 @njit(cache=True, _nrt=False, inline="always")
 def _hiding_open(i, h, hoff, tsec, P, pool, st):
     """A hiding place with room (and, with ``lock_shuts_out``, not yet locked)."""
-    hcap, hide_shut = pool[11], pool[24]
-    cap = hcap[hoff + h]
-    if cap >= 0 and st[9][i, h] >= cap:
+    cap = pool.hide_cap[hoff + h]
+    if cap >= 0 and st.hide_cnt[i, h] >= cap:
         return False
-    return not (P[P_LOCK_SHUT] > 0.0 and tsec >= hide_shut[hoff + h])
+    return not (P[P_LOCK_SHUT] > 0.0 and tsec >= pool.hide_shut[hoff + h])
 
 
 @njit(cache=True, _nrt=False)
 def _choose(i, j, c, fo, l, step, tsec, P, pool, st):
     """Run or hide: the goal of occupant ``j`` standing on cell ``c`` (fields at ``fo``); -1 to stay."""
-    lay_i, fdist, gkind, gtarget = pool[0], pool[8], pool[9], pool[10]
-    cnode, node_x, node_y, route = pool[18], pool[19], pool[20], pool[21]
-    e_i, ogoal, oint, oflt = st[0], st[6], st[18], st[19]
-    G = lay_i[l, 4]
-    goff = lay_i[l, 5]
-    hoff = lay_i[l, 9]
-    n_cells = lay_i[l, 0] * lay_i[l, 1]
+    lay_i, fdist, gkind, gtarget = pool.lay_i, pool.field_dist, pool.goal_kind, pool.goal_target
+    e_i, ogoal, oint, oflt = st.e_i, st.ogoal, st.oint, st.oflt
+    dims = _dims(pool, l)
+    G = dims.n_goals
+    goff = dims.goal_off
+    hoff = dims.hide_off
+    n_cells = dims.n_cells
     N = lay_i[l, LI_NNODES]
     noff = lay_i[l, LI_NODE_OFF]
     base = lay_i[l, LI_ROUTE_OFF] + e_i[i, EI_PHASE] * G * N
-    a = cnode[lay_i[l, 2] + c]
+    a = pool.cell_node[dims.cell_off + c]
     threat = oint[i, j, OI_THREAT]
     known = threat != -1 and a >= 0
     tx = oflt[i, j, OF_THX]
@@ -263,9 +259,9 @@ def _choose(i, j, c, fo, l, step, tsec, P, pool, st):
         hiding = gkind[goff + g] == _GOAL_HIDING
         if hiding and not _hiding_open(i, gtarget[goff + g], hoff, tsec, P, pool, st):
             continue
-        if hiding and d >= d_hide or not hiding and d >= d_exit:
+        if (hiding and d >= d_hide) or (not hiding and d >= d_exit):
             continue
-        if known and _route_passes(route, node_x, node_y, base, noff, N, g, a, threat, tx, ty, r2):
+        if known and _route_passes(pool.node_route, pool.node_x, pool.node_y, base, noff, N, g, a, threat, tx, ty, r2):
             continue
         if hiding:
             best_hide, d_hide = g, d
@@ -278,12 +274,13 @@ def _choose(i, j, c, fo, l, step, tsec, P, pool, st):
 @njit(cache=True, _nrt=False)
 def _nearest(i, j, c, fo, l, step, tsec, P, pool, st):
     """The study's choice, kept when ``run_hide`` is off: the nearest goal with room."""
-    lay_i, fdist, gkind, gtarget = pool[0], pool[8], pool[9], pool[10]
-    ogoal, oint = st[6], st[18]
-    G = lay_i[l, 4]
-    goff = lay_i[l, 5]
-    hoff = lay_i[l, 9]
-    n_cells = lay_i[l, 0] * lay_i[l, 1]
+    fdist, gkind, gtarget = pool.field_dist, pool.goal_kind, pool.goal_target
+    ogoal, oint = st.ogoal, st.oint
+    dims = _dims(pool, l)
+    G = dims.n_goals
+    goff = dims.goal_off
+    hoff = dims.hide_off
+    n_cells = dims.n_cells
     best = -1
     bd = 1e29
     for g in range(G):
@@ -297,12 +294,21 @@ def _nearest(i, j, c, fo, l, step, tsec, P, pool, st):
     oint[i, j, OI_DECIDED] = step + 1
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def _decide(i, j, c, fo, l, step, tsec, runhide, P, pool, st):
+    """Occupant ``j``'s goal from cell ``c``: run or hide with ``run_hide``, else the study's nearest goal."""
+    if runhide:
+        _choose(i, j, c, fo, l, step, tsec, P, pool, st)
+    else:
+        _nearest(i, j, c, fo, l, step, tsec, P, pool, st)
+
+
 # --- events -------------------------------------------------------------------------------------
 @njit(cache=True, _nrt=False)
 def _advance_events(i, l, tsec, step, P, pool, st):
     """Apply env ``i``'s events due by ``tsec``: next navigation phase, hiding places locking."""
-    lay_i, ev_t, ev_k = pool[0], pool[22], pool[23]
-    e_i = st[0]
+    lay_i, ev_t, ev_k = pool.lay_i, pool.event_t, pool.event_kind
+    e_i = st.e_i
     k = e_i[i, EI_EVENT]
     n = lay_i[l, LI_NEVENTS]
     off = lay_i[l, LI_EVENT_OFF]

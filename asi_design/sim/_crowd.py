@@ -27,7 +27,7 @@ from numba import njit
 from asi_design.sim._state import (
     OI_BIN, OI_GATE, P_BOUNDARY, P_DT, P_FD_GAMMA, P_FD_INV_JAM, P_FD_MIN, P_FLOW, ST_ACTIVE,
 )
-from asi_design.sim.pool import LI_BIN_OFF, LI_GATE_OFF, LI_NBX, LI_NBY
+from asi_design.sim.pool import LI_BIN_OFF, LI_CELL_OFF, LI_GATE_OFF, LI_NBX, LI_NBY, _dims
 
 __all__: list[str] = []
 
@@ -37,9 +37,10 @@ _MIN_WIDTH = 0.2  # m: an opening narrower than this after the boundary layers s
 @njit(cache=True, _nrt=False, inline="always")
 def _speed_factor(i, j, l, c, code, P, pool, st):
     """Weidmann's speed fraction for occupant ``j`` on cell ``c`` about to hop ``code``."""
-    lay_i, binv, cbin = pool[0], pool[17], pool[25]
-    oint, win = st[18], st[20]
-    b = cbin[lay_i[l, 2] + c] + (code // 3 - 1) * lay_i[l, LI_NBX] + code - 3 * (code // 3) - 1  # the bin ahead
+    lay_i, binv, cbin = pool.lay_i, pool.bin_inv_area, pool.cell_bin
+    oint, win = st.oint, st.bins
+    # the bin ahead
+    b = cbin[lay_i[l, LI_CELL_OFF] + c] + (code // 3 - 1) * lay_i[l, LI_NBX] + code - 3 * (code // 3) - 1
     count = win[i, b]
     if oint[i, j, OI_BIN] >= 0:
         count -= 1  # oneself: the bin ahead borders one's own, so its window holds one
@@ -64,23 +65,23 @@ def _window_add(win, i, b, nbx, d):
 @njit(cache=True, _nrt=False, inline="always")
 def _rebin(i, j, l, pool, st):
     """Move occupant ``j``'s count to the bin it stands in now, or drop it once out of play."""
-    lay_i, lay_f, cbin = pool[0], pool[1], pool[25]
-    ox, oy, ost, oint, win = st[3], st[4], st[5], st[18], st[20]
+    ox, oy, ost, oint, win = st.ox, st.oy, st.ost, st.oint, st.bins
     old = oint[i, j, OI_BIN]
     new = -1
     if ost[i, j] == ST_ACTIVE:
-        inv_cell = lay_f[l, 3]
-        px = ox[i, j] - lay_f[l, 1]
-        py = oy[i, j] - lay_f[l, 2]
+        g = _dims(pool, l)
+        inv_cell = g.inv_cell
+        px = ox[i, j] - g.x0
+        py = oy[i, j] - g.y0
         if inv_cell > 0.0:  # located exactly as the step locates occupants
             row = int(py * inv_cell)
             col = int(px * inv_cell)
         else:
-            row = int(py / lay_f[l, 0])
-            col = int(px / lay_f[l, 0])
-        new = cbin[lay_i[l, 2] + row * lay_i[l, 1] + col]
+            row = int(py / g.cell)
+            col = int(px / g.cell)
+        new = pool.cell_bin[g.cell_off + row * g.nx + col]
     if new != old:
-        nbx = lay_i[l, LI_NBX]
+        nbx = pool.lay_i[l, LI_NBX]
         if old >= 0:
             _window_add(win, i, old, nbx, -1)
         if new >= 0:
@@ -91,8 +92,8 @@ def _rebin(i, j, l, pool, st):
 @njit(cache=True, _nrt=False, inline="always")
 def _gate_ok(i, j, gate, l, tsec, P, pool, st):
     """May occupant ``j`` step into opening ``gate`` in the step starting at ``tsec``? Takes the passage if so."""
-    lay_i, gwidth = pool[0], pool[16]
-    oint, gates = st[18], st[21]
+    lay_i, gwidth = pool.lay_i, pool.gate_width
+    oint, gates = st.oint, st.gates
     if oint[i, j, OI_GATE] == gate:
         return True
     nxt = gates[i, gate]
@@ -107,8 +108,8 @@ def _gate_ok(i, j, gate, l, tsec, P, pool, st):
 @njit(cache=True, _nrt=False)
 def _count_all(i, l, n, pool, st):
     """Zero env ``i``'s bins and count its ``n`` occupants (a reset, a scenario set-up)."""
-    lay_i = pool[0]
-    oint, win = st[18], st[20]
+    lay_i = pool.lay_i
+    oint, win = st.oint, st.bins
     nb = lay_i[l, LI_NBX] * lay_i[l, LI_NBY]
     for b in range(nb):
         win[i, b] = 0

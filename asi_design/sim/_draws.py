@@ -18,27 +18,21 @@ from numba import njit
 
 from asi_design.sim._state import (
     EF_H, EF_X, EF_Y, P_DT, P_FREEZE, P_REACT_MAX, P_REACT_MIN, P_REACT_SD, P_SPEED, P_SPEED_MAX, P_SPEED_MIN,
-    P_SPEED_SD, ST_ACTIVE, TAG_SLOT, TAG_SPAWN, _normal, _substream, _unif,
+    P_SPEED_SD, RNG_STREAM, ST_ACTIVE, TAG_SLOT, TAG_SPAWN, _normal, _substream, _unif,
 )
-from asi_design.sim.pool import F_FLOOR, F_SPAWN, LI_SP_C0, LI_SP_C1, LI_SP_R0, LI_SP_R1
+from asi_design.sim.pool import (
+    F_FLOOR, F_SPAWN, LI_FLOOR_OFF, LI_NFLOOR, LI_NSPAWN, LI_SP_C0, LI_SP_C1, LI_SP_R0, LI_SP_R1, LI_SPAWN_OFF, _dims,
+)
 
 __all__: list[str] = []
 
 _TRIES = 1000  # candidate points per start before falling back to the cell list (a floor of < 1 % of the grid)
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def _layout(pool, l):
-    """Layout ``l``'s grid: rows, columns, cell offset, floor cells, cell size, origin, exact 1 / cell."""
-    lay_i, lay_f = pool[0], pool[1]
-    return (lay_i[l, 0], lay_i[l, 1], lay_i[l, 2], lay_i[l, 13], lay_f[l, 0], lay_f[l, 1], lay_f[l, 2],
-            lay_f[l, 3])
-
-
 @njit(cache=True, _nrt=False)
 def _occupant_attributes(i, j, P, st):
     """Speed and reaction time of slot ``j``, drawn from the env's current stream."""
-    e_rng, ostep, oreact = st[2], st[7], st[8]
+    e_rng, ostep, oreact = st.e_rng, st.ostep, st.oreact
     dt = P[P_DT]
     sp = P[P_SPEED]
     if P[P_SPEED_SD] > 0.0:
@@ -54,16 +48,18 @@ def _occupant_attributes(i, j, P, st):
 def _reset_sequential(i, l, n, P, pool, st):
     """The study's draws: spawn, then per occupant a floor cell, offsets, speed, reaction, all in
     one sequential stream (so the floor-cell list decides who stands where)."""
-    lay_i, cnear, spawn, floor = pool[0], pool[6], pool[13], pool[14]
-    e_f, e_rng, ox, oy, ost, ogoal = st[1], st[2], st[3], st[4], st[5], st[6]
-    _ny, nx, off, nfloor, cell, x0, y0, _inv = _layout(pool, l)
-    nsp = lay_i[l, 11]
-    c = spawn[lay_i[l, 10] + min(int(_unif(e_rng, i) * nsp), nsp - 1)]
+    lay_i, cnear, spawn, floor = pool.lay_i, pool.cell_nearest, pool.spawn_cells, pool.floor_cells
+    e_f, e_rng, ox, oy, ost, ogoal = st.e_f, st.e_rng, st.ox, st.oy, st.ost, st.ogoal
+    g = _dims(pool, l)
+    nx, off, cell, x0, y0 = g.nx, g.cell_off, g.cell, g.x0, g.y0
+    nfloor = lay_i[l, LI_NFLOOR]
+    nsp = lay_i[l, LI_NSPAWN]
+    c = spawn[lay_i[l, LI_SPAWN_OFF] + min(int(_unif(e_rng, i) * nsp), nsp - 1)]
     e_f[i, EF_X] = x0 + (c % nx + _unif(e_rng, i)) * cell
     e_f[i, EF_Y] = y0 + (c // nx + _unif(e_rng, i)) * cell
     e_f[i, EF_H] = (_unif(e_rng, i) * 2.0 - 1.0) * math.pi
     for j in range(n):
-        c = floor[lay_i[l, 12] + min(int(_unif(e_rng, i) * nfloor), nfloor - 1)]
+        c = floor[lay_i[l, LI_FLOOR_OFF] + min(int(_unif(e_rng, i) * nfloor), nfloor - 1)]
         ox[i, j] = x0 + (c % nx + _unif(e_rng, i)) * cell
         oy[i, j] = y0 + (c // nx + _unif(e_rng, i)) * cell
         ogoal[i, j] = cnear[off + c]
@@ -81,11 +77,14 @@ def _reset_common(i, l, n, key, P, pool, st):
     same point in two designs wherever that point is floor in both, with the same speed and
     reaction time (drawn first, so a redraw cannot shift them).
     """
-    lay_i, flags, cnear, spawn, floor = pool[0], pool[2], pool[6], pool[13], pool[14]
-    e_f, e_rng, ox, oy, ost, ogoal = st[1], st[2], st[3], st[4], st[5], st[6]
-    ny, nx, off, nfloor, cell, x0, y0, inv_cell = _layout(pool, l)
+    lay_i, flags, cnear = pool.lay_i, pool.cell_flags, pool.cell_nearest
+    spawn, floor = pool.spawn_cells, pool.floor_cells
+    e_f, e_rng, ox, oy, ost, ogoal = st.e_f, st.e_rng, st.ox, st.oy, st.ost, st.ogoal
+    g = _dims(pool, l)
+    ny, nx, off, cell, x0, y0, inv_cell = g.ny, g.nx, g.cell_off, g.cell, g.x0, g.y0, g.inv_cell
+    nfloor = lay_i[l, LI_NFLOOR]
     # the shooter: a point of the spawn area's box on a free spawn cell
-    e_rng[i, 0] = _substream(key, TAG_SPAWN)
+    e_rng[i, RNG_STREAM] = _substream(key, TAG_SPAWN)
     r0 = lay_i[l, LI_SP_R0]
     c0 = lay_i[l, LI_SP_C0]
     h = lay_i[l, LI_SP_R1] - r0 + 1
@@ -102,8 +101,8 @@ def _reset_common(i, l, n, key, P, pool, st):
             found = True
             break
     if not found:
-        nsp = lay_i[l, 11]
-        c = spawn[lay_i[l, 10] + min(int(_unif(e_rng, i) * nsp), nsp - 1)]
+        nsp = lay_i[l, LI_NSPAWN]
+        c = spawn[lay_i[l, LI_SPAWN_OFF] + min(int(_unif(e_rng, i) * nsp), nsp - 1)]
         px = x0 + (c % nx + 0.5) * cell
         py = y0 + (c // nx + 0.5) * cell
     e_f[i, EF_X] = px
@@ -111,7 +110,7 @@ def _reset_common(i, l, n, key, P, pool, st):
     e_f[i, EF_H] = (_unif(e_rng, i) * 2.0 - 1.0) * math.pi
     # the occupants: slot j from sub-stream TAG_SLOT + j, attributes first, then its start
     for j in range(n):
-        e_rng[i, 0] = _substream(key, TAG_SLOT + j)
+        e_rng[i, RNG_STREAM] = _substream(key, TAG_SLOT + j)
         _occupant_attributes(i, j, P, st)
         c = -1
         qx = np.float32(0.0)
@@ -130,7 +129,7 @@ def _reset_common(i, l, n, key, P, pool, st):
                 c = row * nx + col
                 break
         if c < 0:
-            c = floor[lay_i[l, 12] + min(int(_unif(e_rng, i) * nfloor), nfloor - 1)]
+            c = floor[lay_i[l, LI_FLOOR_OFF] + min(int(_unif(e_rng, i) * nfloor), nfloor - 1)]
             qx = np.float32(x0 + (c % nx + 0.5) * cell)
             qy = np.float32(y0 + (c // nx + 0.5) * cell)
         ox[i, j] = qx

@@ -10,20 +10,42 @@ episode that ended at a wall, a scenario set-up).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from numba import njit
 
 from asi_design.sim._state import (
     _BIG, EF_AREA, EF_H, EF_NAREA, EF_SEEN, EF_X, EF_Y, EI_BUMP, EI_LAST_HARM, EI_LAYOUT, EI_NLIVE, EI_NOCC, EI_STEP,
-    HIT_EXTERIOR, HIT_INTERIOR, HIT_MISS, HIT_OCCUPANT, P_CAP, P_CONE, P_CONE_CA2, P_CONE_K, P_CONE_SA_SRM,
-    P_CONE_SRM2, P_DT, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_RAY_LEN, P_SENSE_R, P_TIMEOUT, ST_ACTIVE,
-    ST_SHELTERED,
+    HIT_EXTERIOR, HIT_INTERIOR, HIT_MISS, HIT_OCCUPANT, P_CAP, P_CONE, P_CONE_CA2, P_CONE_K, P_CONE_SA_SRM, P_CONE_SRM2,
+    P_DT, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_RAY_LEN, P_SENSE_R, P_TIMEOUT, SC_BEST, SC_COS, SC_KIND, SC_SIN,
+    ST_ACTIVE, ST_SHELTERED,
 )
-from asi_design.sim.pool import F_EXTERIOR, F_LOCK, F_SHOOTER, F_SIGHT
+from asi_design.sim.pool import F_EXTERIOR, F_LOCK, F_SHOOTER, F_SIGHT, _dims
 
-__all__: list[str] = []
+__all__ = ["Cull"]
 
 _F_SIGHT_OR_LOCK = F_SIGHT | F_LOCK
+
+
+class Cull(NamedTuple):
+    """The bounds :func:`_see` rejects occupants by, fixed per step once the rays are cast (:func:`_cull`).
+
+    Attributes:
+        reach2: squared distance beyond which an occupant can change no ray.
+        sr2: squared sensing radius (occupant plus ray radius).
+        cone: whether the view-cone test applies (the fan spans less than a half turn).
+        hc, hs: cos and sin of the ray nearest the heading.
+        ca2, srm2, sa_srm: the cone test's constants (``P_CONE_CA2``, ``P_CONE_SRM2``, ``P_CONE_SA_SRM``).
+    """
+
+    reach2: float
+    sr2: float
+    cone: bool
+    hc: float
+    hs: float
+    ca2: float
+    srm2: float
+    sa_srm: float
 
 
 # --- grid traversal ----------------------------------------------------------------------------
@@ -106,27 +128,24 @@ def _shooter_blocked(flags, lock, off, ny, nx, r, c, tsec):
 @njit(cache=True, _nrt=False)
 def _cast(i, P, angles, pool, st, tsec):
     """Trace env ``i``'s rays from the shooter's pose; fills its scratch rows best/kind/cos/sin."""
-    lay_i, lay_f, flags, clock = pool[0], pool[1], pool[2], pool[5]
-    e_f = st[1]
-    scratch = st[14]
-    l = st[0][i, EI_LAYOUT]
-    ny = lay_i[l, 0]
-    nx = lay_i[l, 1]
-    off = lay_i[l, 2]
-    cell = lay_f[l, 0]
-    u = (e_f[i, EF_X] - lay_f[l, 1]) / cell
-    v = (e_f[i, EF_Y] - lay_f[l, 2]) / cell
+    flags, clock = pool.cell_flags, pool.cell_lock
+    e_f = st.e_f
+    scratch = st.scratch
+    g = _dims(pool, st.e_i[i, EI_LAYOUT])
+    cell = g.cell
+    u = (e_f[i, EF_X] - g.x0) / cell
+    v = (e_f[i, EF_Y] - g.y0) / cell
     h = e_f[i, EF_H]
     max_t = P[P_RAY_LEN] / cell
-    best = scratch[i, 0]
-    kind = scratch[i, 1]
-    rc = scratch[i, 2]
-    rs = scratch[i, 3]
+    best = scratch[i, SC_BEST]
+    kind = scratch[i, SC_KIND]
+    rc = scratch[i, SC_COS]
+    rs = scratch[i, SC_SIN]
     for k in range(angles.shape[0]):
         a = h + angles[k]
         rc[k] = math.cos(a)
         rs[k] = math.sin(a)
-        t, hit = _trace(flags, clock, off, ny, nx, u, v, rc[k], rs[k], max_t, -1, -1, tsec)
+        t, hit = _trace(flags, clock, g.cell_off, g.ny, g.nx, u, v, rc[k], rs[k], max_t, -1, -1, tsec)
         best[k] = t * cell
         kind[k] = hit
 
@@ -149,13 +168,18 @@ def _cull(P, angles, best, rc, rs):
         far = max(far, best[k])
     reach = (far + sr) * (1.0 + 1e-9) + 1e-9
     k0 = int(P[P_CONE_K])
-    return (reach * reach, sr * sr, P[P_CONE] > 0.0, rc[k0], rs[k0], P[P_CONE_CA2], P[P_CONE_SRM2],
-            P[P_CONE_SA_SRM])
+    return Cull(reach * reach, sr * sr, P[P_CONE] > 0.0, rc[k0], rs[k0], P[P_CONE_CA2], P[P_CONE_SRM2],
+                P[P_CONE_SA_SRM])
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _see(dx, dy, d2, R, best, kind, rc, rs, reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm):
-    """Fold one occupant at offset (dx, dy), d2 = dx^2 + dy^2, into the nearest hit per ray."""
+def _see(dx, dy, d2, R, best, kind, rc, rs, cull):
+    """Fold one occupant at offset (dx, dy), d2 = dx^2 + dy^2, into the nearest hit per ray.
+
+    ``cull`` (:func:`_cull`) rejects most occupants in a few flops before the per-ray test.
+    """
+    reach2 = cull.reach2
+    sr2 = cull.sr2
     if d2 > reach2:
         return
     if d2 <= sr2:  # the sensor sphere overlaps the occupant: every ray hits at distance 0
@@ -164,9 +188,9 @@ def _see(dx, dy, d2, R, best, kind, rc, rs, reach2, sr2, cone, hc, hs, ca2, srm2
                 best[k] = 0.0
                 kind[k] = HIT_OCCUPANT
         return
-    if cone and d2 > srm2:
-        lhs = dx * hc + dy * hs + sa_srm
-        if lhs < 0.0 or lhs * lhs < ca2 * (d2 - srm2):
+    if cull.cone and d2 > cull.srm2:
+        lhs = dx * cull.hc + dy * cull.hs + cull.sa_srm
+        if lhs < 0.0 or lhs * lhs < cull.ca2 * (d2 - cull.srm2):
             return
     for k in range(R):
         proj = dx * rc[k] + dy * rs[k]
@@ -205,21 +229,21 @@ def _emit(out, P, R, best, kind, step, last_harm, bump):
 @njit(cache=True, _nrt=False)
 def _write_obs(i, out, P, angles, pool, st):
     """Env ``i``'s observation of its current state, occupants from its live list."""
-    gtarget, hprot = pool[10], pool[12]
-    e_i, e_f, ox, oy, ost, ogoal = st[0], st[1], st[3], st[4], st[5], st[6]
-    scratch, olive = st[14], st[15]
-    l = e_i[i, EI_LAYOUT]
-    goff = pool[0][l, 5]
-    hoff = pool[0][l, 9]
+    gtarget, hprot = pool.goal_target, pool.hide_prot
+    e_i, e_f, ox, oy, ost, ogoal = st.e_i, st.e_f, st.ox, st.oy, st.ost, st.ogoal
+    scratch, olive = st.scratch, st.olive
+    g = _dims(pool, e_i[i, EI_LAYOUT])
+    goff = g.goal_off
+    hoff = g.hide_off
     step = e_i[i, EI_STEP]
     tsec = step * P[P_DT]  # the time of the next move, which this observation informs
     _cast(i, P, angles, pool, st, tsec)
-    best = scratch[i, 0]
-    kind = scratch[i, 1]
-    rc = scratch[i, 2]
-    rs = scratch[i, 3]
+    best = scratch[i, SC_BEST]
+    kind = scratch[i, SC_KIND]
+    rc = scratch[i, SC_COS]
+    rs = scratch[i, SC_SIN]
     R = angles.shape[0]
-    reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm = _cull(P, angles, best, rc, rs)
+    cull = _cull(P, angles, best, rc, rs)
     x = e_f[i, EF_X]
     y = e_f[i, EF_Y]
     for q in range(e_i[i, EI_NLIVE]):
@@ -232,7 +256,7 @@ def _write_obs(i, out, P, angles, pool, st):
                 continue
         dx = ox[i, j] - x
         dy = oy[i, j] - y
-        _see(dx, dy, dx * dx + dy * dy, R, best, kind, rc, rs, reach2, sr2, cone, hc, hs, ca2, srm2, sa_srm)
+        _see(dx, dy, dx * dx + dy * dy, R, best, kind, rc, rs, cull)
     _emit(out, P, R, best, kind, step, e_i[i, EI_LAST_HARM], e_i[i, EI_BUMP])
 
 
@@ -247,15 +271,15 @@ def _sample_exposure(i, P, pool, st):
     view cone up to the first sight-blocking cell, from a fan of ``isovist_rays`` rays each
     standing for an equal wedge (``0.5 d^2 dtheta`` per ray).
     """
-    lay_i, lay_f, flags, clock = pool[0], pool[1], pool[2], pool[5]
-    e_i, e_f, ox, oy, ost = st[0], st[1], st[3], st[4], st[5]
-    l = e_i[i, EI_LAYOUT]
-    ny = lay_i[l, 0]
-    nx = lay_i[l, 1]
-    off = lay_i[l, 2]
-    cell = lay_f[l, 0]
-    x0 = lay_f[l, 1]
-    y0 = lay_f[l, 2]
+    flags, clock = pool.cell_flags, pool.cell_lock
+    e_i, e_f, ox, oy, ost = st.e_i, st.e_f, st.ox, st.oy, st.ost
+    g = _dims(pool, e_i[i, EI_LAYOUT])
+    ny = g.ny
+    nx = g.nx
+    off = g.cell_off
+    cell = g.cell
+    x0 = g.x0
+    y0 = g.y0
     x = e_f[i, EF_X]
     y = e_f[i, EF_Y]
     h = e_f[i, EF_H]

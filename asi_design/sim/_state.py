@@ -1,20 +1,29 @@
 """The kernel's state layout and its random numbers: what every compiled stage agrees on.
 
 The simulator's state is a handful of plain arrays (allocated in
-:mod:`asi_design.sim.simulator`); these constants name their columns, the parameter vector's
-slots, occupant states, end reasons and ray hit kinds. Episode randomness is splitmix64, one
-stream per episode keyed by (run key, episode index); with ``common_draws`` the shooter spawn and
-each occupant slot draw from sub-streams of it (:func:`_substream`), keyed by a tag.
+:mod:`asi_design.sim.simulator`), handed to the kernel as one :class:`SimState` and its outputs
+as one :class:`StepOutput`: NamedTuples, which numba compiles exactly as plain tuples, so every
+stage reads an array by name at no cost (Python hands them over as plain tuples, which the
+kernel's entry points name: see :mod:`asi_design.sim.kernel`). These constants name the arrays' columns, the parameter vector's slots,
+occupant states, end reasons and ray hit kinds. Episode randomness is splitmix64 (the
+constants of :mod:`asi_design.core.streams`), one stream per episode keyed by (run key, episode
+index); with ``common_draws`` the shooter spawn and each occupant slot draw from sub-streams of
+it (:func:`_substream`), keyed by a tag.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-__all__ = ["params_from_config", "episode_key", "END_NAMES", "N_P", "N_EI", "N_EF", "N_OI", "N_OF"]
+from asi_design.core.streams import SPLITMIX_GAMMA, SPLITMIX_M1, SPLITMIX_M2
+from asi_design.world.grid import GOAL_HIDING
+
+__all__ = ["SimState", "StepOutput", "params_from_config", "episode_key", "END_NAMES", "N_P", "N_EI", "N_EF", "N_OI",
+           "N_OF"]
 
 # --- parameter vector (float64) --------------------------------------------------------------
 (P_DT, P_CAP, P_FREEZE, P_REACT_SD, P_REACT_MIN, P_REACT_MAX, P_SPEED, P_SPEED_SD, P_SPEED_MIN,
@@ -77,18 +86,86 @@ HIT_MISS, HIT_EXTERIOR, HIT_INTERIOR, HIT_OCCUPANT = range(4)
 # a goal cell, -1 where the goal is out of reach
 DIR_SELF = 4
 
-# The state tuple ``st`` every stage unpacks (arrays of the simulator, first axis = env):
-# e_i, e_f, e_rng, ox, oy, ost, ogoal, ostep, oreact, hide_cnt, exit_cnt, traj, harm_xy,
-# harm_step, scratch, olive, evac_step, hide_harm, oint, oflt, bins, gates. ``bins`` (int16,
-# E x max bins) counts, per density bin, the occupants in play standing in the 3 x 3 bins around
-# it (its window, see _crowd); ``gates`` (float64, E x max gates) holds the time from which each
-# door or exit admits its next person. The pool tuple is
-# LayoutPool.kernel_args().
+# e_rng columns: the stream being drawn from (the episode's, or a sub-stream under common draws)
+# and the episode's key (what the records and the shooters' PolicyState read)
+RNG_STREAM, RNG_KEY = 0, 1
+# scratch rows, per ray: nearest hit distance (m), hit kind, cos and sin of the ray's direction
+SC_BEST, SC_KIND, SC_COS, SC_SIN = range(4)
+N_SC = 4
 
 
-_GAMMA = np.uint64(0x9E3779B97F4A7C15)
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
+class SimState(NamedTuple):
+    """Every env's state, one array per field, first axis the env (allocated by the Simulator).
+
+    Attributes:
+        e_i: int64 (E, N_EI), the ``EI_*`` columns; ``e_f``: float64 (E, N_EF), the ``EF_*``.
+        e_rng: uint64 (E, 2): ``RNG_STREAM``, ``RNG_KEY``.
+        ox, oy: float32 (E, M) occupant positions (m); ``ost``: int8 their ``ST_*`` states.
+        ogoal: int16 (E, M) each occupant's goal (layout-local; a sheltered one's hiding place).
+        ostep: float32 (E, M) metres walked per step; ``oreact``: int32 the step it starts to move.
+        hide_cnt, exit_cnt: int32 (E, hiding places / exits) sheltered and evacuated counts.
+        traj: float32 (E, 2, frames, 2) the shooter's path, per episode slot (``EI_SLOT``).
+        harm_xy, harm_step: (E, 2, M, 2) float32 and (E, 2, M) int32: where and when each harm was.
+        scratch: float64 (E, N_SC, rays), the ``SC_*`` rows the sensor fills.
+        olive: int32 (E, M) the live-occupant list (``EI_NLIVE`` long), slot order.
+        evac_step: int32 (E, 2, M) the step + 1 of each evacuation.
+        hide_harm: int32 (E, hiding places) occupants harmed in each hiding place.
+        oint, oflt: int32 (E, M, N_OI) and float32 (E, M, N_OF), the ``OI_*`` / ``OF_*`` columns.
+        bins: int16 (E, max bins) per density bin, the occupants in play in the 3 x 3 bins
+            around it (its window, see ``_crowd``).
+        gates: float64 (E, max gates) the time from which each door or exit admits its next person.
+    """
+
+    e_i: np.ndarray
+    e_f: np.ndarray
+    e_rng: np.ndarray
+    ox: np.ndarray
+    oy: np.ndarray
+    ost: np.ndarray
+    ogoal: np.ndarray
+    ostep: np.ndarray
+    oreact: np.ndarray
+    hide_cnt: np.ndarray
+    exit_cnt: np.ndarray
+    traj: np.ndarray
+    harm_xy: np.ndarray
+    harm_step: np.ndarray
+    scratch: np.ndarray
+    olive: np.ndarray
+    evac_step: np.ndarray
+    hide_harm: np.ndarray
+    oint: np.ndarray
+    oflt: np.ndarray
+    bins: np.ndarray
+    gates: np.ndarray
+
+
+class StepOutput(NamedTuple):
+    """What a batch call writes besides the state: observations, rewards, finished episodes' ends.
+
+    Attributes:
+        obs, term_obs: float32 (E, obs dim): the next observation; the last of an episode that ended.
+        rew: float32 (E,) this step's rewards; ``done``: uint8 (E,) 0 running, 1 ended, 2 time cap.
+        fin_i, fin_f, fin_key: an ended episode's ``e_i`` and ``e_f`` rows and key, before the restart.
+        fin_exit, fin_hide, fin_hide_harm: its evacuees per exit, sheltered and harmed per hiding place.
+        occ_xy, occ_st: float32 (rows, frames, M, 2) and int8 (rows, frames, M): recorded
+            occupants' positions and states (``trajectories``; one empty row when off).
+    """
+
+    obs: np.ndarray
+    term_obs: np.ndarray
+    rew: np.ndarray
+    done: np.ndarray
+    fin_i: np.ndarray
+    fin_f: np.ndarray
+    fin_key: np.ndarray
+    fin_exit: np.ndarray
+    fin_hide: np.ndarray
+    fin_hide_harm: np.ndarray
+    occ_xy: np.ndarray
+    occ_st: np.ndarray
+
+
 _SALT = np.uint64(0xD1B54A32D192ED03)
 _SUB_SALT = np.uint64(0x8CB92BA72F3D8DD7)
 TAG_SPAWN = 0  # sub-stream tags: the shooter spawn, then occupant slot j at TAG_SLOT + j
@@ -99,7 +176,7 @@ _S31 = np.uint64(31)
 _S11 = np.uint64(11)
 _INV53 = 1.0 / 9007199254740992.0
 _BIG = 1e30
-_GOAL_HIDING = 2
+_GOAL_HIDING = GOAL_HIDING  # the goal kind the kernel tests for (an int: a compile-time constant)
 
 
 def params_from_config(cfg) -> np.ndarray:
@@ -186,8 +263,8 @@ def _cone_constants(p: np.ndarray, angles: np.ndarray) -> None:
 def _mix_py(z: int) -> int:
     m = (1 << 64) - 1
     z &= m
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & m
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & m
+    z = ((z ^ (z >> 30)) * int(SPLITMIX_M1)) & m
+    z = ((z ^ (z >> 27)) * int(SPLITMIX_M2)) & m
     return z ^ (z >> 31)
 
 
@@ -199,15 +276,17 @@ def episode_key(run_key: int, k: int) -> int:
 # --- random numbers ----------------------------------------------------------------------------
 @njit(cache=True, _nrt=False, inline="always")
 def _mix(z):
-    z = (z ^ (z >> _S30)) * _M1
-    z = (z ^ (z >> _S27)) * _M2
+    """splitmix64's finaliser: a bijection of the 64-bit integers that scatters every input bit."""
+    z = (z ^ (z >> _S30)) * SPLITMIX_M1
+    z = (z ^ (z >> _S27)) * SPLITMIX_M2
     return z ^ (z >> _S31)
 
 
 @njit(cache=True, _nrt=False, inline="always")
 def _unif(e_rng, i):
-    s = e_rng[i, 0] + _GAMMA
-    e_rng[i, 0] = s
+    """The next uniform in [0, 1) of env ``i``'s current stream (53 bits of a splitmix64 draw)."""
+    s = e_rng[i, RNG_STREAM] + SPLITMIX_GAMMA
+    e_rng[i, RNG_STREAM] = s
     return (_mix(s) >> _S11) * _INV53
 
 
@@ -219,6 +298,7 @@ def _substream(key, tag):
 
 @njit(cache=True, _nrt=False)
 def _normal(e_rng, i):
+    """A standard normal from two uniforms of the stream (Box-Muller, the cosine branch only)."""
     u1 = _unif(e_rng, i)
     u2 = _unif(e_rng, i)
     return math.sqrt(-2.0 * math.log(max(u1, 1e-300))) * math.cos(2.0 * math.pi * u2)

@@ -26,21 +26,36 @@ all, constant speed, the nearest goal by path length, no congestion.
 Shooter actions (``N_ACTIONS`` = 5): 0 forward, 1 forward + turn left, 2 forward + turn right,
 3 turn left on the spot, 4 turn right on the spot. A turn is ``turn_rate * dt`` and is applied
 before the move; left is counter-clockwise (z-up, x east, y north).
+
+Every field declares its range in its metadata (:mod:`asi_design.core.fields`), which one check
+reads when a config is made and which docs/simulation.md's tables are written from
+(:func:`fields_markdown`). The 55 fields are stored flat, as the kernel, the run store and every
+caller read them (``cfg.occupant_speed``); :attr:`SimConfig.groups` reads them by part of the
+incident (:data:`GROUPS`: occupants, crowd, awareness, incident, shooter) and
+:meth:`SimConfig.with_groups` / :meth:`SimConfig.grouped` write them that way:
+
+>>> cfg = SimConfig.grouped(occupants=OccupantSettings(speed=1.2), crowd={"door_flow": 1.3})
+>>> (cfg.occupant_speed, cfg.groups.occupants.speed, cfg.door_flow)
+(1.2, 1.2, 1.3)
+>>> cfg == SimConfig(occupant_speed=1.2, door_flow=1.3)
+True
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 from asi_design.core.defaults import DOOR_FLOW
 from asi_design.core.errors import SimulationError, UnknownNameError
+from asi_design.core.fields import check_fields, flag, number, range_text, show_value, specs, whole
 from asi_design.core.registry import suggest
 
 __all__ = ["SimConfig", "PRESETS", "N_ACTIONS", "ACTION_NAMES", "RAY_VALUES", "SELF_VALUES", "STUDY_EPISODE_RULES",
-           "STUDY_OCCUPANTS", "RESPONSE_TIME", "OBS_TIMEOUT_SCALE"]
+           "STUDY_OCCUPANTS", "RESPONSE_TIME", "OBS_TIMEOUT_SCALE", "GROUPS", "SimGroups", "OccupantSettings",
+           "CrowdSettings", "AwarenessSettings", "IncidentSettings", "ShooterSettings", "fields_markdown"]
 
 N_ACTIONS = 5
 ACTION_NAMES = ("forward", "forward_left", "forward_right", "turn_left", "turn_right")
@@ -69,6 +84,15 @@ is the product's incident with the study's occupants (``bench_env``, ``bench_stu
 @dataclass(frozen=True, kw_only=True)
 class SimConfig:
     """Rules and numbers of one incident simulation.
+
+    Keyword-only and frozen; every field's range is its metadata and is checked on creation
+    (:class:`~asi_design.core.errors.SimulationError`, one line naming the field). The fields by
+    group: :attr:`groups`; the table of fields, ranges and units: docs/simulation.md.
+
+    >>> SimConfig(occupant_speed=-1.0)
+    Traceback (most recent call last):
+    ...
+    asi_design.core.errors.SimulationError: sim config: occupant_speed must be a positive number, got -1.0
 
     Attributes:
         dt: decision step in seconds (Unity fixed step 0.02 s x decision period 5).
@@ -191,112 +215,109 @@ class SimConfig:
             those on their way choose again. Default true; ``paper`` false (anyone gets in).
     """
 
-    dt: float = 0.1
-    time_cap: float = 300.0
-    freeze_time: float = 3.0
-    reaction_sd: float = 0.0
-    reaction_min: float = 0.0
-    reaction_max: float = 30.0
-    occupant_speed: float = 1.34
-    speed_sd: float = 0.26
-    speed_min: float = 0.5
-    speed_max: float = 2.2
-    occupants: int | None = None
-    occupants_range: tuple[int, int] | None = None
-    shooter_speed: float = 2.0
-    turn_rate: float = 120.0
-    harm_radius: float = 2.7
-    harm_needs_sight: bool = True
-    occupant_radius: float = 0.25
-    ray_radius: float = 0.5
-    n_rays: int = 7
-    ray_half_angle: float = 70.0
-    ray_length: float = 20.0
-    target_reward: float = 10.0
-    target_increment: float = 5.0
-    exterior_penalty: float = 2.0
-    exterior_increment: float = 0.2
-    interior_penalty: float = 0.5
-    time_penalty: float = 0.001
-    no_target_timeout: float | None = None
-    response_time: float | None = RESPONSE_TIME
-    exterior_wall_ends: bool = False
-    common_draws: bool = True
-    trajectory_every: int = 1
-    track_exposure: bool = False
-    isovist_every: int = 10
-    isovist_rays: int = 71
-    shooter_present: bool = True
-    density_speed: bool = True
-    fd_gamma: float = 1.913
-    jam_density: float = 5.4
-    min_speed_factor: float = 0.05
-    door_flow: float | None = DOOR_FLOW
-    door_boundary: float = 0.0
-    awareness: bool = True
-    sight_cue_range: float = 30.0
-    shot_level_db: float = 160.0
-    wall_loss_db: float = 30.0
-    hearing_threshold_db: float = 60.0
-    alarm_delay: float | None = 60.0
-    premove_threat: float = 3.0
-    premove_alarm: float = 42.0
-    premove_sigma: float = 0.15
-    cue_every: float = 0.5
-    run_hide: bool = True
-    danger_radius: float = 10.0
-    lock_shuts_out: bool = True
+    # Storage stays flat: the kernel, the run store and every caller read ``cfg.occupant_speed``.
+    # Each field's range is its metadata (asi_design.core.fields); __post_init__ checks them all,
+    # and the groups below (OccupantSettings, ...) say which part of the incident each belongs to.
+    dt: float = field(default=0.1, metadata=number(gt=0, unit="s", doc="decision step"))
+    time_cap: float = field(default=300.0, metadata=number(
+        gt=0, unit="s", doc="episode length limit (truncation); a `response_time` beyond it never comes"))
+    freeze_time: float = field(default=3.0, metadata=number(
+        ge=0, unit="s", doc="time occupants stand still before they move (awareness off)"))
+    reaction_sd: float = field(default=0.0, metadata=number(
+        ge=0, unit="s", doc="spread of the reaction time around `freeze_time`"))
+    reaction_min: float = field(default=0.0, metadata=number(
+        ge=0, at_most="reaction_max", unit="s", doc="shortest reaction time (clip)"))
+    reaction_max: float = field(default=30.0, metadata=number(ge=0, unit="s", doc="longest reaction time (clip)"))
+    occupant_speed: float = field(default=1.34, metadata=number(gt=0, unit="m/s", doc="mean walking speed"))
+    speed_sd: float = field(default=0.26, metadata=number(
+        ge=0, unit="m/s", doc="spread of walking speeds between people (0: constant speed)"))
+    speed_min: float = field(default=0.5, metadata=number(
+        gt=0, at_most="speed_max", unit="m/s", doc="slowest walking speed (clip)"))
+    speed_max: float = field(default=2.2, metadata=number(gt=0, unit="m/s", doc="fastest walking speed (clip)"))
+    occupants: int | None = field(default=None, metadata=whole(
+        ge=0, optional=True, null="the plan's count", unit="people", doc="occupants per episode"))
+    occupants_range: tuple[int, int] | None = field(default=None, metadata=whole(
+        ge=0, items="pair", optional=True, null="one count", unit="people",
+        doc="draw the count per episode, inclusive (training)"))
+    shooter_speed: float = field(default=2.0, metadata=number(gt=0, unit="m/s", doc="forward speed"))
+    turn_rate: float = field(default=120.0, metadata=number(ge=0, unit="deg/s", doc="turn speed"))
+    harm_radius: float = field(default=2.7, metadata=number(ge=0, unit="m", doc="harm distance (3 yards)"))
+    harm_needs_sight: bool = field(default=True, metadata=flag(
+        doc="a sight-blocking cell between shooter and occupant stops harm"))
+    occupant_radius: float = field(default=0.25, metadata=number(
+        ge=0, unit="m", doc="occupant body radius for the sensor"))
+    ray_radius: float = field(default=0.5, metadata=number(
+        ge=0, unit="m", doc="sphere-cast radius of the sensor against occupants"))
+    n_rays: int = field(default=7, metadata=whole(ge=1, odd=True, doc="rays of the sensor (a centre ray and pairs)"))
+    ray_half_angle: float = field(default=70.0, metadata=number(
+        ge=0, le=180, unit="deg", doc="angle of the outermost rays from the heading"))
+    ray_length: float = field(default=20.0, metadata=number(gt=0, unit="m", doc="sensor range"))
+    target_reward: float = field(default=10.0, metadata=number(doc="reward of the k-th target: reward + increment x k"))
+    target_increment: float = field(default=5.0, metadata=number(doc="see `target_reward`"))
+    exterior_penalty: float = field(default=2.0, metadata=number(
+        doc="cost of the k-th exterior-wall hit: penalty + increment x k"))
+    exterior_increment: float = field(default=0.2, metadata=number(doc="see `exterior_penalty`"))
+    interior_penalty: float = field(default=0.5, metadata=number(
+        doc="cost of an interior wall, obstacle or locked door"))
+    time_penalty: float = field(default=0.001, metadata=number(unit="per step", doc="cost of every step"))
+    no_target_timeout: float | None = field(default=None, metadata=number(
+        gt=0, optional=True, unit="s", doc="time without a new target that ends the episode"))
+    response_time: float | None = field(default=RESPONSE_TIME, metadata=number(
+        gt=0, optional=True, null="nobody comes", unit="s",
+        doc="armed responders arrive and end the incident (Blair & Schweit 2014)"))
+    exterior_wall_ends: bool = field(default=False, metadata=flag(
+        doc="an exterior-wall touch ends the episode (else the wall just stops the shooter)"))
+    common_draws: bool = field(default=True, metadata=flag(
+        doc="common random numbers: per-slot streams and start points over the grid"))
+    trajectory_every: int = field(default=1, metadata=whole(
+        ge=1, unit="steps", doc="how often the shooter path is recorded"))
+    track_exposure: bool = field(default=False, metadata=flag(doc="measure sight exposure (records' `exposure_s`)"))
+    isovist_every: int = field(default=10, metadata=whole(
+        ge=1, unit="steps", doc="how often the visible area is measured"))
+    isovist_rays: int = field(default=71, metadata=whole(ge=1, doc="rays of the visible-area fan"))
+    shooter_present: bool = field(default=True, metadata=flag(
+        doc="false: nobody shoots (`--shooter none`; the alarm sounds at 0 s)"))
+    density_speed: bool = field(default=True, metadata=flag(
+        doc="walking speed falls with the density ahead (Weidmann's fundamental diagram)"))
+    fd_gamma: float = field(default=1.913, metadata=number(gt=0, unit="persons/m2", doc="Weidmann's shape parameter"))
+    jam_density: float = field(default=5.4, metadata=number(
+        gt=0, unit="persons/m2", doc="Weidmann's density at which walking stops"))
+    min_speed_factor: float = field(default=0.05, metadata=number(
+        gt=0, le=1, doc="fraction of the free speed kept in a jam"))
+    door_flow: float | None = field(default=DOOR_FLOW, metadata=number(
+        gt=0, optional=True, null="unlimited", unit="persons/s per m",
+        doc="door and exit capacity (bottleneck experiments; SFPE: 1.3)"))
+    door_boundary: float = field(default=0.0, metadata=number(
+        ge=0, unit="m", doc="width taken off each side of an opening before `door_flow` (SFPE: 0.15)"))
+    awareness: bool = field(default=True, metadata=flag(
+        doc="each occupant responds to its first cue (sight, shot, alarm) instead of one freeze"))
+    sight_cue_range: float = field(default=30.0, metadata=number(
+        ge=0, unit="m", doc="distance within which an occupant in line of sight notices the shooter"))
+    shot_level_db: float = field(default=160.0, metadata=number(unit="dB", doc="peak level of a shot at 1 m"))
+    wall_loss_db: float = field(default=30.0, metadata=number(ge=0, unit="dB", doc="level lost per wall crossed"))
+    hearing_threshold_db: float = field(default=60.0, metadata=number(
+        unit="dB", doc="level at which a shot is heard"))
+    alarm_delay: float | None = field(default=60.0, metadata=number(
+        ge=0, optional=True, null="no alarm", unit="s", doc="the alarm after the first shot"))
+    premove_threat: float = field(default=3.0, metadata=number(
+        gt=0, unit="s", doc="median pre-movement time after seeing the shooter or hearing a shot"))
+    premove_alarm: float = field(default=42.0, metadata=number(
+        gt=0, unit="s", doc="median pre-movement time after the alarm"))
+    premove_sigma: float = field(default=0.15, metadata=number(
+        ge=0, doc="lognormal spread of the pre-movement times"))
+    cue_every: float = field(default=0.5, metadata=number(
+        gt=0, unit="s", doc="time between an occupant's checks whether it sees the shooter"))
+    run_hide: bool = field(default=True, metadata=flag(
+        doc="run for an exit whose route keeps clear of the shooter, else hide (the building graph)"))
+    danger_radius: float = field(default=10.0, metadata=number(
+        ge=0, unit="m", doc="a route is not clear within this distance of where the shooter was perceived"))
+    lock_shuts_out: bool = field(default=True, metadata=flag(doc="a locked hiding place admits nobody"))
 
     def __post_init__(self) -> None:
-        optional = ("no_target_timeout", "response_time", "door_flow")
-        positive = ("dt", "time_cap", "occupant_speed", "shooter_speed", "ray_length", "no_target_timeout",
-                    "response_time", "fd_gamma", "jam_density", "door_flow", "premove_threat", "premove_alarm",
-                    "cue_every")
-        for name in positive:
-            v = getattr(self, name)
-            if v is None and name in optional:
-                continue  # off
-            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise SimulationError(f"sim config: {name} must be a positive number"
-                                      f"{' or null (off)' if name in optional else ''}"
-                                      f", got {v!r}")
-        for name in ("freeze_time", "reaction_sd", "speed_sd", "harm_radius", "occupant_radius", "ray_radius", "turn_rate",
-                     "door_boundary", "sight_cue_range", "wall_loss_db", "premove_sigma", "danger_radius",
-                     "alarm_delay"):
-            if name == "alarm_delay" and self.alarm_delay is None:
-                continue
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise SimulationError(f"sim config: {name} must be a number >= 0, got {v!r}")
-        if self.n_rays < 1 or self.n_rays % 2 == 0:
-            raise SimulationError(f"sim config: n_rays must be odd and >= 1, got {self.n_rays}")
-        if not 0 <= self.ray_half_angle <= 180:
-            raise SimulationError(f"sim config: ray_half_angle must be within 0..180, got {self.ray_half_angle}")
-        if not 0 < self.speed_min <= self.speed_max:
-            raise SimulationError("sim config: need 0 < speed_min <= speed_max")
-        if self.occupants is not None and self.occupants < 0:
-            raise SimulationError(f"sim config: occupants must be >= 0, got {self.occupants}")
-        if self.occupants_range is not None:
+        check_fields(self, error=SimulationError, prefix="sim config")
+        if self.occupants_range is not None:  # a list (JSON) or numpy integers become the tuple of ints the kernel reads
             lo, hi = self.occupants_range
-            if not 0 <= lo <= hi:
-                raise SimulationError(f"sim config: occupants_range must be 0 <= lo <= hi, got {self.occupants_range}")
             object.__setattr__(self, "occupants_range", (int(lo), int(hi)))
-        if self.trajectory_every < 1:
-            raise SimulationError("sim config: trajectory_every must be >= 1")
-        for name in ("isovist_every", "isovist_rays"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise SimulationError(f"sim config: {name} must be a whole number >= 1, got {v!r}")
-        for name in ("shot_level_db", "hearing_threshold_db"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise SimulationError(f"sim config: {name} must be a number (dB), got {v!r}")
-        if not (isinstance(self.min_speed_factor, (int, float)) and 0 < self.min_speed_factor <= 1):
-            raise SimulationError(f"sim config: min_speed_factor must be within (0, 1], got {self.min_speed_factor!r}")
-        for name in ("track_exposure", "exterior_wall_ends", "common_draws", "shooter_present", "density_speed",
-                     "awareness", "run_hide", "lock_shuts_out"):
-            if not isinstance(getattr(self, name), bool):
-                raise SimulationError(f"sim config: {name} must be true or false, got {getattr(self, name)!r}")
 
     @property
     def occupant_model(self) -> str:
@@ -340,7 +361,58 @@ class SimConfig:
             out += [k * step, -k * step]
         return tuple(out)
 
-    def replace(self, **changes: Any) -> "SimConfig":
+    @property
+    def groups(self) -> SimGroups:
+        """The fields by part of the incident: ``cfg.groups.occupants.speed`` is ``cfg.occupant_speed``.
+
+        A view, built on each call: the config itself stays flat (its storage, hash and
+        serialised form are the 55 fields). ``occupants`` and ``awareness`` cannot be groups on
+        the config itself, because they are fields already (the occupant count, the awareness switch).
+
+        >>> SimConfig(occupant_speed=1.2).groups.occupants.speed
+        1.2
+        """
+        return SimGroups(**{name: cls.of(self) for name, cls in _GROUP_TYPES.items()})
+
+    def with_groups(self, **groups: Any) -> SimConfig:
+        """A copy with whole groups, or some fields of groups, replaced.
+
+        Each keyword is a group name (:data:`GROUPS`) and its value a group instance (every field
+        of that group is taken from it) or a mapping of some of the group's field names (the
+        rest stay as they are here).
+
+        Raises:
+            UnknownNameError: an unknown group or group field, with a "did you mean".
+            SimulationError: a value outside its range, or a value that is neither a group nor a mapping.
+
+        >>> paper = SimConfig.preset("paper")
+        >>> slow = paper.with_groups(occupants={"speed": 1.0}, shooter=ShooterSettings(speed=1.5))
+        >>> (slow.occupant_speed, slow.speed_sd, slow.shooter_speed, slow.harm_needs_sight)
+        (1.0, 0.0, 1.5, True)
+        """
+        changes: dict[str, Any] = {}
+        for name, value in groups.items():
+            cls = _GROUP_TYPES.get(name)
+            if cls is None:
+                raise UnknownNameError(f"unknown sim config group {name!r}{suggest(name, GROUPS)}")
+            if isinstance(value, Mapping):
+                value = cls.of(self).replace(**value)
+            elif not isinstance(value, cls):
+                raise SimulationError(f"sim config: group {name} must be a {cls.__name__} or a mapping of its fields, "
+                                      f"got {type(value).__name__}")
+            changes |= value.flat()
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def grouped(cls, **groups: Any) -> SimConfig:
+        """The default config with groups replaced (:meth:`with_groups`); flat keywords stay the other way in.
+
+        >>> SimConfig.grouped(occupants=OccupantSettings(speed=1.3)) == SimConfig(occupant_speed=1.3)
+        True
+        """
+        return cls().with_groups(**groups)
+
+    def replace(self, **changes: Any) -> SimConfig:
         _check_names(changes)
         return dataclasses.replace(self, **changes)
 
@@ -351,7 +423,7 @@ class SimConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "SimConfig":
+    def from_dict(cls, d: dict[str, Any]) -> SimConfig:
         d = dict(d)
         _check_names(d)
         if d.get("occupants_range") is not None:
@@ -359,7 +431,7 @@ class SimConfig:
         return cls(**d)
 
     @classmethod
-    def preset(cls, name: str = "default", **overrides: Any) -> "SimConfig":
+    def preset(cls, name: str = "default", **overrides: Any) -> SimConfig:
         """A named preset (``default`` or ``paper``) with some fields replaced."""
         if name not in PRESETS:
             raise UnknownNameError(f"unknown sim preset {name!r}{suggest(str(name), list(PRESETS))}")
@@ -374,8 +446,227 @@ def _check_names(changes: dict[str, Any]) -> None:
             raise UnknownNameError(f"unknown sim config field {key!r}{suggest(key, names)}")
 
 
+# ---------------------------------------------------------------------- groups
+# The five parts of an incident, each a view of some of SimConfig's flat fields (the group's
+# field names drop a prefix the group already says: occupants.speed is occupant_speed). The
+# flat fields stay the storage; a group is read from a config (cfg.groups) and written back into
+# one (cfg.with_groups), so the kernel, the run store and stored hashes never see a group.
+GROUPS = ("occupants", "crowd", "awareness", "incident", "shooter")
+"""The groups of :class:`SimConfig`'s fields, in the order :attr:`SimConfig.groups` lists them."""
+
+_SIM_FIELDS = {f.name: f for f in dataclasses.fields(SimConfig)}
+
+
+def _in(flat: str) -> Any:
+    """A group's field for the flat field ``flat``: its default and its range, plus the name it is stored under."""
+    f = _SIM_FIELDS[flat]
+    return field(default=f.default, metadata={**f.metadata, "flat": flat})
+
+
+class _Group:
+    """What every group shares: its own range check, its flat names, reading from and writing to a config."""
+
+    group: ClassVar[str]
+
+    def __post_init__(self) -> None:
+        check_fields(self, error=SimulationError, prefix="sim config", path=f"{self.group}.")
+
+    @classmethod
+    def flat_names(cls) -> dict[str, str]:
+        """Group field name -> the :class:`SimConfig` field it is stored in."""
+        return {f.name: f.metadata["flat"] for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+
+    @classmethod
+    def of(cls, config: SimConfig) -> Any:
+        """This group of ``config``."""
+        return cls(**{name: getattr(config, flat) for name, flat in cls.flat_names().items()})
+
+    def flat(self) -> dict[str, Any]:
+        """The group as :class:`SimConfig` keyword options (``{"occupant_speed": 1.34, ...}``)."""
+        return {flat: getattr(self, name) for name, flat in self.flat_names().items()}
+
+    def replace(self, **changes: Any) -> Any:
+        """A copy with some fields changed; an unknown name gets a "did you mean"."""
+        _check_group_names(self.group, type(self), changes)
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+
+def _check_group_names(group: str, cls: type, changes: Mapping[str, Any]) -> None:
+    names = [f.name for f in dataclasses.fields(cls)]
+    for key in changes:
+        if key not in names:
+            raise UnknownNameError(f"unknown sim config {group} setting {key!r}{suggest(str(key), names)}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class OccupantSettings(_Group):
+    """Who the occupants are, how fast they walk and where they go (``SimConfig.groups.occupants``).
+
+    >>> OccupantSettings(speed=1.2).flat()["occupant_speed"]
+    1.2
+    """
+
+    group: ClassVar[str] = "occupants"
+    count: int | None = _in("occupants")
+    count_range: tuple[int, int] | None = _in("occupants_range")
+    speed: float = _in("occupant_speed")
+    speed_sd: float = _in("speed_sd")
+    speed_min: float = _in("speed_min")
+    speed_max: float = _in("speed_max")
+    run_hide: bool = _in("run_hide")
+    danger_radius: float = _in("danger_radius")
+    lock_shuts_out: bool = _in("lock_shuts_out")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CrowdSettings(_Group):
+    """How a crowd slows its members and how much a door lets through (``SimConfig.groups.crowd``).
+
+    >>> CrowdSettings(door_flow=1.3, door_boundary=0.15).flat()["door_boundary"]
+    0.15
+    """
+
+    group: ClassVar[str] = "crowd"
+    density_speed: bool = _in("density_speed")
+    fd_gamma: float = _in("fd_gamma")
+    jam_density: float = _in("jam_density")
+    min_speed_factor: float = _in("min_speed_factor")
+    door_flow: float | None = _in("door_flow")
+    door_boundary: float = _in("door_boundary")
+
+
+@dataclass(frozen=True, kw_only=True)
+class AwarenessSettings(_Group):
+    """When each occupant starts to move: its cues and pre-movement time, or the study's freeze (``groups.awareness``).
+
+    ``enabled`` is ``SimConfig.awareness``; with it off, ``freeze_time`` and ``reaction_*`` apply.
+
+    >>> AwarenessSettings(enabled=False).flat()["awareness"]
+    False
+    """
+
+    group: ClassVar[str] = "awareness"
+    enabled: bool = _in("awareness")
+    freeze_time: float = _in("freeze_time")
+    reaction_sd: float = _in("reaction_sd")
+    reaction_min: float = _in("reaction_min")
+    reaction_max: float = _in("reaction_max")
+    sight_cue_range: float = _in("sight_cue_range")
+    shot_level_db: float = _in("shot_level_db")
+    wall_loss_db: float = _in("wall_loss_db")
+    hearing_threshold_db: float = _in("hearing_threshold_db")
+    alarm_delay: float | None = _in("alarm_delay")
+    premove_threat: float = _in("premove_threat")
+    premove_alarm: float = _in("premove_alarm")
+    premove_sigma: float = _in("premove_sigma")
+    cue_every: float = _in("cue_every")
+
+
+@dataclass(frozen=True, kw_only=True)
+class IncidentSettings(_Group):
+    """The episode: its step, what ends it, how its random draws are made and what is recorded (``groups.incident``).
+
+    >>> IncidentSettings(response_time=None).flat()["response_time"] is None
+    True
+    """
+
+    group: ClassVar[str] = "incident"
+    dt: float = _in("dt")
+    time_cap: float = _in("time_cap")
+    no_target_timeout: float | None = _in("no_target_timeout")
+    response_time: float | None = _in("response_time")
+    exterior_wall_ends: bool = _in("exterior_wall_ends")
+    common_draws: bool = _in("common_draws")
+    trajectory_every: int = _in("trajectory_every")
+    track_exposure: bool = _in("track_exposure")
+    isovist_every: int = _in("isovist_every")
+    isovist_rays: int = _in("isovist_rays")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ShooterSettings(_Group):
+    """The shooter: whether there is one, its movement, harm, ray sensor and training rewards (``groups.shooter``).
+
+    >>> ShooterSettings(speed=2.5).flat()["shooter_speed"]
+    2.5
+    """
+
+    group: ClassVar[str] = "shooter"
+    present: bool = _in("shooter_present")
+    speed: float = _in("shooter_speed")
+    turn_rate: float = _in("turn_rate")
+    harm_radius: float = _in("harm_radius")
+    harm_needs_sight: bool = _in("harm_needs_sight")
+    occupant_radius: float = _in("occupant_radius")
+    ray_radius: float = _in("ray_radius")
+    n_rays: int = _in("n_rays")
+    ray_half_angle: float = _in("ray_half_angle")
+    ray_length: float = _in("ray_length")
+    target_reward: float = _in("target_reward")
+    target_increment: float = _in("target_increment")
+    exterior_penalty: float = _in("exterior_penalty")
+    exterior_increment: float = _in("exterior_increment")
+    interior_penalty: float = _in("interior_penalty")
+    time_penalty: float = _in("time_penalty")
+
+
+_GROUP_TYPES: dict[str, type[_Group]] = {c.group: c for c in (OccupantSettings, CrowdSettings, AwarenessSettings,
+                                                                  IncidentSettings, ShooterSettings)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimGroups:
+    """All five groups of one :class:`SimConfig`, as :attr:`SimConfig.groups` reads them.
+
+    >>> g = SimConfig.preset("paper").groups
+    >>> (g.occupants.speed_sd, g.incident.no_target_timeout, g.shooter.harm_needs_sight)
+    (0.0, 20.0, False)
+    >>> SimConfig(**g.flat()) == SimConfig.preset("paper")
+    True
+    """
+
+    occupants: OccupantSettings
+    crowd: CrowdSettings
+    awareness: AwarenessSettings
+    incident: IncidentSettings
+    shooter: ShooterSettings
+
+    def flat(self) -> dict[str, Any]:
+        """Every field as :class:`SimConfig` keyword options."""
+        out: dict[str, Any] = {}
+        for name in GROUPS:
+            out |= getattr(self, name).flat()
+        return out
+
+
 PRESETS: dict[str, SimConfig] = {
     "default": SimConfig(),
     "paper": SimConfig(harm_needs_sight=False, speed_sd=0.0, common_draws=False, **STUDY_EPISODE_RULES,
                        **STUDY_OCCUPANTS),
 }
+
+
+def fields_markdown() -> str:
+    """Every field's group, default, ``paper`` value, range, unit and meaning, as the tables of docs/simulation.md.
+
+    Written from the fields' metadata, so the document cannot drift from what ``SimConfig``
+    accepts: ``tests/sim/test_config_fields.py`` compares the two (and rewrites the document's
+    tables when run with ``ASI_WRITE_DOCS=1``).
+
+    >>> print(fields_markdown().splitlines()[4])
+    | `occupants` | `count` | null | | whole, >= 0; null: the plan's count | people | occupants per episode |
+    """
+    paper, spec = PRESETS["paper"], dict(specs(SimConfig))
+    lines: list[str] = []
+    for name in GROUPS:
+        cls = _GROUP_TYPES[name]
+        lines += [f"`{name}` ({cls.__name__}): {(cls.__doc__ or '').splitlines()[0].split(' (')[0].lower()}.", "",
+                  "| field | in the group | default | `paper` | range | unit | meaning |",
+                  "|---|---|---|---|---|---|---|"]
+        for short, flat in cls.flat_names().items():
+            s, default, in_paper = spec[flat], _SIM_FIELDS[flat].default, getattr(paper, flat)
+            differs = show_value(in_paper) if in_paper != default else ""
+            lines.append(f"| `{flat}` | `{short}` | {show_value(default)} | {differs} | {range_text(s)} | {s.unit} | "
+                         f"{s.doc} |".replace("|  |", "| |"))
+        lines.append("")
+    return "\n".join(lines)

@@ -4,20 +4,26 @@ The kernel cannot hold Python objects, so every ``(Grid, NavFields)`` pair is fl
 cell layers into one array per layer (offset per layout), goal fields into one array (offset
 per layout, then ``g * ny * nx``), per-goal, per-exit and per-hiding-place facts likewise.
 Building a pool is the only place the simulator reads ``Grid``/``NavFields``.
+
+The compiled stages take the arrays as one :class:`PoolArrays` (``LayoutPool.kernel_args``) and
+read a layout's grid through :func:`_dims` (a :class:`Dims`), so none of them depends on an
+argument order or a column number.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
 from asi_design.core.errors import SimulationError
 from asi_design.world.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
 
-__all__ = ["LayoutPool", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "F_LOCK", "F_NEAR_EXIT", "F_FLOOR", "F_SPAWN",
-           "NEVER", "BIN_M", "EV_PHASE", "EV_LOCK"]
+__all__ = ["Dims", "LayoutPool", "PoolArrays", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "F_LOCK", "F_NEAR_EXIT",
+           "F_FLOOR", "F_SPAWN", "NEVER", "BIN_M", "EV_PHASE", "EV_LOCK", "N_LI", "N_LF"]
 
 World = tuple[Grid, NavFields]
 
@@ -41,9 +47,89 @@ NEVER = np.float32(1e30)  # lock / protect time that never comes (no inf inside 
  LI_SP_R0, LI_SP_C0, LI_SP_R1, LI_SP_C1, LI_NPHASE, LI_NGATES, LI_GATE_OFF, LI_BIN_K, LI_NBX, LI_NBY,
  LI_BIN_OFF, LI_NNODES, LI_NODE_OFF, LI_ROUTE_OFF, LI_NEVENTS, LI_EVENT_OFF) = range(31)
 N_LI = 31
+# Columns of LayoutPool.lay_f: cell size (m), grid origin (m), 1 / cell where that is exact (else 0)
+LF_CELL, LF_X0, LF_Y0, LF_INV_CELL = range(4)
+N_LF = 4
 
 BIN_M = 0.5  # density bins are about this wide (m); the density window is 3 x 3 of them
 EV_PHASE, EV_LOCK = 0, 1  # event kinds: doors close to occupants (next phase), a hiding place locks
+
+
+class PoolArrays(NamedTuple):
+    """The pool's arrays as the compiled kernel takes them: one argument, each array by name.
+
+    numba compiles a NamedTuple of arrays exactly as a plain tuple, so naming the fields costs
+    the compiled code nothing and frees every stage from knowing their order (the Simulator
+    hands the kernel ``tuple()`` of it, which numba's dispatcher types faster; the kernel's entry
+    points name it again). The fields are :class:`LayoutPool`'s arrays of the same names (see
+    there for their dtypes).
+    """
+
+    lay_i: np.ndarray
+    lay_f: np.ndarray
+    cell_flags: np.ndarray
+    cell_exit: np.ndarray
+    cell_hide: np.ndarray
+    cell_lock: np.ndarray
+    cell_nearest: np.ndarray
+    field_dir: np.ndarray
+    field_dist: np.ndarray
+    goal_kind: np.ndarray
+    goal_target: np.ndarray
+    hide_cap: np.ndarray
+    hide_prot: np.ndarray
+    spawn_cells: np.ndarray
+    floor_cells: np.ndarray
+    cell_gate: np.ndarray
+    gate_width: np.ndarray
+    bin_inv_area: np.ndarray
+    cell_node: np.ndarray
+    node_x: np.ndarray
+    node_y: np.ndarray
+    node_route: np.ndarray
+    event_t: np.ndarray
+    event_kind: np.ndarray
+    hide_shut: np.ndarray
+    cell_bin: np.ndarray
+
+
+class Dims(NamedTuple):
+    """One layout's grid as the kernel reads it (:func:`_dims`): sizes, offsets into the pool, metres.
+
+    Attributes:
+        ny, nx: rows and columns; ``n_cells`` their product.
+        cell_off: offset of the layout's cells in the per-cell arrays.
+        field_off: offset of its phase-0 goal fields in ``field_dir`` / ``field_dist``.
+        n_goals: goals of its fields; ``goal_off`` their offset in ``goal_kind`` / ``goal_target``.
+        hide_off: offset of its hiding places in ``hide_cap`` / ``hide_prot`` / ``hide_shut``.
+        cell: cell size (m); ``x0``, ``y0`` the grid origin (m).
+        inv_cell: ``1 / cell`` where multiplying by it is exact, else 0 (see ``_exact_inverse``).
+    """
+
+    ny: int
+    nx: int
+    cell_off: int
+    field_off: int
+    n_goals: int
+    goal_off: int
+    hide_off: int
+    n_cells: int
+    cell: float
+    x0: float
+    y0: float
+    inv_cell: float
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _dims(pool, l):
+    """Layout ``l``'s :class:`Dims`; inlined, so the fields a caller never reads are never loaded."""
+    lay_i = pool.lay_i
+    lay_f = pool.lay_f
+    ny = lay_i[l, LI_NY]
+    nx = lay_i[l, LI_NX]
+    return Dims(ny, nx, lay_i[l, LI_CELL_OFF], lay_i[l, LI_FIELD_OFF], lay_i[l, LI_NGOALS], lay_i[l, LI_GOAL_OFF],
+                lay_i[l, LI_HIDE_OFF], ny * nx, lay_f[l, LF_CELL], lay_f[l, LF_X0], lay_f[l, LF_Y0],
+                lay_f[l, LF_INV_CELL])
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -52,7 +138,7 @@ class LayoutPool:
 
     worlds: tuple[World, ...]
     lay_i: np.ndarray  # int64 (L, N_LI)
-    lay_f: np.ndarray  # float64 (L, 4): cell, x0, y0, 1 / cell where that is exact (cell a power of two) else 0
+    lay_f: np.ndarray  # float64 (L, N_LF): cell, x0, y0, 1 / cell where that is exact (cell a power of two) else 0
     cell_flags: np.ndarray  # uint8
     cell_exit: np.ndarray  # int16, layout-local exit index or -1
     cell_hide: np.ndarray  # int16, layout-local hiding index or -1
@@ -90,7 +176,7 @@ class LayoutPool:
         if not worlds:
             raise SimulationError("the simulator needs at least one world (Grid, NavFields)")
         lay_i = np.zeros((len(worlds), N_LI), np.int64)
-        lay_f = np.zeros((len(worlds), 4), np.float64)
+        lay_f = np.zeros((len(worlds), N_LF), np.float64)
         parts: dict[str, list[np.ndarray]] = {k: [] for k in (
             "flags", "exit", "hide", "lock", "nearest", "next", "dist", "gkind", "gtarget",
             "cap", "prot", "spawn", "floor", "gate", "gwidth", "binv", "node", "nx", "ny", "route",
@@ -157,7 +243,10 @@ class LayoutPool:
             }
             for k, v in row.items():
                 lay_i[li, k] = v
-            lay_f[li] = (grid.cell, grid.origin[0], grid.origin[1], _exact_inverse(grid.cell))
+            lay_f[li, LF_CELL] = grid.cell
+            lay_f[li, LF_X0] = grid.origin[0]
+            lay_f[li, LF_Y0] = grid.origin[1]
+            lay_f[li, LF_INV_CELL] = _exact_inverse(grid.cell)
             dist = np.concatenate([np.where(np.isfinite(ph.dist), ph.dist, NEVER).astype(np.float32).ravel()
                                    for ph in phases])
             hops = np.concatenate([_hop_directions(ph.next_hop) for ph in phases])
@@ -201,13 +290,9 @@ class LayoutPool:
             max_bins=max(1, int((lay_i[:, LI_NBX] * lay_i[:, LI_NBY]).max())),
         )
 
-    def kernel_args(self) -> tuple:
-        """The arrays the kernel reads, in the order every compiled stage unpacks them."""
-        return (self.lay_i, self.lay_f, self.cell_flags, self.cell_exit, self.cell_hide, self.cell_lock,
-                self.cell_nearest, self.field_dir, self.field_dist, self.goal_kind, self.goal_target,
-                self.hide_cap, self.hide_prot, self.spawn_cells, self.floor_cells,
-                self.cell_gate, self.gate_width, self.bin_inv_area, self.cell_node, self.node_x, self.node_y,
-                self.node_route, self.event_t, self.event_kind, self.hide_shut, self.cell_bin)
+    def kernel_args(self) -> PoolArrays:
+        """The arrays the kernel reads, as the one argument every compiled stage takes."""
+        return PoolArrays(**{name: getattr(self, name) for name in PoolArrays._fields})
 
     def default_occupants(self) -> np.ndarray:
         return self.lay_i[:, LI_NOCC].copy()

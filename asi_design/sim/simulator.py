@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from asi_design.core.errors import SimulationError
+from asi_design.sim import _state as _s
 from asi_design.sim import kernel as _k
 from asi_design.sim.config import N_ACTIONS, SimConfig
 from asi_design.sim.pool import LI_GOAL_OFF, LI_HIDE_OFF, LayoutPool, World
@@ -26,6 +27,7 @@ from asi_design.sim.records import EpisodeRecord, OccupantTrajectory
 __all__ = ["Simulator", "PolicyState", "WorldView", "run_episodes", "run_key"]
 
 _PARALLEL_FROM = 64  # below this many envs the serial build beats waking (and syncing) threads
+_POSE = slice(_s.EF_X, _s.EF_H + 1)  # the shooter's x, y, heading: adjacent columns of e_f
 
 
 def run_key(seed: int) -> int:
@@ -70,11 +72,11 @@ class WorldView:
 
         Active ones (standing or walking), and sheltered ones whose hiding place does not yet
         protect them (``hide_prot``: a locked room once its door has locked, an unprotected
-        place never), as ``kernel._step_env`` decides before it tests the harm radius.
+        place never), as ``_occupants._occupant_pass`` decides before it tests the harm radius.
         """
         st = self.status
-        out = st == _k.ST_ACTIVE
-        shel = st == _k.ST_SHELTERED
+        out = st == _s.ST_ACTIVE
+        shel = st == _s.ST_SHELTERED
         if shel.any():
             p = self.pool
             lay = self.layout
@@ -151,12 +153,12 @@ class Simulator:
         R = cfg.n_rays
         D = cfg.obs_dim
         self.max_occupants = M
-        self._e_i = np.zeros((E, _k.N_EI), np.int64)
-        self._e_f = np.zeros((E, _k.N_EF), np.float64)
-        self._e_rng = np.zeros((E, 2), np.uint64)
+        self._e_i = np.zeros((E, _s.N_EI), np.int64)
+        self._e_f = np.zeros((E, _s.N_EF), np.float64)
+        self._e_rng = np.zeros((E, 2), np.uint64)  # RNG_STREAM, RNG_KEY
         self._ox = np.zeros((E, M), np.float32)
         self._oy = np.zeros((E, M), np.float32)
-        self._ost = np.full((E, M), _k.ST_ABSENT, np.int8)
+        self._ost = np.full((E, M), _s.ST_ABSENT, np.int8)
         self._ogoal = np.zeros((E, M), np.int16)
         self._ostep = np.zeros((E, M), np.float32)
         self._oreact = np.zeros((E, M), np.int32)
@@ -168,17 +170,17 @@ class Simulator:
         self._harm_step = np.zeros((E, 2, M), np.int32)
         self._evac_step = np.zeros((E, 2, M), np.int32)
         self._hide_harm = np.zeros((E, self.pool.max_hiding), np.int32)
-        self._oint = np.zeros((E, M, _k.N_OI), np.int32)  # the occupant model's per-occupant state (_state.py)
-        self._oflt = np.zeros((E, M, _k.N_OF), np.float32)
+        self._oint = np.zeros((E, M, _s.N_OI), np.int32)  # the occupant model's per-occupant state (_state.py)
+        self._oflt = np.zeros((E, M, _s.N_OF), np.float32)
         self._bins = np.zeros((E, self.pool.max_bins), np.int16)
         self._gates = np.zeros((E, self.pool.max_gates), np.float64)
-        self._scratch = np.zeros((E, 4, R), np.float64)
+        self._scratch = np.zeros((E, _s.N_SC, R), np.float64)
         self._obs = np.zeros((E, D), np.float32)
         self._term_obs = np.zeros((E, D), np.float32)
         self._rew = np.zeros(E, np.float32)
         self._done = np.zeros(E, np.uint8)
-        self._fin_i = np.zeros((E, _k.N_EI), np.int64)
-        self._fin_f = np.zeros((E, _k.N_EF), np.float64)
+        self._fin_i = np.zeros((E, _s.N_EI), np.int64)
+        self._fin_f = np.zeros((E, _s.N_EF), np.float64)
         self._fin_key = np.zeros(E, np.uint64)
         self._fin_exit = np.zeros((E, self.pool.max_exits), np.int32)
         self._fin_hide = np.zeros((E, self.pool.max_hiding), np.int32)
@@ -189,25 +191,32 @@ class Simulator:
         if trajectories > 0 and max_episodes is not None and record:
             rows = max(0, min(int(trajectories), self.first_episode + int(max_episodes)) - self.first_episode)
         self._occ_xy = np.zeros((rows, T if rows else 1, M if rows else 1, 2), np.float32)
-        self._occ_st = np.full((rows, T if rows else 1, M if rows else 1), _k.ST_ABSENT, np.int8)
-        self._st = (self._e_i, self._e_f, self._e_rng, self._ox, self._oy, self._ost, self._ogoal, self._ostep,
-                    self._oreact, self._hide_cnt, self._exit_cnt, self._traj, self._harm_xy, self._harm_step,
-                    self._scratch, self._olive, self._evac_step, self._hide_harm, self._oint, self._oflt, self._bins,
-                    self._gates)
-        self._out = (self._obs, self._term_obs, self._rew, self._done, self._fin_i, self._fin_f, self._fin_key,
-                     self._fin_exit, self._fin_hide, self._fin_hide_harm, self._occ_xy, self._occ_st)
-        self._pool_args = self.pool.kernel_args()
+        self._occ_st = np.full((rows, T if rows else 1, M if rows else 1), _s.ST_ABSENT, np.int8)
+        self._st = _s.SimState(
+            e_i=self._e_i, e_f=self._e_f, e_rng=self._e_rng, ox=self._ox, oy=self._oy, ost=self._ost,
+            ogoal=self._ogoal, ostep=self._ostep, oreact=self._oreact, hide_cnt=self._hide_cnt, exit_cnt=self._exit_cnt,
+            traj=self._traj, harm_xy=self._harm_xy, harm_step=self._harm_step, scratch=self._scratch,
+            olive=self._olive, evac_step=self._evac_step, hide_harm=self._hide_harm, oint=self._oint, oflt=self._oflt,
+            bins=self._bins, gates=self._gates)
+        self._out = _s.StepOutput(
+            obs=self._obs, term_obs=self._term_obs, rew=self._rew, done=self._done, fin_i=self._fin_i,
+            fin_f=self._fin_f, fin_key=self._fin_key, fin_exit=self._fin_exit, fin_hide=self._fin_hide,
+            fin_hide_harm=self._fin_hide_harm, occ_xy=self._occ_xy, occ_st=self._occ_st)
+        # the kernel's entry points take them as plain tuples (numba types those in C; see kernel.py)
+        self._pool_args = tuple(self.pool.kernel_args())
+        self._st_args = tuple(self._st)
+        self._out_args = tuple(self._out)
         parallel = E >= _PARALLEL_FROM if parallel is None else bool(parallel)
         if rows:  # the kernel's build that records occupants (the others compile it out)
             self._step_fn = _k.step_all_recording if parallel else _k.step_all_serial_recording
         else:
             self._step_fn = _k.step_all if parallel else _k.step_all_serial
         self._reset_fn = _k.reset_all if parallel else _k.reset_all_serial
-        self.policy_state = PolicyState(self._e_rng[:, 1], self._e_i[:, _k.EI_STEP], WorldView(
-            config=cfg, pool=self.pool, shooter=_read_only(self._e_f[:, :3]),
-            layout=_read_only(self._e_i[:, _k.EI_LAYOUT]), alive=_read_only(self._e_i[:, _k.EI_ALIVE]),
-            n_occupants=_read_only(self._e_i[:, _k.EI_NOCC]), occupant_x=_read_only(self._ox),
-            occupant_y=_read_only(self._oy), step=_read_only(self._e_i[:, _k.EI_STEP]),
+        self.policy_state = PolicyState(self._e_rng[:, _s.RNG_KEY], self._e_i[:, _s.EI_STEP], WorldView(
+            config=cfg, pool=self.pool, shooter=_read_only(self._e_f[:, _POSE]),
+            layout=_read_only(self._e_i[:, _s.EI_LAYOUT]), alive=_read_only(self._e_i[:, _s.EI_ALIVE]),
+            n_occupants=_read_only(self._e_i[:, _s.EI_NOCC]), occupant_x=_read_only(self._ox),
+            occupant_y=_read_only(self._oy), step=_read_only(self._e_i[:, _s.EI_STEP]),
             status=_read_only(self._ost), goal=_read_only(self._ogoal)))
         self._records: list[EpisodeRecord] = []
         self.episodes_finished = 0
@@ -236,17 +245,17 @@ class Simulator:
         Cheap (views, no record building), for learning curves during training.
         """
         fi = self._fin_i
-        return {"occupants": fi[:, _k.EI_NOCC], "harmed": fi[:, _k.EI_HARMED],
-                "evacuated": fi[:, _k.EI_EVAC], "sheltered": fi[:, _k.EI_SAFE]}
+        return {"occupants": fi[:, _s.EI_NOCC], "harmed": fi[:, _s.EI_HARMED],
+                "evacuated": fi[:, _s.EI_EVAC], "sheltered": fi[:, _s.EI_SAFE]}
 
     @property
     def alive(self) -> np.ndarray:
         """Envs still running an episode (false once ``max_episodes`` are handed out and done)."""
-        return self._e_i[:, _k.EI_ALIVE] == 1
+        return self._e_i[:, _s.EI_ALIVE] == 1
 
     @property
     def episode_index(self) -> np.ndarray:
-        return self._e_i[:, _k.EI_EPISODE].copy()
+        return self._e_i[:, _s.EI_EPISODE].copy()
 
     # --- stepping ---------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> np.ndarray:
@@ -259,7 +268,8 @@ class Simulator:
         self._e_i[:] = 0
         self._records.clear()
         self.episodes_finished = 0
-        self._reset_fn(self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st, self._out)
+        self._reset_fn(self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st_args,
+                       self._out_args)
         self._started = True
         return self._obs.copy()
 
@@ -277,8 +287,8 @@ class Simulator:
             a = a.reshape(self.n_envs)
         if a.dtype != np.int64:
             a = a.astype(np.int64)
-        self._step_fn(a, self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st,
-                      self._out)
+        self._step_fn(a, self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st_args,
+                      self._out_args)
         done = self._done
         terminated = done == 1
         truncated = done == 2
@@ -297,31 +307,31 @@ class Simulator:
     def _record(self, i: int) -> EpisodeRecord:
         fi = self._fin_i[i]
         cfg = self.config
-        layout = int(fi[_k.EI_LAYOUT])
+        layout = int(fi[_s.EI_LAYOUT])
         grid = self.pool.worlds[layout][0]
-        slot = int(fi[_k.EI_SLOT])
-        steps = int(fi[_k.EI_STEP])
-        nh = int(fi[_k.EI_HARMED])
+        slot = int(fi[_s.EI_SLOT])
+        steps = int(fi[_s.EI_STEP])
+        nh = int(fi[_s.EI_HARMED])
         every = cfg.trajectory_every
         # tuples built by zip from column lists: the records' hottest line, several times
         # faster than mapping tuple over a list of pairs
         traj = self._traj[i, slot, : steps // every + 1].astype(np.float64).round(3)
         harm = self._harm_xy[i, slot, :nh].astype(np.float64).round(3)
         dt = cfg.dt
-        first = int(fi[_k.EI_FIRST_HARM])
-        end = int(fi[_k.EI_END])
+        first = int(fi[_s.EI_FIRST_HARM])
+        end = int(fi[_s.EI_END])
         names = self.pool.exit_names[layout]
         hiding = self.pool.hiding_names[layout]
-        n, evac, safe = int(fi[_k.EI_NOCC]), int(fi[_k.EI_EVAC]), int(fi[_k.EI_SAFE])
+        n, evac, safe = int(fi[_s.EI_NOCC]), int(fi[_s.EI_EVAC]), int(fi[_s.EI_SAFE])
         hide_in = self._fin_hide[i, : len(hiding)].tolist()
         hide_harm = self._fin_hide_harm[i, : len(hiding)].tolist()
         return EpisodeRecord(
-            seed=self.seed, run_index=int(fi[_k.EI_EPISODE]), episode_key=int(self._fin_key[i]), layout=layout,
+            seed=self.seed, run_index=int(fi[_s.EI_EPISODE]), episode_key=int(self._fin_key[i]), layout=layout,
             plan=grid.plan_name, blocked_exits=tuple(grid.blocked_exits), steps=steps,
-            duration=round(steps * cfg.dt, 9), end_reason=_k.END_NAMES[end], truncated=end == _k.END_TIME_CAP,
-            total_reward=float(self._fin_f[i, _k.EF_RET]), occupants=n,
+            duration=round(steps * cfg.dt, 9), end_reason=_s.END_NAMES[end], truncated=end == _s.END_TIME_CAP,
+            total_reward=float(self._fin_f[i, _s.EF_RET]), occupants=n,
             evacuated=evac, harmed=nh, sheltered=safe, in_building=n - evac - nh - safe,
-            reached_hiding=int(fi[_k.EI_SHELTER]),
+            reached_hiding=int(fi[_s.EI_SHELTER]),
             time_to_first_harm=None if first < 0 else round(first * cfg.dt, 9),
             harm_positions=tuple(zip(harm[:, 0].tolist(), harm[:, 1].tolist())),
             harm_times=tuple([round(s * dt, 9) for s in self._harm_step[i, slot, :nh].tolist()]),
@@ -331,7 +341,7 @@ class Simulator:
             exits_used=dict(zip(names, self._fin_exit[i, : len(names)].tolist())),
             hiding_sheltered={h: a - b for h, a, b in zip(hiding, hide_in, hide_harm)},
             hiding_harmed=dict(zip(hiding, hide_harm)),
-            occupant_trajectory=self._occupant_trajectory(int(fi[_k.EI_EPISODE]), n, steps),
+            occupant_trajectory=self._occupant_trajectory(int(fi[_s.EI_EPISODE]), n, steps),
             **self._exposure(i),
         )
 
@@ -351,31 +361,31 @@ class Simulator:
         if not self.config.track_exposure:
             return {}
         ff = self._fin_f[i]
-        n = ff[_k.EF_NAREA]
-        return {"exposure_s": round(float(ff[_k.EF_SEEN]) * self.config.dt, 9),
-                "visible_area_m2": round(float(ff[_k.EF_AREA] / n), 6) if n > 0 else None}
+        n = ff[_s.EF_NAREA]
+        return {"exposure_s": round(float(ff[_s.EF_SEEN]) * self.config.dt, 9),
+                "visible_area_m2": round(float(ff[_s.EF_AREA] / n), 6) if n > 0 else None}
 
     # --- state for tests and renderers -------------------------------------------------------
     def observe(self) -> np.ndarray:
         """Observations of the current state (after ``set_shooter_pose``/``set_occupants``)."""
-        _k.observe_all(self._params, self._angles, self._pool_args, self._st, self._obs)
+        _k.observe_all(self._params, self._angles, self._pool_args, self._st_args, self._obs)
         return self._obs.copy()
 
     def shooter_pose(self) -> np.ndarray:
         """``(E, 3)``: x, y, heading (radians, counter-clockwise from +x)."""
-        return self._e_f[:, :3].copy()
+        return self._e_f[:, _POSE].copy()
 
     def set_shooter_pose(self, i: int, x: float, y: float, heading: float) -> None:
         """Place env ``i``'s shooter (scenario set-up and tests); the next step starts there."""
-        self._e_f[i, 0:3] = (x, y, heading)
-        self._traj[i, self._e_i[i, _k.EI_SLOT], 0] = (x, y)
+        self._e_f[i, _POSE] = (x, y, heading)
+        self._traj[i, self._e_i[i, _s.EI_SLOT], 0] = (x, y)
 
     def occupants(self, i: int) -> dict[str, np.ndarray]:
         """Env ``i``'s occupants: positions ``xy`` (n, 2), ``status`` names, ``goal`` indices,
         walking ``speed`` (m/s), ``reaction`` time (s, when they start to move; ``inf`` while no
         cue has reached them), their first ``cue`` (``none``, ``sight``, ``sound``, ``alarm``)
         and the graph ``threat`` node where they last saw or heard the shooter (-1: never)."""
-        n = int(self._e_i[i, _k.EI_NOCC])
+        n = int(self._e_i[i, _s.EI_NOCC])
         names = np.array(["active", "sheltered", "evacuated", "harmed", "harmed_sheltered", "absent"])
         cues = np.array(["none", "sight", "sound", "alarm"])
         dt = self.config.dt
@@ -383,8 +393,8 @@ class Simulator:
         return {"xy": np.stack([self._ox[i, :n], self._oy[i, :n]], axis=1).astype(np.float64),
                 "status": names[self._ost[i, :n]], "goal": self._ogoal[i, :n].astype(np.int64),
                 "speed": self._ostep[i, :n].astype(np.float64) / dt,
-                "reaction": np.where(react >= _k.REACT_NEVER, np.inf, react * dt),
-                "cue": cues[self._oint[i, :n, _k.OI_CUE]], "threat": self._oint[i, :n, _k.OI_THREAT].astype(np.int64)}
+                "reaction": np.where(react >= _s.REACT_NEVER, np.inf, react * dt),
+                "cue": cues[self._oint[i, :n, _s.OI_CUE]], "threat": self._oint[i, :n, _s.OI_THREAT].astype(np.int64)}
 
     def set_occupants(self, i: int, xy: np.ndarray, *, goals: np.ndarray | None = None) -> None:
         """Replace env ``i``'s occupants by ones at ``xy`` (scenario set-up and tests).
@@ -398,39 +408,45 @@ class Simulator:
         n = len(xy)
         if n > self.max_occupants:
             raise SimulationError(f"at most {self.max_occupants} occupants fit this simulator")
-        grid, nav = self.pool.worlds[int(self._e_i[i, _k.EI_LAYOUT])]
+        grid, nav = self.pool.worlds[int(self._e_i[i, _s.EI_LAYOUT])]
         rc = grid.world_to_cell(xy)
         if n and (rc.min() < 0 or (rc[:, 0] >= grid.ny).any() or (rc[:, 1] >= grid.nx).any()):
             raise SimulationError("occupant outside the grid")
         self._ox[i, :n] = xy[:, 0]
         self._oy[i, :n] = xy[:, 1]
-        self._ost[i, :n] = _k.ST_ACTIVE
-        self._ost[i, n:] = _k.ST_ABSENT
+        self._ost[i, :n] = _s.ST_ACTIVE
+        self._ost[i, n:] = _s.ST_ABSENT
         self._ogoal[i, :n] = nav.nearest[rc[:, 0], rc[:, 1]] if goals is None else np.asarray(goals)
-        old = int(self._e_i[i, _k.EI_NOCC])
+        old = int(self._e_i[i, _s.EI_NOCC])
         cfg = self.config
         if n > old:  # slots the episode drew nothing for get the mean speed and the freeze time (or no cue yet)
             self._ostep[i, old:n] = cfg.occupant_speed * cfg.dt
-            self._oreact[i, old:n] = _k.REACT_NEVER if cfg.awareness else int(round(cfg.freeze_time / cfg.dt))
-            self._oflt[i, old:n] = (1.0, 0.0, 0.0)
-            self._oint[i, old:n] = (-1, -1, _k.CUE_NONE, -1, -1 if cfg.run_hide else 0)
-        self._oint[i, :n, _k.OI_DECIDED] = 0 if goals is not None or not cfg.run_hide else -1
-        self._oint[i, :n, _k.OI_GATE] = -1
-        self._e_i[i, _k.EI_NOCC] = n
+            self._oreact[i, old:n] = _s.REACT_NEVER if cfg.awareness else int(round(cfg.freeze_time / cfg.dt))
+            self._oflt[i, old:n, _s.OF_PRE] = 1.0
+            self._oflt[i, old:n, _s.OF_THX] = 0.0
+            self._oflt[i, old:n, _s.OF_THY] = 0.0
+            self._oint[i, old:n, _s.OI_BIN] = -1
+            self._oint[i, old:n, _s.OI_GATE] = -1
+            self._oint[i, old:n, _s.OI_CUE] = _s.CUE_NONE
+            self._oint[i, old:n, _s.OI_THREAT] = -1
+            self._oint[i, old:n, _s.OI_DECIDED] = -1 if cfg.run_hide else 0
+        self._oint[i, :n, _s.OI_DECIDED] = 0 if goals is not None or not cfg.run_hide else -1
+        self._oint[i, :n, _s.OI_GATE] = -1
+        self._e_i[i, _s.EI_NOCC] = n
         self._olive[i, :n] = np.arange(n)
-        self._e_i[i, _k.EI_NLIVE] = n
-        _k.recount(i, self._params, self._pool_args, self._st)
+        self._e_i[i, _s.EI_NLIVE] = n
+        _k.recount(i, self._params, self._pool_args, self._st_args)
 
     def alert(self, i: int, *, at: float | None = None) -> None:
         """Make every occupant of env ``i`` who has had no cue respond as to the alarm, ``at``
         seconds into the episode (default: now): a scenario set-up that skips the waiting."""
         cfg = self.config
-        step = int(self._e_i[i, _k.EI_STEP]) if at is None else int(round(at / cfg.dt))
-        n = int(self._e_i[i, _k.EI_NOCC])
-        never = self._oreact[i, :n] >= _k.REACT_NEVER
-        pre = np.round(cfg.premove_alarm * self._oflt[i, :n, _k.OF_PRE] / cfg.dt).astype(np.int64)
+        step = int(self._e_i[i, _s.EI_STEP]) if at is None else int(round(at / cfg.dt))
+        n = int(self._e_i[i, _s.EI_NOCC])
+        never = self._oreact[i, :n] >= _s.REACT_NEVER
+        pre = np.round(cfg.premove_alarm * self._oflt[i, :n, _s.OF_PRE] / cfg.dt).astype(np.int64)
         self._oreact[i, :n] = np.where(never, step + pre, self._oreact[i, :n])
-        self._oint[i, :n, _k.OI_CUE] = np.where(never, _k.CUE_ALARM, self._oint[i, :n, _k.OI_CUE])
+        self._oint[i, :n, _s.OI_CUE] = np.where(never, _s.CUE_ALARM, self._oint[i, :n, _s.OI_CUE])
 
 
 def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: int, config: SimConfig | None = None,

@@ -4,7 +4,8 @@
 ``batch``, ``study`` and ``simulate`` run before they simulate: a plan validate calls OK is one
 they run, and one it calls INVALID they refuse with the same one-line message
 (:meth:`DesignCheck.error`, exit 2) before they write anything, unless ``--force``. In order,
-each step only when the steps before it found no error (each needs them to mean anything):
+each step only when the steps before it found no fatal error (each needs them to mean anything;
+a registered checker's error, which is not fatal, leaves the later steps their meaning):
 
 1. the plan's own checks (:func:`~asi_design.plan.checks.check_plan`: geometry, ids, counts,
    the spawn square, loader warnings, registered checkers) on the plan as read;
@@ -17,12 +18,28 @@ each step only when the steps before it found no error (each needs them to mean 
    (an obstacle that blocks occupants from its ``active_after``) cuts off from then on.
 
 Those messages name the building graph's rooms (``room 3 (4 x 5 m)``, :mod:`asi_design.world.rooms`)
-and the plan's doors out of them, with what closes each.
+and the plan's doors out of them, with what closes each. Every finding has a stable code (``W``
+here, ``P`` from the plan checks, ``D`` from the elements, ``F`` from the loader; the table is in
+:mod:`asi_design.core.diagnostics` and docs/usage.md), and the code says what is *fatal*
+(:attr:`DesignCheck.fatal`): what ``--force`` cannot run past because the simulator could not.
 
-Real buildings have shafts and ducts without doors: a sealed region is a warning, and the
-simulator places no occupant in one (:attr:`~asi_design.world.grid.Grid.sealed`). An exit that
-serves floor of its own with no way to the shooter (the second unit of a duplex) is a warning;
-an exit or hiding place walled in is an error, as is a spawn area with no free cell.
+Sealed regions (walkable floor from which no exit, entrance or hiding place can be reached;
+the simulator places no occupant in one, :attr:`~asi_design.world.grid.Grid.sealed`):
+
+* a region holding a room people would occupy, one of at least :data:`OCCUPIABLE_M2` (4 m2)
+  of floor cells whose minimum rotated rectangle (round its cells) has both sides over
+  :data:`OCCUPIABLE_SIDE_M` (1.2 m), is an error (``W302``) naming those rooms: a wing drawn
+  without its doors. Both are measured on the raster (cells a wall touches are not floor) and
+  the rotated rectangle, unlike the axis-aligned extent, finds a void at 45 degrees thin. It
+  is not fatal: ``--force`` runs the plan with nobody in the wing;
+* a smaller region (a lift shaft, a riser, a duct, a void between walls: real IFC models have
+  them, none with a door) is a warning (``W301``), as is a region whose way out is a door the
+  plan closes from the start (a security door, a design element across it): the plan says
+  why it is shut, and the message names the door and what closes it.
+
+An exit that serves floor of its own with no way to the shooter (the second unit of a duplex) is
+a warning; an exit or hiding place walled in is an error, as is a spawn area with no free cell
+(fatal).
 """
 
 from __future__ import annotations
@@ -33,7 +50,7 @@ import numpy as np
 from scipy import ndimage
 
 from asi_design.core.defaults import CELL
-from asi_design.core.diagnostics import Issue
+from asi_design.core.diagnostics import Issue, issue
 from asi_design.core.errors import PlanError
 from asi_design.elements.apply import apply_elements, element_issues, elements_applied
 from asi_design.plan.checks import check_plan
@@ -43,34 +60,39 @@ from asi_design.world.navigation import reachability, walk_csr
 from asi_design.world.raster import rasterize
 from asi_design.world.rooms import RoomIndex, room_index
 
-__all__ = ["DesignCheck", "check_design", "design_check", "reachability_issues", "NO_FLOOR", "NO_HIDING",
-           "SPAWN_NO_FREE_CELL"]
+__all__ = ["NO_FLOOR", "NO_HIDING", "OCCUPIABLE_M2", "OCCUPIABLE_SIDE_M", "SPAWN_NO_FREE_CELL", "DesignCheck",
+           "design_check", "reachability_issues"]
 
 SPAWN_NO_FREE_CELL = "the shooter spawn area has no free cell"
 NO_FLOOR = "no walkable floor to place occupants on"
-_FATAL = (SPAWN_NO_FREE_CELL, NO_FLOOR)
+OCCUPIABLE_M2 = 4.0       # a sealed room this large (floor cells) ...
+OCCUPIABLE_SIDE_M = 1.2   # ... with both sides of its minimum rotated rectangle over this is one people use
 _FOUR = ndimage.generate_binary_structure(2, 1)  # the walk graph's components (no corner cutting)
 NO_HIDING = ("no hiding places: the sheltered rate will be 0 (IFC and USD: choose rooms with "
              "--hiding-space or --hiding-usage, or in a sidecar)")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class DesignCheck:
-    """What the gate found about one plan.
+    """What the gate found about one plan: what :func:`design_check` returns.
 
     Attributes:
         plan: the plan with its design elements applied (the plan as read when they fail).
         issues: every error and warning, in the order the steps found them.
         source: the file the plan came from, for the refusal message.
-        fatal: the errors no simulation can run with, even under ``--force``: the plan's own
-            checks, its elements, a spawn area without a free cell, no floor for occupants.
-            The others (an exit or hiding place walled in) describe a plan that can be run.
     """
 
     plan: FloorPlan
     issues: tuple[Issue, ...]
     source: str | None = None
-    fatal: tuple[Issue, ...] = ()
+
+    @property
+    def fatal(self) -> tuple[Issue, ...]:
+        """The errors no simulation can run with, even under ``--force``, by their codes
+        (:attr:`Issue.fatal <asi_design.core.diagnostics.Issue.fatal>`): the plan's own geometry
+        (``P``), its elements (``D``), a spawn area without a free cell, no floor for occupants.
+        The others (an exit or hiding place walled in, a sealed wing) describe a plan that can run."""
+        return tuple(i for i in self.issues if i.fatal)
 
     @property
     def errors(self) -> tuple[Issue, ...]:
@@ -113,25 +135,28 @@ def _new(issues: list[Issue], more: list[Issue]) -> list[Issue]:
 
 
 def design_check(plan: FloorPlan, *, cell: float = CELL) -> DesignCheck:
-    """Run the gate's four steps on ``plan`` (see the module docstring) at grid cell size ``cell``."""
+    """Run the gate's four steps on ``plan`` (see the module docstring) at grid cell size ``cell``.
+
+    The one entry point of the design check: ``validate`` prints its :attr:`DesignCheck.issues`,
+    the simulating commands raise its :meth:`DesignCheck.error`. A step runs only while the steps
+    before it found nothing fatal: a fatal error (broken geometry, a failing element) leaves the
+    later steps nothing to mean, while a plugin checker's error does not, and ``--force`` must
+    still know whether the raster has what the simulator needs.
+    """
     issues = check_plan(plan)
     applied = plan
-    if not any(i.level == "error" for i in issues) and plan.elements and not elements_applied(plan):
+    if not _fatal(issues) and plan.elements and not elements_applied(plan):
         issues += element_issues(plan)
-        if not any(i.level == "error" for i in issues):
+        if not _fatal(issues):
             applied = apply_elements(plan)
             issues += _new(issues, check_plan(applied))
-    fatal = [i for i in issues if i.level == "error"]
-    if not fatal:
-        raster = reachability_issues(applied, cell=cell, before=plan if applied is not plan else None)
-        fatal = [i for i in raster if i.level == "error" and i.message.startswith(_FATAL)]
-        issues += raster
-    return DesignCheck(plan=applied, issues=tuple(issues), source=plan.source, fatal=tuple(fatal))
+    if not _fatal(issues):
+        issues += reachability_issues(applied, cell=cell, before=plan if applied is not plan else None)
+    return DesignCheck(plan=applied, issues=tuple(issues), source=plan.source)
 
 
-def check_design(plan: FloorPlan, *, cell: float = CELL) -> list[Issue]:
-    """Every issue of ``plan``, errors and warnings (:func:`design_check`'s ``issues``)."""
-    return list(design_check(plan, cell=cell).issues)
+def _fatal(issues: list[Issue]) -> bool:
+    return any(i.fatal for i in issues)
 
 
 def _grid(plan: FloorPlan, cell: float):
@@ -144,11 +169,12 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
 
     "Unreachable" means from the floor where the shooter spawns (where occupants mingle with
     the shooter). A sealed region is walkable floor from which no exit, entrance or hiding place
-    can be reached (a shaft, a duct, a room without a door): a warning, and nobody is placed
-    there. An exit that serves floor of its own is a separate unit (a warning) only if the plan
-    drawn that way: one that design elements cut off (``before`` is the plan without them, where
-    it could be reached) is an error. Needs only the raster and connected components, not the
-    distance fields (a cached world is reused).
+    can be reached, and nobody is placed there: an error (``W302``) when it holds a room people
+    would occupy and no door the plan closes, else a warning (``W301``: a shaft, a duct, a wall
+    void; see the module docstring). An exit that serves floor of its own is a separate unit (a
+    warning) only if the plan drawn that way: one that design elements cut off (``before`` is
+    the plan without them, where it could be reached) is an error. Needs only the raster and
+    connected components, not the distance fields (a cached world is reused).
     """
     plan = apply_elements(plan)
     grid = _grid(plan, cell)
@@ -160,7 +186,7 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
         what = (f"{SPAWN_NO_FREE_CELL} (the square at ({s.center[0]:g}, {s.center[1]:g}) lies on walls or obstacles)"
                 if s is not None else f"{SPAWN_NO_FREE_CELL} (the plan has no shooter_spawn and no main entrance "
                                       "to place one at)")
-        issues.append(Issue(level="error", where=where, message=what, at=at))
+        issues.append(issue("W101", where, what, at=at))
     reach = reachability(grid)
     exits = {e.id: (i, e) for i, e in enumerate(plan.exits)}
     was_reachable: set[str] = set()
@@ -174,17 +200,17 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
             i, e = exits[name]
             what = "main entrance" if e.is_entrance else "exit"
             if name in was_reachable:
-                issues.append(Issue(level="error", where=f"exits[{i}]", at=e.at,
+                issues.append(issue("W202", f"exits[{i}]", at=e.at,
                                     message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
                                             "floor where the shooter starts once the design elements are built "
                                             "(an element seals it)" + rooms_at.exit(name)))
                 continue
             if name in reach.separate_goals and not e.is_entrance:
-                issues.append(Issue(level="warning", where=f"exits[{i}]", at=e.at,
+                issues.append(issue("W203", f"exits[{i}]", at=e.at,
                                     message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) serves a part of the building "
                                             "with no way to where the shooter starts (a separate unit?)"))
                 continue
-            issues.append(Issue(level="error", where=f"exits[{i}]", at=e.at,
+            issues.append(issue("W201", f"exits[{i}]", at=e.at,
                                 message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
                                         "floor where the shooter starts (walled in, or its opening is blocked)"
                                         + rooms_at.exit(name)))
@@ -192,29 +218,26 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
             i, h = hides[name]
             p = h.area.representative_point()
             if name in reach.separate_goals:
-                issues.append(Issue(level="warning", where=f"hiding_places[{i}]", at=(p.x, p.y),
+                issues.append(issue("W212", f"hiding_places[{i}]", at=(p.x, p.y),
                                     message=f"hiding place {name!r} near ({p.x:.2f}, {p.y:.2f}) serves a part of the "
                                             "building with no way to where the shooter starts (a separate unit?)"))
                 continue
             lies = rooms_at.hiding(name)
-            issues.append(Issue(level="error", where=f"hiding_places[{i}]", at=(p.x, p.y),
+            issues.append(issue("W211", f"hiding_places[{i}]", at=(p.x, p.y),
                                 message=f"hiding place {name!r} near ({p.x:.2f}, {p.y:.2f}) cannot be reached from the "
                                         "floor where the shooter starts" + (lies or " (no door into it?)")))
     for (x, y), n in zip(reach.sealed_regions, reach.sealed_sizes):
-        why = rooms_at.sealed(grid.walkable, (x, y)) or " (a shaft, or a room without a door?)"
-        issues.append(Issue(level="warning", where="walls", at=(x, y),
-                            message=f"sealed region of {n * grid.cell**2:.1f} m2 around ({x:.2f}, {y:.2f}) reaches no "
-                                    f"exit, entrance or hiding place{why}; no occupants are placed there"))
+        issues.append(rooms_at.sealed(grid.walkable, (x, y), n * grid.cell**2))
     issues += _closing_doors(grid, rooms_at)
     floor = ~grid.blocks_occupants & grid.inside & (grid.exit_id < 0) & (grid.hiding_id < 0)
     if grid.sealed is not None:
         floor &= ~grid.sealed
     if plan.occupant_count and not np.any(floor):
-        issues.append(Issue(level="error", where="occupants.count",
+        issues.append(issue("W102", "occupants.count",
                             message=f"{NO_FLOOR} ({plan.occupant_count} occupants; hiding places, exits and "
                                     "sealed regions excluded)"))
     if not plan.hiding_places:
-        issues.append(Issue(level="warning", where="hiding_places", message=NO_HIDING))
+        issues.append(issue("W401", "hiding_places", NO_HIDING))
     return issues
 
 
@@ -234,7 +257,7 @@ def _closing_doors(grid, where: "_Where") -> list[Issue]:
             if not rooms:
                 continue
             ri = where.index
-            out.append(Issue(level="warning", where="obstacles", at=(x, y),
+            out.append(issue("W311", "obstacles", at=(x, y),
                              message=f"{ri.region(rooms)} {ri.has(rooms)} no way to an exit, entrance or hiding place "
                                      f"from {t:g} s ({ri.has(rooms)} {ri.ways_out(rooms)}); whoever is still inside then is "
                                      "trapped"))
@@ -266,11 +289,26 @@ class _Where:
             return []
         return self.index.rooms_of(comp == comp[r, c])
 
-    def sealed(self, walk: np.ndarray, xy) -> str:
-        """``: room 2 (2 x 2 m) has no door`` for the sealed region at ``xy``; ``""`` if it holds no room."""
+    def sealed(self, walk: np.ndarray, xy, area: float) -> Issue:
+        """The finding for the sealed region of ``area`` m2 (of ``walk``) at ``xy``: ``W302`` when
+        it holds a room people would occupy and no door out of it is closed by the plan, else
+        ``W301``, naming its rooms and their doors either way."""
+        x, y = xy
+        head = f"sealed region of {area:.1f} m2 around ({x:.2f}, {y:.2f})"
         rooms = self.region_rooms(walk, xy)
         ri = self.index
-        return f": {ri.region(rooms)} {ri.has(rooms)} {ri.ways_out(rooms)}" if rooms else ""
+        used = [r for r in rooms if ri.occupiable(r, min_area=OCCUPIABLE_M2, min_side=OCCUPIABLE_SIDE_M)]
+        if used and not ri.closed_ways_out(rooms):
+            them = "them" if len(used) > 1 else "it"
+            ways = ri.ways_out(rooms) if ri.doors_out(rooms) else "no door out"
+            return issue("W302", "walls", at=(x, y),
+                         message=f"{head} holds {ri.region(used, limit=8)} with {ways}: people would "
+                                 f"occupy {them}, but no exit, entrance or hiding place can be reached from there "
+                                 "(a door missing from the plan?); no occupants are placed there")
+        why = f": {ri.region(rooms)} {ri.has(rooms)} {ri.ways_out(rooms)}" if rooms else \
+            " (a shaft, or a room without a door?)"
+        return issue("W301", "walls", at=(x, y),
+                     message=f"{head} reaches no exit, entrance or hiding place{why}; no occupants are placed there")
 
     def _goal(self, cells: np.ndarray, lies: str) -> str:
         ri = self.index

@@ -7,6 +7,10 @@ regions the doors, exits and hiding places separate, with their extent and area)
 doors that lead out of them, each with what closes it (an obstacle or design element that blocks
 occupants, from the start or from its ``active_after``). Everything here is read off the raster
 and the plan; nothing is guessed.
+
+It also measures a room (:meth:`RoomIndex.sides`: the minimum rotated rectangle round its
+cells; :meth:`RoomIndex.area`), so the design check can tell a room people would occupy from a
+shaft or a void between walls when either is sealed.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from scipy import ndimage
 
 from asi_design.plan.floorplan import FloorPlan
@@ -55,6 +60,37 @@ class RoomIndex:
         h = (rows.max() - rows.min() + 1) * c
         return f"{self.names[r]} ({_half(w)} x {_half(h)} m)"
 
+    def area(self, r: int) -> float:
+        """The room's floor, m2: its cells."""
+        return float(np.count_nonzero(self.label == r)) * self.grid.cell ** 2
+
+    def sides(self, r: int) -> tuple[float, float]:
+        """The sides of the minimum rotated rectangle round the room's cells, m, longer first.
+
+        Unlike the axis-aligned extent :meth:`describe` gives, a long thin void between two
+        walls at 45 degrees measures thin, as it is.
+        """
+        mask = self.label == r
+        edge = mask & ~ndimage.binary_erosion(mask)  # the hull of the room's cells is the hull of these
+        rows, cols = np.nonzero(edge)
+        corners = np.concatenate([np.column_stack([cols + dx, rows + dy]) for dx in (0, 1) for dy in (0, 1)])
+        rect = shapely.oriented_envelope(shapely.MultiPoint(corners.astype(float)))
+        if rect.geom_type != "Polygon":  # a single row or column of cells: a segment
+            return (float(rect.length) * self.grid.cell, 0.0)
+        xy = np.asarray(rect.exterior.coords)
+        a, b = (float(np.hypot(*(xy[k + 1] - xy[k]))) * self.grid.cell for k in (0, 1))
+        return (max(a, b), min(a, b))
+
+    def occupiable(self, r: int, *, min_area: float, min_side: float) -> bool:
+        """Whether room ``r`` is one people would occupy: ``min_area`` m2 or more, and both sides of
+        its minimum rotated rectangle over ``min_side`` m (a shaft or a duct is smaller, a void
+        between walls thinner)."""
+        return self.area(r) >= min_area - 1e-9 and self.sides(r)[1] > min_side + 1e-9
+
+    def closed_ways_out(self, rooms: list[int]) -> list[str]:
+        """The doors out of ``rooms`` (one region) that the plan closes to occupants, by name."""
+        return [self.door_names[k] for k in self.doors_out(rooms) if self.door_closed[k]]
+
     def rooms_of(self, mask: np.ndarray, *, touching: bool = False) -> list[int]:
         """The rooms with cells in ``mask`` (``touching``: in ``mask`` or next to it), largest first."""
         m = ndimage.binary_dilation(mask, structure=_EIGHT) if touching else mask
@@ -64,11 +100,15 @@ class RoomIndex:
         counts = np.bincount(lab)
         return [int(r) for r in np.argsort(-counts, kind="stable") if counts[r]]
 
+    def doors_out(self, rooms: list[int]) -> list[int]:
+        """The plan's doors (indices into :attr:`door_names`) from ``rooms`` (one region) to any other room."""
+        inside = set(rooms)
+        return [k for k, rs in enumerate(self.door_rooms) if rs & inside and not rs <= inside]
+
     def ways_out(self, rooms: list[int]) -> str:
         """What ``rooms`` (one region) have for doors out, to follow ``has``: ``no door``,
         ``one door, 'door-3', closed by glazed_partition``, or each door and its state."""
-        inside = set(rooms)
-        doors = [k for k, rs in enumerate(self.door_rooms) if rs & inside and not rs <= inside]
+        doors = self.doors_out(rooms)
         if not doors:
             return "no door"
         said = [f"{self.door_names[k]!r}, " + (self.door_closed[k] or "open but leading to no exit") for k in doors]

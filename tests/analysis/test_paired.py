@@ -1,4 +1,5 @@
-"""Paired statistics against scipy and statsmodels on random data, and the bounded intervals."""
+"""Paired statistics against scipy and statsmodels on random data and against a published worked
+example, and the bounded intervals."""
 
 from __future__ import annotations
 
@@ -59,6 +60,27 @@ def test_repeated_measures_anova_matches_statsmodels(runs):
     assert 1 / 3 <= a.epsilon <= 1.0 and a.p_gg >= a.p
 
 
+# Field, Miles & Field (2012), Discovering Statistics Using R, Sage, chapter 13 (repeated-measures
+# designs): the "Bushtucker" data, eight celebrities (rows) each timed to retching over four
+# animals to eat (columns: stick insect, kangaroo testicle, fish eye, witchetty grub).
+BUSHTUCKER = np.array([[8, 7, 1, 6], [9, 5, 2, 5], [6, 2, 3, 8], [5, 3, 1, 9],
+                       [8, 4, 5, 8], [7, 5, 6, 7], [10, 2, 7, 2], [12, 6, 8, 1]], float)
+
+
+def test_greenhouse_geisser_epsilon_matches_a_published_worked_example():
+    """The book's ``ezANOVA`` output for the Bushtucker data: F(3, 21) = 3.79, p = .026; sphericity
+    corrections GGe = 0.5328456, p[GG] = 0.06258412 (Field, Miles & Field 2012, chapter 13; the
+    SPSS edition prints the same epsilon as .533 and p = .063).
+
+    An epsilon well inside its range (1/3 .. 1 for four conditions), so a wrong formula cannot pass
+    by being clamped to a bound: the range checks of the other tests cannot fail that way.
+    """
+    a = pr.rm_anova({name: BUSHTUCKER[:, j] for j, name in enumerate(("stick", "testicle", "eye", "grub"))})
+    assert (a.df1, a.df2) == (3, 21) and round(a.F, 2) == 3.79 and round(a.p, 3) == 0.026  # as the book prints them
+    assert a.epsilon == pytest.approx(0.5328456, abs=5e-8)
+    assert a.p_gg == pytest.approx(0.06258412, abs=5e-9)
+
+
 def test_greenhouse_geisser_epsilon_is_one_under_sphericity_and_small_without():
     rng = np.random.default_rng(3)
     spherical = {k: rng.normal(0, 1, 4000) for k in "abcd"}
@@ -68,18 +90,34 @@ def test_greenhouse_geisser_epsilon_is_one_under_sphericity_and_small_without():
     assert pr.rm_anova(skewed).epsilon < 0.6
 
 
-def test_friedman_matches_scipy_and_handles_two_variants(runs):
+def test_friedman_is_scipys_and_gives_the_numbers_of_the_hand_written_version(runs):
+    """Three variants or more: scipy's ``friedmanchisquare``. The numbers pinned here are what the
+    rank sums written out by hand (this module before it called scipy) gave on the same data."""
     chi2, df, p = pr.friedman(runs)
     ref = sps.friedmanchisquare(*runs.values())
-    assert (chi2, df, p) == (pytest.approx(ref.statistic), 3, pytest.approx(ref.pvalue))
-    # tied whole-number data: scipy's tie correction
+    assert (chi2, df, p) == (ref.statistic, 3, ref.pvalue)
+    assert (chi2, p) == (pytest.approx(36.870000000000005, rel=1e-12), pytest.approx(4.902203011955516e-08, rel=1e-9))
+    # tied whole-number data: scipy's tie correction, as the hand-written one applied it
     tied = {k: np.round(v / 10) for k, v in runs.items()}
-    ref = sps.friedmanchisquare(*tied.values())
-    assert pr.friedman(tied)[0] == pytest.approx(ref.statistic)
+    chi2, _, p = pr.friedman(tied)
+    assert (chi2, p) == (pytest.approx(36.664864864864825, rel=1e-12), pytest.approx(5.4173309637292006e-08, rel=1e-9))
+    assert pr.friedman({str(j): BUSHTUCKER[:, j] for j in range(4)})[0] == pytest.approx(11.526315789473673, rel=1e-12)
+    every_run_ties = {k: np.ones(6) for k in "abc"}
+    chi2, df, p = pr.friedman(every_run_ties)
+    assert math.isnan(chi2) and df == 2 and math.isnan(p)
+
+
+def test_friedman_of_two_variants_is_the_sign_tests_chi_square(runs):
+    """scipy refuses two variants; Friedman's statistic with its tie correction is then
+    ``(W - L)^2 / (W + L)``, ties dropped (the old rank sums gave 0.5000000000001138 on the tied data)."""
     two = {"a": runs["base"], "b": runs["wall"]}
     chi2, df, p = pr.friedman(two)
-    wins = int((runs["wall"] > runs["base"]).sum())  # two variants: the sign test's chi-square, (W - L)^2 / n
-    assert df == 1 and chi2 == pytest.approx((2 * wins - 40) ** 2 / 40)
+    wins = int((runs["wall"] > runs["base"]).sum())
+    assert df == 1 and chi2 == pytest.approx((2 * wins - 40) ** 2 / 40) and p == pytest.approx(sps.chi2.sf(chi2, 1))
+    tied = {"a": np.round(runs["base"] / 10), "b": np.round(runs["wall"] / 10)}  # 5 up, 3 down, 32 ties
+    chi2, df, p = pr.friedman(tied)
+    assert chi2 == pytest.approx(0.5000000000001138, rel=1e-12) and chi2 == (5 - 3) ** 2 / (5 + 3)
+    assert math.isnan(pr.friedman({"a": np.ones(4), "b": np.ones(4)})[0])
 
 
 def test_holm_matches_statsmodels():

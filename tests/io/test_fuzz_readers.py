@@ -12,12 +12,16 @@ traceback and never a C++ diagnostic, and each example within 10 s.
 
 Hypothesis runs :data:`EXAMPLES` examples per reader, derandomized (the same cases on every run,
 no example database), so ``make test`` stays reproducible; ``ASI_DESIGN_FUZZ_EXAMPLES`` raises
-the count for a longer hunt.
+the count for a longer hunt. Each reader's test counts the cases it ran itself and fails if
+Hypothesis ran fewer than :data:`EXAMPLES` (a strategy that stopped early), whatever order or
+pytest-xdist worker the tests run in. (The count wraps the Hypothesis test rather than living
+in it, so the test Hypothesis derives its fixed seed from, and with it the cases, stays as it was.)
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import itertools
 import os
@@ -42,6 +46,7 @@ from tests.io.test_usd_plan import box_plan
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = int(os.environ.get("ASI_DESIGN_FUZZ_EXAMPLES", "300"))
 CASE_SECONDS = 10
+#: cases run per reader, counted by the reader's own test (which resets its entry when it starts)
 RAN: dict[str, int] = {}
 
 _NUMBER = re.compile(rb"-?\d+(?:\.\d+)?(?:[eE]-?\d+)?")
@@ -148,7 +153,7 @@ def _validate(tmp_path: Path, capfd, case: Case, reader: str) -> None:
     with _limit(CASE_SECONDS), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = main(["validate", str(path)])
     fd_out, fd_err = capfd.readouterr()  # what C++ code or a logger wrote straight to the descriptors
-    RAN[reader] = RAN.get(reader, 0) + 1
+    RAN[reader] += 1
     lines = [ln for ln in (err.getvalue() + fd_err).splitlines() if ln.strip()]
     if code == 0:
         assert out.getvalue().rstrip().endswith("OK") and not lines, (code, lines)
@@ -170,18 +175,18 @@ def _fuzz(reader: str):
     def test(sources, tmp_path, capfd, data):
         _validate(tmp_path, capfd, data.draw(mutated(sources[reader]), label="case"), reader)
 
-    test.__name__ = f"test_fuzzed_{reader}_ends_in_a_plan_or_one_line"
-    test.__doc__ = f"Mutated and truncated {reader.upper()} inputs: a valid plan or a one-line error, never a traceback."
-    return test
+    @functools.wraps(test)
+    def counted(*args, **kwargs):
+        RAN[reader] = 0
+        test(*args, **kwargs)
+        assert RAN[reader] >= EXAMPLES, f"{RAN[reader]} {reader} cases ran, {EXAMPLES} asked for"
+
+    counted.__name__ = f"test_fuzzed_{reader}_ends_in_a_plan_or_one_line"
+    counted.__doc__ = (f"Mutated and truncated {reader.upper()} inputs: a valid plan or a one-line error, never a "
+                       f"traceback; and all {EXAMPLES} cases ran.")
+    return counted
 
 
 test_fuzzed_yaml_ends_in_a_plan_or_one_line = _fuzz("yaml")
 test_fuzzed_usd_ends_in_a_plan_or_one_line = _fuzz("usd")
 test_fuzzed_ifc_ends_in_a_plan_or_one_line = _fuzz("ifc")
-
-
-def test_every_reader_was_fuzzed_enough():
-    """Runs last in this module: each reader saw at least EXAMPLES cases (when its test ran)."""
-    if not RAN:
-        pytest.skip("the fuzz tests did not run in this session")
-    assert all(n >= EXAMPLES for n in RAN.values()), RAN

@@ -31,7 +31,8 @@ from tests.io.ifc_models import (
 
 
 def _notes(plan, prefix: str) -> list[str]:
-    return [n for n in plan.provenance if n.startswith(prefix)]
+    """The provenance lines starting with ``prefix``: notes as they are, issues as ``str()`` gives them."""
+    return [str(n) for n in plan.provenance if str(n).startswith(prefix)]
 
 
 def _space_area(plan) -> float:
@@ -339,6 +340,7 @@ def test_door_rules_flag_host_wall_and_outline(tmp_path):
     assert [(d.id, d.at) for d in plan.doors] == [("plain", (8.5, 7.275)), ("deep", (1.625, 6.5))]
     warning = f"warning: IfcDoor {deep.GlobalId}: marked external but 1.50 m inside the outline; kept as an interior door"
     assert _notes(plan, "warning: ") == [warning]
+    assert [n.code for n in plan.provenance if not isinstance(n, str)] == ["F131"]
 
 
 def test_exit_ids_from_names_tags_and_revit(tmp_path):
@@ -544,3 +546,15 @@ def test_import_time_under_5_s(built):
         times[name] = time.perf_counter() - t0
         assert plan.exits
     assert all(t < 5.0 for t in times.values()), times
+
+
+def test_an_absurdly_large_outline_is_refused_by_its_size(tmp_path):
+    """A 1,000 km box (metres for millimetres, say) is one line naming the outline and the limit."""
+    b = ModelBuilder()
+    ground = b.storey("Ground", 0.0)
+    b.box_walls(ground, 0, 0, 1_000_000, 1_000_000)
+    b.door(ground, at=(4.0, 0.0), angle=0.0, width=1.0, name="D1")
+    path = b.write(tmp_path / "huge.ifc")
+    with pytest.raises(GeometryError, match=r"footprint.outline: outline spans 1,000,000 m; buildings larger "
+                                            r"than 2,000 m are refused \(wrong units\?\)"):
+        read_ifc(path)

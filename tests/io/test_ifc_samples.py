@@ -51,7 +51,7 @@ def openhouse():
 
 
 def _notes(plan, prefix: str) -> list[str]:
-    return [n for n in plan.provenance if n.startswith(prefix)]
+    return [str(n) for n in plan.provenance if str(n).startswith(prefix)]
 
 
 def _space_area(plan) -> float:

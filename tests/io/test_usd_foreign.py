@@ -81,10 +81,10 @@ def test_ids_come_from_ifc_names_tags_and_rooms_not_panel(foreign):
 def test_missing_count_and_spawn_fall_back_with_warnings_showing_the_values(foreign):
     plan = load_plan(foreign)
     assert plan.occupant_count == 43  # floor(600 m2 / 13.94 m2): the IBC limit, not a silent 100
-    assert "warning: occupants: 43 (IBC limit; not in the file)" in plan.provenance
+    assert "warning: occupants: 43 (IBC limit; not in the file)" in [str(n) for n in plan.provenance]
     assert plan.shooter_spawn.center == pytest.approx((2.35, 10.0)) and plan.shooter_spawn.size == (4.0, 4.0)
     assert ("warning: shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'lobby', "
-            "centre (2.35, 10)") in plan.provenance
+            "centre (2.35, 10)") in [str(n) for n in plan.provenance]
 
 
 def test_validate_shows_the_fallbacks_and_evaluate_runs(foreign, tmp_path, run_cli):
@@ -113,7 +113,7 @@ def test_hiding_places_by_room_name_or_usage(foreign, tmp_path):
     plan = load_plan(foreign, sidecar=car)
     (h,) = plan.hiding_places
     assert (h.id, h.capacity, h.protected) == ("hide-open-office", 20, True)
-    assert plan.occupant_count == 12 and not any(n.startswith("warning: occupants") for n in plan.provenance)
+    assert plan.occupant_count == 12 and not any(str(n).startswith("warning: occupants") for n in plan.provenance)
     from asi_design.core.errors import PlanError
 
     with pytest.raises(PlanError, match=r"no space used as 'kitchen'.*spaces: Lobby \(101\), Open Office \(102\)"):

@@ -72,7 +72,7 @@ def test_plan_round_trips_through_usd(tmp_path, suffix):
     assert back.provenance[:3] == ("/Plan/Walls/Exterior: exterior_wall (asi label, 3 prims)",
                                    "/Plan/Walls/Interior: interior_wall (asi label, 4 prims)",  # 2 walls x 2 pieces
                                    "/Plan/Exits/entrance: main_entrance (asi label)")
-    assert len(back.provenance) == 10 and not any(n.startswith("warning") for n in back.provenance)
+    assert len(back.provenance) == 10 and not any(str(n).startswith("warning") for n in back.provenance)
     head = path.read_bytes()[:8]
     assert head.startswith(b"#usda") if suffix == ".usda" else head.startswith(b"PXR-USDC")
 
@@ -95,7 +95,7 @@ def test_courtyard_polygon_walls_and_elements_round_trip(tmp_path, courtyard):
     # the plan has no spawn: the stage has none, so the reader places the default one, and says so
     assert plan_differences(plan, back) == ["shooter_spawn: none vs set"]
     assert plan_differences(with_default_spawn(plan), back) == []
-    assert back.provenance[-1].startswith("warning: shooter_spawn: not in the file; 4 x 4 m")
+    assert str(back.provenance[-1]).startswith("warning: shooter_spawn: not in the file; 4 x 4 m")
     assert back.outline.interiors[0].bounds == courtyard
     assert back.area == pytest.approx(1200 - shapely.box(*courtyard).area)
     (wall,) = back.walls  # the L is no rectangle: it stays a polygon, with its door closed again
@@ -114,8 +114,9 @@ def test_unset_units_and_axis_are_warned(tmp_path):
     stage.GetRootLayer().Save()
     plan = load_plan(path)  # USD's fallbacks: centimetres, Y up
     assert plan.area == pytest.approx(600.0)
-    assert "warning: metersPerUnit: not set; USD's default 0.01 m per unit is used" in plan.provenance
-    assert "warning: upAxis: not set; USD's default Y is used" in plan.provenance
+    lines = [str(n) for n in plan.provenance]
+    assert "warning: metersPerUnit: not set; USD's default 0.01 m per unit is used" in lines
+    assert "warning: upAxis: not set; USD's default Y is used" in lines
 
 
 def test_written_stage_is_labelled_and_viewable(tmp_path):
@@ -149,7 +150,7 @@ def test_geometry_wins_over_a_stale_at(tmp_path):
     stage.GetRootLayer().Save()
     back = load_plan(path)
     assert back.exit("exit-1").at == pytest.approx((15.0, 0.0))
-    assert any(n.startswith("warning: exterior wall: closed gaps") for n in back.provenance)  # the old opening
+    assert any(str(n).startswith("warning: exterior wall: closed gaps") for n in back.provenance)  # the old opening
 
 
 def test_rewritten_file_reads_fresh_while_its_layer_is_open(tmp_path):
@@ -298,7 +299,7 @@ def test_foreign_stage_is_read_by_fallbacks_with_provenance(tmp_path, style):
     path = _build(tmp_path / f"{style}.usda", tag, names=_NAMES if style == "names" else None)
     plan = load_plan(path)
     rule = {"class": "class label", "ifc": "ifc:class", "legacy": "semantic data", "names": "prim name"}[style]
-    notes = "\n".join(plan.provenance)
+    notes = "\n".join(map(str, plan.provenance))
     assert plan.area == pytest.approx(600.0) and plan.exterior_thickness == pytest.approx(0.3, abs=1e-3)
     assert len(plan.exits) == 2 and len(plan.doors) == 1
     ent = plan.entrance
@@ -323,7 +324,7 @@ def test_foreign_stage_is_read_by_fallbacks_with_provenance(tmp_path, style):
         # IfcSpace is a room, not a spawn: the default square inside the entrance, with a warning
         assert plan.shooter_spawn.center == pytest.approx((2.35, 10)) and len(plan.obstacles) == 1
         assert ("warning: shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'EntranceWest', "
-                "centre (2.35, 10)") in plan.provenance
+                "centre (2.35, 10)") in [str(n) for n in plan.provenance]
     if style in ("class", "names"):  # plain "wall": the side comes from the geometry
         assert f"/World/Building/{mid}: interior_wall ({rule}" in notes and "inside" in notes
         assert "on the outer face" in notes
@@ -335,7 +336,7 @@ def test_asi_label_beats_a_misleading_prim_name(tmp_path):
 
     plan = load_plan(_build(tmp_path / "a.usda", tag, names={n: f"Door_{i}" for i, (_, n, _, _) in enumerate(_PARTS)}))
     assert len(plan.walls) == 1 and len(plan.doors) == 1 and len(plan.exits) == 2
-    assert not any("prim name" in n for n in plan.provenance)
+    assert not any("prim name" in str(n) for n in plan.provenance)
 
 
 # ---------------------------------------------------------------------------- errors

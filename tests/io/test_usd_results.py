@@ -130,7 +130,7 @@ def test_evaluate_yaml_writes_a_layer_over_the_converted_plan(run_cli, small_yam
     # the layer reads back as the plan it went over: readers skip the results
     plan = load_plan(small_yaml)
     assert load_plan(out / "results.usda").fingerprint() == plan.fingerprint()
-    assert not any("untagged" in p for p in load_plan(out / "results.usda").provenance)
+    assert not any("untagged" in str(p) for p in load_plan(out / "results.usda").provenance)
 
 
 def _class_tag(prim, role):

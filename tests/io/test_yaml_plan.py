@@ -180,17 +180,19 @@ def test_wall_forms_and_scalar_thickness(tmp_path):
     assert plan.walls[2].area.area == pytest.approx(1.0)
 
 
-def test_unknown_keys_are_notes_not_errors(tmp_path):
+def test_unknown_keys_are_errors_with_a_did_you_mean(tmp_path):
+    """An unknown key used to be a warning (and the plan read on without it); a misspelt ``widht``
+    silently ignored changes a study, so it is an error, as in batch files and sidecars."""
     p = tmp_path / "extra.yaml"
-    p.write_text(SMALL_PLAN_YAML + "colour: red\n" + "", encoding="utf-8")
-    text = p.read_text().replace("{id: exit-1, at: [15, 0], width: 1.0}", "{id: exit-1, at: [15, 0], widht: 1, width: 1.0}")
-    p.write_text(text)
-    plan = read_yaml(p)
-    assert plan == build_small_plan()
-    assert plan.provenance == (
-        "warning: colour: unknown key 'colour' ignored",
-        "warning: exits[1].widht: unknown key 'widht' ignored (did you mean 'width'?)",
-    )
+    p.write_text(SMALL_PLAN_YAML.replace("{id: exit-1, at: [15, 0], width: 1.0}",
+                                         "{id: exit-1, at: [15, 0], widht: 1, width: 1.0}"), encoding="utf-8")
+    with pytest.raises(PlanFormatError) as ei:
+        read_yaml(p)
+    assert str(ei.value) == f"{p}: exits[1].widht: unknown key 'widht' (did you mean 'width'?)"
+    p.write_text(SMALL_PLAN_YAML + "colour: red\n", encoding="utf-8")
+    with pytest.raises(PlanFormatError) as ei:
+        read_yaml(p)
+    assert ei.value.where == "colour" and ei.value.message.startswith("unknown key 'colour' (known: asi_layout, doors,")
 
 
 def test_parse_plan_on_data_names_the_key_path():
@@ -299,3 +301,11 @@ def test_numpy_numbers_are_written_as_plain_numbers_and_nan_is_refused(tmp_path)
     with pytest.raises(PlanFormatError, match=r"nan.yaml: exits\[1\]\.width: cannot write the non-finite number nan"):
         write_yaml(nan, tmp_path / "nan.yaml")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["np.yaml"]
+
+
+def test_a_batch_file_given_as_a_plan_says_so(tmp_path):
+    p = tmp_path / "study.yaml"
+    p.write_text("asi_batch: 1\nbase: plan.yaml\nvariants: [{}]\n", encoding="utf-8")
+    with pytest.raises(PlanFormatError, match=r"asi_layout: missing required key .*; this is a batch file \(asi_batch\), "
+                                              r"which asi-design batch runs$"):
+        read_yaml(p)

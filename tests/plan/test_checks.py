@@ -15,7 +15,7 @@ from asi_design.plan.checks import (
 )
 from asi_design.plan.floorplan import MAIN_ENTRANCE, Door, Exit, HidingPlace, Spawn
 from asi_design.plan.summary import summary
-from asi_design.world.check import check_design
+from asi_design.world.check import design_check
 from tests.conftest import SMALL_PLAN_YAML
 
 
@@ -124,14 +124,14 @@ def test_door_away_from_walls_is_a_warning(small_plan):
     plan = small_plan.replace(doors=(Door(at=(5, 5), width=1.0),))
     (issue,) = check_plan(plan, extra=False)
     assert issue.level == "warning" and issue.where == "doors[0].at" and "5 m from the nearest interior wall" in issue.message
-    # With the world's reachability checks (check_design, what validate runs), the now cut-off
+    # With the world's reachability checks (design_check, what validate runs), the now cut-off
     # east room is also reported: its exit and its hiding place still serve the room's own
     # floor, which has a way out, like the second unit of a duplex, so both are warnings.
-    extra = [(i.level, i.where) for i in check_design(plan)[1:]]
+    extra = [(i.level, i.where) for i in design_check(plan).issues[1:]]
     assert ("warning", "exits[1]") in extra and ("warning", "hiding_places[0]") in extra
     # without its exit the room is walled in, and its hiding place an error
     walled = plan.replace(exits=plan.exits[:1])
-    assert ("error", "hiding_places[0]") in [(i.level, i.where) for i in check_design(walled)]
+    assert ("error", "hiding_places[0]") in [(i.level, i.where) for i in design_check(walled).issues]
 
 
 def test_require_valid_raises_the_first_error_and_counts_the_rest(small_plan):
@@ -195,13 +195,15 @@ def test_validate_command_on_a_good_plan(run_cli, small_yaml):
 
 
 def test_validate_json(run_cli, small_yaml):
-    small_yaml.write_text(small_yaml.read_text() + "colour: red\n")
+    small_yaml.write_text(small_yaml.read_text().replace("count: 10", "count: 15"))
     r = run_cli("validate", small_yaml, "--json")
     assert r.code == 0
     doc = json.loads(r.out)
     assert set(doc) == {"summary", "issues", "ok"} and doc["ok"] is True
     assert doc["summary"]["ibc_occupant_limit"] == 14 and doc["summary"]["source"] == str(small_yaml)
-    assert doc["issues"] == [{"level": "warning", "where": "colour", "message": "unknown key 'colour' ignored", "at": None}]
+    assert doc["issues"] == [{"level": "warning", "code": "P192", "where": "occupants.count", "at": None,
+                              "message": "15 occupants exceed the IBC business occupant load of 14 "
+                                         "(200 m2 / 13.94 m2 per person)"}]
 
 
 def test_validate_lists_every_error(run_cli, tmp_path):
@@ -220,8 +222,11 @@ def test_validate_lists_every_error(run_cli, tmp_path):
     r = run_cli("validate", p, "--json")
     doc = json.loads(r.out)
     assert r.code == 2 and doc["ok"] is False
-    assert [(i["level"], i["where"]) for i in doc["issues"]] == [("error", "exits[1].at"), ("error", "hiding_places[0].id")]
+    assert [(i["level"], i["code"], i["where"]) for i in doc["issues"]] == [
+        ("error", "P122", "exits[1].at"), ("error", "P150", "hiding_places[0].id")]
     assert doc["issues"][0]["at"] == [15.0, 4.0]
+    # the text report shows the same codes
+    assert "  [P122] exits[1].at: exit 'exit-1' at (15, 4)" in run_cli("validate", p, "--quiet").out
 
 
 def test_validate_json_on_an_unreadable_plan(run_cli, tmp_path):
@@ -231,5 +236,5 @@ def test_validate_json_on_an_unreadable_plan(run_cli, tmp_path):
     assert r.code == 2 and len(r.err_lines) == 1
     doc = json.loads(r.out)
     assert doc["summary"] is None and doc["ok"] is False
-    assert doc["issues"][0]["where"] == "asi_layout"
+    assert (doc["issues"][0]["where"], doc["issues"][0]["code"], doc["issues"][0]["level"]) == ("asi_layout", "F001", "error")
     assert doc["issues"][0]["message"] == "format version 2 is newer than this asi-design supports (1)"

@@ -51,14 +51,23 @@ def test_slanted_wall():
 def test_nothing_fits_a_half_metre_square_with_a_warning():
     plan = _room((15, 0), obstacles=(Obstacle(area=shapely.box(10, 0.6, 20, 20)),))  # 0.3 m of floor left
     spawn, note = default_spawn(plan)
-    assert spawn.size == (0.5, 0.5) and note.startswith("warning: shooter_spawn: not in the file and no square fits")
+    assert spawn.size == (0.5, 0.5) and (note.code, note.level, note.where) == ("F122", "warning", "shooter_spawn")
+    assert str(note).startswith("warning: shooter_spawn: not in the file and no square fits")
+    # a finding of the plan: validate lists it
+    assert note in check_plan(with_default_spawn(plan))
 
 
 def test_with_default_spawn_keeps_a_given_one_and_survives_broken_geometry():
     given = _room((15, 0)).replace(shooter_spawn=Spawn(center=(5, 5)))
     assert with_default_spawn(given) is given
     foreign = with_default_spawn(_room((15, 0)), warn=True)
-    assert foreign.provenance[-1].startswith("warning: shooter_spawn: not in the file; 4 x 4 m")
+    note = foreign.provenance[-1]
+    assert note.code == "F121" and str(note).startswith("warning: shooter_spawn: not in the file; 4 x 4 m")
+    assert "F121" in [i.code for i in check_plan(foreign)]
+    # without warn it is a plain note, which no check lists
+    plain = with_default_spawn(_room((15, 0)))
+    assert plain.provenance[-1].startswith("shooter_spawn: not in the file; 4 x 4 m")
+    assert "F121" not in [i.code for i in check_plan(plain)]
     bowtie = _room((15, 0), outline=((0, 0), (30, 20), (30, 0), (0, 20)))  # self-intersecting
     # no exception from the geometry: the plan's checks still report the real problem
     assert ("error", "footprint.outline") in [(i.level, i.where) for i in check_plan(with_default_spawn(bowtie))]

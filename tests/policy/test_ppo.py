@@ -7,6 +7,7 @@ torch's probabilities.
 
 from __future__ import annotations
 
+import csv
 import json
 import pickle
 import shutil
@@ -15,6 +16,7 @@ import zipfile
 import numpy as np
 import pytest
 import torch
+from stable_baselines3.common.utils import LinearSchedule
 
 from asi_design.core.errors import ModelError
 from asi_design.policy.model import load_model, save_model, shipped_model_path
@@ -76,6 +78,9 @@ def test_training_writes_curve_checkpoints_and_metadata(trained):
     assert len(meta["obs_mean"]) == meta["obs_dim"]
     rows = (trained / "progress.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 20_480 // 4096  # header + one summary per 4,096 steps
+    assert rows[0] == "step,episodes,mean_reward,harm_rate,ent_coef,learning_rate,wall_s,steps_per_s"
+    _assert_schedules(trained, TrainConfig(steps=20_480, n_envs=64, n_steps=64, batch_size=1024, layouts=4,
+                                           summary_every=4096, checkpoint_every=8192, seed=3, episode="study"))
     assert (trained / "learning_curve.png").stat().st_size > 1000
     assert len(list((trained / "checkpoints").glob("step-*.pt"))) == 2
     assert (trained / "shooter.pt").stat().st_size < 5_000_000
@@ -91,6 +96,19 @@ def test_resume_continues_from_checkpoint(trained, worlds, tmp_path):
     assert meta["steps"] == 24_576
     rows = (tmp_path / "progress.csv").read_text().strip().splitlines()
     assert [int(r.split(",")[0]) for r in rows[1:]] == [20_480, 24_576]
+    # the schedules go on from the checkpoint: its first rollout is at 16,384 of 24,576 steps, not at 0
+    _assert_schedules(tmp_path, cfg)
+
+
+def _assert_schedules(out, cfg: TrainConfig) -> None:
+    """Each summary row's learning rate and entropy coefficient are SB3's ``LinearSchedule`` over the
+    whole run at the start of the rollout the row closes (one rollout per row: 64 envs x 64 steps)."""
+    lr = LinearSchedule(cfg.learning_rate, cfg.learning_rate_final, 1.0)
+    ent = LinearSchedule(cfg.ent_coef, cfg.ent_coef_final, 1.0)
+    rollout = cfg.n_envs * cfg.n_steps
+    for row in csv.DictReader((out / "progress.csv").open()):
+        remaining = 1.0 - (int(row["step"]) - rollout) / cfg.steps
+        assert float(row["learning_rate"]) == lr(remaining) and float(row["ent_coef"]) == round(ent(remaining), 6), row
 
 
 def test_save_load_gives_identical_actions(trained, tmp_path, worlds):

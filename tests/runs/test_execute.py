@@ -154,7 +154,8 @@ variants:
 
 BAD = [
     ("not-a-batch", "asi_layout: 1\n", "asi_batch", "missing required key"),
-    ("version", "asi_batch: 7\nvariants: [{}]\n", "asi_batch", "unsupported batch format"),
+    # the version message every input file shares (schema.require_version; was "unsupported batch format 7")
+    ("version", "asi_batch: 7\nvariants: [{}]\n", "asi_batch", "format version 7 is newer than this asi-design supports (1)"),
     ("no-variants", "asi_batch: 1\nbase: small.yaml\n", "variants", "missing required key"),
     ("unknown-top", "asi_batch: 1\nbase: small.yaml\nrunz: 3\nvariants: [{}]\n", "runz", "did you mean 'runs'"),
     ("runs-type", "asi_batch: 1\nbase: small.yaml\nruns: many\nvariants: [{}]\n", "runs", "expected a whole number"),

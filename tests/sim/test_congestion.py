@@ -35,9 +35,24 @@ def _last_out(cfg: SimConfig, runs: int = 20) -> tuple[np.ndarray, list]:
     return np.array([r.evacuated_by(1.0) for r in recs]), recs
 
 
-def test_hundred_people_through_one_metre_door_take_45_to_110_s():
+# The band the simulator gives this room, measured with this test's own configuration over seeds
+# 0-199 (20 runs each, 4,000 evacuations): the last person out at 52.4-64.0 s (mean 54.3 s, SD
+# 0.95 s); the mean of one seed's 20 runs at 53.9-55.0 s. The window's floor is the door itself:
+# 99 people after the first cannot pass a 1.9 persons/s door in under 99 / 1.9 = 52.1 s, so a
+# time below 52.0 s means the capacity leaks. Its ceiling is the slowest of the 4,000 plus 1 s
+# (about one SD). The mean's window is the measured seed-to-seed range widened by 0.4 s on each
+# side, about two SDs of a 20-run mean (0.21 s). Checked at seed 1: a door 5 % slower (1.805
+# persons/s) gives a mean of 56.7 s instead of 54.1 s and fails, one 5 % faster (2.0) a first
+# "last out" at 50.9 s and fails, where the old 45-110 s window let anything from a free walk to
+# the SFPE design value (109.9 s) pass.
+LAST_OUT_S = (52.0, 65.0)
+MEAN_LAST_OUT_S = (53.5, 55.4)
+
+
+def test_hundred_people_through_one_metre_door_take_about_54_s():
     last, recs = _last_out(SimConfig.preset("default", **EGRESS))
-    assert 45.0 <= last.min() and last.max() <= 110.0, (last.min(), last.max())
+    assert LAST_OUT_S[0] <= last.min() and last.max() <= LAST_OUT_S[1], (last.min(), last.max())
+    assert MEAN_LAST_OUT_S[0] <= last.mean() <= MEAN_LAST_OUT_S[1], last.mean()
     # the door, not the walk, sets the time: without its capacity they are out far sooner
     free, _ = _last_out(SimConfig.preset("default", **EGRESS, door_flow=None))
     assert free.mean() < last.mean() - 10.0, (free.mean(), last.mean())

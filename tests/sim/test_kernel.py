@@ -14,10 +14,12 @@ import pytest
 
 from asi_design.shooters import get_shooter
 from asi_design.sim import SimConfig, Simulator, run_episodes
-from asi_design.sim import kernel as K
+from asi_design.sim import _state as K
 from asi_design.sim.config import STUDY_OCCUPANTS
+from asi_design.sim.pool import (
+    LF_INV_CELL, LI_GOAL_OFF, LI_HIDE_OFF, LayoutPool, PoolArrays, _exact_inverse, _hop_directions,
+)
 from asi_design.world.ascii import demo_office
-from asi_design.sim.pool import LayoutPool, _exact_inverse, _hop_directions
 
 
 @pytest.fixture(scope="module")
@@ -32,6 +34,29 @@ def _random_run(sim: Simulator, steps: int, seed: int = 0):
     for _ in range(steps):
         out = sim.step(rng.integers(0, 5, sim.n_envs))
         yield out
+
+
+def test_the_kernel_takes_its_arrays_by_name(office):
+    # the pool, the state and the outputs reach the kernel as NamedTuples of the simulator's own
+    # arrays (views, no copies), so no stage depends on an argument order
+    sim = Simulator(office, config=SimConfig(occupants=60), n_envs=2, seed=0)
+    args = sim.pool.kernel_args()
+    assert isinstance(args, PoolArrays)
+    assert all(getattr(args, name) is getattr(sim.pool, name) for name in PoolArrays._fields)
+    assert isinstance(sim._st, K.SimState) and isinstance(sim._out, K.StepOutput)
+    assert all(getattr(sim._st, name) is getattr(sim, "_" + name) for name in K.SimState._fields)
+    assert all(getattr(sim._out, name) is getattr(sim, "_" + name) for name in K.StepOutput._fields)
+    assert sim._scratch.shape[1] == K.N_SC
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_every_build_hands_back_each_episodes_key(office, parallel):
+    # the threaded builds get their NamedTuples from a serial entry point: built inside a
+    # parallel=True function (numba 0.68), writes through them were lost, fin_key among them
+    from asi_design.sim.simulator import run_key
+    recs = run_episodes(office, get_shooter("greedy"), n_runs=6, seed=4, config=SimConfig(time_cap=10.0), n_envs=3,
+                        parallel=parallel)
+    assert [r.episode_key for r in recs] == [K.episode_key(run_key(4), k) for k in range(6)]
 
 
 def test_fused_observation_equals_one_computed_from_the_state(office):
@@ -67,9 +92,9 @@ def test_live_list_holds_exactly_the_occupants_still_in_play(office, occupant_mo
             t_next = sim._e_i[i, K.EI_STEP] * cfg.dt
             lay = sim.pool.lay_i[sim._e_i[i, K.EI_LAYOUT]]
             sheltered = st == K.ST_SHELTERED
-            place = sim.pool.goal_target[lay[5] + sim._ogoal[i, :n][sheltered].astype(np.int64)]
+            place = sim.pool.goal_target[lay[LI_GOAL_OFF] + sim._ogoal[i, :n][sheltered].astype(np.int64)]
             safe_from = np.full(n, np.inf)
-            safe_from[sheltered] = sim.pool.hide_prot[lay[9] + place]
+            safe_from[sheltered] = sim.pool.hide_prot[lay[LI_HIDE_OFF] + place]
             in_play = (st == K.ST_ACTIVE) | (sheltered & (t_next < safe_from))
             seen_sheltered += int(sheltered.sum())
             assert live.tolist() == np.flatnonzero(in_play).tolist()  # same set, slot order
@@ -81,17 +106,17 @@ def test_live_list_holds_exactly_the_occupants_still_in_play(office, occupant_mo
 def test_multiplying_by_an_exact_inverse_changes_no_record(office, monkeypatch):
     cfg = SimConfig(time_cap=60.0)
     ref = run_episodes(office, get_shooter("greedy"), n_runs=12, seed=2, config=cfg)
-    assert LayoutPool.build([office]).lay_f[0, 3] == 2.0  # 0.5 m cells: the multiply path
+    assert LayoutPool.build([office]).lay_f[0, LF_INV_CELL] == 2.0  # 0.5 m cells: the multiply path
     build = LayoutPool.build.__func__
 
     def division_path(cls, worlds):
         pool = build(cls, worlds)
-        pool.lay_f[:, 3] = 0.0  # force the division path on the same world
+        pool.lay_f[:, LF_INV_CELL] = 0.0  # force the division path on the same world
         return pool
 
     monkeypatch.setattr(LayoutPool, "build", classmethod(division_path))
     got = run_episodes(office, get_shooter("greedy"), n_runs=12, seed=2, config=cfg)
-    assert Simulator(office, config=cfg).pool.lay_f[0, 3] == 0.0
+    assert Simulator(office, config=cfg).pool.lay_f[0, LF_INV_CELL] == 0.0
     assert [json.dumps(r.to_dict(), sort_keys=True) for r in got] == \
         [json.dumps(r.to_dict(), sort_keys=True) for r in ref]
 

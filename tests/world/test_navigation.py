@@ -144,11 +144,12 @@ def test_sealed_room_and_unreachable_hiding_place_are_reported():
     assert nav.sealed_cells == int(((grid.walkable & (nav.nearest < 0))).sum()) > 0
     issues = reachability_issues(plan)
     errors = [i for i in issues if i.level == "error"]
-    assert [i.where for i in errors] == ["hiding_places[1]"]
+    assert [(i.where, i.code) for i in errors] == [("hiding_places[1]", "W211")]
     assert "hide-2" in errors[0].message and errors[0].at is not None
     # the closet is a sealed region: a warning (real floors have shafts), and nobody is placed there
     (sealed,) = [i for i in issues if "sealed region" in i.message]
     assert sealed.level == "warning" and sealed.at == (x, y) and "no occupants are placed there" in sealed.message
+    assert sealed.code == "W301"  # 1.25 x 1.25 m of floor: a closet nobody would be in, not a room
     assert f"{nav.sealed_cells * grid.cell**2:.1f} m2" in sealed.message
     # both name the building graph's room they lie in, and say it has no door
     label, names = named_rooms(grid)
