@@ -34,7 +34,7 @@ from asi_design.elements.types import ElementType, Param
 from asi_design.plan.floorplan import MAIN_ENTRANCE, Door, Exit, FloorPlan, HidingPlace, Spawn, Wall
 from asi_design.world.raster import GridFrame, cells_touched, rasterize
 
-__all__ = ["ElementCheckError", "check_element", "reference_plan", "sample_params", "invalid_values"]
+__all__ = ["ElementCheckError", "check_element", "invalid_values", "reference_plan", "sample_params"]
 
 _LAYERS = ("blocks_shooter", "blocks_occupants", "blocks_sight")
 
@@ -55,8 +55,10 @@ def reference_plan() -> FloorPlan:
         name="element check reference",
         outline=box(0, 0, 24, 14),
         walls=(
-            Wall(path=((0, 5), (24, 5))), Wall(path=((0, 7), (24, 7))),
-            Wall(path=((12, 0), (12, 5))), Wall(path=((12, 7), (12, 14))),
+            Wall(path=((0, 5), (24, 5))),
+            Wall(path=((0, 7), (24, 7))),
+            Wall(path=((12, 0), (12, 5))),
+            Wall(path=((12, 7), (12, 14))),
         ),
         doors=tuple(Door(at=xy, width=1.0) for xy in ((6, 5), (18, 5), (6, 7), (18, 7))),
         exits=(
@@ -74,8 +76,14 @@ def reference_plan() -> FloorPlan:
 
 
 # ---------------------------------------------------------------------- parameter values
-def sample_params(etype: ElementType, plan: FloorPlan, rng: np.random.Generator, *, randomise: bool = True,
-                  given: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def sample_params(
+    etype: ElementType,
+    plan: FloorPlan,
+    rng: np.random.Generator,
+    *,
+    randomise: bool = True,
+    given: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
     """Valid parameters for ``etype`` on ``plan``: defaults (``randomise=False``) or random values.
 
     Required parameters always get a value drawn to fit the plan (a point on free floor, an
@@ -154,16 +162,27 @@ def invalid_values(p: Param) -> list[Any]:
     if p.choices is not None:
         bad.append("__not_a_choice__")
     bad += {
-        "float": ["abc", float("nan")], "int": ["abc", 1.5], "bool": ["yes"], "str": [42, ""],
-        "point": [[1.0], "here", [1.0, "x"]], "polyline": [[[0.0, 0.0]], "line"],
+        "float": ["abc", float("nan")],
+        "int": ["abc", 1.5],
+        "bool": ["yes"],
+        "str": [42, ""],
+        "point": [[1.0], "here", [1.0, "x"]],
+        "polyline": [[[0.0, 0.0]], "line"],
         "hiding_place": ["__no_such_hiding_place__", 7],
     }[p.type]
     return bad
 
 
 # ---------------------------------------------------------------------- the check
-def check_element(element_type: ElementType, plan: FloorPlan | None = None, *, examples: Sequence[Mapping[str, Any]] = (),
-                  samples: int = 8, seed: int = 0, cell: float = CELL) -> None:
+def check_element(
+    element_type: ElementType,
+    plan: FloorPlan | None = None,
+    *,
+    examples: Sequence[Mapping[str, Any]] = (),
+    samples: int = 8,
+    seed: int = 0,
+    cell: float = CELL,
+) -> None:
     """Check that ``element_type`` keeps the element contract; raise :class:`ElementCheckError` if not.
 
     Args:
@@ -209,9 +228,12 @@ def _check_declaration(et: ElementType) -> None:
         raise ElementCheckError(f"{et.kind}: the element has no description")
     undocumented = [p.name for p in et.params if not p.doc.strip()]
     if undocumented:  # optional, but 'asi-design plugins show' is all a plan author sees of a parameter
-        warnings.warn(f"{et.kind}: parameter{'s' if len(undocumented) > 1 else ''} "
-                      f"{', '.join(map(repr, undocumented))} {'have' if len(undocumented) > 1 else 'has'} no doc",
-                      UserWarning, stacklevel=3)
+        warnings.warn(
+            f"{et.kind}: parameter{'s' if len(undocumented) > 1 else ''} "
+            f"{', '.join(map(repr, undocumented))} {'have' if len(undocumented) > 1 else 'has'} no doc",
+            UserWarning,
+            stacklevel=3,
+        )
     if not any(et.flags):
         raise ElementCheckError(f"{et.kind}: blocks nothing (all three flags false); the rasteriser would ignore it")
 
@@ -222,8 +244,9 @@ def _check_rejections(et: ElementType, base: FloorPlan, good: dict[str, Any]) ->
             apply_element(base, et, params, index=0)
         except PlanError as exc:
             if not (exc.where or "").startswith(f"elements[0].{name}"):
-                raise ElementCheckError(f"{et.kind}: {what} is rejected, but the error names "
-                                        f"{exc.where!r}, not elements[0].{name}: {exc}") from exc
+                raise ElementCheckError(
+                    f"{et.kind}: {what} is rejected, but the error names {exc.where!r}, not elements[0].{name}: {exc}"
+                ) from exc
             return
         raise ElementCheckError(f"{et.kind}: {what} is accepted")
 
@@ -235,9 +258,11 @@ def _check_rejections(et: ElementType, base: FloorPlan, good: dict[str, Any]) ->
     must_fail({**good, "no_such_parameter": 1}, "no_such_parameter", "an unknown parameter")
 
 
-def _check_built(et: ElementType, base: FloorPlan, out: FloorPlan, params: dict[str, Any], label: str, cell: float) -> None:
+def _check_built(
+    et: ElementType, base: FloorPlan, out: FloorPlan, params: dict[str, Any], label: str, cell: float
+) -> None:
     where = f"{et.kind} with {label} {params}"
-    added = out.obstacles[len(base.obstacles):]
+    added = out.obstacles[len(base.obstacles) :]
     changed_hiding = [h for h in out.hiding_places if h not in base.hiding_places]
     if label == "defaults" and not (added or out.walls != base.walls or changed_hiding):
         raise ElementCheckError(f"{where}: adds nothing with its defaults")
@@ -253,14 +278,26 @@ def _check_built(et: ElementType, base: FloorPlan, out: FloorPlan, params: dict[
 
 def _signature(plan: FloorPlan) -> tuple:
     return (
-        tuple((shapely.normalize(o.area).wkb, o.blocks_shooter, o.blocks_occupants, o.blocks_sight, o.kind, o.active_after)
-              for o in plan.obstacles),
-        plan.walls, plan.doors,
+        tuple(
+            (
+                shapely.normalize(o.area).wkb,
+                o.blocks_shooter,
+                o.blocks_occupants,
+                o.blocks_sight,
+                o.kind,
+                o.active_after,
+            )
+            for o in plan.obstacles
+        ),
+        plan.walls,
+        plan.doors,
         tuple((h.id, shapely.normalize(h.area).wkb, h.capacity, h.protected) for h in plan.hiding_places),
     )
 
 
-def _check_raster(et: ElementType, base: FloorPlan, out: FloorPlan, added: Sequence[Any], where: str, cell: float) -> None:
+def _check_raster(
+    et: ElementType, base: FloorPlan, out: FloorPlan, added: Sequence[Any], where: str, cell: float
+) -> None:
     """Cells the element covers show its flags; cells well away from it do not change."""
     g0, g1 = rasterize(base, cell=cell), rasterize(out, cell=cell)
     if g0.shape != g1.shape:
@@ -308,9 +345,8 @@ def _check_far_cells_unchanged(g0: Any, g1: Any, added: Sequence[Any], where: st
         if diff.any():
             i, j = np.argwhere(diff)[0]
             x, y = g0.cell_to_world(np.array([i, j]))
-            raise ElementCheckError(f"{where}: {diff.sum()} cells away from its geometry changed {layer}, "
-                                    f"e.g. near ({x:.2f}, {y:.2f})")
-    if g1.lock_time is not None and g0.lock_time is not None:
-        if ((g0.lock_time != g1.lock_time) & far).any():
-            raise ElementCheckError(f"{where}: lock times changed away from its geometry")
-
+            raise ElementCheckError(
+                f"{where}: {diff.sum()} cells away from its geometry changed {layer}, e.g. near ({x:.2f}, {y:.2f})"
+            )
+    if g1.lock_time is not None and g0.lock_time is not None and ((g0.lock_time != g1.lock_time) & far).any():
+        raise ElementCheckError(f"{where}: lock times changed away from its geometry")

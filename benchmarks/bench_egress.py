@@ -49,11 +49,16 @@ GRID_DT = 0.5  # s, the curves' time step
 STALL_S = 30.0  # s of simulated time with nobody getting out that ends a JuPedSim run (a deadlock)
 RADIUS = 0.2  # m, JuPedSim's default agent radius (both models)
 APRON = 1.0  # m of floor outside each exit (the JuPedSim exit stage)
-ROOM = {"asi_layout": 1, "name": "30 x 20 m room, one 1 m door", "units": "m",
-        "footprint": {"outline": [[0, 0], [30, 0], [30, 20], [0, 20]]},
-        "wall_thickness": {"exterior": 0.3, "interior": 0.15},
-        "exits": [{"id": "entrance", "role": "main_entrance", "at": [30, 10], "width": 1.0}],
-        "shooter_spawn": {"center": [3, 10], "size": [2, 2]}, "occupants": {"count": 100}}
+ROOM = {
+    "asi_layout": 1,
+    "name": "30 x 20 m room, one 1 m door",
+    "units": "m",
+    "footprint": {"outline": [[0, 0], [30, 0], [30, 20], [0, 20]]},
+    "wall_thickness": {"exterior": 0.3, "interior": 0.15},
+    "exits": [{"id": "entrance", "role": "main_entrance", "at": [30, 10], "width": 1.0}],
+    "shooter_spawn": {"center": [3, 10], "size": [2, 2]},
+    "occupants": {"count": 100},
+}
 
 
 def _cases(occupants: int):
@@ -61,9 +66,12 @@ def _cases(occupants: int):
     from asi_design.io.yaml_plan import parse_plan
     from asi_design.world.generate import generate_plan
 
-    plans = [("office", load_plan(ROOT / "layouts" / "office.usda")),
-             ("generated_101", generate_plan(101)), ("generated_202", generate_plan(202)),
-             ("room_1m_door", parse_plan(ROOM))]
+    plans = [
+        ("office", load_plan(ROOT / "layouts" / "office.usda")),
+        ("generated_101", generate_plan(101)),
+        ("generated_202", generate_plan(202)),
+        ("room_1m_door", parse_plan(ROOM)),
+    ]
     return [(name, p.replace(occupant_count=occupants)) for name, p in plans]
 
 
@@ -74,15 +82,22 @@ def _geometry(plan):
     able to stand there, which a stage no deeper than the wall is not for the AVM's wall buffer)."""
     from asi_design.plan.geometry import opening_rectangle
 
-    deep = [opening_rectangle(plan.outline.boundary, e.at, e.width, 2.0 * (plan.exterior_thickness + APRON))
-            for e in plan.exits]
+    deep = [
+        opening_rectangle(plan.outline.boundary, e.at, e.width, 2.0 * (plan.exterior_thickness + APRON))
+        for e in plan.exits
+    ]
     through = [d.difference(plan.inner_floor) for d in deep]
     walk = plan.walkable
     parts = list(getattr(walk, "geoms", [walk]))
     keep = [g for g in parts if any(g.buffer(0.05).intersects(t) for t in through)]
     walk = keep[0] if len(keep) == 1 else shapely.union_all(keep)
-    geo = shapely.union_all([walk] + [t.buffer(0.01, join_style="mitre").difference(plan.outline.difference(
-        shapely.union_all(through))) for t in through])
+    geo = shapely.union_all(
+        [walk]
+        + [
+            t.buffer(0.01, join_style="mitre").difference(plan.outline.difference(shapely.union_all(through)))
+            for t in through
+        ]
+    )
     if geo.geom_type != "Polygon":
         geo = max(geo.geoms, key=lambda g: g.area)
     stages = [_outer_half(d, plan.outline) for d in deep]
@@ -117,8 +132,16 @@ def _starts(walk, geo, grid, n: int, seed: int) -> np.ndarray:
     """``n`` start points on walkable cells, 0.45 m apart, 0.3 m off walls (JuPedSim's distribution)."""
     import jupedsim as jps  # optional extra: only this benchmark needs it
 
-    pts = np.array(jps.distribute_by_number(polygon=walk, number_of_agents=n + 20, distance_to_agents=0.45,
-                                            distance_to_polygon=0.3, seed=seed, max_iterations=20000))
+    pts = np.array(
+        jps.distribute_by_number(
+            polygon=walk,
+            number_of_agents=n + 20,
+            distance_to_agents=0.45,
+            distance_to_polygon=0.3,
+            seed=seed,
+            max_iterations=20000,
+        )
+    )
     rc = grid.world_to_cell(pts)
     ok = grid.walkable[rc[:, 0], rc[:, 1]] & shapely.contains_xy(geo, pts[:, 0], pts[:, 1])
     pts = pts[ok][:n]
@@ -178,7 +201,7 @@ def _jupedsim(model_name: str, geo, stages, pts, speeds, goals) -> tuple[list[fl
         model, params = jps.AnticipationVelocityModel(), jps.AnticipationVelocityModelAgentParameters
     sim = jps.Simulation(model=model, geometry=geo)
     route = {}
-    for g in sorted(set(int(x) for x in goals)):
+    for g in sorted({int(x) for x in goals}):
         stage = sim.add_exit_stage(stages[g])
         route[g] = (sim.add_journey(jps.JourneyDescription([stage])), stage)
     for (x, y), v, g in zip(pts, speeds, goals):
@@ -203,9 +226,11 @@ def _stats(per_run: list[dict]) -> dict:
     for f in FRACTIONS:
         vals = [r[f"{int(100 * f)}"] for r in per_run]
         got = [v for v in vals if v is not None]
-        out[f"{int(100 * f)}"] = {"mean": float(np.mean(got)) if got else None,
-                                  "sd": float(np.std(got, ddof=1)) if len(got) > 1 else None,
-                                  "runs_reaching": len(got)}
+        out[f"{int(100 * f)}"] = {
+            "mean": float(np.mean(got)) if got else None,
+            "sd": float(np.std(got, ddof=1)) if len(got) > 1 else None,
+            "runs_reaching": len(got),
+        }
     return out
 
 
@@ -237,13 +262,22 @@ def main() -> int:
     from asi_design.sim import SimConfig
     from asi_design.world.build import build_world
 
-    cfg = SimConfig.preset("default", shooter_present=False, awareness=False, freeze_time=0.0, time_cap=TIME_CAP,
-                           occupants=args.occupants)
+    cfg = SimConfig.preset(
+        "default", shooter_present=False, awareness=False, freeze_time=0.0, time_cap=TIME_CAP, occupants=args.occupants
+    )
     engines = ("asi-design", "CollisionFreeSpeedModel", "AnticipationVelocityModel")
     grid_t = np.arange(0.0, TIME_CAP + GRID_DT, GRID_DT)
-    result = {"benchmark": "bench_egress", "version": asi_design.__version__, "jupedsim": jps.__version__,
-              "python": platform.python_version(), "runs": args.runs, "occupants": args.occupants,
-              "seed": args.seed, "config": cfg.to_dict(), "cases": {}}
+    result = {
+        "benchmark": "bench_egress",
+        "version": asi_design.__version__,
+        "jupedsim": jps.__version__,
+        "python": platform.python_version(),
+        "runs": args.runs,
+        "occupants": args.occupants,
+        "seed": args.seed,
+        "config": cfg.to_dict(),
+        "cases": {},
+    }
     curves = {}
     t_all = time.perf_counter()
     for name, plan in _cases(args.occupants):
@@ -265,10 +299,13 @@ def main() -> int:
         case = {"plan": plan.name, "exits": [e.id for e in plan.exits], "engines": {}}
         for eng in engines:
             runs = [_times_from(t, args.occupants) for t in per[eng]]
-            case["engines"][eng] = {"out_s": _stats(runs), "cost_per_run_s": costs[eng],
-                                    "exit_times_s": [[round(x, 2) for x in t] for t in per[eng]],
-                                    "evacuated_mean": float(np.mean([len(t) for t in per[eng]])),
-                                    "runs_all_out": int(sum(len(t) == args.occupants for t in per[eng]))}
+            case["engines"][eng] = {
+                "out_s": _stats(runs),
+                "cost_per_run_s": costs[eng],
+                "exit_times_s": [[round(x, 2) for x in t] for t in per[eng]],
+                "evacuated_mean": float(np.mean([len(t) for t in per[eng]])),
+                "runs_all_out": int(sum(len(t) == args.occupants for t in per[eng])),
+            }
             cur = np.array([_curve(t, args.occupants, grid_t) for t in per[eng]])
             curves[(name, eng)] = (cur.mean(axis=0), cur.std(axis=0))
         lo, hi = {}, {}
@@ -302,8 +339,10 @@ def _table(result) -> None:
         print(f"\n{name} ({case['plan']})", file=sys.stderr)
         for eng, e in case["engines"].items():
             o = e["out_s"]
-            cells = "  ".join(f"{f} %: {o[f]['mean']:.1f} +- {o[f]['sd']:.1f} s" if o[f]["mean"] is not None else
-                              f"{f} %: n/a" for f in ("50", "90", "100"))
+            cells = "  ".join(
+                f"{f} %: {o[f]['mean']:.1f} +- {o[f]['sd']:.1f} s" if o[f]["mean"] is not None else f"{f} %: n/a"
+                for f in ("50", "90", "100")
+            )
             print(f"  {eng:<27}{cells}   {e['cost_per_run_s']:.3f} s/run", file=sys.stderr)
 
 
@@ -321,7 +360,9 @@ def _plot(curves, result, grid_t, path) -> None:
         for eng, col in colours.items():
             m, s = curves[(name, eng)]
             ax.plot(grid_t, 100 * m, color=col, lw=1.6, label=eng)
-            ax.fill_between(grid_t, np.clip(100 * (m - s), 0, 100), np.clip(100 * (m + s), 0, 100), color=col, alpha=0.15, lw=0)
+            ax.fill_between(
+                grid_t, np.clip(100 * (m - s), 0, 100), np.clip(100 * (m + s), 0, 100), color=col, alpha=0.15, lw=0
+            )
             rising = np.flatnonzero(np.diff(m) > 0)  # where the last run's last person got out
             tmax = max(tmax, grid_t[rising[-1] + 1] if rising.size else 0.0)
         ax.set_xlim(0, min(grid_t[-1], tmax * 1.1 + 2))
@@ -330,7 +371,9 @@ def _plot(curves, result, grid_t, path) -> None:
         ax.grid(alpha=0.3)
     np.atleast_1d(axes)[0].set_ylabel("evacuated, %")
     np.atleast_1d(axes)[0].legend(fontsize=7, loc="lower right")
-    fig.suptitle(f"No shooter, {result['occupants']} occupants, {result['runs']} runs each: mean and SD band", fontsize=10)
+    fig.suptitle(
+        f"No shooter, {result['occupants']} occupants, {result['runs']} runs each: mean and SD band", fontsize=10
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 

@@ -43,7 +43,7 @@ def _world(occupants: int):
 
         plan = load_plan(ROOT / "layouts" / "office.yaml")
         return build_world(plan), cfg, plan.name
-    except Exception as exc:  # noqa: BLE001 - the benchmark must run on a bare simulator too
+    except Exception as exc:
         from asi_design.world.ascii import demo_office
 
         print(f"bench_env: reference office unavailable ({exc}); using the demo office", file=sys.stderr)
@@ -92,16 +92,24 @@ def bench_one_sim(world, cfg, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def bench_batched(world, cfg, E: int, seconds: float, live: list | None = None,
-                  trajectories: int = 0) -> tuple[float, int]:
+def bench_batched(
+    world, cfg, E: int, seconds: float, live: list | None = None, trajectories: int = 0
+) -> tuple[float, int]:
     """Env steps per second of ``E`` envs (and episodes finished); ``live`` (a list) gets the mean
     number of occupants in play per env step; ``trajectories`` records the occupants of that many
     episodes (``bench_trajectories.py``), which needs an episode count."""
     from asi_design.sim import Simulator
     from asi_design.sim._state import EI_NLIVE
 
-    sim = Simulator(world, config=cfg, n_envs=E, seed=0, record=True, max_episodes=10**9 if trajectories else None,
-                    trajectories=trajectories)
+    sim = Simulator(
+        world,
+        config=cfg,
+        n_envs=E,
+        seed=0,
+        record=True,
+        max_episodes=10**9 if trajectories else None,
+        trajectories=trajectories,
+    )
     sim.reset()
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -179,10 +187,14 @@ def main(argv: list[str] | None = None) -> int:
         "ratio_occupant_model_vs_study": round(best["behavioural"] / best["study"], 3),
         "rounds_steps_per_s": {k: [round(x) for x in v] for k, v in rounds.items()},
         "occupants_in_play_per_env_step": {k: round(v, 1) for k, v in in_play.items()},
-        "ratio_per_occupant_in_play": round(best["behavioural"] * in_play["behavioural"]
-                                            / (best["study"] * in_play["study"]), 3),
-        "us_per_step": {"gym_one_env": round(1e6 / gym_sps, 2), "simulator_one_env": round(1e6 / one_sim_sps, 2),
-                        "batched_per_env_step": round(1e6 / batched_sps, 3)},
+        "ratio_per_occupant_in_play": round(
+            best["behavioural"] * in_play["behavioural"] / (best["study"] * in_play["study"]), 3
+        ),
+        "us_per_step": {
+            "gym_one_env": round(1e6 / gym_sps, 2),
+            "simulator_one_env": round(1e6 / one_sim_sps, 2),
+            "batched_per_env_step": round(1e6 / batched_sps, 3),
+        },
         "episodes_finished_batched": episodes,
         "numba_threads": numba.get_num_threads(),
         "cpu_count": os.cpu_count(),

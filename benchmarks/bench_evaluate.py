@@ -60,8 +60,18 @@ def main(argv: list[str] | None = None) -> int:
         if out.exists() and (out / "runs.sqlite").exists():
             (out / "runs.sqlite").unlink()  # always simulate every run
         timings = Path(tmp) / "timings.json"
-        cmd = [sys.executable, str(Path(__file__).resolve()), "--child", str(timings), "--plan", args.plan,
-               "--shooter", args.shooter, "--keep", str(out)]
+        cmd = [
+            sys.executable,
+            str(Path(__file__).resolve()),
+            "--child",
+            str(timings),
+            "--plan",
+            args.plan,
+            "--shooter",
+            args.shooter,
+            "--keep",
+            str(out),
+        ]
         cmd += ["--runs", str(args.runs)] if args.runs else []
         cmd += ["--jobs", str(args.jobs)] if args.jobs else []
         t_spawn = time.time()
@@ -91,26 +101,31 @@ def main(argv: list[str] | None = None) -> int:
     accounted = sum(v for k, v in stages.items() if k != "figures")
     stages["other"] = wall - accounted
     sim = max(s["simulation"], 1e-9)
-    print(json.dumps({
-        "benchmark": "asi-design evaluate",
-        "plan": Path(args.plan).name,
-        "runs": child["runs"],
-        "shooter": args.shooter,
-        "wall_s": round(wall, 2),
-        "stages_s": {k: round(v, 3) for k, v in stages.items()},
-        "batch_s": round(s["batch"], 2),
-        "ratio_wall_to_simulation": round(wall / sim, 2),
-        "ratio_wall_to_batch": round(wall / max(s["batch"], 1e-9), 2),
-        "target_ratio": TARGET_RATIO,
-        "met": wall / sim <= TARGET_RATIO,
-        "torch_loaded": child["torch_loaded"],
-        "heavy_modules_loaded": child["heavy"],
-        "evacuation_pct": child["evacuation_pct"],
-        "load_average_before": [round(x, 2) for x in load_before],
-        "load_average_after": [round(x, 2) for x in os.getloadavg()],
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-    }, indent=2))
+    print(
+        json.dumps(
+            {
+                "benchmark": "asi-design evaluate",
+                "plan": Path(args.plan).name,
+                "runs": child["runs"],
+                "shooter": args.shooter,
+                "wall_s": round(wall, 2),
+                "stages_s": {k: round(v, 3) for k, v in stages.items()},
+                "batch_s": round(s["batch"], 2),
+                "ratio_wall_to_simulation": round(wall / sim, 2),
+                "ratio_wall_to_batch": round(wall / max(s["batch"], 1e-9), 2),
+                "target_ratio": TARGET_RATIO,
+                "met": wall / sim <= TARGET_RATIO,
+                "torch_loaded": child["torch_loaded"],
+                "heavy_modules_loaded": child["heavy"],
+                "evacuation_pct": child["evacuation_pct"],
+                "load_average_before": [round(x, 2) for x in load_before],
+                "load_average_after": [round(x, 2) for x in os.getloadavg()],
+                "cores": os.cpu_count(),
+                "python": platform.python_version(),
+            },
+            indent=2,
+        )
+    )
     return 0
 
 
@@ -125,6 +140,7 @@ def _timed(key: str, fn):
             return fn(*a, **k)
         finally:
             _TOTALS[key] = _TOTALS.get(key, 0.0) + time.perf_counter() - t
+
     return wrapper
 
 
@@ -166,17 +182,53 @@ def _child(args: argparse.Namespace) -> int:
         return rc
     results = json.loads((Path(args.keep) / "results.json").read_text())
     variant = results["variants"][0]
-    stages = {k: _TOTALS.get(k, 0.0) for k in ("plan_reading", "design_check", "shooter", "batch", "report", "world",
-                                               "shooter_worker", "simulation", "metrics", "figures")}
+    stages = {
+        k: _TOTALS.get(k, 0.0)
+        for k in (
+            "plan_reading",
+            "design_check",
+            "shooter",
+            "batch",
+            "report",
+            "world",
+            "shooter_worker",
+            "simulation",
+            "metrics",
+            "figures",
+        )
+    }
     stages["imports"] = imports
     stages["shooter"] += stages["shooter_worker"]
-    heavy = sorted(m for m in ("torch", "stable_baselines3", "scipy", "matplotlib", "pxr", "ifcopenshell", "numba",
-                               "shapely", "dask", "networkx", "pandas") if m in sys.modules)
-    Path(args.child).write_text(json.dumps({
-        "t_start": t_start, "t_end": time.time(), "stages": stages, "runs": results["runs_per_variant"],
-        "torch_loaded": "torch" in sys.modules, "heavy": heavy,
-        "evacuation_pct": round(variant["metrics"]["evacuation_rate"]["mean"], 2),
-    }))
+    heavy = sorted(
+        m
+        for m in (
+            "torch",
+            "stable_baselines3",
+            "scipy",
+            "matplotlib",
+            "pxr",
+            "ifcopenshell",
+            "numba",
+            "shapely",
+            "dask",
+            "networkx",
+            "pandas",
+        )
+        if m in sys.modules
+    )
+    Path(args.child).write_text(
+        json.dumps(
+            {
+                "t_start": t_start,
+                "t_end": time.time(),
+                "stages": stages,
+                "runs": results["runs_per_variant"],
+                "torch_loaded": "torch" in sys.modules,
+                "heavy": heavy,
+                "evacuation_pct": round(variant["metrics"]["evacuation_rate"]["mean"], 2),
+            }
+        )
+    )
     return 0
 
 

@@ -55,7 +55,11 @@ def main() -> None:
     from asi_design.world.build import build_world
 
     world = build_world(load_plan(ROOT / "layouts" / "office.yaml"))
-    cases = {"off": {}, "on": {"track_exposure": True}, "on_no_isovist": {"track_exposure": True, "isovist_every": 10**9}}
+    cases = {
+        "off": {},
+        "on": {"track_exposure": True},
+        "on_no_isovist": {"track_exposure": True, "isovist_every": 10**9},
+    }
     best: dict[str, float] = {}
     for _ in range(args.repeats):
         for shooter in ("random", "greedy"):
@@ -68,15 +72,22 @@ def main() -> None:
         for n, E in ((320, 320), (100, 50)):
             for flag in (False, True):
                 t0 = time.perf_counter()
-                run_episodes(world, get_shooter("greedy"), n_runs=n, seed=rep, config=SimConfig(track_exposure=flag), n_envs=E)
+                run_episodes(
+                    world, get_shooter("greedy"), n_runs=n, seed=rep, config=SimConfig(track_exposure=flag), n_envs=E
+                )
                 key = f"run_episodes greedy {n} runs E={E} {'on' if flag else 'off'}"
                 wall[key] = min(wall.get(key, 1e9), time.perf_counter() - t0)
     out = {
-        "envs": args.envs, "load_average": round(os.getloadavg()[0], 2),
+        "envs": args.envs,
+        "load_average": round(os.getloadavg()[0], 2),
         "env_steps_per_s": {k: round(v) for k, v in best.items()},
-        "kernel_overhead": {s: {"on": round(1 - best[f"{s}/on"] / best[f"{s}/off"], 3),
-                                "on_no_isovist": round(1 - best[f"{s}/on_no_isovist"] / best[f"{s}/off"], 3)}
-                            for s in ("random", "greedy")},
+        "kernel_overhead": {
+            s: {
+                "on": round(1 - best[f"{s}/on"] / best[f"{s}/off"], 3),
+                "on_no_isovist": round(1 - best[f"{s}/on_no_isovist"] / best[f"{s}/off"], 3),
+            }
+            for s in ("random", "greedy")
+        },
         "wall_s": {k: round(v, 3) for k, v in wall.items()},
     }
     print(json.dumps(out, indent=1))

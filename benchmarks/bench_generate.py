@@ -28,19 +28,24 @@ def main() -> None:
     errors = sum(1 for p in plans for i in check_plan(p) if i.level == "error")
     t_check = time.perf_counter() - t1
     shapes = collections.Counter(p.name.rsplit("(", 1)[-1].rstrip(")") for p in plans)
-    print(json.dumps({
-        "benchmark": "generate",
-        "plans": len(plans),
-        "distinct": len({p.fingerprint() for p in plans}),
-        "invalid": errors,
-        "generate_and_validate_s": round(t_gen, 2),
-        "target_s": 60,
-        "recheck_all_s": round(t_check, 2),
-        "jobs": args.jobs,
-        "shapes": dict(shapes),
-        "area_m2": {"min": round(min(p.area for p in plans)), "max": round(max(p.area for p in plans))},
-        "exits": dict(collections.Counter(len(p.exit_ids) for p in plans)),
-    }, indent=2))
+    print(
+        json.dumps(
+            {
+                "benchmark": "generate",
+                "plans": len(plans),
+                "distinct": len({p.fingerprint() for p in plans}),
+                "invalid": errors,
+                "generate_and_validate_s": round(t_gen, 2),
+                "target_s": 60,
+                "recheck_all_s": round(t_check, 2),
+                "jobs": args.jobs,
+                "shapes": dict(shapes),
+                "area_m2": {"min": round(min(p.area for p in plans)), "max": round(max(p.area for p in plans))},
+                "exits": dict(collections.Counter(len(p.exit_ids) for p in plans)),
+            },
+            indent=2,
+        )
+    )
 
 
 if __name__ == "__main__":

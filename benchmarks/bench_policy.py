@@ -52,9 +52,11 @@ def _run(world, shooter, runs, seed, cfg):
 
 
 def _rates(recs) -> dict:
-    return {"harm_rate": _summary([r.harm_rate for r in recs]),
-            "evacuation_rate": _summary([r.evacuation_rate for r in recs]),
-            "sheltered_rate": _summary([r.sheltered_rate for r in recs])}
+    return {
+        "harm_rate": _summary([r.harm_rate for r in recs]),
+        "evacuation_rate": _summary([r.evacuation_rate for r in recs]),
+        "sheltered_rate": _summary([r.sheltered_rate for r in recs]),
+    }
 
 
 _SCRIPTED = ("greedy", "oracle", "random")
@@ -79,8 +81,14 @@ def _ratios(harm: dict[str, list[float]]) -> dict:
         for other in ("greedy", "oracle", "ppo"):
             if other in harm and other != name:
                 r = harm_ratio(np.asarray(harm[name]) * 100, np.asarray(harm[other]) * 100)
-                out[f"{name}_over_{other}"] = None if r is None else {
-                    "ratio": round(r["ratio"], 3), "ci95": [None if c is None else round(c, 3) for c in r["ci95"]]}
+                out[f"{name}_over_{other}"] = (
+                    None
+                    if r is None
+                    else {
+                        "ratio": round(r["ratio"], 3),
+                        "ci95": [None if c is None else round(c, 3) for c in r["ci95"]],
+                    }
+                )
     return out
 
 
@@ -93,8 +101,15 @@ def _adapted(world, cfg, args, seed: int):
     from asi_design.shooters.ppo import PPOShooter
 
     with tempfile.TemporaryDirectory() as tmp:
-        done = adapt_model(args.model, [world], cfg, AdaptConfig(steps=args.adapt, seed=seed), Path(tmp) / "ppo-adapted",
-                           settings={"steps": args.adapt, "seed": seed}, progress=False)
+        done = adapt_model(
+            args.model,
+            [world],
+            cfg,
+            AdaptConfig(steps=args.adapt, seed=seed),
+            Path(tmp) / "ppo-adapted",
+            settings={"steps": args.adapt, "seed": seed},
+            progress=False,
+        )
         return PPOShooter(path=done.folder), done.info
 
 
@@ -124,9 +139,11 @@ def _play(plans, shooters, runs, args, episode, seed0) -> tuple[dict, list[dict]
             recs = _run(world, sh, runs, seed0 + k, cfg)
             pooled[name] += recs
             harm[name] = [r.harm_rate for r in recs]
-            row["shooters"][name] = {"harm_rate": round(100 * float(np.mean(harm[name])), 2),
-                                     "evacuation_rate": round(100 * float(np.mean([r.evacuation_rate for r in recs])), 2),
-                                     "seconds": round(time.perf_counter() - t, 2)}
+            row["shooters"][name] = {
+                "harm_rate": round(100 * float(np.mean(harm[name])), 2),
+                "evacuation_rate": round(100 * float(np.mean([r.evacuation_rate for r in recs])), 2),
+                "seconds": round(time.perf_counter() - t, 2),
+            }
         row["ratios"] = _ratios(harm)
         per_plan.append(row)
     summary = {name: _rates(recs) for name, recs in pooled.items()}
@@ -146,23 +163,38 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--layouts", type=int, default=50, help="held-out generated plans (default 50)")
     ap.add_argument("--runs", type=int, default=100, help="runs per plan and shooter (default 100)")
-    ap.add_argument("--held-out-runs", type=int, default=None,
-                    help="runs per held-out plan and shooter (default: --runs); the oracle's long episodes make "
-                         "the 50 held-out plans the slow part")
+    ap.add_argument(
+        "--held-out-runs",
+        type=int,
+        default=None,
+        help="runs per held-out plan and shooter (default: --runs); the oracle's long episodes make "
+        "the 50 held-out plans the slow part",
+    )
     ap.add_argument("--preset", default="default")
-    ap.add_argument("--study-episode", action="store_true",
-                    help="the study's training episode and draws (default: the preset's own incident)")
+    ap.add_argument(
+        "--study-episode",
+        action="store_true",
+        help="the study's training episode and draws (default: the preset's own incident)",
+    )
     ap.add_argument("--incident", action="store_true", help=argparse.SUPPRESS)  # the default; kept for old commands
     ap.add_argument("--shooters", default="greedy,ppo,oracle", help="comma-separated (default greedy,ppo,oracle)")
     ap.add_argument("--model", default=None, help="model file or folder for ppo (default: the shipped model)")
     ap.add_argument("--office", default="layouts/office.yaml")
     ap.add_argument("--hand-drawn", default="tests/data", help="folder of the hand-drawn plans (*.yaml)")
-    ap.add_argument("--adapt", type=int, default=None, metavar="STEPS",
-                    help="also fine-tune the model on each plan for STEPS steps (asi-design --adapt) and play it as "
-                         "ppo-adapted (held-out plans x STEPS: keep both small)")
-    ap.add_argument("--sets", default="held_out,office,hand_drawn",
-                    help="which sets to play, comma-separated (default all three; --adapt on the 50 held-out plans "
-                         "is the slow part)")
+    ap.add_argument(
+        "--adapt",
+        type=int,
+        default=None,
+        metavar="STEPS",
+        help="also fine-tune the model on each plan for STEPS steps (asi-design --adapt) and play it as "
+        "ppo-adapted (held-out plans x STEPS: keep both small)",
+    )
+    ap.add_argument(
+        "--sets",
+        default="held_out,office,hand_drawn",
+        help="which sets to play, comma-separated (default all three; --adapt on the 50 held-out plans "
+        "is the slow part)",
+    )
     ap.add_argument("--out", default=None, help="also write the JSON here")
     args = ap.parse_args()
 
@@ -176,36 +208,56 @@ def main() -> None:
     held = [generate_plan(HELD_OUT_SEED + i) for i in range(args.layouts)]
     drawn = [load_plan(p) for p in sorted(Path(args.hand_drawn).glob("*.yaml"))]
     ppo = shooters.get("ppo")
-    result: dict = {"benchmark": "policy", "preset": args.preset, "episode": "study" if args.study_episode else "preset",
-                    "runs_per_plan": args.runs, "runs_per_held_out_plan": held_runs,
-                    "shooters": names + ["ppo-adapted"] * bool(args.adapt), "adapt_steps": args.adapt,
-                    "model": ppo.meta.get("command") if ppo else None, "model_steps": ppo.meta.get("steps") if ppo else None,
-                    "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1],
-                    "hand_drawn": [p.name for p in drawn], "sets": {}, "plans": {}}
+    result: dict = {
+        "benchmark": "policy",
+        "preset": args.preset,
+        "episode": "study" if args.study_episode else "preset",
+        "runs_per_plan": args.runs,
+        "runs_per_held_out_plan": held_runs,
+        "shooters": names + ["ppo-adapted"] * bool(args.adapt),
+        "adapt_steps": args.adapt,
+        "model": ppo.meta.get("command") if ppo else None,
+        "model_steps": ppo.meta.get("steps") if ppo else None,
+        "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1],
+        "hand_drawn": [p.name for p in drawn],
+        "sets": {},
+        "plans": {},
+    }
     wanted = {s.strip() for s in args.sets.split(",") if s.strip()}
     unknown = wanted - {"held_out", "office", "hand_drawn"}
     if unknown:
         ap.error(f"unknown set(s) {', '.join(sorted(unknown))} (known: held_out, office, hand_drawn)")
     result["sets_played"] = [k for k in ("held_out", "office", "hand_drawn") if k in wanted]
     if "held_out" in wanted:
-        result["sets"]["held_out"], result["plans"]["held_out"] = _play(held, shooters, held_runs, args, episode, 10_000)
+        result["sets"]["held_out"], result["plans"]["held_out"] = _play(
+            held, shooters, held_runs, args, episode, 10_000
+        )
     if "office" in wanted:
-        result["sets"]["office"], result["plans"]["office"] = _play([load_plan(args.office)], shooters, args.runs,
-                                                                    args, episode, 20_000)
+        result["sets"]["office"], result["plans"]["office"] = _play(
+            [load_plan(args.office)], shooters, args.runs, args, episode, 20_000
+        )
     if "hand_drawn" in wanted:
-        result["sets"]["hand_drawn"], result["plans"]["hand_drawn"] = _play(drawn, shooters, args.runs, args, episode,
-                                                                            30_000)
+        result["sets"]["hand_drawn"], result["plans"]["hand_drawn"] = _play(
+            drawn, shooters, args.runs, args, episode, 30_000
+        )
     if "ppo" in shooters and "greedy" in shooters and args.layouts > 1 and "held_out" in wanted:
         a = [p["shooters"]["ppo"]["harm_rate"] for p in result["plans"]["held_out"]]
         b = [p["shooters"]["greedy"]["harm_rate"] for p in result["plans"]["held_out"]]
         diff = np.asarray(a) - np.asarray(b)
         result["held_out_ppo_minus_greedy_harm_pp"] = {
-            "mean": round(float(diff.mean()), 2), "layouts_ppo_ahead": int((diff > 0).sum()), "layouts": len(diff),
-            "paired_t_p": float(sps.ttest_rel(a, b).pvalue)}
+            "mean": round(float(diff.mean()), 2),
+            "layouts_ppo_ahead": int((diff > 0).sum()),
+            "layouts": len(diff),
+            "paired_t_p": float(sps.ttest_rel(a, b).pvalue),
+        }
     result["targets"] = {
-        key: {k: {"target": goal, "ratio": s["ratios"][k]["ratio"], "met": s["ratios"][k]["ratio"] >= goal}
-              for k, goal in TARGETS.items() if s["ratios"].get(k)}
-        for key, s in result["sets"].items()}
+        key: {
+            k: {"target": goal, "ratio": s["ratios"][k]["ratio"], "met": s["ratios"][k]["ratio"] >= goal}
+            for k, goal in TARGETS.items()
+            if s["ratios"].get(k)
+        }
+        for key, s in result["sets"].items()
+    }
     result["wall_s"] = round(time.perf_counter() - t0, 1)
     text = json.dumps(result, indent=2)
     print(text)
@@ -218,14 +270,21 @@ def _table(result: dict) -> None:
     """Harm per set and shooter, and the ratios, on stderr."""
     names = [n for n in result["shooters"] if any(n in s for s in result["sets"].values())]
     keys = [f"{n}_over_{o}" for n in _learned(names) for o in ("greedy", "oracle") if o in names]
-    lines = [f"{'set':<12}" + "".join(f"{n + ' harm %':>20}" for n in names)
-             + "".join(f"{k.replace('_over_', '/'):>22}" for k in keys)]
+    lines = [
+        f"{'set':<12}"
+        + "".join(f"{n + ' harm %':>20}" for n in names)
+        + "".join(f"{k.replace('_over_', '/'):>22}" for k in keys)
+    ]
     for key, s in result["sets"].items():
         cells = "".join(f"{s[n]['harm_rate']['mean']:>20.2f}" for n in names)
         rat = "".join(
-            f"{'–':>22}" if s["ratios"].get(k) is None else
-            f"{s['ratios'][k]['ratio']:>8.2f} [{s['ratios'][k]['ci95'][0]:.2f}, {s['ratios'][k]['ci95'][1]:.2f}]".rjust(22)
-            for k in keys)
+            f"{'–':>22}"
+            if s["ratios"].get(k) is None
+            else f"{s['ratios'][k]['ratio']:>8.2f} [{s['ratios'][k]['ci95'][0]:.2f}, {s['ratios'][k]['ci95'][1]:.2f}]".rjust(
+                22
+            )
+            for k in keys
+        )
         lines.append(f"{key:<12}" + cells + rat)
     for p in result["plans"].get("hand_drawn", []):
         lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>20.2f}" for n in names))

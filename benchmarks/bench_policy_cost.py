@@ -59,8 +59,11 @@ def main(argv: list[str] | None = None) -> int:
     world = build_world(plan)
     config = SimConfig.preset("default").replace(occupants=int(plan.occupant_count))
     numba.set_num_threads(min(args.jobs, numba.config.NUMBA_NUM_THREADS))
-    makers = {"none": lambda: get_shooter("none"), "greedy": lambda: get_shooter("greedy"),
-              "ppo": lambda: get_shooter("ppo")}
+    makers = {
+        "none": lambda: get_shooter("none"),
+        "greedy": lambda: get_shooter("greedy"),
+        "ppo": lambda: get_shooter("ppo"),
+    }
     if args.numpy:
         makers["ppo-numpy"] = lambda: PPOShooter(compiled=False)
 

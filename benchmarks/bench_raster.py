@@ -46,7 +46,7 @@ def synthetic_office(width: float, depth: float, *, room_w: float = 5.0, m2_per_
         for side in (0, 1):
             y0, y1 = (yb, yc - 1.2) if side == 0 else (yc + 1.2, yb + h)
             ydoor = y1 if side == 0 else y0
-            xs = [x for x in _room_edges(0.0, cx - 1.2, room_w)] + [x for x in _room_edges(cx + 1.2, width, room_w)]
+            xs = list(_room_edges(0.0, cx - 1.2, room_w)) + list(_room_edges(cx + 1.2, width, room_w))
             for x in xs:
                 if 0 < x < width:
                     walls.append(Wall(path=((x, y0), (x, y1))))
@@ -56,15 +56,31 @@ def synthetic_office(width: float, depth: float, *, room_w: float = 5.0, m2_per_
                 doors.append(Door(at=((a + bnd) / 2, ydoor), width=0.9))
                 n_room += 1
                 if n_room % hiding_every == hiding_every // 2:
-                    hiding.append(HidingPlace(id=f"hide-{len(hiding) + 1}", area=shapely.box(a + 0.3, y0 + 0.3, bnd - 0.3, y1 - 0.3), capacity=20))
-        exits.append(Exit(id="entrance" if b == 0 else f"exit-w{b}", role=MAIN_ENTRANCE if b == 0 else "exit", at=(0, yc), width=2.0))
+                    hiding.append(
+                        HidingPlace(
+                            id=f"hide-{len(hiding) + 1}",
+                            area=shapely.box(a + 0.3, y0 + 0.3, bnd - 0.3, y1 - 0.3),
+                            capacity=20,
+                        )
+                    )
+        exits.append(
+            Exit(
+                id="entrance" if b == 0 else f"exit-w{b}",
+                role=MAIN_ENTRANCE if b == 0 else "exit",
+                at=(0, yc),
+                width=2.0,
+            )
+        )
         exits.append(Exit(id=f"exit-e{b}", at=(width, yc), width=1.2))
     exits.append(Exit(id="exit-s", at=(cx, 0), width=1.2))
     exits.append(Exit(id="exit-n", at=(cx, depth), width=1.2))
     return FloorPlan(
         name=f"synthetic {width:g} x {depth:g} m",
         outline=shapely.box(0, 0, width, depth),
-        walls=tuple(walls), doors=tuple(doors), exits=tuple(exits), hiding_places=tuple(hiding),
+        walls=tuple(walls),
+        doors=tuple(doors),
+        exits=tuple(exits),
+        hiding_places=tuple(hiding),
         shooter_spawn=Spawn(center=(2.5, h / 2)),
     )
 
@@ -129,14 +145,16 @@ def measure(plan: FloorPlan, *, cell: float, repeat: int, naive: bool) -> dict:
         for gi, d in enumerate(res):
             for (r, c), v in list(d.items())[::97]:
                 worst = max(worst, abs(float(flat[gi, r * grid.nx + c]) - v))
-        row.update({
-            "nx_graph_build_s": round(t_nxg, 4),
-            "nx_dijkstra_all_goals_s": round(t_nx, 4),
-            "csgraph_all_goals_s": round(t_solve, 4),
-            "nx_over_csgraph": round(t_nx / t_solve, 1),
-            "nx_pipeline_over_csr_pipeline": round((t_nxg + t_nx) / (t_graph + t_solve), 1),
-            "max_abs_diff_m": round(worst, 5),
-        })
+        row.update(
+            {
+                "nx_graph_build_s": round(t_nxg, 4),
+                "nx_dijkstra_all_goals_s": round(t_nx, 4),
+                "csgraph_all_goals_s": round(t_solve, 4),
+                "nx_over_csgraph": round(t_nx / t_solve, 1),
+                "nx_pipeline_over_csr_pipeline": round((t_nxg + t_nx) / (t_graph + t_solve), 1),
+                "max_abs_diff_m": round(worst, 5),
+            }
+        )
     return row
 
 
@@ -160,7 +178,9 @@ def main(argv: list[str] | None = None) -> int:
     out["targets"] = {
         "office_raster_plus_fields_s": round(t["raster_s"] + t["graph_s"] + t["solve_s"], 4),
         "office_target_s": 1.0,
-        "plan_10000_raster_plus_fields_s": round(out["plan_10000"]["raster_s"] + out["plan_10000"]["graph_s"] + out["plan_10000"]["solve_s"], 4),
+        "plan_10000_raster_plus_fields_s": round(
+            out["plan_10000"]["raster_s"] + out["plan_10000"]["graph_s"] + out["plan_10000"]["solve_s"], 4
+        ),
         "plan_10000_target_s": 5.0,
     }
     print(json.dumps(out, indent=1))

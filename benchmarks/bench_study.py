@@ -48,8 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plan", default=str(ROOT / "layouts" / "office.yaml"))
     ap.add_argument("--preset", default="default")
     ap.add_argument("--keep", help="write the report here instead of a temporary folder")
-    ap.add_argument("--occupant-models", action="store_true",
-                    help="run the study with the study's occupants and with the occupant model; compare wall times")
+    ap.add_argument(
+        "--occupant-models",
+        action="store_true",
+        help="run the study with the study's occupants and with the occupant model; compare wall times",
+    )
     args = ap.parse_args(argv)
     if args.occupant_models:
         from asi_design.sim.config import STUDY_OCCUPANTS
@@ -57,11 +60,15 @@ def main(argv: list[str] | None = None) -> int:
         off = _study(args, dict(STUDY_OCCUPANTS))
         on = _study(args, None)
         on["occupant_models"] = {
-            "study_wall_s": off["wall_s"], "behavioural_wall_s": on["wall_s"],
-            "study_simulation_s": off["stages_s"]["simulation"], "behavioural_simulation_s": on["stages_s"]["simulation"],
-            "ratio": round(on["wall_s"] / off["wall_s"], 3), "target": OCCUPANT_MODEL_TARGET,
+            "study_wall_s": off["wall_s"],
+            "behavioural_wall_s": on["wall_s"],
+            "study_simulation_s": off["stages_s"]["simulation"],
+            "behavioural_simulation_s": on["stages_s"]["simulation"],
+            "ratio": round(on["wall_s"] / off["wall_s"], 3),
+            "target": OCCUPANT_MODEL_TARGET,
             "met": on["wall_s"] / off["wall_s"] <= OCCUPANT_MODEL_TARGET,
-            "study_full_access": off["full_access"]}
+            "study_full_access": off["full_access"],
+        }
         print(json.dumps(on, indent=2))
         return 0
     print(json.dumps(_study(args, None), indent=2))
@@ -81,6 +88,7 @@ def _study(args, sim) -> dict:
     from asi_design.runs.store import RunStore
     from asi_design.runs.study import exit_study
     from asi_design.shooters.registry import check_shooter
+
     t_import = time.perf_counter() - t0
 
     t_plan0 = time.perf_counter()
@@ -94,8 +102,9 @@ def _study(args, sim) -> dict:
         shooter_id = check_shooter(shooter)
 
     plan = apply_elements(load_plan(args.plan))
-    batch = exit_study(plan, counts=[0, 1, 2], runs=args.runs, preset=args.preset, sim=sim, shooter=shooter,
-                       shooter_id=shooter_id)
+    batch = exit_study(
+        plan, counts=[0, 1, 2], runs=args.runs, preset=args.preset, sim=sim, shooter=shooter, shooter_id=shooter_id
+    )
     t_plan = time.perf_counter() - t_plan0
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -134,17 +143,32 @@ def _study(args, sim) -> dict:
         "target_s": TARGET_S,
         "ratio_to_target": round(wall / TARGET_S, 3),
         "runs_per_s": round(total_runs / max(t_sim, 1e-9), 1),
-        "stages_s": {"imports": round(t_import, 2), "plan": round(t_plan, 2), "simulation": round(t_sim, 2),
-                     "statistics": round(t_stats, 2), "report": round(t_report, 2)},
+        "stages_s": {
+            "imports": round(t_import, 2),
+            "plan": round(t_plan, 2),
+            "simulation": round(t_sim, 2),
+            "statistics": round(t_stats, 2),
+            "report": round(t_report, 2),
+        },
         "worker_world_s": round(run.world_seconds, 2),
         "targets": {
-            "statistics_share": {"value": round(t_stats / wall, 4), "with_imports": round(t_stats / wall_imports, 4),
-                                 "target": STATS_SHARE_TARGET, "met": t_stats / wall_imports <= STATS_SHARE_TARGET},
-            "wall_to_simulation": {"value": round(wall / t_sim, 3), "with_imports": round(wall_imports / t_sim, 3),
-                                   "target": WALL_TO_SIM_TARGET, "met": wall_imports / t_sim <= WALL_TO_SIM_TARGET},
+            "statistics_share": {
+                "value": round(t_stats / wall, 4),
+                "with_imports": round(t_stats / wall_imports, 4),
+                "target": STATS_SHARE_TARGET,
+                "met": t_stats / wall_imports <= STATS_SHARE_TARGET,
+            },
+            "wall_to_simulation": {
+                "value": round(wall / t_sim, 3),
+                "with_imports": round(wall_imports / t_sim, 3),
+                "target": WALL_TO_SIM_TARGET,
+                "met": wall_imports / t_sim <= WALL_TO_SIM_TARGET,
+            },
         },
-        "full_access": {"evacuation_pct": round(full["evacuation_rate"]["mean"], 2),
-                        "harm_pct": round(full["harm_rate"]["mean"], 2)},
+        "full_access": {
+            "evacuation_pct": round(full["evacuation_rate"]["mean"], 2),
+            "harm_pct": round(full["harm_rate"]["mean"], 2),
+        },
         "load_average": [round(x, 2) for x in os.getloadavg()],
         "python": platform.python_version(),
     }

@@ -38,14 +38,27 @@ def _zero_cost_env(n_envs: int, obs_dim: int, n_actions: int):
         def step_wait(self):
             self._t += 1
             done = np.full(self.num_envs, self._t % 200 == 0)
-            infos = [{"terminal_observation": self._obs[i]} for i in range(self.num_envs)] if done[0] else [{} for _ in range(self.num_envs)]
+            infos = (
+                [{"terminal_observation": self._obs[i]} for i in range(self.num_envs)]
+                if done[0]
+                else [{} for _ in range(self.num_envs)]
+            )
             return self._obs, self._rew, done, infos
 
-        def close(self): pass
-        def get_attr(self, name, indices=None): return [getattr(self, name)] * self.num_envs
-        def set_attr(self, name, value, indices=None): setattr(self, name, value)
-        def env_method(self, name, *a, indices=None, **k): return [getattr(self, name)(*a, **k)] * self.num_envs
-        def env_is_wrapped(self, cls, indices=None): return [False] * self.num_envs
+        def close(self):
+            pass
+
+        def get_attr(self, name, indices=None):
+            return [getattr(self, name)] * self.num_envs
+
+        def set_attr(self, name, value, indices=None):
+            setattr(self, name, value)
+
+        def env_method(self, name, *a, indices=None, **k):
+            return [getattr(self, name)(*a, **k)] * self.num_envs
+
+        def env_is_wrapped(self, cls, indices=None):
+            return [False] * self.num_envs
 
     return ZeroCostVecEnv()
 
@@ -56,11 +69,21 @@ def _ppo(venv, cfg):
     from stable_baselines3.common.vec_env import VecNormalize
 
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=cfg.gamma)
-    return PPO("MlpPolicy", venv, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
-               learning_rate=LinearSchedule(cfg.learning_rate, 0.0, 1.0),
-               clip_range=LinearSchedule(cfg.clip_range, cfg.clip_range_final, 1.0),
-               ent_coef=cfg.ent_coef, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
-               policy_kwargs={"net_arch": {"pi": list(cfg.hidden), "vf": list(cfg.hidden)}}, seed=0, device="cpu")
+    return PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=cfg.n_steps,
+        batch_size=cfg.batch_size,
+        n_epochs=cfg.n_epochs,
+        learning_rate=LinearSchedule(cfg.learning_rate, 0.0, 1.0),
+        clip_range=LinearSchedule(cfg.clip_range, cfg.clip_range_final, 1.0),
+        ent_coef=cfg.ent_coef,
+        gamma=cfg.gamma,
+        gae_lambda=cfg.gae_lambda,
+        policy_kwargs={"net_arch": {"pi": list(cfg.hidden), "vf": list(cfg.hidden)}},
+        seed=0,
+        device="cpu",
+    )
 
 
 def _rate(model, steps: int, warm: int) -> float:
@@ -88,18 +111,30 @@ def main() -> None:
     ours_env = ShooterVecEnv(worlds, n_envs=cfg.n_envs, seed=0, config=sim_cfg)
     ours = _rate(_ppo(ours_env, cfg), args.steps, warm)
     base = _rate(_ppo(_zero_cost_env(cfg.n_envs, sim_cfg.obs_dim, 5), cfg), args.steps, warm)
-    print(json.dumps({
-        "benchmark": "train",
-        "settings": {"n_envs": cfg.n_envs, "n_steps": cfg.n_steps, "batch_size": cfg.batch_size,
-                     "n_epochs": cfg.n_epochs, "hidden": list(cfg.hidden), "timed_steps": args.steps,
-                     "layouts": args.layouts, "torch_threads": cfg.torch_threads},
-        "ours_steps_per_s": round(ours, 1),
-        "sb3_zero_cost_steps_per_s": round(base, 1),
-        "ratio": round(ours / base, 3),
-        "target_ratio": 0.5,
-        "projected_5M_steps_s": round(5_000_000 / ours, 1),
-        "target_5M_steps_s": 300,
-    }, indent=2))
+    print(
+        json.dumps(
+            {
+                "benchmark": "train",
+                "settings": {
+                    "n_envs": cfg.n_envs,
+                    "n_steps": cfg.n_steps,
+                    "batch_size": cfg.batch_size,
+                    "n_epochs": cfg.n_epochs,
+                    "hidden": list(cfg.hidden),
+                    "timed_steps": args.steps,
+                    "layouts": args.layouts,
+                    "torch_threads": cfg.torch_threads,
+                },
+                "ours_steps_per_s": round(ours, 1),
+                "sb3_zero_cost_steps_per_s": round(base, 1),
+                "ratio": round(ours / base, 3),
+                "target_ratio": 0.5,
+                "projected_5M_steps_s": round(5_000_000 / ours, 1),
+                "target_5M_steps_s": 300,
+            },
+            indent=2,
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_env import bench_batched  # noqa: E402 - the same loop bench_env times
+from bench_env import bench_batched
 
 EVERY = 5
 
@@ -64,20 +64,29 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         recs = run_episodes(world, ppo, n_runs=50, seed=0, config=run_cfg, trajectories=n_traj)
         walls.setdefault(str(n_traj), []).append(round(time.perf_counter() - t0, 3))
-    t = next(r.occupant_trajectory for r in recs if r.occupant_trajectory is not None) if any(
-        r.occupant_trajectory is not None for r in recs) else None
+    t = (
+        next(r.occupant_trajectory for r in recs if r.occupant_trajectory is not None)
+        if any(r.occupant_trajectory is not None for r in recs)
+        else None
+    )
     if t is None:
         t = run_episodes(world, ppo, n_runs=1, seed=0, config=run_cfg, trajectories=1)[0].occupant_trajectory
     xy = np.stack([t.x, t.y], axis=-1).astype("<f4").tobytes()
     out = {
         "benchmark": "trajectories",
-        "n_envs": E, "occupants_per_env": 100, "frame_every_steps": EVERY,
+        "n_envs": E,
+        "occupants_per_env": 100,
+        "frame_every_steps": EVERY,
         "batched_steps_per_s_off": [round(v) for v in off],
         "batched_steps_per_s_recording_all": [round(v) for v in on],
         "recording_cost_pct_median": round(100 * (1 - np.median(on) / np.median(off)), 1),
         "run_episodes_50_office_ppo_s": walls,
-        "one_run": {"frames": t.frames, "occupants": t.occupants, "raw_bytes": len(xy) + t.state.size,
-                    "stored_bytes": len(zlib.compress(xy, 6)) + len(zlib.compress(t.state.tobytes(), 6))},
+        "one_run": {
+            "frames": t.frames,
+            "occupants": t.occupants,
+            "raw_bytes": len(xy) + t.state.size,
+            "stored_bytes": len(zlib.compress(xy, 6)) + len(zlib.compress(t.state.tobytes(), 6)),
+        },
         "load_avg_1min": round(os.getloadavg()[0], 2),
     }
     print(json.dumps(out, indent=2))

@@ -48,7 +48,9 @@ sys.path.insert(0, str(ROOT))
 
 from asi_design.analysis._dist import chi2_sf, t_ppf
 from asi_design.analysis.adjust import (
-    control_variate_mean, independent_adjusted_difference, paired_adjusted_difference,
+    control_variate_mean,
+    independent_adjusted_difference,
+    paired_adjusted_difference,
 )
 from asi_design.io.registry import load_plan
 from asi_design.runs.covariates import COVARIATES, covariate_mean, run_covariates
@@ -116,9 +118,12 @@ def _simulate(variant, *, seed: int, runs: int, shooter, base_grid, rooms, noise
         recs = run_episodes(world, shooter, n_runs=runs, seed=seed, config=variant.sim)
     if noise is not None and all(r.shooter_trajectory == p.shooter_trajectory for r, p in zip(recs, plain)):
         raise SystemExit(f"the {noise} noise changed no path: the shooter no longer draws through episode_uniforms")
-    return {"harm": np.array([r.harm_rate for r in recs]), "evac": np.array([r.evacuation_rate for r in recs]),
-            "key": np.array([r.episode_key for r in recs], np.uint64),
-            "room": np.array([_first_room(np.asarray(r.shooter_trajectory), base_grid, rooms) for r in recs])}
+    return {
+        "harm": np.array([r.harm_rate for r in recs]),
+        "evac": np.array([r.evacuation_rate for r in recs]),
+        "key": np.array([r.episode_key for r in recs], np.uint64),
+        "room": np.array([_first_room(np.asarray(r.shooter_trajectory), base_grid, rooms) for r in recs]),
+    }
 
 
 def _cached(cache: Path | None, name: str, make):
@@ -250,13 +255,20 @@ def _coverage_paired(a, b, x, mu_pop, *, reps: int, n: int, shift: float, slope:
         cov_p += r.plain - h <= truth <= r.plain + h
         z.append((r.estimate - truth) / r.se)
     est, plain = np.array(est), np.array(plain)
-    return {"truth": round(truth, 5), "reps": reps, "pairs": n, "planted_shift": shift, "planted_slope": slope,
-            "bias_adjusted": round(float(est.mean() - truth), 5),
-            "bias_se": round(float(est.std(ddof=1) / math.sqrt(reps)), 5),
-            "bias_plain": round(float(plain.mean() - truth), 5),
-            "coverage_adjusted": round(cov_a / reps, 3), "coverage_plain": round(cov_p / reps, 3),
-            "empirical_variance_ratio": round(float(est.var() / plain.var()), 3),
-            "sd_of_z": round(float(np.std(z, ddof=1)), 3)}
+    return {
+        "truth": round(truth, 5),
+        "reps": reps,
+        "pairs": n,
+        "planted_shift": shift,
+        "planted_slope": slope,
+        "bias_adjusted": round(float(est.mean() - truth), 5),
+        "bias_se": round(float(est.std(ddof=1) / math.sqrt(reps)), 5),
+        "bias_plain": round(float(plain.mean() - truth), 5),
+        "coverage_adjusted": round(cov_a / reps, 3),
+        "coverage_plain": round(cov_p / reps, 3),
+        "empirical_variance_ratio": round(float(est.var() / plain.var()), 3),
+        "sd_of_z": round(float(np.std(z, ddof=1)), 3),
+    }
 
 
 def _coverage_independent(y, x, *, reps: int, n: int, shift: float, rng, x_mean=None) -> dict:
@@ -273,12 +285,17 @@ def _coverage_independent(y, x, *, reps: int, n: int, shift: float, rng, x_mean=
         h = t_ppf(0.975, 2 * n - 2) * math.sqrt(va)
         cov_p += r.plain - h <= shift <= r.plain + h
     est, plain = np.array(est), np.array(plain)
-    return {"truth": shift, "reps": reps, "runs_per_group": n,
-            "bias_adjusted": round(float(est.mean() - shift), 5),
-            "bias_se": round(float(est.std(ddof=1) / math.sqrt(reps)), 5),
-            "bias_plain": round(float(plain.mean() - shift), 5),
-            "coverage_adjusted": round(cov_a / reps, 3), "coverage_plain": round(cov_p / reps, 3),
-            "empirical_variance_ratio": round(float(est.var() / plain.var()), 3)}
+    return {
+        "truth": shift,
+        "reps": reps,
+        "runs_per_group": n,
+        "bias_adjusted": round(float(est.mean() - shift), 5),
+        "bias_se": round(float(est.std(ddof=1) / math.sqrt(reps)), 5),
+        "bias_plain": round(float(plain.mean() - shift), 5),
+        "coverage_adjusted": round(cov_a / reps, 3),
+        "coverage_plain": round(cov_p / reps, 3),
+        "empirical_variance_ratio": round(float(est.var() / plain.var()), 3),
+    }
 
 
 # ---------------------------------------------------------------------- the analyses
@@ -288,14 +305,16 @@ def _r(v: float) -> float:
 
 def _wing(args, cache, shooter) -> dict:
     base = make_variant(load_plan(ROOT / "layouts" / "office.yaml"), name="office", shooter=args.shooter)
-    wing = make_variant(load_plan(ROOT / "examples" / "office_wing_walls.yaml"), name="office_wing_walls",
-                        shooter=args.shooter)
+    wing = make_variant(
+        load_plan(ROOT / "examples" / "office_wing_walls.yaml"), name="office_wing_walls", shooter=args.shooter
+    )
     world = build_world(base.plan, cell=base.cell)
     grid = world[0]
     rooms, _ = label_rooms(grid)
     tag = f"{args.shooter}-s{args.seed}-n{args.runs}-{base.plan.fingerprint()[:8]}-{wing.plan.fingerprint()[:8]}"
-    sim = lambda v, noise=None: _simulate(v, seed=args.seed, runs=args.runs, shooter=shooter, base_grid=grid,
-                                          rooms=rooms, noise=noise)
+    sim = lambda v, noise=None: _simulate(
+        v, seed=args.seed, runs=args.runs, shooter=shooter, base_grid=grid, rooms=rooms, noise=noise
+    )
     t = time.perf_counter()
     runs, hit = _cached(cache, f"wing-{tag}", lambda: {"office": sim(base), "wing": sim(wing)})
     probes = {}
@@ -311,9 +330,17 @@ def _wing(args, cache, shooter) -> dict:
     mu, mu_cov = mean.select(BASE)
     heading = _heading_quadrant(world, base.sim, args.seed, args.runs)
     room_counts = _room_counts(world, base.sim, args.seed, args.runs)
-    out: dict = {"runs_per_design": args.runs, "seed": args.seed, "paired": True, "simulated_s": round(sim_s, 1),
-                 "from_cache": hit, "covariates": BASE, "covariate_mean": dict(zip(BASE, np.round(mu, 3).tolist())),
-                 "covariate_mean_resets": mean.n, "outcomes": {}}
+    out: dict = {
+        "runs_per_design": args.runs,
+        "seed": args.seed,
+        "paired": True,
+        "simulated_s": round(sim_s, 1),
+        "from_cache": hit,
+        "covariates": BASE,
+        "covariate_mean": dict(zip(BASE, np.round(mu, 3).tolist())),
+        "covariate_mean_resets": mean.n,
+        "outcomes": {},
+    }
     rng = np.random.default_rng(args.seed)
     for m in OUTCOMES:
         a, b = runs["office"][m], runs["wing"][m]
@@ -325,25 +352,37 @@ def _wing(args, cache, shooter) -> dict:
         hq_est, hq_var = _post_stratified(a, heading, b, heading)
         d = b - a
         res = {
-            "plain_paired": {"estimate": round(float(d.mean()), 5),
-                             "se": round(float(d.std(ddof=1) / math.sqrt(d.size)), 5),
-                             "pair_correlation": _r(np.corrcoef(a, b)[0, 1])},
-            "paired_control_variate": {"estimate": round(pa.estimate, 5), "se": round(pa.se, 5),
-                                       "variance_ratio": _r(pa.variance_ratio),
-                                       "r2_of_difference_on_x": _r(_r2(d, x))},
-            "as_independent_ancova": {"variance_ratio": _r(anc.variance_ratio),
-                                      "r2_pooled_within": _r(_r2_within(a, b, x))},
+            "plain_paired": {
+                "estimate": round(float(d.mean()), 5),
+                "se": round(float(d.std(ddof=1) / math.sqrt(d.size)), 5),
+                "pair_correlation": _r(np.corrcoef(a, b)[0, 1]),
+            },
+            "paired_control_variate": {
+                "estimate": round(pa.estimate, 5),
+                "se": round(pa.se, 5),
+                "variance_ratio": _r(pa.variance_ratio),
+                "r2_of_difference_on_x": _r(_r2(d, x)),
+            },
+            "as_independent_ancova": {
+                "variance_ratio": _r(anc.variance_ratio),
+                "r2_pooled_within": _r(_r2_within(a, b, x)),
+            },
             "as_independent_separate_slopes": {"variance_ratio": _r(sep.variance_ratio)},
             "one_design_control_variate": {"variance_ratio": _r(cva.variance_ratio)},
-            "as_independent_room_counts_cv_r2": _r(_room_counts_cv(np.concatenate([a - a.mean(), b - b.mean()]),
-                                                                   np.vstack([room_counts, room_counts]))),
+            "as_independent_room_counts_cv_r2": _r(
+                _room_counts_cv(np.concatenate([a - a.mean(), b - b.mean()]), np.vstack([room_counts, room_counts]))
+            ),
             "post_stratified_first_room": {
-                "estimate": round(ps_est, 5), "variance_ratio": _r(ps_var / _welch_var(a, b)),
+                "estimate": round(ps_est, 5),
+                "variance_ratio": _r(ps_var / _welch_var(a, b)),
                 **_shift_vs_plain(a, runs["office"]["room"], b, runs["wing"]["room"], reps=args.reps // 4, rng=rng),
                 "pairs_whose_first_room_differs": _r(np.mean(runs["office"]["room"] != runs["wing"]["room"])),
-                "p_same_distribution": round(_chi2_same(runs["office"]["room"], runs["wing"]["room"]), 4)},
-            "post_stratified_heading_quadrant": {"estimate": round(hq_est, 5),
-                                                 "variance_ratio": _r(hq_var / _welch_var(a, b))},
+                "p_same_distribution": round(_chi2_same(runs["office"]["room"], runs["wing"]["room"]), 4),
+            },
+            "post_stratified_heading_quadrant": {
+                "estimate": round(hq_est, 5),
+                "variance_ratio": _r(hq_var / _welch_var(a, b)),
+            },
         }
         if probes:
             tw, an, wt = probes["twin"][m], probes["anti"][m], probes["wing_twin"][m]
@@ -352,20 +391,30 @@ def _wing(args, cache, shooter) -> dict:
             v_sh, v_un = np.var(b - a, ddof=1), np.var(wt - a, ddof=1)
             res["starts_share_of_variance"] = {
                 "twin_correlation": _r(r_twin),
-                "best_variance_ratio_any_pretreatment_covariate_independent": _r(1 - max(r_twin, 0.0))}
-            res["antithetic_noise"] = {"correlation": _r(r_anti),
-                                       "variance_ratio_vs_independent_runs": _r(1 + r_anti),
-                                       "variance_ratio_vs_same_starts_other_noise": _r((1 + r_anti) / (1 + r_twin)),
-                                       "mean_shift": round(float(an.mean() - a.mean()), 5)}
-            res["noise_pairing"] = {"pair_correlation_shared_noise": _r(r_shared),
-                                    "pair_correlation_unshared_noise": _r(r_unshared),
-                                    "variance_ratio_shared_vs_unshared": _r(v_sh / v_un)}
+                "best_variance_ratio_any_pretreatment_covariate_independent": _r(1 - max(r_twin, 0.0)),
+            }
+            res["antithetic_noise"] = {
+                "correlation": _r(r_anti),
+                "variance_ratio_vs_independent_runs": _r(1 + r_anti),
+                "variance_ratio_vs_same_starts_other_noise": _r((1 + r_anti) / (1 + r_twin)),
+                "mean_shift": round(float(an.mean() - a.mean()), 5),
+            }
+            res["noise_pairing"] = {
+                "pair_correlation_shared_noise": _r(r_shared),
+                "pair_correlation_unshared_noise": _r(r_unshared),
+                "variance_ratio_shared_vs_unshared": _r(v_sh / v_un),
+            }
             null = paired_adjusted_difference(a, tw, x, x_mean=mu, x_mean_cov=mu_cov)
             res["known_difference_zero_office_vs_twin"] = {
-                "estimate": round(null.estimate, 5), "se": round(null.se, 5), "z": _r(null.estimate / null.se),
-                "plain": round(null.plain, 5), "plain_se": round(null.plain_se, 5)}
-            res["bootstrap_paired_planted"] = _coverage_paired(a, tw, x, x.mean(axis=0), reps=args.reps, n=100,
-                                                               shift=0.02, slope=0.005, rng=rng)
+                "estimate": round(null.estimate, 5),
+                "se": round(null.se, 5),
+                "z": _r(null.estimate / null.se),
+                "plain": round(null.plain, 5),
+                "plain_se": round(null.plain_se, 5),
+            }
+            res["bootstrap_paired_planted"] = _coverage_paired(
+                a, tw, x, x.mean(axis=0), reps=args.reps, n=100, shift=0.02, slope=0.005, rng=rng
+            )
         res["bootstrap_independent_planted"] = _coverage_independent(a, x, reps=args.reps, n=100, shift=0.02, rng=rng)
         out["outcomes"][m] = res
     return out
@@ -393,20 +442,28 @@ def _study(args, cache, shooter) -> dict:
     grid = world[0]
     rooms, _ = label_rooms(grid)
     tag = f"{args.shooter}-s{args.seed}-n{args.study_runs}-{plan.fingerprint()[:8]}"
-    sim = lambda v, seed: _simulate(v, seed=seed, runs=args.study_runs, shooter=shooter, base_grid=grid,
-                                    rooms=rooms)
+    sim = lambda v, seed: _simulate(v, seed=seed, runs=args.study_runs, shooter=shooter, base_grid=grid, rooms=rooms)
     t = time.perf_counter()
     runs, hit = _cached(cache, f"study-{tag}", lambda: {v.name: sim(v, ind.variant_seed(v.name)) for v in ind.variants})
     pruns, phit = _cached(cache, f"study_paired-{tag}", lambda: {v.name: sim(v, args.seed) for v in par.variants})
     sim_s = time.perf_counter() - t
     mean = covariate_mean(world, full.sim, n_runs=args.mean_runs)
-    covs = {v.name: run_covariates(world, full.sim, seed=ind.variant_seed(v.name), n_runs=args.study_runs)
-            for v in ind.variants}
+    covs = {
+        v.name: run_covariates(world, full.sim, seed=ind.variant_seed(v.name), n_runs=args.study_runs)
+        for v in ind.variants
+    }
     for v in ind.variants:
         assert np.array_equal(covs[v.name].episode_key, runs[v.name]["key"])
     pcov = run_covariates(world, full.sim, seed=args.seed, n_runs=args.study_runs)
-    out: dict = {"runs_per_configuration": args.study_runs, "seed": args.seed, "configurations": len(ind.variants),
-                 "simulated_s": round(sim_s, 1), "from_cache": hit and phit, "independent": {}, "paired": {}}
+    out: dict = {
+        "runs_per_configuration": args.study_runs,
+        "seed": args.seed,
+        "configurations": len(ind.variants),
+        "simulated_s": round(sim_s, 1),
+        "from_cache": hit and phit,
+        "independent": {},
+        "paired": {},
+    }
     rng = np.random.default_rng(args.seed + 1)
     names = [v.name for v in ind.variants]
     blocked = {v.name: v.blocked_exits for v in ind.variants}
@@ -418,24 +475,41 @@ def _study(args, cache, shooter) -> dict:
             xa, xb = covs[names[0]].select(cols), covs[v.name].select(cols)
             mu, mu_cov = mean.select(cols)
             sep = independent_adjusted_difference(a, xa, b, xb, x_mean=mu, x_mean_cov=mu_cov)
-            sep_base = independent_adjusted_difference(a, xa[:, :2], b, xb[:, :2], x_mean=mu[:2],
-                                                       x_mean_cov=mu_cov[:2, :2])
+            sep_base = independent_adjusted_difference(
+                a, xa[:, :2], b, xb[:, :2], x_mean=mu[:2], x_mean_cov=mu_cov[:2, :2]
+            )
             anc = independent_adjusted_difference(a, xa[:, :2], b, xb[:, :2])
             ps_est, ps_var = _post_stratified(a, runs[names[0]]["room"], b, runs[v.name]["room"])
-            rows.append({"blocked": len(blocked[v.name]), "name": v.name, "plain": sep.plain, "plain_se": sep.plain_se,
-                         "separate_slopes": sep.variance_ratio,
-                         "separate_slopes_no_exit_columns": sep_base.variance_ratio,
-                         "ancova": anc.variance_ratio, "post_stratified_first_room": ps_var / _welch_var(a, b),
-                         "estimate": sep.estimate, "ps_shift_z": (ps_est - sep.plain) / sep.plain_se,
-                         "first_room_p_same": _chi2_same(runs[names[0]]["room"], runs[v.name]["room"])})
+            rows.append(
+                {
+                    "blocked": len(blocked[v.name]),
+                    "name": v.name,
+                    "plain": sep.plain,
+                    "plain_se": sep.plain_se,
+                    "separate_slopes": sep.variance_ratio,
+                    "separate_slopes_no_exit_columns": sep_base.variance_ratio,
+                    "ancova": anc.variance_ratio,
+                    "post_stratified_first_room": ps_var / _welch_var(a, b),
+                    "estimate": sep.estimate,
+                    "ps_shift_z": (ps_est - sep.plain) / sep.plain_se,
+                    "first_room_p_same": _chi2_same(runs[names[0]]["room"], runs[v.name]["room"]),
+                }
+            )
         out["independent"][m] = {
             "one_blocked": _summary([r for r in rows if r["blocked"] == 1]),
             "two_blocked": _summary([r for r in rows if r["blocked"] == 2]),
-            "per_exit": {r["name"]: {"plain": round(r["plain"], 5), "adjusted": round(r["estimate"], 5),
-                                     "separate_slopes": _r(r["separate_slopes"])}
-                         for r in rows if r["blocked"] == 1},
-            "anova_error_variance_ratio": _r(1 - _r2_groups([runs[n][m] for n in names],
-                                                            [covs[n].select(BASE) for n in names])),
+            "per_exit": {
+                r["name"]: {
+                    "plain": round(r["plain"], 5),
+                    "adjusted": round(r["estimate"], 5),
+                    "separate_slopes": _r(r["separate_slopes"]),
+                }
+                for r in rows
+                if r["blocked"] == 1
+            },
+            "anova_error_variance_ratio": _r(
+                1 - _r2_groups([runs[n][m] for n in names], [covs[n].select(BASE) for n in names])
+            ),
             "first_room_differs_p_below_0_05": int(sum(r["first_room_p_same"] < 0.05 for r in rows)),
         }
         prow = {}
@@ -446,27 +520,36 @@ def _study(args, cache, shooter) -> dict:
             mu, mu_cov = mean.select(cols)
             r = paired_adjusted_difference(a, b, x, x_mean=mu, x_mean_cov=mu_cov)
             r_base = paired_adjusted_difference(a, b, x[:, :2], x_mean=mu[:2], x_mean_cov=mu_cov[:2, :2])
-            prow[v.name] = {"plain": round(r.plain, 5), "adjusted": round(r.estimate, 5),
-                            "pair_correlation": _r(np.corrcoef(a, b)[0, 1]),
-                            "control_variate": _r(r.variance_ratio),
-                            "control_variate_no_exit_column": _r(r_base.variance_ratio),
-                            "beta_exit": round(r.beta[-1], 5),
-                            "paired_vs_independent_variance_ratio": _r(r.plain_se**2 / _welch_var(a, b)),
-                            "pairs_whose_first_room_differs": _r(np.mean(pruns[par.variants[0].name]["room"]
-                                                                         != pruns[v.name]["room"])),
-                            **_shift_vs_plain(a, pruns[par.variants[0].name]["room"], b, pruns[v.name]["room"],
-                                              reps=args.reps // 4, rng=rng),
-                            "post_stratified_first_room_vs_welch": _r(
-                                _post_stratified(a, pruns[par.variants[0].name]["room"], b,
-                                                 pruns[v.name]["room"])[1] / _welch_var(a, b))}
+            prow[v.name] = {
+                "plain": round(r.plain, 5),
+                "adjusted": round(r.estimate, 5),
+                "pair_correlation": _r(np.corrcoef(a, b)[0, 1]),
+                "control_variate": _r(r.variance_ratio),
+                "control_variate_no_exit_column": _r(r_base.variance_ratio),
+                "beta_exit": round(r.beta[-1], 5),
+                "paired_vs_independent_variance_ratio": _r(r.plain_se**2 / _welch_var(a, b)),
+                "pairs_whose_first_room_differs": _r(
+                    np.mean(pruns[par.variants[0].name]["room"] != pruns[v.name]["room"])
+                ),
+                **_shift_vs_plain(
+                    a, pruns[par.variants[0].name]["room"], b, pruns[v.name]["room"], reps=args.reps // 4, rng=rng
+                ),
+                "post_stratified_first_room_vs_welch": _r(
+                    _post_stratified(a, pruns[par.variants[0].name]["room"], b, pruns[v.name]["room"])[1]
+                    / _welch_var(a, b)
+                ),
+            }
         vals = [p["control_variate"] for p in prow.values()]
-        out["paired"][m] = {"per_exit": prow, "control_variate_mean_ratio": _r(np.mean(vals)),
-                            "paired_vs_independent_range": [
-                                _r(min(p["paired_vs_independent_variance_ratio"] for p in prow.values())),
-                                _r(max(p["paired_vs_independent_variance_ratio"] for p in prow.values()))],
-                            "control_variate_range": [_r(min(vals)), _r(max(vals))],
-                            "no_exit_column_mean_ratio": _r(np.mean([p["control_variate_no_exit_column"]
-                                                                     for p in prow.values()]))}
+        out["paired"][m] = {
+            "per_exit": prow,
+            "control_variate_mean_ratio": _r(np.mean(vals)),
+            "paired_vs_independent_range": [
+                _r(min(p["paired_vs_independent_variance_ratio"] for p in prow.values())),
+                _r(max(p["paired_vs_independent_variance_ratio"] for p in prow.values())),
+            ],
+            "control_variate_range": [_r(min(vals)), _r(max(vals))],
+            "no_exit_column_mean_ratio": _r(np.mean([p["control_variate_no_exit_column"] for p in prow.values()])),
+        }
     return out
 
 
@@ -501,20 +584,24 @@ def _headline(out: dict) -> dict:
     }
     if "antithetic_noise" in w["harm"]:
         rows["wing_antithetic_vs_independent_runs"] = pick(
-            lambda o: o["antithetic_noise"]["variance_ratio_vs_independent_runs"])
+            lambda o: o["antithetic_noise"]["variance_ratio_vs_independent_runs"]
+        )
         rows["wing_shared_vs_unshared_noise"] = pick(lambda o: o["noise_pairing"]["variance_ratio_shared_vs_unshared"])
         rows["wing_floor_any_pretreatment_covariate"] = pick(
-            lambda o: o["starts_share_of_variance"]["best_variance_ratio_any_pretreatment_covariate_independent"])
+            lambda o: o["starts_share_of_variance"]["best_variance_ratio_any_pretreatment_covariate_independent"]
+        )
     if "exits_study" in out:
         e = out["exits_study"]
         ind, par = e["independent"], e["paired"]
         rows["exits_ancova_one_blocked_mean"] = {m: ind[m]["one_blocked"]["ancova"]["mean"] for m in OUTCOMES}
         rows["exits_ancova_two_blocked_mean"] = {m: ind[m]["two_blocked"]["ancova"]["mean"] for m in OUTCOMES}
         rows["exits_separate_slopes_with_exit_column_one_blocked_mean"] = {
-            m: ind[m]["one_blocked"]["separate_slopes"]["mean"] for m in OUTCOMES}
+            m: ind[m]["one_blocked"]["separate_slopes"]["mean"] for m in OUTCOMES
+        }
         rows["exits_anova_error_variance"] = {m: ind[m]["anova_error_variance_ratio"] for m in OUTCOMES}
         rows["exits_post_stratified_first_room_one_blocked_mean"] = {
-            m: ind[m]["one_blocked"]["post_stratified_first_room"]["mean"] for m in OUTCOMES}
+            m: ind[m]["one_blocked"]["post_stratified_first_room"]["mean"] for m in OUTCOMES
+        }
         rows["exits_paired_control_variate_mean"] = {m: par[m]["control_variate_mean_ratio"] for m in OUTCOMES}
         rows["exits_paired_vs_independent_range"] = {m: par[m]["paired_vs_independent_range"] for m in OUTCOMES}
     return rows
@@ -534,8 +621,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     shooter = shooter_from_spec(args.shooter)
-    out = {"benchmark": "variance reduction", "shooter": args.shooter, "preset": "default",
-           "wing_walls": _wing(args, args.cache, shooter)}
+    out = {
+        "benchmark": "variance reduction",
+        "shooter": args.shooter,
+        "preset": "default",
+        "wing_walls": _wing(args, args.cache, shooter),
+    }
     if not args.skip_study:
         out["exits_study"] = _study(args, args.cache, shooter)
     out["summary"] = _headline(out)

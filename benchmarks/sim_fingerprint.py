@@ -31,8 +31,15 @@ def _h(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
 
-_NEW = ("in_building", "reached_hiding", "evacuation_times", "hiding_sheltered", "hiding_harmed", "sheltered_rate",
-        "in_building_rate")
+_NEW = (
+    "in_building",
+    "reached_hiding",
+    "evacuation_times",
+    "hiding_sheltered",
+    "hiding_harmed",
+    "sheltered_rate",
+    "in_building_rate",
+)
 _ADDED: list = []
 
 
@@ -62,16 +69,34 @@ def main() -> int:
     corridor = build_world(corridor_plan((LOCK,) + WING_WALLS))
     out = {
         "office_greedy": _records(run_episodes(office, get_shooter("greedy"), n_runs=300, seed=1)),
-        "office_greedy_paper": _records(run_episodes(office, get_shooter("greedy"), n_runs=200, seed=2,
-                                                     config=SimConfig.preset("paper"))),
+        "office_greedy_paper": _records(
+            run_episodes(office, get_shooter("greedy"), n_runs=200, seed=2, config=SimConfig.preset("paper"))
+        ),
         "office_ppo": _records(run_episodes(office, get_shooter("ppo"), n_runs=200, seed=3)),
-        "office_ppo_serial": _records(run_episodes(office, get_shooter("ppo"), n_runs=40, seed=3, n_envs=7, parallel=False)),
-        "corridor_lock_exposure": _records(run_episodes(corridor, get_shooter("greedy"), n_runs=200, seed=4,
-                                                        config=SimConfig.preset("default", track_exposure=True))),
-        "corridor_ppo_react": _records(run_episodes(corridor, get_shooter("ppo"), n_runs=100, seed=5, config=SimConfig.preset(
-            "default", reaction_sd=2.0, occupants_range=(10, 60)))),
-        "generated_ppo": _records(run_episodes([build_world(p) for p in generate_plans(6, seed=7)], get_shooter("ppo"),
-                                               n_runs=200, seed=6)),
+        "office_ppo_serial": _records(
+            run_episodes(office, get_shooter("ppo"), n_runs=40, seed=3, n_envs=7, parallel=False)
+        ),
+        "corridor_lock_exposure": _records(
+            run_episodes(
+                corridor,
+                get_shooter("greedy"),
+                n_runs=200,
+                seed=4,
+                config=SimConfig.preset("default", track_exposure=True),
+            )
+        ),
+        "corridor_ppo_react": _records(
+            run_episodes(
+                corridor,
+                get_shooter("ppo"),
+                n_runs=100,
+                seed=5,
+                config=SimConfig.preset("default", reaction_sd=2.0, occupants_range=(10, 60)),
+            )
+        ),
+        "generated_ppo": _records(
+            run_episodes([build_world(p) for p in generate_plans(6, seed=7)], get_shooter("ppo"), n_runs=200, seed=6)
+        ),
     }
     sim = Simulator(office, config=SimConfig(occupants=100), n_envs=64, seed=9, record=True)
     sim.reset()

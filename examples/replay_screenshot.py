@@ -17,7 +17,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # tests/browser.py: the one place that starts Chromium
 
-from tests import browser  # noqa: E402
+from tests import browser
 
 
 def main() -> int:

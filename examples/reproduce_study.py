@@ -60,18 +60,27 @@ def _paper_pm(t) -> str:
 
 def tables(study: dict, shooter: str, runs: int, preset: str = "paper") -> str:
     """The Markdown of docs/reproduction.md's results section."""
-    out = [f"Ours: `asi-design study exits layouts/office.usda --blocked 0-2 --runs {runs} --shooter {shooter} "
-           f"--preset {preset}` (seed 0).", "", "### Number of exits (Figure 5)", "",
-           "| scenario | evacuation % ours | evacuation % study | harm % ours | harm % study |",
-           "|---|---:|---:|---:|---:|"]
+    out = [
+        f"Ours: `asi-design study exits layouts/office.usda --blocked 0-2 --runs {runs} --shooter {shooter} "
+        f"--preset {preset}` (seed 0).",
+        "",
+        "### Number of exits (Figure 5)",
+        "",
+        "| scenario | evacuation % ours | evacuation % study | harm % ours | harm % study |",
+        "|---|---:|---:|---:|---:|",
+    ]
     for g in study["by_count"]["groups"]:
         p = PAPER_BY_COUNT.get(g["label"], {})
-        out.append(f"| {g['label']} | {_pm(g['evacuation_rate'])} | {_paper_pm(p['evac']) if p else '–'} | "
-                   f"{_pm(g['harm_rate'])} | {_paper_pm(p['harm']) if p else '–'} |")
+        out.append(
+            f"| {g['label']} | {_pm(g['evacuation_rate'])} | {_paper_pm(p['evac']) if p else '–'} | "
+            f"{_pm(g['harm_rate'])} | {_paper_pm(p['harm']) if p else '–'} |"
+        )
     out += ["", "### ANOVAs", "", "| level | metric | ours | study |", "|---|---|---|---|"]
     levels = [("by_count", "number of exits", study["by_count"]["anova"])]
-    levels += [(k, lev["label"] + (" + full access" if lev["includes_full_access"] else ""), lev["anova"])
-               for k, lev in study["by_configuration"].items()]
+    levels += [
+        (k, lev["label"] + (" + full access" if lev["includes_full_access"] else ""), lev["anova"])
+        for k, lev in study["by_configuration"].items()
+    ]
     for key, label, anova in levels:
         for m, name in (("evacuation_rate", "evacuation"), ("harm_rate", "harm")):
             ours = anova[m]["text"] if anova else "–"
@@ -80,21 +89,33 @@ def tables(study: dict, shooter: str, runs: int, preset: str = "paper") -> str:
     if lev2:
         ours = {tuple(r["blocked"]): r for r in lev2["table"]}
         rank = {tuple(r["blocked"]): i + 1 for i, r in enumerate(lev2["table"])}
-        out += ["", "### Four available exits (Table 2, the study's order)", "",
-                "| exit configuration | evacuation % ours (rank) | evacuation % study | harm % ours | harm % study |",
-                "|---|---:|---:|---:|---:|"]
+        out += [
+            "",
+            "### Four available exits (Table 2, the study's order)",
+            "",
+            "| exit configuration | evacuation % ours (rank) | evacuation % study | harm % ours | harm % study |",
+            "|---|---:|---:|---:|---:|",
+        ]
         for pair, (ev, hm) in PAPER_TABLE2.items():
             r = ours.get(pair)
             if r is None:
                 continue
-            out.append(f"| {r['configuration']} | {_pm(r['evacuation_rate'])} ({rank[pair]}) | {_paper_pm(ev)} | "
-                       f"{_pm(r['harm_rate'])} | {_paper_pm(hm)} |")
+            out.append(
+                f"| {r['configuration']} | {_pm(r['evacuation_rate'])} ({rank[pair]}) | {_paper_pm(ev)} | "
+                f"{_pm(r['harm_rate'])} | {_paper_pm(hm)} |"
+            )
     out += _post_hoc(study)
     if study["exit_importance"]:
-        out += ["", "### Which exits matter (Figure 6)", "",
-                "Evacuation drop when one exit alone is blocked (percentage points vs full access, Welch 95 % CI); "
-                "the study found exits 1, 2 and 5 the most important.", "",
-                "| exit | evacuation drop | 95 % CI | harm increase |", "|---|---:|---:|---:|"]
+        out += [
+            "",
+            "### Which exits matter (Figure 6)",
+            "",
+            "Evacuation drop when one exit alone is blocked (percentage points vs full access, Welch 95 % CI); "
+            "the study found exits 1, 2 and 5 the most important.",
+            "",
+            "| exit | evacuation drop | 95 % CI | harm increase |",
+            "|---|---:|---:|---:|",
+        ]
         for r in study["exit_importance"]:
             d, h = r["evacuation_drop"], r["harm_increase"]
             out.append(f"| {r['exit']} | {d[0]:+.2f} | [{d[1]:+.2f}, {d[2]:+.2f}] | {h[0]:+.2f} |")
@@ -117,17 +138,22 @@ def _post_hoc(study: dict) -> list[str]:
     lev1 = study["by_configuration"].get("1")
     if lev1 and lev1["includes_full_access"] and lev1["anova"]:
         ev, hm = _tukey(lev1["anova"], "evacuation_rate"), _tukey(lev1["anova"], "harm_rate")
-        out += ["", "### Post hoc: each exit blocked alone vs full access (Tukey HSD)", "",
-                "| blocked | evacuation change (points) | p adj | harm change (points) | p adj |",
-                "|---|---:|---:|---:|---:|"]
+        out += [
+            "",
+            "### Post hoc: each exit blocked alone vs full access (Tukey HSD)",
+            "",
+            "| blocked | evacuation change (points) | p adj | harm change (points) | p adj |",
+            "|---|---:|---:|---:|---:|",
+        ]
         for r in sorted(lev1["table"], key=lambda r: r["variant"]):
             if not r["blocked"]:
                 continue
             te, th = ev.get(("full access", r["variant"])), hm.get(("full access", r["variant"]))
             if te is None or th is None:
                 continue
-            out.append(f"| {', '.join(r['blocked'])} | {te['mean_diff']:+.2f} | {_p(te)} | {th['mean_diff']:+.2f} | "
-                       f"{_p(th)} |")
+            out.append(
+                f"| {', '.join(r['blocked'])} | {te['mean_diff']:+.2f} | {_p(te)} | {th['mean_diff']:+.2f} | {_p(th)} |"
+            )
     lev2 = study["by_configuration"].get("2")
     if lev2 and lev2["anova"] and lev2["table"]:
         worst = lev2["table"][-1]  # lowest mean evacuation
@@ -135,11 +161,16 @@ def _post_hoc(study: dict) -> list[str]:
         for m, name in (("evacuation_rate", "evacuation"), ("harm_rate", "harm")):
             tk = [t for t in lev2["anova"][m].get("tukey", []) if worst["variant"] in (t["a"], t["b"])]
             if tk:
-                lines.append(f"{name}: {sum(t['reject'] for t in tk)} of {len(tk)} (largest p adj "
-                             f"{_p(max(tk, key=lambda t: t['p_adj']))})")
+                lines.append(
+                    f"{name}: {sum(t['reject'] for t in tk)} of {len(tk)} (largest p adj "
+                    f"{_p(max(tk, key=lambda t: t['p_adj']))})"
+                )
         if lines:
-            out += ["", f"Worst pair ({worst['configuration']}) against each of the other two-exit configurations, "
-                        f"Tukey HSD at alpha 0.05, pairs that differ: " + "; ".join(lines) + "."]
+            out += [
+                "",
+                f"Worst pair ({worst['configuration']}) against each of the other two-exit configurations, "
+                f"Tukey HSD at alpha 0.05, pairs that differ: " + "; ".join(lines) + ".",
+            ]
     return out
 
 
@@ -153,8 +184,24 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     from asi_design.cli import main as cli
 
-    code = cli(["study", "exits", args.plan, "--blocked", "0-2", "--runs", str(args.runs), "--shooter", args.shooter,
-                "--preset", args.preset, "--out", args.out, "--quiet"])
+    code = cli(
+        [
+            "study",
+            "exits",
+            args.plan,
+            "--blocked",
+            "0-2",
+            "--runs",
+            str(args.runs),
+            "--shooter",
+            args.shooter,
+            "--preset",
+            args.preset,
+            "--out",
+            args.out,
+            "--quiet",
+        ]
+    )
     if code:
         return code
     study = json.loads((Path(args.out) / "results.json").read_text())["study"]

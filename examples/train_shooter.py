@@ -60,10 +60,19 @@ def main() -> None:
         cmd = f"asi-design train --steps {STAGE1_STEPS} --out {stage1} --checkpoint-every 10000000"
         train(TrainConfig(steps=STAGE1_STEPS, checkpoint_every=10_000_000), stage1, progress=True, command=cmd)
     stage2 = out / "stage2"
-    cfg = TrainConfig.fine_tune(steps=STAGE2_STEPS, seed=1, init_from=str(stage1), memory_map=True, memory_sight=True,
-                                checkpoint_every=2_000_000, torch_threads=1)
-    cmd = (f"asi-design train --init-from {stage1} --memory-map --memory-sight --steps {STAGE2_STEPS} --seed 1 "
-           f"--out {stage2} --jobs 1 --checkpoint-every 2000000")
+    cfg = TrainConfig.fine_tune(
+        steps=STAGE2_STEPS,
+        seed=1,
+        init_from=str(stage1),
+        memory_map=True,
+        memory_sight=True,
+        checkpoint_every=2_000_000,
+        torch_threads=1,
+    )
+    cmd = (
+        f"asi-design train --init-from {stage1} --memory-map --memory-sight --steps {STAGE2_STEPS} --seed 1 "
+        f"--out {stage2} --jobs 1 --checkpoint-every 2000000"
+    )
     model = train(cfg, stage2, progress=True, command=cmd)
     print(f"trained: {model}")
     joined = out / "joined"

@@ -12,10 +12,12 @@ from shapely.geometry.base import BaseGeometry
 from asi_design.core.errors import PlanError
 from asi_design.plan.floorplan import FloorPlan
 
-__all__ = ["stub", "band", "local_to_world", "clip_to_floor", "require_inside", "fmt_point"]
+__all__ = ["band", "clip_to_floor", "fmt_point", "local_to_world", "require_inside", "stub"]
 
 
-def local_to_world(at: Sequence[float], angle_deg: float, pts: Iterable[tuple[float, float]]) -> list[tuple[float, float]]:
+def local_to_world(
+    at: Sequence[float], angle_deg: float, pts: Iterable[tuple[float, float]]
+) -> list[tuple[float, float]]:
     """Points given as (along, across) an axis at ``angle_deg`` through ``at``, in world x, y."""
     a = math.radians(angle_deg)
     ux, uy = math.cos(a), math.sin(a)

@@ -41,8 +41,13 @@ def _side(p: dict, sign: float, u_centre: float) -> Polygon:
     else:
         half = p["spacing"] / 2.0
         n = p["segments"]
-        arc = [(u_centre - half + 2 * half * k / n, sign * (p["width"] / 2.0) - sign * p["depth"] * math.sin(math.pi * k / n))
-               for k in range(n + 1)]
+        arc = [
+            (
+                u_centre - half + 2 * half * k / n,
+                sign * (p["width"] / 2.0) - sign * p["depth"] * math.sin(math.pi * k / n),
+            )
+            for k in range(n + 1)
+        ]
         local = [(u_centre - half, root)] + arc + [(u_centre + half, root)]
     return Polygon(local_to_world(p["at"], p["angle"], local))
 
@@ -50,15 +55,19 @@ def _side(p: dict, sign: float, u_centre: float) -> Polygon:
 def _build(plan: FloorPlan, p: dict) -> ElementResult:
     require_inside(plan, p["at"], "at")
     if p["depth"] > p["width"] - _MIN_PASSAGE:
-        raise PlanError(f"must leave {_MIN_PASSAGE:g} m of the {p['width']:g} m corridor free "
-                        f"(<= {p['width'] - _MIN_PASSAGE:g}, got {p['depth']:g})", where="depth")
+        raise PlanError(
+            f"must leave {_MIN_PASSAGE:g} m of the {p['width']:g} m corridor free "
+            f"(<= {p['width'] - _MIN_PASSAGE:g}, got {p['depth']:g})",
+            where="depth",
+        )
     s = p["spacing"] / 2.0
     area = clip_to_floor(plan, shapely.union_all([_side(p, +1.0, -s), _side(p, -1.0, +s)]))
     if area.is_empty:
         raise PlanError(f"the bend at {fmt_point(p['at'])} lies entirely in the exterior wall", where="at")
     return ElementResult(
-        obstacles=(Obstacle(area=area, blocks_shooter=True, blocks_occupants=True, blocks_sight=True,
-                            kind="corridor_bend"),),
+        obstacles=(
+            Obstacle(area=area, blocks_shooter=True, blocks_occupants=True, blocks_sight=True, kind="corridor_bend"),
+        ),
         notes=(f"corridor_bend ({p['style']}) at {fmt_point(p['at'])}: depth {p['depth']:g} m in {p['width']:g} m",),
     )
 
@@ -71,15 +80,43 @@ CORRIDOR_BEND = ElementType(
     params=(
         Param(name="at", type="point", doc="a point on the corridor's centre line", unit="m"),
         Param(name="width", type="float", default=2.0, min=1.0, max=10.0, doc="clear width of the corridor", unit="m"),
-        Param(name="angle", type="float", default=0.0, min=-360.0, max=360.0,
-              doc="direction of the corridor, counter-clockwise from +x", unit="deg"),
-        Param(name="depth", type="float", default=1.2, min=0.1, max=9.4,
-              doc="how far each stub reaches into the corridor (leaves >= 0.6 m)", unit="m"),
-        Param(name="spacing", type="float", default=1.5, min=0.3, max=20.0,
-              doc="distance along the corridor between the two stubs (chord of a bulge)", unit="m"),
-        Param(name="thickness", type="float", default=0.15, min=0.05, max=1.0, doc="stub thickness (chicane)", unit="m"),
-        Param(name="style", type="str", default="chicane", choices=("chicane", "curve"),
-              doc="two straight stubs, or two bulges approximating a curved corridor"),
+        Param(
+            name="angle",
+            type="float",
+            default=0.0,
+            min=-360.0,
+            max=360.0,
+            doc="direction of the corridor, counter-clockwise from +x",
+            unit="deg",
+        ),
+        Param(
+            name="depth",
+            type="float",
+            default=1.2,
+            min=0.1,
+            max=9.4,
+            doc="how far each stub reaches into the corridor (leaves >= 0.6 m)",
+            unit="m",
+        ),
+        Param(
+            name="spacing",
+            type="float",
+            default=1.5,
+            min=0.3,
+            max=20.0,
+            doc="distance along the corridor between the two stubs (chord of a bulge)",
+            unit="m",
+        ),
+        Param(
+            name="thickness", type="float", default=0.15, min=0.05, max=1.0, doc="stub thickness (chicane)", unit="m"
+        ),
+        Param(
+            name="style",
+            type="str",
+            default="chicane",
+            choices=("chicane", "curve"),
+            doc="two straight stubs, or two bulges approximating a curved corridor",
+        ),
         Param(name="segments", type="int", default=8, min=2, max=64, doc="polyline segments per bulge (curve)"),
     ),
     blocks_shooter=True,

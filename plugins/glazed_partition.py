@@ -29,8 +29,11 @@ def _build(plan: FloorPlan, p: dict) -> ElementResult:
     if area.is_empty:
         raise PlanError("the partition lies entirely in the exterior wall", where="path")
     return ElementResult(
-        obstacles=(Obstacle(area=area, blocks_shooter=True, blocks_occupants=True, blocks_sight=False,
-                            kind="glazed_partition"),),
+        obstacles=(
+            Obstacle(
+                area=area, blocks_shooter=True, blocks_occupants=True, blocks_sight=False, kind="glazed_partition"
+            ),
+        ),
         notes=(f"glazed_partition: {len(path)} points, {area.area / p['thickness']:.1f} m long",),
     )
 

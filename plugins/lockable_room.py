@@ -46,8 +46,16 @@ def _build(plan: FloorPlan, p: dict) -> ElementResult:
     if area.is_empty:
         raise PlanError(f"hiding place {hp.id!r} has no opening to lock", where="hiding_place")
     return ElementResult(
-        obstacles=(Obstacle(area=area, blocks_shooter=True, blocks_occupants=False, blocks_sight=True,
-                            kind="lock", active_after=p["delay"]),),
+        obstacles=(
+            Obstacle(
+                area=area,
+                blocks_shooter=True,
+                blocks_occupants=False,
+                blocks_sight=True,
+                kind="lock",
+                active_after=p["delay"],
+            ),
+        ),
         hiding_places=(dataclasses.replace(hp, protected=True),),
         notes=(f"lockable_room {hp.id}: locks {len(doors)} door(s) and the open outline after {p['delay']:g} s",),
     )
@@ -60,10 +68,24 @@ LOCKABLE_ROOM = ElementType(
     build=_build,
     params=(
         Param(name="hiding_place", type="hiding_place", doc="id of the hiding place that becomes lockable"),
-        Param(name="delay", type="float", default=10.0, min=0.0, max=3600.0,
-              doc="seconds into the incident when the door is locked", unit="s"),
-        Param(name="thickness", type="float", default=0.3, min=0.05, max=2.0,
-              doc="depth of the locked band along the outline (at least one grid cell)", unit="m"),
+        Param(
+            name="delay",
+            type="float",
+            default=10.0,
+            min=0.0,
+            max=3600.0,
+            doc="seconds into the incident when the door is locked",
+            unit="s",
+        ),
+        Param(
+            name="thickness",
+            type="float",
+            default=0.3,
+            min=0.05,
+            max=2.0,
+            doc="depth of the locked band along the outline (at least one grid cell)",
+            unit="m",
+        ),
     ),
     blocks_shooter=True,
     blocks_occupants=False,

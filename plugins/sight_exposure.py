@@ -13,7 +13,7 @@ import math
 
 from asi_design.runs.metrics import Metric, RunContext
 
-__all__ = ["SIGHT_METRICS", "exposure_s", "exposure_per_occupant_s", "visible_area_m2"]
+__all__ = ["SIGHT_METRICS", "exposure_per_occupant_s", "exposure_s", "visible_area_m2"]
 
 
 def exposure_s(ctx: RunContext) -> float:
@@ -35,11 +35,32 @@ def visible_area_m2(ctx: RunContext) -> float:
 
 
 SIGHT_METRICS = (
-    Metric(name="exposure_s", function=exposure_s, label="sight exposure", unit="occupant-s", digits=1,
-           nonnegative=True, description="occupant-seconds unharmed occupants spent in the shooter's view cone and line of sight"),
-    Metric(name="exposure_per_occupant_s", function=exposure_per_occupant_s, label="sight exposure per occupant",
-           unit="s", compare=False, nonnegative=True,
-           description="sight exposure per occupant: seconds the average occupant was in the shooter's sight"),
-    Metric(name="visible_area_m2", function=visible_area_m2, label="visible area", unit="m2", compare=False, digits=1,
-           nonnegative=True, description="mean area the shooter could see (isovist of its +-70 deg, 20 m view cone)"),
+    Metric(
+        name="exposure_s",
+        function=exposure_s,
+        label="sight exposure",
+        unit="occupant-s",
+        digits=1,
+        nonnegative=True,
+        description="occupant-seconds unharmed occupants spent in the shooter's view cone and line of sight",
+    ),
+    Metric(
+        name="exposure_per_occupant_s",
+        function=exposure_per_occupant_s,
+        label="sight exposure per occupant",
+        unit="s",
+        compare=False,
+        nonnegative=True,
+        description="sight exposure per occupant: seconds the average occupant was in the shooter's sight",
+    ),
+    Metric(
+        name="visible_area_m2",
+        function=visible_area_m2,
+        label="visible area",
+        unit="m2",
+        compare=False,
+        digits=1,
+        nonnegative=True,
+        description="mean area the shooter could see (isovist of its +-70 deg, 20 m view cone)",
+    ),
 )

@@ -28,7 +28,9 @@ def _build(plan: FloorPlan, p: dict) -> ElementResult:
     if area.is_empty:
         raise PlanError(f"the wing wall from {fmt_point(p['at'])} lies entirely in the exterior wall", where="at")
     return ElementResult(
-        obstacles=(Obstacle(area=area, blocks_shooter=True, blocks_occupants=True, blocks_sight=True, kind="wing_wall"),),
+        obstacles=(
+            Obstacle(area=area, blocks_shooter=True, blocks_occupants=True, blocks_sight=True, kind="wing_wall"),
+        ),
         notes=(f"wing_wall at {fmt_point(p['at'])}: {p['length']:g} m at {p['angle']:g} deg",),
     )
 
@@ -40,12 +42,32 @@ WING_WALL = ElementType(
     build=_build,
     params=(
         Param(name="at", type="point", doc="where the stub starts (or its centre, see anchor)", unit="m"),
-        Param(name="length", type="float", default=1.5, min=0.0, max=20.0, doc="length of the stub; 0 adds nothing", unit="m"),
-        Param(name="angle", type="float", default=90.0, min=-360.0, max=360.0,
-              doc="direction of the stub, counter-clockwise from +x", unit="deg"),
+        Param(
+            name="length",
+            type="float",
+            default=1.5,
+            min=0.0,
+            max=20.0,
+            doc="length of the stub; 0 adds nothing",
+            unit="m",
+        ),
+        Param(
+            name="angle",
+            type="float",
+            default=90.0,
+            min=-360.0,
+            max=360.0,
+            doc="direction of the stub, counter-clockwise from +x",
+            unit="deg",
+        ),
         Param(name="thickness", type="float", default=0.15, min=0.05, max=1.0, doc="wall thickness", unit="m"),
-        Param(name="anchor", type="str", default="start", choices=("start", "center"),
-              doc="whether 'at' is the stub's start or its centre"),
+        Param(
+            name="anchor",
+            type="str",
+            default="start",
+            choices=("start", "center"),
+            doc="whether 'at' is the stub's start or its centre",
+        ),
     ),
     blocks_shooter=True,
     blocks_occupants=True,

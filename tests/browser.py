@@ -16,8 +16,16 @@ from pathlib import Path
 
 INSTALL = "apt-get install -y chromium chromium-driver"
 REQUIRE_ENV = "ASI_DESIGN_REQUIRE_BROWSER"
-FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-dev-shm-usage")
+FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-dev-shm-usage",
+)
 
 
 def _binary(*names: str) -> str | None:
@@ -56,7 +64,7 @@ def chromium(width: int = 1200, height: int = 1000):
         opts.add_argument(flag)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(_binary("chromedriver")), options=opts)
-    driver._asi_profile = profile  # noqa: SLF001 - removed by close()
+    driver._asi_profile = profile
     return driver
 
 

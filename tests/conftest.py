@@ -119,10 +119,12 @@ def cli_imports(*args) -> tuple[int, bool, bool]:
     import subprocess
     import sys
 
-    code = ("import sys\n"
-            "from asi_design.cli import main\n"
-            f"rc = main({[str(a) for a in args]!r})\n"
-            "print('rc', rc, 'torch' in sys.modules, 'stable_baselines3' in sys.modules)\n")
+    code = (
+        "import sys\n"
+        "from asi_design.cli import main\n"
+        f"rc = main({[str(a) for a in args]!r})\n"
+        "print('rc', rc, 'torch' in sys.modules, 'stable_baselines3' in sys.modules)\n"
+    )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     _, rc, torch, sb3 = done.stdout.strip().splitlines()[-1].split()

@@ -53,7 +53,9 @@ def _imports(path: Path) -> set[str]:
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             out |= {a.name for a in node.names if a.name.startswith("asi_design")}
-        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("asi_design") and not node.level:
+        elif (
+            isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("asi_design") and not node.level
+        ):
             for a in node.names:  # "from asi_design.io import _ifc_model" names a module
                 sub = f"{node.module}.{a.name}"
                 out.add(sub if _exists(sub) else node.module)

@@ -13,14 +13,27 @@ and :mod:`~asi_design.analysis.study` the exits study's analysis.
 
 import importlib
 
-__all__ = ["comparison_report", "evaluate_report", "load_runs", "study_report", "summarise", "write_results",
-           "write_trajectories"]
+__all__ = [
+    "comparison_report",
+    "evaluate_report",
+    "load_runs",
+    "study_report",
+    "summarise",
+    "write_results",
+    "write_trajectories",
+]
 
 # Each name's module loads on first use: the report of one design (``evaluate``) then never
 # imports the comparison's and the study's statistics (scipy.stats alone is half a second).
-_HOME = {"comparison_report": "comparison", "evaluate_report": "report", "write_results": "report",
-         "study_report": "study", "load_runs": "summary", "summarise": "summary",
-         "write_trajectories": "trajectories"}
+_HOME = {
+    "comparison_report": "comparison",
+    "evaluate_report": "report",
+    "write_results": "report",
+    "study_report": "study",
+    "load_runs": "summary",
+    "summarise": "summary",
+    "write_trajectories": "trajectories",
+}
 
 
 def __getattr__(name: str):

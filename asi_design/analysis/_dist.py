@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from scipy import special
 
-__all__ = ["t_ppf", "t_sf", "f_sf", "chi2_sf"]
+__all__ = ["chi2_sf", "f_sf", "t_ppf", "t_sf"]
 
 
 def t_ppf(p: float, df: float) -> float:

@@ -100,8 +100,9 @@ def control_variate_mean(y, x, *, x_mean, x_mean_cov=None, confidence: float = 0
     fit = _fit_at(y, x, mu)
     var = fit.var + float(fit.beta @ mu_cov @ fit.beta)
     plain_se = _sd(y) / math.sqrt(y.size)
-    return _result(fit.estimate, var, fit.df, float(y.mean()), plain_se, fit.beta, y.size, "control variate",
-                   confidence)
+    return _result(
+        fit.estimate, var, fit.df, float(y.mean()), plain_se, fit.beta, y.size, "control variate", confidence
+    )
 
 
 def paired_adjusted_difference(a, b, x, *, x_mean, x_mean_cov=None, confidence: float = 0.95) -> Adjusted:
@@ -130,8 +131,9 @@ def paired_adjusted_difference(a, b, x, *, x_mean, x_mean_cov=None, confidence: 
     return dataclasses.replace(r, method="paired control variate")
 
 
-def independent_adjusted_difference(a, x_a, b, x_b, *, x_mean=None, x_mean_cov=None,
-                                    confidence: float = 0.95) -> Adjusted:
+def independent_adjusted_difference(
+    a, x_a, b, x_b, *, x_mean=None, x_mean_cov=None, confidence: float = 0.95
+) -> Adjusted:
     """``mean(b) - mean(a)`` of independent groups, adjusted for the covariates.
 
     With ``x_mean`` (the covariates' known mean): each group's :func:`control_variate_mean`
@@ -260,12 +262,30 @@ def _sd(y: np.ndarray) -> float:
     return float(y.std(ddof=1)) if y.size > 1 else 0.0
 
 
-def _result(estimate: float, var: float, df: float, plain: float, plain_se: float, beta: np.ndarray, n: int,
-            method: str, confidence: float) -> Adjusted:
+def _result(
+    estimate: float,
+    var: float,
+    df: float,
+    plain: float,
+    plain_se: float,
+    beta: np.ndarray,
+    n: int,
+    method: str,
+    confidence: float,
+) -> Adjusted:
     se = math.sqrt(max(var, 0.0))
     half = t_ppf(0.5 + confidence / 2, df) * se if se > 0 else 0.0
     ratio = se**2 / plain_se**2 if plain_se > 0 else math.nan
-    return Adjusted(estimate=float(estimate), se=se, ci_low=float(estimate - half), ci_high=float(estimate + half),
-                    df=float(df), plain=float(plain), plain_se=float(plain_se), variance_ratio=float(ratio),
-                    beta=tuple(float(v) for v in beta), n=int(n), method=method)
-
+    return Adjusted(
+        estimate=float(estimate),
+        se=se,
+        ci_low=float(estimate - half),
+        ci_high=float(estimate + half),
+        df=float(df),
+        plain=float(plain),
+        plain_se=float(plain_se),
+        variance_ratio=float(ratio),
+        beta=tuple(float(v) for v in beta),
+        n=int(n),
+        method=method,
+    )

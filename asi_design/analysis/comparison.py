@@ -24,14 +24,28 @@ from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.issues_box import issues_box
 from asi_design.analysis.layer import LayerWriter, variant_folders, write_layers
 from asi_design.analysis.report import (
-    adapted_paragraph, definitions, ended_by, replay_section, setup_paragraph, write_results,
+    adapted_paragraph,
+    definitions,
+    ended_by,
+    replay_section,
+    setup_paragraph,
+    write_results,
 )
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, compared_metrics, load_runs, metric_bounds, metric_label, metric_values,
-    summarise, summary_of, summary_table, tukey_table,
+    RATES,
+    VariantRuns,
+    compared_metrics,
+    load_runs,
+    metric_bounds,
+    metric_label,
+    metric_values,
+    summarise,
+    summary_of,
+    summary_table,
+    tukey_table,
 )
 from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
-from asi_design.analysis.verdict_section import rankings_data, ranking_section, verdict_data, verdict_section
+from asi_design.analysis.verdict_section import ranking_section, rankings_data, verdict_data, verdict_section
 from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
@@ -64,10 +78,18 @@ def difference_rows(analysis: Mapping[str, Any], metrics: Sequence[str]) -> tupl
     for m in metrics:
         digits = 2
         for r in analysis[m]["vs_baseline"]:
-            row = [metric_label(m), r["variant"], _fmt(r["mean_diff"], digits, True),
-                   f"[{_fmt(r['ci95'][0], digits, True)}, {_fmt(r['ci95'][1], digits, True)}]", _p(r["p"])]
-            row += ([_p(r["p_wilcoxon"]), _fmt(r["ci_width"]), _fmt(r["ci_width_unpaired"])] if paired
-                    else [_fmt(r["ci_width"])])
+            row = [
+                metric_label(m),
+                r["variant"],
+                _fmt(r["mean_diff"], digits, True),
+                f"[{_fmt(r['ci95'][0], digits, True)}, {_fmt(r['ci95'][1], digits, True)}]",
+                _p(r["p"]),
+            ]
+            row += (
+                [_p(r["p_wilcoxon"]), _fmt(r["ci_width"]), _fmt(r["ci_width_unpaired"])]
+                if paired
+                else [_fmt(r["ci_width"])]
+            )
             rows.append(row)
     return headers, rows
 
@@ -75,26 +97,40 @@ def difference_rows(analysis: Mapping[str, Any], metrics: Sequence[str]) -> tupl
 def _omnibus(doc: Doc, analysis: Mapping[str, Any], tested: Sequence[str], k: int) -> None:
     paired = analysis["design"] == "paired"
     if paired:
-        title = ("Paired t-test and Wilcoxon signed-rank test" if k == 2 else
-                 "Repeated-measures ANOVA and Friedman test")
+        title = "Paired t-test and Wilcoxon signed-rank test" if k == 2 else "Repeated-measures ANOVA and Friedman test"
     else:
         title = "One-way ANOVA (independent groups)"
     doc.h(f"Are the differences real? {title}")
-    doc.table(["metric", "test", "significant (alpha 0.05)"],
-              [[metric_label(m), analysis[m]["text"], _significant(analysis[m], paired)] for m in tested])
+    doc.table(
+        ["metric", "test", "significant (alpha 0.05)"],
+        [[metric_label(m), analysis[m]["text"], _significant(analysis[m], paired)] for m in tested],
+    )
     if paired and k > 2:
-        doc.p("Runs are the subjects and variants the repeated factor; the Greenhouse-Geisser epsilon corrects the "
-              "degrees of freedom for unequal variances of the differences. d = 2 f from partial eta squared, as the "
-              "reference study converts it. Pairs: paired t-tests, p values Holm-adjusted over the pairs.")
+        doc.p(
+            "Runs are the subjects and variants the repeated factor; the Greenhouse-Geisser epsilon corrects the "
+            "degrees of freedom for unequal variances of the differences. d = 2 f from partial eta squared, as the "
+            "reference study converts it. Pairs: paired t-tests, p values Holm-adjusted over the pairs."
+        )
         for m in tested:
             pairs = analysis[m]["pairwise"]
             if all(t["mean_diff"] == 0 and t["ci95"][0] == t["ci95"][1] for t in pairs):
                 continue  # identical in every run of every variant: the omnibus line says so
             doc.h(f"Pairs, {metric_label(m)} (paired t, Holm)", 3)
-            doc.table(["a", "b", "mean(b) − mean(a)", "95 % CI", "p", "p Holm", "differ"],
-                      [[t["a"], t["b"], _fmt(t["mean_diff"], 2, True),
-                        f"[{_fmt(t['ci95'][0], 2, True)}, {_fmt(t['ci95'][1], 2, True)}]", _p(t["p"]),
-                        _p(t["p_holm"]), "yes" if t["reject"] else "no"] for t in pairs])
+            doc.table(
+                ["a", "b", "mean(b) − mean(a)", "95 % CI", "p", "p Holm", "differ"],
+                [
+                    [
+                        t["a"],
+                        t["b"],
+                        _fmt(t["mean_diff"], 2, True),
+                        f"[{_fmt(t['ci95'][0], 2, True)}, {_fmt(t['ci95'][1], 2, True)}]",
+                        _p(t["p"]),
+                        _p(t["p_holm"]),
+                        "yes" if t["reject"] else "no",
+                    ]
+                    for t in pairs
+                ],
+            )
     elif not paired:
         for m in tested:
             tk = analysis[m]["anova"].get("tukey", [])
@@ -111,9 +147,17 @@ def _significant(entry: Mapping[str, Any], paired: bool) -> str:
     return "–" if p is None or math.isnan(p) else "yes" if p < 0.05 else "no"
 
 
-def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
-                      layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None,
-                      env: Mapping[str, Any] | None = None, decision: Any = None) -> dict[str, Any]:
+def comparison_report(
+    batch: Batch,
+    store,
+    out_dir: Path,
+    *,
+    precision: Any = None,
+    layer: LayerWriter | None = None,
+    adapted: Mapping[str, Any] | None = None,
+    env: Mapping[str, Any] | None = None,
+    decision: Any = None,
+) -> dict[str, Any]:
     """The report of several variants; returns the comparison as stored in results.json.
 
     With ``layer``, each variant's ``variants/<folder>/results.usda`` is written too
@@ -131,7 +175,11 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
     comparison: dict[str, Any] = dict(analysis)
     if not batch.paired:
         comparison["sensitivity_f"] = st.sensitivity_f(len(runs), sum(vr.n for vr in runs))
-    extra = {"comparison": comparison, "headlines": headlines(analysis), "verdicts": verdict_data(runs, batch, decision)}
+    extra = {
+        "comparison": comparison,
+        "headlines": headlines(analysis),
+        "verdicts": verdict_data(runs, batch, decision),
+    }
     comparison["verdicts"] = extra["verdicts"]
     rankings = rankings_data(runs, batch)
     if rankings:
@@ -174,48 +222,86 @@ def comparison_report(batch: Batch, store, out_dir: Path, *, precision: Any = No
         doc.p(line)
     doc.table(*difference_rows(analysis, tested))
     paired_word = "paired t" if batch.paired else "Welch"
-    doc.p(f"Differences are mean(variant) − mean({runs[0].name}) in percentage points (plugin metrics in their "
-          f"unit), with {paired_word} 95 % CIs" + (" over the runs' pairs" if batch.paired else "") + ".")
+    doc.p(
+        f"Differences are mean(variant) − mean({runs[0].name}) in percentage points (plugin metrics in their "
+        f"unit), with {paired_word} 95 % CIs" + (" over the runs' pairs" if batch.paired else "") + "."
+    )
     notes = [n for n in (pairing_note(analysis, m) for m in tested) if n]
     for n in notes:
         doc.p(n)
     envelope_section(doc, env)
     _omnibus(doc, analysis, tested, len(runs))
     if not batch.paired:
-        doc.p(f"With {len(runs)} variants and N = {sum(vr.n for vr in runs)} runs the ANOVA has 80 % power "
-              f"to detect effects of Cohen's f = {comparison['sensitivity_f']:.3f} or larger (alpha 0.05); "
-              "d = 2 f as the reference study reports it.")
+        doc.p(
+            f"With {len(runs)} variants and N = {sum(vr.n for vr in runs)} runs the ANOVA has 80 % power "
+            f"to detect effects of Cohen's f = {comparison['sensitivity_f']:.3f} or larger (alpha 0.05); "
+            "d = 2 f as the reference study reports it."
+        )
     order = sorted(runs, key=lambda vr: -vr.pct("evacuation_rate").mean())
     drawn = [m for m in tested if any(np.any(metric_values(vr, m) != 0) for vr in runs)]
     skipped = [metric_label(m) for m in tested if m not in drawn]
     note = f" Not drawn, zero in every run: {', '.join(skipped)}." if skipped else ""
-    panels = {metric_label(m): [summary_of(metric_values(vr, m), bounds=metric_bounds(m, vr)) for vr in order]
-              for m in drawn}
+    panels = {
+        metric_label(m): [summary_of(metric_values(vr, m), bounds=metric_bounds(m, vr)) for vr in order] for m in drawn
+    }
     doc.figure("means_ci", fg.means_ci([vr.name for vr in order], panels), "Means with 95 % CI per variant." + note)
-    doc.figure("differences", cf.paired_differences(
-        [vr.name for vr in runs[1:]],
-        {metric_label(m) + (" (points)" if m in RATES else ""): [(r["mean_diff"], *r["ci95"])
-                                                                for r in analysis[m]["vs_baseline"]] for m in drawn},
-        baseline=runs[0].name, title=f"Difference from {runs[0].name} ({'paired' if batch.paired else 'Welch'} 95 % CI)"),
+    doc.figure(
+        "differences",
+        cf.paired_differences(
+            [vr.name for vr in runs[1:]],
+            {
+                metric_label(m) + (" (points)" if m in RATES else ""): [
+                    (r["mean_diff"], *r["ci95"]) for r in analysis[m]["vs_baseline"]
+                ]
+                for m in drawn
+            },
+            baseline=runs[0].name,
+            title=f"Difference from {runs[0].name} ({'paired' if batch.paired else 'Welch'} 95 % CI)",
+        ),
         "Each variant's difference from the baseline with its 95 % CI; an interval clear of 0 is a real difference."
-        + note)
+        + note,
+    )
     if many:
-        replay_section(doc, replay_scene([(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records)
-                                          for vr in runs], runs=2, same_runs=batch.paired),
-                       same_runs=batch.paired)
+        replay_section(
+            doc,
+            replay_scene(
+                [(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records) for vr in runs],
+                runs=2,
+                same_runs=batch.paired,
+            ),
+            same_runs=batch.paired,
+        )
     _where(doc, runs, many)
     doc.h("How the incidents ended")
     summaries = {vr.name: summarise(vr) for vr in runs}
-    doc.table(["variant", "incident length, s (M ± SD)", "time to first harm, s", "50 % evacuated by, s",
-               "90 % evacuated by, s", "ended by"],
-              [[vr.name, _pm(summaries[vr.name]["duration_s"]), _pm(summaries[vr.name]["time_to_first_harm"]),
-                _pm(summaries[vr.name]["evacuated_50_s"]), _pm(summaries[vr.name]["evacuated_90_s"]),
-                ended_by(summaries[vr.name])] for vr in runs])
+    doc.table(
+        [
+            "variant",
+            "incident length, s (M ± SD)",
+            "time to first harm, s",
+            "50 % evacuated by, s",
+            "90 % evacuated by, s",
+            "ended by",
+        ],
+        [
+            [
+                vr.name,
+                _pm(summaries[vr.name]["duration_s"]),
+                _pm(summaries[vr.name]["time_to_first_harm"]),
+                _pm(summaries[vr.name]["evacuated_50_s"]),
+                _pm(summaries[vr.name]["evacuated_90_s"]),
+                ended_by(summaries[vr.name]),
+            ]
+            for vr in runs
+        ],
+    )
     if many:
         doc.h("Shooter trajectories per variant")
-        doc.figure("trajectories", fg.trajectory_grid(
-            [(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records) for vr in runs]),
-            "Shooter trajectories, one panel per variant.")
+        doc.figure(
+            "trajectories",
+            fg.trajectory_grid([(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records) for vr in runs]),
+            "Shooter trajectories, one panel per variant.",
+        )
     doc.write(out_dir)
     write_layers(layer, out_dir, runs, {vr.name: summarise(vr) for vr in runs}, layers or {})
     return comparison
@@ -234,28 +320,59 @@ def _where(doc: Doc, runs: Sequence[VariantRuns], many: bool) -> None:
     if many:
         panels = [(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records) for vr in runs]
         doc.h("Where people were harmed")
-        doc.figure("harm_maps", cf.harm_maps(panels), "Harmed occupants per run per square metre, one colour scale "
-                                                      "for every variant.")
+        doc.figure(
+            "harm_maps",
+            cf.harm_maps(panels),
+            "Harmed occupants per run per square metre, one colour scale for every variant.",
+        )
         if len(panels) > 1:
-            doc.figure("harm_difference", cf.harm_difference_maps(panels[0], panels[1:]),
-                       f"Harm density minus the baseline's ({runs[0].name}): red where more people were harmed per "
-                       "run, blue where fewer.")
+            doc.figure(
+                "harm_difference",
+                cf.harm_difference_maps(panels[0], panels[1:]),
+                f"Harm density minus the baseline's ({runs[0].name}): red where more people were harmed per "
+                "run, blue where fewer.",
+            )
     doc.h("Which exits people used")
     exits = list(dict.fromkeys(e for vr in runs for e in summaries[vr.name]["exits_used"]))
     blocked = {vr.name: vr.variant.blocked_exits for vr in runs}
-    per_variant = {vr.name: {e: summary_of([m["exits_used"].get(e, 0) for m in vr.metrics],
-                                           bounds=metric_bounds("exits_used", vr)) for e in exits} for vr in runs}
-    doc.figure("exit_usage", cf.exit_usage_by_variant(exits, per_variant, blocked=blocked),
-               "Evacuees per run through each exit and variant (mean, 95 % CI).")
-    doc.table(["exit", *[vr.name for vr in runs]],
-              [[e, *[("blocked" if e in blocked[vr.name] else f"{per_variant[vr.name][e].mean:.2f}") for vr in runs]]
-               for e in exits])
+    per_variant = {
+        vr.name: {
+            e: summary_of([m["exits_used"].get(e, 0) for m in vr.metrics], bounds=metric_bounds("exits_used", vr))
+            for e in exits
+        }
+        for vr in runs
+    }
+    doc.figure(
+        "exit_usage",
+        cf.exit_usage_by_variant(exits, per_variant, blocked=blocked),
+        "Evacuees per run through each exit and variant (mean, 95 % CI).",
+    )
+    doc.table(
+        ["exit", *[vr.name for vr in runs]],
+        [
+            [e, *[("blocked" if e in blocked[vr.name] else f"{per_variant[vr.name][e].mean:.2f}") for vr in runs]]
+            for e in exits
+        ],
+    )
     places = list(dict.fromkeys(h for vr in runs for h in summaries[vr.name]["hiding_places"]))
     if places:
         doc.h("Hiding places")
         hp = {vr.name: summaries[vr.name]["hiding_places"] for vr in runs}
-        doc.figure("hiding_places", cf.hiding_outcomes_by_variant(places, hp),
-                   "People per run who ended sheltered (unharmed) in each hiding place, and who were harmed there.")
-        doc.table(["hiding place", *[f"{vr.name}: sheltered / harmed" for vr in runs]],
-                  [[h, *[f"{hp[vr.name].get(h, {}).get('sheltered', 0):.2f} / {hp[vr.name].get(h, {}).get('harmed', 0):.2f}"
-                         for vr in runs]] for h in places])
+        doc.figure(
+            "hiding_places",
+            cf.hiding_outcomes_by_variant(places, hp),
+            "People per run who ended sheltered (unharmed) in each hiding place, and who were harmed there.",
+        )
+        doc.table(
+            ["hiding place", *[f"{vr.name}: sheltered / harmed" for vr in runs]],
+            [
+                [
+                    h,
+                    *[
+                        f"{hp[vr.name].get(h, {}).get('sheltered', 0):.2f} / {hp[vr.name].get(h, {}).get('harmed', 0):.2f}"
+                        for vr in runs
+                    ],
+                ]
+                for h in places
+            ],
+        )

@@ -36,7 +36,7 @@ from asi_design.analysis.verdicts import Test, VerdictRules, Verdicts, verdicts
 from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 
-__all__ = ["DecisionResult", "run_to_decision", "spent", "decide_verdicts"]
+__all__ = ["DecisionResult", "decide_verdicts", "run_to_decision", "spent"]
 
 
 def spent(n: int, max_runs: int, alpha: float) -> float:
@@ -68,48 +68,67 @@ class DecisionResult:
         return sum(self.runs.values())
 
     def to_dict(self) -> dict[str, Any]:
-        return {"margin_points": self.verdicts.rules.margin, "max_runs": self.max_runs, "step": self.step,
-                "rounds": self.rounds, "runs_per_design": dict(self.runs), "total_runs": self.total_runs,
-                "settled": not self.open,
-                "left_open": [{"variant": t.variant, "metric": t.metric, "why": _why(t, self.max_runs, self.verdicts.rules.margin)}
-                              for t in self.open]}
+        return {
+            "margin_points": self.verdicts.rules.margin,
+            "max_runs": self.max_runs,
+            "step": self.step,
+            "rounds": self.rounds,
+            "runs_per_design": dict(self.runs),
+            "total_runs": self.total_runs,
+            "settled": not self.open,
+            "left_open": [
+                {"variant": t.variant, "metric": t.metric, "why": _why(t, self.max_runs, self.verdicts.rules.margin)}
+                for t in self.open
+            ],
+        }
 
     def sentence(self) -> str:
         values = list(self.runs.values())
         usual = max(set(values), key=values.count)
         others = [f"{k} {v}" for k, v in self.runs.items() if v != usual]
         per = f"{usual} runs per design" + (f" except {'; '.join(others)}" if others else "")
-        head = (f"Decide mode: runs were added {self.step} at a time, each design until its verdicts were settled, "
-                f"up to --max-runs {self.max_runs}; {self.rounds} round{'s' if self.rounds != 1 else ''}, "
-                f"{self.total_runs:,} runs in all ({per}).")
+        head = (
+            f"Decide mode: runs were added {self.step} at a time, each design until its verdicts were settled, "
+            f"up to --max-runs {self.max_runs}; {self.rounds} round{'s' if self.rounds != 1 else ''}, "
+            f"{self.total_runs:,} runs in all ({per})."
+        )
         if not self.open:
             return head + " Every verdict is settled."
         if len(self.open) <= 3:
-            left = "; ".join(f"{t.variant}, {metric_label(t.metric)}: {_why(t, self.max_runs, self.verdicts.rules.margin)}"
-                             for t in self.open)
+            left = "; ".join(
+                f"{t.variant}, {metric_label(t.metric)}: {_why(t, self.max_runs, self.verdicts.rules.margin)}"
+                for t in self.open
+            )
         else:  # one entry per design: the sentences above give each rate's numbers and the runs it would take
             by: dict[str, list[str]] = {}
             for t in self.open:
                 by.setdefault(t.variant, []).append(metric_label(t.metric).removesuffix(" rate"))
             left = "; ".join(f"{k} ({' and '.join(v)})" for k, v in by.items()) + (
-                "; the verdicts above give the runs each would take")
+                "; the verdicts above give the runs each would take"
+            )
         return head + f" **Left open** ({len(self.open)} of {len(self.verdicts.tests)} verdicts): {left}."
 
 
 def _why(t: Test, max_runs: int, margin: float) -> str:
     lo, hi = t.ci95
-    need = (f"; about {t.runs_to_settle:,} runs per design would settle it" if t.runs_to_settle is not None else "")
-    return (f"at --max-runs {max_runs} the CI [{lo:+.1f}, {hi:+.1f}] still reaches both inside and past "
-            f"±{margin:g} points{need}")
+    need = f"; about {t.runs_to_settle:,} runs per design would settle it" if t.runs_to_settle is not None else ""
+    return (
+        f"at --max-runs {max_runs} the CI [{lo:+.1f}, {hi:+.1f}] still reaches both inside and past "
+        f"±{margin:g} points{need}"
+    )
 
 
 def _alpha_note(max_runs: int, step: int, rounds: int, alpha: float) -> str:
-    return (f"The level {alpha:g} was spent across the rounds (Pocock-type spending, alpha ln(1 + (e - 1) t) at "
-            f"the share t of --max-runs {max_runs} reached; {rounds} round{'s' if rounds != 1 else ''} of "
-            f"{step}), so the chance of any false claim over all rounds stays within {alpha:g}.")
+    return (
+        f"The level {alpha:g} was spent across the rounds (Pocock-type spending, alpha ln(1 + (e - 1) t) at "
+        f"the share t of --max-runs {max_runs} reached; {rounds} round{'s' if rounds != 1 else ''} of "
+        f"{step}), so the chance of any false claim over all rounds stays within {alpha:g}."
+    )
 
 
-def decide_verdicts(batch: Batch, store, run: Callable[[Batch], Any] | None = None) -> tuple[int, Verdicts, dict[str, int]]:
+def decide_verdicts(
+    batch: Batch, store, run: Callable[[Batch], Any] | None = None
+) -> tuple[int, Verdicts, dict[str, int]]:
     """Replay (and with ``run``, extend) the rounds of a decide batch; returns ``(rounds, verdicts, runs)``.
 
     Without ``run`` nothing is simulated: the rounds are replayed from the stored runs alone,
@@ -129,8 +148,15 @@ def decide_verdicts(batch: Batch, store, run: Callable[[Batch], Any] | None = No
             run(dataclasses.replace(batch, variants=(base, *[v for v in others if v.name in open_names]), runs=n))
         runs = load_runs(dataclasses.replace(main, runs=n), store, records=False)
         now = spent(n, max_runs, rules.alpha)
-        res = verdicts(runs, paired=batch.paired, rules=rules, level=now - before, look=k, settled=settled,
-                       alpha_spent=_alpha_note(max_runs, step, k, rules.alpha))
+        res = verdicts(
+            runs,
+            paired=batch.paired,
+            rules=rules,
+            level=now - before,
+            look=k,
+            settled=settled,
+            alpha_spent=_alpha_note(max_runs, step, k, rules.alpha),
+        )
         before = now
         for t in res.tests:
             if t.settled:
@@ -155,4 +181,5 @@ def run_to_decision(batch: Batch, store, run: Callable[[Batch], Any]) -> tuple[B
     rounds, res, counts = decide_verdicts(batch, store, run)
     reached = max(counts.values())
     return dataclasses.replace(batch, runs=reached), DecisionResult(
-        verdicts=res, max_runs=int(batch.max_runs), step=batch.block, rounds=rounds, runs=counts)
+        verdicts=res, max_runs=int(batch.max_runs), step=batch.block, rounds=rounds, runs=counts
+    )

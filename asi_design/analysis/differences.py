@@ -21,11 +21,19 @@ from asi_design.analysis import paired as pr
 from asi_design.analysis import stats as st
 from asi_design.analysis.intervals import difference_bounds
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, common_runs, compare, metric_bounds, metric_kind, metric_label, metric_values, shared_values,
+    RATES,
+    VariantRuns,
+    common_runs,
+    compare,
+    metric_bounds,
+    metric_kind,
+    metric_label,
+    metric_values,
+    shared_values,
     summary_of,
 )
 
-__all__ = ["analyse_differences", "headlines", "half_widths", "omnibus_text", "pairing_note"]
+__all__ = ["analyse_differences", "half_widths", "headlines", "omnibus_text", "pairing_note"]
 
 
 def _values(runs: Sequence[VariantRuns], metric: str, keep: list[list[int]]) -> dict[str, np.ndarray]:
@@ -41,30 +49,56 @@ def analyse_differences(runs: Sequence[VariantRuns], metrics: Sequence[str], *, 
     t-tests. Independent: the Welch difference and CI; the one-way ANOVA and Tukey HSD.
     """
     keep = common_runs(runs) if paired else [list(range(vr.n)) for vr in runs]
-    out: dict[str, Any] = {"design": "paired" if paired else "independent", "baseline": runs[0].name,
-                           "pairs": len(keep[0]) if paired else None}
+    out: dict[str, Any] = {
+        "design": "paired" if paired else "independent",
+        "baseline": runs[0].name,
+        "pairs": len(keep[0]) if paired else None,
+    }
     for m in metrics:
         groups = _values(runs, m, keep)
         base = groups[runs[0].name]
         rows = []
-        for j, vr in enumerate(runs[1:], start=1):
+        for _j, vr in enumerate(runs[1:], start=1):
             other = groups[vr.name]
             if paired:
                 d = pr.paired_difference(*shared_values(runs[0], vr, m), bounds=_range(m, runs[0], vr))
-                rows.append({"variant": vr.name, "n": d.n, "mean_diff": d.mean, "sd_diff": d.sd,
-                             "ci95": [d.ci_low, d.ci_high], "p": d.p, "p_wilcoxon": d.p_wilcoxon,
-                             "ci95_unpaired": [d.welch_low, d.welch_high], "ci_width": d.width,
-                             "ci_width_unpaired": d.welch_width, "dz": d.mean / d.sd if d.sd > 0 else math.nan})
+                rows.append(
+                    {
+                        "variant": vr.name,
+                        "n": d.n,
+                        "mean_diff": d.mean,
+                        "sd_diff": d.sd,
+                        "ci95": [d.ci_low, d.ci_high],
+                        "p": d.p,
+                        "p_wilcoxon": d.p_wilcoxon,
+                        "ci95_unpaired": [d.welch_low, d.welch_high],
+                        "ci_width": d.width,
+                        "ci_width_unpaired": d.welch_width,
+                        "dz": d.mean / d.sd if d.sd > 0 else math.nan,
+                    }
+                )
             else:
                 lo, hi = pr.welch_interval(base, other, bounds=_range(m, runs[0], vr))
-                rows.append({"variant": vr.name, "n": int(other.size), "mean_diff": float(other.mean() - base.mean()),
-                             "ci95": [lo, hi], "p": _welch_p(base, other), "ci_width": hi - lo})
+                rows.append(
+                    {
+                        "variant": vr.name,
+                        "n": int(other.size),
+                        "mean_diff": float(other.mean() - base.mean()),
+                        "ci95": [lo, hi],
+                        "p": _welch_p(base, other),
+                        "ci_width": hi - lo,
+                    }
+                )
         entry: dict[str, Any] = {"vs_baseline": rows}
         if paired:
             entry.update(_paired_omnibus(groups, bounds=_range(m, runs[0], runs[0])))
         else:
-            entry["anova"] = compare(groups, study_rounding=False, tukey=all(len(v) >= 2 for v in groups.values()),
-                                     bounds=_range(m, runs[0], runs[0]))
+            entry["anova"] = compare(
+                groups,
+                study_rounding=False,
+                tukey=all(len(v) >= 2 for v in groups.values()),
+                bounds=_range(m, runs[0], runs[0]),
+            )
         entry["text"] = omnibus_text(entry, paired=paired, k=len(runs))
         out[m] = entry
     return out
@@ -92,10 +126,21 @@ def _paired_omnibus(groups: Mapping[str, np.ndarray], *, bounds=None) -> dict[st
     a = pr.rm_anova(groups)
     chi2, df, p = pr.friedman(groups)
     f, dval = st.effect_from_eta(a.eta_p2)
-    return {"test": {"name": "repeated-measures ANOVA", "F": a.F, "df": [a.df1, a.df2], "p": a.p, "eta_p2": a.eta_p2,
-                     "cohens_f": f, "d": dval, "epsilon_gg": a.epsilon, "p_gg": a.p_gg},
-            "friedman": {"chi2": chi2, "df": df, "p": p},
-            "pairwise": pr.pairwise_paired(groups, bounds=bounds)}
+    return {
+        "test": {
+            "name": "repeated-measures ANOVA",
+            "F": a.F,
+            "df": [a.df1, a.df2],
+            "p": a.p,
+            "eta_p2": a.eta_p2,
+            "cohens_f": f,
+            "d": dval,
+            "epsilon_gg": a.epsilon,
+            "p_gg": a.p_gg,
+        },
+        "friedman": {"chi2": chi2, "df": df, "p": p},
+        "pairwise": pr.pairwise_paired(groups, bounds=bounds),
+    }
 
 
 def _num(x: float, digits: int = 3) -> str:
@@ -107,20 +152,28 @@ def omnibus_text(entry: Mapping[str, Any], *, paired: bool, k: int) -> str:
     if not paired:
         return entry["anova"]["text"]
     t = entry["test"]
-    if all(r["mean_diff"] == 0 and r["ci95"][0] == r["ci95"][1] == 0 for r in entry["vs_baseline"]) and \
-            all(r.get("sd_diff", 0) == 0 for r in entry["vs_baseline"]) and math.isnan(t["p"]):
+    if (
+        all(r["mean_diff"] == 0 and r["ci95"][0] == r["ci95"][1] == 0 for r in entry["vs_baseline"])
+        and all(r.get("sd_diff", 0) == 0 for r in entry["vs_baseline"])
+        and math.isnan(t["p"])
+    ):
         return "identical in every run of every variant: nothing to test"
     if t["name"] == "paired t-test":
         return f"paired t({t['df']}) = {_num(t['t'])}, {st.format_p(t['p'])}; Wilcoxon {st.format_p(t['p_wilcoxon'])}"
     fr = entry["friedman"]
-    return (f"repeated-measures F({t['df'][0]}, {t['df'][1]}) = {_num(t['F'])}, {st.format_p(t['p'])}, "
-            f"eta_p2 = {_num(t['eta_p2'])}, d = {_num(t['d'])} (Greenhouse-Geisser epsilon {_num(t['epsilon_gg'])}, "
-            f"{st.format_p(t['p_gg'])}); Friedman chi2({fr['df']}) = {_num(fr['chi2'])}, {st.format_p(fr['p'])}")
+    return (
+        f"repeated-measures F({t['df'][0]}, {t['df'][1]}) = {_num(t['F'])}, {st.format_p(t['p'])}, "
+        f"eta_p2 = {_num(t['eta_p2'])}, d = {_num(t['d'])} (Greenhouse-Geisser epsilon {_num(t['epsilon_gg'])}, "
+        f"{st.format_p(t['p_gg'])}); Friedman chi2({fr['df']}) = {_num(fr['chi2'])}, {st.format_p(fr['p'])}"
+    )
 
 
-_VERBS = {"evacuation_rate": ("more evacuated", "fewer evacuated"), "harm_rate": ("more harmed", "fewer harmed"),
-          "sheltered_rate": ("more sheltered", "fewer sheltered"),
-          "in_building_rate": ("more still inside", "fewer still inside")}
+_VERBS = {
+    "evacuation_rate": ("more evacuated", "fewer evacuated"),
+    "harm_rate": ("more harmed", "fewer harmed"),
+    "sheltered_rate": ("more sheltered", "fewer sheltered"),
+    "in_building_rate": ("more still inside", "fewer still inside"),
+}
 
 
 def _phrase(metric: str, row: Mapping[str, Any], *, paired: bool) -> str:
@@ -161,12 +214,19 @@ def pairing_note(analysis: Mapping[str, Any], metric: str) -> str | None:
     rows = analysis[metric]["vs_baseline"]
     if all(r["ci_width_unpaired"] == 0 for r in rows):
         return None  # no spread at all (every run 0 %): nothing to compare
-    parts = [f"{r['variant']}: {r['ci_width']:.2f} paired vs {r['ci_width_unpaired']:.2f} unpaired"
-             + (f" (unpaired {r['ci_width_unpaired'] / r['ci_width']:.2f} times the paired width)" if r["ci_width"] > 0
-                else "")
-             for r in rows]
-    return (f"95 % CI width of the difference in {metric_label(metric)}, paired vs the same runs analysed as "
-            f"independent groups (Welch): " + "; ".join(parts) + ".")
+    parts = [
+        f"{r['variant']}: {r['ci_width']:.2f} paired vs {r['ci_width_unpaired']:.2f} unpaired"
+        + (
+            f" (unpaired {r['ci_width_unpaired'] / r['ci_width']:.2f} times the paired width)"
+            if r["ci_width"] > 0
+            else ""
+        )
+        for r in rows
+    ]
+    return (
+        f"95 % CI width of the difference in {metric_label(metric)}, paired vs the same runs analysed as "
+        f"independent groups (Welch): " + "; ".join(parts) + "."
+    )
 
 
 def half_widths(runs: Sequence[VariantRuns], *, paired: bool) -> dict[str, float]:

@@ -28,10 +28,10 @@ __all__ = ["Doc", "text_table"]
 
 def text_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     """A plain aligned table for the terminal."""
-    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) if rows else len(str(h))
-              for i, h in enumerate(headers)]
-    line = lambda cells: "  ".join(str(c).ljust(w) if i == 0 else str(c).rjust(w)  # noqa: E731
-                                   for i, (c, w) in enumerate(zip(cells, widths)))
+    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) if rows else len(str(h)) for i, h in enumerate(headers)]
+    line = lambda cells: "  ".join(
+        str(c).ljust(w) if i == 0 else str(c).rjust(w) for i, (c, w) in enumerate(zip(cells, widths))
+    )
     return "\n".join([line(headers), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
 
 
@@ -61,8 +61,10 @@ class Doc:
 
     def _settled(self) -> list[tuple]:
         """The blocks with every figure's PNG bytes in place (waiting for those still being compressed)."""
-        self.blocks = [(b[0], b[1], b[2].result(), b[3]) if b[0] == "figure" and isinstance(b[2], Future) else b
-                       for b in self.blocks]
+        self.blocks = [
+            (b[0], b[1], b[2].result(), b[3]) if b[0] == "figure" and isinstance(b[2], Future) else b
+            for b in self.blocks
+        ]
         return self.blocks
 
     def replay(self, scene: dict, note: str) -> None:
@@ -90,9 +92,12 @@ class Doc:
         return "\n".join(out).rstrip() + "\n"
 
     def html(self) -> str:
-        parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><meta http-equiv='Content-Security-Policy' "
-                 f"content=\"{_CSP}\"><title>{html.escape(self.title)}"
-                 f"</title><style>{_CSS}{REPLAY_CSS}</style></head><body><main>", f"<h1>{html.escape(self.title)}</h1>"]
+        parts = [
+            f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><meta http-equiv='Content-Security-Policy' "
+            f'content="{_CSP}"><title>{html.escape(self.title)}'
+            f"</title><style>{_CSS}{REPLAY_CSS}</style></head><body><main>",
+            f"<h1>{html.escape(self.title)}</h1>",
+        ]
         for b in self._settled():
             if b[0] == "h":
                 parts.append(f"<h{b[1]}>{html.escape(b[2])}</h{b[1]}>")
@@ -104,11 +109,15 @@ class Doc:
                 parts.append(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
             elif b[0] == "figure":
                 data = base64.b64encode(b[2]).decode("ascii")
-                parts.append(f"<figure><img alt='{html.escape(b[3], quote=True)}' src='data:image/png;base64,{data}'>"
-                             f"<figcaption>{html.escape(b[3])}</figcaption></figure>")
+                parts.append(
+                    f"<figure><img alt='{html.escape(b[3], quote=True)}' src='data:image/png;base64,{data}'>"
+                    f"<figcaption>{html.escape(b[3])}</figcaption></figure>"
+                )
             elif b[0] == "box":
                 items = "".join(f"<li>{_inline(x)}</li>" for x in b[3])
-                parts.append(f"<aside class='box {b[1]}'><p><strong>{_inline(b[2])}</strong></p><ul>{items}</ul></aside>")
+                parts.append(
+                    f"<aside class='box {b[1]}'><p><strong>{_inline(b[2])}</strong></p><ul>{items}</ul></aside>"
+                )
             elif b[0] == "replay":
                 parts.append(replay_html(b[1]))
         parts.append("</main></body></html>\n")
@@ -141,15 +150,17 @@ def _encoder() -> ThreadPoolExecutor:
 _CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'"
 """Nothing but what the page holds: inline style and script, images as data: URLs."""
 
-_CSS = ("body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;color:#222;background:#fafafa;margin:0}"
-        "main{max-width:1100px;margin:0 auto;padding:1.5rem 2rem;background:#fff}"
-        "h1{font-size:1.6rem;margin-top:0}h2{font-size:1.25rem;border-bottom:1px solid #ddd;padding-bottom:.2rem;"
-        "margin-top:2rem}table{border-collapse:collapse;margin:.8rem 0;font-size:.88rem}"
-        "th,td{border:1px solid #ddd;padding:.3rem .6rem;text-align:right}th:first-child,td:first-child"
-        "{text-align:left}thead{background:#f0f0f0}figure{margin:1rem 0}img{max-width:100%;height:auto}"
-        "figcaption{font-size:.85rem;color:#555;font-style:italic}code{background:#f3f3f3;padding:0 .2rem}"
-        ".box{border:2px solid #888;border-radius:4px;padding:.2rem 1rem;margin:1rem 0;background:#f7f7f7}"
-        ".box.error{border-color:#c0392b;background:#fdecea}.box ul{margin:.3rem 0 .6rem}")
+_CSS = (
+    "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;color:#222;background:#fafafa;margin:0}"
+    "main{max-width:1100px;margin:0 auto;padding:1.5rem 2rem;background:#fff}"
+    "h1{font-size:1.6rem;margin-top:0}h2{font-size:1.25rem;border-bottom:1px solid #ddd;padding-bottom:.2rem;"
+    "margin-top:2rem}table{border-collapse:collapse;margin:.8rem 0;font-size:.88rem}"
+    "th,td{border:1px solid #ddd;padding:.3rem .6rem;text-align:right}th:first-child,td:first-child"
+    "{text-align:left}thead{background:#f0f0f0}figure{margin:1rem 0}img{max-width:100%;height:auto}"
+    "figcaption{font-size:.85rem;color:#555;font-style:italic}code{background:#f3f3f3;padding:0 .2rem}"
+    ".box{border:2px solid #888;border-radius:4px;padding:.2rem 1rem;margin:1rem 0;background:#f7f7f7}"
+    ".box.error{border-color:#c0392b;background:#fdecea}.box ul{margin:.3rem 0 .6rem}"
+)
 
 
 def _md(c: str) -> str:

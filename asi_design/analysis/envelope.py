@@ -25,13 +25,20 @@ import numpy as np
 from asi_design.analysis._dist import t_ppf
 from asi_design.analysis.document import Doc
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, fmt_ci, fmt_pm, load_runs, shared_values, summary_from_dict, summary_of,
+    RATES,
+    VariantRuns,
+    fmt_ci,
+    fmt_pm,
+    load_runs,
+    shared_values,
+    summary_from_dict,
+    summary_of,
 )
 from asi_design.drawing import figures as fg
 from asi_design.runs.envelope import is_learned, shooter_label
 from asi_design.runs.variant import Batch
 
-__all__ = ["REFERENCE", "envelope", "harm_ratio", "envelope_table", "envelope_sentences", "envelope_section"]
+__all__ = ["REFERENCE", "envelope", "envelope_section", "envelope_sentences", "envelope_table", "harm_ratio"]
 
 REFERENCE = "oracle"  #: the shooter every other one's harm is measured against
 _FIGURE_MAX = 36  # (design, shooter) pairs up to which the section draws its figure
@@ -75,20 +82,36 @@ def envelope(batch: Batch, store) -> dict[str, Any] | None:
         for s in shooters:
             vr = per[s]
             fh = vr.first_harm()
-            row = {"shooter": s, "label": shooter_label(s), "variant": vr.name, "main": s == main,
-                   "learned": s in learned, "runs": vr.n, **{k: _rate(vr, k) for k in RATES},
-                   "time_to_first_harm": {"runs_with_harm": int(fh.size),
-                                          "mean": float(fh.mean()) if fh.size else None}}
+            row = {
+                "shooter": s,
+                "label": shooter_label(s),
+                "variant": vr.name,
+                "main": s == main,
+                "learned": s in learned,
+                "runs": vr.n,
+                **{k: _rate(vr, k) for k in RATES},
+                "time_to_first_harm": {"runs_with_harm": int(fh.size), "mean": float(fh.mean()) if fh.size else None},
+            }
             if reference is not None and s != reference:
                 row["harm_vs_reference"] = harm_ratio(*shared_values(vr, per[reference], "harm_rate"))
             rows.append(row)
         designs.append({"design": design, "main": main, "shooters": rows})
-    out: dict[str, Any] = {"shooters": shooters, "labels": [shooter_label(s) for s in shooters],
-                           "reference": reference, "learned": learned, "designs": designs,
-                           "ratio_method": "paired runs, delta-method 95 % CI"}
+    out: dict[str, Any] = {
+        "shooters": shooters,
+        "labels": [shooter_label(s) for s in shooters],
+        "reference": reference,
+        "learned": learned,
+        "designs": designs,
+        "ratio_method": "paired runs, delta-method 95 % CI",
+    }
     if len(designs) > 1:  # every design weighs the same: the mean over designs of each shooter's mean
-        out["overall"] = {s: {k: float(np.mean([next(r for r in d["shooters"] if r["shooter"] == s)[k]["mean"]
-                                                 for d in designs])) for k in RATES} for s in shooters}
+        out["overall"] = {
+            s: {
+                k: float(np.mean([next(r for r in d["shooters"] if r["shooter"] == s)[k]["mean"] for d in designs]))
+                for k in RATES
+            }
+            for s in shooters
+        }
         if reference is not None:
             ref = out["overall"][reference]["harm_rate"]
             for s in shooters:
@@ -140,38 +163,54 @@ def envelope_sentences(env: Mapping[str, Any]) -> list[str]:
     ref = env["reference"]
     label = dict(zip(env["shooters"], env["labels"]))
     if ref is None:
-        return [f"The fully informed `{REFERENCE}` was not among the shooters, so nothing here bounds what an "
-                f"attacker could do; add it to --shooters for the worst case."]
+        return [
+            f"The fully informed `{REFERENCE}` was not among the shooters, so nothing here bounds what an "
+            f"attacker could do; add it to --shooters for the worst case."
+        ]
     designs = env["designs"]
     out = []
     for s in [x for x in env["shooters"] if x != ref]:
         kind = "learned" if s in env["learned"] else "scripted"
-        pairs = [(d, next(x for x in d["shooters"] if x["shooter"] == s),
-                  next(x for x in d["shooters"] if x["shooter"] == ref)) for d in designs]
+        pairs = [
+            (
+                d,
+                next(x for x in d["shooters"] if x["shooter"] == s),
+                next(x for x in d["shooters"] if x["shooter"] == ref),
+            )
+            for d in designs
+        ]
         if len(designs) > _PER_DESIGN_MAX:
             known = [(d["design"], r["harm_vs_reference"]["ratio"]) for d, r, _o in pairs if r.get("harm_vs_reference")]
             overall = env["overall"][s].get("harm_vs_reference")
             if known and overall is not None:
                 lo, hi = min(known, key=lambda t: t[1]), max(known, key=lambda t: t[1])
-                out.append(f"Over the {len(designs)} designs the {kind} shooter `{label[s]}` harms {overall:.2f} times "
-                           f"as many people as the fully informed `{ref}` (means over designs, each weighing the "
-                           f"same), from {lo[1]:.2f} on {lo[0]} to {hi[1]:.2f} on {hi[0]}.")
+                out.append(
+                    f"Over the {len(designs)} designs the {kind} shooter `{label[s]}` harms {overall:.2f} times "
+                    f"as many people as the fully informed `{ref}` (means over designs, each weighing the "
+                    f"same), from {lo[1]:.2f} on {lo[0]} to {hi[1]:.2f} on {hi[0]}."
+                )
             continue
         for d, r, o in pairs:
             q = r.get("harm_vs_reference")
             where = f" on {d['design']}" if len(designs) > 1 else ""
             if q is None:
-                out.append(f"The `{ref}` harmed nobody{where}, so the {kind} shooter `{label[s]}` has no worst case "
-                           f"to be measured against.")
+                out.append(
+                    f"The `{ref}` harmed nobody{where}, so the {kind} shooter `{label[s]}` has no worst case "
+                    f"to be measured against."
+                )
                 continue
             lo, hi = q["ci95"]
             ci = "" if lo is None else f" (95 % CI {lo:.2f}–{hi:.2f})"
-            sentence = (f"The {kind} shooter `{label[s]}` harms {q['ratio']:.2f} times as many people as the fully "
-                        f"informed `{ref}`{where}{ci}: {r['harm_rate']['mean']:.1f} % against "
-                        f"{o['harm_rate']['mean']:.1f} % of the occupants")
+            sentence = (
+                f"The {kind} shooter `{label[s]}` harms {q['ratio']:.2f} times as many people as the fully "
+                f"informed `{ref}`{where}{ci}: {r['harm_rate']['mean']:.1f} % against "
+                f"{o['harm_rate']['mean']:.1f} % of the occupants"
+            )
             if kind == "learned":
-                sentence += (f"; it finds {100 * q['ratio']:.0f} % of the worst case and leaves "
-                             f"{100 * max(0.0, 1 - q['ratio']):.0f} % of it on the table")
+                sentence += (
+                    f"; it finds {100 * q['ratio']:.0f} % of the worst case and leaves "
+                    f"{100 * max(0.0, 1 - q['ratio']):.0f} % of it on the table"
+                )
             out.append(sentence + ".")
     return out
 
@@ -182,13 +221,22 @@ def envelope_section(doc: Doc, env: Mapping[str, Any] | None) -> None:
         return
     label = dict(zip(env["shooters"], env["labels"]))
     doc.h("Against which attacker: the vulnerability envelope")
-    doc.p("Every design ran against each of these shooters on the same incidents (run i of every shooter had the "
-          "same occupants, speeds, reaction times and shooter spawn): "
-          + "; ".join(_describe(s, label[s], s in env["learned"]) for s in env["shooters"])
-          + ". " + (f"The other sections are for `{label[env['designs'][0]['main']]}`." if len(env["designs"]) == 1
-                    else "The other sections are for each design's main shooter, marked (main).")
-          + (f" Harm / {env['reference']}'s is the ratio of mean harm rates over the paired runs (delta-method "
-             "95 % CI)." if env["reference"] else ""))
+    doc.p(
+        "Every design ran against each of these shooters on the same incidents (run i of every shooter had the "
+        "same occupants, speeds, reaction times and shooter spawn): "
+        + "; ".join(_describe(s, label[s], s in env["learned"]) for s in env["shooters"])
+        + ". "
+        + (
+            f"The other sections are for `{label[env['designs'][0]['main']]}`."
+            if len(env["designs"]) == 1
+            else "The other sections are for each design's main shooter, marked (main)."
+        )
+        + (
+            f" Harm / {env['reference']}'s is the ratio of mean harm rates over the paired runs (delta-method 95 % CI)."
+            if env["reference"]
+            else ""
+        )
+    )
     doc.table(*envelope_table(env))
     for line in env["text"]:
         doc.p(line)
@@ -197,19 +245,23 @@ def envelope_section(doc: Doc, env: Mapping[str, Any] | None) -> None:
         many = len(env["designs"]) > 1
         names = [f"{d['design']} · {r['label']}" if many else r["label"] for d, r in pairs]
         panels = {RATES[k]: [summary_from_dict(r[k]) for _d, r in pairs] for k in ("harm_rate", "evacuation_rate")}
-        doc.figure("envelope", fg.means_ci(names, panels),
-                   "Harm and evacuation per design and shooter (means, 95 % CI).")
+        doc.figure(
+            "envelope", fg.means_ci(names, panels), "Harm and evacuation per design and shooter (means, 95 % CI)."
+        )
 
 
 def _describe(spec: str, label: str, learned: bool) -> str:
     if spec == REFERENCE:
-        return (f"`{label}`, the fully informed worst case (it knows where everyone is at every moment and walks "
-                "the shortest path to the nearest occupant it can still harm)")
+        return (
+            f"`{label}`, the fully informed worst case (it knows where everyone is at every moment and walks "
+            "the shortest path to the nearest occupant it can still harm)"
+        )
     if spec == "greedy":
         return f"`{label}`, a naive scripted shooter that chases whoever its rays see"
     if spec == "random":
         return f"`{label}`, a random walk"
     if learned and label == "ppo-adapted":  # the folder --adapt writes (asi_design.policy.adapted.ADAPTED_NAME)
         return f"`{label}`, the learned shooter fine-tuned on this site before the runs (`--adapt`)"
-    return f"`{label}`, " + ("a learned shooter (a trained model acting on its ray sensor)" if learned
-                             else "a plugin's shooter")
+    return f"`{label}`, " + (
+        "a learned shooter (a trained model acting on its ray sensor)" if learned else "a plugin's shooter"
+    )

@@ -52,8 +52,16 @@ import numpy as np
 from asi_design.analysis._dist import t_ppf
 from asi_design.analysis.stats import StatsError, Summary, describe
 
-__all__ = ["Bounds", "RATE_BOUNDS", "NONNEGATIVE", "ROUND_OFF", "bounded_summary", "clip_interval",
-           "difference_bounds", "BOUNDS_NOTE"]
+__all__ = [
+    "BOUNDS_NOTE",
+    "NONNEGATIVE",
+    "RATE_BOUNDS",
+    "ROUND_OFF",
+    "Bounds",
+    "bounded_summary",
+    "clip_interval",
+    "difference_bounds",
+]
 
 
 class Bounds(NamedTuple):
@@ -73,14 +81,21 @@ ROUND_OFF = 1e-9
 
 _KINDS = {"rate": RATE_BOUNDS, "nonnegative": NONNEGATIVE}
 
-BOUNDS_NOTE = ("CIs of rates (0-100 %), of times within an incident (0 to the incident's limit) and of counts of "
-               "occupants (0 to their number) are computed on the logit scale of the mean's place between the "
-               "bounds, and those of other quantities that cannot be negative on the log scale (delta method), "
-               "so no interval leaves the possible range.")
+BOUNDS_NOTE = (
+    "CIs of rates (0-100 %), of times within an incident (0 to the incident's limit) and of counts of "
+    "occupants (0 to their number) are computed on the logit scale of the mean's place between the "
+    "bounds, and those of other quantities that cannot be negative on the log scale (delta method), "
+    "so no interval leaves the possible range."
+)
 
 
-def bounded_summary(values: Sequence[float], *, kind: str | None = None, bounds: tuple[float, float] | None = None,
-                    confidence: float = 0.95) -> Summary:
+def bounded_summary(
+    values: Sequence[float],
+    *,
+    kind: str | None = None,
+    bounds: tuple[float, float] | None = None,
+    confidence: float = 0.95,
+) -> Summary:
     """:func:`~asi_design.analysis.stats.describe` with the CI kept within the quantity's bounds.
 
     Args:
@@ -104,12 +119,12 @@ def bounded_summary(values: Sequence[float], *, kind: str | None = None, bounds:
         return s  # no interval, or none but the mean
     t = t_ppf(0.5 + confidence / 2, s.n - 1)
     lo, hi = _interval(s.mean, t, s.sd / math.sqrt(s.n), b)
-    return Summary(n=s.n, mean=s.mean, sd=s.sd, ci_low=min(lo, s.mean), ci_high=max(hi, s.mean), min=s.min,
-                   max=s.max)
+    return Summary(n=s.n, mean=s.mean, sd=s.sd, ci_low=min(lo, s.mean), ci_high=max(hi, s.mean), min=s.min, max=s.max)
 
 
-def clip_interval(low: float, high: float, bounds: tuple[float, float] | None, *, estimate: float | None = None
-                  ) -> tuple[float, float]:
+def clip_interval(
+    low: float, high: float, bounds: tuple[float, float] | None, *, estimate: float | None = None
+) -> tuple[float, float]:
     """``[low, high]`` cut to ``bounds`` (``None``: unchanged; a NaN interval stays NaN).
 
     Args:
@@ -174,8 +189,10 @@ def _within(values: Sequence[float], b: Bounds) -> np.ndarray:
     finite = arr[np.isfinite(arr)]  # non-finite values are describe's to reject
     out = finite[(finite < b.lo - slack) | (finite > b.hi + slack)]
     if out.size:
-        raise StatsError(f"value {float(out[0]):g} lies outside the quantity's bounds [{b.lo:g}, {b.hi:g}] "
-                         f"({out.size} of {arr.size} values): the bounds or the data are wrong")
+        raise StatsError(
+            f"value {float(out[0]):g} lies outside the quantity's bounds [{b.lo:g}, {b.hi:g}] "
+            f"({out.size} of {arr.size} values): the bounds or the data are wrong"
+        )
     return np.clip(arr, b.lo, b.hi)
 
 

@@ -23,8 +23,11 @@ def _grouped(batch: Batch, level: str) -> list[tuple[str, list[str]]]:
     """(variant names, lines) per distinct list of issues: a study's 22 configurations share one."""
     groups: dict[tuple[str, ...], list[str]] = {}
     for v in batch.variants:
-        lines = tuple(f"{i.code} `{i.where}`: {i.message}" if i.where else f"{i.code} {i.message}"
-                      for i in v.issues if i.level == level)
+        lines = tuple(
+            f"{i.code} `{i.where}`: {i.message}" if i.where else f"{i.code} {i.message}"
+            for i in v.issues
+            if i.level == level
+        )
         if lines:
             groups.setdefault(lines, []).append(v.name)
     return [(", ".join(names), list(lines)) for lines, names in groups.items()]
@@ -38,8 +41,10 @@ def issues_box(doc: Doc, batch: Batch) -> None:
             n = len(lines)
             whose = "" if single else f" ({names})"
             if level == "error":
-                title = (f"This plan failed the design check{whose} with {n} error{'s' if n > 1 else ''} and was "
-                         "simulated anyway (--force); its numbers describe a plan asi-design validate rejects.")
+                title = (
+                    f"This plan failed the design check{whose} with {n} error{'s' if n > 1 else ''} and was "
+                    "simulated anyway (--force); its numbers describe a plan asi-design validate rejects."
+                )
             else:
                 title = f"Design check{whose}: {n} warning{'s' if n > 1 else ''}."
             doc.box(title, lines, kind=kind)
@@ -50,6 +55,8 @@ def issues_json(batch: Batch) -> dict[str, Any]:
     out = {}
     for v in batch.variants:
         if v.issues:
-            out[v.name] = {"errors": [i.to_dict() for i in v.issues if i.level == "error"],
-                           "warnings": [i.to_dict() for i in v.issues if i.level == "warning"]}
+            out[v.name] = {
+                "errors": [i.to_dict() for i in v.issues if i.level == "error"],
+                "warnings": [i.to_dict() for i in v.issues if i.level == "warning"],
+            }
     return {"design_check": out} if out else {}

@@ -25,8 +25,15 @@ from asi_design.drawing.comparison import harm_density
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.geometry import simplify_track
 
-__all__ = ["LAYER_FORMAT", "HEATMAP_BIN_M", "PATH_TOLERANCE_M", "LayerWriter", "layer_data", "variant_folders",
-           "write_layers"]
+__all__ = [
+    "HEATMAP_BIN_M",
+    "LAYER_FORMAT",
+    "PATH_TOLERANCE_M",
+    "LayerWriter",
+    "layer_data",
+    "variant_folders",
+    "write_layers",
+]
 
 LAYER_FORMAT = 1
 HEATMAP_BIN_M = 1.5  # the report's harm_heatmap cells
@@ -54,9 +61,16 @@ def layer_data(vr: VariantRuns, summary: Mapping[str, Any], *, results_json: str
         xy = np.asarray(r.shooter_trajectory, float).reshape(-1, 2)
         t = np.arange(len(xy)) * float(r.trajectory_dt)
         keep = simplify_track(xy, t, tolerance=PATH_TOLERANCE_M) if len(xy) else np.zeros(0, int)
-        paths.append({"run_index": int(r.run_index), "seed": int(r.episode_key), "harmed": int(r.harmed),
-                      "duration": float(r.duration), "t": [float(t[k]) for k in keep],
-                      "xy": [[float(xy[k, 0]), float(xy[k, 1])] for k in keep]})
+        paths.append(
+            {
+                "run_index": int(r.run_index),
+                "seed": int(r.episode_key),
+                "harmed": int(r.harmed),
+                "duration": float(r.duration),
+                "t": [float(t[k]) for k in keep],
+                "xy": [[float(xy[k, 0]), float(xy[k, 1])] for k in keep],
+            }
+        )
     hx, ht, hr = [], [], []
     for r in records:
         for p, when in zip(r.harm_positions, r.harm_times):
@@ -66,9 +80,15 @@ def layer_data(vr: VariantRuns, summary: Mapping[str, Any], *, results_json: str
     x0, y0, x1, y1 = v.plan.outline.bounds
     dens, extent = harm_density(records, (x0, y0, x1, y1), HEATMAP_BIN_M)
     metrics = summary.get("metrics", {})
-    times = {name: summary.get(key, {}).get("mean") for key, name in (
-        ("time_to_first_harm", "time_to_first_harm_s"), ("evacuated_50_s", "evacuated_50_s"),
-        ("evacuated_90_s", "evacuated_90_s"), ("duration_s", "duration_s"))}
+    times = {
+        name: summary.get(key, {}).get("mean")
+        for key, name in (
+            ("time_to_first_harm", "time_to_first_harm_s"),
+            ("evacuated_50_s", "evacuated_50_s"),
+            ("evacuated_90_s", "evacuated_90_s"),
+            ("duration_s", "duration_s"),
+        )
+    }
     return {
         "format": LAYER_FORMAT,
         "variant": vr.name,
@@ -78,16 +98,28 @@ def layer_data(vr: VariantRuns, summary: Mapping[str, Any], *, results_json: str
         "rates": {k: _mean_ci(metrics[k]) for k in RATES if k in metrics},
         "metrics": {k: _mean_ci(m) for k, m in metrics.items() if k not in RATES},
         "times": times,
-        "exits": {e.id: {"evacuees_per_run": summary["exits_used"].get(e.id, {}).get("mean_per_run", 0.0),
-                         "evacuees_total": summary["exits_used"].get(e.id, {}).get("total", 0),
-                         "blocked": e.id in v.blocked_exits, "role": e.role, "at": list(e.at)}
-                  for e in v.plan.exits},
-        "hiding_places": {h.id: dict(summary.get("hiding_places", {}).get(h.id, {"sheltered": 0.0, "harmed": 0.0}))
-                          for h in v.plan.hiding_places},
+        "exits": {
+            e.id: {
+                "evacuees_per_run": summary["exits_used"].get(e.id, {}).get("mean_per_run", 0.0),
+                "evacuees_total": summary["exits_used"].get(e.id, {}).get("total", 0),
+                "blocked": e.id in v.blocked_exits,
+                "role": e.role,
+                "at": list(e.at),
+            }
+            for e in v.plan.exits
+        },
+        "hiding_places": {
+            h.id: dict(summary.get("hiding_places", {}).get(h.id, {"sheltered": 0.0, "harmed": 0.0}))
+            for h in v.plan.hiding_places
+        },
         "shooter_paths": paths,
         "harms": {"xy": hx, "t": ht, "run": hr},
-        "heatmap": {"bin_m": HEATMAP_BIN_M, "origin": [extent[0], extent[2]], "density": dens.tolist(),
-                    "unit": "harmed per run per m2"},
+        "heatmap": {
+            "bin_m": HEATMAP_BIN_M,
+            "origin": [extent[0], extent[2]],
+            "density": dens.tolist(),
+            "unit": "harmed per run per m2",
+        },
     }
 
 
@@ -103,8 +135,13 @@ def variant_folders(names: Sequence[str]) -> dict[str, str]:
     return out
 
 
-def write_layers(writer: LayerWriter | None, out_dir: Path, runs: Sequence[VariantRuns],
-                 summaries: Mapping[str, Mapping[str, Any]], layers: Mapping[str, str]) -> list[Path]:
+def write_layers(
+    writer: LayerWriter | None,
+    out_dir: Path,
+    runs: Sequence[VariantRuns],
+    summaries: Mapping[str, Mapping[str, Any]],
+    layers: Mapping[str, str],
+) -> list[Path]:
     """Each variant's layer at ``out_dir / layers[name]`` (nothing without a ``writer``)."""
     if writer is None:
         return []
@@ -114,6 +151,7 @@ def write_layers(writer: LayerWriter | None, out_dir: Path, runs: Sequence[Varia
         path = Path(out_dir) / rel
         path.parent.mkdir(parents=True, exist_ok=True)
         back = Path(*[".."] * (len(rel.parts) - 1), "results.json")
-        written.append(writer(path, vr.variant.plan, layer_data(vr, summaries[vr.name], results_json=str(back),
-                                                                 seed=vr.seed)))
+        written.append(
+            writer(path, vr.variant.plan, layer_data(vr, summaries[vr.name], results_json=str(back), seed=vr.seed))
+        )
     return written

@@ -38,15 +38,15 @@ from asi_design.analysis.stats import StatsError
 __all__ = [
     "PairedDifference",
     "RepeatedAnova",
-    "paired_difference",
     "WelchSE",
-    "welch_se",
-    "welch_interval",
-    "wilcoxon_p",
-    "rm_anova",
     "friedman",
     "holm",
+    "paired_difference",
     "pairwise_paired",
+    "rm_anova",
+    "welch_interval",
+    "welch_se",
+    "wilcoxon_p",
 ]
 
 
@@ -137,8 +137,9 @@ def welch_se(a: np.ndarray, b: np.ndarray) -> WelchSE:
     return WelchSE(se, (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1)))
 
 
-def welch_interval(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95,
-                   bounds: tuple[float, float] | None = None) -> tuple[float, float]:
+def welch_interval(
+    a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95, bounds: tuple[float, float] | None = None
+) -> tuple[float, float]:
     """The Welch t interval of ``mean(b) - mean(a)`` for independent groups.
 
     Args:
@@ -184,8 +185,9 @@ def wilcoxon_p(d: np.ndarray) -> float:
             return float(_st.wilcoxon(nz, method="approx").pvalue)
 
 
-def paired_difference(a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95,
-                      bounds: tuple[float, float] | None = None) -> PairedDifference:
+def paired_difference(
+    a: Sequence[float], b: Sequence[float], *, confidence: float = 0.95, bounds: tuple[float, float] | None = None
+) -> PairedDifference:
     """``b - a`` run by run: mean, paired t CI and test, Wilcoxon, and the unpaired Welch CI.
 
     Args:
@@ -215,8 +217,19 @@ def paired_difference(a: Sequence[float], b: Sequence[float], *, confidence: flo
         p = 2.0 * t_sf(abs(t), n - 1)
     lo, hi = clip_interval(lo, hi, bounds, estimate=mean)
     w_lo, w_hi = welch_interval(a, b, confidence=confidence, bounds=bounds)
-    return PairedDifference(n=n, mean=mean, sd=sd, ci_low=lo, ci_high=hi, t=float(t), df=n - 1, p=p,
-                            p_wilcoxon=wilcoxon_p(d), welch_low=w_lo, welch_high=w_hi)
+    return PairedDifference(
+        n=n,
+        mean=mean,
+        sd=sd,
+        ci_low=lo,
+        ci_high=hi,
+        t=float(t),
+        df=n - 1,
+        p=p,
+        p_wilcoxon=wilcoxon_p(d),
+        welch_low=w_lo,
+        welch_high=w_hi,
+    )
 
 
 def _matrix(groups: Mapping[str, Sequence[float]]) -> np.ndarray:
@@ -226,8 +239,9 @@ def _matrix(groups: Mapping[str, Sequence[float]]) -> np.ndarray:
         raise StatsError(f"a comparison needs at least 2 variants, got {len(arrs)}")
     n = arrs[0].size
     if any(a.size != n for a in arrs):
-        raise StatsError("repeated measures need the same runs of every variant "
-                         f"(counts {', '.join(str(a.size) for a in arrs)})")
+        raise StatsError(
+            f"repeated measures need the same runs of every variant (counts {', '.join(str(a.size) for a in arrs)})"
+        )
     if n < 2:
         raise StatsError(f"repeated measures need at least 2 runs, got {n}")
     m = np.column_stack(arrs)
@@ -257,8 +271,7 @@ def rm_anova(groups: Mapping[str, Sequence[float]]) -> RepeatedAnova:
     if ss_e == 0.0:
         F = math.inf if ss_c > 0 else math.nan
         p = 0.0 if ss_c > 0 else math.nan
-        return RepeatedAnova(F=F, df1=df1, df2=df2, p=p, eta_p2=1.0 if ss_c > 0 else math.nan,
-                             epsilon=math.nan, p_gg=p)
+        return RepeatedAnova(F=F, df1=df1, df2=df2, p=p, eta_p2=1.0 if ss_c > 0 else math.nan, epsilon=math.nan, p_gg=p)
     F = (ss_c / df1) / (ss_e / df2)
     p = f_sf(F, df1, df2)
     eps = _gg_epsilon(m)
@@ -319,8 +332,9 @@ def holm(p_values: Sequence[float]) -> list[float]:
     return out.tolist()
 
 
-def pairwise_paired(groups: Mapping[str, Sequence[float]], *, alpha: float = 0.05,
-                    bounds: tuple[float, float] | None = None) -> list[dict]:
+def pairwise_paired(
+    groups: Mapping[str, Sequence[float]], *, alpha: float = 0.05, bounds: tuple[float, float] | None = None
+) -> list[dict]:
     """Every pair (a before b, input order) by paired t-test, Holm-adjusted over the pairs.
 
     Returns dicts with ``a``, ``b``, ``mean_diff`` (b - a), ``ci95`` (unadjusted paired t CI,

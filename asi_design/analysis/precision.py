@@ -48,20 +48,31 @@ class PrecisionResult:
         return self.reached <= self.target
 
     def to_dict(self) -> dict[str, Any]:
-        return {"target_points": self.target, "max_runs": self.max_runs, "step": self.step, "runs": self.runs,
-                "rounds": self.rounds,
-                "reached_points": self.reached, "met": self.met,
-                "half_widths": {k: (None if math.isinf(v) else v) for k, v in self.half_widths.items()}}
+        return {
+            "target_points": self.target,
+            "max_runs": self.max_runs,
+            "step": self.step,
+            "runs": self.runs,
+            "rounds": self.rounds,
+            "reached_points": self.reached,
+            "met": self.met,
+            "half_widths": {k: (None if math.isinf(v) else v) for k, v in self.half_widths.items()},
+        }
 
     def sentence(self, *, comparison: bool) -> str:
         what = "every variant's difference from the baseline in each rate" if comparison else "each rate"
         widest = max(self.half_widths, key=self.half_widths.get)
-        status = (f"reached after {self.runs} runs per variant" if self.met else
-                  f"**not reached**: stopped at --max-runs {self.max_runs}")
-        return (f"Precision mode: runs were added {self.step} at a time until the 95 % CI "
-                f"half-width of {what} was at most {self.target:g} percentage points; {status} "
-                f"({self.rounds} round{'s' if self.rounds != 1 else ''}). Widest half-width reached: "
-                f"±{self.reached:.2f} points ({metric_label(widest)}).")
+        status = (
+            f"reached after {self.runs} runs per variant"
+            if self.met
+            else f"**not reached**: stopped at --max-runs {self.max_runs}"
+        )
+        return (
+            f"Precision mode: runs were added {self.step} at a time until the 95 % CI "
+            f"half-width of {what} was at most {self.target:g} percentage points; {status} "
+            f"({self.rounds} round{'s' if self.rounds != 1 else ''}). Widest half-width reached: "
+            f"±{self.reached:.2f} points ({metric_label(widest)})."
+        )
 
 
 def run_to_precision(batch: Batch, store, run: Callable[[Batch], Any]) -> tuple[Batch, PrecisionResult]:
@@ -85,5 +96,11 @@ def run_to_precision(batch: Batch, store, run: Callable[[Batch], Any]) -> tuple[
         if max(hw.values()) <= batch.precision or n >= batch.max_runs:
             break
         n = min(n + step, batch.max_runs)
-    return current, PrecisionResult(target=float(batch.precision), max_runs=int(batch.max_runs), step=step, runs=n,
-                                    rounds=rounds, half_widths={m: hw[m] for m in RATES})
+    return current, PrecisionResult(
+        target=float(batch.precision),
+        max_runs=int(batch.max_runs),
+        step=step,
+        runs=n,
+        rounds=rounds,
+        half_widths={m: hw[m] for m in RATES},
+    )

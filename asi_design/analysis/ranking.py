@@ -30,7 +30,7 @@ from asi_design.analysis import stats as st
 from asi_design.analysis.summary import VariantRuns, common_runs, metric_values, shared_values
 from asi_design.analysis.verdicts import VerdictRules
 
-__all__ = ["letters_from_pairs", "prob_best", "ranking", "BOOTSTRAP_DRAWS"]
+__all__ = ["BOOTSTRAP_DRAWS", "letters_from_pairs", "prob_best", "ranking"]
 
 BOOTSTRAP_DRAWS = 2000
 """Bootstrap resamples behind each probability of being the safest (its Monte Carlo SE is at most 1.1 points)."""
@@ -74,8 +74,9 @@ def _letter_names(k: int) -> list[str]:
     return base + [f"{base[i // len(base)]}{base[i % len(base)]}" for i in range(k - len(base))]
 
 
-def prob_best(values: Sequence[np.ndarray], *, paired: bool, lower_is_better: bool, seed: int = 0,
-              draws: int = BOOTSTRAP_DRAWS) -> list[float]:
+def prob_best(
+    values: Sequence[np.ndarray], *, paired: bool, lower_is_better: bool, seed: int = 0, draws: int = BOOTSTRAP_DRAWS
+) -> list[float]:
     """P(each design has the best mean) by bootstrap over runs; ties share the win equally.
 
     Args:
@@ -90,7 +91,7 @@ def prob_best(values: Sequence[np.ndarray], *, paired: bool, lower_is_better: bo
         n = m.shape[0]
         for lo in range(0, draws, 250):  # a block at a time: draws x n x k floats would be large for big studies
             idx = rng.integers(0, n, size=(min(250, draws - lo), n))
-            means[lo:lo + idx.shape[0]] = m[idx].mean(axis=1)
+            means[lo : lo + idx.shape[0]] = m[idx].mean(axis=1)
     else:
         for j, v in enumerate(values):
             v = np.asarray(v, float)
@@ -114,8 +115,9 @@ def _pairwise_shared(runs: Sequence[VariantRuns], metric: str, *, alpha: float) 
     return rows, [(r["a"], r["b"]) for r in rows if r["reject"]]
 
 
-def ranking(runs: Sequence[VariantRuns], metric: str, *, paired: bool, seed: int = 0,
-            alpha: float = 0.05) -> dict[str, Any]:
+def ranking(
+    runs: Sequence[VariantRuns], metric: str, *, paired: bool, seed: int = 0, alpha: float = 0.05
+) -> dict[str, Any]:
     """Designs from safest to least safe on ``metric``, with letters and P(safest), as plain data.
 
     Paired batches compare run by run (paired t with Holm's correction over all pairs; where
@@ -139,16 +141,34 @@ def ranking(runs: Sequence[VariantRuns], metric: str, *, paired: bool, seed: int
     if paired:  # resample the runs every design has, jointly, so the pairing stays
         keep = common_runs(runs)
         shared = [v[k] for v, k in zip(vals, keep)]
-        best = prob_best(shared, paired=True, lower_is_better=lower, seed=seed) if len(keep[0]) >= 2 else \
-            [math.nan] * len(runs)
+        best = (
+            prob_best(shared, paired=True, lower_is_better=lower, seed=seed)
+            if len(keep[0]) >= 2
+            else [math.nan] * len(runs)
+        )
     else:
         best = prob_best(vals, paired=False, lower_is_better=lower, seed=seed)
     best_runs = None if equal or not paired else len(keep[0])
-    rows = [{"variant": names[j], "mean": means[j], "n": int(vals[j].size), "letters": letters[names[j]],
-             "p_safest": best[j]} for j in order]
+    rows = [
+        {
+            "variant": names[j],
+            "mean": means[j],
+            "n": int(vals[j].size),
+            "letters": letters[names[j]],
+            "p_safest": best[j],
+        }
+        for j in order
+    ]
     top = rows[0]["letters"]
     tied = [r["variant"] for r in rows if set(r["letters"]) & set(top)]
-    return {"metric": metric, "test": test, "pairs": len(pairs), "pairs_differ": len(differ),
-            "groups": len({ch for r in rows for ch in r["letters"]}), "rows": rows,
-            "cannot_tell_from_safest": tied, "bootstrap_draws": BOOTSTRAP_DRAWS,
-            "p_safest_runs": best_runs}
+    return {
+        "metric": metric,
+        "test": test,
+        "pairs": len(pairs),
+        "pairs_differ": len(differ),
+        "groups": len({ch for r in rows for ch in r["letters"]}),
+        "rows": rows,
+        "cannot_tell_from_safest": tied,
+        "bootstrap_draws": BOOTSTRAP_DRAWS,
+        "p_safest_runs": best_runs,
+    }

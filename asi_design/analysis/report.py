@@ -21,7 +21,15 @@ from asi_design.analysis.intervals import BOUNDS_NOTE
 from asi_design.analysis.issues_box import issues_box, issues_json
 from asi_design.analysis.layer import LayerWriter, write_layers
 from asi_design.analysis.summary import (
-    RATES, VariantRuns, extra_metrics, fmt_ci, fmt_pm, load_runs, metric_bounds, outcome_lines, summarise,
+    RATES,
+    VariantRuns,
+    extra_metrics,
+    fmt_ci,
+    fmt_pm,
+    load_runs,
+    metric_bounds,
+    outcome_lines,
+    summarise,
     summary_of,
 )
 from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
@@ -36,15 +44,32 @@ from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
-__all__ = ["RESULTS_FORMAT", "write_results", "episode_rules", "setup_paragraph", "occupant_sentence",
-           "adapted_paragraph", "definitions", "outcome_rows", "ended_by", "replay_section", "catchment_rows",
-           "evaluate_report"]
+__all__ = [
+    "RESULTS_FORMAT",
+    "adapted_paragraph",
+    "catchment_rows",
+    "definitions",
+    "ended_by",
+    "episode_rules",
+    "evaluate_report",
+    "occupant_sentence",
+    "outcome_rows",
+    "replay_section",
+    "setup_paragraph",
+    "write_results",
+]
 
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
 
 
-def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns], extra: Mapping[str, Any],
-                  layers: Mapping[str, str] | None = None) -> Path:
+def write_results(
+    out_dir: Path,
+    batch: Batch,
+    store,
+    runs: Sequence[VariantRuns],
+    extra: Mapping[str, Any],
+    layers: Mapping[str, str] | None = None,
+) -> Path:
     """results.json (seed, configuration, version, fingerprints, summaries, comparisons) and runs.csv.
 
     ``layers`` names each variant's results layer (relative to ``out_dir``), listed as its ``layer``.
@@ -52,24 +77,43 @@ def write_results(out_dir: Path, batch: Batch, store, runs: Sequence[VariantRuns
     info = store.batch() or {}
     data = {
         "asi_design": {"version": __version__, "results_format": RESULTS_FORMAT},
-        "kind": batch.kind, "name": batch.name, "seed": batch.seed, "runs_per_variant": batch.runs,
+        "kind": batch.kind,
+        "name": batch.name,
+        "seed": batch.seed,
+        "runs_per_variant": batch.runs,
         "design": "paired" if batch.paired else "independent",
         "outcomes": dict(OUTCOMES),
-        "rate_unit": "percent of occupants", "command": info.get("command", ""),
-        "config_hash": config_hash(batch.config()), "config": batch.config(),
-        "variants": [{"name": vr.name, "seed": vr.seed, "plan": {"name": vr.variant.plan.name,
-                      "fingerprint": vr.variant.plan.fingerprint(), "source": vr.variant.plan.source},
-                      "blocked_exits": list(vr.variant.blocked_exits), "shooter": vr.variant.shooter,
-                      "preset": vr.variant.preset, "occupant_model": vr.variant.sim.occupant_model,
-                      **({"layer": layers[vr.name]} if layers else {}),
-                      **summarise(vr)} for vr in runs],
+        "rate_unit": "percent of occupants",
+        "command": info.get("command", ""),
+        "config_hash": config_hash(batch.config()),
+        "config": batch.config(),
+        "variants": [
+            {
+                "name": vr.name,
+                "seed": vr.seed,
+                "plan": {
+                    "name": vr.variant.plan.name,
+                    "fingerprint": vr.variant.plan.fingerprint(),
+                    "source": vr.variant.plan.source,
+                },
+                "blocked_exits": list(vr.variant.blocked_exits),
+                "shooter": vr.variant.shooter,
+                "preset": vr.variant.preset,
+                "occupant_model": vr.variant.sim.occupant_model,
+                **({"layer": layers[vr.name]} if layers else {}),
+                **summarise(vr),
+            }
+            for vr in runs
+        ],
         **issues_json(batch),
         **extra,
     }
     out = Path(out_dir) / "results.json"
     with atomic_output(out) as tmp:
-        tmp.write_text(json.dumps(json.loads(canonical_json(data)), indent=2, sort_keys=True, ensure_ascii=False)
-                       + "\n", encoding="utf-8")
+        tmp.write_text(
+            json.dumps(json.loads(canonical_json(data)), indent=2, sort_keys=True, ensure_ascii=False) + "\n",
+            encoding="utf-8",
+        )
     store.to_csv(Path(out_dir) / "runs.csv")
     return out
 
@@ -79,8 +123,9 @@ def episode_rules(sim) -> str:
     ends = []
     if sim.response_time is not None:
         ends.append(f"armed responders arrive after {sim.response_time:g} s")
-    ends.append("no occupant is left in play (everyone evacuated, harmed or in a hiding place the shooter cannot "
-                "enter)")
+    ends.append(
+        "no occupant is left in play (everyone evacuated, harmed or in a hiding place the shooter cannot enter)"
+    )
     if sim.exterior_wall_ends:
         ends.append("the shooter touches an exterior wall")
     if sim.no_target_timeout is not None:
@@ -94,31 +139,44 @@ def setup_paragraph(batch: Batch) -> str:
     v = batch.variants[0]
     changed = ", ".join(f"{k} = {val}" for k, val in v.overrides.items())
     sim = v.sim
-    runs = (f"{batch.runs} runs per variant" if batch.precision is None
-            else f"{batch.runs} runs per variant (precision mode)")
+    runs = (
+        f"{batch.runs} runs per variant"
+        if batch.precision is None
+        else f"{batch.runs} runs per variant (precision mode)"
+    )
     if len(batch.variants) > 1:
-        shared = ("the same occupants (start points, speeds, reaction times), shooter spawn and policy draws "
-                  "wherever the geometry allows" if sim.common_draws else
-                  "the same random stream (the study's sequential draws: occupants coincide only where the "
-                  "variants' floor-cell lists agree)")
-        pairing = (f" Paired design: every variant ran with seed {batch.seed}, so run i of each variant had {shared}, "
-                   "and variants are compared run by run." if batch.paired else
-                   " Independent design: each variant's seed derives from its name, and variants are compared as "
-                   "independent groups.")
+        shared = (
+            "the same occupants (start points, speeds, reaction times), shooter spawn and policy draws "
+            "wherever the geometry allows"
+            if sim.common_draws
+            else "the same random stream (the study's sequential draws: occupants coincide only where the "
+            "variants' floor-cell lists agree)"
+        )
+        pairing = (
+            f" Paired design: every variant ran with seed {batch.seed}, so run i of each variant had {shared}, "
+            "and variants are compared run by run."
+            if batch.paired
+            else " Independent design: each variant's seed derives from its name, and variants are compared as "
+            "independent groups."
+        )
     else:
         pairing = ""
-    return (f"{runs}, shooter `{v.shooter}`, preset `{v.preset}`"
-            f"{' (' + changed + ')' if changed else ''}, seed {batch.seed}. {occupant_sentence(sim)} Harm within "
-            f"{sim.harm_radius:g} m{' with line of sight' if sim.harm_needs_sight else ''}. {episode_rules(sim)} "
-            "Rates are percent of all occupants; ± is one standard deviation over runs." + pairing)
+    return (
+        f"{runs}, shooter `{v.shooter}`, preset `{v.preset}`"
+        f"{' (' + changed + ')' if changed else ''}, seed {batch.seed}. {occupant_sentence(sim)} Harm within "
+        f"{sim.harm_radius:g} m{' with line of sight' if sim.harm_needs_sight else ''}. {episode_rules(sim)} "
+        "Rates are percent of all occupants; ± is one standard deviation over runs." + pairing
+    )
 
 
 def occupant_sentence(sim) -> str:
     """Which occupant model ran (``SimConfig.occupant_model``) and what it does, in words."""
     walk = f"{sim.occupant_speed:g} m/s (SD {sim.speed_sd:g})"
     if sim.occupant_model == "study":
-        return (f"Occupant model: study (the reference study's): everyone freezes {sim.freeze_time:g} s, then walks "
-                f"at {walk} to the nearest exit, entrance or hiding place, through doors of unlimited capacity.")
+        return (
+            f"Occupant model: study (the reference study's): everyone freezes {sim.freeze_time:g} s, then walks "
+            f"at {walk} to the nearest exit, entrance or hiding place, through doors of unlimited capacity."
+        )
     parts = []
     if sim.density_speed:
         parts.append("walking speed falls with the crowd ahead (Weidmann's fundamental diagram)")
@@ -126,46 +184,62 @@ def occupant_sentence(sim) -> str:
         parts.append(f"no door or exit passes more than {sim.door_flow:g} persons/s per metre of clear width")
     if sim.awareness:
         alarm = "no alarm" if sim.alarm_delay is None else f"the alarm {sim.alarm_delay:g} s after the first shot"
-        parts.append(f"people respond to their first cue (the shooter in sight, a shot heard, {alarm}) after a "
-                     f"lognormal pre-movement time (median {sim.premove_threat:g} s after a threat, "
-                     f"{sim.premove_alarm:g} s after the alarm)")
+        parts.append(
+            f"people respond to their first cue (the shooter in sight, a shot heard, {alarm}) after a "
+            f"lognormal pre-movement time (median {sim.premove_threat:g} s after a threat, "
+            f"{sim.premove_alarm:g} s after the alarm)"
+        )
     else:
         parts.append(f"everyone freezes {sim.freeze_time:g} s")
     if sim.run_hide:
-        parts.append("they run for the nearest exit whose route keeps clear of where they saw or heard the shooter, "
-                     "else hide")
-    return (f"Occupant model: {sim.occupant_model} (docs/occupants.md): walking at {walk}; " + "; ".join(parts) + ".")
+        parts.append(
+            "they run for the nearest exit whose route keeps clear of where they saw or heard the shooter, else hide"
+        )
+    return f"Occupant model: {sim.occupant_model} (docs/occupants.md): walking at {walk}; " + "; ".join(parts) + "."
 
 
 def adapted_paragraph(info: Mapping[str, Any] | None) -> str | None:
     """What the report says of a shooter ``--adapt`` fine-tuned on this site (``None``: none was)."""
     if not info:
         return None
-    harm = (f"; harm rate in its training episodes {info['harm_rate_first']:.1f} % at the start, "
-            f"{info['harm_rate_last']:.1f} % at the end" if info.get("harm_rate_first") is not None else "")
+    harm = (
+        f"; harm rate in its training episodes {info['harm_rate_first']:.1f} % at the start, "
+        f"{info['harm_rate_last']:.1f} % at the end"
+        if info.get("harm_rate_first") is not None
+        else ""
+    )
     sps = info.get("steps_per_s")
-    return (f"Shooter adapted to this site (`{info.get('name', 'ppo-adapted')}`, model in `{info.get('model')}`): "
-            f"the `{info.get('base')}` model (fingerprint {info.get('base_fingerprint')}) fine-tuned with PPO for "
-            f"{info.get('trained_steps', 0):,} steps ({info.get('steps', 0):,} asked) on {info.get('worlds')} "
-            f"world{'s' * (info.get('worlds') != 1)} of this batch under its rules, seed {info.get('seed')}, critic "
-            f"{info.get('critic')}, in {info.get('train_wall_s')} s"
-            + (f" ({sps:,.0f} steps/s)" if sps else "") + harm
-            + f". Weights SHA-256 {info.get('weights_sha256')}.")
+    return (
+        f"Shooter adapted to this site (`{info.get('name', 'ppo-adapted')}`, model in `{info.get('model')}`): "
+        f"the `{info.get('base')}` model (fingerprint {info.get('base_fingerprint')}) fine-tuned with PPO for "
+        f"{info.get('trained_steps', 0):,} steps ({info.get('steps', 0):,} asked) on {info.get('worlds')} "
+        f"world{'s' * (info.get('worlds') != 1)} of this batch under its rules, seed {info.get('seed')}, critic "
+        f"{info.get('critic')}, in {info.get('train_wall_s')} s"
+        + (f" ({sps:,.0f} steps/s)" if sps else "")
+        + harm
+        + f". Weights SHA-256 {info.get('weights_sha256')}."
+    )
 
 
 def definitions(doc: Doc) -> None:
     """The four outcome states, one line each, and how the CIs are made."""
-    doc.p("Every occupant ends a run in exactly one state, so the four rates add up to 100 %: "
-          + " ".join(outcome_lines()) + " " + BOUNDS_NOTE)
+    doc.p(
+        "Every occupant ends a run in exactly one state, so the four rates add up to 100 %: "
+        + " ".join(outcome_lines())
+        + " "
+        + BOUNDS_NOTE
+    )
 
 
 def outcome_rows(s: Mapping[str, Any], extra: Sequence[Any] = ()) -> list[list[str]]:
     """Table rows: the four rates, the times, then plugin metrics (M ± SD, 95 % CI, range)."""
     m = s["metrics"]
     rows = [[f"{RATES[k]} (%)", fmt_pm(m[k]), fmt_ci(m[k]), f"{m[k]['min']:.1f}–{m[k]['max']:.1f}"] for k in RATES]
-    for key, label, count in (("time_to_first_harm", "time to first harm", "runs_with_harm"),
-                              ("evacuated_50_s", "50 % of evacuees out", "runs_with_evacuees"),
-                              ("evacuated_90_s", "90 % of evacuees out", "runs_with_evacuees")):
+    for key, label, count in (
+        ("time_to_first_harm", "time to first harm", "runs_with_harm"),
+        ("evacuated_50_s", "50 % of evacuees out", "runs_with_evacuees"),
+        ("evacuated_90_s", "90 % of evacuees out", "runs_with_evacuees"),
+    ):
         t = s[key]
         if t[count]:
             rows.append([f"{label}, s ({t[count]} runs)", fmt_pm(t, 1), fmt_ci(t, 1), f"{t['min']:.1f}–{t['max']:.1f}"])
@@ -182,31 +256,43 @@ def ended_by(s: Mapping[str, Any]) -> str:
 
 
 def replay_section(doc: Doc, scene: dict, *, same_runs: bool = False) -> None:
-    """"Watch a run": the replay of a few runs (report.html only; report.md says where it is)."""
+    """ "Watch a run": the replay of a few runs (report.html only; report.md says where it is)."""
     doc.h("Watch a run")
     variants = list(scene["plans"])
     whys = list(dict.fromkeys(r["label"].split("(")[-1].split(":")[0] for r in scene["runs"]))
-    picked = {"typical": "the typical run (harm count nearest the median)", "most harmed": "the run with the most "
-              "harmed", "first": "the first run"}
+    picked = {
+        "typical": "the typical run (harm count nearest the median)",
+        "most harmed": "the run with the most harmed",
+        "first": "the first run",
+    }
     names = [picked.get(w, w) for w in whys]
     listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
     if len(variants) == 1:
         which = f"Played back: {listed}."
     elif same_runs:
-        which = (f"Played back for each of the {len(variants)} variants: the runs picked on the baseline ({listed}), "
-                 "at the same run indices in every variant; a paired comparison gives every variant the same incidents, so the menu "
-                 "switches designs for one incident.")
+        which = (
+            f"Played back for each of the {len(variants)} variants: the runs picked on the baseline ({listed}), "
+            "at the same run indices in every variant; a paired comparison gives every variant the same incidents, so the menu "
+            "switches designs for one incident."
+        )
     else:
         which = f"Played back for each of the {len(variants)} variants: {listed} of that variant."
     occupants = any(r["occupants"] for r in scene["runs"])
     if occupants:
-        which = which.replace("Played back", "Played back, among the runs whose occupants were recorded "
-                                             "(`--trajectories`)", 1)
-    doc.p(which + " Drag the slider or press Play; the line is the shooter's path so far, each red dot someone "
-          "harmed there at that time" + ("; each occupant is a dot coloured by its state (waiting, walking, in a "
-                                         "hiding place, harmed) until it leaves through an exit." if occupants else
-                                         ". Occupants' own paths were not recorded (`--trajectories N` records "
-                                         "those of the first N runs), so they are not drawn."))
+        which = which.replace(
+            "Played back", "Played back, among the runs whose occupants were recorded (`--trajectories`)", 1
+        )
+    doc.p(
+        which + " Drag the slider or press Play; the line is the shooter's path so far, each red dot someone "
+        "harmed there at that time"
+        + (
+            "; each occupant is a dot coloured by its state (waiting, walking, in a "
+            "hiding place, harmed) until it leaves through an exit."
+            if occupants
+            else ". Occupants' own paths were not recorded (`--trajectories N` records "
+            "those of the first N runs), so they are not drawn."
+        )
+    )
     doc.replay(scene, "*An animated replay of these runs (shooter, harms, exits, time slider) is in report.html.*")
 
 
@@ -217,26 +303,46 @@ def catchment_rows(c: Catchments, exits_used: Mapping[str, Mapping[str, Any]]) -
     rows = []
     for e in c.exits:
         use = exits_used.get(e, {}).get("mean_per_run", 0.0)
-        rows.append([e, ", ".join(c.rooms[e]) or "none", f"{c.floor_m2[e]:.0f} ({100 * c.floor_m2[e] / total_floor:.0f} %)",
-                     f"{use:.2f} ({100 * use / total_use:.0f} %)"])
+        rows.append(
+            [
+                e,
+                ", ".join(c.rooms[e]) or "none",
+                f"{c.floor_m2[e]:.0f} ({100 * c.floor_m2[e] / total_floor:.0f} %)",
+                f"{use:.2f} ({100 * use / total_use:.0f} %)",
+            ]
+        )
     return rows
 
 
 def _catchment_section(doc: Doc, v, s: Mapping[str, Any]) -> None:
     c = exit_catchments(v)
     doc.h("Exit catchments")
-    doc.figure("exit_catchments", fg.exit_catchments(v.plan, c.image, c.extent, c.exits, blocked=v.blocked_exits),
-               "The building graph's rooms, corridor segments and doors, each coloured by the exit most of its floor "
-               "is nearest to by walking distance (docs/occupants.md, the building graph).")
-    doc.table(["exit", "rooms in its catchment", "their floor, m2 (share)", "evacuees per run (share)"],
-              catchment_rows(c, s["exits_used"]))
-    doc.p("A catchment is where occupants who walk straight out would go; the measured use differs where the "
-          "shooter's position turns people to another exit or a hiding place, and where queues form.")
+    doc.figure(
+        "exit_catchments",
+        fg.exit_catchments(v.plan, c.image, c.extent, c.exits, blocked=v.blocked_exits),
+        "The building graph's rooms, corridor segments and doors, each coloured by the exit most of its floor "
+        "is nearest to by walking distance (docs/occupants.md, the building graph).",
+    )
+    doc.table(
+        ["exit", "rooms in its catchment", "their floor, m2 (share)", "evacuees per run (share)"],
+        catchment_rows(c, s["exits_used"]),
+    )
+    doc.p(
+        "A catchment is where occupants who walk straight out would go; the measured use differs where the "
+        "shooter's position turns people to another exit or a hiding place, and where queues form."
+    )
 
 
-def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None,
-                    layer: LayerWriter | None = None, adapted: Mapping[str, Any] | None = None,
-                    env: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def evaluate_report(
+    batch: Batch,
+    store,
+    out_dir: Path,
+    *,
+    precision: Any = None,
+    layer: LayerWriter | None = None,
+    adapted: Mapping[str, Any] | None = None,
+    env: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
     """The report of one design: outcomes, times, trajectories, harm heat map, exit and hiding-place use,
     and with ``--shooters`` the design against each shooter (:mod:`asi_design.analysis.envelope`).
 
@@ -280,31 +386,50 @@ def evaluate_report(batch: Batch, store, out_dir: Path, *, precision: Any = None
     envelope_section(doc, env)
     replay_section(doc, replay_scene([(v.name, v.plan, v.blocked_exits, vr.records)]))
     doc.h("Where the shooter went")
-    doc.figure("trajectories", fg.trajectories(v.plan, vr.records, blocked=v.blocked_exits),
-               f"Shooter trajectories over {len(vr.records)} runs (each line one run).")
+    doc.figure(
+        "trajectories",
+        fg.trajectories(v.plan, vr.records, blocked=v.blocked_exits),
+        f"Shooter trajectories over {len(vr.records)} runs (each line one run).",
+    )
     doc.h("Where people were harmed")
-    doc.figure("harm_heatmap", fg.harm_heatmap(v.plan, vr.records, blocked=v.blocked_exits),
-               "Harmed occupants per run per square metre.")
+    doc.figure(
+        "harm_heatmap",
+        fg.harm_heatmap(v.plan, vr.records, blocked=v.blocked_exits),
+        "Harmed occupants per run per square metre.",
+    )
     doc.h("Evacuated over time")
-    doc.figure("evacuation_curve", fg.evacuation_curve(vr.records),
-               f"Percent of occupants out over time ({v.sim.occupant_model} occupant model); a straight stretch is a "
-               "queue at an exit's capacity.")
+    doc.figure(
+        "evacuation_curve",
+        fg.evacuation_curve(vr.records),
+        f"Percent of occupants out over time ({v.sim.occupant_model} occupant model); a straight stretch is a "
+        "queue at an exit's capacity.",
+    )
     doc.h("Which exits people used")
     used = metric_bounds("exits_used", vr)  # evacuees through one exit: 0 to the occupants
     per_exit = {e.id: summary_of([m["exits_used"].get(e.id, 0) for m in vr.metrics], bounds=used) for e in v.plan.exits}
-    doc.figure("exit_usage", fg.exit_usage(per_exit, runs=vr.n, blocked=v.blocked_exits),
-               "Evacuees per run through each exit (mean and 95 % CI).")
-    doc.table(["exit", "evacuees per run", "total"],
-              [[n, f"{u['mean_per_run']:.2f}", str(u["total"])] for n, u in s["exits_used"].items()])
+    doc.figure(
+        "exit_usage",
+        fg.exit_usage(per_exit, runs=vr.n, blocked=v.blocked_exits),
+        "Evacuees per run through each exit (mean and 95 % CI).",
+    )
+    doc.table(
+        ["exit", "evacuees per run", "total"],
+        [[n, f"{u['mean_per_run']:.2f}", str(u["total"])] for n, u in s["exits_used"].items()],
+    )
     _catchment_section(doc, v, s)
     if s["hiding_places"]:
         doc.h("Hiding places")
-        doc.table(["hiding place", "sheltered there, unharmed (per run)", "harmed there (per run)"],
-                  [[h, f"{o['sheltered']:.2f}", f"{o['harmed']:.2f}"] for h, o in s["hiding_places"].items()])
+        doc.table(
+            ["hiding place", "sheltered there, unharmed (per run)", "harmed there (per run)"],
+            [[h, f"{o['sheltered']:.2f}", f"{o['harmed']:.2f}"] for h, o in s["hiding_places"].items()],
+        )
     doc.h("Distribution over runs")
     rates = {RATES[k]: vr.pct(k) for k in RATES}
-    doc.figure("distributions", fg.rate_distributions(rates, {RATES[k]: summary_of(vr.pct(k), "rate") for k in RATES}),
-               "Per-run rates; the line is the mean, the band its 95 % CI.")
+    doc.figure(
+        "distributions",
+        fg.rate_distributions(rates, {RATES[k]: summary_of(vr.pct(k), "rate") for k in RATES}),
+        "Per-run rates; the line is the mean, the band its 95 % CI.",
+    )
     doc.write(out_dir)
     write_layers(layer, out_dir, [vr], {vr.name: s}, layers or {})
     return s

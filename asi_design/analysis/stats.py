@@ -27,20 +27,20 @@ from asi_design.analysis._dist import f_sf, t_ppf
 from asi_design.core.errors import AsiDesignError
 
 __all__ = [
-    "StatsError",
-    "Summary",
+    "STUDY_ETA_DECIMALS",
     "AnovaResult",
     "PairwiseResult",
-    "STUDY_ETA_DECIMALS",
+    "StatsError",
+    "Summary",
+    "anova_power",
     "describe",
-    "one_way_anova",
     "effect_from_F",
     "effect_from_eta",
-    "tukey_hsd",
-    "anova_power",
-    "sensitivity_f",
     "format_anova",
     "format_p",
+    "one_way_anova",
+    "sensitivity_f",
+    "tukey_hsd",
 ]
 
 # The study prints eta_p2 with three decimals and its d values are consistent with d being
@@ -236,8 +236,16 @@ def one_way_anova(groups: Mapping[str, Sequence[float]]) -> AnovaResult:
     eta = ss_b / total if total > 0 else math.nan
     f, d = effect_from_eta(eta)
     return AnovaResult(
-        F=float(F), p=p, df_between=df_b, df_within=df_w, eta_p2=eta, cohens_f=f, d=d,
-        ss_between=ss_b, ss_within=ss_w, groups={name: describe(a) for name, a in arrs.items()},
+        F=float(F),
+        p=p,
+        df_between=df_b,
+        df_within=df_w,
+        eta_p2=eta,
+        cohens_f=f,
+        d=d,
+        ss_between=ss_b,
+        ss_within=ss_w,
+        groups={name: describe(a) for name, a in arrs.items()},
     )
 
 
@@ -280,9 +288,18 @@ def tukey_hsd(groups: Mapping[str, Sequence[float]], *, alpha: float = 0.05) -> 
     p[ok] = 1.0 - _studentized_range_cdf(t_stat[ok], k, df)
     p = np.clip(p, 0.0, 1.0)
     radius = _studentized_range_ppf(1.0 - alpha, k, df) * stand_err
-    return [PairwiseResult(a=names[a], b=names[b], mean_diff=float(d), p_adj=float(pv), ci_low=float(d - r),
-                           ci_high=float(d + r), reject=bool(pv < alpha) if not math.isnan(pv) else False)
-            for a, b, d, pv, r in zip(i, j, diff, p, radius)]
+    return [
+        PairwiseResult(
+            a=names[a],
+            b=names[b],
+            mean_diff=float(d),
+            p_adj=float(pv),
+            ci_low=float(d - r),
+            ci_high=float(d + r),
+            reject=bool(pv < alpha) if not math.isnan(pv) else False,
+        )
+        for a, b, d, pv, r in zip(i, j, diff, p, radius)
+    ]
 
 
 # The studentized range distribution (Tukey 1953; Lund & Lund 1983, the double integral scipy
@@ -322,6 +339,7 @@ def _range_cdf(w: np.ndarray, k: int) -> np.ndarray:
 @functools.lru_cache(maxsize=64)
 def _scale_rule(df: int) -> tuple[np.ndarray, np.ndarray]:
     """Nodes s and weights of the density of chi_df / sqrt(df), normalised on the nodes."""
+
     def log_f(u: float) -> float:  # log density of u = log s, less its value at the mode u = 0
         return df * u - df * (math.exp(2 * u) - 1) / 2
 
@@ -349,7 +367,7 @@ def _studentized_range_cdf(q: np.ndarray, k: int, df: int) -> np.ndarray:
     out = np.empty(q.size)
     step = max(1, _CHUNK // (s.size * _Z.size))
     for a in range(0, q.size, step):
-        out[a:a + step] = _range_cdf(q[a:a + step, None] * s, k) @ f
+        out[a : a + step] = _range_cdf(q[a : a + step, None] * s, k) @ f
     return np.clip(out, 0.0, 1.0)
 
 
@@ -360,8 +378,7 @@ def _studentized_range_ppf(p: float, k: int, df: int) -> float:
     hi = 1.0
     while _studentized_range_cdf(np.array([hi]), k, df)[0] < p:
         hi *= 2.0
-    return float(optimize.brentq(lambda x: _studentized_range_cdf(np.array([x]), k, df)[0] - p, 0.0, hi,
-                                 xtol=1e-14))
+    return float(optimize.brentq(lambda x: _studentized_range_cdf(np.array([x]), k, df)[0] - p, 0.0, hi, xtol=1e-14))
 
 
 def _check_design(k: int, n_total: int, alpha: float) -> None:
@@ -407,7 +424,7 @@ def sensitivity_f(k: int, n_total: int, alpha: float = 0.05, power: float = 0.8)
         raise StatsError(f"power must be in (alpha, 1) = ({alpha}, 1), got {power}")
     from scipy import optimize
 
-    g = lambda f: anova_power(f, k, n_total, alpha) - power  # noqa: E731
+    g = lambda f: anova_power(f, k, n_total, alpha) - power
     hi = 1.0
     while g(hi) < 0:  # tiny designs need large f
         hi *= 2.0

@@ -28,7 +28,7 @@ from asi_design.analysis.summary import RATES, VariantRuns, shared_values
 from asi_design.runs.study import config_label, count_label
 from asi_design.runs.variant import Batch
 
-__all__ = ["paired_study", "paired_section"]
+__all__ = ["paired_section", "paired_study"]
 
 _METRICS = ("evacuation_rate", "harm_rate")
 _POINTS = difference_bounds(RATE_BOUNDS, RATE_BOUNDS)  # a difference of two rates: -100..100 points
@@ -43,17 +43,24 @@ def paired_study(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
     out: dict[str, Any] = {"levels": {}, "exit_importance": []}
     if len(by_k) >= 2:
         n = min(vr.n for vr in runs)
-        per_count = {m: {count_label(k, len(exits)): np.mean([vr.pct(m)[:n] for vr in vrs], axis=0)
-                         for k, vrs in sorted(by_k.items())} for m in _METRICS}
+        per_count = {
+            m: {
+                count_label(k, len(exits)): np.mean([vr.pct(m)[:n] for vr in vrs], axis=0)
+                for k, vrs in sorted(by_k.items())
+            }
+            for m in _METRICS
+        }
         out["by_count"] = {m: _omnibus(g) for m, g in per_count.items()}
     for k, vrs in sorted(by_k.items()):
         members = (by_k.get(0, []) + vrs) if k == 1 else vrs
         if k == 0 or len(members) < 2:
             continue
         res = analyse_differences(members, _METRICS, paired=True)
-        out["levels"][str(k)] = {"label": count_label(k, len(exits)), "includes_full_access": k == 1 and 0 in by_k,
-                                 **{m: {key: res[m][key] for key in ("test", "friedman", "text") if key in res[m]}
-                                    for m in _METRICS}}
+        out["levels"][str(k)] = {
+            "label": count_label(k, len(exits)),
+            "includes_full_access": k == 1 and 0 in by_k,
+            **{m: {key: res[m][key] for key in ("test", "friedman", "text") if key in res[m]} for m in _METRICS},
+        }
     full = by_k.get(0, [None])[0]
     singles = {vr.variant.blocked_exits[0]: vr for vr in by_k.get(1, [])}
     if full is not None:
@@ -64,11 +71,17 @@ def paired_study(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
             # the runs both have: --decide stops a settled configuration before full access
             drop = pr.paired_difference(*shared_values(vr, full, "evacuation_rate"), bounds=_POINTS)
             rise = pr.paired_difference(*shared_values(full, vr, "harm_rate"), bounds=_POINTS)
-            out["exit_importance"].append({
-                "exit": e, "configuration": config_label((e,)),
-                "evacuation_drop": [drop.mean, drop.ci_low, drop.ci_high], "p": drop.p,
-                "evacuation_drop_unpaired_ci": [drop.welch_low, drop.welch_high],
-                "harm_increase": [rise.mean, rise.ci_low, rise.ci_high], "harm_p": rise.p})
+            out["exit_importance"].append(
+                {
+                    "exit": e,
+                    "configuration": config_label((e,)),
+                    "evacuation_drop": [drop.mean, drop.ci_low, drop.ci_high],
+                    "p": drop.p,
+                    "evacuation_drop_unpaired_ci": [drop.welch_low, drop.welch_high],
+                    "harm_increase": [rise.mean, rise.ci_low, rise.ci_high],
+                    "harm_p": rise.p,
+                }
+            )
         out["exit_importance"].sort(key=lambda r: -r["evacuation_drop"][0])
     return out
 
@@ -76,8 +89,15 @@ def paired_study(batch: Batch, runs: Sequence[VariantRuns]) -> dict[str, Any]:
 def _omnibus(groups: Mapping[str, np.ndarray]) -> dict[str, Any]:
     a = pr.rm_anova(groups)
     chi2, df, p = pr.friedman(groups)
-    return {"F": a.F, "df": [a.df1, a.df2], "p": a.p, "eta_p2": a.eta_p2, "epsilon_gg": a.epsilon, "p_gg": a.p_gg,
-            "friedman": {"chi2": chi2, "df": df, "p": p}}
+    return {
+        "F": a.F,
+        "df": [a.df1, a.df2],
+        "p": a.p,
+        "eta_p2": a.eta_p2,
+        "epsilon_gg": a.epsilon,
+        "p_gg": a.p_gg,
+        "friedman": {"chi2": chi2, "df": df, "p": p},
+    }
 
 
 def _fmt(x: float, digits: int = 2) -> str:
@@ -87,14 +107,21 @@ def _fmt(x: float, digits: int = 2) -> str:
 def paired_section(doc, res: Mapping[str, Any]) -> None:
     """The paired analysis in the study's report."""
     doc.h("Paired analysis (every configuration ran the same incidents)")
-    doc.p("With --paired, run i of every configuration had the same occupants, shooter spawn and policy draws, so "
-          "configurations are compared run by run. The independent-groups ANOVAs and Welch intervals above do not "
-          "use that pairing; the tests here do.")
+    doc.p(
+        "With --paired, run i of every configuration had the same occupants, shooter spawn and policy draws, so "
+        "configurations are compared run by run. The independent-groups ANOVAs and Welch intervals above do not "
+        "use that pairing; the tests here do."
+    )
     rows = []
     for m, a in res.get("by_count", {}).items():
-        rows.append(["number of exits (mean per run over each count's configurations)", RATES[m],
-                     f"F({a['df'][0]}, {a['df'][1]}) = {a['F']:.3f}, {format_p(a['p'])}, eta_p2 = {a['eta_p2']:.3f}; "
-                     f"Friedman {format_p(a['friedman']['p'])}"])
+        rows.append(
+            [
+                "number of exits (mean per run over each count's configurations)",
+                RATES[m],
+                f"F({a['df'][0]}, {a['df'][1]}) = {a['F']:.3f}, {format_p(a['p'])}, eta_p2 = {a['eta_p2']:.3f}; "
+                f"Friedman {format_p(a['friedman']['p'])}",
+            ]
+        )
     for lev in res["levels"].values():
         label = lev["label"] + (" + full access" if lev["includes_full_access"] else "")
         rows += [[label, RATES[m], lev[m]["text"]] for m in _METRICS]
@@ -102,11 +129,22 @@ def paired_section(doc, res: Mapping[str, Any]) -> None:
         doc.table(["level", "metric", "repeated-measures test"], rows)
     imp = res["exit_importance"]
     if imp:
-        doc.p("Evacuation drop and harm increase when one exit alone is blocked, against full access (percentage "
-              "points, paired 95 % CI; the unpaired Welch CI of the same runs beside it), most important first.")
-        doc.table(["exit", "evacuation drop", "paired 95 % CI", "unpaired 95 % CI", "p", "harm increase", "paired 95 % CI"],
-                  [[r["exit"], _fmt(r["evacuation_drop"][0]),
+        doc.p(
+            "Evacuation drop and harm increase when one exit alone is blocked, against full access (percentage "
+            "points, paired 95 % CI; the unpaired Welch CI of the same runs beside it), most important first."
+        )
+        doc.table(
+            ["exit", "evacuation drop", "paired 95 % CI", "unpaired 95 % CI", "p", "harm increase", "paired 95 % CI"],
+            [
+                [
+                    r["exit"],
+                    _fmt(r["evacuation_drop"][0]),
                     f"[{_fmt(r['evacuation_drop'][1])}, {_fmt(r['evacuation_drop'][2])}]",
                     f"[{_fmt(r['evacuation_drop_unpaired_ci'][0])}, {_fmt(r['evacuation_drop_unpaired_ci'][1])}]",
-                    format_p(r["p"]).removeprefix("p = ").removeprefix("p "), _fmt(r["harm_increase"][0]),
-                    f"[{_fmt(r['harm_increase'][1])}, {_fmt(r['harm_increase'][2])}]"] for r in imp])
+                    format_p(r["p"]).removeprefix("p = ").removeprefix("p "),
+                    _fmt(r["harm_increase"][0]),
+                    f"[{_fmt(r['harm_increase'][1])}, {_fmt(r['harm_increase'][2])}]",
+                ]
+                for r in imp
+            ],
+        )

@@ -29,39 +29,51 @@ if TYPE_CHECKING:  # annotations only
     from asi_design.analysis.document import Doc
 
 __all__ = [
-    "RATES",
-    "common_runs",
-    "shared_values",
-    "OUTCOME_RATES",
-    "TIMES",
-    "outcome_lines",
-    "metric_kind",
     "COUNTS",
-    "incident_limit_s",
-    "metric_bounds",
+    "OUTCOME_RATES",
+    "RATES",
+    "TIMES",
     "VariantRuns",
-    "load_runs",
-    "extra_metrics",
-    "metric_label",
-    "summarise",
-    "summary_from_dict",
+    "common_runs",
     "compare",
     "compared_metrics",
-    "summary_table",
-    "fmt_pm",
+    "extra_metrics",
     "fmt_ci",
+    "fmt_pm",
+    "incident_limit_s",
+    "load_runs",
+    "metric_bounds",
+    "metric_kind",
+    "metric_label",
+    "outcome_lines",
+    "shared_values",
+    "summarise",
+    "summary_from_dict",
+    "summary_table",
     "tukey_table",
 ]
 
 #: Rate metrics reported, with their labels: the four outcomes every occupant ends a run in.
-RATES = {"evacuation_rate": "evacuation rate", "harm_rate": "harm rate", "sheltered_rate": "sheltered rate",
-         "in_building_rate": "in-building rate"}
+RATES = {
+    "evacuation_rate": "evacuation rate",
+    "harm_rate": "harm rate",
+    "sheltered_rate": "sheltered rate",
+    "in_building_rate": "in-building rate",
+}
 #: Each rate's outcome (a key of :data:`asi_design.sim.records.OUTCOMES`).
-OUTCOME_RATES = {"evacuation_rate": "evacuated", "harm_rate": "harmed", "sheltered_rate": "sheltered",
-                 "in_building_rate": "in_building"}
+OUTCOME_RATES = {
+    "evacuation_rate": "evacuated",
+    "harm_rate": "harmed",
+    "sheltered_rate": "sheltered",
+    "in_building_rate": "in_building",
+}
 #: Per-run times summarised over the runs that have them (seconds).
-TIMES = {"time_to_first_harm": "time to first harm", "evacuated_50_s": "50 % of evacuees out",
-         "evacuated_90_s": "90 % of evacuees out", "duration": "incident length"}
+TIMES = {
+    "time_to_first_harm": "time to first harm",
+    "evacuated_50_s": "50 % of evacuees out",
+    "evacuated_90_s": "90 % of evacuees out",
+    "duration": "incident length",
+}
 #: Per-run counts of occupants (``exits_used``: the evacuees through one exit), each within 0 and
 #: the run's occupants.
 COUNTS = ("occupants", "evacuated", "harmed", "sheltered", "in_building", "reached_hiding", "exits_used")
@@ -94,7 +106,7 @@ def incident_limit_s(sim: SimConfig) -> float:
     return round(max(1, steps) * sim.dt, 9)
 
 
-def metric_bounds(name: str, vr: "VariantRuns") -> Bounds | None:
+def metric_bounds(name: str, vr: VariantRuns) -> Bounds | None:
     """The range a metric's per-run values, and so its mean and CI, lie in for ``vr``'s runs.
 
     Rates 0-100 (percent); the times of :data:`TIMES` 0 to :func:`incident_limit_s` of the
@@ -174,9 +186,15 @@ def load_runs(batch: Batch, store, *, records: bool | Sequence[str] = True) -> l
     for v in batch.variants:
         full = records is True or (not isinstance(records, bool) and v.name in records)
         rows = [r for r in store.runs(v.name, records=full) if r["run_index"] < batch.runs]
-        out.append(VariantRuns(variant=v, seed=batch.variant_seed(v.name), metrics=[r["metrics"] for r in rows],
-                               records=[EpisodeRecord.from_dict(r["record"]) for r in rows] if full else None,
-                               run_indices=[r["run_index"] for r in rows]))
+        out.append(
+            VariantRuns(
+                variant=v,
+                seed=batch.variant_seed(v.name),
+                metrics=[r["metrics"] for r in rows],
+                records=[EpisodeRecord.from_dict(r["record"]) for r in rows] if full else None,
+                run_indices=[r["run_index"] for r in rows],
+            )
+        )
     return out
 
 
@@ -216,11 +234,22 @@ def metric_values(vr: VariantRuns, name: str) -> np.ndarray:
     return vr.pct(name) if name in RATES else vr.values(name)
 
 
-def tukey_table(doc: "Doc", pairs: Sequence[Mapping[str, Any]]) -> None:
+def tukey_table(doc: Doc, pairs: Sequence[Mapping[str, Any]]) -> None:
     """Tukey HSD pairs (as :func:`compare` lists them) as one report table."""
-    doc.table(["a", "b", "mean(b) − mean(a)", "95 % CI", "p adj", "differ"],
-              [[t["a"], t["b"], f"{t['mean_diff']:+.2f}", f"[{t['ci95'][0]:.2f}, {t['ci95'][1]:.2f}]",
-                st.format_p(t["p_adj"]).replace("p ", ""), "yes" if t["reject"] else "no"] for t in pairs])
+    doc.table(
+        ["a", "b", "mean(b) − mean(a)", "95 % CI", "p adj", "differ"],
+        [
+            [
+                t["a"],
+                t["b"],
+                f"{t['mean_diff']:+.2f}",
+                f"[{t['ci95'][0]:.2f}, {t['ci95'][1]:.2f}]",
+                st.format_p(t["p_adj"]).replace("p ", ""),
+                "yes" if t["reject"] else "no",
+            ]
+            for t in pairs
+        ],
+    )
 
 
 def summary_of(values, kind: str | None = None, *, bounds: tuple[float, float] | None = None) -> st.Summary:
@@ -233,8 +262,15 @@ def summary_from_dict(d: Mapping[str, Any]) -> st.Summary:
     """A stored ``{n, mean, sd, ci95}`` (``None`` for a missing SD or CI) back as the summary figures draw."""
     lo, hi = d["ci95"]
     nan = math.nan
-    return st.Summary(n=d["n"], mean=d["mean"], sd=nan if d["sd"] is None else d["sd"],
-                      ci_low=nan if lo is None else lo, ci_high=nan if hi is None else hi, min=nan, max=nan)
+    return st.Summary(
+        n=d["n"],
+        mean=d["mean"],
+        sd=nan if d["sd"] is None else d["sd"],
+        ci_low=nan if lo is None else lo,
+        ci_high=nan if hi is None else hi,
+        min=nan,
+        max=nan,
+    )
 
 
 def _summary(values, kind: str | None = None, *, bounds: tuple[float, float] | None = None) -> dict[str, Any]:
@@ -251,9 +287,10 @@ def summarise(vr: VariantRuns) -> dict[str, Any]:
     if not ms:
         return out
     extra = extra_metrics([vr])
-    out["metrics"] = ({m: _summary(vr.pct(m), "rate") for m in RATES}
-                      | {m.name: _summary(vr.values(m.name), metric_kind(m.name)) for m in extra})
-    out["units"] = {m: "%" for m in RATES} | {m.name: m.unit for m in extra}
+    out["metrics"] = {m: _summary(vr.pct(m), "rate") for m in RATES} | {
+        m.name: _summary(vr.values(m.name), metric_kind(m.name)) for m in extra
+    }
+    out["units"] = dict.fromkeys(RATES, "%") | {m.name: m.unit for m in extra}
     out["outcomes_per_run"] = {o: float(np.mean([m[o] for m in ms])) for o in OUTCOMES}
     out["occupants_per_run"] = float(np.mean([m["occupants"] for m in ms]))
     fh = vr.first_harm()
@@ -263,18 +300,30 @@ def summarise(vr: VariantRuns) -> dict[str, Any]:
         t = vr.present(key)
         out[name] = {"runs_with_evacuees": int(t.size), **(_summary(t, bounds=times) if t.size else {})}
     names = list(ms[0].get("exits_used", {}))
-    out["exits_used"] = {n: {"mean_per_run": float(np.mean([m["exits_used"].get(n, 0) for m in ms])),
-                             "total": int(sum(m["exits_used"].get(n, 0) for m in ms))} for n in names}
+    out["exits_used"] = {
+        n: {
+            "mean_per_run": float(np.mean([m["exits_used"].get(n, 0) for m in ms])),
+            "total": int(sum(m["exits_used"].get(n, 0) for m in ms)),
+        }
+        for n in names
+    }
     hiding = list(ms[0].get("hiding_outcomes", {}))
-    out["hiding_places"] = {h: {k: float(np.mean([m["hiding_outcomes"][h][k] for m in ms]))
-                                for k in ("sheltered", "harmed")} for h in hiding}
+    out["hiding_places"] = {
+        h: {k: float(np.mean([m["hiding_outcomes"][h][k] for m in ms])) for k in ("sheltered", "harmed")}
+        for h in hiding
+    }
     out["end_reasons"] = dict(sorted(Counter(m["end_reason"] for m in ms).items()))
     out["duration_s"] = _summary([m["duration"] for m in ms], bounds=times)
     return out
 
 
-def compare(groups: Mapping[str, Sequence[float]], *, tukey: bool = True, study_rounding: bool = True,
-            bounds: tuple[float, float] | None = None) -> dict[str, Any]:
+def compare(
+    groups: Mapping[str, Sequence[float]],
+    *,
+    tukey: bool = True,
+    study_rounding: bool = True,
+    bounds: tuple[float, float] | None = None,
+) -> dict[str, Any]:
     """One-way ANOVA (F, p, partial eta squared, f, d = 2 f) and Tukey HSD, as plain data.
 
     ``study_rounding`` (the exits study, set beside the paper) prints the reference study's d,
@@ -287,15 +336,28 @@ def compare(groups: Mapping[str, Sequence[float]], *, tukey: bool = True, study_
     """
     a = st.one_way_anova(groups)
     out: dict[str, Any] = {
-        "F": a.F, "p": a.p, "df": [a.df_between, a.df_within], "eta_p2": a.eta_p2, "cohens_f": a.cohens_f,
-        "d": a.d, "text": st.format_anova(a, study_rounding=study_rounding),
+        "F": a.F,
+        "p": a.p,
+        "df": [a.df_between, a.df_within],
+        "eta_p2": a.eta_p2,
+        "cohens_f": a.cohens_f,
+        "d": a.d,
+        "text": st.format_anova(a, study_rounding=study_rounding),
     }
     if study_rounding and not math.isnan(a.eta_p2):
         out["d_printed"] = st.effect_from_eta(round(a.eta_p2, st.STUDY_ETA_DECIMALS))[1]
     if tukey and all(len(v) >= 2 for v in groups.values()):
-        out["tukey"] = [{"a": t.a, "b": t.b, "mean_diff": t.mean_diff, "p_adj": t.p_adj,
-                         "ci95": list(clip_interval(t.ci_low, t.ci_high, bounds, estimate=t.mean_diff)),
-                         "reject": t.reject} for t in st.tukey_hsd(groups)]
+        out["tukey"] = [
+            {
+                "a": t.a,
+                "b": t.b,
+                "mean_diff": t.mean_diff,
+                "p_adj": t.p_adj,
+                "ci95": list(clip_interval(t.ci_low, t.ci_high, bounds, estimate=t.mean_diff)),
+                "reject": t.reject,
+            }
+            for t in st.tukey_hsd(groups)
+        ]
     return out
 
 
@@ -321,8 +383,16 @@ def summary_table(runs: Sequence[VariantRuns], *, sort: bool = False) -> tuple[l
     order = list(runs)
     if sort:
         order.sort(key=lambda vr: -float(vr.pct("evacuation_rate").mean()) if vr.n else 0.0)
-    headers = ["variant", "runs", "evacuation % (M ± SD)", "95 % CI", "harm % (M ± SD)", "95 % CI",
-               "sheltered % (M ± SD)", "in building % (M ± SD)"]
+    headers = [
+        "variant",
+        "runs",
+        "evacuation % (M ± SD)",
+        "95 % CI",
+        "harm % (M ± SD)",
+        "95 % CI",
+        "sheltered % (M ± SD)",
+        "in building % (M ± SD)",
+    ]
     extra = [m for m in extra_metrics(order) if m.compare]
     headers += [f"{m.label or m.name.replace('_', ' ')}{', ' + m.unit if m.unit else ''} (M ± SD)" for m in extra]
     rows = []
@@ -332,10 +402,17 @@ def summary_table(runs: Sequence[VariantRuns], *, sort: bool = False) -> tuple[l
             rows.append([vr.name, "0"] + ["–"] * (len(headers) - 2))
             continue
         m = s["metrics"]
-        rows.append([vr.name, str(s["runs"]), fmt_pm(m["evacuation_rate"]), fmt_ci(m["evacuation_rate"]),
-                     fmt_pm(m["harm_rate"]), fmt_ci(m["harm_rate"]), fmt_pm(m["sheltered_rate"]),
-                     fmt_pm(m["in_building_rate"])]
-                    + [fmt_pm(m[x.name], x.digits) for x in extra])
+        rows.append(
+            [
+                vr.name,
+                str(s["runs"]),
+                fmt_pm(m["evacuation_rate"]),
+                fmt_ci(m["evacuation_rate"]),
+                fmt_pm(m["harm_rate"]),
+                fmt_ci(m["harm_rate"]),
+                fmt_pm(m["sheltered_rate"]),
+                fmt_pm(m["in_building_rate"]),
+            ]
+            + [fmt_pm(m[x.name], x.digits) for x in extra]
+        )
     return headers, rows
-
-

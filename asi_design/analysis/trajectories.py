@@ -27,8 +27,14 @@ from asi_design.core.files import atomic_folder
 from asi_design.core.version import __version__
 from asi_design.sim.records import OCCUPANT_STATES, OccupantTrajectory
 
-__all__ = ["TRAJECTORY_FORMAT", "TRAJECTORY_FOLDER", "with_trajectories", "write_trajectories", "export_variant",
-           "pedpy_rows"]
+__all__ = [
+    "TRAJECTORY_FOLDER",
+    "TRAJECTORY_FORMAT",
+    "export_variant",
+    "pedpy_rows",
+    "with_trajectories",
+    "write_trajectories",
+]
 
 TRAJECTORY_FORMAT = 1
 TRAJECTORY_FOLDER = "trajectories"
@@ -47,27 +53,36 @@ def with_trajectories(vr: VariantRuns, store) -> tuple[VariantRuns, dict[int, Oc
 def pedpy_rows(t: OccupantTrajectory) -> np.ndarray:
     """``(rows, 4)`` of ``id, frame, x, y`` for every frame an occupant is in the area, sorted by frame then id."""
     frame, occupant = np.nonzero(np.asarray(t.state) == _IN_AREA)
-    return np.column_stack([occupant, frame, np.asarray(t.x, float)[frame, occupant],
-                            np.asarray(t.y, float)[frame, occupant]])
+    return np.column_stack(
+        [occupant, frame, np.asarray(t.x, float)[frame, occupant], np.asarray(t.y, float)[frame, occupant]]
+    )
 
 
 def _text(t: OccupantTrajectory, *, plan: str, variant: str, seed: int | None) -> str:
     rows = pedpy_rows(t)
     rate = 1.0 / t.frame_dt
-    title = " ".join(f"asi-design {__version__} occupant trajectories: plan {plan}, variant {variant}, run "
-                     f"{t.run_index}".split())  # one line whatever the names hold
-    head = [f"# {title}" + ("" if seed is None else f" (run key {seed})"),
-            f"# framerate: {rate:g}",
-            "# ID: occupant; FR: frame, FR / rate seconds from the start; Z: floor level",
-            "# rows only while the occupant is inside and not in a hiding place",
-            "# unit: metres (x/m y/m z/m)",
-            "# ID FR X Y Z"]
+    title = " ".join(
+        f"asi-design {__version__} occupant trajectories: plan {plan}, variant {variant}, run {t.run_index}".split()
+    )  # one line whatever the names hold
+    head = [
+        f"# {title}" + ("" if seed is None else f" (run key {seed})"),
+        f"# framerate: {rate:g}",
+        "# ID: occupant; FR: frame, FR / rate seconds from the start; Z: floor level",
+        "# rows only while the occupant is inside and not in a hiding place",
+        "# unit: metres (x/m y/m z/m)",
+        "# ID FR X Y Z",
+    ]
     body = [f"{int(i)} {int(k)} {x:.3f} {y:.3f} 0.000" for i, k, x, y in rows]
     return "\n".join(head + body) + "\n"
 
 
-def write_trajectories(folder: Path, vr: VariantRuns, trajectories: Mapping[int, OccupantTrajectory], *,
-                       seeds: Mapping[int, int] | None = None) -> Path | None:
+def write_trajectories(
+    folder: Path,
+    vr: VariantRuns,
+    trajectories: Mapping[int, OccupantTrajectory],
+    *,
+    seeds: Mapping[int, int] | None = None,
+) -> Path | None:
     """The PedPy export of one variant's recorded runs in ``folder`` (replaced whole); ``None`` without any.
 
     Writes ``run_NNNN.txt`` per recorded run, ``walkable_area.wkt`` (the plan's walkable floor:
@@ -90,23 +105,38 @@ def write_trajectories(folder: Path, vr: VariantRuns, trajectories: Mapping[int,
             seed = None if seeds is None else seeds.get(k)
             (tmp / name).write_text(_text(t, plan=plan.name, variant=vr.name, seed=seed), encoding="utf-8")
             rows = pedpy_rows(t)
-            runs.append({"run_index": k, "file": name, "seed": seed, "occupants": t.occupants, "frames": t.frames,
-                         "duration_s": round((t.frames - 1) * t.frame_dt, 6), "rows": int(len(rows)),
-                         "ids": int(len(np.unique(rows[:, 0]))) if len(rows) else 0,
-                         "last_frame_counts": t.counts()})
+            runs.append(
+                {
+                    "run_index": k,
+                    "file": name,
+                    "seed": seed,
+                    "occupants": t.occupants,
+                    "frames": t.frames,
+                    "duration_s": round((t.frames - 1) * t.frame_dt, 6),
+                    "rows": int(len(rows)),
+                    "ids": int(len(np.unique(rows[:, 0]))) if len(rows) else 0,
+                    "last_frame_counts": t.counts(),
+                }
+            )
         (tmp / "walkable_area.wkt").write_text(walkable.wkt + "\n", encoding="utf-8")
         index = {
-            "format": "asi-design-trajectories", "version": TRAJECTORY_FORMAT, "asi_design": __version__,
-            "plan": plan.name, "variant": vr.name, "seed": vr.seed, "units": "m",
+            "format": "asi-design-trajectories",
+            "version": TRAJECTORY_FORMAT,
+            "asi_design": __version__,
+            "plan": plan.name,
+            "variant": vr.name,
+            "seed": vr.seed,
+            "units": "m",
             "frame_rate": rates.pop() if len(rates) == 1 else None,
             "frame_dt_s": trajectories[min(trajectories)].frame_dt,
             "columns": ["id", "frame", "x", "y", "z"],
             "rows_for_state": OCCUPANT_STATES[_IN_AREA],
             "states": list(OCCUPANT_STATES),
-            "walkable_area": "walkable_area.wkt", "walkable_area_type": walkable.geom_type,
+            "walkable_area": "walkable_area.wkt",
+            "walkable_area_type": walkable.geom_type,
             "walkable_area_m2": round(float(walkable.area), 3),
             "load": "pedpy.load_trajectory_from_txt(trajectory_file=Path('run_0000.txt')); "
-                    "pedpy.WalkableArea(Path('walkable_area.wkt').read_text())",
+            "pedpy.WalkableArea(Path('walkable_area.wkt').read_text())",
             "runs": runs,
         }
         (tmp / "trajectories.json").write_text(json.dumps(index, indent=2, sort_keys=True) + "\n", encoding="utf-8")

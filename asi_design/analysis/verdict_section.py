@@ -18,7 +18,7 @@ from asi_design.analysis.summary import VariantRuns, metric_label
 from asi_design.analysis.verdicts import VerdictRules, rules_sentence, tally, verdicts
 from asi_design.runs.variant import Batch
 
-__all__ = ["verdict_section", "ranking_section", "ranking_sentence", "verdict_data", "rankings_data"]
+__all__ = ["ranking_section", "ranking_sentence", "rankings_data", "verdict_data", "verdict_section"]
 
 
 def verdict_section(doc: Doc, verdicts_data: Mapping[str, Any], *, decision: Any = None) -> None:
@@ -46,15 +46,31 @@ def ranking_section(doc: Doc, rankings: Mapping[str, Mapping[str, Any]], *, what
     headers = [what.rstrip("s")]
     for m in metrics:
         headers += [f"{metric_label(m)} %", "group", "P(safest)"]
-    doc.table(headers, [[name] + [x for m in metrics for x in (f"{by[m][name]['mean']:.2f}", by[m][name]["letters"],
-                                                               f"{by[m][name]['p_safest']:.2f}")] for name in order])
+    doc.table(
+        headers,
+        [
+            [name]
+            + [
+                x
+                for m in metrics
+                for x in (f"{by[m][name]['mean']:.2f}", by[m][name]["letters"], f"{by[m][name]['p_safest']:.2f}")
+            ]
+            for name in order
+        ],
+    )
     r0 = rankings[metrics[0]]
-    doc.p(f"Sorted by {metric_label(metrics[0])}, safest first. Designs that share a group letter cannot be told "
-          f"apart by the pairwise tests at alpha 0.05 ({r0['test']}); P(safest) is the share of "
-          f"{r0['bootstrap_draws']:,} bootstrap resamples of the runs in which the design had the best mean "
-          f"(lowest harm, highest evacuation)"
-          + (f", over the {r0['p_safest_runs']} runs every design has (--decide stopped some earlier)"
-             if r0.get("p_safest_runs") else "") + ".")
+    doc.p(
+        f"Sorted by {metric_label(metrics[0])}, safest first. Designs that share a group letter cannot be told "
+        f"apart by the pairwise tests at alpha 0.05 ({r0['test']}); P(safest) is the share of "
+        f"{r0['bootstrap_draws']:,} bootstrap resamples of the runs in which the design had the best mean "
+        f"(lowest harm, highest evacuation)"
+        + (
+            f", over the {r0['p_safest_runs']} runs every design has (--decide stopped some earlier)"
+            if r0.get("p_safest_runs")
+            else ""
+        )
+        + "."
+    )
 
 
 def ranking_sentence(r: Mapping[str, Any], *, what: str = "variants") -> str:
@@ -64,20 +80,33 @@ def ranking_sentence(r: Mapping[str, Any], *, what: str = "variants") -> str:
     top = rows[0]
     label = metric_label(r["metric"])
     others = [t for t in tied if t != top["variant"]]
-    tie = (f"{len(others)} of the other {len(rows) - 1} {what} cannot be told apart from it "
-           f"({'; '.join(others[:8])}{'; ...' if len(others) > 8 else ''})" if others else
-           f"every other one of the {len(rows) - 1} differs from it")
-    return (f"{label[0].upper()}{label[1:]}: {r['pairs_differ']} of {r['pairs']} pairs differ; the {len(rows)} {what} "
-            f"form {r['groups']} overlapping group{'s' if r['groups'] != 1 else ''}. Safest by its mean: "
-            f"{top['variant']} ({top['mean']:.1f} %, P(safest) {top['p_safest']:.2f}); {tie}.")
+    tie = (
+        f"{len(others)} of the other {len(rows) - 1} {what} cannot be told apart from it "
+        f"({'; '.join(others[:8])}{'; ...' if len(others) > 8 else ''})"
+        if others
+        else f"every other one of the {len(rows) - 1} differs from it"
+    )
+    return (
+        f"{label[0].upper()}{label[1:]}: {r['pairs_differ']} of {r['pairs']} pairs differ; the {len(rows)} {what} "
+        f"form {r['groups']} overlapping group{'s' if r['groups'] != 1 else ''}. Safest by its mean: "
+        f"{top['variant']} ({top['mean']:.1f} %, P(safest) {top['p_safest']:.2f}); {tie}."
+    )
 
 
-def verdict_data(runs: Sequence[VariantRuns], batch: Batch, decision: Any = None, *,
-                 what: str = "designs") -> dict[str, Any]:
+def verdict_data(
+    runs: Sequence[VariantRuns], batch: Batch, decision: Any = None, *, what: str = "designs"
+) -> dict[str, Any]:
     """Verdicts as results.json stores them (``--decide``'s when given, else at the batch's run count)."""
-    v = decision.verdicts if decision is not None else verdicts(runs, paired=batch.paired,
-                                                                 rules=VerdictRules(margin=float(batch.margin)))
-    return v.to_dict() | {"rules_text": rules_sentence(v)} | ({"tally": tally(v, what=what)} if len(v.variants) > 1 else {})
+    v = (
+        decision.verdicts
+        if decision is not None
+        else verdicts(runs, paired=batch.paired, rules=VerdictRules(margin=float(batch.margin)))
+    )
+    return (
+        v.to_dict()
+        | {"rules_text": rules_sentence(v)}
+        | ({"tally": tally(v, what=what)} if len(v.variants) > 1 else {})
+    )
 
 
 def rankings_data(runs: Sequence[VariantRuns], batch: Batch) -> dict[str, Any]:

@@ -57,19 +57,19 @@ from asi_design.analysis.summary import VariantRuns, metric_label, metric_values
 from asi_design.core.defaults import EQUIVALENCE_MARGIN
 
 __all__ = [
-    "MARGIN",
     "ALPHA",
+    "MARGIN",
     "VERDICTS",
-    "VerdictRules",
     "Test",
+    "VerdictRules",
     "Verdicts",
-    "verdicts",
     "design_verdict",
-    "runs_needed",
-    "verdict_sentences",
-    "rules_sentence",
-    "tally",
     "resolution",
+    "rules_sentence",
+    "runs_needed",
+    "tally",
+    "verdict_sentences",
+    "verdicts",
 ]
 
 MARGIN = EQUIVALENCE_MARGIN
@@ -116,8 +116,12 @@ class VerdictRules:
         return _SAFER[metric]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"margin_points": float(self.margin), "alpha": float(self.alpha), "power": float(self.power),
-                "metrics": list(self.metrics)}
+        return {
+            "margin_points": float(self.margin),
+            "alpha": float(self.alpha),
+            "power": float(self.power),
+            "metrics": list(self.metrics),
+        }
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -172,14 +176,26 @@ class Test:
         return self.n if isinstance(self.n, int) else self.n[1]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"variant": self.variant, "metric": self.metric, "verdict": self.verdict,
-                "n": list(self.n) if isinstance(self.n, tuple) else self.n, "difference": self.estimate,
-                "sd_per_run": self.sd, "se": self.se, "df": self.df, "ci95": list(self.ci95),
-                "p_difference": _nan_none(self.p_difference), "p_equivalence": _nan_none(self.p_equivalence),
-                "p_difference_holm": _nan_none(self.p_difference_holm),
-                "p_equivalence_holm": _nan_none(self.p_equivalence_holm), "p_zero": _nan_none(self.p_zero),
-                "level": self.level, "runs_to_settle": self.runs_to_settle, "runs_if_alike": self.runs_if_alike,
-                "look": self.look}
+        return {
+            "variant": self.variant,
+            "metric": self.metric,
+            "verdict": self.verdict,
+            "n": list(self.n) if isinstance(self.n, tuple) else self.n,
+            "difference": self.estimate,
+            "sd_per_run": self.sd,
+            "se": self.se,
+            "df": self.df,
+            "ci95": list(self.ci95),
+            "p_difference": _nan_none(self.p_difference),
+            "p_equivalence": _nan_none(self.p_equivalence),
+            "p_difference_holm": _nan_none(self.p_difference_holm),
+            "p_equivalence_holm": _nan_none(self.p_equivalence_holm),
+            "p_zero": _nan_none(self.p_zero),
+            "level": self.level,
+            "runs_to_settle": self.runs_to_settle,
+            "runs_if_alike": self.runs_if_alike,
+            "look": self.look,
+        }
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -201,12 +217,23 @@ class Verdicts:
         return list(dict.fromkeys(t.variant for t in self.tests))
 
     def to_dict(self) -> dict[str, Any]:
-        return {"baseline": self.baseline, "design": "paired" if self.paired else "independent",
-                "rules": self.rules.to_dict(), "family": self.family, "correction": "Holm",
-                **({"alpha_spending": self.alpha_spent} if self.alpha_spent else {}),
-                "designs": [{"variant": v, "verdict": design_verdict(self.of(v)),
-                             "rates": {t.metric: t.to_dict() for t in self.of(v)}} for v in self.variants],
-                "sentences": verdict_sentences(self)}
+        return {
+            "baseline": self.baseline,
+            "design": "paired" if self.paired else "independent",
+            "rules": self.rules.to_dict(),
+            "family": self.family,
+            "correction": "Holm",
+            **({"alpha_spending": self.alpha_spent} if self.alpha_spent else {}),
+            "designs": [
+                {
+                    "variant": v,
+                    "verdict": design_verdict(self.of(v)),
+                    "rates": {t.metric: t.to_dict() for t in self.of(v)},
+                }
+                for v in self.variants
+            ],
+            "sentences": verdict_sentences(self),
+        }
 
 
 def _nan_none(x: float) -> float | None:
@@ -268,8 +295,19 @@ def _raw(base: np.ndarray, other: np.ndarray, *, variant: str, metric: str, pair
             sd = se = df = math.nan
         size = (na, nb)
     if not math.isfinite(se):  # fewer than two runs: nothing can be told
-        return _open(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df,
-                     ci95=(math.nan, math.nan), p_difference=math.nan, p_equivalence=math.nan, p_zero=math.nan)
+        return _open(
+            variant=variant,
+            metric=metric,
+            n=size,
+            estimate=est,
+            sd=sd,
+            se=se,
+            df=df,
+            ci95=(math.nan, math.nan),
+            p_difference=math.nan,
+            p_equivalence=math.nan,
+            p_zero=math.nan,
+        )
     if se == 0.0:  # every run moved by the same amount (identical designs: by none)
         p_zero = 0.0 if est != 0 else 1.0
         p_diff = 0.0 if abs(est) > margin else 1.0
@@ -282,18 +320,43 @@ def _raw(base: np.ndarray, other: np.ndarray, *, variant: str, metric: str, pair
         p_eq = max(t_sf((est + margin) / se, df), t_sf((margin - est) / se, df))
         half = t_ppf(0.975, df) * se
         ci = clip_interval(est - half, est + half, _DIFFERENCE)
-    return _open(variant=variant, metric=metric, n=size, estimate=est, sd=sd, se=se, df=df, ci95=ci,
-                 p_difference=p_diff, p_equivalence=p_eq, p_zero=p_zero)
+    return _open(
+        variant=variant,
+        metric=metric,
+        n=size,
+        estimate=est,
+        sd=sd,
+        se=se,
+        df=df,
+        ci95=ci,
+        p_difference=p_diff,
+        p_equivalence=p_eq,
+        p_zero=p_zero,
+    )
 
 
 def _open(**numbers: Any) -> Test:
-    return Test(**numbers, p_difference_holm=math.nan, p_equivalence_holm=math.nan,
-                verdict="not yet distinguishable", level=math.nan, runs_to_settle=None, runs_if_alike=None)
+    return Test(
+        **numbers,
+        p_difference_holm=math.nan,
+        p_equivalence_holm=math.nan,
+        verdict="not yet distinguishable",
+        level=math.nan,
+        runs_to_settle=None,
+        runs_if_alike=None,
+    )
 
 
-def verdicts(runs: Sequence[VariantRuns], *, paired: bool, rules: VerdictRules = VerdictRules(),
-             level: float | None = None, look: int = 1, settled: Mapping[tuple[str, str], Test] | None = None,
-             alpha_spent: str = "") -> Verdicts:
+def verdicts(
+    runs: Sequence[VariantRuns],
+    *,
+    paired: bool,
+    rules: VerdictRules = VerdictRules(),
+    level: float | None = None,
+    look: int = 1,
+    settled: Mapping[tuple[str, str], Test] | None = None,
+    alpha_spent: str = "",
+) -> Verdicts:
     """Each variant of ``runs[1:]`` against ``runs[0]`` on each of ``rules.metrics``.
 
     Args:
@@ -306,9 +369,17 @@ def verdicts(runs: Sequence[VariantRuns], *, paired: bool, rules: VerdictRules =
     """
     level = rules.alpha if level is None else level
     base = runs[0]
-    raws = [_raw(*(shared_values(base, vr, m) if paired else (metric_values(base, m), metric_values(vr, m))),
-                 variant=vr.name, metric=m, paired=paired, margin=rules.margin)
-            for vr in runs[1:] for m in rules.metrics]
+    raws = [
+        _raw(
+            *(shared_values(base, vr, m) if paired else (metric_values(base, m), metric_values(vr, m))),
+            variant=vr.name,
+            metric=m,
+            paired=paired,
+            margin=rules.margin,
+        )
+        for vr in runs[1:]
+        for m in rules.metrics
+    ]
     family = len(raws)
     adj_diff = holm([r.p_difference for r in raws])
     adj_eq = holm([r.p_equivalence for r in raws])
@@ -325,12 +396,21 @@ def verdicts(runs: Sequence[VariantRuns], *, paired: bool, rules: VerdictRules =
             verdict = "safer" if r.estimate * VerdictRules.safer_sign(r.metric) > 0 else "less safe"
         else:
             verdict = "not yet distinguishable"
-        tests.append(dataclasses.replace(
-            r, p_difference_holm=pd, p_equivalence_holm=pe, verdict=verdict, level=level, look=look,
-            runs_to_settle=_settle_runs(r.sd, r.estimate, rules.margin, alpha=bonferroni, power=rules.power),
-            runs_if_alike=_alike_runs(r.sd, rules.margin, alpha=bonferroni, power=rules.power)))
-    return Verdicts(baseline=base.name, paired=paired, rules=rules, tests=tuple(tests), family=family,
-                    alpha_spent=alpha_spent)
+        tests.append(
+            dataclasses.replace(
+                r,
+                p_difference_holm=pd,
+                p_equivalence_holm=pe,
+                verdict=verdict,
+                level=level,
+                look=look,
+                runs_to_settle=_settle_runs(r.sd, r.estimate, rules.margin, alpha=bonferroni, power=rules.power),
+                runs_if_alike=_alike_runs(r.sd, rules.margin, alpha=bonferroni, power=rules.power),
+            )
+        )
+    return Verdicts(
+        baseline=base.name, paired=paired, rules=rules, tests=tuple(tests), family=family, alpha_spent=alpha_spent
+    )
 
 
 def design_verdict(tests: Sequence[Test]) -> str:
@@ -354,8 +434,11 @@ def _clause(t: Test, margin: float) -> str:
     label = metric_label(t.metric)
     clear = not math.isnan(lo) and (lo > 0 or hi < 0)  # the unadjusted CI is clear of 0
     if t.verdict == "equivalent":
-        return (f"{label}: equivalent within ±{margin:g} points ({num}"
-                + ("; its CI is clear of 0: a real difference, smaller than the margin" if clear else "") + ")")
+        return (
+            f"{label}: equivalent within ±{margin:g} points ({num}"
+            + ("; its CI is clear of 0: a real difference, smaller than the margin" if clear else "")
+            + ")"
+        )
     if t.verdict in ("safer", "less safe"):
         return f"{label}: {t.verdict}, by more than {margin:g} points ({num})"
     if math.isnan(t.se):
@@ -399,22 +482,27 @@ def rules_sentence(v: Verdicts) -> str:
     test = "paired t-tests on run-by-run differences" if v.paired else "Welch t-tests"
     spent = f" {v.alpha_spent}" if v.alpha_spent else ""
     m = f"{v.rules.margin:g}"
-    return (f"Verdicts ({test}): 'safer' or 'less safe' where the difference is shown to exceed ±{m} points (the "
-            f"minimum-effect test), 'equivalent within ±{m} points' where it is shown to lie inside them (the two "
-            f"one-sided tests, TOST), each after Holm's correction over the {v.family} tests of this report "
-            f"({len(v.variants)} design{'s' if len(v.variants) != 1 else ''} x {len(v.rules.metrics)} rates; "
-            f"family-wise error {v.rules.alpha:g} for each kind of claim); otherwise 'not yet distinguishable', "
-            f"with the runs per design that would settle it (80 % power, from the spread of the per-run "
-            f"differences).{spent} Differences are the design's rate minus {v.baseline}'s in percentage points, "
-            f"with unadjusted 95 % CIs; lower harm and higher evacuation are safer.")
+    return (
+        f"Verdicts ({test}): 'safer' or 'less safe' where the difference is shown to exceed ±{m} points (the "
+        f"minimum-effect test), 'equivalent within ±{m} points' where it is shown to lie inside them (the two "
+        f"one-sided tests, TOST), each after Holm's correction over the {v.family} tests of this report "
+        f"({len(v.variants)} design{'s' if len(v.variants) != 1 else ''} x {len(v.rules.metrics)} rates; "
+        f"family-wise error {v.rules.alpha:g} for each kind of claim); otherwise 'not yet distinguishable', "
+        f"with the runs per design that would settle it (80 % power, from the spread of the per-run "
+        f"differences).{spent} Differences are the design's rate minus {v.baseline}'s in percentage points, "
+        f"with unadjusted 95 % CIs; lower harm and higher evacuation are safer."
+    )
 
 
 def tally(v: Verdicts, *, what: str = "designs") -> str:
     """How the designs came out, counted: "21 configurations against full access: 3 less safe, 18 not yet ..."."""
     words = [design_verdict(v.of(n)) for n in v.variants]
     order = ("safer", "less safe", "mixed", "equivalent", "not yet distinguishable")
-    parts = [f"{words.count(w)} {w if w != 'equivalent' else f'equivalent within ±{v.rules.margin:g} points'}"
-             for w in order if words.count(w)]
+    parts = [
+        f"{words.count(w)} {w if w != 'equivalent' else f'equivalent within ±{v.rules.margin:g} points'}"
+        for w in order
+        if words.count(w)
+    ]
     return f"{len(words)} {what} against {v.baseline}: " + ", ".join(parts) + "."
 
 
@@ -434,20 +522,37 @@ def resolution(vr: VariantRuns, *, rules: VerdictRules = VerdictRules()) -> dict
     for m in rules.metrics:
         x = metric_values(vr, m)
         if x.size < 2:
-            out["rates"][m] = {"mean": float(x.mean()) if x.size else math.nan, "half_width": math.nan,
-                               "resolves_points": math.nan, "runs_if_alike": None}
+            out["rates"][m] = {
+                "mean": float(x.mean()) if x.size else math.nan,
+                "half_width": math.nan,
+                "resolves_points": math.nan,
+                "runs_if_alike": None,
+            }
             continue
         sd = float(x.std(ddof=1))
         half = t_ppf(0.975, x.size - 1) * sd / math.sqrt(x.size)
         resolves = rules.margin + (_z(1 - level / 2) + _z(rules.power)) * math.sqrt(2) * sd / math.sqrt(x.size)
         alike = _alike_runs(math.sqrt(2) * sd, rules.margin, alpha=level, power=rules.power)
-        out["rates"][m] = {"mean": float(x.mean()), "half_width": half, "resolves_points": resolves,
-                           "runs_if_alike": alike}
-        parts.append(f"{metric_label(m)} {x.mean():.1f} % (±{half:.1f} points); against another design at {vr.n} "
-                     f"runs each, a difference of about {resolves:.1f} points would be called safer or less safe, "
-                     f"and two alike designs take about {alike:,} runs each to be shown equivalent within "
-                     f"±{rules.margin:g} points" if alike else f"{metric_label(m)} {x.mean():.1f} % (no spread over the runs)")
-    out["sentence"] = (f"What {vr.n} runs can tell: " + "; ".join(parts) + ". To compare designs, `asi-design compare "
-                       "--decide` runs until each verdict is settled.") if parts else (
-        f"{vr.n} run{'s' if vr.n != 1 else ''}: too few to tell anything (at least 2 are needed).")
+        out["rates"][m] = {
+            "mean": float(x.mean()),
+            "half_width": half,
+            "resolves_points": resolves,
+            "runs_if_alike": alike,
+        }
+        parts.append(
+            f"{metric_label(m)} {x.mean():.1f} % (±{half:.1f} points); against another design at {vr.n} "
+            f"runs each, a difference of about {resolves:.1f} points would be called safer or less safe, "
+            f"and two alike designs take about {alike:,} runs each to be shown equivalent within "
+            f"±{rules.margin:g} points"
+            if alike
+            else f"{metric_label(m)} {x.mean():.1f} % (no spread over the runs)"
+        )
+    out["sentence"] = (
+        (
+            f"What {vr.n} runs can tell: " + "; ".join(parts) + ". To compare designs, `asi-design compare "
+            "--decide` runs until each verdict is settled."
+        )
+        if parts
+        else (f"{vr.n} run{'s' if vr.n != 1 else ''}: too few to tell anything (at least 2 are needed).")
+    )
     return out

@@ -28,7 +28,7 @@ from asi_design.core.extras import missing_extra
 from asi_design.core.version import __version__
 from asi_design.plugins.manager import DISABLE_ENV, disable_plugins
 
-__all__ = ["main", "run", "build_parser", "COMMANDS", "GLOBAL_FLAGS"]
+__all__ = ["COMMANDS", "GLOBAL_FLAGS", "build_parser", "main", "run"]
 
 # Module names under asi_design.cli, in the order `--help` lists them.
 COMMANDS: tuple[str, ...] = (
@@ -51,7 +51,7 @@ COMMANDS: tuple[str, ...] = (
 GLOBAL_FLAGS: dict[str, str] = {
     "--debug": "show tracebacks on errors",
     "--quiet": "no progress bars or messages: only results and errors",
-    "--json": "print the result as one JSON object (errors too, as {\"ok\": false, ...})",
+    "--json": 'print the result as one JSON object (errors too, as {"ok": false, ...})',
 }
 
 
@@ -66,13 +66,12 @@ def _add_global_flags(parser: argparse.ArgumentParser, *, top: bool) -> None:
     Below the top they default to ``SUPPRESS``, so ``asi-design --quiet evaluate`` and
     ``asi-design evaluate --quiet`` mean the same and neither undoes the other.
     """
-    have = parser._option_string_actions  # noqa: SLF001 - argparse has no public lookup
+    have = parser._option_string_actions
     for flag, text in GLOBAL_FLAGS.items():
         if flag not in have:
-            parser.add_argument(flag, action="store_true", help=text,
-                                **({} if top else {"default": argparse.SUPPRESS}))
-    for action in parser._actions:  # noqa: SLF001
-        if isinstance(action, argparse._SubParsersAction):  # noqa: SLF001
+            parser.add_argument(flag, action="store_true", help=text, **({} if top else {"default": argparse.SUPPRESS}))
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
             for sub in dict.fromkeys(action.choices.values()):
                 _add_global_flags(sub, top=False)
 
@@ -80,7 +79,7 @@ def _add_global_flags(parser: argparse.ArgumentParser, *, top: bool) -> None:
 class _Parser(argparse.ArgumentParser):
     """Usage errors in one line, like every other error (``--help`` shows the usage)."""
 
-    def error(self, message: str):  # noqa: D401 - argparse's signature
+    def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
@@ -98,9 +97,14 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"asi-design {__version__}")
-    parser.add_argument("--disable-plugin", action="append", default=[], metavar="NAME",
-                        help=f"leave the plugin NAME (its entry-point name, see 'plugins list') out of this command; "
-                             f"repeatable; {DISABLE_ENV}=a,b does the same")
+    parser.add_argument(
+        "--disable-plugin",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help=f"leave the plugin NAME (its entry-point name, see 'plugins list') out of this command; "
+        f"repeatable; {DISABLE_ENV}=a,b does the same",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     names = [_module_of(command)] if command is not None and _module_of(command) in COMMANDS else COMMANDS
     for name in names:

@@ -27,21 +27,44 @@ from asi_design.runs.variant import Batch
 from asi_design.shooters.registry import check_shooter
 from asi_design.world.build import build_world
 
-__all__ = ["add_adapt_argument", "adapt_steps", "prepare", "adapted_result"]
+__all__ = ["adapt_steps", "adapted_result", "add_adapt_argument", "prepare"]
 
 _SUFFIX = {"": 1, "k": 1_000, "m": 1_000_000}
-_REPORTED = ("name", "model", "base", "base_fingerprint", "steps", "trained_steps", "seed", "training_seed", "critic",
-             "critic_warmup_steps", "train_wall_s", "steps_per_s", "harm_rate_first", "harm_rate_last",
-             "reward_per_step_first", "reward_per_step_last",
-             "weights_sha256", "worlds", "settings_hash", "created")
+_REPORTED = (
+    "name",
+    "model",
+    "base",
+    "base_fingerprint",
+    "steps",
+    "trained_steps",
+    "seed",
+    "training_seed",
+    "critic",
+    "critic_warmup_steps",
+    "train_wall_s",
+    "steps_per_s",
+    "harm_rate_first",
+    "harm_rate_last",
+    "reward_per_step_first",
+    "reward_per_step_last",
+    "weights_sha256",
+    "worlds",
+    "settings_hash",
+    "created",
+)
 
 
 def add_adapt_argument(group) -> None:
-    group.add_argument("--adapt", type=adapt_steps, default=None, metavar="STEPS",
-                       help="before the runs, fine-tune the learned shooter (the shipped ppo, or --shooter MODEL_DIR) "
-                            "with PPO on this plan and its variants for STEPS environment steps (e.g. 200k), keep it "
-                            f"in OUT/{ADAPTED_NAME}/ and run with it; with --shooters, {ADAPTED_NAME} plays beside "
-                            "the others. A rerun in the same folder reuses it (see docs/shooter.md)")
+    group.add_argument(
+        "--adapt",
+        type=adapt_steps,
+        default=None,
+        metavar="STEPS",
+        help="before the runs, fine-tune the learned shooter (the shipped ppo, or --shooter MODEL_DIR) "
+        "with PPO on this plan and its variants for STEPS environment steps (e.g. 200k), keep it "
+        f"in OUT/{ADAPTED_NAME}/ and run with it; with --shooters, {ADAPTED_NAME} plays beside "
+        "the others. A rerun in the same folder reuses it (see docs/shooter.md)",
+    )
 
 
 def adapt_steps(text: str) -> int:
@@ -65,8 +88,10 @@ def _base(batch: Batch, args: argparse.Namespace, shooters: list[str]) -> str:
         raise ConfigError(f"--adapt: no variant plays --shooter {spec} (the batch file names other shooters)")
     if ADAPTED_NAME in shooters:
         return "ppo"
-    raise ConfigError(f"--adapt fine-tunes a learned shooter, and --shooter {spec} is scripted: use --shooter ppo "
-                      f"(or a model folder), or list {ADAPTED_NAME} in --shooters")
+    raise ConfigError(
+        f"--adapt fine-tunes a learned shooter, and --shooter {spec} is scripted: use --shooter ppo "
+        f"(or a model folder), or list {ADAPTED_NAME} in --shooters"
+    )
 
 
 def _site(batch: Batch) -> tuple[list, list[dict[str, Any]]]:
@@ -87,33 +112,62 @@ def _ensure(batch: Batch, base: str, folder: Path, steps: int, args: argparse.Na
     cfg = AdaptConfig(steps=steps, seed=batch.seed)
     rules = batch.variants[0].sim.replace(track_exposure=False)
     worlds, described = _site(batch)
-    settings = {"base": shooter_label(base), "base_fingerprint": check_shooter(base), "steps": steps,
-                "seed": batch.seed, "adapt": cfg.to_dict(), "rules": rules.to_dict(), "worlds": described}
+    settings = {
+        "base": shooter_label(base),
+        "base_fingerprint": check_shooter(base),
+        "steps": steps,
+        "seed": batch.seed,
+        "adapt": cfg.to_dict(),
+        "rules": rules.to_dict(),
+        "worlds": described,
+    }
     restart = getattr(args, "restart", False)
     info = read_adaptation(folder) if not restart else None
     if reusable(info, settings):
-        say(args, f"reusing the adapted shooter in {folder} ({info['trained_steps']:,} steps, seed {info['seed']}, "
-                  f"weights {info['weights_sha256'][:12]})")
+        say(
+            args,
+            f"reusing the adapted shooter in {folder} ({info['trained_steps']:,} steps, seed {info['seed']}, "
+            f"weights {info['weights_sha256'][:12]})",
+        )
         return info
     if info is not None:
-        raise ConfigError(f"{folder}: holds a shooter adapted with other settings "
-                          f"({', '.join(settings_changes(info, settings))}); rerun with --restart to train it "
-                          f"again (the runs made with it go too), or use another --out")
+        raise ConfigError(
+            f"{folder}: holds a shooter adapted with other settings "
+            f"({', '.join(settings_changes(info, settings))}); rerun with --restart to train it "
+            f"again (the runs made with it go too), or use another --out"
+        )
     if len({v.sim.replace(track_exposure=False).to_dict().__repr__() for v in batch.variants}) > 1:
         say(args, f"--adapt: the variants run under different rules; adapting under {batch.variants[0].name}'s")
     from asi_design.policy.adapt import adapt_model  # torch and stable-baselines3 load only to train (2-4 s)
 
-    say(args, f"adapting {shooter_label(base)} to {len(worlds)} world{'s' * (len(worlds) != 1)} for {steps:,} steps "
-              f"(seed {batch.seed}, {cfg.rollout_envs} envs x {cfg.n_steps} steps a rollout)")
-    done = adapt_model(None if base == "ppo" else base, worlds, rules, cfg, folder, settings=settings,
-                       progress=not getattr(args, "quiet", False), command=command_line(args))
+    say(
+        args,
+        f"adapting {shooter_label(base)} to {len(worlds)} world{'s' * (len(worlds) != 1)} for {steps:,} steps "
+        f"(seed {batch.seed}, {cfg.rollout_envs} envs x {cfg.n_steps} steps a rollout)",
+    )
+    done = adapt_model(
+        None if base == "ppo" else base,
+        worlds,
+        rules,
+        cfg,
+        folder,
+        settings=settings,
+        progress=not getattr(args, "quiet", False),
+        command=command_line(args),
+    )
     i = done.info
-    harm = (f"; harm in training {i['harm_rate_first']:.1f} % -> {i['harm_rate_last']:.1f} %"
-            if i["harm_rate_first"] is not None else "")
+    harm = (
+        f"; harm in training {i['harm_rate_first']:.1f} % -> {i['harm_rate_last']:.1f} %"
+        if i["harm_rate_first"] is not None
+        else ""
+    )
     if i.get("reward_per_step_first") is not None:
         harm += f"; reward per step {i['reward_per_step_first']:+.4f} -> {i['reward_per_step_last']:+.4f}"
-    say(args, f"adapted in {i['train_wall_s']:.1f} s ({i['steps_per_s']:,.0f} steps/s){harm}; "
-              f"weights {i['weights_sha256'][:12]}")
+    say(
+        args,
+        f"adapted in {i['train_wall_s']:.1f} s ({i['steps_per_s']:,.0f} steps/s){harm}; "
+        f"weights {i['weights_sha256'][:12]}",
+    )
     return i
 
 
@@ -130,16 +184,21 @@ def prepare(batch: Batch, out: Path, args: argparse.Namespace) -> tuple[Batch, d
     steps = getattr(args, "adapt", None)
     if steps is None:
         if ADAPTED_NAME in shooters:
-            raise ConfigError(f"--shooters {ADAPTED_NAME} is the model --adapt STEPS trains: add --adapt "
-                              "(e.g. --adapt 200k)")
+            raise ConfigError(
+                f"--shooters {ADAPTED_NAME} is the model --adapt STEPS trains: add --adapt (e.g. --adapt 200k)"
+            )
         return (with_shooters(batch, shooters) if shooters else batch), None
     base = _base(batch, args, shooters)
     folder = Path(out) / ADAPTED_NAME
     info = _ensure(batch, base, folder, steps, args)
     spec = str(folder)
     sid = check_shooter(spec)
-    batch = dataclasses.replace(batch, variants=tuple(dataclasses.replace(v, shooter=spec, shooter_id=sid)
-                                                      if v.shooter == base else v for v in batch.variants))
+    batch = dataclasses.replace(
+        batch,
+        variants=tuple(
+            dataclasses.replace(v, shooter=spec, shooter_id=sid) if v.shooter == base else v for v in batch.variants
+        ),
+    )
     if shooters:
         shooters = [spec if s == ADAPTED_NAME else s for s in shooters]
         if spec not in shooters:  # beside the model it was adapted from, else last
@@ -147,8 +206,13 @@ def prepare(batch: Batch, out: Path, args: argparse.Namespace) -> tuple[Batch, d
             shooters.insert(at, spec)
         batch = with_shooters(batch, shooters)
     report = {k: info.get(k) for k in _REPORTED if k in info}
-    report.update({"model": f"{ADAPTED_NAME}/", "worlds": len(info["settings"]["worlds"]),
-                   "base_fingerprint": info["settings"]["base_fingerprint"]})
+    report.update(
+        {
+            "model": f"{ADAPTED_NAME}/",
+            "worlds": len(info["settings"]["worlds"]),
+            "base_fingerprint": info["settings"]["base_fingerprint"],
+        }
+    )
     return batch, report
 
 

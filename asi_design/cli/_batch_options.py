@@ -10,26 +10,48 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from asi_design.analysis.decide import DecisionResult, run_to_decision
 from asi_design.analysis.document import text_table
 from asi_design.analysis.envelope import envelope_table
-from asi_design.analysis.decide import DecisionResult, run_to_decision
 from asi_design.analysis.precision import PrecisionResult, run_to_precision
 from asi_design.cli._adapt import add_adapt_argument
 from asi_design.cli._common import (
-    add_cell_argument, add_jobs_argument, command_line, emit_json, positive_int, say, whole_number,
+    add_cell_argument,
+    add_jobs_argument,
+    command_line,
+    emit_json,
+    positive_int,
+    say,
+    whole_number,
 )
 from asi_design.cli._gate import add_force_argument
 from asi_design.core.defaults import (
-    BLOCK, EQUIVALENCE_MARGIN, MAX_RUNS, MAX_TRAJECTORIES, PRECISION_MAX_RUNS, RUNS, SEED,
+    BLOCK,
+    EQUIVALENCE_MARGIN,
+    MAX_RUNS,
+    MAX_TRAJECTORIES,
+    PRECISION_MAX_RUNS,
+    RUNS,
+    SEED,
 )
 from asi_design.core.errors import ConfigError
-from asi_design.runs.execute import BatchRun, run_batch
 from asi_design.runs.envelope import parse_shooters
+from asi_design.runs.execute import BatchRun, run_batch
 from asi_design.runs.store import RunStore
 from asi_design.runs.variant import Batch
 
-__all__ = ["add_run_arguments", "add_shooters_argument", "execute", "Execution", "finish",
-           "parse_blocked", "print_envelope", "run_settings", "say", "usd_layer"]
+__all__ = [
+    "Execution",
+    "add_run_arguments",
+    "add_shooters_argument",
+    "execute",
+    "finish",
+    "parse_blocked",
+    "print_envelope",
+    "run_settings",
+    "say",
+    "usd_layer",
+]
 
 
 @dataclass
@@ -46,9 +68,16 @@ class Execution:
     decision: DecisionResult | None = None
 
 
-def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: bool = True,
-                      pairing: str | None = None, precision: bool = False, decide: bool = False,
-                      trajectories: bool = False) -> None:
+def add_run_arguments(
+    p: argparse.ArgumentParser,
+    *,
+    runs: bool = True,
+    sim: bool = True,
+    pairing: str | None = None,
+    precision: bool = False,
+    decide: bool = False,
+    trajectories: bool = False,
+) -> None:
     """``--runs --seed --preset --shooter`` (when ``sim``), pairing and precision options, and execution.
 
     Args:
@@ -61,43 +90,81 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
     g = p.add_argument_group("simulation")
     if runs:
         g.add_argument("--runs", type=_positive, default=None, metavar="N", help=f"runs per variant (default {RUNS})")
-        g.add_argument("--seed", type=_seed, default=None, metavar="S",
-                       help=f"batch seed; same seed, same numbers (default {SEED})")
+        g.add_argument(
+            "--seed",
+            type=_seed,
+            default=None,
+            metavar="S",
+            help=f"batch seed; same seed, same numbers (default {SEED})",
+        )
     if precision:
-        g.add_argument("--precision", type=_points, default=None, metavar="P",
-                       help="instead of a fixed run count, add runs (--block at a time) until the 95 %% CI half-width "
-                            "of every rate (of a comparison: of every difference from the baseline) is at most P "
-                            "percentage points")
+        g.add_argument(
+            "--precision",
+            type=_points,
+            default=None,
+            metavar="P",
+            help="instead of a fixed run count, add runs (--block at a time) until the 95 %% CI half-width "
+            "of every rate (of a comparison: of every difference from the baseline) is at most P "
+            "percentage points",
+        )
     if decide:
-        g.add_argument("--decide", action="store_true",
-                       help="instead of a fixed run count, add runs (--block at a time) to the baseline and every "
-                            "design whose verdict is still open, until each design is safer, less safe or "
-                            "equivalent within --margin on harm and evacuation, or --max-runs is reached")
-        g.add_argument("--margin", type=_points, default=None, metavar="M",
-                       help=f"equivalence margin of the verdicts, percentage points (default {EQUIVALENCE_MARGIN:g})")
+        g.add_argument(
+            "--decide",
+            action="store_true",
+            help="instead of a fixed run count, add runs (--block at a time) to the baseline and every "
+            "design whose verdict is still open, until each design is safer, less safe or "
+            "equivalent within --margin on harm and evacuation, or --max-runs is reached",
+        )
+        g.add_argument(
+            "--margin",
+            type=_points,
+            default=None,
+            metavar="M",
+            help=f"equivalence margin of the verdicts, percentage points (default {EQUIVALENCE_MARGIN:g})",
+        )
     if precision or decide:
-        g.add_argument("--max-runs", type=_positive, default=None, metavar="N",
-                       help=f"with --precision{' or --decide' if decide else ''}: the most runs per variant "
-                            f"(default {PRECISION_MAX_RUNS})")
+        g.add_argument(
+            "--max-runs",
+            type=_positive,
+            default=None,
+            metavar="N",
+            help=f"with --precision{' or --decide' if decide else ''}: the most runs per variant "
+            f"(default {PRECISION_MAX_RUNS})",
+        )
     if pairing == "independent":
-        g.add_argument("--independent", action="store_true",
-                       help="independent groups: each variant's seed from its name, one-way ANOVA and Tukey HSD "
-                            "(default: paired: every variant runs the same incidents, compared run by run)")
+        g.add_argument(
+            "--independent",
+            action="store_true",
+            help="independent groups: each variant's seed from its name, one-way ANOVA and Tukey HSD "
+            "(default: paired: every variant runs the same incidents, compared run by run)",
+        )
     elif pairing == "paired":
-        g.add_argument("--paired", action="store_true",
-                       help="run every configuration with the same seed (common random numbers) and analyse "
-                            "differences run by run (default: independent groups, as the study's ANOVAs assume; "
-                            "--decide always runs paired)")
+        g.add_argument(
+            "--paired",
+            action="store_true",
+            help="run every configuration with the same seed (common random numbers) and analyse "
+            "differences run by run (default: independent groups, as the study's ANOVAs assume; "
+            "--decide always runs paired)",
+        )
     if trajectories:
-        g.add_argument("--trajectories", type=_count, default=0, metavar="N",
-                       help="record every occupant's position and state every 0.5 s in the first N runs of each "
-                            "design: exported for PedPy (trajectories/ in the report folder) and drawn in the "
-                            "report's replay; changes no number (default 0: none)")
+        g.add_argument(
+            "--trajectories",
+            type=_count,
+            default=0,
+            metavar="N",
+            help="record every occupant's position and state every 0.5 s in the first N runs of each "
+            "design: exported for PedPy (trajectories/ in the report folder) and drawn in the "
+            "report's replay; changes no number (default 0: none)",
+        )
     if sim:
         g.add_argument("--preset", default="default", help="simulation preset: default or paper (default: default)")
-        g.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
-                       help="shooter policy: a registered name (ppo, greedy, random, oracle; none: nobody shoots, "
-                            "an evacuation with the alarm at 0 s) or a trained model folder (default: ppo, the shipped model)")
+        g.add_argument(
+            "--shooter",
+            default="ppo",
+            metavar="NAME|MODEL_DIR",
+            help="shooter policy: a registered name (ppo, greedy, random, oracle; none: nobody shoots, "
+            "an evacuation with the alarm at 0 s) or a trained model folder (default: ppo, the shipped model)",
+        )
         add_shooters_argument(g)
         add_adapt_argument(g)
         add_cell_argument(g)
@@ -105,20 +172,33 @@ def add_run_arguments(p: argparse.ArgumentParser, *, runs: bool = True, sim: boo
     e.add_argument("--out", metavar="DIR", help="report folder (holds runs.sqlite; rerun to resume)")
     add_jobs_argument(e, "local worker processes (default: all cores); changes no number")
     e.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the blocks on this Dask scheduler instead")
-    e.add_argument("--block", type=_positive, default=None, metavar="N",
-                   help=f"runs per task (default {BLOCK}); does not change any number")
-    e.add_argument("--restart", action="store_true",
-                   help="discard the runs stored in the folder when they were made for another configuration")
+    e.add_argument(
+        "--block",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help=f"runs per task (default {BLOCK}); does not change any number",
+    )
+    e.add_argument(
+        "--restart",
+        action="store_true",
+        help="discard the runs stored in the folder when they were made for another configuration",
+    )
     add_force_argument(e)
 
 
 def add_shooters_argument(group) -> None:
     """``--shooters A,B,C``: the vulnerability envelope (every design against each shooter, the same runs)."""
-    group.add_argument("--shooters", type=_shooter_list, default=None, metavar="A,B,...",
-                       help="also run every design against each of these shooters on the same runs (common random "
-                            "numbers) and show them side by side, e.g. greedy,ppo,oracle: a naive, a learned and a "
-                            "fully informed attacker; the main sections stay with --shooter when it is listed, "
-                            "else with the first one listed")
+    group.add_argument(
+        "--shooters",
+        type=_shooter_list,
+        default=None,
+        metavar="A,B,...",
+        help="also run every design against each of these shooters on the same runs (common random "
+        "numbers) and show them side by side, e.g. greedy,ppo,oracle: a naive, a learned and a "
+        "fully informed attacker; the main sections stay with --shooter when it is listed, "
+        "else with the first one listed",
+    )
 
 
 def _shooter_list(text: str) -> tuple[str, ...]:
@@ -175,8 +255,11 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
     Raises:
         ConfigError: ``--precision`` together with ``--runs``, or ``--max-runs`` without ``--precision``.
     """
-    out: dict[str, Any] = {"runs": args.runs or RUNS, "seed": SEED if args.seed is None else args.seed,
-                           "block": args.block or BLOCK}
+    out: dict[str, Any] = {
+        "runs": args.runs or RUNS,
+        "seed": SEED if args.seed is None else args.seed,
+        "block": args.block or BLOCK,
+    }
     if getattr(args, "trajectories", 0):
         out["trajectories"] = int(args.trajectories)
     if getattr(args, "independent", False):
@@ -247,22 +330,33 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
         if batch.decide:
             batch, decision = run_to_decision(batch, store, run)
             left = len(decision.open)
-            say(args, f"decide: {decision.total_runs:,} runs in {decision.rounds} rounds; "
-                      + (f"{left} verdict{'s' if left != 1 else ''} left open at --max-runs {decision.max_runs}"
-                         if left else "every verdict settled"))
+            say(
+                args,
+                f"decide: {decision.total_runs:,} runs in {decision.rounds} rounds; "
+                + (
+                    f"{left} verdict{'s' if left != 1 else ''} left open at --max-runs {decision.max_runs}"
+                    if left
+                    else "every verdict settled"
+                ),
+            )
         elif batch.precision is not None:
             batch, precision = run_to_precision(batch, store, run)
-            say(args, f"precision ±{precision.target:g} points "
-                      + ("reached" if precision.met else "not reached") + f" with {batch.runs} runs per variant "
-                      f"(widest half-width ±{precision.reached:.2f})")
+            say(
+                args,
+                f"precision ±{precision.target:g} points "
+                + ("reached" if precision.met else "not reached")
+                + f" with {batch.runs} runs per variant "
+                f"(widest half-width ±{precision.reached:.2f})",
+            )
         else:
             run(batch)
     except BaseException:
         store.close()
         raise
     total.seconds = time.perf_counter() - t0
-    return Execution(store=store, batch=batch, stats=total, seconds=total.seconds, precision=precision,
-                     decision=decision)
+    return Execution(
+        store=store, batch=batch, stats=total, seconds=total.seconds, precision=precision, decision=decision
+    )
 
 
 def usd_layer(path: Path, plan, data: dict) -> Path:
@@ -272,12 +366,21 @@ def usd_layer(path: Path, plan, data: dict) -> Path:
     return write_results_layer(path, plan, data)
 
 
-def finish(args: argparse.Namespace, out: Path, stats, seconds: float, result: dict[str, Any],
-           show: Callable[[], None]) -> int:
+def finish(
+    args: argparse.Namespace, out: Path, stats, seconds: float, result: dict[str, Any], show: Callable[[], None]
+) -> int:
     """How every simulating command ends: ``result`` as JSON (``--json``) or ``show()`` and the report's path, then the timing."""
     if args.json:
-        emit_json(args, {"ok": True, "report": out / "report.html", "results": out / "results.json",
-                         "new_runs": stats.new_runs, **result})
+        emit_json(
+            args,
+            {
+                "ok": True,
+                "report": out / "report.html",
+                "results": out / "results.json",
+                "new_runs": stats.new_runs,
+                **result,
+            },
+        )
     else:
         show()
         print(f"report: {out / 'report.html'}")

@@ -15,8 +15,21 @@ from asi_design.core.errors import ConfigError
 from asi_design.io.registry import load_plan
 from asi_design.plan.floorplan import FloorPlan
 
-__all__ = ["add_plan_arguments", "add_cell_argument", "add_jobs_argument", "cell_size", "emit_json", "load_from_args",
-           "output_file", "plan_options", "positive_int", "say", "command_line", "unmarked", "whole_number"]
+__all__ = [
+    "add_cell_argument",
+    "add_jobs_argument",
+    "add_plan_arguments",
+    "cell_size",
+    "command_line",
+    "emit_json",
+    "load_from_args",
+    "output_file",
+    "plan_options",
+    "positive_int",
+    "say",
+    "unmarked",
+    "whole_number",
+]
 
 
 def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = None) -> None:
@@ -25,13 +38,24 @@ def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = N
     g = parser.add_argument_group("import options (IFC, USD from other tools)")
     g.add_argument("--storey", help="storey to use (default: the ground floor)")
     g.add_argument("--entrance", help="id, name or GlobalId of the door to use as main entrance")
-    g.add_argument("--hiding-space", action="append", default=[], metavar="NAME",
-                   help="room (IfcSpace or USD space prim: LongName, Name, GlobalId) to use as a hiding place "
-                        "(repeatable)")
-    g.add_argument("--hiding-usage", action="append", default=[], metavar="WORD",
-                   help="use every room whose LongName, Name, ObjectType or category contains WORD as a hiding "
-                        "place, e.g. office (repeatable)")
-    g.add_argument("--sidecar", help="YAML file with hiding places and overrides for an IFC model or a foreign USD stage")
+    g.add_argument(
+        "--hiding-space",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="room (IfcSpace or USD space prim: LongName, Name, GlobalId) to use as a hiding place (repeatable)",
+    )
+    g.add_argument(
+        "--hiding-usage",
+        action="append",
+        default=[],
+        metavar="WORD",
+        help="use every room whose LongName, Name, ObjectType or category contains WORD as a hiding "
+        "place, e.g. office (repeatable)",
+    )
+    g.add_argument(
+        "--sidecar", help="YAML file with hiding places and overrides for an IFC model or a foreign USD stage"
+    )
 
 
 def plan_options(args: argparse.Namespace) -> dict:
@@ -65,8 +89,13 @@ def cell_size(text: str) -> float:
 def add_cell_argument(group) -> None:
     """``--cell`` with the shared default and range."""
     lo, hi = CELL_RANGE
-    group.add_argument("--cell", type=cell_size, default=CELL, metavar="M",
-                       help=f"grid cell size in metres, {lo:g}-{hi:g} (default {CELL:g})")
+    group.add_argument(
+        "--cell",
+        type=cell_size,
+        default=CELL,
+        metavar="M",
+        help=f"grid cell size in metres, {lo:g}-{hi:g} (default {CELL:g})",
+    )
 
 
 def add_jobs_argument(group, what: str = "local worker processes (default: all cores)") -> None:

@@ -24,9 +24,12 @@ __all__ = ["add_force_argument", "load_checked", "tell_batch", "with_issues"]
 
 
 def add_force_argument(group) -> None:
-    group.add_argument("--force", action="store_true",
-                       help="simulate a plan that fails the design check (asi-design validate) when the simulator "
-                            "can; the report then opens with the errors")
+    group.add_argument(
+        "--force",
+        action="store_true",
+        help="simulate a plan that fails the design check (asi-design validate) when the simulator "
+        "can; the report then opens with the errors",
+    )
 
 
 def _tell(args: argparse.Namespace, check: DesignCheck, name: str) -> None:
@@ -35,12 +38,18 @@ def _tell(args: argparse.Namespace, check: DesignCheck, name: str) -> None:
         return
     errors, warnings = check.errors, check.warnings
     if errors:
-        print(f"asi-design: warning: {name}: --force: simulating despite {len(errors)} design-check error"
-              f"{'s' if len(errors) > 1 else ''}, first: [{errors[0].code}] {errors[0].where + ': ' if errors[0].where else ''}"
-              f"{errors[0].message}", file=sys.stderr)
+        print(
+            f"asi-design: warning: {name}: --force: simulating despite {len(errors)} design-check error"
+            f"{'s' if len(errors) > 1 else ''}, first: [{errors[0].code}] {errors[0].where + ': ' if errors[0].where else ''}"
+            f"{errors[0].message}",
+            file=sys.stderr,
+        )
     if warnings:
-        print(f"{name}: design check: {len(warnings)} warning{'s' if len(warnings) > 1 else ''} "
-              "(asi-design validate lists them; the report too)", file=sys.stderr)
+        print(
+            f"{name}: design check: {len(warnings)} warning{'s' if len(warnings) > 1 else ''} "
+            "(asi-design validate lists them; the report too)",
+            file=sys.stderr,
+        )
 
 
 def load_checked(args: argparse.Namespace, path: str | None = None, *, cell: float) -> DesignCheck:
@@ -69,4 +78,6 @@ def tell_batch(args: argparse.Namespace, batch: Batch) -> None:
     for v in batch.variants:
         if v.issues and v.issues not in seen:
             seen.add(v.issues)
-            _tell(args, DesignCheck(plan=v.plan, issues=v.issues), f"{v.plan.source or v.plan.name} (variant {v.name!r})")
+            _tell(
+                args, DesignCheck(plan=v.plan, issues=v.issues), f"{v.plan.source or v.plan.name} (variant {v.name!r})"
+            )

@@ -7,11 +7,17 @@ import dataclasses
 from pathlib import Path
 
 from asi_design.analysis.comparison import comparison_report
-from asi_design.analysis.report import evaluate_report
 from asi_design.analysis.envelope import envelope
-from asi_design.cli._adapt import add_adapt_argument, adapted_result, prepare
+from asi_design.analysis.report import evaluate_report
+from asi_design.cli._adapt import adapted_result, add_adapt_argument, prepare
 from asi_design.cli._batch_options import (
-    add_run_arguments, add_shooters_argument, execute, finish, print_envelope, run_settings, usd_layer,
+    add_run_arguments,
+    add_shooters_argument,
+    execute,
+    finish,
+    print_envelope,
+    run_settings,
+    usd_layer,
 )
 from asi_design.cli._gate import tell_batch
 from asi_design.cli.compare import print_comparison
@@ -25,15 +31,21 @@ __all__ = ["register", "run"]
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "batch", help="simulate the variants a batch file lists and compare them",
+        "batch",
+        help="simulate the variants a batch file lists and compare them",
         description="Read a batch file (asi_batch: 1; a base plan, variants with blocked exits, added design "
-                    "elements, sim overrides, shooters and sweeps), simulate every variant and compare them with "
-                    "the first as `compare` does (paired by default; --independent for independent groups). "
-                    "Default report folder: reports/<file>/. See docs/usage.md for the format.")
+        "elements, sim overrides, shooters and sweeps), simulate every variant and compare them with "
+        "the first as `compare` does (paired by default; --independent for independent groups). "
+        "Default report folder: reports/<file>/. See docs/usage.md for the format.",
+    )
     p.add_argument("file", metavar="FILE.yaml", help="the batch file")
     add_run_arguments(p, sim=False, pairing="independent", precision=True, decide=True, trajectories=True)
-    p.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR",
-                   help="shooter for variants whose file names none (default: ppo)")
+    p.add_argument(
+        "--shooter",
+        default="ppo",
+        metavar="NAME|MODEL_DIR",
+        help="shooter for variants whose file names none (default: ppo)",
+    )
     add_shooters_argument(p)
     add_adapt_argument(p)
     p.set_defaults(func=run)
@@ -42,11 +54,19 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     settings = run_settings(args)
     # every plan and variant through the design check: refused as validate would, before anything is written
-    batch = batch_from_file(args.file, shooter=args.shooter, runs=args.runs, seed=args.seed,
-                            block=args.block or BLOCK, paired=settings.get("paired", True), force=args.force)
+    batch = batch_from_file(
+        args.file,
+        shooter=args.shooter,
+        runs=args.runs,
+        seed=args.seed,
+        block=args.block or BLOCK,
+        paired=settings.get("paired", True),
+        force=args.force,
+    )
     if "precision" in settings:
-        batch = dataclasses.replace(batch, runs=settings["runs"], precision=settings["precision"],
-                                    max_runs=settings["max_runs"])
+        batch = dataclasses.replace(
+            batch, runs=settings["runs"], precision=settings["precision"], max_runs=settings["max_runs"]
+        )
     if settings.get("decide"):
         batch = dataclasses.replace(batch, runs=settings["runs"], decide=True, max_runs=settings["max_runs"])
     if "margin" in settings:
@@ -60,15 +80,37 @@ def run(args: argparse.Namespace) -> int:
         env = envelope(ex.batch, ex.store)
         tail = ({"envelope": env} if env else {}) | adapted_result(adapted)
         if len(main_variants(ex.batch).variants) == 1:
-            summary = evaluate_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
-                                      adapted=adapted, env=env)
-            return finish(args, out, ex.stats, ex.seconds, {"summary": summary} | tail,
-                          lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)))
-        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
-                                       adapted=adapted, env=env, decision=ex.decision)
-        return finish(args, out, ex.stats, ex.seconds, {"comparison": comparison} | tail,
-                      lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision,
-                                                decision=ex.decision),
-                               print_envelope(env)))
+            summary = evaluate_report(
+                ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer, adapted=adapted, env=env
+            )
+            return finish(
+                args,
+                out,
+                ex.stats,
+                ex.seconds,
+                {"summary": summary} | tail,
+                lambda: (print_summary(ex.batch, summary, precision=ex.precision), print_envelope(env)),
+            )
+        comparison = comparison_report(
+            ex.batch,
+            ex.store,
+            out,
+            precision=ex.precision,
+            layer=usd_layer,
+            adapted=adapted,
+            env=env,
+            decision=ex.decision,
+        )
+        return finish(
+            args,
+            out,
+            ex.stats,
+            ex.seconds,
+            {"comparison": comparison} | tail,
+            lambda: (
+                print_comparison(ex.batch, ex.store, comparison, precision=ex.precision, decision=ex.decision),
+                print_envelope(env),
+            ),
+        )
     finally:
         ex.store.close()

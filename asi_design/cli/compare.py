@@ -6,14 +6,19 @@ import argparse
 from pathlib import Path
 
 from asi_design.analysis.comparison import comparison_report, difference_rows
-from asi_design.analysis.verdict_section import ranking_sentence
 from asi_design.analysis.differences import headlines, pairing_note
 from asi_design.analysis.document import text_table
-from asi_design.analysis.summary import load_runs, metric_label, summary_table
 from asi_design.analysis.envelope import envelope
+from asi_design.analysis.summary import load_runs, metric_label, summary_table
+from asi_design.analysis.verdict_section import ranking_sentence
 from asi_design.cli._adapt import adapted_result, prepare
 from asi_design.cli._batch_options import (
-    add_run_arguments, execute, finish, print_envelope, run_settings, usd_layer,
+    add_run_arguments,
+    execute,
+    finish,
+    print_envelope,
+    run_settings,
+    usd_layer,
 )
 from asi_design.cli._common import unmarked
 from asi_design.cli._gate import load_checked, with_issues
@@ -22,22 +27,24 @@ from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch, make_variant
 from asi_design.shooters.registry import check_shooter
 
-__all__ = ["register", "run", "print_comparison"]
+__all__ = ["print_comparison", "register", "run"]
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "compare", help="simulate several designs and say how they differ from the first",
+        "compare",
+        help="simulate several designs and say how they differ from the first",
         description="Simulate each plan N times with the same settings and compare them with the first (the "
-                    "baseline). By default the design is paired: run i of every plan has the same occupants, "
-                    "shooter spawn and policy draws as far as the geometry allows, so each plan's difference from "
-                    "the baseline is measured run by run (mean difference with 95 %% CI, paired t and Wilcoxon; "
-                    "repeated-measures ANOVA, Friedman and Holm-adjusted pairs for three or more). --independent "
-                    "gives each plan its own seed and the one-way ANOVA with Tukey HSD instead. The report opens "
-                    "with one verdict per plan against the baseline on harm and evacuation (safer, less safe, "
-                    "equivalent within --margin, or not yet distinguishable, with the runs it would take); "
-                    "--decide runs until every verdict is settled. It shows harm maps, their differences, exit usage and "
-                    "hiding-place outcomes per plan. Default report folder: reports/compare-<A>-<B>.../")
+        "baseline). By default the design is paired: run i of every plan has the same occupants, "
+        "shooter spawn and policy draws as far as the geometry allows, so each plan's difference from "
+        "the baseline is measured run by run (mean difference with 95 %% CI, paired t and Wilcoxon; "
+        "repeated-measures ANOVA, Friedman and Holm-adjusted pairs for three or more). --independent "
+        "gives each plan its own seed and the one-way ANOVA with Tukey HSD instead. The report opens "
+        "with one verdict per plan against the baseline on harm and evacuation (safer, less safe, "
+        "equivalent within --margin, or not yet distinguishable, with the runs it would take); "
+        "--decide runs until every verdict is settled. It shows harm maps, their differences, exit usage and "
+        "hiding-place outcomes per plan. Default report folder: reports/compare-<A>-<B>.../",
+    )
     p.add_argument("paths", nargs="+", metavar="PLAN", help="two or more floor plans (.yaml, .usda, .ifc)")
     add_run_arguments(p, pairing="independent", precision=True, decide=True, trajectories=True)
     p.set_defaults(func=run)
@@ -56,22 +63,43 @@ def run(args: argparse.Namespace) -> int:
     shooter_id = check_shooter(args.shooter)
     names = _names(args.paths)
     checks = [load_checked(args, p, cell=args.cell) for p in args.paths]  # every plan, before anything is written
-    variants = tuple(with_issues(make_variant(c.plan, name=n, preset=args.preset, shooter=args.shooter,
-                                              shooter_id=shooter_id, cell=args.cell), c)
-                     for c, n in zip(checks, names))
+    variants = tuple(
+        with_issues(
+            make_variant(
+                c.plan, name=n, preset=args.preset, shooter=args.shooter, shooter_id=shooter_id, cell=args.cell
+            ),
+            c,
+        )
+        for c, n in zip(checks, names)
+    )
     out = Path(args.out or Path("reports") / ("compare-" + "-".join(Path(n).name for n in names))[:120])
-    batch, adapted = prepare(Batch(kind="compare", name=" vs ".join(names), variants=variants, **run_settings(args)),
-                             out, args)
+    batch, adapted = prepare(
+        Batch(kind="compare", name=" vs ".join(names), variants=variants, **run_settings(args)), out, args
+    )
     ex = execute(batch, out, args)
     try:
         env = envelope(ex.batch, ex.store)
-        comparison = comparison_report(ex.batch, ex.store, out, precision=ex.precision, layer=usd_layer,
-                                       adapted=adapted, env=env, decision=ex.decision)
-        return finish(args, out, ex.stats, ex.seconds,
-                      {"comparison": comparison} | ({"envelope": env} if env else {}) | adapted_result(adapted),
-                      lambda: (print_comparison(ex.batch, ex.store, comparison, precision=ex.precision,
-                                                decision=ex.decision),
-                               print_envelope(env)))
+        comparison = comparison_report(
+            ex.batch,
+            ex.store,
+            out,
+            precision=ex.precision,
+            layer=usd_layer,
+            adapted=adapted,
+            env=env,
+            decision=ex.decision,
+        )
+        return finish(
+            args,
+            out,
+            ex.stats,
+            ex.seconds,
+            {"comparison": comparison} | ({"envelope": env} if env else {}) | adapted_result(adapted),
+            lambda: (
+                print_comparison(ex.batch, ex.store, comparison, precision=ex.precision, decision=ex.decision),
+                print_envelope(env),
+            ),
+        )
     finally:
         ex.store.close()
 

@@ -14,9 +14,12 @@ __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("convert", help="convert a floor plan between formats",
-                              description="Read a plan and write it in the format the output suffix names "
-                                          "(.yaml/.yml, .usda/.usd/.usdc). The output appears only when complete.")
+    p = subparsers.add_parser(
+        "convert",
+        help="convert a floor plan between formats",
+        description="Read a plan and write it in the format the output suffix names "
+        "(.yaml/.yml, .usda/.usd/.usdc). The output appears only when complete.",
+    )
     add_plan_arguments(p)
     p.add_argument("output", nargs="?", help="file to write; its suffix picks the format (or --out)")
     p.add_argument("--out", metavar="FILE|DIR", help="file to write, or a folder for <plan>.<--to>")
@@ -48,9 +51,20 @@ def run(args: argparse.Namespace) -> int:
     except PlanError as exc:
         raise exc.located(path=str(dst)) from exc
     if args.json:
-        emit_json(args, {"ok": True, "output": dst, "plan": plan.name, "walls": len(plan.walls),
-                         "exits": len(plan.exits), "hiding_places": len(plan.hiding_places)})
+        emit_json(
+            args,
+            {
+                "ok": True,
+                "output": dst,
+                "plan": plan.name,
+                "walls": len(plan.walls),
+                "exits": len(plan.exits),
+                "hiding_places": len(plan.hiding_places),
+            },
+        )
     elif not args.quiet:
-        print(f"wrote {dst} ({plan.name}: {len(plan.walls)} walls, {len(plan.exits)} exits, "
-              f"{len(plan.hiding_places)} hiding places)")
+        print(
+            f"wrote {dst} ({plan.name}: {len(plan.walls)} walls, {len(plan.exits)} exits, "
+            f"{len(plan.hiding_places)} hiding places)"
+        )
     return 0

@@ -17,13 +17,21 @@ __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("generate", help="generate a random office floor plan",
-                       description="Generate procedural office plans (rect, L, T, U, courtyard footprints).")
+    p = sub.add_parser(
+        "generate",
+        help="generate a random office floor plan",
+        description="Generate procedural office plans (rect, L, T, U, courtyard footprints).",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the first plan (default 0)")
     p.add_argument("--count", type=int, default=1, help="number of plans (seeds seed..seed+count-1)")
     p.add_argument("--shape", help="force a footprint shape: rect, L, T, U, courtyard")
-    p.add_argument("--out", "-o", required=True, metavar="FILE|DIR",
-                   help="output file (.yaml/.usda/...) or, with --count > 1, a folder")
+    p.add_argument(
+        "--out",
+        "-o",
+        required=True,
+        metavar="FILE|DIR",
+        help="output file (.yaml/.usda/...) or, with --count > 1, a folder",
+    )
     add_jobs_argument(p, "worker processes (default: all cores from 20 plans on, else 1); the files are the same")
     p.set_defaults(func=_run)
 
@@ -31,8 +39,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _one(seed: int, shape: str | None, target: Path) -> dict:
     plan = generate_plan(seed, shape=shape)
     save_plan(plan, target)
-    return {"path": target, "name": plan.name, "area_m2": round(plan.area, 1), "exits": len(plan.exit_ids),
-            "hiding_places": len(plan.hiding_places), "occupants": plan.occupant_count}
+    return {
+        "path": target,
+        "name": plan.name,
+        "area_m2": round(plan.area, 1),
+        "exits": len(plan.exit_ids),
+        "hiding_places": len(plan.hiding_places),
+        "occupants": plan.occupant_count,
+    }
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -54,8 +68,10 @@ def _run(args: argparse.Namespace) -> int:
     for info in done:
         made.append(info)
         if not (args.json or args.quiet):
-            print(f"{info['path']}: {info['name']}, {info['area_m2']:.0f} m2, {info['exits']} exits + entrance, "
-                  f"{info['hiding_places']} hiding places, {info['occupants']} occupants")
+            print(
+                f"{info['path']}: {info['name']}, {info['area_m2']:.0f} m2, {info['exits']} exits + entrance, "
+                f"{info['hiding_places']} hiding places, {info['occupants']} occupants"
+            )
     if args.json:
         emit_json(args, {"ok": True, "plans": made})
     return 0

@@ -16,17 +16,24 @@ from asi_design.plugins.registry import PluginRegistry
 from asi_design.runs.metrics import METRICS
 from asi_design.shooters.registry import SHOOTERS
 
-__all__ = ["register", "run_list", "run_show", "rows"]
+__all__ = ["register", "rows", "run_list", "run_show"]
 
-_REGISTRIES: dict[str, PluginRegistry] = {"element": ELEMENT_TYPES, "loader": LOADERS, "metric": METRICS,
-                                          "shooter": SHOOTERS}
+_REGISTRIES: dict[str, PluginRegistry] = {
+    "element": ELEMENT_TYPES,
+    "loader": LOADERS,
+    "metric": METRICS,
+    "shooter": SHOOTERS,
+}
 _TYPES = tuple(_REGISTRIES)
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("plugins", help="list installed plugins and what they provide",
-                              description="Design elements, layout loaders, metrics and shooter policies "
-                                          "provided through the 'asi_design' entry-point group.")
+    p = subparsers.add_parser(
+        "plugins",
+        help="list installed plugins and what they provide",
+        description="Design elements, layout loaders, metrics and shooter policies "
+        "provided through the 'asi_design' entry-point group.",
+    )
     sub = p.add_subparsers(dest="plugins_command", metavar="ACTION")
     ls = sub.add_parser("list", help="everything plugins provide, and plugins that failed to load")
     ls.add_argument("--type", choices=_TYPES, help="only this kind of thing")
@@ -66,8 +73,10 @@ def run_list(args: argparse.Namespace) -> int:
         print("\n".join(f"{r['type']} {r['name']}" for r in table))
         return 0
     head = ("NAME", "TYPE", "DISTRIBUTION", "VERSION", "STATUS")
-    cells = [(r["name"], r["type"], r["dist"], r["version"],
-              r["status"] + (f": {r['error']}" if r["error"] else "")) for r in table]
+    cells = [
+        (r["name"], r["type"], r["dist"], r["version"], r["status"] + (f": {r['error']}" if r["error"] else ""))
+        for r in table
+    ]
     widths = [max(len(h), *(len(c[k]) for c in cells)) if cells else len(h) for k, h in enumerate(head)]
     if not cells:
         print(f"no {args.type or 'plugin'} provided by any plugin")
@@ -76,26 +85,50 @@ def run_list(args: argparse.Namespace) -> int:
         print("  ".join(v.ljust(w) for v, w in zip(line[:-1], widths)) + "  " + line[-1])
     broken = sum(r["status"] == "broken" for r in table)
     if broken:
-        print(f"\n{broken} plugin{'s' if broken > 1 else ''} failed to load and {'were' if broken > 1 else 'was'} skipped.")
+        print(
+            f"\n{broken} plugin{'s' if broken > 1 else ''} failed to load and {'were' if broken > 1 else 'was'} skipped."
+        )
     return 0
 
 
 def _describe(kind: str, name: str) -> dict[str, Any]:
     registry = _REGISTRIES[kind]
     info = registry.provider(name)
-    d: dict[str, Any] = {"name": name, "type": kind, "plugin": info.name if info else None,
-                         "dist": info.dist if info else "asi-design", "version": info.version if info else None}
+    d: dict[str, Any] = {
+        "name": name,
+        "type": kind,
+        "plugin": info.name if info else None,
+        "dist": info.dist if info else "asi-design",
+        "version": info.version if info else None,
+    }
     item = registry.get(name)
     if kind == "element":
-        d.update(description=item.description, doc=(item.doc or "").strip(),
-                 blocks_shooter=item.blocks_shooter, blocks_occupants=item.blocks_occupants,
-                 blocks_sight=item.blocks_sight,
-                 params=[{"name": p.name, "type": p.type, "default": None if p.required else p.default,
-                          "required": p.required, "range": p.range_text(), "unit": p.unit, "doc": p.doc}
-                         for p in item.params])
+        d.update(
+            description=item.description,
+            doc=(item.doc or "").strip(),
+            blocks_shooter=item.blocks_shooter,
+            blocks_occupants=item.blocks_occupants,
+            blocks_sight=item.blocks_sight,
+            params=[
+                {
+                    "name": p.name,
+                    "type": p.type,
+                    "default": None if p.required else p.default,
+                    "required": p.required,
+                    "range": p.range_text(),
+                    "unit": p.unit,
+                    "doc": p.doc,
+                }
+                for p in item.params
+            ],
+        )
     elif kind == "loader":
-        d.update(description=item.description, suffixes=list(item.suffixes), writes=item.write is not None,
-                 options=list(item.options))
+        d.update(
+            description=item.description,
+            suffixes=list(item.suffixes),
+            writes=item.write is not None,
+            options=list(item.options),
+        )
     elif kind == "metric":
         d.update(description=item.description, unit=item.unit, label=item.title, compared=item.compare)
     else:
@@ -108,7 +141,9 @@ def run_show(args: argparse.Namespace) -> int:
     hits = [k for k in kinds if args.name in _REGISTRIES[k]]
     if not hits:
         known = sorted({n for k in kinds for n in _REGISTRIES[k]})
-        raise UnknownNameError(f"no plugin provides {args.type or 'anything'} named {args.name!r}{suggest(args.name, known)}")
+        raise UnknownNameError(
+            f"no plugin provides {args.type or 'anything'} named {args.name!r}{suggest(args.name, known)}"
+        )
     d = _describe(hits[0], args.name)
     if args.json:
         emit_json(args, d)
@@ -119,9 +154,11 @@ def run_show(args: argparse.Namespace) -> int:
     if d.get("doc"):
         print("\n" + "\n".join("  " + ln if ln.strip() else "" for ln in d["doc"].splitlines()) + "\n")
     if d["type"] == "element":
-        yes = lambda b: "yes" if b else "no"  # noqa: E731
-        print(f"  blocks shooter: {yes(d['blocks_shooter'])}   blocks occupants: {yes(d['blocks_occupants'])}"
-              f"   blocks sight: {yes(d['blocks_sight'])}")
+        yes = lambda b: "yes" if b else "no"
+        print(
+            f"  blocks shooter: {yes(d['blocks_shooter'])}   blocks occupants: {yes(d['blocks_occupants'])}"
+            f"   blocks sight: {yes(d['blocks_sight'])}"
+        )
         print("  parameters:")
         for p in d["params"]:
             default = "required" if p["required"] else f"default {json.dumps(p['default'])}"
@@ -133,8 +170,10 @@ def run_show(args: argparse.Namespace) -> int:
     elif d["type"] == "loader":
         print(f"  suffixes: {', '.join(d['suffixes'])}   writes: {'yes' if d['writes'] else 'no'}")
     elif d["type"] == "metric":
-        print(f"  column: {d['name']}   unit: {d['unit'] or '-'}   compared in compare/batch: "
-              f"{'yes' if d['compared'] else 'no'}")
+        print(
+            f"  column: {d['name']}   unit: {d['unit'] or '-'}   compared in compare/batch: "
+            f"{'yes' if d['compared'] else 'no'}"
+        )
     if len(hits) > 1:
         print(f"  (also a {', '.join(hits[1:])} of that name: use --type)")
     return 0

@@ -38,26 +38,33 @@ def _nonnegative(text: str) -> float:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "power", help="smallest effect a batch can detect (ANOVA sensitivity)",
+        "power",
+        help="smallest effect a batch can detect (ANOVA sensitivity)",
         description="Sensitivity analysis of a one-way ANOVA over K design variants with N runs each "
-                    "(noncentral F, as G*Power computes it). The study's 22 x 100 gives f = 0.099.",
+        "(noncentral F, as G*Power computes it). The study's 22 x 100 gives f = 0.099.",
     )
-    p.add_argument("--groups", "-k", type=positive_int, required=True, metavar="K",
-                   help="number of variants compared")
-    p.add_argument("--runs", "-n", type=positive_int, required=True, metavar="N",
-                   help="runs per variant (total N x K)")
+    p.add_argument("--groups", "-k", type=positive_int, required=True, metavar="K", help="number of variants compared")
+    p.add_argument("--runs", "-n", type=positive_int, required=True, metavar="N", help="runs per variant (total N x K)")
     p.add_argument("--alpha", type=_probability, default=0.05, help="significance level (default 0.05)")
     p.add_argument("--power", type=_probability, default=0.8, help="required power (default 0.8)")
-    p.add_argument("--effect", type=_nonnegative, metavar="F",
-                   help="print the power to detect this Cohen's f instead of the detectable f")
+    p.add_argument(
+        "--effect",
+        type=_nonnegative,
+        metavar="F",
+        help="print the power to detect this Cohen's f instead of the detectable f",
+    )
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     k, n_total = args.groups, args.groups * args.runs
     out: dict = {
-        "groups": k, "runs_per_group": args.runs, "n_total": n_total,
-        "df_between": k - 1, "df_within": n_total - k, "alpha": args.alpha,
+        "groups": k,
+        "runs_per_group": args.runs,
+        "n_total": n_total,
+        "df_between": k - 1,
+        "df_within": n_total - k,
+        "alpha": args.alpha,
     }
     if args.effect is None:
         f = sensitivity_f(k, n_total, alpha=args.alpha, power=args.power)

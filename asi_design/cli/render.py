@@ -16,25 +16,44 @@ __all__ = ["register", "run"]
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "render", help="draw a floor plan (PNG, SVG or PDF)",
+        "render",
+        help="draw a floor plan (PNG, SVG or PDF)",
         description="Draw walls, doors, exits, the main entrance, hiding places, obstacles, design elements "
-                    "(wing walls, glazed partitions, lockable doors, ...) and the shooter spawn, with scale bar, "
-                    "north arrow and legend. The image appears only when complete.")
+        "(wing walls, glazed partitions, lockable doors, ...) and the shooter spawn, with scale bar, "
+        "north arrow and legend. The image appears only when complete.",
+    )
     add_plan_arguments(p)
-    p.add_argument("--out", "-o", "--output", dest="out", required=True, metavar="IMAGE|DIR",
-                   help="image to write, its suffix picks the format (.png, .svg, .pdf); or a folder, to write "
-                        "<plan>.<--format> there (-o and --output are the same)")
-    p.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
-                   help="image format when --out is a folder (default png)")
+    p.add_argument(
+        "--out",
+        "-o",
+        "--output",
+        dest="out",
+        required=True,
+        metavar="IMAGE|DIR",
+        help="image to write, its suffix picks the format (.png, .svg, .pdf); or a folder, to write "
+        "<plan>.<--format> there (-o and --output are the same)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("png", "svg", "pdf"),
+        default="png",
+        help="image format when --out is a folder (default png)",
+    )
     p.add_argument("--dpi", type=int, default=150, help="pixels per inch for PNG (default 150)")
     p.add_argument("--title", help="title (default: the plan's name)")
     g = p.add_argument_group("simulation grid")
-    g.add_argument("--grid", nargs="?", const="nearest", choices=("nearest", "distance", "layers"),
-                   help="overlay the rasterised world: catchment areas by nearest goal (default), "
-                        "distance to the nearest goal, or the raster layers")
+    g.add_argument(
+        "--grid",
+        nargs="?",
+        const="nearest",
+        choices=("nearest", "distance", "layers"),
+        help="overlay the rasterised world: catchment areas by nearest goal (default), "
+        "distance to the nearest goal, or the raster layers",
+    )
     add_cell_argument(g)
-    g.add_argument("--blocked", action="append", default=[], metavar="IDS",
-                   help="exit ids to block, comma-separated or repeated")
+    g.add_argument(
+        "--blocked", action="append", default=[], metavar="IDS", help="exit ids to block, comma-separated or repeated"
+    )
     p.set_defaults(func=run)
 
 

@@ -25,27 +25,37 @@ from asi_design.world.build import build_world
 
 __all__ = ["register", "run"]
 
-_METRICS = (("evacuation_rate", "evacuated"), ("harm_rate", "harmed"), ("sheltered_rate", "sheltered"),
-            ("in_building_rate", "in building"))
+_METRICS = (
+    ("evacuation_rate", "evacuated"),
+    ("harm_rate", "harmed"),
+    ("sheltered_rate", "sheltered"),
+    ("in_building_rate", "in building"),
+)
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "simulate", help="run N incidents on a plan with a scripted shooter and print rates",
+        "simulate",
+        help="run N incidents on a plan with a scripted shooter and print rates",
         description="Run N simulated incidents on one plan and print how the occupants ended (evacuated, harmed, "
-                    "sheltered unharmed in a hiding place, still in the building) with mean, SD and 95 % confidence "
-                    "interval (logit scale, within 0-100 %). Writes no files.")
+        "sheltered unharmed in a hiding place, still in the building) with mean, SD and 95 % confidence "
+        "interval (logit scale, within 0-100 %). Writes no files.",
+    )
     add_plan_arguments(p)
-    p.add_argument("--shooter", default="greedy",
-                   help="shooter policy name (default: greedy; also: random, ppo, oracle: full information, the worst "
-                        "case, and none: nobody shoots, an evacuation with the alarm at 0 s)")
+    p.add_argument(
+        "--shooter",
+        default="greedy",
+        help="shooter policy name (default: greedy; also: random, ppo, oracle: full information, the worst "
+        "case, and none: nobody shoots, an evacuation with the alarm at 0 s)",
+    )
     p.add_argument("--runs", type=int, default=RUNS, help=f"number of episodes (default {RUNS})")
     p.add_argument("--seed", type=int, default=SEED, help=f"run seed (default {SEED}); same seed, same numbers")
     p.add_argument("--preset", default="default", help="simulation rules: default or paper")
     p.add_argument("--occupants", type=int, help="occupants per episode (default: the plan's count)")
     add_cell_argument(p)
-    p.add_argument("--blocked", action="append", default=[], metavar="IDS",
-                   help="exit ids to block, comma-separated or repeated")
+    p.add_argument(
+        "--blocked", action="append", default=[], metavar="IDS", help="exit ids to block, comma-separated or repeated"
+    )
     p.add_argument("--envs", type=int, help="batch width (default min(runs, 320)); does not change results")
     add_jobs_argument(p, "threads the simulator steps the episodes on (default: all cores); changes no number")
     add_force_argument(p)
@@ -77,23 +87,48 @@ def run(args: argparse.Namespace) -> int:
     for r in records:
         ends[r.end_reason] = ends.get(r.end_reason, 0) + 1
     if args.json:
-        out = {"plan": plan.name, "path": str(args.path), "shooter": args.shooter, "preset": args.preset,
-               "runs": args.runs, "seed": args.seed, "blocked_exits": blocked, "occupants": config.occupants,
-               "metrics": {k: {kk: (None if isinstance(vv, float) and math.isnan(vv) else vv) for kk, vv in v.items()}
-                           for k, v in summary.items()},
-               "time_to_first_harm_mean": (sum(ttfh) / len(ttfh)) if ttfh else None,
-               "end_reasons": ends, "seconds": round(elapsed, 3), "occupant_model": config.occupant_model,
-               "evacuation_times_mean": out_by,
-               "per_run": [{"run_index": r.run_index, "key": r.episode_key, "evacuated": r.evacuated, "harmed": r.harmed,
-                            "sheltered": r.sheltered, "in_building": r.in_building, "duration": r.duration,
-                            "end_reason": r.end_reason} for r in records],
-               "design_check": [i.to_dict() for i in check.issues]}
-        out["metrics"] = {k: {**v, "ci95": [None if math.isnan(x) else x for x in v["ci95"]]}
-                          for k, v in out["metrics"].items()}
+        out = {
+            "plan": plan.name,
+            "path": str(args.path),
+            "shooter": args.shooter,
+            "preset": args.preset,
+            "runs": args.runs,
+            "seed": args.seed,
+            "blocked_exits": blocked,
+            "occupants": config.occupants,
+            "metrics": {
+                k: {kk: (None if isinstance(vv, float) and math.isnan(vv) else vv) for kk, vv in v.items()}
+                for k, v in summary.items()
+            },
+            "time_to_first_harm_mean": (sum(ttfh) / len(ttfh)) if ttfh else None,
+            "end_reasons": ends,
+            "seconds": round(elapsed, 3),
+            "occupant_model": config.occupant_model,
+            "evacuation_times_mean": out_by,
+            "per_run": [
+                {
+                    "run_index": r.run_index,
+                    "key": r.episode_key,
+                    "evacuated": r.evacuated,
+                    "harmed": r.harmed,
+                    "sheltered": r.sheltered,
+                    "in_building": r.in_building,
+                    "duration": r.duration,
+                    "end_reason": r.end_reason,
+                }
+                for r in records
+            ],
+            "design_check": [i.to_dict() for i in check.issues],
+        }
+        out["metrics"] = {
+            k: {**v, "ci95": [None if math.isnan(x) else x for x in v["ci95"]]} for k, v in out["metrics"].items()
+        }
         emit_json(args, out)
         return 0
-    print(f"{plan.name}: {args.runs} runs, shooter {args.shooter}, preset {args.preset}, seed {args.seed}"
-          + (f", blocked {', '.join(blocked)}" if blocked else ""))
+    print(
+        f"{plan.name}: {args.runs} runs, shooter {args.shooter}, preset {args.preset}, seed {args.seed}"
+        + (f", blocked {', '.join(blocked)}" if blocked else "")
+    )
     print(f"{'metric':<16}{'mean':>9}{'SD':>9}{'95% CI':>22}")
     for key, label in _METRICS:
         s = summary[key]
@@ -104,8 +139,11 @@ def run(args: argparse.Namespace) -> int:
     if ttfh:
         print(f"time to first harm: {sum(ttfh) / len(ttfh):.1f} s (mean of {len(ttfh)} runs with harm)")
     if out_by["evacuated_50_s"] is not None:
-        print("evacuees out (mean over runs with evacuees): 50 % by {:.1f} s, 90 % by {:.1f} s, all by {:.1f} s"
-              .format(*out_by.values()))
+        print(
+            "evacuees out (mean over runs with evacuees): 50 % by {:.1f} s, 90 % by {:.1f} s, all by {:.1f} s".format(
+                *out_by.values()
+            )
+        )
     print(f"occupant model: {config.occupant_model}")
     print("episode ends: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + f"  ({elapsed:.2f} s)")
     return 0

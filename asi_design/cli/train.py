@@ -22,10 +22,13 @@ __all__ = ["register"]
 
 def register(sub: argparse._SubParsersAction) -> None:
     d = TrainConfig()
-    p = sub.add_parser("train", help="train the PPO shooter on generated layouts",
-                       description="Train a PPO shooter (stable-baselines3, the study's Table 1 settings) on "
-                                   "procedurally generated offices. Writes OUT/shooter.pt + shooter.json, "
-                                   "progress.csv, learning_curve.png and checkpoints.")
+    p = sub.add_parser(
+        "train",
+        help="train the PPO shooter on generated layouts",
+        description="Train a PPO shooter (stable-baselines3, the study's Table 1 settings) on "
+        "procedurally generated offices. Writes OUT/shooter.pt + shooter.json, "
+        "progress.csv, learning_curve.png and checkpoints.",
+    )
     p.add_argument("--steps", type=int, default=d.steps, help=f"environment steps (default {d.steps:,})")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (model, progress, curve, checkpoints)")
     p.add_argument("--seed", type=int, default=d.seed)
@@ -33,36 +36,79 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--layout-seed", type=int, default=d.layout_seed, help="seed of the first training layout")
     p.add_argument("--n-envs", type=int, default=d.n_envs)
     p.add_argument("--preset", default=d.preset)
-    p.add_argument("--episode", choices=("incident", "study"), default=d.episode,
-                   help=f"'incident': the preset's own incident (armed response, walls are walls), as evaluate runs it; "
-                        f"'study': the study's training episode (an exterior-wall touch or 20 s without a new target "
-                        f"ends it) (default {d.episode})")
-    p.add_argument("--curriculum", choices=tuple(CURRICULA), default=d.curriculum,
-                   help=f"the training layouts: 'office' (the generator's range) or 'mixed' (adds large floors up to "
-                        f"5,000 m2, open-plan halls and sparse occupancy) (default {d.curriculum})")
-    p.add_argument("--memory-map", action="store_true", default=d.memory_map,
-                   help="the policy also sees a 5 x 5 map of where it has been (3 m cells, turned with its heading, "
-                        "fading over 60 s; asi_design.policy.memory)")
-    p.add_argument("--memory-sight", action="store_true", default=d.memory_sight,
-                   help="the policy also remembers where it last saw an occupant (ahead, right, distance, freshness "
-                        "over 30 s; asi_design.policy.memory)")
-    p.add_argument("--frame-stack", type=int, default=d.frame_stack, metavar="K",
-                   help=f"the policy sees its last K observations (memory; default {d.frame_stack})")
-    p.add_argument("--init-from", metavar="MODEL", default=None,
-                   help="start from this trained model (a folder, or 'shipped') instead of from scratch: its actor, "
-                        "critic and normaliser carry over and the weights that read a memory it lacked start at zero, "
-                        "so step 0 plays as it does; clip 0.1 and entropy 0.001 unless given (asi_design.policy.warm_start)")
-    p.add_argument("--learning-rate", type=float, default=None, metavar="LR",
-                   help=f"starting learning rate, linear to 0 (default {d.learning_rate:g})")
-    p.add_argument("--ent-coef", type=float, default=None, metavar="C",
-                   help=f"starting entropy coefficient, linear to 0 (default {d.ent_coef:g}; 0.001 with --init-from)")
-    p.add_argument("--layout", action="append", default=[], metavar="PATH",
-                   help="train on this plan instead of generated ones (repeatable): a site-specific "
-                        "shooter, as the study trained on its own building")
+    p.add_argument(
+        "--episode",
+        choices=("incident", "study"),
+        default=d.episode,
+        help=f"'incident': the preset's own incident (armed response, walls are walls), as evaluate runs it; "
+        f"'study': the study's training episode (an exterior-wall touch or 20 s without a new target "
+        f"ends it) (default {d.episode})",
+    )
+    p.add_argument(
+        "--curriculum",
+        choices=tuple(CURRICULA),
+        default=d.curriculum,
+        help=f"the training layouts: 'office' (the generator's range) or 'mixed' (adds large floors up to "
+        f"5,000 m2, open-plan halls and sparse occupancy) (default {d.curriculum})",
+    )
+    p.add_argument(
+        "--memory-map",
+        action="store_true",
+        default=d.memory_map,
+        help="the policy also sees a 5 x 5 map of where it has been (3 m cells, turned with its heading, "
+        "fading over 60 s; asi_design.policy.memory)",
+    )
+    p.add_argument(
+        "--memory-sight",
+        action="store_true",
+        default=d.memory_sight,
+        help="the policy also remembers where it last saw an occupant (ahead, right, distance, freshness "
+        "over 30 s; asi_design.policy.memory)",
+    )
+    p.add_argument(
+        "--frame-stack",
+        type=int,
+        default=d.frame_stack,
+        metavar="K",
+        help=f"the policy sees its last K observations (memory; default {d.frame_stack})",
+    )
+    p.add_argument(
+        "--init-from",
+        metavar="MODEL",
+        default=None,
+        help="start from this trained model (a folder, or 'shipped') instead of from scratch: its actor, "
+        "critic and normaliser carry over and the weights that read a memory it lacked start at zero, "
+        "so step 0 plays as it does; clip 0.1 and entropy 0.001 unless given (asi_design.policy.warm_start)",
+    )
+    p.add_argument(
+        "--learning-rate",
+        type=float,
+        default=None,
+        metavar="LR",
+        help=f"starting learning rate, linear to 0 (default {d.learning_rate:g})",
+    )
+    p.add_argument(
+        "--ent-coef",
+        type=float,
+        default=None,
+        metavar="C",
+        help=f"starting entropy coefficient, linear to 0 (default {d.ent_coef:g}; 0.001 with --init-from)",
+    )
+    p.add_argument(
+        "--layout",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="train on this plan instead of generated ones (repeatable): a site-specific "
+        "shooter, as the study trained on its own building",
+    )
     p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
     p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
-    add_jobs_argument(p, f"threads for the simulator and torch (default {d.torch_threads}); recorded in the model, "
-                         "as torch's sums may differ by thread count")
+    add_jobs_argument(
+        p,
+        f"threads for the simulator and torch (default {d.torch_threads}); recorded in the model, "
+        "as torch's sums may differ by thread count",
+    )
     p.set_defaults(func=_run)
 
 
@@ -74,12 +120,24 @@ def _run(args: argparse.Namespace) -> int:
     batch = min(2048, args.n_envs * 64)
     schedules = {k: v for k, v in (("learning_rate", args.learning_rate), ("ent_coef", args.ent_coef)) if v is not None}
     make = TrainConfig.fine_tune if args.init_from else TrainConfig
-    cfg = make(steps=args.steps, seed=args.seed, layouts=args.layouts, layout_seed=args.layout_seed,
-                      n_envs=args.n_envs, batch_size=batch, preset=args.preset, episode=args.episode,
-                      frame_stack=args.frame_stack, curriculum=args.curriculum, memory_map=args.memory_map,
-                      memory_sight=args.memory_sight, init_from=args.init_from,
-                      checkpoint_every=args.checkpoint_every, **schedules,
-                      **({"torch_threads": args.jobs} if args.jobs else {}))
+    cfg = make(
+        steps=args.steps,
+        seed=args.seed,
+        layouts=args.layouts,
+        layout_seed=args.layout_seed,
+        n_envs=args.n_envs,
+        batch_size=batch,
+        preset=args.preset,
+        episode=args.episode,
+        frame_stack=args.frame_stack,
+        curriculum=args.curriculum,
+        memory_map=args.memory_map,
+        memory_sight=args.memory_sight,
+        init_from=args.init_from,
+        checkpoint_every=args.checkpoint_every,
+        **schedules,
+        **({"torch_threads": args.jobs} if args.jobs else {}),
+    )
     if args.jobs:  # the simulator's threads; torch's are the config's torch_threads
         numba.set_num_threads(min(args.jobs, numba.config.NUMBA_NUM_THREADS))
     if args.init_from:  # a missing or damaged model is one line now, not after minutes of building layouts
@@ -89,22 +147,39 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise AsiDesignError(f"{out}: exists and is not a folder")
-    command = "asi-design " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["train"] else "asi-design train"
+    command = (
+        "asi-design " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+        if sys.argv[1:2] == ["train"]
+        else "asi-design train"
+    )
     worlds = None
     if args.layout:
         worlds = [build_world(load_plan(p)) for p in args.layout]
     t0 = time.perf_counter()
-    path = train(cfg, out, resume=args.resume, progress=not args.quiet and sys.stderr.isatty(), command=command,
-                 worlds=worlds)
+    path = train(
+        cfg, out, resume=args.resume, progress=not args.quiet and sys.stderr.isatty(), command=command, worlds=worlds
+    )
     total = time.perf_counter() - t0
     meta = json.loads(path.with_suffix(".json").read_text())
     speed = meta.get("train_steps_per_s")
     if args.json:
-        emit_json(args, {"ok": True, "model": path, "learning_curve": out / "learning_curve.png",
-                         "steps": meta.get("steps"), "steps_per_s": speed, "train_s": meta.get("train_wall_s"),
-                         "total_s": round(total, 1)})
+        emit_json(
+            args,
+            {
+                "ok": True,
+                "model": path,
+                "learning_curve": out / "learning_curve.png",
+                "steps": meta.get("steps"),
+                "steps_per_s": speed,
+                "train_s": meta.get("train_wall_s"),
+                "total_s": round(total, 1),
+            },
+        )
     else:
-        print(f"model: {path}\nlearning curve: {out / 'learning_curve.png'}\n"
-              f"{meta.get('steps'):,} steps in {meta.get('train_wall_s')} s of training"
-              + (f" ({speed:,.0f} steps/s)" if speed else "") + f", {total:.0f} s in all with the layouts")
+        print(
+            f"model: {path}\nlearning curve: {out / 'learning_curve.png'}\n"
+            f"{meta.get('steps'):,} steps in {meta.get('train_wall_s')} s of training"
+            + (f" ({speed:,.0f} steps/s)" if speed else "")
+            + f", {total:.0f} s in all with the layouts"
+        )
     return 0

@@ -20,15 +20,18 @@ from asi_design.plan.checks import deferred_validation
 from asi_design.plan.summary import summary
 from asi_design.world.check import design_check
 
-__all__ = ["register", "run", "format_report"]
+__all__ = ["format_report", "register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("validate", help="check a floor plan and summarise it",
-                              description="Read a floor plan, summarise it and list every error and warning: the "
-                                          "checks evaluate, compare, batch, study and simulate run before they "
-                                          "simulate. Exit status 0 when there is no error, 2 otherwise. --json "
-                                          'prints one object {"summary", "issues", "ok"}; --quiet only the issues.')
+    p = subparsers.add_parser(
+        "validate",
+        help="check a floor plan and summarise it",
+        description="Read a floor plan, summarise it and list every error and warning: the "
+        "checks evaluate, compare, batch, study and simulate run before they "
+        "simulate. Exit status 0 when there is no error, 2 otherwise. --json "
+        'prints one object {"summary", "issues", "ok"}; --quiet only the issues.',
+    )
     add_plan_arguments(p)
     add_cell_argument(p.add_argument_group("simulation grid (for the reachability checks)"))
     p.set_defaults(func=run)
@@ -74,14 +77,18 @@ def format_report(info: dict, issues: list, *, quiet: bool = False) -> str:
 
 def _facts(info: dict) -> list[str]:
     lines = [f"{info['name']}  ({info['source'] or 'no file'})"]
-    lines.append(f"  area            {info['area_m2']:.1f} m2, perimeter {info['perimeter_m']:.1f} m"
-                 + (f", {info['courtyards']} courtyard(s)" if info["courtyards"] else ""))
+    lines.append(
+        f"  area            {info['area_m2']:.1f} m2, perimeter {info['perimeter_m']:.1f} m"
+        + (f", {info['courtyards']} courtyard(s)" if info["courtyards"] else "")
+    )
     lines.append(f"  walls           {info['walls']} interior, {info['doors']} door(s)")
     ex = ", ".join(f"{e['id']}{' (entrance)' if e['entrance'] else ''} {e['width_m']:g} m" for e in info["exits"])
     lines.append(f"  exits           {len(info['exits'])}: {ex}")
     if info["hiding_places"]:
-        hp = ", ".join(f"{h['id']} {h['area_m2']:.1f} m2 cap {h['capacity'] if h['capacity'] is not None else 'any'}"
-                       for h in info["hiding_places"])
+        hp = ", ".join(
+            f"{h['id']} {h['area_m2']:.1f} m2 cap {h['capacity'] if h['capacity'] is not None else 'any'}"
+            for h in info["hiding_places"]
+        )
         lines.append(f"  hiding places   {len(info['hiding_places'])}: {hp}")
     else:
         lines.append("  hiding places   none")

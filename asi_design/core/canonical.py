@@ -130,10 +130,13 @@ def _finite_floats(seq: list | tuple) -> list | None:
         if all(type(v) is float for v in seq) and np.isfinite(np.array(seq)).all():
             return list(seq)
         return None
-    if type(head) in _PAIR and len(head) == 2:
-        if all(type(p) in _PAIR and len(p) == 2 and type(p[0]) is float and type(p[1]) is float for p in seq) \
-                and np.isfinite(np.array(seq)).all():
-            return [[p[0], p[1]] for p in seq]
+    pairs = (
+        type(head) in _PAIR
+        and len(head) == 2
+        and all(type(p) in _PAIR and len(p) == 2 and type(p[0]) is float and type(p[1]) is float for p in seq)
+    )
+    if pairs and np.isfinite(np.array(seq)).all():
+        return [[p[0], p[1]] for p in seq]
     return None
 
 

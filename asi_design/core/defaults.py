@@ -11,8 +11,22 @@ import math
 
 from asi_design.core.errors import ConfigError
 
-__all__ = ["CELL", "CELL_RANGE", "RUNS", "MAX_RUNS", "PRECISION_MAX_RUNS", "EQUIVALENCE_MARGIN", "MAX_TRAJECTORIES", "SEED", "BLOCK",
-           "SPAWN_SIZE", "DOOR_FLOW", "ADAPT_STEPS_RANGE", "cell_problem", "check_cell"]
+__all__ = [
+    "ADAPT_STEPS_RANGE",
+    "BLOCK",
+    "CELL",
+    "CELL_RANGE",
+    "DOOR_FLOW",
+    "EQUIVALENCE_MARGIN",
+    "MAX_RUNS",
+    "MAX_TRAJECTORIES",
+    "PRECISION_MAX_RUNS",
+    "RUNS",
+    "SEED",
+    "SPAWN_SIZE",
+    "cell_problem",
+    "check_cell",
+]
 
 CELL = 0.25
 """Grid cell size in metres: a 0.15 m wall still blocks, a 0.8 m door still opens, and the

@@ -121,7 +121,9 @@ class Issue:
         # the gate and scripts disagree with the message; refuse it where it is built.
         known = _lookup(self.code)
         if known.level != self.level:
-            raise ValueError(f"Issue level {self.level!r} contradicts code {self.code} ({known.level}: {known.summary})")
+            raise ValueError(
+                f"Issue level {self.level!r} contradicts code {self.code} ({known.level}: {known.summary})"
+            )
 
     @property
     def fatal(self) -> bool:
@@ -130,8 +132,13 @@ class Issue:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: ``level``, ``code``, ``where``, ``message``, ``at`` (``[x, y]`` or ``None``)."""
-        return {"level": self.level, "code": self.code, "where": self.where, "message": self.message,
-                "at": None if self.at is None else [round(self.at[0], 3), round(self.at[1], 3)]}
+        return {
+            "level": self.level,
+            "code": self.code,
+            "where": self.where,
+            "message": self.message,
+            "at": None if self.at is None else [round(self.at[0], 3), round(self.at[1], 3)],
+        }
 
     def __str__(self) -> str:
         """``warning: where: message``: the form provenance notes had before issues carried codes."""
@@ -199,7 +206,9 @@ define_code("P192", "warning", "more occupants than the IBC business occupant lo
 
 # D: design elements (elements/apply.py); the simulator cannot build a plan whose element fails
 define_code("D101", "error", "an unknown design element kind", fatal=True)
-define_code("D102", "error", "a design element parameter is missing or out of range, or does not fit the plan", fatal=True)
+define_code(
+    "D102", "error", "a design element parameter is missing or out of range, or does not fit the plan", fatal=True
+)
 define_code("D103", "error", "a design element's geometry reaches outside the building", fatal=True)
 define_code("D104", "error", "a design element's code failed or broke the element contract", fatal=True)
 
@@ -210,9 +219,15 @@ define_code("W201", "error", "an exit or the main entrance cannot be reached fro
 define_code("W202", "error", "an exit the plan as drawn reaches is cut off once the design elements are built")
 define_code("W203", "warning", "an exit serves a part of the building with no way to the shooter (a separate unit)")
 define_code("W211", "error", "a hiding place cannot be reached from where the shooter starts")
-define_code("W212", "warning", "a hiding place serves a part of the building with no way to the shooter (a separate unit)")
-define_code("W301", "warning", "a sealed region too small to occupy (a shaft, a duct, a wall void), or shut by a "
-                               "closed door; nobody is placed there")
+define_code(
+    "W212", "warning", "a hiding place serves a part of the building with no way to the shooter (a separate unit)"
+)
+define_code(
+    "W301",
+    "warning",
+    "a sealed region too small to occupy (a shaft, a duct, a wall void), or shut by a "
+    "closed door; nobody is placed there",
+)
 define_code("W302", "error", "a sealed region holds rooms people would occupy, with no door out")
 define_code("W311", "warning", "rooms cut off from every exit and hiding place once a door closes")
 define_code("W401", "warning", "no hiding places: the sheltered rate will be 0")

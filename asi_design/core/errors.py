@@ -10,15 +10,15 @@ from __future__ import annotations
 __all__ = [
     "EXIT_CODES",
     "AsiDesignError",
+    "ConfigError",
+    "GeometryError",
+    "ModelError",
     "PlanError",
     "PlanFormatError",
-    "GeometryError",
-    "UnknownNameError",
     "PluginError",
-    "ModelError",
     "SimulationError",
     "StoreError",
-    "ConfigError",
+    "UnknownNameError",
 ]
 
 
@@ -53,7 +53,7 @@ class PlanError(AsiDesignError):
         head = ": ".join(p for p in (self.path, self.where) if p)
         return f"{head}: {self.message}" if head else self.message
 
-    def located(self, *, path: str | None = None, where: str | None = None) -> "PlanError":
+    def located(self, *, path: str | None = None, where: str | None = None) -> PlanError:
         """Return a copy that also names the file (and key path) the caller knows about."""
         return type(self)(
             self.message,

@@ -38,7 +38,7 @@ class MissingExtraError(ConfigError):
     exit_code = 2
 
     @classmethod
-    def for_extra(cls, extra: str, purpose: str) -> "MissingExtraError":
+    def for_extra(cls, extra: str, purpose: str) -> MissingExtraError:
         return cls(f"{purpose} needs the optional extra [{extra}]: pip install 'asi-design[{extra}]'")
 
 

@@ -41,8 +41,19 @@ from typing import Any
 
 from asi_design.core.registry import suggest
 
-__all__ = ["Spec", "number", "whole", "flag", "choice", "text", "spec_of", "specs", "check_fields", "range_text",
-           "show_value"]
+__all__ = [
+    "Spec",
+    "check_fields",
+    "choice",
+    "flag",
+    "number",
+    "range_text",
+    "show_value",
+    "spec_of",
+    "specs",
+    "text",
+    "whole",
+]
 
 _KEY = "spec"  # the metadata key a field's Spec lives under
 _KINDS = ("number", "whole", "flag", "choice", "text")
@@ -141,11 +152,13 @@ class Spec:
         if t is bool:
             return False
         if self.kind == "whole":
-            if not (t is int or (isinstance(v, numbers.Integral) and not isinstance(v, bool))) \
-                    or (self.odd and v % 2 == 0):
+            if not (t is int or (isinstance(v, numbers.Integral) and not isinstance(v, bool))) or (
+                self.odd and v % 2 == 0
+            ):
                 return False
-        elif not ((t is float or t is int or (isinstance(v, numbers.Real) and not isinstance(v, bool)))
-                  and math.isfinite(v)):
+        elif not (
+            (t is float or t is int or (isinstance(v, numbers.Real) and not isinstance(v, bool))) and math.isfinite(v)
+        ):
             return False
         if self.lo is not None and (v <= self.lo if self.lo_open else v < self.lo):
             return False
@@ -186,32 +199,76 @@ def _meta(spec: Spec) -> Mapping[str, Any]:
 def _limits(gt: float | None, ge: float | None, lt: float | None, le: float | None) -> dict[str, Any]:
     if (gt is not None and ge is not None) or (lt is not None and le is not None):
         raise ValueError("give at most one lower bound (gt or ge) and one upper bound (lt or le)")
-    return {"lo": gt if gt is not None else ge, "lo_open": gt is not None,
-            "hi": lt if lt is not None else le, "hi_open": lt is not None}
+    return {
+        "lo": gt if gt is not None else ge,
+        "lo_open": gt is not None,
+        "hi": lt if lt is not None else le,
+        "hi_open": lt is not None,
+    }
 
 
-def number(*, gt: float | None = None, ge: float | None = None, lt: float | None = None, le: float | None = None,
-           optional: bool = False, null: str = "off", items: str | None = None, at_most: str = "", unit: str = "",
-           doc: str = "") -> Mapping[str, Any]:
+def number(
+    *,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    optional: bool = False,
+    null: str = "off",
+    items: str | None = None,
+    at_most: str = "",
+    unit: str = "",
+    doc: str = "",
+) -> Mapping[str, Any]:
     """Metadata for a finite real number, with optional bounds (``gt``/``lt`` open, ``ge``/``le`` closed).
 
     >>> number(gt=0, le=1)["spec"].wanted()
     'a number within (0, 1]'
     """
-    return _meta(Spec(kind="number", optional=optional, null=null, items=items, at_most=at_most, unit=unit, doc=doc,
-                      **_limits(gt, ge, lt, le)))
+    return _meta(
+        Spec(
+            kind="number",
+            optional=optional,
+            null=null,
+            items=items,
+            at_most=at_most,
+            unit=unit,
+            doc=doc,
+            **_limits(gt, ge, lt, le),
+        )
+    )
 
 
-def whole(*, gt: int | None = None, ge: int | None = None, lt: int | None = None, le: int | None = None,
-          odd: bool = False, optional: bool = False, null: str = "off", items: str | None = None, unit: str = "",
-          doc: str = "") -> Mapping[str, Any]:
+def whole(
+    *,
+    gt: int | None = None,
+    ge: int | None = None,
+    lt: int | None = None,
+    le: int | None = None,
+    odd: bool = False,
+    optional: bool = False,
+    null: str = "off",
+    items: str | None = None,
+    unit: str = "",
+    doc: str = "",
+) -> Mapping[str, Any]:
     """Metadata for an integer (``bool`` refused, ``7.0`` refused), with optional bounds.
 
     >>> whole(ge=0, items="pair")["spec"].wanted()
     'a pair [lo, hi] of whole numbers >= 0, lo <= hi'
     """
-    return _meta(Spec(kind="whole", odd=odd, optional=optional, null=null, items=items, unit=unit, doc=doc,
-                      **_limits(gt, ge, lt, le)))
+    return _meta(
+        Spec(
+            kind="whole",
+            odd=odd,
+            optional=optional,
+            null=null,
+            items=items,
+            unit=unit,
+            doc=doc,
+            **_limits(gt, ge, lt, le),
+        )
+    )
 
 
 def flag(*, doc: str = "") -> Mapping[str, Any]:

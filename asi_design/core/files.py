@@ -16,7 +16,7 @@ from pathlib import Path
 
 from asi_design.core.errors import PlanFormatError
 
-__all__ = ["atomic_output", "atomic_folder"]
+__all__ = ["atomic_folder", "atomic_output"]
 
 
 class atomic_output:

@@ -49,9 +49,7 @@ class Registry(Generic[T]):
         try:
             return self._items[name]
         except KeyError:
-            raise UnknownNameError(
-                f"unknown {self.what} {name!r}{suggest(str(name), list(self._items))}"
-            ) from None
+            raise UnknownNameError(f"unknown {self.what} {name!r}{suggest(str(name), list(self._items))}") from None
 
     def __contains__(self, name: object) -> bool:
         return name in self._items

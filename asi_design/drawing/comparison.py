@@ -27,8 +27,15 @@ from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.sim.records import EpisodeRecord
 
-__all__ = ["Panel", "harm_density", "harm_maps", "harm_difference_maps", "exit_usage_by_variant",
-           "hiding_outcomes_by_variant", "paired_differences"]
+__all__ = [
+    "Panel",
+    "exit_usage_by_variant",
+    "harm_density",
+    "harm_difference_maps",
+    "harm_maps",
+    "hiding_outcomes_by_variant",
+    "paired_differences",
+]
 
 #: One variant to draw: ``(label, plan, blocked exits, records)``.
 Panel = tuple[str, FloorPlan, Sequence[str], Sequence[EpisodeRecord]]
@@ -48,14 +55,16 @@ def _bounds(plans: Sequence[FloorPlan]) -> tuple[float, float, float, float]:
     return float(b[:, 0].min()), float(b[:, 1].min()), float(b[:, 2].max()), float(b[:, 3].max())
 
 
-def harm_density(records: Sequence[EpisodeRecord], bounds: tuple[float, float, float, float], bin_m: float
-                 ) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+def harm_density(
+    records: Sequence[EpisodeRecord], bounds: tuple[float, float, float, float], bin_m: float
+) -> tuple[np.ndarray, tuple[float, float, float, float]]:
     """Harmed people per run per m² on ``bin_m`` cells over ``bounds``: ``(density[row, col], extent)``."""
     x0, y0, x1, y1 = bounds
     nx, ny = max(1, math.ceil((x1 - x0) / bin_m)), max(1, math.ceil((y1 - y0) / bin_m))
     pts = np.array([p for r in records for p in r.harm_positions], float).reshape(-1, 2)
-    counts, _, _ = np.histogram2d(pts[:, 0], pts[:, 1], bins=(nx, ny),
-                                  range=((x0, x0 + nx * bin_m), (y0, y0 + ny * bin_m)))
+    counts, _, _ = np.histogram2d(
+        pts[:, 0], pts[:, 1], bins=(nx, ny), range=((x0, x0 + nx * bin_m), (y0, y0 + ny * bin_m))
+    )
     dens = counts.T / max(len(records), 1) / (bin_m * bin_m)
     return dens, (x0, x0 + nx * bin_m, y0, y0 + ny * bin_m)
 
@@ -71,8 +80,17 @@ def _grid(n: int, plan: FloorPlan, columns: int, panel_w: float = 4.0) -> tuple[
 def _mark_blocked(ax, plan: FloorPlan, blocked: Sequence[str]) -> None:
     for e in plan.exits:
         if e.id in blocked:
-            ax.plot([e.at[0]], [e.at[1]], marker="X", markersize=9, color="black", markeredgecolor="white",
-                    markeredgewidth=0.8, zorder=7, linestyle="none")
+            ax.plot(
+                [e.at[0]],
+                [e.at[1]],
+                marker="X",
+                markersize=9,
+                color="black",
+                markeredgecolor="white",
+                markeredgewidth=0.8,
+                zorder=7,
+                linestyle="none",
+            )
 
 
 def _colour_bar(fig: Figure, im, label: str) -> None:
@@ -94,8 +112,17 @@ def harm_maps(panels: Sequence[Panel], *, bin_m: float = 1.5, columns: int = 3) 
         for k, ((label, _plan, blocked, recs), plan, (d, ext)) in enumerate(zip(panels, plans, dens)):
             ax = fig.add_subplot(rows, cols, k + 1)
             draw_plan(ax, plan, labels=False, decorations=False)
-            im = ax.imshow(np.ma.masked_less_equal(d, 0), origin="lower", extent=ext, cmap="YlOrRd", vmin=0,
-                           vmax=vmax, alpha=0.85, zorder=OVERLAY_ZORDER, interpolation="nearest")
+            im = ax.imshow(
+                np.ma.masked_less_equal(d, 0),
+                origin="lower",
+                extent=ext,
+                cmap="YlOrRd",
+                vmin=0,
+                vmax=vmax,
+                alpha=0.85,
+                zorder=OVERLAY_ZORDER,
+                interpolation="nearest",
+            )
             _mark_blocked(ax, plan, blocked)
             harmed = sum(r.harmed for r in recs)
             ax.set_title(f"{label}: {harmed / max(len(recs), 1):.1f} harmed per run", fontsize=8.5, loc="left")
@@ -120,36 +147,68 @@ def harm_difference_maps(base: Panel, others: Sequence[Panel], *, bin_m: float =
         for k, ((label, _plan, blocked, recs), plan, d) in enumerate(zip(others, plans[1:], diffs)):
             ax = fig.add_subplot(rows, cols, k + 1)
             draw_plan(ax, plan, labels=False, decorations=False)
-            im = ax.imshow(np.ma.masked_where(d == 0, d), origin="lower", extent=ext, cmap="RdBu_r", vmin=-vmax,
-                           vmax=vmax, alpha=0.9, zorder=OVERLAY_ZORDER, interpolation="nearest")
+            im = ax.imshow(
+                np.ma.masked_where(d == 0, d),
+                origin="lower",
+                extent=ext,
+                cmap="RdBu_r",
+                vmin=-vmax,
+                vmax=vmax,
+                alpha=0.9,
+                zorder=OVERLAY_ZORDER,
+                interpolation="nearest",
+            )
             _mark_blocked(ax, plan, blocked)
-            change = (sum(r.harmed for r in recs) / max(len(recs), 1)
-                      - sum(r.harmed for r in base[3]) / max(len(base[3]), 1))
+            change = sum(r.harmed for r in recs) / max(len(recs), 1) - sum(r.harmed for r in base[3]) / max(
+                len(base[3]), 1
+            )
             ax.set_title(f"{label} − {base[0]}: {change:+.1f} harmed per run", fontsize=8.5, loc="left")
         _colour_bar(fig, im, "change in harmed per run per m²")
     return fig
 
 
-def _grouped_bars(ax, groups: Sequence[str], series: Mapping[str, Sequence[float]],
-                  errors: Mapping[str, Sequence[float]] | None = None) -> None:
+def _grouped_bars(
+    ax,
+    groups: Sequence[str],
+    series: Mapping[str, Sequence[float]],
+    errors: Mapping[str, Sequence[float]] | None = None,
+) -> None:
     n = len(series)
     width = 0.8 / max(n, 1)
     x = np.arange(len(groups))
     for k, (name, vals) in enumerate(series.items()):
         err = None if errors is None else errors[name]
-        ax.bar(x - 0.4 + width * (k + 0.5), vals, width=width * 0.95, yerr=err, capsize=2, label=name,
-               color=_PALETTE[k % len(_PALETTE)], error_kw={"linewidth": 0.7})
+        ax.bar(
+            x - 0.4 + width * (k + 0.5),
+            vals,
+            width=width * 0.95,
+            yerr=err,
+            capsize=2,
+            label=name,
+            color=_PALETTE[k % len(_PALETTE)],
+            error_kw={"linewidth": 0.7},
+        )
     ax.set_xticks(x, ["main\nentrance" if g == "entrance" else g for g in groups])
 
 
-def exit_usage_by_variant(exits: Sequence[str], per_variant: Mapping[str, Mapping[str, Interval]], *,
-                          blocked: Mapping[str, Sequence[str]] | None = None) -> Figure:
+def exit_usage_by_variant(
+    exits: Sequence[str],
+    per_variant: Mapping[str, Mapping[str, Interval]],
+    *,
+    blocked: Mapping[str, Sequence[str]] | None = None,
+) -> Figure:
     """Evacuees per run through each exit (mean, 95 % CI), one bar per variant; blocked exits at 0."""
     blocked = blocked or {}
     series = {v: [per_variant[v][e].mean if e in per_variant[v] else 0.0 for e in exits] for v in per_variant}
-    errors = {v: [(per_variant[v][e].ci_high - per_variant[v][e].mean)
-                  if e in per_variant[v] and not math.isnan(per_variant[v][e].ci_high) else 0.0 for e in exits]
-              for v in per_variant}
+    errors = {
+        v: [
+            (per_variant[v][e].ci_high - per_variant[v][e].mean)
+            if e in per_variant[v] and not math.isnan(per_variant[v][e].ci_high)
+            else 0.0
+            for e in exits
+        ]
+        for v in per_variant
+    }
     with rc_context(_STYLE):
         fig = _canvas(max(5.5, 0.45 * len(exits) * max(len(per_variant), 2) + 2.0) + 1.8, 3.4)
         ax = fig.add_subplot(1, 1, 1)
@@ -166,8 +225,9 @@ def exit_usage_by_variant(exits: Sequence[str], per_variant: Mapping[str, Mappin
     return fig
 
 
-def hiding_outcomes_by_variant(places: Sequence[str], per_variant: Mapping[str, Mapping[str, Mapping[str, float]]]
-                               ) -> Figure:
+def hiding_outcomes_by_variant(
+    places: Sequence[str], per_variant: Mapping[str, Mapping[str, Mapping[str, float]]]
+) -> Figure:
     """Per hiding place and variant: people per run sheltered there (unharmed) and harmed there.
 
     Args:
@@ -186,22 +246,38 @@ def hiding_outcomes_by_variant(places: Sequence[str], per_variant: Mapping[str, 
             sh = [per_variant[v].get(p, {}).get("sheltered", 0.0) for p in places]
             hm = [per_variant[v].get(p, {}).get("harmed", 0.0) for p in places]
             ax.bar(pos, sh, width=width * 0.95, color=_PALETTE[k % len(_PALETTE)])
-            ax.bar(pos, hm, width=width * 0.95, bottom=sh, color=COLORS["harm"], alpha=0.85, hatch="///",
-                   edgecolor="white", linewidth=0)
+            ax.bar(
+                pos,
+                hm,
+                width=width * 0.95,
+                bottom=sh,
+                color=COLORS["harm"],
+                alpha=0.85,
+                hatch="///",
+                edgecolor="white",
+                linewidth=0,
+            )
             handles.append(Patch(color=_PALETTE[k % len(_PALETTE)], label=f"{v}: sheltered"))
-        handles.append(Patch(facecolor=COLORS["harm"], alpha=0.85, hatch="///", edgecolor="white",
-                             label="harmed there (on top)"))
+        handles.append(
+            Patch(facecolor=COLORS["harm"], alpha=0.85, hatch="///", edgecolor="white", label="harmed there (on top)")
+        )
         ax.set_xticks(x, list(places))
         ax.set_ylabel("people per run")
         ax.legend(handles=handles, fontsize=7.5, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-        ax.set_title("Hiding places: who ended sheltered there unharmed, and who was harmed there", loc="left",
-                     fontsize=9.5)
+        ax.set_title(
+            "Hiding places: who ended sheltered there unharmed, and who was harmed there", loc="left", fontsize=9.5
+        )
         fig.tight_layout()
     return fig
 
 
-def paired_differences(labels: Sequence[str], panels: Mapping[str, Sequence[tuple[float, float, float]]], *,
-                       baseline: str, title: str | None = None) -> Figure:
+def paired_differences(
+    labels: Sequence[str],
+    panels: Mapping[str, Sequence[tuple[float, float, float]]],
+    *,
+    baseline: str,
+    title: str | None = None,
+) -> Figure:
     """Forest plot: each variant's difference from ``baseline`` (estimate, 95 % CI) per metric.
 
     Args:

@@ -21,8 +21,8 @@ import numpy as np
 from matplotlib import rc_context
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
-from matplotlib.figure import Figure
 from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -32,21 +32,22 @@ from asi_design.plan.floorplan import FloorPlan
 from asi_design.sim.records import EpisodeRecord
 
 __all__ = [
-    "Interval",
     "COLORS",
-    "png_bytes",
-    "figure_pixels",
+    "Interval",
     "encode_png",
-    "trajectories",
-    "trajectory_grid",
-    "harm_heatmap",
-    "exit_usage",
-    "rate_distributions",
-    "means_ci",
-    "exit_importance",
     "evacuation_curve",
     "exit_catchments",
+    "exit_importance",
+    "exit_usage",
+    "figure_pixels",
+    "harm_heatmap",
+    "means_ci",
+    "png_bytes",
+    "rate_distributions",
+    "trajectories",
+    "trajectory_grid",
 ]
+
 
 class Interval(Protocol):
     """A mean with its SD and 95 % CI, as the statistics hand them to a figure."""
@@ -57,8 +58,13 @@ class Interval(Protocol):
     ci_high: float
 
 
-COLORS = {"evacuation": "#1a9641", "harm": "#c0392b", "sheltered": "#8e44ad", "shooter": "#d7191c",
-          "neutral": "#4d4d4d"}
+COLORS = {
+    "evacuation": "#1a9641",
+    "harm": "#c0392b",
+    "sheltered": "#8e44ad",
+    "shooter": "#d7191c",
+    "neutral": "#4d4d4d",
+}
 _RC = {"font.size": 9, "axes.spines.top": False, "axes.spines.right": False, "svg.hashsalt": "asi-design"}
 
 
@@ -68,8 +74,7 @@ def _figure(w: float, h: float) -> Figure:
     return fig
 
 
-def _margins(fig: Figure, *, left: float, bottom: float, top: float, right: float = 0.15,
-             between: float = 0.0) -> None:
+def _margins(fig: Figure, *, left: float, bottom: float, top: float, right: float = 0.15, between: float = 0.0) -> None:
     """Place the subplots with fixed margins in inches (``between``: the gap between panels).
 
     For figures of a fixed size this replaces ``tight_layout``, which measures every text with a
@@ -78,8 +83,9 @@ def _margins(fig: Figure, *, left: float, bottom: float, top: float, right: floa
     w, h = fig.get_size_inches()
     n = max(len(fig.axes), 1)
     panel = (w - left - right - between * (n - 1)) / n
-    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
-                        wspace=between / panel if n > 1 else 0.2)
+    fig.subplots_adjust(
+        left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h, wspace=between / panel if n > 1 else 0.2
+    )
 
 
 def png_bytes(fig: Figure, *, dpi: int = 130, pad: float = 0.12) -> bytes:
@@ -127,18 +133,28 @@ def _crop(rgba: np.ndarray, pad: int) -> np.ndarray:
     if rows.size == 0:
         return rgba
     h, w = ink.shape
-    return rgba[max(rows[0] - pad, 0):min(rows[-1] + 1 + pad, h), max(cols[0] - pad, 0):min(cols[-1] + 1 + pad, w)].copy()
+    return rgba[
+        max(rows[0] - pad, 0) : min(rows[-1] + 1 + pad, h), max(cols[0] - pad, 0) : min(cols[-1] + 1 + pad, w)
+    ].copy()
 
 
 def _blocked_marks(ax, plan: FloorPlan, blocked: Sequence[str]) -> list:
     handles = []
     for e in plan.exits:
         if e.id in blocked:
-            ax.plot([e.at[0]], [e.at[1]], marker="X", markersize=11, color="black", markeredgecolor="white",
-                    markeredgewidth=1.0, zorder=7, linestyle="none")
+            ax.plot(
+                [e.at[0]],
+                [e.at[1]],
+                marker="X",
+                markersize=11,
+                color="black",
+                markeredgecolor="white",
+                markeredgewidth=1.0,
+                zorder=7,
+                linestyle="none",
+            )
     if blocked:
-        handles.append(Line2D([], [], marker="X", color="black", linestyle="none", markersize=8,
-                              label="blocked exit"))
+        handles.append(Line2D([], [], marker="X", color="black", linestyle="none", markersize=8, label="blocked exit"))
     return handles
 
 
@@ -152,8 +168,9 @@ def _plan_axes(plan: FloorPlan, *, width_extra: float = 3.0):
     return fig, ax
 
 
-def trajectories(plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: Sequence[str] = (),
-                 title: str | None = None) -> Figure:
+def trajectories(
+    plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: Sequence[str] = (), title: str | None = None
+) -> Figure:
     """Every run's shooter path on the plan, thin and translucent, as the study's Figure 4.
 
     Dense bundles show where the shooter goes in most runs; a single faint line is one run.
@@ -166,26 +183,48 @@ def trajectories(plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: 
         alpha = float(np.clip(6.0 / max(n, 1) ** 0.75, 0.06, 0.6))
         segs = [np.asarray(r.shooter_trajectory, float) for r in records if len(r.shooter_trajectory) > 1]
         if segs:
-            ax.add_collection(LineCollection(segs, colors=COLORS["shooter"], linewidths=0.7, alpha=alpha,
-                                             zorder=OVERLAY_ZORDER, capstyle="round", joinstyle="round"))
+            ax.add_collection(
+                LineCollection(
+                    segs,
+                    colors=COLORS["shooter"],
+                    linewidths=0.7,
+                    alpha=alpha,
+                    zorder=OVERLAY_ZORDER,
+                    capstyle="round",
+                    joinstyle="round",
+                )
+            )
             starts = np.array([s[0] for s in segs])
             ends = np.array([s[-1] for s in segs])
-            ax.scatter(starts[:, 0], starts[:, 1], s=2.5, color="black", alpha=0.6, zorder=OVERLAY_ZORDER + 0.1,
-                       linewidths=0)
-            ax.scatter(ends[:, 0], ends[:, 1], s=9, marker="x", color=COLORS["shooter"], linewidths=0.7,
-                       zorder=OVERLAY_ZORDER + 0.1)
-        handles = list(art.legend_handles) + [
-            Line2D([], [], color=COLORS["shooter"], linewidth=1.2, label=f"shooter path ({n} runs)"),
-            Line2D([], [], marker="o", color="black", linestyle="none", markersize=3, label="start"),
-            Line2D([], [], marker="x", color=COLORS["shooter"], linestyle="none", markersize=5, label="end"),
-        ] + _blocked_marks(ax, plan, blocked)
+            ax.scatter(
+                starts[:, 0], starts[:, 1], s=2.5, color="black", alpha=0.6, zorder=OVERLAY_ZORDER + 0.1, linewidths=0
+            )
+            ax.scatter(
+                ends[:, 0],
+                ends[:, 1],
+                s=9,
+                marker="x",
+                color=COLORS["shooter"],
+                linewidths=0.7,
+                zorder=OVERLAY_ZORDER + 0.1,
+            )
+        handles = (
+            list(art.legend_handles)
+            + [
+                Line2D([], [], color=COLORS["shooter"], linewidth=1.2, label=f"shooter path ({n} runs)"),
+                Line2D([], [], marker="o", color="black", linestyle="none", markersize=3, label="start"),
+                Line2D([], [], marker="x", color=COLORS["shooter"], linestyle="none", markersize=5, label="end"),
+            ]
+            + _blocked_marks(ax, plan, blocked)
+        )
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
         ax.set_title(title or f"Shooter trajectories, {plan.name} (N = {n})", loc="left", fontsize=11)
     return fig
 
 
-def trajectory_grid(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequence[EpisodeRecord]]], *,
-                    columns: int = 3) -> Figure:
+def trajectory_grid(
+    panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequence[EpisodeRecord]]], *, columns: int = 3
+) -> Figure:
     """Small multiples of :func:`trajectories`, one panel per variant (label, plan, blocked, runs)."""
     n = len(panels)
     cols = min(columns, n)
@@ -202,16 +241,23 @@ def trajectory_grid(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequen
             segs = [np.asarray(r.shooter_trajectory, float) for r in recs if len(r.shooter_trajectory) > 1]
             alpha = float(np.clip(6.0 / max(len(recs), 1) ** 0.75, 0.06, 0.6))
             if segs:
-                ax.add_collection(LineCollection(segs, colors=COLORS["shooter"], linewidths=0.5, alpha=alpha,
-                                                 zorder=OVERLAY_ZORDER))
+                ax.add_collection(
+                    LineCollection(segs, colors=COLORS["shooter"], linewidths=0.5, alpha=alpha, zorder=OVERLAY_ZORDER)
+                )
             _blocked_marks(ax, plan, blocked)
             ax.set_title(label, fontsize=8.5, loc="left")
         fig.subplots_adjust(left=0.01, right=0.99, top=0.95, bottom=0.01, wspace=0.04, hspace=0.12)
     return fig
 
 
-def harm_heatmap(plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: Sequence[str] = (),
-                 bin_m: float = 1.5, title: str | None = None) -> Figure:
+def harm_heatmap(
+    plan: FloorPlan,
+    records: Sequence[EpisodeRecord],
+    *,
+    blocked: Sequence[str] = (),
+    bin_m: float = 1.5,
+    title: str | None = None,
+) -> Figure:
     """Where occupants were harmed: harmed people per run per square metre, over the plan."""
     plan = apply_elements(plan)
     with rc_context(_RC):
@@ -220,13 +266,23 @@ def harm_heatmap(plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: 
         pts = np.array([p for r in records for p in r.harm_positions], float).reshape(-1, 2)
         x0, y0, x1, y1 = plan.outline.bounds
         nx, ny = max(1, math.ceil((x1 - x0) / bin_m)), max(1, math.ceil((y1 - y0) / bin_m))
-        H, xe, ye = np.histogram2d(pts[:, 0], pts[:, 1], bins=(nx, ny),
-                                   range=((x0, x0 + nx * bin_m), (y0, y0 + ny * bin_m)))
+        H, xe, ye = np.histogram2d(
+            pts[:, 0], pts[:, 1], bins=(nx, ny), range=((x0, x0 + nx * bin_m), (y0, y0 + ny * bin_m))
+        )
         dens = H.T / max(len(records), 1) / (bin_m * bin_m)
         masked = np.ma.masked_less_equal(dens, 0)
         vmax = float(dens.max()) if dens.max() > 0 else 1.0
-        im = ax.imshow(masked, origin="lower", extent=(xe[0], xe[-1], ye[0], ye[-1]), cmap="YlOrRd", vmin=0,
-                       vmax=vmax, alpha=0.85, zorder=OVERLAY_ZORDER, interpolation="nearest")
+        im = ax.imshow(
+            masked,
+            origin="lower",
+            extent=(xe[0], xe[-1], ye[0], ye[-1]),
+            cmap="YlOrRd",
+            vmin=0,
+            vmax=vmax,
+            alpha=0.85,
+            zorder=OVERLAY_ZORDER,
+            interpolation="nearest",
+        )
         pos, W = ax.get_position(), fig.get_size_inches()[0]
         cax = fig.add_axes((pos.x1 + 0.3 / W, pos.y0 + 0.03 * pos.height, 0.14 / W, 0.4 * pos.height))
         cb = fig.colorbar(im, cax=cax)
@@ -235,13 +291,17 @@ def harm_heatmap(plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: 
         handles = list(art.legend_handles) + _blocked_marks(ax, plan, blocked)
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
         total = len(pts)
-        ax.set_title(title or f"Where people were harmed ({total} harmed over {len(records)} runs, "
-                              f"{bin_m:g} m cells)", loc="left", fontsize=11)
+        ax.set_title(
+            title or f"Where people were harmed ({total} harmed over {len(records)} runs, {bin_m:g} m cells)",
+            loc="left",
+            fontsize=11,
+        )
     return fig
 
 
-def exit_usage(per_exit: Mapping[str, Interval], *, runs: int, blocked: Sequence[str] = (),
-               title: str | None = None) -> Figure:
+def exit_usage(
+    per_exit: Mapping[str, Interval], *, runs: int, blocked: Sequence[str] = (), title: str | None = None
+) -> Figure:
     """Evacuees per run through each exit (mean, 95 % CI); blocked exits shown as such.
 
     Args:
@@ -260,12 +320,20 @@ def exit_usage(per_exit: Mapping[str, Interval], *, runs: int, blocked: Sequence
             errs.append(err)
             labels.append("main\nentrance" if name == "entrance" else name)
         x = np.arange(len(names))
-        colors = ["#bbbbbb" if n in blocked else ("#2c6fbb" if n == "entrance" else COLORS["evacuation"])
-                  for n in names]
+        colors = [
+            "#bbbbbb" if n in blocked else ("#2c6fbb" if n == "entrance" else COLORS["evacuation"]) for n in names
+        ]
         ax.bar(x, means, yerr=errs, color=colors, capsize=3, error_kw={"linewidth": 0.8})
         for xi, m, n in zip(x, means, names):
-            ax.annotate("blocked" if n in blocked else f"{m:.1f}", (xi, m), ha="center", va="bottom",
-                        fontsize=7.5, xytext=(0, 4), textcoords="offset points")
+            ax.annotate(
+                "blocked" if n in blocked else f"{m:.1f}",
+                (xi, m),
+                ha="center",
+                va="bottom",
+                fontsize=7.5,
+                xytext=(0, 4),
+                textcoords="offset points",
+            )
         ax.set_xticks(x, labels)
         ax.set_ylabel("evacuees per run")
         ax.margins(y=0.15)
@@ -274,8 +342,9 @@ def exit_usage(per_exit: Mapping[str, Interval], *, runs: int, blocked: Sequence
     return fig
 
 
-def rate_distributions(values: Mapping[str, Sequence[float]], summaries: Mapping[str, Interval], *,
-                       title: str | None = None) -> Figure:
+def rate_distributions(
+    values: Mapping[str, Sequence[float]], summaries: Mapping[str, Interval], *, title: str | None = None
+) -> Figure:
     """Histograms of per-run rates (percent), one panel per metric, mean and 95 % CI marked.
 
     Args:
@@ -298,8 +367,9 @@ def rate_distributions(values: Mapping[str, Sequence[float]], summaries: Mapping
                 lo, hi = float(v.min()), float(v.max())
                 pad = max(5.0, 0.15 * (hi - lo))
                 ax.set_xlim(max(0.0, lo - pad), min(100.0, hi + pad))
-                ax.set_title(f"{key}\nM = {s.mean:.1f} %, SD = {0.0 if math.isnan(s.sd) else s.sd:.1f}",
-                             fontsize=9, loc="left")
+                ax.set_title(
+                    f"{key}\nM = {s.mean:.1f} %, SD = {0.0 if math.isnan(s.sd) else s.sd:.1f}", fontsize=9, loc="left"
+                )
             ax.set_xlabel("% of occupants")
             ax.set_ylabel("runs" if k == 0 else "")
         if title:
@@ -318,8 +388,13 @@ def _bins(v: np.ndarray) -> np.ndarray:
     return np.arange(start, hi + width + 0.5, width)
 
 
-def means_ci(labels: Sequence[str], panels: Mapping[str, Sequence[Interval]], *, title: str | None = None,
-             horizontal: bool | None = None) -> Figure:
+def means_ci(
+    labels: Sequence[str],
+    panels: Mapping[str, Sequence[Interval]],
+    *,
+    title: str | None = None,
+    horizontal: bool | None = None,
+) -> Figure:
     """Means with 95 % CI error bars per group, one panel per metric (the study's Figures 5-6).
 
     Args:
@@ -343,31 +418,60 @@ def means_ci(labels: Sequence[str], panels: Mapping[str, Sequence[Interval]], *,
             means = np.array([s.mean for s in sums])
             lo = np.array([s.mean - s.ci_low if not math.isnan(s.ci_low) else 0.0 for s in sums])
             hi = np.array([s.ci_high - s.mean if not math.isnan(s.ci_high) else 0.0 for s in sums])
-            color = COLORS["evacuation"] if "evac" in key.lower() else COLORS["harm"] if "harm" in key.lower() \
+            color = (
+                COLORS["evacuation"]
+                if "evac" in key.lower()
+                else COLORS["harm"]
+                if "harm" in key.lower()
                 else COLORS["sheltered"]
+            )
             unit = "" if key.endswith(")") else " (%)"
             pos = np.arange(n)
             span = float(np.max(means + hi) - np.min(means - lo)) if n else 1.0
             low = 0.0  # bars start at zero: a cut axis would exaggerate differences
             if horizontal:
-                ax.barh(pos, means - low, left=low, xerr=(lo, hi), color=color, alpha=0.8, capsize=2.5,
-                        error_kw={"linewidth": 0.8}, height=0.65)
+                ax.barh(
+                    pos,
+                    means - low,
+                    left=low,
+                    xerr=(lo, hi),
+                    color=color,
+                    alpha=0.8,
+                    capsize=2.5,
+                    error_kw={"linewidth": 0.8},
+                    height=0.65,
+                )
                 ax.set_yticks(pos, labels if k == 0 else [""] * n)
                 ax.invert_yaxis()
                 ax.set_xlabel(f"{key}{unit}")
                 for p, m, h in zip(pos, means, hi):
-                    ax.annotate(f"{m:.1f}", (m + h, p), xytext=(3, 0), textcoords="offset points", va="center",
-                                fontsize=7)
+                    ax.annotate(
+                        f"{m:.1f}", (m + h, p), xytext=(3, 0), textcoords="offset points", va="center", fontsize=7
+                    )
                 ax.set_xlim(low, float(np.max(means + hi)) + 0.18 * max(span, 2.0))
             else:
-                ax.bar(pos, means - low, bottom=low, yerr=(lo, hi), color=color, alpha=0.8, capsize=4,
-                       error_kw={"linewidth": 0.9}, width=0.6)
-                ax.set_xticks(pos, labels, rotation=0 if max(len(s) for s in labels) < 12 else 25,
-                              ha="center" if max(len(s) for s in labels) < 12 else "right")
+                ax.bar(
+                    pos,
+                    means - low,
+                    bottom=low,
+                    yerr=(lo, hi),
+                    color=color,
+                    alpha=0.8,
+                    capsize=4,
+                    error_kw={"linewidth": 0.9},
+                    width=0.6,
+                )
+                ax.set_xticks(
+                    pos,
+                    labels,
+                    rotation=0 if max(len(s) for s in labels) < 12 else 25,
+                    ha="center" if max(len(s) for s in labels) < 12 else "right",
+                )
                 ax.set_ylabel(f"{key}{unit}")
                 for p, m, h in zip(pos, means, hi):
-                    ax.annotate(f"{m:.1f}", (p, m + h), xytext=(0, 3), textcoords="offset points", ha="center",
-                                fontsize=7.5)
+                    ax.annotate(
+                        f"{m:.1f}", (p, m + h), xytext=(0, 3), textcoords="offset points", ha="center", fontsize=7.5
+                    )
                 ax.set_ylim(low, float(np.max(means + hi)) + 0.2 * max(span, 2.0))
             ax.set_title(key, loc="left", fontsize=10)
         if title:
@@ -376,8 +480,13 @@ def means_ci(labels: Sequence[str], panels: Mapping[str, Sequence[Interval]], *,
     return fig
 
 
-def exit_importance(exits: Sequence[str], evac_drop: Sequence[tuple[float, float, float]],
-                    harm_rise: Sequence[tuple[float, float, float]], *, title: str | None = None) -> Figure:
+def exit_importance(
+    exits: Sequence[str],
+    evac_drop: Sequence[tuple[float, float, float]],
+    harm_rise: Sequence[tuple[float, float, float]],
+    *,
+    title: str | None = None,
+) -> Figure:
     """Per exit: how much evacuation falls and harm rises when it alone is blocked (points, 95 % CI).
 
     ``evac_drop`` and ``harm_rise`` are ``(estimate, ci_low, ci_high)`` in percentage points.
@@ -385,15 +494,17 @@ def exit_importance(exits: Sequence[str], evac_drop: Sequence[tuple[float, float
     n = len(exits)
     with rc_context(_RC):
         fig = _figure(8.0, 0.9 + 0.38 * n)
-        for k, (vals, key, color) in enumerate(((evac_drop, "evacuation drop", COLORS["evacuation"]),
-                                                (harm_rise, "harm increase", COLORS["harm"]))):
+        for k, (vals, key, color) in enumerate(
+            ((evac_drop, "evacuation drop", COLORS["evacuation"]), (harm_rise, "harm increase", COLORS["harm"]))
+        ):
             ax = fig.add_subplot(1, 2, k + 1)
             est = np.array([v[0] for v in vals])
             lo = np.array([v[0] - v[1] for v in vals])
             hi = np.array([v[2] - v[0] for v in vals])
             pos = np.arange(n)
-            ax.barh(pos, est, xerr=(lo, hi), color=color, alpha=0.8, capsize=2.5, height=0.6,
-                    error_kw={"linewidth": 0.8})
+            ax.barh(
+                pos, est, xerr=(lo, hi), color=color, alpha=0.8, capsize=2.5, height=0.6, error_kw={"linewidth": 0.8}
+            )
             ax.axvline(0, color="black", linewidth=0.7)
             ax.set_yticks(pos, list(exits) if k == 0 else [""] * n)
             ax.invert_yaxis()
@@ -414,8 +525,16 @@ def evacuation_curve(records: Sequence[EpisodeRecord], *, title: str | None = No
     """
     end = max([r.duration for r in records] + [step])
     t = np.arange(0.0, end + step, step)
-    curves = np.array([np.searchsorted(np.asarray(r.evacuation_times, float), t, side="right")
-                       / max(r.occupants, 1) * 100.0 for r in records]) if records else np.zeros((1, t.size))
+    curves = (
+        np.array(
+            [
+                np.searchsorted(np.asarray(r.evacuation_times, float), t, side="right") / max(r.occupants, 1) * 100.0
+                for r in records
+            ]
+        )
+        if records
+        else np.zeros((1, t.size))
+    )
     with rc_context(_RC):
         fig = _figure(6.0, 3.2)
         ax = fig.add_subplot(1, 1, 1)
@@ -434,8 +553,15 @@ def evacuation_curve(records: Sequence[EpisodeRecord], *, title: str | None = No
     return fig
 
 
-def exit_catchments(plan: FloorPlan, image: np.ndarray, extent: Sequence[float], exits: Sequence[str], *,
-                    blocked: Sequence[str] = (), title: str | None = None) -> Figure:
+def exit_catchments(
+    plan: FloorPlan,
+    image: np.ndarray,
+    extent: Sequence[float],
+    exits: Sequence[str],
+    *,
+    blocked: Sequence[str] = (),
+    title: str | None = None,
+) -> Figure:
     """Each exit's catchment: the plan's floor coloured by the exit its rooms drain to.
 
     Args:
@@ -450,13 +576,29 @@ def exit_catchments(plan: FloorPlan, image: np.ndarray, extent: Sequence[float],
     with rc_context(_RC):
         fig, ax = _plan_axes(plan, width_extra=3.0)
         art = draw_plan(ax, plan, labels=False)
-        ax.imshow(np.ma.masked_less(image, 0), origin="lower", extent=tuple(extent), cmap=ListedColormap(colours),
-                  vmin=-0.5, vmax=len(colours) - 0.5, alpha=0.55, zorder=OVERLAY_ZORDER, interpolation="nearest")
+        ax.imshow(
+            np.ma.masked_less(image, 0),
+            origin="lower",
+            extent=tuple(extent),
+            cmap=ListedColormap(colours),
+            vmin=-0.5,
+            vmax=len(colours) - 0.5,
+            alpha=0.55,
+            zorder=OVERLAY_ZORDER,
+            interpolation="nearest",
+        )
         for i, name in enumerate(exits):
             if name in where:
                 x, y = where[name]
-                ax.annotate(name, (x, y), fontsize=7.5, ha="center", va="center", zorder=8,
-                            bbox={"boxstyle": "round,pad=0.2", "fc": colours[i], "ec": "black", "lw": 0.6})
+                ax.annotate(
+                    name,
+                    (x, y),
+                    fontsize=7.5,
+                    ha="center",
+                    va="center",
+                    zorder=8,
+                    bbox={"boxstyle": "round,pad=0.2", "fc": colours[i], "ec": "black", "lw": 0.6},
+                )
         handles = [Patch(facecolor=colours[i], alpha=0.8, label=name) for i, name in enumerate(exits)]
         handles += list(art.legend_handles) + _blocked_marks(ax, plan, blocked)
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
@@ -464,5 +606,17 @@ def exit_catchments(plan: FloorPlan, image: np.ndarray, extent: Sequence[float],
     return fig
 
 
-_CATCH = ("#66c2a5", "#fc8d62", "#8da0cb", "#e78ac3", "#a6d854", "#ffd92f", "#e5c494", "#b3b3b3", "#1b9e77",
-          "#d95f02", "#7570b3", "#e7298a")
+_CATCH = (
+    "#66c2a5",
+    "#fc8d62",
+    "#8da0cb",
+    "#e78ac3",
+    "#a6d854",
+    "#ffd92f",
+    "#e5c494",
+    "#b3b3b3",
+    "#1b9e77",
+    "#d95f02",
+    "#7570b3",
+    "#e7298a",
+)

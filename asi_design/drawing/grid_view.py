@@ -57,8 +57,15 @@ def _layer_codes(grid: Grid, nav: NavFields | None) -> np.ndarray:
     return code
 
 
-def draw_grid(ax: Axes, grid: Grid, nav: NavFields | None = None, *, field: str = "nearest",
-              alpha: float = 0.55, contours: float | None = 5.0) -> list[Any]:
+def draw_grid(
+    ax: Axes,
+    grid: Grid,
+    nav: NavFields | None = None,
+    *,
+    field: str = "nearest",
+    alpha: float = 0.55,
+    contours: float | None = 5.0,
+) -> list[Any]:
     """Draw one view of ``grid`` on ``ax`` and return legend handles for it.
 
     Args:
@@ -78,8 +85,14 @@ def draw_grid(ax: Axes, grid: Grid, nav: NavFields | None = None, *, field: str 
     if field == "layers":
         names = list(_LAYER_COLOURS)
         # Above the drawn walls (below labels): this view is for checking the cells themselves.
-        ax.imshow(_layer_codes(grid, nav), cmap=ListedColormap([_LAYER_COLOURS[n] for n in names]),
-                  vmin=-0.5, vmax=len(names) - 0.5, alpha=max(alpha, 0.85), **{**img, "zorder": 5.0})
+        ax.imshow(
+            _layer_codes(grid, nav),
+            cmap=ListedColormap([_LAYER_COLOURS[n] for n in names]),
+            vmin=-0.5,
+            vmax=len(names) - 0.5,
+            alpha=max(alpha, 0.85),
+            **{**img, "zorder": 5.0},
+        )
         handles += [Patch(facecolor=_LAYER_COLOURS[n], label=f"cells: {n}") for n in names[1:]]
         return handles
 

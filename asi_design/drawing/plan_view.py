@@ -40,8 +40,18 @@ Overlay = Callable[[Axes, "PlanArtists"], None]
 OVERLAY_ZORDER = 2.5
 
 
-_Z = {"floor": 0.0, "hiding": 1.0, "obstacle": 2.0, "spawn": 2.2, "interior": 3.0, "element": 3.05, "door": 3.1,
-      "exterior": 4.0, "exit": 4.5, "label": 6.0}
+_Z = {
+    "floor": 0.0,
+    "hiding": 1.0,
+    "obstacle": 2.0,
+    "spawn": 2.2,
+    "interior": 3.0,
+    "element": 3.05,
+    "door": 3.1,
+    "exterior": 4.0,
+    "exit": 4.5,
+    "label": 6.0,
+}
 _SPAWN_FILL = (0.84, 0.1, 0.11, 0.08)
 _C = {
     "floor": "#f4f1ea",
@@ -68,10 +78,14 @@ _PLAIN_KINDS = ("obstacle", "desk")
 _ELEMENT_STYLE: dict[str, tuple[dict[str, Any], str]] = {
     "wing_wall": ({"facecolor": "#c2410c", "edgecolor": "#c2410c", "linewidth": 0.9}, "wing wall"),
     "corridor_bend": ({"facecolor": "#0f766e", "edgecolor": "#0f766e", "linewidth": 0.9}, "corridor bend"),
-    "glazed_partition": ({"facecolor": "#a6d8f5", "edgecolor": "#4aa3df", "linewidth": 1.4},
-                         "glazed partition (stops people, not sight)"),
-    "lock": ({"facecolor": "#fff1dc", "edgecolor": _C["shooter_only"], "hatch": "xxxx", "linewidth": 0.6},
-             "lockable door (locks against the shooter)"),
+    "glazed_partition": (
+        {"facecolor": "#a6d8f5", "edgecolor": "#4aa3df", "linewidth": 1.4},
+        "glazed partition (stops people, not sight)",
+    ),
+    "lock": (
+        {"facecolor": "#fff1dc", "edgecolor": _C["shooter_only"], "hatch": "xxxx", "linewidth": 0.6},
+        "lockable door (locks against the shooter)",
+    ),
     "bollard": ({"facecolor": "#303030", "edgecolor": "#303030", "linewidth": 0.5}, "bollard (see-through)"),
 }
 
@@ -117,25 +131,64 @@ def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bo
 
     _add_geom(ax, plan.inner_floor, facecolor=_C["floor"], edgecolor="none", zorder=_Z["floor"])
     for h in plan.hiding_places:
-        _add_geom(ax, h.area, facecolor=_C["hiding_fill"], edgecolor=_C["hiding"], hatch="///",
-                  linewidth=0.8, zorder=_Z["hiding"])
+        _add_geom(
+            ax,
+            h.area,
+            facecolor=_C["hiding_fill"],
+            edgecolor=_C["hiding"],
+            hatch="///",
+            linewidth=0.8,
+            zorder=_Z["hiding"],
+        )
     for o in plan.obstacles:
         if o.kind not in _PLAIN_KINDS:
             _add_geom(ax, o.area, zorder=_Z["element"], **_element_style(o)[0])
             continue
         if not o.blocks_occupants:  # a locking door: only the shooter is stopped
-            _add_geom(ax, o.area, facecolor="none", edgecolor=_C["shooter_only"], linestyle=(0, (2, 1)),
-                      linewidth=1.0, zorder=_Z["obstacle"])
+            _add_geom(
+                ax,
+                o.area,
+                facecolor="none",
+                edgecolor=_C["shooter_only"],
+                linestyle=(0, (2, 1)),
+                linewidth=1.0,
+                zorder=_Z["obstacle"],
+            )
             continue
-        _add_geom(ax, o.area, facecolor=_C["obstacle_solid"] if o.blocks_sight else _C["obstacle_clear"],
-                  edgecolor="#444444", linewidth=0.4, zorder=_Z["obstacle"])
+        _add_geom(
+            ax,
+            o.area,
+            facecolor=_C["obstacle_solid"] if o.blocks_sight else _C["obstacle_clear"],
+            edgecolor="#444444",
+            linewidth=0.4,
+            zorder=_Z["obstacle"],
+        )
     if plan.shooter_spawn is not None:
-        _add_geom(ax, plan.shooter_spawn.polygon, facecolor=_SPAWN_FILL, edgecolor=_C["spawn"],
-                  linestyle=(0, (4, 2)), linewidth=1.3, zorder=_Z["spawn"])
-    _add_geom(ax, plan.interior_walls, facecolor=_C["interior"], edgecolor=_C["interior"], linewidth=0.3,
-              zorder=_Z["interior"])
-    _add_geom(ax, plan.exterior_walls, facecolor=_C["exterior"], edgecolor=_C["exterior"], linewidth=0.3,
-              zorder=_Z["exterior"])
+        _add_geom(
+            ax,
+            plan.shooter_spawn.polygon,
+            facecolor=_SPAWN_FILL,
+            edgecolor=_C["spawn"],
+            linestyle=(0, (4, 2)),
+            linewidth=1.3,
+            zorder=_Z["spawn"],
+        )
+    _add_geom(
+        ax,
+        plan.interior_walls,
+        facecolor=_C["interior"],
+        edgecolor=_C["interior"],
+        linewidth=0.3,
+        zorder=_Z["interior"],
+    )
+    _add_geom(
+        ax,
+        plan.exterior_walls,
+        facecolor=_C["exterior"],
+        edgecolor=_C["exterior"],
+        linewidth=0.3,
+        zorder=_Z["exterior"],
+    )
     _draw_doors(ax, plan)
     for e in plan.exits:
         _draw_exit_mark(ax, plan, e, unit)
@@ -154,8 +207,17 @@ def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bo
         texts.update(_label_hiding(ax, plan))
         if plan.shooter_spawn is not None:
             (cx, cy), (_w, h) = plan.shooter_spawn.center, plan.shooter_spawn.size
-            texts["spawn"] = ax.text(cx, cy - h / 2 + 0.3, "shooter\nspawn", ha="center", va="bottom",
-                                     fontsize=5.5, color=_C["spawn"], zorder=_Z["label"], linespacing=0.9)
+            texts["spawn"] = ax.text(
+                cx,
+                cy - h / 2 + 0.3,
+                "shooter\nspawn",
+                ha="center",
+                va="bottom",
+                fontsize=5.5,
+                color=_C["spawn"],
+                zorder=_Z["label"],
+                linespacing=0.9,
+            )
         extent = _fit_texts(ax, texts.values(), extent, pad=0.3 * unit)
     if decorations:
         _draw_decorations(ax, plan, extent, unit, list(texts.values()))
@@ -174,8 +236,9 @@ def _unit(plan: FloorPlan) -> float:
     return max(0.6, (max(xmax - xmin, ymax - ymin) + 2 * _margin(plan)) / 75.0)
 
 
-def _fit_texts(ax: Axes, texts: Iterable[Text], extent: tuple[float, float, float, float], *, pad: float
-               ) -> tuple[float, float, float, float]:
+def _fit_texts(
+    ax: Axes, texts: Iterable[Text], extent: tuple[float, float, float, float], *, pad: float
+) -> tuple[float, float, float, float]:
     """Widen the view so no label is cut off at the edge (needs a canvas that can measure text).
 
     Labels are sized in points, the view in metres: widening the view shrinks the metres per
@@ -250,7 +313,9 @@ def _geom_path(geom: BaseGeometry) -> MplPath | None:
     return MplPath(np.concatenate(verts), np.concatenate(codes))
 
 
-def _axes_of(guide: BaseGeometry, at: tuple[float, float], width: float) -> tuple[tuple[float, float], tuple[float, float]]:
+def _axes_of(
+    guide: BaseGeometry, at: tuple[float, float], width: float
+) -> tuple[tuple[float, float], tuple[float, float]]:
     """Unit vectors along (u) and across (v) the wall at an opening, from the cut rectangle."""
     r = list(opening_rectangle(guide, at, width, 1.0).exterior.coords)
     (x0, y0), (x1, y1) = r[0], r[1]
@@ -275,29 +340,43 @@ def _draw_doors(ax: Axes, plan: FloorPlan) -> None:
         leaf_dir = (side * v[0], side * v[1])
         half = d.width / 2
         if d.width >= 1.5:
-            leaves = [((d.at[0] - u[0] * half, d.at[1] - u[1] * half), u, half),
-                      ((d.at[0] + u[0] * half, d.at[1] + u[1] * half), (-u[0], -u[1]), half)]
+            leaves = [
+                ((d.at[0] - u[0] * half, d.at[1] - u[1] * half), u, half),
+                ((d.at[0] + u[0] * half, d.at[1] + u[1] * half), (-u[0], -u[1]), half),
+            ]
         else:
             leaves = [((d.at[0] - u[0] * half, d.at[1] - u[1] * half), u, d.width)]
         for hinge, closed, r in leaves:
             a_closed = math.atan2(closed[1], closed[0])
             a_open = math.atan2(leaf_dir[1], leaf_dir[0])
             sweep = (a_open - a_closed + math.pi) % (2 * math.pi) - math.pi  # the quarter turn, either way
-            swings.append([(hinge[0] + r * math.cos(a_closed + sweep * k / _ARC_STEPS),
-                            hinge[1] + r * math.sin(a_closed + sweep * k / _ARC_STEPS)) for k in range(_ARC_STEPS + 1)])
+            swings.append(
+                [
+                    (
+                        hinge[0] + r * math.cos(a_closed + sweep * k / _ARC_STEPS),
+                        hinge[1] + r * math.sin(a_closed + sweep * k / _ARC_STEPS),
+                    )
+                    for k in range(_ARC_STEPS + 1)
+                ]
+            )
             door_leaves.append([hinge, (hinge[0] + leaf_dir[0] * r, hinge[1] + leaf_dir[1] * r)])
     # Two collections, not a patch and a line per leaf: a plan has dozens of doors, and each
     # artist costs the figure its own bookkeeping and draw call.
     ax.add_collection(LineCollection(swings, colors=_C["door"], linewidths=0.5, zorder=_Z["door"]), autolim=False)
-    ax.add_collection(LineCollection(door_leaves, colors=_C["door"], linewidths=0.9, zorder=_Z["door"]),
-                      autolim=False)
+    ax.add_collection(LineCollection(door_leaves, colors=_C["door"], linewidths=0.9, zorder=_Z["door"]), autolim=False)
 
 
 _ARC_STEPS = 12  # segments of a door's quarter-circle swing: smooth at report sizes
 
 
-def _depth(walls: BaseGeometry, at: tuple[float, float], u: tuple[float, float], v: tuple[float, float],
-           width: float, limit: float = 6.0) -> float:
+def _depth(
+    walls: BaseGeometry,
+    at: tuple[float, float],
+    u: tuple[float, float],
+    v: tuple[float, float],
+    width: float,
+    limit: float = 6.0,
+) -> float:
     """How far the floor runs from a door along ``v``: three parallel rays, summed.
 
     The outer rays pass beside the door, so a door facing another door across a corridor still
@@ -325,11 +404,32 @@ def _draw_exit_mark(ax: Axes, plan: FloorPlan, e: Exit, unit: float) -> None:
     u, n = _outward(plan, e)
     color = _C["entrance"] if e.is_entrance else _C["exit"]
     hw = e.width / 2
-    ax.add_line(Line2D([e.at[0] - u[0] * hw, e.at[0] + u[0] * hw], [e.at[1] - u[1] * hw, e.at[1] + u[1] * hw],
-                       color=color, linewidth=3.0, solid_capstyle="butt", zorder=_Z["exit"]))
-    _place(ax, FancyArrow(e.at[0] + n[0] * 0.4 * unit, e.at[1] + n[1] * 0.4 * unit, n[0] * 1.2 * unit,
-                            n[1] * 1.2 * unit, width=0.25 * unit, head_width=0.9 * unit, head_length=0.6 * unit,
-                            length_includes_head=True, color=color, linewidth=0, zorder=_Z["exit"]))
+    ax.add_line(
+        Line2D(
+            [e.at[0] - u[0] * hw, e.at[0] + u[0] * hw],
+            [e.at[1] - u[1] * hw, e.at[1] + u[1] * hw],
+            color=color,
+            linewidth=3.0,
+            solid_capstyle="butt",
+            zorder=_Z["exit"],
+        )
+    )
+    _place(
+        ax,
+        FancyArrow(
+            e.at[0] + n[0] * 0.4 * unit,
+            e.at[1] + n[1] * 0.4 * unit,
+            n[0] * 1.2 * unit,
+            n[1] * 1.2 * unit,
+            width=0.25 * unit,
+            head_width=0.9 * unit,
+            head_length=0.6 * unit,
+            length_includes_head=True,
+            color=color,
+            linewidth=0,
+            zorder=_Z["exit"],
+        ),
+    )
 
 
 def _label_exits(ax: Axes, plan: FloorPlan, unit: float) -> dict[str, Text]:
@@ -343,20 +443,46 @@ def _label_exits(ax: Axes, plan: FloorPlan, unit: float) -> dict[str, Text]:
             ha, va = "center", ("bottom" if n[1] > 0 else "top")
         name = "main entrance" if e.is_entrance else e.id
         color = _C["entrance"] if e.is_entrance else _C["exit"]
-        texts[e.id] = ax.text(x, y, f"{name}\n{e.width:g} m", ha=ha, va=va, fontsize=7.5, color=color,
-                              fontweight="bold", zorder=_Z["label"], linespacing=1.0, multialignment="center")
+        texts[e.id] = ax.text(
+            x,
+            y,
+            f"{name}\n{e.width:g} m",
+            ha=ha,
+            va=va,
+            fontsize=7.5,
+            color=color,
+            fontweight="bold",
+            zorder=_Z["label"],
+            linespacing=1.0,
+            multialignment="center",
+        )
     return texts
 
 
 def _label_hiding(ax: Axes, plan: FloorPlan) -> dict[str, Text]:
     texts = {}
-    bbox = {"boxstyle": "round,pad=0.2", "facecolor": "white", "edgecolor": _C["hiding"], "linewidth": 0.5,
-            "alpha": 0.9}
+    bbox = {
+        "boxstyle": "round,pad=0.2",
+        "facecolor": "white",
+        "edgecolor": _C["hiding"],
+        "linewidth": 0.5,
+        "alpha": 0.9,
+    }
     for h in plan.hiding_places:
         c = h.area.representative_point() if not h.area.contains(h.area.centroid) else h.area.centroid
         cap = "open" if h.capacity is None else f"cap {h.capacity}"
-        texts[h.id] = ax.text(c.x, c.y, f"{h.id}\n{cap}", ha="center", va="center", fontsize=6.5,
-                              color=_C["hiding"], zorder=_Z["label"], bbox=bbox, linespacing=1.0)
+        texts[h.id] = ax.text(
+            c.x,
+            c.y,
+            f"{h.id}\n{cap}",
+            ha="center",
+            va="center",
+            fontsize=6.5,
+            color=_C["hiding"],
+            zorder=_Z["label"],
+            bbox=bbox,
+            linespacing=1.0,
+        )
     return texts
 
 
@@ -368,8 +494,9 @@ def _nice_length(span: float) -> float:
     return float(10 ** math.ceil(math.log10(target)))
 
 
-def _draw_decorations(ax: Axes, plan: FloorPlan, extent: tuple[float, float, float, float], unit: float,
-                      texts: list[Text]) -> None:
+def _draw_decorations(
+    ax: Axes, plan: FloorPlan, extent: tuple[float, float, float, float], unit: float, texts: list[Text]
+) -> None:
     """Scale bar and north arrow, each in a corner of the view clear of the building and labels."""
     x0, x1, y0, y1 = extent
     length = _nice_length(plan.outline.bounds[2] - plan.outline.bounds[0])
@@ -396,19 +523,41 @@ def _draw_decorations(ax: Axes, plan: FloorPlan, extent: tuple[float, float, flo
     bx, by, _, _ = place(bar_w, bar_h, ("bl", "br", "tl", "tr")).bounds
     seg = length / 2
     for i in range(2):
-        _place(ax, Rectangle((bx + i * seg, by), seg, 0.35 * unit, facecolor="black" if i == 0 else "white",
-                               edgecolor="black", linewidth=0.6, zorder=_Z["label"]))
+        _place(
+            ax,
+            Rectangle(
+                (bx + i * seg, by),
+                seg,
+                0.35 * unit,
+                facecolor="black" if i == 0 else "white",
+                edgecolor="black",
+                linewidth=0.6,
+                zorder=_Z["label"],
+            ),
+        )
     for frac, txt in ((0.0, "0"), (0.5, f"{seg:g}"), (1.0, f"{length:g} m")):
-        ax.text(bx + frac * length, by + 0.55 * unit, txt, ha="center", va="bottom", fontsize=6.5,
-                zorder=_Z["label"])
+        ax.text(bx + frac * length, by + 0.55 * unit, txt, ha="center", va="bottom", fontsize=6.5, zorder=_Z["label"])
 
     ax0, ay0, ax1, ay1 = place(arrow_w, arrow_h, ("tl", "tr", "br", "bl")).bounds
     cx, shaft = (ax0 + ax1) / 2, (ay1 - ay0) * 0.7
-    _place(ax, FancyArrow(cx, ay0, 0, shaft, width=0.25 * unit, head_width=arrow_w * 0.8,
-                            head_length=shaft * 0.4, length_includes_head=True, color="black",
-                            zorder=_Z["label"]))
-    ax.text(cx, ay0 + shaft + 0.2 * unit, "N", ha="center", va="bottom", fontsize=9, fontweight="bold",
-            zorder=_Z["label"])
+    _place(
+        ax,
+        FancyArrow(
+            cx,
+            ay0,
+            0,
+            shaft,
+            width=0.25 * unit,
+            head_width=arrow_w * 0.8,
+            head_length=shaft * 0.4,
+            length_includes_head=True,
+            color="black",
+            zorder=_Z["label"],
+        ),
+    )
+    ax.text(
+        cx, ay0 + shaft + 0.2 * unit, "N", ha="center", va="bottom", fontsize=9, fontweight="bold", zorder=_Z["label"]
+    )
 
 
 def _text_boxes(ax: Axes, texts: list[Text]) -> list[BaseGeometry]:
@@ -432,11 +581,15 @@ def _element_style(o: Any) -> tuple[dict[str, Any], str]:
         return dict(style), label
     name = o.kind.replace("_", " ")
     if not o.blocks_occupants:
-        return ({"facecolor": "none", "edgecolor": _C["shooter_only"], "linewidth": 1.0, "hatch": "...."},
-                f"{name} (blocks the shooter only)")
+        return (
+            {"facecolor": "none", "edgecolor": _C["shooter_only"], "linewidth": 1.0, "hatch": "...."},
+            f"{name} (blocks the shooter only)",
+        )
     face = _C["obstacle_solid"] if o.blocks_sight else _C["obstacle_clear"]
-    return ({"facecolor": face, "edgecolor": "#1b6f8a", "linewidth": 0.8},
-            f"{name} ({'blocks sight' if o.blocks_sight else 'see-through'})")
+    return (
+        {"facecolor": face, "edgecolor": "#1b6f8a", "linewidth": 0.8},
+        f"{name} ({'blocks sight' if o.blocks_sight else 'see-through'})",
+    )
 
 
 def _legend_handles(plan: FloorPlan) -> list[Any]:
@@ -448,8 +601,9 @@ def _legend_handles(plan: FloorPlan) -> list[Any]:
         Line2D([], [], color=_C["entrance"], linewidth=3.0, label="main entrance"),
     ]
     if plan.hiding_places:
-        handles.append(Patch(facecolor=_C["hiding_fill"], edgecolor=_C["hiding"], hatch="///",
-                             label="hiding place (capacity)"))
+        handles.append(
+            Patch(facecolor=_C["hiding_fill"], edgecolor=_C["hiding"], hatch="///", label="hiding place (capacity)")
+        )
     plain = [o for o in plan.obstacles if o.kind in _PLAIN_KINDS]
     stops_people = [o for o in plain if o.blocks_occupants]
     if any(o.blocks_sight for o in stops_people):
@@ -457,12 +611,18 @@ def _legend_handles(plan: FloorPlan) -> list[Any]:
     if any(not o.blocks_sight for o in stops_people):
         handles.append(Patch(facecolor=_C["obstacle_clear"], edgecolor="#444444", label="obstacle, see-through"))
     if len(stops_people) < len(plain):
-        handles.append(Patch(facecolor="none", edgecolor=_C["shooter_only"], linestyle=":",
-                             label="blocks the shooter only"))
+        handles.append(
+            Patch(facecolor="none", edgecolor=_C["shooter_only"], linestyle=":", label="blocks the shooter only")
+        )
     if plan.shooter_spawn is not None:
-        handles.append(Patch(facecolor=_SPAWN_FILL, edgecolor=_C["spawn"], linestyle="--",
-                             label="shooter spawn (4 x 4 m)" if tuple(plan.shooter_spawn.size) == (4.0, 4.0)
-                             else "shooter spawn"))
+        handles.append(
+            Patch(
+                facecolor=_SPAWN_FILL,
+                edgecolor=_C["spawn"],
+                linestyle="--",
+                label="shooter spawn (4 x 4 m)" if tuple(plan.shooter_spawn.size) == (4.0, 4.0) else "shooter spawn",
+            )
+        )
     seen: dict[str, int] = {}  # elements per kind (posts for bollards: one row is many)
     for o in plan.obstacles:
         if o.kind not in _PLAIN_KINDS:

@@ -36,8 +36,9 @@ def check_image_path(out_path: str | Path) -> Path:
     p = Path(out_path)
     suffix = p.suffix.lower()
     if suffix not in IMAGE_SUFFIXES:
-        raise RenderError(f"{p}: unknown image format {suffix or '(no suffix)'!r} "
-                          f"(expected {', '.join(IMAGE_SUFFIXES)})")
+        raise RenderError(
+            f"{p}: unknown image format {suffix or '(no suffix)'!r} (expected {', '.join(IMAGE_SUFFIXES)})"
+        )
     if not p.parent.is_dir():
         raise RenderError(f"{p}: output folder {str(p.parent)!r} does not exist")
     return p
@@ -76,8 +77,9 @@ def render_plan(
     return p
 
 
-def plan_figure(plan: FloorPlan, *, title: str | None = None, dpi: int = 150, labels: bool = True,
-                overlays: Iterable[Overlay] = ()) -> tuple[Figure, PlanArtists]:
+def plan_figure(
+    plan: FloorPlan, *, title: str | None = None, dpi: int = 150, labels: bool = True, overlays: Iterable[Overlay] = ()
+) -> tuple[Figure, PlanArtists]:
     """The figure :func:`render_plan` writes (on an Agg canvas), and what :func:`draw_plan` put on it.
 
     Every label lies inside the plan's axes, which lie inside the figure: nothing is cut off at
@@ -91,8 +93,15 @@ def plan_figure(plan: FloorPlan, *, title: str | None = None, dpi: int = 150, la
     artists = draw_plan(ax, plan, labels=labels)
     for overlay in overlays:
         overlay(ax, artists)
-    ax.legend(handles=artists.legend_handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
-              fontsize=8, frameon=False, borderaxespad=0.0, handlelength=2.2)
+    ax.legend(
+        handles=artists.legend_handles,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=8,
+        frameon=False,
+        borderaxespad=0.0,
+        handlelength=2.2,
+    )
     ax.set_title(_title(plan, title), fontsize=11, loc="left")
     return fig, artists
 
@@ -103,8 +112,8 @@ def _title(plan: FloorPlan, title: str | None) -> str:
         return f"{count} {noun}{'' if count == 1 else 's'}"
 
     entrance = " + main entrance" if plan.entrance is not None else ""
-    facts = (f"{plan.area:,.0f} m\u00b2  \u00b7  {n(len(plan.exit_ids), 'exit')}{entrance}  \u00b7  "
-             f"{n(len(plan.hiding_places), 'hiding place')}  \u00b7  {n(plan.occupant_count, 'occupant')}")
+    facts = (
+        f"{plan.area:,.0f} m\u00b2  \u00b7  {n(len(plan.exit_ids), 'exit')}{entrance}  \u00b7  "
+        f"{n(len(plan.hiding_places), 'hiding place')}  \u00b7  {n(plan.occupant_count, 'occupant')}"
+    )
     return f"{title or plan.name}\n{facts}"
-
-

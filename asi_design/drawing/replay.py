@@ -33,8 +33,18 @@ from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.geometry import simplify_track
 from asi_design.sim.records import EpisodeRecord, OccupantTrajectory
 
-__all__ = ["REPLAY_FORMAT", "REPLAY_STATES", "representative_runs", "plan_scene", "run_scene", "occupant_block",
-           "trajectory_occupants", "replay_scene", "replay_html", "REPLAY_CSS"]
+__all__ = [
+    "REPLAY_CSS",
+    "REPLAY_FORMAT",
+    "REPLAY_STATES",
+    "occupant_block",
+    "plan_scene",
+    "replay_html",
+    "replay_scene",
+    "representative_runs",
+    "run_scene",
+    "trajectory_occupants",
+]
 
 REPLAY_FORMAT = 1
 _DIGITS = 2  # centimetres: the grid is 25 cm, nobody needs more
@@ -66,8 +76,16 @@ def plan_scene(plan: FloorPlan, blocked: Sequence[str] = ()) -> dict[str, Any]:
     exits = []
     for e in plan.exits:
         box = plan.exit_opening(e).intersection(plan.exterior_wall_solid)
-        exits.append({"id": e.id, "role": e.role, "at": [_r(e.at[0]), _r(e.at[1])], "width": e.width,
-                      "blocked": e.id in blocked, "polygons": _polygons(box if not box.is_empty else plan.exit_opening(e))})
+        exits.append(
+            {
+                "id": e.id,
+                "role": e.role,
+                "at": [_r(e.at[0]), _r(e.at[1])],
+                "width": e.width,
+                "blocked": e.id in blocked,
+                "polygons": _polygons(box if not box.is_empty else plan.exit_opening(e)),
+            }
+        )
     return {
         "name": plan.name,
         "floor": _polygons(plan.outline),
@@ -99,8 +117,14 @@ def representative_runs(records: Sequence[EpisodeRecord], n: int = 3) -> list[tu
     return picks[:n]
 
 
-def occupant_block(t: Sequence[float], x: np.ndarray, y: np.ndarray, state: np.ndarray,
-                   states: Sequence[str], keep: Sequence[np.ndarray] | None = None) -> dict[str, Any]:
+def occupant_block(
+    t: Sequence[float],
+    x: np.ndarray,
+    y: np.ndarray,
+    state: np.ndarray,
+    states: Sequence[str],
+    keep: Sequence[np.ndarray] | None = None,
+) -> dict[str, Any]:
     """The replay's occupant slot from frames: ``x``, ``y``, ``state`` shaped ``(frames, occupants)``.
 
     ``state[k, j]`` indexes ``states`` (names such as ``walking``, ``frozen``, ``sheltered``,
@@ -118,8 +142,15 @@ def occupant_block(t: Sequence[float], x: np.ndarray, y: np.ndarray, state: np.n
             listed = np.zeros(len(t), bool)
             listed[np.asarray(keep[j], int)] = True
             ok &= listed
-        tracks.append({"id": j, "t": [_r(v) for v in t[ok]], "x": [_r(v) for v in x[ok, j]],
-                       "y": [_r(v) for v in y[ok, j]], "state": [int(s) for s in state[ok, j]]})
+        tracks.append(
+            {
+                "id": j,
+                "t": [_r(v) for v in t[ok]],
+                "x": [_r(v) for v in x[ok, j]],
+                "y": [_r(v) for v in y[ok, j]],
+                "state": [int(s) for s in state[ok, j]],
+            }
+        )
     return {"states": list(states), "tracks": tracks}
 
 
@@ -145,21 +176,22 @@ def trajectory_occupants(traj: OccupantTrajectory, *, tolerance: float = _TOLERA
     for j in range(n):
         other = np.flatnonzero(state[:, j] != state[-1, j])
         last = frames - 1 if state[-1, j] <= 1 else int(other[-1]) + 1 if len(other) else 0
-        k = simplify_track(np.column_stack([x[:last + 1, j], y[:last + 1, j]]), t[:last + 1], tolerance=tolerance)
-        change = np.flatnonzero(np.diff(state[:last + 1, j]) != 0)
+        k = simplify_track(np.column_stack([x[: last + 1, j], y[: last + 1, j]]), t[: last + 1], tolerance=tolerance)
+        change = np.flatnonzero(np.diff(state[: last + 1, j]) != 0)
         keep.append(np.union1d(k, np.concatenate([change, change + 1])).astype(int))
     return occupant_block(t, x, y, state, REPLAY_STATES, keep)
 
 
-def run_scene(record: EpisodeRecord, *, variant: str, label: str,
-              occupants: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def run_scene(
+    record: EpisodeRecord, *, variant: str, label: str, occupants: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
     """One run of the replay: the shooter's path thinned with its times, harms, evacuations, counts, and
     its occupants (``occupants``, else the record's ``occupant_trajectory`` when it has one)."""
     path = np.asarray(record.shooter_trajectory, float).reshape(-1, 2)
     times = np.arange(len(path)) * float(record.trajectory_dt)
     keep = simplify_track(path, times, tolerance=_TOLERANCE) if len(path) else np.zeros(0, int)
     harms = np.asarray(record.harm_positions, float).reshape(-1, 2)
-    ht = list(record.harm_times)[:len(harms)]
+    ht = list(record.harm_times)[: len(harms)]
     duration = max(float(record.duration), float(times[-1]) if len(times) else 0.0)
     if occupants is None and record.occupant_trajectory is not None:
         occupants = trajectory_occupants(record.occupant_trajectory)
@@ -171,20 +203,34 @@ def run_scene(record: EpisodeRecord, *, variant: str, label: str,
         "duration": round(duration, 1),
         "end_reason": record.end_reason,
         "occupants_total": int(record.occupants),
-        "counts": {"evacuated": record.evacuated, "harmed": record.harmed, "sheltered": record.sheltered,
-                   "in_building": record.in_building},
-        "shooter": {"t": [_r(times[k]) for k in keep], "x": [_r(path[k, 0]) for k in keep],
-                    "y": [_r(path[k, 1]) for k in keep]},
-        "harms": {"t": [_r(v) for v in ht], "x": [_r(p[0]) for p in harms[:len(ht)]],
-                  "y": [_r(p[1]) for p in harms[:len(ht)]]},
+        "counts": {
+            "evacuated": record.evacuated,
+            "harmed": record.harmed,
+            "sheltered": record.sheltered,
+            "in_building": record.in_building,
+        },
+        "shooter": {
+            "t": [_r(times[k]) for k in keep],
+            "x": [_r(path[k, 0]) for k in keep],
+            "y": [_r(path[k, 1]) for k in keep],
+        },
+        "harms": {
+            "t": [_r(v) for v in ht],
+            "x": [_r(p[0]) for p in harms[: len(ht)]],
+            "y": [_r(p[1]) for p in harms[: len(ht)]],
+        },
         "evacuations": sorted(_r(v) for v in record.evacuation_times),
         "exits_used": dict(record.exits_used),
         "occupants": dict(occupants) if occupants is not None else None,
     }
 
 
-def replay_scene(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequence[EpisodeRecord]]], *,
-                 runs: int = 3, same_runs: bool = False) -> dict[str, Any]:
+def replay_scene(
+    panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequence[EpisodeRecord]]],
+    *,
+    runs: int = 3,
+    same_runs: bool = False,
+) -> dict[str, Any]:
     """The JSON scene of a report's replay: the plan of every variant and a few runs of each.
 
     Args:
@@ -209,14 +255,23 @@ def replay_scene(panels: Sequence[tuple[str, FloorPlan, Sequence[str], Sequence[
             pool = _recorded(records)
             picks = [(pool[i], why) for i, why in representative_runs(pool, runs)]
         for r, why in picks:
-            label = (f"{name}: " if len(panels) > 1 else "") + f"run {r.run_index} ({why}: {r.harmed} harmed, " \
-                                                               f"{r.evacuated} evacuated)"
+            label = (
+                f"{name}: " if len(panels) > 1 else ""
+            ) + f"run {r.run_index} ({why}: {r.harmed} harmed, {r.evacuated} evacuated)"
             out.append(run_scene(r, variant=name, label=label))
-    b = [float(bounds[:, 0].min()), float(bounds[:, 1].min()), float(bounds[:, 2].max()), float(bounds[:, 3].max())] \
-        if len(bounds) else [0.0, 0.0, 1.0, 1.0]
-    return {"format": "asi-design-replay", "version": REPLAY_FORMAT, "units": "m",
-            "bounds": [_r(math.floor(b[0])), _r(math.floor(b[1])), _r(math.ceil(b[2])), _r(math.ceil(b[3]))],
-            "plans": plans, "runs": out}
+    b = (
+        [float(bounds[:, 0].min()), float(bounds[:, 1].min()), float(bounds[:, 2].max()), float(bounds[:, 3].max())]
+        if len(bounds)
+        else [0.0, 0.0, 1.0, 1.0]
+    )
+    return {
+        "format": "asi-design-replay",
+        "version": REPLAY_FORMAT,
+        "units": "m",
+        "bounds": [_r(math.floor(b[0])), _r(math.floor(b[1])), _r(math.ceil(b[2])), _r(math.ceil(b[3]))],
+        "plans": plans,
+        "runs": out,
+    }
 
 
 def _recorded(records: Sequence[EpisodeRecord]) -> list[EpisodeRecord]:
@@ -250,11 +305,13 @@ def replay_html(scene: Mapping[str, Any]) -> str:
     )
 
 
-REPLAY_CSS = (".replay{border:1px solid #ddd;border-radius:4px;padding:.6rem;margin:1rem 0;background:#fcfcfc}"
-              ".replay-controls{display:flex;gap:.8rem;align-items:center;flex-wrap:wrap;font-size:.9rem}"
-              "#replay-slider{flex:1;min-width:12rem}#replay-svg{width:100%;height:auto;max-height:75vh;"
-              "background:#fff;display:block;margin-top:.5rem}"
-              ".replay-status{font-size:.85rem;margin:.3rem 0}.replay-legend{font-size:.8rem;color:#444}"
-              ".replay-legend span{margin-right:1rem;white-space:nowrap}.replay-legend i{display:inline-block;"
-              "width:.8rem;height:.8rem;margin-right:.3rem;vertical-align:middle;border-radius:50%}"
-              ".replay-legend .note{font-style:italic}")
+REPLAY_CSS = (
+    ".replay{border:1px solid #ddd;border-radius:4px;padding:.6rem;margin:1rem 0;background:#fcfcfc}"
+    ".replay-controls{display:flex;gap:.8rem;align-items:center;flex-wrap:wrap;font-size:.9rem}"
+    "#replay-slider{flex:1;min-width:12rem}#replay-svg{width:100%;height:auto;max-height:75vh;"
+    "background:#fff;display:block;margin-top:.5rem}"
+    ".replay-status{font-size:.85rem;margin:.3rem 0}.replay-legend{font-size:.8rem;color:#444}"
+    ".replay-legend span{margin-right:1rem;white-space:nowrap}.replay-legend i{display:inline-block;"
+    "width:.8rem;height:.8rem;margin-right:.3rem;vertical-align:middle;border-radius:50%}"
+    ".replay-legend .note{font-style:italic}"
+)

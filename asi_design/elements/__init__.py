@@ -9,5 +9,17 @@ from asi_design.elements.apply import apply_element, apply_elements, element_iss
 from asi_design.elements.registry import ELEMENT_TYPES, get_element_type, register_element_type
 from asi_design.elements.types import PARAM_TYPES, REQUIRED, ElementResult, ElementType, Param, param
 
-__all__ = ["ELEMENT_TYPES", "PARAM_TYPES", "REQUIRED", "ElementResult", "ElementType", "Param", "apply_element",
-           "apply_elements", "element_issues", "get_element_type", "param", "register_element_type"]
+__all__ = [
+    "ELEMENT_TYPES",
+    "PARAM_TYPES",
+    "REQUIRED",
+    "ElementResult",
+    "ElementType",
+    "Param",
+    "apply_element",
+    "apply_elements",
+    "element_issues",
+    "get_element_type",
+    "param",
+    "register_element_type",
+]

@@ -23,7 +23,7 @@ from asi_design.elements.registry import get_element_type
 from asi_design.elements.types import ElementResult, ElementType
 from asi_design.plan.floorplan import Door, FloorPlan, HidingPlace, Obstacle, Wall, jsonable
 
-__all__ = ["apply_elements", "apply_element", "element_issues", "elements_applied"]
+__all__ = ["apply_element", "apply_elements", "element_issues", "elements_applied"]
 
 _APPLIED = "asi_design.elements: applied "
 _OUTSIDE_TOLERANCE = 1e-6  # m2 of element geometry allowed outside the outline (float noise)
@@ -120,6 +120,7 @@ def element_issues(plan: FloorPlan) -> list[Issue]:
 
 def _check_result(plan: FloorPlan, etype: ElementType, result: Any, where: str) -> None:
     """Raise :class:`PluginError` when ``result`` breaks the contract, GeometryError if outside."""
+
     def broke(msg: str) -> PluginError:
         return PluginError(f"{where}: design element {etype.kind!r} broke the element contract: {msg}")
 
@@ -137,8 +138,9 @@ def _check_result(plan: FloorPlan, etype: ElementType, result: Any, where: str) 
             raise broke(f"obstacles[{k}] active_after must be a finite number >= 0")
         outside = ob.area.difference(plan.outline).area
         if outside > _OUTSIDE_TOLERANCE:
-            raise GeometryError(f"{etype.kind} geometry reaches {outside:.3g} m2 outside the building",
-                                path=plan.source, where=where)
+            raise GeometryError(
+                f"{etype.kind} geometry reaches {outside:.3g} m2 outside the building", path=plan.source, where=where
+            )
     if (result.walls or result.doors) and etype.flags != (True, True, True):
         raise broke("only element types blocking shooter, occupants and sight may add walls or doors")
     for name, cls in (("walls", Wall), ("doors", Door), ("hiding_places", HidingPlace)):

@@ -23,7 +23,8 @@ def _accept(item: Any) -> tuple[str, ElementType]:
 
 
 ELEMENT_TYPES: PluginRegistry[ElementType] = PluginRegistry(
-    "design element kind", hook="asi_design_element_types", kind="element", accept=_accept)
+    "design element kind", hook="asi_design_element_types", kind="element", accept=_accept
+)
 
 
 def get_element_type(kind: str) -> ElementType:

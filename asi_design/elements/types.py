@@ -20,19 +20,19 @@ import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NoReturn
 
 from asi_design.core.errors import AsiDesignError, PlanError, UnknownNameError
 from asi_design.core.registry import suggest
 from asi_design.plan.floorplan import Door, FloorPlan, HidingPlace, Obstacle, Wall
 
 __all__ = [
-    "REQUIRED",
     "PARAM_TYPES",
+    "REQUIRED",
+    "ElementResult",
+    "ElementType",
     "Param",
     "param",
-    "ElementType",
-    "ElementResult",
 ]
 
 PARAM_TYPES = ("float", "int", "bool", "str", "point", "polyline", "hiding_place")
@@ -140,7 +140,7 @@ class Param:
             self._fail(f"must be <= {_fmt(self.max)} (got {_fmt(v)})")
         return v
 
-    def _fail(self, message: str) -> None:
+    def _fail(self, message: str) -> NoReturn:
         raise PlanError(message, where=self.name)
 
     def _convert(self, value: Any, plan: FloorPlan | None) -> Any:
@@ -174,7 +174,9 @@ class Param:
 
     def _point(self, value: Any, *, index: int | None = None) -> tuple[float, float]:
         ok = (
-            isinstance(value, Sequence) and not isinstance(value, str) and len(value) == 2
+            isinstance(value, Sequence)
+            and not isinstance(value, str)
+            and len(value) == 2
             and all(_is_number(c) and math.isfinite(c) for c in value)
         )
         if not ok:
@@ -183,8 +185,16 @@ class Param:
         return (float(value[0]), float(value[1]))
 
 
-def param(default: Any = REQUIRED, *, type: Any = None, min: float | None = None, max: float | None = None,
-          choices: Sequence[Any] | None = None, doc: str = "", unit: str = "") -> Any:
+def param(
+    default: Any = REQUIRED,
+    *,
+    type: Any = None,
+    min: float | None = None,
+    max: float | None = None,
+    choices: Sequence[Any] | None = None,
+    doc: str = "",
+    unit: str = "",
+) -> Any:
     """A dataclass field that declares an element parameter, for frozen-dataclass parameter sets.
 
     Example::
@@ -204,11 +214,13 @@ def _params_of_dataclass(cls: type) -> tuple[Param, ...]:
     out = []
     for f in dataclasses.fields(cls):
         meta = dict(f.metadata.get("asi_param", {}))
-        t = meta.pop("type", None) or _PY_TYPES.get(f.type) or (f.type if f.type in _PY_TYPES.values() else None)
+        t = meta.pop("type", None) or _PY_TYPES.get(f.type) or (f.type if f.type in _PY_TYPES.values() else None)  # type: ignore[arg-type]
         if t is None:
             raise AsiDesignError(f"{cls.__name__}.{f.name}: give param(type=...) for annotation {f.type!r}")
         default = REQUIRED if f.default is dataclasses.MISSING else f.default
-        out.append(Param(name=f.name, type=t, default=default, **{k: v for k, v in meta.items() if v not in (None, "")}))
+        out.append(
+            Param(name=f.name, type=t, default=default, **{k: v for k, v in meta.items() if v not in (None, "")})
+        )
     return tuple(out)
 
 
@@ -286,7 +298,9 @@ class ElementType:
         for p in self.params:
             if p.name == name:
                 return p
-        raise UnknownNameError(f"element {self.kind!r} has no parameter {name!r}{suggest(name, list(self.param_names))}")
+        raise UnknownNameError(
+            f"element {self.kind!r} has no parameter {name!r}{suggest(name, list(self.param_names))}"
+        )
 
     def defaults(self) -> dict[str, Any]:
         """Parameters with a default, by name (required ones left out)."""
@@ -300,8 +314,10 @@ class ElementType:
         """
         for key in params:
             if key not in self.param_names:
-                raise PlanError(f"unknown parameter {key!r} for {self.kind!r}{suggest(str(key), list(self.param_names))}",
-                                where=str(key))
+                raise PlanError(
+                    f"unknown parameter {key!r} for {self.kind!r}{suggest(str(key), list(self.param_names))}",
+                    where=str(key),
+                )
         out: dict[str, Any] = {}
         for p in self.params:
             if p.name in params:
@@ -310,5 +326,5 @@ class ElementType:
                 raise PlanError(f"is required for {self.kind!r} ({p.doc or p.type})", where=p.name)
             else:
                 out[p.name] = p.default
-        cls = getattr(self, "_params_class")
+        cls = self._params_class  # type: ignore[attr-defined]  # set in __post_init__
         return cls(**out) if cls is not None else out

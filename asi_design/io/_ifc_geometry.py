@@ -16,6 +16,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import ifcopenshell
 import ifcopenshell.geom
@@ -26,7 +27,7 @@ from shapely.geometry import MultiPoint, MultiPolygon, Polygon
 
 from asi_design.core.errors import GeometryError, PlanFormatError
 
-__all__ = ["Shape", "shapes", "section", "footprint", "door_box", "polygons"]
+__all__ = ["Shape", "door_box", "footprint", "polygons", "section", "shapes"]
 
 _MIN_AREA = 1e-4  # m2; section slivers below this are triangulation noise
 FAR_M = 1e7  # m from the origin: beyond that no building stands, even in map coordinates (UTM is < 1e7)
@@ -81,10 +82,14 @@ def _triangulate(model: ifcopenshell.file, elements: list) -> dict[int, tuple[np
         if len(verts) and not (np.isfinite(verts).all() and np.abs(verts).max() < FAR_M):
             el = model.by_id(shape.id)
             where = f"{el.is_a()} {el.Name or el.GlobalId!r}"
-            far = "not finite numbers (nan or inf)" if not np.isfinite(verts).all() else \
-                f"{np.abs(verts).max():.3g} m from the origin"
-            raise GeometryError(f"{where} has coordinates {far}; expected a building (a broken placement, or "
-                                "wrong units?)")
+            far = (
+                "not finite numbers (nan or inf)"
+                if not np.isfinite(verts).all()
+                else f"{np.abs(verts).max():.3g} m from the origin"
+            )
+            raise GeometryError(
+                f"{where} has coordinates {far}; expected a building (a broken placement, or wrong units?)"
+            )
         out[int(shape.id)] = (verts, faces)
         if not it.next():
             break
@@ -107,18 +112,22 @@ def _triangulate_isolated(model: ifcopenshell.file, elements: list) -> dict[int,
                 os.dup2(quiet, 1)
                 os.dup2(quiet, 2)
                 raw = _triangulate(model, elements)
-                np.savez(arrays, **{f"v{k}": v for k, (v, _) in raw.items()}, **{f"f{k}": f for k, (_, f) in raw.items()})
+                named: dict[str, Any] = {f"v{k}": v for k, (v, _) in raw.items()}
+                named.update({f"f{k}": f for k, (_, f) in raw.items()})
+                np.savez(arrays, **named)
             except GeometryError as exc:
                 problem.write_text(exc.message, encoding="utf-8")
                 code = 3
-            except BaseException as exc:  # noqa: BLE001 - anything the kernel raises becomes the parent's one line
+            except BaseException as exc:
                 problem.write_text(" ".join(str(exc).split()) or type(exc).__name__, encoding="utf-8")
                 code = 4
             os._exit(code)
         status = _wait(pid)
         if os.WIFSIGNALED(status):
-            raise PlanFormatError(f"not a readable IFC file: ifcopenshell's geometry kernel crashed on it "
-                                  f"(signal {os.WTERMSIG(status)}); the model's geometry is malformed")
+            raise PlanFormatError(
+                f"not a readable IFC file: ifcopenshell's geometry kernel crashed on it "
+                f"(signal {os.WTERMSIG(status)}); the model's geometry is malformed"
+            )
         code = os.WEXITSTATUS(status)
         if code == 3:
             raise GeometryError(problem.read_text(encoding="utf-8"))
@@ -166,8 +175,9 @@ def section(shape: Shape, z: float) -> Polygon | MultiPolygon | None:
     if not shape.crosses(z):
         return None
     try:
-        segments = trimesh.intersections.mesh_plane(shape.mesh, plane_normal=[0.0, 0.0, 1.0],
-                                                    plane_origin=[0.0, 0.0, z])
+        segments = trimesh.intersections.mesh_plane(
+            shape.mesh, plane_normal=[0.0, 0.0, 1.0], plane_origin=[0.0, 0.0, z]
+        )
     except (AssertionError, ValueError, IndexError):  # a degenerate mesh trimesh cannot cut
         segments = np.zeros((0, 2, 3))
     geom = _even_odd(segments[:, :, :2]) if len(segments) else None
@@ -234,6 +244,6 @@ def door_box(shape: Shape, z: float) -> tuple[tuple[float, float], float, float,
     e2 = np.subtract(c[2], c[1])
     l1, l2 = float(np.hypot(*e1)), float(np.hypot(*e2))
     long_v, long_l, short_l = (e1, l1, l2) if l1 >= l2 else (e2, l2, l1)
-    direction = tuple(float(x) for x in long_v / max(long_l, 1e-9))
+    ux, uy = (float(x) for x in long_v / max(long_l, 1e-9))
     centre = rect.centroid
-    return (float(centre.x), float(centre.y)), long_l, short_l, direction
+    return (float(centre.x), float(centre.y)), long_l, short_l, (ux, uy)

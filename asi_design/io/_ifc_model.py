@@ -21,16 +21,16 @@ from asi_design.core.registry import suggest
 
 __all__ = [
     "Storey",
-    "open_model",
-    "storeys",
-    "select_storey",
-    "storey_elements",
+    "boundary_externals",
+    "boundary_spaces",
     "external_flag",
     "fire_exit_flag",
     "host_walls",
-    "boundary_externals",
-    "boundary_spaces",
+    "open_model",
+    "select_storey",
     "space_label",
+    "storey_elements",
+    "storeys",
 ]
 
 _WALL_TYPES = ("IfcWall", "IfcCurtainWall")  # IfcWall covers IfcWallStandardCase and IfcWallElementedCase
@@ -96,8 +96,11 @@ def open_model(path: Path) -> ifcopenshell.file:
 
 
 _HEADER_READ = 1 << 16  # bytes; a STEP header is a few hundred
-_VALUE = re.compile(rb"""\s*(?:'(?:[^']|'')*'|\$|\*|[+-]?\d+(?:\.\d*)?(?:[eE][+-]?\d+)?|\.[A-Z_][A-Z0-9_]*\.|\#\d+|"""
-                    rb"""(?P<typed>[A-Z_][A-Z0-9_]*)(?=\s*\())""", re.S | re.I)
+_VALUE = re.compile(
+    rb"""\s*(?:'(?:[^']|'')*'|\$|\*|[+-]?\d+(?:\.\d*)?(?:[eE][+-]?\d+)?|\.[A-Z_][A-Z0-9_]*\.|\#\d+|"""
+    rb"""(?P<typed>[A-Z_][A-Z0-9_]*)(?=\s*\())""",
+    re.S | re.I,
+)
 _ENTRY = re.compile(rb"\s*([A-Z_][A-Z0-9_]*)\s*(?=\()", re.I)
 _HEADER_ENTRIES = (b"FILE_DESCRIPTION", b"FILE_NAME", b"FILE_SCHEMA")
 
@@ -111,25 +114,25 @@ def _parameters(b: bytes, i: int) -> int:
             i += 1
         if i >= len(b):
             raise ValueError("unclosed parenthesis")
-        if b[i:i + 1] == b")" and first:
+        if b[i : i + 1] == b")" and first:
             return i + 1
-        if b[i:i + 1] == b"(":
+        if b[i : i + 1] == b"(":
             i = _parameters(b, i)
         else:
             m = _VALUE.match(b, i)
             if m is None or m.end() == i:
-                raise ValueError(f"unexpected {b[i:i + 12]!r}")
+                raise ValueError(f"unexpected {b[i : i + 12]!r}")
             i = m.end()
             if m.group("typed"):
                 i = _parameters(b, b.index(b"(", i))
         while i < len(b) and b[i] in b" \t\r\n":
             i += 1
-        if b[i:i + 1] == b",":
+        if b[i : i + 1] == b",":
             i, first = i + 1, False
             continue
-        if b[i:i + 1] == b")":
+        if b[i : i + 1] == b")":
             return i + 1
-        raise ValueError(f"unexpected {b[i:i + 12]!r}")
+        raise ValueError(f"unexpected {b[i : i + 12]!r}")
 
 
 def header_problem(path: Path) -> str | None:
@@ -144,16 +147,16 @@ def header_problem(path: Path) -> str | None:
     start, end = head.find(b"HEADER;"), head.find(b"ENDSEC;")
     if start < 0 or end < start:
         return "no HEADER; ... ENDSEC; section at the start of the STEP file"
-    body, i, seen = head[start + len(b"HEADER;"):end], 0, []
+    body, i, seen = head[start + len(b"HEADER;") : end], 0, []
     try:
         while body[i:].strip():
             m = _ENTRY.match(body, i)
             if m is None:
-                raise ValueError(f"unexpected {body[i:i + 12].strip()!r}")
+                raise ValueError(f"unexpected {body[i : i + 12].strip()!r}")
             i = _parameters(body, m.end())
             while i < len(body) and body[i] in b" \t\r\n":
                 i += 1
-            if body[i:i + 1] != b";":
+            if body[i : i + 1] != b";":
                 raise ValueError(f"no ';' after {m.group(1).decode(errors='replace')}")
             seen.append(m.group(1).upper())
             i += 1

@@ -14,7 +14,6 @@ made unique in file order, so the same model always gives the same ids.
 
 from __future__ import annotations
 
-
 from shapely.geometry import Point, Polygon
 
 from asi_design.core.diagnostics import issue
@@ -26,7 +25,7 @@ from asi_design.io._ifc_sidecar import Sidecar
 from asi_design.io._spaces import Space, opening_name, shared_labels, unique
 from asi_design.plan.floorplan import MAIN_ENTRANCE, Door, Exit
 
-__all__ = ["ENTRY_WORDS", "door_info", "door_name", "exits_and_doors", "sidecar_exit", "pick_entrance"]
+__all__ = ["ENTRY_WORDS", "door_info", "door_name", "exits_and_doors", "pick_entrance", "sidecar_exit"]
 
 ENTRY_WORDS = ("ENTRY", "ENTRANCE", "LOBBY", "FOYER", "VESTIBULE", "EINGANG", "FLUR", "DIELE")
 
@@ -43,11 +42,25 @@ def door_info(doors, shp, z, scale) -> list[dict]:
         ux, uy = direction
         hw, hd = width / 2, max(short_l, 0.05) / 2
         cx, cy = centre
-        rect = Polygon([(cx - ux * hw + uy * hd, cy - uy * hw - ux * hd), (cx + ux * hw + uy * hd, cy + uy * hw - ux * hd),
-                        (cx + ux * hw - uy * hd, cy + uy * hw + ux * hd), (cx - ux * hw - uy * hd, cy - uy * hw + ux * hd)])
-        out.append({"el": d, "centre": centre, "width": round(width, 4), "rect": rect,
-                    "flag": mdl.external_flag(d), "fire_exit": mdl.fire_exit_flag(d),
-                    "host": {h.id() for h in mdl.host_walls(d)}})
+        rect = Polygon(
+            [
+                (cx - ux * hw + uy * hd, cy - uy * hw - ux * hd),
+                (cx + ux * hw + uy * hd, cy + uy * hw - ux * hd),
+                (cx + ux * hw - uy * hd, cy + uy * hw + ux * hd),
+                (cx - ux * hw - uy * hd, cy - uy * hw + ux * hd),
+            ]
+        )
+        out.append(
+            {
+                "el": d,
+                "centre": centre,
+                "width": round(width, 4),
+                "rect": rect,
+                "flag": mdl.external_flag(d),
+                "fire_exit": mdl.fire_exit_flag(d),
+                "host": {h.id() for h in mdl.host_walls(d)},
+            }
+        )
     return out
 
 
@@ -59,7 +72,8 @@ def exits_and_doors(found, exterior, outline, t, notes, rooms=(), adjacency=None
             open into; ``adjacency``: element id -> ids of the spaces it bounds.
     """
     ring = outline.exterior
-    exits, inner, used = [], [], set()
+    exits, inner = [], []
+    used: set[str] = set()
     shared = shared_labels([Space(label=lbl, names=(), usage="", area=poly) for _, lbl, poly in rooms])
     for d in found:
         el, p = d["el"], Point(d["centre"])
@@ -69,8 +83,14 @@ def exits_and_doors(found, exterior, outline, t, notes, rooms=(), adjacency=None
         room = _door_room(d, rooms, adjacency or {}, t + 0.3 if on_outline else 0.3)
         ident = d["ident"] = unique(door_name(el, room, shared), used)
         if on_outline and d["flag"] is False:
-            notes.append(issue("F130", f"IfcDoor {el.GlobalId}", "on the outline but Pset_DoorCommon.IsExternal is FALSE; "
-                               f"not an exit (kept as an interior door {ident!r})"))
+            notes.append(
+                issue(
+                    "F130",
+                    f"IfcDoor {el.GlobalId}",
+                    "on the outline but Pset_DoorCommon.IsExternal is FALSE; "
+                    f"not an exit (kept as an interior door {ident!r})",
+                )
+            )
             inner.append(Door(at=(round(p.x, 4), round(p.y, 4)), width=d["width"], id=ident))
             continue
         if on_outline or (said and dist <= max(1.0, 2 * t)):
@@ -82,12 +102,20 @@ def exits_and_doors(found, exterior, outline, t, notes, rooms=(), adjacency=None
             if room is not None:
                 meta["space"] = room[1]
             exits.append(Exit(id=ident, at=(round(at.x, 4), round(at.y, 4)), width=d["width"], meta=meta))
-            notes.append(f"exit {ident!r} from door {el.Name or el.GlobalId!r} ({why}, {d['width']:.2f} m"
-                         + (", FireExit" if d.get("fire_exit") else "") + ")")
+            notes.append(
+                f"exit {ident!r} from door {el.Name or el.GlobalId!r} ({why}, {d['width']:.2f} m"
+                + (", FireExit" if d.get("fire_exit") else "")
+                + ")"
+            )
         else:
             if said:
-                notes.append(issue("F131", f"IfcDoor {el.GlobalId}", f"marked external but {dist:.2f} m inside the outline; "
-                                   "kept as an interior door"))
+                notes.append(
+                    issue(
+                        "F131",
+                        f"IfcDoor {el.GlobalId}",
+                        f"marked external but {dist:.2f} m inside the outline; kept as an interior door",
+                    )
+                )
             inner.append(Door(at=(round(p.x, 4), round(p.y, 4)), width=d["width"], id=ident))
     return exits, inner
 
@@ -130,8 +158,11 @@ def pick_entrance(exits, inner, wanted, door_info, rooms, adjacency, plan_bits, 
             notes.append(f"entrance {exits[i].id!r}: opens into space {room!r}")
             return _with_role(exits, i), inner
     fire = " (every exterior door is a FireExit)" if exits[order[0]].meta.get("fire_exit") else ""
-    notes.append(f"entrance {exits[order[0]].id!r}: widest exterior door" + ("" if fire else
-                 " not marked FireExit" if any(e.meta.get("fire_exit") for e in exits) else "") + fire)
+    notes.append(
+        f"entrance {exits[order[0]].id!r}: widest exterior door"
+        + ("" if fire else " not marked FireExit" if any(e.meta.get("fire_exit") for e in exits) else "")
+        + fire
+    )
     return _with_role(exits, order[0]), inner
 
 
@@ -154,12 +185,18 @@ def _given_entrance(exits, inner, wanted, door_info, t, outline, notes, path):
             ring = outline.exterior
             p = Point(d["centre"])
             if ring.distance(p) > max(1.0, 2 * t):
-                raise GeometryError(f"door {wanted!r} is {ring.distance(p):.2f} m inside the exterior wall; "
-                                    "an entrance must be in it", path=str(path))
+                raise GeometryError(
+                    f"door {wanted!r} is {ring.distance(p):.2f} m inside the exterior wall; an entrance must be in it",
+                    path=str(path),
+                )
             at = ring.interpolate(ring.project(p))
             el = d["el"]
-            e = Exit(id=d["ident"], at=(round(at.x, 4), round(at.y, 4)), width=d["width"],
-                     meta={"GlobalId": el.GlobalId, "name": el.Name or el.Tag or ""})
+            e = Exit(
+                id=d["ident"],
+                at=(round(at.x, 4), round(at.y, 4)),
+                width=d["width"],
+                meta={"GlobalId": el.GlobalId, "name": el.Name or el.Tag or ""},
+            )
             notes.append(f"entrance {e.id!r}: given (a door not marked external)")
             return _with_role([e] + exits, 0), [x for x in inner if x.id != d["ident"]]
     known = [e.id for e in exits] + [x.id for x in inner if x.id]

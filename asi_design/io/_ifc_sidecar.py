@@ -87,8 +87,10 @@ class _HidingIn(Model, frozen=True, kw_only=True):
 
     def check(self) -> None:
         if sum(x is not None for x in (self.space, self.usage, self.area)) != 1:
-            raise Invalid("", "give exactly one of space (a room's name), usage (a word its use contains) or area "
-                              "(a ring of points)")
+            raise Invalid(
+                "",
+                "give exactly one of space (a room's name), usage (a word its use contains) or area (a ring of points)",
+            )
 
 
 class _ExitIn(Model, frozen=True, kw_only=True):
@@ -138,14 +140,23 @@ def read_sidecar(path: str | Path) -> Sidecar:
         entrance=_str(car.entrance),
         occupants=occupants,
         hiding_places=tuple(
-            SidecarHiding(where=f"hiding_places[{i}]", id=_str(h.id), space=_str(h.space), usage=h.usage,
-                          area=None if h.area is None else tuple(corners([_xy(q) for q in h.area],
-                                                                         f"hiding_places[{i}].area", path=str(p))),
-                          capacity=h.capacity,
-                          protected=bool(h.protected))
-            for i, h in enumerate(car.hiding_places or ())),
-        exits=tuple(SidecarExit(where=f"exits[{i}]", id=str(e.id), at=_xy(e.at), width=e.width)
-                    for i, e in enumerate(car.exits or ())),
+            SidecarHiding(
+                where=f"hiding_places[{i}]",
+                id=_str(h.id),
+                space=_str(h.space),
+                usage=h.usage,
+                area=None
+                if h.area is None
+                else tuple(corners([_xy(q) for q in h.area], f"hiding_places[{i}].area", path=str(p))),
+                capacity=h.capacity,
+                protected=bool(h.protected),
+            )
+            for i, h in enumerate(car.hiding_places or ())
+        ),
+        exits=tuple(
+            SidecarExit(where=f"exits[{i}]", id=str(e.id), at=_xy(e.at), width=e.width)
+            for i, e in enumerate(car.exits or ())
+        ),
         spawn=spawn,
     )
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["TriMesh", "mesh_plane", "unique_rows", "to_trimesh"]
+__all__ = ["TriMesh", "mesh_plane", "to_trimesh", "unique_rows"]
 
 _MERGE_DIGITS = 8  # trimesh's tol.merge = 1e-8
 _MERGE = 1e-8
@@ -40,7 +40,7 @@ class TriMesh:
             self._merge_vertices()
 
     def _remove_infinite(self) -> None:
-        keep = np.isfinite(self.vertices).all(axis=1)
+        keep = np.asarray(np.isfinite(self.vertices).all(axis=1))
         if keep.all():
             return
         self.faces = self.faces[keep[self.faces].all(axis=1)]
@@ -53,7 +53,7 @@ class TriMesh:
         if not len(self.vertices) or not len(self.faces):
             return
         referenced = self._referenced()
-        stacked = (self.vertices * (10 ** _MERGE_DIGITS)).round().astype(np.int64)
+        stacked = (self.vertices * (10**_MERGE_DIGITS)).round().astype(np.int64)
         u, i = _unique_ordered_rows(stacked[referenced])
         inverse = np.zeros(len(self.vertices), dtype=np.int64)
         inverse[referenced] = i
@@ -126,7 +126,7 @@ def _unique_ordered_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def unique_rows(data: np.ndarray, *, digits: int) -> tuple[np.ndarray, np.ndarray]:
     """``trimesh.grouping.unique_rows(data, digits)``: first occurrences in trimesh's (hash) order, and the inverse."""
-    as_int = np.round((np.asarray(data, np.float64) * 10 ** digits) - 1e-6).astype(np.int64)
+    as_int = np.round((np.asarray(data, np.float64) * 10**digits) - 1e-6).astype(np.int64)
     return np.unique(_hashable_rows(as_int), return_index=True, return_inverse=True)[1:]
 
 
@@ -167,11 +167,13 @@ def mesh_plane(mesh, z: float) -> np.ndarray:
     for i in range(3):
         coded += ordered[:, i] << 3 - i
     basic, on_vertex, on_edge = np.isin(coded, (4, 12)), coded == 8, coded == 16
-    return np.vstack([
-        _basic(signs[basic], faces[basic], vertices, origin, normal),
-        _on_vertex(signs[on_vertex], faces[on_vertex], vertices, origin, normal),
-        vertices[faces[on_edge][signs[on_edge] == 0].reshape((-1, 2))],
-    ])
+    return np.vstack(
+        [
+            _basic(signs[basic], faces[basic], vertices, origin, normal),
+            _on_vertex(signs[on_vertex], faces[on_vertex], vertices, origin, normal),
+            vertices[faces[on_edge][signs[on_edge] == 0].reshape((-1, 2))],
+        ]
+    )
 
 
 def _basic(signs, faces, vertices, origin, normal) -> np.ndarray:
@@ -180,8 +182,9 @@ def _basic(signs, faces, vertices, origin, normal) -> np.ndarray:
         test = np.equal(signs, value)
         ok = test.sum(axis=1) == 1
         single[ok] = test[ok]
-    edges = np.column_stack((faces[single], faces[np.roll(single, 1, axis=1)],
-                             faces[single], faces[np.roll(single, 2, axis=1)])).reshape((-1, 2))
+    edges = np.column_stack(
+        (faces[single], faces[np.roll(single, 1, axis=1)], faces[single], faces[np.roll(single, 2, axis=1)])
+    ).reshape((-1, 2))
     points, valid = _plane_lines(origin, normal, vertices[edges.T])
     if not valid.all():  # trimesh asserts this; an edge along the plane here means broken input
         raise ValueError("a face crosses the cut plane along an edge that lies in it")

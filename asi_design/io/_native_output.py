@@ -18,7 +18,7 @@ from contextlib import contextmanager
 
 from asi_design.core.diagnostics import Issue, issue
 
-__all__ = ["native_stderr", "as_warnings"]
+__all__ = ["as_warnings", "native_stderr"]
 
 
 @contextmanager

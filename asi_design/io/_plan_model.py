@@ -104,16 +104,21 @@ class WallShapeIn(Model, frozen=True, kw_only=True):
     def check(self) -> None:
         if self.area is None:
             if self.path is None:
-                raise Invalid("path", "missing required key (the wall's centre line [[x, y], ...], or area: for a polygon)")
+                raise Invalid(
+                    "path", "missing required key (the wall's centre line [[x, y], ...], or area: for a polygon)"
+                )
             if self.holes is not None:
                 raise Invalid("holes", "holes belong to a wall given as area: [[x, y], ...], not to a path")
         elif self.path is not None or self.thickness is not None:
-            raise Invalid("path" if self.path is not None else "thickness",
-                          "a wall is either path: (a centre line, with thickness) or area: (a polygon, with holes)")
+            raise Invalid(
+                "path" if self.path is not None else "thickness",
+                "a wall is either path: (a centre line, with thickness) or area: (a polygon, with holes)",
+            )
 
 
-WallIn = Annotated[Ring | WallShapeIn,
-                   about("a polyline [[x, y], ...], {path: ..., thickness: ...} or {area: ..., holes: ...}")]
+WallIn = Annotated[
+    Ring | WallShapeIn, about("a polyline [[x, y], ...], {path: ..., thickness: ...} or {area: ..., holes: ...}")
+]
 
 
 class DoorIn(Model, frozen=True, kw_only=True):
@@ -165,14 +170,17 @@ class SpawnIn(Model, frozen=True, kw_only=True):
 
     WHAT = "a mapping {center: [x, y], size: [w, h]}"
     center: Annotated[Point, about(hint="the spawn square's centre [x, y]")]
-    size: Annotated[Size | Annotated[tuple[Size, ...], two("[width, height]")] | None,
-                    about("a positive size or [width, height]")] = None
+    size: Annotated[
+        Size | Annotated[tuple[Size, ...], two("[width, height]")] | None, about("a positive size or [width, height]")
+    ] = None
 
 
 class OccupantsIn(Model, frozen=True, kw_only=True):
     WHAT = "a mapping {count: n}"
-    count: Annotated[int, within(f"a whole number of people between 0 and {MAX_OCCUPANTS:,}", ge=0,
-                                 le=MAX_OCCUPANTS)] | None = None
+    count: (
+        Annotated[int, within(f"a whole number of people between 0 and {MAX_OCCUPANTS:,}", ge=0, le=MAX_OCCUPANTS)]
+        | None
+    ) = None
 
 
 class PlanFile(Model, frozen=True, kw_only=True):
@@ -184,15 +192,18 @@ class PlanFile(Model, frozen=True, kw_only=True):
     exits: Annotated[tuple[ExitIn, ...], about("a list of exits", hint="a list of exits, one with role: main_entrance")]
     name: Text | None = None
     units: Units | None = None
-    wall_thickness: Annotated[Thickness | WallThicknessIn | None, about("a positive thickness or {exterior, interior}")] = None
+    wall_thickness: Annotated[
+        Thickness | WallThicknessIn | None, about("a positive thickness or {exterior, interior}")
+    ] = None
     walls: Annotated[tuple[WallIn, ...] | None, about("a list of walls")] = None
     doors: Annotated[tuple[DoorIn, ...] | None, about("a list of doors")] = None
     hiding_places: Annotated[tuple[HidingIn, ...] | None, about("a list of hiding places")] = None
     obstacles: Annotated[tuple[ObstacleIn, ...] | None, about("a list of obstacles")] = None
     shooter_spawn: SpawnIn | None = None
     occupants: OccupantsIn | None = None
-    elements: Annotated[tuple[ElementIn, ...] | None,
-                        about("a list of design elements [{kind: ..., <parameters>}, ...]")] = None
+    elements: Annotated[
+        tuple[ElementIn, ...] | None, about("a list of design elements [{kind: ..., <parameters>}, ...]")
+    ] = None
 
     def check(self) -> None:
         if not any(e.role == "main_entrance" for e in self.exits):
@@ -200,8 +211,11 @@ class PlanFile(Model, frozen=True, kw_only=True):
         for i, e in enumerate(self.elements or ()):
             element_parts(e, f"elements[{i}]")
         if self.elements and self.units not in (None, "m"):
-            raise Invalid("elements", f"design element parameters are read as metres, but this plan is in "
-                                      f"{self.units}; convert the plan to units: m to use elements")
+            raise Invalid(
+                "elements",
+                f"design element parameters are read as metres, but this plan is in "
+                f"{self.units}; convert the plan to units: m to use elements",
+            )
 
 
 def element_parts(d: dict[str, Any], where: str) -> tuple[str, dict[str, Any]]:
@@ -221,8 +235,9 @@ def element_parts(d: dict[str, Any], where: str) -> tuple[str, dict[str, Any]]:
     return kind.strip(), plain({k: v for k, v in d.items() if k != "kind"}, where)
 
 
-def corners(points: list[tuple[float, float]], where: str, *, path: str | None, minimum: int = 3,
-            closed: bool = True) -> list[tuple[float, float]]:
+def corners(
+    points: list[tuple[float, float]], where: str, *, path: str | None, minimum: int = 3, closed: bool = True
+) -> list[tuple[float, float]]:
     """A ring's (or polyline's) points, the repeated closing corner dropped; too few distinct is a GeometryError.
 
     >>> corners([(0, 0), (1, 0), (1, 1), (0, 0)], "area", path=None)

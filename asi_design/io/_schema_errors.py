@@ -61,8 +61,10 @@ def explain(exc: msgspec.ValidationError, data: Any, model: type) -> tuple[str, 
     if msg.startswith("Invalid enum value") and isinstance(value, str):
         noun, options = _choice(ann)
         close = suggest(value, options)
-        return where, (f"unknown {noun} {value!r}; expected one of {', '.join(options)}"
-                       f"{close if close.startswith(' (did you mean') else ''}")
+        return where, (
+            f"unknown {noun} {value!r}; expected one of {', '.join(options)}"
+            f"{close if close.startswith(' (did you mean') else ''}"
+        )
     return where, f"expected {_what(ann)}, got {_found(value, msg)}"
 
 
@@ -188,8 +190,15 @@ def _what(ann: Any) -> str:
     origin = typing.get_origin(core) or core
     if typing.get_origin(core) is Literal:
         return f"one of {', '.join(map(str, typing.get_args(core)))}"
-    return {tuple: "a list", list: "a list", dict: "a mapping", float: "a number", int: "a whole number",
-            str: "a string", bool: "true or false"}.get(origin, "something else")
+    return {
+        tuple: "a list",
+        list: "a list",
+        dict: "a mapping",
+        float: "a number",
+        int: "a whole number",
+        str: "a string",
+        bool: "true or false",
+    }.get(origin, "something else")
 
 
 def _missing(ann: Any) -> str:
@@ -237,8 +246,10 @@ def refuse_fixed_tuples(model: type) -> None:
         args = typing.get_args(core)
         if (typing.get_origin(core) is tuple) and args and args[-1] is not Ellipsis:
             _CHECKED.discard(model)
-            raise TypeError(f"{where}: a fixed-length tuple ({core}) in an input model; "
-                            "write Annotated[tuple[X, ...], two(...)] (msgspec mis-checks fixed-length tuples)")
+            raise TypeError(
+                f"{where}: a fixed-length tuple ({core}) in an input model; "
+                "write Annotated[tuple[X, ...], two(...)] (msgspec mis-checks fixed-length tuples)"
+            )
         for a in args:
             if a is not Ellipsis:
                 walk(a, where)

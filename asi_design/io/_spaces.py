@@ -96,8 +96,9 @@ def opening_name(name: str | None, tag: str | None = None, room: str | None = No
 
 
 def _listing(spaces: Sequence[Space]) -> str:
-    return ", ".join(f"{s.label} ({s.number})" if s.number and s.number != s.label else s.label
-                     for s in spaces) or "none"
+    return (
+        ", ".join(f"{s.label} ({s.number})" if s.number and s.number != s.label else s.label for s in spaces) or "none"
+    )
 
 
 def _by_name(spaces: Sequence[Space], name: str) -> Space | None:
@@ -110,8 +111,16 @@ def _by_usage(spaces: Sequence[Space], word: str) -> list[Space]:
     return [s for s in spaces if key and (key in s.usage.casefold() or key in s.label.casefold())]
 
 
-def hiding_places(plan: FloorPlan, spaces: Sequence[Space], *, names: Sequence[str] = (), usages: Sequence[str] = (),
-                  sidecar: Sidecar | None = None, path, kind: str = "IfcSpace") -> list[HidingPlace]:
+def hiding_places(
+    plan: FloorPlan,
+    spaces: Sequence[Space],
+    *,
+    names: Sequence[str] = (),
+    usages: Sequence[str] = (),
+    sidecar: Sidecar | None = None,
+    path,
+    kind: str = "IfcSpace",
+) -> list[HidingPlace]:
     """The hiding places asked for, in order: ``names``, then ``usages``, then the sidecar's entries.
 
     Raises:
@@ -136,8 +145,9 @@ def hiding_places(plan: FloorPlan, spaces: Sequence[Space], *, names: Sequence[s
     for word in usages:
         found = _by_usage(spaces, str(word))
         if not found:
-            raise fail(f"no {kind} used as {word!r} (in its LongName, Name, ObjectType or category) on this storey; "
-                       f"{what}")
+            raise fail(
+                f"no {kind} used as {word!r} (in its LongName, Name, ObjectType or category) on this storey; {what}"
+            )
         wanted += [(s, None, None, False, None) for s in found]
     for item in sidecar.hiding_places if sidecar is not None else ():
         if item.area is not None:
@@ -145,8 +155,10 @@ def hiding_places(plan: FloorPlan, spaces: Sequence[Space], *, names: Sequence[s
         elif item.space is not None:
             s = _by_name(spaces, item.space)
             if s is None:
-                raise fail(f"no {kind} {item.space!r} on this storey{suggest(item.space, names_known)}; {what}",
-                           f"{item.where}.space")
+                raise fail(
+                    f"no {kind} {item.space!r} on this storey{suggest(item.space, names_known)}; {what}",
+                    f"{item.where}.space",
+                )
             wanted.append((s, None, item.capacity, item.protected, item.id))
         else:
             found = _by_usage(spaces, item.usage or "")
@@ -154,7 +166,9 @@ def hiding_places(plan: FloorPlan, spaces: Sequence[Space], *, names: Sequence[s
                 raise fail(f"no {kind} used as {item.usage!r} on this storey; {what}", f"{item.where}.usage")
             wanted += [(s, None, item.capacity, item.protected, item.id if len(found) == 1 else None) for s in found]
 
-    out, used, taken = [], set(), set()
+    out: list = []
+    used: set[str] = set()
+    taken: set[int] = set()
     shared = shared_labels(spaces)
     for space, area, cap, protected, ident in wanted:
         if space is not None:
@@ -162,10 +176,14 @@ def hiding_places(plan: FloorPlan, spaces: Sequence[Space], *, names: Sequence[s
                 continue
             taken.add(id(space))
             area, base = space.area, ident or f"hide-{space.ident(shared)}"
-        else:
+        else:  # a drawn area from the sidecar: both set when it was listed
+            assert area is not None and ident is not None
             base = ident
-        parts = [g for g in getattr(area.intersection(plan.inner_floor), "geoms", [area.intersection(plan.inner_floor)])
-                 if g.geom_type == "Polygon" and not g.is_empty]
+        parts = [
+            g
+            for g in getattr(area.intersection(plan.inner_floor), "geoms", [area.intersection(plan.inner_floor)])
+            if g.geom_type == "Polygon" and not g.is_empty
+        ]
         if not parts:
             raise GeometryError(f"hiding place {base!r} lies outside the floor", path=str(path))
         hid = unique(slug(base, "hide"), used)

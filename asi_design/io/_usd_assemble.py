@@ -27,11 +27,20 @@ from asi_design.io._usd_foreign import feature_id, space_of
 from asi_design.io._usd_read import CUT_HEIGHT, OPENING, RULE_ASI, SPACE, WALL, Feature, StageReader
 from asi_design.plan.checks import IBC_M2_PER_OCCUPANT
 from asi_design.plan.floorplan import (
-    EXIT, MAIN_ENTRANCE, Door, ElementSpec, Exit, FloorPlan, HidingPlace, Obstacle, Spawn, Wall,
+    EXIT,
+    MAIN_ENTRANCE,
+    Door,
+    ElementSpec,
+    Exit,
+    FloorPlan,
+    HidingPlace,
+    Obstacle,
+    Spawn,
+    Wall,
 )
 from asi_design.plan.geometry import line_parts, local_direction
 
-__all__ = ["assemble", "section", "footprint"]
+__all__ = ["assemble", "footprint", "section"]
 
 _DECIMALS = 4
 _GRID = 1e-6  # snapping for unions, so touching pieces merge without slivers
@@ -46,7 +55,7 @@ def _clean(g: BaseGeometry) -> BaseGeometry:
     Exteriors run counter-clockwise from their lowest-left corner, so a plan that went through
     USD writes the same YAML (and has the same fingerprint) as the one that went in.
     """
-    g = shapely.set_precision(shapely.make_valid(g), 10.0 ** -_DECIMALS)
+    g = shapely.set_precision(shapely.make_valid(g), 10.0**-_DECIMALS)
     g = shapely.transform(g, lambda c: np.round(c, _DECIMALS))
     if g.is_empty:
         return g
@@ -137,8 +146,9 @@ def _path_rings(mesh, z: float) -> list[Polygon]:
 def footprint(mesh) -> BaseGeometry:
     """The mesh projected onto the floor: union of its triangles' shadows (a thin strip for a panel)."""
     tri = mesh.triangles[:, :, :2]
-    cross = (tri[:, 1, 0] - tri[:, 0, 0]) * (tri[:, 2, 1] - tri[:, 0, 1]) - (
-        tri[:, 1, 1] - tri[:, 0, 1]) * (tri[:, 2, 0] - tri[:, 0, 0])
+    cross = (tri[:, 1, 0] - tri[:, 0, 0]) * (tri[:, 2, 1] - tri[:, 0, 1]) - (tri[:, 1, 1] - tri[:, 0, 1]) * (
+        tri[:, 2, 0] - tri[:, 0, 0]
+    )
     keep = np.abs(cross) > 1e-10
     if keep.any():
         g = shapely.union_all(shapely.polygons(tri[keep]), grid_size=_GRID)
@@ -163,8 +173,10 @@ def _strip(center, u, lo: float, hi: float, half_depth: float) -> Polygon:
     ux, uy = u
     vx, vy = -uy, ux
     c = np.asarray(center) @ np.array([vx, vy])
-    pts = [(s * ux + d * vx, s * uy + d * vy) for s, d in
-           ((lo, c - half_depth), (hi, c - half_depth), (hi, c + half_depth), (lo, c + half_depth))]
+    pts = [
+        (s * ux + d * vx, s * uy + d * vy)
+        for s, d in ((lo, c - half_depth), (hi, c - half_depth), (hi, c + half_depth), (lo, c + half_depth))
+    ]
     return Polygon(pts)
 
 
@@ -184,7 +196,7 @@ def _wall_direction(walls: BaseGeometry, c: Point, radius: float = 2.0) -> tuple
                 exact[k] = (n, (x1 - x0) / n, (y1 - y0) / n)
     if not weight:
         return None
-    _, ux, uy = exact[max(weight, key=weight.get)]
+    _, ux, uy = exact[max(weight, key=lambda k: weight[k])]
     return (ux, uy)
 
 
@@ -227,7 +239,8 @@ class _Builder:
         if not walls:
             raise self.fail(
                 "no walls: no prim is labelled exterior_wall or interior_wall (UsdSemantics taxonomy "
-                "'asi') or recognisable as a wall (class labels, ifc:class, semantic data, prim names Wall*)")
+                "'asi') or recognisable as a wall (class labels, ifc:class, semantic data, prim names Wall*)"
+            )
         floor = self.reader.number(self.root, "asi:floor_elevation", length=True, inherit=False)
         if floor is None:
             floor = min(float(m.bounds[0, 2]) for f in walls for m in f.meshes)
@@ -238,11 +251,14 @@ class _Builder:
             if parts:
                 cut.append((f, shapely.union_all(parts, grid_size=_GRID)))
             else:
-                self.notes.append(issue("F113", f.where, f"{f.tag.role} does not reach the cut at z = {self.cut:g} m, ignored"))
+                self.notes.append(
+                    issue("F113", f.where, f"{f.tag.role} does not reach the cut at z = {self.cut:g} m, ignored")
+                )
         if not cut:
             raise self.fail(f"no wall crosses the cut plane {CUT_HEIGHT} m above the floor (z = {self.cut:g} m)")
         outer = None
-        ext, inn = [], []
+        ext: list[BaseGeometry] = []
+        inn: list[BaseGeometry] = []
         for f, g in cut:
             role = f.tag.role
             if role == WALL:  # foreign: exterior if it forms the outer face of all walls
@@ -264,9 +280,9 @@ class _Builder:
         return [self.fp(f) for f in self.features if f.tag.role in (EXIT, MAIN_ENTRANCE, OPENING)]
 
     def fp(self, f: Feature) -> BaseGeometry:
-        if not hasattr(f, "_fp"):
-            f._fp = shapely.union_all([footprint(m) for m in f.meshes], grid_size=_GRID)
-        return f._fp
+        if not hasattr(f, "_fp"):  # cached on the feature: several stages ask for it
+            f._fp = shapely.union_all([footprint(m) for m in f.meshes], grid_size=_GRID)  # type: ignore[attr-defined]
+        return f._fp  # type: ignore[attr-defined]
 
     # ------------------------------------------------------------------ outline
     def outline(self, ext_walls: BaseGeometry, exits: list[Feature], inner_hint: list[Point]) -> tuple[Polygon, float]:
@@ -281,10 +297,14 @@ class _Builder:
         inner = [p for p in others if filled.contains(p.representative_point())]
         for p in others:
             if not filled.contains(p.representative_point()):
-                self.notes.append(issue("F115", f"exterior wall near {_fmt(p.centroid)}", "lies outside the building, ignored"))
+                self.notes.append(
+                    issue("F115", f"exterior wall near {_fmt(p.centroid)}", "lies outside the building, ignored")
+                )
         # the largest hole is floor, as is any hole holding a feature; the others are courtyards
         # (slivers under _MIN_COURTYARD m2 are numerical noise and are filled)
-        floors = sorted((r for r in main.interiors if Polygon(r).area >= _MIN_COURTYARD), key=lambda r: -Polygon(r).area)
+        floors = sorted(
+            (r for r in main.interiors if Polygon(r).area >= _MIN_COURTYARD), key=lambda r: -Polygon(r).area
+        )
         courtyards = [r for i, r in enumerate(floors) if i and not any(Polygon(r).contains(h) for h in inner_hint)]
         courtyards += [r for p in inner for r in p.interiors if Polygon(r).area >= _MIN_COURTYARD]
         outline = _clean(Polygon(main.exterior, courtyards))
@@ -316,16 +336,24 @@ class _Builder:
         exits = by_role.get(EXIT, []) + by_role.get(MAIN_ENTRANCE, [])
         order = {id(f): i for i, f in enumerate(self.features)}
         exits.sort(key=lambda f: order[id(f)])
-        hints = [self.fp(f).representative_point() for r in ("hiding_place", "shooter_spawn", "door", SPACE)
-                 for f in by_role.get(r, [])] + [g.representative_point() for _, g in inn]
+        hints = [
+            self.fp(f).representative_point()
+            for r in ("hiding_place", "shooter_spawn", "door", SPACE)
+            for f in by_role.get(r, [])
+        ] + [g.representative_point() for _, g in inn]
         outline, ext_t = self.outline(ext_u, exits, hints)
-        self.spaces = [(f, space_of(f.prim, self.root, p)) for f in by_role.get(SPACE, [])
-                       for p in [max(_polys(_clean(self.fp(f))), key=lambda q: q.area, default=None)] if p is not None]
+        self.spaces = [
+            (f, space_of(f.prim, self.root, p))
+            for f in by_role.get(SPACE, [])
+            for p in [max(_polys(_clean(self.fp(f))), key=lambda q: q.area, default=None)]
+            if p is not None
+        ]
         self.shared = shared_labels([s for _, s in self.spaces])
         doors = [self._door(f) for f in by_role.get("door", [])]
         hide_ids: set[str] = set()
-        pieces = _close_doors([p for _, g in inn for p in _polys(_clean(g))],
-                              [self.fp(f) for f in by_role.get("door", [])])
+        pieces = _close_doors(
+            [p for _, g in inn for p in _polys(_clean(g))], [self.fp(f) for f in by_role.get("door", [])]
+        )
         walls = [_wall(p) for p in pieces]
         int_t = self.reader.number(self.root, "asi:interior_thickness", length=True, positive=True, inherit=False)
         if int_t is None:
@@ -421,7 +449,8 @@ class _Builder:
             self.notes.append(issue("F116", f.where, f"hiding place has {len(parts)} parts; the largest is used"))
         capacity = self.attr(f, "asi:capacity", integer=True)
         return HidingPlace(
-            id=self._id(f, taken), area=max(parts, key=lambda p: p.area),
+            id=self._id(f, taken),
+            area=max(parts, key=lambda p: p.area),
             capacity=None if capacity is None or capacity < 0 else capacity,
             protected=self.reader.flag(f.prim, "asi:protected", False),
         )
@@ -470,8 +499,9 @@ def _close_doors(pieces: list[Polygon], door_fps: list[BaseGeometry]) -> list[Po
             continue
         fill, u = _bridge(shapely.union_all([pieces[i] for i in near], grid_size=_GRID), fp)
         faces = _end_faces(fill, u)
-        touching = [i for i in near if any(pieces[i].buffer(1e-3).intersection(f).length >= 0.5 * f.length
-                                           for f in faces)]
+        touching = [
+            i for i in near if any(pieces[i].buffer(1e-3).intersection(f).length >= 0.5 * f.length for f in faces)
+        ]
         if not touching:
             continue
         merged = _clean(shapely.union_all([pieces[i] for i in touching] + [fill], grid_size=_GRID))
@@ -524,7 +554,7 @@ def _wall(p: Polygon) -> Wall:
         else:
             path, t = [(c[0] + c[1]) / 2, (c[3] + c[2]) / 2], a
         ends = sorted((_r(x), _r(y)) for x, y in path)  # start at the lower-left end, as people draw
-        return Wall(path=ends, thickness=_r(t))
+        return Wall(path=tuple(ends), thickness=_r(float(t)))
     return Wall(area=p)
 
 

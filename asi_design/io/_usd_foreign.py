@@ -25,11 +25,13 @@ from asi_design.io._ifc_sidecar import Sidecar
 from asi_design.io._spaces import Space, hiding_places, opening_name, slug
 from asi_design.plan.floorplan import EXIT, MAIN_ENTRANCE, Exit, FloorPlan, Spawn
 
-__all__ = ["GENERIC_NAME", "foreign_text", "readable_name", "feature_id", "space_of", "apply_options"]
+__all__ = ["GENERIC_NAME", "apply_options", "feature_id", "foreign_text", "readable_name", "space_of"]
 
 GENERIC_NAME = re.compile(
     r"^(panel|mesh|geom|geometry|body|shape|solid|part|object|node|instance|prototype|cube|box|surface|brep|"
-    r"polygon|polymesh|element|gprim|model|representation|item)[_\-. ]?\d*$", re.I)
+    r"polygon|polymesh|element|gprim|model|representation|item)[_\-. ]?\d*$",
+    re.I,
+)
 _TIME = Usd.TimeCode.EarliestTime()
 _SIDECAR_IFC_ONLY = ("storey", "exits")
 
@@ -86,42 +88,62 @@ def space_of(prim: Usd.Prim, root: Usd.Prim | None, area) -> Space:
     label = long_name or name or readable
     words = [long_name, name, _near(prim, "ObjectType", root), _near(prim, "Category", root)]
     usage = " ".join(w for w in words if w) or label
-    names = tuple(dict.fromkeys(n for n in (label, name, readable, str(prim.GetPath()),
-                                            _near(prim, "GlobalId", root)) if n))
+    names = tuple(
+        dict.fromkeys(n for n in (label, name, readable, str(prim.GetPath()), _near(prim, "GlobalId", root)) if n)
+    )
     number = name if long_name and name and name != long_name else ""
     return Space(label=label, names=names, usage=usage, area=area, number=number)
 
 
 def _entrance(plan: FloorPlan, wanted: str, path: str, where_file: str | None) -> FloorPlan:
     key = wanted.strip().casefold()
-    pick = next((i for i, e in enumerate(plan.exits)
-                 if key in {e.id.casefold(), str(e.meta.get("name", "")).casefold()}), None)
+    pick = next(
+        (i for i, e in enumerate(plan.exits) if key in {e.id.casefold(), str(e.meta.get("name", "")).casefold()}), None
+    )
     if pick is None:
-        raise PlanError(f"no exit {wanted!r} for the entrance{suggest(wanted, [e.id for e in plan.exits])}",
-                        path=where_file or path, where="entrance" if where_file else None)
-    exits = tuple(Exit(id=e.id, at=e.at, width=e.width, role=MAIN_ENTRANCE if i == pick else EXIT, meta=e.meta)
-                  for i, e in enumerate(plan.exits))
+        raise PlanError(
+            f"no exit {wanted!r} for the entrance{suggest(wanted, [e.id for e in plan.exits])}",
+            path=where_file or path,
+            where="entrance" if where_file else None,
+        )
+    exits = tuple(
+        Exit(id=e.id, at=e.at, width=e.width, role=MAIN_ENTRANCE if i == pick else EXIT, meta=e.meta)
+        for i, e in enumerate(plan.exits)
+    )
     return plan.replace(exits=exits, provenance=plan.provenance + (f"entrance {exits[pick].id!r}: given",))
 
 
-def apply_options(plan: FloorPlan, spaces: Sequence[Space], *, path: str, entrance: str | None = None,
-                  hiding_spaces: Sequence[str] = (), hiding_usage: Sequence[str] = (),
-                  sidecar: Sidecar | None = None) -> FloorPlan:
+def apply_options(
+    plan: FloorPlan,
+    spaces: Sequence[Space],
+    *,
+    path: str,
+    entrance: str | None = None,
+    hiding_spaces: Sequence[str] = (),
+    hiding_usage: Sequence[str] = (),
+    sidecar: Sidecar | None = None,
+) -> FloorPlan:
     """``plan`` with what the user said about it: entrance, hiding rooms, sidecar (options win over it)."""
     if sidecar is not None:
         for key in _SIDECAR_IFC_ONLY:
             if getattr(sidecar, key, None):
-                raise PlanError(f"{key} is for IFC models; a USD stage is one storey with its own exits",
-                                path=sidecar.path, where=key)
+                raise PlanError(
+                    f"{key} is for IFC models; a USD stage is one storey with its own exits",
+                    path=sidecar.path,
+                    where=key,
+                )
     notes = list(plan.provenance)
     wanted = entrance or (sidecar.entrance if sidecar is not None else None)
     if wanted:
-        plan = _entrance(plan, wanted, path, None if entrance else sidecar.path)
+        plan = _entrance(plan, wanted, path, None if entrance or sidecar is None else sidecar.path)
         notes = list(plan.provenance)
-    chosen = hiding_places(plan, spaces, names=tuple(hiding_spaces), usages=tuple(hiding_usage), sidecar=sidecar,
-                           path=path, kind="space")
+    chosen = hiding_places(
+        plan, spaces, names=tuple(hiding_spaces), usages=tuple(hiding_usage), sidecar=sidecar, path=path, kind="space"
+    )
     if sidecar is not None and sidecar.occupants:
-        notes = [n for n in notes if not (isinstance(n, Issue) and n.code == "F120")] + [f"{sidecar.occupants} occupants (sidecar)"]
+        notes = [n for n in notes if not (isinstance(n, Issue) and n.code == "F120")] + [
+            f"{sidecar.occupants} occupants (sidecar)"
+        ]
         plan = plan.replace(occupant_count=sidecar.occupants)
     if sidecar is not None and sidecar.spawn is not None:
         plan = plan.replace(shooter_spawn=Spawn(center=sidecar.spawn[0], size=sidecar.spawn[1]))

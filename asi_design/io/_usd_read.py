@@ -23,7 +23,18 @@ from asi_design.core.errors import PlanFormatError
 from asi_design.core.registry import suggest
 from asi_design.io._mesh import TriMesh
 
-__all__ = ["StageReader", "Feature", "Tag", "collect", "open_stage", "ROLES", "TAXONOMY", "CUT_HEIGHT", "SPACE", "tf_reason"]
+__all__ = [
+    "CUT_HEIGHT",
+    "ROLES",
+    "SPACE",
+    "TAXONOMY",
+    "Feature",
+    "StageReader",
+    "Tag",
+    "collect",
+    "open_stage",
+    "tf_reason",
+]
 
 TAXONOMY = "asi"
 ROLES = (
@@ -45,7 +56,11 @@ IGNORE = "ignore"  # recognised as not part of the plan (floor, window)
 SPACE = "space"  # a room volume (IfcSpace): not geometry of the plan, but rooms to pick hiding places from
 
 RULE_ASI, RULE_CLASS, RULE_IFC, RULE_SEMANTIC, RULE_NAME = (
-    "asi label", "class label", "ifc:class", "semantic data", "prim name",
+    "asi label",
+    "class label",
+    "ifc:class",
+    "semantic data",
+    "prim name",
 )
 _RULES = (RULE_ASI, RULE_CLASS, RULE_IFC, RULE_SEMANTIC, RULE_NAME)
 
@@ -61,34 +76,57 @@ _WORDS = {  # class labels and legacy semantic data, normalised to lower_snake_c
     **dict.fromkeys(("exit", "fire_exit", "emergency_exit", "exterior_door", "external_door"), "exit"),
     **dict.fromkeys(("main_entrance", "entrance", "entry", "main_entry"), "main_entrance"),
     **dict.fromkeys(("hiding_place", "shelter", "safe_room", "panic_room"), "hiding_place"),
-    **dict.fromkeys(("obstacle", "furniture", "table", "desk", "chair", "sofa", "shelf", "cabinet",
-                     "column", "pillar", "counter"), "obstacle"),
+    **dict.fromkeys(
+        ("obstacle", "furniture", "table", "desk", "chair", "sofa", "shelf", "cabinet", "column", "pillar", "counter"),
+        "obstacle",
+    ),
     **dict.fromkeys(("shooter_spawn", "spawn"), "shooter_spawn"),
     # "results": what asi-design writes over a plan (results.usda), never part of it
-    **dict.fromkeys(("floor", "ground", "ceiling", "roof", "slab", "window", "stairs", "light", "lamp", "results"),
-                    IGNORE),
+    **dict.fromkeys(
+        ("floor", "ground", "ceiling", "roof", "slab", "window", "stairs", "light", "lamp", "results"), IGNORE
+    ),
     **dict.fromkeys(("space", "room"), SPACE),
 }
 _IFC = {
-    "ifcdoor": OPENING, "ifcdoorstandardcase": OPENING,
-    "ifccolumn": "obstacle", "ifcfurnishingelement": "obstacle", "ifcfurniture": "obstacle",
+    "ifcdoor": OPENING,
+    "ifcdoorstandardcase": OPENING,
+    "ifccolumn": "obstacle",
+    "ifcfurnishingelement": "obstacle",
+    "ifcfurniture": "obstacle",
     "ifcspace": SPACE,
-    **dict.fromkeys(("ifcslab", "ifcwindow", "ifcroof", "ifccovering", "ifcstair",
-                     "ifcstairflight", "ifcrailing", "ifcopeningelement", "ifcbeam", "ifcsite",
-                     "ifcbuilding", "ifcbuildingstorey"), IGNORE),
+    **dict.fromkeys(
+        (
+            "ifcslab",
+            "ifcwindow",
+            "ifcroof",
+            "ifccovering",
+            "ifcstair",
+            "ifcstairflight",
+            "ifcrailing",
+            "ifcopeningelement",
+            "ifcbeam",
+            "ifcsite",
+            "ifcbuilding",
+            "ifcbuildingstorey",
+        ),
+        IGNORE,
+    ),
 }
-_NAMES = [(re.compile(p, re.I), role) for p, role in (
-    (r"^(ext(erior|ernal)?[_\- ]?walls?|walls?[_\- ]?ext(erior|ernal)?|facade)", "exterior_wall"),
-    (r"^(int(erior|ernal)?[_\- ]?walls?|walls?[_\- ]?int(erior|ernal)?|partition)", "interior_wall"),
-    (r"^walls?", WALL),
-    (r"^(main[_\- ]?)?(entrance|entry)", "main_entrance"),
-    (r"^((fire|emergency)[_\- ]?)?exits?", "exit"),
-    (r"^doors?", OPENING),
-    (r"^(hid(e|ing)|shelter|safe[_\- ]?room)", "hiding_place"),
-    (r"^(obstacle|furniture|desk|table|column|pillar|chair|shelf|cabinet)", "obstacle"),
-    (r"^(shooter|spawn)", "shooter_spawn"),
-    (r"^(floor|ground|ceiling|roof|slab|window)", IGNORE),
-)]
+_NAMES = [
+    (re.compile(p, re.I), role)
+    for p, role in (
+        (r"^(ext(erior|ernal)?[_\- ]?walls?|walls?[_\- ]?ext(erior|ernal)?|facade)", "exterior_wall"),
+        (r"^(int(erior|ernal)?[_\- ]?walls?|walls?[_\- ]?int(erior|ernal)?|partition)", "interior_wall"),
+        (r"^walls?", WALL),
+        (r"^(main[_\- ]?)?(entrance|entry)", "main_entrance"),
+        (r"^((fire|emergency)[_\- ]?)?exits?", "exit"),
+        (r"^doors?", OPENING),
+        (r"^(hid(e|ing)|shelter|safe[_\- ]?room)", "hiding_place"),
+        (r"^(obstacle|furniture|desk|table|column|pillar|chair|shelf|cabinet)", "obstacle"),
+        (r"^(shooter|spawn)", "shooter_spawn"),
+        (r"^(floor|ground|ceiling|roof|slab|window)", IGNORE),
+    )
+]
 _LEGACY = re.compile(r"^semantic:(.+):params:semanticData$")
 
 
@@ -230,7 +268,10 @@ class StageReader:
                 if lab not in ROLES:
                     raise self.error(
                         f"unknown {TAXONOMY} label {lab!r}{suggest(lab, list(ROLES))} "
-                        f"(expected one of {', '.join(ROLES)})", prim, f"semantics:labels:{TAXONOMY}")
+                        f"(expected one of {', '.join(ROLES)})",
+                        prim,
+                        f"semantics:labels:{TAXONOMY}",
+                    )
             if len(set(labels)) > 1:
                 raise self.error(f"conflicting {TAXONOMY} labels {labels}", prim, f"semantics:labels:{TAXONOMY}")
             return (labels[0], "") if labels else None
@@ -263,13 +304,13 @@ class StageReader:
                 v = attr.Get(_TIME)
                 external = v if isinstance(v, bool) else str(v).strip(". ").lower() in ("true", "t", "1", "yes")
         detail = f" {value.strip()!r}" + ("" if external is None else f", IsExternal={external}")
-        if cls.startswith("ifcwall") or cls.startswith("ifccurtainwall"):
+        if cls.startswith(("ifcwall", "ifccurtainwall")):
             role = WALL if external is None else ("exterior_wall" if external else "interior_wall")
             return role, detail
-        role = _IFC.get(cls)
-        if role == OPENING and external is not None:
-            role = "exit" if external else "door"
-        return (role, detail) if role else None
+        ifc_role = _IFC.get(cls)
+        if ifc_role == OPENING and external is not None:
+            ifc_role = "exit" if external else "door"
+        return (ifc_role, detail) if ifc_role else None
 
     # ----------------------------------------------------------------- geometry
     def mesh(self, prim: Usd.Prim):
@@ -286,8 +327,11 @@ class StageReader:
         if not np.isfinite(v).all():
             raise self.error("points are not finite numbers (nan or inf) once transformed", prim)
         if np.abs(v).max() >= _FAR_M:
-            raise self.error(f"points {np.abs(v).max():.3g} m from the origin; expected a building "
-                             "(a broken transform, or wrong units?)", prim)
+            raise self.error(
+                f"points {np.abs(v).max():.3g} m from the origin; expected a building "
+                "(a broken transform, or wrong units?)",
+                prim,
+            )
         return mesh
 
 
@@ -351,7 +395,10 @@ def _local_mesh(prim: Usd.Prim, reader: StageReader):
         return trimesh.creation.icosphere(subdivisions=2, radius=float(get(UsdGeom.Sphere(prim).GetRadiusAttr())))
     for schema, make in (
         (UsdGeom.Cylinder, lambda r, h: trimesh.creation.cylinder(radius=r, height=h, sections=32)),
-        (UsdGeom.Cone, lambda r, h: trimesh.creation.cone(radius=r, height=h, sections=32).apply_translation([0, 0, -h / 2])),
+        (
+            UsdGeom.Cone,
+            lambda r, h: trimesh.creation.cone(radius=r, height=h, sections=32).apply_translation([0, 0, -h / 2]),
+        ),
         (UsdGeom.Capsule, lambda r, h: trimesh.creation.capsule(height=h, radius=r)),
     ):
         if prim.IsA(schema):
@@ -431,8 +478,9 @@ def collect(reader: StageReader, *, geometry: bool = True) -> tuple[list[Feature
         feature.meshes.append(mesh)
     if untagged:
         notes.append(issue("F112", "", f"{untagged} untagged gprim(s) ignored"))
-    notes[:0] = [f"{where}: {role} ({RULE_ASI}{f', {n} prims' if n > 1 else ''})"
-                 for where, (role, n) in labelled.items()]
+    notes[:0] = [
+        f"{where}: {role} ({RULE_ASI}{f', {n} prims' if n > 1 else ''})" for where, (role, n) in labelled.items()
+    ]
     return [f for f in features.values() if f.meshes or not geometry], notes
 
 

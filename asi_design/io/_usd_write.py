@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import shapely
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdSemantics, Vt
-from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from asi_design.core.errors import PlanFormatError
@@ -32,7 +33,7 @@ from asi_design.io._usd_read import TAXONOMY
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.geometry import opening_rectangle
 
-__all__ = ["write_usd", "WALL_HEIGHT", "DOOR_HEIGHT", "SLAB"]
+__all__ = ["DOOR_HEIGHT", "SLAB", "WALL_HEIGHT", "write_usd"]
 
 WALL_HEIGHT = 3.0
 DOOR_HEIGHT = 2.1
@@ -77,20 +78,30 @@ class _Writer:
             UsdSemantics.LabelsAPI.Apply(prim, TAXONOMY).CreateLabelsAttr([label])
         return prim
 
-    def prism(self, path: str, geom: BaseGeometry, z0: float, z1: float, colour: str,
-              label: str | None = None, opacity: float | None = None) -> Usd.Prim | None:
+    def prism(
+        self,
+        path: str,
+        geom: BaseGeometry,
+        z0: float,
+        z1: float,
+        colour: str,
+        label: str | None = None,
+        opacity: float | None = None,
+    ) -> Usd.Prim | None:
         parts = _polys(geom)
         if not parts:
             return None
         import trimesh  # its import costs 0.25-0.45 s: only writing needs it (reading cuts meshes itself)
 
-        tm = trimesh.util.concatenate([trimesh.creation.extrude_polygon(p, z1 - z0) for p in parts])
+        tm: Any = trimesh.util.concatenate([trimesh.creation.extrude_polygon(p, z1 - z0) for p in parts])  # a Trimesh
         tm.apply_translation([0.0, 0.0, z0])
         mesh = UsdGeom.Mesh.Define(self.stage, path)
         points = Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(tm.vertices, dtype=np.float32))
         mesh.CreatePointsAttr(points)
         mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(tm.faces)))
-        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.ascontiguousarray(tm.faces.reshape(-1), dtype=np.int32)))
+        mesh.CreateFaceVertexIndicesAttr(
+            Vt.IntArray.FromNumpy(np.ascontiguousarray(tm.faces.reshape(-1), dtype=np.int32))
+        )
         mesh.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(points))
         mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)  # walls, not Catmull-Clark blobs
         mesh.CreateDisplayColorAttr([Gf.Vec3f(*_COLOURS[colour])])
@@ -126,8 +137,13 @@ class _Writer:
         for i, w in enumerate(plan.walls):
             piece = w.geometry(plan.interior_thickness).intersection(plan.outline).difference(cuts)
             for j, part in enumerate(_polys(piece)):
-                self.prism(self.name("/Plan/Walls/Interior", f"Wall_{i}" + (f"_{j}" if j else "")),
-                           part, 0.0, WALL_HEIGHT, "interior_wall")
+                self.prism(
+                    self.name("/Plan/Walls/Interior", f"Wall_{i}" + (f"_{j}" if j else "")),
+                    part,
+                    0.0,
+                    WALL_HEIGHT,
+                    "interior_wall",
+                )
 
         if plan.exits:
             self.group("/Plan/Exits")
@@ -144,8 +160,7 @@ class _Writer:
 
         if plan.doors:
             self.group("/Plan/Doors")
-            guide = shapely.union_all([LineString(w.path) if w.path is not None else w.area.exterior
-                                       for w in plan.walls]) if plan.walls else Point(0, 0)
+            guide = shapely.union_all([w.guide() for w in plan.walls]) if plan.walls else Point(0, 0)
         for i, d in enumerate(plan.doors):
             depth = self._wall_thickness_near(d.at)
             box = opening_rectangle(guide, d.at, d.width, depth)
@@ -158,8 +173,9 @@ class _Writer:
         if plan.hiding_places:
             self.group("/Plan/HidingPlaces")
         for h in plan.hiding_places:
-            prim = self.prism(self.name("/Plan/HidingPlaces", h.id), h.area, 0.0, SLAB, "hiding_place",
-                              "hiding_place", 0.7)
+            prim = self.prism(
+                self.name("/Plan/HidingPlaces", h.id), h.area, 0.0, SLAB, "hiding_place", "hiding_place", 0.7
+            )
             _set(prim, "asi:id", _T.String, h.id)
             if h.capacity is not None:
                 _set(prim, "asi:capacity", _T.Int, h.capacity)
@@ -177,8 +193,9 @@ class _Writer:
                 _set(prim, "asi:active_after", _T.Double, o.active_after)
 
         if plan.shooter_spawn is not None:
-            self.prism("/Plan/ShooterSpawn", plan.shooter_spawn.polygon, 0.0, SLAB, "shooter_spawn",
-                       "shooter_spawn", 0.5)
+            self.prism(
+                "/Plan/ShooterSpawn", plan.shooter_spawn.polygon, 0.0, SLAB, "shooter_spawn", "shooter_spawn", 0.5
+            )
 
     def _wall_thickness_near(self, at) -> float:
         plan = self.plan

@@ -30,8 +30,8 @@ from asi_design.core.errors import PlanFormatError
 __all__ = ["MAX_ALIASES", "MAX_BYTES", "MAX_NODES", "describe_kind", "load_yaml_data"]
 
 MAX_BYTES = 20 * 1024 * 1024
-MAX_ALIASES = 100          # hand-written plans use a few anchors at most
-MAX_NODES = 1_000_000      # expanded size (aliases counted every time they are used)
+MAX_ALIASES = 100  # hand-written plans use a few anchors at most
+MAX_NODES = 1_000_000  # expanded size (aliases counted every time they are used)
 _SAFE_TAGS = {
     f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null", "seq", "map", "merge", "timestamp")
 }
@@ -41,8 +41,10 @@ _DECIMAL_INT = re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$")
 
 def _decimal_resolvers() -> dict:
     """SafeLoader's implicit resolvers with its YAML 1.1 int rule (octal, hex, 1_000, 1:30) made decimal only."""
-    return {first: [(tag, _DECIMAL_INT if tag == _INT_TAG else rx) for tag, rx in rules]
-            for first, rules in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    return {
+        first: [(tag, _DECIMAL_INT if tag == _INT_TAG else rx) for tag, rx in rules]
+        for first, rules in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
 
 
 # ---------------------------------------------------------------------- safe YAML
@@ -60,8 +62,9 @@ class _PlanLoader(yaml.SafeLoader):
             self.alias_count += 1
             if self.alias_count > MAX_ALIASES:
                 mark = self.peek_event().start_mark
-                raise _Refused(f"more than {MAX_ALIASES} YAML aliases (line {mark.line + 1}); "
-                               "refusing a possible alias bomb", None)
+                raise _Refused(
+                    f"more than {MAX_ALIASES} YAML aliases (line {mark.line + 1}); refusing a possible alias bomb", None
+                )
         return super().compose_node(parent, index)
 
 
@@ -72,7 +75,7 @@ class _Refused(Exception):
 
 
 def _short_tag(tag: str) -> str:
-    return "!!" + tag[len("tag:yaml.org,2002:"):] if tag.startswith("tag:yaml.org,2002:") else tag
+    return "!!" + tag[len("tag:yaml.org,2002:") :] if tag.startswith("tag:yaml.org,2002:") else tag
 
 
 def _inspect(root: yaml.Node, *, aliased: bool) -> None:
@@ -129,8 +132,9 @@ def load_yaml_data(path: Path) -> Any:
     except OSError as exc:
         raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
     if size > MAX_BYTES:
-        raise PlanFormatError(f"file is {size / 2**20:.1f} MB; plans larger than {MAX_BYTES // 2**20} MB are refused",
-                              path=str(path))
+        raise PlanFormatError(
+            f"file is {size / 2**20:.1f} MB; plans larger than {MAX_BYTES // 2**20} MB are refused", path=str(path)
+        )
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -170,8 +174,9 @@ def _decode(raw: bytes, path: Path) -> str:
     try:
         return raw.decode(encoding)
     except UnicodeDecodeError as exc:
-        raise PlanFormatError(f"not UTF-8 text (undecodable byte at offset {exc.start}); expected a YAML text file",
-                              path=str(path)) from None
+        raise PlanFormatError(
+            f"not UTF-8 text (undecodable byte at offset {exc.start}); expected a YAML text file", path=str(path)
+        ) from None
 
 
 def describe_kind(v: Any) -> str:

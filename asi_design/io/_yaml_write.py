@@ -49,7 +49,9 @@ def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
 
 def _represent_dict(dumper: yaml.SafeDumper, data: dict) -> yaml.Node:
     def short(x: Any) -> bool:
-        return not isinstance(x, (dict, list)) or (isinstance(x, list) and all(not isinstance(y, (dict, list)) for y in x))
+        return not isinstance(x, (dict, list)) or (
+            isinstance(x, list) and all(not isinstance(y, (dict, list)) for y in x)
+        )
 
     flow = bool(data) and all(short(v) for v in data.values()) and len(repr(data)) < 100
     return dumper.represent_mapping("tag:yaml.org,2002:map", data, flow_style=flow)

@@ -63,7 +63,14 @@ from asi_design.io.schema import (
 )
 
 __all__ = [
-    "BATCH_FORMAT", "MAX_VARIANTS", "BatchFile", "BatchFileError", "BatchIn", "VariantIn", "VariantSpec", "read_batch_file",
+    "BATCH_FORMAT",
+    "MAX_VARIANTS",
+    "BatchFile",
+    "BatchFileError",
+    "BatchIn",
+    "VariantIn",
+    "VariantSpec",
+    "read_batch_file",
 ]
 
 BATCH_FORMAT = 1
@@ -115,8 +122,9 @@ class VariantIn(Model, frozen=True, kw_only=True):
     name: Text | None = None
     plan: Text | None = None
     blocked: Annotated[tuple[Id, ...] | Id | None, about("a list of exit ids")] = None
-    elements: Annotated[tuple[ElementIn, ...] | None,
-                        about("a list of design elements [{kind: ..., <parameters>}, ...]")] = None
+    elements: Annotated[
+        tuple[ElementIn, ...] | None, about("a list of design elements [{kind: ..., <parameters>}, ...]")
+    ] = None
     preset: Text | None = None
     sim: PlainMap | None = None
     shooter: Text | None = None
@@ -133,8 +141,11 @@ class VariantIn(Model, frozen=True, kw_only=True):
         for key, values in self.sweep.items():
             parts = _parse_key(key)
             if parts is None or parts[0][0] not in _SWEEPABLE:
-                raise Invalid(f"sweep.{key}", "expected a key path into the variant such as elements[0].length or "
-                                              f"sim.occupant_speed (first part one of: {', '.join(_SWEEPABLE)})")
+                raise Invalid(
+                    f"sweep.{key}",
+                    "expected a key path into the variant such as elements[0].length or "
+                    f"sim.occupant_speed (first part one of: {', '.join(_SWEEPABLE)})",
+                )
             if not isinstance(values, list) or not values:
                 raise Invalid(f"sweep.{key}", f"expected a non-empty list of values, got {describe_kind(values)}")
             plain(values, f"sweep.{key}")
@@ -145,9 +156,10 @@ class BatchIn(Model, frozen=True, kw_only=True):
 
     WHAT = "a batch (asi_batch: 1, base: PLAN, variants: [...])"
     asi_batch: int
-    variants: Annotated[tuple[VariantIn | None, ...],
-                        about("a non-empty list of variants", hint="a list of variants, e.g. [{name: baseline}]",
-                              min_length=1)]
+    variants: Annotated[
+        tuple[VariantIn | None, ...],
+        about("a non-empty list of variants", hint="a list of variants, e.g. [{name: baseline}]", min_length=1),
+    ]
     name: Text | None = None
     base: Text | None = None
     runs: Annotated[int, within(f"a whole number in 1..{MAX_RUNS}", ge=1, le=MAX_RUNS)] | None = None
@@ -155,8 +167,13 @@ class BatchIn(Model, frozen=True, kw_only=True):
     preset: Text | None = None
     sim: PlainMap | None = None
     shooter: Text | None = None
-    cell: Annotated[float, finite("a cell size in metres within {:g}..{:g}".format(*CELL_RANGE),
-                                  ge=CELL_RANGE[0], le=CELL_RANGE[1])] | None = None
+    cell: (
+        Annotated[
+            float,
+            finite("a cell size in metres within {:g}..{:g}".format(*CELL_RANGE), ge=CELL_RANGE[0], le=CELL_RANGE[1]),
+        ]
+        | None
+    ) = None
 
     def check(self) -> None:
         plain(self.sim, "sim")
@@ -203,14 +220,21 @@ class _Reader:
             raw = data["variants"][i] or {}
             for spec in self.variant(raw, v or VariantIn(), f"variants[{i}]", index=i):
                 if spec.name in seen:
-                    self.fail(f"{spec.where}.name", f"duplicate variant name {spec.name!r} (first at {seen[spec.name]})")
+                    self.fail(
+                        f"{spec.where}.name", f"duplicate variant name {spec.name!r} (first at {seen[spec.name]})"
+                    )
                 seen[spec.name] = spec.where
                 variants.append(spec)
                 if len(variants) > MAX_VARIANTS:
                     self.fail(spec.where, f"more than {MAX_VARIANTS} variants after expanding sweeps")
-        return BatchFile(path=self.path, name=top.name or self.path.stem, runs=RUNS if top.runs is None else top.runs,
-                         seed=SEED if top.seed is None else top.seed, cell=CELL if top.cell is None else top.cell,
-                         variants=tuple(variants))
+        return BatchFile(
+            path=self.path,
+            name=top.name or self.path.stem,
+            runs=RUNS if top.runs is None else top.runs,
+            seed=SEED if top.seed is None else top.seed,
+            cell=CELL if top.cell is None else top.cell,
+            variants=tuple(variants),
+        )
 
     def variant(self, raw: dict[str, Any], v: VariantIn, where: str, *, index: int) -> list[VariantSpec]:
         name = v.name or f"variant-{index + 1}"
@@ -241,10 +265,16 @@ class _Reader:
         if not isinstance(blocked, tuple):  # one id, or several separated by commas
             blocked = tuple(b.strip() for b in str(blocked).split(",") if b.strip())
         return VariantSpec(
-            name=name, where=where, plan=plan_path, blocked=tuple(str(b) for b in blocked),
-            elements=tuple({"kind": kind, **params} for kind, params in
-                           (element_parts(e, f"elements[{i}]") for i, e in enumerate(v.elements or ()))),
-            preset=v.preset or top.preset or "default", sim={**(top.sim or {}), **(v.sim or {})},
+            name=name,
+            where=where,
+            plan=plan_path,
+            blocked=tuple(str(b) for b in blocked),
+            elements=tuple(
+                {"kind": kind, **params}
+                for kind, params in (element_parts(e, f"elements[{i}]") for i, e in enumerate(v.elements or ()))
+            ),
+            preset=v.preset or top.preset or "default",
+            sim={**(top.sim or {}), **(v.sim or {})},
             shooter=v.shooter or top.shooter or self.default_shooter,
         )
 
@@ -262,10 +292,10 @@ def _sweep_points(name: str, sweep: Mapping[str, list]) -> list[tuple[str, list[
 
 def _at_sweep(exc: BatchFileError, where: str, assignments: list[tuple[str, int, Any]]) -> BatchFileError:
     """An error in a swept value, moved to the value in the sweep (``sweep.preset[1]``) that caused it."""
-    rel = (exc.where or "")[len(where) + 1:] if (exc.where or "").startswith(f"{where}.") else ""
+    rel = (exc.where or "")[len(where) + 1 :] if (exc.where or "").startswith(f"{where}.") else ""
     for key, j, _ in assignments:
         if rel == key or rel.startswith((f"{key}.", f"{key}[")):
-            return BatchFileError(exc.message, path=exc.path, where=f"{where}.sweep.{key}[{j}]{rel[len(key):]}")
+            return BatchFileError(exc.message, path=exc.path, where=f"{where}.sweep.{key}[{j}]{rel[len(key) :]}")
     return exc
 
 
@@ -323,4 +353,3 @@ def _fmt(v: Any) -> str:
     if isinstance(v, list):
         return "+".join(_fmt(x) for x in v) or "none"
     return str(v)
-

@@ -47,7 +47,7 @@ from asi_design.plan.checks import require_valid
 from asi_design.plan.floorplan import FloorPlan, Spawn, Wall
 from asi_design.plan.spawn import with_default_spawn
 
-__all__ = ["LOADER", "read_ifc", "CUT_HEIGHT", "IBC_M2_PER_OCCUPANT", "ENTRY_WORDS"]
+__all__ = ["CUT_HEIGHT", "ENTRY_WORDS", "IBC_M2_PER_OCCUPANT", "LOADER", "read_ifc"]
 
 CUT_HEIGHT = 1.2  # metres above the storey floor, as for USD (``docs/formats.md``)
 IBC_M2_PER_OCCUPANT = 13.94  # IBC table 1004.5, business use: 150 ft2 gross per occupant
@@ -63,13 +63,22 @@ def read_ifc(path, *, storey=None, entrance=None, hiding_spaces=None, hiding_usa
     line (``--debug`` shows where).
     """
     try:
-        return _read(Path(path), storey=storey, entrance=entrance, hiding_spaces=hiding_spaces,
-                     hiding_usage=hiding_usage, sidecar=sidecar)
+        return _read(
+            Path(path),
+            storey=storey,
+            entrance=entrance,
+            hiding_spaces=hiding_spaces,
+            hiding_usage=hiding_usage,
+            sidecar=sidecar,
+        )
     except AsiDesignError:
         raise
     except (TypeError, AttributeError, ValueError, IndexError, KeyError, RuntimeError) as exc:
-        raise PlanFormatError(f"not a readable IFC model: {type(exc).__name__}: {' '.join(str(exc).split())} "
-                              "(an entity with attributes of the wrong type?)", path=str(path)) from exc
+        raise PlanFormatError(
+            f"not a readable IFC model: {type(exc).__name__}: {' '.join(str(exc).split())} "
+            "(an entity with attributes of the wrong type?)",
+            path=str(path),
+        ) from exc
 
 
 def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar) -> FloorPlan:
@@ -77,8 +86,12 @@ def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar)
     model = mdl.open_model(path)
     scale = mdl.unit_scale(model)
     all_storeys = mdl.storeys(model)
-    st = mdl.select_storey(all_storeys, storey or (car and car.storey),
-                           lambda s: bool(mdl.storey_elements(s, _WALLS)), path)
+    st = mdl.select_storey(
+        all_storeys,
+        storey or (car.storey if car is not None else None),
+        lambda s: bool(mdl.storey_elements(s, _WALLS)),
+        path,
+    )
     notes = [f"storey {st.describe()} of {len(all_storeys)}: {', '.join(s.label for s in all_storeys)}"]
     if scale != 1.0:
         notes.append(f"length unit {scale:g} m (geometry converted to metres)")
@@ -86,8 +99,9 @@ def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar)
     walls = mdl.storey_elements(st, _WALLS)
     if not walls:
         walled = [s.label for s in all_storeys if mdl.storey_elements(s, _WALLS)]
-        raise GeometryError(f"storey {st.label!r} has no walls; storeys with walls: {', '.join(walled) or 'none'}",
-                            path=str(path))
+        raise GeometryError(
+            f"storey {st.label!r} has no walls; storeys with walls: {', '.join(walled) or 'none'}", path=str(path)
+        )
     doors = mdl.storey_elements(st, "IfcDoor")
     spaces = mdl.storey_elements(st, "IfcSpace")
     parts = {w.id(): list(mdl.ifc_element.get_parts(w)) for w in walls}  # curtain wall plates, wall layers
@@ -106,19 +120,25 @@ def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar)
     notes.append(f"cut at z = {z:.2f} m: {len(secs)} of {len(walls)} walls")
     missed = [w for w in walls if w.id() not in secs]
     if missed:
-        notes.append(f"{len(missed)} walls filed under the storey do not reach the cut, skipped: "
-                     + ", ".join(w.Name or w.GlobalId for w in missed))
+        notes.append(
+            f"{len(missed)} walls filed under the storey do not reach the cut, skipped: "
+            + ", ".join(w.Name or w.GlobalId for w in missed)
+        )
 
     exterior, rules = _classify_walls(model, walls, secs)
     names = {w.id(): w.Name or w.GlobalId for w in walls}
-    notes += [f"{len(ids)} exterior walls by {rule}: {', '.join(names[i] for i in ids)}" for rule, ids in rules.items() if ids]
+    notes += [
+        f"{len(ids)} exterior walls by {rule}: {', '.join(names[i] for i in ids)}" for rule, ids in rules.items() if ids
+    ]
     doors_found = door_info(doors, shp, z, scale)
     outline, band, t = _outline(path, st, [secs[i] for i in exterior], doors_found, exterior)
-    notes.append(f"outline {outline.area:.1f} m2, exterior wall thickness {t:.3f} m (median distance outer to inner face)")
+    notes.append(
+        f"outline {outline.area:.1f} m2, exterior wall thickness {t:.3f} m (median distance outer to inner face)"
+    )
 
     inner_walls = [secs[w.id()] for w in walls if w.id() in secs and w.id() not in exterior]
     leftovers = [_off_ring(secs[i], band) for i in exterior]  # party walls off the ring
-    wall_objs = _walls([g for g in inner_walls + leftovers], outline)
+    wall_objs = _walls(list(inner_walls + leftovers), outline)
 
     rooms = _spaces(spaces, shp, z)
     notes += [f"space {lbl!r} ({sp.Name}): {poly.area:.1f} m2" for sp, lbl, poly in rooms]
@@ -126,8 +146,16 @@ def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar)
     exits, inner_doors = exits_and_doors(doors_found, exterior, outline, t, notes, rooms, adjacency)
     if car is not None:
         exits += [sidecar_exit(e, outline, car) for e in car.exits]
-    exits, inner_doors = pick_entrance(exits, inner_doors, entrance or (car and car.entrance), doors_found, rooms,
-                                        adjacency, (t, outline, st, path), notes)
+    exits, inner_doors = pick_entrance(
+        exits,
+        inner_doors,
+        entrance or (car and car.entrance),
+        doors_found,
+        rooms,
+        adjacency,
+        (t, outline, st, path),
+        notes,
+    )
 
     plan = FloorPlan(
         name=f"{path.stem}: {st.name}" if st.name else path.stem,
@@ -144,11 +172,20 @@ def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar)
     hiding = hiding_places(plan, _rooms_as_spaces(rooms), names=hide_names, usages=usages, sidecar=car, path=path)
     spawn = None if car is None or car.spawn is None else Spawn(center=car.spawn[0], size=car.spawn[1])
     occupants = car.occupants if car is not None and car.occupants else _ibc_occupants(plan.area)
-    notes.append(f"{occupants} occupants" + (" (sidecar)" if car is not None and car.occupants else
-                                             f" (IBC: {plan.area:.0f} m2 / {IBC_M2_PER_OCCUPANT} m2, max 100)"))
-    plan = with_default_spawn(plan.replace(hiding_places=tuple(hiding), shooter_spawn=spawn,
-                                           occupant_count=occupants, provenance=tuple(notes)))
-    require_valid(plan, path)
+    notes.append(
+        f"{occupants} occupants"
+        + (
+            " (sidecar)"
+            if car is not None and car.occupants
+            else f" (IBC: {plan.area:.0f} m2 / {IBC_M2_PER_OCCUPANT} m2, max 100)"
+        )
+    )
+    plan = with_default_spawn(
+        plan.replace(
+            hiding_places=tuple(hiding), shooter_spawn=spawn, occupant_count=occupants, provenance=tuple(notes)
+        )
+    )
+    require_valid(plan, str(path))
     return plan
 
 
@@ -178,7 +215,11 @@ def _classify_walls(model, walls, secs) -> tuple[set[int], dict[str, list[int]]]
     """Which cut walls are exterior, and by which rule (pset, space boundary, geometry)."""
     ext_b, bounded = mdl.boundary_externals(model)
     exterior: set[int] = set()
-    rules: dict[str, list[int]] = {"Pset IsExternal": [], "EXTERNAL space boundaries": [], "touching the outer ring": []}
+    rules: dict[str, list[int]] = {
+        "Pset IsExternal": [],
+        "EXTERNAL space boundaries": [],
+        "touching the outer ring": [],
+    }
     unknown = []
     for w in walls:
         if w.id() not in secs:
@@ -231,13 +272,17 @@ def _outline(path, st, ext_secs, door_info, exterior):
                 continue
             best = max(polys, key=lambda p: Polygon(p.exterior).area)
             if best.interiors:
-                outline = Polygon([(round(x, 4) + 0.0, round(y, 4) + 0.0) for x, y in best.exterior.coords]).simplify(0.005)
+                outline = Polygon([(round(x, 4) + 0.0, round(y, 4) + 0.0) for x, y in best.exterior.coords]).simplify(
+                    0.005
+                )
                 t = min(1.0, max(0.05, _band_thickness(best)))
                 band = outline.difference(outline.buffer(-t, join_style="mitre"))
                 return outline, band, round(t, 4)
     raise GeometryError(
         f"exterior walls of storey {st.label!r} do not close a ring ({len(ext_secs)} found); "
-        "check IsExternal on its walls", path=str(path))
+        "check IsExternal on its walls",
+        path=str(path),
+    )
 
 
 _MAX_SAMPLES = 20_000
@@ -322,8 +367,14 @@ def _rooms_as_spaces(rooms) -> list[Space]:
     for sp, lbl, poly in rooms:
         common = mdl.ifc_element.get_pset(sp, "Pset_SpaceCommon") or {}
         occupancy = mdl.ifc_element.get_pset(sp, "Pset_SpaceOccupancyRequirements") or {}
-        words = [sp.LongName, sp.Name, getattr(sp, "ObjectType", None), common.get("Category"),
-                 common.get("Reference"), occupancy.get("OccupancyType")]
+        words = [
+            sp.LongName,
+            sp.Name,
+            getattr(sp, "ObjectType", None),
+            common.get("Category"),
+            common.get("Reference"),
+            occupancy.get("OccupancyType"),
+        ]
         usage = " ".join(str(w).strip() for w in words if isinstance(w, str) and w.strip())
         names = tuple(dict.fromkeys(n for n in (lbl, sp.Name, sp.GlobalId) if n))
         number = (sp.Name or "").strip() if sp.LongName else ""

@@ -21,7 +21,7 @@ from asi_design.core.registry import suggest
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plugins.registry import PluginRegistry
 
-__all__ = ["Loader", "LOADERS", "BUILTIN_SUFFIXES", "register_loader", "load_plan", "save_plan", "loader_for"]
+__all__ = ["BUILTIN_SUFFIXES", "LOADERS", "Loader", "load_plan", "loader_for", "register_loader", "save_plan"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -62,8 +62,9 @@ def _accept(item: Any) -> tuple[str, Loader]:
     return item.name, item
 
 
-LOADERS: PluginRegistry[Loader] = PluginRegistry("layout loader", hook="asi_design_layout_loaders", kind="loader",
-                                                 accept=_accept)
+LOADERS: PluginRegistry[Loader] = PluginRegistry(
+    "layout loader", hook="asi_design_layout_loaders", kind="loader", accept=_accept
+)
 
 
 def register_loader(loader: Loader, *, replace: bool = False) -> Loader:
@@ -82,13 +83,11 @@ def loader_for(path: str | os.PathLike) -> Loader:
             if err is None:
                 raise
             raise err from None
-    for _, loader in LOADERS.items():  # a format no built-in reads: plugin loaders are asked here
+    for loader in LOADERS.values():  # a format no built-in reads: plugin loaders are asked here
         if suffix in loader.suffixes:
             return loader
     known = sorted(set(BUILTIN_SUFFIXES) | {s for _, ld in LOADERS.items() for s in ld.suffixes})
-    raise PlanFormatError(
-        f"unknown plan format {suffix or '(no suffix)'!r}{suggest(suffix, known)}", path=str(path)
-    )
+    raise PlanFormatError(f"unknown plan format {suffix or '(no suffix)'!r}{suggest(suffix, known)}", path=str(path))
 
 
 def load_plan(path: str | os.PathLike, **options) -> FloorPlan:

@@ -48,8 +48,23 @@ from asi_design.io._schema_errors import explain, field_types, refuse_fixed_tupl
 from asi_design.io._yaml_safe import describe_kind
 
 __all__ = [
-    "Flag", "Id", "Invalid", "Model", "Number", "Plain", "PlainMap", "Text", "about", "choice", "finite", "join",
-    "plain", "require_version", "two", "validate", "within",
+    "Flag",
+    "Id",
+    "Invalid",
+    "Model",
+    "Number",
+    "Plain",
+    "PlainMap",
+    "Text",
+    "about",
+    "choice",
+    "finite",
+    "join",
+    "plain",
+    "require_version",
+    "two",
+    "validate",
+    "within",
 ]
 
 M = TypeVar("M", bound="Model")
@@ -100,8 +115,9 @@ def about(what: str | None = None, *, hint: str | None = None, min_length: int |
     return msgspec.Meta(description=what, extra={"hint": hint} if hint else {}, min_length=min_length)
 
 
-def finite(what: str = "a number", *, gt: float | None = None, ge: float | None = None,
-           le: float | None = None) -> msgspec.Meta:
+def finite(
+    what: str = "a number", *, gt: float | None = None, ge: float | None = None, le: float | None = None
+) -> msgspec.Meta:
     """For ``Annotated[float, finite(...)]``: a finite number (a whole one is accepted) within the bounds."""
     if gt is not None:
         return msgspec.Meta(gt=gt, le=_MAX if le is None else le, description=what)
@@ -131,8 +147,10 @@ def choice(noun: str) -> msgspec.Meta:
 _TEXT = {"text": True}
 Text = Annotated[str, msgspec.Meta(pattern=r"\S", description="a string", extra=_TEXT)]
 """A non-blank string, stripped; never a number or a boolean."""
-Id = Annotated[Annotated[str, msgspec.Meta(pattern=r"\S")] | int,
-               msgspec.Meta(description="an id (a string or a whole number)", extra=_TEXT)]
+Id = Annotated[
+    Annotated[str, msgspec.Meta(pattern=r"\S")] | int,
+    msgspec.Meta(description="an id (a string or a whole number)", extra=_TEXT),
+]
 """An identifier or the name of something in a model: a string, or a whole number read as its digits."""
 Flag = Annotated[bool, msgspec.Meta(description="true or false")]
 Number = Annotated[float, finite()]
@@ -180,8 +198,14 @@ def join(where: str, sub: str | int) -> str:
 
 
 # ---------------------------------------------------------------------- checking
-def validate(data: Any, model: type[M], *, path: str | None = None, where: str = "",
-             error: type[PlanFormatError] = PlanFormatError) -> M:
+def validate(
+    data: Any,
+    model: type[M],
+    *,
+    path: str | None = None,
+    where: str = "",
+    error: type[PlanFormatError] = PlanFormatError,
+) -> M:
     """Check loaded data against ``model``; the first problem is ``error`` naming ``path`` and the key path.
 
     Args:
@@ -199,13 +223,15 @@ def validate(data: Any, model: type[M], *, path: str | None = None, where: str =
     raise error(message, path=path, where=join(where, at) or None)
 
 
-def require_version(data: Any, key: str, current: int, *, path: str | None = None,
-                    error: type[PlanFormatError] = PlanFormatError) -> int:
+def require_version(
+    data: Any, key: str, current: int, *, path: str | None = None, error: type[PlanFormatError] = PlanFormatError
+) -> int:
     """The format version ``data[key]`` is ``current``; checked before anything else in the file.
 
     First, because a newer format may have keys this version does not know: its reader should
     hear "newer than this asi-design supports", not "unknown key".
     """
+
     def fail(message: str) -> NoReturn:
         raise error(message, path=path, where=key)
 

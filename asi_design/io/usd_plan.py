@@ -47,10 +47,17 @@ from asi_design.plan.checks import require_valid
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.spawn import with_default_spawn
 
-__all__ = ["LOADER", "read_usd", "write_usd", "ROLES", "TAXONOMY", "CUT_HEIGHT", "WALL_HEIGHT"]
+__all__ = ["CUT_HEIGHT", "LOADER", "ROLES", "TAXONOMY", "WALL_HEIGHT", "read_usd", "write_usd"]
 
-def read_usd(path: str | Path, *, entrance: str | None = None, hiding_spaces=None, hiding_usage=None,
-             sidecar: str | Path | None = None) -> FloorPlan:
+
+def read_usd(
+    path: str | Path,
+    *,
+    entrance: str | None = None,
+    hiding_spaces=None,
+    hiding_usage=None,
+    sidecar: str | Path | None = None,
+) -> FloorPlan:
     """Read a floor plan from a USD stage; raises :class:`PlanFormatError` naming the file.
 
     Args:
@@ -74,11 +81,21 @@ def read_usd(path: str | Path, *, entrance: str | None = None, hiding_spaces=Non
     except AsiDesignError:
         raise
     except (TypeError, AttributeError, ValueError, IndexError) as exc:  # a value of a type the schema does not allow
-        raise PlanFormatError(f"not a readable USD stage: {type(exc).__name__}: {' '.join(str(exc).split())} "
-                              "(an attribute of the wrong type?)", path=str(path)) from exc
-    as_tuple = lambda v: (v,) if isinstance(v, str) else tuple(v or ())  # noqa: E731
-    plan = apply_options(plan, spaces, path=str(path), entrance=entrance, hiding_spaces=as_tuple(hiding_spaces),
-                         hiding_usage=as_tuple(hiding_usage), sidecar=car)
+        raise PlanFormatError(
+            f"not a readable USD stage: {type(exc).__name__}: {' '.join(str(exc).split())} "
+            "(an attribute of the wrong type?)",
+            path=str(path),
+        ) from exc
+    as_tuple = lambda v: (v,) if isinstance(v, str) else tuple(v or ())
+    plan = apply_options(
+        plan,
+        spaces,
+        path=str(path),
+        entrance=entrance,
+        hiding_spaces=as_tuple(hiding_spaces),
+        hiding_usage=as_tuple(hiding_usage),
+        sidecar=car,
+    )
     return require_valid(with_default_spawn(plan, warn=True), str(path))
 
 

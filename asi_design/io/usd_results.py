@@ -49,7 +49,7 @@ from asi_design.io._usd_read import _Y_UP, StageReader, collect, open_stage
 from asi_design.io._usd_write import write_usd
 from asi_design.plan.floorplan import FloorPlan
 
-__all__ = ["write_results_layer", "RESULTS_CLASS_LABEL", "LIFT"]
+__all__ = ["LIFT", "RESULTS_CLASS_LABEL", "write_results_layer"]
 
 RESULTS_CLASS_LABEL = "results"
 LIFT = {"heatmap": 0.06, "paths": 0.10, "harms": 0.15}  # metres above the floor (hiding slabs are 5 cm)
@@ -69,18 +69,31 @@ class _Base:
         self.mpu, self.up = self.reader.mpu, self.reader.up
         root = self.reader.root
         self.root_path = str(root.GetPath()) if root is not None else None
-        self.root_xform = (UsdGeom.Xformable(root).ComputeLocalToWorldTransform(_TIME)
-                           if root is not None and root.IsA(UsdGeom.Xformable) else Gf.Matrix4d(1.0))
+        self.root_xform = (
+            UsdGeom.Xformable(root).ComputeLocalToWorldTransform(_TIME)
+            if root is not None and root.IsA(UsdGeom.Xformable)
+            else Gf.Matrix4d(1.0)
+        )
         features, _ = collect(self.reader, geometry=False)  # meshes only where a fallback below needs them
         walls = [f for f in features if f.tag.role in ("exterior_wall", "interior_wall", "wall")]
         floor = self.reader.number(root, "asi:floor_elevation", length=True, inherit=False) if root else None
         if floor is None:
             floor = min((float(m.bounds[0, 2]) for f in walls for m in _meshes(self.reader, f)), default=0.0)
         self.floor = floor
-        self.exit_prims = _match(plan.exits, [f for f in features if f.tag.role in ("exit", "main_entrance", "opening")],
-                                 self.reader, lambda e: Point(e.at), reach=lambda e: max(1.0, e.width))
-        self.hiding_prims = _match(plan.hiding_places, [f for f in features if f.tag.role in ("hiding_place", "space")],
-                                   self.reader, lambda h: h.area.representative_point(), reach=lambda h: 0.05)
+        self.exit_prims = _match(
+            plan.exits,
+            [f for f in features if f.tag.role in ("exit", "main_entrance", "opening")],
+            self.reader,
+            lambda e: Point(e.at),
+            reach=lambda e: max(1.0, e.width),
+        )
+        self.hiding_prims = _match(
+            plan.hiding_places,
+            [f for f in features if f.tag.role in ("hiding_place", "space")],
+            self.reader,
+            lambda h: h.area.representative_point(),
+            reach=lambda h: 0.05,
+        )
         self.stage = stage
 
     def to_stage(self, xy: np.ndarray, lift: float) -> np.ndarray:
@@ -106,7 +119,7 @@ def _usable(prim: Usd.Prim) -> Usd.Prim:
 def _match(items, features, reader: StageReader, point, *, reach) -> dict[str, Usd.Prim]:
     """Each item's prim: the feature carrying its ``asi:id``, else the nearest whose footprint holds its point."""
     out: dict[str, Usd.Prim] = {}
-    by_id = {}
+    by_id: dict[str, Any] = {}
     for f in features:
         ident = f.prim.GetAttribute("asi:id").Get(_TIME) if f.prim.HasAttribute("asi:id") else None
         if isinstance(ident, str):
@@ -234,8 +247,9 @@ def _write(stage: Usd.Stage, base: _Base, plan: FloorPlan, data: Mapping[str, An
     if len(rows):
         b, (x0, y0) = float(hm["bin_m"]), hm["origin"]
         corners = np.array([(0, 0), (1, 0), (1, 1), (0, 1)], float)
-        xy = np.concatenate([np.column_stack([x0 + (c + corners[:, 0]) * b, y0 + (r + corners[:, 1]) * b])
-                             for r, c in zip(rows, cols)])
+        xy = np.concatenate(
+            [np.column_stack([x0 + (c + corners[:, 0]) * b, y0 + (r + corners[:, 1]) * b]) for r, c in zip(rows, cols)]
+        )
         mesh = UsdGeom.Mesh.Define(stage, f"{root_path}/Results/HarmHeatMap")
         pts = base.to_stage(xy, LIFT["heatmap"])
         mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
@@ -249,15 +263,21 @@ def _write(stage: Usd.Stage, base: _Base, plan: FloorPlan, data: Mapping[str, An
         colour.Set(Vt.Vec3fArray.FromNumpy(_colours(values, float(values.max())).astype(np.float32)))
         mesh.CreateDisplayOpacityAttr([0.85])
         UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("asi:harm_density", _T.FloatArray, UsdGeom.Tokens.uniform).Set(
-            Vt.FloatArray([float(v) for v in values]))
+            Vt.FloatArray([float(v) for v in values])
+        )
         _attr(mesh.GetPrim(), "asi:results:bin_m", _T.Double, b)
         _attr(mesh.GetPrim(), "asi:results:unit", _T.String, str(hm["unit"]))
 
-    for group, found, write in (("Exits", base.exit_prims, _exit_attrs), ("HidingPlaces", base.hiding_prims, _hiding_attrs)):
+    for group, found, write in (
+        ("Exits", base.exit_prims, _exit_attrs),
+        ("HidingPlaces", base.hiding_prims, _hiding_attrs),
+    ):
         for ident, values in data["exits" if group == "Exits" else "hiding_places"].items():
             prim = found.get(ident)
             if prim is None:  # no prim of the stage is this one: a prim of its own under Results
-                prim = UsdGeom.Scope.Define(stage, f"{root_path}/Results/{group}/{Tf.MakeValidIdentifier(ident)}").GetPrim()
+                prim = UsdGeom.Scope.Define(
+                    stage, f"{root_path}/Results/{group}/{Tf.MakeValidIdentifier(ident)}"
+                ).GetPrim()
                 _attr(prim, "asi:id", _T.String, ident)
             else:
                 prim = stage.OverridePrim(prim.GetPath())
@@ -290,9 +310,15 @@ def write_results_layer(path: str | Path, plan: FloorPlan, data: Mapping[str, An
         layer.subLayerPaths.append(Path(sub).as_posix())
         UsdGeom.SetStageMetersPerUnit(stage, base.mpu)
         UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y if base.up == "Y" else UsdGeom.Tokens.z)
-        layer.customLayerData = {"asi_results": {
-            "format": int(data["format"]), "variant": str(data["variant"]), "results_json": str(data["results_json"]),
-            "plan": Path(sub).as_posix(), "sight_exposure_per_cell": "not recorded by the simulator"}}
+        layer.customLayerData = {
+            "asi_results": {
+                "format": int(data["format"]),
+                "variant": str(data["variant"]),
+                "results_json": str(data["results_json"]),
+                "plan": Path(sub).as_posix(),
+                "sight_exposure_per_cell": "not recorded by the simulator",
+            }
+        }
         _write(stage, base, plan, data)
         if not layer.Save():
             raise PlanFormatError("cannot write the results layer", path=str(path))

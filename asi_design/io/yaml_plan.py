@@ -88,12 +88,17 @@ def parse_plan(data: Any, *, path: str | Path | None = None) -> FloorPlan:
     if data is None:
         raise PlanFormatError("empty file; expected a YAML mapping starting with 'asi_layout: 1'", path=where_file)
     if not isinstance(data, dict):
-        raise PlanFormatError("expected a mapping at the top level (asi_layout, footprint, exits, ...), got "
-                              f"{describe_kind(data)}", path=where_file)
+        raise PlanFormatError(
+            f"expected a mapping at the top level (asi_layout, footprint, exits, ...), got {describe_kind(data)}",
+            path=where_file,
+        )
     if "asi_layout" not in data and "asi_batch" in data:
-        raise PlanFormatError(f"missing required key (the format version; expected asi_layout: {FORMAT_VERSION}); "
-                              "this is a batch file (asi_batch), which asi-design batch runs", path=where_file,
-                              where="asi_layout")
+        raise PlanFormatError(
+            f"missing required key (the format version; expected asi_layout: {FORMAT_VERSION}); "
+            "this is a batch file (asi_batch), which asi-design batch runs",
+            path=where_file,
+            where="asi_layout",
+        )
     require_version(data, "asi_layout", FORMAT_VERSION, path=where_file)
     f = validate(data, PlanFile, path=where_file)
     b = _Build(where_file, f.units or "m")
@@ -103,7 +108,8 @@ def parse_plan(data: Any, *, path: str | Path | None = None) -> FloorPlan:
     return FloorPlan(
         name=name,
         outline=b.polygon(f.footprint.outline, "footprint.outline", f.footprint.holes, "footprint.holes"),
-        exterior_thickness=ext_t, interior_thickness=int_t,
+        exterior_thickness=ext_t,
+        interior_thickness=int_t,
         walls=tuple(_wall(b, w, f"walls[{i}]") for i, w in enumerate(f.walls or ())),
         doors=tuple(_door(b, d) for d in f.doors or ()),
         exits=tuple(_exit(b, e) for e in f.exits),
@@ -111,8 +117,10 @@ def parse_plan(data: Any, *, path: str | Path | None = None) -> FloorPlan:
         obstacles=tuple(_obstacle(b, o, f"obstacles[{i}]") for i, o in enumerate(f.obstacles or ())),
         shooter_spawn=None if f.shooter_spawn is None else _spawn(b, f.shooter_spawn),
         occupant_count=count,
-        elements=tuple(ElementSpec(kind=kind, params=params) for kind, params in
-                       (element_parts(e, f"elements[{i}]") for i, e in enumerate(f.elements or ()))),
+        elements=tuple(
+            ElementSpec(kind=kind, params=params)
+            for kind, params in (element_parts(e, f"elements[{i}]") for i, e in enumerate(f.elements or ()))
+        ),
         source=where_file,
     )
 
@@ -133,8 +141,13 @@ class _Build:
     def points(self, ring: tuple[tuple[float, ...], ...], where: str, *, minimum: int, closed: bool) -> list[Pt]:
         return corners([self.pt(p) for p in ring], where, path=self.path, minimum=minimum, closed=closed)
 
-    def polygon(self, ring: tuple[tuple[float, ...], ...], where: str,
-                holes: tuple[tuple[tuple[float, ...], ...], ...] | None = None, holes_where: str = "") -> Polygon:
+    def polygon(
+        self,
+        ring: tuple[tuple[float, ...], ...],
+        where: str,
+        holes: tuple[tuple[tuple[float, ...], ...], ...] | None = None,
+        holes_where: str = "",
+    ) -> Polygon:
         shell = self.points(ring, where, minimum=3, closed=True)
         inner = [self.points(h, f"{holes_where}[{i}]", minimum=3, closed=True) for i, h in enumerate(holes or ())]
         return Polygon(shell, inner)
@@ -155,8 +168,10 @@ def _wall(b: _Build, w: tuple[tuple[float, ...], ...] | WallShapeIn, where: str)
     if w.area is not None:
         return Wall(area=b.polygon(w.area, f"{where}.area", w.holes, f"{where}.holes"))
     assert w.path is not None  # WallShapeIn.check
-    return Wall(path=tuple(b.points(w.path, f"{where}.path", minimum=2, closed=False)),
-                thickness=None if w.thickness is None else b.m(w.thickness))
+    return Wall(
+        path=tuple(b.points(w.path, f"{where}.path", minimum=2, closed=False)),
+        thickness=None if w.thickness is None else b.m(w.thickness),
+    )
 
 
 def _door(b: _Build, d: DoorIn) -> Door:
@@ -168,8 +183,9 @@ def _exit(b: _Build, e: ExitIn) -> Exit:
 
 
 def _hiding(b: _Build, h: HidingIn, where: str) -> HidingPlace:
-    return HidingPlace(id=str(h.id), area=b.polygon(h.area, f"{where}.area"), capacity=h.capacity,
-                       protected=bool(h.protected))
+    return HidingPlace(
+        id=str(h.id), area=b.polygon(h.area, f"{where}.area"), capacity=h.capacity, protected=bool(h.protected)
+    )
 
 
 def _obstacle(b: _Build, o: ObstacleIn, where: str) -> Obstacle:
@@ -180,8 +196,15 @@ def _obstacle(b: _Build, o: ObstacleIn, where: str) -> Obstacle:
         if not polys:
             raise GeometryError("expected at least one area", path=b.path, where=f"{where}.areas")
         area = MultiPolygon(polys) if len(polys) > 1 else polys[0]
-    flags = {k: v for k, v in (("blocks_sight", o.blocks_sight), ("blocks_shooter", o.blocks_shooter),
-                               ("blocks_occupants", o.blocks_occupants)) if v is not None}
+    flags = {
+        k: v
+        for k, v in (
+            ("blocks_sight", o.blocks_sight),
+            ("blocks_shooter", o.blocks_shooter),
+            ("blocks_occupants", o.blocks_occupants),
+        )
+        if v is not None
+    }
     return Obstacle(area=area, kind=o.kind or "obstacle", active_after=o.active_after or 0.0, **flags)
 
 

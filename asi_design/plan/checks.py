@@ -24,7 +24,7 @@ from contextvars import ContextVar
 from dataclasses import dataclass
 
 import shapely
-from shapely.geometry import LineString, Point
+from shapely.geometry import Point
 
 from asi_design.core.diagnostics import Issue, issue
 from asi_design.core.errors import GeometryError
@@ -44,11 +44,11 @@ __all__ = [
 # IBC Table 1004.5, business areas: 150 gross ft2 per occupant (13.94 m2).
 IBC_M2_PER_OCCUPANT = 13.94
 MAX_EXTENT_M = 2000.0
-EXIT_TOLERANCE_M = 0.05      # how far beyond the exterior wall's inner face an exit may sit
+EXIT_TOLERANCE_M = 0.05  # how far beyond the exterior wall's inner face an exit may sit
 PLAUSIBLE_OPENING_M = (0.6, 10.0)
 PLAUSIBLE_EXTERIOR_M = (0.05, 1.5)
 PLAUSIBLE_INTERIOR_M = (0.03, 1.0)
-MAX_SHELTER_DENSITY = 4.0    # people per m2 in a hiding place before it is implausibly crowded
+MAX_SHELTER_DENSITY = 4.0  # people per m2 in a hiding place before it is implausibly crowded
 
 
 Checker = Callable[[FloorPlan], Iterable[Issue]]
@@ -124,8 +124,14 @@ def _check_outline(plan: FloorPlan) -> list[Issue]:
     x0, y0, x1, y1 = o.bounds
     extent = max(x1 - x0, y1 - y0)
     if extent > MAX_EXTENT_M:
-        out.append(_found("P104", "footprint.outline", f"outline spans {extent:,.0f} m; buildings larger than "
-                                             f"{MAX_EXTENT_M:,.0f} m are refused (wrong units?)"))
+        out.append(
+            _found(
+                "P104",
+                "footprint.outline",
+                f"outline spans {extent:,.0f} m; buildings larger than "
+                f"{MAX_EXTENT_M:,.0f} m are refused (wrong units?)",
+            )
+        )
     elif extent < 2.0:
         out.append(_found("P105", "footprint.outline", f"outline spans only {_m(extent)} (wrong units?)"))
     return out
@@ -135,7 +141,7 @@ def _reason_point(reason: str) -> tuple[float, float] | None:
     if "[" not in reason:
         return None
     try:
-        x, y = reason[reason.index("[") + 1:reason.index("]")].split()[:2]
+        x, y = reason[reason.index("[") + 1 : reason.index("]")].split()[:2]
         return (float(x), float(y))
     except ValueError:
         return None
@@ -143,8 +149,10 @@ def _reason_point(reason: str) -> tuple[float, float] | None:
 
 def _check_thickness(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
-    for name, t, (lo, hi) in (("exterior", plan.exterior_thickness, PLAUSIBLE_EXTERIOR_M),
-                              ("interior", plan.interior_thickness, PLAUSIBLE_INTERIOR_M)):
+    for name, t, (lo, hi) in (
+        ("exterior", plan.exterior_thickness, PLAUSIBLE_EXTERIOR_M),
+        ("interior", plan.interior_thickness, PLAUSIBLE_INTERIOR_M),
+    ):
         if not (math.isfinite(t) and t > 0):
             out.append(_found("P110", f"wall_thickness.{name}", f"expected a positive thickness, got {t!r}"))
         elif not lo <= t <= hi:
@@ -153,8 +161,13 @@ def _check_thickness(plan: FloorPlan) -> list[Issue]:
         if w.thickness is not None and not (math.isfinite(w.thickness) and w.thickness > 0):
             out.append(_found("P110", f"walls[{i}].thickness", f"expected a positive thickness, got {w.thickness!r}"))
     if not any(i.level == "error" for i in out) and plan.inner_floor.is_empty:
-        out.append(_found("P112", "wall_thickness.exterior",
-                        f"an exterior wall {_m(plan.exterior_thickness)} thick leaves no floor inside the outline"))
+        out.append(
+            _found(
+                "P112",
+                "wall_thickness.exterior",
+                f"an exterior wall {_m(plan.exterior_thickness)} thick leaves no floor inside the outline",
+            )
+        )
     return out
 
 
@@ -164,16 +177,29 @@ def _check_exits(plan: FloorPlan) -> list[Issue]:
     if not entrances:
         out.append(_found("P120", "exits", "no exit has role: main_entrance; expected exactly one main entrance"))
     for i in entrances[1:]:
-        out.append(_found("P121", f"exits[{i}].role", f"exit {plan.exits[i].id!r} is a second main entrance; "
-                                            f"expected exactly one (the first is {plan.exits[entrances[0]].id!r})"))
+        out.append(
+            _found(
+                "P121",
+                f"exits[{i}].role",
+                f"exit {plan.exits[i].id!r} is a second main entrance; "
+                f"expected exactly one (the first is {plan.exits[entrances[0]].id!r})",
+            )
+        )
     boundary = plan.outline.boundary
     reach = plan.exterior_thickness + EXIT_TOLERANCE_M
     for i, e in enumerate(plan.exits):
         out += _check_width(f"exits[{i}].width", f"exit {e.id!r}", e.width)
         d = boundary.distance(Point(e.at))
         if d > reach:
-            out.append(_found("P122", f"exits[{i}].at", f"exit {e.id!r} at {_pt(e.at)} is {_m(d)} from the exterior wall; "
-                                              f"expected on the outline (within {_m(reach)})", e.at))
+            out.append(
+                _found(
+                    "P122",
+                    f"exits[{i}].at",
+                    f"exit {e.id!r} at {_pt(e.at)} is {_m(d)} from the exterior wall; "
+                    f"expected on the outline (within {_m(reach)})",
+                    e.at,
+                )
+            )
     return out
 
 
@@ -188,19 +214,27 @@ def _check_width(where: str, what: str, width: float) -> list[Issue]:
 
 def _check_doors(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
-    lines = [LineString(w.path) if w.path is not None else w.area.exterior for w in plan.walls]
+    lines = [w.guide() for w in plan.walls]
     guide = shapely.union_all(lines) if lines else None
     for i, d in enumerate(plan.doors):
         out += _check_width(f"doors[{i}].width", "door" + (f" {d.id!r}" if d.id else ""), d.width)
         if guide is None:
-            out.append(_found("P140", f"doors[{i}].at", f"door at {_pt(d.at)} but the plan has no interior walls", d.at))
+            out.append(
+                _found("P140", f"doors[{i}].at", f"door at {_pt(d.at)} but the plan has no interior walls", d.at)
+            )
             continue
         gap = guide.distance(Point(d.at))
         # Measured from the opening, not its centre: walls read from USD/IFC arrive with the gap
         # already cut, so the nearest wall piece is half a door width away from the centre.
         if guide.distance(plan.door_opening(d)) > max(plan.interior_thickness, 0.3):
-            out.append(_found("P141", f"doors[{i}].at", f"door at {_pt(d.at)} is {_m(gap)} from the nearest interior wall; "
-                                               "it cuts nothing", d.at))
+            out.append(
+                _found(
+                    "P141",
+                    f"doors[{i}].at",
+                    f"door at {_pt(d.at)} is {_m(gap)} from the nearest interior wall; it cuts nothing",
+                    d.at,
+                )
+            )
     return out
 
 
@@ -213,7 +247,9 @@ def _check_ids(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
     for where, ident in owners:
         if counts[ident] > 1 and ident in first:
-            out.append(_found("P150", where, f"duplicate id {ident!r} (also used at {first[ident]}); ids must be unique"))
+            out.append(
+                _found("P150", where, f"duplicate id {ident!r} (also used at {first[ident]}); ids must be unique")
+            )
         first.setdefault(ident, where)
     return out
 
@@ -224,23 +260,42 @@ def _check_hiding(plan: FloorPlan) -> list[Issue]:
     for i, h in enumerate(plan.hiding_places):
         where = f"hiding_places[{i}]"
         if not h.area.is_valid or h.area.area <= 1e-9:
-            out.append(_found("P160", f"{where}.area", f"hiding place {h.id!r} is not a simple polygon with area "
-                                             f"({shapely.is_valid_reason(h.area)})"))
+            out.append(
+                _found(
+                    "P160",
+                    f"{where}.area",
+                    f"hiding place {h.id!r} is not a simple polygon with area ({shapely.is_valid_reason(h.area)})",
+                )
+            )
             continue
         c = h.area.representative_point()
         if not inside.contains(h.area):
             outside = h.area.difference(plan.outline).area / h.area.area
-            out.append(_found("P161", f"{where}.area", f"hiding place {h.id!r} lies {outside:.0%} outside the building; "
-                                             "expected inside the outline", c))
+            out.append(
+                _found(
+                    "P161",
+                    f"{where}.area",
+                    f"hiding place {h.id!r} lies {outside:.0%} outside the building; expected inside the outline",
+                    c,
+                )
+            )
             continue
         if h.capacity is not None:
             dense = h.capacity / h.area.area
             if h.capacity == 0:
-                out.append(_found("P162", f"{where}.capacity", f"hiding place {h.id!r} has capacity 0; nobody can shelter"))
+                out.append(
+                    _found("P162", f"{where}.capacity", f"hiding place {h.id!r} has capacity 0; nobody can shelter")
+                )
             elif dense > MAX_SHELTER_DENSITY:
-                out.append(_found("P163", f"{where}.capacity",
-                                 f"hiding place {h.id!r} holds {h.capacity} people in {h.area.area:.1f} m2 "
-                                 f"({dense:.1f}/m2); expected at most {MAX_SHELTER_DENSITY:g}/m2", c))
+                out.append(
+                    _found(
+                        "P163",
+                        f"{where}.capacity",
+                        f"hiding place {h.id!r} holds {h.capacity} people in {h.area.area:.1f} m2 "
+                        f"({dense:.1f}/m2); expected at most {MAX_SHELTER_DENSITY:g}/m2",
+                        c,
+                    )
+                )
     return out
 
 
@@ -252,10 +307,18 @@ def _check_spawn(plan: FloorPlan) -> list[Issue]:
         return [_found("P170", "shooter_spawn.size", f"expected a positive size, got {list(s.size)}")]
     floor = plan.inner_floor
     if not floor.buffer(1e-6).contains(Point(s.center)):
-        return [_found("P171", "shooter_spawn.center", f"shooter spawn centre {_pt(s.center)} is outside the floor inside "
-                                             "the exterior wall", s.center)]
+        return [
+            _found(
+                "P171",
+                "shooter_spawn.center",
+                f"shooter spawn centre {_pt(s.center)} is outside the floor inside the exterior wall",
+                s.center,
+            )
+        ]
     if not floor.buffer(1e-6).contains(s.polygon):
-        return [_found("P172", "shooter_spawn.size", "part of the shooter spawn square lies outside the floor", s.center)]
+        return [
+            _found("P172", "shooter_spawn.size", "part of the shooter spawn square lies outside the floor", s.center)
+        ]
     return []
 
 
@@ -269,7 +332,13 @@ def _check_other_geometry(plan: FloorPlan) -> list[Issue]:
             out.append(_found("P181", f"walls[{i}]", "interior wall lies entirely outside the building"))
     for i, o in enumerate(plan.obstacles):
         if not o.area.is_valid:
-            out.append(_found("P182", f"obstacles[{i}].area", f"obstacle is not a valid polygon ({shapely.is_valid_reason(o.area)})"))
+            out.append(
+                _found(
+                    "P182",
+                    f"obstacles[{i}].area",
+                    f"obstacle is not a valid polygon ({shapely.is_valid_reason(o.area)})",
+                )
+            )
         elif not o.area.intersects(plan.outline):
             out.append(_found("P183", f"obstacles[{i}].area", f"{o.kind} lies entirely outside the building"))
     return out
@@ -283,8 +352,14 @@ def _check_occupants(plan: FloorPlan) -> list[Issue]:
         return [_found("P191", "occupants.count", "no occupants: nothing to simulate")]
     limit = ibc_occupant_limit(plan)
     if n > limit:
-        return [_found("P192", "occupants.count", f"{n} occupants exceed the IBC business occupant load of {limit} "
-                                         f"({plan.area:.0f} m2 / {IBC_M2_PER_OCCUPANT} m2 per person)")]
+        return [
+            _found(
+                "P192",
+                "occupants.count",
+                f"{n} occupants exceed the IBC business occupant load of {limit} "
+                f"({plan.area:.0f} m2 / {IBC_M2_PER_OCCUPANT} m2 per person)",
+            )
+        ]
     return []
 
 
@@ -297,8 +372,15 @@ def _provenance_issues(plan: FloorPlan) -> list[Issue]:
     return [note for note in plan.provenance if isinstance(note, Issue)]
 
 
-_GEOMETRY_CHECKS: tuple[Checker, ...] = (_check_exits, _check_doors, _check_ids,
-                                         _check_hiding, _check_spawn, _check_other_geometry, _check_occupants)
+_GEOMETRY_CHECKS: tuple[Checker, ...] = (
+    _check_exits,
+    _check_doors,
+    _check_ids,
+    _check_hiding,
+    _check_spawn,
+    _check_other_geometry,
+    _check_occupants,
+)
 
 
 def _builtin(plan: FloorPlan) -> list[Issue]:
@@ -322,7 +404,7 @@ def check_plan(plan: FloorPlan, *, extra: bool = True) -> list[Issue]:
     """
     issues = _builtin(plan)
     if extra and not any(i.level == "error" for i in issues):
-        for reg in list(_EXTRA_CHECKERS):
+        for reg in _EXTRA_CHECKERS:
             issues += list(reg.fn(plan))
     return issues
 
@@ -350,14 +432,17 @@ def require_valid(plan: FloorPlan, path: str | None = None) -> FloorPlan:
         return plan
     issues = _builtin(plan)
     if not any(i.level == "error" for i in issues):
-        for reg in list(_EXTRA_CHECKERS):
+        for reg in _EXTRA_CHECKERS:
             if reg.on_load:
                 issues += list(reg.fn(plan))
     errors = [i for i in issues if i.level == "error"]
     if errors:
         first = errors[0]
-        more = f" (and {len(errors) - 1} more error{'s' if len(errors) > 2 else ''}; run asi-design validate)" \
-            if len(errors) > 1 else ""
+        more = (
+            f" (and {len(errors) - 1} more error{'s' if len(errors) > 2 else ''}; run asi-design validate)"
+            if len(errors) > 1
+            else ""
+        )
         raise GeometryError(first.message + more, path=path or plan.source, where=first.where or None)
     return plan
 

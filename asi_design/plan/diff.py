@@ -18,7 +18,7 @@ from shapely.geometry.base import BaseGeometry
 
 from asi_design.plan.floorplan import FloorPlan, Obstacle
 
-__all__ = ["plan_differences", "geometry_differences"]
+__all__ = ["geometry_differences", "plan_differences"]
 
 T = TypeVar("T")
 
@@ -42,27 +42,49 @@ def plan_differences(a: FloorPlan, b: FloorPlan, *, tol: float = 0.01) -> list[s
     if a.occupant_count != b.occupant_count:
         out.append(f"occupants: {a.occupant_count} vs {b.occupant_count}")
 
-    out += _by_id("exits", a.exits, b.exits, lambda e: e.id, lambda x, y, w: (
-        ([f"{w}.role: {x.role} vs {y.role}"] if x.role != y.role else [])
-        + _point(f"{w}.at", x.at, y.at, tol) + _length(f"{w}.width", x.width, y.width, tol)))
+    out += _by_id(
+        "exits",
+        a.exits,
+        b.exits,
+        lambda e: e.id,
+        lambda x, y, w: (
+            ([f"{w}.role: {x.role} vs {y.role}"] if x.role != y.role else [])
+            + _point(f"{w}.at", x.at, y.at, tol)
+            + _length(f"{w}.width", x.width, y.width, tol)
+        ),
+    )
     if [e.id for e in a.exits] != [e.id for e in b.exits] and {e.id for e in a.exits} == {e.id for e in b.exits}:
         out.append(f"exit order: {[e.id for e in a.exits]} vs {[e.id for e in b.exits]}")
 
-    out += _by_nearest("doors", a.doors, b.doors, lambda d: d.at, tol, lambda x, y, w: (
-        _point(f"{w}.at", x.at, y.at, tol) + _length(f"{w}.width", x.width, y.width, tol)))
+    out += _by_nearest(
+        "doors",
+        a.doors,
+        b.doors,
+        lambda d: d.at,
+        tol,
+        lambda x, y, w: _point(f"{w}.at", x.at, y.at, tol) + _length(f"{w}.width", x.width, y.width, tol),
+    )
 
-    out += _by_id("hiding_places", a.hiding_places, b.hiding_places, lambda h: h.id, lambda x, y, w: (
-        geometry_differences(f"{w}.area", x.area, y.area, tol=tol)
-        + ([f"{w}.capacity: {x.capacity} vs {y.capacity}"] if x.capacity != y.capacity else [])
-        + ([f"{w}.protected: {x.protected} vs {y.protected}"] if x.protected != y.protected else [])))
+    out += _by_id(
+        "hiding_places",
+        a.hiding_places,
+        b.hiding_places,
+        lambda h: h.id,
+        lambda x, y, w: (
+            geometry_differences(f"{w}.area", x.area, y.area, tol=tol)
+            + ([f"{w}.capacity: {x.capacity} vs {y.capacity}"] if x.capacity != y.capacity else [])
+            + ([f"{w}.protected: {x.protected} vs {y.protected}"] if x.protected != y.protected else [])
+        ),
+    )
 
-    out += _by_nearest("obstacles", a.obstacles, b.obstacles, _centre, tol,
-                       lambda x, y, w: _obstacle_differences(x, y, w, tol))
+    out += _by_nearest(
+        "obstacles", a.obstacles, b.obstacles, _centre, tol, lambda x, y, w: _obstacle_differences(x, y, w, tol)
+    )
 
     sa, sb = a.shooter_spawn, b.shooter_spawn
     if (sa is None) != (sb is None):
         out.append(f"shooter_spawn: {'set' if sa else 'none'} vs {'set' if sb else 'none'}")
-    elif sa is not None:
+    elif sa is not None and sb is not None:
         out += _point("shooter_spawn.center", sa.center, sb.center, tol)
         out += _point("shooter_spawn.size", sa.size, sb.size, tol)
 
@@ -79,8 +101,11 @@ def plan_differences(a: FloorPlan, b: FloorPlan, *, tol: float = 0.01) -> list[s
 def geometry_differences(what: str, a: BaseGeometry, b: BaseGeometry, *, tol: float = 0.01) -> list[str]:
     """Symmetric-difference area beyond a ``tol``-wide band of the boundary, and Hausdorff beyond ``tol``."""
     if a.is_empty or b.is_empty:
-        return [] if a.is_empty and b.is_empty else [f"{what}: {'empty' if a.is_empty else 'present'} vs "
-                                                     f"{'empty' if b.is_empty else 'present'}"]
+        return (
+            []
+            if a.is_empty and b.is_empty
+            else [f"{what}: {'empty' if a.is_empty else 'present'} vs {'empty' if b.is_empty else 'present'}"]
+        )
     out = []
     xor = shapely.symmetric_difference(a, b).area
     band = tol * max(a.boundary.length, b.boundary.length, 1.0)
@@ -116,8 +141,9 @@ def _obstacle_differences(x: Obstacle, y: Obstacle, where: str, tol: float) -> l
     return out
 
 
-def _by_id(what: str, a: Sequence[T], b: Sequence[T], key: Callable[[T], str],
-           compare: Callable[[T, T, str], list[str]]) -> list[str]:
+def _by_id(
+    what: str, a: Sequence[T], b: Sequence[T], key: Callable[[T], str], compare: Callable[[T, T, str], list[str]]
+) -> list[str]:
     ia, ib = {key(x): x for x in a}, {key(y): y for y in b}
     out = [f"{what}[{k}]: only in the first plan" for k in ia if k not in ib]
     out += [f"{what}[{k}]: only in the second plan" for k in ib if k not in ia]
@@ -127,8 +153,14 @@ def _by_id(what: str, a: Sequence[T], b: Sequence[T], key: Callable[[T], str],
     return out
 
 
-def _by_nearest(what: str, a: Sequence[T], b: Sequence[T], where: Callable[[T], tuple[float, float]],
-                tol: float, compare: Callable[[T, T, str], list[str]]) -> list[str]:
+def _by_nearest(
+    what: str,
+    a: Sequence[T],
+    b: Sequence[T],
+    where: Callable[[T], tuple[float, float]],
+    tol: float,
+    compare: Callable[[T, T, str], list[str]],
+) -> list[str]:
     """Pair items without ids greedily by distance (closest pairs first), then compare the pairs."""
     if len(a) != len(b):
         return [f"{what}: {len(a)} vs {len(b)}"]

@@ -21,7 +21,7 @@ from types import MappingProxyType
 from typing import Any
 
 import shapely
-from shapely.geometry import LineString, MultiPolygon, Point, Polygon
+from shapely.geometry import LinearRing, LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from asi_design.core.diagnostics import Issue
@@ -29,6 +29,8 @@ from asi_design.core.registry import suggest
 from asi_design.plan.geometry import opening_rectangle
 
 __all__ = [
+    "EXIT",
+    "MAIN_ENTRANCE",
     "Door",
     "ElementSpec",
     "Exit",
@@ -37,8 +39,6 @@ __all__ = [
     "Obstacle",
     "Spawn",
     "Wall",
-    "EXIT",
-    "MAIN_ENTRANCE",
     "jsonable",
 ]
 
@@ -77,6 +77,13 @@ class Wall:
         t = self.thickness if self.thickness is not None else default_thickness
         # Flat caps keep a wall ending exactly where it was drawn; mitred joins keep corners square.
         return LineString(self.path).buffer(t / 2.0, cap_style="flat", join_style="mitre")
+
+    def guide(self) -> LineString | LinearRing:
+        """The centre line, or the outline of an ``area`` wall: what a door's ``at`` snaps to."""
+        if self.path is not None:
+            return LineString(self.path)
+        assert self.area is not None  # __post_init__: exactly one of path and area
+        return self.area.exterior
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -220,7 +227,7 @@ class FloorPlan:
         """Ids of the exits a study may block (the main entrance excluded)."""
         return tuple(e.id for e in self.exits if not e.is_entrance)
 
-    def replace(self, **changes: Any) -> "FloorPlan":
+    def replace(self, **changes: Any) -> FloorPlan:
         return dataclasses.replace(self, **changes)
 
     # ------------------------------------------------------------------ derived geometry
@@ -259,8 +266,8 @@ class FloorPlan:
     @cached_property
     def _door_guide(self) -> BaseGeometry | None:
         """All interior wall centre lines (or outlines) in one geometry; doors align to it."""
-        lines = [w.path and LineString(w.path) or w.area.exterior for w in self.walls]
-        return shapely.union_all([ln for ln in lines if ln is not None]) if lines else None
+        lines = [w.guide() for w in self.walls]
+        return shapely.union_all(lines) if lines else None
 
     def door_opening(self, d: Door) -> Polygon:
         guide = self._door_guide if self._door_guide is not None else Point(d.at)
@@ -300,18 +307,26 @@ class FloorPlan:
             "walls": [_wall_dict(w) for w in self.walls],
             "doors": [_strip({"at": list(dr.at), "width": dr.width, "id": dr.id}) for dr in self.doors],
             "exits": [
-                _strip({
-                    "id": e.id,
-                    "role": e.role if e.is_entrance else None,
-                    "at": list(e.at),
-                    "width": e.width,
-                    "meta": dict(e.meta) or None,
-                })
+                _strip(
+                    {
+                        "id": e.id,
+                        "role": e.role if e.is_entrance else None,
+                        "at": list(e.at),
+                        "width": e.width,
+                        "meta": dict(e.meta) or None,
+                    }
+                )
                 for e in self.exits
             ],
             "hiding_places": [
-                _strip({"id": h.id, "area": _ring(h.area.exterior), "capacity": h.capacity,
-                        "protected": True if h.protected else None})
+                _strip(
+                    {
+                        "id": h.id,
+                        "area": _ring(h.area.exterior),
+                        "capacity": h.capacity,
+                        "protected": True if h.protected else None,
+                    }
+                )
                 for h in self.hiding_places
             ],
             "obstacles": [_obstacle_dict(o) for o in self.obstacles],
@@ -330,8 +345,6 @@ class FloorPlan:
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-
-
 def _ring(ring) -> list[list[float]]:
     coords = list(ring.coords)
     if len(coords) > 1 and coords[0] == coords[-1]:
@@ -342,13 +355,22 @@ def _ring(ring) -> list[list[float]]:
 def _wall_dict(w: Wall) -> dict[str, Any]:
     if w.path is not None:
         return _strip({"path": [list(p) for p in w.path], "thickness": w.thickness})
-    return {"area": _ring(w.area.exterior), **({"holes": [_ring(r) for r in w.area.interiors]} if w.area.interiors else {})}
+    area = w.area
+    assert area is not None  # Wall.__post_init__: exactly one of path and area
+    return {
+        "area": _ring(area.exterior),
+        **({"holes": [_ring(r) for r in area.interiors]} if area.interiors else {}),
+    }
 
 
 def _obstacle_dict(o: Obstacle) -> dict[str, Any]:
     polys = list(o.area.geoms) if isinstance(o.area, MultiPolygon) else [o.area]
-    d: dict[str, Any] = {"area": _ring(polys[0].exterior)} if len(polys) == 1 else {"areas": [_ring(p.exterior) for p in polys]}
-    d.update({"blocks_sight": o.blocks_sight, "blocks_shooter": o.blocks_shooter, "blocks_occupants": o.blocks_occupants})
+    d: dict[str, Any] = (
+        {"area": _ring(polys[0].exterior)} if len(polys) == 1 else {"areas": [_ring(p.exterior) for p in polys]}
+    )
+    d.update(
+        {"blocks_sight": o.blocks_sight, "blocks_shooter": o.blocks_shooter, "blocks_occupants": o.blocks_occupants}
+    )
     if o.kind != "obstacle":
         d["kind"] = o.kind
     if o.active_after:

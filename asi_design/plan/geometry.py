@@ -14,7 +14,7 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-__all__ = ["opening_rectangle", "local_direction", "line_parts", "simplify_track"]
+__all__ = ["line_parts", "local_direction", "opening_rectangle", "simplify_track"]
 
 Point2 = tuple[float, float]
 
@@ -30,12 +30,14 @@ def opening_rectangle(guide: BaseGeometry, at: Point2, width: float, depth: floa
     vx, vy = -uy, ux
     hw, hd = width / 2.0, depth / 2.0
     x, y = at
-    return Polygon([
-        (x - ux * hw - vx * hd, y - uy * hw - vy * hd),
-        (x + ux * hw - vx * hd, y + uy * hw - vy * hd),
-        (x + ux * hw + vx * hd, y + uy * hw + vy * hd),
-        (x - ux * hw + vx * hd, y - uy * hw + vy * hd),
-    ])
+    return Polygon(
+        [
+            (x - ux * hw - vx * hd, y - uy * hw - vy * hd),
+            (x + ux * hw - vx * hd, y + uy * hw - vy * hd),
+            (x + ux * hw + vx * hd, y + uy * hw + vy * hd),
+            (x - ux * hw + vx * hd, y - uy * hw + vy * hd),
+        ]
+    )
 
 
 def local_direction(guide: BaseGeometry, p: Point) -> tuple[float, float]:

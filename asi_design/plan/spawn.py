@@ -35,10 +35,10 @@ from asi_design.plan.geometry import local_direction
 
 __all__ = ["default_spawn", "with_default_spawn"]
 
-_STEP = 0.25      # m: the fallback search's step in size and in sliding
-_GAP = 0.05       # m between the wall's inner face and the square, so the square is not in the wall
-_MIN_SIDE = 0.5   # m: a clipped rectangle narrower than this is no spawn area
-_FALLBACK = 0.5   # m: side of the last-resort square
+_STEP = 0.25  # m: the fallback search's step in size and in sliding
+_GAP = 0.05  # m between the wall's inner face and the square, so the square is not in the wall
+_MIN_SIDE = 0.5  # m: a clipped rectangle narrower than this is no spawn area
+_FALLBACK = 0.5  # m: side of the last-resort square
 _WHERE = "shooter_spawn"  # the key path of every note here
 
 
@@ -53,8 +53,9 @@ def _inward(plan: FloorPlan, e: Exit) -> tuple[tuple[float, float], tuple[float,
     nx, ny = -uy, ux
     probe = plan.exterior_thickness + 0.1
     inside = plan.inner_floor
-    if inside.distance(Point(e.at[0] - nx * probe, e.at[1] - ny * probe)) < \
-            inside.distance(Point(e.at[0] + nx * probe, e.at[1] + ny * probe)):
+    if inside.distance(Point(e.at[0] - nx * probe, e.at[1] - ny * probe)) < inside.distance(
+        Point(e.at[0] + nx * probe, e.at[1] + ny * probe)
+    ):
         nx, ny = -nx, -ny
     return (ux, uy), (nx, ny)
 
@@ -101,8 +102,11 @@ def default_spawn(plan: FloorPlan) -> tuple[Spawn, str | Issue] | None:
     where = f"just inside the main entrance {e.id!r}"
 
     full = _rect(e, t, n, u, SPAWN_SIZE, SPAWN_SIZE, 0.0)
-    parts = [g for g in getattr(full.intersection(walk), "geoms", [full.intersection(walk)])
-             if g.geom_type == "Polygon" and not g.is_empty]
+    parts = [
+        g
+        for g in getattr(full.intersection(walk), "geoms", [full.intersection(walk)])
+        if g.geom_type == "Polygon" and not g.is_empty
+    ]
     if parts:
         part = min(parts, key=lambda g: g.distance(door))
         env = part.envelope
@@ -110,9 +114,15 @@ def default_spawn(plan: FloorPlan) -> tuple[Spawn, str | Issue] | None:
         if part.distance(door) < 0.5 and part.area >= 0.98 * env.area and min(x1 - x0, y1 - y0) >= _MIN_SIDE:
             spawn = _as_spawn(env)
             w, h = spawn.size
-            how = (f"{SPAWN_SIZE:g} x {SPAWN_SIZE:g} m" if part.area >= full.area - 1e-6
-                   else f"{SPAWN_SIZE:g} x {SPAWN_SIZE:g} m clipped to the walkable floor: {w:g} x {h:g} m")
-            return spawn, f"shooter_spawn: not in the file; {how} {where}, centre ({spawn.center[0]:g}, {spawn.center[1]:g})"
+            how = (
+                f"{SPAWN_SIZE:g} x {SPAWN_SIZE:g} m"
+                if part.area >= full.area - 1e-6
+                else f"{SPAWN_SIZE:g} x {SPAWN_SIZE:g} m clipped to the walkable floor: {w:g} x {h:g} m"
+            )
+            return (
+                spawn,
+                f"shooter_spawn: not in the file; {how} {where}, centre ({spawn.center[0]:g}, {spawn.center[1]:g})",
+            )
 
     free = walk.buffer(1e-6)
     shapely.prepare(free)
@@ -125,14 +135,20 @@ def default_spawn(plan: FloorPlan) -> tuple[Spawn, str | Issue] | None:
             if free.contains(rect):
                 spawn = _as_spawn(rect)
                 sw, sh = spawn.size
-                return spawn, (f"shooter_spawn: not in the file; {sw:g} x {sh:g} m (the largest rectangle of the "
-                               f"{SPAWN_SIZE:g} m square on the floor) {where}, centre ({spawn.center[0]:g}, "
-                               f"{spawn.center[1]:g})")
+                return spawn, (
+                    f"shooter_spawn: not in the file; {sw:g} x {sh:g} m (the largest rectangle of the "
+                    f"{SPAWN_SIZE:g} m square on the floor) {where}, centre ({spawn.center[0]:g}, "
+                    f"{spawn.center[1]:g})"
+                )
     target = door if walk.contains(door) else shapely.ops.nearest_points(walk, Point(e.at))[0]
     h = _FALLBACK / 2
     spawn = _as_spawn(shapely.box(target.x - h, target.y - h, target.x + h, target.y + h))
-    return spawn, issue("F122", _WHERE, f"not in the file and no square fits {where}; "
-                                      f"{_FALLBACK:g} x {_FALLBACK:g} m at ({spawn.center[0]:g}, {spawn.center[1]:g})")
+    return spawn, issue(
+        "F122",
+        _WHERE,
+        f"not in the file and no square fits {where}; "
+        f"{_FALLBACK:g} x {_FALLBACK:g} m at ({spawn.center[0]:g}, {spawn.center[1]:g})",
+    )
 
 
 def with_default_spawn(plan: FloorPlan, *, warn: bool = False) -> FloorPlan:

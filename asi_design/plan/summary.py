@@ -23,15 +23,19 @@ def summary(plan: FloorPlan) -> dict[str, Any]:
         "walls": len(plan.walls),
         "doors": len(plan.doors),
         "entrance": None if entrance is None else entrance.id,
-        "exits": [{"id": e.id, "width_m": round(e.width, 3), "entrance": e.is_entrance, "at": list(e.at)}
-                  for e in plan.exits],
-        "hiding_places": [{"id": h.id, "area_m2": round(float(h.area.area), 3), "capacity": h.capacity,
-                           "protected": h.protected} for h in plan.hiding_places],
+        "exits": [
+            {"id": e.id, "width_m": round(e.width, 3), "entrance": e.is_entrance, "at": list(e.at)} for e in plan.exits
+        ],
+        "hiding_places": [
+            {"id": h.id, "area_m2": round(float(h.area.area), 3), "capacity": h.capacity, "protected": h.protected}
+            for h in plan.hiding_places
+        ],
         "obstacles": len(plan.obstacles),
         "elements": [el.kind for el in plan.elements],
         "occupants": plan.occupant_count,
         "ibc_occupant_limit": ibc_occupant_limit(plan),
-        "shooter_spawn": None if plan.shooter_spawn is None else {
-            "center": list(plan.shooter_spawn.center), "size": list(plan.shooter_spawn.size)},
+        "shooter_spawn": None
+        if plan.shooter_spawn is None
+        else {"center": list(plan.shooter_spawn.center), "size": list(plan.shooter_spawn.size)},
         "fingerprint": plan.fingerprint(),
     }

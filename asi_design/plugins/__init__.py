@@ -7,9 +7,26 @@ the manager in :mod:`asi_design.plugins.manager` and the registry every extended
 
 from asi_design.plugins.hookspecs import HOOKS, hookimpl, hookspec
 from asi_design.plugins.manager import (
-    DISABLE_ENV, GROUP, PluginInfo, disable_plugins, get_plugin_manager, plugin_infos, reset_plugins,
+    DISABLE_ENV,
+    GROUP,
+    PluginInfo,
+    disable_plugins,
+    get_plugin_manager,
+    plugin_infos,
+    reset_plugins,
 )
 from asi_design.plugins.registry import PluginRegistry
 
-__all__ = ["DISABLE_ENV", "GROUP", "HOOKS", "PluginInfo", "PluginRegistry", "disable_plugins", "get_plugin_manager",
-           "hookimpl", "hookspec", "plugin_infos", "reset_plugins"]
+__all__ = [
+    "DISABLE_ENV",
+    "GROUP",
+    "HOOKS",
+    "PluginInfo",
+    "PluginRegistry",
+    "disable_plugins",
+    "get_plugin_manager",
+    "hookimpl",
+    "hookspec",
+    "plugin_infos",
+    "reset_plugins",
+]

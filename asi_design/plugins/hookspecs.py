@@ -19,14 +19,14 @@ from typing import Any
 import pluggy
 
 __all__ = [
-    "PROJECT",
     "HOOKS",
-    "hookspec",
-    "hookimpl",
+    "PROJECT",
     "asi_design_element_types",
     "asi_design_layout_loaders",
     "asi_design_metrics",
     "asi_design_shooter_policies",
+    "hookimpl",
+    "hookspec",
 ]
 
 PROJECT = "asi_design"

@@ -45,9 +45,9 @@ from asi_design.core.version import __version__
 from asi_design.plugins import hookspecs
 
 __all__ = [
-    "GROUP",
     "BUILTIN_ENTRY_POINT",
     "DISABLE_ENV",
+    "GROUP",
     "PluginInfo",
     "contributions",
     "disable_plugins",
@@ -166,8 +166,13 @@ def reset_plugins() -> None:
         _STATE.generation += 1
 
 
-def contributions(hook: str, *, kind: str, accept: Callable[[Any], tuple[str, Any]],
-                  taken: Callable[[str], str | None] = lambda name: None) -> list[tuple[str, Any, PluginInfo]]:
+def contributions(
+    hook: str,
+    *,
+    kind: str,
+    accept: Callable[[Any], tuple[str, Any]],
+    taken: Callable[[str], str | None] = lambda name: None,
+) -> list[tuple[str, Any, PluginInfo]]:
     """Ask every working plugin's ``hook`` on its own and return ``(name, object, plugin)`` triples.
 
     Args:
@@ -189,8 +194,13 @@ def contributions(hook: str, *, kind: str, accept: Callable[[Any], tuple[str, An
         return [(name, obj, _snapshot(infos[plugin])) for name, obj, plugin in _STATE.collected[hook]]
 
 
-def _collect(pm: pluggy.PluginManager, hook: str, kind: str, accept: Callable[[Any], tuple[str, Any]],
-             taken: Callable[[str], str | None]) -> list[tuple[str, Any, str]]:
+def _collect(
+    pm: pluggy.PluginManager,
+    hook: str,
+    kind: str,
+    accept: Callable[[Any], tuple[str, Any]],
+    taken: Callable[[str], str | None],
+) -> list[tuple[str, Any, str]]:
     out: list[tuple[str, Any, str]] = []
     owners: dict[str, PluginInfo] = {}
     for info in _STATE.infos:
@@ -218,8 +228,10 @@ def _collect(pm: pluggy.PluginManager, hook: str, kind: str, accept: Callable[[A
                 owner = owners.get(name)
                 other = f"{owner.label}" if owner is not None else taken(name)
                 if other is not None:
-                    _problem(info, f"{kind} {name!r} is already provided by {other}; this plugin's {kind} "
-                                   f"{name!r} is ignored")
+                    _problem(
+                        info,
+                        f"{kind} {name!r} is already provided by {other}; this plugin's {kind} {name!r} is ignored",
+                    )
                     continue
                 owners[name] = info
                 _STATE.provides.setdefault(info.name, []).append((kind, name))
@@ -306,8 +318,11 @@ def _load_all() -> None:
         _STATE.modules[name] = module
         for caller in pm.get_hookcallers(module) or ():
             if caller.name not in hookspecs.HOOKS:
-                _problem(info, f"implements {caller.name!r}, which is no asi-design hook"
-                               f"{suggest(caller.name, list(hookspecs.HOOKS), n=1, cutoff=0.8)}; it is never called")
+                _problem(
+                    info,
+                    f"implements {caller.name!r}, which is no asi-design hook"
+                    f"{suggest(caller.name, list(hookspecs.HOOKS), n=1, cutoff=0.8)}; it is never called",
+                )
 
 
 def _validation_reason(exc: pluggy.PluginValidationError) -> str:
@@ -347,9 +362,16 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _snapshot(info: PluginInfo) -> PluginInfo:
-    return PluginInfo(name=info.name, value=info.value, dist=info.dist, version=info.version, status=info.status,
-                      error=info.error, provides=tuple(_STATE.provides.get(info.name, ())),
-                      problems=tuple(_STATE.problems.get(info.name, ())))
+    return PluginInfo(
+        name=info.name,
+        value=info.value,
+        dist=info.dist,
+        version=info.version,
+        status=info.status,
+        error=info.error,
+        provides=tuple(_STATE.provides.get(info.name, ())),
+        problems=tuple(_STATE.problems.get(info.name, ())),
+    )
 
 
 def _problem(info: PluginInfo, message: str) -> None:
@@ -362,7 +384,8 @@ def _record_broken(info: PluginInfo, exc: BaseException) -> None:
         msg = f"{type(exc).__name__}: {_validation_reason(exc)}"
     else:
         msg = _one_line(exc)
-    broken = PluginInfo(name=info.name, value=info.value, dist=info.dist, version=info.version, status="broken",
-                        error=msg)
+    broken = PluginInfo(
+        name=info.name, value=info.value, dist=info.dist, version=info.version, status="broken", error=msg
+    )
     _STATE.infos.append(broken)
     warn(f"{info.label} is broken and was skipped: {msg} (see 'asi-design plugins list')", key=f"broken {info.name}")

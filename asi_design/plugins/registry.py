@@ -18,7 +18,7 @@ from asi_design.core.errors import UnknownNameError
 from asi_design.core.registry import Registry
 from asi_design.plugins import manager
 
-__all__ = ["PluginRegistry", "OWN"]
+__all__ = ["OWN", "PluginRegistry"]
 
 T = TypeVar("T")
 
@@ -72,8 +72,8 @@ class PluginRegistry(Generic[T]):
                     merged.register(name, item)
                 providers = {}
                 for name, obj, info in manager.contributions(
-                        self.hook, kind=self.kind, accept=self._accept,
-                        taken=lambda n: OWN if n in self._own else None):
+                    self.hook, kind=self.kind, accept=self._accept, taken=lambda n: OWN if n in self._own else None
+                ):
                     merged.register(name, obj)
                     providers[name] = info
                 self._all, self._providers, self._generation = merged, providers, gen
@@ -88,9 +88,10 @@ class PluginRegistry(Generic[T]):
             failed = manager.failed_providers(self.hook)
             if not failed:
                 raise
-            raise UnknownNameError(f"{exc}; it may come from a plugin that is installed but not in use: "
-                                   f"{'; '.join(_why(p, self.hook) for p in failed)} (see 'asi-design plugins list')"
-                                   ) from None
+            raise UnknownNameError(
+                f"{exc}; it may come from a plugin that is installed but not in use: "
+                f"{'; '.join(_why(p, self.hook) for p in failed)} (see 'asi-design plugins list')"
+            ) from None
 
     def provider(self, name: str) -> manager.PluginInfo | None:
         """The plugin that provides ``name`` (``None`` for the stage's own items)."""
@@ -109,6 +110,10 @@ class PluginRegistry(Generic[T]):
     def items(self) -> list[tuple[str, T]]:
         """``(name, item)`` pairs by name."""
         return self._sync().items()
+
+    def values(self) -> list[T]:
+        """The items by name (as a dict's ``values``)."""
+        return [item for _, item in self.items()]
 
     def in_order(self) -> list[tuple[str, T]]:
         """The stage's own items first, then the plugins', in the order plugins load."""

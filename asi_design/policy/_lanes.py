@@ -15,7 +15,7 @@ from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic, models, register_model
 
-__all__ = ["lanes8", "load8", "store8", "splat8", "mul8", "muladd8", "sum8"]
+__all__ = ["lanes8", "load8", "mul8", "muladd8", "splat8", "store8", "sum8"]
 
 _V8 = ir.VectorType(ir.FloatType(), 8)
 
@@ -80,8 +80,9 @@ def splat8(typingctx, arr, i):
     def codegen(context, builder, sig, args):
         x = builder.load(_address(context, builder, sig.args[0], args[0], args[1]), align=4)
         v = builder.insert_element(ir.Constant(_V8, ir.Undefined), x, ir.Constant(ir.IntType(32), 0))
-        return builder.shuffle_vector(v, ir.Constant(_V8, ir.Undefined),
-                                      ir.Constant(ir.VectorType(ir.IntType(32), 8), [0] * 8))
+        return builder.shuffle_vector(
+            v, ir.Constant(_V8, ir.Undefined), ir.Constant(ir.VectorType(ir.IntType(32), 8), [0] * 8)
+        )
 
     return lanes8(arr, i), codegen
 
@@ -120,9 +121,11 @@ def sum8(typingctx, v):
     def codegen(context, builder, sig, args):
         x = args[0]
         for half in (4, 2, 1):
-            hi = builder.shuffle_vector(x, ir.Constant(_V8, ir.Undefined),
-                                        ir.Constant(ir.VectorType(ir.IntType(32), 8),
-                                                    [k + half if k < half else k for k in range(8)]))
+            hi = builder.shuffle_vector(
+                x,
+                ir.Constant(_V8, ir.Undefined),
+                ir.Constant(ir.VectorType(ir.IntType(32), 8), [k + half if k < half else k for k in range(8)]),
+            )
             x = builder.fadd(x, hi)
         return builder.extract_element(x, ir.Constant(ir.IntType(32), 0))
 

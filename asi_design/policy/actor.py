@@ -44,7 +44,7 @@ from asi_design.core.streams import SPLITMIX_GAMMA, SPLITMIX_M1, SPLITMIX_M2
 from asi_design.policy._lanes import load8, mul8, muladd8, splat8, store8, sum8
 from asi_design.policy.model import ShooterModel
 
-__all__ = ["CompiledActor", "sample_actions", "SCREEN", "MARGIN"]
+__all__ = ["MARGIN", "SCREEN", "CompiledActor", "sample_actions"]
 
 #: How close (in probability) the float32 tier lets a uniform come to a cumulative probability,
 #: or the deterministic policy's two most likely actions to each other, before float64 decides.
@@ -108,13 +108,22 @@ class CompiledActor:
         self.margin = float(margin)
         sizes = [model.obs_dim] + [int(b.shape[0]) for _, b in model.layers]
         self._sizes = np.asarray(sizes, np.int64)
-        self._kinds32 = np.asarray([_TILES if d_out % 16 == 0 else _DOTS if d_in % 8 == 0 else _LOOPS
-                                    for d_in, d_out in zip(sizes, sizes[1:])], np.int64)
+        self._kinds32 = np.asarray(
+            [
+                _TILES if d_out % 16 == 0 else _DOTS if d_in % 8 == 0 else _LOOPS
+                for d_in, d_out in zip(sizes, sizes[1:])
+            ],
+            np.int64,
+        )
         self._kinds64 = np.full(len(model.layers), _LOOPS, np.int64)
         # one flat array for any depth; the loops and tiles take a layer as (in, out), the dot
         # products as torch's (out, in)
-        self._w32 = np.concatenate([np.ascontiguousarray(w if kind == _DOTS else w.T, np.float32).ravel()
-                                    for (w, _), kind in zip(model.layers, self._kinds32)])
+        self._w32 = np.concatenate(
+            [
+                np.ascontiguousarray(w if kind == _DOTS else w.T, np.float32).ravel()
+                for (w, _), kind in zip(model.layers, self._kinds32)
+            ]
+        )
         self._w64 = np.concatenate([np.ascontiguousarray(w.T, np.float64).ravel() for w, _ in model.layers])
         b = np.concatenate([b for _, b in model.layers])
         self._b32, self._b64 = b.astype(np.float32), b.astype(np.float64)
@@ -125,8 +134,9 @@ class CompiledActor:
         #: envs decided so far by the float32 tier, the float64 tier and the reference
         self.decided = np.zeros(3, np.int64)
 
-    def act(self, x: np.ndarray, keys: np.ndarray, steps: np.ndarray, salt: np.uint64, *,
-            deterministic: bool = False) -> np.ndarray:
+    def act(
+        self, x: np.ndarray, keys: np.ndarray, steps: np.ndarray, salt: np.uint64, *, deterministic: bool = False
+    ) -> np.ndarray:
         """One action per row of ``x`` (float32 ``(E, obs_dim)``, the model's input), int64.
 
         Args:
@@ -142,9 +152,31 @@ class CompiledActor:
         # the layers' activations: a block of envs in float32, one env in float64 (fresh per call:
         # a shooter shared by threads shares no scratch)
         h32, h64 = np.empty((2, _ROWS, self._width), np.float32), np.empty((2, 1, self._width))
-        _act(x, self._mean, self._std, self._clip, self._w32, self._b32, self._kinds32, self._w64, self._b64,
-             self._kinds64, self._sizes, np.asarray(keys, np.uint64), np.asarray(steps, np.int64), salt,
-             bool(deterministic), self.screen, self.margin, h32, h64, actions, u, near, self.decided)
+        _act(
+            x,
+            self._mean,
+            self._std,
+            self._clip,
+            self._w32,
+            self._b32,
+            self._kinds32,
+            self._w64,
+            self._b64,
+            self._kinds64,
+            self._sizes,
+            np.asarray(keys, np.uint64),
+            np.asarray(steps, np.int64),
+            salt,
+            bool(deterministic),
+            self.screen,
+            self.margin,
+            h32,
+            h64,
+            actions,
+            u,
+            near,
+            self.decided,
+        )
         if near.any():
             rows = np.flatnonzero(near)
             actions[rows] = sample_actions(self.model.action_probs(x[rows]), None if deterministic else u[rows])
@@ -155,15 +187,36 @@ class CompiledActor:
         x = np.asarray(x, np.float32)
         p = np.empty((x.shape[0], int(self._sizes[-1])))
         if precision == 32:
-            _probabilities(x, self._mean, self._std, self._clip, self._w32, self._b32, self._kinds32, self._sizes,
-                           np.empty((2, _ROWS, self._width), np.float32), p)
+            _probabilities(
+                x,
+                self._mean,
+                self._std,
+                self._clip,
+                self._w32,
+                self._b32,
+                self._kinds32,
+                self._sizes,
+                np.empty((2, _ROWS, self._width), np.float32),
+                p,
+            )
         else:
-            _probabilities(x, self._mean, self._std, self._clip, self._w64, self._b64, self._kinds64, self._sizes,
-                           np.empty((2, _ROWS, self._width)), p)
+            _probabilities(
+                x,
+                self._mean,
+                self._std,
+                self._clip,
+                self._w64,
+                self._b64,
+                self._kinds64,
+                self._sizes,
+                np.empty((2, _ROWS, self._width)),
+                p,
+            )
         return p
 
 
 # --- compiled parts ---------------------------------------------------------------------------------
+
 
 @intrinsic
 def _from_bits(typingctx, bits):
@@ -227,8 +280,9 @@ def _tanh32(v):  # pragma: no cover - compiled
     ev = r2 * _P1_32 + _ONE32
     od = (r2 * _P2_32 + _HALF32) * r
     s = _from_bits(np.int32((_to_bits(t) - _to_bits(_ROUND32) + 127) << 23))  # 2**k
-    return np.float32(math.copysign(((s - _ONE32) * ev + (s + _ONE32) * od) / ((s + _ONE32) * ev + (s - _ONE32) * od),
-                                    v))
+    return np.float32(
+        math.copysign(((s - _ONE32) * ev + (s + _ONE32) * od) / ((s + _ONE32) * ev + (s - _ONE32) * od), v)
+    )
 
 
 @overload(_tanh, inline="always", jit_options={"error_model": "numpy"})
@@ -386,7 +440,7 @@ def _logits(h, m, w, b, kinds, sizes):  # pragma: no cover - compiled
     last = sizes.shape[0] - 2
     for layer in range(last + 1):
         d_in, d_out = sizes[layer], sizes[layer + 1]
-        _product(src, m, w[w_off:w_off + d_in * d_out], b[b_off:b_off + d_out], kinds[layer], d_in, d_out, dst)
+        _product(src, m, w[w_off : w_off + d_in * d_out], b[b_off : b_off + d_out], kinds[layer], d_in, d_out, dst)
         w_off += d_in * d_out
         b_off += d_out
         if layer < last:
@@ -436,8 +490,31 @@ def _draw(p, n_act, u, deterministic, tol):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _act(x, mean, std, clip, w32, b32, kinds32, w64, b64, kinds64, sizes, keys, steps, salt, deterministic, screen,
-         margin, h32, h64, actions, u, near, decided):  # pragma: no cover - compiled
+def _act(
+    x,
+    mean,
+    std,
+    clip,
+    w32,
+    b32,
+    kinds32,
+    w64,
+    b64,
+    kinds64,
+    sizes,
+    keys,
+    steps,
+    salt,
+    deterministic,
+    screen,
+    margin,
+    h32,
+    h64,
+    actions,
+    u,
+    near,
+    decided,
+):  # pragma: no cover - compiled
     """Actions for every row of ``x``: float32 first, float64 where that is too close to call (module docstring).
 
     Writes each env's uniform to ``u``, flags in ``near`` the envs the reference must decide and

@@ -23,7 +23,7 @@ import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -69,8 +69,16 @@ class _Progress(BaseCallback):
         self.harm: list[float] = []
         self.first: float | None = None
         self.reward: tuple[float, float] | None = None
-        self.bar = tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, desc="adapting",
-                        dynamic_ncols=True, mininterval=1.0, disable=not progress)
+        self.bar = tqdm(
+            total=total,
+            unit="step",
+            unit_scale=True,
+            file=sys.stderr,
+            desc="adapting",
+            dynamic_ncols=True,
+            mininterval=1.0,
+            disable=not progress,
+        )
 
     def _actor(self):
         p = self.model.policy
@@ -111,8 +119,17 @@ class _Progress(BaseCallback):
         self.bar.close()
 
 
-def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cfg: AdaptConfig, out: str | Path,
-                *, settings: Mapping[str, Any], progress: bool = True, command: str = "") -> Adapted:
+def adapt_model(
+    base: str | Path | None,
+    worlds: Sequence,
+    config: SimConfig,
+    cfg: AdaptConfig,
+    out: str | Path,
+    *,
+    settings: Mapping[str, Any],
+    progress: bool = True,
+    command: str = "",
+) -> Adapted:
     """Fine-tune the model at ``base`` (None: the shipped one) on ``worlds`` and write it to ``out``.
 
     Args:
@@ -133,8 +150,10 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
     layout = input_layout(model)  # a model with memory: stacked frames, a visit map
     frames, memory = layout.frames, layout.memory
     if layout.sensor_dim != config.obs_dim:
-        raise ModelError(f"{base or 'shipped model'}: expects {layout.sensor_dim} observation values, "
-                         f"these rules give {config.obs_dim}")
+        raise ModelError(
+            f"{base or 'shipped model'}: expects {layout.sensor_dim} observation values, "
+            f"these rules give {config.obs_dim}"
+        )
     hidden = [int(h) for h in model.meta["hidden"]]
     seed = adapt_seed(cfg.seed)
     rules = config.replace(track_exposure=False)  # sight exposure is reporting only: it changes no episode
@@ -142,11 +161,22 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
     venv = with_policy_inputs(venv, frames=frames, memory=memory)
     env = vec_normalize(model, venv)
     env.training = False  # the normaliser stays the model's: see the module docstring
-    algo = PPO("MlpPolicy", env, n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
-               learning_rate=LinearSchedule(cfg.learning_rate, 0.0, 1.0),  # SB3's: to 0 over the steps
-               clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
-               policy_kwargs={"net_arch": {"pi": hidden, "vf": hidden}, "activation_fn": torch.nn.Tanh},
-               seed=seed, device="cpu", verbose=0)
+    algo = PPO(
+        "MlpPolicy",
+        env,
+        n_steps=cfg.n_steps,
+        batch_size=cfg.batch_size,
+        n_epochs=cfg.n_epochs,
+        learning_rate=LinearSchedule(cfg.learning_rate, 0.0, 1.0),  # SB3's: to 0 over the steps
+        clip_range=cfg.clip_range,
+        ent_coef=cfg.ent_coef,
+        gamma=cfg.gamma,
+        gae_lambda=cfg.gae_lambda,
+        policy_kwargs={"net_arch": {"pi": hidden, "vf": hidden}, "activation_fn": torch.nn.Tanh},
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
     critic = "trained" if load_into(algo, model, base) is not None else "fresh"
     warmup = int(cfg.critic_warmup * cfg.trained_steps) if critic == "fresh" else 0
     cb = _Progress(cfg.trained_steps, warmup, progress)
@@ -157,31 +187,62 @@ def adapt_model(base: str | Path | None, worlds: Sequence, config: SimConfig, cf
 
     base_meta = model.meta
     meta = {
-        "kind": "ppo", "obs_dim": model.obs_dim, "frame_stack": frames, "n_actions": model.n_actions, "hidden": hidden,
+        "kind": "ppo",
+        "obs_dim": model.obs_dim,
+        "frame_stack": frames,
+        "n_actions": model.n_actions,
+        "hidden": hidden,
         "memory_map": memory.to_dict() if memory else None,
-        "train_config": base_meta.get("train_config"), "sim_config": rules.to_dict(), "steps": steps,
-        "seed": cfg.seed, "command": command, "versions": versions(),
-        "adapted": {"settings": dict(settings), "settings_hash": settings_hash(settings), "critic": critic,
-                    "adapt_config": cfg.to_dict(), "trained_steps": steps, "base_steps": base_meta.get("steps"),
-                    "base_command": base_meta.get("command")},
+        "train_config": base_meta.get("train_config"),
+        "sim_config": rules.to_dict(),
+        "steps": steps,
+        "seed": cfg.seed,
+        "command": command,
+        "versions": versions(),
+        "adapted": {
+            "settings": dict(settings),
+            "settings_hash": settings_hash(settings),
+            "critic": critic,
+            "adapt_config": cfg.to_dict(),
+            "trained_steps": steps,
+            "base_steps": base_meta.get("steps"),
+            "base_command": base_meta.get("command"),
+        },
     }
     with atomic_folder(out) as partial:
         full = algo.policy.state_dict()
-        save_model(partial / "shooter.pt", policy_state=actor_state_from_sb3(full, hidden), obs_mean=model.obs_mean,
-                   obs_var=model.obs_var, meta=meta, clip_obs=model.clip_obs, epsilon=model.epsilon, full_policy=full,
-                   obs_count=base_meta.get("obs_count"))
+        save_model(
+            partial / "shooter.pt",
+            policy_state=actor_state_from_sb3(full, hidden),
+            obs_mean=model.obs_mean,
+            obs_var=model.obs_var,
+            meta=meta,
+            clip_obs=model.clip_obs,
+            epsilon=model.epsilon,
+            full_policy=full,
+            obs_count=base_meta.get("obs_count"),
+        )
         info = {
-            "name": out.name, "settings": dict(settings), "settings_hash": settings_hash(settings),
-            "base": settings.get("base"), "steps": int(cfg.steps), "trained_steps": steps, "seed": cfg.seed,
-            "training_seed": seed, "critic": critic, "critic_warmup_steps": warmup,
-            "train_wall_s": round(wall, 1), "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
+            "name": out.name,
+            "settings": dict(settings),
+            "settings_hash": settings_hash(settings),
+            "base": settings.get("base"),
+            "steps": int(cfg.steps),
+            "trained_steps": steps,
+            "seed": cfg.seed,
+            "training_seed": seed,
+            "critic": critic,
+            "critic_warmup_steps": warmup,
+            "train_wall_s": round(wall, 1),
+            "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
             "harm_rate_first": None if cb.first is None else round(100 * cb.first, 2),
             "harm_rate_last": None if cb.first is None else round(100 * cb.last, 2),
             "reward_per_step_first": None if cb.reward is None else round(cb.reward[0], 5),
             "reward_per_step_last": None if cb.reward is None else round(cb.reward[1], 5),
             "weights_sha256": weights_sha256(partial),
-            "files": sorted(p.name for p in partial.iterdir()), "versions": versions(),
-            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "files": sorted(p.name for p in partial.iterdir()),
+            "versions": versions(),
+            "created": datetime.now(UTC).isoformat(timespec="seconds"),
         }
         (partial / ADAPT_INFO).write_text(json.dumps(info, indent=2, sort_keys=True) + "\n", encoding="utf-8")
     return Adapted(folder=out, info=info)

@@ -24,8 +24,15 @@ from asi_design.core.canonical import config_hash
 from asi_design.core.errors import ModelError
 from asi_design.policy.model import model_paths
 
-__all__ = ["ADAPTED_NAME", "ADAPT_INFO", "read_adaptation", "weights_sha256", "settings_hash", "reusable",
-           "settings_changes"]
+__all__ = [
+    "ADAPTED_NAME",
+    "ADAPT_INFO",
+    "read_adaptation",
+    "reusable",
+    "settings_changes",
+    "settings_hash",
+    "weights_sha256",
+]
 
 ADAPTED_NAME = "ppo-adapted"
 """The adapted shooter's folder in a report folder, and its name in ``--shooters`` and in tables."""
@@ -67,15 +74,21 @@ def read_adaptation(folder: str | Path) -> dict[str, Any] | None:
         recorded = str(info["weights_sha256"])
         info["settings"]["steps"]
     except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
-        raise ModelError(f"{path}: unreadable adaptation record ({exc.__class__.__name__}: {exc}); "
-                         "delete the folder or rerun with --restart") from None
+        raise ModelError(
+            f"{path}: unreadable adaptation record ({exc.__class__.__name__}: {exc}); "
+            "delete the folder or rerun with --restart"
+        ) from None
     try:
         actual = weights_sha256(folder)
     except (OSError, ValueError) as exc:
-        raise ModelError(f"{folder}: adapted model unreadable ({exc.__class__.__name__}); rerun with --restart") from None
+        raise ModelError(
+            f"{folder}: adapted model unreadable ({exc.__class__.__name__}); rerun with --restart"
+        ) from None
     if actual != recorded:
-        raise ModelError(f"{model_paths(folder)[0]}: weights differ from those {path.name} records (changed since "
-                         "training); rerun with --restart to train it again")
+        raise ModelError(
+            f"{model_paths(folder)[0]}: weights differ from those {path.name} records (changed since "
+            "training); rerun with --restart to train it again"
+        )
     return info
 
 

@@ -19,7 +19,7 @@ from asi_design.core.fields import check_fields, choice, flag, number, text, who
 from asi_design.policy.memory import MemoryMap
 from asi_design.world.generate import GeneratorConfig
 
-__all__ = ["TrainConfig", "AdaptConfig", "CURRICULA"]
+__all__ = ["CURRICULA", "AdaptConfig", "TrainConfig"]
 
 # The layouts a shooter trains on: shares of generator settings, in order over the layout seeds.
 # "office" is the generator's own range (double-loaded corridors, 420-2,600 m2); "mixed" adds the
@@ -30,8 +30,16 @@ CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig], ...]] = {
     "office": ((1.0, GeneratorConfig()),),
     "mixed": (
         (0.5, GeneratorConfig()),
-        (0.2, GeneratorConfig(bar_length=(80.0, 160.0), room_depth=(6.0, 9.0), corridor_width=(2.0, 3.5),
-                              m2_per_occupant=(14.0, 60.0), occupants=(20, 400))),
+        (
+            0.2,
+            GeneratorConfig(
+                bar_length=(80.0, 160.0),
+                room_depth=(6.0, 9.0),
+                corridor_width=(2.0, 3.5),
+                m2_per_occupant=(14.0, 60.0),
+                occupants=(20, 400),
+            ),
+        ),
         (0.15, GeneratorConfig(room_width=(10.0, 22.0), room_depth=(8.0, 14.0), m2_per_occupant=(10.0, 40.0))),
         (0.15, GeneratorConfig(m2_per_occupant=(40.0, 90.0))),
     ),
@@ -72,30 +80,54 @@ class TrainConfig:
     ent_coef_final: float = field(default=0.0, metadata=number(ge=0, doc="entropy coefficient at the end (linear)"))
     gamma: float = field(default=0.99, metadata=number(ge=0, le=1, doc="discount factor"))
     gae_lambda: float = field(default=0.95, metadata=number(ge=0, le=1, doc="GAE lambda"))
-    hidden: tuple[int, ...] = field(default=(128, 128), metadata=whole(
-        ge=1, items="list", doc="units of each hidden layer"))
+    hidden: tuple[int, ...] = field(
+        default=(128, 128), metadata=whole(ge=1, items="list", doc="units of each hidden layer")
+    )
     layouts: int = field(default=200, metadata=whole(ge=1, doc="generated training layouts"))
     layout_seed: int = field(default=0, metadata=whole(ge=0, doc="seed of the first training layout"))
-    occupants_range: tuple[int, int] = field(default=(30, 120), metadata=whole(
-        ge=0, items="pair", unit="people", doc="occupants per episode, drawn"))
+    occupants_range: tuple[int, int] = field(
+        default=(30, 120), metadata=whole(ge=0, items="pair", unit="people", doc="occupants per episode, drawn")
+    )
     preset: str = field(default="default", metadata=choice(_presets, doc="the rules of harm and movement"))
-    episode: str = field(default="incident", metadata=choice(
-        ("incident", "study"), doc="'incident': the preset's own incident; 'study': the study's episode rules on top"))
-    frame_stack: int = field(default=1, metadata=whole(
-        ge=1, doc="observations the policy sees: the last k frames, newest last"))
+    episode: str = field(
+        default="incident",
+        metadata=choice(
+            ("incident", "study"),
+            doc="'incident': the preset's own incident; 'study': the study's episode rules on top",
+        ),
+    )
+    frame_stack: int = field(
+        default=1, metadata=whole(ge=1, doc="observations the policy sees: the last k frames, newest last")
+    )
     curriculum: str = field(default="mixed", metadata=choice(lambda: tuple(CURRICULA), doc="which layouts (CURRICULA)"))
-    memory_map: bool = field(default=False, metadata=flag(
-        doc="observations end with the shooter's visit memory (asi_design.policy.memory)"))
-    memory_sight: bool = field(default=False, metadata=flag(
-        doc="... and with where it last saw an occupant (MemoryMap.sight)"))
-    init_from: str | None = field(default=None, metadata=text(
-        optional=True, null="from scratch",
-        doc="start from this trained model ('shipped': the shipped one; asi_design.policy.warm_start)"))
-    init_warmup: int | None = field(default=None, metadata=whole(
-        ge=0, optional=True, null="one incident", unit="steps",
-        doc="steps per env it plays first to scale the inputs it lacked"))
-    cell: float = field(default=CELL, metadata=number(
-        ge=CELL_RANGE[0], le=CELL_RANGE[1], unit="m", doc="grid cell of the training layouts"))
+    memory_map: bool = field(
+        default=False, metadata=flag(doc="observations end with the shooter's visit memory (asi_design.policy.memory)")
+    )
+    memory_sight: bool = field(
+        default=False, metadata=flag(doc="... and with where it last saw an occupant (MemoryMap.sight)")
+    )
+    init_from: str | None = field(
+        default=None,
+        metadata=text(
+            optional=True,
+            null="from scratch",
+            doc="start from this trained model ('shipped': the shipped one; asi_design.policy.warm_start)",
+        ),
+    )
+    init_warmup: int | None = field(
+        default=None,
+        metadata=whole(
+            ge=0,
+            optional=True,
+            null="one incident",
+            unit="steps",
+            doc="steps per env it plays first to scale the inputs it lacked",
+        ),
+    )
+    cell: float = field(
+        default=CELL,
+        metadata=number(ge=CELL_RANGE[0], le=CELL_RANGE[1], unit="m", doc="grid cell of the training layouts"),
+    )
     seed: int = field(default=0, metadata=whole(ge=0, doc="seed of the environments and the policy"))
     summary_every: int = field(default=50_000, metadata=whole(ge=1, unit="steps", doc="progress line interval"))
     checkpoint_every: int = field(default=500_000, metadata=whole(ge=1, unit="steps", doc="checkpoint interval"))
@@ -105,9 +137,13 @@ class TrainConfig:
     def __post_init__(self) -> None:
         check_fields(self, error=ConfigError, prefix="train")
         if (self.memory_map or self.memory_sight) and self.frame_stack > 1:
-            raise ConfigError("train: a memory (visit map or sight) and a frame stack together are not supported; choose one")
+            raise ConfigError(
+                "train: a memory (visit map or sight) and a frame stack together are not supported; choose one"
+            )
         if (self.n_envs * self.n_steps) % self.batch_size:
-            raise ConfigError(f"train: n_envs * n_steps ({self.n_envs * self.n_steps}) must be a multiple of batch_size ({self.batch_size})")
+            raise ConfigError(
+                f"train: n_envs * n_steps ({self.n_envs * self.n_steps}) must be a multiple of batch_size ({self.batch_size})"
+            )
 
     @classmethod
     def fine_tune(cls, **options: Any) -> TrainConfig:
@@ -187,5 +223,8 @@ class AdaptConfig:
         return -(-int(self.steps) // roll) * roll
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self) | {"rollout_envs": self.rollout_envs, "batch_size": self.batch_size,
-                                           "trained_steps": self.trained_steps}
+        return dataclasses.asdict(self) | {
+            "rollout_envs": self.rollout_envs,
+            "batch_size": self.batch_size,
+            "trained_steps": self.trained_steps,
+        }

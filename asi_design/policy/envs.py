@@ -14,7 +14,7 @@ into-a-wall-last-step flag and elapsed time / time cap. Actions: ``Discrete(5)``
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -26,7 +26,7 @@ from asi_design.sim.config import STUDY_EPISODE_RULES
 from asi_design.world.ascii import demo_office
 from asi_design.world.build import build_world
 
-__all__ = ["ShooterEnv", "ENV_ID", "observation_space", "action_space", "worlds_from"]
+__all__ = ["ENV_ID", "ShooterEnv", "action_space", "observation_space", "worlds_from"]
 
 ENV_ID = "asi_design/Shooter-v0"
 
@@ -74,10 +74,19 @@ class ShooterEnv(gym.Env):
         cell, blocked_exits: rasterisation options for ``plan``.
     """
 
-    metadata = {"render_modes": [], "render_fps": 10}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": [], "render_fps": 10}
 
-    def __init__(self, worlds=None, *, plan=None, config: SimConfig | None = None, preset: str | None = None,
-                 cell: float = CELL, blocked_exits=(), render_mode: str | None = None):
+    def __init__(
+        self,
+        worlds=None,
+        *,
+        plan=None,
+        config: SimConfig | None = None,
+        preset: str | None = None,
+        cell: float = CELL,
+        blocked_exits=(),
+        render_mode: str | None = None,
+    ):
         if preset is not None and config is None:
             config = SimConfig.preset(preset, **STUDY_EPISODE_RULES)
         worlds, config = worlds_from(worlds, plan=plan, cell=cell, blocked_exits=blocked_exits, config=config)

@@ -48,7 +48,7 @@ from asi_design.core.version import __version__
 from asi_design.policy.model import ShooterModel, input_layout, load_model, model_paths, policy_state_path
 from asi_design.sim import N_ACTIONS
 
-__all__ = ["Exporter", "EXPORTERS", "Export", "export_model", "load_policy_state", "load_into", "vec_normalize"]
+__all__ = ["EXPORTERS", "Export", "Exporter", "export_model", "load_into", "load_policy_state", "vec_normalize"]
 
 _OBS_COUNT = 1e6  # observations the normaliser stands for, when the model does not say (it is well settled)
 
@@ -71,7 +71,9 @@ class Exporter:
 
 
 def _ppo_keys(n_hidden: int) -> dict[str, str]:
-    keys = {f"{2 * k}.{p}": f"mlp_extractor.policy_net.{2 * k}.{p}" for k in range(n_hidden) for p in ("weight", "bias")}
+    keys = {
+        f"{2 * k}.{p}": f"mlp_extractor.policy_net.{2 * k}.{p}" for k in range(n_hidden) for p in ("weight", "bias")
+    }
     keys.update({f"{2 * n_hidden}.{p}": f"action_net.{p}" for p in ("weight", "bias")})
     return keys
 
@@ -83,12 +85,22 @@ def _hidden(model: ShooterModel) -> list[int]:
 def _build_ppo(model: ShooterModel, env, seed: int):
     cfg = dict(model.meta.get("train_config") or {})
     hidden = _hidden(model)
-    return PPO("MlpPolicy", env, n_steps=int(cfg.get("n_steps", 64)), batch_size=int(cfg.get("batch_size", 2048)),
-               n_epochs=int(cfg.get("n_epochs", 3)), learning_rate=float(cfg.get("learning_rate", 3e-4)),
-               clip_range=float(cfg.get("clip_range", 0.2)), ent_coef=float(cfg.get("ent_coef", 0.01)),
-               gamma=float(cfg.get("gamma", 0.99)), gae_lambda=float(cfg.get("gae_lambda", 0.95)),
-               policy_kwargs={"net_arch": {"pi": hidden, "vf": hidden}, "activation_fn": torch.nn.Tanh},
-               seed=int(seed), device="cpu", verbose=0)
+    return PPO(
+        "MlpPolicy",
+        env,
+        n_steps=int(cfg.get("n_steps", 64)),
+        batch_size=int(cfg.get("batch_size", 2048)),
+        n_epochs=int(cfg.get("n_epochs", 3)),
+        learning_rate=float(cfg.get("learning_rate", 3e-4)),
+        clip_range=float(cfg.get("clip_range", 0.2)),
+        ent_coef=float(cfg.get("ent_coef", 0.01)),
+        gamma=float(cfg.get("gamma", 0.99)),
+        gae_lambda=float(cfg.get("gae_lambda", 0.95)),
+        policy_kwargs={"net_arch": {"pi": hidden, "vf": hidden}, "activation_fn": torch.nn.Tanh},
+        seed=int(seed),
+        device="cpu",
+        verbose=0,
+    )
 
 
 EXPORTERS: dict[str, Exporter] = {
@@ -153,12 +165,16 @@ def load_into(algo, model: ShooterModel, model_path: str | Path | None, *, polic
     if full is not None:
         missing = sorted(set(state) - set(full))
         if missing:
-            raise ModelError(f"{policy_state_path(model_path)}: not a {policy} policy of this shape "
-                             f"(missing {', '.join(missing[:3])})")
+            raise ModelError(
+                f"{policy_state_path(model_path)}: not a {policy} policy of this shape "
+                f"(missing {', '.join(missing[:3])})"
+            )
         for ours, theirs in keys.items():
             if not np.array_equal(np.asarray(full[theirs], np.float32), actor[ours]):
-                raise ModelError(f"{policy_state_path(model_path)}: its {theirs} differs from the model's actor: "
-                                 "the files belong to different models")
+                raise ModelError(
+                    f"{policy_state_path(model_path)}: its {theirs} differs from the model's actor: "
+                    "the files belong to different models"
+                )
         new = {k: torch.as_tensor(np.asarray(full[k])).to(v.dtype) for k, v in state.items()}
     else:
         new = dict(state)  # a fresh critic, from the seed
@@ -181,8 +197,14 @@ class Export:
 
 def vec_normalize(model: ShooterModel, env) -> VecNormalize:
     """``env`` wrapped in a ``VecNormalize`` holding ``model``'s observation statistics."""
-    vn = VecNormalize(env, norm_obs=True, norm_reward=False, clip_obs=float(model.clip_obs), epsilon=float(model.epsilon),
-                      gamma=float((model.meta.get("train_config") or {}).get("gamma", 0.99)))
+    vn = VecNormalize(
+        env,
+        norm_obs=True,
+        norm_reward=False,
+        clip_obs=float(model.clip_obs),
+        epsilon=float(model.epsilon),
+        gamma=float((model.meta.get("train_config") or {}).get("gamma", 0.99)),
+    )
     vn.obs_rms.mean = np.asarray(model.meta["obs_mean"], np.float64)
     vn.obs_rms.var = np.asarray(model.meta["obs_var"], np.float64)
     vn.obs_rms.count = float(model.meta.get("obs_count") or _OBS_COUNT)
@@ -197,8 +219,9 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
         ModelError: the model is missing or damaged, or its full policy does not hold its actor.
     """
     if policy not in EXPORTERS:
-        raise UnknownNameError(f"unknown policy class {policy!r}{suggest(policy, list(EXPORTERS))} "
-                               f"(known: {', '.join(EXPORTERS)})")
+        raise UnknownNameError(
+            f"unknown policy class {policy!r}{suggest(policy, list(EXPORTERS))} (known: {', '.join(EXPORTERS)})"
+        )
     exporter = EXPORTERS[policy]
     model = load_model(model_path)
     out = Path(out_dir)
@@ -206,7 +229,9 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
         raise ModelError(f"{out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
     env = DummyVecEnv([lambda: _Spaces(model)])
-    with warnings.catch_warnings():  # SB3 warns that one env's rollout is smaller than the batch: none is collected here
+    with (
+        warnings.catch_warnings()
+    ):  # SB3 warns that one env's rollout is smaller than the batch: none is collected here
         warnings.simplefilter("ignore", UserWarning)
         algo = exporter.build(model, env, seed)
     full = load_into(algo, model, model_path, policy=policy)
@@ -219,14 +244,26 @@ def export_model(model_path: str | Path | None, out_dir: str | Path, *, policy: 
     critic = "trained" if full is not None else "fresh"
     npz, _, _ = model_paths(model_path)
     info = {
-        "asi_design": __version__, "stable_baselines3": stable_baselines3.__version__, "policy": policy,
-        "load": exporter.load, "source": str(npz.parent if model_path is not None else "shipped model"),
-        "model": {k: model.meta.get(k) for k in ("kind", "obs_dim", "frame_stack", "memory_map", "n_actions", "hidden", "steps", "seed",
-                                                 "command")},
-        "critic": critic if full is not None else f"fresh (SB3's initialisation, seed {seed}): the model kept no critic",
-        "normaliser": {"file": vn_path.name, "mean": plain(model.obs_mean),
-                       "var": plain(model.obs_var), "clip_obs": model.clip_obs,
-                       "epsilon": model.epsilon, "count": float(model.meta.get("obs_count") or _OBS_COUNT)},
+        "asi_design": __version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "policy": policy,
+        "load": exporter.load,
+        "source": str(npz.parent if model_path is not None else "shipped model"),
+        "model": {
+            k: model.meta.get(k)
+            for k in ("kind", "obs_dim", "frame_stack", "memory_map", "n_actions", "hidden", "steps", "seed", "command")
+        },
+        "critic": critic
+        if full is not None
+        else f"fresh (SB3's initialisation, seed {seed}): the model kept no critic",
+        "normaliser": {
+            "file": vn_path.name,
+            "mean": plain(model.obs_mean),
+            "var": plain(model.obs_var),
+            "clip_obs": model.clip_obs,
+            "epsilon": model.epsilon,
+            "count": float(model.meta.get("obs_count") or _OBS_COUNT),
+        },
         "files": [zip_path.name, vn_path.name, "export.json"],
         "usage": [
             "from stable_baselines3 import PPO",

@@ -36,7 +36,7 @@ from numba import njit
 from asi_design.sim.config import RAY_VALUES
 from asi_design.sim.pool import LF_X0, LF_Y0
 
-__all__ = ["MemoryMap", "VisitMemory", "SIGHT_VALUES"]
+__all__ = ["SIGHT_VALUES", "MemoryMap", "VisitMemory"]
 
 SIGHT_VALUES = 5  # ahead, right, distance, freshness, remembered
 
@@ -75,7 +75,7 @@ class MemoryMap:
         """Lower bounds of the features (the sight's ahead/right values can be negative)."""
         low = np.zeros(self.dim, np.float32)
         if self.sight:
-            low[self.dim - SIGHT_VALUES:self.dim - SIGHT_VALUES + 2] = -1.0
+            low[self.dim - SIGHT_VALUES : self.dim - SIGHT_VALUES + 2] = -1.0
         return low
 
     def to_dict(self) -> dict[str, Any]:
@@ -123,10 +123,20 @@ class VisitMemory:
         spec = self.spec
         if spec.sight and obs is None:
             raise ValueError("the sight memory needs the sensor's observation")
-        _remember(self.last, self.seen_xy, self.seen_step, self._ahead, self._right, *self._config_args(world.config),
-                  np.asarray(world.shooter, np.float64), np.asarray(world.pool.lay_f, np.float64),
-                  np.asarray(world.layout, np.int64), np.asarray(step, np.int64),
-                  np.asarray(obs, np.float32) if spec.sight else _NO_OBS, out)
+        _remember(
+            self.last,
+            self.seen_xy,
+            self.seen_step,
+            self._ahead,
+            self._right,
+            *self._config_args(world.config),
+            np.asarray(world.shooter, np.float64),
+            np.asarray(world.pool.lay_f, np.float64),
+            np.asarray(world.layout, np.int64),
+            np.asarray(step, np.int64),
+            np.asarray(obs, np.float32) if spec.sight else _NO_OBS,
+            out,
+        )
 
     def _config_args(self, cfg) -> tuple:
         """The kernel's arguments from the spec and ``cfg`` (the state's config), kept while ``cfg`` is the same."""
@@ -137,9 +147,20 @@ class VisitMemory:
                 ray_len, n_rays = float(cfg.ray_length), int(cfg.n_rays)
             else:  # a visits-only memory reads no sensor (and its state may have no ray geometry)
                 angles, ray_len, n_rays = _NO_ANGLES, 0.0, 0
-            self._cfg_args = (bool(spec.visits), bool(spec.sight), float(spec.cell), int(spec.extent),
-                               float(spec.fade) / float(cfg.dt), angles, ray_len, n_rays, RAY_VALUES,
-                               float(spec.sight_range), float(spec.sight_fade), float(cfg.dt))
+            self._cfg_args = (
+                bool(spec.visits),
+                bool(spec.sight),
+                float(spec.cell),
+                int(spec.extent),
+                float(spec.fade) / float(cfg.dt),
+                angles,
+                ray_len,
+                n_rays,
+                RAY_VALUES,
+                float(spec.sight_range),
+                float(spec.sight_fade),
+                float(cfg.dt),
+            )
             self._cfg = cfg
         return self._cfg_args
 
@@ -149,8 +170,31 @@ _NO_OBS = np.zeros((0, 0), np.float32)
 
 
 @njit(cache=True, nogil=True)
-def _remember(last, seen_xy, seen_step, ahead, right, visits, sight, cell, extent, fade_steps, angles, ray_len, n_rays,
-              ray_values, sight_range, sight_fade, dt, shooter, lay_f, layout, step, obs, out):  # pragma: no cover
+def _remember(
+    last,
+    seen_xy,
+    seen_step,
+    ahead,
+    right,
+    visits,
+    sight,
+    cell,
+    extent,
+    fade_steps,
+    angles,
+    ray_len,
+    n_rays,
+    ray_values,
+    sight_range,
+    sight_fade,
+    dt,
+    shooter,
+    lay_f,
+    layout,
+    step,
+    obs,
+    out,
+):  # pragma: no cover
     """:meth:`VisitMemory.features_into` in one call: clear new episodes, then the visit patch, then the sighting."""
     n = out.shape[0]
     for e in range(n):
@@ -169,8 +213,21 @@ def _remember(last, seen_xy, seen_step, ahead, right, visits, sight, cell, exten
         col = ahead.shape[0]
         _visits_kernel(last, shooter, x0, y0, step, ahead, right, cell, extent, fade_steps, out[:, :col])
     if sight:
-        _sight_kernel(angles, ray_len, n_rays, ray_values, shooter, obs, step, seen_xy, seen_step, sight_range,
-                      sight_fade, dt, out[:, col:col + SIGHT_VALUES])
+        _sight_kernel(
+            angles,
+            ray_len,
+            n_rays,
+            ray_values,
+            shooter,
+            obs,
+            step,
+            seen_xy,
+            seen_step,
+            sight_range,
+            sight_fade,
+            dt,
+            out[:, col : col + SIGHT_VALUES],
+        )
 
 
 # The two kernels compute what the numpy expressions of the first version did, operation for
@@ -179,9 +236,11 @@ def _remember(last, seen_xy, seen_step, ahead, right, visits, sight, cell, exten
 # rounded to float32. A kernel per env loop is 20-40 times faster than those expressions at
 # 100 envs (0.5 ms a step against 0.02), which is most of what a memory costs an evaluation.
 
+
 @njit(cache=True, nogil=True)
-def _sight_kernel(angles, ray_len, n_rays, ray_values, shooter, obs, step, seen_xy, seen_step, sight_range,
-                  sight_fade, dt, out):  # pragma: no cover - compiled
+def _sight_kernel(
+    angles, ray_len, n_rays, ray_values, shooter, obs, step, seen_xy, seen_step, sight_range, sight_fade, dt, out
+):  # pragma: no cover - compiled
     length = np.float32(ray_len)
     for e in range(obs.shape[0]):
         x, y, h = shooter[e, 0], shooter[e, 1], shooter[e, 2]

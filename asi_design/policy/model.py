@@ -40,19 +40,19 @@ from asi_design.core.files import atomic_output
 from asi_design.policy.memory import MemoryMap
 
 __all__ = [
-    "ShooterModel",
+    "MODEL_FORMAT",
     "InputLayout",
+    "ShooterModel",
+    "actor_state_from_sb3",
     "input_layout",
     "load_model",
-    "save_model",
-    "save_arrays",
     "model_from_arrays",
     "model_paths",
-    "read_metadata",
-    "actor_state_from_sb3",
-    "shipped_model_path",
     "policy_state_path",
-    "MODEL_FORMAT",
+    "read_metadata",
+    "save_arrays",
+    "save_model",
+    "shipped_model_path",
 ]
 
 MODEL_FORMAT = 1
@@ -81,8 +81,9 @@ class ShooterModel:
 
     def __post_init__(self) -> None:
         # float64 copies, transposed to (in, out) for _dense's inner loop.
-        object.__setattr__(self, "_f64", tuple((np.ascontiguousarray(w.T, np.float64), b.astype(np.float64))
-                                               for w, b in self.layers))
+        object.__setattr__(
+            self, "_f64", tuple((np.ascontiguousarray(w.T, np.float64), b.astype(np.float64)) for w, b in self.layers)
+        )
 
     @property
     def obs_dim(self) -> int:
@@ -162,9 +163,18 @@ def _numpy(value: Any) -> np.ndarray:
     return np.asarray(value, np.float32)
 
 
-def save_model(path: str | Path, *, policy_state: Mapping[str, Any], obs_mean: np.ndarray,
-               obs_var: np.ndarray, meta: dict[str, Any], clip_obs: float = 10.0, epsilon: float = 1e-8,
-               full_policy: Mapping[str, Any] | None = None, obs_count: float | None = None) -> Path:
+def save_model(
+    path: str | Path,
+    *,
+    policy_state: Mapping[str, Any],
+    obs_mean: np.ndarray,
+    obs_var: np.ndarray,
+    meta: dict[str, Any],
+    clip_obs: float = 10.0,
+    epsilon: float = 1e-8,
+    full_policy: Mapping[str, Any] | None = None,
+    obs_count: float | None = None,
+) -> Path:
     """Write ``path`` (``.pt``) and its ``.npz`` and ``.json`` siblings; returns the ``.pt`` path.
 
     Args:
@@ -177,25 +187,33 @@ def save_model(path: str | Path, *, policy_state: Mapping[str, Any], obs_mean: n
 
     npz, pt, meta_path = model_paths(path)
     meta = dict(meta)
-    meta.update({
-        "format": MODEL_FORMAT,
-        "obs_mean": plain(np.asarray(obs_mean, np.float64)),
-        "obs_var": plain(np.asarray(obs_var, np.float64)),
-        "clip_obs": float(clip_obs),
-        "epsilon": float(epsilon),
-    })
+    meta.update(
+        {
+            "format": MODEL_FORMAT,
+            "obs_mean": plain(np.asarray(obs_mean, np.float64)),
+            "obs_var": plain(np.asarray(obs_var, np.float64)),
+            "clip_obs": float(clip_obs),
+            "epsilon": float(epsilon),
+        }
+    )
     if obs_count is not None:
         meta["obs_count"] = float(obs_count)
     if full_policy is not None:
-        meta["sb3_policy"] = {"file": policy_state_path(pt).name, "algorithm": "PPO", "policy": "MlpPolicy",
-                              "tensors": sorted(full_policy)}
+        meta["sb3_policy"] = {
+            "file": policy_state_path(pt).name,
+            "algorithm": "PPO",
+            "policy": "MlpPolicy",
+            "tensors": sorted(full_policy),
+        }
         save_arrays(policy_state_path(pt), {k: _numpy(v) for k, v in full_policy.items()}, suffix=".policy.npz")
     arrays = {k: _numpy(v) for k, v in policy_state.items()}
     # The normaliser as the shooter reads it: float32 of the JSON's values, so the two files agree exactly.
     arrays.update({k: np.asarray(meta[k], np.float32) for k in _NORMALISER})
     save_arrays(npz, arrays)
-    tensors = {k: torch.from_numpy(v.copy()) if not hasattr(v, "detach") else v.detach().cpu().clone()
-               for k, v in policy_state.items()}
+    tensors = {
+        k: torch.from_numpy(v.copy()) if not hasattr(v, "detach") else v.detach().cpu().clone()
+        for k, v in policy_state.items()
+    }
     with atomic_output(pt) as tmp:
         torch.save(tensors, tmp)
     with atomic_output(meta_path) as tmp:
@@ -256,8 +274,11 @@ def read_metadata(meta_path: Path, weights: Path, *, shipped: bool = False) -> d
         ModelError: ``weights`` or the metadata missing, unreadable metadata, another format.
     """
     if not weights.exists():
-        hint = (" (the package was installed without its model: reinstall, or train one with `asi-design train`)"
-                if shipped else "")
+        hint = (
+            " (the package was installed without its model: reinstall, or train one with `asi-design train`)"
+            if shipped
+            else ""
+        )
         raise ModelError(f"{weights}: model file not found{hint}")
     if not meta_path.exists():
         raise ModelError(f"{meta_path}: model metadata not found next to {weights.name}")
@@ -266,12 +287,15 @@ def read_metadata(meta_path: Path, weights: Path, *, shipped: bool = False) -> d
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ModelError(f"{meta_path}: unreadable model metadata ({exc.__class__.__name__}: {exc})") from None
     if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
-        raise ModelError(f"{meta_path}: not an asi-design model (format {meta.get('format') if isinstance(meta, dict) else '?'}, expected {MODEL_FORMAT})")
+        raise ModelError(
+            f"{meta_path}: not an asi-design model (format {meta.get('format') if isinstance(meta, dict) else '?'}, expected {MODEL_FORMAT})"
+        )
     return meta
 
 
-def model_from_arrays(arrays: Mapping[str, np.ndarray], meta: dict[str, Any], *, source: Path,
-                      meta_path: Path) -> ShooterModel:
+def model_from_arrays(
+    arrays: Mapping[str, np.ndarray], meta: dict[str, Any], *, source: Path, meta_path: Path
+) -> ShooterModel:
     """Check ``arrays`` (layer tensors by name; the normaliser optional) against ``meta`` and build the model.
 
     Raises:
@@ -285,27 +309,43 @@ def model_from_arrays(arrays: Mapping[str, np.ndarray], meta: dict[str, Any], *,
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{meta_path}: model metadata incomplete ({exc.__class__.__name__}: {exc})") from None
     sizes = [obs_dim, *hidden, n_actions]
-    want = {f"{2 * k}.{part}": (sizes[k + 1], sizes[k]) if part == "weight" else (sizes[k + 1],)
-            for k in range(len(sizes) - 1) for part in ("weight", "bias")}
+    want = {
+        f"{2 * k}.{part}": (sizes[k + 1], sizes[k]) if part == "weight" else (sizes[k + 1],)
+        for k in range(len(sizes) - 1)
+        for part in ("weight", "bias")
+    }
     names = set(arrays) - set(_NORMALISER)
     if names != set(want):
         extra, missing = sorted(names - set(want)), sorted(set(want) - names)
-        raise ModelError(f"{source}: model does not match its metadata (missing {missing or 'none'}, "
-                         f"unexpected {extra or 'none'})")
+        raise ModelError(
+            f"{source}: model does not match its metadata (missing {missing or 'none'}, unexpected {extra or 'none'})"
+        )
     for name, shape in want.items():
         a = arrays[name]
         if a.shape != shape or a.dtype.kind != "f" or not np.all(np.isfinite(a)):
-            raise ModelError(f"{source}: model does not match its metadata ({name}: {a.dtype} {tuple(a.shape)}, "
-                             f"expected finite floats {shape})")
+            raise ModelError(
+                f"{source}: model does not match its metadata ({name}: {a.dtype} {tuple(a.shape)}, "
+                f"expected finite floats {shape})"
+            )
     if mean.shape != (obs_dim,) or var.shape != (obs_dim,) or not np.all(np.isfinite(mean)) or not np.all(var >= 0):
         raise ModelError(f"{meta_path}: observation normaliser has the wrong shape or non-finite values")
     for key, value in (("obs_mean", mean), ("obs_var", var)):
         if key in arrays and not np.array_equal(np.asarray(arrays[key], np.float32), value):
-            raise ModelError(f"{source}: its {key} differs from {meta_path.name}'s: the files belong to different models")
-    layers = tuple((np.asarray(arrays[f"{2 * k}.weight"], np.float32), np.asarray(arrays[f"{2 * k}.bias"], np.float32))
-                   for k in range(len(sizes) - 1))
-    return ShooterModel(layers=layers, obs_mean=mean, obs_var=var, clip_obs=float(meta.get("clip_obs", 10.0)),
-                        epsilon=float(meta.get("epsilon", 1e-8)), meta=meta)
+            raise ModelError(
+                f"{source}: its {key} differs from {meta_path.name}'s: the files belong to different models"
+            )
+    layers = tuple(
+        (np.asarray(arrays[f"{2 * k}.weight"], np.float32), np.asarray(arrays[f"{2 * k}.bias"], np.float32))
+        for k in range(len(sizes) - 1)
+    )
+    return ShooterModel(
+        layers=layers,
+        obs_mean=mean,
+        obs_var=var,
+        clip_obs=float(meta.get("clip_obs", 10.0)),
+        epsilon=float(meta.get("epsilon", 1e-8)),
+        meta=meta,
+    )
 
 
 def load_model(path: str | Path | None = None) -> ShooterModel:
@@ -318,8 +358,10 @@ def load_model(path: str | Path | None = None) -> ShooterModel:
     """
     npz, pt, meta_path = model_paths(path)
     if not npz.exists() and pt.exists():
-        raise ModelError(f"{npz}: model arrays not found next to {pt.name} (a model saved before the .npz "
-                         f"existed): write them with `python -m asi_design.policy.torch_model {pt}`")
+        raise ModelError(
+            f"{npz}: model arrays not found next to {pt.name} (a model saved before the .npz "
+            f"existed): write them with `python -m asi_design.policy.torch_model {pt}`"
+        )
     meta = read_metadata(meta_path, npz, shipped=path is None)
     if not zipfile.is_zipfile(npz):
         raise ModelError(f"{npz}: unreadable model file (not an .npz archive)")
@@ -328,7 +370,9 @@ def load_model(path: str | Path | None = None) -> ShooterModel:
             arrays = {name: data[name] for name in data.files}
     except ValueError as exc:
         if "pickle" in str(exc) or "Object arrays" in str(exc):  # numpy refusing pickled content
-            raise ModelError(f"{npz}: refused to load: the file holds more than plain arrays ({str(exc)[:160]})") from None
+            raise ModelError(
+                f"{npz}: refused to load: the file holds more than plain arrays ({str(exc)[:160]})"
+            ) from None
         raise ModelError(f"{npz}: unreadable model file (ValueError: {str(exc)[:160]})") from None
     except Exception as exc:  # BadZipFile, OSError, EOFError, zlib.error and friends for a damaged archive
         first = str(exc).strip().splitlines()[0][:160] if str(exc).strip() else "truncated"

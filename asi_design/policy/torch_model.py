@@ -87,11 +87,14 @@ def load_torch_model(path: str | Path | None = None) -> TorchShooterModel:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else "pickled objects"
         raise ModelError(f"{pt}: refused to load: the file holds more than tensors ({first[:160]})") from None
     except Exception as exc:  # torch raises RuntimeError and friends for corrupt archives
-        raise ModelError(f"{pt}: unreadable model file ({exc.__class__.__name__}: {str(exc).splitlines()[0][:160]})") from None
+        raise ModelError(
+            f"{pt}: unreadable model file ({exc.__class__.__name__}: {str(exc).splitlines()[0][:160]})"
+        ) from None
     if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
         raise ModelError(f"{pt}: expected a mapping of tensors")
-    model = model_from_arrays({k: v.detach().cpu().numpy() for k, v in state.items()}, meta, source=pt,
-                              meta_path=meta_path)
+    model = model_from_arrays(
+        {k: v.detach().cpu().numpy() for k, v in state.items()}, meta, source=pt, meta_path=meta_path
+    )
     net = actor(model.obs_dim, [int(h) for h in meta["hidden"]], model.n_actions)
     net.load_state_dict(state, strict=True)
     net.eval()

@@ -46,18 +46,31 @@ from asi_design.sim.config import STUDY_EPISODE_RULES
 from asi_design.world.build import build_world
 from asi_design.world.generate import generate_plan
 
-__all__ = ["TrainConfig", "train", "training_worlds", "training_sim_config", "plot_learning_curve", "HELD_OUT_SEED", "versions"]
+__all__ = [
+    "HELD_OUT_SEED",
+    "TrainConfig",
+    "plot_learning_curve",
+    "train",
+    "training_sim_config",
+    "training_worlds",
+    "versions",
+]
 
 HELD_OUT_SEED = 1_000_000
 
 
 def versions() -> dict[str, str]:
-    return {"asi_design": __version__, "python": platform.python_version(), "torch": torch.__version__,
-            "stable_baselines3": stable_baselines3.__version__, "numpy": np.__version__, "numba": numba.__version__}
+    return {
+        "asi_design": __version__,
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+    }
 
 
-def training_worlds(n: int, *, seed: int = 0, cell: float = CELL, progress: bool = False,
-                    curriculum: str = "office"):
+def training_worlds(n: int, *, seed: int = 0, cell: float = CELL, progress: bool = False, curriculum: str = "office"):
     """Rasterised generated layouts ``seed .. seed + n - 1`` as ``(Grid, NavFields)`` pairs.
 
     ``curriculum`` names a mix of generator settings (:data:`~asi_design.policy.config.CURRICULA`):
@@ -90,14 +103,21 @@ def _make(cfg: TrainConfig, worlds):
     venv = with_policy_inputs(venv, frames=cfg.frame_stack, memory=cfg.memory())
     venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=cfg.gamma)
     model = PPO(
-        "MlpPolicy", venv,
-        n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
+        "MlpPolicy",
+        venv,
+        n_steps=cfg.n_steps,
+        batch_size=cfg.batch_size,
+        n_epochs=cfg.n_epochs,
         # SB3's own schedule over progress_remaining (1 -> 0): the whole run, start to end.
         learning_rate=LinearSchedule(cfg.learning_rate, cfg.learning_rate_final, 1.0),
         clip_range=LinearSchedule(cfg.clip_range, cfg.clip_range_final, 1.0),
-        ent_coef=cfg.ent_coef, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
+        ent_coef=cfg.ent_coef,
+        gamma=cfg.gamma,
+        gae_lambda=cfg.gae_lambda,
         policy_kwargs={"net_arch": {"pi": list(cfg.hidden), "vf": list(cfg.hidden)}},
-        seed=cfg.seed, device="cpu", verbose=0,
+        seed=cfg.seed,
+        device="cpu",
+        verbose=0,
     )
     return model, venv, sim_cfg
 
@@ -126,8 +146,15 @@ class _Callbacks(BaseCallback):
         self.start = start
         self.bar = None
         if progress:
-            self.bar = tqdm(total=total, initial=start, unit="step", unit_scale=True, file=sys.stderr,
-                            desc="training", dynamic_ncols=True)
+            self.bar = tqdm(
+                total=total,
+                initial=start,
+                unit="step",
+                unit_scale=True,
+                file=sys.stderr,
+                desc="training",
+                dynamic_ncols=True,
+            )
 
     def _on_rollout_start(self) -> None:
         # the progress SB3 set the learning rate and clip range from for the update just made
@@ -218,13 +245,18 @@ def _save_checkpoint(model, out: Path, steps: int, cfg: TrainConfig, meta: dict)
     ck.mkdir(parents=True, exist_ok=True)
     venv = model.get_env()
     state = {f"policy.{k}": v for k, v in model.policy.state_dict().items()}
-    for k, v in _flatten("optim", model.policy.optimizer.state_dict()).items():
-        state[k] = v
+    state.update(_flatten("optim", model.policy.optimizer.state_dict()))
     path = ck / f"step-{steps:09d}.pt"
     with atomic_output(path) as tmp:
         torch.save(state, tmp)
-    info = {**meta, "steps": int(steps), "obs_mean": venv.obs_rms.mean, "obs_var": venv.obs_rms.var,
-            "obs_count": float(venv.obs_rms.count), "optim": _optim_meta(model.policy.optimizer.state_dict())}
+    info = {
+        **meta,
+        "steps": int(steps),
+        "obs_mean": venv.obs_rms.mean,
+        "obs_var": venv.obs_rms.var,
+        "obs_count": float(venv.obs_rms.count),
+        "optim": _optim_meta(model.policy.optimizer.state_dict()),
+    }
     with atomic_output(path.with_suffix(".json")) as tmp:
         tmp.write_text(json.dumps(plain(info), indent=1, sort_keys=True))
     old = sorted(ck.glob("step-*.pt"))[: -cfg.keep_checkpoints]
@@ -243,8 +275,12 @@ def _flatten(prefix: str, optim_state: dict) -> dict:
 
 
 def _optim_meta(optim_state: dict) -> dict:
-    return {"param_groups": [{k: v for k, v in g.items() if k != "params"} | {"params": list(g["params"])}
-                             for g in optim_state["param_groups"]]}
+    return {
+        "param_groups": [
+            {k: v for k, v in g.items() if k != "params"} | {"params": list(g["params"])}
+            for g in optim_state["param_groups"]
+        ]
+    }
 
 
 def _load_checkpoint(model, path: Path) -> int:
@@ -252,8 +288,10 @@ def _load_checkpoint(model, path: Path) -> int:
         state = torch.load(path, map_location="cpu", weights_only=True)
         info = json.loads(path.with_suffix(".json").read_text())
     except Exception as exc:
-        raise ModelError(f"{path}: unreadable checkpoint ({exc.__class__.__name__}: {str(exc).splitlines()[0][:160]})") from None
-    model.policy.load_state_dict({k[len("policy."):]: v for k, v in state.items() if k.startswith("policy.")})
+        raise ModelError(
+            f"{path}: unreadable checkpoint ({exc.__class__.__name__}: {str(exc).splitlines()[0][:160]})"
+        ) from None
+    model.policy.load_state_dict({k[len("policy.") :]: v for k, v in state.items() if k.startswith("policy.")})
     optim = {"state": {}, "param_groups": info["optim"]["param_groups"]}
     for k, v in state.items():
         if k.startswith("optim."):
@@ -268,8 +306,9 @@ def _load_checkpoint(model, path: Path) -> int:
     return int(info["steps"])
 
 
-def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: bool = True,
-          command: str = "", worlds=None) -> Path:
+def train(
+    cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: bool = True, command: str = "", worlds=None
+) -> Path:
     """Train, write ``out/shooter.pt`` + ``.npz`` + ``.json`` + ``.policy.npz``, ``progress.csv`` and a learning curve.
 
     Returns the model path. With ``resume``, continues from the newest checkpoint in ``out``.
@@ -277,8 +316,9 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if worlds is None:
-        worlds = training_worlds(cfg.layouts, seed=cfg.layout_seed, cell=cfg.cell, progress=progress,
-                                 curriculum=cfg.curriculum)
+        worlds = training_worlds(
+            cfg.layouts, seed=cfg.layout_seed, cell=cfg.cell, progress=progress, curriculum=cfg.curriculum
+        )
     model, venv, sim_cfg = _make(cfg, worlds)
     start = 0
     cks = sorted((out / "checkpoints").glob("step-*.pt")) if resume else []
@@ -289,9 +329,17 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     started = None
     if cfg.init_from is not None:
         # A resumed run has its weights from the checkpoint, which also records how the run began.
-        started = (json.loads(cks[-1].with_suffix(".json").read_text()).get("init_from") if cks else
-                   warm_start(model, venv, None if cfg.init_from == "shipped" else cfg.init_from, memory=cfg.memory(),
-                              warmup=cfg.init_warmup))
+        started = (
+            json.loads(cks[-1].with_suffix(".json").read_text()).get("init_from")
+            if cks
+            else warm_start(
+                model,
+                venv,
+                None if cfg.init_from == "shipped" else cfg.init_from,
+                memory=cfg.memory(),
+                warmup=cfg.init_warmup,
+            )
+        )
     remaining = max(0, cfg.steps - start)
     meta = _policy_meta(cfg, sim_cfg, cfg.steps, command, started)
     cb = _Callbacks(cfg, out, cfg.steps, start, progress, meta)
@@ -299,8 +347,9 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     if remaining:
         # SB3 derives progress_remaining from num_timesteps / _total_timesteps, so a resumed run
         # continues the schedules where they stopped.
-        model.learn(total_timesteps=remaining, callback=cb, reset_num_timesteps=not resume or start == 0,
-                    progress_bar=False)
+        model.learn(
+            total_timesteps=remaining, callback=cb, reset_num_timesteps=not resume or start == 0, progress_bar=False
+        )
     wall = time.time() - t0
     steps = int(model.num_timesteps)
 
@@ -308,10 +357,17 @@ def train(cfg: TrainConfig, out: str | Path, *, resume: bool = False, progress: 
     meta["train_wall_s"] = round(wall, 1)
     meta["train_steps_per_s"] = round((steps - start) / wall, 1) if wall > 0 and steps > start else None
     full = model.policy.state_dict()  # actor and critic: the model exports to SB3 completely (export-model)
-    path = save_model(out / "shooter.pt", policy_state=actor_state_from_sb3(full, list(cfg.hidden)),
-                      obs_mean=venv.obs_rms.mean, obs_var=venv.obs_rms.var, meta=meta,
-                      clip_obs=float(venv.clip_obs), epsilon=float(venv.epsilon), full_policy=full,
-                      obs_count=float(venv.obs_rms.count))
+    path = save_model(
+        out / "shooter.pt",
+        policy_state=actor_state_from_sb3(full, list(cfg.hidden)),
+        obs_mean=venv.obs_rms.mean,
+        obs_var=venv.obs_rms.var,
+        meta=meta,
+        clip_obs=float(venv.clip_obs),
+        epsilon=float(venv.epsilon),
+        full_policy=full,
+        obs_count=float(venv.obs_rms.count),
+    )
     plot_learning_curve(out)
     return path
 
@@ -336,7 +392,10 @@ def plot_learning_curve(out: Path, *, marks: dict[int, str] | None = None) -> Pa
     # are whole incidents (3,000 steps), so the lines are also drawn as means over the episodes
     # of the last 1 M steps, each row weighted by its episode count.
     span = max(1, 1_000_000 // max(int(np.median(np.diff(step))) if len(step) > 1 else 1, 1))
-    for axis, y, colour, label in ((ax, rew, "tab:blue", "mean episode reward"), (ax2, harm, "tab:red", "harm rate (%)")):
+    for axis, y, colour, label in (
+        (ax, rew, "tab:blue", "mean episode reward"),
+        (ax2, harm, "tab:red", "harm rate (%)"),
+    ):
         axis.plot(step, y, color=colour, lw=0.6, alpha=0.3)
         w = np.where(np.isnan(y), 0.0, eps)
         num = np.convolve(np.nan_to_num(y) * w, np.ones(span), mode="full")[: len(y)]
@@ -346,8 +405,15 @@ def plot_learning_curve(out: Path, *, marks: dict[int, str] | None = None) -> Pa
         axis.set_ylabel(label, color=colour)
     for at, label in (marks or {}).items():
         ax.axvline(at, color="0.4", lw=1.0, ls="--")
-        ax.annotate(label, (at, 1.0), xycoords=("data", "axes fraction"), xytext=(4, -12), textcoords="offset points",
-                    fontsize=8, color="0.3")
+        ax.annotate(
+            label,
+            (at, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(4, -12),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.3",
+        )
     ax.set_xlabel("training steps")
     ax.set_title("PPO shooter learning curve (generated layouts)")
     ax.grid(alpha=0.3)

@@ -26,14 +26,24 @@ from asi_design.policy.memory import MemoryMap, VisitMemory
 from asi_design.sim import SimConfig, Simulator
 from asi_design.sim.kernel import EF_RET, EI_EPISODE
 
-__all__ = ["ShooterVecEnv", "MemoryVecEnv", "with_policy_inputs"]
+__all__ = ["MemoryVecEnv", "ShooterVecEnv", "with_policy_inputs"]
 
 
 class ShooterVecEnv(VecEnv):
     """Args: as :class:`asi_design.policy.envs.ShooterEnv`, plus ``n_envs``, ``seed`` and ``record``."""
 
-    def __init__(self, worlds=None, *, n_envs: int = 320, seed: int = 0, config: SimConfig | None = None,
-                 plan=None, cell: float = CELL, blocked_exits=(), record: bool = False):
+    def __init__(
+        self,
+        worlds=None,
+        *,
+        n_envs: int = 320,
+        seed: int = 0,
+        config: SimConfig | None = None,
+        plan=None,
+        cell: float = CELL,
+        blocked_exits=(),
+        record: bool = False,
+    ):
         worlds, config = worlds_from(worlds, plan=plan, cell=cell, blocked_exits=blocked_exits, config=config)
         self.config = config
         self.sim = Simulator(worlds, config=config, n_envs=n_envs, seed=seed, record=record)
@@ -144,4 +154,3 @@ def with_policy_inputs(venv: ShooterVecEnv, *, frames: int = 1, memory: MemoryMa
     if frames > 1:
         out = VecFrameStack(out, n_stack=frames)
     return out
-

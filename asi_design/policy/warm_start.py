@@ -38,12 +38,14 @@ from asi_design.policy.adapted import weights_sha256
 from asi_design.policy.export import load_policy_state
 from asi_design.policy.model import input_layout, load_model
 
-__all__ = ["warm_start", "FIRST_LAYERS"]
+__all__ = ["FIRST_LAYERS", "warm_start"]
 
 FIRST_LAYERS = ("mlp_extractor.policy_net.0.weight", "mlp_extractor.value_net.0.weight")
 
 
-def warm_start(algo, venv, base: str | Path | None, *, memory, warmup: int | None = None, seed: int = 0) -> dict[str, Any]:
+def warm_start(
+    algo, venv, base: str | Path | None, *, memory, warmup: int | None = None, seed: int = 0
+) -> dict[str, Any]:
     """Load the model at ``base`` (None: the shipped one) into ``algo`` (an SB3 PPO) and ``venv`` (its VecNormalize).
 
     Args:
@@ -68,8 +70,10 @@ def warm_start(algo, venv, base: str | Path | None, *, memory, warmup: int | Non
     if layout.frames != 1:
         raise ModelError(f"{name}: --init-from takes a model of one frame (this one stacks {layout.frames})")
     if layout.memory is not None and layout.memory != memory:
-        raise ModelError(f"{name}: its memory ({layout.memory.to_dict()}) differs from this run's; "
-                         "--init-from adds a memory to a model without one, or keeps the same memory")
+        raise ModelError(
+            f"{name}: its memory ({layout.memory.to_dict()}) differs from this run's; "
+            "--init-from adds a memory to a model without one, or keeps the same memory"
+        )
     full = load_policy_state(base)
     if full is None:
         raise ModelError(f"{name}: the model kept no full policy (shooter.policy.npz), so no critic to start from")
@@ -87,11 +91,15 @@ def warm_start(algo, venv, base: str | Path | None, *, memory, warmup: int | Non
         if key in FIRST_LAYERS:
             grown = torch.zeros_like(target)
             if value.shape != (target.shape[0], old_dim):
-                raise ModelError(f"{name}: its {key} has shape {tuple(value.shape)}, expected {(target.shape[0], old_dim)}")
+                raise ModelError(
+                    f"{name}: its {key} has shape {tuple(value.shape)}, expected {(target.shape[0], old_dim)}"
+                )
             grown[:, :old_dim] = value
             value = grown
         elif value.shape != target.shape:
-            raise ModelError(f"{name}: its {key} has shape {tuple(value.shape)}, this run's network {tuple(target.shape)}")
+            raise ModelError(
+                f"{name}: its {key} has shape {tuple(value.shape)}, this run's network {tuple(target.shape)}"
+            )
         loaded[key] = value
     algo.policy.load_state_dict(loaded)
     rms = venv.obs_rms
@@ -105,11 +113,16 @@ def warm_start(algo, venv, base: str | Path | None, *, memory, warmup: int | Non
             mean[old_dim:], var[old_dim:] = _measure(model, inner, steps, old_dim, seed)
     rms.mean, rms.var = mean, var
     rms.count = float(model.meta.get("obs_count") or 1e6)
-    return {"model": name, "command": model.meta.get("command"), "steps": model.meta.get("steps"),
-            "obs_dim": old_dim, "weights_sha256": weights_sha256(base),
-            "warmup_steps_per_env": int(steps) if new_dim > old_dim else 0,
-            "new_inputs_mean": [round(float(x), 6) for x in mean[old_dim:]],
-            "new_inputs_var": [round(float(x), 6) for x in var[old_dim:]]}
+    return {
+        "model": name,
+        "command": model.meta.get("command"),
+        "steps": model.meta.get("steps"),
+        "obs_dim": old_dim,
+        "weights_sha256": weights_sha256(base),
+        "warmup_steps_per_env": int(steps) if new_dim > old_dim else 0,
+        "new_inputs_mean": [round(float(x), 6) for x in mean[old_dim:]],
+        "new_inputs_var": [round(float(x), 6) for x in var[old_dim:]],
+    }
 
 
 def _measure(model, venv, steps: int, old_dim: int, seed: int) -> tuple[np.ndarray, np.ndarray]:

@@ -12,5 +12,18 @@ from asi_design.runs.store import RunStore
 from asi_design.runs.study import exit_study
 from asi_design.runs.variant import Batch, Variant, batch_from_file, make_variant, variant_seed
 
-__all__ = ["METRICS", "Batch", "BatchRun", "Metric", "RunContext", "RunStore", "Task", "Variant", "batch_from_file",
-           "exit_study", "make_variant", "run_batch", "variant_seed"]
+__all__ = [
+    "METRICS",
+    "Batch",
+    "BatchRun",
+    "Metric",
+    "RunContext",
+    "RunStore",
+    "Task",
+    "Variant",
+    "batch_from_file",
+    "exit_study",
+    "make_variant",
+    "run_batch",
+    "variant_seed",
+]

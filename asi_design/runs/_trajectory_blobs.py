@@ -14,7 +14,7 @@ import numpy as np
 
 from asi_design.sim.records import OccupantTrajectory
 
-__all__ = ["encode_trajectory", "decode_trajectory"]
+__all__ = ["decode_trajectory", "encode_trajectory"]
 
 
 def encode_trajectory(t: OccupantTrajectory) -> tuple[float, int, int, bytes, bytes]:
@@ -27,12 +27,18 @@ def encode_trajectory(t: OccupantTrajectory) -> tuple[float, int, int, bytes, by
     state = np.asarray(t.state, np.int8)
     if state.ndim != 2 or xy.shape[:2] != state.shape:
         raise ValueError(f"trajectory arrays disagree in shape ({xy.shape[:2]} and {state.shape})")
-    return (float(t.frame_dt), int(state.shape[0]), int(state.shape[1]),
-            zlib.compress(np.ascontiguousarray(xy).tobytes(), 6), zlib.compress(state.tobytes(), 6))
+    return (
+        float(t.frame_dt),
+        int(state.shape[0]),
+        int(state.shape[1]),
+        zlib.compress(np.ascontiguousarray(xy).tobytes(), 6),
+        zlib.compress(state.tobytes(), 6),
+    )
 
 
-def decode_trajectory(run_index: int, frame_dt: float, frames: int, occupants: int, xy: bytes,
-                      state: bytes) -> OccupantTrajectory:
+def decode_trajectory(
+    run_index: int, frame_dt: float, frames: int, occupants: int, xy: bytes, state: bytes
+) -> OccupantTrajectory:
     """The :class:`OccupantTrajectory` of one stored row.
 
     Raises:
@@ -43,5 +49,10 @@ def decode_trajectory(run_index: int, frame_dt: float, frames: int, occupants: i
         s = np.frombuffer(zlib.decompress(state), np.int8).reshape(frames, occupants)
     except zlib.error as exc:
         raise ValueError(str(exc)) from None
-    return OccupantTrajectory(run_index=int(run_index), frame_dt=float(frame_dt), x=a[:, :, 0].astype(np.float32),
-                              y=a[:, :, 1].astype(np.float32), state=s.copy())
+    return OccupantTrajectory(
+        run_index=int(run_index),
+        frame_dt=float(frame_dt),
+        x=a[:, :, 0].astype(np.float32),
+        y=a[:, :, 1].astype(np.float32),
+        state=s.copy(),
+    )

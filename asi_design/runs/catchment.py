@@ -62,9 +62,13 @@ def exit_catchments(v: Variant) -> Catchments:
         if nodes.kinds[k] in ("room", "corridor"):
             rooms[goal].append(name)
             floor[goal] += float(nodes.area[k])
-    return Catchments(exits=exits, rooms={e: tuple(sorted(r, key=_natural)) for e, r in rooms.items()},
-                      floor_m2={e: round(a, 2) for e, a in floor.items()}, image=lut[nodes.node_id],
-                      extent=grid.extent)
+    return Catchments(
+        exits=exits,
+        rooms={e: tuple(sorted(r, key=_natural)) for e, r in rooms.items()},
+        floor_m2={e: round(a, 2) for e, a in floor.items()},
+        image=lut[nodes.node_id],
+        extent=grid.extent,
+    )
 
 
 def _natural(name: str) -> tuple:

@@ -41,8 +41,16 @@ from asi_design.world.build import build_world
 from asi_design.world.grid import GOAL_HIDING, Grid, NavFields
 from asi_design.world.navigation import walk_csr
 
-__all__ = ["COVARIATES", "MEAN_FIRST_RUN", "NEAR_SPAWN_M", "CovariateMean", "RunCovariates", "covariate_mean",
-           "run_covariates", "variant_covariates"]
+__all__ = [
+    "COVARIATES",
+    "MEAN_FIRST_RUN",
+    "NEAR_SPAWN_M",
+    "CovariateMean",
+    "RunCovariates",
+    "covariate_mean",
+    "run_covariates",
+    "variant_covariates",
+]
 
 COVARIATES = ("near_spawn", "in_view")
 """The design-free covariates every world has (the ``exit:<id>`` columns follow them)."""
@@ -105,8 +113,9 @@ class CovariateMean:
         return self.mean[idx], self.cov[np.ix_(idx, idx)]
 
 
-def run_covariates(world: tuple[Grid, NavFields], config: SimConfig, *, seed: int, n_runs: int,
-                   first_run: int = 0) -> RunCovariates:
+def run_covariates(
+    world: tuple[Grid, NavFields], config: SimConfig, *, seed: int, n_runs: int, first_run: int = 0
+) -> RunCovariates:
     """Covariates of runs ``first_run .. first_run + n_runs - 1`` seeded ``seed`` on ``world``.
 
     Resets a simulator (no step, no shooter) and reads the starts; the same ``(seed, run)``
@@ -125,10 +134,11 @@ def run_covariates(world: tuple[Grid, NavFields], config: SimConfig, *, seed: in
     keys = np.zeros(n_runs, np.uint64)
     for lo in range(0, n_runs, _CHUNK):
         n = min(_CHUNK, n_runs - lo)
-        sim = Simulator(world, config=config, n_envs=n, seed=seed, max_episodes=n, first_episode=first_run + lo,
-                        record=False)
+        sim = Simulator(
+            world, config=config, n_envs=n, seed=seed, max_episodes=n, first_episode=first_run + lo, record=False
+        )
         sim.reset()
-        keys[lo:lo + n] = sim.policy_state.episode_key
+        keys[lo : lo + n] = sim.policy_state.episode_key
         pose = sim.shooter_pose()
         for i in range(n):
             xy = sim.occupants(i)["xy"]
@@ -137,12 +147,14 @@ def run_covariates(world: tuple[Grid, NavFields], config: SimConfig, *, seed: in
             values[lo + i, 1] = float(_in_view(grid, pose[i, :2], xy, config.ray_length).sum())
             near = nearest_exit[rc[:, 0], rc[:, 1]]
             values[lo + i, 2:] = np.bincount(near[near >= 0], minlength=len(exits))[: len(exits)]
-    return RunCovariates(names=names, values=values, run_index=np.arange(first_run, first_run + n_runs),
-                         episode_key=keys)
+    return RunCovariates(
+        names=names, values=values, run_index=np.arange(first_run, first_run + n_runs), episode_key=keys
+    )
 
 
-def covariate_mean(world: tuple[Grid, NavFields], config: SimConfig, *, n_runs: int = 4000,
-                   seed: int = 0) -> CovariateMean:
+def covariate_mean(
+    world: tuple[Grid, NavFields], config: SimConfig, *, n_runs: int = 4000, seed: int = 0
+) -> CovariateMean:
     """The covariates' mean over ``n_runs`` resets from :data:`MEAN_FIRST_RUN` on.
 
     A covariate is a function of a run's draws, and every run index draws from the same

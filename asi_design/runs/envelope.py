@@ -23,7 +23,7 @@ from asi_design.core.errors import ConfigError
 from asi_design.runs.variant import Batch, Variant
 from asi_design.shooters.registry import SHOOTERS, check_shooter
 
-__all__ = ["parse_shooters", "shooter_label", "with_shooters", "main_variants", "is_learned"]
+__all__ = ["is_learned", "main_variants", "parse_shooters", "shooter_label", "with_shooters"]
 
 
 def parse_shooters(text: str) -> tuple[str, ...]:
@@ -34,8 +34,9 @@ def parse_shooters(text: str) -> tuple[str, ...]:
     """
     names = tuple(dict.fromkeys(s.strip() for s in str(text).split(",") if s.strip()))
     if len(names) < 2:
-        raise ConfigError(f"--shooters needs at least two shooters, comma-separated (e.g. greedy,ppo,oracle), "
-                          f"got {text!r}")
+        raise ConfigError(
+            f"--shooters needs at least two shooters, comma-separated (e.g. greedy,ppo,oracle), got {text!r}"
+        )
     return names
 
 
@@ -74,8 +75,11 @@ def with_shooters(batch: Batch, shooters: Sequence[str], *, ids: Mapping[str, st
     for v in batch.variants:
         main = v.shooter if v.shooter in shooters else shooters[0]
         mains.append(dataclasses.replace(v, shooter=main, shooter_id=ids[main]))
-        others += [dataclasses.replace(v, name=f"{v.name} [{label}]", shooter=s, shooter_id=ids[s], design=v.name)
-                   for s, label in zip(shooters, labels) if s != main]
+        others += [
+            dataclasses.replace(v, name=f"{v.name} [{label}]", shooter=s, shooter_id=ids[s], design=v.name)
+            for s, label in zip(shooters, labels)
+            if s != main
+        ]
     return dataclasses.replace(batch, variants=tuple(mains + others), shooters=shooters)
 
 

@@ -33,7 +33,7 @@ from asi_design.shooters.registry import shooter_from_spec
 from asi_design.sim.simulator import run_episodes
 from asi_design.world.build import build_world
 
-__all__ = ["Task", "BatchRun", "plan_tasks", "run_batch", "simulate_block", "default_jobs"]
+__all__ = ["BatchRun", "Task", "default_jobs", "plan_tasks", "run_batch", "simulate_block"]
 
 _IN_PROCESS_TASKS = 2
 
@@ -106,14 +106,37 @@ def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
     shooter = _SHOOTER_CACHE.get(v.shooter)
     if shooter is None:
         shooter = _SHOOTER_CACHE[v.shooter] = shooter_from_spec(v.shooter)
-    records = run_episodes(world, shooter, n_runs=job.task.n_runs, seed=job.seed, config=v.sim,
-                           first_run=job.task.first_run, trajectories=job.trajectories)
+    records = run_episodes(
+        world,
+        shooter,
+        n_runs=job.task.n_runs,
+        seed=job.seed,
+        config=v.sim,
+        first_run=job.task.first_run,
+        trajectories=job.trajectories,
+    )
     grid, nav = world
-    rows = [{"run_index": r.run_index, "seed": r.episode_key, "record": r.to_dict(),
-             "metrics": run_metrics(RunContext(plan=v.plan, grid=grid, nav=nav, config=v.sim, record=r, variant=v.name,
-                                               blocked_exits=v.blocked_exits), job.metrics),
-             **({"trajectory": r.occupant_trajectory} if r.occupant_trajectory is not None else {})}
-            for r in records]
+    rows = [
+        {
+            "run_index": r.run_index,
+            "seed": r.episode_key,
+            "record": r.to_dict(),
+            "metrics": run_metrics(
+                RunContext(
+                    plan=v.plan,
+                    grid=grid,
+                    nav=nav,
+                    config=v.sim,
+                    record=r,
+                    variant=v.name,
+                    blocked_exits=v.blocked_exits,
+                ),
+                job.metrics,
+            ),
+            **({"trajectory": r.occupant_trajectory} if r.occupant_trajectory is not None else {}),
+        }
+        for r in records
+    ]
     return v.name, rows, t1 - t0, time.perf_counter() - t0
 
 
@@ -122,8 +145,17 @@ def _jobs(batch: Batch, tasks: list[Task], threads: int | None) -> list[_Job]:
     # (a mappingproxy) do not pickle with the standard pickler.
     light = {v.name: _ship(v) for v in batch.variants}
     metrics = plugin_metrics()
-    return [_Job(variant=light[t.variant], seed=batch.variant_seed(t.variant), task=t, metrics=metrics,
-                 threads=threads, trajectories=batch.trajectories) for t in tasks]
+    return [
+        _Job(
+            variant=light[t.variant],
+            seed=batch.variant_seed(t.variant),
+            task=t,
+            metrics=metrics,
+            threads=threads,
+            trajectories=batch.trajectories,
+        )
+        for t in tasks
+    ]
 
 
 def _ship(v: Variant) -> Variant:
@@ -138,8 +170,15 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def run_batch(batch: Batch, store, *, jobs: int | None = None, scheduler: str | None = None,
-              progress: bool | None = None, on_block: Callable[[str, int], None] | None = None) -> BatchRun:
+def run_batch(
+    batch: Batch,
+    store,
+    *,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    progress: bool | None = None,
+    on_block: Callable[[str, int], None] | None = None,
+) -> BatchRun:
     """Simulate every run of ``batch`` missing from ``store`` and write them as blocks finish.
 
     Args:
@@ -162,8 +201,16 @@ def run_batch(batch: Batch, store, *, jobs: int | None = None, scheduler: str | 
         stats.seconds = time.perf_counter() - t_start
         return stats
     show = sys.stderr.isatty() if progress is None else progress
-    bar = tqdm(total=total, initial=total - todo, unit="run", file=sys.stderr, disable=not show,
-               desc=batch.name[:30], dynamic_ncols=True, leave=False)
+    bar = tqdm(
+        total=total,
+        initial=total - todo,
+        unit="run",
+        file=sys.stderr,
+        disable=not show,
+        desc=batch.name[:30],
+        dynamic_ncols=True,
+        leave=False,
+    )
     try:
         for name, rows, world_s, work_s in _execute(batch, tasks, jobs=jobs, scheduler=scheduler):
             new = store.add_runs(name, rows)

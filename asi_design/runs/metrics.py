@@ -27,10 +27,27 @@ if TYPE_CHECKING:  # annotations only: a plugin importing Metric must not load t
 
 __all__ = ["BUILTIN_COLUMNS", "METRICS", "Metric", "RunContext", "episode_metrics", "plugin_metrics", "run_metrics"]
 
-BUILTIN_COLUMNS = ("evacuation_rate", "harm_rate", "sheltered_rate", "in_building_rate", "occupants", "evacuated",
-                   "harmed", "sheltered", "in_building", "reached_hiding", "time_to_first_harm", "evacuated_50_s",
-                   "evacuated_90_s", "duration", "steps", "end_reason", "total_reward", "exits_used",
-                   "hiding_outcomes")
+BUILTIN_COLUMNS = (
+    "evacuation_rate",
+    "harm_rate",
+    "sheltered_rate",
+    "in_building_rate",
+    "occupants",
+    "evacuated",
+    "harmed",
+    "sheltered",
+    "in_building",
+    "reached_hiding",
+    "time_to_first_harm",
+    "evacuated_50_s",
+    "evacuated_90_s",
+    "duration",
+    "steps",
+    "end_reason",
+    "total_reward",
+    "exits_used",
+    "hiding_outcomes",
+)
 """Columns every run has, straight from its record (rates are fractions 0..1 of all occupants).
 
 The four outcomes (``evacuated``, ``harmed``, ``sheltered``, ``in_building``; see
@@ -124,15 +141,28 @@ def plugin_metrics() -> tuple[Metric, ...]:
 def episode_metrics(r: EpisodeRecord) -> dict[str, Any]:
     """The built-in columns of one run (rates as fractions)."""
     return {
-        "evacuation_rate": r.evacuation_rate, "harm_rate": r.harm_rate, "sheltered_rate": r.sheltered_rate,
-        "in_building_rate": r.in_building_rate, "occupants": r.occupants, "evacuated": r.evacuated,
-        "harmed": r.harmed, "sheltered": r.sheltered, "in_building": r.in_building,
-        "reached_hiding": r.reached_hiding, "time_to_first_harm": r.time_to_first_harm,
-        "evacuated_50_s": r.evacuated_by(0.5), "evacuated_90_s": r.evacuated_by(0.9), "duration": r.duration,
-        "steps": r.steps, "end_reason": r.end_reason, "total_reward": r.total_reward,
+        "evacuation_rate": r.evacuation_rate,
+        "harm_rate": r.harm_rate,
+        "sheltered_rate": r.sheltered_rate,
+        "in_building_rate": r.in_building_rate,
+        "occupants": r.occupants,
+        "evacuated": r.evacuated,
+        "harmed": r.harmed,
+        "sheltered": r.sheltered,
+        "in_building": r.in_building,
+        "reached_hiding": r.reached_hiding,
+        "time_to_first_harm": r.time_to_first_harm,
+        "evacuated_50_s": r.evacuated_by(0.5),
+        "evacuated_90_s": r.evacuated_by(0.9),
+        "duration": r.duration,
+        "steps": r.steps,
+        "end_reason": r.end_reason,
+        "total_reward": r.total_reward,
         "exits_used": dict(r.exits_used),
-        "hiding_outcomes": {h: {"sheltered": r.hiding_sheltered.get(h, 0), "harmed": r.hiding_harmed.get(h, 0)}
-                            for h in r.hiding_sheltered},
+        "hiding_outcomes": {
+            h: {"sheltered": r.hiding_sheltered.get(h, 0), "harmed": r.hiding_harmed.get(h, 0)}
+            for h in r.hiding_sheltered
+        },
     }
 
 
@@ -147,8 +177,9 @@ def run_metrics(ctx: RunContext, metrics: tuple[Metric, ...] | None = None) -> d
         try:
             value = m.function(ctx)
         except Exception as exc:
-            raise PluginError(f"metric {m.name!r} failed on run {ctx.record.run_index}: "
-                              f"{type(exc).__name__}: {exc}") from exc
+            raise PluginError(
+                f"metric {m.name!r} failed on run {ctx.record.run_index}: {type(exc).__name__}: {exc}"
+            ) from exc
         row[m.name] = _number(m, value)
     return row
 
@@ -156,8 +187,7 @@ def run_metrics(ctx: RunContext, metrics: tuple[Metric, ...] | None = None) -> d
 def _number(m: Metric, value: Any) -> float | None:
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+    if isinstance(value, bool) or (not isinstance(value, (int, float)) and not hasattr(value, "__float__")):
         raise PluginError(f"metric {m.name!r} returned {type(value).__name__}, not a number")
     v = float(value)
     return v if math.isfinite(v) else None
-

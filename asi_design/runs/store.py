@@ -35,7 +35,7 @@ import json
 import os
 import sqlite3
 from collections.abc import Iterable, Mapping
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +48,7 @@ from asi_design.core.version import __version__
 from asi_design.runs._trajectory_blobs import decode_trajectory, encode_trajectory
 from asi_design.sim.records import OccupantTrajectory
 
-__all__ = ["RunStore", "BatchInfo", "SCHEMA_VERSION", "APPLICATION_ID"]
+__all__ = ["APPLICATION_ID", "SCHEMA_VERSION", "BatchInfo", "RunStore"]
 
 SCHEMA_VERSION = 1
 APPLICATION_ID = 0x41534944  # "ASID"
@@ -62,6 +62,7 @@ def _to_sql(key: int) -> int:
 
 def _from_sql(value: int) -> int:
     return value + 2**64 if value < 0 else value
+
 
 _SCHEMA = """
 CREATE TABLE batch (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -99,7 +100,7 @@ CREATE TABLE IF NOT EXISTS trajectory (
 
 
 def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return datetime.now(UTC).isoformat(timespec="seconds")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -202,11 +203,15 @@ class RunStore:
         version = db.execute("PRAGMA user_version").fetchone()[0]
         if app_id != APPLICATION_ID:
             tables = [r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")]
-            raise StoreError(f"{self.path}: an SQLite database but not an asi-design run store "
-                             f"(tables: {', '.join(tables) or 'none'})")
+            raise StoreError(
+                f"{self.path}: an SQLite database but not an asi-design run store "
+                f"(tables: {', '.join(tables) or 'none'})"
+            )
         if version > SCHEMA_VERSION:
-            raise StoreError(f"{self.path}: run store schema {version} is newer than this asi-design "
-                             f"reads ({SCHEMA_VERSION}); upgrade asi-design")
+            raise StoreError(
+                f"{self.path}: run store schema {version} is newer than this asi-design "
+                f"reads ({SCHEMA_VERSION}); upgrade asi-design"
+            )
         if version < 1:
             raise StoreError(f"{self.path}: run store has no schema version; recreate it")
         # WAL lets a report read while a batch writes; NORMAL sync is still crash-safe for the
@@ -222,9 +227,11 @@ class RunStore:
 
     def _is_blank(self) -> bool:
         db = self._db
-        return (db.execute("PRAGMA application_id").fetchone()[0] == 0
-                and db.execute("PRAGMA user_version").fetchone()[0] == 0
-                and db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0] == 0)
+        return (
+            db.execute("PRAGMA application_id").fetchone()[0] == 0
+            and db.execute("PRAGMA user_version").fetchone()[0] == 0
+            and db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0] == 0
+        )
 
     @contextlib.contextmanager
     def _transaction(self):
@@ -250,7 +257,7 @@ class RunStore:
             self._db.close()
             self._db = None  # type: ignore[assignment]  # closed: every later use fails loudly
 
-    def __enter__(self) -> "RunStore":
+    def __enter__(self) -> RunStore:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -290,23 +297,33 @@ class RunStore:
                 raise StoreError(
                     f"{self.path}: made for a different configuration (config hash "
                     f"{existing.get('config_hash', '?')[:12]}, this one {digest[:12]}); use a new "
-                    f"file or start over (--restart)")
+                    f"file or start over (--restart)"
+                )
             if existing and existing.get("config_hash") == digest and not restart:
-                return BatchInfo(config_hash=digest, command=existing.get("command", ""),
-                                 version=existing.get("version", ""), created=existing.get("created", ""),
-                                 resumed=True)
+                return BatchInfo(
+                    config_hash=digest,
+                    command=existing.get("command", ""),
+                    version=existing.get("version", ""),
+                    created=existing.get("created", ""),
+                    resumed=True,
+                )
             if self._has_trajectories(db):
                 db.execute("DELETE FROM trajectory")
             db.execute("DELETE FROM run")
             db.execute("DELETE FROM variant")
             db.execute("DELETE FROM batch")
             created = _now()
-            db.executemany("INSERT INTO batch (key, value) VALUES (?, ?)", [
-                ("command", command), ("config", text), ("config_hash", digest),
-                ("version", __version__), ("created", created),
-            ])
-        return BatchInfo(config_hash=digest, command=command, version=__version__, created=created,
-                         resumed=False)
+            db.executemany(
+                "INSERT INTO batch (key, value) VALUES (?, ?)",
+                [
+                    ("command", command),
+                    ("config", text),
+                    ("config_hash", digest),
+                    ("version", __version__),
+                    ("created", created),
+                ],
+            )
+        return BatchInfo(config_hash=digest, command=command, version=__version__, created=created, resumed=False)
 
     @_guard
     def add_variant(self, name: str, *, config: Mapping[str, Any], plan_fingerprint: str | None = None) -> str:
@@ -325,22 +342,23 @@ class RunStore:
         with self._transaction() as db:
             if db.execute("SELECT 1 FROM batch WHERE key = 'config_hash'").fetchone() is None:
                 raise StoreError(f"{self.path}: open_batch() must be called before adding variants")
-            row = db.execute("SELECT config_hash, plan_fingerprint FROM variant WHERE name = ?",
-                             (name,)).fetchone()
+            row = db.execute("SELECT config_hash, plan_fingerprint FROM variant WHERE name = ?", (name,)).fetchone()
             if row is None:
-                db.execute("INSERT INTO variant (name, plan_fingerprint, config, config_hash) VALUES (?, ?, ?, ?)",
-                           (name, plan_fingerprint, text, digest))
+                db.execute(
+                    "INSERT INTO variant (name, plan_fingerprint, config, config_hash) VALUES (?, ?, ?, ?)",
+                    (name, plan_fingerprint, text, digest),
+                )
             elif row != (digest, plan_fingerprint):
-                raise StoreError(f"{self.path}: variant {name!r} is already stored with a different "
-                                 f"config or plan fingerprint")
+                raise StoreError(
+                    f"{self.path}: variant {name!r} is already stored with a different config or plan fingerprint"
+                )
         return digest
 
     @_guard
     def variants(self) -> list[dict[str, Any]]:
         """Variants in the order they were added (the order a study file lists them)."""
         cur = self._db.execute("SELECT name, plan_fingerprint, config, config_hash FROM variant ORDER BY rowid")
-        return [{"name": n, "plan_fingerprint": fp, "config": json.loads(c), "config_hash": h}
-                for n, fp, c, h in cur]
+        return [{"name": n, "plan_fingerprint": fp, "config": json.loads(c), "config_hash": h} for n, fp, c, h in cur]
 
     # -- runs --------------------------------------------------------------------------------
 
@@ -366,14 +384,16 @@ class RunStore:
         idx, seed = row.get("run_index"), row.get("seed")
         for key, value in (("run_index", idx), ("seed", seed)):
             if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-                raise StoreError(f"{self.path}: variant {variant!r}: run {idx!r}: {key} must be an integer, "
-                                 f"got {value!r}")
+                raise StoreError(
+                    f"{self.path}: variant {variant!r}: run {idx!r}: {key} must be an integer, got {value!r}"
+                )
         idx, seed = int(idx), int(seed)  # type: ignore[arg-type]  # both checked just above
         if idx < 0:
             raise StoreError(f"{self.path}: variant {variant!r}: run_index must be >= 0, got {idx}")
         if not _UINT64[0] <= seed <= _UINT64[1]:
-            raise StoreError(f"{self.path}: variant {variant!r}: run {idx}: seed {seed} does not fit 64 bits "
-                             f"(0 .. 2^64 - 1)")
+            raise StoreError(
+                f"{self.path}: variant {variant!r}: run {idx}: seed {seed} does not fit 64 bits (0 .. 2^64 - 1)"
+            )
         seed = _to_sql(seed)
         metrics = row.get("metrics")
         if not isinstance(metrics, Mapping):
@@ -438,25 +458,40 @@ class RunStore:
             inserted = db.total_changes - before
             if inserted < len(chunk):  # some were already there: they must be the same run
                 for idx, seed, m, rec, _ in chunk:
-                    stored = db.execute("SELECT seed, metrics, record FROM run WHERE variant = ? AND run_index = ?",
-                                        (variant, idx)).fetchone()
+                    stored = db.execute(
+                        "SELECT seed, metrics, record FROM run WHERE variant = ? AND run_index = ?", (variant, idx)
+                    ).fetchone()
                     if stored == (seed, m, rec):
                         continue
-                    differs = [name for name, old, new in (("seed", stored[0], seed), ("metrics", stored[1], m),
-                                                           ("record", stored[2], rec))
-                               if old != new and (name == "seed" or json.loads(old) != json.loads(new))]
+                    differs = [
+                        name
+                        for name, old, new in (
+                            ("seed", stored[0], seed),
+                            ("metrics", stored[1], m),
+                            ("record", stored[2], rec),
+                        )
+                        if old != new and (name == "seed" or json.loads(old) != json.loads(new))
+                    ]
                     if differs:  # 1 and 1.0 are the same number, not a conflict
-                        raise StoreError(f"{self.path}: variant {variant!r}: run {idx} is already stored with "
-                                         f"different {' and '.join(differs)}; refusing to overwrite")
+                        raise StoreError(
+                            f"{self.path}: variant {variant!r}: run {idx} is already stored with "
+                            f"different {' and '.join(differs)}; refusing to overwrite"
+                        )
             traj = [(variant, idx, *t) for idx, *_, t in chunk if t is not None]
             if traj:  # with its run, in the same transaction; a run recorded again is the same run
-                db.executemany("INSERT OR IGNORE INTO trajectory (variant, run_index, frame_dt, frames, occupants, "
-                               "xy, state) VALUES (?, ?, ?, ?, ?, ?, ?)", traj)
+                db.executemany(
+                    "INSERT OR IGNORE INTO trajectory (variant, run_index, frame_dt, frames, occupants, "
+                    "xy, state) VALUES (?, ?, ?, ?, ?, ?, ?)",
+                    traj,
+                )
         return inserted
 
     @staticmethod
     def _has_trajectories(db) -> bool:
-        return db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'trajectory'").fetchone() is not None
+        return (
+            db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'trajectory'").fetchone()
+            is not None
+        )
 
     @_guard
     def trajectory_runs(self, variant: str) -> set[int]:
@@ -477,8 +512,10 @@ class RunStore:
         wanted = None if run_indices is None else {int(i) for i in run_indices}
         out = {}
         for idx, dt, frames, n, xy, state in self._db.execute(
-                "SELECT run_index, frame_dt, frames, occupants, xy, state FROM trajectory WHERE variant = ? "
-                "ORDER BY run_index", (variant,)):
+            "SELECT run_index, frame_dt, frames, occupants, xy, state FROM trajectory WHERE variant = ? "
+            "ORDER BY run_index",
+            (variant,),
+        ):
             if wanted is not None and idx not in wanted:
                 continue
             try:
@@ -493,8 +530,15 @@ class RunStore:
         cols = "run_index, seed, metrics, config_hash, version, created" + (", record" if records else "")
         out = []
         for row in self._db.execute(f"SELECT {cols} FROM run WHERE variant = ? ORDER BY run_index", (variant,)):
-            d = {"variant": variant, "run_index": row[0], "seed": _from_sql(row[1]), "metrics": json.loads(row[2]),
-                 "config_hash": row[3], "version": row[4], "created": row[5]}
+            d = {
+                "variant": variant,
+                "run_index": row[0],
+                "seed": _from_sql(row[1]),
+                "metrics": json.loads(row[2]),
+                "config_hash": row[3],
+                "version": row[4],
+                "created": row[5],
+            }
             if records:
                 d["record"] = json.loads(row[6])
             out.append(d)
@@ -533,17 +577,19 @@ class RunStore:
         out = Path(path)
         if not out.parent.is_dir():
             raise StoreError(f"{out}: folder {out.parent} does not exist")
-        rows = list(self._db.execute(
-            "SELECT r.variant, r.run_index, r.seed, r.metrics FROM run r JOIN variant v ON v.name = r.variant "
-            "ORDER BY v.rowid, r.run_index"))
+        rows = list(
+            self._db.execute(
+                "SELECT r.variant, r.run_index, r.seed, r.metrics FROM run r JOIN variant v ON v.name = r.variant "
+                "ORDER BY v.rowid, r.run_index"
+            )
+        )
         decoded = [(v, i, _from_sql(s), json.loads(m)) for v, i, s, m in rows]
         keys = sorted({k for *_, m in decoded for k in m})
-        with atomic_output(out) as tmp:
-            with open(tmp, "w", newline="", encoding="utf-8") as fh:
-                w = csv.writer(fh, lineterminator="\n")
-                w.writerow(["variant", "run_index", "seed", *keys])
-                for v, i, s, m in decoded:
-                    w.writerow([v, i, s, *(_cell(m.get(k)) for k in keys)])
+        with atomic_output(out) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(["variant", "run_index", "seed", *keys])
+            for v, i, s, m in decoded:
+                w.writerow([v, i, s, *(_cell(m.get(k)) for k in keys)])
         return out
 
 

@@ -32,12 +32,12 @@ from asi_design.runs.variant import Batch, make_variant
 
 __all__ = [
     "StudyError",
-    "parse_counts",
-    "exit_configurations",
-    "config_name",
     "config_label",
+    "config_name",
     "count_label",
+    "exit_configurations",
     "exit_study",
+    "parse_counts",
 ]
 
 
@@ -64,8 +64,10 @@ def parse_counts(text: str, n_exits: int) -> list[int]:
         raise StudyError(f"--blocked: expected counts like 0-2 or 0,1,2, got {text!r}")
     bad = sorted(k for k in out if not 0 <= k <= n_exits)
     if bad:
-        raise StudyError(f"--blocked: the plan has {n_exits} exits besides the main entrance; "
-                         f"cannot block {', '.join(map(str, bad))}")
+        raise StudyError(
+            f"--blocked: the plan has {n_exits} exits besides the main entrance; "
+            f"cannot block {', '.join(map(str, bad))}"
+        )
     return sorted(out)
 
 
@@ -95,9 +97,20 @@ def count_label(k: int, n_exits: int) -> str:
     return "full access" if k == 0 else f"{left} available exit{'' if left == 1 else 's'}"
 
 
-def exit_study(plan: FloorPlan, *, counts: Sequence[int], runs: int = RUNS, seed: int = SEED, preset: str = "default",
-               sim: Mapping[str, Any] | None = None, shooter: str = "ppo", shooter_id: str | None = None,
-               cell: float = CELL, block: int = BLOCK, paired: bool = False) -> Batch:
+def exit_study(
+    plan: FloorPlan,
+    *,
+    counts: Sequence[int],
+    runs: int = RUNS,
+    seed: int = SEED,
+    preset: str = "default",
+    sim: Mapping[str, Any] | None = None,
+    shooter: str = "ppo",
+    shooter_id: str | None = None,
+    cell: float = CELL,
+    block: int = BLOCK,
+    paired: bool = False,
+) -> Batch:
     """The study's batch: one variant per exit configuration (22 for 0-2 of 6 exits).
 
     Independent groups by default (each configuration's seed from its name), as the study's
@@ -105,7 +118,26 @@ def exit_study(plan: FloorPlan, *, counts: Sequence[int], runs: int = RUNS, seed
     (common random numbers: the same occupants and spawn in every configuration).
     """
     configs = exit_configurations(plan, counts)
-    variants = tuple(make_variant(plan, name=config_name(b), blocked=b, preset=preset, sim=sim, shooter=shooter,
-                                  shooter_id=shooter_id, cell=cell) for b in configs)
-    return Batch(kind="study-exits", name=f"{plan.name}: exits study", variants=variants, runs=runs, seed=seed,
-                 block=block, meta={"counts": list(sorted(set(counts))), "exits": list(plan.exit_ids)}, paired=paired)
+    variants = tuple(
+        make_variant(
+            plan,
+            name=config_name(b),
+            blocked=b,
+            preset=preset,
+            sim=sim,
+            shooter=shooter,
+            shooter_id=shooter_id,
+            cell=cell,
+        )
+        for b in configs
+    )
+    return Batch(
+        kind="study-exits",
+        name=f"{plan.name}: exits study",
+        variants=variants,
+        runs=runs,
+        seed=seed,
+        block=block,
+        meta={"counts": sorted(set(counts)), "exits": list(plan.exit_ids)},
+        paired=paired,
+    )

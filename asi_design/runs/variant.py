@@ -37,7 +37,7 @@ from asi_design.sim.config import PRESETS, SimConfig
 from asi_design.world.check import DesignCheck, design_check
 from asi_design.world.raster import check_blocked_exits
 
-__all__ = ["BATCH_TRAJECTORY_EVERY", "Variant", "Batch", "make_variant", "variant_seed", "batch_from_file"]
+__all__ = ["BATCH_TRAJECTORY_EVERY", "Batch", "Variant", "batch_from_file", "make_variant", "variant_seed"]
 
 #: Steps between stored points of the shooter's path in a batch's runs (0.5 s at the 0.1 s step).
 BATCH_TRAJECTORY_EVERY = 5
@@ -152,8 +152,9 @@ class Batch:
             raise ConfigError(f"--trajectories must be a whole number >= 0, got {self.trajectories!r}")
         if self.precision is not None:
             if not (isinstance(self.precision, (int, float)) and 0 < self.precision < 100):
-                raise ConfigError(f"--precision must be a number of percentage points in (0, 100), "
-                                     f"got {self.precision!r}")
+                raise ConfigError(
+                    f"--precision must be a number of percentage points in (0, 100), got {self.precision!r}"
+                )
             if self.max_runs is None or self.max_runs < 2:
                 raise ConfigError(f"--max-runs must be >= 2, got {self.max_runs!r}")
         if not (isinstance(self.margin, (int, float)) and 0 < self.margin < 100):
@@ -164,14 +165,24 @@ class Batch:
             if self.max_runs is None or self.max_runs < 2:
                 raise ConfigError(f"--max-runs must be >= 2, got {self.max_runs!r}")
             if self.shooters:
-                raise ConfigError("--decide runs each design against one shooter: leave out --shooters "
-                                  "(or run the envelope with a fixed --runs)")
+                raise ConfigError(
+                    "--decide runs each design against one shooter: leave out --shooters "
+                    "(or run the envelope with a fixed --runs)"
+                )
 
     def config(self) -> dict[str, Any]:
         """The store's batch config: kind, runs (or the precision target), seed, pairing, every
         variant (not jobs or scheduler; block only where it decides the run count)."""
-        out = {"asi_batch": 1, "kind": self.kind, "name": self.name, "runs": self.runs, "seed": self.seed,
-               "paired": self.paired, "meta": dict(self.meta), "variants": [v.config() for v in self.variants]}
+        out = {
+            "asi_batch": 1,
+            "kind": self.kind,
+            "name": self.name,
+            "runs": self.runs,
+            "seed": self.seed,
+            "paired": self.paired,
+            "meta": dict(self.meta),
+            "variants": [v.config() for v in self.variants],
+        }
         cap = int(self.max_runs or 0)  # set whenever precision or decide is (__post_init__ checks it)
         if self.precision is not None:  # the count is an outcome; what decides it is the target and the step
             out["runs"] = None
@@ -201,9 +212,18 @@ def variant_seed(seed: int, name: str) -> int:
 
 
 # ---------------------------------------------------------------------- building variants
-def make_variant(plan: FloorPlan, *, name: str, blocked: Iterable[str] = (), elements: Sequence[Mapping] = (),
-                 preset: str = "default", sim: Mapping[str, Any] | None = None, shooter: str = "ppo",
-                 shooter_id: str | None = None, cell: float = CELL) -> Variant:
+def make_variant(
+    plan: FloorPlan,
+    *,
+    name: str,
+    blocked: Iterable[str] = (),
+    elements: Sequence[Mapping] = (),
+    preset: str = "default",
+    sim: Mapping[str, Any] | None = None,
+    shooter: str = "ppo",
+    shooter_id: str | None = None,
+    cell: float = CELL,
+) -> Variant:
     """A variant of ``plan``: ``elements`` appended and applied, ``blocked`` checked, sim resolved.
 
     Sight exposure is tracked (``track_exposure``) unless ``sim`` sets it: reports show it, and
@@ -218,8 +238,9 @@ def make_variant(plan: FloorPlan, *, name: str, blocked: Iterable[str] = (), ele
         SimulationError: an unknown preset or sim field.
     """
     if elements:
-        specs = tuple(ElementSpec(kind=str(e["kind"]), params={k: v for k, v in e.items() if k != "kind"})
-                      for e in elements)
+        specs = tuple(
+            ElementSpec(kind=str(e["kind"]), params={k: v for k, v in e.items() if k != "kind"}) for e in elements
+        )
         plan = plan.replace(elements=plan.elements + specs)
     plan = apply_elements(plan)
     blocked = check_blocked_exits(plan, blocked)
@@ -229,12 +250,29 @@ def make_variant(plan: FloorPlan, *, name: str, blocked: Iterable[str] = (), ele
         config = config.replace(track_exposure=True)
     if "trajectory_every" not in overrides:
         config = config.replace(trajectory_every=BATCH_TRAJECTORY_EVERY)
-    return Variant(name=name, plan=plan, blocked_exits=blocked, preset=preset, sim=config, overrides=overrides,
-                   shooter=shooter, shooter_id=shooter_id, cell=float(cell))
+    return Variant(
+        name=name,
+        plan=plan,
+        blocked_exits=blocked,
+        preset=preset,
+        sim=config,
+        overrides=overrides,
+        shooter=shooter,
+        shooter_id=shooter_id,
+        cell=float(cell),
+    )
 
 
-def batch_from_file(path: str | Path, *, shooter: str = "ppo", runs: int | None = None,
-                    seed: int | None = None, block: int = BLOCK, paired: bool = True, force: bool = False) -> Batch:
+def batch_from_file(
+    path: str | Path,
+    *,
+    shooter: str = "ppo",
+    runs: int | None = None,
+    seed: int | None = None,
+    block: int = BLOCK,
+    paired: bool = True,
+    force: bool = False,
+) -> Batch:
     """Read a batch file and resolve every variant against its plan and the simulator.
 
     Every plan goes through the design check (:func:`asi_design.world.check.design_check`),
@@ -253,9 +291,10 @@ def batch_from_file(path: str | Path, *, shooter: str = "ppo", runs: int | None 
     shooters: dict[str, str | None] = {}
     variants = []
     for spec in bf.variants:
-        def fail(where: str, exc: Exception) -> BatchFileError:
+
+        def fail(where: str, exc: Exception, at: str = spec.where) -> BatchFileError:
             msg = exc.message if isinstance(exc, PlanError) else str(exc)
-            return BatchFileError(msg, path=str(bf.path), where=f"{spec.where}{where}")
+            return BatchFileError(msg, path=str(bf.path), where=f"{at}{where}")
 
         if spec.plan not in plans:
             try:
@@ -272,14 +311,23 @@ def batch_from_file(path: str | Path, *, shooter: str = "ppo", runs: int | None 
                 raise fail(".shooter", exc) from None
         _check_sim(spec, fail)
         try:
-            v = make_variant(base, name=spec.name, blocked=spec.blocked, elements=spec.elements, preset=spec.preset,
-                             sim=spec.sim, shooter=spec.shooter, shooter_id=shooters[spec.shooter], cell=bf.cell)
+            v = make_variant(
+                base,
+                name=spec.name,
+                blocked=spec.blocked,
+                elements=spec.elements,
+                preset=spec.preset,
+                sim=spec.sim,
+                shooter=spec.shooter,
+                shooter_id=shooters[spec.shooter],
+                cell=bf.cell,
+            )
         except PlanError as exc:
             where = exc.where or ""
             n0 = len(base.elements)
             if where.startswith("elements["):
-                i = int(where[len("elements["):where.index("]")])
-                where = f".elements[{i - n0}]{where[where.index(']') + 1:]}" if i >= n0 else f".plan ({where})"
+                i = int(where[len("elements[") : where.index("]")])
+                where = f".elements[{i - n0}]{where[where.index(']') + 1 :]}" if i >= n0 else f".plan ({where})"
             elif where == "blocked_exits":
                 where = ".blocked"
             else:
@@ -293,14 +341,24 @@ def batch_from_file(path: str | Path, *, shooter: str = "ppo", runs: int | None 
             if refusal is not None:
                 raise fail("", refusal)
         variants.append(dataclasses.replace(v, issues=checked.issues))
-    return Batch(kind="batch", name=bf.name, variants=tuple(variants), runs=int(runs or bf.runs),
-                 seed=int(bf.seed if seed is None else seed), block=block, meta={"file": bf.path.name}, paired=paired)
+    return Batch(
+        kind="batch",
+        name=bf.name,
+        variants=tuple(variants),
+        runs=int(runs or bf.runs),
+        seed=int(bf.seed if seed is None else seed),
+        block=block,
+        meta={"file": bf.path.name},
+        paired=paired,
+    )
 
 
 def _check_sim(spec, fail) -> None:
     """The variant's preset and sim overrides, checked with the key path of the culprit."""
     if spec.preset not in PRESETS:
-        raise fail(".preset", AsiDesignError(f"unknown sim preset {spec.preset!r}{suggest(spec.preset, list(PRESETS))}"))
+        raise fail(
+            ".preset", AsiDesignError(f"unknown sim preset {spec.preset!r}{suggest(spec.preset, list(PRESETS))}")
+        )
     names = [f.name for f in dataclasses.fields(SimConfig)]
     for key in spec.sim:
         if key not in names:

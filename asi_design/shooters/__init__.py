@@ -6,11 +6,26 @@ full-information worst case (``oracle``) and :mod:`~asi_design.shooters.ppo` the
 shooter, whose network runs in numpy (no torch).
 """
 
-from asi_design.shooters.registry import (
-    SHOOTERS, Shooter, check_shooter, get_shooter, register_shooter, shooter_from_spec,
-)
 from asi_design.shooters.oracle import OracleShooter
+from asi_design.shooters.registry import (
+    SHOOTERS,
+    Shooter,
+    check_shooter,
+    get_shooter,
+    register_shooter,
+    shooter_from_spec,
+)
 from asi_design.shooters.scripted import GreedyShooter, NoShooter, RandomShooter
 
-__all__ = ["SHOOTERS", "GreedyShooter", "NoShooter", "OracleShooter", "RandomShooter", "Shooter", "check_shooter",
-           "get_shooter", "register_shooter", "shooter_from_spec"]
+__all__ = [
+    "SHOOTERS",
+    "GreedyShooter",
+    "NoShooter",
+    "OracleShooter",
+    "RandomShooter",
+    "Shooter",
+    "check_shooter",
+    "get_shooter",
+    "register_shooter",
+    "shooter_from_spec",
+]

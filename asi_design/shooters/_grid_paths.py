@@ -21,7 +21,7 @@ from numba import njit
 
 from asi_design.sim.pool import F_LOCK, F_SHOOTER, LI_CELL_OFF, LI_NX, LI_NY
 
-__all__ = ["free", "move_masks", "nearest_target", "store_path", "segment_clear", "move_blocked"]
+__all__ = ["free", "move_blocked", "move_masks", "nearest_target", "segment_clear", "store_path"]
 
 _SQRT2 = math.sqrt(2.0)
 _DR = np.array([0, 0, 1, -1, 1, 1, -1, -1], np.int64)
@@ -47,22 +47,22 @@ def move_masks(pool) -> tuple[np.ndarray, np.ndarray]:
     locked = np.zeros(pool.cell_flags.shape, np.uint8)
     for l in range(pool.lay_i.shape[0]):
         ny, nx, off = (int(pool.lay_i[l, c]) for c in (LI_NY, LI_NX, LI_CELL_OFF))
-        f = pool.cell_flags[off:off + ny * nx].reshape(ny, nx)
+        f = pool.cell_flags[off : off + ny * nx].reshape(ny, nx)
         ok = np.pad((f & F_SHOOTER) == 0, 1)  # outside the grid blocks, as in the kernel
         lk = np.pad((f & F_LOCK) != 0, 1)
         m = np.zeros((ny, nx), np.uint8)
         lm = np.zeros((ny, nx), np.uint8)
         for k in range(8):
             dr, dc = int(_DR[k]), int(_DC[k])
-            to = ok[1 + dr:1 + dr + ny, 1 + dc:1 + dc + nx]
-            tl = lk[1 + dr:1 + dr + ny, 1 + dc:1 + dc + nx]
+            to = ok[1 + dr : 1 + dr + ny, 1 + dc : 1 + dc + nx]
+            tl = lk[1 + dr : 1 + dr + ny, 1 + dc : 1 + dc + nx]
             if dr and dc:  # no corner cutting: both cells beside the corner free too
-                to = to & ok[1 + dr:1 + dr + ny, 1:1 + nx] & ok[1:1 + ny, 1 + dc:1 + dc + nx]
-                tl = tl | lk[1 + dr:1 + dr + ny, 1:1 + nx] | lk[1:1 + ny, 1 + dc:1 + dc + nx]
+                to = to & ok[1 + dr : 1 + dr + ny, 1 : 1 + nx] & ok[1 : 1 + ny, 1 + dc : 1 + dc + nx]
+                tl = tl | lk[1 + dr : 1 + dr + ny, 1 : 1 + nx] | lk[1 : 1 + ny, 1 + dc : 1 + dc + nx]
             m |= to.astype(np.uint8) << k
             lm |= (to & tl).astype(np.uint8) << k
-        moves[off:off + ny * nx] = m.ravel()
-        locked[off:off + ny * nx] = lm.ravel()
+        moves[off : off + ny * nx] = m.ravel()
+        locked[off : off + ny * nx] = lm.ravel()
     return moves, locked
 
 
@@ -111,8 +111,9 @@ def _pop(heap, hkey, hpos, size):
 
 
 @njit(cache=True)
-def nearest_target(src, sid, moves, locked, flags, lock, off, ny, nx, t0, sec_per_cell, tmark, stamp, dist, prev,
-                   heap, hkey, hpos):
+def nearest_target(
+    src, sid, moves, locked, flags, lock, off, ny, nx, t0, sec_per_cell, tmark, stamp, dist, prev, heap, hkey, hpos
+):
     """The target cell (``tmark == sid``) nearest to cell ``src`` by walking, or -1 if none is reachable.
 
     ``moves`` and ``locked`` come from :func:`move_masks`. A cell with a lock time counts as
@@ -148,8 +149,16 @@ def nearest_target(src, sid, moves, locked, flags, lock, off, ny, nx, t0, sec_pe
                 r = c // nx
                 col = c - r * nx
                 t = t0 + nd * sec_per_cell
-                if not (free(flags, lock, off, ny, nx, r + dr, col + dc, t) and (k < 4 or (
-                        free(flags, lock, off, ny, nx, r + dr, col, t) and free(flags, lock, off, ny, nx, r, col + dc, t)))):
+                if not (
+                    free(flags, lock, off, ny, nx, r + dr, col + dc, t)
+                    and (
+                        k < 4
+                        or (
+                            free(flags, lock, off, ny, nx, r + dr, col, t)
+                            and free(flags, lock, off, ny, nx, r, col + dc, t)
+                        )
+                    )
+                ):
                     continue
             n = c + dr * nx + dc
             if stamp[n] != sid:
@@ -213,8 +222,11 @@ def segment_clear(xa, ya, xb, yb, margin, flags, lock, off, ny, nx, cell, x0, y0
                 continue
             if not free(flags, lock, off, ny, nx, r, c, t):
                 return False
-            if c != pc and r != pr and not (free(flags, lock, off, ny, nx, pr, c, t)
-                                            and free(flags, lock, off, ny, nx, r, pc, t)):
+            if (
+                c != pc
+                and r != pr
+                and not (free(flags, lock, off, ny, nx, pr, c, t) and free(flags, lock, off, ny, nx, r, pc, t))
+            ):
                 return False
             pc = c
             pr = r

@@ -63,8 +63,36 @@ def _grid(lay_i, lay_f, l):
 
 
 @njit(cache=True)
-def _plan(e, g, step, t, shooter, nocc, ox, oy, harm, lay_i, lay_f, flags, lock, l, sec_per_cell, plan, path, sid,
-          moves, locked, tmark, tocc, stamp, dist, prev, heap, hkey, hpos):
+def _plan(
+    e,
+    g,
+    step,
+    t,
+    shooter,
+    nocc,
+    ox,
+    oy,
+    harm,
+    lay_i,
+    lay_f,
+    flags,
+    lock,
+    l,
+    sec_per_cell,
+    plan,
+    path,
+    sid,
+    moves,
+    locked,
+    tmark,
+    tocc,
+    stamp,
+    dist,
+    prev,
+    heap,
+    hkey,
+    hpos,
+):
     """Search env ``e``'s nearest harmable occupant from the shooter's cell; store its path in ``path[e]``.
 
     Each harmable occupant marks its cell as a goal, or, on a cell the shooter cannot enter,
@@ -97,8 +125,26 @@ def _plan(e, g, step, t, shooter, nocc, ox, oy, harm, lay_i, lay_f, flags, lock,
     plan[e, _S_TARGET] = -1
     if not (0 <= src_r < ny and 0 <= src_c < nx):
         return
-    goal = nearest_target(src_r * nx + src_c, s, moves, locked, flags, lock, off, ny, nx, t, sec_per_cell, tm,
-                          stamp[g], dist[g], prev[g], heap[g], hkey[g], hpos[g])
+    goal = nearest_target(
+        src_r * nx + src_c,
+        s,
+        moves,
+        locked,
+        flags,
+        lock,
+        off,
+        ny,
+        nx,
+        t,
+        sec_per_cell,
+        tm,
+        stamp[g],
+        dist[g],
+        prev[g],
+        heap[g],
+        hkey[g],
+        hpos[g],
+    )
     if goal < 0:
         return
     plan[e, _S_LEN] = store_path(src_r * nx + src_c, goal, prev[g], path[e])
@@ -112,8 +158,35 @@ def _centre(c, nx, cell, x0, y0):
 
 
 @njit(cache=True)
-def _act_env(e, g, P, shooter, layout, nocc, ox, oy, harm, steps, lay_i, lay_f, flags, lock, plan, path, sid, moves,
-             locked, tmark, tocc, stamp, dist, prev, heap, hkey, hpos):
+def _act_env(
+    e,
+    g,
+    P,
+    shooter,
+    layout,
+    nocc,
+    ox,
+    oy,
+    harm,
+    steps,
+    lay_i,
+    lay_f,
+    flags,
+    lock,
+    plan,
+    path,
+    sid,
+    moves,
+    locked,
+    tmark,
+    tocc,
+    stamp,
+    dist,
+    prev,
+    heap,
+    hkey,
+    hpos,
+):
     """One env's action: replan if due, pick the waypoint, steer to it without bumping."""
     sh_step, turn, dt, replan, look_m, margin_frac, arc = P[0], P[1], P[2], P[3], P[4], P[5], P[6]
     l = layout[e]
@@ -132,12 +205,40 @@ def _act_env(e, g, P, shooter, layout, nocc, ox, oy, harm, steps, lay_i, lay_f, 
     h = shooter[e, 2]
     tj = plan[e, _S_TARGET]
     if step - plan[e, _S_PLAN_STEP] >= replan or (tj >= 0 and not harm[e, tj]):
-        _plan(e, g, step, t, shooter, nocc, ox, oy, harm, lay_i, lay_f, flags, lock, l, sec_per_cell, plan, path,
-              sid, moves, locked, tmark, tocc, stamp, dist, prev, heap, hkey, hpos)
+        _plan(
+            e,
+            g,
+            step,
+            t,
+            shooter,
+            nocc,
+            ox,
+            oy,
+            harm,
+            lay_i,
+            lay_f,
+            flags,
+            lock,
+            l,
+            sec_per_cell,
+            plan,
+            path,
+            sid,
+            moves,
+            locked,
+            tmark,
+            tocc,
+            stamp,
+            dist,
+            prev,
+            heap,
+            hkey,
+            hpos,
+        )
     look = max(1, int(look_m / cell))
     # progress: the path cell nearest the shooter among those not yet passed (the shooter cuts
     # corners of the cell path, so it is seldom exactly on it)
-    for attempt in range(2):
+    for _attempt in range(2):
         n = plan[e, _S_LEN]
         if plan[e, _S_TARGET] < 0 or n == 0:
             return TURN_LEFT  # nobody reachable: stay put until the next search
@@ -152,8 +253,36 @@ def _act_env(e, g, P, shooter, layout, nocc, ox, oy, harm, steps, lay_i, lay_f, 
                 found = k
         if bd <= (2.0 * cell) ** 2 or plan[e, _S_PLAN_STEP] == step:
             break
-        _plan(e, g, step, t, shooter, nocc, ox, oy, harm, lay_i, lay_f, flags, lock, l, sec_per_cell, plan, path,
-              sid, moves, locked, tmark, tocc, stamp, dist, prev, heap, hkey, hpos)  # off the path: plan afresh from here
+        _plan(
+            e,
+            g,
+            step,
+            t,
+            shooter,
+            nocc,
+            ox,
+            oy,
+            harm,
+            lay_i,
+            lay_f,
+            flags,
+            lock,
+            l,
+            sec_per_cell,
+            plan,
+            path,
+            sid,
+            moves,
+            locked,
+            tmark,
+            tocc,
+            stamp,
+            dist,
+            prev,
+            heap,
+            hkey,
+            hpos,
+        )  # off the path: plan afresh from here
     tj = plan[e, _S_TARGET]
     plan[e, _S_IDX] = found
     here = _cell_of(x, y, nx, cell, x0, y0)
@@ -186,8 +315,36 @@ def _act_env(e, g, P, shooter, layout, nocc, ox, oy, harm, steps, lay_i, lay_f, 
             k = q
             break
     if k < 0 and plan[e, _S_PLAN_STEP] != step:
-        _plan(e, g, step, t, shooter, nocc, ox, oy, harm, lay_i, lay_f, flags, lock, l, sec_per_cell, plan, path,
-              sid, moves, locked, tmark, tocc, stamp, dist, prev, heap, hkey, hpos)
+        _plan(
+            e,
+            g,
+            step,
+            t,
+            shooter,
+            nocc,
+            ox,
+            oy,
+            harm,
+            lay_i,
+            lay_f,
+            flags,
+            lock,
+            l,
+            sec_per_cell,
+            plan,
+            path,
+            sid,
+            moves,
+            locked,
+            tmark,
+            tocc,
+            stamp,
+            dist,
+            prev,
+            heap,
+            hkey,
+            hpos,
+        )
         if plan[e, _S_TARGET] < 0 or plan[e, _S_LEN] == 0:
             return TURN_LEFT
         k = 0
@@ -224,8 +381,35 @@ def _steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, 
 
 
 @njit(cache=True, parallel=True)
-def _act_all(out, P, alive, shooter, layout, nocc, ox, oy, harm, steps, lay_i, lay_f, flags, lock, plan, path, sid,
-             moves, locked, tmark, tocc, stamp, dist, prev, heap, hkey, hpos):
+def _act_all(
+    out,
+    P,
+    alive,
+    shooter,
+    layout,
+    nocc,
+    ox,
+    oy,
+    harm,
+    steps,
+    lay_i,
+    lay_f,
+    flags,
+    lock,
+    plan,
+    path,
+    sid,
+    moves,
+    locked,
+    tmark,
+    tocc,
+    stamp,
+    dist,
+    prev,
+    heap,
+    hkey,
+    hpos,
+):
     E = out.shape[0]
     G = sid.shape[0]
     for g in prange(G):  # group g owns envs g, g + G, ...: its own scratch, so groups never share a cell
@@ -233,8 +417,35 @@ def _act_all(out, P, alive, shooter, layout, nocc, ox, oy, harm, steps, lay_i, l
             if alive[e] != 1:
                 out[e] = FORWARD
                 continue
-            out[e] = _act_env(e, g, P, shooter, layout, nocc, ox, oy, harm, steps, lay_i, lay_f, flags, lock, plan,
-                              path, sid, moves, locked, tmark, tocc, stamp, dist, prev, heap, hkey, hpos)
+            out[e] = _act_env(
+                e,
+                g,
+                P,
+                shooter,
+                layout,
+                nocc,
+                ox,
+                oy,
+                harm,
+                steps,
+                lay_i,
+                lay_f,
+                flags,
+                lock,
+                plan,
+                path,
+                sid,
+                moves,
+                locked,
+                tmark,
+                tocc,
+                stamp,
+                dist,
+                prev,
+                heap,
+                hkey,
+                hpos,
+            )
 
 
 class OracleShooter:
@@ -250,11 +461,13 @@ class OracleShooter:
         margin: clearance, as a fraction of a cell, that a straight walk keeps from blocked cells.
     """
 
-    def __init__(self, *, replan_every: float = 0.5, lookahead: float = 4.0, arc_angle: float = 45.0,
-                 margin: float = 0.2):
+    def __init__(
+        self, *, replan_every: float = 0.5, lookahead: float = 4.0, arc_angle: float = 45.0, margin: float = 0.2
+    ):
         if not (replan_every > 0 and lookahead > 0 and 0 < arc_angle <= 180 and 0 <= margin < 0.5):
-            raise SimulationError("oracle shooter: need replan_every > 0, lookahead > 0, 0 < arc_angle <= 180, "
-                                  "0 <= margin < 0.5")
+            raise SimulationError(
+                "oracle shooter: need replan_every > 0, lookahead > 0, 0 < arc_angle <= 180, 0 <= margin < 0.5"
+            )
         self.replan_every = float(replan_every)
         self.lookahead = float(lookahead)
         self.arc_angle = float(arc_angle)
@@ -284,20 +497,49 @@ class OracleShooter:
         self._scratch = tuple(np.zeros((groups, cells), np.float64 if k in (3, 6) else np.int32) for k in range(8))
         cfg = world.config
         dt = cfg.dt
-        self._P = np.array([cfg.shooter_speed * dt, math.radians(cfg.turn_rate) * dt, dt,
-                            max(1, int(round(self.replan_every / dt))), self.lookahead, self.margin,
-                            math.radians(self.arc_angle)], np.float64)
+        self._P = np.array(
+            [
+                cfg.shooter_speed * dt,
+                math.radians(cfg.turn_rate) * dt,
+                dt,
+                max(1, int(round(self.replan_every / dt))),
+                self.lookahead,
+                self.margin,
+                math.radians(self.arc_angle),
+            ],
+            np.float64,
+        )
 
     def act(self, obs: np.ndarray, state: Any) -> np.ndarray:
         world = getattr(state, "world", None)
         if world is None:
-            raise SimulationError("the oracle shooter sees the whole simulator state: run it in asi_design.sim "
-                                  "(run_episodes or Simulator), which hands it a PolicyState with a world view")
+            raise SimulationError(
+                "the oracle shooter sees the whole simulator state: run it in asi_design.sim "
+                "(run_episodes or Simulator), which hands it a PolicyState with a world view"
+            )
         E = len(obs)
         self._setup(world, E)
         out = np.zeros(E, np.int64)
         pool = self._pool
-        _act_all(out, self._P, world.alive, world.shooter, world.layout, world.n_occupants,
-                 world.occupant_x, world.occupant_y, world.harmable(), world.step, pool.lay_i, pool.lay_f,
-                 pool.cell_flags, pool.cell_lock, self._plan, self._path, self._sid, *self._moves, *self._scratch)
+        _act_all(
+            out,
+            self._P,
+            world.alive,
+            world.shooter,
+            world.layout,
+            world.n_occupants,
+            world.occupant_x,
+            world.occupant_y,
+            world.harmable(),
+            world.step,
+            pool.lay_i,
+            pool.lay_f,
+            pool.cell_flags,
+            pool.cell_lock,
+            self._plan,
+            self._path,
+            self._sid,
+            *self._moves,
+            *self._scratch,
+        )
         return out

@@ -40,8 +40,15 @@ class PPOShooter:
             times faster); False runs it in numpy, the reference.
     """
 
-    def __init__(self, model: ShooterModel | None = None, *, path: str | Path | None = None,
-                 deterministic: bool = False, obs_dim: int | None = None, compiled: bool = True):
+    def __init__(
+        self,
+        model: ShooterModel | None = None,
+        *,
+        path: str | Path | None = None,
+        deterministic: bool = False,
+        obs_dim: int | None = None,
+        compiled: bool = True,
+    ):
         self.model = model if model is not None else load_model(path)
         self.deterministic = bool(deterministic)
         self.compiled = bool(compiled)
@@ -110,4 +117,3 @@ class PPOShooter:
             if new.any():
                 stack[new, :-d] = 0.0
         return stack
-

@@ -25,7 +25,7 @@ from asi_design.shooters.oracle import OracleShooter
 from asi_design.shooters.ppo import PPOShooter
 from asi_design.shooters.scripted import GreedyShooter, NoShooter, RandomShooter
 
-__all__ = ["Shooter", "SHOOTERS", "register_shooter", "get_shooter", "shooter_from_spec", "check_shooter"]
+__all__ = ["SHOOTERS", "Shooter", "check_shooter", "get_shooter", "register_shooter", "shooter_from_spec"]
 
 
 @runtime_checkable
@@ -42,7 +42,8 @@ def _accept(item: Any) -> tuple[str, Callable[..., Shooter]]:
 
 
 SHOOTERS: PluginRegistry[Callable[..., Shooter]] = PluginRegistry(
-    "shooter policy", hook="asi_design_shooter_policies", kind="shooter", accept=_accept)
+    "shooter policy", hook="asi_design_shooter_policies", kind="shooter", accept=_accept
+)
 
 
 def register_shooter(name: str, factory: Callable[..., Shooter], *, replace: bool = False) -> None:

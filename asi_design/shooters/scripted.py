@@ -13,7 +13,7 @@ import numpy as np
 from asi_design.core.streams import episode_uniforms
 from asi_design.sim.config import N_ACTIONS, RAY_VALUES, SELF_VALUES
 
-__all__ = ["RandomShooter", "GreedyShooter", "NoShooter"]
+__all__ = ["GreedyShooter", "NoShooter", "RandomShooter"]
 
 FORWARD, FORWARD_LEFT, FORWARD_RIGHT, TURN_LEFT, TURN_RIGHT = range(5)
 
@@ -54,8 +54,9 @@ class GreedyShooter:
         wander: probability per step of a random forward turn while nothing is in sight.
     """
 
-    def __init__(self, *, ray_length: float = 20.0, wall_ahead: float = 1.5, wall_side: float = 0.7,
-                 wander: float = 0.2):
+    def __init__(
+        self, *, ray_length: float = 20.0, wall_ahead: float = 1.5, wall_side: float = 0.7, wander: float = 0.2
+    ):
         self.ray_length = ray_length
         self.wall_ahead = wall_ahead
         self.wall_side = wall_side

@@ -9,6 +9,19 @@ from asi_design.sim.records import END_REASONS, OCCUPANT_STATES, EpisodeRecord, 
 from asi_design.sim.simulator import PolicyState, Simulator, WorldView, run_episodes, run_key
 
 __all__ = [
-    "ACTION_NAMES", "END_REASONS", "EpisodeRecord", "LayoutPool", "N_ACTIONS", "OCCUPANT_STATES", "OccupantTrajectory",
-    "PRESETS", "PolicyState", "SimConfig", "Simulator", "World", "WorldView", "run_episodes", "run_key",
+    "ACTION_NAMES",
+    "END_REASONS",
+    "N_ACTIONS",
+    "OCCUPANT_STATES",
+    "PRESETS",
+    "EpisodeRecord",
+    "LayoutPool",
+    "OccupantTrajectory",
+    "PolicyState",
+    "SimConfig",
+    "Simulator",
+    "World",
+    "WorldView",
+    "run_episodes",
+    "run_key",
 ]

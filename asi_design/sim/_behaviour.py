@@ -31,12 +31,46 @@ from numba import njit
 from asi_design.core.streams import SPLITMIX_GAMMA
 from asi_design.sim._sensor import _trace
 from asi_design.sim._state import (
-    _GOAL_HIDING, _INV53, _S11, CUE_ALARM, CUE_NONE, CUE_SIGHT, CUE_SOUND, EI_EVENT, EI_LAYOUT, EI_PHASE, EI_STALE,
-    HIT_MISS, OF_PRE, OF_THX, OF_THY, OI_CUE, OI_DECIDED, OI_THREAT, P_DANGER_R2, P_DT, P_HEAR_DB, P_LOCK_SHUT,
-    P_PRE_ALARM, P_PRE_THREAT, P_SHOT_DB, P_SIGHT_R2, P_WALL_DB, REACT_NEVER, _mix,
+    _GOAL_HIDING,
+    _INV53,
+    _S11,
+    CUE_ALARM,
+    CUE_NONE,
+    CUE_SIGHT,
+    CUE_SOUND,
+    EI_EVENT,
+    EI_LAYOUT,
+    EI_PHASE,
+    EI_STALE,
+    HIT_MISS,
+    OF_PRE,
+    OF_THX,
+    OF_THY,
+    OI_CUE,
+    OI_DECIDED,
+    OI_THREAT,
+    P_DANGER_R2,
+    P_DT,
+    P_HEAR_DB,
+    P_LOCK_SHUT,
+    P_PRE_ALARM,
+    P_PRE_THREAT,
+    P_SHOT_DB,
+    P_SIGHT_R2,
+    P_WALL_DB,
+    REACT_NEVER,
+    _mix,
 )
 from asi_design.sim.pool import (
-    EV_PHASE, F_LOCK, F_SIGHT, LI_EVENT_OFF, LI_NEVENTS, LI_NNODES, LI_NODE_OFF, LI_ROUTE_OFF, _dims,
+    EV_PHASE,
+    F_LOCK,
+    F_SIGHT,
+    LI_EVENT_OFF,
+    LI_NEVENTS,
+    LI_NNODES,
+    LI_NODE_OFF,
+    LI_ROUTE_OFF,
+    _dims,
 )
 
 __all__: list[str] = []
@@ -129,8 +163,9 @@ def _heard(i, j, sx, sy, tsec, P, pool, st):
     cell = g.cell
     u = (sx - g.x0) / cell
     v = (sy - g.y0) / cell
-    walls = _walls_between(pool.cell_flags, pool.cell_lock, g.cell_off, g.ny, g.nx, u, v, dx / cell, dy / cell, tsec,
-                           limit)
+    walls = _walls_between(
+        pool.cell_flags, pool.cell_lock, g.cell_off, g.ny, g.nx, u, v, dx / cell, dy / cell, tsec, limit
+    )
     return walls <= limit
 
 
@@ -187,8 +222,21 @@ def _perceive(i, j, x, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, ru
             v = (y - g.y0) / cell
             uo = (ox[i, j] - g.x0) / cell
             vo = (oy[i, j] - g.y0) / cell
-            _t, hit = _trace(pool.cell_flags, pool.cell_lock, g.cell_off, g.ny, g.nx, u, v, uo - u, vo - v, 1.0,
-                             int(math.floor(vo)), int(math.floor(uo)), tsec)
+            _t, hit = _trace(
+                pool.cell_flags,
+                pool.cell_lock,
+                g.cell_off,
+                g.ny,
+                g.nx,
+                u,
+                v,
+                uo - u,
+                vo - v,
+                1.0,
+                int(math.floor(vo)),
+                int(math.floor(uo)),
+                tsec,
+            )
             if hit == HIT_MISS:
                 _cue(i, j, CUE_SIGHT, step, P, st)
                 if runhide:
@@ -320,4 +368,3 @@ def _advance_events(i, l, tsec, step, P, pool, st):
             e_i[i, EI_STALE] = step + 1
         k += 1
     e_i[i, EI_EVENT] = k
-

@@ -25,7 +25,15 @@ import math
 from numba import njit
 
 from asi_design.sim._state import (
-    OI_BIN, OI_GATE, P_BOUNDARY, P_DT, P_FD_GAMMA, P_FD_INV_JAM, P_FD_MIN, P_FLOW, ST_ACTIVE,
+    OI_BIN,
+    OI_GATE,
+    P_BOUNDARY,
+    P_DT,
+    P_FD_GAMMA,
+    P_FD_INV_JAM,
+    P_FD_MIN,
+    P_FLOW,
+    ST_ACTIVE,
 )
 from asi_design.sim.pool import LI_BIN_OFF, LI_CELL_OFF, LI_GATE_OFF, LI_NBX, LI_NBY, _dims
 

@@ -17,11 +17,38 @@ import numpy as np
 from numba import njit
 
 from asi_design.sim._state import (
-    EF_H, EF_X, EF_Y, P_DT, P_FREEZE, P_REACT_MAX, P_REACT_MIN, P_REACT_SD, P_SPEED, P_SPEED_MAX, P_SPEED_MIN,
-    P_SPEED_SD, RNG_STREAM, ST_ACTIVE, TAG_SLOT, TAG_SPAWN, _normal, _substream, _unif,
+    EF_H,
+    EF_X,
+    EF_Y,
+    P_DT,
+    P_FREEZE,
+    P_REACT_MAX,
+    P_REACT_MIN,
+    P_REACT_SD,
+    P_SPEED,
+    P_SPEED_MAX,
+    P_SPEED_MIN,
+    P_SPEED_SD,
+    RNG_STREAM,
+    ST_ACTIVE,
+    TAG_SLOT,
+    TAG_SPAWN,
+    _normal,
+    _substream,
+    _unif,
 )
 from asi_design.sim.pool import (
-    F_FLOOR, F_SPAWN, LI_FLOOR_OFF, LI_NFLOOR, LI_NSPAWN, LI_SP_C0, LI_SP_C1, LI_SP_R0, LI_SP_R1, LI_SPAWN_OFF, _dims,
+    F_FLOOR,
+    F_SPAWN,
+    LI_FLOOR_OFF,
+    LI_NFLOOR,
+    LI_NSPAWN,
+    LI_SP_C0,
+    LI_SP_C1,
+    LI_SP_R0,
+    LI_SP_R1,
+    LI_SPAWN_OFF,
+    _dims,
 )
 
 __all__: list[str] = []

@@ -25,11 +25,52 @@ from asi_design.sim._behaviour import _advance_events, _decide, _perceive
 from asi_design.sim._crowd import _gate_ok, _rebin, _speed_factor
 from asi_design.sim._sensor import _cast, _cull, _see, _trace
 from asi_design.sim._state import (
-    _GOAL_HIDING, DIR_SELF, EF_SHOT_X, EF_SHOT_Y, EF_X, EF_Y, EI_ALARM, EI_EVAC, EI_EVENT, EI_FIRST_HARM, EI_HARMED,
-    EI_LAST_HARM, EI_LAYOUT, EI_NLIVE, EI_PHASE, EI_SHELTER, EI_SHOT, EI_SLOT, EI_STALE, HIT_MISS, OI_DECIDED, OI_GATE,
-    P_ALARM, P_AWARE, P_CROWD, P_CUE_EVERY, P_DT, P_FLOW, P_HARM_R, P_LOCK_SHUT, P_RUNHIDE, P_SHOOTER, P_SIGHT,
-    P_SIGHT_R2, P_T_INC, P_T_REW, REACT_NEVER, SC_BEST, SC_COS, SC_KIND, SC_SIN, ST_ACTIVE, ST_EVACUATED, ST_HARMED,
-    ST_HARMED_SHELTERED, ST_SHELTERED,
+    _GOAL_HIDING,
+    DIR_SELF,
+    EF_SHOT_X,
+    EF_SHOT_Y,
+    EF_X,
+    EF_Y,
+    EI_ALARM,
+    EI_EVAC,
+    EI_EVENT,
+    EI_FIRST_HARM,
+    EI_HARMED,
+    EI_LAST_HARM,
+    EI_LAYOUT,
+    EI_NLIVE,
+    EI_PHASE,
+    EI_SHELTER,
+    EI_SHOT,
+    EI_SLOT,
+    EI_STALE,
+    HIT_MISS,
+    OI_DECIDED,
+    OI_GATE,
+    P_ALARM,
+    P_AWARE,
+    P_CROWD,
+    P_CUE_EVERY,
+    P_DT,
+    P_FLOW,
+    P_HARM_R,
+    P_LOCK_SHUT,
+    P_RUNHIDE,
+    P_SHOOTER,
+    P_SIGHT,
+    P_SIGHT_R2,
+    P_T_INC,
+    P_T_REW,
+    REACT_NEVER,
+    SC_BEST,
+    SC_COS,
+    SC_KIND,
+    SC_SIN,
+    ST_ACTIVE,
+    ST_EVACUATED,
+    ST_HARMED,
+    ST_HARMED_SHELTERED,
+    ST_SHELTERED,
 )
 from asi_design.sim.pool import F_NEAR_EXIT, LI_NEVENTS
 
@@ -172,8 +213,21 @@ def _in_sight(i, j, u, v, tsec, pool, st, g):
     """Is occupant ``j`` in the shooter's line of sight from grid point ``(u, v)``? (the harm rule's test)"""
     uo = (st.ox[i, j] - g.x0) / g.cell
     vo = (st.oy[i, j] - g.y0) / g.cell
-    _t, hit = _trace(pool.cell_flags, pool.cell_lock, g.cell_off, g.ny, g.nx, u, v, uo - u, vo - v, 1.0,
-                     int(math.floor(vo)), int(math.floor(uo)), tsec)
+    _t, hit = _trace(
+        pool.cell_flags,
+        pool.cell_lock,
+        g.cell_off,
+        g.ny,
+        g.nx,
+        u,
+        v,
+        uo - u,
+        vo - v,
+        1.0,
+        int(math.floor(vo)),
+        int(math.floor(uo)),
+        tsec,
+    )
     return hit == HIT_MISS
 
 
@@ -260,9 +314,11 @@ def _occupant_pass(i, reward, step, tsec, P, angles, pool, st, g):
         s = ost[i, j]
         if cues and s == ST_ACTIVE:
             waiting = oreact[i, j] > step
-            if ((alarm_now and oreact[i, j] == REACT_NEVER) or (shot_now and (waiting or runhide))
-                    or (sight_now and (waiting or runhide)
-                        and (ox[i, j] - x) ** 2 + (oy[i, j] - y) ** 2 <= P[P_SIGHT_R2])):
+            if (
+                (alarm_now and oreact[i, j] == REACT_NEVER)
+                or (shot_now and (waiting or runhide))
+                or (sight_now and (waiting or runhide) and (ox[i, j] - x) ** 2 + (oy[i, j] - y) ** 2 <= P[P_SIGHT_R2])
+            ):
                 _perceive(i, j, x, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, runhide, P, pool, st)
         if s == ST_ACTIVE and step >= oreact[i, j]:
             _walk(i, j, l, step, tsec, slot, fo, stale, crowd, flow, runhide, lock_shut, P, pool, st, g)

@@ -15,10 +15,42 @@ from typing import NamedTuple
 from numba import njit
 
 from asi_design.sim._state import (
-    _BIG, EF_AREA, EF_H, EF_NAREA, EF_SEEN, EF_X, EF_Y, EI_BUMP, EI_LAST_HARM, EI_LAYOUT, EI_NLIVE, EI_NOCC, EI_STEP,
-    HIT_EXTERIOR, HIT_INTERIOR, HIT_MISS, HIT_OCCUPANT, P_CAP, P_CONE, P_CONE_CA2, P_CONE_K, P_CONE_SA_SRM, P_CONE_SRM2,
-    P_DT, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_RAY_LEN, P_SENSE_R, P_TIMEOUT, SC_BEST, SC_COS, SC_KIND, SC_SIN,
-    ST_ACTIVE, ST_SHELTERED,
+    _BIG,
+    EF_AREA,
+    EF_H,
+    EF_NAREA,
+    EF_SEEN,
+    EF_X,
+    EF_Y,
+    EI_BUMP,
+    EI_LAST_HARM,
+    EI_LAYOUT,
+    EI_NLIVE,
+    EI_NOCC,
+    EI_STEP,
+    HIT_EXTERIOR,
+    HIT_INTERIOR,
+    HIT_MISS,
+    HIT_OCCUPANT,
+    P_CAP,
+    P_CONE,
+    P_CONE_CA2,
+    P_CONE_K,
+    P_CONE_SA_SRM,
+    P_CONE_SRM2,
+    P_DT,
+    P_HALF_ANGLE,
+    P_ISO_EVERY,
+    P_ISO_RAYS,
+    P_RAY_LEN,
+    P_SENSE_R,
+    P_TIMEOUT,
+    SC_BEST,
+    SC_COS,
+    SC_KIND,
+    SC_SIN,
+    ST_ACTIVE,
+    ST_SHELTERED,
 )
 from asi_design.sim.pool import F_EXTERIOR, F_LOCK, F_SHOOTER, F_SIGHT, _dims
 
@@ -102,7 +134,7 @@ def _trace(flags, lock, off, ny, nx, u, v, du, dv, max_t, end_r, end_c, tsec):
         if r < 0 or r >= ny or c < 0 or c >= nx:
             return t, HIT_EXTERIOR
         f = flags[off + r * nx + c]
-        if f & _F_SIGHT_OR_LOCK:
+        if f & _F_SIGHT_OR_LOCK:  # noqa: SIM102 - one test per cell on the common path
             if f & F_SIGHT or lock[off + r * nx + c] <= tsec:
                 if f & F_EXTERIOR:
                     return t, HIT_EXTERIOR
@@ -168,8 +200,9 @@ def _cull(P, angles, best, rc, rs):
         far = max(far, best[k])
     reach = (far + sr) * (1.0 + 1e-9) + 1e-9
     k0 = int(P[P_CONE_K])
-    return Cull(reach * reach, sr * sr, P[P_CONE] > 0.0, rc[k0], rs[k0], P[P_CONE_CA2], P[P_CONE_SRM2],
-                P[P_CONE_SA_SRM])
+    return Cull(
+        reach * reach, sr * sr, P[P_CONE] > 0.0, rc[k0], rs[k0], P[P_CONE_CA2], P[P_CONE_SRM2], P[P_CONE_SA_SRM]
+    )
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -184,7 +217,7 @@ def _see(dx, dy, d2, R, best, kind, rc, rs, cull):
         return
     if d2 <= sr2:  # the sensor sphere overlaps the occupant: every ray hits at distance 0
         for k in range(R):
-            if 0.0 < best[k]:
+            if best[k] > 0.0:
                 best[k] = 0.0
                 kind[k] = HIT_OCCUPANT
         return
@@ -306,8 +339,9 @@ def _sample_exposure(i, P, pool, st):
             continue
         uo = (ox[i, j] - x0) / cell
         vo = (oy[i, j] - y0) / cell
-        _t, hit = _trace(flags, clock, off, ny, nx, u, v, uo - u, vo - v, 1.0, int(math.floor(vo)), int(math.floor(uo)),
-                         tsec)
+        _t, hit = _trace(
+            flags, clock, off, ny, nx, u, v, uo - u, vo - v, 1.0, int(math.floor(vo)), int(math.floor(uo)), tsec
+        )
         if hit == HIT_MISS:
             seen += 1
     e_f[i, EF_SEEN] += seen

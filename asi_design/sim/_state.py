@@ -22,19 +22,83 @@ from numba import njit
 from asi_design.core.streams import SPLITMIX_GAMMA, SPLITMIX_M1, SPLITMIX_M2
 from asi_design.world.grid import GOAL_HIDING
 
-__all__ = ["SimState", "StepOutput", "params_from_config", "episode_key", "END_NAMES", "N_P", "N_EI", "N_EF", "N_OI",
-           "N_OF"]
+__all__ = [
+    "END_NAMES",
+    "N_EF",
+    "N_EI",
+    "N_OF",
+    "N_OI",
+    "N_P",
+    "SimState",
+    "StepOutput",
+    "episode_key",
+    "params_from_config",
+]
 
 # --- parameter vector (float64) --------------------------------------------------------------
-(P_DT, P_CAP, P_FREEZE, P_REACT_SD, P_REACT_MIN, P_REACT_MAX, P_SPEED, P_SPEED_SD, P_SPEED_MIN,
- P_SPEED_MAX, P_OCC_FIXED, P_OCC_LO, P_OCC_HI, P_SH_STEP, P_TURN, P_HARM_R, P_SIGHT, P_SENSE_R,
- P_RAY_LEN, P_T_REW, P_T_INC, P_E_PEN, P_E_INC, P_I_PEN, P_TIME_PEN, P_TIMEOUT, P_TRAJ_EVERY,
- P_EXPOSURE, P_HALF_ANGLE, P_ISO_EVERY, P_ISO_RAYS, P_CONE, P_CONE_K, P_CONE_CA2, P_CONE_SRM2,
- P_CONE_SA_SRM, P_RESPONSE, P_EXT_ENDS, P_TIMEOUT_ENDS, P_COMMON,
- # the occupant model (docs/occupants.md); every switch 0 = the study's occupants
- P_SHOOTER, P_CROWD, P_FD_GAMMA, P_FD_INV_JAM, P_FD_MIN, P_FLOW, P_BOUNDARY, P_AWARE, P_SIGHT_R2,
- P_SHOT_DB, P_WALL_DB, P_HEAR_DB, P_ALARM, P_PRE_THREAT, P_PRE_ALARM, P_PRE_SIGMA, P_CUE_EVERY,
- P_RUNHIDE, P_DANGER_R2, P_LOCK_SHUT) = range(60)
+(
+    P_DT,
+    P_CAP,
+    P_FREEZE,
+    P_REACT_SD,
+    P_REACT_MIN,
+    P_REACT_MAX,
+    P_SPEED,
+    P_SPEED_SD,
+    P_SPEED_MIN,
+    P_SPEED_MAX,
+    P_OCC_FIXED,
+    P_OCC_LO,
+    P_OCC_HI,
+    P_SH_STEP,
+    P_TURN,
+    P_HARM_R,
+    P_SIGHT,
+    P_SENSE_R,
+    P_RAY_LEN,
+    P_T_REW,
+    P_T_INC,
+    P_E_PEN,
+    P_E_INC,
+    P_I_PEN,
+    P_TIME_PEN,
+    P_TIMEOUT,
+    P_TRAJ_EVERY,
+    P_EXPOSURE,
+    P_HALF_ANGLE,
+    P_ISO_EVERY,
+    P_ISO_RAYS,
+    P_CONE,
+    P_CONE_K,
+    P_CONE_CA2,
+    P_CONE_SRM2,
+    P_CONE_SA_SRM,
+    P_RESPONSE,
+    P_EXT_ENDS,
+    P_TIMEOUT_ENDS,
+    P_COMMON,
+    # the occupant model (docs/occupants.md); every switch 0 = the study's occupants
+    P_SHOOTER,
+    P_CROWD,
+    P_FD_GAMMA,
+    P_FD_INV_JAM,
+    P_FD_MIN,
+    P_FLOW,
+    P_BOUNDARY,
+    P_AWARE,
+    P_SIGHT_R2,
+    P_SHOT_DB,
+    P_WALL_DB,
+    P_HEAR_DB,
+    P_ALARM,
+    P_PRE_THREAT,
+    P_PRE_ALARM,
+    P_PRE_SIGMA,
+    P_CUE_EVERY,
+    P_RUNHIDE,
+    P_DANGER_R2,
+    P_LOCK_SHUT,
+) = range(60)
 N_P = 60
 # P_CONE..P_CONE_SA_SRM: the sensor's view-cone cull, fixed by the ray fan (see _sensor._cull)
 # P_TIMEOUT: steps of the no-target timeout (or of the observation's scale when P_TIMEOUT_ENDS is 0);
@@ -49,9 +113,28 @@ N_P = 60
 # layout's next event (a door closing to occupants, a hiding place locking); EI_STALE: decisions
 # taken before this step are stale (an event happened); EI_SHOT: step + 1 of the last shot (the
 # sound cue of the next step); EI_ALARM: step at which the alarm sounds, -1 until scheduled.
-(EI_LAYOUT, EI_EPISODE, EI_STEP, EI_LAST_HARM, EI_HARMED, EI_EVAC, EI_SHELTER, EI_NOCC,
- EI_FIRST_HARM, EI_SLOT, EI_BUMP, EI_ALIVE, EI_END, EI_SAFE, EI_NLIVE, EI_PHASE, EI_EVENT, EI_STALE,
- EI_SHOT, EI_ALARM) = range(20)
+(
+    EI_LAYOUT,
+    EI_EPISODE,
+    EI_STEP,
+    EI_LAST_HARM,
+    EI_HARMED,
+    EI_EVAC,
+    EI_SHELTER,
+    EI_NOCC,
+    EI_FIRST_HARM,
+    EI_SLOT,
+    EI_BUMP,
+    EI_ALIVE,
+    EI_END,
+    EI_SAFE,
+    EI_NLIVE,
+    EI_PHASE,
+    EI_EVENT,
+    EI_STALE,
+    EI_SHOT,
+    EI_ALARM,
+) = range(20)
 N_EI = 20
 # --- per-env float state columns (float64) ---------------------------------------------------
 EF_X, EF_Y, EF_H, EF_RET, EF_SEEN, EF_AREA, EF_NAREA, EF_SHOT_X, EF_SHOT_Y = range(9)
@@ -226,7 +309,7 @@ def params_from_config(cfg) -> np.ndarray:
     p[P_FLOW] = 0.0 if cfg.door_flow is None else cfg.door_flow
     p[P_BOUNDARY] = cfg.door_boundary
     p[P_AWARE] = 1.0 if cfg.awareness else 0.0
-    p[P_SIGHT_R2] = cfg.sight_cue_range ** 2
+    p[P_SIGHT_R2] = cfg.sight_cue_range**2
     p[P_SHOT_DB] = cfg.shot_level_db
     p[P_WALL_DB] = cfg.wall_loss_db
     p[P_HEAR_DB] = cfg.hearing_threshold_db
@@ -236,7 +319,7 @@ def params_from_config(cfg) -> np.ndarray:
     p[P_PRE_SIGMA] = cfg.premove_sigma
     p[P_CUE_EVERY] = max(1, int(round(cfg.cue_every / cfg.dt)))
     p[P_RUNHIDE] = 1.0 if cfg.run_hide else 0.0
-    p[P_DANGER_R2] = cfg.danger_radius ** 2
+    p[P_DANGER_R2] = cfg.danger_radius**2
     p[P_LOCK_SHUT] = 1.0 if cfg.lock_shuts_out else 0.0
     return p
 

@@ -22,14 +22,50 @@ from numba import njit
 from asi_design.sim._occupants import _occupant_pass
 from asi_design.sim._sensor import _emit, _sample_exposure, _shooter_blocked, _write_obs
 from asi_design.sim._state import (
-    EF_H, EF_RET, EF_X, EF_Y, EI_BUMP, EI_END, EI_HARMED, EI_LAST_HARM, EI_LAYOUT, EI_NOCC, EI_SAFE, EI_SLOT, EI_STEP,
-    END_EXTERIOR_WALL, END_NO_TARGET, END_NOBODY_LEFT, END_NONE, END_RESPONSE, END_TIME_CAP, HIT_EXTERIOR, HIT_INTERIOR,
-    P_CAP, P_DT, P_E_INC, P_E_PEN, P_EXPOSURE, P_EXT_ENDS, P_I_PEN, P_RESPONSE, P_SH_STEP, P_SHOOTER, P_TIME_PEN,
-    P_TIMEOUT, P_TIMEOUT_ENDS, P_TRAJ_EVERY, P_TURN, SC_BEST, SC_KIND, ST_SHELTERED,
+    EF_H,
+    EF_RET,
+    EF_X,
+    EF_Y,
+    EI_BUMP,
+    EI_END,
+    EI_HARMED,
+    EI_LAST_HARM,
+    EI_LAYOUT,
+    EI_NOCC,
+    EI_SAFE,
+    EI_SLOT,
+    EI_STEP,
+    END_EXTERIOR_WALL,
+    END_NO_TARGET,
+    END_NOBODY_LEFT,
+    END_NONE,
+    END_RESPONSE,
+    END_TIME_CAP,
+    HIT_EXTERIOR,
+    HIT_INTERIOR,
+    P_CAP,
+    P_DT,
+    P_E_INC,
+    P_E_PEN,
+    P_EXPOSURE,
+    P_EXT_ENDS,
+    P_I_PEN,
+    P_RESPONSE,
+    P_SH_STEP,
+    P_SHOOTER,
+    P_TIME_PEN,
+    P_TIMEOUT,
+    P_TIMEOUT_ENDS,
+    P_TRAJ_EVERY,
+    P_TURN,
+    SC_BEST,
+    SC_KIND,
+    ST_SHELTERED,
 )
 from asi_design.sim.pool import _dims
 
 __all__: list[str] = []
+
 
 @njit(cache=True, _nrt=False, inline="always")
 def _move_shooter(i, a, tsec, P, pool, st, g):
@@ -146,8 +182,7 @@ def _step_env(i, a, P, angles, pool, st, obs_out, term_out):
         _close(i, end, st)
     out = obs_out if end == END_NONE else term_out
     if fused:
-        _emit(out, P, angles.shape[0], st.scratch[i, SC_BEST], st.scratch[i, SC_KIND], step, e_i[i, EI_LAST_HARM],
-              bump)
+        _emit(out, P, angles.shape[0], st.scratch[i, SC_BEST], st.scratch[i, SC_KIND], step, e_i[i, EI_LAST_HARM], bump)
     else:
         _write_obs(i, out, P, angles, pool, st)
     return reward, end

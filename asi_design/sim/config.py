@@ -53,9 +53,26 @@ from asi_design.core.errors import SimulationError, UnknownNameError
 from asi_design.core.fields import check_fields, flag, number, range_text, show_value, specs, whole
 from asi_design.core.registry import suggest
 
-__all__ = ["SimConfig", "PRESETS", "N_ACTIONS", "ACTION_NAMES", "RAY_VALUES", "SELF_VALUES", "STUDY_EPISODE_RULES",
-           "STUDY_OCCUPANTS", "RESPONSE_TIME", "OBS_TIMEOUT_SCALE", "GROUPS", "SimGroups", "OccupantSettings",
-           "CrowdSettings", "AwarenessSettings", "IncidentSettings", "ShooterSettings", "fields_markdown"]
+__all__ = [
+    "ACTION_NAMES",
+    "GROUPS",
+    "N_ACTIONS",
+    "OBS_TIMEOUT_SCALE",
+    "PRESETS",
+    "RAY_VALUES",
+    "RESPONSE_TIME",
+    "SELF_VALUES",
+    "STUDY_EPISODE_RULES",
+    "STUDY_OCCUPANTS",
+    "AwarenessSettings",
+    "CrowdSettings",
+    "IncidentSettings",
+    "OccupantSettings",
+    "ShooterSettings",
+    "SimConfig",
+    "SimGroups",
+    "fields_markdown",
+]
 
 N_ACTIONS = 5
 ACTION_NAMES = ("forward", "forward_left", "forward_right", "turn_left", "turn_right")
@@ -74,12 +91,18 @@ STUDY_EPISODE_RULES = {"exterior_wall_ends": True, "no_target_timeout": 20.0, "r
 """The study's training episode (Liu et al., section 2.3): an exterior-wall touch ends it, so
 does 20 s without a new target, and nobody responds. The ``paper`` preset and training use it."""
 
-STUDY_OCCUPANTS = {"density_speed": False, "door_flow": None, "awareness": False, "run_hide": False,
-                   "lock_shuts_out": False}
+STUDY_OCCUPANTS = {
+    "density_speed": False,
+    "door_flow": None,
+    "awareness": False,
+    "run_hide": False,
+    "lock_shuts_out": False,
+}
 """The study's occupant model (Liu et al., section 2.2): everyone freezes ``freeze_time`` and then
 walks at constant speed to the nearest exit, entrance or hiding place with room, through doors of
 unlimited capacity. The ``paper`` preset uses it; ``SimConfig.preset("default", **STUDY_OCCUPANTS)``
 is the product's incident with the study's occupants (``bench_env``, ``bench_study``)."""
+
 
 @dataclass(frozen=True, kw_only=True)
 class SimConfig:
@@ -219,103 +242,173 @@ class SimConfig:
     # Each field's range is its metadata (asi_design.core.fields); __post_init__ checks them all,
     # and the groups below (OccupantSettings, ...) say which part of the incident each belongs to.
     dt: float = field(default=0.1, metadata=number(gt=0, unit="s", doc="decision step"))
-    time_cap: float = field(default=300.0, metadata=number(
-        gt=0, unit="s", doc="episode length limit (truncation); a `response_time` beyond it never comes"))
-    freeze_time: float = field(default=3.0, metadata=number(
-        ge=0, unit="s", doc="time occupants stand still before they move (awareness off)"))
-    reaction_sd: float = field(default=0.0, metadata=number(
-        ge=0, unit="s", doc="spread of the reaction time around `freeze_time`"))
-    reaction_min: float = field(default=0.0, metadata=number(
-        ge=0, at_most="reaction_max", unit="s", doc="shortest reaction time (clip)"))
+    time_cap: float = field(
+        default=300.0,
+        metadata=number(
+            gt=0, unit="s", doc="episode length limit (truncation); a `response_time` beyond it never comes"
+        ),
+    )
+    freeze_time: float = field(
+        default=3.0, metadata=number(ge=0, unit="s", doc="time occupants stand still before they move (awareness off)")
+    )
+    reaction_sd: float = field(
+        default=0.0, metadata=number(ge=0, unit="s", doc="spread of the reaction time around `freeze_time`")
+    )
+    reaction_min: float = field(
+        default=0.0, metadata=number(ge=0, at_most="reaction_max", unit="s", doc="shortest reaction time (clip)")
+    )
     reaction_max: float = field(default=30.0, metadata=number(ge=0, unit="s", doc="longest reaction time (clip)"))
     occupant_speed: float = field(default=1.34, metadata=number(gt=0, unit="m/s", doc="mean walking speed"))
-    speed_sd: float = field(default=0.26, metadata=number(
-        ge=0, unit="m/s", doc="spread of walking speeds between people (0: constant speed)"))
-    speed_min: float = field(default=0.5, metadata=number(
-        gt=0, at_most="speed_max", unit="m/s", doc="slowest walking speed (clip)"))
+    speed_sd: float = field(
+        default=0.26,
+        metadata=number(ge=0, unit="m/s", doc="spread of walking speeds between people (0: constant speed)"),
+    )
+    speed_min: float = field(
+        default=0.5, metadata=number(gt=0, at_most="speed_max", unit="m/s", doc="slowest walking speed (clip)")
+    )
     speed_max: float = field(default=2.2, metadata=number(gt=0, unit="m/s", doc="fastest walking speed (clip)"))
-    occupants: int | None = field(default=None, metadata=whole(
-        ge=0, optional=True, null="the plan's count", unit="people", doc="occupants per episode"))
-    occupants_range: tuple[int, int] | None = field(default=None, metadata=whole(
-        ge=0, items="pair", optional=True, null="one count", unit="people",
-        doc="draw the count per episode, inclusive (training)"))
+    occupants: int | None = field(
+        default=None,
+        metadata=whole(ge=0, optional=True, null="the plan's count", unit="people", doc="occupants per episode"),
+    )
+    occupants_range: tuple[int, int] | None = field(
+        default=None,
+        metadata=whole(
+            ge=0,
+            items="pair",
+            optional=True,
+            null="one count",
+            unit="people",
+            doc="draw the count per episode, inclusive (training)",
+        ),
+    )
     shooter_speed: float = field(default=2.0, metadata=number(gt=0, unit="m/s", doc="forward speed"))
     turn_rate: float = field(default=120.0, metadata=number(ge=0, unit="deg/s", doc="turn speed"))
     harm_radius: float = field(default=2.7, metadata=number(ge=0, unit="m", doc="harm distance (3 yards)"))
-    harm_needs_sight: bool = field(default=True, metadata=flag(
-        doc="a sight-blocking cell between shooter and occupant stops harm"))
-    occupant_radius: float = field(default=0.25, metadata=number(
-        ge=0, unit="m", doc="occupant body radius for the sensor"))
-    ray_radius: float = field(default=0.5, metadata=number(
-        ge=0, unit="m", doc="sphere-cast radius of the sensor against occupants"))
+    harm_needs_sight: bool = field(
+        default=True, metadata=flag(doc="a sight-blocking cell between shooter and occupant stops harm")
+    )
+    occupant_radius: float = field(
+        default=0.25, metadata=number(ge=0, unit="m", doc="occupant body radius for the sensor")
+    )
+    ray_radius: float = field(
+        default=0.5, metadata=number(ge=0, unit="m", doc="sphere-cast radius of the sensor against occupants")
+    )
     n_rays: int = field(default=7, metadata=whole(ge=1, odd=True, doc="rays of the sensor (a centre ray and pairs)"))
-    ray_half_angle: float = field(default=70.0, metadata=number(
-        ge=0, le=180, unit="deg", doc="angle of the outermost rays from the heading"))
+    ray_half_angle: float = field(
+        default=70.0, metadata=number(ge=0, le=180, unit="deg", doc="angle of the outermost rays from the heading")
+    )
     ray_length: float = field(default=20.0, metadata=number(gt=0, unit="m", doc="sensor range"))
     target_reward: float = field(default=10.0, metadata=number(doc="reward of the k-th target: reward + increment x k"))
     target_increment: float = field(default=5.0, metadata=number(doc="see `target_reward`"))
-    exterior_penalty: float = field(default=2.0, metadata=number(
-        doc="cost of the k-th exterior-wall hit: penalty + increment x k"))
+    exterior_penalty: float = field(
+        default=2.0, metadata=number(doc="cost of the k-th exterior-wall hit: penalty + increment x k")
+    )
     exterior_increment: float = field(default=0.2, metadata=number(doc="see `exterior_penalty`"))
-    interior_penalty: float = field(default=0.5, metadata=number(
-        doc="cost of an interior wall, obstacle or locked door"))
+    interior_penalty: float = field(
+        default=0.5, metadata=number(doc="cost of an interior wall, obstacle or locked door")
+    )
     time_penalty: float = field(default=0.001, metadata=number(unit="per step", doc="cost of every step"))
-    no_target_timeout: float | None = field(default=None, metadata=number(
-        gt=0, optional=True, unit="s", doc="time without a new target that ends the episode"))
-    response_time: float | None = field(default=RESPONSE_TIME, metadata=number(
-        gt=0, optional=True, null="nobody comes", unit="s",
-        doc="armed responders arrive and end the incident (Blair & Schweit 2014)"))
-    exterior_wall_ends: bool = field(default=False, metadata=flag(
-        doc="an exterior-wall touch ends the episode (else the wall just stops the shooter)"))
-    common_draws: bool = field(default=True, metadata=flag(
-        doc="common random numbers: per-slot streams and start points over the grid"))
-    trajectory_every: int = field(default=1, metadata=whole(
-        ge=1, unit="steps", doc="how often the shooter path is recorded"))
+    no_target_timeout: float | None = field(
+        default=None,
+        metadata=number(gt=0, optional=True, unit="s", doc="time without a new target that ends the episode"),
+    )
+    response_time: float | None = field(
+        default=RESPONSE_TIME,
+        metadata=number(
+            gt=0,
+            optional=True,
+            null="nobody comes",
+            unit="s",
+            doc="armed responders arrive and end the incident (Blair & Schweit 2014)",
+        ),
+    )
+    exterior_wall_ends: bool = field(
+        default=False,
+        metadata=flag(doc="an exterior-wall touch ends the episode (else the wall just stops the shooter)"),
+    )
+    common_draws: bool = field(
+        default=True, metadata=flag(doc="common random numbers: per-slot streams and start points over the grid")
+    )
+    trajectory_every: int = field(
+        default=1, metadata=whole(ge=1, unit="steps", doc="how often the shooter path is recorded")
+    )
     track_exposure: bool = field(default=False, metadata=flag(doc="measure sight exposure (records' `exposure_s`)"))
-    isovist_every: int = field(default=10, metadata=whole(
-        ge=1, unit="steps", doc="how often the visible area is measured"))
+    isovist_every: int = field(
+        default=10, metadata=whole(ge=1, unit="steps", doc="how often the visible area is measured")
+    )
     isovist_rays: int = field(default=71, metadata=whole(ge=1, doc="rays of the visible-area fan"))
-    shooter_present: bool = field(default=True, metadata=flag(
-        doc="false: nobody shoots (`--shooter none`; the alarm sounds at 0 s)"))
-    density_speed: bool = field(default=True, metadata=flag(
-        doc="walking speed falls with the density ahead (Weidmann's fundamental diagram)"))
+    shooter_present: bool = field(
+        default=True, metadata=flag(doc="false: nobody shoots (`--shooter none`; the alarm sounds at 0 s)")
+    )
+    density_speed: bool = field(
+        default=True, metadata=flag(doc="walking speed falls with the density ahead (Weidmann's fundamental diagram)")
+    )
     fd_gamma: float = field(default=1.913, metadata=number(gt=0, unit="persons/m2", doc="Weidmann's shape parameter"))
-    jam_density: float = field(default=5.4, metadata=number(
-        gt=0, unit="persons/m2", doc="Weidmann's density at which walking stops"))
-    min_speed_factor: float = field(default=0.05, metadata=number(
-        gt=0, le=1, doc="fraction of the free speed kept in a jam"))
-    door_flow: float | None = field(default=DOOR_FLOW, metadata=number(
-        gt=0, optional=True, null="unlimited", unit="persons/s per m",
-        doc="door and exit capacity (bottleneck experiments; SFPE: 1.3)"))
-    door_boundary: float = field(default=0.0, metadata=number(
-        ge=0, unit="m", doc="width taken off each side of an opening before `door_flow` (SFPE: 0.15)"))
-    awareness: bool = field(default=True, metadata=flag(
-        doc="each occupant responds to its first cue (sight, shot, alarm) instead of one freeze"))
-    sight_cue_range: float = field(default=30.0, metadata=number(
-        ge=0, unit="m", doc="distance within which an occupant in line of sight notices the shooter"))
+    jam_density: float = field(
+        default=5.4, metadata=number(gt=0, unit="persons/m2", doc="Weidmann's density at which walking stops")
+    )
+    min_speed_factor: float = field(
+        default=0.05, metadata=number(gt=0, le=1, doc="fraction of the free speed kept in a jam")
+    )
+    door_flow: float | None = field(
+        default=DOOR_FLOW,
+        metadata=number(
+            gt=0,
+            optional=True,
+            null="unlimited",
+            unit="persons/s per m",
+            doc="door and exit capacity (bottleneck experiments; SFPE: 1.3)",
+        ),
+    )
+    door_boundary: float = field(
+        default=0.0,
+        metadata=number(ge=0, unit="m", doc="width taken off each side of an opening before `door_flow` (SFPE: 0.15)"),
+    )
+    awareness: bool = field(
+        default=True,
+        metadata=flag(doc="each occupant responds to its first cue (sight, shot, alarm) instead of one freeze"),
+    )
+    sight_cue_range: float = field(
+        default=30.0,
+        metadata=number(ge=0, unit="m", doc="distance within which an occupant in line of sight notices the shooter"),
+    )
     shot_level_db: float = field(default=160.0, metadata=number(unit="dB", doc="peak level of a shot at 1 m"))
     wall_loss_db: float = field(default=30.0, metadata=number(ge=0, unit="dB", doc="level lost per wall crossed"))
-    hearing_threshold_db: float = field(default=60.0, metadata=number(
-        unit="dB", doc="level at which a shot is heard"))
-    alarm_delay: float | None = field(default=60.0, metadata=number(
-        ge=0, optional=True, null="no alarm", unit="s", doc="the alarm after the first shot"))
-    premove_threat: float = field(default=3.0, metadata=number(
-        gt=0, unit="s", doc="median pre-movement time after seeing the shooter or hearing a shot"))
-    premove_alarm: float = field(default=42.0, metadata=number(
-        gt=0, unit="s", doc="median pre-movement time after the alarm"))
-    premove_sigma: float = field(default=0.15, metadata=number(
-        ge=0, doc="lognormal spread of the pre-movement times"))
-    cue_every: float = field(default=0.5, metadata=number(
-        gt=0, unit="s", doc="time between an occupant's checks whether it sees the shooter"))
-    run_hide: bool = field(default=True, metadata=flag(
-        doc="run for an exit whose route keeps clear of the shooter, else hide (the building graph)"))
-    danger_radius: float = field(default=10.0, metadata=number(
-        ge=0, unit="m", doc="a route is not clear within this distance of where the shooter was perceived"))
+    hearing_threshold_db: float = field(default=60.0, metadata=number(unit="dB", doc="level at which a shot is heard"))
+    alarm_delay: float | None = field(
+        default=60.0,
+        metadata=number(ge=0, optional=True, null="no alarm", unit="s", doc="the alarm after the first shot"),
+    )
+    premove_threat: float = field(
+        default=3.0,
+        metadata=number(gt=0, unit="s", doc="median pre-movement time after seeing the shooter or hearing a shot"),
+    )
+    premove_alarm: float = field(
+        default=42.0, metadata=number(gt=0, unit="s", doc="median pre-movement time after the alarm")
+    )
+    premove_sigma: float = field(default=0.15, metadata=number(ge=0, doc="lognormal spread of the pre-movement times"))
+    cue_every: float = field(
+        default=0.5,
+        metadata=number(gt=0, unit="s", doc="time between an occupant's checks whether it sees the shooter"),
+    )
+    run_hide: bool = field(
+        default=True,
+        metadata=flag(doc="run for an exit whose route keeps clear of the shooter, else hide (the building graph)"),
+    )
+    danger_radius: float = field(
+        default=10.0,
+        metadata=number(
+            ge=0, unit="m", doc="a route is not clear within this distance of where the shooter was perceived"
+        ),
+    )
     lock_shuts_out: bool = field(default=True, metadata=flag(doc="a locked hiding place admits nobody"))
 
     def __post_init__(self) -> None:
         check_fields(self, error=SimulationError, prefix="sim config")
-        if self.occupants_range is not None:  # a list (JSON) or numpy integers become the tuple of ints the kernel reads
+        if (
+            self.occupants_range is not None
+        ):  # a list (JSON) or numpy integers become the tuple of ints the kernel reads
             lo, hi = self.occupants_range
             object.__setattr__(self, "occupants_range", (int(lo), int(hi)))
 
@@ -330,8 +423,13 @@ class SimConfig:
 
     def occupant_parts(self) -> dict[str, bool]:
         """Which parts of the occupant model are on: congestion (speed and door capacity), awareness, run or hide."""
-        return {"density_speed": self.density_speed, "door_capacity": self.door_flow is not None,
-                "awareness": self.awareness, "run_hide": self.run_hide, "lock_shuts_out": self.lock_shuts_out}
+        return {
+            "density_speed": self.density_speed,
+            "door_capacity": self.door_flow is not None,
+            "awareness": self.awareness,
+            "run_hide": self.run_hide,
+            "lock_shuts_out": self.lock_shuts_out,
+        }
 
     @property
     def obs_dim(self) -> int:
@@ -398,8 +496,10 @@ class SimConfig:
             if isinstance(value, Mapping):
                 value = cls.of(self).replace(**value)
             elif not isinstance(value, cls):
-                raise SimulationError(f"sim config: group {name} must be a {cls.__name__} or a mapping of its fields, "
-                                      f"got {type(value).__name__}")
+                raise SimulationError(
+                    f"sim config: group {name} must be a {cls.__name__} or a mapping of its fields, "
+                    f"got {type(value).__name__}"
+                )
             changes |= value.flat()
         return dataclasses.replace(self, **changes)
 
@@ -610,8 +710,9 @@ class ShooterSettings(_Group):
     time_penalty: float = _in("time_penalty")
 
 
-_GROUP_TYPES: dict[str, type[_Group]] = {c.group: c for c in (OccupantSettings, CrowdSettings, AwarenessSettings,
-                                                                  IncidentSettings, ShooterSettings)}
+_GROUP_TYPES: dict[str, type[_Group]] = {
+    c.group: c for c in (OccupantSettings, CrowdSettings, AwarenessSettings, IncidentSettings, ShooterSettings)
+}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -641,8 +742,9 @@ class SimGroups:
 
 PRESETS: dict[str, SimConfig] = {
     "default": SimConfig(),
-    "paper": SimConfig(harm_needs_sight=False, speed_sd=0.0, common_draws=False, **STUDY_EPISODE_RULES,
-                       **STUDY_OCCUPANTS),
+    "paper": SimConfig(
+        harm_needs_sight=False, speed_sd=0.0, common_draws=False, **STUDY_EPISODE_RULES, **STUDY_OCCUPANTS
+    ),
 }
 
 
@@ -660,13 +762,18 @@ def fields_markdown() -> str:
     lines: list[str] = []
     for name in GROUPS:
         cls = _GROUP_TYPES[name]
-        lines += [f"`{name}` ({cls.__name__}): {(cls.__doc__ or '').splitlines()[0].split(' (')[0].lower()}.", "",
-                  "| field | in the group | default | `paper` | range | unit | meaning |",
-                  "|---|---|---|---|---|---|---|"]
+        lines += [
+            f"`{name}` ({cls.__name__}): {(cls.__doc__ or '').splitlines()[0].split(' (')[0].lower()}.",
+            "",
+            "| field | in the group | default | `paper` | range | unit | meaning |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for short, flat in cls.flat_names().items():
             s, default, in_paper = spec[flat], _SIM_FIELDS[flat].default, getattr(paper, flat)
             differs = show_value(in_paper) if in_paper != default else ""
-            lines.append(f"| `{flat}` | `{short}` | {show_value(default)} | {differs} | {range_text(s)} | {s.unit} | "
-                         f"{s.doc} |".replace("|  |", "| |"))
+            lines.append(
+                f"| `{flat}` | `{short}` | {show_value(default)} | {differs} | {range_text(s)} | {s.unit} | "
+                f"{s.doc} |".replace("|  |", "| |")
+            )
         lines.append("")
     return "\n".join(lines)

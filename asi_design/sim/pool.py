@@ -22,8 +22,25 @@ from scipy import ndimage
 from asi_design.core.errors import SimulationError
 from asi_design.world.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
 
-__all__ = ["Dims", "LayoutPool", "PoolArrays", "World", "F_SHOOTER", "F_SIGHT", "F_EXTERIOR", "F_LOCK", "F_NEAR_EXIT",
-           "F_FLOOR", "F_SPAWN", "NEVER", "BIN_M", "EV_PHASE", "EV_LOCK", "N_LI", "N_LF"]
+__all__ = [
+    "BIN_M",
+    "EV_LOCK",
+    "EV_PHASE",
+    "F_EXTERIOR",
+    "F_FLOOR",
+    "F_LOCK",
+    "F_NEAR_EXIT",
+    "F_SHOOTER",
+    "F_SIGHT",
+    "F_SPAWN",
+    "NEVER",
+    "N_LF",
+    "N_LI",
+    "Dims",
+    "LayoutPool",
+    "PoolArrays",
+    "World",
+]
 
 World = tuple[Grid, NavFields]
 
@@ -42,10 +59,39 @@ NEVER = np.float32(1e30)  # lock / protect time that never comes (no inf inside 
 # LI_FIELD_OFF + (p * G + g) * ny * nx); gates (exits, then doors) at LI_GATE_OFF; density bins
 # of LI_BIN_K x LI_BIN_K cells, LI_NBY x LI_NBX of them (a ring of empty bins included) at LI_BIN_OFF; graph nodes at LI_NODE_OFF
 # and their routes at LI_ROUTE_OFF + (p * G + g) * N + a; events at LI_EVENT_OFF.
-(LI_NY, LI_NX, LI_CELL_OFF, LI_FIELD_OFF, LI_NGOALS, LI_GOAL_OFF, LI_NEXITS, LI_EXIT_OFF,
- LI_NHIDE, LI_HIDE_OFF, LI_SPAWN_OFF, LI_NSPAWN, LI_FLOOR_OFF, LI_NFLOOR, LI_NOCC,
- LI_SP_R0, LI_SP_C0, LI_SP_R1, LI_SP_C1, LI_NPHASE, LI_NGATES, LI_GATE_OFF, LI_BIN_K, LI_NBX, LI_NBY,
- LI_BIN_OFF, LI_NNODES, LI_NODE_OFF, LI_ROUTE_OFF, LI_NEVENTS, LI_EVENT_OFF) = range(31)
+(
+    LI_NY,
+    LI_NX,
+    LI_CELL_OFF,
+    LI_FIELD_OFF,
+    LI_NGOALS,
+    LI_GOAL_OFF,
+    LI_NEXITS,
+    LI_EXIT_OFF,
+    LI_NHIDE,
+    LI_HIDE_OFF,
+    LI_SPAWN_OFF,
+    LI_NSPAWN,
+    LI_FLOOR_OFF,
+    LI_NFLOOR,
+    LI_NOCC,
+    LI_SP_R0,
+    LI_SP_C0,
+    LI_SP_R1,
+    LI_SP_C1,
+    LI_NPHASE,
+    LI_NGATES,
+    LI_GATE_OFF,
+    LI_BIN_K,
+    LI_NBX,
+    LI_NBY,
+    LI_BIN_OFF,
+    LI_NNODES,
+    LI_NODE_OFF,
+    LI_ROUTE_OFF,
+    LI_NEVENTS,
+    LI_EVENT_OFF,
+) = range(31)
 N_LI = 31
 # Columns of LayoutPool.lay_f: cell size (m), grid origin (m), 1 / cell where that is exact (else 0)
 LF_CELL, LF_X0, LF_Y0, LF_INV_CELL = range(4)
@@ -127,9 +173,20 @@ def _dims(pool, l):
     lay_f = pool.lay_f
     ny = lay_i[l, LI_NY]
     nx = lay_i[l, LI_NX]
-    return Dims(ny, nx, lay_i[l, LI_CELL_OFF], lay_i[l, LI_FIELD_OFF], lay_i[l, LI_NGOALS], lay_i[l, LI_GOAL_OFF],
-                lay_i[l, LI_HIDE_OFF], ny * nx, lay_f[l, LF_CELL], lay_f[l, LF_X0], lay_f[l, LF_Y0],
-                lay_f[l, LF_INV_CELL])
+    return Dims(
+        ny,
+        nx,
+        lay_i[l, LI_CELL_OFF],
+        lay_i[l, LI_FIELD_OFF],
+        lay_i[l, LI_NGOALS],
+        lay_i[l, LI_GOAL_OFF],
+        lay_i[l, LI_HIDE_OFF],
+        ny * nx,
+        lay_f[l, LF_CELL],
+        lay_f[l, LF_X0],
+        lay_f[l, LF_Y0],
+        lay_f[l, LF_INV_CELL],
+    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -171,16 +228,41 @@ class LayoutPool:
     max_bins: int
 
     @classmethod
-    def build(cls, worlds: list[World] | tuple[World, ...]) -> "LayoutPool":
+    def build(cls, worlds: list[World] | tuple[World, ...]) -> LayoutPool:
         worlds = tuple(worlds)
         if not worlds:
             raise SimulationError("the simulator needs at least one world (Grid, NavFields)")
         lay_i = np.zeros((len(worlds), N_LI), np.int64)
         lay_f = np.zeros((len(worlds), N_LF), np.float64)
-        parts: dict[str, list[np.ndarray]] = {k: [] for k in (
-            "flags", "exit", "hide", "lock", "nearest", "next", "dist", "gkind", "gtarget",
-            "cap", "prot", "spawn", "floor", "gate", "gwidth", "binv", "node", "nx", "ny", "route",
-            "evt", "evk", "shut", "cbin")}
+        parts: dict[str, list[np.ndarray]] = {
+            k: []
+            for k in (
+                "flags",
+                "exit",
+                "hide",
+                "lock",
+                "nearest",
+                "next",
+                "dist",
+                "gkind",
+                "gtarget",
+                "cap",
+                "prot",
+                "spawn",
+                "floor",
+                "gate",
+                "gwidth",
+                "binv",
+                "node",
+                "nx",
+                "ny",
+                "route",
+                "evt",
+                "evk",
+                "shut",
+                "cbin",
+            )
+        }
         sizes = dict.fromkeys(parts, 0)
         exit_names = []
         hiding_names = []
@@ -188,19 +270,30 @@ class LayoutPool:
             where = grid.plan_name or f"world {li}"
             ny, nx = grid.shape
             n = ny * nx
-            flags = (grid.blocks_shooter.astype(np.uint8) * F_SHOOTER
-                     | grid.blocks_sight.astype(np.uint8) * F_SIGHT
-                     | (grid.wall_kind == WALL_EXTERIOR).astype(np.uint8) * F_EXTERIOR)
-            lock = (np.full(n, NEVER, np.float32) if grid.lock_time is None
-                    else np.where(np.isfinite(grid.lock_time), grid.lock_time, NEVER).astype(np.float32).ravel())
-            flags = (flags.ravel() | (lock < NEVER).astype(np.uint8) * F_LOCK
-                     | ndimage.binary_dilation(grid.exit_id >= 0, np.ones((3, 3), bool)).astype(np.uint8).ravel() * F_NEAR_EXIT)
+            flags = (
+                grid.blocks_shooter.astype(np.uint8) * F_SHOOTER
+                | grid.blocks_sight.astype(np.uint8) * F_SIGHT
+                | (grid.wall_kind == WALL_EXTERIOR).astype(np.uint8) * F_EXTERIOR
+            )
+            lock = (
+                np.full(n, NEVER, np.float32)
+                if grid.lock_time is None
+                else np.where(np.isfinite(grid.lock_time), grid.lock_time, NEVER).astype(np.float32).ravel()
+            )
+            flags = (
+                flags.ravel()
+                | (lock < NEVER).astype(np.uint8) * F_LOCK
+                | ndimage.binary_dilation(grid.exit_id >= 0, np.ones((3, 3), bool)).astype(np.uint8).ravel()
+                * F_NEAR_EXIT
+            )
             G = len(nav.goal_names)
             if nav.dist.shape != (G, ny, nx) or nav.next_hop.shape != (G, ny, nx):
                 raise SimulationError(f"{where}: navigation fields do not match the grid shape")
             if nav.node_id is None or nav.node_next is None or nav.node_xy is None:
-                raise SimulationError(f"{where}: the navigation fields carry no building graph (make the world with "
-                                      "asi_design.world.build_world, or add it with world.building.with_building)")
+                raise SimulationError(
+                    f"{where}: the navigation fields carry no building graph (make the world with "
+                    "asi_design.world.build_world, or add it with world.building.with_building)"
+                )
             gtarget = np.full(G, -1, np.int16)
             for g, gname in enumerate(nav.goal_names):
                 names = grid.hiding_names if nav.goal_kind[g] == GOAL_HIDING else grid.exit_names
@@ -223,7 +316,11 @@ class LayoutPool:
             if floor.size == 0 and occ:
                 raise SimulationError(f"{where}: no walkable floor to place occupants on")
             H = len(grid.hiding_names)
-            cap = np.array([(-1 if c is None or c < 0 else c) for c in grid.hiding_capacity] + [-1] * (H - len(grid.hiding_capacity)), np.int32)
+            cap = np.array(
+                [(-1 if c is None or c < 0 else c) for c in grid.hiding_capacity]
+                + [-1] * (H - len(grid.hiding_capacity)),
+                np.int32,
+            )
             prot = _protect_from(grid, H)
             gate, gwidth = _gates(grid)
             bin_k, nby, nbx, binv, cbin = _bins(grid)
@@ -232,14 +329,37 @@ class LayoutPool:
             shut = np.where((prot > 0) & (prot < NEVER), prot, NEVER).astype(np.float32)
             evt, evk = _events(nav, shut)
             row = {
-                LI_NY: ny, LI_NX: nx, LI_CELL_OFF: sizes["flags"], LI_FIELD_OFF: sizes["next"],
-                LI_NGOALS: G, LI_GOAL_OFF: sizes["gkind"], LI_NEXITS: len(grid.exit_names),
-                LI_EXIT_OFF: 0, LI_NHIDE: H, LI_HIDE_OFF: sizes["cap"], LI_SPAWN_OFF: sizes["spawn"],
-                LI_NSPAWN: spawn.size, LI_FLOOR_OFF: sizes["floor"], LI_NFLOOR: floor.size, LI_NOCC: int(occ),
-                LI_SP_R0: sp_rows.min(), LI_SP_C0: sp_cols.min(), LI_SP_R1: sp_rows.max(), LI_SP_C1: sp_cols.max(),
-                LI_NPHASE: len(phases), LI_NGATES: len(gwidth), LI_GATE_OFF: sizes["gwidth"], LI_BIN_K: bin_k,
-                LI_NBX: nbx, LI_NBY: nby, LI_BIN_OFF: sizes["binv"], LI_NNODES: N, LI_NODE_OFF: sizes["nx"],
-                LI_ROUTE_OFF: sizes["route"], LI_NEVENTS: len(evt), LI_EVENT_OFF: sizes["evt"],
+                LI_NY: ny,
+                LI_NX: nx,
+                LI_CELL_OFF: sizes["flags"],
+                LI_FIELD_OFF: sizes["next"],
+                LI_NGOALS: G,
+                LI_GOAL_OFF: sizes["gkind"],
+                LI_NEXITS: len(grid.exit_names),
+                LI_EXIT_OFF: 0,
+                LI_NHIDE: H,
+                LI_HIDE_OFF: sizes["cap"],
+                LI_SPAWN_OFF: sizes["spawn"],
+                LI_NSPAWN: spawn.size,
+                LI_FLOOR_OFF: sizes["floor"],
+                LI_NFLOOR: floor.size,
+                LI_NOCC: int(occ),
+                LI_SP_R0: sp_rows.min(),
+                LI_SP_C0: sp_cols.min(),
+                LI_SP_R1: sp_rows.max(),
+                LI_SP_C1: sp_cols.max(),
+                LI_NPHASE: len(phases),
+                LI_NGATES: len(gwidth),
+                LI_GATE_OFF: sizes["gwidth"],
+                LI_BIN_K: bin_k,
+                LI_NBX: nbx,
+                LI_NBY: nby,
+                LI_BIN_OFF: sizes["binv"],
+                LI_NNODES: N,
+                LI_NODE_OFF: sizes["nx"],
+                LI_ROUTE_OFF: sizes["route"],
+                LI_NEVENTS: len(evt),
+                LI_EVENT_OFF: sizes["evt"],
             }
             for k, v in row.items():
                 lay_i[li, k] = v
@@ -247,22 +367,38 @@ class LayoutPool:
             lay_f[li, LF_X0] = grid.origin[0]
             lay_f[li, LF_Y0] = grid.origin[1]
             lay_f[li, LF_INV_CELL] = _exact_inverse(grid.cell)
-            dist = np.concatenate([np.where(np.isfinite(ph.dist), ph.dist, NEVER).astype(np.float32).ravel()
-                                   for ph in phases])
+            dist = np.concatenate(
+                [np.where(np.isfinite(ph.dist), ph.dist, NEVER).astype(np.float32).ravel() for ph in phases]
+            )
             hops = np.concatenate([_hop_directions(ph.next_hop) for ph in phases])
             route = np.asarray(nav.node_next, np.int16)
             if route.shape != (len(phases), G, N):
                 raise SimulationError(f"{where}: building-graph routes do not match the goals and nodes")
             for key, arr in (
-                ("flags", flags), ("exit", grid.exit_id.astype(np.int16).ravel()),
-                ("hide", grid.hiding_id.astype(np.int16).ravel()), ("lock", lock),
+                ("flags", flags),
+                ("exit", grid.exit_id.astype(np.int16).ravel()),
+                ("hide", grid.hiding_id.astype(np.int16).ravel()),
+                ("lock", lock),
                 ("nearest", nav.nearest.astype(np.int16).ravel()),
-                ("next", hops), ("dist", dist),
-                ("gkind", np.asarray(nav.goal_kind, np.int8)), ("gtarget", gtarget),
-                ("cap", cap), ("prot", prot), ("spawn", spawn), ("floor", floor),
-                ("gate", gate), ("gwidth", gwidth), ("binv", binv), ("cbin", cbin), ("node", nav.node_id.astype(np.int16).ravel()),
-                ("nx", nav.node_xy[:, 0].astype(np.float32)), ("ny", nav.node_xy[:, 1].astype(np.float32)),
-                ("route", route.ravel()), ("evt", evt), ("evk", evk), ("shut", shut),
+                ("next", hops),
+                ("dist", dist),
+                ("gkind", np.asarray(nav.goal_kind, np.int8)),
+                ("gtarget", gtarget),
+                ("cap", cap),
+                ("prot", prot),
+                ("spawn", spawn),
+                ("floor", floor),
+                ("gate", gate),
+                ("gwidth", gwidth),
+                ("binv", binv),
+                ("cbin", cbin),
+                ("node", nav.node_id.astype(np.int16).ravel()),
+                ("nx", nav.node_xy[:, 0].astype(np.float32)),
+                ("ny", nav.node_xy[:, 1].astype(np.float32)),
+                ("route", route.ravel()),
+                ("evt", evt),
+                ("evk", evk),
+                ("shut", shut),
             ):
                 parts[key].append(arr)
                 sizes[key] += arr.size
@@ -274,18 +410,37 @@ class LayoutPool:
             return np.ascontiguousarray(np.concatenate(arrs).astype(dtype)) if sizes[key] else np.zeros(1, dtype)
 
         return cls(
-            worlds=worlds, lay_i=lay_i, lay_f=lay_f,
-            cell_flags=cat("flags", np.uint8), cell_exit=cat("exit", np.int16), cell_hide=cat("hide", np.int16),
-            cell_lock=cat("lock", np.float32), cell_nearest=cat("nearest", np.int16),
-            field_dir=cat("next", np.int8), field_dist=cat("dist", np.float32),
-            goal_kind=cat("gkind", np.int8), goal_target=cat("gtarget", np.int16),
-            exit_names=tuple(exit_names), hiding_names=tuple(hiding_names), hide_cap=cat("cap", np.int32), hide_prot=cat("prot", np.float32),
-            spawn_cells=cat("spawn", np.int32), floor_cells=cat("floor", np.int32),
-            cell_gate=cat("gate", np.int16), gate_width=cat("gwidth", np.float32), bin_inv_area=cat("binv", np.float32),
-            cell_node=cat("node", np.int16), node_x=cat("nx", np.float32), node_y=cat("ny", np.float32),
-            node_route=cat("route", np.int16), event_t=cat("evt", np.float32), event_kind=cat("evk", np.int8),
-            hide_shut=cat("shut", np.float32), cell_bin=cat("cbin", np.int32),
-            max_exits=max(1, int(lay_i[:, LI_NEXITS].max())), max_hiding=max(1, int(lay_i[:, LI_NHIDE].max())),
+            worlds=worlds,
+            lay_i=lay_i,
+            lay_f=lay_f,
+            cell_flags=cat("flags", np.uint8),
+            cell_exit=cat("exit", np.int16),
+            cell_hide=cat("hide", np.int16),
+            cell_lock=cat("lock", np.float32),
+            cell_nearest=cat("nearest", np.int16),
+            field_dir=cat("next", np.int8),
+            field_dist=cat("dist", np.float32),
+            goal_kind=cat("gkind", np.int8),
+            goal_target=cat("gtarget", np.int16),
+            exit_names=tuple(exit_names),
+            hiding_names=tuple(hiding_names),
+            hide_cap=cat("cap", np.int32),
+            hide_prot=cat("prot", np.float32),
+            spawn_cells=cat("spawn", np.int32),
+            floor_cells=cat("floor", np.int32),
+            cell_gate=cat("gate", np.int16),
+            gate_width=cat("gwidth", np.float32),
+            bin_inv_area=cat("binv", np.float32),
+            cell_node=cat("node", np.int16),
+            node_x=cat("nx", np.float32),
+            node_y=cat("ny", np.float32),
+            node_route=cat("route", np.int16),
+            event_t=cat("evt", np.float32),
+            event_kind=cat("evk", np.int8),
+            hide_shut=cat("shut", np.float32),
+            cell_bin=cat("cbin", np.int32),
+            max_exits=max(1, int(lay_i[:, LI_NEXITS].max())),
+            max_hiding=max(1, int(lay_i[:, LI_NHIDE].max())),
             max_gates=max(1, int(lay_i[:, LI_NGATES].max())),
             max_bins=max(1, int((lay_i[:, LI_NBX] * lay_i[:, LI_NBY]).max())),
         )
@@ -303,14 +458,20 @@ def _gates(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
     and each gate's clear width; an opening without a known width gets its cells' extent."""
     E = len(grid.exit_names)
     gate = np.where(grid.exit_id >= 0, grid.exit_id, -1).astype(np.int16)
-    widths = [float(w) for w in grid.exit_width] if len(grid.exit_width) == E else [
-        _extent(grid.exit_id == k, grid.cell) for k in range(E)]
+    widths = (
+        [float(w) for w in grid.exit_width]
+        if len(grid.exit_width) == E
+        else [_extent(grid.exit_id == k, grid.cell) for k in range(E)]
+    )
     if grid.door_id is not None and grid.door_names:
         door = grid.door_id
         gate = np.where((door >= 0) & (gate < 0), E + door, gate).astype(np.int16)
         D = len(grid.door_names)
-        widths += [float(w) for w in grid.door_width] if len(grid.door_width) == D else [
-            _extent(door == d, grid.cell) for d in range(D)]
+        widths += (
+            [float(w) for w in grid.door_width]
+            if len(grid.door_width) == D
+            else [_extent(door == d, grid.cell) for d in range(D)]
+        )
     return gate.ravel(), np.asarray(widths, np.float32)
 
 
@@ -334,8 +495,8 @@ def _bins(grid: Grid) -> tuple[int, int, int, np.ndarray, np.ndarray]:
     ny, nx = grid.shape
     nby, nbx = -(-ny // k) + 2, -(-nx // k) + 2
     walk = np.zeros((nby * k, nbx * k), np.float64)
-    walk[k:k + ny, k:k + nx] = grid.walkable
-    area = walk.reshape(nby, k, nbx, k).sum(axis=(1, 3)) * grid.cell ** 2
+    walk[k : k + ny, k : k + nx] = grid.walkable
+    area = walk.reshape(nby, k, nbx, k).sum(axis=(1, 3)) * grid.cell**2
     window = ndimage.uniform_filter(area, size=3, mode="constant") * 9.0
     floor = (k * grid.cell) ** 2
     rows, cols = np.divmod(np.arange(ny * nx), nx)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EpisodeRecord", "END_REASONS", "OUTCOMES", "OccupantTrajectory", "OCCUPANT_STATES"]
+__all__ = ["END_REASONS", "OCCUPANT_STATES", "OUTCOMES", "EpisodeRecord", "OccupantTrajectory"]
 
 END_REASONS = ("exterior_wall", "no_target", "nobody_left", "time_cap", "response")
 
@@ -188,11 +188,15 @@ class EpisodeRecord:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "EpisodeRecord":
+    def from_dict(cls, d: dict[str, Any]) -> EpisodeRecord:
         names = {f.name for f in dataclasses.fields(cls)}
         if "sheltered_safe" in d:  # a record from before the four outcomes: "sheltered" meant "reached"
-            d = {**d, "reached_hiding": d["sheltered"], "sheltered": d["sheltered_safe"],
-                 "in_building": d["occupants"] - d["evacuated"] - d["harmed"] - d["sheltered_safe"]}
+            d = {
+                **d,
+                "reached_hiding": d["sheltered"],
+                "sheltered": d["sheltered_safe"],
+                "in_building": d["occupants"] - d["evacuated"] - d["harmed"] - d["sheltered_safe"],
+            }
         kw = {k: v for k, v in d.items() if k in names}
         kw["blocked_exits"] = tuple(kw.get("blocked_exits", ()))
         kw["harm_positions"] = tuple(tuple(p) for p in kw.get("harm_positions", ()))

@@ -24,7 +24,7 @@ from asi_design.sim.config import N_ACTIONS, SimConfig
 from asi_design.sim.pool import LI_GOAL_OFF, LI_HIDE_OFF, LayoutPool, World
 from asi_design.sim.records import EpisodeRecord, OccupantTrajectory
 
-__all__ = ["Simulator", "PolicyState", "WorldView", "run_episodes", "run_key"]
+__all__ = ["PolicyState", "Simulator", "WorldView", "run_episodes", "run_key"]
 
 _PARALLEL_FROM = 64  # below this many envs the serial build beats waking (and syncing) threads
 _POSE = slice(_s.EF_X, _s.EF_H + 1)  # the shooter's x, y, heading: adjacent columns of e_f
@@ -128,9 +128,19 @@ class Simulator:
             state: every other number is the same with it on or off.
     """
 
-    def __init__(self, worlds: Sequence[World] | World, *, config: SimConfig | None = None, n_envs: int = 1,
-                 seed: int = 0, max_episodes: int | None = None, first_episode: int = 0, record: bool = True,
-                 parallel: bool | None = None, trajectories: int = 0):
+    def __init__(
+        self,
+        worlds: Sequence[World] | World,
+        *,
+        config: SimConfig | None = None,
+        n_envs: int = 1,
+        seed: int = 0,
+        max_episodes: int | None = None,
+        first_episode: int = 0,
+        record: bool = True,
+        parallel: bool | None = None,
+        trajectories: int = 0,
+    ):
         if isinstance(worlds, tuple) and len(worlds) == 2 and not isinstance(worlds[0], tuple):
             worlds = [worlds]
         if n_envs < 1:
@@ -193,15 +203,43 @@ class Simulator:
         self._occ_xy = np.zeros((rows, T if rows else 1, M if rows else 1, 2), np.float32)
         self._occ_st = np.full((rows, T if rows else 1, M if rows else 1), _s.ST_ABSENT, np.int8)
         self._st = _s.SimState(
-            e_i=self._e_i, e_f=self._e_f, e_rng=self._e_rng, ox=self._ox, oy=self._oy, ost=self._ost,
-            ogoal=self._ogoal, ostep=self._ostep, oreact=self._oreact, hide_cnt=self._hide_cnt, exit_cnt=self._exit_cnt,
-            traj=self._traj, harm_xy=self._harm_xy, harm_step=self._harm_step, scratch=self._scratch,
-            olive=self._olive, evac_step=self._evac_step, hide_harm=self._hide_harm, oint=self._oint, oflt=self._oflt,
-            bins=self._bins, gates=self._gates)
+            e_i=self._e_i,
+            e_f=self._e_f,
+            e_rng=self._e_rng,
+            ox=self._ox,
+            oy=self._oy,
+            ost=self._ost,
+            ogoal=self._ogoal,
+            ostep=self._ostep,
+            oreact=self._oreact,
+            hide_cnt=self._hide_cnt,
+            exit_cnt=self._exit_cnt,
+            traj=self._traj,
+            harm_xy=self._harm_xy,
+            harm_step=self._harm_step,
+            scratch=self._scratch,
+            olive=self._olive,
+            evac_step=self._evac_step,
+            hide_harm=self._hide_harm,
+            oint=self._oint,
+            oflt=self._oflt,
+            bins=self._bins,
+            gates=self._gates,
+        )
         self._out = _s.StepOutput(
-            obs=self._obs, term_obs=self._term_obs, rew=self._rew, done=self._done, fin_i=self._fin_i,
-            fin_f=self._fin_f, fin_key=self._fin_key, fin_exit=self._fin_exit, fin_hide=self._fin_hide,
-            fin_hide_harm=self._fin_hide_harm, occ_xy=self._occ_xy, occ_st=self._occ_st)
+            obs=self._obs,
+            term_obs=self._term_obs,
+            rew=self._rew,
+            done=self._done,
+            fin_i=self._fin_i,
+            fin_f=self._fin_f,
+            fin_key=self._fin_key,
+            fin_exit=self._fin_exit,
+            fin_hide=self._fin_hide,
+            fin_hide_harm=self._fin_hide_harm,
+            occ_xy=self._occ_xy,
+            occ_st=self._occ_st,
+        )
         # the kernel's entry points take them as plain tuples (numba types those in C; see kernel.py)
         self._pool_args = tuple(self.pool.kernel_args())
         self._st_args = tuple(self._st)
@@ -212,12 +250,23 @@ class Simulator:
         else:
             self._step_fn = _k.step_all if parallel else _k.step_all_serial
         self._reset_fn = _k.reset_all if parallel else _k.reset_all_serial
-        self.policy_state = PolicyState(self._e_rng[:, _s.RNG_KEY], self._e_i[:, _s.EI_STEP], WorldView(
-            config=cfg, pool=self.pool, shooter=_read_only(self._e_f[:, _POSE]),
-            layout=_read_only(self._e_i[:, _s.EI_LAYOUT]), alive=_read_only(self._e_i[:, _s.EI_ALIVE]),
-            n_occupants=_read_only(self._e_i[:, _s.EI_NOCC]), occupant_x=_read_only(self._ox),
-            occupant_y=_read_only(self._oy), step=_read_only(self._e_i[:, _s.EI_STEP]),
-            status=_read_only(self._ost), goal=_read_only(self._ogoal)))
+        self.policy_state = PolicyState(
+            self._e_rng[:, _s.RNG_KEY],
+            self._e_i[:, _s.EI_STEP],
+            WorldView(
+                config=cfg,
+                pool=self.pool,
+                shooter=_read_only(self._e_f[:, _POSE]),
+                layout=_read_only(self._e_i[:, _s.EI_LAYOUT]),
+                alive=_read_only(self._e_i[:, _s.EI_ALIVE]),
+                n_occupants=_read_only(self._e_i[:, _s.EI_NOCC]),
+                occupant_x=_read_only(self._ox),
+                occupant_y=_read_only(self._oy),
+                step=_read_only(self._e_i[:, _s.EI_STEP]),
+                status=_read_only(self._ost),
+                goal=_read_only(self._ogoal),
+            ),
+        )
         self._records: list[EpisodeRecord] = []
         self.episodes_finished = 0
         self.seed = int(seed)
@@ -245,8 +294,12 @@ class Simulator:
         Cheap (views, no record building), for learning curves during training.
         """
         fi = self._fin_i
-        return {"occupants": fi[:, _s.EI_NOCC], "harmed": fi[:, _s.EI_HARMED],
-                "evacuated": fi[:, _s.EI_EVAC], "sheltered": fi[:, _s.EI_SAFE]}
+        return {
+            "occupants": fi[:, _s.EI_NOCC],
+            "harmed": fi[:, _s.EI_HARMED],
+            "evacuated": fi[:, _s.EI_EVAC],
+            "sheltered": fi[:, _s.EI_SAFE],
+        }
 
     @property
     def alive(self) -> np.ndarray:
@@ -268,8 +321,9 @@ class Simulator:
         self._e_i[:] = 0
         self._records.clear()
         self.episodes_finished = 0
-        self._reset_fn(self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st_args,
-                       self._out_args)
+        self._reset_fn(
+            self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st_args, self._out_args
+        )
         self._started = True
         return self._obs.copy()
 
@@ -287,8 +341,9 @@ class Simulator:
             a = a.reshape(self.n_envs)
         if a.dtype != np.int64:
             a = a.astype(np.int64)
-        self._step_fn(a, self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st_args,
-                      self._out_args)
+        self._step_fn(
+            a, self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st_args, self._out_args
+        )
         done = self._done
         terminated = done == 1
         truncated = done == 2
@@ -326,11 +381,22 @@ class Simulator:
         hide_in = self._fin_hide[i, : len(hiding)].tolist()
         hide_harm = self._fin_hide_harm[i, : len(hiding)].tolist()
         return EpisodeRecord(
-            seed=self.seed, run_index=int(fi[_s.EI_EPISODE]), episode_key=int(self._fin_key[i]), layout=layout,
-            plan=grid.plan_name, blocked_exits=tuple(grid.blocked_exits), steps=steps,
-            duration=round(steps * cfg.dt, 9), end_reason=_s.END_NAMES[end], truncated=end == _s.END_TIME_CAP,
-            total_reward=float(self._fin_f[i, _s.EF_RET]), occupants=n,
-            evacuated=evac, harmed=nh, sheltered=safe, in_building=n - evac - nh - safe,
+            seed=self.seed,
+            run_index=int(fi[_s.EI_EPISODE]),
+            episode_key=int(self._fin_key[i]),
+            layout=layout,
+            plan=grid.plan_name,
+            blocked_exits=tuple(grid.blocked_exits),
+            steps=steps,
+            duration=round(steps * cfg.dt, 9),
+            end_reason=_s.END_NAMES[end],
+            truncated=end == _s.END_TIME_CAP,
+            total_reward=float(self._fin_f[i, _s.EF_RET]),
+            occupants=n,
+            evacuated=evac,
+            harmed=nh,
+            sheltered=safe,
+            in_building=n - evac - nh - safe,
             reached_hiding=int(fi[_s.EI_SHELTER]),
             time_to_first_harm=None if first < 0 else round(first * cfg.dt, 9),
             harm_positions=tuple(zip(harm[:, 0].tolist(), harm[:, 1].tolist())),
@@ -352,9 +418,13 @@ class Simulator:
             return None
         every = self.config.trajectory_every
         frames = steps // every + 1
-        return OccupantTrajectory(run_index=k, frame_dt=round(every * self.config.dt, 9),
-                                  x=self._occ_xy[row, :frames, :n, 0].copy(), y=self._occ_xy[row, :frames, :n, 1].copy(),
-                                  state=self._occ_st[row, :frames, :n].copy())
+        return OccupantTrajectory(
+            run_index=k,
+            frame_dt=round(every * self.config.dt, 9),
+            x=self._occ_xy[row, :frames, :n, 0].copy(),
+            y=self._occ_xy[row, :frames, :n, 1].copy(),
+            state=self._occ_st[row, :frames, :n].copy(),
+        )
 
     def _exposure(self, i: int) -> dict[str, float]:
         """``exposure_s`` and ``visible_area_m2`` of env ``i``'s finished episode, when tracked."""
@@ -362,8 +432,10 @@ class Simulator:
             return {}
         ff = self._fin_f[i]
         n = ff[_s.EF_NAREA]
-        return {"exposure_s": round(float(ff[_s.EF_SEEN]) * self.config.dt, 9),
-                "visible_area_m2": round(float(ff[_s.EF_AREA] / n), 6) if n > 0 else None}
+        return {
+            "exposure_s": round(float(ff[_s.EF_SEEN]) * self.config.dt, 9),
+            "visible_area_m2": round(float(ff[_s.EF_AREA] / n), 6) if n > 0 else None,
+        }
 
     # --- state for tests and renderers -------------------------------------------------------
     def observe(self) -> np.ndarray:
@@ -390,11 +462,15 @@ class Simulator:
         cues = np.array(["none", "sight", "sound", "alarm"])
         dt = self.config.dt
         react = self._oreact[i, :n].astype(np.float64)
-        return {"xy": np.stack([self._ox[i, :n], self._oy[i, :n]], axis=1).astype(np.float64),
-                "status": names[self._ost[i, :n]], "goal": self._ogoal[i, :n].astype(np.int64),
-                "speed": self._ostep[i, :n].astype(np.float64) / dt,
-                "reaction": np.where(react >= _s.REACT_NEVER, np.inf, react * dt),
-                "cue": cues[self._oint[i, :n, _s.OI_CUE]], "threat": self._oint[i, :n, _s.OI_THREAT].astype(np.int64)}
+        return {
+            "xy": np.stack([self._ox[i, :n], self._oy[i, :n]], axis=1).astype(np.float64),
+            "status": names[self._ost[i, :n]],
+            "goal": self._ogoal[i, :n].astype(np.int64),
+            "speed": self._ostep[i, :n].astype(np.float64) / dt,
+            "reaction": np.where(react >= _s.REACT_NEVER, np.inf, react * dt),
+            "cue": cues[self._oint[i, :n, _s.OI_CUE]],
+            "threat": self._oint[i, :n, _s.OI_THREAT].astype(np.int64),
+        }
 
     def set_occupants(self, i: int, xy: np.ndarray, *, goals: np.ndarray | None = None) -> None:
         """Replace env ``i``'s occupants by ones at ``xy`` (scenario set-up and tests).
@@ -449,9 +525,18 @@ class Simulator:
         self._oint[i, :n, _s.OI_CUE] = np.where(never, _s.CUE_ALARM, self._oint[i, :n, _s.OI_CUE])
 
 
-def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: int, config: SimConfig | None = None,
-                 n_envs: int | None = None, first_run: int = 0, parallel: bool | None = None,
-                 trajectories: int = 0) -> list[EpisodeRecord]:
+def run_episodes(
+    world: World | Sequence[World],
+    shooter,
+    *,
+    n_runs: int,
+    seed: int,
+    config: SimConfig | None = None,
+    n_envs: int | None = None,
+    first_run: int = 0,
+    parallel: bool | None = None,
+    trajectories: int = 0,
+) -> list[EpisodeRecord]:
     """Run exactly ``n_runs`` episodes (indices ``first_run...``) and return their records in order.
 
     Args:
@@ -470,14 +555,24 @@ def run_episodes(world: World | Sequence[World], shooter, *, n_runs: int, seed: 
     if n_runs == 0:
         return []
     if isinstance(shooter, str):
-        raise SimulationError(f"run_episodes takes a shooter object, not the name {shooter!r}: "
-                              f"use asi_design.shooters.get_shooter({shooter!r})")
+        raise SimulationError(
+            f"run_episodes takes a shooter object, not the name {shooter!r}: "
+            f"use asi_design.shooters.get_shooter({shooter!r})"
+        )
     cfg = config or SimConfig()
     if getattr(shooter, "present", True) is False and cfg.shooter_present:
         cfg = cfg.replace(shooter_present=False)  # --shooter none: nobody in the building shoots
     E = int(n_envs or min(n_runs, 320))
-    sim = Simulator(world, config=cfg, n_envs=min(E, n_runs), seed=seed, max_episodes=n_runs, first_episode=first_run,
-                    parallel=parallel, trajectories=trajectories)
+    sim = Simulator(
+        world,
+        config=cfg,
+        n_envs=min(E, n_runs),
+        seed=seed,
+        max_episodes=n_runs,
+        first_episode=first_run,
+        parallel=parallel,
+        trajectories=trajectories,
+    )
     obs = sim.reset()
     records: list[EpisodeRecord] = []
     if hasattr(shooter, "reset"):

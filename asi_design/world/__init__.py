@@ -9,13 +9,28 @@ before it simulates (:func:`design_check`), :mod:`~asi_design.world.generate` ma
 office plans, and :mod:`~asi_design.world.ascii` tiny worlds drawn as text (tests, examples).
 """
 
-from asi_design.world.building import building_graph, exit_catchment
 from asi_design.world.build import build_world, clear_world_cache, walking_distance, world_cache_info
+from asi_design.world.building import building_graph, exit_catchment
 from asi_design.world.check import DesignCheck, design_check, reachability_issues
 from asi_design.world.generate import generate_plan
 from asi_design.world.grid import Grid, NavFields
 from asi_design.world.navigation import compute_fields, walk_graph
 from asi_design.world.raster import rasterize
 
-__all__ = ["DesignCheck", "Grid", "NavFields", "build_world", "building_graph", "exit_catchment", "design_check", "clear_world_cache", "compute_fields", "generate_plan",
-           "rasterize", "reachability_issues", "walk_graph", "walking_distance", "world_cache_info"]
+__all__ = [
+    "DesignCheck",
+    "Grid",
+    "NavFields",
+    "build_world",
+    "building_graph",
+    "clear_world_cache",
+    "compute_fields",
+    "design_check",
+    "exit_catchment",
+    "generate_plan",
+    "rasterize",
+    "reachability_issues",
+    "walk_graph",
+    "walking_distance",
+    "world_cache_info",
+]

@@ -32,21 +32,37 @@ from asi_design.core.defaults import CELL
 from asi_design.core.errors import SimulationError
 from asi_design.world.building import with_building
 from asi_design.world.grid import (
-    GOAL_ENTRANCE, GOAL_EXIT, GOAL_HIDING, WALL_EXTERIOR, WALL_INTERIOR, WALL_NONE, Grid, NavFields, NavPhase,
+    GOAL_ENTRANCE,
+    GOAL_EXIT,
+    GOAL_HIDING,
+    WALL_EXTERIOR,
+    WALL_INTERIOR,
+    WALL_NONE,
+    Grid,
+    NavFields,
+    NavPhase,
 )
 
-__all__ = ["world_from_ascii", "nav_fields", "demo_office"]
+__all__ = ["demo_office", "nav_fields", "world_from_ascii"]
 
 _HIDE = "abcdef"
 _EXITS = "123456789"
 
 
-def world_from_ascii(text: str, *, cell: float = 1.0, origin: tuple[float, float] = (0.0, 0.0),
-                     occupants: int = 100, capacities: dict[str, int] | None = None,
-                     protected: tuple[str, ...] = (), lock_at: float = 0.0, close_at: float = 0.0,
-                     name: str = "ascii") -> tuple[Grid, NavFields]:
+def world_from_ascii(
+    text: str,
+    *,
+    cell: float = 1.0,
+    origin: tuple[float, float] = (0.0, 0.0),
+    occupants: int = 100,
+    capacities: dict[str, int] | None = None,
+    protected: tuple[str, ...] = (),
+    lock_at: float = 0.0,
+    close_at: float = 0.0,
+    name: str = "ascii",
+) -> tuple[Grid, NavFields]:
     """Build ``(Grid, NavFields)`` from a character map (see the module docstring)."""
-    lines = [ln for ln in text.strip("\n").split("\n")]
+    lines = list(text.strip("\n").split("\n"))
     width = max(len(ln) for ln in lines)
     chars = np.array([list(ln.ljust(width)) for ln in lines[::-1]])
     outside = (chars == " ") | (chars == "#")
@@ -82,16 +98,29 @@ def world_from_ascii(text: str, *, cell: float = 1.0, origin: tuple[float, float
     occ_lock = np.where(close, np.float32(close_at), np.float32(np.inf)).astype(np.float32) if close.any() else None
     door_id, door_names, door_width = _doors(chars, cell)
     grid = Grid(
-        cell=float(cell), origin=(float(origin[0]), float(origin[1])),
-        blocks_shooter=blocks_occ.copy(), blocks_occupants=blocks_occ, blocks_sight=blocks_sight,
-        wall_kind=wall_kind, exit_id=exit_id, hiding_id=hiding_id, spawn=chars == "S", inside=~outside,
-        exit_names=tuple(exit_names), exit_is_entrance=tuple(is_ent), hiding_names=tuple(hiding_names),
+        cell=float(cell),
+        origin=(float(origin[0]), float(origin[1])),
+        blocks_shooter=blocks_occ.copy(),
+        blocks_occupants=blocks_occ,
+        blocks_sight=blocks_sight,
+        wall_kind=wall_kind,
+        exit_id=exit_id,
+        hiding_id=hiding_id,
+        spawn=chars == "S",
+        inside=~outside,
+        exit_names=tuple(exit_names),
+        exit_is_entrance=tuple(is_ent),
+        hiding_names=tuple(hiding_names),
         hiding_capacity=tuple(int(caps.get(n, -1)) for n in hiding_names),
         hiding_protected=tuple(n in protected for n in hiding_names),
-        lock_time=lock_time if (lock | close).any() else None, occupant_lock_time=occ_lock,
-        door_id=door_id, door_names=door_names, door_width=door_width,
+        lock_time=lock_time if (lock | close).any() else None,
+        occupant_lock_time=occ_lock,
+        door_id=door_id,
+        door_names=door_names,
+        door_width=door_width,
         exit_width=tuple(_width(exit_id == k, cell) for k in range(len(exit_names))),
-        plan_name=name, meta={"occupant_count": int(occupants)},
+        plan_name=name,
+        meta={"occupant_count": int(occupants)},
     )
     nav = nav_fields(grid)
     phases = []
@@ -126,16 +155,17 @@ def nav_fields(grid: Grid) -> NavFields:
     for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
         r0, r1 = max(0, -dr), ny - max(0, dr)
         c0, c1 = max(0, -dc), nx - max(0, dc)
-        a = walk[r0:r1, c0:c1] & walk[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
+        a = walk[r0:r1, c0:c1] & walk[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
         if dr and dc:  # diagonal only when both orthogonal neighbours are free
-            a &= walk[r0 + dr:r1 + dr, c0:c1] & walk[r0:r1, c0 + dc:c1 + dc]
+            a &= walk[r0 + dr : r1 + dr, c0:c1] & walk[r0:r1, c0 + dc : c1 + dc]
         src = idx[r0:r1, c0:c1][a]
-        dst = idx[r0 + dr:r1 + dr, c0 + dc:c1 + dc][a]
+        dst = idx[r0 + dr : r1 + dr, c0 + dc : c1 + dc][a]
         rows += [src, dst]
         cols += [dst, src]
-        wts += [np.full(src.size * 2, grid.cell * (2 ** 0.5 if dr and dc else 1.0))]
-    graph = coo_matrix((np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(ny * nx, ny * nx)).tocsr()
+        wts += [np.full(src.size * 2, grid.cell * (2**0.5 if dr and dc else 1.0))]
+    graph = coo_matrix(
+        (np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx, ny * nx)
+    ).tocsr()
     goals: list[tuple[str, int, np.ndarray]] = []
     for k, name in enumerate(grid.exit_names):
         kind = GOAL_ENTRANCE if grid.exit_is_entrance[k] else GOAL_EXIT
@@ -159,8 +189,13 @@ def nav_fields(grid: Grid) -> NavFields:
         nearest = np.where(np.isfinite(dist).any(axis=0), dist.argmin(axis=0), -1).astype(np.int16)
     else:
         nearest = np.full((ny, nx), -1, np.int16)
-    return NavFields(goal_names=tuple(g[0] for g in goals), goal_kind=np.array([g[1] for g in goals], np.int8),
-                     dist=dist, next_hop=nxt, nearest=nearest)
+    return NavFields(
+        goal_names=tuple(g[0] for g in goals),
+        goal_kind=np.array([g[1] for g in goals], np.int8),
+        dist=dist,
+        next_hop=nxt,
+        nearest=nearest,
+    )
 
 
 def demo_office(*, cell: float = CELL, occupants: int = 100) -> tuple[Grid, NavFields]:
@@ -174,10 +209,13 @@ def demo_office(*, cell: float = CELL, occupants: int = 100) -> tuple[Grid, NavF
     m = np.full((nyc, nxc), ".", dtype="<U1")  # row 0 = y 0 (bottom); flipped to text below
 
     def box(x0, y0, x1, y1, ch):
-        m[int(round(y0 / cell)):int(round(y1 / cell)), int(round(x0 / cell)):int(round(x1 / cell))] = ch
+        m[int(round(y0 / cell)) : int(round(y1 / cell)), int(round(x0 / cell)) : int(round(x1 / cell))] = ch
 
     t = max(cell, 0.3)
-    box(0, 0, W, t, "#"); box(0, H - t, W, H, "#"); box(0, 0, t, H, "#"); box(W - t, 0, W, H, "#")
+    box(0, 0, W, t, "#")
+    box(0, H - t, W, H, "#")
+    box(0, 0, t, H, "#")
+    box(W - t, 0, W, H, "#")
     for yw in (17.0, 23.0):  # corridor walls with a door into every room
         box(t, yw - 0.15, W - t, yw + 0.15, "w")
     for xw in range(10, 60, 10):
@@ -187,8 +225,17 @@ def demo_office(*, cell: float = CELL, occupants: int = 100) -> tuple[Grid, NavF
         box(xd - 0.5, 16.8, xd + 0.5, 17.2, ".")
         box(xd - 0.5, 22.8, xd + 0.5, 23.2, ".")
     box(0, 19.0, t, 21.0, "M")  # entrance west, into the corridor
-    for k, (x0, y0, x1, y1) in enumerate([(15, 0, 16, t), (35, 0, 36, t), (W - t, 19.5, W, 20.5),
-                                          (45, H - t, 46, H), (25, H - t, 26, H), (55, 0, 56, t)], start=1):
+    for k, (x0, y0, x1, y1) in enumerate(
+        [
+            (15, 0, 16, t),
+            (35, 0, 36, t),
+            (W - t, 19.5, W, 20.5),
+            (45, H - t, 46, H),
+            (25, H - t, 26, H),
+            (55, 0, 56, t),
+        ],
+        start=1,
+    ):
         box(x0, y0, x1, y1, str(k))
     for ch, (x0, y0, x1, y1) in zip("abcd", [(21, 2, 28, 8), (41, 32, 48, 38), (51, 2, 58, 8), (11, 32, 18, 38)]):
         box(x0, y0, x1, y1, ch)

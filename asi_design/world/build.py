@@ -24,7 +24,7 @@ from asi_design.world.grid import Grid, NavFields
 from asi_design.world.navigation import cell_index, compute_fields, walk_csr
 from asi_design.world.raster import check_blocked_exits, rasterize
 
-__all__ = ["build_world", "cached_grid", "clear_world_cache", "world_cache_info", "walking_distance", "CACHE_SIZE"]
+__all__ = ["CACHE_SIZE", "build_world", "cached_grid", "clear_world_cache", "walking_distance", "world_cache_info"]
 
 CACHE_SIZE = 32  # an exits study holds ~22 configurations of one plan
 _cache: OrderedDict[tuple, tuple[Grid, NavFields]] = OrderedDict()

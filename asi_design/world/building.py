@@ -44,8 +44,20 @@ from asi_design.world.navigation import walk_csr
 if TYPE_CHECKING:  # networkx costs 0.15 s to import: only the graph builders need it
     import networkx as nx
 
-__all__ = ["BuildingNodes", "label_nodes", "label_rooms", "named_rooms", "node_routes", "with_building", "building_graph",
-           "exit_catchment", "describe_node", "SEGMENT_M", "CORRIDOR_WIDTH_M", "NODE_KINDS"]
+__all__ = [
+    "CORRIDOR_WIDTH_M",
+    "NODE_KINDS",
+    "SEGMENT_M",
+    "BuildingNodes",
+    "building_graph",
+    "describe_node",
+    "exit_catchment",
+    "label_nodes",
+    "label_rooms",
+    "named_rooms",
+    "node_routes",
+    "with_building",
+]
 
 SEGMENT_M = 10.0
 """Rooms and corridors wider than this (walking distance, m) are cut into segments about this across."""
@@ -162,8 +174,15 @@ def _label_nodes(grid: Grid) -> BuildingNodes:
             rooms.append(int(r))
     N = len(kinds)
     xy, area = _points(grid, node, N)
-    return BuildingNodes(node_id=node, kinds=tuple(kinds), names=tuple(names), xy=xy, area=area,
-                         room=np.asarray(rooms, np.int32), room_names=room_names)
+    return BuildingNodes(
+        node_id=node,
+        kinds=tuple(kinds),
+        names=tuple(names),
+        xy=xy,
+        area=area,
+        room=np.asarray(rooms, np.int32),
+        room_names=room_names,
+    )
 
 
 def _room_names(grid: Grid, label: np.ndarray, n: int) -> tuple[str, ...]:
@@ -176,7 +195,7 @@ def _room_names(grid: Grid, label: np.ndarray, n: int) -> tuple[str, ...]:
     if not n:
         return ()
     flat = label.ravel()
-    area = np.bincount(flat[flat >= 0], minlength=n) * grid.cell ** 2
+    area = np.bincount(flat[flat >= 0], minlength=n) * grid.cell**2
     edge = (ndimage.distance_transform_edt(label >= 0) * grid.cell).ravel()
     keep = flat >= 0
     lab, val = flat[keep], edge[keep]
@@ -208,11 +227,11 @@ def _segments(grid: Grid, room_label: np.ndarray, n_rooms: int) -> tuple[np.ndar
     order = np.argsort(lab_of_node, kind="stable")
     bounds = np.searchsorted(lab_of_node[order], np.arange(n_rooms + 1))
     for r in range(n_rooms):
-        idx = order[bounds[r]:bounds[r + 1]]
+        idx = order[bounds[r] : bounds[r + 1]]
         if not len(idx):
             continue
         cells = wg.node_cell[idx]
-        if len(idx) * grid.cell ** 2 <= (radius ** 2) * 2:  # small: one node, no solve
+        if len(idx) * grid.cell**2 <= (radius**2) * 2:  # small: one node, no solve
             seg[cells] = len(seg_room)
             seg_room.append(r)
             continue
@@ -255,7 +274,7 @@ def _points(grid: Grid, node: np.ndarray, N: int) -> tuple[np.ndarray, np.ndarra
     xy = np.full((N, 2), np.nan)
     pick = ids[first]
     xy[pick] = grid.cell_to_world(np.column_stack([rows[first], cols[first]]))
-    return xy, cnt * grid.cell ** 2
+    return xy, cnt * grid.cell**2
 
 
 def node_routes(grid: Grid, nav: NavFields, node_id: np.ndarray, n_nodes: int) -> np.ndarray:
@@ -338,8 +357,10 @@ def building_graph(grid: Grid, nav: NavFields | None = None, *, nodes: BuildingN
             attrs["room"] = nodes.room_names[int(nodes.room[k])]
         g.add_node(name, **attrs)
     lab = nodes.node_id
-    pairs = [np.stack([lab[:, :-1].ravel(), lab[:, 1:].ravel()], axis=1),
-             np.stack([lab[:-1, :].ravel(), lab[1:, :].ravel()], axis=1)]
+    pairs = [
+        np.stack([lab[:, :-1].ravel(), lab[:, 1:].ravel()], axis=1),
+        np.stack([lab[:-1, :].ravel(), lab[1:, :].ravel()], axis=1),
+    ]
     pr = np.concatenate(pairs)
     pr = pr[(pr[:, 0] >= 0) & (pr[:, 1] >= 0) & (pr[:, 0] != pr[:, 1])]
     pr = np.sort(pr, axis=1)
@@ -381,4 +402,3 @@ def describe_node(g: nx.Graph, name: str) -> str:
     if a["kind"] in ("door", "exit", "entrance") and a.get("width"):
         return f"{name} ({a['width']:g} m) near ({x:.1f}, {y:.1f})"
     return f"{name} near ({x:.1f}, {y:.1f}), {a['area']:.0f} m2"
-

@@ -60,16 +60,26 @@ from asi_design.world.navigation import reachability, walk_csr
 from asi_design.world.raster import rasterize
 from asi_design.world.rooms import RoomIndex, room_index
 
-__all__ = ["NO_FLOOR", "NO_HIDING", "OCCUPIABLE_M2", "OCCUPIABLE_SIDE_M", "SPAWN_NO_FREE_CELL", "DesignCheck",
-           "design_check", "reachability_issues"]
+__all__ = [
+    "NO_FLOOR",
+    "NO_HIDING",
+    "OCCUPIABLE_M2",
+    "OCCUPIABLE_SIDE_M",
+    "SPAWN_NO_FREE_CELL",
+    "DesignCheck",
+    "design_check",
+    "reachability_issues",
+]
 
 SPAWN_NO_FREE_CELL = "the shooter spawn area has no free cell"
 NO_FLOOR = "no walkable floor to place occupants on"
-OCCUPIABLE_M2 = 4.0       # a sealed room this large (floor cells) ...
-OCCUPIABLE_SIDE_M = 1.2   # ... with both sides of its minimum rotated rectangle over this is one people use
+OCCUPIABLE_M2 = 4.0  # a sealed room this large (floor cells) ...
+OCCUPIABLE_SIDE_M = 1.2  # ... with both sides of its minimum rotated rectangle over this is one people use
 _FOUR = ndimage.generate_binary_structure(2, 1)  # the walk graph's components (no corner cutting)
-NO_HIDING = ("no hiding places: the sheltered rate will be 0 (IFC and USD: choose rooms with "
-             "--hiding-space or --hiding-usage, or in a sidecar)")
+NO_HIDING = (
+    "no hiding places: the sheltered rate will be 0 (IFC and USD: choose rooms with "
+    "--hiding-space or --hiding-usage, or in a sidecar)"
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,7 +131,7 @@ class DesignCheck:
         tail = "; --force cannot run it: the simulator could not" if force else ""
         return PlanError(first.message + more + tail, path=self.source or self.plan.source, where=first.where or None)
 
-    def raise_for_errors(self, *, force: bool = False) -> "DesignCheck":
+    def raise_for_errors(self, *, force: bool = False) -> DesignCheck:
         """Raise :meth:`error` when there is one; return ``self`` otherwise."""
         exc = self.error(force=force)
         if exc is not None:
@@ -183,9 +193,11 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
         s = plan.shooter_spawn
         at = None if s is None else s.center
         where = "shooter_spawn" if s is not None else "exits"
-        what = (f"{SPAWN_NO_FREE_CELL} (the square at ({s.center[0]:g}, {s.center[1]:g}) lies on walls or obstacles)"
-                if s is not None else f"{SPAWN_NO_FREE_CELL} (the plan has no shooter_spawn and no main entrance "
-                                      "to place one at)")
+        what = (
+            f"{SPAWN_NO_FREE_CELL} (the square at ({s.center[0]:g}, {s.center[1]:g}) lies on walls or obstacles)"
+            if s is not None
+            else f"{SPAWN_NO_FREE_CELL} (the plan has no shooter_spawn and no main entrance to place one at)"
+        )
         issues.append(issue("W101", where, what, at=at))
     reach = reachability(grid)
     exits = {e.id: (i, e) for i, e in enumerate(plan.exits)}
@@ -200,32 +212,61 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
             i, e = exits[name]
             what = "main entrance" if e.is_entrance else "exit"
             if name in was_reachable:
-                issues.append(issue("W202", f"exits[{i}]", at=e.at,
-                                    message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
-                                            "floor where the shooter starts once the design elements are built "
-                                            "(an element seals it)" + rooms_at.exit(name)))
+                issues.append(
+                    issue(
+                        "W202",
+                        f"exits[{i}]",
+                        at=e.at,
+                        message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
+                        "floor where the shooter starts once the design elements are built "
+                        "(an element seals it)" + rooms_at.exit(name),
+                    )
+                )
                 continue
             if name in reach.separate_goals and not e.is_entrance:
-                issues.append(issue("W203", f"exits[{i}]", at=e.at,
-                                    message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) serves a part of the building "
-                                            "with no way to where the shooter starts (a separate unit?)"))
+                issues.append(
+                    issue(
+                        "W203",
+                        f"exits[{i}]",
+                        at=e.at,
+                        message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) serves a part of the building "
+                        "with no way to where the shooter starts (a separate unit?)",
+                    )
+                )
                 continue
-            issues.append(issue("W201", f"exits[{i}]", at=e.at,
-                                message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
-                                        "floor where the shooter starts (walled in, or its opening is blocked)"
-                                        + rooms_at.exit(name)))
+            issues.append(
+                issue(
+                    "W201",
+                    f"exits[{i}]",
+                    at=e.at,
+                    message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
+                    "floor where the shooter starts (walled in, or its opening is blocked)" + rooms_at.exit(name),
+                )
+            )
         elif name in hides:
             i, h = hides[name]
             p = h.area.representative_point()
             if name in reach.separate_goals:
-                issues.append(issue("W212", f"hiding_places[{i}]", at=(p.x, p.y),
-                                    message=f"hiding place {name!r} near ({p.x:.2f}, {p.y:.2f}) serves a part of the "
-                                            "building with no way to where the shooter starts (a separate unit?)"))
+                issues.append(
+                    issue(
+                        "W212",
+                        f"hiding_places[{i}]",
+                        at=(p.x, p.y),
+                        message=f"hiding place {name!r} near ({p.x:.2f}, {p.y:.2f}) serves a part of the "
+                        "building with no way to where the shooter starts (a separate unit?)",
+                    )
+                )
                 continue
             lies = rooms_at.hiding(name)
-            issues.append(issue("W211", f"hiding_places[{i}]", at=(p.x, p.y),
-                                message=f"hiding place {name!r} near ({p.x:.2f}, {p.y:.2f}) cannot be reached from the "
-                                        "floor where the shooter starts" + (lies or " (no door into it?)")))
+            issues.append(
+                issue(
+                    "W211",
+                    f"hiding_places[{i}]",
+                    at=(p.x, p.y),
+                    message=f"hiding place {name!r} near ({p.x:.2f}, {p.y:.2f}) cannot be reached from the "
+                    "floor where the shooter starts" + (lies or " (no door into it?)"),
+                )
+            )
     for (x, y), n in zip(reach.sealed_regions, reach.sealed_sizes):
         issues.append(rooms_at.sealed(grid.walkable, (x, y), n * grid.cell**2))
     issues += _closing_doors(grid, rooms_at)
@@ -233,15 +274,20 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
     if grid.sealed is not None:
         floor &= ~grid.sealed
     if plan.occupant_count and not np.any(floor):
-        issues.append(issue("W102", "occupants.count",
-                            message=f"{NO_FLOOR} ({plan.occupant_count} occupants; hiding places, exits and "
-                                    "sealed regions excluded)"))
+        issues.append(
+            issue(
+                "W102",
+                "occupants.count",
+                message=f"{NO_FLOOR} ({plan.occupant_count} occupants; hiding places, exits and "
+                "sealed regions excluded)",
+            )
+        )
     if not plan.hiding_places:
         issues.append(issue("W401", "hiding_places", NO_HIDING))
     return issues
 
 
-def _closing_doors(grid, where: "_Where") -> list[Issue]:
+def _closing_doors(grid, where: _Where) -> list[Issue]:
     """Rooms cut off from every exit, entrance and hiding place once a door closes to occupants
     (``Grid.occupant_phase_times``): a warning at each time, naming the rooms and their doors."""
     out: list[Issue] = []
@@ -257,10 +303,16 @@ def _closing_doors(grid, where: "_Where") -> list[Issue]:
             if not rooms:
                 continue
             ri = where.index
-            out.append(issue("W311", "obstacles", at=(x, y),
-                             message=f"{ri.region(rooms)} {ri.has(rooms)} no way to an exit, entrance or hiding place "
-                                     f"from {t:g} s ({ri.has(rooms)} {ri.ways_out(rooms)}); whoever is still inside then is "
-                                     "trapped"))
+            out.append(
+                issue(
+                    "W311",
+                    "obstacles",
+                    at=(x, y),
+                    message=f"{ri.region(rooms)} {ri.has(rooms)} no way to an exit, entrance or hiding place "
+                    f"from {t:g} s ({ri.has(rooms)} {ri.ways_out(rooms)}); whoever is still inside then is "
+                    "trapped",
+                )
+            )
     return out
 
 
@@ -301,14 +353,25 @@ class _Where:
         if used and not ri.closed_ways_out(rooms):
             them = "them" if len(used) > 1 else "it"
             ways = ri.ways_out(rooms) if ri.doors_out(rooms) else "no door out"
-            return issue("W302", "walls", at=(x, y),
-                         message=f"{head} holds {ri.region(used, limit=8)} with {ways}: people would "
-                                 f"occupy {them}, but no exit, entrance or hiding place can be reached from there "
-                                 "(a door missing from the plan?); no occupants are placed there")
-        why = f": {ri.region(rooms)} {ri.has(rooms)} {ri.ways_out(rooms)}" if rooms else \
-            " (a shaft, or a room without a door?)"
-        return issue("W301", "walls", at=(x, y),
-                     message=f"{head} reaches no exit, entrance or hiding place{why}; no occupants are placed there")
+            return issue(
+                "W302",
+                "walls",
+                at=(x, y),
+                message=f"{head} holds {ri.region(used, limit=8)} with {ways}: people would "
+                f"occupy {them}, but no exit, entrance or hiding place can be reached from there "
+                "(a door missing from the plan?); no occupants are placed there",
+            )
+        why = (
+            f": {ri.region(rooms)} {ri.has(rooms)} {ri.ways_out(rooms)}"
+            if rooms
+            else " (a shaft, or a room without a door?)"
+        )
+        return issue(
+            "W301",
+            "walls",
+            at=(x, y),
+            message=f"{head} reaches no exit, entrance or hiding place{why}; no occupants are placed there",
+        )
 
     def _goal(self, cells: np.ndarray, lies: str) -> str:
         ri = self.index

@@ -22,7 +22,7 @@ from asi_design.core.registry import suggest
 from asi_design.plan.checks import check_plan
 from asi_design.plan.floorplan import MAIN_ENTRANCE, Door, Exit, FloorPlan, HidingPlace, Obstacle, Spawn, Wall
 
-__all__ = ["GeneratorConfig", "SHAPES", "generate_plan", "generate_plans"]
+__all__ = ["SHAPES", "GeneratorConfig", "generate_plan", "generate_plans"]
 
 SHAPES = ("rect", "L", "T", "U", "courtyard")
 _IBC_M2_PER_PERSON = 13.94
@@ -70,8 +70,9 @@ def generate_plan(seed: int, *, config: GeneratorConfig = GeneratorConfig(), sha
     raise AsiDesignError(f"generator could not make a valid plan for seed {seed} ({last or 'no layout fitted'})")
 
 
-def generate_plans(n: int, *, seed: int = 0, config: GeneratorConfig = GeneratorConfig(),
-                   n_jobs: int = 1) -> list[FloorPlan]:
+def generate_plans(
+    n: int, *, seed: int = 0, config: GeneratorConfig = GeneratorConfig(), n_jobs: int = 1
+) -> list[FloorPlan]:
     """``n`` plans with seeds ``seed .. seed + n - 1``; ``n_jobs=-1`` uses every core.
 
     Each plan depends only on its seed, so the result is the same for any ``n_jobs``.
@@ -96,7 +97,7 @@ def _bars(rng: np.random.Generator, cfg: GeneratorConfig, shape: str) -> list[_B
     rd = float(rng.uniform(*cfg.room_depth))
     cw = float(rng.uniform(*cfg.corridor_width))
     depth = 2 * rd + cw
-    L = lambda: float(rng.uniform(*cfg.bar_length))  # noqa: E731
+    L = lambda: float(rng.uniform(*cfg.bar_length))
 
     def hbar(x0, y0, length):
         return _Bar(box(x0, y0, x0 + length, y0 + depth), box(x0, y0 + rd, x0 + length, y0 + rd + cw), True)
@@ -166,8 +167,9 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
         return None
 
     # Entrance: a lobby bay on the facade whose corridor wall is left open.
-    facade_rooms = [r for r in rooms if r.exterior.intersection(inner.exterior.buffer(0.01)).length > 3.5
-                    and min(_dims(r)) >= 4.4]
+    facade_rooms = [
+        r for r in rooms if r.exterior.intersection(inner.exterior.buffer(0.01)).length > 3.5 and min(_dims(r)) >= 4.4
+    ]
     if not facade_rooms:
         return None
     lobby = facade_rooms[int(rng.integers(len(facade_rooms)))]
@@ -192,8 +194,11 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
         doors.append(Door(at=(round(mid.x, 3), round(mid.y, 3)), width=round(float(rng.uniform(0.9, 1.2)), 2)))
 
     # Exits: corridor ends on the facade first, then facade rooms.
-    cands = [_end_point(ln, outline) for ln in _line_parts(corridors.boundary.intersection(inner.exterior.buffer(0.02)))
-             if ln.length > 1.0]
+    cands = [
+        _end_point(ln, outline)
+        for ln in _line_parts(corridors.boundary.intersection(inner.exterior.buffer(0.02)))
+        if ln.length > 1.0
+    ]
     cands = [c for c in cands if c is not None]
     room_cands = [r for r in facade_rooms if r is not lobby]
     rng.shuffle(room_cands)
@@ -212,7 +217,9 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
     if len(chosen) < cfg.exits[0]:
         return None
     exits = [Exit(id="entrance", role=MAIN_ENTRANCE, at=entrance_at, width=round(float(rng.uniform(1.8, 2.4)), 2))]
-    exits += [Exit(id=f"exit-{k + 1}", at=c, width=round(float(rng.uniform(0.9, 1.6)), 2)) for k, c in enumerate(chosen)]
+    exits += [
+        Exit(id=f"exit-{k + 1}", at=c, width=round(float(rng.uniform(0.9, 1.6)), 2)) for k, c in enumerate(chosen)
+    ]
 
     # Hiding places: whole rooms away from the lobby, shrunk off the walls.
     spare = [r for r in rooms if r is not lobby and 8 <= r.area <= 80]
@@ -229,7 +236,9 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
     for r in [r for r in rooms if r is not lobby][: int(rng.integers(0, 6))]:
         c = r.centroid
         if r.buffer(-1.0).contains(box(c.x - 0.8, c.y - 0.4, c.x + 0.8, c.y + 0.4)):
-            obstacles.append(Obstacle(area=box(c.x - 0.8, c.y - 0.4, c.x + 0.8, c.y + 0.4), blocks_sight=False, kind="desk"))
+            obstacles.append(
+                Obstacle(area=box(c.x - 0.8, c.y - 0.4, c.x + 0.8, c.y + 0.4), blocks_sight=False, kind="desk")
+            )
 
     # The spawn square sits just inside the entrance, slid along the facade until it fits the lobby.
     ex, ey = inward
@@ -300,4 +309,3 @@ def _end_point(ln: LineString, outline: Polygon) -> tuple[float, float] | None:
     if on.distance(mid) > 1.0:
         return None
     return (round(on.x, 3), round(on.y, 3))
-

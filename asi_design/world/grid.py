@@ -13,15 +13,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = [
+    "GOAL_ENTRANCE",
+    "GOAL_EXIT",
+    "GOAL_HIDING",
+    "WALL_EXTERIOR",
+    "WALL_INTERIOR",
+    "WALL_NONE",
     "Grid",
     "NavFields",
     "NavPhase",
-    "WALL_NONE",
-    "WALL_INTERIOR",
-    "WALL_EXTERIOR",
-    "GOAL_EXIT",
-    "GOAL_ENTRANCE",
-    "GOAL_HIDING",
 ]
 
 WALL_NONE = 0
@@ -81,7 +81,9 @@ class Grid:
     hiding_capacity: tuple[int, ...] = ()  # -1 = unlimited
     hiding_protected: tuple[bool, ...] = ()  # sheltered occupants there cannot be harmed (see below when)
     hiding_protect_time: tuple[float, ...] = ()  # seconds from which they cannot; 0.0 = from the start, inf = never
-    lock_time: np.ndarray | None = None  # float32 (ny, nx): seconds from which the cell blocks shooter and sight; inf = never
+    lock_time: np.ndarray | None = (
+        None  # float32 (ny, nx): seconds from which the cell blocks shooter and sight; inf = never
+    )
     sealed: np.ndarray | None = None
     occupant_lock_time: np.ndarray | None = None  # float32 (ny, nx): seconds from which the cell blocks occupants
     door_id: np.ndarray | None = None
@@ -180,7 +182,7 @@ class NavFields:
     unreachable_goals: tuple[str, ...] = ()
     sealed_cells: int = 0
     sealed_regions: tuple[tuple[float, float], ...] = ()  # a world point inside each sealed region
-    phases: tuple["NavPhase", ...] = ()
+    phases: tuple[NavPhase, ...] = ()
     node_id: np.ndarray | None = None  # int32 (ny, nx), -1 off the walkable floor
     node_next: np.ndarray | None = None  # int16 (P, G, N)
     node_xy: np.ndarray | None = None  # float64 (N, 2)
@@ -190,7 +192,7 @@ class NavFields:
     def n_phases(self) -> int:
         return 1 + len(self.phases)
 
-    def phase(self, k: int) -> "NavPhase":
+    def phase(self, k: int) -> NavPhase:
         """Phase ``k``'s fields (0: every door open)."""
         if k == 0:
             return NavPhase(start=0.0, dist=self.dist, next_hop=self.next_hop, nearest=self.nearest)

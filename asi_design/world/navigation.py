@@ -26,15 +26,15 @@ if TYPE_CHECKING:  # networkx costs 0.15 s to import: only the graph builders ne
     import networkx as nx
 
 __all__ = [
+    "Reachability",
     "WalkGraph",
+    "cell_index",
+    "compute_fields",
+    "goal_cells",
+    "goal_distances",
+    "reachability",
     "walk_csr",
     "walk_graph",
-    "goal_cells",
-    "compute_fields",
-    "Reachability",
-    "reachability",
-    "goal_distances",
-    "cell_index",
 ]
 
 # (drow, dcol) of the four forward neighbours; the other four are their reverses.
@@ -50,7 +50,7 @@ class WalkGraph:
         cell_node: int64 ``(ny * nx,)``, node id of each cell, -1 for cells occupants cannot enter.
     """
 
-    __slots__ = ("matrix", "node_cell", "cell_node", "shape")
+    __slots__ = ("cell_node", "matrix", "node_cell", "shape")
 
     def __init__(self, matrix: csr_matrix, node_cell: np.ndarray, cell_node: np.ndarray, shape: tuple[int, int]):
         self.matrix = matrix
@@ -165,7 +165,9 @@ def _solve(grid: Grid, wg: WalkGraph, walk: np.ndarray | None) -> tuple[np.ndarr
     for g, gc in enumerate(cells):
         if not len(gc):
             continue
-        d, pred, _ = dijkstra(wg.matrix, directed=True, indices=wg.cell_node[gc], return_predecessors=True, min_only=True)
+        d, pred, _ = dijkstra(
+            wg.matrix, directed=True, indices=wg.cell_node[gc], return_predecessors=True, min_only=True
+        )
         dist[g, wg.node_cell] = d
         reach = np.isfinite(d)
         nh = np.where(pred >= 0, wg.node_cell[np.maximum(pred, 0)], wg.node_cell)
@@ -224,7 +226,7 @@ def reachability(grid: Grid, wg: WalkGraph | None = None) -> Reachability:
             has_exit[comps] = True
         found.append((name, kind, gc, comps))
     unreachable, separate = [], []
-    for name, kind, gc, comps in found:
+    for name, _kind, gc, comps in found:
         if not np.isin(comps, main).any():
             unreachable.append(name)
             # Floor of its own beyond the goal's cells (4 m2 and more), and a way out of it: a
@@ -242,8 +244,13 @@ def reachability(grid: Grid, wg: WalkGraph | None = None) -> Reachability:
             best = pts[np.argmin(((pts - pts.mean(axis=0)) ** 2).sum(axis=1))]
             x, y = grid.cell_to_world(best)
             regions.append((round(float(x), 3), round(float(y), 3)))
-    return Reachability(tuple(unreachable), int(size[sealed].sum()), tuple(regions), tuple(int(n) for n in size[sealed]),
-                        tuple(separate))
+    return Reachability(
+        tuple(unreachable),
+        int(size[sealed].sum()),
+        tuple(regions),
+        tuple(int(n) for n in size[sealed]),
+        tuple(separate),
+    )
 
 
 def cell_index(grid: Grid, xy) -> int:
@@ -258,6 +265,6 @@ def goal_distances(grid: Grid, nav: NavFields, xy) -> dict[str, float]:
     """Walking distance in metres from the world point ``xy`` to every goal (``inf`` if none)."""
     k = cell_index(grid, xy)
     if k < 0:
-        return {n: math.inf for n in nav.goal_names}
+        return dict.fromkeys(nav.goal_names, math.inf)
     flat = nav.dist.reshape(len(nav.goal_names), -1)
     return {n: float(flat[g, k]) for g, n in enumerate(nav.goal_names)}

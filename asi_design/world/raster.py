@@ -32,7 +32,7 @@ from asi_design.core.registry import suggest
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.world.grid import WALL_EXTERIOR, WALL_INTERIOR, WALL_NONE, Grid
 
-__all__ = ["rasterize", "cells_inside", "cells_touched", "GridFrame", "check_blocked_exits"]
+__all__ = ["GridFrame", "cells_inside", "cells_touched", "check_blocked_exits", "rasterize"]
 
 _EPS = 1e-9
 
@@ -40,7 +40,7 @@ _EPS = 1e-9
 class GridFrame:
     """Where a grid lies: ``origin`` (x0, y0) of cell (0, 0), square ``cell`` size, ``shape``."""
 
-    __slots__ = ("origin", "cell", "shape")
+    __slots__ = ("cell", "origin", "shape")
 
     def __init__(self, origin: tuple[float, float], cell: float, shape: tuple[int, int]):
         self.origin = (float(origin[0]), float(origin[1]))
@@ -48,7 +48,7 @@ class GridFrame:
         self.shape = (int(shape[0]), int(shape[1]))
 
     @classmethod
-    def around(cls, geom: BaseGeometry, cell: float) -> "GridFrame":
+    def around(cls, geom: BaseGeometry, cell: float) -> GridFrame:
         """A frame covering ``geom``'s bounds with a one-cell margin on every side."""
         minx, miny, maxx, maxy = geom.bounds
         nx = int(math.ceil((maxx - minx) / cell - _EPS)) + 2
@@ -260,7 +260,11 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
     wall = ext | interior
     if wall.any():
         before = wall.copy()
-        _close_diagonals(wall, frame, [g for g in (plan.exterior_walls, plan.interior_walls) if not g.is_empty] or [plan.outline.boundary])
+        _close_diagonals(
+            wall,
+            frame,
+            [g for g in (plan.exterior_walls, plan.interior_walls) if not g.is_empty] or [plan.outline.boundary],
+        )
         interior |= wall & ~before & floor
         ext |= wall & ~before & ~floor
 

@@ -62,7 +62,7 @@ class RoomIndex:
 
     def area(self, r: int) -> float:
         """The room's floor, m2: its cells."""
-        return float(np.count_nonzero(self.label == r)) * self.grid.cell ** 2
+        return float(np.count_nonzero(self.label == r)) * self.grid.cell**2
 
     def sides(self, r: int) -> tuple[float, float]:
         """The sides of the minimum rotated rectangle round the room's cells, m, longer first.
@@ -136,16 +136,22 @@ def room_index(plan: FloorPlan, grid: Grid) -> RoomIndex:
     door_names = grid.door_names or tuple(d.id or f"door-{k + 1}" for k, d in enumerate(plan.doors))
     rooms, closed = [], []
     blockers = [o for o in plan.obstacles if o.blocks_occupants]
-    for k, opening in enumerate(plan.door_openings):
+    for _k, opening in enumerate(plan.door_openings):
         rooms.append(_door_rooms(opening, label, frame))
-        hits = sorted(((o.active_after, o.kind) for o in blockers if o.area.intersects(opening)))
+        hits = sorted((o.active_after, o.kind) for o in blockers if o.area.intersects(opening))
         if not hits:
             closed.append("")
             continue
         after, kind = hits[0]
         closed.append(f"closed by {kind}" + (f" from {after:g} s" if after > 0 else ""))
-    return RoomIndex(grid=grid, label=label, names=names, door_names=door_names[:len(rooms)],
-                     door_rooms=tuple(rooms), door_closed=tuple(closed))
+    return RoomIndex(
+        grid=grid,
+        label=label,
+        names=names,
+        door_names=door_names[: len(rooms)],
+        door_rooms=tuple(rooms),
+        door_closed=tuple(closed),
+    )
 
 
 def _door_rooms(opening, label: np.ndarray, frame: GridFrame) -> frozenset[int]:

@@ -10,7 +10,10 @@ import pytest
 import statsmodels.api as sm
 
 from asi_design.analysis.adjust import (
-    Adjusted, control_variate_mean, independent_adjusted_difference, paired_adjusted_difference,
+    Adjusted,
+    control_variate_mean,
+    independent_adjusted_difference,
+    paired_adjusted_difference,
 )
 from asi_design.analysis.stats import StatsError
 
@@ -84,14 +87,17 @@ def test_constant_and_collinear_covariates_are_dropped():
     assert r.estimate == pytest.approx(ref.estimate) and r.se == pytest.approx(ref.se)
 
 
-@pytest.mark.parametrize("call", [
-    lambda: control_variate_mean([1, 2, 3], [[1], [2]], x_mean=[0]),
-    lambda: control_variate_mean([1, 2, 3], [1, 2, 3], x_mean=[0, 1]),
-    lambda: control_variate_mean([1, 2], [1, 2], x_mean=[0]),
-    lambda: control_variate_mean([1, np.nan, 3, 4], [1, 2, 3, 4], x_mean=[0]),
-    lambda: paired_adjusted_difference([1, 2, 3], [1, 2], [1, 2, 3], x_mean=[0]),
-    lambda: independent_adjusted_difference([1, 2, 3, 4], np.ones((4, 2)), [1, 2, 3, 4], np.ones((4, 1))),
-])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: control_variate_mean([1, 2, 3], [[1], [2]], x_mean=[0]),
+        lambda: control_variate_mean([1, 2, 3], [1, 2, 3], x_mean=[0, 1]),
+        lambda: control_variate_mean([1, 2], [1, 2], x_mean=[0]),
+        lambda: control_variate_mean([1, np.nan, 3, 4], [1, 2, 3, 4], x_mean=[0]),
+        lambda: paired_adjusted_difference([1, 2, 3], [1, 2], [1, 2, 3], x_mean=[0]),
+        lambda: independent_adjusted_difference([1, 2, 3, 4], np.ones((4, 2)), [1, 2, 3, 4], np.ones((4, 1))),
+    ],
+)
 def test_bad_inputs_are_refused(call):
     with pytest.raises(StatsError):
         call()

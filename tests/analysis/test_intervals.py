@@ -11,7 +11,12 @@ from scipy import stats as sps
 
 from asi_design.analysis import paired as pr
 from asi_design.analysis.intervals import (
-    NONNEGATIVE, RATE_BOUNDS, Bounds, bounded_summary, clip_interval, difference_bounds,
+    NONNEGATIVE,
+    RATE_BOUNDS,
+    Bounds,
+    bounded_summary,
+    clip_interval,
+    difference_bounds,
 )
 from asi_design.analysis.stats import StatsError, describe
 from asi_design.analysis.study import mean_difference
@@ -136,8 +141,12 @@ def test_edge_cases():
         bounded_summary([101.0, 3.0], kind="rate")
     with pytest.raises(StatsError, match="finite"):
         bounded_summary([math.nan, 3.0], bounds=(0.0, CAP))
-    for kwargs in ({"bounds": (5.0, 1.0)}, {"kind": "bounded"}, {"kind": "rate", "bounds": (0, 1)},
-                   {"kind": "percent"}):
+    for kwargs in (
+        {"bounds": (5.0, 1.0)},
+        {"kind": "bounded"},
+        {"kind": "rate", "bounds": (0, 1)},
+        {"kind": "percent"},
+    ):
         with pytest.raises(ValueError):
             bounded_summary([1.0, 2.0], **kwargs)
 
@@ -170,8 +179,13 @@ def test_paired_and_welch_intervals_are_cut_to_the_range_of_a_difference(n):
     assert cut.ci_low == max(plain.ci_low, -100.0) and cut.ci_high == min(plain.ci_high, 100.0)
     assert -100.0 <= cut.welch_low <= cut.welch_high <= 100.0
     assert (cut.welch_low, cut.welch_high) == (max(plain.welch_low, -100.0), min(plain.welch_high, 100.0))
-    assert (cut.mean, cut.sd, cut.t, cut.p, cut.p_wilcoxon) == (plain.mean, plain.sd, plain.t, plain.p,
-                                                                plain.p_wilcoxon)
+    assert (cut.mean, cut.sd, cut.t, cut.p, cut.p_wilcoxon) == (
+        plain.mean,
+        plain.sd,
+        plain.t,
+        plain.p,
+        plain.p_wilcoxon,
+    )
     assert pr.welch_interval(a, b, bounds=(-100.0, 100.0)) == (cut.welch_low, cut.welch_high)
     est, lo, hi = mean_difference(b, a, bounds=(-100.0, 100.0))
     _, plo, phi = mean_difference(b, a)
@@ -202,7 +216,11 @@ def test_differences_inside_their_range_are_left_alone():
     b = a + rng.normal(2, 1, 30)
     plain, cut = pr.paired_difference(a, b), pr.paired_difference(a, b, bounds=(-100.0, 100.0))
     assert (cut.ci_low, cut.ci_high, cut.welch_low, cut.welch_high) == (
-        plain.ci_low, plain.ci_high, plain.welch_low, plain.welch_high)
+        plain.ci_low,
+        plain.ci_high,
+        plain.welch_low,
+        plain.welch_high,
+    )
     assert mean_difference(a, b, bounds=(-100.0, 100.0)) == mean_difference(a, b)
     same = pr.paired_difference([100.0, 100.0], [100.0, 100.0], bounds=(-100.0, 100.0))
     assert (same.ci_low, same.ci_high) == (0.0, 0.0)
@@ -223,14 +241,29 @@ def _incidents(durations, *, sim=None):
     metrics = []
     for k, d in enumerate(durations):
         evac = 10 - k % 3
-        metrics.append({"evacuation_rate": evac / 12, "harm_rate": (k % 3) / 12, "sheltered_rate": 2 / 12,
-                        "in_building_rate": 0.0, "occupants": 12, "evacuated": evac, "harmed": k % 3,
-                        "sheltered": 2, "in_building": 0, "reached_hiding": 2,
-                        "time_to_first_harm": d - 1.0 if k % 3 else None,
-                        "evacuated_50_s": min(d, 40.0 + k), "evacuated_90_s": d,
-                        "duration": d, "steps": int(round(d * 10)), "end_reason": "response" if d == 300 else
-                        "nobody_left", "total_reward": 0.0,
-                        "exits_used": {"entrance": evac - 1, "exit-1": 1}, "hiding_outcomes": {}})
+        metrics.append(
+            {
+                "evacuation_rate": evac / 12,
+                "harm_rate": (k % 3) / 12,
+                "sheltered_rate": 2 / 12,
+                "in_building_rate": 0.0,
+                "occupants": 12,
+                "evacuated": evac,
+                "harmed": k % 3,
+                "sheltered": 2,
+                "in_building": 0,
+                "reached_hiding": 2,
+                "time_to_first_harm": d - 1.0 if k % 3 else None,
+                "evacuated_50_s": min(d, 40.0 + k),
+                "evacuated_90_s": d,
+                "duration": d,
+                "steps": int(round(d * 10)),
+                "end_reason": "response" if d == 300 else "nobody_left",
+                "total_reward": 0.0,
+                "exits_used": {"entrance": evac - 1, "exit-1": 1},
+                "hiding_outcomes": {},
+            }
+        )
     return VariantRuns(variant=v, seed=1, metrics=metrics, run_indices=list(range(len(metrics))))
 
 
@@ -265,7 +298,7 @@ def test_the_cap_is_the_variants_own_incident_limit():
     durations = [120.0] * 7 + [64.0, 80.5, 101.0]  # responders at 120 s
     vr = _incidents(durations, sim={"response_time": 120.0})
     assert incident_limit_s(vr.variant.sim) == 120.0
-    lo, hi = summarise(vr)["duration_s"]["ci95"]
+    _lo, hi = summarise(vr)["duration_s"]["ci95"]
     assert describe(durations).ci_high > 120.0 and hi < 120.0
     with pytest.raises(StatsError, match="outside"):  # runs that outlast the limit are the wrong runs
         summarise(_incidents([130.0] * 3 + [90.0], sim={"response_time": 120.0}))

@@ -22,8 +22,10 @@ def runs():
     """Four designs over 40 shared incidents: a common incident effect plus a design effect and noise."""
     rng = np.random.default_rng(42)
     incident = rng.normal(60, 12, 40)
-    return {name: incident + shift + rng.normal(0, 3, 40) for name, shift in
-            (("base", 0.0), ("wall", 1.5), ("exit", -4.0), ("both", -2.0))}
+    return {
+        name: incident + shift + rng.normal(0, 3, 40)
+        for name, shift in (("base", 0.0), ("wall", 1.5), ("exit", -4.0), ("both", -2.0))
+    }
 
 
 def test_paired_difference_is_scipys_paired_t_with_its_interval(runs):
@@ -53,7 +55,7 @@ def test_repeated_measures_anova_matches_statsmodels(runs):
     long = pd.DataFrame([{"run": i, "design": n, "y": y} for n, ys in runs.items() for i, y in enumerate(ys)])
     ref = AnovaRM(long, "y", "run", within=["design"]).fit().anova_table
     a = pr.rm_anova(runs)
-    assert a.F == pytest.approx(ref["F Value"].iloc[0]) and a.p == pytest.approx(ref["Pr > F"].iloc[0])
+    assert pytest.approx(ref["F Value"].iloc[0]) == a.F and a.p == pytest.approx(ref["Pr > F"].iloc[0])
     assert (a.df1, a.df2) == (int(ref["Num DF"].iloc[0]), int(ref["Den DF"].iloc[0])) == (3, 117)
     # partial eta squared from the same sums of squares: F df1 / (F df1 + df2)
     assert a.eta_p2 == pytest.approx(a.F * 3 / (a.F * 3 + 117))
@@ -63,8 +65,10 @@ def test_repeated_measures_anova_matches_statsmodels(runs):
 # Field, Miles & Field (2012), Discovering Statistics Using R, Sage, chapter 13 (repeated-measures
 # designs): the "Bushtucker" data, eight celebrities (rows) each timed to retching over four
 # animals to eat (columns: stick insect, kangaroo testicle, fish eye, witchetty grub).
-BUSHTUCKER = np.array([[8, 7, 1, 6], [9, 5, 2, 5], [6, 2, 3, 8], [5, 3, 1, 9],
-                       [8, 4, 5, 8], [7, 5, 6, 7], [10, 2, 7, 2], [12, 6, 8, 1]], float)
+BUSHTUCKER = np.array(
+    [[8, 7, 1, 6], [9, 5, 2, 5], [6, 2, 3, 8], [5, 3, 1, 9], [8, 4, 5, 8], [7, 5, 6, 7], [10, 2, 7, 2], [12, 6, 8, 1]],
+    float,
+)
 
 
 def test_greenhouse_geisser_epsilon_matches_a_published_worked_example():
@@ -145,7 +149,7 @@ def test_degenerate_and_bad_input():
     shifted = pr.paired_difference(same, same + 2)
     assert shifted.ci_low == shifted.ci_high == 2.0
     a = pr.rm_anova({"a": same, "b": same + 1})
-    assert a.F == math.inf and a.p == 0.0
+    assert math.inf == a.F and a.p == 0.0
     assert math.isnan(pr.rm_anova({"a": same, "b": same}).F)
     with pytest.raises(StatsError, match="equal counts"):
         pr.paired_difference([1, 2, 3], [1, 2])

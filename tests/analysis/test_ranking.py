@@ -14,7 +14,11 @@ from tests.analysis.test_verdicts import runs_of
 def test_letters_follow_the_pairs_that_differ():
     # a < b < c < d; a-c, a-d, b-d differ: the classic staircase a, ab, bc, c
     assert letters_from_pairs(list("abcd"), [("a", "c"), ("a", "d"), ("b", "d")]) == {
-        "a": "a", "b": "ab", "c": "bc", "d": "c"}
+        "a": "a",
+        "b": "ab",
+        "c": "bc",
+        "d": "c",
+    }
     assert letters_from_pairs(list("abc"), []) == {"a": "a", "b": "a", "c": "a"}
     assert letters_from_pairs(list("abc"), [("a", "b"), ("a", "c"), ("b", "c")]) == {"a": "a", "b": "b", "c": "c"}
     # a non-staircase: only b-c differ, a overlaps both
@@ -43,7 +47,7 @@ def test_ranking_orders_safest_first_and_letters_agree_with_the_pairwise_tests(p
     harm = {"a": base + rng.normal(0, 2, 80), "b": base - 6 + rng.normal(0, 2, 80), "c": base + rng.normal(0.3, 2, 80)}
     runs = [runs_of(k, np.clip(v, 0, 100), np.full(80, 70.0)) for k, v in harm.items()]
     r = ranking(runs, "harm_rate", paired=paired, seed=0)
-    assert [row["variant"] for row in r["rows"]][0] == "b"  # 6 points less harm: safest
+    assert next(row["variant"] for row in r["rows"]) == "b"  # 6 points less harm: safest
     assert r["rows"][0]["p_safest"] > 0.99 and sum(row["p_safest"] for row in r["rows"]) == pytest.approx(1.0)
     groups = {k: np.clip(v, 0, 100) for k, v in harm.items()}
     if paired:

@@ -14,8 +14,8 @@ import pytest
 from scipy import stats as sps
 
 from asi_design.analysis import stats
-from asi_design.analysis.document import Doc
 from asi_design.analysis.comparison import comparison_report
+from asi_design.analysis.document import Doc
 from asi_design.analysis.report import evaluate_report
 from asi_design.runs.execute import run_batch
 from asi_design.runs.store import RunStore
@@ -56,8 +56,14 @@ def test_evaluate_report_files_and_embedded_figures(evaluated):
     for name in ("results.json", "runs.csv", "report.md", "report.html"):
         assert (out / name).stat().st_size > 100, name
     figs = sorted(p.name for p in (out / "figures").glob("*.png"))
-    assert figs == ["distributions.png", "evacuation_curve.png", "exit_catchments.png", "exit_usage.png",
-                    "harm_heatmap.png", "trajectories.png"]
+    assert figs == [
+        "distributions.png",
+        "evacuation_curve.png",
+        "exit_catchments.png",
+        "exit_usage.png",
+        "harm_heatmap.png",
+        "trajectories.png",
+    ]
     html = (out / "report.html").read_text()
     pngs = _embedded_pngs(html)
     assert len(pngs) == 6 and all(p.startswith(PNG) and len(p) > 5000 for p in pngs)
@@ -72,7 +78,7 @@ def test_evaluate_report_files_and_embedded_figures(evaluated):
 
 
 def test_evaluate_results_match_the_stored_rows(evaluated):
-    out, summary, rows = evaluated
+    out, _summary, rows = evaluated
     res = json.loads((out / "results.json").read_text())
     assert res["seed"] == 5 and res["runs_per_variant"] == 12 and res["kind"] == "evaluate"
     assert res["asi_design"]["version"] and len(res["config_hash"]) == 64
@@ -92,8 +98,9 @@ def test_evaluate_results_match_the_stored_rows(evaluated):
         m = r["metrics"]
         assert m["evacuated"] + m["harmed"] + m["sheltered"] + m["in_building"] == m["occupants"] == 10
         assert m["evacuation_rate"] + m["harm_rate"] + m["sheltered_rate"] + m["in_building_rate"] == pytest.approx(1)
-    assert sum(v["metrics"][k]["mean"] for k in ("evacuation_rate", "harm_rate", "sheltered_rate",
-                                                 "in_building_rate")) == pytest.approx(100)
+    assert sum(
+        v["metrics"][k]["mean"] for k in ("evacuation_rate", "harm_rate", "sheltered_rate", "in_building_rate")
+    ) == pytest.approx(100)
     assert res["outcomes"]["in_building"].startswith("unharmed and still inside")
     harmed = [r["metrics"]["time_to_first_harm"] for r in rows if r["metrics"]["time_to_first_harm"] is not None]
     assert v["time_to_first_harm"]["runs_with_harm"] == len(harmed)
@@ -118,18 +125,21 @@ def test_evaluate_results_match_the_stored_rows(evaluated):
         assert sm["ci95"] == pytest.approx([ref.mean / f, ref.mean * f]) and sm["ci95"][0] > 0
     assert sight["exposure_s"]["mean"] > 0 and sight["visible_area_m2"]["mean"] > 1.0
     assert sight["exposure_per_occupant_s"]["mean"] == pytest.approx(
-        stats.describe([r["metrics"]["exposure_s"] / r["metrics"]["occupants"] for r in rows]).mean)
+        stats.describe([r["metrics"]["exposure_s"] / r["metrics"]["occupants"] for r in rows]).mean
+    )
     html = (out / "report.html").read_text()
     e = sight["exposure_s"]
     for text in (md, html):
-        assert f"| sight exposure (occupant-s) | {e['mean']:.2f} ± {e['sd']:.2f} |" in text or \
-            f"<td>sight exposure (occupant-s)</td><td>{e['mean']:.2f} ± {e['sd']:.2f}</td>" in text
+        assert (
+            f"| sight exposure (occupant-s) | {e['mean']:.2f} ± {e['sd']:.2f} |" in text
+            or f"<td>sight exposure (occupant-s)</td><td>{e['mean']:.2f} ± {e['sd']:.2f}</td>" in text
+        )
 
 
 def test_evaluate_report_says_which_occupant_model_ran_and_draws_evacuated_over_time(evaluated, tmp_path):
     from tests.conftest import build_small_plan
 
-    out, summary, rows = evaluated
+    out, summary, _rows = evaluated
     md = (out / "report.md").read_text()
     res = json.loads((out / "results.json").read_text())
     assert "Occupant model: behavioural (docs/occupants.md)" in md and "Weidmann" in md
@@ -140,8 +150,13 @@ def test_evaluate_report_says_which_occupant_model_ran_and_draws_evacuated_over_
     from asi_design.drawing.figures import evacuation_curve
 
     store = RunStore(out / "runs.sqlite")
-    batch = Batch(kind="evaluate", name="Small box", variants=(make_variant(build_small_plan(), name="small",
-                                                                            shooter="greedy"),), runs=12, seed=5)
+    batch = Batch(
+        kind="evaluate",
+        name="Small box",
+        variants=(make_variant(build_small_plan(), name="small", shooter="greedy"),),
+        runs=12,
+        seed=5,
+    )
     (vr,) = load_runs(batch, store)
     store.close()
     assert all(len(r.evacuation_times) == r.evacuated for r in vr.records)
@@ -159,11 +174,11 @@ def test_evaluate_report_says_which_occupant_model_ran_and_draws_evacuated_over_
 
 def test_evaluate_report_shows_each_exits_catchment(evaluated):
     # the table's rooms per exit are the building graph's catchments, its use the stored runs'
-    from tests.conftest import build_small_plan
     from asi_design.drawing.figures import exit_catchments as catchment_figure
     from asi_design.runs.catchment import exit_catchments
     from asi_design.world.build import build_world
     from asi_design.world.building import exit_catchment, label_nodes
+    from tests.conftest import build_small_plan
 
     out, summary, _ = evaluated
     md = (out / "report.md").read_text()
@@ -204,9 +219,11 @@ def test_exposure_tracking_follows_the_sim_overrides(small_plan):
 
 
 def _three(small_plan):
-    return (make_variant(small_plan, name="open", shooter="greedy"),
-            make_variant(small_plan, name="wing", elements=[WING], shooter="greedy"),
-            make_variant(small_plan, name="closed", blocked=["exit-1"], shooter="greedy"))
+    return (
+        make_variant(small_plan, name="open", shooter="greedy"),
+        make_variant(small_plan, name="wing", elements=[WING], shooter="greedy"),
+        make_variant(small_plan, name="closed", blocked=["exit-1"], shooter="greedy"),
+    )
 
 
 def test_comparison_report_is_paired_and_matches_statsmodels(tmp_path, small_plan):
@@ -224,12 +241,16 @@ def test_comparison_report_is_paired_and_matches_statsmodels(tmp_path, small_pla
     c = res["comparison"]["evacuation_rate"]
     long = pd.DataFrame([{"run": i, "variant": n, "y": y} for n, ys in groups.items() for i, y in enumerate(ys)])
     ref = AnovaRM(long, "y", "run", within=["variant"]).fit().anova_table
-    assert c["test"]["F"] == pytest.approx(ref["F Value"].iloc[0]) and c["test"]["p"] == pytest.approx(ref["Pr > F"].iloc[0])
+    assert c["test"]["F"] == pytest.approx(ref["F Value"].iloc[0]) and c["test"]["p"] == pytest.approx(
+        ref["Pr > F"].iloc[0]
+    )
     assert c["test"]["df"] == [2, 18]
     fr = sps.friedmanchisquare(*groups.values())
     assert c["friedman"]["chi2"] == pytest.approx(fr.statistic) and c["friedman"]["p"] == pytest.approx(fr.pvalue)
-    raw = [sps.ttest_rel(groups[b], groups[a]).pvalue for a, b in (("open", "wing"), ("open", "closed"),
-                                                                  ("wing", "closed"))]
+    raw = [
+        sps.ttest_rel(groups[b], groups[a]).pvalue
+        for a, b in (("open", "wing"), ("open", "closed"), ("wing", "closed"))
+    ]
     assert [t["p_holm"] for t in c["pairwise"]] == pytest.approx(multipletests(raw, method="holm")[1].tolist())
     base = c["vs_baseline"]
     assert [r["variant"] for r in base] == ["wing", "closed"]
@@ -242,8 +263,15 @@ def test_comparison_report_is_paired_and_matches_statsmodels(tmp_path, small_pla
     assert order == sorted(groups, key=lambda n: -sum(groups[n]) / len(groups[n]))
     assert groups["closed"] != groups["open"]  # blocking the only exit changes the outcome
     figs = sorted(p.name for p in (tmp_path / "figures").glob("*.png"))
-    assert figs == ["differences.png", "exit_usage.png", "harm_difference.png", "harm_maps.png", "hiding_places.png",
-                    "means_ci.png", "trajectories.png"]
+    assert figs == [
+        "differences.png",
+        "exit_usage.png",
+        "harm_difference.png",
+        "harm_maps.png",
+        "hiding_places.png",
+        "means_ci.png",
+        "trajectories.png",
+    ]
     assert len(_embedded_pngs((tmp_path / "report.html").read_text())) == len(figs)
     for line in ("**evacuated**: left the building", "**in building**: unharmed and still inside"):
         assert line in md

@@ -10,8 +10,16 @@ import pytest
 from scipy import stats as st
 
 from asi_design.analysis.stats import (
-    AnovaResult, StatsError, anova_power, describe, effect_from_F, format_anova, format_p, one_way_anova,
-    sensitivity_f, tukey_hsd,
+    AnovaResult,
+    StatsError,
+    anova_power,
+    describe,
+    effect_from_F,
+    format_anova,
+    format_p,
+    one_way_anova,
+    sensitivity_f,
+    tukey_hsd,
 )
 from asi_design.cli import main
 from asi_design.core.errors import AsiDesignError
@@ -52,8 +60,17 @@ def test_design_vectors_print_like_the_study():
     lines = []
     for F, df1, df2, _, _ in STUDY[:3]:
         eta, f, d = effect_from_F(F, df1, df2)
-        res = AnovaResult(F=F, p=float(st.f.sf(F, df1, df2)), df_between=df1, df_within=df2, eta_p2=eta,
-                          cohens_f=f, d=d, ss_between=math.nan, ss_within=math.nan)
+        res = AnovaResult(
+            F=F,
+            p=float(st.f.sf(F, df1, df2)),
+            df_between=df1,
+            df_within=df2,
+            eta_p2=eta,
+            cohens_f=f,
+            d=d,
+            ss_between=math.nan,
+            ss_within=math.nan,
+        )
         lines.append(format_anova(res))
     assert lines == [
         "F(2, 2197) = 27.796, p < 0.001, eta_p2 = 0.025, d = 0.320",
@@ -63,8 +80,17 @@ def test_design_vectors_print_like_the_study():
     # The harm-rate line of section 3.2 has p = 0.033, printed with three decimals.
     F, df1, df2 = 2.308, 6, 693
     eta, f, d = effect_from_F(F, df1, df2)
-    res = AnovaResult(F=F, p=float(st.f.sf(F, df1, df2)), df_between=df1, df_within=df2, eta_p2=eta,
-                      cohens_f=f, d=d, ss_between=math.nan, ss_within=math.nan)
+    res = AnovaResult(
+        F=F,
+        p=float(st.f.sf(F, df1, df2)),
+        df_between=df1,
+        df_within=df2,
+        eta_p2=eta,
+        cohens_f=f,
+        d=d,
+        ss_between=math.nan,
+        ss_within=math.nan,
+    )
     assert format_anova(res) == "F(6, 693) = 2.308, p = 0.033, eta_p2 = 0.020, d = 0.286"
     assert format_anova(res, study_rounding=False).endswith("d = 0.283")
 
@@ -75,21 +101,23 @@ def test_anova_matches_scipy_and_statsmodels_on_unequal_groups():
     from statsmodels.formula.api import ols
 
     rng = np.random.default_rng(20240601)
-    groups = _groups(rng, [("full", 0.36, 0.11, 37), ("five", 0.38, 0.12, 52), ("four", 0.42, 0.14, 23),
-                           ("one", 0.40, 0.10, 1)])
+    groups = _groups(
+        rng, [("full", 0.36, 0.11, 37), ("five", 0.38, 0.12, 52), ("four", 0.42, 0.14, 23), ("one", 0.40, 0.10, 1)]
+    )
     res = one_way_anova(groups)
     ref = st.f_oneway(*groups.values())
-    assert res.F == pytest.approx(ref.statistic, rel=1e-10)
+    assert pytest.approx(ref.statistic, rel=1e-10) == res.F
     assert res.p == pytest.approx(ref.pvalue, rel=1e-9)
     assert (res.df_between, res.df_within) == (3, 113 - 4)
 
     import pandas as pd
 
-    df = pd.DataFrame({"y": np.concatenate(list(groups.values())),
-                       "g": np.concatenate([[k] * len(v) for k, v in groups.items()])})
+    df = pd.DataFrame(
+        {"y": np.concatenate(list(groups.values())), "g": np.concatenate([[k] * len(v) for k, v in groups.items()])}
+    )
     table = sm.stats.anova_lm(ols("y ~ C(g)", data=df).fit(), typ=2)
     ss_b, ss_w = table.loc["C(g)", "sum_sq"], table.loc["Residual", "sum_sq"]
-    assert res.F == pytest.approx(table.loc["C(g)", "F"], rel=1e-9)
+    assert pytest.approx(table.loc["C(g)", "F"], rel=1e-9) == res.F
     assert res.p == pytest.approx(table.loc["C(g)", "PR(>F)"], rel=1e-8)
     assert res.eta_p2 == pytest.approx(ss_b / (ss_b + ss_w), rel=1e-10)
     assert res.cohens_f == pytest.approx(math.sqrt(res.eta_p2 / (1 - res.eta_p2)))
@@ -133,12 +161,18 @@ def _scipy_tukey(groups, alpha=0.05):
     ci = res.confidence_interval(confidence_level=1 - alpha)
     k = len(groups)
     pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
-    return (np.array([res.statistic[j, i] for i, j in pairs]), np.array([res.pvalue[i, j] for i, j in pairs]),
-            np.array([[ci.low[j, i], ci.high[j, i]] for i, j in pairs]))
+    return (
+        np.array([res.statistic[j, i] for i, j in pairs]),
+        np.array([res.pvalue[i, j] for i, j in pairs]),
+        np.array([[ci.low[j, i], ci.high[j, i]] for i, j in pairs]),
+    )
 
 
-@pytest.mark.parametrize("sizes", [(100, 600, 1500), (100,) * 7, (100,) * 15, (100,) * 22],
-                         ids=["by-count", "one-blocked", "two-blocked", "all-22"])
+@pytest.mark.parametrize(
+    "sizes",
+    [(100, 600, 1500), (100,) * 7, (100,) * 15, (100,) * 22],
+    ids=["by-count", "one-blocked", "two-blocked", "all-22"],
+)
 def test_fast_tukey_equals_scipy_on_the_study_group_sizes(sizes):
     """The study's levels: exits available (3 pooled groups), one blocked (7), two blocked (15); all 22."""
     rng = np.random.default_rng(len(sizes))
@@ -162,8 +196,13 @@ def test_studentized_range_equals_scipy_over_k_df_and_q():
     q = np.array([0.05, 0.7, 2.0, 3.3, 4.5, 6.0, 9.0, 25.0])
     for k in (2, 5, 22):
         for df in (2, 9, 150, 2197, 200_000):
-            np.testing.assert_allclose(_studentized_range_cdf(q, k, df), st.studentized_range.cdf(q, k, df),
-                                       rtol=0, atol=1e-10, err_msg=f"k={k} df={df}")
+            np.testing.assert_allclose(
+                _studentized_range_cdf(q, k, df),
+                st.studentized_range.cdf(q, k, df),
+                rtol=0,
+                atol=1e-10,
+                err_msg=f"k={k} df={df}",
+            )
     for k, df in ((3, 2197), (7, 693), (15, 1485), (22, 2178), (4, 6)):
         assert _studentized_range_ppf(0.95, k, df) == pytest.approx(st.studentized_range.ppf(0.95, k, df), abs=1e-9)
 
@@ -186,7 +225,8 @@ def test_power_matches_statsmodels_and_is_monotone():
     from statsmodels.stats.power import FTestAnovaPower
 
     assert anova_power(0.1, 22, 2200) == pytest.approx(
-        FTestAnovaPower().power(effect_size=0.1, nobs=2200, alpha=0.05, k_groups=22), rel=1e-6)
+        FTestAnovaPower().power(effect_size=0.1, nobs=2200, alpha=0.05, k_groups=22), rel=1e-6
+    )
     fs = [anova_power(f, 5, 250) for f in (0.0, 0.05, 0.1, 0.2, 0.3, 0.5)]
     assert fs[0] == pytest.approx(0.05) and all(a < b for a, b in zip(fs, fs[1:])) and fs[-1] > 0.99
     ns = [anova_power(0.15, 5, n) for n in (50, 100, 200, 400, 800)]
@@ -203,13 +243,16 @@ def test_sensitivity_reproduces_study_gpower_value():
     assert sensitivity_f(2, 4) > 1.0  # tiny designs need enormous effects, still solved
 
 
-@pytest.mark.parametrize("groups, match", [
-    ({"only": [1.0, 2.0, 3.0]}, "at least 2 groups"),
-    ({}, "at least 2 groups"),
-    ({"a": [1.0, 2.0], "b": []}, "'b' has 0"),
-    ({"a": [1.0], "b": [2.0]}, "more values than groups"),
-    ({"a": [1.0, float("nan")], "b": [2.0, 3.0]}, "finite"),
-])
+@pytest.mark.parametrize(
+    "groups, match",
+    [
+        ({"only": [1.0, 2.0, 3.0]}, "at least 2 groups"),
+        ({}, "at least 2 groups"),
+        ({"a": [1.0, 2.0], "b": []}, "'b' has 0"),
+        ({"a": [1.0], "b": [2.0]}, "more values than groups"),
+        ({"a": [1.0, float("nan")], "b": [2.0, 3.0]}, "finite"),
+    ],
+)
 def test_anova_degenerate_inputs_raise(groups, match):
     with pytest.raises(StatsError, match=match) as info:
         one_way_anova(groups)

@@ -19,7 +19,8 @@ ROOT = Path(__file__).resolve().parents[2]
 THREE_EXITS = SMALL_PLAN_YAML.replace(
     "  - {id: exit-1, at: [15, 0], width: 1.0}\n",
     "  - {id: exit-1, at: [15, 0], width: 1.0}\n  - {id: exit-2, at: [5, 10], width: 1.0}\n"
-    "  - {id: exit-3, at: [20, 7], width: 1.0}\n")
+    "  - {id: exit-3, at: [20, 7], width: 1.0}\n",
+)
 
 
 def test_office_has_22_configurations_and_never_blocks_the_entrance():
@@ -57,8 +58,9 @@ def test_exit_study_levels_match_the_stored_runs(run_cli, tmp_path):
     plan = tmp_path / "three.yaml"
     plan.write_text(THREE_EXITS)
     out = tmp_path / "study"
-    res = run_cli("study", "exits", plan, "--blocked", "0-2", "--runs", 8, "--shooter", "greedy", "--out", out,
-                  "--quiet")
+    res = run_cli(
+        "study", "exits", plan, "--blocked", "0-2", "--runs", 8, "--shooter", "greedy", "--out", out, "--quiet"
+    )
     assert res.code == 0, res.err
     assert "7 configurations x 8 runs" in res.out and "by number of exits, evacuation rate: F(2, 53)" in res.out
     data = json.loads((out / "results.json").read_text())["study"]
@@ -66,8 +68,11 @@ def test_exit_study_levels_match_the_stored_runs(run_cli, tmp_path):
         names = [v["name"] for v in store.variants()]
         evac = {n: np.array(store.metric(n, "evacuation_rate")) * 100 for n in names}
     assert names[0] == "full access" and len(names) == 7
-    by_k = {0: ["full access"], 1: [n for n in names if n.count("exit") == 1],
-            2: [n for n in names if n.count("exit") == 2]}
+    by_k = {
+        0: ["full access"],
+        1: [n for n in names if n.count("exit") == 1],
+        2: [n for n in names if n.count("exit") == 2],
+    }
     pooled = {k: np.concatenate([evac[n] for n in ns]) for k, ns in by_k.items()}
     ref = stats.one_way_anova(pooled)
     got = data["by_count"]["anova"]["evacuation_rate"]
@@ -82,9 +87,11 @@ def test_exit_study_levels_match_the_stored_runs(run_cli, tmp_path):
     assert lev2["anova"]["evacuation_rate"]["df"] == [2, 21]
     means = [r["evacuation_rate"]["mean"] for r in lev2["table"]]
     assert means == sorted(means, reverse=True)
-    assert {r["configuration"] for r in lev2["table"]} == {"exit-1 and exit-2 not available",
-                                                           "exit-1 and exit-3 not available",
-                                                           "exit-2 and exit-3 not available"}
+    assert {r["configuration"] for r in lev2["table"]} == {
+        "exit-1 and exit-2 not available",
+        "exit-1 and exit-3 not available",
+        "exit-2 and exit-3 not available",
+    }
     imp = {r["exit"]: r for r in data["exit_importance"]}
     assert set(imp) == {"exit-1", "exit-2", "exit-3"}
     drop = imp["exit-1"]["evacuation_drop"]
@@ -103,22 +110,33 @@ def test_exit_study_levels_match_the_stored_runs(run_cli, tmp_path):
     report = (out / "report.md").read_text()
     assert report.count("Tukey HSD, ") == 6  # 2 metrics x 3 levels
     figs = {p.name for p in (out / "figures").glob("*.png")}
-    assert {"trajectories.png", "by_count.png", "configurations_1.png", "configurations_2.png",
-            "exit_importance.png", "harm_heatmap.png"} <= figs
+    assert {
+        "trajectories.png",
+        "by_count.png",
+        "configurations_1.png",
+        "configurations_2.png",
+        "exit_importance.png",
+        "harm_heatmap.png",
+    } <= figs
 
 
 def test_reproduction_post_hoc_rows_come_from_the_studys_tukey_results(run_cli, tmp_path):
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("reproduce_study", Path(__file__).resolve().parents[2]
-                                                  / "examples" / "reproduce_study.py")
+    spec = importlib.util.spec_from_file_location(
+        "reproduce_study", Path(__file__).resolve().parents[2] / "examples" / "reproduce_study.py"
+    )
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     plan = tmp_path / "three.yaml"
     plan.write_text(THREE_EXITS)
     out = tmp_path / "study"
-    assert run_cli("study", "exits", plan, "--blocked", "0-2", "--runs", 8, "--shooter", "greedy", "--out", out,
-                   "--quiet").code == 0
+    assert (
+        run_cli(
+            "study", "exits", plan, "--blocked", "0-2", "--runs", 8, "--shooter", "greedy", "--out", out, "--quiet"
+        ).code
+        == 0
+    )
     study = json.loads((out / "results.json").read_text())["study"]
     lines = mod._post_hoc(study)
     rows = [ln for ln in lines if ln.startswith("| exit-")]
@@ -134,8 +152,21 @@ def test_a_paired_study_shares_the_incidents_and_tests_them_run_by_run(run_cli, 
     plan = tmp_path / "three.yaml"
     plan.write_text(THREE_EXITS)
     out = tmp_path / "study"
-    res = run_cli("study", "exits", plan, "--blocked", "0-1", "--runs", 8, "--shooter", "greedy", "--out", out,
-                  "--quiet", "--paired")
+    res = run_cli(
+        "study",
+        "exits",
+        plan,
+        "--blocked",
+        "0-1",
+        "--runs",
+        8,
+        "--shooter",
+        "greedy",
+        "--out",
+        out,
+        "--quiet",
+        "--paired",
+    )
     assert res.code == 0, res.err
     data = json.loads((out / "results.json").read_text())
     assert data["design"] == "paired"
@@ -162,8 +193,24 @@ def test_decide_runs_the_study_paired_and_reports_configurations_stopped_at_diff
     plan = tmp_path / "three.yaml"
     plan.write_text(THREE_EXITS)
     out = tmp_path / "study"
-    res = run_cli("--json", "study", "exits", plan, "--blocked", "0-1", "--decide", "--block", "10",
-                  "--max-runs", "30", "--shooter", "greedy", "--out", out, "--quiet")
+    res = run_cli(
+        "--json",
+        "study",
+        "exits",
+        plan,
+        "--blocked",
+        "0-1",
+        "--decide",
+        "--block",
+        "10",
+        "--max-runs",
+        "30",
+        "--shooter",
+        "greedy",
+        "--out",
+        out,
+        "--quiet",
+    )
     assert res.code == 0, res.err
     data = json.loads((out / "results.json").read_text())
     assert data["design"] == "paired"  # --decide runs the configurations on the same incidents

@@ -46,8 +46,12 @@ def test_pedpy_reads_the_export_and_its_speeds_and_densities_hold(reports):
     out = reports / "with" / "trajectories"
     index = json.loads((out / "trajectories.json").read_text())
     assert index["frame_rate"] == 2.0 and [r["run_index"] for r in index["runs"]] == [0, 1]
-    assert sorted(p.name for p in out.iterdir()) == ["run_0000.txt", "run_0001.txt", "trajectories.json",
-                                                      "walkable_area.wkt"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "run_0000.txt",
+        "run_0001.txt",
+        "trajectories.json",
+        "walkable_area.wkt",
+    ]
     records, trajs = _records(reports / "with")
     area = pedpy.WalkableArea((out / "walkable_area.wkt").read_text())
     assert area.polygon.area == pytest.approx(index["walkable_area_m2"], rel=1e-6)
@@ -61,8 +65,9 @@ def test_pedpy_reads_the_export_and_its_speeds_and_densities_hold(reports):
         assert data.data.frame.max() <= t.frames - 1
         # every position on the walkable floor (cell centres: within half a 0.25 m cell of it)
         assert shapely.within(data.data.point, area.polygon.buffer(0.125)).all()
-        speed = pedpy.compute_individual_speed(traj_data=data, frame_step=1,
-                                               speed_calculation=pedpy.SpeedCalculation.BORDER_EXCLUDE)
+        speed = pedpy.compute_individual_speed(
+            traj_data=data, frame_step=1, speed_calculation=pedpy.SpeedCalculation.BORDER_EXCLUDE
+        )
         moving = speed.speed[speed.speed > 0.1]
         assert len(moving) > 20 and 0.5 <= moving.median() <= 2.0 and moving.max() <= 2.0
         # the classic density of the floor, frame 0: all the run's occupants over the box's area
@@ -75,11 +80,12 @@ def test_pedpy_reads_the_export_and_its_speeds_and_densities_hold(reports):
         assert np.allclose(seen, inside[density.index.to_numpy()])
         assert seen[-1] < seen[0]  # people left
         # PedPy's density profile on a 1 m grid over the walkable area: per frame it adds up to those inside
-        profiles = pedpy.compute_density_profile(data=data.data, walkable_area=area, grid_size=1.0,
-                                                 density_method=pedpy.DensityMethod.CLASSIC)
+        profiles = pedpy.compute_density_profile(
+            data=data.data, walkable_area=area, grid_size=1.0, density_method=pedpy.DensityMethod.CLASSIC
+        )
         frames = np.unique(data.data.frame.to_numpy())
         assert len(profiles) == len(frames)
-        assert np.allclose([p.sum() * 1.0 ** 2 for p in profiles], inside[frames])
+        assert np.allclose([p.sum() * 1.0**2 for p in profiles], inside[frames])
         assert 0 < max(p.max() for p in profiles) <= SimConfig().jam_density  # people per m2: never past a jam
 
 

@@ -16,7 +16,12 @@ from scipy import stats as sps
 
 from asi_design.analysis.summary import VariantRuns
 from asi_design.analysis.verdicts import (
-    VerdictRules, design_verdict, resolution, runs_needed, verdict_sentences, verdicts,
+    VerdictRules,
+    design_verdict,
+    resolution,
+    runs_needed,
+    verdict_sentences,
+    verdicts,
 )
 from asi_design.runs.variant import make_variant
 from tests.elements.test_simulation import corridor_plan
@@ -33,8 +38,12 @@ def _variant(name: str):
 def runs_of(name: str, harm: np.ndarray, evac: np.ndarray, indices=None) -> VariantRuns:
     """A variant's runs with the given harm and evacuation rates in percent."""
     metrics = [{"harm_rate": h / 100.0, "evacuation_rate": e / 100.0} for h, e in zip(harm, evac)]
-    return VariantRuns(variant=_variant(name), seed=0, metrics=metrics,
-                       run_indices=list(indices) if indices is not None else list(range(len(metrics))))
+    return VariantRuns(
+        variant=_variant(name),
+        seed=0,
+        metrics=metrics,
+        run_indices=list(indices) if indices is not None else list(range(len(metrics))),
+    )
 
 
 def _rates(rng, n, p_harm, p_evac, occupants=100):
@@ -58,8 +67,9 @@ def test_p_values_match_scipy_paired_and_welch():
     t = _one(v, "b", "harm_rate")
     d = h1 - h0
     assert t.p_zero == pytest.approx(sps.ttest_rel(h1, h0).pvalue, rel=1e-9)
-    beyond = 2 * min(sps.ttest_1samp(d, margin, alternative="greater").pvalue,
-                     sps.ttest_1samp(d, -margin, alternative="less").pvalue)
+    beyond = 2 * min(
+        sps.ttest_1samp(d, margin, alternative="greater").pvalue, sps.ttest_1samp(d, -margin, alternative="less").pvalue
+    )
     assert t.p_difference == pytest.approx(min(1.0, beyond), rel=1e-9)  # the minimum-effect test
     lower = sps.ttest_1samp(d, -margin, alternative="greater").pvalue
     upper = sps.ttest_1samp(d, margin, alternative="less").pvalue
@@ -69,8 +79,10 @@ def test_p_values_match_scipy_paired_and_welch():
     tw = _one(w, "b", "evacuation_rate")
     assert tw.n == (40, 25)
     assert tw.p_zero == pytest.approx(sps.ttest_ind(e1[:25], e0, equal_var=False).pvalue, rel=1e-9)
-    beyond = 2 * min(sps.ttest_ind(e1[:25] - margin, e0, equal_var=False, alternative="greater").pvalue,
-                     sps.ttest_ind(e1[:25] + margin, e0, equal_var=False, alternative="less").pvalue)
+    beyond = 2 * min(
+        sps.ttest_ind(e1[:25] - margin, e0, equal_var=False, alternative="greater").pvalue,
+        sps.ttest_ind(e1[:25] + margin, e0, equal_var=False, alternative="less").pvalue,
+    )
     assert tw.p_difference == pytest.approx(min(1.0, beyond), rel=1e-9)
     lo = sps.ttest_ind(e1[:25] + margin, e0, equal_var=False, alternative="greater").pvalue
     hi = sps.ttest_ind(e1[:25] - margin, e0, equal_var=False, alternative="less").pvalue
@@ -81,11 +93,11 @@ def test_the_four_verdicts_on_known_differences():
     rng = np.random.default_rng(7)
     h0, e0 = _rates(rng, 60, 0.2, 0.7)
     base = runs_of("base", h0, e0)
-    safer = runs_of("safer", np.clip(h0 - 8 + rng.normal(0, 2, 60), 0, 100), e0)      # 8 points fewer harmed
-    worse = runs_of("worse", h0, np.clip(e0 - 10 + rng.normal(0, 3, 60), 0, 100))     # 10 points fewer out
-    same = runs_of("same", h0.copy(), e0.copy())                                       # identical runs
+    safer = runs_of("safer", np.clip(h0 - 8 + rng.normal(0, 2, 60), 0, 100), e0)  # 8 points fewer harmed
+    worse = runs_of("worse", h0, np.clip(e0 - 10 + rng.normal(0, 3, 60), 0, 100))  # 10 points fewer out
+    same = runs_of("same", h0.copy(), e0.copy())  # identical runs
     tiny = runs_of("tiny", h0 + 0.3 + rng.normal(0, 0.2, 60), e0 + rng.normal(0, 0.3, 60))  # real, below the margin
-    noisy = runs_of("noisy", *_rates(rng, 60, 0.2, 0.7))                              # unrelated runs
+    noisy = runs_of("noisy", *_rates(rng, 60, 0.2, 0.7))  # unrelated runs
     v = verdicts([base, safer, worse, same, tiny, noisy], paired=True, rules=VerdictRules(margin=2.0))
     assert _one(v, "safer", "harm_rate").verdict == "safer"
     assert design_verdict(v.of("safer")) == "safer"
@@ -105,8 +117,9 @@ def test_the_four_verdicts_on_known_differences():
     assert n.runs_if_alike == math.ceil(((sps.norm.ppf(1 - a) + sps.norm.ppf(0.9)) * n.sd / 2.0) ** 2)
     assert v.family == 10
     lines = verdict_sentences(v)
-    assert lines[0].startswith("**safer** against base: safer (60 paired runs). Harm rate: safer, by more than 2 "
-                               "points (-")
+    assert lines[0].startswith(
+        "**safer** against base: safer (60 paired runs). Harm rate: safer, by more than 2 points (-"
+    )
     assert "not yet distinguishable" in lines[-1] and "runs per design" in lines[-1]
 
 
@@ -153,8 +166,11 @@ def test_no_false_claim_beyond_alpha_at_the_margin():
     for _ in range(trials):
         h0 = rng.normal(20, 6, 80)
         h1 = h0 + rng.normal(2.0, 6, 80)  # exactly M = 2 points more harm
-        v = verdicts([runs_of("a", h0, h0), runs_of("b", h1, h0)], paired=True,
-                     rules=VerdictRules(margin=2.0, metrics=("harm_rate",)))
+        v = verdicts(
+            [runs_of("a", h0, h0), runs_of("b", h1, h0)],
+            paired=True,
+            rules=VerdictRules(margin=2.0, metrics=("harm_rate",)),
+        )
         equivalent += v.tests[0].verdict == "equivalent"
         beyond += v.tests[0].verdict == "less safe"
     bound = 0.05 + 3 * math.sqrt(0.05 * 0.95 / trials)
@@ -170,8 +186,11 @@ def test_verdicts_converge_on_one_answer_for_a_real_difference_inside_the_margin
         h0 = rng.normal(20, 6, 2000)
         h1 = h0 + rng.normal(1.0, 6, 2000)
         for n in (50, 200, 800, 2000):
-            v = verdicts([runs_of("a", h0[:n], h0[:n]), runs_of("b", h1[:n], h0[:n])], paired=True,
-                         rules=VerdictRules(margin=2.0, metrics=("harm_rate",)))
+            v = verdicts(
+                [runs_of("a", h0[:n], h0[:n]), runs_of("b", h1[:n], h0[:n])],
+                paired=True,
+                rules=VerdictRules(margin=2.0, metrics=("harm_rate",)),
+            )
             assert v.tests[0].verdict in ("equivalent", "not yet distinguishable")
     assert v.tests[0].verdict == "equivalent" and v.tests[0].p_zero < 1e-6
 
@@ -183,8 +202,10 @@ def test_runs_needed_formula_and_degenerate_spread():
 
 
 def test_fewer_than_two_runs_is_not_yet_distinguishable_with_no_numbers():
-    v = verdicts([runs_of("a", np.array([10.0]), np.array([80.0])), runs_of("b", np.array([30.0]), np.array([60.0]))],
-                 paired=True)
+    v = verdicts(
+        [runs_of("a", np.array([10.0]), np.array([80.0])), runs_of("b", np.array([30.0]), np.array([60.0]))],
+        paired=True,
+    )
     assert {t.verdict for t in v.tests} == {"not yet distinguishable"}
     assert "fewer than two runs" in verdict_sentences(v)[0]
 

@@ -23,8 +23,9 @@ from tests.conftest import cli_imports
 
 def _rows(path) -> dict[str, list[dict]]:
     out: dict[str, list[dict]] = {}
-    for r in csv.DictReader(open(path, encoding="utf-8")):
-        out.setdefault(r["variant"], []).append(r)
+    with open(path, encoding="utf-8") as fh:
+        for r in csv.DictReader(fh):
+            out.setdefault(r["variant"], []).append(r)
     return {k: sorted(v, key=lambda r: int(r["run_index"])) for k, v in out.items()}
 
 
@@ -75,7 +76,9 @@ def test_evaluate_adapts_saves_uses_names_and_reuses_the_model(run_cli, small_ya
     assert json.loads((folder / "adapt.json").read_text()) == info
     # other settings: refused in one line, nothing touched; --restart trains again
     other = run_cli(*args, "--adapt", "1200")
-    assert other.code != 0 and len(other.err_lines) == 1 and "--restart" in other.err and "steps 1500 -> 1200" in other.err
+    assert (
+        other.code != 0 and len(other.err_lines) == 1 and "--restart" in other.err and "steps 1500 -> 1200" in other.err
+    )
     assert json.loads((folder / "adapt.json").read_text()) == info
     redone = run_cli(*args, "--adapt", "1200", "--restart")
     assert redone.code == 0, redone.err
@@ -85,18 +88,22 @@ def test_evaluate_adapts_saves_uses_names_and_reuses_the_model(run_cli, small_ya
 def test_same_seed_and_steps_give_the_same_weights(run_cli, small_yaml, tmp_path):
     hashes = {}
     for name, seed in (("a", 1), ("b", 1), ("c", 2)):
-        res = run_cli("evaluate", small_yaml, "--runs", 1, "--seed", seed, "--adapt", 700, "--out", tmp_path / name,
-                      "--quiet")
+        res = run_cli(
+            "evaluate", small_yaml, "--runs", 1, "--seed", seed, "--adapt", 700, "--out", tmp_path / name, "--quiet"
+        )
         assert res.code == 0, res.err
         hashes[name] = weights_sha256(tmp_path / name / "ppo-adapted")
         assert read_adaptation(tmp_path / name / "ppo-adapted")["weights_sha256"] == hashes[name]
     assert hashes["a"] == hashes["b"] != hashes["c"]
-    assert load_model(tmp_path / "a" / "ppo-adapted").meta["adapted"]["settings_hash"] == \
-        load_model(tmp_path / "b" / "ppo-adapted").meta["adapted"]["settings_hash"]
+    assert (
+        load_model(tmp_path / "a" / "ppo-adapted").meta["adapted"]["settings_hash"]
+        == load_model(tmp_path / "b" / "ppo-adapted").meta["adapted"]["settings_hash"]
+    )
 
     # reusing it loads neither torch nor SB3 (a resumed report costs no training imports)
-    assert cli_imports("evaluate", small_yaml, "--runs", 1, "--seed", 1, "--adapt", 700, "--quiet",
-                       "--out", tmp_path / "b") == (0, False, False)
+    assert cli_imports(
+        "evaluate", small_yaml, "--runs", 1, "--seed", 1, "--adapt", 700, "--quiet", "--out", tmp_path / "b"
+    ) == (0, False, False)
 
     # weights changed after training are not reused silently
     npz = tmp_path / "a" / "ppo-adapted" / "shooter.npz"
@@ -108,8 +115,17 @@ def test_same_seed_and_steps_give_the_same_weights(run_cli, small_yaml, tmp_path
     assert res.code != 0 and len(res.err_lines) == 1 and "weights differ" in res.err and "--restart" in res.err
 
 
-@pytest.mark.parametrize("value, says", [("0", "64 to 50,000,000"), ("-5", "training steps"), ("lots", "200k"),
-                                         ("1e12", "200k"), ("60M", "64 to 50,000,000"), ("1.5", "64 to")])
+@pytest.mark.parametrize(
+    "value, says",
+    [
+        ("0", "64 to 50,000,000"),
+        ("-5", "training steps"),
+        ("lots", "200k"),
+        ("1e12", "200k"),
+        ("60M", "64 to 50,000,000"),
+        ("1.5", "64 to"),
+    ],
+)
 def test_bad_steps_are_one_line(run_cli, small_yaml, tmp_path, value, says):
     res = run_cli("evaluate", small_yaml, "--runs", 2, "--out", tmp_path / "x", f"--adapt={value}")
     assert res.code == 2 and len(res.err_lines) == 1 and says in res.err
@@ -126,11 +142,17 @@ def test_adapt_needs_a_learned_shooter_and_ppo_adapted_needs_adapt(run_cli, smal
 
 def test_shooters_put_the_adapted_model_beside_the_shipped_one(run_cli, small_yaml, tmp_path):
     out = tmp_path / "env"
-    res = run_cli("evaluate", small_yaml, "--runs", 4, "--out", out, "--adapt", "600", "--shooters", "greedy,ppo,oracle")
+    res = run_cli(
+        "evaluate", small_yaml, "--runs", 4, "--out", out, "--adapt", "600", "--shooters", "greedy,ppo,oracle"
+    )
     assert res.code == 0, res.err
     data = json.loads((out / "results.json").read_text())
     env = data["envelope"]
-    assert env["labels"] == [r["label"] for r in env["designs"][0]["shooters"]] == ["greedy", "ppo", "ppo-adapted", "oracle"]
+    assert (
+        env["labels"]
+        == [r["label"] for r in env["designs"][0]["shooters"]]
+        == ["greedy", "ppo", "ppo-adapted", "oracle"]
+    )
     assert env["designs"][0]["main"] == str(out / "ppo-adapted")
     rows = _rows(out / "runs.csv")
     assert set(rows) == {"small", "small [greedy]", "small [ppo]", "small [oracle]"}
@@ -149,8 +171,10 @@ def test_compare_batch_and_study_adapt_on_every_world(run_cli, small_yaml, tmp_p
     assert "Shooter adapted to this site" in (tmp_path / "c" / "report.md").read_text()
 
     bf = tmp_path / "batch.yaml"
-    bf.write_text(f"asi_batch: 1\nname: two\nbase: {small_yaml.name}\nruns: 2\nvariants:\n"
-                  "  - {name: base}\n  - {name: closed, blocked: [exit-1], shooter: greedy}\n")
+    bf.write_text(
+        f"asi_batch: 1\nname: two\nbase: {small_yaml.name}\nruns: 2\nvariants:\n"
+        "  - {name: base}\n  - {name: closed, blocked: [exit-1], shooter: greedy}\n"
+    )
     res = run_cli("batch", bf, "--adapt", "500", "--out", tmp_path / "b")
     assert res.code == 0, res.err
     data = json.loads((tmp_path / "b" / "results.json").read_text())
@@ -158,8 +182,9 @@ def test_compare_batch_and_study_adapt_on_every_world(run_cli, small_yaml, tmp_p
     assert shooters == {"base": str(tmp_path / "b" / "ppo-adapted"), "closed": "greedy"}  # a named shooter stays
     assert data["adapted_shooter"]["worlds"] == 2  # the plan and its variant with exit-1 blocked
 
-    res = run_cli("study", "exits", small_yaml, "--blocked", "0-1", "--runs", 2, "--adapt", "500",
-                  "--out", tmp_path / "s")
+    res = run_cli(
+        "study", "exits", small_yaml, "--blocked", "0-1", "--runs", 2, "--adapt", "500", "--out", tmp_path / "s"
+    )
     assert res.code == 0, res.err
     data = json.loads((tmp_path / "s" / "results.json").read_text())
     assert data["adapted_shooter"]["worlds"] == 2 and "Shooter adapted" in (tmp_path / "s" / "report.md").read_text()

@@ -17,10 +17,14 @@ from asi_design.runs.store import RunStore
 from tests.elements.test_simulation import WING_WALLS, corridor_plan
 
 LABELS = {"evacuation rate": "evacuation_rate", "harm rate": "harm_rate", "sight exposure (occupant-s)": "exposure_s"}
-PAIRED_LINE = re.compile(r"^(evacuation rate|harm rate|sight exposure \(occupant-s\)): "
-                         r"(paired t\((\d+)\) = (\S+), p (?:=|<) (\S+); Wilcoxon p (?:=|<) (\S+))$")
-ANOVA_LINE = re.compile(r"^(evacuation rate|harm rate|sight exposure \(occupant-s\)): (F\(1, (\d+)\) = [^;]+); "
-                        r"Tukey HSD: (\d) of 1 pairs differ$")
+PAIRED_LINE = re.compile(
+    r"^(evacuation rate|harm rate|sight exposure \(occupant-s\)): "
+    r"(paired t\((\d+)\) = (\S+), p (?:=|<) (\S+); Wilcoxon p (?:=|<) (\S+))$"
+)
+ANOVA_LINE = re.compile(
+    r"^(evacuation rate|harm rate|sight exposure \(occupant-s\)): (F\(1, (\d+)\) = [^;]+); "
+    r"Tukey HSD: (\d) of 1 pairs differ$"
+)
 
 
 @pytest.fixture
@@ -36,8 +40,10 @@ def _stored(out):
         vals = {}
         for name in ("corridor", "walls"):
             rows = store.runs(name, records=False)
-            vals[name] = {m: np.array([r["metrics"][m] * (100.0 if m.endswith("_rate") else 1.0) for r in rows])
-                          for m in LABELS.values()}
+            vals[name] = {
+                m: np.array([r["metrics"][m] * (100.0 if m.endswith("_rate") else 1.0) for r in rows])
+                for m in LABELS.values()
+            }
             vals[name]["seed"] = [r["seed"] for r in rows]
         return vals
     finally:
@@ -85,8 +91,21 @@ def test_compare_prints_paired_tests_and_table_consistent_with_scipy(run_cli, pl
 def test_independent_compare_prints_the_anova_with_d_from_the_unrounded_eta(run_cli, plan_pair, tmp_path):
     base, walls = plan_pair
     out = tmp_path / "rep"
-    res = run_cli("compare", base, walls, "--runs", 10, "--shooter", "greedy", "--seed", 3, "--out", out, "--quiet",
-                  "--independent")
+    res = run_cli(
+        "compare",
+        base,
+        walls,
+        "--runs",
+        10,
+        "--shooter",
+        "greedy",
+        "--seed",
+        3,
+        "--out",
+        out,
+        "--quiet",
+        "--independent",
+    )
     assert res.code == 0, res.err
     vals = _stored(out)
     assert vals["corridor"]["seed"] != vals["walls"]["seed"]  # each variant its own stream

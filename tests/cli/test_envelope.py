@@ -18,8 +18,9 @@ from asi_design.analysis.envelope import harm_ratio
 
 def _rows(path) -> dict[str, list[dict]]:
     out: dict[str, list[dict]] = {}
-    for r in csv.DictReader(open(path, encoding="utf-8")):
-        out.setdefault(r["variant"], []).append(r)
+    with open(path, encoding="utf-8") as fh:
+        for r in csv.DictReader(fh):
+            out.setdefault(r["variant"], []).append(r)
     return {k: sorted(v, key=lambda r: int(r["run_index"])) for k, v in out.items()}
 
 
@@ -48,20 +49,23 @@ def test_evaluate_with_shooters_shows_them_side_by_side(run_cli, small_yaml, tmp
         assert by[shooter]["harm_rate"]["mean"] == pytest.approx(_harm(rows[variant]).mean())
         evac = np.array([100 * float(r["evacuation_rate"]) for r in rows[variant]])
         assert by[shooter]["evacuation_rate"]["mean"] == pytest.approx(evac.mean())
-        assert sum(by[shooter][k]["mean"] for k in ("evacuation_rate", "harm_rate", "sheltered_rate",
-                                                    "in_building_rate")) == pytest.approx(100.0)
+        assert sum(
+            by[shooter][k]["mean"] for k in ("evacuation_rate", "harm_rate", "sheltered_rate", "in_building_rate")
+        ) == pytest.approx(100.0)
     ratio = by["ppo"]["harm_vs_reference"]
     assert ratio["ratio"] == pytest.approx(_harm(rows["small"]).mean() / _harm(rows["small [oracle]"]).mean())
     assert ratio["ci95"][0] <= ratio["ratio"] <= ratio["ci95"][1]
     assert by["oracle"]["harm_rate"]["mean"] > by["greedy"]["harm_rate"]["mean"]
     html = (out / "report.html").read_text()
     assert "vulnerability envelope" in html and "harm / oracle&#x27;s" in html
-    section = html[html.index("the vulnerability envelope</h2>"):]
-    section = section[:section.index("</table>")]
+    section = html[html.index("the vulnerability envelope</h2>") :]
+    section = section[: section.index("</table>")]
     for shooter in ("greedy", "ppo", "oracle"):  # the side-by-side table: one row per shooter, the store's numbers
         e, h = by[shooter]["evacuation_rate"], by[shooter]["harm_rate"]
-        assert (f"<tr><td>{shooter}</td><td>{e['mean']:.2f} ± {e['sd']:.2f}</td><td>[{e['ci95'][0]:.2f}, "
-                f"{e['ci95'][1]:.2f}]</td><td>{h['mean']:.2f} ± {h['sd']:.2f}</td>") in section
+        assert (
+            f"<tr><td>{shooter}</td><td>{e['mean']:.2f} ± {e['sd']:.2f}</td><td>[{e['ci95'][0]:.2f}, "
+            f"{e['ci95'][1]:.2f}]</td><td>{h['mean']:.2f} ± {h['sd']:.2f}</td>"
+        ) in section
     assert section.index("<td>greedy</td>") < section.index("<td>ppo</td>") < section.index("<td>oracle</td>")
     assert f"harms {ratio['ratio']:.2f} times as many people as the fully informed <code>oracle</code>" in html
     assert "against each shooter (same runs):" in res.out and "leaves" in res.out
@@ -92,8 +96,20 @@ def test_compare_independent_with_shooters_pairs_shooters_within_each_design(run
     other = tmp_path / "other.yaml"
     other.write_text(small_yaml.read_text().replace("width: 1.0}", "width: 2.0}", 1))  # a wider door
     out = tmp_path / "cmp"
-    res = run_cli("compare", small_yaml, other, "--runs", 6, "--independent", "--shooter", "greedy",
-                  "--shooters", "random,greedy,oracle", "--out", out)
+    res = run_cli(
+        "compare",
+        small_yaml,
+        other,
+        "--runs",
+        6,
+        "--independent",
+        "--shooter",
+        "greedy",
+        "--shooters",
+        "random,greedy,oracle",
+        "--out",
+        out,
+    )
     assert res.code == 0, res.err
     rows = _rows(out / "runs.csv")
     keys = {name: [r["seed"] for r in rs] for name, rs in rows.items()}
@@ -109,14 +125,29 @@ def test_compare_independent_with_shooters_pairs_shooters_within_each_design(run
 
 def test_batch_and_study_take_shooters(run_cli, small_yaml, tmp_path):
     bf = tmp_path / "batch.yaml"
-    bf.write_text(f"asi_batch: 1\nname: two\nbase: {small_yaml.name}\nruns: 4\nvariants:\n"
-                  "  - {name: base}\n  - {name: closed, blocked: [exit-1], shooter: oracle}\n")
+    bf.write_text(
+        f"asi_batch: 1\nname: two\nbase: {small_yaml.name}\nruns: 4\nvariants:\n"
+        "  - {name: base}\n  - {name: closed, blocked: [exit-1], shooter: oracle}\n"
+    )
     res = run_cli("batch", bf, "--shooters", "greedy,oracle", "--out", tmp_path / "b")
     assert res.code == 0, res.err
     env = json.loads((tmp_path / "b" / "results.json").read_text())["envelope"]
     assert {d["design"]: d["main"] for d in env["designs"]} == {"base": "greedy", "closed": "oracle"}
-    res = run_cli("study", "exits", small_yaml, "--blocked", "0-1", "--runs", 4, "--shooter", "greedy",
-                  "--shooters", "greedy,oracle", "--out", tmp_path / "s")
+    res = run_cli(
+        "study",
+        "exits",
+        small_yaml,
+        "--blocked",
+        "0-1",
+        "--runs",
+        4,
+        "--shooter",
+        "greedy",
+        "--shooters",
+        "greedy,oracle",
+        "--out",
+        tmp_path / "s",
+    )
     assert res.code == 0, res.err
     data = json.loads((tmp_path / "s" / "results.json").read_text())
     assert [d["design"] for d in data["envelope"]["designs"]] == ["full access", "no exit-1"]

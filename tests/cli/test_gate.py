@@ -42,19 +42,33 @@ def _every_command(run_cli, tmp_path, plan):
     """(command, result, report folder) for each simulating command on ``plan``."""
     out = {}
     runs = ("--runs", "2", "--shooter", "greedy")
-    for cmd, args in (("evaluate", [plan, *runs]), ("compare", [plan, plan.with_name("same.yaml"), *runs]),
-                      ("study", ["exits", plan, "--blocked", "0-1", *runs]), ("batch", [_batch(tmp_path, plan), *runs])):
+    for cmd, args in (
+        ("evaluate", [plan, *runs]),
+        ("compare", [plan, plan.with_name("same.yaml"), *runs]),
+        ("study", ["exits", plan, "--blocked", "0-1", *runs]),
+        ("batch", [_batch(tmp_path, plan), *runs]),
+    ):
         folder = tmp_path / f"out-{cmd}"
         out[cmd] = (run_cli(cmd, *args, "--out", folder), folder)
     out["simulate"] = (run_cli("simulate", plan, "--runs", "2"), None)
     return out
 
 
-@pytest.mark.parametrize("element, line", [
-    ("kind: wing_wal, at: [10, 10]", "elements[0].kind: unknown design element kind 'wing_wal' (did you mean 'wing_wall'?)"),
-    ("kind: wing_wall, at: [10, 10], length: -1", "elements[0].length: must be >= 0 (got -1)"),
-    ("kind: wingwall, at: [10, 10]", "elements[0].kind: unknown design element kind 'wingwall' (did you mean 'wing_wall'?)"),
-], ids=["unknown-kind", "negative-length", "no-underscore"])
+@pytest.mark.parametrize(
+    "element, line",
+    [
+        (
+            "kind: wing_wal, at: [10, 10]",
+            "elements[0].kind: unknown design element kind 'wing_wal' (did you mean 'wing_wall'?)",
+        ),
+        ("kind: wing_wall, at: [10, 10], length: -1", "elements[0].length: must be >= 0 (got -1)"),
+        (
+            "kind: wingwall, at: [10, 10]",
+            "elements[0].kind: unknown design element kind 'wingwall' (did you mean 'wing_wall'?)",
+        ),
+    ],
+    ids=["unknown-kind", "negative-length", "no-underscore"],
+)
 def test_element_mistakes_are_caught_by_validate_with_the_simulators_message(run_cli, tmp_path, element, line):
     plan = _room(tmp_path, elements=[element])
     (tmp_path / "same.yaml").write_text(plan.read_text(), encoding="utf-8")
@@ -79,8 +93,9 @@ def test_an_exit_sealed_by_an_element_is_an_error_and_refused(run_cli, tmp_path)
     (err,) = [i for i in doc["issues"] if i["level"] == "error"]
     assert err["where"] == "exits[1]" and "'exit-1'" in err["message"] and "design elements" in err["message"]
     # ... and names the pocket the partition makes, a room of the building graph with no door
-    assert re.search(r"\(an element seals it\): room \d+ \([\d.]+ x [\d.]+ m\), into which it opens, has no door$",
-                     err["message"]), err["message"]
+    assert re.search(
+        r"\(an element seals it\): room \d+ \([\d.]+ x [\d.]+ m\), into which it opens, has no door$", err["message"]
+    ), err["message"]
     line = run_cli("validate", plan).err_lines
     assert len(line) == 1 and "exits[1]: exit 'exit-1' at (30, 10) cannot be reached" in line[0]
     for cmd, (r, folder) in _every_command(run_cli, tmp_path, plan).items():
@@ -126,10 +141,16 @@ def test_default_spawn_inside_the_main_entrance_on_every_wall(run_cli, tmp_path,
     assert s.size == (4.0, 4.0)
     ex, ey = plan.entrance.at
     # the square's near side lies 5 cm inside the wall's inner face (0.3 m), centred on the entrance
-    near = {"south": s.center[1] - 2 - ey, "north": ey - s.center[1] - 2,
-            "east": ex - s.center[0] - 2, "west": s.center[0] - 2 - ex}[wall]
+    near = {
+        "south": s.center[1] - 2 - ey,
+        "north": ey - s.center[1] - 2,
+        "east": ex - s.center[0] - 2,
+        "west": s.center[0] - 2 - ex,
+    }[wall]
     assert near == pytest.approx(0.35)
-    assert (s.center[0] if wall in ("south", "north") else s.center[1]) == pytest.approx(ex if wall in ("south", "north") else ey)
+    assert (s.center[0] if wall in ("south", "north") else s.center[1]) == pytest.approx(
+        ex if wall in ("south", "north") else ey
+    )
     grid, _ = build_world(plan)
     # 4 x 4 m of 0.25 m cells but the row the wall's inner face crosses (that one blocks the shooter)
     assert (grid.spawn & ~grid.blocks_shooter).sum() == 16 * 15

@@ -19,10 +19,19 @@ ROOT = Path(__file__).resolve().parents[2]
 
 # the smallest argument list each command parses with (files need not exist to parse)
 MINIMAL = {
-    "evaluate": ["p.yaml"], "compare": ["a.yaml", "b.yaml"], "batch": ["b.yaml"], "study": ["exits", "p.yaml"],
-    "simulate": ["p.yaml"], "validate": ["p.yaml"], "render": ["p.yaml", "-o", "x.png"],
-    "convert": ["a.yaml", "b.yaml"], "generate": ["-o", "x.yaml"], "train": ["--out", "d"],
-    "power": ["-k", "2", "-n", "3"], "plugins": ["list"], "export_model": ["d"],
+    "evaluate": ["p.yaml"],
+    "compare": ["a.yaml", "b.yaml"],
+    "batch": ["b.yaml"],
+    "study": ["exits", "p.yaml"],
+    "simulate": ["p.yaml"],
+    "validate": ["p.yaml"],
+    "render": ["p.yaml", "-o", "x.png"],
+    "convert": ["a.yaml", "b.yaml"],
+    "generate": ["-o", "x.yaml"],
+    "train": ["--out", "d"],
+    "power": ["-k", "2", "-n", "3"],
+    "plugins": ["list"],
+    "export_model": ["d"],
 }
 #: commands that write files (all take --out DIR) and those whose work runs in parallel (--jobs N)
 WRITES = ("evaluate", "compare", "batch", "study", "render", "convert", "generate", "train", "export_model")
@@ -34,11 +43,13 @@ def _name(module: str) -> str:
 
 
 def _sub(parser, command: str):
-    action = next(a for a in parser._actions if a.dest == "command")  # noqa: SLF001
+    action = next(a for a in parser._actions if a.dest == "command")
     sub = action.choices[_name(command)]
     if command == "study":
-        sub = next(a for a in sub._actions if a.dest == "study").choices["exits"]  # noqa: SLF001
+        sub = next(a for a in sub._actions if a.dest == "study").choices["exits"]
     return sub
+
+
 FLAGS = {flag.lstrip("-"): flag for flag in GLOBAL_FLAGS}
 
 
@@ -52,8 +63,11 @@ def test_flags_parse_before_or_after_every_command(command, where):
     parser = build_parser()
     flags = list(GLOBAL_FLAGS)
     name = _name(command)
-    argv = {"before": flags + [name, *MINIMAL[command]], "after": [name, *MINIMAL[command], *flags],
-            "none": [name, *MINIMAL[command]]}[where]
+    argv = {
+        "before": flags + [name, *MINIMAL[command]],
+        "after": [name, *MINIMAL[command], *flags],
+        "none": [name, *MINIMAL[command]],
+    }[where]
     args = parser.parse_args(argv)
     for dest in FLAGS:
         assert getattr(args, dest) is (where != "none"), (command, where, dest)
@@ -62,7 +76,7 @@ def test_flags_parse_before_or_after_every_command(command, where):
 def test_one_vocabulary_out_and_jobs():
     parser = build_parser()
     for command in COMMANDS:
-        opts = _sub(parser, command)._option_string_actions  # noqa: SLF001
+        opts = _sub(parser, command)._option_string_actions
         assert ("--out" in opts) == (command in WRITES or command == "study"), command
         assert ("--jobs" in opts) == (command in PARALLEL), command
         if "--out" in opts:
@@ -81,11 +95,14 @@ def test_out_dir_names_the_file_after_the_plan(run_cli, small_yaml, tmp_path):
     res = run_cli("convert", small_yaml, "--out", tmp_path / "conv", "--to", "usda", "--json")
     assert res.code == 0 and json.loads(res.out)["output"] == str(tmp_path / "conv" / "small.usda")
     res = run_cli("convert", small_yaml, "--out", tmp_path / "conv2")
-    assert res.code == 2 and res.err_lines == [f"asi-design: error: --out {tmp_path / 'conv2'} is a folder: name "
-                                               "the format with --to, or give a file name"]
+    assert res.code == 2 and res.err_lines == [
+        f"asi-design: error: --out {tmp_path / 'conv2'} is a folder: name the format with --to, or give a file name"
+    ]
     res = run_cli("generate", "--count", 2, "--out", tmp_path / "gen", "--jobs", 2, "--json")
     assert res.code == 0 and [p["path"] for p in json.loads(res.out)["plans"]] == [
-        str(tmp_path / "gen" / "office-00000.yaml"), str(tmp_path / "gen" / "office-00001.yaml")]
+        str(tmp_path / "gen" / "office-00000.yaml"),
+        str(tmp_path / "gen" / "office-00001.yaml"),
+    ]
     serial = run_cli("generate", "--count", 2, "--out", tmp_path / "gen1", "--jobs", 1, "--quiet")
     assert serial.code == 0
     assert (tmp_path / "gen" / "office-00001.yaml").read_text() == (tmp_path / "gen1" / "office-00001.yaml").read_text()
@@ -145,6 +162,9 @@ def test_every_exit_code_is_listed_in_help_and_usage(run_cli):
     # and the codes the error classes carry are all among them
     from asi_design.core import errors
 
-    codes = {cls.exit_code for cls in vars(errors).values()
-             if isinstance(cls, type) and issubclass(cls, errors.AsiDesignError)}
+    codes = {
+        cls.exit_code
+        for cls in vars(errors).values()
+        if isinstance(cls, type) and issubclass(cls, errors.AsiDesignError)
+    }
     assert codes <= set(EXIT_CODES)

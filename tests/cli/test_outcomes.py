@@ -49,8 +49,9 @@ def test_every_office_run_accounts_for_every_occupant_and_lasts_until_response(r
         n = int(r["occupants"])
         assert n == 100
         assert sum(int(r[k]) for k in ("evacuated", "harmed", "sheltered", "in_building")) == n, r
-        assert sum(float(r[k]) for k in ("evacuation_rate", "harm_rate", "sheltered_rate",
-                                         "in_building_rate")) == pytest.approx(1.0)
+        assert sum(
+            float(r[k]) for k in ("evacuation_rate", "harm_rate", "sheltered_rate", "in_building_rate")
+        ) == pytest.approx(1.0)
         length = float(r["duration"])
         if length < RESPONSE_TIME:  # only an incident with nobody left in play ends before the response
             assert r["end_reason"] == "nobody_left" and int(r["in_building"]) == 0, r
@@ -64,12 +65,15 @@ def test_every_office_run_accounts_for_every_occupant_and_lasts_until_response(r
     md = (out / "report.md").read_text()
     ends = md.split("Episodes ended by: ", 1)[1].split(".", 1)[0]
     assert "**in building**: unharmed and still inside" in md and "response" in ends
-    assert set(r["end_reason"] for r in rows) <= {"response", "nobody_left"}
+    assert {r["end_reason"] for r in rows} <= {"response", "nobody_left"}
 
 
 def _counts(rows: list[dict], variant: str | None = None) -> list[tuple[int, int, int]]:
-    return [(int(r["seed"]), int(r["evacuated"]), int(r["harmed"])) for r in rows
-            if variant is None or r["variant"] == variant]
+    return [
+        (int(r["seed"]), int(r["evacuated"]), int(r["harmed"]))
+        for r in rows
+        if variant is None or r["variant"] == variant
+    ]
 
 
 def test_evaluate_compare_batch_simulate_and_the_api_give_the_same_runs(run_cli, tmp_path):
@@ -77,8 +81,11 @@ def test_evaluate_compare_batch_simulate_and_the_api_give_the_same_runs(run_cli,
     assert run_cli("evaluate", OFFICE, *common, "--out", tmp_path / "e").code == 0
     assert run_cli("compare", OFFICE, WINGS, *common, "--out", tmp_path / "c").code == 0
     batch = tmp_path / "b.yaml"
-    batch.write_text(f"asi_batch: 1\nbase: {OFFICE}\nvariants:\n  - name: renamed as designed\n"
-                     "  - name: exit-5 blocked\n    blocked: [exit-5]\n", encoding="utf-8")
+    batch.write_text(
+        f"asi_batch: 1\nbase: {OFFICE}\nvariants:\n  - name: renamed as designed\n"
+        "  - name: exit-5 blocked\n    blocked: [exit-5]\n",
+        encoding="utf-8",
+    )
     assert run_cli("batch", batch, *common, "--out", tmp_path / "b").code == 0
     sim = run_cli("simulate", OFFICE, "--runs", 8, "--seed", 0, "--json")
     assert sim.code == 0
@@ -96,8 +103,9 @@ def test_evaluate_compare_batch_simulate_and_the_api_give_the_same_runs(run_cli,
 
 def test_precision_mode_stops_when_every_half_width_is_within_the_target(run_cli, small_yaml, tmp_path):
     out = tmp_path / "p"
-    res = run_cli("evaluate", small_yaml, "--shooter", "greedy", "--precision", 5, "--block", 6, "--max-runs", 96,
-                  "--out", out)
+    res = run_cli(
+        "evaluate", small_yaml, "--shooter", "greedy", "--precision", 5, "--block", 6, "--max-runs", 96, "--out", out
+    )
     assert res.code == 0, res.err
     data = json.loads((out / "results.json").read_text())
     prec = data["precision"]
@@ -129,11 +137,27 @@ def test_precision_mode_stops_when_every_half_width_is_within_the_target(run_cli
 
 def test_precision_mode_on_a_comparison_bounds_every_paired_difference(run_cli, small_yaml, tmp_path):
     wing = tmp_path / "wing.yaml"
-    wing.write_text(small_yaml.read_text() + "elements:\n  - {kind: wing_wall, at: [10, 5.6], length: 1.5, angle: 0}\n",
-                    encoding="utf-8")
+    wing.write_text(
+        small_yaml.read_text() + "elements:\n  - {kind: wing_wall, at: [10, 5.6], length: 1.5, angle: 0}\n",
+        encoding="utf-8",
+    )
     out = tmp_path / "c"
-    res = run_cli("compare", small_yaml, wing, "--shooter", "greedy", "--precision", 6, "--block", 8,
-                  "--max-runs", 80, "--out", out, "--quiet")
+    res = run_cli(
+        "compare",
+        small_yaml,
+        wing,
+        "--shooter",
+        "greedy",
+        "--precision",
+        6,
+        "--block",
+        8,
+        "--max-runs",
+        80,
+        "--out",
+        out,
+        "--quiet",
+    )
     assert res.code == 0, res.err
     data = json.loads((out / "results.json").read_text())
     assert data["precision"]["met"]
@@ -144,8 +168,20 @@ def test_precision_mode_on_a_comparison_bounds_every_paired_difference(run_cli, 
 
 
 def test_precision_mode_says_when_it_ran_out_of_runs(run_cli, small_yaml, tmp_path):
-    res = run_cli("evaluate", small_yaml, "--shooter", "greedy", "--precision", 0.1, "--block", 5, "--max-runs", 10,
-                  "--out", tmp_path / "x")
+    res = run_cli(
+        "evaluate",
+        small_yaml,
+        "--shooter",
+        "greedy",
+        "--precision",
+        0.1,
+        "--block",
+        5,
+        "--max-runs",
+        10,
+        "--out",
+        tmp_path / "x",
+    )
     assert res.code == 0, res.err
     data = json.loads((tmp_path / "x" / "results.json").read_text())
     assert data["precision"]["runs"] == 10 and not data["precision"]["met"]

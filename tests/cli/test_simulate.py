@@ -16,8 +16,9 @@ def test_simulate_prints_rates_and_is_reproducible(run_cli, small_yaml, tmp_path
         m = out["metrics"][key]
         assert 0 <= m["mean"] <= 1 and m["n"] == 12
         assert 0 <= m["ci95"][0] <= m["mean"] <= m["ci95"][1] <= 1
-    assert sum(out["metrics"][k]["mean"] for k in ("evacuation_rate", "harm_rate", "sheltered_rate",
-                                                   "in_building_rate")) == pytest.approx(1.0)
+    assert sum(
+        out["metrics"][k]["mean"] for k in ("evacuation_rate", "harm_rate", "sheltered_rate", "in_building_rate")
+    ) == pytest.approx(1.0)
     assert [r["run_index"] for r in out["per_run"]] == list(range(12))
     assert all(r["evacuated"] + r["harmed"] + r["sheltered"] + r["in_building"] == 10 for r in out["per_run"])
     again = json.loads(run_cli("simulate", small_yaml, "--runs", "12", "--seed", "4", "--json", "--envs", "5").out)
@@ -36,8 +37,10 @@ def test_simulate_errors_are_one_line(run_cli, small_yaml):
 
 def test_simulate_with_the_oracle_harms_more_than_greedy(run_cli, small_yaml):
     """The full-information shooter on the small plan: same runs (seed 4), more harm than greedy's."""
-    runs = {s: json.loads(run_cli("simulate", small_yaml, "--runs", "20", "--seed", "4", "--shooter", s, "--json").out)
-            for s in ("greedy", "oracle")}
+    runs = {
+        s: json.loads(run_cli("simulate", small_yaml, "--runs", "20", "--seed", "4", "--shooter", s, "--json").out)
+        for s in ("greedy", "oracle")
+    }
     assert runs["oracle"]["shooter"] == "oracle" and runs["oracle"]["runs"] == 20
     harm = {s: [r["harmed"] for r in out["per_run"]] for s, out in runs.items()}
     assert sum(harm["oracle"]) > sum(harm["greedy"])

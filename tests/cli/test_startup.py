@@ -13,16 +13,19 @@ import sys
 
 from asi_design.cli import COMMANDS, build_parser, main
 
-_PROBE = ("import sys, json\n"
-          "from asi_design.cli import main\n"
-          "rc = main({argv!r})\n"
-          "print(json.dumps({{'rc': rc, 'modules': sorted(m for m in sys.modules if m.startswith(('asi_design.cli.', "
-          "'scipy.stats', 'scipy.optimize', 'joblib', 'torch')))}}))\n")
+_PROBE = (
+    "import sys, json\n"
+    "from asi_design.cli import main\n"
+    "rc = main({argv!r})\n"
+    "print(json.dumps({{'rc': rc, 'modules': sorted(m for m in sys.modules if m.startswith(('asi_design.cli.', "
+    "'scipy.stats', 'scipy.optimize', 'joblib', 'torch')))}}))\n"
+)
 
 
 def _imported(*argv) -> tuple[int, list[str]]:
-    done = subprocess.run([sys.executable, "-c", _PROBE.format(argv=[str(a) for a in argv])], capture_output=True,
-                          text=True, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", _PROBE.format(argv=[str(a) for a in argv])], capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout.strip().splitlines()[-1])
     return out["rc"], out["modules"]
@@ -32,16 +35,18 @@ def test_evaluate_imports_its_own_command_and_no_scipy_stats_joblib_or_torch(sma
     """(scipy.optimize does come, with trimesh, which the plan readers use.)"""
     rc, modules = _imported("evaluate", small_yaml, "--runs", 3, "--quiet", "--out", tmp_path / "rep")
     assert rc == 0 and (tmp_path / "rep" / "report.html").exists()
-    commands = {m.split(".")[2] for m in modules if m.startswith("asi_design.cli.") and not m.split(".")[2].startswith("_")}
+    commands = {
+        m.split(".")[2] for m in modules if m.startswith("asi_design.cli.") and not m.split(".")[2].startswith("_")
+    }
     assert commands == {"evaluate"}
     assert not [m for m in modules if m.startswith(("scipy.stats", "joblib", "torch"))], modules
 
 
 def test_the_whole_parser_still_lists_every_command(capsys):
     parser = build_parser()
-    (sub,) = [a for a in parser._actions if a.dest == "command"]  # noqa: SLF001
+    (sub,) = [a for a in parser._actions if a.dest == "command"]
     assert list(sub.choices) == [c.replace("_", "-") for c in COMMANDS]
-    (one,) = [a for a in build_parser("export-model")._actions if a.dest == "command"]  # noqa: SLF001
+    (one,) = [a for a in build_parser("export-model")._actions if a.dest == "command"]
     assert list(one.choices) == ["export-model"]
     assert main(["--help"]) == 0
     text = capsys.readouterr().out

@@ -38,9 +38,11 @@ COMMON = ("--shooter", "greedy", "--preset", "paper", "--force", "--jobs", "1")
 
 @pytest.fixture
 def plans(tmp_path):
-    return {"corridor": save_plan(corridor_plan(), tmp_path / "corridor.yaml"),
-            "cut": save_plan(corridor_plan(CUT).replace(name="corridor cut"), tmp_path / "cut.yaml"),
-            "twin": save_plan(corridor_plan().replace(name="corridor twin"), tmp_path / "twin.yaml")}
+    return {
+        "corridor": save_plan(corridor_plan(), tmp_path / "corridor.yaml"),
+        "cut": save_plan(corridor_plan(CUT).replace(name="corridor cut"), tmp_path / "cut.yaml"),
+        "twin": save_plan(corridor_plan().replace(name="corridor twin"), tmp_path / "twin.yaml"),
+    }
 
 
 def _designs(data):
@@ -48,11 +50,14 @@ def _designs(data):
 
 
 def test_compare_opens_with_verdicts_safer_for_the_planted_cut_equivalent_for_the_twin(run_cli, plans, tmp_path):
-    res = run_cli("compare", plans["corridor"], plans["cut"], plans["twin"], "--runs", "30", *COMMON,
-                  "--out", tmp_path / "r")
+    res = run_cli(
+        "compare", plans["corridor"], plans["cut"], plans["twin"], "--runs", "30", *COMMON, "--out", tmp_path / "r"
+    )
     assert res.code == 0, res.err
     lines = res.out.splitlines()
-    assert lines[0].startswith("cut against corridor: safer (30 paired runs). Harm rate: safer, by more than 2 points (-")
+    assert lines[0].startswith(
+        "cut against corridor: safer (30 paired runs). Harm rate: safer, by more than 2 points (-"
+    )
     assert lines[1].startswith("twin against corridor: equivalent within ±2 points (30 paired runs)")
     md = (tmp_path / "r" / "report.md").read_text()
     assert md.index("## Verdicts") < md.index("## Differences from the baseline") < md.index("Are the differences real")
@@ -64,8 +69,19 @@ def test_compare_opens_with_verdicts_safer_for_the_planted_cut_equivalent_for_th
     assert d["twin"]["verdict"] == "equivalent"
     assert data["verdicts"]["family"] == 4 and data["verdicts"]["rules"]["margin_points"] == 2.0
     # --json carries them, and --margin changes the margin the verdicts use
-    js = run_cli("--json", "compare", plans["corridor"], plans["twin"], "--runs", "30", *COMMON, "--margin", "0.5",
-                 "--out", tmp_path / "r2")
+    js = run_cli(
+        "--json",
+        "compare",
+        plans["corridor"],
+        plans["twin"],
+        "--runs",
+        "30",
+        *COMMON,
+        "--margin",
+        "0.5",
+        "--out",
+        tmp_path / "r2",
+    )
     assert js.code == 0, js.err
     out = json.loads(js.out)
     assert out["comparison"]["verdicts"]["rules"]["margin_points"] == 0.5
@@ -75,8 +91,10 @@ def test_compare_opens_with_verdicts_safer_for_the_planted_cut_equivalent_for_th
 def test_identical_designs_get_no_false_verdict_over_20_seeds(tmp_path):
     """Independent groups (each design its own seed), so the runs really differ by chance alone."""
     base, twin = corridor_plan(), corridor_plan().replace(name="corridor twin")
-    variants = (make_variant(base, name="corridor", shooter="greedy", preset="paper"),
-                make_variant(twin, name="twin", shooter="greedy", preset="paper"))
+    variants = (
+        make_variant(base, name="corridor", shooter="greedy", preset="paper"),
+        make_variant(twin, name="twin", shooter="greedy", preset="paper"),
+    )
     false, equivalent = 0, 0
     with RunStore(tmp_path / "runs.sqlite") as store:
         for seed in range(20):
@@ -101,8 +119,18 @@ def _count(db: Path) -> int:
 
 
 def test_decide_settles_stops_early_and_resumes_after_sigkill_with_the_same_verdicts(run_cli, plans, tmp_path):
-    args = ["compare", plans["corridor"], plans["cut"], plans["twin"], "--decide", "--block", "10",
-            "--max-runs", "40", *COMMON]
+    args = [
+        "compare",
+        plans["corridor"],
+        plans["cut"],
+        plans["twin"],
+        "--decide",
+        "--block",
+        "10",
+        "--max-runs",
+        "40",
+        *COMMON,
+    ]
     whole = run_cli("--json", *args, "--out", tmp_path / "whole")
     assert whole.code == 0, whole.err
     ref = json.loads(whole.out)["comparison"]
@@ -116,8 +144,13 @@ def test_decide_settles_stops_early_and_resumes_after_sigkill_with_the_same_verd
     # the same command killed mid-way (SIGKILL: no clean-up of any kind), then run again
     out = tmp_path / "killed"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-m", "asi_design", *map(str, args), "--out", str(out)], cwd=ROOT,
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "asi_design", *map(str, args), "--out", str(out)],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 120
     while _count(out / "runs.sqlite") < 20 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -145,7 +178,8 @@ def test_decide_options_are_checked(run_cli, plans, tmp_path):
     assert runs.code == 2 and "--decide decides the run count" in runs.err
     margin = run_cli("compare", plans["corridor"], plans["twin"], "--margin", "0", "--out", tmp_path / "z")
     assert margin.code == 2 and "--margin" in margin.err
-    env = run_cli("compare", plans["corridor"], plans["twin"], "--decide", "--shooters", "greedy,random",
-                  "--out", tmp_path / "w")
+    env = run_cli(
+        "compare", plans["corridor"], plans["twin"], "--decide", "--shooters", "greedy,random", "--out", tmp_path / "w"
+    )
     assert env.code == 2 and "--shooters" in env.err
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()

@@ -15,8 +15,8 @@ from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.errors import ConfigError
 from asi_design.core.files import atomic_folder
 from asi_design.core.streams import episode_uniforms
-from asi_design.world.raster import rasterize
 from asi_design.testing import reference_plan
+from asi_design.world.raster import rasterize
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -27,8 +27,19 @@ def test_package_is_typed_and_ships_its_marker():
     assert "py.typed" in data["tool"]["setuptools"]["package-data"]["asi_design"]
 
 
-@pytest.mark.parametrize("cell, ok", [(0.25, True), (0.05, True), (2.0, True), (0.049, False), (2.01, False),
-                                      (math.nan, False), ("0.25", False), (True, False)])
+@pytest.mark.parametrize(
+    "cell, ok",
+    [
+        (0.25, True),
+        (0.05, True),
+        (2.0, True),
+        (0.049, False),
+        (2.01, False),
+        (math.nan, False),
+        ("0.25", False),
+        (True, False),
+    ],
+)
 def test_one_cell_range_for_every_layer(cell, ok, run_cli, small_yaml):
     assert (defaults.cell_problem(cell) is None) is ok
     if ok:
@@ -55,7 +66,7 @@ def test_episode_uniforms_depend_on_key_step_and_stream_only():
             self.episode_step = np.asarray(steps, np.int64)
 
     u = episode_uniforms(State([1, 2, 3], [0, 0, 5]), 7)
-    assert u.shape == (3,) and ((0 <= u) & (u < 1)).all() and len(set(u.tolist())) == 3
+    assert u.shape == (3,) and ((u >= 0) & (u < 1)).all() and len(set(u.tolist())) == 3
     # the same (key, step) gives the same number wherever it sits in the batch
     v = episode_uniforms(State([3, 9, 1], [5, 0, 0]), 7)
     assert v[0] == u[2] and v[2] == u[0]
@@ -70,9 +81,8 @@ def test_atomic_folder_replaces_on_success_and_leaves_the_old_one_on_failure(tmp
         assert tmp.parent == tmp_path and tmp != target and not any(tmp.iterdir())
         (tmp / "new.txt").write_text("new")
     assert sorted(p.name for p in target.iterdir()) == ["new.txt"]
-    with pytest.raises(RuntimeError):
-        with atomic_folder(target) as tmp:
-            (tmp / "half.txt").write_text("half")
-            raise RuntimeError("stopped")
+    with pytest.raises(RuntimeError), atomic_folder(target) as tmp:
+        (tmp / "half.txt").write_text("half")
+        raise RuntimeError("stopped")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no temporary folder left behind
     assert (target / "new.txt").read_text() == "new"

@@ -32,7 +32,7 @@ def test_every_extra_in_the_code_is_declared_with_its_modules_and_all_holds_them
     for extra, dist in dists.items():
         assert dist in _requirement_names(declared[extra]), extra
     (everything,) = declared["all"]
-    assert set(everything[everything.index("[") + 1:everything.index("]")].split(",")) == set(EXTRAS)
+    assert set(everything[everything.index("[") + 1 : everything.index("]")].split(",")) == set(EXTRAS)
 
 
 def test_extra_modules_are_not_base_dependencies_and_pillow_is():
@@ -41,17 +41,29 @@ def test_extra_modules_are_not_base_dependencies_and_pillow_is():
     assert {"pillow", "torch", "gymnasium", "stable-baselines3"} <= base
 
 
-@pytest.mark.parametrize("module, extra", [("ifcopenshell", "ifc"), ("ifcopenshell.geom", "ifc"),
-                                           ("distributed", "cluster"), ("dask.array", "cluster"),
-                                           ("numpy", None), ("ifcopenshellx", None), (None, None)])
+@pytest.mark.parametrize(
+    "module, extra",
+    [
+        ("ifcopenshell", "ifc"),
+        ("ifcopenshell.geom", "ifc"),
+        ("distributed", "cluster"),
+        ("dask.array", "cluster"),
+        ("numpy", None),
+        ("ifcopenshellx", None),
+        (None, None),
+    ],
+)
 def test_extra_for_maps_top_level_modules(module, extra):
     assert extra_for(module) == extra
 
 
 def test_import_extra_names_the_extra_and_lets_other_failures_through(monkeypatch):
     monkeypatch.setitem(sys.modules, "ezdxf", None)
-    with pytest.raises(MissingExtraError, match=r"reading DXF needs the optional extra \[dxf\]: "
-                                                r"pip install 'asi-design\[dxf\]'") as info:
+    with pytest.raises(
+        MissingExtraError,
+        match=r"reading DXF needs the optional extra \[dxf\]: "
+        r"pip install 'asi-design\[dxf\]'",
+    ) as info:
         import_extra("ezdxf", "reading DXF")
     assert info.value.exit_code == 2
     with pytest.raises(ModuleNotFoundError):  # not an extra's module: a real fault, not hidden
@@ -59,9 +71,11 @@ def test_import_extra_names_the_extra_and_lets_other_failures_through(monkeypatc
 
 
 def _cli_without(module: str, *argv: str, cwd: Path) -> subprocess.CompletedProcess:
-    code = (f"import sys; sys.modules[{module!r}] = None\n"
-            "from asi_design.cli import main\n"
-            f"raise SystemExit(main({list(argv)!r}))")
+    code = (
+        f"import sys; sys.modules[{module!r}] = None\n"
+        "from asi_design.cli import main\n"
+        f"raise SystemExit(main({list(argv)!r}))"
+    )
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, timeout=120)
 
 
@@ -71,8 +85,9 @@ def test_convert_ifc_without_the_ifc_extra_says_which_to_install(tmp_path):
     out = tmp_path / "y.yaml"
     res = _cli_without("ifcopenshell", "convert", str(src), str(out), cwd=tmp_path)
     assert res.returncode == 2, res.stderr
-    assert res.stderr.strip() == ("asi-design: error: reading .ifc plans needs the optional extra [ifc]: "
-                                  "pip install 'asi-design[ifc]'")
+    assert res.stderr.strip() == (
+        "asi-design: error: reading .ifc plans needs the optional extra [ifc]: pip install 'asi-design[ifc]'"
+    )
     assert "Traceback" not in res.stderr and not out.exists()
 
 
@@ -87,8 +102,21 @@ def test_json_error_names_the_extra_too(tmp_path):
 def test_scheduler_without_the_cluster_extra_says_which_to_install(tmp_path):
     plan, other = ROOT / "layouts" / "office.yaml", tmp_path / "variant.yaml"
     other.write_text(plan.read_text())
-    res = _cli_without("distributed", "compare", str(plan), str(other), "--runs", "2", "--shooter", "greedy",
-                       "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "rep"), cwd=tmp_path)
+    res = _cli_without(
+        "distributed",
+        "compare",
+        str(plan),
+        str(other),
+        "--runs",
+        "2",
+        "--shooter",
+        "greedy",
+        "--scheduler",
+        "tcp://127.0.0.1:1",
+        "--out",
+        str(tmp_path / "rep"),
+        cwd=tmp_path,
+    )
     assert res.returncode == 2, res.stderr
     assert "--scheduler (running on a Dask cluster) needs the optional extra [cluster]" in res.stderr
     assert "pip install 'asi-design[cluster]'" in res.stderr and "Traceback" not in res.stderr

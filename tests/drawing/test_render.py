@@ -47,7 +47,7 @@ def test_png_has_the_figure_size_and_shows_walls_and_exits(office, tmp_path):
     import matplotlib.image as mpimg
 
     rgb = mpimg.imread(out)[..., :3]
-    dark = (rgb.max(axis=2) < 0.2).mean()          # exterior walls, text
+    dark = (rgb.max(axis=2) < 0.2).mean()  # exterior walls, text
     green = ((rgb[..., 1] > 0.45) & (rgb[..., 0] < 0.3) & (rgb[..., 2] < 0.4)).sum()  # exits
     assert 0.003 < dark < 0.2
     assert green > 50
@@ -85,7 +85,7 @@ def test_labels_do_not_overlap(office):
     renderer = fig.canvas.get_renderer()
     boxes = {k: t.get_window_extent(renderer) for k, t in art.texts.items()}
     keys = sorted(boxes)
-    clashes = [(a, b) for i, a in enumerate(keys) for b in keys[i + 1:] if boxes[a].overlaps(boxes[b])]
+    clashes = [(a, b) for i, a in enumerate(keys) for b in keys[i + 1 :] if boxes[a].overlaps(boxes[b])]
     assert clashes == []
 
 
@@ -111,8 +111,9 @@ def test_labels_off_and_overlays_compose(small_plan, tmp_path):
 def test_door_swings_open_into_rooms(office):
     """Doors off a corridor swing into the room, never across the corridor."""
     _, ax, _ = _drawn(office, labels=False, decorations=False)
-    (leaf_lines,) = [c for c in ax.collections if isinstance(c, LineCollection)
-                     and list(c.get_linewidths()) == [pytest.approx(0.9)]]
+    (leaf_lines,) = [
+        c for c in ax.collections if isinstance(c, LineCollection) and list(c.get_linewidths()) == [pytest.approx(0.9)]
+    ]
     leaves = [np.asarray(seg) for seg in leaf_lines.get_segments()]  # hinge, then tip
     assert len(leaves) >= len(office.doors)
     # The north-row office doors east of the lobby open north, away from the main corridor (y 51..53).
@@ -174,14 +175,16 @@ def test_cli_draws_design_elements_with_legend_entries(run_cli, tmp_path):
     res = run_cli("render", wings, "-o", tmp_path / "wings.png", "--dpi", "60")
     assert res.code == 0, res.err
     rgb = mpimg.imread(tmp_path / "wings.png")[..., :3]
-    orange = (abs(rgb - [0xc2 / 255, 0x41 / 255, 0x0c / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
+    orange = (abs(rgb - [0xC2 / 255, 0x41 / 255, 0x0C / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
     assert orange > 40, orange
     plan = apply_elements(load_plan(wings))
     assert len(plan.obstacles) == len(load_plan(wings).obstacles) + 10
     labels = [h.get_label() for h in _drawn(plan)[2].legend_handles]
     assert "wing wall \u00d7 10" in labels and "obstacle, blocks sight" in labels
-    specs = (ElementSpec(kind="glazed_partition", params={"path": [[27, 30], [33, 30]]}),
-             ElementSpec(kind="lockable_room", params={"hiding_place": "hide-1", "delay": 10}))
+    specs = (
+        ElementSpec(kind="glazed_partition", params={"path": [[27, 30], [33, 30]]}),
+        ElementSpec(kind="lockable_room", params={"hiding_place": "hide-1", "delay": 10}),
+    )
     mixed = apply_elements(load_plan(OFFICE_YAML).replace(elements=specs))
     labels = [h.get_label() for h in _drawn(mixed)[2].legend_handles]
     assert "glazed partition (stops people, not sight) \u00d7 1" in labels
@@ -201,26 +204,31 @@ def test_render_plan_applies_the_plans_design_elements(tmp_path):
     bare = render_plan(wings.replace(elements=()), tmp_path / "bare.png", dpi=60)
     assert raw.read_bytes() == applied.read_bytes()
     rgb = mpimg.imread(raw)[..., :3]
-    orange = (abs(rgb - [0xc2 / 255, 0x41 / 255, 0x0c / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
+    orange = (abs(rgb - [0xC2 / 255, 0x41 / 255, 0x0C / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
     assert orange > 40, orange
     assert raw.read_bytes() != bare.read_bytes()
 
 
-@pytest.mark.parametrize("size", [(8.8, 17.8), (60.0, 5.0), (5.0, 60.0), (30.0, 20.0)],
-                         ids=["duplex", "long", "tall", "room"])
+@pytest.mark.parametrize(
+    "size", [(8.8, 17.8), (60.0, 5.0), (5.0, 60.0), (30.0, 20.0)], ids=["duplex", "long", "tall", "room"]
+)
 def test_every_label_stays_inside_the_image(size):
     """Long exit names at every edge and corner (what IFC imports used to give) stay inside the
     plan's axes, hence inside the image and clear of the legend, whatever the plan's shape."""
     w, h = size
     names = ["m-single-glass-1-171853", "m-single-glass-1-171975", "m-double-flush-183872", "m-double-flush-183873"]
-    exits = (Exit(id="m-single-flush-146596-front-door", role=MAIN_ENTRANCE, at=(0, h / 2), width=1.2),
-             Exit(id=names[0], at=(w, 0.6), width=0.8), Exit(id=names[1], at=(w, h - 0.6), width=0.8),
-             Exit(id=names[2], at=(0.7, 0), width=0.8), Exit(id=names[3], at=(w - 0.7, h), width=0.8))
+    exits = (
+        Exit(id="m-single-flush-146596-front-door", role=MAIN_ENTRANCE, at=(0, h / 2), width=1.2),
+        Exit(id=names[0], at=(w, 0.6), width=0.8),
+        Exit(id=names[1], at=(w, h - 0.6), width=0.8),
+        Exit(id=names[2], at=(0.7, 0), width=0.8),
+        Exit(id=names[3], at=(w - 0.7, h), width=0.8),
+    )
     plan = FloorPlan(name="edges", outline=Polygon([(0, 0), (w, 0), (w, h), (0, h)]), exits=exits)
     fig, artists = plan_figure(plan)
     fig.canvas.draw()
     r = fig.canvas.get_renderer()
-    (ax,) = [a for a in fig.axes]
+    (ax,) = list(fig.axes)
     box, page = ax.get_window_extent(r), fig.bbox
     assert {f"{n}" for n in names} <= set(artists.texts)
     for key, text in artists.texts.items():

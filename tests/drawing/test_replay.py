@@ -22,14 +22,31 @@ from tests import browser as br
 
 def _record(i: int, harmed: int, *, path=None, dt=0.1) -> EpisodeRecord:
     path = path if path is not None else [(2.0 + 0.1 * k, 5.0) for k in range(50)]
-    return EpisodeRecord(seed=0, run_index=i, episode_key=1000 + i, layout=0, plan="p", blocked_exits=(), steps=50,
-                         duration=5.0, end_reason="nobody_left", truncated=False, total_reward=0.0, occupants=10,
-                         evacuated=10 - harmed, harmed=harmed, sheltered=0, in_building=0, reached_hiding=0,
-                         time_to_first_harm=1.0 if harmed else None,
-                         harm_positions=tuple((3.0 + k, 5.0) for k in range(harmed)),
-                         harm_times=tuple(1.0 + k for k in range(harmed)),
-                         evacuation_times=tuple(0.5 * k for k in range(10 - harmed)), shooter_trajectory=tuple(path),
-                         trajectory_dt=dt)
+    return EpisodeRecord(
+        seed=0,
+        run_index=i,
+        episode_key=1000 + i,
+        layout=0,
+        plan="p",
+        blocked_exits=(),
+        steps=50,
+        duration=5.0,
+        end_reason="nobody_left",
+        truncated=False,
+        total_reward=0.0,
+        occupants=10,
+        evacuated=10 - harmed,
+        harmed=harmed,
+        sheltered=0,
+        in_building=0,
+        reached_hiding=0,
+        time_to_first_harm=1.0 if harmed else None,
+        harm_positions=tuple((3.0 + k, 5.0) for k in range(harmed)),
+        harm_times=tuple(1.0 + k for k in range(harmed)),
+        evacuation_times=tuple(0.5 * k for k in range(10 - harmed)),
+        shooter_trajectory=tuple(path),
+        trajectory_dt=dt,
+    )
 
 
 def test_representative_runs_are_typical_worst_first():
@@ -56,8 +73,10 @@ def test_occupant_block_is_one_track_per_occupant():
     x = np.array([[1.0, np.nan], [2.0, 5.0]])
     block = occupant_block([0.0, 0.5], x, x + 1, np.array([[0, 0], [1, 2]]), ["walking", "frozen", "harmed"])
     assert block["states"] == ["walking", "frozen", "harmed"]
-    assert block["tracks"] == [{"id": 0, "t": [0.0, 0.5], "x": [1.0, 2.0], "y": [2.0, 3.0], "state": [0, 1]},
-                               {"id": 1, "t": [0.5], "x": [5.0], "y": [6.0], "state": [2]}]
+    assert block["tracks"] == [
+        {"id": 0, "t": [0.0, 0.5], "x": [1.0, 2.0], "y": [2.0, 3.0], "state": [0, 1]},
+        {"id": 1, "t": [0.5], "x": [5.0], "y": [6.0], "state": [2]},
+    ]
 
 
 # ------------------------------------------------------------------------------------- in Chromium
@@ -95,8 +114,9 @@ def _state(driver) -> dict:
 
 def _drag(driver, slider, t: float) -> None:
     """The slider moved to ``t`` as a drag leaves it: the value set, then the input event the page listens to."""
-    driver.execute_script("arguments[0].value = arguments[1]; arguments[0].dispatchEvent(new Event('input'));",
-                          slider, t)
+    driver.execute_script(
+        "arguments[0].value = arguments[1]; arguments[0].dispatchEvent(new Event('input'));", slider, t
+    )
 
 
 def _scene(driver) -> dict:
@@ -200,8 +220,21 @@ def test_recorded_occupants_move_with_the_slider(chromium, run_cli, small_yaml, 
     from asi_design.runs.store import RunStore
 
     out = tmp_path / "rep"
-    res = run_cli("evaluate", small_yaml, "--shooter", "greedy", "--runs", 4, "--seed", 2, "--trajectories", 4,
-                  "--out", out, "--quiet")
+    res = run_cli(
+        "evaluate",
+        small_yaml,
+        "--shooter",
+        "greedy",
+        "--runs",
+        4,
+        "--seed",
+        2,
+        "--trajectories",
+        4,
+        "--out",
+        out,
+        "--quiet",
+    )
     assert res.code == 0, res.err
     with RunStore(out / "runs.sqlite", create=False) as store:
         stored = store.trajectories("small")
@@ -220,8 +253,11 @@ def test_recorded_occupants_move_with_the_slider(chromium, run_cli, small_yaml, 
         assert len(now["occupants"]) == traj.occupants
         for dot in now["occupants"]:
             j, code = dot["id"], int(traj.state[frame, dot["id"]])
-            want = names[code] or ("walking" if (traj.x[:frame + 1, j] != traj.x[0, j]).any()
-                                   or (traj.y[:frame + 1, j] != traj.y[0, j]).any() else "waiting")
+            want = names[code] or (
+                "walking"
+                if (traj.x[: frame + 1, j] != traj.x[0, j]).any() or (traj.y[: frame + 1, j] != traj.y[0, j]).any()
+                else "waiting"
+            )
             assert dot["state"] == want and dot["shown"] == (want != "evacuated")
             if code == 0:  # where the store has it, within the 5 cm the track is thinned to (and 1 cm rounding)
                 assert (dot["cx"], -dot["cy"]) == pytest.approx((traj.x[frame, j], traj.y[frame, j]), abs=0.061)
@@ -230,7 +266,9 @@ def test_recorded_occupants_move_with_the_slider(chromium, run_cli, small_yaml, 
     start = check(0)
     assert all(o["state"] == "waiting" for o in start["occupants"])
     mid = check(traj.frames // 2)
-    moved = sum(abs(a["cx"] - b["cx"]) + abs(a["cy"] - b["cy"]) > 0.3 for a, b in zip(start["occupants"], mid["occupants"]))
+    moved = sum(
+        abs(a["cx"] - b["cx"]) + abs(a["cy"] - b["cy"]) > 0.3 for a, b in zip(start["occupants"], mid["occupants"])
+    )
     assert moved >= traj.occupants // 4  # the dots moved with the slider
     end = check(traj.frames - 1)
     assert sum(o["shown"] for o in end["occupants"]) == int((traj.state[-1] != 2).sum())

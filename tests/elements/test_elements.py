@@ -65,7 +65,7 @@ def test_element_changes_exactly_its_declared_layers(kind):
     et = TYPES[kind]
     base = reference_plan()
     plan = apply_element(base, et, _spec_params(et, seed=5))
-    added = plan.obstacles[len(base.obstacles):]
+    added = plan.obstacles[len(base.obstacles) :]
     assert added, "defaults must add geometry"
     g0, g1 = rasterize(base), rasterize(plan)
     ext = g0.wall_kind == 2
@@ -109,8 +109,9 @@ def test_bad_parameter_errors_name_the_element_and_key(kind, registered):
     ok = ElementSpec(kind=kind, params=good)
     for p in et.params:
         for bad in invalid_values(p)[:2]:
-            plan = reference_plan().replace(elements=(ok, ElementSpec(kind=kind, params={**good, p.name: bad})),
-                                            source="office.yaml")
+            plan = reference_plan().replace(
+                elements=(ok, ElementSpec(kind=kind, params={**good, p.name: bad})), source="office.yaml"
+            )
             with pytest.raises(PlanError) as info:
                 apply_elements(plan)
             assert info.value.where.startswith(f"elements[1].{p.name}"), (p.name, bad, info.value.where)
@@ -121,20 +122,29 @@ def test_unknown_kind_gives_did_you_mean_with_the_key_path():
     plan = reference_plan().replace(elements=(ElementSpec(kind="wingwall", params={"at": [6, 9]}),), source="a.yaml")
     with pytest.raises(PlanError) as info:
         apply_elements(plan)
-    assert str(info.value) == "a.yaml: elements[0].kind: unknown design element kind 'wingwall' (did you mean 'wing_wall'?)"
+    assert (
+        str(info.value)
+        == "a.yaml: elements[0].kind: unknown design element kind 'wingwall' (did you mean 'wing_wall'?)"
+    )
 
 
 def test_element_issues_lists_every_bad_element():
-    plan = reference_plan().replace(elements=(
-        ElementSpec(kind="wing_wall", params={"at": [6, 9], "length": -2}),
-        ElementSpec(kind="glazed_partiton", params={}),
-        ElementSpec(kind="lockable_room", params={"hiding_place": "hide-1"}),
-        ElementSpec(kind="corridor_bend", params={"at": [9, 6], "depth": 3.0}),
-    ))
+    plan = reference_plan().replace(
+        elements=(
+            ElementSpec(kind="wing_wall", params={"at": [6, 9], "length": -2}),
+            ElementSpec(kind="glazed_partiton", params={}),
+            ElementSpec(kind="lockable_room", params={"hiding_place": "hide-1"}),
+            ElementSpec(kind="corridor_bend", params={"at": [9, 6], "depth": 3.0}),
+        )
+    )
     found = [(i.level, i.where, i.message) for i in element_issues(plan)]
     assert found == [
         ("error", "elements[0].length", "must be >= 0 (got -2)"),
-        ("error", "elements[1].kind", "unknown design element kind 'glazed_partiton' (did you mean 'glazed_partition'?)"),
+        (
+            "error",
+            "elements[1].kind",
+            "unknown design element kind 'glazed_partiton' (did you mean 'glazed_partition'?)",
+        ),
         ("error", "elements[3].depth", "must leave 0.6 m of the 2 m corridor free (<= 1.4, got 3)"),
     ]
     assert element_issues(reference_plan()) == []
@@ -149,8 +159,10 @@ def test_out_of_range_message_is_exact():
 def test_elements_from_a_yaml_file(small_yaml):
     from asi_design.io.registry import load_plan
 
-    small_yaml.write_text(small_yaml.read_text() + "elements:\n  - {kind: wing_wall, at: [5, 7], length: 2, angle: 0}\n"
-                          "  - {kind: lockable_room, hiding_place: hide-1, delay: 12}\n")
+    small_yaml.write_text(
+        small_yaml.read_text() + "elements:\n  - {kind: wing_wall, at: [5, 7], length: 2, angle: 0}\n"
+        "  - {kind: lockable_room, hiding_place: hide-1, delay: 12}\n"
+    )
     plan = load_plan(small_yaml)
     out = apply_elements(plan)
     assert [o.kind for o in out.obstacles] == ["wing_wall", "lock"]
@@ -194,15 +206,20 @@ def test_wing_wall_blocks_a_line_of_sight_on_the_grid():
     g = rasterize(out)
     row = g.world_to_cell(np.array([4.0, 8.0]))[0]
     cols = [g.world_to_cell(np.array([x, 8.0]))[1] for x in (2.1, 5.9)]
-    assert g.blocks_sight[row, cols[0]:cols[1] + 1].all()
-    assert (g.wall_kind[row, cols[0]:cols[1] + 1] == 1).all()  # the sensor sees an interior wall
+    assert g.blocks_sight[row, cols[0] : cols[1] + 1].all()
+    assert (g.wall_kind[row, cols[0] : cols[1] + 1] == 1).all()  # the sensor sees an interior wall
 
 
 def test_lockable_room_locks_the_door_from_the_delay():
     plan = reference_plan()
     out = apply_element(plan, TYPES["lockable_room"], {"hiding_place": "hide-1", "delay": 15})
     lock = out.obstacles[-1]
-    assert (lock.blocks_shooter, lock.blocks_occupants, lock.blocks_sight, lock.active_after) == (True, False, True, 15.0)
+    assert (lock.blocks_shooter, lock.blocks_occupants, lock.blocks_sight, lock.active_after) == (
+        True,
+        False,
+        True,
+        15.0,
+    )
     assert lock.area.contains(shapely.Point(18, 7))  # the room's door on the corridor
     assert [h.protected for h in out.hiding_places] == [True, False]
     g0, g = rasterize(plan), rasterize(out)
@@ -229,7 +246,9 @@ def test_lockable_room_locks_the_door_from_the_delay():
 
 
 def test_lockable_room_without_walls_locks_its_outline():
-    out = apply_element(reference_plan(), TYPES["lockable_room"], {"hiding_place": "hide-2", "delay": 0, "thickness": 0.3})
+    out = apply_element(
+        reference_plan(), TYPES["lockable_room"], {"hiding_place": "hide-2", "delay": 0, "thickness": 0.3}
+    )
     lock = out.obstacles[-1].area
     assert math.isclose(lock.area, 0.3 * (2 * (3 + 2)), rel_tol=1e-6)  # a 0.3 m band around 3 x 2 m
     g = rasterize(out)
@@ -240,7 +259,10 @@ def test_lockable_room_without_walls_locks_its_outline():
 
 
 def test_lockable_room_unknown_hiding_place():
-    with pytest.raises(PlanError, match=r"elements\[0\]\.hiding_place: no hiding place 'hide-3' in the plan \(did you mean 'hide-2' or 'hide-1'\?\)"):
+    with pytest.raises(
+        PlanError,
+        match=r"elements\[0\]\.hiding_place: no hiding place 'hide-3' in the plan \(did you mean 'hide-2' or 'hide-1'\?\)",
+    ):
         apply_element(reference_plan(), TYPES["lockable_room"], {"hiding_place": "hide-3"})
 
 
@@ -272,23 +294,46 @@ def test_corridor_bend_breaks_the_sight_line_but_keeps_the_corridor_passable(sty
 
 
 def test_corridor_bend_must_leave_a_passage():
-    with pytest.raises(PlanError, match=r"elements\[0\]\.depth: must leave 0.6 m of the 2 m corridor free \(<= 1.4, got 1.5\)"):
+    with pytest.raises(
+        PlanError, match=r"elements\[0\]\.depth: must leave 0.6 m of the 2 m corridor free \(<= 1.4, got 1.5\)"
+    ):
         apply_element(reference_plan(), TYPES["corridor_bend"], {"at": [9, 6], "width": 2.0, "depth": 1.5})
 
 
 # ---------------------------------------------------------------------- the contract itself
 def _box_type(kind="box", flags=(True, True, True), build=None, params=()):
     def default_build(plan, p):
-        return ElementResult(obstacles=(Obstacle(area=shapely.box(5, 9, 6, 10), blocks_shooter=flags[0],
-                                                 blocks_occupants=flags[1], blocks_sight=flags[2]),))
-    return ElementType(kind=kind, description="a box", build=build or default_build, params=params,
-                       blocks_shooter=flags[0], blocks_occupants=flags[1], blocks_sight=flags[2])
+        return ElementResult(
+            obstacles=(
+                Obstacle(
+                    area=shapely.box(5, 9, 6, 10),
+                    blocks_shooter=flags[0],
+                    blocks_occupants=flags[1],
+                    blocks_sight=flags[2],
+                ),
+            )
+        )
+
+    return ElementType(
+        kind=kind,
+        description="a box",
+        build=build or default_build,
+        params=params,
+        blocks_shooter=flags[0],
+        blocks_occupants=flags[1],
+        blocks_sight=flags[2],
+    )
 
 
 def test_contract_breaches_are_plugin_errors():
     plan = reference_plan()
-    liar = _box_type(build=lambda plan, p: ElementResult(obstacles=(Obstacle(area=shapely.box(5, 9, 6, 10), blocks_sight=False),)))
-    with pytest.raises(PluginError, match=r"elements\[0\]: design element 'box' broke the element contract: .*declares \(True, True, True\)"):
+    liar = _box_type(
+        build=lambda plan, p: ElementResult(obstacles=(Obstacle(area=shapely.box(5, 9, 6, 10), blocks_sight=False),))
+    )
+    with pytest.raises(
+        PluginError,
+        match=r"elements\[0\]: design element 'box' broke the element contract: .*declares \(True, True, True\)",
+    ):
         apply_element(plan, liar, {})
     crash = _box_type(build=lambda plan, p: 1 / 0)
     with pytest.raises(PluginError, match=r"elements\[2\]: design element 'box' failed: ZeroDivisionError"):
@@ -315,8 +360,10 @@ def test_check_element_catches_what_the_contract_cannot():
     undocumented = _box_type(params=(Param(name="size", default=1.0, min=0.0),))
     with pytest.warns(UserWarning, match="box: parameter 'size' has no doc"):  # optional: a warning, not a failure
         check_element(undocumented)
-    liar = _box_type(flags=(True, False, False),
-                     build=lambda plan, p: ElementResult(obstacles=(Obstacle(area=shapely.box(5, 9, 6, 10)),)))
+    liar = _box_type(
+        flags=(True, False, False),
+        build=lambda plan, p: ElementResult(obstacles=(Obstacle(area=shapely.box(5, 9, 6, 10)),)),
+    )
     with pytest.raises(ElementCheckError, match="broke the element contract"):
         check_element(liar, samples=0)
 
@@ -351,7 +398,10 @@ def test_dataclass_parameters():
         return ElementResult(obstacles=(Obstacle(area=shapely.box(x, y, x + p.size, y + p.size)),))
 
     et = ElementType(kind="square", description="a square", build=build, params=P)
-    assert [(p.name, p.type, p.required, p.unit) for p in et.params] == [("at", "point", True, ""), ("size", "float", False, "m")]
+    assert [(p.name, p.type, p.required, p.unit) for p in et.params] == [
+        ("at", "point", True, ""),
+        ("size", "float", False, "m"),
+    ]
     out = apply_element(reference_plan(), et, {"at": [6, 9]})
     assert seen[-1] == P(at=(6.0, 9.0), size=1.0)
     assert out.obstacles[-1].area.area == 1.0
@@ -368,8 +418,12 @@ def test_check_element_takes_free_text_from_examples():
     def build(plan, p):
         return ElementResult(obstacles=(Obstacle(area=shapely.box(5, 9, 5 + 0.2 * len(p["label"]), 10)),))
 
-    et = ElementType(kind="sign", description="a labelled box", build=build,
-                     params=(Param(name="label", type="str", doc="text on the sign"),))
+    et = ElementType(
+        kind="sign",
+        description="a labelled box",
+        build=build,
+        params=(Param(name="label", type="str", doc="text on the sign"),),
+    )
     with pytest.raises(ElementCheckError, match="pass examples="):
         check_element(et)
     check_element(et, examples=[{"label": "EXIT"}], samples=2)

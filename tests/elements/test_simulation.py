@@ -36,8 +36,10 @@ DELAY = 5.0
 LOCK = ("lockable_room", {"hiding_place": "safe-room", "delay": DELAY})
 #: Wing walls at the corridor's door junctions, alternating sides: a stub 1.2 m into the 1.85 m
 #: clear corridor 2 m past every door, so no straight sight line runs down the corridor.
-WING_WALLS = tuple(("wing_wall", {"at": [x + 2.0, 5.0 if k % 2 else 7.0], "length": 1.2,
-                                  "angle": 90.0 if k % 2 else -90.0}) for k, x in enumerate(DOORS_X))
+WING_WALLS = tuple(
+    ("wing_wall", {"at": [x + 2.0, 5.0 if k % 2 else 7.0], "length": 1.2, "angle": 90.0 if k % 2 else -90.0})
+    for k, x in enumerate(DOORS_X)
+)
 
 
 def corridor_plan(elements=()) -> FloorPlan:
@@ -45,13 +47,19 @@ def corridor_plan(elements=()) -> FloorPlan:
     for x in range(8, int(LENGTH), 8):
         walls += [Wall(path=((x, 0), (x, 5))), Wall(path=((x, 7), (x, 12)))]
     return FloorPlan(
-        name="corridor with side rooms", outline=shapely.box(0, 0, LENGTH, 12), walls=tuple(walls),
+        name="corridor with side rooms",
+        outline=shapely.box(0, 0, LENGTH, 12),
+        walls=tuple(walls),
         doors=tuple(Door(at=(x, y), width=1.0) for x in DOORS_X for y in (5, 7)),
-        exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 6), width=1.8),
-               Exit(id="exit-1", at=(LENGTH, 6), width=1.8)),
+        exits=(
+            Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 6), width=1.8),
+            Exit(id="exit-1", at=(LENGTH, 6), width=1.8),
+        ),
         hiding_places=(HidingPlace(id="safe-room", area=ROOM),),
-        shooter_spawn=Spawn(center=(1.5, 6.0), size=(2.0, 1.6)), occupant_count=40,
-        elements=tuple(ElementSpec(kind=k, params=p) for k, p in elements))
+        shooter_spawn=Spawn(center=(1.5, 6.0), size=(2.0, 1.6)),
+        occupant_count=40,
+        elements=tuple(ElementSpec(kind=k, params=p) for k, p in elements),
+    )
 
 
 def _runs(elements, preset="default", n=40, seed=3, occupants="study"):
@@ -96,8 +104,12 @@ def test_a_locked_room_protects_the_occupants_sheltered_in_it(preset):
     assert sum(r.reached_hiding for r in locked) > 100
 
     def harmed_in_room(runs, after=0.0):
-        return sum(1 for r in runs for p, t in zip(r.harm_positions, r.harm_times)
-                   if t >= after and NEAR_ROOM.contains(Point(p)))
+        return sum(
+            1
+            for r in runs
+            for p, t in zip(r.harm_positions, r.harm_times)
+            if t >= after and NEAR_ROOM.contains(Point(p))
+        )
 
     assert all(r.sheltered == r.reached_hiding - r.hiding_harmed["safe-room"] for r in locked)  # the only hiding place
     assert harmed_in_room(locked, after=DELAY) == 0
@@ -222,6 +234,7 @@ def test_sight_exposure_is_registered_as_plugin_metrics():
 
 def test_wing_walls_keep_the_occupants_of_the_plain_corridor():
     """Common random numbers: adding elements moves only the occupants whose start they cover."""
+
     def starts(elements):
         sim = Simulator(build_world(corridor_plan(elements)), config=SimConfig(), n_envs=30, seed=8)
         sim.reset()

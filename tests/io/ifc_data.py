@@ -31,6 +31,10 @@ def sample_layer_line() -> str:
     """One line for the pytest header: whether tests/io/test_ifc_samples.py is collected, and from where."""
     missing = missing_samples()
     if not missing:
-        return f"IFC sample layer: on, tests/io/test_ifc_samples.py reads {len(SAMPLE_FILES)} models from {sample_dir()}"
-    return (f"IFC sample layer: off, {', '.join(missing)} not in {sample_dir()} "
-            "(set ASI_DESIGN_IFC_DIR to the folder to run tests/io/test_ifc_samples.py)")
+        return (
+            f"IFC sample layer: on, tests/io/test_ifc_samples.py reads {len(SAMPLE_FILES)} models from {sample_dir()}"
+        )
+    return (
+        f"IFC sample layer: off, {', '.join(missing)} not in {sample_dir()} "
+        "(set ASI_DESIGN_IFC_DIR to the folder to run tests/io/test_ifc_samples.py)"
+    )

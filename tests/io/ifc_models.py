@@ -40,7 +40,16 @@ import ifcopenshell.api.unit
 import ifcopenshell.guid
 import numpy as np
 
-__all__ = ["DUPLEX_FRONT", "ModelBuilder", "box_model", "duplex_model", "fzk_model", "office_model", "openhouse_model", "SHAFTS"]
+__all__ = [
+    "DUPLEX_FRONT",
+    "SHAFTS",
+    "ModelBuilder",
+    "box_model",
+    "duplex_model",
+    "fzk_model",
+    "office_model",
+    "openhouse_model",
+]
 
 
 @dataclass(frozen=True)
@@ -72,8 +81,9 @@ class ModelBuilder:
         api.unit.assign_unit(self.f, units=[api.unit.add_si_unit(self.f, unit_type="LENGTHUNIT", prefix=prefix)])
         self.k = 1000.0 if prefix else 1.0  # file units per metre, for raw attributes
         model = api.context.add_context(self.f, context_type="Model")
-        self.body = api.context.add_context(self.f, context_type="Model", context_identifier="Body",
-                                            target_view="MODEL_VIEW", parent=model)
+        self.body = api.context.add_context(
+            self.f, context_type="Model", context_identifier="Body", target_view="MODEL_VIEW", parent=model
+        )
         site = api.root.create_entity(self.f, ifc_class="IfcSite", name="Site")
         self.building = api.root.create_entity(self.f, ifc_class="IfcBuilding", name="Building")
         api.aggregate.assign_object(self.f, products=[site], relating_object=self.project)
@@ -108,8 +118,9 @@ class ModelBuilder:
             api.aggregate.assign_object(self.f, products=[el], relating_object=storey)
         else:
             api.spatial.assign_container(self.f, products=[el], relating_structure=storey)
-        rep = api.geometry.add_wall_representation(self.f, context=self.body, length=length, height=height,
-                                                   thickness=thickness)
+        rep = api.geometry.add_wall_representation(
+            self.f, context=self.body, length=length, height=height, thickness=thickness
+        )
         api.geometry.assign_representation(self.f, product=el, representation=rep)
         z0 = self._z[storey.id()] if z is None else z
         api.geometry.edit_object_placement(self.f, product=el, matrix=_matrix(x, y, z0, angle))
@@ -122,8 +133,19 @@ class ModelBuilder:
             ifcopenshell.api.pset.edit_pset(self.f, pset=p, properties=props)
 
     # ------------------------------------------------------------------ building elements
-    def wall(self, storey, start, end, *, name: str | None = None, thickness: float = 0.25, height: float = 3.0,
-             external: bool | None = None, wall_type=None, z: float | None = None):
+    def wall(
+        self,
+        storey,
+        start,
+        end,
+        *,
+        name: str | None = None,
+        thickness: float = 0.25,
+        height: float = 3.0,
+        external: bool | None = None,
+        wall_type=None,
+        z: float | None = None,
+    ):
         """A straight IfcWall from ``start`` to ``end`` (metres), thickness on its left.
 
         Args:
@@ -147,17 +169,44 @@ class ModelBuilder:
         self._pset(t, "Pset_WallCommon", {"IsExternal": external})
         return t
 
-    def box_walls(self, storey, x0, y0, x1, y1, *, names=("S", "E", "N", "W"), thickness=0.25, external=None,
-                  wall_type=None) -> list:
+    def box_walls(
+        self, storey, x0, y0, x1, y1, *, names=("S", "E", "N", "W"), thickness=0.25, external=None, wall_type=None
+    ) -> list:
         """Four walls drawn anticlockwise round the rectangle, inside it: outline (x0, y0)-(x1, y1)."""
         corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
-        return [self.wall(storey, corners[i], corners[(i + 1) % 4], name=names[i], thickness=thickness,
-                          external=external, wall_type=wall_type) for i in range(4)]
+        return [
+            self.wall(
+                storey,
+                corners[i],
+                corners[(i + 1) % 4],
+                name=names[i],
+                thickness=thickness,
+                external=external,
+                wall_type=wall_type,
+            )
+            for i in range(4)
+        ]
 
-    def door(self, storey, *, wall=None, offset: float = 0.0, inset: float = 0.0, at=None, angle: float = 0.0,
-             width: float = 1.0, depth: float | None = None, height: float = 2.1, name: str | None = None,
-             tag: str | None = None, external: bool | None = None, fire_exit: bool | None = None,
-             overall_width: bool = True, fill: bool = False, z: float | None = None):
+    def door(
+        self,
+        storey,
+        *,
+        wall=None,
+        offset: float = 0.0,
+        inset: float = 0.0,
+        at=None,
+        angle: float = 0.0,
+        width: float = 1.0,
+        depth: float | None = None,
+        height: float = 2.1,
+        name: str | None = None,
+        tag: str | None = None,
+        external: bool | None = None,
+        fire_exit: bool | None = None,
+        overall_width: bool = True,
+        fill: bool = False,
+        z: float | None = None,
+    ):
         """An IfcDoor box, ``width`` long, in ``wall`` from ``offset`` metres along it, or at ``at``.
 
         Args:
@@ -198,9 +247,14 @@ class ModelBuilder:
 
     def boundary(self, space, element, kind: str = "INTERNAL"):
         """An IfcRelSpaceBoundary (no connection geometry) between ``space`` and ``element``."""
-        return self.f.create_entity("IfcRelSpaceBoundary", GlobalId=ifcopenshell.guid.new(), RelatingSpace=space,
-                                    RelatedBuildingElement=element, PhysicalOrVirtualBoundary="PHYSICAL",
-                                    InternalOrExternalBoundary=kind)
+        return self.f.create_entity(
+            "IfcRelSpaceBoundary",
+            GlobalId=ifcopenshell.guid.new(),
+            RelatingSpace=space,
+            RelatedBuildingElement=element,
+            PhysicalOrVirtualBoundary="PHYSICAL",
+            InternalOrExternalBoundary=kind,
+        )
 
     def write(self, path: Path) -> Path:
         self.f.write(str(path))
@@ -213,8 +267,14 @@ def _matrix(x: float, y: float, z: float, angle: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- the shared buildings
-def box_model(path: Path, *, doors=((4.0, 0.0, 0.0, 1.0),), space: str | None = "Lobby", empty_storey: bool = True,
-              unit: str = "METRE") -> Path:
+def box_model(
+    path: Path,
+    *,
+    doors=((4.0, 0.0, 0.0, 1.0),),
+    space: str | None = "Lobby",
+    empty_storey: bool = True,
+    unit: str = "METRE",
+) -> Path:
     """A 10 x 8 m box of 0.25 m walls (no psets, no space boundaries), an interior 0.1 m wall at
     x = 5.9..6, doors as ``(x, y, angle, width)`` boxes named D1, D2, ..., and an IfcSpace of
     4 x 3 m in the south-west corner (0.25..4.25 x 0.25..3.25) on storey Ground (0 m); with
@@ -260,8 +320,7 @@ def duplex_model(path: Path) -> Path:
     fdn = b.storey("T/FDN", -1.25)
     b.box_walls(fdn, 0, 0, 8, 12, names=("Fdn-S", "Fdn-E", "Fdn-N", "Fdn-W"), thickness=0.3)
 
-    s, e, _, w = b.box_walls(l1, 0, 0, 8, 12, names=("Ext-S", "Ext-E", "Ext-N", "Ext-W"), thickness=0.3,
-                             external=True)
+    s, e, _, w = b.box_walls(l1, 0, 0, 8, 12, names=("Ext-S", "Ext-E", "Ext-N", "Ext-W"), thickness=0.3, external=True)
     b.wall(l1, (0.3, 5.9), (7.7, 5.9), name="Party", thickness=0.2, external=True)
     part_a = b.wall(l1, (3.0, 0.3), (3.0, 5.9), name="Part-A", thickness=0.1, external=False)
     part_b = b.wall(l1, (5.0, 6.1), (5.0, 11.7), name="Part-B", thickness=0.1, external=False)
@@ -310,8 +369,12 @@ def fzk_model(path: Path) -> Path:
     terrace = b.door(eg, wall=ext[0], offset=6.0, width=2.01, name="Terrassentuer")
     inner = b.door(eg, wall=int1, offset=4.0, width=0.8, name="Innentuer")
     bedroom = b.door(eg, wall=int2, offset=3.0, width=0.8, name="Schlafzimmertuer")
-    for sp, walls in ((flur, [ext[1]]), (wohnen, [ext[0], ext[1]]), (kueche, [ext[0], ext[2], ext[3]]),
-                      (schlaf, [ext[1], ext[2]])):
+    for sp, walls in (
+        (flur, [ext[1]]),
+        (wohnen, [ext[0], ext[1]]),
+        (kueche, [ext[0], ext[2], ext[3]]),
+        (schlaf, [ext[1], ext[2]]),
+    ):
         for wl in walls:
             b.boundary(sp, wl, "EXTERNAL")
     for sp, walls in ((flur, [int2]), (wohnen, [int1]), (kueche, [int1]), (schlaf, [int2])):
@@ -322,8 +385,10 @@ def fzk_model(path: Path) -> Path:
     b.boundary(wohnen, inner, "INTERNAL")
     b.boundary(schlaf, bedroom, "INTERNAL")
     dach = b.space(dg, "5", (0.3, 0.3, 11.7, 9.7), long_name="Dach")
-    for gable in (b.wall(dg, (0, 10), (0, 0), name="Giebel-W", thickness=0.3),
-                  b.wall(dg, (12, 0), (12, 10), name="Giebel-E", thickness=0.3)):
+    for gable in (
+        b.wall(dg, (0, 10), (0, 0), name="Giebel-W", thickness=0.3),
+        b.wall(dg, (12, 0), (12, 10), name="Giebel-E", thickness=0.3),
+    ):
         b.boundary(dach, gable, "EXTERNAL")
     return b.write(path)
 
@@ -359,27 +424,41 @@ def office_model(path: Path) -> Path:
     """
     b = ModelBuilder(name="Office")
     st = b.storey("Level 1", 0.0)
-    south, east, north, west = b.box_walls(st, 0, 0, 30, 20, names=("Ext-S", "Ext-E", "Ext-N", "Ext-W"),
-                                           thickness=0.3, external=True)
+    south, east, _north, west = b.box_walls(
+        st, 0, 0, 30, 20, names=("Ext-S", "Ext-E", "Ext-N", "Ext-W"), thickness=0.3, external=True
+    )
     cs = b.wall(st, (0.3, 9.0), (29.7, 9.0), name="Corridor-S", thickness=0.1, external=False)
     cn = b.wall(st, (29.7, 11.0), (0.3, 11.0), name="Corridor-N", thickness=0.1, external=False)
     for i, x in enumerate((10.0, 20.0)):
         b.wall(st, (x, 0.3), (x, 8.9), name=f"Part-S{i + 1}", thickness=0.1, external=False)
         b.wall(st, (x, 11.1), (x, 19.7), name=f"Part-N{i + 1}", thickness=0.1, external=False)
     for k, (x0, y0, w, h) in enumerate(SHAFTS):
-        b.box_walls(st, x0, y0, x0 + w, y0 + h, names=tuple(f"Shaft{k + 1}-{s}" for s in "SENW"), thickness=0.15,
-                    external=False)
+        b.box_walls(
+            st, x0, y0, x0 + w, y0 + h, names=tuple(f"Shaft{k + 1}-{s}" for s in "SENW"), thickness=0.15, external=False
+        )
     b.door(st, wall=west, offset=9.0, width=2.0, name="Main Entrance", external=True)  # W runs south: y = 11 .. 9
     b.door(st, wall=east, offset=9.5, width=1.0, name="Fire Exit East", external=True, fire_exit=True)
-    b.door(st, wall=south, offset=14.0, width=0.915, name="M_Single-Flush:0915 x 2134mm:203311", tag="203311",
-           external=True)
+    b.door(
+        st,
+        wall=south,
+        offset=14.0,
+        width=0.915,
+        name="M_Single-Flush:0915 x 2134mm:203311",
+        tag="203311",
+        external=True,
+    )
     for i, off in enumerate((4.0, 14.0, 24.0)):
         b.door(st, wall=cs, offset=off, width=0.9, name=f"Office door S{i + 1}", external=False)
         b.door(st, wall=cn, offset=off, width=0.9, name=f"Office door N{i + 1}", external=False)
-    rooms = [("100", "Lobby", (0.3, 9.1, 29.7, 11.0)), ("101", "Office 1", (0.3, 0.3, 10.0, 8.9)),
-             ("102", "Office 2", (10.1, 0.3, 20.0, 8.9)), ("103", "Meeting Room", (20.1, 0.3, 29.7, 8.9)),
-             ("104", "Open Office", (0.3, 11.1, 10.0, 19.7)), ("105", "Open Office", (10.1, 11.1, 20.0, 19.7)),
-             ("106", "Kitchen", (20.1, 11.1, 29.7, 19.7))]
+    rooms = [
+        ("100", "Lobby", (0.3, 9.1, 29.7, 11.0)),
+        ("101", "Office 1", (0.3, 0.3, 10.0, 8.9)),
+        ("102", "Office 2", (10.1, 0.3, 20.0, 8.9)),
+        ("103", "Meeting Room", (20.1, 0.3, 29.7, 8.9)),
+        ("104", "Open Office", (0.3, 11.1, 10.0, 19.7)),
+        ("105", "Open Office", (10.1, 11.1, 20.0, 19.7)),
+        ("106", "Kitchen", (20.1, 11.1, 29.7, 19.7)),
+    ]
     for number, long_name, rect in rooms:
         b.space(st, number, rect, long_name=long_name)
     return b.write(path)

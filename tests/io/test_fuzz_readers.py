@@ -51,11 +51,55 @@ RAN: dict[str, int] = {}
 
 _NUMBER = re.compile(rb"-?\d+(?:\.\d+)?(?:[eE]-?\d+)?")
 _WORD = re.compile(rb"[A-Za-z_][A-Za-z_]{2,}")
-_ABSURD = [b"0", b"-1", b"-0.0", b"1e9", b"1e-9", b"nan", b"inf", b"-inf", b"99999999999999999999", b"3", b"",
-           b"abc", b"0.001", b"2000000", b"1e308"]
-_JUNK = st.sampled_from([b"[", b"]", b"{", b"}", b",", b":", b"-", b"'", b'"', b"\n", b"#", b"(", b")", b";",
-                         b"*", b"$", b"&a", b"*a", b"!!python/object:os.system", b"\xff\xfe", b"\x00", b"\t",
-                         b"  ", b"nan", b"1e400", b"IFCWALL", b"def Mesh", b"asi:id"])
+_ABSURD = [
+    b"0",
+    b"-1",
+    b"-0.0",
+    b"1e9",
+    b"1e-9",
+    b"nan",
+    b"inf",
+    b"-inf",
+    b"99999999999999999999",
+    b"3",
+    b"",
+    b"abc",
+    b"0.001",
+    b"2000000",
+    b"1e308",
+]
+_JUNK = st.sampled_from(
+    [
+        b"[",
+        b"]",
+        b"{",
+        b"}",
+        b",",
+        b":",
+        b"-",
+        b"'",
+        b'"',
+        b"\n",
+        b"#",
+        b"(",
+        b")",
+        b";",
+        b"*",
+        b"$",
+        b"&a",
+        b"*a",
+        b"!!python/object:os.system",
+        b"\xff\xfe",
+        b"\x00",
+        b"\t",
+        b"  ",
+        b"nan",
+        b"1e400",
+        b"IFCWALL",
+        b"def Mesh",
+        b"asi:id",
+    ]
+)
 
 
 class _Sources(dict):
@@ -79,16 +123,25 @@ class Case:
 def sources(tmp_path_factory) -> dict[str, list[tuple[str, bytes]]]:
     """The unmutated inputs per reader: (suffix, bytes) each."""
     d = tmp_path_factory.mktemp("fuzz-src")
-    elements = (ElementSpec(kind="wing_wall", params={"at": [12, 7], "length": 1.5, "angle": 90}),
-                ElementSpec(kind="lockable_room", params={"hiding_place": "hide-1", "delay": 10}),
-                ElementSpec(kind="glazed_partition", params={"path": [[14, 0], [14, 5]]}))
+    elements = (
+        ElementSpec(kind="wing_wall", params={"at": [12, 7], "length": 1.5, "angle": 90}),
+        ElementSpec(kind="lockable_room", params={"hiding_place": "hide-1", "delay": 10}),
+        ElementSpec(kind="glazed_partition", params={"path": [[14, 0], [14, 5]]}),
+    )
     with_elements = save_plan(reference_plan().replace(elements=elements), d / "elements.yaml")
-    yaml = [(".yaml", (ROOT / "layouts" / "office.yaml").read_bytes()), (".yaml", SMALL_PLAN_YAML.encode()),
-            (".yaml", with_elements.read_bytes())]
-    usd = [(".usda", save_plan(box_plan(), d / "box.usda").read_bytes()),
-           (".usda", foreign_stage(d / "foreign.usda").read_bytes())]
-    ifc = [(".ifc", make(d / f"{make.__name__}.ifc").read_bytes())
-           for make in (box_model, fzk_model, openhouse_model, office_model)]
+    yaml = [
+        (".yaml", (ROOT / "layouts" / "office.yaml").read_bytes()),
+        (".yaml", SMALL_PLAN_YAML.encode()),
+        (".yaml", with_elements.read_bytes()),
+    ]
+    usd = [
+        (".usda", save_plan(box_plan(), d / "box.usda").read_bytes()),
+        (".usda", foreign_stage(d / "foreign.usda").read_bytes()),
+    ]
+    ifc = [
+        (".ifc", make(d / f"{make.__name__}.ifc").read_bytes())
+        for make in (box_model, fzk_model, openhouse_model, office_model)
+    ]
     return _Sources(yaml=yaml, usd=usd, ifc=ifc)
 
 
@@ -115,8 +168,12 @@ def mutated(draw, inputs: list[tuple[str, bytes]]) -> Case:
             if not tokens:
                 continue
             m = tokens[draw(st.integers(0, len(tokens) - 1))]
-            new = draw(st.sampled_from(_ABSURD)) if op == "number" else tokens[draw(st.integers(0, len(tokens) - 1))].group()
-            data = data[:m.start()] + new + data[m.end():]
+            new = (
+                draw(st.sampled_from(_ABSURD))
+                if op == "number"
+                else tokens[draw(st.integers(0, len(tokens) - 1))].group()
+            )
+            data = data[: m.start()] + new + data[m.end() :]
             ops.append(f"{op} {m.group()!r} at {m.start()} -> {new!r}")
             continue
         ops.append(f"{op} {i}..{j}")
@@ -152,7 +209,7 @@ def _validate(tmp_path: Path, capfd, case: Case, reader: str) -> None:
     out, err = io.StringIO(), io.StringIO()
     with _limit(CASE_SECONDS), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = main(["validate", str(path)])
-    fd_out, fd_err = capfd.readouterr()  # what C++ code or a logger wrote straight to the descriptors
+    _fd_out, fd_err = capfd.readouterr()  # what C++ code or a logger wrote straight to the descriptors
     RAN[reader] += 1
     lines = [ln for ln in (err.getvalue() + fd_err).splitlines() if ln.strip()]
     if code == 0:
@@ -164,9 +221,13 @@ def _validate(tmp_path: Path, capfd, case: Case, reader: str) -> None:
     assert "Traceback" not in lines[0]
 
 
-_SETTINGS = settings(max_examples=EXAMPLES, deadline=timedelta(seconds=CASE_SECONDS), derandomize=True,
-                     database=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                           HealthCheck.too_slow, HealthCheck.data_too_large])
+_SETTINGS = settings(
+    max_examples=EXAMPLES,
+    deadline=timedelta(seconds=CASE_SECONDS),
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 
 def _fuzz(reader: str):
@@ -182,8 +243,10 @@ def _fuzz(reader: str):
         assert RAN[reader] >= EXAMPLES, f"{RAN[reader]} {reader} cases ran, {EXAMPLES} asked for"
 
     counted.__name__ = f"test_fuzzed_{reader}_ends_in_a_plan_or_one_line"
-    counted.__doc__ = (f"Mutated and truncated {reader.upper()} inputs: a valid plan or a one-line error, never a "
-                       f"traceback; and all {EXAMPLES} cases ran.")
+    counted.__doc__ = (
+        f"Mutated and truncated {reader.upper()} inputs: a valid plan or a one-line error, never a "
+        f"traceback; and all {EXAMPLES} cases ran."
+    )
     return counted
 
 

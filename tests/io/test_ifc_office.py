@@ -48,7 +48,10 @@ def test_shafts_are_warnings_and_the_office_validates(office_ifc, run_cli):
 def test_exits_carry_names_an_architect_reads(office):
     """Name when it is one; the room for Revit's type name (its Tag is only the element id)."""
     assert [(e.id, e.role) for e in office.exits] == [
-        ("main-entrance", "main_entrance"), ("fire-exit-east", "exit"), ("office-2", "exit")]
+        ("main-entrance", "main_entrance"),
+        ("fire-exit-east", "exit"),
+        ("office-2", "exit"),
+    ]
     assert office.exit("fire-exit-east").meta["fire_exit"] is True
     assert office.exit("office-2").meta["space"] == "Office 2"
     assert "entrance 'main-entrance': opens into space 'Lobby'" in office.provenance
@@ -80,8 +83,19 @@ def test_nobody_is_placed_in_a_shaft(office):
 
 def test_the_office_evaluates(office_ifc, tmp_path, run_cli):
     out = tmp_path / "report"
-    res = run_cli("evaluate", office_ifc, "--runs", "4", "--shooter", "greedy", "--out", out, "--quiet",
-                  "--hiding-usage", "meeting")
+    res = run_cli(
+        "evaluate",
+        office_ifc,
+        "--runs",
+        "4",
+        "--shooter",
+        "greedy",
+        "--out",
+        out,
+        "--quiet",
+        "--hiding-usage",
+        "meeting",
+    )
     assert res.code == 0, res.err
     summary = json.loads((out / "results.json").read_text())["variants"][0]
     assert set(summary["exits_used"]) <= {"main-entrance", "fire-exit-east", "office-2"}

@@ -47,8 +47,11 @@ def _gid(path, storey_name: str) -> str:
 def built(tmp_path_factory):
     """The three sample stand-ins, written once for the module: name -> path."""
     d = tmp_path_factory.mktemp("ifc")
-    return {"duplex": duplex_model(d / "duplex.ifc"), "fzk": fzk_model(d / "fzk.ifc"),
-            "openhouse": openhouse_model(d / "openhouse.ifc")}
+    return {
+        "duplex": duplex_model(d / "duplex.ifc"),
+        "fzk": fzk_model(d / "fzk.ifc"),
+        "openhouse": openhouse_model(d / "openhouse.ifc"),
+    }
 
 
 @pytest.fixture(scope="module")
@@ -165,8 +168,11 @@ def test_unknown_storey_lists_every_storey(built):
     assert str(exc.value) == (
         f"{path}: no storey 'Level 7' (did you mean 'Level 2' or 'Level 1'?); storeys: "
         f"T/FDN [{g['T/FDN']}, -1.25 m], Level 1 [{g['Level 1']}, 0 m], Level 2 [{g['Level 2']}, 3.1 m], "
-        f"Roof [{g['Roof']}, 6 m]")
-    with pytest.raises(GeometryError, match=r"storey 'Roof' has no walls; storeys with walls: T/FDN, Level 1, Level 2$"):
+        f"Roof [{g['Roof']}, 6 m]"
+    )
+    with pytest.raises(
+        GeometryError, match=r"storey 'Roof' has no walls; storeys with walls: T/FDN, Level 1, Level 2$"
+    ):
         read_ifc(path, storey="roof")
 
 
@@ -185,7 +191,10 @@ def test_elements_filed_under_the_storey_above_the_cut_are_skipped(duplex):
     are left out, and the wall is named."""
     assert _notes(duplex, "cut at z = 1.20 m: 7 of 8 walls")
     assert _notes(duplex, "1 walls filed under the storey do not reach the cut, skipped: Stray wall")
-    assert [(d.id, d.at, d.width) for d in duplex.doors] == [("inner-a", (2.95, 2.7), 0.8), ("inner-b", (4.95, 9.5), 0.8)]
+    assert [(d.id, d.at, d.width) for d in duplex.doors] == [
+        ("inner-a", (2.95, 2.7), 0.8),
+        ("inner-b", (4.95, 9.5), 0.8),
+    ]
 
 
 def test_storey_without_elevation(built, openhouse, tmp_path):
@@ -193,8 +202,10 @@ def test_storey_without_elevation(built, openhouse, tmp_path):
     there); the unnamed storey's plan takes the file's name."""
     path = built["openhouse"]
     assert openhouse.name == "openhouse"
-    assert openhouse.provenance[0] == f"storey (unnamed) [{storeys(open_model(path))[0].global_id}, no elevation] of 1: " \
-                                      f"{storeys(open_model(path))[0].global_id}"
+    assert (
+        openhouse.provenance[0] == f"storey (unnamed) [{storeys(open_model(path))[0].global_id}, no elevation] of 1: "
+        f"{storeys(open_model(path))[0].global_id}"
+    )
     assert _notes(openhouse, "cut at z = 1.20 m: 4 of 4 walls")
     high = read_ifc(openhouse_model(tmp_path / "high.ifc", placement_z=3.0))
     assert _notes(high, "cut at z = 4.20 m: 4 of 4 walls")
@@ -219,8 +230,11 @@ def test_exterior_walls_by_pset_and_party_wall_stays_interior(duplex):
     assert not [n for n in duplex.provenance if "touching the outer ring" in n]
     walls = sorted((w.path, w.thickness) for w in duplex.walls)
     # the party wall runs from exterior wall to exterior wall (no 2 cm gap at its ends)
-    assert walls == [(((0.3, 6.0), (7.7, 6.0)), 0.2), (((2.95, 5.9), (2.95, 0.3)), 0.1),
-                     (((4.95, 11.7), (4.95, 6.1)), 0.1)]
+    assert walls == [
+        (((0.3, 6.0), (7.7, 6.0)), 0.2),
+        (((2.95, 5.9), (2.95, 0.3)), 0.1),
+        (((4.95, 11.7), (4.95, 6.1)), 0.1),
+    ]
     assert duplex.interior_thickness == 0.1  # median of 0.1, 0.1, 0.2
     # the outer walls' 0.30 m: the party wall joining the band changes no distance from the
     # outer ring to the inner ones (the old band area / mean perimeter counted it: 13.12 / 46 = 0.2852)
@@ -232,14 +246,19 @@ def test_exterior_flag_false_is_respected(tmp_path):
     three do not close, and the error says so."""
     b = ModelBuilder()
     st = b.storey("G", 0.0)
-    for (p, q), name, ext in ((((0, 0), (6, 0)), "S", True), (((6, 0), (6, 5)), "E", True),
-                              (((6, 5), (0, 5)), "N", True), (((0, 5), (0, 0)), "W", False)):
+    for (p, q), name, ext in (
+        (((0, 0), (6, 0)), "S", True),
+        (((6, 0), (6, 5)), "E", True),
+        (((6, 5), (0, 5)), "N", True),
+        (((0, 5), (0, 0)), "W", False),
+    ):
         b.wall(st, p, q, name=name, external=ext)
     path = b.write(tmp_path / "open.ifc")
     with pytest.raises(GeometryError) as exc:
         read_ifc(path)
-    assert str(exc.value) == (f"{path}: exterior walls of storey 'G' do not close a ring (3 found); "
-                              "check IsExternal on its walls")
+    assert str(exc.value) == (
+        f"{path}: exterior walls of storey 'G' do not close a ring (3 found); check IsExternal on its walls"
+    )
 
 
 def test_type_pset_is_inherited_and_unflagged_walls_fall_back_to_geometry(tmp_path):
@@ -261,8 +280,10 @@ def test_type_pset_is_inherited_and_unflagged_walls_fall_back_to_geometry(tmp_pa
     b.wall(st, (3, 0.25), (3, 4.75), name="Inner", thickness=0.1)
     b.door(st, wall=south, offset=1.0, width=1.0, name="Front")
     mixed = read_ifc(b.write(tmp_path / "mixed.ifc"))
-    assert mixed.provenance[2:4] == ("2 exterior walls by Pset IsExternal: S, E",
-                                     "2 exterior walls by touching the outer ring: N, W")
+    assert mixed.provenance[2:4] == (
+        "2 exterior walls by Pset IsExternal: S, E",
+        "2 exterior walls by touching the outer ring: N, W",
+    )
     assert [w.path for w in mixed.walls] == [((2.95, 4.75), (2.95, 0.25))]
 
 
@@ -270,15 +291,24 @@ def test_exterior_walls_by_external_space_boundaries(fzk):
     """No psets (ArchiCAD): the walls with an EXTERNAL boundary are the exterior, those with
     INTERNAL ones stay interior; the plan matches the model's rooms."""
     assert fzk.name == "fzk: Erdgeschoss"
-    assert _notes(fzk, "4 exterior walls by EXTERNAL space boundaries: "
-                       "Wand-Ext-ERDG-1, Wand-Ext-ERDG-2, Wand-Ext-ERDG-3, Wand-Ext-ERDG-4")
+    assert _notes(
+        fzk,
+        "4 exterior walls by EXTERNAL space boundaries: "
+        "Wand-Ext-ERDG-1, Wand-Ext-ERDG-2, Wand-Ext-ERDG-3, Wand-Ext-ERDG-4",
+    )
     assert not [n for n in fzk.provenance if "touching the outer ring" in n]
     assert fzk.outline.bounds == pytest.approx((0, 0, 12, 10), abs=1e-6) and fzk.exterior_thickness == 0.3
-    assert sorted((w.path, w.thickness) for w in fzk.walls) == [(((3.95, 9.7), (3.95, 0.3)), 0.1),
-                                                                (((4.0, 6.55), (11.7, 6.55)), 0.1)]
+    assert sorted((w.path, w.thickness) for w in fzk.walls) == [
+        (((3.95, 9.7), (3.95, 0.3)), 0.1),
+        (((4.0, 6.55), (11.7, 6.55)), 0.1),
+    ]
     assert [(d.id, d.at) for d in fzk.doors] == [("innentuer", (3.95, 4.7)), ("schlafzimmertuer", (7.4, 6.55))]
     assert [n.split(": ")[0] for n in _notes(fzk, "space ")] == [
-        "space 'Flur' (1)", "space 'Wohnen' (2)", "space 'Kueche' (3)", "space 'Schlafzimmer' (4)"]
+        "space 'Flur' (1)",
+        "space 'Wohnen' (2)",
+        "space 'Kueche' (3)",
+        "space 'Schlafzimmer' (4)",
+    ]
     assert _space_area(fzk) == pytest.approx(7.6 + 39.5 + 33.8 + 23.6)  # 104.5 of the 120 m2
     assert fzk.occupant_count == 8  # floor(120 / 13.94)
 
@@ -300,8 +330,9 @@ def test_upper_storey_with_two_gable_walls_does_not_close(built):
     path = built["fzk"]
     with pytest.raises(GeometryError) as exc:
         read_ifc(path, storey="Dachgeschoss")
-    assert str(exc.value) == (f"{path}: exterior walls of storey 'Dachgeschoss' do not close a ring (2 found); "
-                              "check IsExternal on its walls")
+    assert str(exc.value) == (
+        f"{path}: exterior walls of storey 'Dachgeschoss' do not close a ring (2 found); check IsExternal on its walls"
+    )
 
 
 # ---------------------------------------------------------------------- doors and exits
@@ -310,12 +341,18 @@ def test_duplex_exits_are_the_external_doors(built, duplex):
     centre on the outline with its OverallWidth; IsExternal = FALSE doors stay interior."""
     model = ifcopenshell.open(str(built["duplex"]))
     level1 = next(s for s in model.by_type("IfcBuildingStorey") if s.Name == "Level 1")
-    external = {d.GlobalId for d in ifc_element.get_decomposition(level1)
-                if d.is_a("IfcDoor") and ifc_element.get_pset(d, "Pset_DoorCommon", "IsExternal")}
+    external = {
+        d.GlobalId
+        for d in ifc_element.get_decomposition(level1)
+        if d.is_a("IfcDoor") and ifc_element.get_pset(d, "Pset_DoorCommon", "IsExternal")
+    }
     assert len(external) == 3 and {e.meta["GlobalId"] for e in duplex.exits} == external
     # Revit's type name says nothing of this door: the front door is named after the Foyer it opens into
     assert [(e.id, e.at, e.width) for e in duplex.exits] == [
-        ("foyer", (8.0, 2.625), 1.25), ("back-a", (5.405, 0.0), 0.81), ("front-b", (0.0, 9.3), 1.4)]
+        ("foyer", (8.0, 2.625), 1.25),
+        ("back-a", (5.405, 0.0), 0.81),
+        ("front-b", (0.0, 9.3), 1.4),
+    ]
     assert duplex.entrance.meta["name"] == DUPLEX_FRONT
     assert len(_notes(duplex, "exit ")) == 3 and all("(IsExternal, " in n for n in _notes(duplex, "exit "))
 
@@ -333,12 +370,19 @@ def test_door_rules_flag_host_wall_and_outline(tmp_path):
     b.door(st, wall=w, offset=5.0, width=1.2, name="Flush")  # in the wall, nothing said: on the outline
     plan = read_ifc(b.write(tmp_path / "doors.ifc"))
     assert [(x.id, x.at, x.width) for x in plan.exits] == [
-        ("flush", (0.0, 2.4), 1.2), ("pset", (1.5, 0.0), 1.0), ("host", (10.0, 1.5), 1.0)]
-    assert _notes(plan, "exit ") == ["exit 'pset' from door 'Pset' (IsExternal, 1.00 m)",
-                                     "exit 'host' from door 'Host' (exterior host wall, 1.00 m)",
-                                     "exit 'flush' from door 'Flush' (on the outline, 1.20 m)"]
+        ("flush", (0.0, 2.4), 1.2),
+        ("pset", (1.5, 0.0), 1.0),
+        ("host", (10.0, 1.5), 1.0),
+    ]
+    assert _notes(plan, "exit ") == [
+        "exit 'pset' from door 'Pset' (IsExternal, 1.00 m)",
+        "exit 'host' from door 'Host' (exterior host wall, 1.00 m)",
+        "exit 'flush' from door 'Flush' (on the outline, 1.20 m)",
+    ]
     assert [(d.id, d.at) for d in plan.doors] == [("plain", (8.5, 7.275)), ("deep", (1.625, 6.5))]
-    warning = f"warning: IfcDoor {deep.GlobalId}: marked external but 1.50 m inside the outline; kept as an interior door"
+    warning = (
+        f"warning: IfcDoor {deep.GlobalId}: marked external but 1.50 m inside the outline; kept as an interior door"
+    )
     assert _notes(plan, "warning: ") == [warning]
     assert [n.code for n in plan.provenance if not isinstance(n, str)] == ["F131"]
 
@@ -348,13 +392,19 @@ def test_exit_ids_from_names_tags_and_revit(tmp_path):
     lower case, made unique."""
     b = ModelBuilder()
     st, (south, *_) = _shell(b, size=(14, 6))
-    for i, (name, tag) in enumerate(((DUPLEX_FRONT, None), (None, "T-12"), ("Front", None), ("Front", None),
-                                     (None, None), ("Haustür", "X"))):
+    for i, (name, tag) in enumerate(
+        ((DUPLEX_FRONT, None), (None, "T-12"), ("Front", None), ("Front", None), (None, None), ("Haustür", "X"))
+    ):
         b.door(st, wall=south, offset=1.0 + 2.0 * i, width=1.5 if i == 0 else 1.0, name=name, tag=tag)
     plan = read_ifc(b.write(tmp_path / "ids.ifc"))
     assert [(e.id, e.at[0], e.meta["name"]) for e in plan.exits] == [
-        ("m-single-flush-146596", 1.75, DUPLEX_FRONT), ("t-12", 3.5, "T-12"), ("front", 5.5, "Front"),
-        ("front-2", 7.5, "Front"), ("door", 9.5, ""), ("haustur", 11.5, "Haustür")]
+        ("m-single-flush-146596", 1.75, DUPLEX_FRONT),
+        ("t-12", 3.5, "T-12"),
+        ("front", 5.5, "Front"),
+        ("front-2", 7.5, "Front"),
+        ("door", 9.5, ""),
+        ("haustur", 11.5, "Haustür"),
+    ]
 
 
 def test_sidecar_exit_rescues_a_model_without_doors(tmp_path):
@@ -373,7 +423,9 @@ def test_entrance_into_an_entry_space_beats_a_wider_door(fzk, duplex):
     """FZK: Haustuer (1.01 m, measured: no OverallWidth) opens into the Flur, the terrace door is
     2.01 m; duplex: the 1.25 m Foyer door wins over unit B's 1.4 m front door into a Living."""
     assert [(e.id, e.role, e.at, e.width) for e in fzk.exits] == [
-        ("haustuer", "main_entrance", (12.0, 6.005), 1.01), ("terrassentuer", "exit", (7.005, 0.0), 2.01)]
+        ("haustuer", "main_entrance", (12.0, 6.005), 1.01),
+        ("terrassentuer", "exit", (7.005, 0.0), 2.01),
+    ]
     assert _notes(fzk, "entrance ") == ["entrance 'haustuer': opens into space 'Flur'"]
     assert duplex.entrance.id == "foyer" and duplex.entrance.width == 1.25
     assert duplex.exit("front-b").width == 1.4
@@ -381,8 +433,9 @@ def test_entrance_into_an_entry_space_beats_a_wider_door(fzk, duplex):
 
 
 def test_entrance_is_the_widest_door_when_no_space_is_an_entry(tmp_path):
-    plan = read_ifc(box_model(tmp_path / "nolobby.ifc", doors=((4.0, 0.0, 0.0, 1.0), (10.0, 3.0, 90.0, 1.8)),
-                              space="Office"))
+    plan = read_ifc(
+        box_model(tmp_path / "nolobby.ifc", doors=((4.0, 0.0, 0.0, 1.0), (10.0, 3.0, 90.0, 1.8)), space="Office")
+    )
     assert plan.entrance.id == "d2" and plan.entrance.at == pytest.approx((10.0, 3.9))
     assert _notes(plan, "entrance ") == ["entrance 'd2': widest exterior door"]
 
@@ -399,14 +452,18 @@ def test_entrance_is_the_widest_of_the_doors_into_entry_spaces(tmp_path):
     b.space(st, "V1", (8.0, 5.0, 11.75, 7.75), long_name="Vestibule")
     b.space(st, "Office", (9.0, 0.25, 11.75, 4.9))
     plan = read_ifc(b.write(tmp_path / "entries.ifc"))
-    assert [(x.id, x.width, x.at) for x in plan.exits] == [("b", 1.5, (9.25, 8.0)), ("a", 1.2, (1.6, 0.0)),
-                                                           ("c", 2.0, (12.0, 4.0))]
+    assert [(x.id, x.width, x.at) for x in plan.exits] == [
+        ("b", 1.5, (9.25, 8.0)),
+        ("a", 1.2, (1.6, 0.0)),
+        ("c", 2.0, (12.0, 4.0)),
+    ]
     assert plan.entrance.id == "b" and _notes(plan, "entrance ") == ["entrance 'b': opens into space 'Vestibule'"]
 
 
 def test_entrance_by_space_boundary_alone(tmp_path):
     """A space named Main Entry 4 m from every door counts only through its IfcRelSpaceBoundary
     with a door: with it, that door is the entrance; without it, the wider door is."""
+
     def build(path, linked):
         b = ModelBuilder()
         st, (s, e, *_) = _shell(b)
@@ -432,7 +489,9 @@ def test_entrance_option_and_sidecar(box_ifc, tmp_path):
         "entrance: d2\noccupants: {count: 3}\n"
         "hiding_places:\n  - {space: lobby, capacity: 4, protected: true}\n"
         "  - {id: closet, area: [[7, 6], [9, 6], [9, 7.5], [7, 7.5]], capacity: 2}\n"
-        "shooter_spawn: {center: [8, 4], size: [2, 2]}\n", encoding="utf-8")
+        "shooter_spawn: {center: [8, 4], size: [2, 2]}\n",
+        encoding="utf-8",
+    )
     plan = load_plan(box_ifc, sidecar=str(car))
     assert plan.entrance.id == "d2" and plan.occupant_count == 3
     lobby, closet = plan.hiding_places
@@ -500,8 +559,9 @@ def test_convert_round_trip(built, model, space, area, tmp_path, run_cli):
     res = run_cli("convert", src, out, "--hiding-space", space)
     assert res.code == 0, res.err
     plan = read_ifc(src, hiding_spaces=(space,))
-    assert res.out.strip() == (f"wrote {out} ({plan.name}: {len(plan.walls)} walls, {len(plan.exits)} exits, "
-                               "1 hiding places)")
+    assert res.out.strip() == (
+        f"wrote {out} ({plan.name}: {len(plan.walls)} walls, {len(plan.exits)} exits, 1 hiding places)"
+    )
     back = load_plan(out)
     assert plan_differences(plan, back) == []
     assert back.fingerprint() == plan.fingerprint()
@@ -526,9 +586,14 @@ def test_not_ifc_and_truncated(box_ifc, tmp_path):
         load_plan(garbled)
     # a header ifcopenshell's own parser dies on (a segmentation fault): refused before it sees it
     bad_header = tmp_path / "header.ifc"
-    bad_header.write_bytes(data.replace(b"FILE_SCHEMA(('IFC4'));", b"FILE_SCHEMA(IfcOpenShell 0.8','x');\nFILE_SCHEMA(('IFC4'));", 1))
-    with pytest.raises(PlanFormatError, match=r"header\.ifc: not a readable IFC file: malformed STEP header "
-                                              r"\(unexpected b'IfcOpenShell"):
+    bad_header.write_bytes(
+        data.replace(b"FILE_SCHEMA(('IFC4'));", b"FILE_SCHEMA(IfcOpenShell 0.8','x');\nFILE_SCHEMA(('IFC4'));", 1)
+    )
+    with pytest.raises(
+        PlanFormatError,
+        match=r"header\.ifc: not a readable IFC file: malformed STEP header "
+        r"\(unexpected b'IfcOpenShell",
+    ):
         load_plan(bad_header)
 
 
@@ -555,6 +620,9 @@ def test_an_absurdly_large_outline_is_refused_by_its_size(tmp_path):
     b.box_walls(ground, 0, 0, 1_000_000, 1_000_000)
     b.door(ground, at=(4.0, 0.0), angle=0.0, width=1.0, name="D1")
     path = b.write(tmp_path / "huge.ifc")
-    with pytest.raises(GeometryError, match=r"footprint.outline: outline spans 1,000,000 m; buildings larger "
-                                            r"than 2,000 m are refused \(wrong units\?\)"):
+    with pytest.raises(
+        GeometryError,
+        match=r"footprint.outline: outline spans 1,000,000 m; buildings larger "
+        r"than 2,000 m are refused \(wrong units\?\)",
+    ):
         read_ifc(path)

@@ -61,9 +61,13 @@ def _space_area(plan) -> float:
 def test_storeys_listed():
     """Storeys come lowest first in metres, whatever the exporter: a negative foundation level
     (duplex), German names (FZK), and an unnamed storey with no Elevation (IfcOpenHouse)."""
-    got = {name: [(s.name, None if s.elevation is None else round(s.elevation, 2))
-                  for s in storeys(open_model(IFC_DIR / name))]
-           for name in ("AC20-FZK-Haus.ifc", "duplex.ifc", "IfcOpenHouse_IFC4.ifc")}
+    got = {
+        name: [
+            (s.name, None if s.elevation is None else round(s.elevation, 2))
+            for s in storeys(open_model(IFC_DIR / name))
+        ]
+        for name in ("AC20-FZK-Haus.ifc", "duplex.ifc", "IfcOpenHouse_IFC4.ifc")
+    }
     assert got["AC20-FZK-Haus.ifc"] == [("Erdgeschoss", 0.0), ("Dachgeschoss", 2.7)]
     assert got["duplex.ifc"] == [("T/FDN", -1.25), ("Level 1", 0.0), ("Level 2", 3.1), ("Roof", 6.0)]
     assert got["IfcOpenHouse_IFC4.ifc"] == [("", None)]
@@ -90,13 +94,18 @@ def test_duplex(duplex):
     the three party walls stay in as interior walls, the entrance opens into a Foyer."""
     model = ifcopenshell.open(str(IFC_DIR / "duplex.ifc"))
     level1 = next(s for s in model.by_type("IfcBuildingStorey") if s.Name == "Level 1")
-    external = {d.GlobalId for d in ifc_element.get_decomposition(level1)
-                if d.is_a("IfcDoor") and ifc_element.get_pset(d, "Pset_DoorCommon", "IsExternal")}
+    external = {
+        d.GlobalId
+        for d in ifc_element.get_decomposition(level1)
+        if d.is_a("IfcDoor") and ifc_element.get_pset(d, "Pset_DoorCommon", "IsExternal")
+    }
     assert len(external) == 4
     assert {e.meta["GlobalId"] for e in duplex.exits} == external
     assert _notes(duplex, "7 exterior walls by Pset IsExternal")
     assert duplex.outline.bounds == pytest.approx((0, -17.8, 8.8, 0), abs=0.01)
-    assert duplex.entrance.width == 1.25 and _notes(duplex, f"entrance {duplex.entrance.id!r}: opens into space 'Foyer'")
+    assert duplex.entrance.width == 1.25 and _notes(
+        duplex, f"entrance {duplex.entrance.id!r}: opens into space 'Foyer'"
+    )
     assert len(_notes(duplex, "space ")) == 10
     assert 0.7 < _space_area(duplex) / duplex.area < 0.95
     assert len(duplex.doors) == 2 and len(duplex.walls) >= 10  # incl. the party wall kept as an interior wall
@@ -121,7 +130,10 @@ def test_ifcopenhouse_mm_and_no_elevation(openhouse):
     assert openhouse.exterior_thickness == pytest.approx(0.36, abs=0.01)
     (e,) = openhouse.exits
     assert e.is_entrance and e.width == pytest.approx(1.0) and e.at[0] == pytest.approx(5.0, abs=0.01)
-    assert _notes(openhouse, f"exit {e.id!r} from door ") and "(exterior host wall, 1.00 m)" in _notes(openhouse, "exit ")[0]
+    assert (
+        _notes(openhouse, f"exit {e.id!r} from door ")
+        and "(exterior host wall, 1.00 m)" in _notes(openhouse, "exit ")[0]
+    )
 
 
 def test_convert_round_trip(fzk, tmp_path, run_cli):

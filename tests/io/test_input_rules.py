@@ -84,7 +84,9 @@ def test_wrong_type_reads_the_same(tmp_path):
     assert plan[1] == batch[1] == car[1] == "expected a string, got a list of 1"
 
 
-@pytest.mark.parametrize("value,found", [("5", "a number (5)"), ("2.5", "a number (2.5)"), ("true", "a boolean (true)")])
+@pytest.mark.parametrize(
+    "value,found", [("5", "a number (5)"), ("2.5", "a number (2.5)"), ("true", "a boolean (true)")]
+)
 def test_a_string_field_takes_no_number_or_boolean_anywhere(tmp_path, value, found):
     """Plans took ``name: 5`` (and batch files ``name: 2.5``); no string field takes a number now."""
     plan = _plan_error(tmp_path, "name: Small box", f"name: {value}")
@@ -133,8 +135,10 @@ def test_an_id_is_not_a_decimal_or_a_boolean_anywhere(tmp_path):
     assert _plan_error(tmp_path, "{id: exit-1,", "{id: 1.5,") == ("exits[1].id", expected)
     assert _batch_error(tmp_path, "blocked: [exit-1]", "blocked: [1.5]") == ("variants[0].blocked[0]", expected)
     assert _car_error(tmp_path, "{id: side,", "{id: 1.5,") == ("exits[0].id", expected)
-    assert _plan_error(tmp_path, "{id: exit-1,", "{id: no,")[1] == \
-        "expected an id (a string or a whole number), got a boolean (false)"
+    assert (
+        _plan_error(tmp_path, "{id: exit-1,", "{id: no,")[1]
+        == "expected an id (a string or a whole number), got a boolean (false)"
+    )
 
 
 def test_null_is_the_same_as_leaving_a_key_out(tmp_path):
@@ -148,6 +152,8 @@ def test_a_ring_with_too_few_corners_is_the_same_geometry_error(tmp_path):
     with pytest.raises(GeometryError) as plan:
         read_yaml(_plan(tmp_path, "[[12, 6], [16, 6], [16, 9], [12, 9]]", "[[12, 6], [16, 6], [12, 6]]"))
     with pytest.raises(GeometryError) as car:
-        read_sidecar(_write(tmp_path, "car.yaml", CAR, "{usage: office}", "{id: c, area: [[1, 1], [2, 1], [2, 1], [1, 1]]}"))
+        read_sidecar(
+            _write(tmp_path, "car.yaml", CAR, "{usage: office}", "{id: c, area: [[1, 1], [2, 1], [2, 1], [1, 1]]}")
+        )
     assert plan.value.message == car.value.message == "needs at least 3 distinct corners, got 2"
     assert (plan.value.where, car.value.where) == ("hiding_places[0].area", "hiding_places[0].area")

@@ -36,9 +36,16 @@ def _rotation(deg: float, scale=(1.0, 1.0, 1.0), shift=(0.0, 0.0, 0.0)) -> np.nd
     return m
 
 
-@pytest.mark.parametrize("matrix", [np.eye(4), _rotation(37.0, shift=(3.3, -7.1, 0.0)),
-                                    _rotation(0.0, scale=(-1.0, 1.0, 1.0)),  # a mirror: faces reversed
-                                    _rotation(90.0, scale=(0.01, 0.01, 0.01)), _rotation(1e-9)])
+@pytest.mark.parametrize(
+    "matrix",
+    [
+        np.eye(4),
+        _rotation(37.0, shift=(3.3, -7.1, 0.0)),
+        _rotation(0.0, scale=(-1.0, 1.0, 1.0)),  # a mirror: faces reversed
+        _rotation(90.0, scale=(0.01, 0.01, 0.01)),
+        _rotation(1e-9),
+    ],
+)
 def test_the_mesh_merges_and_transforms_as_trimesh(matrix):
     rng = np.random.default_rng(3)
     v, f = _box(0.0, 0.0, 6.4, 0.15)
@@ -88,7 +95,9 @@ def test_reading_a_usd_plan_does_not_import_trimesh():
     from pathlib import Path
 
     office = Path(__file__).resolve().parents[2] / "layouts" / "office.usda"
-    code = ("import sys; from asi_design.io import load_plan; load_plan(sys.argv[1]); "
-            "print('trimesh' in sys.modules, 'networkx' in sys.modules)")
+    code = (
+        "import sys; from asi_design.io import load_plan; load_plan(sys.argv[1]); "
+        "print('trimesh' in sys.modules, 'networkx' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code, str(office)], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]

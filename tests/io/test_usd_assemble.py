@@ -22,7 +22,7 @@ def _office_wall_meshes():
 
 def _same_rings(a, b) -> bool:
     """Same loops: equal as areas and made of the same vertices (start and direction may differ)."""
-    key = lambda p: (round(p.area, 9), tuple(sorted(map(tuple, np.round(p.exterior.coords[:-1], 9)))))  # noqa: E731
+    key = lambda p: (round(p.area, 9), tuple(sorted(map(tuple, np.round(p.exterior.coords[:-1], 9)))))
     return sorted(map(key, a)) == sorted(map(key, b))
 
 
@@ -46,12 +46,17 @@ def test_nested_and_crossing_cuts():
     # two boxes sharing a side, one mesh: four segments meet at two points. The rings decline, and
     # the section is the one trimesh's path gives, as before (6 m2, not 8: a known weakness of
     # that path for non-manifold cuts, kept as it was)
-    pair = trimesh.util.concatenate([trimesh.creation.box(extents=[2, 2, 3]).apply_translation([1, 1, 1.5]),
-                                     trimesh.creation.box(extents=[2, 2, 3]).apply_translation([3, 1, 1.5])])
+    pair = trimesh.util.concatenate(
+        [
+            trimesh.creation.box(extents=[2, 2, 3]).apply_translation([1, 1, 1.5]),
+            trimesh.creation.box(extents=[2, 2, 3]).apply_translation([3, 1, 1.5]),
+        ]
+    )
     segments = trimesh.intersections.mesh_plane(pair, plane_normal=[0, 0, 1], plane_origin=[0, 0, 1.0])
     assert assemble._section_rings(segments) is None
     planar, _ = pair.section(plane_origin=[0, 0, 1.0], plane_normal=[0, 0, 1]).to_2D(
-        to_2D=np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -1.0], [0, 0, 0, 1]], float))
+        to_2D=np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -1.0], [0, 0, 0, 1]], float)
+    )
     loops = [shapely.make_valid(p) for p in planar.polygons_closed if p is not None and p.area > 1e-9]
     old = loops[0]
     for p in loops[1:]:

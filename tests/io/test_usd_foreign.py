@@ -30,10 +30,21 @@ _ELEMENTS = [
     ("IfcWall", "Wall_202", {"Name": "Basic Wall:Partition:202"}, (10, 5.5, 0), (10.15, 19.7, 3)),
     ("IfcDoor", "Door_301", {"Name": _REVIT_FRONT, "Tag": "183872"}, (0, 9, 0), (0.3, 11, 2.1)),
     ("IfcDoor", "Door_302", {"Name": "Fire Exit South"}, (19.5, 0, 0), (20.5, 0.3, 2.1)),
-    ("IfcDoor", "Door_303", {"Name": "M_Single-Flush:0915 x 2134mm:303", "Tag": "D-12"}, (10, 4.5, 0), (10.15, 5.5, 2.1)),
+    (
+        "IfcDoor",
+        "Door_303",
+        {"Name": "M_Single-Flush:0915 x 2134mm:303", "Tag": "D-12"},
+        (10, 4.5, 0),
+        (10.15, 5.5, 2.1),
+    ),
     ("IfcSpace", "Space_401", {"Name": "101", "LongName": "Lobby"}, (0.3, 0.3, 0), (10, 19.7, 2.8)),
-    ("IfcSpace", "Space_402", {"Name": "102", "LongName": "Open Office", "ObjectType": "Office"},
-     (10.15, 0.3, 0), (29.7, 19.7, 2.8)),
+    (
+        "IfcSpace",
+        "Space_402",
+        {"Name": "102", "LongName": "Open Office", "ObjectType": "Office"},
+        (10.15, 0.3, 0),
+        (29.7, 19.7, 2.8),
+    ),
 ]
 
 
@@ -58,7 +69,9 @@ def foreign_stage(path: Path, elements=_ELEMENTS) -> Path:
         for key, value in attrs.items():
             x.CreateAttribute(f"ifc:{key}", Sdf.ValueTypeNames.String).Set(value)
         if cls.startswith("IfcWall"):
-            x.CreateAttribute("ifc:Pset_WallCommon:IsExternal", Sdf.ValueTypeNames.Bool).Set(cls == "IfcWallStandardCase")
+            x.CreateAttribute("ifc:Pset_WallCommon:IsExternal", Sdf.ValueTypeNames.Bool).Set(
+                cls == "IfcWallStandardCase"
+            )
         _panel(stage, f"/World/Level_1/{name}/Panel", lo, hi)
     stage.GetRootLayer().Save()
     return path
@@ -83,8 +96,9 @@ def test_missing_count_and_spawn_fall_back_with_warnings_showing_the_values(fore
     assert plan.occupant_count == 43  # floor(600 m2 / 13.94 m2): the IBC limit, not a silent 100
     assert "warning: occupants: 43 (IBC limit; not in the file)" in [str(n) for n in plan.provenance]
     assert plan.shooter_spawn.center == pytest.approx((2.35, 10.0)) and plan.shooter_spawn.size == (4.0, 4.0)
-    assert ("warning: shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'lobby', "
-            "centre (2.35, 10)") in [str(n) for n in plan.provenance]
+    assert (
+        "warning: shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'lobby', centre (2.35, 10)"
+    ) in [str(n) for n in plan.provenance]
 
 
 def test_validate_shows_the_fallbacks_and_evaluate_runs(foreign, tmp_path, run_cli):

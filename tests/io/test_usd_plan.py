@@ -19,7 +19,15 @@ from asi_design.io.registry import load_plan, save_plan
 from asi_design.io.usd_plan import LOADER
 from asi_design.plan.diff import plan_differences
 from asi_design.plan.floorplan import (
-    MAIN_ENTRANCE, Door, ElementSpec, Exit, FloorPlan, HidingPlace, Obstacle, Spawn, Wall,
+    MAIN_ENTRANCE,
+    Door,
+    ElementSpec,
+    Exit,
+    FloorPlan,
+    HidingPlace,
+    Obstacle,
+    Spawn,
+    Wall,
 )
 from asi_design.plan.spawn import with_default_spawn
 
@@ -69,9 +77,11 @@ def test_plan_round_trips_through_usd(tmp_path, suffix):
     # rectangles come back as editable centre-line walls, running through their doors as drawn
     assert [(w.path, w.thickness) for w in back.walls] == [(((10, 0), (10, 20)), None), (((10, 12), (30, 12)), 0.2)]
     # everything was asi-labelled: one note per labelled prim, none for the prims inheriting the label
-    assert back.provenance[:3] == ("/Plan/Walls/Exterior: exterior_wall (asi label, 3 prims)",
-                                   "/Plan/Walls/Interior: interior_wall (asi label, 4 prims)",  # 2 walls x 2 pieces
-                                   "/Plan/Exits/entrance: main_entrance (asi label)")
+    assert back.provenance[:3] == (
+        "/Plan/Walls/Exterior: exterior_wall (asi label, 3 prims)",
+        "/Plan/Walls/Interior: interior_wall (asi label, 4 prims)",  # 2 walls x 2 pieces
+        "/Plan/Exits/entrance: main_entrance (asi label)",
+    )
     assert len(back.provenance) == 10 and not any(str(n).startswith("warning") for n in back.provenance)
     head = path.read_bytes()[:8]
     assert head.startswith(b"#usda") if suffix == ".usda" else head.startswith(b"PXR-USDC")
@@ -82,13 +92,17 @@ def test_courtyard_polygon_walls_and_elements_round_trip(tmp_path, courtyard):
     """A courtyard (its wall band apart from or merged with the facade's), an L wall, elements."""
     outline = Polygon(shapely.box(0, 0, 40, 30).exterior, [shapely.box(*courtyard).exterior])
     plan = FloorPlan(
-        name="Courtyard", outline=outline,
+        name="Courtyard",
+        outline=outline,
         walls=(Wall(path=[(5, 0), (5, 25), (12, 25)], thickness=0.2),),
         doors=(Door(at=(5, 12), width=0.9),),
-        exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 15), width=2.0),
-               Exit(id="to-court", at=(20, 20), width=1.2)),
-        obstacles=(Obstacle(area=MultiPolygon([shapely.box(30, 5, 31, 6), shapely.box(33, 5, 34, 6)]),
-                            blocks_occupants=False),),
+        exits=(
+            Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 15), width=2.0),
+            Exit(id="to-court", at=(20, 20), width=1.2),
+        ),
+        obstacles=(
+            Obstacle(area=MultiPolygon([shapely.box(30, 5, 31, 6), shapely.box(33, 5, 34, 6)]), blocks_occupants=False),
+        ),
         elements=(ElementSpec(kind="wing_wall", params={"at": [30, 25], "length": 2.0, "angle": 90}),),
     )
     back = load_plan(save_plan(plan, tmp_path / "court.usdc"))
@@ -109,7 +123,9 @@ def test_unset_units_and_axis_are_warned(tmp_path):
     path = tmp_path / "bare.usda"
     stage = Usd.Stage.CreateNew(str(path))
     for role, name, lo, hi in _PARTS:
-        prim = _cube(stage, f"/World/{name}", tuple(100 * v for v in lo), tuple(100 * v for v in hi), cm=False, y_up=True)
+        prim = _cube(
+            stage, f"/World/{name}", tuple(100 * v for v in lo), tuple(100 * v for v in hi), cm=False, y_up=True
+        )
         _asi(prim, role)
     stage.GetRootLayer().Save()
     plan = load_plan(path)  # USD's fallbacks: centimetres, Y up
@@ -265,32 +281,62 @@ def test_z_up_metre_stage_gives_the_same_plan(tmp_path):
 
 # ---------------------------------------------------------------------------- foreign fallbacks
 def _class_tag(prim, role):
-    word = {"exterior_wall": "wall", "interior_wall": "wall", "exit": "door", "main_entrance": "door",
-            "door": "door", "hiding_place": "shelter", "shooter_spawn": "spawn"}[role]
+    word = {
+        "exterior_wall": "wall",
+        "interior_wall": "wall",
+        "exit": "door",
+        "main_entrance": "door",
+        "door": "door",
+        "hiding_place": "shelter",
+        "shooter_spawn": "spawn",
+    }[role]
     UsdSemantics.LabelsAPI.Apply(prim, "class").CreateLabelsAttr([word])
 
 
 def _ifc_tag(prim, role):
-    cls = {"exterior_wall": "IfcWallStandardCase", "interior_wall": "IfcWall", "exit": "IfcDoor",
-           "main_entrance": "IfcDoor", "door": "IfcDoor", "hiding_place": "IfcFurniture",
-           "shooter_spawn": "IfcSpace"}[role]
+    cls = {
+        "exterior_wall": "IfcWallStandardCase",
+        "interior_wall": "IfcWall",
+        "exit": "IfcDoor",
+        "main_entrance": "IfcDoor",
+        "door": "IfcDoor",
+        "hiding_place": "IfcFurniture",
+        "shooter_spawn": "IfcSpace",
+    }[role]
     prim.CreateAttribute("ifc:class", Sdf.ValueTypeNames.String).Set(cls)
     if role.endswith("wall"):  # doors: no IsExternal, so their position decides
         prim.CreateAttribute("ifc:Pset_WallCommon:IsExternal", Sdf.ValueTypeNames.Bool).Set(role == "exterior_wall")
 
 
 def _legacy_tag(prim, role):
-    word = {"exterior_wall": "exterior_wall", "interior_wall": "partition", "exit": "exit",
-            "main_entrance": "entrance", "door": "door", "hiding_place": "hiding_place",
-            "shooter_spawn": "spawn"}[role]
+    word = {
+        "exterior_wall": "exterior_wall",
+        "interior_wall": "partition",
+        "exit": "exit",
+        "main_entrance": "entrance",
+        "door": "door",
+        "hiding_place": "hiding_place",
+        "shooter_spawn": "spawn",
+    }[role]
     prim.CreateAttribute("semantic:Semantics:params:semanticType", Sdf.ValueTypeNames.String).Set("class")
     prim.CreateAttribute("semantic:Semantics:params:semanticData", Sdf.ValueTypeNames.String).Set(word)
 
 
-_NAMES = {"WallSouthA": "Wall_0", "WallSouthB": "Wall_1", "WallNorth": "Wall_2", "WallWestA": "Wall_3",
-          "WallWestB": "Wall_4", "WallEast": "Wall_5", "WallMidA": "Wall_6", "WallMidB": "Wall_7",
-          "ExitSouth": "Door_1", "EntranceWest": "Door_2", "DoorMid": "Door_3", "HideNE": "Hide_1",
-          "SpawnWest": "Spawn"}
+_NAMES = {
+    "WallSouthA": "Wall_0",
+    "WallSouthB": "Wall_1",
+    "WallNorth": "Wall_2",
+    "WallWestA": "Wall_3",
+    "WallWestB": "Wall_4",
+    "WallEast": "Wall_5",
+    "WallMidA": "Wall_6",
+    "WallMidB": "Wall_7",
+    "ExitSouth": "Door_1",
+    "EntranceWest": "Door_2",
+    "DoorMid": "Door_3",
+    "HideNE": "Hide_1",
+    "SpawnWest": "Spawn",
+}
 
 
 @pytest.mark.parametrize("style", ["class", "ifc", "legacy", "names"])
@@ -323,8 +369,10 @@ def test_foreign_stage_is_read_by_fallbacks_with_provenance(tmp_path, style):
     else:
         # IfcSpace is a room, not a spawn: the default square inside the entrance, with a warning
         assert plan.shooter_spawn.center == pytest.approx((2.35, 10)) and len(plan.obstacles) == 1
-        assert ("warning: shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'EntranceWest', "
-                "centre (2.35, 10)") in [str(n) for n in plan.provenance]
+        assert (
+            "warning: shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'EntranceWest', "
+            "centre (2.35, 10)"
+        ) in [str(n) for n in plan.provenance]
     if style in ("class", "names"):  # plain "wall": the side comes from the geometry
         assert f"/World/Building/{mid}: interior_wall ({rule}" in notes and "inside" in notes
         assert "on the outer face" in notes
@@ -349,8 +397,12 @@ def _cli_error(path, capsys) -> tuple[int, str]:
 
 def test_stage_without_walls_is_refused_in_one_line(tmp_path, capsys):
     parts = [p for p in _PARTS if not p[0].endswith("wall")]
-    path = _build(tmp_path / "nowalls.usda", lambda prim, role: None, parts=parts,
-                  names={n: f"Thing_{i}" for i, (_, n, _, _) in enumerate(parts)})
+    path = _build(
+        tmp_path / "nowalls.usda",
+        lambda prim, role: None,
+        parts=parts,
+        names={n: f"Thing_{i}" for i, (_, n, _, _) in enumerate(parts)},
+    )
     with pytest.raises(PlanFormatError) as exc:
         load_plan(path)
     msg = str(exc.value)
@@ -373,10 +425,15 @@ def test_broken_usda_is_refused_in_one_line(tmp_path, capsys):
 
 def test_unknown_asi_label_names_prim_and_suggests(tmp_path):
     def tag(prim, role):
-        UsdSemantics.LabelsAPI.Apply(prim, "asi").CreateLabelsAttr(["exterior_wal" if role == "exterior_wall" else role])
+        UsdSemantics.LabelsAPI.Apply(prim, "asi").CreateLabelsAttr(
+            ["exterior_wal" if role == "exterior_wall" else role]
+        )
 
-    with pytest.raises(PlanFormatError, match=r"/World/Building/WallSouthA\.semantics:labels:asi: unknown asi label "
-                                              r"'exterior_wal'.*exterior_wall"):
+    with pytest.raises(
+        PlanFormatError,
+        match=r"/World/Building/WallSouthA\.semantics:labels:asi: unknown asi label "
+        r"'exterior_wal'.*exterior_wall",
+    ):
         load_plan(_build(tmp_path / "typo.usda", tag))
 
 

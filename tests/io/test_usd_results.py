@@ -108,9 +108,13 @@ def _check_layer(out: Path, layer: Path, variant: dict, records: list[EpisodeRec
     quads = _to_plan(stage, mesh.GetPrim(), mesh.GetPointsAttr().Get()).reshape(-1, 4, 3)
     areas = np.ptp(quads[:, :, 0], axis=1) * np.ptp(quads[:, :, 1], axis=1)
     assert areas == pytest.approx(np.full(len(dens), b * b), rel=1e-4)
-    for (x, y, _) in harms:  # every harm lies in a coloured cell
-        inside = (quads[:, :, 0].min(1) <= x + 1e-6) & (x < quads[:, :, 0].max(1) + 1e-6) & \
-                 (quads[:, :, 1].min(1) <= y + 1e-6) & (y < quads[:, :, 1].max(1) + 1e-6)
+    for x, y, _ in harms:  # every harm lies in a coloured cell
+        inside = (
+            (quads[:, :, 0].min(1) <= x + 1e-6)
+            & (x < quads[:, :, 0].max(1) + 1e-6)
+            & (quads[:, :, 1].min(1) <= y + 1e-6)
+            & (y < quads[:, :, 1].max(1) + 1e-6)
+        )
         assert inside.any()
     return stage
 
@@ -122,9 +126,16 @@ def test_evaluate_yaml_writes_a_layer_over_the_converted_plan(run_cli, small_yam
     data = json.loads((out / "results.json").read_text())
     (variant,) = data["variants"]
     assert variant["layer"] == "results.usda"
-    stage = _check_layer(out, out / variant["layer"], variant, _records(out, variant["name"]),
-                         {"exits": {"entrance": "/Plan/Exits/entrance", "exit-1": "/Plan/Exits/exit_1"},
-                          "hiding": {"hide-1": "/Plan/HidingPlaces/hide_1"}})
+    stage = _check_layer(
+        out,
+        out / variant["layer"],
+        variant,
+        _records(out, variant["name"]),
+        {
+            "exits": {"entrance": "/Plan/Exits/entrance", "exit-1": "/Plan/Exits/exit_1"},
+            "hiding": {"hide-1": "/Plan/HidingPlaces/hide_1"},
+        },
+    )
     assert list(stage.GetRootLayer().subLayerPaths) == ["plan.usda"]
     assert UsdGeom.GetStageMetersPerUnit(stage) == 1.0 and UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
     # the layer reads back as the plan it went over: readers skip the results
@@ -134,8 +145,15 @@ def test_evaluate_yaml_writes_a_layer_over_the_converted_plan(run_cli, small_yam
 
 
 def _class_tag(prim, role):
-    word = {"exterior_wall": "wall", "interior_wall": "wall", "exit": "door", "main_entrance": "door",
-            "door": "door", "hiding_place": "shelter", "shooter_spawn": "spawn"}[role]
+    word = {
+        "exterior_wall": "wall",
+        "interior_wall": "wall",
+        "exit": "door",
+        "main_entrance": "door",
+        "door": "door",
+        "hiding_place": "shelter",
+        "shooter_spawn": "spawn",
+    }[role]
     UsdSemantics.LabelsAPI.Apply(prim, "class").CreateLabelsAttr([word])
 
 
@@ -147,13 +165,29 @@ def test_foreign_y_up_centimetre_stage_is_sublayered_and_results_land_on_its_pri
     plan = load_plan(src)
     ids = {e.id: e for e in plan.exits}
     out = tmp_path / "rep"
-    res = run_cli("evaluate", src, "--shooter", "greedy", "--runs", 5, "--out", out, "--blocked",
-                  next(i for i, e in ids.items() if not e.is_entrance), "--quiet")
+    res = run_cli(
+        "evaluate",
+        src,
+        "--shooter",
+        "greedy",
+        "--runs",
+        5,
+        "--out",
+        out,
+        "--blocked",
+        next(i for i, e in ids.items() if not e.is_entrance),
+        "--quiet",
+    )
     assert res.code == 0, res.err
     (variant,) = json.loads((out / "results.json").read_text())["variants"]
     exits = {e.id: "/World/Building/" + ("EntranceWest" if e.is_entrance else "ExitSouth") for e in plan.exits}
-    layer = _check_layer(out, out / "results.usda", variant, _records(out, variant["name"]),
-                         {"exits": exits, "hiding": {plan.hiding_places[0].id: "/World/Building/HideNE"}})
+    layer = _check_layer(
+        out,
+        out / "results.usda",
+        variant,
+        _records(out, variant["name"]),
+        {"exits": exits, "hiding": {plan.hiding_places[0].id: "/World/Building/HideNE"}},
+    )
     assert list(layer.GetRootLayer().subLayerPaths) == ["../foreign.usda"]
     assert not (out / "plan.usda").exists()
     assert UsdGeom.GetStageMetersPerUnit(layer) == 0.01 and UsdGeom.GetStageUpAxis(layer) == UsdGeom.Tokens.y
@@ -162,16 +196,23 @@ def test_foreign_y_up_centimetre_stage_is_sublayered_and_results_land_on_its_pri
 
 def test_compare_writes_one_layer_per_variant(run_cli, small_yaml, tmp_path):
     other = tmp_path / "walled.yaml"
-    other.write_text(small_yaml.read_text().replace("name: Small box", "name: Small box walled")
-                     + "elements:\n  - {kind: wing_wall, at: [12, 5], length: 1.5, angle: 90}\n")
+    other.write_text(
+        small_yaml.read_text().replace("name: Small box", "name: Small box walled")
+        + "elements:\n  - {kind: wing_wall, at: [12, 5], length: 1.5, angle: 90}\n"
+    )
     out = tmp_path / "cmp"
     res = run_cli("compare", small_yaml, other, "--shooter", "greedy", "--runs", 4, "--out", out, "--quiet")
     assert res.code == 0, res.err
     data = json.loads((out / "results.json").read_text())
     assert [v["layer"] for v in data["variants"]] == ["variants/small/results.usda", "variants/walled/results.usda"]
     for v in data["variants"]:
-        _check_layer(out, out / v["layer"], v, _records(out, v["name"]),
-                     {"exits": {"entrance": "/Plan/Exits/entrance"}, "hiding": {"hide-1": "/Plan/HidingPlaces/hide_1"}})
+        _check_layer(
+            out,
+            out / v["layer"],
+            v,
+            _records(out, v["name"]),
+            {"exits": {"entrance": "/Plan/Exits/entrance"}, "hiding": {"hide-1": "/Plan/HidingPlaces/hide_1"}},
+        )
     # the report's replay: both variants, the same incidents (paired: the same run indices)
     page = (out / "report.html").read_text()
     scene = json.loads(page.split("id='asi-replay-data'>")[1].split("</script>")[0])

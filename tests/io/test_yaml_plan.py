@@ -12,7 +12,15 @@ from asi_design.io import _yaml_safe
 from asi_design.io.registry import load_plan, save_plan
 from asi_design.io.yaml_plan import LOADER, parse_plan, read_yaml, write_yaml
 from asi_design.plan.floorplan import (
-    MAIN_ENTRANCE, Door, ElementSpec, Exit, FloorPlan, HidingPlace, Obstacle, Spawn, Wall,
+    MAIN_ENTRANCE,
+    Door,
+    ElementSpec,
+    Exit,
+    FloorPlan,
+    HidingPlace,
+    Obstacle,
+    Spawn,
+    Wall,
 )
 from tests.conftest import SMALL_PLAN_YAML, build_small_plan
 
@@ -53,15 +61,27 @@ def _full_plan() -> FloorPlan:
         ),
         obstacles=(
             Obstacle(area=Polygon([(10, 10), (12, 10), (12, 11), (10, 11)]), blocks_sight=False),
-            Obstacle(area=MultiPolygon([Polygon([(50, 20), (51, 20), (51, 21), (50, 21)]),
-                                        Polygon([(53, 20), (54, 20), (54, 21), (53, 21)])]),
-                     blocks_occupants=False, blocks_shooter=True, blocks_sight=True, kind="locked_door",
-                     active_after=30.0),
+            Obstacle(
+                area=MultiPolygon(
+                    [
+                        Polygon([(50, 20), (51, 20), (51, 21), (50, 21)]),
+                        Polygon([(53, 20), (54, 20), (54, 21), (53, 21)]),
+                    ]
+                ),
+                blocks_occupants=False,
+                blocks_shooter=True,
+                blocks_sight=True,
+                kind="locked_door",
+                active_after=30.0,
+            ),
         ),
         shooter_spawn=Spawn(center=(3, 20), size=(4, 3)),
         occupant_count=100,
-        elements=(ElementSpec(kind="wing_wall", params={"at": [30, 20], "length": 2.0, "angle": 90,
-                                                        "style": {"glazed": True}}),),
+        elements=(
+            ElementSpec(
+                kind="wing_wall", params={"at": [30, 20], "length": 2.0, "angle": 90, "style": {"glazed": True}}
+            ),
+        ),
     )
 
 
@@ -152,16 +172,19 @@ def test_writer_writes_metres_and_a_cm_file_converts_losslessly(tmp_path):
 
 def test_defaults_when_optional_keys_are_absent(tmp_path):
     p = tmp_path / "minimal.yaml"
-    p.write_text("asi_layout: 1\nfootprint: {outline: [[0,0],[8,0],[8,6],[0,6],[0,0]]}\n"
-                 "exits: [{id: door, role: main_entrance, at: [4, 0], width: 1.5}]\n")
+    p.write_text(
+        "asi_layout: 1\nfootprint: {outline: [[0,0],[8,0],[8,6],[0,6],[0,0]]}\n"
+        "exits: [{id: door, role: main_entrance, at: [4, 0], width: 1.5}]\n"
+    )
     plan = read_yaml(p)
     assert plan.name == "minimal"
     assert plan.exterior_thickness == 0.3 and plan.interior_thickness == 0.15
     # No spawn in the file: the default 4 x 4 m square against the inner face of the wall at the entrance.
     assert plan.occupant_count == 100 and plan.shooter_spawn.center == (4.0, 2.35)
     assert plan.shooter_spawn.size == (4.0, 4.0)
-    assert plan.provenance == ("shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'door', "
-                               "centre (4, 2.35)",)
+    assert plan.provenance == (
+        "shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'door', centre (4, 2.35)",
+    )
     assert len(plan.outline.exterior.coords) == 5  # the repeated closing corner was dropped
     assert plan.walls == plan.doors == plan.hiding_places == plan.obstacles == plan.elements == ()
 
@@ -170,7 +193,8 @@ def test_wall_forms_and_scalar_thickness(tmp_path):
     text = SMALL_PLAN_YAML.replace("wall_thickness: {exterior: 0.3, interior: 0.15}", "wall_thickness: 0.25").replace(
         "  - [[10, 0], [10, 10]]\n",
         "  - [[10, 0], [10, 10]]\n  - {path: [[10, 3], [14, 3]], thickness: 0.1}\n"
-        "  - {area: [[17, 1], [18, 1], [18, 2], [17, 2]]}\n")
+        "  - {area: [[17, 1], [18, 1], [18, 2], [17, 2]]}\n",
+    )
     p = tmp_path / "walls.yaml"
     p.write_text(text)
     plan = read_yaml(p)
@@ -184,8 +208,12 @@ def test_unknown_keys_are_errors_with_a_did_you_mean(tmp_path):
     """An unknown key used to be a warning (and the plan read on without it); a misspelt ``widht``
     silently ignored changes a study, so it is an error, as in batch files and sidecars."""
     p = tmp_path / "extra.yaml"
-    p.write_text(SMALL_PLAN_YAML.replace("{id: exit-1, at: [15, 0], width: 1.0}",
-                                         "{id: exit-1, at: [15, 0], widht: 1, width: 1.0}"), encoding="utf-8")
+    p.write_text(
+        SMALL_PLAN_YAML.replace(
+            "{id: exit-1, at: [15, 0], width: 1.0}", "{id: exit-1, at: [15, 0], widht: 1, width: 1.0}"
+        ),
+        encoding="utf-8",
+    )
     with pytest.raises(PlanFormatError) as ei:
         read_yaml(p)
     assert str(ei.value) == f"{p}: exits[1].widht: unknown key 'widht' (did you mean 'width'?)"
@@ -197,12 +225,19 @@ def test_unknown_keys_are_errors_with_a_did_you_mean(tmp_path):
 
 def test_parse_plan_on_data_names_the_key_path():
     with pytest.raises(PlanFormatError) as ei:
-        parse_plan({"asi_layout": 1, "footprint": {"outline": [[0, 0], [1, 0], [1, "x"]]}, "exits": []},
-                   path="mem.yaml")
+        parse_plan(
+            {"asi_layout": 1, "footprint": {"outline": [[0, 0], [1, 0], [1, "x"]]}, "exits": []}, path="mem.yaml"
+        )
     assert str(ei.value) == "mem.yaml: footprint.outline[2][1]: expected a coordinate, got a string ('x')"
     with pytest.raises(PlanFormatError, match=r"^walls\[0\]\.path\[1\]: expected a point \[x, y\]"):
-        parse_plan({"asi_layout": 1, "footprint": {"outline": [[0, 0], [9, 0], [9, 9]]},
-                    "walls": [{"path": [[1, 1], [2, 2, 2]]}], "exits": []})
+        parse_plan(
+            {
+                "asi_layout": 1,
+                "footprint": {"outline": [[0, 0], [9, 0], [9, 9]]},
+                "walls": [{"path": [[1, 1], [2, 2, 2]]}],
+                "exits": [],
+            }
+        )
 
 
 def test_elements_need_metres(tmp_path):
@@ -232,8 +267,11 @@ def test_alias_count_is_capped(tmp_path):
 
 def test_a_few_aliases_are_fine(tmp_path):
     p = tmp_path / "anchors.yaml"
-    p.write_text(SMALL_PLAN_YAML.replace("width: 1.0}", "width: &one 1.0}", 1).replace(
-        "{id: exit-1, at: [15, 0], width: 1.0}", "{id: exit-1, at: [15, 0], width: *one}"))
+    p.write_text(
+        SMALL_PLAN_YAML.replace("width: 1.0}", "width: &one 1.0}", 1).replace(
+            "{id: exit-1, at: [15, 0], width: 1.0}", "{id: exit-1, at: [15, 0], width: *one}"
+        )
+    )
     assert read_yaml(p) == build_small_plan()
 
 
@@ -282,10 +320,12 @@ def test_writer_failure_leaves_nothing(tmp_path):
 
 
 def test_written_numbers_are_exact(tmp_path):
-    plan = build_small_plan().replace(exits=(
-        Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 5), width=2.0),
-        Exit(id="exit-1", at=(1 / 3 * 45, 0), width=math.pi / 3),
-    ))
+    plan = build_small_plan().replace(
+        exits=(
+            Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 5), width=2.0),
+            Exit(id="exit-1", at=(1 / 3 * 45, 0), width=math.pi / 3),
+        )
+    )
     back = read_yaml(write_yaml(plan, tmp_path / "x.yaml"))
     assert back.exits[1].at[0] == 15.0 and back.exits[1].width == math.pi / 3
 
@@ -293,8 +333,10 @@ def test_written_numbers_are_exact(tmp_path):
 def test_numpy_numbers_are_written_as_plain_numbers_and_nan_is_refused(tmp_path):
     import numpy as np
 
-    plan = build_small_plan().replace(occupant_count=np.int64(10), elements=(
-        ElementSpec(kind="wing_wall", params={"length": np.float64(2.5), "n": np.int32(3)}),))
+    plan = build_small_plan().replace(
+        occupant_count=np.int64(10),
+        elements=(ElementSpec(kind="wing_wall", params={"length": np.float64(2.5), "n": np.int32(3)}),),
+    )
     back = read_yaml(write_yaml(plan, tmp_path / "np.yaml"))
     assert back.occupant_count == 10 and dict(back.elements[0].params) == {"length": 2.5, "n": 3}
     nan = build_small_plan().replace(exits=(build_small_plan().exits[0], Exit(id="e", at=(15, 0), width=math.nan)))
@@ -306,6 +348,9 @@ def test_numpy_numbers_are_written_as_plain_numbers_and_nan_is_refused(tmp_path)
 def test_a_batch_file_given_as_a_plan_says_so(tmp_path):
     p = tmp_path / "study.yaml"
     p.write_text("asi_batch: 1\nbase: plan.yaml\nvariants: [{}]\n", encoding="utf-8")
-    with pytest.raises(PlanFormatError, match=r"asi_layout: missing required key .*; this is a batch file \(asi_batch\), "
-                                              r"which asi-design batch runs$"):
+    with pytest.raises(
+        PlanFormatError,
+        match=r"asi_layout: missing required key .*; this is a batch file \(asi_batch\), "
+        r"which asi-design batch runs$",
+    ):
         read_yaml(p)

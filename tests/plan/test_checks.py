@@ -11,7 +11,12 @@ from asi_design.core.diagnostics import Issue
 from asi_design.core.errors import GeometryError
 from asi_design.io.yaml_plan import read_yaml
 from asi_design.plan.checks import (
-    check_plan, deferred_validation, ibc_occupant_limit, register_checker, require_valid, unregister_checker,
+    check_plan,
+    deferred_validation,
+    ibc_occupant_limit,
+    register_checker,
+    require_valid,
+    unregister_checker,
 )
 from asi_design.plan.floorplan import MAIN_ENTRANCE, Door, Exit, HidingPlace, Spawn
 from asi_design.plan.summary import summary
@@ -33,7 +38,10 @@ def test_summary_numbers(small_plan):
     assert s["area_m2"] == 200.0 and s["perimeter_m"] == 60.0
     assert s["walls"] == 1 and s["doors"] == 1 and s["obstacles"] == 0 and s["elements"] == []
     assert s["entrance"] == "entrance"
-    assert [(e["id"], e["width_m"], e["entrance"]) for e in s["exits"]] == [("entrance", 2.0, True), ("exit-1", 1.0, False)]
+    assert [(e["id"], e["width_m"], e["entrance"]) for e in s["exits"]] == [
+        ("entrance", 2.0, True),
+        ("exit-1", 1.0, False),
+    ]
     assert s["hiding_places"] == [{"id": "hide-1", "area_m2": 12.0, "capacity": 5, "protected": False}]
     assert s["occupants"] == 10
     assert s["ibc_occupant_limit"] == 14  # floor(200 / 13.94) = floor(14.35)
@@ -113,8 +121,13 @@ def test_plausibility_warnings(small_plan):
     )
     issues = _by_where(check_plan(plan))
     assert {i.level for i in issues.values()} == {"warning"}
-    assert set(issues) == {"doors[0].width", "exits[1].width", "hiding_places[0].capacity", "occupants.count",
-                           "wall_thickness.interior"}
+    assert set(issues) == {
+        "doors[0].width",
+        "exits[1].width",
+        "hiding_places[0].capacity",
+        "occupants.count",
+        "wall_thickness.interior",
+    }
     assert "0.3 m wide; expected 0.6-10.0 m" in issues["doors[0].width"].message
     assert "(5.0/m2)" in issues["hiding_places[0].capacity"].message
     assert "IBC business occupant load of 14" in issues["occupants.count"].message
@@ -123,7 +136,11 @@ def test_plausibility_warnings(small_plan):
 def test_door_away_from_walls_is_a_warning(small_plan):
     plan = small_plan.replace(doors=(Door(at=(5, 5), width=1.0),))
     (issue,) = check_plan(plan, extra=False)
-    assert issue.level == "warning" and issue.where == "doors[0].at" and "5 m from the nearest interior wall" in issue.message
+    assert (
+        issue.level == "warning"
+        and issue.where == "doors[0].at"
+        and "5 m from the nearest interior wall" in issue.message
+    )
     # With the world's reachability checks (design_check, what validate runs), the now cut-off
     # east room is also reported: its exit and its hiding place still serve the room's own
     # floor, which has a way out, like the second unit of a duplex, so both are warnings.
@@ -201,9 +218,15 @@ def test_validate_json(run_cli, small_yaml):
     doc = json.loads(r.out)
     assert set(doc) == {"summary", "issues", "ok"} and doc["ok"] is True
     assert doc["summary"]["ibc_occupant_limit"] == 14 and doc["summary"]["source"] == str(small_yaml)
-    assert doc["issues"] == [{"level": "warning", "code": "P192", "where": "occupants.count", "at": None,
-                              "message": "15 occupants exceed the IBC business occupant load of 14 "
-                                         "(200 m2 / 13.94 m2 per person)"}]
+    assert doc["issues"] == [
+        {
+            "level": "warning",
+            "code": "P192",
+            "where": "occupants.count",
+            "at": None,
+            "message": "15 occupants exceed the IBC business occupant load of 14 (200 m2 / 13.94 m2 per person)",
+        }
+    ]
 
 
 def test_validate_lists_every_error(run_cli, tmp_path):
@@ -212,8 +235,10 @@ def test_validate_lists_every_error(run_cli, tmp_path):
     r = run_cli("validate", p)
     assert r.code == 2
     assert "2 errors:" in r.out and "exits[1].at:" in r.out and "hiding_places[0].id:" in r.out
-    line = (f"asi-design: error: {p}: exits[1].at: exit 'exit-1' at (15, 4) is 4 m from the exterior "
-            "wall; expected on the outline (within 0.35 m) (and 1 more error; asi-design validate lists them)")
+    line = (
+        f"asi-design: error: {p}: exits[1].at: exit 'exit-1' at (15, 4) is 4 m from the exterior "
+        "wall; expected on the outline (within 0.35 m) (and 1 more error; asi-design validate lists them)"
+    )
     assert r.err_lines == [line]
     # every simulating command refuses it with the very same line, before writing anything
     out = tmp_path / "out"
@@ -223,7 +248,9 @@ def test_validate_lists_every_error(run_cli, tmp_path):
     doc = json.loads(r.out)
     assert r.code == 2 and doc["ok"] is False
     assert [(i["level"], i["code"], i["where"]) for i in doc["issues"]] == [
-        ("error", "P122", "exits[1].at"), ("error", "P150", "hiding_places[0].id")]
+        ("error", "P122", "exits[1].at"),
+        ("error", "P150", "hiding_places[0].id"),
+    ]
     assert doc["issues"][0]["at"] == [15.0, 4.0]
     # the text report shows the same codes
     assert "  [P122] exits[1].at: exit 'exit-1' at (15, 4)" in run_cli("validate", p, "--quiet").out
@@ -236,5 +263,9 @@ def test_validate_json_on_an_unreadable_plan(run_cli, tmp_path):
     assert r.code == 2 and len(r.err_lines) == 1
     doc = json.loads(r.out)
     assert doc["summary"] is None and doc["ok"] is False
-    assert (doc["issues"][0]["where"], doc["issues"][0]["code"], doc["issues"][0]["level"]) == ("asi_layout", "F001", "error")
+    assert (doc["issues"][0]["where"], doc["issues"][0]["code"], doc["issues"][0]["level"]) == (
+        "asi_layout",
+        "F001",
+        "error",
+    )
     assert doc["issues"][0]["message"] == "format version 2 is newer than this asi-design supports (1)"

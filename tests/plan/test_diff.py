@@ -12,8 +12,9 @@ from tests.conftest import build_small_plan
 
 
 def _exits(plan, **changes):
-    return tuple(Exit(**{**dict(id=e.id, at=e.at, width=e.width, role=e.role), **changes.get(e.id, {})})
-                 for e in plan.exits)
+    return tuple(
+        Exit(**{**dict(id=e.id, at=e.at, width=e.width, role=e.role), **changes.get(e.id, {})}) for e in plan.exits
+    )
 
 
 def test_same_plan_has_no_differences():
@@ -45,8 +46,10 @@ def test_moved_exit_is_reported_beyond_tolerance_only():
 def test_exit_ids_roles_widths_and_order():
     a = build_small_plan()
     renamed = a.replace(exits=_exits(a, **{"exit-1": {"id": "exit-9"}}))
-    assert plan_differences(a, renamed)[:2] == ["exits[exit-1]: only in the first plan",
-                                                "exits[exit-9]: only in the second plan"]
+    assert plan_differences(a, renamed)[:2] == [
+        "exits[exit-1]: only in the first plan",
+        "exits[exit-9]: only in the second plan",
+    ]
     wider = a.replace(exits=_exits(a, **{"exit-1": {"width": 1.6}}))
     assert "exits[exit-1].width: 1 vs 1.6 m" in plan_differences(a, wider)
     swapped = a.replace(exits=tuple(reversed(a.exits)))
@@ -60,17 +63,22 @@ def test_doors_hiding_places_obstacles_spawn_occupants_elements():
     assert "doors: 1 vs 0" in plan_differences(a, a.replace(doors=()))
     moved = plan_differences(a, a.replace(doors=(Door(at=(10, 6), width=1.0),)))
     assert "doors[0].at: (10, 5) vs (10, 6), 1.000 m apart" in moved
-    cap = plan_differences(a, a.replace(hiding_places=(HidingPlace(id="hide-1", area=a.hiding_places[0].area, capacity=6),)))
+    cap = plan_differences(
+        a, a.replace(hiding_places=(HidingPlace(id="hide-1", area=a.hiding_places[0].area, capacity=6),))
+    )
     assert cap == ["hiding_places[hide-1].capacity: 5 vs 6"]
     grown = HidingPlace(id="hide-1", area=affinity.scale(a.hiding_places[0].area, 1.2, 1.0), capacity=5)
-    assert any(d.startswith("hiding_places[hide-1].area:") for d in plan_differences(a, a.replace(hiding_places=(grown,))))
+    assert any(
+        d.startswith("hiding_places[hide-1].area:") for d in plan_differences(a, a.replace(hiding_places=(grown,)))
+    )
     o = Obstacle(area=shapely.box(2, 2, 3, 3))
     with_o = a.replace(obstacles=(o,))
     assert plan_differences(a, with_o) == ["obstacles: 0 vs 1"]
     glass = a.replace(obstacles=(Obstacle(area=o.area, blocks_sight=False),))
     assert plan_differences(with_o, glass) == ["obstacles[0].blocks_sight: True vs False"]
     assert plan_differences(a, a.replace(shooter_spawn=Spawn(center=(3, 5), size=(3, 3)))) == [
-        "shooter_spawn.size: (4, 4) vs (3, 3), 1.414 m apart"]
+        "shooter_spawn.size: (4, 4) vs (3, 3), 1.414 m apart"
+    ]
     assert plan_differences(a, a.replace(shooter_spawn=None)) == ["shooter_spawn: set vs none"]
     assert plan_differences(a, a.replace(occupant_count=11)) == ["occupants: 10 vs 11"]
     wing = a.replace(elements=(ElementSpec(kind="wing_wall", params={"at": [5, 5]}),))
@@ -95,4 +103,6 @@ def test_geometry_differences_empty_and_tolerance():
     assert geometry_differences("g", box, Polygon()) == ["g: present vs empty"]
     assert geometry_differences("g", box, affinity.translate(box, 0.005)) == []
     assert geometry_differences("g", box, affinity.translate(box, 0.05)) == [
-        "g: differ by 0.100 m2 (allowed 0.040)", "g: boundaries up to 0.050 m apart"]
+        "g: differ by 0.100 m2 (allowed 0.040)",
+        "g: boundaries up to 0.050 m apart",
+    ]

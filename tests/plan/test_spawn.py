@@ -12,16 +12,28 @@ from asi_design.plan.spawn import default_spawn, with_default_spawn
 
 
 def _room(at, *, walls=(), doors=(), obstacles=(), outline=((0, 0), (30, 0), (30, 20), (0, 20))):
-    return FloorPlan(name="room", outline=Polygon(outline), walls=walls, doors=doors, obstacles=obstacles,
-                     exits=(Exit(id="front", role=MAIN_ENTRANCE, at=at, width=2.0),))
+    return FloorPlan(
+        name="room",
+        outline=Polygon(outline),
+        walls=walls,
+        doors=doors,
+        obstacles=obstacles,
+        exits=(Exit(id="front", role=MAIN_ENTRANCE, at=at, width=2.0),),
+    )
 
 
-@pytest.mark.parametrize("at, centre", [((15, 0), (15, 2.35)), ((30, 10), (27.65, 10)), ((15, 20), (15, 17.65)),
-                                        ((0, 10), (2.35, 10))], ids=["south", "east", "north", "west"])
+@pytest.mark.parametrize(
+    "at, centre",
+    [((15, 0), (15, 2.35)), ((30, 10), (27.65, 10)), ((15, 20), (15, 17.65)), ((0, 10), (2.35, 10))],
+    ids=["south", "east", "north", "west"],
+)
 def test_full_square_against_the_wall_on_every_side(at, centre):
     spawn, note = default_spawn(_room(at))
     assert spawn == Spawn(center=centre, size=(4.0, 4.0))
-    assert note == f"shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'front', centre ({centre[0]:g}, {centre[1]:g})"
+    assert (
+        note
+        == f"shooter_spawn: not in the file; 4 x 4 m just inside the main entrance 'front', centre ({centre[0]:g}, {centre[1]:g})"
+    )
 
 
 def test_a_corner_and_a_corridor_clip_it_to_a_rectangle():

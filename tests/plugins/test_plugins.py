@@ -47,9 +47,23 @@ def _pip_install(src: Path, site: Path) -> None:
     """``pip install --target site src``: no network, no build isolation, no dependencies."""
     env = {**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1", "PIP_NO_INPUT": "1"}
     proc = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", "--no-index",
-         "--target", str(site), str(src)],
-        capture_output=True, text=True, env=env, timeout=180,
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "--target",
+            str(site),
+            str(src),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=180,
     )
     assert proc.returncode == 0, proc.stderr
 
@@ -120,7 +134,7 @@ def test_builtins_come_through_their_entry_point():
 
 
 def test_builtins_load_directly_when_distribution_metadata_is_missing(monkeypatch):
-    monkeypatch.setattr(manager, "_entry_points", lambda: [])
+    monkeypatch.setattr(manager, "_entry_points", list)
     reset_plugins()
     try:
         (info,) = plugin_infos()
@@ -132,7 +146,9 @@ def test_builtins_load_directly_when_distribution_metadata_is_missing(monkeypatc
 
 
 def test_unknown_kind_suggests_the_close_one():
-    with pytest.raises(UnknownNameError, match=r"unknown design element kind 'wingwall' \(did you mean 'wing_wall'\?\)$"):
+    with pytest.raises(
+        UnknownNameError, match=r"unknown design element kind 'wingwall' \(did you mean 'wing_wall'\?\)$"
+    ):
         get_element_type("wingwall")
 
 
@@ -150,7 +166,12 @@ def test_example_plugin_is_found_through_its_entry_point(bollard_site, on_path):
     info = ELEMENT_TYPES.provider("bollard_row")
     assert info is not None
     assert (info.name, info.value, info.dist, info.version, info.status) == (
-        "bollards", "asi_design_bollards", "asi-design-bollards", "0.1.0", "ok")
+        "bollards",
+        "asi_design_bollards",
+        "asi-design-bollards",
+        "0.1.0",
+        "ok",
+    )
     assert str(bollard_site) in get_element_type("bollard_row").build.__code__.co_filename
     assert set(ELEMENT_TYPES) == BUILTIN_KINDS | {"bollard_row"}
 
@@ -168,7 +189,7 @@ def test_example_element_resolves_from_a_spec_and_changes_the_grid_as_declared(b
     assert g1.blocks_shooter[cells].all() and g1.blocks_occupants[cells].all()
     assert not g0.blocks_occupants[cells].any()
     assert (g1.blocks_sight == g0.blocks_sight).all()  # a bollard never blocks sight
-    changed = (g1.blocks_occupants != g0.blocks_occupants)
+    changed = g1.blocks_occupants != g0.blocks_occupants
     assert changed.sum() == cells.sum()
 
 
@@ -193,8 +214,14 @@ def test_example_shows_in_the_cli(bollard_site, on_path, run_cli):
 
 def test_example_plugins_own_tests_pass_against_the_install(bollard_site, tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(bollard_site), os.environ.get("PYTHONPATH", "")])}
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(EXAMPLE / "tests")],
-                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(EXAMPLE / "tests")],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "4 passed" in proc.stdout
 
@@ -202,7 +229,8 @@ def test_example_plugins_own_tests_pass_against_the_install(bollard_site, tmp_pa
 def test_a_plugin_is_switched_off_for_one_command(bollard_site, on_path, run_cli, tmp_path, monkeypatch):
     on_path(bollard_site, "asi_design_bollards")
     plan = tmp_path / "posts.yaml"
-    plan.write_text(textwrap.dedent("""\
+    plan.write_text(
+        textwrap.dedent("""\
         asi_layout: 1
         name: Posts
         footprint: {outline: [[0, 0], [20, 0], [20, 10], [0, 10]]}
@@ -210,7 +238,9 @@ def test_a_plugin_is_switched_off_for_one_command(bollard_site, on_path, run_cli
         shooter_spawn: {center: [3, 5], size: [4, 4]}
         occupants: {count: 10}
         elements: [{kind: bollard_row, start: [8, 2], end: [8, 8]}]
-    """), encoding="utf-8")
+    """),
+        encoding="utf-8",
+    )
     ok = run_cli("simulate", plan, "--shooter", "greedy", "--runs", "2", "--json")
     assert ok.code == 0, ok.err
     off = run_cli("--disable-plugin", "bollards", "simulate", plan, "--shooter", "greedy", "--runs", "2")
@@ -274,8 +304,14 @@ BROKEN_MODULES = {
             return []
     """,
 }
-BROKEN_EPS = {"explodes": "asi_broken_import", "hookfail": "asi_broken_hook", "badreturn": "asi_broken_return",
-              "dupe": "asi_broken_dupe", "typo": "asi_broken_spec", "badargs": "asi_broken_args"}
+BROKEN_EPS = {
+    "explodes": "asi_broken_import",
+    "hookfail": "asi_broken_hook",
+    "badreturn": "asi_broken_return",
+    "dupe": "asi_broken_dupe",
+    "typo": "asi_broken_spec",
+    "badargs": "asi_broken_args",
+}
 
 
 @pytest.fixture
@@ -290,7 +326,7 @@ def test_failures_are_recorded_narrowly_and_warned_once(broken_site, on_path, ca
     broken = {
         "explodes": "RuntimeError: boom at import",
         "badargs": "PluginValidationError: Plugin 'badargs' for hook 'asi_design_metrics': Argument(s) {'plan'} are "
-                   "declared in the hookimpl but cannot be found in the hookspec (definition: asi_design_metrics(plan))",
+        "declared in the hookimpl but cannot be found in the hookspec (definition: asi_design_metrics(plan))",
     }
     for name, text in broken.items():
         assert infos[name].status == "broken" and infos[name].error == text, (name, infos[name].error)
@@ -299,9 +335,9 @@ def test_failures_are_recorded_narrowly_and_warned_once(broken_site, on_path, ca
         "hookfail": "asi_design_element_types() failed and provides nothing: ValueError: boom in hook",
         "badreturn": "asi_design_element_types() item refused: str is not an asi_design.elements.ElementType",
         "dupe": f"element 'wing_wall' is already provided by plugin {BUILTIN_ENTRY_POINT!r} (asi-design "
-                f"{infos[BUILTIN_ENTRY_POINT].version}); this plugin's element 'wing_wall' is ignored",
+        f"{infos[BUILTIN_ENTRY_POINT].version}); this plugin's element 'wing_wall' is ignored",
         "typo": "implements 'asi_design_element_type', which is no asi-design hook (did you mean "
-                "'asi_design_element_types'?); it is never called",
+        "'asi_design_element_types'?); it is never called",
     }
     for name, text in problems.items():
         info = infos[name]
@@ -347,8 +383,14 @@ def test_broken_plugins_show_in_list_and_leave_other_commands_working(broken_sit
 
 def test_broken_plugins_in_a_real_process_warn_once_each_and_exit_zero(broken_site, tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(broken_site), os.environ.get("PYTHONPATH", "")])}
-    proc = subprocess.run([sys.executable, "-m", "asi_design", "plugins", "list", "--json"],
-                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "asi_design", "plugins", "list", "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     rows = json.loads(proc.stdout)
     status = {(r["name"], r["status"]) for r in rows}
@@ -396,8 +438,10 @@ LOADER_PLUGIN = {
 
 
 def test_loader_metric_and_shooter_hooks_fill_their_registries(tmp_path, on_path, run_cli):
-    on_path(_fake_dist(tmp_path / "site", "points-plugin", {"points": "asi_points_plugin"}, LOADER_PLUGIN),
-            "asi_points_plugin")
+    on_path(
+        _fake_dist(tmp_path / "site", "points-plugin", {"points": "asi_points_plugin"}, LOADER_PLUGIN),
+        "asi_points_plugin",
+    )
     f = tmp_path / "hall.boxjson"
     f.write_text('{"name": "Hall", "w": 12, "h": 8}', encoding="utf-8")
     plan = load_plan(f)  # the suffix is unknown to the built-ins: plugins are asked here
@@ -415,48 +459,58 @@ def test_loader_metric_and_shooter_hooks_fill_their_registries(tmp_path, on_path
     assert "suffixes: .boxjson   writes: no" in res.out
     reset_plugins()
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(manager, "_entry_points", lambda: [])
+        mp.setattr(manager, "_entry_points", list)
         assert "boxjson" not in LOADERS and "still" not in SHOOTERS  # reset takes them out again
         assert "greedy" in SHOOTERS
     reset_plugins()
 
 
 def test_a_plugin_cannot_replace_a_builtin_shooter_but_keeps_its_other_items(tmp_path, on_path):
-    code = {"asi_greedy_thief": """
+    code = {
+        "asi_greedy_thief": """
         from asi_design.plugins.hookspecs import hookimpl
 
         @hookimpl
         def asi_design_shooter_policies():
             return [("greedy", lambda **kw: None), ("lazy", lambda **kw: "lazy")]
-    """}
-    on_path(_fake_dist(tmp_path / "site", "greedy-thief", {"greedy_thief": "asi_greedy_thief"}, code), "asi_greedy_thief")
+    """
+    }
+    on_path(
+        _fake_dist(tmp_path / "site", "greedy-thief", {"greedy_thief": "asi_greedy_thief"}, code), "asi_greedy_thief"
+    )
     info = _infos()["greedy_thief"]
     assert info.status == "ok" and info.provides == (("shooter", "lazy"),)
-    assert info.problems == ("shooter 'greedy' is already provided by asi-design itself; this plugin's shooter "
-                             "'greedy' is ignored",)
+    assert info.problems == (
+        "shooter 'greedy' is already provided by asi-design itself; this plugin's shooter 'greedy' is ignored",
+    )
     assert SHOOTERS.get("greedy").__name__ == "GreedyShooter" and get_shooter("lazy") == "lazy"
 
 
 def test_a_plugin_cannot_take_a_builtin_suffix(tmp_path, on_path):
-    code = {"asi_yaml_thief": """
+    code = {
+        "asi_yaml_thief": """
         from asi_design.plugins.hookspecs import hookimpl
         from asi_design.io.registry import Loader
 
         @hookimpl
         def asi_design_layout_loaders():
             return [Loader(name="myyaml", suffixes=(".yaml",), read=lambda p: None)]
-    """}
+    """
+    }
     on_path(_fake_dist(tmp_path / "site", "yaml-thief", {"thief": "asi_yaml_thief"}, code), "asi_yaml_thief")
     info = _infos()["thief"]
-    assert info.problems == ("asi_design_layout_loaders() item refused: loader 'myyaml' claims built-in suffix '.yaml'",)
+    assert info.problems == (
+        "asi_design_layout_loaders() item refused: loader 'myyaml' claims built-in suffix '.yaml'",
+    )
     assert "myyaml" not in LOADERS
 
 
 def test_show_unknown_name_suggests(run_cli):
     res = run_cli("plugins", "show", "glazed_partiton")
     assert res.code == 2
-    assert res.err_lines == ["asi-design: error: no plugin provides anything named 'glazed_partiton' "
-                             "(did you mean 'glazed_partition'?)"]
+    assert res.err_lines == [
+        "asi-design: error: no plugin provides anything named 'glazed_partiton' (did you mean 'glazed_partition'?)"
+    ]
 
 
 # ---------------------------------------------------------------------- a stranger's plugin packages
@@ -585,36 +639,48 @@ def stranger_site(tmp_path_factory) -> Path:
 
 
 @pytest.mark.slow
-def test_a_strangers_element_and_plan_aware_metric_reach_every_output(stranger_site, on_path, run_cli, small_yaml,
-                                                                       tmp_path, capsys):
+def test_a_strangers_element_and_plan_aware_metric_reach_every_output(
+    stranger_site, on_path, run_cli, small_yaml, tmp_path, capsys
+):
     on_path(stranger_site, "asi_entrance_kit", "asi_kit_copy")
     # the duplicate name is refused on its own, with a warning naming both providers
     infos = _infos()
     err = capsys.readouterr().err
-    refusal = ("element 'planter' is already provided by plugin 'entrance_kit' (asi-design-entrance-kit 0.1.0); "
-               "this plugin's element 'planter' is ignored")
+    refusal = (
+        "element 'planter' is already provided by plugin 'entrance_kit' (asi-design-entrance-kit 0.1.0); "
+        "this plugin's element 'planter' is ignored"
+    )
     assert infos["kit_copy"].problems == (refusal,)
     assert f"plugin 'kit_copy' (asi-design-kit-copy 0.2.0): {refusal}" in err
     assert ELEMENT_TYPES.provider("planter").name == "entrance_kit"
     assert ELEMENT_TYPES.provider("privacy_screen").name == "entrance_kit"
     assert ELEMENT_TYPES.provider("kiosk").name == "kit_copy"  # the rest of the losing plugin stays usable
-    plan = apply_elements(reference_plan().replace(elements=(
-        ElementSpec(kind="privacy_screen", params={"path": [[6, 2], [6, 8]]}),
-        ElementSpec(kind="planter", params={"at": [10, 5]}),
-        ElementSpec(kind="kiosk", params={"at": [14, 5]}))))
+    plan = apply_elements(
+        reference_plan().replace(
+            elements=(
+                ElementSpec(kind="privacy_screen", params={"path": [[6, 2], [6, 8]]}),
+                ElementSpec(kind="planter", params={"at": [10, 5]}),
+                ElementSpec(kind="kiosk", params={"at": [14, 5]}),
+            )
+        )
+    )
     assert [o.kind for o in plan.obstacles[-3:]] == ["screen", "planter", "kiosk"]
     assert plan.obstacles[-2].area.geom_type == "Polygon" and plan.obstacles[-2].area.area > 0.7  # the round one
 
     # a plan with the stranger's element, compared with the plain one
     screened = tmp_path / "screened.yaml"
-    screened.write_text(small_yaml.read_text() + "elements:\n  - {kind: privacy_screen, path: [[9, 1], [9, 4]]}\n"
-                        "  - {kind: planter, at: [5, 7], diameter: 1.2}\n", encoding="utf-8")
+    screened.write_text(
+        small_yaml.read_text() + "elements:\n  - {kind: privacy_screen, path: [[9, 1], [9, 4]]}\n"
+        "  - {kind: planter, at: [5, 7], diameter: 1.2}\n",
+        encoding="utf-8",
+    )
     out = tmp_path / "cmp"
-    res = run_cli("compare", small_yaml, screened, "--runs", "12", "--shooter", "greedy", "--out", out, "--quiet",
-                  "--independent")
+    res = run_cli(
+        "compare", small_yaml, screened, "--runs", "12", "--shooter", "greedy", "--out", out, "--quiet", "--independent"
+    )
     assert res.code == 0, res.err
     header, *rows = list(csv.reader((out / "runs.csv").open(encoding="utf-8")))
-    assert "harmed_near_entrance" in header and SIGHT <= set(header)
+    assert "harmed_near_entrance" in header and set(header) >= SIGHT
     col = header.index("harmed_near_entrance")
     near = [float(r[col]) for r in rows]
     harmed = [int(r[header.index("harmed")]) for r in rows]
@@ -623,7 +689,11 @@ def test_a_strangers_element_and_plan_aware_metric_reach_every_output(stranger_s
     for v in res_json["variants"]:
         s = v["metrics"]["harmed_near_entrance"]
         mine = [n for n, r in zip(near, rows) if r[0] == v["name"]]
-        assert s["n"] == 12 and s["mean"] == pytest.approx(np.mean(mine)) and v["units"]["harmed_near_entrance"] == "occupants"
+        assert (
+            s["n"] == 12
+            and s["mean"] == pytest.approx(np.mean(mine))
+            and v["units"]["harmed_near_entrance"] == "occupants"
+        )
     anova = res_json["comparison"]["harmed_near_entrance"]["anova"]
     assert anova["df"] == [1, 22] and np.isfinite(anova["F"]) and len(anova["tukey"]) == 1
     md = (out / "report.md").read_text()
@@ -638,4 +708,3 @@ def test_a_strangers_metric_is_described_by_plugins_show(stranger_site, on_path,
     assert res.code == 0
     assert "[metric, from entrance_kit (asi-design-entrance-kit 0.1.0)]" in res.out
     assert "column: harmed_near_entrance   unit: occupants   compared in compare/batch: yes" in res.out
-

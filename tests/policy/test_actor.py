@@ -15,9 +15,8 @@ import numba
 import numpy as np
 import pytest
 
-from asi_design.core.streams import episode_uniforms
+from asi_design.core.streams import episode_uniforms, stream_salt
 from asi_design.io.registry import load_plan
-from asi_design.core.streams import stream_salt
 from asi_design.policy.actor import MARGIN, SCREEN, CompiledActor, sample_actions
 from asi_design.policy.model import ShooterModel, _dense, load_model
 from asi_design.shooters.ppo import _STREAM, PPOShooter
@@ -58,8 +57,14 @@ def office():
         a, b = fast.act(obs, state), ref.act(obs, state)
         mismatches += int((a != b).sum())
         obs = sim.step(b)[0]
-    return SimpleNamespace(mismatches=mismatches, decided=fast._actor.decided.copy(), model=model,  # noqa: SLF001
-                           x=np.concatenate(inputs), keys=np.concatenate(keys), steps=np.concatenate(steps))
+    return SimpleNamespace(
+        mismatches=mismatches,
+        decided=fast._actor.decided.copy(),
+        model=model,
+        x=np.concatenate(inputs),
+        keys=np.concatenate(keys),
+        steps=np.concatenate(steps),
+    )
 
 
 def test_the_compiled_shooter_takes_the_numpy_shooters_actions_in_office_incidents(office):
@@ -115,10 +120,18 @@ def test_models_of_any_shape_and_batches_of_any_width_act_as_the_reference(hidde
     """Widths that take the tiles (multiples of 16), dot products (inputs of 8s) and plain loops; ragged blocks."""
     rng = np.random.default_rng(len(hidden) * 100 + n_envs)
     sizes = [11, *hidden, 5]
-    layers = tuple((rng.normal(size=(o, i)).astype(np.float32), rng.normal(size=o).astype(np.float32))
-                   for i, o in zip(sizes, sizes[1:]))
-    model = ShooterModel(layers=layers, obs_mean=rng.normal(size=11).astype(np.float32),
-                         obs_var=rng.uniform(0.5, 2, 11).astype(np.float32), clip_obs=10.0, epsilon=1e-8, meta={})
+    layers = tuple(
+        (rng.normal(size=(o, i)).astype(np.float32), rng.normal(size=o).astype(np.float32))
+        for i, o in zip(sizes, sizes[1:])
+    )
+    model = ShooterModel(
+        layers=layers,
+        obs_mean=rng.normal(size=11).astype(np.float32),
+        obs_var=rng.uniform(0.5, 2, 11).astype(np.float32),
+        clip_obs=10.0,
+        epsilon=1e-8,
+        meta={},
+    )
     actor = CompiledActor(model)
     for _ in range(20):
         x = rng.normal(size=(n_envs, 11)).astype(np.float32)
@@ -179,8 +192,8 @@ def test_the_float64_sums_are_the_references_bit_for_bit():
 
 def test_the_shipped_model_runs_compiled_and_a_stand_in_model_in_numpy():
     shooter = PPOShooter()
-    assert shooter._compiled_actor() is not None  # noqa: SLF001
-    assert PPOShooter(compiled=False)._compiled_actor() is None  # noqa: SLF001
+    assert shooter._compiled_actor() is not None
+    assert PPOShooter(compiled=False)._compiled_actor() is None
     model = load_model()
 
     class _StandIn:
@@ -190,4 +203,4 @@ def test_the_shipped_model_runs_compiled_and_a_stand_in_model_in_numpy():
             return model.action_probs(x)
 
     shooter.model = _StandIn()
-    assert shooter._compiled_actor() is None  # noqa: SLF001
+    assert shooter._compiled_actor() is None

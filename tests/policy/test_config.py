@@ -23,15 +23,36 @@ PINNED_FINE_TUNE = "6c69e4c4f030eb9199aad8d3d271887ed0f4acbd8527ed09849f698625d4
 
 COUNT, POS, NONNEG, UNIT, FLAG = _r("whole", 1), _r("num", 0, lo_in=False), _r("num", 0), _r("num", 0, 1), _r("flag")
 TRAIN_RANGES = {
-    "steps": COUNT, "n_envs": COUNT, "n_steps": COUNT, "batch_size": COUNT, "n_epochs": COUNT,
-    "learning_rate": POS, "learning_rate_final": NONNEG, "clip_range": POS, "clip_range_final": NONNEG,
-    "ent_coef": NONNEG, "ent_coef_final": NONNEG, "gamma": UNIT, "gae_lambda": UNIT, "hidden": _r("list", 1),
-    "layouts": COUNT, "layout_seed": _r("whole", 0), "occupants_range": _r("pair", 0),
+    "steps": COUNT,
+    "n_envs": COUNT,
+    "n_steps": COUNT,
+    "batch_size": COUNT,
+    "n_epochs": COUNT,
+    "learning_rate": POS,
+    "learning_rate_final": NONNEG,
+    "clip_range": POS,
+    "clip_range_final": NONNEG,
+    "ent_coef": NONNEG,
+    "ent_coef_final": NONNEG,
+    "gamma": UNIT,
+    "gae_lambda": UNIT,
+    "hidden": _r("list", 1),
+    "layouts": COUNT,
+    "layout_seed": _r("whole", 0),
+    "occupants_range": _r("pair", 0),
     "preset": {**_r("choice"), "options": ("default", "paper")},
-    "episode": {**_r("choice"), "options": ("incident", "study")}, "frame_stack": COUNT,
-    "curriculum": {**_r("choice"), "options": ("office", "mixed")}, "memory_map": FLAG, "memory_sight": FLAG,
-    "init_from": _r("text", opt=True), "init_warmup": _r("whole", 0, opt=True), "cell": _r("num", 0.05, 2.0),
-    "seed": _r("whole", 0), "summary_every": COUNT, "checkpoint_every": COUNT, "keep_checkpoints": COUNT,
+    "episode": {**_r("choice"), "options": ("incident", "study")},
+    "frame_stack": COUNT,
+    "curriculum": {**_r("choice"), "options": ("office", "mixed")},
+    "memory_map": FLAG,
+    "memory_sight": FLAG,
+    "init_from": _r("text", opt=True),
+    "init_warmup": _r("whole", 0, opt=True),
+    "cell": _r("num", 0.05, 2.0),
+    "seed": _r("whole", 0),
+    "summary_every": COUNT,
+    "checkpoint_every": COUNT,
+    "keep_checkpoints": COUNT,
     "torch_threads": COUNT,
 }
 BASE = {"batch_size": 1}  # so any n_envs and n_steps make whole batches
@@ -42,8 +63,9 @@ def test_every_train_field_has_a_range_and_a_written_out_expectation():
     assert sorted(names) == sorted(TRAIN_RANGES) and [n for n, _ in specs(TrainConfig)] == names
 
 
-@pytest.mark.parametrize("name, value, ok", [pytest.param(n, v, ok, id=f"{n}={v!r}") for n, r in TRAIN_RANGES.items()
-                                             for v, ok in probes(r)])
+@pytest.mark.parametrize(
+    "name, value, ok", [pytest.param(n, v, ok, id=f"{n}={v!r}") for n, r in TRAIN_RANGES.items() for v, ok in probes(r)]
+)
 def test_every_train_range_is_enforced_at_its_bounds(name, value, ok):
     options = BASE | {name: value}
     if ok:

@@ -62,13 +62,14 @@ def test_vecenv_auto_resets_with_terminal_observation(world):
 
     from asi_design.policy.vecenv import ShooterVecEnv
 
-    venv = VecCheckNan(ShooterVecEnv(world, n_envs=6, seed=3, config=SimConfig(time_cap=3.0), record=True),
-                       raise_exception=True)
+    venv = VecCheckNan(
+        ShooterVecEnv(world, n_envs=6, seed=3, config=SimConfig(time_cap=3.0), record=True), raise_exception=True
+    )
     obs = venv.reset()
     assert obs.shape == (6, 38) and obs.dtype == np.float32
     seen_trunc = seen_term = 0
     for _ in range(40):  # the 3 s cap truncates whatever is still running at step 30
-        obs, rew, done, infos = venv.step(np.full(6, 3))
+        obs, _rew, done, infos = venv.step(np.full(6, 3))
         for i in np.flatnonzero(done):
             info = infos[i]
             assert info["terminal_observation"].shape == (38,)
@@ -94,4 +95,4 @@ def test_ppo_trains_a_few_steps_on_the_vecenv(world):
     model.learn(total_timesteps=256)
     assert model.num_timesteps >= 256
     actions, _ = model.predict(venv.reset(), deterministic=True)
-    assert actions.shape == (8,) and ((0 <= actions) & (actions < 5)).all()
+    assert actions.shape == (8,) and ((actions >= 0) & (actions < 5)).all()

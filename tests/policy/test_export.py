@@ -30,8 +30,14 @@ def exported(tmp_path_factory):
     with contextlib.redirect_stdout(printed):
         assert main(["export-model", str(out), "--json"]) == 0
     told = json.loads(printed.getvalue())
-    assert told == {"ok": True, "zip": str(out / "shooter_ppo.zip"), "vecnormalize": str(out / "vecnormalize.pkl"),
-                    "info": str(out / "export.json"), "policy": "ppo", "critic": "trained"}
+    assert told == {
+        "ok": True,
+        "zip": str(out / "shooter_ppo.zip"),
+        "vecnormalize": str(out / "vecnormalize.pkl"),
+        "info": str(out / "export.json"),
+        "policy": "ppo",
+        "critic": "trained",
+    }
     return out
 
 
@@ -47,8 +53,9 @@ def test_exported_actor_acts_as_the_shipped_model_and_goes_on_training(exported)
     inner = with_policy_inputs(ShooterVecEnv(n_envs=4, seed=5), frames=layout.frames, memory=layout.memory)
     venv = VecNormalize.load(str(exported / "vecnormalize.pkl"), inner)
     venv.training = False
-    model = PPO.load(exported / "shooter_ppo.zip", env=venv, device="cpu",
-                     custom_objects={"n_steps": 16, "batch_size": 32})
+    model = PPO.load(
+        exported / "shooter_ppo.zip", env=venv, device="cpu", custom_objects={"n_steps": 16, "batch_size": 32}
+    )
     assert model.observation_space == venv.observation_space and model.action_space.n == shipped.n_actions
     # real observations: a few steps of the simulator with the shipped model's own choices
     raw = [venv.venv.reset()]

@@ -20,10 +20,18 @@ from asi_design.shooters.ppo import PPOShooter
 
 def _model(d: int, k: int) -> ShooterModel:
     rng = np.random.default_rng(3)
-    layers = ((rng.normal(size=(8, d * k)).astype(np.float32), np.zeros(8, np.float32)),
-              (rng.normal(size=(5, 8)).astype(np.float32), np.zeros(5, np.float32)))
-    return ShooterModel(layers=layers, obs_mean=np.zeros(d * k, np.float32), obs_var=np.ones(d * k, np.float32),
-                        clip_obs=10.0, epsilon=1e-8, meta={"frame_stack": k})
+    layers = (
+        (rng.normal(size=(8, d * k)).astype(np.float32), np.zeros(8, np.float32)),
+        (rng.normal(size=(5, 8)).astype(np.float32), np.zeros(5, np.float32)),
+    )
+    return ShooterModel(
+        layers=layers,
+        obs_mean=np.zeros(d * k, np.float32),
+        obs_var=np.ones(d * k, np.float32),
+        clip_obs=10.0,
+        epsilon=1e-8,
+        meta={"frame_stack": k},
+    )
 
 
 class _Steps:
@@ -38,8 +46,9 @@ class _Replay(VecEnv):
     """A VecEnv that hands back prepared observations and episode ends, for VecFrameStack."""
 
     def __init__(self, frames, dones):
-        super().__init__(frames.shape[1], spaces.Box(-1e3, 1e3, shape=(frames.shape[2],), dtype=np.float32),
-                         spaces.Discrete(5))
+        super().__init__(
+            frames.shape[1], spaces.Box(-1e3, 1e3, shape=(frames.shape[2],), dtype=np.float32), spaces.Discrete(5)
+        )
         self.frames, self.dones, self.t = frames, dones, 0
 
     def reset(self):
@@ -52,8 +61,12 @@ class _Replay(VecEnv):
     def step_wait(self):
         self.t += 1
         done = self.dones[self.t]
-        return self.frames[self.t], np.zeros(self.num_envs), done, [{"terminal_observation": self.frames[self.t][i]}
-                                                                  for i in range(self.num_envs)]
+        return (
+            self.frames[self.t],
+            np.zeros(self.num_envs),
+            done,
+            [{"terminal_observation": self.frames[self.t][i]} for i in range(self.num_envs)],
+        )
 
     def close(self):
         pass
@@ -85,7 +98,7 @@ def test_the_shooters_stack_is_sb3s_frame_stack_across_episode_ends():
         if t:
             expect = sb3.step(np.zeros(n, int))[0]
             steps = np.where(dones[t], 0, steps + 1)
-        got = shooter._stacked(frames[t], _Steps(steps))  # noqa: SLF001
+        got = shooter._stacked(frames[t], _Steps(steps))
         assert np.array_equal(got, expect), t
     assert shooter.frame_dim == d and shooter.frames == k
 
@@ -93,7 +106,7 @@ def test_the_shooters_stack_is_sb3s_frame_stack_across_episode_ends():
 def test_a_stacked_model_acts_on_the_simulators_observations_and_refuses_stacked_ones():
     shooter = PPOShooter(_model(3, 2))
     a = shooter.act(np.ones((4, 3), np.float32), _Steps([0, 0, 5, 9]))
-    assert a.shape == (4,) and a.dtype == np.int64 and ((0 <= a) & (a < 5)).all()
+    assert a.shape == (4,) and a.dtype == np.int64 and ((a >= 0) & (a < 5)).all()
     with pytest.raises(Exception, match="expects 3 observation values, got 6"):
         shooter.act(np.ones((4, 6), np.float32), _Steps([0, 0, 0, 0]))
 

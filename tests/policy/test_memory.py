@@ -12,9 +12,12 @@ from asi_design.policy.memory import MemoryMap, VisitMemory
 
 
 def _world(x, y, h, dt=0.1):
-    return SimpleNamespace(shooter=np.array([[x, y, h]], float), layout=np.array([0]),
-                           pool=SimpleNamespace(lay_f=np.array([[0.25, 0.0, 0.0, 4.0]])),
-                           config=SimpleNamespace(dt=dt))
+    return SimpleNamespace(
+        shooter=np.array([[x, y, h]], float),
+        layout=np.array([0]),
+        pool=SimpleNamespace(lay_f=np.array([[0.25, 0.0, 0.0, 4.0]])),
+        config=SimpleNamespace(dt=dt),
+    )
 
 
 def test_the_patch_fades_behind_the_shooter_and_turns_with_its_heading():
@@ -42,8 +45,8 @@ def test_outside_the_layout_is_never_visited():
 
 
 def test_the_training_wrapper_appends_the_same_features_the_simulator_state_gives():
-    from asi_design.policy.train import training_sim_config, training_worlds
     from asi_design.policy.config import TrainConfig
+    from asi_design.policy.train import training_sim_config, training_worlds
     from asi_design.policy.vecenv import MemoryVecEnv, ShooterVecEnv
 
     venv = ShooterVecEnv(training_worlds(2), n_envs=4, seed=1, config=training_sim_config(TrainConfig()))
@@ -68,10 +71,18 @@ def test_a_model_with_memory_plays_whole_incidents_in_the_simulator_the_same_in_
 
     d = SimConfig().obs_dim + MemoryMap().dim
     rng = np.random.default_rng(5)
-    layers = ((rng.normal(size=(16, d)).astype(np.float32), np.zeros(16, np.float32)),
-              (rng.normal(size=(5, 16)).astype(np.float32), np.zeros(5, np.float32)))
-    model = ShooterModel(layers=layers, obs_mean=np.zeros(d, np.float32), obs_var=np.ones(d, np.float32),
-                         clip_obs=10.0, epsilon=1e-8, meta={"memory_map": MemoryMap().to_dict()})
+    layers = (
+        (rng.normal(size=(16, d)).astype(np.float32), np.zeros(16, np.float32)),
+        (rng.normal(size=(5, 16)).astype(np.float32), np.zeros(5, np.float32)),
+    )
+    model = ShooterModel(
+        layers=layers,
+        obs_mean=np.zeros(d, np.float32),
+        obs_var=np.ones(d, np.float32),
+        clip_obs=10.0,
+        epsilon=1e-8,
+        meta={"memory_map": MemoryMap().to_dict()},
+    )
     world = training_worlds(1)[0]
     cfg = SimConfig.preset("default", response_time=30.0)
     a = run_episodes(world, PPOShooter(model), n_runs=6, seed=2, config=cfg)
@@ -136,9 +147,14 @@ def test_visits_and_sight_together_give_both_and_the_model_layout_reads_them():
     assert spec.visits and spec.sight and spec.dim == 25 + 5
     assert TrainConfig().memory() is None
     d = SimConfig().obs_dim + spec.dim
-    model = ShooterModel(layers=((np.zeros((5, d), np.float32), np.zeros(5, np.float32)),),
-                         obs_mean=np.zeros(d, np.float32), obs_var=np.ones(d, np.float32), clip_obs=10.0,
-                         epsilon=1e-8, meta={"memory_map": spec.to_dict()})
+    model = ShooterModel(
+        layers=((np.zeros((5, d), np.float32), np.zeros(5, np.float32)),),
+        obs_mean=np.zeros(d, np.float32),
+        obs_var=np.ones(d, np.float32),
+        clip_obs=10.0,
+        epsilon=1e-8,
+        meta={"memory_map": spec.to_dict()},
+    )
     layout = input_layout(model)
     assert layout.memory == spec and layout.sensor_dim == SimConfig().obs_dim
     assert MemoryMap.from_dict({"size": 5, "cell": 3.0, "fade": 60.0}).dim == 25  # a model before the sight memory
@@ -151,7 +167,7 @@ def _reference_sight(mem, world, step, obs):
     spec, cfg = mem.spec, world.config
     angles, ray_len, n_rays = np.radians(np.asarray(cfg.ray_angles_deg, float)), float(cfg.ray_length), cfg.n_rays
     x, y, h = world.shooter[:, 0], world.shooter[:, 1], world.shooter[:, 2]
-    rays = obs[:, :n_rays * 5].reshape(len(obs), n_rays, 5)
+    rays = obs[:, : n_rays * 5].reshape(len(obs), n_rays, 5)
     hit = rays[:, :, 2] > 0.5
     dist = np.where(hit, rays[:, :, 4] * ray_len, np.inf)
     k = dist.argmin(axis=1)
@@ -186,11 +202,16 @@ def _reference_visits(mem, world, step):
     cos, sin = np.cos(h)[:, None], np.sin(h)[:, None]
     px = x[:, None] + mem._ahead * cos + mem._right * sin
     py = y[:, None] + mem._ahead * sin - mem._right * cos
-    cx, cy = np.floor((px - x0[:, None]) / spec.cell).astype(np.int64), np.floor((py - y0[:, None]) / spec.cell).astype(np.int64)
+    cx, cy = (
+        np.floor((px - x0[:, None]) / spec.cell).astype(np.int64),
+        np.floor((py - y0[:, None]) / spec.cell).astype(np.int64),
+    )
     ok = (cx >= 0) & (cx < spec.extent) & (cy >= 0) & (cy < spec.extent)
     seen = np.where(ok, mem.last[envs[:, None], np.clip(cy, 0, spec.extent - 1), np.clip(cx, 0, spec.extent - 1)], -1)
     age = (step[:, None] - seen).astype(np.float64)
-    return np.where(seen >= 0, np.maximum(0.0, 1.0 - age / (spec.fade / float(world.config.dt))), 0.0).astype(np.float32)
+    return np.where(seen >= 0, np.maximum(0.0, 1.0 - age / (spec.fade / float(world.config.dt))), 0.0).astype(
+        np.float32
+    )
 
 
 def test_the_compiled_memory_equals_the_numpy_reference_bit_for_bit_over_whole_incidents():
@@ -210,8 +231,9 @@ def test_the_compiled_memory_equals_the_numpy_reference_bit_for_bit_over_whole_i
         got = mem.features(state.world, step, obs)
         new = step == 0
         ref.last[new], ref.seen_step[new] = -1, -1
-        want = np.concatenate([_reference_visits(ref, state.world, step), _reference_sight(ref, state.world, step, obs)],
-                              axis=1)
+        want = np.concatenate(
+            [_reference_visits(ref, state.world, step), _reference_sight(ref, state.world, step, obs)], axis=1
+        )
         assert np.array_equal(got, want), t
         remembered += int((want[:, -1] == 1).sum())
         obs = sim.step(rng.integers(0, 5, n))[0]

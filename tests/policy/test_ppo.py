@@ -41,8 +41,17 @@ def worlds():
 def trained(tmp_path_factory, worlds):
     out = tmp_path_factory.mktemp("ppo")
     # The study's short episodes: 20,480 steps of 64 envs end many of them (a whole incident is 3,000 steps).
-    cfg = TrainConfig(steps=20_480, n_envs=64, n_steps=64, batch_size=1024, layouts=4,
-                      summary_every=4096, checkpoint_every=8192, seed=3, episode="study")
+    cfg = TrainConfig(
+        steps=20_480,
+        n_envs=64,
+        n_steps=64,
+        batch_size=1024,
+        layouts=4,
+        summary_every=4096,
+        checkpoint_every=8192,
+        seed=3,
+        episode="study",
+    )
     train(cfg, out, worlds=worlds, progress=False, command="pytest")
     return out
 
@@ -64,8 +73,11 @@ def test_training_learns_in_the_presets_incident_or_on_request_in_the_studys_epi
         assert sim.occupants_range == TrainConfig().occupants_range
     sim = training_sim_config(TrainConfig())  # the shipped model's: the default preset's own incident
     own = SimConfig.preset("default")
-    assert (sim.exterior_wall_ends, sim.no_target_timeout, sim.response_time) == \
-        (own.exterior_wall_ends, own.no_target_timeout, own.response_time)
+    assert (sim.exterior_wall_ends, sim.no_target_timeout, sim.response_time) == (
+        own.exterior_wall_ends,
+        own.no_target_timeout,
+        own.response_time,
+    )
     assert own.response_time == 300.0 and own.exterior_wall_ends is False
     assert sim.occupants_range == TrainConfig().occupants_range
 
@@ -79,8 +91,20 @@ def test_training_writes_curve_checkpoints_and_metadata(trained):
     rows = (trained / "progress.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 20_480 // 4096  # header + one summary per 4,096 steps
     assert rows[0] == "step,episodes,mean_reward,harm_rate,ent_coef,learning_rate,wall_s,steps_per_s"
-    _assert_schedules(trained, TrainConfig(steps=20_480, n_envs=64, n_steps=64, batch_size=1024, layouts=4,
-                                           summary_every=4096, checkpoint_every=8192, seed=3, episode="study"))
+    _assert_schedules(
+        trained,
+        TrainConfig(
+            steps=20_480,
+            n_envs=64,
+            n_steps=64,
+            batch_size=1024,
+            layouts=4,
+            summary_every=4096,
+            checkpoint_every=8192,
+            seed=3,
+            episode="study",
+        ),
+    )
     assert (trained / "learning_curve.png").stat().st_size > 1000
     assert len(list((trained / "checkpoints").glob("step-*.pt"))) == 2
     assert (trained / "shooter.pt").stat().st_size < 5_000_000
@@ -88,8 +112,17 @@ def test_training_writes_curve_checkpoints_and_metadata(trained):
 
 def test_resume_continues_from_checkpoint(trained, worlds, tmp_path):
     shutil.copytree(trained / "checkpoints", tmp_path / "checkpoints")
-    cfg = TrainConfig(steps=24_576, n_envs=64, n_steps=64, batch_size=1024, layouts=4,
-                      summary_every=4096, checkpoint_every=8192, seed=3, episode="study")
+    cfg = TrainConfig(
+        steps=24_576,
+        n_envs=64,
+        n_steps=64,
+        batch_size=1024,
+        layouts=4,
+        summary_every=4096,
+        checkpoint_every=8192,
+        seed=3,
+        episode="study",
+    )
     train(cfg, tmp_path, worlds=worlds, resume=True, progress=False)
     meta = json.loads((tmp_path / "shooter.json").read_text())
     # resumed at 16,384 (newest checkpoint), so only 8,192 more steps were run
@@ -113,9 +146,14 @@ def _assert_schedules(out, cfg: TrainConfig) -> None:
 
 def test_save_load_gives_identical_actions(trained, tmp_path, worlds):
     m = load_torch_model(trained)
-    full = {k: v for k, v in m.net.state_dict().items()}
-    save_model(tmp_path / "copy.pt", policy_state=full, obs_mean=m.obs_mean, obs_var=m.obs_var,
-               meta={k: v for k, v in m.meta.items() if k not in ("obs_mean", "obs_var")})
+    full = dict(m.net.state_dict().items())
+    save_model(
+        tmp_path / "copy.pt",
+        policy_state=full,
+        obs_mean=m.obs_mean,
+        obs_var=m.obs_var,
+        meta={k: v for k, v in m.meta.items() if k not in ("obs_mean", "obs_var")},
+    )
     obs = np.random.default_rng(0).normal(size=(50, m.obs_dim)).astype(np.float32)
     a = load_model(trained).action_probs(obs)
     b = load_model(tmp_path / "copy.pt").action_probs(obs)
@@ -184,8 +222,9 @@ def _observations(model_path, n_runs: int = 6):
             return model.action_probs(obs)
 
     shooter.model = _Recorder()
-    run_episodes([build_world(build_small_plan()), build_world(load_plan("layouts/office.yaml"))], shooter,
-                 n_runs=n_runs, seed=2)
+    run_episodes(
+        [build_world(build_small_plan()), build_world(load_plan("layouts/office.yaml"))], shooter, n_runs=n_runs, seed=2
+    )
     real = np.concatenate(seen)
     rng = np.random.default_rng(0)
     wide = (rng.normal(size=(10_000, real.shape[1])) * real.std(axis=0) * 3 + real.mean(axis=0)).astype(np.float32)
@@ -242,16 +281,36 @@ def test_npz_with_a_pickle_payload_is_refused(tmp_path, capsys):
     assert "pwned" not in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("damage", ["missing", "missing_both", "garbage", "truncated", "raw_pickle", "wrong_shape",
-                                    "missing_layer", "nan", "other_normaliser"])
+@pytest.mark.parametrize(
+    "damage",
+    [
+        "missing",
+        "missing_both",
+        "garbage",
+        "truncated",
+        "raw_pickle",
+        "wrong_shape",
+        "missing_layer",
+        "nan",
+        "other_normaliser",
+    ],
+)
 def test_damaged_npz_gives_one_line_errors(tmp_path, damage):
     _shipped_copy(tmp_path)
     npz = tmp_path / "shooter.npz"
     with np.load(npz) as f:
         arrays = dict(f)
-    expect = {"missing": "torch_model", "missing_both": "not found", "garbage": "not an .npz",
-              "truncated": "unreadable", "raw_pickle": "not an .npz", "wrong_shape": "2.weight",
-              "missing_layer": r"missing \['4.bias'\]", "nan": "finite", "other_normaliser": "different models"}[damage]
+    expect = {
+        "missing": "torch_model",
+        "missing_both": "not found",
+        "garbage": "not an .npz",
+        "truncated": "unreadable",
+        "raw_pickle": "not an .npz",
+        "wrong_shape": "2.weight",
+        "missing_layer": r"missing \['4.bias'\]",
+        "nan": "finite",
+        "other_normaliser": "different models",
+    }[damage]
     if damage == "missing":
         npz.unlink()
     elif damage == "missing_both":
@@ -280,8 +339,9 @@ def test_damaged_npz_gives_one_line_errors(tmp_path, damage):
 
 
 def test_evaluating_with_the_ppo_shooter_never_imports_torch(small_yaml, tmp_path):
-    assert cli_imports("evaluate", small_yaml, "--shooter", "ppo", "--runs", 4, "--quiet",
-                       "--out", tmp_path / "rep") == (0, False, False)
+    assert cli_imports(
+        "evaluate", small_yaml, "--shooter", "ppo", "--runs", 4, "--quiet", "--out", tmp_path / "rep"
+    ) == (0, False, False)
     runs = json.loads((tmp_path / "rep" / "results.json").read_text())["variants"][0]
     assert runs["shooter"] == "ppo" and runs["metrics"]["evacuation_rate"]["n"] == 4
 

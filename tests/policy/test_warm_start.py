@@ -29,19 +29,32 @@ def memoryless(tmp_path_factory, worlds):
 
 
 def _small(**options) -> TrainConfig:
-    return TrainConfig.fine_tune(steps=2048, n_envs=16, n_steps=64, batch_size=512, layouts=2, summary_every=1024,
-                                 checkpoint_every=1024, seed=4, init_warmup=50, **options)
+    return TrainConfig.fine_tune(
+        steps=2048,
+        n_envs=16,
+        n_steps=64,
+        batch_size=512,
+        layouts=2,
+        summary_every=1024,
+        checkpoint_every=1024,
+        seed=4,
+        init_warmup=50,
+        **options,
+    )
 
 
 def _probs_and_values(algo, obs):
     with torch.no_grad():
         t = torch.as_tensor(obs).float()
-        return (algo.policy.get_distribution(t).distribution.probs.numpy(),
-                algo.policy.predict_values(t).numpy().ravel())
+        return (
+            algo.policy.get_distribution(t).distribution.probs.numpy(),
+            algo.policy.predict_values(t).numpy().ravel(),
+        )
 
 
-@pytest.mark.parametrize("memory", [{"memory_map": True}, {"memory_sight": True},
-                                    {"memory_map": True, "memory_sight": True}, {}])
+@pytest.mark.parametrize(
+    "memory", [{"memory_map": True}, {"memory_sight": True}, {"memory_map": True, "memory_sight": True}, {}]
+)
 def test_the_started_network_plays_and_values_as_the_model_it_starts_from(worlds, memoryless, memory):
     cfg = _small(init_from=str(memoryless), **memory)
     algo, venv, _ = _make(cfg, worlds)
@@ -114,8 +127,17 @@ def test_fine_tune_defaults_and_explicit_options():
 
 
 def _trained(out, worlds, **options):
-    cfg = TrainConfig(steps=1024, n_envs=16, n_steps=64, batch_size=512, layouts=2, summary_every=1024,
-                      checkpoint_every=1024, seed=5, **options)
+    cfg = TrainConfig(
+        steps=1024,
+        n_envs=16,
+        n_steps=64,
+        batch_size=512,
+        layouts=2,
+        summary_every=1024,
+        checkpoint_every=1024,
+        seed=5,
+        **options,
+    )
     train(cfg, out, worlds=worlds, progress=False, command="pytest")
     return out
 
@@ -141,8 +163,24 @@ def test_models_that_cannot_start_a_run_are_refused(worlds, memoryless, tmp_path
 def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp_path):
     from asi_design.cli import main
 
-    code = main(["train", "--init-from", "shipped", "--memory-map", "--memory-sight", "--steps", "2048", "--n-envs",
-                 "16", "--layouts", "2", "--out", str(tmp_path), "--quiet"])
+    code = main(
+        [
+            "train",
+            "--init-from",
+            "shipped",
+            "--memory-map",
+            "--memory-sight",
+            "--steps",
+            "2048",
+            "--n-envs",
+            "16",
+            "--layouts",
+            "2",
+            "--out",
+            str(tmp_path),
+            "--quiet",
+        ]
+    )
     assert code == 0
     meta = json.loads((tmp_path / "shooter.json").read_text())
     shipped = load_model()
@@ -171,8 +209,9 @@ def test_a_resumed_started_run_takes_its_weights_and_its_record_from_the_checkpo
     cfg = _small(init_from=str(memoryless), memory_map=True)
     train(cfg, tmp_path, worlds=worlds, progress=False)
     first = json.loads((tmp_path / "shooter.json").read_text())["init_from"]
-    longer = TrainConfig.fine_tune(**{**cfg.to_dict(), "hidden": tuple(cfg.hidden),
-                                      "occupants_range": tuple(cfg.occupants_range), "steps": 3072})
+    longer = TrainConfig.fine_tune(
+        **{**cfg.to_dict(), "hidden": tuple(cfg.hidden), "occupants_range": tuple(cfg.occupants_range), "steps": 3072}
+    )
     train(longer, tmp_path, worlds=worlds, progress=False, resume=True)
     meta = json.loads((tmp_path / "shooter.json").read_text())
     assert meta["steps"] == 3072 and meta["init_from"] == first

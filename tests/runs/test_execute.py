@@ -28,14 +28,18 @@ WING = {"kind": "wing_wall", "at": [10, 5.6], "length": 1.5, "angle": 0}
 
 
 def _batch(plan, *, runs=12, block=5, seed=3) -> Batch:
-    variants = (make_variant(plan, name="open", shooter="greedy"),
-                make_variant(plan, name="wing", elements=[WING], shooter="greedy"))
+    variants = (
+        make_variant(plan, name="open", shooter="greedy"),
+        make_variant(plan, name="wing", elements=[WING], shooter="greedy"),
+    )
     return Batch(kind="batch", name="tiny", variants=variants, runs=runs, seed=seed, block=block)
 
 
 def _rows(store: RunStore, batch: Batch) -> dict:
-    return {v.name: [(r["run_index"], r["seed"], r["metrics"], r["record"]) for r in store.runs(v.name)]
-            for v in batch.variants}
+    return {
+        v.name: [(r["run_index"], r["seed"], r["metrics"], r["record"]) for r in store.runs(v.name)]
+        for v in batch.variants
+    }
 
 
 def _run(tmp_path: Path, name: str, batch: Batch, **kw) -> dict:
@@ -49,8 +53,14 @@ def test_plan_tasks_cover_exactly_the_missing_runs(tmp_path, small_plan):
     batch = _batch(small_plan, runs=12, block=5)
     with RunStore(tmp_path / "s.sqlite") as store:
         store.open_batch(batch.config())
-        assert plan_tasks(batch, store) == [Task("open", 0, 5), Task("open", 5, 5), Task("open", 10, 2),
-                                            Task("wing", 0, 5), Task("wing", 5, 5), Task("wing", 10, 2)]
+        assert plan_tasks(batch, store) == [
+            Task("open", 0, 5),
+            Task("open", 5, 5),
+            Task("open", 10, 2),
+            Task("wing", 0, 5),
+            Task("wing", 5, 5),
+            Task("wing", 10, 2),
+        ]
         for v in batch.variants:
             store.add_variant(v.name, config=v.config(), plan_fingerprint=v.plan.fingerprint())
         row = {"seed": 1, "metrics": {"x": 1}, "record": {}}
@@ -80,8 +90,9 @@ def test_tiny_batch_stats_agree_with_stats_module_on_stored_rows(tmp_path, small
         assert comp[metric]["tukey"][0]["p_adj"] == pytest.approx(tk.p_adj, rel=1e-9)
     # the stored runs are exactly what the simulator gives for the batch seed (paired: every variant uses it)
     v = batch.variants[1]
-    direct = run_episodes(build_world(v.plan, blocked_exits=()), get_shooter("greedy"), n_runs=12,
-                          seed=batch.seed, config=v.sim)
+    direct = run_episodes(
+        build_world(v.plan, blocked_exits=()), get_shooter("greedy"), n_runs=12, seed=batch.seed, config=v.sim
+    )
     assert [100 * r.evacuation_rate for r in direct] == evac["wing"]
     with RunStore(tmp_path / "runs.sqlite") as store:  # each run's own key in the seed column, shared by variants
         keys = {vr.name: [r["seed"] for r in store.runs(vr.name, records=False)] for vr in runs}
@@ -100,8 +111,9 @@ def test_numbers_do_not_depend_on_block_size_or_jobs(tmp_path, small_plan):
 def test_dask_local_cluster_gives_the_local_results(tmp_path, small_plan):
     distributed = pytest.importorskip("distributed")
     local = _run(tmp_path, "local", _batch(small_plan, block=6), jobs=1)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=40) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+    ) as cluster:
         remote = _run(tmp_path, "dask", _batch(small_plan, block=6), scheduler=cluster.scheduler_address)
     assert remote == local
 
@@ -123,7 +135,9 @@ def _write(tmp_path: Path, text: str) -> Path:
 def test_sweep_expands_into_named_variants(tmp_path):
     from asi_design.runs.variant import batch_from_file
 
-    p = _write(tmp_path, """asi_batch: 1
+    p = _write(
+        tmp_path,
+        """asi_batch: 1
 base: small.yaml
 runs: 5
 shooter: greedy
@@ -136,11 +150,18 @@ variants:
       elements[0].length: [0.5, 1.5]
       sim.freeze_time: [1, 3]
   - {name: closed, blocked: [exit-1], preset: paper}
-""")
+""",
+    )
     batch = batch_from_file(p)
     names = [v.name for v in batch.variants]
-    assert names == ["base", "wing (length=0.5, freeze_time=1)", "wing (length=0.5, freeze_time=3)",
-                     "wing (length=1.5, freeze_time=1)", "wing (length=1.5, freeze_time=3)", "closed"]
+    assert names == [
+        "base",
+        "wing (length=0.5, freeze_time=1)",
+        "wing (length=0.5, freeze_time=3)",
+        "wing (length=1.5, freeze_time=1)",
+        "wing (length=1.5, freeze_time=3)",
+        "closed",
+    ]
     w = batch.variants[3]
     assert w.sim.freeze_time == 1 and w.sim.occupant_speed == 1.2
     assert w.plan.elements[-1].params["length"] == 1.5
@@ -155,32 +176,76 @@ variants:
 BAD = [
     ("not-a-batch", "asi_layout: 1\n", "asi_batch", "missing required key"),
     # the version message every input file shares (schema.require_version; was "unsupported batch format 7")
-    ("version", "asi_batch: 7\nvariants: [{}]\n", "asi_batch", "format version 7 is newer than this asi-design supports (1)"),
+    (
+        "version",
+        "asi_batch: 7\nvariants: [{}]\n",
+        "asi_batch",
+        "format version 7 is newer than this asi-design supports (1)",
+    ),
     ("no-variants", "asi_batch: 1\nbase: small.yaml\n", "variants", "missing required key"),
     ("unknown-top", "asi_batch: 1\nbase: small.yaml\nrunz: 3\nvariants: [{}]\n", "runz", "did you mean 'runs'"),
     ("runs-type", "asi_batch: 1\nbase: small.yaml\nruns: many\nvariants: [{}]\n", "runs", "expected a whole number"),
-    ("unknown-exit", "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{blocked: [exit-9]}]\n", "variants[0].blocked",
-     "did you mean 'exit-1'"),
-    ("entrance", "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{}, {blocked: [entrance]}]\n", "variants[1].blocked",
-     "cannot be blocked"),
-    ("element-kind", "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{elements: [{kind: wing_wal, at: [10, 5]}]}]\n",
-     "variants[0].elements[0].kind", "did you mean 'wing_wall'"),
-    ("sim-field", "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{sim: {occupant_sped: 2}}]\n",
-     "variants[0].sim.occupant_sped",
-     "did you mean 'occupant_speed'"),
-    ("sim-value", "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nsim: {dt: -1}\nvariants: [{}]\n",
-     "variants[0].sim", "dt must be a positive number"),
-    ("preset", "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{preset: papr}]\n", "variants[0].preset",
-     "did you mean 'paper'"),
-    ("sweep-index", "asi_batch: 1\nbase: small.yaml\nvariants: [{sweep: {'elements[2].length': [1]}}]\n",
-     "variants[0].sweep.elements[2].length", "no 'elements' list"),
-    ("sweep-values", "asi_batch: 1\nbase: small.yaml\nvariants: [{sweep: {sim.dt: 0.1}}]\n", "variants[0].sweep.sim.dt",
-     "non-empty list"),
+    (
+        "unknown-exit",
+        "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{blocked: [exit-9]}]\n",
+        "variants[0].blocked",
+        "did you mean 'exit-1'",
+    ),
+    (
+        "entrance",
+        "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{}, {blocked: [entrance]}]\n",
+        "variants[1].blocked",
+        "cannot be blocked",
+    ),
+    (
+        "element-kind",
+        "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{elements: [{kind: wing_wal, at: [10, 5]}]}]\n",
+        "variants[0].elements[0].kind",
+        "did you mean 'wing_wall'",
+    ),
+    (
+        "sim-field",
+        "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{sim: {occupant_sped: 2}}]\n",
+        "variants[0].sim.occupant_sped",
+        "did you mean 'occupant_speed'",
+    ),
+    (
+        "sim-value",
+        "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nsim: {dt: -1}\nvariants: [{}]\n",
+        "variants[0].sim",
+        "dt must be a positive number",
+    ),
+    (
+        "preset",
+        "asi_batch: 1\nbase: small.yaml\nshooter: greedy\nvariants: [{preset: papr}]\n",
+        "variants[0].preset",
+        "did you mean 'paper'",
+    ),
+    (
+        "sweep-index",
+        "asi_batch: 1\nbase: small.yaml\nvariants: [{sweep: {'elements[2].length': [1]}}]\n",
+        "variants[0].sweep.elements[2].length",
+        "no 'elements' list",
+    ),
+    (
+        "sweep-values",
+        "asi_batch: 1\nbase: small.yaml\nvariants: [{sweep: {sim.dt: 0.1}}]\n",
+        "variants[0].sweep.sim.dt",
+        "non-empty list",
+    ),
     ("missing-plan", "asi_batch: 1\nbase: nowhere.yaml\nvariants: [{}]\n", "variants[0].plan", "file not found"),
-    ("duplicate", "asi_batch: 1\nbase: small.yaml\nvariants: [{name: a}, {name: a}]\n", "variants[1].name",
-     "duplicate variant name"),
-    ("shooter", "asi_batch: 1\nbase: small.yaml\nshooter: gredy\nvariants: [{}]\n", "variants[0].shooter",
-     "did you mean 'greedy'"),
+    (
+        "duplicate",
+        "asi_batch: 1\nbase: small.yaml\nvariants: [{name: a}, {name: a}]\n",
+        "variants[1].name",
+        "duplicate variant name",
+    ),
+    (
+        "shooter",
+        "asi_batch: 1\nbase: small.yaml\nshooter: gredy\nvariants: [{}]\n",
+        "variants[0].shooter",
+        "did you mean 'greedy'",
+    ),
     ("syntax", "asi_batch: 1\nvariants: [{name: a}\n", None, "YAML syntax error"),
     ("python-tag", "asi_batch: 1\nbase: !!python/object:os.system ls\nvariants: [{}]\n", "base", "refusing YAML tag"),
 ]
@@ -210,7 +275,9 @@ def test_read_batch_file_keeps_paths_relative_to_the_file(tmp_path):
 def _kill_batch_file(tmp_path: Path) -> Path:
     # dt = 0.01 makes each run long enough (a few thousand steps: armed response after 20 s) to kill the
     # batch in the middle
-    return _write(tmp_path, """asi_batch: 1
+    return _write(
+        tmp_path,
+        """asi_batch: 1
 base: small.yaml
 runs: 12
 shooter: greedy
@@ -219,7 +286,8 @@ variants:
   - name: open
   - name: wing
     elements: [{kind: wing_wall, at: [10, 5.6], length: 1.5, angle: 0}]
-""")
+""",
+    )
 
 
 def _count(db: Path) -> int:

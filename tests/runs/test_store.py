@@ -29,8 +29,11 @@ def _row(variant: str, i: int) -> dict:
     return {
         "run_index": i,
         "seed": 1000 * len(variant) + i,
-        "metrics": {"harm_rate": harm, "evacuation_rate": round(1 - harm - 0.1, 2),
-                    "time_to_first_harm": float("nan") if harm == 0 else float(rng.uniform(1, 30))},
+        "metrics": {
+            "harm_rate": harm,
+            "evacuation_rate": round(1 - harm - 0.1, 2),
+            "time_to_first_harm": float("nan") if harm == 0 else float(rng.uniform(1, 30)),
+        },
         "record": {"shooter_path": rng.normal(size=(40, 2)).round(3), "harmed": rng.integers(0, 100, 5)},
     }
 
@@ -65,9 +68,17 @@ def test_round_trip_order_and_missing(tmp_path):
 
 def test_nan_is_stored_as_null_and_numpy_as_plain_json(tmp_path):
     with _open(tmp_path / "runs.db") as store:
-        store.add_runs("base", [{"run_index": np.int64(0), "seed": np.uint32(7),
-                                 "metrics": {"harm_rate": np.float32(0.25), "ttfh": math.nan, "n": np.int16(3)},
-                                 "record": {"path": np.array([[0.0, 1.0], [math.inf, 2.0]])}}])
+        store.add_runs(
+            "base",
+            [
+                {
+                    "run_index": np.int64(0),
+                    "seed": np.uint32(7),
+                    "metrics": {"harm_rate": np.float32(0.25), "ttfh": math.nan, "n": np.int16(3)},
+                    "record": {"path": np.array([[0.0, 1.0], [math.inf, 2.0]])},
+                }
+            ],
+        )
         run = store.runs("base")[0]
         assert run["metrics"] == {"harm_rate": 0.25, "ttfh": None, "n": 3}
         assert run["record"] == {"path": [[0.0, 1.0], [None, 2.0]]}
@@ -154,7 +165,11 @@ def test_schema_version_wal_and_newer_schema(tmp_path):
     assert db.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
     assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     assert {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")} == {
-        "batch", "variant", "run", "trajectory"}  # trajectory: occupants of --trajectories runs, empty without
+        "batch",
+        "variant",
+        "run",
+        "trajectory",
+    }  # trajectory: occupants of --trajectories runs, empty without
     db.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
     db.close()
     with pytest.raises(StoreError, match=r"runs\.db: run store schema 2 is newer"):
@@ -200,12 +215,11 @@ def test_damage_is_detected(tmp_path):
     data = bytearray(path.read_bytes())
     page = 4096
     assert len(data) > 6 * page
-    data[3 * page:5 * page] = b"\xff" * (2 * page)  # overwrite b-tree pages by hand
+    data[3 * page : 5 * page] = b"\xff" * (2 * page)  # overwrite b-tree pages by hand
     path.write_bytes(bytes(data))
-    with pytest.raises(StoreError, match=r"runs\.db: ") as err:
-        with RunStore(path) as store:
-            store.check()
-            store.runs("base")
+    with pytest.raises(StoreError, match=r"runs\.db: ") as err, RunStore(path) as store:
+        store.check()
+        store.runs("base")
     assert "\n" not in str(err.value)
 
 
@@ -219,8 +233,11 @@ def test_to_csv_is_deterministic(tmp_path):
             store.to_csv(tmp_path / "nope" / "x.csv")
     lines = (tmp_path / "a.csv").read_text().splitlines()
     assert lines[0] == "variant,run_index,seed,evacuation_rate,harm_rate,time_to_first_harm"
-    assert [ln.split(",")[:3] for ln in lines[1:]] == [["base", "0", "4000"], ["blocked-1", "0", "9000"],
-                                                        ["blocked-1", "1", "9001"]]
+    assert [ln.split(",")[:3] for ln in lines[1:]] == [
+        ["base", "0", "4000"],
+        ["blocked-1", "0", "9000"],
+        ["blocked-1", "1", "9001"],
+    ]
     r = _row("blocked-1", 1)["metrics"]
     assert lines[3].split(",")[4] == repr(r["harm_rate"])
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
@@ -275,8 +292,10 @@ def _table(path):
         return {
             "batch": db.execute("SELECT key, value FROM batch WHERE key != 'created' ORDER BY key").fetchall(),
             "variant": db.execute("SELECT * FROM variant ORDER BY rowid").fetchall(),
-            "run": db.execute("SELECT variant, run_index, seed, metrics, record, config_hash, version "
-                              "FROM run ORDER BY variant, run_index").fetchall(),
+            "run": db.execute(
+                "SELECT variant, run_index, seed, metrics, record, config_hash, version "
+                "FROM run ORDER BY variant, run_index"
+            ).fetchall(),
         }
     finally:
         db.close()
@@ -285,8 +304,9 @@ def _table(path):
 def _writer(tmp_path, path, mode, **kw):
     script = tmp_path / "writer.py"
     script.write_text(WRITER.format(tests=os.path.dirname(__file__)))
-    return subprocess.Popen([sys.executable, str(script), str(path), mode], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+    return subprocess.Popen(
+        [sys.executable, str(script), str(path), mode], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw
+    )
 
 
 @pytest.mark.slow

@@ -19,9 +19,14 @@ def _traj(i: int, frames: int = 61, n: int = 7) -> OccupantTrajectory:
     rng = np.random.default_rng(i)
     state = np.zeros((frames, n), np.int8)
     for j in range(n):  # each leaves play at some frame, into some state
-        state[rng.integers(1, frames):, j] = rng.integers(1, 5)
-    return OccupantTrajectory(run_index=i, frame_dt=0.5, x=rng.uniform(0, 40, (frames, n)).astype(np.float32),
-                              y=rng.uniform(0, 20, (frames, n)).astype(np.float32), state=state)
+        state[rng.integers(1, frames) :, j] = rng.integers(1, 5)
+    return OccupantTrajectory(
+        run_index=i,
+        frame_dt=0.5,
+        x=rng.uniform(0, 40, (frames, n)).astype(np.float32),
+        y=rng.uniform(0, 20, (frames, n)).astype(np.float32),
+        state=state,
+    )
 
 
 def _row(i: int, traj: bool) -> dict:
@@ -90,8 +95,17 @@ def test_bad_and_damaged_trajectories_are_refused(tmp_path):
             store.add_runs("office", [{**_row(0, False), "trajectory": [[1, 2]]}])
         bad = _traj(1)
         with pytest.raises(StoreError, match="disagree in shape"):
-            store.add_runs("office", [{**_row(1, False), "trajectory": OccupantTrajectory(
-                run_index=1, frame_dt=0.5, x=bad.x, y=bad.y, state=bad.state[:-1])}])
+            store.add_runs(
+                "office",
+                [
+                    {
+                        **_row(1, False),
+                        "trajectory": OccupantTrajectory(
+                            run_index=1, frame_dt=0.5, x=bad.x, y=bad.y, state=bad.state[:-1]
+                        ),
+                    }
+                ],
+            )
         assert store.count() == 0  # nothing half-written
         store.add_runs("office", [_row(2, True)])
     db = sqlite3.connect(tmp_path / "runs.sqlite")

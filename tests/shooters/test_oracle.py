@@ -46,8 +46,9 @@ def _box(width: int, height: int, inner=(), **kw):
 
 def _walled(door: str = "."):
     """60 x 12 cells (30 x 6 m), an interior wall at x = 20 m with a door in its top metre (rows 9-10)."""
-    return _box(60, 12, [((r, 40), door if r in (9, 10) else "w") for r in range(1, 11)],
-                lock_at=2.0 if door == "L" else 0.0)
+    return _box(
+        60, 12, [((r, 40), door if r in (9, 10) else "w") for r in range(1, 11)], lock_at=2.0 if door == "L" else 0.0
+    )
 
 
 def _geodesic(grid, xy) -> np.ndarray:
@@ -58,10 +59,10 @@ def _geodesic(grid, xy) -> np.ndarray:
     rows, cols, w = [], [], []
     for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
         r0, r1, c0, c1 = max(0, -dr), ny - max(0, dr), max(0, -dc), nx - max(0, dc)
-        a = walk[r0:r1, c0:c1] & walk[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
+        a = walk[r0:r1, c0:c1] & walk[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
         if dr and dc:
-            a &= walk[r0 + dr:r1 + dr, c0:c1] & walk[r0:r1, c0 + dc:c1 + dc]
-        s, d = idx[r0:r1, c0:c1][a], idx[r0 + dr:r1 + dr, c0 + dc:c1 + dc][a]
+            a &= walk[r0 + dr : r1 + dr, c0:c1] & walk[r0:r1, c0 + dc : c1 + dc]
+        s, d = idx[r0:r1, c0:c1][a], idx[r0 + dr : r1 + dr, c0 + dc : c1 + dc][a]
         rows += [s, d]
         cols += [d, s]
         w.append(np.full(2 * s.size, math.hypot(dr, dc)))

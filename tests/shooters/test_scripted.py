@@ -35,21 +35,25 @@ def test_registry_names_and_did_you_mean():
 
 def test_greedy_turns_toward_the_nearest_occupant_ray():
     g = get_shooter("greedy")
-    obs = np.stack([
-        _obs({1: ("occ", 8.0), 2: ("occ", 3.0)}),   # nearest on ray 2 (right) -> forward + right
-        _obs({3: ("occ", 5.0), 0: ("int", 10.0)}),  # ray 3 is left -> forward + left
-        _obs({0: ("occ", 4.0), 1: ("occ", 2.0)}),   # nearest on ray 1 (left)
-        _obs({0: ("occ", 4.0)}),                    # dead ahead -> forward
-    ])
+    obs = np.stack(
+        [
+            _obs({1: ("occ", 8.0), 2: ("occ", 3.0)}),  # nearest on ray 2 (right) -> forward + right
+            _obs({3: ("occ", 5.0), 0: ("int", 10.0)}),  # ray 3 is left -> forward + left
+            _obs({0: ("occ", 4.0), 1: ("occ", 2.0)}),  # nearest on ray 1 (left)
+            _obs({0: ("occ", 4.0)}),  # dead ahead -> forward
+        ]
+    )
     assert g.act(obs, _state(4)).tolist() == [2, 1, 1, 0]
 
 
 def test_greedy_turns_away_from_a_wall_ahead_toward_the_open_side():
     g = get_shooter("greedy")
-    obs = np.stack([
-        _obs({0: ("ext", 1.0), 1: ("int", 1.2), 3: ("int", 1.5), 5: ("int", 2.0)}),  # open right
-        _obs({0: ("int", 0.8), 2: ("ext", 1.0), 4: ("ext", 1.5), 6: ("ext", 2.0)}),  # open left
-    ])
+    obs = np.stack(
+        [
+            _obs({0: ("ext", 1.0), 1: ("int", 1.2), 3: ("int", 1.5), 5: ("int", 2.0)}),  # open right
+            _obs({0: ("int", 0.8), 2: ("ext", 1.0), 4: ("ext", 1.5), 6: ("ext", 2.0)}),  # open left
+        ]
+    )
     assert g.act(obs, _state(2)).tolist() == [4, 3]
 
 
@@ -61,12 +65,14 @@ def test_random_actions_cover_all_and_are_a_function_of_episode_and_step():
     assert np.array_equal(a, r.act(obs, _state(2000, step=5)))
     assert not np.array_equal(a, r.act(obs, _state(2000, step=6)))
     u = episode_uniforms(_state(2000), 1)
-    assert 0 <= u.min() and u.max() < 1 and abs(u.mean() - 0.5) < 0.03
+    assert u.min() >= 0 and u.max() < 1 and abs(u.mean() - 0.5) < 0.03
 
 
 def test_greedy_harms_more_than_a_random_walk():
     world = demo_office(cell=0.5, occupants=60)
     cfg = SimConfig(time_cap=30.0)
-    harm = {name: np.mean([r.harm_rate for r in run_episodes(world, get_shooter(name), n_runs=12, seed=0, config=cfg)])
-            for name in ("random", "greedy")}
+    harm = {
+        name: np.mean([r.harm_rate for r in run_episodes(world, get_shooter(name), n_runs=12, seed=0, config=cfg)])
+        for name in ("random", "greedy")
+    }
     assert harm["greedy"] > 2 * harm["random"]

@@ -13,8 +13,7 @@ CELL = 0.5
 STILL = 3  # turn left on the spot: the shooter stays where it was put
 
 
-def room(width: int = 60, height: int = 10, *, inner: dict | None = None, west: str = "#", east: str = "#",
-         **kw):
+def room(width: int = 60, height: int = 10, *, inner: dict | None = None, west: str = "#", east: str = "#", **kw):
     """A ``width`` x ``height`` cell box (cell 0.5 m) with exterior walls; ``inner`` maps
     ``(row_from_bottom, col) -> char`` to draw walls, exits, hiding cells inside."""
     m = np.full((height, width), ".", dtype="<U1")

@@ -103,8 +103,9 @@ def test_the_alarm_sounds_alarm_delay_after_the_first_shot():
 
 
 def test_without_a_shooter_the_alarm_is_everyones_cue_at_once():
-    sim = make_sim(room(60, 10, inner={(4, 59): "1"}), occupants=5, shooter_present=False,
-                   **{**CUES, "alarm_delay": 60.0})
+    sim = make_sim(
+        room(60, 10, inner={(4, 59): "1"}), occupants=5, shooter_present=False, **{**CUES, "alarm_delay": 60.0}
+    )
     run_steps(sim, STILL, 1)
     occ = sim.occupants(0)
     assert occ["cue"].tolist() == ["alarm"] * 5 and occ["reaction"] == pytest.approx([42.0] * 5)
@@ -118,8 +119,9 @@ def test_occupants_re_route_when_their_hiding_place_locks():
     world = (dataclasses.replace(grid, hiding_protect_time=(2.0,)), nav)
     ends = {}
     for shut in (True, False):
-        sim = make_sim(world, occupants=1, harm_radius=0.0, awareness=False, freeze_time=0.0, speed_sd=0.0,
-                       lock_shuts_out=shut)
+        sim = make_sim(
+            world, occupants=1, harm_radius=0.0, awareness=False, freeze_time=0.0, speed_sd=0.0, lock_shuts_out=shut
+        )
         sim.set_occupants(0, [(2.25, 2.25)])
         assert sim.occupants(0)["goal"][0] == 1
         run_steps(sim, STILL, 30)  # 3 s: past the lock

@@ -78,6 +78,8 @@ def test_record_fields_and_round_trip():
 
 def test_occupant_count_can_be_randomised_per_episode():
     world = demo_office(cell=0.5)
-    recs = run_episodes(world, get_shooter("random"), n_runs=12, seed=0, config=SimConfig(occupants_range=(5, 50), time_cap=5.0))
+    recs = run_episodes(
+        world, get_shooter("random"), n_runs=12, seed=0, config=SimConfig(occupants_range=(5, 50), time_cap=5.0)
+    )
     counts = {r.occupants for r in recs}
     assert len(counts) > 3 and min(counts) >= 5 and max(counts) <= 50

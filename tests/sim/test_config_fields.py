@@ -42,8 +42,9 @@ PINNED = {
     "default": "1cc337306f4f2d99619fbe14d8b2a7b5ffa83886ee6c05129726a96be50b97c0",
     "paper": "c9e9d0c330c09c7334dc6e04fc1f33a2339d723638ab479ca28cd8db433ac333",
 }
-CUSTOM = dict(occupants_range=(20, 80), occupants=40, door_flow=None, alarm_delay=None, track_exposure=True,
-              trajectory_every=5)
+CUSTOM = dict(
+    occupants_range=(20, 80), occupants=40, door_flow=None, alarm_delay=None, track_exposure=True, trajectory_every=5
+)
 PINNED_CUSTOM = "90ab41348fdae725ba271c6381d3638d9a486f9326672cbebb025c9a84428ef3"  # paper with CUSTOM
 
 
@@ -57,20 +58,61 @@ POS_OFF, NONNEG_OFF = _r("num", 0, lo_in=False, opt=True), _r("num", 0, opt=True
 COUNT = _r("whole", 1)
 
 SIM_RANGES = {
-    "dt": POS, "time_cap": POS, "freeze_time": NONNEG, "reaction_sd": NONNEG, "reaction_min": NONNEG,
-    "reaction_max": NONNEG, "occupant_speed": POS, "speed_sd": NONNEG, "speed_min": POS, "speed_max": POS,
-    "occupants": _r("whole", 0, opt=True), "occupants_range": _r("pair", 0, opt=True),
-    "shooter_speed": POS, "turn_rate": NONNEG, "harm_radius": NONNEG, "harm_needs_sight": FLAG,
-    "occupant_radius": NONNEG, "ray_radius": NONNEG, "n_rays": _r("odd", 1), "ray_half_angle": _r("num", 0, 180),
-    "ray_length": POS, "target_reward": ANY, "target_increment": ANY, "exterior_penalty": ANY,
-    "exterior_increment": ANY, "interior_penalty": ANY, "time_penalty": ANY, "no_target_timeout": POS_OFF,
-    "response_time": POS_OFF, "exterior_wall_ends": FLAG, "common_draws": FLAG, "trajectory_every": COUNT,
-    "track_exposure": FLAG, "isovist_every": COUNT, "isovist_rays": COUNT, "shooter_present": FLAG,
-    "density_speed": FLAG, "fd_gamma": POS, "jam_density": POS, "min_speed_factor": _r("num", 0, 1, lo_in=False),
-    "door_flow": POS_OFF, "door_boundary": NONNEG, "awareness": FLAG, "sight_cue_range": NONNEG,
-    "shot_level_db": ANY, "wall_loss_db": NONNEG, "hearing_threshold_db": ANY, "alarm_delay": NONNEG_OFF,
-    "premove_threat": POS, "premove_alarm": POS, "premove_sigma": NONNEG, "cue_every": POS, "run_hide": FLAG,
-    "danger_radius": NONNEG, "lock_shuts_out": FLAG,
+    "dt": POS,
+    "time_cap": POS,
+    "freeze_time": NONNEG,
+    "reaction_sd": NONNEG,
+    "reaction_min": NONNEG,
+    "reaction_max": NONNEG,
+    "occupant_speed": POS,
+    "speed_sd": NONNEG,
+    "speed_min": POS,
+    "speed_max": POS,
+    "occupants": _r("whole", 0, opt=True),
+    "occupants_range": _r("pair", 0, opt=True),
+    "shooter_speed": POS,
+    "turn_rate": NONNEG,
+    "harm_radius": NONNEG,
+    "harm_needs_sight": FLAG,
+    "occupant_radius": NONNEG,
+    "ray_radius": NONNEG,
+    "n_rays": _r("odd", 1),
+    "ray_half_angle": _r("num", 0, 180),
+    "ray_length": POS,
+    "target_reward": ANY,
+    "target_increment": ANY,
+    "exterior_penalty": ANY,
+    "exterior_increment": ANY,
+    "interior_penalty": ANY,
+    "time_penalty": ANY,
+    "no_target_timeout": POS_OFF,
+    "response_time": POS_OFF,
+    "exterior_wall_ends": FLAG,
+    "common_draws": FLAG,
+    "trajectory_every": COUNT,
+    "track_exposure": FLAG,
+    "isovist_every": COUNT,
+    "isovist_rays": COUNT,
+    "shooter_present": FLAG,
+    "density_speed": FLAG,
+    "fd_gamma": POS,
+    "jam_density": POS,
+    "min_speed_factor": _r("num", 0, 1, lo_in=False),
+    "door_flow": POS_OFF,
+    "door_boundary": NONNEG,
+    "awareness": FLAG,
+    "sight_cue_range": NONNEG,
+    "shot_level_db": ANY,
+    "wall_loss_db": NONNEG,
+    "hearing_threshold_db": ANY,
+    "alarm_delay": NONNEG_OFF,
+    "premove_threat": POS,
+    "premove_alarm": POS,
+    "premove_sigma": NONNEG,
+    "cue_every": POS,
+    "run_hide": FLAG,
+    "danger_radius": NONNEG,
+    "lock_shuts_out": FLAG,
 }
 #: A probe of the key just above 0 is accepted only with the value fields bound to it (speed_min <= speed_max).
 ALSO = {"speed_max": "speed_min"}
@@ -88,32 +130,46 @@ def probes(r: dict) -> list[tuple[object, bool]]:
         return out + [("shipped", True), (5, False)]
     if kind == "num":
         if lo is not None:
-            out += [(math.nextafter(lo, -math.inf), False), (float(lo), True)] if r["lo_in"] else \
-                   [(float(lo), False), (math.nextafter(lo, math.inf), True)]
+            out += (
+                [(math.nextafter(lo, -math.inf), False), (float(lo), True)]
+                if r["lo_in"]
+                else [(float(lo), False), (math.nextafter(lo, math.inf), True)]
+            )
         if hi is not None:
-            out += [(math.nextafter(hi, math.inf), False), (float(hi), True)] if r["hi_in"] else \
-                   [(float(hi), False), (math.nextafter(hi, -math.inf), True)]
+            out += (
+                [(math.nextafter(hi, math.inf), False), (float(hi), True)]
+                if r["hi_in"]
+                else [(float(hi), False), (math.nextafter(hi, -math.inf), True)]
+            )
         if lo is None and hi is None:
             out += [(-2.5, True), (1e300, True), (0, True)]
         return out + [(math.nan, False), (math.inf, False), (-math.inf, False), ("1", False), (True, False)]
     if kind in ("whole", "odd"):
         step = 2 if kind == "odd" else 1
-        out += [(lo - 1, False), (lo, True), (lo + step, True), (float(lo + step), False), (True, False),
-                ("3", False)]
+        out += [(lo - 1, False), (lo, True), (lo + step, True), (float(lo + step), False), (True, False), ("3", False)]
         if kind == "odd":
             out += [(lo + 1, False), (6, False)]
         return out
     if kind == "pair":
-        return out + [((lo, lo), True), ((lo, lo + 7), True), ([lo + 2, lo + 5], True), ((lo - 1, lo + 3), False),
-                      ((lo + 3, lo + 2), False), ((lo + 2.0, lo + 3), False), (lo + 3, False), ((1, 2, 3), False)]
+        return out + [
+            ((lo, lo), True),
+            ((lo, lo + 7), True),
+            ([lo + 2, lo + 5], True),
+            ((lo - 1, lo + 3), False),
+            ((lo + 3, lo + 2), False),
+            ((lo + 2.0, lo + 3), False),
+            (lo + 3, False),
+            ((1, 2, 3), False),
+        ]
     if kind == "list":
         return out + [((64, 64), True), ([lo], True), ((), True), ((lo - 1,), False), ((64.0,), False), (64, False)]
     raise AssertionError(kind)
 
 
 def _cases(ranges: dict) -> list:
-    return [pytest.param(name, value, ok, id=f"{name}={value!r}") for name, r in ranges.items()
-            for value, ok in probes(r)]
+    return [
+        pytest.param(name, value, ok, id=f"{name}={value!r}") for name, r in ranges.items() for value, ok in probes(r)
+    ]
 
 
 def _stored(value):
@@ -135,7 +191,9 @@ def test_every_sim_range_is_enforced_at_its_bounds(name, value, ok):
     if ok:
         cfg = SimConfig(**options)
         assert getattr(cfg, name) == _stored(value)
-        assert SimConfig.preset("paper", **options).to_dict()[name] == (list(value) if isinstance(value, tuple) else value)
+        assert SimConfig.preset("paper", **options).to_dict()[name] == (
+            list(value) if isinstance(value, tuple) else value
+        )
     else:
         with pytest.raises(SimulationError, match=rf"^sim config: {name} "):
             SimConfig(**options)
@@ -146,7 +204,10 @@ def test_every_sim_range_is_enforced_at_its_bounds(name, value, ok):
 def test_messages_say_what_the_field_accepts_in_one_line():
     cases = [
         (dict(dt=0.0), "sim config: dt must be a positive number, got 0.0"),
-        (dict(response_time=0.0), "sim config: response_time must be a positive number or null (nobody comes), got 0.0"),
+        (
+            dict(response_time=0.0),
+            "sim config: response_time must be a positive number or null (nobody comes), got 0.0",
+        ),
         (dict(harm_radius=-1), "sim config: harm_radius must be a number >= 0, got -1"),
         (dict(n_rays=6), "sim config: n_rays must be an odd whole number >= 1, got 6"),
         (dict(ray_half_angle=181), "sim config: ray_half_angle must be a number within [0, 180], got 181"),
@@ -154,9 +215,11 @@ def test_messages_say_what_the_field_accepts_in_one_line():
         (dict(isovist_rays=2.5), "sim config: isovist_rays must be a whole number >= 1, got 2.5"),
         (dict(shot_level_db=math.inf), "sim config: shot_level_db must be a finite number, got inf"),
         (dict(exterior_wall_ends="yes"), "sim config: exterior_wall_ends must be true or false, got 'yes'"),
-        (dict(occupants_range=(9, 3)),
-         "sim config: occupants_range must be a pair [lo, hi] of whole numbers >= 0, lo <= hi or null (one count), "
-         "got (9, 3)"),
+        (
+            dict(occupants_range=(9, 3)),
+            "sim config: occupants_range must be a pair [lo, hi] of whole numbers >= 0, lo <= hi or null (one count), "
+            "got (9, 3)",
+        ),
         (dict(speed_min=3.0), "sim config: speed_min must be <= speed_max (2.2), got 3.0"),
         (dict(reaction_min=31.0), "sim config: reaction_min must be <= reaction_max (30.0), got 31.0"),
     ]
@@ -208,11 +271,21 @@ def test_flat_api_replace_and_unknown_names_work_as_before():
 
 
 # ---------------------------------------------------------------------- groups
-GROUP_TYPES = {"occupants": OccupantSettings, "crowd": CrowdSettings, "awareness": AwarenessSettings,
-               "incident": IncidentSettings, "shooter": ShooterSettings}
-RENAMED = {("occupants", "count"): "occupants", ("occupants", "count_range"): "occupants_range",
-           ("occupants", "speed"): "occupant_speed", ("awareness", "enabled"): "awareness",
-           ("shooter", "present"): "shooter_present", ("shooter", "speed"): "shooter_speed"}
+GROUP_TYPES = {
+    "occupants": OccupantSettings,
+    "crowd": CrowdSettings,
+    "awareness": AwarenessSettings,
+    "incident": IncidentSettings,
+    "shooter": ShooterSettings,
+}
+RENAMED = {
+    ("occupants", "count"): "occupants",
+    ("occupants", "count_range"): "occupants_range",
+    ("occupants", "speed"): "occupant_speed",
+    ("awareness", "enabled"): "awareness",
+    ("shooter", "present"): "shooter_present",
+    ("shooter", "speed"): "shooter_speed",
+}
 
 
 def test_every_field_is_in_exactly_one_group_with_its_type_default_and_range():
@@ -232,18 +305,30 @@ def test_every_field_is_in_exactly_one_group_with_its_type_default_and_range():
 def test_groups_read_and_write_the_flat_fields():
     paper = SimConfig.preset("paper")
     g = paper.groups
-    assert (g.occupants.speed, g.occupants.speed_sd, g.awareness.enabled, g.incident.no_target_timeout,
-            g.shooter.harm_needs_sight, g.crowd.door_flow) == (1.34, 0.0, False, 20.0, False, None)
+    assert (
+        g.occupants.speed,
+        g.occupants.speed_sd,
+        g.awareness.enabled,
+        g.incident.no_target_timeout,
+        g.shooter.harm_needs_sight,
+        g.crowd.door_flow,
+    ) == (1.34, 0.0, False, 20.0, False, None)
     # a mapping changes the fields it names; the rest stay the preset's
     slow = paper.with_groups(occupants={"speed": 1.0, "count": 40}, shooter={"speed": 1.5})
-    assert (slow.occupant_speed, slow.occupants, slow.speed_sd, slow.shooter_speed, slow.harm_needs_sight) == \
-           (1.0, 40, 0.0, 1.5, False)
+    assert (slow.occupant_speed, slow.occupants, slow.speed_sd, slow.shooter_speed, slow.harm_needs_sight) == (
+        1.0,
+        40,
+        0.0,
+        1.5,
+        False,
+    )
     assert slow == dataclasses.replace(paper, occupant_speed=1.0, occupants=40, shooter_speed=1.5)
     # an instance takes every field of its group from itself: here the default's speed spread
     assert paper.with_groups(occupants=OccupantSettings()).speed_sd == 0.26
     assert SimConfig.grouped(occupants=OccupantSettings(speed=1.3)) == SimConfig(occupant_speed=1.3)
-    assert SimConfig.grouped(awareness=AwarenessSettings(enabled=False), crowd=CrowdSettings(door_flow=None)) == \
-           SimConfig(awareness=False, door_flow=None)
+    assert SimConfig.grouped(
+        awareness=AwarenessSettings(enabled=False), crowd=CrowdSettings(door_flow=None)
+    ) == SimConfig(awareness=False, door_flow=None)
     assert g.occupants.replace(speed=1.1).speed == 1.1
 
 
@@ -271,8 +356,10 @@ def test_a_spec_reads_its_bounds_open_or_closed():
     assert closed.problem(1) is None and closed.problem(2) is None
     assert half.problem(1) and half.problem(2) and half.problem(1.5) is None
     assert range_text(closed) == "[1, 2]" and range_text(half) == "(1, 2)"
-    assert range_text(whole(ge=0, items="pair", optional=True, null="one count")["spec"]) == \
-           "[lo, hi], lo <= hi, each whole, >= 0; null: one count"
+    assert (
+        range_text(whole(ge=0, items="pair", optional=True, null="one count")["spec"])
+        == "[lo, hi], lo <= hi, each whole, >= 0; null: one count"
+    )
     with pytest.raises(ValueError):
         number(gt=0, ge=0)
     with pytest.raises(ValueError):

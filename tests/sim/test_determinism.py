@@ -53,7 +53,7 @@ def test_auto_reset_keeps_every_env_busy_and_counts_episodes(office):
     sim = Simulator(office, config=SimConfig(time_cap=5.0), n_envs=4, seed=0)
     sim.reset()
     for _ in range(50):  # every episode is truncated at exactly 50 steps (or ends earlier)
-        obs, _, te, tr = sim.step(np.full(4, 3))
+        obs, _, _te, _tr = sim.step(np.full(4, 3))
     recs = sim.pop_records()
     assert len(recs) == sim.episodes_finished >= 4
     idx = [r.run_index for r in recs]
@@ -73,6 +73,8 @@ def test_max_episodes_stops_handing_out_work(office):
 
 def test_several_layouts_in_one_pool(office):
     small = demo_office(cell=0.5, occupants=10)
-    recs = run_episodes([office, small], get_shooter("random"), n_runs=20, seed=0, config=SimConfig(time_cap=10.0), n_envs=5)
+    recs = run_episodes(
+        [office, small], get_shooter("random"), n_runs=20, seed=0, config=SimConfig(time_cap=10.0), n_envs=5
+    )
     assert {r.layout for r in recs} == {0, 1}
     assert all(r.occupants == (60 if r.layout == 0 else 10) for r in recs)

@@ -72,12 +72,15 @@ def test_visible_area_is_the_view_cone_clipped_by_walls():
 def test_tracking_changes_no_record_field_and_is_off_by_default():
     world = demo_office(occupants=60)
     off = run_episodes(world, get_shooter("greedy"), n_runs=12, seed=5, config=SimConfig.preset("paper"))
-    on = run_episodes(world, get_shooter("greedy"), n_runs=12, seed=5, config=SimConfig.preset("paper", track_exposure=True))
+    on = run_episodes(
+        world, get_shooter("greedy"), n_runs=12, seed=5, config=SimConfig.preset("paper", track_exposure=True)
+    )
     assert all(r.exposure_s is None and r.visible_area_m2 is None for r in off)
     for a, b in zip(off, on):
         da, db = a.to_dict(), b.to_dict()
-        assert {k: v for k, v in db.items() if k not in ("exposure_s", "visible_area_m2")} == \
-            {k: v for k, v in da.items() if k not in ("exposure_s", "visible_area_m2")}
+        assert {k: v for k, v in db.items() if k not in ("exposure_s", "visible_area_m2")} == {
+            k: v for k, v in da.items() if k not in ("exposure_s", "visible_area_m2")
+        }
     assert sum(r.exposure_s for r in on) > 0 and all(r.visible_area_m2 > 0 for r in on)
 
 
@@ -89,8 +92,9 @@ def test_serial_and_parallel_builds_measure_the_same():
     assert [(r.exposure_s, r.visible_area_m2) for r in a] == [(r.exposure_s, r.visible_area_m2) for r in b]
 
 
-@pytest.mark.parametrize("field, value", [("isovist_every", 0), ("isovist_rays", 0), ("isovist_rays", 2.5),
-                                          ("track_exposure", "yes")])
+@pytest.mark.parametrize(
+    "field, value", [("isovist_every", 0), ("isovist_rays", 0), ("isovist_rays", 2.5), ("track_exposure", "yes")]
+)
 def test_bad_exposure_settings_are_refused(field, value):
     with pytest.raises(SimulationError, match=field):
         SimConfig(**{field: value})

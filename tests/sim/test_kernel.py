@@ -17,7 +17,13 @@ from asi_design.sim import SimConfig, Simulator, run_episodes
 from asi_design.sim import _state as K
 from asi_design.sim.config import STUDY_OCCUPANTS
 from asi_design.sim.pool import (
-    LF_INV_CELL, LI_GOAL_OFF, LI_HIDE_OFF, LayoutPool, PoolArrays, _exact_inverse, _hop_directions,
+    LF_INV_CELL,
+    LI_GOAL_OFF,
+    LI_HIDE_OFF,
+    LayoutPool,
+    PoolArrays,
+    _exact_inverse,
+    _hop_directions,
 )
 from asi_design.world.ascii import demo_office
 
@@ -54,8 +60,10 @@ def test_every_build_hands_back_each_episodes_key(office, parallel):
     # the threaded builds get their NamedTuples from a serial entry point: built inside a
     # parallel=True function (numba 0.68), writes through them were lost, fin_key among them
     from asi_design.sim.simulator import run_key
-    recs = run_episodes(office, get_shooter("greedy"), n_runs=6, seed=4, config=SimConfig(time_cap=10.0), n_envs=3,
-                        parallel=parallel)
+
+    recs = run_episodes(
+        office, get_shooter("greedy"), n_runs=6, seed=4, config=SimConfig(time_cap=10.0), n_envs=3, parallel=parallel
+    )
     assert [r.episode_key for r in recs] == [K.episode_key(run_key(4), k) for k in range(6)]
 
 
@@ -83,8 +91,9 @@ def test_live_list_holds_exactly_the_occupants_still_in_play(office, occupant_mo
     rng = np.random.default_rng(1)
     obs = sim.reset()
     for _ in range(200 if occupant_model == "study" else 600):
-        obs, *_ = sim.step(rng.integers(0, 5, sim.n_envs) if occupant_model == "study"
-                           else greedy.act(obs, sim.policy_state))
+        obs, *_ = sim.step(
+            rng.integers(0, 5, sim.n_envs) if occupant_model == "study" else greedy.act(obs, sim.policy_state)
+        )
         for i in range(sim.n_envs):
             n = int(sim._e_i[i, K.EI_NOCC])
             live = sim._olive[i, : sim._e_i[i, K.EI_NLIVE]]
@@ -117,12 +126,14 @@ def test_multiplying_by_an_exact_inverse_changes_no_record(office, monkeypatch):
     monkeypatch.setattr(LayoutPool, "build", classmethod(division_path))
     got = run_episodes(office, get_shooter("greedy"), n_runs=12, seed=2, config=cfg)
     assert Simulator(office, config=cfg).pool.lay_f[0, LF_INV_CELL] == 0.0
-    assert [json.dumps(r.to_dict(), sort_keys=True) for r in got] == \
-        [json.dumps(r.to_dict(), sort_keys=True) for r in ref]
+    assert [json.dumps(r.to_dict(), sort_keys=True) for r in got] == [
+        json.dumps(r.to_dict(), sort_keys=True) for r in ref
+    ]
 
 
-@pytest.mark.parametrize("cell, inverse", [(0.25, 4.0), (0.5, 2.0), (1.0, 1.0), (2.0, 0.5), (0.3, 0.0),
-                                           (0.1, 0.0), (0.05, 0.0)])
+@pytest.mark.parametrize(
+    "cell, inverse", [(0.25, 4.0), (0.5, 2.0), (1.0, 1.0), (2.0, 0.5), (0.3, 0.0), (0.1, 0.0), (0.05, 0.0)]
+)
 def test_exact_inverse_only_for_powers_of_two(cell, inverse):
     assert _exact_inverse(cell) == inverse
 
@@ -146,12 +157,14 @@ def test_a_hop_that_is_not_a_neighbour_is_refused():
     hop = np.full((1, 3, 3), -1, np.int64)
     hop[0, 0, 0] = 8  # (0, 0) -> (2, 2): two cells away
     from asi_design.core.errors import SimulationError
+
     with pytest.raises(SimulationError, match="not a neighbouring cell"):
         _hop_directions(hop)
 
 
 def test_near_exit_flag_marks_exit_cells_and_their_eight_neighbours(office):
     from asi_design.sim.pool import F_NEAR_EXIT
+
     grid, _nav = office
     pool = LayoutPool.build([office])
     near = (pool.cell_flags[: grid.ny * grid.nx] & F_NEAR_EXIT).reshape(grid.ny, grid.nx) > 0
@@ -164,18 +177,23 @@ def test_near_exit_flag_marks_exit_cells_and_their_eight_neighbours(office):
     np.testing.assert_array_equal(near, cheb <= 1)
 
 
-@pytest.mark.parametrize("given, expect", [
-    ({}, {"GOMP_SPINCOUNT": "30000", "KMP_BLOCKTIME": "1", "OMP_WAIT_POLICY": None}),
-    ({"OMP_WAIT_POLICY": "PASSIVE"}, {"GOMP_SPINCOUNT": None, "KMP_BLOCKTIME": None, "OMP_WAIT_POLICY": "PASSIVE"}),
-    ({"KMP_BLOCKTIME": "0"}, {"GOMP_SPINCOUNT": None, "KMP_BLOCKTIME": "0", "OMP_WAIT_POLICY": None}),
-])
+@pytest.mark.parametrize(
+    "given, expect",
+    [
+        ({}, {"GOMP_SPINCOUNT": "30000", "KMP_BLOCKTIME": "1", "OMP_WAIT_POLICY": None}),
+        ({"OMP_WAIT_POLICY": "PASSIVE"}, {"GOMP_SPINCOUNT": None, "KMP_BLOCKTIME": None, "OMP_WAIT_POLICY": "PASSIVE"}),
+        ({"KMP_BLOCKTIME": "0"}, {"GOMP_SPINCOUNT": None, "KMP_BLOCKTIME": "0", "OMP_WAIT_POLICY": None}),
+    ],
+)
 def test_openmp_waiting_is_bounded_unless_the_user_chose(given, expect):
     import os
     import subprocess
     import sys
 
     env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "KMP_BLOCKTIME")}
-    code = ("import json, os, asi_design.sim.kernel; "
-            "print(json.dumps({k: os.environ.get(k) for k in ('GOMP_SPINCOUNT', 'KMP_BLOCKTIME', 'OMP_WAIT_POLICY')}))")
+    code = (
+        "import json, os, asi_design.sim.kernel; "
+        "print(json.dumps({k: os.environ.get(k) for k in ('GOMP_SPINCOUNT', 'KMP_BLOCKTIME', 'OMP_WAIT_POLICY')}))"
+    )
     out = subprocess.run([sys.executable, "-c", code], env={**env, **given}, capture_output=True, text=True, check=True)
     assert json.loads(out.stdout) == expect

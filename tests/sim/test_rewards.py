@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from asi_design.sim.config import RESPONSE_TIME, STUDY_EPISODE_RULES
 from asi_design.sim import SimConfig as SimConfigDefault
+from asi_design.sim.config import RESPONSE_TIME, STUDY_EPISODE_RULES
 from tests.sim.conftest import STILL, make_sim, room, run_steps
 
 FORWARD = 0
@@ -77,7 +77,7 @@ def test_timeout_restarts_with_each_target(corridor):
     sim = make_sim(corridor, occupants=2, **FROZEN, **STUDY)
     sim.set_shooter_pose(0, 2.0, 2.25, 0.0)
     sim.set_occupants(0, [(7.0, 2.25), (25.0, 3.0)])  # reached at step 12
-    rews, terms, _ = run_steps(sim, FORWARD, 30)
+    rews, _terms, _ = run_steps(sim, FORWARD, 30)
     rews2, terms2, _ = run_steps(sim, STILL, 500)
     assert len(rews) + len(rews2) == 12 + 200 and terms2[-1]
 

@@ -15,12 +15,15 @@ WALL_COL = {(r, 6): "w" for r in range(1, 9)}  # interior wall cells x 3.0..3.5
 GLASS_COL = {(r, 6): "g" for r in range(1, 9)}
 
 
-@pytest.mark.parametrize("preset, column, harmed", [
-    ("default", WALL_COL, False),   # sight required, a wall in between
-    ("paper", WALL_COL, True),      # the study: no line-of-sight test
-    ("default", GLASS_COL, True),   # glass blocks movement, not sight
-    ("default", {}, True),
-])
+@pytest.mark.parametrize(
+    "preset, column, harmed",
+    [
+        ("default", WALL_COL, False),  # sight required, a wall in between
+        ("paper", WALL_COL, True),  # the study: no line-of-sight test
+        ("default", GLASS_COL, True),  # glass blocks movement, not sight
+        ("default", {}, True),
+    ],
+)
 def test_wall_between_shooter_and_occupant(preset, column, harmed):
     world = room(60, 10, inner={**column, (5, 58): "1"})
     sim = make_sim(world, preset=preset, occupants=2, **FROZEN)

@@ -107,7 +107,8 @@ def test_blocking_an_exit_changes_fields_and_choices(small_plan):
     assert nav_b.goal_names[nav_b.nearest[tuple(near)]] == "hide-1"
     assert after["hide-1"] == pytest.approx(before["hide-1"], abs=1e-4)
     assert np.nanmean(np.where(grid_b.walkable, nav_b.nearest_dist, np.nan)) > np.nanmean(
-        np.where(grid.walkable, nav.nearest_dist, np.nan))
+        np.where(grid.walkable, nav.nearest_dist, np.nan)
+    )
     # Every cell that ran to exit-1 now runs to something else, further away.
     moved = (nav.nearest == 1) & grid.walkable & (grid.exit_id < 0)
     assert moved.sum() > 100
@@ -127,8 +128,10 @@ def _sealed_plan() -> FloorPlan:
         ),
         doors=(Door(at=(10, 5), width=1.0),),
         exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 5), width=2.0), Exit(id="exit-1", at=(15, 0), width=1.0)),
-        hiding_places=(HidingPlace(id="hide-1", area=shapely.box(12, 6, 16, 9)),
-                       HidingPlace(id="hide-2", area=shapely.box(23, 6, 27, 9))),
+        hiding_places=(
+            HidingPlace(id="hide-1", area=shapely.box(12, 6, 16, 9)),
+            HidingPlace(id="hide-2", area=shapely.box(23, 6, 27, 9)),
+        ),
         shooter_spawn=Spawn(center=(3, 5)),
     )
 
@@ -141,7 +144,7 @@ def test_sealed_room_and_unreachable_hiding_place_are_reported():
     assert len(nav.sealed_regions) == 1
     x, y = nav.sealed_regions[0]
     assert 0.3 < x < 2 and 8 < y < 9.7
-    assert nav.sealed_cells == int(((grid.walkable & (nav.nearest < 0))).sum()) > 0
+    assert nav.sealed_cells == int((grid.walkable & (nav.nearest < 0)).sum()) > 0
     issues = reachability_issues(plan)
     errors = [i for i in issues if i.level == "error"]
     assert [(i.where, i.code) for i in errors] == [("hiding_places[1]", "W211")]
@@ -171,8 +174,9 @@ def test_validate_cli_reports_reachability(tmp_path, run_cli):
 
 def test_unreachable_exit_is_reported():
     # exit-1 opens into the east room, which no door reaches.
-    plan = _sealed_plan().replace(exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 5), width=2.0),
-                                         Exit(id="exit-1", at=(25, 0), width=1.0)))
+    plan = _sealed_plan().replace(
+        exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 5), width=2.0), Exit(id="exit-1", at=(25, 0), width=1.0))
+    )
     issues = reachability_issues(plan)
     assert any(i.where == "exits[1]" and "'exit-1'" in i.message and i.at == (25.0, 0.0) for i in issues)
 
@@ -192,8 +196,11 @@ def test_world_cache_hits_and_read_only(small_plan):
 
 
 def test_walk_graph_forbids_corner_cutting():
-    plan = FloorPlan(name="corner", outline=shapely.box(0, 0, 4, 4),
-                     exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 2), width=1.0),))
+    plan = FloorPlan(
+        name="corner",
+        outline=shapely.box(0, 0, 4, 4),
+        exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 2), width=1.0),),
+    )
     grid = rasterize(plan, cell=1.0)
     wg = walk_csr(grid)
     m = wg.matrix.tocoo()
@@ -213,7 +220,8 @@ def test_sealed_is_decided_with_every_exit_open():
     sealed either way."""
     plan = _sealed_plan().replace(
         exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 5), width=2.0), Exit(id="exit-1", at=(25, 0), width=1.0)),
-        hiding_places=(HidingPlace(id="hide-1", area=shapely.box(12, 6, 16, 9)),))
+        hiding_places=(HidingPlace(id="hide-1", area=shapely.box(12, 6, 16, 9)),),
+    )
     open_grid, _ = build_world(plan)
     shut_grid, shut_nav = build_world(plan, blocked_exits=["exit-1"])
     assert np.array_equal(open_grid.sealed, shut_grid.sealed)
@@ -227,8 +235,9 @@ def test_sealed_is_decided_with_every_exit_open():
     sim = Simulator((shut_grid, shut_nav), config=SimConfig(occupants=60), n_envs=8, seed=1)
     sim.reset()
     xs = np.concatenate([sim.occupants(i)["xy"][:, 0] for i in range(8)])
-    assert (xs > 20.2).sum() > 0 and not any(shut_grid.sealed[tuple(shut_grid.world_to_cell(p))]
-                                             for i in range(8) for p in sim.occupants(i)["xy"])
+    assert (xs > 20.2).sum() > 0 and not any(
+        shut_grid.sealed[tuple(shut_grid.world_to_cell(p))] for i in range(8) for p in sim.occupants(i)["xy"]
+    )
 
 
 SECURITY_DOOR = """\

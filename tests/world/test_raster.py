@@ -94,8 +94,12 @@ def _split_plan(angle_deg: float, offset: float, thickness: float) -> FloorPlan:
     cx, cy = 10.0 + offset, 10.0 + offset / 3
     d = np.array([math.cos(a), math.sin(a)]) * 40
     path = ((cx - d[0], cy - d[1]), (cx + d[0], cy + d[1]))
-    return box_plan(outline=shapely.box(0, 0, 20, 20), walls=(Wall(path=path, thickness=thickness),),
-                    exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 1), width=1.0),), shooter_spawn=None)
+    return box_plan(
+        outline=shapely.box(0, 0, 20, 20),
+        walls=(Wall(path=path, thickness=thickness),),
+        exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 1), width=1.0),),
+        shooter_spawn=None,
+    )
 
 
 @pytest.mark.parametrize("cell", [0.25, 0.5])
@@ -119,14 +123,18 @@ def test_thin_wall_never_leaks(angle, cell):
 def test_walls_meeting_corner_to_corner_are_closed():
     # Two wall pieces touching only at the grid corner (10, 10): their cells meet diagonally,
     # which an 8-connected flood (or a ray through the corner) would slip through.
-    plan = box_plan(outline=shapely.box(0, 0, 20, 20), walls=(
-        Wall(area=shapely.box(0, 9.5, 10, 10)), Wall(area=shapely.box(10, 10, 20, 10.5))))
+    plan = box_plan(
+        outline=shapely.box(0, 0, 20, 20),
+        walls=(Wall(area=shapely.box(0, 9.5, 10, 10)), Wall(area=shapely.box(10, 10, 20, 10.5))),
+    )
     g = rasterize(plan, cell=0.5)
     (r1, c1), (r2, c2) = g.world_to_cell(np.array([5.0, 5.0])), g.world_to_cell(np.array([5.0, 15.0]))
     for free in (~g.blocks_sight, ~g.blocks_shooter, ~g.blocks_occupants & g.inside):
         lab, _ = ndimage.label(free, structure=EIGHT)
         assert lab[r1, c1] != lab[r2, c2]
-    assert (g.wall_kind == WALL_INTERIOR).sum() == 2 * 19 + 1  # 19 cells per piece inside, plus the one closing the corner
+    assert (
+        g.wall_kind == WALL_INTERIOR
+    ).sum() == 2 * 19 + 1  # 19 cells per piece inside, plus the one closing the corner
 
 
 def test_narrow_door_stays_open_at_coarse_cells():
@@ -166,8 +174,13 @@ def test_entrance_cannot_be_blocked(small_plan):
 def test_obstacle_flags_and_lock_time(small_plan):
     glass = Obstacle(area=shapely.box(4, 1, 6, 1.1), blocks_sight=False, kind="glass")
     desk = Obstacle(area=shapely.box(4, 8, 5, 9), blocks_shooter=False, blocks_sight=False)
-    lock = Obstacle(area=shapely.box(9.9, 4.5, 10.1, 5.5), blocks_occupants=False, blocks_sight=False,
-                    active_after=30.0, kind="locked_door")
+    lock = Obstacle(
+        area=shapely.box(9.9, 4.5, 10.1, 5.5),
+        blocks_occupants=False,
+        blocks_sight=False,
+        active_after=30.0,
+        kind="locked_door",
+    )
     g = rasterize(small_plan.replace(obstacles=(glass, desk, lock)))
     gl = cells_touched(glass.area, GridFrame(g.origin, g.cell, g.shape))
     assert gl.sum() == 8 * 1  # 2 m x 0.1 m inside one row of cells (1.0 .. 1.25)
@@ -193,7 +206,7 @@ def test_supercover_marks_cells_along_a_diagonal_line():
     frame = GridFrame((0.0, 0.0), 1.0, (10, 10))
     thin = LineString([(0.5, 0.5), (9.5, 6.5)]).buffer(1e-4, cap_style="flat")
     t = cells_touched(thin, frame)
-    lab, n = ndimage.label(t)  # 4-connected
+    _lab, n = ndimage.label(t)  # 4-connected
     assert n == 1 and t.sum() >= 9 + 6
 
 
@@ -205,8 +218,10 @@ def test_geometry_far_outside_the_outline_is_clipped_not_overflowed(small_plan):
     from asi_design.plan.floorplan import Obstacle as _Obstacle
     from asi_design.world.raster import rasterize as _rasterize
 
-    far = small_plan.replace(obstacles=(_Obstacle(area=_shapely.box(1e20, 0, 1e20 + 1, 1)),),
-                             doors=small_plan.doors + (_Door(at=(1e20, 5), width=1.0),))
+    far = small_plan.replace(
+        obstacles=(_Obstacle(area=_shapely.box(1e20, 0, 1e20 + 1, 1)),),
+        doors=small_plan.doors + (_Door(at=(1e20, 5), width=1.0),),
+    )
     g, ref = _rasterize(far), _rasterize(small_plan)
     assert g.shape == ref.shape
     assert (g.blocks_occupants == ref.blocks_occupants).all() and (g.blocks_shooter == ref.blocks_shooter).all()

@@ -32,11 +32,19 @@ OFFICE = Path(__file__).resolve().parents[2] / "layouts" / "office.yaml"
 # y 9.25..11.25, three rooms south of it and four north, each with a door to the corridor, and no
 # door through the old facade at x = 45 (now an interior wall).
 WING_OUTLINE = [[15, 0], [63, 0], [63, 20.5], [45, 20.5], [45, 44], [60, 44], [60, 62], [0, 62], [0, 44], [15, 44]]
-WING_WALLS = [[[45, 0], [45, 20.5]], [[45, 9.25], [63, 9.25]], [[45, 11.25], [63, 11.25]],
-              [[51, 0], [51, 9.25]], [[57, 0], [57, 9.25]],
-              [[49.5, 11.25], [49.5, 20.5]], [[54, 11.25], [54, 20.5]], [[58.5, 11.25], [58.5, 20.5]]]
-WING_DOORS = [{"at": [x, 9.25], "width": 0.9} for x in (48, 54, 60)] + \
-             [{"at": [x, 11.25], "width": 0.9} for x in (47, 52, 56, 61)]
+WING_WALLS = [
+    [[45, 0], [45, 20.5]],
+    [[45, 9.25], [63, 9.25]],
+    [[45, 11.25], [63, 11.25]],
+    [[51, 0], [51, 9.25]],
+    [[57, 0], [57, 9.25]],
+    [[49.5, 11.25], [49.5, 20.5]],
+    [[54, 11.25], [54, 20.5]],
+    [[58.5, 11.25], [58.5, 20.5]],
+]
+WING_DOORS = [{"at": [x, 9.25], "width": 0.9} for x in (48, 54, 60)] + [
+    {"at": [x, 11.25], "width": 0.9} for x in (47, 52, 56, 61)
+]
 # one point inside each of the wing's seven rooms and its corridor
 WING_ROOMS = [(48, 4), (54, 4), (60, 4), (47, 16), (52, 16), (56, 16), (61, 16), (55, 10.25)]
 
@@ -111,25 +119,36 @@ def test_a_one_metre_shaft_still_validates_with_a_warning(tmp_path, run_cli):
 def _box(x0: float, y0: float, w: float, h: float, angle: float = 0.0) -> tuple[tuple[float, float], ...]:
     """A closed wall path round a w x h rectangle (centre lines), turned ``angle`` degrees about (x0, y0)."""
     c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
-    return tuple((round(x0 + c * x - s * y, 4), round(y0 + s * x + c * y, 4))
-                 for x, y in ((0, 0), (w, 0), (w, h), (0, h), (0, 0)))
+    return tuple(
+        (round(x0 + c * x - s * y, 4), round(y0 + s * x + c * y, 4))
+        for x, y in ((0, 0), (w, 0), (w, h), (0, h), (0, 0))
+    )
 
 
 def _hall(enclosure) -> FloorPlan:
-    return FloorPlan(name="hall", outline=shapely.box(0, 0, 20, 14), walls=(Wall(path=enclosure),),
-                     exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 7), width=2.0),),
-                     hiding_places=(HidingPlace(id="hide-1", area=shapely.box(1, 1, 3, 3)),),
-                     shooter_spawn=Spawn(center=(2.5, 7)), occupant_count=10)
+    return FloorPlan(
+        name="hall",
+        outline=shapely.box(0, 0, 20, 14),
+        walls=(Wall(path=enclosure),),
+        exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 7), width=2.0),),
+        hiding_places=(HidingPlace(id="hide-1", area=shapely.box(1, 1, 3, 3)),),
+        shooter_spawn=Spawn(center=(2.5, 7)),
+        occupant_count=10,
+    )
 
 
-@pytest.mark.parametrize("enclosure, code", [
-    (_box(10, 5, 3, 3), "W302"),           # a 3 x 3 m store room: 2.5 x 2.5 m of floor cells
-    (_box(10, 5, 2, 2), "W301"),           # a 2 x 2 m lift shaft: 1.5 x 1.5 m, 2.25 m2
-    (_box(8, 4, 8, 1.75), "W302"),         # 1.25 m of floor across: wide enough to use
-    (_box(8, 4, 8, 1.4), "W301"),          # 7.5 m2 but 1 m across: a void between walls
-    (_box(8, 1.5, 10, 1.1, 45), "W301"),   # the same void at 45 degrees: 7 x 7 m of extent, still thin
-    (_box(10, 2, 6, 2, 45), "W302"),       # a room at 45 degrees
-], ids=["room-3m", "shaft-2m", "wide-strip", "void", "diagonal-void", "diagonal-room"])
+@pytest.mark.parametrize(
+    "enclosure, code",
+    [
+        (_box(10, 5, 3, 3), "W302"),  # a 3 x 3 m store room: 2.5 x 2.5 m of floor cells
+        (_box(10, 5, 2, 2), "W301"),  # a 2 x 2 m lift shaft: 1.5 x 1.5 m, 2.25 m2
+        (_box(8, 4, 8, 1.75), "W302"),  # 1.25 m of floor across: wide enough to use
+        (_box(8, 4, 8, 1.4), "W301"),  # 7.5 m2 but 1 m across: a void between walls
+        (_box(8, 1.5, 10, 1.1, 45), "W301"),  # the same void at 45 degrees: 7 x 7 m of extent, still thin
+        (_box(10, 2, 6, 2, 45), "W302"),  # a room at 45 degrees
+    ],
+    ids=["room-3m", "shaft-2m", "wide-strip", "void", "diagonal-void", "diagonal-room"],
+)
 def test_the_threshold_is_area_and_both_sides_of_the_rotated_rectangle(enclosure, code):
     (sealed,) = [i for i in reachability_issues(_hall(enclosure)) if i.message.startswith("sealed region")]
     assert sealed.code == code and sealed.level == ("error" if code == "W302" else "warning")

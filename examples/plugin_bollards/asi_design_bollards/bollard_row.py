@@ -51,7 +51,9 @@ def _build(plan: FloorPlan, p: BollardParams) -> ElementResult:
     posts = shapely.union_all([Point(c).buffer(p.diameter / 2.0, quad_segs=8) for c in centres])
     area = posts.intersection(plan.inner_floor)
     return ElementResult(
-        obstacles=(Obstacle(area=area, blocks_shooter=True, blocks_occupants=True, blocks_sight=False, kind="bollard"),),
+        obstacles=(
+            Obstacle(area=area, blocks_shooter=True, blocks_occupants=True, blocks_sight=False, kind="bollard"),
+        ),
         notes=(f"bollard_row: {len(centres)} posts of {p.diameter:g} m",),
     )
 

@@ -25,7 +25,9 @@ def test_posts_are_evenly_spaced_from_start_to_end():
 
 
 def test_posts_are_separate_discs_that_block_people_not_sight():
-    plan = apply_element(reference_plan(), BOLLARD_ROW, {"start": [3, 6], "end": [9, 6], "spacing": 2.0, "diameter": 0.3})
+    plan = apply_element(
+        reference_plan(), BOLLARD_ROW, {"start": [3, 6], "end": [9, 6], "spacing": 2.0, "diameter": 0.3}
+    )
     posts = plan.obstacles[-1]
     assert (posts.blocks_shooter, posts.blocks_occupants, posts.blocks_sight) == (True, True, False)
     assert len(posts.area.geoms) == 4
