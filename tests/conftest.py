@@ -55,6 +55,35 @@ def build_small_plan() -> FloorPlan:
     )
 
 
+def pytest_sessionstart(session) -> None:
+    """With xdist workers, fill numba's cache first, one build per process (tests/_warm_kernels.py).
+
+    Only the controller does it, and only when workers will run; a warm cache makes it a few
+    seconds of loading. A failure here is left to the tests themselves to report.
+    """
+    config = session.config
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "tests._warm_kernels", which],
+            cwd=root,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for which in ("serial", "parallel")
+    ]
+    for p in procs:
+        try:
+            p.wait(timeout=600)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
 def pytest_report_header(config) -> str:
     """Say whether the optional IFC sample layer (tests/io/test_ifc_samples.py) is collected, and from where."""
     from tests.io.ifc_data import sample_layer_line

@@ -22,7 +22,7 @@ from asi_design.cli._batch_options import (
 )
 from asi_design.cli._common import unmarked
 from asi_design.cli._gate import load_checked, with_issues
-from asi_design.core.errors import AsiDesignError
+from asi_design.core.errors import AsiDesignError, ConfigError
 from asi_design.runs.envelope import main_variants
 from asi_design.runs.variant import Batch, make_variant
 from asi_design.shooters.registry import check_shooter
@@ -51,10 +51,14 @@ def register(subparsers) -> None:
 
 
 def _names(paths: list[str]) -> list[str]:
-    stems = [Path(p).stem for p in paths]
-    if len(set(stems)) == len(stems):
-        return stems
-    return [str(Path(p).with_suffix("")) for p in paths]
+    """Each plan's name in the report: its stem, else its file name (office.yaml beside office.usda),
+    else its path; the same file twice is a usage error, not two designs."""
+    for name in (lambda p: Path(p).stem, lambda p: Path(p).name, lambda p: str(Path(p))):
+        names = [name(p) for p in paths]
+        if len(set(names)) == len(names):
+            return names
+    same = sorted({p for p in paths if paths.count(p) > 1})
+    raise ConfigError(f"compare was given the same plan twice: {', '.join(same)}")
 
 
 def run(args: argparse.Namespace) -> int:

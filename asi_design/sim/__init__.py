@@ -4,6 +4,7 @@ Knows nothing of files, shapely or gymnasium: it consumes ``(Grid, NavFields)`` 
 """
 
 from asi_design.sim.config import ACTION_NAMES, N_ACTIONS, PRESETS, SimConfig
+from asi_design.sim.groups import GROUPS, SimGroups
 from asi_design.sim.pool import LayoutPool, World
 from asi_design.sim.records import END_REASONS, OCCUPANT_STATES, EpisodeRecord, OccupantTrajectory
 from asi_design.sim.simulator import PolicyState, Simulator, WorldView, run_episodes, run_key
@@ -11,6 +12,7 @@ from asi_design.sim.simulator import PolicyState, Simulator, WorldView, run_epis
 __all__ = [
     "ACTION_NAMES",
     "END_REASONS",
+    "GROUPS",
     "N_ACTIONS",
     "OCCUPANT_STATES",
     "PRESETS",
@@ -19,6 +21,7 @@ __all__ = [
     "OccupantTrajectory",
     "PolicyState",
     "SimConfig",
+    "SimGroups",
     "Simulator",
     "World",
     "WorldView",

@@ -122,3 +122,23 @@ def test_independent_compare_prints_the_anova_with_d_from_the_unrounded_eta(run_
         tukey = st.tukey_hsd({n: vals[n][metric] for n in ("corridor", "walls")})
         assert int(anova[label].group(4)) == sum(t.reject for t in tukey)
     assert data["design"] == "independent"
+
+
+@pytest.mark.parametrize(
+    "paths, names",
+    [
+        (["a/office.yaml", "b/wing.usda"], ["office", "wing"]),
+        (["layouts/office.yaml", "layouts/office.usda"], ["office.yaml", "office.usda"]),
+        (["a/office.yaml", "b/office.yaml"], ["a/office.yaml", "b/office.yaml"]),
+    ],
+)
+def test_compare_names_plans_by_the_shortest_part_of_the_path_that_tells_them_apart(paths, names):
+    from asi_design.cli.compare import _names
+
+    assert _names(paths) == names
+
+
+def test_compare_refuses_the_same_plan_twice_in_one_line(run_cli):
+    res = run_cli("compare", "layouts/office.yaml", "layouts/office.yaml", "--runs", "2")
+    assert res.code == 2
+    assert res.err.strip().endswith("compare was given the same plan twice: layouts/office.yaml")
