@@ -54,7 +54,6 @@ from asi_design.core.errors import SimulationError, UnknownNameError
 from asi_design.core.fields import check_fields, flag, number, whole
 from asi_design.core.registry import suggest
 
-
 __all__ = [
     "ACTION_NAMES",
     "N_ACTIONS",
