@@ -31,7 +31,7 @@ ALLOWED = {
     "runs": {"core", "plugins", "plan", "io", "elements", "world", "sim", "shooters"},
     "drawing": {"core", "plan", "elements", "world", "sim"},
     "analysis": {"core", "plan", "runs", "drawing", "sim"},
-    "testing": {"core", "plan", "elements", "world"},
+    "testing": {"core", "plan", "io", "elements", "world", "sim", "shooters", "runs"},
 }
 #: ``sim`` reads only the grid's types from ``world``.
 NARROW = {("sim", "world"): {"asi_design.world.grid"}}

@@ -17,7 +17,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from asi_design.cli._common import command_line, say
+from asi_design.cli._common import capped, command_line, say
 from asi_design.core.defaults import ADAPT_STEPS_RANGE
 from asi_design.core.errors import ConfigError
 from asi_design.policy.adapted import ADAPTED_NAME, read_adaptation, reusable, settings_changes
@@ -188,6 +188,7 @@ def prepare(batch: Batch, out: Path, args: argparse.Namespace) -> tuple[Batch, d
                 f"--shooters {ADAPTED_NAME} is the model --adapt STEPS trains: add --adapt (e.g. --adapt 200k)"
             )
         return (with_shooters(batch, shooters) if shooters else batch), None
+    steps = capped(args, "steps", steps, "--adapt")
     base = _base(batch, args, shooters)
     folder = Path(out) / ADAPTED_NAME
     info = _ensure(batch, base, folder, steps, args)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -18,6 +19,7 @@ from asi_design.cli._adapt import add_adapt_argument
 from asi_design.cli._common import (
     add_cell_argument,
     add_jobs_argument,
+    capped,
     command_line,
     emit_json,
     positive_int,
@@ -33,10 +35,11 @@ from asi_design.core.defaults import (
     PRECISION_MAX_RUNS,
     RUNS,
     SEED,
+    smoke_cap,
 )
 from asi_design.core.errors import ConfigError
 from asi_design.runs.envelope import parse_shooters
-from asi_design.runs.execute import BatchRun, run_batch
+from asi_design.runs.execute import BatchRun, default_jobs, run_batch
 from asi_design.runs.store import RunStore
 from asi_design.runs.variant import Batch
 
@@ -249,8 +252,11 @@ def _points(text: str) -> float:
     return v
 
 
-def run_settings(args: argparse.Namespace) -> dict[str, Any]:
+def run_settings(args: argparse.Namespace, *, file_runs: bool = False) -> dict[str, Any]:
     """``runs``, ``seed``, ``block``, pairing and precision as the user gave them, the shared defaults otherwise.
+
+    At the smoke-test size the run counts are cut (``ASI_DESIGN_SMOKE``); with ``file_runs`` (a
+    batch file, whose ``runs:`` decides the count) the caller cuts its own.
 
     Raises:
         ConfigError: ``--precision`` together with ``--runs``, or ``--max-runs`` without ``--precision``.
@@ -280,10 +286,12 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
             out["precision"] = precision
         else:
             out["decide"] = True
-        out["max_runs"] = args.max_runs or PRECISION_MAX_RUNS
+        out["max_runs"] = capped(args, "max_runs", args.max_runs or PRECISION_MAX_RUNS, "--max-runs")
         out["runs"] = min(out["block"], out["max_runs"])
     elif getattr(args, "max_runs", None) is not None:
         raise ConfigError("--max-runs goes with --precision" + (" or --decide" if hasattr(args, "decide") else ""))
+    elif not file_runs:
+        out["runs"] = capped(args, "runs", out["runs"], "runs per variant")
     return out
 
 
@@ -298,11 +306,24 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
     In precision mode (``batch.precision``) runs are added in rounds until the target holds
     (:func:`~asi_design.analysis.precision.run_to_precision`); ``Execution.batch`` then has the
     run count reached. The caller writes the report and closes ``Execution.store``.
+
+    Nothing is left half-written: when the command fails (a plugin's error, Ctrl-C) before a
+    single run is stored, the ``runs.sqlite`` it created is removed, and so are the folders it
+    created for it (``--out DIR`` is then gone again, or stays empty when it existed before). A
+    store that holds runs, or that was there before, stays: the same command resumes it.
     """
     t0 = time.perf_counter()
+    batch = _smoke_incidents(args, batch)
     out_dir = Path(out_dir)
+    created = _missing_folders(out_dir)
+    path = out_dir / "runs.sqlite"
+    existed = path.exists()
     out_dir.mkdir(parents=True, exist_ok=True)
-    store = RunStore(out_dir / "runs.sqlite")
+    try:
+        store = RunStore(path)
+    except BaseException:
+        _discard(None, path, existed, created)
+        raise
     try:
         info = store.open_batch(batch.config(), command=command_line(args), restart=getattr(args, "restart", False))
         if info.resumed:
@@ -318,8 +339,11 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
         progress = False if getattr(args, "quiet", False) else None
         total = BatchRun()
 
+        asked = args.jobs or default_jobs()
+        jobs = args.jobs if smoke_cap("jobs", asked) == asked else smoke_cap("jobs", asked)  # smoke: in-process
+
         def run(b: Batch) -> BatchRun:
-            st = run_batch(b, store, jobs=args.jobs, scheduler=args.scheduler, progress=progress)
+            st = run_batch(b, store, jobs=jobs, scheduler=args.scheduler, progress=progress)
             total.new_runs += st.new_runs
             total.tasks += st.tasks
             total.worker_seconds += st.worker_seconds
@@ -351,12 +375,53 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
         else:
             run(batch)
     except BaseException:
-        store.close()
+        _discard(store, path, existed, created)
         raise
     total.seconds = time.perf_counter() - t0
     return Execution(
         store=store, batch=batch, stats=total, seconds=total.seconds, precision=precision, decision=decision
     )
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """``folder`` and those of its parents that do not exist yet, deepest first."""
+    out = []
+    for f in (folder, *folder.parents):
+        if f.exists():
+            break
+        out.append(f)
+    return out
+
+
+def _discard(store: RunStore | None, path: Path, existed: bool, created: list[Path]) -> None:
+    """Close ``store``; remove it and the ``created`` folders when this command made it and it holds no run."""
+    empty = False
+    if store is not None:
+        try:
+            empty = store.count() == 0
+        except Exception:  # an unusable store: only a new one is ours to remove
+            empty = True
+        store.close()
+    elif not existed:
+        empty = True
+    if existed or not empty:
+        return
+    for suffix in ("", "-wal", "-shm", "-journal"):
+        path.with_name(path.name + suffix).unlink(missing_ok=True)
+    for folder in created:
+        try:
+            folder.rmdir()  # only when empty: nothing of anyone else's is removed
+        except OSError:
+            break
+
+
+def _smoke_incidents(args: argparse.Namespace, batch: Batch) -> Batch:
+    """``batch`` with every variant's incident cut to the smoke-test size (``time_cap``) when that is set."""
+    variants = []
+    for v in batch.variants:
+        cap = capped(args, "time_cap", math.ceil(v.sim.time_cap), "the incident (s)")
+        variants.append(v if cap >= v.sim.time_cap else dataclasses.replace(v, sim=v.sim.replace(time_cap=float(cap))))
+    return dataclasses.replace(batch, variants=tuple(variants))
 
 
 def usd_layer(path: Path, plan, data: dict) -> Path:

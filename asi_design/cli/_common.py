@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from asi_design.core.canonical import plain
-from asi_design.core.defaults import CELL, CELL_RANGE, cell_problem
+from asi_design.core.defaults import CELL, CELL_RANGE, SMOKE_ENV, cell_problem, smoke_cap
 from asi_design.core.errors import ConfigError
 from asi_design.io.registry import load_plan
 from asi_design.plan.floorplan import FloorPlan
@@ -19,6 +19,7 @@ __all__ = [
     "add_cell_argument",
     "add_jobs_argument",
     "add_plan_arguments",
+    "capped",
     "cell_size",
     "command_line",
     "emit_json",
@@ -149,6 +150,20 @@ def say(args: argparse.Namespace, text: str) -> None:
     """A progress line on stderr, unless ``--quiet``."""
     if not getattr(args, "quiet", False):
         print(text, file=sys.stderr)
+
+
+def capped(args: argparse.Namespace, what: str, value: int, label: str) -> int:
+    """``value`` cut to the smoke-test size when :data:`~asi_design.core.defaults.SMOKE_ENV` is set, saying so.
+
+    ``what`` is a key of :data:`~asi_design.core.defaults.SMOKE`; ``label`` names the count in the
+    line on stderr (``runs per variant``, ``--steps``).
+    """
+    out = smoke_cap(what, value)
+    said = getattr(args, "smoke_said", set())
+    if out != value and (label, value) not in said:
+        args.smoke_said = said | {(label, value)}
+        say(args, f"{SMOKE_ENV} is set: {label} {value:,} cut to {out:,} (smoke-test size; the numbers mean nothing)")
+    return out
 
 
 def command_line(args: argparse.Namespace) -> str:

@@ -13,14 +13,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+from pathlib import Path
 
 from asi_design.cli._common import plan_options
-from asi_design.io.registry import load_plan
+from asi_design.io.registry import BUILTIN_SUFFIXES, load_plan
 from asi_design.plan.checks import deferred_validation
+from asi_design.plan.floorplan import FloorPlan
 from asi_design.runs.variant import Batch, Variant
 from asi_design.world.check import DesignCheck, design_check
 
-__all__ = ["add_force_argument", "load_checked", "tell_batch", "with_issues"]
+__all__ = ["add_force_argument", "checked", "load_checked", "tell_batch", "with_issues"]
 
 
 def add_force_argument(group) -> None:
@@ -52,6 +54,22 @@ def _tell(args: argparse.Namespace, check: DesignCheck, name: str) -> None:
         )
 
 
+def checked(plan: FloorPlan, *, cell: float) -> DesignCheck:
+    """:func:`~asi_design.world.check.design_check`, its ``where`` fit for the file the plan came from.
+
+    The plan's own checks (``P``) and its elements' (``D``) name key paths of the plan's YAML form
+    (``occupants.count``, ``elements[0].kind``), which a YAML, USD or IFC user can find (``convert``
+    writes that form). A file a plugin's loader read has no such keys: there those findings name no
+    place, and what the plugin's loader and checkers said (``F``, ``X``) keeps its own ``where``.
+    """
+    check = design_check(plan, cell=cell)
+    suffix = Path(plan.source).suffix.lower() if plan.source else ".yaml"
+    if suffix in BUILTIN_SUFFIXES:
+        return check
+    issues = tuple(dataclasses.replace(i, where="") if i.code[:1] in "PD" else i for i in check.issues)
+    return dataclasses.replace(check, issues=issues)
+
+
 def load_checked(args: argparse.Namespace, path: str | None = None, *, cell: float) -> DesignCheck:
     """Read ``path`` (default ``args.path``) with the command's import options and gate it.
 
@@ -61,7 +79,7 @@ def load_checked(args: argparse.Namespace, path: str | None = None, *, cell: flo
     path = str(path or args.path)
     with deferred_validation():
         plan = load_plan(path, **plan_options(args))
-    check = design_check(plan, cell=cell)
+    check = checked(plan, cell=cell)
     check.raise_for_errors(force=getattr(args, "force", False))
     _tell(args, check, path)
     return check

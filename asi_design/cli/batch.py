@@ -19,6 +19,7 @@ from asi_design.cli._batch_options import (
     run_settings,
     usd_layer,
 )
+from asi_design.cli._common import capped
 from asi_design.cli._gate import tell_batch
 from asi_design.cli.compare import print_comparison
 from asi_design.cli.evaluate import print_summary
@@ -52,7 +53,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    settings = run_settings(args)
+    settings = run_settings(args, file_runs=True)
     # every plan and variant through the design check: refused as validate would, before anything is written
     batch = batch_from_file(
         args.file,
@@ -63,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
         paired=settings.get("paired", True),
         force=args.force,
     )
+    batch = dataclasses.replace(batch, runs=capped(args, "runs", batch.runs, "runs per variant"))
     if "precision" in settings:
         batch = dataclasses.replace(
             batch, runs=settings["runs"], precision=settings["precision"], max_runs=settings["max_runs"]

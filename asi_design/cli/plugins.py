@@ -9,9 +9,10 @@ from typing import Any
 from asi_design.cli._common import emit_json
 from asi_design.core.errors import UnknownNameError
 from asi_design.core.registry import suggest
+from asi_design.core.version import __version__
 from asi_design.elements.registry import ELEMENT_TYPES
-from asi_design.io.registry import LOADERS
-from asi_design.plugins.manager import plugin_infos
+from asi_design.io.registry import BUILTIN_SUFFIXES, LOADERS
+from asi_design.plugins.manager import get_plugin_manager, plugin_infos
 from asi_design.plugins.registry import PluginRegistry
 from asi_design.runs.metrics import METRICS
 from asi_design.shooters.registry import SHOOTERS
@@ -46,10 +47,22 @@ def register(subparsers) -> None:
 
 
 def rows() -> list[dict[str, Any]]:
-    """One row per provided thing, one per broken or disabled plugin, one per problem; built-ins first."""
+    """One row per provided thing, one per broken or disabled plugin, one per problem; built-ins first.
+
+    Built-in: what asi-design registers itself (the YAML, USD and IFC loaders, the shooters
+    ``random``, ``greedy``, ``ppo``, ``oracle`` and ``none``; ``plugin`` ``None``), then the first-party
+    plugin's items. A plugin that loads but provides nothing (no hook implemented, or hooks that
+    return no item) is a ``warning`` row saying so.
+    """
     for registry in _REGISTRIES.values():
         len(registry)  # every stage asks its hook, so each plugin's provides and problems are complete
-    out = []
+    own = {"plugin": None, "dist": "asi-design", "version": __version__, "status": "ok", "error": None}
+    formats = dict.fromkeys(m.rsplit(".", 1)[-1].removesuffix("_plan") for m in BUILTIN_SUFFIXES.values())
+    out = [{"name": name, "type": "loader", **own} for name in formats]  # read without importing them
+    for kind, registry in _REGISTRIES.items():
+        out += [
+            {"name": name, "type": kind, **own} for name, _ in registry.in_order() if registry.provider(name) is None
+        ]
     for info in plugin_infos():
         base = {"plugin": info.name, "dist": info.dist, "version": info.version}
         if info.status != "ok":
@@ -60,8 +73,23 @@ def rows() -> list[dict[str, Any]]:
         for problem in info.problems:
             out.append({"name": info.name, "type": "-", **base, "status": "problem", "error": problem})
         if not info.provides and not info.problems:
-            out.append({"name": info.name, "type": "-", **base, "status": "ok (provides nothing)", "error": None})
+            out.append({"name": info.name, "type": "-", **base, "status": "warning", "error": _nothing(info)})
     return out
+
+
+def _nothing(info) -> str:
+    """Why a plugin that loaded lists nothing: which hooks its module implements, if any."""
+    try:
+        module = get_plugin_manager().get_plugin(info.name)
+        hooks = sorted(c.name for c in get_plugin_manager().get_hookcallers(module) or ())
+    except Exception:  # a listing never fails on the plugin it describes
+        hooks = []
+    what = (
+        f"its hooks ({', '.join(hooks)}) return no item"
+        if hooks
+        else f"{info.value!r} implements no asi-design hook (asi_design.plugins.hookimpl)"
+    )
+    return f"provides nothing: {what}"
 
 
 def run_list(args: argparse.Namespace) -> int:

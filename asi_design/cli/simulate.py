@@ -15,11 +15,11 @@ import time
 import numba
 
 from asi_design.analysis.intervals import bounded_summary
-from asi_design.cli._common import add_cell_argument, add_jobs_argument, add_plan_arguments, emit_json
+from asi_design.cli._common import add_cell_argument, add_jobs_argument, add_plan_arguments, capped, emit_json
 from asi_design.cli._gate import add_force_argument, load_checked
 from asi_design.core.defaults import RUNS, SEED
 from asi_design.core.errors import SimulationError
-from asi_design.shooters.registry import get_shooter
+from asi_design.shooters.registry import get_shooter, shooter_label
 from asi_design.sim import SimConfig, run_episodes
 from asi_design.world.build import build_world
 
@@ -65,17 +65,29 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.runs < 1:
         raise SimulationError(f"--runs must be >= 1, got {args.runs}")
+    args.runs = capped(args, "runs", args.runs, "--runs")
     shooter = get_shooter(args.shooter)
     config = SimConfig.preset(args.preset)
     check = load_checked(args, cell=args.cell)  # what validate rejects is refused here too
     plan = check.plan
     config = config.replace(occupants=int(args.occupants if args.occupants is not None else plan.occupant_count))
+    cap = capped(args, "time_cap", math.ceil(config.time_cap), "the incident (s)")
+    if cap < config.time_cap:
+        config = config.replace(time_cap=float(cap))
     blocked = [b.strip() for arg in args.blocked for b in arg.split(",") if b.strip()]
     world = build_world(plan, cell=args.cell, blocked_exits=blocked)
     if args.jobs:
         numba.set_num_threads(min(args.jobs, numba.config.NUMBA_NUM_THREADS))
     t0 = time.perf_counter()
-    records = run_episodes(world, shooter, n_runs=args.runs, seed=args.seed, config=config, n_envs=args.envs)
+    records = run_episodes(
+        world,
+        shooter,
+        n_runs=args.runs,
+        seed=args.seed,
+        config=config,
+        n_envs=args.envs,
+        label=shooter_label(args.shooter),
+    )
     elapsed = time.perf_counter() - t0
     summary = {}
     for key, _label in _METRICS:

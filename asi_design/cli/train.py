@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numba
 
-from asi_design.cli._common import add_jobs_argument, emit_json
+from asi_design.cli._common import add_jobs_argument, capped, emit_json
 from asi_design.core.errors import AsiDesignError
 from asi_design.io.registry import load_plan
 from asi_design.policy.config import CURRICULA, TrainConfig
@@ -27,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="train the PPO shooter on generated layouts",
         description="Train a PPO shooter (stable-baselines3, the study's Table 1 settings) on "
         "procedurally generated offices. Writes OUT/shooter.pt + shooter.json, "
-        "progress.csv, learning_curve.png and checkpoints.",
+        "progress.csv and learning_curve.png (a row every 50,000 steps: none below that) and checkpoints.",
     )
     p.add_argument("--steps", type=int, default=d.steps, help=f"environment steps (default {d.steps:,})")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (model, progress, curve, checkpoints)")
@@ -117,15 +117,16 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.steps > 1_000_000_000:
         raise AsiDesignError(f"--steps {args.steps} is absurd (at most 1e9)")
-    batch = min(2048, args.n_envs * 64)
+    n_envs = capped(args, "envs", args.n_envs, "--n-envs")
+    batch = min(2048, n_envs * 64)
     schedules = {k: v for k, v in (("learning_rate", args.learning_rate), ("ent_coef", args.ent_coef)) if v is not None}
     make = TrainConfig.fine_tune if args.init_from else TrainConfig
     cfg = make(
-        steps=args.steps,
+        steps=capped(args, "steps", args.steps, "--steps"),
         seed=args.seed,
-        layouts=args.layouts,
+        layouts=capped(args, "layouts", args.layouts, "--layouts"),
         layout_seed=args.layout_seed,
-        n_envs=args.n_envs,
+        n_envs=n_envs,
         batch_size=batch,
         preset=args.preset,
         episode=args.episode,
@@ -156,19 +157,23 @@ def _run(args: argparse.Namespace) -> int:
     if args.layout:
         worlds = [build_world(load_plan(p)) for p in args.layout]
     t0 = time.perf_counter()
+    started = time.time()
     path = train(
         cfg, out, resume=args.resume, progress=not args.quiet and sys.stderr.isatty(), command=command, worlds=worlds
     )
     total = time.perf_counter() - t0
     meta = json.loads(path.with_suffix(".json").read_text())
     speed = meta.get("train_steps_per_s")
+    curve = _written(out / "learning_curve.png", started)
+    progress_csv = out / "progress.csv" if (out / "progress.csv").exists() else None  # a new run starts it afresh
     if args.json:
         emit_json(
             args,
             {
                 "ok": True,
                 "model": path,
-                "learning_curve": out / "learning_curve.png",
+                "learning_curve": curve,
+                "progress": progress_csv,
                 "steps": meta.get("steps"),
                 "steps_per_s": speed,
                 "train_s": meta.get("train_wall_s"),
@@ -177,9 +182,23 @@ def _run(args: argparse.Namespace) -> int:
         )
     else:
         print(
-            f"model: {path}\nlearning curve: {out / 'learning_curve.png'}\n"
-            f"{meta.get('steps'):,} steps in {meta.get('train_wall_s')} s of training"
+            f"model: {path}\n"
+            + (
+                f"learning curve: {curve}\n"
+                if curve is not None
+                else f"no learning curve or progress.csv: progress.csv gets a row every {cfg.summary_every:,} "
+                f"steps and the curve is drawn from it; {meta.get('steps'):,} steps gave none\n"
+            )
+            + f"{meta.get('steps'):,} steps in {meta.get('train_wall_s')} s of training"
             + (f" ({speed:,.0f} steps/s)" if speed else "")
             + f", {total:.0f} s in all with the layouts"
         )
     return 0
+
+
+def _written(path: Path, since: float) -> Path | None:
+    """``path`` when this run wrote it (a curve left by an earlier run in the folder is not this run's)."""
+    try:
+        return path if path.stat().st_mtime >= since - 1.0 else None
+    except FileNotFoundError:
+        return None

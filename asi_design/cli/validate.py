@@ -14,11 +14,11 @@ import json
 import sys
 
 from asi_design.cli._common import add_cell_argument, add_plan_arguments, load_from_args
+from asi_design.cli._gate import checked
 from asi_design.core.diagnostics import issue
 from asi_design.core.errors import PlanError
 from asi_design.plan.checks import deferred_validation
 from asi_design.plan.summary import summary
-from asi_design.world.check import design_check
 
 __all__ = ["format_report", "register", "run"]
 
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
             unreadable = issue("F001", exc.where or "", exc.message)
             _print_json(args, {"summary": None, "issues": [unreadable.to_dict()], "ok": False})
         raise
-    check = design_check(plan, cell=args.cell)
+    check = checked(plan, cell=args.cell)
     info = summary(plan)
     if args.json:
         _print_json(args, {"summary": info, "issues": [i.to_dict() for i in check.issues], "ok": check.ok})

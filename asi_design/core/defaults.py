@@ -8,6 +8,7 @@ its bounds) changes it everywhere at once.
 from __future__ import annotations
 
 import math
+import os
 
 from asi_design.core.errors import ConfigError
 
@@ -23,9 +24,12 @@ __all__ = [
     "PRECISION_MAX_RUNS",
     "RUNS",
     "SEED",
+    "SMOKE",
+    "SMOKE_ENV",
     "SPAWN_SIZE",
     "cell_problem",
     "check_cell",
+    "smoke_cap",
 ]
 
 CELL = 0.25
@@ -92,3 +96,39 @@ def check_cell(cell: object) -> float:
     if problem is not None:
         raise ConfigError(f"cell: {problem}")
     return float(cell)  # type: ignore[arg-type]
+
+
+SMOKE_ENV = "ASI_DESIGN_SMOKE"
+"""The environment setting that runs every command at smoke-test size (``ASI_DESIGN_SMOKE=1``):
+the caps of :data:`SMOKE` cut what a command was asked for, so a documented command finishes in
+seconds and writes the files it always writes, laid out as always, with numbers that mean
+nothing. The docs test (``tests/docs/test_docs_run.py``) sets it; docs/usage.md, "Smoke-test
+size", lists the caps. Read here and nowhere else (:func:`smoke_cap`)."""
+
+SMOKE: dict[str, int] = {
+    "runs": 4,
+    "max_runs": 4,
+    "steps": 2_048,
+    "layouts": 4,
+    "envs": 16,
+    "jobs": 1,
+    "time_cap": 60,
+}
+"""What :data:`SMOKE_ENV` caps, and at what: ``runs`` per variant (``--runs``, a batch file's
+``runs:``, ``simulate --runs``, the default of 100), ``max_runs`` (``--max-runs`` of ``--precision``
+and ``--decide``, so they stop after one block of that many), training ``steps`` (``train --steps``,
+``--adapt``; PPO still collects one whole rollout), generated training ``layouts`` and training
+``envs`` (``train --layouts``, ``--n-envs``: a rollout of 16 x 64 steps), worker processes
+(``jobs``: evaluate, compare, batch and study simulate in their own process, which changes no
+number) and the incident, ``time_cap`` seconds (``SimConfig.time_cap`` of every variant those
+commands and ``simulate`` run: 300 s are 3,000 steps of the kernel, whatever the run count)."""
+
+
+def smoke_cap(what: str, value: int) -> int:
+    """``value``, or :data:`SMOKE`'s cap for ``what`` when :data:`SMOKE_ENV` is set and the cap is smaller.
+
+    The setting is on when it is any value but empty or ``0``.
+    """
+    if os.environ.get(SMOKE_ENV, "").strip() in ("", "0"):
+        return value
+    return min(value, SMOKE[what])

@@ -19,6 +19,7 @@ __all__ = [
     "SimulationError",
     "StoreError",
     "UnknownNameError",
+    "one_line",
 ]
 
 
@@ -80,9 +81,21 @@ class UnknownNameError(AsiDesignError, KeyError):
 
 
 class PluginError(AsiDesignError):
-    """A plugin failed to load or broke its contract."""
+    """A plugin failed to load or broke its contract.
+
+    Raised for code a plugin runs (a loader's ``read``, a shooter's factory and ``act``, an
+    element's ``build``, a metric's function) that raises or returns what the contract forbids,
+    as one line naming who: ``plugin 'asi_extra' (asi-extra 0.1.0) shooter 'camper': act()
+    returned shape (1,), expected (10,)``; a built-in is named ``built-in shooter 'greedy'``.
+    The plugin's own exception is chained (``--debug`` shows its traceback).
+    """
 
     exit_code = 3
+
+    @classmethod
+    def failed(cls, who: str, call: str, exc: BaseException, *, on: str = "") -> PluginError:
+        """``who: call failed[ on ...]: ValueError: first line of the message``; raise it ``from exc``."""
+        return cls(f"{who}: {call} failed{' on ' + on if on else ''}: {one_line(exc)}")
 
 
 class ModelError(AsiDesignError):
@@ -121,3 +134,9 @@ EXIT_CODES: dict[int, str] = {
 }
 """Every exit status the command line uses, with its meaning: ``asi-design --help`` and
 ``docs/usage.md`` list exactly these."""
+
+
+def one_line(exc: BaseException) -> str:
+    """``ValueError: the first line of its message`` (the type alone when the message is empty)."""
+    text = str(exc)
+    return f"{type(exc).__name__}: {text.strip().splitlines()[0]}" if text.strip() else type(exc).__name__

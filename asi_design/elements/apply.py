@@ -18,8 +18,8 @@ from typing import Any
 from shapely.geometry import MultiPolygon, Polygon
 
 from asi_design.core.diagnostics import Issue, issue
-from asi_design.core.errors import AsiDesignError, GeometryError, PlanError, PluginError, UnknownNameError
-from asi_design.elements.registry import get_element_type
+from asi_design.core.errors import AsiDesignError, GeometryError, PlanError, PluginError, UnknownNameError, one_line
+from asi_design.elements.registry import ELEMENT_TYPES, get_element_type
 from asi_design.elements.types import ElementResult, ElementType
 from asi_design.plan.floorplan import Door, FloorPlan, HidingPlace, Obstacle, Wall, jsonable
 
@@ -67,6 +67,13 @@ def apply_element(plan: FloorPlan, etype: ElementType, params: Mapping[str, Any]
 
     Used by :func:`apply_elements` and by :func:`asi_design.testing.check_element`, which must
     work on a type no plugin registered yet.
+
+    Raises:
+        PlanError: a bad parameter, located (``elements[2].length``).
+        PluginError: the element's code raised (other than a PlanError or another
+            AsiDesignError, which pass on) or broke the contract, one line naming it and its
+            plugin: ``elements[0]: plugin 'bollards' (asi-design-bollards 0.1.0) design element
+            'bollard_row' failed: ZeroDivisionError: division by zero``.
     """
     where = f"elements[{index}]"
     try:
@@ -81,8 +88,8 @@ def apply_element(plan: FloorPlan, etype: ElementType, params: Mapping[str, Any]
         raise located from exc
     except AsiDesignError:
         raise
-    except Exception as exc:
-        raise PluginError(f"{where}: design element {etype.kind!r} failed: {type(exc).__name__}: {exc}") from exc
+    except (Exception, SystemExit) as exc:  # a plugin calling sys.exit() must not end the command
+        raise PluginError(f"{where}: {_who(etype)} failed: {one_line(exc)}") from exc
     _check_result(plan, etype, result, where)
     return _merge(plan, result)
 
@@ -122,7 +129,7 @@ def _check_result(plan: FloorPlan, etype: ElementType, result: Any, where: str) 
     """Raise :class:`PluginError` when ``result`` breaks the contract, GeometryError if outside."""
 
     def broke(msg: str) -> PluginError:
-        return PluginError(f"{where}: design element {etype.kind!r} broke the element contract: {msg}")
+        return PluginError(f"{where}: {_who(etype)} broke the element contract: {msg}")
 
     if not isinstance(result, ElementResult):
         raise broke(f"build returned {type(result).__name__}, not ElementResult")
@@ -147,6 +154,16 @@ def _check_result(plan: FloorPlan, etype: ElementType, result: Any, where: str) 
         for k, item in enumerate(getattr(result, name)):
             if not isinstance(item, cls):
                 raise broke(f"{name}[{k}] is {type(item).__name__}, not {cls.__name__}")
+
+
+def _who(etype: ElementType) -> str:
+    """The element type as errors name it: with its plugin when it is the one registered under its kind."""
+    try:
+        if etype.kind in ELEMENT_TYPES and ELEMENT_TYPES.get(etype.kind) is etype:
+            return ELEMENT_TYPES.describe(etype.kind, kind="design element")
+    except Exception:  # naming the culprit must not raise an error of its own
+        pass
+    return f"design element {etype.kind!r}"
 
 
 def _merge(plan: FloorPlan, result: ElementResult) -> FloorPlan:

@@ -3,6 +3,12 @@
 Built-in loaders live in sibling modules, each exposing ``LOADER``; they are imported only when
 a file of their kind is read, so reading YAML never pays for pxr. Plugins add formats through
 the ``asi_design_layout_loaders`` hook; their suffixes may not take a built-in one's.
+
+A plugin loader's ``read`` and ``write`` are guarded: a :class:`PlanError` it raises is the
+contract (it is located on the file and passes on); any other exception, or a ``read`` that
+returns something other than a :class:`FloorPlan`, becomes one
+:class:`~asi_design.core.errors.PluginError` line naming the plugin, its distribution and
+version, the loader and the file, with the original chained (``--debug`` shows it).
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from asi_design.core.errors import AsiDesignError, PlanError, PlanFormatError
+from asi_design.core.errors import AsiDesignError, PlanError, PlanFormatError, PluginError
 from asi_design.core.extras import missing_extra
 from asi_design.core.files import atomic_output
 from asi_design.core.registry import suggest
@@ -29,7 +35,8 @@ class Loader:
     """A floor-plan file format.
 
     Attributes:
-        read: ``read(path, **options) -> FloorPlan``; raises :class:`PlanError` naming the file.
+        read: ``read(path, **options) -> FloorPlan``; raises :class:`PlanError` for a file it
+            cannot read (any other exception is reported as the plugin's fault, exit code 3).
         write: ``write(plan, path)`` or ``None`` for read-only formats; called on a temporary
             path that is renamed into place only on success.
     """
@@ -100,10 +107,20 @@ def load_plan(path: str | os.PathLike, **options) -> FloorPlan:
         raise PlanFormatError("is a directory, not a plan file", path=str(p))
     # Options a format does not take (``--storey`` on a YAML plan) are ignored, not fatal.
     accepted = {k: v for k, v in options.items() if k in loader.options}
+    plugin = _is_plugin(p)
     try:
-        return loader.read(p, **accepted)
+        plan = loader.read(p, **accepted)
     except PlanError as exc:
-        raise exc.located(path=str(p)) from exc
+        raise _located(exc, p) from exc
+    except AsiDesignError:
+        raise
+    except (Exception, SystemExit) as exc:  # a plugin calling sys.exit() must not end the command
+        if not plugin:
+            raise
+        raise PluginError.failed(_who(loader), "read()", exc, on=str(p)) from exc
+    if plugin and not isinstance(plan, FloorPlan):
+        raise PluginError(f"{_who(loader)}: read() returned {type(plan).__name__} for {p}, not a FloorPlan")
+    return plan
 
 
 def save_plan(plan: FloorPlan, path: str | os.PathLike) -> Path:
@@ -113,5 +130,29 @@ def save_plan(plan: FloorPlan, path: str | os.PathLike) -> Path:
     if loader.write is None:
         raise PlanFormatError(f"{loader.name} files can be read but not written", path=str(p))
     with atomic_output(p) as tmp:
-        loader.write(plan, tmp)
+        try:
+            loader.write(plan, tmp)
+        except AsiDesignError:
+            raise
+        except (Exception, SystemExit) as exc:
+            if not _is_plugin(p):
+                raise
+            raise PluginError.failed(_who(loader), "write()", exc, on=str(p)) from exc
     return p
+
+
+def _is_plugin(path: Path) -> bool:
+    """Whether ``path``'s format is read by a plugin's loader (or one registered in code), not a built-in one."""
+    return path.suffix.lower() not in BUILTIN_SUFFIXES
+
+
+def _who(loader: Loader) -> str:
+    return LOADERS.describe(loader.name)
+
+
+def _located(exc: PlanError, path: Path) -> PlanError:
+    try:
+        return exc.located(path=str(path))
+    except (TypeError, AttributeError):  # a plugin's own PlanError subclass with another signature
+        message = getattr(exc, "message", None) or str(exc)
+        return PlanError(message, path=getattr(exc, "path", None) or str(path), where=getattr(exc, "where", None))

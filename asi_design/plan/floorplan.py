@@ -145,7 +145,7 @@ class Obstacle:
     blocks_occupants: bool = True
     blocks_sight: bool = True
     kind: str = "obstacle"
-    active_after: float = 0.0  # seconds into the incident when it starts blocking the shooter (a door that locks)
+    active_after: float = 0.0  # seconds in when it starts blocking what its flags say (a door that locks)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -18,6 +18,13 @@ plugin never pay for one. What fails is kept as narrow as it can be:
   naming both providers;
 - a hook implementation whose name is no hook gets a "did you mean" warning.
 
+What plugins provide is then called by the stages, and each such call is guarded there: a
+loader's ``read``/``write`` (:mod:`asi_design.io.registry`), a shooter's factory, ``reset`` and
+``act`` (:mod:`asi_design.shooters.registry`, :func:`asi_design.sim.run_episodes`), an element's
+``build`` (:mod:`asi_design.elements.apply`) and a metric's function
+(:mod:`asi_design.runs.metrics`). What fails there ends the command with one
+:class:`~asi_design.core.errors.PluginError` line naming the item as :func:`describe` does.
+
 Each problem is warned about once on stderr and listed by ``asi-design plugins list``. A plugin
 is switched off for one command with ``--disable-plugin NAME`` or the environment variable
 :data:`DISABLE_ENV` (comma-separated names), as pytest's ``-p no:NAME`` does.
@@ -39,7 +46,7 @@ from typing import Any
 
 import pluggy
 
-from asi_design.core.errors import AsiDesignError
+from asi_design.core.errors import AsiDesignError, one_line
 from asi_design.core.registry import suggest
 from asi_design.core.version import __version__
 from asi_design.plugins import hookspecs
@@ -50,6 +57,7 @@ __all__ = [
     "GROUP",
     "PluginInfo",
     "contributions",
+    "describe",
     "disable_plugins",
     "failed_providers",
     "generation",
@@ -96,6 +104,17 @@ class PluginInfo:
     def label(self) -> str:
         """``'bollards' (asi-design-bollards 0.1.0)``: how messages name the plugin."""
         return f"plugin {self.name!r} ({self.dist} {self.version})"
+
+
+def describe(info: PluginInfo | None, kind: str, name: str) -> str:
+    """How an error names one item: by its plugin, or as built-in (the stage's own, the first-party plugin's).
+
+    ``plugin 'asi_extra' (asi-extra 0.1.0) shooter 'camper'``, ``built-in shooter 'greedy'``,
+    ``built-in design element 'wing_wall'``.
+    """
+    if info is None or info.name == BUILTIN_ENTRY_POINT:
+        return f"built-in {kind} {name!r}"
+    return f"{info.label} {kind} {name!r}"
 
 
 @dataclass
@@ -222,8 +241,12 @@ def _collect(
             for item in items:
                 try:
                     name, obj = accept(item)
+                    hash(name)
                 except AsiDesignError as exc:
                     _problem(info, f"{hook}() item refused: {exc}")
+                    continue
+                except Exception as exc:  # an item so malformed that the stage's check itself trips
+                    _problem(info, f"{hook}() item refused: {_one_line(exc)}")
                     continue
                 owner = owners.get(name)
                 other = f"{owner.label}" if owner is not None else taken(name)
@@ -356,9 +379,7 @@ def _builtin_module() -> ModuleType:
     return module
 
 
-def _one_line(exc: BaseException) -> str:
-    text = str(exc)
-    return f"{type(exc).__name__}: {text.splitlines()[0]}" if text.strip() else type(exc).__name__
+_one_line = one_line
 
 
 def _snapshot(info: PluginInfo) -> PluginInfo:

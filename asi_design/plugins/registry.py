@@ -98,6 +98,18 @@ class PluginRegistry(Generic[T]):
         self._sync()
         return self._providers.get(name)
 
+    def describe(self, name: str, *, kind: str | None = None) -> str:
+        """How errors name the item ``name``: ``plugin 'asi_extra' (asi-extra 0.1.0) shooter 'camper'``.
+
+        The stage's own items and the first-party plugin's are ``built-in shooter 'greedy'``;
+        ``kind`` replaces the registry's short type name (``design element`` for ``element``).
+        """
+        try:
+            info = self.provider(name)
+        except Exception:  # naming the culprit of an error must never raise one of its own
+            info = None
+        return manager.describe(info, kind or self.kind, name)
+
     def __contains__(self, name: object) -> bool:
         return name in self._sync()
 

@@ -27,9 +27,10 @@ from tqdm import tqdm
 
 from asi_design.core.errors import AsiDesignError
 from asi_design.core.extras import import_extra
+from asi_design.plugins import manager
 from asi_design.runs.metrics import Metric, RunContext, plugin_metrics, run_metrics
 from asi_design.runs.variant import Batch, Variant
-from asi_design.shooters.registry import shooter_from_spec
+from asi_design.shooters.registry import shooter_from_spec, shooter_label
 from asi_design.sim.simulator import run_episodes
 from asi_design.world.build import build_world
 
@@ -91,7 +92,7 @@ class _Job:
     trajectories: int = 0
 
 
-_SHOOTER_CACHE: dict[str, Any] = {}
+_SHOOTER_CACHE: dict[tuple[int, str], tuple[Any, str]] = {}  # (plugin generation, spec) -> (shooter, label)
 
 
 def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
@@ -103,9 +104,13 @@ def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
     v = job.variant
     world = build_world(v.plan, cell=v.cell, blocked_exits=v.blocked_exits)
     t1 = time.perf_counter()
-    shooter = _SHOOTER_CACHE.get(v.shooter)
-    if shooter is None:
-        shooter = _SHOOTER_CACHE[v.shooter] = shooter_from_spec(v.shooter)
+    key = (manager.generation(), v.shooter)
+    cached = _SHOOTER_CACHE.get(key)
+    if cached is None:  # plugins were rediscovered: a policy of the same name may be another one now
+        for stale in [k for k in _SHOOTER_CACHE if k[0] != key[0]]:
+            del _SHOOTER_CACHE[stale]
+        cached = _SHOOTER_CACHE[key] = (shooter_from_spec(v.shooter), shooter_label(v.shooter))
+    shooter, label = cached
     records = run_episodes(
         world,
         shooter,
@@ -114,6 +119,7 @@ def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
         config=v.sim,
         first_run=job.task.first_run,
         trajectories=job.trajectories,
+        label=label,
     )
     grid, nav = world
     rows = [

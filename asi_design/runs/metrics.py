@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from asi_design.core.errors import AsiDesignError, PluginError
+from asi_design.core.errors import AsiDesignError, PluginError, one_line
 from asi_design.plugins.registry import PluginRegistry
 
 if TYPE_CHECKING:  # annotations only: a plugin importing Metric must not load the simulator
@@ -170,24 +170,37 @@ def run_metrics(ctx: RunContext, metrics: tuple[Metric, ...] | None = None) -> d
     """The whole row of one run: the built-in columns, then every plugin metric.
 
     Raises:
-        PluginError: a metric raised or returned something that is not a number, naming it.
+        PluginError: a metric raised or returned something that is not a number: one line
+            naming the metric and its plugin (``plugin 'kit' (asi-design-kit 0.1.0) metric
+            'near_entrance' failed on run 3: ZeroDivisionError: division by zero``).
     """
     row = episode_metrics(ctx.record)
     for m in plugin_metrics() if metrics is None else metrics:
         try:
             value = m.function(ctx)
-        except Exception as exc:
-            raise PluginError(
-                f"metric {m.name!r} failed on run {ctx.record.run_index}: {type(exc).__name__}: {exc}"
-            ) from exc
+        except (Exception, SystemExit) as exc:  # a plugin calling sys.exit() must not end the command
+            raise PluginError(f"{_who(m)} failed on run {ctx.record.run_index}: {one_line(exc)}") from exc
         row[m.name] = _number(m, value)
     return row
+
+
+def _who(m: Metric) -> str:
+    """The metric as errors name it; looked up only when one fails (a worker may have no plugins loaded)."""
+    try:
+        if m.name in METRICS:
+            return METRICS.describe(m.name)
+    except Exception:  # naming the culprit must not raise an error of its own
+        pass
+    return f"metric {m.name!r}"
 
 
 def _number(m: Metric, value: Any) -> float | None:
     if value is None:
         return None
     if isinstance(value, bool) or (not isinstance(value, (int, float)) and not hasattr(value, "__float__")):
-        raise PluginError(f"metric {m.name!r} returned {type(value).__name__}, not a number")
-    v = float(value)
+        raise PluginError(f"{_who(m)} returned {type(value).__name__}, not a number")
+    try:
+        v = float(value)
+    except (Exception, SystemExit) as exc:  # a numpy array of several values, a __float__ that raises
+        raise PluginError(f"{_who(m)} returned {type(value).__name__}, not a number ({one_line(exc)})") from exc
     return v if math.isfinite(v) else None

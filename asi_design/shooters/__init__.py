@@ -14,6 +14,7 @@ from asi_design.shooters.registry import (
     get_shooter,
     register_shooter,
     shooter_from_spec,
+    shooter_label,
 )
 from asi_design.shooters.scripted import GreedyShooter, NoShooter, RandomShooter
 
@@ -28,4 +29,5 @@ __all__ = [
     "get_shooter",
     "register_shooter",
     "shooter_from_spec",
+    "shooter_label",
 ]

@@ -8,6 +8,14 @@ out the same however it is batched. ``SHOOTERS`` maps names to factories: the bu
 ``random``, ``greedy``, ``ppo`` (the shipped model), ``oracle`` (full information, the worst
 case) and ``none`` (nobody shoots: an evacuation drill), then what plugins provide through the
 ``asi_design_shooter_policies`` hook.
+
+Calls into a policy are guarded: a factory that raises (:func:`get_shooter`), an object without
+``act`` (:func:`check_shooter`), and an ``act`` or ``reset`` that raises or returns actions
+breaking the rule below (:func:`asi_design.sim.run_episodes`) end the command with one
+:class:`~asi_design.core.errors.PluginError` line naming the policy as :func:`shooter_label`
+does (``plugin 'asi_extra' (asi-extra 0.1.0) shooter 'camper'``, ``built-in shooter
+'greedy'``). An :class:`~asi_design.core.errors.AsiDesignError` the policy raises on purpose
+(a :class:`~asi_design.core.errors.ModelError`, say) passes on as it is.
 """
 
 from __future__ import annotations
@@ -19,18 +27,35 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from asi_design.core.canonical import config_hash
-from asi_design.core.errors import AsiDesignError
+from asi_design.core.errors import AsiDesignError, PluginError
 from asi_design.plugins.registry import PluginRegistry
 from asi_design.shooters.oracle import OracleShooter
 from asi_design.shooters.ppo import PPOShooter
 from asi_design.shooters.scripted import GreedyShooter, NoShooter, RandomShooter
 
-__all__ = ["SHOOTERS", "Shooter", "check_shooter", "get_shooter", "register_shooter", "shooter_from_spec"]
+__all__ = [
+    "SHOOTERS",
+    "Shooter",
+    "check_shooter",
+    "get_shooter",
+    "register_shooter",
+    "shooter_from_spec",
+    "shooter_label",
+]
 
 
 @runtime_checkable
 class Shooter(Protocol):
-    """Chooses one action (see :data:`asi_design.sim.ACTION_NAMES`) per env."""
+    """Chooses one action (see :data:`asi_design.sim.ACTION_NAMES`) per env.
+
+    ``act(obs, state)`` returns an array of shape ``(E,)`` (one action per env, ``E =
+    len(obs)``) of an integer dtype, each value in ``0 .. N_ACTIONS - 1`` (0 forward,
+    1 forward + left, 2 forward + right, 3 turn left, 4 turn right). A float array is taken when
+    every value is a whole number in that range (``2.0``); anything else (a scalar, another
+    shape, ``1.5``, ``7``, action names, booleans) is a
+    :class:`~asi_design.core.errors.PluginError` naming the policy. An optional
+    ``reset(n_envs)`` is called before each batch of episodes.
+    """
 
     def act(self, obs: np.ndarray, state: Any) -> np.ndarray: ...
 
@@ -52,8 +77,30 @@ def register_shooter(name: str, factory: Callable[..., Shooter], *, replace: boo
 
 
 def get_shooter(name: str, **options: Any) -> Shooter:
-    """Build the registered policy ``name`` (unknown names fail with "did you mean")."""
-    return SHOOTERS.get(name)(**options)
+    """Build the registered policy ``name`` (unknown names fail with "did you mean").
+
+    Raises:
+        UnknownNameError: an unknown name.
+        PluginError: the factory raised (other than an AsiDesignError, which passes on), naming it.
+    """
+    factory = SHOOTERS.get(name)
+    try:
+        return factory(**options)
+    except AsiDesignError:
+        raise
+    except (Exception, SystemExit) as exc:  # a plugin calling sys.exit() must not end the command
+        raise PluginError.failed(SHOOTERS.describe(name), "factory()", exc) from exc
+
+
+def shooter_label(spec: str) -> str:
+    """How errors name the shooter ``spec`` (a registered name or a model folder or file).
+
+    ``plugin 'asi_extra' (asi-extra 0.1.0) shooter 'camper'``; ``built-in shooter 'greedy'``;
+    ``built-in shooter 'ppo' (model runs/m1)`` for a model folder.
+    """
+    if spec in SHOOTERS:
+        return SHOOTERS.describe(spec)
+    return f"{SHOOTERS.describe('ppo')} (model {spec})"
 
 
 def _ppo(**options: Any) -> Shooter:
@@ -90,8 +137,13 @@ def check_shooter(spec: str) -> str | None:
     Raises:
         ModelError: a model that cannot be loaded.
         UnknownNameError: an unknown name (with "did you mean").
+        PluginError: the policy's factory failed, or built something without ``act``.
     """
     shooter = shooter_from_spec(spec)
+    if not callable(getattr(shooter, "act", None)):
+        raise PluginError(
+            f"{shooter_label(spec)}: factory() returned {type(shooter).__name__}, which has no act(obs, state) method"
+        )
     meta = getattr(shooter, "meta", None)
     if isinstance(meta, Mapping):
         return config_hash({k: v for k, v in meta.items() if k not in ("created",)})[:16]

@@ -14,20 +14,74 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from asi_design.core.errors import SimulationError
+from asi_design.core.errors import AsiDesignError, PluginError, SimulationError
 from asi_design.sim import _state as _s
 from asi_design.sim import kernel as _k
-from asi_design.sim.config import N_ACTIONS, SimConfig
+from asi_design.sim.config import ACTION_NAMES, N_ACTIONS, SimConfig
 from asi_design.sim.pool import LI_GOAL_OFF, LI_HIDE_OFF, LayoutPool, World
 from asi_design.sim.records import EpisodeRecord, OccupantTrajectory
 
-__all__ = ["PolicyState", "Simulator", "WorldView", "run_episodes", "run_key"]
+__all__ = ["PolicyState", "Simulator", "WorldView", "checked_actions", "run_episodes", "run_key"]
 
 _PARALLEL_FROM = 64  # below this many envs the serial build beats waking (and syncing) threads
 _POSE = slice(_s.EF_X, _s.EF_H + 1)  # the shooter's x, y, heading: adjacent columns of e_f
+
+
+_ACTIONS = f"0..{N_ACTIONS - 1}"
+_ACTION_LIST = ", ".join(f"{i} {name}" for i, name in enumerate(ACTION_NAMES))
+
+
+def checked_actions(actions: Any, n_envs: int) -> np.ndarray:
+    """``actions`` as the kernel takes them: int64 of shape ``(n_envs,)``, every value an action.
+
+    The rule at the boundary where the simulator receives a shooter's actions: shape exactly
+    ``(n_envs,)``; an integer dtype (signed or unsigned), or a float dtype whose every value is
+    a whole number (``2.0``, cast exactly); every value in ``0 .. N_ACTIONS - 1``. Booleans,
+    strings, objects, scalars, other shapes, ``1.5``, NaN and ``7`` are refused. A valid int64
+    array is handed on as it is, so the check costs a few vectorised operations per step and
+    changes no number.
+
+    Raises:
+        ValueError: what is wrong, worded to follow "act() returned " (``shape (1,), expected (10,)``).
+    """
+    if actions is None:
+        raise ValueError(f"None, expected an integer array of shape ({n_envs},)")
+    if type(actions) is np.ndarray:
+        a = actions
+    else:
+        try:
+            a = np.asarray(actions)
+        except Exception as exc:  # a ragged list, an object numpy cannot read
+            raise ValueError(f"{type(actions).__name__} that is not an array ({type(exc).__name__}: {exc})") from None
+    if a.shape != (n_envs,):
+        raise ValueError(f"shape {a.shape}, expected ({n_envs},)")
+    kind = a.dtype.kind
+    if kind in "iu":
+        as_unsigned = a if kind == "u" else a.view(f"u{a.itemsize}")  # a negative value turns huge: one max()
+        if as_unsigned.max() < N_ACTIONS:
+            return a if a.dtype == np.int64 else a.astype(np.int64)
+        i = int(np.flatnonzero((a < 0) | (a >= N_ACTIONS))[0])
+        raise ValueError(f"action {a[i]} for env {i}, expected {_ACTIONS} ({_ACTION_LIST})")
+    if kind == "f":
+        ok = (a >= 0) & (a < N_ACTIONS) & (a == np.floor(a))  # NaN fails every comparison
+        if ok.all():
+            return a.astype(np.int64)
+        i = int(np.argmin(ok))
+        v = float(a[i])
+        if v == np.floor(v):  # whole (or infinite), so out of range; NaN is not whole
+            raise ValueError(f"action {v:g} for env {i}, expected {_ACTIONS} ({_ACTION_LIST})")
+        raise ValueError(f"{v!r} for env {i}, not a whole number: actions are integers {_ACTIONS} ({_ACTION_LIST})")
+    first = a.flat[0].item() if kind in "US" else a.flat[0]  # np.str_ -> str, for its repr
+    if kind in "USO" and isinstance(first, (str, bytes)):
+        raise ValueError(
+            f"strings ({first!r}, ...), expected action numbers {_ACTIONS} ({_ACTION_LIST}; "
+            "asi_design.sim.ACTION_NAMES.index(name) gives the number)"
+        )
+    raise ValueError(f"dtype {a.dtype}, expected integers {_ACTIONS} ({_ACTION_LIST})")
 
 
 def run_key(seed: int) -> int:
@@ -330,17 +384,23 @@ class Simulator:
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Advance every env one decision step.
 
+        ``actions``: one per env, as :func:`checked_actions` takes them (a
+        :class:`SimulationError` otherwise).
+
         Returns:
             ``(obs, rewards, terminated, truncated)``; for envs that finished, ``obs`` already
             belongs to the next episode and the final one is in :attr:`terminal_obs`.
         """
         if not self._started:
             raise SimulationError("call reset() before step()")
-        a = np.asarray(actions)
-        if a.shape != (self.n_envs,):
-            a = a.reshape(self.n_envs)
-        if a.dtype != np.int64:
-            a = a.astype(np.int64)
+        try:
+            a = checked_actions(actions, self.n_envs)
+        except ValueError as exc:
+            raise SimulationError(f"step() got {exc}") from None
+        return self._advance(a)
+
+    def _advance(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`step` on actions :func:`checked_actions` has already passed."""
         self._step_fn(
             a, self._params, self._angles, self._run_key, self._counter, self._pool_args, self._st_args, self._out_args
         )
@@ -536,6 +596,7 @@ def run_episodes(
     first_run: int = 0,
     parallel: bool | None = None,
     trajectories: int = 0,
+    label: str | None = None,
 ) -> list[EpisodeRecord]:
     """Run exactly ``n_runs`` episodes (indices ``first_run...``) and return their records in order.
 
@@ -549,6 +610,14 @@ def run_episodes(
         parallel: force the threaded (or serial) kernel; ``None`` decides by batch width.
         trajectories: record occupants' positions and states in the runs with index below this
             (their records' ``occupant_trajectory``); changes no other number.
+        label: how errors name the shooter (``plugin 'asi_extra' (asi-extra 0.1.0) shooter
+            'camper'``, as :func:`asi_design.shooters.shooter_label` gives it); default
+            ``shooter <its class name>``.
+
+    Raises:
+        PluginError: the shooter has no ``act``, its ``reset`` or ``act`` raised (other than an
+            :class:`~asi_design.core.errors.AsiDesignError`, which passes on), or ``act``
+            returned actions :func:`checked_actions` refuses; one line naming ``label``.
     """
     if n_runs < 0:
         raise SimulationError(f"n_runs must be >= 0, got {n_runs}")
@@ -559,6 +628,10 @@ def run_episodes(
             f"run_episodes takes a shooter object, not the name {shooter!r}: "
             f"use asi_design.shooters.get_shooter({shooter!r})"
         )
+    who = label or f"shooter {type(shooter).__name__}"
+    act = getattr(shooter, "act", None)
+    if not callable(act):
+        raise PluginError(f"{who}: {type(shooter).__name__} has no act(obs, state) method")
     cfg = config or SimConfig()
     if getattr(shooter, "present", True) is False and cfg.shooter_present:
         cfg = cfg.replace(shooter_present=False)  # --shooter none: nobody in the building shoots
@@ -576,14 +649,29 @@ def run_episodes(
     obs = sim.reset()
     records: list[EpisodeRecord] = []
     if hasattr(shooter, "reset"):
-        shooter.reset(sim.n_envs)
+        _call(who, "reset()", shooter.reset, sim.n_envs)
     guard = (cfg.cap_steps + 2) * (n_runs // sim.n_envs + 2)
+    n_envs, state = sim.n_envs, sim.policy_state
     while sim.alive.any():
-        actions = shooter.act(obs, sim.policy_state)
-        obs, *_ = sim.step(actions)
+        actions = _call(who, "act()", act, obs, state)
+        try:
+            a = checked_actions(actions, n_envs)
+        except ValueError as exc:
+            raise PluginError(f"{who}: act() returned {exc}") from None
+        obs, *_ = sim._advance(a)
         records.extend(sim.pop_records())
         guard -= 1
         if guard < 0:  # pragma: no cover - the time cap makes this unreachable
             raise SimulationError("episodes did not finish within the time cap")
     records.sort(key=lambda r: r.run_index)
     return records
+
+
+def _call(who: str, what: str, fn: Any, *args: Any) -> Any:
+    """``fn(*args)``, a shooter's code: what it raises, short of an AsiDesignError, becomes a PluginError naming it."""
+    try:
+        return fn(*args)
+    except AsiDesignError:
+        raise
+    except (Exception, SystemExit) as exc:  # a plugin calling sys.exit() must not end the command
+        raise PluginError.failed(who, what, exc) from exc

@@ -51,7 +51,7 @@ from scipy import ndimage
 
 from asi_design.core.defaults import CELL
 from asi_design.core.diagnostics import Issue, issue
-from asi_design.core.errors import PlanError
+from asi_design.core.errors import PlanError, PluginError
 from asi_design.elements.apply import apply_elements, element_issues, elements_applied
 from asi_design.plan.checks import check_plan
 from asi_design.plan.floorplan import FloorPlan
@@ -116,11 +116,13 @@ class DesignCheck:
     def ok(self) -> bool:
         return not self.errors
 
-    def error(self, *, force: bool = False) -> PlanError | None:
+    def error(self, *, force: bool = False) -> PlanError | PluginError | None:
         """The one-line refusal every command raises for this plan; ``None`` when it may run.
 
         ``file: key path: first error (and N more errors; asi-design validate lists them)``.
         With ``force`` only :attr:`fatal` errors refuse, and the message says ``--force`` cannot help.
+        A design element whose own code failed (``D104``) is the plugin's fault, not the plan's:
+        a :class:`~asi_design.core.errors.PluginError` (exit code 3) with the same line.
         """
         errors = self.fatal if force else self.errors
         if not errors:
@@ -129,7 +131,11 @@ class DesignCheck:
         n = len(errors) - 1
         more = f" (and {n} more error{'s' if n > 1 else ''}; asi-design validate lists them)" if n else ""
         tail = "; --force cannot run it: the simulator could not" if force else ""
-        return PlanError(first.message + more + tail, path=self.source or self.plan.source, where=first.where or None)
+        path = self.source or self.plan.source
+        if first.code == "D104":
+            where = ": ".join(p for p in (path, first.where) if p)
+            return PluginError(f"{where}: {first.message}{more}{tail}" if where else first.message + more + tail)
+        return PlanError(first.message + more + tail, path=path, where=first.where or None)
 
     def raise_for_errors(self, *, force: bool = False) -> DesignCheck:
         """Raise :meth:`error` when there is one; return ``self`` otherwise."""

@@ -138,12 +138,7 @@ def room_index(plan: FloorPlan, grid: Grid) -> RoomIndex:
     blockers = [o for o in plan.obstacles if o.blocks_occupants]
     for _k, opening in enumerate(plan.door_openings):
         rooms.append(_door_rooms(opening, label, frame))
-        hits = sorted((o.active_after, o.kind) for o in blockers if o.area.intersects(opening))
-        if not hits:
-            closed.append("")
-            continue
-        after, kind = hits[0]
-        closed.append(f"closed by {kind}" + (f" from {after:g} s" if after > 0 else ""))
+        closed.append(_closed_by(opening, [o for o in blockers if o.area.intersects(opening)]))
     return RoomIndex(
         grid=grid,
         label=label,
@@ -152,6 +147,31 @@ def room_index(plan: FloorPlan, grid: Grid) -> RoomIndex:
         door_rooms=tuple(rooms),
         door_closed=tuple(closed),
     )
+
+
+_CLOSED_SHARE = 0.9
+"""Share of a door's opening that obstacles must cover for the door to count as closed by them."""
+
+
+def _closed_by(opening, hits: list) -> str:
+    """``closed by lock from 30 s``: what closes the door ``opening``, and from when; ``""`` for nothing.
+
+    The door closes when the occupant-blocking obstacles active by then cover
+    :data:`_CLOSED_SHARE` of its opening: a wall piece of a design element that only touches the
+    opening's edge, there from the start, does not close it; the leaf that shuts at 30 s does, and
+    is the one named, with its time. Obstacles that never cover that much name the last of them.
+    """
+    if not hits:
+        return ""
+    times = sorted({float(o.active_after) for o in hits})
+    when = times[-1]
+    for t in times:
+        cover = shapely.union_all([o.area for o in hits if o.active_after <= t]).intersection(opening).area
+        if cover >= _CLOSED_SHARE * opening.area:
+            when = t
+            break
+    kinds = " and ".join(sorted({o.kind for o in hits if o.active_after == when}))
+    return f"closed by {kinds}" + (f" from {when:g} s" if when > 0 else "")
 
 
 def _door_rooms(opening, label: np.ndarray, frame: GridFrame) -> frozenset[int]:
