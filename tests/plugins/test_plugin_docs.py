@@ -85,7 +85,9 @@ def test_the_table_renderer_reads_types_defaults_and_meanings():
     table = dataclass_markdown(Obstacle, heading="", module="asi_design.plan")
     assert table.startswith("`asi_design.plan.Obstacle(*, area, blocks_shooter=True,")
     assert "| `area` | `Polygon \\| MultiPolygon` | required | |" in table
-    assert "| `active_after` | `float` | `0.0` | seconds in when it starts blocking what its flags say" in table  # the line's comment
+    assert (
+        "| `active_after` | `float` | `0.0` | seconds in when it starts blocking what its flags say" in table
+    )  # the line's comment
     assert attribute_docs(RunContext)["nav"] == attribute_docs(RunContext)["grid"]  # "grid, nav: ..."
     assert "| `meta` | `Mapping[str, Any]` | `{}` |" in dataclass_markdown(Exit)  # a default_factory
     with pytest.raises(TypeError):
