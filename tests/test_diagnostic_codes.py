@@ -27,8 +27,21 @@ def _docs_table() -> list[tuple[str, str, bool, str]]:
     return [(code, level, fatal == "yes", meaning) for code, level, fatal, meaning in rows]
 
 
+def _defined_in_source() -> list[str]:
+    return [
+        code
+        for path in SOURCES
+        for code in re.findall(
+            r"""^define_code\(\s*["']([A-Z]\d{3})["']""", path.read_text(encoding="utf-8"), flags=re.M
+        )
+    ]
+
+
 def test_the_docs_table_lists_exactly_the_registered_codes():
-    registered = [(c.code, c.level, c.fatal, c.summary) for c in CODES.values()]
+    # the built-in codes: a third-party plugin installed in this venv (the example bollards
+    # plugin, which another test installs) may have registered X codes of its own by now
+    builtin = set(_defined_in_source())
+    registered = [(c.code, c.level, c.fatal, c.summary) for c in CODES.values() if c.code in builtin]
     table = _docs_table()
     assert len(table) == len({row[0] for row in table}), "a code is listed twice in docs/usage.md"
     assert sorted(table) == sorted(registered)
@@ -43,7 +56,8 @@ def test_every_code_the_source_names_is_defined_and_each_built_in_once():
     assert used, "no issue(...) call found: the pattern is stale"
     assert used - set(CODES) == set()
     assert sorted(defined) == sorted(set(defined)), "a code is defined twice"
-    assert set(defined) == set(CODES)
+    assert set(defined) <= set(CODES)
+    assert all(c.startswith("X") for c in set(CODES) - set(defined)), "only plugins add codes, and only X codes"
     # every stage builds its findings from codes
     assert {c[0] for c in used} == {"F", "P", "D", "W"}
 
