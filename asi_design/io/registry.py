@@ -94,7 +94,11 @@ def loader_for(path: str | os.PathLike) -> Loader:
         if suffix in loader.suffixes:
             return loader
     known = sorted(set(BUILTIN_SUFFIXES) | {s for _, ld in LOADERS.items() for s in ld.suffixes})
-    raise PlanFormatError(f"unknown plan format {suffix or '(no suffix)'!r}{suggest(suffix, known)}", path=str(path))
+    hint = LOADERS.not_in_use(lambda _name, ld: suffix in getattr(ld, "suffixes", ()))
+    raise PlanFormatError(
+        f"unknown plan format {suffix or '(no suffix)'!r}{suggest(suffix, known)}" + (f"; {hint}" if hint else ""),
+        path=str(path),
+    )
 
 
 def load_plan(path: str | os.PathLike, **options) -> FloorPlan:

@@ -65,6 +65,7 @@ __all__ = [
     "plugin_infos",
     "reset_plugins",
     "warn",
+    "would_provide",
 ]
 
 GROUP = "asi_design"
@@ -272,6 +273,34 @@ def failed_providers(hook: str) -> list[PluginInfo]:
             if info.status != "ok" or failed:
                 out.append(_snapshot(info))
         return out
+
+
+def would_provide(
+    info: PluginInfo, hook: str, accept: Callable[[Any], tuple[str, Any]]
+) -> list[tuple[str, Any]] | None:
+    """What a disabled plugin's ``hook`` would give, as ``(name, object)`` pairs; ``None`` if unknown.
+
+    Asked only after a name was not found, so a hint can say "provided by plugin X, which is
+    disabled" instead of naming every disabled plugin. The plugin is imported but not registered;
+    any failure (it may be disabled because it is broken) gives ``None``.
+    """
+    if info.status != "disabled":
+        return None
+    try:
+        ep = next((ep for ep in _entry_points() if ep.name == info.name), None)
+        module = _builtin_module() if info.value == _BUILTIN_MODULE else (ep.load() if ep is not None else None)
+        function = getattr(module, hook, None)
+        if function is None:
+            return []
+        out = []
+        for item in function() or ():
+            try:
+                out.append(accept(item))
+            except Exception:
+                continue
+        return out
+    except (Exception, SystemExit):
+        return None
 
 
 def warn(message: str, *, key: str | None = None) -> None:

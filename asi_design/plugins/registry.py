@@ -10,6 +10,7 @@ name is broken, says that too: a plan asking for an element of a broken plugin l
 
 from __future__ import annotations
 
+import difflib
 import threading
 from collections.abc import Callable, Iterator
 from typing import Any, Generic, TypeVar
@@ -85,13 +86,43 @@ class PluginRegistry(Generic[T]):
         try:
             return registry.get(name)
         except UnknownNameError as exc:
-            failed = manager.failed_providers(self.hook)
-            if not failed:
+            close = bool(difflib.get_close_matches(str(name), list(registry), n=1, cutoff=0.5))
+            hint = self.not_in_use(lambda n, _item: n == name, typo=close)
+            if not hint:
                 raise
-            raise UnknownNameError(
-                f"{exc}; it may come from a plugin that is installed but not in use: "
-                f"{'; '.join(_why(p, self.hook) for p in failed)} (see 'asi-design plugins list')"
-            ) from None
+            raise UnknownNameError(f"{exc}; {hint}") from None
+
+    def not_in_use(self, matches: Callable[[str, T], bool], *, typo: bool = False) -> str:
+        """Which installed plugins that are not in use might provide what a lookup missed.
+
+        A disabled plugin is named only when its hook, asked now, gives an item ``matches``
+        accepts (``provided by plugin 'bollards' ..., which is disabled for this command``). A
+        broken plugin, or one whose hook failed, cannot say what it would give: it is named only
+        when the miss is not a likely typo (``typo``: a close known name exists). ``""`` if none.
+
+        Args:
+            matches: ``matches(name, item)``: whether the item is what was looked up.
+            typo: whether the looked-up name is close to a known one.
+        """
+        sure, maybe = [], []
+        for info in manager.failed_providers(self.hook):
+            if info.status == "disabled":
+                given = manager.would_provide(info, self.hook, self._accept)
+                if given is None:
+                    if not typo:
+                        maybe.append(_why(info, self.hook))
+                elif any(matches(n, item) for n, item in given):
+                    sure.append(info.label)
+            elif not typo:
+                maybe.append(_why(info, self.hook))
+        if sure:
+            return f"it is provided by {' and '.join(sure)}, which is disabled for this command"
+        if maybe:
+            return (
+                f"it may come from a plugin that is installed but not in use: {'; '.join(maybe)}"
+                " (see 'asi-design plugins list')"
+            )
+        return ""
 
     def provider(self, name: str) -> manager.PluginInfo | None:
         """The plugin that provides ``name`` (``None`` for the stage's own items)."""

@@ -385,6 +385,19 @@ def test_a_loader_letting_jsondecodeerror_escape_is_one_line_exit_3(kit, run_cli
     )
 
 
+def test_a_disabled_plugins_loader_is_named_when_its_suffix_is_asked_for(kit, run_cli, tmp_path):
+    plan = tmp_path / "hall.kitjson"
+    plan.write_text("{}", encoding="utf-8")
+    res = run_cli("--disable-plugin", "broken_kit", "validate", plan)
+    assert res.code != 0 and len(res.err_lines) == 1
+    assert "unknown plan format '.kitjson'" in res.err
+    assert f"it is provided by {KIT}, which is disabled for this command" in res.err
+    other = tmp_path / "hall.nosuchformat"
+    other.write_text("{}", encoding="utf-8")
+    res = run_cli("--disable-plugin", "broken_kit", "validate", other)
+    assert res.code != 0 and "unknown plan format '.nosuchformat'" in res.err and "which is disabled" not in res.err
+
+
 # ---------------------------------------------------------------------- metrics and elements
 def test_a_failing_metric_is_one_line_and_a_store_with_runs_is_kept(kit, run_cli, plan_file, tmp_path, monkeypatch):
     from asi_design.runs.store import RunStore

@@ -246,7 +246,14 @@ def test_a_plugin_is_switched_off_for_one_command(bollard_site, on_path, run_cli
     off = run_cli("--disable-plugin", "bollards", "simulate", plan, "--shooter", "greedy", "--runs", "2")
     assert off.code == 2 and len(off.err_lines) == 1
     assert "unknown design element kind 'bollard_row'" in off.err
-    assert "plugin 'bollards' (asi-design-bollards 0.1.0) is disabled for this command" in off.err
+    assert (
+        "it is provided by plugin 'bollards' (asi-design-bollards 0.1.0), which is disabled for this command" in off.err
+    )
+    # a typo of a built-in kind does not blame the disabled plugin, which never provided it
+    plan_typo = tmp_path / "typo.yaml"
+    plan_typo.write_text(plan.read_text(encoding="utf-8").replace("bollard_row", "wing_wal"), encoding="utf-8")
+    typo = run_cli("--disable-plugin", "bollards", "simulate", plan_typo, "--shooter", "greedy", "--runs", "2")
+    assert typo.code == 2 and "did you mean 'wing_wall'?" in typo.err and "bollards" not in typo.err
     listed = run_cli("--disable-plugin", "bollards", "plugins", "list")
     row = next(ln for ln in listed.out.splitlines() if ln.startswith("bollards"))
     assert row.split()[1:5] == ["-", "asi-design-bollards", "0.1.0", "disabled"]
