@@ -101,6 +101,8 @@ def plain(obj: Any, *, finite: bool = False) -> Any:
     if isinstance(obj, (set, frozenset)):
         return sorted(plain(v, finite=finite) for v in obj)
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        if getattr(type(obj), "PLAIN_BY_TO_DICT", False):  # a form of its own (SimConfig's later fields)
+            return plain(obj.to_dict(), finite=finite)  # type: ignore[attr-defined]
         return plain(dataclasses.asdict(obj), finite=finite)
     if callable(getattr(obj, "to_dict", None)):
         return plain(obj.to_dict(), finite=finite)

@@ -27,6 +27,9 @@ __all__ = [
     "SMOKE",
     "SMOKE_ENV",
     "SPAWN_SIZE",
+    "STAIR_BOUNDARY",
+    "STAIR_FLOW",
+    "STAIR_SPEED",
     "cell_problem",
     "check_cell",
     "smoke_cap",
@@ -75,6 +78,23 @@ insights into pedestrian flow through bottlenecks*, Transportation Science 2009;
 2006), about 1.9 persons/s through a 1 m door. The simulator's ``SimConfig.door_flow`` and the
 building graph's door capacities read it; the SFPE handbook's design value (1.3 persons/s per
 metre of effective width) is the cautious alternative, see docs/occupants.md."""
+
+STAIR_FLOW = 1.01
+"""Persons per second per metre of a stair's effective width (its clear width less
+:data:`STAIR_BOUNDARY` each side) that a stair passes at most: the SFPE handbook's maximum specific
+flow for a stair of 7 in risers and 11 in treads (Nelson & Mowrer, *Emergency movement*, SFPE
+Handbook of Fire Protection Engineering, 3rd ed. 2002, table 3-14.5; Gwynne & Rosenbaum,
+*Employing the hydraulic model in assessing emergency movement*, 5th ed. 2016). Bottleneck
+experiments give no stair figure of their own, so the design value is the only one to hand."""
+
+STAIR_BOUNDARY = 0.15
+"""Metres of a stair's clear width, each side, that people do not use (SFPE's boundary layer
+beside a wall; 0.09 m beside a handrail)."""
+
+STAIR_SPEED = 0.918
+"""m/s along a stair's slope at low density: the SFPE hydraulic model's ``0.85 k`` with
+``k = 1.08`` for the 7/11 stair (its speed ``S = k - 0.266 k D`` held at ``D = 0.54``
+persons/m2); the density slow-down then applies as on the flat."""
 ADAPT_STEPS_RANGE = (64, 50_000_000)
 """Training steps ``--adapt`` accepts: at least one 64-step rollout of one environment; at most
 ten times what the shipped model was trained on from scratch (beyond that, train a model)."""

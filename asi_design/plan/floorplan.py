@@ -34,8 +34,10 @@ __all__ = [
     "Door",
     "ElementSpec",
     "Exit",
+    "Flight",
     "FloorPlan",
     "HidingPlace",
+    "Level",
     "Obstacle",
     "Spawn",
     "Wall",
@@ -180,8 +182,62 @@ class ElementSpec:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Level:
+    """Where a storey lies on the composed sheet.
+
+    Attributes:
+        id, name, elevation: the storey's.
+        offset: ``(dx, dy)`` added to the storey's building coordinates to place it on the sheet.
+        bounds: its outline's ``(minx, miny, maxx, maxy)`` on the sheet.
+        occupant_count: the occupants its plan asks for.
+    """
+
+    id: str
+    name: str
+    elevation: float
+    offset: Point2
+    bounds: tuple[float, float, float, float]
+    occupant_count: int = 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Flight:
+    """One flight of a stair on the composed sheet: the corridor and the rows its ends link to.
+
+    Attributes:
+        stair: the stair's id; ``id`` is ``<stair>:<lower>-<upper>``.
+        lower, upper: the storey ids at its two ends.
+        kind: ``stair`` or ``ramp``.
+        width: clear width (m); ``length``: walking length along the slope (m).
+        rise: metres between the two storeys' floors.
+        corridor: the flight's floor on the sheet (``length`` x ``width``), inside its walls.
+        lower_end, upper_end: the segments across the corridor's two ends (sheet coordinates).
+        lower_mouth, upper_mouth: the segments in the stair's footprint on the lower and upper
+            storey (sheet coordinates) whose cells link to the ends, cell for cell.
+    """
+
+    id: str
+    stair: str
+    lower: str
+    upper: str
+    kind: str
+    width: float
+    length: float
+    rise: float
+    corridor: Polygon
+    lower_end: tuple[Point2, Point2]
+    upper_end: tuple[Point2, Point2]
+    lower_mouth: tuple[Point2, Point2]
+    upper_mouth: tuple[Point2, Point2]
+
+
+@dataclass(frozen=True, kw_only=True)
 class FloorPlan:
-    """One storey of a building, ready to rasterise.
+    """One storey of a building, or a whole building composed onto one sheet, ready to rasterise.
+
+    A plan read from a multi-storey file is composed by :func:`asi_design.plan.building.compose`:
+    ``building`` holds what was read, ``levels`` where each storey lies on the sheet and
+    ``flights`` the stairs drawn on it; a one-storey plan leaves the three empty.
 
     Attributes:
         outline: outer face of the exterior wall; interior rings are courtyards.
@@ -190,6 +246,10 @@ class FloorPlan:
             entries are the loader's findings (an untagged prim ignored, a default filled in),
             which :func:`~asi_design.plan.checks.check_plan` lists; ``str()`` of either is a
             line of text.
+        building: the :class:`~asi_design.plan.building.Building` a composed plan was made
+            from (what its file holds and what it is written back as); ``None`` for one storey.
+        levels: where each storey lies on the composed sheet (:class:`Level`); empty for one storey.
+        flights: each stair flight drawn on the sheet (:class:`Flight`); empty for one storey.
     """
 
     name: str
@@ -206,9 +266,22 @@ class FloorPlan:
     elements: tuple[ElementSpec, ...] = ()
     source: str | None = field(default=None, compare=False)
     provenance: tuple[str | Issue, ...] = field(default=(), compare=False)
+    building: Any = field(default=None, compare=False, repr=False)
+    levels: tuple[Level, ...] = ()
+    flights: tuple[Flight, ...] = ()
 
     def __post_init__(self) -> None:
-        for name in ("walls", "doors", "exits", "hiding_places", "obstacles", "elements", "provenance"):
+        for name in (
+            "walls",
+            "doors",
+            "exits",
+            "hiding_places",
+            "obstacles",
+            "elements",
+            "provenance",
+            "levels",
+            "flights",
+        ):
             object.__setattr__(self, name, tuple(getattr(self, name)))
 
     # ------------------------------------------------------------------ lookups
@@ -231,9 +304,16 @@ class FloorPlan:
         return dataclasses.replace(self, **changes)
 
     # ------------------------------------------------------------------ derived geometry
+    @property
+    def storeys(self) -> int:
+        """How many storeys the plan holds (1 unless it was composed from a building)."""
+        return max(1, len(self.levels))
+
     @cached_property
     def area(self) -> float:
-        """Gross floor area in m2 (outline minus courtyards)."""
+        """Gross floor area in m2 (outline minus courtyards; every storey's, for a building)."""
+        if self.building is not None and self.levels:
+            return float(sum(s.plan.outline.area for s in self.building.storeys))
         return float(self.outline.area)
 
     @cached_property
@@ -294,7 +374,9 @@ class FloorPlan:
 
     # ------------------------------------------------------------------ identity
     def to_dict(self) -> dict[str, Any]:
-        """The plan as plain data with the keys of YAML format 1 (metres)."""
+        """The plan as plain data with the keys of YAML format 1 (metres); format 2 for a building."""
+        if self.building is not None and self.levels:
+            return self.building.to_dict()
         d: dict[str, Any] = {
             "asi_layout": 1,
             "name": self.name,

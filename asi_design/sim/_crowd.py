@@ -15,7 +15,9 @@ Two rules, each switched by ``SimConfig`` (docs/occupants.md):
   gate (``pool.cell_gate``) that admits one person per ``1 / (door_flow x (width - 2 x
   door_boundary))`` seconds: :func:`_gate_ok` hands out the passage before an occupant steps into
   the opening and records it (``OI_GATE``), so a wide opening admits several per step and a
-  narrow one makes the rest wait where they stand: queues form behind doors.
+  narrow one makes the rest wait where they stand: queues form behind doors. Each end of a
+  stair flight is a gate of the stair's capacity (``stair_flow`` per metre of its clear width
+  less ``stair_boundary`` each side), so queues form at stair entries the same way.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ from asi_design.sim._state import (
     P_FD_INV_JAM,
     P_FD_MIN,
     P_FLOW,
+    P_STAIR_BOUNDARY,
+    P_STAIR_FLOW,
     ST_ACTIVE,
 )
 from asi_design.sim.pool import LI_BIN_OFF, LI_CELL_OFF, LI_GATE_OFF, LI_NBX, LI_NBY, _dims
@@ -40,6 +44,9 @@ from asi_design.sim.pool import LI_BIN_OFF, LI_CELL_OFF, LI_GATE_OFF, LI_NBX, LI
 __all__: list[str] = []
 
 _MIN_WIDTH = 0.2  # m: an opening narrower than this after the boundary layers still passes someone
+_SFPE_A = 0.266  # persons/m2 -> speed: the SFPE hydraulic model's density constant (SI)
+_SFPE_FREE = 0.85  # the free speed's share of k (below 0.54 persons/m2)
+_SFPE_PEAK = 1.88  # persons/m2 at which the SFPE stair flow peaks
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -59,6 +66,29 @@ def _speed_factor(i, j, l, c, code, P, pool, st):
         return P[P_FD_MIN]
     f = 1.0 - math.exp(-P[P_FD_GAMMA] * (inv - P[P_FD_INV_JAM]))
     return max(f, P[P_FD_MIN])
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _stair_speed_factor(i, j, l, c, code, P, pool, st):
+    """The SFPE hydraulic model's speed fraction on a stair flight for occupant ``j`` (bin ahead).
+
+    ``S = k (1 - 0.266 D)`` for ``D >= 0.54`` persons/m2 and ``0.85 k`` below, as a fraction of
+    the free stair speed ``0.85 k``; its flow ``S D`` peaks at ``D = 1.88``, at the stair's
+    specific flow (``stair_flow``). Above that density the speed is held at its value there: the
+    flight's ends admit no more than that flow, so a denser crowd on the flight is the grid's
+    doing (no body exclusion, 0.5 m bins), and letting it slow further would jam the flight for
+    good. Weidmann's curve, for level floors, peaks lower once walking is slowed to stair speed.
+    """
+    lay_i, binv, cbin = pool.lay_i, pool.bin_inv_area, pool.cell_bin
+    oint, win = st.oint, st.bins
+    b = cbin[lay_i[l, LI_CELL_OFF] + c] + (code // 3 - 1) * lay_i[l, LI_NBX] + code - 3 * (code // 3) - 1
+    count = win[i, b]
+    if oint[i, j, OI_BIN] >= 0:
+        count -= 1
+    if count <= 0:
+        return 1.0
+    d = min(count * binv[lay_i[l, LI_BIN_OFF] + b], _SFPE_PEAK)
+    return min((1.0 - _SFPE_A * d) / _SFPE_FREE, 1.0)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -107,8 +137,13 @@ def _gate_ok(i, j, gate, l, tsec, P, pool, st):
     nxt = gates[i, gate]
     if nxt >= tsec + P[P_DT]:
         return False
-    w = max(gwidth[lay_i[l, LI_GATE_OFF] + gate] - 2.0 * P[P_BOUNDARY], _MIN_WIDTH)
-    gates[i, gate] = max(nxt, tsec) + 1.0 / (P[P_FLOW] * w)
+    gw = gwidth[lay_i[l, LI_GATE_OFF] + gate]
+    if gw < 0.0:  # a stair flight's end (its clear width stored negated): the stair's capacity
+        w = max(-gw - 2.0 * P[P_STAIR_BOUNDARY], _MIN_WIDTH)
+        gates[i, gate] = max(nxt, tsec) + 1.0 / (P[P_STAIR_FLOW] * w)
+    else:
+        w = max(gw - 2.0 * P[P_BOUNDARY], _MIN_WIDTH)
+        gates[i, gate] = max(nxt, tsec) + 1.0 / (P[P_FLOW] * w)
     oint[i, j, OI_GATE] = gate
     return True
 

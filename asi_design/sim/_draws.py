@@ -41,13 +41,22 @@ from asi_design.sim.pool import (
     F_FLOOR,
     F_SPAWN,
     LI_FLOOR_OFF,
+    LI_LEVEL_OFF,
     LI_NFLOOR,
+    LI_NLEVELS,
     LI_NSPAWN,
     LI_SP_C0,
     LI_SP_C1,
     LI_SP_R0,
     LI_SP_R1,
     LI_SPAWN_OFF,
+    LV_C0,
+    LV_C1,
+    LV_FLOOR_HI,
+    LV_FLOOR_LO,
+    LV_OCC_END,
+    LV_R0,
+    LV_R1,
     _dims,
 )
 
@@ -71,6 +80,24 @@ def _occupant_attributes(i, j, P, st):
     oreact[i, j] = int(round(rt / dt))
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def _level_of(l, j, n, pool):
+    """The ``pool.level_i`` row of the storey slot ``j`` of ``n`` starts on (a building's storeys
+    get the plan's shares of occupants, the lowest storey the first slots)."""
+    lay_i, lev = pool.lay_i, pool.level_i
+    nl = lay_i[l, LI_NLEVELS]
+    off = lay_i[l, LI_LEVEL_OFF]
+    total = lev[off + nl - 1, LV_OCC_END]
+    target = (j * total) // n if n > 0 else 0
+    for k in range(nl):
+        if target < lev[off + k, LV_OCC_END] and lev[off + k, LV_FLOOR_HI] > lev[off + k, LV_FLOOR_LO]:
+            return off + k
+    for k in range(nl - 1, -1, -1):  # storeys of no occupants of their own: the highest with floor
+        if lev[off + k, LV_FLOOR_HI] > lev[off + k, LV_FLOOR_LO]:
+            return off + k
+    return off
+
+
 @njit(cache=True, _nrt=False)
 def _reset_sequential(i, l, n, P, pool, st):
     """The study's draws: spawn, then per occupant a floor cell, offsets, speed, reaction, all in
@@ -85,8 +112,15 @@ def _reset_sequential(i, l, n, P, pool, st):
     e_f[i, EF_X] = x0 + (c % nx + _unif(e_rng, i)) * cell
     e_f[i, EF_Y] = y0 + (c // nx + _unif(e_rng, i)) * cell
     e_f[i, EF_H] = (_unif(e_rng, i) * 2.0 - 1.0) * math.pi
+    nlev = lay_i[l, LI_NLEVELS]
     for j in range(n):
-        c = floor[lay_i[l, LI_FLOOR_OFF] + min(int(_unif(e_rng, i) * nfloor), nfloor - 1)]
+        if nlev > 0:  # a building: the slot's storey, then a cell of its floor
+            r = _level_of(l, j, n, pool)
+            lo = pool.level_i[r, LV_FLOOR_LO]
+            k = pool.level_i[r, LV_FLOOR_HI] - lo
+            c = floor[lay_i[l, LI_FLOOR_OFF] + lo + min(int(_unif(e_rng, i) * k), k - 1)]
+        else:
+            c = floor[lay_i[l, LI_FLOOR_OFF] + min(int(_unif(e_rng, i) * nfloor), nfloor - 1)]
         ox[i, j] = x0 + (c % nx + _unif(e_rng, i)) * cell
         oy[i, j] = y0 + (c // nx + _unif(e_rng, i)) * cell
         ogoal[i, j] = cnear[off + c]
@@ -136,15 +170,33 @@ def _reset_common(i, l, n, key, P, pool, st):
     e_f[i, EF_Y] = py
     e_f[i, EF_H] = (_unif(e_rng, i) * 2.0 - 1.0) * math.pi
     # the occupants: slot j from sub-stream TAG_SLOT + j, attributes first, then its start
+    nlev = lay_i[l, LI_NLEVELS]
+    lev = pool.level_i
     for j in range(n):
         e_rng[i, RNG_STREAM] = _substream(key, TAG_SLOT + j)
         _occupant_attributes(i, j, P, st)
         c = -1
         qx = np.float32(0.0)
         qy = np.float32(0.0)
+        # the box: the whole grid, or on a building the slot's storey's cells
+        bx0 = 0.0
+        by0 = 0.0
+        bw = np.float64(nx)
+        bh = np.float64(ny)
+        r = -1
+        if nlev > 0:
+            r = _level_of(l, j, n, pool)
+            bx0 = np.float64(lev[r, LV_C0])
+            by0 = np.float64(lev[r, LV_R0])
+            bw = np.float64(lev[r, LV_C1] - lev[r, LV_C0] + 1)
+            bh = np.float64(lev[r, LV_R1] - lev[r, LV_R0] + 1)
         for _t in range(_TRIES):
-            qx = np.float32(x0 + _unif(e_rng, i) * nx * cell)
-            qy = np.float32(y0 + _unif(e_rng, i) * ny * cell)
+            if nlev > 0:
+                qx = np.float32(x0 + (bx0 + _unif(e_rng, i) * bw) * cell)
+                qy = np.float32(y0 + (by0 + _unif(e_rng, i) * bh) * cell)
+            else:
+                qx = np.float32(x0 + _unif(e_rng, i) * nx * cell)
+                qy = np.float32(y0 + _unif(e_rng, i) * ny * cell)
             # the cell exactly as the step will locate the stored (float32) position
             if inv_cell > 0.0:
                 row = int((np.float64(qy) - y0) * inv_cell)
@@ -155,7 +207,13 @@ def _reset_common(i, l, n, key, P, pool, st):
             if 0 <= row < ny and 0 <= col < nx and flags[off + row * nx + col] & F_FLOOR:
                 c = row * nx + col
                 break
-        if c < 0:
+        if c < 0 and r >= 0:
+            lo = lev[r, LV_FLOOR_LO]
+            k = lev[r, LV_FLOOR_HI] - lo
+            c = floor[lay_i[l, LI_FLOOR_OFF] + lo + min(int(_unif(e_rng, i) * k), k - 1)]
+            qx = np.float32(x0 + (c % nx + 0.5) * cell)
+            qy = np.float32(y0 + (c // nx + 0.5) * cell)
+        elif c < 0:
             c = floor[lay_i[l, LI_FLOOR_OFF] + min(int(_unif(e_rng, i) * nfloor), nfloor - 1)]
             qx = np.float32(x0 + (c % nx + 0.5) * cell)
             qy = np.float32(y0 + (c // nx + 0.5) * cell)

@@ -22,10 +22,11 @@ import numpy as np
 from numba import njit
 
 from asi_design.sim._behaviour import _advance_events, _decide, _perceive
-from asi_design.sim._crowd import _gate_ok, _rebin, _speed_factor
+from asi_design.sim._crowd import _gate_ok, _rebin, _speed_factor, _stair_speed_factor
 from asi_design.sim._sensor import _cast, _cull, _see, _trace
 from asi_design.sim._state import (
     _GOAL_HIDING,
+    DIR_JUMP,
     DIR_SELF,
     EF_SHOT_X,
     EF_SHOT_Y,
@@ -59,6 +60,7 @@ from asi_design.sim._state import (
     P_SHOOTER,
     P_SIGHT,
     P_SIGHT_R2,
+    P_STAIR_SLOW,
     P_T_INC,
     P_T_REW,
     REACT_NEVER,
@@ -72,7 +74,7 @@ from asi_design.sim._state import (
     ST_HARMED_SHELTERED,
     ST_SHELTERED,
 )
-from asi_design.sim.pool import F_NEAR_EXIT, LI_NEVENTS
+from asi_design.sim.pool import F_NEAR_EXIT, F_STAIR, LI_NEVENTS
 
 __all__: list[str] = []
 
@@ -166,23 +168,54 @@ def _walk(i, j, l, step, tsec, slot, fo, stale, crowd, flow, runhide, lock_shut,
             code = np.int64(fdir[g.field_off + goal * g.n_cells + c])
         if code < 0 or code == DIR_SELF:
             break
-        d_row = code // 3
-        n_col = col + code - 3 * d_row - 1
-        n_row = row + d_row - 1
+        jump = code == DIR_JUMP
+        if jump:  # a stair link: the paired cell at the flight's end or on the storey
+            nflat = np.int64(pool.cell_link[g.cell_off + c])
+            n_row = nflat // g.nx
+            n_col = nflat - n_row * g.nx
+        else:
+            d_row = code // 3
+            n_col = col + code - 3 * d_row - 1
+            n_row = row + d_row - 1
         gn = -1
         if flow:  # entering a door or exit takes a passage of its capacity
             gn = pool.cell_gate[g.cell_off + n_row * g.nx + n_col]
             if gn >= 0 and gn != pool.cell_gate[g.cell_off + c] and not _gate_ok(i, j, gn, l, tsec, P, pool, st):
                 break
-        if not slowed:  # the crowd ahead sets this step's speed (Weidmann) ...
-            if gn < 0 or oint[i, j, OI_GATE] != gn:  # ... except through an opening it holds a passage of:
-                rem *= _speed_factor(i, j, l, c, code, P, pool, st)  # the capacity sets that flow
-            slowed = True
         tx = g.x0 + (n_col + 0.5) * g.cell
         ty = g.y0 + (n_row + 0.5) * g.cell
+        if jump:  # walking through a link takes no time: the flight's corridor holds the walk
+            px = tx
+            py = ty
+            row = n_row
+            col = n_col
+            at_centre = True
+            continue
+        on_stair = pool.cell_flags[g.cell_off + n_row * g.nx + n_col] & F_STAIR
+        if not slowed:  # the crowd ahead sets this step's speed (Weidmann; on a stair, SFPE) ...
+            if gn < 0 or oint[i, j, OI_GATE] != gn:  # ... except through an opening it holds a passage of:
+                if on_stair:  # the capacity sets that flow
+                    rem *= _stair_speed_factor(i, j, l, c, code, P, pool, st)
+                else:
+                    rem *= _speed_factor(i, j, l, c, code, P, pool, st)
+            slowed = True
         ddx = tx - px
         ddy = ty - py
         d = math.sqrt(ddx * ddx + ddy * ddy)
+        if on_stair:
+            d *= P[P_STAIR_SLOW]  # on a flight a metre costs occupant_speed / stair_speed metres of the step
+            if d <= rem:
+                px = tx
+                py = ty
+                rem -= d
+                row = n_row
+                col = n_col
+                at_centre = True
+            else:
+                px += ddx * (rem / d)
+                py += ddy * (rem / d)
+                rem = 0.0
+            continue
         if d <= rem:
             px = tx
             py = ty

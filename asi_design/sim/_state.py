@@ -98,13 +98,18 @@ __all__ = [
     P_RUNHIDE,
     P_DANGER_R2,
     P_LOCK_SHUT,
-) = range(60)
-N_P = 60
+    # stairs (a composed building's flights; docs/occupants.md, "Stairs")
+    P_STAIR_FLOW,
+    P_STAIR_BOUNDARY,
+    P_STAIR_SLOW,
+) = range(63)
+N_P = 63
 # P_CONE..P_CONE_SA_SRM: the sensor's view-cone cull, fixed by the ray fan (see _sensor._cull)
 # P_TIMEOUT: steps of the no-target timeout (or of the observation's scale when P_TIMEOUT_ENDS is 0);
 # P_RESPONSE: steps until armed response, -1 for never
 # P_FLOW: door_flow (persons/s/m), 0 = doors of unlimited capacity; P_ALARM: steps from the first shot
-# to the alarm, -1 for none; P_CUE_EVERY: steps between sight checks; P_SIGHT_R2, P_DANGER_R2: squared m
+# to the alarm, -1 for none; P_STAIR_SLOW: occupant_speed / stair_speed, the factor a step on a
+# flight's cells costs; P_CUE_EVERY: steps between sight checks; P_SIGHT_R2, P_DANGER_R2: squared m
 
 # --- per-env integer state columns (int64) ---------------------------------------------------
 # EI_NLIVE: length of the env's live-occupant list (``olive``): the occupants still in play,
@@ -168,6 +173,7 @@ HIT_MISS, HIT_EXTERIOR, HIT_INTERIOR, HIT_OCCUPANT = range(4)
 # next-hop direction codes of the pool's field table: (d_row + 1) * 3 + (d_col + 1); DIR_SELF on
 # a goal cell, -1 where the goal is out of reach
 DIR_SELF = 4
+DIR_JUMP = 9  # through a stair link: the next cell is ``pool.cell_link`` of this one
 
 # e_rng columns: the stream being drawn from (the episode's, or a sub-stream under common draws)
 # and the episode's key (what the records and the shooters' PolicyState read)
@@ -321,6 +327,9 @@ def params_from_config(cfg) -> np.ndarray:
     p[P_RUNHIDE] = 1.0 if cfg.run_hide else 0.0
     p[P_DANGER_R2] = cfg.danger_radius**2
     p[P_LOCK_SHUT] = 1.0 if cfg.lock_shuts_out else 0.0
+    p[P_STAIR_FLOW] = cfg.stair_flow
+    p[P_STAIR_BOUNDARY] = cfg.stair_boundary
+    p[P_STAIR_SLOW] = cfg.occupant_speed / cfg.stair_speed
     return p
 
 

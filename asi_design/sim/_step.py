@@ -53,6 +53,7 @@ from asi_design.sim._state import (
     P_RESPONSE,
     P_SH_STEP,
     P_SHOOTER,
+    P_STAIR_SLOW,
     P_TIME_PEN,
     P_TIMEOUT,
     P_TIMEOUT_ENDS,
@@ -62,7 +63,7 @@ from asi_design.sim._state import (
     SC_KIND,
     ST_SHELTERED,
 )
-from asi_design.sim.pool import _dims
+from asi_design.sim.pool import F_STAIR, _dims
 
 __all__: list[str] = []
 
@@ -94,10 +95,13 @@ def _move_shooter(i, a, tsec, P, pool, st, g):
     e_f[i, EF_H] = h
     bump = 0
     if a == 0 or a == 1 or a == 2:
-        xn = x + P[P_SH_STEP] * math.cos(h)
-        yn = y + P[P_SH_STEP] * math.sin(h)
         c0 = int(math.floor((x - g.x0) / g.cell))
         r0 = int(math.floor((y - g.y0) / g.cell))
+        step = P[P_SH_STEP]
+        if pool.cell_flags[g.cell_off + r0 * g.nx + c0] & F_STAIR:
+            step /= P[P_STAIR_SLOW]  # on a flight the shooter climbs at stair speed, as occupants do
+        xn = x + step * math.cos(h)
+        yn = y + step * math.sin(h)
         c1 = int(math.floor((xn - g.x0) / g.cell))
         r1 = int(math.floor((yn - g.y0) / g.cell))
         if c1 != c0 or r1 != r0:
@@ -107,6 +111,13 @@ def _move_shooter(i, a, tsec, P, pool, st, g):
                 bump = _shooter_blocked(flags, clock, off, ny, nx, r0, c1, tsec)
                 if bump == 0:
                     bump = _shooter_blocked(flags, clock, off, ny, nx, r1, c0, tsec)
+            if bump == 0:
+                to = pool.cell_link[off + r1 * nx + c1]
+                if to >= 0 and pool.cell_link[off + r0 * nx + c0] < 0:
+                    # stepping onto a stair's entry row takes the shooter through the link, to the
+                    # centre of the paired cell (on the flight, or on the storey at its other end)
+                    xn = g.x0 + (to % nx + 0.5) * g.cell
+                    yn = g.y0 + (to // nx + 0.5) * g.cell
         if bump == 0:
             e_f[i, EF_X] = xn
             e_f[i, EF_Y] = yn

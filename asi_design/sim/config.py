@@ -47,15 +47,16 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
-from asi_design.core.defaults import DOOR_FLOW
+from asi_design.core.defaults import DOOR_FLOW, STAIR_BOUNDARY, STAIR_FLOW, STAIR_SPEED
 from asi_design.core.errors import SimulationError, UnknownNameError
 from asi_design.core.fields import check_fields, flag, number, whole
 from asi_design.core.registry import suggest
 
 __all__ = [
     "ACTION_NAMES",
+    "LATER_FIELDS",
     "N_ACTIONS",
     "OBS_TIMEOUT_SCALE",
     "PRESETS",
@@ -95,6 +96,11 @@ STUDY_OCCUPANTS = {
 walks at constant speed to the nearest exit, entrance or hiding place with room, through doors of
 unlimited capacity. The ``paper`` preset uses it; ``SimConfig.preset("default", **STUDY_OCCUPANTS)``
 is the product's incident with the study's occupants (``bench_env``, ``bench_study``)."""
+
+
+LATER_FIELDS: dict[str, Any] = {"stair_flow": STAIR_FLOW, "stair_boundary": STAIR_BOUNDARY, "stair_speed": STAIR_SPEED}
+"""Fields added after configurations were first stored, with their defaults: ``to_dict`` leaves
+them out at those defaults (the stairs of issue 27), so stored hashes do not move."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -178,6 +184,12 @@ class SimConfig:
             ``door_boundary`` 0.15. ``None`` (``paper``): unlimited.
         door_boundary: metres taken off each side of an opening's clear width before
             ``door_flow`` applies (SFPE's boundary layer: 0.15 m for doors); default 0.
+        stair_flow, stair_boundary, stair_speed: a stair flight's capacity per metre of
+            effective width (1.01 persons/s), the width lost each side (0.15 m) and the
+            walking speed along its slope (0.918 m/s; each occupant's own speed scaled by
+            ``stair_speed / occupant_speed``): the SFPE handbook's 7/11 stair
+            (:data:`~asi_design.core.defaults.STAIR_FLOW`). Only buildings of several storeys
+            have stairs; the capacity applies where ``door_flow`` does.
 
     Awareness (docs/occupants.md):
         awareness: instead of one freeze for everyone, each occupant starts to respond at its
@@ -230,6 +242,8 @@ class SimConfig:
         lock_shuts_out: a hiding place that locks (``lockable_room``) admits nobody once locked;
             those on their way choose again. Default true; ``paper`` false (anyone gets in).
     """
+
+    PLAIN_BY_TO_DICT: ClassVar[bool] = True  # canonical.plain and config_hash read to_dict (LATER_FIELDS)
 
     # Storage stays flat: the kernel, the run store and every caller read ``cfg.occupant_speed``.
     # Each field's range is its metadata (asi_design.core.fields); __post_init__ checks them all,
@@ -357,6 +371,26 @@ class SimConfig:
     door_boundary: float = field(
         default=0.0,
         metadata=number(ge=0, unit="m", doc="width taken off each side of an opening before `door_flow` (SFPE: 0.15)"),
+    )
+    stair_flow: float = field(
+        default=STAIR_FLOW,
+        metadata=number(
+            gt=0,
+            unit="persons/s per m",
+            doc="a stair's capacity per metre of effective width (SFPE, 7/11 stair: 1.01); applies with `door_flow`",
+        ),
+    )
+    stair_boundary: float = field(
+        default=STAIR_BOUNDARY,
+        metadata=number(ge=0, unit="m", doc="width taken off each side of a stair before `stair_flow` (SFPE: 0.15)"),
+    )
+    stair_speed: float = field(
+        default=STAIR_SPEED,
+        metadata=number(
+            gt=0,
+            unit="m/s",
+            doc="walking speed along a stair's slope, as `occupant_speed` is on the flat (SFPE, 7/11 stair: 0.918)",
+        ),
     )
     awareness: bool = field(
         default=True,
@@ -514,9 +548,18 @@ class SimConfig:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
+        """Every field, except those of :data:`LATER_FIELDS` at their defaults.
+
+        What a configuration is stored and hashed by (run stores, results.json, model metadata):
+        a field added after runs were stored is written only when it is set, so every
+        configuration that leaves it alone keeps its hash and its stored runs stay its own.
+        """
         d = dataclasses.asdict(self)
         if d["occupants_range"] is not None:
             d["occupants_range"] = list(d["occupants_range"])
+        for name, default in LATER_FIELDS.items():
+            if d[name] == default:
+                del d[name]
         return d
 
     @classmethod

@@ -101,6 +101,7 @@ class OccupantSettings(_Group):
     count: int | None = _in("occupants")
     count_range: tuple[int, int] | None = _in("occupants_range")
     speed: float = _in("occupant_speed")
+    stair_speed: float = _in("stair_speed")
     speed_sd: float = _in("speed_sd")
     speed_min: float = _in("speed_min")
     speed_max: float = _in("speed_max")
@@ -124,6 +125,8 @@ class CrowdSettings(_Group):
     min_speed_factor: float = _in("min_speed_factor")
     door_flow: float | None = _in("door_flow")
     door_boundary: float = _in("door_boundary")
+    stair_flow: float = _in("stair_flow")
+    stair_boundary: float = _in("stair_boundary")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -20,6 +20,7 @@ from numba import njit
 from scipy import ndimage
 
 from asi_design.core.errors import SimulationError
+from asi_design.sim._state import DIR_JUMP
 from asi_design.world.grid import GOAL_HIDING, WALL_EXTERIOR, Grid, NavFields
 
 __all__ = [
@@ -51,6 +52,7 @@ F_LOCK = 8  # the cell has a lock time: it blocks sight once that passes (only s
 F_NEAR_EXIT = 16  # an exit cell lies among the cell and its 8 neighbours (else a move within them can't evacuate)
 F_FLOOR = 32  # an occupant may start here (walkable, inside, no exit, no hiding place): the floor-cell list's cells
 F_SPAWN = 64  # the shooter may start here (spawn area, not blocked): the spawn-cell list's cells
+F_STAIR = 128  # a stair flight's cell: a step onto it costs occupant_speed / stair_speed (P_STAIR_SLOW)
 NEVER = np.float32(1e30)  # lock / protect time that never comes (no inf inside the kernel)
 
 # Columns of LayoutPool.lay_i
@@ -91,8 +93,15 @@ NEVER = np.float32(1e30)  # lock / protect time that never comes (no inf inside 
     LI_ROUTE_OFF,
     LI_NEVENTS,
     LI_EVENT_OFF,
-) = range(31)
-N_LI = 31
+    LI_NLEVELS,
+    LI_LEVEL_OFF,
+) = range(33)
+N_LI = 33
+# Columns of LayoutPool.level_i, one row per storey of a composed building (none on one storey):
+# its slice of the layout's floor-cell list, the plan's occupants on it and the storeys below
+# (cumulative), and its cells' bounding box (rows, columns, inclusive), where common draws sample.
+LV_FLOOR_LO, LV_FLOOR_HI, LV_OCC_END, LV_R0, LV_C0, LV_R1, LV_C1 = range(7)
+N_LV = 7
 # Columns of LayoutPool.lay_f: cell size (m), grid origin (m), 1 / cell where that is exact (else 0)
 LF_CELL, LF_X0, LF_Y0, LF_INV_CELL = range(4)
 N_LF = 4
@@ -137,6 +146,8 @@ class PoolArrays(NamedTuple):
     event_kind: np.ndarray
     hide_shut: np.ndarray
     cell_bin: np.ndarray
+    cell_link: np.ndarray
+    level_i: np.ndarray
 
 
 class Dims(NamedTuple):
@@ -222,6 +233,8 @@ class LayoutPool:
     event_kind: np.ndarray  # int8 EV_PHASE / EV_LOCK
     hide_shut: np.ndarray  # float32 per hiding place: its lock time when a lock protects it, else NEVER
     cell_bin: np.ndarray  # int32 density bin (layout-local, ring included) of every cell
+    cell_link: np.ndarray  # int32 layout-local cell a stair link leads to, -1 (DIR_JUMP's target)
+    level_i: np.ndarray  # int64 (sum of storeys, N_LV): each storey's floor slice, occupants and box
     max_exits: int
     max_hiding: int
     max_gates: int
@@ -261,6 +274,8 @@ class LayoutPool:
                 "evk",
                 "shut",
                 "cbin",
+                "link",
+                "levels",
             )
         }
         sizes = dict.fromkeys(parts, 0)
@@ -305,10 +320,20 @@ class LayoutPool:
             if spawn.size == 0:
                 raise SimulationError(f"{where}: the shooter spawn area has no free cell")
             floor_mask = (~grid.blocks_occupants & grid.inside & (grid.exit_id < 0) & (grid.hiding_id < 0)).ravel()
+            stair = np.zeros(n, bool) if grid.flight_id is None else grid.flight_id.ravel() >= 0
+            floor_mask &= ~stair  # nobody starts on a stair
             if grid.sealed is not None:  # nobody stands in a shaft or a room without a door
                 floor_mask &= ~grid.sealed.ravel()
             floor = np.flatnonzero(floor_mask).astype(np.int32)
-            flags = flags | floor_mask.astype(np.uint8) * F_FLOOR | spawn_mask.astype(np.uint8) * F_SPAWN
+            levels = _levels(grid, floor)
+            if levels is not None:  # a building: the floor list storey by storey
+                floor, levels = levels
+            flags = (
+                flags
+                | floor_mask.astype(np.uint8) * F_FLOOR
+                | spawn_mask.astype(np.uint8) * F_SPAWN
+                | stair.astype(np.uint8) * F_STAIR
+            )
             # the box of the spawn area as drawn, before elements block cells of it: variants that
             # block some spawn cells still sample the same candidates
             sp_rows, sp_cols = np.nonzero(grid.spawn)
@@ -360,6 +385,8 @@ class LayoutPool:
                 LI_ROUTE_OFF: sizes["route"],
                 LI_NEVENTS: len(evt),
                 LI_EVENT_OFF: sizes["evt"],
+                LI_NLEVELS: 0 if levels is None else len(levels),
+                LI_LEVEL_OFF: sizes["levels"] // N_LV,
             }
             for k, v in row.items():
                 lay_i[li, k] = v
@@ -370,7 +397,8 @@ class LayoutPool:
             dist = np.concatenate(
                 [np.where(np.isfinite(ph.dist), ph.dist, NEVER).astype(np.float32).ravel() for ph in phases]
             )
-            hops = np.concatenate([_hop_directions(ph.next_hop) for ph in phases])
+            hops = np.concatenate([_hop_directions(ph.next_hop, grid.link) for ph in phases])
+            link = np.full(n, -1, np.int32) if grid.link is None else grid.link.astype(np.int32).ravel()
             route = np.asarray(nav.node_next, np.int16)
             if route.shape != (len(phases), G, N):
                 raise SimulationError(f"{where}: building-graph routes do not match the goals and nodes")
@@ -399,6 +427,8 @@ class LayoutPool:
                 ("evt", evt),
                 ("evk", evk),
                 ("shut", shut),
+                ("link", link),
+                ("levels", np.zeros((0, N_LV), np.int64) if levels is None else levels),
             ):
                 parts[key].append(arr)
                 sizes[key] += arr.size
@@ -439,6 +469,10 @@ class LayoutPool:
             event_kind=cat("evk", np.int8),
             hide_shut=cat("shut", np.float32),
             cell_bin=cat("cbin", np.int32),
+            cell_link=cat("link", np.int32),
+            level_i=np.ascontiguousarray(
+                np.concatenate(parts["levels"]).astype(np.int64) if sizes["levels"] else np.zeros((1, N_LV), np.int64)
+            ),
             max_exits=max(1, int(lay_i[:, LI_NEXITS].max())),
             max_hiding=max(1, int(lay_i[:, LI_NHIDE].max())),
             max_gates=max(1, int(lay_i[:, LI_NGATES].max())),
@@ -453,9 +487,35 @@ class LayoutPool:
         return self.lay_i[:, LI_NOCC].copy()
 
 
+def _levels(grid: Grid, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """A building's floor cells ordered storey by storey and its :data:`N_LV` columns per storey.
+
+    Each storey gets the share of the plan's occupants its own plan asks for
+    (``grid.meta["level_occupants"]``), so a run of another total keeps the proportions.
+    ``None`` for a one-storey grid, whose floor list stays as it is.
+    """
+    if grid.level_id is None or not grid.level_names:
+        return None
+    lv = grid.level_id.ravel()[floor]
+    order = np.argsort(lv, kind="stable")
+    floor = floor[order]
+    lv = lv[order]
+    counts = list(grid.meta.get("level_occupants", ())) or [0] * len(grid.level_names)
+    rows = []
+    occ = 0
+    for k in range(len(grid.level_names)):
+        lo, hi = np.searchsorted(lv, k, "left"), np.searchsorted(lv, k, "right")
+        occ += int(counts[k]) if hi > lo else 0
+        cells = np.flatnonzero(grid.level_id.ravel() == k)
+        r, c = np.divmod(cells, grid.nx) if len(cells) else (np.zeros(1, np.int64), np.zeros(1, np.int64))
+        rows.append([lo, hi, occ, r.min(), c.min(), r.max(), c.max()])
+    return floor.astype(np.int32), np.asarray(rows, np.int64)
+
+
 def _gates(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
-    """Per cell, the opening it belongs to (exit ``k`` is gate ``k``, door ``d`` gate ``n_exits + d``),
-    and each gate's clear width; an opening without a known width gets its cells' extent."""
+    """Per cell, the opening it belongs to (exit ``k`` is gate ``k``, door ``d`` gate ``n_exits + d``,
+    then each stair flight's lower and upper end), and each gate's clear width; an opening without
+    a known width gets its cells' extent. A flight end's width is stored negated (``_gate_ok``)."""
     E = len(grid.exit_names)
     gate = np.where(grid.exit_id >= 0, grid.exit_id, -1).astype(np.int16)
     widths = (
@@ -472,6 +532,12 @@ def _gates(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
             if len(grid.door_width) == D
             else [_extent(door == d, grid.cell) for d in range(D)]
         )
+    if grid.flight_end is not None and grid.flight_names:  # each flight's two ends, after the doors
+        first = len(widths)
+        ends = grid.flight_end
+        gate = np.where((ends >= 0) & (gate < 0), first + ends, gate).astype(np.int16)
+        for w in grid.flight_width:  # negated: the kernel applies the stair's capacity to these
+            widths += [-float(w), -float(w)]
     return gate.ravel(), np.asarray(widths, np.float32)
 
 
@@ -526,20 +592,27 @@ def _protect_from(grid: Grid, H: int) -> np.ndarray:
     return np.where(np.isfinite(t), np.minimum(t, float(NEVER)), NEVER).astype(np.float32)
 
 
-def _hop_directions(next_hop: np.ndarray) -> np.ndarray:
+def _hop_directions(next_hop: np.ndarray, link: np.ndarray | None = None) -> np.ndarray:
     """``(G, ny, nx)`` next-hop cells as int8 direction codes ``(d_row + 1) * 3 + (d_col + 1)``.
 
     The walk graph joins 8-neighbours only, so a hop fits a byte: the table the occupants read
-    every step shrinks fourfold and the kernel needs no division to find the hop's cell.
+    every step shrinks fourfold and the kernel needs no division to find the hop's cell. The one
+    exception is a stair link (a composed building's ``Grid.link``): a hop to the cell a link
+    leads to is ``DIR_JUMP``.
     """
     G, ny, nx = next_hop.shape
     hop = next_hop.reshape(G, ny * nx).astype(np.int64)
-    here = np.arange(ny * nx)
+    here = np.arange(ny * nx)[None, :]
     d_row = np.where(hop >= 0, hop // nx - here // nx, 0)
     d_col = np.where(hop >= 0, hop % nx - here % nx, 0)
-    if np.abs(d_row).max(initial=0) > 1 or np.abs(d_col).max(initial=0) > 1:
+    far = (np.abs(d_row) > 1) | (np.abs(d_col) > 1)
+    jump = np.zeros_like(far)
+    if link is not None:
+        jump = far & (hop == link.reshape(1, -1).astype(np.int64)) & (hop >= 0)
+    if (far & ~jump).any():
         raise SimulationError("navigation fields: a next hop is not a neighbouring cell")
-    return np.where(hop >= 0, (d_row + 1) * 3 + (d_col + 1), -1).astype(np.int8).ravel()
+    codes = np.where(hop >= 0, (d_row + 1) * 3 + (d_col + 1), -1)
+    return np.where(jump, DIR_JUMP, codes).astype(np.int8).ravel()
 
 
 def _exact_inverse(cell: float) -> float:

@@ -63,6 +63,10 @@ class Grid:
             the openings whose capacity the congestion model enforces.
         door_names, door_width: the plan's doors (their id, else ``door-K``, K counting from 1)
             and clear widths in metres; ``exit_width``: the clear width of each open exit.
+        link, flight_id, flight_end, level_id: a composed building's stairs and storeys
+            (:mod:`asi_design.world.stairs`); ``None`` on a one-storey plan.
+        flight_names, flight_width: each stair flight's id (``<stair>:<lower>-<upper>``) and
+            clear width; ``level_names``, ``level_elevation``: each storey's id and elevation.
     """
 
     cell: float
@@ -94,6 +98,14 @@ class Grid:
     plan_name: str = ""
     plan_fingerprint: str = ""
     meta: dict = field(default_factory=dict)
+    link: np.ndarray | None = None
+    flight_id: np.ndarray | None = None
+    flight_end: np.ndarray | None = None
+    level_id: np.ndarray | None = None
+    flight_names: tuple[str, ...] = ()
+    flight_width: tuple[float, ...] = ()
+    level_names: tuple[str, ...] = ()
+    level_elevation: tuple[float, ...] = ()
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -21,11 +21,13 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
 from asi_design.world.grid import GOAL_ENTRANCE, GOAL_EXIT, GOAL_HIDING, Grid, NavFields, NavPhase
+from asi_design.world.stairs import link_pairs
 
 if TYPE_CHECKING:  # networkx costs 0.15 s to import: only the graph builders need it
     import networkx as nx
 
 __all__ = [
+    "LINK_COST",
     "Reachability",
     "WalkGraph",
     "cell_index",
@@ -36,6 +38,10 @@ __all__ = [
     "walk_csr",
     "walk_graph",
 ]
+
+LINK_COST = 1e-3
+"""m: the walk graph's length of a stair link (csgraph drops edges of length 0); the flight's
+walking length is its corridor's."""
 
 # (drow, dcol) of the four forward neighbours; the other four are their reverses.
 _STEPS = ((0, 1), (1, 0), (1, 1), (1, -1))
@@ -87,6 +93,11 @@ def walk_csr(grid: Grid, walk: np.ndarray | None = None) -> WalkGraph:
         src += [cell_node[a], cell_node[b]]
         dst += [cell_node[b], cell_node[a]]
         wts.append(np.full(2 * len(a), w))
+    la, lb = link_pairs(grid.link, walk)
+    if len(la):  # a stair's ends and the storeys' floors: one step of LINK_COST (each direction listed)
+        src.append(cell_node[la])
+        dst.append(cell_node[lb])
+        wts.append(np.full(len(la), LINK_COST))
     n = len(node_cell)
     m = csr_matrix((np.concatenate(wts), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
     return WalkGraph(m, node_cell, cell_node, (ny, nx_))

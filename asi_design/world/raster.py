@@ -342,7 +342,16 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
             cells = cells_touched(area, frame)
         hiding_id[cells & free] = k
 
-    sealed = _sealed(~blocks_occupants | shut, is_exit | shut | (hiding_id >= 0)) & ~shut
+    flights = None
+    if plan.flights:
+        from asi_design.world.stairs import rasterize_flights
+
+        corridors = [cells_inside(fl.corridor, frame) for fl in plan.flights]
+        flights = rasterize_flights(plan, frame, ~blocks_occupants & ~is_exit, floor, corridors)
+    sealed = (
+        _sealed(~blocks_occupants | shut, is_exit | shut | (hiding_id >= 0), None if flights is None else flights.link)
+        & ~shut
+    )
 
     spawn = np.zeros(shape, bool)
     if plan.shooter_spawn is not None:
@@ -375,19 +384,40 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
         blocked_exits=blocked,
         plan_name=plan.name,
         plan_fingerprint=plan.fingerprint(),
-        meta={"occupant_count": int(plan.occupant_count)},
+        meta={"occupant_count": int(plan.occupant_count)}
+        | ({"level_occupants": tuple(lv.occupant_count for lv in plan.levels)} if plan.levels else {}),
+        link=None if flights is None else flights.link,
+        flight_id=None if flights is None else flights.flight_id,
+        flight_end=None if flights is None else flights.flight_end,
+        level_id=None if flights is None else flights.level_id,
+        flight_names=tuple(f.id for f in plan.flights),
+        flight_width=tuple(float(f.width) for f in plan.flights),
+        level_names=tuple(lv.id for lv in plan.levels),
+        level_elevation=tuple(float(lv.elevation) for lv in plan.levels),
     )
 
 
-def _sealed(walkable: np.ndarray, goals: np.ndarray) -> np.ndarray:
+def _sealed(walkable: np.ndarray, goals: np.ndarray, link: np.ndarray | None = None) -> np.ndarray:
     """Walkable cells whose region holds no goal cell.
 
     Regions are 4-connected: occupants step diagonally only where both orthogonal neighbours are
-    free (no corner cutting), so their 8-connected walk graph has exactly these components.
+    free (no corner cutting), so their 8-connected walk graph has exactly these components. A
+    stair's links join the regions at their two cells (a storey reached by a stair is not sealed).
     """
     label, n = ndimage.label(walkable)
     if not n:
         return np.zeros(walkable.shape, bool)
+    if link is not None and (link >= 0).any():
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        a = np.flatnonzero(link.ravel() >= 0)
+        la, lb = label.ravel()[a], label.ravel()[link.ravel()[a]]
+        keep = (la > 0) & (lb > 0)
+        joined = coo_matrix((np.ones(int(keep.sum())), (la[keep], lb[keep])), shape=(n + 1, n + 1))
+        _, comp = connected_components(joined, directed=False)
+        label = np.where(label > 0, comp[label] + 1, 0)
+        n = int(label.max())
     has_goal = np.zeros(n + 1, bool)
     has_goal[np.unique(label[goals & walkable])] = True
     has_goal[0] = True  # the background is not a region

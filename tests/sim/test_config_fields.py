@@ -20,7 +20,7 @@ import pytest
 from asi_design.core.canonical import config_hash
 from asi_design.core.errors import SimulationError, UnknownNameError
 from asi_design.core.fields import Spec, check_fields, number, range_text, spec_of, specs, whole
-from asi_design.sim.config import PRESETS, SimConfig
+from asi_design.sim.config import LATER_FIELDS, PRESETS, SimConfig
 from asi_design.sim.groups import (
     GROUPS,
     AwarenessSettings,
@@ -99,6 +99,9 @@ SIM_RANGES = {
     "min_speed_factor": _r("num", 0, 1, lo_in=False),
     "door_flow": POS_OFF,
     "door_boundary": NONNEG,
+    "stair_flow": POS,
+    "stair_boundary": NONNEG,
+    "stair_speed": POS,
     "awareness": FLAG,
     "sight_cue_range": NONNEG,
     "shot_level_db": ANY,
@@ -177,7 +180,7 @@ def _stored(value):
 
 def test_every_field_has_a_range_and_a_written_out_expectation():
     names = [f.name for f in dataclasses.fields(SimConfig)]
-    assert len(names) == 55 and sorted(names) == sorted(SIM_RANGES)
+    assert len(names) == 58 and sorted(names) == sorted(SIM_RANGES)
     assert [n for n, _ in specs(SimConfig)] == names  # every field declares one; none is left unchecked
     assert all(s.doc for _, s in specs(SimConfig))
 
@@ -253,7 +256,9 @@ def test_serialised_form_and_hash_are_those_of_before_the_ranges_moved():
         assert config_hash(SimConfig(**cfg.groups.flat()).to_dict()) == digest  # through the groups and back
         assert config_hash(cfg.with_groups(**{g: getattr(cfg.groups, g) for g in GROUPS}).to_dict()) == digest
     assert config_hash(SimConfig.preset("paper", **CUSTOM).to_dict()) == PINNED_CUSTOM
-    assert list(SimConfig().to_dict()) == [f.name for f in dataclasses.fields(SimConfig)]  # flat, no group keys
+    assert list(SimConfig().to_dict()) == [  # flat, no group keys; the later fields only when set
+        f.name for f in dataclasses.fields(SimConfig) if f.name not in LATER_FIELDS
+    ]
     assert PRESETS["default"] == SimConfig() and PRESETS["paper"] == SimConfig.preset("paper")
 
 
@@ -298,7 +303,7 @@ def test_every_field_is_in_exactly_one_group_with_its_type_default_and_range():
             assert f.type == flat_fields[flat].type and f.default == flat_fields[flat].default
             assert spec_of(cls, f.name) == spec_of(SimConfig, flat)
             seen.append(flat)
-    assert sorted(seen) == sorted(flat_fields) and len(seen) == len(set(seen)) == 55
+    assert sorted(seen) == sorted(flat_fields) and len(seen) == len(set(seen)) == 58
 
 
 def test_groups_read_and_write_the_flat_fields():
@@ -396,3 +401,15 @@ def test_the_documented_table_of_fields_is_the_metadata():
     assert sorted(flat for flat, _ in rows) == sorted(SIM_RANGES)
     assert "| `ray_half_angle` | `ray_half_angle` | 70 | | [0, 180] | deg |" in body
     assert "| `min_speed_factor` | `min_speed_factor` | 0.05 | | (0, 1] |" in body
+
+
+def test_fields_added_later_are_stored_only_when_set():
+    from asi_design.sim.config import LATER_FIELDS
+
+    cfg = SimConfig.preset("default")
+    assert not set(LATER_FIELDS) & set(cfg.to_dict())
+    assert SimConfig.from_dict(cfg.to_dict()) == cfg
+    steep = cfg.replace(stair_flow=0.94)  # a 7.5/10 stair
+    assert steep.to_dict()["stair_flow"] == 0.94 and "stair_speed" not in steep.to_dict()
+    assert SimConfig.from_dict(steep.to_dict()) == steep
+    assert config_hash(steep.to_dict()) != config_hash(cfg.to_dict())
