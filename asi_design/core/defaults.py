@@ -26,6 +26,7 @@ __all__ = [
     "SEED",
     "SMOKE",
     "SMOKE_ENV",
+    "SLAB_LOSS_DB",
     "SPAWN_SIZE",
     "STAIR_BOUNDARY",
     "STAIR_FLOW",
@@ -90,6 +91,11 @@ experiments give no stair figure of their own, so the design value is the only o
 STAIR_BOUNDARY = 0.15
 """Metres of a stair's clear width, each side, that people do not use (SFPE's boundary layer
 beside a wall; 0.09 m beside a handrail)."""
+
+SLAB_LOSS_DB = 50.0
+"""dB a shot loses through each floor slab between two storeys: the sound transmission class 50
+that the IBC (2021, section 1206.2) asks of floor-ceiling assemblies between dwelling units; a
+concrete office slab does as well or better, the low frequencies of a muzzle blast somewhat worse."""
 
 STAIR_SPEED = 0.918
 """m/s along a stair's slope at low density: the SFPE hydraulic model's ``0.85 k`` with

@@ -57,6 +57,7 @@ from asi_design.sim._state import (
     P_PRE_THREAT,
     P_SHOT_DB,
     P_SIGHT_R2,
+    P_SLAB_DB,
     P_WALL_DB,
     REACT_NEVER,
     _mix,
@@ -66,10 +67,18 @@ from asi_design.sim.pool import (
     F_LOCK,
     F_SIGHT,
     LI_EVENT_OFF,
+    LI_LEVEL_OFF,
     LI_NEVENTS,
+    LI_NLEVELS,
     LI_NNODES,
     LI_NODE_OFF,
     LI_ROUTE_OFF,
+    LV_C0,
+    LV_C1,
+    LV_DX_MM,
+    LV_R0,
+    LV_R1,
+    LV_Z_MM,
     _dims,
 )
 
@@ -145,11 +154,57 @@ def _walls_between(flags, lock, off, ny, nx, u, v, du, dv, tsec, limit):
     return walls
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def _level_at(x, y, l, pool):
+    """The ``pool.level_i`` row of the storey holding the sheet point ``(x, y)``; -1 on a flight."""
+    lay_i, lev = pool.lay_i, pool.level_i
+    g = _dims(pool, l)
+    col = int(math.floor((x - g.x0) / g.cell))
+    row = int(math.floor((y - g.y0) / g.cell))
+    off = lay_i[l, LI_LEVEL_OFF]
+    for k in range(off, off + lay_i[l, LI_NLEVELS]):
+        if lev[k, LV_C0] <= col <= lev[k, LV_C1] and lev[k, LV_R0] <= row <= lev[k, LV_R1]:
+            return k
+    return -1
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _heard_through_slabs(i, j, sx, sy, P, pool, st, l):
+    """On a building: ``1`` heard, ``0`` not, ``-1`` the two stand on one storey (walls decide).
+
+    Across storeys the level falls with the straight distance through the building and by
+    ``slab_loss_db`` per slab between; someone on a flight counts as one slab away.
+    """
+    a = _level_at(sx, sy, l, pool)
+    b = _level_at(st.ox[i, j], st.oy[i, j], l, pool)
+    if a == b and a >= 0:
+        return -1
+    lev = pool.level_i
+    if a < 0 or b < 0:
+        dx = st.ox[i, j] - sx
+        dy = st.oy[i, j] - sy
+        r = math.sqrt(dx * dx + dy * dy)
+        slabs = 1.0
+    else:
+        dx = (st.ox[i, j] - lev[b, LV_DX_MM] / 1000.0) - (sx - lev[a, LV_DX_MM] / 1000.0)
+        dy = st.oy[i, j] - sy
+        dz = (lev[b, LV_Z_MM] - lev[a, LV_Z_MM]) / 1000.0
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        slabs = float(abs(b - a))
+    margin = P[P_SHOT_DB] - P[P_HEAR_DB] - 20.0 * math.log10(max(r, 1.0)) - P[P_SLAB_DB] * slabs
+    return 1 if margin >= 0.0 else 0
+
+
 @njit(cache=True, _nrt=False)
 def _heard(i, j, sx, sy, tsec, P, pool, st):
-    """Does occupant ``j`` of env ``i`` hear a shot fired at ``(sx, sy)``? Level after distance and walls."""
+    """Does occupant ``j`` of env ``i`` hear a shot fired at ``(sx, sy)``? Level after distance and walls
+    (and, on a building, the floor slabs between storeys)."""
     ox, oy = st.ox, st.oy
     l = st.e_i[i, EI_LAYOUT]
+    if pool.lay_i[l, LI_NLEVELS] > 0:
+        across = _heard_through_slabs(i, j, sx, sy, P, pool, st, l)
+        if across >= 0:
+            return across == 1
     dx = ox[i, j] - sx
     dy = oy[i, j] - sy
     r = math.sqrt(dx * dx + dy * dy)

@@ -102,8 +102,9 @@ __all__ = [
     P_STAIR_FLOW,
     P_STAIR_BOUNDARY,
     P_STAIR_SLOW,
-) = range(63)
-N_P = 63
+    P_SLAB_DB,
+) = range(64)
+N_P = 64
 # P_CONE..P_CONE_SA_SRM: the sensor's view-cone cull, fixed by the ray fan (see _sensor._cull)
 # P_TIMEOUT: steps of the no-target timeout (or of the observation's scale when P_TIMEOUT_ENDS is 0);
 # P_RESPONSE: steps until armed response, -1 for never
@@ -330,6 +331,7 @@ def params_from_config(cfg) -> np.ndarray:
     p[P_STAIR_FLOW] = cfg.stair_flow
     p[P_STAIR_BOUNDARY] = cfg.stair_boundary
     p[P_STAIR_SLOW] = cfg.occupant_speed / cfg.stair_speed
+    p[P_SLAB_DB] = cfg.slab_loss_db
     return p
 
 

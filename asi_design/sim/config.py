@@ -49,7 +49,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from asi_design.core.defaults import DOOR_FLOW, STAIR_BOUNDARY, STAIR_FLOW, STAIR_SPEED
+from asi_design.core.defaults import DOOR_FLOW, SLAB_LOSS_DB, STAIR_BOUNDARY, STAIR_FLOW, STAIR_SPEED
 from asi_design.core.errors import SimulationError, UnknownNameError
 from asi_design.core.fields import check_fields, flag, number, whole
 from asi_design.core.registry import suggest
@@ -98,7 +98,12 @@ unlimited capacity. The ``paper`` preset uses it; ``SimConfig.preset("default", 
 is the product's incident with the study's occupants (``bench_env``, ``bench_study``)."""
 
 
-LATER_FIELDS: dict[str, Any] = {"stair_flow": STAIR_FLOW, "stair_boundary": STAIR_BOUNDARY, "stair_speed": STAIR_SPEED}
+LATER_FIELDS: dict[str, Any] = {
+    "stair_flow": STAIR_FLOW,
+    "stair_boundary": STAIR_BOUNDARY,
+    "stair_speed": STAIR_SPEED,
+    "slab_loss_db": SLAB_LOSS_DB,
+}
 """Fields added after configurations were first stored, with their defaults: ``to_dict`` leaves
 them out at those defaults (the stairs of issue 27), so stored hashes do not move."""
 
@@ -198,6 +203,12 @@ class SimConfig:
             Default true; ``paper`` false.
         sight_cue_range: metres within which an occupant with line of sight notices the shooter
             (30; a modelling choice: about the length of a long corridor view).
+        slab_loss_db: on a building of several storeys, a shot is heard on another storey where
+            ``shot_level_db - 20 log10(r / 1 m) - slab_loss_db x slabs >= hearing_threshold_db``,
+            ``r`` the straight distance through the building (storey heights included) and
+            ``slabs`` the floors between; the walls on the way are not counted (the slab
+            dominates). 50 dB: the sound transmission class the IBC (section 1206) asks of a
+            floor between dwelling units; an office slab's is similar. Sight never crosses a slab.
         shot_level_db, wall_loss_db, hearing_threshold_db: a shot is heard where
             ``shot_level_db - 20 log10(r / 1 m) - wall_loss_db x walls >= hearing_threshold_db``,
             ``r`` the distance and ``walls`` the walls crossed on the straight line: spherical
@@ -402,6 +413,10 @@ class SimConfig:
     )
     shot_level_db: float = field(default=160.0, metadata=number(unit="dB", doc="peak level of a shot at 1 m"))
     wall_loss_db: float = field(default=30.0, metadata=number(ge=0, unit="dB", doc="level lost per wall crossed"))
+    slab_loss_db: float = field(
+        default=SLAB_LOSS_DB,
+        metadata=number(ge=0, unit="dB", doc="level lost per floor slab between storeys (IBC 1206: STC 50)"),
+    )
     hearing_threshold_db: float = field(default=60.0, metadata=number(unit="dB", doc="level at which a shot is heard"))
     alarm_delay: float | None = field(
         default=60.0,

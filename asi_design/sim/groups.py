@@ -148,6 +148,7 @@ class AwarenessSettings(_Group):
     sight_cue_range: float = _in("sight_cue_range")
     shot_level_db: float = _in("shot_level_db")
     wall_loss_db: float = _in("wall_loss_db")
+    slab_loss_db: float = _in("slab_loss_db")
     hearing_threshold_db: float = _in("hearing_threshold_db")
     alarm_delay: float | None = _in("alarm_delay")
     premove_threat: float = _in("premove_threat")

@@ -100,8 +100,9 @@ N_LI = 33
 # Columns of LayoutPool.level_i, one row per storey of a composed building (none on one storey):
 # its slice of the layout's floor-cell list, the plan's occupants on it and the storeys below
 # (cumulative), and its cells' bounding box (rows, columns, inclusive), where common draws sample.
-LV_FLOOR_LO, LV_FLOOR_HI, LV_OCC_END, LV_R0, LV_C0, LV_R1, LV_C1 = range(7)
-N_LV = 7
+# LV_DX_MM, LV_Z_MM: the storey's offset along x on the sheet and its elevation, in millimetres.
+LV_FLOOR_LO, LV_FLOOR_HI, LV_OCC_END, LV_R0, LV_C0, LV_R1, LV_C1, LV_DX_MM, LV_Z_MM = range(9)
+N_LV = 9
 # Columns of LayoutPool.lay_f: cell size (m), grid origin (m), 1 / cell where that is exact (else 0)
 LF_CELL, LF_X0, LF_Y0, LF_INV_CELL = range(4)
 N_LF = 4
@@ -508,7 +509,9 @@ def _levels(grid: Grid, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray] | No
         occ += int(counts[k]) if hi > lo else 0
         cells = np.flatnonzero(grid.level_id.ravel() == k)
         r, c = np.divmod(cells, grid.nx) if len(cells) else (np.zeros(1, np.int64), np.zeros(1, np.int64))
-        rows.append([lo, hi, occ, r.min(), c.min(), r.max(), c.max()])
+        dx = grid.level_offset[k] if k < len(grid.level_offset) else 0.0
+        z = grid.level_elevation[k] if k < len(grid.level_elevation) else 0.0
+        rows.append([lo, hi, occ, r.min(), c.min(), r.max(), c.max(), round(dx * 1000), round(z * 1000)])
     return floor.astype(np.int32), np.asarray(rows, np.int64)
 
 

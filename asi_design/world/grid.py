@@ -66,7 +66,8 @@ class Grid:
         link, flight_id, flight_end, level_id: a composed building's stairs and storeys
             (:mod:`asi_design.world.stairs`); ``None`` on a one-storey plan.
         flight_names, flight_width: each stair flight's id (``<stair>:<lower>-<upper>``) and
-            clear width; ``level_names``, ``level_elevation``: each storey's id and elevation.
+            clear width; ``level_names``, ``level_elevation``, ``level_offset``: each storey's id,
+            elevation and the x offset that placed it on the sheet.
     """
 
     cell: float
@@ -106,6 +107,7 @@ class Grid:
     flight_width: tuple[float, ...] = ()
     level_names: tuple[str, ...] = ()
     level_elevation: tuple[float, ...] = ()
+    level_offset: tuple[float, ...] = ()
 
     @property
     def shape(self) -> tuple[int, int]:

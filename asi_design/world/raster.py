@@ -394,6 +394,7 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
         flight_width=tuple(float(f.width) for f in plan.flights),
         level_names=tuple(lv.id for lv in plan.levels),
         level_elevation=tuple(float(lv.elevation) for lv in plan.levels),
+        level_offset=tuple(float(lv.offset[0]) for lv in plan.levels),
     )
 
 

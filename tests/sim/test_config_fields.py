@@ -102,6 +102,7 @@ SIM_RANGES = {
     "stair_flow": POS,
     "stair_boundary": NONNEG,
     "stair_speed": POS,
+    "slab_loss_db": NONNEG,
     "awareness": FLAG,
     "sight_cue_range": NONNEG,
     "shot_level_db": ANY,
@@ -180,7 +181,7 @@ def _stored(value):
 
 def test_every_field_has_a_range_and_a_written_out_expectation():
     names = [f.name for f in dataclasses.fields(SimConfig)]
-    assert len(names) == 58 and sorted(names) == sorted(SIM_RANGES)
+    assert len(names) == 59 and sorted(names) == sorted(SIM_RANGES)
     assert [n for n, _ in specs(SimConfig)] == names  # every field declares one; none is left unchecked
     assert all(s.doc for _, s in specs(SimConfig))
 
@@ -303,7 +304,7 @@ def test_every_field_is_in_exactly_one_group_with_its_type_default_and_range():
             assert f.type == flat_fields[flat].type and f.default == flat_fields[flat].default
             assert spec_of(cls, f.name) == spec_of(SimConfig, flat)
             seen.append(flat)
-    assert sorted(seen) == sorted(flat_fields) and len(seen) == len(set(seen)) == 58
+    assert sorted(seen) == sorted(flat_fields) and len(seen) == len(set(seen)) == 59
 
 
 def test_groups_read_and_write_the_flat_fields():

@@ -128,3 +128,41 @@ def test_the_upper_storeys_leave_by_the_stairs(wide):
         entries = _flight_entries(grid, rec)
         assert len(entries["west:1-2"]) + len(entries["east:1-2"]) == 100  # storey 2 takes the flights to 1
         assert len(entries["west:0-1"]) + len(entries["east:0-1"]) == 200  # and both storeys down to the ground
+
+
+# ---------------------------------------------------------------------- sound through the slabs
+def _heard_across(listeners: list[tuple[int, float, float]], **over) -> list[str]:
+    """A shot at (15, 2.5) on the ground floor (its victim beside the shooter); listeners as
+    ``(storey, x, y)`` in the building's coordinates. Which hear it in the next step?"""
+    from tests.sim.conftest import STILL, make_sim, run_steps
+
+    plan = compose(three_storeys())
+    world = build_world(plan)
+    where = [(x + plan.levels[k].offset[0], y) for k, x, y in listeners]
+    sim = make_sim(
+        world,
+        occupants=1 + len(where),
+        study_occupants=False,
+        **{"premove_sigma": 0.0, "speed_sd": 0.0, "alarm_delay": None, **over},
+    )
+    sim.set_shooter_pose(0, 15.0, 2.5, 0.0)
+    sim.set_occupants(0, [(16.0, 2.5), *where])
+    run_steps(sim, STILL, 2)
+    occ = sim.occupants(0)
+    assert occ["status"][0] == "harmed"
+    return occ["cue"][1:].tolist()
+
+
+def test_a_shot_is_heard_through_one_slab_and_not_through_two():
+    # 160 dB - 60 dB threshold - 20 log10(r) - 50 dB per slab: one storey up, 5 m and 25 m across
+    # (r = 6.1 and 25.2 m: margins +34 and +22 dB) hear it; two storeys up, right above (r = 7.0 m,
+    # margin -17 dB) or 10 m across, do not
+    cues = _heard_across([(1, 15.0, 7.5), (1, 15.0, 17.5), (2, 15.0, 2.5), (2, 15.0, 12.5)])
+    assert cues == ["sound", "sound", "none", "none"]
+    assert _heard_across([(2, 15.0, 2.5)], slab_loss_db=20.0) == ["sound"]  # a lighter floor: -17 + 60 dB
+
+
+def test_walls_decide_on_the_shooters_storey_and_slabs_across_storeys():
+    # walls so thick that no shot crosses one: the ground floor's enclosure (behind its wall)
+    # hears nothing, the storey above (one slab, its walls not counted) still does
+    assert _heard_across([(0, 2.0, 10.0), (1, 15.0, 7.5)], wall_loss_db=200.0) == ["none", "sound"]
