@@ -147,6 +147,8 @@ def write_layers(
         return []
     written = []
     for vr in runs:
+        if vr.name not in layers:  # a building of several storeys: no USD layer yet (issue 27)
+            continue
         rel = Path(layers[vr.name])
         path = Path(out_dir) / rel
         path.parent.mkdir(parents=True, exist_ok=True)

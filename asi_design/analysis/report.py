@@ -47,6 +47,7 @@ from asi_design.sim.records import OUTCOMES
 __all__ = [
     "RESULTS_FORMAT",
     "adapted_paragraph",
+    "by_storey",
     "catchment_rows",
     "definitions",
     "ended_by",
@@ -60,6 +61,22 @@ __all__ = [
 ]
 
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
+
+
+_STOREY_OUTCOMES = ("evacuated", "harmed", "sheltered", "in_building")
+
+
+def by_storey(records) -> dict[str, dict[str, float]]:
+    """Per storey of origin: mean occupants per run and each outcome's share of them (percent)."""
+    out: dict[str, dict[str, float]] = {}
+    keys = list(records[0].storey_outcomes) if records else []
+    for k in keys:
+        tot = {o: sum(r.storey_outcomes[k][o] for r in records) for o in _STOREY_OUTCOMES}
+        n = sum(tot.values())
+        out[k] = {"occupants": round(n / len(records), 2)} | {
+            o: round(100.0 * tot[o] / n, 3) if n else 0.0 for o in _STOREY_OUTCOMES
+        }
+    return out
 
 
 def write_results(
@@ -100,8 +117,9 @@ def write_results(
                 "shooter": vr.variant.shooter,
                 "preset": vr.variant.preset,
                 "occupant_model": vr.variant.sim.occupant_model,
-                **({"layer": layers[vr.name]} if layers else {}),
+                **({"layer": layers[vr.name]} if layers and vr.name in layers else {}),
                 **summarise(vr),
+                **({"by_storey": by_storey(vr.records)} if vr.variant.plan.levels else {}),
             }
             for vr in runs
         ],
@@ -364,7 +382,8 @@ def evaluate_report(
         extra["envelope"] = env
     if adapted:
         extra["adapted_shooter"] = dict(adapted)
-    layers = {vr.name: "results.usda"} if layer is not None else None
+    # a building of several storeys gets no USD results layer yet: its plan is written as YAML only
+    layers = {vr.name: "results.usda"} if layer is not None and not v.plan.levels else None
     if exported is not None:
         extra["trajectories"] = {vr.name: f"{TRAJECTORY_FOLDER}/trajectories.json"}
     write_results(out_dir, batch, store, [vr], extra, layers)
@@ -383,6 +402,21 @@ def evaluate_report(
     if any(x.description for x in extra):
         doc.p(" ".join(f"{x.title[0].upper() + x.title[1:]}: {x.description}." for x in extra if x.description))
     doc.p(f"Episodes ended by: {ended_by(s)}.")
+    if v.plan.levels:
+        storeys = by_storey(vr.records)
+        names = {lv.id: lv.name for lv in v.plan.levels}
+        doc.h("Outcomes by storey")
+        doc.p(
+            "Each storey's occupants by where they started, as a share of that storey's people "
+            f"(means over {len(vr.records)} runs)."
+        )
+        doc.table(
+            ["storey", "occupants", "evacuated", "harmed", "sheltered", "in building"],
+            [
+                [names.get(k, k), f"{row['occupants']:g}"] + [f"{row[o]:.1f} %" for o in _STOREY_OUTCOMES]
+                for k, row in storeys.items()
+            ],
+        )
     envelope_section(doc, env)
     replay_section(doc, replay_scene([(v.name, v.plan, v.blocked_exits, vr.records)]))
     doc.h("Where the shooter went")

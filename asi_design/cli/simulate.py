@@ -127,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
                     "in_building": r.in_building,
                     "duration": r.duration,
                     "end_reason": r.end_reason,
+                    **({"storey_outcomes": r.storey_outcomes} if r.storey_outcomes else {}),
                 }
                 for r in records
             ],

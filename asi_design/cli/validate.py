@@ -80,7 +80,10 @@ def _facts(info: dict) -> list[str]:
     lines.append(
         f"  area            {info['area_m2']:.1f} m2, perimeter {info['perimeter_m']:.1f} m"
         + (f", {info['courtyards']} courtyard(s)" if info["courtyards"] else "")
+        + (f", on {len(info['storeys'])} storeys" if "storeys" in info else "")
     )
+    if "storeys" in info:
+        lines += _building_facts(info)
     lines.append(f"  walls           {info['walls']} interior, {info['doors']} door(s)")
     ex = ", ".join(f"{e['id']}{' (entrance)' if e['entrance'] else ''} {e['width_m']:g} m" for e in info["exits"])
     lines.append(f"  exits           {len(info['exits'])}: {ex}")
@@ -103,4 +106,27 @@ def _facts(info: dict) -> list[str]:
     else:
         lines.append("  shooter spawn   none")
     lines.append(f"  fingerprint     {info['fingerprint']}")
+    return lines
+
+
+def _building_facts(info: dict) -> list[str]:
+    """A building's storeys (lowest first) and stairs, one line each, under the plan's area."""
+    lines = [f"  storeys         {len(info['storeys'])}:"]
+    for s in info["storeys"]:
+        name = s["id"] if s["name"] == s["id"] else f"{s['id']} ({s['name']})"
+        exits = f"{len(s['exits'])} exit(s)" if s["exits"] else "no exits"
+        lines.append(
+            f"    {name}: elevation {s['elevation_m']:g} m, {s['area_m2']:.1f} m2, {s['occupants']} occupants, {exits}"
+            + (", shooter spawn" if s["shooter_spawn"] else "")
+        )
+    if info["stairs"]:
+        lines.append(f"  stairs          {len(info['stairs'])}:")
+        for st in info["stairs"]:
+            run = sum(f["length_m"] for f in st["flights"])
+            lines.append(
+                f"    {st['id']}: {st['kind']} {st['width_m']:g} m wide, storeys {' - '.join(st['storeys'])}, "
+                f"{len(st['flights'])} flight(s), {run:.1f} m of flights"
+            )
+    else:
+        lines.append("  stairs          none")
     return lines

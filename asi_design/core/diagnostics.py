@@ -184,6 +184,7 @@ define_code("P112", "error", "the exterior wall leaves no floor inside the outli
 define_code("P120", "error", "no exit is the main entrance", fatal=True)
 define_code("P121", "error", "a second main entrance", fatal=True)
 define_code("P122", "error", "an exit does not lie on the exterior wall", fatal=True)
+define_code("P123", "error", "a storey of a building has no exit and no stair to a storey with one", fatal=True)
 define_code("P130", "error", "an exit or door width is not a positive number", fatal=True)
 define_code("P131", "warning", "an exit or door width outside the plausible range")
 define_code("P140", "warning", "a door in a plan without interior walls")

@@ -44,6 +44,7 @@ __all__ = [
     "means_ci",
     "png_bytes",
     "rate_distributions",
+    "split_at_jumps",
     "trajectories",
     "trajectory_grid",
 ]
@@ -168,6 +169,15 @@ def _plan_axes(plan: FloorPlan, *, width_extra: float = 3.0):
     return fig, ax
 
 
+def split_at_jumps(xy: np.ndarray, gap: float = 3.0) -> list[np.ndarray]:
+    """A path cut where consecutive points lie more than ``gap`` m apart: a stair link moves the
+    shooter between storeys drawn side by side, which no line should join."""
+    if len(xy) < 2:
+        return [xy]
+    cut = np.flatnonzero(np.hypot(*np.diff(xy, axis=0).T) > gap) + 1
+    return [p for p in np.split(xy, cut) if len(p) > 1]
+
+
 def trajectories(
     plan: FloorPlan, records: Sequence[EpisodeRecord], *, blocked: Sequence[str] = (), title: str | None = None
 ) -> Figure:
@@ -181,7 +191,12 @@ def trajectories(
         art = draw_plan(ax, plan)
         n = len(records)
         alpha = float(np.clip(6.0 / max(n, 1) ** 0.75, 0.06, 0.6))
-        segs = [np.asarray(r.shooter_trajectory, float) for r in records if len(r.shooter_trajectory) > 1]
+        segs = [
+            part
+            for r in records
+            if len(r.shooter_trajectory) > 1
+            for part in split_at_jumps(np.asarray(r.shooter_trajectory, float))
+        ]
         if segs:
             ax.add_collection(
                 LineCollection(

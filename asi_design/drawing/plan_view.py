@@ -202,6 +202,8 @@ def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bo
         spine.set_visible(False)
 
     texts: dict[str, Text] = {}
+    if plan.levels:  # a building on one sheet: name each storey and each stair flight
+        _label_levels(ax, plan, unit)
     if labels:
         texts.update(_label_exits(ax, plan, unit))
         texts.update(_label_hiding(ax, plan))
@@ -222,6 +224,35 @@ def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bo
     if decorations:
         _draw_decorations(ax, plan, extent, unit, list(texts.values()))
     return PlanArtists(texts=texts, legend_handles=_legend_handles(plan), extent=extent)
+
+
+def _label_levels(ax: Axes, plan: FloorPlan, unit: float) -> None:
+    """Each storey's name and elevation above it, each flight's stair and storeys below it."""
+    for lv in plan.levels:
+        x0, _y0, x1, y1 = lv.bounds
+        ax.text(
+            (x0 + x1) / 2,
+            y1 + 0.4 * unit,
+            f"{lv.name}  (+{lv.elevation:g} m)",
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            fontweight="bold",
+            color="#333333",
+            zorder=_Z["label"],
+        )
+    for fl in plan.flights:
+        x0, y0, x1, _y1 = fl.corridor.bounds
+        ax.text(
+            (x0 + x1) / 2,
+            y0 - 0.5 * unit,
+            f"{fl.kind} {fl.stair}: {fl.lower} - {fl.upper}",
+            ha="center",
+            va="top",
+            fontsize=5.5,
+            color="#333333",
+            zorder=_Z["label"],
+        )
 
 
 def _margin(plan: FloorPlan) -> float:

@@ -1,4 +1,9 @@
-"""What a YAML plan file (format 1) may say, as models: docs/formats.md, "YAML, format 1".
+"""What a YAML plan file may say, as models: docs/formats.md, "YAML, format 1" and "Buildings".
+
+Format 1 (:class:`PlanFile`) is one storey; format 2 (:class:`BuildingFile`) is a building:
+``storeys:``, each holding what a format-1 plan holds (:class:`StoreyIn`), and ``stairs:``
+(:class:`StairIn`) joining them. A storey is checked with the same field types as a plan, so
+the same mistake reads the same in both, with ``storeys[1].`` in front of its key path.
 
 These models check the file's shape and types (:mod:`asi_design.io.schema` has the rules every
 input file shares); :mod:`asi_design.io.yaml_plan` then turns a checked file into a
@@ -18,6 +23,7 @@ SpawnIn(center=(3.0, 5.0), size=4.0)
 from typing import Annotated, Any, Literal
 
 from asi_design.core.errors import GeometryError
+from asi_design.core.registry import suggest
 from asi_design.io._yaml_safe import describe_kind
 from asi_design.io.schema import (
     Flag,
@@ -38,6 +44,7 @@ from asi_design.io.schema import (
 __all__ = [
     "MAX_OCCUPANTS",
     "UNITS",
+    "BuildingFile",
     "ClearWidth",
     "DoorIn",
     "ElementIn",
@@ -52,6 +59,8 @@ __all__ = [
     "Point",
     "Ring",
     "SpawnIn",
+    "StairIn",
+    "StoreyIn",
     "WallIn",
     "WallShapeIn",
     "WallThicknessIn",
@@ -183,39 +192,155 @@ class OccupantsIn(Model, frozen=True, kw_only=True):
     ) = None
 
 
+# What a format-1 plan and a format-2 storey both hold: one declaration, so both read alike.
+Footprint = Annotated[FootprintIn, about(hint="a mapping with outline: [[x, y], ...]")]
+Exits = Annotated[tuple[ExitIn, ...], about("a list of exits", hint="a list of exits, one with role: main_entrance")]
+WallThickness = Annotated[Thickness | WallThicknessIn | None, about("a positive thickness or {exterior, interior}")]
+Walls = Annotated[tuple[WallIn, ...] | None, about("a list of walls")]
+Doors = Annotated[tuple[DoorIn, ...] | None, about("a list of doors")]
+Hiding = Annotated[tuple[HidingIn, ...] | None, about("a list of hiding places")]
+Obstacles = Annotated[tuple[ObstacleIn, ...] | None, about("a list of obstacles")]
+Elements = Annotated[tuple[ElementIn, ...] | None, about("a list of design elements [{kind: ..., <parameters>}, ...]")]
+
+
 class PlanFile(Model, frozen=True, kw_only=True):
     """A whole plan file; ``asi_layout`` has been checked first (:func:`~asi_design.io.schema.require_version`)."""
 
     WHAT = "a mapping at the top level (asi_layout, footprint, exits, ...)"
     asi_layout: int
-    footprint: Annotated[FootprintIn, about(hint="a mapping with outline: [[x, y], ...]")]
-    exits: Annotated[tuple[ExitIn, ...], about("a list of exits", hint="a list of exits, one with role: main_entrance")]
+    footprint: Footprint
+    exits: Exits
     name: Text | None = None
     units: Units | None = None
-    wall_thickness: Annotated[
-        Thickness | WallThicknessIn | None, about("a positive thickness or {exterior, interior}")
-    ] = None
-    walls: Annotated[tuple[WallIn, ...] | None, about("a list of walls")] = None
-    doors: Annotated[tuple[DoorIn, ...] | None, about("a list of doors")] = None
-    hiding_places: Annotated[tuple[HidingIn, ...] | None, about("a list of hiding places")] = None
-    obstacles: Annotated[tuple[ObstacleIn, ...] | None, about("a list of obstacles")] = None
+    wall_thickness: WallThickness = None
+    walls: Walls = None
+    doors: Doors = None
+    hiding_places: Hiding = None
+    obstacles: Obstacles = None
     shooter_spawn: SpawnIn | None = None
     occupants: OccupantsIn | None = None
-    elements: Annotated[
-        tuple[ElementIn, ...] | None, about("a list of design elements [{kind: ..., <parameters>}, ...]")
-    ] = None
+    elements: Elements = None
 
     def check(self) -> None:
         if not any(e.role == "main_entrance" for e in self.exits):
             raise Invalid("exits", "no exit has role: main_entrance; expected exactly one main entrance")
-        for i, e in enumerate(self.elements or ()):
-            element_parts(e, f"elements[{i}]")
-        if self.elements and self.units not in (None, "m"):
+        _check_elements(self.elements, self.units, "")
+
+
+def _check_elements(elements: tuple[dict[str, Any], ...] | None, units: str | None, where: str) -> None:
+    for i, e in enumerate(elements or ()):
+        element_parts(e, join(where, f"elements[{i}]"))
+    if elements and units not in (None, "m"):
+        raise Invalid(
+            join(where, "elements"),
+            f"design element parameters are read as metres, but this plan is in "
+            f"{units}; convert the plan to units: m to use elements",
+        )
+
+
+# ---------------------------------------------------------------------- format 2: a building
+StoreyId = Annotated[Id, about(hint="the storey's id, e.g. ground or 1")]
+Length = Annotated[float, finite("a length >= 0", ge=0)]
+
+
+class StoreyIn(Model, frozen=True, kw_only=True):
+    """One storey of a building file: a format-1 plan's contents, with an id and an elevation.
+
+    ``exits`` may be left out: an upper storey is left by its stairs. The building as a whole
+    needs one main entrance (:class:`BuildingFile`), not every storey.
+    """
+
+    WHAT = "a storey {id: ..., elevation: h, footprint: {outline: ...}, ...}"
+    id: StoreyId
+    elevation: Annotated[
+        Annotated[float, finite("an elevation (a number)")],
+        about(hint="the floor's height above the building's datum, e.g. 0 or 3.5"),
+    ]
+    footprint: Footprint
+    name: Text | None = None
+    exits: Annotated[tuple[ExitIn, ...] | None, about("a list of exits")] = None
+    wall_thickness: WallThickness = None
+    walls: Walls = None
+    doors: Doors = None
+    hiding_places: Hiding = None
+    obstacles: Obstacles = None
+    shooter_spawn: SpawnIn | None = None
+    occupants: OccupantsIn | None = None
+    elements: Elements = None
+
+
+class StairIn(Model, frozen=True, kw_only=True):
+    """A stair (or, with ``slope``, a ramp) joining two or more storeys; lengths in the file's units."""
+
+    WHAT = "a stair {id: ..., storeys: [a, b], footprint: [[x, y], ...], width: w}"
+    id: Annotated[Id, about(hint="a unique id, e.g. stair-west")]
+    storeys: Annotated[tuple[StoreyId, ...], about("a list of storey ids [a, b, ...]", hint="the storeys it joins")]
+    footprint: Annotated[Ring, about(hint="where it stands on every storey it joins, [[x, y], ...]")]
+    width: ClearWidth
+    riser: Annotated[float, finite("a positive step height", gt=0)] | None = None
+    tread: Annotated[float, finite("a positive step depth", gt=0)] | None = None
+    slope: Annotated[float, finite("a ramp's rise over run, above 0 and at most 1", gt=0, le=1)] | None = None
+    landing: Length | None = None
+
+    def check(self) -> None:
+        if len(self.storeys) < 2:
+            raise Invalid("storeys", f"joins {len(self.storeys)} storey; a stair joins two or more")
+        for k, s in enumerate(self.storeys):
+            if s in self.storeys[:k]:
+                raise Invalid(f"storeys[{k}]", f"storey {s!r} is listed twice; a stair joins different storeys")
+        if self.slope is not None and (self.riser is not None or self.tread is not None):
             raise Invalid(
-                "elements",
-                f"design element parameters are read as metres, but this plan is in "
-                f"{self.units}; convert the plan to units: m to use elements",
+                "riser" if self.riser is not None else "tread",
+                "a ramp (slope:) has no steps; give slope for a ramp, or riser and tread for a stair",
             )
+
+
+class BuildingFile(Model, frozen=True, kw_only=True):
+    """A whole building file (``asi_layout: 2``); the version has been checked first.
+
+    The rules between storeys and stairs that only the file's key paths can point at are
+    checked here (repeated ids, a stair naming no storey of the file, one main entrance);
+    what needs geometry (a stair's footprint on each storey's floor) is
+    :func:`~asi_design.plan.building.compose`'s.
+    """
+
+    WHAT = "a mapping at the top level (asi_layout, name, storeys, stairs, ...)"
+    asi_layout: int
+    storeys: Annotated[
+        tuple[StoreyIn, ...], about("a list of storeys (one or more)", hint="a list of storeys", min_length=1)
+    ]
+    name: Text | None = None
+    units: Units | None = None
+    wall_thickness: WallThickness = None
+    stairs: Annotated[tuple[StairIn, ...] | None, about("a list of stairs")] = None
+
+    def check(self) -> None:
+        ids: dict[str, int] = {}
+        for i, s in enumerate(self.storeys):
+            if str(s.id) in ids:
+                raise Invalid(
+                    f"storeys[{i}].id",
+                    f"storey id {s.id!r} is also storeys[{ids[str(s.id)]}]'s; storey ids are unique in a building",
+                )
+            ids[str(s.id)] = i
+        stairs: dict[str, int] = {}
+        for j, st in enumerate(self.stairs or ()):
+            if str(st.id) in stairs:
+                raise Invalid(
+                    f"stairs[{j}].id",
+                    f"stair id {st.id!r} is also stairs[{stairs[str(st.id)]}]'s; stair ids are unique in a building",
+                )
+            stairs[str(st.id)] = j
+            for k, sid in enumerate(st.storeys):
+                if str(sid) not in ids:
+                    raise Invalid(f"stairs[{j}].storeys[{k}]", f"no storey {sid!r}{suggest(str(sid), list(ids))}")
+        if not any(e.role == "main_entrance" for s in self.storeys for e in s.exits or ()):
+            raise Invalid(
+                "storeys",
+                "no exit on any storey has role: main_entrance; expected exactly one main entrance in the building",
+            )
+        for i, s in enumerate(self.storeys):
+            _check_elements(s.elements, self.units, f"storeys[{i}]")
 
 
 def element_parts(d: dict[str, Any], where: str) -> tuple[str, dict[str, Any]]:

@@ -216,7 +216,16 @@ def write_usd(plan: FloorPlan, path: str | Path) -> None:
 
     The stage is built in memory and exported, so a path whose layer is already open in this
     process (read a moment ago) is overwritten instead of refused.
+
+    Raises:
+        PlanFormatError: ``plan`` was composed from a building: the stage would hold the composed
+            sheet (storeys side by side, stair flights as corridors), which no reader would take
+            for the building, so it is refused (the caller names the file).
     """
+    if plan.levels:
+        raise PlanFormatError(
+            f"{plan.name!r} has {len(plan.levels)} storeys; multi-storey plans are written as YAML only so far"
+        )
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)

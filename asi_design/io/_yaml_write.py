@@ -1,4 +1,8 @@
-"""Writing a plan as YAML format 1, in metres: what ``convert`` and the generator's plans become.
+"""Writing a plan as YAML, in metres: what ``convert`` and the generator's plans become.
+
+A one-storey plan is written as format 1; a plan composed from a building
+(:func:`~asi_design.plan.building.compose`) as format 2, its storeys and stairs
+(``FloorPlan.to_dict`` gives either).
 
 Points and rings are written on one line each, so the file reads like one written by hand, and a
 written plan reads back equal (``asi_design.plan.diff.plan_differences`` finds nothing).
@@ -16,9 +20,12 @@ from asi_design.core.errors import PlanError, PlanFormatError
 from asi_design.core.files import atomic_output
 from asi_design.plan.floorplan import FloorPlan
 
-__all__ = ["FORMAT_VERSION", "write_yaml", "write_yaml_file"]
+__all__ = ["BUILDING_FORMAT", "FORMAT_VERSION", "write_yaml", "write_yaml_file"]
 
 FORMAT_VERSION = 1
+"""``asi_layout`` of a one-storey plan."""
+BUILDING_FORMAT = 2
+"""``asi_layout`` of a building: storeys and the stairs between them."""
 
 
 def _plan_data(plan: FloorPlan) -> dict[str, Any]:
@@ -63,13 +70,16 @@ _Dumper.add_representer(list, _represent_list)
 
 def write_yaml_file(plan: FloorPlan, path: Path) -> None:
     """Write ``plan`` to ``path`` as it is (the loader's writer; :func:`write_yaml` makes it atomic)."""
-    text = yaml.dump(_plan_data(plan), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=110)
-    header = f"# {' '.join(plan.name.split())}: asi-design floor plan, format {FORMAT_VERSION}, lengths in metres\n"
+    data = _plan_data(plan)
+    text = yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=110)
+    version = data.get("asi_layout", FORMAT_VERSION)
+    what = "floor plan" if version == FORMAT_VERSION else f"building of {len(data.get('storeys', ()))} storeys"
+    header = f"# {' '.join(plan.name.split())}: asi-design {what}, format {version}, lengths in metres\n"
     Path(path).write_text(header + text, encoding="utf-8")
 
 
 def write_yaml(plan: FloorPlan, path: str | Path) -> Path:
-    """Write ``plan`` as YAML format 1 in metres; the file appears only once fully written."""
+    """Write ``plan`` as YAML (format 1, or 2 for a building) in metres; the file appears only once fully written."""
     p = Path(path)
     try:
         with atomic_output(p) as tmp:

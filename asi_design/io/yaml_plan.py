@@ -1,4 +1,11 @@
-"""YAML floor plans, format 1 (``docs/formats.md``, "YAML"): the format people write by hand.
+"""YAML floor plans, formats 1 and 2 (``docs/formats.md``, "YAML"): the format people write by hand.
+
+Format 1 (``asi_layout: 1``) is one storey. Format 2 (``asi_layout: 2``) is a building: a list
+of ``storeys``, each with what a format-1 plan holds plus an ``id`` and an ``elevation``, and the
+``stairs`` joining them; the reader builds a :class:`~asi_design.plan.building.Building` and
+returns :func:`~asi_design.plan.building.compose`'s one plan, so every stage after ``io`` reads a
+building as it reads a storey. A format-2 file of one storey and no stairs gives that storey's
+plan, the same plan format 1 gives for the same contents.
 
 Reading is defensive because plan files come from anyone: the text goes through
 :func:`~asi_design.io._yaml_safe.load_yaml_data` (plain YAML data only, bounded aliases and
@@ -18,31 +25,36 @@ so a plan with ``elements`` must be written in metres.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
 from shapely.geometry import MultiPolygon, Polygon
 
-from asi_design.core.errors import GeometryError, PlanFormatError
+from asi_design.core.errors import GeometryError, PlanError, PlanFormatError
 from asi_design.io._plan_model import (
     MAX_OCCUPANTS,
     UNITS,
+    BuildingFile,
     DoorIn,
     ExitIn,
     HidingIn,
     ObstacleIn,
     PlanFile,
     SpawnIn,
+    StairIn,
+    StoreyIn,
     WallShapeIn,
     WallThicknessIn,
     corners,
     element_parts,
 )
 from asi_design.io._yaml_safe import MAX_BYTES, describe_kind, load_yaml_data
-from asi_design.io._yaml_write import FORMAT_VERSION, write_yaml, write_yaml_file
+from asi_design.io._yaml_write import BUILDING_FORMAT, FORMAT_VERSION, write_yaml, write_yaml_file
 from asi_design.io.registry import Loader
 from asi_design.io.schema import require_version, validate
-from asi_design.plan.checks import require_valid
+from asi_design.plan.building import RISER, TREAD, Building, Stair, Storey, compose
+from asi_design.plan.checks import composable_issues, require_valid
 from asi_design.plan.floorplan import (
     EXIT,
     Door,
@@ -57,6 +69,7 @@ from asi_design.plan.floorplan import (
 from asi_design.plan.spawn import with_default_spawn
 
 __all__ = [
+    "BUILDING_FORMAT",
     "FORMAT_VERSION",
     "LOADER",
     "MAX_BYTES",
@@ -64,6 +77,7 @@ __all__ = [
     "UNITS",
     "describe_kind",
     "load_yaml_data",
+    "parse_building",
     "parse_plan",
     "read_yaml",
     "write_yaml",
@@ -75,14 +89,19 @@ Pt = tuple[float, float]
 
 # ---------------------------------------------------------------------- the plan
 def parse_plan(data: Any, *, path: str | Path | None = None) -> FloorPlan:
-    """Build a :class:`FloorPlan` from loaded YAML data (format 1), without geometry checks.
+    """Build a :class:`FloorPlan` from loaded YAML data (format 1 or 2), without the plan checks.
 
     The data is checked against :class:`~asi_design.io._plan_model.PlanFile` (types, ranges,
-    unknown keys: :mod:`asi_design.io.schema`), then its lengths become metres.
+    unknown keys: :mod:`asi_design.io.schema`), then its lengths become metres. Format 2 is
+    read by :func:`parse_building` (its storeys given the default spawn where the file names
+    none) and composed into one plan; what compose refuses is located on the file, and on the
+    stair to blame.
 
     Raises:
         PlanFormatError: structure, types, ranges, version, units or an unknown key.
         GeometryError: a ring has too few corners.
+        GeometryError: (format 2) a storey without a floor, an id repeated in the building.
+        PlanError: (format 2) a building :func:`~asi_design.plan.building.compose` refuses.
     """
     where_file = None if path is None else str(path)
     if data is None:
@@ -99,6 +118,16 @@ def parse_plan(data: Any, *, path: str | Path | None = None) -> FloorPlan:
             path=where_file,
             where="asi_layout",
         )
+    v = data.get("asi_layout")
+    if isinstance(v, int) and not isinstance(v, bool) and v >= BUILDING_FORMAT:
+        require_version(data, "asi_layout", BUILDING_FORMAT, path=where_file)  # newer than 2: refused here
+        building = parse_building(data, path=path)
+        if len(building.storeys) > 1 or building.stairs:
+            _require_composable(building, where_file)
+        try:
+            return compose(building)
+        except PlanError as exc:
+            raise exc.located(path=where_file, where=_stair_to_blame(building)) from exc
     require_version(data, "asi_layout", FORMAT_VERSION, path=where_file)
     f = validate(data, PlanFile, path=where_file)
     b = _Build(where_file, f.units or "m")
@@ -123,6 +152,118 @@ def parse_plan(data: Any, *, path: str | Path | None = None) -> FloorPlan:
         ),
         source=where_file,
     )
+
+
+def parse_building(data: dict[str, Any], *, path: str | Path | None = None) -> Building:
+    """The :class:`~asi_design.plan.building.Building` a format-2 file describes, lengths in metres.
+
+    Each storey is read as a format-1 plan is (the same helpers, its key paths prefixed
+    ``storeys[k].``); one without ``shooter_spawn`` in a building that names none gets the
+    default square if it holds the main entrance, so the composed plan has a spawn on the
+    storey the shooter enters by.
+
+    Raises:
+        PlanFormatError: structure, types, ranges, units, an unknown key, a repeated storey or
+            stair id, a stair naming no storey of the file, no main entrance on any storey.
+        GeometryError: a ring has too few corners, or a stair's footprint crosses itself.
+    """
+    where_file = None if path is None else str(path)
+    if "storeys" not in data and any(k in data for k in ("footprint", "exits")):
+        raise PlanFormatError(
+            f"format {BUILDING_FORMAT} is a building: its storeys: list holds each storey's footprint, "
+            "exits, ...; this file has them at the top level (write asi_layout: 1 for one storey)",
+            path=where_file,
+            where="asi_layout",
+        )
+    f = validate(data, BuildingFile, path=where_file)
+    b = _Build(where_file, f.units or "m")
+    name = f.name if f.name is not None else (Path(path).stem if path is not None else "building")
+    alone = len(f.storeys) == 1 and not f.stairs  # the storey is the plan: it takes the building's name
+    default_t = _thickness(b, f.wall_thickness)
+    storeys = [_storey(b, s, f"storeys[{k}]", default_t, name, alone) for k, s in enumerate(f.storeys)]
+    if all(s.plan.shooter_spawn is None for s in storeys):
+        for k, s in enumerate(storeys):
+            if s.plan.entrance is not None:
+                storeys[k] = Storey(id=s.id, plan=with_default_spawn(s.plan), elevation=s.elevation, name=s.name)
+                break
+    stairs = tuple(_stair(b, st, f"stairs[{j}]") for j, st in enumerate(f.stairs or ()))
+    return Building(name=name, storeys=tuple(storeys), stairs=stairs, source=where_file)
+
+
+def _storey(b: _Build, s: StoreyIn, where: str, default_t: tuple[float, float], building: str, alone: bool) -> Storey:
+    count = 100 if s.occupants is None or s.occupants.count is None else s.occupants.count
+    label = s.name or str(s.id)
+    plan = FloorPlan(
+        name=building if alone else f"{building}: {label}",
+        outline=b.polygon(
+            s.footprint.outline, f"{where}.footprint.outline", s.footprint.holes, f"{where}.footprint.holes"
+        ),
+        exterior_thickness=(t := _thickness(b, s.wall_thickness, default_t))[0],
+        interior_thickness=t[1],
+        walls=tuple(_wall(b, w, f"{where}.walls[{i}]") for i, w in enumerate(s.walls or ())),
+        doors=tuple(_door(b, d) for d in s.doors or ()),
+        exits=tuple(_exit(b, e) for e in s.exits or ()),
+        hiding_places=tuple(_hiding(b, h, f"{where}.hiding_places[{i}]") for i, h in enumerate(s.hiding_places or ())),
+        obstacles=tuple(_obstacle(b, o, f"{where}.obstacles[{i}]") for i, o in enumerate(s.obstacles or ())),
+        shooter_spawn=None if s.shooter_spawn is None else _spawn(b, s.shooter_spawn),
+        occupant_count=count,
+        elements=tuple(
+            ElementSpec(kind=kind, params=params)
+            for kind, params in (element_parts(e, f"{where}.elements[{i}]") for i, e in enumerate(s.elements or ()))
+        ),
+        source=b.path,
+    )
+    return Storey(id=str(s.id), plan=plan, elevation=b.m(s.elevation), name=s.name)
+
+
+def _stair(b: _Build, s: StairIn, where: str) -> Stair:
+    footprint = b.polygon(s.footprint, f"{where}.footprint")
+    if not footprint.is_valid or footprint.area <= 1e-9:
+        raise GeometryError(
+            "the footprint crosses itself or encloses no area; expected a simple polygon",
+            path=b.path,
+            where=f"{where}.footprint",
+        )
+    return Stair(
+        id=str(s.id),
+        storeys=tuple(str(x) for x in s.storeys),
+        footprint=footprint,
+        width=b.m(s.width),
+        riser=RISER if s.riser is None else b.m(s.riser),
+        tread=TREAD if s.tread is None else b.m(s.tread),
+        slope=s.slope,
+        landing=0.0 if s.landing is None else b.m(s.landing),
+    )
+
+
+def _stair_to_blame(building: Building) -> str | None:
+    """``stairs[j]`` when compose refuses the building for its ``j``-th stair, else ``None``.
+
+    compose's messages name the stair but not its place in the file; composing the storeys
+    alone, then with each stair alone, finds it without reading the message's words.
+    """
+    try:
+        compose(dataclasses.replace(building, stairs=()))
+    except PlanError:
+        return None  # the storeys themselves: two spawns, elements, a repeated id
+    for j, st in enumerate(building.stairs):
+        try:
+            compose(dataclasses.replace(building, stairs=(st,)))
+        except PlanError:
+            return f"stairs[{j}]"
+    return None
+
+
+def _require_composable(building: Building, path: str | None) -> None:
+    """The first error that leaves :func:`compose` nothing to lay out, at its key path in the file.
+
+    compose intersects every stair with its storeys' floors (meaningless, or a GEOS error, on
+    an outline that crosses itself) and refuses a repeated id without saying where it is; the
+    plan checks' own wording is raised instead (:func:`~asi_design.plan.checks.composable_issues`).
+    """
+    errors = composable_issues(building)
+    if errors:
+        raise GeometryError(errors[0].message, path=path, where=errors[0].where or None)
 
 
 class _Build:
@@ -153,8 +294,15 @@ class _Build:
         return Polygon(shell, inner)
 
 
-def _thickness(b: _Build, v: float | WallThicknessIn | None) -> tuple[float, float]:
-    ext, inner = 0.3, 0.15  # metres, whatever the file's units: they are ours, not the file's
+def _thickness(
+    b: _Build, v: float | WallThicknessIn | None, default: tuple[float, float] = (0.3, 0.15)
+) -> tuple[float, float]:
+    """Exterior and interior thickness in metres; what ``v`` leaves out comes from ``default``.
+
+    The default is ours, in metres whatever the file's units (0.3 and 0.15 m); a building
+    file's top-level ``wall_thickness`` is its storeys' default.
+    """
+    ext, inner = default
     if v is None:
         return ext, inner
     if not isinstance(v, WallThicknessIn):
@@ -225,7 +373,9 @@ def read_yaml(path: str | Path) -> FloorPlan:
     (:func:`~asi_design.plan.spawn.with_default_spawn`), noted in its provenance.
     """
     p = Path(path)
-    plan = with_default_spawn(parse_plan(load_yaml_data(p), path=str(p)))
+    plan = parse_plan(load_yaml_data(p), path=str(p))
+    if not plan.levels:  # a building's storeys got theirs before compose (parse_building)
+        plan = with_default_spawn(plan)
     require_valid(plan, str(p))
     return plan
 
@@ -235,6 +385,6 @@ LOADER = Loader(
     suffixes=(".yaml", ".yml"),
     read=read_yaml,
     write=write_yaml_file,
-    description="asi-design YAML floor plan, format 1",
+    description="asi-design YAML floor plan, format 1 (one storey) or 2 (a building of storeys and stairs)",
     options=(),
 )

@@ -219,7 +219,7 @@ def compose(building: Building) -> FloorPlan:
     te = storeys[0].plan.exterior_thickness
     levels, parts = _lay_out(storeys)
     offsets = {lv.id: lv.offset for lv in levels}
-    bottom = min(lv.bounds[1] for lv in levels) - SHEET_GAP
+    bottom = min(lv.bounds[1] for lv in levels) - 2 * SHEET_GAP  # room for the exits' labels
     flights, corridors, cursor = [], [], min(lv.bounds[0] for lv in levels)
     for st in building.stairs:
         chain = sorted(st.storeys, key=lambda i: (building.storey(i).elevation, i))

@@ -12,16 +12,25 @@ geometry, so no ``--force`` runs past it. Loaders keep what they ignored or fill
 untagged USD prim, an IFC door kept inside, a default spawn) as
 :class:`~asi_design.core.diagnostics.Issue` entries of ``FloorPlan.provenance`` (``F`` codes)
 beside its plain notes; :func:`check_plan` lists them with its own.
+
+A plan composed from a building (``plan.levels``, :func:`asi_design.plan.building.compose`) is
+checked storey by storey, each on its own plan, its findings' key paths under ``storeys[k].``
+as in the file and their points moved onto the composed sheet. What only the building as a
+whole can answer is judged on it: one main entrance in the building (an upper storey needs no
+exit of its own, its stairs lead down), a way out from every storey (``P123``), and the
+occupant count against the IBC load of all its floors.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import shapely
 from shapely.geometry import Point
@@ -30,12 +39,17 @@ from asi_design.core.diagnostics import Issue, issue
 from asi_design.core.errors import GeometryError
 from asi_design.plan.floorplan import FloorPlan
 
+if TYPE_CHECKING:  # building.py imports floorplan, as this module does; only the type is needed here
+    from asi_design.plan.building import Building
+
 __all__ = [
     "IBC_M2_PER_OCCUPANT",
     "Checker",
     "check_plan",
+    "composable_issues",
     "deferred_validation",
     "ibc_occupant_limit",
+    "outline_issues",
     "register_checker",
     "require_valid",
     "unregister_checker",
@@ -172,6 +186,10 @@ def _check_thickness(plan: FloorPlan) -> list[Issue]:
 
 
 def _check_exits(plan: FloorPlan) -> list[Issue]:
+    return _check_entrances(plan) + _check_exit_places(plan)
+
+
+def _check_entrances(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
     entrances = [i for i, e in enumerate(plan.exits) if e.is_entrance]
     if not entrances:
@@ -185,6 +203,11 @@ def _check_exits(plan: FloorPlan) -> list[Issue]:
                 f"expected exactly one (the first is {plan.exits[entrances[0]].id!r})",
             )
         )
+    return out
+
+
+def _check_exit_places(plan: FloorPlan) -> list[Issue]:
+    out: list[Issue] = []
     boundary = plan.outline.boundary
     reach = plan.exterior_thickness + EXIT_TOLERANCE_M
     for i, e in enumerate(plan.exits):
@@ -239,9 +262,18 @@ def _check_doors(plan: FloorPlan) -> list[Issue]:
 
 
 def _check_ids(plan: FloorPlan) -> list[Issue]:
-    owners: list[tuple[str, str]] = [(f"exits[{i}].id", e.id) for i, e in enumerate(plan.exits)]
-    owners += [(f"hiding_places[{i}].id", h.id) for i, h in enumerate(plan.hiding_places)]
-    owners += [(f"doors[{i}].id", d.id) for i, d in enumerate(plan.doors) if d.id]
+    return _duplicates(_id_owners(plan, ""))
+
+
+def _id_owners(plan: FloorPlan, prefix: str) -> list[tuple[str, str]]:
+    """``(key path, id)`` of every exit, hiding place and door with an id: one namespace, as studies name them."""
+    owners: list[tuple[str, str]] = [(f"{prefix}exits[{i}].id", e.id) for i, e in enumerate(plan.exits)]
+    owners += [(f"{prefix}hiding_places[{i}].id", h.id) for i, h in enumerate(plan.hiding_places)]
+    owners += [(f"{prefix}doors[{i}].id", d.id) for i, d in enumerate(plan.doors) if d.id]
+    return owners
+
+
+def _duplicates(owners: list[tuple[str, str]]) -> list[Issue]:
     counts = Counter(ident for _, ident in owners)
     first: dict[str, str] = {}
     out: list[Issue] = []
@@ -346,8 +378,8 @@ def _check_other_geometry(plan: FloorPlan) -> list[Issue]:
 
 def _check_occupants(plan: FloorPlan) -> list[Issue]:
     n = plan.occupant_count
-    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
-        return [_found("P190", "occupants.count", f"expected a whole number of people >= 0, got {n!r}")]
+    if not _whole(n):
+        return _check_occupant_count(plan)
     if n == 0:
         return [_found("P191", "occupants.count", "no occupants: nothing to simulate")]
     limit = ibc_occupant_limit(plan)
@@ -360,6 +392,17 @@ def _check_occupants(plan: FloorPlan) -> list[Issue]:
                 f"({plan.area:.0f} m2 / {IBC_M2_PER_OCCUPANT} m2 per person)",
             )
         ]
+    return []
+
+
+def _whole(n: object) -> bool:
+    return isinstance(n, int) and not isinstance(n, bool) and n >= 0
+
+
+def _check_occupant_count(plan: FloorPlan) -> list[Issue]:
+    n = plan.occupant_count
+    if not _whole(n):
+        return [_found("P190", "occupants.count", f"expected a whole number of people >= 0, got {n!r}")]
     return []
 
 
@@ -383,16 +426,165 @@ _GEOMETRY_CHECKS: tuple[Checker, ...] = (
 )
 
 
-def _builtin(plan: FloorPlan) -> list[Issue]:
+def outline_issues(plan: FloorPlan) -> list[Issue]:
+    """The outline's checks, then (when it is sound) the wall thicknesses': whether there is a floor.
+
+    Nothing else about a plan means anything without one; a building's reader asks this of each
+    storey before it lays stairs on their floors.
+    """
     issues = _check_outline(plan)
     if not any(i.level == "error" for i in issues):
         issues += _check_thickness(plan)
+    return issues
+
+
+def _builtin(plan: FloorPlan) -> list[Issue]:
+    if plan.levels and plan.building is not None:
+        return _building_builtin(plan)
+    issues = outline_issues(plan)
     if any(i.level == "error" for i in issues):
         # Nothing else is meaningful without a floor; ids and counts still are.
         return issues + _check_ids(plan) + _check_occupants(plan) + _provenance_issues(plan)
     for check in _GEOMETRY_CHECKS:
         issues += check(plan)
     return issues + _provenance_issues(plan)
+
+
+# ---------------------------------------------------------------------- buildings
+# The per-storey checks: every plan check but those the building answers as a whole (the main
+# entrance, ids, whether there are occupants and how many the floor area allows).
+_STOREY_CHECKS: tuple[Checker, ...] = (
+    _check_exit_places,
+    _check_doors,
+    _check_hiding,
+    _check_spawn,
+    _check_other_geometry,
+    _check_occupant_count,
+)
+
+
+def _storey_builtin(plan: FloorPlan) -> list[Issue]:
+    issues = outline_issues(plan)
+    if any(i.level == "error" for i in issues):
+        return issues + _check_occupant_count(plan) + _provenance_issues(plan)
+    for check in _STOREY_CHECKS:
+        issues += check(plan)
+    return issues + _provenance_issues(plan)
+
+
+def _building_builtin(plan: FloorPlan) -> list[Issue]:
+    building = plan.building
+    assert building is not None  # _builtin
+    offsets = {lv.id: lv.offset for lv in plan.levels}
+    issues: list[Issue] = []
+    own: set[int] = set()  # the storeys' provenance notes (by identity): the sheet repeats them
+    for k, s in enumerate(building.storeys):
+        dx, dy = offsets.get(s.id, (0.0, 0.0))
+        issues += [_on_storey(i, f"storeys[{k}]", dx, dy) for i in _storey_builtin(s.plan)]
+        own |= {id(n) for n in s.plan.provenance}
+    issues += _building_ids(building)
+    issues += _building_entrances(building)
+    issues += _building_ways_out(building)
+    issues += _building_occupants(plan, building)
+    # findings added to the composed plan itself (after compose), as a one-storey plan's are
+    return issues + [n for n in _provenance_issues(plan) if id(n) not in own]
+
+
+def _on_storey(i: Issue, prefix: str, dx: float, dy: float) -> Issue:
+    """``i`` found on a storey's own plan, as the building reports it: key path and point on the sheet."""
+    where = f"{prefix}.{i.where}" if i.where else prefix
+    at = None if i.at is None else (i.at[0] + dx, i.at[1] + dy)
+    return dataclasses.replace(i, where=where, at=at)
+
+
+def _building_ids(building: Building) -> list[Issue]:
+    """``P150`` across storeys: a study blocks an exit by id, whichever storey it is on."""
+    return _duplicates([o for k, s in enumerate(building.storeys) for o in _id_owners(s.plan, f"storeys[{k}].")])
+
+
+def composable_issues(building: Building) -> list[Issue]:
+    """The errors that leave nothing for :func:`~asi_design.plan.building.compose` to lay out.
+
+    Each storey's outline and wall-thickness errors (:func:`outline_issues`: compose measures
+    stairs on the storeys' floors) and ids repeated in the building (compose refuses them,
+    without a key path), with the key paths of the file (``storeys[1].exits[0].id``). A
+    building's reader raises the first before composing, so it names where the mistake is.
+    """
+    issues = [
+        _on_storey(i, f"storeys[{k}]", 0.0, 0.0)
+        for k, s in enumerate(building.storeys)
+        for i in outline_issues(s.plan)
+        if i.level == "error"
+    ]
+    return issues + _building_ids(building)
+
+
+def _building_entrances(building: Building) -> list[Issue]:
+    entrances = [(k, i) for k, s in enumerate(building.storeys) for i, e in enumerate(s.plan.exits) if e.is_entrance]
+    if not entrances:
+        return [
+            _found(
+                "P120",
+                "storeys",
+                "no exit on any storey has role: main_entrance; expected exactly one main entrance in the building",
+            )
+        ]
+    k0, i0 = entrances[0]
+    first = building.storeys[k0].plan.exits[i0].id
+    return [
+        _found(
+            "P121",
+            f"storeys[{k}].exits[{i}].role",
+            f"exit {building.storeys[k].plan.exits[i].id!r} is a second main entrance; "
+            f"expected exactly one in the building (the first is {first!r}, on storey {building.storeys[k0].id!r})",
+        )
+        for k, i in entrances[1:]
+    ]
+
+
+def _building_ways_out(building: Building) -> list[Issue]:
+    """``P123`` for each storey from which no stair leads to a storey with an exit (nor has one itself)."""
+    group = {s.id: s.id for s in building.storeys}
+
+    def root(x: str) -> str:
+        while group[x] != x:
+            x = group[x]
+        return x
+
+    for st in building.stairs:
+        known = [s for s in st.storeys if s in group]
+        for a, b in zip(known, known[1:]):
+            group[root(a)] = root(b)
+    with_exit = {root(s.id) for s in building.storeys if s.plan.exits}
+    return [
+        _found(
+            "P123",
+            f"storeys[{k}]",
+            f"storey {s.id!r} has no exit and no stair leads from it to a storey with one: nobody on it can leave",
+        )
+        for k, s in enumerate(building.storeys)
+        if root(s.id) not in with_exit
+    ]
+
+
+def _building_occupants(plan: FloorPlan, building: Building) -> list[Issue]:
+    counts = [s.plan.occupant_count for s in building.storeys]
+    if not all(_whole(n) for n in counts):
+        return []  # P190 on the storey says so
+    n = sum(counts)
+    if n == 0:
+        return [_found("P191", "storeys", "no occupants on any storey: nothing to simulate")]
+    limit = ibc_occupant_limit(plan)
+    if n > limit:
+        return [
+            _found(
+                "P192",
+                "storeys",
+                f"{n} occupants exceed the IBC business occupant load of {limit} "
+                f"({plan.area:.0f} m2 on {len(building.storeys)} storeys / {IBC_M2_PER_OCCUPANT} m2 per person)",
+            )
+        ]
+    return []
 
 
 def check_plan(plan: FloorPlan, *, extra: bool = True) -> list[Issue]:
@@ -448,5 +640,8 @@ def require_valid(plan: FloorPlan, path: str | None = None) -> FloorPlan:
 
 
 def ibc_occupant_limit(plan: FloorPlan) -> int:
-    """Occupant load by IBC Table 1004.5 for business use: floor(area / 13.94 m2)."""
+    """Occupant load by IBC Table 1004.5 for business use: floor(area / 13.94 m2).
+
+    A building's area is every storey's (``FloorPlan.area``), its stairs not counted.
+    """
     return int(math.floor(plan.area / IBC_M2_PER_OCCUPANT + 1e-9))

@@ -39,10 +39,11 @@ def free(flags, lock, off, ny, nx, r, c, t):
     return not (f & F_SHOOTER) and (not (f & F_LOCK) or lock[k] > t)
 
 
-def move_masks(pool) -> tuple[np.ndarray, np.ndarray]:
+def move_masks(pool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per cell of every layout of ``pool``, the moves the shooter may make: bit ``k`` for direction
-    ``(_DR[k], _DC[k])``, and the moves that touch a cell with a lock time (checked against the
-    clock during the search). Worked out once per pool, so a search reads one byte per cell."""
+    ``(_DR[k], _DC[k])``, the moves that touch a cell with a lock time (checked against the
+    clock during the search), and the stair links (``pool.cell_link``: the layout-local cell a
+    link leads to, -1). Worked out once per pool, so a search reads one byte per cell."""
     moves = np.zeros(pool.cell_flags.shape, np.uint8)
     locked = np.zeros(pool.cell_flags.shape, np.uint8)
     for l in range(pool.lay_i.shape[0]):
@@ -63,7 +64,7 @@ def move_masks(pool) -> tuple[np.ndarray, np.ndarray]:
             lm |= (to & tl).astype(np.uint8) << k
         moves[off : off + ny * nx] = m.ravel()
         locked[off : off + ny * nx] = lm.ravel()
-    return moves, locked
+    return moves, locked, np.ascontiguousarray(pool.cell_link, dtype=np.int32)
 
 
 @njit(cache=True, inline="always")
@@ -112,7 +113,25 @@ def _pop(heap, hkey, hpos, size):
 
 @njit(cache=True)
 def nearest_target(
-    src, sid, moves, locked, flags, lock, off, ny, nx, t0, sec_per_cell, tmark, stamp, dist, prev, heap, hkey, hpos
+    src,
+    sid,
+    moves,
+    locked,
+    links,
+    flags,
+    lock,
+    off,
+    ny,
+    nx,
+    t0,
+    sec_per_cell,
+    tmark,
+    stamp,
+    dist,
+    prev,
+    heap,
+    hkey,
+    hpos,
 ):
     """The target cell (``tmark == sid``) nearest to cell ``src`` by walking, or -1 if none is reachable.
 
@@ -133,11 +152,25 @@ def nearest_target(
         size -= 1
         if tmark[c] == sid:
             return c
+        d = dist[c]
+        to = links[off + c]
+        if to >= 0 and free(flags, lock, off, ny, nx, to // nx, to - (to // nx) * nx, t0 + d * sec_per_cell):
+            # a stair link: stepping onto its cell takes the shooter to the paired one (one cell's walk)
+            nd = d + 1.0
+            if stamp[to] != sid:
+                stamp[to] = sid
+                dist[to] = nd
+                prev[to] = c
+                _sift_up(heap, hkey, hpos, size, to, nd)
+                size += 1
+            elif hpos[to] >= 0 and nd < dist[to]:
+                dist[to] = nd
+                prev[to] = c
+                _sift_up(heap, hkey, hpos, hpos[to], to, nd)
         m = moves[off + c]
         if m == 0:
             continue
         lk = locked[off + c]
-        d = dist[c]
         for k in range(8):
             bit = 1 << k
             if not m & bit:

@@ -238,6 +238,7 @@ class StepOutput(NamedTuple):
         rew: float32 (E,) this step's rewards; ``done``: uint8 (E,) 0 running, 1 ended, 2 time cap.
         fin_i, fin_f, fin_key: an ended episode's ``e_i`` and ``e_f`` rows and key, before the restart.
         fin_exit, fin_hide, fin_hide_harm: its evacuees per exit, sheltered and harmed per hiding place.
+        fin_ost: int8 (E, M): its occupants' final states (``ST_*``; outcomes by storey of origin).
         occ_xy, occ_st: float32 (rows, frames, M, 2) and int8 (rows, frames, M): recorded
             occupants' positions and states (``trajectories``; one empty row when off).
     """
@@ -252,6 +253,7 @@ class StepOutput(NamedTuple):
     fin_exit: np.ndarray
     fin_hide: np.ndarray
     fin_hide_harm: np.ndarray
+    fin_ost: np.ndarray
     occ_xy: np.ndarray
     occ_st: np.ndarray
 

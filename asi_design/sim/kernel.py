@@ -196,6 +196,8 @@ def _step_all(actions, P, angles, run_key, counter, pool, st, out):
         for c in range(hide_cnt.shape[1]):
             fin_hide[i, c] = hide_cnt[i, c]
             fin_hide_harm[i, c] = hide_harm[i, c]
+        for j in range(min(e_i[i, EI_NOCC], out.fin_ost.shape[1])):
+            out.fin_ost[i, j] = st.ost[i, j]
         k = e_i[i, EI_EPISODE] + E
         if counter[1] < 0 or k < counter[1]:
             _reset_env(i, k, run_key, P, pool, st)

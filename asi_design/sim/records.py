@@ -84,7 +84,10 @@ class EpisodeRecord:
     Rates are fractions (0..1) of all occupants of the episode. ``time_to_first_harm`` is in
     seconds, ``None`` when nobody was harmed. ``shooter_trajectory`` holds ``[x, y]`` every
     ``trajectory_dt`` seconds, starting at the spawn point. ``exits_used`` counts evacuees per
-    exit id (every open exit listed, zeros included).
+    exit id (every open exit listed, zeros included). On a building of several storeys,
+    ``storey_outcomes`` gives, per storey id, the ``evacuated``, ``harmed``, ``sheltered`` and
+    ``in_building`` counts of the occupants who started there (empty, and left out of
+    :meth:`to_dict`, on one storey).
 
     ``exposure_s`` and ``visible_area_m2`` are set only when the simulation ran with
     ``SimConfig.track_exposure`` (``None`` otherwise): the occupant-seconds during which
@@ -133,6 +136,7 @@ class EpisodeRecord:
     exposure_s: float | None = None
     visible_area_m2: float | None = None
     occupant_trajectory: OccupantTrajectory | None = field(default=None, compare=False, repr=False)
+    storey_outcomes: dict[str, dict[str, int]] = field(default_factory=dict)
 
     @property
     def evacuation_rate(self) -> float:
@@ -181,6 +185,10 @@ class EpisodeRecord:
         d["exits_used"] = dict(self.exits_used)
         d["hiding_sheltered"] = dict(self.hiding_sheltered)
         d["hiding_harmed"] = dict(self.hiding_harmed)
+        if self.storey_outcomes:  # a building's; one storey's records keep their form
+            d["storey_outcomes"] = {k: dict(v) for k, v in self.storey_outcomes.items()}
+        else:
+            del d["storey_outcomes"]
         d["evacuation_rate"] = self.evacuation_rate
         d["harm_rate"] = self.harm_rate
         d["sheltered_rate"] = self.sheltered_rate
@@ -206,6 +214,7 @@ class EpisodeRecord:
         kw["hiding_harmed"] = dict(kw.get("hiding_harmed", {}))
         kw["shooter_trajectory"] = tuple(tuple(p) for p in kw.get("shooter_trajectory", ()))
         kw["exits_used"] = dict(kw.get("exits_used", {}))
+        kw["storey_outcomes"] = {k: dict(v) for k, v in kw.get("storey_outcomes", {}).items()}
         t = kw.get("time_to_first_harm")
         kw["time_to_first_harm"] = None if t is None or (isinstance(t, float) and math.isnan(t)) else float(t)
         return cls(**kw)

@@ -22,7 +22,17 @@ from asi_design.core.errors import AsiDesignError, PluginError, SimulationError
 from asi_design.sim import _state as _s
 from asi_design.sim import kernel as _k
 from asi_design.sim.config import ACTION_NAMES, N_ACTIONS, SimConfig
-from asi_design.sim.pool import LI_GOAL_OFF, LI_HIDE_OFF, LayoutPool, World
+from asi_design.sim.pool import (
+    LI_GOAL_OFF,
+    LI_HIDE_OFF,
+    LI_LEVEL_OFF,
+    LI_NLEVELS,
+    LV_FLOOR_HI,
+    LV_FLOOR_LO,
+    LV_OCC_END,
+    LayoutPool,
+    World,
+)
 from asi_design.sim.records import EpisodeRecord, OccupantTrajectory
 
 __all__ = ["PolicyState", "Simulator", "WorldView", "checked_actions", "run_episodes", "run_key"]
@@ -249,6 +259,7 @@ class Simulator:
         self._fin_exit = np.zeros((E, self.pool.max_exits), np.int32)
         self._fin_hide = np.zeros((E, self.pool.max_hiding), np.int32)
         self._fin_hide_harm = np.zeros((E, self.pool.max_hiding), np.int32)
+        self._fin_ost = np.zeros((E, M), np.int8)
         self._counter = np.zeros(2, np.int64)
         # occupants' frames: one row per recorded episode (first_episode + row), none when off
         rows = 0
@@ -291,6 +302,7 @@ class Simulator:
             fin_exit=self._fin_exit,
             fin_hide=self._fin_hide,
             fin_hide_harm=self._fin_hide_harm,
+            fin_ost=self._fin_ost,
             occ_xy=self._occ_xy,
             occ_st=self._occ_st,
         )
@@ -468,8 +480,38 @@ class Simulator:
             hiding_sheltered={h: a - b for h, a, b in zip(hiding, hide_in, hide_harm)},
             hiding_harmed=dict(zip(hiding, hide_harm)),
             occupant_trajectory=self._occupant_trajectory(int(fi[_s.EI_EPISODE]), n, steps),
+            storey_outcomes=self._storey_outcomes(i, layout, n),
             **self._exposure(i),
         )
+
+    def _storey_outcomes(self, i: int, layout: int, n: int) -> dict[str, dict[str, int]]:
+        """On a building, env ``i``'s finished episode's outcomes by the storey each occupant started on.
+
+        Slot ``j`` of ``n`` starts on the storey the kernel's draws give it (``_draws._level_of``:
+        the plan's shares, the lowest storey first), so its storey is known without positions.
+        """
+        lay = self.pool.lay_i[layout]
+        nl = int(lay[LI_NLEVELS])
+        if nl == 0 or n == 0:
+            return {}
+        rows = self.pool.level_i[int(lay[LI_LEVEL_OFF]) : int(lay[LI_LEVEL_OFF]) + nl]
+        names = self.pool.worlds[layout][0].level_names
+        ends = rows[:, LV_OCC_END]
+        has = rows[:, LV_FLOOR_HI] > rows[:, LV_FLOOR_LO]
+        target = (np.arange(n) * int(ends[-1])) // n
+        level = np.full(n, -1, np.int64)
+        for k in range(nl - 1, -1, -1):  # the first storey with floor whose share the slot falls in
+            level = np.where(has[k] & (target < ends[k]), k, level)
+        fallback = int(np.flatnonzero(has)[-1]) if has.any() else 0
+        level = np.where(level < 0, fallback, level)
+        ost = self._fin_ost[i, :n]
+        kinds = {
+            "evacuated": ost == _s.ST_EVACUATED,
+            "harmed": (ost == _s.ST_HARMED) | (ost == _s.ST_HARMED_SHELTERED),
+            "sheltered": ost == _s.ST_SHELTERED,
+            "in_building": ost == _s.ST_ACTIVE,
+        }
+        return {names[k]: {kind: int((mask & (level == k)).sum()) for kind, mask in kinds.items()} for k in range(nl)}
 
     def _occupant_trajectory(self, k: int, n: int, steps: int) -> OccupantTrajectory | None:
         """The recorded frames of episode ``k`` (``n`` occupants, ``steps`` long), or ``None``."""

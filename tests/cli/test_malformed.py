@@ -117,9 +117,9 @@ CASES = [
     ("unknown-units", _sub("units: m", "units: furlong"), "units", "unknown units 'furlong'"),
     (
         "future-version",
-        _sub("asi_layout: 1", "asi_layout: 2"),
+        _sub("asi_layout: 1", "asi_layout: 3"),
         "asi_layout",
-        "format version 2 is newer than this asi-design supports (1)",
+        "format version 3 is newer than this asi-design supports (2)",
     ),
     ("version-is-a-string", _sub("asi_layout: 1", "asi_layout: one"), "asi_layout", "expected format version 1"),
     (
@@ -196,13 +196,13 @@ def test_convert_rejects_and_writes_nothing(run_cli, bad_plan):
 
 def test_debug_shows_the_traceback(run_cli, tmp_path):
     path = tmp_path / "v2.yaml"
-    path.write_bytes(_sub("asi_layout: 1", "asi_layout: 2"))
+    path.write_bytes(_sub("asi_layout: 1", "asi_layout: 3"))
     r = run_cli("--debug", "validate", path)
     assert r.code == 2
     assert "Traceback (most recent call last)" in r.err and "PlanFormatError" in r.err
     assert (
-        r.err_lines[-1] == f"asi-design: error: {path}: asi_layout: format version 2 is newer than this "
-        "asi-design supports (1)"
+        r.err_lines[-1] == f"asi-design: error: {path}: asi_layout: format version 3 is newer than this "
+        "asi-design supports (2)"
     )
 
 

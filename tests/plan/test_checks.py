@@ -258,7 +258,7 @@ def test_validate_lists_every_error(run_cli, tmp_path):
 
 def test_validate_json_on_an_unreadable_plan(run_cli, tmp_path):
     p = tmp_path / "v2.yaml"
-    p.write_text(SMALL_PLAN_YAML.replace("asi_layout: 1", "asi_layout: 2"))
+    p.write_text(SMALL_PLAN_YAML.replace("asi_layout: 1", "asi_layout: 3"))
     r = run_cli("validate", p, "--json")
     assert r.code == 2 and len(r.err_lines) == 1
     doc = json.loads(r.out)
@@ -268,4 +268,4 @@ def test_validate_json_on_an_unreadable_plan(run_cli, tmp_path):
         "F001",
         "error",
     )
-    assert doc["issues"][0]["message"] == "format version 2 is newer than this asi-design supports (1)"
+    assert doc["issues"][0]["message"] == "format version 3 is newer than this asi-design supports (2)"

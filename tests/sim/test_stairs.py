@@ -8,6 +8,7 @@ hand calculation out; :func:`hand_calculation` is that text in code.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -166,3 +167,31 @@ def test_walls_decide_on_the_shooters_storey_and_slabs_across_storeys():
     # walls so thick that no shot crosses one: the ground floor's enclosure (behind its wall)
     # hears nothing, the storey above (one slab, its walls not counted) still does
     assert _heard_across([(0, 2.0, 10.0), (1, 15.0, 7.5)], wall_loss_db=200.0) == ["none", "sound"]
+
+
+def test_outcomes_by_storey_of_origin_add_up_to_the_runs(wide):
+    _grid, _nav, recs = wide
+    for rec in recs:
+        so = rec.storey_outcomes
+        assert list(so) == ["0", "1", "2"]
+        assert [sum(v.values()) for v in so.values()] == [100, 100, 100]
+        assert sum(v["evacuated"] for v in so.values()) == rec.evacuated == 300
+        d = rec.to_dict()
+        assert d["storey_outcomes"] == so and type(rec).from_dict(d).storey_outcomes == so
+
+
+def test_the_oracle_climbs_to_the_people_and_greedy_cannot_see_the_stairs():
+    """Everyone on storey 1: the oracle plans through the stairs (and harms); greedy, which sees
+    only its rays, stays on the ground floor (its observation holds no stair)."""
+    b = three_storeys(width=1.2, occupants=0)
+    storeys = list(b.storeys)
+    storeys[1] = dataclasses.replace(storeys[1], plan=storeys[1].plan.replace(occupant_count=30))
+    grid, nav = build_world(compose(dataclasses.replace(b, storeys=tuple(storeys))))
+    cfg = SimConfig.preset("default", time_cap=120)
+    for name, climbs in (("oracle", True), ("greedy", False)):
+        recs = run_episodes((grid, nav), get_shooter(name), n_runs=3, seed=0, config=cfg)
+        for rec in recs:
+            rc = grid.world_to_cell(np.asarray(rec.shooter_trajectory))
+            levels = set(grid.level_id[rc[:, 0], rc[:, 1]].tolist()) - {-1}
+            assert (1 in levels) is climbs, (name, levels)
+            assert (rec.storey_outcomes["1"]["harmed"] > 0) is climbs
