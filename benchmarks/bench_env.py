@@ -148,11 +148,47 @@ def bench_vecenv(world, cfg, E: int, seconds: float) -> float:
     return n * E / (time.perf_counter() - t0)
 
 
+def bench_building(path: str, office, cfg, E: int, seconds: float) -> dict:
+    """A building of several storeys against the office, per occupant, in alternating rounds.
+
+    Each runs its own plan's occupants (the school's 300 over three storeys, the office's 100):
+    env steps/s times occupants per env is the work the kernel does per second, and its ratio
+    the issue-27 target (the school's at least half the office's).
+    """
+    from asi_design.io.registry import load_plan
+    from asi_design.world.build import build_world
+
+    plan = load_plan(path)
+    world = build_world(plan)
+    plain = cfg.replace(occupants=None)
+    n_office = int(office[0].meta.get("occupant_count", 100))
+    n_building = int(plan.occupant_count)
+    rounds: dict[str, list[float]] = {"office": [], "building": []}
+    for _ in range(3):
+        rounds["office"].append(bench_batched(office, plain, E, seconds / 2)[0])
+        rounds["building"].append(bench_batched(world, plain, E, seconds / 2)[0])
+    best = {k: max(v) for k, v in rounds.items()}
+    per = {"office": best["office"] * n_office, "building": best["building"] * n_building}
+    return {
+        "plan": plan.name,
+        "storeys": plan.storeys,
+        "occupants": {"office": n_office, "building": n_building},
+        "steps_per_s": {k: round(v) for k, v in best.items()},
+        "occupant_steps_per_s": {k: round(v) for k, v in per.items()},
+        "ratio_per_occupant": round(per["building"] / per["office"], 3),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=3.0, help="measuring time per variant")
     ap.add_argument("--envs", type=int, default=320)
     ap.add_argument("--occupants", type=int, default=100)
+    ap.add_argument(
+        "--building",
+        default=str(ROOT / "layouts" / "school.yaml"),
+        help="a building of several storeys, timed against the office per occupant ('' to skip)",
+    )
     args = ap.parse_args(argv)
     import numba
 
@@ -171,6 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         rounds["behavioural"].append(bench_batched(world, cfg, args.envs, args.seconds / 2, live["behavioural"])[0])
     best = {k: max(v) for k, v in rounds.items()}
     in_play = {k: sum(v) / len(v) for k, v in live.items()}
+    building = bench_building(args.building, world, cfg, args.envs, args.seconds) if args.building else None
     out = {
         "benchmark": "env",
         "world": name,
@@ -200,7 +237,13 @@ def main(argv: list[str] | None = None) -> int:
         "cpu_count": os.cpu_count(),
         "load_avg_1min": round(os.getloadavg()[0], 2),
         "omp_wait": {k: os.environ.get(k) for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "KMP_BLOCKTIME")},
-        "targets": {"batched_steps_per_s": 100_000, "ratio_batched_vs_gym": 20, "ratio_occupant_model_vs_study": 0.5},
+        "building": building,
+        "targets": {
+            "batched_steps_per_s": 100_000,
+            "ratio_batched_vs_gym": 20,
+            "ratio_occupant_model_vs_study": 0.5,
+            "building_ratio_per_occupant": 0.5,
+        },
     }
     print(json.dumps(out, indent=2))
     return 0

@@ -32,6 +32,7 @@ __all__ = [
     "TRAJECTORY_FORMAT",
     "export_variant",
     "pedpy_rows",
+    "storey_rows",
     "with_trajectories",
     "write_trajectories",
 ]
@@ -58,21 +59,36 @@ def pedpy_rows(t: OccupantTrajectory) -> np.ndarray:
     )
 
 
-def _text(t: OccupantTrajectory, *, plan: str, variant: str, seed: int | None) -> str:
+def storey_rows(t: OccupantTrajectory, level) -> np.ndarray:
+    """:func:`pedpy_rows` of the occupants on one storey of a building (a :class:`~asi_design.plan.Level`),
+    in the building's own x-y (the sheet's offset taken off); people on a stair flight are on none."""
     rows = pedpy_rows(t)
+    x0, y0, x1, y1 = level.bounds
+    on = (rows[:, 2] >= x0) & (rows[:, 2] <= x1) & (rows[:, 3] >= y0) & (rows[:, 3] <= y1)
+    rows = rows[on].copy()
+    rows[:, 2] -= level.offset[0]
+    rows[:, 3] -= level.offset[1]
+    return rows
+
+
+def _text(t: OccupantTrajectory, *, plan: str, variant: str, seed: int | None, level=None) -> str:
+    rows = pedpy_rows(t) if level is None else storey_rows(t, level)
+    z = 0.0 if level is None else float(level.elevation)
     rate = 1.0 / t.frame_dt
     title = " ".join(
         f"asi-design {__version__} occupant trajectories: plan {plan}, variant {variant}, run {t.run_index}".split()
     )  # one line whatever the names hold
     head = [
-        f"# {title}" + ("" if seed is None else f" (run key {seed})"),
+        f"# {title}"
+        + ("" if seed is None else f" (run key {seed})")
+        + ("" if level is None else f", storey {level.id}"),
         f"# framerate: {rate:g}",
         "# ID: occupant; FR: frame, FR / rate seconds from the start; Z: floor level",
         "# rows only while the occupant is inside and not in a hiding place",
         "# unit: metres (x/m y/m z/m)",
         "# ID FR X Y Z",
     ]
-    body = [f"{int(i)} {int(k)} {x:.3f} {y:.3f} 0.000" for i, k, x, y in rows]
+    body = [f"{int(i)} {int(k)} {x:.3f} {y:.3f} {z:.3f}" for i, k, x, y in rows]
     return "\n".join(head + body) + "\n"
 
 
@@ -104,6 +120,12 @@ def write_trajectories(
             name = f"run_{k:04d}.txt"
             seed = None if seeds is None else seeds.get(k)
             (tmp / name).write_text(_text(t, plan=plan.name, variant=vr.name, seed=seed), encoding="utf-8")
+            storeys = {}
+            for lv in plan.levels:  # a building: PedPy's data are 2-D, so one file per storey too
+                sname = f"run_{k:04d}_storey_{lv.id}.txt"
+                text = _text(t, plan=plan.name, variant=vr.name, seed=seed, level=lv)
+                (tmp / sname).write_text(text, encoding="utf-8")
+                storeys[lv.id] = {"file": sname, "rows": int(len(storey_rows(t, lv))), "z_m": lv.elevation}
             rows = pedpy_rows(t)
             runs.append(
                 {
@@ -116,9 +138,16 @@ def write_trajectories(
                     "rows": int(len(rows)),
                     "ids": int(len(np.unique(rows[:, 0]))) if len(rows) else 0,
                     "last_frame_counts": t.counts(),
+                    **({"storeys": storeys} if storeys else {}),
                 }
             )
         (tmp / "walkable_area.wkt").write_text(walkable.wkt + "\n", encoding="utf-8")
+        storey_areas = {}
+        if plan.levels and plan.building is not None:
+            for st in plan.building.storeys:
+                wname = f"walkable_area_storey_{st.id}.wkt"
+                (tmp / wname).write_text(st.plan.walkable.wkt + "\n", encoding="utf-8")
+                storey_areas[st.id] = wname
         index = {
             "format": "asi-design-trajectories",
             "version": TRAJECTORY_FORMAT,
@@ -138,6 +167,15 @@ def write_trajectories(
             "load": "pedpy.load_trajectory_from_txt(trajectory_file=Path('run_0000.txt')); "
             "pedpy.WalkableArea(Path('walkable_area.wkt').read_text())",
             "runs": runs,
+            **(
+                {
+                    "storey_files": "run_NNNN_storey_<id>.txt: that storey's occupants in the building's x-y, z its "
+                    "elevation; run_NNNN.txt holds everyone on the composed sheet (z 0)",
+                    "storey_walkable_areas": storey_areas,
+                }
+                if storey_areas
+                else {}
+            ),
         }
         (tmp / "trajectories.json").write_text(json.dumps(index, indent=2, sort_keys=True) + "\n", encoding="utf-8")
     return folder
