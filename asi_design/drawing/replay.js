@@ -18,8 +18,19 @@
   var runSelect = el("replay-run"), speedSelect = el("replay-speed"), clock = el("replay-time");
   var status = el("replay-status"), legend = el("replay-legend");
   var b = data.bounds, margin = 1.5;
-  svg.setAttribute("viewBox", [b[0] - margin, -(b[3] + margin), b[2] - b[0] + 2 * margin,
-                               b[3] - b[1] + 2 * margin].join(" "));
+  function frame(bb) {
+    svg.setAttribute("viewBox", [bb[0] - margin, -(bb[3] + margin), bb[2] - bb[0] + 2 * margin,
+                                 bb[3] - bb[1] + 2 * margin].join(" "));
+  }
+  frame(b);
+  var storeys = data.storeys || [], storeySelect = el("replay-storey");
+  function storeyOf(x, y) {  // index into data.storeys of the storey holding the sheet point, -1 on a stair
+    for (var i = 0; i < storeys.length; i++) {
+      var s = storeys[i].bounds;
+      if (x >= s[0] && x <= s[2] && y >= s[1] && y <= s[3]) { return i; }
+    }
+    return -1;
+  }
 
   function make(tag, attrs, parent) {
     var e = document.createElementNS(NS, tag);
@@ -158,11 +169,15 @@
       harmed += on ? 1 : 0;
     });
     var evacuated = lastAtOrBefore(run.evacuations, t) + 1;
-    var occ = run.occupants;
+    var occ = run.occupants, onStorey = storeys.map(function () { return 0; }), onStairs = 0;
     dots.forEach(function (d, i) {
       var track = occ.tracks[i], p = position(track, t);
       if (!p) { d.style.display = "none"; return; }
       var state = occ.states[track.state[p[2]]];
+      if (storeys.length && state !== "evacuated" && state !== "harmed") {
+        var k = storeyOf(p[0], p[1]);
+        if (k >= 0) { onStorey[k] += 1; } else { onStairs += 1; }
+      }
       d.style.display = state === "evacuated" ? "none" : "";
       d.setAttribute("cx", p[0]);
       d.setAttribute("cy", -p[1]);
@@ -174,6 +189,12 @@
       evacuated + " of " + run.counts.evacuated + " \u00b7 " + run.occupants_total + " occupants \u00b7 run ended by " +
       run.end_reason.replace(/_/g, " ") + " (finally " + run.counts.sheltered + " sheltered, " +
       run.counts.in_building + " in the building)";
+    if (storeys.length) {
+      var sh = storeyOf(here[0], here[1]);
+      status.textContent += " \u00b7 shooter on " + (sh >= 0 ? storeys[sh].name : "a stair") + " \u00b7 " +
+        storeys.map(function (s, i) { return s.name + ": " + onStorey[i]; }).join(", ") +
+        (onStairs ? ", on the stairs: " + onStairs : "");
+    }
   }
 
   function tick(now) {
@@ -198,6 +219,22 @@
     }
   }
 
+  if (storeySelect) {
+    if (!storeys.length) {
+      storeySelect.parentNode.style.display = "none";
+    } else {
+      [{name: "every storey", bounds: b}].concat(storeys).forEach(function (s, i) {
+        var o = document.createElement("option");
+        o.value = String(i - 1);
+        o.textContent = i ? s.name + " (+" + s.elevation + " m)" : s.name;
+        storeySelect.appendChild(o);
+      });
+      storeySelect.addEventListener("change", function () {
+        var k = parseInt(storeySelect.value, 10);
+        frame(k < 0 ? b : storeys[k].bounds);
+      });
+    }
+  }
   data.runs.forEach(function (r, i) {
     var o = document.createElement("option");
     o.value = String(i);

@@ -271,6 +271,19 @@ def replay_scene(
         "bounds": [_r(math.floor(b[0])), _r(math.floor(b[1])), _r(math.ceil(b[2])), _r(math.ceil(b[3]))],
         "plans": plans,
         "runs": out,
+        **_storeys(panels[0][1] if panels else None),
+    }
+
+
+def _storeys(plan: FloorPlan | None) -> dict[str, Any]:
+    """A building's storeys for the replay's storey switch: id, name, elevation, sheet bounds."""
+    if plan is None or not plan.levels:
+        return {}
+    return {
+        "storeys": [
+            {"id": lv.id, "name": lv.name, "elevation": lv.elevation, "bounds": [_r(v) for v in lv.bounds]}
+            for lv in plan.levels
+        ]
     }
 
 
@@ -291,6 +304,7 @@ def replay_html(scene: Mapping[str, Any]) -> str:
         "<section id='asi-replay' class='replay' aria-label='replay of simulated runs'>"
         "<div class='replay-controls'>"
         "<label>run <select id='replay-run'></select></label>"
+        "<label>storey <select id='replay-storey'></select></label>"
         "<button id='replay-play' type='button' aria-pressed='false'>Play</button>"
         "<input id='replay-slider' type='range' min='0' max='1' step='0.1' value='0' aria-label='time in seconds'>"
         "<output id='replay-time'>0.0 s</output>"

@@ -288,3 +288,45 @@ def test_the_page_fetches_nothing(chromium, small_plan, tmp_path):
     chromium.get((tmp_path / "probe.html").as_uri())
     time.sleep(0.2)
     assert any("Content Security Policy" in e for e in _errors(chromium))
+
+
+def test_a_buildings_replay_switches_storeys_and_counts_people_on_each(chromium, run_cli, tmp_path):
+    from pathlib import Path
+
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "three_storey_office.yaml"
+    out = tmp_path / "rep"
+    argv = ("evaluate", example, "--shooter", "oracle", "--runs", 3, "--trajectories", 3, "--out", out, "--quiet")
+    assert run_cli(*argv).code == 0
+    chromium.get((out / "report.html").as_uri())
+    assert chromium.find_element(By.ID, "asi-replay").get_attribute("data-ready") == "1"
+    scene = _scene(chromium)
+    assert [s["name"] for s in scene["storeys"]] == ["Ground floor", "First floor", "Second floor"]
+
+    def view() -> list[float]:
+        return [
+            float(v)
+            for v in chromium.execute_script(
+                "return document.getElementById('replay-svg').getAttribute('viewBox')"
+            ).split()
+        ]
+
+    whole = view()
+    pick = Select(chromium.find_element(By.ID, "replay-storey"))
+    assert [o.text for o in pick.options] == [
+        "every storey",
+        "Ground floor (+0 m)",
+        "First floor (+3.5 m)",
+        "Second floor (+7 m)",
+    ]
+    pick.select_by_index(2)
+    x0, y0, x1, y1 = scene["storeys"][1]["bounds"]
+    assert view() == pytest.approx([x0 - 1.5, -(y1 + 1.5), x1 - x0 + 3.0, y1 - y0 + 3.0])
+    status = _state(chromium)["status"]
+    # at 0 s everyone is on their own storey: 100 each, the shooter at the spawn on the ground floor
+    assert "shooter on Ground floor" in status and "Ground floor: 100, First floor: 100, Second floor: 100" in status
+    pick.select_by_index(0)
+    assert view() == pytest.approx(whole)
+    assert _errors(chromium) == []
