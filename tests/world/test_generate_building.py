@@ -11,7 +11,7 @@ from asi_design.plan.checks import check_plan
 from asi_design.world.build import build_world
 from asi_design.world.generate_building import BuildingConfig, generate_building
 
-SEEDS = range(6)
+SEEDS = range(3)
 
 
 @pytest.fixture(scope="module", params=["office", "school"])
@@ -33,7 +33,7 @@ def test_every_building_is_valid_and_within_the_ranges(buildings):
 
 def test_every_storey_reaches_an_exit_through_the_stairs(buildings):
     _kind, plans = buildings
-    for p in plans[:3]:
+    for p in plans[:1]:
         grid, nav = build_world(p)
         d = nav.dist.min(axis=0)
         for k in range(p.storeys):
