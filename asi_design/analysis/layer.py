@@ -147,7 +147,7 @@ def write_layers(
         return []
     written = []
     for vr in runs:
-        if vr.name not in layers:  # a building of several storeys: no USD layer yet (issue 27)
+        if vr.name not in layers:  # a building of several storeys: no USD results layer yet
             continue
         rel = Path(layers[vr.name])
         path = Path(out_dir) / rel

@@ -382,7 +382,8 @@ def evaluate_report(
         extra["envelope"] = env
     if adapted:
         extra["adapted_shooter"] = dict(adapted)
-    # a building of several storeys gets no USD results layer yet: its plan is written as YAML only
+    # a building of several storeys gets no USD results layer yet: its numbers lie on the composed
+    # sheet, and the layer would have to put them on each storey's prim
     layers = {vr.name: "results.usda"} if layer is not None and not v.plan.levels else None
     if exported is not None:
         extra["trajectories"] = {vr.name: f"{TRAJECTORY_FOLDER}/trajectories.json"}

@@ -37,7 +37,9 @@ def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = N
     """``PATH`` plus the import options some formats take (IFC: storey, entrance; IFC and USD: hiding rooms, sidecar)."""
     parser.add_argument("path", nargs=nargs, help="floor plan: .yaml, .usda/.usd/.usdc or .ifc")
     g = parser.add_argument_group("import options (IFC, USD from other tools)")
-    g.add_argument("--storey", help="storey to use (default: the ground floor)")
+    g.add_argument(
+        "--storey", help="IFC: evaluate this storey alone (default: every storey the stairs join to the ground floor)"
+    )
     g.add_argument("--entrance", help="id, name or GlobalId of the door to use as main entrance")
     g.add_argument(
         "--hiding-space",

@@ -67,8 +67,6 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.building and args.shape:
         raise AsiDesignError("--shape applies to one floor; a --building draws its floor's shape itself")
-    if args.building and out.suffix and out.suffix.lower() not in (".yaml", ".yml"):
-        raise AsiDesignError(f"{out}: a building is written as YAML (format 2) only so far")
     if args.count == 1 and out.suffix:
         targets = [out]
     else:

@@ -64,16 +64,20 @@ def door_info(doors, shp, z, scale) -> list[dict]:
     return out
 
 
-def exits_and_doors(found, exterior, outline, t, notes, rooms=(), adjacency=None) -> tuple[list[Exit], list[Door]]:
+def exits_and_doors(
+    found, exterior, outline, t, notes, rooms=(), adjacency=None, used: set[str] | None = None
+) -> tuple[list[Exit], list[Door]]:
     """Split doors into exits (in the exterior wall) and interior openings; gives each its id.
 
     Args:
         rooms: ``(IfcSpace, label, footprint)`` of the storey, to name doors after the space they
             open into; ``adjacency``: element id -> ids of the spaces it bounds.
+        used: ids already given (and given here, added to it): a building's storeys share one
+            set, since door and exit ids are unique in the whole building.
     """
     ring = outline.exterior
     exits, inner = [], []
-    used: set[str] = set()
+    used = set() if used is None else used
     shared = shared_labels([Space(label=lbl, names=(), usage="", area=poly) for _, lbl, poly in rooms])
     for d in found:
         el, p = d["el"], Point(d["centre"])

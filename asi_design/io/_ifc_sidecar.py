@@ -12,9 +12,15 @@ rarely mark their main entrance. A small YAML file beside the model supplies tho
       - {id: closet, area: [[1, 1], [2, 1], [2, 2], [1, 2]]}   # or an explicit area (metres)
     exits:                           # extra exits the model lacks (model coordinates, metres)
       - {id: fire-door, at: [12, 5], width: 1.0}
+      - {id: bridge, at: [20, 3], width: 1.2, storey: Level 2}   # on an upper storey
     shooter_spawn: {center: [2, 5], size: [2, 2]}
 
 Coordinates are the model's world coordinates in metres (what ``asi-design render`` draws).
+When the whole building is read (no ``storey:``), an exit or a hiding place ``area`` goes on the
+ground floor unless it names its ``storey`` (Name or GlobalId, as ``--storey`` takes): doors to
+the outside on other storeys are balconies, not exits, until the sidecar says so. A ``space`` or
+``usage`` is looked for on every storey; ``occupants`` is the whole building's, shared among the
+storeys by floor area; the spawn is on the ground floor.
 A USD stage takes ``entrance``, ``occupants``, ``hiding_places`` and ``shooter_spawn``.
 
 The file is checked with the rules plans and batch files share (:mod:`asi_design.io.schema`: an
@@ -52,6 +58,7 @@ class SidecarHiding:
     area: tuple[tuple[float, float], ...] | None = None
     capacity: int | None = None
     protected: bool = False
+    storey: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,6 +67,7 @@ class SidecarExit:
     id: str
     at: tuple[float, float]
     width: float
+    storey: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -84,6 +92,7 @@ class _HidingIn(Model, frozen=True, kw_only=True):
     area: Ring | None = None
     capacity: Count | None = None
     protected: Flag | None = None
+    storey: Name | None = None
 
     def check(self) -> None:
         if sum(x is not None for x in (self.space, self.usage, self.area)) != 1:
@@ -98,6 +107,7 @@ class _ExitIn(Model, frozen=True, kw_only=True):
     id: ExitId
     at: ExitAt
     width: ClearWidth
+    storey: Name | None = None
 
 
 class _OccupantsIn(Model, frozen=True, kw_only=True):
@@ -150,11 +160,12 @@ def read_sidecar(path: str | Path) -> Sidecar:
                 else tuple(corners([_xy(q) for q in h.area], f"hiding_places[{i}].area", path=str(p))),
                 capacity=h.capacity,
                 protected=bool(h.protected),
+                storey=_str(h.storey),
             )
             for i, h in enumerate(car.hiding_places or ())
         ),
         exits=tuple(
-            SidecarExit(where=f"exits[{i}]", id=str(e.id), at=_xy(e.at), width=e.width)
+            SidecarExit(where=f"exits[{i}]", id=str(e.id), at=_xy(e.at), width=e.width, storey=_str(e.storey))
             for i, e in enumerate(car.exits or ())
         ),
         spawn=spawn,

@@ -5,26 +5,47 @@ openings the exits fill give the outline (outer ring), the courtyards and the th
 Interior-wall sections that are rectangles become centre-line walls, so a converted YAML stays
 editable. Everything else is its footprint. Coordinates are rounded to 0.1 mm: USD points are
 32-bit floats, and 29.700000762939453 helps nobody editing the YAML.
+
+A building stage (:func:`assemble_building`) is read storey by storey: each ``storey`` prim's
+subtree is assembled as a one-storey stage would be, cut 1.2 m above that storey's own floor;
+each ``stair`` prim gives a :class:`~asi_design.plan.building.Stair` whose footprint is its
+meshes' shadow; and the :class:`~asi_design.plan.building.Building` is composed as a YAML
+building is, so both formats give the simulator the same plan.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import statistics
 from functools import reduce
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import shapely
+from pxr import Usd
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from asi_design.core.diagnostics import Issue, issue
-from asi_design.core.errors import PlanFormatError
+from asi_design.core.errors import PlanError, PlanFormatError
+from asi_design.core.registry import suggest
 from asi_design.io._mesh import mesh_plane, to_trimesh, unique_rows
 from asi_design.io._spaces import Space, shared_labels
 from asi_design.io._usd_foreign import feature_id, space_of
-from asi_design.io._usd_read import CUT_HEIGHT, OPENING, RULE_ASI, SPACE, WALL, Feature, StageReader
+from asi_design.io._usd_read import (
+    CUT_HEIGHT,
+    OPENING,
+    RULE_ASI,
+    SPACE,
+    WALL,
+    Feature,
+    StageReader,
+    collect,
+    gprims,
+)
+from asi_design.plan.building import RISER, TREAD, Building, Stair, Storey, compose
 from asi_design.plan.checks import IBC_M2_PER_OCCUPANT
 from asi_design.plan.floorplan import (
     EXIT,
@@ -39,8 +60,9 @@ from asi_design.plan.floorplan import (
     Wall,
 )
 from asi_design.plan.geometry import line_parts, local_direction
+from asi_design.plan.spawn import with_default_spawn
 
-__all__ = ["assemble", "footprint", "section"]
+__all__ = ["assemble", "assemble_building", "footprint", "section"]
 
 _DECIMALS = 4
 _GRID = 1e-6  # snapping for unions, so touching pieces merge without slivers
@@ -56,7 +78,7 @@ def _clean(g: BaseGeometry) -> BaseGeometry:
     USD writes the same YAML (and has the same fingerprint) as the one that went in.
     """
     g = shapely.set_precision(shapely.make_valid(g), 10.0**-_DECIMALS)
-    g = shapely.transform(g, lambda c: np.round(c, _DECIMALS))
+    g = shapely.transform(g, lambda c: np.round(c, _DECIMALS) + 0.0)  # + 0.0: no -0.0 (a Y-up stage gives them)
     if g.is_empty:
         return g
     g = shapely.orient_polygons(g.simplify(0))
@@ -573,3 +595,150 @@ def assemble(reader: StageReader, features: list[Feature], notes: list[str | Iss
     """
     builder = _Builder(reader, features, notes)
     return builder.plan(), [s for _, s in builder.spaces]
+
+
+def assemble_building(reader: StageReader, storeys: list[Usd.Prim], stairs: list[Usd.Prim]) -> FloorPlan:
+    """The composed plan of a building stage: its ``storey`` and ``stair`` prims (:func:`~._usd_read.structure`).
+
+    Each storey prim holds ``asi:storey`` (its id; default the prim's name), ``asi:name`` (for
+    people), ``asi:elevation`` (stage units; default the floor its walls stand on) and the
+    plan-level attributes of a one-storey stage's default prim; each stair prim ``asi:id``,
+    ``asi:storeys`` (the ids it joins), ``asi:width`` and optionally ``asi:riser``, ``asi:tread``,
+    ``asi:slope``, ``asi:landing``. As in a YAML building, a storey is named
+    ``<building>: <storey>`` and, where no storey has a shooter spawn, the one holding the main
+    entrance gets the default square (with a warning, as a one-storey stage does).
+
+    Raises:
+        PlanFormatError: a storey id that repeats, a stair naming a storey that is not there (or
+            fewer than two), a stair without a width or any geometry, naming the prim.
+        PlanError: what :func:`~asi_design.plan.building.compose` refuses, located on the file
+            and, where one stair is to blame, on its prim.
+    """
+    ids: dict[str, Usd.Prim] = {}
+    for prim in storeys:  # cheap checks first: a repeated id is found before any wall is cut
+        ident = reader.text(prim, "asi:storey", inherit=False) or prim.GetName()
+        if ident in ids:
+            raise reader.error(
+                f"storey id {ident!r} repeats (also {ids[ident].GetPath()}); storey ids are unique in a building",
+                prim,
+                "asi:storey" if prim.HasAttribute("asi:storey") else None,
+            )
+        ids[ident] = prim
+    name = reader.text(reader.root, "asi:name", inherit=False) or _stem(reader.path)
+    alone = len(storeys) == 1 and not stairs  # the storey is the plan: it takes the building's name
+    out = [_storey(reader, prim, ident, name, alone) for ident, prim in ids.items()]
+    if all(s.plan.shooter_spawn is None for s in out):
+        for k, s in enumerate(out):
+            if s.plan.entrance is not None:
+                out[k] = dataclasses.replace(s, plan=with_default_spawn(s.plan, warn=True))
+                break
+    seen: dict[str, Usd.Prim] = {}
+    parts = []
+    for prim in stairs:
+        st = _stair(reader, prim, list(ids))
+        if st.id in seen:
+            raise reader.error(
+                f"stair id {st.id!r} repeats (also {seen[st.id].GetPath()}); stair ids are unique in a building",
+                prim,
+                "asi:id" if prim.HasAttribute("asi:id") else None,
+            )
+        seen[st.id] = prim
+        parts.append(st)
+    building = Building(name=name, storeys=tuple(out), stairs=tuple(parts), source=reader.path)
+    try:
+        return compose(building)
+    except PlanError as exc:
+        raise exc.located(path=reader.path, where=_stair_to_blame(building, stairs)) from None
+
+
+def _storey(reader: StageReader, prim: Usd.Prim, ident: str, building: str, alone: bool) -> Storey:
+    sub = reader.within(prim)
+    features, notes = collect(sub)
+    builder = _Builder(sub, features, notes)
+    plan = builder.plan()
+    label = reader.text(prim, "asi:name", inherit=False)
+    given = reader.number(prim, "asi:elevation", length=True, inherit=False)
+    elevation = _r(builder.cut - CUT_HEIGHT) if given is None else _exact(reader, given)
+    plan = plan.replace(name=building if alone else f"{building}: {label or ident}")
+    return Storey(id=ident, plan=plan, elevation=elevation, name=label)
+
+
+def _stair(reader: StageReader, prim: Usd.Prim, ids: list[str]) -> Stair:
+    ident = reader.text(prim, "asi:id", inherit=False) or prim.GetName()
+    given, _ = reader.lookup(prim, "asi:storeys", inherit=False)
+    joins = _strings(given)
+    if joins is None or len(joins) < 2:
+        raise reader.error(
+            f"expected the ids of the two or more storeys the stair joins (a string array), got {given!r}",
+            prim,
+            "asi:storeys",
+        )
+    for s in joins:
+        if s not in ids:
+            raise reader.error(f"no storey {s!r}{suggest(s, ids)}", prim, "asi:storeys")
+    width = _stair_number(reader, prim, "asi:width")
+    if width is None:
+        raise reader.error("no asi:width; give the stair's clear width (stage units)", prim)
+    meshes = [m for g in gprims(prim) if (m := reader.mesh(g)) is not None]
+    shadow = _polys(_clean(shapely.union_all([footprint(m) for m in meshes], grid_size=_GRID))) if meshes else []
+    if not shadow:
+        raise reader.error("the stair has no surface geometry to take its footprint from", prim)
+    riser, tread = _stair_number(reader, prim, "asi:riser"), _stair_number(reader, prim, "asi:tread")
+    landing = reader.number(prim, "asi:landing", length=True, inherit=False)
+    if landing is not None and landing < 0:
+        raise reader.error(f"must be 0 or more, got {landing!r}", prim, "asi:landing")
+    return Stair(
+        id=ident,
+        storeys=tuple(joins),
+        footprint=Polygon(max(shadow, key=lambda p: p.area).exterior),
+        width=width,
+        riser=RISER if riser is None else riser,
+        tread=TREAD if tread is None else tread,
+        slope=_stair_number(reader, prim, "asi:slope", length=False),
+        landing=0.0 if landing is None else _exact(reader, landing),
+    )
+
+
+def _stair_number(reader: StageReader, prim: Usd.Prim, attr: str, *, length: bool = True) -> float | None:
+    v = reader.number(prim, attr, length=length, positive=True, inherit=False)
+    return None if v is None else _exact(reader, v) if length else v
+
+
+def _exact(reader: StageReader, v: float) -> float:
+    """A length attribute in metres, without the noise of a unit conversion (120 cm * 0.01 = 1.2000000000000002 m).
+
+    Attributes are doubles, so in a metre stage what was written comes back exactly (unlike
+    coordinates, 32-bit floats rounded to 0.1 mm); in any other unit 1 nm is precision enough.
+    """
+    return float(v) if reader.mpu == 1.0 else round(float(v), 9) + 0.0
+
+
+def _strings(value: Any) -> list[str] | None:
+    """A USD string array as a list of stripped, non-empty strings; None for anything else."""
+    if value is None or isinstance(value, str):
+        return None
+    try:
+        items = list(value)
+    except TypeError:
+        return None
+    if not all(isinstance(v, str) and v.strip() for v in items):
+        return None
+    return [v.strip() for v in items]
+
+
+def _stair_to_blame(building: Building, prims: list[Usd.Prim]) -> str | None:
+    """The prim path of the stair :func:`compose` refuses ``building`` for, else ``None``.
+
+    compose's messages name the stair by id, not by prim; composing the storeys alone, then with
+    each stair alone, finds it without reading the message's words (as the YAML reader does).
+    """
+    try:
+        compose(dataclasses.replace(building, stairs=()))
+    except PlanError:
+        return None  # the storeys themselves: two spawns, a repeated exit id, elements
+    for st, prim in zip(building.stairs, prims):
+        try:
+            compose(dataclasses.replace(building, stairs=(st,)))
+        except PlanError:
+            return str(prim.GetPath())
+    return None

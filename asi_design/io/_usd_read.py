@@ -4,10 +4,15 @@
 :mod:`.usd_plan` for the rules and their order) and converts tagged gprims to triangle meshes in
 plan coordinates (:mod:`._mesh`); :mod:`._usd_assemble` turns those sections and footprints into a
 :class:`FloorPlan`, and :func:`asi_design.io.usd_plan.read_usd` ties the two together.
+
+A building stage holds each storey under a prim labelled ``storey`` and each stair as a prim
+labelled ``stair`` (:data:`STRUCTURE`); :func:`structure` finds them, and each storey is then
+collected on its own through :meth:`StageReader.within`, as if it were a one-storey stage.
 """
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import re
@@ -27,12 +32,18 @@ __all__ = [
     "CUT_HEIGHT",
     "ROLES",
     "SPACE",
+    "STAIR",
+    "STOREY",
+    "STRUCTURE",
     "TAXONOMY",
     "Feature",
     "StageReader",
     "Tag",
     "collect",
+    "gprims",
     "open_stage",
+    "stage_notes",
+    "structure",
     "tf_reason",
 ]
 
@@ -48,6 +59,10 @@ ROLES = (
     "shooter_spawn",
 )
 CUT_HEIGHT = 1.2  # metres above the storey floor at which walls are cut
+STOREY, STAIR = "storey", "stair"
+STRUCTURE = (STOREY, STAIR)
+"""``asi`` labels of a building stage's parts rather than of plan features: a ``storey`` prim
+holds one storey's features (its label tags none of them), a ``stair`` prim is a stair."""
 
 # Roles only foreign files produce: decided later from where the prim sits.
 WALL = "wall"  # exterior or interior by whether it forms the outer face
@@ -65,6 +80,7 @@ RULE_ASI, RULE_CLASS, RULE_IFC, RULE_SEMANTIC, RULE_NAME = (
 _RULES = (RULE_ASI, RULE_CLASS, RULE_IFC, RULE_SEMANTIC, RULE_NAME)
 
 _TIME = Usd.TimeCode.EarliestTime()  # default value, or the first sample of animated attributes
+_PREDICATE = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
 _FAR_M = 1e7  # m from the origin: no building stands beyond that, even in map coordinates
 _Y_UP = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=float)
 
@@ -172,7 +188,20 @@ class StageReader:
         self.to_plan = (_Y_UP if self.up == "Y" else np.eye(4)) @ np.diag([self.mpu] * 3 + [1.0])
         self.xforms = UsdGeom.XformCache(_TIME)
         self.root = stage.GetDefaultPrim() or next(iter(stage.GetPseudoRoot().GetChildren()), None)
+        self.scope = stage.GetPseudoRoot()  # what collect traverses
         self._memo: dict[tuple[str, str], tuple[str, str] | None] = {}
+
+    def within(self, prim: Usd.Prim) -> StageReader:
+        """This reader confined to ``prim``'s subtree, with ``prim`` as its root: one storey of a building.
+
+        The storey is then read exactly as a one-storey stage is: its plan-level attributes
+        (``asi:occupants``, the thicknesses) come from ``prim``, and ids and names stop there.
+        The unit conversion, the transform cache and the tag memo are shared, since a prim's
+        role does not depend on which storey asks.
+        """
+        sub = copy.copy(self)
+        sub.root = sub.scope = prim
+        return sub
 
     # ----------------------------------------------------------------- attributes
     def error(self, message: str, prim: Usd.Prim | None = None, attr: str | None = None) -> PlanFormatError:
@@ -264,17 +293,20 @@ class StageReader:
     def _direct(self, prim: Usd.Prim, rule: str) -> tuple[str, str] | None:
         if rule == RULE_ASI:
             labels = _labels(prim, TAXONOMY)
+            known = ROLES + STRUCTURE
             for lab in labels:
-                if lab not in ROLES:
+                if lab not in known:
                     raise self.error(
-                        f"unknown {TAXONOMY} label {lab!r}{suggest(lab, list(ROLES))} "
-                        f"(expected one of {', '.join(ROLES)})",
+                        f"unknown {TAXONOMY} label {lab!r}{suggest(lab, list(known))} "
+                        f"(expected one of {', '.join(known)})",
                         prim,
                         f"semantics:labels:{TAXONOMY}",
                     )
             if len(set(labels)) > 1:
                 raise self.error(f"conflicting {TAXONOMY} labels {labels}", prim, f"semantics:labels:{TAXONOMY}")
-            return (labels[0], "") if labels else None
+            # a storey's label groups its features without tagging them: its floor slab stays a
+            # "floor" (class label) and an untagged mesh in it stays untagged
+            return (labels[0], "") if labels and labels[0] != STOREY else None
         if rule == RULE_CLASS:
             return _from_words(_labels(prim, "class"))
         if rule == RULE_IFC:
@@ -444,25 +476,15 @@ def collect(reader: StageReader, *, geometry: bool = True) -> tuple[list[Feature
     layer), and then features whose gprims have no surface are kept too.
     """
     features: dict[str, Feature] = {}
-    notes: list[str | Issue] = []
-    if not UsdGeom.StageHasAuthoredMetersPerUnit(reader.stage):
-        notes.append(issue("F110", "metersPerUnit", f"not set; USD's default {reader.mpu:g} m per unit is used"))
-    if not reader.stage.HasAuthoredMetadata("upAxis"):
-        notes.append(issue("F110", "upAxis", f"not set; USD's default {reader.up} is used"))
+    notes: list[str | Issue] = stage_notes(reader) if reader.scope.IsPseudoRoot() else []
     labelled: dict[str, list] = {}  # asi-labelled carriers: one note each, not one per prim below
     untagged = 0
-    predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
-    for prim in Usd.PrimRange(reader.stage.GetPseudoRoot(), predicate):
-        if not prim.IsA(UsdGeom.Gprim):
-            continue
-        img = UsdGeom.Imageable(prim)
-        if img.ComputeVisibility(_TIME) == UsdGeom.Tokens.invisible or img.ComputePurpose() == UsdGeom.Tokens.guide:
-            continue
+    for prim in gprims(reader.scope):
         tag = reader.tag(prim)
         if tag is None:
             untagged += 1
             continue
-        if tag.role == IGNORE:
+        if tag.role in (IGNORE, STAIR):  # a stair belongs to the building (structure), not to one storey
             continue
         if tag.rule == RULE_ASI:
             labelled.setdefault(str(tag.carrier.GetPath()), [tag.role, 0])[1] += 1
@@ -482,6 +504,74 @@ def collect(reader: StageReader, *, geometry: bool = True) -> tuple[list[Feature
         f"{where}: {role} ({RULE_ASI}{f', {n} prims' if n > 1 else ''})" for where, (role, n) in labelled.items()
     ]
     return [f for f in features.values() if f.meshes or not geometry], notes
+
+
+def stage_notes(reader: StageReader) -> list[str | Issue]:
+    """Findings on the stage as a whole (``F110``: units or up axis not authored)."""
+    notes: list[str | Issue] = []
+    if not UsdGeom.StageHasAuthoredMetersPerUnit(reader.stage):
+        notes.append(issue("F110", "metersPerUnit", f"not set; USD's default {reader.mpu:g} m per unit is used"))
+    if not reader.stage.HasAuthoredMetadata("upAxis"):
+        notes.append(issue("F110", "upAxis", f"not set; USD's default {reader.up} is used"))
+    return notes
+
+
+def gprims(top: Usd.Prim) -> list[Usd.Prim]:
+    """The gprims at and below ``top`` that are drawn (not invisible, not guides), in stage order."""
+    out = []
+    for prim in Usd.PrimRange(top, _PREDICATE):
+        if not prim.IsA(UsdGeom.Gprim):
+            continue
+        img = UsdGeom.Imageable(prim)
+        if img.ComputeVisibility(_TIME) == UsdGeom.Tokens.invisible or img.ComputePurpose() == UsdGeom.Tokens.guide:
+            continue
+        out.append(prim)
+    return out
+
+
+def structure(reader: StageReader) -> tuple[list[Usd.Prim], list[Usd.Prim]]:
+    """The stage's ``storey`` and ``stair`` prims in stage order; two empty lists for a one-storey stage.
+
+    A building stage keeps every feature in a storey, so what the reader makes of each storey is
+    what a one-storey stage of the same contents gives; a feature outside all of them would
+    belong to no storey and is refused rather than dropped.
+
+    Raises:
+        PlanFormatError: a storey inside another, a stair inside another, stairs without any
+            storey, or an ``asi``-labelled feature outside every storey (each naming the prim).
+    """
+    storeys: list[Usd.Prim] = []
+    stairs: list[Usd.Prim] = []
+    for prim in Usd.PrimRange(reader.stage.GetPseudoRoot(), _PREDICATE):
+        labels = _labels(prim, TAXONOMY)
+        kind = STOREY if STOREY in labels else STAIR if STAIR in labels else None
+        if kind is None:
+            continue
+        reader._direct(prim, RULE_ASI)  # an unknown or a second label: the error names the prim
+        group = storeys if kind == STOREY else stairs
+        outer = next((p for p in group if prim.GetPath().HasPrefix(p.GetPath())), None)
+        if outer is not None:
+            raise reader.error(f"a {kind} inside {kind} {outer.GetPath()}; {kind}s do not nest", prim)
+        group.append(prim)
+    if stairs and not storeys:
+        raise reader.error(
+            f"a stair, but no prim is labelled storey; a building stage holds each storey's features "
+            f"under a prim labelled storey (taxonomy {TAXONOMY!r})",
+            stairs[0],
+        )
+    if storeys:
+        inside = [p.GetPath() for p in storeys + stairs]
+        for prim in gprims(reader.stage.GetPseudoRoot()):
+            if any(prim.GetPath().HasPrefix(p) for p in inside):
+                continue
+            tag = reader.tag(prim)
+            if tag is not None and tag.rule == RULE_ASI and tag.role in ROLES:
+                raise reader.error(
+                    f"{tag.role} outside every storey prim; in a building stage each feature lies under "
+                    "the prim of its storey (label storey)",
+                    prim,
+                )
+    return storeys, stairs
 
 
 def _feature_root(reader: StageReader, prim: Usd.Prim, tag: Tag) -> Usd.Prim:

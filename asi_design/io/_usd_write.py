@@ -14,6 +14,22 @@ Layout (metres, z-up, default prim ``/Plan``)::
 
 Walls are written per plan wall rather than as one merged polygon, so crossing walls read back
 as separate centre-line walls; their union is exactly ``plan.interior_walls``.
+
+A plan composed from a building (``plan.levels``) is written as the building, not as the sheet
+the simulator lays it out on (storeys side by side, flights as corridors), so a viewer shows the
+storeys stacked and the reader gets the same building back::
+
+    /Plan                      Xform; asi:name (the building's)
+      Storeys/<id>             Xform, label storey, translated up by its elevation; asi:storey,
+                               asi:name, asi:elevation, asi:occupants, asi:*_thickness
+        Floor, Walls, ...      the storey's features, laid out as under a one-storey /Plan
+                               (their asi:at points at the storey's height)
+      Stairs/<id>              label stair; the footprint extruded from the lowest storey it
+                               joins to the highest; asi:id, asi:storeys, asi:width, asi:riser,
+                               asi:tread (a stair) or asi:slope (a ramp), asi:landing
+
+A storey or stair whose id is not a valid prim name is named ``Storey_<id>`` (``Storey_0``) or
+``Stair_<id>``; ``asi:storey`` and ``asi:id`` keep the id itself.
 """
 
 from __future__ import annotations
@@ -29,7 +45,8 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from asi_design.core.errors import PlanFormatError
-from asi_design.io._usd_read import TAXONOMY
+from asi_design.io._usd_read import STAIR, STOREY, TAXONOMY
+from asi_design.plan.building import Building
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.geometry import opening_rectangle
 
@@ -49,6 +66,7 @@ _COLOURS = {
     "hiding_place": (0.95, 0.80, 0.20),
     "obstacle": (0.75, 0.30, 0.25),
     "shooter_spawn": (0.85, 0.20, 0.70),
+    "stair": (0.45, 0.65, 0.85),
 }
 _T = Sdf.ValueTypeNames
 
@@ -116,29 +134,78 @@ class _Writer:
         plan, stage = self.plan, self.stage
         root = self.group("/Plan")
         stage.SetDefaultPrim(root)
+        if plan.levels:
+            self.building(root, plan.building)
+            return
         _set(root, "asi:name", _T.String, plan.name)
-        _set(root, "asi:occupants", _T.Int, plan.occupant_count)
-        _set(root, "asi:exterior_thickness", _T.Double, plan.exterior_thickness)
-        _set(root, "asi:interior_thickness", _T.Double, plan.interior_thickness)
-        _set(root, "asi:floor_elevation", _T.Double, 0.0)
-        if plan.elements:
-            _set(root, "asi:elements", _T.String, json.dumps(plan.to_dict()["elements"]))
+        self.plan_attributes(root, plan)
+        _set(root, "asi:floor_elevation", _T.Double, 0.0)  # a storey prim has asi:elevation instead
+        self.contents("/Plan", plan)
 
-        floor = self.prism("/Plan/Floor", plan.outline, -0.1, 0.0, "floor")
+    def plan_attributes(self, prim: Usd.Prim, plan: FloorPlan) -> None:
+        """The plan-level attributes a one-storey stage's default prim and a building's storey prims share."""
+        _set(prim, "asi:occupants", _T.Int, plan.occupant_count)
+        _set(prim, "asi:exterior_thickness", _T.Double, plan.exterior_thickness)
+        _set(prim, "asi:interior_thickness", _T.Double, plan.interior_thickness)
+
+    def building(self, root: Usd.Prim, building: Building | None) -> None:
+        if building is None:
+            raise PlanFormatError(
+                f"{self.plan.name!r} has {len(self.plan.levels)} storeys but not the building they were "
+                "composed from (plan.building); write the plan compose() returned"
+            )
+        _set(root, "asi:name", _T.String, building.name)
+        self.group("/Plan/Storeys")
+        for s in building.storeys:
+            path = self.name("/Plan/Storeys", _prim_name(s.id, "Storey"))
+            prim = self.group(path, STOREY)
+            UsdGeom.Xformable(prim).AddTranslateOp().Set(Gf.Vec3d(0.0, 0.0, float(s.elevation)))
+            _set(prim, "asi:storey", _T.String, s.id)
+            if s.name:
+                _set(prim, "asi:name", _T.String, s.name)
+            _set(prim, "asi:elevation", _T.Double, float(s.elevation))
+            self.plan_attributes(prim, s.plan)
+            self.contents(path, s.plan, float(s.elevation))
+        if building.stairs:
+            self.group("/Plan/Stairs")
+        for st in building.stairs:
+            levels = [building.storey(i).elevation for i in st.storeys]
+            z0, z1 = min(levels), max(levels)
+            path = self.name("/Plan/Stairs", _prim_name(st.id, "Stair"))
+            prim = self.prism(path, st.footprint, z0, z1 if z1 > z0 else z0 + SLAB, "stair", STAIR, 0.3)
+            _set(prim, "asi:id", _T.String, st.id)
+            _set(prim, "asi:storeys", _T.StringArray, list(st.storeys))
+            _set(prim, "asi:width", _T.Double, st.width)
+            if st.slope is None:
+                _set(prim, "asi:riser", _T.Double, st.riser)
+                _set(prim, "asi:tread", _T.Double, st.tread)
+            else:
+                _set(prim, "asi:slope", _T.Double, st.slope)
+            _set(prim, "asi:landing", _T.Double, st.landing)
+
+    def contents(self, top: str, plan: FloorPlan, z: float = 0.0) -> None:
+        """``plan``'s floor and features under the prim at ``top``, in the prim's own coordinates.
+
+        ``z`` is where that prim's floor stands in the stage: ``asi:at`` points are stage-space.
+        """
+        if plan.elements:
+            _set(self.stage.GetPrimAtPath(top), "asi:elements", _T.String, json.dumps(plan.to_dict()["elements"]))
+
+        floor = self.prism(f"{top}/Floor", plan.outline, -0.1, 0.0, "floor")
         if floor is not None:
             UsdSemantics.LabelsAPI.Apply(floor, "class").CreateLabelsAttr(["floor"])
 
-        self.group("/Plan/Walls")
-        self.group("/Plan/Walls/Exterior", "exterior_wall")
+        self.group(f"{top}/Walls")
+        self.group(f"{top}/Walls/Exterior", "exterior_wall")
         for i, part in enumerate(_polys(plan.exterior_walls)):
-            self.prism(self.name("/Plan/Walls/Exterior", f"Wall_{i}"), part, 0.0, WALL_HEIGHT, "exterior_wall")
-        self.group("/Plan/Walls/Interior", "interior_wall")
+            self.prism(self.name(f"{top}/Walls/Exterior", f"Wall_{i}"), part, 0.0, WALL_HEIGHT, "exterior_wall")
+        self.group(f"{top}/Walls/Interior", "interior_wall")
         cuts = shapely.union_all([plan.door_opening(d) for d in plan.doors]) if plan.doors else Polygon()
         for i, w in enumerate(plan.walls):
             piece = w.geometry(plan.interior_thickness).intersection(plan.outline).difference(cuts)
             for j, part in enumerate(_polys(piece)):
                 self.prism(
-                    self.name("/Plan/Walls/Interior", f"Wall_{i}" + (f"_{j}" if j else "")),
+                    self.name(f"{top}/Walls/Interior", f"Wall_{i}" + (f"_{j}" if j else "")),
                     part,
                     0.0,
                     WALL_HEIGHT,
@@ -146,35 +213,35 @@ class _Writer:
                 )
 
         if plan.exits:
-            self.group("/Plan/Exits")
+            self.group(f"{top}/Exits")
         for e in plan.exits:
             box = plan.exit_opening(e).intersection(plan.exterior_wall_solid)
             if box.area < 1e-8:
                 box = plan.exit_opening(e)
-            prim = self.prism(self.name("/Plan/Exits", e.id), box, 0.0, DOOR_HEIGHT, e.role, e.role, 0.5)
+            prim = self.prism(self.name(f"{top}/Exits", e.id), box, 0.0, DOOR_HEIGHT, e.role, e.role, 0.5)
             _set(prim, "asi:id", _T.String, e.id)
             _set(prim, "asi:width", _T.Double, e.width)
-            _set(prim, "asi:at", _T.Double3, Gf.Vec3d(e.at[0], e.at[1], 0.0))
+            _set(prim, "asi:at", _T.Double3, Gf.Vec3d(e.at[0], e.at[1], z))
             if e.meta:
                 _set(prim, "asi:meta", _T.String, json.dumps(dict(e.meta), sort_keys=True))
 
         if plan.doors:
-            self.group("/Plan/Doors")
+            self.group(f"{top}/Doors")
             guide = shapely.union_all([w.guide() for w in plan.walls]) if plan.walls else Point(0, 0)
         for i, d in enumerate(plan.doors):
-            depth = self._wall_thickness_near(d.at)
+            depth = _wall_thickness_near(plan, d.at)
             box = opening_rectangle(guide, d.at, d.width, depth)
-            prim = self.prism(self.name("/Plan/Doors", f"Door_{i}"), box, 0.0, DOOR_HEIGHT, "door", "door", 0.5)
+            prim = self.prism(self.name(f"{top}/Doors", f"Door_{i}"), box, 0.0, DOOR_HEIGHT, "door", "door", 0.5)
             _set(prim, "asi:width", _T.Double, d.width)
-            _set(prim, "asi:at", _T.Double3, Gf.Vec3d(d.at[0], d.at[1], 0.0))
+            _set(prim, "asi:at", _T.Double3, Gf.Vec3d(d.at[0], d.at[1], z))
             if d.id is not None:
                 _set(prim, "asi:id", _T.String, d.id)
 
         if plan.hiding_places:
-            self.group("/Plan/HidingPlaces")
+            self.group(f"{top}/HidingPlaces")
         for h in plan.hiding_places:
             prim = self.prism(
-                self.name("/Plan/HidingPlaces", h.id), h.area, 0.0, SLAB, "hiding_place", "hiding_place", 0.7
+                self.name(f"{top}/HidingPlaces", h.id), h.area, 0.0, SLAB, "hiding_place", "hiding_place", 0.7
             )
             _set(prim, "asi:id", _T.String, h.id)
             if h.capacity is not None:
@@ -182,9 +249,9 @@ class _Writer:
             _set(prim, "asi:protected", _T.Bool, h.protected)
 
         if plan.obstacles:
-            self.group("/Plan/Obstacles")
+            self.group(f"{top}/Obstacles")
         for i, o in enumerate(plan.obstacles):
-            prim = self.prism(self.name("/Plan/Obstacles", f"Obstacle_{i}"), o.area, 0.0, SLAB, "obstacle", "obstacle")
+            prim = self.prism(self.name(f"{top}/Obstacles", f"Obstacle_{i}"), o.area, 0.0, SLAB, "obstacle", "obstacle")
             for flag in ("blocks_shooter", "blocks_occupants", "blocks_sight"):
                 _set(prim, f"asi:{flag}", _T.Bool, getattr(o, flag))
             if o.kind != "obstacle":
@@ -194,16 +261,21 @@ class _Writer:
 
         if plan.shooter_spawn is not None:
             self.prism(
-                "/Plan/ShooterSpawn", plan.shooter_spawn.polygon, 0.0, SLAB, "shooter_spawn", "shooter_spawn", 0.5
+                f"{top}/ShooterSpawn", plan.shooter_spawn.polygon, 0.0, SLAB, "shooter_spawn", "shooter_spawn", 0.5
             )
 
-    def _wall_thickness_near(self, at) -> float:
-        plan = self.plan
-        if not plan.walls:
-            return plan.interior_thickness
-        p = Point(at)
-        w = min(plan.walls, key=lambda w: w.geometry(plan.interior_thickness).distance(p))
-        return w.thickness if w.thickness is not None else plan.interior_thickness
+
+def _prim_name(ident: str, kind: str) -> str:
+    """``ident`` where it is a valid prim name, else ``<kind>_<ident>`` made one (``Storey_0``)."""
+    return ident if Tf.IsValidIdentifier(ident) else Tf.MakeValidIdentifier(f"{kind}_{ident}")
+
+
+def _wall_thickness_near(plan: FloorPlan, at) -> float:
+    if not plan.walls:
+        return plan.interior_thickness
+    p = Point(at)
+    w = min(plan.walls, key=lambda w: w.geometry(plan.interior_thickness).distance(p))
+    return w.thickness if w.thickness is not None else plan.interior_thickness
 
 
 def _set(prim: Usd.Prim | None, name: str, kind, value) -> None:
@@ -217,15 +289,12 @@ def write_usd(plan: FloorPlan, path: str | Path) -> None:
     The stage is built in memory and exported, so a path whose layer is already open in this
     process (read a moment ago) is overwritten instead of refused.
 
+    A plan composed from a building is written as the building: one prim per storey, one per
+    stair (the module docstring), never as the composed sheet.
+
     Raises:
-        PlanFormatError: ``plan`` was composed from a building: the stage would hold the composed
-            sheet (storeys side by side, stair flights as corridors), which no reader would take
-            for the building, so it is refused (the caller names the file).
+        PlanFormatError: the stage cannot be exported, or ``plan`` has levels but no building.
     """
-    if plan.levels:
-        raise PlanFormatError(
-            f"{plan.name!r} has {len(plan.levels)} storeys; multi-storey plans are written as YAML only so far"
-        )
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)

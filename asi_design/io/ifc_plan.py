@@ -1,9 +1,18 @@
-"""Reading one storey of an IFC building model as a :class:`FloorPlan` (read-only format).
+"""Reading an IFC building model as a :class:`FloorPlan` (read-only format): the whole building,
+or one storey.
 
 The rules (``docs/ifc.md``), in the order they are applied:
 
-* **Storey**: ``storey=`` by Name (case-insensitive) or GlobalId; by default the ground floor, the
-  storey with walls whose elevation is closest to 0 m, preferring >= 0 (no Elevation counts as 0).
+* **Storey**: ``storey=`` by Name (case-insensitive) or GlobalId reads that storey alone. By
+  default every storey with walls is read by the rules below, each at its own cut, and the
+  storeys the model's stairs join to the ground floor (the storey with walls whose elevation is
+  closest to 0 m, preferring >= 0; no Elevation counts as 0) are composed into one plan
+  (:func:`asi_design.plan.building.compose`; stairs by :mod:`._ifc_stairs`). A storey that cannot
+  be read or that no stair reaches is left out with a note, since nobody on it could leave; with
+  the ground floor alone left, the plan is the one ``storey=`` gives it. Exits are the ground
+  floor's (a door to the outside upstairs is a balcony) and the sidecar's, which may name a
+  storey; the entrance and spawn are on the ground floor, door and hiding ids unique in the
+  building, a sidecar's occupants shared among the storeys by floor area.
 * **Cut**: every wall, door and space is triangulated in world coordinates (metres, whatever the
   file's length unit) and cut horizontally at storey elevation + 1.2 m.
 * **Exterior walls**: ``Pset_WallCommon.IsExternal``; where a wall has none, its EXTERNAL
@@ -29,22 +38,27 @@ Every decision is written to ``FloorPlan.provenance``, including the spaces foun
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from asi_design.core.errors import AsiDesignError, GeometryError, PlanFormatError
+from asi_design.core.errors import AsiDesignError, GeometryError, PlanError, PlanFormatError
+from asi_design.core.registry import suggest
 from asi_design.io import _ifc_geometry as geo
 from asi_design.io import _ifc_model as mdl
+from asi_design.io import _ifc_stairs as ifc_stairs
 from asi_design.io._ifc_openings import ENTRY_WORDS, door_info, exits_and_doors, pick_entrance, sidecar_exit
-from asi_design.io._ifc_sidecar import read_sidecar
-from asi_design.io._spaces import Space, hiding_places
+from asi_design.io._ifc_sidecar import Sidecar, read_sidecar
+from asi_design.io._spaces import Space, hiding_places, unique
 from asi_design.io.registry import Loader
-from asi_design.plan.checks import require_valid
-from asi_design.plan.floorplan import FloorPlan, Spawn, Wall
+from asi_design.plan.building import Building, Stair, Storey, compose
+from asi_design.plan.checks import composable_issues, require_valid
+from asi_design.plan.floorplan import Door, Exit, FloorPlan, HidingPlace, Spawn, Wall
 from asi_design.plan.spawn import with_default_spawn
 
 __all__ = ["CUT_HEIGHT", "ENTRY_WORDS", "IBC_M2_PER_OCCUPANT", "LOADER", "read_ifc"]
@@ -56,7 +70,8 @@ _WALLS = ("IfcWall", "IfcCurtainWall")
 
 
 def read_ifc(path, *, storey=None, entrance=None, hiding_spaces=None, hiding_usage=None, sidecar=None) -> FloorPlan:
-    """Read one storey of ``path``; every failure is a one-line :class:`PlanError` naming the file.
+    """Read ``path``: the whole building, or one storey with ``storey=``; failures are one-line
+    :class:`PlanError` naming the file.
 
     ifcopenshell checks no attribute's type: in a malformed file a Name may be an entity, a list
     may hold nothing. What such data makes fail on the way is reported as the file's fault, in one
@@ -81,32 +96,99 @@ def read_ifc(path, *, storey=None, entrance=None, hiding_spaces=None, hiding_usa
         ) from exc
 
 
+@dataclass(frozen=True)
+class _Asked:
+    """What the caller (options, sidecar) asked for beyond the model itself."""
+
+    entrance: str | None
+    names: tuple[str, ...]
+    usages: tuple[str, ...]
+    car: Sidecar | None
+
+
+@dataclass(frozen=True)
+class _Elements:
+    """A storey's walls (with their parts: curtain wall plates, layers), doors and spaces."""
+
+    walls: list
+    parts: dict[int, list]
+    doors: list
+    spaces: list
+
+    @property
+    def all(self) -> list:
+        return self.walls + self.doors + self.spaces + [p for ps in self.parts.values() for p in ps]
+
+
+@dataclass
+class _Cut:
+    """One storey cut at its floor + 1.2 m: the geometry and the doors, before hiding and people."""
+
+    st: mdl.Storey
+    z: float
+    notes: list
+    outline: Polygon
+    thickness: float
+    walls: list[Wall]
+    rooms: list
+    adjacency: dict
+    doors_found: list[dict]
+    exits: list[Exit]
+    doors: list[Door]
+
+
+def _has_walls(s: mdl.Storey) -> bool:
+    return bool(mdl.storey_elements(s, _WALLS))
+
+
 def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar) -> FloorPlan:
     car = read_sidecar(sidecar) if sidecar else None
     model = mdl.open_model(path)
     scale = mdl.unit_scale(model)
     all_storeys = mdl.storeys(model)
-    st = mdl.select_storey(
-        all_storeys,
-        storey or (car.storey if car is not None else None),
-        lambda s: bool(mdl.storey_elements(s, _WALLS)),
-        path,
+    wanted = storey or (car.storey if car is not None else None)
+    st = mdl.select_storey(all_storeys, wanted, _has_walls, path)
+    asked = _Asked(
+        entrance=entrance or (car and car.entrance) or None,
+        names=(hiding_spaces,) if isinstance(hiding_spaces, str) else tuple(hiding_spaces or ()),
+        usages=(hiding_usage,) if isinstance(hiding_usage, str) else tuple(hiding_usage or ()),
+        car=car,
     )
-    notes = [f"storey {st.describe()} of {len(all_storeys)}: {', '.join(s.label for s in all_storeys)}"]
+    if wanted is None:
+        walled = [s for s in all_storeys if _has_walls(s)]
+        if len(walled) > 1:
+            return _read_building(model, path, st, walled, all_storeys, scale, asked)
+    els = _elements(st, all_storeys, path)
+    shp = geo.shapes(model, els.all)
+    cut = _cut(model, path, st, els, shp, _head(st, all_storeys, scale), scale, set())
+    return _finish_storey(cut, path, asked, [])
+
+
+def _head(st: mdl.Storey, all_storeys: list[mdl.Storey], scale: float) -> list:
+    notes: list = [f"storey {st.describe()} of {len(all_storeys)}: {', '.join(s.label for s in all_storeys)}"]
     if scale != 1.0:
         notes.append(f"length unit {scale:g} m (geometry converted to metres)")
+    return notes
 
+
+def _elements(st: mdl.Storey, all_storeys: list[mdl.Storey], path: Path) -> _Elements:
     walls = mdl.storey_elements(st, _WALLS)
     if not walls:
         walled = [s.label for s in all_storeys if mdl.storey_elements(s, _WALLS)]
         raise GeometryError(
             f"storey {st.label!r} has no walls; storeys with walls: {', '.join(walled) or 'none'}", path=str(path)
         )
-    doors = mdl.storey_elements(st, "IfcDoor")
-    spaces = mdl.storey_elements(st, "IfcSpace")
-    parts = {w.id(): list(mdl.ifc_element.get_parts(w)) for w in walls}  # curtain wall plates, wall layers
-    shp = geo.shapes(model, walls + doors + spaces + [p for ps in parts.values() for p in ps])
+    return _Elements(
+        walls=walls,
+        parts={w.id(): list(mdl.ifc_element.get_parts(w)) for w in walls},
+        doors=mdl.storey_elements(st, "IfcDoor"),
+        spaces=mdl.storey_elements(st, "IfcSpace"),
+    )
 
+
+def _cut(model, path: Path, st: mdl.Storey, els: _Elements, shp, notes: list, scale: float, used: set[str]) -> _Cut:
+    """Cut ``st`` at its elevation + 1.2 m: outline, walls, rooms, and its doors split into exits and doors."""
+    walls, parts, doors, spaces = els.walls, els.parts, els.doors, els.spaces
     z = st.floor_z + CUT_HEIGHT
     secs = _wall_sections(walls, parts, shp, z)
     if not secs:
@@ -143,50 +225,71 @@ def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar)
     rooms = _spaces(spaces, shp, z)
     notes += [f"space {lbl!r} ({sp.Name}): {poly.area:.1f} m2" for sp, lbl, poly in rooms]
     adjacency = mdl.boundary_spaces(model)
-    exits, inner_doors = exits_and_doors(doors_found, exterior, outline, t, notes, rooms, adjacency)
-    if car is not None:
-        exits += [sidecar_exit(e, outline, car) for e in car.exits]
-    exits, inner_doors = pick_entrance(
-        exits,
-        inner_doors,
-        entrance or (car and car.entrance),
-        doors_found,
-        rooms,
-        adjacency,
-        (t, outline, st, path),
-        notes,
-    )
+    exits, inner_doors = exits_and_doors(doors_found, exterior, outline, t, notes, rooms, adjacency, used)
+    return _Cut(st, z, notes, outline, t, wall_objs, rooms, adjacency, doors_found, exits, inner_doors)
 
-    plan = FloorPlan(
+
+def _bare_plan(cut: _Cut, path: Path, exits, doors) -> FloorPlan:
+    st = cut.st
+    return FloorPlan(
         name=f"{path.stem}: {st.name}" if st.name else path.stem,
-        outline=outline,
-        exterior_thickness=t,
-        interior_thickness=_interior_thickness(wall_objs),
-        walls=tuple(wall_objs),
-        doors=tuple(inner_doors),
+        outline=cut.outline,
+        exterior_thickness=cut.thickness,
+        interior_thickness=_interior_thickness(cut.walls),
+        walls=tuple(cut.walls),
+        doors=tuple(doors),
         exits=tuple(exits),
         source=str(path),
     )
-    hide_names = (hiding_spaces,) if isinstance(hiding_spaces, str) else tuple(hiding_spaces or ())
-    usages = (hiding_usage,) if isinstance(hiding_usage, str) else tuple(hiding_usage or ())
-    hiding = hiding_places(plan, _rooms_as_spaces(rooms), names=hide_names, usages=usages, sidecar=car, path=path)
+
+
+def _finish_storey(cut: _Cut, path: Path, asked: _Asked, extra: list) -> FloorPlan:
+    """The one-storey plan of ``cut``: exits, entrance, hiding places, spawn, occupants; checked."""
+    car, notes = asked.car, cut.notes
+    exits = list(cut.exits)
+    if car is not None:
+        for e in car.exits:
+            if e.storey is None or _is_storey(cut.st, e.storey):
+                exits.append(sidecar_exit(e, cut.outline, car))
+            else:
+                notes.append(f"sidecar exit {e.id!r} is on storey {e.storey!r}, not this one; left out")
+    exits, inner_doors = pick_entrance(
+        exits,
+        list(cut.doors),
+        asked.entrance,
+        cut.doors_found,
+        cut.rooms,
+        cut.adjacency,
+        (cut.thickness, cut.outline, cut.st, path),
+        notes,
+    )
+    plan = _bare_plan(cut, path, exits, inner_doors)
+    hiding = hiding_places(
+        plan, _rooms_as_spaces(cut.rooms), names=asked.names, usages=asked.usages, sidecar=car, path=path
+    )
     spawn = None if car is None or car.spawn is None else Spawn(center=car.spawn[0], size=car.spawn[1])
     occupants = car.occupants if car is not None and car.occupants else _ibc_occupants(plan.area)
-    notes.append(
-        f"{occupants} occupants"
-        + (
-            " (sidecar)"
-            if car is not None and car.occupants
-            else f" (IBC: {plan.area:.0f} m2 / {IBC_M2_PER_OCCUPANT} m2, max 100)"
-        )
-    )
+    notes.append(_occupant_note(occupants, plan.area, car is not None and bool(car.occupants)))
     plan = with_default_spawn(
         plan.replace(
             hiding_places=tuple(hiding), shooter_spawn=spawn, occupant_count=occupants, provenance=tuple(notes)
         )
     )
+    if extra:
+        plan = plan.replace(provenance=plan.provenance + tuple(extra))
     require_valid(plan, str(path))
     return plan
+
+
+def _occupant_note(occupants: int, area: float, from_car: bool, share: str = "") -> str:
+    if from_car:
+        return f"{occupants} occupants (sidecar{share})"
+    return f"{occupants} occupants (IBC: {area:.0f} m2 / {IBC_M2_PER_OCCUPANT} m2, max 100)"
+
+
+def _is_storey(st: mdl.Storey, key: str) -> bool:
+    key = str(key).strip()
+    return st.global_id == key or (bool(st.name) and st.name.casefold() == key.casefold())
 
 
 LOADER = Loader(
@@ -194,9 +297,238 @@ LOADER = Loader(
     suffixes=(".ifc",),
     read=read_ifc,
     write=None,
-    description="IFC building model (one storey; read-only)",
+    description="IFC building model (every storey with walls, joined by its stairs, or one with --storey; read-only)",
     options=("storey", "entrance", "hiding_spaces", "hiding_usage", "sidecar"),
 )
+
+
+# ---------------------------------------------------------------------- buildings
+def _read_building(model, path: Path, ground, walled, all_storeys, scale: float, asked: _Asked) -> FloorPlan:
+    """Every storey with walls, joined by the model's stairs, composed into one plan.
+
+    Storeys are read ground floor first (so its ids are the ones ``storey=`` gives it), then
+    lowest first, sharing one set of door ids. A storey that cannot be read (its walls close no
+    ring at the cut: an attic of gable walls) or that no stair joins to the ground floor (a
+    foundation level, a roof) is left out with a note: nobody could leave it, and the building
+    checks refuse a storey without a way out. With only the ground floor left, the plan is the one
+    ``storey=`` gives for it.
+    """
+    stairs = ifc_stairs.stair_elements(model)
+    stair_parts = {p.id(): p for s in stairs for p in ifc_stairs.walked_parts(s)}
+    els = {s.global_id: _elements(s, all_storeys, path) for s in walled}
+    shp = geo.shapes(model, [e for x in els.values() for e in x.all] + list(stair_parts.values()))
+    used: set[str] = set()
+    cuts: dict[str, _Cut] = {}
+    out: list = []  # the building's own notes
+    for s in [ground] + [s for s in walled if s is not ground]:
+        try:
+            cuts[s.global_id] = _cut(model, path, s, els[s.global_id], shp, _head(s, all_storeys, scale), scale, used)
+        except GeometryError as exc:
+            if s is ground:
+                raise
+            out.append(f"storey {s.label!r} left out: {exc.message}")
+    ids = _storey_ids([s for s in walled if s.global_id in cuts])
+    floors = [
+        ifc_stairs.StoreyFloor(
+            id=ids[s.global_id],
+            storey=s,
+            elevation=round(cuts[s.global_id].z - CUT_HEIGHT, 4),
+            walkable=_bare_plan(cuts[s.global_id], path, (), cuts[s.global_id].doors).walkable,
+        )
+        for s in walled
+        if s.global_id in cuts
+    ]
+    found = ifc_stairs.read_stairs(stairs, shp, floors, scale, out)
+    kept = _joined_to(ids[ground.global_id], found)
+    for f in floors:
+        if f.id not in kept:
+            out.append(
+                f"storey {f.storey.label!r} left out: no stair read joins it to the ground floor "
+                f"{ground.label!r} (read it alone with --storey)"
+            )
+    floors = [f for f in floors if f.id in kept]
+    found = [st for st in found if set(st.storeys) <= kept]
+    if len(floors) == 1:  # the ground floor alone: the plan storey= gives
+        return _finish_storey(cuts[ground.global_id], path, asked, out)
+    return _compose(path, ground, floors, found, cuts, asked, out)
+
+
+def _storey_ids(storeys: list[mdl.Storey]) -> dict[str, str]:
+    """GlobalId -> the storey's id in the building: its Name (its GlobalId when it has none), unique."""
+    used: set[str] = set()
+    return {s.global_id: unique(s.name or s.global_id, used) for s in storeys}
+
+
+def _joined_to(start: str, stairs: list[Stair]) -> set[str]:
+    """The storey ids the stairs join to ``start``, ``start`` included."""
+    reached, grew = {start}, True
+    while grew:
+        grew = False
+        for st in stairs:
+            if reached & set(st.storeys) and not set(st.storeys) <= reached:
+                reached |= set(st.storeys)
+                grew = True
+    return reached
+
+
+def _compose(path: Path, ground, floors, stairs, cuts, asked: _Asked, out: list) -> FloorPlan:
+    """The storeys' plans, the entrance and spawn on the ground floor, composed and checked."""
+    car = asked.car
+    by_id = {f.id: cuts[f.storey.global_id] for f in floors}
+    ground_id = next(f.id for f in floors if f.storey is ground)
+    exits: dict[str, list[Exit]] = {}
+    for fid, cut in by_id.items():
+        if fid == ground_id:
+            exits[fid] = list(cut.exits)
+            continue
+        exits[fid] = []
+        for e in cut.exits:
+            cut.notes.append(
+                f"door {e.id!r} to the outside on storey {cut.st.label!r} is not an exit (a balcony; "
+                "a sidecar exit with storey: makes it one)"
+            )
+    if car is not None:
+        for i, e in enumerate(car.exits):
+            fid = ground_id if e.storey is None else _sidecar_storey(e.storey, floors, car, f"exits[{i}].storey")
+            exits[fid].append(sidecar_exit(e, by_id[fid].outline, car))
+    g = by_id[ground_id]
+    exits[ground_id], ground_doors = pick_entrance(
+        exits[ground_id],
+        list(g.doors),
+        asked.entrance,
+        g.doors_found,
+        g.rooms,
+        g.adjacency,
+        (g.thickness, g.outline, g.st, path),
+        g.notes,
+    )
+    doors = {fid: (ground_doors if fid == ground_id else list(cut.doors)) for fid, cut in by_id.items()}
+    plans = {fid: _bare_plan(cut, path, exits[fid], doors[fid]) for fid, cut in by_id.items()}
+    hiding = _building_hiding(plans, by_id, floors, ground_id, asked, path)
+    occupants = _building_occupants(plans, floors, car)
+    storeys = []
+    for f in floors:
+        fid, cut = f.id, by_id[f.id]
+        n, note = occupants[fid]
+        cut.notes.append(note)
+        spawn = None
+        if fid == ground_id and car is not None and car.spawn is not None:
+            spawn = Spawn(center=car.spawn[0], size=car.spawn[1])
+        plan = plans[fid].replace(
+            hiding_places=tuple(hiding[fid]), shooter_spawn=spawn, occupant_count=n, provenance=tuple(cut.notes)
+        )
+        if fid == ground_id:
+            plan = with_default_spawn(plan)
+        storeys.append(Storey(id=fid, plan=plan, elevation=f.elevation, name=f.storey.name or None))
+    building = Building(name=path.stem, storeys=tuple(storeys), stairs=tuple(stairs), source=str(path))
+    errors = composable_issues(building)
+    if errors:
+        raise GeometryError(errors[0].message, path=str(path))
+    try:
+        plan = compose(building)
+    except PlanError as exc:
+        raise exc.located(path=str(path)) from exc
+    listing = ", ".join(f"{f.id} ({f.elevation:g} m)" for f in floors)
+    head = (
+        f"building: {len(floors)} storeys ({listing}), {len(stairs)} stair{'s' if len(stairs) != 1 else ''}; "
+        f"exits on {', '.join(repr(s.id) for s in storeys if s.plan.exits)}"
+    )
+    plan = plan.replace(provenance=plan.provenance + (head, *out))
+    require_valid(plan, str(path))
+    return plan
+
+
+def _sidecar_storey(key: str, floors, car: Sidecar, where: str) -> str:
+    """The id of the storey read that a sidecar entry names (Name or GlobalId), or a located error."""
+    for f in floors:
+        if _is_storey(f.storey, key):
+            return f.id
+    names = [f.storey.name for f in floors if f.storey.name]
+    raise PlanError(
+        f"no storey {key!r} in the building read{suggest(key, names)}; storeys: {', '.join(f.id for f in floors)}",
+        path=car.path,
+        where=where,
+    )
+
+
+def _building_hiding(plans, by_id, floors, ground_id, asked: _Asked, path: Path) -> dict[str, list[HidingPlace]]:
+    """Each storey's hiding places: a name or usage on every storey that has such a room (an error
+    if none has), a sidecar area on the ground floor or the storey it names; ids unique in the building."""
+    spaces = {fid: _rooms_as_spaces(cut.rooms) for fid, cut in by_id.items()}
+    every = [s for ss in spaces.values() for s in ss]
+    listing = ", ".join(s.label for s in every) or "none"
+
+    def named(fid: str, name: str) -> bool:
+        key = str(name).strip().casefold()
+        return any(key in {n.casefold() for n in s.names} for s in spaces[fid])
+
+    def used_as(fid: str, word: str) -> bool:
+        key = str(word).strip().casefold()
+        return any(key and (key in s.usage.casefold() or key in s.label.casefold()) for s in spaces[fid])
+
+    def nowhere(what: str, where: str | None) -> PlanError:
+        msg = f"{what} on any storey; spaces: {listing}"
+        car = asked.car
+        return PlanError(msg, path=car.path, where=where) if where and car else PlanError(msg, path=str(path))
+
+    known = [n for s in every for n in s.names]
+    for name in asked.names:
+        if not any(named(fid, name) for fid in by_id):
+            raise nowhere(f"no IfcSpace {name!r}{suggest(str(name), known)}", None)
+    for word in asked.usages:
+        if not any(used_as(fid, word) for fid in by_id):
+            raise nowhere(f"no IfcSpace used as {word!r} (in its LongName, Name, ObjectType or category)", None)
+    car_items: dict[str, list] = {fid: [] for fid in by_id}
+    car = asked.car
+    for i, item in enumerate(car.hiding_places if car is not None else ()):
+        assert car is not None
+        only = None if item.storey is None else _sidecar_storey(item.storey, floors, car, f"hiding_places[{i}].storey")
+        if item.area is not None:
+            car_items[only or ground_id].append(item)
+            continue
+        fits = [
+            fid
+            for fid in by_id
+            if (only is None or fid == only)
+            and (named(fid, item.space) if item.space is not None else used_as(fid, item.usage or ""))
+        ]
+        if not fits:
+            what = f"no IfcSpace {item.space!r}" if item.space is not None else f"no IfcSpace used as {item.usage!r}"
+            raise nowhere(what, f"{item.where}.{'space' if item.space is not None else 'usage'}")
+        for fid in fits:
+            car_items[fid].append(item)
+    out: dict[str, list[HidingPlace]] = {}
+    used: set[str] = set()
+    for fid in by_id:
+        sub = None if car is None else dataclasses.replace(car, hiding_places=tuple(car_items[fid]))
+        found = hiding_places(
+            plans[fid],
+            spaces[fid],
+            names=[n for n in asked.names if named(fid, n)],
+            usages=[w for w in asked.usages if used_as(fid, w)],
+            sidecar=sub,
+            path=path,
+        )
+        out[fid] = [
+            HidingPlace(id=unique(h.id, used), area=h.area, capacity=h.capacity, protected=h.protected) for h in found
+        ]
+    return out
+
+
+def _building_occupants(plans, floors, car: Sidecar | None) -> dict[str, tuple[int, str]]:
+    """Occupants of each storey and the note saying why: the IBC load of its floor, or the
+    sidecar's count for the building shared by floor area (largest remainders)."""
+    if car is None or not car.occupants:
+        return {
+            f.id: (n := _ibc_occupants(plans[f.id].area), _occupant_note(n, plans[f.id].area, False)) for f in floors
+        }
+    areas = [plans[f.id].area for f in floors]
+    raw = [car.occupants * a / sum(areas) for a in areas]
+    counts = [math.floor(r) for r in raw]
+    for k in sorted(range(len(raw)), key=lambda k: counts[k] - raw[k])[: car.occupants - sum(counts)]:
+        counts[k] += 1
+    share = f", {car.occupants} in the building shared by floor area"
+    return {f.id: (n, _occupant_note(n, plans[f.id].area, True, share)) for f, n in zip(floors, counts)}
 
 
 # ---------------------------------------------------------------------- walls

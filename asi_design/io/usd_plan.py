@@ -24,6 +24,14 @@ Conventions (``docs/formats.md``, "OpenUSD"):
   rooms (``IfcSpace``) and fallbacks for what they lack (spawn, occupants) are in
   :mod:`._usd_foreign`.
 
+- A building is a stage with ``storey`` prims (``asi`` label), each holding one storey's
+  features as a one-storey stage's default prim holds them, translated up by its
+  ``asi:elevation``, and ``stair`` prims whose meshes' shadow is the stair's footprint, with
+  ``asi:id``, ``asi:storeys``, ``asi:width``, ``asi:riser``/``asi:tread`` or ``asi:slope``,
+  ``asi:landing``. It reads as a YAML building does: the plan
+  :func:`~asi_design.plan.building.compose` makes of the storeys and stairs. A stage without
+  storey prims is one storey, read as above.
+
 Tagging and geometry live in :mod:`._usd_read`, turning them into a plan in
 :mod:`._usd_assemble`, writing in :mod:`._usd_write`; all import pxr, so this module is only
 imported when a USD file is touched.
@@ -38,16 +46,27 @@ from pxr import Tf  # the loader registry imports this module only when a USD fi
 from asi_design.core.errors import AsiDesignError, PlanFormatError
 from asi_design.io._ifc_sidecar import read_sidecar
 from asi_design.io._native_output import as_warnings, native_stderr
-from asi_design.io._usd_assemble import assemble
+from asi_design.io._usd_assemble import assemble, assemble_building
 from asi_design.io._usd_foreign import apply_options
-from asi_design.io._usd_read import CUT_HEIGHT, ROLES, TAXONOMY, StageReader, collect, open_stage, tf_reason
+from asi_design.io._usd_read import (
+    CUT_HEIGHT,
+    ROLES,
+    STRUCTURE,
+    TAXONOMY,
+    StageReader,
+    collect,
+    open_stage,
+    stage_notes,
+    structure,
+    tf_reason,
+)
 from asi_design.io._usd_write import WALL_HEIGHT, write_usd
 from asi_design.io.registry import Loader
 from asi_design.plan.checks import require_valid
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.spawn import with_default_spawn
 
-__all__ = ["CUT_HEIGHT", "LOADER", "ROLES", "TAXONOMY", "WALL_HEIGHT", "read_usd", "write_usd"]
+__all__ = ["CUT_HEIGHT", "LOADER", "ROLES", "STRUCTURE", "TAXONOMY", "WALL_HEIGHT", "read_usd", "write_usd"]
 
 
 def read_usd(
@@ -68,13 +87,25 @@ def read_usd(
 
     A stage without a shooter spawn gets the default square inside the main entrance, with a
     warning that shows it (:func:`~asi_design.plan.spawn.with_default_spawn`).
+
+    A building stage (``storey`` prims) gives the composed plan of its storeys and stairs, as a
+    YAML building does; the options above choose among a foreign stage's doors and rooms, so
+    they are refused for one.
     """
     path = Path(path)
     car = read_sidecar(sidecar) if sidecar else None
     try:
         with native_stderr() as printed:  # the USD parser warns on stderr itself; those become plan warnings
             reader = StageReader(open_stage(path), path)
-            features, notes = collect(reader)
+            storeys, stairs = structure(reader)
+            if storeys:
+                _refuse_options(path, len(storeys), entrance, hiding_spaces, hiding_usage, sidecar)
+                composed = assemble_building(reader, storeys, stairs)
+            else:
+                features, notes = collect(reader)
+        if storeys:  # the stage's own findings go on the composed plan, as a YAML building's would
+            found = tuple(stage_notes(reader) + as_warnings(printed, "USD parser"))
+            return require_valid(composed.replace(provenance=composed.provenance + found), str(path))
         plan, spaces = assemble(reader, features, notes + as_warnings(printed, "USD parser"))
     except Tf.ErrorException as exc:  # USD refused to evaluate something the file says (an xformOp's type)
         raise PlanFormatError(f"USD cannot evaluate the stage: {tf_reason(exc, path)}", path=str(path)) from None
@@ -97,6 +128,22 @@ def read_usd(
         sidecar=car,
     )
     return require_valid(with_default_spawn(plan, warn=True), str(path))
+
+
+def _refuse_options(path: Path, storeys: int, entrance, hiding_spaces, hiding_usage, sidecar) -> None:
+    """Options that pick a foreign stage's entrance and hiding rooms mean nothing for a building stage.
+
+    Ours label every exit and hiding place already, and which storey an option's exit or room
+    would be looked for on is not something one flag can say.
+    """
+    flags = (("--entrance", entrance), ("--hiding-space", hiding_spaces), ("--hiding-usage", hiding_usage))
+    given = [flag for flag, v in (*flags, ("--sidecar", sidecar)) if v]
+    if given:
+        raise PlanFormatError(
+            f"{', '.join(given)} {'is' if len(given) == 1 else 'are'} for one-storey stages; this one is a "
+            f"building of {storeys} storey{'s' if storeys != 1 else ''} (label its features with asi labels instead)",
+            path=str(path),
+        )
 
 
 LOADER = Loader(

@@ -492,7 +492,10 @@ def _building_builtin(plan: FloorPlan) -> list[Issue]:
 
 def _on_storey(i: Issue, prefix: str, dx: float, dy: float) -> Issue:
     """``i`` found on a storey's own plan, as the building reports it: key path and point on the sheet."""
-    where = f"{prefix}.{i.where}" if i.where else prefix
+    if i.where and i.where.startswith("/"):  # a USD prim path: the prim already names its storey
+        where = i.where
+    else:
+        where = f"{prefix}.{i.where}" if i.where else prefix
     at = None if i.at is None else (i.at[0] + dx, i.at[1] + dy)
     return dataclasses.replace(i, where=where, at=at)
 

@@ -35,8 +35,9 @@ def plan_differences(a: FloorPlan, b: FloorPlan, *, tol: float = 0.01) -> list[s
     if abs(a.area - b.area) > band:
         out.append(f"area: {a.area:.3f} vs {b.area:.3f} m2")
     out += geometry_differences("outline", a.outline, b.outline, tol=tol)
-    if len(a.outline.interiors) != len(b.outline.interiors):
-        out.append(f"courtyards: {len(a.outline.interiors)} vs {len(b.outline.interiors)}")
+    holes_a, holes_b = _courtyards(a.outline), _courtyards(b.outline)
+    if holes_a != holes_b:
+        out.append(f"courtyards: {holes_a} vs {holes_b}")
     if abs(a.exterior_thickness - b.exterior_thickness) > tol:
         out.append(f"exterior thickness: {a.exterior_thickness:g} vs {b.exterior_thickness:g} m")
     if a.occupant_count != b.occupant_count:
@@ -173,3 +174,8 @@ def _by_nearest(
         used_b.add(j)
         out += compare(a[i], b[j], f"{what}[{i}]")
     return out
+
+
+def _courtyards(outline) -> int:
+    """Interior rings of the outline (of every part, for a building's composed sheet)."""
+    return sum(len(p.interiors) for p in getattr(outline, "geoms", [outline]))

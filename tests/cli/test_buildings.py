@@ -34,14 +34,12 @@ def test_evaluate_reports_outcomes_by_storey_and_writes_no_usd_layer(run_cli, tm
     assert "## Outcomes by storey" in md and "| Second floor | 100 |" in md
 
 
-def test_a_building_converts_to_yaml_and_back_unchanged_and_refuses_usd(run_cli, tmp_path):
-    again = tmp_path / "again.yaml"
+def test_a_building_converts_to_yaml_and_usd_and_back_unchanged(run_cli, tmp_path):
+    again, usd = tmp_path / "again.yaml", tmp_path / "b.usda"
     assert run_cli("convert", EXAMPLE, again).code == 0
-    a = json.loads(run_cli("validate", EXAMPLE, "--json").out)
-    b = json.loads(run_cli("validate", again, "--json").out)
-    assert a["summary"]["fingerprint"] == b["summary"]["fingerprint"]
-    assert a["summary"]["storeys"] == b["summary"]["storeys"] and a["summary"]["stairs"] == b["summary"]["stairs"]
-    usd = tmp_path / "b.usda"
-    res = run_cli("convert", EXAMPLE, usd)
-    assert res.code != 0 and "multi-storey plans are written as YAML only so far" in res.err
-    assert not usd.exists()
+    assert run_cli("convert", EXAMPLE, usd).code == 0
+    a = json.loads(run_cli("validate", EXAMPLE, "--json").out)["summary"]
+    for other in (again, usd):
+        b = json.loads(run_cli("validate", other, "--json").out)["summary"]
+        assert a["fingerprint"] == b["fingerprint"]
+        assert a["storeys"] == b["storeys"] and a["stairs"] == b["stairs"]

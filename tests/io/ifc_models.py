@@ -14,6 +14,8 @@ functions below are the buildings the tests share, each shaped after the sample 
   ArchiCAD's FZK-Haus; its upper storey has only two walls.
 * :func:`openhouse_model`: millimetre units, one unnamed storey without Elevation, a door with no
   name or pset that sits in its wall through IfcRelVoidsElement/IfcRelFillsElement.
+* :func:`stair_model`: two storeys joined by an IfcStair in an enclosure with an exit to the
+  outside at grade, a balcony door upstairs: what the whole-building reading is tested on.
 
 Coordinates and sizes are always given in metres; the builder converts them to the file's unit.
 A wall runs from ``start`` to ``end`` with its thickness on the left, so a box drawn
@@ -43,12 +45,14 @@ import numpy as np
 __all__ = [
     "DUPLEX_FRONT",
     "SHAFTS",
+    "STAIR_FLIGHT",
     "ModelBuilder",
     "box_model",
     "duplex_model",
     "fzk_model",
     "office_model",
     "openhouse_model",
+    "stair_model",
 ]
 
 
@@ -256,6 +260,45 @@ class ModelBuilder:
             InternalOrExternalBoundary=kind,
         )
 
+    def stair(
+        self,
+        storey,
+        *,
+        at,
+        angle: float = 0.0,
+        length: float,
+        width: float,
+        rise: float,
+        name: str | None = None,
+        ramp: bool = False,
+        psets: dict[str, dict] | None = None,
+    ):
+        """An IfcStair (or IfcRamp) contained in ``storey`` with one flight aggregated into it.
+
+        The flight is a box ``length`` long along ``angle`` from ``at``, ``width`` to its left and
+        ``rise`` high from the storey's floor (a block where a real flight is a wedge: the reader
+        only projects it and measures its height). ``psets`` go on the flight, lengths in metres
+        (scaled to the file's unit here when their name says a length).
+        """
+        api = ifcopenshell.api
+        whole = api.root.create_entity(self.f, ifc_class="IfcRamp" if ramp else "IfcStair", name=name)
+        api.spatial.assign_container(self.f, products=[whole], relating_structure=storey)
+        z0 = self._z[storey.id()]
+        api.geometry.edit_object_placement(self.f, product=whole, matrix=_matrix(at[0], at[1], z0, angle))
+        flight = api.root.create_entity(
+            self.f, ifc_class="IfcRampFlight" if ramp else "IfcStairFlight", name=f"{name or 'stair'} flight"
+        )
+        api.aggregate.assign_object(self.f, products=[flight], relating_object=whole)
+        rep = api.geometry.add_wall_representation(
+            self.f, context=self.body, length=length, height=rise, thickness=width
+        )
+        api.geometry.assign_representation(self.f, product=flight, representation=rep)
+        api.geometry.edit_object_placement(self.f, product=flight, matrix=_matrix(at[0], at[1], z0, angle))
+        lengths = ("RiserHeight", "TreadLength", "ClearWidth", "Width")
+        for pset, props in (psets or {}).items():
+            self._pset(flight, pset, {k: v * self.k if k in lengths else v for k, v in props.items()})
+        return whole, flight
+
     def write(self, path: Path) -> Path:
         self.f.write(str(path))
         return Path(path)
@@ -402,6 +445,57 @@ def openhouse_model(path: Path, *, placement_z: float = 0.0) -> Path:
     st = b.storey(None, None, placement_z=placement_z)
     _, east, _, _ = b.box_walls(st, -5, -0.18, 5, 5.18, names=(None, None, None, None), thickness=0.36)
     b.door(st, wall=east, offset=2.18, width=1.0, fill=True)
+    return b.write(path)
+
+
+STAIR_FLIGHT = (14.5, 1.5, 90.0, 5.6, 1.3)
+"""The stair building's flight: (x, y, angle, length, width): x 13.2..14.5, y 1.5..7.1 m."""
+
+
+def stair_model(path: Path, *, flight=STAIR_FLIGHT, psets=None, extra_storeys: bool = False) -> Path:
+    """Two storeys joined by a stair in an enclosure, like a small office's egress stair.
+
+    Storeys Ground (0 m) and First (3.5 m), each a 16 x 10 m box of 0.3 m walls flagged
+    ``IsExternal`` (S, E, N, W; First's G1-...), with a 0.2 m interior wall at x = 10.8..11
+    (``IsExternal = FALSE``) closing off the stair enclosure x = 11..15.7 and an inner door in it
+    on each storey (``Stair Door G``, ``Stair Door 1``, 1.0 m, y = 4.3..5.3). Ground: ``Main
+    Entrance`` (1.8 m, west wall, y = 4.2..6) into the space "Lobby" and ``Stair Exit`` (1.0 m,
+    east wall, y = 2..3) from the enclosure to the outside at grade. First: a ``Balcony`` door
+    (0.9 m, external, north wall, x = 12.1..13) and a space "Office" west of the enclosure.
+
+    The stair (``Egress Stair``, an IfcStair contained in Ground with one IfcStairFlight) is a
+    block ``flight = (x, y, angle, length, width)`` rising 3.3 m, stopping 0.2 m under First as
+    exporters do; ``psets`` go on the flight (default: ``Pset_StairFlightCommon`` with riser
+    0.175 m and tread 0.28 m, no width). With ``extra_storeys``: a Basement (-3 m) with four walls
+    and no stair, and a Roof (7 m) of two gable walls that close no ring.
+    """
+    b = ModelBuilder(name="Stairs")
+    ground = b.storey("Ground", 0.0)
+    first = b.storey("First", 3.5)
+    _, east, _, west = b.box_walls(ground, 0, 0, 16, 10, thickness=0.3, external=True)
+    inner = b.wall(ground, (11, 0.3), (11, 9.7), name="Enclosure", thickness=0.2, external=False)
+    b.door(ground, wall=inner, offset=4.0, width=1.0, name="Stair Door G", external=False)
+    b.door(ground, wall=west, offset=4.0, width=1.8, name="Main Entrance", external=True)
+    b.door(ground, wall=east, offset=2.0, width=1.0, name="Stair Exit", external=True)
+    b.space(ground, "G01", (0.3, 0.3, 10.8, 9.7), long_name="Lobby")
+    b.space(ground, "G02", (11.0, 0.3, 15.7, 9.7), long_name="Stair")
+    _, _, north1, _ = b.box_walls(
+        first, 0, 0, 16, 10, names=("G1-S", "G1-E", "G1-N", "G1-W"), thickness=0.3, external=True
+    )
+    inner1 = b.wall(first, (11, 0.3), (11, 9.7), name="Enclosure 1", thickness=0.2, external=False)
+    b.door(first, wall=inner1, offset=4.0, width=1.0, name="Stair Door 1", external=False)
+    b.door(first, wall=north1, offset=3.0, width=0.9, name="Balcony", external=True)
+    b.space(first, "101", (0.3, 0.3, 10.8, 9.7), long_name="Office")
+    x, y, angle, length, width = flight
+    if psets is None:
+        psets = {"Pset_StairFlightCommon": {"RiserHeight": 0.175, "TreadLength": 0.28, "NumberOfRiser": 20}}
+    b.stair(ground, at=(x, y), angle=angle, length=length, width=width, rise=3.3, name="Egress Stair", psets=psets)
+    if extra_storeys:
+        basement = b.storey("Basement", -3.0)
+        b.box_walls(basement, 0, 0, 16, 10, names=("B-S", "B-E", "B-N", "B-W"), thickness=0.3, external=True)
+        roof = b.storey("Roof", 7.0)
+        b.wall(roof, (0, 10), (0, 0), name="Gable W", thickness=0.3)
+        b.wall(roof, (16, 0), (16, 10), name="Gable E", thickness=0.3)
     return b.write(path)
 
 

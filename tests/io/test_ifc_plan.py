@@ -116,11 +116,15 @@ def test_storeys_listed_lowest_first_in_metres(built, tmp_path):
 
 
 def test_ground_floor_is_picked_by_default(built, duplex):
-    """Of T/FDN (-1.25 m), Level 1 (0 m) and Level 2 (3.1 m), all with walls, Level 1 is read."""
+    """Of T/FDN (-1.25 m), Level 1 (0 m) and Level 2 (3.1 m), all with walls, Level 1 is the ground
+    floor; the model has no stair, so the building read is that floor alone (the others are left
+    out with a note: nobody could leave them) and the plan is the one ``storey=`` gives."""
     path = built["duplex"]
     assert duplex.name == "duplex: Level 1"
     assert duplex.provenance[0] == f"storey Level 1 [{_gid(path, 'Level 1')}, 0 m] of 4: T/FDN, Level 1, Level 2, Roof"
     assert duplex.outline.bounds == pytest.approx((0, 0, 8, 12), abs=1e-6) and duplex.area == pytest.approx(96.0)
+    assert duplex.levels == () and duplex.fingerprint() == read_ifc(path, storey="Level 1").fingerprint()
+    assert _notes(duplex, "storey 'Level 2' left out: no stair read joins it to the ground floor 'Level 1'")
 
 
 def test_ground_floor_prefers_storeys_at_or_above_zero(tmp_path):

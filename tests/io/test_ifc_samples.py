@@ -46,6 +46,12 @@ def duplex():
 
 
 @pytest.fixture(scope="module")
+def duplex_level1():
+    """Level 1 alone, as ``--storey`` reads it (by default the duplex is read as a building)."""
+    return load_plan(IFC_DIR / "duplex.ifc", storey="Level 1")
+
+
+@pytest.fixture(scope="module")
 def openhouse():
     return _load("IfcOpenHouse_IFC4.ifc")
 
@@ -89,9 +95,13 @@ def test_fzk_haus(fzk):
     assert 0.75 < _space_area(fzk) / fzk.area < 0.95  # rooms fill the floor inside the walls
 
 
-def test_duplex(duplex):
+def test_duplex(duplex_level1, duplex):
     """Revit's IsExternal psets decide: the exits are exactly the four external doors of Level 1,
-    the three party walls stay in as interior walls, the entrance opens into a Foyer."""
+    the three party walls stay in as interior walls, the entrance opens into a Foyer. Read alone
+    (``storey=``), as the whole building's ground floor is (test_ifc_building.py reads the rest)."""
+    assert [lv.id for lv in duplex.levels] == ["Level 1", "Level 2"]
+    assert plan_differences(duplex_level1, duplex.building.storeys[0].plan) == []
+    duplex = duplex_level1
     model = ifcopenshell.open(str(IFC_DIR / "duplex.ifc"))
     level1 = next(s for s in model.by_type("IfcBuildingStorey") if s.Name == "Level 1")
     external = {

@@ -284,23 +284,19 @@ def test_what_the_writer_writes_for_stairs_and_ramps(tmp_path):
     ]
 
 
-def test_a_building_is_not_written_as_usd(tmp_path):
-    with pytest.raises(PlanFormatError) as ei:
-        save_plan(read_yaml(OFFICE), tmp_path / "office.usda")
-    assert ei.value.message == (
-        "'Three-storey office' has 3 storeys; multi-storey plans are written as YAML only so far"
-    )
-    assert list(tmp_path.iterdir()) == []  # nothing left behind, not even a temporary
+def test_a_building_written_as_usd_reads_back_the_same(tmp_path):
+    plan = read_yaml(OFFICE)
+    back = load_plan(save_plan(plan, tmp_path / "office.usda"))
+    assert back.fingerprint() == plan.fingerprint() and back.to_dict() == plan.to_dict()
+    assert [lv.id for lv in back.levels] == ["0", "1", "2"] and len(back.flights) == 4
 
 
-def test_convert_names_the_usd_file_it_refuses(run_cli, tmp_path):
-    out = tmp_path / "office.usda"
-    r = run_cli("convert", OFFICE, out)
-    assert r.code == 2 and not out.exists()
-    assert r.err_lines[-1] == (
-        f"asi-design: error: {out}: 'Three-storey office' has 3 storeys; "
-        "multi-storey plans are written as YAML only so far"
-    )
+def test_convert_writes_a_building_to_usd_and_back(run_cli, tmp_path):
+    usd = tmp_path / "office.usda"
+    assert run_cli("convert", OFFICE, usd).code == 0
+    again = tmp_path / "again.yaml"
+    assert run_cli("convert", usd, again).code == 0
+    assert read_yaml(again).fingerprint() == read_yaml(OFFICE).fingerprint()
 
 
 # ---------------------------------------------------------------------- errors

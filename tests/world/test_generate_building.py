@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 
 from asi_design.core.errors import AsiDesignError
-from asi_design.io.registry import load_plan
+from asi_design.io.registry import load_plan, save_plan
 from asi_design.plan.checks import check_plan
+from asi_design.plan.diff import plan_differences
 from asi_design.world.build import build_world
+from asi_design.world.generate import generate_plan
 from asi_design.world.generate_building import BuildingConfig, generate_building
 
 SEEDS = range(3)
@@ -63,5 +65,12 @@ def test_the_command_writes_a_building_that_reads_back_the_same(run_cli, tmp_pat
     assert res.code == 0, res.err
     assert "3 storeys, 2 stair(s)" in res.out
     assert load_plan(out).fingerprint() == generate_building(2, config=BuildingConfig(kind="school")).fingerprint()
-    bad = run_cli("generate", "--building", "office", "--out", tmp_path / "o.usda")
-    assert bad.code != 0 and "a building is written as YAML (format 2) only so far" in bad.err
+    usd = tmp_path / "o.usda"
+    assert run_cli("generate", "--building", "office", "--out", usd).code == 0
+    back, made = load_plan(usd), generate_building(0)
+    # what USD gives back differs from the generated floor as a one-storey generated plan's does
+    # (its interior walls come back from the 1.2 m cut of their meshes), and in nothing else
+    single = generate_plan(0)
+    assert plan_differences(back, made) == plan_differences(load_plan(save_plan(single, tmp_path / "s.usda")), single)
+    assert [lv.elevation for lv in back.levels] == [lv.elevation for lv in made.levels]
+    assert [(f.id, round(f.length, 6)) for f in back.flights] == [(f.id, round(f.length, 6)) for f in made.flights]
