@@ -3,7 +3,8 @@
 On a fresh clone nothing is cached, and every pytest-xdist worker would compile the same kernels
 at the same time (numba's cache has no lock: both do the whole work). The session's controller
 runs this once per build in two processes side by side (``serial``: the serial and recording
-builds; ``parallel``: the threaded builds, the PPO actor and the oracle), so each build is
+builds and the shooters as ``asi_design.testing.check_shooter`` drives them; ``parallel``: the
+threaded builds, the PPO actor and the oracle), so each build is
 compiled once and the workers load it. Only speed depends on it: a kernel not warmed here is
 compiled by the first test that needs it, as before.
 
@@ -26,6 +27,15 @@ def main(which: str) -> int:
     parallel = which == "parallel"
     for shooter in ("greedy", "ppo", "oracle") if parallel else ("greedy",):
         run_episodes(office, get_shooter(shooter), n_runs=2, seed=0, n_envs=2, parallel=parallel)
+    if not parallel:
+        # asi_design.testing.check_shooter hands a shooter read-only arrays (to catch one that
+        # writes to its input), another compiled signature of the oracle: the first test to meet
+        # it paid 10-16 s
+        from asi_design.shooters.registry import SHOOTERS
+        from asi_design.testing import check_shooter
+
+        for shooter in ("oracle", "ppo"):
+            check_shooter(SHOOTERS.get(shooter))
     run_episodes(office, get_shooter("greedy"), n_runs=2, seed=0, n_envs=2, parallel=parallel, trajectories=1)
     run_episodes(
         office,

@@ -154,7 +154,7 @@ def _walls_between(flags, lock, off, ny, nx, u, v, du, dv, tsec, limit):
     return walls
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _level_at(x, y, l, pool):
     """The ``pool.level_i`` row of the storey holding the sheet point ``(x, y)``; -1 on a flight."""
     lay_i, lev = pool.lay_i, pool.level_i
@@ -168,7 +168,7 @@ def _level_at(x, y, l, pool):
     return -1
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _heard_through_slabs(i, j, sx, sy, P, pool, st, l):
     """On a building: ``1`` heard, ``0`` not, ``-1`` the two stand on one storey (walls decide).
 

@@ -68,7 +68,7 @@ def _speed_factor(i, j, l, c, code, P, pool, st):
     return max(f, P[P_FD_MIN])
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _stair_speed_factor(i, j, l, c, code, P, pool, st):
     """The SFPE hydraulic model's speed fraction on a stair flight for occupant ``j`` (bin ahead).
 
@@ -138,12 +138,14 @@ def _gate_ok(i, j, gate, l, tsec, P, pool, st):
     if nxt >= tsec + P[P_DT]:
         return False
     gw = gwidth[lay_i[l, LI_GATE_OFF] + gate]
+    flow = P[P_FLOW]
+    bound = P[P_BOUNDARY]
     if gw < 0.0:  # a stair flight's end (its clear width stored negated): the stair's capacity
-        w = max(-gw - 2.0 * P[P_STAIR_BOUNDARY], _MIN_WIDTH)
-        gates[i, gate] = max(nxt, tsec) + 1.0 / (P[P_STAIR_FLOW] * w)
-    else:
-        w = max(gw - 2.0 * P[P_BOUNDARY], _MIN_WIDTH)
-        gates[i, gate] = max(nxt, tsec) + 1.0 / (P[P_FLOW] * w)
+        gw = -gw
+        flow = P[P_STAIR_FLOW]
+        bound = P[P_STAIR_BOUNDARY]
+    w = max(gw - 2.0 * bound, _MIN_WIDTH)
+    gates[i, gate] = max(nxt, tsec) + 1.0 / (flow * w)
     oint[i, j, OI_GATE] = gate
     return True
 

@@ -80,7 +80,7 @@ def _occupant_attributes(i, j, P, st):
     oreact[i, j] = int(round(rt / dt))
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _level_of(l, j, n, pool):
     """The ``pool.level_i`` row of the storey slot ``j`` of ``n`` starts on (a building's storeys
     get the plan's shares of occupants, the lowest storey the first slots)."""

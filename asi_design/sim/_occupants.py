@@ -204,18 +204,6 @@ def _walk(i, j, l, step, tsec, slot, fo, stale, crowd, flow, runhide, lock_shut,
         d = math.sqrt(ddx * ddx + ddy * ddy)
         if on_stair:
             d *= P[P_STAIR_SLOW]  # on a flight a metre costs occupant_speed / stair_speed metres of the step
-            if d <= rem:
-                px = tx
-                py = ty
-                rem -= d
-                row = n_row
-                col = n_col
-                at_centre = True
-            else:
-                px += ddx * (rem / d)
-                py += ddy * (rem / d)
-                rem = 0.0
-            continue
         if d <= rem:
             px = tx
             py = ty
