@@ -3,8 +3,8 @@
 On a fresh clone nothing is cached, and every pytest-xdist worker would compile the same kernels
 at the same time (numba's cache has no lock: both do the whole work). The session's controller
 runs this once per build in two processes side by side (``serial``: the serial and recording
-builds and the shooters as ``asi_design.testing.check_shooter`` drives them; ``parallel``: the
-threaded builds, the PPO actor and the oracle), so each build is
+builds, the PPO actor and the oracle, also as ``asi_design.testing.check_shooter`` drives them;
+``parallel``: the threaded builds, the longer compile of the two), so each build is
 compiled once and the workers load it. Only speed depends on it: a kernel not warmed here is
 compiled by the first test that needs it, as before.
 
@@ -25,7 +25,9 @@ def main(which: str) -> int:
 
     office = build_world(load_plan(Path(__file__).resolve().parents[1] / "layouts" / "office.yaml"))
     parallel = which == "parallel"
-    for shooter in ("greedy", "ppo", "oracle") if parallel else ("greedy",):
+    # the threaded build alone takes longer to compile than the serial one with all the rest,
+    # so the shooters' own code (PPO actor, oracle) is compiled beside the serial build
+    for shooter in ("greedy",) if parallel else ("greedy", "ppo", "oracle"):
         run_episodes(office, get_shooter(shooter), n_runs=2, seed=0, n_envs=2, parallel=parallel)
     if not parallel:
         # asi_design.testing.check_shooter hands a shooter read-only arrays (to catch one that

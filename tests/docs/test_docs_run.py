@@ -401,8 +401,19 @@ class _Runner:
                     self.command(b, c)
 
 
-@pytest.mark.parametrize("doc", DOCS, ids=[d.name for d in DOCS])
+# Run in tests/docs/test_docs_run_more.py instead: a test file stays on one pytest-xdist worker,
+# and these documents take about as long as all the others, so the two files share the workers.
+SECOND = ("ifc.md", "plugins.md", "shooter.md", "usage.md")
+FIRST = [d for d in DOCS if d.name not in SECOND]
+
+
+@pytest.mark.parametrize("doc", FIRST, ids=[d.name for d in FIRST])
 def test_document_runs(doc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    run_document(doc, tmp_path, monkeypatch)
+
+
+def run_document(doc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Run every block of ``doc`` in a fresh folder (see the module docstring), skipping as it says."""
     blocks = parse_blocks(doc)
     runner = _Runner(doc, _folder(tmp_path), monkeypatch)
     try:
@@ -486,6 +497,7 @@ def test_rules_pick_the_blocks(tmp_path: Path) -> None:
 def test_every_document_is_collected() -> None:
     assert ROOT / "README.md" in DOCS and ROOT / "docs" / "usage.md" in DOCS
     assert len(DOCS) == 1 + len(list((ROOT / "docs").glob("*.md")))
+    assert all((ROOT / "docs" / name) in DOCS for name in SECOND)  # each runs in one of the two files
 
 
 def _options_of(command: str) -> set[str]:
