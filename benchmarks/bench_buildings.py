@@ -8,7 +8,14 @@ with a 95 % bootstrap CI over buildings, the ratio of each to greedy's (paired b
 the share of runs in which the shooter set foot on another storey than the one it started on.
 Issue 27 asks PPO harm >= 1.2 x greedy's and the oracle's >= PPO's on 20 buildings x 100 runs.
 
-    .venv/bin/python benchmarks/bench_buildings.py [--buildings 20] [--runs 100] [--shooters greedy,ppo,oracle]
+    .venv/bin/python benchmarks/bench_buildings.py [--buildings 20] [--runs 100] [--shooters greedy,ppo,oracle] [--first 100000]
+
+``--first`` moves the set: models are chosen among on another range (``--first 200000``, the
+"validation" buildings), so that the held-out figures are measured once, on the chosen model.
+
+A shooter may be ``LABEL=MODEL_DIR``, a trained PPO model under a label of its own (``--shooters
+greedy,ppo,ppo-stage2=runs/stage2``); the JSON then also gives the paired difference of every
+model from the shipped ``ppo`` (points, CI over buildings).
 """
 
 from __future__ import annotations
@@ -44,6 +51,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=100)
     ap.add_argument("--shooters", default="greedy,ppo,oracle")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--first",
+        type=int,
+        default=HELD_OUT,
+        help="seed of the first building (100,000: the held-out set; another range to choose among models on)",
+    )
     args = ap.parse_args(argv)
 
     from asi_design.shooters import get_shooter
@@ -54,16 +67,25 @@ def main(argv: list[str] | None = None) -> int:
 
     cfg = SimConfig.preset("default")
     kinds = ["office", "school"]
-    plans = [generate_building(HELD_OUT + i, config=BuildingConfig(kind=kinds[i % 2])) for i in range(args.buildings)]
+    plans = [generate_building(args.first + i, config=BuildingConfig(kind=kinds[i % 2])) for i in range(args.buildings)]
     worlds = [build_world(p) for p in plans]
-    names = [s.strip() for s in args.shooters.split(",") if s.strip()]
+    specs = dict(
+        (part.split("=", 1)[0].strip(), part.split("=", 1)[1].strip()) if "=" in part else (part.strip(), None)
+        for part in args.shooters.split(",")
+        if part.strip()
+    )
+    names = list(specs)
+
+    def make(name):
+        return get_shooter("ppo", path=specs[name]) if specs[name] else get_shooter(name)
+
     harm = {n: np.zeros(len(plans)) for n in names}
     left = {n: np.zeros(len(plans)) for n in names}
     wall = {}
     for name in names:
         t0 = time.perf_counter()
         for b, world in enumerate(worlds):
-            recs = run_episodes(world, get_shooter(name), n_runs=args.runs, seed=args.seed, config=cfg)
+            recs = run_episodes(world, make(name), n_runs=args.runs, seed=args.seed, config=cfg)
             harm[name][b] = 100.0 * np.mean([r.harmed / r.occupants for r in recs])
             left[name][b] = 100.0 * np.mean([_left_first_storey(world[0], r) for r in recs])
         wall[name] = round(time.perf_counter() - t0, 1)
@@ -79,6 +101,7 @@ def main(argv: list[str] | None = None) -> int:
             }
             for p in plans
         ],
+        "first_building_seed": args.first,
         "runs_per_building": args.runs,
         "harm_rate": {
             n: {"mean": round(float(harm[n].mean()), 3), "ci95_over_buildings": _ci(harm[n], rng)} for n in names
@@ -101,6 +124,16 @@ def main(argv: list[str] | None = None) -> int:
         out["oracle_minus_ppo_points"] = {
             "mean": round(float((harm["oracle"] - harm["ppo"]).mean()), 3),
             "ci95_over_buildings": _ci(harm["oracle"] - harm["ppo"], rng),
+        }
+    models = [n for n in names if specs[n]]
+    if "ppo" in names and models:
+        out["minus_shipped_ppo_points"] = {
+            n: {
+                "mean": round(float((harm[n] - harm["ppo"]).mean()), 3),
+                "ci95_over_buildings": _ci(harm[n] - harm["ppo"], rng),
+                "model": specs[n],
+            }
+            for n in models
         }
     out["targets"] = {"ppo_vs_greedy": 1.2, "oracle_vs_ppo": 1.0}
     print(json.dumps(out, indent=2))

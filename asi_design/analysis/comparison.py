@@ -189,10 +189,7 @@ def comparison_report(
     if decision is not None:
         extra["decide"] = comparison["decide"] = decision.to_dict()
     folders = variant_folders([vr.name for vr in runs])
-    several = {vr.name for vr in runs if vr.variant.plan.levels}  # buildings: no USD layer yet
-    layers = (
-        {n: f"variants/{f}/results.usda" for n, f in folders.items() if n not in several} if layer is not None else None
-    )
+    layers = {n: f"variants/{f}/results.usda" for n, f in folders.items()} if layer is not None else None
     env = envelope(full, store) if env is None else env
     if env is not None:
         extra["envelope"] = env

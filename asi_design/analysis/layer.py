@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from asi_design.analysis.summary import RATES, VariantRuns
+from asi_design.analysis.summary import RATES, VariantRuns, by_storey
 from asi_design.drawing.comparison import harm_density
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.geometry import simplify_track
@@ -112,6 +112,7 @@ def layer_data(vr: VariantRuns, summary: Mapping[str, Any], *, results_json: str
             h.id: dict(summary.get("hiding_places", {}).get(h.id, {"sheltered": 0.0, "harmed": 0.0}))
             for h in v.plan.hiding_places
         },
+        **({"storeys": by_storey(records)} if v.plan.levels else {}),
         "shooter_paths": paths,
         "harms": {"xy": hx, "t": ht, "run": hr},
         "heatmap": {
@@ -147,7 +148,7 @@ def write_layers(
         return []
     written = []
     for vr in runs:
-        if vr.name not in layers:  # a building of several storeys: no USD results layer yet
+        if vr.name not in layers:
             continue
         rel = Path(layers[vr.name])
         path = Path(out_dir) / rel

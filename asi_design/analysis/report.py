@@ -22,7 +22,9 @@ from asi_design.analysis.issues_box import issues_box, issues_json
 from asi_design.analysis.layer import LayerWriter, write_layers
 from asi_design.analysis.summary import (
     RATES,
+    STOREY_OUTCOMES,
     VariantRuns,
+    by_storey,
     extra_metrics,
     fmt_ci,
     fmt_pm,
@@ -47,7 +49,6 @@ from asi_design.sim.records import OUTCOMES
 __all__ = [
     "RESULTS_FORMAT",
     "adapted_paragraph",
-    "by_storey",
     "catchment_rows",
     "definitions",
     "ended_by",
@@ -61,22 +62,6 @@ __all__ = [
 ]
 
 RESULTS_FORMAT = 2  # 2: the four outcome states, per-run keys as seeds, paired comparisons
-
-
-_STOREY_OUTCOMES = ("evacuated", "harmed", "sheltered", "in_building")
-
-
-def by_storey(records) -> dict[str, dict[str, float]]:
-    """Per storey of origin: mean occupants per run and each outcome's share of them (percent)."""
-    out: dict[str, dict[str, float]] = {}
-    keys = list(records[0].storey_outcomes) if records else []
-    for k in keys:
-        tot = {o: sum(r.storey_outcomes[k][o] for r in records) for o in _STOREY_OUTCOMES}
-        n = sum(tot.values())
-        out[k] = {"occupants": round(n / len(records), 2)} | {
-            o: round(100.0 * tot[o] / n, 3) if n else 0.0 for o in _STOREY_OUTCOMES
-        }
-    return out
 
 
 def write_results(
@@ -382,9 +367,7 @@ def evaluate_report(
         extra["envelope"] = env
     if adapted:
         extra["adapted_shooter"] = dict(adapted)
-    # a building of several storeys gets no USD results layer yet: its numbers lie on the composed
-    # sheet, and the layer would have to put them on each storey's prim
-    layers = {vr.name: "results.usda"} if layer is not None and not v.plan.levels else None
+    layers = {vr.name: "results.usda"} if layer is not None else None
     if exported is not None:
         extra["trajectories"] = {vr.name: f"{TRAJECTORY_FOLDER}/trajectories.json"}
     write_results(out_dir, batch, store, [vr], extra, layers)
@@ -414,7 +397,7 @@ def evaluate_report(
         doc.table(
             ["storey", "occupants", "evacuated", "harmed", "sheltered", "in building"],
             [
-                [names.get(k, k), f"{row['occupants']:g}"] + [f"{row[o]:.1f} %" for o in _STOREY_OUTCOMES]
+                [names.get(k, k), f"{row['occupants']:g}"] + [f"{row[o]:.1f} %" for o in STOREY_OUTCOMES]
                 for k, row in storeys.items()
             ],
         )

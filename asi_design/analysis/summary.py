@@ -32,8 +32,10 @@ __all__ = [
     "COUNTS",
     "OUTCOME_RATES",
     "RATES",
+    "STOREY_OUTCOMES",
     "TIMES",
     "VariantRuns",
+    "by_storey",
     "common_runs",
     "compare",
     "compared_metrics",
@@ -416,3 +418,20 @@ def summary_table(runs: Sequence[VariantRuns], *, sort: bool = False) -> tuple[l
             + [fmt_pm(m[x.name], x.digits) for x in extra]
         )
     return headers, rows
+
+
+STOREY_OUTCOMES = ("evacuated", "harmed", "sheltered", "in_building")
+"""What :func:`by_storey` counts of each storey's occupants, as percentages of them."""
+
+
+def by_storey(records) -> dict[str, dict[str, float]]:
+    """Per storey of origin: mean occupants per run and each outcome's share of them (percent)."""
+    out: dict[str, dict[str, float]] = {}
+    keys = list(records[0].storey_outcomes) if records else []
+    for k in keys:
+        tot = {o: sum(r.storey_outcomes[k][o] for r in records) for o in STOREY_OUTCOMES}
+        n = sum(tot.values())
+        out[k] = {"occupants": round(n / len(records), 2)} | {
+            o: round(100.0 * tot[o] / n, 3) if n else 0.0 for o in STOREY_OUTCOMES
+        }
+    return out

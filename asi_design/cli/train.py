@@ -48,8 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--curriculum",
         choices=tuple(CURRICULA),
         default=d.curriculum,
-        help=f"the training layouts: 'office' (the generator's range) or 'mixed' (adds large floors up to "
-        f"5,000 m2, open-plan halls and sparse occupancy) (default {d.curriculum})",
+        help=f"the training layouts: 'office' (the generator's range), 'mixed' (adds large floors up to "
+        f"5,000 m2, open-plan halls and sparse occupancy) or 'buildings' (offices and schools of 2-4 storeys "
+        f"and 1-2 stairs) (default {d.curriculum})",
     )
     p.add_argument(
         "--memory-map",
@@ -64,6 +65,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=d.memory_sight,
         help="the policy also remembers where it last saw an occupant (ahead, right, distance, freshness "
         "over 30 s; asi_design.policy.memory)",
+    )
+    p.add_argument(
+        "--memory-stairs",
+        action="store_true",
+        default=d.memory_stairs,
+        help="the policy also knows the nearest way up and down a storey (direction of the first step, "
+        "walking distance) and its storey (all 0 on one storey; asi_design.policy.memory)",
+    )
+    p.add_argument(
+        "--tune",
+        choices=("all", "new-inputs"),
+        default=d.tune,
+        help="with --init-from: train every weight, or only the actor's weights that read the inputs the "
+        "model lacked (its other weights and normaliser stay bit for bit, so where the new inputs are 0 it "
+        f"plays as before) (default {d.tune})",
     )
     p.add_argument(
         "--frame-stack",
@@ -134,6 +150,8 @@ def _run(args: argparse.Namespace) -> int:
         curriculum=args.curriculum,
         memory_map=args.memory_map,
         memory_sight=args.memory_sight,
+        memory_stairs=args.memory_stairs,
+        tune=args.tune,
         init_from=args.init_from,
         checkpoint_every=args.checkpoint_every,
         **schedules,

@@ -21,7 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from asi_design.drawing.figures import COLORS, Interval
+from asi_design.drawing.figures import COLORS, Interval, draw_harm_density
 from asi_design.drawing.plan_view import OVERLAY_ZORDER, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
@@ -112,17 +112,7 @@ def harm_maps(panels: Sequence[Panel], *, bin_m: float = 1.5, columns: int = 3) 
         for k, ((label, _plan, blocked, recs), plan, (d, ext)) in enumerate(zip(panels, plans, dens)):
             ax = fig.add_subplot(rows, cols, k + 1)
             draw_plan(ax, plan, labels=False, decorations=False)
-            im = ax.imshow(
-                np.ma.masked_less_equal(d, 0),
-                origin="lower",
-                extent=ext,
-                cmap="YlOrRd",
-                vmin=0,
-                vmax=vmax,
-                alpha=0.85,
-                zorder=OVERLAY_ZORDER,
-                interpolation="nearest",
-            )
+            im = draw_harm_density(ax, np.ma.masked_less_equal(d, 0), ext, vmax)
             _mark_blocked(ax, plan, blocked)
             harmed = sum(r.harmed for r in recs)
             ax.set_title(f"{label}: {harmed / max(len(recs), 1):.1f} harmed per run", fontsize=8.5, loc="left")

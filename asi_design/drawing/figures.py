@@ -28,12 +28,14 @@ from matplotlib.patches import Patch
 
 from asi_design.drawing.plan_view import OVERLAY_ZORDER, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
+from asi_design.plan.building import SHEET_GAP
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.sim.records import EpisodeRecord
 
 __all__ = [
     "COLORS",
     "Interval",
+    "draw_harm_density",
     "encode_png",
     "evacuation_curve",
     "exit_catchments",
@@ -169,6 +171,48 @@ def _plan_axes(plan: FloorPlan, *, width_extra: float = 3.0):
     return fig, ax
 
 
+def _panel_axes(plan: FloorPlan, *, width_extra: float = 3.0):
+    """``(fig, axes)``: one axes for a floor; for a building, one panel per storey, the highest on top.
+
+    Each panel draws the whole sheet (so every overlay stays one call per panel) and
+    :func:`_frame_storeys` then frames its own storey. The legend column is beside the top panel.
+    """
+    if not plan.levels:
+        fig, ax = _plan_axes(plan, width_extra=width_extra)
+        return fig, [ax]
+    boxes = _storey_boxes(plan)
+    plot_w = 8.0
+    heights = [min(max(plot_w * (b[3] - b[1]) / (b[2] - b[0]), 2.2), 7.0) for b in boxes]
+    gap, top = 0.42, 0.75
+    W, H = plot_w + width_extra + 0.2, sum(heights) + gap * (len(heights) - 1) + top + 0.1
+    fig = _figure(W, H)
+    axes, y = [], H - top
+    for h in reversed(heights):  # the highest storey first, as a section reads
+        y -= h
+        axes.append(fig.add_axes((0.1 / W, y / H, plot_w / W, h / H)))
+        y -= gap
+    axes.reverse()  # axes[k] is storey k's
+    return fig, axes
+
+
+def _storey_boxes(plan: FloorPlan) -> list[tuple[float, float, float, float]]:
+    """Each storey's bounds on the sheet with a margin for its labels and exit marks (across, no
+    more than half the gap to the next storey, whose marks would show)."""
+    m = max(3.0, 0.08 * max(max(lv.bounds[2] - lv.bounds[0], lv.bounds[3] - lv.bounds[1]) for lv in plan.levels))
+    mx = SHEET_GAP / 2
+    return [(lv.bounds[0] - mx, lv.bounds[1] - m, lv.bounds[2] + mx, lv.bounds[3] + m) for lv in plan.levels]
+
+
+def _frame_storeys(plan: FloorPlan, axes: Sequence) -> None:
+    """Frame each panel of :func:`_panel_axes` on its storey and name it (nothing for a floor)."""
+    if not plan.levels:
+        return
+    for ax, lv, (x0, y0, x1, y1) in zip(axes, plan.levels, _storey_boxes(plan)):
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+        ax.set_title(f"{lv.name} (+{lv.elevation:g} m)", loc="right", fontsize=9, fontweight="bold")
+
+
 def split_at_jumps(xy: np.ndarray, gap: float = 3.0) -> list[np.ndarray]:
     """A path cut where consecutive points lie more than ``gap`` m apart: a stair link moves the
     shooter between storeys drawn side by side, which no line should join."""
@@ -186,43 +230,53 @@ def trajectories(
     Dense bundles show where the shooter goes in most runs; a single faint line is one run.
     """
     plan = apply_elements(plan)
+    n = len(records)
+    alpha = float(np.clip(6.0 / max(n, 1) ** 0.75, 0.06, 0.6))
+    segs = [
+        part
+        for r in records
+        if len(r.shooter_trajectory) > 1
+        for part in split_at_jumps(np.asarray(r.shooter_trajectory, float))
+    ]
     with rc_context(_RC):
-        fig, ax = _plan_axes(plan)
-        art = draw_plan(ax, plan)
-        n = len(records)
-        alpha = float(np.clip(6.0 / max(n, 1) ** 0.75, 0.06, 0.6))
-        segs = [
-            part
-            for r in records
-            if len(r.shooter_trajectory) > 1
-            for part in split_at_jumps(np.asarray(r.shooter_trajectory, float))
-        ]
-        if segs:
-            ax.add_collection(
-                LineCollection(
-                    segs,
-                    colors=COLORS["shooter"],
-                    linewidths=0.7,
-                    alpha=alpha,
-                    zorder=OVERLAY_ZORDER,
-                    capstyle="round",
-                    joinstyle="round",
+        fig, axes = _panel_axes(plan)
+        for ax in axes:
+            art = draw_plan(ax, plan)
+            if segs:
+                ax.add_collection(
+                    LineCollection(
+                        segs,
+                        colors=COLORS["shooter"],
+                        linewidths=0.7,
+                        alpha=alpha,
+                        zorder=OVERLAY_ZORDER,
+                        capstyle="round",
+                        joinstyle="round",
+                    )
                 )
-            )
-            starts = np.array([s[0] for s in segs])
-            ends = np.array([s[-1] for s in segs])
-            ax.scatter(
-                starts[:, 0], starts[:, 1], s=2.5, color="black", alpha=0.6, zorder=OVERLAY_ZORDER + 0.1, linewidths=0
-            )
-            ax.scatter(
-                ends[:, 0],
-                ends[:, 1],
-                s=9,
-                marker="x",
-                color=COLORS["shooter"],
-                linewidths=0.7,
-                zorder=OVERLAY_ZORDER + 0.1,
-            )
+                starts = np.array([s[0] for s in segs])
+                ends = np.array([s[-1] for s in segs])
+                ax.scatter(
+                    starts[:, 0],
+                    starts[:, 1],
+                    s=2.5,
+                    color="black",
+                    alpha=0.6,
+                    zorder=OVERLAY_ZORDER + 0.1,
+                    linewidths=0,
+                )
+                ax.scatter(
+                    ends[:, 0],
+                    ends[:, 1],
+                    s=9,
+                    marker="x",
+                    color=COLORS["shooter"],
+                    linewidths=0.7,
+                    zorder=OVERLAY_ZORDER + 0.1,
+                )
+            marks = _blocked_marks(ax, plan, blocked)
+        _frame_storeys(plan, axes)
+        top = axes[-1]
         handles = (
             list(art.legend_handles)
             + [
@@ -230,10 +284,10 @@ def trajectories(
                 Line2D([], [], marker="o", color="black", linestyle="none", markersize=3, label="start"),
                 Line2D([], [], marker="x", color=COLORS["shooter"], linestyle="none", markersize=5, label="end"),
             ]
-            + _blocked_marks(ax, plan, blocked)
+            + marks
         )
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
-        ax.set_title(title or f"Shooter trajectories, {plan.name} (N = {n})", loc="left", fontsize=11)
+        top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
+        top.set_title(title or f"Shooter trajectories, {plan.name} (N = {n})", loc="left", fontsize=11)
     return fig
 
 
@@ -265,6 +319,25 @@ def trajectory_grid(
     return fig
 
 
+def draw_harm_density(ax, density, extent, vmax: float):
+    """``density`` (cells with no harm masked) over a drawn plan, yellow to red from 0 to ``vmax``.
+
+    One look for every harm map (the report's heat map, the comparison's panels), so that their
+    colours read the same.
+    """
+    return ax.imshow(
+        density,
+        origin="lower",
+        extent=extent,
+        cmap="YlOrRd",
+        vmin=0,
+        vmax=vmax,
+        alpha=0.85,
+        zorder=OVERLAY_ZORDER,
+        interpolation="nearest",
+    )
+
+
 def harm_heatmap(
     plan: FloorPlan,
     records: Sequence[EpisodeRecord],
@@ -275,38 +348,32 @@ def harm_heatmap(
 ) -> Figure:
     """Where occupants were harmed: harmed people per run per square metre, over the plan."""
     plan = apply_elements(plan)
+    pts = np.array([p for r in records for p in r.harm_positions], float).reshape(-1, 2)
+    x0, y0, x1, y1 = plan.outline.bounds
+    nx, ny = max(1, math.ceil((x1 - x0) / bin_m)), max(1, math.ceil((y1 - y0) / bin_m))
+    H, xe, ye = np.histogram2d(
+        pts[:, 0], pts[:, 1], bins=(nx, ny), range=((x0, x0 + nx * bin_m), (y0, y0 + ny * bin_m))
+    )
+    dens = H.T / max(len(records), 1) / (bin_m * bin_m)
+    masked = np.ma.masked_less_equal(dens, 0)
+    vmax = float(dens.max()) if dens.max() > 0 else 1.0
     with rc_context(_RC):
-        fig, ax = _plan_axes(plan, width_extra=3.6)
-        art = draw_plan(ax, plan)
-        pts = np.array([p for r in records for p in r.harm_positions], float).reshape(-1, 2)
-        x0, y0, x1, y1 = plan.outline.bounds
-        nx, ny = max(1, math.ceil((x1 - x0) / bin_m)), max(1, math.ceil((y1 - y0) / bin_m))
-        H, xe, ye = np.histogram2d(
-            pts[:, 0], pts[:, 1], bins=(nx, ny), range=((x0, x0 + nx * bin_m), (y0, y0 + ny * bin_m))
-        )
-        dens = H.T / max(len(records), 1) / (bin_m * bin_m)
-        masked = np.ma.masked_less_equal(dens, 0)
-        vmax = float(dens.max()) if dens.max() > 0 else 1.0
-        im = ax.imshow(
-            masked,
-            origin="lower",
-            extent=(xe[0], xe[-1], ye[0], ye[-1]),
-            cmap="YlOrRd",
-            vmin=0,
-            vmax=vmax,
-            alpha=0.85,
-            zorder=OVERLAY_ZORDER,
-            interpolation="nearest",
-        )
-        pos, W = ax.get_position(), fig.get_size_inches()[0]
+        fig, axes = _panel_axes(plan, width_extra=3.6)
+        for ax in axes:
+            art = draw_plan(ax, plan)
+            im = draw_harm_density(ax, masked, (xe[0], xe[-1], ye[0], ye[-1]), vmax)
+            marks = _blocked_marks(ax, plan, blocked)
+        _frame_storeys(plan, axes)
+        top = axes[-1]
+        pos, W = top.get_position(), fig.get_size_inches()[0]
         cax = fig.add_axes((pos.x1 + 0.3 / W, pos.y0 + 0.03 * pos.height, 0.14 / W, 0.4 * pos.height))
         cb = fig.colorbar(im, cax=cax)
         cb.set_label("harmed per run per m\u00b2", fontsize=8)
         cb.ax.tick_params(labelsize=7)
-        handles = list(art.legend_handles) + _blocked_marks(ax, plan, blocked)
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
+        handles = list(art.legend_handles) + marks
+        top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
         total = len(pts)
-        ax.set_title(
+        top.set_title(
             title or f"Where people were harmed ({total} harmed over {len(records)} runs, {bin_m:g} m cells)",
             loc="left",
             fontsize=11,
@@ -589,35 +656,39 @@ def exit_catchments(
     colours = [_CATCH[i % len(_CATCH)] for i in range(max(len(exits), 1))]
     where = {e.id: e.at for e in plan.exits}
     with rc_context(_RC):
-        fig, ax = _plan_axes(plan, width_extra=3.0)
-        art = draw_plan(ax, plan, labels=False)
-        ax.imshow(
-            np.ma.masked_less(image, 0),
-            origin="lower",
-            extent=tuple(extent),
-            cmap=ListedColormap(colours),
-            vmin=-0.5,
-            vmax=len(colours) - 0.5,
-            alpha=0.55,
-            zorder=OVERLAY_ZORDER,
-            interpolation="nearest",
-        )
-        for i, name in enumerate(exits):
-            if name in where:
-                x, y = where[name]
-                ax.annotate(
-                    name,
-                    (x, y),
-                    fontsize=7.5,
-                    ha="center",
-                    va="center",
-                    zorder=8,
-                    bbox={"boxstyle": "round,pad=0.2", "fc": colours[i], "ec": "black", "lw": 0.6},
-                )
+        fig, axes = _panel_axes(plan, width_extra=3.0)
+        for ax in axes:
+            art = draw_plan(ax, plan, labels=False)
+            ax.imshow(
+                np.ma.masked_less(image, 0),
+                origin="lower",
+                extent=tuple(extent),
+                cmap=ListedColormap(colours),
+                vmin=-0.5,
+                vmax=len(colours) - 0.5,
+                alpha=0.55,
+                zorder=OVERLAY_ZORDER,
+                interpolation="nearest",
+            )
+            for i, name in enumerate(exits):
+                if name in where:
+                    x, y = where[name]
+                    ax.annotate(
+                        name,
+                        (x, y),
+                        fontsize=7.5,
+                        ha="center",
+                        va="center",
+                        zorder=8,
+                        bbox={"boxstyle": "round,pad=0.2", "fc": colours[i], "ec": "black", "lw": 0.6},
+                    )
+            marks = _blocked_marks(ax, plan, blocked)
+        _frame_storeys(plan, axes)
+        top = axes[-1]
         handles = [Patch(facecolor=colours[i], alpha=0.8, label=name) for i, name in enumerate(exits)]
-        handles += list(art.legend_handles) + _blocked_marks(ax, plan, blocked)
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
-        ax.set_title(title or "Exit catchments: the exit each room's occupants make for", loc="left", fontsize=11)
+        handles += list(art.legend_handles) + marks
+        top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
+        top.set_title(title or "Exit catchments: the exit each room's occupants make for", loc="left", fontsize=11)
     return fig
 
 

@@ -19,6 +19,18 @@ the plan's stage; every number is one of ``results.json``'s or of the stored run
       over <exit prim>           asi:results:evacuees_per_run, evacuees_total, blocked
       over <hiding-place prim>   asi:results:sheltered_per_run, harmed_per_run
 
+A building (a plan with ``levels``) keeps its paths under the default prim's ``Results``, as
+whole 3-D curves that climb the stairs, and puts the rest on each storey's prim::
+
+      over <storey prim>         asi:results:occupants_per_run and evacuated_pct, harmed_pct,
+                                 sheltered_pct, in_building_pct (by storey of origin, the report's)
+        Results                  Xform (class label "results"), undoing the storey's transform
+          HarmPoints             the harms on that storey, at its elevation
+          HarmHeatMap            the heat map's cells on that storey (one colour scale for all)
+      over <default prim>/Results/StairHarmPoints   harms on a stair flight, placed along the stair
+
+Sheet points are put back in the building by :func:`asi_design.plan.sheet.on_building`.
+
 The input stage is sublayered when the plan is a USD file and the simulated plan adds no
 design element to it; otherwise (YAML, IFC, a batch variant with elements added) the plan is
 written beside the layer as ``plan.usda`` (elements built into walls and obstacles) and that is
@@ -39,15 +51,17 @@ from typing import Any
 
 import numpy as np
 import shapely
+import shapely.affinity
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdSemantics, Vt  # this module is imported only to write a results layer
 from shapely.geometry import Point
 
 from asi_design.core.errors import PlanFormatError
 from asi_design.core.files import atomic_output
 from asi_design.io._usd_assemble import footprint
-from asi_design.io._usd_read import _Y_UP, StageReader, collect, open_stage
+from asi_design.io._usd_read import _Y_UP, StageReader, collect, open_stage, structure
 from asi_design.io._usd_write import write_usd
 from asi_design.plan.floorplan import FloorPlan
+from asi_design.plan.sheet import ON_FLIGHT, on_building
 
 __all__ = ["LIFT", "RESULTS_CLASS_LABEL", "write_results_layer"]
 
@@ -60,7 +74,11 @@ _RAMP = np.array([(1.0, 1.0, 0.8), (1.0, 0.85, 0.46), (0.99, 0.55, 0.24), (0.89,
 
 
 class _Base:
-    """What the layer needs of the stage it goes over: units, axis, default prim, floor, prims."""
+    """What the layer needs of the stage it goes over: units, axis, default prim, floor, prims.
+
+    Over a building stage also each storey's prim (``storeys``, in ``plan.levels`` order) with
+    its transform, and the exit and hiding-place prims found storey by storey.
+    """
 
     def __init__(self, path: Path, plan: FloorPlan):
         self.path = path
@@ -69,38 +87,84 @@ class _Base:
         self.mpu, self.up = self.reader.mpu, self.reader.up
         root = self.reader.root
         self.root_path = str(root.GetPath()) if root is not None else None
-        self.root_xform = (
-            UsdGeom.Xformable(root).ComputeLocalToWorldTransform(_TIME)
-            if root is not None and root.IsA(UsdGeom.Xformable)
-            else Gf.Matrix4d(1.0)
-        )
+        self.root_xform = _xform(root)
+        self.stage = stage
+        self.storeys: list[Usd.Prim] = []
+        self.floor = 0.0
+        if plan.levels:
+            self._find_storeys(plan)
+            return
         features, _ = collect(self.reader, geometry=False)  # meshes only where a fallback below needs them
         walls = [f for f in features if f.tag.role in ("exterior_wall", "interior_wall", "wall")]
         floor = self.reader.number(root, "asi:floor_elevation", length=True, inherit=False) if root else None
         if floor is None:
             floor = min((float(m.bounds[0, 2]) for f in walls for m in _meshes(self.reader, f)), default=0.0)
         self.floor = floor
-        self.exit_prims = _match(
-            plan.exits,
-            [f for f in features if f.tag.role in ("exit", "main_entrance", "opening")],
-            self.reader,
-            lambda e: Point(e.at),
-            reach=lambda e: max(1.0, e.width),
-        )
-        self.hiding_prims = _match(
-            plan.hiding_places,
-            [f for f in features if f.tag.role in ("hiding_place", "space")],
-            self.reader,
-            lambda h: h.area.representative_point(),
-            reach=lambda h: 0.05,
-        )
-        self.stage = stage
+        self.exit_prims, self.hiding_prims = _found(self.reader, features, plan.exits, plan.hiding_places, (0.0, 0.0))
+
+    def _find_storeys(self, plan: FloorPlan) -> None:
+        """Each level's storey prim (by ``asi:storey``, else prim name, else stage order) and its prims."""
+        prims, _ = structure(self.reader)
+        if len(prims) != len(plan.levels):
+            raise PlanFormatError(
+                f"the stage has {len(prims)} storey prims, the plan {len(plan.levels)} storeys", path=str(self.path)
+            )
+        named: dict[str, Usd.Prim] = {}
+        for p in prims:
+            ident = p.GetAttribute("asi:storey").Get(_TIME) if p.HasAttribute("asi:storey") else None
+            named.setdefault(str(ident) if isinstance(ident, str) else p.GetName(), p)
+        self.storeys = [named.get(lv.id, prims[i]) for i, lv in enumerate(plan.levels)]
+        self.exit_prims, self.hiding_prims = {}, {}
+        exits = on_building(plan, [e.at for e in plan.exits]).storey
+        places = on_building(plan, [h.area.representative_point().coords[0] for h in plan.hiding_places]).storey
+        for i, (lv, prim) in enumerate(zip(plan.levels, self.storeys)):
+            sub = self.reader.within(prim)
+            features, _ = collect(sub, geometry=False)
+            e, h = _found(
+                sub,
+                features,
+                [x for x, k in zip(plan.exits, exits) if k == i],
+                [x for x, k in zip(plan.hiding_places, places) if k == i],
+                lv.offset,
+            )
+            self.exit_prims.update(e)
+            self.hiding_prims.update(h)
 
     def to_stage(self, xy: np.ndarray, lift: float) -> np.ndarray:
         """Plan metres ``(n, 2)`` at ``floor + lift`` -> stage coordinates ``(n, 3)`` (units, up axis)."""
         xy = np.asarray(xy, float).reshape(-1, 2)
-        p = np.column_stack([xy, np.full(len(xy), self.floor + lift)]) / self.mpu
+        return self.to_stage_3d(xy, np.full(len(xy), self.floor + lift))
+
+    def to_stage_3d(self, xy: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Building metres, x-y ``(n, 2)`` and height ``(n,)`` -> stage coordinates ``(n, 3)``."""
+        p = np.column_stack([np.asarray(xy, float).reshape(-1, 2), np.asarray(z, float)]) / self.mpu
         return p @ _Y_UP[:3, :3] if self.up == "Y" else p  # row vectors: p @ R is R^T p, the inverse turn
+
+
+def _xform(prim: Usd.Prim | None) -> Gf.Matrix4d:
+    if prim is not None and prim.IsA(UsdGeom.Xformable):
+        return UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(_TIME)
+    return Gf.Matrix4d(1.0)
+
+
+def _found(reader: StageReader, features, exits, places, offset) -> tuple[dict, dict]:
+    """The prims of ``exits`` and ``places`` (sheet coordinates, ``offset`` off them) among ``features``."""
+    dx, dy = float(offset[0]), float(offset[1])
+    exit_prims = _match(
+        exits,
+        [f for f in features if f.tag.role in ("exit", "main_entrance", "opening")],
+        reader,
+        lambda e: Point(e.at[0] - dx, e.at[1] - dy),
+        reach=lambda e: max(1.0, e.width),
+    )
+    hiding_prims = _match(
+        places,
+        [f for f in features if f.tag.role in ("hiding_place", "space")],
+        reader,
+        lambda h: shapely.affinity.translate(h.area, -dx, -dy).representative_point(),
+        reach=lambda h: 0.05,
+    )
+    return exit_prims, hiding_prims
 
 
 def _meshes(reader: StageReader, f) -> list:
@@ -183,6 +247,81 @@ def _hiding_attrs(prim: Usd.Prim, h: Mapping[str, Any]) -> None:
     _attr(prim, "asi:results:harmed_per_run", _T.Double, float(h.get("harmed", 0.0)))
 
 
+def _results_xform(stage: Usd.Stage, path: str, undo: Gf.Matrix4d) -> None:
+    """A ``Results`` Xform at ``path``, labelled so readers skip it, undoing ``undo`` (stage coordinates below)."""
+    res = UsdGeom.Xform.Define(stage, path)
+    UsdSemantics.LabelsAPI.Apply(res.GetPrim(), "class").CreateLabelsAttr([RESULTS_CLASS_LABEL])
+    if undo != Gf.Matrix4d(1.0):
+        res.AddTransformOp().Set(undo.GetInverse())
+
+
+def _path_curve(stage: Usd.Stage, path: str, pts: np.ndarray, run: Mapping[str, Any], unit: float) -> None:
+    curve = UsdGeom.BasisCurves.Define(stage, path)
+    curve.CreateTypeAttr(UsdGeom.Tokens.linear)
+    curve.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
+    curve.CreateCurveVertexCountsAttr(Vt.IntArray([len(pts)]))
+    curve.CreateWidthsAttr(Vt.FloatArray([0.12 * unit]))
+    curve.SetWidthsInterpolation(UsdGeom.Tokens.constant)
+    curve.CreateDisplayColorAttr([Gf.Vec3f(0.76, 0.09, 0.36)])
+    curve.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(curve.GetPointsAttr().Get()))
+    pv = UsdGeom.PrimvarsAPI(curve).CreatePrimvar("asi:time", _T.FloatArray, UsdGeom.Tokens.vertex)
+    pv.Set(Vt.FloatArray([float(t) for t in run["t"]]))
+    prim = curve.GetPrim()
+    _attr(prim, "asi:results:run_index", _T.Int, int(run["run_index"]))
+    _attr(prim, "asi:results:seed", _T.String, str(run["seed"]))
+    _attr(prim, "asi:results:harmed", _T.Int, int(run["harmed"]))
+    _attr(prim, "asi:results:duration_s", _T.Double, float(run["duration"]))
+
+
+def _harm_points(stage: Usd.Stage, path: str, pts: np.ndarray, t, runs, unit: float) -> None:
+    pts_prim = UsdGeom.Points.Define(stage, path)
+    pts_prim.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
+    pts_prim.CreateWidthsAttr(Vt.FloatArray([0.3 * unit]))
+    pts_prim.SetWidthsInterpolation(UsdGeom.Tokens.constant)
+    pts_prim.CreateDisplayColorAttr([Gf.Vec3f(0.91, 0.30, 0.24)])
+    pts_prim.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(pts_prim.GetPointsAttr().Get()))
+    pv = UsdGeom.PrimvarsAPI(pts_prim)
+    pv.CreatePrimvar("asi:time", _T.FloatArray, UsdGeom.Tokens.vertex).Set(Vt.FloatArray([float(v) for v in t]))
+    pv.CreatePrimvar("asi:run_index", _T.IntArray, UsdGeom.Tokens.vertex).Set(Vt.IntArray([int(v) for v in runs]))
+
+
+def _heat_map(stage: Usd.Stage, path: str, pts: np.ndarray, values: np.ndarray, vmax: float, hm) -> None:
+    """One quad per cell: ``pts`` the cells' four corners each, in stage coordinates."""
+    n = len(values)
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * n))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.arange(4 * n, dtype=np.int32)))
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    mesh.CreateDoubleSidedAttr(True)
+    mesh.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(mesh.GetPointsAttr().Get()))
+    colour = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
+    colour.Set(Vt.Vec3fArray.FromNumpy(_colours(values, vmax).astype(np.float32)))
+    mesh.CreateDisplayOpacityAttr([0.85])
+    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("asi:harm_density", _T.FloatArray, UsdGeom.Tokens.uniform).Set(
+        Vt.FloatArray([float(v) for v in values])
+    )
+    _attr(mesh.GetPrim(), "asi:results:bin_m", _T.Double, float(hm["bin_m"]))
+    _attr(mesh.GetPrim(), "asi:results:unit", _T.String, str(hm["unit"]))
+
+
+def _cells(hm) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The heat map's cells with harm: their corners ``(4n, 2)``, centres ``(n, 2)`` and values ``(n,)``."""
+    dens = np.asarray(hm["density"], float)
+    rows, cols = np.nonzero(dens > 0)
+    b, (x0, y0) = float(hm["bin_m"]), hm["origin"]
+    corners = np.array([(0, 0), (1, 0), (1, 1), (0, 1)], float)
+    xy = (
+        np.concatenate(
+            [np.column_stack([x0 + (c + corners[:, 0]) * b, y0 + (r + corners[:, 1]) * b]) for r, c in zip(rows, cols)]
+        )
+        if len(rows)
+        else np.zeros((0, 2))
+    )
+    centres = np.column_stack([x0 + (cols + 0.5) * b, y0 + (rows + 0.5) * b])
+    return xy, centres, dens[rows, cols]
+
+
 def _write(stage: Usd.Stage, base: _Base, plan: FloorPlan, data: Mapping[str, Any]) -> None:
     root_path = base.root_path or "/Plan"
     top = stage.OverridePrim(root_path)
@@ -200,74 +339,11 @@ def _write(stage: Usd.Stage, base: _Base, plan: FloorPlan, data: Mapping[str, An
     for key, value in data["times"].items():
         if value is not None:
             _attr(top, f"asi:results:{key}", _T.Double, float(value))
-
-    res = UsdGeom.Xform.Define(stage, f"{root_path}/Results")
-    UsdSemantics.LabelsAPI.Apply(res.GetPrim(), "class").CreateLabelsAttr([RESULTS_CLASS_LABEL])
-    if base.root_xform != Gf.Matrix4d(1.0):
-        res.AddTransformOp().Set(base.root_xform.GetInverse())
-    unit = 1.0 / base.mpu
-
-    UsdGeom.Scope.Define(stage, f"{root_path}/Results/Paths")
-    for run in data["shooter_paths"]:
-        if len(run["xy"]) < 2:
-            continue
-        curve = UsdGeom.BasisCurves.Define(stage, f"{root_path}/Results/Paths/Run_{run['run_index']:04d}")
-        pts = base.to_stage(np.asarray(run["xy"]), LIFT["paths"])
-        curve.CreateTypeAttr(UsdGeom.Tokens.linear)
-        curve.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
-        curve.CreateCurveVertexCountsAttr(Vt.IntArray([len(pts)]))
-        curve.CreateWidthsAttr(Vt.FloatArray([0.12 * unit]))
-        curve.SetWidthsInterpolation(UsdGeom.Tokens.constant)
-        curve.CreateDisplayColorAttr([Gf.Vec3f(0.76, 0.09, 0.36)])
-        curve.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(curve.GetPointsAttr().Get()))
-        pv = UsdGeom.PrimvarsAPI(curve).CreatePrimvar("asi:time", _T.FloatArray, UsdGeom.Tokens.vertex)
-        pv.Set(Vt.FloatArray([float(t) for t in run["t"]]))
-        prim = curve.GetPrim()
-        _attr(prim, "asi:results:run_index", _T.Int, int(run["run_index"]))
-        _attr(prim, "asi:results:seed", _T.String, str(run["seed"]))
-        _attr(prim, "asi:results:harmed", _T.Int, int(run["harmed"]))
-        _attr(prim, "asi:results:duration_s", _T.Double, float(run["duration"]))
-
-    harms = data["harms"]
-    if harms["xy"]:
-        pts_prim = UsdGeom.Points.Define(stage, f"{root_path}/Results/HarmPoints")
-        pts = base.to_stage(np.asarray(harms["xy"]), LIFT["harms"])
-        pts_prim.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
-        pts_prim.CreateWidthsAttr(Vt.FloatArray([0.3 * unit]))
-        pts_prim.SetWidthsInterpolation(UsdGeom.Tokens.constant)
-        pts_prim.CreateDisplayColorAttr([Gf.Vec3f(0.91, 0.30, 0.24)])
-        pts_prim.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(pts_prim.GetPointsAttr().Get()))
-        pv = UsdGeom.PrimvarsAPI(pts_prim)
-        pv.CreatePrimvar("asi:time", _T.FloatArray, UsdGeom.Tokens.vertex).Set(Vt.FloatArray(harms["t"]))
-        pv.CreatePrimvar("asi:run_index", _T.IntArray, UsdGeom.Tokens.vertex).Set(Vt.IntArray(harms["run"]))
-
-    hm = data["heatmap"]
-    dens = np.asarray(hm["density"], float)
-    rows, cols = np.nonzero(dens > 0)
-    if len(rows):
-        b, (x0, y0) = float(hm["bin_m"]), hm["origin"]
-        corners = np.array([(0, 0), (1, 0), (1, 1), (0, 1)], float)
-        xy = np.concatenate(
-            [np.column_stack([x0 + (c + corners[:, 0]) * b, y0 + (r + corners[:, 1]) * b]) for r, c in zip(rows, cols)]
-        )
-        mesh = UsdGeom.Mesh.Define(stage, f"{root_path}/Results/HarmHeatMap")
-        pts = base.to_stage(xy, LIFT["heatmap"])
-        mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
-        mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * len(rows)))
-        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.arange(4 * len(rows), dtype=np.int32)))
-        mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
-        mesh.CreateDoubleSidedAttr(True)
-        mesh.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(mesh.GetPointsAttr().Get()))
-        values = dens[rows, cols]
-        colour = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
-        colour.Set(Vt.Vec3fArray.FromNumpy(_colours(values, float(values.max())).astype(np.float32)))
-        mesh.CreateDisplayOpacityAttr([0.85])
-        UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("asi:harm_density", _T.FloatArray, UsdGeom.Tokens.uniform).Set(
-            Vt.FloatArray([float(v) for v in values])
-        )
-        _attr(mesh.GetPrim(), "asi:results:bin_m", _T.Double, b)
-        _attr(mesh.GetPrim(), "asi:results:unit", _T.String, str(hm["unit"]))
-
+    _results_xform(stage, f"{root_path}/Results", base.root_xform)
+    if plan.levels:
+        _write_storeys(stage, base, plan, data, root_path)
+    else:
+        _write_floor(stage, base, data, root_path)
     for group, found, write in (
         ("Exits", base.exit_prims, _exit_attrs),
         ("HidingPlaces", base.hiding_prims, _hiding_attrs),
@@ -282,6 +358,64 @@ def _write(stage: Usd.Stage, base: _Base, plan: FloorPlan, data: Mapping[str, An
             else:
                 prim = stage.OverridePrim(prim.GetPath())
             write(prim, values)
+
+
+def _write_floor(stage: Usd.Stage, base: _Base, data: Mapping[str, Any], root_path: str) -> None:
+    """Paths, harms and heat map of a one-storey plan, under the default prim's ``Results``."""
+    unit = 1.0 / base.mpu
+    UsdGeom.Scope.Define(stage, f"{root_path}/Results/Paths")
+    for run in data["shooter_paths"]:
+        if len(run["xy"]) >= 2:
+            pts = base.to_stage(np.asarray(run["xy"]), LIFT["paths"])
+            _path_curve(stage, f"{root_path}/Results/Paths/Run_{run['run_index']:04d}", pts, run, unit)
+    harms = data["harms"]
+    if harms["xy"]:
+        pts = base.to_stage(np.asarray(harms["xy"]), LIFT["harms"])
+        _harm_points(stage, f"{root_path}/Results/HarmPoints", pts, harms["t"], harms["run"], unit)
+    xy, _, values = _cells(data["heatmap"])
+    if len(values):
+        pts = base.to_stage(xy, LIFT["heatmap"])
+        _heat_map(stage, f"{root_path}/Results/HarmHeatMap", pts, values, float(values.max()), data["heatmap"])
+
+
+def _write_storeys(stage: Usd.Stage, base: _Base, plan: FloorPlan, data: Mapping[str, Any], root_path: str) -> None:
+    """A building: each storey's harms, heat map and outcomes on its prim; paths in 3-D through the stairs.
+
+    The shooter's paths go under the default prim's ``Results`` as whole 3-D curves (a run may
+    climb); harms and heat-map cells under ``<storey prim>/Results``; harms on a stair flight
+    under ``Results/StairHarmPoints``, placed along the stair (:func:`asi_design.plan.sheet.on_building`).
+    """
+    unit = 1.0 / base.mpu
+    UsdGeom.Scope.Define(stage, f"{root_path}/Results/Paths")
+    for run in data["shooter_paths"]:
+        if len(run["xy"]) >= 2:
+            at = on_building(plan, run["xy"])
+            pts = base.to_stage_3d(at.xy, at.z + LIFT["paths"])
+            _path_curve(stage, f"{root_path}/Results/Paths/Run_{run['run_index']:04d}", pts, run, unit)
+    harms = data["harms"]
+    h_at = on_building(plan, harms["xy"]) if harms["xy"] else None
+    t, runs = np.asarray(harms["t"], float), np.asarray(harms["run"], int)
+    corners, centres, values = _cells(data["heatmap"])
+    c_at = on_building(plan, centres).storey
+    vmax = float(values.max()) if len(values) else 0.0
+    by_storey = data.get("storeys", {})
+    for i, (lv, prim) in enumerate(zip(plan.levels, base.storeys)):
+        here = stage.OverridePrim(prim.GetPath())
+        for key, value in by_storey.get(lv.id, {}).items():  # occupants per run; each outcome in % of them
+            name = "occupants_per_run" if key == "occupants" else f"{key}_pct"
+            _attr(here, f"asi:results:{name}", _T.Double, float(value))
+        res = f"{prim.GetPath()}/Results"
+        _results_xform(stage, res, _xform(prim))
+        if h_at is not None and (sel := h_at.storey == i).any():
+            pts = base.to_stage_3d(h_at.xy[sel], h_at.z[sel] + LIFT["harms"])
+            _harm_points(stage, f"{res}/HarmPoints", pts, t[sel], runs[sel], unit)
+        if (cell := c_at == i).any():
+            xy = corners.reshape(-1, 4, 2)[cell].reshape(-1, 2) - np.asarray(lv.offset, float)
+            pts = base.to_stage_3d(xy, np.full(len(xy), lv.elevation + LIFT["heatmap"]))
+            _heat_map(stage, f"{res}/HarmHeatMap", pts, values[cell], vmax, data["heatmap"])
+    if h_at is not None and (sel := h_at.storey == ON_FLIGHT).any():
+        pts = base.to_stage_3d(h_at.xy[sel], h_at.z[sel] + LIFT["harms"])
+        _harm_points(stage, f"{root_path}/Results/StairHarmPoints", pts, t[sel], runs[sel], unit)
 
 
 def write_results_layer(path: str | Path, plan: FloorPlan, data: Mapping[str, Any]) -> Path:

@@ -18,6 +18,7 @@ from asi_design.core.errors import ConfigError
 from asi_design.core.fields import check_fields, choice, flag, number, text, whole
 from asi_design.policy.memory import MemoryMap
 from asi_design.world.generate import GeneratorConfig
+from asi_design.world.generate_building import BuildingConfig
 
 __all__ = ["CURRICULA", "AdaptConfig", "TrainConfig"]
 
@@ -26,7 +27,9 @@ __all__ = ["CURRICULA", "AdaptConfig", "TrainConfig"]
 # floors real buildings have that it rarely makes: large floors with long corridors and many
 # similar rooms (1,600-5,000 m2, up to 400 people), open-plan halls (rooms 10-22 m wide and
 # 8-14 m deep: libraries, open offices, classrooms) and sparse occupancy (40-90 m2 a person).
-CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig], ...]] = {
+# "buildings" is the building generator's offices and schools of 2-4 storeys and 1-2 stairs
+# (seeds below its held-out 100,000), for a shooter learning the stairs.
+CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig | BuildingConfig], ...]] = {
     "office": ((1.0, GeneratorConfig()),),
     "mixed": (
         (0.5, GeneratorConfig()),
@@ -43,6 +46,7 @@ CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig], ...]] = {
         (0.15, GeneratorConfig(room_width=(10.0, 22.0), room_depth=(8.0, 14.0), m2_per_occupant=(10.0, 40.0))),
         (0.15, GeneratorConfig(m2_per_occupant=(40.0, 90.0))),
     ),
+    "buildings": ((0.5, BuildingConfig(kind="office")), (0.5, BuildingConfig(kind="school"))),
 }
 
 
@@ -106,6 +110,17 @@ class TrainConfig:
     memory_sight: bool = field(
         default=False, metadata=flag(doc="... and with where it last saw an occupant (MemoryMap.sight)")
     )
+    memory_stairs: bool = field(
+        default=False,
+        metadata=flag(doc="... and with the nearest way up and down a storey (MemoryMap.stairs)"),
+    )
+    tune: str = field(
+        default="all",
+        metadata=choice(
+            ("all", "new-inputs"),
+            doc="with init_from: train every weight, or only those that read the inputs the model lacked",
+        ),
+    )
     init_from: str | None = field(
         default=None,
         metadata=text(
@@ -136,7 +151,9 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         check_fields(self, error=ConfigError, prefix="train")
-        if (self.memory_map or self.memory_sight) and self.frame_stack > 1:
+        if self.tune != "all" and self.init_from is None:
+            raise ConfigError("train: --tune new-inputs needs --init-from (the model whose weights stay)")
+        if (self.memory_map or self.memory_sight or self.memory_stairs) and self.frame_stack > 1:
             raise ConfigError(
                 "train: a memory (visit map or sight) and a frame stack together are not supported; choose one"
             )
@@ -161,15 +178,23 @@ class TrainConfig:
 
     def memory(self) -> MemoryMap | None:
         """The memory the policy's observations end with, or None."""
-        if not (self.memory_map or self.memory_sight):
+        if not (self.memory_map or self.memory_sight or self.memory_stairs):
             return None
-        return MemoryMap(visits=self.memory_map, sight=self.memory_sight)
+        return MemoryMap(visits=self.memory_map, sight=self.memory_sight, stairs=self.memory_stairs)
 
     def to_dict(self) -> dict[str, Any]:
+        """The fields; those added with the stairs are left out at their defaults, as models before them recorded it."""
         d = dataclasses.asdict(self)
+        for name in _LATER_FIELDS:
+            if d[name] == _DEFAULTS[name]:
+                del d[name]
         d["hidden"] = list(self.hidden)
         d["occupants_range"] = list(self.occupants_range)
         return d
+
+
+_LATER_FIELDS = ("memory_stairs", "tune")  # omitted from to_dict at their defaults (stored hashes stay)
+_DEFAULTS = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
 
 
 @dataclass(frozen=True, kw_only=True)

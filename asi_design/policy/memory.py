@@ -17,6 +17,15 @@ step, 0 after ``sight_fade`` seconds) and 1 while such a point is remembered. A 
 in sight forgets the point (whoever was seen there has most likely just been harmed). Only what
 the ray sensor reported goes in: the shooter never learns of an occupant it did not see.
 
+With ``MemoryMap.stairs`` (on a building of several storeys) nine more values say where the
+stairs are, as an attacker who knows the building knows (:mod:`asi_design.world.stair_sense`):
+for the nearest way up on its storey or flight, the direction of the first step of the shortest
+walk there (ahead and right, a unit vector), the walking distance (``stair_range`` metres = 1,
+clipped to 1) and 1 where there is one; the same four for the nearest way down; then its storey
+as a fraction of the building's height. On a plan of one storey all nine are 0, so a model whose
+weights for them are the only ones trained on buildings plays one-storey plans exactly as the
+model it started from (:func:`asi_design.policy.warm_start.warm_start`, ``tune="new-inputs"``).
+
 Training (:class:`asi_design.policy.vecenv.MemoryVecEnv`) and evaluation
 (:class:`asi_design.shooters.ppo.PPOShooter` with a model whose metadata has ``memory_map``)
 compute the same features at the same moment (each observation, after the step it follows;
@@ -29,16 +38,19 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from typing import Any
+from weakref import WeakKeyDictionary
 
 import numpy as np
 from numba import njit
 
 from asi_design.sim.config import RAY_VALUES
-from asi_design.sim.pool import LF_X0, LF_Y0
+from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0
+from asi_design.world.stair_sense import stair_sense
 
-__all__ = ["SIGHT_VALUES", "MemoryMap", "VisitMemory"]
+__all__ = ["SIGHT_VALUES", "STAIR_VALUES", "MemoryMap", "VisitMemory"]
 
 SIGHT_VALUES = 5  # ahead, right, distance, freshness, remembered
+STAIR_VALUES = 9  # up: ahead, right, distance, known; down: the same four; storey fraction
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,7 +58,7 @@ class MemoryMap:
     """The memory's shape: ``size`` x ``size`` cells of ``cell`` metres, forgotten over ``fade`` seconds.
 
     ``visits`` turns the visit map on (models before the sight memory have no such key: on),
-    ``sight`` the last-sighting values (see the module docstring).
+    ``sight`` the last-sighting values, ``stairs`` the stair values (see the module docstring).
     """
 
     size: int = 5
@@ -57,29 +69,57 @@ class MemoryMap:
     sight: bool = False
     sight_range: float = 20.0
     sight_fade: float = 30.0
+    stairs: bool = False
+    stair_range: float = 50.0
 
     def __post_init__(self) -> None:
         if self.size < 1 or self.size % 2 == 0:
             raise ValueError(f"memory map size must be odd and >= 1, got {self.size}")
-        if not (self.cell > 0 and self.fade > 0 and self.extent >= 1 and self.sight_range > 0 and self.sight_fade > 0):
-            raise ValueError("memory map cell, fade, extent, sight range and sight fade must be positive")
-        if not (self.visits or self.sight):
-            raise ValueError("a memory map remembers visits, sightings or both")
+        if not (
+            self.cell > 0
+            and self.fade > 0
+            and self.extent >= 1
+            and self.sight_range > 0
+            and self.sight_fade > 0
+            and self.stair_range > 0
+        ):
+            raise ValueError("memory map cell, fade, extent, sight range, sight fade and stair range must be positive")
+        if not (self.visits or self.sight or self.stairs):
+            raise ValueError("a memory map remembers visits, sightings, stairs or some of them")
 
     @property
     def dim(self) -> int:
-        return self.size * self.size * bool(self.visits) + SIGHT_VALUES * bool(self.sight)
+        return self.size * self.size * bool(self.visits) + SIGHT_VALUES * bool(self.sight) + self.stair_dim
+
+    @property
+    def stair_dim(self) -> int:
+        """The stair values' count (0 without them); they come last."""
+        return STAIR_VALUES * bool(self.stairs)
+
+    def without_stairs(self) -> MemoryMap | None:
+        """This memory less its stair values (None if nothing is left): what a model before them read."""
+        if not (self.visits or self.sight):
+            return None
+        return dataclasses.replace(self, stairs=False)
 
     @property
     def low(self) -> np.ndarray:
-        """Lower bounds of the features (the sight's ahead/right values can be negative)."""
+        """Lower bounds of the features (the ahead/right values of the sighting and the stairs can be negative)."""
         low = np.zeros(self.dim, np.float32)
+        at = self.dim - self.stair_dim
         if self.sight:
-            low[self.dim - SIGHT_VALUES : self.dim - SIGHT_VALUES + 2] = -1.0
+            low[at - SIGHT_VALUES : at - SIGHT_VALUES + 2] = -1.0
+        if self.stairs:
+            low[at : at + 2] = -1.0
+            low[at + 4 : at + 6] = -1.0
         return low
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        """The fields; a memory without stairs leaves their two out, as the models before them wrote it."""
+        d = dataclasses.asdict(self)
+        if not self.stairs:
+            del d["stairs"], d["stair_range"]
+        return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> MemoryMap:
@@ -137,6 +177,16 @@ class VisitMemory:
             np.asarray(obs, np.float32) if spec.sight else _NO_OBS,
             out,
         )
+        if spec.stairs:
+            tables = _stair_tables(world.pool)
+            _stairs_kernel(
+                np.asarray(world.shooter, np.float64),
+                np.asarray(world.layout, np.int64),
+                np.asarray(world.pool.lay_f, np.float64),
+                *tables,
+                float(spec.stair_range),
+                out[:, spec.dim - spec.stair_dim :],
+            )
 
     def _config_args(self, cfg) -> tuple:
         """The kernel's arguments from the spec and ``cfg`` (the state's config), kept while ``cfg`` is the same."""
@@ -163,6 +213,35 @@ class VisitMemory:
             )
             self._cfg = cfg
         return self._cfg_args
+
+
+_TABLES: WeakKeyDictionary = WeakKeyDictionary()
+
+
+def _stair_tables(pool) -> tuple[np.ndarray, ...]:
+    """The stair fields of every layout of ``pool``, flat: offsets (-1 where none), widths, heights, up, down, storey."""
+    try:
+        return _TABLES[pool]
+    except KeyError:
+        pass
+    n = len(pool.worlds)
+    off = np.full(n, -1, np.int64)
+    nx = np.zeros(n, np.int64)
+    ny = np.zeros(n, np.int64)
+    parts: list[list[np.ndarray]] = [[], [], []]
+    at = 0
+    for li, (grid, _nav) in enumerate(pool.worlds):
+        sense = stair_sense(grid)
+        if sense is None:
+            continue
+        off[li], (ny[li], nx[li]) = at, grid.shape
+        for part, field in zip(parts, sense):
+            part.append(np.asarray(field, np.float32).ravel())
+        at += grid.shape[0] * grid.shape[1]
+    flat = tuple(np.concatenate(p) if p else np.zeros(1, np.float32) for p in parts)
+    out = (off, nx, ny, *flat)
+    _TABLES[pool] = out
+    return out
 
 
 _NO_ANGLES = np.zeros(0, np.float64)
@@ -301,3 +380,48 @@ def _visits_kernel(last, shooter, x0, y0, step, ahead, right, cell, extent, fade
             if at[e, j] >= 0:
                 age = np.float64(step[e] - at[e, j])
                 out[e, j] = max(0.0, 1.0 - age / fade_steps)
+
+
+_NEIGHBOURS = np.array([(0, 0), (0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)], np.int64)
+
+
+@njit(cache=True, nogil=True)
+def _stairs_kernel(shooter, layout, lay_f, off, nxs, nys, up, down, storey, stair_range, out):  # pragma: no cover
+    # Per env: the shooter's cell, then for up and down the neighbour (or the cell itself) of
+    # least distance: the first step of the shortest walk, turned into the shooter's frame.
+    for e in range(shooter.shape[0]):
+        for j in range(out.shape[1]):
+            out[e, j] = 0.0
+        li = layout[e]
+        o = off[li]
+        if o < 0:
+            continue  # one storey: all zeros
+        nx, ny = nxs[li], nys[li]
+        cell = lay_f[li, LF_CELL]
+        x, y, h = shooter[e, 0], shooter[e, 1], shooter[e, 2]
+        col = np.int64(np.floor((x - lay_f[li, LF_X0]) / cell))
+        row = np.int64(np.floor((y - lay_f[li, LF_Y0]) / cell))
+        if not (0 <= row < ny and 0 <= col < nx):
+            continue
+        c, s = np.cos(h), np.sin(h)
+        for k in range(2):
+            field = up if k == 0 else down
+            best = np.inf
+            bdr, bdc = 0, 0
+            for n in range(_NEIGHBOURS.shape[0]):
+                r2, c2 = row + _NEIGHBOURS[n, 0], col + _NEIGHBOURS[n, 1]
+                if 0 <= r2 < ny and 0 <= c2 < nx:
+                    d = np.float64(field[o + r2 * nx + c2])
+                    if d < best:
+                        best, bdr, bdc = d, _NEIGHBOURS[n, 0], _NEIGHBOURS[n, 1]
+            if not np.isfinite(best):
+                continue
+            norm = np.hypot(bdr, bdc)
+            if norm > 0:
+                dx, dy = bdc / norm, bdr / norm
+                out[e, 4 * k] = dx * c + dy * s
+                out[e, 4 * k + 1] = dx * s - dy * c
+            here = np.float64(field[o + row * nx + col])
+            out[e, 4 * k + 2] = min((here if np.isfinite(here) else best) / stair_range, 1.0)
+            out[e, 4 * k + 3] = 1.0
+        out[e, 8] = storey[o + row * nx + col]

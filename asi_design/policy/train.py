@@ -40,11 +40,12 @@ from asi_design.core.version import __version__
 from asi_design.policy.config import CURRICULA, TrainConfig
 from asi_design.policy.model import actor_state_from_sb3, save_model
 from asi_design.policy.vecenv import ShooterVecEnv, with_policy_inputs
-from asi_design.policy.warm_start import warm_start
+from asi_design.policy.warm_start import check_frozen, freeze_base, warm_start
 from asi_design.sim import SimConfig
 from asi_design.sim.config import STUDY_EPISODE_RULES
 from asi_design.world.build import build_world
 from asi_design.world.generate import generate_plan
+from asi_design.world.generate_building import BuildingConfig, generate_building
 
 __all__ = [
     "HELD_OUT_SEED",
@@ -81,7 +82,8 @@ def training_worlds(n: int, *, seed: int = 0, cell: float = CELL, progress: bool
     out = []
     for i in tqdm(range(n), desc="layouts", unit="plan", disable=not progress, file=sys.stderr, leave=False):
         config = mix[min(int(np.searchsorted(bounds, i, side="right")), len(mix) - 1)][1]
-        out.append(build_world(generate_plan(seed + i, config=config), cell=cell))
+        make = generate_building if isinstance(config, BuildingConfig) else generate_plan
+        out.append(build_world(make(seed + i, config=config), cell=cell))
     return out
 
 
@@ -232,7 +234,10 @@ def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str, started: d
         "steps": int(steps),
         "seed": cfg.seed,
         "command": command,
-        "layouts": {"generator": "asi_design.generate", "seeds": [cfg.layout_seed, cfg.layout_seed + cfg.layouts - 1]},
+        "layouts": {
+            "generator": "asi_design.generate_building" if cfg.curriculum == "buildings" else "asi_design.generate",
+            "seeds": [cfg.layout_seed, cfg.layout_seed + cfg.layouts - 1],
+        },
         "versions": versions(),
     }
     if started is not None:
@@ -338,8 +343,11 @@ def train(
                 None if cfg.init_from == "shipped" else cfg.init_from,
                 memory=cfg.memory(),
                 warmup=cfg.init_warmup,
+                centred=cfg.tune == "new-inputs",
             )
         )
+        if cfg.tune == "new-inputs":
+            freeze_base(model, venv, int(started["obs_dim"]))
     remaining = max(0, cfg.steps - start)
     meta = _policy_meta(cfg, sim_cfg, cfg.steps, command, started)
     cb = _Callbacks(cfg, out, cfg.steps, start, progress, meta)
@@ -352,6 +360,8 @@ def train(
         )
     wall = time.time() - t0
     steps = int(model.num_timesteps)
+    if cfg.tune == "new-inputs" and started is not None:
+        check_frozen(model, None if cfg.init_from == "shipped" else cfg.init_from, int(started["obs_dim"]))
 
     meta = _policy_meta(cfg, sim_cfg, steps, command, started)
     meta["train_wall_s"] = round(wall, 1)

@@ -21,8 +21,16 @@ What carries over:
   the sensor's after 10 M steps (docs/shooter.md).
 
 The model's inputs must be a prefix of the new ones: one frame (no frame stack), and either no
-memory or the same memory as the run's. A model without a full policy (no trained critic) is
-refused: advantages from a fresh critic would push the copied actor anywhere.
+memory, the same memory as the run's, or the run's less its stair values (which come last). A
+model without a full policy (no trained critic) is refused: advantages from a fresh critic would
+push the copied actor anywhere.
+
+``tune="new-inputs"`` (:func:`freeze_base`) trains only the actor's weights that read the new
+inputs (and the whole critic, which never acts): every other actor weight and the normaliser
+stay the model's, bit for bit, and the new inputs are scaled about 0 (mean 0, their mean square
+as the variance). Where the new inputs are 0, as the stair values are on a one-storey plan, the
+new model's actions are then exactly the old one's: it learns the stairs without relearning, or
+forgetting, a floor.
 """
 
 from __future__ import annotations
@@ -38,13 +46,13 @@ from asi_design.policy.adapted import weights_sha256
 from asi_design.policy.export import load_policy_state
 from asi_design.policy.model import input_layout, load_model
 
-__all__ = ["FIRST_LAYERS", "warm_start"]
+__all__ = ["FIRST_LAYERS", "check_frozen", "freeze_base", "warm_start"]
 
 FIRST_LAYERS = ("mlp_extractor.policy_net.0.weight", "mlp_extractor.value_net.0.weight")
 
 
 def warm_start(
-    algo, venv, base: str | Path | None, *, memory, warmup: int | None = None, seed: int = 0
+    algo, venv, base: str | Path | None, *, memory, warmup: int | None = None, seed: int = 0, centred: bool = False
 ) -> dict[str, Any]:
     """Load the model at ``base`` (None: the shipped one) into ``algo`` (an SB3 PPO) and ``venv`` (its VecNormalize).
 
@@ -54,6 +62,9 @@ def warm_start(
             (None: one whole incident of the run's rules; 0: none, mean 0 and variance 1).
         seed: the warm-up's action draws (training keeps them at 0, whatever its own seed: the
             shipped model was made so).
+        centred: scale the new inputs about 0 (mean 0, variance their mean square, at least
+            :data:`CENTRED_MIN_VAR`), so that a new input of 0 stays 0 after the normaliser
+            (``tune="new-inputs"``).
 
     Returns:
         What the model's metadata records of the start: the base's path, command, steps and the
@@ -69,10 +80,10 @@ def warm_start(
     layout = input_layout(model)
     if layout.frames != 1:
         raise ModelError(f"{name}: --init-from takes a model of one frame (this one stacks {layout.frames})")
-    if layout.memory is not None and layout.memory != memory:
+    if layout.memory is not None and layout.memory not in (memory, memory.without_stairs() if memory else None):
         raise ModelError(
             f"{name}: its memory ({layout.memory.to_dict()}) differs from this run's; "
-            "--init-from adds a memory to a model without one, or keeps the same memory"
+            "--init-from adds a memory to a model without one, adds the stair values, or keeps the same memory"
         )
     full = load_policy_state(base)
     if full is None:
@@ -110,7 +121,7 @@ def warm_start(
         inner = venv.venv  # the raw observations, memory included, below the normaliser
         steps = int(inner.unwrapped.sim.config.cap_steps if warmup is None else warmup)
         if steps > 0:
-            mean[old_dim:], var[old_dim:] = _measure(model, inner, steps, old_dim, seed)
+            mean[old_dim:], var[old_dim:] = _measure(model, inner, steps, old_dim, seed, centred)
     rms.mean, rms.var = mean, var
     rms.count = float(model.meta.get("obs_count") or 1e6)
     return {
@@ -125,8 +136,11 @@ def warm_start(
     }
 
 
-def _measure(model, venv, steps: int, old_dim: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and variance of the inputs past ``old_dim`` over ``steps`` steps of ``model`` playing in ``venv``."""
+def _measure(model, venv, steps: int, old_dim: int, seed: int, centred: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and variance of the inputs past ``old_dim`` over ``steps`` steps of ``model`` playing in ``venv``.
+
+    ``centred``: mean 0 and the mean square as the variance.
+    """
     rng = np.random.default_rng(seed)
     obs = venv.reset()
     total = np.zeros(obs.shape[1] - old_dim)
@@ -143,4 +157,46 @@ def _measure(model, venv, steps: int, old_dim: int, seed: int) -> tuple[np.ndarr
         squares += (extra * extra).sum(axis=0)
         n += len(extra)
     mean = total / n
+    if centred:  # an input the model seldom meets (the way down, when it never climbs) still gets a fair scale
+        return np.zeros_like(mean), np.maximum(squares / n, CENTRED_MIN_VAR)
     return mean, np.maximum(squares / n - mean * mean, 1e-4)
+
+
+_ACTOR = ("mlp_extractor.policy_net.", "action_net.")
+
+CENTRED_MIN_VAR = 0.25
+"""The least variance a centred new input gets: a value of +-1 becomes +-2 after the normaliser."""
+
+
+def freeze_base(algo, venv, old_dim: int) -> None:
+    """Train only what reads the inputs past ``old_dim``: see the module docstring (``tune="new-inputs"``).
+
+    The actor's other weights stop taking gradients (Adam skips them), the first layer's columns
+    for the old inputs get a zero gradient (so Adam's moments, and its steps, stay exactly 0), and
+    the normaliser stops updating.
+    """
+    first = FIRST_LAYERS[0]
+    for key, param in algo.policy.named_parameters():
+        if key == first:
+            param.register_hook(lambda g: torch.cat([torch.zeros_like(g[:, :old_dim]), g[:, old_dim:]], dim=1))
+        elif key.startswith(_ACTOR):
+            param.requires_grad_(False)
+    venv.training = False
+
+
+def check_frozen(algo, base: str | Path | None, old_dim: int) -> None:
+    """Raise unless every actor weight but the new inputs' is still ``base``'s, bit for bit.
+
+    Raises:
+        ModelError: a weight moved (the training run would not keep the model's one-storey play).
+    """
+    full = load_policy_state(base)
+    for key, value in algo.policy.state_dict().items():
+        if not key.startswith(_ACTOR):
+            continue
+        now = value.detach().cpu().numpy()
+        then = np.asarray(full[key])
+        if key == FIRST_LAYERS[0]:
+            now = now[:, :old_dim]
+        if not np.array_equal(now, then.astype(now.dtype)):
+            raise ModelError(f"--tune new-inputs: the actor's {key} moved; the base model's play is not kept")

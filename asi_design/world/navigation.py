@@ -69,10 +69,11 @@ class WalkGraph:
         return len(self.node_cell)
 
 
-def walk_csr(grid: Grid, walk: np.ndarray | None = None) -> WalkGraph:
+def walk_csr(grid: Grid, walk: np.ndarray | None = None, *, links: bool = True) -> WalkGraph:
     """Build the walk graph directly as a CSR matrix (vectorised; no Python loop over cells).
 
-    ``walk`` replaces ``grid.walkable`` (the floor of a later phase, :meth:`Grid.walkable_at`).
+    ``walk`` replaces ``grid.walkable`` (the floor of a later phase, :meth:`Grid.walkable_at`);
+    ``links=False`` leaves the stair links out (each storey and flight a graph of its own).
     """
     walk = grid.walkable if walk is None else walk
     ny, nx_ = walk.shape
@@ -93,7 +94,7 @@ def walk_csr(grid: Grid, walk: np.ndarray | None = None) -> WalkGraph:
         src += [cell_node[a], cell_node[b]]
         dst += [cell_node[b], cell_node[a]]
         wts.append(np.full(2 * len(a), w))
-    la, lb = link_pairs(grid.link, walk)
+    la, lb = link_pairs(grid.link if links else None, walk)
     if len(la):  # a stair's ends and the storeys' floors: one step of LINK_COST (each direction listed)
         src.append(cell_node[la])
         dst.append(cell_node[lb])

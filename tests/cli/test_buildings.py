@@ -18,7 +18,7 @@ def test_simulate_without_a_shooter_evacuates_all_three_storeys(run_cli):
         assert all(v["evacuated"] == 100 for v in r["storey_outcomes"].values())
 
 
-def test_evaluate_reports_outcomes_by_storey_and_writes_no_usd_layer(run_cli, tmp_path):
+def test_evaluate_reports_outcomes_by_storey_and_writes_the_usd_layer(run_cli, tmp_path):
     out = tmp_path / "report"
     res = run_cli("evaluate", EXAMPLE, "--shooter", "oracle", "--runs", "6", "--out", out, "--quiet")
     assert res.code == 0, res.err
@@ -29,7 +29,7 @@ def test_evaluate_reports_outcomes_by_storey_and_writes_no_usd_layer(run_cli, tm
     for v in storeys.values():
         assert abs(v["evacuated"] + v["harmed"] + v["sheltered"] + v["in_building"] - 100) < 1e-6
     assert storeys["1"]["harmed"] > 0  # the oracle climbs
-    assert "layer" not in data["variants"][0] and not (out / "results.usda").exists()
+    assert data["variants"][0]["layer"] == "results.usda" and (out / "results.usda").exists()  # tests/io
     md = (out / "report.md").read_text()
     assert "## Outcomes by storey" in md and "| Second floor | 100 |" in md
 

@@ -222,3 +222,67 @@ def test_compare_writes_one_layer_per_variant(run_cli, small_yaml, tmp_path):
     walled = load_plan(out / "variants/walled/plan.usda")
     assert not walled.elements and [o.kind for o in walled.obstacles] == ["wing_wall"]
     assert not load_plan(out / "variants/small/plan.usda").obstacles
+
+
+def test_a_building_gets_its_results_on_each_storeys_prim_and_its_paths_in_3d(run_cli, tmp_path):
+    """Three storeys, the oracle (which climbs): harms and heat map under each storey's prim at its
+    height, harms on a flight along the stair, each storey's outcomes on its prim, paths climbing."""
+    from asi_design.plan.sheet import ON_FLIGHT, on_building
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "three_storey_office.yaml"
+    out = tmp_path / "rep"
+    res = run_cli("evaluate", example, "--shooter", "oracle", "--runs", 6, "--out", out, "--quiet")
+    assert res.code == 0, res.err
+    (variant,) = json.loads((out / "results.json").read_text())["variants"]
+    assert variant["layer"] == "results.usda"
+    records = _records(out, variant["name"])
+    plan = load_plan(example)
+    stage = Usd.Stage.Open(str(out / "results.usda"))
+    assert load_plan(out / "results.usda").fingerprint() == plan.fingerprint()  # readers skip every Results
+
+    harms = np.asarray([(p[0], p[1], t) for r in records for p, t in zip(r.harm_positions, r.harm_times)], float)
+    at = on_building(plan, harms[:, :2])
+    placed = 0
+    for i, lv in enumerate(plan.levels):
+        prim = stage.GetPrimAtPath(f"/Plan/Storeys/Storey_{lv.id}")
+        for key, value in variant["by_storey"][lv.id].items():
+            name = "occupants_per_run" if key == "occupants" else f"{key}_pct"
+            assert prim.GetAttribute(f"asi:results:{name}").Get() == pytest.approx(value), (lv.id, key)
+        results = prim.GetChild("Results")
+        assert UsdSemantics.LabelsAPI(results, "class").GetLabelsAttr().Get() == ["results"]
+        mine = harms[at.storey == i]
+        pts_prim = results.GetChild("HarmPoints")
+        assert pts_prim.IsValid() == (len(mine) > 0), lv.id
+        if len(mine):
+            p = UsdGeom.Points(pts_prim)
+            got = _to_plan(stage, pts_prim, p.GetPointsAttr().Get())
+            assert np.allclose(got[:, 2], lv.elevation + 0.15, atol=1e-5)  # in the stage, at the storey's height
+            got = np.column_stack([got[:, :2] + lv.offset, UsdGeom.PrimvarsAPI(p).GetPrimvar("asi:time").Get()])
+            got, want = got[np.lexsort(got.T[::-1])], mine[np.lexsort(mine.T[::-1])]
+            assert got.shape == want.shape and np.allclose(got, want, atol=1e-3)
+            placed += len(mine)
+            mesh = UsdGeom.Mesh(results.GetChild("HarmHeatMap"))
+            quads = _to_plan(stage, mesh.GetPrim(), mesh.GetPointsAttr().Get()).reshape(-1, 4, 3)
+            assert np.allclose(quads[:, :, 2], lv.elevation + 0.06, atol=1e-5)
+            x0, y0, x1, y1 = lv.bounds
+            centre = quads[:, :, :2].mean(1) + lv.offset
+            assert (
+                (centre[:, 0] > x0 - 2) & (centre[:, 0] < x1 + 2) & (centre[:, 1] > y0 - 2) & (centre[:, 1] < y1 + 2)
+            ).all()
+    assert placed > 0 and (at.storey[at.storey >= 0] > 0).any()  # harm above the ground floor
+    on_stairs = harms[at.storey == ON_FLIGHT]
+    stair = stage.GetPrimAtPath("/Plan/Results/StairHarmPoints")
+    assert stair.IsValid() == (len(on_stairs) > 0) and placed + len(on_stairs) == len(harms)
+    if len(on_stairs):
+        z = _to_plan(stage, stair, UsdGeom.Points(stair).GetPointsAttr().Get())[:, 2]
+        assert (z > 0.15 - 1e-6).all() and (z < max(lv.elevation for lv in plan.levels) + 0.15 + 1e-6).all()
+
+    climbed = 0
+    for c in stage.GetPrimAtPath("/Plan/Results/Paths").GetChildren():
+        curve = UsdGeom.BasisCurves(c)
+        pts = _to_plan(stage, c, curve.GetPointsAttr().Get())
+        r = next(r for r in records if r.run_index == c.GetAttribute("asi:results:run_index").Get())
+        want = on_building(plan, np.asarray(r.shooter_trajectory, float)[[0, -1]])
+        assert np.allclose(pts[[0, -1], :2], want.xy, atol=1e-3) and np.allclose(pts[[0, -1], 2], want.z + 0.1)
+        climbed += bool(np.ptp(pts[:, 2]) > 1.0)
+    assert climbed > 0  # some run's path goes up a stair

@@ -43,9 +43,11 @@ TRAIN_RANGES = {
     "preset": {**_r("choice"), "options": ("default", "paper")},
     "episode": {**_r("choice"), "options": ("incident", "study")},
     "frame_stack": COUNT,
-    "curriculum": {**_r("choice"), "options": ("office", "mixed")},
+    "curriculum": {**_r("choice"), "options": ("office", "mixed", "buildings")},
     "memory_map": FLAG,
     "memory_sight": FLAG,
+    "memory_stairs": FLAG,
+    "tune": {**_r("choice"), "options": ("all", "new-inputs")},
     "init_from": _r("text", opt=True),
     "init_warmup": _r("whole", 0, opt=True),
     "cell": _r("num", 0.05, 2.0),
@@ -67,7 +69,7 @@ def test_every_train_field_has_a_range_and_a_written_out_expectation():
     "name, value, ok", [pytest.param(n, v, ok, id=f"{n}={v!r}") for n, r in TRAIN_RANGES.items() for v, ok in probes(r)]
 )
 def test_every_train_range_is_enforced_at_its_bounds(name, value, ok):
-    options = BASE | {name: value}
+    options = BASE | {name: value} | ({"init_from": "shipped"} if name == "tune" else {})
     if ok:
         assert getattr(TrainConfig(**options), name) == value
     else:

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from asi_design.policy.memory import MemoryMap, VisitMemory
+from asi_design.policy.memory import STAIR_VALUES, MemoryMap, VisitMemory
 
 
 def _world(x, y, h, dt=0.1):
@@ -238,3 +238,39 @@ def test_the_compiled_memory_equals_the_numpy_reference_bit_for_bit_over_whole_i
         remembered += int((want[:, -1] == 1).sum())
         obs = sim.step(rng.integers(0, 5, n))[0]
     assert remembered > 1000  # the sight memory was exercised, not only its zeros
+
+
+def test_the_stair_values_point_along_the_walk_to_the_nearest_way_up_and_are_zero_on_one_storey(small_plan):
+    from asi_design.plan.building import compose
+    from asi_design.sim.pool import LayoutPool
+    from asi_design.world.build import build_world
+    from asi_design.world.stair_sense import stair_sense
+    from tests._buildings import three_storeys
+
+    spec = MemoryMap(visits=False, sight=False, stairs=True)
+    assert spec.dim == STAIR_VALUES == 9 and spec.low[[0, 1, 4, 5]].tolist() == [-1.0] * 4
+    assert MemoryMap(stairs=True).without_stairs() == MemoryMap() and "stairs" not in MemoryMap().to_dict()
+    building = build_world(compose(three_storeys(width=1.8)))
+    floor = build_world(small_plan)
+    pool = LayoutPool.build([building, floor])
+    grid = building[0]
+    # on storey 0 at (15, 10) facing east (+x), on storey 1 the same spot facing west, and on the one-storey plan
+    xy = np.array([[15.0, 10.0], [15.0 + grid.level_offset[1], 10.0], [5.0, 5.0]])
+    world = SimpleNamespace(
+        shooter=np.c_[xy, [0.0, math.pi, 0.0]],
+        layout=np.array([0, 0, 1]),
+        pool=pool,
+        config=SimpleNamespace(dt=0.1),
+    )
+    f = VisitMemory(spec, 3).features(world, np.array([5, 5, 5]))
+    assert (f[2] == 0).all()  # one storey: nothing
+    s = stair_sense(grid)
+    r, c = grid.world_to_cell(xy[:1])[0]
+    up, known_down = f[0, :4], f[0, 7]
+    assert up[3] == 1.0 and known_down == 0.0 and f[0, 8] == 0.0  # a way up, none down, the lowest storey
+    assert up[2] == pytest.approx(min(float(s.up[r, c]) / spec.stair_range, 1.0), abs=0.02)
+    assert abs(math.hypot(up[0], up[1]) - 1.0) < 1e-6  # a unit step
+    # the first step is east or west along the floor (toward a door at x 4 or 26 m), not north or south
+    assert abs(up[0]) > 0.7
+    # storey 1: both ways known, half way up the building
+    assert f[1, 3] == 1.0 and f[1, 7] == 1.0 and f[1, 8] == pytest.approx(0.5)

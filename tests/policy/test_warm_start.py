@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-from asi_design.core.errors import ModelError
+from asi_design.core.errors import ConfigError, ModelError
 from asi_design.policy.config import TrainConfig
 from asi_design.policy.export import load_policy_state
-from asi_design.policy.model import load_model
+from asi_design.policy.model import input_layout, load_model
 from asi_design.policy.train import _make, train, training_worlds
 from asi_design.policy.warm_start import FIRST_LAYERS, warm_start
 
@@ -170,6 +170,7 @@ def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp
             "shipped",
             "--memory-map",
             "--memory-sight",
+            "--memory-stairs",
             "--steps",
             "2048",
             "--n-envs",
@@ -185,18 +186,11 @@ def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp
     meta = json.loads((tmp_path / "shooter.json").read_text())
     shipped = load_model()
     assert meta["init_from"]["model"] == "shipped model" and meta["init_from"]["steps"] == shipped.meta["steps"]
-    assert meta["obs_dim"] == shipped.obs_dim == 38 + 30 and meta["init_from"]["warmup_steps_per_env"] == 0
+    assert meta["obs_dim"] == shipped.obs_dim == 38 + 30 + 9 and meta["init_from"]["warmup_steps_per_env"] == 0
     assert meta["train_config"]["ent_coef"] == 0.001
     w, w0 = load_model(tmp_path).arrays()["0.weight"], shipped.arrays()["0.weight"]
     # it went on from the shipped weights (two rollouts: the second's update has a learning rate of 0)
     assert w.shape == w0.shape and 0 < np.abs(w - w0).max() < 0.05
-
-
-def test_the_shipped_model_was_made_from_a_memoryless_one_by_this_start():
-    meta = load_model().meta
-    start = meta["init_from"]
-    assert start["obs_dim"] == 38 and start["steps"] == 40_017_920 and start["warmup_steps_per_env"] == 3000
-    assert meta["train_config"]["init_from"] and meta["memory_map"]["visits"] and meta["memory_map"]["sight"]
 
 
 def test_a_missing_model_to_start_from_is_one_line_before_any_layout_is_built(run_cli, tmp_path):
@@ -215,3 +209,89 @@ def test_a_resumed_started_run_takes_its_weights_and_its_record_from_the_checkpo
     train(longer, tmp_path, worlds=worlds, progress=False, resume=True)
     meta = json.loads((tmp_path / "shooter.json").read_text())
     assert meta["steps"] == 3072 and meta["init_from"] == first
+
+
+@pytest.fixture(scope="module")
+def two_buildings():
+    return training_worlds(2, seed=0, curriculum="buildings")
+
+
+def _without_stairs(model, dst) -> str:
+    """``model`` (with stair values) less its stair inputs, written to ``dst``: the model its stage 3 began from."""
+    from asi_design.policy.model import model_paths, policy_state_path
+
+    npz, _, meta_path = model_paths(model)
+    layout = input_layout(load_model(model))
+    old = load_model(model).obs_dim - layout.memory.stair_dim
+    dst.mkdir(parents=True, exist_ok=True)
+    with np.load(npz) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays["0.weight"] = arrays["0.weight"][:, :old]
+    arrays["obs_mean"], arrays["obs_var"] = arrays["obs_mean"][:old], arrays["obs_var"][:old]
+    np.savez(dst / "shooter.npz", **arrays)
+    with np.load(policy_state_path(model)) as data:
+        full = {k: data[k][:, :old] if k in FIRST_LAYERS else data[k] for k in data.files}
+    np.savez(dst / "shooter.policy.npz", **full)
+    meta = json.loads(meta_path.read_text())
+    meta.update(obs_dim=old, memory_map=layout.memory.without_stairs().to_dict())
+    meta["obs_mean"], meta["obs_var"] = meta["obs_mean"][:old], meta["obs_var"][:old]
+    (dst / "shooter.json").write_text(json.dumps(meta))
+    return str(dst)
+
+
+def test_the_shipped_model_less_its_stair_inputs_is_the_model_its_stairs_were_trained_on(tmp_path):
+    from asi_design.policy.adapted import weights_sha256
+
+    meta = load_model().meta
+    start = meta["init_from"]
+    assert meta["memory_map"]["stairs"] and meta["train_config"]["tune"] == "new-inputs"
+    assert meta["train_config"]["curriculum"] == "buildings" and start["obs_dim"] == 38 + 30
+    # which was the model with memory, 10 M steps on from the memoryless C-40M (docs/shooter.md)
+    assert start["steps"] == 10_014_720 and "--memory-map --memory-sight" in start["command"]
+    # bit for bit: the weights' hash of the stripped copy is the one the training recorded of its start
+    assert weights_sha256(_without_stairs(None, tmp_path / "base")) == start["weights_sha256"]
+
+
+def test_tuning_only_the_stair_inputs_keeps_the_base_models_one_storey_play_bit_for_bit(
+    two_buildings, small_plan, tmp_path
+):
+    from asi_design.shooters.ppo import PPOShooter
+    from asi_design.sim import run_episodes
+    from asi_design.world.build import build_world
+
+    base = _without_stairs(None, tmp_path / "base") if input_layout(load_model()).memory.stairs else None
+    before = load_model(base)
+    cfg = _small(
+        init_from=base or "shipped",
+        memory_map=True,
+        memory_sight=True,
+        memory_stairs=True,
+        tune="new-inputs",
+        curriculum="buildings",
+        learning_rate=3e-3,
+    )
+    train(cfg, tmp_path / "tuned", worlds=two_buildings, progress=False)
+    tuned = load_model(tmp_path / "tuned")
+    old = before.obs_dim
+    assert tuned.obs_dim == old + 9
+    w, w0 = tuned.arrays()["0.weight"], before.arrays()["0.weight"]
+    # the old inputs' weights, every other layer and the normaliser are the base model's, exactly;
+    # the stair inputs' weights moved from 0 and their mean is 0 (so 0 stays 0 after the normaliser)
+    assert np.array_equal(w[:, :old], w0) and np.abs(w[:, old:]).max() > 0
+    for key, value in before.arrays().items():
+        if key not in ("0.weight", "obs_mean", "obs_var"):  # the normaliser: old part just below
+            assert np.array_equal(tuned.arrays()[key], value), key
+    assert np.array_equal(tuned.obs_mean[:old], before.obs_mean) and (tuned.obs_mean[old:] == 0).all()
+    assert np.array_equal(tuned.obs_var[:old], before.obs_var)
+    assert (tuned.obs_var[old:] >= 0.25).all()
+    assert tuned.meta["init_from"]["obs_dim"] == old and tuned.meta["train_config"]["tune"] == "new-inputs"
+    # so on a plan of one storey the runs are the base model's, record for record
+    world = build_world(small_plan)
+    a = run_episodes(world, PPOShooter(tuned), n_runs=6, seed=3)
+    b = run_episodes(world, PPOShooter(before), n_runs=6, seed=3)
+    assert [r.to_dict() for r in a] == [r.to_dict() for r in b]
+
+
+def test_tuning_only_new_inputs_needs_a_model_to_start_from():
+    with pytest.raises(ConfigError, match="needs --init-from"):
+        TrainConfig(tune="new-inputs")
