@@ -48,6 +48,7 @@ __all__ = [
     "ClearWidth",
     "DoorIn",
     "ElementIn",
+    "ElevatorIn",
     "ExitAt",
     "ExitId",
     "ExitIn",
@@ -295,6 +296,22 @@ class StairIn(Model, frozen=True, kw_only=True):
             )
 
 
+class ElevatorIn(Model, frozen=True, kw_only=True):
+    """A lift shaft through the storeys it serves: geometry only, nobody evacuates by it."""
+
+    WHAT = "an elevator {id: ..., storeys: [a, b], footprint: [[x, y], ...]}"
+    id: Annotated[Id, about(hint="a unique id, e.g. lift-1")]
+    storeys: Annotated[
+        tuple[StoreyId, ...], about("a list of storey ids [a, b, ...]", hint="the storeys it serves", min_length=1)
+    ]
+    footprint: Annotated[Ring, about(hint="the shaft's outline on every storey it serves, [[x, y], ...]")]
+
+    def check(self) -> None:
+        for k, s in enumerate(self.storeys):
+            if s in self.storeys[:k]:
+                raise Invalid(f"storeys[{k}]", f"storey {s!r} is listed twice")
+
+
 class BuildingFile(Model, frozen=True, kw_only=True):
     """A whole building file (``asi_layout: 2``); the version has been checked first.
 
@@ -313,6 +330,7 @@ class BuildingFile(Model, frozen=True, kw_only=True):
     units: Units | None = None
     wall_thickness: WallThickness = None
     stairs: Annotated[tuple[StairIn, ...] | None, about("a list of stairs")] = None
+    elevators: Annotated[tuple[ElevatorIn, ...] | None, about("a list of elevators")] = None
 
     def check(self) -> None:
         ids: dict[str, int] = {}
@@ -323,17 +341,8 @@ class BuildingFile(Model, frozen=True, kw_only=True):
                     f"storey id {s.id!r} is also storeys[{ids[str(s.id)]}]'s; storey ids are unique in a building",
                 )
             ids[str(s.id)] = i
-        stairs: dict[str, int] = {}
-        for j, st in enumerate(self.stairs or ()):
-            if str(st.id) in stairs:
-                raise Invalid(
-                    f"stairs[{j}].id",
-                    f"stair id {st.id!r} is also stairs[{stairs[str(st.id)]}]'s; stair ids are unique in a building",
-                )
-            stairs[str(st.id)] = j
-            for k, sid in enumerate(st.storeys):
-                if str(sid) not in ids:
-                    raise Invalid(f"stairs[{j}].storeys[{k}]", f"no storey {sid!r}{suggest(str(sid), list(ids))}")
+        _each_on_storeys(self.stairs or (), "stairs", "stair", ids)
+        _each_on_storeys(self.elevators or (), "elevators", "elevator", ids)
         if not any(e.role == "main_entrance" for s in self.storeys for e in s.exits or ()):
             raise Invalid(
                 "storeys",
@@ -341,6 +350,21 @@ class BuildingFile(Model, frozen=True, kw_only=True):
             )
         for i, s in enumerate(self.storeys):
             _check_elements(s.elements, self.units, f"storeys[{i}]")
+
+
+def _each_on_storeys(items, key: str, what: str, ids: dict[str, int]) -> None:
+    """Stairs or elevators: ids unique among them, and every storey they name one of ``ids``."""
+    seen: dict[str, int] = {}
+    for j, item in enumerate(items):
+        if str(item.id) in seen:
+            raise Invalid(
+                f"{key}[{j}].id",
+                f"{what} id {item.id!r} is also {key}[{seen[str(item.id)]}]'s; {what} ids are unique in a building",
+            )
+        seen[str(item.id)] = j
+        for k, sid in enumerate(item.storeys):
+            if str(sid) not in ids:
+                raise Invalid(f"{key}[{j}].storeys[{k}]", f"no storey {sid!r}{suggest(str(sid), list(ids))}")
 
 
 def element_parts(d: dict[str, Any], where: str) -> tuple[str, dict[str, Any]]:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import statistics
+from collections.abc import Sequence
 from functools import reduce
 from pathlib import Path
 from typing import Any
@@ -45,7 +46,7 @@ from asi_design.io._usd_read import (
     collect,
     gprims,
 )
-from asi_design.plan.building import RISER, TREAD, Building, Stair, Storey, compose
+from asi_design.plan.building import RISER, TREAD, Building, Elevator, Stair, Storey, compose
 from asi_design.plan.checks import IBC_M2_PER_OCCUPANT
 from asi_design.plan.floorplan import (
     EXIT,
@@ -597,14 +598,17 @@ def assemble(reader: StageReader, features: list[Feature], notes: list[str | Iss
     return builder.plan(), [s for _, s in builder.spaces]
 
 
-def assemble_building(reader: StageReader, storeys: list[Usd.Prim], stairs: list[Usd.Prim]) -> FloorPlan:
+def assemble_building(
+    reader: StageReader, storeys: list[Usd.Prim], stairs: list[Usd.Prim], elevators: Sequence[Usd.Prim] = ()
+) -> FloorPlan:
     """The composed plan of a building stage: its ``storey`` and ``stair`` prims (:func:`~._usd_read.structure`).
 
     Each storey prim holds ``asi:storey`` (its id; default the prim's name), ``asi:name`` (for
     people), ``asi:elevation`` (stage units; default the floor its walls stand on) and the
     plan-level attributes of a one-storey stage's default prim; each stair prim ``asi:id``,
     ``asi:storeys`` (the ids it joins), ``asi:width`` and optionally ``asi:riser``, ``asi:tread``,
-    ``asi:slope``, ``asi:landing``. As in a YAML building, a storey is named
+    ``asi:slope``, ``asi:landing``; each elevator prim ``asi:id`` and ``asi:storeys`` (the storeys
+    it serves), its footprint the shadow of its meshes. As in a YAML building, a storey is named
     ``<building>: <storey>`` and, where no storey has a shooter spawn, the one holding the main
     entrance gets the default square (with a warning, as a one-storey stage does).
 
@@ -632,23 +636,13 @@ def assemble_building(reader: StageReader, storeys: list[Usd.Prim], stairs: list
             if s.plan.entrance is not None:
                 out[k] = dataclasses.replace(s, plan=with_default_spawn(s.plan, warn=True))
                 break
-    seen: dict[str, Usd.Prim] = {}
-    parts = []
-    for prim in stairs:
-        st = _stair(reader, prim, list(ids))
-        if st.id in seen:
-            raise reader.error(
-                f"stair id {st.id!r} repeats (also {seen[st.id].GetPath()}); stair ids are unique in a building",
-                prim,
-                "asi:id" if prim.HasAttribute("asi:id") else None,
-            )
-        seen[st.id] = prim
-        parts.append(st)
-    building = Building(name=name, storeys=tuple(out), stairs=tuple(parts), source=reader.path)
+    parts = _read_each(reader, stairs, lambda prim: _stair(reader, prim, list(ids)), "stair")
+    shafts = _read_each(reader, elevators, lambda prim: _elevator(reader, prim, list(ids)), "elevator")
+    building = Building(name=name, storeys=tuple(out), stairs=tuple(parts), elevators=tuple(shafts), source=reader.path)
     try:
         return compose(building)
     except PlanError as exc:
-        raise exc.located(path=reader.path, where=_stair_to_blame(building, stairs)) from None
+        raise exc.located(path=reader.path, where=_stair_to_blame(building, stairs, elevators)) from None
 
 
 def _storey(reader: StageReader, prim: Usd.Prim, ident: str, building: str, alone: bool) -> Storey:
@@ -699,6 +693,41 @@ def _stair(reader: StageReader, prim: Usd.Prim, ids: list[str]) -> Stair:
     )
 
 
+def _read_each(reader: StageReader, prims: Sequence[Usd.Prim], read, what: str) -> list:
+    """``read(prim)`` for each of ``prims`` (stairs or elevators), refusing an id that repeats."""
+    seen: dict[str, Usd.Prim] = {}
+    out = []
+    for prim in prims:
+        item = read(prim)
+        if item.id in seen:
+            raise reader.error(
+                f"{what} id {item.id!r} repeats (also {seen[item.id].GetPath()}); {what} ids are unique in a building",
+                prim,
+                "asi:id" if prim.HasAttribute("asi:id") else None,
+            )
+        seen[item.id] = prim
+        out.append(item)
+    return out
+
+
+def _elevator(reader: StageReader, prim: Usd.Prim, ids: list[str]) -> Elevator:
+    ident = reader.text(prim, "asi:id", inherit=False) or prim.GetName()
+    given, _ = reader.lookup(prim, "asi:storeys", inherit=False)
+    serves = _strings(given)
+    if not serves:
+        raise reader.error(
+            f"expected the ids of the storeys the elevator serves (a string array), got {given!r}", prim, "asi:storeys"
+        )
+    for s in serves:
+        if s not in ids:
+            raise reader.error(f"no storey {s!r}{suggest(s, ids)}", prim, "asi:storeys")
+    meshes = [m for g in gprims(prim) if (m := reader.mesh(g)) is not None]
+    shadow = _polys(_clean(shapely.union_all([footprint(m) for m in meshes], grid_size=_GRID))) if meshes else []
+    if not shadow:
+        raise reader.error("the elevator has no surface geometry to take its footprint from", prim)
+    return Elevator(id=ident, storeys=tuple(serves), footprint=Polygon(max(shadow, key=lambda p: p.area).exterior))
+
+
 def _stair_number(reader: StageReader, prim: Usd.Prim, attr: str, *, length: bool = True) -> float | None:
     v = reader.number(prim, attr, length=length, positive=True, inherit=False)
     return None if v is None else _exact(reader, v) if length else v
@@ -726,14 +755,19 @@ def _strings(value: Any) -> list[str] | None:
     return [v.strip() for v in items]
 
 
-def _stair_to_blame(building: Building, prims: list[Usd.Prim]) -> str | None:
-    """The prim path of the stair :func:`compose` refuses ``building`` for, else ``None``.
+def _stair_to_blame(building: Building, prims: list[Usd.Prim], lift_prims: Sequence[Usd.Prim] = ()) -> str | None:
+    """The prim path of the stair (or elevator) :func:`compose` refuses ``building`` for, else ``None``.
 
     compose's messages name the stair by id, not by prim; composing the storeys alone, then with
     each stair alone, finds it without reading the message's words (as the YAML reader does).
     """
+    for el, prim in zip(building.elevators, lift_prims):
+        try:
+            compose(dataclasses.replace(building, stairs=(), elevators=(el,)))
+        except PlanError:
+            return str(prim.GetPath())
     try:
-        compose(dataclasses.replace(building, stairs=()))
+        compose(dataclasses.replace(building, stairs=(), elevators=()))
     except PlanError:
         return None  # the storeys themselves: two spawns, a repeated exit id, elements
     for st, prim in zip(building.stairs, prims):

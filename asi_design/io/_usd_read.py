@@ -18,7 +18,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
@@ -30,6 +30,7 @@ from asi_design.io._mesh import TriMesh
 
 __all__ = [
     "CUT_HEIGHT",
+    "ELEVATOR",
     "ROLES",
     "SPACE",
     "STAIR",
@@ -38,6 +39,7 @@ __all__ = [
     "TAXONOMY",
     "Feature",
     "StageReader",
+    "Structure",
     "Tag",
     "collect",
     "gprims",
@@ -59,8 +61,8 @@ ROLES = (
     "shooter_spawn",
 )
 CUT_HEIGHT = 1.2  # metres above the storey floor at which walls are cut
-STOREY, STAIR = "storey", "stair"
-STRUCTURE = (STOREY, STAIR)
+STOREY, STAIR, ELEVATOR = "storey", "stair", "elevator"
+STRUCTURE = (STOREY, STAIR, ELEVATOR)
 """``asi`` labels of a building stage's parts rather than of plan features: a ``storey`` prim
 holds one storey's features (its label tags none of them), a ``stair`` prim is a stair."""
 
@@ -96,6 +98,9 @@ _WORDS = {  # class labels and legacy semantic data, normalised to lower_snake_c
         ("obstacle", "furniture", "table", "desk", "chair", "sofa", "shelf", "cabinet", "column", "pillar", "counter"),
         "obstacle",
     ),
+    # a lift shaft in a stage from another tool: geometry that blocks (asi-design's own stages
+    # label a building's elevators "elevator", a structure label, read by assemble_building)
+    **dict.fromkeys(("elevator", "lift", "elevator_shaft", "lift_shaft"), "obstacle"),
     **dict.fromkeys(("shooter_spawn", "spawn"), "shooter_spawn"),
     # "results": what asi-design writes over a plan (results.usda), never part of it
     **dict.fromkeys(
@@ -109,6 +114,7 @@ _IFC = {
     "ifccolumn": "obstacle",
     "ifcfurnishingelement": "obstacle",
     "ifcfurniture": "obstacle",
+    "ifctransportelement": "obstacle",  # a lift car or escalator: geometry, never a way out
     "ifcspace": SPACE,
     **dict.fromkeys(
         (
@@ -484,7 +490,7 @@ def collect(reader: StageReader, *, geometry: bool = True) -> tuple[list[Feature
         if tag is None:
             untagged += 1
             continue
-        if tag.role in (IGNORE, STAIR):  # a stair belongs to the building (structure), not to one storey
+        if tag.role in (IGNORE, STAIR, ELEVATOR):  # the building's (structure), not one storey's
             continue
         if tag.rule == RULE_ASI:
             labelled.setdefault(str(tag.carrier.GetPath()), [tag.role, 0])[1] += 1
@@ -529,38 +535,50 @@ def gprims(top: Usd.Prim) -> list[Usd.Prim]:
     return out
 
 
-def structure(reader: StageReader) -> tuple[list[Usd.Prim], list[Usd.Prim]]:
-    """The stage's ``storey`` and ``stair`` prims in stage order; two empty lists for a one-storey stage.
+class Structure(NamedTuple):
+    """A building stage's parts above its features: the ``storey``, ``stair`` and ``elevator`` prims."""
+
+    storeys: list[Usd.Prim]
+    stairs: list[Usd.Prim]
+    elevators: list[Usd.Prim]
+
+
+def structure(reader: StageReader) -> Structure:
+    """The stage's ``storey``, ``stair`` and ``elevator`` prims in stage order; empty lists for a one-storey stage.
 
     A building stage keeps every feature in a storey, so what the reader makes of each storey is
     what a one-storey stage of the same contents gives; a feature outside all of them would
     belong to no storey and is refused rather than dropped.
 
     Raises:
-        PlanFormatError: a storey inside another, a stair inside another, stairs without any
-            storey, or an ``asi``-labelled feature outside every storey (each naming the prim).
+        PlanFormatError: a storey inside another, a stair or elevator inside another, stairs or
+            elevators without any storey, or an ``asi``-labelled feature outside every storey
+            (each naming the prim).
     """
     storeys: list[Usd.Prim] = []
     stairs: list[Usd.Prim] = []
+    elevators: list[Usd.Prim] = []
+    groups = {STOREY: storeys, STAIR: stairs, ELEVATOR: elevators}
     for prim in Usd.PrimRange(reader.stage.GetPseudoRoot(), _PREDICATE):
         labels = _labels(prim, TAXONOMY)
-        kind = STOREY if STOREY in labels else STAIR if STAIR in labels else None
+        kind = next((k for k in STRUCTURE if k in labels), None)
         if kind is None:
             continue
         reader._direct(prim, RULE_ASI)  # an unknown or a second label: the error names the prim
-        group = storeys if kind == STOREY else stairs
+        group = groups[kind]
         outer = next((p for p in group if prim.GetPath().HasPrefix(p.GetPath())), None)
         if outer is not None:
             raise reader.error(f"a {kind} inside {kind} {outer.GetPath()}; {kind}s do not nest", prim)
         group.append(prim)
-    if stairs and not storeys:
+    if (stairs or elevators) and not storeys:
         raise reader.error(
-            f"a stair, but no prim is labelled storey; a building stage holds each storey's features "
-            f"under a prim labelled storey (taxonomy {TAXONOMY!r})",
-            stairs[0],
+            f"a{'' if stairs else 'n'} {'stair' if stairs else 'elevator'}, but no prim is labelled storey; a "
+            "building stage holds each storey's features under a prim labelled storey "
+            f"(taxonomy {TAXONOMY!r})",
+            (stairs or elevators)[0],
         )
     if storeys:
-        inside = [p.GetPath() for p in storeys + stairs]
+        inside = [p.GetPath() for p in storeys + stairs + elevators]
         for prim in gprims(reader.stage.GetPseudoRoot()):
             if any(prim.GetPath().HasPrefix(p) for p in inside):
                 continue
@@ -571,7 +589,7 @@ def structure(reader: StageReader) -> tuple[list[Usd.Prim], list[Usd.Prim]]:
                     "the prim of its storey (label storey)",
                     prim,
                 )
-    return storeys, stairs
+    return Structure(storeys, stairs, elevators)
 
 
 def _feature_root(reader: StageReader, prim: Usd.Prim, tag: Tag) -> Usd.Prim:

@@ -27,6 +27,8 @@ storeys stacked and the reader gets the same building back::
       Stairs/<id>              label stair; the footprint extruded from the lowest storey it
                                joins to the highest; asi:id, asi:storeys, asi:width, asi:riser,
                                asi:tread (a stair) or asi:slope (a ramp), asi:landing
+      Elevators/<id>             label elevator; the footprint extruded from the lowest storey it
+                               serves to 3 m above the highest; asi:id, asi:storeys
 
 A storey or stair whose id is not a valid prim name is named ``Storey_<id>`` (``Storey_0``) or
 ``Stair_<id>``; ``asi:storey`` and ``asi:id`` keep the id itself.
@@ -45,7 +47,7 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from asi_design.core.errors import PlanFormatError
-from asi_design.io._usd_read import STAIR, STOREY, TAXONOMY
+from asi_design.io._usd_read import ELEVATOR, STAIR, STOREY, TAXONOMY
 from asi_design.plan.building import Building
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.geometry import opening_rectangle
@@ -55,6 +57,7 @@ __all__ = ["DOOR_HEIGHT", "SLAB", "WALL_HEIGHT", "write_usd"]
 WALL_HEIGHT = 3.0
 DOOR_HEIGHT = 2.1
 SLAB = 0.05
+SHAFT_HEAD = 3.0  # m an elevator's prism rises above the top storey it serves (to show it as a shaft)
 
 _COLOURS = {
     "floor": (0.82, 0.80, 0.76),
@@ -67,6 +70,7 @@ _COLOURS = {
     "obstacle": (0.75, 0.30, 0.25),
     "shooter_spawn": (0.85, 0.20, 0.70),
     "stair": (0.45, 0.65, 0.85),
+    "elevator": (0.55, 0.55, 0.6),
 }
 _T = Sdf.ValueTypeNames
 
@@ -182,6 +186,14 @@ class _Writer:
             else:
                 _set(prim, "asi:slope", _T.Double, st.slope)
             _set(prim, "asi:landing", _T.Double, st.landing)
+        if building.elevators:
+            self.group("/Plan/Elevators")
+        for el in building.elevators:
+            levels = [building.storey(i).elevation for i in el.storeys]
+            path = self.name("/Plan/Elevators", _prim_name(el.id, "Elevator"))
+            prim = self.prism(path, el.footprint, min(levels), max(levels) + SHAFT_HEAD, "elevator", ELEVATOR, 0.5)
+            _set(prim, "asi:id", _T.String, el.id)
+            _set(prim, "asi:storeys", _T.StringArray, list(el.storeys))
 
     def contents(self, top: str, plan: FloorPlan, z: float = 0.0) -> None:
         """``plan``'s floor and features under the prim at ``top``, in the prim's own coordinates.

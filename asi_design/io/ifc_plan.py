@@ -50,6 +50,7 @@ from shapely.geometry import Polygon
 from asi_design.core.errors import AsiDesignError, GeometryError, PlanError, PlanFormatError
 from asi_design.core.registry import suggest
 from asi_design.io import _ifc_geometry as geo
+from asi_design.io import _ifc_lifts as ifc_lifts
 from asi_design.io import _ifc_model as mdl
 from asi_design.io import _ifc_stairs as ifc_stairs
 from asi_design.io._ifc_openings import ENTRY_WORDS, door_info, exits_and_doors, pick_entrance, sidecar_exit
@@ -58,7 +59,7 @@ from asi_design.io._spaces import Space, hiding_places, unique
 from asi_design.io.registry import Loader
 from asi_design.plan.building import Building, Stair, Storey, compose
 from asi_design.plan.checks import composable_issues, require_valid
-from asi_design.plan.floorplan import Door, Exit, FloorPlan, HidingPlace, Spawn, Wall
+from asi_design.plan.floorplan import Door, Exit, FloorPlan, HidingPlace, Obstacle, Spawn, Wall
 from asi_design.plan.spawn import with_default_spawn
 
 __all__ = ["CUT_HEIGHT", "ENTRY_WORDS", "IBC_M2_PER_OCCUPANT", "LOADER", "read_ifc"]
@@ -135,6 +136,7 @@ class _Cut:
     doors_found: list[dict]
     exits: list[Exit]
     doors: list[Door]
+    obstacles: tuple[Obstacle, ...] = ()  # lift shafts, where the storey is read alone
 
 
 def _has_walls(s: mdl.Storey) -> bool:
@@ -159,9 +161,10 @@ def _read(path: Path, *, storey, entrance, hiding_spaces, hiding_usage, sidecar)
         if len(walled) > 1:
             return _read_building(model, path, st, walled, all_storeys, scale, asked)
     els = _elements(st, all_storeys, path)
-    shp = geo.shapes(model, els.all)
+    lifts = ifc_lifts.lift_elements(model)
+    shp = geo.shapes(model, els.all + lifts)
     cut = _cut(model, path, st, els, shp, _head(st, all_storeys, scale), scale, set())
-    return _finish_storey(cut, path, asked, [])
+    return _finish_storey(_alone(cut, path, shp, lifts), path, asked, [])
 
 
 def _head(st: mdl.Storey, all_storeys: list[mdl.Storey], scale: float) -> list:
@@ -239,8 +242,19 @@ def _bare_plan(cut: _Cut, path: Path, exits, doors) -> FloorPlan:
         walls=tuple(cut.walls),
         doors=tuple(doors),
         exits=tuple(exits),
+        obstacles=tuple(cut.obstacles),
         source=str(path),
     )
+
+
+def _alone(cut: _Cut, path: Path, shp, lifts) -> _Cut:
+    """``cut`` with the shafts of the elevators on it: a storey read alone has no building to hold them."""
+    if not lifts:
+        return cut
+    floor = ifc_stairs.StoreyFloor(
+        id=cut.st.label, storey=cut.st, elevation=cut.z - CUT_HEIGHT, walkable=_bare_plan(cut, path, (), ()).walkable
+    )
+    return dataclasses.replace(cut, obstacles=tuple(ifc_lifts.shafts_on(lifts, shp, floor, cut.notes)))
 
 
 def _finish_storey(cut: _Cut, path: Path, asked: _Asked, extra: list) -> FloorPlan:
@@ -316,7 +330,8 @@ def _read_building(model, path: Path, ground, walled, all_storeys, scale: float,
     stairs = ifc_stairs.stair_elements(model)
     stair_parts = {p.id(): p for s in stairs for p in ifc_stairs.walked_parts(s)}
     els = {s.global_id: _elements(s, all_storeys, path) for s in walled}
-    shp = geo.shapes(model, [e for x in els.values() for e in x.all] + list(stair_parts.values()))
+    lifts = ifc_lifts.lift_elements(model)
+    shp = geo.shapes(model, [e for x in els.values() for e in x.all] + list(stair_parts.values()) + lifts)
     used: set[str] = set()
     cuts: dict[str, _Cut] = {}
     out: list = []  # the building's own notes
@@ -349,8 +364,9 @@ def _read_building(model, path: Path, ground, walled, all_storeys, scale: float,
     floors = [f for f in floors if f.id in kept]
     found = [st for st in found if set(st.storeys) <= kept]
     if len(floors) == 1:  # the ground floor alone: the plan storey= gives
-        return _finish_storey(cuts[ground.global_id], path, asked, out)
-    return _compose(path, ground, floors, found, cuts, asked, out)
+        return _finish_storey(_alone(cuts[ground.global_id], path, shp, lifts), path, asked, out)
+    elevators = ifc_lifts.read_elevators(lifts, shp, floors, out)
+    return _compose(path, ground, floors, found, cuts, asked, out, elevators)
 
 
 def _storey_ids(storeys: list[mdl.Storey]) -> dict[str, str]:
@@ -371,7 +387,7 @@ def _joined_to(start: str, stairs: list[Stair]) -> set[str]:
     return reached
 
 
-def _compose(path: Path, ground, floors, stairs, cuts, asked: _Asked, out: list) -> FloorPlan:
+def _compose(path: Path, ground, floors, stairs, cuts, asked: _Asked, out: list, elevators=()) -> FloorPlan:
     """The storeys' plans, the entrance and spawn on the ground floor, composed and checked."""
     car = asked.car
     by_id = {f.id: cuts[f.storey.global_id] for f in floors}
@@ -420,7 +436,9 @@ def _compose(path: Path, ground, floors, stairs, cuts, asked: _Asked, out: list)
         if fid == ground_id:
             plan = with_default_spawn(plan)
         storeys.append(Storey(id=fid, plan=plan, elevation=f.elevation, name=f.storey.name or None))
-    building = Building(name=path.stem, storeys=tuple(storeys), stairs=tuple(stairs), source=str(path))
+    building = Building(
+        name=path.stem, storeys=tuple(storeys), stairs=tuple(stairs), elevators=tuple(elevators), source=str(path)
+    )
     errors = composable_issues(building)
     if errors:
         raise GeometryError(errors[0].message, path=str(path))
@@ -430,7 +448,9 @@ def _compose(path: Path, ground, floors, stairs, cuts, asked: _Asked, out: list)
         raise exc.located(path=str(path)) from exc
     listing = ", ".join(f"{f.id} ({f.elevation:g} m)" for f in floors)
     head = (
-        f"building: {len(floors)} storeys ({listing}), {len(stairs)} stair{'s' if len(stairs) != 1 else ''}; "
+        f"building: {len(floors)} storeys ({listing}), {len(stairs)} stair{'s' if len(stairs) != 1 else ''}"
+        + (f", {len(elevators)} elevator{'s' if len(elevators) != 1 else ''}" if elevators else "")
+        + "; "
         f"exits on {', '.join(repr(s.id) for s in storeys if s.plan.exits)}"
     )
     plan = plan.replace(provenance=plan.provenance + (head, *out))

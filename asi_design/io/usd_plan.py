@@ -97,10 +97,10 @@ def read_usd(
     try:
         with native_stderr() as printed:  # the USD parser warns on stderr itself; those become plan warnings
             reader = StageReader(open_stage(path), path)
-            storeys, stairs = structure(reader)
+            storeys, stairs, elevators = structure(reader)
             if storeys:
                 _refuse_options(path, len(storeys), entrance, hiding_spaces, hiding_usage, sidecar)
-                composed = assemble_building(reader, storeys, stairs)
+                composed = assemble_building(reader, storeys, stairs, elevators)
             else:
                 features, notes = collect(reader)
         if storeys:  # the stage's own findings go on the composed plan, as a YAML building's would

@@ -104,7 +104,7 @@ class _Base:
 
     def _find_storeys(self, plan: FloorPlan) -> None:
         """Each level's storey prim (by ``asi:storey``, else prim name, else stage order) and its prims."""
-        prims, _ = structure(self.reader)
+        prims = structure(self.reader).storeys
         if len(prims) != len(plan.levels):
             raise PlanFormatError(
                 f"the stage has {len(prims)} storey prims, the plan {len(plan.levels)} storeys", path=str(self.path)

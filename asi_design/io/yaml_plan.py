@@ -37,6 +37,7 @@ from asi_design.io._plan_model import (
     UNITS,
     BuildingFile,
     DoorIn,
+    ElevatorIn,
     ExitIn,
     HidingIn,
     ObstacleIn,
@@ -53,7 +54,7 @@ from asi_design.io._yaml_safe import MAX_BYTES, describe_kind, load_yaml_data
 from asi_design.io._yaml_write import BUILDING_FORMAT, FORMAT_VERSION, write_yaml, write_yaml_file
 from asi_design.io.registry import Loader
 from asi_design.io.schema import require_version, validate
-from asi_design.plan.building import RISER, TREAD, Building, Stair, Storey, compose
+from asi_design.plan.building import RISER, TREAD, Building, Elevator, Stair, Storey, compose
 from asi_design.plan.checks import composable_issues, require_valid
 from asi_design.plan.floorplan import (
     EXIT,
@@ -122,7 +123,7 @@ def parse_plan(data: Any, *, path: str | Path | None = None) -> FloorPlan:
     if isinstance(v, int) and not isinstance(v, bool) and v >= BUILDING_FORMAT:
         require_version(data, "asi_layout", BUILDING_FORMAT, path=where_file)  # newer than 2: refused here
         building = parse_building(data, path=path)
-        if len(building.storeys) > 1 or building.stairs:
+        if len(building.storeys) > 1 or building.stairs or building.elevators:
             _require_composable(building, where_file)
         try:
             return compose(building)
@@ -187,7 +188,8 @@ def parse_building(data: dict[str, Any], *, path: str | Path | None = None) -> B
                 storeys[k] = Storey(id=s.id, plan=with_default_spawn(s.plan), elevation=s.elevation, name=s.name)
                 break
     stairs = tuple(_stair(b, st, f"stairs[{j}]") for j, st in enumerate(f.stairs or ()))
-    return Building(name=name, storeys=tuple(storeys), stairs=stairs, source=where_file)
+    lifts = tuple(_elevator(b, e, f"elevators[{j}]") for j, e in enumerate(f.elevators or ()))
+    return Building(name=name, storeys=tuple(storeys), stairs=stairs, elevators=lifts, source=where_file)
 
 
 def _storey(b: _Build, s: StoreyIn, where: str, default_t: tuple[float, float], building: str, alone: bool) -> Storey:
@@ -216,14 +218,20 @@ def _storey(b: _Build, s: StoreyIn, where: str, default_t: tuple[float, float], 
     return Storey(id=str(s.id), plan=plan, elevation=b.m(s.elevation), name=s.name)
 
 
-def _stair(b: _Build, s: StairIn, where: str) -> Stair:
-    footprint = b.polygon(s.footprint, f"{where}.footprint")
+def _footprint(b: _Build, ring, where: str) -> Polygon:
+    """A stair's or elevator's footprint: a simple polygon with an area."""
+    footprint = b.polygon(ring, f"{where}.footprint")
     if not footprint.is_valid or footprint.area <= 1e-9:
         raise GeometryError(
             "the footprint crosses itself or encloses no area; expected a simple polygon",
             path=b.path,
             where=f"{where}.footprint",
         )
+    return footprint
+
+
+def _stair(b: _Build, s: StairIn, where: str) -> Stair:
+    footprint = _footprint(b, s.footprint, where)
     return Stair(
         id=str(s.id),
         storeys=tuple(str(x) for x in s.storeys),
@@ -236,14 +244,23 @@ def _stair(b: _Build, s: StairIn, where: str) -> Stair:
     )
 
 
+def _elevator(b: _Build, e: ElevatorIn, where: str) -> Elevator:
+    return Elevator(id=str(e.id), storeys=tuple(str(x) for x in e.storeys), footprint=_footprint(b, e.footprint, where))
+
+
 def _stair_to_blame(building: Building) -> str | None:
-    """``stairs[j]`` when compose refuses the building for its ``j``-th stair, else ``None``.
+    """``stairs[j]`` (or ``elevators[j]``) when compose refuses the building for it, else ``None``.
 
     compose's messages name the stair but not its place in the file; composing the storeys
     alone, then with each stair alone, finds it without reading the message's words.
     """
+    for j, el in enumerate(building.elevators):
+        try:
+            compose(dataclasses.replace(building, stairs=(), elevators=(el,)))
+        except PlanError:
+            return f"elevators[{j}]"
     try:
-        compose(dataclasses.replace(building, stairs=()))
+        compose(dataclasses.replace(building, stairs=(), elevators=()))
     except PlanError:
         return None  # the storeys themselves: two spawns, elements, a repeated id
     for j, st in enumerate(building.stairs):

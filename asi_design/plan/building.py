@@ -13,6 +13,9 @@ rows of cells in the stair's footprint on each storey (``Flight.lower_mouth`` an
 navigation, queues and capacity work across storeys exactly as across a floor; sight and harm
 stay on one storey because every storey and flight is walled off from the others on the sheet.
 
+Elevators (:class:`Elevator`) are geometry only: each storey a lift serves gets its shaft as
+a solid obstacle, and no link, since nobody evacuates by lift.
+
 A one-storey plan is not a building: it keeps ``levels`` and ``flights`` empty, and nothing in
 the world, the simulator or any file changes for it.
 
@@ -30,6 +33,7 @@ the world, the simulator or any file changes for it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -42,10 +46,12 @@ from asi_design.core.errors import PlanError
 from asi_design.plan.floorplan import Door, Exit, Flight, FloorPlan, HidingPlace, Level, Obstacle, Spawn, Wall
 
 __all__ = [
+    "ELEVATOR",
     "RISER",
     "SHEET_GAP",
     "TREAD",
     "Building",
+    "Elevator",
     "Flight",
     "Level",
     "Stair",
@@ -53,6 +59,9 @@ __all__ = [
     "compose",
     "link_points",
 ]
+
+ELEVATOR = "elevator"
+"""``Obstacle.kind`` of a lift shaft on a storey (:class:`Elevator`)."""
 
 RISER = 0.178
 """m: the default stair riser, 7 in (SFPE Handbook, the 7/11 stair of its egress tables)."""
@@ -126,6 +135,33 @@ class Stair:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Elevator:
+    """A lift shaft through the storeys it serves: geometry that blocks, never a way out.
+
+    Fire codes assume lifts are not used to evacuate (they are recalled to the ground floor when
+    the alarm sounds; NFPA 101 and the IBC count only stairs, ramps and exits as means of egress),
+    so nobody rides one: on each storey it serves the shaft is a solid :class:`Obstacle` of kind
+    ``elevator`` (it blocks walking, the shooter and sight), and nothing links it to another storey.
+
+    Attributes:
+        id: unique among the building's elevators.
+        storeys: the ids of the storeys it serves, one or more.
+        footprint: the shaft's outline on each of them, building coordinates.
+    """
+
+    id: str
+    storeys: tuple[str, ...]
+    footprint: Polygon
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "storeys", tuple(str(s) for s in self.storeys))
+
+    def shaft(self) -> Obstacle:
+        """The obstacle it is on each storey it serves."""
+        return Obstacle(area=self.footprint, kind=ELEVATOR)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Building:
     """Storeys and the stairs between them: what a multi-storey file reads into.
 
@@ -133,17 +169,20 @@ class Building:
         name: the building's name.
         storeys: one or more, any order (they are sorted by elevation where it matters).
         stairs: the stairs and ramps.
+        elevators: the lift shafts (geometry only: :class:`Elevator`).
         exterior_thickness, interior_thickness: the storeys' wall defaults (metres).
     """
 
     name: str
     storeys: tuple[Storey, ...]
     stairs: tuple[Stair, ...] = ()
+    elevators: tuple[Elevator, ...] = ()
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "storeys", tuple(self.storeys))
         object.__setattr__(self, "stairs", tuple(self.stairs))
+        object.__setattr__(self, "elevators", tuple(self.elevators))
 
     def storey(self, storey_id: str) -> Storey:
         for s in self.storeys:
@@ -156,7 +195,7 @@ class Building:
         return sum(s.plan.occupant_count for s in self.storeys)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain data with the keys of YAML format 2 (``storeys:`` and ``stairs:``)."""
+        """Plain data with the keys of YAML format 2 (``storeys:``, ``stairs:``, ``elevators:`` when any)."""
         storeys = []
         for s in self.storeys:
             d = s.plan.to_dict()
@@ -181,7 +220,17 @@ class Building:
             if st.landing:
                 d2["landing"] = st.landing
             stairs.append(d2)
-        return {"asi_layout": 2, "name": self.name, "units": "m", "storeys": storeys, "stairs": stairs}
+        out = {"asi_layout": 2, "name": self.name, "units": "m", "storeys": storeys, "stairs": stairs}
+        if self.elevators:
+            out["elevators"] = [
+                {
+                    "id": e.id,
+                    "storeys": list(e.storeys),
+                    "footprint": [[float(x), float(y)] for x, y in list(e.footprint.exterior.coords)[:-1]],
+                }
+                for e in self.elevators
+            ]
+        return out
 
 
 def compose(building: Building) -> FloorPlan:
@@ -190,9 +239,10 @@ def compose(building: Building) -> FloorPlan:
     A building of one storey and no stairs gives that storey's plan itself, unchanged.
 
     Raises:
-        PlanError: no storeys, a repeated storey or stair id, a stair naming an unknown storey or
-            fewer than two, a footprint on no storey's floor, a width that is not positive, or
-            more than one shooter spawn (or none at all).
+        PlanError: no storeys, a repeated storey, stair or elevator id, a stair naming an unknown
+            storey or fewer than two, an elevator naming an unknown storey, a footprint on no
+            storey's floor, a width that is not positive, or more than one shooter spawn (or none
+            at all).
     """
     storeys = sorted(building.storeys, key=lambda s: (s.elevation, s.id))
     if not storeys:
@@ -202,6 +252,9 @@ def compose(building: Building) -> FloorPlan:
         raise PlanError(
             f"building {building.name!r}: storey ids repeat: {sorted({i for i in ids if ids.count(i) > 1})}"
         )
+    if building.elevators:
+        _check_elevators(building, ids)
+        storeys = [_with_shafts(s, building.elevators) for s in storeys]
     if len(storeys) == 1 and not building.stairs:
         return storeys[0].plan
     _check_stairs(building, ids)
@@ -254,20 +307,22 @@ def compose(building: Building) -> FloorPlan:
     return sheet
 
 
-def _check_stairs(building: Building, ids: list[str]) -> None:
+def _named(building: Building, items, what: str):
+    """``(where, item)`` for each stair or elevator, refusing an id that repeats."""
     seen: set[str] = set()
-    for st in building.stairs:
-        where = f"building {building.name!r}, stair {st.id!r}"
-        if st.id in seen:
+    for item in items:
+        where = f"building {building.name!r}, {what} {item.id!r}"
+        if item.id in seen:
             raise PlanError(f"{where}: the id repeats")
-        seen.add(st.id)
+        seen.add(item.id)
+        yield where, item
+
+
+def _check_stairs(building: Building, ids: list[str]) -> None:
+    for where, st in _named(building, building.stairs, "stair"):
         if len(st.storeys) < 2 or len(set(st.storeys)) != len(st.storeys):
             raise PlanError(f"{where}: joins {list(st.storeys)}; a stair joins two or more different storeys")
-        for s in st.storeys:
-            if s not in ids:
-                from asi_design.core.registry import suggest
-
-                raise PlanError(f"{where}: no storey {s!r}{suggest(s, ids)}")
+        _known_storeys(where, st.storeys, ids)
         if not st.width > 0 or not math.isfinite(st.width):
             raise PlanError(f"{where}: width {st.width} m; give the clear width in metres, above 0")
         if st.slope is not None and not 0 < st.slope <= 1:
@@ -281,6 +336,34 @@ def _check_stairs(building: Building, ids: list[str]) -> None:
             floor = building.storey(s).plan.inner_floor
             if not floor.intersects(st.footprint) or floor.intersection(st.footprint).area < 0.25 * st.footprint.area:
                 raise PlanError(f"{where}: its footprint lies outside storey {s!r}'s floor")
+
+
+def _known_storeys(where: str, named: tuple[str, ...], ids: list[str]) -> None:
+    for s in named:
+        if s not in ids:
+            from asi_design.core.registry import suggest
+
+            raise PlanError(f"{where}: no storey {s!r}{suggest(s, ids)}")
+
+
+def _check_elevators(building: Building, ids: list[str]) -> None:
+    for where, e in _named(building, building.elevators, "elevator"):
+        if not e.storeys or len(set(e.storeys)) != len(e.storeys):
+            raise PlanError(f"{where}: serves {list(e.storeys)}; an elevator serves one or more different storeys")
+        if not e.footprint.is_valid or e.footprint.area <= 1e-9:
+            raise PlanError(f"{where}: its footprint crosses itself or encloses no area")
+        _known_storeys(where, e.storeys, ids)
+        for s in e.storeys:
+            if not building.storey(s).plan.outline.contains(e.footprint.representative_point()):
+                raise PlanError(f"{where}: its footprint lies outside storey {s!r}'s outline")
+
+
+def _with_shafts(storey: Storey, elevators: tuple[Elevator, ...]) -> Storey:
+    """``storey`` with the shaft of every elevator serving it among its obstacles."""
+    shafts = tuple(e.shaft() for e in elevators if storey.id in e.storeys)
+    if not shafts:
+        return storey
+    return dataclasses.replace(storey, plan=storey.plan.replace(obstacles=storey.plan.obstacles + shafts))
 
 
 def _lay_out(storeys: list[Storey]) -> tuple[list[Level], list[FloorPlan]]:

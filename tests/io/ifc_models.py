@@ -299,6 +299,19 @@ class ModelBuilder:
             self._pset(flight, pset, {k: v * self.k if k in lengths else v for k, v in props.items()})
         return whole, flight
 
+    def lift(self, storey, *, at, size, height: float, name: str | None = None, kind: str = "ELEVATOR"):
+        """An IfcTransportElement of ``PredefinedType`` ``kind`` contained in ``storey``: a box
+        ``size = (dx, dy)`` from ``at``, ``height`` high from the storey's floor (a lift car or shaft)."""
+        api = ifcopenshell.api
+        el = api.root.create_entity(self.f, ifc_class="IfcTransportElement", name=name, predefined_type=kind)
+        api.spatial.assign_container(self.f, products=[el], relating_structure=storey)
+        rep = api.geometry.add_wall_representation(
+            self.f, context=self.body, length=size[0], height=height, thickness=size[1]
+        )
+        api.geometry.assign_representation(self.f, product=el, representation=rep)
+        api.geometry.edit_object_placement(self.f, product=el, matrix=_matrix(at[0], at[1], self._z[storey.id()], 0.0))
+        return el
+
     def write(self, path: Path) -> Path:
         self.f.write(str(path))
         return Path(path)
@@ -452,7 +465,7 @@ STAIR_FLIGHT = (14.5, 1.5, 90.0, 5.6, 1.3)
 """The stair building's flight: (x, y, angle, length, width): x 13.2..14.5, y 1.5..7.1 m."""
 
 
-def stair_model(path: Path, *, flight=STAIR_FLIGHT, psets=None, extra_storeys: bool = False) -> Path:
+def stair_model(path: Path, *, flight=STAIR_FLIGHT, psets=None, extra_storeys: bool = False, lifts: tuple = ()) -> Path:
     """Two storeys joined by a stair in an enclosure, like a small office's egress stair.
 
     Storeys Ground (0 m) and First (3.5 m), each a 16 x 10 m box of 0.3 m walls flagged
@@ -467,7 +480,8 @@ def stair_model(path: Path, *, flight=STAIR_FLIGHT, psets=None, extra_storeys: b
     block ``flight = (x, y, angle, length, width)`` rising 3.3 m, stopping 0.2 m under First as
     exporters do; ``psets`` go on the flight (default: ``Pset_StairFlightCommon`` with riser
     0.175 m and tread 0.28 m, no width). With ``extra_storeys``: a Basement (-3 m) with four walls
-    and no stair, and a Roof (7 m) of two gable walls that close no ring.
+    and no stair, and a Roof (7 m) of two gable walls that close no ring. ``lifts``: ``(x, y, dx,
+    dy, kind)`` transport elements contained in Ground, 6.5 m high (through both storeys).
     """
     b = ModelBuilder(name="Stairs")
     ground = b.storey("Ground", 0.0)
@@ -490,6 +504,8 @@ def stair_model(path: Path, *, flight=STAIR_FLIGHT, psets=None, extra_storeys: b
     if psets is None:
         psets = {"Pset_StairFlightCommon": {"RiserHeight": 0.175, "TreadLength": 0.28, "NumberOfRiser": 20}}
     b.stair(ground, at=(x, y), angle=angle, length=length, width=width, rise=3.3, name="Egress Stair", psets=psets)
+    for k, (lx, ly, dx, dy, kind) in enumerate(lifts):
+        b.lift(ground, at=(lx, ly), size=(dx, dy), height=6.5, name=f"Lift {k + 1}", kind=kind)
     if extra_storeys:
         basement = b.storey("Basement", -3.0)
         b.box_walls(basement, 0, 0, 16, 10, names=("B-S", "B-E", "B-N", "B-W"), thickness=0.3, external=True)

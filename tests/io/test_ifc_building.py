@@ -242,3 +242,32 @@ def test_the_duplex_sample_evaluates_with_both_storeys_and_its_stairs():
         assert upstairs["evacuated"] == sum(upstairs.values()) > 0
     one = load_plan(DUPLEX, storey="Level 1")
     assert one.levels == () and one.name == "duplex: Level 1"
+
+
+def test_an_ifc_elevator_is_a_shaft_on_every_storey_it_serves_and_an_escalator_is_not(tmp_path):
+    """An IfcTransportElement (ELEVATOR) through both storeys: an Elevator of the building, its
+    footprint a solid obstacle on each storey, no link; an ESCALATOR is not read; read alone
+    (``storey=``) the storey keeps its shaft."""
+    lifts = ((2.0, 7.0, 1.6, 1.6, "ELEVATOR"), (6.0, 7.0, 1.0, 2.0, "ESCALATOR"))
+    path = stair_model(tmp_path / "lift.ifc", lifts=lifts)
+    plan = read_ifc(path)
+    (lift,) = plan.building.elevators
+    assert sorted(lift.storeys) == sorted(lv.id for lv in plan.levels)
+    assert lift.footprint.area == pytest.approx(1.6 * 1.6, rel=1e-6)
+    x0, y0, x1, y1 = lift.footprint.bounds
+    assert (x0, y0, x1, y1) == pytest.approx((2.0, 7.0, 3.6, 8.6), abs=1e-6)
+    shafts = [o for o in plan.obstacles if o.kind == "elevator"]
+    assert len(shafts) == 2 and all(o.blocks_occupants and o.blocks_shooter and o.blocks_sight for o in shafts)
+    for lv in plan.levels:  # one on each storey, where the lift stands
+        assert sum(o.area.centroid.x - lv.offset[0] == pytest.approx(2.8) for o in shafts) == 1
+    assert len(plan.flights) == 1  # the stair alone joins the storeys
+    assert any(
+        "elevator 'lift-1' from IfcTransportElement 'Lift 1'" in n and "geometry only" in n
+        for n in _notes(plan, "elevator")
+    )
+    grid = build_world(plan)[0]
+    rc = grid.world_to_cell(np.array([[2.8 + lv.offset[0], 7.8] for lv in plan.levels]))
+    assert grid.blocks_occupants[rc[:, 0], rc[:, 1]].all() and (grid.link[rc[:, 0], rc[:, 1]] < 0).all()
+    alone = read_ifc(path, storey="First")
+    assert [o.kind for o in alone.obstacles] == ["elevator"]
+    assert alone.obstacles[0].area.area == pytest.approx(1.6 * 1.6, rel=1e-6)

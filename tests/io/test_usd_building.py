@@ -321,3 +321,22 @@ def test_options_for_foreign_stages_are_refused_for_a_building(office3_usda):
         f"{office3_usda}: --entrance is for one-storey stages; this one is a building of 3 storeys "
         "(label its features with asi labels instead)"
     )
+
+
+def test_an_elevator_round_trips_through_usd_as_a_prim_of_its_own(tmp_path):
+    from tests.io.test_yaml_building import LIFT, TWO
+
+    src = tmp_path / "lift.yaml"
+    src.write_text(TWO + LIFT, encoding="utf-8")
+    plan = load_plan(src)
+    usd = tmp_path / "lift.usda"
+    save_plan(plan, usd)
+    stage = Usd.Stage.Open(str(usd))
+    (prim,) = _labelled(stage, "elevator")
+    assert prim.GetPath() == "/Plan/Elevators/lift" and list(prim.GetAttribute("asi:storeys").Get()) == [
+        "ground",
+        "first",
+    ]
+    back = load_plan(usd)
+    assert back.fingerprint() == plan.fingerprint() and back.building.elevators == plan.building.elevators
+    assert not plan_differences(plan, back)

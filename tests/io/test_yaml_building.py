@@ -630,3 +630,59 @@ def test_the_stair_to_blame_is_named_by_its_index(tmp_path):
     assert str(ei.value) == (
         f"{path}: stairs[1]: building 'Three-storey office', stair 'east': its footprint lies outside storey '0''s floor"
     )
+
+
+# ---------------------------------------------------------------------- elevators
+LIFT = """elevators:
+  - id: lift
+    storeys: [ground, first]
+    footprint: [[10, 8], [12, 8], [12, 10], [10, 10]]
+"""
+
+
+def test_an_elevator_is_a_solid_shaft_on_each_storey_and_round_trips(tmp_path):
+    path = _write(tmp_path, TWO + LIFT)
+    plan = read_yaml(path)
+    (lift,) = plan.building.elevators
+    assert lift.storeys == ("ground", "first") and lift.footprint.area == pytest.approx(4.0)
+    shafts = [o for o in plan.obstacles if o.kind == "elevator"]
+    assert sorted(round(o.area.bounds[0] - lv.offset[0], 6) for o, lv in zip(shafts, plan.levels)) == [10.0, 10.0]
+    assert all(o.blocks_occupants and o.blocks_shooter and o.blocks_sight for o in shafts)
+    assert len(plan.flights) == 1  # the stair's only: nobody rides the lift
+    plain = read_yaml(_write(tmp_path, TWO, "plain.yaml"))
+    assert plan.fingerprint() != plain.fingerprint() and len(plan.obstacles) == len(plain.obstacles) + 2
+    again = tmp_path / "again.yaml"
+    save_plan(plan, again)
+    back = read_yaml(again)
+    assert back.fingerprint() == plan.fingerprint() and back.building.elevators == plan.building.elevators
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "where", "message"),
+    [
+        (
+            "storeys: [ground, first]\n    footprint: [[10",
+            "storeys: [ground, roof]\n    footprint: [[10",
+            "elevators[0].storeys[1]",
+            "no storey 'roof'",
+        ),
+        ("[[10, 8], [12, 8], [12, 10], [10, 10]]", "[[10, 8], [12, 8]]", "elevators[0].footprint", None),
+        (
+            "[[10, 8], [12, 8], [12, 10], [10, 10]]",
+            "[[30, 8], [32, 8], [32, 10], [30, 10]]",
+            "elevators[0]",
+            "building 'Two', elevator 'lift': its footprint lies outside storey 'ground''s outline",
+        ),
+    ],
+    ids=["unknown-storey", "too-few-corners", "off-the-storey"],
+)
+def test_a_bad_elevator_is_named_at_its_key_path(tmp_path, old, new, where, message):
+    text = TWO + LIFT
+    assert old in text
+    path = _write(tmp_path, text.replace(old, new, 1))
+    with pytest.raises(PlanError) as ei:
+        read_yaml(path)
+    assert ei.value.path == str(path) and ei.value.where == where, str(ei.value)
+    if message is not None:
+        assert ei.value.message.startswith(message), ei.value.message
+    assert "\n" not in str(ei.value)
