@@ -26,10 +26,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from asi_design.drawing.plan_view import OVERLAY_ZORDER, draw_plan, figure_size
+from asi_design.drawing.plan_view import OVERLAY_ZORDER, PlanArtists, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
-from asi_design.plan.building import SHEET_GAP
+from asi_design.plan.building import SHEET_GAP, storey_sheets
 from asi_design.plan.floorplan import FloorPlan
+from asi_design.plan.sheet import on_building
 from asi_design.sim.records import EpisodeRecord
 
 __all__ = [
@@ -183,23 +184,23 @@ def _panel_axes(plan: FloorPlan, *, width_extra: float = 3.0):
     boxes = _storey_boxes(plan)
     plot_w = 8.0
     heights = [min(max(plot_w * (b[3] - b[1]) / (b[2] - b[0]), 2.2), 7.0) for b in boxes]
-    gap, top = 0.42, 0.75
-    W, H = plot_w + width_extra + 0.2, sum(heights) + gap * (len(heights) - 1) + top + 0.1
+    gap, top, left = 0.42, 0.75, 0.9  # left: room for an exit's label beyond the panel (cropped if blank)
+    W, H = left + plot_w + width_extra + 0.2, sum(heights) + gap * (len(heights) - 1) + top + 0.1
     fig = _figure(W, H)
     axes, y = [], H - top
     for h in reversed(heights):  # the highest storey first, as a section reads
         y -= h
-        axes.append(fig.add_axes((0.1 / W, y / H, plot_w / W, h / H)))
+        axes.append(fig.add_axes((left / W, y / H, plot_w / W, h / H)))
         y -= gap
     axes.reverse()  # axes[k] is storey k's
     return fig, axes
 
 
 def _storey_boxes(plan: FloorPlan) -> list[tuple[float, float, float, float]]:
-    """Each storey's bounds on the sheet with a margin for its labels and exit marks (across, no
-    more than half the gap to the next storey, whose marks would show)."""
+    """Each storey's bounds on the sheet with a margin for its labels and exit marks (across, short
+    of the next storey's outline, whose overlays would show)."""
     m = max(3.0, 0.08 * max(max(lv.bounds[2] - lv.bounds[0], lv.bounds[3] - lv.bounds[1]) for lv in plan.levels))
-    mx = SHEET_GAP / 2
+    mx = min(m, SHEET_GAP - 0.1)
     return [(lv.bounds[0] - mx, lv.bounds[1] - m, lv.bounds[2] + mx, lv.bounds[3] + m) for lv in plan.levels]
 
 
@@ -211,6 +212,30 @@ def _frame_storeys(plan: FloorPlan, axes: Sequence) -> None:
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
         ax.set_title(f"{lv.name} (+{lv.elevation:g} m)", loc="right", fontsize=9, fontweight="bold")
+
+
+def _draw_panels(axes: Sequence, plan: FloorPlan, **options) -> list[PlanArtists]:
+    """:func:`draw_plan` on each panel: a floor on its one axes, each storey of a building on its own.
+
+    A storey's panel draws that storey alone (:func:`~asi_design.plan.building.storey_sheets`),
+    its labels and marks sized for it; overlays go on in the sheet's coordinates, as before.
+    """
+    subs = storey_sheets(plan)
+    if not subs:
+        return [draw_plan(ax, plan, **options) for ax in axes]
+    return [draw_plan(ax, sub, decorations=False, **options) for ax, sub in zip(axes, subs)]
+
+
+def _legend_handles(arts: Sequence[PlanArtists]) -> list:
+    """The panels' legend handles, each kind once (a storey's panel lists only what it shows)."""
+    seen: set[str] = set()
+    out = []
+    for art in arts:
+        for h in art.legend_handles:
+            if h.get_label() not in seen:
+                seen.add(h.get_label())
+                out.append(h)
+    return out
 
 
 def split_at_jumps(xy: np.ndarray, gap: float = 3.0) -> list[np.ndarray]:
@@ -240,8 +265,8 @@ def trajectories(
     ]
     with rc_context(_RC):
         fig, axes = _panel_axes(plan)
+        arts = _draw_panels(axes, plan)
         for ax in axes:
-            art = draw_plan(ax, plan)
             if segs:
                 ax.add_collection(
                     LineCollection(
@@ -278,7 +303,7 @@ def trajectories(
         _frame_storeys(plan, axes)
         top = axes[-1]
         handles = (
-            list(art.legend_handles)
+            _legend_handles(arts)
             + [
                 Line2D([], [], color=COLORS["shooter"], linewidth=1.2, label=f"shooter path ({n} runs)"),
                 Line2D([], [], marker="o", color="black", linestyle="none", markersize=3, label="start"),
@@ -359,8 +384,8 @@ def harm_heatmap(
     vmax = float(dens.max()) if dens.max() > 0 else 1.0
     with rc_context(_RC):
         fig, axes = _panel_axes(plan, width_extra=3.6)
+        arts = _draw_panels(axes, plan)
         for ax in axes:
-            art = draw_plan(ax, plan)
             im = draw_harm_density(ax, masked, (xe[0], xe[-1], ye[0], ye[-1]), vmax)
             marks = _blocked_marks(ax, plan, blocked)
         _frame_storeys(plan, axes)
@@ -370,7 +395,7 @@ def harm_heatmap(
         cb = fig.colorbar(im, cax=cax)
         cb.set_label("harmed per run per m\u00b2", fontsize=8)
         cb.ax.tick_params(labelsize=7)
-        handles = list(art.legend_handles) + marks
+        handles = _legend_handles(arts) + marks
         top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
         total = len(pts)
         top.set_title(
@@ -655,10 +680,13 @@ def exit_catchments(
     plan = apply_elements(plan)
     colours = [_CATCH[i % len(_CATCH)] for i in range(max(len(exits), 1))]
     where = {e.id: e.at for e in plan.exits}
+    named = [n for n in exits if n in where]  # each exit named on its own storey's panel (one for a floor)
+    storey = on_building(plan, [where[n] for n in named]).storey if plan.levels and named else [0] * len(named)
+    panel_of = {n: int(k) for n, k in zip(named, storey)}
     with rc_context(_RC):
         fig, axes = _panel_axes(plan, width_extra=3.0)
+        arts = _draw_panels(axes, plan, labels=False)
         for ax in axes:
-            art = draw_plan(ax, plan, labels=False)
             ax.imshow(
                 np.ma.masked_less(image, 0),
                 origin="lower",
@@ -671,7 +699,7 @@ def exit_catchments(
                 interpolation="nearest",
             )
             for i, name in enumerate(exits):
-                if name in where:
+                if name in where and panel_of.get(name, 0) == axes.index(ax):
                     x, y = where[name]
                     ax.annotate(
                         name,
@@ -686,7 +714,7 @@ def exit_catchments(
         _frame_storeys(plan, axes)
         top = axes[-1]
         handles = [Patch(facecolor=colours[i], alpha=0.8, label=name) for i, name in enumerate(exits)]
-        handles += list(art.legend_handles) + marks
+        handles += _legend_handles(arts) + marks
         top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
         top.set_title(title or "Exit catchments: the exit each room's occupants make for", loc="left", fontsize=11)
     return fig

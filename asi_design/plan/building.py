@@ -58,6 +58,7 @@ __all__ = [
     "Storey",
     "compose",
     "link_points",
+    "storey_sheets",
 ]
 
 ELEVATOR = "elevator"
@@ -316,6 +317,20 @@ def _named(building: Building, items, what: str):
             raise PlanError(f"{where}: the id repeats")
         seen.add(item.id)
         yield where, item
+
+
+def storey_sheets(plan: FloorPlan) -> list[FloorPlan]:
+    """Each storey of a composed plan as it lies on the sheet, in ``plan.levels`` order.
+
+    The storey's own plan moved by its offset, its lift shafts included: what :func:`compose`
+    put on the sheet for it, without the other storeys and the flights (a figure's panel of one
+    storey). Empty for a plan of one storey.
+    """
+    if not plan.levels or plan.building is None:
+        return []
+    b = plan.building
+    by_id = {s.id: s for s in b.storeys}
+    return [_moved(_with_shafts(by_id[lv.id], b.elevators).plan, lv.offset[0]) for lv in plan.levels]
 
 
 def _check_stairs(building: Building, ids: list[str]) -> None:

@@ -41,6 +41,16 @@ def _check_panels(plan, fig):
             if other is not lv:
                 assert other.bounds[2] < x0 or other.bounds[0] > x1
     assert axes[-1].get_legend() is not None and axes[0].get_legend() is None
+    # each panel draws its own storey only: a label of an exit or a hiding place on its storey's panel
+    from asi_design.plan.sheet import on_building
+
+    items = [(e.id, e.at) for e in plan.exits] + [
+        (h.id, h.area.representative_point().coords[0]) for h in plan.hiding_places
+    ]
+    storeys = on_building(plan, [a for _, a in items]).storey
+    for (ident, _), k in zip(items, storeys):
+        shown = [i for i, ax in enumerate(axes) if any(t.get_text().split("\n")[0] == ident for t in ax.texts)]
+        assert shown in ([], [int(k)]), (ident, shown, int(k))
 
 
 def test_trajectories_and_the_heat_map_of_a_building_have_a_panel_per_storey(building_runs):

@@ -48,3 +48,20 @@ def test_a_flight_point_goes_along_the_stair_between_its_mouths(frac):
         start = np.mean(f.lower_mouth, axis=0) - lo.offset
         end = np.mean(f.upper_mouth, axis=0) - hi.offset
         assert np.allclose(at.xy[0], start + frac * (end - start))
+
+
+def test_storey_sheets_are_the_storeys_as_the_sheet_holds_them():
+    from asi_design.plan.building import storey_sheets
+
+    plan = load_plan(SCHOOL)
+    subs = storey_sheets(plan)
+    assert len(subs) == len(plan.levels)
+    for sub, lv in zip(subs, plan.levels):
+        assert sub.outline.bounds == pytest.approx(lv.bounds)
+        mine = [e.id for e in plan.exits if lv.bounds[0] - 1 <= e.at[0] <= lv.bounds[2] + 1]
+        assert sorted(e.id for e in sub.exits) == sorted(mine)
+    # together they hold every wall, door, exit and hiding place of the sheet (the flights aside)
+    assert sum(len(s.exits) for s in subs) == len(plan.exits)
+    assert sum(len(s.hiding_places) for s in subs) == len(plan.hiding_places)
+    assert sum(len(s.doors) for s in subs) == len(plan.doors)
+    assert storey_sheets(FloorPlan(name="f", outline=box(0, 0, 4, 4))) == []
