@@ -21,7 +21,8 @@ Three stages, as the shipped model was made (docs/shooter.md):
 
 Then copies the model, its full policy and the learning curve of the stages into the package
 and docs. ``--stage1 DIR`` skips stage 1 and starts from a model already trained; ``--stage2
-DIR`` (or ``shipped``, the model shipped before the stairs) skips stages 1 and 2. Run from the
+DIR`` (or ``shipped``: the shipped model less its stair inputs, which is the second stage bit for
+bit) skips stages 1 and 2. Run from the
 repository:
 
     .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--no-install]
@@ -34,7 +35,9 @@ import csv
 import shutil
 from pathlib import Path
 
+from asi_design.policy.model import input_layout, load_model
 from asi_design.policy.train import TrainConfig, plot_learning_curve, train
+from asi_design.policy.warm_start import without_stairs
 
 ROOT = Path(__file__).resolve().parents[1]
 STAGE1_STEPS = 40_000_000
@@ -80,8 +83,14 @@ def main() -> None:
 
 
 def _stage3(out: Path, stage2: str) -> Path:
-    """Stage 3: the stair values, their weights alone trained on generated buildings."""
+    """Stage 3: the stair values, their weights alone trained on generated buildings.
+
+    ``stage2`` may be ``shipped``: the shipped model less its stair inputs, which is the second
+    stage bit for bit (``asi_design.policy.warm_start.without_stairs``).
+    """
     stage3 = out / "stage3"
+    if stage2 == "shipped" and input_layout(load_model()).memory.stairs:
+        stage2 = str(without_stairs(None, out / "stage2-shipped"))
     cfg = TrainConfig.fine_tune(
         steps=STAGE3_STEPS,
         init_from=stage2,

@@ -35,6 +35,7 @@ forgetting, a floor.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -44,9 +45,9 @@ import torch
 from asi_design.core.errors import ModelError
 from asi_design.policy.adapted import weights_sha256
 from asi_design.policy.export import load_policy_state
-from asi_design.policy.model import input_layout, load_model
+from asi_design.policy.model import input_layout, load_model, model_paths, policy_state_path
 
-__all__ = ["FIRST_LAYERS", "check_frozen", "freeze_base", "warm_start"]
+__all__ = ["FIRST_LAYERS", "check_frozen", "freeze_base", "warm_start", "without_stairs"]
 
 FIRST_LAYERS = ("mlp_extractor.policy_net.0.weight", "mlp_extractor.value_net.0.weight")
 
@@ -175,6 +176,12 @@ def freeze_base(algo, venv, old_dim: int) -> None:
     for the old inputs get a zero gradient (so Adam's moments, and its steps, stay exactly 0), and
     the normaliser stops updating.
     """
+    new_dim = int(venv.observation_space.shape[0])
+    if new_dim <= old_dim:
+        raise ModelError(
+            f"--tune new-inputs: the model started from reads all {old_dim} inputs of this run already, so no "
+            "weights are new (start from a model without the memory or stair values this run adds)"
+        )
     first = FIRST_LAYERS[0]
     for key, param in algo.policy.named_parameters():
         if key == first:
@@ -182,6 +189,41 @@ def freeze_base(algo, venv, old_dim: int) -> None:
         elif key.startswith(_ACTOR):
             param.requires_grad_(False)
     venv.training = False
+
+
+def without_stairs(model: str | Path | None, dst: str | Path) -> Path:
+    """``model`` (one with stair values) less its stair inputs, written to ``dst``: the model its third stage began from.
+
+    The stair values are the input's last columns and only their weights were trained
+    (:func:`freeze_base`), so cutting them off gives the second-stage model back bit for bit:
+    its weights' SHA-256 is the ``init_from.weights_sha256`` the training recorded. This is
+    how the third stage is rerun from the shipped model (``examples/train_shooter.py --stage2
+    shipped``), and how the tests check the claim.
+
+    Raises:
+        ModelError: the model has no stair values.
+    """
+    loaded = load_model(model)
+    layout = input_layout(loaded)
+    if layout.memory is None or not layout.memory.stairs:
+        raise ModelError(f"{model or 'the shipped model'}: has no stair values to take off")
+    old = loaded.obs_dim - layout.memory.stair_dim
+    npz, _, meta_path = model_paths(model)
+    dst = Path(dst)
+    dst.mkdir(parents=True, exist_ok=True)
+    with np.load(npz, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays["0.weight"] = arrays["0.weight"][:, :old]
+    arrays["obs_mean"], arrays["obs_var"] = arrays["obs_mean"][:old], arrays["obs_var"][:old]
+    np.savez(dst / "shooter.npz", **arrays)
+    with np.load(policy_state_path(model), allow_pickle=False) as data:
+        full = {k: data[k][:, :old] if k in FIRST_LAYERS else data[k] for k in data.files}
+    np.savez(dst / "shooter.policy.npz", **full)
+    meta = json.loads(meta_path.read_text())
+    meta.update(obs_dim=old, memory_map=layout.memory.without_stairs().to_dict())
+    meta["obs_mean"], meta["obs_var"] = meta["obs_mean"][:old], meta["obs_var"][:old]
+    (dst / "shooter.json").write_text(json.dumps(meta, indent=2, sort_keys=True))
+    return dst
 
 
 def check_frozen(algo, base: str | Path | None, old_dim: int) -> None:

@@ -14,7 +14,7 @@ from asi_design.policy.config import TrainConfig
 from asi_design.policy.export import load_policy_state
 from asi_design.policy.model import input_layout, load_model
 from asi_design.policy.train import _make, train, training_worlds
-from asi_design.policy.warm_start import FIRST_LAYERS, warm_start
+from asi_design.policy.warm_start import FIRST_LAYERS, warm_start, without_stairs
 
 
 @pytest.fixture(scope="module")
@@ -217,26 +217,7 @@ def two_buildings():
 
 
 def _without_stairs(model, dst) -> str:
-    """``model`` (with stair values) less its stair inputs, written to ``dst``: the model its stage 3 began from."""
-    from asi_design.policy.model import model_paths, policy_state_path
-
-    npz, _, meta_path = model_paths(model)
-    layout = input_layout(load_model(model))
-    old = load_model(model).obs_dim - layout.memory.stair_dim
-    dst.mkdir(parents=True, exist_ok=True)
-    with np.load(npz) as data:
-        arrays = {k: data[k] for k in data.files}
-    arrays["0.weight"] = arrays["0.weight"][:, :old]
-    arrays["obs_mean"], arrays["obs_var"] = arrays["obs_mean"][:old], arrays["obs_var"][:old]
-    np.savez(dst / "shooter.npz", **arrays)
-    with np.load(policy_state_path(model)) as data:
-        full = {k: data[k][:, :old] if k in FIRST_LAYERS else data[k] for k in data.files}
-    np.savez(dst / "shooter.policy.npz", **full)
-    meta = json.loads(meta_path.read_text())
-    meta.update(obs_dim=old, memory_map=layout.memory.without_stairs().to_dict())
-    meta["obs_mean"], meta["obs_var"] = meta["obs_mean"][:old], meta["obs_var"][:old]
-    (dst / "shooter.json").write_text(json.dumps(meta))
-    return str(dst)
+    return str(without_stairs(model, dst))
 
 
 def test_the_shipped_model_less_its_stair_inputs_is_the_model_its_stairs_were_trained_on(tmp_path):
@@ -295,3 +276,18 @@ def test_tuning_only_the_stair_inputs_keeps_the_base_models_one_storey_play_bit_
 def test_tuning_only_new_inputs_needs_a_model_to_start_from():
     with pytest.raises(ConfigError, match="needs --init-from"):
         TrainConfig(tune="new-inputs")
+
+
+def test_the_stair_values_cannot_be_tuned_on_a_model_that_reads_them_already(two_buildings, tmp_path):
+    cfg = _small(
+        init_from="shipped",
+        memory_map=True,
+        memory_sight=True,
+        memory_stairs=True,
+        tune="new-inputs",
+        curriculum="buildings",
+    )
+    with pytest.raises(ModelError, match="reads all 77 inputs of this run already"):
+        train(cfg, tmp_path / "again", worlds=two_buildings, progress=False)
+    with pytest.raises(ModelError, match="has no stair values"):
+        without_stairs(_without_stairs(None, tmp_path / "base"), tmp_path / "twice")
