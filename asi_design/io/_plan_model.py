@@ -282,6 +282,7 @@ class StairIn(Model, frozen=True, kw_only=True):
     tread: Annotated[float, finite("a positive step depth", gt=0)] | None = None
     slope: Annotated[float, finite("a ramp's rise over run, above 0 and at most 1", gt=0, le=1)] | None = None
     landing: Length | None = None
+    open: Flag | None = None
 
     def check(self) -> None:
         if len(self.storeys) < 2:

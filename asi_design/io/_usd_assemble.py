@@ -607,7 +607,7 @@ def assemble_building(
     people), ``asi:elevation`` (stage units; default the floor its walls stand on) and the
     plan-level attributes of a one-storey stage's default prim; each stair prim ``asi:id``,
     ``asi:storeys`` (the ids it joins), ``asi:width`` and optionally ``asi:riser``, ``asi:tread``,
-    ``asi:slope``, ``asi:landing``; each elevator prim ``asi:id`` and ``asi:storeys`` (the storeys
+    ``asi:slope``, ``asi:landing``, ``asi:open``; each elevator prim ``asi:id`` and ``asi:storeys`` (the storeys
     it serves), its footprint the shadow of its meshes. As in a YAML building, a storey is named
     ``<building>: <storey>`` and, where no storey has a shooter spawn, the one holding the main
     entrance gets the default square (with a warning, as a one-storey stage does).
@@ -690,6 +690,7 @@ def _stair(reader: StageReader, prim: Usd.Prim, ids: list[str]) -> Stair:
         tread=TREAD if tread is None else tread,
         slope=_stair_number(reader, prim, "asi:slope", length=False),
         landing=0.0 if landing is None else _exact(reader, landing),
+        open=reader.flag(prim, "asi:open", False),
     )
 
 

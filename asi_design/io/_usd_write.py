@@ -26,7 +26,8 @@ storeys stacked and the reader gets the same building back::
                                (their asi:at points at the storey's height)
       Stairs/<id>              label stair; the footprint extruded from the lowest storey it
                                joins to the highest; asi:id, asi:storeys, asi:width, asi:riser,
-                               asi:tread (a stair) or asi:slope (a ramp), asi:landing
+                               asi:tread (a stair) or asi:slope (a ramp), asi:landing,
+                               asi:open (an open stairwell; absent: enclosed)
       Elevators/<id>             label elevator; the footprint extruded from the lowest storey it
                                serves to 3 m above the highest; asi:id, asi:storeys
 
@@ -186,6 +187,8 @@ class _Writer:
             else:
                 _set(prim, "asi:slope", _T.Double, st.slope)
             _set(prim, "asi:landing", _T.Double, st.landing)
+            if st.open:
+                _set(prim, "asi:open", _T.Bool, True)
         if building.elevators:
             self.group("/Plan/Elevators")
         for el in building.elevators:

@@ -241,6 +241,7 @@ def _stair(b: _Build, s: StairIn, where: str) -> Stair:
         tread=TREAD if s.tread is None else b.m(s.tread),
         slope=s.slope,
         landing=0.0 if s.landing is None else b.m(s.landing),
+        open=bool(s.open),
     )
 
 

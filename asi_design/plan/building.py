@@ -111,6 +111,8 @@ class Stair:
             times ``tread / riser``. Ignored for a ramp.
         slope: a ramp's rise over run (1/12 is the steepest most codes allow); ``None`` for a stair.
         landing: metres of level walking added to each flight (a dog-leg stair's half landing).
+        open: an open stairwell: people in its footprint see, and are seen from, its footprint
+            on the storeys just above and below (an enclosed stair, the default, hides them).
     """
 
     id: str
@@ -121,6 +123,7 @@ class Stair:
     tread: float = TREAD
     slope: float | None = None
     landing: float = 0.0
+    open: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "storeys", tuple(str(s) for s in self.storeys))
@@ -220,6 +223,8 @@ class Building:
                     d2["tread"] = st.tread
             if st.landing:
                 d2["landing"] = st.landing
+            if st.open:
+                d2["open"] = True
             stairs.append(d2)
         out = {"asi_layout": 2, "name": self.name, "units": "m", "storeys": storeys, "stairs": stairs}
         if self.elevators:

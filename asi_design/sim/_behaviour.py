@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 from asi_design.core.streams import SPLITMIX_GAMMA
-from asi_design.sim._sensor import _trace
+from asi_design.sim._sensor import _level_at, _trace
 from asi_design.sim._state import (
     _GOAL_HIDING,
     _INV53,
@@ -67,17 +67,12 @@ from asi_design.sim.pool import (
     F_LOCK,
     F_SIGHT,
     LI_EVENT_OFF,
-    LI_LEVEL_OFF,
     LI_NEVENTS,
     LI_NLEVELS,
     LI_NNODES,
     LI_NODE_OFF,
     LI_ROUTE_OFF,
-    LV_C0,
-    LV_C1,
     LV_DX_MM,
-    LV_R0,
-    LV_R1,
     LV_Z_MM,
     _dims,
 )
@@ -152,20 +147,6 @@ def _walls_between(flags, lock, off, ny, nx, u, v, du, dv, tsec, limit):
                 return walls
         inside = blocked
     return walls
-
-
-@njit(cache=True, _nrt=False)
-def _level_at(x, y, l, pool):
-    """The ``pool.level_i`` row of the storey holding the sheet point ``(x, y)``; -1 on a flight."""
-    lay_i, lev = pool.lay_i, pool.level_i
-    g = _dims(pool, l)
-    col = int(math.floor((x - g.x0) / g.cell))
-    row = int(math.floor((y - g.y0) / g.cell))
-    off = lay_i[l, LI_LEVEL_OFF]
-    for k in range(off, off + lay_i[l, LI_NLEVELS]):
-        if lev[k, LV_C0] <= col <= lev[k, LV_C1] and lev[k, LV_R0] <= row <= lev[k, LV_R1]:
-            return k
-    return -1
 
 
 @njit(cache=True, _nrt=False)

@@ -23,7 +23,7 @@ from numba import njit
 
 from asi_design.sim._behaviour import _advance_events, _decide, _perceive
 from asi_design.sim._crowd import _gate_ok, _rebin, _speed_factor, _stair_speed_factor
-from asi_design.sim._sensor import _cast, _cull, _see, _trace
+from asi_design.sim._sensor import _cast, _cull, _see, _shooter_well, _trace, _well_shift
 from asi_design.sim._state import (
     _GOAL_HIDING,
     DIR_JUMP,
@@ -328,6 +328,9 @@ def _occupant_pass(i, reward, step, tsec, P, angles, pool, st, g):
     sy = e_f[i, EF_SHOT_Y]
     lock_shut = P[P_LOCK_SHUT] > 0.0
     ox, oy = st.ox, st.oy
+    # an open stairwell the shooter stands in: people in it on the storeys above and below see it,
+    # and it them, as if the slab were not there (its position moved onto their storey: px)
+    well, la = _shooter_well(x, y, l, pool) if shooter else (-1, -1)
     live = 0
     reachable = 0
     for q in range(e_i[i, EI_NLIVE]):
@@ -335,12 +338,17 @@ def _occupant_pass(i, reward, step, tsec, P, angles, pool, st, g):
         s = ost[i, j]
         if cues and s == ST_ACTIVE:
             waiting = oreact[i, j] > step
+            px = x
+            if well >= 0:
+                shift, dz = _well_shift(ox[i, j], oy[i, j], well, la, l, pool)
+                if dz >= 0.0:
+                    px = x + shift
             if (
                 (alarm_now and oreact[i, j] == REACT_NEVER)
                 or (shot_now and (waiting or runhide))
-                or (sight_now and (waiting or runhide) and (ox[i, j] - x) ** 2 + (oy[i, j] - y) ** 2 <= P[P_SIGHT_R2])
+                or (sight_now and (waiting or runhide) and (ox[i, j] - px) ** 2 + (oy[i, j] - y) ** 2 <= P[P_SIGHT_R2])
             ):
-                _perceive(i, j, x, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, runhide, P, pool, st)
+                _perceive(i, j, px, y, sx, sy, step, tsec, shot_now, sight_now, alarm_now, runhide, P, pool, st)
         if s == ST_ACTIVE and step >= oreact[i, j]:
             _walk(i, j, l, step, tsec, slot, fo, stale, crowd, flow, runhide, lock_shut, P, pool, st, g)
             s = ost[i, j]
@@ -361,6 +369,11 @@ def _occupant_pass(i, reward, step, tsec, P, angles, pool, st, g):
             continue
         olive[i, live] = j
         live += 1
+        if well >= 0:  # seen up or down the open stairwell: where it stands in plan, on the shooter's storey
+            shift, dz = _well_shift(ox[i, j], oy[i, j], well, la, l, pool)
+            if dz >= 0.0:
+                dx -= shift
+                d2 = dx * dx + dy * dy
         _see(dx, dy, d2, R, best, kind, rc, rs, cull)
     e_i[i, EI_NLIVE] = live
     return reward, reachable

@@ -52,7 +52,21 @@ from asi_design.sim._state import (
     ST_ACTIVE,
     ST_SHELTERED,
 )
-from asi_design.sim.pool import F_EXTERIOR, F_LOCK, F_SHOOTER, F_SIGHT, _dims
+from asi_design.sim.pool import (
+    F_EXTERIOR,
+    F_LOCK,
+    F_SHOOTER,
+    F_SIGHT,
+    LI_LEVEL_OFF,
+    LI_NLEVELS,
+    LV_C0,
+    LV_C1,
+    LV_DX_MM,
+    LV_R0,
+    LV_R1,
+    LV_Z_MM,
+    _dims,
+)
 
 __all__ = ["Cull"]
 
@@ -279,6 +293,7 @@ def _write_obs(i, out, P, angles, pool, st):
     cull = _cull(P, angles, best, rc, rs)
     x = e_f[i, EF_X]
     y = e_f[i, EF_Y]
+    well, la = _shooter_well(x, y, e_i[i, EI_LAYOUT], pool)
     for q in range(e_i[i, EI_NLIVE]):
         j = olive[i, q]
         s = ost[i, j]
@@ -289,8 +304,71 @@ def _write_obs(i, out, P, angles, pool, st):
                 continue
         dx = ox[i, j] - x
         dy = oy[i, j] - y
-        _see(dx, dy, dx * dx + dy * dy, R, best, kind, rc, rs, cull)
+        d2 = dx * dx + dy * dy
+        if well >= 0:  # seen up or down the open stairwell: where it stands in plan, on the shooter's storey
+            shift, dz = _well_shift(ox[i, j], oy[i, j], well, la, e_i[i, EI_LAYOUT], pool)
+            if dz >= 0.0:
+                dx -= shift
+                d2 = dx * dx + dy * dy
+        _see(dx, dy, d2, R, best, kind, rc, rs, cull)
     _emit(out, P, R, best, kind, step, e_i[i, EI_LAST_HARM], e_i[i, EI_BUMP])
+
+
+@njit(cache=True, _nrt=False)
+def _level_at(x, y, l, pool):
+    """The ``pool.level_i`` row of the storey holding the sheet point ``(x, y)``; -1 on a flight."""
+    lay_i, lev = pool.lay_i, pool.level_i
+    g = _dims(pool, l)
+    col = int(math.floor((x - g.x0) / g.cell))
+    row = int(math.floor((y - g.y0) / g.cell))
+    off = lay_i[l, LI_LEVEL_OFF]
+    for k in range(off, off + lay_i[l, LI_NLEVELS]):
+        if lev[k, LV_C0] <= col <= lev[k, LV_C1] and lev[k, LV_R0] <= row <= lev[k, LV_R1]:
+            return k
+    return -1
+
+
+@njit(cache=True, _nrt=False)
+def _well_level(px, py, well, la, l, pool):
+    """The ``pool.level_i`` row of the storey next to storey ``la`` on which ``(px, py)`` stands in open
+    stairwell ``well`` (a building's stair index), else -1: the one place sight crosses a slab."""
+    g = _dims(pool, l)
+    col = int(math.floor((px - g.x0) / g.cell))
+    row = int(math.floor((py - g.y0) / g.cell))
+    if not (0 <= row < g.ny and 0 <= col < g.nx) or pool.cell_well[g.cell_off + row * g.nx + col] != well:
+        return -1
+    lb = _level_at(px, py, l, pool)
+    return lb if lb >= 0 and abs(lb - la) == 1 else -1
+
+
+@njit(cache=True, _nrt=False)
+def _shooter_well(x, y, l, pool):
+    """``(well, storey row)`` of the open stairwell the shooter at ``(x, y)`` stands in, else ``(-1, -1)``."""
+    if pool.lay_i[l, LI_NLEVELS] == 0:
+        return -1, -1
+    g = _dims(pool, l)
+    col = int(math.floor((x - g.x0) / g.cell))
+    row = int(math.floor((y - g.y0) / g.cell))
+    if not (0 <= row < g.ny and 0 <= col < g.nx):
+        return -1, -1
+    well = pool.cell_well[g.cell_off + row * g.nx + col]
+    if well < 0:
+        return -1, -1
+    la = _level_at(x, y, l, pool)
+    return (well, la) if la >= 0 else (-1, -1)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _well_shift(ox, oy, well, la, l, pool):
+    """``(dx, dz)`` from an occupant's sheet position to where it stands seen from the shooter's storey
+    up or down their open stairwell (x moves by the storeys' offsets), or ``(0, -1)`` when it is not there."""
+    if well < 0:
+        return 0.0, -1.0
+    lb = _well_level(ox, oy, well, la, l, pool)
+    if lb < 0:
+        return 0.0, -1.0
+    lev = pool.level_i
+    return (lev[lb, LV_DX_MM] - lev[la, LV_DX_MM]) / 1000.0, abs(lev[lb, LV_Z_MM] - lev[la, LV_Z_MM]) / 1000.0
 
 
 # --- sight exposure (track_exposure) -------------------------------------------------------------

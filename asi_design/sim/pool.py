@@ -149,6 +149,7 @@ class PoolArrays(NamedTuple):
     cell_bin: np.ndarray
     cell_link: np.ndarray
     level_i: np.ndarray
+    cell_well: np.ndarray
 
 
 class Dims(NamedTuple):
@@ -235,6 +236,7 @@ class LayoutPool:
     hide_shut: np.ndarray  # float32 per hiding place: its lock time when a lock protects it, else NEVER
     cell_bin: np.ndarray  # int32 density bin (layout-local, ring included) of every cell
     cell_link: np.ndarray  # int32 layout-local cell a stair link leads to, -1 (DIR_JUMP's target)
+    cell_well: np.ndarray  # int16 open stairwell (a building's stair index) of the cell, -1 (Grid.well)
     level_i: np.ndarray  # int64 (sum of storeys, N_LV): each storey's floor slice, occupants and box
     max_exits: int
     max_hiding: int
@@ -277,6 +279,7 @@ class LayoutPool:
                 "cbin",
                 "link",
                 "levels",
+                "well",
             )
         }
         sizes = dict.fromkeys(parts, 0)
@@ -429,6 +432,7 @@ class LayoutPool:
                 ("evk", evk),
                 ("shut", shut),
                 ("link", link),
+                ("well", np.full(n, -1, np.int16) if grid.well is None else grid.well.astype(np.int16).ravel()),
                 ("levels", np.zeros((0, N_LV), np.int64) if levels is None else levels),
             ):
                 parts[key].append(arr)
@@ -471,6 +475,7 @@ class LayoutPool:
             hide_shut=cat("shut", np.float32),
             cell_bin=cat("cbin", np.int32),
             cell_link=cat("link", np.int32),
+            cell_well=cat("well", np.int16),
             level_i=np.ascontiguousarray(
                 np.concatenate(parts["levels"]).astype(np.int64) if sizes["levels"] else np.zeros((1, N_LV), np.int64)
             ),

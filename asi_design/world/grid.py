@@ -65,6 +65,8 @@ class Grid:
             and clear widths in metres; ``exit_width``: the clear width of each open exit.
         link, flight_id, flight_end, level_id: a composed building's stairs and storeys
             (:mod:`asi_design.world.stairs`); ``None`` on a one-storey plan.
+        well: the cells of an open stairwell's footprint on each storey it joins (the stair's
+            index in the building), else -1; ``None`` where no stair is open.
         flight_names, flight_width: each stair flight's id (``<stair>:<lower>-<upper>``) and
             clear width; ``level_names``, ``level_elevation``, ``level_offset``: each storey's id,
             elevation and the x offset that placed it on the sheet.
@@ -103,6 +105,7 @@ class Grid:
     flight_id: np.ndarray | None = None
     flight_end: np.ndarray | None = None
     level_id: np.ndarray | None = None
+    well: np.ndarray | None = None  # int16 (ny, nx): an open stairwell's cells (its stair), -1; None without one
     flight_names: tuple[str, ...] = ()
     flight_width: tuple[float, ...] = ()
     level_names: tuple[str, ...] = ()

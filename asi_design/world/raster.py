@@ -23,6 +23,7 @@ from collections.abc import Iterable
 import numpy as np
 import shapely
 from scipy import ndimage
+from shapely import affinity
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -390,12 +391,33 @@ def rasterize(plan: FloorPlan, *, cell: float = CELL, blocked_exits: Iterable[st
         flight_id=None if flights is None else flights.flight_id,
         flight_end=None if flights is None else flights.flight_end,
         level_id=None if flights is None else flights.level_id,
+        well=None if flights is None else _open_wells(plan, frame, flights.level_id),
         flight_names=tuple(f.id for f in plan.flights),
         flight_width=tuple(float(f.width) for f in plan.flights),
         level_names=tuple(lv.id for lv in plan.levels),
         level_elevation=tuple(float(lv.elevation) for lv in plan.levels),
         level_offset=tuple(float(lv.offset[0]) for lv in plan.levels),
     )
+
+
+def _open_wells(plan: FloorPlan, frame: GridFrame, level_id: np.ndarray) -> np.ndarray | None:
+    """Per cell, the open stair whose footprint holds it on one of the storeys it joins, else -1;
+    ``None`` where no stair is open (``Grid.well``).
+
+    Sight crosses between two storeys only there, and only between the footprint's copies on
+    storeys next to each other (the simulator's occupant pass and sensor).
+    """
+    b = plan.building
+    if b is None or not any(st.open for st in b.stairs):
+        return None
+    well = np.full(level_id.shape, -1, dtype=np.int16)
+    offsets = {lv.id: lv.offset for lv in plan.levels}
+    for k, st in enumerate(b.stairs):
+        if st.open:
+            for sid in st.storeys:
+                dx, dy = offsets[sid]
+                well[cells_inside(affinity.translate(st.footprint, dx, dy), frame) & (level_id >= 0)] = k
+    return well
 
 
 def _sealed(walkable: np.ndarray, goals: np.ndarray, link: np.ndarray | None = None) -> np.ndarray:

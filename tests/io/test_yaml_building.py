@@ -686,3 +686,18 @@ def test_a_bad_elevator_is_named_at_its_key_path(tmp_path, old, new, where, mess
     if message is not None:
         assert ei.value.message.startswith(message), ei.value.message
     assert "\n" not in str(ei.value)
+
+
+def test_an_open_stairwell_round_trips_through_yaml_and_usd(tmp_path):
+    path = _write(tmp_path, TWO.replace("    width: 1.2\n", "    width: 1.2\n    open: true\n", 1))
+    plan = read_yaml(path)
+    assert [st.open for st in plan.building.stairs] == [True]
+    assert plan.fingerprint() != read_yaml(_write(tmp_path, TWO, "enclosed.yaml")).fingerprint()
+    for name in ("again.yaml", "again.usda"):
+        save_plan(plan, tmp_path / name)
+        back = load_plan(tmp_path / name)
+        assert [st.open for st in back.building.stairs] == [True] and back.fingerprint() == plan.fingerprint()
+    bad = _write(tmp_path, TWO.replace("    width: 1.2\n", "    width: 1.2\n    open: 2\n", 1), "bad.yaml")
+    with pytest.raises(PlanError) as ei:
+        read_yaml(bad)
+    assert ei.value.where == "stairs[0].open"
