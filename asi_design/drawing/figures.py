@@ -263,14 +263,17 @@ def trajectories(
         if len(r.shooter_trajectory) > 1
         for part in split_at_jumps(np.asarray(r.shooter_trajectory, float))
     ]
+    # a building's panel draws its own storey's pieces (a path is cut where a stair link jumps)
+    owner = on_building(plan, [p[0] for p in segs]).storey if plan.levels and segs else np.zeros(len(segs), int)
     with rc_context(_RC):
         fig, axes = _panel_axes(plan)
         arts = _draw_panels(axes, plan)
-        for ax in axes:
-            if segs:
+        for k, ax in enumerate(axes):
+            mine = [p for p, o in zip(segs, owner) if o == k]
+            if mine:
                 ax.add_collection(
                     LineCollection(
-                        segs,
+                        mine,
                         colors=COLORS["shooter"],
                         linewidths=0.7,
                         alpha=alpha,
@@ -279,8 +282,8 @@ def trajectories(
                         joinstyle="round",
                     )
                 )
-                starts = np.array([s[0] for s in segs])
-                ends = np.array([s[-1] for s in segs])
+                starts = np.array([p[0] for p in mine])
+                ends = np.array([p[-1] for p in mine])
                 ax.scatter(
                     starts[:, 0],
                     starts[:, 1],
