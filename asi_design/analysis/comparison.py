@@ -46,6 +46,7 @@ from asi_design.analysis.summary import (
 )
 from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
 from asi_design.analysis.verdict_section import ranking_section, rankings_data, verdict_data, verdict_section
+from asi_design.core.heap import quietly
 from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
@@ -147,6 +148,7 @@ def _significant(entry: Mapping[str, Any], paired: bool) -> str:
     return "–" if p is None or math.isnan(p) else "yes" if p < 0.05 else "no"
 
 
+@quietly
 def comparison_report(
     batch: Batch,
     store,

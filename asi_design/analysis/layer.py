@@ -67,8 +67,8 @@ def layer_data(vr: VariantRuns, summary: Mapping[str, Any], *, results_json: str
                 "seed": int(r.episode_key),
                 "harmed": int(r.harmed),
                 "duration": float(r.duration),
-                "t": [float(t[k]) for k in keep],
-                "xy": [[float(xy[k, 0]), float(xy[k, 1])] for k in keep],
+                "t": t[keep].tolist(),  # Python floats, as float() of each gives
+                "xy": xy[keep].tolist(),
             }
         )
     hx, ht, hr = [], [], []

@@ -38,6 +38,7 @@ from asi_design.analysis.trajectories import TRAJECTORY_FOLDER, export_variant
 from asi_design.analysis.verdicts import resolution
 from asi_design.core.canonical import canonical_json, config_hash
 from asi_design.core.files import atomic_output
+from asi_design.core.heap import quietly
 from asi_design.core.version import __version__
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
@@ -336,6 +337,7 @@ def _catchment_section(doc: Doc, v, s: Mapping[str, Any]) -> None:
     )
 
 
+@quietly
 def evaluate_report(
     batch: Batch,
     store,

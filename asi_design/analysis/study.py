@@ -33,6 +33,7 @@ from asi_design.analysis.summary import (
     tukey_table,
 )
 from asi_design.analysis.verdict_section import ranking_section, rankings_data, verdict_data, verdict_section
+from asi_design.core.heap import quietly
 from asi_design.drawing import figures as fg
 from asi_design.runs.envelope import main_variants
 from asi_design.runs.study import config_label, count_label
@@ -148,6 +149,7 @@ def _sum(values: np.ndarray) -> dict[str, Any]:
     return {"n": s.n, "mean": s.mean, "sd": s.sd, "ci95": [s.ci_low, s.ci_high]}
 
 
+@quietly
 def study_report(
     batch: Batch,
     store,
