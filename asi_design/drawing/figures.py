@@ -175,8 +175,8 @@ def _plan_axes(plan: FloorPlan, *, width_extra: float = 3.0):
 def _panel_axes(plan: FloorPlan, *, width_extra: float = 3.0):
     """``(fig, axes)``: one axes for a floor; for a building, one panel per storey, the highest on top.
 
-    Each panel draws the whole sheet (so every overlay stays one call per panel) and
-    :func:`_frame_storeys` then frames its own storey. The legend column is beside the top panel.
+    Each panel draws its own storey (:func:`_draw_panels`) and overlays in the sheet's
+    coordinates; :func:`_frame_storeys` then frames it. The legend column is beside the top panel.
     """
     if not plan.levels:
         fig, ax = _plan_axes(plan, width_extra=width_extra)
@@ -689,7 +689,7 @@ def exit_catchments(
     with rc_context(_RC):
         fig, axes = _panel_axes(plan, width_extra=3.0)
         arts = _draw_panels(axes, plan, labels=False)
-        for ax in axes:
+        for k, ax in enumerate(axes):
             ax.imshow(
                 np.ma.masked_less(image, 0),
                 origin="lower",
@@ -702,7 +702,7 @@ def exit_catchments(
                 interpolation="nearest",
             )
             for i, name in enumerate(exits):
-                if name in where and panel_of.get(name, 0) == axes.index(ax):
+                if name in where and panel_of.get(name, 0) == k:
                     x, y = where[name]
                     ax.annotate(
                         name,
