@@ -23,7 +23,7 @@ from numba import njit
 
 from asi_design.sim._behaviour import _advance_events, _decide, _perceive
 from asi_design.sim._crowd import _gate_ok, _rebin, _speed_factor, _stair_speed_factor
-from asi_design.sim._sensor import _cast, _cull, _see, _shooter_well, _trace, _well_shift
+from asi_design.sim._sensor import _cast, _cull, _see, _seen_across, _shooter_well, _trace, _well_shift
 from asi_design.sim._state import (
     _GOAL_HIDING,
     DIR_JUMP,
@@ -338,11 +338,8 @@ def _occupant_pass(i, reward, step, tsec, P, angles, pool, st, g):
         s = ost[i, j]
         if cues and s == ST_ACTIVE:
             waiting = oreact[i, j] > step
-            px = x
-            if well >= 0:
-                shift, dz = _well_shift(ox[i, j], oy[i, j], well, la, l, pool)
-                if dz >= 0.0:
-                    px = x + shift
+            shift, there = _well_shift(ox[i, j], oy[i, j], well, la, l, pool)
+            px = x + shift if there else x
             if (
                 (alarm_now and oreact[i, j] == REACT_NEVER)
                 or (shot_now and (waiting or runhide))
@@ -369,11 +366,7 @@ def _occupant_pass(i, reward, step, tsec, P, angles, pool, st, g):
             continue
         olive[i, live] = j
         live += 1
-        if well >= 0:  # seen up or down the open stairwell: where it stands in plan, on the shooter's storey
-            shift, dz = _well_shift(ox[i, j], oy[i, j], well, la, l, pool)
-            if dz >= 0.0:
-                dx -= shift
-                d2 = dx * dx + dy * dy
+        dx, d2 = _seen_across(dx, dy, d2, ox[i, j], oy[i, j], well, la, l, pool)
         _see(dx, dy, d2, R, best, kind, rc, rs, cull)
     e_i[i, EI_NLIVE] = live
     return reward, reachable

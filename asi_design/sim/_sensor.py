@@ -64,7 +64,6 @@ from asi_design.sim.pool import (
     LV_DX_MM,
     LV_R0,
     LV_R1,
-    LV_Z_MM,
     _dims,
 )
 
@@ -304,12 +303,7 @@ def _write_obs(i, out, P, angles, pool, st):
                 continue
         dx = ox[i, j] - x
         dy = oy[i, j] - y
-        d2 = dx * dx + dy * dy
-        if well >= 0:  # seen up or down the open stairwell: where it stands in plan, on the shooter's storey
-            shift, dz = _well_shift(ox[i, j], oy[i, j], well, la, e_i[i, EI_LAYOUT], pool)
-            if dz >= 0.0:
-                dx -= shift
-                d2 = dx * dx + dy * dy
+        dx, d2 = _seen_across(dx, dy, dx * dx + dy * dy, ox[i, j], oy[i, j], well, la, e_i[i, EI_LAYOUT], pool)
         _see(dx, dy, d2, R, best, kind, rc, rs, cull)
     _emit(out, P, R, best, kind, step, e_i[i, EI_LAST_HARM], e_i[i, EI_BUMP])
 
@@ -360,15 +354,27 @@ def _shooter_well(x, y, l, pool):
 
 @njit(cache=True, _nrt=False, inline="always")
 def _well_shift(ox, oy, well, la, l, pool):
-    """``(dx, dz)`` from an occupant's sheet position to where it stands seen from the shooter's storey
-    up or down their open stairwell (x moves by the storeys' offsets), or ``(0, -1)`` when it is not there."""
+    """``(shift, there)``: whether an occupant at sheet ``(ox, oy)`` stands in the shooter's open
+    stairwell on a storey next to it, and how far along x its position moves onto the shooter's
+    storey there (the two storeys' sheet offsets apart)."""
     if well < 0:
-        return 0.0, -1.0
+        return 0.0, False
     lb = _well_level(ox, oy, well, la, l, pool)
     if lb < 0:
-        return 0.0, -1.0
+        return 0.0, False
     lev = pool.level_i
-    return (lev[lb, LV_DX_MM] - lev[la, LV_DX_MM]) / 1000.0, abs(lev[lb, LV_Z_MM] - lev[la, LV_Z_MM]) / 1000.0
+    return (lev[lb, LV_DX_MM] - lev[la, LV_DX_MM]) / 1000.0, True
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _seen_across(dx, dy, d2, ox, oy, well, la, l, pool):
+    """The occupant's ``(dx, d2)`` from the shooter as the rays see it: unchanged, or, up or down the
+    shooter's open stairwell, where it stands in plan on the shooter's storey."""
+    shift, there = _well_shift(ox, oy, well, la, l, pool)
+    if there:
+        dx -= shift
+        d2 = dx * dx + dy * dy
+    return dx, d2
 
 
 # --- sight exposure (track_exposure) -------------------------------------------------------------
