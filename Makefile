@@ -7,17 +7,21 @@ STAMP := $(VENV)/.installed
 .PHONY: evaluate test lint install bench clean
 
 # Two stamps: the main job needs only the base install; the tests add the extras they exercise
-# (ifc, cluster), the linter and the type checker (pyproject.toml's `test` extra).
+# (ifc, cluster), the linter and the type checker (pyproject.toml's `test` extra). An editable
+# install leaves the package's own bytecode unwritten; compileall writes it, so that a machine
+# with PYTHONDONTWRITEBYTECODE set does not compile every module on every start.
 $(VENV)/.base: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e .
+	$(BIN)/python -m compileall -q asi_design
 	touch $@
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m compileall -q asi_design
 	touch $@ $(VENV)/.base
 
 install: $(STAMP)

@@ -22,11 +22,17 @@ numbers it computes are the command's own. Prints one JSON object:
   time the command prints (``N new runs in X s``: world, shooter, simulation, metrics, store);
 - ``torch_loaded``: whether torch was imported at any point (it should not be for evaluation);
 - the load average before and after, since the machine may be shared.
+
+The package's bytecode is compiled before the command starts, as pip does when it installs a
+wheel and Python does on any first run: where ``PYTHONDONTWRITEBYTECODE`` is set (this project's
+build machines set it) an editable install would otherwise compile every module on every start,
+a cost no installed user pays.
 """
 
 from __future__ import annotations
 
 import argparse
+import compileall
 import contextlib
 import functools
 import io
@@ -54,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.child:
         return _child(args)
+    compileall.compile_dir(ROOT / "asi_design", quiet=1)
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(args.keep or Path(tmp) / "report")

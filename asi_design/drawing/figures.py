@@ -35,6 +35,7 @@ from asi_design.sim.records import EpisodeRecord
 
 __all__ = [
     "COLORS",
+    "DPI",
     "Interval",
     "draw_harm_density",
     "encode_png",
@@ -69,11 +70,24 @@ COLORS = {
     "shooter": "#d7191c",
     "neutral": "#4d4d4d",
 }
-_RC = {"font.size": 9, "axes.spines.top": False, "axes.spines.right": False, "svg.hashsalt": "asi-design"}
+# Glyphs unhinted: FreeType's auto-hinter is a tenth of a report's figure time, and at the
+# figures' resolution unhinted text reads as well (it is how matplotlib's own image tests draw).
+_RC = {
+    "font.size": 9,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "svg.hashsalt": "asi-design",
+    "text.hinting": "no_hinting",
+}
+
+
+DPI = 130  # the reports' figures are drawn at this resolution
 
 
 def _figure(w: float, h: float) -> Figure:
-    fig = Figure(figsize=(w, h), dpi=100)
+    # Made at the resolution it is drawn at: the labels measured while the figure is built
+    # (plan_view._fit_texts) keep their layouts for the drawing, on the same renderer.
+    fig = Figure(figsize=(w, h), dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
 
@@ -92,7 +106,7 @@ def _margins(fig: Figure, *, left: float, bottom: float, top: float, right: floa
     )
 
 
-def png_bytes(fig: Figure, *, dpi: int = 130, pad: float = 0.12) -> bytes:
+def png_bytes(fig: Figure, *, dpi: int = DPI, pad: float = 0.12) -> bytes:
     """The figure as PNG, cropped to what is drawn plus ``pad`` inches (no metadata: equal figures, equal bytes).
 
     :func:`figure_pixels` then :func:`encode_png`; a report encodes in the background while it
@@ -101,7 +115,7 @@ def png_bytes(fig: Figure, *, dpi: int = 130, pad: float = 0.12) -> bytes:
     return encode_png(figure_pixels(fig, dpi=dpi, pad=pad))
 
 
-def figure_pixels(fig: Figure, *, dpi: int = 130, pad: float = 0.12) -> np.ndarray:
+def figure_pixels(fig: Figure, *, dpi: int = DPI, pad: float = 0.12) -> np.ndarray:
     """The figure drawn once at ``dpi``, as RGB ``(h, w, 3)`` uint8, its blank margin cut to ``pad`` inches.
 
     The crop is matplotlib's ``bbox_inches="tight"`` done on the pixels: that option draws the
