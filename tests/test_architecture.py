@@ -31,6 +31,7 @@ ALLOWED = {
     "runs": {"core", "plugins", "plan", "io", "elements", "world", "sim", "shooters"},
     "drawing": {"core", "plan", "elements", "world", "sim"},
     "analysis": {"core", "plan", "runs", "drawing", "sim"},
+    "search": {"core", "plan", "io", "elements", "world", "shooters", "runs", "drawing", "analysis"},
     "testing": {"core", "plan", "io", "elements", "world", "sim", "shooters", "runs"},
 }
 #: ``sim`` reads only the grid's types from ``world``.

@@ -36,6 +36,7 @@ COMMANDS: tuple[str, ...] = (
     "compare",
     "batch",
     "study",
+    "search",
     "simulate",
     "validate",
     "render",

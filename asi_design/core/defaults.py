@@ -139,6 +139,7 @@ SMOKE: dict[str, int] = {
     "envs": 16,
     "jobs": 1,
     "time_cap": 60,
+    "trials": 3,
 }
 """What :data:`SMOKE_ENV` caps, and at what: ``runs`` per variant (``--runs``, a batch file's
 ``runs:``, ``simulate --runs``, the default of 100), ``max_runs`` (``--max-runs`` of ``--precision``
@@ -147,7 +148,8 @@ and ``--decide``, so they stop after one block of that many), training ``steps``
 ``envs`` (``train --layouts``, ``--n-envs``: a rollout of 16 x 64 steps), worker processes
 (``jobs``: evaluate, compare, batch and study simulate in their own process, which changes no
 number) and the incident, ``time_cap`` seconds (``SimConfig.time_cap`` of every variant those
-commands and ``simulate`` run: 300 s are 3,000 steps of the kernel, whatever the run count)."""
+commands and ``simulate`` run: 300 s are 3,000 steps of the kernel, whatever the run count), and
+the ``trials`` of ``search`` (whose race's run counts take the ``runs`` cap)."""
 
 
 def smoke_cap(what: str, value: int) -> int:

@@ -27,7 +27,7 @@ import yaml
 
 from asi_design.core.errors import PlanFormatError
 
-__all__ = ["MAX_ALIASES", "MAX_BYTES", "MAX_NODES", "describe_kind", "load_yaml_data"]
+__all__ = ["MAX_ALIASES", "MAX_BYTES", "MAX_NODES", "describe_kind", "load_input_file", "load_yaml_data"]
 
 MAX_BYTES = 20 * 1024 * 1024
 MAX_ALIASES = 100  # hand-written plans use a few anchors at most
@@ -120,6 +120,20 @@ def _inspect(root: yaml.Node, *, aliased: bool) -> None:
         return total
 
     walk(root, "")
+
+
+def load_input_file(path: Path, error: type[PlanFormatError], what: str) -> Any:
+    """:func:`load_yaml_data` for a file that is not a plan (a batch or search file): a missing
+    file, a folder and every YAML problem raised as ``error`` naming the file; ``what`` is
+    its kind in the message (``a batch file``)."""
+    if not path.exists():
+        raise error("file not found", path=str(path))
+    if path.is_dir():
+        raise error(f"is a directory, not {what}", path=str(path))
+    try:
+        return load_yaml_data(path)
+    except PlanFormatError as exc:
+        raise error(exc.message, path=str(path), where=exc.where) from None
 
 
 def load_yaml_data(path: Path) -> Any:

@@ -47,7 +47,7 @@ from typing import Annotated, Any, NoReturn
 from asi_design.core.defaults import CELL, CELL_RANGE, MAX_RUNS, RUNS, SEED
 from asi_design.core.errors import PlanFormatError
 from asi_design.io._plan_model import ElementIn, element_parts
-from asi_design.io._yaml_safe import describe_kind, load_yaml_data
+from asi_design.io._yaml_safe import describe_kind, load_input_file
 from asi_design.io.schema import (
     Id,
     Invalid,
@@ -187,14 +187,7 @@ def read_batch_file(path: str | Path, *, shooter: str = "ppo") -> BatchFile:
         BatchFileError: unreadable YAML, a wrong type, a missing or unknown key (naming the key path).
     """
     p = Path(path)
-    if not p.exists():
-        raise BatchFileError("file not found", path=str(p))
-    if p.is_dir():
-        raise BatchFileError("is a directory, not a batch file", path=str(p))
-    try:
-        data = load_yaml_data(p)
-    except PlanFormatError as exc:
-        raise BatchFileError(exc.message, path=str(p), where=exc.where) from None
+    data = load_input_file(p, BatchFileError, "a batch file")
     return _Reader(p).batch(data, default_shooter=shooter)
 
 

@@ -549,6 +549,21 @@ class RunStore:
         return [r["metrics"].get(key) for r in self.runs(variant, records=False)]
 
     @_guard
+    def numbers(self, variant: str, key: str, *, start: int = 0, stop: int | None = None) -> list[float | None]:
+        """A numeric metric of the stored runs with ``start <= run_index < stop``, in run order, read
+        by SQLite (``json_extract``) without decoding the rows: what a search reads after every round.
+
+        ``None`` where the metric is missing or not a number (a NaN is stored as null).
+        """
+        path = '$."' + key.replace('"', "") + '"'
+        cur = self._db.execute(
+            "SELECT CASE WHEN json_type(metrics, ?) IN ('integer', 'real') THEN json_extract(metrics, ?) END "
+            "FROM run WHERE variant = ? AND run_index >= ? AND run_index < ? ORDER BY run_index",
+            (path, path, variant, int(start), 2**62 if stop is None else int(stop)),
+        )
+        return [v for (v,) in cur]
+
+    @_guard
     def check(self) -> None:
         """Verify the file's structure (``PRAGMA quick_check``); a resumed batch calls this first.
 

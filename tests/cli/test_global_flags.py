@@ -23,6 +23,7 @@ MINIMAL = {
     "compare": ["a.yaml", "b.yaml"],
     "batch": ["b.yaml"],
     "study": ["exits", "p.yaml"],
+    "search": ["s.yaml"],
     "simulate": ["p.yaml"],
     "validate": ["p.yaml"],
     "render": ["p.yaml", "-o", "x.png"],
@@ -34,8 +35,8 @@ MINIMAL = {
     "export_model": ["d"],
 }
 #: commands that write files (all take --out DIR) and those whose work runs in parallel (--jobs N)
-WRITES = ("evaluate", "compare", "batch", "study", "render", "convert", "generate", "train", "export_model")
-PARALLEL = ("evaluate", "compare", "batch", "study", "simulate", "generate", "train")
+WRITES = ("evaluate", "compare", "batch", "study", "search", "render", "convert", "generate", "train", "export_model")
+PARALLEL = ("evaluate", "compare", "batch", "study", "search", "simulate", "generate", "train")
 
 
 def _name(module: str) -> str:
