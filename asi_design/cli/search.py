@@ -40,6 +40,12 @@ def register(subparsers) -> None:
     )
     p.add_argument("--seed", type=int, default=None, help="the search's seed (default: the file's)")
     p.add_argument("--shooter", default="ppo", metavar="NAME|MODEL_DIR", help="shooter when the file names none")
+    p.add_argument(
+        "--shooters",
+        metavar="A,B,...",
+        help="every design against each of these shooters (replaces the file's shooters:); the objective is "
+        "the worst of them, or their mean with the file's against: mean",
+    )
     p.set_defaults(func=run)
 
 
@@ -71,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--precision must be a number of points in (0, 100), got {args.precision}")
     if args.jobs is not None and args.jobs < 1:
         raise ConfigError(f"--jobs must be >= 1, got {args.jobs}")
-    sf, plan, space, ids = prepare(args.file, shooter=args.shooter)  # every check before anything is written
+    shooters = tuple(x.strip() for x in args.shooters.split(",") if x.strip()) if args.shooters else None
+    sf, plan, space, ids = prepare(args.file, shooter=args.shooter, shooters=shooters)  # every check, before any write
     sf = _smoke(args, sf)
     trials = capped(args, "trials", args.trials, "--trials")
     jobs = None if args.jobs is None else capped(args, "jobs", args.jobs, "--jobs")

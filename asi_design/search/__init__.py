@@ -17,6 +17,7 @@ writes the report folder.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from asi_design.io.registry import load_plan
@@ -43,14 +44,19 @@ __all__ = [
 ]
 
 
-def prepare(path: str | Path, *, shooter: str = "ppo"):
+def prepare(path: str | Path, *, shooter: str = "ppo", shooters: tuple[str, ...] | None = None):
     """Read and check a search file against its base plan: ``(file, plan, space, shooter ids)``.
+
+    ``shooters`` (``--shooters``) replaces the file's: each design then meets each of them, and
+    the objective is the worst or the mean (the file's ``against``).
 
     Raises:
         SearchFileError: the file's shape, or what it names that the plan or the registries lack.
         PlanError: the base plan fails the design check (as ``validate`` says).
     """
     sf = read_search_file(path, shooter=shooter)
+    if shooters:
+        sf = dataclasses.replace(sf, shooters=tuple(shooters))
     if not sf.base.exists():
         raise SearchFileError(f"the base plan {sf.base} does not exist", path=str(sf.path), where="base")
     with deferred_validation():

@@ -34,16 +34,28 @@ def _metric(res: SearchResult) -> str:
 
 
 def _verdicts(res: SearchResult) -> dict[str, str]:
-    """Each top design's verdict against the baseline (the first shooter's runs; rates only)."""
+    """Each top design's verdict against the baseline (rates only), by its design name.
+
+    Against several shooters, one verdict per shooter (Holm over the top designs), joined as
+    ``safer (greedy), equivalent (ppo)`` where they differ.
+    """
     metric = _metric(res)
     if metric not in ("harm_rate", "evacuation_rate") or not res.top:
         return {}
-    base = res.variants["baseline"][0]
-    tops = [res.variants[t.design.name][0] for t in res.top]
     n = max([res.baseline_runs] + [t.runs for t in res.top])
-    batch = Batch(kind="search", name=res.file.name, variants=(base, *tops), runs=n, seed=res.seed)
-    v = verdicts(load_runs(batch, res.store, records=False), paired=True, rules=VerdictRules(metrics=(metric,)))
-    return {tops[i].name: design_verdict(v.of(tops[i].name)) for i in range(len(tops))}
+    words: dict[str, list[tuple[str, str]]] = {t.design.name: [] for t in res.top}
+    for j, base in enumerate(res.variants["baseline"]):
+        tops = [res.variants[t.design.name][j] for t in res.top]
+        unique = list({v.name: v for v in tops}.values())  # designs of one world share a variant
+        batch = Batch(kind="search", name=res.file.name, variants=(base, *unique), runs=n, seed=res.seed)
+        v = verdicts(load_runs(batch, res.store, records=False), paired=True, rules=VerdictRules(metrics=(metric,)))
+        for t, var in zip(res.top, tops):
+            words[t.design.name].append((design_verdict(v.of(var.name)), base.shooter))
+    out = {}
+    for name, said in words.items():
+        kinds = {w for w, _ in said}
+        out[name] = said[0][0] if len(kinds) == 1 else ", ".join(f"{w} ({s})" for w, s in said)
+    return out
 
 
 def search_report(res: SearchResult, out: Path) -> dict[str, Any]:
@@ -120,10 +132,12 @@ def search_report(res: SearchResult, out: Path) -> dict[str, Any]:
             design_figure(
                 res.space.plan_of(tr.design),
                 [(c.change, g) for c, g in res.space.geometry_of(tr.design)],
-                title=f"#{rec['rank']}: {rec['label']}",
+                title=f"#{rec['rank']}: {rec['label']}" + (f" ({rec['verdict']})" if rec["verdict"] else ""),
             ),
             f"Design {rec['rank']}: its changes in blue. {_NAMES[metric]} {rec['difference']:+.1f} {unit} "
-            f"[{rec['ci95'][0]:+.1f}, {rec['ci95'][1]:+.1f}], cost {rec['cost']:g}.",
+            f"[{rec['ci95'][0]:+.1f}, {rec['ci95'][1]:+.1f}] against the baseline"
+            + (f": {rec['verdict']}" if rec["verdict"] else "")
+            + f"; cost {rec['cost']:g}.",
         )
     front_names = {t.design.name: i + 1 for i, t in enumerate(res.top)}
     points = [

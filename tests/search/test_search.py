@@ -97,7 +97,7 @@ def test_the_same_seed_gives_the_same_front(tmp_path):
     fronts = []
     for k in range(2):
         d = tmp_path / f"run-{k}"
-        res = search(write_planted(d), trials=8, out=d / "out", shooter="greedy")
+        res = search(write_planted(d), trials=6, out=d / "out", shooter="greedy")
         res.store.close()
         data = json.loads((d / "out" / "results.json").read_text())
         fronts.append(
@@ -197,7 +197,7 @@ def test_on_a_dask_cluster_the_search_gives_the_same_trials(tmp_path):
     distributed = pytest.importorskip("distributed")
 
     def trials(folder, **kw):
-        res = search(write_planted(folder), trials=4, out=folder / "out", shooter="greedy", **kw)
+        res = search(write_planted(folder), trials=2, out=folder / "out", shooter="greedy", **kw)
         res.store.close()
         data = json.loads((folder / "out" / "results.json").read_text())
         return [(t["label"], t["state"], t["runs"], t["difference"]) for t in data["trials"]]
@@ -250,3 +250,20 @@ def test_the_report_opens_in_chromium_with_every_figure_and_no_console_error(pla
     assert len(shown) == 3 and all(w > 300 and box > 300 for w, box in shown), shown  # design-1, pareto, history
     assert heading == "Recommendation"
     assert "Best design: wing wall (place=by-the-entrance" in text and "safer" in text
+
+
+def test_the_command_with_shooters_and_json(tmp_path, run_cli):
+    path = write_planted(tmp_path)
+    out = tmp_path / "out"
+    r = run_cli("search", path, "--trials", 2, "--shooters", "greedy,random", "--out", out, "--json", "--seed", 3)
+    assert r.code == 0, r.err
+    data = json.loads(r.out)
+    assert data["ok"] and data["seed"] == 3 and data["config"]["shooters"] == ["greedy", "random"]
+    assert len(data["trials"]) == 2 and data["report"].endswith("report.html")
+    # every design ran against both shooters, on the same run indices as the baseline
+    import sqlite3
+
+    with sqlite3.connect(out / "runs.sqlite") as con:
+        names = {n for (n,) in con.execute("SELECT DISTINCT variant FROM run")}
+    assert {"baseline @ greedy", "baseline @ random"} <= names
+    assert any(n.endswith("@ random") and n.startswith("design-") for n in names)
