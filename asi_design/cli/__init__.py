@@ -28,7 +28,7 @@ from asi_design.core.extras import missing_extra
 from asi_design.core.version import __version__
 from asi_design.plugins.manager import DISABLE_ENV, disable_plugins
 
-__all__ = ["COMMANDS", "GLOBAL_FLAGS", "build_parser", "main", "run"]
+__all__ = ["COMMANDS", "GLOBAL_FLAGS", "QUICK_START", "build_parser", "main", "run"]
 
 # Module names under asi_design.cli, in the order `--help` lists them.
 COMMANDS: tuple[str, ...] = (
@@ -48,6 +48,12 @@ COMMANDS: tuple[str, ...] = (
     "plugins",
 )
 
+
+#: The three lines ``asi-design --help`` ends with: check a plan, evaluate it, compare a change.
+QUICK_START = """quick start:
+  asi-design validate layouts/office.usda                                 # is the plan usable?
+  asi-design evaluate layouts/office.usda --out reports/office            # 100 runs, report.html
+  asi-design compare layouts/office.yaml examples/office_wing_walls.yaml  # is the change safer?"""
 
 GLOBAL_FLAGS: dict[str, str] = {
     "--debug": "show tracebacks on errors",
@@ -94,7 +100,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser = _Parser(
         prog="asi-design",
         description="How a floor plan fares in an active-shooter incident, before it is built.",
-        epilog=exit_codes_text() + "\n\n--debug, --quiet and --json go before or after any command.",
+        epilog=exit_codes_text() + "\n\n--debug, --quiet and --json go before or after any command.\n\n" + QUICK_START,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"asi-design {__version__}")

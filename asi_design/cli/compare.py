@@ -37,7 +37,7 @@ def register(subparsers) -> None:
         description="Simulate each plan N times with the same settings and compare them with the first (the "
         "baseline). By default the design is paired: run i of every plan has the same occupants, "
         "shooter spawn and policy draws as far as the geometry allows, so each plan's difference from "
-        "the baseline is measured run by run (mean difference with 95 %% CI, paired t and Wilcoxon; "
+        "the baseline is measured run by run (mean difference with 95 % CI, paired t and Wilcoxon; "
         "repeated-measures ANOVA, Friedman and Holm-adjusted pairs for three or more). --independent "
         "gives each plan its own seed and the one-way ANOVA with Tukey HSD instead. The report opens "
         "with one verdict per plan against the baseline on harm and evacuation (safer, less safe, "

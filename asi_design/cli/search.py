@@ -20,7 +20,7 @@ def register(subparsers) -> None:
         description="Read a search file (asi_search: 1: a base plan, candidate changes with costs, a budget, "
         "objectives; docs/search.md), let Optuna propose designs (TPE for one objective, NSGA-II for several), "
         "race each against the baseline on paired runs (a design shown worse than the best so far stops "
-        "early), run the best on until each difference has a 95 %% CI within --precision, and write a "
+        "early), run the best on until each difference has a 95 % CI within --precision, and write a "
         "report: the recommended designs with their verdicts, the Pareto front of effect against cost, the "
         "history, the designs as plan files and one USD variant set. Rerun the same command to resume.",
         epilog="example: asi-design search examples/office_search.yaml --trials 20 --out reports/office-search",

@@ -44,7 +44,7 @@ exposure.
 from __future__ import annotations
 
 import json
-import os
+import shutil
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -204,6 +204,23 @@ def _match(items, features, reader: StageReader, point, *, reach) -> dict[str, U
         if f is not None:
             out[item.id] = _usable(f.prim)
     return out
+
+
+def _local_copy(src: Path, folder: Path) -> Path:
+    """``src`` as ``folder/plan<suffix>``: the file itself when its stage is that one layer, else the
+    composed stage flattened into ``plan.usda`` (sublayers and references resolved, nothing outside)."""
+    stage = open_stage(src)
+    used = [lyr for lyr in stage.GetUsedLayers() if not lyr.anonymous]
+    if len(used) == 1:
+        dst = folder / f"plan{src.suffix.lower()}"
+        with atomic_output(dst) as tmp:
+            shutil.copyfile(src, tmp)
+        return dst
+    dst = folder / "plan.usda"
+    with atomic_output(dst) as tmp:
+        if not stage.Flatten().Export(str(tmp)):
+            raise PlanFormatError("cannot write the plan's copy beside the results layer", path=str(dst))
+    return dst
 
 
 def _same_elements(base: Path, plan: FloorPlan) -> bool:
@@ -430,8 +447,10 @@ def write_results_layer(path: str | Path, plan: FloorPlan, data: Mapping[str, An
     path = Path(path)
     src = Path(plan.source) if plan.source else None
     if src is not None and src.suffix.lower() in _USD and src.exists() and _same_elements(src, plan):
-        base_path = src.resolve()
-        sub = os.path.relpath(base_path, path.parent.resolve())
+        # A copy of the input stage beside the layer, so that the report folder can be moved,
+        # zipped or mailed and still open (a path out of the folder would not travel with it).
+        base_path = _local_copy(src, path.parent)
+        sub = base_path.name
     else:
         base_path = path.parent / "plan.usda"
         with atomic_output(base_path) as tmp:  # elements are geometry already: written as walls and obstacles

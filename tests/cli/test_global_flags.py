@@ -169,3 +169,16 @@ def test_every_exit_code_is_listed_in_help_and_usage(run_cli):
         if isinstance(cls, type) and issubclass(cls, errors.AsiDesignError)
     }
     assert codes <= set(EXIT_CODES)
+
+
+def test_help_ends_with_the_quick_start_and_no_help_shows_a_doubled_percent(capsys):
+    from asi_design.cli import QUICK_START
+
+    parser = build_parser()
+    text = parser.format_help()
+    assert text.rstrip().endswith(QUICK_START.splitlines()[-1].rstrip())
+    assert len([ln for ln in QUICK_START.splitlines() if ln.startswith("  asi-design ")]) == 3
+    for command in COMMANDS:
+        shown = _sub(parser, command).format_help()
+        assert "%%" not in shown, command  # argparse %-formats help= strings, not descriptions
+    assert "95 % CI" in _sub(parser, "compare").format_help()

@@ -12,13 +12,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Gf, Usd, UsdGeom, UsdSemantics
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdSemantics
 
 from asi_design.io.registry import load_plan
 from asi_design.runs.store import RunStore
 from asi_design.sim.records import EpisodeRecord
 from tests.io.test_usd_plan import _build
 
+ROOT = Path(__file__).resolve().parents[2]
 _RATES = ("evacuation_rate", "harm_rate", "sheltered_rate", "in_building_rate")
 
 
@@ -188,8 +189,8 @@ def test_foreign_y_up_centimetre_stage_is_sublayered_and_results_land_on_its_pri
         _records(out, variant["name"]),
         {"exits": exits, "hiding": {plan.hiding_places[0].id: "/World/Building/HideNE"}},
     )
-    assert list(layer.GetRootLayer().subLayerPaths) == ["../foreign.usda"]
-    assert not (out / "plan.usda").exists()
+    assert list(layer.GetRootLayer().subLayerPaths) == ["plan.usda"]  # a copy of the input, inside the folder
+    assert (out / "plan.usda").read_bytes() == src.read_bytes()  # one layer: the file itself
     assert UsdGeom.GetStageMetersPerUnit(layer) == 0.01 and UsdGeom.GetStageUpAxis(layer) == UsdGeom.Tokens.y
     assert load_plan(out / "results.usda").fingerprint() == plan.fingerprint()
 
@@ -286,3 +287,50 @@ def test_a_building_gets_its_results_on_each_storeys_prim_and_its_paths_in_3d(ru
         assert np.allclose(pts[[0, -1], :2], want.xy, atol=1e-3) and np.allclose(pts[[0, -1], 2], want.z + 0.1)
         climbed += bool(np.ptp(pts[:, 2]) > 1.0)
     assert climbed > 0  # some run's path goes up a stair
+
+
+def _prims(path: Path) -> list[str]:
+    stage = Usd.Stage.Open(str(path))  # held while its prims are walked
+    return [str(p.GetPath()) for p in stage.Traverse()]
+
+
+@pytest.mark.parametrize("plan_file", ["office.usda", "office.yaml"])
+def test_a_moved_report_folder_still_opens_with_every_prim(run_cli, tmp_path, plan_file):
+    """The folder moved (and the input gone from beside it): results.usda opens with the same prims."""
+    src = tmp_path / "in" / plan_file
+    src.parent.mkdir()
+    src.write_bytes((ROOT / "layouts" / plan_file).read_bytes())
+    out = tmp_path / "rep"
+    res = run_cli("evaluate", src, "--shooter", "greedy", "--runs", 2, "--out", out, "--quiet")
+    assert res.code == 0, res.err
+    before = _prims(out / "results.usda")
+    assert len(before) > 100  # the office's walls, exits, rooms and the results
+    moved = tmp_path / "mailed" / "report"
+    moved.parent.mkdir()
+    out.rename(moved)
+    src.unlink()  # nothing outside the folder is left to find
+    assert _prims(moved / "results.usda") == before
+
+
+def test_a_stage_with_sublayers_is_flattened_into_the_folder(run_cli, tmp_path):
+    """An input stage made of layers: its copy is the composed stage, flattened into plan.usda."""
+    src = tmp_path / "in" / "office.usda"
+    src.parent.mkdir()
+    (src.parent / "base.usda").write_bytes((ROOT / "layouts" / "office.usda").read_bytes())
+    base = Usd.Stage.Open(str(src.parent / "base.usda"))
+    top = Usd.Stage.CreateNew(str(src))
+    top.GetRootLayer().subLayerPaths.append("base.usda")
+    UsdGeom.SetStageMetersPerUnit(top, UsdGeom.GetStageMetersPerUnit(base))
+    UsdGeom.SetStageUpAxis(top, UsdGeom.GetStageUpAxis(base))
+    top.SetDefaultPrim(top.GetPrimAtPath(base.GetDefaultPrim().GetPath()))
+    top.GetRootLayer().Save()
+    out = tmp_path / "rep"
+    res = run_cli("evaluate", src, "--shooter", "greedy", "--runs", 2, "--out", out, "--quiet")
+    assert res.code == 0, res.err
+    flat = Sdf.Layer.FindOrOpen(str(out / "plan.usda"))
+    assert list(flat.subLayerPaths) == []  # nothing left to resolve outside the folder
+    before = _prims(out / "results.usda")
+    out.rename(tmp_path / "moved")
+    for f in src.parent.iterdir():
+        f.unlink()
+    assert _prims(tmp_path / "moved" / "results.usda") == before
