@@ -20,6 +20,7 @@ import numpy as np
 from asi_design.analysis import stats as st
 from asi_design.analysis.differences import analyse_differences, headlines, pairing_note
 from asi_design.analysis.document import Doc
+from asi_design.analysis.egress import egress_differences, egress_rows
 from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.issues_box import issues_box
 from asi_design.analysis.layer import LayerWriter, variant_folders, write_layers
@@ -183,6 +184,7 @@ def comparison_report(
         "verdicts": verdict_data(runs, batch, decision),
     }
     comparison["verdicts"] = extra["verdicts"]
+    comparison["egress"] = egress_differences(runs, paired=batch.paired)  # the times, with CIs as the rates have
     rankings = rankings_data(runs, batch)
     if rankings:
         comparison["ranking"] = extra["ranking"] = rankings
@@ -297,6 +299,18 @@ def comparison_report(
             for vr in runs
         ],
     )
+    egress = comparison["egress"]
+    if egress:
+        doc.h("Egress times against the baseline")
+        doc.table(
+            ["variant", "time", f"{runs[0].name}, s", "variant, s", "variant − baseline, s (95 % CI)", "runs"],
+            egress_rows(egress),
+        )
+        doc.p(
+            ("Paired run by run over the runs where both designs had evacuees" if batch.paired else "Welch's interval")
+            + "; a positive difference is a later egress. The times are of the eventual evacuees: a design "
+            "that lets fewer out can empty sooner."
+        )
     if many:
         doc.h("Shooter trajectories per variant")
         doc.figure(
