@@ -22,6 +22,7 @@ from asi_design.cli._common import (
     capped,
     command_line,
     emit_json,
+    note_first_compile,
     positive_int,
     say,
     whole_number,
@@ -313,6 +314,7 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
     store that holds runs, or that was there before, stays: the same command resumes it.
     """
     t0 = time.perf_counter()
+    note_first_compile(args)
     batch = _smoke_incidents(args, batch)
     out_dir = Path(out_dir)
     created = _missing_folders(out_dir)

@@ -154,6 +154,20 @@ def say(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr)
 
 
+FIRST_COMPILE = (
+    "compiling the simulator for this machine, once: about a minute on two cores "
+    "(every later command starts in seconds)"
+)
+
+
+def note_first_compile(args: argparse.Namespace) -> None:
+    """Say :data:`FIRST_COMPILE` on stderr (unless ``--quiet``) when the compiled kernel is not cached yet."""
+    from asi_design.sim.compiled import compiled_before  # numba's cache layout, read only here
+
+    if compiled_before() is False:
+        say(args, FIRST_COMPILE)
+
+
 def capped(args: argparse.Namespace, what: str, value: int, label: str) -> int:
     """``value`` cut to the smoke-test size when :data:`~asi_design.core.defaults.SMOKE_ENV` is set, saying so.
 

@@ -7,7 +7,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from asi_design.cli._common import capped, emit_json, say
+from asi_design.cli._common import capped, emit_json, note_first_compile, say
 from asi_design.core.errors import ConfigError
 
 __all__ = ["register", "run"]
@@ -97,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
 
+    note_first_compile(args)
     res = run_search(
         sf,
         plan,

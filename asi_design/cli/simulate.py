@@ -15,7 +15,14 @@ import time
 import numba
 
 from asi_design.analysis.intervals import bounded_summary
-from asi_design.cli._common import add_cell_argument, add_jobs_argument, add_plan_arguments, capped, emit_json
+from asi_design.cli._common import (
+    add_cell_argument,
+    add_jobs_argument,
+    add_plan_arguments,
+    capped,
+    emit_json,
+    note_first_compile,
+)
 from asi_design.cli._gate import add_force_argument, load_checked
 from asi_design.core.defaults import RUNS, SEED
 from asi_design.core.errors import SimulationError
@@ -78,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
     world = build_world(plan, cell=args.cell, blocked_exits=blocked)
     if args.jobs:
         numba.set_num_threads(min(args.jobs, numba.config.NUMBA_NUM_THREADS))
+    note_first_compile(args)
     t0 = time.perf_counter()
     records = run_episodes(
         world,
