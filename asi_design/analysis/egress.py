@@ -18,7 +18,7 @@ import numpy as np
 from asi_design.analysis.paired import paired_difference, welch_interval
 from asi_design.analysis.summary import VariantRuns, common_runs
 
-__all__ = ["EGRESS_TIMES", "egress_differences", "egress_rows"]
+__all__ = ["EGRESS_TIMES", "egress_differences", "egress_lines", "egress_rows"]
 
 #: The egress times compared, with their labels.
 EGRESS_TIMES = {"evacuated_50_s": "50 % out", "evacuated_90_s": "90 % out"}
@@ -74,3 +74,16 @@ def egress_rows(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
         ]
         for r in rows
     ]
+
+
+def egress_lines(rows: Sequence[dict[str, Any]], *, baseline: str) -> list[str]:
+    """The terminal's lines: ``egress times, walls against corridor: 50 % out +6.5 s [+2.5, +10.4] ...``."""
+    by: dict[str, list[str]] = {}
+    for r in rows:
+        text = (
+            f"{r['label']} no runs to compare"
+            if r["difference"] is None
+            else f"{r['label']} {r['difference']:+.1f} s [{r['ci95'][0]:+.1f}, {r['ci95'][1]:+.1f}] ({r['runs']} runs)"
+        )
+        by.setdefault(r["variant"], []).append(text)
+    return [f"egress times, {v} against {baseline}: " + "; ".join(parts) for v, parts in by.items()]

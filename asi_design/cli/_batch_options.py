@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -380,6 +381,8 @@ def execute(batch: Batch, out_dir: Path, args: argparse.Namespace) -> Execution:
         _discard(store, path, existed, created)
         raise
     total.seconds = time.perf_counter() - t0
+    if not getattr(args, "quiet", False) and sys.stderr.isatty():  # where the bar was: what comes next
+        print("writing the report (figures, the replay, results.usda) ...", file=sys.stderr)
     return Execution(
         store=store, batch=batch, stats=total, seconds=total.seconds, precision=precision, decision=decision
     )

@@ -8,7 +8,7 @@ from pathlib import Path
 from asi_design.analysis.comparison import comparison_report, difference_rows
 from asi_design.analysis.differences import headlines, pairing_note
 from asi_design.analysis.document import text_table
-from asi_design.analysis.egress import egress_rows
+from asi_design.analysis.egress import egress_lines
 from asi_design.analysis.envelope import envelope
 from asi_design.analysis.summary import load_runs, metric_label, summary_table
 from asi_design.analysis.verdict_section import ranking_sentence
@@ -130,13 +130,8 @@ def print_comparison(batch, store, comparison: dict, *, precision=None, decision
     print(text_table(headers, rows))
     metrics = [m for m, c in comparison.items() if isinstance(c, dict) and "vs_baseline" in c]
     print(text_table(*difference_rows(comparison, metrics)))
-    if comparison.get("egress"):
-        print(
-            text_table(
-                ["variant", "time", "baseline, s", "variant, s", "variant - baseline, s (95 % CI)", "runs"],
-                egress_rows(comparison["egress"]),
-            )
-        )
+    for line in egress_lines(comparison.get("egress", []), baseline=batch.variants[0].name):
+        print(line)
     for m in metrics:
         tk = comparison[m].get("anova", {}).get("tukey")
         tail = f"; Tukey HSD: {sum(t['reject'] for t in tk)} of {len(tk)} pairs differ" if tk is not None else ""

@@ -95,8 +95,14 @@ class _Job:
 _SHOOTER_CACHE: dict[tuple[int, str], tuple[Any, str]] = {}  # (plugin generation, spec) -> (shooter, label)
 
 
-def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
-    """Worker side: simulate one task; returns ``(variant, rows, world_seconds, total_seconds)``."""
+def simulate_block(
+    job: _Job, progress: Callable[[float], None] | None = None
+) -> tuple[str, list[dict[str, Any]], float, float]:
+    """Worker side: simulate one task; returns ``(variant, rows, world_seconds, total_seconds)``.
+
+    ``progress`` (in this process only): called with the block's runs done so far, as
+    :func:`~asi_design.sim.simulator.run_episodes` reports them.
+    """
     t0 = time.perf_counter()
     if job.threads:
         most = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set at numba's import
@@ -120,6 +126,7 @@ def simulate_block(job: _Job) -> tuple[str, list[dict[str, Any]], float, float]:
         first_run=job.task.first_run,
         trajectories=job.trajectories,
         label=label,
+        progress=progress,
     )
     grid, nav = world
     rows = [
@@ -217,13 +224,23 @@ def run_batch(
         dynamic_ncols=True,
         leave=False,
     )
+    done = total - todo
+
+    def within(k: float) -> None:  # a block in this process: its runs as they advance
+        bar.n = min(total, done + int(k))
+        bar.refresh()
+
     try:
-        for name, rows, world_s, work_s in _execute(batch, tasks, jobs=jobs, scheduler=scheduler):
+        for name, rows, world_s, work_s in _execute(
+            batch, tasks, jobs=jobs, scheduler=scheduler, progress=within if show else None
+        ):
             new = store.add_runs(name, rows)
             stats.new_runs += new
             stats.world_seconds += world_s
             stats.worker_seconds += work_s
-            bar.update(len(rows))
+            done += len(rows)
+            bar.n = done
+            bar.refresh()
             if on_block is not None:
                 on_block(name, new)
     finally:
@@ -232,8 +249,16 @@ def run_batch(
     return stats
 
 
-def _execute(batch: Batch, tasks: list[Task], *, jobs: int | None, scheduler: str | None):
-    """Yield worker results in completion order, however the work is spread."""
+def _execute(
+    batch: Batch,
+    tasks: list[Task],
+    *,
+    jobs: int | None,
+    scheduler: str | None,
+    progress: Callable[[float], None] | None = None,
+):
+    """Yield worker results in completion order, however the work is spread (``progress``: the
+    runs of a block simulated in this process, as they advance; worker processes report per block)."""
     if scheduler:
         yield from _execute_dask(_jobs(batch, tasks, None), scheduler)
         return
@@ -246,7 +271,7 @@ def _execute(batch: Batch, tasks: list[Task], *, jobs: int | None, scheduler: st
     n = min(n, len(tasks))
     if n <= 1:
         for job in _jobs(batch, tasks, None):
-            yield simulate_block(job)
+            yield simulate_block(job, progress)
         return
     from joblib import Parallel, delayed  # its process pool (loky, psutil) costs 0.2 s to import: only when used
 

@@ -12,7 +12,7 @@ key, so ``run_episodes`` gives the same records whatever ``n_envs`` is.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -639,6 +639,7 @@ def run_episodes(
     parallel: bool | None = None,
     trajectories: int = 0,
     label: str | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> list[EpisodeRecord]:
     """Run exactly ``n_runs`` episodes (indices ``first_run...``) and return their records in order.
 
@@ -655,6 +656,10 @@ def run_episodes(
         label: how errors name the shooter (``plugin 'asi_extra' (asi-extra 0.1.0) shooter
             'camper'``, as :func:`asi_design.shooters.shooter_label` gives it); default
             ``shooter <its class name>``.
+        progress: called about 50 times an incident with the runs done so far, as a float: the
+            finished ones plus each running one's share of the time cap (episodes of one batch
+            mostly end together, at the responders' arrival, so finished runs alone would jump
+            from 0 to all). Changes no number.
 
     Raises:
         PluginError: the shooter has no ``act``, its ``reset`` or ``act`` raised (other than an
@@ -694,7 +699,15 @@ def run_episodes(
         _call(who, "reset()", shooter.reset, sim.n_envs)
     guard = (cfg.cap_steps + 2) * (n_runs // sim.n_envs + 2)
     n_envs, state = sim.n_envs, sim.policy_state
+    every, step, shown = max(1, cfg.cap_steps // 50), 0, 0.0
     while sim.alive.any():
+        if progress is not None and step % every == 0:
+            running = int(sim.alive.sum())
+            shown = max(
+                shown, min(float(n_runs), len(records) + running * min(1.0, (step % cfg.cap_steps) / cfg.cap_steps))
+            )
+            progress(shown)
+        step += 1
         actions = _call(who, "act()", act, obs, state)
         try:
             a = checked_actions(actions, n_envs)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import signal
@@ -336,3 +337,26 @@ def test_sigkill_halfway_then_rerun_equals_an_uninterrupted_run(tmp_path, run_cl
     with open(killed / "runs.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 24 and len({r["evacuation_rate"] for r in rows}) > 1
+
+
+def test_the_progress_bar_moves_within_a_block(tmp_path, small_plan, monkeypatch):
+    """One block of 40 runs in this process: the bar shows the runs as the incident advances, not
+    0 then 40 (and ends at every run of the batch)."""
+    import asi_design.runs.execute as ex
+
+    shown: list[int] = []
+    real = ex.tqdm
+
+    class Recording(real):  # the real bar, drawn nowhere, remembering what it showed
+        def refresh(self, *a, **k):
+            shown.append(self.n)
+            return super().refresh(*a, **k)
+
+    batch = dataclasses.replace(_batch(small_plan, runs=40, block=40), variants=_batch(small_plan).variants[:1])
+    with open(os.devnull, "w") as nowhere, RunStore(tmp_path / "p.sqlite") as store:
+        monkeypatch.setattr(ex, "tqdm", lambda *a, **k: Recording(*a, **{**k, "file": nowhere}))
+        store.open_batch(batch.config())
+        run_batch(batch, store, progress=True, jobs=1)
+    inside = sorted({n for n in shown if 0 < n < 40})
+    assert len(inside) >= 4, shown  # at least every ten runs
+    assert shown[-1] == 40

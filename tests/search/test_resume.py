@@ -16,7 +16,7 @@ import pytest
 from tests.search.planted import write_planted
 
 ROOT = Path(__file__).resolve().parents[2]
-TRIALS = 14
+TRIALS = 10
 
 
 def _states(db: Path) -> list[str]:

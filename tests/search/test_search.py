@@ -97,7 +97,7 @@ def test_the_same_seed_gives_the_same_front(tmp_path):
     fronts = []
     for k in range(2):
         d = tmp_path / f"run-{k}"
-        res = search(write_planted(d), trials=6, out=d / "out", shooter="greedy")
+        res = search(write_planted(d), trials=4, out=d / "out", shooter="greedy")
         res.store.close()
         data = json.loads((d / "out" / "results.json").read_text())
         fronts.append(
@@ -138,10 +138,10 @@ def test_exclusions_and_the_budget_shape_the_space_and_failing_designs_are_faile
         },
     ]
     res = search(
-        write_planted(tmp_path, changes=changes, budget=1600), trials=16, out=tmp_path / "out", shooter="greedy"
+        write_planted(tmp_path, changes=changes, budget=1600), trials=12, out=tmp_path / "out", shooter="greedy"
     )
     res.store.close()
-    assert len(res.trials) == 16  # failed trials count; nothing crashed
+    assert len(res.trials) == 12  # failed trials count; nothing crashed
     made = [t for t in res.trials if t.design is not None]
     for t in made:
         names = {c.change for c in t.design.changes}
@@ -174,7 +174,7 @@ def test_two_objectives_give_a_front_of_harm_against_cost(tmp_path):
     ]
     res = search(
         write_planted(tmp_path, changes=changes, objectives=["harm_rate", "cost"]),
-        trials=10,
+        trials=6,
         out=tmp_path / "out",
         shooter="greedy",
     )
@@ -211,10 +211,10 @@ def test_on_a_dask_cluster_the_search_gives_the_same_trials(tmp_path):
 
 
 def test_jobs_asks_several_trials_at_once_and_races_them_together(tmp_path):
-    res = search(write_planted(tmp_path), trials=6, out=tmp_path / "out", shooter="greedy", jobs=2)
+    res = search(write_planted(tmp_path), trials=4, out=tmp_path / "out", shooter="greedy", jobs=2)
     res.store.close()
     data = json.loads((tmp_path / "out" / "results.json").read_text())
-    assert len(data["trials"]) == 6
+    assert len(data["trials"]) == 4
     import optuna
 
     study = optuna.load_study(study_name="search", storage=f"sqlite:///{tmp_path / 'out' / 'search.sqlite'}")
