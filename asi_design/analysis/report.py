@@ -337,6 +337,20 @@ def _catchment_section(doc: Doc, v, s: Mapping[str, Any]) -> None:
     )
 
 
+def incident_marks(sim, records) -> dict[str, float]:
+    """The times the evacuation curve marks: the median first harm, the alarm after it, the responders."""
+    firsts = sorted(r.time_to_first_harm for r in records if r.time_to_first_harm is not None)
+    out: dict[str, float] = {}
+    if firsts:
+        first = float(firsts[len(firsts) // 2])
+        out["first harm (median)"] = first
+        if sim.alarm_delay is not None and sim.shooter_present:
+            out[f"alarm (+{sim.alarm_delay:g} s)"] = first + float(sim.alarm_delay)
+    if sim.response_time is not None and sim.response_time <= sim.time_cap:
+        out["armed response"] = float(sim.response_time)
+    return out
+
+
 @quietly
 def evaluate_report(
     batch: Batch,
@@ -420,9 +434,11 @@ def evaluate_report(
     doc.h("Evacuated over time")
     doc.figure(
         "evacuation_curve",
-        fg.evacuation_curve(vr.records),
+        fg.evacuation_curve(vr.records, marks=incident_marks(v.sim, vr.records)),
         f"Percent of occupants out over time ({v.sim.occupant_model} occupant model); a straight stretch is a "
-        "queue at an exit's capacity.",
+        "queue at an exit's capacity. The dashed lines: the first harm (median over the runs), the alarm "
+        "(that long after it) and the responders' arrival, which ends the incident: the plateau before it is "
+        "the occupants who stay, hide or cannot get out.",
     )
     doc.h("Which exits people used")
     used = metric_bounds("exits_used", vr)  # evacuees through one exit: 0 to the occupants

@@ -436,22 +436,23 @@ def exit_usage(
     with rc_context(_RC):
         fig = _figure(max(5.0, 0.75 * len(names) + 2.0), 3.4)
         ax = fig.add_subplot(1, 1, 1)
-        means, errs, labels = [], [], []
+        means, lows, highs, labels = [], [], [], []
         for name in names:
             s = per_exit[name]
-            means.append(0.0 if math.isnan(s.mean) else s.mean)
-            err = 0.0 if math.isnan(s.ci_high) else s.ci_high - s.mean
-            errs.append(err)
+            m = 0.0 if math.isnan(s.mean) else s.mean
+            means.append(m)
+            lows.append(0.0 if math.isnan(s.ci_low) else max(0.0, m - s.ci_low))
+            highs.append(0.0 if math.isnan(s.ci_high) else max(0.0, s.ci_high - m))
             labels.append("main\nentrance" if name == "entrance" else name)
         x = np.arange(len(names))
         colors = [
             "#bbbbbb" if n in blocked else ("#2c6fbb" if n == "entrance" else COLORS["evacuation"]) for n in names
         ]
-        ax.bar(x, means, yerr=errs, color=colors, capsize=3, error_kw={"linewidth": 0.8})
-        for xi, m, n in zip(x, means, names):
+        ax.bar(x, means, yerr=[lows, highs], color=colors, capsize=3, error_kw={"linewidth": 0.8})
+        for xi, m, hi, n in zip(x, means, highs, names):  # above the CI's cap, never struck through by it
             ax.annotate(
                 "blocked" if n in blocked else f"{m:.1f}",
-                (xi, m),
+                (xi, m + hi),
                 ha="center",
                 va="bottom",
                 fontsize=7.5,
@@ -640,12 +641,20 @@ def exit_importance(
     return fig
 
 
-def evacuation_curve(records: Sequence[EpisodeRecord], *, title: str | None = None, step: float = 0.5) -> Figure:
+def evacuation_curve(
+    records: Sequence[EpisodeRecord],
+    *,
+    title: str | None = None,
+    step: float = 0.5,
+    marks: Mapping[str, float] | None = None,
+) -> Figure:
     """Evacuated over time: per run, the percent of its occupants out by each time (the records'
     ``evacuation_times``); the line is the mean over runs, the band the 10th-90th percentile.
 
     What an egress analysis draws to show how exits and doors meter the flow (a straight stretch
-    is a queue at the door's capacity); it ends where the last run ended.
+    is a queue at the door's capacity); it ends where the last run ended. ``marks``: label ->
+    time, drawn as labelled vertical lines (the report passes the first harm, the alarm and the
+    responders' arrival, which explain the curve's bends and its plateau).
     """
     end = max([r.duration for r in records] + [step])
     t = np.arange(0.0, end + step, step)
@@ -667,6 +676,21 @@ def evacuation_curve(records: Sequence[EpisodeRecord], *, title: str | None = No
         ax.plot(t, curves.mean(axis=0), color=COLORS["evacuation"], linewidth=1.6, label=f"mean of {len(records)} runs")
         ax.set_xlim(0.0, float(t[-1]))
         ax.set_ylim(0.0, 100.0)
+        for k, (label, when) in enumerate((marks or {}).items()):
+            if when is None or not math.isfinite(when) or not 0.0 <= when <= float(t[-1]):
+                continue
+            ax.axvline(when, color=COLORS["neutral"], linewidth=0.9, linestyle=(0, (3, 2)), zorder=1)
+            right = when > 0.75 * float(t[-1])  # a label near the right edge reads leftwards, inside the axes
+            ax.annotate(
+                label,
+                (when, 100.0),
+                xytext=(-3 if right else 3, -4 - 11 * (k % 3)),
+                textcoords="offset points",
+                ha="right" if right else "left",
+                va="top",
+                fontsize=7.5,
+                color=COLORS["neutral"],
+            )
         ax.set_xlabel("time since the incident began, s")
         ax.set_ylabel("% of occupants evacuated")
         ax.grid(alpha=0.3, linewidth=0.5)

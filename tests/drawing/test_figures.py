@@ -79,3 +79,39 @@ def test_a_floor_keeps_its_one_panel(small_plan):
     recs = run_episodes(build_world(small_plan), get_shooter("greedy"), n_runs=2, seed=1)
     fig = fg.trajectories(small_plan, recs)
     assert len(_plan_axes(fig)) == 1
+
+
+def test_the_evacuation_curve_marks_the_first_harm_the_alarm_and_the_response(small_plan):
+    from asi_design.analysis.report import incident_marks
+    from asi_design.sim import SimConfig
+
+    cfg = SimConfig(time_cap=300.0)
+    recs = run_episodes(build_world(small_plan), get_shooter("greedy"), n_runs=6, seed=1, config=cfg)
+    marks = incident_marks(cfg, recs)
+    firsts = sorted(r.time_to_first_harm for r in recs if r.time_to_first_harm is not None)
+    assert marks["first harm (median)"] == firsts[len(firsts) // 2]
+    assert marks[f"alarm (+{cfg.alarm_delay:g} s)"] == pytest.approx(firsts[len(firsts) // 2] + cfg.alarm_delay)
+    assert marks["armed response"] == cfg.response_time == 300.0
+    fig = fg.evacuation_curve(recs, marks=marks)
+    ax = fig.axes[0]
+    xs = sorted(line.get_xdata()[0] for line in ax.lines if len(set(line.get_xdata())) == 1)  # the vertical ones
+    shown = [m for m in marks.values() if m <= max(r.duration for r in recs)]
+    assert xs == pytest.approx(sorted(shown))
+    assert {t.get_text() for t in ax.texts} >= {k for k, v in marks.items() if v in shown}
+    # no responders in the study's rules: no such line
+    assert "armed response" not in incident_marks(cfg.replace(response_time=None), recs)
+
+
+def test_exit_usage_labels_sit_above_the_error_bars():
+    from types import SimpleNamespace as Iv  # anything with mean, sd, ci_low, ci_high (fg.Interval)
+
+    per = {
+        "entrance": Iv(mean=3.0, sd=1.0, ci_low=2.0, ci_high=4.5),
+        "exit-1": Iv(mean=10.0, sd=2.0, ci_low=8.0, ci_high=13.0),
+    }
+    fig = fg.exit_usage(per, runs=10)
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    labels = {t.get_text(): t for t in ax.texts}
+    for name, text in (("entrance", "3.0"), ("exit-1", "10.0")):
+        assert labels[text].xy[1] == pytest.approx(per[name].ci_high)  # anchored at the CI's upper end
