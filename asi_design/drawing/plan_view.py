@@ -29,7 +29,7 @@ from shapely.geometry.base import BaseGeometry
 from asi_design.plan.floorplan import Exit, FloorPlan
 from asi_design.plan.geometry import opening_rectangle
 
-__all__ = ["OVERLAY_ZORDER", "Overlay", "PlanArtists", "draw_plan", "figure_size"]
+__all__ = ["OVERLAY_ZORDER", "Overlay", "PlanArtists", "add_geom", "draw_plan", "figure_size"]
 
 
 #: A callable that draws on top of a plan: ``overlay(ax, artists)``; may append legend handles.
@@ -317,6 +317,12 @@ def _add_geom(ax: Axes, geom: BaseGeometry, **style: Any) -> PathPatch | None:
     if path is None:
         return None
     return _place(ax, PathPatch(path, **style))
+
+
+def add_geom(ax: Axes, geom: BaseGeometry, **style: Any) -> PathPatch | None:
+    """A (multi)polygon on a plan view's axes as one patch, holes included, without moving its
+    limits (overlays such as a design's changes); ``style``: matplotlib patch keywords."""
+    return _add_geom(ax, geom, **style)
 
 
 def _place(ax: Axes, patch):

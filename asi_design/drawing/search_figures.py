@@ -14,13 +14,14 @@ from matplotlib import rc_context
 from matplotlib.patches import Patch
 
 from asi_design.drawing.figures import _RC, COLORS, _figure, _margins, _plan_axes
-from asi_design.drawing.plan_view import OVERLAY_ZORDER, _add_geom, draw_plan
+from asi_design.drawing.palette import ACCENT, ACCENT_LABEL
+from asi_design.drawing.plan_view import OVERLAY_ZORDER, add_geom, draw_plan
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
 
 __all__ = ["CHANGE_COLOUR", "design_figure", "history_figure", "pareto_figure"]
 
-CHANGE_COLOUR = "#0050d0"
+CHANGE_COLOUR = ACCENT  # the reserved colour of what a design changes
 
 
 def pareto_figure(points: Sequence[dict[str, Any]], *, unit: str, metric: str, better: str):
@@ -119,7 +120,7 @@ def design_figure(plan: FloorPlan, changes: Sequence[tuple[str, Any]], *, title:
         for label, geom in changes:
             if geom is None or geom.is_empty:
                 continue
-            _add_geom(
+            add_geom(
                 ax,
                 geom.buffer(0.25),
                 facecolor=CHANGE_COLOUR,
@@ -141,7 +142,7 @@ def design_figure(plan: FloorPlan, changes: Sequence[tuple[str, Any]], *, title:
                 bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": CHANGE_COLOUR, "lw": 0.8},
             )
         handles = list(arts.legend_handles) + [
-            Patch(facecolor=CHANGE_COLOUR, alpha=0.55, edgecolor=CHANGE_COLOUR, label="the design's change")
+            Patch(facecolor=CHANGE_COLOUR, alpha=0.55, edgecolor=CHANGE_COLOUR, label=ACCENT_LABEL)
         ]
         fig.legend(handles=handles, loc="upper right", fontsize=7.5, frameon=False)
         ax.set_title(title, fontsize=9, loc="left")
