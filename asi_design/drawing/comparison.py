@@ -22,8 +22,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from asi_design.drawing.figures import COLORS, DPI, Interval, draw_harm_density
-from asi_design.drawing.palette import ACCENT, ACCENT_LABEL, Change, plan_changes
-from asi_design.drawing.plan_view import OVERLAY_ZORDER, add_geom, draw_plan, figure_size
+from asi_design.drawing.palette import draw_changes, plan_changes
+from asi_design.drawing.plan_view import OVERLAY_ZORDER, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.sim.records import EpisodeRecord
@@ -99,29 +99,6 @@ def _mark_blocked(ax, plan: FloorPlan, blocked: Sequence[str]) -> None:
             )
 
 
-def _draw_changes(ax, changes: Sequence[Change]) -> None:
-    """Each change outlined and filled in :data:`~asi_design.drawing.palette.ACCENT`, with a legend entry."""
-    if not changes:
-        return
-    for c in changes:
-        add_geom(
-            ax,
-            c.geometry.buffer(0.2),
-            facecolor=ACCENT,
-            edgecolor=ACCENT,
-            linewidth=1.2,
-            alpha=0.6,
-            zorder=OVERLAY_ZORDER + 2,
-        )
-    ax.legend(
-        handles=[Patch(facecolor=ACCENT, edgecolor=ACCENT, alpha=0.6, label=ACCENT_LABEL)],
-        loc="lower left",
-        fontsize=6.5,
-        frameon=True,
-        framealpha=0.85,
-    )
-
-
 def _colour_bar(fig: Figure, im, label: str) -> None:
     """Panels to the left, one shared colour bar on the right."""
     fig.subplots_adjust(left=0.01, right=0.9, top=0.94, bottom=0.02, wspace=0.05, hspace=0.15)
@@ -145,7 +122,7 @@ def harm_maps(panels: Sequence[Panel], *, bin_m: float = 1.5, columns: int = 3) 
             im = draw_harm_density(ax, np.ma.masked_less_equal(d, 0), ext, vmax)
             _mark_blocked(ax, plan, blocked)
             if k:  # what this variant changes against the first panel's plan, in the reserved colour
-                _draw_changes(ax, plan_changes(plans[0], plan, base_blocked=base_blocked, blocked=blocked))
+                draw_changes(ax, plan_changes(plans[0], plan, base_blocked=base_blocked, blocked=blocked))
             harmed = sum(r.harmed for r in recs)
             ax.set_title(f"{label}: {harmed / max(len(recs), 1):.1f} harmed per run", fontsize=8.5, loc="left")
         _colour_bar(fig, im, "harmed per run per m²")

@@ -26,6 +26,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from asi_design.drawing.palette import draw_changes, plan_changes
 from asi_design.drawing.plan_view import OVERLAY_ZORDER, PlanArtists, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.building import SHEET_GAP, storey_sheets
@@ -345,10 +346,13 @@ def trajectory_grid(
     pw = 4.2
     with rc_context(_RC):
         fig = _figure(pw * cols, (pw * aspect + 0.45) * rows)
+        first = apply_elements(panels[0][1])
         for k, (label, plan, blocked, recs) in enumerate(panels):
             ax = fig.add_subplot(rows, cols, k + 1)
             plan = apply_elements(plan)
             draw_plan(ax, plan, labels=False, decorations=False)
+            if k:  # what the variant changes against the first panel's, in the reserved colour
+                draw_changes(ax, plan_changes(first, plan, base_blocked=panels[0][2], blocked=blocked))
             segs = [np.asarray(r.shooter_trajectory, float) for r in recs if len(r.shooter_trajectory) > 1]
             alpha = float(np.clip(6.0 / max(len(recs), 1) ** 0.75, 0.06, 0.6))
             if segs:

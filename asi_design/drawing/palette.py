@@ -13,13 +13,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import shapely
+from matplotlib.patches import Patch
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
+from asi_design.drawing.plan_view import OVERLAY_ZORDER, add_geom
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
 
-__all__ = ["ACCENT", "ACCENT_LABEL", "Change", "plan_changes"]
+__all__ = ["ACCENT", "ACCENT_LABEL", "Change", "draw_changes", "plan_changes"]
 
 ACCENT = "#0050d0"
 ACCENT_LABEL = "the design's change"
@@ -63,3 +65,23 @@ def plan_changes(
 def union(changes: Sequence[Change]) -> BaseGeometry | None:
     """Every change's geometry as one shape (``None`` for none)."""
     return shapely.union_all([c.geometry for c in changes]) if changes else None
+
+
+def draw_changes(ax, changes: Sequence[Change], *, legend: bool = True) -> None:
+    """Each change on a plan view's axes, filled and outlined in :data:`ACCENT` above the plan's
+    overlays, and (``legend``) its legend entry in the panel's corner."""
+    if not changes:
+        return
+    for c in changes:
+        add_geom(
+            ax,
+            c.geometry.buffer(0.2),
+            facecolor=ACCENT,
+            edgecolor=ACCENT,
+            linewidth=1.2,
+            alpha=0.6,
+            zorder=OVERLAY_ZORDER + 2,
+        )
+    if legend:
+        handle = Patch(facecolor=ACCENT, edgecolor=ACCENT, alpha=0.6, label=ACCENT_LABEL)
+        ax.legend(handles=[handle], loc="lower left", fontsize=6.5, frameon=True, framealpha=0.85)
