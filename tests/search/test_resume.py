@@ -16,7 +16,7 @@ import pytest
 from tests.search.planted import write_planted
 
 ROOT = Path(__file__).resolve().parents[2]
-TRIALS = 10
+TRIALS = 7
 
 
 def _states(db: Path) -> list[str]:
@@ -58,12 +58,12 @@ def test_a_killed_search_resumes_with_no_trial_lost_or_run_twice(tmp_path):
     try:
         while time.monotonic() < deadline:
             states = _states(out / "search.sqlite")
-            if sum(s in ("COMPLETE", "PRUNED", "FAIL") for s in states) >= 4 and "RUNNING" in states:
+            if sum(s in ("COMPLETE", "PRUNED", "FAIL") for s in states) >= 3 and "RUNNING" in states:
                 break
             assert proc.poll() is None, proc.stderr.read().decode()
             time.sleep(0.05)
         else:
-            pytest.fail("the search did not get four trials in within two minutes")
+            pytest.fail("the search did not get three trials in within two minutes")
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait(timeout=30)

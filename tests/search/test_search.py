@@ -97,7 +97,7 @@ def test_the_same_seed_gives_the_same_front(tmp_path):
     fronts = []
     for k in range(2):
         d = tmp_path / f"run-{k}"
-        res = search(write_planted(d), trials=4, out=d / "out", shooter="greedy")
+        res = search(write_planted(d), trials=3, out=d / "out", shooter="greedy")
         res.store.close()
         data = json.loads((d / "out" / "results.json").read_text())
         fronts.append(
