@@ -245,6 +245,15 @@
     buildRun(parseInt(runSelect.value, 10), parseFloat(slider.value));
   });
   slider.addEventListener("input", update);
+  // Arrow keys step one second (Shift: ten), not the slider's 0.1 s: 3,000 keys a run otherwise.
+  slider.addEventListener("keydown", function (ev) {
+    var d = {ArrowRight: 1, ArrowUp: 1, ArrowLeft: -1, ArrowDown: -1}[ev.key];
+    if (!d) { return; }
+    ev.preventDefault();
+    var t = (parseFloat(slider.value) || 0) + d * (ev.shiftKey ? 10 : 1);
+    slider.value = Math.max(0, Math.min(parseFloat(slider.max), Math.round(t * 10) / 10));
+    update();
+  });
   play.addEventListener("click", function () { setPlaying(!playing); });
 
   // "#replay:run=2,t=60" opens run 2 at 60 s (links and screenshots)

@@ -150,13 +150,19 @@ def test_report_replay_plays_in_chromium(chromium, run_cli, small_yaml, tmp_path
     assert f"harmed so far: {run['counts']['harmed']} of {run['counts']['harmed']}" in end["status"]
 
     first_harm = min(run["harms"]["t"])
-    _drag(chromium, slider, max(0.0, round(first_harm - 0.3, 1)))  # near the first harm, then key by key
-    for _ in range(3):  # 0.1 s a key
+    before = max(0.0, round(first_harm - 2.0, 1))
+    _drag(chromium, slider, before)  # two seconds before the first harm, then key by key
+    for _ in range(3):  # one second a key
         slider.send_keys(Keys.ARROW_RIGHT)
     at = _state(chromium)
-    assert at["time"] == pytest.approx(max(0.0, round(first_harm - 0.3, 1)) + 0.3, abs=0.051)
+    assert at["time"] == pytest.approx(min(before + 3.0, run["duration"]), abs=0.051)
     assert at["harms"] >= 1
     assert at["harms"] == sum(t <= at["time"] + 1e-9 for t in run["harms"]["t"])
+    slider.send_keys(Keys.ARROW_LEFT)
+    assert _state(chromium)["time"] == pytest.approx(at["time"] - 1.0, abs=0.051)
+    slider.send_keys(Keys.HOME)
+    slider.send_keys(Keys.SHIFT, Keys.ARROW_RIGHT)  # Shift: ten seconds
+    assert _state(chromium)["time"] == pytest.approx(min(10.0, run["duration"]), abs=0.051)
 
     slider.send_keys(Keys.HOME)
     play = chromium.find_element(By.ID, "replay-play")
@@ -200,8 +206,8 @@ def test_occupant_frames_are_drawn_by_state(chromium, small_plan, tmp_path):
     s0 = _state(chromium)
     assert [o["state"] for o in s0["occupants"]] == ["walking", "frozen"] and all(o["shown"] for o in s0["occupants"])
     assert s0["occupants"][0]["cx"] == pytest.approx(2.0)
-    _drag(chromium, slider, 5.8)
-    slider.send_keys(Keys.ARROW_RIGHT, Keys.ARROW_RIGHT)  # 6 s
+    _drag(chromium, slider, 4.0)
+    slider.send_keys(Keys.ARROW_RIGHT, Keys.ARROW_RIGHT)  # 6 s: one second a key
     s6 = _state(chromium)
     assert s6["occupants"][0]["cx"] == pytest.approx(2 + 6 * 0.6, abs=1e-6)  # 6 m in 10 s, interpolated
     assert s6["occupants"][1]["state"] == "harmed" and s6["occupants"][1]["fill"] != s0["occupants"][1]["fill"]
