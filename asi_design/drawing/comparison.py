@@ -21,7 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from asi_design.drawing.figures import COLORS, DPI, Interval, draw_harm_density
+from asi_design.drawing.figures import _RC, COLORS, DPI, Interval, draw_harm_density
 from asi_design.drawing.palette import draw_changes, plan_changes
 from asi_design.drawing.plan_view import OVERLAY_ZORDER, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
@@ -41,12 +41,7 @@ __all__ = [
 #: One variant to draw: ``(label, plan, blocked exits, records)``.
 Panel = tuple[str, FloorPlan, Sequence[str], Sequence[EpisodeRecord]]
 
-_STYLE = {
-    "font.size": 8.5,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "text.hinting": "no_hinting",
-}  # as figures._RC
+_STYLE = {**_RC, "font.size": 8.5}  # the report figures' style, a little smaller for small multiples
 _PALETTE = ("#4d4d4d", "#2c6fbb", "#e08214", "#1a9641", "#8e44ad", "#c0392b", "#17becf", "#7f7f7f", "#bcbd22")
 
 

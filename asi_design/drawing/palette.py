@@ -12,7 +12,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import shapely
 from matplotlib.patches import Patch
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
@@ -60,11 +59,6 @@ def plan_changes(
         if w is not None and abs(w - d.width) > 1e-6:
             out.append(Change(f"door {d.width:g} m", Point(d.at).buffer(max(d.width / 2, 0.4))))
     return out
-
-
-def union(changes: Sequence[Change]) -> BaseGeometry | None:
-    """Every change's geometry as one shape (``None`` for none)."""
-    return shapely.union_all([c.geometry for c in changes]) if changes else None
 
 
 def draw_changes(ax, changes: Sequence[Change], *, legend: bool = True) -> None:

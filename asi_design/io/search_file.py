@@ -60,6 +60,7 @@ __all__ = [
     "Racing",
     "SearchFile",
     "SearchFileError",
+    "is_range",
     "read_search_file",
 ]
 
@@ -94,6 +95,15 @@ _CHANGE = {"name", "element", "lockable_room", "add_exit", "door_width", "places
 _CHANGE |= {"cost", "excludes", "step"}
 _RACING = {"start", "step", "max_runs", "final_max_runs", "alpha", "screen"}
 _CONSTRAINTS = {"ibc_occupant_limit", "min_exit_width", "validate"}
+
+
+def is_range(value: Any) -> bool:
+    """Whether a parameter's value is written as a range ``[low, high]`` (two numbers)."""
+    return (
+        isinstance(value, (list, tuple))
+        and len(value) == 2
+        and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
+    )
 
 
 class SearchFileError(PlanFormatError):
@@ -382,11 +392,7 @@ class _Reader:
                     self.keys(v, {"choices"}, at)
                     if not isinstance(v.get("choices"), list) or not v["choices"]:
                         self.fail(f"{at}.choices", "expected a non-empty list of values")
-                elif (
-                    isinstance(v, list)
-                    and len(v) == 2
-                    and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
-                ):
+                elif is_range(v):
                     self.range(v, at)
             out["params"] = dict(params)
         elif kind in ("lockable_room", "door_width"):

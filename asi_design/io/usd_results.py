@@ -206,10 +206,10 @@ def _match(items, features, reader: StageReader, point, *, reach) -> dict[str, U
     return out
 
 
-def _local_copy(src: Path, folder: Path) -> Path:
-    """``src`` as ``folder/plan<suffix>``: the file itself when its stage is that one layer, else the
-    composed stage flattened into ``plan.usda`` (sublayers and references resolved, nothing outside)."""
-    stage = open_stage(src)
+def _local_copy(src: Path, stage: Usd.Stage, folder: Path) -> Path:
+    """``src`` (open as ``stage``) as ``folder/plan<suffix>``: the file itself when its stage is that
+    one layer, else the composed stage flattened into ``plan.usda`` (sublayers and references
+    resolved, nothing outside)."""
     used = [lyr for lyr in stage.GetUsedLayers() if not lyr.anonymous]
     if len(used) == 1:
         dst = folder / f"plan{src.suffix.lower()}"
@@ -223,9 +223,8 @@ def _local_copy(src: Path, folder: Path) -> Path:
     return dst
 
 
-def _same_elements(base: Path, plan: FloorPlan) -> bool:
-    """Whether the stage at ``base`` lists exactly ``plan``'s design elements (``asi:elements``)."""
-    stage = open_stage(base)
+def _same_elements(stage: Usd.Stage, plan: FloorPlan) -> bool:
+    """Whether ``stage`` lists exactly ``plan``'s design elements (``asi:elements``)."""
     root = stage.GetDefaultPrim()
     text = root.GetAttribute("asi:elements").Get(_TIME) if root and root.HasAttribute("asi:elements") else None
     try:
@@ -446,10 +445,11 @@ def write_results_layer(path: str | Path, plan: FloorPlan, data: Mapping[str, An
     """
     path = Path(path)
     src = Path(plan.source) if plan.source else None
-    if src is not None and src.suffix.lower() in _USD and src.exists() and _same_elements(src, plan):
+    stage_in = open_stage(src) if src is not None and src.suffix.lower() in _USD and src.exists() else None
+    if src is not None and stage_in is not None and _same_elements(stage_in, plan):
         # A copy of the input stage beside the layer, so that the report folder can be moved,
         # zipped or mailed and still open (a path out of the folder would not travel with it).
-        base_path = _local_copy(src, path.parent)
+        base_path = _local_copy(src, stage_in, path.parent)
         sub = base_path.name
     else:
         base_path = path.parent / "plan.usda"

@@ -23,7 +23,7 @@ import numpy as np
 
 from asi_design.analysis._dist import t_ppf
 
-__all__ = ["Interval", "paired_interval", "race_step", "worse_than"]
+__all__ = ["Interval", "equivalent", "paired_interval", "race_step", "worse_than"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -65,6 +65,12 @@ def worse_than(best: np.ndarray, cand: np.ndarray, *, sign: int, alpha: float = 
     """Whether ``cand`` is shown worse than ``best`` (paired, at ``alpha``); ``sign`` +1 where lower is better."""
     iv = paired_interval(best, cand, alpha=alpha)
     return (iv.low > 0) if sign > 0 else (iv.high < 0)
+
+
+def equivalent(a: np.ndarray, b: np.ndarray, *, margin: float, alpha: float = 0.05) -> bool:
+    """Two one-sided tests, paired: ``b - a`` lies within ``+-margin`` (the ``1 - 2 alpha`` interval inside it)."""
+    iv = paired_interval(a, b, alpha=2 * alpha)
+    return iv.n >= 2 and -margin < iv.low and iv.high < margin
 
 
 def race_step(

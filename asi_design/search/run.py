@@ -8,7 +8,7 @@ The loop, for ``trials`` candidates (``jobs`` of them at a time):
 2. The race (:mod:`asi_design.search.race`): the candidate's first ``racing.start`` runs, then
    ``racing.step`` more a round, paired run by run with the baseline's (common random numbers);
    after each round its difference goes to Optuna as an intermediate value, and a candidate
-   shown worse than the best so far is pruned (Optuna's pruner, :class:`_RacePruner`).
+   shown worse than the best so far is pruned (Optuna's pruner, :func:`_race_pruner`).
 3. After the trials, the best designs (the Pareto front with several objectives) run on until
    each one's paired 95 % CI against the baseline is within +-``precision``.
 
@@ -46,7 +46,7 @@ from asi_design.runs.execute import run_batch
 from asi_design.runs.metrics import plugin_metrics
 from asi_design.runs.store import RunStore
 from asi_design.runs.variant import Batch, Variant, make_variant
-from asi_design.search.race import Interval, paired_interval, race_step, worse_than
+from asi_design.search.race import Interval, equivalent, paired_interval, race_step, worse_than
 from asi_design.search.space import Design, DesignSpace, Invalid
 from asi_design.world.build import build_world
 from asi_design.world.check import design_check
@@ -107,16 +107,6 @@ class SearchResult:
     config: dict[str, Any] = field(default_factory=dict)
 
 
-class _RacePruner:
-    """Optuna's pruner interface over the race's verdicts: a trial is pruned when the race said ``worse``."""
-
-    def __init__(self):
-        self.worse: set[int] = set()
-
-    def prune(self, study, trial) -> bool:  # optuna.pruners.BasePruner's one method
-        return trial.number in self.worse
-
-
 class _Runs:
     """The runs of every design variant, simulated on demand and read back as arrays."""
 
@@ -151,6 +141,14 @@ class _Runs:
             arr = np.array([fill if x is None or math.isnan(x) else float(x) for x in raw], float)
             got[metric] = have = np.concatenate([have, arr * 100.0 if metric in _RATES else arr])
         return have[:n]
+
+    def series(self, vs: list[Variant], n: int, metric: str, *, sign: int, against: str) -> np.ndarray:
+        """A design's objective per run over its shooters' variants ``vs``: their mean, or the worst
+        shooter's (the one whose mean is worst; ``sign`` +1 where lower is better)."""
+        rows = np.stack([self.values(v, metric, n) for v in vs])
+        if len(vs) == 1 or against == "mean":
+            return rows.mean(axis=0)
+        return rows[int(np.argmax(sign * rows.mean(axis=1)))]
 
 
 def _optuna():
@@ -265,18 +263,9 @@ def run_search(
         return same_world.setdefault(_world_key(vs[0]), vs)
 
     def series(vs: list[Variant], n: int) -> np.ndarray:
-        """The design's objective per run: over shooters, the mean or the worst shooter's (by its mean)."""
-        rows = np.stack([runs.values(v, metric, n) for v in vs])
-        if len(vs) == 1 or sf.against == "mean":
-            return rows.mean(axis=0)
-        worst = int(np.argmax(sign * rows.mean(axis=1)))
-        return rows[worst]
+        return runs.series(vs, n, metric, sign=sign, against=sf.against)
 
-    def need(vs: list[Variant], n: int) -> np.ndarray:
-        runs.ensure([(v, n) for v in vs + base_variants])
-        return series(vs, n)
-
-    pruner = _RacePruner()
+    pruner = _race_pruner(optuna)
     storage = _storage(optuna, out / "search.sqlite")
     directions = [OBJECTIVES[o] for o in sf.objectives]
     study = optuna.create_study(
@@ -285,7 +274,7 @@ def run_search(
         load_if_exists=True,
         directions=directions,
         sampler=_sampler(optuna, sf, seed, random),
-        pruner=_as_optuna_pruner(optuna, pruner),
+        pruner=pruner,
     )
     TrialState = optuna.trial.TrialState
     interrupted = 0
@@ -365,10 +354,7 @@ def run_search(
                     done += 1
                     continue
                 trial.set_user_attr("design", design.to_dict())
-                if not design.changes:  # every switch off: the baseline itself
-                    generation.append([trial, design, base_variants, rc.start])
-                else:
-                    generation.append([trial, design, vs, rc.start])
+                generation.append([trial, design, vs or base_variants, rc.start])  # no change: the baseline
             active = list(generation)
             while active:
                 runs.ensure([(v, n) for _, _, vs, n in active for v in vs + base_variants])
@@ -397,9 +383,8 @@ def run_search(
                         item[3] = min(n + rc.step, rc.max_runs)
                         still.append(item)
                         continue
-                    values = _values(sf, design, iv)
+                    trial.set_user_attr("runs", n)
                     if step == "worse":
-                        trial.set_user_attr("runs", n)
                         study.tell(trial, state=TrialState.PRUNED)
                         tr = TrialResult(
                             number=trial.number,
@@ -410,7 +395,7 @@ def run_search(
                             stop="worse than the best so far",
                         )
                     else:
-                        trial.set_user_attr("runs", n)
+                        values = _values(sf, design, iv)
                         study.tell(trial, values)
                         tr = TrialResult(
                             number=trial.number,
@@ -460,7 +445,11 @@ def run_search(
                 tr.stop = "final race: shown worse than a better design"
                 continue
             twin = next(
-                (g for g in rivals if racing and _equivalent(series(g[1], g[2]), series(vs, n), precision, rc.alpha)),
+                (
+                    g
+                    for g in rivals
+                    if racing and equivalent(series(g[1], g[2]), series(vs, n), margin=precision, alpha=rc.alpha)
+                ),
                 None,
             )
             if twin is not None:  # no better than a design it cannot be told from: a duplicate
@@ -492,12 +481,6 @@ def run_search(
         interrupted_trials=interrupted,
         config=config | {"package_version": __version__},
     )
-
-
-def _equivalent(a: np.ndarray, b: np.ndarray, margin: float, alpha: float) -> bool:
-    """Two one-sided tests, paired: ``b - a`` lies within ``+-margin`` (the 1 - 2 alpha interval inside it)."""
-    iv = paired_interval(a, b, alpha=2 * alpha)
-    return iv.n >= 2 and -margin < iv.low and iv.high < margin
 
 
 def _world_key(v: Variant) -> str:
@@ -537,12 +520,16 @@ def _storage(optuna, path: Path):
     return storage
 
 
-def _as_optuna_pruner(optuna, race: _RacePruner):
+def _race_pruner(optuna):
+    """Optuna's pruner over the race's verdicts: a trial is pruned once the race put it in ``worse``
+    (shown worse than the best design so far)."""
+
     class RacePruner(optuna.pruners.BasePruner):
-        """Prunes the trials the race showed worse than the best design so far."""
+        def __init__(self):
+            self.worse: set[int] = set()
 
         def prune(self, study, trial) -> bool:
-            return race.prune(study, trial)
+            return trial.number in self.worse
 
     return RacePruner()
 
@@ -644,11 +631,6 @@ def _front(sf: SearchFile, trials: list[TrialResult]) -> list[TrialResult]:
     return unique
 
 
-def search_json(res: SearchResult) -> str:
-    """results.json's trial list as canonical JSON (the same seed gives the same bytes)."""
-    return canonical_json([t.to_dict() for t in res.trials])
-
-
 @dataclass(frozen=True, kw_only=True)
 class FullPrecision:
     """What running every trial of a search to full precision takes (the race's reference)."""
@@ -673,12 +655,7 @@ def full_precision(res: SearchResult, *, jobs: int | None = None) -> FullPrecisi
     base = res.variants["baseline"]
 
     def series(vs, n):
-        rows = np.stack([runs.values(v, metric, n) for v in vs])
-        return (
-            rows.mean(axis=0)
-            if len(vs) == 1 or sf.against == "mean"
-            else rows[int(np.argmax(sign * rows.mean(axis=1)))]
-        )
+        return runs.series(vs, n, metric, sign=sign, against=sf.against)
 
     designs = {  # each distinct world once: designs of the same raster share their runs
         res.variants[t.design.name][0].name: res.variants[t.design.name]

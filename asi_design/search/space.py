@@ -29,7 +29,7 @@ from asi_design.core.errors import PlanError, UnknownNameError
 from asi_design.core.registry import suggest
 from asi_design.elements.registry import get_element_type
 from asi_design.elements.types import ElementType
-from asi_design.io.search_file import ChangeSpec, SearchFile, SearchFileError
+from asi_design.io.search_file import ChangeSpec, SearchFile, SearchFileError, is_range
 from asi_design.plan.floorplan import ElementSpec, Exit, FloorPlan
 
 __all__ = ["Chosen", "Design", "DesignSpace", "Invalid"]
@@ -155,14 +155,14 @@ class DesignSpace:
             if k == place:
                 self._fail(at, f"{k} is where the {etype.kind} goes: give it as places or within")
             p = etype.param(k)
-            values = v["choices"] if isinstance(v, dict) else list(v) if _is_range(v) else [v]
+            values = v["choices"] if isinstance(v, dict) else list(v) if is_range(v) else [v]
             for j, x in enumerate(values):
                 try:
                     p.coerce(x, self.plan)
                 except PlanError as exc:
-                    where = f"{at}.choices[{j}]" if isinstance(v, dict) else f"{at}[{j}]" if _is_range(v) else at
+                    where = f"{at}.choices[{j}]" if isinstance(v, dict) else f"{at}[{j}]" if is_range(v) else at
                     self._fail(where, f"outside its range: {exc.message}")
-            if _is_range(v) and p.type not in ("float", "int"):
+            if is_range(v) and p.type not in ("float", "int"):
                 self._fail(at, f"a range needs a number parameter; {k} is a {p.type}")
         if place is not None and place not in c.params:
             if not c.choices and c.within is None:
@@ -226,7 +226,7 @@ class DesignSpace:
                 for k, v in c.params.items():
                     if isinstance(v, dict):
                         values[k] = trial.suggest_categorical(f"c{i}.{k}", list(v["choices"]))
-                    elif _is_range(v):
+                    elif is_range(v):
                         if ch.etype.param(k).type == "int":
                             values[k] = trial.suggest_int(f"c{i}.{k}", int(v[0]), int(v[1]))
                         else:
@@ -264,7 +264,7 @@ class DesignSpace:
             ch = by[c.change]
             v = dict(c.values)
             if c.kind == "element":
-                params = {k: x for k, x in ch.spec.params.items() if not isinstance(x, dict) and not _is_range(x)}
+                params = {k: x for k, x in ch.spec.params.items() if not isinstance(x, dict) and not is_range(x)}
                 params.update({k: x for k, x in v.items() if k not in ("place", "x", "y")})
                 if "place" in v:
                     params[ch.place_param] = ch.spec.choices[v["place"]]
@@ -317,14 +317,6 @@ class DesignSpace:
 def _door_ids(plan: FloorPlan) -> list[str]:
     """Each door's id, or ``door-K`` (K from 1, in the plan's order) for a door without one, as the world names it."""
     return [d.id or f"door-{k + 1}" for k, d in enumerate(plan.doors)]
-
-
-def _is_range(v: Any) -> bool:
-    return (
-        isinstance(v, (list, tuple))
-        and len(v) == 2
-        and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
-    )
 
 
 def _float(trial, name: str, lo: float, hi: float, step: float) -> float:
