@@ -78,3 +78,96 @@ def close(driver) -> None:
 
 def required() -> bool:
     return os.environ.get(REQUIRE_ENV, "") not in ("", "0")
+
+
+#: What a figure in a report must be as the page shows it (issue 29): no wider in pixels than the
+#: page's content times the device pixel ratio (so a figure is drawn at the size it is shown, not
+#: shrunk threefold with its text), and wholly on the page.
+FIGURES_JS = """
+const main = document.querySelector('main');
+const style = getComputedStyle(main);
+const content = main.clientWidth - parseFloat(style.paddingLeft) - parseFloat(style.paddingRight);
+const box = main.getBoundingClientRect();
+const left = box.left + parseFloat(style.paddingLeft), right = left + content;
+return {content: content, ratio: window.devicePixelRatio, figures: [...document.querySelectorAll('figure img')].map(i => {
+  const r = i.getBoundingClientRect();
+  return {name: i.getAttribute('data-name'), natural: i.naturalWidth, naturalHeight: i.naturalHeight,
+          shown: r.width, left: r.left - left, right: r.right - right, complete: i.complete,
+          textPx: parseFloat(i.getAttribute('data-text-px') || 'NaN'), clipped: i.getAttribute('data-clipped') || ''};
+})};
+"""
+
+
+def report_figures(driver) -> dict:
+    """The open report's content width, pixel ratio and each figure as shown (:data:`FIGURES_JS`)."""
+    return driver.execute_script(FIGURES_JS)
+
+
+def figure_faults(page: dict, *, min_text_px: float = 12.0) -> list[str]:
+    """Every way the report's figures break the page rules, one line each (empty: none).
+
+    A figure is too wide when its natural width exceeds the content width times the pixel ratio;
+    it spills when its box leaves the content box; its text is too small when the smallest font
+    (``data-text-px``: pixels in the PNG) shown at the figure's scale is under 12 CSS px (9 pt).
+    """
+    out = []
+    limit = page["content"] * page["ratio"] + 0.5
+    for f in page["figures"]:
+        scale = f["shown"] / f["natural"] if f["natural"] else 0.0
+        if not f["complete"] or f["natural"] == 0:
+            out.append(f"{f['name']}: not loaded")
+        elif f["natural"] > limit:
+            out.append(f"{f['name']}: {f['natural']} px wide for {page['content']:.0f} px of page")
+        if f["right"] > 0.5 or f["left"] < -0.5:  # left and right: from the content box's edges
+            out.append(f"{f['name']}: spills out of the page's content ({f['left']:.0f}, {f['right']:.0f} px)")
+        if f["textPx"] == f["textPx"] and f["textPx"] * scale < min_text_px - 0.01:
+            out.append(f"{f['name']}: smallest text {f['textPx'] * scale:.1f} px as shown")
+        if f["clipped"]:
+            out.append(f"{f['name']}: text off the canvas: {f['clipped']}")
+    return out
+
+
+def accent_pixels(rgb, accent: str):
+    """Boolean mask of ``rgb``'s pixels in the accent's hue, as a plan draws it at any blend (over the
+    floor, a wall, a heat map): blue well above red and green, as the accent (``#0050d0``) is and
+    nothing else on a plan figure is (``rgb``: ``(h, w, 3)`` uint8)."""
+    import numpy as np
+    from matplotlib.colors import to_rgb
+
+    r, g, b = np.moveaxis(rgb.astype(float) / 255.0, -1, 0)
+    ar, ag, ab = to_rgb(accent)
+    assert ab - max(ar, ag) > 0.5, "the test's mask assumes a blue accent"
+    return (b - np.maximum(r, g) > 0.22) & (b > 0.45)
+
+
+def figure_image(driver, name: str):
+    """The report figure ``name`` (its ``data-name``) as the page holds it: RGB uint8 pixels."""
+    import base64
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    src = driver.execute_script(f"return document.querySelector(\"img[data-name='{name}']\").src")
+    return np.asarray(Image.open(io.BytesIO(base64.b64decode(src.split(",", 1)[1]))).convert("RGB"))
+
+
+def console_errors(driver) -> list[str]:
+    return [e["message"] for e in driver.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+
+
+def screenshot_page(driver, html: Path, png: Path, *, height: int = 1500) -> None:
+    """The top of the report at ``html`` as the reader first sees it, ``height`` CSS px of it, into ``png``."""
+    import time
+
+    driver.set_window_size(1200, height)
+    driver.get(Path(html).resolve().as_uri())
+    time.sleep(0.3)
+    driver.save_screenshot(str(png))
+
+
+def check_report(driver, html: Path) -> list[str]:
+    """Open the report at ``html``; every console error and figure fault (:func:`figure_faults`), one line each."""
+    driver.get(Path(html).resolve().as_uri())
+    faults = figure_faults(report_figures(driver))
+    return [f"console: {e}" for e in console_errors(driver)] + faults

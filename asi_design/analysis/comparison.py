@@ -28,6 +28,7 @@ from asi_design.analysis.report import (
     adapted_paragraph,
     definitions,
     ended_by,
+    incident_marks,
     replay_section,
     setup_paragraph,
     write_results,
@@ -52,6 +53,8 @@ from asi_design.drawing import comparison as cf
 from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
 from asi_design.runs.envelope import main_variants
+from asi_design.runs.replays import replay_run_indices, with_replay_trajectories
+from asi_design.runs.rooms import room_labels
 from asi_design.runs.variant import Batch
 
 __all__ = ["comparison_report", "difference_rows"]
@@ -266,12 +269,23 @@ def comparison_report(
         + note,
     )
     if many:
+        shown = replay_run_indices(runs[0].records or []) if batch.paired else None
         replay_section(
             doc,
             replay_scene(
-                [(vr.name, vr.variant.plan, vr.variant.blocked_exits, vr.records) for vr in runs],
+                [  # each variant's typical and worst runs with occupants (paired: the baseline's, in every variant)
+                    (
+                        vr.name,
+                        vr.variant.plan,
+                        vr.variant.blocked_exits,
+                        with_replay_trajectories(batch, vr.name, vr.records, run_indices=shown),
+                    )
+                    for vr in runs
+                ],
                 runs=2,
                 same_runs=batch.paired,
+                marks=incident_marks(runs[0].variant.sim, runs[0].records),
+                rooms={vr.name: room_labels(vr.variant) for vr in runs},
             ),
             same_runs=batch.paired,
         )

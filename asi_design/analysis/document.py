@@ -20,7 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from asi_design.core.files import atomic_output
-from asi_design.drawing.figures import encode_png, figure_pixels
+from asi_design.drawing.figures import PAGE_PX, encode_png
+from asi_design.drawing.fit import render_for_page
 from asi_design.drawing.replay import REPLAY_CSS, replay_html
 
 __all__ = ["Doc", "text_table"]
@@ -56,13 +57,16 @@ class Doc:
         self.blocks.append(("table", list(headers), [[str(c) for c in r] for r in rows]))
 
     def figure(self, name: str, fig, caption: str) -> None:
-        """Draw ``fig`` now; its PNG is compressed on a background thread while the report goes on."""
-        self.blocks.append(("figure", name, _encoder().submit(encode_png, figure_pixels(fig)), caption))
+        """Draw ``fig`` now, fitted to the page (:func:`~asi_design.drawing.fit.render_for_page`); its
+        PNG is compressed on a background thread while the report goes on."""
+        r = render_for_page(fig)
+        fit = {"text_px": r.min_text_px, "clipped": r.clipped}
+        self.blocks.append(("figure", name, _encoder().submit(encode_png, r.pixels), caption, fit))
 
     def _settled(self) -> list[tuple]:
         """The blocks with every figure's PNG bytes in place (waiting for those still being compressed)."""
         self.blocks = [
-            (b[0], b[1], b[2].result(), b[3]) if b[0] == "figure" and isinstance(b[2], Future) else b
+            (b[0], b[1], b[2].result(), *b[3:]) if b[0] == "figure" and isinstance(b[2], Future) else b
             for b in self.blocks
         ]
         return self.blocks
@@ -109,8 +113,13 @@ class Doc:
                 parts.append(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
             elif b[0] == "figure":
                 data = base64.b64encode(b[2]).decode("ascii")
+                fit = b[4] if len(b) > 4 else {"text_px": float("nan"), "clipped": ()}
+                checks = (
+                    f" data-name='{html.escape(b[1], quote=True)}' data-text-px='{fit['text_px']:.1f}'"
+                    f" data-clipped='{html.escape(' | '.join(fit['clipped']), quote=True)}'"
+                )
                 parts.append(
-                    f"<figure><img alt='{html.escape(b[3], quote=True)}' src='data:image/png;base64,{data}'>"
+                    f"<figure><img{checks} alt='{html.escape(b[3], quote=True)}' src='data:image/png;base64,{data}'>"
                     f"<figcaption>{html.escape(b[3])}</figcaption></figure>"
                 )
             elif b[0] == "box":
@@ -152,7 +161,7 @@ _CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src
 
 _CSS = (
     "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;color:#222;background:#fafafa;margin:0}"
-    "main{max-width:1100px;margin:0 auto;padding:1.5rem 2rem;background:#fff}"
+    f"main{{max-width:{PAGE_PX}px;margin:0 auto;padding:1.5rem 2rem;background:#fff}}"
     "h1{font-size:1.6rem;margin-top:0}h2{font-size:1.25rem;border-bottom:1px solid #ddd;padding-bottom:.2rem;"
     "margin-top:2rem}table{border-collapse:collapse;margin:.8rem 0;font-size:.88rem}"
     "th,td{border:1px solid #ddd;padding:.3rem .6rem;text-align:right}th:first-child,td:first-child"

@@ -20,6 +20,7 @@ from asi_design.analysis.envelope import envelope, envelope_section
 from asi_design.analysis.intervals import BOUNDS_NOTE
 from asi_design.analysis.issues_box import issues_box, issues_json
 from asi_design.analysis.layer import LayerWriter, write_layers
+from asi_design.analysis.room_section import room_section
 from asi_design.analysis.summary import (
     RATES,
     STOREY_OUTCOMES,
@@ -44,6 +45,8 @@ from asi_design.drawing import figures as fg
 from asi_design.drawing.replay import replay_scene
 from asi_design.runs.catchment import Catchments, exit_catchments
 from asi_design.runs.envelope import main_variants
+from asi_design.runs.replays import with_replay_trajectories
+from asi_design.runs.rooms import room_labels
 from asi_design.runs.variant import Batch
 from asi_design.sim.records import OUTCOMES
 
@@ -281,21 +284,22 @@ def replay_section(doc: Doc, scene: dict, *, same_runs: bool = False) -> None:
         )
     else:
         which = f"Played back for each of the {len(variants)} variants: {listed} of that variant."
-    occupants = any(r["occupants"] for r in scene["runs"])
+    occupants = all(r["occupants"] for r in scene["runs"])
     if occupants:
-        which = which.replace(
-            "Played back", "Played back, among the runs whose occupants were recorded (`--trajectories`)", 1
+        which += (
+            " Chosen over all the runs; their occupants are drawn whatever `--trajectories` says (the report "
+            "simulates those runs again with every occupant recorded, and checks they are the stored runs)."
         )
     doc.p(
-        which + " Drag the slider or press Play; the line is the shooter's path so far, each red dot someone "
+        which + " Drag the slider or press Play; the line is the shooter's path so far, each wine-red dot someone "
         "harmed there at that time"
         + (
-            "; each occupant is a dot coloured by its state (waiting, walking, in a "
-            "hiding place, harmed) until it leaves through an exit."
+            "; each occupant is a dot coloured by its state (waiting, walking, in a hiding place, harmed) "
+            "until it leaves through an exit, where it is counted."
             if occupants
-            else ". Occupants' own paths were not recorded (`--trajectories N` records "
-            "those of the first N runs), so they are not drawn."
+            else ". Occupants' own paths were not recorded for some of these runs, so they are not drawn there."
         )
+        + (" Switch the design with the design menu." if len(variants) > 1 else "")
     )
     doc.replay(scene, "*An animated replay of these runs (shooter, harms, exits, time slider) is in report.html.*")
 
@@ -323,9 +327,10 @@ def _catchment_section(doc: Doc, v, s: Mapping[str, Any]) -> None:
     doc.h("Exit catchments")
     doc.figure(
         "exit_catchments",
-        fg.exit_catchments(v.plan, c.image, c.extent, c.exits, blocked=v.blocked_exits),
+        fg.exit_catchments(v.plan, c.image, c.extent, c.exits, blocked=v.blocked_exits, labels=room_labels(v)),
         "The building graph's rooms, corridor segments and doors, each coloured by the exit most of its floor "
-        "is nearest to by walking distance (docs/occupants.md, the building graph).",
+        "is nearest to by walking distance (docs/occupants.md, the building graph), with the rooms' names as "
+        "the tables give them (small rooms and crowded corridors unnamed).",
     )
     doc.table(
         ["exit", "rooms in its catchment", "their floor, m2 (share)", "evacuees per run (share)"],
@@ -418,7 +423,15 @@ def evaluate_report(
             ],
         )
     envelope_section(doc, env)
-    replay_section(doc, replay_scene([(v.name, v.plan, v.blocked_exits, vr.records)]))
+    shown = with_replay_trajectories(batch, v.name, vr.records)  # its typical and worst runs with occupants
+    replay_section(
+        doc,
+        replay_scene(
+            [(v.name, v.plan, v.blocked_exits, shown)],
+            rooms={v.name: room_labels(v)},
+            marks=incident_marks(v.sim, vr.records),
+        ),
+    )
     doc.h("Where the shooter went")
     doc.figure(
         "trajectories",
@@ -453,6 +466,7 @@ def evaluate_report(
         [[n, f"{u['mean_per_run']:.2f}", str(u["total"])] for n, u in s["exits_used"].items()],
     )
     _catchment_section(doc, v, s)
+    room_section(doc, v, vr.records)
     if s["hiding_places"]:
         doc.h("Hiding places")
         doc.table(

@@ -13,6 +13,7 @@ with its 95 % CI. Like :mod:`asi_design.drawing.figures` they take numbers alrea
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -21,8 +22,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from asi_design.drawing.figures import _RC, COLORS, DPI, Interval, draw_harm_density
-from asi_design.drawing.palette import draw_changes, plan_changes
+from asi_design.drawing.changes import draw_changes, plan_changes
+from asi_design.drawing.figures import _RC, COLORS, DPI, PAGE_IN, Interval, draw_harm_density, rate_colour
+from asi_design.drawing.palette import COLOURS as PALETTE
+from asi_design.drawing.palette import VARIANT_COLOURS
 from asi_design.drawing.plan_view import OVERLAY_ZORDER, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
@@ -42,7 +45,7 @@ __all__ = [
 Panel = tuple[str, FloorPlan, Sequence[str], Sequence[EpisodeRecord]]
 
 _STYLE = {**_RC, "font.size": 8.5}  # the report figures' style, a little smaller for small multiples
-_PALETTE = ("#4d4d4d", "#2c6fbb", "#e08214", "#1a9641", "#8e44ad", "#c0392b", "#17becf", "#7f7f7f", "#bcbd22")
+_PALETTE = VARIANT_COLOURS
 
 
 def _canvas(w: float, h: float) -> Figure:
@@ -75,7 +78,8 @@ def _grid(n: int, plan: FloorPlan, columns: int, panel_w: float = 4.0) -> tuple[
     rows = math.ceil(n / cols)
     w, h = figure_size(plan)
     aspect = (h - 0.95) / (w - 3.3)
-    return _canvas(panel_w * cols + 0.9, (panel_w * aspect + 0.5) * rows), rows, cols
+    panel_w = min(panel_w, (PAGE_IN - 1.25) / cols)  # the panels and the colour bar within the page
+    return _canvas(panel_w * cols + 1.25, (panel_w * aspect + 0.5) * rows), rows, cols
 
 
 def _mark_blocked(ax, plan: FloorPlan, blocked: Sequence[str]) -> None:
@@ -86,7 +90,7 @@ def _mark_blocked(ax, plan: FloorPlan, blocked: Sequence[str]) -> None:
                 [e.at[1]],
                 marker="X",
                 markersize=9,
-                color="black",
+                color=PALETTE["blocked_exit"],
                 markeredgecolor="white",
                 markeredgewidth=0.8,
                 zorder=7,
@@ -94,11 +98,26 @@ def _mark_blocked(ax, plan: FloorPlan, blocked: Sequence[str]) -> None:
             )
 
 
+def _wrap(title: str, ax, size: float = 8.5) -> str:
+    """``title`` broken into lines no wider than its panel (about half an em a character)."""
+    width_pt = ax.get_position().width * ax.figure.get_size_inches()[0] * 72
+    return "\n".join(textwrap.wrap(title, max(12, int(width_pt / (0.55 * size))))) or title
+
+
 def _colour_bar(fig: Figure, im, label: str) -> None:
-    """Panels to the left, one shared colour bar on the right."""
-    fig.subplots_adjust(left=0.01, right=0.9, top=0.94, bottom=0.02, wspace=0.05, hspace=0.15)
-    cb = fig.colorbar(im, cax=fig.add_axes((0.92, 0.2, 0.015, 0.6)))
+    """Panels to the left, one shared colour bar on the right, its ticks and label inside the canvas."""
+    W, H = fig.get_size_inches()
+    right = 1 - 1.2 / W  # 1.2 in for the bar (0.12), its tick labels and its label
+    lines = max((ax.get_title(loc="left").count("\n") + 1 for ax in fig.axes), default=1)
+    head = 0.1 + 0.17 * lines  # inches above each panel for its (wrapped) title
+    rows = len({round(ax.get_position().y0, 3) for ax in fig.axes}) or 1
+    panel_h = (H - 0.05 - head * rows) / rows
+    fig.subplots_adjust(
+        left=0.01, right=right, top=1 - head / H, bottom=0.05 / H, wspace=0.05, hspace=head / max(panel_h, 0.1)
+    )
+    cb = fig.colorbar(im, cax=fig.add_axes((right + 0.15 / W, 0.2, 0.12 / W, 0.6)))
     cb.set_label(label, fontsize=8)
+    cb.ax.tick_params(labelsize=7.5)
 
 
 def harm_maps(panels: Sequence[Panel], *, bin_m: float = 1.5, columns: int = 3) -> Figure:
@@ -119,7 +138,9 @@ def harm_maps(panels: Sequence[Panel], *, bin_m: float = 1.5, columns: int = 3) 
             if k:  # what this variant changes against the first panel's plan, in the reserved colour
                 draw_changes(ax, plan_changes(plans[0], plan, base_blocked=base_blocked, blocked=blocked))
             harmed = sum(r.harmed for r in recs)
-            ax.set_title(f"{label}: {harmed / max(len(recs), 1):.1f} harmed per run", fontsize=8.5, loc="left")
+            ax.set_title(
+                _wrap(f"{label}: {harmed / max(len(recs), 1):.1f} harmed per run", ax), fontsize=8.5, loc="left"
+            )
         _colour_bar(fig, im, "harmed per run per m²")
     return fig
 
@@ -145,7 +166,7 @@ def harm_difference_maps(base: Panel, others: Sequence[Panel], *, bin_m: float =
                 np.ma.masked_where(d == 0, d),
                 origin="lower",
                 extent=ext,
-                cmap="RdBu_r",
+                cmap="PiYG_r",
                 vmin=-vmax,
                 vmax=vmax,
                 alpha=0.9,
@@ -156,7 +177,7 @@ def harm_difference_maps(base: Panel, others: Sequence[Panel], *, bin_m: float =
             change = sum(r.harmed for r in recs) / max(len(recs), 1) - sum(r.harmed for r in base[3]) / max(
                 len(base[3]), 1
             )
-            ax.set_title(f"{label} − {base[0]}: {change:+.1f} harmed per run", fontsize=8.5, loc="left")
+            ax.set_title(_wrap(f"{label} − {base[0]}: {change:+.1f} harmed per run", ax), fontsize=8.5, loc="left")
         _colour_bar(fig, im, "change in harmed per run per m²")
     return fig
 
@@ -204,7 +225,7 @@ def exit_usage_by_variant(
         for v in per_variant
     }
     with rc_context(_STYLE):
-        fig = _canvas(max(5.5, 0.45 * len(exits) * max(len(per_variant), 2) + 2.0) + 1.8, 3.4)
+        fig = _canvas(min(max(5.5, 0.45 * len(exits) * max(len(per_variant), 2) + 2.0) + 1.8, PAGE_IN), 3.4)
         ax = fig.add_subplot(1, 1, 1)
         _grouped_bars(ax, exits, series, errors)
         ax.set_ylabel("evacuees per run")
@@ -232,7 +253,7 @@ def hiding_outcomes_by_variant(
     width = 0.8 / max(n, 1)
     x = np.arange(len(places))
     with rc_context(_STYLE):
-        fig = _canvas(max(5.5, 0.5 * len(places) * max(n, 2) + 2.0) + 1.8, 3.4)
+        fig = _canvas(min(max(5.5, 0.5 * len(places) * max(n, 2) + 2.0) + 1.8, PAGE_IN), 3.4)
         ax = fig.add_subplot(1, 1, 1)
         handles = []
         for k, v in enumerate(variants):
@@ -281,20 +302,23 @@ def paired_differences(
     keys = list(panels)
     n = len(labels)
     longest = max((len(s) for s in labels), default=4)
+    label_w = 0.4 + 0.06 * longest
+    cols = max(1, min(len(keys), int((PAGE_IN - label_w) // 2.7)))  # wrapped to fit the report's page
+    rows = math.ceil(len(keys) / cols) if keys else 1
     with rc_context(_STYLE):
-        fig = _canvas(1.2 + 0.06 * longest + 2.9 * len(keys), 1.6 + 0.34 * n)
+        fig = _canvas(label_w + 2.7 * cols, (1.1 + 0.3 * n) * rows + 0.35)
         for k, key in enumerate(keys):
-            ax = fig.add_subplot(1, len(keys), k + 1)
+            ax = fig.add_subplot(rows, cols, k + 1)
             vals = panels[key]
             est = np.array([v[0] for v in vals])
             lo = np.array([v[0] - v[1] if not math.isnan(v[1]) else 0.0 for v in vals])
             hi = np.array([v[2] - v[0] if not math.isnan(v[2]) else 0.0 for v in vals])
             pos = np.arange(n)
-            color = COLORS["evacuation"] if "evac" in key else COLORS["harm"] if "harm" in key else COLORS["neutral"]
+            color = rate_colour(key)
             ax.errorbar(est, pos, xerr=(lo, hi), fmt="o", color=color, capsize=3, markersize=4, linewidth=1)
             ax.ticklabel_format(axis="x", useOffset=False, style="plain")
             ax.axvline(0, color="black", linewidth=0.7)
-            ax.set_yticks(pos, list(labels) if k == 0 else [""] * n)
+            ax.set_yticks(pos, list(labels) if k % cols == 0 else [""] * n)
             ax.set_ylim(n - 0.5, -0.5)
             ax.set_xlabel(f"{key} − {baseline}")
             span = float(np.max(np.abs(np.concatenate([est - lo, est + hi])))) if n else 1.0

@@ -26,7 +26,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from asi_design.drawing.palette import draw_changes, plan_changes
+from asi_design.drawing.changes import accent_handle, draw_changes, element_changes, plan_changes
+from asi_design.drawing.palette import ACCENT_LABEL, HARM_CMAP
+from asi_design.drawing.palette import COLOURS as PALETTE
 from asi_design.drawing.plan_view import OVERLAY_ZORDER, PlanArtists, draw_plan, figure_size
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.building import SHEET_GAP, storey_sheets
@@ -39,6 +41,7 @@ __all__ = [
     "DPI",
     "Interval",
     "draw_harm_density",
+    "draw_rgba",
     "encode_png",
     "evacuation_curve",
     "exit_catchments",
@@ -64,13 +67,26 @@ class Interval(Protocol):
     ci_high: float
 
 
-COLORS = {
-    "evacuation": "#1a9641",
-    "harm": "#c0392b",
-    "sheltered": "#8e44ad",
-    "shooter": "#d7191c",
-    "neutral": "#4d4d4d",
+COLORS = {  # the palette's colours under the names the figures draw by
+    "evacuation": PALETTE["evacuated"],
+    "harm": PALETTE["harmed"],
+    "sheltered": PALETTE["sheltered"],
+    "in_building": PALETTE["in_building"],
+    "shooter": PALETTE["shooter"],
+    "neutral": PALETTE["neutral"],
 }
+
+
+def rate_colour(label: str) -> str:
+    """The palette's colour of an outcome rate by its label (``evacuation rate``, ``harm rate``,
+    ``sheltered``, ``in building``...); neutral grey for anything else."""
+    key = label.lower()
+    for word, name in (("evac", "evacuation"), ("harm", "harm"), ("shelter", "sheltered"), ("building", "in_building")):
+        if word in key:
+            return COLORS[name]
+    return COLORS["neutral"]
+
+
 # Glyphs unhinted: FreeType's auto-hinter is a tenth of a report's figure time, and at the
 # figures' resolution unhinted text reads as well (it is how matplotlib's own image tests draw).
 _RC = {
@@ -83,6 +99,10 @@ _RC = {
 
 
 DPI = 130  # the reports' figures are drawn at this resolution
+#: The report page's content width in CSS pixels, and the widest a report's figure is laid out in
+#: inches at :data:`DPI` (:mod:`asi_design.drawing.fit` checks and fits what is drawn).
+PAGE_PX = 1100
+PAGE_IN = PAGE_PX / DPI
 
 
 def _figure(w: float, h: float) -> Figure:
@@ -123,6 +143,13 @@ def figure_pixels(fig: Figure, *, dpi: int = DPI, pad: float = 0.12) -> np.ndarr
     whole figure twice (once to measure every text), which was a third of the report's figure
     time. The figure is opaque, so RGB (10 % smaller PNGs than RGBA).
     """
+    rgba, _ = draw_rgba(fig, dpi=dpi)
+    return np.ascontiguousarray(_crop(rgba, round(pad * dpi))[..., :3])
+
+
+def draw_rgba(fig: Figure, *, dpi: float = DPI, measure=None):
+    """``(rgba, measured)``: the figure drawn once at ``dpi`` (RGBA uint8, uncropped) and, with
+    ``measure``, ``measure(fig, renderer)`` taken while the drawing's layout holds (else None)."""
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
     before = fig.dpi
     with rc_context(_RC):
@@ -130,9 +157,10 @@ def figure_pixels(fig: Figure, *, dpi: int = DPI, pad: float = 0.12) -> np.ndarr
         try:
             canvas.draw()
             rgba = np.asarray(canvas.buffer_rgba())
+            measured = measure(fig, canvas.get_renderer()) if measure is not None else None
         finally:
             fig.set_dpi(before)
-    return np.ascontiguousarray(_crop(rgba, round(pad * dpi))[..., :3])
+    return rgba, measured
 
 
 def encode_png(rgb: np.ndarray) -> bytes:
@@ -166,21 +194,37 @@ def _blocked_marks(ax, plan: FloorPlan, blocked: Sequence[str]) -> list:
                 [e.at[1]],
                 marker="X",
                 markersize=11,
-                color="black",
+                color=PALETTE["blocked_exit"],
                 markeredgecolor="white",
                 markeredgewidth=1.0,
                 zorder=7,
                 linestyle="none",
             )
     if blocked:
-        handles.append(Line2D([], [], marker="X", color="black", linestyle="none", markersize=8, label="blocked exit"))
+        handles.append(
+            Line2D(
+                [], [], marker="X", color=PALETTE["blocked_exit"], linestyle="none", markersize=8, label="blocked exit"
+            )
+        )
     return handles
+
+
+def _own_changes(axes: Sequence, plan: FloorPlan) -> list:
+    """``plan``'s design elements drawn in the accent on every panel (one design's report: the
+    elements are the change its architect made); their legend entry, or none without elements."""
+    changes = element_changes(plan)
+    for ax in axes:
+        draw_changes(ax, changes, legend=False)
+    return [accent_handle(f"{ACCENT_LABEL}: " + ", ".join(dict.fromkeys(c.label for c in changes)))] if changes else []
 
 
 def _plan_axes(plan: FloorPlan, *, width_extra: float = 3.0):
     """A figure holding the plan at its aspect plus a column on the right for legend and colour bar."""
     w, h = figure_size(plan)
     plot_w, plot_h = w - 3.3, h - 0.95
+    if plot_w + width_extra + 0.2 > PAGE_IN:  # the plan smaller, its text as it is: the page's width
+        f = (PAGE_IN - width_extra - 0.2) / plot_w
+        plot_w, plot_h = plot_w * f, plot_h * f
     W, H = plot_w + width_extra + 0.2, plot_h + 0.75
     fig = _figure(W, H)
     ax = fig.add_axes((0.1 / W, 0.1 / H, plot_w / W, plot_h / H))
@@ -197,9 +241,9 @@ def _panel_axes(plan: FloorPlan, *, width_extra: float = 3.0):
         fig, ax = _plan_axes(plan, width_extra=width_extra)
         return fig, [ax]
     boxes = _storey_boxes(plan)
-    plot_w = 8.0
-    heights = [min(max(plot_w * (b[3] - b[1]) / (b[2] - b[0]), 2.2), 7.0) for b in boxes]
     gap, top, left = 0.42, 0.75, 0.9  # left: room for an exit's label beyond the panel (cropped if blank)
+    plot_w = min(8.0, PAGE_IN - left - width_extra - 0.2)  # within the report's page
+    heights = [min(max(plot_w * (b[3] - b[1]) / (b[2] - b[0]), 2.2), 7.0) for b in boxes]
     W, H = left + plot_w + width_extra + 0.2, sum(heights) + gap * (len(heights) - 1) + top + 0.1
     fig = _figure(W, H)
     axes, y = [], H - top
@@ -269,7 +313,7 @@ def trajectories(
 
     Dense bundles show where the shooter goes in most runs; a single faint line is one run.
     """
-    plan = apply_elements(plan)
+    own, plan = plan, apply_elements(plan)
     n = len(records)
     alpha = float(np.clip(6.0 / max(n, 1) ** 0.75, 0.06, 0.6))
     segs = [
@@ -318,10 +362,12 @@ def trajectories(
                     zorder=OVERLAY_ZORDER + 0.1,
                 )
             marks = _blocked_marks(ax, plan, blocked)
+        changed = _own_changes(axes, own)
         _frame_storeys(plan, axes)
         top = axes[-1]
         handles = (
             _legend_handles(arts)
+            + changed
             + [
                 Line2D([], [], color=COLORS["shooter"], linewidth=1.2, label=f"shooter path ({n} runs)"),
                 Line2D([], [], marker="o", color="black", linestyle="none", markersize=3, label="start"),
@@ -343,7 +389,7 @@ def trajectory_grid(
     rows = math.ceil(n / cols)
     w, h = figure_size(panels[0][1])
     aspect = (h - 0.95) / (w - 3.3)
-    pw = 4.2
+    pw = min(4.2, (PAGE_IN - 0.1) / cols)  # the panels within the report's page
     with rc_context(_RC):
         fig = _figure(pw * cols, (pw * aspect + 0.45) * rows)
         first = apply_elements(panels[0][1])
@@ -375,7 +421,7 @@ def draw_harm_density(ax, density, extent, vmax: float):
         density,
         origin="lower",
         extent=extent,
-        cmap="YlOrRd",
+        cmap=HARM_CMAP,
         vmin=0,
         vmax=vmax,
         alpha=0.85,
@@ -393,7 +439,7 @@ def harm_heatmap(
     title: str | None = None,
 ) -> Figure:
     """Where occupants were harmed: harmed people per run per square metre, over the plan."""
-    plan = apply_elements(plan)
+    own, plan = plan, apply_elements(plan)
     pts = np.array([p for r in records for p in r.harm_positions], float).reshape(-1, 2)
     x0, y0, x1, y1 = plan.outline.bounds
     nx, ny = max(1, math.ceil((x1 - x0) / bin_m)), max(1, math.ceil((y1 - y0) / bin_m))
@@ -409,6 +455,7 @@ def harm_heatmap(
         for ax in axes:
             im = draw_harm_density(ax, masked, (xe[0], xe[-1], ye[0], ye[-1]), vmax)
             marks = _blocked_marks(ax, plan, blocked)
+        changed = _own_changes(axes, own)
         _frame_storeys(plan, axes)
         top = axes[-1]
         pos, W = top.get_position(), fig.get_size_inches()[0]
@@ -416,7 +463,7 @@ def harm_heatmap(
         cb = fig.colorbar(im, cax=cax)
         cb.set_label("harmed per run per m\u00b2", fontsize=8)
         cb.ax.tick_params(labelsize=7)
-        handles = _legend_handles(arts) + marks
+        handles = _legend_handles(arts) + changed + marks
         top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5, frameon=False)
         total = len(pts)
         top.set_title(
@@ -450,7 +497,8 @@ def exit_usage(
             labels.append("main\nentrance" if name == "entrance" else name)
         x = np.arange(len(names))
         colors = [
-            "#bbbbbb" if n in blocked else ("#2c6fbb" if n == "entrance" else COLORS["evacuation"]) for n in names
+            PALETTE["blocked_exit"] if n in blocked else (PALETTE["entrance"] if n == "entrance" else PALETTE["exit"])
+            for n in names
         ]
         ax.bar(x, means, yerr=[lows, highs], color=colors, capsize=3, error_kw={"linewidth": 0.8})
         for xi, m, hi, n in zip(x, means, highs, names):  # above the CI's cap, never struck through by it
@@ -480,12 +528,14 @@ def rate_distributions(
         values: metric label -> per-run values; ``summaries`` the same labels' means and CIs.
     """
     keys = list(values)
+    cols = max(1, min(len(keys), int(PAGE_IN // 3.3)))  # wrapped to fit the report's page
+    rows = math.ceil(len(keys) / cols) if keys else 1
     with rc_context(_RC):
-        fig = _figure(3.3 * len(keys), 3.0)
+        fig = _figure(3.3 * cols, 2.9 * rows + (0.3 if title else 0.0))
         for k, key in enumerate(keys):
-            ax = fig.add_subplot(1, len(keys), k + 1)
+            ax = fig.add_subplot(rows, cols, k + 1)
             v = np.asarray(values[key], float)
-            color = COLORS["evacuation"] if "evac" in key else COLORS["harm"] if "harm" in key else COLORS["sheltered"]
+            color = rate_colour(key)
             bins = _bins(v)
             ax.hist(v, bins=bins, color=color, alpha=0.75, edgecolor="white", linewidth=0.4)
             if v.size:
@@ -500,10 +550,10 @@ def rate_distributions(
                     f"{key}\nM = {s.mean:.1f} %, SD = {0.0 if math.isnan(s.sd) else s.sd:.1f}", fontsize=9, loc="left"
                 )
             ax.set_xlabel("% of occupants")
-            ax.set_ylabel("runs" if k == 0 else "")
+            ax.set_ylabel("runs" if k % cols == 0 else "")
         if title:
             fig.suptitle(title, x=0.01, ha="left", fontsize=10)
-        _margins(fig, left=0.6, bottom=0.5, top=0.55 + (0.3 if title else 0.0), between=0.55)
+        fig.tight_layout()
     return fig
 
 
@@ -524,87 +574,64 @@ def means_ci(
     title: str | None = None,
     horizontal: bool | None = None,
 ) -> Figure:
-    """Means with 95 % CI error bars per group, one panel per metric (the study's Figures 5-6).
+    """Means with 95 % CI per group, one panel per metric (the study's Figures 5-6), as dots and whiskers.
+
+    Each group is a row: the mean a dot, its CI the whisker, the value written clear of the
+    whisker's end. The axis spans the values (not from zero, as bars would have to), so 83 % and
+    82 % look as different as their CIs allow. Panels wrap into rows to fit the report's page,
+    the group names on each row's first panel.
 
     Args:
         labels: group names in display order.
         panels: metric label -> one :class:`Interval` per group (values in percent, unless the
             label ends with its own unit in parentheses: ``visible area (m2)``).
-        horizontal: bars across (default when there are more than six groups, to keep labels legible).
+        horizontal: kept for callers; the groups are always rows.
     """
+    del horizontal
     n = len(labels)
-    horizontal = n > 6 if horizontal is None else horizontal
     keys = list(panels)
+    longest = max((len(s) for s in labels), default=4)
+    label_w = min(0.35 + 0.062 * longest, 3.0)
+    panel_w = 2.75
+    cols = max(1, min(len(keys), int((PAGE_IN - label_w - 0.2) // panel_w)))
+    rows = math.ceil(len(keys) / cols) if keys else 1
+    row_h = 0.75 + 0.26 * n
     with rc_context(_RC):
-        if horizontal:
-            longest = max(len(s) for s in labels)
-            fig = _figure(2.0 + 0.055 * longest * 2 + 3.4 * len(keys), 0.8 + 0.28 * n)
-        else:
-            fig = _figure(max(3.0, 0.9 * n + 1.2) * len(keys), 3.6)
-        axes = [fig.add_subplot(1, len(keys), k + 1) for k in range(len(keys))]
-        for k, (ax, key) in enumerate(zip(axes, keys)):
+        fig = _figure(label_w + panel_w * cols + 0.2, row_h * rows + (0.35 if title else 0.1))
+        for k, key in enumerate(keys):
+            ax = fig.add_subplot(rows, cols, k + 1)
             sums = panels[key]
             means = np.array([s.mean for s in sums])
-            lo = np.array([s.mean - s.ci_low if not math.isnan(s.ci_low) else 0.0 for s in sums])
-            hi = np.array([s.ci_high - s.mean if not math.isnan(s.ci_high) else 0.0 for s in sums])
-            color = (
-                COLORS["evacuation"]
-                if "evac" in key.lower()
-                else COLORS["harm"]
-                if "harm" in key.lower()
-                else COLORS["sheltered"]
-            )
+            lo = np.array([s.ci_low if not math.isnan(s.ci_low) else s.mean for s in sums])
+            hi = np.array([s.ci_high if not math.isnan(s.ci_high) else s.mean for s in sums])
+            color = rate_colour(key)
             unit = "" if key.endswith(")") else " (%)"
             pos = np.arange(n)
-            span = float(np.max(means + hi) - np.min(means - lo)) if n else 1.0
-            low = 0.0  # bars start at zero: a cut axis would exaggerate differences
-            if horizontal:
-                ax.barh(
-                    pos,
-                    means - low,
-                    left=low,
-                    xerr=(lo, hi),
-                    color=color,
-                    alpha=0.8,
-                    capsize=2.5,
-                    error_kw={"linewidth": 0.8},
-                    height=0.65,
-                )
-                ax.set_yticks(pos, labels if k == 0 else [""] * n)
-                ax.invert_yaxis()
-                ax.set_xlabel(f"{key}{unit}")
-                for p, m, h in zip(pos, means, hi):
-                    ax.annotate(
-                        f"{m:.1f}", (m + h, p), xytext=(3, 0), textcoords="offset points", va="center", fontsize=7
-                    )
-                ax.set_xlim(low, float(np.max(means + hi)) + 0.18 * max(span, 2.0))
-            else:
-                ax.bar(
-                    pos,
-                    means - low,
-                    bottom=low,
-                    yerr=(lo, hi),
-                    color=color,
-                    alpha=0.8,
-                    capsize=4,
-                    error_kw={"linewidth": 0.9},
-                    width=0.6,
-                )
-                ax.set_xticks(
-                    pos,
-                    labels,
-                    rotation=0 if max(len(s) for s in labels) < 12 else 25,
-                    ha="center" if max(len(s) for s in labels) < 12 else "right",
-                )
-                ax.set_ylabel(f"{key}{unit}")
-                for p, m, h in zip(pos, means, hi):
-                    ax.annotate(
-                        f"{m:.1f}", (p, m + h), xytext=(0, 3), textcoords="offset points", ha="center", fontsize=7.5
-                    )
-                ax.set_ylim(low, float(np.max(means + hi)) + 0.2 * max(span, 2.0))
-            ax.set_title(key, loc="left", fontsize=10)
+            ax.errorbar(
+                means,
+                pos,
+                xerr=(means - lo, hi - means),
+                fmt="o",
+                color=color,
+                markersize=4.5,
+                capsize=2.5,
+                linewidth=1,
+            )
+            for p, m, h in zip(pos, means, hi):
+                ax.annotate(f"{m:.1f}", (h, p), xytext=(4, 0), textcoords="offset points", va="center", fontsize=7.5)
+            ax.set_yticks(pos, list(labels) if k % cols == 0 else [""] * n, fontsize=8)
+            ax.set_ylim(n - 0.5, -0.5)
+            low, high = (float(lo.min()), float(hi.max())) if n else (0.0, 1.0)
+            span = max(high - low, 1.0)
+            left, right = low - 0.08 * span, high + 0.32 * span  # room on the right for the values
+            if unit and low >= 0:  # a rate: never below 0 %
+                left = max(left, 0.0)
+            ax.set_xlim(left, right)
+            ax.set_xlabel(f"{key}{unit}", fontsize=8)
+            ax.tick_params(axis="x", labelsize=7.5)
+            ax.grid(axis="x", linewidth=0.4, alpha=0.4)
         if title:
-            fig.suptitle(title, x=0.01, ha="left", fontsize=10.5)
+            fig.suptitle(title, x=0.01, ha="left", fontsize=10)
         fig.tight_layout()
     return fig
 
@@ -713,6 +740,7 @@ def exit_catchments(
     *,
     blocked: Sequence[str] = (),
     title: str | None = None,
+    labels: Sequence[tuple[str, float, float]] = (),
 ) -> Figure:
     """Each exit's catchment: the plan's floor coloured by the exit its rooms drain to.
 
@@ -721,6 +749,9 @@ def exit_catchments(
             drains to, -1 elsewhere (:class:`asi_design.runs.catchment.Catchments`).
         extent: ``(xmin, xmax, ymin, ymax)`` of ``image`` in metres.
         exits: the open exits (and the entrance) in the order ``image`` numbers them.
+        labels: ``(name, x, y)`` (m) of rooms to name on the plan, most important first
+            (:func:`asi_design.runs.rooms.room_labels`), so the report's tables can be read off
+            the figure; a label that would overlap one already written is left out.
     """
     plan = apply_elements(plan)
     colours = [_CATCH[i % len(_CATCH)] for i in range(max(len(exits), 1))]
@@ -757,6 +788,25 @@ def exit_catchments(
                     )
             marks = _blocked_marks(ax, plan, blocked)
         _frame_storeys(plan, axes)
+        if labels:  # after the framing: the overlap test measures in the panels' final scale
+            from matplotlib import patheffects
+
+            halo = [patheffects.withStroke(linewidth=2.2, foreground="white")]
+            on = on_building(plan, [(x, y) for _n, x, y in labels]).storey
+            renderer = fig.canvas.get_renderer()
+            for ax in axes:
+                ax.apply_aspect()
+            taken: list = []
+            for (name, x, y), k in zip(labels, on):
+                if not 0 <= k < len(axes):
+                    continue  # on a stair flight: no storey's panel
+                t = axes[k].text(x, y, name, fontsize=7, ha="center", va="center", zorder=7, clip_on=True)
+                t.set_path_effects(halo)
+                box = t.get_window_extent(renderer).expanded(1.05, 1.1)
+                if any(box.overlaps(b) for b in taken):
+                    t.remove()
+                else:
+                    taken.append(box)
         top = axes[-1]
         handles = [Patch(facecolor=colours[i], alpha=0.8, label=name) for i, name in enumerate(exits)]
         handles += _legend_handles(arts) + marks

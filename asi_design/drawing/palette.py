@@ -1,81 +1,80 @@
-"""The colours asi-design draws with that carry a meaning of their own.
+"""One colour language: every state and object asi-design draws has one colour, everywhere.
 
-:data:`ACCENT` is reserved for *what a design changes*: the design elements a variant adds, the
-exits it adds or blocks, the doors it widens. Nothing else on a plan uses it, so a reader finds
-the change at a glance; the search's figures and compare's plan panels draw changes in it, with
-a legend entry. Strong blue, Okabe & Ito's colour-blind safe ``#0072B2``, darkened a little so a
-thin wall stub still shows against the floor.
+The matplotlib figures (:mod:`~asi_design.drawing.plan_view`, :mod:`~asi_design.drawing.figures`,
+:mod:`~asi_design.drawing.comparison`) and the replay's SVG (``replay.js``, which reads the
+scene's ``palette``, :func:`~asi_design.drawing.replay.plan_scene`) take their colours from
+:data:`COLOURS`, so "harmed" is one wine red in a histogram, on a heat map's marker and on an
+occupant's dot in the replay, and a hiding place is the yellow of a sheltered occupant.
+
+The hues are Okabe & Ito's colour-blind safe set (and Paul Tol's wine and cyan where that set
+runs out), chosen so that no two things a reader must tell apart differ by hue alone: the shooter
+(vermillion) and the harmed (wine) differ in lightness too; an exit (bluish green) and the main
+entrance (the same green, much darker); a blocked exit is grey, crossed.
+
+:data:`ACCENT` is reserved for *what a design changes* (design elements a variant adds, exits it
+adds or blocks, doors it widens; :mod:`~asi_design.drawing.changes`): no state or object below
+uses it or a near blue, so the change is found at a glance.
+
+>>> COLOURS["harmed"] == COLOURS["harm_marker"]
+True
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from types import MappingProxyType
 
-from matplotlib.patches import Patch
-from shapely.geometry import Point
-from shapely.geometry.base import BaseGeometry
-
-from asi_design.drawing.plan_view import OVERLAY_ZORDER, add_geom
-from asi_design.elements.apply import apply_elements
-from asi_design.plan.floorplan import FloorPlan
-
-__all__ = ["ACCENT", "ACCENT_LABEL", "Change", "draw_changes", "plan_changes"]
+__all__ = ["ACCENT", "ACCENT_LABEL", "COLOURS", "HARM_CMAP", "VARIANT_COLOURS", "colour"]
 
 ACCENT = "#0050d0"
 ACCENT_LABEL = "the design's change"
 
+_C = {
+    # the plan
+    "floor": "#f4f1ea",
+    "wall": "#1f1f1f",
+    "interior_wall": "#8a8a8a",
+    "door": "#6d6d6d",
+    "exit": "#009e73",
+    "entrance": "#00573f",
+    "blocked_exit": "#5c5c5c",
+    "hiding": "#c99a00",
+    "hiding_fill": "#f6eab4",
+    "obstacle": "#d9c9a8",
+    "obstacle_solid": "#5a5a5a",
+    "room_label": "#333333",
+    # the attacker and what it does
+    "shooter": "#d55e00",
+    "harmed": "#882255",
+    # occupants' states (the replay's, the outcomes' of the figures)
+    "waiting": "#9a9a9a",
+    "walking": "#88ccee",
+    "in_building": "#88ccee",
+    "sheltered": "#c99a00",
+    "evacuated": "#009e73",
+    # what is neither
+    "neutral": "#4d4d4d",
+}
+_C["harm_marker"] = _C["harmed"]
+_C["spawn"] = _C["shooter"]
 
-@dataclass(frozen=True)
-class Change:
-    """One thing a variant changes against the baseline, where it is on the plan."""
+#: Every named colour, read-only: plan objects, the shooter, harms and occupants' states.
+COLOURS = MappingProxyType(_C)
 
-    label: str
-    geometry: BaseGeometry
+#: The heat map of harm: white to the harmed colour's wine, through pinks (matplotlib's ``RdPu``).
+HARM_CMAP = "RdPu"
+
+#: Variants in a comparison's lines and bars, in order: neutral first (the baseline), then
+#: Okabe & Ito's hues that are neither the accent nor a state above.
+VARIANT_COLOURS = ("#4d4d4d", "#e69f00", "#cc79a7", "#117733", "#999933", "#661100", "#6699cc", "#f0e442", "#aa4499")
 
 
-def plan_changes(
-    base: FloorPlan, variant: FloorPlan, *, base_blocked: Sequence[str] = (), blocked: Sequence[str] = ()
-) -> list[Change]:
-    """What ``variant`` (blocking ``blocked``) changes against ``base`` (blocking ``base_blocked``):
-    obstacles it adds (its design elements, built), exits it adds or blocks, doors whose width
-    differs. Both plans are taken with their elements applied.
+def colour(name: str) -> str:
+    """The colour of a state or object by name; an unknown name is a bug, so it raises.
+
+    >>> colour("evacuated")
+    '#009e73'
     """
-    a, b = apply_elements(base), apply_elements(variant)
-    out: list[Change] = []
-    have = [o.area for o in a.obstacles]
-    for o in b.obstacles:
-        if not any(o.area.equals_exact(g, 1e-6) or o.area.symmetric_difference(g).area < 1e-6 for g in have):
-            out.append(Change(o.kind.replace("_", " "), o.area))
-    base_exits = {e.id for e in a.exits}
-    for e in b.exits:
-        if e.id not in base_exits:
-            out.append(Change(f"new exit {e.id}", Point(e.at).buffer(max(e.width / 2, 0.4))))
-        elif e.id in blocked and e.id not in base_blocked:
-            out.append(Change(f"{e.id} blocked", Point(e.at).buffer(0.6)))
-    widths = {(round(d.at[0], 3), round(d.at[1], 3)): d.width for d in a.doors}
-    for d in b.doors:
-        w = widths.get((round(d.at[0], 3), round(d.at[1], 3)))
-        if w is not None and abs(w - d.width) > 1e-6:
-            out.append(Change(f"door {d.width:g} m", Point(d.at).buffer(max(d.width / 2, 0.4))))
-    return out
-
-
-def draw_changes(ax, changes: Sequence[Change], *, legend: bool = True) -> None:
-    """Each change on a plan view's axes, filled and outlined in :data:`ACCENT` above the plan's
-    overlays, and (``legend``) its legend entry in the panel's corner."""
-    if not changes:
-        return
-    for c in changes:
-        add_geom(
-            ax,
-            c.geometry.buffer(0.2),
-            facecolor=ACCENT,
-            edgecolor=ACCENT,
-            linewidth=1.2,
-            alpha=0.6,
-            zorder=OVERLAY_ZORDER + 2,
-        )
-    if legend:
-        handle = Patch(facecolor=ACCENT, edgecolor=ACCENT, alpha=0.6, label=ACCENT_LABEL)
-        ax.legend(handles=[handle], loc="lower left", fontsize=6.5, frameon=True, framealpha=0.85)
+    try:
+        return _C[name]
+    except KeyError:
+        raise KeyError(f"no colour named {name!r} in the palette") from None

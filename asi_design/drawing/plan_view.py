@@ -19,6 +19,7 @@ import numpy as np
 import shapely
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
+from matplotlib.colors import to_rgb
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrow, Patch, PathPatch, Rectangle
 from matplotlib.path import Path as MplPath
@@ -26,6 +27,7 @@ from matplotlib.text import Text
 from shapely.geometry import LineString, Point
 from shapely.geometry.base import BaseGeometry
 
+from asi_design.drawing.palette import COLOURS
 from asi_design.plan.floorplan import Exit, FloorPlan
 from asi_design.plan.geometry import opening_rectangle
 
@@ -52,21 +54,22 @@ _Z = {
     "exit": 4.5,
     "label": 6.0,
 }
-_SPAWN_FILL = (0.84, 0.1, 0.11, 0.08)
-_C = {
-    "floor": "#f4f1ea",
-    "exterior": "#1f1f1f",
-    "interior": "#8a8a8a",
-    "door": "#6d6d6d",
-    "exit": "#1a9641",
-    "entrance": "#2c6fbb",
-    "hiding": "#8e44ad",
-    "hiding_fill": "#efe3f5",
-    "obstacle_solid": "#5a5a5a",
-    "obstacle_clear": "#d9c9a8",
-    "spawn": "#d7191c",
-    "shooter_only": "#e08214",
+_C = {  # the palette's colours under the names this module draws by
+    "floor": COLOURS["floor"],
+    "exterior": COLOURS["wall"],
+    "interior": COLOURS["interior_wall"],
+    "door": COLOURS["door"],
+    "exit": COLOURS["exit"],
+    "entrance": COLOURS["entrance"],
+    "blocked": COLOURS["blocked_exit"],
+    "hiding": COLOURS["hiding"],
+    "hiding_fill": COLOURS["hiding_fill"],
+    "obstacle_solid": COLOURS["obstacle_solid"],
+    "obstacle_clear": COLOURS["obstacle"],
+    "spawn": COLOURS["spawn"],
+    "shooter_only": COLOURS["shooter"],
 }
+_SPAWN_FILL = (*to_rgb(_C["spawn"]), 0.08)
 
 
 #: Obstacle kinds of plain furniture and columns (plan files, the generator), drawn by their flags.
@@ -76,7 +79,7 @@ _PLAIN_KINDS = ("obstacle", "desk")
 #: How design elements' obstacles are drawn, by the obstacle ``kind`` their plugin gives, with
 #: their legend label. Kinds not listed here are drawn by their blocking flags, labelled by kind.
 _ELEMENT_STYLE: dict[str, tuple[dict[str, Any], str]] = {
-    "wing_wall": ({"facecolor": "#c2410c", "edgecolor": "#c2410c", "linewidth": 0.9}, "wing wall"),
+    "wing_wall": ({"facecolor": "#8c564b", "edgecolor": "#8c564b", "linewidth": 0.9}, "wing wall"),
     "corridor_bend": ({"facecolor": "#0f766e", "edgecolor": "#0f766e", "linewidth": 0.9}, "corridor bend"),
     "glazed_partition": (
         {"facecolor": "#a6d8f5", "edgecolor": "#4aa3df", "linewidth": 1.4},
@@ -215,7 +218,7 @@ def draw_plan(ax: Axes, plan: FloorPlan, *, labels: bool = True, decorations: bo
                 "shooter\nspawn",
                 ha="center",
                 va="bottom",
-                fontsize=5.5,
+                fontsize=7,
                 color=_C["spawn"],
                 zorder=_Z["label"],
                 linespacing=0.9,
@@ -249,7 +252,7 @@ def _label_levels(ax: Axes, plan: FloorPlan, unit: float) -> None:
             f"{fl.kind} {fl.stair}: {fl.lower} - {fl.upper}",
             ha="center",
             va="top",
-            fontsize=5.5,
+            fontsize=7,
             color="#333333",
             zorder=_Z["label"],
         )
@@ -514,7 +517,7 @@ def _label_hiding(ax: Axes, plan: FloorPlan) -> dict[str, Text]:
             f"{h.id}\n{cap}",
             ha="center",
             va="center",
-            fontsize=6.5,
+            fontsize=7,
             color=_C["hiding"],
             zorder=_Z["label"],
             bbox=bbox,
@@ -573,7 +576,7 @@ def _draw_decorations(
             ),
         )
     for frac, txt in ((0.0, "0"), (0.5, f"{seg:g}"), (1.0, f"{length:g} m")):
-        ax.text(bx + frac * length, by + 0.55 * unit, txt, ha="center", va="bottom", fontsize=6.5, zorder=_Z["label"])
+        ax.text(bx + frac * length, by + 0.55 * unit, txt, ha="center", va="bottom", fontsize=7, zorder=_Z["label"])
 
     ax0, ay0, ax1, ay1 = place(arrow_w, arrow_h, ("tl", "tr", "br", "bl")).bounds
     cx, shaft = (ax0 + ax1) / 2, (ay1 - ay0) * 0.7

@@ -8,16 +8,18 @@
   if (!node || !root) { return; }
   var data = JSON.parse(node.textContent);
   var NS = "http://www.w3.org/2000/svg";
+  var P = data.palette || {};  // every colour is the palette's (asi_design/drawing/palette.py): none here
   var STATE_COLOURS = {
-    frozen: "#8e44ad", waiting: "#8e44ad", walking: "#2e86de", moving: "#2e86de", evacuating: "#2e86de", hiding: "#d4ac0d",
-    sheltered: "#d4ac0d", evacuated: "#27ae60", harmed: "#c0392b", in_building: "#7f8c8d"
+    frozen: P.waiting, waiting: P.waiting, walking: P.walking, moving: P.walking, evacuating: P.walking,
+    hiding: P.sheltered, sheltered: P.sheltered, evacuated: P.evacuated, harmed: P.harmed, in_building: P.in_building
   };
-  var PALETTE = ["#16a085", "#e67e22", "#34495e", "#9b59b6", "#1abc9c", "#f39c12"];
+  var PALETTE = P.series || [P.neutral];
   var el = function (id) { return root.querySelector("#" + id); };
   var svg = el("replay-svg"), slider = el("replay-slider"), play = el("replay-play");
   var runSelect = el("replay-run"), speedSelect = el("replay-speed"), clock = el("replay-time");
-  var status = el("replay-status"), legend = el("replay-legend");
-  var b = data.bounds, margin = 1.5;
+  var status = el("replay-status"), legend = el("replay-legend"), variantSelect = el("replay-variant");
+  var marksBar = el("replay-marks");
+  var b = data.bounds, margin = 3.5;  // room for the exits' labels and counts beyond the walls
   function frame(bb) {
     svg.setAttribute("viewBox", [bb[0] - margin, -(bb[3] + margin), bb[2] - bb[0] + 2 * margin,
                                  bb[3] - bb[1] + 2 * margin].join(" "));
@@ -51,39 +53,73 @@
   function stateColour(name, i) { return STATE_COLOURS[name] || PALETTE[i % PALETTE.length]; }
 
   var layers = {};
-  ["plan", "trail", "harms", "occupants", "shooter"].forEach(function (n) {
+  ["plan", "trail", "harms", "occupants", "shooter", "labels"].forEach(function (n) {
     layers[n] = make("g", {id: "replay-" + n}, svg);
   });
-  var trail = make("polyline", {fill: "none", stroke: "#c2185b", "stroke-width": 0.18, "stroke-opacity": 0.75,
+  var trail = make("polyline", {fill: "none", stroke: P.shooter, "stroke-width": 0.18, "stroke-opacity": 0.75,
                                 "stroke-linejoin": "round", points: ""}, layers.trail);
-  var shooter = make("circle", {id: "replay-shooter-dot", r: 0.55, fill: "#c2185b", stroke: "#fff",
+  var shooter = make("circle", {id: "replay-shooter-dot", r: 0.55, fill: P.shooter, stroke: "white",
                                 "stroke-width": 0.12}, layers.shooter);
+  var exitCounts = {};  // exit id -> its label's count element
+
+  function text(parent, x, y, size, colour, content, anchor) {  // a label with a white halo, readable on anything
+    var t = make("text", {x: x, y: y, "font-size": size, "text-anchor": anchor || "middle", fill: colour,
+                          stroke: "white", "stroke-width": size * 0.18, "paint-order": "stroke",
+                          "font-family": "system-ui, sans-serif"}, parent);
+    t.textContent = content;
+    return t;
+  }
+  function scaleBar(g, bb) {  // a bar of 5, 10 or 20 m at the frame's lower left
+    var span = bb[2] - bb[0], len = span > 120 ? 20 : (span > 30 ? 10 : 5);
+    var x = bb[0], y = -(bb[1]) + 0.9;
+    make("rect", {x: x, y: y, width: len / 2, height: 0.35, fill: P.wall}, g);
+    make("rect", {x: x + len / 2, y: y, width: len / 2, height: 0.35, fill: "white", stroke: P.wall,
+                  "stroke-width": 0.06}, g);
+    text(g, x + len + 0.4, y + 0.4, 0.9, P.wall, len + " m", "start").setAttribute("class", "scale-bar");
+  }
 
   function drawPlan(plan) {
-    var g = layers.plan;
-    while (g.firstChild) { g.removeChild(g.firstChild); }
-    make("path", {d: pathOf(plan.floor), fill: "#f4f1ea", "fill-rule": "evenodd"}, g);
+    var g = layers.plan, top = layers.labels;
+    [g, top].forEach(function (n) { while (n.firstChild) { n.removeChild(n.firstChild); } });
+    exitCounts = {};
+    make("path", {d: pathOf(plan.floor), fill: P.floor, "fill-rule": "evenodd"}, g);
     plan.hiding.forEach(function (h) {
-      var p = make("path", {d: pathOf(h.polygons), fill: "#f7dc6f", "fill-opacity": 0.55, stroke: "#b7950b",
-                            "stroke-width": 0.05, "fill-rule": "evenodd"}, g);
+      var p = make("path", {d: pathOf(h.polygons), fill: P.hiding_fill, stroke: P.hiding,
+                            "stroke-width": 0.08, "fill-rule": "evenodd"}, g);
       make("title", {}, p).textContent = "hiding place " + h.id;
     });
     plan.obstacles.forEach(function (o) {
-      make("path", {d: pathOf(o.polygons), fill: "#c0a080", "fill-opacity": 0.6, "fill-rule": "evenodd"}, g);
+      make("path", {d: pathOf(o.polygons), fill: P.obstacle, "fill-rule": "evenodd"}, g);
     });
     if (plan.spawn) {
-      make("path", {d: pathOf(plan.spawn), fill: "none", stroke: "#c2185b", "stroke-width": 0.08,
+      make("path", {d: pathOf(plan.spawn), fill: "none", stroke: P.spawn, "stroke-width": 0.08,
                     "stroke-dasharray": "0.3 0.2"}, g);
     }
-    make("path", {d: pathOf(plan.walls), fill: "#3c3c3c", "fill-rule": "evenodd"}, g);
+    make("path", {d: pathOf(plan.walls), fill: P.wall, "fill-rule": "evenodd"}, g);
+    (plan.changes || []).forEach(function (c) {
+      var p = make("path", {d: pathOf(c.polygons), fill: P.accent, "fill-opacity": 0.6, stroke: P.accent,
+                            "stroke-width": 0.08, "fill-rule": "evenodd", "class": "change"}, g);
+      make("title", {}, p).textContent = P.accent_label + ": " + c.label;
+    });
+    (plan.rooms || []).forEach(function (r) {
+      text(top, r.at[0], -r.at[1], 0.75, P.room_label, r.name).setAttribute("class", "room-name");
+    });
+    plan.hiding.forEach(function (h) {
+      var ring = h.polygons[0][0], cx = 0, cy = 0;
+      ring.forEach(function (q) { cx += q[0] / ring.length; cy += q[1] / ring.length; });
+      text(top, cx, -cy, 0.75, P.hiding, h.id + " (" + h.capacity + ")");
+    });
     plan.exits.forEach(function (e) {
-      var colour = e.blocked ? "#c0392b" : (e.role === "main_entrance" ? "#2874a6" : "#229954");
+      var colour = e.blocked ? P.blocked_exit : (e.role === "main_entrance" ? P.entrance : P.exit);
       var p = make("path", {d: pathOf(e.polygons), fill: colour, "class": e.blocked ? "exit blocked" : "exit"}, g);
       make("title", {}, p).textContent = e.id + (e.blocked ? " (blocked)" : "");
-      var label = make("text", {x: e.at[0], y: -e.at[1] - 0.9, "font-size": 1.0, "text-anchor": "middle",
-                                fill: colour}, g);
-      label.textContent = e.id + (e.blocked ? " \u2715" : "");
+      var label = text(top, e.at[0], -e.at[1] - 0.9, 1.0, colour, e.id + (e.blocked ? " \u2715" : ""));
+      if (!e.blocked) {
+        var count = make("tspan", {"class": "exit-count", "data-exit": e.id}, label);
+        exitCounts[e.id] = count;
+      }
     });
+    scaleBar(top, b);
   }
 
   var run = null, marks = [], dots = [], playing = false, last = null;
@@ -93,8 +129,8 @@
     drawPlan(data.plans[run.variant]);
     [layers.harms, layers.occupants].forEach(function (g) { while (g.firstChild) { g.removeChild(g.firstChild); } });
     marks = run.harms.t.map(function (t, i) {
-      var m = make("circle", {cx: run.harms.x[i], cy: -run.harms.y[i], r: 0.35, fill: "#e74c3c",
-                              stroke: "#7b241c", "stroke-width": 0.08, "data-t": t}, layers.harms);
+      var m = make("circle", {cx: run.harms.x[i], cy: -run.harms.y[i], r: 0.35, fill: P.harmed,
+                              stroke: "white", "stroke-width": 0.08, "data-t": t}, layers.harms);
       m.style.display = "none";
       return m;
     });
@@ -107,24 +143,67 @@
         return d;
       });
     }
-    drawLegend(occ);
+    outAt = leavers(data.plans[run.variant], occ);
+    drawLegend(occ, data.plans[run.variant]);
+    drawMarks();
     slider.max = run.duration.toFixed(1);
     slider.value = Math.min(t || 0, run.duration);
     update();
   }
 
-  function drawLegend(occ) {
-    var items = [["#c2185b", "shooter (line: path so far)"], ["#e74c3c", "harmed, where and when"],
-                 ["#229954", "exit"], ["#2874a6", "main entrance"], ["#c0392b", "blocked exit"],
-                 ["#f7dc6f", "hiding place"]];
+  // Each evacuated occupant at the exit its track ends by, with the time it left: [{exit, t}].
+  function leavers(plan, occ) {
+    var open = plan.exits.filter(function (e) { return !e.blocked; }), out = [];
+    if (!occ || !occ.tracks || !open.length) { return out; }
+    var evac = occ.states.indexOf("evacuated");
+    occ.tracks.forEach(function (track) {
+      var k = track.state.length - 1;
+      if (k < 0 || track.state[k] !== evac) { return; }
+      var x = track.x[k], y = track.y[k], best = open[0], d = Infinity;
+      open.forEach(function (e) {
+        var dd = (e.at[0] - x) * (e.at[0] - x) + (e.at[1] - y) * (e.at[1] - y);
+        if (dd < d) { d = dd; best = e; }
+      });
+      out.push({exit: best.id, t: track.t[k]});
+    });
+    return out;
+  }
+  var outAt = [];
+
+  function drawMarks() {  // the incident's marks under the time line: first harm, alarm, responders
+    if (!marksBar) { return; }
+    marksBar.innerHTML = "";
+    (data.marks || []).forEach(function (m) {
+      if (m.t > run.duration) { return; }
+      var s = document.createElement("span");
+      var at = m.t / Math.max(run.duration, 1e-9);
+      s.style.left = (100 * at) + "%";
+      if (at > 0.7) { s.className = "end"; }  // written leftwards of its mark, within the bar
+      s.textContent = m.label + " " + m.t.toFixed(0) + " s";
+      s.title = m.label + " at " + m.t.toFixed(1) + " s";
+      marksBar.appendChild(s);
+    });
+  }
+
+  function drawLegend(occ, plan) {
+    var items = [[P.shooter, "shooter (line: path so far)"], [P.harmed, "harmed, where and when"],
+                 [P.exit, "exit (count: evacuated through it so far)"], [P.entrance, "main entrance"],
+                 [P.blocked_exit, "blocked exit \u2715"], [P.hiding, "hiding place (capacity)"],
+                 [P.spawn, "shooter spawn area (dashed)", "ring"]];
+    if (plan && plan.changes && plan.changes.length) { items.push([P.accent, P.accent_label, "square"]); }
     if (occ && occ.states) {
-      occ.states.forEach(function (s, i) { items.push([stateColour(s, i), "occupant: " + s.replace("_", " ")]); });
+      occ.states.forEach(function (s, i) {
+        if (s !== "evacuated") { items.push([stateColour(s, i), "occupant: " + s.replace("_", " ")]); }
+      });
+      items.push([P.evacuated, "evacuated: gone, counted at its exit"]);
     }
     legend.innerHTML = "";
     items.forEach(function (it) {
       var span = document.createElement("span");
       var sw = document.createElement("i");
-      sw.style.background = it[0];
+      sw.style.background = it[2] === "ring" ? "transparent" : it[0];
+      if (it[2] === "ring") { sw.style.border = "2px dashed " + it[0]; }
+      if (it[2] === "square") { sw.style.borderRadius = "2px"; }
       span.appendChild(sw);
       span.appendChild(document.createTextNode(it[1]));
       legend.appendChild(span);
@@ -169,6 +248,12 @@
       harmed += on ? 1 : 0;
     });
     var evacuated = lastAtOrBefore(run.evacuations, t) + 1;
+    var through = {};
+    outAt.forEach(function (o) { if (o.t <= t) { through[o.exit] = (through[o.exit] || 0) + 1; } });
+    Object.keys(exitCounts).forEach(function (id) {
+      var n = outAt.length ? (through[id] || 0) : (t >= run.duration ? (run.exits_used[id] || 0) : null);
+      exitCounts[id].textContent = n === null ? "" : " \u00b7 " + n + " out";
+    });
     var occ = run.occupants, onStorey = storeys.map(function () { return 0; }), onStairs = 0;
     dots.forEach(function (d, i) {
       var track = occ.tracks[i], p = position(track, t);
@@ -235,12 +320,36 @@
       });
     }
   }
-  data.runs.forEach(function (r, i) {
-    var o = document.createElement("option");
-    o.value = String(i);
-    o.textContent = r.label;
-    runSelect.appendChild(o);
-  });
+  var variants = data.variants || [];
+  function fillRuns(variant) {  // the run menu holds the chosen variant's runs (every run with one variant)
+    runSelect.innerHTML = "";
+    data.runs.forEach(function (r, i) {
+      if (variants.length > 1 && r.variant !== variant) { return; }
+      var o = document.createElement("option");
+      o.value = String(i);
+      o.textContent = r.label;
+      runSelect.appendChild(o);
+    });
+  }
+  if (variantSelect) {
+    if (variants.length < 2) {
+      variantSelect.parentNode.style.display = "none";
+    } else {
+      variants.forEach(function (v) {
+        var o = document.createElement("option");
+        o.value = v;
+        o.textContent = v;
+        variantSelect.appendChild(o);
+      });
+      variantSelect.addEventListener("change", function () {  // the same place in the menu: the same incident when paired
+        var at = runSelect.selectedIndex;
+        fillRuns(variantSelect.value);
+        runSelect.selectedIndex = Math.min(Math.max(at, 0), runSelect.options.length - 1);
+        buildRun(parseInt(runSelect.value, 10), parseFloat(slider.value));
+      });
+    }
+  }
+  fillRuns(variants[0]);
   runSelect.addEventListener("change", function () {
     buildRun(parseInt(runSelect.value, 10), parseFloat(slider.value));
   });
@@ -264,6 +373,10 @@
       if (p[0] === "run") { start = Math.max(0, Math.min(data.runs.length - 1, parseInt(p[1], 10) || 0)); }
       if (p[0] === "t") { t0 = parseFloat(p[1]) || 0; }
     });
+  }
+  if (variantSelect && variants.length > 1) {
+    variantSelect.value = data.runs[start].variant;
+    fillRuns(variantSelect.value);
   }
   runSelect.value = String(start);
   buildRun(start, t0);

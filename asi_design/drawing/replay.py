@@ -13,8 +13,14 @@ frames, ``{"states": [names], "tracks": [{"id", "t", "x", "y", "state"}]}`` per 
 :func:`occupant_block` from arrays of positions and states per frame, or from a run's recorded
 :class:`~asi_design.sim.records.OccupantTrajectory` by :func:`trajectory_occupants` (each
 track thinned to the vertices that keep it within 5 cm, every change of state kept); a run
-without it (one recorded without ``--trajectories``) shows the shooter and the harms only.
-When some of a variant's runs carry occupants, the runs played back are picked among those.
+without it shows the shooter and the harms only. The runs played back are picked over all of a
+variant's runs (:func:`~asi_design.sim.records.representative_runs`); the reports re-simulate
+those so they carry occupants whatever ``--trajectories`` says (:mod:`asi_design.runs.replays`).
+
+The colours are the palette's (:data:`~asi_design.drawing.palette.COLOURS`, in the scene's
+``palette``): the player has none of its own. What a design changes is in the scene too
+(``changes`` of each plan, drawn in the accent), with the rooms' names, the incident's marks
+(first harm, alarm, responders) for the time line, and each exit's evacuees counted as they leave.
 """
 
 from __future__ import annotations
@@ -28,10 +34,12 @@ from typing import Any
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
+from asi_design.drawing.changes import Change, element_changes, plan_changes
+from asi_design.drawing.palette import ACCENT, ACCENT_LABEL, COLOURS, VARIANT_COLOURS
 from asi_design.elements.apply import apply_elements
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.plan.geometry import simplify_track
-from asi_design.sim.records import EpisodeRecord, OccupantTrajectory
+from asi_design.sim.records import EpisodeRecord, OccupantTrajectory, representative_runs
 
 __all__ = [
     "REPLAY_CSS",
@@ -69,8 +77,16 @@ def _polygons(g: BaseGeometry | None) -> list[list[list[list[float]]]]:
     return [p for part in getattr(g, "geoms", []) for p in _polygons(part)]
 
 
-def plan_scene(plan: FloorPlan, blocked: Sequence[str] = ()) -> dict[str, Any]:
-    """The still part of a replay: floor, walls (doors and exits cut), exits, hiding places, obstacles, spawn."""
+def plan_scene(
+    plan: FloorPlan,
+    blocked: Sequence[str] = (),
+    *,
+    changes: Sequence[Change] = (),
+    rooms: Sequence[tuple[str, float, float]] = (),
+) -> dict[str, Any]:
+    """The still part of a replay: floor, walls (doors and exits cut), exits, hiding places, obstacles,
+    spawn, what the design changes (``changes``, drawn in the accent) and room names (``rooms``:
+    name, x, y in metres)."""
     plan = apply_elements(plan)
     walls = plan.exterior_walls.union(plan.interior_walls)
     exits = []
@@ -94,27 +110,9 @@ def plan_scene(plan: FloorPlan, blocked: Sequence[str] = ()) -> dict[str, Any]:
         "hiding": [{"id": h.id, "capacity": h.capacity, "polygons": _polygons(h.area)} for h in plan.hiding_places],
         "obstacles": [{"kind": o.kind, "polygons": _polygons(o.area)} for o in plan.obstacles],
         "spawn": _polygons(plan.shooter_spawn.polygon) if plan.shooter_spawn is not None else None,
+        "changes": [{"label": c.label, "polygons": _polygons(c.geometry.buffer(0.2))} for c in changes],
+        "rooms": [{"name": n, "at": [_r(x), _r(y)]} for n, x, y in rooms],
     }
-
-
-def representative_runs(records: Sequence[EpisodeRecord], n: int = 3) -> list[tuple[int, str]]:
-    """Up to ``n`` runs worth watching, as ``(position in records, why)``: typical, worst, first.
-
-    The typical run is the one whose harm count is nearest the median (the lowest run index
-    among ties), the worst the one with the most harmed, then the first run; each only once.
-    """
-    if not records or n < 1:
-        return []
-    harmed = np.array([r.harmed for r in records], float)
-    order = np.argsort([r.run_index for r in records], kind="stable")
-    median = float(np.median(harmed))
-    typical = int(min(order, key=lambda i: (abs(harmed[i] - median), records[i].run_index)))
-    worst = int(min(order, key=lambda i: (-harmed[i], records[i].run_index)))
-    picks: list[tuple[int, str]] = []
-    for i, why in ((typical, "typical"), (worst, "most harmed"), (int(order[0]), "first")):
-        if i not in [p for p, _ in picks]:
-            picks.append((i, why))
-    return picks[:n]
 
 
 def occupant_block(
@@ -230,30 +228,38 @@ def replay_scene(
     *,
     runs: int = 3,
     same_runs: bool = False,
+    rooms: Mapping[str, Sequence[tuple[str, float, float]]] | None = None,
+    marks: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
     """The JSON scene of a report's replay: the plan of every variant and a few runs of each.
 
     Args:
-        panels: ``(variant name, plan, blocked exits, records)`` per variant.
-        runs: how many runs per variant (see :func:`representative_runs`).
+        panels: ``(variant name, plan, blocked exits, records)`` per variant; the first is the
+            baseline the others' changes are drawn against (one variant alone: its own design
+            elements are its change).
+        runs: how many runs per variant (see :func:`~asi_design.sim.records.representative_runs`),
+            picked over all of each variant's records.
         same_runs: show every variant's runs at the first variant's run indices (a paired
             comparison: run i is the same incident in every variant).
-
-    Where some of a variant's records carry occupants' trajectories, the runs are picked among
-    those (typical, most harmed and first of the recorded runs).
+        rooms: variant -> room names to write on its plan (name, x, y).
+        marks: the time line's marks, label -> seconds (first harm, alarm, responders).
     """
     plans, out = {}, []
     bounds = np.array([p.outline.bounds for _, p, _, _ in panels], float)
-    first = _recorded(panels[0][3]) if panels else []
+    first = list(panels[0][3]) if panels else []
     wanted = [(first[i].run_index, why) for i, why in representative_runs(first, runs)]
-    for name, plan, blocked, records in panels:
-        plans[name] = plan_scene(plan, blocked)
+    base = panels[0] if panels else None
+    for k, (name, plan, blocked, records) in enumerate(panels):
+        if k == 0 or base is None:
+            changes = element_changes(plan)
+        else:
+            changes = plan_changes(base[1], plan, base_blocked=base[2], blocked=blocked)
+        plans[name] = plan_scene(plan, blocked, changes=changes, rooms=(rooms or {}).get(name, ()))
         if same_runs:
             by_index = {r.run_index: r for r in records}
             picks = [(by_index[i], why) for i, why in wanted if i in by_index]
         else:
-            pool = _recorded(records)
-            picks = [(pool[i], why) for i, why in representative_runs(pool, runs)]
+            picks = [(records[i], why) for i, why in representative_runs(records, runs)]
         for r, why in picks:
             label = (
                 f"{name}: " if len(panels) > 1 else ""
@@ -270,7 +276,10 @@ def replay_scene(
         "units": "m",
         "bounds": [_r(math.floor(b[0])), _r(math.floor(b[1])), _r(math.ceil(b[2])), _r(math.ceil(b[3]))],
         "plans": plans,
+        "variants": [p[0] for p in panels],
         "runs": out,
+        "marks": [{"label": k, "t": _r(v)} for k, v in (marks or {}).items()],
+        "palette": {**COLOURS, "accent": ACCENT, "accent_label": ACCENT_LABEL, "series": list(VARIANT_COLOURS)},
         **_storeys(panels[0][1] if panels else None),
     }
 
@@ -287,11 +296,6 @@ def _storeys(plan: FloorPlan | None) -> dict[str, Any]:
     }
 
 
-def _recorded(records: Sequence[EpisodeRecord]) -> list[EpisodeRecord]:
-    """The records with occupants' trajectories, or all of them when none has one."""
-    return [r for r in records if r.occupant_trajectory is not None] or list(records)
-
-
 def _player() -> str:
     return resources.files("asi_design.drawing").joinpath("replay.js").read_text(encoding="utf-8")
 
@@ -303,16 +307,20 @@ def replay_html(scene: Mapping[str, Any]) -> str:
     return (
         "<section id='asi-replay' class='replay' aria-label='replay of simulated runs'>"
         "<div class='replay-controls'>"
+        "<label>design <select id='replay-variant'></select></label>"
         "<label>run <select id='replay-run'></select></label>"
         "<label>storey <select id='replay-storey'></select></label>"
         "<button id='replay-play' type='button' aria-pressed='false'>Play</button>"
-        "<input id='replay-slider' type='range' min='0' max='1' step='0.1' value='0' aria-label='time in seconds'>"
         "<output id='replay-time'>0.0 s</output>"
         "<label>speed <select id='replay-speed'><option value='1'>1\u00d7</option><option value='2'>2\u00d7</option>"
         "<option value='5' selected>5\u00d7</option><option value='10'>10\u00d7</option>"
         "<option value='30'>30\u00d7</option></select></label></div>"
+        "<div class='replay-track'><input id='replay-slider' type='range' min='0' max='1' step='0.1' value='0' "
+        "aria-label='time in seconds'><div id='replay-marks' class='replay-marks' aria-label='incident marks'></div></div>"
+        "<div class='replay-body'>"
         "<svg id='replay-svg' xmlns='http://www.w3.org/2000/svg' role='img' aria-label='floor plan replay'></svg>"
-        "<p id='replay-status' class='replay-status'></p><p id='replay-legend' class='replay-legend'></p>"
+        "<div class='replay-side'><p id='replay-status' class='replay-status'></p>"
+        "<p id='replay-legend' class='replay-legend'></p></div></div>"
         "</section>"
         f"<script type='application/json' id='asi-replay-data'>{data}</script>"
         f"<script>{_player()}</script>"
@@ -322,10 +330,16 @@ def replay_html(scene: Mapping[str, Any]) -> str:
 REPLAY_CSS = (
     ".replay{border:1px solid #ddd;border-radius:4px;padding:.6rem;margin:1rem 0;background:#fcfcfc}"
     ".replay-controls{display:flex;gap:.8rem;align-items:center;flex-wrap:wrap;font-size:.9rem}"
-    "#replay-slider{flex:1;min-width:12rem}#replay-svg{width:100%;height:auto;max-height:75vh;"
-    "background:#fff;display:block;margin-top:.5rem}"
-    ".replay-status{font-size:.85rem;margin:.3rem 0}.replay-legend{font-size:.8rem;color:#444}"
-    ".replay-legend span{margin-right:1rem;white-space:nowrap}.replay-legend i{display:inline-block;"
-    "width:.8rem;height:.8rem;margin-right:.3rem;vertical-align:middle;border-radius:50%}"
+    ".replay-track{margin:.4rem 0 0}#replay-slider{width:100%;margin:0;display:block}"
+    ".replay-marks{position:relative;height:1.3rem;font-size:.72rem;color:#444}"
+    ".replay-marks span{position:absolute;top:0;white-space:nowrap;border-left:2px solid #444;padding-left:.2rem;"
+    "line-height:1.2rem}.replay-marks span.end{transform:translateX(-100%);border-left:0;"
+    "border-right:2px solid #444;padding:0 .2rem 0 0}"
+    ".replay-body{display:grid;grid-template-columns:minmax(0,1fr) 13.5rem;gap:.8rem;align-items:start}"
+    "#replay-svg{width:100%;height:auto;max-height:75vh;background:#fff;display:block;margin-top:.3rem}"
+    ".replay-side{position:sticky;top:.5rem;font-size:.8rem}"
+    ".replay-status{margin:.3rem 0}.replay-legend{color:#444;margin:.3rem 0}"
+    ".replay-legend span{display:block;margin:.15rem 0}.replay-legend i{display:inline-block;"
+    "width:.8rem;height:.8rem;margin-right:.4rem;vertical-align:middle;border-radius:50%;box-sizing:border-box}"
     ".replay-legend .note{font-style:italic}"
 )

@@ -4,12 +4,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-__all__ = ["END_REASONS", "OCCUPANT_STATES", "OUTCOMES", "EpisodeRecord", "OccupantTrajectory"]
+__all__ = [
+    "END_REASONS",
+    "OCCUPANT_STATES",
+    "OUTCOMES",
+    "REPRESENTATIVE",
+    "EpisodeRecord",
+    "OccupantTrajectory",
+    "representative_positions",
+    "representative_runs",
+]
 
 END_REASONS = ("exterior_wall", "no_target", "nobody_left", "time_cap", "response")
 
@@ -218,3 +228,41 @@ class EpisodeRecord:
         t = kw.get("time_to_first_harm")
         kw["time_to_first_harm"] = None if t is None or (isinstance(t, float) and math.isnan(t)) else float(t)
         return cls(**kw)
+
+
+REPRESENTATIVE = ("typical", "most harmed", "first")
+"""Why a run is worth watching, in the order :func:`representative_runs` picks them."""
+
+
+def representative_positions(records: Sequence[EpisodeRecord]) -> dict[str, int]:
+    """Each of :data:`REPRESENTATIVE` as its position in ``records`` (several may be the same run).
+
+    The typical run is the one whose harm count is nearest the median (the lowest run index
+    among ties), the worst (``most harmed``) the one with the most harmed (the lowest run index
+    among ties), ``first`` the lowest run index. Empty without records.
+    """
+    if not records:
+        return {}
+    harmed = np.array([r.harmed for r in records], float)
+    order = np.argsort([r.run_index for r in records], kind="stable")
+    median = float(np.median(harmed))
+    typical = int(min(order, key=lambda i: (abs(harmed[i] - median), records[i].run_index)))
+    worst = int(min(order, key=lambda i: (-harmed[i], records[i].run_index)))
+    return dict(zip(REPRESENTATIVE, (typical, worst, int(order[0]))))
+
+
+def representative_runs(records: Sequence[EpisodeRecord], n: int = 3) -> list[tuple[int, str]]:
+    """Up to ``n`` runs worth watching, as ``(position in records, why)``: typical, worst, first.
+
+    Those of :func:`representative_positions`, each run only once (under its first reason).
+    The report's replay shows these (:func:`asi_design.drawing.replay.replay_scene`), and the
+    reports re-simulate them with occupants' trajectories where the batch did not record them
+    (:mod:`asi_design.runs.replays`).
+    """
+    if n < 1:
+        return []
+    picks: list[tuple[int, str]] = []
+    for why, i in representative_positions(records).items():
+        if i not in [p for p, _ in picks]:
+            picks.append((i, why))
+    return picks[:n]

@@ -212,6 +212,30 @@ def test_evaluate_report_shows_each_exits_catchment(evaluated):
     assert np.array_equal(np.ma.filled(ax.images[0].get_array(), -1), c.image)
 
 
+def test_evaluate_report_has_the_harm_by_room_table(evaluated):
+    # after the catchments: the graph's rooms with their harm; the harm adds up to the stored runs'
+    from asi_design.analysis.room_section import ROOM_HEADERS
+
+    out, _, rows = evaluated
+    md = (out / "report.md").read_text()
+    assert md.index("## Exit catchments") < md.index("## Harm by room")
+    section = md.split("## Harm by room")[1].split("\n## ")[0]
+    assert "| " + " | ".join(ROOM_HEADERS) + " |" in section and "exact" in section
+    cells = [
+        [c.strip() for c in line.strip("|").split("|")]
+        for line in section.splitlines()
+        if line.startswith("| ") and not line.startswith("| room |")
+    ]
+    n = len(rows)
+    harmed = sum(r["metrics"]["harmed"] for r in rows) / n
+    occupants = sum(r["metrics"]["occupants"] for r in rows) / n
+    assert harmed > 0 and cells and all(c[4].endswith(" %") for c in cells)
+    assert sum(float(c[3]) for c in cells) == pytest.approx(harmed, abs=0.005 * len(cells))  # printed to 2 places
+    assert sum(float(c[2]) for c in cells) == pytest.approx(occupants, abs=0.005 * len(cells))
+    assert sum(float(c[4].removesuffix(" %")) for c in cells) == pytest.approx(100.0, abs=0.05 * len(cells))
+    assert cells[0][0] in (out / "report.html").read_text()
+
+
 def test_exposure_tracking_follows_the_sim_overrides(small_plan):
     assert make_variant(small_plan, name="a").sim.track_exposure is True
     off = make_variant(small_plan, name="b", sim={"track_exposure": False})

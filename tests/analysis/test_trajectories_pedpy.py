@@ -100,7 +100,8 @@ def test_without_trajectories_nothing_extra_is_stored(reports):
     assert a.pop("trajectories") == {"small": "trajectories/trajectories.json"} and "trajectories" not in b
     a.pop("command"), b.pop("command")
     assert a == b
-    assert "were not recorded" in (without / "report.md").read_text()
+    # the replay's typical and worst runs carry occupants all the same (simulated again for the report)
+    assert "whatever `--trajectories` says" in (without / "report.md").read_text()
 
 
 def test_a_stored_batch_adds_trajectories_when_asked_again(reports, run_cli):

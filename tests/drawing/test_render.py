@@ -48,7 +48,9 @@ def test_png_has_the_figure_size_and_shows_walls_and_exits(office, tmp_path):
 
     rgb = mpimg.imread(out)[..., :3]
     dark = (rgb.max(axis=2) < 0.2).mean()  # exterior walls, text
-    green = ((rgb[..., 1] > 0.45) & (rgb[..., 0] < 0.3) & (rgb[..., 2] < 0.4)).sum()  # exits
+    green = (
+        (rgb[..., 1] > 0.45) & (rgb[..., 0] < 0.3) & (rgb[..., 2] < 0.55) & (rgb[..., 1] > rgb[..., 2] + 0.1)
+    ).sum()  # exits
     assert 0.003 < dark < 0.2
     assert green > 50
     assert list(tmp_path.iterdir()) == [out]  # no temporary left beside it
@@ -175,7 +177,7 @@ def test_cli_draws_design_elements_with_legend_entries(run_cli, tmp_path):
     res = run_cli("render", wings, "-o", tmp_path / "wings.png", "--dpi", "60")
     assert res.code == 0, res.err
     rgb = mpimg.imread(tmp_path / "wings.png")[..., :3]
-    orange = (abs(rgb - [0xC2 / 255, 0x41 / 255, 0x0C / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
+    orange = (abs(rgb - [0x8C / 255, 0x56 / 255, 0x4B / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
     assert orange > 40, orange
     plan = apply_elements(load_plan(wings))
     assert len(plan.obstacles) == len(load_plan(wings).obstacles) + 10
@@ -204,7 +206,7 @@ def test_render_plan_applies_the_plans_design_elements(tmp_path):
     bare = render_plan(wings.replace(elements=()), tmp_path / "bare.png", dpi=60)
     assert raw.read_bytes() == applied.read_bytes()
     rgb = mpimg.imread(raw)[..., :3]
-    orange = (abs(rgb - [0xC2 / 255, 0x41 / 255, 0x0C / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
+    orange = (abs(rgb - [0x8C / 255, 0x56 / 255, 0x4B / 255]).max(axis=2) < 0.08).sum()  # the wing-wall colour
     assert orange > 40, orange
     assert raw.read_bytes() != bare.read_bytes()
 

@@ -180,7 +180,7 @@ def test_report_replay_plays_in_chromium(chromium, run_cli, small_yaml, tmp_path
     switched = _state(chromium)
     assert switched["harms"] == other["counts"]["harmed"]
     assert switched["time"] == pytest.approx(other["duration"], abs=0.05)
-    assert "occupants' paths were not recorded" in switched["legend"]
+    assert "not recorded" not in switched["legend"]  # the report recorded the shown runs' occupants
     assert _errors(chromium) == []
 
 
@@ -214,7 +214,8 @@ def test_occupant_frames_are_drawn_by_state(chromium, small_plan, tmp_path):
     slider.send_keys(Keys.END)
     s10 = _state(chromium)
     assert not s10["occupants"][0]["shown"] and s10["occupants"][0]["state"] == "evacuated"
-    assert all(f"occupant: {s}" in s10["legend"] for s in states)
+    assert all(f"occupant: {s}" in s10["legend"] for s in states if s != "evacuated")
+    assert "evacuated: gone, counted at its exit" in s10["legend"]
     assert "not recorded" not in s10["legend"]
     assert _errors(chromium) == []
 
@@ -329,7 +330,7 @@ def test_a_buildings_replay_switches_storeys_and_counts_people_on_each(chromium,
     ]
     pick.select_by_index(2)
     x0, y0, x1, y1 = scene["storeys"][1]["bounds"]
-    assert view() == pytest.approx([x0 - 1.5, -(y1 + 1.5), x1 - x0 + 3.0, y1 - y0 + 3.0])
+    assert view() == pytest.approx([x0 - 3.5, -(y1 + 3.5), x1 - x0 + 7.0, y1 - y0 + 7.0])  # 3.5 m: the exits' labels
     status = _state(chromium)["status"]
     # at 0 s everyone is on their own storey: 100 each, the shooter at the spawn on the ground floor
     assert "shooter on Ground floor" in status and "Ground floor: 100, First floor: 100, Second floor: 100" in status
