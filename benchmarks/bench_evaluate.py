@@ -102,10 +102,12 @@ def main(argv: list[str] | None = None) -> int:
         "metrics": s["metrics"],
         "store": s["batch"] - s["world"] - s["simulation"] - s["metrics"] - s["shooter_worker"],
         "report": s["report"],
-        "figures": s["figures"],
+        "figures": s["figures"],  # this and the two below are parts of the report's time
+        "replay_runs": s["replay_runs"],
+        "room_table": s["room_table"],
     }
     stages["exit"] = t_exit - child["t_end"]
-    accounted = sum(v for k, v in stages.items() if k != "figures")
+    accounted = sum(v for k, v in stages.items() if k not in ("figures", "replay_runs", "room_table"))
     stages["other"] = wall - accounted
     sim = max(s["simulation"], 1e-9)
     print(
@@ -177,7 +179,14 @@ def _child(args: argparse.Namespace) -> int:
     runs_execute.run_metrics = _timed("metrics", runs_execute.run_metrics)
     for name in ("trajectories", "harm_heatmap", "exit_usage", "rate_distributions"):
         setattr(figures, name, _timed("figures", getattr(figures, name)))
-    document.figure_pixels = _timed("figures", document.figure_pixels)  # PNG compression runs beside it, on a thread
+    document.render_for_page = _timed(
+        "figures", document.render_for_page
+    )  # PNG compression runs beside it, on a thread
+    import asi_design.analysis.room_section as rooms
+    import asi_design.runs.replays as replays
+
+    replays.run_episodes = _timed("replay_runs", replays.run_episodes)  # the replay's runs, simulated again
+    rooms.room_table = _timed("room_table", rooms.room_table)
 
     argv = ["evaluate", args.plan, "--out", args.keep, "--quiet", "--shooter", args.shooter]
     argv += ["--runs", str(args.runs)] if args.runs else []
@@ -202,6 +211,8 @@ def _child(args: argparse.Namespace) -> int:
             "simulation",
             "metrics",
             "figures",
+            "replay_runs",
+            "room_table",
         )
     }
     stages["imports"] = imports

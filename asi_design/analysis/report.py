@@ -428,6 +428,7 @@ def evaluate_report(
         doc,
         replay_scene(
             [(v.name, v.plan, v.blocked_exits, shown)],
+            runs=2,
             rooms={v.name: room_labels(v)},
             marks=incident_marks(v.sim, vr.records),
         ),

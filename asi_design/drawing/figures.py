@@ -553,7 +553,18 @@ def rate_distributions(
             ax.set_ylabel("runs" if k % cols == 0 else "")
         if title:
             fig.suptitle(title, x=0.01, ha="left", fontsize=10)
-        fig.tight_layout()
+        # fixed margins in inches (tight_layout would draw the figure once more to measure it)
+        W, H = fig.get_size_inches()
+        top = 0.55 + (0.3 if title else 0.0)
+        panel_w, panel_h = (W - 0.75 - 0.55 * (cols - 1)) / cols, (H - top - 0.5 - 1.05 * (rows - 1)) / rows
+        fig.subplots_adjust(
+            left=0.6 / W,
+            right=1 - 0.15 / W,
+            bottom=0.5 / H,
+            top=1 - top / H,
+            wspace=0.55 / panel_w,
+            hspace=1.05 / panel_h,
+        )
     return fig
 
 
@@ -793,20 +804,23 @@ def exit_catchments(
 
             halo = [patheffects.withStroke(linewidth=2.2, foreground="white")]
             on = on_building(plan, [(x, y) for _n, x, y in labels]).storey
-            renderer = fig.canvas.get_renderer()
             for ax in axes:
                 ax.apply_aspect()
+            # each label's box estimated from its length (DejaVu Sans: about 0.6 em a character),
+            # not laid out: a school has two hundred names, and laying each out was a fifth of a second
+            px = fig.dpi / 72.0
             taken: list = []
             for (name, x, y), k in zip(labels, on):
                 if not 0 <= k < len(axes):
                     continue  # on a stair flight: no storey's panel
+                cx, cy = axes[k].transData.transform((x, y))
+                half_w, half_h = 0.6 * 7 * len(name) * px / 2 * 1.05, 7 * 1.25 * px / 2
+                box = (cx - half_w, cy - half_h, cx + half_w, cy + half_h)
+                if any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in taken):
+                    continue
+                taken.append(box)
                 t = axes[k].text(x, y, name, fontsize=7, ha="center", va="center", zorder=7, clip_on=True)
                 t.set_path_effects(halo)
-                box = t.get_window_extent(renderer).expanded(1.05, 1.1)
-                if any(box.overlaps(b) for b in taken):
-                    t.remove()
-                else:
-                    taken.append(box)
         top = axes[-1]
         handles = [Patch(facecolor=colours[i], alpha=0.8, label=name) for i, name in enumerate(exits)]
         handles += _legend_handles(arts) + marks

@@ -59,32 +59,40 @@ def _render(fig: Figure, dpi: float, pad: float) -> Rendered:
         pixels=np.ascontiguousarray(_crop(rgba, round(pad * dpi))[..., :3]),
         dpi=dpi,
         min_text_px=min(sizes) * dpi / 72.0 if sizes else math.nan,
-        clipped=tuple(clipped),
+        clipped=tuple(clipped) + _edges(rgba),
     )
 
 
 def _texts(fig: Figure, renderer) -> tuple[list[float], list[str]]:
-    """Font sizes (points) of every visible, non-empty text, and what leaves the canvas.
-
-    What leaves the canvas is measured on what matplotlib draws (each axes' tight box: its ticks
-    in view, labels, title, legend; each figure-level text), named by the axes' title or text.
-    """
+    """Font sizes (points) of every visible, non-empty text, and the titles, labels, legends and
+    free texts that leave the canvas (tick labels are caught by :func:`_edges`)."""
     w, h = fig.canvas.get_width_height()
     sizes = [
         float(t.get_fontsize())
         for t in fig.findobj(Text)
         if t.get_visible() and t.get_text().strip() and t.get_alpha() != 0 and _on_axes_view(t)
     ]
+    placed: list = [*fig.texts, *fig.legends]
+    for ax in fig.axes:
+        placed += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label, *ax.texts]
+        placed += [ax.get_legend()] if ax.get_legend() is not None else []
     clipped = []
-    for a in [*fig.axes, *fig.texts, *fig.legends]:
-        if not a.get_visible():
+    for a in placed:
+        if not a.get_visible() or (isinstance(a, Text) and (not a.get_text().strip() or not _on_axes_view(a))):
             continue
-        box = a.get_tightbbox(renderer) if hasattr(a, "get_tightbbox") else a.get_window_extent(renderer)
-        if box is None:
-            continue
+        box = a.get_window_extent(renderer)
         if box.x0 < -1 or box.y0 < -1 or box.x1 > w + 1 or box.y1 > h + 1:
             clipped.append(_name(a)[:30])
     return sizes, clipped
+
+
+def _edges(rgba: np.ndarray) -> tuple[str, ...]:
+    """The canvas's edges something is drawn across (ink unlike the background corner on the
+    outermost row or column): what runs off the canvas there, a tick label or a colour bar's."""
+    px = np.ascontiguousarray(rgba).view(np.uint32)[..., 0]
+    bg = px[0, 0]
+    sides = {"top": px[0], "bottom": px[-1], "left": px[:, 0], "right": px[:, -1]}
+    return tuple(f"something runs off the {name} edge" for name, line in sides.items() if (line != bg).any())
 
 
 def _name(a) -> str:

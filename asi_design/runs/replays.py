@@ -33,7 +33,7 @@ from asi_design.world.build import build_world
 
 __all__ = ["REPLAY_PICKS", "NotReproducibleError", "replay_run_indices", "with_replay_trajectories"]
 
-REPLAY_PICKS = ("typical", "most harmed", "first")
+REPLAY_PICKS = ("typical", "most harmed")
 """The runs the replay shows with occupants whatever ``--trajectories`` says (of :data:`REPRESENTATIVE`)."""
 
 _COMPARED = ("harmed", "evacuated", "sheltered", "in_building", "duration", "end_reason")
@@ -44,14 +44,20 @@ class NotReproducibleError(SimulationError):
 
 
 def replay_run_indices(records: Sequence[EpisodeRecord], picks: Iterable[str] = REPLAY_PICKS) -> list[int]:
-    """The run indices of ``picks`` (names of :data:`REPRESENTATIVE`) among ``records``, each once, in order."""
+    """The run indices of ``picks`` (names of :data:`REPRESENTATIVE`) among ``records``, each once, in order.
+
+    Where two picks are one run (the typical run is the worst), the next of :data:`REPRESENTATIVE`
+    fills in, as :func:`~asi_design.sim.records.representative_runs` fills the replay's menu.
+    """
     picks = tuple(picks)
     unknown = [p for p in picks if p not in REPRESENTATIVE]
     if unknown:
         raise ValueError(f"unknown replay pick {unknown[0]!r}; choose from {', '.join(REPRESENTATIVE)}")
     at = representative_positions(records)
     out: list[int] = []
-    for why in picks:
+    for why in (*picks, *(r for r in REPRESENTATIVE if r not in picks)):
+        if len(out) == len(picks):
+            break
         if why in at and records[at[why]].run_index not in out:
             out.append(records[at[why]].run_index)
     return out

@@ -41,6 +41,31 @@ _PARALLEL_FROM = 64  # below this many envs the serial build beats waking (and s
 _POSE = slice(_s.EF_X, _s.EF_H + 1)  # the shooter's x, y, heading: adjacent columns of e_f
 
 
+_POOLS: dict[tuple[int, ...], tuple[tuple, LayoutPool]] = {}  # world ids -> (the worlds, their pool)
+_POOLS_KEPT = 4
+
+
+def _pool(worlds: list) -> LayoutPool:
+    """The kernel's layout pool of ``worlds``, built once for the same world objects.
+
+    Building it (each floor cell's hop directions) is a tenth of a second on a school; a report
+    starts several simulators on one world (the replay's runs simulated again, each room's
+    starting occupants), and a batch's block one per world. The pool is read-only to the kernel
+    (:meth:`LayoutPool.kernel_args`), so simulators share it; the cache holds the worlds too, so
+    their ids stay theirs, and the last few only.
+    """
+    key = tuple(id(w) for w in worlds)
+    hit = _POOLS.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], worlds)):
+        _POOLS[key] = _POOLS.pop(key)  # most recent last
+        return hit[1]
+    pool = LayoutPool.build(worlds)
+    _POOLS[key] = (tuple(worlds), pool)
+    while len(_POOLS) > _POOLS_KEPT:
+        del _POOLS[next(iter(_POOLS))]
+    return pool
+
+
 _ACTIONS = f"0..{N_ACTIONS - 1}"
 _ACTION_LIST = ", ".join(f"{i} {name}" for i, name in enumerate(ACTION_NAMES))
 
@@ -210,7 +235,7 @@ class Simulator:
         if n_envs < 1:
             raise SimulationError(f"n_envs must be >= 1, got {n_envs}")
         self.config = config or SimConfig()
-        self.pool = LayoutPool.build(list(worlds))
+        self.pool = _pool(list(worlds))
         self.n_envs = int(n_envs)
         self.record = bool(record)
         self.max_episodes = max_episodes
