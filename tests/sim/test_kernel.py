@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from asi_design.shooters import get_shooter
-from asi_design.sim import SimConfig, Simulator, run_episodes
+from asi_design.sim import SimConfig, Simulator, run_episodes, simulator
 from asi_design.sim import _state as K
 from asi_design.sim.config import STUDY_OCCUPANTS
 from asi_design.sim.pool import (
@@ -124,6 +124,7 @@ def test_multiplying_by_an_exact_inverse_changes_no_record(office, monkeypatch):
         return pool
 
     monkeypatch.setattr(LayoutPool, "build", classmethod(division_path))
+    monkeypatch.setattr(simulator, "_POOLS", {})  # the pools kept for this world would skip the patched build
     got = run_episodes(office, get_shooter("greedy"), n_runs=12, seed=2, config=cfg)
     assert Simulator(office, config=cfg).pool.lay_f[0, LF_INV_CELL] == 0.0
     assert [json.dumps(r.to_dict(), sort_keys=True) for r in got] == [
