@@ -29,6 +29,19 @@ def _states(db: Path) -> list[str]:
         return []
 
 
+def _running_with_params(db: Path) -> bool:
+    """A trial is running and its parameters are stored: killed now, it is asked again with them.
+    (Killed between its creation and its first suggestion, a trial has none to be asked with.)"""
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+            row = con.execute(
+                "SELECT COUNT(*) FROM trials t JOIN trial_params p ON p.trial_id = t.trial_id WHERE t.state = 'RUNNING'"
+            ).fetchone()
+            return bool(row and row[0])
+    except sqlite3.Error:
+        return False
+
+
 def _runs(db: Path) -> int:
     with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
         return con.execute("SELECT COUNT(*) FROM run").fetchone()[0]
