@@ -35,7 +35,7 @@ __all__ = [
 
 def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = None) -> None:
     """``PATH`` plus the import options some formats take (IFC: storey, entrance; IFC and USD: hiding rooms, sidecar)."""
-    parser.add_argument("path", nargs=nargs, help="floor plan: .yaml, .usda/.usd/.usdc or .ifc")
+    parser.add_argument("path", nargs=nargs, help="floor plan: .yaml, .usda/.usd/.usdc, .ifc or .dxf")
     g = parser.add_argument_group("import options (IFC, USD from other tools)")
     g.add_argument(
         "--storey", help="IFC: evaluate this storey alone (default: every storey the stairs join to the ground floor)"
@@ -57,7 +57,9 @@ def add_plan_arguments(parser: argparse.ArgumentParser, *, nargs: str | None = N
         "place, e.g. office (repeatable)",
     )
     g.add_argument(
-        "--sidecar", help="YAML file with hiding places and overrides for an IFC model or a foreign USD stage"
+        "--sidecar",
+        help="YAML file with hiding places and overrides for an IFC model or a foreign USD stage, "
+        "or the layer mapping of a DXF drawing (default: PLAN.dxf.yaml beside it)",
     )
 
 

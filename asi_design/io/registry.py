@@ -56,6 +56,7 @@ BUILTIN_SUFFIXES = {
     ".usd": "asi_design.io.usd_plan",
     ".usdc": "asi_design.io.usd_plan",
     ".ifc": "asi_design.io.ifc_plan",
+    ".dxf": "asi_design.io.dxf_plan",
 }
 """Suffixes read by the loaders that ship, and the module each one's ``LOADER`` is in."""
 

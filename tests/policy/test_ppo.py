@@ -246,8 +246,10 @@ def test_numpy_probabilities_equal_torch_within_1e6(which, trained):
 
 def test_numpy_and_torch_shooters_play_the_same_episodes(trained, worlds):
     """Sampled actions agree: a flip needs a uniform within ~1e-7 of a cumulative probability."""
-    a = run_episodes(worlds, PPOShooter(path=trained), n_runs=8, seed=7)
-    b = run_episodes(worlds, PPOShooter(model=load_torch_model(trained)), n_runs=8, seed=7)
+    cfg = SimConfig(time_cap=90.0)  # 900 decisions in each of 8 envs: torch's per-step cost is the test's time
+    a = run_episodes(worlds, PPOShooter(path=trained), n_runs=8, seed=7, config=cfg)
+    b = run_episodes(worlds, PPOShooter(model=load_torch_model(trained)), n_runs=8, seed=7, config=cfg)
+    assert sum(r.steps for r in a) > 4000  # long enough for a flip to show
     assert [r.to_dict() for r in a] == [r.to_dict() for r in b]
 
 
