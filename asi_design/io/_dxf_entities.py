@@ -119,13 +119,23 @@ def metres_per_unit(doc, path: Path, car: DxfSidecar) -> tuple[float, str]:
     return UNIT_NAMES[unit], f"units {unit} ($INSUNITS {code})"
 
 
-def read_drawing(doc, path: Path, car: DxfSidecar, scale: float) -> Drawing:
-    """Sort model space by layer role, every length times ``scale`` (metres per drawing unit)."""
-    out = Drawing(layers=tuple(sorted(layer.dxf.name for layer in doc.layers)))
+def read_drawing(doc, path: Path, car: DxfSidecar, scale: float, prefix: str | None = None) -> Drawing:
+    """Sort model space by layer role, every length times ``scale`` (metres per drawing unit).
+
+    With ``prefix`` (a storey's, ``L1-``) only the layers whose names start with it are read,
+    each layer's role looked up by its name without the prefix (``L1-A-WALL`` is a wall).
+    """
+    pre = None if prefix is None else prefix.upper()
+    names = sorted(layer.dxf.name for layer in doc.layers)
+    out = Drawing(layers=tuple(n for n in names if pre is None or n.upper().startswith(pre)))
     out.custom = {str(k).upper(): str(v) for k, v in doc.header.custom_vars}
     for e in doc.modelspace():
         layer = str(e.dxf.get("layer", "0"))
-        role = car.layers.get(layer.upper())
+        if pre is not None and not layer.upper().startswith(pre):
+            continue  # another storey's, or nobody's
+        role = car.layers.get(
+            layer.upper() if pre is None else layer.upper()[len(pre) :], car.layers.get(layer.upper())
+        )
         kind = e.dxftype()
         if kind == "INSERT":
             block_kind = car.blocks.get(str(e.dxf.name).upper())
@@ -259,11 +269,31 @@ def _anchor(x0: float, y0: float, x1: float, y1: float) -> Pt:
     return min(edges, key=lambda t: (round(t[0], 9), t[1]))[2]
 
 
+MAX_DXF_BYTES = 256 * 2**20
+"""The largest drawing read (ezdxf holds the whole file in memory)."""
+
+
 def open_document(path: Path):
-    """``ezdxf.readfile``, every failure a :class:`PlanFormatError` naming the file."""
+    """``ezdxf.readfile``, every failure a :class:`PlanFormatError` naming the file.
+
+    The file is anyone's, so whatever the parser raises on it (a truncated file ends its tag
+    stream with ``StopIteration``) is the file's fault, not ours; and it is refused above
+    :data:`MAX_DXF_BYTES` before ezdxf holds it all in memory.
+    """
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise PlanFormatError(f"cannot read the file: {exc.strerror or exc}", path=str(path)) from None
+    if size > MAX_DXF_BYTES:
+        raise PlanFormatError(
+            f"{size / 2**20:.0f} MiB is more than a floor plan's drawing ({MAX_DXF_BYTES // 2**20} MiB at most): "
+            "purge unused blocks and layers, or save one storey per file",
+            path=str(path),
+        )
     try:
         return ezdxf.readfile(str(path))
     except ezdxf.DXFStructureError as exc:
         raise PlanFormatError(f"not a readable DXF file: {exc}", path=str(path)) from None
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise PlanFormatError(f"not a readable DXF file: {type(exc).__name__}: {exc}", path=str(path)) from None
+    except Exception as exc:  # any parser failure on untrusted input is one line
+        what = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        raise PlanFormatError(f"not a readable DXF file ({what})", path=str(path)) from None

@@ -66,6 +66,7 @@ __all__ = [
     "WallShapeIn",
     "WallThicknessIn",
     "Width",
+    "check_stair_storeys",
     "corners",
     "element_parts",
 ]
@@ -270,6 +271,15 @@ class StoreyIn(Model, frozen=True, kw_only=True):
     elements: Elements = None
 
 
+def check_stair_storeys(storeys: tuple) -> None:
+    """A stair joins two or more different storeys (a YAML building's, a DXF sidecar's)."""
+    if len(storeys) < 2:
+        raise Invalid("storeys", f"joins {len(storeys)} storey; a stair joins two or more")
+    for k, s in enumerate(storeys):
+        if s in storeys[:k]:
+            raise Invalid(f"storeys[{k}]", f"storey {s!r} is listed twice; a stair joins different storeys")
+
+
 class StairIn(Model, frozen=True, kw_only=True):
     """A stair (or, with ``slope``, a ramp) joining two or more storeys; lengths in the file's units."""
 
@@ -285,11 +295,7 @@ class StairIn(Model, frozen=True, kw_only=True):
     open: Flag | None = None
 
     def check(self) -> None:
-        if len(self.storeys) < 2:
-            raise Invalid("storeys", f"joins {len(self.storeys)} storey; a stair joins two or more")
-        for k, s in enumerate(self.storeys):
-            if s in self.storeys[:k]:
-                raise Invalid(f"storeys[{k}]", f"storey {s!r} is listed twice; a stair joins different storeys")
+        check_stair_storeys(self.storeys)
         if self.slope is not None and (self.riser is not None or self.tread is not None):
             raise Invalid(
                 "riser" if self.riser is not None else "tread",

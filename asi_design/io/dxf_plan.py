@@ -1,5 +1,9 @@
 """DXF floor plans (``.dxf``): CAD drawings of one storey, read by layer and block (``docs/formats.md``, "DXF").
 
+A sidecar listing ``storeys`` makes the drawing a building (:mod:`._dxf_building`): each
+storey is :func:`read_storey`'s reading of the layers with its prefix or of its own file, by
+the rules below, and stair footprints come from a ``stair`` layer.
+
 The rules, in the order they are applied:
 
 * **Units**: a sidecar's ``units``, else ``$INSUNITS`` (1 in, 2 ft, 4 mm, 5 cm, 6 m); anything
@@ -31,6 +35,7 @@ The writer (:mod:`._dxf_write`) draws a plan by the same conventions, so ``conve
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +46,7 @@ from shapely.geometry import LineString, Point, Polygon
 from asi_design.core.diagnostics import Issue, issue
 from asi_design.core.errors import GeometryError, PlanFormatError
 from asi_design.io import _dxf_entities as ent
+from asi_design.io._dxf_building import read_building
 from asi_design.io._dxf_heal import Strand, heal, loose_ends, pair_walls
 from asi_design.io._dxf_sidecar import DxfSidecar, read_dxf_sidecar, sidecar_beside
 from asi_design.io._dxf_write import write_dxf
@@ -49,14 +55,17 @@ from asi_design.plan.checks import require_valid
 from asi_design.plan.floorplan import EXIT, MAIN_ENTRANCE, Door, Exit, FloorPlan, HidingPlace, Obstacle, Spawn, Wall
 from asi_design.plan.spawn import with_default_spawn
 
-__all__ = ["IBC_M2_PER_OCCUPANT", "LOADER", "read_dxf", "write_dxf"]
+__all__ = ["IBC_M2_PER_OCCUPANT", "LOADER", "read_dxf", "read_storey", "write_dxf"]
 
 IBC_M2_PER_OCCUPANT = 13.94  # IBC table 1004.5, business use (as for IFC)
 _ROLE = {"exit": EXIT, "entrance": MAIN_ENTRANCE}
 
 
 def read_dxf(path: str | Path, *, entrance: str | None = None, sidecar: str | Path | None = None) -> FloorPlan:
-    """Read a one-storey DXF drawing; every failure is one line naming the file and the layer or entity.
+    """Read a DXF drawing; every failure is one line naming the file and the layer or entity.
+
+    A sidecar listing ``storeys`` makes the drawing a building (:mod:`._dxf_building`): each
+    storey read from its layers or its own file by :func:`read_storey`, then composed.
 
     Args:
         entrance: id of the exit to make the main entrance (overrides the drawing and sidecar).
@@ -64,23 +73,54 @@ def read_dxf(path: str | Path, *, entrance: str | None = None, sidecar: str | Pa
     """
     p = Path(path)
     car = read_dxf_sidecar(sidecar if sidecar is not None else sidecar_beside(p))
+    if car.storeys:
+        return read_building(p, car, read_storey, entrance=entrance)
     doc = ent.open_document(p)
+    plan, _ = read_storey(p, doc, car, entrance=entrance or car.entrance)
+    return require_valid(with_default_spawn(plan), str(p))
+
+
+def read_storey(
+    p: Path,
+    doc,
+    car: DxfSidecar,
+    *,
+    entrance: str | None = None,
+    prefix: str | None = None,
+    units: str | None = None,
+    storey: str | None = None,
+    occupants: int | None = None,
+) -> tuple[FloorPlan, ent.Drawing]:
+    """One storey's plan from ``doc`` (the layers starting with ``prefix``, or all), not yet checked, and what was read.
+
+    ``units`` overrides the sidecar's; ``storey`` (a building's storey id) makes the plan one of
+    several: no main entrance is chosen here (the building has one) and the ids the reader makes
+    up (``exit-1``, ``hide-1``) start with the storey's id, since ids are unique in a building.
+    The caller adds the default spawn and runs the plan checks.
+    """
+    if units is not None:
+        car = dataclasses.replace(car, units=units)
     scale, unit_note = ent.metres_per_unit(doc, p, car)
-    d = ent.read_drawing(doc, p, car, scale)
+    d = ent.read_drawing(doc, p, car, scale, prefix)
     notes: list[str | Issue] = [unit_note]
     if car.path:
         notes.append(f"sidecar {car.path}")
+    if prefix is not None:
+        notes.append(f"layers {prefix}*")
     if d.ignored:
         notes.append("ignored (no role): " + ", ".join(f"{k} ({n})" for k, n in sorted(d.ignored.items())))
+    if d.shapes.get("stair") and storey is None:
+        notes.append(f"{len(d.shapes['stair'])} stair footprint(s) ignored: one storey (a building lists storeys:)")
     tol = car.tolerance
     exits_lines = d.lines.get("exit", []) + d.lines.get("entrance", [])
     outline, ext_t = _outline(p, d, car, tol, exits_lines, notes)
     walls, doors = _walls_and_doors(d, outline, ext_t, tol, notes)
+    ids = "" if storey is None else f"{storey}-"
     exits, doors = _exits(
-        p, d, outline, _project_doors(doors, walls, outline.exterior), exits_lines, entrance or car.entrance, notes
+        p, d, outline, _project_doors(doors, walls, outline.exterior), exits_lines, entrance, notes, ids
     )
-    count = car.occupants
-    if count is None and "ASI_OCCUPANTS" in d.custom:
+    count = occupants if storey is not None else car.occupants
+    if count is None and "ASI_OCCUPANTS" in d.custom and prefix is None:  # a whole file's count, not a storey's
         count = int(float(d.custom["ASI_OCCUPANTS"]))
     if count is None:
         count = max(1, min(100, round(outline.area / IBC_M2_PER_OCCUPANT)))
@@ -93,14 +133,14 @@ def read_dxf(path: str | Path, *, entrance: str | None = None, sidecar: str | Pa
         walls=tuple(walls),
         doors=tuple(doors),
         exits=tuple(exits),
-        hiding_places=_hiding(d),
+        hiding_places=_hiding(d, ids),
         obstacles=_obstacles(d),
         shooter_spawn=_spawn(d, notes),
         occupant_count=count,
         source=str(p),
         provenance=tuple(notes),
     )
-    return require_valid(with_default_spawn(plan), str(p))
+    return plan, d
 
 
 def _strands(lines: list[ent.Line]) -> list[Strand]:
@@ -232,8 +272,12 @@ def _swing_at(s: ent.Swing, guide=None) -> tuple[float, float]:
     return ((cx + a[0]) / 2, (cy + a[1]) / 2)
 
 
-def _exits(p, d: ent.Drawing, outline: Polygon, doors, exit_lines, entrance, notes) -> tuple[list, list]:
-    """Exits (exit-layer INSERTs and LINEs, doors on the outline) and the doors left, projected onto walls."""
+def _exits(p, d: ent.Drawing, outline: Polygon, doors, exit_lines, entrance, notes, ids="") -> tuple[list, list]:
+    """Exits (exit-layer INSERTs and LINEs, doors on the outline) and the doors left, projected onto walls.
+
+    ``ids`` (a storey's ``<id>-``) starts the made-up exit ids and means the plan is a
+    building's storey: the building, not each storey, gets the widest exit as its entrance.
+    """
     boundary = outline.exterior
     found: list[tuple[tuple[float, float], float, str | None, str]] = []
     inside: list[Door] = []
@@ -253,13 +297,13 @@ def _exits(p, d: ent.Drawing, outline: Polygon, doors, exit_lines, entrance, not
     for at, width, did, role in found:
         if did is None:
             n += 1
-            while f"exit-{n}" in taken:
+            while f"{ids}exit-{n}" in taken:
                 n += 1
-            did = f"exit-{n}"
+            did = f"{ids}exit-{n}"
         exits.append(Exit(id=did, at=at, width=width, role=_ROLE[role]))
     if entrance is not None:
         exits = [Exit(id=e.id, at=e.at, width=e.width, role=MAIN_ENTRANCE if e.id == entrance else EXIT) for e in exits]
-    elif exits and not any(e.is_entrance for e in exits):
+    elif exits and not ids and not any(e.is_entrance for e in exits):
         k = max(range(len(exits)), key=lambda i: exits[i].width)
         e = exits[k]
         exits[k] = Exit(id=e.id, at=e.at, width=e.width, role=MAIN_ENTRANCE)
@@ -294,12 +338,12 @@ def _onto(ring, at) -> tuple[float, float]:
     return (q.x, q.y)
 
 
-def _hiding(d: ent.Drawing) -> tuple[HidingPlace, ...]:
+def _hiding(d: ent.Drawing, ids: str = "") -> tuple[HidingPlace, ...]:
     out = []
     labels = d.texts.get("hiding", [])
     for k, s in enumerate(d.shapes.get("hiding", [])):
         area = Polygon(s.ring)
-        hid, capacity, protected = f"hide-{k + 1}", None, False
+        hid, capacity, protected = f"{ids}hide-{k + 1}", None, False
         for t in labels:
             if area.contains(Point(t.at)) and t.text:
                 words = t.text.split()
@@ -334,6 +378,6 @@ LOADER = Loader(
     suffixes=(".dxf",),
     read=read_dxf,
     write=write_dxf,
-    description="DXF drawing (one storey); roles from layers (AIA names by default) and door blocks",
+    description="DXF drawing (one storey, or a building by layer prefixes or a file per storey); roles from layers",
     options=("entrance", "sidecar"),
 )

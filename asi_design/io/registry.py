@@ -96,6 +96,8 @@ def loader_for(path: str | os.PathLike) -> Loader:
             return loader
     known = sorted(set(BUILTIN_SUFFIXES) | {s for _, ld in LOADERS.items() for s in ld.suffixes})
     hint = LOADERS.not_in_use(lambda _name, ld: suffix in getattr(ld, "suffixes", ()))
+    if suffix == ".dwg" and not hint:  # AutoCAD's own format is closed: every CAD tool saves DXF
+        hint = "save the drawing as DXF (.dxf) from the CAD tool and read that"
     raise PlanFormatError(
         f"unknown plan format {suffix or '(no suffix)'!r}{suggest(suffix, known)}" + (f"; {hint}" if hint else ""),
         path=str(path),

@@ -244,9 +244,10 @@ def test_convert_refuses_to_overwrite_its_input(run_cli, small_yaml):
 
 
 def test_convert_to_an_unknown_format(run_cli, small_yaml):
-    out = small_yaml.with_suffix(".dxf")
+    out = small_yaml.with_suffix(".dwg")
     r = run_cli("convert", small_yaml, out)
-    assert r.code == 2 and len(r.err_lines) == 1 and "unknown plan format '.dxf'" in r.err_lines[0]
+    assert r.code == 2 and len(r.err_lines) == 1 and "unknown plan format '.dwg'" in r.err_lines[0]
+    assert "save the drawing as DXF" in r.err_lines[0]  # the closed CAD format: what to do instead
     assert not out.exists()
 
 

@@ -258,3 +258,33 @@ def test_office_from_dxf_evaluates_to_the_office_rates(tmp_path):
         mean, half = yaml_rates.mean(), 1.96 * yaml_rates.std(ddof=1) / math.sqrt(n) + 1e-9
         assert abs(rates["dxf"][k].mean() - mean) <= half, (k, rates["dxf"][k].mean(), mean, half)
     assert time.perf_counter() - start < 60
+
+
+@pytest.mark.parametrize(
+    "content, words",
+    [
+        (b"0\nSECTION\n", "StopIteration"),  # a file cut off after its first tag
+        (b"\x00\x01\x02 binary junk", "not a DXF file"),
+        (b"hello, this is a letter\n", "not a readable DXF file"),
+    ],
+)
+def test_files_that_are_no_drawing_are_one_line(tmp_path, run_cli, content, words):
+    path = tmp_path / "plan.dxf"
+    path.write_bytes(content)
+    r = run_cli("convert", path, tmp_path / "out.yaml")
+    assert r.code == 2 and len(r.err_lines) == 1 and str(path) in r.err_lines[0] and words in r.err_lines[0]
+    assert "Traceback" not in r.err and not (tmp_path / "out.yaml").exists()
+    # and a drawing cut in half, as a failed copy leaves it
+    whole = _save(_office_box(), tmp_path, "whole.dxf").read_bytes()
+    path.write_bytes(whole[: len(whole) // 2])
+    r = run_cli("validate", path)
+    assert r.code == 2 and len(r.err_lines) == 1 and str(path) in r.err_lines[0]
+
+
+def test_a_drawing_larger_than_a_plan_is_refused_before_it_is_read(tmp_path, run_cli, monkeypatch):
+    from asi_design.io import _dxf_entities
+
+    path = _save(_office_box(), tmp_path)
+    monkeypatch.setattr(_dxf_entities, "MAX_DXF_BYTES", 1000)
+    r = run_cli("validate", path)
+    assert r.code == 2 and "MiB is more than a floor plan's drawing" in r.err_lines[0], r.err

@@ -48,7 +48,7 @@ from asi_design.world.raster import rasterize
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = {"yaml": ROOT / "layouts" / "office.yaml", "usd": ROOT / "layouts" / "office.usda"}
-EXTRAS = {"asi_design.io.usd_plan": "pxr", "asi_design.io.ifc_plan": "ifcopenshell"}
+EXTRAS = {"asi_design.io.usd_plan": "pxr", "asi_design.io.ifc_plan": "ifcopenshell", "asi_design.io.dxf_plan": "ezdxf"}
 
 
 def test_every_checker_raises_one_error_family_that_needs_no_pytest():
@@ -81,6 +81,11 @@ def test_builtin_loader_keeps_the_contract(module, tmp_path):
         from tests.io.ifc_models import office_model
 
         sample = office_model(tmp_path / "office.ifc")
+    elif loader.name == "dxf":  # a drawing as a CAD tool would hand it in: the office, written by the DXF writer
+        from asi_design.io.registry import load_plan
+
+        sample = tmp_path / "office.dxf"
+        loader.write(load_plan(SAMPLES["yaml"]), sample)
     else:
         sample = SAMPLES[loader.name]
     check_loader(loader, sample)

@@ -384,8 +384,8 @@ def test_broken_plugins_show_in_list_and_leave_other_commands_working(broken_sit
     spec = ElementSpec(kind="wing_wall", params={"at": [6, 9], "length": 2.0, "angle": 0})
     plan = apply_elements(reference_plan().replace(elements=(spec,)))
     assert np.isclose(plan.obstacles[-1].area.area, 2.0 * 0.15)
-    unknown = run_cli("validate", str(small_yaml.with_suffix(".dxf")))
-    assert unknown.code == 2 and "unknown plan format '.dxf'" in unknown.err
+    unknown = run_cli("validate", str(small_yaml.with_suffix(".dwg")))
+    assert unknown.code == 2 and "unknown plan format '.dwg'" in unknown.err
 
 
 def test_broken_plugins_in_a_real_process_warn_once_each_and_exit_zero(broken_site, tmp_path):
