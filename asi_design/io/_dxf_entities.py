@@ -7,6 +7,7 @@ keeps its layer and entity handle, so an error can name them (``layer A-DOOR, IN
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,7 +15,7 @@ from pathlib import Path
 import ezdxf
 from ezdxf import bbox as dxf_bbox
 
-from asi_design.core.errors import PlanFormatError
+from asi_design.core.errors import AsiDesignError, PlanFormatError
 from asi_design.io._dxf_sidecar import UNIT_NAMES, DxfSidecar
 
 __all__ = [
@@ -102,6 +103,26 @@ class Drawing:
     custom: dict[str, str] = field(default_factory=dict)
 
 
+def _guarded(read):
+    """``read(doc, path, ...)`` with whatever ezdxf raises on a malformed entity or header (a
+    mangled file parses, then an entity lacks what its type needs) as one line naming the file:
+    the drawing is anyone's. Our own :class:`PlanFormatError` passes as it is."""
+
+    @functools.wraps(read)
+    def guarded(doc, path: Path, *args, **kwargs):
+        try:
+            return read(doc, path, *args, **kwargs)
+        except AsiDesignError:
+            raise
+        except (ezdxf.DXFError, ValueError, TypeError, IndexError, KeyError, AttributeError) as exc:
+            raise PlanFormatError(
+                f"the drawing's data is malformed ({type(exc).__name__}: {_flat(exc)})", path=str(path)
+            ) from None
+
+    return guarded
+
+
+@_guarded
 def metres_per_unit(doc, path: Path, car: DxfSidecar) -> tuple[float, str]:
     """Metres per drawing unit and what said so: the sidecar's ``units``, else ``$INSUNITS``."""
     if car.units is not None:
@@ -119,6 +140,7 @@ def metres_per_unit(doc, path: Path, car: DxfSidecar) -> tuple[float, str]:
     return UNIT_NAMES[unit], f"units {unit} ($INSUNITS {code})"
 
 
+@_guarded
 def read_drawing(doc, path: Path, car: DxfSidecar, scale: float, prefix: str | None = None) -> Drawing:
     """Sort model space by layer role, every length times ``scale`` (metres per drawing unit).
 
@@ -293,7 +315,12 @@ def open_document(path: Path):
     try:
         return ezdxf.readfile(str(path))
     except ezdxf.DXFStructureError as exc:
-        raise PlanFormatError(f"not a readable DXF file: {exc}", path=str(path)) from None
+        raise PlanFormatError(f"not a readable DXF file: {_flat(exc)}", path=str(path)) from None
     except Exception as exc:  # any parser failure on untrusted input is one line
-        what = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        what = f"{type(exc).__name__}: {_flat(exc)}" if str(exc).strip() else type(exc).__name__
         raise PlanFormatError(f"not a readable DXF file ({what})", path=str(path)) from None
+
+
+def _flat(exc: BaseException) -> str:
+    """The parser's message on one line (ezdxf quotes the offending tag, newline and all)."""
+    return " ".join(str(exc).split())

@@ -1,4 +1,4 @@
-"""Fuzzed readers: mutated and truncated YAML, USD (usda text) and IFC (STEP text) plans.
+"""Fuzzed readers: mutated and truncated YAML, USD (usda text), IFC (STEP text) and DXF plans.
 
 Plan files come from anyone. Each example takes a real input (the shipped office, the test
 plans, a plan with design elements, models built with ifcopenshell.api, a foreign USD export,
@@ -35,7 +35,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from asi_design.cli import main
-from asi_design.io.registry import save_plan
+from asi_design.io.registry import load_plan, save_plan
 from asi_design.plan.floorplan import ElementSpec
 from asi_design.testing import reference_plan
 from tests.conftest import SMALL_PLAN_YAML
@@ -142,7 +142,11 @@ def sources(tmp_path_factory) -> dict[str, list[tuple[str, bytes]]]:
         (".ifc", make(d / f"{make.__name__}.ifc").read_bytes())
         for make in (box_model, fzk_model, openhouse_model, office_model)
     ]
-    return _Sources(yaml=yaml, usd=usd, ifc=ifc)
+    dxf = [  # drawings as the DXF writer draws them (walls as lines, door blocks, exits by layer)
+        (".dxf", save_plan(load_plan(ROOT / "layouts" / "office.yaml"), d / "office.dxf").read_bytes()),
+        (".dxf", save_plan(reference_plan(), d / "reference.dxf").read_bytes()),
+    ]
+    return _Sources(yaml=yaml, usd=usd, ifc=ifc, dxf=dxf)
 
 
 @st.composite
@@ -253,3 +257,4 @@ def _fuzz(reader: str):
 test_fuzzed_yaml_ends_in_a_plan_or_one_line = _fuzz("yaml")
 test_fuzzed_usd_ends_in_a_plan_or_one_line = _fuzz("usd")
 test_fuzzed_ifc_ends_in_a_plan_or_one_line = _fuzz("ifc")
+test_fuzzed_dxf_ends_in_a_plan_or_one_line = _fuzz("dxf")
