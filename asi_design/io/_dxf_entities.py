@@ -117,7 +117,7 @@ def _guarded(read):
         except (ezdxf.DXFError, ValueError, TypeError, IndexError, KeyError, AttributeError) as exc:
             raise PlanFormatError(
                 f"the drawing's data is malformed ({type(exc).__name__}: {_flat(exc)})", path=str(path)
-            ) from None
+            ) from exc  # --debug shows where: a bad file, or a bug of ours the guard would hide
 
     return guarded
 

@@ -97,7 +97,10 @@ def test_a_killed_search_resumes_with_no_trial_lost_or_run_twice(tmp_path):
     killed = [t for t in study.trials if t.user_attrs.get("interrupted")]
     resumed = [t for t in study.trials if "resumed_from" in t.user_attrs]
     assert len(killed) == len(resumed) == 1
-    assert resumed[0].user_attrs["resumed_from"] == killed[0].number and resumed[0].params == killed[0].params
+    assert resumed[0].user_attrs["resumed_from"] == killed[0].number and killed[0].params
+    # asked again with every parameter it had been given (killed between two suggestions, the
+    # ones not yet drawn are drawn anew)
+    assert {k: resumed[0].params[k] for k in killed[0].params} == killed[0].params
     assert resumed[0].state.name in ("COMPLETE", "PRUNED")
     # no run twice: what the second process simulated is exactly what the store gained
     assert _runs(out / "runs.sqlite") == stored_before + data["simulated_runs"]
