@@ -1,6 +1,12 @@
 """Rasterise + navigation fields: time per stage, growth with floor area, csgraph vs networkx.
 
     .venv/bin/python benchmarks/bench_raster.py [--quick] [--cell 0.25]
+    .venv/bin/python benchmarks/bench_raster.py --memory      # peak memory per 1,000 m2 only
+
+``--memory`` builds the world (``build_world``: raster, fields, building graph) of the 2,400,
+10,000 and 40,000 m2 synthetic offices, each in a fresh process for a clean peak
+(``ru_maxrss`` less the resident size once the plan is made), and prints the peak per 1,000 m2
+beside :func:`asi_design.world.cost.estimate`'s figure (issue 32).
 
 Prints one JSON object. Plans are synthetic double-loaded-corridor offices generated here (so
 the figures do not depend on any layout file), plus ``layouts/office.yaml`` when it exists.
@@ -158,11 +164,68 @@ def measure(plan: FloorPlan, *, cell: float, repeat: int, naive: bool) -> dict:
     return row
 
 
+MEMORY_SIZES = ((60, 40), (125, 80), (250, 160))  # 2,400, 10,000 and 40,000 m2
+
+
+def _peak_child(width: float, depth: float, cell: float) -> dict:
+    """In a fresh process: the peak memory ``build_world`` adds for one synthetic office."""
+    import resource
+
+    from asi_design.world.build import build_world
+    from asi_design.world.cost import estimate
+
+    plan = synthetic_office(width, depth)
+    _ = plan.inner_floor
+    with open("/proc/self/status") as f:
+        base = next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmRSS"))
+    t = time.perf_counter()
+    grid, nav = build_world(plan, cell=cell)
+    seconds = time.perf_counter() - t
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - base
+    est = estimate(plan, cell=cell)
+    return {
+        "plan": plan.name,
+        "area_m2": round(plan.area, 1),
+        "cells": grid.nx * grid.ny,
+        "goals": len(nav.goal_names),
+        "build_world_s": round(seconds, 2),
+        "peak_mb": round(peak / 2**20, 1),
+        "peak_mb_per_1000_m2": round(peak / 2**20 / (plan.area / 1000), 2),
+        "estimate_mb": round(est.total / 2**20, 1),
+        "estimate_over_measured": round(est.total / peak, 3),
+    }
+
+
+def memory(cell: float) -> list[dict]:
+    """:func:`_peak_child` for each of :data:`MEMORY_SIZES`, one fresh process each."""
+    import subprocess
+
+    rows = []
+    for w, d in MEMORY_SIZES:
+        out = subprocess.run(
+            [sys.executable, __file__, "--peak-child", f"{w},{d}", "--cell", str(cell)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        rows.append(json.loads(out.stdout))
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cell", type=float, default=0.25)
     ap.add_argument("--quick", action="store_true", help="one repeat, two sizes, no networkx baseline")
+    ap.add_argument("--memory", action="store_true", help="only the peak memory per 1,000 m2 (three sizes)")
+    ap.add_argument("--peak-child", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.peak_child:
+        w, d = (float(v) for v in args.peak_child.split(","))
+        print(json.dumps(_peak_child(w, d, args.cell)))
+        return 0
+    if args.memory:
+        print(json.dumps({"cell_m": args.cell, "memory": memory(args.cell)}, indent=1))
+        return 0
     repeat = 1 if args.quick else 3
     out: dict = {"python": sys.version.split()[0], "machine": platform.machine(), "cell_m": args.cell}
     out["office_2400"] = measure(synthetic_office(60, 40), cell=args.cell, repeat=repeat, naive=not args.quick)
@@ -183,6 +246,8 @@ def main(argv: list[str] | None = None) -> int:
         ),
         "plan_10000_target_s": 5.0,
     }
+    if not args.quick:
+        out["memory"] = memory(args.cell)
     print(json.dumps(out, indent=1))
     return 0
 

@@ -18,12 +18,14 @@ from asi_design.plan.floorplan import FloorPlan
 __all__ = [
     "add_cell_argument",
     "add_jobs_argument",
+    "add_memory_argument",
     "add_plan_arguments",
     "capped",
     "cell_size",
     "command_line",
     "emit_json",
     "load_from_args",
+    "memory_size",
     "output_file",
     "plan_options",
     "positive_int",
@@ -100,6 +102,31 @@ def add_cell_argument(group) -> None:
         default=CELL,
         metavar="M",
         help=f"grid cell size in metres, {lo:g}-{hi:g} (default {CELL:g})",
+    )
+    add_memory_argument(group)
+
+
+def memory_size(text: str) -> int:
+    """``--memory-limit``: a size (``2GB``, ``500MB``, a plain number of MiB) in bytes, as argparse wants it."""
+    from asi_design.world.cost import parse_memory
+
+    try:
+        return parse_memory(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_memory_argument(group) -> None:
+    """``--memory-limit``: the budget the plan's estimated memory must fit (every command with ``--cell``)."""
+    from asi_design.world.cost import BUDGET_SHARE
+
+    group.add_argument(
+        "--memory-limit",
+        type=memory_size,
+        default=None,
+        metavar="SIZE",
+        help="refuse, before any work, a plan whose estimated peak memory exceeds SIZE (2GB, 500MB, "
+        f"or MiB; default {BUDGET_SHARE * 100:.0f} %% of the memory available)",
     )
 
 

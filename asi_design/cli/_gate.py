@@ -17,12 +17,13 @@ from pathlib import Path
 
 from asi_design.cli._common import plan_options
 from asi_design.io.registry import BUILTIN_SUFFIXES, load_plan
-from asi_design.plan.checks import deferred_validation
+from asi_design.plan.checks import MAX_EXTENT_M, deferred_validation
 from asi_design.plan.floorplan import FloorPlan
 from asi_design.runs.variant import Batch, Variant
 from asi_design.world.check import DesignCheck, design_check
+from asi_design.world.cost import Cost, check_cost
 
-__all__ = ["add_force_argument", "checked", "load_checked", "tell_batch", "with_issues"]
+__all__ = ["add_force_argument", "checked", "fits_memory", "load_checked", "tell_batch", "with_issues"]
 
 
 def add_force_argument(group) -> None:
@@ -70,15 +71,43 @@ def checked(plan: FloorPlan, *, cell: float) -> DesignCheck:
     return dataclasses.replace(check, issues=issues)
 
 
-def load_checked(args: argparse.Namespace, path: str | None = None, *, cell: float) -> DesignCheck:
-    """Read ``path`` (default ``args.path``) with the command's import options and gate it.
+def fits_memory(
+    args: argparse.Namespace, plan: FloorPlan, *, cell: float, fields: bool = True, processes: int | None = None
+) -> Cost | None:
+    """Refuse ``plan`` before it is rasterised when its world would not fit the memory budget (issue 32).
+
+    ``processes`` defaults to ``--jobs`` (all cores when unset): each worker process builds its
+    own world. A plan wider than the plan check's limit is left to that check's own line.
 
     Raises:
+        PlanTooLargeError: the estimate, the budget (``--memory-limit``) and the way out; exit 2.
+    """
+    x0, y0, x1, y1 = plan.outline.bounds
+    if max(x1 - x0, y1 - y0) > MAX_EXTENT_M:
+        return None
+    if processes is None:
+        from asi_design.runs.execute import default_jobs
+
+        processes = getattr(args, "jobs", None) or default_jobs()
+    return check_cost(plan, cell=cell, fields=fields, jobs=processes, limit=getattr(args, "memory_limit", None))
+
+
+def load_checked(
+    args: argparse.Namespace, path: str | None = None, *, cell: float, processes: int | None = None
+) -> DesignCheck:
+    """Read ``path`` (default ``args.path``) with the command's import options and gate it.
+
+    The memory estimate (:func:`fits_memory`, ``processes`` worlds at once) comes first: a plan
+    too large for the machine is refused in milliseconds, before the design check rasterises it.
+
+    Raises:
+        PlanTooLargeError: the world would not fit the memory budget.
         PlanError: what ``validate`` says about the plan (unless ``--force`` and it can run).
     """
     path = str(path or args.path)
     with deferred_validation():
         plan = load_plan(path, **plan_options(args))
+    fits_memory(args, plan, cell=cell, processes=processes)
     check = checked(plan, cell=cell)
     check.raise_for_errors(force=getattr(args, "force", False))
     _tell(args, check, path)

@@ -62,6 +62,9 @@ def _overlays(args: argparse.Namespace, plan) -> list:
     overlays = []
     if getattr(args, "grid", None):
         blocked = [b.strip() for arg in args.blocked for b in arg.split(",") if b.strip()]
+        from asi_design.cli._gate import fits_memory  # the memory estimate (issue 32): before rasterising
+
+        fits_memory(args, plan, cell=args.cell, processes=1)
         grid, nav = build_world(plan, cell=args.cell, blocked_exits=blocked)
         overlays.append(grid_overlay(grid, nav, field=args.grid))
     return overlays

@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     args.runs = capped(args, "runs", args.runs, "--runs")
     shooter = get_shooter(args.shooter)
     config = SimConfig.preset(args.preset)
-    check = load_checked(args, cell=args.cell)  # what validate rejects is refused here too
+    check = load_checked(args, cell=args.cell, processes=1)  # what validate rejects is refused here too
     plan = check.plan
     config = config.replace(occupants=int(args.occupants if args.occupants is not None else plan.occupant_count))
     cap = capped(args, "time_cap", math.ceil(config.time_cap), "the incident (s)")

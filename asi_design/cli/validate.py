@@ -14,7 +14,7 @@ import json
 import sys
 
 from asi_design.cli._common import add_cell_argument, add_plan_arguments, load_from_args
-from asi_design.cli._gate import checked
+from asi_design.cli._gate import checked, fits_memory
 from asi_design.core.diagnostics import issue
 from asi_design.core.errors import PlanError
 from asi_design.plan.checks import deferred_validation
@@ -46,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
             unreadable = issue("F001", exc.where or "", exc.message)
             _print_json(args, {"summary": None, "issues": [unreadable.to_dict()], "ok": False})
         raise
+    fits_memory(args, plan, cell=args.cell, fields=False, processes=1)  # before the check rasterises
     check = checked(plan, cell=args.cell)
     info = summary(plan)
     if args.json:

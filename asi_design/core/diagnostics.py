@@ -222,6 +222,8 @@ define_code("W102", "error", "no walkable floor to place occupants on", fatal=Tr
 define_code("W201", "error", "an exit or the main entrance cannot be reached from where the shooter starts")
 define_code("W202", "error", "an exit the plan as drawn reaches is cut off once the design elements are built")
 define_code("W203", "warning", "an exit serves a part of the building with no way to the shooter (a separate unit)")
+define_code("W204", "warning", "a door narrower than a person can pass (0.5 m clear) or than one grid cell")
+define_code("W205", "warning", "a door blocked by an obstacle of the plan from the start")
 define_code("W211", "error", "a hiding place cannot be reached from where the shooter starts")
 define_code(
     "W212", "warning", "a hiding place serves a part of the building with no way to the shooter (a separate unit)"

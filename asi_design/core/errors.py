@@ -15,6 +15,7 @@ __all__ = [
     "ModelError",
     "PlanError",
     "PlanFormatError",
+    "PlanTooLargeError",
     "PluginError",
     "SimulationError",
     "StoreError",
@@ -69,6 +70,15 @@ class PlanFormatError(PlanError):
 
 class GeometryError(PlanError):
     """The plan reads but its geometry is impossible (self-intersecting outline, exit off wall)."""
+
+
+class PlanTooLargeError(PlanError):
+    """The plan reads, but its world at the chosen cell size would not fit the memory budget.
+
+    Raised before anything is rasterised (:func:`asi_design.world.cost.check_cost`), so a plan
+    too large for the machine is refused with the estimate and the way out instead of being
+    killed by the operating system with no message.
+    """
 
 
 class UnknownNameError(AsiDesignError, KeyError):

@@ -12,6 +12,11 @@ Whole numbers are read in plain decimal only (``12``, ``-3``, ``0``). YAML 1.1 a
 id written ``010`` is the id ``"010"`` and a width written ``010`` is refused rather than read as
 8 metres.
 
+A file that can hold no alias (no ``*`` in it) and no character PyYAML's reader refuses is
+composed by libyaml's C parser when PyYAML has it (a plan with 20,000 walls: 8 s in the Python
+parser, under a second in C), with the same resolvers, constructor and checks; anything it
+refuses is parsed again by the Python parser, so every refusal keeps its message.
+
 >>> _DECIMAL_INT.match("010") is None, _DECIMAL_INT.match("-12") is not None
 (True, True)
 """
@@ -66,6 +71,40 @@ class _PlanLoader(yaml.SafeLoader):
                     f"more than {MAX_ALIASES} YAML aliases (line {mark.line + 1}); refusing a possible alias bomb", None
                 )
         return super().compose_node(parent, index)
+
+
+_CParser = getattr(yaml, "CSafeLoader", None)  # None without libyaml: the Python parser only
+
+
+if _CParser is not None:
+
+    class _CPlanLoader(_CParser):  # type: ignore[misc, valid-type]
+        """libyaml's parser with :class:`_PlanLoader`'s resolvers, for files that hold no alias."""
+
+        yaml_implicit_resolvers = _PlanLoader.yaml_implicit_resolvers
+        alias_count = 0
+
+
+def _compose(text: str):
+    """``(loader, root node)`` of ``text``: the C parser where it applies, else :class:`_PlanLoader`.
+
+    The C parser cannot count aliases while it composes, so a text with a ``*`` (maybe an alias)
+    takes the Python parser, as does one with a character the Python reader refuses; a C parser
+    error is parsed again in Python, whose messages the refusals have always quoted.
+    """
+    loader: Any
+    if _CParser is not None and "*" not in text and not yaml.reader.Reader.NON_PRINTABLE.search(text):
+        loader = _CPlanLoader(text)
+        try:
+            return loader, loader.get_single_node()
+        except yaml.YAMLError:
+            loader.dispose()
+    loader = _PlanLoader(text)
+    try:
+        return loader, loader.get_single_node()
+    except BaseException:
+        loader.dispose()
+        raise
 
 
 class _Refused(Exception):
@@ -154,9 +193,9 @@ def load_yaml_data(path: Path) -> Any:
     except OSError as exc:
         raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
     text = _decode(raw, path)
-    loader = _PlanLoader(text)
+    loader = None
     try:
-        node = loader.get_single_node()
+        loader, node = _compose(text)
         if node is None:
             return None
         _inspect(node, aliased=loader.alias_count > 0)
@@ -175,7 +214,8 @@ def load_yaml_data(path: Path) -> Any:
     except (ValueError, TypeError, OverflowError) as exc:  # a value PyYAML resolves but cannot build (2021-02-30)
         raise PlanFormatError(f"invalid YAML value: {exc}", path=str(path)) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def _decode(raw: bytes, path: Path) -> str:

@@ -32,6 +32,7 @@ from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numpy as np
 import shapely
 from shapely.geometry import Point
 
@@ -237,19 +238,20 @@ def _check_width(where: str, what: str, width: float) -> list[Issue]:
 
 def _check_doors(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
-    lines = [w.guide() for w in plan.walls]
-    guide = shapely.union_all(lines) if lines else None
+    # Distances to the nearest wall guide from an STRtree of them: the distance to their union,
+    # without uniting 20,000 lines for it.
+    tree = shapely.STRtree(plan.wall_guides) if plan.walls else None
     for i, d in enumerate(plan.doors):
         out += _check_width(f"doors[{i}].width", "door" + (f" {d.id!r}" if d.id else ""), d.width)
-        if guide is None:
+        if tree is None:
             out.append(
                 _found("P140", f"doors[{i}].at", f"door at {_pt(d.at)} but the plan has no interior walls", d.at)
             )
             continue
-        gap = guide.distance(Point(d.at))
         # Measured from the opening, not its centre: walls read from USD/IFC arrive with the gap
         # already cut, so the nearest wall piece is half a door width away from the centre.
-        if guide.distance(plan.door_opening(d)) > max(plan.interior_thickness, 0.3):
+        if _nearest(tree, plan.door_opening(d)) > max(plan.interior_thickness, 0.3):
+            gap = _nearest(tree, Point(d.at))
             out.append(
                 _found(
                     "P141",
@@ -259,6 +261,12 @@ def _check_doors(plan: FloorPlan) -> list[Issue]:
                 )
             )
     return out
+
+
+def _nearest(tree: shapely.STRtree, g) -> float:
+    """The distance from ``g`` to the nearest geometry in ``tree``."""
+    _, dist = tree.query_nearest(g, return_distance=True, all_matches=False)
+    return float(dist[0]) if len(dist) else math.inf
 
 
 def _check_ids(plan: FloorPlan) -> list[Issue]:
@@ -356,12 +364,17 @@ def _check_spawn(plan: FloorPlan) -> list[Issue]:
 
 def _check_other_geometry(plan: FloorPlan) -> list[Issue]:
     out: list[Issue] = []
-    for i, w in enumerate(plan.walls):
-        g = w.geometry(plan.interior_thickness)
-        if not g.is_valid:
-            out.append(_found("P180", f"walls[{i}]", f"wall is not a valid polygon ({shapely.is_valid_reason(g)})"))
-        elif not g.intersects(plan.outline):
-            out.append(_found("P181", f"walls[{i}]", "interior wall lies entirely outside the building"))
+    # Vectorised over the walls (a CAD plan may have tens of thousands); messages only for the few found.
+    walls = np.asarray(plan.wall_geometries, dtype=object)
+    valid = shapely.is_valid(walls)
+    inside = np.zeros(len(walls), dtype=bool)
+    inside[valid] = shapely.intersects(walls[valid], plan.outline)
+    for k in np.flatnonzero(~valid | ~inside):
+        g = walls[k]
+        if not valid[k]:
+            out.append(_found("P180", f"walls[{k}]", f"wall is not a valid polygon ({shapely.is_valid_reason(g)})"))
+        else:
+            out.append(_found("P181", f"walls[{k}]", "interior wall lies entirely outside the building"))
     for i, o in enumerate(plan.obstacles):
         if not o.area.is_valid:
             out.append(

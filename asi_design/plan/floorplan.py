@@ -20,12 +20,14 @@ from functools import cached_property
 from types import MappingProxyType
 from typing import Any
 
+import numpy as np
 import shapely
 from shapely.geometry import LinearRing, LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from asi_design.core.diagnostics import Issue
 from asi_design.core.registry import suggest
+from asi_design.plan._guide import GuideSegments
 from asi_design.plan.geometry import opening_rectangle
 
 __all__ = [
@@ -336,9 +338,45 @@ class FloorPlan:
         return self.exterior_wall_solid.difference(shapely.union_all(cuts)) if cuts else self.exterior_wall_solid
 
     @cached_property
+    def wall_guides(self) -> tuple[LineString | LinearRing, ...]:
+        """``w.guide()`` of every wall, in order: the centre lines built in one vectorised call."""
+        out = np.empty(len(self.walls), dtype=object)
+        lined = [i for i, w in enumerate(self.walls) if w.path is not None]
+        if lined:
+            paths = [q for w in self.walls if (q := w.path) is not None]
+            out[lined] = shapely.linestrings(
+                np.concatenate([np.asarray(q, dtype=float) for q in paths]),
+                indices=np.repeat(np.arange(len(paths)), [len(q) for q in paths]),
+            )
+        for i, w in enumerate(self.walls):
+            if w.path is None:
+                out[i] = w.guide()
+        return tuple(out)
+
+    @cached_property
+    def wall_geometries(self) -> tuple[Polygon | MultiPolygon, ...]:
+        """``w.geometry(interior_thickness)`` of every wall, in order, buffered in one call.
+
+        One vectorised ``shapely.buffer`` (the same GEOS buffer, with the same parameters, as
+        :meth:`Wall.geometry`) rather than one Python call per wall: plans read from CAD files
+        hold tens of thousands of short walls.
+        """
+        out = np.asarray(self.wall_guides, dtype=object)
+        lined = np.array([w.path is not None for w in self.walls], dtype=bool)
+        if lined.any():
+            half = [(w.thickness if w.thickness is not None else self.interior_thickness) / 2.0 for w in self.walls]
+            out[lined] = shapely.buffer(
+                out[lined], np.asarray(half, dtype=float)[lined], cap_style="flat", join_style="mitre"
+            )
+        for i, w in enumerate(self.walls):
+            if w.path is None:
+                out[i] = w.area
+        return tuple(out)
+
+    @cached_property
     def interior_wall_solid(self) -> Polygon | MultiPolygon:
         """Union of interior walls before doors are cut, clipped to the inner floor."""
-        parts = [w.geometry(self.interior_thickness) for w in self.walls]
+        parts = list(self.wall_geometries)
         if not parts:
             return Polygon()
         return shapely.union_all(parts).intersection(self.outline)
@@ -349,9 +387,28 @@ class FloorPlan:
         lines = [w.guide() for w in self.walls]
         return shapely.union_all(lines) if lines else None
 
+    @cached_property
+    def _guide_segments(self) -> GuideSegments | None:
+        """Every wall guide's segments, split out once for all doors (:mod:`asi_design.plan._guide`).
+
+        The walls' own centre lines, not their union (:attr:`_door_guide`): the nearest segment
+        is the same (a union only nodes the lines where they cross), and uniting 20,000 short
+        walls took 2 s. Ties (a door centred on a corner) go to the wall drawn first.
+        """
+        return GuideSegments.of(self.wall_guides) if self.walls else None
+
+    @cached_property
+    def _door_depth(self) -> float:
+        """How deep a door's cut is: through the thickest interior wall, with a margin."""
+        return 2.0 * max([self.interior_thickness] + [w.thickness or 0 for w in self.walls]) + 0.1
+
     def door_opening(self, d: Door) -> Polygon:
-        guide = self._door_guide if self._door_guide is not None else Point(d.at)
-        depth = 2.0 * max([self.interior_thickness] + [w.thickness or 0 for w in self.walls]) + 0.1
+        segments = self._guide_segments
+        if segments is not None:  # the wall segment nearest the door, found in numpy
+            guide: BaseGeometry = segments.nearest(d.at)
+        else:
+            guide = self._door_guide if self._door_guide is not None else Point(d.at)
+        depth = self._door_depth
         return opening_rectangle(guide, d.at, d.width, depth)
 
     @cached_property
@@ -420,7 +477,15 @@ class FloorPlan:
         return d
 
     def fingerprint(self) -> str:
-        """A stable hash of everything that changes the simulation (not the name or source)."""
+        """A stable hash of everything that changes the simulation (not the name or source).
+
+        Computed once per plan (a plan is immutable): the world cache, the raster and the
+        summary all ask, and hashing 20,000 walls takes 0.4 s.
+        """
+        return self._fingerprint
+
+    @cached_property
+    def _fingerprint(self) -> str:
         d = self.to_dict()
         d.pop("name", None)
         blob = json.dumps(_rounded(d), sort_keys=True, separators=(",", ":"))

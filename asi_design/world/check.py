@@ -47,6 +47,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from scipy import ndimage
 
 from asi_design.core.defaults import CELL
@@ -61,6 +62,7 @@ from asi_design.world.raster import rasterize
 from asi_design.world.rooms import RoomIndex, room_index
 
 __all__ = [
+    "MIN_PASSABLE_M",
     "NO_FLOOR",
     "NO_HIDING",
     "OCCUPIABLE_M2",
@@ -73,6 +75,12 @@ __all__ = [
 
 SPAWN_NO_FREE_CELL = "the shooter spawn area has no free cell"
 NO_FLOOR = "no walkable floor to place occupants on"
+MIN_PASSABLE_M = 0.5
+"""The narrowest clear opening a person can pass, in metres (shoulder width, about 0.45-0.5 m).
+
+An exit or door narrower than this, or than one grid cell (which the raster cannot open to its
+true width), is named with its width: an unreachable exit's message says that is why (``W201``),
+a door gets a warning of its own (``W204``)."""
 OCCUPIABLE_M2 = 4.0  # a sealed room this large (floor cells) ...
 OCCUPIABLE_SIDE_M = 1.2  # ... with both sides of its minimum rotated rectangle over this is one people use
 _FOUR = ndimage.generate_binary_structure(2, 1)  # the walk graph's components (no corner cutting)
@@ -200,7 +208,7 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
         at = None if s is None else s.center
         where = "shooter_spawn" if s is not None else "exits"
         what = (
-            f"{SPAWN_NO_FREE_CELL} (the square at ({s.center[0]:g}, {s.center[1]:g}) lies on walls or obstacles)"
+            f"{SPAWN_NO_FREE_CELL} (the square at ({s.center[0]:g}, {s.center[1]:g}) lies on {_spawn_blockers(plan)})"
             if s is not None
             else f"{SPAWN_NO_FREE_CELL} (the plan has no shooter_spawn and no main entrance to place one at)"
         )
@@ -246,7 +254,7 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
                     f"exits[{i}]",
                     at=e.at,
                     message=f"{what} {name!r} at ({e.at[0]:g}, {e.at[1]:g}) cannot be reached from the "
-                    "floor where the shooter starts (walled in, or its opening is blocked)" + rooms_at.exit(name),
+                    f"floor where the shooter starts{_exit_cause(plan, e, grid.cell)}" + rooms_at.exit(name),
                 )
             )
         elif name in hides:
@@ -273,6 +281,7 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
                     "floor where the shooter starts" + (lies or " (no door into it?)"),
                 )
             )
+    issues += _door_issues(plan, grid.cell)
     for (x, y), n in zip(reach.sealed_regions, reach.sealed_sizes):
         issues.append(rooms_at.sealed(grid.walkable, (x, y), n * grid.cell**2))
     issues += _closing_doors(grid, rooms_at)
@@ -291,6 +300,91 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
     if not plan.hiding_places:
         issues.append(issue("W401", "hiding_places", NO_HIDING))
     return issues
+
+
+def _too_narrow(width: float, cell: float) -> str:
+    """Why an opening ``width`` m wide cannot be passed, in words; ``""`` when it can."""
+    if width < MIN_PASSABLE_M:
+        return f"is {width:g} m wide: narrower than a person can pass ({MIN_PASSABLE_M:g} m clear)"
+    if width < cell:
+        return f"is {width:g} m wide: narrower than one grid cell ({cell:g} m), which the raster cannot open"
+    return ""
+
+
+def _blockers(plan: FloorPlan, opening) -> list[str]:
+    """The plan's obstacles that block occupants from the start across ``opening``, as key paths
+    and kinds (``obstacles[3] (obstacle)``)."""
+    hits = shapely.intersects(np.asarray([o.area for o in plan.obstacles], dtype=object), opening)
+    return [
+        f"obstacles[{k}] ({o.kind})"
+        for k, o in enumerate(plan.obstacles)
+        if hits[k] and o.blocks_occupants and not o.active_after and o.area.intersection(opening).area > 1e-9
+    ]
+
+
+def _exit_cause(plan: FloorPlan, e, cell: float) -> str:
+    """Why an exit cannot be reached, when the plan says: too narrow, or an obstacle in its opening."""
+    narrow = _too_narrow(e.width, cell)
+    if narrow:
+        return f": it {narrow}; widen it to at least {max(MIN_PASSABLE_M, cell):g} m"
+    if plan.obstacles:
+        hits = _blockers(plan, plan.exit_opening(e).buffer(cell))
+        if hits:
+            return f": its opening is blocked by {' and '.join(hits)}"
+    return " (walled in, or its opening is blocked)"
+
+
+def _door_issues(plan: FloorPlan, cell: float) -> list[Issue]:
+    """A door too narrow to pass (``W204``), and one an obstacle of the plan blocks from the start
+    (``W205``), each naming the door, its width or the obstacle."""
+    out: list[Issue] = []
+    for i, d in enumerate(plan.doors):
+        name = f"door {d.id!r}" if d.id else "door"
+        narrow = _too_narrow(d.width, cell)
+        if narrow:
+            out.append(
+                issue(
+                    "W204",
+                    f"doors[{i}].width",
+                    at=d.at,
+                    message=f"{name} at ({d.at[0]:g}, {d.at[1]:g}) {narrow}; the simulation still opens "
+                    f"one cell of it: widen it to at least {max(MIN_PASSABLE_M, cell):g} m",
+                )
+            )
+        hits = _blockers(plan, plan.door_openings[i]) if plan.obstacles else []
+        if hits:
+            out.append(
+                issue(
+                    "W205",
+                    f"doors[{i}]",
+                    at=d.at,
+                    message=f"{name} at ({d.at[0]:g}, {d.at[1]:g}) is blocked by {' and '.join(hits)}: "
+                    "nobody can pass through it",
+                )
+            )
+    return out
+
+
+def _spawn_blockers(plan: FloorPlan) -> str:
+    """What the shooter spawn square lies on, by key path (``walls[3] and obstacles[0]``)."""
+    s = plan.shooter_spawn
+    assert s is not None
+    square = s.polygon
+    said = [
+        f"walls[{k}]"
+        for k in np.flatnonzero(shapely.intersects(np.asarray(plan.wall_geometries, dtype=object), square))
+    ]
+    if not plan.exterior_walls.is_empty and plan.exterior_walls.intersects(square):
+        said.append("the exterior wall")
+    said += [
+        f"obstacles[{k}] ({o.kind})"
+        for k, o in enumerate(plan.obstacles)
+        if o.blocks_shooter and o.area.intersects(square)
+    ]
+    if not said:
+        return "walls or obstacles"
+    more = len(said) - 4
+    return ", ".join(said[:4]) + (f" and {more} more" if more > 0 else "")
 
 
 def _closing_doors(grid, where: _Where) -> list[Issue]:
