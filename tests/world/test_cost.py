@@ -1,7 +1,9 @@
 """The memory estimate against measured peak memory, and the refusal it drives (issue 32).
 
-Each measurement runs in a fresh process (``ru_maxrss`` less the resident size once the plan is
-read), so neither this test process nor another measurement pollutes it. Plans: the synthetic
+Each measurement runs in a fresh process that first builds a small world (so numba's compiler,
+on a fresh clone, or its cache loading is done), then resets the kernel's high-water mark
+(``/proc/self/clear_refs``) and reads ``VmHWM`` less the resident size once the plan is read; so
+neither this test process, another measurement nor the compiler pollutes it. Plans: the synthetic
 offices of ``benchmarks/bench_raster.py`` (goals grow with the floor) and an empty square (one
 goal, all floor).
 """
@@ -24,7 +26,7 @@ from asi_design.world.cost import check_cost, estimate, format_bytes, parse_memo
 ROOT = Path(__file__).resolve().parents[2]
 
 _MEASURE = """
-import importlib.util, json, resource, sys
+import importlib.util, json, sys
 spec = importlib.util.spec_from_file_location("bench_raster", sys.argv[1])
 bench = importlib.util.module_from_spec(spec); spec.loader.exec_module(bench)
 import shapely
@@ -40,15 +42,21 @@ else:
                      exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, d / 2), width=2.0),),
                      shooter_spawn=Spawn(center=(w / 2, d / 2)))
 _ = plan.inner_floor
-def rss():
+def status(key):
     with open("/proc/self/status") as f:
-        return next(int(l.split()[1]) * 1024 for l in f if l.startswith("VmRSS"))
-base = rss()
+        return next(int(l.split()[1]) * 1024 for l in f if l.startswith(key))
+small = FloorPlan(name="warm", outline=shapely.box(0, 0, 12, 8),
+                  exits=(Exit(id="entrance", role=MAIN_ENTRANCE, at=(0, 4), width=2.0),),
+                  shooter_spawn=Spawn(center=(6, 4)))
+build_world(small, cell=0.25) if stage == "world" else design_check(small, cell=0.25)  # compiled or loaded: warm
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")  # the high-water mark back to what is resident now: the warm-up's peak is not the plan's
+base = status("VmRSS")
 if stage == "world":
     build_world(plan)
 else:
     design_check(plan, cell=0.25)
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - base
+peak = status("VmHWM") - base
 est = estimate(plan, cell=0.25, fields=stage == "world").total
 print(json.dumps({"measured": peak, "estimated": est}))
 """
@@ -78,10 +86,6 @@ def _measure(case) -> dict:
 
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads VmRSS from /proc")
 def test_estimate_within_30_percent_of_measured_peak():
-    # a small world first, alone: on a fresh clone it compiles the raster's and the walk graph's
-    # kernels into numba's cache, so no measurement below counts the compiler's own memory
-    for stage in ("world", "check"):
-        _measure(("office", 60, 40, stage))
     with ThreadPoolExecutor(2) as pool:
         results = list(pool.map(_measure, CASES))
     for case, r in zip(CASES, results):
