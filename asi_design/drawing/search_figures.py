@@ -6,6 +6,7 @@ The designs' changes are drawn in one colour that nothing else on a plan uses (a
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from typing import Any
 
@@ -145,5 +146,6 @@ def design_figure(plan: FloorPlan, changes: Sequence[tuple[str, Any]], *, title:
             Patch(facecolor=CHANGE_COLOUR, alpha=0.55, edgecolor=CHANGE_COLOUR, label=ACCENT_LABEL)
         ]
         fig.legend(handles=handles, loc="upper right", fontsize=7.5, frameon=False)
-        ax.set_title(title, fontsize=9, loc="left")
+        width = int(fig.get_size_inches()[0] * 72 / (0.55 * 9))  # characters of 9 pt across the figure
+        ax.set_title("\n".join(textwrap.wrap(title, width)) or title, fontsize=9, loc="left")
         return fig

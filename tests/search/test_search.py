@@ -244,9 +244,10 @@ def test_the_report_opens_in_chromium_with_every_figure_and_no_console_error(pla
         )
         heading = driver.execute_script("return document.querySelector('h2').textContent")
         text = driver.execute_script("return document.body.innerText")
+        faults = br.figure_faults(br.report_figures(driver))  # the page rules of issue 29: fit, text, canvas
     finally:
         br.close(driver)
-    assert errors == []
+    assert errors == [] and faults == [], faults
     assert len(shown) == 3 and all(w > 300 and box > 300 for w, box in shown), shown  # design-1, pareto, history
     assert heading == "Recommendation"
     assert "Best design: wing wall (place=by-the-entrance" in text and "safer" in text
