@@ -19,8 +19,8 @@ from asi_design.cli._batch_options import (
     run_settings,
     usd_layer,
 )
-from asi_design.cli._common import capped
-from asi_design.cli._gate import tell_batch
+from asi_design.cli._common import add_memory_argument, capped
+from asi_design.cli._gate import fits_memory, tell_batch
 from asi_design.cli.compare import print_comparison
 from asi_design.cli.evaluate import print_summary
 from asi_design.core.defaults import BLOCK
@@ -49,6 +49,7 @@ def register(subparsers) -> None:
     )
     add_shooters_argument(p)
     add_adapt_argument(p)
+    add_memory_argument(p)
     p.set_defaults(func=run)
 
 
@@ -63,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
         block=args.block or BLOCK,
         paired=settings.get("paired", True),
         force=args.force,
+        fits=lambda plan, cell: fits_memory(args, plan, cell=cell),  # before each plan is rasterised
     )
     batch = dataclasses.replace(batch, runs=capped(args, "runs", batch.runs, "runs per variant"))
     if "precision" in settings:

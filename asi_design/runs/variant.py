@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import zlib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -272,6 +272,7 @@ def batch_from_file(
     block: int = BLOCK,
     paired: bool = True,
     force: bool = False,
+    fits: Callable[[FloorPlan, float], object] | None = None,
 ) -> Batch:
     """Read a batch file and resolve every variant against its plan and the simulator.
 
@@ -279,7 +280,9 @@ def batch_from_file(
     as ``validate`` runs it: a base plan it rejects is refused with ``validate``'s own line, a
     variant whose added elements make it fail with that line located at the variant; each
     variant keeps what the check found (``issues``). ``force`` lets through what the simulator
-    can still run, as ``--force`` does.
+    can still run, as ``--force`` does. ``fits(plan, cell)`` is called on each plan before its
+    design check rasterises it (the command line's memory estimate, which raises
+    :class:`~asi_design.core.errors.PlanTooLargeError`).
 
     Raises:
         PlanError: a base plan fails the design check (the line ``validate`` ends with).
@@ -302,6 +305,8 @@ def batch_from_file(
                     plan = load_plan(spec.plan)
             except PlanError as exc:
                 raise BatchFileError(str(exc), path=str(bf.path), where=f"{spec.where}.plan") from None
+            if fits is not None:
+                fits(plan, bf.cell)
             plans[spec.plan] = (plan, design_check(plan, cell=bf.cell).raise_for_errors(force=force))
         base, checked = plans[spec.plan]
         if spec.shooter not in shooters:

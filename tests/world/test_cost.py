@@ -155,3 +155,20 @@ def test_validate_refuses_a_1500_m_plan_before_rasterising(tmp_path):
     assert len(lines) == 1, lines
     assert "estimated peak memory" in lines[0] and "budget of 200 MB" in lines[0] and "--cell" in lines[0]
     assert out.stdout == ""
+
+
+def test_a_batch_file_whose_plan_is_too_large_is_refused_before_any_work(tmp_path, run_cli):
+    plan = tmp_path / "big.yaml"
+    plan.write_text(
+        "asi_layout: 1\nname: Big square\nunits: m\n"
+        "footprint:\n  outline: [[0, 0], [600, 0], [600, 600], [0, 600]]\n  holes: []\n"
+        "exits:\n  - {id: entrance, role: main_entrance, at: [300, 0], width: 2.0}\n"
+        "shooter_spawn: {center: [300, 300], size: [4, 4]}\noccupants: {count: 100}\n"
+    )
+    batch = tmp_path / "batch.yaml"
+    batch.write_text("asi_batch: 1\nname: too big\nbase: big.yaml\nruns: 4\nvariants:\n  - name: as designed\n")
+    out = tmp_path / "out"
+    r = run_cli("batch", batch, "--memory-limit", "100MB", "--shooter", "greedy", "--out", out)
+    assert r.code == 2 and len(r.err_lines) == 1, r.err
+    assert "estimated peak memory" in r.err_lines[0] and "budget of 100 MB" in r.err_lines[0], r.err_lines
+    assert str(plan) in r.err_lines[0] and not out.exists()  # the plan named, nothing written
