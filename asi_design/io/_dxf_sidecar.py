@@ -36,10 +36,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
-from asi_design.core.errors import PlanError, PlanFormatError
 from asi_design.core.registry import suggest
 from asi_design.io._plan_model import ClearWidth, Length, StoreyId, Thickness, WallThicknessIn, check_stair_storeys
-from asi_design.io._yaml_safe import load_yaml_data
+from asi_design.io._yaml_safe import load_sidecar_data
 from asi_design.io.schema import Flag, Id, Invalid, Model, Text, about, choice, finite, validate, within
 
 __all__ = [
@@ -216,13 +215,7 @@ def read_dxf_sidecar(path: str | Path | None) -> DxfSidecar:
     if path is None:
         return DxfSidecar()
     p = Path(path)
-    if not p.exists():
-        raise PlanFormatError("sidecar file not found", path=str(p))
-    try:
-        data = load_yaml_data(p)  # the guards plans get: size cap, alias bombs, no custom tags
-    except PlanError as exc:
-        raise PlanFormatError(exc.message, path=str(p), where=exc.where) from exc
-    car = validate({} if data is None else data, _SidecarIn, path=str(p))
+    car = validate(load_sidecar_data(p), _SidecarIn, path=str(p))  # the guards plans get
     layers = dict(DEFAULT_LAYERS)
     layers.update({str(k).upper(): v for k, v in (car.layers or {}).items()})
     blocks = {

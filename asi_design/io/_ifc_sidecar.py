@@ -36,9 +36,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
-from asi_design.core.errors import PlanError, PlanFormatError
 from asi_design.io._plan_model import ClearWidth, ExitAt, ExitId, Ring, SpawnIn, corners
-from asi_design.io._yaml_safe import load_yaml_data
+from asi_design.io._yaml_safe import load_sidecar_data
 from asi_design.io.schema import Flag, Id, Invalid, Model, Text, about, validate, within
 
 __all__ = ["Sidecar", "SidecarExit", "SidecarHiding", "read_sidecar"]
@@ -131,13 +130,7 @@ def read_sidecar(path: str | Path) -> Sidecar:
     The same rules as plans and batch files (:mod:`asi_design.io.schema`); lengths are metres.
     """
     p = Path(path)
-    if not p.exists():
-        raise PlanFormatError("sidecar file not found", path=str(p))
-    try:
-        data = load_yaml_data(p)  # the guards plans get: size cap, alias bombs, no custom tags
-    except PlanError as exc:
-        raise PlanFormatError(exc.message, path=str(p), where=exc.where) from exc
-    car = validate({} if data is None else data, _SidecarIn, path=str(p))
+    car = validate(load_sidecar_data(p), _SidecarIn, path=str(p))  # the guards plans get
     occupants = car.occupants.count if isinstance(car.occupants, _OccupantsIn) else car.occupants
     spawn = None
     if car.shooter_spawn is not None:

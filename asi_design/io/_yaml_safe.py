@@ -32,7 +32,15 @@ import yaml
 
 from asi_design.core.errors import PlanFormatError
 
-__all__ = ["MAX_ALIASES", "MAX_BYTES", "MAX_NODES", "describe_kind", "load_input_file", "load_yaml_data"]
+__all__ = [
+    "MAX_ALIASES",
+    "MAX_BYTES",
+    "MAX_NODES",
+    "describe_kind",
+    "load_input_file",
+    "load_sidecar_data",
+    "load_yaml_data",
+]
 
 MAX_BYTES = 20 * 1024 * 1024
 MAX_ALIASES = 100  # hand-written plans use a few anchors at most
@@ -173,6 +181,15 @@ def load_input_file(path: Path, error: type[PlanFormatError], what: str) -> Any:
         return load_yaml_data(path)
     except PlanFormatError as exc:
         raise error(exc.message, path=str(path), where=exc.where) from None
+
+
+def load_sidecar_data(path: Path) -> Any:
+    """A sidecar's data (an IFC or DXF sidecar), ``{}`` for an empty file: :func:`load_input_file`'s
+    guards, a missing one called a missing sidecar."""
+    if not path.exists():
+        raise PlanFormatError("sidecar file not found", path=str(path))
+    data = load_input_file(path, PlanFormatError, "a sidecar file")
+    return {} if data is None else data
 
 
 def load_yaml_data(path: Path) -> Any:

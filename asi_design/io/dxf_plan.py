@@ -51,13 +51,12 @@ from asi_design.io._dxf_heal import Strand, heal, loose_ends, pair_walls
 from asi_design.io._dxf_sidecar import DxfSidecar, read_dxf_sidecar, sidecar_beside
 from asi_design.io._dxf_write import write_dxf
 from asi_design.io.registry import Loader
-from asi_design.plan.checks import require_valid
+from asi_design.plan.checks import IBC_M2_PER_OCCUPANT, require_valid
 from asi_design.plan.floorplan import EXIT, MAIN_ENTRANCE, Door, Exit, FloorPlan, HidingPlace, Obstacle, Spawn, Wall
 from asi_design.plan.spawn import with_default_spawn
 
 __all__ = ["IBC_M2_PER_OCCUPANT", "LOADER", "read_dxf", "read_storey", "write_dxf"]
 
-IBC_M2_PER_OCCUPANT = 13.94  # IBC table 1004.5, business use (as for IFC)
 _ROLE = {"exit": EXIT, "entrance": MAIN_ENTRANCE}
 
 
