@@ -13,9 +13,13 @@ id written ``010`` is the id ``"010"`` and a width written ``010`` is refused ra
 8 metres.
 
 A file that can hold no alias (no ``*`` in it) and no character PyYAML's reader refuses is
-composed by libyaml's C parser when PyYAML has it (a plan with 20,000 walls: 8 s in the Python
-parser, under a second in C), with the same resolvers, constructor and checks; anything it
-refuses is parsed again by the Python parser, so every refusal keeps its message.
+read from libyaml's C parser's events when PyYAML has it (:func:`_plain_data`): plain scalars
+resolved by the same rules, lists and mappings built as the events arrive, duplicate keys
+refused. Building PyYAML's node graph first, with two position marks per value, costs more
+than the parse itself (a plan with 20,000 walls: 8 s in the Python parser, 2.1 s composed in C
+and constructed, 0.4 s from the events). Anything out of the plain (an explicit tag, a merge key,
+a complex key, a timestamp, a second document, deep nesting, any parser error) is read again by
+the node route, so every refusal keeps its message and every value its meaning.
 
 >>> _DECIMAL_INT.match("010") is None, _DECIMAL_INT.match("-12") is not None
 (True, True)
@@ -115,6 +119,134 @@ def _compose(text: str):
         raise
 
 
+class _NotPlain(Exception):
+    """What :func:`_plain_data` leaves to the node route (which reads or refuses it exactly)."""
+
+
+_PLAIN_DEPTH = 100  # deeper than any plan; the node route then gives its "nested too deeply"
+_NO_KEY = object()
+_STR, _NULL, _BOOL, _FLOAT = (f"tag:yaml.org,2002:{t}" for t in ("str", "null", "bool", "float"))
+
+
+def _rules() -> tuple[dict, tuple]:
+    """:class:`_PlanLoader`'s implicit resolvers by first character, each list ending in the wildcard ones."""
+    table = _PlanLoader.yaml_implicit_resolvers
+    wild = tuple(table.get(None, ()))
+    return {first: tuple(rules) + wild for first, rules in table.items() if first is not None}, wild
+
+
+def _float(value: str) -> float:
+    """SafeConstructor's ``construct_yaml_float`` on a value its float rule matched."""
+    value = value.replace("_", "").lower()
+    sign = -1 if value[0] == "-" else +1
+    if value[0] in "+-":
+        value = value[1:]
+    if value == ".inf":
+        return sign * float("inf")
+    if value == ".nan":
+        return float("nan")
+    if ":" in value:
+        total, base = 0.0, 1
+        for digit in reversed([float(part) for part in value.split(":")]):
+            total += digit * base
+            base *= 60
+        return sign * total
+    return sign * float(value)
+
+
+def _scalar(event, rules: dict, wild: tuple) -> Any:
+    """The value of a plain or quoted scalar event with no tag, as SafeLoader would construct it."""
+    value = event.value
+    if event.tag is not None:
+        raise _NotPlain
+    if not event.implicit[0]:
+        return value  # quoted: a string
+    tag = next((t for t, rx in rules.get(value[:1], wild) if rx.match(value)), _STR)
+    if tag == _STR:
+        return value
+    if tag == _INT_TAG:
+        return int(value)  # the rule matched decimal digits only
+    if tag == _FLOAT:
+        return _float(value)
+    if tag == _NULL:
+        return None
+    if tag == _BOOL:
+        return yaml.constructor.SafeConstructor.bool_values[value.lower()]
+    raise _NotPlain  # merge keys, timestamps, "=": the node route
+
+
+class _Mapping:
+    """A mapping being read: its dict, the raw keys seen (duplicates), the key awaiting its value."""
+
+    __slots__ = ("data", "key", "seen")
+
+    def __init__(self) -> None:
+        self.data: dict = {}
+        self.seen: set[str] = set()
+        self.key: Any = _NO_KEY
+
+
+def _plain_data(text: str) -> Any:
+    """``text``'s data built straight from the C parser's events, or :class:`_NotPlain`."""
+    rules, wild = _rules()
+    loader = _CPlanLoader(text)
+    get = loader.get_event
+    try:
+        get()  # the stream's start
+        event = get()
+        if type(event) is yaml.StreamEndEvent:
+            return None
+        if type(event) is not yaml.DocumentStartEvent:
+            raise _NotPlain
+        stack: list = []  # lists and _Mappings being read
+        root: Any = _NO_KEY
+        while root is _NO_KEY:
+            event = get()
+            kind = type(event)
+            if kind is yaml.ScalarEvent:
+                value = _scalar(event, rules, wild)
+                if not stack:
+                    root = value
+                    continue
+                top = stack[-1]
+                if type(top) is list:
+                    top.append(value)
+                elif top.key is _NO_KEY:
+                    if event.value in top.seen:
+                        raise _NotPlain  # a duplicate key: the node route names both lines
+                    top.seen.add(event.value)
+                    top.key = value
+                else:
+                    top.data[top.key] = value
+                    top.key = _NO_KEY
+            elif kind is yaml.SequenceStartEvent or kind is yaml.MappingStartEvent:
+                if event.tag is not None or len(stack) >= _PLAIN_DEPTH:
+                    raise _NotPlain
+                frame: Any = [] if kind is yaml.SequenceStartEvent else _Mapping()
+                new = frame if type(frame) is list else frame.data
+                if stack:
+                    top = stack[-1]
+                    if type(top) is list:
+                        top.append(new)
+                    elif top.key is _NO_KEY:
+                        raise _NotPlain  # a list or mapping as a key
+                    else:
+                        top.data[top.key] = new
+                        top.key = _NO_KEY
+                stack.append(frame)
+            elif kind is yaml.SequenceEndEvent or kind is yaml.MappingEndEvent:
+                done = stack.pop()
+                if not stack:
+                    root = done if type(done) is list else done.data
+            else:  # an alias, or what the parser should never send
+                raise _NotPlain
+        if type(get()) is not yaml.DocumentEndEvent or type(get()) is not yaml.StreamEndEvent:
+            raise _NotPlain  # a second document: the node route refuses it
+        return root
+    finally:
+        loader.dispose()
+
+
 class _Refused(Exception):
     def __init__(self, message: str, where: str | None):
         super().__init__(message)
@@ -210,6 +342,11 @@ def load_yaml_data(path: Path) -> Any:
     except OSError as exc:
         raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
     text = _decode(raw, path)
+    if _CParser is not None and "*" not in text and not yaml.reader.Reader.NON_PRINTABLE.search(text):
+        try:
+            return _plain_data(text)
+        except (_NotPlain, yaml.YAMLError, ValueError, TypeError, KeyError, OverflowError):
+            pass  # the node route reads it again, and refuses it in its own words
     loader = None
     try:
         loader, node = _compose(text)

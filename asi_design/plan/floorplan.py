@@ -375,11 +375,17 @@ class FloorPlan:
 
     @cached_property
     def interior_wall_solid(self) -> Polygon | MultiPolygon:
-        """Union of interior walls before doors are cut, clipped to the inner floor."""
-        parts = list(self.wall_geometries)
-        if not parts:
+        """Union of interior walls before doors are cut, clipped to the inner floor.
+
+        Walls lying wholly on a larger wall (a CAD export that draws a wall twice, or breaks it into
+        strokes over its own outline) are left out first: they add nothing to the union, and GEOS
+        noding every one of them into the result made 20,000 such walls cost 0.9 s here and their
+        thousands of extra vertices slowed every later cut.
+        """
+        parts = np.asarray(self.wall_geometries, dtype=object)
+        if not len(parts):
             return Polygon()
-        return shapely.union_all(parts).intersection(self.outline)
+        return shapely.union_all(_uncovered(parts)).intersection(self.outline)
 
     @cached_property
     def _door_guide(self) -> BaseGeometry | None:
@@ -548,3 +554,20 @@ def _rounded(v: Any) -> Any:
     if isinstance(v, list):
         return [_rounded(x) for x in v]
     return v
+
+
+def _uncovered(parts: np.ndarray) -> np.ndarray:
+    """``parts`` without those a strictly larger part covers (the union of what is left is the same).
+
+    Only pairs whose boxes meet, and only against a larger area, are tested: equal parts cover
+    each other, and dropping both would lose them.
+    """
+    if len(parts) < 2:
+        return parts
+    i, j = shapely.STRtree(parts).query(parts)
+    area = shapely.area(parts)
+    larger = area[j] > area[i]
+    i, j = i[larger], j[larger]
+    drop = np.zeros(len(parts), dtype=bool)
+    drop[i[shapely.covers(parts[j], parts[i])]] = True
+    return parts[~drop]

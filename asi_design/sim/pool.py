@@ -398,10 +398,15 @@ class LayoutPool:
             lay_f[li, LF_X0] = grid.origin[0]
             lay_f[li, LF_Y0] = grid.origin[1]
             lay_f[li, LF_INV_CELL] = _exact_inverse(grid.cell)
-            dist = np.concatenate(
-                [np.where(np.isfinite(ph.dist), ph.dist, NEVER).astype(np.float32).ravel() for ph in phases]
-            )
-            hops = np.concatenate([_hop_directions(ph.next_hop, grid.link) for ph in phases])
+            # one goal at a time: a temporary per goal per cell, never one per goal per cell for all goals
+            dist = np.empty(len(phases) * G * n, np.float32)
+            hops = np.empty(len(phases) * G * n, np.int8)
+            for pi, ph in enumerate(phases):
+                for g in range(G):
+                    at = slice((pi * G + g) * n, (pi * G + g + 1) * n)
+                    d = ph.dist[g].ravel()
+                    dist[at] = np.where(np.isfinite(d), d, NEVER).astype(np.float32)
+                    hops[at] = _hop_directions(ph.next_hop[g : g + 1], grid.link)
             link = np.full(n, -1, np.int32) if grid.link is None else grid.link.astype(np.int32).ravel()
             route = np.asarray(nav.node_next, np.int16)
             if route.shape != (len(phases), G, N):
@@ -442,7 +447,11 @@ class LayoutPool:
 
         def cat(key, dtype):
             arrs = parts[key]
-            return np.ascontiguousarray(np.concatenate(arrs).astype(dtype)) if sizes[key] else np.zeros(1, dtype)
+            if not sizes[key]:
+                return np.zeros(1, dtype)
+            # the fields, allocated above for this pool alone, are not copied again for one layout
+            whole = arrs[0] if len(arrs) == 1 and key in ("next", "dist") else np.concatenate(arrs)
+            return np.ascontiguousarray(whole.astype(dtype, copy=False))
 
         return cls(
             worlds=worlds,

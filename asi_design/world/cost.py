@@ -19,8 +19,9 @@ checks it within 30 %):
   (``dist`` float32 and ``next_hop`` int32 of :class:`~asi_design.world.grid.NavFields`).
 - **layout pool** (simulating commands): :data:`POOL_BYTES` per cell plus
   :data:`POOL_GOAL_BYTES` per cell per goal per phase (the int8 directions and float32
-  distances it keeps, and the int64 copy of the next hops it derives them from). From the
-  arrays' sizes, not measured.
+  distances it keeps; the pool derives them one goal at a time, so the int64 temporaries of
+  the derivation count once, in :data:`POOL_BYTES`, not once per goal). Measured with
+  ``tracemalloc`` by ``tests/world/test_cost.py``.
 - **environments**: :data:`ENV_BYTES` each plus :data:`OCCUPANT_BYTES` per occupant (state,
   harm points, trajectories of the replay). From the arrays' sizes, not measured.
 
@@ -63,8 +64,10 @@ GRAPH_BYTES = 600.0
 FIELD_BYTES = 6.6
 """Bytes per frame cell per goal per phase the navigation fields add (measured fit; 8 allocated
 on a frame whose wall and outside cells the solve never touches)."""
-POOL_BYTES = 32.0
-POOL_GOAL_BYTES = 16.0
+POOL_BYTES = 72.0
+"""Per cell: about 32 bytes the pool keeps (flags, exits, locks, bins, nodes...) and 40 of one goal's temporaries."""
+POOL_GOAL_BYTES = 5.0
+"""Per cell per goal per phase: an int8 direction and a float32 distance."""
 ENV_BYTES = 256 * 1024
 OCCUPANT_BYTES = 64.0
 BUDGET_SHARE = 0.5

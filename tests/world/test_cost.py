@@ -10,6 +10,7 @@ goal, all floor).
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -172,3 +173,31 @@ def test_a_batch_file_whose_plan_is_too_large_is_refused_before_any_work(tmp_pat
     assert r.code == 2 and len(r.err_lines) == 1, r.err
     assert "estimated peak memory" in r.err_lines[0] and "budget of 100 MB" in r.err_lines[0], r.err_lines
     assert str(plan) in r.err_lines[0] and not out.exists()  # the plan named, nothing written
+
+
+def test_pool_estimate_within_30_percent_of_its_traced_peak():
+    """The layout pool derives its fields goal by goal: its peak is what it keeps plus one goal's temporaries.
+
+    Building it goal by goal is what keeps :data:`~asi_design.world.cost.POOL_GOAL_BYTES` at 5
+    bytes; all goals at once in int64 held about eight times the pool at its peak.
+    """
+    import tracemalloc
+
+    from asi_design.sim.pool import LayoutPool
+    from asi_design.world.build import build_world
+
+    spec = importlib.util.spec_from_file_location("bench_raster", ROOT / "benchmarks" / "bench_raster.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    plan = bench.synthetic_office(60, 40)
+    world = build_world(plan, cell=0.25)
+    tracemalloc.start()
+    try:
+        pool = LayoutPool.build([world])
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    est = estimate(plan, cell=0.25, envs=1)
+    assert est.goals * est.phases >= 5  # enough goals that a per-goal temporary would show
+    assert 0.7 <= est.pool / peak <= 1.3, (format_bytes(est.pool), format_bytes(peak))
+    assert pool.field_dir.nbytes == est.goals * est.phases * world[0].shape[0] * world[0].shape[1]
