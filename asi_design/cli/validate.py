@@ -85,6 +85,8 @@ def _facts(info: dict) -> list[str]:
     )
     if "storeys" in info:
         lines += _building_facts(info)
+    if "spaces" in info:
+        lines.append(f"  spaces          {_spaces_text(info['spaces'])}")
     lines.append(f"  walls           {info['walls']} interior, {info['doors']} door(s)")
     ex = ", ".join(f"{e['id']}{' (entrance)' if e['entrance'] else ''} {e['width_m']:g} m" for e in info["exits"])
     lines.append(f"  exits           {len(info['exits'])}: {ex}")
@@ -120,6 +122,8 @@ def _building_facts(info: dict) -> list[str]:
             f"    {name}: elevation {s['elevation_m']:g} m, {s['area_m2']:.1f} m2, {s['occupants']} occupants, {exits}"
             + (", shooter spawn" if s["shooter_spawn"] else "")
         )
+        if "spaces" in s:
+            lines.append(f"      spaces: {_spaces_text(s['spaces'])}")
     if info["stairs"]:
         lines.append(f"  stairs          {len(info['stairs'])}:")
         for st in info["stairs"]:
@@ -131,3 +135,14 @@ def _building_facts(info: dict) -> list[str]:
     else:
         lines.append("  stairs          none")
     return lines
+
+
+def _spaces_text(sp: dict) -> str:
+    """``6 IfcSpaces, 101.4 m2 of the 125.3 m2 floor; the model records 104.0 m2 for 6 (footprints 101.4 m2)``."""
+    text = f"{sp['count']} IfcSpace(s), {sp['footprint_m2']:.1f} m2 of the {sp['floor_m2']:.1f} m2 floor"
+    if sp["recorded_count"]:
+        text += (
+            f"; the model records {sp['recorded_m2']:.1f} m2 for {sp['recorded_count']}"
+            f" (their footprints {sp['recorded_footprint_m2']:.1f} m2)"
+        )
+    return text

@@ -169,6 +169,11 @@ define_code("F121", "warning", "no shooter spawn in a file that usually has one;
 define_code("F122", "warning", "no shooter spawn and no square fits inside the entrance; a 0.5 m square is used")
 define_code("F130", "warning", "an IFC door on the outline is marked IsExternal FALSE; kept as an interior door")
 define_code("F131", "warning", "an IFC door marked external lies inside the outline; kept as an interior door")
+define_code(
+    "F132",
+    "warning",
+    "an IFC space's footprint is off the floor area the model records for it by over 10 % and a 0.25 m band",
+)
 define_code("F150", "warning", "DXF line ends that nearly met were joined (within the healing tolerance)")
 define_code("F151", "warning", "gaps in DXF walls with no door block or swing in them were read as doors")
 define_code("F152", "warning", "no main entrance marked in the DXF drawing; the widest exit is used")

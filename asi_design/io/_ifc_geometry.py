@@ -27,9 +27,10 @@ from shapely.geometry import MultiPoint, MultiPolygon, Polygon
 
 from asi_design.core.errors import GeometryError, PlanFormatError
 
-__all__ = ["Shape", "door_box", "footprint", "polygons", "section", "shapes"]
+__all__ = ["SNAP", "Shape", "door_box", "footprint", "polygons", "section", "shapes"]
 
 _MIN_AREA = 1e-4  # m2; section slivers below this are triangulation noise
+SNAP = 1e-6  # m; the grid :func:`section` may snap cut segments' ends to before joining them into loops
 FAR_M = 1e7  # m from the origin: beyond that no building stands, even in map coordinates (UTM is < 1e7)
 
 
@@ -166,11 +167,16 @@ def polygons(g) -> list[Polygon]:
     return [p for part in getattr(g, "geoms", ()) for p in polygons(part)]
 
 
-def section(shape: Shape, z: float) -> Polygon | MultiPolygon | None:
+def section(shape: Shape, z: float, *, snap: float = 0.0) -> Polygon | MultiPolygon | None:
     """The horizontal cut of ``shape`` at height ``z``; its footprint if the mesh is not closed.
 
     Returns ``None`` when the element does not reach ``z`` (a wall of the storey that belongs to
-    the floor above in all but name, as Revit exports sometimes do).
+    the floor above in all but name, as Revit exports sometimes do). ``snap`` (metres, e.g.
+    :data:`SNAP`) snaps the cut segments' ends to a grid before they are joined into loops: two
+    triangles' cuts through one edge end a few 1e-15 m apart, and a loop left open by that
+    encloses nothing (a room's outline round its columns came out as the columns alone). Spaces
+    are cut with it; walls without, as they always were (with it, FZK-Haus's interior walls move
+    by up to 0.125 m, which would change every sample's fingerprint: a change for its own issue).
     """
     if not shape.crosses(z):
         return None
@@ -180,7 +186,7 @@ def section(shape: Shape, z: float) -> Polygon | MultiPolygon | None:
         )
     except (AssertionError, ValueError, IndexError):  # a degenerate mesh trimesh cannot cut
         segments = np.zeros((0, 2, 3))
-    geom = _even_odd(segments[:, :, :2]) if len(segments) else None
+    geom = _even_odd(segments[:, :, :2], snap) if len(segments) else None
     if geom is None or geom.area <= _MIN_AREA:
         geom = footprint(shape)  # open or self-touching meshes: fall back to the plan projection
     parts = polygons(geom)
@@ -189,12 +195,14 @@ def section(shape: Shape, z: float) -> Polygon | MultiPolygon | None:
     return parts[0] if len(parts) == 1 else MultiPolygon(parts)
 
 
-def _even_odd(segments: np.ndarray) -> Polygon | MultiPolygon | None:
+def _even_odd(segments: np.ndarray, snap: float = 0.0) -> Polygon | MultiPolygon | None:
     """Assemble cut segments into regions: a face is solid when an odd number of loops enclose it.
 
-    Done with shapely rather than ``trimesh.path`` (whose nesting needs rtree, not installed).
+    Done with shapely rather than ``trimesh.path`` (whose nesting needs rtree, not installed);
+    ``snap``: see :func:`section`.
     """
-    noded = shapely.union_all(shapely.linestrings(segments))
+    lines = shapely.linestrings(segments)
+    noded = shapely.union_all(shapely.set_precision(lines, snap) if snap > 0 else lines)
     faces = [f for f in geo_parts(shapely.polygonize(geo_parts(noded))) if f.area > _MIN_AREA]
     if not faces:
         return None

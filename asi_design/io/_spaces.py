@@ -18,7 +18,7 @@ import unicodedata
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from shapely.geometry import Polygon
+from shapely.geometry import MultiPolygon, Polygon
 
 from asi_design.core.errors import GeometryError, PlanError
 from asi_design.core.registry import suggest
@@ -32,12 +32,13 @@ __all__ = ["Space", "hiding_places", "opening_name", "shared_labels", "slug", "u
 class Space:
     """A room: ``label`` is what people call it (``Bedroom 1``), ``number`` its number or prim name
     where that differs (``A202``), ``names`` what it answers to, ``usage`` the text that says what
-    it is for, ``area`` its footprint at the cut (metres)."""
+    it is for, ``area`` its footprint at the cut (metres; an IFC room's pieces unioned, of which a
+    hiding place takes the largest inside the floor)."""
 
     label: str
     names: tuple[str, ...]
     usage: str
-    area: Polygon
+    area: Polygon | MultiPolygon
     number: str = ""
 
     def ident(self, shared: set[str]) -> str:

@@ -14,7 +14,9 @@ The rules (``docs/ifc.md``), in the order they are applied:
   storey; the entrance and spawn are on the ground floor, door and hiding ids unique in the
   building, a sidecar's occupants shared among the storeys by floor area.
 * **Cut**: every wall, door and space is triangulated in world coordinates (metres, whatever the
-  file's length unit) and cut horizontally at storey elevation + 1.2 m.
+  file's length unit) and cut horizontally at storey elevation + 1.2 m; a space that is a swept
+  solid is read from its profile instead (:mod:`._ifc_spaces`: every use of a room takes that one
+  footprint, checked against the floor area the model records).
 * **Exterior walls**: ``Pset_WallCommon.IsExternal``; where a wall has none, its EXTERNAL
   ``IfcRelSpaceBoundary``; where it has neither, whether it touches the outer ring of all walls.
   The outline is the outer ring of their union; the exterior thickness is the median distance
@@ -52,6 +54,7 @@ from asi_design.core.registry import suggest
 from asi_design.io import _ifc_geometry as geo
 from asi_design.io import _ifc_lifts as ifc_lifts
 from asi_design.io import _ifc_model as mdl
+from asi_design.io import _ifc_spaces as ifc_spaces
 from asi_design.io import _ifc_stairs as ifc_stairs
 from asi_design.io._ifc_openings import ENTRY_WORDS, door_info, exits_and_doors, pick_entrance, sidecar_exit
 from asi_design.io._ifc_sidecar import Sidecar, read_sidecar
@@ -131,7 +134,7 @@ class _Cut:
     outline: Polygon
     thickness: float
     walls: list[Wall]
-    rooms: list
+    rooms: list[ifc_spaces.Room]
     adjacency: dict
     doors_found: list[dict]
     exits: list[Exit]
@@ -225,8 +228,10 @@ def _cut(model, path: Path, st: mdl.Storey, els: _Elements, shp, notes: list, sc
     leftovers = [_off_ring(secs[i], band) for i in exterior]  # party walls off the ring
     wall_objs = _walls(list(inner_walls + leftovers), outline)
 
-    rooms = _spaces(spaces, shp, z)
-    notes += [f"space {lbl!r} ({sp.Name}): {poly.area:.1f} m2" for sp, lbl, poly in rooms]
+    found = ifc_spaces.footprints(model, spaces, z, shp, scale)
+    rooms = ifc_spaces.rooms(found)
+    notes += [ifc_spaces.note(f) for f in found if f.polygon is not None]
+    notes += ifc_spaces.area_findings(found)
     adjacency = mdl.boundary_spaces(model)
     exits, inner_doors = exits_and_doors(doors_found, exterior, outline, t, notes, rooms, adjacency, used)
     return _Cut(st, z, notes, outline, t, wall_objs, rooms, adjacency, doors_found, exits, inner_doors)
@@ -699,24 +704,12 @@ def _mid(a, b) -> tuple[float, float]:
 
 
 # ---------------------------------------------------------------------- spaces, hiding, spawn
-def _spaces(spaces, shp, z) -> list[tuple]:
-    out = []
-    for sp in spaces:
-        s = shp.get(sp.id())
-        if s is None:
-            continue
-        g = geo.section(s, z) if s.crosses(z) else geo.footprint(s)
-        polys = geo.polygons(g)
-        if polys:
-            out.append((sp, mdl.space_label(sp), max(polys, key=lambda p: p.area)))
-    return out
-
-
-def _rooms_as_spaces(rooms) -> list[Space]:
+def _rooms_as_spaces(rooms: list[ifc_spaces.Room]) -> list[Space]:
     """The storey's IfcSpaces as :class:`Space`: usage from LongName, Name, ObjectType and the
     category of ``Pset_SpaceCommon`` (``Category``, or ``Reference``) or ``OccupancyType``."""
     out = []
-    for sp, lbl, poly in rooms:
+    for room in rooms:
+        sp, lbl, poly = room.entity, room.label, room.footprint
         common = mdl.ifc_element.get_pset(sp, "Pset_SpaceCommon") or {}
         occupancy = mdl.ifc_element.get_pset(sp, "Pset_SpaceOccupancyRequirements") or {}
         words = [

@@ -271,7 +271,7 @@ def reachability_issues(plan: FloorPlan, *, cell: float = CELL, before: FloorPla
                     )
                 )
                 continue
-            lies = rooms_at.hiding(name)
+            lies = _footprint_cause(plan, grid, i, h) or rooms_at.hiding(name)
             issues.append(
                 issue(
                     "W211",
@@ -414,6 +414,26 @@ def _closing_doors(grid, where: _Where) -> list[Issue]:
                 )
             )
     return out
+
+
+def _footprint_cause(plan: FloorPlan, grid, k: int, h) -> str:
+    """``: its footprint, 0.085 m2, holds no cell of the 0.25 m grid; room ...`` for hiding place
+    ``k`` when the grid holds none of it or it is smaller than a cell (a room's outline misread,
+    not a missing door), with the loader's ``F132`` on the room it was cut from, where one lies in
+    it; ``""`` otherwise."""
+    a, cell = float(h.area.area), grid.cell
+    if (grid.hiding_id == k).any() and a >= cell * cell:
+        return ""
+    how = "holds no cell" if not (grid.hiding_id == k).any() else "is less than one cell"
+    out = f": its footprint, {a:.3g} m2, {how} of the {cell:g} m grid"
+    offsets = {lv.id: lv.offset for lv in plan.levels}  # a storey's notes are in its own coordinates
+    storeys = [(s.plan.provenance, offsets.get(s.id, (0, 0))) for s in plan.building.storeys] if plan.levels else []
+    for notes, (dx, dy) in storeys or [(plan.provenance, (0.0, 0.0))]:
+        said = [(n, n.at) for n in notes if isinstance(n, Issue) and n.code == "F132" and n.at is not None]
+        for n, (x, y) in said:
+            if h.area.distance(shapely.Point(x + dx, y + dy)) < 0.5:
+                return f"{out}; {n.message}"
+    return f"{out} (is the room's outline read right?)"
 
 
 class _Where:

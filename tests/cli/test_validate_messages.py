@@ -122,3 +122,33 @@ def test_the_trapped_room_warning_names_the_leaf_and_its_time(run_cli, tmp_path,
     assert "from 30 s" in trapped["message"] and "is still inside then is trapped" in trapped["message"]
     assert "closed by security door from 30 s" in trapped["message"], trapped["message"]
     assert "door frame" not in trapped["message"]
+
+
+def test_a_hiding_room_read_as_a_speck_says_so_not_no_door(run_cli, tmp_path):
+    """An IFC room whose footprint came in as a 10 x 10 cm speck (inside a wall) where the model
+    records 220.8 m2: validate names the footprint and the recorded area, twice (the reader's F132
+    and the W211 of the hiding place), not a missing door."""
+    import ifcopenshell.api.pset
+
+    from tests.io.ifc_models import ModelBuilder
+
+    b = ModelBuilder()
+    st = b.storey("Ground", 0.0)
+    south, *_ = b.box_walls(st, 0, 0, 10, 8)
+    inner = b.wall(st, (5, 0.25), (5, 7.75), name="Inner", thickness=0.3)
+    b.door(st, wall=south, offset=2.0, width=1.0, name="Front")
+    b.door(st, wall=inner, offset=6.0, width=0.9, name="Inner door")
+    speck = b.space(st, "140", (4.8, 3.95, 4.9, 4.05), long_name="Open Office")
+    pset = ifcopenshell.api.pset.add_pset(b.f, product=speck, name="PSet_Revit_Dimensions")
+    ifcopenshell.api.pset.edit_pset(b.f, pset=pset, properties={"Area": 220.8})
+    res = run_cli("validate", b.write(tmp_path / "speck.ifc"), "--hiding-space", "Open Office", "--quiet")
+    assert res.code == 2, res.out + res.err
+    f132 = next(line for line in res.out.splitlines() if "[F132]" in line)
+    w211 = next(line for line in res.out.splitlines() if "[W211]" in line)
+    assert (
+        f"[F132] IfcSpace {speck.GlobalId}: room 'Open Office' (140) has a footprint of 0.01 m2 (the model "
+        "records 220.8 m2 in PSet_Revit_Dimensions.Area), 100% less; read from IfcExtrudedAreaSolid of " in f132
+    )
+    assert "[W211] hiding_places[0]: hiding place 'hide-open-office' near (4.85, 4.00) cannot be reached" in w211
+    assert "its footprint, 0.01 m2, holds no cell of the 0.25 m grid; room 'Open Office' (140) has a " in w211
+    assert "no door into it" not in res.out

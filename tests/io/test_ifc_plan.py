@@ -521,7 +521,9 @@ def test_millimetre_model_is_read_in_metres(tmp_path, openhouse):
     assert plan.outline.bounds == pytest.approx((0, 0, 10, 8), abs=1e-6) and plan.area == pytest.approx(80.0, rel=1e-6)
     assert plan.exterior_thickness == 0.25
     assert [(e.id, e.at, e.width) for e in plan.exits] == [("given", (4.5, 0.0), 1.0), ("measured", (10.0, 3.9), 1.8)]
-    assert _notes(plan, "space ") == ["space 'Lobby' (Lobby): 12.0 m2"]
+    assert _notes(plan, "space ") == [
+        "space 'Lobby' (Lobby): 12.0 m2 (IfcExtrudedAreaSolid of IfcArbitraryClosedProfileDef)"
+    ]
     assert [s.elevation for s in storeys(open_model(path))] == [0.0, 3.0]
     # IfcOpenHouse stand-in: millimetres, 0.36 m walls, the host-wall door on the east side.
     assert openhouse.outline.bounds == pytest.approx((-5, -0.18, 5, 5.18), abs=1e-6)

@@ -195,3 +195,22 @@ def test_sample_exits_carry_their_ifc_names(fzk, duplex, openhouse):
 def test_sample_hiding_places_by_usage(duplex):
     plan = load_plan(IFC_DIR / "duplex.ifc", hiding_usage=("kitchen",))
     assert [h.id for h in plan.hiding_places] == ["hide-kitchen-a103", "hide-kitchen-b103"]
+
+
+def test_sample_rooms_keep_their_floor_area(fzk, duplex):
+    """Every room's footprint against the area the model records: FZK-Haus's six Breps are
+    exactly their GrossFloorArea; the duplex's extrusions are Revit's Area less a band along the
+    outline no wider than 0.21 m (as if to the walls' centre lines), so neither warns (F132)."""
+    fzk_rooms = _notes(fzk, "space ")
+    assert len(fzk_rooms) == 6 and all("IfcFacetedBrep cut at z = 1.20 m" in n for n in fzk_rooms)
+    for n in fzk_rooms:  # "space 'Flur' (1): 11.5 m2 (...; the model records 11.5 m2)"
+        got, recorded = n.split(": ", 1)[1].split()[0], n.rsplit("the model records ", 1)[1].split()[0]
+        assert got == recorded, n
+    assert _notes(fzk, "IfcSpace footprints: 6 spaces, 101.4 m2 at the cut; the model records 101.4 m2")
+    level1 = duplex.building.storeys[0].plan
+    assert _notes(level1, "IfcSpace footprints: 10 spaces, 126.3 m2 at the cut; the model records 141.8 m2")
+    assert (
+        "space 'Foyer' (A101): 15.6 m2 (IfcExtrudedAreaSolid of IfcArbitraryClosedProfileDef; the model records 17.9 m2)"
+        in _notes(level1, "space ")
+    )
+    assert not [n for p in (fzk, duplex) for n in p.provenance if getattr(n, "code", "") == "F132"]

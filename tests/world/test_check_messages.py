@@ -12,8 +12,9 @@ from pathlib import Path
 
 import shapely
 
+from asi_design.core.diagnostics import issue
 from asi_design.io.registry import load_plan
-from asi_design.plan.floorplan import Obstacle, Spawn
+from asi_design.plan.floorplan import HidingPlace, Obstacle, Spawn
 from asi_design.world.check import MIN_PASSABLE_M, design_check
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -90,3 +91,29 @@ def test_two_thousand_short_walls_on_the_office_change_no_finding():
     assert key(many) == key(plain)
     assert [o.wkb for o in big.door_openings] == [o.wkb for o in OFFICE.door_openings]
     assert big.interior_walls.symmetric_difference(OFFICE.interior_walls).area < 1e-6
+
+
+def test_a_hiding_place_the_grid_holds_nothing_of_says_its_footprint():
+    """A hiding place whose room came in as a speck (10 x 10 cm, inside a wall) is not "no door
+    into it?": its footprint is the cause, with the loader's F132 on that room where one lies in it."""
+    speck = HidingPlace(id="hide-open-office-140", area=shapely.box(7.95, 52.95, 8.05, 53.05))
+    plan = OFFICE.replace(hiding_places=OFFICE.hiding_places + (speck,))
+    (w211,) = _found(plan, "W211")
+    assert w211.where == f"hiding_places[{len(OFFICE.hiding_places)}]"
+    assert w211.message.endswith(
+        "cannot be reached from the floor where the shooter starts: its footprint, 0.01 m2, holds no cell "
+        "of the 0.25 m grid (is the room's outline read right?)"
+    )
+    said = issue(
+        "F132",
+        "IfcSpace 3vB2YO$MX4xv5uCqZZG05x",
+        "room 'Open Office' (140) has a footprint of 0.01 m2 (the model records 220.8 m2 in "
+        "PSet_Revit_Dimensions.Area), 100% less; read from IfcExtrudedAreaSolid of IfcRectangleProfileDef",
+        at=(8.0, 53.0),
+    )
+    elsewhere = dataclasses.replace(said, at=(30.0, 20.0))  # another room's: not this one's cause
+    (w211,) = _found(plan.replace(provenance=(elsewhere, said)), "W211")
+    assert "holds no cell of the 0.25 m grid; room 'Open Office' (140) has a footprint of 0.01 m2 (the model " in (
+        w211.message
+    )
+    assert "no door into it" not in w211.message and "(the model records 220.8 m2" in w211.message
