@@ -1,4 +1,4 @@
-"""How well the shipped PPO shooter attacks buildings it never saw, against greedy and the oracle.
+"""How well the shipped PPO shooter attacks buildings it never saw, against greedy, the insider and the oracle.
 
 Three sets of plans the model was never trained on: held-out generated layouts (seeds from
 ``HELD_OUT_SEED`` on; training used seeds below it), the reference office, and a family of plans
@@ -6,11 +6,14 @@ drawn by hand that the generator does not make (``tests/data/*.yaml``: a courtya
 L-shaped clinic, an open-plan library). Every shooter runs ``--runs`` episodes on every plan with
 the same seeds, so the shooters are paired run by run (common random numbers). Prints JSON
 (and writes it with ``--out``): harm, evacuation and sheltered rates with 95 % CIs, per set and
-per plan, PPO / greedy and PPO / oracle harm ratios per set (ratio of mean harm rates, delta-method
-95 % CI over the paired runs), and a paired comparison of ppo vs greedy harm across held-out
-layouts; a table of the same on stderr. The ``oracle`` (full information, shortest paths to the
-nearest occupant it can harm) bounds what any shooter could do: PPO / oracle is how much of the
-worst case the learned shooter finds.
+per plan, PPO / greedy, PPO / insider and PPO / oracle harm ratios per set (ratio of mean harm
+rates, delta-method 95 % CI over the paired runs), the insider's own over greedy's and the
+oracle's, and a paired comparison of ppo vs greedy harm across held-out layouts; a table of the
+same on stderr. The ``oracle`` (full information, shortest paths to the nearest occupant it can
+harm) bounds what any shooter could do: PPO / oracle is how much of the worst case the learned
+shooter finds. The ``insider`` (the plan and the starting rooms, a sweep of the rooms by expected
+victims per second of walking, re-planned on sight and sound) is the informed attacker between
+them: PPO / insider is how close the learned shooter comes to one who knows the building.
 
 The shooters are judged in the preset's own incident (armed response at 300 s, walls are walls,
 common draws), as ``asi-design evaluate`` runs it and as the shipped shooter learned it;
@@ -18,12 +21,14 @@ common draws), as ``asi-design evaluate`` runs it and as the shipped shooter lea
 without a new target ends it, the study's occupant draws), the one models before the 40 M-step
 model of docs/shooter.md learned in. (``--incident``, the default now, is still accepted.)
 
-The issue's targets for the shipped model (PPO >= 1.2x greedy's harm and >= 0.6x the oracle's,
-on each set) are checked per set under ``targets``. ``--adapt STEPS`` adds ``ppo-adapted``: the
+The targets are checked per set under ``targets`` (each with its ratio, 95 % CI and whether it is
+met): issue 31's, PPO >= 1.2x greedy's harm on every set and >= 0.9x the insider's on the office
+and the hand-drawn family, and the insider's harm between greedy's and the oracle's on every set
+(insider / greedy >= 1, insider / oracle <= 1); and the earlier PPO >= 0.6x the oracle's. ``--adapt STEPS`` adds ``ppo-adapted``: the
 model fine-tuned on each plan before its runs (as ``asi-design evaluate --adapt`` does).
 
     python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--held-out-runs N] [--preset default]
-                                      [--study-episode] [--shooters greedy,ppo,oracle] [--model DIR]
+                                      [--study-episode] [--shooters greedy,ppo,insider,oracle] [--model DIR]
                                       [--adapt STEPS] [--out FILE]
 """
 
@@ -59,8 +64,17 @@ def _rates(recs) -> dict:
     }
 
 
-_SCRIPTED = ("greedy", "oracle", "random")
-TARGETS = {"ppo_over_greedy": 1.2, "ppo_over_oracle": 0.6}  # the shipped model's, on each set
+_SCRIPTED = ("greedy", "insider", "oracle", "random")
+_ALL_SETS = ("held_out", "office", "hand_drawn")
+#: ratio key -> (bound, ">=" or "<=", the sets it applies to): issue 31's targets, and the earlier
+#: PPO >= 0.6x the oracle's
+TARGETS = {
+    "ppo_over_greedy": (1.2, ">=", _ALL_SETS),
+    "ppo_over_insider": (0.9, ">=", ("office", "hand_drawn")),
+    "ppo_over_oracle": (0.6, ">=", _ALL_SETS),
+    "insider_over_greedy": (1.0, ">=", _ALL_SETS),
+    "insider_over_oracle": (1.0, "<=", _ALL_SETS),
+}
 
 
 def _learned(names) -> list[str]:
@@ -69,16 +83,18 @@ def _learned(names) -> list[str]:
 
 
 def _ratios(harm: dict[str, list[float]]) -> dict:
-    """Each learned shooter's harm over greedy's and the oracle's on paired runs, with delta-method CIs.
+    """Each learned shooter's harm over greedy's, the insider's and the oracle's on paired runs, and the
+    insider's over greedy's and the oracle's, with delta-method CIs.
 
-    Keys are ``<learned>_over_greedy`` and ``<learned>_over_oracle`` (``ppo_over_greedy``, and
-    ``ppo-adapted_over_oracle`` once a site-adapted model runs beside the shipped one).
+    Keys are ``<learned>_over_<other>`` (``ppo_over_greedy``, ``ppo_over_insider``, and
+    ``ppo-adapted_over_oracle`` once a site-adapted model runs beside the shipped one), and
+    ``insider_over_greedy``, ``insider_over_oracle``.
     """
     from asi_design.analysis.envelope import harm_ratio
 
     out = {}
-    for name in _learned(harm):
-        for other in ("greedy", "oracle", "ppo"):
+    for name in [*_learned(harm), *(["insider"] if "insider" in harm else [])]:
+        for other in ("greedy", "insider", "oracle", "ppo"):
             if other in harm and other != name:
                 r = harm_ratio(np.asarray(harm[name]) * 100, np.asarray(harm[other]) * 100)
                 out[f"{name}_over_{other}"] = (
@@ -177,7 +193,9 @@ def main() -> None:
         help="the study's training episode and draws (default: the preset's own incident)",
     )
     ap.add_argument("--incident", action="store_true", help=argparse.SUPPRESS)  # the default; kept for old commands
-    ap.add_argument("--shooters", default="greedy,ppo,oracle", help="comma-separated (default greedy,ppo,oracle)")
+    ap.add_argument(
+        "--shooters", default="greedy,ppo,insider,oracle", help="comma-separated (default greedy,ppo,insider,oracle)"
+    )
     ap.add_argument("--model", default=None, help="model file or folder for ppo (default: the shipped model)")
     ap.add_argument("--office", default="layouts/office.yaml")
     ap.add_argument("--hand-drawn", default="tests/data", help="folder of the hand-drawn plans (*.yaml)")
@@ -250,14 +268,7 @@ def main() -> None:
             "layouts": len(diff),
             "paired_t_p": float(sps.ttest_rel(a, b).pvalue),
         }
-    result["targets"] = {
-        key: {
-            k: {"target": goal, "ratio": s["ratios"][k]["ratio"], "met": s["ratios"][k]["ratio"] >= goal}
-            for k, goal in TARGETS.items()
-            if s["ratios"].get(k)
-        }
-        for key, s in result["sets"].items()
-    }
+    result["targets"] = {key: _targets(key, s["ratios"]) for key, s in result["sets"].items()}
     result["wall_s"] = round(time.perf_counter() - t0, 1)
     text = json.dumps(result, indent=2)
     print(text)
@@ -266,17 +277,30 @@ def main() -> None:
         Path(args.out).write_text(text + "\n")
 
 
+def _targets(set_name: str, ratios: dict) -> dict:
+    """The targets that apply to ``set_name`` and whose ratio was measured: bound, ratio, its CI, met."""
+    out = {}
+    for k, (goal, op, sets) in TARGETS.items():
+        r = ratios.get(k)
+        if set_name in sets and r:
+            met = r["ratio"] >= goal if op == ">=" else r["ratio"] <= goal
+            out[k] = {"target": f"{op} {goal}", "ratio": r["ratio"], "ci95": r["ci95"], "met": bool(met)}
+    return out
+
+
 def _table(result: dict) -> None:
-    """Harm per set and shooter, and the ratios, on stderr."""
+    """Harm per set and shooter (mean [95 % CI], %), and the ratios, on stderr."""
     names = [n for n in result["shooters"] if any(n in s for s in result["sets"].values())]
-    keys = [f"{n}_over_{o}" for n in _learned(names) for o in ("greedy", "oracle") if o in names]
+    keys = [f"{n}_over_{o}" for n in _learned(names) for o in ("greedy", "insider", "oracle") if o in names]
+    if "insider" in names:
+        keys += [f"insider_over_{o}" for o in ("greedy", "oracle") if o in names]
     lines = [
         f"{'set':<12}"
-        + "".join(f"{n + ' harm %':>20}" for n in names)
+        + "".join(f"{n + ' harm %':>22}" for n in names)
         + "".join(f"{k.replace('_over_', '/'):>22}" for k in keys)
     ]
     for key, s in result["sets"].items():
-        cells = "".join(f"{s[n]['harm_rate']['mean']:>20.2f}" for n in names)
+        cells = "".join(_harm_cell(s[n]["harm_rate"]) for n in names)
         rat = "".join(
             f"{'–':>22}"
             if s["ratios"].get(k) is None
@@ -287,8 +311,12 @@ def _table(result: dict) -> None:
         )
         lines.append(f"{key:<12}" + cells + rat)
     for p in result["plans"].get("hand_drawn", []):
-        lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>20.2f}" for n in names))
+        lines.append(f"  {p['plan'][:10]:<10}" + "".join(f"{p['shooters'][n]['harm_rate']:>22.2f}" for n in names))
     print("\n".join(lines), file=sys.stderr)
+
+
+def _harm_cell(h: dict) -> str:
+    return f"{h['mean']:.2f} [{h['ci95'][0]:.1f}, {h['ci95'][1]:.1f}]".rjust(22)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 On a fresh clone nothing is cached, and every pytest-xdist worker would compile the same kernels
 at the same time (numba's cache has no lock: both do the whole work). The session's controller
 runs this once per build in two processes side by side (``serial``: the serial and recording
-builds, the PPO actor and the oracle, also as ``asi_design.testing.check_shooter`` drives them;
+builds, the PPO actor, the oracle and the insider, also as ``asi_design.testing.check_shooter`` drives them;
 ``parallel``: the threaded builds, the longer compile of the two), so each build is
 compiled once and the workers load it. Only speed depends on it: a kernel not warmed here is
 compiled by the first test that needs it, as before.
@@ -26,8 +26,8 @@ def main(which: str) -> int:
     office = build_world(load_plan(Path(__file__).resolve().parents[1] / "layouts" / "office.yaml"))
     parallel = which == "parallel"
     # the threaded build alone takes longer to compile than the serial one with all the rest,
-    # so the shooters' own code (PPO actor, oracle) is compiled beside the serial build
-    for shooter in ("greedy",) if parallel else ("greedy", "ppo", "oracle"):
+    # so the shooters' own code (PPO actor, oracle, insider) is compiled beside the serial build
+    for shooter in ("greedy",) if parallel else ("greedy", "ppo", "oracle", "insider"):
         run_episodes(office, get_shooter(shooter), n_runs=2, seed=0, n_envs=2, parallel=parallel)
     if not parallel:
         # asi_design.testing.check_shooter hands a shooter read-only arrays (to catch one that
@@ -36,7 +36,7 @@ def main(which: str) -> int:
         from asi_design.shooters.registry import SHOOTERS
         from asi_design.testing import check_shooter
 
-        for shooter in ("oracle", "ppo"):
+        for shooter in ("oracle", "insider", "ppo"):
             check_shooter(SHOOTERS.get(shooter))
     run_episodes(office, get_shooter("greedy"), n_runs=2, seed=0, n_envs=2, parallel=parallel, trajectories=1)
     run_episodes(

@@ -258,6 +258,12 @@ def _describe(spec: str, label: str, learned: bool) -> str:
         )
     if spec == "greedy":
         return f"`{label}`, a naive scripted shooter that chases whoever its rays see"
+    if spec == "insider":
+        return (
+            f"`{label}`, a scripted insider who knows the plan and how many people sat in each room at the start "
+            "(not where they move): it sweeps the rooms by expected victims per walking time and chases whom "
+            "it sees or hears"
+        )
     if spec == "random":
         return f"`{label}`, a random walk"
     if learned and label == "ppo-adapted":  # the folder --adapt writes (asi_design.policy.adapted.ADAPTED_NAME)

@@ -167,7 +167,7 @@ def add_run_arguments(
             "--shooter",
             default="ppo",
             metavar="NAME|MODEL_DIR",
-            help="shooter policy: a registered name (ppo, greedy, random, oracle; none: nobody shoots, "
+            help="shooter policy: a registered name (ppo, greedy, random, insider, oracle; none: nobody shoots, "
             "an evacuation with the alarm at 0 s) or a trained model folder (default: ppo, the shipped model)",
         )
         add_shooters_argument(g)
@@ -200,8 +200,9 @@ def add_shooters_argument(group) -> None:
         default=None,
         metavar="A,B,...",
         help="also run every design against each of these shooters on the same runs (common random "
-        "numbers) and show them side by side, e.g. greedy,ppo,oracle: a naive, a learned and a "
-        "fully informed attacker; the main sections stay with --shooter when it is listed, "
+        "numbers) and show them side by side, e.g. greedy,ppo,insider,oracle: a naive, a learned, an "
+        "insider (the plan and where people sat, not where they go) and a fully informed attacker; "
+        "the main sections stay with --shooter when it is listed, "
         "else with the first one listed",
     )
 

@@ -50,7 +50,7 @@ def rows() -> list[dict[str, Any]]:
     """One row per provided thing, one per broken or disabled plugin, one per problem; built-ins first.
 
     Built-in: what asi-design registers itself (the YAML, USD and IFC loaders, the shooters
-    ``random``, ``greedy``, ``ppo``, ``oracle`` and ``none``; ``plugin`` ``None``), then the first-party
+    ``random``, ``greedy``, ``ppo``, ``insider``, ``oracle`` and ``none``; ``plugin`` ``None``), then the first-party
     plugin's items. A plugin that loads but provides nothing (no hook implemented, or hooks that
     return no item) is a ``warning`` row saying so.
     """

@@ -52,8 +52,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--shooter",
         default="greedy",
-        help="shooter policy name (default: greedy; also: random, ppo, oracle: full information, the worst "
-        "case, and none: nobody shoots, an evacuation with the alarm at 0 s)",
+        help="shooter policy name (default: greedy; also: random, ppo, insider: knows the plan and how many "
+        "sat in each room at the start, oracle: full information, the worst case, and none: nobody shoots, "
+        "an evacuation with the alarm at 0 s)",
     )
     p.add_argument("--runs", type=int, default=RUNS, help=f"number of episodes (default {RUNS})")
     p.add_argument("--seed", type=int, default=SEED, help=f"run seed (default {SEED}); same seed, same numbers")

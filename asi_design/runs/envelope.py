@@ -1,7 +1,8 @@
 """The vulnerability envelope's runs: every design against several shooters, on the same incidents.
 
-``--shooters greedy,ppo,oracle`` asks how a design fares against a naive, a learned and a fully
-informed attacker. :func:`with_shooters` turns a batch of designs into one variant per (design,
+``--shooters greedy,ppo,insider,oracle`` asks how a design fares against a naive, a learned, an
+insider (who knows the plan and how many sat in each room at the start) and a fully informed
+attacker. :func:`with_shooters` turns a batch of designs into one variant per (design,
 shooter): the design's own variant keeps its name and plays the *main* shooter (the variant's
 ``--shooter`` when it is listed, else the first one listed), so every table, test and figure of
 the report is the same as without ``--shooters``; each other shooter gets a variant named

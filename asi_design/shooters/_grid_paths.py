@@ -1,4 +1,4 @@
-"""Shortest walkable paths on the shooter's grid, compiled: what the ``oracle`` plans with.
+"""Shortest walkable paths on the shooter's grid, compiled: what the ``oracle`` and the ``insider`` plan with.
 
 The shooter moves on the simulator's cell grid the way ``asi_design.sim._step`` moves it: it
 may enter a cell unless the cell blocks the shooter (``F_SHOOTER``) or has locked
@@ -8,8 +8,12 @@ shooter's cell over that 8-connected grid (steps of 1 and sqrt 2 cells) that sto
 target cell it settles, so its cost grows with the distance to the nearest occupant, not with
 the plan. Scratch arrays are shared between searches through a stamp (a cell's entries count
 only when its stamp is the current search's), so nothing is cleared between searches and one
-search never sees another's numbers. :func:`segment_clear` and :func:`move_blocked` answer "can
-the shooter walk straight there" and "would this action bump", with the kernel's own cell rule.
+search never sees another's numbers. :func:`settle_targets` is the same walk going on past the
+first target (every room's distance for the ``insider``'s sweep; a bounded one for what it
+hears). :func:`segment_clear` and :func:`move_blocked` answer "can the shooter walk straight
+there" and "would this action bump", with the kernel's own cell rule, and :func:`steer` picks
+the action toward a point that does not bump: how the ``oracle`` and the ``insider`` walk a path
+with only the five actions.
 """
 
 from __future__ import annotations
@@ -21,8 +25,21 @@ from numba import njit
 
 from asi_design.sim.pool import F_LOCK, F_SHOOTER, LI_CELL_OFF, LI_NX, LI_NY
 
-__all__ = ["free", "move_blocked", "move_masks", "nearest_target", "segment_clear", "store_path"]
+__all__ = [
+    "cell_centre",
+    "cell_of",
+    "free",
+    "move_blocked",
+    "move_masks",
+    "nearest_target",
+    "segment_clear",
+    "settle_targets",
+    "steer",
+    "store_path",
+    "wrap_angle",
+]
 
+_FORWARD, _FORWARD_LEFT, _FORWARD_RIGHT, _TURN_LEFT, _TURN_RIGHT = range(5)  # the kernel's actions
 _SQRT2 = math.sqrt(2.0)
 _DR = np.array([0, 0, 1, -1, 1, 1, -1, -1], np.int64)
 _DC = np.array([1, -1, 0, 0, 1, -1, 1, -1], np.int64)
@@ -288,3 +305,153 @@ def move_blocked(x, y, h, a, sh_step, turn, flags, lock, off, ny, nx, cell, x0, 
     if c1 != c0 and r1 != r0:
         return not (free(flags, lock, off, ny, nx, r0, c1, t) and free(flags, lock, off, ny, nx, r1, c0, t))
     return False
+
+
+@njit(cache=True)
+def settle_targets(
+    src,
+    sid,
+    need,
+    max_d,
+    moves,
+    locked,
+    links,
+    flags,
+    lock,
+    off,
+    ny,
+    nx,
+    t0,
+    sec_per_cell,
+    tmark,
+    stamp,
+    dist,
+    prev,
+    heap,
+    hkey,
+    hpos,
+):
+    """:func:`nearest_target`'s walk, settling up to ``need`` target cells within ``max_d`` cells.
+
+    The same Dijkstra (the same moves, stair links and lock times at the time of arrival), but
+    it goes on past the first target until ``need`` of them are settled, or until the next cell
+    lies farther than ``max_d`` cells (``math.inf``: no bound). Returns the last target cell
+    settled, -1 if none. On return a cell with ``stamp == sid`` and ``hpos == -1`` is settled:
+    ``dist`` is its walking distance in cells and ``prev`` leads back to ``src``.
+    """
+    stamp[src] = sid
+    dist[src] = 0.0
+    prev[src] = -1
+    heap[0] = src
+    hkey[0] = 0.0
+    hpos[src] = 0
+    size = 1
+    found = 0
+    last = -1
+    while size > 0:
+        if hkey[0] > max_d:
+            break
+        c = _pop(heap, hkey, hpos, size)
+        size -= 1
+        if tmark[c] == sid:
+            last = c
+            found += 1
+            if found >= need:
+                break
+        d = dist[c]
+        to = links[off + c]
+        if to >= 0 and free(flags, lock, off, ny, nx, to // nx, to - (to // nx) * nx, t0 + d * sec_per_cell):
+            nd = d + 1.0
+            if stamp[to] != sid:
+                stamp[to] = sid
+                dist[to] = nd
+                prev[to] = c
+                _sift_up(heap, hkey, hpos, size, to, nd)
+                size += 1
+            elif hpos[to] >= 0 and nd < dist[to]:
+                dist[to] = nd
+                prev[to] = c
+                _sift_up(heap, hkey, hpos, hpos[to], to, nd)
+        m = moves[off + c]
+        if m == 0:
+            continue
+        lk = locked[off + c]
+        for k in range(8):
+            bit = 1 << k
+            if not m & bit:
+                continue
+            dr = _DR[k]
+            dc = _DC[k]
+            nd = d + (_SQRT2 if k >= 4 else 1.0)
+            if lk & bit:
+                r = c // nx
+                col = c - r * nx
+                t = t0 + nd * sec_per_cell
+                if not (
+                    free(flags, lock, off, ny, nx, r + dr, col + dc, t)
+                    and (
+                        k < 4
+                        or (
+                            free(flags, lock, off, ny, nx, r + dr, col, t)
+                            and free(flags, lock, off, ny, nx, r, col + dc, t)
+                        )
+                    )
+                ):
+                    continue
+            n = c + dr * nx + dc
+            if stamp[n] != sid:
+                stamp[n] = sid
+                dist[n] = nd
+                prev[n] = c
+                _sift_up(heap, hkey, hpos, size, n, nd)
+                size += 1
+            elif hpos[n] >= 0 and nd < dist[n]:
+                dist[n] = nd
+                prev[n] = c
+                _sift_up(heap, hkey, hpos, hpos[n], n, nd)
+    return last
+
+
+@njit(cache=True, inline="always")
+def wrap_angle(a):
+    """``a`` in radians, wrapped into ``[-pi, pi)``."""
+    while a >= math.pi:
+        a -= 2.0 * math.pi
+    while a < -math.pi:
+        a += 2.0 * math.pi
+    return a
+
+
+@njit(cache=True, inline="always")
+def cell_of(x, y, nx, cell, x0, y0):
+    """The layout-local cell index of the point ``(x, y)``."""
+    return int(math.floor((y - y0) / cell)) * nx + int(math.floor((x - x0) / cell))
+
+
+@njit(cache=True, inline="always")
+def cell_centre(c, nx, cell, x0, y0):
+    """The centre ``(x, y)`` of layout-local cell ``c``."""
+    r = c // nx
+    return x0 + (c - r * nx + 0.5) * cell, y0 + (r + 0.5) * cell
+
+
+@njit(cache=True)
+def steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, x0, y0, t):
+    """The action toward ``(wx, wy)`` that does not bump; -1 when the forward move it calls for would.
+
+    Forward when the heading error is within half a turn step (else a forward turn that does not
+    bump), forward and turning when it is within ``arc`` radians, a turn on the spot otherwise.
+    """
+    err = wrap_angle(math.atan2(wy - y, wx - x) - h)
+    left = err >= 0.0
+    if abs(err) <= 0.5 * turn:
+        for a in (_FORWARD, _FORWARD_LEFT if left else _FORWARD_RIGHT, _FORWARD_RIGHT if left else _FORWARD_LEFT):
+            if not move_blocked(x, y, h, a, sh_step, turn, flags, lock, off, ny, nx, cell, x0, y0, t):
+                return a
+        return -1
+    if abs(err) <= arc:
+        a = _FORWARD_LEFT if left else _FORWARD_RIGHT
+        if not move_blocked(x, y, h, a, sh_step, turn, flags, lock, off, ny, nx, cell, x0, y0, t):
+            return a
+        return -1
+    return _TURN_LEFT if left else _TURN_RIGHT

@@ -34,7 +34,17 @@ import numpy as np
 from numba import njit, prange
 
 from asi_design.core.errors import SimulationError
-from asi_design.shooters._grid_paths import free, move_blocked, move_masks, nearest_target, segment_clear, store_path
+from asi_design.shooters._grid_paths import (
+    cell_centre,
+    cell_of,
+    free,
+    move_masks,
+    nearest_target,
+    segment_clear,
+    steer,
+    store_path,
+    wrap_angle,
+)
 from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NX, LI_NY
 
 __all__ = ["OracleShooter"]
@@ -45,15 +55,6 @@ _WINDOW = 6  # path cells ahead where the shooter's cell is looked for before it
 # per-env plan state columns (int64)
 _S_TARGET, _S_PLAN_STEP, _S_LEN, _S_IDX, _S_STEP, _S_CAREFUL = range(6)
 _N_S = 6
-
-
-@njit(cache=True, inline="always")
-def _wrap(a):
-    while a >= math.pi:
-        a -= 2.0 * math.pi
-    while a < -math.pi:
-        a += 2.0 * math.pi
-    return a
 
 
 @njit(cache=True, inline="always")
@@ -153,12 +154,6 @@ def _plan(
     plan[e, _S_TARGET] = to[goal]
 
 
-@njit(cache=True, inline="always")
-def _centre(c, nx, cell, x0, y0):
-    r = c // nx
-    return x0 + (c - r * nx + 0.5) * cell, y0 + (r + 0.5) * cell
-
-
 @njit(cache=True)
 def _act_env(
     e,
@@ -250,7 +245,7 @@ def _act_env(
         found = -1
         bd = 1e300
         for k in range(k0, min(n, k0 + look + _WINDOW)):
-            cx, cy = _centre(path[e, k], nx, cell, x0, y0)
+            cx, cy = cell_centre(path[e, k], nx, cell, x0, y0)
             d2 = (cx - x) ** 2 + (cy - y) ** 2
             if d2 <= bd:
                 bd = d2
@@ -290,7 +285,7 @@ def _act_env(
         )  # off the path: plan afresh from here
     tj = plan[e, _S_TARGET]
     plan[e, _S_IDX] = found
-    here = _cell_of(x, y, nx, cell, x0, y0)
+    here = cell_of(x, y, nx, cell, x0, y0)
     if plan[e, _S_CAREFUL] != here:
         plan[e, _S_CAREFUL] = -1
         margin = margin_frac * cell
@@ -301,12 +296,12 @@ def _act_env(
         else:
             best = min(found + 1, n - 1)
             for k in range(min(n - 1, found + look), found + 1, -1):
-                cx, cy = _centre(path[e, k], nx, cell, x0, y0)
+                cx, cy = cell_centre(path[e, k], nx, cell, x0, y0)
                 if segment_clear(x, y, cx, cy, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
                     best = k
                     break
-            wx, wy = _centre(path[e, best], nx, cell, x0, y0)
-        a = _steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, x0, y0, t)
+            wx, wy = cell_centre(path[e, best], nx, cell, x0, y0)
+        a = steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, x0, y0, t)
         if a >= 0:
             return a
         # The forward move toward the waypoint would bump: the straight line grazes a corner
@@ -356,34 +351,11 @@ def _act_env(
         k = 0
         n = plan[e, _S_LEN]
     k = max(k, 0)
-    wx, wy = _centre(path[e, min(k + 1, n - 1)], nx, cell, x0, y0)
-    a = _steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, x0, y0, t)
+    wx, wy = cell_centre(path[e, min(k + 1, n - 1)], nx, cell, x0, y0)
+    a = steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, x0, y0, t)
     if a >= 0:
         return a
-    return TURN_LEFT if _wrap(math.atan2(wy - y, wx - x) - h) >= 0.0 else TURN_RIGHT
-
-
-@njit(cache=True, inline="always")
-def _cell_of(x, y, nx, cell, x0, y0):
-    return int(math.floor((y - y0) / cell)) * nx + int(math.floor((x - x0) / cell))
-
-
-@njit(cache=True)
-def _steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, x0, y0, t):
-    """The action toward ``(wx, wy)`` that does not bump; -1 when the forward move it calls for would."""
-    err = _wrap(math.atan2(wy - y, wx - x) - h)
-    left = err >= 0.0
-    if abs(err) <= 0.5 * turn:
-        for a in (FORWARD, FORWARD_LEFT if left else FORWARD_RIGHT, FORWARD_RIGHT if left else FORWARD_LEFT):
-            if not move_blocked(x, y, h, a, sh_step, turn, flags, lock, off, ny, nx, cell, x0, y0, t):
-                return a
-        return -1
-    if abs(err) <= arc:
-        a = FORWARD_LEFT if left else FORWARD_RIGHT
-        if not move_blocked(x, y, h, a, sh_step, turn, flags, lock, off, ny, nx, cell, x0, y0, t):
-            return a
-        return -1
-    return TURN_LEFT if left else TURN_RIGHT
+    return TURN_LEFT if wrap_angle(math.atan2(wy - y, wx - x) - h) >= 0.0 else TURN_RIGHT
 
 
 @njit(cache=True, parallel=True)

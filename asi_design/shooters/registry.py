@@ -5,9 +5,9 @@ A policy implements :class:`Shooter`: ``act(obs, state) -> int[E]`` with ``obs``
 (per-env episode key and step). Policies that need randomness draw it from
 :func:`asi_design.core.streams.episode_uniforms`, keyed by (episode, step), so an episode plays
 out the same however it is batched. ``SHOOTERS`` maps names to factories: the built-ins
-``random``, ``greedy``, ``ppo`` (the shipped model), ``oracle`` (full information, the worst
-case) and ``none`` (nobody shoots: an evacuation drill), then what plugins provide through the
-``asi_design_shooter_policies`` hook.
+``random``, ``greedy``, ``ppo`` (the shipped model), ``insider`` (knows the plan and where people
+sat at the start), ``oracle`` (full information, the worst case) and ``none`` (nobody shoots: an
+evacuation drill), then what plugins provide through the ``asi_design_shooter_policies`` hook.
 
 Calls into a policy are guarded: a factory that raises (:func:`get_shooter`), an object without
 ``act`` (:func:`check_shooter`), and an ``act`` or ``reset`` that raises or returns actions
@@ -29,6 +29,7 @@ import numpy as np
 from asi_design.core.canonical import config_hash
 from asi_design.core.errors import AsiDesignError, PluginError
 from asi_design.plugins.registry import PluginRegistry
+from asi_design.shooters.insider import InsiderShooter
 from asi_design.shooters.oracle import OracleShooter
 from asi_design.shooters.ppo import PPOShooter
 from asi_design.shooters.scripted import GreedyShooter, NoShooter, RandomShooter
@@ -112,6 +113,7 @@ register_shooter("random", RandomShooter)
 register_shooter("none", NoShooter)
 register_shooter("greedy", GreedyShooter)
 register_shooter("ppo", _ppo)
+register_shooter("insider", InsiderShooter)
 register_shooter("oracle", OracleShooter)
 
 
