@@ -71,7 +71,8 @@ def test_a_killed_search_resumes_with_no_trial_lost_or_run_twice(tmp_path):
     try:
         while time.monotonic() < deadline:
             states = _states(out / "search.sqlite")
-            if sum(s in ("COMPLETE", "PRUNED", "FAIL") for s in states) >= 3 and "RUNNING" in states:
+            done = sum(s in ("COMPLETE", "PRUNED", "FAIL") for s in states)
+            if done >= 3 and "RUNNING" in states and _running_with_params(out / "search.sqlite"):
                 break
             assert proc.poll() is None, proc.stderr.read().decode()
             time.sleep(0.05)
