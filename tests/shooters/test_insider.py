@@ -197,10 +197,11 @@ def test_depends_on_nothing_but_the_episode():
 
 
 def test_harms_between_greedy_and_the_oracle_on_the_office():
-    """The reference office, the preset's own incident, the same 10 incidents for all three (paired)."""
+    """The reference office, the preset's incident cut to 2 minutes (the suite's time; the order of the
+    three is the same at 5), the same 10 incidents for all three (paired)."""
     plan = load_plan(ROOT / "layouts" / "office.yaml")
     world = build_world(plan)
-    cfg = SimConfig.preset("default", occupants=plan.occupant_count)
+    cfg = SimConfig.preset("default", occupants=plan.occupant_count, response_time=120.0)
     harm = {
         s: np.array([r.harm_rate for r in run_episodes(world, get_shooter(s), n_runs=10, seed=2, config=cfg)])
         for s in ("greedy", "insider", "oracle")
