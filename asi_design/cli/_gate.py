@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from asi_design.cli._common import plan_options
+from asi_design.core.defaults import BLOCK
 from asi_design.io.registry import BUILTIN_SUFFIXES, load_plan
 from asi_design.plan.checks import MAX_EXTENT_M, deferred_validation
 from asi_design.plan.floorplan import FloorPlan
@@ -89,7 +90,19 @@ def fits_memory(
         from asi_design.runs.execute import default_jobs
 
         processes = getattr(args, "jobs", None) or default_jobs()
-    return check_cost(plan, cell=cell, fields=fields, jobs=processes, limit=getattr(args, "memory_limit", None))
+    envs = _envs(args) if fields else 0
+    return check_cost(
+        plan, cell=cell, fields=fields, envs=envs, jobs=processes, limit=getattr(args, "memory_limit", None)
+    )
+
+
+def _envs(args: argparse.Namespace) -> int:
+    """The environments a simulating command holds at once in each process, as ``run_episodes`` sizes
+    them: ``simulate``'s ``--envs`` (default ``min(runs, 320)``); elsewhere a block of runs (``--block``)."""
+    runs = getattr(args, "runs", None)
+    if hasattr(args, "envs"):  # simulate: all its runs in one batch
+        return int(args.envs or min(runs or BLOCK, 320))
+    return int(min(runs or BLOCK, getattr(args, "block", None) or BLOCK, 320))
 
 
 def load_checked(

@@ -22,8 +22,10 @@ checks it within 30 %):
   distances it keeps; the pool derives them one goal at a time, so the int64 temporaries of
   the derivation count once, in :data:`POOL_BYTES`, not once per goal). Measured with
   ``tracemalloc`` by ``tests/world/test_cost.py``.
-- **environments**: :data:`ENV_BYTES` each plus :data:`OCCUPANT_BYTES` per occupant (state,
-  harm points, trajectories of the replay). From the arrays' sizes, not measured.
+- **environments** (simulating commands): :data:`ENV_BYTES` each plus :data:`OCCUPANT_BYTES`
+  per occupant (state, harm points, trajectories of the replay), for the environments each
+  process simulates at once (a block of runs, at most 320: the batch size). From the arrays'
+  sizes, not measured.
 
 The default budget is :data:`BUDGET_SHARE` of the memory available when the command starts
 (``MemAvailable`` in ``/proc/meminfo``; elsewhere the free physical pages), so a command that
@@ -121,8 +123,8 @@ def estimate(plan: FloorPlan, *, cell: float = CELL, fields: bool = True, envs: 
         cell: the grid cell size in metres.
         fields: whether the navigation fields (and, with ``envs``, the layout pool) are solved;
             ``validate``'s design check stops at the walk graph.
-        envs: simulated environments held at once (0: nothing simulated).
-        jobs: processes that each build their own copy of the world.
+        envs: environments each process simulates at once (0: nothing simulated).
+        jobs: processes that each build their own copy of the world and simulate their own envs.
     """
     cell = float(cell)
     minx, miny, maxx, maxy = plan.outline.bounds
@@ -138,7 +140,7 @@ def estimate(plan: FloorPlan, *, cell: float = CELL, fields: bool = True, envs: 
     field_bytes = int(FIELD_BYTES * cells * goals * phases) if fields else 0
     pool = int(cells * (POOL_BYTES + POOL_GOAL_BYTES * goals * phases)) if fields and envs else 0
     env_bytes = int(envs * (ENV_BYTES + OCCUPANT_BYTES * plan.occupant_count))
-    total = processes * (raster_graph + field_bytes + pool) + env_bytes
+    total = processes * (raster_graph + field_bytes + pool + env_bytes)
     return Cost(
         cell=cell,
         shape=(ny, nx),
@@ -244,6 +246,8 @@ def check_cost(
     parts = f"{nx:,} x {ny:,} cells at --cell {cost.cell:g}"
     if fields:
         parts += f", {cost.goals} goal(s) x {cost.phases} phase(s)"
+    if envs:
+        parts += f", {envs} environments"
     if cost.processes > 1:
         parts += f", {cost.processes} processes"
     raise PlanTooLargeError(

@@ -201,3 +201,26 @@ def test_pool_estimate_within_30_percent_of_its_traced_peak():
     assert est.goals * est.phases >= 5  # enough goals that a per-goal temporary would show
     assert 0.7 <= est.pool / peak <= 1.3, (format_bytes(est.pool), format_bytes(peak))
     assert pool.field_dir.nbytes == est.goals * est.phases * world[0].shape[0] * world[0].shape[1]
+
+
+def test_the_batch_size_counts_in_every_process():
+    plan = _square(60)
+    one = estimate(plan, cell=0.25, envs=64)
+    two = estimate(plan, cell=0.25, envs=64, jobs=2)
+    assert one.envs > 64 * 256 * 1024 and two.total == 2 * one.total  # each process simulates its own envs
+    assert estimate(plan, cell=0.25, envs=128).total - one.total == one.envs  # linear in the batch size
+
+
+def test_a_batch_too_wide_for_the_budget_is_refused_naming_it(tmp_path, run_cli):
+    plan = tmp_path / "box.yaml"
+    plan.write_text(
+        "asi_layout: 1\nname: Box\nunits: m\n"
+        "footprint:\n  outline: [[0, 0], [30, 0], [30, 20], [0, 20]]\n  holes: []\n"
+        "exits:\n  - {id: entrance, role: main_entrance, at: [15, 0], width: 2.0}\n"
+        "shooter_spawn: {center: [15, 10], size: [4, 4]}\noccupants: {count: 100}\n"
+    )
+    wide = run_cli("simulate", plan, "--shooter", "greedy", "--runs", "4", "--envs", "4000", "--memory-limit", "500MB")
+    assert wide.code == 2 and len(wide.err_lines) == 1, wide.err
+    assert "4000 environments" in wide.err_lines[0] and "budget of 500 MB" in wide.err_lines[0]
+    narrow = run_cli("simulate", plan, "--shooter", "greedy", "--runs", "4", "--memory-limit", "500MB", "--json")
+    assert narrow.code == 0, narrow.err
