@@ -27,6 +27,7 @@ the node route, so every refusal keeps its message and every value its meaning.
 
 from __future__ import annotations
 
+import contextlib
 import re
 from collections.abc import Mapping
 from pathlib import Path
@@ -343,10 +344,9 @@ def load_yaml_data(path: Path) -> Any:
         raise PlanFormatError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
     text = _decode(raw, path)
     if _CParser is not None and "*" not in text and not yaml.reader.Reader.NON_PRINTABLE.search(text):
-        try:
+        # what the plain reader leaves, the node route reads again (and refuses in its own words)
+        with contextlib.suppress(_NotPlain, yaml.YAMLError, ValueError, TypeError, KeyError, OverflowError):
             return _plain_data(text)
-        except (_NotPlain, yaml.YAMLError, ValueError, TypeError, KeyError, OverflowError):
-            pass  # the node route reads it again, and refuses it in its own words
     loader = None
     try:
         loader, node = _compose(text)

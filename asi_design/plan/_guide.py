@@ -1,13 +1,11 @@
-"""The segments of a plan's door guide, split out once, so each door finds its wall in numpy.
+"""The segments of a guide geometry (a wall's centre line, a plan's outline), split out once.
 
-:func:`~asi_design.plan.geometry.local_direction` splits its guide into segments on every call:
-on a plan of 20,000 walls that is 70 ms per door, most of it ``shapely.get_parts`` of one
-geometry with tens of thousands of parts. :class:`GuideSegments` splits the guide the same way
-once; :meth:`GuideSegments.nearest` then picks the segment ``local_direction`` would (the same
-arithmetic on the same arrays, ties to the first), so an opening cut along it is the very
-rectangle it was before. (``local_direction`` lives in a module with compiled code, whose disk
-cache any edit to it invalidates; hence a module of its own.) Given the walls' own guides rather
-than their union, it finds the same segment without uniting them (see ``FloorPlan._guide_segments``).
+:func:`~asi_design.plan.geometry.local_direction` asks which segment of a guide lies nearest a
+point; on a plan of 20,000 walls, splitting the guide for every door was 70 ms a door, most of it
+``shapely.get_parts`` of one geometry with tens of thousands of parts. :class:`GuideSegments`
+splits it once (``FloorPlan._guide_segments``, from the walls' own guides rather than their
+union: the nearest segment is the same, and uniting them is not needed), and
+:meth:`GuideSegments.nearest_index` picks the nearest segment in numpy, ties to the first.
 """
 
 from __future__ import annotations
@@ -25,7 +23,7 @@ __all__ = ["GuideSegments"]
 
 @dataclass(frozen=True, eq=False)
 class GuideSegments:
-    """Every segment longer than 1e-9 m of a guide geometry, in ``local_direction``'s order.
+    """Every segment longer than 1e-9 m of a guide geometry, in the order of its parts and coordinates.
 
     Attributes:
         a: ``(n, 2)`` segment starts; b: ``(n, 2)`` ends; d: ``b - a``; length: ``|d|``.
@@ -39,7 +37,7 @@ class GuideSegments:
     @classmethod
     def of(cls, guide: BaseGeometry | Sequence[BaseGeometry]) -> GuideSegments | None:
         """The segments of ``guide`` (one geometry, or several taken as one, in order); ``None``
-        when it has none (``local_direction`` then falls back to the x-axis)."""
+        when it has none."""
         parts = np.empty(1 if isinstance(guide, BaseGeometry) else len(guide), dtype=object)
         parts[:] = [guide] if isinstance(guide, BaseGeometry) else list(guide)
         if not len(parts) or shapely.is_empty(parts).all():
@@ -59,11 +57,15 @@ class GuideSegments:
             return None
         return cls(a=a[ok], b=b[ok], d=d[ok], length=length[ok])
 
-    def nearest(self, at: tuple[float, float]) -> LineString:
-        """The segment nearest ``at`` as a one-segment line: ``local_direction`` of it is that of the whole guide."""
+    def nearest_index(self, at: tuple[float, float]) -> int:
+        """The index of the segment nearest ``at`` (the first of those within 1e-9 m of the nearest)."""
         q = np.array([float(at[0]), float(at[1])])
         a, d, length = self.a, self.d, self.length
         t = np.clip(((q - a) * d).sum(axis=1) / length**2, 0.0, 1.0)
         dist = np.hypot(*(a + t[:, None] * d - q).T)
-        k = int(np.flatnonzero(dist <= dist.min() + 1e-9)[0])
+        return int(np.flatnonzero(dist <= dist.min() + 1e-9)[0])  # <=: far away, 1e-9 vanishes in the sum
+
+    def nearest(self, at: tuple[float, float]) -> LineString:
+        """The segment nearest ``at`` as a one-segment line: ``local_direction`` of it is that of the whole guide."""
+        k = self.nearest_index(at)
         return LineString([self.a[k], self.b[k]])

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-import shapely
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
+
+from asi_design.plan._guide import GuideSegments
 
 __all__ = ["line_parts", "local_direction", "opening_rectangle", "simplify_track"]
 
@@ -41,30 +42,16 @@ def opening_rectangle(guide: BaseGeometry, at: Point2, width: float, depth: floa
 
 
 def local_direction(guide: BaseGeometry, p: Point) -> tuple[float, float]:
-    """Unit direction of the segment of ``guide`` nearest ``p`` (x-axis if there is none)."""
-    # Vectorised over every segment (a plan has hundreds of walls and doors); ties go to the first.
-    if guide.is_empty:
+    """Unit direction of the segment of ``guide`` nearest ``p`` (x-axis if there is none).
+
+    Vectorised over every segment (:class:`~asi_design.plan._guide.GuideSegments`: a plan has
+    hundreds of walls and doors); ties go to the first.
+    """
+    segments = GuideSegments.of(guide)
+    if segments is None:
         return (1.0, 0.0)
-    parts = np.asarray([guide], dtype=object)
-    while (multi := shapely.get_type_id(parts) >= 4).any():  # Multi* and collections
-        parts = np.concatenate([parts[~multi], shapely.get_parts(parts[multi])])
-    parts = parts[~shapely.is_empty(parts)]
-    polys = shapely.get_type_id(parts) == 3
-    lines = np.concatenate([parts[~polys], shapely.get_rings(parts[polys])]) if polys.any() else parts
-    xy, ring = shapely.get_coordinates(lines, return_index=True)
-    same = ring[1:] == ring[:-1]
-    a, b = xy[:-1][same], xy[1:][same]
-    d = b - a
-    length = np.hypot(d[:, 0], d[:, 1])
-    ok = length > 1e-9
-    if not ok.any():
-        return (1.0, 0.0)
-    a, d, length = a[ok], d[ok], length[ok]
-    q = np.array([p.x, p.y])
-    t = np.clip(((q - a) * d).sum(axis=1) / length**2, 0.0, 1.0)
-    dist = np.hypot(*(a + t[:, None] * d - q).T)
-    k = int(np.flatnonzero(dist <= dist.min() + 1e-9)[0])  # <=: far away, 1e-9 vanishes in the sum
-    return (float(d[k, 0] / length[k]), float(d[k, 1] / length[k]))
+    k = segments.nearest_index((p.x, p.y))
+    return (float(segments.d[k, 0] / segments.length[k]), float(segments.d[k, 1] / segments.length[k]))
 
 
 def line_parts(g: BaseGeometry) -> list[LineString]:

@@ -36,6 +36,7 @@ __all__ = [
     "settle_targets",
     "steer",
     "store_path",
+    "waypoint",
     "wrap_angle",
 ]
 
@@ -157,71 +158,10 @@ def nearest_target(
     ``sec_per_cell``), so a door that locks before the shooter arrives is a wall. On return
     ``prev`` (where ``stamp == sid``) leads from any settled cell back to ``src``.
     """
-    stamp[src] = sid
-    dist[src] = 0.0
-    prev[src] = -1
-    heap[0] = src
-    hkey[0] = 0.0
-    hpos[src] = 0
-    size = 1
-    while size > 0:
-        c = _pop(heap, hkey, hpos, size)
-        size -= 1
-        if tmark[c] == sid:
-            return c
-        d = dist[c]
-        to = links[off + c]
-        if to >= 0 and free(flags, lock, off, ny, nx, to // nx, to - (to // nx) * nx, t0 + d * sec_per_cell):
-            # a stair link: stepping onto its cell takes the shooter to the paired one (one cell's walk)
-            nd = d + 1.0
-            if stamp[to] != sid:
-                stamp[to] = sid
-                dist[to] = nd
-                prev[to] = c
-                _sift_up(heap, hkey, hpos, size, to, nd)
-                size += 1
-            elif hpos[to] >= 0 and nd < dist[to]:
-                dist[to] = nd
-                prev[to] = c
-                _sift_up(heap, hkey, hpos, hpos[to], to, nd)
-        m = moves[off + c]
-        if m == 0:
-            continue
-        lk = locked[off + c]
-        for k in range(8):
-            bit = 1 << k
-            if not m & bit:
-                continue
-            dr = _DR[k]
-            dc = _DC[k]
-            nd = d + (_SQRT2 if k >= 4 else 1.0)
-            if lk & bit:
-                r = c // nx
-                col = c - r * nx
-                t = t0 + nd * sec_per_cell
-                if not (
-                    free(flags, lock, off, ny, nx, r + dr, col + dc, t)
-                    and (
-                        k < 4
-                        or (
-                            free(flags, lock, off, ny, nx, r + dr, col, t)
-                            and free(flags, lock, off, ny, nx, r, col + dc, t)
-                        )
-                    )
-                ):
-                    continue
-            n = c + dr * nx + dc
-            if stamp[n] != sid:
-                stamp[n] = sid
-                dist[n] = nd
-                prev[n] = c
-                _sift_up(heap, hkey, hpos, size, n, nd)
-                size += 1
-            elif hpos[n] >= 0 and nd < dist[n]:
-                dist[n] = nd
-                prev[n] = c
-                _sift_up(heap, hkey, hpos, hpos[n], n, nd)
-    return -1
+    return settle_targets(
+        src, sid, 1, math.inf, moves, locked, links, flags, lock, off, ny, nx, t0, sec_per_cell, tmark, stamp,
+        dist, prev, heap, hkey, hpos,
+    )  # fmt: skip
 
 
 @njit(cache=True)
@@ -331,11 +271,11 @@ def settle_targets(
     hkey,
     hpos,
 ):
-    """:func:`nearest_target`'s walk, settling up to ``need`` target cells within ``max_d`` cells.
+    """Dijkstra from ``src`` settling up to ``need`` target cells (``tmark == sid``) within ``max_d`` cells.
 
-    The same Dijkstra (the same moves, stair links and lock times at the time of arrival), but
-    it goes on past the first target until ``need`` of them are settled, or until the next cell
-    lies farther than ``max_d`` cells (``math.inf``: no bound). Returns the last target cell
+    The walk :func:`nearest_target` is (``need`` 1, no bound): the same moves, stair links and
+    lock times at the time of arrival, going on past the first target until ``need`` of them are
+    settled, or until the next cell lies farther than ``max_d`` cells (``math.inf``: no bound). Returns the last target cell
     settled, -1 if none. On return a cell with ``stamp == sid`` and ``hpos == -1`` is settled:
     ``dist`` is its walking distance in cells and ``prev`` leads back to ``src``.
     """
@@ -410,6 +350,23 @@ def settle_targets(
                 prev[n] = c
                 _sift_up(heap, hkey, hpos, hpos[n], n, nd)
     return last
+
+
+@njit(cache=True)
+def waypoint(x, y, tx, ty, path, found, n, look, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
+    """Where to aim along ``path`` (cells ``found`` .. ``n - 1`` ahead): the end point ``(tx, ty)``
+    when it is within ``look`` cells of the path and in straight reach, else the farthest path
+    cell within ``look`` that is (the next one when none is): how the ``oracle`` and the
+    ``insider`` walk a path."""
+    if n - 1 - found <= look and segment_clear(x, y, tx, ty, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
+        return tx, ty
+    best = min(found + 1, n - 1)
+    for k in range(min(n - 1, found + look), found + 1, -1):
+        cx, cy = cell_centre(path[k], nx, cell, x0, y0)
+        if segment_clear(x, y, cx, cy, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
+            best = k
+            break
+    return cell_centre(path[best], nx, cell, x0, y0)
 
 
 @njit(cache=True, inline="always")

@@ -17,11 +17,10 @@ from asi_design.shooters._grid_paths import (
     cell_centre,
     cell_of,
     free,
-    nearest_target,
-    segment_clear,
     settle_targets,
     steer,
     store_path,
+    waypoint,
     wrap_angle,
 )
 from asi_design.sim.config import RAY_VALUES
@@ -72,16 +71,10 @@ def _walk_to(e, g, at, need, max_d, grid, mem, scratch):
     sid, tmark, _tocc, stamp, dist, prev, heap, hkey, hpos = scratch
     plan, path = mem[0], mem[1]
     src, t, sec_per_cell = at[0], at[1], at[2]
-    if need == 1 and max_d == math.inf:
-        goal = nearest_target(
-            src, sid[g], moves, locked, links, flags, lock, off, ny, nx, t, sec_per_cell, tmark[g], stamp[g],
-            dist[g], prev[g], heap[g], hkey[g], hpos[g],
-        )  # fmt: skip
-    else:
-        goal = settle_targets(
-            src, sid[g], need, max_d, moves, locked, links, flags, lock, off, ny, nx, t, sec_per_cell, tmark[g],
-            stamp[g], dist[g], prev[g], heap[g], hkey[g], hpos[g],
-        )  # fmt: skip
+    goal = settle_targets(
+        src, sid[g], need, max_d, moves, locked, links, flags, lock, off, ny, nx, t, sec_per_cell, tmark[g],
+        stamp[g], dist[g], prev[g], heap[g], hkey[g], hpos[g],
+    )  # fmt: skip
     if goal >= 0:
         plan[e, _S_IDX] = 0
         plan[e, _S_LEN] = store_path(src, goal, prev[g], path[e])
@@ -332,16 +325,7 @@ def _follow(e, g, P, x, y, h, at, lay, rooms, grid, mem, scratch):
             tx, ty = chase[e, 0], chase[e, 1]
         else:
             tx, ty = cell_centre(path[e, n - 1], nx, cell, x0, y0)
-        if n - 1 - found <= look and segment_clear(x, y, tx, ty, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
-            wx, wy = tx, ty
-        else:
-            best = min(found + 1, n - 1)
-            for k in range(min(n - 1, found + look), found + 1, -1):
-                cx, cy = cell_centre(path[e, k], nx, cell, x0, y0)
-                if segment_clear(x, y, cx, cy, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
-                    best = k
-                    break
-            wx, wy = cell_centre(path[e, best], nx, cell, x0, y0)
+        wx, wy = waypoint(x, y, tx, ty, path[e], found, n, look, margin, flags, lock, off, ny, nx, cell, x0, y0, t)
         a = steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, x0, y0, t)
         if a >= 0:
             return a

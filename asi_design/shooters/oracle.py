@@ -40,9 +40,9 @@ from asi_design.shooters._grid_paths import (
     free,
     move_masks,
     nearest_target,
-    segment_clear,
     steer,
     store_path,
+    waypoint,
     wrap_angle,
 )
 from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NX, LI_NY
@@ -291,16 +291,7 @@ def _act_env(
         margin = margin_frac * cell
         tx = np.float64(ox[e, tj])
         ty = np.float64(oy[e, tj])
-        if n - 1 - found <= look and segment_clear(x, y, tx, ty, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
-            wx, wy = tx, ty
-        else:
-            best = min(found + 1, n - 1)
-            for k in range(min(n - 1, found + look), found + 1, -1):
-                cx, cy = cell_centre(path[e, k], nx, cell, x0, y0)
-                if segment_clear(x, y, cx, cy, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
-                    best = k
-                    break
-            wx, wy = cell_centre(path[e, best], nx, cell, x0, y0)
+        wx, wy = waypoint(x, y, tx, ty, path[e], found, n, look, margin, flags, lock, off, ny, nx, cell, x0, y0, t)
         a = steer(x, y, h, wx, wy, sh_step, turn, arc, flags, lock, off, ny, nx, cell, x0, y0, t)
         if a >= 0:
             return a
