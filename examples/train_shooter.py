@@ -1,6 +1,6 @@
 """Rebuild the shipped shooter model (``asi_design/models/shooter.npz``, ``.pt``, ``.json``, ``.policy.npz``).
 
-Three stages, as the shipped model was made (docs/shooter.md):
+Four stages, as the shipped model was made (docs/shooter.md):
 
 1. **40 M steps without memory** (``asi-design train --steps 40000000``): ``TrainConfig``'s
    defaults, the study's Table 1 settings, the ``default`` preset's own incident (armed response
@@ -17,15 +17,21 @@ Three stages, as the shipped model was made (docs/shooter.md):
    added (the nearest way up and down, the storey), and only the weights that read them
    trained, on 40 generated offices and schools of 2-4 storeys, with an entropy bonus so that
    the model tries the stairs at all; every other weight and the normaliser stay stage 2's, so
-   on one storey the model plays exactly as stage 2 does.
+   on one storey the model plays exactly as stage 2 does;
+4. **10 M steps with the rooms, started from stage 3** (``asi-design train --init-from STAGE3
+   --memory-map --memory-sight --memory-stairs --memory-rooms --steps 10000000 --seed 1 --jobs
+   1``): the room values added (what an insider knows: the walk to the rooms where most people
+   sat that it has not entered, ``asi_design.policy.room_memory``), every weight trained, on the
+   ``mixed`` curriculum, clip 0.1 and entropy 0.001.
 
 Then copies the model, its full policy and the learning curve of the stages into the package
 and docs. ``--stage1 DIR`` skips stage 1 and starts from a model already trained; ``--stage2
-DIR`` (or ``shipped``: the shipped model less its stair inputs, which is the second stage bit for
-bit) skips stages 1 and 2. Run from the
-repository:
+DIR`` skips stages 1 and 2 (``stage3``: the third stage kept in the repository, less its stair
+inputs, which is the second stage bit for bit); ``--stage3 DIR`` skips stages 1-3 (``stage3``:
+the third stage as shipped before the rooms, ``tests/data/shooter_stage3``, whose weights'
+hash the shipped model records as its start). Run from the repository:
 
-    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--no-install]
+    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--no-install]
 """
 
 from __future__ import annotations
@@ -35,7 +41,6 @@ import csv
 import shutil
 from pathlib import Path
 
-from asi_design.policy.model import input_layout, load_model
 from asi_design.policy.train import TrainConfig, plot_learning_curve, train
 from asi_design.policy.warm_start import without_stairs
 
@@ -46,6 +51,8 @@ STAGE3_STEPS = 40_000_000
 STAGE3_LEARNING_RATE = 2e-3
 STAGE3_ENT_COEF = 0.01
 STAGE3_LAYOUTS = 40
+STAGE4_STEPS = 10_000_000
+STAGE3_KEPT = ROOT / "tests" / "data" / "shooter_stage3"  # the third stage, shipped before the rooms
 
 
 def _joined_progress(stage1: Path, stage2: Path, out: Path) -> int:
@@ -68,12 +75,20 @@ def main() -> None:
     ap.add_argument("--out", default="/tmp/asi-shooter", help="training folder (stage1/, stage2/, joined/)")
     ap.add_argument("--stage1", default=None, metavar="DIR", help="a stage-1 model already trained (skips stage 1)")
     ap.add_argument(
-        "--stage2", default=None, metavar="DIR", help="a stage-2 model already trained, or 'shipped' (skips 1 and 2)"
+        "--stage2", default=None, metavar="DIR", help="a stage-2 model already trained, or 'stage3' (skips 1 and 2)"
+    )
+    ap.add_argument(
+        "--stage3", default=None, metavar="DIR", help="a stage-3 model already trained, or 'stage3' (skips 1-3)"
     )
     ap.add_argument("--no-install", action="store_true", help="do not copy the model into asi_design/models/")
     args = ap.parse_args()
     out = Path(args.out)
-    model = _stage3(out, args.stage2) if args.stage2 else _stages(out, args.stage1)
+    if args.stage3:
+        model = _stage4(out, str(STAGE3_KEPT) if args.stage3 == "stage3" else args.stage3)
+    elif args.stage2:
+        model = _stage4(out, str(_stage3(out, args.stage2)))
+    else:
+        model = _stage4(out, str(_stages(out, args.stage1)))
     if not args.no_install:
         dest = ROOT / "asi_design" / "models"
         dest.mkdir(exist_ok=True)
@@ -85,12 +100,12 @@ def main() -> None:
 def _stage3(out: Path, stage2: str) -> Path:
     """Stage 3: the stair values, their weights alone trained on generated buildings.
 
-    ``stage2`` may be ``shipped``: the shipped model less its stair inputs, which is the second
-    stage bit for bit (``asi_design.policy.warm_start.without_stairs``).
+    ``stage2`` may be ``stage3``: the third stage kept in the repository less its stair inputs,
+    which is the second stage bit for bit (``asi_design.policy.warm_start.without_stairs``).
     """
     stage3 = out / "stage3"
-    if stage2 == "shipped" and input_layout(load_model()).memory.stairs:
-        stage2 = str(without_stairs(None, out / "stage2-shipped"))
+    if stage2 == "stage3":
+        stage2 = str(without_stairs(STAGE3_KEPT, out / "stage2-kept"))
     cfg = TrainConfig.fine_tune(
         steps=STAGE3_STEPS,
         init_from=stage2,
@@ -113,6 +128,31 @@ def _stage3(out: Path, stage2: str) -> Path:
     model = train(cfg, stage3, progress=True, command=cmd)
     shutil.copy(stage3 / "learning_curve.png", ROOT / "docs" / "learning_curve_stairs.png")
     shutil.copy(stage3 / "progress.csv", ROOT / "docs" / "shooter_progress_stairs.csv")
+    print(f"trained: {model}")
+    return stage3
+
+
+def _stage4(out: Path, stage3: str) -> Path:
+    """Stage 4: the room values added to stage 3, every weight trained on one-storey plans."""
+    stage4 = out / "stage4"
+    cfg = TrainConfig.fine_tune(
+        steps=STAGE4_STEPS,
+        seed=1,
+        init_from=stage3,
+        memory_map=True,
+        memory_sight=True,
+        memory_stairs=True,
+        memory_rooms=True,
+        checkpoint_every=2_000_000,
+        torch_threads=1,
+    )
+    cmd = (
+        f"asi-design train --init-from {stage3} --memory-map --memory-sight --memory-stairs --memory-rooms "
+        f"--steps {STAGE4_STEPS} --seed 1 --jobs 1 --checkpoint-every 2000000 --out {stage4}"
+    )
+    model = train(cfg, stage4, progress=True, command=cmd)
+    shutil.copy(stage4 / "learning_curve.png", ROOT / "docs" / "learning_curve_rooms.png")
+    shutil.copy(stage4 / "progress.csv", ROOT / "docs" / "shooter_progress_rooms.csv")
     print(f"trained: {model}")
     return model
 

@@ -74,6 +74,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "walking distance) and its storey (all 0 on one storey; asi_design.policy.memory)",
     )
     p.add_argument(
+        "--memory-rooms",
+        action="store_true",
+        default=d.memory_rooms,
+        help="the policy also knows the plan's rooms as an insider does: the next leg of the walk to the two "
+        "rooms with the most people at the start per second of walking that it has not entered, their "
+        "distance and people, and the share of people left in such rooms (asi_design.policy.room_memory)",
+    )
+    p.add_argument(
         "--tune",
         choices=("all", "new-inputs"),
         default=d.tune,
@@ -151,6 +159,7 @@ def _run(args: argparse.Namespace) -> int:
         memory_map=args.memory_map,
         memory_sight=args.memory_sight,
         memory_stairs=args.memory_stairs,
+        memory_rooms=args.memory_rooms,
         tune=args.tune,
         init_from=args.init_from,
         checkpoint_every=args.checkpoint_every,

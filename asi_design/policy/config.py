@@ -27,24 +27,41 @@ __all__ = ["CURRICULA", "AdaptConfig", "TrainConfig"]
 # floors real buildings have that it rarely makes: large floors with long corridors and many
 # similar rooms (1,600-5,000 m2, up to 400 people), open-plan halls (rooms 10-22 m wide and
 # 8-14 m deep: libraries, open offices, classrooms) and sparse occupancy (40-90 m2 a person).
-# "buildings" is the building generator's offices and schools of 2-4 storeys and 1-2 stairs
-# (seeds below its held-out 100,000), for a shooter learning the stairs.
+# "halls" leans toward the plans a corridor-and-rooms floor least resembles (the hand-drawn
+# library and courtyard school): more open-plan halls, and courtyard, U and L floors of wide
+# rooms. "buildings" is the building generator's offices and schools of 2-4 storeys and 1-2
+# stairs (seeds below its held-out 100,000), for a shooter learning the stairs.
+_LARGE = GeneratorConfig(
+    bar_length=(80.0, 160.0),
+    room_depth=(6.0, 9.0),
+    corridor_width=(2.0, 3.5),
+    m2_per_occupant=(14.0, 60.0),
+    occupants=(20, 400),
+)
+_HALLS = GeneratorConfig(room_width=(10.0, 22.0), room_depth=(8.0, 14.0), m2_per_occupant=(10.0, 40.0))
+_SPARSE = GeneratorConfig(m2_per_occupant=(40.0, 90.0))
 CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig | BuildingConfig], ...]] = {
     "office": ((1.0, GeneratorConfig()),),
     "mixed": (
         (0.5, GeneratorConfig()),
+        (0.2, _LARGE),
+        (0.15, _HALLS),
+        (0.15, _SPARSE),
+    ),
+    "halls": (
+        (0.35, GeneratorConfig()),
+        (0.15, _LARGE),
+        (0.25, _HALLS),
         (
-            0.2,
+            0.15,
             GeneratorConfig(
-                bar_length=(80.0, 160.0),
-                room_depth=(6.0, 9.0),
-                corridor_width=(2.0, 3.5),
-                m2_per_occupant=(14.0, 60.0),
-                occupants=(20, 400),
+                shapes=("courtyard", "U", "L"),
+                room_width=(8.0, 16.0),
+                room_depth=(7.0, 12.0),
+                m2_per_occupant=(12.0, 40.0),
             ),
         ),
-        (0.15, GeneratorConfig(room_width=(10.0, 22.0), room_depth=(8.0, 14.0), m2_per_occupant=(10.0, 40.0))),
-        (0.15, GeneratorConfig(m2_per_occupant=(40.0, 90.0))),
+        (0.1, _SPARSE),
     ),
     "buildings": ((0.5, BuildingConfig(kind="office")), (0.5, BuildingConfig(kind="school"))),
 }
@@ -114,6 +131,10 @@ class TrainConfig:
         default=False,
         metadata=flag(doc="... and with the nearest way up and down a storey (MemoryMap.stairs)"),
     )
+    memory_rooms: bool = field(
+        default=False,
+        metadata=flag(doc="... and with the rooms where most people sat, not yet entered (MemoryMap.rooms)"),
+    )
     tune: str = field(
         default="all",
         metadata=choice(
@@ -153,7 +174,7 @@ class TrainConfig:
         check_fields(self, error=ConfigError, prefix="train")
         if self.tune != "all" and self.init_from is None:
             raise ConfigError("train: --tune new-inputs needs --init-from (the model whose weights stay)")
-        if (self.memory_map or self.memory_sight or self.memory_stairs) and self.frame_stack > 1:
+        if self.memory() is not None and self.frame_stack > 1:
             raise ConfigError(
                 "train: a memory (visit map or sight) and a frame stack together are not supported; choose one"
             )
@@ -178,9 +199,11 @@ class TrainConfig:
 
     def memory(self) -> MemoryMap | None:
         """The memory the policy's observations end with, or None."""
-        if not (self.memory_map or self.memory_sight or self.memory_stairs):
+        if not (self.memory_map or self.memory_sight or self.memory_stairs or self.memory_rooms):
             return None
-        return MemoryMap(visits=self.memory_map, sight=self.memory_sight, stairs=self.memory_stairs)
+        return MemoryMap(
+            visits=self.memory_map, sight=self.memory_sight, stairs=self.memory_stairs, rooms=self.memory_rooms
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The fields; those added with the stairs are left out at their defaults, as models before them recorded it."""
@@ -193,7 +216,7 @@ class TrainConfig:
         return d
 
 
-_LATER_FIELDS = ("memory_stairs", "tune")  # omitted from to_dict at their defaults (stored hashes stay)
+_LATER_FIELDS = ("memory_stairs", "memory_rooms", "tune")  # omitted from to_dict at their defaults (stored hashes stay)
 _DEFAULTS = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
 
 

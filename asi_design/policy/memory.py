@@ -26,6 +26,11 @@ as a fraction of the building's height. On a plan of one storey all nine are 0, 
 weights for them are the only ones trained on buildings plays one-storey plans exactly as the
 model it started from (:func:`asi_design.policy.warm_start.warm_start`, ``tune="new-inputs"``).
 
+With ``MemoryMap.rooms`` nine more values, last, say what an insider knows
+(:mod:`asi_design.policy.room_memory`): where the two rooms with the most people at the start
+per second of walking lie (the next leg of the walk, its length, the people they held) among
+those the shooter has not entered, and the share of the starting occupants left in such rooms.
+
 Training (:class:`asi_design.policy.vecenv.MemoryVecEnv`) and evaluation
 (:class:`asi_design.shooters.ppo.PPOShooter` with a model whose metadata has ``memory_map``)
 compute the same features at the same moment (each observation, after the step it follows;
@@ -43,11 +48,12 @@ from weakref import WeakKeyDictionary
 import numpy as np
 from numba import njit
 
+from asi_design.policy.room_memory import ROOM_VALUES, RoomMemory
 from asi_design.sim.config import RAY_VALUES
 from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0
 from asi_design.world.stair_sense import stair_sense
 
-__all__ = ["SIGHT_VALUES", "STAIR_VALUES", "MemoryMap", "VisitMemory"]
+__all__ = ["ROOM_VALUES", "SIGHT_VALUES", "STAIR_VALUES", "MemoryMap", "VisitMemory"]
 
 SIGHT_VALUES = 5  # ahead, right, distance, freshness, remembered
 STAIR_VALUES = 9  # up: ahead, right, distance, known; down: the same four; storey fraction
@@ -58,7 +64,8 @@ class MemoryMap:
     """The memory's shape: ``size`` x ``size`` cells of ``cell`` metres, forgotten over ``fade`` seconds.
 
     ``visits`` turns the visit map on (models before the sight memory have no such key: on),
-    ``sight`` the last-sighting values, ``stairs`` the stair values (see the module docstring).
+    ``sight`` the last-sighting values, ``stairs`` the stair values, ``rooms`` the room values
+    (see the module docstring).
     """
 
     size: int = 5
@@ -71,6 +78,8 @@ class MemoryMap:
     sight_fade: float = 30.0
     stairs: bool = False
     stair_range: float = 50.0
+    rooms: bool = False
+    room_range: float = 50.0
 
     def __post_init__(self) -> None:
         if self.size < 1 or self.size % 2 == 0:
@@ -82,43 +91,62 @@ class MemoryMap:
             and self.sight_range > 0
             and self.sight_fade > 0
             and self.stair_range > 0
+            and self.room_range > 0
         ):
-            raise ValueError("memory map cell, fade, extent, sight range, sight fade and stair range must be positive")
-        if not (self.visits or self.sight or self.stairs):
-            raise ValueError("a memory map remembers visits, sightings, stairs or some of them")
+            raise ValueError(
+                "memory map cell, fade, extent, sight range, sight fade, stair range and room range must be positive"
+            )
+        if not (self.visits or self.sight or self.stairs or self.rooms):
+            raise ValueError("a memory map remembers visits, sightings, stairs, rooms or some of them")
 
     @property
     def dim(self) -> int:
-        return self.size * self.size * bool(self.visits) + SIGHT_VALUES * bool(self.sight) + self.stair_dim
+        return (
+            self.size * self.size * bool(self.visits) + SIGHT_VALUES * bool(self.sight) + self.stair_dim + self.room_dim
+        )
 
     @property
     def stair_dim(self) -> int:
-        """The stair values' count (0 without them); they come last."""
+        """The stair values' count (0 without them); they come after the sighting, before the rooms."""
         return STAIR_VALUES * bool(self.stairs)
+
+    @property
+    def room_dim(self) -> int:
+        """The room values' count (0 without them); they come last."""
+        return ROOM_VALUES * bool(self.rooms)
 
     def without_stairs(self) -> MemoryMap | None:
         """This memory less its stair values (None if nothing is left): what a model before them read."""
-        if not (self.visits or self.sight):
+        if not (self.visits or self.sight or self.rooms):
             return None
         return dataclasses.replace(self, stairs=False)
+
+    def without_rooms(self) -> MemoryMap | None:
+        """This memory less its room values (None if nothing is left): what a model before them read."""
+        if not (self.visits or self.sight or self.stairs):
+            return None
+        return dataclasses.replace(self, rooms=False)
 
     @property
     def low(self) -> np.ndarray:
         """Lower bounds of the features (the ahead/right values of the sighting and the stairs can be negative)."""
         low = np.zeros(self.dim, np.float32)
-        at = self.dim - self.stair_dim
+        at = self.dim - self.room_dim - self.stair_dim
         if self.sight:
             low[at - SIGHT_VALUES : at - SIGHT_VALUES + 2] = -1.0
-        if self.stairs:
-            low[at : at + 2] = -1.0
-            low[at + 4 : at + 6] = -1.0
+        for on, start in ((self.stairs, at), (self.rooms, self.dim - self.room_dim)):
+            if on:  # two directions of (ahead, right) each
+                low[start : start + 2] = -1.0
+                low[start + 4 : start + 6] = -1.0
         return low
 
     def to_dict(self) -> dict[str, Any]:
-        """The fields; a memory without stairs leaves their two out, as the models before them wrote it."""
+        """The fields; a memory without stairs or rooms leaves their two out, as the models before them wrote it."""
         d = dataclasses.asdict(self)
         if not self.stairs:
             del d["stairs"], d["stair_range"]
+        if not self.rooms:
+            del d["rooms"], d["room_range"]
         return d
 
     @classmethod
@@ -142,6 +170,7 @@ class VisitMemory:
         self._right = right.ravel() * spec.cell  # column 0 is the farthest to the left
         self._cfg: Any = None  # the config _cfg_args was read from
         self._cfg_args: tuple = ()
+        self._rooms = RoomMemory(self.n_envs, spec.room_range) if spec.rooms else None
 
     def features(self, world, step: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:
         """Float32 ``(n_envs, dim)`` for the state ``world`` (a ``WorldView``) at ``step`` (per env).
@@ -185,8 +214,10 @@ class VisitMemory:
                 np.asarray(world.pool.lay_f, np.float64),
                 *tables,
                 float(spec.stair_range),
-                out[:, spec.dim - spec.stair_dim :],
+                out[:, spec.dim - spec.room_dim - spec.stair_dim : spec.dim - spec.room_dim],
             )
+        if self._rooms is not None:
+            self._rooms.features_into(world, step, out[:, spec.dim - spec.room_dim :])
 
     def _config_args(self, cfg) -> tuple:
         """The kernel's arguments from the spec and ``cfg`` (the state's config), kept while ``cfg`` is the same."""

@@ -81,10 +81,10 @@ def warm_start(
     layout = input_layout(model)
     if layout.frames != 1:
         raise ModelError(f"{name}: --init-from takes a model of one frame (this one stacks {layout.frames})")
-    if layout.memory is not None and layout.memory not in (memory, memory.without_stairs() if memory else None):
+    if layout.memory is not None and layout.memory not in _prefixes(memory):
         raise ModelError(
-            f"{name}: its memory ({layout.memory.to_dict()}) differs from this run's; "
-            "--init-from adds a memory to a model without one, adds the stair values, or keeps the same memory"
+            f"{name}: its memory ({layout.memory.to_dict()}) differs from this run's; --init-from adds a "
+            "memory to a model without one, adds the stair values or the room values, or keeps the same memory"
         )
     full = load_policy_state(base)
     if full is None:
@@ -135,6 +135,17 @@ def warm_start(
         "new_inputs_mean": [round(float(x), 6) for x in mean[old_dim:]],
         "new_inputs_var": [round(float(x), 6) for x in var[old_dim:]],
     }
+
+
+def _prefixes(memory) -> tuple:
+    """The memories whose values are a prefix of ``memory``'s: itself, less its rooms (which come last),
+    and less its stairs where it has no rooms (the stairs come last then)."""
+    if memory is None:
+        return (None,)
+    out = [memory, memory.without_rooms()]
+    if not memory.rooms:
+        out.append(memory.without_stairs())
+    return tuple(out)
 
 
 def _measure(model, venv, steps: int, old_dim: int, seed: int, centred: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -201,12 +212,14 @@ def without_stairs(model: str | Path | None, dst: str | Path) -> Path:
     shipped``), and how the tests check the claim.
 
     Raises:
-        ModelError: the model has no stair values.
+        ModelError: the model has no stair values, or room values after them.
     """
     loaded = load_model(model)
     layout = input_layout(loaded)
     if layout.memory is None or not layout.memory.stairs:
         raise ModelError(f"{model or 'the shipped model'}: has no stair values to take off")
+    if layout.memory.rooms:
+        raise ModelError(f"{model or 'the shipped model'}: its stair values are not its last inputs (the rooms are)")
     old = loaded.obs_dim - layout.memory.stair_dim
     npz, _, meta_path = model_paths(model)
     dst = Path(dst)

@@ -53,53 +53,10 @@ import numpy as np
 from asi_design.core.errors import SimulationError
 from asi_design.shooters._grid_paths import move_masks
 from asi_design.shooters._sweep import N_STATE, PATH_CELLS, S_CAREFUL, S_STEP, act_all
-from asi_design.sim.pool import (
-    F_FLOOR,
-    F_SHOOTER,
-    LF_CELL,
-    LF_X0,
-    LF_Y0,
-    LI_CELL_OFF,
-    LI_NNODES,
-    LI_NODE_OFF,
-    LI_NX,
-    LI_NY,
-)
+from asi_design.sim.pool import LI_NNODES, LI_NX, LI_NY
+from asi_design.sim.rooms import room_cells
 
 __all__ = ["InsiderShooter"]
-
-
-def _room_goals(pool) -> np.ndarray:
-    """Per building-graph node of every layout (at ``LI_NODE_OFF``), the layout-local cell the sweep
-    walks to: the cell the shooter may enter nearest the node's representative point, for nodes
-    that hold floor people start on (doors, exits and hiding places left out); -1 for the rest."""
-    total = int((pool.lay_i[:, LI_NODE_OFF] + pool.lay_i[:, LI_NNODES]).max()) if len(pool.lay_i) else 0
-    out = np.full(max(1, total), -1, np.int32)
-    for l, (grid, _nav) in enumerate(pool.worlds):
-        ny, nx, off = (int(pool.lay_i[l, c]) for c in (LI_NY, LI_NX, LI_CELL_OFF))
-        N, noff = int(pool.lay_i[l, LI_NNODES]), int(pool.lay_i[l, LI_NODE_OFF])
-        if N == 0:
-            continue
-        node = pool.cell_node[off : off + ny * nx].astype(np.int64)
-        f = pool.cell_flags[off : off + ny * nx]
-        floor = ((f & F_FLOOR) != 0) & (node >= 0)
-        if grid.door_id is not None:
-            floor &= grid.door_id.ravel() < 0
-        is_room = np.bincount(node[floor], minlength=N)[:N] > 0
-        cells = np.flatnonzero((node >= 0) & ((f & F_SHOOTER) == 0))
-        cells = cells[is_room[node[cells]]]
-        if not len(cells):
-            continue
-        ids = node[cells]
-        rows, cols = np.divmod(cells, nx)
-        cell, x0, y0 = (float(pool.lay_f[l, c]) for c in (LF_CELL, LF_X0, LF_Y0))
-        d2 = (x0 + (cols + 0.5) * cell - pool.node_x[noff + ids]) ** 2 + (
-            y0 + (rows + 0.5) * cell - pool.node_y[noff + ids]
-        ) ** 2
-        order = np.lexsort((d2, ids))
-        first = order[np.r_[0, np.flatnonzero(np.diff(ids[order])) + 1]]
-        out[noff + ids[first]] = cells[first]
-    return out
 
 
 class InsiderShooter:
@@ -183,7 +140,7 @@ class InsiderShooter:
             moves,
             locked,
             links,
-            _room_goals(pool),
+            room_cells(pool),
         )
         # per group: search id, goal stamp and its occupant, visit stamp, distance, predecessor, heap cells, keys, positions
         self._scratch = (np.zeros(groups, np.int32),) + tuple(

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-import statsmodels.api as sm
 
 from asi_design.analysis.adjust import (
     Adjusted,
@@ -31,6 +30,8 @@ def _bias_z(rs: list[Adjusted], truth: float) -> float:
 
 # ---------------------------------------------------------------------- the formula
 def test_control_variate_mean_is_the_regression_prediction_at_the_known_mean():
+    import statsmodels.api as sm  # here, not at the top: collection on every worker skips its 1 s import
+
     rng = np.random.default_rng(1)
     x = rng.normal(5, 2, (60, 2))
     y = 3 + x @ [0.7, -0.4] + rng.normal(0, 1, 60)
@@ -52,6 +53,8 @@ def test_control_variate_mean_is_the_regression_prediction_at_the_known_mean():
 
 
 def test_ancova_is_the_pooled_slope_regression():
+    import statsmodels.api as sm
+
     rng = np.random.default_rng(2)
     xa, xb = rng.normal(0, 1, 50), rng.normal(0.3, 1, 40)
     a = 1 + 2 * xa + rng.normal(0, 1, 50)

@@ -9,8 +9,6 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats as sps
-from statsmodels.stats.anova import AnovaRM
-from statsmodels.stats.multitest import multipletests
 
 from asi_design.analysis import paired as pr
 from asi_design.analysis.intervals import bounded_summary
@@ -52,6 +50,10 @@ def test_wilcoxon_with_ties_and_zeros_uses_the_normal_approximation():
 
 
 def test_repeated_measures_anova_matches_statsmodels(runs):
+    # statsmodels is imported in the tests that use it, not at the top: every pytest-xdist worker
+    # collects this file, and its import is about a second
+    from statsmodels.stats.anova import AnovaRM
+
     long = pd.DataFrame([{"run": i, "design": n, "y": y} for n, ys in runs.items() for i, y in enumerate(ys)])
     ref = AnovaRM(long, "y", "run", within=["design"]).fit().anova_table
     a = pr.rm_anova(runs)
@@ -125,6 +127,8 @@ def test_friedman_of_two_variants_is_the_sign_tests_chi_square(runs):
 
 
 def test_holm_matches_statsmodels():
+    from statsmodels.stats.multitest import multipletests
+
     rng = np.random.default_rng(7)
     p = rng.uniform(0, 0.2, 12)
     assert pr.holm(p) == pytest.approx(multipletests(p, method="holm")[1].tolist())
@@ -133,6 +137,8 @@ def test_holm_matches_statsmodels():
 
 
 def test_pairwise_paired_tests_every_pair_and_adjusts(runs):
+    from statsmodels.stats.multitest import multipletests
+
     rows = pr.pairwise_paired(runs)
     assert [(r["a"], r["b"]) for r in rows][:3] == [("base", "wall"), ("base", "exit"), ("base", "both")]
     assert len(rows) == 6

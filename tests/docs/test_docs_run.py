@@ -403,7 +403,11 @@ class _Runner:
 
 # Run in tests/docs/test_docs_run_more.py instead: a test file stays on one pytest-xdist worker,
 # and these documents take about as long as all the others, so the two files share the workers.
-SECOND = ("ifc.md", "plugins.md", "shooter.md", "usage.md")
+# A command is reused only from a document run before it in the same process (_CACHE): README.md
+# (first here) shares six simulating commands with usage.md and one each with search.md and
+# reproduction.md, so those stay in this file; of the four below only shooter.md and plugins.md
+# share anything with README.md, cheap commands (export-model, plugins list/show).
+SECOND = ("envelope.md", "ifc.md", "plugins.md", "shooter.md")
 FIRST = [d for d in DOCS if d.name not in SECOND]
 
 

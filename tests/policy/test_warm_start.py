@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ import torch
 from asi_design.core.errors import ConfigError, ModelError
 from asi_design.policy.config import TrainConfig
 from asi_design.policy.export import load_policy_state
-from asi_design.policy.model import input_layout, load_model
+from asi_design.policy.model import load_model
 from asi_design.policy.train import _make, train, training_worlds
 from asi_design.policy.warm_start import FIRST_LAYERS, warm_start, without_stairs
 
@@ -154,7 +155,7 @@ def test_models_that_cannot_start_a_run_are_refused(worlds, memoryless, tmp_path
         warm_start(algo, venv, _trained(tmp_path / "stack", worlds, frame_stack=2), memory=cfg.memory())
     with pytest.raises(ModelError, match="differs from this run's"):
         warm_start(algo, venv, _trained(tmp_path / "sight", worlds, memory_sight=True), memory=cfg.memory())
-    with pytest.raises(ModelError, match="differs from this run's"):  # the shipped model remembers visits and sightings
+    with pytest.raises(ModelError, match="differs from this run's"):  # the shipped model remembers visits, sightings...
         warm_start(algo, venv, None, memory=cfg.memory())
     with pytest.raises(ModelError, match="not found"):
         warm_start(algo, venv, tmp_path / "nowhere", memory=cfg.memory())
@@ -171,6 +172,7 @@ def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp
             "--memory-map",
             "--memory-sight",
             "--memory-stairs",
+            "--memory-rooms",
             "--steps",
             "2048",
             "--n-envs",
@@ -186,7 +188,7 @@ def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp
     meta = json.loads((tmp_path / "shooter.json").read_text())
     shipped = load_model()
     assert meta["init_from"]["model"] == "shipped model" and meta["init_from"]["steps"] == shipped.meta["steps"]
-    assert meta["obs_dim"] == shipped.obs_dim == 38 + 30 + 9 and meta["init_from"]["warmup_steps_per_env"] == 0
+    assert meta["obs_dim"] == shipped.obs_dim == 38 + 30 + 9 + 9 and meta["init_from"]["warmup_steps_per_env"] == 0
     assert meta["train_config"]["ent_coef"] == 0.001
     w, w0 = load_model(tmp_path).arrays()["0.weight"], shipped.arrays()["0.weight"]
     # it went on from the shipped weights (two rollouts: the second's update has a learning rate of 0)
@@ -216,21 +218,38 @@ def two_buildings():
     return training_worlds(2, seed=0, curriculum="buildings")
 
 
+#: The third stage, shipped before the room values (examples/train_shooter.py): the shipped model began from it.
+STAGE3 = Path(__file__).resolve().parents[1] / "data" / "shooter_stage3"
+
+
 def _without_stairs(model, dst) -> str:
     return str(without_stairs(model, dst))
 
 
-def test_the_shipped_model_less_its_stair_inputs_is_the_model_its_stairs_were_trained_on(tmp_path):
+def test_the_shipped_model_went_on_from_the_third_stage_kept_in_the_repository():
     from asi_design.policy.adapted import weights_sha256
 
     meta = load_model().meta
+    assert (
+        meta["memory_map"]["rooms"] and meta["memory_map"]["stairs"] and "tune" not in meta["train_config"]
+    )  # every weight
+    assert (
+        meta["init_from"]["obs_dim"] == 38 + 30 + 9 and meta["init_from"]["steps"] == load_model(STAGE3).meta["steps"]
+    )
+    assert meta["init_from"]["weights_sha256"] == weights_sha256(STAGE3)
+
+
+def test_the_third_stage_less_its_stair_inputs_is_the_model_its_stairs_were_trained_on(tmp_path):
+    from asi_design.policy.adapted import weights_sha256
+
+    meta = load_model(STAGE3).meta
     start = meta["init_from"]
     assert meta["memory_map"]["stairs"] and meta["train_config"]["tune"] == "new-inputs"
     assert meta["train_config"]["curriculum"] == "buildings" and start["obs_dim"] == 38 + 30
     # which was the model with memory, 10 M steps on from the memoryless C-40M (docs/shooter.md)
     assert start["steps"] == 10_014_720 and "--memory-map --memory-sight" in start["command"]
     # bit for bit: the weights' hash of the stripped copy is the one the training recorded of its start
-    assert weights_sha256(_without_stairs(None, tmp_path / "base")) == start["weights_sha256"]
+    assert weights_sha256(_without_stairs(STAGE3, tmp_path / "base")) == start["weights_sha256"]
 
 
 def test_tuning_only_the_stair_inputs_keeps_the_base_models_one_storey_play_bit_for_bit(
@@ -240,10 +259,10 @@ def test_tuning_only_the_stair_inputs_keeps_the_base_models_one_storey_play_bit_
     from asi_design.sim import run_episodes
     from asi_design.world.build import build_world
 
-    base = _without_stairs(None, tmp_path / "base") if input_layout(load_model()).memory.stairs else None
+    base = _without_stairs(STAGE3, tmp_path / "base")
     before = load_model(base)
     cfg = _small(
-        init_from=base or "shipped",
+        init_from=base,
         memory_map=True,
         memory_sight=True,
         memory_stairs=True,
@@ -280,7 +299,7 @@ def test_tuning_only_new_inputs_needs_a_model_to_start_from():
 
 def test_the_stair_values_cannot_be_tuned_on_a_model_that_reads_them_already(two_buildings, tmp_path):
     cfg = _small(
-        init_from="shipped",
+        init_from=str(STAGE3),
         memory_map=True,
         memory_sight=True,
         memory_stairs=True,
@@ -290,4 +309,6 @@ def test_the_stair_values_cannot_be_tuned_on_a_model_that_reads_them_already(two
     with pytest.raises(ModelError, match="reads all 77 inputs of this run already"):
         train(cfg, tmp_path / "again", worlds=two_buildings, progress=False)
     with pytest.raises(ModelError, match="has no stair values"):
-        without_stairs(_without_stairs(None, tmp_path / "base"), tmp_path / "twice")
+        without_stairs(_without_stairs(STAGE3, tmp_path / "base"), tmp_path / "twice")
+    with pytest.raises(ModelError, match="not its last inputs"):
+        without_stairs(None, tmp_path / "shipped")  # the shipped model's rooms come after its stairs

@@ -1,0 +1,189 @@
+"""What an insider knows, as a learned shooter's input: the rooms where people sat, and the way there.
+
+The ``insider`` shooter (:mod:`asi_design.shooters.insider`) harms twice what the PPO shooter
+does on the reference office because it knows the plan and the starting rooms: it walks to the
+room with the most people per second of walking, never to one it has searched. The ray sensor
+and the visit map give a learned policy neither. :class:`RoomMemory` gives it both, as nine
+values per step (``MemoryMap.rooms``):
+
+- for the **best** room not yet entered (the most people it held at the start per second of
+  walking, ``people / (walk / speed + 1 s)``, as the insider scores them): the direction of the
+  next leg of the walk there (ahead and right, a unit vector in the shooter's frame: toward the
+  next node of the building graph on the way, or the room's own point once that node is the
+  room), the walk's length (``room_range`` metres = 1, clipped) and the people it held
+  (:data:`ROOM_PEOPLE` = 1, clipped);
+- the same four for the **second best** (so the policy can weigh a near room against a full one);
+- the fraction of the episode's starting occupants who sat in rooms it has not entered yet.
+
+What it reads, and when: the plan (the building graph's rooms and the walking table of
+:func:`asi_design.sim.rooms.room_graph`), and the occupants' **starting** cells once, at the
+episode's first step, counted per room (the insider's "counts, not positions"). After that only
+where the shooter stands: a room counts as entered once the shooter stands on one of its cells
+(a corridor segment too). Rooms of zero people, doors, exits and hiding places never appear.
+A room a walk cannot reach (a locked door is not known to it) stays in the table: the policy
+learns that from its rays, as an insider would at the door.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NNODES, LI_NODE_OFF, LI_NX, LI_NY
+from asi_design.sim.rooms import room_graph
+
+__all__ = ["ROOM_PEOPLE", "ROOM_VALUES", "RoomMemory"]
+
+ROOM_VALUES = 9  # best room: ahead, right, walk, people; the second best the same; the share left
+ROOM_PEOPLE = 10.0  # people in a room that read as 1
+
+
+class RoomMemory:
+    """Per env, the people each room held at the start and the rooms entered since (see the module docstring)."""
+
+    def __init__(self, n_envs: int, room_range: float):
+        self.n_envs = int(n_envs)
+        self.room_range = float(room_range)
+        self._pool = None
+        self.people = np.zeros((self.n_envs, 1), np.float32)
+        self.entered = np.zeros((self.n_envs, 1), np.uint8)
+        self.total = np.zeros(self.n_envs, np.float64)  # the episode's occupants in rooms
+
+    def features_into(self, world, step: np.ndarray, out: np.ndarray) -> None:
+        """Write the nine values of every env into ``out`` (float32 ``(n_envs, ROOM_VALUES)``)."""
+        pool = world.pool
+        graph = room_graph(pool)
+        if pool is not self._pool:
+            nodes = max(1, int(pool.lay_i[:, LI_NNODES].max()))
+            self.people = np.zeros((self.n_envs, nodes), np.float32)
+            self.entered = np.zeros((self.n_envs, nodes), np.uint8)
+            self._pool = pool
+        _rooms_kernel(
+            np.asarray(step, np.int64),
+            np.asarray(world.shooter, np.float64),
+            np.asarray(world.layout, np.int64),
+            np.asarray(world.n_occupants, np.int64),
+            world.occupant_x,
+            world.occupant_y,
+            pool.lay_i,
+            np.asarray(pool.lay_f, np.float64),
+            pool.cell_node,
+            pool.node_x,
+            pool.node_y,
+            graph.table_off,
+            graph.dist,
+            graph.succ,
+            graph.goal,
+            self.people,
+            self.entered,
+            self.total,
+            float(world.config.shooter_speed),
+            self.room_range,
+            ROOM_PEOPLE,
+            out,
+        )
+
+
+@njit(cache=True, inline="always")
+def _node_at(x, y, li, lay_i, lay_f, cell_node):
+    """The layout-local building-graph node under floor point ``(x, y)`` of layout ``li``, -1 off the graph."""
+    cell = lay_f[li, LF_CELL]
+    nx = lay_i[li, LI_NX]
+    ny = lay_i[li, LI_NY]
+    c = np.int64(np.floor((x - lay_f[li, LF_X0]) / cell))
+    r = np.int64(np.floor((y - lay_f[li, LF_Y0]) / cell))
+    if r < 0 or r >= ny or c < 0 or c >= nx:
+        return -1
+    return np.int64(cell_node[lay_i[li, LI_CELL_OFF] + r * nx + c])
+
+
+@njit(cache=True, nogil=True)
+def _rooms_kernel(
+    step,
+    shooter,
+    layout,
+    n_occ,
+    occ_x,
+    occ_y,
+    lay_i,
+    lay_f,
+    cell_node,
+    node_x,
+    node_y,
+    table_off,
+    dist,
+    succ,
+    goal,
+    people,
+    entered,
+    total,
+    speed,
+    room_range,
+    room_people,
+    out,
+):  # pragma: no cover - compiled
+    for e in range(shooter.shape[0]):
+        for j in range(out.shape[1]):
+            out[e, j] = 0.0
+        li = layout[e]
+        N = lay_i[li, LI_NNODES]
+        noff = lay_i[li, LI_NODE_OFF]
+        if step[e] == 0:  # a new episode: count where people sit, forget the rooms entered
+            total[e] = 0.0
+            for n in range(people.shape[1]):
+                people[e, n] = 0.0
+                entered[e, n] = 0
+            for j in range(n_occ[e]):
+                n = _node_at(np.float64(occ_x[e, j]), np.float64(occ_y[e, j]), li, lay_i, lay_f, cell_node)
+                if n >= 0 and goal[noff + n] >= 0:
+                    people[e, n] += 1.0
+                    total[e] += 1.0
+        x, y, h = shooter[e, 0], shooter[e, 1], shooter[e, 2]
+        here = _node_at(x, y, li, lay_i, lay_f, cell_node)
+        if here < 0 or N == 0:
+            continue  # off the graph (never on a floor cell): nothing to say
+        entered[e, here] = 1
+        t0 = table_off[li] + here * N
+        b1, b2 = -1, -1
+        s1, s2 = 0.0, 0.0
+        left = 0.0
+        for n in range(N):
+            p = people[e, n]
+            if p <= 0.0 or entered[e, n]:
+                continue
+            left += p
+            d = np.float64(dist[t0 + n])
+            if not np.isfinite(d):
+                continue
+            s = p / (d / speed + 1.0)
+            if s > s1:
+                b2, s2 = b1, s1
+                b1, s1 = n, s
+            elif s > s2:
+                b2, s2 = n, s
+        c, sn = np.cos(h), np.sin(h)
+        cell = lay_f[li, LF_CELL]
+        nx = lay_i[li, LI_NX]
+        for k in range(2):
+            n = b1 if k == 0 else b2
+            if n < 0:
+                continue
+            nxt = succ[t0 + n]
+            if nxt == n:  # the next leg ends in the room: aim at its own point
+                g = goal[noff + n]
+                gr, gc = g // nx, g % nx
+                tx = lay_f[li, LF_X0] + (gc + 0.5) * cell
+                ty = lay_f[li, LF_Y0] + (gr + 0.5) * cell
+            else:
+                tx = np.float64(node_x[noff + nxt])
+                ty = np.float64(node_y[noff + nxt])
+            dx, dy = tx - x, ty - y
+            leg = np.hypot(dx, dy)
+            walk = leg + np.float64(dist[table_off[li] + nxt * N + n])
+            if leg > 1e-9:
+                out[e, 4 * k] = (dx * c + dy * sn) / leg
+                out[e, 4 * k + 1] = (dx * sn - dy * c) / leg
+            out[e, 4 * k + 2] = min(walk / room_range, 1.0)
+            out[e, 4 * k + 3] = min(people[e, n] / room_people, 1.0)
+        if total[e] > 0.0:
+            out[e, 8] = left / total[e]
