@@ -26,11 +26,14 @@ from numba import njit
 from asi_design.sim.pool import F_LOCK, F_SHOOTER, LI_CELL_OFF, LI_NX, LI_NY
 
 __all__ = [
+    "PATH_WINDOW",
     "cell_centre",
     "cell_of",
     "free",
+    "index_on_path",
     "move_blocked",
     "move_masks",
+    "nearest_on_path",
     "nearest_target",
     "segment_clear",
     "settle_targets",
@@ -390,6 +393,34 @@ def cell_centre(c, nx, cell, x0, y0):
     """The centre ``(x, y)`` of layout-local cell ``c``."""
     r = c // nx
     return x0 + (c - r * nx + 0.5) * cell, y0 + (r + 0.5) * cell
+
+
+PATH_WINDOW = 6  # path cells ahead where the shooter's cell is looked for before it counts as off the path
+
+
+@njit(cache=True, inline="always")
+def nearest_on_path(row, k0, stop, x, y, nx, cell, x0, y0):
+    """Among path cells ``row[k0:stop]``, the last one nearest ``(x, y)`` and its squared distance
+    (``-1`` and a huge distance for an empty range): how far along its path the shooter is, since
+    it cuts the corners of the cell path and is seldom exactly on it."""
+    found = -1
+    bd = 1e300
+    for k in range(k0, stop):
+        cx, cy = cell_centre(row[k], nx, cell, x0, y0)
+        d2 = (cx - x) ** 2 + (cy - y) ** 2
+        if d2 <= bd:
+            bd = d2
+            found = k
+    return found, bd
+
+
+@njit(cache=True, inline="always")
+def index_on_path(row, start, stop, c):
+    """The first ``k`` in ``[start, stop)`` with ``row[k] == c``, else -1."""
+    for q in range(start, stop):
+        if row[q] == c:
+            return q
+    return -1
 
 
 @njit(cache=True)

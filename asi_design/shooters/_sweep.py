@@ -14,9 +14,12 @@ import numpy as np
 from numba import njit, prange
 
 from asi_design.shooters._grid_paths import (
+    PATH_WINDOW,
     cell_centre,
     cell_of,
     free,
+    index_on_path,
+    nearest_on_path,
     settle_targets,
     steer,
     store_path,
@@ -34,7 +37,6 @@ _ACTIVE = OCCUPANT_STATES.index("in_building")
 _HARMED = OCCUPANT_STATES.index("harmed")
 _HARMED_SHELTERED = OCCUPANT_STATES.index("harmed_sheltered")
 _PATH_CELLS = 512  # as the oracle: it re-plans long before it walks off their end
-_WINDOW = 6  # path cells ahead where the shooter's cell is looked for before it counts as off the path
 _EPS_VICTIMS = 1e-4  # an empty room still ranks, below every room that holds someone
 _TAU = 1.0  # seconds added to every walking time (a room it stands in is not infinitely attractive)
 _SWEEP, _CHASE = 0, 1
@@ -306,14 +308,7 @@ def _follow(e, g, P, x, y, h, at, lay, rooms, grid, mem, scratch):
         if n == 0:
             return TURN_LEFT  # nothing to walk to: look around until the next plan
         k0 = plan[e, _S_IDX]
-        found = -1
-        bd = 1e300
-        for k in range(k0, min(n, k0 + look + _WINDOW)):
-            cx, cy = cell_centre(path[e, k], nx, cell, x0, y0)
-            d2 = (cx - x) ** 2 + (cy - y) ** 2
-            if d2 <= bd:
-                bd = d2
-                found = k
+        found, bd = nearest_on_path(path[e], k0, min(n, k0 + look + PATH_WINDOW), x, y, nx, cell, x0, y0)
         if bd <= (2.0 * cell) ** 2 or plan[e, _S_PLAN_STEP] == step:
             break
         _replan(e, g, at, lay, rooms, grid, mem, scratch)  # off the path: plan afresh from here
@@ -330,11 +325,7 @@ def _follow(e, g, P, x, y, h, at, lay, rooms, grid, mem, scratch):
         if a >= 0:
             return a
         plan[e, _S_CAREFUL] = here  # the straight line grazes a corner: walk the cell path out of this cell
-    k = -1
-    for q in range(found, min(n, found + _WINDOW)):
-        if path[e, q] == here:
-            k = q
-            break
+    k = index_on_path(path[e], found, min(n, found + PATH_WINDOW), here)
     if k < 0 and plan[e, _S_PLAN_STEP] != step:
         _replan(e, g, at, lay, rooms, grid, mem, scratch)
         n = plan[e, _S_LEN]

@@ -35,10 +35,13 @@ from numba import njit, prange
 
 from asi_design.core.errors import SimulationError
 from asi_design.shooters._grid_paths import (
+    PATH_WINDOW,
     cell_centre,
     cell_of,
     free,
+    index_on_path,
     move_masks,
+    nearest_on_path,
     nearest_target,
     steer,
     store_path,
@@ -51,7 +54,6 @@ __all__ = ["OracleShooter"]
 
 FORWARD, FORWARD_LEFT, FORWARD_RIGHT, TURN_LEFT, TURN_RIGHT = range(5)
 _PATH_CELLS = 512  # cells of a path kept: replanning comes long before the shooter walks off their end
-_WINDOW = 6  # path cells ahead where the shooter's cell is looked for before it counts as off the path
 # per-env plan state columns (int64)
 _S_TARGET, _S_PLAN_STEP, _S_LEN, _S_IDX, _S_STEP, _S_CAREFUL = range(6)
 _N_S = 6
@@ -242,14 +244,7 @@ def _act_env(
         if plan[e, _S_TARGET] < 0 or n == 0:
             return TURN_LEFT  # nobody reachable: stay put until the next search
         k0 = plan[e, _S_IDX]
-        found = -1
-        bd = 1e300
-        for k in range(k0, min(n, k0 + look + _WINDOW)):
-            cx, cy = cell_centre(path[e, k], nx, cell, x0, y0)
-            d2 = (cx - x) ** 2 + (cy - y) ** 2
-            if d2 <= bd:
-                bd = d2
-                found = k
+        found, bd = nearest_on_path(path[e], k0, min(n, k0 + look + PATH_WINDOW), x, y, nx, cell, x0, y0)
         if bd <= (2.0 * cell) ** 2 or plan[e, _S_PLAN_STEP] == step:
             break
         _plan(
@@ -300,11 +295,7 @@ def _act_env(
         # walks the cell path itself, which never cuts one (sticking to that choice, so that it
         # cannot swing between two waypoints).
         plan[e, _S_CAREFUL] = here
-    k = -1
-    for q in range(found, min(n, found + _WINDOW)):
-        if path[e, q] == here:
-            k = q
-            break
+    k = index_on_path(path[e], found, min(n, found + PATH_WINDOW), here)
     if k < 0 and plan[e, _S_PLAN_STEP] != step:
         _plan(
             e,
