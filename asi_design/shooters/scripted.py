@@ -9,8 +9,16 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
-from asi_design.core.streams import episode_uniforms
+from asi_design.core.streams import (
+    SPLITMIX_GAMMA,
+    SPLITMIX_M1,
+    SPLITMIX_M2,
+    episode_keys,
+    episode_uniforms,
+    stream_salt,
+)
 from asi_design.sim.config import N_ACTIONS, RAY_VALUES, SELF_VALUES
 
 __all__ = ["GreedyShooter", "NoShooter", "RandomShooter"]
@@ -66,6 +74,21 @@ class GreedyShooter:
         obs = np.asarray(obs)
         E, D = obs.shape
         R = (D - SELF_VALUES) // RAY_VALUES
+        params = (self.ray_length, self.wall_ahead, self.wall_side, self.wander)
+        if obs.dtype in _COMPILED_DTYPES and 1 <= R <= _PAIRWISE_BLOCK and all(type(p) in (int, float) for p in params):
+            keys, steps = episode_keys(state, E)
+            if keys.shape == (E,) and steps.shape == (E,):
+                rays = obs[:, : R * RAY_VALUES].reshape(E, R, RAY_VALUES)
+                t = obs.dtype.type  # Python numbers meet the observation in its precision, as in NumPy
+                out = np.empty(E, np.int64)
+                _greedy(rays, keys, steps, t(params[0]), t(params[1]), t(params[2]), float(params[3]), out)
+                return out
+        return self._act_numpy(obs, state)
+
+    def _act_numpy(self, obs: np.ndarray, state: Any = None) -> np.ndarray:
+        """:meth:`act` in NumPy: what the compiled :func:`_greedy` computes, for the inputs it does not take."""
+        E, D = obs.shape
+        R = (D - SELF_VALUES) // RAY_VALUES
         rays = obs[:, : R * RAY_VALUES].reshape(E, R, RAY_VALUES)
         dist = rays[:, :, 4] * self.ray_length  # a miss reads as the full length
         k = np.arange(R)
@@ -96,3 +119,101 @@ class GreedyShooter:
         s = side[nearest]
         chase = np.where(s == 0, FORWARD, np.where(s == 1, FORWARD_LEFT, FORWARD_RIGHT))
         return np.where(seen, chase, act).astype(np.int64)
+
+
+_COMPILED_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
+_PAIRWISE_BLOCK = 128  # rays up to which _row_sum adds in NumPy's order (its pairwise block)
+_SALT2, _SALT3 = stream_salt(2), stream_salt(3)
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _uniform(key, step, salt):  # pragma: no cover - compiled
+    """:func:`~asi_design.core.streams.episode_uniforms` for one env: the same 53 bits."""
+    z = (key ^ salt) + (step + np.uint64(1)) * SPLITMIX_GAMMA
+    z = (z ^ (z >> np.uint64(30))) * SPLITMIX_M1
+    z = (z ^ (z >> np.uint64(27))) * SPLITMIX_M2
+    z = z ^ (z >> np.uint64(31))
+    return np.float64(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _row_sum(a):  # pragma: no cover - compiled
+    """``a.sum()`` for a row of at most :data:`_PAIRWISE_BLOCK` values, added in NumPy's pairwise order (same bits)."""
+    n = a.shape[0]
+    res = a.dtype.type(0)
+    if n < 8:
+        for i in range(n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[i]
+        r1 += a[i + 1]
+        r2 += a[i + 2]
+        r3 += a[i + 3]
+        r4 += a[i + 4]
+        r5 += a[i + 5]
+        r6 += a[i + 6]
+        r7 += a[i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[i]
+        i += 1
+    return res
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _greedy(rays, keys, steps, ray_length, wall_ahead, wall_side, wander, out):  # pragma: no cover - compiled
+    """:meth:`GreedyShooter._act_numpy`, one env at a time: the same actions from the same observations.
+
+    ``rays`` is ``(E, R, RAY_VALUES)``; the thresholds come in the observation's precision, as
+    NumPy compares them; the side sums add in NumPy's order; ``argmin``'s first minimum (a NaN
+    first) picks the target.
+    """
+    E, R = rays.shape[0], rays.shape[1]
+    dist = np.empty(R, rays.dtype)
+    left = np.zeros(R, rays.dtype)
+    right = np.zeros(R, rays.dtype)
+    target = np.empty(R, rays.dtype)  # the distance to an occupant a ray sees, else inf
+    for e in range(E):
+        seen = False
+        for k in range(R):
+            d = rays[e, k, 4] * ray_length
+            dist[k] = d
+            if k > 0 and k % 2 == 1:
+                left[k] = d
+            elif k > 0:
+                right[k] = d
+            occupant = rays[e, k, 2] > 0.5
+            seen = seen or occupant
+            target[k] = d if occupant else np.inf
+        nearest = 0  # argmin: the first NaN, else the first minimum
+        best = target[0]
+        if not np.isnan(best):
+            for k in range(1, R):
+                if np.isnan(target[k]):
+                    nearest = k
+                    break
+                if target[k] < best:
+                    nearest, best = k, target[k]
+        u1 = _uniform(keys[e], steps[e], _SALT2)
+        u2 = _uniform(keys[e], steps[e], _SALT3)
+        act = FORWARD_LEFT if u1 < wander / 2 else (FORWARD_RIGHT if u1 < wander else FORWARD)
+        left_open, right_open = _row_sum(left), _row_sum(right)
+        turn_left = (left_open > right_open) or (left_open == right_open and u2 < 0.5)
+        blocked = (rays[e, 0, 0] + rays[e, 0, 1] > 0) and (dist[0] < wall_ahead)
+        if blocked:
+            act = TURN_LEFT if turn_left else TURN_RIGHT
+        if R >= 3:
+            close_l = (rays[e, 1, 0] + rays[e, 1, 1] > 0) and (dist[1] < wall_side)
+            close_r = (rays[e, 2, 0] + rays[e, 2, 1] > 0) and (dist[2] < wall_side)
+            if not blocked and close_l and not close_r:
+                act = FORWARD_RIGHT
+            if not blocked and close_r and not close_l:
+                act = FORWARD_LEFT
+        if seen:
+            s = 0 if nearest == 0 else (1 if nearest % 2 == 1 else -1)
+            act = FORWARD if s == 0 else (FORWARD_LEFT if s == 1 else FORWARD_RIGHT)
+        out[e] = act

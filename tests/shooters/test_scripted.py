@@ -76,3 +76,26 @@ def test_greedy_harms_more_than_a_random_walk():
         for name in ("random", "greedy")
     }
     assert harm["greedy"] > 2 * harm["random"]
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize("n_rays", [1, 3, 7, 9, 17])
+def test_compiled_greedy_acts_as_the_numpy_rules(dtype, n_rays):
+    """The compiled greedy shooter gives the NumPy rules' actions, ties, thresholds, NaN and inf included."""
+    rng = np.random.default_rng(n_rays)
+    g = get_shooter("greedy")
+    for _ in range(50):
+        E = int(rng.integers(1, 40))
+        rays = np.zeros((E, n_rays, 5), dtype)
+        hit = rng.integers(0, 4, (E, n_rays))
+        for c in range(4):
+            rays[:, :, c] = hit == c
+        pick = rng.integers(0, 8, (E, n_rays))  # exact thresholds, ties, NaN, inf, or any distance
+        special = np.array([1.5 / 20, 0.7 / 20, 0.5, 1.0, np.nan, np.inf], dtype)
+        rays[:, :, 4] = np.where(pick < 6, special[np.minimum(pick, 5)], rng.random((E, n_rays)).astype(dtype))
+        obs = np.concatenate([rays.reshape(E, -1), rng.random((E, 3)).astype(dtype)], axis=1)
+        state = PolicyState(rng.integers(0, 2**63, E).astype(np.uint64), rng.integers(0, 10**6, E))
+        for st in (None, state):
+            got, want = g.act(obs, st), g._act_numpy(obs, st)
+            assert got.dtype == want.dtype == np.int64
+            np.testing.assert_array_equal(got, want)
