@@ -31,12 +31,12 @@ def main(which: str) -> int:
         run_episodes(office, get_shooter(shooter), n_runs=2, seed=0, n_envs=2, parallel=parallel)
     if not parallel:
         # asi_design.testing.check_shooter hands a shooter read-only arrays (to catch one that
-        # writes to its input), another compiled signature of the oracle: the first test to meet
-        # it paid 10-16 s
+        # writes to its input), another compiled signature of the oracle (and of the greedy
+        # shooter's kernel): the first test to meet it paid 10-16 s
         from asi_design.shooters.registry import SHOOTERS
         from asi_design.testing import check_shooter
 
-        for shooter in ("oracle", "insider", "ppo"):
+        for shooter in ("oracle", "insider", "ppo", "greedy"):
             check_shooter(SHOOTERS.get(shooter))
     run_episodes(office, get_shooter("greedy"), n_runs=2, seed=0, n_envs=2, parallel=parallel, trajectories=1)
     run_episodes(

@@ -84,6 +84,18 @@ def pytest_sessionstart(session) -> None:
             p.kill()
 
 
+def pytest_configure(config) -> None:
+    """pytest-xdist hands out test files in collection order, not by how many tests each has.
+
+    Its default (``--loadscope-reorder``) sends the files with the most tests first, which are
+    the quick parametrized ones, and leaves the few long tests (the documents, the fuzzers, the
+    killed search) to the end, where one worker runs them while the other waits. In path order
+    the long files come in the middle and the run ends on the small ones of ``tests/world``.
+    """
+    if getattr(config.option, "loadscopereorder", False):
+        config.option.loadscopereorder = False
+
+
 def pytest_report_header(config) -> str:
     """Say whether the optional IFC sample layer (tests/io/test_ifc_samples.py) is collected, and from where."""
     from tests.io.ifc_data import sample_layer_line
