@@ -43,6 +43,7 @@ COMMANDS: tuple[str, ...] = (
     "convert",
     "generate",
     "train",
+    "imitate",
     "export_model",
     "power",
     "plugins",

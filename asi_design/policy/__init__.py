@@ -7,7 +7,8 @@ actor as a torch module, :mod:`~asi_design.policy.envs` is one incident as a gym
 :mod:`~asi_design.policy.vecenv` the batched simulator as an SB3 ``VecEnv`` and
 :mod:`~asi_design.policy.train` the training loop (:mod:`~asi_design.policy.warm_start`: from a trained model, with
 a memory added; :mod:`~asi_design.policy.memory`: that memory), :mod:`~asi_design.policy.adapt` the fine-tuning on one site
-(``--adapt``; :mod:`~asi_design.policy.adapted` reads its record without torch). Importing this package (or its ``model``,
+(``--adapt``; :mod:`~asi_design.policy.adapted` reads its record without torch), :mod:`~asi_design.policy.imitate`
+the actor taught a scripted shooter's moves (``asi-design imitate``). Importing this package (or its ``model``,
 ``actor`` and ``memory`` modules, all the PPO shooter needs) does not import torch or SB3; the
 other submodules do.
 """

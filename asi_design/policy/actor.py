@@ -44,7 +44,11 @@ from asi_design.core.streams import SPLITMIX_GAMMA, SPLITMIX_M1, SPLITMIX_M2
 from asi_design.policy._lanes import load8, mul8, muladd8, splat8, store8, sum8
 from asi_design.policy.model import ShooterModel
 
-__all__ = ["MARGIN", "SCREEN", "CompiledActor", "sample_actions"]
+__all__ = ["MARGIN", "PPO_STREAM", "SCREEN", "CompiledActor", "sample_actions"]
+
+PPO_STREAM = 0x9907
+"""The stream the PPO shooter draws its actions from (:mod:`asi_design.shooters.ppo`), apart from other
+policies' streams; :mod:`asi_design.policy.imitate`'s student draws from it too, so it plays as that shooter."""
 
 #: How close (in probability) the float32 tier lets a uniform come to a cumulative probability,
 #: or the deterministic policy's two most likely actions to each other, before float64 decides.

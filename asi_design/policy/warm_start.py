@@ -70,7 +70,9 @@ def warm_start(
     Returns:
         What the model's metadata records of the start: the base's path, command, steps and the
         SHA-256 of its weights (:func:`~asi_design.policy.adapted.weights_sha256`: of the arrays,
-        so the same weights give the same hash whenever their file was written).
+        so the same weights give the same hash whenever their file was written); for a base
+        written by ``asi-design imitate``, its ``imitation`` record too (teacher, the model it
+        taught and that model's hash, the rounds).
 
     Raises:
         ModelError: the base is missing or damaged, kept no full policy, or its inputs are not a
@@ -125,7 +127,7 @@ def warm_start(
             mean[old_dim:], var[old_dim:] = _measure(model, inner, steps, old_dim, seed, centred)
     rms.mean, rms.var = mean, var
     rms.count = float(model.meta.get("obs_count") or 1e6)
-    return {
+    record = {
         "model": name,
         "command": model.meta.get("command"),
         "steps": model.meta.get("steps"),
@@ -135,6 +137,10 @@ def warm_start(
         "new_inputs_mean": [round(float(x), 6) for x in mean[old_dim:]],
         "new_inputs_var": [round(float(x), 6) for x in var[old_dim:]],
     }
+    taught = model.meta.get("imitation")
+    if taught:  # a model from `asi-design imitate`: where its actor was taught from, so the lineage reads on
+        record["imitation"] = {k: taught[k] for k in ("teacher", "base", "config", "rounds") if k in taught}
+    return record
 
 
 def _prefixes(memory) -> tuple:

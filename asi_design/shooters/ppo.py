@@ -19,13 +19,13 @@ import numpy as np
 
 from asi_design.core.errors import ModelError
 from asi_design.core.streams import episode_keys, episode_uniforms, stream_salt
-from asi_design.policy.actor import CompiledActor, sample_actions
+from asi_design.policy.actor import PPO_STREAM, CompiledActor, sample_actions
 from asi_design.policy.memory import VisitMemory
 from asi_design.policy.model import ShooterModel, input_layout, load_model
 
 __all__ = ["PPOShooter"]
 
-_STREAM = 0x9907  # keeps PPO's draws independent of other policies' streams
+_STREAM = PPO_STREAM  # keeps PPO's draws independent of other policies' streams
 _SALT = stream_salt(_STREAM)
 
 

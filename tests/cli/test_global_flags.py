@@ -30,13 +30,26 @@ MINIMAL = {
     "convert": ["a.yaml", "b.yaml"],
     "generate": ["-o", "x.yaml"],
     "train": ["--out", "d"],
+    "imitate": ["--out", "d"],
     "power": ["-k", "2", "-n", "3"],
     "plugins": ["list"],
     "export_model": ["d"],
 }
 #: commands that write files (all take --out DIR) and those whose work runs in parallel (--jobs N)
-WRITES = ("evaluate", "compare", "batch", "study", "search", "render", "convert", "generate", "train", "export_model")
-PARALLEL = ("evaluate", "compare", "batch", "study", "search", "simulate", "generate", "train")
+WRITES = (
+    "evaluate",
+    "compare",
+    "batch",
+    "study",
+    "search",
+    "render",
+    "convert",
+    "generate",
+    "train",
+    "imitate",
+    "export_model",
+)
+PARALLEL = ("evaluate", "compare", "batch", "study", "search", "simulate", "generate", "train", "imitate")
 
 
 def _name(module: str) -> str:
