@@ -15,7 +15,9 @@ Issue 27 asks PPO harm >= 1.2 x greedy's and the oracle's >= PPO's on 20 buildin
 
 A shooter may be ``LABEL=MODEL_DIR``, a trained PPO model under a label of its own (``--shooters
 greedy,ppo,ppo-stage2=runs/stage2``); the JSON then also gives the paired difference of every
-model from the shipped ``ppo`` (points, CI over buildings).
+model from the shipped ``ppo`` (points, CI over buildings). Each building's entry carries every
+shooter's own harm rate and share of runs off the first storey, so a model benchmarked in a later
+call (same ``--first``, ``--runs`` and ``--seed``) still pairs with these building by building.
 """
 
 from __future__ import annotations
@@ -98,8 +100,11 @@ def main(argv: list[str] | None = None) -> int:
                 "storeys": p.storeys,
                 "stairs": len({f.stair for f in p.flights}),
                 "area_m2": round(p.area),
+                # each shooter's own figures, so a later run of another model pairs with these by building
+                "harm_rate": {n: round(float(harm[n][b]), 3) for n in names},
+                "left_first_storey_percent": {n: round(float(left[n][b]), 2) for n in names},
             }
-            for p in plans
+            for b, p in enumerate(plans)
         ],
         "first_building_seed": args.first,
         "runs_per_building": args.runs,
