@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import shlex
 import sys
 import time
 from pathlib import Path
 
 import numba
 
-from asi_design.cli._common import add_jobs_argument, capped, emit_json, say
+from asi_design.cli._common import add_jobs_argument, capped, command_line, emit_json, say
 from asi_design.core.errors import AsiDesignError, ConfigError
 from asi_design.core.registry import suggest
 from asi_design.policy.config import CURRICULA, TrainConfig
@@ -141,11 +140,7 @@ def _run(args: argparse.Namespace) -> int:
         sim_cfg = sim_cfg.replace(time_cap=float(cap))
     if sim_cfg.shooter_present is False:
         raise ConfigError(f"imitate: preset {args.preset!r} has no shooter to learn from")
-    command = (
-        "asi-design " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-        if sys.argv[1:2] == ["imitate"]
-        else "asi-design imitate"
-    )
+    command = command_line(args)
     t0 = time.perf_counter()
     worlds = []
     for c in mix:

@@ -44,7 +44,7 @@ from asi_design.core.streams import SPLITMIX_GAMMA, SPLITMIX_M1, SPLITMIX_M2
 from asi_design.policy._lanes import load8, mul8, muladd8, splat8, store8, sum8
 from asi_design.policy.model import ShooterModel
 
-__all__ = ["MARGIN", "PPO_STREAM", "SCREEN", "CompiledActor", "sample_actions"]
+__all__ = ["MARGIN", "PPO_STREAM", "SCREEN", "CompiledActor", "episode_uniform", "sample_actions"]
 
 PPO_STREAM = 0x9907
 """The stream the PPO shooter draws its actions from (:mod:`asi_design.shooters.ppo`), apart from other
@@ -299,8 +299,8 @@ def _tanh_overload(v):
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _uniform(key, step, salt):  # pragma: no cover - compiled
-    """:func:`~asi_design.core.streams.episode_uniforms` for one env: the same 53 bits."""
+def episode_uniform(key, step, salt):  # pragma: no cover - compiled
+    """:func:`~asi_design.core.streams.episode_uniforms` for one env, compiled: the same 53 bits (the greedy shooter draws with it too)."""
     z = (key ^ salt) + (np.uint64(step) + np.uint64(1)) * _GAMMA
     z = (z ^ (z >> np.uint64(30))) * _M1
     z = (z ^ (z >> np.uint64(27))) * _M2
@@ -534,7 +534,7 @@ def _act(
         logits = _logits(h32, m, w32, b32, kinds32, sizes)
         for r in range(m):
             e = i0 + r
-            ue = 0.0 if deterministic else _uniform(keys[e], steps[e], salt)
+            ue = 0.0 if deterministic else episode_uniform(keys[e], steps[e], salt)
             _softmax(logits, r, n_act, p)
             a, close = _draw(p, n_act, ue, deterministic, screen)
             unsure = False

@@ -113,18 +113,13 @@ class _Student:
         self.actor = CompiledActor(model)
         self.salt = stream_salt(PPO_STREAM)
         self._memory: VisitMemory | None = None
-        self._frame = np.zeros((0, model.obs_dim), np.float32)
 
     def inputs(self, obs: np.ndarray, state: Any) -> np.ndarray:
         if self.spec is None:
             return np.asarray(obs, np.float32)
-        n, d = obs.shape
-        if self._memory is None or self._memory.n_envs != n:
-            self._memory = VisitMemory(self.spec, n)
-            self._frame = np.zeros((n, d + self.spec.dim), np.float32)
-        self._frame[:, :d] = obs
-        self._memory.features_into(state.world, state.episode_step, obs, self._frame[:, d:])
-        return self._frame
+        if self._memory is None or self._memory.n_envs != len(obs):
+            self._memory = VisitMemory(self.spec, len(obs))
+        return self._memory.inputs(obs, state.world, state.episode_step)
 
     def act(self, x: np.ndarray, state: Any) -> np.ndarray:
         keys, steps = episode_keys(state, len(x))
@@ -205,6 +200,8 @@ def fit(
     import torch  # training only: collecting and the rest of the package run without it
     from torch import nn
 
+    from asi_design.policy.torch_model import actor
+
     torch.set_num_threads(1)
     torch.manual_seed(seed)
     x = np.concatenate([d.inputs for d in data])
@@ -213,13 +210,7 @@ def fit(
         raise ConfigError(f"imitate: {len(x):,} steps are too few to fit to (at least 40)")
     xn, yt = torch.from_numpy(base.normalise(x)), torch.from_numpy(y)
     hidden = [int(h) for h in base.meta["hidden"]]
-    sizes = [base.obs_dim, *hidden, base.n_actions]
-    layers: list[nn.Module] = []
-    for k in range(len(sizes) - 1):
-        layers.append(nn.Linear(sizes[k], sizes[k + 1]))
-        if k < len(sizes) - 2:
-            layers.append(nn.Tanh())
-    net = nn.Sequential(*layers)
+    net = actor(base.obs_dim, hidden, base.n_actions)
     names = _actor_names(len(hidden))
     net.load_state_dict(
         {

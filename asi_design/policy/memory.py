@@ -171,6 +171,7 @@ class VisitMemory:
         self._cfg: Any = None  # the config _cfg_args was read from
         self._cfg_args: tuple = ()
         self._rooms = RoomMemory(self.n_envs, spec.room_range) if spec.rooms else None
+        self._inputs = np.zeros((0, 0), np.float32)  # inputs(): the observation with the features after it
 
     def features(self, world, step: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:
         """Float32 ``(n_envs, dim)`` for the state ``world`` (a ``WorldView``) at ``step`` (per env).
@@ -218,6 +219,19 @@ class VisitMemory:
             )
         if self._rooms is not None:
             self._rooms.features_into(world, step, out[:, spec.dim - spec.room_dim :])
+
+    def inputs(self, obs: np.ndarray, world, step: np.ndarray) -> np.ndarray:
+        """A model's network input: ``obs`` with this memory's features after it (float32, one row per env).
+
+        The PPO shooter and the imitation's student read the same; the array is reused from call
+        to call, so copy what is kept.
+        """
+        n, d = obs.shape
+        if self._inputs.shape != (n, d + self.spec.dim):
+            self._inputs = np.zeros((n, d + self.spec.dim), np.float32)
+        self._inputs[:, :d] = obs
+        self.features_into(world, step, obs, self._inputs[:, d:])
+        return self._inputs
 
     def _config_args(self, cfg) -> tuple:
         """The kernel's arguments from the spec and ``cfg`` (the state's config), kept while ``cfg`` is the same."""

@@ -53,7 +53,6 @@ class PPOShooter:
         self.deterministic = bool(deterministic)
         self.compiled = bool(compiled)
         self._actor: CompiledActor | None = None
-        self._frame: np.ndarray | None = None  # the observation with the memory after it, one row per env
         # A model trained on stacked frames (TrainConfig.frame_stack) sees its last k observations,
         # newest last, zeros before the episode's first (as SB3's VecFrameStack gives them).
         layout = input_layout(self.model)
@@ -93,16 +92,12 @@ class PPOShooter:
 
     def _remembered(self, obs: np.ndarray, state: Any) -> np.ndarray:
         """``obs`` with the memory's features after it (needs the simulator's state: its shooter positions)."""
-        n, d = obs.shape
+        n = len(obs)
         if state is None or getattr(state, "world", None) is None:
             raise ModelError("this model remembers where the shooter has been: it needs the simulator's state")
         if self._memory is None or self._memory.n_envs != n:
             self._memory = VisitMemory(self.memory_map, n)
-            self._frame = np.zeros((n, d + self.memory_map.dim), np.float32)
-        frame = self._frame
-        frame[:, :d] = obs
-        self._memory.features_into(state.world, state.episode_step, obs, frame[:, d:])
-        return frame
+        return self._memory.inputs(obs, state.world, state.episode_step)
 
     def _stacked(self, obs: np.ndarray, state: Any) -> np.ndarray:
         """The last ``frames`` observations of each env, reset where an episode begins (its step 0)."""

@@ -11,14 +11,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from asi_design.core.streams import (
-    SPLITMIX_GAMMA,
-    SPLITMIX_M1,
-    SPLITMIX_M2,
-    episode_keys,
-    episode_uniforms,
-    stream_salt,
-)
+from asi_design.core.streams import episode_keys, episode_uniforms, stream_salt
+from asi_design.policy.actor import episode_uniform
 from asi_design.sim.config import N_ACTIONS, RAY_VALUES, SELF_VALUES
 
 __all__ = ["GreedyShooter", "NoShooter", "RandomShooter"]
@@ -127,16 +121,6 @@ _SALT2, _SALT3 = stream_salt(2), stream_salt(3)
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _uniform(key, step, salt):  # pragma: no cover - compiled
-    """:func:`~asi_design.core.streams.episode_uniforms` for one env: the same 53 bits."""
-    z = (key ^ salt) + (step + np.uint64(1)) * SPLITMIX_GAMMA
-    z = (z ^ (z >> np.uint64(30))) * SPLITMIX_M1
-    z = (z ^ (z >> np.uint64(27))) * SPLITMIX_M2
-    z = z ^ (z >> np.uint64(31))
-    return np.float64(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
-
-
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _row_sum(a):  # pragma: no cover - compiled
     """``a.sum()`` for a row of at most :data:`_PAIRWISE_BLOCK` values, added in NumPy's pairwise order (same bits)."""
     n = a.shape[0]
@@ -198,8 +182,8 @@ def _greedy(rays, keys, steps, ray_length, wall_ahead, wall_side, wander, out): 
                     break
                 if target[k] < best:
                     nearest, best = k, target[k]
-        u1 = _uniform(keys[e], steps[e], _SALT2)
-        u2 = _uniform(keys[e], steps[e], _SALT3)
+        u1 = episode_uniform(keys[e], steps[e], _SALT2)
+        u2 = episode_uniform(keys[e], steps[e], _SALT3)
         act = FORWARD_LEFT if u1 < wander / 2 else (FORWARD_RIGHT if u1 < wander else FORWARD)
         left_open, right_open = _row_sum(left), _row_sum(right)
         turn_left = (left_open > right_open) or (left_open == right_open and u2 < 0.5)

@@ -142,11 +142,11 @@ def test_models_of_any_shape_and_batches_of_any_width_act_as_the_reference(hidde
 
 
 def test_the_compiled_uniforms_are_episode_uniforms_bit_for_bit():
-    from asi_design.policy.actor import _uniform
+    from asi_design.policy.actor import episode_uniform
 
     @numba.njit
     def uniforms(keys, steps, salt):
-        return np.array([_uniform(keys[i], steps[i], salt) for i in range(keys.shape[0])])
+        return np.array([episode_uniform(keys[i], steps[i], salt) for i in range(keys.shape[0])])
 
     rng = np.random.default_rng(2)
     keys = rng.integers(0, 2**64 - 1, 10_000, dtype=np.uint64)
