@@ -17,7 +17,11 @@ on the reference office and on one held-out generated plan, and prints JSON:
                                        [--held-out-seed 1000011] [--cache DIR] [--out FILE]
 
 ``--cache DIR`` keeps each study's folder, so a rerun with the same settings resumes its runs
-instead of simulating them again (the store refuses a folder of other settings).
+instead of simulating them again (the store refuses a folder of other settings). ``--reuse
+FILE`` takes the shooters that an earlier run of the same runs, seeds and plans measured and
+this one does not (its ``harm`` and ``repeat``) from that run's JSON: a new PPO model is then
+measured alone, and compared with the scripted shooters on the same incidents, run by run
+(their harm as that JSON rounds it, to 0.01 points).
 """
 
 from __future__ import annotations
@@ -110,11 +114,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plans", default="office,held_out", help="office, held_out or both")
     ap.add_argument("--cache", type=Path, default=None, help="keep the studies' folders here (resumable)")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument(
+        "--reuse", type=Path, default=None, help="an earlier run's JSON: the shooters it has and this run lacks"
+    )
     args = ap.parse_args(argv)
     shooters = [s.strip() for s in args.shooters.split(",") if s.strip()]
     seeds = [int(s) for s in args.seeds.split(",")]
     if len(seeds) != 2:
         ap.error("--seeds takes two seeds: the repeat correlation compares them")
+    earlier = json.loads(args.reuse.read_text()) if args.reuse else None
+    if earlier is not None:
+        mine = {"runs_per_configuration": args.runs, "seeds": seeds, "held_out_seed": args.held_out_seed}
+        theirs = {k: earlier.get(k) for k in mine}
+        if theirs != mine:
+            ap.error(f"--reuse {args.reuse}: measured with {theirs}, this run is {mine}")
+    every = [*shooters, *(s for s in (earlier or {}).get("shooters", []) if s not in shooters)]
     tmp = tempfile.TemporaryDirectory()
     cache = args.cache or Path(tmp.name)
     cache.mkdir(parents=True, exist_ok=True)
@@ -123,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
         "benchmark": "ranking",
         "runs_per_configuration": args.runs,
         "seeds": seeds,
-        "shooters": shooters,
+        "shooters": every,
+        "reused": {"from": str(args.reuse), "shooters": every[len(shooters) :]} if earlier is not None else None,
         "held_out_seed": args.held_out_seed,
         "load_average_1min": [round(os.getloadavg()[0], 2)],
         "plans": {},
@@ -135,19 +150,25 @@ def main(argv: list[str] | None = None) -> int:
             for s in seeds
         ]
         pooled = {sh: {c: (per_seed[0][sh][c] + per_seed[1][sh][c]) / 2 for c in per_seed[0][sh]} for sh in shooters}
+        repeat = {sh: round(_spearman(per_seed[0][sh], per_seed[1][sh]), 3) for sh in shooters}
+        for sh in every[len(shooters) :]:  # from --reuse: the same incidents, measured before
+            pooled[sh] = earlier["plans"][key]["harm"][sh]
+            repeat[sh] = earlier["plans"][key]["repeat"][sh]
+            if set(pooled[sh]) != set(pooled[shooters[0]]):
+                ap.error(f"--reuse {args.reuse}: {key} has other configurations for {sh}")
         result["plans"][key] = {
             "plan": str(plans[key].relative_to(ROOT)) if plans[key].is_relative_to(ROOT) else plans[key].name,
             "configurations": len(pooled[shooters[0]]),
-            "repeat": {sh: round(_spearman(per_seed[0][sh], per_seed[1][sh]), 3) for sh in shooters},
+            "repeat": {sh: repeat[sh] for sh in every},
             "between": {
                 f"{a}~{b}": {
                     "spearman": round(_spearman(pooled[a], pooled[b]), 3),
                     "moves": _moves(pooled[a], pooled[b]),
                 }
-                for a, b in itertools.combinations(shooters, 2)
+                for a, b in itertools.combinations(every, 2)
             },
-            "harm": {sh: {c: round(v, 2) for c, v in sorted(pooled[sh].items())} for sh in shooters},
-            "mean_harm": {sh: round(float(np.mean(list(pooled[sh].values()))), 2) for sh in shooters},
+            "harm": {sh: {c: round(v, 2) for c, v in sorted(pooled[sh].items())} for sh in every},
+            "mean_harm": {sh: round(float(np.mean(list(pooled[sh].values()))), 2) for sh in every},
         }
         result["load_average_1min"].append(round(os.getloadavg()[0], 2))
         print(f"{key}: done after {time.perf_counter() - t0:.0f} s", file=sys.stderr)

@@ -1,6 +1,6 @@
 """Rebuild the shipped shooter model (``asi_design/models/shooter.npz``, ``.pt``, ``.json``, ``.policy.npz``).
 
-Four stages, as the shipped model was made (docs/shooter.md):
+Nine stages, as the shipped model was made (docs/shooter.md):
 
 1. **40 M steps without memory** (``asi-design train --steps 40000000``): ``TrainConfig``'s
    defaults, the study's Table 1 settings, the ``default`` preset's own incident (armed response
@@ -22,16 +22,29 @@ Four stages, as the shipped model was made (docs/shooter.md):
    --memory-map --memory-sight --memory-stairs --memory-rooms --steps 10000000 --seed 1 --jobs
    1``): the room values added (what an insider knows: the walk to the rooms where most people
    sat that it has not entered, ``asi_design.policy.room_memory``), every weight trained, on the
-   ``mixed`` curriculum, clip 0.1 and entropy 0.001.
+   ``mixed`` curriculum, clip 0.1 and entropy 0.001 (the model shipped before the imitation,
+   kept as ``tests/data/shooter_rooms``);
+5. **the insider's moves taught to stage 4** (``asi-design imitate --init-from STAGE4
+   --curriculum mixed --layouts 200 --jobs 1``): behaviour cloning with two DAgger rounds
+   (``asi_design.policy.imitate``), the actor only;
+6. **10 M steps of PPO from stage 5** on the ``mixed`` curriculum (stage 4's settings);
+7. **5 M steps on 40 buildings from stage 6** (``--curriculum buildings --layouts 40``): the
+   imitation copies the insider's "sweep this storey first", and these steps win the stairs back;
+8. **10 M steps on the ``storeys`` curriculum from stage 7** (``--curriculum storeys --layouts
+   240``: the ``mixed`` layouts and 48 buildings in one run);
+9. **5 M steps on 40 buildings from stage 8**, seed 2 (seed 1 of this stage was the other
+   candidate, docs/shooter.md).
 
 Then copies the model, its full policy and the learning curve of the stages into the package
 and docs. ``--stage1 DIR`` skips stage 1 and starts from a model already trained; ``--stage2
 DIR`` skips stages 1 and 2 (``stage3``: the third stage kept in the repository, less its stair
 inputs, which is the second stage bit for bit); ``--stage3 DIR`` skips stages 1-3 (``stage3``:
 the third stage as shipped before the rooms, ``tests/data/shooter_stage3``, whose weights'
-hash the shipped model records as its start). Run from the repository:
+hash the fourth stage records as its start); ``--stage4 DIR`` skips stages 1-4 (``rooms``: the
+fourth stage, ``tests/data/shooter_rooms``, whose weights' hash the fifth records as its
+start). Stages 5-9 take about 45 minutes on one core. Run from the repository:
 
-    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--no-install]
+    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--no-install]
 """
 
 from __future__ import annotations
@@ -40,7 +53,9 @@ import argparse
 import csv
 import shutil
 from pathlib import Path
+from typing import NamedTuple
 
+from asi_design.cli import main as cli
 from asi_design.policy.train import TrainConfig, plot_learning_curve, train
 from asi_design.policy.warm_start import without_stairs
 
@@ -53,21 +68,46 @@ STAGE3_ENT_COEF = 0.01
 STAGE3_LAYOUTS = 40
 STAGE4_STEPS = 10_000_000
 STAGE3_KEPT = ROOT / "tests" / "data" / "shooter_stage3"  # the third stage, shipped before the rooms
+STAGE4_KEPT = ROOT / "tests" / "data" / "shooter_rooms"  # the fourth stage, shipped before the imitation
+MEMORY = ("--memory-map", "--memory-sight", "--memory-stairs", "--memory-rooms")
 
 
-def _joined_progress(stage1: Path, stage2: Path, out: Path) -> int:
-    """Both stages' progress.csv as one, stage 2's steps after stage 1's last; returns where stage 2 begins."""
-    first = list(csv.DictReader((stage1 / "progress.csv").open()))
-    second = list(csv.DictReader((stage2 / "progress.csv").open())) if (stage2 / "progress.csv").exists() else []
-    offset = int(first[-1]["step"]) if first else 0
-    for row in second:
-        row["step"] = str(int(row["step"]) + offset)
+class Later(NamedTuple):
+    """One PPO stage after the imitation: ``steps`` on ``curriculum`` (``layouts`` of it) with ``seed``."""
+
+    name: str
+    steps: int
+    curriculum: str
+    layouts: int
+    seed: int
+    checkpoint_every: int
+
+
+#: Stages 6-9, in order, each from the one before (the settings of the commands recorded in each model).
+LATER = (
+    Later("stage6", 10_000_000, "mixed", 200, 1, 2_000_000),
+    Later("stage7", 5_000_000, "buildings", 40, 1, 1_000_000),
+    Later("stage8", 10_000_000, "storeys", 240, 1, 5_000_000),
+    Later("stage9", 5_000_000, "buildings", 40, 2, 5_000_000),
+)
+
+
+def _joined_progress(stages: list[Path], out: Path) -> list[int]:
+    """The stages' progress.csv as one, each stage's steps after the last one's; returns where each begins."""
+    rows: list[dict[str, str]] = []
+    starts = []
+    for stage in stages:
+        offset = int(rows[-1]["step"]) if rows else 0
+        starts.append(offset)
+        path = stage / "progress.csv"
+        for row in csv.DictReader(path.open()) if path.exists() else ():
+            rows.append({**row, "step": str(int(row["step"]) + offset)})
     out.mkdir(parents=True, exist_ok=True)
     with (out / "progress.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(first[0] if first else second[0]))
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
-        w.writerows(first + second)
-    return offset
+        w.writerows(rows)
+    return starts
 
 
 def main() -> None:
@@ -80,15 +120,21 @@ def main() -> None:
     ap.add_argument(
         "--stage3", default=None, metavar="DIR", help="a stage-3 model already trained, or 'stage3' (skips 1-3)"
     )
+    ap.add_argument(
+        "--stage4", default=None, metavar="DIR", help="a stage-4 model already trained, or 'rooms' (skips 1-4)"
+    )
     ap.add_argument("--no-install", action="store_true", help="do not copy the model into asi_design/models/")
     args = ap.parse_args()
     out = Path(args.out)
-    if args.stage3:
-        model = _stage4(out, str(STAGE3_KEPT) if args.stage3 == "stage3" else args.stage3)
+    if args.stage4:
+        stage4 = STAGE4_KEPT if args.stage4 == "rooms" else Path(args.stage4)
+    elif args.stage3:
+        stage4 = _stage4(out, str(STAGE3_KEPT) if args.stage3 == "stage3" else args.stage3).parent
     elif args.stage2:
-        model = _stage4(out, str(_stage3(out, args.stage2)))
+        stage4 = _stage4(out, str(_stage3(out, args.stage2))).parent
     else:
-        model = _stage4(out, str(_stages(out, args.stage1)))
+        stage4 = _stage4(out, str(_stages(out, args.stage1))).parent
+    model = _taught(out, stage4)
     if not args.no_install:
         dest = ROOT / "asi_design" / "models"
         dest.mkdir(exist_ok=True)
@@ -157,6 +203,48 @@ def _stage4(out: Path, stage3: str) -> Path:
     return model
 
 
+def stage_config(later: Later, init_from: str) -> TrainConfig:
+    """The training settings of one of stages 6-9, started from ``init_from``."""
+    return TrainConfig.fine_tune(
+        steps=later.steps,
+        seed=later.seed,
+        init_from=init_from,
+        memory_map=True,
+        memory_sight=True,
+        memory_stairs=True,
+        memory_rooms=True,
+        checkpoint_every=later.checkpoint_every,
+        torch_threads=1,
+        **({} if later.curriculum == "mixed" else {"curriculum": later.curriculum, "layouts": later.layouts}),
+    )
+
+
+def _taught(out: Path, stage4: Path) -> Path:
+    """Stages 5-9: the insider's moves taught to stage 4, then PPO on floors, buildings and both."""
+    stage5 = out / "stage5"
+    argv = ["imitate", "--init-from", str(stage4), "--curriculum", "mixed", "--layouts", "200"]
+    if cli([*argv, "--jobs", "1", "--out", str(stage5)]) != 0:
+        raise SystemExit(f"imitate failed: {stage5}")
+    before, model = stage5, stage5
+    for later in LATER:
+        here = out / later.name
+        cfg = stage_config(later, str(before))
+        where = "" if later.curriculum == "mixed" else f"--curriculum {later.curriculum} --layouts {later.layouts} "
+        cmd = (
+            f"asi-design train --init-from {before} {' '.join(MEMORY)} {where}--steps {later.steps} "
+            f"--seed {later.seed} --jobs 1 --checkpoint-every {later.checkpoint_every} --out {here}"
+        )
+        model = train(cfg, here, progress=True, command=cmd)
+        print(f"trained: {model}")
+        before = here
+    joined = out / "joined-taught"
+    starts = _joined_progress([out / later.name for later in LATER], joined)
+    plot_learning_curve(joined, marks={start: later.curriculum for start, later in zip(starts, LATER, strict=True)})
+    shutil.copy(joined / "progress.csv", ROOT / "docs" / "shooter_progress_taught.csv")
+    shutil.copy(joined / "learning_curve.png", ROOT / "docs" / "learning_curve_taught.png")
+    return model
+
+
 def _stages(out: Path, given_stage1: str | None) -> Path:
     """Stages 1 (unless given) and 2 on one-storey plans, then stage 3 from stage 2."""
     stage1 = Path(given_stage1) if given_stage1 else out / "stage1"
@@ -179,7 +267,7 @@ def _stages(out: Path, given_stage1: str | None) -> Path:
     )
     train(cfg, stage2, progress=True, command=cmd)
     joined = out / "joined"
-    offset = _joined_progress(stage1, stage2, joined)
+    offset = _joined_progress([stage1, stage2], joined)[1]
     plot_learning_curve(joined, marks={offset: "memory added"})
     shutil.copy(joined / "progress.csv", ROOT / "docs" / "shooter_progress.csv")
     shutil.copy(joined / "learning_curve.png", ROOT / "docs" / "learning_curve.png")

@@ -49,8 +49,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=tuple(CURRICULA),
         default=d.curriculum,
         help=f"the training layouts: 'office' (the generator's range), 'mixed' (adds large floors up to "
-        f"5,000 m2, open-plan halls and sparse occupancy) or 'buildings' (offices and schools of 2-4 storeys "
-        f"and 1-2 stairs) (default {d.curriculum})",
+        f"5,000 m2, open-plan halls and sparse occupancy), 'halls' (more open-plan and courtyard floors), "
+        f"'buildings' (offices and schools of 2-4 storeys and 1-2 stairs) or 'storeys' ('mixed' and "
+        f"'buildings' in one run, a fifth of the layouts buildings) (default {d.curriculum})",
     )
     p.add_argument(
         "--memory-map",

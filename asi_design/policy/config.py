@@ -30,7 +30,9 @@ __all__ = ["CURRICULA", "AdaptConfig", "TrainConfig"]
 # "halls" leans toward the plans a corridor-and-rooms floor least resembles (the hand-drawn
 # library and courtyard school): more open-plan halls, and courtyard, U and L floors of wide
 # rooms. "buildings" is the building generator's offices and schools of 2-4 storeys and 1-2
-# stairs (seeds below its held-out 100,000), for a shooter learning the stairs.
+# stairs (seeds below its held-out 100,000), for a shooter learning the stairs. "storeys" is
+# "mixed" at four fifths of the layouts and "buildings" at the last fifth, so one run keeps a
+# shooter's one-storey play and its stairs (a run on either alone loses the other).
 _LARGE = GeneratorConfig(
     bar_length=(80.0, 160.0),
     room_depth=(6.0, 9.0),
@@ -64,6 +66,14 @@ CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig | BuildingConfig], ...]]
         (0.1, _SPARSE),
     ),
     "buildings": ((0.5, BuildingConfig(kind="office")), (0.5, BuildingConfig(kind="school"))),
+    "storeys": (
+        (0.4, GeneratorConfig()),
+        (0.16, _LARGE),
+        (0.12, _HALLS),
+        (0.12, _SPARSE),
+        (0.1, BuildingConfig(kind="office")),
+        (0.1, BuildingConfig(kind="school")),
+    ),
 }
 
 

@@ -87,6 +87,14 @@ def training_worlds(n: int, *, seed: int = 0, cell: float = CELL, progress: bool
     return out
 
 
+def _generators(curriculum: str) -> str:
+    """The generator(s) a curriculum draws from, as the metadata names them (comma-separated)."""
+    kinds = {isinstance(config, BuildingConfig) for _, config in CURRICULA[curriculum]}
+    return ",".join(
+        name for is_b, name in ((False, "asi_design.generate"), (True, "asi_design.generate_building")) if is_b in kinds
+    )
+
+
 def training_sim_config(cfg: TrainConfig) -> SimConfig:
     """The rules a shooter learns under: ``cfg.preset`` with the study's episode rules.
 
@@ -235,7 +243,7 @@ def _policy_meta(cfg: TrainConfig, sim_cfg, steps: int, command: str, started: d
         "seed": cfg.seed,
         "command": command,
         "layouts": {
-            "generator": "asi_design.generate_building" if cfg.curriculum == "buildings" else "asi_design.generate",
+            "generator": _generators(cfg.curriculum),
             "seeds": [cfg.layout_seed, cfg.layout_seed + cfg.layouts - 1],
         },
         "versions": versions(),

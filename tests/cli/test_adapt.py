@@ -58,8 +58,9 @@ def test_evaluate_adapts_saves_uses_names_and_reuses_the_model(run_cli, small_ya
     assert run_cli("evaluate", small_yaml, "--runs", 6, "--seed", 3, "--out", plain).code == 0
     ours, theirs = _rows(out / "runs.csv")["small"], _rows(plain / "runs.csv")["small"]
     assert [r["seed"] for r in ours] == [r["seed"] for r in theirs]  # the same incidents ...
-    fields = ("harm_rate", "evacuation_rate", "duration_s", "time_to_first_harm")
-    assert any(a[f] != b[f] for a, b in zip(ours, theirs) for f in fields if f in a)  # ... played differently
+    fields = ("harm_rate", "evacuation_rate", "duration", "steps", "total_reward", "time_to_first_harm")
+    assert set(fields) <= set(ours[0])
+    assert any(a[f] != b[f] for a, b in zip(ours, theirs) for f in fields)  # ... played differently
 
     # the report names it: base model, steps, seed, training time, weights hash
     rec = data["adapted_shooter"]

@@ -43,7 +43,7 @@ TRAIN_RANGES = {
     "preset": {**_r("choice"), "options": ("default", "paper")},
     "episode": {**_r("choice"), "options": ("incident", "study")},
     "frame_stack": COUNT,
-    "curriculum": {**_r("choice"), "options": ("office", "mixed", "halls", "buildings")},
+    "curriculum": {**_r("choice"), "options": ("office", "mixed", "halls", "buildings", "storeys")},
     "memory_map": FLAG,
     "memory_sight": FLAG,
     "memory_stairs": FLAG,

@@ -111,6 +111,27 @@ def test_a_stacked_model_acts_on_the_simulators_observations_and_refuses_stacked
         shooter.act(np.ones((4, 6), np.float32), _Steps([0, 0, 0, 0]))
 
 
+def test_the_storeys_curriculum_ends_with_buildings_of_several_storeys_and_says_so():
+    from asi_design.policy.config import CURRICULA
+    from asi_design.policy.train import _generators, training_worlds
+    from asi_design.world.build import build_world
+    from asi_design.world.generate_building import generate_building
+
+    mix = CURRICULA["storeys"]
+    assert sum(share for share, _ in mix) == pytest.approx(1.0)
+    # shares 0.4 / 0.16 / 0.12 / 0.12 / 0.1 / 0.1 of 10 layouts: seeds 0-3 default, 4-5 large,
+    # 6 halls, 7 sparse, 8 a generated office building, 9 a school
+    worlds = training_worlds(10, seed=0, curriculum="storeys")
+    storeys = [grid.level_id is not None for grid, _ in worlds]
+    assert storeys == [False] * 8 + [True, True]
+    for seed, config in ((8, mix[4][1]), (9, mix[5][1])):
+        expect, _ = build_world(generate_building(seed, config=config))
+        assert np.array_equal(worlds[seed][0].walkable, expect.walkable), seed
+    assert _generators("storeys") == "asi_design.generate,asi_design.generate_building"
+    assert _generators("mixed") == "asi_design.generate"
+    assert _generators("buildings") == "asi_design.generate_building"
+
+
 @pytest.mark.parametrize("bad", [{"frame_stack": 0}, {"episode": "paper"}])
 def test_train_config_refuses_impossible_memory_settings(bad):
     with pytest.raises(AsiDesignError, match="train: "):

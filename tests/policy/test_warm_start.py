@@ -218,18 +218,20 @@ def two_buildings():
     return training_worlds(2, seed=0, curriculum="buildings")
 
 
-#: The third stage, shipped before the room values (examples/train_shooter.py): the shipped model began from it.
+#: The third stage, shipped before the room values (examples/train_shooter.py): the fourth began from it.
 STAGE3 = Path(__file__).resolve().parents[1] / "data" / "shooter_stage3"
+#: The fourth stage, shipped before the imitation: the fifth (the insider's moves taught) began from it.
+STAGE4 = Path(__file__).resolve().parents[1] / "data" / "shooter_rooms"
 
 
 def _without_stairs(model, dst) -> str:
     return str(without_stairs(model, dst))
 
 
-def test_the_shipped_model_went_on_from_the_third_stage_kept_in_the_repository():
+def test_the_fourth_stage_kept_in_the_repository_went_on_from_the_third():
     from asi_design.policy.adapted import weights_sha256
 
-    meta = load_model().meta
+    meta = load_model(STAGE4).meta
     assert (
         meta["memory_map"]["rooms"] and meta["memory_map"]["stairs"] and "tune" not in meta["train_config"]
     )  # every weight
@@ -237,6 +239,26 @@ def test_the_shipped_model_went_on_from_the_third_stage_kept_in_the_repository()
         meta["init_from"]["obs_dim"] == 38 + 30 + 9 and meta["init_from"]["steps"] == load_model(STAGE3).meta["steps"]
     )
     assert meta["init_from"]["weights_sha256"] == weights_sha256(STAGE3)
+
+
+def test_the_shipped_model_is_the_last_stage_of_the_example_that_rebuilds_it():
+    import importlib.util
+
+    from asi_design.policy.adapted import weights_sha256
+
+    spec = importlib.util.spec_from_file_location(
+        "train_shooter", Path(__file__).parents[2] / "examples" / "train_shooter.py"
+    )
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    meta = load_model().meta
+    last, before = example.LATER[-1], example.LATER[-2]
+    cfg = example.stage_config(last, meta["train_config"]["init_from"])
+    assert meta["train_config"] == cfg.to_dict()  # the example's ninth stage, every setting
+    assert meta["memory_map"]["rooms"] and meta["memory_map"]["stairs"] and meta["seed"] == 2
+    start = meta["init_from"]  # the eighth: one-storey plans and buildings in one run
+    assert f"--curriculum {before.curriculum} --layouts {before.layouts} --steps {before.steps} " in start["command"]
+    assert start["obs_dim"] == meta["obs_dim"] == 38 + 30 + 9 + 9 and start["weights_sha256"] != weights_sha256(STAGE4)
 
 
 def test_the_third_stage_less_its_stair_inputs_is_the_model_its_stairs_were_trained_on(tmp_path):
