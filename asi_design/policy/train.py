@@ -44,12 +44,13 @@ from asi_design.policy.warm_start import check_frozen, freeze_base, warm_start
 from asi_design.sim import SimConfig
 from asi_design.sim.config import STUDY_EPISODE_RULES
 from asi_design.world.build import build_world
-from asi_design.world.generate import generate_plan
+from asi_design.world.generate import GeneratorConfig, generate_plan
 from asi_design.world.generate_building import BuildingConfig, generate_building
 
 __all__ = [
     "HELD_OUT_SEED",
     "TrainConfig",
+    "curriculum_configs",
     "plot_learning_curve",
     "train",
     "training_sim_config",
@@ -77,14 +78,20 @@ def training_worlds(n: int, *, seed: int = 0, cell: float = CELL, progress: bool
     ``curriculum`` names a mix of generator settings (:data:`~asi_design.policy.config.CURRICULA`):
     its shares take consecutive seeds, so layout ``seed + i`` is always the same plan.
     """
-    mix = CURRICULA[curriculum]
-    bounds = np.cumsum([share for share, _ in mix]) / sum(share for share, _ in mix) * n
     out = []
+    configs = curriculum_configs(n, curriculum)
     for i in tqdm(range(n), desc="layouts", unit="plan", disable=not progress, file=sys.stderr, leave=False):
-        config = mix[min(int(np.searchsorted(bounds, i, side="right")), len(mix) - 1)][1]
+        config = configs[i]
         make = generate_building if isinstance(config, BuildingConfig) else generate_plan
         out.append(build_world(make(seed + i, config=config), cell=cell))
     return out
+
+
+def curriculum_configs(n: int, curriculum: str) -> list[GeneratorConfig | BuildingConfig]:
+    """The generator settings of layouts ``0 .. n - 1`` of a curriculum: its shares, in order."""
+    mix = CURRICULA[curriculum]
+    bounds = np.cumsum([share for share, _ in mix]) / sum(share for share, _ in mix) * n
+    return [mix[min(int(np.searchsorted(bounds, i, side="right")), len(mix) - 1)][1] for i in range(n)]
 
 
 def _generators(curriculum: str) -> str:

@@ -113,20 +113,24 @@ def test_a_stacked_model_acts_on_the_simulators_observations_and_refuses_stacked
 
 def test_the_storeys_curriculum_ends_with_buildings_of_several_storeys_and_says_so():
     from asi_design.policy.config import CURRICULA
-    from asi_design.policy.train import _generators, training_worlds
+    from asi_design.policy.train import _generators, curriculum_configs, training_worlds
     from asi_design.world.build import build_world
-    from asi_design.world.generate_building import generate_building
+    from asi_design.world.generate_building import BuildingConfig, generate_building
 
     mix = CURRICULA["storeys"]
     assert sum(share for share, _ in mix) == pytest.approx(1.0)
     # shares 0.4 / 0.16 / 0.12 / 0.12 / 0.1 / 0.1 of 10 layouts: seeds 0-3 default, 4-5 large,
     # 6 halls, 7 sparse, 8 a generated office building, 9 a school
-    worlds = training_worlds(10, seed=0, curriculum="storeys")
-    storeys = [grid.level_id is not None for grid, _ in worlds]
-    assert storeys == [False] * 8 + [True, True]
-    for seed, config in ((8, mix[4][1]), (9, mix[5][1])):
-        expect, _ = build_world(generate_building(seed, config=config))
-        assert np.array_equal(worlds[seed][0].walkable, expect.walkable), seed
+    configs = curriculum_configs(10, "storeys")
+    assert configs == [mix[0][1]] * 4 + [mix[1][1]] * 2 + [mix[2][1], mix[3][1], mix[4][1], mix[5][1]]
+    assert [c.kind for c in configs[8:]] == ["office", "school"]
+    # 240 layouts, as the shipped model's eighth stage: the last 48 are buildings
+    assert [isinstance(c, BuildingConfig) for c in curriculum_configs(240, "storeys")] == [False] * 192 + [True] * 48
+    assert curriculum_configs(10, "mixed")[5] == CURRICULA["mixed"][1][1]  # the shares of the test above
+    # and a layout drawn as a building is one, built as the building generator builds it
+    ((grid, _),) = training_worlds(1, seed=9, curriculum="buildings")
+    expect, _ = build_world(generate_building(9, config=CURRICULA["buildings"][0][1]))
+    assert grid.level_id is not None and np.array_equal(grid.walkable, expect.walkable)
     assert _generators("storeys") == "asi_design.generate,asi_design.generate_building"
     assert _generators("mixed") == "asi_design.generate"
     assert _generators("buildings") == "asi_design.generate_building"
