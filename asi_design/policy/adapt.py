@@ -39,7 +39,7 @@ from asi_design.core.files import atomic_folder
 from asi_design.policy.adapted import ADAPT_INFO, settings_hash, weights_sha256
 from asi_design.policy.config import AdaptConfig
 from asi_design.policy.export import load_into, vec_normalize
-from asi_design.policy.model import actor_state_from_sb3, input_layout, load_model, save_model
+from asi_design.policy.model import input_layout, load_model, save_retrained
 from asi_design.policy.train import versions
 from asi_design.policy.vecenv import ShooterVecEnv, with_policy_inputs
 from asi_design.sim import SimConfig
@@ -211,17 +211,7 @@ def adapt_model(
     }
     with atomic_folder(out) as partial:
         full = algo.policy.state_dict()
-        save_model(
-            partial / "shooter.pt",
-            policy_state=actor_state_from_sb3(full, hidden),
-            obs_mean=model.obs_mean,
-            obs_var=model.obs_var,
-            meta=meta,
-            clip_obs=model.clip_obs,
-            epsilon=model.epsilon,
-            full_policy=full,
-            obs_count=base_meta.get("obs_count"),
-        )
+        save_retrained(model, partial / "shooter.pt", policy=full, meta=meta)
         info = {
             "name": out.name,
             "settings": dict(settings),

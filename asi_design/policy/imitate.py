@@ -44,7 +44,7 @@ from asi_design.policy.model import (
     input_layout,
     load_model,
     model_paths,
-    save_model,
+    save_retrained,
 )
 from asi_design.sim import run_episodes
 
@@ -373,15 +373,5 @@ def imitate(
     }
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = save_model(
-        out / "shooter.pt",
-        policy_state=actor_state_from_sb3(policy, hidden),
-        obs_mean=model.obs_mean,
-        obs_var=model.obs_var,
-        meta=meta,
-        clip_obs=model.clip_obs,
-        epsilon=model.epsilon,
-        full_policy=policy,
-        obs_count=model.meta.get("obs_count"),
-    )
+    path = save_retrained(model, out / "shooter.pt", policy=policy, meta=meta)
     return path, rounds

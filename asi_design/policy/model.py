@@ -52,6 +52,7 @@ __all__ = [
     "read_metadata",
     "save_arrays",
     "save_model",
+    "save_retrained",
     "shipped_model_path",
 ]
 
@@ -219,6 +220,25 @@ def save_model(
     with atomic_output(meta_path) as tmp:
         tmp.write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
     return pt
+
+
+def save_retrained(base: ShooterModel, path: str | Path, *, policy: Mapping[str, Any], meta: dict[str, Any]) -> Path:
+    """Write a whole SB3 ``policy`` trained on from ``base``, with ``base``'s normaliser (see :func:`save_model`).
+
+    Fine-tuning on a site (:mod:`asi_design.policy.adapt`) and teaching the actor
+    (:mod:`asi_design.policy.imitate`) change the weights, never what the inputs are scaled by.
+    """
+    return save_model(
+        path,
+        policy_state=actor_state_from_sb3(policy, [int(h) for h in base.meta["hidden"]]),
+        obs_mean=base.obs_mean,
+        obs_var=base.obs_var,
+        meta=meta,
+        clip_obs=base.clip_obs,
+        epsilon=base.epsilon,
+        full_policy=policy,
+        obs_count=base.meta.get("obs_count"),
+    )
 
 
 def save_arrays(path: str | Path, arrays: Mapping[str, np.ndarray], *, suffix: str = ".npz") -> Path:

@@ -80,8 +80,9 @@ def training_worlds(n: int, *, seed: int = 0, cell: float = CELL, progress: bool
     """
     out = []
     configs = curriculum_configs(n, curriculum)
-    for i in tqdm(range(n), desc="layouts", unit="plan", disable=not progress, file=sys.stderr, leave=False):
-        config = configs[i]
+    for i, config in enumerate(
+        tqdm(configs, desc="layouts", unit="plan", disable=not progress, file=sys.stderr, leave=False)
+    ):
         make = generate_building if isinstance(config, BuildingConfig) else generate_plan
         out.append(build_world(make(seed + i, config=config), cell=cell))
     return out
