@@ -2,11 +2,14 @@
 
 On a fresh clone nothing is cached, and every pytest-xdist worker would compile the same kernels
 at the same time (numba's cache has no lock: both do the whole work). The session's controller
-runs this once per build in two processes side by side (``serial``: the serial and recording
-builds, the PPO actor, the oracle and the insider, also as ``asi_design.testing.check_shooter`` drives them;
-``parallel``: the threaded builds, the longer compile of the two), so each build is
-compiled once and the workers load it. Only speed depends on it: a kernel not warmed here is
-compiled by the first test that needs it, as before.
+runs this once per build in two processes side by side, so each build is compiled once and the
+workers load it. ``serial``: the serial and recording builds, then the PPO actor, the oracle and
+the insider as ``run_episodes`` drives them. ``parallel``: the threaded builds (numba compiles the
+step again for them), then the shooters as ``asi_design.testing.check_shooter`` drives them
+(another compiled signature of each: the first test to meet it paid 10-16 s); by then the serial
+process has cached the serial step these checks run on. The two halves take about as long as
+each other. Only speed depends on it: a kernel not warmed here is compiled by the first test
+that needs it, as before.
 
     python -m tests._warm_kernels serial|parallel
 """
@@ -25,19 +28,8 @@ def main(which: str) -> int:
 
     office = build_world(load_plan(Path(__file__).resolve().parents[1] / "layouts" / "office.yaml"))
     parallel = which == "parallel"
-    # the threaded build alone takes longer to compile than the serial one with all the rest,
-    # so the shooters' own code (PPO actor, oracle, insider) is compiled beside the serial build
     for shooter in ("greedy",) if parallel else ("greedy", "ppo", "oracle", "insider"):
         run_episodes(office, get_shooter(shooter), n_runs=2, seed=0, n_envs=2, parallel=parallel)
-    if not parallel:
-        # asi_design.testing.check_shooter hands a shooter read-only arrays (to catch one that
-        # writes to its input), another compiled signature of the oracle (and of the greedy
-        # shooter's kernel): the first test to meet it paid 10-16 s
-        from asi_design.shooters.registry import SHOOTERS
-        from asi_design.testing import check_shooter
-
-        for shooter in ("oracle", "insider", "ppo", "greedy"):
-            check_shooter(SHOOTERS.get(shooter))
     run_episodes(office, get_shooter("greedy"), n_runs=2, seed=0, n_envs=2, parallel=parallel, trajectories=1)
     run_episodes(
         office,
@@ -48,6 +40,12 @@ def main(which: str) -> int:
         parallel=parallel,
         config=SimConfig.preset("paper"),
     )
+    if parallel:
+        from asi_design.shooters.registry import SHOOTERS
+        from asi_design.testing import check_shooter
+
+        for shooter in ("oracle", "insider", "ppo", "greedy"):
+            check_shooter(SHOOTERS.get(shooter))
     return 0
 
 

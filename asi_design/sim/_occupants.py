@@ -10,8 +10,12 @@ seen. Harm touches neither hiding counts nor other occupants, so doing all of it
 gives exactly what separate passes would.
 
 Every helper is inlined into the pass (``inline="always"``): the split is for reading, the
-compiled step is the one function it was, with the same floating-point operations in the same
-order (fastmath stays off: the serial and threaded builds must agree bit for bit).
+compiled pass is one function, with the same floating-point operations in the same order
+(fastmath stays off: the serial and threaded builds must agree bit for bit). The pass itself is
+not inlined into the step (:func:`asi_design.sim._step._step_env` calls it once per env and
+step): numba's type inference grows faster than the function it types, so one function of both
+took about half as long again to compile, on a fresh clone, for no measurable speed
+(``benchmarks/sim_fingerprint.py`` gives the same hashes either way).
 """
 
 from __future__ import annotations
@@ -284,7 +288,7 @@ def _harm(i, j, s, reward, x, y, step, slot, crowd, l, P, pool, st, g):
     return reward
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, _nrt=False)
 def _occupant_pass(i, reward, step, tsec, P, angles, pool, st, g):
     """Env ``i``'s step for its live occupants, after the shooter moved; returns ``(reward, reachable)``.
 

@@ -1,8 +1,9 @@
 """One decision step of one env: the shooter's move, the occupant pass, the end checks, the observation.
 
 :func:`_step_env` is what every batch build (:mod:`asi_design.sim.kernel`) runs per env. Its
-parts read as separate functions, inlined into it (``inline="always"``), so the compiled step
-is the one function it was and its floating-point operations run in the order they did:
+parts read as separate functions, inlined into it (``inline="always"``) but for the occupant
+pass, which is compiled on its own and called (one call per env and step; one function of both
+takes numba much longer to type); its floating-point operations run in the order they did:
 
 1. exposure sampling (``track_exposure``; reads state only), then :func:`_move_shooter`: turn,
    then move unless the cell ahead (or a corner the move cuts) blocks; a wall hit costs reward
