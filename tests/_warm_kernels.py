@@ -4,12 +4,12 @@ On a fresh clone nothing is cached, and every pytest-xdist worker would compile 
 at the same time (numba's cache has no lock: both do the whole work). The session's controller
 runs this once per build in two processes side by side, so each build is compiled once and the
 workers load it. ``serial``: the serial and recording builds, then the PPO actor, the oracle and
-the insider as ``run_episodes`` drives them. ``parallel``: the threaded builds (numba compiles the
-step again for them), then the shooters as ``asi_design.testing.check_shooter`` drives them
-(another compiled signature of each: the first test to meet it paid 10-16 s); by then the serial
-process has cached the serial step these checks run on. The two halves take about as long as
-each other. Only speed depends on it: a kernel not warmed here is compiled by the first test
-that needs it, as before.
+the insider as ``run_episodes`` drives them. ``parallel``: the threaded builds. Then each takes
+some of the shooters as ``asi_design.testing.check_shooter`` drives them (another compiled
+signature of each: the first test to meet it paid 10-16 s), so that the two halves take about
+as long as each other. Both compile the step itself (the first to need it; the threaded build
+calls the same compiled step as the serial one). Only speed depends on it: a kernel not warmed
+here is compiled by the first test that needs it, as before.
 
     python -m tests._warm_kernels serial|parallel
 """
@@ -40,12 +40,11 @@ def main(which: str) -> int:
         parallel=parallel,
         config=SimConfig.preset("paper"),
     )
-    if parallel:
-        from asi_design.shooters.registry import SHOOTERS
-        from asi_design.testing import check_shooter
+    from asi_design.shooters.registry import SHOOTERS
+    from asi_design.testing import check_shooter
 
-        for shooter in ("oracle", "insider", "ppo", "greedy"):
-            check_shooter(SHOOTERS.get(shooter))
+    for shooter in ("oracle", "ppo", "greedy") if parallel else ("insider",):
+        check_shooter(SHOOTERS.get(shooter))
     return 0
 
 

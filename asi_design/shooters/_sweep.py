@@ -344,7 +344,8 @@ def _follow(e, g, P, x, y, h, at, lay, rooms, grid, mem, scratch):
 def act_all(out, P, obs, angles, alive, shooter, layout, nocc, ox, oy, harm, status, steps, pool, mem, scratch):
     E = out.shape[0]
     G = scratch[0].shape[0]
-    for g in prange(G):  # group g owns envs g, g + G, ...: its own scratch, so groups never share a cell
+    for g0 in prange(G):  # group g owns envs g, g + G, ...: its own scratch, so groups never share a cell
+        g = np.int64(g0)  # prange's index is unsigned where threaded, signed where not: one type, one compile
         for e in range(g, E, G):
             if alive[e] != 1:
                 out[e] = FORWARD

@@ -373,7 +373,8 @@ def _act_all(
 ):
     E = out.shape[0]
     G = sid.shape[0]
-    for g in prange(G):  # group g owns envs g, g + G, ...: its own scratch, so groups never share a cell
+    for g0 in prange(G):  # group g owns envs g, g + G, ...: its own scratch, so groups never share a cell
+        g = np.int64(g0)  # prange's index is unsigned where threaded, signed where not: one type, one compile
         for e in range(g, E, G):
             if alive[e] != 1:
                 out[e] = FORWARD

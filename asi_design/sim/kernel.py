@@ -49,6 +49,7 @@ if not {"OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "KMP_BLOCKTIME"} & set(os.environ):
     os.environ["GOMP_SPINCOUNT"] = "30000"
     os.environ["KMP_BLOCKTIME"] = "1"
 
+import numpy as np
 from numba import njit, prange
 
 from asi_design.sim._crowd import _count_all
@@ -172,7 +173,8 @@ def _step_all(actions, P, angles, run_key, counter, pool, st, out):
     e_i, e_f, e_rng = st.e_i, st.e_f, st.e_rng
     hide_cnt, exit_cnt, hide_harm = st.hide_cnt, st.exit_cnt, st.hide_harm
     E = e_i.shape[0]
-    for i in prange(E):
+    for i0 in prange(E):
+        i = np.int64(i0)  # the threaded build's index is unsigned: one signed type, one compile of the callees
         rew[i] = 0.0
         done[i] = 0
         if e_i[i, EI_ALIVE] != 1:
@@ -212,7 +214,8 @@ def _reset_all(P, angles, run_key, counter, pool, st, out):
     obs = out.obs
     e_i = st.e_i
     E = e_i.shape[0]
-    for i in prange(E):
+    for i0 in prange(E):
+        i = np.int64(i0)  # as in _step_all
         k = counter[0] + i
         if counter[1] < 0 or k < counter[1]:
             _reset_env(i, k, run_key, P, pool, st)
