@@ -184,7 +184,7 @@ def say(args: argparse.Namespace, text: str) -> None:
 
 
 FIRST_COMPILE = (
-    "compiling the simulator for this machine, once: about a minute on two cores "
+    "compiling the simulator for this machine, once: a minute or two on two cores "
     "(every later command starts in seconds)"
 )
 
