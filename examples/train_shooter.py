@@ -83,6 +83,9 @@ class Later(NamedTuple):
     checkpoint_every: int
 
 
+#: Stage 4: the room values added to stage 3, every weight trained on one-storey plans.
+STAGE4 = Later("stage4", STAGE4_STEPS, "mixed", 200, 1, 2_000_000)
+
 #: Stages 6-9, in order, each from the one before (the settings of the commands recorded in each model).
 LATER = (
     Later("stage6", 10_000_000, "mixed", 200, 1, 2_000_000),
@@ -180,22 +183,8 @@ def _stage3(out: Path, stage2: str) -> Path:
 
 def _stage4(out: Path, stage3: str) -> Path:
     """Stage 4: the room values added to stage 3, every weight trained on one-storey plans."""
-    stage4 = out / "stage4"
-    cfg = TrainConfig.fine_tune(
-        steps=STAGE4_STEPS,
-        seed=1,
-        init_from=stage3,
-        memory_map=True,
-        memory_sight=True,
-        memory_stairs=True,
-        memory_rooms=True,
-        checkpoint_every=2_000_000,
-        torch_threads=1,
-    )
-    cmd = (
-        f"asi-design train --init-from {stage3} --memory-map --memory-sight --memory-stairs --memory-rooms "
-        f"--steps {STAGE4_STEPS} --seed 1 --jobs 1 --checkpoint-every 2000000 --out {stage4}"
-    )
+    stage4 = out / STAGE4.name
+    cfg, cmd = stage_config(STAGE4, stage3), stage_command(STAGE4, stage3, stage4)
     model = train(cfg, stage4, progress=True, command=cmd)
     shutil.copy(stage4 / "learning_curve.png", ROOT / "docs" / "learning_curve_rooms.png")
     shutil.copy(stage4 / "progress.csv", ROOT / "docs" / "shooter_progress_rooms.csv")
@@ -204,7 +193,7 @@ def _stage4(out: Path, stage3: str) -> Path:
 
 
 def stage_config(later: Later, init_from: str) -> TrainConfig:
-    """The training settings of one of stages 6-9, started from ``init_from``."""
+    """The training settings of stage 4 or one of stages 6-9, started from ``init_from``."""
     return TrainConfig.fine_tune(
         steps=later.steps,
         seed=later.seed,
@@ -219,6 +208,15 @@ def stage_config(later: Later, init_from: str) -> TrainConfig:
     )
 
 
+def stage_command(later: Later, init_from: str, out: Path) -> str:
+    """The ``asi-design train`` command :func:`stage_config` stands for, as the model records it."""
+    where = "" if later.curriculum == "mixed" else f"--curriculum {later.curriculum} --layouts {later.layouts} "
+    return (
+        f"asi-design train --init-from {init_from} {' '.join(MEMORY)} {where}--steps {later.steps} "
+        f"--seed {later.seed} --jobs 1 --checkpoint-every {later.checkpoint_every} --out {out}"
+    )
+
+
 def _taught(out: Path, stage4: Path) -> Path:
     """Stages 5-9: the insider's moves taught to stage 4, then PPO on floors, buildings and both."""
     stage5 = out / "stage5"
@@ -228,12 +226,7 @@ def _taught(out: Path, stage4: Path) -> Path:
     before, model = stage5, stage5
     for later in LATER:
         here = out / later.name
-        cfg = stage_config(later, str(before))
-        where = "" if later.curriculum == "mixed" else f"--curriculum {later.curriculum} --layouts {later.layouts} "
-        cmd = (
-            f"asi-design train --init-from {before} {' '.join(MEMORY)} {where}--steps {later.steps} "
-            f"--seed {later.seed} --jobs 1 --checkpoint-every {later.checkpoint_every} --out {here}"
-        )
+        cfg, cmd = stage_config(later, str(before)), stage_command(later, str(before), here)
         model = train(cfg, here, progress=True, command=cmd)
         print(f"trained: {model}")
         before = here
