@@ -1,6 +1,6 @@
 """Rebuild the shipped shooter model (``asi_design/models/shooter.npz``, ``.pt``, ``.json``, ``.policy.npz``).
 
-Nine stages, as the shipped model was made (docs/shooter.md):
+Ten stages, as the shipped model was made (docs/shooter.md):
 
 1. **40 M steps without memory** (``asi-design train --steps 40000000``): ``TrainConfig``'s
    defaults, the study's Table 1 settings, the ``default`` preset's own incident (armed response
@@ -33,7 +33,11 @@ Nine stages, as the shipped model was made (docs/shooter.md):
 8. **10 M steps on the ``storeys`` curriculum from stage 7** (``--curriculum storeys --layouts
    240``: the ``mixed`` layouts and 48 buildings in one run);
 9. **5 M steps on 40 buildings from stage 8**, seed 2 (seed 1 of this stage was the other
-   candidate, docs/shooter.md).
+   candidate, docs/shooter.md; the model shipped before the portals, kept as
+   ``tests/data/shooter_taught``);
+10. **10 M steps on the ``storeys`` curriculum from stage 9 with the room values aimed along the
+    walk** (``--room-portals``: at the farthest doorway or corridor opening on the way the
+    shooter can walk to in a straight line, not at the next part of the building's centre).
 
 Then copies the model, its full policy and the learning curve of the stages into the package
 and docs. ``--stage1 DIR`` skips stage 1 and starts from a model already trained; ``--stage2
@@ -42,9 +46,11 @@ inputs, which is the second stage bit for bit); ``--stage3 DIR`` skips stages 1-
 the third stage as shipped before the rooms, ``tests/data/shooter_stage3``, whose weights'
 hash the fourth stage records as its start); ``--stage4 DIR`` skips stages 1-4 (``rooms``: the
 fourth stage, ``tests/data/shooter_rooms``, whose weights' hash the fifth records as its
-start). Stages 5-9 take about 45 minutes on one core. Run from the repository:
+start); ``--stage9 DIR`` skips stages 1-9 (``taught``: the ninth stage, ``tests/data/shooter_taught``,
+whose weights' hash the tenth records as its start). Stages 5-9 take about 45 minutes on one
+core, the tenth about 15. Run from the repository:
 
-    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--no-install]
+    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--stage9 DIR] [--no-install]
 """
 
 from __future__ import annotations
@@ -81,6 +87,7 @@ class Later(NamedTuple):
     layouts: int
     seed: int
     checkpoint_every: int
+    portals: bool = False  # the room values aimed along the walk's openings (--room-portals)
 
 
 #: Stage 4: the room values added to stage 3, every weight trained on one-storey plans.
@@ -93,6 +100,10 @@ LATER = (
     Later("stage8", 10_000_000, "storeys", 240, 1, 5_000_000),
     Later("stage9", 5_000_000, "buildings", 40, 2, 5_000_000),
 )
+
+#: Stage 10 on, from stage 9: the room values aimed along the walk (the last of them is shipped).
+AIMED = (Later("stage10", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True),)
+STAGE9_KEPT = ROOT / "tests" / "data" / "shooter_taught"  # the ninth stage, shipped before the portals
 
 
 def _joined_progress(stages: list[Path], out: Path) -> list[int]:
@@ -126,9 +137,26 @@ def main() -> None:
     ap.add_argument(
         "--stage4", default=None, metavar="DIR", help="a stage-4 model already trained, or 'rooms' (skips 1-4)"
     )
+    ap.add_argument(
+        "--stage9", default=None, metavar="DIR", help="a stage-9 model already trained, or 'taught' (skips 1-9)"
+    )
     ap.add_argument("--no-install", action="store_true", help="do not copy the model into asi_design/models/")
     args = ap.parse_args()
     out = Path(args.out)
+    if args.stage9:
+        model = _aimed(out, STAGE9_KEPT if args.stage9 == "taught" else Path(args.stage9))
+    else:
+        model = _aimed(out, _through_stage9(args, out))
+    if not args.no_install:
+        dest = ROOT / "asi_design" / "models"
+        dest.mkdir(exist_ok=True)
+        for suffix in (".npz", ".pt", ".json", ".policy.npz"):  # .policy.npz: the critic too (export-model, --adapt)
+            shutil.copy(model.with_name(model.stem + suffix), dest / f"shooter{suffix}")
+        print(f"installed into {dest}")
+
+
+def _through_stage9(args, out: Path) -> Path:
+    """Stages 1-9 (less those a given earlier stage skips); returns stage 9's folder."""
     if args.stage4:
         stage4 = STAGE4_KEPT if args.stage4 == "rooms" else Path(args.stage4)
     elif args.stage3:
@@ -137,13 +165,24 @@ def main() -> None:
         stage4 = _stage4(out, str(_stage3(out, args.stage2))).parent
     else:
         stage4 = _stage4(out, str(_stages(out, args.stage1))).parent
-    model = _taught(out, stage4)
-    if not args.no_install:
-        dest = ROOT / "asi_design" / "models"
-        dest.mkdir(exist_ok=True)
-        for suffix in (".npz", ".pt", ".json", ".policy.npz"):  # .policy.npz: the critic too (export-model, --adapt)
-            shutil.copy(model.with_name(model.stem + suffix), dest / f"shooter{suffix}")
-        print(f"installed into {dest}")
+    return _taught(out, stage4).parent
+
+
+def _aimed(out: Path, stage9: Path) -> Path:
+    """Stage 10 on: the room values aimed along the walk, PPO from stage 9; returns the last model."""
+    return _later_stages(out, stage9, AIMED)
+
+
+def _later_stages(out: Path, start: Path, stages: tuple[Later, ...]) -> Path:
+    """PPO stages one after another, each from the one before (the first from ``start``); returns the last model."""
+    before, model = start, start / "shooter.npz"
+    for later in stages:
+        here = out / later.name
+        cfg, cmd = stage_config(later, str(before)), stage_command(later, str(before), here)
+        model = train(cfg, here, progress=True, command=cmd)
+        print(f"trained: {model}")
+        before = here
+    return model
 
 
 def _stage3(out: Path, stage2: str) -> Path:
@@ -193,7 +232,7 @@ def _stage4(out: Path, stage3: str) -> Path:
 
 
 def stage_config(later: Later, init_from: str) -> TrainConfig:
-    """The training settings of stage 4 or one of stages 6-9, started from ``init_from``."""
+    """The training settings of stage 4 or one of the stages from 6 on, started from ``init_from``."""
     return TrainConfig.fine_tune(
         steps=later.steps,
         seed=later.seed,
@@ -202,6 +241,7 @@ def stage_config(later: Later, init_from: str) -> TrainConfig:
         memory_sight=True,
         memory_stairs=True,
         memory_rooms=True,
+        room_portals=later.portals,
         checkpoint_every=later.checkpoint_every,
         torch_threads=1,
         **({} if later.curriculum == "mixed" else {"curriculum": later.curriculum, "layouts": later.layouts}),
@@ -211,8 +251,9 @@ def stage_config(later: Later, init_from: str) -> TrainConfig:
 def stage_command(later: Later, init_from: str, out: Path) -> str:
     """The ``asi-design train`` command :func:`stage_config` stands for, as the model records it."""
     where = "" if later.curriculum == "mixed" else f"--curriculum {later.curriculum} --layouts {later.layouts} "
+    memory = " ".join([*MEMORY, "--room-portals"] if later.portals else MEMORY)
     return (
-        f"asi-design train --init-from {init_from} {' '.join(MEMORY)} {where}--steps {later.steps} "
+        f"asi-design train --init-from {init_from} {memory} {where}--steps {later.steps} "
         f"--seed {later.seed} --jobs 1 --checkpoint-every {later.checkpoint_every} --out {out}"
     )
 
@@ -223,13 +264,7 @@ def _taught(out: Path, stage4: Path) -> Path:
     argv = ["imitate", "--init-from", str(stage4), "--curriculum", "mixed", "--layouts", "200"]
     if cli([*argv, "--jobs", "1", "--out", str(stage5)]) != 0:
         raise SystemExit(f"imitate failed: {stage5}")
-    before, model = stage5, stage5
-    for later in LATER:
-        here = out / later.name
-        cfg, cmd = stage_config(later, str(before)), stage_command(later, str(before), here)
-        model = train(cfg, here, progress=True, command=cmd)
-        print(f"trained: {model}")
-        before = here
+    model = _later_stages(out, stage5, LATER)
     joined = out / "joined-taught"
     starts = _joined_progress([out / later.name for later in LATER], joined)
     plot_learning_curve(joined, marks={start: later.curriculum for start, later in zip(starts, LATER, strict=True)})

@@ -26,7 +26,7 @@ from asi_design.cli._common import (
 from asi_design.cli._gate import add_force_argument, load_checked
 from asi_design.core.defaults import RUNS, SEED
 from asi_design.core.errors import SimulationError
-from asi_design.shooters.registry import get_shooter, shooter_label
+from asi_design.shooters.registry import shooter_from_spec, shooter_label
 from asi_design.sim import SimConfig, run_episodes
 from asi_design.world.build import build_world
 
@@ -54,7 +54,7 @@ def register(subparsers) -> None:
         default="greedy",
         help="shooter policy name (default: greedy; also: random, ppo, insider: knows the plan and how many "
         "sat in each room at the start, oracle: full information, the worst case, and none: nobody shoots, "
-        "an evacuation with the alarm at 0 s)",
+        "an evacuation with the alarm at 0 s), or a trained model's folder or file (played as ppo)",
     )
     p.add_argument("--runs", type=int, default=RUNS, help=f"number of episodes (default {RUNS})")
     p.add_argument("--seed", type=int, default=SEED, help=f"run seed (default {SEED}); same seed, same numbers")
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     if args.runs < 1:
         raise SimulationError(f"--runs must be >= 1, got {args.runs}")
     args.runs = capped(args, "runs", args.runs, "--runs")
-    shooter = get_shooter(args.shooter)
+    shooter = shooter_from_spec(args.shooter)
     config = SimConfig.preset(args.preset)
     check = load_checked(args, cell=args.cell, processes=1)  # what validate rejects is refused here too
     plan = check.plan

@@ -83,6 +83,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "distance and people, and the share of people left in such rooms (asi_design.policy.room_memory)",
     )
     p.add_argument(
+        "--room-portals",
+        action="store_true",
+        default=d.room_portals,
+        help="with --memory-rooms: aim the rooms' directions along the walk, at the farthest doorway or "
+        "corridor opening on the way it can walk to in a straight line, not at the next part of the "
+        "building's point (which is often around a corner; asi_design.policy.room_memory)",
+    )
+    p.add_argument(
         "--tune",
         choices=("all", "new-inputs"),
         default=d.tune,
@@ -161,6 +169,7 @@ def _run(args: argparse.Namespace) -> int:
         memory_sight=args.memory_sight,
         memory_stairs=args.memory_stairs,
         memory_rooms=args.memory_rooms,
+        room_portals=args.room_portals,
         tune=args.tune,
         init_from=args.init_from,
         checkpoint_every=args.checkpoint_every,

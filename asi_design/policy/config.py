@@ -32,7 +32,9 @@ __all__ = ["CURRICULA", "AdaptConfig", "TrainConfig"]
 # rooms. "buildings" is the building generator's offices and schools of 2-4 storeys and 1-2
 # stairs (seeds below its held-out 100,000), for a shooter learning the stairs. "storeys" is
 # "mixed" at four fifths of the layouts and "buildings" at the last fifth, so one run keeps a
-# shooter's one-storey play and its stairs (a run on either alone loses the other).
+# shooter's one-storey play and its stairs (a run on either alone loses the other). "furnished"
+# is "storeys" with 1-4 long see-through counters and table rows in each one-storey plan (the
+# lobby's first): people a shooter sees over furniture it must walk around to reach.
 _LARGE = GeneratorConfig(
     bar_length=(80.0, 160.0),
     room_depth=(6.0, 9.0),
@@ -42,6 +44,7 @@ _LARGE = GeneratorConfig(
 )
 _HALLS = GeneratorConfig(room_width=(10.0, 22.0), room_depth=(8.0, 14.0), m2_per_occupant=(10.0, 40.0))
 _SPARSE = GeneratorConfig(m2_per_occupant=(40.0, 90.0))
+_COUNTERS = (1, 4)
 CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig | BuildingConfig], ...]] = {
     "office": ((1.0, GeneratorConfig()),),
     "mixed": (
@@ -71,6 +74,14 @@ CURRICULA: dict[str, tuple[tuple[float, GeneratorConfig | BuildingConfig], ...]]
         (0.16, _LARGE),
         (0.12, _HALLS),
         (0.12, _SPARSE),
+        (0.1, BuildingConfig(kind="office")),
+        (0.1, BuildingConfig(kind="school")),
+    ),
+    "furnished": (
+        (0.4, GeneratorConfig(counters=_COUNTERS)),
+        (0.16, dataclasses.replace(_LARGE, counters=_COUNTERS)),
+        (0.12, dataclasses.replace(_HALLS, counters=_COUNTERS)),
+        (0.12, dataclasses.replace(_SPARSE, counters=_COUNTERS)),
         (0.1, BuildingConfig(kind="office")),
         (0.1, BuildingConfig(kind="school")),
     ),
@@ -145,6 +156,10 @@ class TrainConfig:
         default=False,
         metadata=flag(doc="... and with the rooms where most people sat, not yet entered (MemoryMap.rooms)"),
     )
+    room_portals: bool = field(
+        default=False,
+        metadata=flag(doc="... the rooms' directions aimed along the walk's openings (MemoryMap.room_portals)"),
+    )
     tune: str = field(
         default="all",
         metadata=choice(
@@ -184,6 +199,8 @@ class TrainConfig:
         check_fields(self, error=ConfigError, prefix="train")
         if self.tune != "all" and self.init_from is None:
             raise ConfigError("train: --tune new-inputs needs --init-from (the model whose weights stay)")
+        if self.room_portals and not self.memory_rooms:
+            raise ConfigError("train: --room-portals aims the room values: it needs --memory-rooms")
         if self.memory() is not None and self.frame_stack > 1:
             raise ConfigError(
                 "train: a memory (visit map or sight) and a frame stack together are not supported; choose one"
@@ -212,7 +229,11 @@ class TrainConfig:
         if not (self.memory_map or self.memory_sight or self.memory_stairs or self.memory_rooms):
             return None
         return MemoryMap(
-            visits=self.memory_map, sight=self.memory_sight, stairs=self.memory_stairs, rooms=self.memory_rooms
+            visits=self.memory_map,
+            sight=self.memory_sight,
+            stairs=self.memory_stairs,
+            rooms=self.memory_rooms,
+            room_portals=self.room_portals,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -226,7 +247,12 @@ class TrainConfig:
         return d
 
 
-_LATER_FIELDS = ("memory_stairs", "memory_rooms", "tune")  # omitted from to_dict at their defaults (stored hashes stay)
+_LATER_FIELDS = (
+    "memory_stairs",
+    "memory_rooms",
+    "room_portals",
+    "tune",
+)  # omitted from to_dict at their defaults (stored hashes stay)
 _DEFAULTS = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
 
 

@@ -65,7 +65,9 @@ class MemoryMap:
 
     ``visits`` turns the visit map on (models before the sight memory have no such key: on),
     ``sight`` the last-sighting values, ``stairs`` the stair values, ``rooms`` the room values
-    (see the module docstring).
+    (see the module docstring); ``room_portals`` aims the room values' directions along the
+    walk's openings (:class:`~asi_design.policy.room_memory.RoomMemory`; models before it have
+    no such key: off).
     """
 
     size: int = 5
@@ -80,6 +82,7 @@ class MemoryMap:
     stair_range: float = 50.0
     rooms: bool = False
     room_range: float = 50.0
+    room_portals: bool = False
 
     def __post_init__(self) -> None:
         if self.size < 1 or self.size % 2 == 0:
@@ -98,6 +101,8 @@ class MemoryMap:
             )
         if not (self.visits or self.sight or self.stairs or self.rooms):
             raise ValueError("a memory map remembers visits, sightings, stairs, rooms or some of them")
+        if self.room_portals and not self.rooms:
+            raise ValueError("room portals aim the room values: they need the rooms")
 
     @property
     def dim(self) -> int:
@@ -125,7 +130,11 @@ class MemoryMap:
         """This memory less its room values (None if nothing is left): what a model before them read."""
         if not (self.visits or self.sight or self.stairs):
             return None
-        return dataclasses.replace(self, rooms=False)
+        return dataclasses.replace(self, rooms=False, room_portals=False)
+
+    def without_portals(self) -> MemoryMap:
+        """This memory with its room directions aimed at the next node's point: what a model before the portals read."""
+        return dataclasses.replace(self, room_portals=False)
 
     @property
     def low(self) -> np.ndarray:
@@ -147,6 +156,8 @@ class MemoryMap:
             del d["stairs"], d["stair_range"]
         if not self.rooms:
             del d["rooms"], d["room_range"]
+        if not self.room_portals:
+            del d["room_portals"]
         return d
 
     @classmethod
@@ -170,7 +181,7 @@ class VisitMemory:
         self._right = right.ravel() * spec.cell  # column 0 is the farthest to the left
         self._cfg: Any = None  # the config _cfg_args was read from
         self._cfg_args: tuple = ()
-        self._rooms = RoomMemory(self.n_envs, spec.room_range) if spec.rooms else None
+        self._rooms = RoomMemory(self.n_envs, spec.room_range, portals=spec.room_portals) if spec.rooms else None
         self._inputs = np.zeros((0, 0), np.float32)  # inputs(): the observation with the features after it
 
     def features(self, world, step: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:

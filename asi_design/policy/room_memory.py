@@ -11,7 +11,13 @@ values per step (``MemoryMap.rooms``):
   next leg of the walk there (ahead and right, a unit vector in the shooter's frame: toward the
   next node of the building graph on the way, or the room's own point once that node is the
   room), the walk's length (``room_range`` metres = 1, clipped) and the people it held
-  (:data:`ROOM_PEOPLE` = 1, clipped);
+  (:data:`ROOM_PEOPLE` = 1, clipped). With ``portals`` (``MemoryMap.room_portals``) the
+  direction aims along the walk instead: at the farthest of the next :data:`PORTAL_HOPS`
+  openings on the way (:func:`asi_design.sim.rooms.room_portals`: doorways, where one corridor
+  segment meets the next) and then the room's point that the shooter can walk to in a straight
+  line (:func:`asi_design.sim.straight.segment_clear`), the first opening when it can walk to
+  none. A node's point is often around a corner, so the old direction led into walls; the
+  openings are where the walk passes;
 - the same four for the **second best** (so the policy can weigh a near room against a full one);
 - the fraction of the episode's starting occupants who sat in rooms it has not entered yet.
 
@@ -30,20 +36,25 @@ import numpy as np
 from numba import njit
 
 from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NNODES, LI_NODE_OFF, LI_NX, LI_NY
-from asi_design.sim.rooms import room_graph
+from asi_design.sim.rooms import room_graph, room_portals
+from asi_design.sim.straight import segment_clear
 
-__all__ = ["ROOM_PEOPLE", "ROOM_VALUES", "RoomMemory"]
+__all__ = ["PORTAL_HOPS", "PORTAL_SPACING", "ROOM_PEOPLE", "ROOM_VALUES", "RoomMemory"]
 
 ROOM_VALUES = 9  # best room: ahead, right, walk, people; the second best the same; the share left
 ROOM_PEOPLE = 10.0  # people in a room that read as 1
+PORTAL_HOPS = 6  # openings along the walk the portal aim looks at (a room is cut into several nodes)
+PORTAL_SPACING = 0.5  # cells between the samples of a straight walk to an opening (the corner rule holds at <= 1)
+_NO_PORTALS = np.full(1, np.nan, np.float32)
 
 
 class RoomMemory:
     """Per env, the people each room held at the start and the rooms entered since (see the module docstring)."""
 
-    def __init__(self, n_envs: int, room_range: float):
+    def __init__(self, n_envs: int, room_range: float, *, portals: bool = False):
         self.n_envs = int(n_envs)
         self.room_range = float(room_range)
+        self.portals = bool(portals)
         self._pool = None
         self.people = np.zeros((self.n_envs, 1), np.float32)
         self.entered = np.zeros((self.n_envs, 1), np.uint8)
@@ -58,6 +69,11 @@ class RoomMemory:
             self.people = np.zeros((self.n_envs, nodes), np.float32)
             self.entered = np.zeros((self.n_envs, nodes), np.uint8)
             self._pool = pool
+        if self.portals:
+            openings = room_portals(pool)
+            px, py = openings.x, openings.y
+        else:
+            px = py = _NO_PORTALS
         _rooms_kernel(
             np.asarray(step, np.int64),
             np.asarray(world.shooter, np.float64),
@@ -74,6 +90,14 @@ class RoomMemory:
             graph.dist,
             graph.succ,
             graph.goal,
+            px,
+            py,
+            pool.cell_flags,
+            pool.cell_lock,
+            np.asarray(step, np.float64) * float(world.config.dt),
+            self.portals,
+            PORTAL_HOPS,
+            PORTAL_SPACING,
             self.people,
             self.entered,
             self.total,
@@ -114,6 +138,14 @@ def _rooms_kernel(
     dist,
     succ,
     goal,
+    px,
+    py,
+    flags,
+    lock,
+    tsec,
+    portals,
+    hops,
+    spacing,
     people,
     entered,
     total,
@@ -122,6 +154,7 @@ def _rooms_kernel(
     room_people,
     out,
 ):  # pragma: no cover - compiled
+    seen = np.zeros(1 + 3 * 2 * (hops + 1), np.float64)
     for e in range(shooter.shape[0]):
         for j in range(out.shape[1]):
             out[e, j] = 0.0
@@ -164,6 +197,7 @@ def _rooms_kernel(
         c, sn = np.cos(h), np.sin(h)
         cell = lay_f[li, LF_CELL]
         nx = lay_i[li, LI_NX]
+        seen[0] = 0.0  # this step's straight-walk checks, shared by the two rooms' walks
         for k in range(2):
             n = b1 if k == 0 else b2
             if n < 0:
@@ -180,6 +214,32 @@ def _rooms_kernel(
             dx, dy = tx - x, ty - y
             leg = np.hypot(dx, dy)
             walk = leg + np.float64(dist[table_off[li] + nxt * N + n])
+            if portals:
+                dx, dy = _portal_aim(
+                    x,
+                    y,
+                    li,
+                    here,
+                    n,
+                    N,
+                    table_off,
+                    succ,
+                    goal,
+                    noff,
+                    px,
+                    py,
+                    flags,
+                    lock,
+                    tsec[e],
+                    lay_i,
+                    lay_f,
+                    hops,
+                    spacing,
+                    tx,
+                    ty,
+                    seen,
+                )
+                leg = np.hypot(dx, dy)
             if leg > 1e-9:
                 out[e, 4 * k] = (dx * c + dy * sn) / leg
                 out[e, 4 * k + 1] = (dx * sn - dy * c) / leg
@@ -187,3 +247,60 @@ def _rooms_kernel(
             out[e, 4 * k + 3] = min(people[e, n] / room_people, 1.0)
         if total[e] > 0.0:
             out[e, 8] = left / total[e]
+
+
+@njit(cache=True)
+def _portal_aim(
+    x, y, li, here, n, N, table_off, succ, goal, noff, px, py, flags, lock, t, lay_i, lay_f, hops, spacing, tx, ty, seen
+):  # pragma: no cover - compiled
+    """From ``(x, y)`` in node ``here``, the step toward room ``n`` along the walk's openings (dx, dy).
+
+    The first opening on the way always counts; each later one (and, once the walk reaches
+    ``n``, the room's point) only while the shooter can walk to it in a straight line. Where
+    the table has no opening on the way, ``(tx, ty)`` (the next node's point) stays the aim.
+    ``seen`` keeps this step's answers (``seen[0]`` of them, then point x, y and the answer in
+    threes), so the second room's walk, which often shares the first's openings, asks once.
+    """
+    cell = lay_f[li, LF_CELL]
+    nx, ny = lay_i[li, LI_NX], lay_i[li, LI_NY]
+    x0, y0 = lay_f[li, LF_X0], lay_f[li, LF_Y0]
+    off = lay_i[li, LI_CELL_OFF]
+    base = table_off[li]
+    cur = here
+    nxt = here
+    for hop in range(hops + 1):
+        if cur == n:
+            g = goal[noff + n]
+            qx = x0 + (g % nx + 0.5) * cell
+            qy = y0 + (g // nx + 0.5) * cell
+        else:
+            nxt = succ[base + cur * N + n]
+            if nxt < 0:
+                break
+            qx = np.float64(px[base + cur * N + nxt])
+            qy = np.float64(py[base + cur * N + nxt])
+            if not np.isfinite(qx):
+                break
+        if hop > 0 and not _clear_once(x, y, qx, qy, flags, lock, off, ny, nx, cell, x0, y0, t, spacing, seen):
+            break
+        tx, ty = qx, qy
+        if cur == n:
+            break
+        cur = nxt
+    return tx - x, ty - y
+
+
+@njit(cache=True, inline="always")
+def _clear_once(x, y, qx, qy, flags, lock, off, ny, nx, cell, x0, y0, t, spacing, seen):  # pragma: no cover - compiled
+    """:func:`segment_clear` from the shooter to ``(qx, qy)``, asked once per step (see :func:`_portal_aim`)."""
+    m = int(seen[0])
+    for j in range(m):
+        if seen[1 + 3 * j] == qx and seen[2 + 3 * j] == qy:
+            return seen[3 + 3 * j] > 0.0
+    ok = segment_clear(x, y, qx, qy, 0.0, flags, lock, off, ny, nx, cell, x0, y0, t, spacing)
+    if 4 + 3 * m <= seen.shape[0]:
+        seen[1 + 3 * m] = qx
+        seen[2 + 3 * m] = qy
+        seen[3 + 3 * m] = 1.0 if ok else 0.0
+        seen[0] = m + 1
+    return ok

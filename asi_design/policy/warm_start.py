@@ -83,10 +83,17 @@ def warm_start(
     layout = input_layout(model)
     if layout.frames != 1:
         raise ModelError(f"{name}: --init-from takes a model of one frame (this one stacks {layout.frames})")
+    if layout.memory is not None and layout.memory.room_portals and memory is not None and memory.rooms:
+        if not memory.room_portals and layout.memory.without_portals() == memory:
+            raise ModelError(
+                f"{name}: it aims its room values along the walk's openings; add --room-portals to go on "
+                "training it (without it the same values would point elsewhere)"
+            )
     if layout.memory is not None and layout.memory not in _prefixes(memory):
         raise ModelError(
             f"{name}: its memory ({layout.memory.to_dict()}) differs from this run's; --init-from adds a "
-            "memory to a model without one, adds the stair values or the room values, or keeps the same memory"
+            "memory to a model without one, adds the stair values or the room values, aims the room values "
+            "along the walk's openings, or keeps the same memory"
         )
     full = load_policy_state(base)
     if full is None:
@@ -145,12 +152,15 @@ def warm_start(
 
 def _prefixes(memory) -> tuple:
     """The memories whose values are a prefix of ``memory``'s: itself, less its rooms (which come last),
-    and less its stairs where it has no rooms (the stairs come last then)."""
+    and less its stairs where it has no rooms (the stairs come last then); with room portals, the
+    same memory without them too (the same values, the room directions aimed at the next node)."""
     if memory is None:
         return (None,)
     out = [memory, memory.without_rooms()]
     if not memory.rooms:
         out.append(memory.without_stairs())
+    if memory.room_portals:
+        out.append(memory.without_portals())
     return tuple(out)
 
 

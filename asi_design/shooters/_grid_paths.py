@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from asi_design.sim.pool import F_LOCK, F_SHOOTER, LI_CELL_OFF, LI_NX, LI_NY
+from asi_design.sim.straight import free, segment_clear
 
 __all__ = [
     "PATH_WINDOW",
@@ -47,17 +48,6 @@ _FORWARD, _FORWARD_LEFT, _FORWARD_RIGHT, _TURN_LEFT, _TURN_RIGHT = range(5)  # t
 _SQRT2 = math.sqrt(2.0)
 _DR = np.array([0, 0, 1, -1, 1, 1, -1, -1], np.int64)
 _DC = np.array([1, -1, 0, 0, 1, -1, 1, -1], np.int64)
-
-
-@njit(cache=True, inline="always")
-def free(flags, lock, off, ny, nx, r, c, t):
-    """The shooter may enter cell ``(r, c)`` at time ``t`` (the kernel's ``_shooter_blocked`` is 0;
-    only cells flagged ``F_LOCK`` have a lock time)."""
-    if r < 0 or r >= ny or c < 0 or c >= nx:
-        return False
-    k = off + r * nx + c
-    f = flags[k]
-    return not (f & F_SHOOTER) and (not (f & F_LOCK) or lock[k] > t)
 
 
 def move_masks(pool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -186,44 +176,6 @@ def store_path(src, goal, prev, path):
             path[k] = c
         c = prev[c]
     return keep
-
-
-@njit(cache=True)
-def segment_clear(xa, ya, xb, yb, margin, flags, lock, off, ny, nx, cell, x0, y0, t):
-    """Whether a straight walk from ``(xa, ya)`` to ``(xb, yb)`` enters only free cells, without cutting
-    a corner, along the segment and its two copies shifted ``margin`` metres to either side."""
-    dx = xb - xa
-    dy = yb - ya
-    length = math.sqrt(dx * dx + dy * dy)
-    if length == 0.0:
-        return True
-    nxs = -dy / length * margin
-    nys = dx / length * margin
-    n = int(math.ceil(length / (0.2 * cell))) + 1
-    for side in range(3):
-        ox = 0.0 if side == 0 else (nxs if side == 1 else -nxs)
-        oy = 0.0 if side == 0 else (nys if side == 1 else -nys)
-        pc = int(math.floor((xa + ox - x0) / cell))
-        pr = int(math.floor((ya + oy - y0) / cell))
-        if side > 0 and not free(flags, lock, off, ny, nx, pr, pc, t):
-            return False
-        for i in range(1, n + 1):
-            f = i / n
-            c = int(math.floor((xa + ox + dx * f - x0) / cell))
-            r = int(math.floor((ya + oy + dy * f - y0) / cell))
-            if c == pc and r == pr:
-                continue
-            if not free(flags, lock, off, ny, nx, r, c, t):
-                return False
-            if (
-                c != pc
-                and r != pr
-                and not (free(flags, lock, off, ny, nx, pr, c, t) and free(flags, lock, off, ny, nx, r, pc, t))
-            ):
-                return False
-            pc = c
-            pr = r
-    return True
 
 
 @njit(cache=True)

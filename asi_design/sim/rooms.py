@@ -13,7 +13,12 @@ rooms with the most people are. Both read them here, so both mean the same rooms
   cells the shooter may enter touch (stair links too); an edge is as long as the distance
   between the two nodes' representative points (:data:`LINK_M` for a stair link, whose two ends
   lie on different storeys). Solved once per pool (scipy's Dijkstra), a few hundred nodes a
-  layout, so a lookup per step replaces a search per step.
+  layout, so a lookup per step replaces a search per step;
+- :func:`room_portals`: per layout and pair of nodes that touch, the opening between them (the
+  mean of the midpoints of the cell edges where they touch: a doorway, the line where one
+  corridor segment meets the next; a stair link's cell on the side it is entered from). A walk
+  from node to node passes through these, so the learned shooter's room values can aim at the
+  farthest one it can walk to in a straight line, not at a node's point around a corner.
 """
 
 from __future__ import annotations
@@ -38,7 +43,7 @@ from asi_design.sim.pool import (
     LI_NY,
 )
 
-__all__ = ["LINK_M", "RoomGraph", "room_cells", "room_graph"]
+__all__ = ["LINK_M", "RoomGraph", "RoomPortals", "room_cells", "room_graph", "room_portals"]
 
 LINK_M = 10.0  # the walk a stair link stands for, metres (its ends' points lie on different storeys)
 
@@ -59,6 +64,19 @@ class RoomGraph(NamedTuple):
     dist: np.ndarray
     succ: np.ndarray
     goal: np.ndarray
+
+
+class RoomPortals(NamedTuple):
+    """Every layout's openings between touching nodes, flat like :class:`RoomGraph`'s tables.
+
+    Attributes:
+        x: float32, at ``table_off + i * N + j``, the floor x of the opening a walk from node
+            ``i`` crosses into node ``j``; NaN where the two do not touch.
+        y: float32, the same opening's y.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
 
 
 def room_cells(pool) -> np.ndarray:
@@ -95,6 +113,7 @@ def room_cells(pool) -> np.ndarray:
 
 
 _GRAPHS: WeakKeyDictionary = WeakKeyDictionary()
+_PORTALS: WeakKeyDictionary = WeakKeyDictionary()
 
 
 def room_graph(pool) -> RoomGraph:
@@ -125,6 +144,71 @@ def room_graph(pool) -> RoomGraph:
     )
     _GRAPHS[pool] = out
     return out
+
+
+def room_portals(pool) -> RoomPortals:
+    """The pool's :class:`RoomPortals`, worked out on first use and kept while the pool lives."""
+    try:
+        return _PORTALS[pool]
+    except KeyError:
+        pass
+    graph = room_graph(pool)
+    px = np.full(graph.dist.shape, np.nan, np.float32)
+    py = np.full(graph.dist.shape, np.nan, np.float32)
+    for l in range(pool.lay_i.shape[0]):
+        N = int(pool.lay_i[l, LI_NNODES])
+        if N:
+            at = int(graph.table_off[l])
+            px[at : at + N * N], py[at : at + N * N] = _openings(pool, l, N)
+    out = RoomPortals(x=px, y=py)
+    _PORTALS[pool] = out
+    return out
+
+
+def _openings(pool, l: int, N: int) -> tuple[np.ndarray, np.ndarray]:
+    """Layout ``l``'s ``N * N`` opening points (x, y; float32, NaN where two nodes do not touch)."""
+    ny, nx, off = (int(pool.lay_i[l, c]) for c in (LI_NY, LI_NX, LI_CELL_OFF))
+    cell, x0, y0 = (float(pool.lay_f[l, c]) for c in (LF_CELL, LF_X0, LF_Y0))
+    node = pool.cell_node[off : off + ny * nx].astype(np.int64)
+    walk = (node >= 0) & ((pool.cell_flags[off : off + ny * nx] & F_SHOOTER) == 0)
+    grid = np.where(walk, node, -1).reshape(ny, nx)
+    rows, cols = np.mgrid[0:ny, 0:nx]
+    xs, ys = x0 + (cols + 0.5) * cell, y0 + (rows + 0.5) * cell
+    src, dst, mx, my = [], [], [], []
+    for a, b, xa, xb, ya, yb in (
+        (grid[:, :-1], grid[:, 1:], xs[:, :-1], xs[:, 1:], ys[:, :-1], ys[:, 1:]),
+        (grid[:-1, :], grid[1:, :], xs[:-1, :], xs[1:, :], ys[:-1, :], ys[1:, :]),
+    ):
+        m = (a >= 0) & (b >= 0) & (a != b)
+        ex, ey = (xa[m] + xb[m]) / 2, (ya[m] + yb[m]) / 2
+        src += [a[m], b[m]]
+        dst += [b[m], a[m]]
+        mx += [ex, ex]
+        my += [ey, ey]
+    link = pool.cell_link[off : off + ny * nx]
+    ends = np.flatnonzero((link >= 0) & walk)
+    if len(ends):
+        to = link[ends]
+        ok = walk[to] & (node[to] != node[ends])
+        ends, to = ends[ok], to[ok]
+        src.append(node[ends])
+        dst.append(node[to])
+        mx.append(xs.ravel()[ends])
+        my.append(ys.ravel()[ends])
+    key = np.concatenate(src) * N + np.concatenate(dst)
+    ex, ey = np.concatenate(mx), np.concatenate(my)
+    count = np.maximum(np.bincount(key, minlength=N * N), 1)
+    cx = np.bincount(key, ex, minlength=N * N) / count
+    cy = np.bincount(key, ey, minlength=N * N) / count
+    # The shared edge nearest the edges' mean: on the opening itself, where two nodes touch along a
+    # bent line or in two places (the building graph's segments are cut by distance, not by walls).
+    order = np.lexsort(((ex - cx[key]) ** 2 + (ey - cy[key]) ** 2, key))
+    first = order[np.r_[0, np.flatnonzero(np.diff(key[order])) + 1]] if len(key) else order
+    ox = np.full(N * N, np.nan, np.float32)
+    oy = np.full(N * N, np.nan, np.float32)
+    ox[key[first]] = ex[first]
+    oy[key[first]] = ey[first]
+    return ox, oy
 
 
 def _solve(pool, l: int, N: int) -> tuple[np.ndarray, np.ndarray]:

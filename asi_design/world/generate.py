@@ -43,6 +43,7 @@ class GeneratorConfig:
     m2_per_occupant: tuple[float, float] = (14.0, 40.0)  # density; IBC's limit for offices is 13.94
     exterior_thickness: float = 0.3
     interior_thickness: float = 0.15
+    counters: tuple[int, int] = (0, 0)  # long see-through furniture (counters, table rows), the lobby's first
     max_tries: int = 20
 
 
@@ -240,6 +241,9 @@ def _try_plan(rng: np.random.Generator, cfg: GeneratorConfig, shape: str, seed: 
                 Obstacle(area=box(c.x - 0.8, c.y - 0.4, c.x + 0.8, c.y + 0.4), blocks_sight=False, kind="desk")
             )
 
+    if cfg.counters[1] > 0:
+        obstacles += _counters(rng, cfg, lobby, rooms, obstacles, hides)
+
     # The spawn square sits just inside the entrance, slid along the facade until it fits the lobby.
     ex, ey = inward
     spawn = None
@@ -309,3 +313,30 @@ def _end_point(ln: LineString, outline: Polygon) -> tuple[float, float] | None:
     if on.distance(mid) > 1.0:
         return None
     return (round(on.x, 3), round(on.y, 3))
+
+
+def _counters(rng, cfg: GeneratorConfig, lobby, rooms, obstacles, hides) -> list[Obstacle]:
+    """Counters and rows of tables, 3-8 m long: they block walking and not sight, so a shooter sees
+    people it must walk around them to reach (the hand-drawn clinic's reception, the library's
+    reading tables). The lobby gets the first; each keeps 1.2 m clear of the room's walls."""
+    big = [r for r in rooms if r is not lobby and r.area >= 25.0]
+    rng.shuffle(big)
+    out: list[Obstacle] = []
+    taken = [o.area for o in obstacles] + [h.area for h in hides]
+    for r in [lobby, *big][: int(rng.integers(cfg.counters[0], cfg.counters[1] + 1))]:
+        x0, y0, x1, y1 = r.bounds
+        along_x = (x1 - x0) >= (y1 - y0)
+        span = (x1 - x0) if along_x else (y1 - y0)
+        length = min(float(rng.uniform(3.0, 8.0)), span - 2.6)
+        depth = float(rng.uniform(0.6, 1.2))
+        c = r.centroid
+        shift = float(rng.uniform(-0.25, 0.25)) * ((y1 - y0) if along_x else (x1 - x0))
+        cx, cy = (c.x, c.y + shift) if along_x else (c.x + shift, c.y)
+        hx, hy = (length / 2, depth / 2) if along_x else (depth / 2, length / 2)
+        area = box(cx - hx, cy - hy, cx + hx, cy + hy)
+        if length < 3.0 or not r.buffer(-1.2).contains(area) or any(area.intersects(t) for t in taken):
+            continue
+        area = shapely.set_precision(area, 0.001)
+        out.append(Obstacle(area=area, blocks_sight=False, kind="counter"))
+        taken.append(area)
+    return out

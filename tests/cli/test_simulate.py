@@ -47,3 +47,17 @@ def test_simulate_with_the_oracle_harms_more_than_greedy(run_cli, small_yaml):
     assert sum(o >= g for o, g in zip(harm["oracle"], harm["greedy"])) >= 15  # run by run, mostly at least as bad
     table = run_cli("simulate", small_yaml, "--runs", "5", "--shooter", "oracle", "--preset", "paper")
     assert table.code == 0 and "harmed" in table.out
+
+
+def test_simulate_plays_a_model_folder_as_ppo(run_cli, small_yaml):
+    """A kept model's folder, as evaluate takes one: the same runs as --shooter ppo with that model, not the shipped one's."""
+    from pathlib import Path
+
+    kept = str(Path(__file__).resolve().parents[1] / "data" / "shooter_taught")
+    out = {
+        s: json.loads(run_cli("simulate", small_yaml, "--runs", "6", "--seed", "3", "--shooter", s, "--json").out)
+        for s in (kept, "ppo")
+    }
+    assert out[kept]["runs"] == 6 and out[kept]["shooter"] == kept
+    # the kept model is not the shipped one: a folder ignored would give the shipped model's runs, record for record
+    assert out[kept]["per_run"] != out["ppo"]["per_run"]

@@ -194,7 +194,7 @@ def _folder(tmp: Path) -> Path:
     work.mkdir()
     for name in ("layouts", "examples"):
         shutil.copytree(ROOT / name, work / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info", "build"))
-    for name in ("plugins", "benchmarks", ".venv"):
+    for name in ("plugins", "benchmarks", ".venv", "tests"):  # tests/: the kept models a page names
         if (ROOT / name).exists():
             (work / name).symlink_to(ROOT / name)
     if (ROOT.parent / "shared").is_dir():

@@ -43,11 +43,12 @@ TRAIN_RANGES = {
     "preset": {**_r("choice"), "options": ("default", "paper")},
     "episode": {**_r("choice"), "options": ("incident", "study")},
     "frame_stack": COUNT,
-    "curriculum": {**_r("choice"), "options": ("office", "mixed", "halls", "buildings", "storeys")},
+    "curriculum": {**_r("choice"), "options": ("office", "mixed", "halls", "buildings", "storeys", "furnished")},
     "memory_map": FLAG,
     "memory_sight": FLAG,
     "memory_stairs": FLAG,
     "memory_rooms": FLAG,
+    "room_portals": FLAG,
     "tune": {**_r("choice"), "options": ("all", "new-inputs")},
     "init_from": _r("text", opt=True),
     "init_warmup": _r("whole", 0, opt=True),
@@ -70,7 +71,8 @@ def test_every_train_field_has_a_range_and_a_written_out_expectation():
     "name, value, ok", [pytest.param(n, v, ok, id=f"{n}={v!r}") for n, r in TRAIN_RANGES.items() for v, ok in probes(r)]
 )
 def test_every_train_range_is_enforced_at_its_bounds(name, value, ok):
-    options = BASE | {name: value} | ({"init_from": "shipped"} if name == "tune" else {})
+    needs = {"tune": {"init_from": "shipped"}, "room_portals": {"memory_rooms": True}}
+    options = BASE | {name: value} | needs.get(name, {})
     if ok:
         assert getattr(TrainConfig(**options), name) == value
     else:
@@ -94,6 +96,11 @@ def test_messages_and_the_rules_across_fields():
     with pytest.raises(AsiDesignError, match=r"a memory .* and a frame stack together"):
         TrainConfig(memory_sight=True, frame_stack=2)
     assert TrainConfig(memory_map=True, frame_stack=1).memory() is not None
+    with pytest.raises(AsiDesignError, match=r"^train: --room-portals aims the room values: it needs --memory-rooms$"):
+        TrainConfig(memory_map=True, room_portals=True)
+    aimed = TrainConfig(memory_rooms=True, room_portals=True)
+    assert aimed.memory().room_portals and aimed.to_dict()["room_portals"] is True
+    assert "room_portals" not in TrainConfig(memory_rooms=True).to_dict()  # stored models' records stay as written
 
 
 def test_recorded_form_is_unchanged_and_reads_back():

@@ -7,6 +7,8 @@ zeros before an episode's first. Both are checked against each other on the same
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from gymnasium import spaces
@@ -134,6 +136,14 @@ def test_the_storeys_curriculum_ends_with_buildings_of_several_storeys_and_says_
     assert _generators("storeys") == "asi_design.generate,asi_design.generate_building"
     assert _generators("mixed") == "asi_design.generate"
     assert _generators("buildings") == "asi_design.generate_building"
+    # "furnished" is "storeys" with long see-through counters in every one-storey plan: same shares, same buildings
+    furnished = CURRICULA["furnished"]
+    assert [share for share, _ in furnished] == [share for share, _ in mix]
+    for (_, f), (_, g) in zip(furnished, mix, strict=True):
+        if isinstance(g, BuildingConfig):
+            assert f == g
+        else:
+            assert g.counters == (0, 0) and f.counters == (1, 4) and dataclasses.replace(f, counters=(0, 0)) == g
 
 
 @pytest.mark.parametrize("bad", [{"frame_stack": 0}, {"episode": "paper"}])

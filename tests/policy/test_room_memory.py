@@ -53,6 +53,52 @@ def test_the_memory_shape_puts_the_rooms_last_and_old_models_keep_their_fields()
     # a memory without rooms writes the fields it always wrote: stored models' hashes stay
     assert "rooms" not in MemoryMap(sight=True).to_dict() and "room_range" not in MemoryMap().to_dict()
     assert MemoryMap.from_dict(full.to_dict()) == full
+    # the portals change where the directions aim, not the values' count or bounds
+    aimed = MemoryMap(visits=True, sight=True, stairs=True, rooms=True, room_portals=True)
+    assert aimed.dim == full.dim and np.array_equal(aimed.low, full.low)
+    assert "room_portals" not in full.to_dict() and MemoryMap.from_dict(aimed.to_dict()) == aimed
+    assert aimed.without_portals() == full and aimed.without_rooms() == full.without_rooms()
+    with pytest.raises(ValueError, match="need the rooms"):
+        MemoryMap(room_portals=True)
+
+
+def test_the_portals_aim_where_the_shooter_can_walk_straight():
+    """On the office, from every 11th cell the shooter may enter, with one person in every room: the
+    room direction with the portals leads into a free straight metre more often than toward the
+    next node's point (which is often around a corner). Fixed geometry, no draws: the shares are exact."""
+    from asi_design.io.registry import load_plan
+    from asi_design.sim.pool import F_SHOOTER, LF_CELL, LF_X0, LF_Y0, LI_NX, LI_NY
+    from asi_design.sim.straight import segment_clear
+
+    pool = LayoutPool.build([build_world(load_plan("layouts/office.yaml"))])
+    goals = room_graph(pool).goal
+    goals = goals[goals >= 0]
+    ny, nx, off = (int(pool.lay_i[0, c]) for c in (LI_NY, LI_NX, LI_CELL_OFF))
+    cell, x0, y0 = (float(pool.lay_f[0, c]) for c in (LF_CELL, LF_X0, LF_Y0))
+    cells = np.arange(off, off + ny * nx)
+    free = np.flatnonzero(((pool.cell_flags[cells] & F_SHOOTER) == 0) & (pool.cell_node[cells] >= 0))[::11]
+    E = len(free)
+    x, y, h = x0 + (free % nx + 0.5) * cell, y0 + (free // nx + 0.5) * cell, np.linspace(-3.0, 3.0, E)
+    people = np.c_[x0 + (goals % nx + 0.5) * cell, y0 + (goals // nx + 0.5) * cell].astype(np.float32)
+    world = _world(pool, (0.0, 0.0, 0.0), people)
+    world.shooter, world.layout = np.c_[x, y, h], np.zeros(E, np.int64)
+    world.n_occupants = np.full(E, len(people))
+    world.occupant_x, world.occupant_y = (np.tile(people[:, k], (E, 1)) for k in (0, 1))
+    share = {}
+    for portals in (False, True):
+        spec = MemoryMap(visits=False, sight=False, rooms=True, room_portals=portals)
+        f = VisitMemory(spec, E).features(world, np.zeros(E, np.int64))
+        assert np.allclose(np.hypot(f[:, 0], f[:, 1]), 1.0, atol=1e-5)  # a direction everywhere
+        dx = f[:, 0] * np.cos(h) + f[:, 1] * np.sin(h)  # back from (ahead, right) to the floor's axes
+        dy = f[:, 0] * np.sin(h) - f[:, 1] * np.cos(h)
+        flags, lock = pool.cell_flags, pool.cell_lock
+        clear = [
+            segment_clear(x[i], y[i], x[i] + dx[i], y[i] + dy[i], 0.0, flags, lock, off, ny, nx, cell, x0, y0, 0.0)
+            for i in range(E)
+        ]
+        share[portals] = float(np.mean(clear))
+    assert E > 2000
+    assert share[True] >= 0.95 and share[True] >= share[False] + 0.03, share
 
 
 def test_it_points_the_next_leg_to_the_fullest_room_and_forgets_a_room_once_entered(pool):
@@ -105,15 +151,33 @@ def test_a_run_with_rooms_starts_from_a_model_without_them():
     assert MemoryMap(visits=True, sight=True, rooms=True) not in ok
     assert MemoryMap(visits=True, sight=True) not in ok
     assert MemoryMap(visits=True, sight=True) in _prefixes(MemoryMap(visits=True, sight=True, stairs=True))
+    # a run with the portals starts from the same memory without them (same values, aimed anew), not the reverse
+    aimed = MemoryMap(visits=True, sight=True, stairs=True, rooms=True, room_portals=True)
+    assert full in _prefixes(aimed) and aimed not in _prefixes(full)
 
 
-def test_a_model_with_rooms_plays_whole_incidents_the_same_in_any_batch():
+def test_going_on_from_a_model_with_portals_without_them_says_what_to_add(tmp_path, capsys):
+    from asi_design.cli import main
+
+    argv = ["train", "--init-from", "shipped", "--memory-map", "--memory-sight", "--memory-stairs", "--memory-rooms"]
+    argv += ["--steps", "2048", "--n-envs", "16", "--layouts", "2", "--out", str(tmp_path / "run"), "--quiet"]
+    assert main(argv) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == (
+        "asi-design: error: shipped model: it aims its room values along the walk's openings; add --room-portals "
+        "to go on training it (without it the same values would point elsewhere)"
+    )
+    assert not (tmp_path / "run" / "shooter.json").exists()
+
+
+@pytest.mark.parametrize("portals", [False, True])
+def test_a_model_with_rooms_plays_whole_incidents_the_same_in_any_batch(portals):
     from asi_design.policy.model import ShooterModel
     from asi_design.policy.train import training_worlds
     from asi_design.shooters.ppo import PPOShooter
     from asi_design.sim import SimConfig, run_episodes
 
-    spec = MemoryMap(visits=True, sight=True, rooms=True)
+    spec = MemoryMap(visits=True, sight=True, rooms=True, room_portals=portals)
     d = SimConfig().obs_dim + spec.dim
     rng = np.random.default_rng(5)
     w1 = np.zeros((16, d), np.float32)

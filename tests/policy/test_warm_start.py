@@ -173,6 +173,7 @@ def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp
             "--memory-sight",
             "--memory-stairs",
             "--memory-rooms",
+            "--room-portals",
             "--steps",
             "2048",
             "--n-envs",
@@ -241,24 +242,54 @@ def test_the_fourth_stage_kept_in_the_repository_went_on_from_the_third():
     assert meta["init_from"]["weights_sha256"] == weights_sha256(STAGE3)
 
 
-def test_the_shipped_model_is_the_last_stage_of_the_example_that_rebuilds_it():
+def _example():
     import importlib.util
-
-    from asi_design.policy.adapted import weights_sha256
 
     spec = importlib.util.spec_from_file_location(
         "train_shooter", Path(__file__).parents[2] / "examples" / "train_shooter.py"
     )
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
-    meta = load_model().meta
+    return example
+
+
+def test_the_ninth_stage_kept_in_the_repository_is_the_last_of_the_taught_stages():
+    from asi_design.policy.adapted import weights_sha256
+
+    example = _example()
+    meta = load_model(example.STAGE9_KEPT).meta
     last, before = example.LATER[-1], example.LATER[-2]
     cfg = example.stage_config(last, meta["train_config"]["init_from"])
     assert meta["train_config"] == cfg.to_dict()  # the example's ninth stage, every setting
     assert meta["memory_map"]["rooms"] and meta["memory_map"]["stairs"] and meta["seed"] == 2
+    assert "room_portals" not in meta["memory_map"]  # aimed at the next node's point
     start = meta["init_from"]  # the eighth: one-storey plans and buildings in one run
     assert f"--curriculum {before.curriculum} --layouts {before.layouts} --steps {before.steps} " in start["command"]
     assert start["obs_dim"] == meta["obs_dim"] == 38 + 30 + 9 + 9 and start["weights_sha256"] != weights_sha256(STAGE4)
+
+
+def test_the_shipped_model_is_the_last_stage_of_the_example_that_rebuilds_it():
+    from asi_design.policy.adapted import weights_sha256
+
+    example = _example()
+    meta = load_model().meta
+    last = example.AIMED[-1]
+    cfg = example.stage_config(last, meta["train_config"]["init_from"])
+    assert meta["train_config"] == cfg.to_dict()  # the example's last stage, every setting
+    assert meta["memory_map"]["room_portals"] and meta["memory_map"]["rooms"] and meta["memory_map"]["stairs"]
+    for option in (
+        "--room-portals",
+        f"--curriculum {last.curriculum}",
+        f"--layouts {last.layouts}",
+        f"--steps {last.steps}",
+    ):
+        assert option + " " in meta["command"], option
+    # the first aimed stage began from the ninth, kept in the repository: the same weights, bit for bit
+    first = load_model(example.STAGE9_KEPT) if len(example.AIMED) == 1 else None
+    if first is not None:
+        assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE9_KEPT)
+        assert meta["init_from"]["steps"] == first.meta["steps"]
+    assert meta["obs_dim"] == 38 + 30 + 9 + 9
 
 
 def test_the_third_stage_less_its_stair_inputs_is_the_model_its_stairs_were_trained_on(tmp_path):

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from asi_design.sim.pool import LI_CELL_OFF, LI_NNODES, LI_NODE_OFF, LayoutPool
-from asi_design.sim.rooms import LINK_M, room_cells, room_graph
+from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NNODES, LI_NODE_OFF, LayoutPool
+from asi_design.sim.rooms import LINK_M, room_cells, room_graph, room_portals
 from asi_design.world.build import build_world
 
 
@@ -87,3 +87,54 @@ def test_a_stair_link_joins_the_storeys_at_its_length():
     b = _node_of(pool, 15.0 + grid.level_offset[1], 10.0)
     assert a != b and np.isfinite(dist[a, b])  # storeys 0 and 1 are one walk apart
     assert dist[a, b] >= LINK_M  # and that walk takes a flight
+
+
+def _portals(pool, l=0):
+    p = room_portals(pool)
+    g = room_graph(pool)
+    N, o = int(pool.lay_i[l, LI_NNODES]), int(g.table_off[l])
+    return p.x[o : o + N * N].reshape(N, N), p.y[o : o + N * N].reshape(N, N)
+
+
+def _each_hop_has_its_opening(pool, l=0):
+    """Every next node of every walk has an opening from the node before it, lying where the two
+    touch (within a cell of a cell of each: the mean of the edges they share); the pairs that cross a stair link
+    are counted, so the caller can ask for them."""
+    _, N, _, dist, succ = _tables(pool, l)
+    px, py = _portals(pool, l)
+    nodes = _nodes(pool, l)
+    cell, x0, y0 = (float(pool.lay_f[l, c]) for c in (LF_CELL, LF_X0, LF_Y0))
+    near = cell + 1e-4
+    rows, cols = np.indices(nodes.shape)
+    xy = np.stack([x0 + (cols + 0.5) * cell, y0 + (rows + 0.5) * cell], axis=-1)
+    hops = {(i, int(succ[i, j])) for i in range(N) for j in range(N) if i != j and np.isfinite(dist[i, j])}
+    assert hops
+    far = 0
+    for i, k in hops:
+        assert np.isfinite(px[i, k]) and np.isfinite(py[i, k]), (i, k)
+        d = [np.hypot(*(xy[nodes == n] - (px[i, k], py[i, k])).T).min() for n in (i, k)]
+        if d[0] <= near and d[1] <= near:
+            continue
+        far += 1  # a stair link: its opening is its entry cell on the side it is entered from
+        assert d[0] <= 1e-4, (i, k, d)
+    return far
+
+
+def test_every_hop_of_a_walk_crosses_an_opening_where_the_two_touch(small_pool):
+    assert _each_hop_has_its_opening(small_pool) == 0
+    px, py = _portals(small_pool)
+    touching = np.isfinite(px)
+    assert np.array_equal(touching, touching.T) and np.allclose(px[touching], px.T[touching])  # no links here
+    assert not touching[np.diag_indices_from(touching)].any()
+    # the interior door's two openings lie on its two faces, a cell apart across the wall at x = 10
+    door, west = _node_of(small_pool, 10.0, 5.0), _node_of(small_pool, 8.0, 7.5)
+    east = _node_of(small_pool, 14.5, 4.5)
+    assert px[west, door] < px[door, east] and 4.0 <= py[west, door] <= 6.0
+
+
+def test_a_stair_links_opening_is_its_entry_cell():
+    from asi_design.plan.building import compose
+    from tests._buildings import three_storeys
+
+    pool = LayoutPool.build([build_world(compose(three_storeys(width=1.8)))])
+    assert _each_hop_has_its_opening(pool) > 0
