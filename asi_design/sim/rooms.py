@@ -15,7 +15,8 @@ rooms with the most people are. Both read them here, so both mean the same rooms
   lie on different storeys). Solved once per pool (scipy's Dijkstra), a few hundred nodes a
   layout, so a lookup per step replaces a search per step;
 - :func:`room_portals`: per layout and pair of nodes that touch, the opening between them (the
-  mean of the midpoints of the cell edges where they touch: a doorway, the line where one
+  middle of the cell edge where they touch that lies nearest the mean of all such edges, so on
+  the opening even where two segments touch along a bent line: a doorway, the line where one
   corridor segment meets the next; a stair link's cell on the side it is entered from). A walk
   from node to node passes through these, so the learned shooter's room values can aim at the
   farthest one it can walk to in a straight line, not at a node's point around a corner.

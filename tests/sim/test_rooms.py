@@ -98,13 +98,13 @@ def _portals(pool, l=0):
 
 def _each_hop_has_its_opening(pool, l=0):
     """Every next node of every walk has an opening from the node before it, lying where the two
-    touch (within a cell of a cell of each: the mean of the edges they share); the pairs that cross a stair link
+    touch (half a cell from a cell of each: the middle of one edge they share); the pairs that cross a stair link
     are counted, so the caller can ask for them."""
     _, N, _, dist, succ = _tables(pool, l)
     px, py = _portals(pool, l)
     nodes = _nodes(pool, l)
     cell, x0, y0 = (float(pool.lay_f[l, c]) for c in (LF_CELL, LF_X0, LF_Y0))
-    near = cell + 1e-4
+    near = cell / 2 + 1e-4
     rows, cols = np.indices(nodes.shape)
     xy = np.stack([x0 + (cols + 0.5) * cell, y0 + (rows + 0.5) * cell], axis=-1)
     hops = {(i, int(succ[i, j])) for i in range(N) for j in range(N) if i != j and np.isfinite(dist[i, j])}
