@@ -83,12 +83,17 @@ def warm_start(
     layout = input_layout(model)
     if layout.frames != 1:
         raise ModelError(f"{name}: --init-from takes a model of one frame (this one stacks {layout.frames})")
-    if layout.memory is not None and layout.memory.room_portals and memory is not None and memory.rooms:
-        if not memory.room_portals and layout.memory.without_portals() == memory:
-            raise ModelError(
-                f"{name}: it aims its room values along the walk's openings; add --room-portals to go on "
-                "training it (without it the same values would point elsewhere)"
-            )
+    unaimed = memory is not None and memory.rooms and not memory.room_portals
+    if (
+        unaimed
+        and layout.memory is not None
+        and layout.memory.room_portals
+        and layout.memory.without_portals() == memory
+    ):
+        raise ModelError(
+            f"{name}: it aims its room values along the walk's openings; add --room-portals to go on "
+            "training it (without it the same values would point elsewhere)"
+        )
     if layout.memory is not None and layout.memory not in _prefixes(memory):
         raise ModelError(
             f"{name}: its memory ({layout.memory.to_dict()}) differs from this run's; --init-from adds a "
