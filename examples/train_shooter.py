@@ -48,7 +48,7 @@ hash the fourth stage records as its start); ``--stage4 DIR`` skips stages 1-4 (
 fourth stage, ``tests/data/shooter_rooms``, whose weights' hash the fifth records as its
 start); ``--stage9 DIR`` skips stages 1-9 (``taught``: the ninth stage, ``tests/data/shooter_taught``,
 whose weights' hash the tenth records as its start). Stages 5-9 take about 45 minutes on one
-core, the tenth about 15. Run from the repository:
+core, the tenth about 17. Run from the repository:
 
     .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--stage9 DIR] [--no-install]
 """
