@@ -83,13 +83,8 @@ def warm_start(
     layout = input_layout(model)
     if layout.frames != 1:
         raise ModelError(f"{name}: --init-from takes a model of one frame (this one stacks {layout.frames})")
-    unaimed = memory is not None and memory.rooms and not memory.room_portals
-    if (
-        unaimed
-        and layout.memory is not None
-        and layout.memory.room_portals
-        and layout.memory.without_portals() == memory
-    ):
+    aimed = layout.memory is not None and layout.memory.room_portals
+    if aimed and memory is not None and not memory.room_portals and layout.memory.without_portals() == memory:
         raise ModelError(
             f"{name}: it aims its room values along the walk's openings; add --room-portals to go on "
             "training it (without it the same values would point elsewhere)"

@@ -168,11 +168,9 @@ def room_portals(pool) -> RoomPortals:
 
 def _openings(pool, l: int, N: int) -> tuple[np.ndarray, np.ndarray]:
     """Layout ``l``'s ``N * N`` opening points (x, y; float32, NaN where two nodes do not touch)."""
-    ny, nx, off = (int(pool.lay_i[l, c]) for c in (LI_NY, LI_NX, LI_CELL_OFF))
+    node, walk, grid, link = _walk_grid(pool, l)
+    ny, nx = grid.shape
     cell, x0, y0 = (float(pool.lay_f[l, c]) for c in (LF_CELL, LF_X0, LF_Y0))
-    node = pool.cell_node[off : off + ny * nx].astype(np.int64)
-    walk = (node >= 0) & ((pool.cell_flags[off : off + ny * nx] & F_SHOOTER) == 0)
-    grid = np.where(walk, node, -1).reshape(ny, nx)
     rows, cols = np.mgrid[0:ny, 0:nx]
     xs, ys = x0 + (cols + 0.5) * cell, y0 + (rows + 0.5) * cell
     src, dst, mx, my = [], [], [], []
@@ -186,7 +184,6 @@ def _openings(pool, l: int, N: int) -> tuple[np.ndarray, np.ndarray]:
         dst += [b[m], a[m]]
         mx += [ex, ex]
         my += [ey, ey]
-    link = pool.cell_link[off : off + ny * nx]
     ends = np.flatnonzero((link >= 0) & walk)
     if len(ends):
         to = link[ends]
@@ -212,18 +209,30 @@ def _openings(pool, l: int, N: int) -> tuple[np.ndarray, np.ndarray]:
     return ox, oy
 
 
-def _solve(pool, l: int, N: int) -> tuple[np.ndarray, np.ndarray]:
-    """Layout ``l``'s ``N x N`` distances (float32) and next nodes (int32)."""
+class _WalkGrid(NamedTuple):
+    node: np.ndarray  # int64 per cell, the building-graph node (layout-local), -1 off the graph
+    walk: np.ndarray  # bool per cell: on the graph and the shooter may enter it
+    grid: np.ndarray  # node where ``walk``, else -1, as the layout's (ny, nx) grid
+    link: np.ndarray  # per cell, the layout-local cell a stair link leads to, -1
+
+
+def _walk_grid(pool, l: int) -> _WalkGrid:
+    """Layout ``l``'s cells the shooter walks on, by node: what the walking table and the openings are read from."""
     ny, nx, off = (int(pool.lay_i[l, c]) for c in (LI_NY, LI_NX, LI_CELL_OFF))
-    noff = int(pool.lay_i[l, LI_NODE_OFF])
     node = pool.cell_node[off : off + ny * nx].astype(np.int64)
     walk = (node >= 0) & ((pool.cell_flags[off : off + ny * nx] & F_SHOOTER) == 0)
     grid = np.where(walk, node, -1).reshape(ny, nx)
+    return _WalkGrid(node=node, walk=walk, grid=grid, link=pool.cell_link[off : off + ny * nx])
+
+
+def _solve(pool, l: int, N: int) -> tuple[np.ndarray, np.ndarray]:
+    """Layout ``l``'s ``N x N`` distances (float32) and next nodes (int32)."""
+    noff = int(pool.lay_i[l, LI_NODE_OFF])
+    node, walk, grid, link = _walk_grid(pool, l)
     pairs = [
         np.stack([grid[:, :-1].ravel(), grid[:, 1:].ravel()], axis=1),
         np.stack([grid[:-1, :].ravel(), grid[1:, :].ravel()], axis=1),
     ]
-    link = pool.cell_link[off : off + ny * nx]
     src = np.flatnonzero((link >= 0) & walk)
     linked = np.stack([node[src], np.where(walk[link[src]], node[link[src]], -1)], axis=1) if len(src) else None
     touch = np.concatenate(pairs)
