@@ -46,6 +46,7 @@ ROOM_PEOPLE = 10.0  # people in a room that read as 1
 PORTAL_HOPS = 6  # openings along the walk the portal aim looks at (a room is cut into several nodes)
 PORTAL_SPACING = 0.5  # cells between the samples of a straight walk to an opening (the corner rule holds at <= 1)
 _NO_PORTALS = np.full(1, np.nan, np.float32)
+_NO_CLOCK = np.zeros(1, np.float64)  # the kernel reads the time only for the portals' straight walks
 
 
 class RoomMemory:
@@ -74,6 +75,7 @@ class RoomMemory:
             px, py = openings.x, openings.y
         else:
             px = py = _NO_PORTALS
+        tsec = np.asarray(step, np.float64) * float(world.config.dt) if self.portals else _NO_CLOCK
         _rooms_kernel(
             np.asarray(step, np.int64),
             np.asarray(world.shooter, np.float64),
@@ -94,7 +96,7 @@ class RoomMemory:
             py,
             pool.cell_flags,
             pool.cell_lock,
-            np.asarray(step, np.float64) * float(world.config.dt),
+            tsec,
             self.portals,
             PORTAL_HOPS,
             PORTAL_SPACING,
