@@ -37,7 +37,11 @@ Ten stages, as the shipped model was made (docs/shooter.md):
    ``tests/data/shooter_taught``);
 10. **10 M steps on the ``storeys`` curriculum from stage 9 with the room values aimed along the
     walk** (``--room-portals``: at the farthest doorway or corridor opening on the way the
-    shooter can walk to in a straight line, not at the next part of the building's centre).
+    shooter can walk to in a straight line, not at the next part of the building's centre; the
+    model shipped before the sight walk, kept as ``tests/data/shooter_aimed``);
+11. **10 M steps on the ``storeys`` curriculum from stage 10 with the sighting aimed along the
+    walk** (``--sight-walk``: round the counters and desks the rays see over, where the straight
+    line to the person last seen is blocked).
 
 Then copies the model, its full policy and the learning curve of the stages into the package
 and docs. ``--stage1 DIR`` skips stage 1 and starts from a model already trained; ``--stage2
@@ -47,10 +51,12 @@ the third stage as shipped before the rooms, ``tests/data/shooter_stage3``, whos
 hash the fourth stage records as its start); ``--stage4 DIR`` skips stages 1-4 (``rooms``: the
 fourth stage, ``tests/data/shooter_rooms``, whose weights' hash the fifth records as its
 start); ``--stage9 DIR`` skips stages 1-9 (``taught``: the ninth stage, ``tests/data/shooter_taught``,
-whose weights' hash the tenth records as its start). Stages 5-9 take about 45 minutes on one
-core, the tenth about 17. Run from the repository:
+whose weights' hash the tenth records as its start); ``--stage10 DIR`` skips stages 1-10
+(``aimed``: the tenth stage, ``tests/data/shooter_aimed``, whose weights' hash the eleventh
+records as its start). Stages 5-9 take about 45 minutes on one core, the tenth about 17, the
+eleventh 12-17. Run from the repository:
 
-    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--stage9 DIR] [--no-install]
+    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--stage9 DIR] [--stage10 DIR] [--no-install]
 """
 
 from __future__ import annotations
@@ -88,6 +94,7 @@ class Later(NamedTuple):
     seed: int
     checkpoint_every: int
     portals: bool = False  # the room values aimed along the walk's openings (--room-portals)
+    walk: bool = False  # the sighting aimed along the walk round furniture (--sight-walk)
 
 
 #: Stage 4: the room values added to stage 3, every weight trained on one-storey plans.
@@ -101,9 +108,13 @@ LATER = (
     Later("stage9", 5_000_000, "buildings", 40, 2, 5_000_000),
 )
 
-#: Stage 10 on, from stage 9: the room values aimed along the walk (the last of them is shipped).
-AIMED = (Later("stage10", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True),)
+#: Stage 10 on, from stage 9: the room values aimed along the walk, then the sighting too (the last is shipped).
+AIMED = (
+    Later("stage10", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True),
+    Later("stage11", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True, walk=True),
+)
 STAGE9_KEPT = ROOT / "tests" / "data" / "shooter_taught"  # the ninth stage, shipped before the portals
+STAGE10_KEPT = ROOT / "tests" / "data" / "shooter_aimed"  # the tenth stage, shipped before the sight walk
 
 
 def _joined_progress(stages: list[Path], out: Path) -> list[int]:
@@ -140,10 +151,15 @@ def main() -> None:
     ap.add_argument(
         "--stage9", default=None, metavar="DIR", help="a stage-9 model already trained, or 'taught' (skips 1-9)"
     )
+    ap.add_argument(
+        "--stage10", default=None, metavar="DIR", help="a stage-10 model already trained, or 'aimed' (skips 1-10)"
+    )
     ap.add_argument("--no-install", action="store_true", help="do not copy the model into asi_design/models/")
     args = ap.parse_args()
     out = Path(args.out)
-    if args.stage9:
+    if args.stage10:
+        model = _later_stages(out, STAGE10_KEPT if args.stage10 == "aimed" else Path(args.stage10), AIMED[1:])
+    elif args.stage9:
         model = _aimed(out, STAGE9_KEPT if args.stage9 == "taught" else Path(args.stage9))
     else:
         model = _aimed(out, _through_stage9(args, out))
@@ -169,7 +185,7 @@ def _through_stage9(args, out: Path) -> Path:
 
 
 def _aimed(out: Path, stage9: Path) -> Path:
-    """Stage 10 on: the room values aimed along the walk, PPO from stage 9; returns the last model."""
+    """Stage 10 on: the room values aimed along the walk, then the sighting, PPO from stage 9; returns the last model."""
     return _later_stages(out, stage9, AIMED)
 
 
@@ -242,6 +258,7 @@ def stage_config(later: Later, init_from: str) -> TrainConfig:
         memory_stairs=True,
         memory_rooms=True,
         room_portals=later.portals,
+        sight_walk=later.walk,
         checkpoint_every=later.checkpoint_every,
         torch_threads=1,
         **({} if later.curriculum == "mixed" else {"curriculum": later.curriculum, "layouts": later.layouts}),
@@ -251,7 +268,9 @@ def stage_config(later: Later, init_from: str) -> TrainConfig:
 def stage_command(later: Later, init_from: str, out: Path) -> str:
     """The ``asi-design train`` command :func:`stage_config` stands for, as the model records it."""
     where = "" if later.curriculum == "mixed" else f"--curriculum {later.curriculum} --layouts {later.layouts} "
-    memory = " ".join([*MEMORY, "--room-portals"] if later.portals else MEMORY)
+    memory = " ".join(
+        [*MEMORY, *(["--room-portals"] if later.portals else []), *(["--sight-walk"] if later.walk else [])]
+    )
     return (
         f"asi-design train --init-from {init_from} {memory} {where}--steps {later.steps} "
         f"--seed {later.seed} --jobs 1 --checkpoint-every {later.checkpoint_every} --out {out}"

@@ -91,6 +91,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "building's point (which is often around a corner; asi_design.policy.room_memory)",
     )
     p.add_argument(
+        "--sight-walk",
+        action="store_true",
+        default=d.sight_walk,
+        help="with --memory-sight: where a counter or desk blocks the straight line to the occupant last "
+        "seen, aim the sighting's direction along the shortest walk there (asi_design.policy.sight_walk)",
+    )
+    p.add_argument(
         "--tune",
         choices=("all", "new-inputs"),
         default=d.tune,
@@ -170,6 +177,7 @@ def _run(args: argparse.Namespace) -> int:
         memory_stairs=args.memory_stairs,
         memory_rooms=args.memory_rooms,
         room_portals=args.room_portals,
+        sight_walk=args.sight_walk,
         tune=args.tune,
         init_from=args.init_from,
         checkpoint_every=args.checkpoint_every,

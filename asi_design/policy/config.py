@@ -160,6 +160,10 @@ class TrainConfig:
         default=False,
         metadata=flag(doc="... the rooms' directions aimed along the walk's openings (MemoryMap.room_portals)"),
     )
+    sight_walk: bool = field(
+        default=False,
+        metadata=flag(doc="... the sighting's direction aimed along the walk round furniture (MemoryMap.sight_walk)"),
+    )
     tune: str = field(
         default="all",
         metadata=choice(
@@ -201,6 +205,8 @@ class TrainConfig:
             raise ConfigError("train: --tune new-inputs needs --init-from (the model whose weights stay)")
         if self.room_portals and not self.memory_rooms:
             raise ConfigError("train: --room-portals aims the room values: it needs --memory-rooms")
+        if self.sight_walk and not self.memory_sight:
+            raise ConfigError("train: --sight-walk aims the sighting's direction: it needs --memory-sight")
         if self.memory() is not None and self.frame_stack > 1:
             raise ConfigError(
                 "train: a memory (visit map or sight) and a frame stack together are not supported; choose one"
@@ -234,6 +240,7 @@ class TrainConfig:
             stairs=self.memory_stairs,
             rooms=self.memory_rooms,
             room_portals=self.room_portals,
+            sight_walk=self.sight_walk,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -251,6 +258,7 @@ _LATER_FIELDS = (
     "memory_stairs",
     "memory_rooms",
     "room_portals",
+    "sight_walk",
     "tune",
 )  # omitted from to_dict at their defaults (stored hashes stay)
 _DEFAULTS = {f.name: f.default for f in dataclasses.fields(TrainConfig)}

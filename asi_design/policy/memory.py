@@ -16,6 +16,9 @@ clipped to [-1, 1]), its distance (same scale, clipped to 1), how fresh it is (1
 step, 0 after ``sight_fade`` seconds) and 1 while such a point is remembered. A harm with nobody
 in sight forgets the point (whoever was seen there has most likely just been harmed). Only what
 the ray sensor reported goes in: the shooter never learns of an occupant it did not see.
+With ``MemoryMap.sight_walk`` the two direction values aim along the walk to that point where a
+counter or a desk blocks the straight line (:mod:`asi_design.policy.sight_walk`); their length
+stays the straight distance's.
 
 With ``MemoryMap.stairs`` (on a building of several storeys) nine more values say where the
 stairs are, as an attacker who knows the building knows (:mod:`asi_design.world.stair_sense`):
@@ -49,8 +52,9 @@ import numpy as np
 from numba import njit
 
 from asi_design.policy.room_memory import ROOM_VALUES, RoomMemory
+from asi_design.policy.sight_walk import WALK_LOOK, WALK_REACH, WalkScratch, kept_aim
 from asi_design.sim.config import RAY_VALUES
-from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0
+from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NX, LI_NY
 from asi_design.world.stair_sense import stair_sense
 
 __all__ = ["ROOM_VALUES", "SIGHT_VALUES", "STAIR_VALUES", "MemoryMap", "VisitMemory"]
@@ -67,7 +71,8 @@ class MemoryMap:
     ``sight`` the last-sighting values, ``stairs`` the stair values, ``rooms`` the room values
     (see the module docstring); ``room_portals`` aims the room values' directions along the
     walk's openings (:class:`~asi_design.policy.room_memory.RoomMemory`; models before it have
-    no such key: off).
+    no such key: off), ``sight_walk`` the sighting's direction along the walk round furniture
+    (:mod:`~asi_design.policy.sight_walk`; off for models before it).
     """
 
     size: int = 5
@@ -83,6 +88,7 @@ class MemoryMap:
     rooms: bool = False
     room_range: float = 50.0
     room_portals: bool = False
+    sight_walk: bool = False
 
     def __post_init__(self) -> None:
         if self.size < 1 or self.size % 2 == 0:
@@ -103,6 +109,8 @@ class MemoryMap:
             raise ValueError("a memory map remembers visits, sightings, stairs, rooms or some of them")
         if self.room_portals and not self.rooms:
             raise ValueError("room portals aim the room values: they need the rooms")
+        if self.sight_walk and not self.sight:
+            raise ValueError("the sight walk aims the sighting's direction: it needs the sight memory")
 
     @property
     def dim(self) -> int:
@@ -136,6 +144,10 @@ class MemoryMap:
         """This memory with its room directions aimed at the next node's point: what a model before the portals read."""
         return dataclasses.replace(self, room_portals=False)
 
+    def without_sight_walk(self) -> MemoryMap:
+        """This memory with the sighting's direction a straight line: what a model before the sight walk read."""
+        return dataclasses.replace(self, sight_walk=False)
+
     @property
     def low(self) -> np.ndarray:
         """Lower bounds of the features (the ahead/right values of the sighting and the stairs can be negative)."""
@@ -158,6 +170,8 @@ class MemoryMap:
             del d["rooms"], d["room_range"]
         if not self.room_portals:
             del d["room_portals"]
+        if not self.sight_walk:
+            del d["sight_walk"]
         return d
 
     @classmethod
@@ -181,6 +195,8 @@ class VisitMemory:
         self._right = right.ravel() * spec.cell  # column 0 is the farthest to the left
         self._cfg: Any = None  # the config _cfg_args was read from
         self._cfg_args: tuple = ()
+        self._scratch_pool: Any = None  # the pool the sight walk's work arrays were sized for
+        self._scratch = _NO_SCRATCH
         self._rooms = RoomMemory(self.n_envs, spec.room_range, portals=spec.room_portals) if spec.rooms else None
         self._inputs = np.zeros((0, 0), np.float32)  # inputs(): the observation with the features after it
 
@@ -204,6 +220,16 @@ class VisitMemory:
         spec = self.spec
         if spec.sight and obs is None:
             raise ValueError("the sight memory needs the sensor's observation")
+        pool = world.pool
+        if spec.sight_walk:
+            if self._scratch_pool is not pool:
+                cells = int((pool.lay_i[:, LI_NY] * pool.lay_i[:, LI_NX]).max()) if len(pool.lay_i) else 1
+                self._scratch = WalkScratch(cells, self.n_envs)
+                self._scratch_pool = pool
+            lay_i, flags, lock, scratch = pool.lay_i, pool.cell_flags, pool.cell_lock, self._scratch
+            scratch.kept_step[np.asarray(step) == 0] = -1  # an episode begins: forget its last walk
+        else:  # the straight line reads no grid (and a visits-only state may have none)
+            lay_i, flags, lock, scratch = _NO_LAY_I, _NO_FLAGS, _NO_LOCK, _NO_SCRATCH
         _remember(
             self.last,
             self.seen_xy,
@@ -212,10 +238,12 @@ class VisitMemory:
             self._right,
             *self._config_args(world.config),
             np.asarray(world.shooter, np.float64),
-            np.asarray(world.pool.lay_f, np.float64),
+            np.asarray(pool.lay_f, np.float64),
             np.asarray(world.layout, np.int64),
             np.asarray(step, np.int64),
             np.asarray(obs, np.float32) if spec.sight else _NO_OBS,
+            bool(spec.sight_walk),
+            (lay_i, flags, lock, scratch.kept, scratch.kept_step, scratch.work),
             out,
         )
         if spec.stairs:
@@ -302,6 +330,10 @@ def _stair_tables(pool) -> tuple[np.ndarray, ...]:
 
 _NO_ANGLES = np.zeros(0, np.float64)
 _NO_OBS = np.zeros((0, 0), np.float32)
+_NO_LAY_I = np.zeros((1, 1), np.int64)
+_NO_FLAGS = np.zeros(1, np.uint8)
+_NO_LOCK = np.zeros(1, np.float32)
+_NO_SCRATCH = WalkScratch(1)
 
 
 @njit(cache=True, nogil=True)
@@ -328,6 +360,8 @@ def _remember(
     layout,
     step,
     obs,
+    walk,
+    walk_args,
     out,
 ):  # pragma: no cover
     """:meth:`VisitMemory.features_into` in one call: clear new episodes, then the visit patch, then the sighting."""
@@ -361,6 +395,10 @@ def _remember(
             sight_range,
             sight_fade,
             dt,
+            walk,
+            layout,
+            lay_f,
+            walk_args,
             out[:, col : col + SIGHT_VALUES],
         )
 
@@ -374,8 +412,25 @@ def _remember(
 
 @njit(cache=True, nogil=True)
 def _sight_kernel(
-    angles, ray_len, n_rays, ray_values, shooter, obs, step, seen_xy, seen_step, sight_range, sight_fade, dt, out
+    angles,
+    ray_len,
+    n_rays,
+    ray_values,
+    shooter,
+    obs,
+    step,
+    seen_xy,
+    seen_step,
+    sight_range,
+    sight_fade,
+    dt,
+    walk,
+    layout,
+    lay_f,
+    walk_args,
+    out,
 ):  # pragma: no cover - compiled
+    lay_i, flags, lock, kept, kept_step, work = walk_args
     length = np.float32(ray_len)
     for e in range(obs.shape[0]):
         x, y, h = shooter[e, 0], shooter[e, 1], shooter[e, 2]
@@ -397,10 +452,40 @@ def _sight_kernel(
         if seen_step[e] < 0:
             continue  # nothing remembered: zeros
         dx, dy = seen_xy[e, 0] - x, seen_xy[e, 1] - y
+        dist = np.hypot(dx, dy)
+        if walk and dist > 0.0:  # the same length, along the walk's first straight leg
+            li = layout[e]
+            cell = lay_f[li, LF_CELL]
+            ax, ay = kept_aim(
+                e,
+                x,
+                y,
+                seen_xy[e, 0],
+                seen_xy[e, 1],
+                step[e],
+                dt,
+                kept,
+                kept_step,
+                flags,
+                lock,
+                lay_i[li, LI_CELL_OFF],
+                lay_i[li, LI_NY],
+                lay_i[li, LI_NX],
+                cell,
+                lay_f[li, LF_X0],
+                lay_f[li, LF_Y0],
+                np.float64(step[e]) * dt,
+                np.int64(np.ceil(WALK_REACH / cell)),
+                WALK_LOOK / cell,
+                work,
+            )
+            norm = np.hypot(ax - x, ay - y)
+            if norm > 0.0:
+                dx, dy = (ax - x) / norm * dist, (ay - y) / norm * dist
         c, s = np.cos(h), np.sin(h)
         out[e, 0] = min(max((dx * c + dy * s) / sight_range, -1.0), 1.0)
         out[e, 1] = min(max((dx * s - dy * c) / sight_range, -1.0), 1.0)
-        out[e, 2] = min(np.hypot(dx, dy) / sight_range, 1.0)
+        out[e, 2] = min(dist / sight_range, 1.0)
         age = np.float64(step[e] - seen_step[e]) * dt
         out[e, 3] = max(0.0, 1.0 - age / sight_fade)
         out[e, 4] = 1.0

@@ -35,6 +35,7 @@ forgetting, a floor.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -83,17 +84,12 @@ def warm_start(
     layout = input_layout(model)
     if layout.frames != 1:
         raise ModelError(f"{name}: --init-from takes a model of one frame (this one stacks {layout.frames})")
-    aimed = layout.memory is not None and layout.memory.room_portals
-    if aimed and memory is not None and not memory.room_portals and layout.memory.without_portals() == memory:
-        raise ModelError(
-            f"{name}: it aims its room values along the walk's openings; add --room-portals to go on "
-            "training it (without it the same values would point elsewhere)"
-        )
+    _check_aims(name, layout.memory, memory)
     if layout.memory is not None and layout.memory not in _prefixes(memory):
         raise ModelError(
             f"{name}: its memory ({layout.memory.to_dict()}) differs from this run's; --init-from adds a "
             "memory to a model without one, adds the stair values or the room values, aims the room values "
-            "along the walk's openings, or keeps the same memory"
+            "along the walk's openings or the sighting along the walk, or keeps the same memory"
         )
     full = load_policy_state(base)
     if full is None:
@@ -150,10 +146,34 @@ def warm_start(
     return record
 
 
+_AIMS = (
+    ("room_portals", "--room-portals", "its room values along the walk's openings"),
+    ("sight_walk", "--sight-walk", "its sighting along the walk round furniture"),
+)
+
+
+def _check_aims(name: str, base, memory) -> None:
+    """A one-line error where the run's memory is the base's less some of its aims (the same values,
+    which would then point elsewhere): what to add to go on training it."""
+    if base is None or memory is None:
+        return
+    lost = [(flag, what) for field, flag, what in _AIMS if getattr(base, field) and not getattr(memory, field)]
+    plain = {field: False for field, _, _ in _AIMS}
+    if lost and dataclasses.replace(base, **plain) == dataclasses.replace(memory, **plain):
+        aims = " and ".join(what for _, what in lost)
+        flags = " and ".join(flag for flag, _ in lost)
+        them = "them" if len(lost) > 1 else "it"
+        raise ModelError(
+            f"{name}: it aims {aims}; add {flags} to go on training it "
+            f"(without {them} the same values would point elsewhere)"
+        )
+
+
 def _prefixes(memory) -> tuple:
     """The memories whose values are a prefix of ``memory``'s: itself, less its rooms (which come last),
     and less its stairs where it has no rooms (the stairs come last then); with room portals, the
-    same memory without them too (the same values, the room directions aimed at the next node)."""
+    same memory without them too (the same values, the room directions aimed at the next node), and
+    with the sight walk, without it (the sighting's direction a straight line) and without both."""
     if memory is None:
         return (None,)
     out = [memory, memory.without_rooms()]
@@ -161,6 +181,8 @@ def _prefixes(memory) -> tuple:
         out.append(memory.without_stairs())
     if memory.room_portals:
         out.append(memory.without_portals())
+    if memory.sight_walk:
+        out += [m.without_sight_walk() for m in list(out) if m is not None]
     return tuple(out)
 
 

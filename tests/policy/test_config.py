@@ -49,6 +49,7 @@ TRAIN_RANGES = {
     "memory_stairs": FLAG,
     "memory_rooms": FLAG,
     "room_portals": FLAG,
+    "sight_walk": FLAG,
     "tune": {**_r("choice"), "options": ("all", "new-inputs")},
     "init_from": _r("text", opt=True),
     "init_warmup": _r("whole", 0, opt=True),
@@ -71,7 +72,11 @@ def test_every_train_field_has_a_range_and_a_written_out_expectation():
     "name, value, ok", [pytest.param(n, v, ok, id=f"{n}={v!r}") for n, r in TRAIN_RANGES.items() for v, ok in probes(r)]
 )
 def test_every_train_range_is_enforced_at_its_bounds(name, value, ok):
-    needs = {"tune": {"init_from": "shipped"}, "room_portals": {"memory_rooms": True}}
+    needs = {
+        "tune": {"init_from": "shipped"},
+        "room_portals": {"memory_rooms": True},
+        "sight_walk": {"memory_sight": True},
+    }
     options = BASE | {name: value} | needs.get(name, {})
     if ok:
         assert getattr(TrainConfig(**options), name) == value

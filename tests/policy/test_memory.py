@@ -64,25 +64,12 @@ def test_the_training_wrapper_appends_the_same_features_the_simulator_state_give
 
 
 def test_a_model_with_memory_plays_whole_incidents_in_the_simulator_the_same_in_any_batch():
-    from asi_design.policy.model import ShooterModel
     from asi_design.policy.train import training_worlds
     from asi_design.shooters.ppo import PPOShooter
     from asi_design.sim import SimConfig, run_episodes
+    from tests.policy._models import random_model
 
-    d = SimConfig().obs_dim + MemoryMap().dim
-    rng = np.random.default_rng(5)
-    layers = (
-        (rng.normal(size=(16, d)).astype(np.float32), np.zeros(16, np.float32)),
-        (rng.normal(size=(5, 16)).astype(np.float32), np.zeros(5, np.float32)),
-    )
-    model = ShooterModel(
-        layers=layers,
-        obs_mean=np.zeros(d, np.float32),
-        obs_var=np.ones(d, np.float32),
-        clip_obs=10.0,
-        epsilon=1e-8,
-        meta={"memory_map": MemoryMap().to_dict()},
-    )
+    model = random_model(MemoryMap(), seed=5)
     world = training_worlds(1)[0]
     cfg = SimConfig.preset("default", response_time=30.0)
     a = run_episodes(world, PPOShooter(model), n_runs=6, seed=2, config=cfg)

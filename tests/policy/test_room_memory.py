@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -159,12 +160,13 @@ def test_a_run_with_rooms_starts_from_a_model_without_them():
 def test_going_on_from_a_model_with_portals_without_them_says_what_to_add(tmp_path, capsys):
     from asi_design.cli import main
 
-    argv = ["train", "--init-from", "shipped", "--memory-map", "--memory-sight", "--memory-stairs", "--memory-rooms"]
+    aimed = str(Path(__file__).resolve().parents[1] / "data" / "shooter_aimed")  # the tenth stage: portals alone
+    argv = ["train", "--init-from", aimed, "--memory-map", "--memory-sight", "--memory-stairs", "--memory-rooms"]
     argv += ["--steps", "2048", "--n-envs", "16", "--layouts", "2", "--out", str(tmp_path / "run"), "--quiet"]
     assert main(argv) != 0
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == (
-        "asi-design: error: shipped model: it aims its room values along the walk's openings; add --room-portals "
+        f"asi-design: error: {aimed}: it aims its room values along the walk's openings; add --room-portals "
         "to go on training it (without it the same values would point elsewhere)"
     )
     assert not (tmp_path / "run" / "shooter.json").exists()
@@ -172,34 +174,19 @@ def test_going_on_from_a_model_with_portals_without_them_says_what_to_add(tmp_pa
 
 @pytest.mark.parametrize("portals", [False, True])
 def test_a_model_with_rooms_plays_whole_incidents_the_same_in_any_batch(portals):
-    from asi_design.policy.model import ShooterModel
     from asi_design.policy.train import training_worlds
     from asi_design.shooters.ppo import PPOShooter
     from asi_design.sim import SimConfig, run_episodes
+    from tests.policy._models import random_model
 
     spec = MemoryMap(visits=True, sight=True, rooms=True, room_portals=portals)
-    d = SimConfig().obs_dim + spec.dim
-    rng = np.random.default_rng(5)
-    w1 = np.zeros((16, d), np.float32)
-    w1[:, -ROOM_VALUES:] = rng.normal(size=(16, ROOM_VALUES)) * 3  # only the rooms steer it
-    layers = (
-        (w1, np.zeros(16, np.float32)),
-        (rng.normal(size=(5, 16)).astype(np.float32), np.zeros(5, np.float32)),
-    )
-    model = ShooterModel(
-        layers=layers,
-        obs_mean=np.zeros(d, np.float32),
-        obs_var=np.ones(d, np.float32),
-        clip_obs=10.0,
-        epsilon=1e-8,
-        meta={"memory_map": spec.to_dict()},
-    )
+    model = random_model(spec, seed=5, steer=ROOM_VALUES)  # only the rooms steer it
     world = training_worlds(1)[0]
     cfg = SimConfig.preset("default", response_time=30.0)
     a = run_episodes(world, PPOShooter(model), n_runs=6, seed=2, config=cfg)
     b = run_episodes(world, PPOShooter(model), n_runs=6, seed=2, config=cfg, n_envs=2)
     assert [r.to_dict() for r in a] == [r.to_dict() for r in b]
     # and the rooms do steer it: a model reading them differently walks elsewhere
-    w1[:, -ROOM_VALUES:] *= -1
+    model.layers[0][0][:, -ROOM_VALUES:] *= -1
     c = run_episodes(world, PPOShooter(model), n_runs=6, seed=2, config=cfg)
     assert [r.to_dict() for r in a] != [r.to_dict() for r in c]

@@ -174,6 +174,7 @@ def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp
             "--memory-stairs",
             "--memory-rooms",
             "--room-portals",
+            "--sight-walk",
             "--steps",
             "2048",
             "--n-envs",
@@ -276,20 +277,33 @@ def test_the_shipped_model_is_the_last_stage_of_the_example_that_rebuilds_it():
     last = example.AIMED[-1]
     cfg = example.stage_config(last, meta["train_config"]["init_from"])
     assert meta["train_config"] == cfg.to_dict()  # the example's last stage, every setting
-    assert meta["memory_map"]["room_portals"] and meta["memory_map"]["rooms"] and meta["memory_map"]["stairs"]
+    memory = meta["memory_map"]
+    assert memory["sight_walk"] and memory["room_portals"] and memory["rooms"] and memory["stairs"]
     for option in (
         "--room-portals",
+        "--sight-walk",
         f"--curriculum {last.curriculum}",
         f"--layouts {last.layouts}",
         f"--steps {last.steps}",
     ):
         assert option + " " in meta["command"], option
-    # the first aimed stage began from the ninth, kept in the repository: the same weights, bit for bit
-    first = load_model(example.STAGE9_KEPT) if len(example.AIMED) == 1 else None
-    if first is not None:
-        assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE9_KEPT)
-        assert meta["init_from"]["steps"] == first.meta["steps"]
+    # it began from the tenth stage, kept in the repository: the same weights, bit for bit
+    assert len(example.AIMED) == 2
+    assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE10_KEPT)
+    assert meta["init_from"]["steps"] == load_model(example.STAGE10_KEPT).meta["steps"]
     assert meta["obs_dim"] == 38 + 30 + 9 + 9
+
+
+def test_the_tenth_stage_kept_in_the_repository_began_from_the_ninth():
+    from asi_design.policy.adapted import weights_sha256
+
+    example = _example()
+    meta = load_model(example.STAGE10_KEPT).meta
+    cfg = example.stage_config(example.AIMED[0], meta["train_config"]["init_from"])
+    assert meta["train_config"] == cfg.to_dict()  # the example's tenth stage, every setting
+    assert meta["memory_map"]["room_portals"] and "sight_walk" not in meta["memory_map"]
+    assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE9_KEPT)
+    assert meta["init_from"]["steps"] == load_model(example.STAGE9_KEPT).meta["steps"]
 
 
 def test_the_third_stage_less_its_stair_inputs_is_the_model_its_stairs_were_trained_on(tmp_path):
