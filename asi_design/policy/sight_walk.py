@@ -109,7 +109,7 @@ def kept_aim(
             x, y, ax, ay, 0.0, flags, lock, off, ny, nx, cell, x0, y0, t, _SPACING
         ):
             return ax, ay
-    ax, ay = sight_aim(x, y, sx, sy, flags, lock, off, ny, nx, cell, x0, y0, t, reach, look, work)
+    ax, ay = _walk_aim(x, y, sx, sy, flags, lock, off, ny, nx, cell, x0, y0, t, reach, look, work)
     kept[e, 0], kept[e, 1], kept[e, 2], kept[e, 3] = ax, ay, sx, sy
     kept_step[e] = step
     return ax, ay
@@ -121,9 +121,15 @@ def sight_aim(x, y, sx, sy, flags, lock, off, ny, nx, cell, x0, y0, t, reach, lo
 
     ``reach`` and ``look`` are in cells; ``work`` is a :class:`WalkScratch`'s ``work``. Returns ``(ax, ay)``.
     """
-    mark, g, parent, hkey, hcell, path, stamp = work
     if segment_clear(x, y, sx, sy, 0.0, flags, lock, off, ny, nx, cell, x0, y0, t, _SPACING):
         return sx, sy
+    return _walk_aim(x, y, sx, sy, flags, lock, off, ny, nx, cell, x0, y0, t, reach, look, work)
+
+
+@njit(cache=True)
+def _walk_aim(x, y, sx, sy, flags, lock, off, ny, nx, cell, x0, y0, t, reach, look, work):  # pragma: no cover
+    """:func:`sight_aim` once the straight line is known to be blocked: the search and the aim along its walk."""
+    mark, g, parent, hkey, hcell, path, stamp = work
     rs = int(math.floor((y - y0) / cell))
     cs = int(math.floor((x - x0) / cell))
     rt = int(math.floor((sy - y0) / cell))
