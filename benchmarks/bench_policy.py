@@ -26,10 +26,11 @@ met): issue 31's, PPO >= 1.2x greedy's harm on every set and >= 0.9x the insider
 and the hand-drawn family, and the insider's harm between greedy's and the oracle's on every set
 (insider / greedy >= 1, insider / oracle <= 1); and the earlier PPO >= 0.6x the oracle's. ``--adapt STEPS`` adds ``ppo-adapted``: the
 model fine-tuned on each plan before its runs (as ``asi-design evaluate --adapt`` does).
+``--deterministic`` plays ppo (and ppo-adapted) by its most likely action instead of a draw.
 
     python benchmarks/bench_policy.py [--layouts 50] [--runs 100] [--held-out-runs N] [--preset default]
                                       [--study-episode] [--shooters greedy,ppo,insider,oracle] [--model DIR]
-                                      [--adapt STEPS] [--out FILE]
+                                      [--deterministic] [--adapt STEPS] [--out FILE]
 """
 
 from __future__ import annotations
@@ -126,7 +127,7 @@ def _adapted(world, cfg, args, seed: int):
             settings={"steps": args.adapt, "seed": seed},
             progress=False,
         )
-        return PPOShooter(path=done.folder), done.info
+        return PPOShooter(path=done.folder, deterministic=args.deterministic), done.info
 
 
 def _play(plans, shooters, runs, args, episode, seed0) -> tuple[dict, list[dict]]:
@@ -197,6 +198,12 @@ def main() -> None:
         "--shooters", default="greedy,ppo,insider,oracle", help="comma-separated (default greedy,ppo,insider,oracle)"
     )
     ap.add_argument("--model", default=None, help="model file or folder for ppo (default: the shipped model)")
+    ap.add_argument(
+        "--deterministic",
+        action="store_true",
+        help="ppo takes its most likely action instead of sampling one (as it was trained and ships: "
+        "sampling; docs/shooter.md measures both)",
+    )
     ap.add_argument("--office", default="layouts/office.yaml")
     ap.add_argument("--hand-drawn", default="tests/data", help="folder of the hand-drawn plans (*.yaml)")
     ap.add_argument(
@@ -220,7 +227,10 @@ def main() -> None:
 
     episode = {"common_draws": False, **STUDY_EPISODE_RULES} if args.study_episode else {}
     names = [s.strip() for s in args.shooters.split(",") if s.strip()]
-    shooters = {n: PPOShooter(path=args.model) if n == "ppo" else get_shooter(n) for n in names}
+    shooters = {
+        n: PPOShooter(path=args.model, deterministic=args.deterministic) if n == "ppo" else get_shooter(n)
+        for n in names
+    }
     held_runs = args.runs if args.held_out_runs is None else args.held_out_runs
     t0 = time.perf_counter()
     held = [generate_plan(HELD_OUT_SEED + i) for i in range(args.layouts)]
@@ -236,6 +246,7 @@ def main() -> None:
         "adapt_steps": args.adapt,
         "model": ppo.meta.get("command") if ppo else None,
         "model_steps": ppo.meta.get("steps") if ppo else None,
+        "deterministic": bool(args.deterministic),
         "held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + args.layouts - 1],
         "hand_drawn": [p.name for p in drawn],
         "sets": {},
