@@ -1,6 +1,6 @@
 """Rebuild the shipped shooter model (``asi_design/models/shooter.npz``, ``.pt``, ``.json``, ``.policy.npz``).
 
-Ten stages, as the shipped model was made (docs/shooter.md):
+Twelve stages, as the shipped model was made (docs/shooter.md):
 
 1. **40 M steps without memory** (``asi-design train --steps 40000000``): ``TrainConfig``'s
    defaults, the study's Table 1 settings, the ``default`` preset's own incident (armed response
@@ -41,7 +41,11 @@ Ten stages, as the shipped model was made (docs/shooter.md):
     model shipped before the sight walk, kept as ``tests/data/shooter_aimed``);
 11. **10 M steps on the ``storeys`` curriculum from stage 10 with the sighting aimed along the
     walk** (``--sight-walk``: round the counters and desks the rays see over, where the straight
-    line to the person last seen is blocked).
+    line to the person last seen is blocked; the model shipped before the ray walk, kept as
+    ``tests/data/shooter_walked``);
+12. **10 M steps on the ``storeys`` curriculum from stage 11 with the rays read as the walk sees
+    them** (``--ray-walk``: a ray that sees a person over furniture the shooter cannot walk
+    through reads as the furniture in the way), seed 1.
 
 Then copies the model, its full policy and the learning curve of the stages into the package
 and docs. ``--stage1 DIR`` skips stage 1 and starts from a model already trained; ``--stage2
@@ -53,10 +57,12 @@ fourth stage, ``tests/data/shooter_rooms``, whose weights' hash the fifth record
 start); ``--stage9 DIR`` skips stages 1-9 (``taught``: the ninth stage, ``tests/data/shooter_taught``,
 whose weights' hash the tenth records as its start); ``--stage10 DIR`` skips stages 1-10
 (``aimed``: the tenth stage, ``tests/data/shooter_aimed``, whose weights' hash the eleventh
-records as its start). Stages 5-9 take about 45 minutes on one core, the tenth about 17, the
-eleventh 12-17. Run from the repository:
+records as its start); ``--stage11 DIR`` skips stages 1-11 (``walked``: the eleventh stage,
+``tests/data/shooter_walked``, whose weights' hash the twelfth records as its start). Stages
+5-9 take about 45 minutes on one core, the tenth about 17, the eleventh and the twelfth 12-17
+each. Run from the repository:
 
-    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--stage9 DIR] [--stage10 DIR] [--no-install]
+    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--stage9 DIR] [--stage10 DIR] [--stage11 DIR] [--no-install]
 """
 
 from __future__ import annotations
@@ -95,6 +101,7 @@ class Later(NamedTuple):
     checkpoint_every: int
     portals: bool = False  # the room values aimed along the walk's openings (--room-portals)
     walk: bool = False  # the sighting aimed along the walk round furniture (--sight-walk)
+    rays: bool = False  # the rays read as the furniture in front of people it cannot walk to (--ray-walk)
 
 
 #: Stage 4: the room values added to stage 3, every weight trained on one-storey plans.
@@ -108,13 +115,15 @@ LATER = (
     Later("stage9", 5_000_000, "buildings", 40, 2, 5_000_000),
 )
 
-#: Stage 10 on, from stage 9: the room values aimed along the walk, then the sighting too (the last is shipped).
+#: Stage 10 on, from stage 9: the room values aimed along the walk, then the sighting, then the rays (the last is shipped).
 AIMED = (
     Later("stage10", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True),
     Later("stage11", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True, walk=True),
+    Later("stage12", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True, walk=True, rays=True),
 )
 STAGE9_KEPT = ROOT / "tests" / "data" / "shooter_taught"  # the ninth stage, shipped before the portals
 STAGE10_KEPT = ROOT / "tests" / "data" / "shooter_aimed"  # the tenth stage, shipped before the sight walk
+STAGE11_KEPT = ROOT / "tests" / "data" / "shooter_walked"  # the eleventh stage, shipped before the ray walk
 
 
 def _joined_progress(stages: list[Path], out: Path) -> list[int]:
@@ -154,10 +163,15 @@ def main() -> None:
     ap.add_argument(
         "--stage10", default=None, metavar="DIR", help="a stage-10 model already trained, or 'aimed' (skips 1-10)"
     )
+    ap.add_argument(
+        "--stage11", default=None, metavar="DIR", help="a stage-11 model already trained, or 'walked' (skips 1-11)"
+    )
     ap.add_argument("--no-install", action="store_true", help="do not copy the model into asi_design/models/")
     args = ap.parse_args()
     out = Path(args.out)
-    if args.stage10:
+    if args.stage11:
+        model = _later_stages(out, STAGE11_KEPT if args.stage11 == "walked" else Path(args.stage11), AIMED[2:])
+    elif args.stage10:
         model = _later_stages(out, STAGE10_KEPT if args.stage10 == "aimed" else Path(args.stage10), AIMED[1:])
     elif args.stage9:
         model = _aimed(out, STAGE9_KEPT if args.stage9 == "taught" else Path(args.stage9))
@@ -185,7 +199,7 @@ def _through_stage9(args, out: Path) -> Path:
 
 
 def _aimed(out: Path, stage9: Path) -> Path:
-    """Stage 10 on: the room values aimed along the walk, then the sighting, PPO from stage 9; returns the last model."""
+    """Stage 10 on: the room values aimed along the walk, then the sighting, then the rays, PPO from stage 9; returns the last model."""
     return _later_stages(out, stage9, AIMED)
 
 
@@ -259,6 +273,7 @@ def stage_config(later: Later, init_from: str) -> TrainConfig:
         memory_rooms=True,
         room_portals=later.portals,
         sight_walk=later.walk,
+        ray_walk=later.rays,
         checkpoint_every=later.checkpoint_every,
         torch_threads=1,
         **({} if later.curriculum == "mixed" else {"curriculum": later.curriculum, "layouts": later.layouts}),
@@ -269,7 +284,12 @@ def stage_command(later: Later, init_from: str, out: Path) -> str:
     """The ``asi-design train`` command :func:`stage_config` stands for, as the model records it."""
     where = "" if later.curriculum == "mixed" else f"--curriculum {later.curriculum} --layouts {later.layouts} "
     memory = " ".join(
-        [*MEMORY, *(["--room-portals"] if later.portals else []), *(["--sight-walk"] if later.walk else [])]
+        [
+            *MEMORY,
+            *(["--room-portals"] if later.portals else []),
+            *(["--sight-walk"] if later.walk else []),
+            *(["--ray-walk"] if later.rays else []),
+        ]
     )
     return (
         f"asi-design train --init-from {init_from} {memory} {where}--steps {later.steps} "

@@ -98,6 +98,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "seen, aim the sighting's direction along the shortest walk there (asi_design.policy.sight_walk)",
     )
     p.add_argument(
+        "--ray-walk",
+        action="store_true",
+        default=d.ray_walk,
+        help="with a memory: a ray that sees a person the shooter cannot walk to in a straight line (a "
+        "counter or a locked door between them) reads as the furniture in the way (asi_design.policy.ray_walk)",
+    )
+    p.add_argument(
         "--tune",
         choices=("all", "new-inputs"),
         default=d.tune,
@@ -178,6 +185,7 @@ def _run(args: argparse.Namespace) -> int:
         memory_rooms=args.memory_rooms,
         room_portals=args.room_portals,
         sight_walk=args.sight_walk,
+        ray_walk=args.ray_walk,
         tune=args.tune,
         init_from=args.init_from,
         checkpoint_every=args.checkpoint_every,

@@ -164,6 +164,12 @@ class TrainConfig:
         default=False,
         metadata=flag(doc="... the sighting's direction aimed along the walk round furniture (MemoryMap.sight_walk)"),
     )
+    ray_walk: bool = field(
+        default=False,
+        metadata=flag(
+            doc="... the rays read as the furniture in front of people it cannot walk to (MemoryMap.ray_walk)"
+        ),
+    )
     tune: str = field(
         default="all",
         metadata=choice(
@@ -207,6 +213,8 @@ class TrainConfig:
             raise ConfigError("train: --room-portals aims the room values: it needs --memory-rooms")
         if self.sight_walk and not self.memory_sight:
             raise ConfigError("train: --sight-walk aims the sighting's direction: it needs --memory-sight")
+        if self.ray_walk and not self.memory_sight:
+            raise ConfigError("train: --ray-walk reads the rays beside the sighting: it needs --memory-sight")
         if self.memory() is not None and self.frame_stack > 1:
             raise ConfigError(
                 "train: a memory (visit map or sight) and a frame stack together are not supported; choose one"
@@ -241,6 +249,7 @@ class TrainConfig:
             rooms=self.memory_rooms,
             room_portals=self.room_portals,
             sight_walk=self.sight_walk,
+            ray_walk=self.ray_walk,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -259,6 +268,7 @@ _LATER_FIELDS = (
     "memory_rooms",
     "room_portals",
     "sight_walk",
+    "ray_walk",
     "tune",
 )  # omitted from to_dict at their defaults (stored hashes stay)
 _DEFAULTS = {f.name: f.default for f in dataclasses.fields(TrainConfig)}

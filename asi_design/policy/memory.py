@@ -18,7 +18,10 @@ in sight forgets the point (whoever was seen there has most likely just been har
 the ray sensor reported goes in: the shooter never learns of an occupant it did not see.
 With ``MemoryMap.sight_walk`` the two direction values aim along the walk to that point where a
 counter or a desk blocks the straight line (:mod:`asi_design.policy.sight_walk`); their length
-stays the straight distance's.
+stays the straight distance's. With ``MemoryMap.ray_walk`` a ray that sees a person the shooter
+cannot walk to in a straight line (a counter or a locked door between them) reads, in the
+network's input, as the furniture in the way (:mod:`asi_design.policy.ray_walk`); the memory
+reads the sensor as it was.
 
 With ``MemoryMap.stairs`` (on a building of several storeys) nine more values say where the
 stairs are, as an attacker who knows the building knows (:mod:`asi_design.world.stair_sense`):
@@ -51,6 +54,7 @@ from weakref import WeakKeyDictionary
 import numpy as np
 from numba import njit
 
+from asi_design.policy.ray_walk import walk_rays
 from asi_design.policy.room_memory import ROOM_VALUES, RoomMemory
 from asi_design.policy.sight_walk import WALK_LOOK, WALK_REACH, WalkScratch, kept_aim
 from asi_design.sim.config import RAY_VALUES
@@ -72,7 +76,9 @@ class MemoryMap:
     (see the module docstring); ``room_portals`` aims the room values' directions along the
     walk's openings (:class:`~asi_design.policy.room_memory.RoomMemory`; models before it have
     no such key: off), ``sight_walk`` the sighting's direction along the walk round furniture
-    (:mod:`~asi_design.policy.sight_walk`; off for models before it).
+    (:mod:`~asi_design.policy.sight_walk`; off for models before it), ``ray_walk`` the network's
+    rays at the furniture in front of a person it cannot walk to (:mod:`~asi_design.policy.ray_walk`;
+    off for models before it).
     """
 
     size: int = 5
@@ -89,6 +95,7 @@ class MemoryMap:
     room_range: float = 50.0
     room_portals: bool = False
     sight_walk: bool = False
+    ray_walk: bool = False
 
     def __post_init__(self) -> None:
         if self.size < 1 or self.size % 2 == 0:
@@ -111,6 +118,8 @@ class MemoryMap:
             raise ValueError("room portals aim the room values: they need the rooms")
         if self.sight_walk and not self.sight:
             raise ValueError("the sight walk aims the sighting's direction: it needs the sight memory")
+        if self.ray_walk and not self.sight:
+            raise ValueError("the ray walk reads the rays beside the sighting: it needs the sight memory")
 
     @property
     def dim(self) -> int:
@@ -148,6 +157,10 @@ class MemoryMap:
         """This memory with the sighting's direction a straight line: what a model before the sight walk read."""
         return dataclasses.replace(self, sight_walk=False)
 
+    def without_ray_walk(self) -> MemoryMap:
+        """This memory with the rays as the sensor gives them: what a model before the ray walk read."""
+        return dataclasses.replace(self, ray_walk=False)
+
     @property
     def low(self) -> np.ndarray:
         """Lower bounds of the features (the ahead/right values of the sighting and the stairs can be negative)."""
@@ -172,6 +185,8 @@ class MemoryMap:
             del d["room_portals"]
         if not self.sight_walk:
             del d["sight_walk"]
+        if not self.ray_walk:
+            del d["ray_walk"]
         return d
 
     @classmethod
@@ -199,6 +214,8 @@ class VisitMemory:
         self._scratch = _NO_SCRATCH
         self._rooms = RoomMemory(self.n_envs, spec.room_range, portals=spec.room_portals) if spec.rooms else None
         self._inputs = np.zeros((0, 0), np.float32)  # inputs(): the observation with the features after it
+        self._ray_cfg: Any = None
+        self._ray_args: tuple = ()
 
     def features(self, world, step: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:
         """Float32 ``(n_envs, dim)`` for the state ``world`` (a ``WorldView``) at ``step`` (per env).
@@ -270,7 +287,38 @@ class VisitMemory:
             self._inputs = np.zeros((n, d + self.spec.dim), np.float32)
         self._inputs[:, :d] = obs
         self.features_into(world, step, obs, self._inputs[:, d:])
+        self.walk_rays_into(self._inputs, world, step)
         return self._inputs
+
+    def walk_rays_into(self, x: np.ndarray, world, step: np.ndarray) -> int:
+        """With ``ray_walk``, rewrite the rays at the start of ``x`` (the network's input, float32, one
+        row per env) as :func:`~asi_design.policy.ray_walk.walk_rays` does; call it after the
+        features, which read the sensor as it was. Returns how many rays it rewrote (0 without it)."""
+        if not self.spec.ray_walk:
+            return 0
+        cfg, pool = world.config, world.pool
+        if self._ray_cfg is not cfg:
+            self._ray_args = (
+                int(cfg.n_rays),
+                RAY_VALUES,
+                np.radians(np.asarray(cfg.ray_angles_deg, np.float64)),
+                float(cfg.ray_length),
+            )
+            self._ray_cfg = cfg
+        return int(
+            walk_rays(
+                x,
+                *self._ray_args,
+                np.asarray(world.shooter, np.float64),
+                np.asarray(world.layout, np.int64),
+                pool.lay_i,
+                np.asarray(pool.lay_f, np.float64),
+                pool.cell_flags,
+                pool.cell_lock,
+                np.asarray(step, np.int64),
+                float(cfg.dt),
+            )
+        )
 
     def _config_args(self, cfg) -> tuple:
         """The kernel's arguments from the spec and ``cfg`` (the state's config), kept while ``cfg`` is the same."""

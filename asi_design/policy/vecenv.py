@@ -116,7 +116,9 @@ class MemoryVecEnv(VecEnvWrapper):
     """A :class:`ShooterVecEnv` whose observations end with the shooter's visit memory (:mod:`asi_design.policy.memory`).
 
     ``infos[i]["terminal_observation"]`` gets the memory of the step before the episode ended
-    (its own grid is cleared for the next episode by then).
+    (its own grid is cleared for the next episode by then), and with ``MemoryMap.ray_walk`` its
+    rays as the sensor gave them (the state they would be read against is gone; only a truncated
+    episode's value estimate reads them).
     """
 
     def __init__(self, venv: ShooterVecEnv, spec: MemoryMap = MemoryMap()):
@@ -130,7 +132,9 @@ class MemoryVecEnv(VecEnvWrapper):
     def _with_memory(self, obs: np.ndarray) -> np.ndarray:
         state = self.venv.sim.policy_state
         self._last = self.memory.features(state.world, state.episode_step, obs)
-        return np.concatenate([obs, self._last], axis=1)
+        x = np.concatenate([obs, self._last], axis=1)
+        self.memory.walk_rays_into(x, state.world, state.episode_step)
+        return x
 
     def reset(self) -> np.ndarray:
         return self._with_memory(self.venv.reset())

@@ -147,25 +147,30 @@ def warm_start(
 
 
 _AIMS = (
-    ("room_portals", "--room-portals", "its room values along the walk's openings"),
-    ("sight_walk", "--sight-walk", "its sighting along the walk round furniture"),
+    ("room_portals", "--room-portals", "aims its room values along the walk's openings"),
+    ("sight_walk", "--sight-walk", "aims its sighting along the walk round furniture"),
+    ("ray_walk", "--ray-walk", "reads its rays as the walk sees them"),
 )
 
 
 def _check_aims(name: str, base, memory) -> None:
     """A one-line error where the run's memory is the base's less some of its aims (the same values,
-    which would then point elsewhere): what to add to go on training it."""
+    which would then say something else): what to add to go on training it."""
     if base is None or memory is None:
         return
     lost = [(flag, what) for field, flag, what in _AIMS if getattr(base, field) and not getattr(memory, field)]
     plain = {field: False for field, _, _ in _AIMS}
     if lost and dataclasses.replace(base, **plain) == dataclasses.replace(memory, **plain):
-        aims = " and ".join(what for _, what in lost)
+        phrases = [what for _, what in lost]
+        for i in range(len(phrases) - 1, 0, -1):  # "aims A and aims B" reads "aims A and B"
+            verb = phrases[i].split(" ", 1)[0]
+            if phrases[i - 1].split(" ", 1)[0] == verb:
+                phrases[i] = phrases[i].split(" ", 1)[1]
         flags = " and ".join(flag for flag, _ in lost)
         them = "them" if len(lost) > 1 else "it"
         raise ModelError(
-            f"{name}: it aims {aims}; add {flags} to go on training it "
-            f"(without {them} the same values would point elsewhere)"
+            f"{name}: it {' and '.join(phrases)}; add {flags} to go on training it "
+            f"(without {them} the same inputs would say something else)"
         )
 
 
@@ -183,6 +188,8 @@ def _prefixes(memory) -> tuple:
         out.append(memory.without_portals())
     if memory.sight_walk:
         out += [m.without_sight_walk() for m in list(out) if m is not None]
+    if memory.ray_walk:
+        out += [m.without_ray_walk() for m in list(out) if m is not None]
     return tuple(out)
 
 

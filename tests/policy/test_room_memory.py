@@ -167,7 +167,7 @@ def test_going_on_from_a_model_with_portals_without_them_says_what_to_add(tmp_pa
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == (
         f"asi-design: error: {aimed}: it aims its room values along the walk's openings; add --room-portals "
-        "to go on training it (without it the same values would point elsewhere)"
+        "to go on training it (without it the same inputs would say something else)"
     )
     assert not (tmp_path / "run" / "shooter.json").exists()
 

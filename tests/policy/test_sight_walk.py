@@ -121,19 +121,26 @@ def test_the_sight_values_turn_round_the_counter_and_keep_their_length(pool):
             assert np.array_equal(a, b)
 
 
-def test_the_flag_needs_the_sight_and_old_records_stay_as_written():
+@pytest.mark.parametrize(
+    ("field", "says"),
+    [
+        ("sight_walk", "--sight-walk aims the sighting's direction"),
+        ("ray_walk", "--ray-walk reads the rays beside the sighting"),  # asi_design.policy.ray_walk
+    ],
+)
+def test_the_flag_needs_the_sight_and_old_records_stay_as_written(field, says):
     with pytest.raises(ValueError, match="needs the sight memory"):
-        MemoryMap(rooms=True, sight_walk=True)
-    walked = MemoryMap(visits=True, sight=True, sight_walk=True)
-    assert "sight_walk" not in MemoryMap(visits=True, sight=True).to_dict()
-    assert MemoryMap.from_dict(walked.to_dict()) == walked and walked.without_sight_walk() == MemoryMap(sight=True)
-    with pytest.raises(
-        AsiDesignError, match=r"^train: --sight-walk aims the sighting's direction: it needs --memory-sight$"
-    ):
-        TrainConfig(memory_map=True, sight_walk=True)
-    config = TrainConfig(memory_sight=True, sight_walk=True)
-    assert config.memory().sight_walk and config.to_dict()["sight_walk"] is True
-    assert "sight_walk" not in TrainConfig(memory_sight=True).to_dict()
+        MemoryMap(rooms=True, **{field: True})
+    walked = MemoryMap(visits=True, sight=True, **{field: True})
+    assert field not in MemoryMap(visits=True, sight=True).to_dict()
+    without = getattr(walked, f"without_{field}")()
+    assert MemoryMap.from_dict(walked.to_dict()) == walked and without == MemoryMap(sight=True)
+    assert walked.dim == without.dim  # the same values, aimed or read otherwise
+    with pytest.raises(AsiDesignError, match=rf"^train: {says}: it needs --memory-sight$"):
+        TrainConfig(memory_map=True, **{field: True})
+    config = TrainConfig(memory_sight=True, **{field: True})
+    assert getattr(config.memory(), field) and config.to_dict()[field] is True
+    assert field not in TrainConfig(memory_sight=True).to_dict()
 
 
 def test_a_model_that_walks_to_its_sightings_plays_whole_incidents_the_same_in_any_batch():
@@ -160,15 +167,20 @@ def test_a_model_that_walks_to_its_sightings_plays_whole_incidents_the_same_in_a
     ("flags", "says"),
     [
         (
-            ["--room-portals"],
+            ["--room-portals", "--sight-walk"],
+            "it reads its rays as the walk sees them; add --ray-walk to go on training it "
+            "(without it the same inputs would say something else)",
+        ),
+        (
+            ["--room-portals", "--ray-walk"],
             "it aims its sighting along the walk round furniture; add --sight-walk to go on training it "
-            "(without it the same values would point elsewhere)",
+            "(without it the same inputs would say something else)",
         ),
         (
             [],
-            "it aims its room values along the walk's openings and its sighting along the walk round furniture; "
-            "add --room-portals and --sight-walk to go on training it (without them the same values would point "
-            "elsewhere)",
+            "it aims its room values along the walk's openings and its sighting along the walk round furniture "
+            "and reads its rays as the walk sees them; add --room-portals and --sight-walk and --ray-walk to go "
+            "on training it (without them the same inputs would say something else)",
         ),
     ],
 )

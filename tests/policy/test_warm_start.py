@@ -175,6 +175,7 @@ def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp
             "--memory-rooms",
             "--room-portals",
             "--sight-walk",
+            "--ray-walk",
             "--steps",
             "2048",
             "--n-envs",
@@ -278,32 +279,41 @@ def test_the_shipped_model_is_the_last_stage_of_the_example_that_rebuilds_it():
     cfg = example.stage_config(last, meta["train_config"]["init_from"])
     assert meta["train_config"] == cfg.to_dict()  # the example's last stage, every setting
     memory = meta["memory_map"]
-    assert memory["sight_walk"] and memory["room_portals"] and memory["rooms"] and memory["stairs"]
+    assert memory["ray_walk"] and memory["sight_walk"] and memory["room_portals"] and memory["rooms"]
     for option in (
         "--room-portals",
         "--sight-walk",
+        "--ray-walk",
         f"--curriculum {last.curriculum}",
         f"--layouts {last.layouts}",
         f"--steps {last.steps}",
+        f"--seed {last.seed}",
     ):
         assert option + " " in meta["command"], option
-    # it began from the tenth stage, kept in the repository: the same weights, bit for bit
-    assert len(example.AIMED) == 2
-    assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE10_KEPT)
-    assert meta["init_from"]["steps"] == load_model(example.STAGE10_KEPT).meta["steps"]
+    # it began from the eleventh stage, kept in the repository: the same weights, bit for bit
+    assert len(example.AIMED) == 3
+    assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE11_KEPT)
+    assert meta["init_from"]["steps"] == load_model(example.STAGE11_KEPT).meta["steps"]
     assert meta["obs_dim"] == 38 + 30 + 9 + 9
 
 
-def test_the_tenth_stage_kept_in_the_repository_began_from_the_ninth():
+@pytest.mark.parametrize(
+    ("kept", "stage", "before", "has", "lacks"),
+    [
+        ("STAGE11_KEPT", 1, "STAGE10_KEPT", "sight_walk", "ray_walk"),  # the eleventh, from the kept tenth
+        ("STAGE10_KEPT", 0, "STAGE9_KEPT", "room_portals", "sight_walk"),  # the tenth, from the kept ninth
+    ],
+)
+def test_each_stage_kept_in_the_repository_began_from_the_one_kept_before_it(kept, stage, before, has, lacks):
     from asi_design.policy.adapted import weights_sha256
 
     example = _example()
-    meta = load_model(example.STAGE10_KEPT).meta
-    cfg = example.stage_config(example.AIMED[0], meta["train_config"]["init_from"])
-    assert meta["train_config"] == cfg.to_dict()  # the example's tenth stage, every setting
-    assert meta["memory_map"]["room_portals"] and "sight_walk" not in meta["memory_map"]
-    assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE9_KEPT)
-    assert meta["init_from"]["steps"] == load_model(example.STAGE9_KEPT).meta["steps"]
+    meta = load_model(getattr(example, kept)).meta
+    cfg = example.stage_config(example.AIMED[stage], meta["train_config"]["init_from"])
+    assert meta["train_config"] == cfg.to_dict()  # the example's stage, every setting
+    assert meta["memory_map"][has] and lacks not in meta["memory_map"]
+    assert meta["init_from"]["weights_sha256"] == weights_sha256(getattr(example, before))
+    assert meta["init_from"]["steps"] == load_model(getattr(example, before)).meta["steps"]
 
 
 def test_the_third_stage_less_its_stair_inputs_is_the_model_its_stairs_were_trained_on(tmp_path):
