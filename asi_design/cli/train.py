@@ -105,6 +105,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "counter or a locked door between them) reads as the furniture in the way (asi_design.policy.ray_walk)",
     )
     p.add_argument(
+        "--furniture-rays",
+        action="store_true",
+        default=d.furniture_rays,
+        help="with --memory-sight: every ray that passes over furniture the shooter cannot walk through (a desk, "
+        "a counter) before what it hit reads as the furniture (asi_design.policy.ray_walk)",
+    )
+    p.add_argument(
         "--tune",
         choices=("all", "new-inputs"),
         default=d.tune,
@@ -186,6 +193,7 @@ def _run(args: argparse.Namespace) -> int:
         room_portals=args.room_portals,
         sight_walk=args.sight_walk,
         ray_walk=args.ray_walk,
+        furniture_rays=args.furniture_rays,
         tune=args.tune,
         init_from=args.init_from,
         checkpoint_every=args.checkpoint_every,

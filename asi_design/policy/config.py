@@ -170,6 +170,10 @@ class TrainConfig:
             doc="... the rays read as the furniture in front of people it cannot walk to (MemoryMap.ray_walk)"
         ),
     )
+    furniture_rays: bool = field(
+        default=False,
+        metadata=flag(doc="... every ray read as the furniture in its way (MemoryMap.furniture_rays)"),
+    )
     tune: str = field(
         default="all",
         metadata=choice(
@@ -215,6 +219,8 @@ class TrainConfig:
             raise ConfigError("train: --sight-walk aims the sighting's direction: it needs --memory-sight")
         if self.ray_walk and not self.memory_sight:
             raise ConfigError("train: --ray-walk reads the rays beside the sighting: it needs --memory-sight")
+        if self.furniture_rays and not self.memory_sight:
+            raise ConfigError("train: --furniture-rays reads the rays beside the sighting: it needs --memory-sight")
         if self.memory() is not None and self.frame_stack > 1:
             raise ConfigError(
                 "train: a memory (visit map or sight) and a frame stack together are not supported; choose one"
@@ -250,6 +256,7 @@ class TrainConfig:
             room_portals=self.room_portals,
             sight_walk=self.sight_walk,
             ray_walk=self.ray_walk,
+            furniture_rays=self.furniture_rays,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -269,6 +276,7 @@ _LATER_FIELDS = (
     "room_portals",
     "sight_walk",
     "ray_walk",
+    "furniture_rays",
     "tune",
 )  # omitted from to_dict at their defaults (stored hashes stay)
 _DEFAULTS = {f.name: f.default for f in dataclasses.fields(TrainConfig)}

@@ -78,7 +78,8 @@ class MemoryMap:
     no such key: off), ``sight_walk`` the sighting's direction along the walk round furniture
     (:mod:`~asi_design.policy.sight_walk`; off for models before it), ``ray_walk`` the network's
     rays at the furniture in front of a person it cannot walk to (:mod:`~asi_design.policy.ray_walk`;
-    off for models before it).
+    off for models before it), ``furniture_rays`` every ray so, at the furniture in its way
+    (off for models before it).
     """
 
     size: int = 5
@@ -96,6 +97,7 @@ class MemoryMap:
     room_portals: bool = False
     sight_walk: bool = False
     ray_walk: bool = False
+    furniture_rays: bool = False
 
     def __post_init__(self) -> None:
         if self.size < 1 or self.size % 2 == 0:
@@ -120,6 +122,8 @@ class MemoryMap:
             raise ValueError("the sight walk aims the sighting's direction: it needs the sight memory")
         if self.ray_walk and not self.sight:
             raise ValueError("the ray walk reads the rays beside the sighting: it needs the sight memory")
+        if self.furniture_rays and not self.sight:
+            raise ValueError("the furniture rays read the rays beside the sighting: they need the sight memory")
 
     @property
     def dim(self) -> int:
@@ -161,6 +165,10 @@ class MemoryMap:
         """This memory with the rays as the sensor gives them: what a model before the ray walk read."""
         return dataclasses.replace(self, ray_walk=False)
 
+    def without_furniture_rays(self) -> MemoryMap:
+        """This memory with only the rays that hit a person walked (if any): what a model before the furniture rays read."""
+        return dataclasses.replace(self, furniture_rays=False)
+
     @property
     def low(self) -> np.ndarray:
         """Lower bounds of the features (the ahead/right values of the sighting and the stairs can be negative)."""
@@ -187,6 +195,8 @@ class MemoryMap:
             del d["sight_walk"]
         if not self.ray_walk:
             del d["ray_walk"]
+        if not self.furniture_rays:
+            del d["furniture_rays"]
         return d
 
     @classmethod
@@ -291,10 +301,10 @@ class VisitMemory:
         return self._inputs
 
     def walk_rays_into(self, x: np.ndarray, world, step: np.ndarray) -> int:
-        """With ``ray_walk``, rewrite the rays at the start of ``x`` (the network's input, float32, one
+        """With ``ray_walk`` (or ``furniture_rays``), rewrite the rays at the start of ``x`` (the network's input, float32, one
         row per env) as :func:`~asi_design.policy.ray_walk.walk_rays` does; call it after the
         features, which read the sensor as it was. Returns how many rays it rewrote (0 without it)."""
-        if not self.spec.ray_walk:
+        if not (self.spec.ray_walk or self.spec.furniture_rays):
             return 0
         cfg, pool = world.config, world.pool
         if self._ray_cfg is not cfg:
@@ -317,6 +327,7 @@ class VisitMemory:
                 pool.cell_lock,
                 np.asarray(step, np.int64),
                 float(cfg.dt),
+                bool(self.spec.furniture_rays),
             )
         )
 

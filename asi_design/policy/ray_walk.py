@@ -16,6 +16,11 @@ remembered as before, and the simulation's harm does not read the network's inpu
 shooter still sees the person; only the policy's picture of where it can walk changes. It reads
 the plan and the rays only, as the sight walk does.
 
+With ``MemoryMap.furniture_rays`` every ray reads so, not only those that hit a person: a ray that
+passes over a desk or a counter before the wall it hit (or before its end, where it hit nothing)
+reads as an interior wall at the furniture. The rays see over such furniture, so without it the
+policy's only sign of a desk in its way is the bump flag.
+
 >>> from asi_design.policy.memory import MemoryMap
 >>> MemoryMap(sight=True, ray_walk=True).ray_walk
 True
@@ -38,9 +43,10 @@ _NEAR = 0.5  # cells short of the hit a block may lie and still be the occupant'
 
 
 @njit(cache=True, nogil=True)
-def walk_rays(obs, n_rays, ray_values, angles, ray_len, shooter, layout, lay_i, lay_f, flags, lock, step, dt):
+def walk_rays(obs, n_rays, ray_values, angles, ray_len, shooter, layout, lay_i, lay_f, flags, lock, step, dt, every):
     """Rewrite in place the occupant rays of ``obs`` (float32 ``(E, >= n_rays * ray_values)``, the
-    network's input) whose straight walk is blocked, as interior-wall hits where it is blocked.
+    network's input) whose straight walk is blocked, as interior-wall hits where it is blocked;
+    with ``every``, every ray (a miss is walked to its full length).
 
     Per ray the values are the sensor's (:data:`asi_design.sim.config.RAY_VALUES`): one-hot
     exterior wall, interior wall, occupant, then the miss flag and the distance / ``ray_len``.
@@ -56,7 +62,7 @@ def walk_rays(obs, n_rays, ray_values, angles, ray_len, shooter, layout, lay_i, 
         t = np.float64(step[e]) * dt
         for k in range(n_rays):
             b = k * ray_values
-            if obs[e, b + 2] < 0.5:
+            if not every and obs[e, b + 2] < 0.5:
                 continue
             d = np.float64(obs[e, b + 4]) * ray_len
             a = h + angles[k]
@@ -65,8 +71,10 @@ def walk_rays(obs, n_rays, ray_values, angles, ray_len, shooter, layout, lay_i, 
             at = d * i / n
             if i == 0 or at >= d - _NEAR * cell:
                 continue
+            obs[e, b] = 0.0
             obs[e, b + 1] = 1.0
             obs[e, b + 2] = 0.0
+            obs[e, b + 3] = 0.0
             obs[e, b + 4] = min(at / ray_len, 1.0)
             rewritten += 1
     return rewritten

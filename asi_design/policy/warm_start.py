@@ -150,6 +150,7 @@ _AIMS = (
     ("room_portals", "--room-portals", "aims its room values along the walk's openings"),
     ("sight_walk", "--sight-walk", "aims its sighting along the walk round furniture"),
     ("ray_walk", "--ray-walk", "reads its rays as the walk sees them"),
+    ("furniture_rays", "--furniture-rays", "reads every ray at the furniture in its way"),
 )
 
 
@@ -190,6 +191,8 @@ def _prefixes(memory) -> tuple:
         out += [m.without_sight_walk() for m in list(out) if m is not None]
     if memory.ray_walk:
         out += [m.without_ray_walk() for m in list(out) if m is not None]
+    if memory.furniture_rays:
+        out += [m.without_furniture_rays() for m in list(out) if m is not None]
     return tuple(out)
 
 

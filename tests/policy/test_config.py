@@ -51,6 +51,7 @@ TRAIN_RANGES = {
     "room_portals": FLAG,
     "sight_walk": FLAG,
     "ray_walk": FLAG,
+    "furniture_rays": FLAG,
     "tune": {**_r("choice"), "options": ("all", "new-inputs")},
     "init_from": _r("text", opt=True),
     "init_warmup": _r("whole", 0, opt=True),
@@ -78,6 +79,7 @@ def test_every_train_range_is_enforced_at_its_bounds(name, value, ok):
         "room_portals": {"memory_rooms": True},
         "sight_walk": {"memory_sight": True},
         "ray_walk": {"memory_sight": True},
+        "furniture_rays": {"memory_sight": True},
     }
     options = BASE | {name: value} | needs.get(name, {})
     if ok:

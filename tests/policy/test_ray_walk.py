@@ -32,9 +32,10 @@ def _world(pool, shooter, hits, *, kinds=None, t=0.0):  # noqa: F811 - the fixtu
     return world, obs, np.array([int(round(t / cfg.dt))])
 
 
-def _walked(pool, world, obs, step):  # noqa: F811
+def _walked(pool, world, obs, step, **rays):  # noqa: F811
     x = obs.copy()
-    n = VisitMemory(MemoryMap(visits=False, sight=True, ray_walk=True), 1).walk_rays_into(x, world, step)
+    spec = MemoryMap(visits=False, sight=True, **(rays or {"ray_walk": True}))
+    n = VisitMemory(spec, 1).walk_rays_into(x, world, step)
     return x, n
 
 
@@ -106,8 +107,27 @@ def test_the_kernel_counts_each_rewritten_ray_once(pool):  # noqa: F811
         pool.cell_lock,
         np.array([0, 0]),
         0.1,
+        False,
     )
     assert n == 2
     changed = np.argwhere(obs2 != before)
     assert {int(c) for c in changed[:, 1]} == {1, 2, 4} and set(changed[:, 0].tolist()) == {0, 1}
     assert math.isclose(float(obs2[0, 4]), float(obs2[1, 4]))
+
+
+def test_with_the_furniture_rays_every_ray_stops_at_the_counter(pool):  # noqa: F811
+    """A miss and a wall hit beyond the counter read as the counter; a ray with nothing in its way stays.
+
+    From (3, 5) facing +x the counter's near face is 2.5 m ahead; 45 deg to the right (toward y < 5)
+    the ray passes below the counter's lower end (y = 2) before it reaches x = 5.5."""
+    hits = [(0.0, RAY_LEN), (0.0, 6.0), (-60.0, 2.0), (0.0, 5.0)]  # miss, wall, wall short of anything, occupant
+    world, obs, step = _world(pool, (3.0, 5.0), hits, kinds=[3, 1, 1, 2])
+    only, n_only = _walked(pool, world, obs, step)  # the ray walk alone: the occupant ray only
+    x, n = _walked(pool, world, obs, step, furniture_rays=True)
+    assert n_only == 1 and n == 3
+    for k in (0, 1, 3):  # each reads an interior wall at the counter
+        b = k * RAY_VALUES
+        assert x[0, b : b + 4].tolist() == [0.0, 1.0, 0.0, 0.0], k
+        assert 2.3 <= x[0, b + 4] * RAY_LEN <= 2.6, (k, x[0, b + 4] * RAY_LEN)
+    assert np.array_equal(x[0, 2 * RAY_VALUES : 3 * RAY_VALUES], obs[0, 2 * RAY_VALUES : 3 * RAY_VALUES])
+    assert np.array_equal(x[0, 3 * RAY_VALUES : 4 * RAY_VALUES], only[0, 3 * RAY_VALUES : 4 * RAY_VALUES])

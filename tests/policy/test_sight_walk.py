@@ -126,10 +126,11 @@ def test_the_sight_values_turn_round_the_counter_and_keep_their_length(pool):
     [
         ("sight_walk", "--sight-walk aims the sighting's direction"),
         ("ray_walk", "--ray-walk reads the rays beside the sighting"),  # asi_design.policy.ray_walk
+        ("furniture_rays", "--furniture-rays reads the rays beside the sighting"),  # the same, every ray
     ],
 )
 def test_the_flag_needs_the_sight_and_old_records_stay_as_written(field, says):
-    with pytest.raises(ValueError, match="needs the sight memory"):
+    with pytest.raises(ValueError, match=r"needs? the sight memory"):
         MemoryMap(rooms=True, **{field: True})
     walked = MemoryMap(visits=True, sight=True, **{field: True})
     assert field not in MemoryMap(visits=True, sight=True).to_dict()
