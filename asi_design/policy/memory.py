@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -224,8 +224,7 @@ class VisitMemory:
         self._scratch = _NO_SCRATCH
         self._rooms = RoomMemory(self.n_envs, spec.room_range, portals=spec.room_portals) if spec.rooms else None
         self._inputs = np.zeros((0, 0), np.float32)  # inputs(): the observation with the features after it
-        self._ray_cfg: Any = None
-        self._ray_args: tuple = ()
+        self._rays = _Rays(0, RAY_VALUES, _NO_ANGLES, 0.0, 0.0)  # walk_rays_into(): set by _config_args
 
     def features(self, world, step: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:
         """Float32 ``(n_envs, dim)`` for the state ``world`` (a ``WorldView``) at ``step`` (per env).
@@ -306,19 +305,16 @@ class VisitMemory:
         features, which read the sensor as it was. Returns how many rays it rewrote (0 without it)."""
         if not (self.spec.ray_walk or self.spec.furniture_rays):
             return 0
-        cfg, pool = world.config, world.pool
-        if self._ray_cfg is not cfg:
-            self._ray_args = (
-                int(cfg.n_rays),
-                RAY_VALUES,
-                np.radians(np.asarray(cfg.ray_angles_deg, np.float64)),
-                float(cfg.ray_length),
-            )
-            self._ray_cfg = cfg
+        pool = world.pool
+        self._config_args(world.config)  # the ray geometry, kept with the sighting's (both need the sight memory)
+        rays = self._rays
         return int(
             walk_rays(
                 x,
-                *self._ray_args,
+                rays.n_rays,
+                rays.ray_values,
+                rays.angles,
+                rays.ray_len,
                 np.asarray(world.shooter, np.float64),
                 np.asarray(world.layout, np.int64),
                 pool.lay_i,
@@ -326,7 +322,7 @@ class VisitMemory:
                 pool.cell_flags,
                 pool.cell_lock,
                 np.asarray(step, np.int64),
-                float(cfg.dt),
+                rays.dt,
                 bool(self.spec.furniture_rays),
             )
         )
@@ -354,8 +350,19 @@ class VisitMemory:
                 float(spec.sight_fade),
                 float(cfg.dt),
             )
+            self._rays = _Rays(n_rays, RAY_VALUES, angles, ray_len, float(cfg.dt))
             self._cfg = cfg
         return self._cfg_args
+
+
+class _Rays(NamedTuple):
+    """The ray geometry :func:`~asi_design.policy.ray_walk.walk_rays` reads, from the same config as the sighting's."""
+
+    n_rays: int
+    ray_values: int
+    angles: np.ndarray
+    ray_len: float
+    dt: float
 
 
 _TABLES: WeakKeyDictionary = WeakKeyDictionary()

@@ -50,7 +50,7 @@ def walk_rays(obs, n_rays, ray_values, angles, ray_len, shooter, layout, lay_i, 
 
     Per ray the values are the sensor's (:data:`asi_design.sim.config.RAY_VALUES`): one-hot
     exterior wall, interior wall, occupant, then the miss flag and the distance / ``ray_len``.
-    Returns how many rays were rewritten (the tests and the docs' counts read it).
+    Returns how many rays were rewritten (the tests read it).
     """
     rewritten = 0
     for e in range(obs.shape[0]):

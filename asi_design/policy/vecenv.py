@@ -116,8 +116,8 @@ class MemoryVecEnv(VecEnvWrapper):
     """A :class:`ShooterVecEnv` whose observations end with the shooter's visit memory (:mod:`asi_design.policy.memory`).
 
     ``infos[i]["terminal_observation"]`` gets the memory of the step before the episode ended
-    (its own grid is cleared for the next episode by then), and with ``MemoryMap.ray_walk`` its
-    rays as the sensor gave them (the state they would be read against is gone; only a truncated
+    (its own grid is cleared for the next episode by then), and with ``MemoryMap.ray_walk`` or
+    ``furniture_rays`` its rays as the sensor gave them (the state they would be read against is gone; only a truncated
     episode's value estimate reads them).
     """
 
