@@ -1,7 +1,7 @@
 """What the learned shooter costs next to a scripted one: N office runs with no shooter, greedy and ppo.
 
     .venv/bin/python benchmarks/bench_policy_cost.py [--runs 100] [--repeats 5] [--jobs 1]
-                                                    [--plan layouts/office.yaml] [--numpy]   # ~1 min
+                                                    [--plan layouts/office.yaml] [--numpy] [--model DIR]   # ~1 min
 
 In one process, simulated as ``asi-design simulate PLAN --shooter NAME --runs N --jobs 1`` does
 it: the plan read and its world built once, ``SimConfig.preset("default")`` with the plan's
@@ -43,6 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--jobs", type=int, default=1, help="numba threads, as simulate --jobs (default 1)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--model", default=None, help="model file or folder for ppo (default: the shipped model)")
     ap.add_argument("--numpy", action="store_true", help="also time the numpy reference path (ppo-numpy)")
     args = ap.parse_args(argv)
 
@@ -62,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     makers = {
         "none": lambda: get_shooter("none"),
         "greedy": lambda: get_shooter("greedy"),
-        "ppo": lambda: get_shooter("ppo"),
+        "ppo": lambda: PPOShooter(path=args.model),
     }
     if args.numpy:
         makers["ppo-numpy"] = lambda: PPOShooter(compiled=False)
@@ -92,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     out = {
         "benchmark": "policy cost",
         "plan": Path(args.plan).name,
+        "model": args.model or "shipped",
         "runs": args.runs,
         "jobs": args.jobs,
         "repeats": args.repeats,

@@ -59,6 +59,7 @@ from asi_design.policy.room_memory import ROOM_VALUES, RoomMemory
 from asi_design.policy.sight_walk import WALK_LOOK, WALK_REACH, WalkScratch, kept_aim
 from asi_design.sim.config import RAY_VALUES
 from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NX, LI_NY
+from asi_design.sim.straight import clearance
 from asi_design.world.stair_sense import stair_sense
 
 __all__ = ["ROOM_VALUES", "SIGHT_VALUES", "STAIR_VALUES", "MemoryMap", "VisitMemory"]
@@ -324,6 +325,7 @@ class VisitMemory:
                 np.asarray(step, np.int64),
                 rays.dt,
                 bool(self.spec.furniture_rays),
+                clearance(pool),
             )
         )
 

@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NX, LI_NY
-from asi_design.sim.straight import first_blocked
+from asi_design.sim.straight import first_blocked_clear
 
 __all__ = ["walk_rays"]
 
@@ -43,10 +43,14 @@ _NEAR = 0.5  # cells short of the hit a block may lie and still be the occupant'
 
 
 @njit(cache=True, nogil=True)
-def walk_rays(obs, n_rays, ray_values, angles, ray_len, shooter, layout, lay_i, lay_f, flags, lock, step, dt, every):
+def walk_rays(
+    obs, n_rays, ray_values, angles, ray_len, shooter, layout, lay_i, lay_f, flags, lock, step, dt, every, clear
+):
     """Rewrite in place the occupant rays of ``obs`` (float32 ``(E, >= n_rays * ray_values)``, the
     network's input) whose straight walk is blocked, as interior-wall hits where it is blocked;
-    with ``every``, every ray (a miss is walked to its full length).
+    with ``every``, every ray (a miss is walked to its full length). ``clear`` is the pool's
+    :func:`~asi_design.sim.straight.clearance` (the same answers, fewer samples asked), or a
+    one-element array for none.
 
     Per ray the values are the sensor's (:data:`asi_design.sim.config.RAY_VALUES`): one-hot
     exterior wall, interior wall, occupant, then the miss flag and the distance / ``ray_len``.
@@ -67,7 +71,9 @@ def walk_rays(obs, n_rays, ray_values, angles, ray_len, shooter, layout, lay_i, 
             d = np.float64(obs[e, b + 4]) * ray_len
             a = h + angles[k]
             n = int(math.ceil(d / (_SPACING * cell))) + 1
-            i = first_blocked(x, y, math.cos(a) * d, math.sin(a) * d, n, flags, lock, off, ny, nx, cell, x0, y0, t)
+            i = first_blocked_clear(
+                x, y, math.cos(a) * d, math.sin(a) * d, n, flags, lock, off, ny, nx, cell, x0, y0, t, clear
+            )
             at = d * i / n
             if i == 0 or at >= d - _NEAR * cell:
                 continue

@@ -37,7 +37,7 @@ from numba import njit
 
 from asi_design.sim.pool import LF_CELL, LF_X0, LF_Y0, LI_CELL_OFF, LI_NNODES, LI_NODE_OFF, LI_NX, LI_NY
 from asi_design.sim.rooms import room_graph, room_portals
-from asi_design.sim.straight import segment_clear
+from asi_design.sim.straight import clearance, segment_clear
 
 __all__ = ["PORTAL_HOPS", "PORTAL_SPACING", "ROOM_PEOPLE", "ROOM_VALUES", "RoomMemory"]
 
@@ -47,6 +47,7 @@ PORTAL_HOPS = 6  # openings along the walk the portal aim looks at (a room is cu
 PORTAL_SPACING = 0.5  # cells between the samples of a straight walk to an opening (the corner rule holds at <= 1)
 _NO_PORTALS = np.full(1, np.nan, np.float32)
 _NO_CLOCK = np.zeros(1, np.float64)  # the kernel reads the time only for the portals' straight walks
+_NO_CLEAR = np.zeros(1, np.uint8)  # nor the clearance (asi_design.sim.straight.clearance)
 
 
 class RoomMemory:
@@ -73,8 +74,10 @@ class RoomMemory:
         if self.portals:
             openings = room_portals(pool)
             px, py = openings.x, openings.y
+            clear = clearance(pool)
         else:
             px = py = _NO_PORTALS
+            clear = _NO_CLEAR
         tsec = np.asarray(step, np.float64) * float(world.config.dt) if self.portals else _NO_CLOCK
         _rooms_kernel(
             np.asarray(step, np.int64),
@@ -96,6 +99,7 @@ class RoomMemory:
             py,
             pool.cell_flags,
             pool.cell_lock,
+            clear,
             tsec,
             self.portals,
             PORTAL_HOPS,
@@ -144,6 +148,7 @@ def _rooms_kernel(
     py,
     flags,
     lock,
+    clear,
     tsec,
     portals,
     hops,
@@ -223,15 +228,14 @@ def _rooms_kernel(
                     li,
                     here,
                     n,
-                    N,
                     table_off,
                     succ,
                     goal,
-                    noff,
                     px,
                     py,
                     flags,
                     lock,
+                    clear,
                     tsec[e],
                     lay_i,
                     lay_f,
@@ -253,7 +257,7 @@ def _rooms_kernel(
 
 @njit(cache=True)
 def _portal_aim(
-    x, y, li, here, n, N, table_off, succ, goal, noff, px, py, flags, lock, t, lay_i, lay_f, hops, spacing, tx, ty, seen
+    x, y, li, here, n, table_off, succ, goal, px, py, flags, lock, clear, t, lay_i, lay_f, hops, spacing, tx, ty, seen
 ):  # pragma: no cover - compiled
     """From ``(x, y)`` in node ``here``, the step toward room ``n`` along the walk's openings (dx, dy).
 
@@ -267,6 +271,7 @@ def _portal_aim(
     nx, ny = lay_i[li, LI_NX], lay_i[li, LI_NY]
     x0, y0 = lay_f[li, LF_X0], lay_f[li, LF_Y0]
     off = lay_i[li, LI_CELL_OFF]
+    N, noff = lay_i[li, LI_NNODES], lay_i[li, LI_NODE_OFF]  # the layout's nodes, as the caller reads them
     base = table_off[li]
     cur = here
     nxt = here
@@ -283,7 +288,7 @@ def _portal_aim(
             qy = np.float64(py[base + cur * N + nxt])
             if not np.isfinite(qx):
                 break
-        if hop > 0 and not _clear_once(x, y, qx, qy, flags, lock, off, ny, nx, cell, x0, y0, t, spacing, seen):
+        if hop > 0 and not _clear_once(x, y, qx, qy, flags, lock, clear, off, ny, nx, cell, x0, y0, t, spacing, seen):
             break
         tx, ty = qx, qy
         if cur == n:
@@ -293,13 +298,15 @@ def _portal_aim(
 
 
 @njit(cache=True, inline="always")
-def _clear_once(x, y, qx, qy, flags, lock, off, ny, nx, cell, x0, y0, t, spacing, seen):  # pragma: no cover - compiled
+def _clear_once(
+    x, y, qx, qy, flags, lock, clear, off, ny, nx, cell, x0, y0, t, spacing, seen
+):  # pragma: no cover - compiled
     """:func:`segment_clear` from the shooter to ``(qx, qy)``, asked once per step (see :func:`_portal_aim`)."""
     m = int(seen[0])
     for j in range(m):
         if seen[1 + 3 * j] == qx and seen[2 + 3 * j] == qy:
             return seen[3 + 3 * j] > 0.0
-    ok = segment_clear(x, y, qx, qy, 0.0, flags, lock, off, ny, nx, cell, x0, y0, t, spacing)
+    ok = segment_clear(x, y, qx, qy, 0.0, flags, lock, off, ny, nx, cell, x0, y0, t, spacing, clear)
     if 4 + 3 * m <= seen.shape[0]:
         seen[1 + 3 * m] = qx
         seen[2 + 3 * m] = qy

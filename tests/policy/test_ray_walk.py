@@ -12,6 +12,7 @@ from asi_design.core.errors import ModelError
 from asi_design.policy.memory import SIGHT_VALUES, MemoryMap, VisitMemory
 from asi_design.policy.ray_walk import walk_rays
 from asi_design.sim.config import RAY_VALUES
+from asi_design.sim.straight import clearance
 from tests.policy.test_sight_walk import pool  # noqa: F401 - the fixture: a counter, a door that locks at 5 s, a column
 
 RAY_LEN = 20.0
@@ -108,6 +109,7 @@ def test_the_kernel_counts_each_rewritten_ray_once(pool):  # noqa: F811
         np.array([0, 0]),
         0.1,
         False,
+        clearance(pool),
     )
     assert n == 2
     changed = np.argwhere(obs2 != before)
