@@ -45,7 +45,11 @@ Twelve stages, as the shipped model was made (docs/shooter.md):
     ``tests/data/shooter_walked``);
 12. **10 M steps on the ``storeys`` curriculum from stage 11 with the rays read as the walk sees
     them** (``--ray-walk``: a ray that sees a person over furniture the shooter cannot walk
-    through reads as the furniture in the way), seed 1.
+    through reads as the furniture in the way), seed 1 (the model shipped before the furniture
+    rays, kept as ``tests/data/shooter_rays``);
+13. **10 M steps on the ``furnished`` curriculum from stage 12 with every ray read at the
+    furniture in its way** (``--furniture-rays``: the ``storeys`` layouts with see-through counters
+    and rows of tables in each one-storey plan), seed 1.
 
 Then copies the model, its full policy and the learning curve of the stages into the package
 and docs. ``--stage1 DIR`` skips stage 1 and starts from a model already trained; ``--stage2
@@ -58,11 +62,12 @@ start); ``--stage9 DIR`` skips stages 1-9 (``taught``: the ninth stage, ``tests/
 whose weights' hash the tenth records as its start); ``--stage10 DIR`` skips stages 1-10
 (``aimed``: the tenth stage, ``tests/data/shooter_aimed``, whose weights' hash the eleventh
 records as its start); ``--stage11 DIR`` skips stages 1-11 (``walked``: the eleventh stage,
-``tests/data/shooter_walked``, whose weights' hash the twelfth records as its start). Stages
-5-9 take about 45 minutes on one core, the tenth about 17, the eleventh and the twelfth 12-17
-each. Run from the repository:
+``tests/data/shooter_walked``, whose weights' hash the twelfth records as its start);
+``--stage12 DIR`` skips stages 1-12 (``rays``: the twelfth stage, ``tests/data/shooter_rays``,
+whose weights' hash the thirteenth records as its start). Stages 5-9 take about 45 minutes on
+one core, the tenth about 17, the eleventh to the thirteenth 12-17 each. Run from the repository:
 
-    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--stage9 DIR] [--stage10 DIR] [--stage11 DIR] [--no-install]
+    .venv/bin/python examples/train_shooter.py [--out /tmp/asi-shooter] [--stage1 DIR] [--stage2 DIR] [--stage3 DIR] [--stage4 DIR] [--stage9 DIR] [--stage10 DIR] [--stage11 DIR] [--stage12 DIR] [--no-install]
 """
 
 from __future__ import annotations
@@ -102,6 +107,7 @@ class Later(NamedTuple):
     portals: bool = False  # the room values aimed along the walk's openings (--room-portals)
     walk: bool = False  # the sighting aimed along the walk round furniture (--sight-walk)
     rays: bool = False  # the rays read as the furniture in front of people it cannot walk to (--ray-walk)
+    furniture: bool = False  # every ray read at the furniture in its way (--furniture-rays)
 
 
 #: Stage 4: the room values added to stage 3, every weight trained on one-storey plans.
@@ -115,15 +121,17 @@ LATER = (
     Later("stage9", 5_000_000, "buildings", 40, 2, 5_000_000),
 )
 
-#: Stage 10 on, from stage 9: the room values aimed along the walk, then the sighting, then the rays (the last is shipped).
+#: Stage 10 on, from stage 9: the room values aimed along the walk, the sighting, the rays, every ray (the last is shipped).
 AIMED = (
     Later("stage10", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True),
     Later("stage11", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True, walk=True),
     Later("stage12", 10_000_000, "storeys", 240, 1, 5_000_000, portals=True, walk=True, rays=True),
+    Later("stage13", 10_000_000, "furnished", 240, 1, 5_000_000, portals=True, walk=True, rays=True, furniture=True),
 )
 STAGE9_KEPT = ROOT / "tests" / "data" / "shooter_taught"  # the ninth stage, shipped before the portals
 STAGE10_KEPT = ROOT / "tests" / "data" / "shooter_aimed"  # the tenth stage, shipped before the sight walk
 STAGE11_KEPT = ROOT / "tests" / "data" / "shooter_walked"  # the eleventh stage, shipped before the ray walk
+STAGE12_KEPT = ROOT / "tests" / "data" / "shooter_rays"  # the twelfth stage, shipped before the furniture rays
 
 
 def _joined_progress(stages: list[Path], out: Path) -> list[int]:
@@ -166,10 +174,15 @@ def main() -> None:
     ap.add_argument(
         "--stage11", default=None, metavar="DIR", help="a stage-11 model already trained, or 'walked' (skips 1-11)"
     )
+    ap.add_argument(
+        "--stage12", default=None, metavar="DIR", help="a stage-12 model already trained, or 'rays' (skips 1-12)"
+    )
     ap.add_argument("--no-install", action="store_true", help="do not copy the model into asi_design/models/")
     args = ap.parse_args()
     out = Path(args.out)
-    if args.stage11:
+    if args.stage12:
+        model = _later_stages(out, STAGE12_KEPT if args.stage12 == "rays" else Path(args.stage12), AIMED[3:])
+    elif args.stage11:
         model = _later_stages(out, STAGE11_KEPT if args.stage11 == "walked" else Path(args.stage11), AIMED[2:])
     elif args.stage10:
         model = _later_stages(out, STAGE10_KEPT if args.stage10 == "aimed" else Path(args.stage10), AIMED[1:])
@@ -199,7 +212,7 @@ def _through_stage9(args, out: Path) -> Path:
 
 
 def _aimed(out: Path, stage9: Path) -> Path:
-    """Stage 10 on: the room values aimed along the walk, then the sighting, then the rays, PPO from stage 9; returns the last model."""
+    """Stage 10 on: the room values aimed along the walk, the sighting, the rays, every ray, PPO from stage 9; returns the last model."""
     return _later_stages(out, stage9, AIMED)
 
 
@@ -274,6 +287,7 @@ def stage_config(later: Later, init_from: str) -> TrainConfig:
         room_portals=later.portals,
         sight_walk=later.walk,
         ray_walk=later.rays,
+        furniture_rays=later.furniture,
         checkpoint_every=later.checkpoint_every,
         torch_threads=1,
         **({} if later.curriculum == "mixed" else {"curriculum": later.curriculum, "layouts": later.layouts}),
@@ -289,6 +303,7 @@ def stage_command(later: Later, init_from: str, out: Path) -> str:
             *(["--room-portals"] if later.portals else []),
             *(["--sight-walk"] if later.walk else []),
             *(["--ray-walk"] if later.rays else []),
+            *(["--furniture-rays"] if later.furniture else []),
         ]
     )
     return (

@@ -168,20 +168,26 @@ def test_a_model_that_walks_to_its_sightings_plays_whole_incidents_the_same_in_a
     ("flags", "says"),
     [
         (
-            ["--room-portals", "--sight-walk"],
+            ["--room-portals", "--sight-walk", "--ray-walk"],
+            "it reads every ray at the furniture in its way; add --furniture-rays to go on training it "
+            "(without it the same inputs would say something else)",
+        ),
+        (
+            ["--room-portals", "--sight-walk", "--furniture-rays"],
             "it reads its rays as the walk sees them; add --ray-walk to go on training it "
             "(without it the same inputs would say something else)",
         ),
         (
-            ["--room-portals", "--ray-walk"],
+            ["--room-portals", "--ray-walk", "--furniture-rays"],
             "it aims its sighting along the walk round furniture; add --sight-walk to go on training it "
             "(without it the same inputs would say something else)",
         ),
         (
             [],
             "it aims its room values along the walk's openings and its sighting along the walk round furniture "
-            "and reads its rays as the walk sees them; add --room-portals and --sight-walk and --ray-walk to go "
-            "on training it (without them the same inputs would say something else)",
+            "and reads its rays as the walk sees them and every ray at the furniture in its way; add "
+            "--room-portals and --sight-walk and --ray-walk and --furniture-rays to go on training it "
+            "(without them the same inputs would say something else)",
         ),
     ],
 )

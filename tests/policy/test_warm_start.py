@@ -176,6 +176,7 @@ def test_the_command_line_goes_on_training_the_shipped_model_with_its_memory(tmp
             "--room-portals",
             "--sight-walk",
             "--ray-walk",
+            "--furniture-rays",
             "--steps",
             "2048",
             "--n-envs",
@@ -279,27 +280,29 @@ def test_the_shipped_model_is_the_last_stage_of_the_example_that_rebuilds_it():
     cfg = example.stage_config(last, meta["train_config"]["init_from"])
     assert meta["train_config"] == cfg.to_dict()  # the example's last stage, every setting
     memory = meta["memory_map"]
-    assert memory["ray_walk"] and memory["sight_walk"] and memory["room_portals"] and memory["rooms"]
+    assert memory["furniture_rays"] and memory["ray_walk"] and memory["sight_walk"] and memory["room_portals"]
     for option in (
         "--room-portals",
         "--sight-walk",
         "--ray-walk",
+        "--furniture-rays",
         f"--curriculum {last.curriculum}",
         f"--layouts {last.layouts}",
         f"--steps {last.steps}",
         f"--seed {last.seed}",
     ):
         assert option + " " in meta["command"], option
-    # it began from the eleventh stage, kept in the repository: the same weights, bit for bit
-    assert len(example.AIMED) == 3
-    assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE11_KEPT)
-    assert meta["init_from"]["steps"] == load_model(example.STAGE11_KEPT).meta["steps"]
+    # it began from the twelfth stage, kept in the repository: the same weights, bit for bit
+    assert len(example.AIMED) == 4
+    assert meta["init_from"]["weights_sha256"] == weights_sha256(example.STAGE12_KEPT)
+    assert meta["init_from"]["steps"] == load_model(example.STAGE12_KEPT).meta["steps"]
     assert meta["obs_dim"] == 38 + 30 + 9 + 9
 
 
 @pytest.mark.parametrize(
     ("kept", "stage", "before", "has", "lacks"),
     [
+        ("STAGE12_KEPT", 2, "STAGE11_KEPT", "ray_walk", "furniture_rays"),  # the twelfth, from the kept eleventh
         ("STAGE11_KEPT", 1, "STAGE10_KEPT", "sight_walk", "ray_walk"),  # the eleventh, from the kept tenth
         ("STAGE10_KEPT", 0, "STAGE9_KEPT", "room_portals", "sight_walk"),  # the tenth, from the kept ninth
     ],
