@@ -164,6 +164,7 @@ def read_drawing(doc, path: Path, car: DxfSidecar, scale: float, prefix: str | N
             if block_kind is not None or role in ("door", "exit", "entrance") or "DOOR" in str(e.dxf.name).upper():
                 ins = _insert(e, path, layer, role, block_kind, scale)
                 if ins is not None:
+                    _finite(path, layer, e, *ins.anchor, ins.width)
                     out.inserts.append(ins)
                 continue
         if role is None or role == "ignore":
@@ -173,6 +174,7 @@ def read_drawing(doc, path: Path, car: DxfSidecar, scale: float, prefix: str | N
             line = _line(e, layer, scale)
             if line is None:
                 continue
+            _finite(path, layer, e, *(v for pt in line.points for v in pt), line.width)
             if role in ("outline", "wall", "exit", "entrance"):
                 out.lines.setdefault(role, []).append(line)
             elif line.closed:
@@ -181,6 +183,7 @@ def read_drawing(doc, path: Path, car: DxfSidecar, scale: float, prefix: str | N
                 out.ignored[layer] = out.ignored.get(layer, 0) + 1
         elif kind == "CIRCLE" and role in ("hiding", "obstacle", "furniture", "spawn"):
             c, r = e.dxf.center, float(e.dxf.radius) * scale
+            _finite(path, layer, e, c.x, c.y, r)
             ring = tuple(
                 (c.x * scale + r * math.cos(2 * math.pi * k / 24), c.y * scale + r * math.sin(2 * math.pi * k / 24))
                 for k in range(24)
@@ -188,6 +191,7 @@ def read_drawing(doc, path: Path, car: DxfSidecar, scale: float, prefix: str | N
             out.shapes.setdefault(role, []).append(Shape(ring=ring, layer=layer, handle=e.dxf.handle))
         elif kind == "ARC" and role == "door":
             c, r = e.dxf.center, float(e.dxf.radius)
+            _finite(path, layer, e, c.x, c.y, r, e.dxf.start_angle, e.dxf.end_angle)
             sp, ep = e.start_point, e.end_point
             ends = ((sp.x * scale, sp.y * scale), (ep.x * scale, ep.y * scale))
             out.swings.append(
@@ -196,12 +200,24 @@ def read_drawing(doc, path: Path, car: DxfSidecar, scale: float, prefix: str | N
         elif kind in ("TEXT", "MTEXT"):
             text = e.plain_text() if kind == "MTEXT" else e.dxf.text
             at = e.dxf.insert
+            _finite(path, layer, e, at.x, at.y)
             out.texts.setdefault(role, []).append(
                 Text(at=(at.x * scale, at.y * scale), text=str(text).strip(), layer=layer, handle=e.dxf.handle)
             )
         else:
             out.ignored[layer] = out.ignored.get(layer, 0) + 1
     return out
+
+
+def _finite(path: Path, layer: str, e, *values: float) -> None:
+    """One line naming the entity where a coordinate or a size is not a finite number: a NaN or
+    an infinity parses as a number, and every step after the reader would trip over it."""
+    if not all(math.isfinite(float(v)) for v in values):
+        raise PlanFormatError(
+            "a coordinate or size is not a finite number",
+            path=str(path),
+            where=f"layer {layer}, {e.dxftype()} #{e.dxf.handle}",
+        )
 
 
 def _line(e, layer: str, scale: float) -> Line | None:

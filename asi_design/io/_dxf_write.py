@@ -33,8 +33,22 @@ DOOR_BLOCK = "ASI-DOOR"
 
 
 def write_dxf(plan: FloorPlan, path: Path) -> None:
-    """Write ``plan`` to ``path`` (metres); a plan the format cannot hold is a :class:`PlanFormatError`."""
+    """Write ``plan`` to ``path`` (metres); a plan the format cannot hold is a :class:`PlanFormatError`.
+
+    The same plan writes the same bytes: ezdxf stamps the clock (at creation and at saving) and
+    random GUIDs into a drawing unless told to write its fixed ones, and a file that differs from
+    run to run defeats every comparison of outputs.
+    """
     _refuse(plan, path)
+    fixed = ezdxf.options.write_fixed_meta_data_for_testing
+    ezdxf.options.write_fixed_meta_data_for_testing = True
+    try:
+        _write(plan, path)
+    finally:
+        ezdxf.options.write_fixed_meta_data_for_testing = fixed
+
+
+def _write(plan: FloorPlan, path: Path) -> None:
     doc = ezdxf.new("R2013", setup=False)
     doc.header["$INSUNITS"] = 6
     doc.header.custom_vars.append("ASI_NAME", plan.name)

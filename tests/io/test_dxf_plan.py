@@ -8,6 +8,7 @@ widths (2 cm), door count (exact).
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ ezdxf = pytest.importorskip("ezdxf")
 
 from asi_design.core.errors import PlanError  # noqa: E402
 from asi_design.io.registry import load_plan, save_plan  # noqa: E402
+from asi_design.testing import reference_plan  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 MM, FT = 4, 2  # $INSUNITS codes
@@ -201,9 +203,20 @@ def _widthless_door(doc):
     doc.modelspace().add_blockref("DOOR-EMPTY", (10000, 8000), dxfattribs={"layer": "A-DOOR"})
 
 
+def _nan_wall(doc):
+    doc.modelspace().add_line((5000, 0), (float("nan"), 10000), dxfattribs={"layer": "A-WALL"})
+
+
+def _infinite_column(doc):
+    doc.layers.add("A-FURN")
+    doc.modelspace().add_circle((8000, 5000), float("inf"), dxfattribs={"layer": "A-FURN"})
+
+
 @pytest.mark.parametrize(
     ("spoil", "words"),
     [
+        (_nan_wall, "layer A-WALL, LINE #"),  # a NaN parses as a number; it must not reach the healing
+        (_infinite_column, "layer A-FURN, CIRCLE #"),
         (_no_walls, "layers: no wall layer"),
         (_open_outline, "entity #"),
         (_no_units, "$INSUNITS: $INSUNITS is not set"),
@@ -225,6 +238,18 @@ def test_bad_drawings_are_one_line_naming_file_and_entity(tmp_path, run_cli, spo
 
 
 # ---------------------------------------------------------------------- the office, both ways
+def test_the_same_plan_writes_the_same_bytes(tmp_path):
+    """No clock and no random GUID in the file (ezdxf stamps both unless told otherwise), and the
+    option that says so is left as it was found."""
+    before = ezdxf.options.write_fixed_meta_data_for_testing
+    save_plan(reference_plan(), tmp_path / "a.dxf")
+    time.sleep(0.01)
+    save_plan(reference_plan(), tmp_path / "b.dxf")
+    a, b = (tmp_path / "a.dxf").read_bytes(), (tmp_path / "b.dxf").read_bytes()
+    assert a == b and len(a) > 10_000
+    assert ezdxf.options.write_fixed_meta_data_for_testing == before
+
+
 def test_office_round_trip_keeps_the_plan(tmp_path):
     office = load_plan(ROOT / "layouts" / "office.yaml")
     back = load_plan(save_plan(office, tmp_path / "office.dxf"))
